@@ -1,0 +1,38 @@
+# The two user commands. Both install what is missing, configure and build first.
+#   make demo   run the simulated worksite with both services and write a report
+#   make test   run every test (ctest), fail on any failure
+SHELL := /bin/bash
+JOBS ?= $(shell nproc)
+BUILD ?= build
+PRESET ?= default
+SCENARIO ?= gentle
+
+.PHONY: all deps configure build demo test test-asan clean format package
+
+all: build
+
+deps:
+	@./deploy/install-deps.sh
+
+$(BUILD)/build.ninja: | deps
+	cmake --preset $(PRESET)
+
+configure: deps $(BUILD)/build.ninja
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	./tests/demo/run-demo.sh $(BUILD) $(SCENARIO)
+
+test: build
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600
+
+test-asan:
+	$(MAKE) test BUILD=build-asan PRESET=asan
+
+format:
+	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
+
+clean:
+	rm -rf $(BUILD)

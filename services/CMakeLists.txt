@@ -1,0 +1,2 @@
+# Each subfolder with a CMakeLists.txt is added in name order.
+dozer_add_subdirectories()
