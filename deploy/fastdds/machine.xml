@@ -1,0 +1,180 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  dozer two-computer profile: the perception computer (dozer-mapping) and the real-time box
+  (dozer-control) on one Ethernet link. UDP only (no shared memory: it would also bypass the
+  link when both ends are on one host, e.g. in network-namespace tests). Discovery is unicast
+  to the peer's static address; no multicast is used.
+  Parameters, expanded by dozer's profile loader from the environment before parsing (an unset
+  one is an error naming it):
+    DOZER_LOCAL_ADDRESS  this computer's address on the link (the only interface used)
+    DOZER_PEER_ADDRESS   the other computer's address on the link
+  The systemd units set them in /etc/default/dozer.
+-->
+<dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+    <profiles>
+        <transport_descriptors>
+            <transport_descriptor>
+                <transport_id>dozer_udp_link</transport_id>
+                <type>UDPv4</type>
+                <interfaceWhiteList>
+                    <address>${DOZER_LOCAL_ADDRESS}</address>
+                    <address>127.0.0.1</address>
+                </interfaceWhiteList>
+                <maxMessageSize>65500</maxMessageSize>
+                <sendBufferSize>4194304</sendBufferSize>
+                <receiveBufferSize>4194304</receiveBufferSize>
+            </transport_descriptor>
+        </transport_descriptors>
+
+        <participant profile_name="dozer_participant" is_default_profile="true">
+            <domainId>42</domainId>
+            <rtps>
+                <useBuiltinTransports>false</useBuiltinTransports>
+                <userTransports>
+                    <transport_id>dozer_udp_link</transport_id>
+                </userTransports>
+                <defaultUnicastLocatorList>
+                    <locator><udpv4><address>${DOZER_LOCAL_ADDRESS}</address></udpv4></locator>
+                </defaultUnicastLocatorList>
+                <builtin>
+                    <discovery_config>
+                        <leaseDuration><sec>3</sec><nanosec>0</nanosec></leaseDuration>
+                        <leaseAnnouncement><sec>1</sec><nanosec>0</nanosec></leaseAnnouncement>
+                        <initialAnnouncements><count>5</count><period><sec>0</sec><nanosec>100000000</nanosec></period></initialAnnouncements>
+                    </discovery_config>
+                    <metatrafficUnicastLocatorList>
+                        <locator><udpv4><address>${DOZER_LOCAL_ADDRESS}</address></udpv4></locator>
+                    </metatrafficUnicastLocatorList>
+                    <initialPeersList>
+                        <locator><udpv4><address>${DOZER_PEER_ADDRESS}</address></udpv4></locator>
+                        <locator><udpv4><address>${DOZER_LOCAL_ADDRESS}</address></udpv4></locator>
+                    </initialPeersList>
+                </builtin>
+                <maxInitialPeersRange>16</maxInitialPeersRange>
+            </rtps>
+        </participant>
+
+        <!-- ===== Per-topic QoS (DESIGN §5). Writers and readers are created from these by name. ===== -->
+        <!-- rt/dozer/lidar/points: best effort, volatile, depth 5 (matches ROS 2 sensor-data drivers) -->
+        <data_writer profile_name="lidar_points">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>5</depth></historyQos></topic>
+            <qos>
+                <reliability><kind>BEST_EFFORT</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+                <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+            </qos>
+        </data_writer>
+        <data_reader profile_name="lidar_points">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>5</depth></historyQos></topic>
+            <qos>
+                <reliability><kind>BEST_EFFORT</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+            </qos>
+        </data_reader>
+        <!-- rt/dozer/state/vehicle: best effort, depth 50 -->
+        <data_writer profile_name="vehicle_state">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>50</depth></historyQos></topic>
+            <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+        </data_writer>
+        <data_reader profile_name="vehicle_state">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>50</depth></historyQos></topic>
+            <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+        </data_reader>
+        <!-- rt/dozer/map/tiles: reliable, transient-local, keep last 1 per key (tile ix, iy) -->
+        <data_writer profile_name="map_tiles">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>16384</max_samples>
+                    <max_instances>16384</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                    <allocated_samples>64</allocated_samples>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+                <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+            </qos>
+        </data_writer>
+        <data_reader profile_name="map_tiles">
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>16384</max_samples>
+                    <max_instances>16384</max_instances>
+                    <max_samples_per_instance>1</max_samples_per_instance>
+                    <allocated_samples>64</allocated_samples>
+                </resourceLimitsQos>
+            </topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+            </qos>
+        </data_reader>
+        <!-- rt/dozer/reference/nominal_path: reliable, transient-local, depth 1, deadline 1.5 s -->
+        <data_writer profile_name="nominal_path">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+                <deadline><period><sec>1</sec><nanosec>500000000</nanosec></period></deadline>
+            </qos>
+        </data_writer>
+        <data_reader profile_name="nominal_path">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+                <deadline><period><sec>1</sec><nanosec>500000000</nanosec></period></deadline>
+            </qos>
+        </data_reader>
+        <!-- rt/dozer/control/status: best effort -->
+        <data_writer profile_name="control_status">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>10</depth></historyQos></topic>
+            <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+        </data_writer>
+        <data_reader profile_name="control_status">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos></topic>
+            <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+        </data_reader>
+        <!-- rt/dozer/operator/command: reliable, transient-local -->
+        <data_writer profile_name="operator_command">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+            <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
+        </data_writer>
+        <data_reader profile_name="operator_command">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+            <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
+        </data_reader>
+        <!-- rt/dozer/health: best effort; automatic liveliness, lease 1 s (asserted every 0.25 s) -->
+        <data_writer profile_name="health">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+            <qos>
+                <reliability><kind>BEST_EFFORT</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+                <liveliness>
+                    <kind>AUTOMATIC</kind>
+                    <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+                    <announcement_period><sec>0</sec><nanosec>250000000</nanosec></announcement_period>
+                </liveliness>
+            </qos>
+        </data_writer>
+        <data_reader profile_name="health">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>16</depth></historyQos></topic>
+            <qos>
+                <reliability><kind>BEST_EFFORT</kind></reliability>
+                <durability><kind>VOLATILE</kind></durability>
+                <liveliness>
+                    <kind>AUTOMATIC</kind>
+                    <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
+                </liveliness>
+            </qos>
+        </data_reader>
+        <!-- Tools (dozer-spy): a reader that matches every writer above -->
+        <data_reader profile_name="spy">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos></topic>
+            <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+        </data_reader>
+    </profiles>
+</dds>
