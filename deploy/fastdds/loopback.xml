@@ -15,6 +15,7 @@
                 <type>UDPv4</type>
                 <interfaceWhiteList><address>127.0.0.1</address></interfaceWhiteList>
                 <maxMessageSize>65500</maxMessageSize>
+                <maxInitialPeersRange>32</maxInitialPeersRange>
             </transport_descriptor>
             <transport_descriptor>
                 <transport_id>dozer_shm</transport_id>
@@ -49,7 +50,6 @@
                         <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
                     </initialPeersList>
                 </builtin>
-                <maxInitialPeersRange>32</maxInitialPeersRange>
             </rtps>
         </participant>
 

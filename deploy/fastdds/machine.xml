@@ -21,6 +21,7 @@
                     <address>127.0.0.1</address>
                 </interfaceWhiteList>
                 <maxMessageSize>65500</maxMessageSize>
+                <maxInitialPeersRange>16</maxInitialPeersRange>
                 <sendBufferSize>4194304</sendBufferSize>
                 <receiveBufferSize>4194304</receiveBufferSize>
             </transport_descriptor>
@@ -50,7 +51,6 @@
                         <locator><udpv4><address>${DOZER_LOCAL_ADDRESS}</address></udpv4></locator>
                     </initialPeersList>
                 </builtin>
-                <maxInitialPeersRange>16</maxInitialPeersRange>
             </rtps>
         </participant>
 

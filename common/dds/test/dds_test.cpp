@@ -1,0 +1,233 @@
+// common/dds against real Fast DDS participants on the loopback profile.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/rtps/common/Locator.h>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "dozer/dds/endpoint.hpp"
+#include "dozer/dds/participant.hpp"
+#include "dozer/dds/profile.hpp"
+#include "dozer/dds/signals.hpp"
+#include "dozer/dds/time.hpp"
+#include "dozer/dds/wait_loop.hpp"
+#include "dozer_msgs/msg/HealthPubSubTypes.h"
+
+namespace {
+
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+using dozer::dds::Participant;
+using dozer::dds::ParticipantOptions;
+using dozer::dds::ProfileError;
+
+const std::string kLoopback = std::string(DOZER_SOURCE_DIR) + "/deploy/fastdds/loopback.xml";
+
+// A domain per test binary run keeps parallel ctest runs apart.
+int test_domain() { return 100 + static_cast<int>(getpid() % 100); }
+
+ParticipantOptions options(const std::string& name) {
+  ParticipantOptions o;
+  o.domain = test_domain();
+  o.profile_file = kLoopback;
+  o.name = name;
+  return o;
+}
+
+template <typename Pred>
+bool wait_until(Pred pred, std::chrono::milliseconds timeout) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return pred();
+}
+
+TEST(Profile, ExpandsVariablesAndNamesTheUnsetOne) {
+  auto lookup = [](const char* n) -> const char* {
+    return std::string(n) == "DOZER_LOCAL_ADDRESS" ? "10.0.0.1" : nullptr;
+  };
+  EXPECT_EQ(dozer::dds::expand_variables("<a>${DOZER_LOCAL_ADDRESS}</a>", "f.xml", lookup),
+            "<a>10.0.0.1</a>");
+  try {
+    dozer::dds::expand_variables("<a/>\n<b>${DOZER_PEER_ADDRESS}</b>", "machine.xml", lookup);
+    FAIL() << "expected ProfileError";
+  } catch (const ProfileError& e) {
+    EXPECT_STREQ(e.what(), "machine.xml:2: ${DOZER_PEER_ADDRESS} is not set in the environment");
+  }
+  EXPECT_THROW(dozer::dds::expand_variables("${OPEN", "f.xml", lookup), ProfileError);
+}
+
+TEST(Profile, MissingFileIsAOneLineError) {
+  try {
+    dozer::dds::resolve_profile_file("/nonexistent/dozer.xml");
+    FAIL() << "expected ProfileError";
+  } catch (const ProfileError& e) {
+    EXPECT_STREQ(e.what(), "Fast DDS profile file '/nonexistent/dozer.xml' does not exist");
+  }
+}
+
+TEST(Profile, EnvironmentSelectsTheFile) {
+  setenv(dozer::dds::kProfileEnv, kLoopback.c_str(), 1);
+  EXPECT_EQ(dozer::dds::resolve_profile_file(""), fs::path(kLoopback));
+  setenv(dozer::dds::kProfileEnv, "/nonexistent/env.xml", 1);
+  EXPECT_THROW(dozer::dds::resolve_profile_file(""), ProfileError);
+  unsetenv(dozer::dds::kProfileEnv);
+  // Default search finds the in-tree file from the repository root (the tests' working dir).
+  EXPECT_EQ(dozer::dds::resolve_profile_file("").filename(), "loopback.xml");
+}
+
+TEST(Profile, MalformedXmlIsRejected) {
+  const fs::path bad = fs::temp_directory_path() / ("dozer_bad_" + std::to_string(getpid()) + ".xml");
+  std::ofstream(bad) << "<dds><profiles><participant profile_name=\"x\">";
+  EXPECT_THROW(dozer::dds::load_profiles(bad), ProfileError);
+  fs::remove(bad);
+}
+
+TEST(Participant, UnknownProfileNameIsAnError) {
+  auto o = options("dozer-test");
+  o.profile = "no_such_profile";
+  try {
+    Participant p(o);
+    FAIL() << "expected ProfileError";
+  } catch (const ProfileError& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown participant profile 'no_such_profile'"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Endpoint, UnknownQosProfileIsAnError) {
+  Participant p(options("dozer-test"));
+  using W = dozer::dds::Writer<dozer_msgs::msg::HealthPubSubType>;
+  EXPECT_THROW(W(p, "rt/dozer/health", "no_such_qos"), ProfileError);
+}
+
+// Records what the other participant announces.
+class DiscoveryRecorder : public eprosima::fastdds::dds::DomainParticipantListener {
+ public:
+  void on_participant_discovery(eprosima::fastdds::dds::DomainParticipant*,
+                                eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    if (info.status != eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERED_PARTICIPANT) {
+      return;
+    }
+    const std::lock_guard lock(mutex);
+    names.push_back(info.info.m_participantName.to_string());
+    for (const auto* list : {&info.info.metatraffic_locators, &info.info.default_locators}) {
+      for (const auto& l : list->unicast) locators.push_back(l);
+      for (const auto& l : list->multicast) locators.push_back(l);
+    }
+  }
+  std::mutex mutex;
+  std::vector<std::string> names;
+  std::vector<eprosima::fastrtps::rtps::Locator_t> locators;
+};
+
+TEST(Participant, AnnouncesOnlyLoopbackAndSharedMemoryLocators) {
+  Participant a(options("dozer-a"));
+  DiscoveryRecorder recorder;
+  a.get().set_listener(&recorder);
+  Participant b(options("dozer-b"));
+  ASSERT_TRUE(wait_until(
+      [&] {
+        const std::lock_guard lock(recorder.mutex);
+        return !recorder.names.empty();
+      },
+      5s));
+  a.get().set_listener(nullptr);
+  const std::lock_guard lock(recorder.mutex);
+  EXPECT_EQ(recorder.names.front(), "dozer-b");
+  ASSERT_FALSE(recorder.locators.empty());
+  for (const auto& l : recorder.locators) {
+    if (l.kind == LOCATOR_KIND_SHM) continue;
+    ASSERT_EQ(l.kind, LOCATOR_KIND_UDPv4) << l;
+    EXPECT_EQ(eprosima::fastrtps::rtps::IPLocator::toIPv4string(l), "127.0.0.1") << l;
+  }
+}
+
+TEST(Endpoint, HealthFlowsBetweenTwoParticipantsThroughAWaitLoop) {
+  Participant pub_side(options("dozer-pub"));
+  Participant sub_side(options("dozer-sub"));
+  dozer::dds::Writer<dozer_msgs::msg::HealthPubSubType> writer(pub_side, "rt/dozer/health", "health");
+  dozer::dds::Reader<dozer_msgs::msg::HealthPubSubType> reader(sub_side, "rt/dozer/health", "health");
+  ASSERT_TRUE(wait_until([&] { return writer.matched() == 1; }, 5s));
+
+  dozer::dds::WaitLoop loop;
+  std::vector<dozer_msgs::msg::Health> got;
+  loop.add(reader.condition(eprosima::fastdds::dds::StatusMask::data_available()), [&] {
+    dozer_msgs::msg::Health h;
+    while (reader.take(h)) got.push_back(h);
+    if (got.size() >= 3) loop.stop();
+  });
+  std::thread publisher([&] {
+    for (int i = 0; i < 50 && !loop.stopped(); ++i) {
+      dozer_msgs::msg::Health h;
+      h.service("dozer-pub");
+      h.stamp(dozer::dds::to_msg(1'000'000'000LL * i + 5));
+      h.uptime_s(i);
+      writer.write(h);
+      std::this_thread::sleep_for(20ms);
+    }
+    loop.stop();
+  });
+  loop.run();
+  publisher.join();
+  ASSERT_GE(got.size(), 3u);
+  EXPECT_EQ(got[0].service(), "dozer-pub");
+  EXPECT_LT(got[0].uptime_s(), got[2].uptime_s());
+  EXPECT_EQ(got[0].stamp().nanosec(), 5u);
+}
+
+TEST(WaitLoop, TicksAndStopsFromAnotherThread) {
+  dozer::dds::WaitLoop loop;
+  std::atomic<int> ticks{0};
+  loop.every(10ms, [&] { ++ticks; });
+  std::thread stopper([&] {
+    wait_until([&] { return ticks.load() >= 5; }, 2s);
+    loop.stop();
+  });
+  loop.run();
+  stopper.join();
+  EXPECT_GE(ticks.load(), 5);
+}
+
+// In a child process: StopSignal must be constructed before any other thread exists (as in a
+// service's main), which the test binary's earlier tests would violate.
+TEST(StopSignal, SigtermReachesTheCallbackThread) {
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    std::atomic<int> got{0};
+    int code = 10;
+    {
+      dozer::dds::StopSignal stop([&](int sig) { got = sig; });
+      kill(getpid(), SIGTERM);
+      if (wait_until([&] { return got.load() != 0; }, 2s) && stop.received() == SIGTERM) code = 0;
+    }
+    _exit(got.load() == SIGTERM ? code : 11);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status)) << "child died from signal " << WTERMSIG(status);
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+TEST(Time, ConvertsBothWays) {
+  const int64_t ns = 1'765'000'000'123'456'789LL;
+  EXPECT_EQ(dozer::dds::to_ns(dozer::dds::to_msg(ns)), ns);
+  const auto neg = dozer::dds::to_msg(-1);
+  EXPECT_EQ(neg.sec(), -1);
+  EXPECT_EQ(neg.nanosec(), 999'999'999u);
+}
+
+}  // namespace
