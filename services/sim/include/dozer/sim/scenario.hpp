@@ -1,0 +1,101 @@
+// A simulator scenario: terrain, soil, operator script. Plain data (YAML in config/scenarios/,
+// read by dozer::sim_config). Frame I, SI units; distances along the pass are along I x.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace dozer::sim {
+
+// Soil of the manipulable layer (Mohr–Coulomb, Janosi–Hanamoto, cutting resistance).
+struct SoilParams {
+  double bank_density = 1800.0;   // in-situ density [kg/m³]
+  double swell = 1.25;            // loose volume / bank volume [-]
+  double cohesion = 3000.0;       // c, track–soil shear [Pa]
+  double friction_angle = 0.55;   // phi, track–soil [rad]
+  double shear_modulus_k = 0.1;   // K, Janosi–Hanamoto shear deformation modulus [m]
+  double cutting_resistance = 120e3;  // k_c, specific cutting resistance per edge area [Pa]
+  double n_gamma = 2.5;           // weight term factor of the cutting force [-]
+  double pile_friction = 0.7;     // mu_p, soil–soil friction under the pushed pile [-]
+  double repose_angle = 0.65;     // pile angle of repose [rad]
+  double rolling_resistance = 0.06;   // c_r, fraction of the normal load [-]
+  double lateral_resistance = 0.5;    // mu_t, skid-steer lateral resistance coefficient [-]
+  double steer_rate_ref = 0.05;   // yaw rate at which the turning moment is 76 % developed [rad/s]
+  double frozen_contact = 0.5;    // extra resistance with the edge wedged on frozen ground [W_v]
+  double frozen_release = 0.01;   // edge clearance that frees a wedged edge [m]
+};
+
+// Piecewise terrain along x (the pass direction). Across y the terrain is level.
+struct TerrainSpec {
+  double x_min = -10.0;           // grid extent in I [m]
+  double x_max = 50.0;
+  double y_min = -6.0;
+  double y_max = 6.0;
+  double cell_size = 0.05;        // [m]
+  double z0 = 0.0;                // surface height at x = profile_start [m]
+  double profile_start = 0.0;     // x where the first gradient segment begins [m]
+  struct Segment {
+    double length = 0.0;          // [m]
+    double gradient = 0.0;        // dz/dx [-]
+  };
+  std::vector<Segment> segments;  // after the last segment the last gradient continues; before
+                                  // profile_start the terrain is level
+  struct Bump {
+    double x = 0.0;               // centre [m]
+    double length = 1.0;          // full length of the raised-cosine bump [m]
+    double height = 0.0;          // [m], negative for a dip
+  };
+  std::vector<Bump> bumps;
+  struct FrozenPoint {
+    double x = 0.0;               // [m]
+    double depth = 0.3;           // soil thickness above the frozen layer [m]
+  };
+  std::vector<FrozenPoint> frozen_depth;  // piecewise linear in x, constant beyond the ends
+  double roughness = 0.0;         // std-dev of seeded smooth surface noise [m]
+  double roughness_length = 0.5;  // correlation length of that noise [m]
+};
+
+// A step change in the difference of the track speed commands (right minus left), applied by
+// travelled distance along the pass; it steers the machine (left turn for > 0).
+struct SteeringEvent {
+  double start_distance = 0.0;    // [m] travelled
+  double length = 2.0;            // distance over which it acts [m]
+  double track_speed_difference = 0.0;  // v_R − v_L [m/s]
+};
+
+// One step of an open-loop valve script: from time t on, the spool command is u.
+struct ValveStep {
+  double t = 0.0;   // [s]
+  double u = 0.0;   // [-1, 1]
+};
+
+struct OperatorScript {
+  double speed = 0.45;            // track speed command [m/s]
+  double start_delay = 1.0;       // standstill before driving [s]
+  std::vector<SteeringEvent> steering;
+  double engage_distance = 2.0;   // distance at which the operator engages automatic control [m]
+  double target_c_ld = 0.55;      // target load coefficient handed to the controller [-]
+  bool feedforward = true;        // nominal-path feedforward on (handed to the controller)
+  double initial_beta = 0.05;     // lift joint angle at start [rad]
+  std::vector<ValveStep> open_loop_valve;  // optional scripted valve commands (plant studies)
+};
+
+struct Scenario {
+  std::string name;
+  std::uint64_t seed = 1;
+  TerrainSpec terrain;
+  SoilParams soil;
+  OperatorScript driver;
+  Eigen::Vector3d start_I{0.0, 0.0, 0.0};  // start of the V frame's xy in I [m]; z ignored
+  double start_yaw = 0.0;                   // [rad]
+  double duration = 90.0;                   // [s]
+  double pass_length = 35.0;                // the pass ends when this distance is travelled [m]
+};
+
+// Throws std::invalid_argument naming the offending field and value.
+void validate(const Scenario& s);
+
+}  // namespace dozer::sim

@@ -1,0 +1,116 @@
+// Terrain heightfield of the simulated worksite: a manipulable soil layer over an impenetrable
+// (frozen) layer. Frame I (worksite ENU), metres.
+//
+// The field is a regular grid of nodes at p = origin + (ix, iy) * cell_size. Each node carries
+//   surface  z_s [m]  top of the soil (what the lidar sees and the tracks rest on),
+//   frozen   z_f [m]  top of the frozen layer, z_f <= z_s (the blade cannot cut below it),
+//   loose    t_l [m]  thickness of loose (swelled) soil at the top of the column, 0 <= t_l <= z_s - z_f.
+// Heights between nodes are bilinear. For volume accounting each node owns a cell_size² column, so
+// the soil in the field, in bank (in-situ) m³, is Σ A·((z_s − z_f − t_l) + t_l / swell).
+// Outside the grid the surface and frozen heights are those of the nearest edge node.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+namespace dozer::sim {
+
+// Integer node index (ix along I x, iy along I y). Distinct from a metric position.
+struct NodeIndex {
+  int ix{0};
+  int iy{0};
+};
+
+class Terrain {
+ public:
+  // A flat field: nx × ny nodes, surface at z = 0 and the frozen layer at z = -frozen_depth.
+  // Throws std::invalid_argument on cell_size <= 0, nx or ny < 2, or frozen_depth < 0.
+  Terrain(const Eigen::Vector2d& origin_I, double cell_size, int nx, int ny, double frozen_depth);
+
+  double cell_size() const { return cell_; }     // [m]
+  int nx() const { return nx_; }
+  int ny() const { return ny_; }
+  Eigen::Vector2d origin() const { return origin_; }  // xy of node (0, 0) in I [m]
+  Eigen::AlignedBox2d bounds() const;                 // xy extent of the nodes in I [m]
+  double cell_area() const { return cell_ * cell_; }  // [m²]
+
+  // Node ↔ position bridges.
+  Eigen::Vector2d position(NodeIndex n) const {
+    return origin_ + cell_ * Eigen::Vector2d(n.ix, n.iy);
+  }
+  bool contains(NodeIndex n) const { return n.ix >= 0 && n.iy >= 0 && n.ix < nx_ && n.iy < ny_; }
+  // Node whose column contains (x, y) (nearest node), clamped to the grid.
+  NodeIndex nearest(double x, double y) const;
+
+  // Bilinear heights in I [m].
+  double surface_height(double x, double y) const;
+  double frozen_height(double x, double y) const;
+  // Surface height and its gradient (dz/dx, dz/dy) at (x, y).
+  double surface_height(double x, double y, Eigen::Vector2d* grad) const;
+
+  // Node access [m]. Index must be inside the grid (checked in debug builds only).
+  double surface_at(NodeIndex n) const { return surface_[flat(n)]; }
+  double frozen_at(NodeIndex n) const { return frozen_[flat(n)]; }
+  double loose_at(NodeIndex n) const { return loose_[flat(n)]; }
+
+  // Sets the surface and frozen heights of a node (scenario construction). Clamps frozen to
+  // <= surface and the loose thickness into the new soil column.
+  void set_node(NodeIndex n, double surface, double frozen);
+  // Removes soil down to z_cut (never below the frozen top). Returns the removed volume in bank m³
+  // (loose soil counted as loose_m³ / swell). Loose soil goes first.
+  double cut_to(NodeIndex n, double z_cut, double swell);
+  // Adds loose soil of thickness dh [m] (loose m³ = dh · cell_area()).
+  void deposit_loose(NodeIndex n, double dh);
+
+  // Bank m³ of soil above the frozen layer over the whole grid (O(nx·ny)).
+  double soil_bank_volume(double swell) const;
+
+  // First intersection of the ray origin + t·dir (dir need not be unit) with the surface, for
+  // 0 < t·|dir| <= max_range [m]. Returns the point in I, or nothing if the ray leaves the grid or
+  // exceeds the range first. Marches with a conservative per-block maximum height, then refines by
+  // bisection to < 1 mm along the ray.
+  std::optional<Eigen::Vector3d> intersect_ray(const Eigen::Vector3d& origin_I,
+                                               const Eigen::Vector3d& dir_I,
+                                               double max_range) const;
+
+  // Surface heights along a polyline from a to b every `step` [m], e.g. the pass profile.
+  std::vector<double> profile(const Eigen::Vector2d& a_I, const Eigen::Vector2d& b_I,
+                              double step) const;
+
+  // Edge length of the square blocks that hold an upper bound of the surface (ray marching).
+  static constexpr int kBlock = 16;
+  // Recomputes exact block maxima of blocks lowered since the last call (bounds stay valid
+  // without it; this only makes ray casting faster after much cutting).
+  void refresh_block_bounds();
+
+ private:
+  std::size_t flat(NodeIndex n) const {
+    return static_cast<std::size_t>(n.iy) * static_cast<std::size_t>(nx_) +
+           static_cast<std::size_t>(n.ix);
+  }
+  double bilinear(const std::vector<double>& f, double x, double y, Eigen::Vector2d* grad) const;
+  void raise_block_bound(NodeIndex n, double z);
+  void mark_block_lowered(NodeIndex n);
+  std::size_t block_of(NodeIndex n) const {
+    return static_cast<std::size_t>(n.iy / kBlock) * static_cast<std::size_t>(nbx_) +
+           static_cast<std::size_t>(n.ix / kBlock);
+  }
+
+  Eigen::Vector2d origin_;
+  double cell_;
+  int nx_;
+  int ny_;
+  std::vector<double> surface_;
+  std::vector<double> frozen_;
+  std::vector<double> loose_;
+  int nbx_;
+  int nby_;
+  std::vector<double> block_max_;     // upper bound of surface heights in each block [m]
+  std::vector<std::uint8_t> block_dirty_;
+};
+
+}  // namespace dozer::sim

@@ -1,0 +1,44 @@
+// Beam directions and firing times of a Hokuyo YVT-35LX-like 3D scanner, in the lidar frame s
+// (x forward, y left, z up, origin at the optical centre).
+//
+// The YVT-35LX covers 210° horizontally × 40° vertically with 2590 points per frame at 20 Hz
+// (interlace off). We model it as a fast vertical sweep (a triangle wave in elevation: up,
+// down, up, ...) carried slowly across the horizontal field, so a frame is `lines` nearly
+// vertical zig-zag scan lines of `points_per_line` points, 37 × 70 = 2590 by default. Points
+// fire at a uniform rate over the frame period; the azimuth advances continuously, so each
+// line is slightly slanted. With interlace n > 1, frame k shifts every line by (k mod n)/n of
+// the line spacing, so n consecutive frames fill the gaps (the sensor's interlace mode).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace dozer::sim::sensors {
+
+struct ScanPatternParams {
+  double h_fov = 3.66519142918809;   // [rad] horizontal field of view (210°), centred on +x_s
+  double v_min = -0.349065850398866; // [rad] lowest elevation (-20°)
+  double v_max = 0.349065850398866;  // [rad] highest elevation (+20°); v_max - v_min = 40°
+  int lines = 37;                    // vertical scan lines per frame
+  int points_per_line = 70;          // points per line; lines × points_per_line per frame
+  double frame_period = 0.05;        // [s] (20 Hz)
+  int interlace = 1;                 // frames per interlace cycle (1: off)
+};
+
+struct Beam {
+  Eigen::Vector3f d_s;     // unit direction in s
+  float azimuth = 0.0F;    // [rad] about z_s, 0 along +x_s, positive to the left
+  float elevation = 0.0F;  // [rad] above the x_s–y_s plane
+  float t = 0.0F;          // [s] firing time relative to the frame start, in [0, frame_period)
+};
+
+// Azimuth [rad] and elevation [rad] to a unit direction in s.
+Eigen::Vector3d beam_direction(double azimuth, double elevation);
+
+// The beams of frame number frame_index (only frame_index mod interlace matters), in firing
+// order. Throws std::invalid_argument on a non-positive size, period or field of view.
+std::vector<Beam> make_scan_pattern(const ScanPatternParams& params, std::int64_t frame_index = 0);
+
+}  // namespace dozer::sim::sensors

@@ -1,0 +1,111 @@
+#include "dozer/sim/sensors/noise.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace dozer::sim::sensors {
+namespace {
+
+struct Stats {
+  double mean = 0.0;
+  double std = 0.0;
+};
+Stats stats(const std::vector<double>& xs) {
+  double s = 0.0;
+  for (double x : xs) s += x;
+  const double m = s / static_cast<double>(xs.size());
+  double v = 0.0;
+  for (double x : xs) v += (x - m) * (x - m);
+  return {m, std::sqrt(v / static_cast<double>(xs.size() - 1))};
+}
+
+TEST(ScalarNoise, MeanIsBiasAndStdIsSigma) {
+  Rng rng = make_rng(7, 1);
+  ScalarNoise noise({.bias = 0.25, .bias_walk = 0.0, .sigma = 0.1});
+  std::vector<double> xs;
+  for (int i = 0; i < 20000; ++i) xs.push_back(noise.sample(rng, 0.01));
+  const Stats s = stats(xs);
+  // Standard error of the mean: 0.1/√20000 = 0.0007; of the std: 0.1/√40000 = 0.0005.
+  EXPECT_NEAR(s.mean, 0.25, 0.003);
+  EXPECT_NEAR(s.std, 0.1, 0.002);
+}
+
+TEST(ScalarNoise, BiasWalkSpreadGrowsWithSqrtTime) {
+  // After T = 100 s a random walk of density 0.01 u/√s has spread 0.01·√100 = 0.1.
+  std::vector<double> finals;
+  for (int run = 0; run < 2000; ++run) {
+    Rng rng = make_rng(11, static_cast<std::uint64_t>(run));
+    ScalarNoise noise({.bias = 0.0, .bias_walk = 0.01, .sigma = 0.0});
+    for (int k = 0; k < 100; ++k) noise.sample(rng, 1.0);
+    finals.push_back(noise.bias());
+  }
+  const Stats s = stats(finals);
+  EXPECT_NEAR(s.mean, 0.0, 0.01);
+  EXPECT_NEAR(s.std, 0.1, 0.006);
+}
+
+TEST(ScalarNoise, SameSeedSameSequenceOtherStreamDiffers) {
+  Rng a = make_rng(42, 3);
+  Rng b = make_rng(42, 3);
+  Rng c = make_rng(42, 4);
+  ScalarNoise na({.sigma = 1.0});
+  ScalarNoise nb({.sigma = 1.0});
+  ScalarNoise nc({.sigma = 1.0});
+  const double xa = na.sample(a, 0.1);
+  EXPECT_EQ(xa, nb.sample(b, 0.1));
+  EXPECT_NE(xa, nc.sample(c, 0.1));
+}
+
+TEST(GaussMarkov, StationaryStdAndCorrelation) {
+  // φ = exp(-dt/τ) = exp(-0.1) = 0.905: lag-1 autocorrelation of the stationary process.
+  Rng rng = make_rng(5, 0);
+  GaussMarkov gm(1.0, 0.3);
+  std::vector<double> xs;
+  for (int i = 0; i < 200000; ++i) xs.push_back(gm.step(rng, 0.1));
+  const Stats s = stats(xs);
+  EXPECT_NEAR(s.std, 0.3, 0.01);
+  double c = 0.0;
+  for (std::size_t i = 1; i < xs.size(); ++i) c += (xs[i] - s.mean) * (xs[i - 1] - s.mean);
+  c /= static_cast<double>(xs.size() - 1) * s.std * s.std;
+  EXPECT_NEAR(c, std::exp(-0.1), 0.01);
+}
+
+TEST(Quantize, RoundsToNearestStep) {
+  EXPECT_DOUBLE_EQ(quantize(0.26, 0.1), 0.30000000000000004);
+  EXPECT_DOUBLE_EQ(quantize(-0.24, 0.1), -0.2);
+  EXPECT_DOUBLE_EQ(quantize(0.123, 0.0), 0.123);
+}
+
+TEST(FirstOrderLag, StepResponseReaches63PercentAfterTau) {
+  FirstOrderLag lag(0.2);
+  lag.update(0.0, 0.001);  // settles at 0
+  double y = 0.0;
+  for (int i = 0; i < 200; ++i) y = lag.update(1.0, 0.001);  // 0.2 s
+  EXPECT_NEAR(y, 1.0 - std::exp(-1.0), 1e-9);
+}
+
+TEST(Outage, HalfOpenWindows) {
+  const std::vector<Outage> o{{1.0, 2.0}, {5.0, 5.5}};
+  EXPECT_FALSE(in_outage(o, 0.99));
+  EXPECT_TRUE(in_outage(o, 1.0));
+  EXPECT_TRUE(in_outage(o, 1.99));
+  EXPECT_FALSE(in_outage(o, 2.0));
+  EXPECT_TRUE(in_outage(o, 5.2));
+}
+
+TEST(RateClock, YieldsEveryInstantEvenWithCoarseSteps) {
+  RateClock clock(200.0);
+  int n = 0;
+  // 1 s in steps of 12 ms (longer than the 5 ms period): instants 0, 5, ..., 995 ms → 200.
+  for (int k = 0; k * 12 <= 1000; ++k) {
+    while (clock.due(k * 0.012)) ++n;
+  }
+  // The last step is t = 0.996 s, so instants 0 … 0.995 s count: 200 samples.
+  EXPECT_EQ(n, 200);
+  EXPECT_NEAR(clock.last_instant(), 0.995, 1e-12);
+}
+
+}  // namespace
+}  // namespace dozer::sim::sensors

@@ -1,0 +1,112 @@
+#include "dozer/sim/machine.hpp"
+#include "dozer/sim/scenario.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace dozer::sim {
+namespace {
+
+void require(bool ok, const std::string& field, double value, const char* rule) {
+  if (ok) return;
+  std::ostringstream msg;
+  msg << field << " = " << value << ": must be " << rule;
+  throw std::invalid_argument(msg.str());
+}
+void positive(const std::string& f, double v) { require(std::isfinite(v) && v > 0.0, f, v, "> 0"); }
+void non_negative(const std::string& f, double v) {
+  require(std::isfinite(v) && v >= 0.0, f, v, ">= 0");
+}
+
+}  // namespace
+
+void validate(const MachineParams& m) {
+  positive("body.mass", m.body.mass);
+  positive("body.cg_height", m.body.cg_height);
+  positive("track.length_on_ground", m.track.length_on_ground);
+  positive("track.width", m.track.width);
+  positive("track.gauge", m.track.gauge);
+  positive("track.wheel_radius", m.track.wheel_radius);
+  positive("track.speed_lag", m.track.speed_lag);
+  positive("track.max_speed", m.track.max_speed);
+  require(m.track.samples_per_track >= 2, "track.samples_per_track", m.track.samples_per_track,
+          ">= 2");
+  positive("track.suspension_frequency", m.track.suspension_frequency);
+  positive("track.suspension_damping", m.track.suspension_damping);
+  require(m.linkage.beta_min < m.linkage.beta_max, "linkage.beta_min", m.linkage.beta_min,
+          "< linkage.beta_max");
+  positive("linkage.arm_y", m.linkage.arm_y);
+  require(m.valve.deadband >= 0.0 && m.valve.deadband < 1.0, "valve.deadband", m.valve.deadband,
+          "in [0, 1)");
+  positive("valve.lag", m.valve.lag);
+  positive("valve.max_flow", m.valve.max_flow);
+  positive("valve.piston_area", m.valve.piston_area);
+  positive("valve.annulus_area", m.valve.annulus_area);
+  require(m.valve.cylinders >= 1, "valve.cylinders", m.valve.cylinders, ">= 1");
+  positive("valve.command_timeout", m.valve.command_timeout);
+  positive("hst.gear_ratio", m.hst.gear_ratio);
+  require(m.hst.relative_displacement > 0.0 && m.hst.relative_displacement <= 1.0,
+          "hst.relative_displacement", m.hst.relative_displacement, "in (0, 1]");
+  positive("hst.max_displacement", m.hst.max_displacement);
+  require(m.hst.hydromech_efficiency > 0.0 && m.hst.hydromech_efficiency <= 1.0,
+          "hst.hydromech_efficiency", m.hst.hydromech_efficiency, "in (0, 1]");
+  positive("hst.pressure_lag", m.hst.pressure_lag);
+  positive("hst.relief_pressure", m.hst.relief_pressure);
+  positive("blade.width", m.blade.width);
+  positive("blade.height", m.blade.height);
+  positive("blade.capacity", m.blade.capacity);
+  non_negative("blade.mast_height", m.blade.mast_height);
+}
+
+void validate(const Scenario& s) {
+  const TerrainSpec& t = s.terrain;
+  require(t.x_max > t.x_min, "terrain.x_max", t.x_max, "> terrain.x_min");
+  require(t.y_max > t.y_min, "terrain.y_max", t.y_max, "> terrain.y_min");
+  require(t.cell_size >= 0.01 && t.cell_size <= 0.5, "terrain.cell_size", t.cell_size,
+          "in [0.01, 0.5]");
+  for (const auto& seg : t.segments) {
+    non_negative("terrain.segments[].length", seg.length);
+    require(std::abs(seg.gradient) < 1.0, "terrain.segments[].gradient", seg.gradient,
+            "in (-1, 1)");
+  }
+  for (const auto& b : t.bumps) positive("terrain.bumps[].length", b.length);
+  for (const auto& f : t.frozen_depth) non_negative("terrain.frozen_depth[].depth", f.depth);
+  non_negative("terrain.roughness", t.roughness);
+  positive("terrain.roughness_length", t.roughness_length);
+  const SoilParams& so = s.soil;
+  positive("soil.bank_density", so.bank_density);
+  require(so.swell >= 1.0 && so.swell <= 2.0, "soil.swell", so.swell, "in [1, 2]");
+  non_negative("soil.cohesion", so.cohesion);
+  require(so.friction_angle > 0.0 && so.friction_angle < 1.2, "soil.friction_angle",
+          so.friction_angle, "in (0, 1.2) rad");
+  positive("soil.shear_modulus_k", so.shear_modulus_k);
+  non_negative("soil.cutting_resistance", so.cutting_resistance);
+  non_negative("soil.n_gamma", so.n_gamma);
+  non_negative("soil.pile_friction", so.pile_friction);
+  require(so.repose_angle > 0.1 && so.repose_angle < 1.2, "soil.repose_angle", so.repose_angle,
+          "in (0.1, 1.2) rad");
+  non_negative("soil.rolling_resistance", so.rolling_resistance);
+  non_negative("soil.lateral_resistance", so.lateral_resistance);
+  positive("soil.steer_rate_ref", so.steer_rate_ref);
+  non_negative("soil.frozen_contact", so.frozen_contact);
+  positive("soil.frozen_release", so.frozen_release);
+  const OperatorScript& d = s.driver;
+  require(std::isfinite(d.speed) && std::abs(d.speed) <= 3.0, "driver.speed", d.speed,
+          "in [-3, 3] m/s");
+  non_negative("driver.start_delay", d.start_delay);
+  for (const auto& e : d.steering) {
+    non_negative("driver.steering[].start_distance", e.start_distance);
+    positive("driver.steering[].length", e.length);
+  }
+  require(d.target_c_ld >= 0.0 && d.target_c_ld <= 1.0, "driver.target_c_ld", d.target_c_ld,
+          "in [0, 1]");
+  for (const auto& v : d.open_loop_valve) {
+    require(v.u >= -1.0 && v.u <= 1.0, "driver.open_loop_valve[].u", v.u, "in [-1, 1]");
+  }
+  positive("duration", s.duration);
+  positive("pass_length", s.pass_length);
+}
+
+}  // namespace dozer::sim
