@@ -78,14 +78,33 @@ endfunction()
 
 # Adds every direct subdirectory of the current source dir that has a CMakeLists.txt, in
 # name order, so a new library is picked up without editing a shared list.
+# DOZER_ONLY (cache list of source-relative paths, e.g. "common/dds;services/mapping") limits the
+# build to those folders and what lies on the way to them: handy to build one part while another
+# part of the tree is mid-edit. Empty (the default) builds everything.
+set(DOZER_ONLY "" CACHE STRING "Build only these source-relative folders (empty: all)")
 function(dozer_add_subdirectories)
   file(GLOB children LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
        ${CMAKE_CURRENT_SOURCE_DIR}/*)
   list(SORT children)
+  file(RELATIVE_PATH here ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
   foreach(child IN LISTS children)
     if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${child}
        AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${child}/CMakeLists.txt)
-      add_subdirectory(${child})
+      set(wanted TRUE)
+      if(DOZER_ONLY)
+        set(wanted FALSE)
+        set(rel "${here}/${child}")
+        foreach(only IN LISTS DOZER_ONLY)
+          string(FIND "${only}/" "${rel}/" a)
+          string(FIND "${rel}/" "${only}/" b)
+          if(a EQUAL 0 OR b EQUAL 0)
+            set(wanted TRUE)
+          endif()
+        endforeach()
+      endif()
+      if(wanted)
+        add_subdirectory(${child})
+      endif()
     endif()
   endforeach()
 endfunction()

@@ -1,0 +1,290 @@
+#include "dozer/service/shell.hpp"
+
+#include <spdlog/spdlog.h>
+#include <systemd/sd-daemon.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <atomic>
+#include <cstdlib>
+#include <fastdds/dds/core/status/StatusMask.hpp>
+#include <sstream>
+
+#include "dozer/dds/endpoint.hpp"
+#include "dozer/dds/profile.hpp"
+#include "dozer/dds/signals.hpp"
+#include "dozer/dds/time.hpp"
+#include "dozer_msgs/msg/HealthPubSubTypes.h"
+
+namespace dozer::service {
+
+using namespace eprosima::fastdds::dds;
+
+void read(const config::Node& n, DdsConfig& c) {
+  n.get("domain", c.domain, config::Range{0, 232});
+  n.get("profile_file", c.profile_file);
+  n.get("profile", c.profile, config::non_empty());
+}
+
+void read(const config::Node& n, LogConfig& c) {
+  n.get("level", c.level, config::OneOf{"trace", "debug", "info", "warn", "error"});
+}
+
+void read(const config::Node& n, HealthConfig& c) {
+  n.get("period_s", c.period_s, config::Range{0.05, 10.0});
+}
+
+void read_common(const config::Node& n, CommonConfig& c) {
+  n.get("dds", c.dds);
+  n.get("log", c.log);
+  n.get("health", c.health);
+}
+
+void HealthPublisher::set_counter(const std::string& name, int64_t value) {
+  for (auto& [n, v] : counters_) {
+    if (n == name) {
+      v = value;
+      return;
+    }
+  }
+  counters_.emplace_back(name, value);
+}
+
+void HealthPublisher::set_gauge(const std::string& name, double value) {
+  for (auto& [n, v] : gauges_) {
+    if (n == name) {
+      v = value;
+      return;
+    }
+  }
+  gauges_.emplace_back(name, value);
+}
+
+namespace detail {
+
+int report_error(const Spec& spec, const std::string& message) {
+  std::fprintf(stderr, "%s: error: %s\n", spec.service.c_str(), message.c_str());
+  return 2;
+}
+
+Parsed parse_command_line(int argc, char** argv, const Spec& spec) {
+  Parsed p;
+  p.config_path = spec.default_config;
+  CLI::App app{spec.description, spec.service};
+  app.set_version_flag("--version", std::string(spec.service) + " " + DOZER_VERSION);
+  app.add_option("-c,--config", p.config_path, "YAML config file")->capture_default_str();
+  app.add_option("--profile-file", p.profile_file,
+                 "Fast DDS XML profile file (default: config dds.profile_file, $DOZER_FASTDDS_PROFILE, "
+                 "deploy/fastdds/loopback.xml)");
+  app.add_option("--profile", p.profile, "participant profile name in that file (default: config dds.profile)");
+  app.add_option("--domain", p.domain, "DDS domain id (default: config dds.domain)")
+      ->check(CLI::Range(0, 232));
+  app.add_option("--log-level", p.log_level, "trace|debug|info|warn|error")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+  app.add_flag("--print-config", p.print_config, "print the effective config as YAML and exit");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    p.exit_code = app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    p.exit_code = app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::fprintf(stderr, "%s: error: %s (see --help)\n", spec.service.c_str(), e.what());
+    p.exit_code = 2;
+  }
+  return p;
+}
+
+void apply_overrides(const Parsed& p, CommonConfig& c) {
+  if (!p.profile_file.empty()) c.dds.profile_file = p.profile_file;
+  if (!p.profile.empty()) c.dds.profile = p.profile;
+  if (p.domain >= 0) c.dds.domain = p.domain;
+  if (!p.log_level.empty()) c.log.level = p.log_level;
+}
+
+}  // namespace detail
+
+// The running shell: participant, Health writer/reader, peer events, watchdog.
+class ShellImpl {
+ public:
+  ShellImpl(const Spec& spec, const CommonConfig& cfg, dds::Participant& participant,
+            HealthPublisher& health)
+      : spec_(spec),
+        cfg_(cfg),
+        health_(health),
+        monitor_(spec.service),
+        writer_(participant, "rt/dozer/health", "health"),
+        reader_(participant, "rt/dozer/health", "health"),
+        start_ns_(dds::now_ns()) {
+    health_.monitor_ = &monitor_;
+    char host[256] = {};
+    gethostname(host, sizeof(host) - 1);
+    host_ = host;
+  }
+
+  void attach(dds::WaitLoop& loop) {
+    StatusMask mask = StatusMask::data_available();
+    mask << StatusMask::liveliness_changed() << StatusMask::subscription_matched();
+    loop.add(reader_.condition(mask),
+             [this] { on_reader_status(); });
+  }
+
+  void publish() {
+    dozer_msgs::msg::Health h;
+    const int64_t now = dds::now_ns();
+    h.stamp(dds::to_msg(now));
+    h.service(spec_.service);
+    h.host(host_.substr(0, 64));
+    h.pid(static_cast<uint32_t>(getpid()));
+    h.version(DOZER_VERSION);
+    h.state(health_.state_);
+    h.uptime_s(static_cast<double>(now - start_ns_) * 1e-9);
+    for (const auto& f : health_.faults_) {
+      if (h.faults().size() < 32) h.faults().push_back(f.substr(0, 128));
+    }
+    for (const auto& [name, value] : health_.counters_) {
+      if (h.counters().size() >= 64) break;
+      dozer_msgs::msg::Counter c;
+      c.name(name.substr(0, 48));
+      c.value(value);
+      h.counters().push_back(c);
+    }
+    for (const auto& [name, value] : health_.gauges_) {
+      if (h.gauges().size() >= 64) break;
+      dozer_msgs::msg::Gauge g;
+      g.name(name.substr(0, 48));
+      g.value(value);
+      h.gauges().push_back(g);
+    }
+    h.peers(monitor_.peers(now));
+    writer_.write(h);
+  }
+
+ private:
+  static std::string handle_id(const InstanceHandle_t& handle) {
+    std::ostringstream s;
+    for (std::size_t i = 0; i < 16; ++i) s << std::hex << static_cast<int>(handle.value[i]);
+    return s.str();
+  }
+
+  void report(const std::optional<PeerEvent>& e) {
+    if (!e) return;
+    switch (e->kind) {
+      case PeerEvent::Kind::kSeen:
+        spdlog::info("peer seen: {} state={}", e->service, state_name(e->state));
+        break;
+      case PeerEvent::Kind::kStateChanged:
+        spdlog::info("peer state: {} state={}", e->service, state_name(e->state));
+        break;
+      case PeerEvent::Kind::kLost:
+        spdlog::warn("peer lost: {} ({})", e->service, e->reason);
+        break;
+    }
+  }
+
+  void on_reader_status() {
+    auto& r = reader_.get();
+    const StatusMask changes = r.get_status_changes();
+    if (changes.is_active(StatusMask::liveliness_changed())) {
+      LivelinessChangedStatus s;
+      r.get_liveliness_changed_status(s);
+      if (s.not_alive_count_change > 0) {
+        report(monitor_.on_writer_lost(handle_id(s.last_publication_handle), "liveliness lost"));
+      }
+    }
+    if (changes.is_active(StatusMask::subscription_matched())) {
+      SubscriptionMatchedStatus s;
+      r.get_subscription_matched_status(s);
+      if (s.current_count_change < 0) {
+        report(monitor_.on_writer_lost(handle_id(s.last_publication_handle), "left the domain"));
+      }
+    }
+    dozer_msgs::msg::Health h;
+    SampleInfo info;
+    while (reader_.take(h, &info)) {
+      report(monitor_.on_sample(handle_id(info.publication_handle), h, dds::now_ns()));
+    }
+  }
+
+  const Spec& spec_;
+  const CommonConfig& cfg_;
+  HealthPublisher& health_;
+  PeerMonitor monitor_;
+  dds::Writer<dozer_msgs::msg::HealthPubSubType> writer_;
+  dds::Reader<dozer_msgs::msg::HealthPubSubType> reader_;
+  int64_t start_ns_;
+  std::string host_;
+};
+
+namespace detail {
+
+int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_path,
+              const std::function<Holder(dds::Participant&, dds::WaitLoop&, HealthPublisher&)>& setup) {
+  spdlog::set_level(spdlog::level::from_str(common.log.level));
+  // Journald adds its own time stamp.
+  spdlog::set_pattern(std::getenv("JOURNAL_STREAM") != nullptr ? "[%l] %v"
+                                                                : "%Y-%m-%dT%H:%M:%S.%eZ [%l] " +
+                                                                      spec.service + ": %v",
+                      spdlog::pattern_time_type::utc);
+
+  dds::WaitLoop loop;
+  std::atomic<bool> signalled{false};
+  // Before any other thread exists, so SIGINT/SIGTERM reach only the waiter.
+  dds::StopSignal stop_signal([&](int sig) {
+    signalled = true;
+    spdlog::info("signal {}: stopping", sig);
+    loop.stop();
+  });
+
+  std::unique_ptr<dds::Participant> participant;
+  HealthPublisher health;
+  std::unique_ptr<ShellImpl> shell;
+  Holder app;
+  try {
+    dds::ParticipantOptions opts;
+    opts.domain = common.dds.domain;
+    opts.profile_file = common.dds.profile_file;
+    opts.profile = common.dds.profile;
+    opts.name = spec.service;
+    participant = std::make_unique<dds::Participant>(opts);
+    shell = std::make_unique<ShellImpl>(spec, common, *participant, health);
+    app = setup(*participant, loop, health);
+  } catch (const dds::ProfileError& e) {
+    return report_error(spec, e.what());
+  } catch (const config::Error& e) {
+    return report_error(spec, e.what());
+  }
+  shell->attach(loop);
+
+  uint64_t watchdog_usec = 0;
+  const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;
+  const auto period = std::chrono::milliseconds(static_cast<int64_t>(common.health.period_s * 1000));
+  auto tick = period;
+  if (watchdog) {
+    tick = std::min(tick, std::chrono::milliseconds(static_cast<int64_t>(watchdog_usec / 2000)));
+  }
+  auto next_health = std::chrono::steady_clock::now();
+  loop.every(tick, [&] {
+    if (watchdog) sd_notify(0, "WATCHDOG=1");
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= next_health) {
+      shell->publish();
+      next_health = now + period;
+    }
+  });
+
+  spdlog::info("started (config {}, domain {}, profile {})", config_path, common.dds.domain,
+               common.dds.profile);
+  sd_notify(0, "READY=1");
+  loop.run();
+  sd_notify(0, "STOPPING=1");
+  app.reset();
+  shell.reset();
+  participant.reset();
+  spdlog::info("stopped");
+  return signalled ? 0 : 1;
+}
+
+}  // namespace detail
+
+}  // namespace dozer::service
