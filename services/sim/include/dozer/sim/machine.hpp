@@ -46,7 +46,8 @@ struct LinkageParams {
 struct ValveParams {
   double deadband = 0.1;          // |spool| below this passes no flow [-]
   double lag = 0.08;              // spool first-order time constant [s]
-  double max_flow = 100.0 / 60000.0;  // pump flow limit to both cylinders [m³/s]
+  double rated_flow = 130.0 / 60000.0;  // valve flow at full spool, both cylinders [m³/s]
+  double max_flow = 100.0 / 60000.0;    // pump flow limit (flow saturation) [m³/s]
   double piston_area = 6.36e-3;   // one cylinder, piston side [m²]
   double annulus_area = 4.40e-3;  // one cylinder, rod side [m²]
   int cylinders = 2;

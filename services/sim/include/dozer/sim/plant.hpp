@@ -56,7 +56,9 @@ struct PlantState {
   double force_cut = 0.0, force_pile = 0.0, force_frozen = 0.0;
   double force_rolling = 0.0, force_grade = 0.0, force_inertia = 0.0;
   double turning_moment = 0.0;            // skid-steer resistance moment [N m]
-  double load_force = 0.0;                // F_L, sum of the two tracks' tractive forces [N]
+  double external_load = 0.0;             // cut + pile + frozen + rolling + grade [N] (no dynamics)
+  double load_force = 0.0;                // F_L = |F_track,L| + |F_track,R| [N]; what eq. 12 gives
+                                          // from the two motors' pressures in steady state
   double traction_limit = 0.0;            // F_max of the whole machine (Mohr–Coulomb) [N]
   // Tracks, left [0] and right [1].
   std::array<double, 2> track_speed{0.0, 0.0};    // sprocket surface speed r_w·ω_w [m/s]
@@ -90,6 +92,7 @@ MachineSilhouette machine_silhouette(const PlantState& s, const MachineParams& m
 class Plant {
  public:
   static constexpr double kInternalStep = 1e-3;  // [s]
+  static constexpr int kSoilEvery = 5;           // soil interaction every 5 substeps (5 ms)
 
   // Builds the terrain from the scenario (seeded roughness) and places the machine at its start,
   // resting on the ground. Throws std::invalid_argument on invalid parameters.
@@ -141,7 +144,7 @@ class Plant {
   PlantState state_;
   // Internal integrator state.
   double x_ = 0.0, y_ = 0.0, yaw_ = 0.0;     // planar pose of V [m, rad]
-  double z_ = 0.0, z_rate_ = 0.0;            // body height of V and its rate
+  double zc_ = 0.0, zc_rate_ = 0.0;          // height of the track contact centre and its rate
   double pitch_ = 0.0, pitch_rate_ = 0.0;
   double roll_ = 0.0, roll_rate_ = 0.0;
   double pitch_acc_ = 0.0;
@@ -150,7 +153,7 @@ class Plant {
   double last_command_t_ = -1e9;
   double command_ = 0.0;
   std::size_t valve_script_index_ = 0;
-  double soil_accum_dt_ = 0.0;
+  int soil_counter_ = 0;
   Eigen::Vector3d v_prev_I_ = Eigen::Vector3d::Zero();
   bool first_step_ = true;
 };

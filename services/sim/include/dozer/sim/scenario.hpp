@@ -21,6 +21,7 @@ struct SoilParams {
   double n_gamma = 2.5;           // weight term factor of the cutting force [-]
   double pile_friction = 0.7;     // mu_p, soil–soil friction under the pushed pile [-]
   double repose_angle = 0.65;     // pile angle of repose [rad]
+  double windrow_width = 0.6;     // width of the spill windrow beside each blade end [m]
   double rolling_resistance = 0.06;   // c_r, fraction of the normal load [-]
   double lateral_resistance = 0.5;    // mu_t, skid-steer lateral resistance coefficient [-]
   double steer_rate_ref = 0.05;   // yaw rate at which the turning moment is 76 % developed [rad/s]

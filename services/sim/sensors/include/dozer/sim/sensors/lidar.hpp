@@ -1,0 +1,118 @@
+// Simulated Hokuyo YVT-35LX lidar on the cabin roof (mount X_VS), 20 Hz frames of 2590 points.
+//
+// Each beam of the scan pattern (scan_pattern.hpp) is cast at its own firing time with the
+// plant state of the step that reached it, so a frame shows the machine's motion like the real
+// sensor does. A beam leaves the optical centre p_IS_I along R_IS·d_s, perturbed by angle noise
+// (the sensor still reports it at the nominal angle), and returns from the nearest of
+//   terrain (Terrain::intersect_ray), blade plate, masts, push arms, pile faces
+//   (machine_silhouette), or airborne dust in a box in front of the blade;
+// beyond range_max or into the sky it returns nothing (label kNone, coordinates NaN). The
+// reported range is r_true + range_bias + N(0, sigma_range²); the point is that range along the
+// nominal beam direction, in frame s. Dust: per frame a Poisson number of returns with mean
+// dust_rate_hz · frame_period, on beams (chosen uniformly among those that cross the dust box at
+// the frame start) at a uniform point of the beam's free path inside the box.
+// Intensity [0, 1] (arbitrary units): reflectivity · |cos incidence| · min(1, (r_ref/r)²).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "dozer/sim/machine.hpp"
+#include "dozer/sim/plant.hpp"
+#include "dozer/sim/sensors/noise.hpp"
+#include "dozer/sim/sensors/scan_pattern.hpp"
+#include "dozer/sim/terrain.hpp"
+
+namespace dozer::sim::sensors {
+
+// Ground truth of what a point hit (for tests and evaluation only; the real sensor has none).
+enum class LidarLabel : std::uint8_t { kNone = 0, kGround = 1, kBlade = 2, kMast = 3, kPushArm = 4, kPile = 5, kDust = 6 };
+
+struct LidarPoint {
+  Eigen::Vector3f p_s = Eigen::Vector3f::Zero();  // [m] position in s (NaN without a return)
+  float intensity = 0.0F;                         // [0, 1]
+  float t = 0.0F;                                 // [s] since the frame start
+  LidarLabel label = LidarLabel::kNone;
+};
+
+struct LidarFrame {
+  double t0 = 0.0;               // [s] frame start (stamp of the cloud)
+  std::int64_t index = 0;        // frame counter since start
+  std::vector<LidarPoint> points;  // one per beam, in firing order (2590 for the YVT-35LX)
+  int returns = 0;               // points with a return
+};
+
+// Box of airborne dust in front of the blade, in frame e (x ahead of the edge, z up the blade).
+struct DustParams {
+  double rate_hz = 100.0;        // [1/s] mean dust returns per second (0: none)
+  double x_min = 0.3;            // [m] box extent ahead of the cutting edge, in e
+  double x_max = 4.0;
+  double z_min = 0.3;            // [m] above the cutting edge, in e
+  double z_max = 2.5;
+  double margin_y = 0.5;         // [m] beyond each end of the blade
+};
+
+struct LidarParams {
+  ScanPatternParams pattern;
+  // Mount of s in V: on the cabin roof, looking forward and pitched 25° down.
+  Eigen::Vector3d p_VS_V = Eigen::Vector3d(0.8, 0.0, 1.3);  // [m]
+  Eigen::Vector3d rpy_VS = Eigen::Vector3d(0.0, 0.436332312998582, 0.0);  // [rad] roll, pitch, yaw (Z-Y-X)
+  double range_min = 0.3;        // [m]
+  double range_max = 35.0;       // [m]
+  double sigma_range = 0.015;    // [m] (YVT-35LX accuracy ±15 mm class)
+  double range_bias = 0.0;       // [m]
+  double sigma_angle = 0.0005;   // [rad] beam pointing jitter, per axis
+  DustParams dust;
+  double reflectivity_ground = 0.35;
+  double reflectivity_blade = 0.6;
+  double reflectivity_dust = 0.05;
+  double intensity_range_ref = 5.0;  // [m]
+  std::vector<Outage> outages;   // frames starting inside are not delivered
+};
+
+// X_VS from the position and Z-Y-X roll/pitch/yaw above.
+Eigen::Isometry3d lidar_mount(const LidarParams& params);
+
+class Lidar {
+ public:
+  // Throws std::invalid_argument on an invalid pattern or ranges.
+  Lidar(const LidarParams& params, const MachineParams& machine, Rng rng);
+
+  // Casts the beams whose firing time fell due up to state.t. When a frame is complete, swaps
+  // it into `out` and returns true (at most one frame per call; a later call catches up).
+  bool step(const PlantState& state, const Terrain& terrain, LidarFrame& out);
+
+  // A whole frame at one frozen state (tests, benchmarks): no motion within the frame.
+  void generate_frame(const PlantState& state, const Terrain& terrain, double t0, LidarFrame& out);
+
+  const Eigen::Isometry3d& X_VS() const { return X_VS_; }
+  std::size_t points_per_frame() const { return beams_.size(); }
+
+ private:
+  void begin_frame(double t0, const PlantState& state);
+  void cast_until(double t, const PlantState& state, const Terrain& terrain);
+  LidarPoint cast(const Beam& beam, bool dust, const Eigen::Isometry3d& X_IS, const MachineSilhouette& sil,
+                  const Eigen::Isometry3d& X_IDust, const Terrain& terrain);
+  Eigen::Isometry3d dust_box(const PlantState& state, Eigen::Vector3d* half_extent) const;
+
+  LidarParams params_;
+  MachineParams machine_;
+  Rng rng_;
+  Eigen::Isometry3d X_VS_;
+  RateClock clock_;
+  std::vector<std::vector<Beam>> patterns_;  // one per interlace phase
+  std::vector<Beam> beams_;                  // current frame's pattern
+  std::vector<std::uint8_t> dust_;           // per beam: return dust this frame
+  std::vector<std::size_t> candidates_;      // scratch for the dust draw
+  Eigen::Vector3d dust_half_ = Eigen::Vector3d::Zero();
+  LidarFrame frame_;
+  bool in_frame_ = false;
+  bool deliver_ = true;
+  std::size_t next_beam_ = 0;
+  std::int64_t frame_count_ = 0;
+};
+
+}  // namespace dozer::sim::sensors

@@ -1,0 +1,219 @@
+#include "dozer/sim/sensors/lidar.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include "dozer/sim/sensors/raycast.hpp"
+
+namespace dozer::sim::sensors {
+
+namespace {
+
+Eigen::Isometry3d pose_of(const Eigen::Vector3d& p, const Eigen::Quaterniond& q) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = q.normalized().toRotationMatrix();
+  X.translation() = p;
+  return X;
+}
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+}  // namespace
+
+Eigen::Isometry3d lidar_mount(const LidarParams& p) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = (Eigen::AngleAxisd(p.rpy_VS.z(), Eigen::Vector3d::UnitZ()) *
+                Eigen::AngleAxisd(p.rpy_VS.y(), Eigen::Vector3d::UnitY()) *
+                Eigen::AngleAxisd(p.rpy_VS.x(), Eigen::Vector3d::UnitX()))
+                   .toRotationMatrix();
+  X.translation() = p.p_VS_V;
+  return X;
+}
+
+Lidar::Lidar(const LidarParams& params, const MachineParams& machine, Rng rng)
+    : params_(params),
+      machine_(machine),
+      rng_(std::move(rng)),
+      X_VS_(lidar_mount(params)),
+      clock_(1.0 / params.pattern.frame_period) {
+  if (!(params.range_min >= 0.0) || !(params.range_max > params.range_min)) {
+    throw std::invalid_argument("lidar: need 0 <= range_min < range_max, got " + std::to_string(params.range_min) +
+                                ", " + std::to_string(params.range_max));
+  }
+  if (!(params.dust.x_max > params.dust.x_min) || !(params.dust.z_max > params.dust.z_min) ||
+      !(params.dust.rate_hz >= 0.0)) {
+    throw std::invalid_argument("lidar: dust box needs x_max > x_min, z_max > z_min and rate_hz >= 0");
+  }
+  for (int k = 0; k < params.pattern.interlace; ++k) {
+    patterns_.push_back(make_scan_pattern(params.pattern, k));
+  }
+  beams_ = patterns_.front();
+  dust_.assign(beams_.size(), 0);
+  candidates_.reserve(beams_.size());
+  frame_.points.resize(beams_.size());
+}
+
+Eigen::Isometry3d Lidar::dust_box(const PlantState& state, Eigen::Vector3d* half_extent) const {
+  const DustParams& d = params_.dust;
+  *half_extent = Eigen::Vector3d(0.5 * (d.x_max - d.x_min), 0.5 * machine_.blade.width + d.margin_y,
+                                 0.5 * (d.z_max - d.z_min));
+  Eigen::Isometry3d X_EB = Eigen::Isometry3d::Identity();
+  X_EB.translation() = Eigen::Vector3d(0.5 * (d.x_min + d.x_max), 0.0, 0.5 * (d.z_min + d.z_max));
+  return pose_of(state.p_IE_I, state.q_IE) * X_EB;
+}
+
+void Lidar::begin_frame(double t0, const PlantState& state) {
+  frame_.t0 = t0;
+  frame_.index = frame_count_;
+  frame_.returns = 0;
+  frame_.points.resize(patterns_.front().size());
+  beams_ = patterns_[static_cast<std::size_t>(frame_count_ % params_.pattern.interlace)];
+  ++frame_count_;
+  next_beam_ = 0;
+  deliver_ = !in_outage(params_.outages, t0);
+  std::fill(dust_.begin(), dust_.end(), std::uint8_t{0});
+  if (!deliver_ || params_.dust.rate_hz <= 0.0) {
+    return;
+  }
+  // Beams that cross the dust box (free of the terrain or not: decided when cast).
+  const Eigen::Isometry3d X_IS = pose_of(state.p_IV_I, state.q_IV) * X_VS_;
+  const Eigen::Isometry3d X_IB = dust_box(state, &dust_half_);
+  candidates_.clear();
+  for (std::size_t i = 0; i < beams_.size(); ++i) {
+    const Eigen::Vector3d d_I = X_IS.linear() * beams_[i].d_s.cast<double>();
+    if (auto iv = intersect_box(X_IB, dust_half_, X_IS.translation(), d_I);
+        iv && iv->t1 > params_.range_min && iv->t0 < params_.range_max) {
+      candidates_.push_back(i);
+    }
+  }
+  std::poisson_distribution<int> poisson(params_.dust.rate_hz * params_.pattern.frame_period);
+  const std::size_t k = std::min(candidates_.size(), static_cast<std::size_t>(poisson(rng_)));
+  // Partial Fisher–Yates: the first k candidates become dust beams.
+  for (std::size_t j = 0; j < k; ++j) {
+    std::uniform_int_distribution<std::size_t> pick(j, candidates_.size() - 1);
+    std::swap(candidates_[j], candidates_[pick(rng_)]);
+    dust_[candidates_[j]] = 1;
+  }
+}
+
+LidarPoint Lidar::cast(const Beam& beam, bool dust, const Eigen::Isometry3d& X_IS, const MachineSilhouette& sil,
+                       const Eigen::Isometry3d& X_IB, const Terrain& terrain) {
+  LidarPoint pt;
+  pt.t = beam.t;
+  const double az = beam.azimuth + params_.sigma_angle * std_normal(rng_);
+  const double el = beam.elevation + params_.sigma_angle * std_normal(rng_);
+  const Eigen::Vector3d o = X_IS.translation();
+  const Eigen::Vector3d d = X_IS.linear() * beam_direction(az, el);
+
+  double best = params_.range_max;
+  Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
+  double reflectivity = params_.reflectivity_ground;
+  LidarLabel label = LidarLabel::kNone;
+  if (auto p = terrain.intersect_ray(o, d, params_.range_max)) {
+    const double t = (*p - o).norm();
+    if (t < best) {
+      best = t;
+      Eigen::Vector2d grad;
+      terrain.surface_height(p->x(), p->y(), &grad);
+      n = Eigen::Vector3d(-grad.x(), -grad.y(), 1.0).normalized();
+      label = LidarLabel::kGround;
+    }
+  }
+  auto consider = [&](const std::optional<RayHit>& h, LidarLabel l, double rho) {
+    if (h && h->t < best) {
+      best = h->t;
+      n = h->n;
+      label = l;
+      reflectivity = rho;
+    }
+  };
+  consider(intersect(sil.blade, o, d), LidarLabel::kBlade, params_.reflectivity_blade);
+  consider(intersect(sil.pile_face, o, d), LidarLabel::kPile, params_.reflectivity_ground);
+  consider(intersect(sil.pile_top, o, d), LidarLabel::kPile, params_.reflectivity_ground);
+  for (const Capsule& c : sil.masts) {
+    consider(intersect(c, o, d), LidarLabel::kMast, params_.reflectivity_blade);
+  }
+  for (const Capsule& c : sil.arms) {
+    consider(intersect(c, o, d), LidarLabel::kPushArm, params_.reflectivity_blade);
+  }
+  if (dust) {
+    if (auto iv = intersect_box(X_IB, dust_half_, o, d)) {
+      const double t0 = std::max(iv->t0, params_.range_min);
+      const double t1 = std::min(iv->t1, best);
+      if (t1 > t0) {
+        std::uniform_real_distribution<double> u(t0, t1);
+        best = u(rng_);
+        n = -d;
+        label = LidarLabel::kDust;
+        reflectivity = params_.reflectivity_dust;
+      }
+    }
+  }
+  if (label == LidarLabel::kNone || best < params_.range_min) {
+    pt.p_s = Eigen::Vector3f::Constant(kNaN);
+    return pt;
+  }
+  const double range = best + params_.range_bias + params_.sigma_range * std_normal(rng_);
+  pt.p_s = (range * beam.d_s.cast<double>()).cast<float>();
+  const double falloff = std::min(1.0, std::pow(params_.intensity_range_ref / best, 2));
+  pt.intensity = static_cast<float>(reflectivity * std::max(std::abs(n.dot(d)), 0.05) * falloff);
+  pt.label = label;
+  return pt;
+}
+
+void Lidar::cast_until(double t, const PlantState& state, const Terrain& terrain) {
+  const double rel = t - frame_.t0 + 1e-9;
+  if (next_beam_ >= beams_.size() || beams_[next_beam_].t > rel) {
+    return;
+  }
+  if (!deliver_) {
+    while (next_beam_ < beams_.size() && beams_[next_beam_].t <= rel) {
+      ++next_beam_;
+    }
+    return;
+  }
+  const Eigen::Isometry3d X_IS = pose_of(state.p_IV_I, state.q_IV) * X_VS_;
+  const MachineSilhouette sil = machine_silhouette(state, machine_);
+  const Eigen::Isometry3d X_IB = dust_box(state, &dust_half_);
+  while (next_beam_ < beams_.size() && beams_[next_beam_].t <= rel) {
+    LidarPoint& p = frame_.points[next_beam_];
+    p = cast(beams_[next_beam_], dust_[next_beam_] != 0, X_IS, sil, X_IB, terrain);
+    if (p.label != LidarLabel::kNone) {
+      ++frame_.returns;
+    }
+    ++next_beam_;
+  }
+}
+
+bool Lidar::step(const PlantState& state, const Terrain& terrain, LidarFrame& out) {
+  for (;;) {
+    if (!in_frame_) {
+      if (!clock_.due(state.t)) {
+        return false;
+      }
+      begin_frame(clock_.last_instant(), state);
+      in_frame_ = true;
+    }
+    cast_until(state.t, state, terrain);
+    if (next_beam_ < beams_.size()) {
+      return false;
+    }
+    in_frame_ = false;
+    if (deliver_) {
+      std::swap(out, frame_);
+      return true;
+    }
+  }
+}
+
+void Lidar::generate_frame(const PlantState& state, const Terrain& terrain, double t0, LidarFrame& out) {
+  begin_frame(t0, state);
+  cast_until(t0 + params_.pattern.frame_period, state, terrain);
+  std::swap(out, frame_);
+}
+
+}  // namespace dozer::sim::sensors

@@ -1,0 +1,260 @@
+#include "dozer/sim/sensors/lidar.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+
+#include "dozer/sim/sensors/raycast.hpp"
+#include "test_state.hpp"
+
+namespace dozer::sim::sensors {
+namespace {
+
+// 60 m × 40 m of flat ground at z = 0 in 0.1 m cells, the machine near its middle-left.
+Terrain flat_terrain() { return Terrain(Eigen::Vector2d(-20.0, -20.0), 0.1, 601, 401, 0.3); }
+
+Eigen::Isometry3d X_IV_of(const PlantState& s) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = s.q_IV.toRotationMatrix();
+  X.translation() = s.p_IV_I;
+  return X;
+}
+
+std::map<LidarLabel, int> count_labels(const LidarFrame& f) {
+  std::map<LidarLabel, int> n;
+  for (const LidarPoint& p : f.points) ++n[p.label];
+  return n;
+}
+
+TEST(Lidar, FrameHas2590PointsWithTimesWithin50Ms) {
+  const Terrain terrain = flat_terrain();
+  Lidar lidar(LidarParams{}, MachineParams{}, make_rng(1, 7));
+  LidarFrame f;
+  lidar.generate_frame(test::parked(), terrain, 2.0, f);
+  ASSERT_EQ(f.points.size(), 2590U);
+  EXPECT_EQ(f.t0, 2.0);
+  for (const LidarPoint& p : f.points) {
+    EXPECT_GE(p.t, 0.0F);
+    EXPECT_LT(p.t, 0.05F);
+    if (p.label == LidarLabel::kNone) {
+      EXPECT_TRUE(std::isnan(p.p_s.x()));
+    } else {
+      EXPECT_LE(p.p_s.norm(), 35.1F);
+      EXPECT_GE(p.intensity, 0.0F);
+      EXPECT_LE(p.intensity, 1.0F);
+    }
+  }
+  const auto n = count_labels(f);
+  // Looking 25° down with ±20° vertical FoV: the upper beams go 5° above the horizon (sky).
+  EXPECT_GT(n.at(LidarLabel::kNone), 0);
+  EXPECT_GT(n.at(LidarLabel::kGround), 1000);
+  EXPECT_EQ(f.returns, 2590 - n.at(LidarLabel::kNone));
+}
+
+TEST(Lidar, RangeErrorOnFlatGroundMatchesConfiguredNoise) {
+  const Terrain terrain = flat_terrain();
+  LidarParams p;
+  p.sigma_angle = 0.0;  // pure range noise: the point stays on the nominal beam
+  p.range_bias = 0.01;
+  p.dust.rate_hz = 0.0;
+  Lidar lidar(p, MachineParams{}, make_rng(2, 7));
+  const PlantState s = test::parked();
+  const Eigen::Isometry3d X_IS = X_IV_of(s) * lidar.X_VS();
+  double sum = 0, sum2 = 0;
+  int n = 0;
+  LidarFrame f;
+  for (int k = 0; k < 20; ++k) {
+    lidar.generate_frame(s, terrain, 0.05 * k, f);
+    for (const LidarPoint& pt : f.points) {
+      if (pt.label != LidarLabel::kGround) continue;
+      // The nominal beam in I meets z = 0 at r = -o_z / d_z.
+      const Eigen::Vector3d d_I = X_IS.linear() * pt.p_s.cast<double>().normalized();
+      const double r_true = -X_IS.translation().z() / d_I.z();
+      const double e = pt.p_s.cast<double>().norm() - r_true;
+      sum += e;
+      sum2 += e * e;
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 20000);
+  const double mean = sum / n;
+  const double std = std::sqrt(sum2 / n - mean * mean);
+  // Terrain intersection is refined to 1 mm along the ray, float storage adds < 0.01 mm.
+  EXPECT_NEAR(mean, 0.01, 0.001);
+  EXPECT_NEAR(std, 0.015, 0.015 * 0.03);
+}
+
+TEST(Lidar, GroundPointsLieOnASlopedSurfaceWithinTheNoise) {
+  Terrain terrain = flat_terrain();
+  // A 10 % ramp rising along x from x = 5 m, plus a 0.3 m bump across at x = 10 m.
+  for (int iy = 0; iy < terrain.ny(); ++iy) {
+    for (int ix = 0; ix < terrain.nx(); ++ix) {
+      const Eigen::Vector2d q = terrain.position({ix, iy});
+      double z = q.x() > 5.0 ? 0.1 * (q.x() - 5.0) : 0.0;
+      if (std::abs(q.x() - 10.0) < 1.0) z += 0.15 * (1.0 + std::cos(std::numbers::pi * (q.x() - 10.0)));
+      terrain.set_node({ix, iy}, z, z - 0.3);
+    }
+  }
+  LidarParams p;  // default noise: 15 mm range, 0.5 mrad angle
+  Lidar lidar(p, MachineParams{}, make_rng(3, 7));
+  const PlantState s = test::parked(0.0, 0.0, 0.2);
+  const Eigen::Isometry3d X_IS = X_IV_of(s) * lidar.X_VS();
+  LidarFrame f;
+  lidar.generate_frame(s, terrain, 0.0, f);
+  int n = 0;
+  for (const LidarPoint& pt : f.points) {
+    if (pt.label != LidarLabel::kGround) continue;
+    const Eigen::Vector3d p_I = X_IS * pt.p_s.cast<double>();
+    const double r = pt.p_s.norm();
+    // Per point: 5 σ of range noise plus the offset of 5 σ of pointing jitter on each axis,
+    // which on a surface sloped up to ~25° moves the point off it by at most r·|δ|·(1 + tan).
+    const double tol = 5.0 * (p.sigma_range + r * p.sigma_angle * std::sqrt(2.0) * 1.5) + 0.002;
+    EXPECT_NEAR(p_I.z(), terrain.surface_height(p_I.x(), p_I.y()), tol) << "r = " << r;
+    ++n;
+  }
+  EXPECT_GT(n, 1000);
+}
+
+TEST(Lidar, SeesTheBladeAndMastsWhereTheyAre) {
+  const Terrain terrain = flat_terrain();
+  LidarParams p;
+  p.dust.rate_hz = 0.0;
+  const MachineParams m;
+  Lidar lidar(p, m, make_rng(4, 7));
+  PlantState s = test::parked();
+  s.p_IE_I.z() += 0.3;  // blade raised 0.3 m: its plate is clear of the ground
+  const MachineSilhouette sil = machine_silhouette(s, m);
+  const Eigen::Isometry3d X_IS = X_IV_of(s) * lidar.X_VS();
+  LidarFrame f;
+  lidar.generate_frame(s, terrain, 0.0, f);
+  const auto n = count_labels(f);
+  ASSERT_GT(n.count(LidarLabel::kBlade) ? n.at(LidarLabel::kBlade) : 0, 20);
+  ASSERT_GT(n.count(LidarLabel::kMast) ? n.at(LidarLabel::kMast) : 0, 2);
+  const double tol = 5.0 * p.sigma_range + 5.0 * 5.0 * p.sigma_angle * std::sqrt(2.0);
+  const Eigen::Vector3d normal = sil.blade.edge_u.cross(sil.blade.edge_v).normalized();
+  for (const LidarPoint& pt : f.points) {
+    const Eigen::Vector3d p_I = X_IS * pt.p_s.cast<double>();
+    if (pt.label == LidarLabel::kBlade) {
+      // On the plate: near its plane, inside its width, between edge and top.
+      const Eigen::Vector3d rel = p_I - sil.blade.corner;
+      EXPECT_NEAR(rel.dot(normal), 0.0, tol);
+      const double a = rel.dot(sil.blade.edge_u) / sil.blade.edge_u.squaredNorm();
+      const double b = rel.dot(sil.blade.edge_v) / sil.blade.edge_v.squaredNorm();
+      EXPECT_GT(a, -0.02);
+      EXPECT_LT(a, 1.02);
+      EXPECT_GT(b, -0.05);
+      EXPECT_LT(b, 1.05);
+      EXPECT_GT(p_I.z(), 0.25);  // above the ground, where the raised blade is
+    } else if (pt.label == LidarLabel::kMast) {
+      // On a mast: at the mast radius from its axis.
+      double best = 1e9;
+      for (const Capsule& c : sil.masts) {
+        const Eigen::Vector3d ab = c.b - c.a;
+        const double h = std::clamp((p_I - c.a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+        best = std::min(best, (p_I - (c.a + h * ab)).norm());
+      }
+      EXPECT_NEAR(best, m.blade.mast_radius, tol);
+    }
+  }
+}
+
+TEST(Lidar, DustPointsAreInTheAirInFrontOfTheBlade) {
+  const Terrain terrain = flat_terrain();
+  LidarParams p;
+  p.dust.rate_hz = 200.0;  // 10 per frame on average
+  const MachineParams m;
+  Lidar lidar(p, m, make_rng(5, 7));
+  const PlantState s = test::parked();
+  const Eigen::Isometry3d X_IS = X_IV_of(s) * lidar.X_VS();
+  int dust = 0;
+  LidarFrame f;
+  for (int k = 0; k < 100; ++k) {
+    lidar.generate_frame(s, terrain, 0.05 * k, f);
+    for (const LidarPoint& pt : f.points) {
+      if (pt.label != LidarLabel::kDust) continue;
+      ++dust;
+      const Eigen::Vector3d p_I = X_IS * pt.p_s.cast<double>();
+      // Blade edge at x = 3.35 on the ground; dust box 0.3–4 m ahead, 0.3–2.5 m up (± noise).
+      EXPECT_GT(p_I.z(), 0.25);
+      EXPECT_LT(p_I.z(), 2.55);
+      EXPECT_GT(p_I.x(), 3.35 + 0.25);
+      EXPECT_LT(p_I.x(), 3.35 + 4.05);
+      EXPECT_LT(std::abs(p_I.y()), 0.5 * m.blade.width + p.dust.margin_y + 0.05);
+    }
+  }
+  // Poisson with mean 1000 over 100 frames: ±4 σ = ±126 (a few beams may be blocked first).
+  EXPECT_NEAR(dust, 1000, 130);
+}
+
+TEST(Lidar, StreamingFramesUseThePoseAtEachPointsTime) {
+  const Terrain terrain = flat_terrain();
+  LidarParams p;
+  p.dust.rate_hz = 0.0;
+  p.sigma_angle = 0.0;
+  Lidar lidar(p, MachineParams{}, make_rng(6, 7));
+  // The machine rises at 2 m/s (a test motion): within a 50 ms frame V moves 10 cm up.
+  LidarFrame f;
+  std::vector<LidarFrame> frames;
+  std::vector<double> delivered_at;
+  for (int k = 0; k <= 120; ++k) {
+    PlantState s = test::parked();
+    s.t = k * 1e-3;
+    s.p_IV_I.z() += 2.0 * s.t;
+    s.p_IE_I.z() += 2.0 * s.t;
+    if (lidar.step(s, terrain, f)) {
+      frames.push_back(f);
+      delivered_at.push_back(s.t);
+    }
+  }
+  ASSERT_EQ(frames.size(), 2U);
+  EXPECT_DOUBLE_EQ(frames[0].t0, 0.0);
+  EXPECT_DOUBLE_EQ(frames[1].t0, 0.05);
+  EXPECT_NEAR(delivered_at[0], 0.050, 1e-9);  // the last beam fires at 49.98 ms
+  double worst_own = 0.0, worst_start = 0.0;
+  for (const LidarPoint& pt : frames[1].points) {
+    if (pt.label != LidarLabel::kGround) continue;
+    auto z_with_pose_at = [&](double t) {
+      // Beams were cast at the step that reached them (1 ms steps): pose at ceil(t, 1 ms).
+      PlantState s = test::parked();
+      s.p_IV_I.z() += 2.0 * t;
+      return (X_IV_of(s) * lidar.X_VS() * pt.p_s.cast<double>()).z();
+    };
+    const double t_cast = std::ceil((frames[1].t0 + pt.t) * 1000.0 - 1e-6) / 1000.0;
+    worst_own = std::max(worst_own, std::abs(z_with_pose_at(t_cast)));
+    worst_start = std::max(worst_start, std::abs(z_with_pose_at(frames[1].t0)));
+  }
+  EXPECT_LT(worst_own, 5.0 * p.sigma_range + 0.002);
+  EXPECT_GT(worst_start, 0.09);  // late beams are ~10 cm off with the frame-start pose
+}
+
+TEST(Lidar, OutageSkipsFrames) {
+  const Terrain terrain = flat_terrain();
+  LidarParams p;
+  p.outages = {{0.04, 0.09}};  // swallows the frame starting at 0.05
+  Lidar lidar(p, MachineParams{}, make_rng(7, 7));
+  LidarFrame f;
+  std::vector<double> t0;
+  for (int k = 0; k <= 200; ++k) {
+    PlantState s = test::parked();
+    s.t = k * 1e-3;
+    if (lidar.step(s, terrain, f)) t0.push_back(f.t0);
+  }
+  EXPECT_EQ(t0, (std::vector<double>{0.0, 0.1, 0.15}));
+}
+
+TEST(Lidar, SameSeedSameFrame) {
+  const Terrain terrain = flat_terrain();
+  Lidar a(LidarParams{}, MachineParams{}, make_rng(8, 7));
+  Lidar b(LidarParams{}, MachineParams{}, make_rng(8, 7));
+  LidarFrame fa, fb;
+  a.generate_frame(test::parked(), terrain, 0.0, fa);
+  b.generate_frame(test::parked(), terrain, 0.0, fb);
+  for (std::size_t i = 0; i < fa.points.size(); ++i) {
+    if (fa.points[i].label == LidarLabel::kNone) continue;
+    ASSERT_EQ(fa.points[i].p_s, fb.points[i].p_s);
+  }
+}
+
+}  // namespace
+}  // namespace dozer::sim::sensors

@@ -1,0 +1,566 @@
+#include "dozer/sim/plant.hpp"
+
+#include "dozer/sim/models.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+
+namespace dozer::sim {
+namespace {
+
+constexpr double kG = 9.81;
+
+// Smooth seeded noise: a coarse grid of N(0, sigma²) values (Box–Muller on mt19937_64, which is
+// specified exactly by the standard, so the terrain is the same on every platform), bilinear.
+class SmoothNoise {
+ public:
+  SmoothNoise(const TerrainSpec& t, std::uint64_t seed)
+      : x0_(t.x_min), y0_(t.y_min), step_(t.roughness_length) {
+    nx_ = static_cast<int>(std::ceil((t.x_max - t.x_min) / step_)) + 2;
+    ny_ = static_cast<int>(std::ceil((t.y_max - t.y_min) / step_)) + 2;
+    v_.resize(static_cast<std::size_t>(nx_) * static_cast<std::size_t>(ny_));
+    std::mt19937_64 rng(seed);
+    constexpr double kScale = 1.0 / 18446744073709551616.0;  // 2^-64
+    for (double& v : v_) {
+      const double u1 = (static_cast<double>(rng()) + 1.0) * kScale;
+      const double u2 = static_cast<double>(rng()) * kScale;
+      v = t.roughness * std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * 3.141592653589793 * u2);
+    }
+  }
+  double operator()(double x, double y) const {
+    const double fx = std::clamp((x - x0_) / step_, 0.0, nx_ - 1.001);
+    const double fy = std::clamp((y - y0_) / step_, 0.0, ny_ - 1.001);
+    const int ix = static_cast<int>(fx);
+    const int iy = static_cast<int>(fy);
+    const double tx = fx - ix;
+    const double ty = fy - iy;
+    auto at = [&](int a, int b) {
+      return v_[static_cast<std::size_t>(b) * static_cast<std::size_t>(nx_) +
+                static_cast<std::size_t>(a)];
+    };
+    return (at(ix, iy) * (1 - tx) + at(ix + 1, iy) * tx) * (1 - ty) +
+           (at(ix, iy + 1) * (1 - tx) + at(ix + 1, iy + 1) * tx) * ty;
+  }
+
+ private:
+  double x0_, y0_, step_;
+  int nx_ = 0, ny_ = 0;
+  std::vector<double> v_;
+};
+
+double profile_height(const TerrainSpec& t, double x) {
+  double z = t.z0;
+  double xs = t.profile_start;
+  double g = 0.0;
+  if (x > xs) {
+    for (const auto& seg : t.segments) {
+      g = seg.gradient;
+      const double run = std::min(x - xs, seg.length);
+      z += g * run;
+      xs += seg.length;
+      if (x <= xs) return z;
+    }
+    z += g * (x - xs);  // the last gradient continues
+  }
+  return z;
+}
+
+double bumps_height(const TerrainSpec& t, double x) {
+  double z = 0.0;
+  for (const auto& b : t.bumps) {
+    const double u = (x - b.x) / b.length;
+    if (std::abs(u) < 0.5) z += b.height * 0.5 * (1.0 + std::cos(2.0 * 3.141592653589793 * u));
+  }
+  return z;
+}
+
+double frozen_depth_at(const TerrainSpec& t, double x) {
+  const auto& f = t.frozen_depth;
+  if (f.empty()) return 1.0;
+  if (x <= f.front().x) return f.front().depth;
+  for (std::size_t i = 1; i < f.size(); ++i) {
+    if (x <= f[i].x) {
+      const double span = f[i].x - f[i - 1].x;
+      const double a = span > 0.0 ? (x - f[i - 1].x) / span : 1.0;
+      return f[i - 1].depth + a * (f[i].depth - f[i - 1].depth);
+    }
+  }
+  return f.back().depth;
+}
+
+Terrain build_terrain(const Scenario& s, std::uint64_t seed) {
+  const TerrainSpec& t = s.terrain;
+  const int nx = static_cast<int>(std::lround((t.x_max - t.x_min) / t.cell_size)) + 1;
+  const int ny = static_cast<int>(std::lround((t.y_max - t.y_min) / t.cell_size)) + 1;
+  Terrain terrain({t.x_min, t.y_min}, t.cell_size, nx, ny, 0.0);
+  const SmoothNoise noise(t, seed);
+  for (int ix = 0; ix < nx; ++ix) {
+    const double x = t.x_min + ix * t.cell_size;
+    const double z_smooth = profile_height(t, x) + bumps_height(t, x);
+    const double z_frozen = z_smooth - frozen_depth_at(t, x);
+    for (int iy = 0; iy < ny; ++iy) {
+      const double y = t.y_min + iy * t.cell_size;
+      const double z = z_smooth + (t.roughness > 0.0 ? noise(x, y) : 0.0);
+      terrain.set_node({ix, iy}, z, z_frozen);
+    }
+  }
+  terrain.refresh_block_bounds();
+  return terrain;
+}
+
+Eigen::Matrix3d rotation_zyx(double yaw, double pitch, double roll) {
+  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+          Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
+      .toRotationMatrix();
+}
+
+}  // namespace
+
+Plant::Plant(const MachineParams& machine, const Scenario& scenario, std::uint64_t seed)
+    : machine_(machine),
+      scenario_(scenario),
+      terrain_((validate(machine), validate(scenario), build_terrain(scenario, seed))),
+      initial_terrain_(terrain_) {
+  x_ = scenario.start_I.x();
+  y_ = scenario.start_I.y();
+  yaw_ = scenario.start_yaw;
+  state_.beta = std::clamp(scenario.driver.initial_beta, machine.linkage.beta_min,
+                           machine.linkage.beta_max);
+  update_body(0.0, true);
+  update_blade(0.0);
+  state_.traction_limit = 0.0;
+  v_prev_I_.setZero();
+}
+
+bool Plant::finished() const {
+  return state_.distance >= scenario_.pass_length || state_.t >= scenario_.duration;
+}
+
+void Plant::set_valve_command(double u, double t) {
+  if (!std::isfinite(u) || !std::isfinite(t)) return;
+  command_ = std::clamp(u, -1.0, 1.0);
+  last_command_t_ = t;
+}
+
+void Plant::set_track_speed_command(double left, double right) {
+  script_drives_ = false;
+  const double vmax = machine_.track.max_speed;
+  track_cmd_ = {std::clamp(left, -vmax, vmax), std::clamp(right, -vmax, vmax)};
+}
+
+void Plant::step(double dt) {
+  if (!(dt > 0.0)) return;
+  double left = dt;
+  while (left > 1e-12) {
+    const double h = std::min(kInternalStep, left);
+    substep(h);
+    left -= h;
+  }
+}
+
+void Plant::substep(double dt) {
+  apply_operator_script();
+  update_tracks(dt);
+  update_body(dt, false);
+  update_blade(dt);
+  if (++soil_counter_ >= kSoilEvery) {
+    soil_counter_ = 0;
+    interact_soil();
+  }
+  update_hst(dt);
+  state_.t += dt;
+}
+
+void Plant::apply_operator_script() {
+  const OperatorScript& d = scenario_.driver;
+  const double t = state_.t;
+  if (!d.open_loop_valve.empty() && t >= d.open_loop_valve.front().t) {
+    while (valve_script_index_ + 1 < d.open_loop_valve.size() &&
+           d.open_loop_valve[valve_script_index_ + 1].t <= t) {
+      ++valve_script_index_;
+    }
+    set_valve_command(d.open_loop_valve[valve_script_index_].u, t);
+  }
+  if (!script_drives_) return;
+  if (t < d.start_delay) {
+    track_cmd_ = {0.0, 0.0};
+    return;
+  }
+  double diff = 0.0;
+  for (const auto& e : d.steering) {
+    if (state_.distance >= e.start_distance && state_.distance < e.start_distance + e.length) {
+      diff += e.track_speed_difference;
+    }
+  }
+  track_cmd_ = {d.speed - 0.5 * diff, d.speed + 0.5 * diff};
+}
+
+// Longitudinal dynamics of each track carrying half the machine, solved implicitly for the
+// ground speed v (the Janosi–Hanamoto force is stiff at small slip):
+//   (m/2)·(v − v0)/dt = F_JH(s(v, v_t)) − R_i,   v >= 0.
+void Plant::update_tracks(double dt) {
+  const TrackParams& tp = machine_.track;
+  const SoilParams& soil = scenario_.soil;
+  const double m = machine_.body.mass;
+  const double W = machine_.weight();
+  const Eigen::Matrix3d R_IV = state_.q_IV.toRotationMatrix();
+  const double cos_slope = std::max(0.0, R_IV(2, 2));
+  const double L = tp.length_on_ground;
+  const double f_max_track =
+      traction_limit(tp.width * L, soil.cohesion, 0.5 * W * cos_slope, soil.friction_angle);
+  state_.traction_limit = 2.0 * f_max_track;
+
+  state_.force_rolling = soil.rolling_resistance * W * cos_slope;
+  state_.force_grade = W * R_IV(2, 0);                           // x_V·z_I: nose up resists
+  const double pitch_inertia = -m * machine_.body.cg_height * pitch_acc_;  // nose-up pitch acc.
+  state_.external_load = state_.force_cut + state_.force_pile + state_.force_frozen +
+                         state_.force_rolling + state_.force_grade;
+  // Skid steering: lateral resistance moment M_r = mu_t·W·L/4 (Wong), developed with yaw rate.
+  const double yaw_rate = state_.w_IV_V.z();
+  state_.turning_moment = soil.lateral_resistance * W * L / 4.0 *
+                          std::tanh(yaw_rate / soil.steer_rate_ref);
+  const double steer_force = state_.turning_moment / tp.gauge;
+
+  const double a_lag = 1.0 - std::exp(-dt / tp.speed_lag);
+  double inertia = 0.0;
+  for (int i = 0; i < 2; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    double& vt = state_.track_speed[k];
+    vt += (track_cmd_[k] - vt) * a_lag;
+    const double v0 = state_.ground_speed[k];
+    const double side = (i == 0) ? -1.0 : 1.0;  // right track is outer in a left turn
+    const double R = 0.5 * (state_.external_load + pitch_inertia) + side * steer_force;
+    const double mh = 0.5 * m / dt;
+    auto g = [&](double v) {
+      return mh * (v - v0) - janosi_hanamoto_force(slip_ratio(v, vt),
+                                                   f_max_track, L, soil.shear_modulus_k) +
+             R;
+    };
+    double v = 0.0;
+    if (vt > 1e-6 && g(0.0) < 0.0) {
+      // g is increasing in v: bracket and bisect (robust at the kink of eq. 15 at v = vt).
+      double lo = 0.0;
+      double hi = std::max(vt, v0) + 0.05;
+      while (g(hi) < 0.0) hi *= 2.0;
+      for (int it = 0; it < 48 && hi - lo > 1e-9; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (g(mid) < 0.0 ? lo : hi) = mid;
+      }
+      v = 0.5 * (lo + hi);
+    }
+    state_.ground_speed[k] = v;
+    state_.slip[k] = vt > 1e-6 ? slip_ratio(v, vt) : 0.0;
+    state_.track_force[k] =
+        vt > 1e-6 ? janosi_hanamoto_force(state_.slip[k], f_max_track, L, soil.shear_modulus_k)
+                  : std::min(R, f_max_track);
+    inertia += mh * (v - v0);
+    state_.wheel_rpm[k] = vt / tp.wheel_radius * 60.0 / (2.0 * 3.141592653589793);
+  }
+  state_.force_inertia = inertia;
+  state_.load_force = std::abs(state_.track_force[0]) + std::abs(state_.track_force[1]);
+}
+
+// Planar motion from the track ground speeds; height, pitch and roll settle onto the plane the
+// terrain under the two tracks defines (least-squares line per track), through a damped
+// second-order "suspension" so the body's angular rates and accelerations are smooth.
+void Plant::update_body(double dt, bool initialise) {
+  const TrackParams& tp = machine_.track;
+  const double v = 0.5 * (state_.ground_speed[0] + state_.ground_speed[1]);
+  const double yaw_rate = (state_.ground_speed[1] - state_.ground_speed[0]) / tp.gauge;
+  const Eigen::Matrix3d R_prev = rotation_zyx(yaw_, pitch_, roll_);
+  if (!initialise) {
+    const Eigen::Vector3d fwd = R_prev.col(0);
+    x_ += v * fwd.x() * dt;
+    y_ += v * fwd.y() * dt;
+    yaw_ += yaw_rate * dt;
+    state_.distance += v * dt;
+  }
+  // Terrain under the tracks.
+  const double c = std::cos(yaw_);
+  const double s = std::sin(yaw_);
+  const int n = tp.samples_per_track;
+  double z_track[2];
+  double g_track[2];
+  for (int i = 0; i < 2; ++i) {
+    const double yl = (i == 0 ? 0.5 : -0.5) * tp.gauge;
+    double sx = 0.0, sz = 0.0, sxx = 0.0, sxz = 0.0;
+    for (int k = 0; k < n; ++k) {
+      const double xl = (static_cast<double>(k) / (n - 1) - 0.5) * tp.length_on_ground;
+      const double xv = tp.contact_centre_x_V + xl;
+      const double px = x_ + c * xv - s * yl;
+      const double py = y_ + s * xv + c * yl;
+      const double z = terrain_.surface_height(px, py);
+      sx += xl;
+      sz += z;
+      sxx += xl * xl;
+      sxz += xl * z;
+    }
+    const double nn = static_cast<double>(n);
+    g_track[i] = (nn * sxz - sx * sz) / (nn * sxx - sx * sx);
+    z_track[i] = (sz - g_track[i] * sx) / nn;  // height at the contact centre
+  }
+  const double pitch_t = -std::atan(0.5 * (g_track[0] + g_track[1]));  // > 0 nose down
+  const double roll_t = std::atan((z_track[0] - z_track[1]) / tp.gauge);
+  const double zc_t = 0.5 * (z_track[0] + z_track[1]);
+  if (initialise) {
+    pitch_ = pitch_t;
+    roll_ = roll_t;
+    zc_ = zc_t;
+    pitch_rate_ = roll_rate_ = zc_rate_ = pitch_acc_ = 0.0;
+  } else {
+    const double wn = 2.0 * 3.141592653589793 * tp.suspension_frequency;
+    const double zeta = tp.suspension_damping;
+    auto settle = [&](double& q, double& qd, double target) {
+      const double qdd = wn * wn * (target - q) - 2.0 * zeta * wn * qd;
+      qd += qdd * dt;
+      q += qd * dt;
+      return qdd;
+    };
+    pitch_acc_ = settle(pitch_, pitch_rate_, pitch_t);
+    settle(roll_, roll_rate_, roll_t);
+    settle(zc_, zc_rate_, zc_t);
+  }
+  const Eigen::Matrix3d R_IV = rotation_zyx(yaw_, pitch_, roll_);
+  const Eigen::Vector3d p_contact(x_ + c * tp.contact_centre_x_V, y_ + s * tp.contact_centre_x_V,
+                                  zc_);
+  // V sits at (x_c, 0, z_g) above the contact centre in its own axes; keep V's xy as integrated.
+  const Eigen::Vector3d off = R_IV * Eigen::Vector3d(tp.contact_centre_x_V, 0.0, tp.ground_z_V);
+  const Eigen::Vector3d p_IV(x_, y_, p_contact.z() - off.z());
+
+  const Eigen::Vector3d v_I =
+      (initialise || dt <= 0.0) ? Eigen::Vector3d::Zero() : Eigen::Vector3d((p_IV - state_.p_IV_I) / dt);
+  const Eigen::Vector3d a_I =
+      (initialise || dt <= 0.0 || first_step_) ? Eigen::Vector3d::Zero()
+                                               : Eigen::Vector3d((v_I - v_prev_I_) / dt);
+  if (!initialise) first_step_ = false;
+  v_prev_I_ = v_I;
+
+  state_.p_IV_I = p_IV;
+  state_.q_IV = Eigen::Quaterniond(R_IV);
+  state_.v_IV_I = v_I;
+  state_.yaw = yaw_;
+  state_.pitch = pitch_;
+  state_.roll = roll_;
+  const double sp = std::sin(pitch_), cp = std::cos(pitch_);
+  const double sr = std::sin(roll_), cr = std::cos(roll_);
+  state_.w_IV_V = Eigen::Vector3d(roll_rate_ - yaw_rate * sp, pitch_rate_ * cr + yaw_rate * cp * sr,
+                                  -pitch_rate_ * sr + yaw_rate * cp * cr);
+  if (initialise) state_.w_IV_V.setZero();
+  state_.a_IV_V = R_IV.transpose() * a_I;
+  state_.f_IV_V = R_IV.transpose() * (a_I + Eigen::Vector3d(0.0, 0.0, kG));
+}
+
+// Valve → cylinder → joint angle; then the edge pose, stopped at the frozen layer.
+void Plant::update_blade(double dt) {
+  const ValveParams& vp = machine_.valve;
+  const LinkageParams& lk = machine_.linkage;
+  state_.valve_timed_out = (state_.t - last_command_t_) > vp.command_timeout;
+  state_.spool_command = state_.valve_timed_out ? 0.0 : command_;
+  if (dt > 0.0) state_.spool = ValveModel::step_spool(state_.spool, state_.spool_command, dt, vp);
+  const double q = ValveModel::flow(state_.spool, vp);
+  double ldot = ValveModel::cylinder_speed(q, vp);
+  double beta_rate = ldot / LiftLinkage::cylinder_length_dbeta(state_.beta, lk);
+  double beta = state_.beta + beta_rate * dt;
+  if (beta < lk.beta_min || beta > lk.beta_max) {
+    beta = std::clamp(beta, lk.beta_min, lk.beta_max);
+    beta_rate = 0.0;
+    ldot = 0.0;
+  }
+
+  const Eigen::Matrix3d R_IV = state_.q_IV.toRotationMatrix();
+  auto edge_point = [&](double b, double y) {
+    const Eigen::Vector2d e = LiftLinkage::edge_V(b, lk);
+    return Eigen::Vector3d(state_.p_IV_I + R_IV * Eigen::Vector3d(e.x(), y, e.y()));
+  };
+  // Deepest intrusion of the edge (centre and both ends) into the frozen layer.
+  const double hw = 0.5 * machine_.blade.width;
+  auto intrusion = [&](double b) {
+    double worst = -std::numeric_limits<double>::infinity();
+    for (double y : {-hw, 0.0, hw}) {
+      const Eigen::Vector3d p = edge_point(b, y);
+      worst = std::max(worst, terrain_.frozen_height(p.x(), p.y()) - p.z());
+    }
+    return worst;
+  };
+  double depth_in_frozen = intrusion(beta);
+  if (depth_in_frozen > 0.0) {
+    // The cylinder stalls: lift the joint until the edge rests on the frozen top (two Newton
+    // steps on the edge height; the linkage is smooth).
+    for (int it = 0; it < 3 && depth_in_frozen > 1e-6; ++it) {
+      const Eigen::Vector2d de = LiftLinkage::edge_V_dbeta(beta, lk);
+      const double dz = (R_IV * Eigen::Vector3d(de.x(), 0.0, de.y())).z();
+      if (dz <= 1e-6) break;
+      beta = std::min(lk.beta_max, beta + depth_in_frozen / dz);
+      depth_in_frozen = intrusion(beta);
+    }
+    state_.frozen_contact = true;
+    beta_rate = 0.0;
+    ldot = 0.0;
+  } else if (state_.frozen_contact && -depth_in_frozen > scenario_.soil.frozen_release) {
+    state_.frozen_contact = false;
+  }
+  state_.beta = beta;
+  state_.beta_rate = beta_rate;
+  state_.cylinder_speed = ldot;
+  state_.cylinder_length = LiftLinkage::cylinder_length(beta, lk);
+  state_.p_IE_I = edge_point(beta, 0.0);
+  const Eigen::Matrix3d R_VE = Eigen::AngleAxisd(-beta, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  state_.q_IE = Eigen::Quaterniond(R_IV * R_VE);
+}
+
+// Cutting, pile, spill and leak on the nodes along the edge (only those: the per-step cost is
+// the blade's width in cells times a few rows).
+void Plant::interact_soil() {
+  const SoilParams& soil = scenario_.soil;
+  const BladeParams& bp = machine_.blade;
+  const double h = terrain_.cell_size();
+  const double A = terrain_.cell_area();
+  const Eigen::Matrix3d R_IE = state_.q_IE.toRotationMatrix();
+  Eigen::Vector2d fwd(R_IE(0, 0), R_IE(1, 0));
+  if (fwd.norm() < 1e-9) return;
+  fwd.normalize();
+  const Eigen::Vector2d left(-fwd.y(), fwd.x());
+  const Eigen::Vector3d edge_dir = R_IE.col(1);
+  const double lat_slope = edge_dir.z() / std::max(1e-9, edge_dir.head<2>().norm());
+  const Eigen::Vector2d pe = state_.p_IE_I.head<2>();
+  const double ze = state_.p_IE_I.z();
+  const double hw = 0.5 * bp.width;
+  const double band = 2.0 * h;
+  const double ww = soil.windrow_width;
+  const double reach = hw + ww;
+
+  // Depth ahead of the edge, from the surface 1.5 cells ahead across the width.
+  constexpr int kDepthSamples = 9;
+  double depth_sum = 0.0;
+  for (int k = 0; k < kDepthSamples; ++k) {
+    const double u = (static_cast<double>(k) / (kDepthSamples - 1) - 0.5) * bp.width;
+    const Eigen::Vector2d p = pe + u * left + 1.5 * h * fwd;
+    const double z_cut = std::max(ze + u * lat_slope, terrain_.frozen_height(p.x(), p.y()));
+    depth_sum += std::max(0.0, terrain_.surface_height(p.x(), p.y()) - z_cut);
+  }
+  state_.cut_depth = depth_sum / kDepthSamples;
+
+  // Bounding box of the strip behind the edge, windrows included.
+  const Eigen::Vector2d corners[4] = {pe + reach * left, pe - reach * left,
+                                      pe + reach * left - band * fwd, pe - reach * left - band * fwd};
+  Eigen::Vector2d lo = corners[0], hi = corners[0];
+  for (const auto& cpt : corners) {
+    lo = lo.cwiseMin(cpt);
+    hi = hi.cwiseMax(cpt);
+  }
+  const NodeIndex n0 = terrain_.nearest(lo.x() - h, lo.y() - h);
+  const NodeIndex n1 = terrain_.nearest(hi.x() + h, hi.y() + h);
+
+  double pile = state_.pile_volume;
+  double cut_bank = 0.0;
+  int windrow_nodes = 0;
+  for (int iy = n0.iy; iy <= n1.iy; ++iy) {
+    for (int ix = n0.ix; ix <= n1.ix; ++ix) {
+      const NodeIndex nd{ix, iy};
+      const Eigen::Vector2d d = terrain_.position(nd) - pe;
+      const double ell = d.dot(fwd);
+      if (ell > 0.0 || ell < -band) continue;
+      const double u = d.dot(left);
+      if (std::abs(u) > hw) {
+        if (std::abs(u) <= reach) ++windrow_nodes;
+        continue;
+      }
+      const double z_edge = ze + u * lat_slope;
+      const double zs = terrain_.surface_at(nd);
+      if (zs > z_edge) {
+        const double bank = terrain_.cut_to(nd, z_edge, soil.swell);
+        cut_bank += bank;
+        pile += bank * soil.swell;
+      } else if (pile > 0.0) {
+        // The pile leaks under the raised edge and fills the ground behind it up to the edge.
+        const double dh = std::min(z_edge - zs, pile / A);
+        terrain_.deposit_loose(nd, dh);
+        pile -= dh * A;
+        state_.leaked_loose_volume += dh * A;
+      }
+    }
+  }
+  // Spill beyond capacity into windrows beside the blade ends.
+  if (pile > bp.capacity && windrow_nodes > 0) {
+    const double excess = pile - bp.capacity;
+    const double dh = excess / (windrow_nodes * A);
+    for (int iy = n0.iy; iy <= n1.iy; ++iy) {
+      for (int ix = n0.ix; ix <= n1.ix; ++ix) {
+        const NodeIndex nd{ix, iy};
+        const Eigen::Vector2d d = terrain_.position(nd) - pe;
+        const double ell = d.dot(fwd);
+        const double au = std::abs(d.dot(left));
+        if (ell > 0.0 || ell < -band || au <= hw || au > reach) continue;
+        terrain_.deposit_loose(nd, dh);
+      }
+    }
+    pile -= excess;
+    state_.spilled_loose_volume += excess;
+  }
+  state_.pile_volume = std::max(0.0, pile);
+  state_.cut_bank_volume += cut_bank;
+
+  // Pile shape: triangular section of area V/w at the angle of repose.
+  const double area = state_.pile_volume / bp.width;
+  state_.pile_height = std::sqrt(2.0 * area * std::tan(soil.repose_angle));
+  state_.pile_length = state_.pile_height / std::tan(soil.repose_angle);
+
+  // Resistances (positive against forward motion).
+  const double d = state_.cut_depth;
+  const double rho = soil.bank_density;
+  state_.force_cut = bp.width * (soil.cutting_resistance * d + rho * kG * soil.n_gamma * d * d);
+  state_.force_pile = soil.pile_friction * (rho / soil.swell) * state_.pile_volume * kG;
+  state_.force_frozen = state_.frozen_contact ? soil.frozen_contact * machine_.weight() : 0.0;
+}
+
+void Plant::update_hst(double dt) {
+  const HstParams& hst = machine_.hst;
+  const double a = dt > 0.0 ? 1.0 - std::exp(-dt / hst.pressure_lag) : 1.0;
+  double sum_abs = 0.0;
+  for (std::size_t k = 0; k < 2; ++k) {
+    const double target = std::clamp(
+        eq12_pressure(state_.track_force[k], hst, machine_.track.wheel_radius),
+        -hst.relief_pressure, hst.relief_pressure);
+    state_.hst_pressure[k] += (target - state_.hst_pressure[k]) * a;
+    sum_abs += std::abs(state_.hst_pressure[k]);
+  }
+  state_.hst_pressure_mean = 0.5 * sum_abs;
+}
+
+double Plant::total_bank_volume() const {
+  return terrain_.soil_bank_volume(scenario_.soil.swell) +
+         state_.pile_volume / scenario_.soil.swell;
+}
+
+double Plant::soil_moved_bank() const {
+  double v = 0.0;
+  const double sw = scenario_.soil.swell;
+  for (int iy = 0; iy < terrain_.ny(); ++iy) {
+    for (int ix = 0; ix < terrain_.nx(); ++ix) {
+      const NodeIndex n{ix, iy};
+      auto bank = [&](const Terrain& t) {
+        return (t.surface_at(n) - t.frozen_at(n) - t.loose_at(n)) + t.loose_at(n) / sw;
+      };
+      v += std::max(0.0, bank(initial_terrain_) - bank(terrain_));
+    }
+  }
+  return v * terrain_.cell_area();
+}
+
+std::vector<double> Plant::profile_before(double length, double step) const {
+  const Eigen::Vector2d a = scenario_.start_I.head<2>();
+  const Eigen::Vector2d u(std::cos(scenario_.start_yaw), std::sin(scenario_.start_yaw));
+  return initial_terrain_.profile(a, a + length * u, step);
+}
+
+std::vector<double> Plant::profile_after(double length, double step) const {
+  const Eigen::Vector2d a = scenario_.start_I.head<2>();
+  const Eigen::Vector2d u(std::cos(scenario_.start_yaw), std::sin(scenario_.start_yaw));
+  return terrain_.profile(a, a + length * u, step);
+}
+
+}  // namespace dozer::sim
