@@ -105,6 +105,16 @@ TEST(ConfigRead, OptionalNullMeansUnset) {
   EXPECT_FALSE(cfg::load_string<Root>("control:\n  limit:\n", "t").control.limit.has_value());
 }
 
+TEST(ConfigRead, OptionalWithACheckAndBoolSequence) {
+  const Root r = cfg::load_string<Root>("control: {retries: 5, flags: [true, false, true]}", "t");
+  EXPECT_EQ(r.control.retries, std::optional<int>(5));
+  EXPECT_EQ(r.control.flags, (std::vector<bool>{true, false, true}));
+  EXPECT_EQ(error_of("control:\n  retries: 6\n"),
+            "t.yaml:2:12: control.retries = 6: out of range [0, 5]");
+  EXPECT_EQ(error_of("control:\n  flags: [true, no]\n"),
+            "t.yaml:2:17: control.flags[1] = no: expected true or false");
+}
+
 TEST(ConfigRead, IntegerLimitsAreExact) {
   EXPECT_EQ(
       cfg::load_string<Root>("control: {stamp_ns: -9223372036854775808}", "t").control.stamp_ns,

@@ -139,6 +139,8 @@ TEST(ToYaml, RoundTripsThroughLoadString) {
   r.control.gains = {0.0, 1e-9, 123456.789};
   r.control.p_VS_V = Eigen::Vector3d(0.1, -0.2, 0.3);
   r.control.limit = 2.0;
+  r.control.retries = 3;
+  r.control.flags = {true, false};
   r.control.segments = {{"first", 1.5}, {"true", 2.0}};
   r.control.weights = {{"a", 1.0}};
   r.dds.profile = "~";

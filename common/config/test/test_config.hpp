@@ -56,6 +56,8 @@ struct Control {
   std::array<double, 3> p_VE_V{0.0, 0.0, 0.0};       // [m]
   Eigen::Vector3d p_VS_V = Eigen::Vector3d::Zero();  // [m]
   std::optional<double> limit;
+  std::optional<int> retries;
+  std::vector<bool> flags;
   std::vector<Segment> segments;
   std::string level = "info";
   std::map<std::string, double> weights;
@@ -74,6 +76,8 @@ inline void read(const cfg::Node& n, Control& c) {
   n.get("p_VE_V", c.p_VE_V);
   n.get("p_VS_V", c.p_VS_V, cfg::Each{cfg::Range{-10, 10}});
   n.get("limit", c.limit);
+  n.get("retries", c.retries, cfg::Range{0, 5});
+  n.get("flags", c.flags);
   n.get("segments", c.segments);
   n.get("level", c.level, cfg::OneOf{"trace", "debug", "info", "warn", "error"});
   n.get("weights", c.weights);

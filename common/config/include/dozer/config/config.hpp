@@ -51,6 +51,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <tuple>
 #include <type_traits>
 #include <utility>
 #include <vector>
@@ -273,7 +274,11 @@ struct Codec<std::vector<T>> {
   static void decode(const Value& v, std::vector<T>& out) {
     v.expect_sequence("a sequence");
     std::vector<T> result(v.node().size());
-    for (std::size_t i = 0; i < result.size(); ++i) Codec<T>::decode(v.element(i), result[i]);
+    for (std::size_t i = 0; i < result.size(); ++i) {
+      T x{};  // not result[i] directly: std::vector<bool> hands out proxies
+      Codec<T>::decode(v.element(i), x);
+      result[i] = std::move(x);
+    }
     out = std::move(result);
   }
   static YAML::Node encode(const std::vector<T>& xs) {
@@ -335,7 +340,7 @@ struct Codec<T> {
 
 // ---- checks ----
 template <class T>
-void apply_check(const Value& v, const T& x, const Range& r) {
+void check_one(const Value& v, const T& x, const Range& r) {
   static_assert(std::is_arithmetic_v<T>,
                 "Range applies to numbers; use Each{Range{..}} for sequences");
   const double d = static_cast<double>(x);
@@ -344,11 +349,11 @@ void apply_check(const Value& v, const T& x, const Range& r) {
   }
 }
 template <class T, class Pred>
-void apply_check(const Value& v, const T& x, const Check<Pred>& c) {
+void check_one(const Value& v, const T& x, const Check<Pred>& c) {
   if (!c.pred(x)) v.fail(std::string(c.expected));
 }
 template <class T>
-void apply_check(const Value& v, const T& x, const OneOf& c) {
+void check_one(const Value& v, const T& x, const OneOf& c) {
   static_assert(std::is_same_v<T, std::string>, "OneOf applies to std::string");
   std::string names;
   for (const auto& a : c.allowed) {
@@ -358,12 +363,27 @@ void apply_check(const Value& v, const T& x, const OneOf& c) {
   }
   v.fail("expected one of [" + names + "]");
 }
+template <class T, class C>
+void apply_check(const Value& v, const T& x, const C& c);
 template <class T, class... Checks>
-void apply_check(const Value& v, const T& xs, const Each<Checks...>& each) {
+void check_one(const Value& v, const T& xs, const Each<Checks...>& each) {
   std::size_t i = 0;
   for (const auto& x : xs) {
     const Value e = v.element(i++);
     std::apply([&](const auto&... c) { (apply_check(e, x, c), ...); }, each.checks);
+  }
+}
+template <class T>
+struct IsOptional : std::false_type {};
+template <class T>
+struct IsOptional<std::optional<T>> : std::true_type {};
+// Checks on a std::optional apply to its value when it has one.
+template <class T, class C>
+void apply_check(const Value& v, const T& x, const C& c) {
+  if constexpr (IsOptional<T>::value) {
+    if (x) apply_check(v, *x, c);
+  } else {
+    check_one(v, x, c);
   }
 }
 
