@@ -5,3 +5,7 @@ dozer_add_library(
   SOURCES src/messages.cpp src/safety.cpp src/socketcan.cpp src/udp_tunnel.cpp src/dbc.cpp
   TESTS test/signal_test.cpp test/messages_test.cpp test/safety_test.cpp test/dbc_test.cpp
         test/socketcan_test.cpp test/udp_tunnel_test.cpp)
+
+# Proves the real-time paths (encode, decode, safety check, tunnel send/receive) do not allocate;
+# a separate binary because the hook replaces the global allocator.
+dozer_add_test(NAME can_noalloc_test SOURCES test/noalloc_test.cpp DEPS dozer_can dozer_rt_alloc_hook)
