@@ -1,0 +1,22 @@
+# dozer-spy: DDS diagnostics (docs/spy.md). The library decodes CDR from announced TypeObjects;
+# the executable is a thin CLI over it.
+dozer_add_library(NAME spy
+  SOURCES src/type_model.cpp src/cdr_json.cpp src/type_object.cpp src/session.cpp src/commands.cpp
+  DEPS dozer::dds fastrtps fastcdr
+  TESTS test/cdr_json_test.cpp test/type_object_test.cpp
+  TEST_DEPS dozer::idl)
+
+dozer_add_executable(NAME dozer-spy SOURCES src/main.cpp DEPS dozer::spy CLI11::CLI11 COMPONENT tools)
+
+# A real publisher of every dozer type, run as a separate process by spy_echo_test so the spy's
+# process has no compiled-in knowledge of the types it decodes.
+add_executable(spy_test_publisher test/spy_test_publisher.cpp)
+target_link_libraries(spy_test_publisher PRIVATE dozer::dds dozer::idl)
+set_target_properties(spy_test_publisher PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/test-bin)
+dozer_warnings(spy_test_publisher)
+
+dozer_add_test(NAME spy_echo_test SOURCES test/spy_echo_test.cpp DEPS dozer::spy
+               LABELS unit dds TIMEOUT 180)
+target_compile_definitions(spy_echo_test PRIVATE
+  SPY_TEST_PUBLISHER="$<TARGET_FILE:spy_test_publisher>" DOZER_SPY_EXE="$<TARGET_FILE:dozer-spy>")
+add_dependencies(spy_echo_test spy_test_publisher dozer-spy)

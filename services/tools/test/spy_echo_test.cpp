@@ -1,0 +1,185 @@
+// End to end: spy_test_publisher (a separate process, so this one has no compiled-in knowledge of
+// the types) publishes every dozer type; the spy library discovers it, fetches the TypeObjects
+// over TypeLookup and decodes each topic field by field. Also the dozer-spy CLI's exit codes.
+#include <fcntl.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <poll.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <sstream>
+
+#include "dozer/spy/commands.hpp"
+#include "dozer/spy/session.hpp"
+#include "samples.hpp"
+
+extern char** environ;
+
+namespace dozer::spy {
+namespace {
+
+using ::testing::HasSubstr;
+
+// A child process started from argv; killed (SIGTERM, then SIGKILL) and reaped by PID on scope exit.
+class Child {
+ public:
+  explicit Child(std::vector<std::string> args) {
+    int fds[2];
+    if (pipe(fds) != 0) return;
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_adddup2(&actions, fds[1], STDOUT_FILENO);
+    posix_spawn_file_actions_addclose(&actions, fds[0]);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    if (posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ) != 0) pid_ = -1;
+    posix_spawn_file_actions_destroy(&actions);
+    close(fds[1]);
+    out_ = fds[0];
+  }
+  ~Child() {
+    if (pid_ > 0) {
+      kill(pid_, SIGTERM);
+      for (int i = 0; i < 50 && waitpid(pid_, nullptr, WNOHANG) == 0; ++i) usleep(100000);
+      if (waitpid(pid_, nullptr, WNOHANG) == 0) {
+        kill(pid_, SIGKILL);
+        waitpid(pid_, nullptr, 0);
+      }
+    }
+    if (out_ >= 0) close(out_);
+  }
+  // Reads stdout until a line equal to `line` (true) or EOF / timeout (false).
+  bool wait_for_line(const std::string& line, int timeout_ms) {
+    std::string buffer;
+    pollfd p{out_, POLLIN, 0};
+    while (poll(&p, 1, timeout_ms) > 0) {
+      char c;
+      if (read(out_, &c, 1) != 1) return false;
+      if (c == '\n') {
+        if (buffer == line) return true;
+        buffer.clear();
+      } else {
+        buffer += c;
+      }
+    }
+    return false;
+  }
+  pid_t pid() const { return pid_; }
+
+ private:
+  pid_t pid_ = -1;
+  int out_ = -1;
+};
+
+// Runs a command line, returns (exit code, stdout).
+std::pair<int, std::string> run(const std::string& command) {
+  std::string out;
+  FILE* f = popen((command + " 2>/dev/null").c_str(), "r");
+  if (f == nullptr) return {-1, {}};
+  char buf[4096];
+  while (std::size_t n = fread(buf, 1, sizeof buf, f)) out.append(buf, n);
+  const int status = pclose(f);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+class SpyEcho : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    publisher_ = new Child({SPY_TEST_PUBLISHER, "120"});
+    ASSERT_GT(publisher_->pid(), 0);
+    ASSERT_TRUE(publisher_->wait_for_line("ready", 20000));
+    session_ = new Session(SessionOptions{});
+  }
+  static void TearDownTestSuite() {
+    delete session_;
+    delete publisher_;
+  }
+
+  // The `data` object of the first sample echoed on `topic`.
+  static std::string echo_data(const std::string& topic) {
+    EchoOptions options;
+    options.count = 1;
+    options.timeout = std::chrono::seconds(15);
+    std::ostringstream out;
+    std::ostringstream err;
+    EXPECT_EQ(run_echo(*session_, topic, options, out, err), 0) << err.str();
+    const std::string line = out.str();
+    EXPECT_THAT(line, HasSubstr("{\"_topic\":\"" + topic + "\",\"_type\":\""));
+    EXPECT_THAT(line, HasSubstr("\"_stamp_ns\":"));
+    const auto at = line.find(",\"data\":");
+    if (at == std::string::npos || line.size() < at + 10) return line;
+    return line.substr(at + 8, line.size() - at - 8 - 2);  // drop the closing "}\n"
+  }
+
+  static Child* publisher_;
+  static Session* session_;
+};
+
+Child* SpyEcho::publisher_ = nullptr;
+Session* SpyEcho::session_ = nullptr;
+
+TEST_F(SpyEcho, Health) { EXPECT_EQ(echo_data("rt/dozer/health"), test::kJson_health); }
+TEST_F(SpyEcho, VehicleState) {
+  EXPECT_EQ(echo_data("rt/dozer/state/vehicle"), test::kJson_vehicle_state);
+}
+TEST_F(SpyEcho, MapTile) { EXPECT_EQ(echo_data("rt/dozer/map/tiles"), test::kJson_map_tile); }
+TEST_F(SpyEcho, NominalPath) {
+  EXPECT_EQ(echo_data("rt/dozer/reference/nominal_path"), test::kJson_nominal_path);
+}
+TEST_F(SpyEcho, ControlStatus) {
+  EXPECT_EQ(echo_data("rt/dozer/control/status"), test::kJson_control_status);
+}
+TEST_F(SpyEcho, OperatorCommand) {
+  EXPECT_EQ(echo_data("rt/dozer/operator/command"), test::kJson_operator_command);
+}
+TEST_F(SpyEcho, PointCloud2) {
+  EXPECT_EQ(echo_data("rt/dozer/lidar/points"), test::kJson_point_cloud);
+}
+
+TEST_F(SpyEcho, ListShowsThePublisherAndItsTopicsWithRosTypeNames) {
+  std::ostringstream out;
+  EXPECT_EQ(run_list(*session_, std::chrono::milliseconds(500), false, out), 0);
+  const std::string text = out.str();
+  EXPECT_THAT(text, HasSubstr("spy-test-publisher"));
+  EXPECT_THAT(text, HasSubstr("pid " + std::to_string(publisher_->pid())));
+  EXPECT_THAT(text, HasSubstr("dozer_msgs::msg::dds_::Health_"));
+  EXPECT_THAT(text, HasSubstr("sensor_msgs::msg::dds_::PointCloud2_"));
+  EXPECT_THAT(text, HasSubstr("type announced"));
+}
+
+TEST_F(SpyEcho, RateOfThe10HzPublisher) {
+  std::ostringstream out;
+  std::ostringstream err;
+  EXPECT_EQ(run_rate(*session_, {"rt/dozer/health"}, std::chrono::seconds(2), out, err), 0);
+  // "rt/dozer/health   <rate> Hz  <n> samples": 10 Hz publisher, best-effort loopback.
+  std::istringstream line(out.str());
+  std::string topic;
+  double hz = 0;
+  line >> topic >> hz;
+  EXPECT_EQ(topic, "rt/dozer/health");
+  EXPECT_GT(hz, 5.0);
+  EXPECT_LT(hz, 15.0);
+}
+
+TEST_F(SpyEcho, CliEchoTwoHealthSamples) {
+  const auto [code, out] = run(std::string(DOZER_SPY_EXE) + " echo rt/dozer/health --count 2");
+  EXPECT_EQ(code, 0);
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 2);
+  EXPECT_THAT(out, HasSubstr("\"service\":\"dozer-control\""));
+}
+
+TEST(SpyCli, ExitCodes) {
+  EXPECT_EQ(run(std::string(DOZER_SPY_EXE) + " --help").first, 0);
+  EXPECT_EQ(run(std::string(DOZER_SPY_EXE) + " --version").first, 0);
+  EXPECT_EQ(run(std::string(DOZER_SPY_EXE) + " frobnicate").first, 2);
+  EXPECT_EQ(run(std::string(DOZER_SPY_EXE) + " --profile nope list --wait 0").first, 2);
+  EXPECT_EQ(run(std::string(DOZER_SPY_EXE) + " --profile-file /no/such.xml list --wait 0").first, 2);
+  EXPECT_EQ(run(std::string(DOZER_SPY_EXE) + " echo rt/nobody --count 1 --timeout 1").first, 1);
+}
+
+}  // namespace
+}  // namespace dozer::spy
