@@ -125,9 +125,10 @@ Plant::Plant(const MachineParams& machine, const Scenario& scenario, std::uint64
       scenario_(scenario),
       terrain_((validate(machine), validate(scenario), build_terrain(scenario, seed))),
       initial_terrain_(terrain_) {
-  x_ = scenario.start_I.x();
-  y_ = scenario.start_I.y();
+  // The integrated planar position is that of the track contact centre; V follows from it.
   yaw_ = scenario.start_yaw;
+  x_ = scenario.start_I.x() + std::cos(yaw_) * machine.track.contact_centre_x_V;
+  y_ = scenario.start_I.y() + std::sin(yaw_) * machine.track.contact_centre_x_V;
   state_.beta = std::clamp(scenario.driver.initial_beta, machine.linkage.beta_min,
                            machine.linkage.beta_max);
   update_body(0.0, true);
@@ -290,9 +291,8 @@ void Plant::update_body(double dt, bool initialise) {
     double sx = 0.0, sz = 0.0, sxx = 0.0, sxz = 0.0;
     for (int k = 0; k < n; ++k) {
       const double xl = (static_cast<double>(k) / (n - 1) - 0.5) * tp.length_on_ground;
-      const double xv = tp.contact_centre_x_V + xl;
-      const double px = x_ + c * xv - s * yl;
-      const double py = y_ + s * xv + c * yl;
+      const double px = x_ + c * xl - s * yl;
+      const double py = y_ + s * xl + c * yl;
       const double z = terrain_.surface_height(px, py);
       sx += xl;
       sz += z;
@@ -325,11 +325,10 @@ void Plant::update_body(double dt, bool initialise) {
     settle(zc_, zc_rate_, zc_t);
   }
   const Eigen::Matrix3d R_IV = rotation_zyx(yaw_, pitch_, roll_);
-  const Eigen::Vector3d p_contact(x_ + c * tp.contact_centre_x_V, y_ + s * tp.contact_centre_x_V,
-                                  zc_);
-  // V sits at (x_c, 0, z_g) above the contact centre in its own axes; keep V's xy as integrated.
-  const Eigen::Vector3d off = R_IV * Eigen::Vector3d(tp.contact_centre_x_V, 0.0, tp.ground_z_V);
-  const Eigen::Vector3d p_IV(x_, y_, p_contact.z() - off.z());
+  // The body turns about the contact centre C, which is at (x_c, 0, z_g) in V.
+  const Eigen::Vector3d p_IC(x_, y_, zc_);
+  const Eigen::Vector3d p_IV =
+      p_IC - R_IV * Eigen::Vector3d(tp.contact_centre_x_V, 0.0, tp.ground_z_V);
 
   const Eigen::Vector3d v_I =
       (initialise || dt <= 0.0) ? Eigen::Vector3d::Zero() : Eigen::Vector3d((p_IV - state_.p_IV_I) / dt);

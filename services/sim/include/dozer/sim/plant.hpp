@@ -143,7 +143,7 @@ class Plant {
   Terrain initial_terrain_;
   PlantState state_;
   // Internal integrator state.
-  double x_ = 0.0, y_ = 0.0, yaw_ = 0.0;     // planar pose of V [m, rad]
+  double x_ = 0.0, y_ = 0.0, yaw_ = 0.0;     // track contact centre xy in I, heading [m, rad]
   double zc_ = 0.0, zc_rate_ = 0.0;          // height of the track contact centre and its rate
   double pitch_ = 0.0, pitch_rate_ = 0.0;
   double roll_ = 0.0, roll_rate_ = 0.0;

@@ -90,7 +90,7 @@ struct Scenario {
   TerrainSpec terrain;
   SoilParams soil;
   OperatorScript driver;
-  Eigen::Vector3d start_I{0.0, 0.0, 0.0};  // start of the V frame's xy in I [m]; z ignored
+  Eigen::Vector3d start_I{0.0, 0.0, 0.0};  // xy of V at start (body level) in I [m]; z ignored
   double start_yaw = 0.0;                   // [rad]
   double duration = 90.0;                   // [s]
   double pass_length = 35.0;                // the pass ends when this distance is travelled [m]

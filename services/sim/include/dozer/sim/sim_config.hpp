@@ -1,0 +1,43 @@
+// YAML reading for the simulator (library dozer::sim_config, uses dozer::config): machine
+// parameters (config/machine/*.yaml) and scenarios (config/scenarios/*.yaml). The plant core
+// (dozer::sim_plant) does no file I/O; this is its boundary. Key names equal the struct member
+// names in machine.hpp / scenario.hpp; unknown keys are errors.
+#pragma once
+
+#include "dozer/sim/machine.hpp"
+#include "dozer/sim/scenario.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <filesystem>
+#include <string>
+
+namespace dozer::config {
+class Node;
+}
+
+namespace dozer::sim {
+
+// A YAML subtree kept as it is (the scenario's `sensors:` section, read by the sensor models'
+// own config reader, dozer::sim_sensors_config).
+struct RawYaml {
+  YAML::Node node;
+};
+
+struct ScenarioFile {
+  Scenario scenario;
+  std::string machine = "config/machine/dh13k.yaml";  // machine file, relative to the repo root
+  RawYaml sensors;                                     // `sensors:` untouched (null if absent)
+};
+
+// Throw dozer::config::Error (file:line:col: key = value: expected) or std::invalid_argument
+// (cross-field checks of validate()).
+MachineParams load_machine(const std::filesystem::path& file);
+ScenarioFile load_scenario(const std::filesystem::path& file);
+ScenarioFile load_scenario_string(const std::string& yaml, const std::string& name = "<string>");
+
+// dozer::config read functions (found by ADL).
+void read(const dozer::config::Node& n, MachineParams& m);
+void read(const dozer::config::Node& n, ScenarioFile& s);
+
+}  // namespace dozer::sim

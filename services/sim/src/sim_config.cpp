@@ -1,0 +1,183 @@
+#include "dozer/sim/sim_config.hpp"
+
+#include "dozer/config/config.hpp"
+#include "dozer/config/eigen.hpp"
+
+namespace dozer::config::detail {
+template <>
+struct Codec<dozer::sim::RawYaml> {
+  static void decode(const Value& v, dozer::sim::RawYaml& out) { out.node = YAML::Clone(v.node()); }
+  static YAML::Node encode(const dozer::sim::RawYaml& r) { return r.node; }
+};
+}  // namespace dozer::config::detail
+
+namespace dozer::sim {
+
+using dozer::config::Node;
+using dozer::config::Range;
+using dozer::config::non_negative;
+using dozer::config::positive;
+
+void read(const Node& n, BodyParams& b) {
+  n.get("mass", b.mass, Range{1000, 100000});
+  n.get("cg_height", b.cg_height, positive());
+  n.get("yaw_inertia", b.yaw_inertia, positive());
+}
+void read(const Node& n, TrackParams& t) {
+  n.get("length_on_ground", t.length_on_ground, positive());
+  n.get("width", t.width, positive());
+  n.get("gauge", t.gauge, positive());
+  n.get("contact_centre_x_V", t.contact_centre_x_V);
+  n.get("ground_z_V", t.ground_z_V);
+  n.get("wheel_radius", t.wheel_radius, positive());
+  n.get("speed_lag", t.speed_lag, positive());
+  n.get("max_speed", t.max_speed, positive());
+  n.get("samples_per_track", t.samples_per_track, Range{2, 50});
+  n.get("suspension_frequency", t.suspension_frequency, positive());
+  n.get("suspension_damping", t.suspension_damping, positive());
+}
+void read(const Node& n, LinkageParams& l) {
+  n.get("p_VP", l.p_VP);
+  n.get("r_PE", l.r_PE);
+  n.get("p_VC", l.p_VC);
+  n.get("r_PD", l.r_PD);
+  n.get("arm_y", l.arm_y, positive());
+  n.get("beta_min", l.beta_min, Range{-1.5, 1.5});
+  n.get("beta_max", l.beta_max, Range{-1.5, 1.5});
+}
+void read(const Node& n, ValveParams& v) {
+  n.get("deadband", v.deadband, Range{0, 0.9});
+  n.get("lag", v.lag, positive());
+  n.get("rated_flow", v.rated_flow, positive());
+  n.get("max_flow", v.max_flow, positive());
+  n.get("piston_area", v.piston_area, positive());
+  n.get("annulus_area", v.annulus_area, positive());
+  n.get("cylinders", v.cylinders, Range{1, 8});
+  n.get("command_timeout", v.command_timeout, positive());
+}
+void read(const Node& n, HstParams& h) {
+  n.get("gear_ratio", h.gear_ratio, positive());
+  n.get("relative_displacement", h.relative_displacement, Range{0.01, 1});
+  n.get("max_displacement", h.max_displacement, positive());
+  n.get("hydromech_efficiency", h.hydromech_efficiency, Range{0.01, 1});
+  n.get("pressure_lag", h.pressure_lag, positive());
+  n.get("relief_pressure", h.relief_pressure, positive());
+}
+void read(const Node& n, BladeParams& b) {
+  n.get("width", b.width, positive());
+  n.get("height", b.height, positive());
+  n.get("capacity", b.capacity, positive());
+  n.get("r_E_top", b.r_E_top);
+  n.get("mast_y", b.mast_y, non_negative());
+  n.get("mast_height", b.mast_height, non_negative());
+  n.get("mast_radius", b.mast_radius, non_negative());
+  n.get("arm_radius", b.arm_radius, non_negative());
+  n.get("r_E_arm", b.r_E_arm);
+}
+void read(const Node& n, MachineParams& m) {
+  n.get("name", m.name);
+  n.get("body", m.body);
+  n.get("track", m.track);
+  n.get("linkage", m.linkage);
+  n.get("valve", m.valve);
+  n.get("hst", m.hst);
+  n.get("blade", m.blade);
+}
+
+void read(const Node& n, SoilParams& s) {
+  n.get("bank_density", s.bank_density, positive());
+  n.get("swell", s.swell, Range{1, 2});
+  n.get("cohesion", s.cohesion, non_negative());
+  n.get("friction_angle", s.friction_angle, Range{0.01, 1.2});
+  n.get("shear_modulus_k", s.shear_modulus_k, positive());
+  n.get("cutting_resistance", s.cutting_resistance, non_negative());
+  n.get("n_gamma", s.n_gamma, non_negative());
+  n.get("pile_friction", s.pile_friction, non_negative());
+  n.get("repose_angle", s.repose_angle, Range{0.1, 1.2});
+  n.get("windrow_width", s.windrow_width, positive());
+  n.get("rolling_resistance", s.rolling_resistance, Range{0, 0.5});
+  n.get("lateral_resistance", s.lateral_resistance, non_negative());
+  n.get("steer_rate_ref", s.steer_rate_ref, positive());
+  n.get("frozen_contact", s.frozen_contact, non_negative());
+  n.get("frozen_release", s.frozen_release, positive());
+}
+void read(const Node& n, TerrainSpec::Segment& s) {
+  n.require("length", s.length, non_negative());
+  n.require("gradient", s.gradient, Range{-0.9, 0.9});
+}
+void read(const Node& n, TerrainSpec::Bump& b) {
+  n.require("x", b.x);
+  n.require("length", b.length, positive());
+  n.require("height", b.height, Range{-2, 2});
+}
+void read(const Node& n, TerrainSpec::FrozenPoint& f) {
+  n.require("x", f.x);
+  n.require("depth", f.depth, non_negative());
+}
+void read(const Node& n, TerrainSpec& t) {
+  n.get("x_min", t.x_min);
+  n.get("x_max", t.x_max);
+  n.get("y_min", t.y_min);
+  n.get("y_max", t.y_max);
+  n.get("cell_size", t.cell_size, Range{0.01, 0.5});
+  n.get("z0", t.z0);
+  n.get("profile_start", t.profile_start);
+  n.get("segments", t.segments);
+  n.get("bumps", t.bumps);
+  n.get("frozen_depth", t.frozen_depth);
+  n.get("roughness", t.roughness, non_negative());
+  n.get("roughness_length", t.roughness_length, positive());
+}
+void read(const Node& n, SteeringEvent& e) {
+  n.require("start_distance", e.start_distance, non_negative());
+  n.require("length", e.length, positive());
+  n.require("track_speed_difference", e.track_speed_difference, Range{-1, 1});
+}
+void read(const Node& n, ValveStep& v) {
+  n.require("t", v.t, non_negative());
+  n.require("u", v.u, Range{-1, 1});
+}
+void read(const Node& n, OperatorScript& d) {
+  n.get("speed", d.speed, Range{-3, 3});
+  n.get("start_delay", d.start_delay, non_negative());
+  n.get("steering", d.steering);
+  n.get("engage_distance", d.engage_distance, non_negative());
+  n.get("target_c_ld", d.target_c_ld, Range{0, 1});
+  n.get("feedforward", d.feedforward);
+  n.get("initial_beta", d.initial_beta, Range{-1.5, 1.5});
+  n.get("open_loop_valve", d.open_loop_valve);
+}
+void read(const Node& n, ScenarioFile& f) {
+  Scenario& s = f.scenario;
+  n.require("name", s.name);
+  n.get("machine", f.machine);
+  n.get("seed", s.seed);
+  n.get("terrain", s.terrain);
+  n.get("soil", s.soil);
+  n.get("driver", s.driver);
+  n.get("start_I", s.start_I);
+  n.get("start_yaw", s.start_yaw, Range{-7, 7});
+  n.get("duration", s.duration, positive());
+  n.get("pass_length", s.pass_length, positive());
+  n.get("sensors", f.sensors);
+}
+
+MachineParams load_machine(const std::filesystem::path& file) {
+  auto m = dozer::config::load_file<MachineParams>(file);
+  validate(m);
+  return m;
+}
+
+ScenarioFile load_scenario(const std::filesystem::path& file) {
+  auto s = dozer::config::load_file<ScenarioFile>(file);
+  validate(s.scenario);
+  return s;
+}
+
+ScenarioFile load_scenario_string(const std::string& yaml, const std::string& name) {
+  auto s = dozer::config::load_string<ScenarioFile>(yaml, name);
+  validate(s.scenario);
+  return s;
+}
+
+}  // namespace dozer::sim
