@@ -1,0 +1,217 @@
+// RTK-GNSS + IMU localization of the vehicle body V in the worksite frame I (paper §III.A).
+//
+// Nominal state (eq. 1, 16 elements): q_IV (rotation V→I, unit quaternion), b_g (gyro bias,
+// [rad/s], in V), p_IV_I ([m]), v_IV_I ([m/s]), b_a (accelerometer bias, [m/s²], in V).
+// An error-state EKF runs over the 15-dim error δx = [δθ, δb_g, δp, δv, δb_a] with the attitude
+// error on the right: R_IV = R̂_IV Exp(δθ) (δθ in V).
+//
+// Prediction from the IMU (gyro w_V [rad/s], specific force f_V [m/s²], both in V):
+//   R ← R Exp((w − b_g) dt);  a_I = R (f − b_a) + g_I;  p ← p + v dt + ½ a_I dt²;  v ← v + a_I dt
+// with the accelerometer process noise adapted online (eq. 2–4): U_k = A_k U, where the
+// accelerometer entries of A_k are 1 + k_adapt (â_ext − a_0) when â_ext > a_0, else 1, and
+// â_ext = (1/L) Σ | ‖f_k‖ − ‖g‖ | over the last L samples.
+// Updates: GNSS position of the main antenna (lever arm r_VA_V), dual-antenna heading (yaw in I of
+// a baseline fixed in V), and nonholonomic pseudo-measurements (no lateral / vertical velocity
+// of the track contact centre in V). GNSS and heading innovations are Mahalanobis-gated.
+//
+// Real-time contract: every method after construction is allocation-, lock- and exception-free
+// (fixed-size Eigen). No clock reads: dt is explicit. WGS84 → I conversion happens outside
+// (dozer/control/geodetic.hpp).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cstdint>
+
+namespace dozer::control {
+
+// GGA fix quality indicator (values as in NMEA and VehicleState GNSS_*).
+enum class FixQuality : std::uint8_t { kNone = 0, kSingle = 1, kDgps = 2, kRtkFixed = 4, kRtkFloat = 5 };
+
+// Localization status (values as in VehicleState LOC_*).
+enum class LocStatus : std::uint8_t {
+  kUninitialized = 0,
+  kConverging = 1,
+  kOk = 2,
+  kDeadReckoning = 3,  // no GNSS for longer than gnss_timeout: IMU + nonholonomic only
+  kFailed = 4,         // non-finite state or covariance, or dead reckoning for too long
+};
+
+struct ImuInput {
+  Eigen::Vector3d w_V = Eigen::Vector3d::Zero();  // [rad/s] measured angular rate in V
+  Eigen::Vector3d f_V = Eigen::Vector3d::Zero();  // [m/s²] measured specific force in V
+};
+
+// A GNSS position epoch already expressed in I (see WorksiteFrame).
+struct GnssFix {
+  Eigen::Vector3d p_IA_I = Eigen::Vector3d::Zero();  // [m] main antenna position in I
+  Eigen::Vector3d sigma_enu = Eigen::Vector3d::Zero();  // [m] GST 1σ east, north, up (0: unknown)
+  FixQuality quality = FixQuality::kNone;
+};
+
+// Dual-antenna heading converted to a yaw in I (ENU: 0 = east, counter-clockwise positive).
+struct HeadingFix {
+  double yaw_I = 0.0;  // [rad] yaw of the antenna baseline in I
+  double sigma = 0.0;  // [rad] 1σ (0: use the parameter default)
+};
+
+struct LocalizationParams {
+  // Process noise (nominal U): white-noise densities and bias random walks.
+  double gyro_noise = 5e-4;        // [rad/s/√Hz]
+  double accel_noise = 0.03;       // [m/s²/√Hz]
+  double gyro_bias_walk = 2e-5;    // [rad/s/√s]
+  double accel_bias_walk = 2e-4;   // [m/s²/√s]
+  double gravity = 9.81;           // [m/s²] ‖g‖, g_I = (0, 0, −gravity)
+  // Eq. 3–4 adaptation.
+  double k_adapt = 20.0;           // [1/(m/s²)] adaptation gain
+  double a0 = 0.1;                 // [m/s²] external-acceleration threshold
+  int adapt_window = 40;           // L, samples in the â_ext mean (1..256)
+  // Geometry (in V).
+  Eigen::Vector3d r_VA_V{-1.0, 0.5, 2.2};   // [m] IMU → main GNSS antenna lever arm
+  Eigen::Vector3d baseline_V{1.0, 0.0, 0.0};  // direction of the heading baseline (unit)
+  Eigen::Vector3d r_VN_V{-0.3, 0.0, -1.8};  // [m] IMU → track contact centre (nonholonomic point)
+  // Measurement noise.
+  double nhc_sigma_lateral = 0.05;   // [m/s] allowed lateral velocity of the contact centre
+  double nhc_sigma_vertical = 0.05;  // [m/s] allowed vertical velocity
+  double heading_sigma = 0.003;      // [rad] default heading 1σ when HDT comes without one
+  // The constraint is linearized in the attitude: it waits until the yaw is known this well
+  // (with a 30° yaw error it would otherwise pull the velocity instead of the heading).
+  double nhc_max_yaw_sigma = 0.1;    // [rad]
+  // GST sigmas are floored per fix quality (a receiver's own sigmas are often optimistic).
+  double sigma_floor_rtk_fixed = 0.01;  // [m]
+  double sigma_floor_rtk_float = 0.15;  // [m]
+  double sigma_floor_dgps = 0.5;        // [m]
+  double sigma_floor_single = 2.0;      // [m]
+  bool use_single = false;              // use non-RTK fixes at all
+  // Gating (chi-square thresholds) and recovery.
+  double gate_gnss = 16.27;     // 3 dof, 99.9 %
+  double gate_heading = 10.83;  // 1 dof, 99.9 %
+  int gate_max_rejects = 20;    // consecutive GNSS rejections before the filter re-anchors
+  // Initial uncertainty (1σ).
+  double init_sigma_attitude = 0.02;  // [rad] roll / pitch
+  double init_sigma_yaw = 0.6;        // [rad] when no heading was used to initialize
+  double init_sigma_position = 0.05;  // [m]
+  double init_sigma_velocity = 0.1;   // [m/s]
+  double init_sigma_gyro_bias = 2e-3; // [rad/s]
+  double init_sigma_accel_bias = 0.05;  // [m/s²]
+  // Status.
+  double ok_sigma_position = 0.10;  // [m] horizontal 1σ below which the filter is OK
+  double ok_sigma_yaw = 0.02;       // [rad] yaw 1σ below which the filter is OK
+  double gnss_timeout = 0.5;        // [s] no accepted GNSS → dead reckoning
+  double dead_reckoning_limit = 30.0;  // [s] dead reckoning longer than this → failed
+};
+
+// Outcome of one measurement update.
+enum class UpdateResult : std::uint8_t { kAccepted, kGated, kSkipped, kReanchored };
+
+class Localization {
+ public:
+  static constexpr int kN = 15;
+  using ErrorVector = Eigen::Matrix<double, kN, 1>;
+  using Covariance = Eigen::Matrix<double, kN, kN>;
+  static constexpr int kTheta = 0, kBg = 3, kP = 6, kV = 9, kBa = 12;  // error-state offsets
+
+  struct State {  // eq. 1
+    Eigen::Quaterniond q_IV = Eigen::Quaterniond::Identity();
+    Eigen::Vector3d b_g = Eigen::Vector3d::Zero();
+    Eigen::Vector3d p_IV_I = Eigen::Vector3d::Zero();
+    Eigen::Vector3d v_IV_I = Eigen::Vector3d::Zero();
+    Eigen::Vector3d b_a = Eigen::Vector3d::Zero();
+  };
+
+  struct Counters {
+    std::uint64_t predictions = 0;
+    std::uint64_t gnss_accepted = 0;
+    std::uint64_t gnss_gated = 0;   // Mahalanobis-rejected GNSS epochs (jumps)
+    std::uint64_t gnss_skipped = 0; // no fix / quality not used
+    std::uint64_t gnss_reanchored = 0;
+    std::uint64_t heading_accepted = 0;
+    std::uint64_t heading_gated = 0;
+    std::uint64_t nhc_updates = 0;
+  };
+
+  explicit Localization(const LocalizationParams& params = {});
+
+  // Starts the filter at a known state; `yaw_known` chooses the yaw 1σ (init_sigma_attitude or
+  // init_sigma_yaw).
+  void initialize(const State& x, bool yaw_known);
+  // Starts from a static accelerometer mean (roll, pitch from gravity), a yaw in I and the antenna
+  // position (the IMU position follows from the lever arm, and so does its correlation with the
+  // attitude uncertainty). Zero biases.
+  void initialize_from(const Eigen::Vector3d& f_V_mean, double yaw_I, const Eigen::Vector3d& p_IA_I,
+                       bool yaw_known, const Eigen::Vector3d& v_IV_I = Eigen::Vector3d::Zero());
+  bool initialized() const { return initialized_; }
+
+  // IMU-driven prediction over dt [s] (> 0).
+  void predict(const ImuInput& imu, double dt);
+  UpdateResult update_gnss(const GnssFix& fix);
+  UpdateResult update_heading(const HeadingFix& fix);
+  // Lateral and vertical velocity of the contact centre are zero (uses the last gyro sample).
+  UpdateResult update_nonholonomic();
+
+  const State& state() const { return x_; }
+  const Covariance& covariance() const { return P_; }
+  // Row-major-ready 6×6 over (x, y, z [m], rx, ry, rz [rad]) in I (attitude error rotated to I).
+  Eigen::Matrix<double, 6, 6> pose_covariance_I() const;
+  LocStatus status() const;
+  const Counters& counters() const { return counters_; }
+  double a_ext() const { return a_ext_; }            // eq. 4 [m/s²]
+  double accel_adaptation() const { return adapt_; } // eq. 3 a_ij [-]
+  // Bias-corrected angular rate [rad/s] and specific force [m/s²] of the last IMU sample, in V.
+  const Eigen::Vector3d& w_IV_V() const { return w_V_; }
+  const Eigen::Vector3d& f_IV_V() const { return f_V_; }
+  // Acceleration of V (gravity removed) in V [m/s²].
+  Eigen::Vector3d a_IV_V() const;
+  double time_since_gnss() const { return since_gnss_; }
+  double yaw_sigma() const;  // [rad] 1σ of the yaw about z_I
+  FixQuality last_quality() const { return last_quality_; }
+  const LocalizationParams& params() const { return p_; }
+
+  // ---- the models, exposed for tests (finite-difference Jacobians) ----
+  static State propagate(const State& x, const ImuInput& imu, double dt, double gravity);
+  // F = ∂δx'/∂δx of propagate() at x.
+  static Covariance transition(const State& x, const ImuInput& imu, double dt);
+  static State boxplus(const State& x, const ErrorVector& dx);
+  static ErrorVector boxminus(const State& a, const State& b);  // a ⊟ b
+  // Measurement models h(x) with their Jacobians H = ∂h/∂δx.
+  static Eigen::Vector3d gnss_model(const State& x, const Eigen::Vector3d& r_VA_V,
+                                    Eigen::Matrix<double, 3, kN>* H);
+  static double heading_model(const State& x, const Eigen::Vector3d& baseline_V,
+                              Eigen::Matrix<double, 1, kN>* H);
+  static Eigen::Vector2d nhc_model(const State& x, const Eigen::Vector3d& w_meas_V,
+                                   const Eigen::Vector3d& r_VN_V, Eigen::Matrix<double, 2, kN>* H);
+  // Eq. 3 for a given â_ext.
+  static double adaptation(double a_ext, double k_adapt, double a0);
+
+ private:
+  template <int M>
+  bool apply(const Eigen::Matrix<double, M, 1>& y, const Eigen::Matrix<double, M, kN>& H,
+             const Eigen::Matrix<double, M, M>& R, double gate);
+  void inject(const ErrorVector& dx);
+  void update_adaptation(const Eigen::Vector3d& f_V);
+
+  LocalizationParams p_;
+  State x_;
+  Covariance P_ = Covariance::Identity();
+  bool initialized_ = false;
+  bool anchored_ = false;  // a GNSS epoch was accepted since initialize()
+  bool healthy_ = true;
+  Counters counters_;
+  Eigen::Vector3d w_meas_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d w_V_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d f_V_ = Eigen::Vector3d::Zero();
+  std::array<double, 256> adapt_ring_{};
+  int adapt_count_ = 0;
+  int adapt_head_ = 0;
+  double adapt_sum_ = 0.0;
+  double a_ext_ = 0.0;
+  double adapt_ = 1.0;
+  double since_gnss_ = 1e9;
+  double dead_reckoning_ = 0.0;
+  int consecutive_rejects_ = 0;
+  FixQuality last_quality_ = FixQuality::kNone;
+};
+
+}  // namespace dozer::control

@@ -1,0 +1,362 @@
+#include "dozer/control/localization.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace dozer::control {
+namespace {
+
+using Mat3 = Eigen::Matrix3d;
+using Vec3 = Eigen::Vector3d;
+
+Mat3 skew(const Vec3& v) {
+  Mat3 m;
+  m << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return m;
+}
+
+Eigen::Quaterniond exp_q(const Vec3& phi) {
+  const double a = phi.norm();
+  if (a < 1e-12) return Eigen::Quaterniond(1.0, 0.5 * phi.x(), 0.5 * phi.y(), 0.5 * phi.z()).normalized();
+  return Eigen::Quaterniond(Eigen::AngleAxisd(a, phi / a));
+}
+
+Vec3 log_q(const Eigen::Quaterniond& q_in) {
+  Eigen::Quaterniond q = q_in;
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+  const Vec3 v = q.vec();
+  const double s = v.norm();
+  if (s < 1e-12) return 2.0 * v;
+  return 2.0 * std::atan2(s, q.w()) * v / s;
+}
+
+// Right Jacobian of SO(3).
+Mat3 right_jacobian(const Vec3& phi) {
+  const double a = phi.norm();
+  const Mat3 K = skew(phi);
+  if (a < 1e-6) return Mat3::Identity() - 0.5 * K;
+  const double a2 = a * a;
+  return Mat3::Identity() - (1.0 - std::cos(a)) / a2 * K + (a - std::sin(a)) / (a2 * a) * K * K;
+}
+
+double wrap_pi(double a) {
+  a = std::remainder(a, 2.0 * std::numbers::pi);
+  return a;
+}
+
+bool finite(const Localization::Covariance& P) { return P.allFinite(); }
+
+}  // namespace
+
+Localization::Localization(const LocalizationParams& params) : p_(params) {
+  p_.adapt_window = std::clamp(p_.adapt_window, 1, static_cast<int>(adapt_ring_.size()));
+  const double n = p_.baseline_V.norm();
+  p_.baseline_V = n > 0.0 ? Vec3(p_.baseline_V / n) : Vec3::UnitX();
+}
+
+void Localization::initialize(const State& x, bool yaw_known) {
+  x_ = x;
+  x_.q_IV.normalize();
+  P_.setZero();
+  const double sa = p_.init_sigma_attitude;
+  const double sy = yaw_known ? p_.init_sigma_attitude : p_.init_sigma_yaw;
+  // δθ is in V; the yaw uncertainty is about z_I. Build it in I and rotate into V.
+  const Mat3 R = x_.q_IV.toRotationMatrix();
+  const Mat3 C_I = Vec3(sa * sa, sa * sa, sy * sy).asDiagonal();
+  P_.block<3, 3>(kTheta, kTheta) = R.transpose() * C_I * R;
+  P_.block<3, 3>(kBg, kBg).diagonal().setConstant(p_.init_sigma_gyro_bias * p_.init_sigma_gyro_bias);
+  P_.block<3, 3>(kP, kP).diagonal().setConstant(p_.init_sigma_position * p_.init_sigma_position);
+  P_.block<3, 3>(kV, kV).diagonal().setConstant(p_.init_sigma_velocity * p_.init_sigma_velocity);
+  P_.block<3, 3>(kBa, kBa).diagonal().setConstant(p_.init_sigma_accel_bias * p_.init_sigma_accel_bias);
+  initialized_ = true;
+  anchored_ = false;
+  healthy_ = true;
+  since_gnss_ = 0.0;
+  dead_reckoning_ = 0.0;
+  consecutive_rejects_ = 0;
+}
+
+void Localization::initialize_from(const Vec3& f_V_mean, double yaw_I, const Vec3& p_IA_I,
+                                   bool yaw_known, const Vec3& v_IV_I) {
+  // At rest f_V = R_IVᵀ (0, 0, g): roll = atan2(f_y, f_z), pitch = atan2(−f_x, √(f_y² + f_z²)).
+  const double roll = std::atan2(f_V_mean.y(), f_V_mean.z());
+  const double pitch = std::atan2(-f_V_mean.x(), std::hypot(f_V_mean.y(), f_V_mean.z()));
+  State x;
+  x.q_IV = Eigen::AngleAxisd(yaw_I, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY()) *
+           Eigen::AngleAxisd(roll, Vec3::UnitX());
+  x.p_IV_I = p_IA_I - x.q_IV * p_.r_VA_V;
+  x.v_IV_I = v_IV_I;
+  initialize(x, yaw_known);
+  // p = p_A − R r_VA ⇒ δp = R [r_VA]× δθ: an attitude error moves the IMU position estimate.
+  const Mat3 G = x.q_IV.toRotationMatrix() * skew(p_.r_VA_V);
+  const Mat3 Ptt = P_.block<3, 3>(kTheta, kTheta);
+  P_.block<3, 3>(kP, kP) += G * Ptt * G.transpose();
+  P_.block<3, 3>(kP, kTheta) = G * Ptt;
+  P_.block<3, 3>(kTheta, kP) = (G * Ptt).transpose();
+}
+
+double Localization::adaptation(double a_ext, double k_adapt, double a0) {
+  return a_ext > a0 ? 1.0 + k_adapt * (a_ext - a0) : 1.0;  // eq. 3
+}
+
+void Localization::update_adaptation(const Vec3& f_V) {
+  // Eq. 4: running mean of |‖a_k‖ − ‖g‖| over the last L samples (a ring buffer).
+  const double d = std::abs(f_V.norm() - p_.gravity);
+  const int L = p_.adapt_window;
+  if (adapt_count_ == L) {
+    adapt_sum_ -= adapt_ring_[static_cast<std::size_t>(adapt_head_)];
+  } else {
+    ++adapt_count_;
+  }
+  adapt_ring_[static_cast<std::size_t>(adapt_head_)] = d;
+  adapt_sum_ += d;
+  adapt_head_ = (adapt_head_ + 1) % L;
+  a_ext_ = std::max(0.0, adapt_sum_ / static_cast<double>(adapt_count_));
+  adapt_ = adaptation(a_ext_, p_.k_adapt, p_.a0);
+}
+
+Localization::State Localization::propagate(const State& x, const ImuInput& imu, double dt,
+                                            double gravity) {
+  State y = x;
+  const Vec3 w = imu.w_V - x.b_g;
+  const Vec3 f = imu.f_V - x.b_a;
+  const Vec3 a_I = x.q_IV * f + Vec3(0.0, 0.0, -gravity);
+  y.q_IV = (x.q_IV * exp_q(w * dt)).normalized();
+  y.p_IV_I = x.p_IV_I + x.v_IV_I * dt + 0.5 * a_I * dt * dt;
+  y.v_IV_I = x.v_IV_I + a_I * dt;
+  return y;
+}
+
+Localization::Covariance Localization::transition(const State& x, const ImuInput& imu, double dt) {
+  const Vec3 w = imu.w_V - x.b_g;
+  const Vec3 f = imu.f_V - x.b_a;
+  const Mat3 R = x.q_IV.toRotationMatrix();
+  const Mat3 RF = R * skew(f);
+  Covariance F = Covariance::Identity();
+  F.block<3, 3>(kTheta, kTheta) = exp_q(-w * dt).toRotationMatrix();
+  F.block<3, 3>(kTheta, kBg) = -right_jacobian(w * dt) * dt;
+  F.block<3, 3>(kP, kTheta) = -0.5 * RF * dt * dt;
+  F.block<3, 3>(kP, kV) = Mat3::Identity() * dt;
+  F.block<3, 3>(kP, kBa) = -0.5 * R * dt * dt;
+  F.block<3, 3>(kV, kTheta) = -RF * dt;
+  F.block<3, 3>(kV, kBa) = -R * dt;
+  return F;
+}
+
+Localization::State Localization::boxplus(const State& x, const ErrorVector& dx) {
+  State y = x;
+  y.q_IV = (x.q_IV * exp_q(dx.segment<3>(kTheta))).normalized();
+  y.b_g += dx.segment<3>(kBg);
+  y.p_IV_I += dx.segment<3>(kP);
+  y.v_IV_I += dx.segment<3>(kV);
+  y.b_a += dx.segment<3>(kBa);
+  return y;
+}
+
+Localization::ErrorVector Localization::boxminus(const State& a, const State& b) {
+  ErrorVector d;
+  d.segment<3>(kTheta) = log_q(b.q_IV.conjugate() * a.q_IV);
+  d.segment<3>(kBg) = a.b_g - b.b_g;
+  d.segment<3>(kP) = a.p_IV_I - b.p_IV_I;
+  d.segment<3>(kV) = a.v_IV_I - b.v_IV_I;
+  d.segment<3>(kBa) = a.b_a - b.b_a;
+  return d;
+}
+
+void Localization::predict(const ImuInput& imu, double dt) {
+  update_adaptation(imu.f_V);
+  w_meas_ = imu.w_V;
+  w_V_ = imu.w_V - x_.b_g;
+  f_V_ = imu.f_V - x_.b_a;
+  if (!initialized_ || !(dt > 0.0)) return;
+  const Covariance F = transition(x_, imu, dt);
+  x_ = propagate(x_, imu, dt, p_.gravity);
+  // Discrete process noise from the densities; accelerometer entries scaled by eq. 2–3.
+  const double qg = p_.gyro_noise * p_.gyro_noise * dt;
+  const double qa = p_.accel_noise * p_.accel_noise * adapt_;
+  const double qbg = p_.gyro_bias_walk * p_.gyro_bias_walk * dt;
+  const double qba = p_.accel_bias_walk * p_.accel_bias_walk * dt;
+  P_ = F * P_ * F.transpose();
+  for (int i = 0; i < 3; ++i) {
+    P_(kTheta + i, kTheta + i) += qg;
+    P_(kBg + i, kBg + i) += qbg;
+    P_(kV + i, kV + i) += qa * dt;
+    P_(kP + i, kP + i) += qa * dt * dt * dt / 3.0;
+    P_(kP + i, kV + i) += qa * dt * dt / 2.0;
+    P_(kV + i, kP + i) += qa * dt * dt / 2.0;
+    P_(kBa + i, kBa + i) += qba;
+  }
+  ++counters_.predictions;
+  since_gnss_ += dt;
+  if (since_gnss_ > p_.gnss_timeout) {
+    dead_reckoning_ += dt;
+  } else {
+    dead_reckoning_ = 0.0;
+  }
+  if (!x_.p_IV_I.allFinite() || !x_.v_IV_I.allFinite() || !finite(P_)) healthy_ = false;
+}
+
+void Localization::inject(const ErrorVector& dx) { x_ = boxplus(x_, dx); }
+
+template <int M>
+bool Localization::apply(const Eigen::Matrix<double, M, 1>& y, const Eigen::Matrix<double, M, kN>& H,
+                         const Eigen::Matrix<double, M, M>& R, double gate) {
+  const Eigen::Matrix<double, kN, M> PHt = P_ * H.transpose();
+  const Eigen::Matrix<double, M, M> S = H * PHt + R;
+  const Eigen::Matrix<double, M, M> S_inv = S.inverse();
+  const double d2 = y.dot(S_inv * y);
+  if (!(d2 <= gate)) return false;
+  const Eigen::Matrix<double, kN, M> K = PHt * S_inv;
+  const ErrorVector dx = K * y;
+  // Joseph form keeps P symmetric positive semi-definite.
+  const Covariance IKH = Covariance::Identity() - K * H;
+  P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
+  P_ = 0.5 * (P_ + P_.transpose());
+  inject(dx);
+  return true;
+}
+
+Eigen::Vector3d Localization::gnss_model(const State& x, const Vec3& r_VA_V,
+                                         Eigen::Matrix<double, 3, kN>* H) {
+  const Mat3 R = x.q_IV.toRotationMatrix();
+  if (H != nullptr) {
+    H->setZero();
+    H->block<3, 3>(0, kTheta) = -R * skew(r_VA_V);
+    H->block<3, 3>(0, kP) = Mat3::Identity();
+  }
+  return x.p_IV_I + R * r_VA_V;
+}
+
+double Localization::heading_model(const State& x, const Vec3& baseline_V,
+                                   Eigen::Matrix<double, 1, kN>* H) {
+  const Mat3 R = x.q_IV.toRotationMatrix();
+  const Vec3 u = R * baseline_V;
+  if (H != nullptr) {
+    H->setZero();
+    const double n2 = u.x() * u.x() + u.y() * u.y();
+    const Eigen::RowVector3d dh_du(-u.y() / n2, u.x() / n2, 0.0);
+    H->block<1, 3>(0, kTheta) = dh_du * (-R * skew(baseline_V));
+  }
+  return std::atan2(u.y(), u.x());
+}
+
+Eigen::Vector2d Localization::nhc_model(const State& x, const Vec3& w_meas_V, const Vec3& r_VN_V,
+                                        Eigen::Matrix<double, 2, kN>* H) {
+  const Mat3 R = x.q_IV.toRotationMatrix();
+  const Vec3 v_V = R.transpose() * x.v_IV_I;
+  const Vec3 w = w_meas_V - x.b_g;
+  const Vec3 v_N = v_V + w.cross(r_VN_V);
+  if (H != nullptr) {
+    Eigen::Matrix<double, 3, kN> J = Eigen::Matrix<double, 3, kN>::Zero();
+    J.block<3, 3>(0, kTheta) = skew(v_V);
+    J.block<3, 3>(0, kBg) = skew(r_VN_V);
+    J.block<3, 3>(0, kV) = R.transpose();
+    *H = J.block<2, kN>(1, 0);
+  }
+  return v_N.tail<2>();
+}
+
+UpdateResult Localization::update_gnss(const GnssFix& fix) {
+  last_quality_ = fix.quality;
+  double floor = 0.0;
+  switch (fix.quality) {
+    case FixQuality::kRtkFixed: floor = p_.sigma_floor_rtk_fixed; break;
+    case FixQuality::kRtkFloat: floor = p_.sigma_floor_rtk_float; break;
+    case FixQuality::kDgps: floor = p_.use_single ? p_.sigma_floor_dgps : 0.0; break;
+    case FixQuality::kSingle: floor = p_.use_single ? p_.sigma_floor_single : 0.0; break;
+    case FixQuality::kNone: floor = 0.0; break;
+  }
+  if (!initialized_ || floor <= 0.0 || !fix.p_IA_I.allFinite() || !fix.sigma_enu.allFinite()) {
+    ++counters_.gnss_skipped;
+    return UpdateResult::kSkipped;
+  }
+  Eigen::Matrix<double, 3, kN> H;
+  const Vec3 h = gnss_model(x_, p_.r_VA_V, &H);
+  const Vec3 y = fix.p_IA_I - h;
+  Eigen::Matrix3d R = Eigen::Matrix3d::Zero();
+  for (int i = 0; i < 3; ++i) {
+    const double s = std::max(floor, fix.sigma_enu[i]);
+    R(i, i) = s * s;
+  }
+  if (apply<3>(y, H, R, p_.gate_gnss)) {
+    ++counters_.gnss_accepted;
+    anchored_ = true;
+    consecutive_rejects_ = 0;
+    since_gnss_ = 0.0;
+    return UpdateResult::kAccepted;
+  }
+  ++counters_.gnss_gated;
+  if (++consecutive_rejects_ < p_.gate_max_rejects) return UpdateResult::kGated;
+  // The receiver has disagreed for too long: the filter, not the receiver, is off. Re-anchor:
+  // widen the position uncertainty to the innovation and accept.
+  for (int i = 0; i < 3; ++i) P_(kP + i, kP + i) += y[i] * y[i] + R(i, i);
+  apply<3>(y, H, R, 1e300);
+  ++counters_.gnss_reanchored;
+  consecutive_rejects_ = 0;
+  since_gnss_ = 0.0;
+  return UpdateResult::kReanchored;
+}
+
+UpdateResult Localization::update_heading(const HeadingFix& fix) {
+  if (!initialized_ || !std::isfinite(fix.yaw_I)) return UpdateResult::kSkipped;
+  Eigen::Matrix<double, 1, kN> H;
+  const double h = heading_model(x_, p_.baseline_V, &H);
+  Eigen::Matrix<double, 1, 1> y;
+  y(0) = wrap_pi(fix.yaw_I - h);
+  const double s = fix.sigma > 0.0 ? fix.sigma : p_.heading_sigma;
+  Eigen::Matrix<double, 1, 1> R;
+  R(0) = s * s;
+  if (apply<1>(y, H, R, p_.gate_heading)) {
+    ++counters_.heading_accepted;
+    return UpdateResult::kAccepted;
+  }
+  ++counters_.heading_gated;
+  return UpdateResult::kGated;
+}
+
+double Localization::yaw_sigma() const {
+  const Mat3 R = x_.q_IV.toRotationMatrix();
+  return std::sqrt(std::max(0.0, (R * P_.block<3, 3>(kTheta, kTheta) * R.transpose())(2, 2)));
+}
+
+UpdateResult Localization::update_nonholonomic() {
+  if (!initialized_ || yaw_sigma() > p_.nhc_max_yaw_sigma) return UpdateResult::kSkipped;
+  Eigen::Matrix<double, 2, kN> H;
+  const Eigen::Vector2d h = nhc_model(x_, w_meas_, p_.r_VN_V, &H);
+  const Eigen::Vector2d y = -h;
+  Eigen::Matrix2d R = Eigen::Matrix2d::Zero();
+  R(0, 0) = p_.nhc_sigma_lateral * p_.nhc_sigma_lateral;
+  R(1, 1) = p_.nhc_sigma_vertical * p_.nhc_sigma_vertical;
+  apply<2>(y, H, R, 1e300);  // a constraint, never gated
+  ++counters_.nhc_updates;
+  return UpdateResult::kAccepted;
+}
+
+Eigen::Matrix<double, 6, 6> Localization::pose_covariance_I() const {
+  const Mat3 R = x_.q_IV.toRotationMatrix();
+  Eigen::Matrix<double, 6, 6> C;
+  C.block<3, 3>(0, 0) = P_.block<3, 3>(kP, kP);
+  C.block<3, 3>(0, 3) = P_.block<3, 3>(kP, kTheta) * R.transpose();
+  C.block<3, 3>(3, 0) = R * P_.block<3, 3>(kTheta, kP);
+  C.block<3, 3>(3, 3) = R * P_.block<3, 3>(kTheta, kTheta) * R.transpose();
+  return C;
+}
+
+LocStatus Localization::status() const {
+  if (!initialized_) return LocStatus::kUninitialized;
+  if (!healthy_ || dead_reckoning_ > p_.dead_reckoning_limit) return LocStatus::kFailed;
+  if (since_gnss_ > p_.gnss_timeout) return LocStatus::kDeadReckoning;
+  const double var_h = std::max(P_(kP, kP), P_(kP + 1, kP + 1));
+  if (anchored_ && var_h < p_.ok_sigma_position * p_.ok_sigma_position && yaw_sigma() < p_.ok_sigma_yaw) {
+    return LocStatus::kOk;
+  }
+  return LocStatus::kConverging;
+}
+
+Eigen::Vector3d Localization::a_IV_V() const {
+  const Mat3 R = x_.q_IV.toRotationMatrix();
+  return f_V_ + R.transpose() * Vec3(0.0, 0.0, -p_.gravity);
+}
+
+}  // namespace dozer::control

@@ -1,0 +1,357 @@
+#include "dozer/control/localization.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <random>
+
+#include "dozer/control/geodetic.hpp"
+#include "synthetic.hpp"
+
+namespace dozer::control {
+namespace {
+
+using State = Localization::State;
+using Err = Localization::ErrorVector;
+constexpr int kN = Localization::kN;
+
+State random_state(unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n(0.0, 1.0);
+  State x;
+  x.q_IV = Eigen::Quaterniond(Eigen::Vector4d(n(rng), n(rng), n(rng), n(rng)).normalized());
+  x.b_g = Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.01;
+  x.p_IV_I = Eigen::Vector3d(n(rng), n(rng), n(rng)) * 10.0;
+  x.v_IV_I = Eigen::Vector3d(n(rng), n(rng), n(rng));
+  x.b_a = Eigen::Vector3d(n(rng), n(rng), n(rng)) * 0.1;
+  return x;
+}
+
+TEST(LocalizationJacobian, TransitionMatchesFiniteDifferences) {
+  const State x = random_state(1);
+  ImuInput imu;
+  imu.w_V = Eigen::Vector3d(0.3, -0.5, 0.8);
+  imu.f_V = Eigen::Vector3d(1.0, -0.5, 9.7);
+  const double dt = 0.005;
+  const auto F = Localization::transition(x, imu, dt);
+  const State y0 = Localization::propagate(x, imu, dt, 9.81);
+  constexpr double h = 1e-6;
+  for (int j = 0; j < kN; ++j) {
+    Err d = Err::Zero();
+    d[j] = h;
+    const Err plus = Localization::boxminus(Localization::propagate(Localization::boxplus(x, d), imu, dt, 9.81), y0);
+    d[j] = -h;
+    const Err minus = Localization::boxminus(Localization::propagate(Localization::boxplus(x, d), imu, dt, 9.81), y0);
+    const Err col = (plus - minus) / (2 * h);
+    for (int i = 0; i < kN; ++i) {
+      EXPECT_NEAR(F(i, j), col[i], 1e-6) << "F(" << i << "," << j << ")";
+    }
+  }
+}
+
+template <int M, class Model>
+void check_measurement_jacobian(const State& x, Model model) {
+  Eigen::Matrix<double, M, kN> H;
+  model(x, &H);
+  constexpr double h = 1e-6;
+  for (int j = 0; j < kN; ++j) {
+    Err d = Err::Zero();
+    d[j] = h;
+    const Eigen::Matrix<double, M, 1> plus = model(Localization::boxplus(x, d), nullptr);
+    d[j] = -h;
+    const Eigen::Matrix<double, M, 1> minus = model(Localization::boxplus(x, d), nullptr);
+    const Eigen::Matrix<double, M, 1> col = (plus - minus) / (2 * h);
+    for (int i = 0; i < M; ++i) EXPECT_NEAR(H(i, j), col[i], 1e-6) << "H(" << i << "," << j << ")";
+  }
+}
+
+TEST(LocalizationJacobian, MeasurementModelsMatchFiniteDifferences) {
+  for (unsigned seed : {2u, 3u, 4u}) {
+    const State x = random_state(seed);
+    const Eigen::Vector3d r_VA(-1.0, 0.5, 2.2), b(1.0, 0.0, 0.0), w(0.1, -0.2, 0.3), r_VN(-0.3, 0.0, -1.8);
+    check_measurement_jacobian<3>(x, [&](const State& s, Eigen::Matrix<double, 3, kN>* H) {
+      return Localization::gnss_model(s, r_VA, H);
+    });
+    check_measurement_jacobian<1>(x, [&](const State& s, Eigen::Matrix<double, 1, kN>* H) {
+      return Eigen::Matrix<double, 1, 1>(Localization::heading_model(s, b, H));
+    });
+    check_measurement_jacobian<2>(x, [&](const State& s, Eigen::Matrix<double, 2, kN>* H) {
+      return Localization::nhc_model(s, w, r_VN, H);
+    });
+  }
+}
+
+TEST(LocalizationAdaptation, Eq3And4HandNumbers) {
+  LocalizationParams p;
+  p.adapt_window = 4;
+  p.k_adapt = 20.0;
+  p.a0 = 0.05;
+  Localization loc(p);
+  // ‖f‖ = 9.81, 10.01, 9.61, 9.81 → |Δa| = 0, 0.2, 0.2, 0 → â_ext = 0.4 / 4 = 0.1 (eq. 4);
+  // a_ij = 1 + 20 (0.1 − 0.05) = 2.0 (eq. 3).
+  for (double norm : {9.81, 10.01, 9.61, 9.81}) loc.predict({Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, norm)}, 0.005);
+  EXPECT_NEAR(loc.a_ext(), 0.1, 1e-12);
+  EXPECT_NEAR(loc.accel_adaptation(), 2.0, 1e-12);
+  // Window slides: 10.01, 9.61, 9.81, 10.81 → (0.2 + 0.2 + 0 + 1.0) / 4 = 0.35 → 1 + 20·0.30 = 7.
+  loc.predict({Eigen::Vector3d::Zero(), Eigen::Vector3d(0, 0, 10.81)}, 0.005);
+  EXPECT_NEAR(loc.a_ext(), 0.35, 1e-12);
+  EXPECT_NEAR(loc.accel_adaptation(), 7.0, 1e-12);
+  // Below the threshold: exactly 1.
+  EXPECT_DOUBLE_EQ(Localization::adaptation(0.04, 20.0, 0.05), 1.0);
+}
+
+// A run of the filter on the synthetic trajectory: 200 Hz IMU, 10 Hz GNSS and heading, 20 Hz NHC.
+struct Run {
+  LocalizationParams lp;
+  test::SyntheticParams sp;
+  double gnss_sigma = 0.015;
+  double heading_sigma = 0.003;
+};
+
+LocalizationParams nees_params() {
+  LocalizationParams lp;
+  lp.accel_noise = 0.01;
+  lp.k_adapt = 0.0;  // the synthetic IMU has no external acceleration to adapt to
+  return lp;
+}
+
+// Wilson–Hilferty approximation of the chi-square quantile.
+double chi2_quantile(double k, double z) {
+  const double a = 2.0 / (9.0 * k);
+  return k * std::pow(1.0 - a + z * std::sqrt(a), 3.0);
+}
+
+TEST(LocalizationConsistency, NeesWithin95PercentBounds) {
+  constexpr int kRuns = 20;
+  constexpr double kDt = 0.005, kT = 60.0;
+  constexpr int kSteps = static_cast<int>(kT / kDt);
+  constexpr int kEvery = 200;  // evaluate once a second
+  constexpr int kEpochs = kSteps / kEvery;
+  std::array<double, kEpochs> nees{};
+  for (int r = 0; r < kRuns; ++r) {
+    const LocalizationParams lp = nees_params();
+    test::Synthetic sim({}, 100u + static_cast<unsigned>(r));
+    Localization loc(lp);
+    // Start at the truth plus an error drawn from the initial covariance.
+    loc.initialize(sim.truth(), true);
+    const Eigen::LLT<Localization::Covariance> llt(loc.covariance());
+    Err e0;
+    for (int i = 0; i < kN; ++i) e0[i] = sim.normal();
+    State start = Localization::boxplus(sim.truth(), llt.matrixL() * e0);
+    start.b_g = sim.truth().b_g + (llt.matrixL() * e0).segment<3>(3);
+    loc.initialize(start, true);
+    for (int k = 1; k <= kSteps; ++k) {
+      loc.predict(sim.step(kDt), kDt);
+      if (k % 10 == 0) loc.update_nonholonomic();
+      if (k % 20 == 0) {
+        loc.update_gnss(sim.gnss(lp.r_VA_V, 0.015));
+        loc.update_heading(sim.heading(0.003));
+      }
+      if (k % kEvery == 0) {
+        const Err e = Localization::boxminus(sim.truth(), loc.state());
+        Eigen::Matrix<double, 9, 1> e9;
+        e9 << e.segment<3>(0), e.segment<3>(6), e.segment<3>(9);
+        Eigen::Matrix<double, 9, 9> P9;
+        const int idx[9] = {0, 1, 2, 6, 7, 8, 9, 10, 11};
+        for (int i = 0; i < 9; ++i)
+          for (int j = 0; j < 9; ++j) P9(i, j) = loc.covariance()(idx[i], idx[j]);
+        nees[static_cast<std::size_t>(k / kEvery - 1)] += e9.dot(P9.ldlt().solve(e9)) / kRuns;
+      }
+    }
+  }
+  // Averaged over kRuns runs, 9-dof NEES: 95 % two-sided bounds of chi²(9 R) / R.
+  const double lo = chi2_quantile(9.0 * kRuns, -1.96) / kRuns;
+  const double hi = chi2_quantile(9.0 * kRuns, 1.96) / kRuns;
+  int inside = 0;
+  double mean = 0.0;
+  for (double v : nees) {
+    inside += (v >= lo && v <= hi) ? 1 : 0;
+    mean += v / kEpochs;
+  }
+  const double fraction = static_cast<double>(inside) / kEpochs;
+  EXPECT_GE(fraction, 0.85) << "ANEES " << mean << " bounds [" << lo << ", " << hi << "]";
+  EXPECT_GT(mean, lo);
+  EXPECT_LT(mean, hi);
+}
+
+double yaw_of(const State& x) {
+  const Eigen::Vector3d u = x.q_IV * Eigen::Vector3d::UnitX();
+  return std::atan2(u.y(), u.x());
+}
+
+TEST(LocalizationConvergence, HeadingConvergesFrom30DegreesError) {
+  const LocalizationParams lp;
+  test::Synthetic sim({}, 7);
+  Localization loc(lp);
+  // Levelled from gravity, yaw from a wrong source (30° off), position from the antenna.
+  const State& t = sim.truth();
+  const Eigen::Vector3d f_V = t.q_IV.conjugate() * Eigen::Vector3d(0.0, 0.0, 9.81);
+  loc.initialize_from(f_V, yaw_of(t) + 30.0 * std::numbers::pi / 180.0,
+                      t.p_IV_I + t.q_IV * lp.r_VA_V, false, t.v_IV_I);
+  constexpr double kDt = 0.005;
+  for (int k = 1; k <= 6000; ++k) {  // 30 s
+    loc.predict(sim.step(kDt), kDt);
+    if (k % 10 == 0) loc.update_nonholonomic();
+    if (k % 20 == 0) {
+      loc.update_gnss(sim.gnss(lp.r_VA_V, 0.015));
+      loc.update_heading(sim.heading(0.003));
+    }
+    if (k == 200) {
+      EXPECT_LT(std::abs(std::remainder(yaw_of(loc.state()) - yaw_of(sim.truth()), 2 * std::numbers::pi)), 0.02)
+          << "within 1 s of heading updates the yaw error is below ~1°";
+    }
+  }
+  EXPECT_EQ(loc.counters().heading_gated, 0u) << "a 30° error is inside the initial yaw gate";
+  EXPECT_LT(std::abs(std::remainder(yaw_of(loc.state()) - yaw_of(sim.truth()), 2 * std::numbers::pi)), 0.005);
+  EXPECT_LT((loc.state().p_IV_I - sim.truth().p_IV_I).norm(), 0.03);
+  EXPECT_EQ(loc.status(), LocStatus::kOk);
+}
+
+// Documented bound (docs/control.md): after 60 s of RTK-fixed convergence with the default tuning,
+// a 10 s outage of GNSS position and heading at 0.3–0.5 m/s keeps the IMU position error below
+// 1.0 m in total, 0.2 m lateral (nonholonomic constraint) and 0.1 m vertical. The along-track
+// error is the IMU's double integral: nothing else observes forward speed (track rpm is not fused
+// because slip is measured against it).
+TEST(LocalizationOutage, TenSecondGnssOutageStaysWithinBound) {
+  const LocalizationParams lp;
+  test::Synthetic sim({}, 11);
+  Localization loc(lp);
+  loc.initialize(sim.truth(), true);
+  constexpr double kDt = 0.005;
+  double worst = 0.0, worst_lateral = 0.0, worst_vertical = 0.0;
+  bool saw_dead_reckoning = false;
+  for (int k = 1; k <= 14000; ++k) {  // 60 s GNSS, 10 s outage
+    loc.predict(sim.step(kDt), kDt);
+    if (k % 10 == 0) loc.update_nonholonomic();
+    const bool outage = k > 12000;
+    if (!outage && k % 20 == 0) {
+      loc.update_gnss(sim.gnss(lp.r_VA_V, 0.015));
+      loc.update_heading(sim.heading(0.003));
+    }
+    if (outage) {
+      const Eigen::Vector3d e_V = sim.truth().q_IV.conjugate() * (loc.state().p_IV_I - sim.truth().p_IV_I);
+      worst = std::max(worst, e_V.norm());
+      worst_lateral = std::max(worst_lateral, std::abs(e_V.y()));
+      worst_vertical = std::max(worst_vertical, std::abs(e_V.z()));
+      saw_dead_reckoning = saw_dead_reckoning || loc.status() == LocStatus::kDeadReckoning;
+    }
+  }
+  RecordProperty("outage_position_error_m", std::to_string(worst));
+  EXPECT_LT(worst, 1.0);
+  EXPECT_LT(worst_lateral, 0.2);
+  EXPECT_LT(worst_vertical, 0.1);
+  EXPECT_TRUE(saw_dead_reckoning);
+  // The covariance grew honestly: 3σ covers the error.
+  EXPECT_LT((loc.state().p_IV_I - sim.truth().p_IV_I).norm(),
+            3.0 * std::sqrt(loc.covariance().block<3, 3>(6, 6).trace()));
+}
+
+TEST(LocalizationGating, GnssJumpIsGatedAndCounted) {
+  const LocalizationParams lp;
+  test::Synthetic sim({}, 13);
+  Localization loc(lp);
+  loc.initialize(sim.truth(), true);
+  constexpr double kDt = 0.005;
+  for (int k = 1; k <= 6000; ++k) {
+    loc.predict(sim.step(kDt), kDt);
+    if (k % 10 == 0) loc.update_nonholonomic();
+    if (k % 20 == 0) {
+      GnssFix f = sim.gnss(lp.r_VA_V, 0.015);
+      if (k == 4000) {
+        f.p_IA_I.x() += 2.0;  // a 2 m multipath jump that the receiver still calls fixed
+        EXPECT_EQ(loc.update_gnss(f), UpdateResult::kGated);
+      } else {
+        loc.update_gnss(f);
+      }
+      loc.update_heading(sim.heading(0.003));
+    }
+  }
+  EXPECT_EQ(loc.counters().gnss_gated, 1u);
+  EXPECT_EQ(loc.counters().gnss_reanchored, 0u);
+  EXPECT_LT((loc.state().p_IV_I - sim.truth().p_IV_I).norm(), 0.03);
+}
+
+TEST(LocalizationGating, PersistentOffsetReanchorsAfterLimit) {
+  LocalizationParams lp;
+  lp.gate_max_rejects = 5;
+  test::Synthetic sim({}, 17);
+  Localization loc(lp);
+  loc.initialize(sim.truth(), true);
+  constexpr double kDt = 0.005;
+  int k = 0;
+  for (; k < 2000; ++k) {
+    loc.predict(sim.step(kDt), kDt);
+    if (k % 20 == 0) loc.update_gnss(sim.gnss(lp.r_VA_V, 0.015));
+  }
+  // The receiver's solution moves 5 m for good (a re-initialized base station): after 5 gated
+  // epochs the filter follows it.
+  int reanchored_at = -1;
+  for (int e = 0; e < 10; ++e) {
+    for (int i = 0; i < 20; ++i) loc.predict(sim.step(kDt), kDt);
+    GnssFix f = sim.gnss(lp.r_VA_V, 0.015);
+    f.p_IA_I.y() += 5.0;
+    if (loc.update_gnss(f) == UpdateResult::kReanchored && reanchored_at < 0) reanchored_at = e;
+  }
+  EXPECT_EQ(reanchored_at, 4);
+  EXPECT_NEAR(loc.state().p_IV_I.y() - sim.truth().p_IV_I.y(), 5.0, 0.1);
+}
+
+TEST(LocalizationQuality, NoFixIsSkippedAndFloatWeighsLess) {
+  LocalizationParams lp;
+  Localization loc(lp);
+  State x;
+  loc.initialize(x, true);
+  GnssFix none;
+  EXPECT_EQ(loc.update_gnss(none), UpdateResult::kSkipped);
+  // Same 5 cm offset: an RTK-fixed epoch pulls harder than a float one (floors 1 cm / 15 cm).
+  Localization a(lp), b(lp);
+  a.initialize(x, true);
+  b.initialize(x, true);
+  GnssFix f;
+  f.p_IA_I = lp.r_VA_V + Eigen::Vector3d(0.05, 0.0, 0.0);
+  f.sigma_enu.setConstant(0.005);
+  f.quality = FixQuality::kRtkFixed;
+  EXPECT_EQ(a.update_gnss(f), UpdateResult::kAccepted);
+  f.quality = FixQuality::kRtkFloat;
+  EXPECT_EQ(b.update_gnss(f), UpdateResult::kAccepted);
+  EXPECT_GT(a.state().p_IV_I.x(), 2.0 * b.state().p_IV_I.x());
+  // Single-point fixes are not used by default.
+  f.quality = FixQuality::kSingle;
+  EXPECT_EQ(b.update_gnss(f), UpdateResult::kSkipped);
+}
+
+TEST(LocalizationInit, LevelsFromGravityAndUsesLeverArm) {
+  const LocalizationParams lp;
+  Localization loc(lp);
+  // Pitched 0.1 rad nose-up: f_V = R_IVᵀ (0, 0, g) = (−g sin 0.1, 0, g cos 0.1).
+  const double g = 9.81;
+  loc.initialize_from({-g * std::sin(0.1), 0.0, g * std::cos(0.1)}, 0.5, {1.0, 2.0, 3.0}, true);
+  // Not OK before a GNSS epoch has been accepted, however small the initial covariance.
+  const Eigen::Matrix3d R = loc.state().q_IV.toRotationMatrix();
+  EXPECT_NEAR(std::asin(-R(2, 0)), 0.1, 1e-12);  // pitch
+  EXPECT_NEAR(std::atan2(R(1, 0), R(0, 0)), 0.5, 1e-12);  // yaw
+  EXPECT_TRUE((loc.state().p_IV_I + R * lp.r_VA_V).isApprox(Eigen::Vector3d(1.0, 2.0, 3.0), 1e-12));
+  EXPECT_EQ(loc.status(), LocStatus::kConverging);
+}
+
+TEST(Geodetic, OriginMapsToZeroAndRoundTrips) {
+  const GeodeticOrigin o;
+  const WorksiteFrame frame(o);
+  EXPECT_LT(frame.to_I(o.lat_deg, o.lon_deg, o.h).norm(), 1e-9);
+  // 0.001° north ≈ 111.4 m at 61.5° N (meridian arc), east of it shrinks with cos(lat).
+  const Eigen::Vector3d n = frame.to_I(o.lat_deg + 0.001, o.lon_deg, o.h);
+  EXPECT_NEAR(n.y(), 111.4, 0.3);
+  EXPECT_NEAR(n.x(), 0.0, 1e-6);
+  const Eigen::Vector3d e = frame.to_I(o.lat_deg, o.lon_deg + 0.001, o.h);
+  EXPECT_NEAR(e.x(), 111.4 * std::cos(o.lat_deg * std::numbers::pi / 180.0), 0.3);
+  const Eigen::Vector3d back = frame.to_geodetic({123.0, -45.0, 2.0});
+  EXPECT_TRUE(frame.to_I(back.x(), back.y(), back.z()).isApprox(Eigen::Vector3d(123.0, -45.0, 2.0), 1e-9));
+  // HDT 0° (north) is ENU yaw +90°; 90° (east) is yaw 0.
+  EXPECT_NEAR(yaw_from_true_heading(0.0), std::numbers::pi / 2, 1e-12);
+  EXPECT_NEAR(yaw_from_true_heading(std::numbers::pi / 2), 0.0, 1e-12);
+  EXPECT_NEAR(yaw_from_true_heading(3 * std::numbers::pi / 2), std::numbers::pi, 1e-12);
+}
+
+}  // namespace
+}  // namespace dozer::control
