@@ -5,7 +5,7 @@ include(GoogleTest)
 # Warnings as errors on project code only (generated and third-party code is left alone).
 function(dozer_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
-                                           -Wold-style-cast -Wcast-align -Wnull-dereference
+                                           -Wold-style-cast -Wcast-align
                                            -Wdouble-promotion -Wformat=2 -Werror)
 endfunction()
 

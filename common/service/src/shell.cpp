@@ -14,6 +14,7 @@
 #include "dozer/dds/profile.hpp"
 #include "dozer/dds/signals.hpp"
 #include "dozer/dds/time.hpp"
+#include "dozer/log/log.hpp"
 #include "dozer_msgs/msg/HealthPubSubTypes.h"
 
 namespace dozer::service {
@@ -81,6 +82,8 @@ Parsed parse_command_line(int argc, char** argv, const Spec& spec) {
       ->check(CLI::Range(0, 232));
   app.add_option("--log-level", p.log_level, "trace|debug|info|warn|error")
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
+  app.add_option("--overlay", p.overlays, "YAML file merged over the config (repeatable)");
+  app.add_option("--set", p.sets, "override one config key: key.path=value (repeatable)");
   app.add_flag("--print-config", p.print_config, "print the effective config as YAML and exit");
   try {
     app.parse(argc, argv);
@@ -220,12 +223,7 @@ namespace detail {
 
 int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_path,
               const std::function<Holder(dds::Participant&, dds::WaitLoop&, HealthPublisher&)>& setup) {
-  spdlog::set_level(spdlog::level::from_str(common.log.level));
-  // Journald adds its own time stamp.
-  spdlog::set_pattern(std::getenv("JOURNAL_STREAM") != nullptr ? "[%l] %v"
-                                                                : "%Y-%m-%dT%H:%M:%S.%eZ [%l] " +
-                                                                      spec.service + ": %v",
-                      spdlog::pattern_time_type::utc);
+  log::init(spec.service, log::parse_level(common.log.level));
 
   dds::WaitLoop loop;
   std::atomic<bool> signalled{false};

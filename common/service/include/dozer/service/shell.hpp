@@ -20,6 +20,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "dozer/config/config.hpp"
 #include "dozer/dds/participant.hpp"
@@ -102,6 +103,8 @@ struct Parsed {
   int domain = -1;
   std::string log_level;
   bool print_config = false;
+  std::vector<std::string> overlays;  // --overlay FILE: extra YAML merged over the config
+  std::vector<std::string> sets;      // --set key.path=value
 };
 Parsed parse_command_line(int argc, char** argv, const Spec& spec);
 // Applies the command line over the config's common sections.
@@ -120,7 +123,10 @@ int run(int argc, char** argv, const Spec& spec,
   if (parsed.exit_code >= 0) return parsed.exit_code;
   Config cfg;
   try {
-    cfg = config::load_file<Config>(parsed.config_path);
+    config::Overrides overrides;
+    for (const auto& f : parsed.overlays) overrides.files.emplace_back(f);
+    overrides.set = parsed.sets;
+    cfg = config::load_file<Config>(parsed.config_path, overrides);
   } catch (const config::Error& e) {
     return detail::report_error(spec, e.what());
   }
