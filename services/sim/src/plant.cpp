@@ -236,22 +236,34 @@ void Plant::update_tracks(double dt) {
     const double side = (i == 0) ? -1.0 : 1.0;  // right track is outer in a left turn
     const double R = 0.5 * (state_.external_load + pitch_inertia) + side * steer_force;
     const double mh = 0.5 * m / dt;
-    auto g = [&](double v) {
-      return mh * (v - v0) - janosi_hanamoto_force(slip_ratio(v, vt),
-                                                   f_max_track, L, soil.shear_modulus_k) +
-             R;
+    const double kk = soil.shear_modulus_k;
+    // g(v) and dg/dv (> 0): g is increasing in v, so a Newton step kept inside a shrinking
+    // bracket converges in a few iterations (robust at the kink of eq. 15 at v = vt).
+    auto g = [&](double v, double* dg) {
+      const double s_v = slip_ratio(v, vt);
+      const double e = std::exp(-std::abs(s_v) * L / kk);
+      const double f = (s_v < 0.0 ? -1.0 : 1.0) * f_max_track * (1.0 - e);
+      const double df_ds = f_max_track * L / kk * e;
+      const double ds_dv = v <= vt ? -1.0 / vt : -vt / (v * v);
+      *dg = mh - df_ds * ds_dv;
+      return mh * (v - v0) - f + R;
     };
     double v = 0.0;
-    if (vt > 1e-6 && g(0.0) < 0.0) {
-      // g is increasing in v: bracket and bisect (robust at the kink of eq. 15 at v = vt).
+    double dg = 0.0;
+    if (vt > 1e-6 && g(0.0, &dg) < 0.0) {
       double lo = 0.0;
       double hi = std::max(vt, v0) + 0.05;
-      while (g(hi) < 0.0) hi *= 2.0;
-      for (int it = 0; it < 48 && hi - lo > 1e-9; ++it) {
-        const double mid = 0.5 * (lo + hi);
-        (g(mid) < 0.0 ? lo : hi) = mid;
+      while (g(hi, &dg) < 0.0) hi *= 2.0;
+      v = std::clamp(v0, lo, hi);
+      for (int it = 0; it < 40; ++it) {
+        const double gv = g(v, &dg);
+        (gv < 0.0 ? lo : hi) = v;
+        double next = v - gv / dg;
+        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+        const bool done = std::abs(next - v) < 1e-12 || hi - lo < 1e-12;
+        v = next;
+        if (done) break;
       }
-      v = 0.5 * (lo + hi);
     }
     state_.ground_speed[k] = v;
     state_.slip[k] = vt > 1e-6 ? slip_ratio(v, vt) : 0.0;

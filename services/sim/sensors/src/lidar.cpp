@@ -84,7 +84,7 @@ void Lidar::begin_frame(double t0, const PlantState& state) {
   const Eigen::Isometry3d X_IB = dust_box(state, &dust_half_);
   candidates_.clear();
   for (std::size_t i = 0; i < beams_.size(); ++i) {
-    const Eigen::Vector3d d_I = X_IS.linear() * beams_[i].d_s.cast<double>();
+    const Eigen::Vector3d d_I = X_IS.linear() * beams_[i].d_s;
     if (auto iv = intersect_box(X_IB, dust_half_, X_IS.translation(), d_I);
         iv && iv->t1 > params_.range_min && iv->t0 < params_.range_max) {
       candidates_.push_back(i);
@@ -103,7 +103,7 @@ void Lidar::begin_frame(double t0, const PlantState& state) {
 LidarPoint Lidar::cast(const Beam& beam, bool dust, const Eigen::Isometry3d& X_IS, const MachineSilhouette& sil,
                        const Eigen::Isometry3d& X_IB, const Terrain& terrain) {
   LidarPoint pt;
-  pt.t = beam.t;
+  pt.t = static_cast<float>(beam.t);
   const double az = beam.azimuth + params_.sigma_angle * std_normal(rng_);
   const double el = beam.elevation + params_.sigma_angle * std_normal(rng_);
   const Eigen::Vector3d o = X_IS.translation();
@@ -158,7 +158,7 @@ LidarPoint Lidar::cast(const Beam& beam, bool dust, const Eigen::Isometry3d& X_I
     return pt;
   }
   const double range = best + params_.range_bias + params_.sigma_range * std_normal(rng_);
-  pt.p_s = (range * beam.d_s.cast<double>()).cast<float>();
+  pt.p_s = (range * beam.d_s).cast<float>();
   const double falloff = std::min(1.0, std::pow(params_.intensity_range_ref / best, 2));
   pt.intensity = static_cast<float>(reflectivity * std::max(std::abs(n.dot(d)), 0.05) * falloff);
   pt.label = label;

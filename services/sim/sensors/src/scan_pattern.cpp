@@ -45,10 +45,10 @@ std::vector<Beam> make_scan_pattern(const ScanPatternParams& p, std::int64_t fra
       const int kv = (line % 2 == 0) ? k : p.points_per_line - 1 - k;  // up, then down
       const double el = p.v_min + kv * dv;
       Beam b;
-      b.d_s = beam_direction(az, el).cast<float>();
-      b.azimuth = static_cast<float>(az);
-      b.elevation = static_cast<float>(el);
-      b.t = static_cast<float>(i * dt);
+      b.d_s = beam_direction(az, el);
+      b.azimuth = az;
+      b.elevation = el;
+      b.t = i * dt;
       beams.push_back(b);
     }
   }

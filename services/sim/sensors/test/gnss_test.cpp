@@ -16,11 +16,11 @@ Eigen::Isometry3d pose(double x, double y, double z, double yaw) {
   return X;
 }
 
-// Runs the receiver for `seconds` at a 1 ms step with the machine parked at X_IV.
-std::vector<GnssSample> run(Gnss& gnss, double seconds, const Eigen::Isometry3d& X_IV) {
+// Runs the receiver for `seconds` at a step of `dt` with the machine parked at X_IV.
+std::vector<GnssSample> run(Gnss& gnss, double seconds, const Eigen::Isometry3d& X_IV, double dt = 1e-3) {
   std::vector<GnssSample> out;
-  for (int k = 0; k <= static_cast<int>(std::lround(seconds * 1000.0)); ++k) {
-    const double t = k * 1e-3;
+  for (long k = 0; k <= std::lround(seconds / dt); ++k) {
+    const double t = static_cast<double>(k) * dt;
     gnss.step(t, X_IV);
     while (auto s = gnss.pop_delivered(t)) out.push_back(*s);
   }
@@ -105,7 +105,7 @@ TEST(Gnss, FloatWandersFarBeyondFixedNoiseAndReportsIt) {
   p.initial = FixQuality::kFloat;
   p.tau_float = 5.0;  // short, so a 2000 s run sees ~400 independent wanders
   Gnss gnss(p, make_rng(9, 9));
-  const std::vector<GnssSample> s = run(gnss, 2000.0, pose(0, 0, 0, 0));
+  const std::vector<GnssSample> s = run(gnss, 2000.0, pose(0, 0, 0, 0), 0.1);
   const Eigen::Vector3d p_IA_I = pose(0, 0, 0, 0) * p.p_VA_V;
   double se = 0;
   for (const GnssSample& g : s) {
@@ -127,7 +127,7 @@ TEST(Gnss, MarkovChainVisitsAllStatesWithConfiguredDwell) {
   p.markov_params = {.mean_fixed = 20.0, .mean_float = 5.0, .mean_lost = 2.0,
                      .p_fixed_to_lost = 0.5, .p_float_to_lost = 0.0, .p_lost_to_fixed = 0.0};
   Gnss gnss(p, make_rng(4, 4));
-  const std::vector<GnssSample> s = run(gnss, 20000.0, pose(0, 0, 0, 0));
+  const std::vector<GnssSample> s = run(gnss, 20000.0, pose(0, 0, 0, 0), 0.1);
   double fixed = 0, flt = 0, lost = 0;
   for (const GnssSample& g : s) {
     (g.quality == FixQuality::kFixed ? fixed : g.quality == FixQuality::kFloat ? flt : lost) += 1.0;

@@ -106,7 +106,7 @@ TEST(Lidar, GroundPointsLieOnASlopedSurfaceWithinTheNoise) {
   for (const LidarPoint& pt : f.points) {
     if (pt.label != LidarLabel::kGround) continue;
     const Eigen::Vector3d p_I = X_IS * pt.p_s.cast<double>();
-    const double r = pt.p_s.norm();
+    const double r = pt.p_s.cast<double>().norm();
     // Per point: 5 σ of range noise plus the offset of 5 σ of pointing jitter on each axis,
     // which on a surface sloped up to ~25° moves the point off it by at most r·|δ|·(1 + tan).
     const double tol = 5.0 * (p.sigma_range + r * p.sigma_angle * std::sqrt(2.0) * 1.5) + 0.002;
@@ -220,7 +220,7 @@ TEST(Lidar, StreamingFramesUseThePoseAtEachPointsTime) {
       s.p_IV_I.z() += 2.0 * t;
       return (X_IV_of(s) * lidar.X_VS() * pt.p_s.cast<double>()).z();
     };
-    const double t_cast = std::ceil((frames[1].t0 + pt.t) * 1000.0 - 1e-6) / 1000.0;
+    const double t_cast = std::ceil((frames[1].t0 + static_cast<double>(pt.t)) * 1000.0 - 1e-6) / 1000.0;
     worst_own = std::max(worst_own, std::abs(z_with_pose_at(t_cast)));
     worst_start = std::max(worst_start, std::abs(z_with_pose_at(frames[1].t0)));
   }
@@ -240,7 +240,10 @@ TEST(Lidar, OutageSkipsFrames) {
     s.t = k * 1e-3;
     if (lidar.step(s, terrain, f)) t0.push_back(f.t0);
   }
-  EXPECT_EQ(t0, (std::vector<double>{0.0, 0.1, 0.15}));
+  ASSERT_EQ(t0.size(), 3U);
+  EXPECT_NEAR(t0[0], 0.0, 1e-12);
+  EXPECT_NEAR(t0[1], 0.10, 1e-12);
+  EXPECT_NEAR(t0[2], 0.15, 1e-12);
 }
 
 TEST(Lidar, SameSeedSameFrame) {

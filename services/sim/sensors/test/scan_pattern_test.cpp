@@ -14,13 +14,13 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 TEST(ScanPattern, Yvt35lxFrameHas2590PointsIn210By40Degrees) {
   const std::vector<Beam> beams = make_scan_pattern(ScanPatternParams{});
   ASSERT_EQ(beams.size(), 2590U);
-  float az_min = 10.0F, az_max = -10.0F, el_min = 10.0F, el_max = -10.0F;
+  double az_min = 10.0, az_max = -10.0, el_min = 10.0, el_max = -10.0;
   for (const Beam& b : beams) {
     az_min = std::min(az_min, b.azimuth);
     az_max = std::max(az_max, b.azimuth);
     el_min = std::min(el_min, b.elevation);
     el_max = std::max(el_max, b.elevation);
-    EXPECT_NEAR(b.d_s.norm(), 1.0F, 1e-6F);
+    EXPECT_NEAR(b.d_s.norm(), 1.0, 1e-12);
   }
   // The azimuth of a point sits half a point step inside the field edges: 210° · (1 - 1/2590).
   EXPECT_NEAR(az_max - az_min, 210.0 * kDeg, 0.1 * kDeg);
@@ -30,9 +30,9 @@ TEST(ScanPattern, Yvt35lxFrameHas2590PointsIn210By40Degrees) {
 
 TEST(ScanPattern, TimesAreIncreasingWithin50Ms) {
   const std::vector<Beam> beams = make_scan_pattern(ScanPatternParams{});
-  EXPECT_EQ(beams.front().t, 0.0F);
-  EXPECT_LT(beams.back().t, 0.05F);
-  EXPECT_NEAR(beams.back().t, 0.05 * 2589.0 / 2590.0, 1e-6);
+  EXPECT_EQ(beams.front().t, 0.0);
+  EXPECT_LT(beams.back().t, 0.05);
+  EXPECT_NEAR(beams.back().t, 0.05 * 2589.0 / 2590.0, 1e-12);
   for (std::size_t i = 1; i < beams.size(); ++i) ASSERT_GT(beams[i].t, beams[i - 1].t);
 }
 

@@ -92,7 +92,7 @@ MachineSilhouette machine_silhouette(const PlantState& s, const MachineParams& m
 class Plant {
  public:
   static constexpr double kInternalStep = 1e-3;  // [s]
-  static constexpr int kSoilEvery = 5;           // soil interaction every 5 substeps (5 ms)
+  static constexpr int kSoilEvery = 10;          // soil interaction every 10 substeps (10 ms)
 
   // Builds the terrain from the scenario (seeded roughness) and places the machine at its start,
   // resting on the ground. Throws std::invalid_argument on invalid parameters.

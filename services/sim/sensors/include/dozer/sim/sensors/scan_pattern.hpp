@@ -28,10 +28,10 @@ struct ScanPatternParams {
 };
 
 struct Beam {
-  Eigen::Vector3f d_s;     // unit direction in s
-  float azimuth = 0.0F;    // [rad] about z_s, 0 along +x_s, positive to the left
-  float elevation = 0.0F;  // [rad] above the x_s–y_s plane
-  float t = 0.0F;          // [s] firing time relative to the frame start, in [0, frame_period)
+  Eigen::Vector3d d_s = Eigen::Vector3d::UnitX();  // unit direction in s
+  double azimuth = 0.0;    // [rad] about z_s, 0 along +x_s, positive to the left
+  double elevation = 0.0;  // [rad] above the x_s–y_s plane
+  double t = 0.0;          // [s] firing time relative to the frame start, in [0, frame_period)
 };
 
 // Azimuth [rad] and elevation [rad] to a unit direction in s.
