@@ -9,3 +9,5 @@ dozer_add_library(
 # Proves the real-time paths (encode, decode, safety check, tunnel send/receive) do not allocate;
 # a separate binary because the hook replaces the global allocator.
 dozer_add_test(NAME can_noalloc_test SOURCES test/noalloc_test.cpp DEPS dozer_can dozer_rt_alloc_hook)
+
+dozer_add_benchmark(NAME bench_can SOURCES bench/can_bench.cpp DEPS dozer_can)
