@@ -26,7 +26,7 @@ if(TARGET dozer::idl)
     TESTS test/lidar_msg_test.cpp)
 endif()
 
-if(TARGET dozer::config)
+if(TARGET dozer::config AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/sensors_config.cpp)
   dozer_add_library(NAME sim_sensors_config
     SOURCES src/sensors_config.cpp
     DEPS dozer::sim_sensors dozer::config
