@@ -179,7 +179,11 @@ Process::Process(std::string label, std::vector<std::string> argv, SpawnOptions 
 }
 
 Process::~Process() {
-  stop();
+  try {
+    stop();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << e.what();
+  }
   if (reader_.joinable()) {
     reader_.join();
   }
