@@ -1,1 +1,19 @@
+# dozer-mapping: lidar → Bayesian elevation map → nominal path (DESIGN §6).
+find_package(octomap REQUIRED)
+
+# Core (no DDS, no file I/O): Eigen + OctoMap.
+dozer_add_library(NAME mapping_core
+  SOURCES core/src/params.cpp core/src/pose_history.cpp core/src/elevation_map.cpp
+          core/src/integrator.cpp core/src/nominal_path.cpp core/src/obstacles.cpp
+  DEPS Eigen3::Eigen dozer::spline
+  PRIVATE_DEPS ${OCTOMAP_LIBRARIES}
+  TESTS core/test/elevation_map_test.cpp core/test/integrator_test.cpp
+        core/test/nominal_path_test.cpp core/test/obstacles_test.cpp)
+target_include_directories(dozer_mapping_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
+target_include_directories(dozer_mapping_core SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+
 dozer_add_executable(NAME dozer-mapping SOURCES main.cpp DEPS dozer::service COMPONENT mapping)
+
+dozer_add_benchmark(NAME bench_mapping SOURCES bench/bench_mapping.cpp
+  DEPS dozer::mapping_core dozer::maptile ${OCTOMAP_LIBRARIES})
+target_include_directories(bench_mapping SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

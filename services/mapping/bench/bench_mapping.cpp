@@ -1,0 +1,253 @@
+// bench_mapping — throughput of the mapping core against its peer (issue 4, DESIGN §11):
+//   ElevationMap_Frame/N        full per-point update (pose interpolation, variance propagation,
+//                               gating, fusion, forgetfulness), single thread, N points/frame
+//   OctoMap_InsertPointCloud/N  octomap::OcTree::insertPointCloud at 0.2 m, 20 m max range, on
+//                               the same clouds (in I)
+//   ElevationMap_NominalPathFit one nominal-path fit (8 m, N = 5)
+//   ElevationMap_TileEncode / TileDecode  codec MB/s (of raw float32 elevation + variance) and
+//                               compression_ratio against that raw size
+// Frames: a YVT-35LX-like fan (37 lines × 70 = 2590 points) and a dense 128 × 1024 = 131 072
+// point frame, from a lidar 2.1 m above undulating terrain (the `undulating` scenario's profile),
+// vehicle moving at 0.4 m/s. At the end the ElevationMap/OctoMap ratios are printed.
+#include <benchmark/benchmark.h>
+#include <octomap/OcTree.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <numbers>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "dozer/mapping/integrator.hpp"
+#include "dozer/mapping/nominal_path.hpp"
+#include "dozer/maptile/codec.hpp"
+
+namespace {
+
+using namespace dozer::mapping;
+
+// The `undulating` scenario's profile: gradient segments from x = 3 m, two bumps, roughness.
+double undulating(double x, double y) {
+  const double seg_len[5] = {6, 6, 7, 6, 20};
+  const double grad[5] = {0.04, -0.03, 0.05, -0.04, 0.0};
+  double z = 0.0;
+  double s = 3.0;
+  for (int i = 0; i < 5 && x > s; ++i) {
+    z += grad[i] * std::min(x - s, seg_len[i]);
+    s += seg_len[i];
+  }
+  z += 0.05 * std::exp(-std::pow((x - 9.0) / 1.25, 2)) - 0.04 * std::exp(-std::pow((x - 23.0) / 1.5, 2));
+  z += 0.015 * std::sin(12.6 * x + 1.0) * std::cos(9.7 * y);
+  return z;
+}
+
+struct Scene {
+  std::vector<float> x, y, z, t;
+  octomap::Pointcloud cloud_I;
+  octomap::point3d origin;
+  PoseHistory history;
+  MappingParams params;
+  Eigen::Isometry3d X_VS;
+};
+
+Scene make_scene(int lines, int per_line) {
+  Scene sc;
+  sc.params.noise.variance_max = 0.01;
+  sc.X_VS = mount_transform(sc.params.mount);
+  for (double t = 0.0; t <= 2.0; t += 0.01) {
+    VehicleSample v;
+    v.t = t;
+    v.p_IV_I = Eigen::Vector3d(5.0 + 0.4 * t, 0.0, 0.8 + undulating(5.0 + 0.4 * t, 0.0));
+    v.pose_covariance.diagonal() << 1e-4, 1e-4, 4e-4, 1e-5, 1e-5, 1e-4;
+    v.p_IE_I = v.p_IV_I + Eigen::Vector3d(3.0, 0.0, -0.8);
+    sc.history.push(v);
+  }
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0.0, 0.015);
+  const int n = lines * per_line;
+  for (int l = 0; l < lines; ++l) {
+    const double el = -40.0 * std::numbers::pi / 180.0 * (l + 0.5) / lines;
+    for (int b = 0; b < per_line; ++b) {
+      const double az = (-105.0 + 210.0 * (b + 0.5) / per_line) * std::numbers::pi / 180.0;
+      const auto tp = static_cast<float>(0.05 * (l * per_line + b) / n);
+      const auto v = *sc.history.at(1.0 + static_cast<double>(tp));
+      const Eigen::Isometry3d X_IS = v.X_IV() * sc.X_VS;
+      const Eigen::Vector3d d_s(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+      const Eigen::Vector3d d_I = X_IS.linear() * d_s;
+      const Eigen::Vector3d o = X_IS.translation();
+      double r = std::numeric_limits<double>::quiet_NaN();
+      if (d_I.z() < -1e-3) {
+        // Plane at the local ground height, then one Newton step onto the surface.
+        const double z0 = undulating(o.x(), o.y());
+        r = (z0 - o.z()) / d_I.z();
+        const Eigen::Vector3d p = o + r * d_I;
+        r += (undulating(p.x(), p.y()) - p.z()) / d_I.z();
+        if (!(r > 0.3 && r < 35.0)) r = std::numeric_limits<double>::quiet_NaN();
+      }
+      if (std::isfinite(r)) r += noise(rng);
+      const Eigen::Vector3d p_s = r * d_s;
+      sc.x.push_back(static_cast<float>(p_s.x()));
+      sc.y.push_back(static_cast<float>(p_s.y()));
+      sc.z.push_back(static_cast<float>(p_s.z()));
+      sc.t.push_back(tp);
+      if (std::isfinite(r)) {
+        const Eigen::Vector3d p_I = X_IS * p_s;
+        sc.cloud_I.push_back(static_cast<float>(p_I.x()), static_cast<float>(p_I.y()), static_cast<float>(p_I.z()));
+      }
+    }
+  }
+  const Eigen::Vector3d o = (*sc.history.at(1.025)).X_IV() * sc.X_VS.translation();
+  sc.origin = octomap::point3d(static_cast<float>(o.x()), static_cast<float>(o.y()), static_cast<float>(o.z()));
+  return sc;
+}
+
+const Scene& scene(int points) {
+  static std::map<int, Scene> scenes;
+  auto it = scenes.find(points);
+  if (it == scenes.end()) {
+    it = scenes.emplace(points, points == 2590 ? make_scene(37, 70) : make_scene(128, 1024)).first;
+  }
+  return it->second;
+}
+
+void ElevationMap_Frame(benchmark::State& state) {
+  const Scene& sc = scene(static_cast<int>(state.range(0)));
+  ElevationMap map(sc.params.grid, sc.params.forget);
+  CloudIntegrator integ(sc.params);
+  double stamp = 1.0;
+  std::uint64_t fused = 0;
+  for (auto _ : state) {
+    const CloudView view{stamp, sc.x, sc.y, sc.z, sc.t};
+    const FrameResult r = integ.integrate(view, sc.history, map);
+    fused += r.counters.fused;
+    benchmark::DoNotOptimize(r);
+  }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(sc.x.size()));
+  state.counters["fused_fraction"] = static_cast<double>(fused) / (static_cast<double>(state.iterations()) * static_cast<double>(sc.x.size()));
+}
+BENCHMARK(ElevationMap_Frame)->Arg(2590)->Arg(131072)->Unit(benchmark::kMicrosecond);
+
+void OctoMap_InsertPointCloud(benchmark::State& state) {
+  const Scene& sc = scene(static_cast<int>(state.range(0)));
+  octomap::OcTree tree(0.2);
+  for (auto _ : state) {
+    tree.insertPointCloud(sc.cloud_I, sc.origin, 20.0);
+  }
+  // Same denominator as ElevationMap_Frame: every point of the frame.
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(sc.x.size()));
+}
+BENCHMARK(OctoMap_InsertPointCloud)->Arg(2590)->Arg(131072)->Unit(benchmark::kMicrosecond);
+
+void ElevationMap_NominalPathFit(benchmark::State& state) {
+  const Scene& sc = scene(131072);
+  ElevationMap map(sc.params.grid, sc.params.forget);
+  CloudIntegrator integ(sc.params);
+  for (int i = 0; i < 20; ++i) integ.integrate(CloudView{1.0 + 0.05 * i, sc.x, sc.y, sc.z, sc.t}, sc.history, map);
+  NominalPathFitter fitter(sc.params.path);
+  const Eigen::Vector3d e = sc.history.at(1.0)->p_IE_I;
+  int k = 0;
+  for (auto _ : state) {
+    const NominalPath& p = fitter.fit(map, 1.0 + 0.01 * k, e + Eigen::Vector3d(0.004 * (k % 50), 0, 0), 0.0);
+    benchmark::DoNotOptimize(p.confidence);
+    ++k;
+  }
+  state.counters["valid"] = fitter.last().valid ? 1.0 : 0.0;
+}
+BENCHMARK(ElevationMap_NominalPathFit)->Unit(benchmark::kMicrosecond);
+
+// A tile of the map after mapping the undulating terrain (cells the lidar saw; the rest NaN).
+dozer::maptile::TileLayers mapped_tile() {
+  const Scene& sc = scene(131072);
+  ElevationMap map(sc.params.grid, sc.params.forget);
+  CloudIntegrator integ(sc.params);
+  for (int i = 0; i < 20; ++i) integ.integrate(CloudView{1.0 + 0.05 * i, sc.x, sc.y, sc.z, sc.t}, sc.history, map);
+  const Tile* best = nullptr;
+  std::size_t best_n = 0;
+  map.for_each_tile([&](const Tile& t) {
+    std::size_t n = 0;
+    for (const Cell& c : t.cells) n += c.observed() ? 1 : 0;
+    if (n > best_n) {
+      best_n = n;
+      best = &t;
+    }
+  });
+  dozer::maptile::TileLayers L;
+  L.resize(kTileCells, kTileCells);
+  for (int i = 0; i < kCellsPerTile; ++i) {
+    const Cell& c = best->cells[static_cast<std::size_t>(i)];
+    if (!c.observed()) continue;
+    L.z[static_cast<std::size_t>(i)] = c.z;
+    L.variance[static_cast<std::size_t>(i)] = c.variance;
+    L.age[static_cast<std::size_t>(i)] = 2.0F - c.t;
+  }
+  return L;
+}
+
+constexpr double kRawBytes = kCellsPerTile * 8.0;  // float32 elevation + variance
+
+void ElevationMap_TileEncode(benchmark::State& state) {
+  const auto L = mapped_tile();
+  std::vector<std::uint8_t> data;
+  std::uint32_t crc = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(dozer::maptile::encode(L, data, crc));
+  }
+  std::size_t observed = 0;
+  for (float z : L.z) observed += std::isnan(z) ? 0 : 1;
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kRawBytes));
+  state.counters["compression_ratio"] = kRawBytes / static_cast<double>(data.size());
+  state.counters["observed_cells"] = static_cast<double>(observed);
+}
+BENCHMARK(ElevationMap_TileEncode);
+
+void ElevationMap_TileDecode(benchmark::State& state) {
+  const auto L = mapped_tile();
+  std::vector<std::uint8_t> data;
+  std::uint32_t crc = 0;
+  dozer::maptile::encode(L, data, crc);
+  dozer::maptile::TileLayers out;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(dozer::maptile::decode(data, crc, out));
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kRawBytes));
+  state.counters["compression_ratio"] = kRawBytes / static_cast<double>(data.size());
+}
+BENCHMARK(ElevationMap_TileDecode);
+
+// Console output as usual, plus the points/s of each run kept for the ratio.
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const Run& r : runs) {
+      const auto it = r.counters.find("items_per_second");
+      if (it != r.counters.end()) rate_[r.benchmark_name()] = it->second.value;
+    }
+    ConsoleReporter::ReportRuns(runs);
+  }
+  void print_ratios() const {
+    for (const char* n : {"2590", "131072"}) {
+      const auto a = rate_.find(std::string("ElevationMap_Frame/") + n);
+      const auto b = rate_.find(std::string("OctoMap_InsertPointCloud/") + n);
+      if (a == rate_.end() || b == rate_.end() || b->second <= 0.0) continue;
+      std::printf("ratio ElevationMap/OctoMap at %s points/frame: %.1f× (%.2f M points/s vs %.3f M points/s)\n",
+                  n, a->second / b->second, a->second * 1e-6, b->second * 1e-6);
+    }
+  }
+
+ private:
+  std::map<std::string, double> rate_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  RatioReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  reporter.print_ratios();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,94 @@
+// Per-frame lidar integration into the elevation map (DESIGN §6, paper §III.B):
+//   NaN/Inf → range gate → self filter (boxes in V and in e) → adjacent-point outlier test in
+//   scan order → pose at the point's own time → p_I = X_IS(t)·p_s with X_IS = X_IV(t)·X_VS →
+//   elevation variance σ² (range/angle noise, calibration, pose covariance; docs/mapping.md) →
+//   drop σ² > variance_max → points standing above an observed cell go to the obstacle list →
+//   forgetfulness + Kalman fusion into the cell.
+//
+// Input is a plain view of the cloud in frame s (the lidar), in scan order, SoA: no DDS, no
+// PCL, so the in-process simulation feeds it directly (adapters: pointcloud.hpp).
+//
+// Speed: per frame, X_IS is evaluated (slerp) at kKnots + 1 times across the frame's span;
+// per point the pose is blended linearly between the two bracketing knots (an error below
+// θ²/8 for a knot-to-knot rotation θ, < 1e-8 rad here). Scratch memory grows to the largest
+// frame once; integrate() does not allocate afterwards (except when a tile is created).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "dozer/mapping/elevation_map.hpp"
+#include "dozer/mapping/params.hpp"
+#include "dozer/mapping/pose_history.hpp"
+
+namespace dozer::mapping {
+
+struct CloudView {
+  double stamp = 0.0;          // [s] frame time (the clock of PoseHistory)
+  std::span<const float> x;    // [m] in s
+  std::span<const float> y;
+  std::span<const float> z;
+  std::span<const float> t;    // [s] per-point offset from stamp; empty: all at stamp
+  std::size_t size() const { return x.size(); }
+};
+
+// Why points were not fused, counted per frame and in total.
+struct PointCounters {
+  std::uint64_t in = 0;
+  std::uint64_t fused = 0;
+  std::uint64_t not_finite = 0;
+  std::uint64_t range = 0;
+  std::uint64_t self = 0;
+  std::uint64_t outlier = 0;
+  std::uint64_t variance = 0;
+  std::uint64_t obstacle = 0;   // routed to the obstacle layer instead of the map
+  std::uint64_t no_pose = 0;    // no vehicle state covering the point's time
+  std::uint64_t no_tile = 0;    // tile pool exhausted
+  PointCounters& operator+=(const PointCounters& o);
+};
+
+// A point for the obstacle layer, in I, with the sensor origin it was seen from.
+struct ObstaclePoint {
+  Eigen::Vector3f p_I;
+  bool above_ground;  // true: stands above the terrain (occupied); false: ground (clears its ray)
+};
+
+struct FrameResult {
+  PointCounters counters;
+  Eigen::Vector3d p_IS_I = Eigen::Vector3d::Zero();  // [m] sensor origin at the frame middle
+  Eigen::Vector3d p_IV_I = Eigen::Vector3d::Zero();  // [m] vehicle at the frame middle
+  double t_first = 0.0;                              // [s] earliest point time
+  double t_last = 0.0;                               // [s] latest point time
+  bool pose_ok = false;
+};
+
+class CloudIntegrator {
+ public:
+  static constexpr int kKnots = 8;
+
+  explicit CloudIntegrator(const MappingParams& params);
+
+  // Integrates one frame. `obstacles` (optional) receives above-ground points and every
+  // clear_stride-th ground point within obstacle.max_range. Real-time-ish: no allocation once
+  // the scratch has grown to the largest frame (and obstacles' capacity suffices).
+  FrameResult integrate(const CloudView& cloud, const PoseHistory& history, ElevationMap& map,
+                        std::vector<ObstaclePoint>* obstacles = nullptr);
+
+  const PointCounters& totals() const { return totals_; }
+  const Eigen::Isometry3d& X_VS() const { return X_VS_; }
+
+ private:
+  MappingParams p_;
+  Eigen::Isometry3d X_VS_;
+  std::vector<float> range_;  // scratch: range per point, NaN when not finite
+  PointCounters totals_;
+};
+
+// X_VS from MountParams (Z-Y-X roll, pitch, yaw).
+Eigen::Isometry3d mount_transform(const MountParams& m);
+
+}  // namespace dozer::mapping

@@ -1,0 +1,62 @@
+// Nominal blade path z_G(s) (paper §III.C, eq. 5–6), fitted every PathParams::period [s].
+//
+// From the blade edge e along the heading ψ (s = distance from e's xy, the paper's
+// s = √((x_e − x_0)² + (y_e − y_0)²)), points every `step` up to d_L; each is the mean of the
+// N observed cells centred on it along the direction of motion. A C2 cubic spline passes
+// through them (common/spline): clamped at s = 0 to the previous path's z and dz/ds there when
+// that path is recent and has about the same heading, natural otherwise; natural at the end.
+// Confidence = coverage · v_ref / (v_ref + mean cell variance), 0 with an obstacle in the
+// blade's corridor. valid = false, with a reason, when too few points ahead are observed or
+// the gap between observed points is too long.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+
+#include "dozer/mapping/elevation_map.hpp"
+#include "dozer/mapping/params.hpp"
+#include "dozer/spline/piecewise_cubic.hpp"
+
+namespace dozer::mapping {
+
+struct NominalPath {
+  double t = 0.0;                                    // [s] fit time
+  std::uint64_t seq = 0;
+  Eigen::Vector3d start_I = Eigen::Vector3d::Zero(); // [m] e where s = 0
+  double heading = 0.0;                              // [rad] yaw in I of the direction of s
+  spline::PiecewiseCubic curve;                      // z_G(s) [m]
+  bool clamped = false;                              // START_CLAMPED vs START_FREE
+  double start_z = 0.0;                              // [m]
+  double start_dzds = 0.0;                           // [1]
+  double coverage = 0.0;                             // [0, 1] observed points / points
+  double mean_variance = 0.0;                        // [m²] of the cells used
+  float confidence = 0.0F;                           // [0, 1]
+  bool obstacle = false;                             // something stands in the corridor
+  bool valid = false;
+  std::string invalid_reason;
+};
+
+class NominalPathFitter {
+ public:
+  explicit NominalPathFitter(const PathParams& params) : p_(params) {}
+
+  // Fits a path at time t [s] (PoseHistory clock) from e at p_IE_I heading `heading`.
+  // `obstacle_in_path` comes from the obstacle layer. Keeps the result as the previous path
+  // (when valid) for the next clamp.
+  const NominalPath& fit(const ElevationMap& map, double t, const Eigen::Vector3d& p_IE_I,
+                         double heading, bool obstacle_in_path = false);
+
+  const NominalPath& last() const { return path_; }
+  void reset() { has_previous_ = false; }
+
+ private:
+  PathParams p_;
+  NominalPath path_;
+  NominalPath previous_;
+  bool has_previous_ = false;
+  std::uint64_t seq_ = 0;
+};
+
+}  // namespace dozer::mapping

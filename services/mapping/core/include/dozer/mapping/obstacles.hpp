@@ -1,0 +1,48 @@
+// What stands above the terrain near the machine (a person, another machine), held in an
+// octomap::OcTree at the map resolution, in I. Points above an observed cell by more than
+// ObstacleParams::height_above_ground mark their voxel occupied; rays to ground points clear
+// the voxels they cross (so what moved away disappears). OctoMap stays out of this header.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <span>
+#include <string>
+
+#include "dozer/mapping/integrator.hpp"
+#include "dozer/mapping/params.hpp"
+
+namespace dozer::mapping {
+
+struct ObstacleReport {
+  bool in_path = false;        // an occupied voxel in the blade's corridor within d_L
+  double distance = 0.0;       // [m] along the heading from e to the nearest such voxel
+  std::size_t occupied_voxels = 0;  // in the corridor
+};
+
+class ObstacleMap {
+ public:
+  ObstacleMap(const ObstacleParams& params, double resolution);
+  ~ObstacleMap();
+  ObstacleMap(const ObstacleMap&) = delete;
+  ObstacleMap& operator=(const ObstacleMap&) = delete;
+
+  // One frame's obstacle/ground points (CloudIntegrator's list) seen from p_IS_I [m].
+  void insert(const Eigen::Vector3d& p_IS_I, std::span<const ObstaclePoint> points);
+
+  // Occupied voxels in the box ahead of e: 0..d_L along the heading, ±corridor_half_width
+  // across, from e's height − 0.5 m to + corridor_height.
+  ObstacleReport query(const Eigen::Vector3d& p_IE_I, double heading, double d_L) const;
+
+  std::size_t occupied_leaves() const;
+  // Writes the tree as an OctoMap binary .bt (for octovis). False on I/O failure.
+  bool save(const std::string& path) const;
+
+ private:
+  struct Impl;
+  ObstacleParams p_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace dozer::mapping

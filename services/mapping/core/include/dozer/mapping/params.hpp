@@ -1,0 +1,103 @@
+// Parameters of the mapping core, in SI units (config/mapping.yaml `mapping:`, docs/mapping.md
+// lists each with its default and tuning advice).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace dozer::mapping {
+
+struct GridParams {
+  double resolution = 0.2;       // [m/cell] (paper §III.B)
+  int max_tiles = 256;           // tiles resident in memory (16 B · 4096 cells = 64 KiB each)
+  double evict_distance = 60.0;  // [m] tiles whose centre is farther from V go to the store
+};
+
+// Forgetfulness (paper §III.B): before a cell is updated its variance grows by rate · Δt, Δt
+// the time since its last update, but never above max(variance, variance_cap). The elevation
+// itself is never changed by forgetting, so an unobserved cell keeps its estimate forever.
+struct ForgetParams {
+  double rate = 1e-4;          // [m²/s] variance growth
+  double variance_cap = 0.01;  // [m²] forgetting stops here ((0.1 m)²)
+};
+
+// Noise model of a point (Kolu et al. 2015, docs/mapping.md §Measurement variance).
+struct NoiseParams {
+  double sigma_range = 0.015;       // [m] lidar range noise
+  double sigma_angle = 0.0005;      // [rad] lidar beam direction noise, per axis
+  double sigma_calib_angle = 0.002; // [rad] uncertainty of the R_VS calibration, per axis
+  Eigen::Vector3d sigma_calib_pos = Eigen::Vector3d::Constant(0.005);  // [m] of p_VS_V, per axis
+  double variance_max = 0.0025;     // [m²] points with a larger elevation variance are dropped ((5 cm)²)
+};
+
+// An axis-aligned box [min, max] [m] in the frame its list names.
+struct Box {
+  Eigen::Vector3d min = Eigen::Vector3d::Zero();
+  Eigen::Vector3d max = Eigen::Vector3d::Zero();
+  bool contains(const Eigen::Vector3d& p) const {
+    return (p.array() >= min.array()).all() && (p.array() <= max.array()).all();
+  }
+};
+
+struct FilterParams {
+  double range_min = 0.5;   // [m] range gate
+  double range_max = 30.0;  // [m]
+  // Adjacent-point outlier rejection in scan order (paper §III.B): a point whose range differs
+  // from both its neighbours' ranges, in the same direction, by more than
+  // max(outlier_jump, outlier_jump_rel · r) is dropped (dust, rain, a bird).
+  double outlier_jump = 0.3;      // [m]
+  double outlier_jump_rel = 0.05; // [1]
+  // Self filter: points inside any box are the machine (body, push arms, cab) or, for boxes_E,
+  // the blade and its masts, which move with the lift (frame e from VehicleState.pose_IE).
+  std::vector<Box> boxes_V;
+  std::vector<Box> boxes_E;
+};
+
+// Lidar mount X_VS: position and Z-Y-X roll, pitch, yaw.
+struct MountParams {
+  Eigen::Vector3d p_VS_V = Eigen::Vector3d(0.8, 0.0, 1.3);   // [m]
+  Eigen::Vector3d rpy_VS = Eigen::Vector3d(0.0, 0.436332312998582, 0.0);  // [rad]
+};
+
+struct ObstacleParams {
+  bool enabled = true;
+  double height_above_ground = 0.6;  // [m] points this far above an observed cell are obstacles,
+                                     // not terrain (they go to the OctoMap, not the elevation map)
+  double max_range = 15.0;           // [m] rays longer than this are not inserted
+  double clear_stride = 4;           // every n-th ground point clears its ray
+  double prob_hit = 0.6;
+  double prob_miss = 0.4;
+  double occupancy_threshold = 0.7;  // a voxel needs repeated hits (dust does not persist)
+  double corridor_half_width = 2.0;  // [m] blade half width 1.6 m + margin
+  double corridor_height = 3.0;      // [m] above the blade edge
+};
+
+// Nominal path (paper §III.C, eq. 5–6).
+struct PathParams {
+  double period = 1.0;             // [s] fit interval
+  double d_L = 8.0;                // [m] length ahead of frame e
+  double step = 0.2;               // [m] spacing of the fitted points (one cell)
+  int neighbours = 5;              // N: cells averaged along the direction of motion per point
+  double min_coverage = 0.6;       // fraction of points ahead that must be observed
+  double max_gap = 1.0;            // [m] longest run of unobserved points allowed
+  double variance_ref = 0.0025;    // [m²] confidence = coverage · v_ref / (v_ref + mean variance)
+  double clamp_max_age = 3.0;      // [s] previous path older than this: natural start
+  double clamp_max_heading = 0.3;  // [rad] heading change beyond which the start is natural
+};
+
+struct MappingParams {
+  GridParams grid;
+  ForgetParams forget;
+  NoiseParams noise;
+  FilterParams filter;
+  MountParams mount;
+  ObstacleParams obstacle;
+  PathParams path;
+};
+
+// Empty when valid, else "<key> = <value>: <what>" for the first violated constraint.
+std::string validate(const MappingParams& p);
+
+}  // namespace dozer::mapping

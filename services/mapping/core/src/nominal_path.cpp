@@ -1,0 +1,137 @@
+#include "dozer/mapping/nominal_path.hpp"
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+#include "dozer/spline/fit.hpp"
+
+namespace dozer::mapping {
+namespace {
+
+double wrap(double a) { return std::remainder(a, 2.0 * std::numbers::pi); }
+
+}  // namespace
+
+const NominalPath& NominalPathFitter::fit(const ElevationMap& map, double t,
+                                          const Eigen::Vector3d& p_IE_I, double heading,
+                                          bool obstacle_in_path) {
+  constexpr std::size_t kMax = spline::PiecewiseCubic::kMaxSegments + 1;
+  NominalPath out;
+  out.t = t;
+  out.seq = ++seq_;
+  out.start_I = p_IE_I;
+  out.heading = heading;
+  out.obstacle = obstacle_in_path;
+  const Eigen::Vector2d dir(std::cos(heading), std::sin(heading));
+  const Eigen::Vector2d p0 = p_IE_I.head<2>();
+  const int points = std::min<int>(static_cast<int>(std::lround(p_.d_L / p_.step)), static_cast<int>(kMax) - 1);
+  const int half = (p_.neighbours - 1) / 2;
+  const int need = (p_.neighbours + 1) / 2;
+  const double res = map.resolution();
+  const float tm = map.has_time_origin() ? map.map_time(t) : 0.0F;
+
+  std::array<double, kMax> s{};
+  std::array<double, kMax> z{};
+  std::size_t used = 0;
+  int observed_points = 0;
+  double var_sum = 0.0;
+  int var_n = 0;
+  double max_gap = 0.0;
+  double last_s = 0.0;
+
+  // Clamp to the previous path at this start?
+  bool clamp = false;
+  if (has_previous_ && t - previous_.t <= p_.clamp_max_age &&
+      std::fabs(wrap(heading - previous_.heading)) <= p_.clamp_max_heading) {
+    const Eigen::Vector2d dprev(std::cos(previous_.heading), std::sin(previous_.heading));
+    const double s_prev = (p0 - previous_.start_I.head<2>()).dot(dprev);
+    if (s_prev >= previous_.curve.s_begin() && s_prev <= previous_.curve.s_end()) {
+      const spline::Sample v = previous_.curve.evaluate(s_prev);
+      clamp = true;
+      out.start_z = v.z;
+      out.start_dzds = v.dzds;
+    }
+  }
+
+  for (int k = 0; k <= points; ++k) {
+    const double sk = k * p_.step;
+    double zsum = 0.0;
+    double vsum = 0.0;
+    int m = 0;
+    for (int j = -half; j <= half; ++j) {
+      const Eigen::Vector2d q = p0 + (sk + j * res) * dir;
+      const Cell* c = map.find_cell(index_of(q, res));
+      if (c != nullptr && c->observed()) {
+        zsum += static_cast<double>(c->z);
+        vsum += static_cast<double>(ElevationMap::variance_at(*c, tm, map.forget()));
+        ++m;
+      }
+    }
+    const bool ok = m >= need;
+    if (ok) {
+      ++observed_points;
+      var_sum += vsum / m;
+      ++var_n;
+      max_gap = std::max(max_gap, sk - last_s - p_.step);
+      last_s = sk;
+    }
+    if (k == 0 && clamp) {
+      s[used] = 0.0;
+      z[used] = out.start_z;
+      ++used;
+    } else if (ok) {
+      s[used] = sk;
+      z[used] = zsum / m;
+      ++used;
+    }
+  }
+  max_gap = std::max(max_gap, points * p_.step - last_s);
+  out.coverage = static_cast<double>(observed_points) / (points + 1);
+  out.mean_variance = var_n > 0 ? var_sum / var_n : 0.0;
+
+  char why[128] = "";
+  if (out.coverage < p_.min_coverage) {
+    std::snprintf(why, sizeof why, "%d of %d points ahead observed (< %.0f %%)", observed_points,
+                  points + 1, 100.0 * p_.min_coverage);
+  } else if (max_gap > p_.max_gap + 1e-9) {
+    std::snprintf(why, sizeof why, "gap of %.1f m without observed cells (> %.1f m)", max_gap, p_.max_gap);
+  } else if (used < 3) {
+    std::snprintf(why, sizeof why, "%zu points to fit", used);
+  }
+  if (why[0] == '\0') {
+    spline::FitOptions o;
+    if (clamp) {
+      o.start = spline::StartCondition::kClamped;
+      o.start_z = out.start_z;
+      o.start_dzds = out.start_dzds;
+    }
+    const spline::FitError e = spline::fit(std::span<const double>(s.data(), used),
+                                           std::span<const double>(z.data(), used), o, out.curve);
+    if (e != spline::FitError::kNone) {
+      std::snprintf(why, sizeof why, "fit: %.*s", static_cast<int>(spline::to_string(e).size()),
+                    spline::to_string(e).data());
+    }
+  }
+  out.valid = why[0] == '\0';
+  out.invalid_reason = why;
+  out.clamped = clamp && out.valid;
+  if (out.valid && !clamp) {
+    const spline::Sample v = out.curve.evaluate(0.0);
+    out.start_z = v.z;
+    out.start_dzds = v.dzds;
+  }
+  const double vr = p_.variance_ref;
+  out.confidence = out.valid && !obstacle_in_path
+                       ? static_cast<float>(out.coverage * vr / (vr + out.mean_variance))
+                       : 0.0F;
+  path_ = std::move(out);
+  if (path_.valid) {
+    previous_ = path_;
+    has_previous_ = true;
+  }
+  return path_;
+}
+
+}  // namespace dozer::mapping

@@ -1,0 +1,37 @@
+#include <sstream>
+
+#include "dozer/mapping/params.hpp"
+
+namespace dozer::mapping {
+namespace {
+
+template <class T>
+std::string bad(const char* key, T value, const char* what) {
+  std::ostringstream s;
+  s << key << " = " << value << ": " << what;
+  return s.str();
+}
+
+}  // namespace
+
+std::string validate(const MappingParams& p) {
+  if (!(p.grid.resolution > 0.0)) return bad("grid.resolution", p.grid.resolution, "must be > 0");
+  if (p.grid.max_tiles < 1) return bad("grid.max_tiles", p.grid.max_tiles, "must be >= 1");
+  if (!(p.forget.rate >= 0.0)) return bad("forget.rate", p.forget.rate, "must be >= 0");
+  if (!(p.forget.variance_cap > 0.0)) return bad("forget.variance_cap", p.forget.variance_cap, "must be > 0");
+  if (!(p.noise.variance_max > 0.0)) return bad("noise.variance_max", p.noise.variance_max, "must be > 0");
+  if (!(p.filter.range_min >= 0.0 && p.filter.range_max > p.filter.range_min)) {
+    return bad("filter.range_max", p.filter.range_max, "must be > range_min");
+  }
+  if (p.filter.boxes_V.size() > 8 || p.filter.boxes_E.size() > 8) {
+    return bad("filter.boxes", p.filter.boxes_V.size() + p.filter.boxes_E.size(), "at most 8 per frame");
+  }
+  if (p.path.neighbours < 1) return bad("path.neighbours", p.path.neighbours, "must be >= 1");
+  if (!(p.path.step > 0.0) || !(p.path.d_L >= 3.0 * p.path.step)) {
+    return bad("path.d_L", p.path.d_L, "must be >= 3 steps");
+  }
+  if (p.path.d_L / p.path.step > 256.0) return bad("path.d_L", p.path.d_L, "more than 256 segments");
+  return {};
+}
+
+}  // namespace dozer::mapping

@@ -1,0 +1,234 @@
+#include "dozer/mapping/integrator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "synthetic.hpp"
+
+namespace dozer::mapping {
+namespace {
+
+using test::Frame;
+
+MappingParams params() {
+  MappingParams p;
+  p.noise.variance_max = 0.01;
+  return p;
+}
+
+PoseHistory history_still(const Eigen::Vector3d& p_IV, double t0 = 0.0, double t1 = 2.0) {
+  PoseHistory h;
+  for (double t = t0; t <= t1 + 1e-9; t += 0.01) h.push(test::still(t, p_IV));
+  return h;
+}
+
+std::uint64_t sum(const PointCounters& c) {
+  return c.fused + c.not_finite + c.range + c.self + c.outlier + c.variance + c.obstacle +
+         c.no_pose + c.no_tile;
+}
+
+TEST(Integrator, FlatGroundLandsAtZeroAndEveryPointIsCounted) {
+  const MappingParams p = params();
+  ElevationMap map(p.grid, p.forget);
+  CloudIntegrator integ(p);
+  const auto hist = history_still(Eigen::Vector3d(0, 0, 0.8));
+  const Frame f = test::scan([](double, double) { return 0.0; },
+                             [&](double t) { return *hist.at(t); }, integ.X_VS(), 1.0);
+  const FrameResult r = integ.integrate(f.view(1.0), hist, map);
+  ASSERT_TRUE(r.pose_ok);
+  EXPECT_EQ(r.counters.in, f.x.size());
+  EXPECT_EQ(sum(r.counters), r.counters.in);
+  EXPECT_GT(r.counters.fused, 1500U);
+  int checked = 0;
+  map.for_each_tile([&](const Tile& t) {
+    for (const Cell& c : t.cells) {
+      if (!c.observed()) continue;
+      EXPECT_NEAR(c.z, 0.0F, 1e-4F);
+      ++checked;
+    }
+  });
+  EXPECT_GT(checked, 500);
+}
+
+TEST(Integrator, NanRangeAndOutliersAreRejectedAndCounted) {
+  const MappingParams p = params();
+  ElevationMap map(p.grid, p.forget);
+  CloudIntegrator integ(p);
+  const auto hist = history_still(Eigen::Vector3d(0, 0, 0.8));
+  Frame f = test::scan([](double, double) { return 0.0; }, [&](double t) { return *hist.at(t); },
+                       integ.X_VS(), 1.0);
+  // Baseline: the clean frame (a few grazing-angle range peaks near ±90° azimuth already
+  // look isolated to the test).
+  std::uint64_t baseline = 0;
+  {
+    ElevationMap m2(p.grid, p.forget);
+    CloudIntegrator i2(p);
+    baseline = i2.integrate(f.view(1.0), hist, m2).counters.outlier;
+  }
+  // Find three consecutive returns in the middle of a scan line.
+  std::size_t i = 20 * 70 + 35;
+  ASSERT_TRUE(std::isfinite(f.x[i - 1]) && std::isfinite(f.x[i]) && std::isfinite(f.x[i + 1]));
+  // Dust: point i pulled 60 % of the way towards the sensor.
+  f.x[i] *= 0.4F;
+  f.y[i] *= 0.4F;
+  f.z[i] *= 0.4F;
+  // Infinity and a point beyond range_max.
+  f.x[i + 5] = std::numeric_limits<float>::infinity();
+  f.x[i + 10] = 100.0F;
+  const FrameResult r = integ.integrate(f.view(1.0), hist, map);
+  EXPECT_EQ(r.counters.outlier, baseline + 1);
+  EXPECT_GE(r.counters.not_finite, 1U);
+  EXPECT_GE(r.counters.range, 1U);
+  EXPECT_EQ(sum(r.counters), r.counters.in);
+  map.for_each_tile([&](const Tile& t) {
+    for (const Cell& c : t.cells) {
+      if (c.observed()) {
+        EXPECT_NEAR(c.z, 0.0F, 1e-4F);  // the dust point never landed
+      }
+    }
+  });
+}
+
+TEST(Integrator, SelfFilterBoxesInVAndInEKeepMachinePointsOut) {
+  MappingParams p = params();
+  // Body box in V, and a blade box in e that follows the blade.
+  p.filter.boxes_V.push_back(Box{Eigen::Vector3d(-3, -1.5, -2), Eigen::Vector3d(1.5, 1.5, 3)});
+  p.filter.boxes_E.push_back(Box{Eigen::Vector3d(-0.5, -2, -0.2), Eigen::Vector3d(0.5, 2, 2.5)});
+  ElevationMap map(p.grid, p.forget);
+  CloudIntegrator integ(p);
+  auto hist = history_still(Eigen::Vector3d(0, 0, 0.8));
+  // Points in s: one inside the body box, one on the blade (e at V + (3, 0, −1.2)), one on
+  // the ground 8 m ahead; padded so the outlier test has neighbours that agree.
+  const Eigen::Isometry3d X_SV = integ.X_VS().inverse();
+  Frame f;
+  auto add_V = [&](const Eigen::Vector3d& p_V) { f.push(X_SV * p_V, 0.0F); };
+  add_V(Eigen::Vector3d(0.5, 0.0, 0.6));    // cab
+  add_V(Eigen::Vector3d(3.0, 0.5, 0.0));    // blade plate, 1.2 m above e
+  add_V(Eigen::Vector3d(8.0, 0.0, -0.8));   // ground
+  const FrameResult r = integ.integrate(f.view(1.0), hist, map);
+  EXPECT_EQ(r.counters.self, 2U);
+  EXPECT_EQ(r.counters.fused, 1U);
+  // Lift the blade 1 m: the same blade point (now 0.2 m above e) is still inside the e box.
+  PoseHistory lifted;
+  for (double t = 0.0; t <= 2.0; t += 0.01) {
+    VehicleSample s = test::still(t, Eigen::Vector3d(0, 0, 0.8));
+    s.p_IE_I.z() += 1.0;
+    lifted.push(s);
+  }
+  Frame g;
+  g.push(X_SV * Eigen::Vector3d(3.0, 0.0, 0.0), 0.0F);
+  g.push(X_SV * Eigen::Vector3d(3.0, -0.3, 0.0), 0.0F);
+  g.push(X_SV * Eigen::Vector3d(3.0, -0.6, 0.0), 0.0F);
+  EXPECT_EQ(integ.integrate(g.view(1.0), lifted, map).counters.self, 3U);
+}
+
+TEST(Integrator, PoseIsTakenAtEachPointsOwnTime) {
+  // The vehicle rises at 1 m/s (an exaggerated motion): with the stamp's pose the flat ground
+  // would smear over 5 cm within the 50 ms frame; with per-point poses it stays at z = 0.
+  const MappingParams p = params();
+  ElevationMap map(p.grid, p.forget);
+  CloudIntegrator integ(p);
+  PoseHistory hist;
+  for (double t = 0.0; t <= 2.0; t += 0.01) hist.push(test::still(t, Eigen::Vector3d(0.5 * t, 0, 0.8 + t)));
+  const Frame f = test::scan([](double, double) { return 0.0; }, [&](double t) { return *hist.at(t); },
+                             integ.X_VS(), 1.0);
+  const FrameResult r = integ.integrate(f.view(1.0), hist, map);
+  EXPECT_GT(r.counters.fused, 1500U);
+  double worst = 0.0;
+  map.for_each_tile([&](const Tile& t) {
+    for (const Cell& c : t.cells) {
+      if (c.observed()) worst = std::max(worst, std::fabs(double{c.z}));
+    }
+  });
+  EXPECT_LT(worst, 1e-3);
+}
+
+TEST(Integrator, FramesOutsideTheStateHistoryAreDropped) {
+  const MappingParams p = params();
+  ElevationMap map(p.grid, p.forget);
+  CloudIntegrator integ(p);
+  const auto hist = history_still(Eigen::Vector3d(0, 0, 0.8), 0.0, 1.0);
+  Frame f;
+  f.push(Eigen::Vector3d(5, 0, -2), 0.0F);
+  const FrameResult r = integ.integrate(f.view(3.0), hist, map);
+  EXPECT_FALSE(r.pose_ok);
+  EXPECT_EQ(r.counters.no_pose, 1U);
+}
+
+// Elevation of a point in I as a function of every perturbation the variance model covers.
+struct Perturb {
+  double dr = 0;
+  Eigen::Vector3d beam = Eigen::Vector3d::Zero();   // rotation of the beam in s
+  Eigen::Vector3d calib = Eigen::Vector3d::Zero();  // rotation of R_VS, in V
+  Eigen::Vector3d calib_p = Eigen::Vector3d::Zero();
+  Eigen::Vector3d pos = Eigen::Vector3d::Zero();    // δp_IV in I
+  Eigen::Vector3d att = Eigen::Vector3d::Zero();    // δθ in I: R_IV ← exp(δθ) R_IV
+};
+
+Eigen::Matrix3d expm(const Eigen::Vector3d& w) {
+  const double a = w.norm();
+  return a < 1e-300 ? Eigen::Matrix3d::Identity() : Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
+double height(const Eigen::Vector3d& p_s, const Eigen::Isometry3d& X_VS, const VehicleSample& v, const Perturb& d) {
+  const Eigen::Vector3d u = p_s.normalized();
+  const Eigen::Vector3d ps = expm(d.beam) * ((p_s.norm() + d.dr) * u);
+  const Eigen::Vector3d pV = expm(d.calib) * X_VS.linear() * ps + X_VS.translation() + d.calib_p;
+  const Eigen::Vector3d pI = expm(d.att) * v.q_IV.toRotationMatrix() * pV + v.p_IV_I + d.pos;
+  return pI.z();
+}
+
+TEST(Integrator, VarianceMatchesFirstOrderPropagationByFiniteDifferences) {
+  MappingParams p = params();
+  p.noise.sigma_calib_pos = Eigen::Vector3d(0.004, 0.006, 0.008);
+  ElevationMap map(p.grid, p.forget);
+  CloudIntegrator integ(p);
+  VehicleSample v = test::still(1.0, Eigen::Vector3d(2.0, -1.0, 0.8), 0.3);
+  v.q_IV = v.q_IV * Eigen::Quaterniond(Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitY()));
+  Matrix6d S;
+  S << 4e-4, 1e-5, 2e-5, 1e-6, -2e-6, 0,
+       1e-5, 5e-4, -1e-5, 3e-6, 1e-6, 0,
+       2e-5, -1e-5, 9e-4, 4e-6, -5e-6, 1e-6,
+       1e-6, 3e-6, 4e-6, 3e-5, 2e-6, 0,
+       -2e-6, 1e-6, -5e-6, 2e-6, 4e-5, 0,
+       0, 0, 1e-6, 0, 0, 1e-4;
+  v.pose_covariance = S;
+  PoseHistory hist;
+  hist.push(v);
+  const Eigen::Vector3d p_s(9.0, 2.5, -3.0);
+  Frame f;
+  f.push(p_s, 0.0F);
+  ASSERT_EQ(integ.integrate(f.view(1.0), hist, map).counters.fused, 1U);
+  const Eigen::Vector3d p_I = v.X_IV() * integ.X_VS() * p_s;
+  const Cell* c = map.find_cell(index_of(p_I.head<2>(), 0.2));
+  ASSERT_NE(c, nullptr);
+
+  // J Σ Jᵀ with J by central differences, Σ block-diagonal over the groups.
+  const double h = 1e-6;
+  auto d = [&](auto set) {
+    Perturb a, b;
+    set(a, h);
+    set(b, -h);
+    return (height(p_s, integ.X_VS(), v, a) - height(p_s, integ.X_VS(), v, b)) / (2 * h);
+  };
+  double var = 0.0;
+  var += std::pow(d([](Perturb& q, double e) { q.dr = e; }) * p.noise.sigma_range, 2);
+  for (int k = 0; k < 3; ++k) {
+    var += std::pow(d([&](Perturb& q, double e) { q.beam[k] = e; }), 2) * std::pow(p.noise.sigma_angle, 2);
+    var += std::pow(d([&](Perturb& q, double e) { q.calib[k] = e; }), 2) * std::pow(p.noise.sigma_calib_angle, 2);
+    var += std::pow(d([&](Perturb& q, double e) { q.calib_p[k] = e; }) * p.noise.sigma_calib_pos[k], 2);
+  }
+  Eigen::Matrix<double, 1, 6> J;
+  for (int k = 0; k < 3; ++k) {
+    J(k) = d([&](Perturb& q, double e) { q.pos[k] = e; });
+    J(3 + k) = d([&](Perturb& q, double e) { q.att[k] = e; });
+  }
+  var += (J * S * J.transpose())(0, 0);
+  EXPECT_NEAR(double{c->variance}, var, 1e-3 * var);
+  EXPECT_NEAR(double{c->z}, p_I.z(), 1e-5);
+}
+
+}  // namespace
+}  // namespace dozer::mapping

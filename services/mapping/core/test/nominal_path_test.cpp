@@ -1,0 +1,113 @@
+#include "dozer/mapping/nominal_path.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace dozer::mapping {
+namespace {
+
+double terrain(double x) { return 0.3 + 0.02 * x - 0.004 * x * x + 0.0003 * x * x * x; }
+
+// Every cell within |y| < 3 m and x in [x0, x1) holds terrain(x of its centre), variance v.
+void paint(ElevationMap& map, double x0, double x1, float v = 1e-4F) {
+  const double res = map.resolution();
+  for (double x = x0 + 0.5 * res; x < x1; x += res) {
+    for (double y = -3.0 + 0.5 * res; y < 3.0; y += res) {
+      const CellIndex c = index_of(Position(x, y), res);
+      Tile* t = map.tile_for_update(tile_of(c));
+      ASSERT_NE(t, nullptr);
+      Cell& cell = t->cells[static_cast<std::size_t>(offset_in_tile(c))];
+      cell = Cell{};
+      ElevationMap::fuse(cell, static_cast<float>(terrain(center_of(c, res).x())), v, 0.0F, map.forget());
+    }
+  }
+}
+
+TEST(NominalPath, FollowsTheMappedTerrainAhead) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, -2.0, 12.0);
+  PathParams pp;
+  pp.neighbours = 1;
+  NominalPathFitter fitter(pp);
+  // e at a cell centre so the sampled points fall on centres.
+  const Eigen::Vector3d e(1.1, 0.1, terrain(1.1));
+  const NominalPath& path = fitter.fit(map, 0.0, e, 0.0);
+  ASSERT_TRUE(path.valid) << path.invalid_reason;
+  EXPECT_FALSE(path.clamped);
+  EXPECT_DOUBLE_EQ(path.coverage, 1.0);
+  EXPECT_EQ(path.curve.size(), 40U);
+  // Interior: the spline through exact samples of a smooth terrain is within float rounding
+  // (1e-6) plus the interpolation error (natural ends, away from them O(h^4)).
+  for (double s = 1.0; s <= 7.0; s += 0.05) {
+    EXPECT_NEAR(path.curve.evaluate(s).z, terrain(1.1 + s), 2e-4) << s;
+  }
+  // Confidence = 1 · v_ref / (v_ref + 1e-4) = 0.0025 / 0.0026.
+  EXPECT_NEAR(path.confidence, 0.0025 / 0.0026, 1e-4);
+}
+
+TEST(NominalPath, NeighbourAveragingSmoothsAlongTheMotion) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, -2.0, 12.0);
+  // A single high cell 3 m ahead: with N = 5 it moves the fitted point by a fifth.
+  const CellIndex bump = index_of(Position(4.1, 0.1), 0.2);
+  Cell& c = map.tile_for_update(tile_of(bump))->cells[static_cast<std::size_t>(offset_in_tile(bump))];
+  c.z += 0.10F;
+  NominalPathFitter fitter(PathParams{});
+  const NominalPath& path = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(path.valid);
+  const double mean5 = (terrain(3.7) + terrain(3.9) + terrain(4.1) + terrain(4.3) + terrain(4.5)) / 5.0;
+  EXPECT_NEAR(path.curve.evaluate(3.0).z, mean5 + 0.10 / 5.0, 1e-5);
+}
+
+TEST(NominalPath, SuccessivePathsAreClampedC1AtTheNewStart) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, -2.0, 14.0);
+  NominalPathFitter fitter(PathParams{});
+  const NominalPath first = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(first.valid);
+  // The map changes ahead (soil moved) and the machine advanced 0.4 m in 1 s.
+  paint(map, 5.0, 14.0, 1e-4F);
+  const NominalPath& second = fitter.fit(map, 1.0, Eigen::Vector3d(1.5, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(second.valid);
+  EXPECT_TRUE(second.clamped);
+  const spline::Sample prev = first.curve.evaluate(0.4);
+  const spline::Sample now = second.curve.evaluate(0.0);
+  EXPECT_NEAR(now.z, prev.z, 1e-12);
+  EXPECT_NEAR(now.dzds, prev.dzds, 1e-12);
+  EXPECT_DOUBLE_EQ(second.start_z, prev.z);
+  EXPECT_EQ(second.seq, first.seq + 1);
+}
+
+TEST(NominalPath, MissingCellsGiveInvalidWithAReason) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, 0.0, 3.0);  // only the first 2 m ahead of e are mapped
+  NominalPathFitter fitter(PathParams{});
+  const NominalPath& path = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  EXPECT_FALSE(path.valid);
+  EXPECT_EQ(path.confidence, 0.0F);
+  EXPECT_NE(path.invalid_reason.find("points ahead observed"), std::string::npos) << path.invalid_reason;
+}
+
+TEST(NominalPath, AGapIsInvalidAndAnObstacleZeroesConfidence) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, 0.0, 4.0);
+  paint(map, 5.6, 12.0);  // 1.6 m hole
+  NominalPathFitter fitter(PathParams{});
+  const NominalPath& gap = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  EXPECT_FALSE(gap.valid);
+  EXPECT_NE(gap.invalid_reason.find("gap"), std::string::npos) << gap.invalid_reason;
+  paint(map, 3.0, 7.0);
+  const NominalPath& blocked = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0, true);
+  EXPECT_TRUE(blocked.valid);
+  EXPECT_TRUE(blocked.obstacle);
+  EXPECT_EQ(blocked.confidence, 0.0F);
+}
+
+}  // namespace
+}  // namespace dozer::mapping

@@ -1,0 +1,57 @@
+#include "dozer/mapping/obstacles.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <vector>
+
+namespace dozer::mapping {
+namespace {
+
+// A sensor 2.1 m above flat ground at the origin; a person (0.4 m wide, 0.7..1.5 m) 5 m ahead.
+std::vector<ObstaclePoint> person_frame() {
+  std::vector<ObstaclePoint> pts;
+  for (double z = 0.7; z <= 1.5; z += 0.1) {
+    for (double y = -0.2; y <= 0.2; y += 0.1) {
+      pts.push_back({Eigen::Vector3f(5.0F, static_cast<float>(y), static_cast<float>(z)), true});
+    }
+  }
+  return pts;
+}
+
+// Ground returns 6..40 m ahead: their rays pass 5 m ahead at 2.1·(1 − 5/x) = 0.35..1.84 m.
+std::vector<ObstaclePoint> ground_frame() {
+  std::vector<ObstaclePoint> pts;
+  for (double x = 6.0; x <= 40.0; x += 0.1) {
+    for (double y = -0.5; y <= 0.5; y += 0.1) {
+      pts.push_back({Eigen::Vector3f(static_cast<float>(x), static_cast<float>(y), 0.0F), false});
+    }
+  }
+  return pts;
+}
+
+TEST(ObstacleMap, PersonInTheBladePathIsReportedThenClearedWhenGone) {
+  ObstacleMap om(ObstacleParams{}, 0.2);
+  const Eigen::Vector3d sensor(0.0, 0.0, 2.1);
+  const Eigen::Vector3d e(1.0, 0.0, 0.0);
+  const auto person = person_frame();
+  om.insert(sensor, person);
+  // One hit (p = 0.6) is below the 0.7 occupancy threshold: dust does not persist.
+  EXPECT_FALSE(om.query(e, 0.0, 8.0).in_path);
+  for (int i = 0; i < 3; ++i) om.insert(sensor, person);
+  const ObstacleReport r = om.query(e, 0.0, 8.0);
+  EXPECT_TRUE(r.in_path);
+  EXPECT_NEAR(r.distance, 4.0, 0.2);  // from e at x = 1 to the person at x = 5
+  EXPECT_FALSE(om.query(e, 3.14159, 8.0).in_path);  // not behind
+  // The person walks away; rays to the ground through that space clear it.
+  const auto ground = ground_frame();
+  for (int i = 0; i < 10; ++i) om.insert(sensor, ground);
+  EXPECT_FALSE(om.query(e, 0.0, 8.0).in_path);
+  const auto file = std::filesystem::temp_directory_path() / "dozer_obstacles_test.bt";
+  ASSERT_TRUE(om.save(file.string()));
+  EXPECT_GT(std::filesystem::file_size(file), 0U);
+  std::filesystem::remove(file);
+}
+
+}  // namespace
+}  // namespace dozer::mapping
