@@ -26,10 +26,10 @@ if(TARGET dozer::idl)
     TESTS test/lidar_msg_test.cpp)
 endif()
 
-if(TARGET dozer::config AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/sensors_config.cpp)
+if(TARGET dozer::config)
   dozer_add_library(NAME sim_sensors_config
     SOURCES src/sensors_config.cpp
-    DEPS dozer::sim_sensors dozer::config
+    DEPS dozer::sim_sensors dozer::config yaml-cpp
     TESTS test/sensors_config_test.cpp)
 endif()
 
