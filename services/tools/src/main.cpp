@@ -1,5 +1,8 @@
 // dozer-spy: DDS diagnostics — participants, topics, live samples as JSON lines, rates.
 // Decodes any topic from the type information its writers announce; see docs/spy.md.
+// GCC 12 reports a false -Wnull-dereference inside libstdc++ when it inlines CLI11's
+// detail::split (vector<string> relocation); this file only wires CLI11 to the spy library.
+#pragma GCC diagnostic ignored "-Wnull-dereference"
 #include <CLI/CLI.hpp>
 
 #include <csignal>

@@ -83,7 +83,7 @@ class RawPubSubType : public TopicDataType {
   // Only used when a writer sent no key hash: the whole payload stands for the instance.
   bool getKey(void* data, rtps::InstanceHandle_t* handle, bool) override {
     const auto& bytes = *static_cast<std::vector<uint8_t>*>(data);
-    eprosima::fastrtps::MD5 md5;
+    ::MD5 md5;
     md5.init();
     md5.update(reinterpret_cast<const char*>(bytes.data()), static_cast<unsigned int>(bytes.size()));
     md5.finalize();
@@ -169,14 +169,12 @@ struct Session::Impl : public DomainParticipantListener {
 
   void on_publisher_discovery(DomainParticipant*, rtps::WriterDiscoveryInfo&& info) override {
     record(info.info, true,
-           info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER ||
-               info.status == rtps::WriterDiscoveryInfo::IGNORED_WRITER);
+           info.status == rtps::WriterDiscoveryInfo::REMOVED_WRITER);
   }
 
   void on_subscriber_discovery(DomainParticipant*, rtps::ReaderDiscoveryInfo&& info) override {
     record(info.info, false,
-           info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER ||
-               info.status == rtps::ReaderDiscoveryInfo::IGNORED_READER);
+           info.status == rtps::ReaderDiscoveryInfo::REMOVED_READER);
   }
 
   // TypeLookup getTypes replies: one call per (identifier, object) pair.

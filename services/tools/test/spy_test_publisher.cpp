@@ -9,6 +9,7 @@
 //     discovery data makes Fast DDS 2.9 build a DynamicType on the receiving side, which crashes
 //     it for types with sequences of nested structs that it does not know;
 //  3. the participant runs the TypeLookup server, which answers the spy's getTypes requests.
+#include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
