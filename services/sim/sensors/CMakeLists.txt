@@ -17,7 +17,7 @@ dozer_add_library(NAME sim_sensors
   DEPS dozer::sim_plant Eigen3::Eigen
   PRIVATE_DEPS dozer_geographiclib
   TESTS test/noise_test.cpp test/scan_pattern_test.cpp test/gnss_test.cpp test/imu_test.cpp
-        test/machine_sensors_test.cpp test/raycast_test.cpp test/lidar_test.cpp)
+        test/machine_sensors_test.cpp test/raycast_test.cpp test/lidar_test.cpp test/suite_test.cpp)
 
 if(TARGET dozer::idl)
   dozer_add_library(NAME sim_lidar_msg
