@@ -31,6 +31,11 @@ if(TARGET dozer::config)
     SOURCES src/sensors_config.cpp
     DEPS dozer::sim_sensors dozer::config yaml-cpp
     TESTS test/sensors_config_test.cpp)
+  if(TARGET dozer::sim_config)
+    # Also checks the `sensors:` section of every shipped scenario.
+    target_link_libraries(sim_sensors_config_test PRIVATE dozer::sim_config)
+    target_compile_definitions(sim_sensors_config_test PRIVATE DOZER_HAVE_SIM_CONFIG)
+  endif()
 endif()
 
 dozer_add_benchmark(NAME bench_sim_lidar SOURCES bench/bench_sim_lidar.cpp DEPS dozer::sim_sensors)

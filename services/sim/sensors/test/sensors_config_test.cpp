@@ -88,3 +88,26 @@ TEST(SensorsConfig, RoundTripsThroughToYaml) {
 
 }  // namespace
 }  // namespace dozer::sim::sensors
+
+#ifdef DOZER_HAVE_SIM_CONFIG
+#include <filesystem>
+
+#include "dozer/sim/sim_config.hpp"
+
+namespace dozer::sim::sensors {
+namespace {
+
+TEST(SensorsConfig, EveryShippedScenarioHasAValidSensorsSection) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(std::filesystem::path(DOZER_SOURCE_DIR) / "config/scenarios")) {
+    if (e.path().extension() != ".yaml") continue;
+    const ScenarioFile f = load_scenario(e.path());
+    EXPECT_NO_THROW(load_sensors(f.sensors.node, e.path().string())) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 4);
+}
+
+}  // namespace
+}  // namespace dozer::sim::sensors
+#endif
