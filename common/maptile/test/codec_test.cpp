@@ -57,7 +57,7 @@ void expect_round_trip(const TileLayers& in, const TileLayers& out) {
     // 0.5 mm quantization plus float32 rounding of values up to 150 m (~8 µm)
     EXPECT_NEAR(out.z[i], in.z[i], 0.5e-3 + 2e-5) << i;
     const double v = std::clamp(double{in.variance[i]}, kVarMin, kVarMax);
-    EXPECT_NEAR(double{out.variance[i]} / v, 1.0, 0.0055) << i;
+    EXPECT_NEAR(double{out.variance[i]} / v, 1.0, 0.022) << i;
     EXPECT_NEAR(out.age[i], std::min(double{in.age[i]}, 6553.5), 0.05 + 1e-3) << i;
   }
 }
@@ -102,10 +102,10 @@ TEST(TileCodec, TerrainTileRoundTripsAndCompressesEightfold) {
 
 TEST(TileCodec, QuantizersByHand) {
   EXPECT_EQ(variance_code(kVarMin), 0U);
-  EXPECT_EQ(variance_code(2 * kVarMin), 64U);      // one octave = 64 codes
+  EXPECT_EQ(variance_code(2 * kVarMin), 16U);      // one octave = 16 codes
   EXPECT_EQ(variance_code(1e-12), 0U);             // clamped at the floor
-  EXPECT_DOUBLE_EQ(variance_from_code(128), 4 * kVarMin);
-  EXPECT_EQ(variance_code_max(), 3402U);           // round(64 log2(1e16))
+  EXPECT_DOUBLE_EQ(variance_from_code(32), 4 * kVarMin);
+  EXPECT_EQ(variance_code_max(), 850U);            // round(16 log2(1e16))
   EXPECT_EQ(age_code(1.26), 13U);
   EXPECT_EQ(age_code(1e9), kAgeCodeMax);
   EXPECT_DOUBLE_EQ(age_from_code(600), 60.0);
@@ -195,7 +195,7 @@ TEST_F(Corrupt, VarianceCodeOutOfRange) {
   std::vector<std::uint8_t> d;
   std::uint32_t crc = 0;
   ASSERT_TRUE(encode(t, d, crc));
-  // Hand-built body: mask 0b01, elevation residual 0, variance code step +4000 (> 3402), age 0.
+  // Hand-built body: mask 0b01, elevation residual 0, variance code step +4000 (> 850), age 0.
   std::vector<std::uint8_t> body{0x01, 0x00, 0xC0, 0x3E, 0x00};  // zigzag(4000) = 8000 = 0xC0 0x3E
   // A zstd frame holding the body as one raw block: magic, frame header descriptor 0x20
   // (single segment, 1-byte content size), content size 5, block header (last, raw, size 5).

@@ -68,7 +68,7 @@ Scene make_scene(int lines, int per_line) {
   std::normal_distribution<double> noise(0.0, 0.015);
   const int n = lines * per_line;
   for (int l = 0; l < lines; ++l) {
-    const double el = -40.0 * std::numbers::pi / 180.0 * (l + 0.5) / lines;
+    const double el = (20.0 - 40.0 * (l + 0.5) / lines) * std::numbers::pi / 180.0;  // ±20° about the axis
     for (int b = 0; b < per_line; ++b) {
       const double az = (-105.0 + 210.0 * (b + 0.5) / per_line) * std::numbers::pi / 180.0;
       const auto tp = static_cast<float>(0.05 * (l * per_line + b) / n);
@@ -154,15 +154,35 @@ void ElevationMap_NominalPathFit(benchmark::State& state) {
     ++k;
   }
   state.counters["valid"] = fitter.last().valid ? 1.0 : 0.0;
+  if (!fitter.last().valid) std::fprintf(stderr, "path invalid: %s\n", fitter.last().invalid_reason.c_str());
 }
 BENCHMARK(ElevationMap_NominalPathFit)->Unit(benchmark::kMicrosecond);
 
-// A tile of the map after mapping the undulating terrain (cells the lidar saw; the rest NaN).
+// A tile of the map after 2 s of dense frames (fresh range noise in each) of the undulating
+// terrain from a standing machine: the cells the lidar saw; the rest NaN.
 dozer::maptile::TileLayers mapped_tile() {
   const Scene& sc = scene(131072);
   ElevationMap map(sc.params.grid, sc.params.forget);
   CloudIntegrator integ(sc.params);
-  for (int i = 0; i < 20; ++i) integ.integrate(CloudView{1.0 + 0.05 * i, sc.x, sc.y, sc.z, sc.t}, sc.history, map);
+  PoseHistory still;
+  VehicleSample v = *sc.history.at(1.0);
+  for (double t = 0.0; t <= 4.0; t += 0.01) {  // within PoseHistory::kCapacity
+    v.t = t;
+    still.push(v);
+  }
+  std::mt19937 rng(2);
+  std::normal_distribution<float> noise(0.0F, 0.015F);
+  std::vector<float> x = sc.x, y = sc.y, z = sc.z;
+  for (int i = 0; i < 40; ++i) {
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      const float r = std::sqrt(sc.x[k] * sc.x[k] + sc.y[k] * sc.y[k] + sc.z[k] * sc.z[k]);
+      const float f = 1.0F + noise(rng) / r;
+      x[k] = sc.x[k] * f;
+      y[k] = sc.y[k] * f;
+      z[k] = sc.z[k] * f;
+    }
+    integ.integrate(CloudView{1.0 + 0.05 * i, x, y, z, sc.t}, still, map);
+  }
   const Tile* best = nullptr;
   std::size_t best_n = 0;
   map.for_each_tile([&](const Tile& t) {
@@ -175,12 +195,13 @@ dozer::maptile::TileLayers mapped_tile() {
   });
   dozer::maptile::TileLayers L;
   L.resize(kTileCells, kTileCells);
+  if (best == nullptr) return L;
   for (int i = 0; i < kCellsPerTile; ++i) {
     const Cell& c = best->cells[static_cast<std::size_t>(i)];
     if (!c.observed()) continue;
     L.z[static_cast<std::size_t>(i)] = c.z;
     L.variance[static_cast<std::size_t>(i)] = c.variance;
-    L.age[static_cast<std::size_t>(i)] = 2.0F - c.t;
+    L.age[static_cast<std::size_t>(i)] = 3.0F - c.t;
   }
   return L;
 }
@@ -199,6 +220,8 @@ void ElevationMap_TileEncode(benchmark::State& state) {
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kRawBytes));
   state.counters["compression_ratio"] = kRawBytes / static_cast<double>(data.size());
   state.counters["observed_cells"] = static_cast<double>(observed);
+  // Against raw float32 elevation + variance of the observed cells only (the stricter figure).
+  state.counters["ratio_observed"] = static_cast<double>(observed) * 8.0 / static_cast<double>(data.size());
 }
 BENCHMARK(ElevationMap_TileEncode);
 

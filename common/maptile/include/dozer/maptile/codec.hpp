@@ -9,7 +9,7 @@
 //   z         q = round(z·1000) − base_mm, base_mm = round(1000·min observed z): |Δz| ≤ 0.5 mm;
 //             |z| ≤ 2·10⁶ m.
 //   variance  code = round(kVarCodesPerOctave · log2(var / kVarMin)), var clamped to
-//             [kVarMin, kVarMax] = [1e-10, 1e6] m²: relative error ≤ 2^(1/128) − 1 ≈ 0.54 %.
+//             [kVarMin, kVarMax] = [1e-10, 1e6] m²: relative error ≤ 2^(1/32) − 1 ≈ 2.2 % (1.1 % in σ).
 //   age       code = round(age / 0.1 s), saturating at 65535 (≥ 6553.5 s reads back as 6553.5 s).
 // Coding: a presence bitmap; elevation residuals against the planar predictor
 // left + below − below-left (unobserved neighbours take their own prediction, so the
@@ -34,7 +34,7 @@ namespace dozer::maptile {
 
 inline constexpr double kVarMin = 1e-10;           // [m²]
 inline constexpr double kVarMax = 1e6;             // [m²]
-inline constexpr double kVarCodesPerOctave = 64.0;
+inline constexpr double kVarCodesPerOctave = 16.0;
 inline constexpr double kAgeStep = 0.1;            // [s]
 inline constexpr std::uint32_t kAgeCodeMax = 65535;
 inline constexpr std::size_t kHeaderBytes = 24;
