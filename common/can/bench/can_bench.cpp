@@ -1,5 +1,6 @@
 // Cost of the CAN paths dozer-control runs every 5 ms cycle. Peer: the 5 ms control period —
-// each benchmark reports `budget_ppm`, its CPU time per iteration in parts per million of that period.
+// each benchmark reports `budget_ppm`, its CPU time per iteration in parts per million of that
+// period.
 #include <benchmark/benchmark.h>
 
 #include "dozer/can/messages.hpp"

@@ -187,7 +187,8 @@ Signal parse_signal(Lexer& lx) {
   // Receivers: comma-separated names up to the end of the line.
   while (!lx.next_on_new_line() && !lx.at_end()) {
     Lexer::Token t = lx.next();
-    if (t.quoted || t.text.size() != 1 || t.text[0] != ',') s.receivers.push_back(std::move(t.text));
+    if (t.quoted || t.text.size() != 1 || t.text[0] != ',')
+      s.receivers.push_back(std::move(t.text));
   }
   return s;
 }

@@ -71,14 +71,25 @@ std::optional<double> optional_latency(const Values& v, std::size_t i) {
   return v.v[i] * kMsToS;
 }
 
-FigureOfMerit fom(uint64_t raw) { return static_cast<FigureOfMerit>(raw & 0x3u); }
-uint8_t fom_raw(FigureOfMerit f) { return static_cast<uint8_t>(f); }
+FigureOfMerit fom(uint64_t raw) {
+  return static_cast<FigureOfMerit>(raw & 0x3u);
+}
+uint8_t fom_raw(FigureOfMerit f) {
+  return static_cast<uint8_t>(f);
+}
 
 /// Three-axis IMU frames share a layout: 3 × 16 bit, 3 × 2 bit FOM, 8 bit latency.
 template <class T>
-DecodeStatus decode_triple(const MessageSpec& m, const Frame& f, double scale, T& out,
-                           double T::*a0, double T::*a1, double T::*a2, FigureOfMerit T::*f0,
-                           FigureOfMerit T::*f1, FigureOfMerit T::*f2) {
+DecodeStatus decode_triple(const MessageSpec& m,
+                           const Frame& f,
+                           double scale,
+                           T& out,
+                           double T::*a0,
+                           double T::*a1,
+                           double T::*a2,
+                           FigureOfMerit T::*f0,
+                           FigureOfMerit T::*f1,
+                           FigureOfMerit T::*f2) {
   Values v;
   const DecodeStatus st = unpack(m, f, v);
   if (st != DecodeStatus::kOk) return st;
@@ -99,12 +110,18 @@ DecodeStatus decode_triple(const MessageSpec& m, const Frame& f, double scale, T
 
 const char* to_string(DecodeStatus s) {
   switch (s) {
-    case DecodeStatus::kOk: return "ok";
-    case DecodeStatus::kWrongId: return "wrong id";
-    case DecodeStatus::kWrongLength: return "wrong length";
-    case DecodeStatus::kNotAvailable: return "not available";
-    case DecodeStatus::kErrorIndicator: return "error indicator";
-    case DecodeStatus::kOutOfRange: return "out of range";
+    case DecodeStatus::kOk:
+      return "ok";
+    case DecodeStatus::kWrongId:
+      return "wrong id";
+    case DecodeStatus::kWrongLength:
+      return "wrong length";
+    case DecodeStatus::kNotAvailable:
+      return "not available";
+    case DecodeStatus::kErrorIndicator:
+      return "error indicator";
+    case DecodeStatus::kOutOfRange:
+      return "out of range";
   }
   return "?";
 }
@@ -151,9 +168,9 @@ void encode(const SlopeSensor& m, Frame& f) {
        f);
 }
 DecodeStatus decode(const Frame& f, SlopeSensor& m) {
-  return decode_triple(spec::kSlopeSensor, f, kDegToRad, m, &SlopeSensor::pitch,
-                       &SlopeSensor::roll, &SlopeSensor::pitch_rate, &SlopeSensor::fom_pitch,
-                       &SlopeSensor::fom_roll, &SlopeSensor::fom_pitch_rate);
+  return decode_triple(spec::kSlopeSensor, f, kDegToRad, m, &SlopeSensor::pitch, &SlopeSensor::roll,
+                       &SlopeSensor::pitch_rate, &SlopeSensor::fom_pitch, &SlopeSensor::fom_roll,
+                       &SlopeSensor::fom_pitch_rate);
 }
 
 void encode(const TrackSpeed& m, Frame& f) {
@@ -185,7 +202,9 @@ DecodeStatus decode(const Frame& f, HstPressure& m) {
   return st;
 }
 
-void encode(const BladeJoint& m, Frame& f) { pack(spec::kBladeJoint, {m.q_lift, m.qd_lift}, f); }
+void encode(const BladeJoint& m, Frame& f) {
+  pack(spec::kBladeJoint, {m.q_lift, m.qd_lift}, f);
+}
 DecodeStatus decode(const Frame& f, BladeJoint& m) {
   Values v;
   const DecodeStatus st = unpack(spec::kBladeJoint, f, v);

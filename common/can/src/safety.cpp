@@ -10,7 +10,8 @@ constexpr std::array<uint8_t, 256> make_crc8_table() {
   for (unsigned i = 0; i < 256; ++i) {
     auto crc = static_cast<uint8_t>(i);
     for (int b = 0; b < 8; ++b) {
-      crc = (crc & 0x80u) ? static_cast<uint8_t>((crc << 1) ^ 0x1Du) : static_cast<uint8_t>(crc << 1);
+      crc =
+          (crc & 0x80u) ? static_cast<uint8_t>((crc << 1) ^ 0x1Du) : static_cast<uint8_t>(crc << 1);
     }
     table[i] = crc;
   }
@@ -45,12 +46,18 @@ void seal_safety_frame(Frame& f, uint8_t counter) {
 
 const char* to_string(SafetyVerdict v) {
   switch (v) {
-    case SafetyVerdict::kAccepted: return "accepted";
-    case SafetyVerdict::kWrongFrame: return "wrong frame";
-    case SafetyVerdict::kCorrupt: return "corrupt";
-    case SafetyVerdict::kStale: return "stale";
-    case SafetyVerdict::kRepeated: return "repeated";
-    case SafetyVerdict::kSkipped: return "skipped";
+    case SafetyVerdict::kAccepted:
+      return "accepted";
+    case SafetyVerdict::kWrongFrame:
+      return "wrong frame";
+    case SafetyVerdict::kCorrupt:
+      return "corrupt";
+    case SafetyVerdict::kStale:
+      return "stale";
+    case SafetyVerdict::kRepeated:
+      return "repeated";
+    case SafetyVerdict::kSkipped:
+      return "skipped";
   }
   return "?";
 }

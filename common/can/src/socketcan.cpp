@@ -47,7 +47,7 @@ RxFilter id_filter_any_priority(uint32_t id) {
 }
 
 struct can_filter to_kernel_filter(const RxFilter& f) {
-  struct can_filter k{};
+  struct can_filter k {};
   if (f.extended) {
     k.can_id = (f.id & CAN_EFF_MASK) | CAN_EFF_FLAG;
     k.can_mask = (f.mask & CAN_EFF_MASK) | CAN_EFF_FLAG | CAN_RTR_FLAG;
@@ -59,7 +59,7 @@ struct can_filter to_kernel_filter(const RxFilter& f) {
 }
 
 struct can_frame to_can_frame(const Frame& f) {
-  struct can_frame cf{};
+  struct can_frame cf {};
   cf.can_id = f.extended ? ((f.id & CAN_EFF_MASK) | CAN_EFF_FLAG) : (f.id & CAN_SFF_MASK);
   if (f.rtr) cf.can_id |= CAN_RTR_FLAG;
   cf.len = f.dlc > 8 ? 8 : f.dlc;
@@ -121,7 +121,8 @@ SocketCanBus::SocketCanBus(const std::string& interface_name, const SocketCanOpt
     for (const RxFilter& f : options.filters) kernel_filters.push_back(to_kernel_filter(f));
     if (!kernel_filters.empty() &&
         ::setsockopt(fd_, SOL_CAN_RAW, CAN_RAW_FILTER, kernel_filters.data(),
-                     static_cast<socklen_t>(kernel_filters.size() * sizeof(struct can_filter))) < 0) {
+                     static_cast<socklen_t>(kernel_filters.size() * sizeof(struct can_filter))) <
+            0) {
       throw_errno(errno, name_, "setsockopt(CAN_RAW_FILTER) failed");
     }
     const can_err_mask_t err_mask = options.error_mask;
@@ -172,7 +173,7 @@ SendStatus SocketCanBus::send(const Frame& frame) {
 
 bool SocketCanBus::receive(Frame& frame) {
   for (;;) {
-    struct can_frame cf{};
+    struct can_frame cf {};
     iovec iov{&cf, sizeof(cf)};
     alignas(cmsghdr) char control[CMSG_SPACE(sizeof(timespec))];
     msghdr msg{};

@@ -25,7 +25,9 @@ void put_u32(uint8_t* p, uint32_t v) {
 void put_u64(uint8_t* p, uint64_t v) {
   for (int i = 0; i < 8; ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
 }
-uint16_t get_u16(const uint8_t* p) { return static_cast<uint16_t>(p[0] | (p[1] << 8)); }
+uint16_t get_u16(const uint8_t* p) {
+  return static_cast<uint16_t>(p[0] | (p[1] << 8));
+}
 uint32_t get_u32(const uint8_t* p) {
   uint32_t v = 0;
   for (int i = 0; i < 4; ++i) v |= static_cast<uint32_t>(p[i]) << (8 * i);
@@ -41,17 +43,24 @@ uint64_t get_u64(const uint8_t* p) {
 
 const char* to_string(DatagramError e) {
   switch (e) {
-    case DatagramError::kOk: return "ok";
-    case DatagramError::kTooShort: return "too short";
-    case DatagramError::kBadMagic: return "bad magic";
-    case DatagramError::kBadVersion: return "bad version";
-    case DatagramError::kBadCount: return "bad count";
-    case DatagramError::kBadFrame: return "bad frame";
+    case DatagramError::kOk:
+      return "ok";
+    case DatagramError::kTooShort:
+      return "too short";
+    case DatagramError::kBadMagic:
+      return "bad magic";
+    case DatagramError::kBadVersion:
+      return "bad version";
+    case DatagramError::kBadCount:
+      return "bad count";
+    case DatagramError::kBadFrame:
+      return "bad frame";
   }
   return "?";
 }
 
-std::size_t encode_datagram(std::span<const Frame> frames, uint32_t sequence,
+std::size_t encode_datagram(std::span<const Frame> frames,
+                            uint32_t sequence,
                             std::span<uint8_t> out) {
   if (frames.empty() || frames.size() > kMaxFramesPerDatagram) return 0;
   const std::size_t size = kHeaderSize + kRecordSize * frames.size();
@@ -82,7 +91,8 @@ std::size_t encode_datagram(std::span<const Frame> frames, uint32_t sequence,
   return size;
 }
 
-DatagramError decode_datagram(std::span<const uint8_t> bytes, std::span<Frame> frames,
+DatagramError decode_datagram(std::span<const uint8_t> bytes,
+                              std::span<Frame> frames,
                               DecodedDatagram& out) {
   if (bytes.size() < kHeaderSize) return DatagramError::kTooShort;
   const uint8_t* p = bytes.data();
@@ -160,7 +170,9 @@ UdpTunnel::~UdpTunnel() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-SendStatus UdpTunnel::send(const Frame& frame) { return send_datagram({&frame, 1}); }
+SendStatus UdpTunnel::send(const Frame& frame) {
+  return send_datagram({&frame, 1});
+}
 
 SendStatus UdpTunnel::send_batch(std::span<const Frame> frames) {
   SendStatus worst = SendStatus::kOk;
@@ -227,12 +239,23 @@ bool UdpTunnel::receive(Frame& frame) {
     if (e != tunnel::DatagramError::kOk) {
       ++stats_.rejected_datagrams;
       switch (e) {
-        case tunnel::DatagramError::kTooShort: ++stats_.rejected_too_short; break;
-        case tunnel::DatagramError::kBadMagic: ++stats_.rejected_bad_magic; break;
-        case tunnel::DatagramError::kBadVersion: ++stats_.rejected_bad_version; break;
-        case tunnel::DatagramError::kBadCount: ++stats_.rejected_bad_count; break;
-        case tunnel::DatagramError::kBadFrame: ++stats_.rejected_bad_frame; break;
-        case tunnel::DatagramError::kOk: break;
+        case tunnel::DatagramError::kTooShort:
+          ++stats_.rejected_too_short;
+          break;
+        case tunnel::DatagramError::kBadMagic:
+          ++stats_.rejected_bad_magic;
+          break;
+        case tunnel::DatagramError::kBadVersion:
+          ++stats_.rejected_bad_version;
+          break;
+        case tunnel::DatagramError::kBadCount:
+          ++stats_.rejected_bad_count;
+          break;
+        case tunnel::DatagramError::kBadFrame:
+          ++stats_.rejected_bad_frame;
+          break;
+        case tunnel::DatagramError::kOk:
+          break;
       }
       continue;
     }

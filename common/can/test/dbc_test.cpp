@@ -79,8 +79,12 @@ Probe probe(std::string signal, Set set, Get get, std::vector<double> values, bo
 constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr double kRpm = 2.0 * std::numbers::pi / 60.0;
 
-double fom_value(FigureOfMerit f) { return static_cast<double>(static_cast<uint8_t>(f)); }
-FigureOfMerit fom_of(double v) { return static_cast<FigureOfMerit>(static_cast<uint8_t>(v)); }
+double fom_value(FigureOfMerit f) {
+  return static_cast<double>(static_cast<uint8_t>(f));
+}
+FigureOfMerit fom_of(double v) {
+  return static_cast<FigureOfMerit>(static_cast<uint8_t>(v));
+}
 
 std::vector<Probe> all_probes() {
   const std::vector<double> rate{0.0, 12.5, -100.25, 251.9921875, -250.0};
@@ -91,62 +95,149 @@ std::vector<Probe> all_probes() {
   const std::vector<double> unit{0.0, 0.25, -0.7311, 1.0, -1.0};
   std::vector<Probe> p;
   using AR = AngularRate;
-  p.push_back(probe<AR>("ARI_PitchRate", [](AR& m, double v) { m.w_y = v * kDeg; }, [](const AR& m) { return m.w_y / kDeg; }, rate));
-  p.push_back(probe<AR>("ARI_RollRate", [](AR& m, double v) { m.w_x = v * kDeg; }, [](const AR& m) { return m.w_x / kDeg; }, rate));
-  p.push_back(probe<AR>("ARI_YawRate", [](AR& m, double v) { m.w_z = v * kDeg; }, [](const AR& m) { return m.w_z / kDeg; }, rate));
-  p.push_back(probe<AR>("ARI_PitchRateFOM", [](AR& m, double v) { m.fom_y = fom_of(v); }, [](const AR& m) { return fom_value(m.fom_y); }, fom, false));
-  p.push_back(probe<AR>("ARI_RollRateFOM", [](AR& m, double v) { m.fom_x = fom_of(v); }, [](const AR& m) { return fom_value(m.fom_x); }, fom, false));
-  p.push_back(probe<AR>("ARI_YawRateFOM", [](AR& m, double v) { m.fom_z = fom_of(v); }, [](const AR& m) { return fom_value(m.fom_z); }, fom, false));
-  p.push_back(probe<AR>("ARI_Latency", [](AR& m, double v) { m.latency_s = v * 1e-3; }, [](const AR& m) { return m.latency_s.value_or(-1.0) * 1e3; }, latency));
+  p.push_back(probe<AR>(
+      "ARI_PitchRate", [](AR& m, double v) { m.w_y = v * kDeg; },
+      [](const AR& m) { return m.w_y / kDeg; }, rate));
+  p.push_back(probe<AR>(
+      "ARI_RollRate", [](AR& m, double v) { m.w_x = v * kDeg; },
+      [](const AR& m) { return m.w_x / kDeg; }, rate));
+  p.push_back(probe<AR>(
+      "ARI_YawRate", [](AR& m, double v) { m.w_z = v * kDeg; },
+      [](const AR& m) { return m.w_z / kDeg; }, rate));
+  p.push_back(probe<AR>(
+      "ARI_PitchRateFOM", [](AR& m, double v) { m.fom_y = fom_of(v); },
+      [](const AR& m) { return fom_value(m.fom_y); }, fom, false));
+  p.push_back(probe<AR>(
+      "ARI_RollRateFOM", [](AR& m, double v) { m.fom_x = fom_of(v); },
+      [](const AR& m) { return fom_value(m.fom_x); }, fom, false));
+  p.push_back(probe<AR>(
+      "ARI_YawRateFOM", [](AR& m, double v) { m.fom_z = fom_of(v); },
+      [](const AR& m) { return fom_value(m.fom_z); }, fom, false));
+  p.push_back(probe<AR>(
+      "ARI_Latency", [](AR& m, double v) { m.latency_s = v * 1e-3; },
+      [](const AR& m) { return m.latency_s.value_or(-1.0) * 1e3; }, latency));
   using AC = Acceleration;
-  p.push_back(probe<AC>("ACCS_LateralAcc", [](AC& m, double v) { m.f_y = v; }, [](const AC& m) { return m.f_y; }, acc));
-  p.push_back(probe<AC>("ACCS_LongitudinalAcc", [](AC& m, double v) { m.f_x = v; }, [](const AC& m) { return m.f_x; }, acc));
-  p.push_back(probe<AC>("ACCS_VerticalAcc", [](AC& m, double v) { m.f_z = v; }, [](const AC& m) { return m.f_z; }, acc));
-  p.push_back(probe<AC>("ACCS_LateralFOM", [](AC& m, double v) { m.fom_y = fom_of(v); }, [](const AC& m) { return fom_value(m.fom_y); }, fom, false));
-  p.push_back(probe<AC>("ACCS_LongitudinalFOM", [](AC& m, double v) { m.fom_x = fom_of(v); }, [](const AC& m) { return fom_value(m.fom_x); }, fom, false));
-  p.push_back(probe<AC>("ACCS_VerticalFOM", [](AC& m, double v) { m.fom_z = fom_of(v); }, [](const AC& m) { return fom_value(m.fom_z); }, fom, false));
-  p.push_back(probe<AC>("ACCS_Latency", [](AC& m, double v) { m.latency_s = v * 1e-3; }, [](const AC& m) { return m.latency_s.value_or(-1.0) * 1e3; }, latency));
+  p.push_back(probe<AC>(
+      "ACCS_LateralAcc", [](AC& m, double v) { m.f_y = v; }, [](const AC& m) { return m.f_y; },
+      acc));
+  p.push_back(probe<AC>(
+      "ACCS_LongitudinalAcc", [](AC& m, double v) { m.f_x = v; }, [](const AC& m) { return m.f_x; },
+      acc));
+  p.push_back(probe<AC>(
+      "ACCS_VerticalAcc", [](AC& m, double v) { m.f_z = v; }, [](const AC& m) { return m.f_z; },
+      acc));
+  p.push_back(probe<AC>(
+      "ACCS_LateralFOM", [](AC& m, double v) { m.fom_y = fom_of(v); },
+      [](const AC& m) { return fom_value(m.fom_y); }, fom, false));
+  p.push_back(probe<AC>(
+      "ACCS_LongitudinalFOM", [](AC& m, double v) { m.fom_x = fom_of(v); },
+      [](const AC& m) { return fom_value(m.fom_x); }, fom, false));
+  p.push_back(probe<AC>(
+      "ACCS_VerticalFOM", [](AC& m, double v) { m.fom_z = fom_of(v); },
+      [](const AC& m) { return fom_value(m.fom_z); }, fom, false));
+  p.push_back(probe<AC>(
+      "ACCS_Latency", [](AC& m, double v) { m.latency_s = v * 1e-3; },
+      [](const AC& m) { return m.latency_s.value_or(-1.0) * 1e3; }, latency));
   using SS = SlopeSensor;
-  p.push_back(probe<SS>("SSI_PitchAngle", [](SS& m, double v) { m.pitch = v * kDeg; }, [](const SS& m) { return m.pitch / kDeg; }, angle));
-  p.push_back(probe<SS>("SSI_RollAngle", [](SS& m, double v) { m.roll = v * kDeg; }, [](const SS& m) { return m.roll / kDeg; }, angle));
-  p.push_back(probe<SS>("SSI_PitchRate", [](SS& m, double v) { m.pitch_rate = v * kDeg; }, [](const SS& m) { return m.pitch_rate / kDeg; }, angle));
-  p.push_back(probe<SS>("SSI_PitchAngleFOM", [](SS& m, double v) { m.fom_pitch = fom_of(v); }, [](const SS& m) { return fom_value(m.fom_pitch); }, fom, false));
-  p.push_back(probe<SS>("SSI_RollAngleFOM", [](SS& m, double v) { m.fom_roll = fom_of(v); }, [](const SS& m) { return fom_value(m.fom_roll); }, fom, false));
-  p.push_back(probe<SS>("SSI_PitchRateFOM", [](SS& m, double v) { m.fom_pitch_rate = fom_of(v); }, [](const SS& m) { return fom_value(m.fom_pitch_rate); }, fom, false));
-  p.push_back(probe<SS>("SSI_Latency", [](SS& m, double v) { m.latency_s = v * 1e-3; }, [](const SS& m) { return m.latency_s.value_or(-1.0) * 1e3; }, latency));
+  p.push_back(probe<SS>(
+      "SSI_PitchAngle", [](SS& m, double v) { m.pitch = v * kDeg; },
+      [](const SS& m) { return m.pitch / kDeg; }, angle));
+  p.push_back(probe<SS>(
+      "SSI_RollAngle", [](SS& m, double v) { m.roll = v * kDeg; },
+      [](const SS& m) { return m.roll / kDeg; }, angle));
+  p.push_back(probe<SS>(
+      "SSI_PitchRate", [](SS& m, double v) { m.pitch_rate = v * kDeg; },
+      [](const SS& m) { return m.pitch_rate / kDeg; }, angle));
+  p.push_back(probe<SS>(
+      "SSI_PitchAngleFOM", [](SS& m, double v) { m.fom_pitch = fom_of(v); },
+      [](const SS& m) { return fom_value(m.fom_pitch); }, fom, false));
+  p.push_back(probe<SS>(
+      "SSI_RollAngleFOM", [](SS& m, double v) { m.fom_roll = fom_of(v); },
+      [](const SS& m) { return fom_value(m.fom_roll); }, fom, false));
+  p.push_back(probe<SS>(
+      "SSI_PitchRateFOM", [](SS& m, double v) { m.fom_pitch_rate = fom_of(v); },
+      [](const SS& m) { return fom_value(m.fom_pitch_rate); }, fom, false));
+  p.push_back(probe<SS>(
+      "SSI_Latency", [](SS& m, double v) { m.latency_s = v * 1e-3; },
+      [](const SS& m) { return m.latency_s.value_or(-1.0) * 1e3; }, latency));
   using TS = TrackSpeed;
-  p.push_back(probe<TS>("TRK_LeftSprocketSpeed", [](TS& m, double v) { m.w_left = v * kRpm; }, [](const TS& m) { return m.w_left / kRpm; }, acc));
-  p.push_back(probe<TS>("TRK_RightSprocketSpeed", [](TS& m, double v) { m.w_right = v * kRpm; }, [](const TS& m) { return m.w_right / kRpm; }, acc));
+  p.push_back(probe<TS>(
+      "TRK_LeftSprocketSpeed", [](TS& m, double v) { m.w_left = v * kRpm; },
+      [](const TS& m) { return m.w_left / kRpm; }, acc));
+  p.push_back(probe<TS>(
+      "TRK_RightSprocketSpeed", [](TS& m, double v) { m.w_right = v * kRpm; },
+      [](const TS& m) { return m.w_right / kRpm; }, acc));
   using HP = HstPressure;
   const std::vector<double> bar{0.0, 17.25, 350.0, 642.55};
-  p.push_back(probe<HP>("HST_LeftPressureA", [](HP& m, double v) { m.p_left_a = v * 1e5; }, [](const HP& m) { return m.p_left_a / 1e5; }, bar));
-  p.push_back(probe<HP>("HST_LeftPressureB", [](HP& m, double v) { m.p_left_b = v * 1e5; }, [](const HP& m) { return m.p_left_b / 1e5; }, bar));
-  p.push_back(probe<HP>("HST_RightPressureA", [](HP& m, double v) { m.p_right_a = v * 1e5; }, [](const HP& m) { return m.p_right_a / 1e5; }, bar));
-  p.push_back(probe<HP>("HST_RightPressureB", [](HP& m, double v) { m.p_right_b = v * 1e5; }, [](const HP& m) { return m.p_right_b / 1e5; }, bar));
+  p.push_back(probe<HP>(
+      "HST_LeftPressureA", [](HP& m, double v) { m.p_left_a = v * 1e5; },
+      [](const HP& m) { return m.p_left_a / 1e5; }, bar));
+  p.push_back(probe<HP>(
+      "HST_LeftPressureB", [](HP& m, double v) { m.p_left_b = v * 1e5; },
+      [](const HP& m) { return m.p_left_b / 1e5; }, bar));
+  p.push_back(probe<HP>(
+      "HST_RightPressureA", [](HP& m, double v) { m.p_right_a = v * 1e5; },
+      [](const HP& m) { return m.p_right_a / 1e5; }, bar));
+  p.push_back(probe<HP>(
+      "HST_RightPressureB", [](HP& m, double v) { m.p_right_b = v * 1e5; },
+      [](const HP& m) { return m.p_right_b / 1e5; }, bar));
   using BJ = BladeJoint;
   const std::vector<double> rad{0.0, 0.5, -1.2345, 3.2255, -3.2};
-  p.push_back(probe<BJ>("BLD_LiftArmAngle", [](BJ& m, double v) { m.q_lift = v; }, [](const BJ& m) { return m.q_lift; }, rad));
-  p.push_back(probe<BJ>("BLD_LiftArmRate", [](BJ& m, double v) { m.qd_lift = v; }, [](const BJ& m) { return m.qd_lift; }, rad));
+  p.push_back(probe<BJ>(
+      "BLD_LiftArmAngle", [](BJ& m, double v) { m.q_lift = v; },
+      [](const BJ& m) { return m.q_lift; }, rad));
+  p.push_back(probe<BJ>(
+      "BLD_LiftArmRate", [](BJ& m, double v) { m.qd_lift = v; },
+      [](const BJ& m) { return m.qd_lift; }, rad));
   using OJ = OperatorJoystick;
   const std::vector<double> flag{0.0, 1.0};
   const std::vector<double> counter{0.0, 7.0, 15.0};
-  p.push_back(probe<OJ>("JOY_BladeLever", [](OJ& m, double v) { m.blade_lever = v; }, [](const OJ& m) { return m.blade_lever; }, unit));
-  p.push_back(probe<OJ>("JOY_AutoEngage", [](OJ& m, double v) { m.auto_engage = v != 0.0; }, [](const OJ& m) { return m.auto_engage ? 1.0 : 0.0; }, flag, false));
-  p.push_back(probe<OJ>("JOY_LeverNeutral", [](OJ& m, double v) { m.lever_neutral = v != 0.0; }, [](const OJ& m) { return m.lever_neutral ? 1.0 : 0.0; }, flag, false));
-  p.push_back(probe<OJ>("JOY_Counter", [](OJ& m, double v) { m.counter = static_cast<uint8_t>(v); }, [](const OJ& m) { return double(m.counter); }, counter, false));
+  p.push_back(probe<OJ>(
+      "JOY_BladeLever", [](OJ& m, double v) { m.blade_lever = v; },
+      [](const OJ& m) { return m.blade_lever; }, unit));
+  p.push_back(probe<OJ>(
+      "JOY_AutoEngage", [](OJ& m, double v) { m.auto_engage = v != 0.0; },
+      [](const OJ& m) { return m.auto_engage ? 1.0 : 0.0; }, flag, false));
+  p.push_back(probe<OJ>(
+      "JOY_LeverNeutral", [](OJ& m, double v) { m.lever_neutral = v != 0.0; },
+      [](const OJ& m) { return m.lever_neutral ? 1.0 : 0.0; }, flag, false));
+  p.push_back(probe<OJ>(
+      "JOY_Counter", [](OJ& m, double v) { m.counter = static_cast<uint8_t>(v); },
+      [](const OJ& m) { return double(m.counter); }, counter, false));
   using VC = LiftValveCommand;
-  p.push_back(probe<VC>("VLV_SpoolCmd", [](VC& m, double v) { m.spool = v; }, [](const VC& m) { return m.spool; }, unit));
-  p.push_back(probe<VC>("VLV_Enable", [](VC& m, double v) { m.enable = v != 0.0; }, [](const VC& m) { return m.enable ? 1.0 : 0.0; }, flag, false));
-  p.push_back(probe<VC>("VLV_Mode", [](VC& m, double v) { m.mode = static_cast<ControlMode>(v); }, [](const VC& m) { return double(static_cast<uint8_t>(m.mode)); }, {0, 1, 2, 3, 4}, false));
-  p.push_back(probe<VC>("VLV_Counter", [](VC& m, double v) { m.counter = static_cast<uint8_t>(v); }, [](const VC& m) { return double(m.counter); }, counter, false));
+  p.push_back(probe<VC>(
+      "VLV_SpoolCmd", [](VC& m, double v) { m.spool = v; }, [](const VC& m) { return m.spool; },
+      unit));
+  p.push_back(probe<VC>(
+      "VLV_Enable", [](VC& m, double v) { m.enable = v != 0.0; },
+      [](const VC& m) { return m.enable ? 1.0 : 0.0; }, flag, false));
+  p.push_back(probe<VC>(
+      "VLV_Mode", [](VC& m, double v) { m.mode = static_cast<ControlMode>(v); },
+      [](const VC& m) { return double(static_cast<uint8_t>(m.mode)); }, {0, 1, 2, 3, 4}, false));
+  p.push_back(probe<VC>(
+      "VLV_Counter", [](VC& m, double v) { m.counter = static_cast<uint8_t>(v); },
+      [](const VC& m) { return double(m.counter); }, counter, false));
   using VS = LiftValveStatus;
   const std::vector<double> ma{0.0, 812.3, 6425.5};
-  p.push_back(probe<VS>("VST_SpoolPosition", [](VS& m, double v) { m.spool_position = v; }, [](const VS& m) { return m.spool_position; }, unit));
-  p.push_back(probe<VS>("VST_CurrentA", [](VS& m, double v) { m.current_a = v * 1e-3; }, [](const VS& m) { return m.current_a * 1e3; }, ma));
-  p.push_back(probe<VS>("VST_CurrentB", [](VS& m, double v) { m.current_b = v * 1e-3; }, [](const VS& m) { return m.current_b * 1e3; }, ma));
-  p.push_back(probe<VS>("VST_State", [](VS& m, double v) { m.state = static_cast<ValveDriverState>(v); }, [](const VS& m) { return double(static_cast<uint8_t>(m.state)); }, {0, 1, 2, 3, 4}, false));
-  p.push_back(probe<VS>("VST_LastCmdCounter", [](VS& m, double v) { m.last_command_counter = static_cast<uint8_t>(v); }, [](const VS& m) { return double(m.last_command_counter); }, counter, false));
-  p.push_back(probe<VS>("VST_RejectedCount", [](VS& m, double v) { m.rejected_commands = static_cast<uint8_t>(v); }, [](const VS& m) { return double(m.rejected_commands); }, {0.0, 1.0, 255.0}, false));
+  p.push_back(probe<VS>(
+      "VST_SpoolPosition", [](VS& m, double v) { m.spool_position = v; },
+      [](const VS& m) { return m.spool_position; }, unit));
+  p.push_back(probe<VS>(
+      "VST_CurrentA", [](VS& m, double v) { m.current_a = v * 1e-3; },
+      [](const VS& m) { return m.current_a * 1e3; }, ma));
+  p.push_back(probe<VS>(
+      "VST_CurrentB", [](VS& m, double v) { m.current_b = v * 1e-3; },
+      [](const VS& m) { return m.current_b * 1e3; }, ma));
+  p.push_back(probe<VS>(
+      "VST_State", [](VS& m, double v) { m.state = static_cast<ValveDriverState>(v); },
+      [](const VS& m) { return double(static_cast<uint8_t>(m.state)); }, {0, 1, 2, 3, 4}, false));
+  p.push_back(probe<VS>(
+      "VST_LastCmdCounter",
+      [](VS& m, double v) { m.last_command_counter = static_cast<uint8_t>(v); },
+      [](const VS& m) { return double(m.last_command_counter); }, counter, false));
+  p.push_back(probe<VS>(
+      "VST_RejectedCount", [](VS& m, double v) { m.rejected_commands = static_cast<uint8_t>(v); },
+      [](const VS& m) { return double(m.rejected_commands); }, {0.0, 1.0, 255.0}, false));
   return p;
 }
 
@@ -204,7 +295,8 @@ TEST(Dbc, EveryMessageMatchesTheCodecSpec) {
       EXPECT_LE(ds.start_bit + ds.length, 8 * m->dlc);
       if (cs.kind == SignalKind::kMeasured) {
         // The DBC max is the top of the J1939 valid raw range (or tighter).
-        const double top = (static_cast<double>(max_valid_raw(cs.kind, cs.length))) * ds.factor + ds.offset;
+        const double top =
+            (static_cast<double>(max_valid_raw(cs.kind, cs.length))) * ds.factor + ds.offset;
         EXPECT_LE(ds.max, top + 1e-9);
       }
     }

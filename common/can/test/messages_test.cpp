@@ -14,11 +14,11 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 
 TEST(AngularRate, HandPackedFrame) {
   AngularRate m;
-  m.w_x = 10.0 * kDeg;   // roll:  (10 + 250) * 128 = 33280 = 0x8200
-  m.w_y = 0.0;           // pitch: 250 * 128 = 32000 = 0x7D00
-  m.w_z = -2.5 * kDeg;   // yaw:   247.5 * 128 = 31680 = 0x7BC0
+  m.w_x = 10.0 * kDeg;  // roll:  (10 + 250) * 128 = 33280 = 0x8200
+  m.w_y = 0.0;          // pitch: 250 * 128 = 32000 = 0x7D00
+  m.w_z = -2.5 * kDeg;  // yaw:   247.5 * 128 = 31680 = 0x7BC0
   m.fom_z = FigureOfMerit::kDegraded;
-  m.latency_s = 0.002;   // 2 ms / 0.5 ms = 4
+  m.latency_s = 0.002;  // 2 ms / 0.5 ms = 4
   Frame f;
   f.stamp_ns = 77;
   encode(m, f);
@@ -105,8 +105,13 @@ TEST(Encode, ClampsToDbcRangeAndNaNIsNotAvailable) {
 TEST(RoundTrip, EveryMessageWithinHalfAnLsb) {
   Frame f;
   {
-    Acceleration m{0.31, -1.27, 9.81, FigureOfMerit::kFullyFunctional,
-                   FigureOfMerit::kDegraded, FigureOfMerit::kNotAvailable, std::nullopt};
+    Acceleration m{0.31,
+                   -1.27,
+                   9.81,
+                   FigureOfMerit::kFullyFunctional,
+                   FigureOfMerit::kDegraded,
+                   FigureOfMerit::kNotAvailable,
+                   std::nullopt};
     encode(m, f);
     const auto back = decode_as<Acceleration>(f);
     ASSERT_TRUE(back);

@@ -54,8 +54,7 @@ class CheckerTest : public ::testing::Test {
 TEST_F(CheckerTest, AcceptsSequenceIncludingWrap) {
   int64_t t = 1000 * kMs;
   for (int i = 0; i < 40; ++i, t += 5 * kMs) {
-    EXPECT_EQ(checker_.check(command(static_cast<uint8_t>(i % 16), t), t),
-              SafetyVerdict::kAccepted)
+    EXPECT_EQ(checker_.check(command(static_cast<uint8_t>(i % 16), t), t), SafetyVerdict::kAccepted)
         << i;
   }
   EXPECT_EQ(checker_.counters().accepted, 40u);
@@ -77,7 +76,7 @@ TEST_F(CheckerTest, AllowsSmallGapsRejectsLargeSkipThenResyncs) {
   t += 5 * kMs;
   EXPECT_EQ(checker_.check(command(1, t), t), SafetyVerdict::kAccepted);  // 14 → 1: step 3
   t += 5 * kMs;
-  EXPECT_EQ(checker_.check(command(6, t), t), SafetyVerdict::kSkipped);   // step 5 > 3
+  EXPECT_EQ(checker_.check(command(6, t), t), SafetyVerdict::kSkipped);  // step 5 > 3
   t += 5 * kMs;
   EXPECT_EQ(checker_.check(command(7, t), t), SafetyVerdict::kAccepted);  // follows the new 6
   EXPECT_EQ(checker_.counters().skipped, 1u);

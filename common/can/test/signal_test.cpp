@@ -51,10 +51,10 @@ TEST(RawRanges, J1939ReservedTops) {
 
 TEST(Scaling, RoundsClampsAndMarksNaN) {
   const SignalSpec s{"p", 0, 16, 0.01, -320.0, -320.0, 322.55, SignalKind::kMeasured, "", false};
-  EXPECT_EQ(to_raw(s, 0.0), 32000u);     // (0 + 320) / 0.01
-  EXPECT_EQ(to_raw(s, 9.806), 32981u);   // 32980.6 rounds up
-  EXPECT_EQ(to_raw(s, -1000.0), 0u);     // clamped to min
-  EXPECT_EQ(to_raw(s, 1000.0), 0xFAFFu); // clamped to max = 64255 counts
+  EXPECT_EQ(to_raw(s, 0.0), 32000u);      // (0 + 320) / 0.01
+  EXPECT_EQ(to_raw(s, 9.806), 32981u);    // 32980.6 rounds up
+  EXPECT_EQ(to_raw(s, -1000.0), 0u);      // clamped to min
+  EXPECT_EQ(to_raw(s, 1000.0), 0xFAFFu);  // clamped to max = 64255 counts
   EXPECT_EQ(to_raw(s, std::nan("")), 0xFFFFu);
   EXPECT_DOUBLE_EQ(to_physical(s, 32981), 9.81);
 }

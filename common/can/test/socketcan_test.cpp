@@ -65,7 +65,7 @@ TEST(SocketCanFilters, PgnFilterIgnoresPriorityAndSource) {
   EXPECT_TRUE(passes(((spec::kLiftValveCommand.id & ~0xFFu) | 0x11u) | CAN_EFF_FLAG));
   EXPECT_TRUE(passes(((spec::kLiftValveCommand.id & ~(7u << 26)) | (7u << 26)) | CAN_EFF_FLAG));
   EXPECT_FALSE(passes(spec::kLiftValveStatus.id | CAN_EFF_FLAG));
-  EXPECT_FALSE(passes(spec::kLiftValveCommand.id & 0x7FFu));                 // standard frame
+  EXPECT_FALSE(passes(spec::kLiftValveCommand.id & 0x7FFu));                       // standard frame
   EXPECT_FALSE(passes(spec::kLiftValveCommand.id | CAN_EFF_FLAG | CAN_RTR_FLAG));  // remote
 
   const RxFilter pdu1 = pgn_filter(0xEA00);  // request PGN: PS is a destination address

@@ -35,9 +35,9 @@ TEST(Datagram, LayoutByteByByte) {
   const std::size_t n = tunnel::encode_datagram({&f, 1}, 0xA1B2C3D4, buf);
   ASSERT_EQ(n, 36u);
   const std::vector<uint8_t> expected{
-      'D',  'Z',  'C',  'N',  1,    0,    1,    0,    0xD4, 0xC3, 0xB2, 0xA1,  // header
-      0x80, 0x2A, 0xF0, 0x8C,                     // id 0x0CF02A80 | bit 31 (extended)
-      3,    0,    0,    0,                        // dlc, flags, reserved
+      'D',  'Z',  'C',  'N',  1,    0,    1,    0,   0xD4, 0xC3, 0xB2, 0xA1,  // header
+      0x80, 0x2A, 0xF0, 0x8C,                       // id 0x0CF02A80 | bit 31 (extended)
+      3,    0,    0,    0,                          // dlc, flags, reserved
       0x11, 0x22, 0x33, 0,    0,    0,    0,    0,  // data, zero past dlc
       0x08, 0x07, 0x06, 0x05, 0x04, 0x03, 0x02, 0x01};
   EXPECT_EQ(std::vector<uint8_t>(buf.begin(), buf.begin() + 36), expected);
@@ -108,10 +108,10 @@ TEST_F(MalformedDatagram, EachReason) {
   EXPECT_EQ(with(6, 0, size_), DatagramError::kBadCount);    // count 0
   EXPECT_EQ(with(6, 2, size_), DatagramError::kBadCount);    // count 2 but one record
   EXPECT_EQ(with(6, 65, 12 + 65 * 24), DatagramError::kBadCount);
-  EXPECT_EQ(with(16, 9, size_), DatagramError::kBadFrame);         // dlc 9
-  EXPECT_EQ(with(17, 1, size_), DatagramError::kBadFrame);         // record flags
-  EXPECT_EQ(with(15, 0xAC, size_), DatagramError::kBadFrame);      // reserved id bit 29
-  EXPECT_EQ(with(15, 0x00, size_), DatagramError::kBadFrame);      // 29-bit id as standard
+  EXPECT_EQ(with(16, 9, size_), DatagramError::kBadFrame);     // dlc 9
+  EXPECT_EQ(with(17, 1, size_), DatagramError::kBadFrame);     // record flags
+  EXPECT_EQ(with(15, 0xAC, size_), DatagramError::kBadFrame);  // reserved id bit 29
+  EXPECT_EQ(with(15, 0x00, size_), DatagramError::kBadFrame);  // 29-bit id as standard
   // More frames than the caller's span can hold.
   tunnel::DecodedDatagram d;
   std::array<Frame, 0> none{};
@@ -189,27 +189,27 @@ TEST(UdpTunnel, MalformedDatagramsAreRejectedAndCounted) {
   to.sin_port = htons(b.local_port());
   to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   auto send_bytes = [&](const std::vector<uint8_t>& bytes) {
-    ASSERT_EQ(::sendto(raw, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&to),
-                       sizeof(to)),
-              static_cast<ssize_t>(bytes.size()));
+    ASSERT_EQ(
+        ::sendto(raw, bytes.data(), bytes.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to)),
+        static_cast<ssize_t>(bytes.size()));
   };
   std::array<uint8_t, tunnel::kMaxDatagramSize> buf{};
   const Frame good = sample_frame(4);
   const std::size_t n = tunnel::encode_datagram({&good, 1}, 0, buf);
   std::vector<uint8_t> ok(buf.begin(), buf.begin() + static_cast<long>(n));
-  send_bytes({'D', 'Z'});                    // too short
+  send_bytes({'D', 'Z'});  // too short
   std::vector<uint8_t> magic = ok;
   magic[1] = 'X';
-  send_bytes(magic);                          // bad magic
+  send_bytes(magic);  // bad magic
   std::vector<uint8_t> version = ok;
   version[4] = 9;
-  send_bytes(version);                        // bad version
+  send_bytes(version);  // bad version
   std::vector<uint8_t> count = ok;
   count.push_back(0);
-  send_bytes(count);                          // size does not match count
+  send_bytes(count);  // size does not match count
   std::vector<uint8_t> frame = ok;
   frame[16] = 12;
-  send_bytes(frame);                          // dlc 12
+  send_bytes(frame);  // dlc 12
   // A valid datagram with sequence 5 after sequence 0 was skipped: 4 datagrams missing.
   std::vector<uint8_t> seq5(buf.begin(), buf.begin() + static_cast<long>(n));
   seq5[8] = 5;

@@ -22,8 +22,8 @@ Fields split(std::string_view body) {
   std::size_t start = 0;
   for (;;) {
     const std::size_t comma = body.find(',', start);
-    const std::string_view field =
-        body.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+    const std::string_view field = body.substr(
+        start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
     if (out.n == Fields::kMax) {
       out.overflow = true;
       return out;
@@ -34,7 +34,9 @@ Fields split(std::string_view body) {
   }
 }
 
-bool is_digit(char c) { return c >= '0' && c <= '9'; }
+bool is_digit(char c) {
+  return c >= '0' && c <= '9';
+}
 
 int hex_value(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -121,7 +123,8 @@ ParseError parse_gga(const Fields& f, Gga& g) {
     g.time_of_day_s = t;
   }
   unsigned q = 0;
-  if (!parse_uint(f.f[5], 8, q)) return f.f[5].empty() ? ParseError::kMissingField : ParseError::kBadNumber;
+  if (!parse_uint(f.f[5], 8, q))
+    return f.f[5].empty() ? ParseError::kMissingField : ParseError::kBadNumber;
   g.quality = static_cast<FixQuality>(q);
   const bool has_lat = !f.f[1].empty(), has_lon = !f.f[3].empty();
   if (has_lat != has_lon) return ParseError::kMissingField;
@@ -189,8 +192,8 @@ ParseError parse_gst(const Fields& f, Gst& g) {
   g = Gst{};
   if (f.f[0].empty()) return ParseError::kMissingField;
   if (!parse_time(f.f[0], g.time_of_day_s)) return ParseError::kBadNumber;
-  std::array<std::optional<double>*, 7> out{&g.rms_m,       &g.sigma_major_m, &g.sigma_minor_m,
-                                            &g.orientation_rad, &g.sigma_lat_m, &g.sigma_lon_m,
+  std::array<std::optional<double>*, 7> out{&g.rms_m,           &g.sigma_major_m, &g.sigma_minor_m,
+                                            &g.orientation_rad, &g.sigma_lat_m,   &g.sigma_lon_m,
                                             &g.sigma_alt_m};
   for (std::size_t i = 0; i < out.size(); ++i) {
     if (!parse_optional(f.f[i + 1], *out[i]) || (*out[i] && **out[i] < 0.0)) {
@@ -230,8 +233,8 @@ class Out {
   void fixed(double v, int decimals) {
     if (!std::isfinite(v)) return;  // empty field
     std::array<char, 48> tmp{};
-    const auto r = std::to_chars(tmp.data(), tmp.data() + tmp.size(), v, std::chars_format::fixed,
-                                 decimals);
+    const auto r =
+        std::to_chars(tmp.data(), tmp.data() + tmp.size(), v, std::chars_format::fixed, decimals);
     if (r.ec != std::errc()) {
       ok_ = false;
       return;
@@ -290,16 +293,26 @@ void address(Out& o, const Talker& t, std::string_view type) {
 
 const char* to_string(ParseError e) {
   switch (e) {
-    case ParseError::kOk: return "ok";
-    case ParseError::kTooLong: return "too long";
-    case ParseError::kBadFraming: return "bad framing";
-    case ParseError::kMissingChecksum: return "missing checksum";
-    case ParseError::kBadChecksum: return "bad checksum";
-    case ParseError::kUnknownSentence: return "unknown sentence";
-    case ParseError::kWrongFieldCount: return "wrong field count";
-    case ParseError::kBadNumber: return "bad number";
-    case ParseError::kBadField: return "bad field";
-    case ParseError::kMissingField: return "missing field";
+    case ParseError::kOk:
+      return "ok";
+    case ParseError::kTooLong:
+      return "too long";
+    case ParseError::kBadFraming:
+      return "bad framing";
+    case ParseError::kMissingChecksum:
+      return "missing checksum";
+    case ParseError::kBadChecksum:
+      return "bad checksum";
+    case ParseError::kUnknownSentence:
+      return "unknown sentence";
+    case ParseError::kWrongFieldCount:
+      return "wrong field count";
+    case ParseError::kBadNumber:
+      return "bad number";
+    case ParseError::kBadField:
+      return "bad field";
+    case ParseError::kMissingField:
+      return "missing field";
   }
   return "?";
 }

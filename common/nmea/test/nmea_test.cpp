@@ -120,13 +120,16 @@ TEST(Reject, EveryReasonIsCounted) {
   EXPECT_EQ(p.parse("$GPHDT,274.08,T*03", s), ParseError::kBadChecksum);  // corrupted payload
   EXPECT_EQ(p.parse("$GPHDT,274.07,T", s), ParseError::kMissingChecksum);
   EXPECT_EQ(p.parse(with_checksum("$GPHDT,274.07"), s), ParseError::kWrongFieldCount);
-  EXPECT_EQ(p.parse(with_checksum("$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,"), s),
-            ParseError::kWrongFieldCount);
+  EXPECT_EQ(
+      p.parse(with_checksum("$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,"), s),
+      ParseError::kWrongFieldCount);
   EXPECT_EQ(p.parse(with_checksum("$GPHDT,27x.07,T"), s), ParseError::kBadNumber);
   EXPECT_EQ(p.parse(with_checksum("$GPHDT,361.0,T"), s), ParseError::kBadNumber);
   EXPECT_EQ(p.parse(with_checksum("$GPHDT,1e2,T"), s), ParseError::kBadNumber);
-  EXPECT_EQ(p.parse(with_checksum("$GPRMC,123519,A,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W"), s),
-            ParseError::kUnknownSentence);
+  EXPECT_EQ(
+      p.parse(with_checksum("$GPRMC,123519,A,4807.038,N,01131.000,E,022.4,084.4,230394,003.1,W"),
+              s),
+      ParseError::kUnknownSentence);
   EXPECT_EQ(p.parse(with_checksum("$PUBX,00"), s), ParseError::kUnknownSentence);
   EXPECT_EQ(p.parse("$GPHDT," + std::string(120, '1') + ",T*00", s), ParseError::kTooLong);
   EXPECT_EQ(p.parse("GPHDT,274.07,T*03", s), ParseError::kBadFraming);
@@ -200,7 +203,7 @@ TEST(Write, TooSmallBufferWritesNothing) {
 TEST(Write, MinuteAndDayRollOverWithoutSixtyOrTwentyFour) {
   Gga g;
   g.has_position = true;
-  g.lat_deg = 10.0 - 1e-12;   // 09°59.99999999…' rounds to 10°00.0000000'
+  g.lat_deg = 10.0 - 1e-12;  // 09°59.99999999…' rounds to 10°00.0000000'
   g.lon_deg = -(20.0 - 1e-12);
   g.time_of_day_s = 86399.999;  // rounds to 24:00:00.00 → 00:00:00.00
   std::array<char, 160> buf{};
@@ -291,7 +294,8 @@ TEST(RoundTrip, EmptyOptionalsStayEmpty) {
 
 TEST(LineSplitter, CutsStreamInArbitraryChunks) {
   const std::string stream =
-      "noise$GPHDT,274.07,T*03\r\n$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*47\r\n"
+      "noise$GPHDT,274.07,T*03\r\n$GPGGA,123519,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,*"
+      "47\r\n"
       "$GPHDT,274.07,T*03\n";
   for (std::size_t chunk : {1u, 3u, 7u, 1000u}) {
     LineSplitter split;

@@ -8,7 +8,8 @@ namespace {
 
 TEST(NoAllocation, SplitParseAndWrite) {
   constexpr std::string_view kStream =
-      "$GNGGA,092725.00,6128.51234567,N,02351.23456789,E,4,14,0.62,123.456,M,18.234,M,1.2,0031*64\r\n"
+      "$GNGGA,092725.00,6128.51234567,N,02351.23456789,E,4,14,0.62,123.456,M,18.234,M,1.2,0031*"
+      "64\r\n"
       "$GPHDT,274.07,T*03\r\n$GPGST,172814.0,0.006,0.023,0.020,273.6,0.023,0.020,0.031*6A\r\n"
       "$GPHDT,274.07,T*04\r\n";
   LineSplitter split;

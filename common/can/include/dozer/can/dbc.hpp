@@ -49,7 +49,8 @@ struct Database {
   std::vector<Message> messages;
   std::map<std::string, std::string> node_comments;
   std::map<std::string, std::string> attribute_defaults;  ///< BA_DEF_DEF_
-  std::map<std::string, std::map<std::string, std::string>> node_attributes;  ///< node → name → value
+  std::map<std::string, std::map<std::string, std::string>>
+      node_attributes;  ///< node → name → value
 
   const Message* message(std::string_view name) const;
   const Message* message_by_can_id(uint32_t can_id) const;

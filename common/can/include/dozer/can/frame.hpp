@@ -11,12 +11,13 @@ namespace dozer::can {
 
 /// A classic CAN frame (no CAN FD). `data` bytes beyond `dlc` are unspecified.
 struct Frame {
-  uint32_t id = 0;         ///< 11-bit (standard) or 29-bit (extended) identifier, no flag bits
-  bool extended = false;   ///< true: 29-bit identifier (J1939 always uses these)
-  bool rtr = false;        ///< remote transmission request (never used by dozer's messages)
-  uint8_t dlc = 0;         ///< data length code 0..8 [bytes]
+  uint32_t id = 0;        ///< 11-bit (standard) or 29-bit (extended) identifier, no flag bits
+  bool extended = false;  ///< true: 29-bit identifier (J1939 always uses these)
+  bool rtr = false;       ///< remote transmission request (never used by dozer's messages)
+  uint8_t dlc = 0;        ///< data length code 0..8 [bytes]
   std::array<uint8_t, 8> data{};
-  int64_t stamp_ns = 0;    ///< receive (or, for a frame about to be sent, creation) time [ns since Unix epoch]
+  int64_t stamp_ns =
+      0;  ///< receive (or, for a frame about to be sent, creation) time [ns since Unix epoch]
 };
 
 inline constexpr uint32_t kStandardIdMask = 0x7FFu;
@@ -50,12 +51,18 @@ constexpr uint32_t pgn_of(uint32_t id) {
   const uint32_t pgn = (id >> 8) & 0x3FFFFu;
   return pf < 240u ? (pgn & 0x3FF00u) : pgn;
 }
-constexpr uint8_t source_address_of(uint32_t id) { return static_cast<uint8_t>(id & 0xFFu); }
-constexpr uint8_t priority_of(uint32_t id) { return static_cast<uint8_t>((id >> 26) & 0x7u); }
+constexpr uint8_t source_address_of(uint32_t id) {
+  return static_cast<uint8_t>(id & 0xFFu);
+}
+constexpr uint8_t priority_of(uint32_t id) {
+  return static_cast<uint8_t>((id >> 26) & 0x7u);
+}
 
 /// 29-bit identifier for a PDU2 (broadcast, PF >= 240) PGN. `destination` is used only for
 /// PDU1 PGNs (PF < 240).
-constexpr uint32_t j1939_id(uint8_t priority, uint32_t pgn, uint8_t source_address,
+constexpr uint32_t j1939_id(uint8_t priority,
+                            uint32_t pgn,
+                            uint8_t source_address,
                             uint8_t destination = 0xFF) {
   const uint32_t pf = (pgn >> 8) & 0xFFu;
   uint32_t pgn_bits = pgn & 0x3FFFFu;

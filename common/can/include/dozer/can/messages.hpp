@@ -63,7 +63,12 @@ enum class DecodeStatus : uint8_t {
 const char* to_string(DecodeStatus s);
 
 /// J1939 figure of merit carried by ARI/ACCS/SSI (2 bits). kError rejects the frame.
-enum class FigureOfMerit : uint8_t { kFullyFunctional = 0, kDegraded = 1, kError = 2, kNotAvailable = 3 };
+enum class FigureOfMerit : uint8_t {
+  kFullyFunctional = 0,
+  kDegraded = 1,
+  kError = 2,
+  kNotAvailable = 3
+};
 
 // --- typed messages --------------------------------------------------------------------------
 
@@ -124,14 +129,20 @@ struct BladeJoint {
 
 /// Operator joystick (safety frame: rolling counter + CRC).
 struct OperatorJoystick {
-  double blade_lever = 0.0;    ///< −1 (full lower) .. 1 (full raise), 0 in detent [1]
-  bool auto_engage = false;    ///< auto-blade engage button pressed
-  bool lever_neutral = true;   ///< the lever's neutral (detent) switch is closed
-  uint8_t counter = 0;         ///< rolling counter 0..15, incremented by the sender per frame
+  double blade_lever = 0.0;   ///< −1 (full lower) .. 1 (full raise), 0 in detent [1]
+  bool auto_engage = false;   ///< auto-blade engage button pressed
+  bool lever_neutral = true;  ///< the lever's neutral (detent) switch is closed
+  uint8_t counter = 0;        ///< rolling counter 0..15, incremented by the sender per frame
 };
 
 /// Operating mode dozer-control reports with each valve command (DESIGN §7).
-enum class ControlMode : uint8_t { kOff = 0, kStandby = 1, kAutoLoading = 2, kAutoCarrying = 3, kFault = 4 };
+enum class ControlMode : uint8_t {
+  kOff = 0,
+  kStandby = 1,
+  kAutoLoading = 2,
+  kAutoCarrying = 3,
+  kFault = 4
+};
 
 /// Lift valve command from dozer-control (safety frame). The driver holds neutral unless
 /// enable is set, and falls to neutral when commands stop or fail the checker.
@@ -164,8 +175,10 @@ struct LiftValveStatus {
 namespace spec {
 using K = SignalKind;
 inline constexpr std::array<SignalSpec, 7> kAngularRateSignals{{
-    {"ARI_PitchRate", 0, 16, 1.0 / 128.0, -250.0, -250.0, 251.9921875, K::kMeasured, "deg/s", false},
-    {"ARI_RollRate", 16, 16, 1.0 / 128.0, -250.0, -250.0, 251.9921875, K::kMeasured, "deg/s", false},
+    {"ARI_PitchRate", 0, 16, 1.0 / 128.0, -250.0, -250.0, 251.9921875, K::kMeasured, "deg/s",
+     false},
+    {"ARI_RollRate", 16, 16, 1.0 / 128.0, -250.0, -250.0, 251.9921875, K::kMeasured, "deg/s",
+     false},
     {"ARI_YawRate", 32, 16, 1.0 / 128.0, -250.0, -250.0, 251.9921875, K::kMeasured, "deg/s", false},
     {"ARI_PitchRateFOM", 48, 2, 1.0, 0.0, 0.0, 3.0, K::kRaw, "", true},
     {"ARI_RollRateFOM", 50, 2, 1.0, 0.0, 0.0, 3.0, K::kRaw, "", true},
@@ -227,19 +240,49 @@ inline constexpr std::array<SignalSpec, 6> kLiftValveStatusSignals{{
     {"VST_RejectedCount", 56, 8, 1.0, 0.0, 0.0, 255.0, K::kRaw, "", false},
 }};
 
-inline constexpr MessageSpec kAngularRate{"ARI", j1939_id(3, pgn::kAngularRate, address::kImu), 8, 5, "IMU", kAngularRateSignals};
-inline constexpr MessageSpec kAcceleration{"ACCS", j1939_id(3, pgn::kAcceleration, address::kImu), 8, 5, "IMU", kAccelerationSignals};
-inline constexpr MessageSpec kSlopeSensor{"SSI", j1939_id(3, pgn::kSlopeSensor, address::kImu), 8, 10, "IMU", kSlopeSensorSignals};
-inline constexpr MessageSpec kTrackSpeed{"TRACK_SPEED", j1939_id(3, pgn::kTrackSpeed, address::kTrackSensors), 8, 10, "TRACK_SENSORS", kTrackSpeedSignals};
-inline constexpr MessageSpec kHstPressure{"HST_PRESSURE", j1939_id(3, pgn::kHstPressure, address::kHstSensor), 8, 10, "HST_SENSOR", kHstPressureSignals};
-inline constexpr MessageSpec kBladeJoint{"BLADE_JOINT", j1939_id(3, pgn::kBladeJoint, address::kBladeSensor), 8, 10, "BLADE_SENSOR", kBladeJointSignals};
-inline constexpr MessageSpec kOperatorJoystick{"OPERATOR_JOYSTICK", j1939_id(2, pgn::kOperatorJoystick, address::kJoystick), 8, 20, "JOYSTICK", kOperatorJoystickSignals};
-inline constexpr MessageSpec kLiftValveCommand{"LIFT_VALVE_CMD", j1939_id(2, pgn::kLiftValveCommand, address::kDozerControl), 8, 5, "DOZER_CONTROL", kLiftValveCommandSignals};
-inline constexpr MessageSpec kLiftValveStatus{"LIFT_VALVE_STATUS", j1939_id(4, pgn::kLiftValveStatus, address::kValveDriver), 8, 10, "VALVE_DRIVER", kLiftValveStatusSignals};
+inline constexpr MessageSpec kAngularRate{
+    "ARI", j1939_id(3, pgn::kAngularRate, address::kImu), 8, 5, "IMU", kAngularRateSignals};
+inline constexpr MessageSpec kAcceleration{
+    "ACCS", j1939_id(3, pgn::kAcceleration, address::kImu), 8, 5, "IMU", kAccelerationSignals};
+inline constexpr MessageSpec kSlopeSensor{
+    "SSI", j1939_id(3, pgn::kSlopeSensor, address::kImu), 8, 10, "IMU", kSlopeSensorSignals};
+inline constexpr MessageSpec kTrackSpeed{"TRACK_SPEED",
+                                         j1939_id(3, pgn::kTrackSpeed, address::kTrackSensors),
+                                         8,
+                                         10,
+                                         "TRACK_SENSORS",
+                                         kTrackSpeedSignals};
+inline constexpr MessageSpec kHstPressure{
+    "HST_PRESSURE",     j1939_id(3, pgn::kHstPressure, address::kHstSensor), 8, 10, "HST_SENSOR",
+    kHstPressureSignals};
+inline constexpr MessageSpec kBladeJoint{
+    "BLADE_JOINT",     j1939_id(3, pgn::kBladeJoint, address::kBladeSensor), 8, 10, "BLADE_SENSOR",
+    kBladeJointSignals};
+inline constexpr MessageSpec kOperatorJoystick{
+    "OPERATOR_JOYSTICK",
+    j1939_id(2, pgn::kOperatorJoystick, address::kJoystick),
+    8,
+    20,
+    "JOYSTICK",
+    kOperatorJoystickSignals};
+inline constexpr MessageSpec kLiftValveCommand{
+    "LIFT_VALVE_CMD",
+    j1939_id(2, pgn::kLiftValveCommand, address::kDozerControl),
+    8,
+    5,
+    "DOZER_CONTROL",
+    kLiftValveCommandSignals};
+inline constexpr MessageSpec kLiftValveStatus{
+    "LIFT_VALVE_STATUS",
+    j1939_id(4, pgn::kLiftValveStatus, address::kValveDriver),
+    8,
+    10,
+    "VALVE_DRIVER",
+    kLiftValveStatusSignals};
 
 inline constexpr std::array<const MessageSpec*, 9> kAll{
-    &kAngularRate, &kAcceleration, &kSlopeSensor, &kTrackSpeed, &kHstPressure,
-    &kBladeJoint, &kOperatorJoystick, &kLiftValveCommand, &kLiftValveStatus};
+    &kAngularRate, &kAcceleration,     &kSlopeSensor,      &kTrackSpeed,     &kHstPressure,
+    &kBladeJoint,  &kOperatorJoystick, &kLiftValveCommand, &kLiftValveStatus};
 }  // namespace spec
 
 /// The spec of the message a received frame carries (by PGN + source address), or nullptr.

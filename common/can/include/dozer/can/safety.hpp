@@ -32,22 +32,24 @@ inline constexpr uint8_t kChecksumByte = 7;
 uint8_t safety_checksum(const Frame& f);
 /// Writes the counter (low nibble of byte 6, high nibble set to 1s) and then the checksum.
 void seal_safety_frame(Frame& f, uint8_t counter);
-constexpr uint8_t rolling_counter_of(const Frame& f) { return f.data[kCounterByte] & 0x0Fu; }
+constexpr uint8_t rolling_counter_of(const Frame& f) {
+  return f.data[kCounterByte] & 0x0Fu;
+}
 
 enum class SafetyVerdict : uint8_t {
-  kAccepted,       ///< next in sequence (or first after start/timeout) and intact
-  kWrongFrame,     ///< not an extended 8-byte data frame of the expected id
-  kCorrupt,        ///< checksum mismatch
-  kStale,          ///< frame stamp older than the timeout at check time (or from the future)
-  kRepeated,       ///< same counter as the last accepted frame
-  kSkipped,        ///< counter jumped by more than max_counter_step
+  kAccepted,    ///< next in sequence (or first after start/timeout) and intact
+  kWrongFrame,  ///< not an extended 8-byte data frame of the expected id
+  kCorrupt,     ///< checksum mismatch
+  kStale,       ///< frame stamp older than the timeout at check time (or from the future)
+  kRepeated,    ///< same counter as the last accepted frame
+  kSkipped,     ///< counter jumped by more than max_counter_step
 };
 const char* to_string(SafetyVerdict v);
 
 struct SafetyRxConfig {
-  uint32_t expected_id = 0;        ///< 29-bit id; priority bits included (exact match)
-  int64_t timeout_ns = 50'000'000; ///< a frame (or the last accepted one) older than this is stale
-  uint8_t max_counter_step = 3;    ///< accepted counter increments 1..max (frames lost in between)
+  uint32_t expected_id = 0;         ///< 29-bit id; priority bits included (exact match)
+  int64_t timeout_ns = 50'000'000;  ///< a frame (or the last accepted one) older than this is stale
+  uint8_t max_counter_step = 3;     ///< accepted counter increments 1..max (frames lost in between)
 };
 
 struct SafetyRxCounters {

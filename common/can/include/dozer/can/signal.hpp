@@ -55,7 +55,9 @@ constexpr uint64_t raw_mask(uint8_t length) {
 }
 
 /// Writes `raw` (masked to `length` bits) at Intel `start_bit` into `data`.
-constexpr void put_bits(std::array<uint8_t, 8>& data, uint8_t start_bit, uint8_t length,
+constexpr void put_bits(std::array<uint8_t, 8>& data,
+                        uint8_t start_bit,
+                        uint8_t length,
                         uint64_t raw) {
   for (uint8_t i = 0; i < length; ++i) {
     const unsigned bit = start_bit + i;
@@ -69,8 +71,7 @@ constexpr void put_bits(std::array<uint8_t, 8>& data, uint8_t start_bit, uint8_t
 }
 
 /// Reads `length` bits at Intel `start_bit` from `data`.
-constexpr uint64_t get_bits(const std::array<uint8_t, 8>& data, uint8_t start_bit,
-                            uint8_t length) {
+constexpr uint64_t get_bits(const std::array<uint8_t, 8>& data, uint8_t start_bit, uint8_t length) {
   uint64_t raw = 0;
   for (uint8_t i = 0; i < length; ++i) {
     const unsigned bit = start_bit + i;

@@ -36,7 +36,7 @@ inline constexpr uint32_t kIdReservedFlag = 0x20000000u;
 
 enum class DatagramError : uint8_t {
   kOk,
-  kTooShort,    ///< fewer than 12 bytes
+  kTooShort,  ///< fewer than 12 bytes
   kBadMagic,
   kBadVersion,  ///< version is not 1, or header flags are not 0
   kBadCount,    ///< count is 0 or > 64, or the size is not 12 + 24 × count
@@ -46,7 +46,8 @@ const char* to_string(DatagramError e);
 
 /// Writes `frames` (1..64, each well formed) as one datagram into `out`; returns the number of
 /// bytes written, 0 when `frames` is empty/too many/ill-formed or `out` is too small.
-std::size_t encode_datagram(std::span<const Frame> frames, uint32_t sequence,
+std::size_t encode_datagram(std::span<const Frame> frames,
+                            uint32_t sequence,
                             std::span<uint8_t> out);
 
 struct DecodedDatagram {
@@ -57,7 +58,8 @@ struct DecodedDatagram {
 /// Validates and decodes one datagram into `frames` (capacity >= 64 recommended; a datagram
 /// with more frames than the capacity is rejected as kBadCount). Frame::stamp_ns is the
 /// sender's stamp.
-DatagramError decode_datagram(std::span<const uint8_t> bytes, std::span<Frame> frames,
+DatagramError decode_datagram(std::span<const uint8_t> bytes,
+                              std::span<Frame> frames,
                               DecodedDatagram& out);
 
 }  // namespace dozer::can::tunnel

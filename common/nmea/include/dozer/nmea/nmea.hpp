@@ -32,8 +32,8 @@ using Talker = std::array<char, 2>;
 /// GGA quality indicator.
 enum class FixQuality : uint8_t {
   kInvalid = 0,
-  kGps = 1,        ///< autonomous (SPS)
-  kDgps = 2,       ///< differential (SBAS/DGPS)
+  kGps = 1,   ///< autonomous (SPS)
+  kDgps = 2,  ///< differential (SBAS/DGPS)
   kPps = 3,
   kRtkFixed = 4,
   kRtkFloat = 5,
@@ -52,11 +52,11 @@ struct Gga {
   double lon_deg = 0.0;  ///< [deg] WGS84, east positive
   FixQuality quality = FixQuality::kInvalid;
   uint8_t satellites = 0;
-  std::optional<double> hdop;                   ///< [1]
-  std::optional<double> altitude_msl_m;         ///< antenna altitude above mean sea level [m]
-  std::optional<double> geoid_separation_m;     ///< geoid above WGS84 ellipsoid [m]
-  std::optional<double> age_of_differential_s;  ///< [s]
-  std::optional<uint16_t> reference_station_id; ///< 0..1023
+  std::optional<double> hdop;                    ///< [1]
+  std::optional<double> altitude_msl_m;          ///< antenna altitude above mean sea level [m]
+  std::optional<double> geoid_separation_m;      ///< geoid above WGS84 ellipsoid [m]
+  std::optional<double> age_of_differential_s;   ///< [s]
+  std::optional<uint16_t> reference_station_id;  ///< 0..1023
 };
 
 /// HDT: true heading (dual-antenna receivers). Empty heading = no heading solution.
@@ -68,14 +68,14 @@ struct Hdt {
 /// GST: pseudorange error statistics (1-sigma). Fields may be empty.
 struct Gst {
   Talker talker{'G', 'N'};
-  double time_of_day_s = 0.0;               ///< [s] UTC
-  std::optional<double> rms_m;              ///< RMS of the pseudorange residuals [m]
-  std::optional<double> sigma_major_m;      ///< error ellipse semi-major axis [m]
-  std::optional<double> sigma_minor_m;      ///< error ellipse semi-minor axis [m]
-  std::optional<double> orientation_rad;    ///< semi-major axis, clockwise from true north [rad]
-  std::optional<double> sigma_lat_m;        ///< [m]
-  std::optional<double> sigma_lon_m;        ///< [m]
-  std::optional<double> sigma_alt_m;        ///< [m]
+  double time_of_day_s = 0.0;             ///< [s] UTC
+  std::optional<double> rms_m;            ///< RMS of the pseudorange residuals [m]
+  std::optional<double> sigma_major_m;    ///< error ellipse semi-major axis [m]
+  std::optional<double> sigma_minor_m;    ///< error ellipse semi-minor axis [m]
+  std::optional<double> orientation_rad;  ///< semi-major axis, clockwise from true north [rad]
+  std::optional<double> sigma_lat_m;      ///< [m]
+  std::optional<double> sigma_lon_m;      ///< [m]
+  std::optional<double> sigma_alt_m;      ///< [m]
 };
 
 using Sentence = std::variant<Gga, Hdt, Gst>;
@@ -89,9 +89,9 @@ enum class ParseError : uint8_t {
   kBadChecksum,      ///< checksum mismatch, or not two hex digits after '*'
   kUnknownSentence,  ///< not GGA, HDT or GST (or proprietary)
   kWrongFieldCount,
-  kBadNumber,        ///< a numeric field does not parse or is out of its range
-  kBadField,         ///< a letter field (N/S, E/W, M, T) is wrong
-  kMissingField,     ///< a field required by the fix quality is empty
+  kBadNumber,     ///< a numeric field does not parse or is out of its range
+  kBadField,      ///< a letter field (N/S, E/W, M, T) is wrong
+  kMissingField,  ///< a field required by the fix quality is empty
 };
 inline constexpr std::size_t kParseErrorCount = 10;
 const char* to_string(ParseError e);
