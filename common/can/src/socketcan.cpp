@@ -22,7 +22,7 @@ namespace {
   if (err == EAFNOSUPPORT || err == EPROTONOSUPPORT) {
     msg += " (this kernel has no SocketCAN support: modprobe can can_raw, or use the UDP tunnel)";
   } else if (err == ENODEV) {
-    msg += " (no such CAN interface: check `ip link`, or create it, e.g. deploy/can setup)";
+    msg += " (no such CAN interface: see `ip link`; a virtual one: ip link add vcan0 type vcan)";
   }
   throw std::system_error(err, std::generic_category(), msg);
 }
