@@ -7,3 +7,49 @@ log:
   level: info                 # trace | debug | info | warn | error
 health:
   period_s: 0.5               # [s] Health publication period (2 Hz)
+mapping:                      # the mapping core (docs/mapping.md explains each key)
+  grid:
+    resolution: 0.2           # [m/cell] (paper §III.B)
+    max_tiles: 256            # tiles of 64×64 cells resident in memory (64 KiB each)
+    evict_distance: 60.0      # [m] tiles farther from the machine go to the store
+  forget:                     # forgetfulness: P ← min(P + rate·Δt, max(P, variance_cap))
+    rate: 1.0e-4              # [m²/s]
+    variance_cap: 0.01        # [m²] bound: an unobserved cell keeps a usable estimate
+  noise:                      # elevation variance of a point (Kolu et al. 2015)
+    sigma_range: 0.015        # [m] lidar range noise
+    sigma_angle: 0.0005       # [rad] lidar beam direction noise
+    sigma_calib_angle: 0.002  # [rad] R_VS calibration uncertainty, per axis
+    sigma_calib_pos: [0.005, 0.005, 0.005]  # [m] p_VS_V calibration uncertainty
+    variance_max: 0.0025      # [m²] points with a larger elevation variance are dropped
+  filter:
+    range_min: 0.5            # [m]
+    range_max: 30.0           # [m]
+    outlier_jump: 0.3         # [m] adjacent-point outlier test (paper §III.B)
+    outlier_jump_rel: 0.05    # [1] of the range
+    boxes_V:                  # machine body, cab, push arms, in V [m]
+      - {min: [-3.5, -1.6, -1.0], max: [2.2, 1.6, 2.8]}
+    boxes_E:                  # blade and masts, in e (moves with the lift) [m]
+      - {min: [-0.8, -1.9, -0.15], max: [0.4, 1.9, 2.8]}
+  mount:                      # X_VS of the lidar
+    p_VS_V: [0.8, 0.0, 1.3]   # [m]
+    rpy_VS: [0.0, 0.436332312998582, 0.0]  # [rad] roll, pitch, yaw (Z-Y-X)
+  obstacle:                   # OctoMap layer of what stands above the terrain
+    enabled: true
+    height_above_ground: 0.6  # [m]
+    max_range: 15.0           # [m]
+    clear_stride: 4           # every n-th ground point clears its ray
+    prob_hit: 0.6
+    prob_miss: 0.4
+    occupancy_threshold: 0.7
+    corridor_half_width: 2.0  # [m] blade half width + margin
+    corridor_height: 3.0      # [m] above the blade edge
+  path:                       # nominal path (paper §III.C)
+    period: 1.0               # [s]
+    d_L: 8.0                  # [m] ahead of e
+    step: 0.2                 # [m] between fitted points
+    neighbours: 5             # N cells averaged along the motion
+    min_coverage: 0.6         # fraction of points that must be observed
+    max_gap: 1.0              # [m] longest unobserved stretch
+    variance_ref: 0.0025      # [m²] confidence scale
+    clamp_max_age: 3.0        # [s]
+    clamp_max_heading: 0.3    # [rad]

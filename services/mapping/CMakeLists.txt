@@ -12,7 +12,15 @@ dozer_add_library(NAME mapping_core
 target_include_directories(dozer_mapping_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 target_include_directories(dozer_mapping_core SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 
-dozer_add_executable(NAME dozer-mapping SOURCES main.cpp DEPS dozer::service COMPONENT mapping)
+# YAML reading of the core's parameters (config/mapping.yaml `mapping:`).
+dozer_add_library(NAME mapping_config
+  SOURCES core/config/config.cpp
+  DEPS dozer::mapping_core dozer::config
+  TESTS core/test/config_test.cpp
+  TEST_DEPS dozer::service)
+
+dozer_add_executable(NAME dozer-mapping SOURCES main.cpp DEPS dozer::service dozer::mapping_config
+  COMPONENT mapping)
 
 dozer_add_benchmark(NAME bench_mapping SOURCES bench/bench_mapping.cpp
   DEPS dozer::mapping_core dozer::maptile ${OCTOMAP_LIBRARIES})

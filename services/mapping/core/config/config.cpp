@@ -1,0 +1,78 @@
+#include "dozer/mapping/config.hpp"
+
+#include "dozer/config/eigen.hpp"
+
+namespace dozer::mapping {
+
+using config::non_negative;
+using config::positive;
+using config::Range;
+
+void read(const config::Node& n, GridParams& c) {
+  n.get("resolution", c.resolution, positive());
+  n.get("max_tiles", c.max_tiles, Range{1, 65536});
+  n.get("evict_distance", c.evict_distance, positive());
+}
+void read(const config::Node& n, ForgetParams& c) {
+  n.get("rate", c.rate, non_negative());
+  n.get("variance_cap", c.variance_cap, positive());
+}
+void read(const config::Node& n, NoiseParams& c) {
+  n.get("sigma_range", c.sigma_range, non_negative());
+  n.get("sigma_angle", c.sigma_angle, non_negative());
+  n.get("sigma_calib_angle", c.sigma_calib_angle, non_negative());
+  n.get("sigma_calib_pos", c.sigma_calib_pos);
+  n.get("variance_max", c.variance_max, positive());
+}
+void read(const config::Node& n, Box& c) {
+  n.require("min", c.min);
+  n.require("max", c.max);
+  n.expect((c.min.array() <= c.max.array()).all(), "max", "must be >= min on every axis");
+}
+void read(const config::Node& n, FilterParams& c) {
+  n.get("range_min", c.range_min, non_negative());
+  n.get("range_max", c.range_max, positive());
+  n.expect(c.range_max > c.range_min, "range_max", "must be > range_min");
+  n.get("outlier_jump", c.outlier_jump, positive());
+  n.get("outlier_jump_rel", c.outlier_jump_rel, non_negative());
+  n.get("boxes_V", c.boxes_V, config::Check{[](const std::vector<Box>& v) { return v.size() <= 8; }, "at most 8 boxes"});
+  n.get("boxes_E", c.boxes_E, config::Check{[](const std::vector<Box>& v) { return v.size() <= 8; }, "at most 8 boxes"});
+}
+void read(const config::Node& n, MountParams& c) {
+  n.get("p_VS_V", c.p_VS_V);
+  n.get("rpy_VS", c.rpy_VS);
+}
+void read(const config::Node& n, ObstacleParams& c) {
+  n.get("enabled", c.enabled);
+  n.get("height_above_ground", c.height_above_ground, positive());
+  n.get("max_range", c.max_range, positive());
+  n.get("clear_stride", c.clear_stride, Range{1, 1000});
+  n.get("prob_hit", c.prob_hit, Range{0.5, 1.0});
+  n.get("prob_miss", c.prob_miss, Range{0.0, 0.5});
+  n.get("occupancy_threshold", c.occupancy_threshold, Range{0.5, 1.0});
+  n.get("corridor_half_width", c.corridor_half_width, positive());
+  n.get("corridor_height", c.corridor_height, positive());
+}
+void read(const config::Node& n, PathParams& c) {
+  n.get("period", c.period, positive());
+  n.get("d_L", c.d_L, positive());
+  n.get("step", c.step, positive());
+  n.get("neighbours", c.neighbours, Range{1, 51});
+  n.get("min_coverage", c.min_coverage, Range{0.0, 1.0});
+  n.get("max_gap", c.max_gap, non_negative());
+  n.get("variance_ref", c.variance_ref, positive());
+  n.get("clamp_max_age", c.clamp_max_age, non_negative());
+  n.get("clamp_max_heading", c.clamp_max_heading, non_negative());
+  n.expect(c.d_L >= 3.0 * c.step && c.d_L / c.step <= 256.0, "d_L", "must span 3..256 steps");
+}
+void read(const config::Node& n, MappingParams& c) {
+  n.get("grid", c.grid);
+  n.get("forget", c.forget);
+  n.get("noise", c.noise);
+  n.get("filter", c.filter);
+  n.get("mount", c.mount);
+  n.get("obstacle", c.obstacle);
+  n.get("path", c.path);
+}
+
+}  // namespace dozer::mapping
