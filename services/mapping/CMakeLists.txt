@@ -12,6 +12,12 @@ dozer_add_library(NAME mapping_core
 target_include_directories(dozer_mapping_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 target_include_directories(dozer_mapping_core SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 
+# sensor_msgs PointCloud2 → the core's SoA cloud.
+dozer_add_library(NAME mapping_cloud_msg
+  SOURCES core/msg/cloud_msg.cpp
+  DEPS dozer::mapping_core dozer::idl
+  TESTS core/test/cloud_msg_test.cpp)
+
 # YAML reading of the core's parameters (config/mapping.yaml `mapping:`).
 dozer_add_library(NAME mapping_config
   SOURCES core/config/config.cpp

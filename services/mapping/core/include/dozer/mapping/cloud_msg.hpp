@@ -1,0 +1,26 @@
+// sensor_msgs::msg::PointCloud2 → the core's SoA cloud (CloudView), in frame s.
+// Fields: x, y, z FLOAT32 (required); per-point time optional: "t" or "time" as FLOAT32 seconds
+// since the stamp, or UINT32 nanoseconds since the stamp (Ouster style), or "timestamp" FLOAT64
+// absolute seconds (converted to offsets). Little-endian only. Points keep the message order
+// (scan order, which the outlier test relies on); NaN points are kept (the core counts them).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "dozer/mapping/integrator.hpp"
+#include "sensor_msgs/msg/PointCloud2.h"
+
+namespace dozer::mapping {
+
+struct CloudBuffer {
+  double stamp = 0.0;  // [s] Unix seconds of the header stamp
+  std::vector<float> x, y, z, t;
+  CloudView view() const { return CloudView{stamp, x, y, z, t}; }
+};
+
+// Fills `out` (reusing its capacity). Returns an empty string, or why the message was refused
+// (missing/mistyped field, big-endian, point_step/row_step/data size inconsistent).
+std::string from_msg(const sensor_msgs::msg::PointCloud2& msg, CloudBuffer& out);
+
+}  // namespace dozer::mapping
