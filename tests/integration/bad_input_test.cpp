@@ -96,6 +96,9 @@ struct BadInputCase {
   const Service* service;
   std::size_t input;
 };
+void PrintTo(const BadInputCase& c, std::ostream* os) {
+  *os << c.service->name << " / " << bad_inputs()[c.input].name;
+}
 
 class BadInputTest : public testing::TestWithParam<BadInputCase> {};
 

@@ -19,6 +19,7 @@ struct KillCase {
   const Service* victim;
   const Service* observer;
 };
+void PrintTo(const KillCase& c, std::ostream* os) { *os << "kill " << c.victim->name; }
 
 class Liveliness : public testing::TestWithParam<KillCase> {};
 

@@ -72,6 +72,7 @@ struct Unit {
   std::string file;
   std::string exe;
 };
+void PrintTo(const Unit& u, std::ostream* os) { *os << u.file; }
 
 class SystemdUnit : public testing::TestWithParam<Unit> {
  protected:
