@@ -46,7 +46,8 @@ TEST(Lidar, FrameHas2590PointsWithTimesWithin50Ms) {
     }
   }
   const auto n = count_labels(f);
-  // Looking 25° down with ±20° vertical FoV: the upper beams go 5° above the horizon (sky).
+  // Looking 25° down with ±20° vertical FoV the upper beams are 5° below the horizon: from 3.1 m
+  // up they meet the ground 3.1 / tan 5° = 35.4 m away, beyond range_max (no return).
   EXPECT_GT(n.at(LidarLabel::kNone), 0);
   EXPECT_GT(n.at(LidarLabel::kGround), 1000);
   EXPECT_EQ(f.returns, 2590 - n.at(LidarLabel::kNone));
