@@ -53,3 +53,13 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     variance_ref: 0.0025      # [m²] confidence scale
     clamp_max_age: 3.0        # [s]
     clamp_max_heading: 0.3    # [rad]
+store:                        # map persistence (docs/mapping.md §Service)
+  directory: ""               # tile files; "": $STATE_DIRECTORY/map under systemd, else off; "off": off
+  period: 5.0                 # [s] changed tiles written this often and on shutdown
+intake:
+  filter: pcl                 # pcl: PCL CropBox + ConditionalRemoval; fast: the core's inline filters
+  queue_depth: 4              # lidar frames waiting for the worker; full: the oldest is dropped
+  pose_wait: 0.2              # [s] a frame waits at most this long for vehicle states covering it
+publish:
+  tile_period: 0.5            # [s] changed tiles published this often
+  zstd_level: 3               # tile codec zstd level

@@ -25,8 +25,43 @@ dozer_add_library(NAME mapping_config
   TESTS core/test/config_test.cpp
   TEST_DEPS dozer::service)
 
-dozer_add_executable(NAME dozer-mapping SOURCES main.cpp DEPS dozer::service dozer::mapping_config
+# File-backed TileStore (map persistence) with the common/maptile codec.
+dozer_add_library(NAME mapping_store
+  SOURCES store/src/file_store.cpp
+  DEPS dozer::mapping_core
+  PRIVATE_DEPS dozer::maptile
+  TESTS store/test/file_store_test.cpp)
+target_include_directories(dozer_mapping_store PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/store/include)
+
+# PointCloud2 → pcl::PointCloud → PCL self/range filters (the service's intake path).
+# PCL stays private: only pcl/src includes it.
+find_package(PCL 1.13 REQUIRED COMPONENTS common filters)
+dozer_add_library(NAME mapping_pcl
+  SOURCES pcl/src/pcl_filter.cpp
+  DEPS dozer::mapping_cloud_msg
+  PRIVATE_DEPS ${PCL_LIBRARIES})
+target_include_directories(dozer_mapping_pcl PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/pcl/include)
+target_include_directories(dozer_mapping_pcl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(dozer_mapping_pcl PRIVATE ${PCL_DEFINITIONS})
+
+# The service without the shell: pipeline (filter → integrate → tiles → path → store) and the
+# DDS wiring with its worker thread; main.cpp only starts it.
+dozer_add_library(NAME mapping_service
+  SOURCES app/src/service_config.cpp app/src/pipeline.cpp app/src/service.cpp
+  DEPS dozer::mapping_core dozer::mapping_config dozer::mapping_cloud_msg dozer::mapping_pcl
+       dozer::mapping_store dozer::maptile_msg dozer::spline dozer::service dozer::dds Threads::Threads)
+target_include_directories(dozer_mapping_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app/include)
+
+dozer_add_executable(NAME dozer-mapping SOURCES main.cpp DEPS dozer::mapping_service
   COMPONENT mapping)
+
+# In-process tests with the simulator's plant and lidar (ground-truth labels).
+if(TARGET dozer::sim_sensors AND TARGET dozer::sim_lidar_msg AND TARGET dozer::sim_config)
+  dozer_add_test(NAME mapping_sim_test
+    SOURCES test/pcl_filter_test.cpp test/pipeline_test.cpp test/sim_mapping_test.cpp
+    DEPS dozer::mapping_service dozer::sim_sensors dozer::sim_lidar_msg dozer::sim_config
+    TIMEOUT 120)
+endif()
 
 dozer_add_benchmark(NAME bench_mapping SOURCES bench/bench_mapping.cpp
   DEPS dozer::mapping_core dozer::maptile ${OCTOMAP_LIBRARIES})

@@ -119,7 +119,7 @@ void ElevationMap_Frame(benchmark::State& state) {
   double stamp = 1.0;
   std::uint64_t fused = 0;
   for (auto _ : state) {
-    const CloudView view{stamp, sc.x, sc.y, sc.z, sc.t};
+    const CloudView view{stamp, sc.x, sc.y, sc.z, sc.t, {}};
     const FrameResult r = integ.integrate(view, sc.history, map);
     fused += r.counters.fused;
     benchmark::DoNotOptimize(r);
@@ -144,7 +144,7 @@ void ElevationMap_NominalPathFit(benchmark::State& state) {
   const Scene& sc = scene(131072);
   ElevationMap map(sc.params.grid, sc.params.forget);
   CloudIntegrator integ(sc.params);
-  for (int i = 0; i < 20; ++i) integ.integrate(CloudView{1.0 + 0.05 * i, sc.x, sc.y, sc.z, sc.t}, sc.history, map);
+  for (int i = 0; i < 20; ++i) integ.integrate(CloudView{1.0 + 0.05 * i, sc.x, sc.y, sc.z, sc.t, {}}, sc.history, map);
   NominalPathFitter fitter(sc.params.path);
   const Eigen::Vector3d e = sc.history.at(1.0)->p_IE_I;
   int k = 0;
@@ -181,7 +181,7 @@ dozer::maptile::TileLayers mapped_tile() {
       y[k] = sc.y[k] * f;
       z[k] = sc.z[k] * f;
     }
-    integ.integrate(CloudView{1.0 + 0.05 * i, x, y, z, sc.t}, still, map);
+    integ.integrate(CloudView{1.0 + 0.05 * i, x, y, z, sc.t, {}}, still, map);
   }
   const Tile* best = nullptr;
   std::size_t best_n = 0;

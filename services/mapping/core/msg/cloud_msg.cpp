@@ -32,6 +32,7 @@ std::string from_msg(const sensor_msgs::msg::PointCloud2& m, CloudBuffer& out) {
   out.y.clear();
   out.z.clear();
   out.t.clear();
+  out.prefilter.clear();
   if (m.is_bigendian()) return "big-endian clouds are not supported";
   const auto fx = find(m, "x");
   const auto fy = find(m, "y");

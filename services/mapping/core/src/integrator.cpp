@@ -66,6 +66,24 @@ int fast_floor(float v) {
 
 }  // namespace
 
+FrameSpan frame_span(const CloudView& cloud) {
+  FrameSpan fs;
+  if (cloud.t.empty()) return fs;
+  float lo = std::numeric_limits<float>::infinity();
+  float hi = -lo;
+  for (float t : cloud.t) {
+    if (std::isfinite(t)) {
+      lo = std::min(lo, t);
+      hi = std::max(hi, t);
+    }
+  }
+  if (lo <= hi) {
+    fs.t_lo = lo;
+    fs.t_hi = hi;
+  }
+  return fs;
+}
+
 FrameResult CloudIntegrator::integrate(const CloudView& cloud, const PoseHistory& history,
                                        ElevationMap& map, std::vector<ObstaclePoint>* obstacles) {
   FrameResult res;
@@ -78,18 +96,14 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud, const PoseHistory
     return res;
   }
   const bool timed = !cloud.t.empty();
-  float t_lo = 0.0F;
-  float t_hi = 0.0F;
-  if (timed) {
-    t_lo = std::numeric_limits<float>::infinity();
-    t_hi = -t_lo;
-    for (float t : cloud.t) {
-      if (std::isfinite(t)) {
-        t_lo = std::min(t_lo, t);
-        t_hi = std::max(t_hi, t);
-      }
-    }
-    if (!(t_lo <= t_hi)) t_lo = t_hi = 0.0F;
+  const FrameSpan fs = frame_span(cloud);
+  const float t_lo = fs.t_lo;
+  const float t_hi = fs.t_hi;
+  const bool prefiltered = !cloud.prefilter.empty();
+  if (prefiltered && cloud.prefilter.size() != n) {
+    c.not_finite = n;
+    totals_ += c;
+    return res;
   }
   res.t_first = cloud.stamp + static_cast<double>(t_lo);
   res.t_last = cloud.stamp + static_cast<double>(t_hi);
@@ -179,7 +193,8 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud, const PoseHistory
       pEV[r] = static_cast<float>(X_EV.translation()[r]);
     }
   }
-  const bool self_filter = nbV + nbE > 0;
+  const bool self_filter = !prefiltered && nbV + nbE > 0;
+  const Prefilter* PF = prefiltered ? cloud.prefilter.data() : nullptr;
 
   const ObstacleParams& op = p_.obstacle;
   const bool collect = obstacles != nullptr && op.enabled;
@@ -215,7 +230,18 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud, const PoseHistory
       continue;
     }
     const float r2 = r * r;
-    if (r2 < r2_min || r2 > r2_max) {
+    if (PF != nullptr) {
+      if (PF[i] != Prefilter::kKeep) {
+        // The adapter's NaN test already agreed with ours above; a finite point it calls
+        // not-finite cannot occur, count it as range to keep the sum.
+        if (PF[i] == Prefilter::kSelf) {
+          ++c.self;
+        } else {
+          ++c.range;
+        }
+        continue;
+      }
+    } else if (r2 < r2_min || r2 > r2_max) {
       ++c.range;
       continue;
     }

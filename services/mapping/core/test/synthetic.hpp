@@ -21,7 +21,7 @@ using Heightfield = std::function<double(double, double)>;
 
 struct Frame {
   std::vector<float> x, y, z, t;
-  CloudView view(double stamp) const { return CloudView{stamp, x, y, z, t}; }
+  CloudView view(double stamp) const { return CloudView{stamp, x, y, z, t, {}}; }
   void push(const Eigen::Vector3d& p_s, float time) {
     x.push_back(static_cast<float>(p_s.x()));
     y.push_back(static_cast<float>(p_s.y()));

@@ -16,7 +16,8 @@ namespace dozer::mapping {
 struct CloudBuffer {
   double stamp = 0.0;  // [s] Unix seconds of the header stamp
   std::vector<float> x, y, z, t;
-  CloudView view() const { return CloudView{stamp, x, y, z, t}; }
+  std::vector<Prefilter> prefilter;  // empty unless an adapter (mapping_pcl) filled it
+  CloudView view() const { return CloudView{stamp, x, y, z, t, prefilter}; }
 };
 
 // Fills `out` (reusing its capacity). Returns an empty string, or why the message was refused

@@ -27,14 +27,31 @@
 
 namespace dozer::mapping {
 
+// Verdict of an adapter that filtered the cloud before the core (the PCL path,
+// services/mapping/pcl): per point, kept or the first filter that rejected it.
+enum class Prefilter : std::uint8_t { kKeep = 0, kNotFinite = 1, kRange = 2, kSelf = 3 };
+
 struct CloudView {
   double stamp = 0.0;          // [s] frame time (the clock of PoseHistory)
   std::span<const float> x;    // [m] in s
   std::span<const float> y;
   std::span<const float> z;
   std::span<const float> t;    // [s] per-point offset from stamp; empty: all at stamp
+  // Empty: the core runs its own NaN, range and self tests (the fast path). Otherwise one
+  // Prefilter per point, and the core takes those three decisions from it; all points stay in
+  // the view so the adjacent-point outlier test sees the same scan neighbours either way.
+  std::span<const Prefilter> prefilter;
   std::size_t size() const { return x.size(); }
 };
+
+// Time span of the points' offsets [s] (finite ones; {0, 0} without per-point times) and the
+// frame middle stamp + (lo + hi)/2, where the integrator takes X_VE for the blade boxes.
+struct FrameSpan {
+  float t_lo = 0.0F;
+  float t_hi = 0.0F;
+  double middle(double stamp) const { return stamp + static_cast<double>(t_lo) + 0.5 * static_cast<double>(t_hi - t_lo); }
+};
+FrameSpan frame_span(const CloudView& cloud);
 
 // Why points were not fused, counted per frame and in total.
 struct PointCounters {

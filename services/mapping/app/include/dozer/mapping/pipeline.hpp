@@ -1,0 +1,107 @@
+// The mapping pipeline of dozer-mapping without DDS endpoints or threads: vehicle states and
+// lidar frames in; changed tiles (MapTile messages), nominal paths (NominalPath messages) and
+// counters out; tiles evicted to and persisted in an optional FileTileStore. The service
+// (service.hpp) runs it on its worker thread; the in-process simulator tests drive it directly.
+// Times are seconds on the clock of the vehicle states and lidar stamps (Unix seconds in the
+// service, plant time in the simulator).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "dozer/mapping/cloud_msg.hpp"
+#include "dozer/mapping/elevation_map.hpp"
+#include "dozer/mapping/file_store.hpp"
+#include "dozer/mapping/integrator.hpp"
+#include "dozer/mapping/nominal_path.hpp"
+#include "dozer/mapping/obstacles.hpp"
+#include "dozer/mapping/params.hpp"
+#include "dozer/mapping/pose_history.hpp"
+#include "dozer_msgs/msg/MapTile.h"
+#include "dozer_msgs/msg/NominalPath.h"
+#include "dozer_msgs/msg/VehicleState.h"
+#include "sensor_msgs/msg/PointCloud2.h"
+
+namespace dozer::mapping {
+
+class PclCloudFilter;
+
+enum class FilterBackend { kPcl, kFast };
+
+struct PipelineCounters {
+  PointCounters points;           // per reason, all frames
+  std::uint64_t frames = 0;       // integrated
+  std::uint64_t frames_refused = 0;  // malformed PointCloud2
+  std::uint64_t tiles_sent = 0;   // MapTile messages produced
+  std::uint64_t tiles_failed = 0; // encoder refused a tile
+  std::uint64_t paths = 0;        // nominal paths fitted
+  std::uint64_t paths_invalid = 0;
+  double newest_lidar_stamp = 0.0;  // [s] newest frame integrated (0: none)
+  double last_frame_s = 0.0;      // [s] processing time of the last frame (set by the caller)
+};
+
+class MappingPipeline {
+ public:
+  // `store` may be null (no persistence; evicted tiles are then lost). It must outlive this.
+  MappingPipeline(const MappingParams& params, FilterBackend backend, FileTileStore* store = nullptr);
+  ~MappingPipeline();
+  MappingPipeline(const MappingPipeline&) = delete;
+  MappingPipeline& operator=(const MappingPipeline&) = delete;
+
+  // Sets the map clock's origin [s] now (the service: wall clock at start, so reloaded tiles
+  // get their times) and reloads every stored tile, marking them changed so the first
+  // take_tiles() publishes the whole stored map. Returns how many tiles were loaded.
+  std::size_t start(double t_origin);
+
+  void add_state(const VehicleSample& s) { history_.push(s); }
+  const PoseHistory& history() const { return history_; }
+
+  // One frame from the wire: conversion, filtering by the backend, integration, obstacles,
+  // eviction. Returns "" or why the message was refused.
+  std::string integrate(const sensor_msgs::msg::PointCloud2& msg);
+  // One frame already in SoA form (in-process simulator); `cloud.prefilter` is filled by the
+  // PCL backend, left empty by the fast one.
+  FrameResult integrate(CloudBuffer& cloud);
+
+  // Changed tiles since the last call as messages (stamp = newest update in the tile, age
+  // relative to it), appended to `out`. Returns how many.
+  std::size_t take_tiles(std::vector<dozer_msgs::msg::MapTile>& out, int zstd_level = 3);
+  // Fits the nominal path from the newest vehicle state (e, heading = yaw of V). Nothing
+  // before any state.
+  const NominalPath* fit_path();
+  // The path as a message; newest_lidar_stamp = newest frame integrated.
+  void to_msg(const NominalPath& path, dozer_msgs::msg::NominalPath& msg) const;
+
+  // Writes changed tiles to the store (no-op without one). Returns how many.
+  std::size_t persist();
+
+  const ElevationMap& map() const { return map_; }
+  ElevationMap& map() { return map_; }
+  const ObstacleMap& obstacles() const { return obstacles_; }
+  const PipelineCounters& counters() const { return counters_; }
+  PipelineCounters& counters() { return counters_; }
+  const MappingParams& params() const { return p_; }
+  FilterBackend backend() const { return backend_; }
+
+ private:
+  FrameResult integrate_view(const CloudView& view, double stamp);
+
+  MappingParams p_;
+  FilterBackend backend_;
+  FileTileStore* store_;
+  ElevationMap map_;
+  CloudIntegrator integrator_;
+  ObstacleMap obstacles_;
+  NominalPathFitter fitter_;
+  PoseHistory history_;
+  std::unique_ptr<PclCloudFilter> pcl_;
+  CloudBuffer buffer_;
+  std::vector<ObstaclePoint> obstacle_points_;
+};
+
+// VehicleState (DDS, quaternions x, y, z, w) → the core's sample (Eigen), t [s] Unix.
+VehicleSample from_msg(const dozer_msgs::msg::VehicleState& msg);
+
+}  // namespace dozer::mapping

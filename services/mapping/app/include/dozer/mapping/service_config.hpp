@@ -1,0 +1,48 @@
+// dozer-mapping's whole config file (config/mapping.yaml): the shell's sections (dds, log,
+// health), the core's `mapping:` and the service's own `store:`, `intake:` and `publish:`.
+#pragma once
+
+#include <string>
+
+#include "dozer/config/config.hpp"
+#include "dozer/mapping/params.hpp"
+#include "dozer/service/shell.hpp"
+
+namespace dozer::mapping {
+
+// Map persistence (services/mapping/store).
+struct StoreParams {
+  // Folder of the tile files. "" : $STATE_DIRECTORY/map when systemd set STATE_DIRECTORY
+  // (StateDirectory= in the unit), else persistence is off. "off": always off.
+  std::string directory;
+  double period = 5.0;  // [s] changed tiles are written this often (and on shutdown)
+};
+
+struct IntakeParams {
+  std::string filter = "pcl";  // pcl: PCL CropBox/ConditionalRemoval; fast: the core's inline filters
+  int queue_depth = 4;         // lidar frames waiting for the worker; a full queue drops the oldest
+  double pose_wait = 0.2;      // [s] how long a frame waits for vehicle states covering it
+};
+
+struct PublishParams {
+  double tile_period = 0.5;  // [s] changed tiles are published this often (≥ 2 Hz, DESIGN §5)
+  int zstd_level = 3;        // tile codec's zstd level
+};
+
+struct ServiceConfig : service::CommonConfig {
+  MappingParams mapping;
+  StoreParams store;
+  IntakeParams intake;
+  PublishParams publish;
+};
+
+void read(const config::Node& n, StoreParams& c);
+void read(const config::Node& n, IntakeParams& c);
+void read(const config::Node& n, PublishParams& c);
+void read(const config::Node& n, ServiceConfig& c);
+
+// The store folder `c.directory` resolves to ("" when persistence is off); `state_directory`
+// is $STATE_DIRECTORY (nullptr when unset).
+std::string resolve_store_directory(const StoreParams& c, const char* state_directory);
+
+}  // namespace dozer::mapping

@@ -1,0 +1,174 @@
+#include "dozer/mapping/pipeline.hpp"
+
+#include <cmath>
+
+#include "dozer/mapping/pcl_filter.hpp"
+#include "dozer/maptile/msg.hpp"
+#include "dozer/spline/msg.hpp"
+
+namespace dozer::mapping {
+
+namespace {
+
+builtin_interfaces::msg::Time to_time(double t) {
+  builtin_interfaces::msg::Time m;
+  const double sec = std::floor(t);
+  m.sec(static_cast<std::int32_t>(sec));
+  auto ns = static_cast<std::int64_t>(std::llround((t - sec) * 1e9));
+  if (ns >= 1'000'000'000) ns = 999'999'999;
+  m.nanosec(static_cast<std::uint32_t>(ns));
+  return m;
+}
+
+double seconds(const builtin_interfaces::msg::Time& t) { return t.sec() + 1e-9 * t.nanosec(); }
+
+}  // namespace
+
+VehicleSample from_msg(const dozer_msgs::msg::VehicleState& m) {
+  VehicleSample s;
+  s.t = seconds(m.header().stamp());
+  const auto& pv = m.pose_IV();
+  s.p_IV_I = {pv.position().x(), pv.position().y(), pv.position().z()};
+  s.q_IV = Eigen::Quaterniond(pv.orientation().w(), pv.orientation().x(), pv.orientation().y(), pv.orientation().z());
+  s.q_IV.normalize();
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < 6; ++c) s.pose_covariance(r, c) = m.pose_covariance()[static_cast<std::size_t>(6 * r + c)];
+  }
+  const auto& pe = m.pose_IE();
+  s.p_IE_I = {pe.position().x(), pe.position().y(), pe.position().z()};
+  s.q_IE = Eigen::Quaterniond(pe.orientation().w(), pe.orientation().x(), pe.orientation().y(), pe.orientation().z());
+  if (s.q_IE.norm() < 0.5) s.q_IE = s.q_IV;  // not filled by the writer
+  s.q_IE.normalize();
+  return s;
+}
+
+MappingPipeline::MappingPipeline(const MappingParams& params, FilterBackend backend, FileTileStore* store)
+    : p_(params),
+      backend_(backend),
+      store_(store),
+      map_(params.grid, params.forget, store),
+      integrator_(params),
+      obstacles_(params.obstacle, params.grid.resolution),
+      fitter_(params.path) {
+  if (store_ != nullptr) store_->set_clock(&map_);
+  if (backend_ == FilterBackend::kPcl) pcl_ = std::make_unique<PclCloudFilter>(params.filter, integrator_.X_VS());
+}
+
+MappingPipeline::~MappingPipeline() = default;
+
+std::size_t MappingPipeline::start(double t_origin) {
+  map_.set_time_origin(t_origin);
+  if (store_ == nullptr) return 0;
+  std::size_t n = 0;
+  for (const TileKey& k : store_->keys()) {
+    const std::uint64_t before = map_.counters().tiles_loaded;
+    Tile* t = map_.tile_for_update(k);
+    if (t == nullptr) break;  // max_tiles resident: the rest stays in the store until visited
+    if (map_.counters().tiles_loaded > before) {
+      ElevationMap::mark_dirty(*t, t->newest_t);
+      ++n;
+    }
+  }
+  return n;
+}
+
+FrameResult MappingPipeline::integrate_view(const CloudView& view, double stamp) {
+  const bool collect = p_.obstacle.enabled;
+  FrameResult r = integrator_.integrate(view, history_, map_, collect ? &obstacle_points_ : nullptr);
+  counters_.points += r.counters;
+  if (!r.pose_ok) return r;
+  ++counters_.frames;
+  if (stamp > counters_.newest_lidar_stamp) counters_.newest_lidar_stamp = stamp;
+  if (collect && !obstacle_points_.empty()) obstacles_.insert(r.p_IS_I, obstacle_points_);
+  map_.evict_far(r.p_IV_I.head<2>());
+  return r;
+}
+
+std::string MappingPipeline::integrate(const sensor_msgs::msg::PointCloud2& msg) {
+  std::string why = pcl_ ? pcl_->apply(msg, history_, buffer_) : from_msg(msg, buffer_);
+  if (!why.empty()) {
+    ++counters_.frames_refused;
+    return why;
+  }
+  integrate_view(buffer_.view(), buffer_.stamp);
+  return {};
+}
+
+FrameResult MappingPipeline::integrate(CloudBuffer& cloud) {
+  cloud.prefilter.clear();
+  if (pcl_) {
+    const auto s = history_.at(frame_span(cloud.view()).middle(cloud.stamp));
+    if (s) pcl_->filter(blade_in_vehicle(*s), cloud);
+  }
+  return integrate_view(cloud.view(), cloud.stamp);
+}
+
+std::size_t MappingPipeline::take_tiles(std::vector<dozer_msgs::msg::MapTile>& out, int zstd_level) {
+  std::size_t n = 0;
+  maptile::TileLayers layers;
+  for (const TileKey& key : map_.take_dirty()) {
+    const Tile* t = map_.find_tile(key);
+    if (t == nullptr) continue;
+    layers.resize(kTileCells, kTileCells);
+    for (std::size_t i = 0; i < kCellsPerTile; ++i) {
+      const Cell& c = t->cells[i];
+      if (!c.observed()) continue;
+      layers.z[i] = c.z;
+      layers.variance[i] = c.variance;
+      layers.age[i] = std::max(0.0F, t->newest_t - c.t);
+    }
+    const Position origin = tile_origin(key, map_.resolution());
+    const maptile::TilePlacement where{key.tx, key.ty, origin.x(), origin.y(), static_cast<float>(map_.resolution())};
+    dozer_msgs::msg::MapTile msg;
+    if (!maptile::to_msg(layers, where, msg, zstd_level)) {
+      ++counters_.tiles_failed;
+      continue;
+    }
+    msg.stamp(to_time(map_.time_origin() + static_cast<double>(t->newest_t)));
+    msg.map_epoch(1);
+    msg.revision(t->revision);
+    out.push_back(std::move(msg));
+    ++n;
+  }
+  counters_.tiles_sent += n;
+  return n;
+}
+
+const NominalPath* MappingPipeline::fit_path() {
+  const auto newest = history_.newest_t();
+  if (!newest) return nullptr;
+  const auto s = history_.at(*newest);
+  if (!s) return nullptr;
+  const Eigen::Vector3d x_V = s->q_IV * Eigen::Vector3d::UnitX();
+  const double heading = std::atan2(x_V.y(), x_V.x());
+  const bool obstacle = p_.obstacle.enabled && obstacles_.query(s->p_IE_I, heading, p_.path.d_L).in_path;
+  const NominalPath& path = fitter_.fit(map_, *newest, s->p_IE_I, heading, obstacle);
+  ++counters_.paths;
+  if (!path.valid) ++counters_.paths_invalid;
+  return &path;
+}
+
+void MappingPipeline::to_msg(const NominalPath& path, dozer_msgs::msg::NominalPath& msg) const {
+  msg.header().stamp(to_time(path.t));
+  msg.header().frame_id("I");
+  msg.seq(path.seq);
+  msg.start().x(path.start_I.x());
+  msg.start().y(path.start_I.y());
+  msg.start().z(path.start_I.z());
+  msg.heading(path.heading);
+  msg.segments().clear();
+  msg.s_end(0.0);
+  if (path.valid) spline::to_msg(path.curve, msg);
+  msg.start_constraint(path.clamped ? dozer_msgs::msg::NominalPath_Constants::START_CLAMPED
+                                    : dozer_msgs::msg::NominalPath_Constants::START_FREE);
+  msg.start_z(path.start_z);
+  msg.start_dzds(path.start_dzds);
+  msg.confidence(path.confidence);
+  msg.valid(path.valid);
+  msg.invalid_reason(path.invalid_reason.substr(0, 128));
+  msg.newest_lidar_stamp(to_time(counters_.newest_lidar_stamp));
+}
+
+std::size_t MappingPipeline::persist() { return store_ != nullptr ? store_->flush(map_) : 0; }
+
+}  // namespace dozer::mapping

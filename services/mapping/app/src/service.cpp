@@ -1,0 +1,311 @@
+#include "dozer/mapping/service.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdlib>
+#include <deque>
+#include <fastdds/dds/core/condition/GuardCondition.hpp>
+#include <fastdds/dds/core/status/StatusMask.hpp>
+#include <mutex>
+#include <thread>
+
+#include "dozer/dds/endpoint.hpp"
+#include "dozer/dds/time.hpp"
+#include "dozer/mapping/pipeline.hpp"
+#include "dozer_msgs/msg/HealthPubSubTypes.h"
+#include "dozer_msgs/msg/MapTilePubSubTypes.h"
+#include "dozer_msgs/msg/NominalPathPubSubTypes.h"
+#include "dozer_msgs/msg/VehicleStatePubSubTypes.h"
+#include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
+
+namespace dozer::mapping {
+
+using eprosima::fastdds::dds::StatusMask;
+using SteadyClock = std::chrono::steady_clock;
+
+namespace {
+
+// What the worker reports to the loop thread for Health (copied under the mutex).
+struct Snapshot {
+  PipelineCounters pipeline;
+  StoreCounters store;
+  std::uint64_t frames_in = 0;
+  std::uint64_t frames_dropped = 0;
+  std::uint64_t states_in = 0;
+  std::size_t queued = 0;
+  double frame_ms = 0.0;
+  double frame_ms_max = 0.0;
+  double path_age_s = -1.0;  // [s] since the last valid path, −1 before any
+  bool have_input = false;
+  bool path_ok = false;
+  std::string path_reason;
+};
+
+std::chrono::steady_clock::duration seconds(double s) {
+  return std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(s));
+}
+
+}  // namespace
+
+struct MappingService::Impl {
+  ServiceConfig cfg;
+  service::HealthPublisher& health;
+  std::unique_ptr<FileTileStore> store;
+  MappingPipeline pipeline;
+  dds::Reader<sensor_msgs::msg::PointCloud2PubSubType> lidar_reader;
+  dds::Reader<dozer_msgs::msg::VehicleStatePubSubType> state_reader;
+  dds::Writer<dozer_msgs::msg::MapTilePubSubType> tile_writer;
+  dds::Writer<dozer_msgs::msg::NominalPathPubSubType> path_writer;
+  eprosima::fastdds::dds::GuardCondition report;
+
+  std::mutex mutex;  // guards everything below up to `snapshot`
+  std::condition_variable wake;
+  std::deque<std::unique_ptr<sensor_msgs::msg::PointCloud2>> queue;
+  std::vector<std::unique_ptr<sensor_msgs::msg::PointCloud2>> spare;
+  std::vector<VehicleSample> pending_states;
+  bool stopping = false;
+  Snapshot snapshot;
+
+  std::thread worker;
+
+  Impl(service::Context<ServiceConfig>& ctx, std::unique_ptr<FileTileStore> s)
+      : cfg(ctx.config),
+        health(ctx.health),
+        store(std::move(s)),
+        pipeline(cfg.mapping, cfg.intake.filter == "fast" ? FilterBackend::kFast : FilterBackend::kPcl, store.get()),
+        lidar_reader(ctx.participant, "rt/dozer/lidar/points", "lidar_points"),
+        state_reader(ctx.participant, "rt/dozer/state/vehicle", "vehicle_state"),
+        tile_writer(ctx.participant, "rt/dozer/map/tiles", "map_tiles"),
+        path_writer(ctx.participant, "rt/dozer/reference/nominal_path", "nominal_path") {}
+
+  // Loop thread: lidar frames into the bounded queue.
+  void on_lidar() {
+    for (;;) {
+      std::unique_ptr<sensor_msgs::msg::PointCloud2> msg;
+      {
+        std::lock_guard lock(mutex);
+        if (!spare.empty()) {
+          msg = std::move(spare.back());
+          spare.pop_back();
+        }
+      }
+      if (!msg) msg = std::make_unique<sensor_msgs::msg::PointCloud2>();
+      if (!lidar_reader.take(*msg)) {
+        std::lock_guard lock(mutex);
+        spare.push_back(std::move(msg));
+        break;
+      }
+      std::lock_guard lock(mutex);
+      ++snapshot.frames_in;
+      if (queue.size() >= static_cast<std::size_t>(cfg.intake.queue_depth)) {
+        spare.push_back(std::move(queue.front()));
+        queue.pop_front();
+        ++snapshot.frames_dropped;
+      }
+      queue.push_back(std::move(msg));
+      wake.notify_one();
+    }
+  }
+
+  // Loop thread: vehicle states into the pending list.
+  void on_state() {
+    dozer_msgs::msg::VehicleState m;
+    std::vector<VehicleSample> got;
+    while (state_reader.take(m)) got.push_back(from_msg(m));
+    if (got.empty()) return;
+    std::lock_guard lock(mutex);
+    snapshot.states_in += got.size();
+    pending_states.insert(pending_states.end(), got.begin(), got.end());
+    wake.notify_one();
+  }
+
+  // Loop thread: Health from the worker's snapshot.
+  void on_report() {
+    report.set_trigger_value(false);
+    Snapshot s;
+    {
+      std::lock_guard lock(mutex);
+      s = snapshot;
+      s.queued = queue.size();
+    }
+    const PointCounters& p = s.pipeline.points;
+    health.set_counter("frames_in", static_cast<std::int64_t>(s.frames_in));
+    health.set_counter("frames_dropped", static_cast<std::int64_t>(s.frames_dropped));
+    health.set_counter("frames_integrated", static_cast<std::int64_t>(s.pipeline.frames));
+    health.set_counter("frames_refused", static_cast<std::int64_t>(s.pipeline.frames_refused));
+    health.set_counter("states_in", static_cast<std::int64_t>(s.states_in));
+    health.set_counter("points_in", static_cast<std::int64_t>(p.in));
+    health.set_counter("rejected_not_finite", static_cast<std::int64_t>(p.not_finite));
+    health.set_counter("rejected_range", static_cast<std::int64_t>(p.range));
+    health.set_counter("rejected_self", static_cast<std::int64_t>(p.self));
+    health.set_counter("rejected_outlier", static_cast<std::int64_t>(p.outlier));
+    health.set_counter("rejected_variance", static_cast<std::int64_t>(p.variance));
+    health.set_counter("rejected_no_pose", static_cast<std::int64_t>(p.no_pose));
+    health.set_counter("rejected_no_tile", static_cast<std::int64_t>(p.no_tile));
+    health.set_counter("obstacle_points", static_cast<std::int64_t>(p.obstacle));
+    health.set_counter("cells_updated", static_cast<std::int64_t>(p.fused));
+    health.set_counter("tiles_sent", static_cast<std::int64_t>(s.pipeline.tiles_sent));
+    health.set_counter("paths_sent", static_cast<std::int64_t>(s.pipeline.paths));
+    health.set_counter("paths_invalid", static_cast<std::int64_t>(s.pipeline.paths_invalid));
+    health.set_counter("store_written", static_cast<std::int64_t>(s.store.written));
+    health.set_counter("store_loaded", static_cast<std::int64_t>(s.store.loaded));
+    health.set_counter("store_rejected", static_cast<std::int64_t>(s.store.rejected));
+    health.set_gauge("path_age_s", s.path_age_s);
+    health.set_gauge("frame_ms", s.frame_ms);
+    health.set_gauge("frame_ms_max", s.frame_ms_max);
+    health.set_gauge("queue", static_cast<double>(s.queued));
+    // No input yet is waiting, not a fault; with input, no path is.
+    if (s.have_input && !s.path_ok) {
+      health.set_state(dozer_msgs::msg::Health_Constants::DEGRADED);
+      health.set_faults({"no nominal path: " + s.path_reason});
+    } else {
+      health.set_state(dozer_msgs::msg::Health_Constants::OK);
+      health.set_faults({});
+    }
+  }
+
+  void run_worker() {
+    auto next_tiles = SteadyClock::now();
+    auto next_path = next_tiles + seconds(cfg.mapping.path.period);
+    auto next_store = next_tiles + seconds(cfg.store.period);
+    auto next_report = next_tiles;
+    SteadyClock::time_point last_valid_path{};
+    bool any_valid_path = false;
+    std::vector<dozer_msgs::msg::MapTile> tiles;
+    dozer_msgs::msg::NominalPath path_msg;
+    std::unique_ptr<sensor_msgs::msg::PointCloud2> frame;
+    SteadyClock::time_point frame_since{};
+    for (;;) {
+      std::vector<VehicleSample> states;
+      {
+        std::unique_lock lock(mutex);
+        const auto deadline = std::min({next_tiles, next_path, next_store, next_report});
+        wake.wait_until(lock, frame ? std::min(deadline, SteadyClock::now() + std::chrono::milliseconds(10)) : deadline,
+                        [&] { return stopping || (!frame && !queue.empty()) || !pending_states.empty(); });
+        if (stopping) break;
+        states.swap(pending_states);
+        if (!frame && !queue.empty()) {
+          frame = std::move(queue.front());
+          queue.pop_front();
+          frame_since = SteadyClock::now();
+        }
+      }
+      for (const auto& s : states) pipeline.add_state(s);
+
+      if (frame) {
+        // Wait (bounded) until the vehicle states cover the frame's end.
+        const double stamp = frame->header().stamp().sec() + 1e-9 * frame->header().stamp().nanosec();
+        const auto newest = pipeline.history().newest_t();
+        const bool covered = newest && *newest >= stamp + 0.05;
+        if (covered || SteadyClock::now() - frame_since >= seconds(cfg.intake.pose_wait)) {
+          const auto t0 = SteadyClock::now();
+          const std::string why = pipeline.integrate(*frame);
+          const double ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - t0).count();
+          if (!why.empty()) spdlog::warn("lidar frame refused: {}", why);
+          std::lock_guard lock(mutex);
+          snapshot.frame_ms = ms;
+          snapshot.frame_ms_max = std::max(snapshot.frame_ms_max, ms);
+          snapshot.have_input = snapshot.have_input || pipeline.counters().frames > 0;
+          spare.push_back(std::move(frame));
+        }
+      }
+
+      const auto now = SteadyClock::now();
+      if (now >= next_tiles) {
+        tiles.clear();
+        pipeline.take_tiles(tiles, cfg.publish.zstd_level);
+        for (const auto& t : tiles) tile_writer.write(t);
+        next_tiles = now + seconds(cfg.publish.tile_period);
+      }
+      if (now >= next_path) {
+        next_path = now + seconds(cfg.mapping.path.period);
+        if (const NominalPath* p = pipeline.fit_path(); p != nullptr && pipeline.counters().frames > 0) {
+          pipeline.to_msg(*p, path_msg);
+          path_writer.write(path_msg);
+          if (p->valid) {
+            last_valid_path = now;
+            any_valid_path = true;
+          }
+          std::lock_guard lock(mutex);
+          snapshot.path_ok = p->valid;
+          snapshot.path_reason = p->valid ? "" : p->invalid_reason;
+        } else {
+          std::lock_guard lock(mutex);
+          snapshot.path_ok = false;
+          snapshot.path_reason = "no vehicle state or lidar frame yet";
+        }
+      }
+      if (now >= next_store) {
+        next_store = now + seconds(cfg.store.period);
+        pipeline.persist();
+        if (store && store->counters().rejected > 0) {
+          static std::uint64_t logged = 0;
+          if (store->counters().rejected > logged) {
+            logged = store->counters().rejected;
+            spdlog::warn("map store: rejected {}", store->last_rejection());
+          }
+        }
+      }
+      if (now >= next_report) {
+        next_report = now + std::chrono::milliseconds(200);
+        std::lock_guard lock(mutex);
+        snapshot.pipeline = pipeline.counters();
+        if (store) snapshot.store = store->counters();
+        snapshot.path_age_s = any_valid_path ? std::chrono::duration<double>(now - last_valid_path).count() : -1.0;
+        report.set_trigger_value(true);
+      }
+    }
+  }
+};
+
+namespace {
+
+std::unique_ptr<FileTileStore> open_store(const ServiceConfig& cfg) {
+  const std::string dir = resolve_store_directory(cfg.store, std::getenv("STATE_DIRECTORY"));
+  if (dir.empty()) {
+    spdlog::info("map store: off (store.directory empty and no STATE_DIRECTORY)");
+    return nullptr;
+  }
+  try {
+    return std::make_unique<FileTileStore>(dir, cfg.mapping.grid.resolution);
+  } catch (const std::runtime_error& e) {
+    throw config::Error("", 0, 0, "store.directory", e.what());
+  }
+}
+
+}  // namespace
+
+MappingService::MappingService(service::Context<ServiceConfig>& ctx)
+    : impl_(std::make_unique<Impl>(ctx, open_store(ctx.config))) {
+  Impl& m = *impl_;
+  const std::size_t loaded = m.pipeline.start(static_cast<double>(dds::now_ns()) * 1e-9);
+  if (m.store) {
+    spdlog::info("map store: {} ({} tiles reloaded, {} rejected)", m.store->directory().string(), loaded,
+                 m.store->counters().rejected);
+    if (m.store->counters().rejected > 0) spdlog::warn("map store: rejected {}", m.store->last_rejection());
+  }
+  ctx.loop.add(m.lidar_reader.condition(StatusMask::data_available()), [&m] { m.on_lidar(); });
+  ctx.loop.add(m.state_reader.condition(StatusMask::data_available()), [&m] { m.on_state(); });
+  ctx.loop.add(m.report, [&m] { m.on_report(); });
+  spdlog::info("mapping: filter {}, queue {}, tiles every {} s, path every {} s, store every {} s",
+               m.cfg.intake.filter, m.cfg.intake.queue_depth, m.cfg.publish.tile_period,
+               m.cfg.mapping.path.period, m.cfg.store.period);
+  m.worker = std::thread([&m] { m.run_worker(); });
+}
+
+MappingService::~MappingService() {
+  Impl& m = *impl_;
+  {
+    std::lock_guard lock(m.mutex);
+    m.stopping = true;
+  }
+  m.wake.notify_all();
+  if (m.worker.joinable()) m.worker.join();
+  const std::size_t n = m.pipeline.persist();
+  if (m.store) spdlog::info("map store: {} tiles written on shutdown", n);
+}
+
+}  // namespace dozer::mapping

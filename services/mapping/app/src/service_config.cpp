@@ -1,0 +1,39 @@
+#include "dozer/mapping/service_config.hpp"
+
+#include "dozer/mapping/config.hpp"
+
+namespace dozer::mapping {
+
+void read(const config::Node& n, StoreParams& c) {
+  n.get("directory", c.directory);
+  n.get("period", c.period, config::Range{0.1, 3600.0});
+}
+
+void read(const config::Node& n, IntakeParams& c) {
+  n.get("filter", c.filter, config::OneOf{"pcl", "fast"});
+  n.get("queue_depth", c.queue_depth, config::Range{1, 64});
+  n.get("pose_wait", c.pose_wait, config::Range{0.0, 2.0});
+}
+
+void read(const config::Node& n, PublishParams& c) {
+  n.get("tile_period", c.tile_period, config::Range{0.05, 10.0});
+  n.get("zstd_level", c.zstd_level, config::Range{1, 19});
+}
+
+void read(const config::Node& n, ServiceConfig& c) {
+  service::read_common(n, c);
+  n.get("mapping", c.mapping);
+  n.expect(validate(c.mapping).empty(), "mapping", validate(c.mapping));
+  n.get("store", c.store);
+  n.get("intake", c.intake);
+  n.get("publish", c.publish);
+}
+
+std::string resolve_store_directory(const StoreParams& c, const char* state_directory) {
+  if (c.directory == "off") return {};
+  if (!c.directory.empty()) return c.directory;
+  if (state_directory != nullptr && *state_directory != '\0') return std::string(state_directory) + "/map";
+  return {};
+}
+
+}  // namespace dozer::mapping

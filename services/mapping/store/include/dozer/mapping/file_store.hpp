@@ -1,0 +1,84 @@
+// File-backed TileStore: one file per tile in a map store folder (config `store.directory`),
+// written crash-safe (write "<name>.tmp", fsync it, rename over "<name>", fsync the folder), so
+// a file is always either the old or the new tile, never a torn one. Used for eviction (the
+// map's TileStore) and for persistence: flush() writes the tiles changed since their last write
+// (periodically and on shutdown), and on start the service reloads every stored tile.
+//
+// File "tile_<tx>_<ty>.dzt" (little-endian):
+//   header (48 bytes): "DZMS" | version u8 (1) | reserved u8[3] (0) | tx i32 | ty i32 |
+//     revision u64 | resolution f32 [m/cell] | t_ref f64 [s] (absolute time of the tile's newest
+//     update, origin + newest_t: the age reference) |
+//     data_bytes u32 | data_crc u32 (CRC-32C of the codec data) | header_crc u32 (CRC-32C of
+//     the 44 bytes before it)
+//   data: the common/maptile codec (1 mm elevation, log-scale variance, age = t_ref − t)
+//   counts: kCellsPerTile bytes, observation count per cell saturated at 255, then its CRC-32C.
+// Cell times come back as t = t_ref − age on the map's clock (ElevationMap::time_origin()),
+// so what a restart loses is the 0.1 s age quantum and the counts above 255.
+// A file that fails any check is rejected with a reason (counted, last reason kept), renamed to
+// "<name>.rejected" for inspection, and the tile starts empty; it never crashes the load.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "dozer/mapping/elevation_map.hpp"
+#include "dozer/mapping/tile.hpp"
+
+namespace dozer::mapping {
+
+struct StoreCounters {
+  std::uint64_t written = 0;   // tile files written
+  std::uint64_t loaded = 0;    // tile files loaded
+  std::uint64_t rejected = 0;  // files that failed a check
+  std::uint64_t write_failed = 0;
+};
+
+class FileTileStore final : public TileStore {
+ public:
+  // Creates `directory` if needed (throws std::runtime_error naming it when that fails).
+  // `resolution` [m/cell] must match the stored tiles'. Cell times are converted through the
+  // map's time origin (set_clock before the first save/load).
+  FileTileStore(std::filesystem::path directory, double resolution);
+
+  // The map whose time origin converts cell times; must outlive the store's use.
+  void set_clock(const ElevationMap* map) { clock_ = map; }
+
+  bool load(const TileKey& key, Tile& out) override;
+  // Writes the tile now (eviction): one crash-safe file.
+  void save(const Tile& tile) override;
+  // Writes every resident tile of `map` changed (revision or newest_t) since it was last written
+  // (fsync per file, one folder fsync at the end). Returns how many were written.
+  std::size_t flush(const ElevationMap& map);
+
+  // Keys of the tile files present (valid or not, by name).
+  std::vector<TileKey> keys() const;
+  // Reads and checks one file; "" when it is a valid tile, else the reason.
+  std::string check(const std::filesystem::path& file, Tile* out = nullptr) const;
+
+  std::filesystem::path path_of(const TileKey& key) const;
+  const std::filesystem::path& directory() const { return dir_; }
+  const StoreCounters& counters() const { return counters_; }
+  const std::string& last_rejection() const { return last_rejection_; }
+
+  // The file's bytes for a tile (exposed for tests): the format above.
+  std::vector<std::uint8_t> serialize(const Tile& tile) const;
+  // Parses bytes into `out`; "" or why not.
+  std::string parse(const std::vector<std::uint8_t>& bytes, const TileKey* expected, Tile& out) const;
+
+ private:
+  bool write_file(const Tile& tile, bool sync_dir);
+  void sync_directory();
+  double origin() const { return clock_ != nullptr ? clock_->time_origin() : 0.0; }
+
+  std::filesystem::path dir_;
+  double res_;
+  const ElevationMap* clock_ = nullptr;
+  std::map<TileKey, std::pair<std::uint64_t, float>> written_;  // revision, newest_t
+  StoreCounters counters_;
+  std::string last_rejection_;
+};
+
+}  // namespace dozer::mapping
