@@ -7,3 +7,23 @@ log:
   level: info                 # trace | debug | info | warn | error
 health:
   period_s: 0.5               # [s] Health publication period (2 Hz)
+control:                      # the control cores (docs/control.md: every parameter explained)
+  period: 0.005               # [s] control cycle
+  c_Ld_default: 0.55          # [-] target load coefficient until the operator sets one
+  c_Ld_max: 0.7               # [-] operator targets are clamped to this (test-site traction limit)
+  blade:
+    dig_slope: -0.05          # Δz (eq. 8) [m/m]
+    ramp_distance: 1.0        # Δp (eq. 9b) [m]
+    c_L0_ratio: 0.85          # c_L0 = ratio · c_Ld (eq. 9c)
+    c_L1_ratio: 0.60          # c_L1 = ratio · c_Ld (eq. 9c)
+    k_f: 0.3                  # eq. 10 load gain [m/m]
+    k_s: 0.5                  # eq. 10 slip gain [m/m]
+    s0: 0.15                  # eq. 10 slip threshold
+    eps_plus: 0.05            # eq. 11, ĉ_L above target
+    eps_minus: 0.15           # eq. 11, ĉ_L below target (ε+ < ε−)
+  load_filter:
+    alpha0: 0.02              # eq. 13 nominal EWMA weight per 5 ms cycle
+  localization:
+    k_adapt: 20.0             # eq. 3 adaptation gain [1/(m/s²)]
+    a0: 0.1                   # eq. 3 threshold [m/s²]
+    adapt_window: 40          # eq. 4 L [samples]

@@ -1,3 +1,3 @@
 add_subdirectory(core)
 dozer_add_executable(NAME dozer-control SOURCES main.cpp DEPS dozer::service dozer::control_core COMPONENT control)
-#add_subdirectory(bench)
+add_subdirectory(bench)

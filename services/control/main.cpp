@@ -1,12 +1,18 @@
 // dozer-control: the 5 ms blade control loop (DESIGN §7). First form: the service shell
 // (config, DDS participant, Health with peer tracking, systemd notify).
+#include "dozer/control/params.hpp"
 #include "dozer/service/shell.hpp"
 
 namespace {
 
-struct ControlConfig : dozer::service::CommonConfig {};
+struct ControlConfig : dozer::service::CommonConfig {
+  dozer::control::ControlParams control;  // `control:` section (docs/control.md)
+};
 
-void read(const dozer::config::Node& n, ControlConfig& c) { dozer::service::read_common(n, c); }
+void read(const dozer::config::Node& n, ControlConfig& c) {
+  dozer::service::read_common(n, c);
+  n.get("control", c.control);
+}
 
 }  // namespace
 

@@ -1,7 +1,14 @@
+# dozer::control_core — the control service's algorithms (paper §III.A and §IV): localization EKF,
+# traction estimation, blade law, blade position control, modes, and the composed control step.
+# Eigen only on the step path (GeographicLib for the WGS84 conversion at the edge); no I/O.
 dozer_add_library(
   NAME control_core
-  SOURCES src/localization.cpp src/geodetic.cpp
-  DEPS Eigen3::Eigen dozer::config
+  SOURCES src/localization.cpp src/geodetic.cpp src/traction.cpp src/blade_law.cpp
+          src/blade_position.cpp src/modes.cpp src/control_step.cpp src/params.cpp
+  DEPS Eigen3::Eigen dozer::config dozer::spline
   PRIVATE_DEPS GeographicLib
-  TESTS test/localization_test.cpp
+  TESTS test/localization_test.cpp test/traction_test.cpp test/blade_law_test.cpp
+        test/blade_position_test.cpp test/modes_test.cpp test/params_test.cpp
 )
+dozer_add_test(NAME control_step_test SOURCES test/control_step_test.cpp
+               DEPS dozer::control_core dozer::rt_alloc_hook)

@@ -1,0 +1,103 @@
+// Blade elevation reference (paper §IV, eq. 7–11): the reference z_d [m, in I] of the cutting edge
+// is integrated from
+//   ż_d = v_e ∂z_G/∂s + v_t ż_i                                                 (eq. 7)
+// where ∂z_G/∂s comes from the nominal path (common/spline; 0 when the feedforward is off or the
+// path is stale — the paper's reactive-only baseline), v_e is the edge's horizontal speed along
+// the path [m/s], v_t the track speed from rpm [m/s], and ż_i [m/m] the subtask term:
+//   loading  (eq. 8–9):  ż_LOAD = α_Δp α_ct Δz,
+//                        α_Δp = min(1, ‖p_B − p_0‖ / Δp),
+//                        α_ct = clamp((c_L0 − ĉ_L) / (c_L0 − c_L1), 0, 1)
+//   carrying (eq. 10–11): ż_CARRY = k_f f_ε(ĉ_L − c_Ld) + k_s (max(s_L, s_R) − s_0)
+//                        (slip term only while max(s) > s_0 and max(ṡ) > 0),
+//                        f_ε(u) = sign(u) u² / (sign(u) u + ε), ε = ε+ for u > 0, ε− for u < 0.
+// Loading → carrying when ĉ_L ≥ c_Ld, or max(s) ≥ s_0, or (optional) after max_loading_distance.
+// Since ż_i multiplies v_t, Δz, k_f and k_s are slopes: metres of elevation per metre travelled.
+// Real-time safe (no allocation, lock or exception); explicit dt.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+
+#include "dozer/spline/piecewise_cubic.hpp"
+
+namespace dozer::control {
+
+enum class Subtask : std::uint8_t { kNone = 0, kLoading = 1, kCarrying = 2 };  // as ControlStatus
+
+struct BladeLawParams {
+  double dig_slope = -0.05;      // Δz of eq. 8 [m/m] (negative: the blade goes down)
+  double ramp_distance = 1.0;    // Δp of eq. 9b [m]
+  double c_L0_ratio = 0.85;      // c_L0 = ratio · c_Ld: no further digging above it (eq. 9c) [-]
+  double c_L1_ratio = 0.60;      // c_L1 = ratio · c_Ld: digging starts to reduce above it [-]
+  double max_loading_distance = 15.0;  // [m] loading ends after this much travel (0: never)
+  double k_f = 0.3;              // eq. 10 load gain [m/m]
+  double k_s = 0.5;              // eq. 10 slip gain [m/m]
+  double s0 = 0.15;              // eq. 10 slip threshold s_0 [-]
+  double eps_plus = 0.05;        // eq. 11 ε for ĉ_L > c_Ld (fast reaction) [-]
+  double eps_minus = 0.15;       // eq. 11 ε for ĉ_L < c_Ld (gradual), ε+ < ε− [-]
+  double zdot_max = 0.3;         // |ż_d| limit [m/s]
+};
+
+// Eq. 9 (α_L = α_Δp α_ct).
+double eq9_alpha(double distance, double c_L_hat, double c_L0, double c_L1, double ramp_distance);
+// Eq. 11.
+double eq11_f_eps(double u, double eps_plus, double eps_minus);
+// Eq. 10.
+double eq10_carry(double c_L_hat, double c_Ld, double slip_max, double slip_rate_max,
+                  const BladeLawParams& p);
+
+// The nominal path as the control loop holds it: z_G(s) along `heading` from `start_I`.
+struct PathView {
+  const spline::PiecewiseCubic* curve = nullptr;
+  Eigen::Vector2d start_I = Eigen::Vector2d::Zero();  // [m] (x, y) in I where s = 0
+  double heading = 0.0;  // [rad] yaw in I of the direction of s
+  bool usable = false;   // fresh, valid and checked: feedforward may use it
+};
+
+struct BladeLawInput {
+  Eigen::Vector3d p_IE_I = Eigen::Vector3d::Zero();  // [m] measured edge position in I
+  Eigen::Vector3d v_IE_I = Eigen::Vector3d::Zero();  // [m/s] measured edge velocity in I
+  double v_track = 0.0;       // v_t [m/s]
+  double c_L_hat = 0.0;       // ĉ_L [-]
+  double c_Ld = 0.5;          // target [-]
+  double slip_left = 0.0, slip_right = 0.0;            // [-] low-passed
+  double slip_rate_left = 0.0, slip_rate_right = 0.0;  // [1/s]
+  bool feedforward = true;    // operator's switch
+  PathView path;
+};
+
+struct BladeLawOutput {
+  Subtask subtask = Subtask::kNone;
+  double z_d = 0.0;        // [m]
+  double zdot_d = 0.0;     // [m/s]
+  double zdot_i = 0.0;     // [m/m] subtask term
+  double alpha_L = 0.0;    // eq. 9 [-] (loading)
+  double z_G = 0.0;        // [m] nominal path at the edge (0 without a path)
+  double dzG_ds = 0.0;     // [1] gradient used in eq. 7
+  double s = 0.0;          // [m] edge arc length on the path
+  double v_e = 0.0;        // [m/s]
+  double distance = 0.0;   // [m] ‖p_B − p_0‖ since engage
+  bool feedforward_active = false;
+  bool transitioned = false;  // loading → carrying happened this cycle
+};
+
+class BladeLaw {
+ public:
+  explicit BladeLaw(const BladeLawParams& p = {});
+  // Engage: loading from the current edge position and elevation.
+  void engage(const Eigen::Vector3d& p_IE_I);
+  void disengage();
+  const BladeLawOutput& step(const BladeLawInput& in, double dt);
+  const BladeLawOutput& output() const { return out_; }
+  // The position controller saturated against the reference: hold z_d where the edge can go
+  // (anti-windup of the reference), e.g. on the frozen layer.
+  void hold_reference(double z);
+
+ private:
+  BladeLawParams p_;
+  BladeLawOutput out_;
+  Eigen::Vector2d p0_ = Eigen::Vector2d::Zero();
+};
+
+}  // namespace dozer::control

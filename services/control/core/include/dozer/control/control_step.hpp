@@ -1,0 +1,119 @@
+// One 5 ms cycle of dozer-control (DESIGN §7), composing the cores:
+//   EKF predict per IMU sample (+ nonholonomic every nhc_every samples) → GNSS position and
+//   heading updates when an epoch arrived → forward kinematics of the edge in I → traction
+//   (eq. 12–15) → mode logic → blade law (eq. 7–11) → blade position control (IK, pitch
+//   compensation, deadband, anti-windup) → valve command and status.
+// The filter initializes itself from the first usable GNSS fix + heading (levelled by the low-
+// passed accelerometer). Inputs are values with their stamps [s] on the caller's monotonic
+// clock; the caller decodes CAN/NMEA and converts WGS84 → I beforehand (WorksiteFrame).
+//
+// Real-time contract: step() does not allocate, lock, throw or format; all memory is inside the
+// object (construct it at start-up). Not thread-safe: one thread owns it.
+#pragma once
+
+#include <array>
+#include <cstdint>
+
+#include "dozer/control/blade_law.hpp"
+#include "dozer/control/blade_position.hpp"
+#include "dozer/control/localization.hpp"
+#include "dozer/control/modes.hpp"
+#include "dozer/control/params.hpp"
+#include "dozer/control/traction.hpp"
+
+namespace dozer::control {
+
+struct ImuSample {
+  double t = 0.0;  // [s] sample time
+  ImuInput m;
+};
+
+struct CanValues {
+  double t_lift = -1e9, t_hst = -1e9, t_rpm = -1e9;  // [s] stamps of the newest frames
+  double beta = 0.0, beta_rate = 0.0;                // [rad], [rad/s] lift joint
+  double dp_left = 0.0, dp_right = 0.0;              // [Pa] HST motor pressures
+  double omega_left = 0.0, omega_right = 0.0;        // [rad/s] sprocket speeds
+  double joystick = 0.0;                             // [-1, 1] operator's blade lever
+};
+
+struct OperatorInput {
+  bool engage = false;
+  double c_Ld = 0.55;       // [-] clamped to c_Ld_max
+  bool feedforward = true;
+};
+
+struct PathInput {
+  const spline::PiecewiseCubic* curve = nullptr;
+  Eigen::Vector2d start_I = Eigen::Vector2d::Zero();
+  double heading = 0.0;
+  double t_fit = -1e9;    // [s] when it was fitted (same clock as t)
+  bool valid = false;
+  bool rejected = false;  // failed the check against the map mirror
+};
+
+struct ControlInputs {
+  double t = 0.0;  // [s] cycle time
+  static constexpr int kMaxImu = 8;
+  std::array<ImuSample, kMaxImu> imu{};
+  int imu_count = 0;  // new IMU samples since the last cycle, oldest first
+  bool gnss_new = false;
+  GnssFix gnss;
+  bool heading_new = false;
+  HeadingFix heading;
+  CanValues can;
+  OperatorInput op;
+  PathInput path;
+  bool loop_overrun = false;  // the previous cycle overran (from the RT shell)
+};
+
+struct ControlOutputs {
+  // Valve.
+  bool send_valve = false;   // false in OFF: no frames at all
+  double valve = 0.0;        // spool command [-1, 1], 0 = neutral
+  // Status (ControlStatus).
+  Mode mode = Mode::kOff;
+  Subtask subtask = Subtask::kNone;
+  std::uint32_t fault_flags = 0;
+  double c_L_raw = 0.0, c_L_filtered = 0.0, alpha = 0.0, c_Ld = 0.0;
+  double slip_left = 0.0, slip_right = 0.0;
+  double distance = 0.0, z_d = 0.0, zdot_d = 0.0, z_G = 0.0, dzG_ds = 0.0, z_edge = 0.0;
+  bool feedforward_enabled = false, feedforward_active = false;
+  // Vehicle state (VehicleState).
+  Eigen::Quaterniond q_IV = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d p_IV_I = Eigen::Vector3d::Zero();
+  Eigen::Vector3d v_IV_I = Eigen::Vector3d::Zero();
+  Eigen::Vector3d w_IV_V = Eigen::Vector3d::Zero();
+  Eigen::Vector3d a_IV_V = Eigen::Vector3d::Zero();
+  Eigen::Matrix<double, 6, 6> pose_covariance = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Vector3d p_IE_I = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond q_IE = Eigen::Quaterniond::Identity();
+  double speed_V = 0.0;
+  FixQuality gnss_quality = FixQuality::kNone;
+  LocStatus localization = LocStatus::kUninitialized;
+};
+
+class ControlStep {
+ public:
+  explicit ControlStep(const ControlParams& params = {});
+  const ControlOutputs& step(const ControlInputs& in);
+  const ControlOutputs& output() const { return out_; }
+  const Localization& localization() const { return loc_; }
+  Localization& localization() { return loc_; }
+  const ControlParams& params() const { return p_; }
+
+ private:
+  ControlParams p_;
+  Localization loc_;
+  TractionEstimator traction_;
+  BladeLaw blade_;
+  BladePositionController position_;
+  ModeLogic modes_;
+  ControlOutputs out_;
+  double last_imu_t_ = -1e9;
+  double last_t_ = -1e9;
+  bool have_imu_ = false;
+  Eigen::Vector3d f_lp_ = Eigen::Vector3d(0.0, 0.0, 9.81);
+  std::uint64_t imu_samples_ = 0;
+};
+
+}  // namespace dozer::control

@@ -1,0 +1,111 @@
+// Modes and safety logic of dozer-control (DESIGN §7) as a pure state machine.
+//
+//   OFF ──(localization initialized and CAN sensors fresh)──▶ STANDBY
+//   STANDBY ──(engage, armed, localization OK, no fault)──▶ AUTO_LOADING
+//   AUTO_LOADING ──(blade law: ĉ_L ≥ c_Ld or slip ≥ s_0)──▶ AUTO_CARRYING
+//   AUTO_* ──(disengage, or joystick on the blade: at once, disarms)──▶ STANDBY
+//   STANDBY / AUTO_* ──(stale IMU/localization or CAN, localization failed, implausible input,
+//                       dead reckoning too long)──▶ FAULT (latched, disarms)
+//   FAULT ──(conditions clear for fault_clear_time and the operator disengaged)──▶ STANDBY
+// "Armed" is set again when the operator's command reads disengaged: after an override or a
+// fault, automatic control needs a fresh engage. A stale or invalid nominal path is not a
+// fault: the feedforward is dropped (FAULT_STALE_PATH / FAULT_PATH_REJECTED in the flags) and
+// reactive control continues. Valve: OFF sends nothing; STANDBY and FAULT send neutral.
+// Real-time safe (no allocation, lock or exception); explicit dt; ages are computed by the caller.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <cstdint>
+
+#include "dozer/control/localization.hpp"
+
+namespace dozer::control {
+
+enum class Mode : std::uint8_t { kOff = 0, kStandby = 1, kAutoLoading = 2, kAutoCarrying = 3, kFault = 4 };
+
+// Fault flag bits (as ControlStatus_Constants FAULT_*).
+namespace fault {
+constexpr std::uint32_t kStaleLocalization = 1;
+constexpr std::uint32_t kStaleCan = 2;
+constexpr std::uint32_t kImplausibleInput = 4;
+constexpr std::uint32_t kStalePath = 8;
+constexpr std::uint32_t kPathRejected = 16;
+constexpr std::uint32_t kOperatorOverride = 32;
+constexpr std::uint32_t kLoopOverrun = 64;
+constexpr std::uint32_t kValveFeedback = 128;
+}  // namespace fault
+
+struct ModeParams {
+  double max_age_imu = 0.05;     // [s] IMU (and so the EKF prediction) older than this: fault
+  double max_age_can = 0.1;      // [s] lift joint, HST pressure, track rpm
+  double max_age_path = 1.5;     // [s] nominal path (the topic's deadline): feedforward dropped
+  double max_dead_reckoning = 5.0;  // [s] in AUTO without GNSS longer than this: fault
+  double joystick_threshold = 0.1;  // |blade joystick| [-1, 1] above this is an operator override
+  double fault_clear_time = 0.5;    // [s] conditions must be clear this long to leave FAULT
+  // Plausibility.
+  double max_abs_pressure = 50e6;   // [Pa]
+  double max_abs_wheel_speed = 20.0;  // [rad/s]
+  double beta_margin = 0.05;        // [rad] outside the joint limits by more: implausible
+  double max_beta_rate = 1.0;       // [rad/s] |measured β̇| and |Δβ / dt| above this: implausible
+  double max_abs_gyro = 5.0;        // [rad/s]
+  double max_abs_accel = 60.0;      // [m/s²]
+  double beta_min = -0.17;          // [rad] joint limits (from the linkage)
+  double beta_max = 0.38;
+};
+
+// The CAN and IMU values of this cycle, for the plausibility checks.
+struct SensorValues {
+  Eigen::Vector3d w_V = Eigen::Vector3d::Zero();  // [rad/s]
+  Eigen::Vector3d f_V = Eigen::Vector3d::Zero();  // [m/s²]
+  double beta = 0.0, beta_rate = 0.0;             // [rad], [rad/s]
+  double dp_left = 0.0, dp_right = 0.0;           // [Pa]
+  double omega_left = 0.0, omega_right = 0.0;     // [rad/s]
+  double joystick = 0.0;                          // [-1, 1]
+};
+
+struct ModeInputs {
+  double age_imu = 1e9;    // [s] since the newest IMU sample
+  double age_can = 1e9;    // [s] since the oldest of the newest lift/HST/rpm samples
+  double age_path = 1e9;   // [s] since the nominal path in use was fitted
+  bool path_valid = false; // the path says valid and passed the map check
+  bool path_rejected = false;  // the map check rejected it
+  LocStatus localization = LocStatus::kUninitialized;
+  SensorValues sensors;
+  bool engage = false;     // operator: automatic control requested
+  bool carrying = false;   // blade law switched to carrying
+  bool loop_overrun = false;
+};
+
+struct ModeOutputs {
+  Mode mode = Mode::kOff;
+  std::uint32_t fault_flags = 0;  // conditions of this cycle | latched fault cause
+  bool send_valve = false;     // valve frames go out (neutral unless auto)
+  bool auto_active = false;    // the blade law drives the valve
+  bool feedforward_allowed = false;  // path fresh and valid
+  bool engaged_now = false;    // entered AUTO_LOADING this cycle (blade law engage)
+  bool disengaged_now = false; // left AUTO this cycle
+  bool armed = true;
+};
+
+// Implausible values: any NaN/Inf, out of range, or β changing faster than max_beta_rate.
+bool plausible(const SensorValues& now, const SensorValues& previous, double dt, const ModeParams& p);
+
+class ModeLogic {
+ public:
+  explicit ModeLogic(const ModeParams& p = {});
+  const ModeOutputs& step(const ModeInputs& in, double dt);
+  const ModeOutputs& output() const { return out_; }
+
+ private:
+  ModeParams p_;
+  ModeOutputs out_;
+  SensorValues previous_;
+  bool have_previous_ = false;
+  std::uint32_t latched_ = 0;
+  double clear_for_ = 0.0;
+  double dead_reckoning_ = 0.0;
+};
+
+}  // namespace dozer::control

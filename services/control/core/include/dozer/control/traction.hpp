@@ -1,0 +1,93 @@
+// Tractive performance from the drive train (paper §IV.C): external load force from HST
+// pressure (eq. 12), the load coefficient c_L = F_L / W_v, its adaptive EWMA filter (eq. 13–14)
+// and the track slip ratios (eq. 15), low-passed.
+//
+// Inputs per cycle: HST pressures across the left/right travel motors Δp_m [Pa], track wheel
+// speeds ω_w [rad/s] (sprocket, from rpm), and from the localization: velocity of V in V [m/s],
+// bias-corrected angular rate in V [rad/s], â_ext (eq. 4) [m/s²].
+// Real-time safe: no allocation, lock or exception; explicit dt.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace dozer::control {
+
+// Drive-train parameters (eq. 12, 15); defaults match config/machine/dh13k.yaml.
+struct DriveParams {
+  double gear_ratio = 40.0;            // i_G, motor to sprocket [-]
+  double relative_displacement = 1.0;  // ε_m [-]
+  double max_displacement = 110e-6;    // V_g,m [m³/rev]
+  double hydromech_efficiency = 0.92;  // η_m,hm [-]
+  double wheel_radius = 0.33;          // r_w [m]; d_t = 2 r_w
+  double gauge = 1.9;                  // B, track centre distance [m]
+  Eigen::Vector3d r_VT_V{-0.3, 0.0, -1.8};  // [m] IMU → middle of the track contact, centre line
+  double mass = 13500.0;               // [kg], W_v = mass · g
+  double gravity = 9.81;               // [m/s²]
+  double weight() const { return mass * gravity; }  // W_v [N]
+};
+
+// Eq. 13–14 parameters: α = κ_φ̇ κ_φ̈ κ_Δω κ_aext α_0, κ_i = u_thr,i / max(u_thr,i, |u_i|).
+struct LoadFilterParams {
+  double alpha0 = 0.02;              // nominal EWMA weight per 5 ms cycle [-]
+  double thr_pitch_rate = 0.02;      // u_thr for φ̇ [rad/s]
+  double thr_pitch_accel = 0.2;      // u_thr for φ̈ [rad/s²]
+  double thr_track_diff = 0.5;       // u_thr for Δω = |ω_wL − ω_wR| [rad/s]
+  double thr_a_ext = 0.3;            // u_thr for â_ext [m/s²]
+  double pitch_accel_tau = 0.05;     // low-pass of the differentiated pitch rate [s]
+};
+
+struct SlipParams {
+  double tau = 0.2;             // first-order low-pass of the slip ratios [s]
+  double min_wheel_speed = 0.05;  // below r_w |ω_w| [m/s] and |v| the slip is 0 (standing still)
+};
+
+// Eq. 12: F_L = i_G ε_m V_g,m / (d_t π) Δp_m η_m,hm, per motor [N]; the machine's is the sum.
+double eq12_force(double dp_m, const DriveParams& p);
+// Eq. 14.
+double eq14_kappa(double u, double u_thr);
+// Eq. 15 for one track: ground speed v [m/s], wheel speed ω_w [rad/s].
+double eq15_slip(double v, double omega_w, double wheel_radius);
+
+struct TractionInput {
+  double dp_left = 0.0;       // [Pa] pressure across the left travel motor (+ drives forward)
+  double dp_right = 0.0;      // [Pa]
+  double omega_left = 0.0;    // [rad/s] left sprocket speed (+ forward)
+  double omega_right = 0.0;   // [rad/s]
+  Eigen::Vector3d v_V = Eigen::Vector3d::Zero();  // [m/s] velocity of V in V (from the EKF)
+  Eigen::Vector3d w_V = Eigen::Vector3d::Zero();  // [rad/s] bias-corrected rate in V
+  double a_ext = 0.0;         // [m/s²] eq. 4
+};
+
+struct TractionOutput {
+  double force = 0.0;       // F_L [N]
+  double c_L = 0.0;         // raw F_L / W_v [-]
+  double c_L_filtered = 0.0;  // ĉ_L, eq. 13 EWMA [-]
+  double alpha = 0.0;       // eq. 13 weight used this cycle [-]
+  double slip_left = 0.0;   // eq. 15, low-passed [-]
+  double slip_right = 0.0;
+  double slip_rate_left = 0.0;   // [1/s] rate of the low-passed slip
+  double slip_rate_right = 0.0;
+  double v_track = 0.0;     // v_t = r_w (ω_L + ω_R) / 2 [m/s] (eq. 7)
+  double pitch_accel = 0.0; // φ̈ used in eq. 13 [rad/s²]
+};
+
+class TractionEstimator {
+ public:
+  TractionEstimator(const DriveParams& drive = {}, const LoadFilterParams& filter = {},
+                    const SlipParams& slip = {});
+  // Seeds ĉ_L (e.g. with the raw value at engage).
+  void reset(double c_L_filtered = 0.0);
+  const TractionOutput& step(const TractionInput& in, double dt);
+  const TractionOutput& output() const { return out_; }
+
+ private:
+  DriveParams drive_;
+  LoadFilterParams filter_;
+  SlipParams slip_;
+  TractionOutput out_;
+  bool first_ = true;
+  double last_pitch_rate_ = 0.0;
+};
+
+}  // namespace dozer::control

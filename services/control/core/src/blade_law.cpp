@@ -1,0 +1,96 @@
+#include "dozer/control/blade_law.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace dozer::control {
+
+double eq9_alpha(double distance, double c_L_hat, double c_L0, double c_L1, double ramp_distance) {
+  const double a_dp = ramp_distance > 0.0 ? std::min(1.0, distance / ramp_distance) : 1.0;  // 9b
+  const double a_ct = std::clamp((c_L0 - c_L_hat) / (c_L0 - c_L1), 0.0, 1.0);               // 9c
+  return a_dp * a_ct;                                                                         // 9a
+}
+
+double eq11_f_eps(double u, double eps_plus, double eps_minus) {
+  if (u == 0.0) return 0.0;
+  const double eps = u > 0.0 ? eps_plus : eps_minus;
+  const double su = std::abs(u);  // sign(u) u
+  return (u > 0.0 ? 1.0 : -1.0) * u * u / (su + eps);
+}
+
+double eq10_carry(double c_L_hat, double c_Ld, double slip_max, double slip_rate_max,
+                  const BladeLawParams& p) {
+  double z = p.k_f * eq11_f_eps(c_L_hat - c_Ld, p.eps_plus, p.eps_minus);
+  if (slip_max > p.s0 && slip_rate_max > 0.0) z += p.k_s * (slip_max - p.s0);
+  return z;
+}
+
+BladeLaw::BladeLaw(const BladeLawParams& p) : p_(p) {}
+
+void BladeLaw::engage(const Eigen::Vector3d& p_IE_I) {
+  out_ = BladeLawOutput{};
+  out_.subtask = Subtask::kLoading;
+  out_.z_d = p_IE_I.z();
+  p0_ = p_IE_I.head<2>();
+}
+
+void BladeLaw::disengage() {
+  out_.subtask = Subtask::kNone;
+  out_.zdot_d = 0.0;
+  out_.zdot_i = 0.0;
+}
+
+void BladeLaw::hold_reference(double z) { out_.z_d = z; }
+
+const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
+  out_.transitioned = false;
+  // Nominal path at the edge: s along the path heading (the paper's distance from the start,
+  // measured along the heading so sideways drift does not advance s).
+  const Eigen::Vector2d dir(std::cos(in.path.heading), std::sin(in.path.heading));
+  const bool has_path = in.path.curve != nullptr && !in.path.curve->empty();
+  out_.v_e = in.v_IE_I.head<2>().dot(dir);
+  if (has_path) {
+    out_.s = (in.p_IE_I.head<2>() - in.path.start_I).dot(dir);
+    const spline::Sample g = in.path.curve->evaluate(out_.s);
+    out_.z_G = g.z;
+    out_.feedforward_active = in.feedforward && in.path.usable;
+    out_.dzG_ds = out_.feedforward_active ? g.dzds : 0.0;
+  } else {
+    out_.s = 0.0;
+    out_.z_G = 0.0;
+    out_.feedforward_active = false;
+    out_.dzG_ds = 0.0;
+  }
+  if (out_.subtask == Subtask::kNone) {
+    out_.zdot_d = 0.0;
+    out_.zdot_i = 0.0;
+    return out_;
+  }
+
+  out_.distance = (in.p_IE_I.head<2>() - p0_).norm();
+  const double slip_max = std::max(in.slip_left, in.slip_right);
+  const double slip_rate_max = std::max(in.slip_rate_left, in.slip_rate_right);
+  if (out_.subtask == Subtask::kLoading) {
+    const bool loaded = in.c_L_hat >= in.c_Ld;
+    const bool slipping = slip_max >= p_.s0;
+    const bool far = p_.max_loading_distance > 0.0 && out_.distance >= p_.max_loading_distance;
+    if (loaded || slipping || far) {
+      out_.subtask = Subtask::kCarrying;
+      out_.transitioned = true;
+    }
+  }
+  if (out_.subtask == Subtask::kLoading) {
+    out_.alpha_L = eq9_alpha(out_.distance, in.c_L_hat, p_.c_L0_ratio * in.c_Ld,
+                             p_.c_L1_ratio * in.c_Ld, p_.ramp_distance);
+    out_.zdot_i = out_.alpha_L * p_.dig_slope;  // eq. 8
+  } else {
+    out_.alpha_L = 0.0;
+    out_.zdot_i = eq10_carry(in.c_L_hat, in.c_Ld, slip_max, slip_rate_max, p_);
+  }
+  out_.zdot_d = std::clamp(out_.v_e * out_.dzG_ds + in.v_track * out_.zdot_i, -p_.zdot_max,
+                           p_.zdot_max);  // eq. 7
+  out_.z_d += out_.zdot_d * dt;
+  return out_;
+}
+
+}  // namespace dozer::control

@@ -1,0 +1,116 @@
+#include "dozer/control/modes.hpp"
+
+#include <cmath>
+
+namespace dozer::control {
+namespace {
+bool finite(const SensorValues& s) {
+  return s.w_V.allFinite() && s.f_V.allFinite() && std::isfinite(s.beta) &&
+         std::isfinite(s.beta_rate) && std::isfinite(s.dp_left) && std::isfinite(s.dp_right) &&
+         std::isfinite(s.omega_left) && std::isfinite(s.omega_right) && std::isfinite(s.joystick);
+}
+}  // namespace
+
+bool plausible(const SensorValues& s, const SensorValues& prev, double dt, const ModeParams& p) {
+  if (!finite(s)) return false;
+  if (std::abs(s.dp_left) > p.max_abs_pressure || std::abs(s.dp_right) > p.max_abs_pressure) return false;
+  if (std::abs(s.omega_left) > p.max_abs_wheel_speed || std::abs(s.omega_right) > p.max_abs_wheel_speed) return false;
+  if (s.beta < p.beta_min - p.beta_margin || s.beta > p.beta_max + p.beta_margin) return false;
+  if (std::abs(s.beta_rate) > p.max_beta_rate) return false;
+  if (dt > 0.0 && std::abs(s.beta - prev.beta) > p.max_beta_rate * dt) return false;
+  if (s.w_V.cwiseAbs().maxCoeff() > p.max_abs_gyro || s.f_V.cwiseAbs().maxCoeff() > p.max_abs_accel) return false;
+  if (std::abs(s.joystick) > 1.0 + 1e-9) return false;
+  return true;
+}
+
+ModeLogic::ModeLogic(const ModeParams& p) : p_(p) {}
+
+const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
+  const Mode before = out_.mode;
+  out_.engaged_now = false;
+  out_.disengaged_now = false;
+
+  // Conditions of this cycle.
+  std::uint32_t now = 0;
+  const bool loc_alive = in.localization != LocStatus::kUninitialized;
+  if (in.age_imu > p_.max_age_imu || in.localization == LocStatus::kFailed) now |= fault::kStaleLocalization;
+  if (in.localization == LocStatus::kDeadReckoning) {
+    dead_reckoning_ += dt;
+  } else {
+    dead_reckoning_ = 0.0;
+  }
+  const bool auto_mode = before == Mode::kAutoLoading || before == Mode::kAutoCarrying;
+  if (auto_mode && dead_reckoning_ > p_.max_dead_reckoning) now |= fault::kStaleLocalization;
+  if (in.age_can > p_.max_age_can) now |= fault::kStaleCan;
+  // The rate-of-change check compares with the previous cycle only when both were fresh.
+  const bool can_fresh = in.age_can <= p_.max_age_can;
+  const bool rate_check = have_previous_ && can_fresh;
+  const bool ok_values = plausible(in.sensors, rate_check ? previous_ : in.sensors, rate_check ? dt : 0.0, p_);
+  if (!ok_values) now |= fault::kImplausibleInput;
+  previous_ = in.sensors;
+  have_previous_ = can_fresh;
+  const bool path_fresh = in.age_path <= p_.max_age_path;
+  out_.feedforward_allowed = path_fresh && in.path_valid && !in.path_rejected;
+  std::uint32_t info = 0;
+  if (!path_fresh || !in.path_valid) info |= fault::kStalePath;
+  if (in.path_rejected) info |= fault::kPathRejected;
+  if (in.loop_overrun) info |= fault::kLoopOverrun;
+  const std::uint32_t tripping = now & (fault::kStaleLocalization | fault::kStaleCan | fault::kImplausibleInput);
+  const bool joystick = std::abs(in.sensors.joystick) > p_.joystick_threshold;
+
+  if (!in.engage) out_.armed = true;
+
+  Mode mode = before;
+  switch (before) {
+    case Mode::kOff:
+      if (loc_alive && (now & (fault::kStaleCan | fault::kImplausibleInput)) == 0 && in.age_imu <= p_.max_age_imu) {
+        mode = Mode::kStandby;
+      }
+      break;
+    case Mode::kStandby:
+    case Mode::kAutoLoading:
+    case Mode::kAutoCarrying:
+      if (tripping != 0) {
+        mode = Mode::kFault;
+        latched_ = tripping;
+        clear_for_ = 0.0;
+        out_.armed = false;
+      } else if (before != Mode::kStandby && (joystick || !in.engage)) {
+        mode = Mode::kStandby;
+        if (joystick) {
+          latched_ = fault::kOperatorOverride;
+          out_.armed = false;
+        }
+      } else if (before == Mode::kStandby) {
+        if (joystick) {
+          out_.armed = false;  // the operator holds the blade: no engage until released and re-armed
+        } else if (in.engage && out_.armed && in.localization == LocStatus::kOk) {
+          mode = Mode::kAutoLoading;
+          latched_ = 0;
+        }
+      } else if (before == Mode::kAutoLoading && in.carrying) {
+        mode = Mode::kAutoCarrying;
+      }
+      break;
+    case Mode::kFault:
+      // Quiet time counts from the operator's disengage on.
+      clear_for_ = (tripping == 0 && !in.engage) ? clear_for_ + dt : 0.0;
+      if (clear_for_ >= p_.fault_clear_time && !in.engage) {
+        mode = Mode::kStandby;
+        latched_ = 0;
+      }
+      break;
+  }
+
+  const bool was_auto = before == Mode::kAutoLoading || before == Mode::kAutoCarrying;
+  const bool is_auto = mode == Mode::kAutoLoading || mode == Mode::kAutoCarrying;
+  out_.engaged_now = !was_auto && is_auto;
+  out_.disengaged_now = was_auto && !is_auto;
+  out_.mode = mode;
+  out_.auto_active = is_auto;
+  out_.send_valve = mode != Mode::kOff;
+  out_.fault_flags = now | info | latched_;
+  return out_;
+}
+
+}  // namespace dozer::control

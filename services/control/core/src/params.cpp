@@ -1,0 +1,154 @@
+#include "dozer/control/params.hpp"
+
+#include "dozer/config/eigen.hpp"
+
+namespace dozer::control {
+
+using config::non_negative;
+using config::positive;
+using config::Range;
+
+void read(const config::Node& n, LocalizationParams& p) {
+  n.get("gyro_noise", p.gyro_noise, positive());
+  n.get("accel_noise", p.accel_noise, positive());
+  n.get("gyro_bias_walk", p.gyro_bias_walk, non_negative());
+  n.get("accel_bias_walk", p.accel_bias_walk, non_negative());
+  n.get("gravity", p.gravity, Range{9.7, 9.9});
+  n.get("k_adapt", p.k_adapt, non_negative());
+  n.get("a0", p.a0, non_negative());
+  n.get("adapt_window", p.adapt_window, Range{1, 256});
+  n.get("r_VA_V", p.r_VA_V);
+  n.get("baseline_V", p.baseline_V);
+  n.expect(p.baseline_V.norm() > 0.0, "baseline_V", "must not be zero");
+  n.get("r_VN_V", p.r_VN_V);
+  n.get("nhc_sigma_lateral", p.nhc_sigma_lateral, positive());
+  n.get("nhc_sigma_vertical", p.nhc_sigma_vertical, positive());
+  n.get("nhc_max_yaw_sigma", p.nhc_max_yaw_sigma, positive());
+  n.get("heading_sigma", p.heading_sigma, positive());
+  n.get("sigma_floor_rtk_fixed", p.sigma_floor_rtk_fixed, positive());
+  n.get("sigma_floor_rtk_float", p.sigma_floor_rtk_float, positive());
+  n.get("sigma_floor_dgps", p.sigma_floor_dgps, positive());
+  n.get("sigma_floor_single", p.sigma_floor_single, positive());
+  n.get("use_single", p.use_single);
+  n.get("gate_gnss", p.gate_gnss, positive());
+  n.get("gate_heading", p.gate_heading, positive());
+  n.get("gate_max_rejects", p.gate_max_rejects, Range{1, 1000});
+  n.get("init_sigma_attitude", p.init_sigma_attitude, positive());
+  n.get("init_sigma_yaw", p.init_sigma_yaw, positive());
+  n.get("init_sigma_position", p.init_sigma_position, positive());
+  n.get("init_sigma_velocity", p.init_sigma_velocity, positive());
+  n.get("init_sigma_gyro_bias", p.init_sigma_gyro_bias, positive());
+  n.get("init_sigma_accel_bias", p.init_sigma_accel_bias, positive());
+  n.get("ok_sigma_position", p.ok_sigma_position, positive());
+  n.get("ok_sigma_yaw", p.ok_sigma_yaw, positive());
+  n.get("gnss_timeout", p.gnss_timeout, positive());
+  n.get("dead_reckoning_limit", p.dead_reckoning_limit, positive());
+}
+
+void read(const config::Node& n, DriveParams& p) {
+  n.get("gear_ratio", p.gear_ratio, positive());
+  n.get("relative_displacement", p.relative_displacement, Range{1e-6, 1.0});
+  n.get("max_displacement", p.max_displacement, positive());
+  n.get("hydromech_efficiency", p.hydromech_efficiency, Range{1e-6, 1.0});
+  n.get("wheel_radius", p.wheel_radius, positive());
+  n.get("gauge", p.gauge, positive());
+  n.get("r_VT_V", p.r_VT_V);
+  n.get("mass", p.mass, positive());
+  n.get("gravity", p.gravity, Range{9.7, 9.9});
+}
+
+void read(const config::Node& n, LoadFilterParams& p) {
+  n.get("alpha0", p.alpha0, Range{1e-6, 1.0});
+  n.get("thr_pitch_rate", p.thr_pitch_rate, positive());
+  n.get("thr_pitch_accel", p.thr_pitch_accel, positive());
+  n.get("thr_track_diff", p.thr_track_diff, positive());
+  n.get("thr_a_ext", p.thr_a_ext, positive());
+  n.get("pitch_accel_tau", p.pitch_accel_tau, positive());
+}
+
+void read(const config::Node& n, SlipParams& p) {
+  n.get("tau", p.tau, positive());
+  n.get("min_wheel_speed", p.min_wheel_speed, non_negative());
+}
+
+void read(const config::Node& n, BladeLawParams& p) {
+  n.get("dig_slope", p.dig_slope, Range{-0.5, 0.0});
+  n.get("ramp_distance", p.ramp_distance, non_negative());
+  n.get("c_L0_ratio", p.c_L0_ratio, Range{0.0, 1.0});
+  n.get("c_L1_ratio", p.c_L1_ratio, Range{0.0, 1.0});
+  n.expect(p.c_L1_ratio < p.c_L0_ratio, "c_L1_ratio", "must be < c_L0_ratio");
+  n.get("max_loading_distance", p.max_loading_distance, non_negative());
+  n.get("k_f", p.k_f, positive());
+  n.get("k_s", p.k_s, non_negative());
+  n.get("s0", p.s0, Range{0.0, 1.0});
+  n.get("eps_plus", p.eps_plus, positive());
+  n.get("eps_minus", p.eps_minus, positive());
+  n.expect(p.eps_plus < p.eps_minus, "eps_plus", "must be < eps_minus (eq. 11)");
+  n.get("zdot_max", p.zdot_max, positive());
+}
+
+void read(const config::Node& n, LinkageModel& p) {
+  n.get("p_VP", p.p_VP);
+  n.get("r_PE", p.r_PE);
+  n.get("p_VC", p.p_VC);
+  n.get("r_PD", p.r_PD);
+  n.get("beta_min", p.beta_min);
+  n.get("beta_max", p.beta_max);
+  n.expect(p.beta_min < p.beta_max, "beta_min", "must be < beta_max");
+}
+
+void read(const config::Node& n, ValveModel& p) {
+  n.get("deadband", p.deadband, Range{0.0, 0.9});
+  n.get("rated_flow", p.rated_flow, positive());
+  n.get("max_flow", p.max_flow, positive());
+  n.get("piston_area", p.piston_area, positive());
+  n.get("annulus_area", p.annulus_area, positive());
+  n.get("cylinders", p.cylinders, Range{1, 8});
+}
+
+void read(const config::Node& n, PositionControlParams& p) {
+  n.get("k_p", p.k_p, non_negative());
+  n.get("k_i", p.k_i, non_negative());
+  n.get("integral_limit", p.integral_limit, non_negative());
+  n.get("deadband_zone", p.deadband_zone, Range{0.0, 0.5});
+  n.get("limit_margin", p.limit_margin, non_negative());
+  n.get("pitch_compensation", p.pitch_compensation);
+}
+
+void read(const config::Node& n, ModeParams& p) {
+  n.get("max_age_imu", p.max_age_imu, positive());
+  n.get("max_age_can", p.max_age_can, positive());
+  n.get("max_age_path", p.max_age_path, positive());
+  n.get("max_dead_reckoning", p.max_dead_reckoning, non_negative());
+  n.get("joystick_threshold", p.joystick_threshold, Range{0.0, 1.0});
+  n.get("fault_clear_time", p.fault_clear_time, non_negative());
+  n.get("max_abs_pressure", p.max_abs_pressure, positive());
+  n.get("max_abs_wheel_speed", p.max_abs_wheel_speed, positive());
+  n.get("beta_margin", p.beta_margin, non_negative());
+  n.get("max_beta_rate", p.max_beta_rate, positive());
+  n.get("max_abs_gyro", p.max_abs_gyro, positive());
+  n.get("max_abs_accel", p.max_abs_accel, positive());
+}
+
+void read(const config::Node& n, ControlParams& p) {
+  n.get("period", p.period, Range{1e-4, 0.1});
+  n.get("c_Ld_default", p.c_Ld_default, Range{0.0, 1.0});
+  n.get("c_Ld_max", p.c_Ld_max, Range{0.0, 1.0});
+  n.get("nhc_every", p.nhc_every, Range{1, 1000});
+  n.get("init_accel_tau", p.init_accel_tau, positive());
+  n.get("max_reference_lead", p.max_reference_lead, positive());
+  n.get("localization", p.localization);
+  n.get("drive", p.drive);
+  n.get("load_filter", p.load_filter);
+  n.get("slip", p.slip);
+  n.get("blade", p.blade);
+  n.get("linkage", p.linkage);
+  n.get("valve", p.valve);
+  n.get("position", p.position);
+  n.get("modes", p.modes);
+  // The mode logic checks β against the linkage's limits.
+  p.modes.beta_min = p.linkage.beta_min;
+  p.modes.beta_max = p.linkage.beta_max;
+}
+
+}  // namespace dozer::control

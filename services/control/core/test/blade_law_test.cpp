@@ -1,0 +1,130 @@
+#include "dozer/control/blade_law.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace dozer::control {
+namespace {
+
+TEST(Eq9, AlphaHandNumbers) {
+  // c_L0 = 0.5, c_L1 = 0.3, Δp = 2 m.
+  EXPECT_DOUBLE_EQ(eq9_alpha(0.5, 0.1, 0.5, 0.3, 2.0), 0.25);  // ramp 0.5/2, ĉ below c_L1 → 1
+  EXPECT_DOUBLE_EQ(eq9_alpha(3.0, 0.1, 0.5, 0.3, 2.0), 1.0);   // past the ramp
+  EXPECT_NEAR(eq9_alpha(3.0, 0.4, 0.5, 0.3, 2.0), 0.5, 1e-12); // (0.5 − 0.4) / (0.5 − 0.3)
+  EXPECT_NEAR(eq9_alpha(1.0, 0.45, 0.5, 0.3, 2.0), 0.125, 1e-12);  // 0.5 · 0.25
+  EXPECT_DOUBLE_EQ(eq9_alpha(3.0, 0.6, 0.5, 0.3, 2.0), 0.0);   // above c_L0: no digging
+}
+
+TEST(Eq11, FEpsHandNumbers) {
+  // u = 0.1, ε+ = 0.05: 0.01 / 0.15 = 0.066667; u = −0.1, ε− = 0.2: −0.01 / 0.3 = −0.033333.
+  EXPECT_NEAR(eq11_f_eps(0.1, 0.05, 0.2), 0.0666667, 1e-7);
+  EXPECT_NEAR(eq11_f_eps(-0.1, 0.05, 0.2), -0.0333333, 1e-7);
+  EXPECT_DOUBLE_EQ(eq11_f_eps(0.0, 0.05, 0.2), 0.0);
+  // Large |u|: f → u − ε (slope 1).
+  EXPECT_NEAR(eq11_f_eps(10.0, 0.05, 0.2), 100.0 / 10.05, 1e-12);
+}
+
+TEST(Eq10, SlipTermOnlyAboveThresholdAndRising) {
+  BladeLawParams p;
+  p.k_f = 0.3;
+  p.k_s = 0.5;
+  p.s0 = 0.15;
+  p.eps_plus = 0.05;
+  p.eps_minus = 0.15;
+  // Load term alone: 0.3 · f(0.1) = 0.3 · 0.01/0.15 = 0.02.
+  EXPECT_NEAR(eq10_carry(0.65, 0.55, 0.10, 1.0, p), 0.02, 1e-12);
+  // Slip 0.25 > s0 and rising: + 0.5 · (0.25 − 0.15) = 0.05.
+  EXPECT_NEAR(eq10_carry(0.65, 0.55, 0.25, 0.1, p), 0.07, 1e-12);
+  // Slip high but falling: no slip term.
+  EXPECT_NEAR(eq10_carry(0.65, 0.55, 0.25, -0.1, p), 0.02, 1e-12);
+}
+
+class BladeLawTest : public ::testing::Test {
+ protected:
+  BladeLawInput input(double x) const {
+    BladeLawInput in;
+    in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
+    in.v_IE_I = Eigen::Vector3d(0.4, 0.0, 0.0);
+    in.v_track = 0.5;
+    in.c_Ld = 0.5;
+    in.path.curve = &curve;
+    in.path.heading = 0.0;
+    in.path.usable = true;
+    return in;
+  }
+  void SetUp() override {
+    const spline::Segment seg{0.0, 0.0, 0.1, 0.0, 0.0};  // z_G = 0.1 s: a 10 % rise
+    ASSERT_TRUE(curve.assign(&seg, 1, 100.0));
+  }
+  spline::PiecewiseCubic curve;
+};
+
+TEST_F(BladeLawTest, Eq7FeedforwardPlusLoadingTerm) {
+  BladeLawParams p;
+  p.dig_slope = -0.05;
+  p.ramp_distance = 1.0;
+  BladeLaw law(p);
+  law.engage(Eigen::Vector3d(0.0, 0.0, 0.0));
+  // At 0.5 m past the start: α_Δp = 0.5, ĉ = 0 → α_ct = 1, α_L = 0.5, ż_LOAD = −0.025 m/m;
+  // ż_d = v_e ∂z_G/∂s + v_t ż_i = 0.4 · 0.1 + 0.5 · (−0.025) = 0.0275 m/s.
+  const BladeLawOutput& o = law.step(input(0.5), 0.01);
+  EXPECT_EQ(o.subtask, Subtask::kLoading);
+  EXPECT_NEAR(o.alpha_L, 0.5, 1e-12);
+  EXPECT_NEAR(o.zdot_d, 0.0275, 1e-12);
+  EXPECT_NEAR(o.z_d, 0.000275, 1e-12);
+  EXPECT_NEAR(o.z_G, 0.05, 1e-12);
+  EXPECT_TRUE(o.feedforward_active);
+}
+
+TEST_F(BladeLawTest, FeedforwardOffIsReactiveOnly) {
+  BladeLaw law;
+  law.engage(Eigen::Vector3d::Zero());
+  BladeLawInput in = input(2.0);
+  in.feedforward = false;
+  const BladeLawOutput& o = law.step(in, 0.01);
+  EXPECT_FALSE(o.feedforward_active);
+  EXPECT_DOUBLE_EQ(o.dzG_ds, 0.0);
+  EXPECT_NEAR(o.zdot_d, 0.5 * -0.05, 1e-12);  // v_t Δz, full α
+  // A stale path has the same effect.
+  BladeLaw law2;
+  law2.engage(Eigen::Vector3d::Zero());
+  in.feedforward = true;
+  in.path.usable = false;
+  EXPECT_NEAR(law2.step(in, 0.01).zdot_d, -0.025, 1e-12);
+}
+
+TEST_F(BladeLawTest, TransitionOnLoadOrSlip) {
+  BladeLaw law;
+  law.engage(Eigen::Vector3d::Zero());
+  BladeLawInput in = input(3.0);
+  in.c_L_hat = 0.49;
+  EXPECT_EQ(law.step(in, 0.005).subtask, Subtask::kLoading);
+  in.c_L_hat = 0.5;
+  const BladeLawOutput& o = law.step(in, 0.005);
+  EXPECT_EQ(o.subtask, Subtask::kCarrying);
+  EXPECT_TRUE(o.transitioned);
+
+  BladeLaw law2;
+  law2.engage(Eigen::Vector3d::Zero());
+  in.c_L_hat = 0.2;
+  in.slip_right = 0.16;  // > s0 = 0.15
+  EXPECT_EQ(law2.step(in, 0.005).subtask, Subtask::kCarrying);
+}
+
+TEST_F(BladeLawTest, CarryingRaisesWhenOverloaded) {
+  BladeLawParams p;
+  BladeLaw law(p);
+  law.engage(Eigen::Vector3d::Zero());
+  BladeLawInput in = input(3.0);
+  in.c_L_hat = 0.6;  // ≥ c_Ld 0.5 → carrying
+  law.step(in, 0.005);
+  in.path.usable = false;
+  const BladeLawOutput& o = law.step(in, 0.005);
+  // ż_i = 0.3 · 0.01 / 0.15 = 0.02 m/m, ż_d = 0.5 · 0.02 = 0.01 m/s (up).
+  EXPECT_NEAR(o.zdot_i, 0.02, 1e-12);
+  EXPECT_NEAR(o.zdot_d, 0.01, 1e-12);
+}
+
+}  // namespace
+}  // namespace dozer::control

@@ -1,0 +1,140 @@
+// The composed control step: start-up to AUTO on synthetic sensors, the operator override, and
+// the real-time contract (10 000 cycles after start-up allocate nothing).
+#include "dozer/control/control_step.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "dozer/rt/alloc_hook.hpp"
+#include "synthetic.hpp"
+
+namespace dozer::control {
+namespace {
+
+constexpr double kDt = 0.005;
+
+// Synthetic machine: the EKF test trajectory, a lift joint driven by the simulator's valve
+// model, HST pressure for a given c_L, sprockets turning 5 % faster than the ground.
+class Rig {
+ public:
+  explicit Rig(unsigned seed) : sim_({}, seed) {
+    const spline::Segment flat{0.0, 0.0, 0.0, 0.0, 0.0};
+    curve_.assign(&flat, 1, 200.0);
+  }
+
+  ControlInputs next(double c_L, double joystick = 0.0) {
+    ControlInputs in;
+    t_ += kDt;
+    in.t = t_;
+    in.imu[0] = {t_, sim_.step(kDt)};
+    in.imu_count = 1;
+    if (++cycle_ % 20 == 0) {
+      in.gnss_new = true;
+      in.gnss = sim_.gnss(LocalizationParams{}.r_VA_V, 0.015);
+      in.heading_new = true;
+      in.heading = sim_.heading(0.003);
+    }
+    // Lift joint: the valve model of services/sim (deadband, lag, flow limit).
+    const ValveModel v;
+    const LinkageModel l;
+    spool_ = valve_ + (spool_ - valve_) * std::exp(-kDt / 0.08);
+    const double a = std::abs(spool_);
+    const double open = a <= v.deadband ? 0.0 : std::copysign(std::min(1.0, (a - v.deadband) / (1 - v.deadband)), spool_);
+    const double q = std::clamp(v.rated_flow * open, -v.max_flow, v.max_flow);
+    const double ldot = q > 0.0 ? -q / (2 * v.annulus_area) : -q / (2 * v.piston_area);
+    const double beta_rate = ldot / l.cylinder_length_dbeta(beta_);
+    beta_ = std::clamp(beta_ + beta_rate * kDt, l.beta_min, l.beta_max);
+    in.can.t_lift = in.can.t_hst = in.can.t_rpm = t_;
+    in.can.beta = beta_;
+    in.can.beta_rate = beta_rate;
+    const double dp = c_L * DriveParams{}.weight() / (2.0 * eq12_force(1.0, {}));
+    in.can.dp_left = in.can.dp_right = dp;
+    // Sprockets 5 % faster than each track's ground speed (slip 0.048), yaw rate included.
+    const double u = sim_.speed(sim_.t()), half = 0.5 * DriveParams{}.gauge, r = DriveParams{}.wheel_radius;
+    in.can.omega_left = (u - sim_.omega(sim_.t()).z() * half) * 1.05 / r;
+    in.can.omega_right = (u + sim_.omega(sim_.t()).z() * half) * 1.05 / r;
+    in.can.joystick = joystick;
+    in.op.engage = engage;
+    in.op.c_Ld = 0.55;
+    in.path.curve = &curve_;
+    in.path.start_I = sim_.truth().p_IV_I.head<2>();
+    in.path.t_fit = std::floor(t_);  // refitted every second
+    in.path.valid = true;
+    return in;
+  }
+  void apply(const ControlOutputs& o) { valve_ = o.send_valve ? o.valve : 0.0; }
+
+  bool engage = false;
+
+ private:
+  test::Synthetic sim_;
+  spline::PiecewiseCubic curve_;
+  double t_ = 0.0;
+  long cycle_ = 0;
+  double beta_ = 0.1, spool_ = 0.0, valve_ = 0.0;
+};
+
+TEST(ControlStep, StartsUpEngagesAndOverrideNeutralizesAtOnce) {
+  Rig rig(21);
+  ControlStep step;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));  // 2 s
+  EXPECT_EQ(step.output().mode, Mode::kStandby);
+  EXPECT_EQ(step.output().localization, LocStatus::kOk);
+  EXPECT_DOUBLE_EQ(step.output().valve, 0.0);
+  rig.engage = true;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));
+  EXPECT_EQ(step.output().mode, Mode::kAutoLoading);
+  EXPECT_EQ(step.output().subtask, Subtask::kLoading);
+  EXPECT_LT(step.output().zdot_d, 0.0) << "loading digs";
+  EXPECT_NE(step.output().valve, 0.0);
+  EXPECT_TRUE(step.output().feedforward_active);
+  // The load reaches the target: carrying.
+  for (int k = 0; k < 200; ++k) rig.apply(step.step(rig.next(0.65)));
+  EXPECT_EQ(step.output().mode, Mode::kAutoCarrying);
+  EXPECT_GT(step.output().zdot_d, 0.0) << "over target: the blade rises";
+  // Operator grabs the joystick: neutral in the same cycle.
+  const ControlOutputs& o = step.step(rig.next(0.65, 0.5));
+  EXPECT_EQ(o.mode, Mode::kStandby);
+  EXPECT_DOUBLE_EQ(o.valve, 0.0);
+  EXPECT_TRUE(o.fault_flags & fault::kOperatorOverride);
+}
+
+TEST(ControlStep, StaleCanGoesToFaultWithValveNeutral) {
+  Rig rig(22);
+  ControlStep step;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));  // the EKF converges
+  rig.engage = true;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));
+  ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
+  ControlInputs in = rig.next(0.2);
+  in.can.t_hst = in.t - 0.2;  // HST pressure frames stopped 200 ms ago
+  const ControlOutputs& o = step.step(in);
+  EXPECT_EQ(o.mode, Mode::kFault);
+  EXPECT_DOUBLE_EQ(o.valve, 0.0);
+  EXPECT_TRUE(o.send_valve);
+}
+
+TEST(ControlStep, TenThousandCyclesAfterStartUpAllocateNothing) {
+  Rig rig(23);
+  ControlStep step;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));  // start-up: EKF converges
+  rig.engage = true;
+  for (int k = 0; k < 600; ++k) rig.apply(step.step(rig.next(0.3)));
+  ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
+  const std::uint64_t before = rt::allocation_count();
+  Mode worst = Mode::kAutoLoading;
+  for (int k = 0; k < 10000; ++k) {
+    const ControlOutputs& o = step.step(rig.next(k < 5000 ? 0.3 : 0.6));
+    rig.apply(o);
+    if (!(o.mode == Mode::kAutoLoading || o.mode == Mode::kAutoCarrying)) worst = o.mode;
+  }
+  const std::uint64_t allocations = rt::allocation_count() - before;
+  EXPECT_EQ(allocations, 0u);
+  EXPECT_EQ(worst, Mode::kAutoLoading) << "the loop stayed in automatic control throughout";
+  EXPECT_EQ(step.output().mode, Mode::kAutoCarrying);
+  EXPECT_TRUE(rt::counts_malloc() || allocations == 0u);
+}
+
+}  // namespace
+}  // namespace dozer::control

@@ -1,0 +1,192 @@
+#include "dozer/control/modes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <limits>
+
+namespace dozer::control {
+namespace {
+
+constexpr double kDt = 0.005;
+
+ModeInputs healthy() {
+  ModeInputs in;
+  in.age_imu = 0.005;
+  in.age_can = 0.01;
+  in.age_path = 0.3;
+  in.path_valid = true;
+  in.localization = LocStatus::kOk;
+  in.sensors.f_V = Eigen::Vector3d(0, 0, 9.81);
+  in.sensors.beta = 0.1;
+  return in;
+}
+
+class ModesTest : public ::testing::Test {
+ protected:
+  const ModeOutputs& step(const ModeInputs& in, int n = 1) {
+    for (int i = 0; i < n - 1; ++i) logic.step(in, kDt);
+    return logic.step(in, kDt);
+  }
+  // OFF → STANDBY → AUTO_LOADING.
+  void engage() {
+    ModeInputs in = healthy();
+    ASSERT_EQ(step(in).mode, Mode::kStandby);
+    in.engage = true;
+    const ModeOutputs& o = step(in);
+    ASSERT_EQ(o.mode, Mode::kAutoLoading);
+    ASSERT_TRUE(o.engaged_now);
+  }
+  ModeLogic logic;
+};
+
+TEST_F(ModesTest, OffUntilSensorsAliveThenStandbyNeutral) {
+  ModeInputs in;  // nothing received yet
+  const ModeOutputs& o = step(in, 10);
+  EXPECT_EQ(o.mode, Mode::kOff);
+  EXPECT_FALSE(o.send_valve) << "OFF sends no valve frames";
+  const ModeOutputs& s = step(healthy());
+  EXPECT_EQ(s.mode, Mode::kStandby);
+  EXPECT_TRUE(s.send_valve);
+  EXPECT_FALSE(s.auto_active) << "STANDBY: valve neutral";
+}
+
+TEST_F(ModesTest, EngageNeedsGoodLocalization) {
+  ModeInputs in = healthy();
+  step(in);
+  in.engage = true;
+  in.localization = LocStatus::kConverging;
+  EXPECT_EQ(step(in).mode, Mode::kStandby);
+  in.localization = LocStatus::kOk;
+  EXPECT_EQ(step(in).mode, Mode::kAutoLoading);
+}
+
+TEST_F(ModesTest, LoadingToCarryingOnBladeLaw) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.carrying = true;
+  EXPECT_EQ(step(in).mode, Mode::kAutoCarrying);
+}
+
+TEST_F(ModesTest, JoystickDisengagesAtOnceAndDisarms) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.sensors.joystick = 0.3;
+  const ModeOutputs& o = step(in);
+  EXPECT_EQ(o.mode, Mode::kStandby);
+  EXPECT_TRUE(o.disengaged_now);
+  EXPECT_TRUE(o.fault_flags & fault::kOperatorOverride);
+  // Joystick released but engage still on: stays in STANDBY until the operator re-engages.
+  in.sensors.joystick = 0.0;
+  EXPECT_EQ(step(in, 20).mode, Mode::kStandby);
+  in.engage = false;
+  step(in);
+  in.engage = true;
+  EXPECT_EQ(step(in).mode, Mode::kAutoLoading);
+}
+
+TEST_F(ModesTest, DisengageReturnsToStandby) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage = false;
+  EXPECT_EQ(step(in).mode, Mode::kStandby);
+}
+
+TEST_F(ModesTest, StaleImuFaults) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.age_imu = 0.06;
+  const ModeOutputs& o = step(in);
+  EXPECT_EQ(o.mode, Mode::kFault);
+  EXPECT_FALSE(o.auto_active) << "FAULT: valve neutral";
+  EXPECT_TRUE(o.send_valve);
+  EXPECT_TRUE(o.fault_flags & fault::kStaleLocalization);
+}
+
+TEST_F(ModesTest, FailedLocalizationFaults) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.localization = LocStatus::kFailed;
+  EXPECT_EQ(step(in).mode, Mode::kFault);
+}
+
+TEST_F(ModesTest, LongDeadReckoningFaults) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.localization = LocStatus::kDeadReckoning;
+  EXPECT_EQ(step(in, 900).mode, Mode::kAutoLoading) << "4.5 s without GNSS is tolerated";
+  EXPECT_EQ(step(in, 200).mode, Mode::kFault) << "after 5 s it is not";
+}
+
+TEST_F(ModesTest, StaleCanFaults) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.age_can = 0.11;
+  const ModeOutputs& o = step(in);
+  EXPECT_EQ(o.mode, Mode::kFault);
+  EXPECT_TRUE(o.fault_flags & fault::kStaleCan);
+}
+
+TEST_F(ModesTest, ImplausibleValuesFault) {
+  const auto trips = [](auto mutate) {
+    ModeLogic fresh;
+    ModeInputs in = healthy();
+    fresh.step(in, kDt);
+    in.engage = true;
+    fresh.step(in, kDt);
+    mutate(in);
+    const ModeOutputs& o = fresh.step(in, kDt);
+    return o.mode == Mode::kFault && (o.fault_flags & fault::kImplausibleInput);
+  };
+  EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.beta = std::numeric_limits<double>::quiet_NaN(); }));
+  EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.dp_left = 80e6; }));
+  EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.beta = 0.6; }));            // beyond limits
+  EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.beta = 0.12; }));           // 0.02 rad in 5 ms: 4 rad/s
+  EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.omega_right = -30.0; }));
+  EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.f_V.x() = std::numeric_limits<double>::infinity(); }));
+  EXPECT_FALSE(trips([](ModeInputs& in) { in.sensors.beta = 0.102; }));         // 0.4 rad/s: fine
+}
+
+TEST_F(ModesTest, StalePathDropsFeedforwardOnly) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.age_path = 2.0;
+  const ModeOutputs& o = step(in);
+  EXPECT_EQ(o.mode, Mode::kAutoLoading);
+  EXPECT_FALSE(o.feedforward_allowed);
+  EXPECT_TRUE(o.fault_flags & fault::kStalePath);
+  in.age_path = 0.2;
+  in.path_valid = false;
+  EXPECT_FALSE(step(in).feedforward_allowed);
+  in.path_valid = true;
+  in.path_rejected = true;
+  const ModeOutputs& r = step(in);
+  EXPECT_FALSE(r.feedforward_allowed);
+  EXPECT_TRUE(r.fault_flags & fault::kPathRejected);
+  in.path_rejected = false;
+  EXPECT_TRUE(step(in).feedforward_allowed);
+}
+
+TEST_F(ModesTest, FaultClearsOnlyAfterDisengageAndQuiet) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.age_can = 1.0;
+  ASSERT_EQ(step(in).mode, Mode::kFault);
+  in.age_can = 0.01;
+  EXPECT_EQ(step(in, 200).mode, Mode::kFault) << "engage still requested: stays latched";
+  in.engage = false;
+  EXPECT_EQ(step(in, 50).mode, Mode::kFault) << "0.25 s quiet is not enough";
+  EXPECT_EQ(step(in, 60).mode, Mode::kStandby);
+  in.engage = true;
+  EXPECT_EQ(step(in).mode, Mode::kAutoLoading);
+}
+
+}  // namespace
+}  // namespace dozer::control

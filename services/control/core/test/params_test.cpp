@@ -1,0 +1,43 @@
+#include "dozer/control/params.hpp"
+
+#include <gtest/gtest.h>
+
+namespace dozer::control {
+namespace {
+
+TEST(ControlParams, DefaultsRoundTripThroughYaml) {
+  const ControlParams p;
+  const auto back = config::load_string<ControlParams>(config::to_yaml(p));
+  EXPECT_DOUBLE_EQ(back.blade.eps_plus, p.blade.eps_plus);
+  EXPECT_TRUE(back.localization.r_VA_V.isApprox(p.localization.r_VA_V));
+  EXPECT_TRUE(back.linkage.r_PE.isApprox(p.linkage.r_PE));
+}
+
+TEST(ControlParams, RejectsBadValuesWithTheKey) {
+  try {
+    config::load_string<ControlParams>("blade:\n  eps_plus: 0.3\n  eps_minus: 0.1\n", "control");
+    FAIL() << "eps_plus >= eps_minus must be rejected";
+  } catch (const config::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("eps_plus"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(config::load_string<ControlParams>("blade:\n  k_f: -1\n"), config::Error);
+  EXPECT_THROW(config::load_string<ControlParams>("blade:\n  kf: 1\n"), config::Error);  // unknown key
+  EXPECT_THROW(config::load_string<ControlParams>("localization:\n  r_VA_V: [1, 2]\n"), config::Error);
+}
+
+TEST(ControlParams, ModesTakeJointLimitsFromLinkage) {
+  const auto p = config::load_string<ControlParams>("linkage:\n  beta_min: -0.2\n  beta_max: 0.4\n");
+  EXPECT_DOUBLE_EQ(p.modes.beta_min, -0.2);
+  EXPECT_DOUBLE_EQ(p.modes.beta_max, 0.4);
+}
+
+TEST(ControlParams, RepositoryConfigLoads) {
+  // config/control.yaml's `control:` section must be valid (the service reads it at start).
+  const auto doc = YAML::LoadFile(std::string(DOZER_SOURCE_DIR) + "/config/control.yaml");
+  ASSERT_TRUE(doc["control"]) << "config/control.yaml has a control: section";
+  const auto p = config::load_string<ControlParams>(YAML::Dump(doc["control"]), "config/control.yaml:control");
+  EXPECT_DOUBLE_EQ(p.period, 0.005);
+}
+
+}  // namespace
+}  // namespace dozer::control
