@@ -5,6 +5,8 @@
 
 #include <filesystem>
 
+#include <unistd.h>
+
 #include "dozer/maptile/msg.hpp"
 #include "dozer/spline/msg.hpp"
 #include "sim_fixture.hpp"

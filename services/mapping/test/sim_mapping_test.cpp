@@ -57,16 +57,6 @@ double rmse(const std::vector<CellError>& e, std::uint32_t min_count, std::size_
   return k > 0 ? std::sqrt(sum / static_cast<double>(k)) : 1e9;
 }
 
-// Drives the gentle pass for `seconds` of plant time; every frame through the fast path, the
-// machine points alone and the dust-free frame through side pipelines (see the checks).
-struct DriveResult {
-  std::uint64_t machine_points = 0, machine_fused = 0, machine_self = 0;
-  std::uint64_t dust_points = 0;
-  bool dust_changed_map = false;
-  std::vector<CellError> ahead;
-  int frames = 0;
-};
-
 TEST(SimMapping, GentlePassElevationRmseWithin3cmAheadOfTheBlade) {
   test::SimRig rig(2);
   const MappingParams params = test::shipped_params();

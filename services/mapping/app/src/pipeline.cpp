@@ -1,5 +1,6 @@
 #include "dozer/mapping/pipeline.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "dozer/mapping/pcl_filter.hpp"
