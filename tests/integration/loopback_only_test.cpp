@@ -37,6 +37,7 @@ const std::vector<Executable>& executables() {
       {"dozer-mapping", {"--config", source_path("config/mapping.yaml")}, "peer seen: dozer-control"},
       {"dozer-control", {"--config", source_path("config/control.yaml")}, "peer seen: dozer-mapping"},
       {"dozer-spy", {"list", "--wait", "3"}, "dozer-control", true},
+      {"dozer-sim", {"--config", source_path("config/sim.yaml")}, "peer seen: dozer-control"},
   };
   return all;
 }
