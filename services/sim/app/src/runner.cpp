@@ -302,6 +302,7 @@ class Runner::LidarWorker {
         if (z != terrain_.surface_at(n)) terrain_.set_node(n, z, src.frozen_at(n));
       }
     }
+    terrain_.refresh_block_bounds();  // lowered cells: keep ray casting fast over the cut
   }
 
   Runner& owner_;
