@@ -26,11 +26,19 @@ Terrain::Terrain(const Eigen::Vector2d& origin_I, double cell_size, int nx, int 
   surface_.assign(n, 0.0);
   frozen_.assign(n, -frozen_depth);
   loose_.assign(n, 0.0);
+  ntx_ = (nx - 1 + kTile - 1) / kTile;
+  nty_ = (ny - 1 + kTile - 1) / kTile;
   nbx_ = (nx - 1 + kBlock - 1) / kBlock;
   nby_ = (ny - 1 + kBlock - 1) / kBlock;
+  const auto nt = static_cast<std::size_t>(ntx_) * static_cast<std::size_t>(nty_);
   const auto nb = static_cast<std::size_t>(nbx_) * static_cast<std::size_t>(nby_);
+  tile_max_.assign(nt, 0.0);
   block_max_.assign(nb, 0.0);
+  global_max_ = 0.0;
+  tile_dirty_.assign(nt, 0);
   block_dirty_.assign(nb, 0);
+  dirty_tiles_.reserve(nt);
+  dirty_blocks_.reserve(nb);
 }
 
 Eigen::AlignedBox2d Terrain::bounds() const {
@@ -72,50 +80,112 @@ double Terrain::surface_height(double x, double y, Eigen::Vector2d* grad) const 
 }
 double Terrain::frozen_height(double x, double y) const { return bilinear(frozen_, x, y, nullptr); }
 
-void Terrain::raise_block_bound(NodeIndex n, double z) {
-  // A node on a block seam belongs to the blocks on both sides of it.
-  const int bx[2] = {n.ix / kBlock, (n.ix % kBlock == 0) ? n.ix / kBlock - 1 : -1};
-  const int by[2] = {n.iy / kBlock, (n.iy % kBlock == 0) ? n.iy / kBlock - 1 : -1};
-  for (int a : bx) {
-    if (a < 0 || a >= nbx_) continue;
-    for (int b : by) {
-      if (b < 0 || b >= nby_) continue;
+namespace {
+
+// The squares of side `size` (in cells) that hold node index i: one, or two when i lies on a seam.
+// Entries outside [0, count) are -1.
+struct Owners {
+  int k[2];
+};
+Owners owners(int i, int size, int count) {
+  Owners o{{i / size, (i % size == 0) ? i / size - 1 : -1}};
+  for (int& k : o.k) {
+    if (k >= count) k = -1;
+  }
+  return o;
+}
+
+}  // namespace
+
+void Terrain::raise_bounds(NodeIndex n, double z) {
+  const Owners tx = owners(n.ix, kTile, ntx_);
+  const Owners ty = owners(n.iy, kTile, nty_);
+  for (int b : ty.k) {
+    if (b < 0) continue;
+    for (int a : tx.k) {
+      if (a < 0) continue;
+      double& m = tile_max_[static_cast<std::size_t>(b) * static_cast<std::size_t>(ntx_) +
+                            static_cast<std::size_t>(a)];
+      m = std::max(m, z);
+    }
+  }
+  const Owners bx = owners(n.ix, kBlock, nbx_);
+  const Owners by = owners(n.iy, kBlock, nby_);
+  for (int b : by.k) {
+    if (b < 0) continue;
+    for (int a : bx.k) {
+      if (a < 0) continue;
       double& m = block_max_[static_cast<std::size_t>(b) * static_cast<std::size_t>(nbx_) +
                              static_cast<std::size_t>(a)];
       m = std::max(m, z);
     }
   }
+  global_max_ = std::max(global_max_, z);
 }
 
-void Terrain::mark_block_lowered(NodeIndex n) {
-  const int bx[2] = {n.ix / kBlock, (n.ix % kBlock == 0) ? n.ix / kBlock - 1 : -1};
-  const int by[2] = {n.iy / kBlock, (n.iy % kBlock == 0) ? n.iy / kBlock - 1 : -1};
-  for (int a : bx) {
-    if (a < 0 || a >= nbx_) continue;
-    for (int b : by) {
-      if (b < 0 || b >= nby_) continue;
-      block_dirty_[static_cast<std::size_t>(b) * static_cast<std::size_t>(nbx_) +
-                   static_cast<std::size_t>(a)] = 1;
+void Terrain::mark_lowered(NodeIndex n) {
+  const Owners tx = owners(n.ix, kTile, ntx_);
+  const Owners ty = owners(n.iy, kTile, nty_);
+  for (int b : ty.k) {
+    if (b < 0) continue;
+    for (int a : tx.k) {
+      if (a < 0) continue;
+      const int k = b * ntx_ + a;
+      if (tile_dirty_[static_cast<std::size_t>(k)] == 0) {
+        tile_dirty_[static_cast<std::size_t>(k)] = 1;
+        dirty_tiles_.push_back(k);  // never reallocates: capacity is the tile count
+      }
+    }
+  }
+  const Owners bx = owners(n.ix, kBlock, nbx_);
+  const Owners by = owners(n.iy, kBlock, nby_);
+  for (int b : by.k) {
+    if (b < 0) continue;
+    for (int a : bx.k) {
+      if (a < 0) continue;
+      const int k = b * nbx_ + a;
+      if (block_dirty_[static_cast<std::size_t>(k)] == 0) {
+        block_dirty_[static_cast<std::size_t>(k)] = 1;
+        dirty_blocks_.push_back(k);
+      }
     }
   }
 }
 
 void Terrain::refresh_block_bounds() {
-  for (int b = 0; b < nby_; ++b) {
-    for (int a = 0; a < nbx_; ++a) {
-      const std::size_t k =
-          static_cast<std::size_t>(b) * static_cast<std::size_t>(nbx_) + static_cast<std::size_t>(a);
-      if (block_dirty_[k] == 0) continue;
-      double m = -std::numeric_limits<double>::infinity();
-      const int x1 = std::min(nx_ - 1, (a + 1) * kBlock);
-      const int y1 = std::min(ny_ - 1, (b + 1) * kBlock);
-      for (int iy = b * kBlock; iy <= y1; ++iy) {
-        for (int ix = a * kBlock; ix <= x1; ++ix) m = std::max(m, surface_[flat({ix, iy})]);
-      }
-      block_max_[k] = m;
-      block_dirty_[k] = 0;
+  if (dirty_tiles_.empty() && dirty_blocks_.empty()) return;
+  // Tiles from their nodes, then blocks from their tiles (a block's tiles cover its nodes).
+  for (const int k : dirty_tiles_) {
+    const int a = k % ntx_;
+    const int b = k / ntx_;
+    const int x1 = std::min(nx_ - 1, (a + 1) * kTile);
+    const int y1 = std::min(ny_ - 1, (b + 1) * kTile);
+    double m = -std::numeric_limits<double>::infinity();
+    for (int iy = b * kTile; iy <= y1; ++iy) {
+      for (int ix = a * kTile; ix <= x1; ++ix) m = std::max(m, surface_[flat({ix, iy})]);
     }
+    tile_max_[static_cast<std::size_t>(k)] = m;
+    tile_dirty_[static_cast<std::size_t>(k)] = 0;
   }
+  dirty_tiles_.clear();
+  constexpr int kTilesPerBlock = kBlock / kTile;
+  for (const int k : dirty_blocks_) {
+    const int a = k % nbx_;
+    const int b = k / nbx_;
+    const int tx1 = std::min(ntx_, (a + 1) * kTilesPerBlock);
+    const int ty1 = std::min(nty_, (b + 1) * kTilesPerBlock);
+    double m = -std::numeric_limits<double>::infinity();
+    for (int ty = b * kTilesPerBlock; ty < ty1; ++ty) {
+      for (int tx = a * kTilesPerBlock; tx < tx1; ++tx) {
+        m = std::max(m, tile_max_[static_cast<std::size_t>(ty) * static_cast<std::size_t>(ntx_) +
+                                  static_cast<std::size_t>(tx)]);
+      }
+    }
+    block_max_[static_cast<std::size_t>(k)] = m;
+    block_dirty_[static_cast<std::size_t>(k)] = 0;
+  }
+  dirty_blocks_.clear();
+  global_max_ = *std::max_element(block_max_.begin(), block_max_.end());
 }
 
 void Terrain::set_node(NodeIndex n, double surface, double frozen) {
@@ -123,8 +193,8 @@ void Terrain::set_node(NodeIndex n, double surface, double frozen) {
   surface_[i] = surface;
   frozen_[i] = std::min(frozen, surface);
   loose_[i] = std::clamp(loose_[i], 0.0, surface_[i] - frozen_[i]);
-  raise_block_bound(n, surface);
-  mark_block_lowered(n);
+  raise_bounds(n, surface);
+  mark_lowered(n);
 }
 
 double Terrain::cut_to(NodeIndex n, double z_cut, double swell) {
@@ -135,7 +205,7 @@ double Terrain::cut_to(NodeIndex n, double z_cut, double swell) {
   const double loose_cut = std::min(dz, loose_[i]);
   loose_[i] -= loose_cut;
   surface_[i] = z_target;
-  mark_block_lowered(n);
+  mark_lowered(n);
   return ((dz - loose_cut) + loose_cut / swell) * cell_area();
 }
 
@@ -144,7 +214,7 @@ void Terrain::deposit_loose(NodeIndex n, double dh) {
   const std::size_t i = flat(n);
   surface_[i] += dh;
   loose_[i] += dh;
-  raise_block_bound(n, surface_[i]);
+  raise_bounds(n, surface_[i]);
 }
 
 double Terrain::soil_bank_volume(double swell) const {
@@ -155,67 +225,181 @@ double Terrain::soil_bank_volume(double swell) const {
   return v * cell_area();
 }
 
+// The ray in grid units: xy in cells from node (0, 0) (px = px0 + ux·t), z in metres.
+struct Terrain::GridRay {
+  double px0, py0;  // origin [cells]
+  double ux, uy;    // xy rate [cells/m], exactly 0 when the ray is (nearly) vertical in that axis
+  double iux, iuy;  // 1/ux, 1/uy [m/cell] (unused when ux, uy = 0)
+  int sx, sy;       // step direction of the walk along x, y (±1)
+  double oz, dz;    // z = oz + dz·t [m]
+  double idz;       // 1/dz (unused when dz = 0)
+};
+
+namespace {
+
+// Slack on the square bounds [m]: the bilinear patch never exceeds its corners, up to rounding.
+constexpr double kBoundSlack = 1e-9;
+
+// Shrinks [ta, tb] to the part where the ray is at or below z_max; false when nothing is left.
+inline bool clip_below(double oz, double dz, double idz, double z_max, double& ta, double& tb) {
+  if (dz < 0.0) {
+    ta = std::max(ta, (z_max - oz) * idz);
+  } else if (dz > 0.0) {
+    tb = std::min(tb, (z_max - oz) * idz);
+  } else if (oz > z_max) {
+    return false;
+  }
+  return ta <= tb;
+}
+
+// 2D DDA over squares of side `size` cells for t in [t0, t1], starting in the square that holds the
+// ray at t0, indices kept in [ilo, ihi] × [jlo, jhi]. visit(i, j, ta, tb) returns true on a hit.
+template <class Ray, class Visit>
+inline bool walk(const Ray& r, int size, double t0, double t1, int ilo, int ihi, int jlo, int jhi,
+                 Visit&& visit) {
+  const double s = size;
+  const double inv = 1.0 / s;  // a power of two: exact
+  // Truncation is floor here: positions inside the grid are >= 0 (up to rounding, then clamped).
+  int i = std::clamp(static_cast<int>((r.px0 + r.ux * t0) * inv), ilo, ihi);
+  int j = std::clamp(static_cast<int>((r.py0 + r.uy * t0) * inv), jlo, jhi);
+  constexpr double kNever = std::numeric_limits<double>::infinity();
+  auto next_x = [&] { return r.ux == 0.0 ? kNever : ((i + (r.sx > 0)) * s - r.px0) * r.iux; };
+  auto next_y = [&] { return r.uy == 0.0 ? kNever : ((j + (r.sy > 0)) * s - r.py0) * r.iuy; };
+  double tnx = next_x();
+  double tny = next_y();
+  double t = t0;
+  for (;;) {
+    const double te = std::min(std::min(tnx, tny), t1);
+    if (visit(i, j, t, std::max(te, t))) return true;
+    if (te >= t1) return false;
+    if (tnx <= tny) {
+      i += r.sx;
+      if (i < ilo || i > ihi) return false;
+      tnx = next_x();
+    } else {
+      j += r.sy;
+      if (j < jlo || j > jhi) return false;
+      tny = next_y();
+    }
+    t = std::max(t, te);
+  }
+}
+
+}  // namespace
+
+bool Terrain::cast_in_block(const GridRay& r, int bx, int by, double ta, double tb,
+                            double* t_hit) const {
+  const double z_max = block_max_[static_cast<std::size_t>(by) * static_cast<std::size_t>(nbx_) +
+                                  static_cast<std::size_t>(bx)] +
+                       kBoundSlack;
+  if (!clip_below(r.oz, r.dz, r.idz, z_max, ta, tb)) return false;
+  constexpr int kTilesPerBlock = kBlock / kTile;
+  return walk(r, kTile, ta, tb, bx * kTilesPerBlock, std::min(ntx_, (bx + 1) * kTilesPerBlock) - 1,
+              by * kTilesPerBlock, std::min(nty_, (by + 1) * kTilesPerBlock) - 1,
+              [&](int tx, int ty, double a, double b) { return cast_in_tile(r, tx, ty, a, b, t_hit); });
+}
+
+bool Terrain::cast_in_tile(const GridRay& r, int tx, int ty, double ta, double tb,
+                           double* t_hit) const {
+  const double z_max = tile_max_[static_cast<std::size_t>(ty) * static_cast<std::size_t>(ntx_) +
+                                 static_cast<std::size_t>(tx)] +
+                       kBoundSlack;
+  if (!clip_below(r.oz, r.dz, r.idz, z_max, ta, tb)) return false;
+  return walk(r, 1, ta, tb, tx * kTile, std::min(nx_ - 1, (tx + 1) * kTile) - 1, ty * kTile,
+              std::min(ny_ - 1, (ty + 1) * kTile) - 1,
+              [&](int ix, int iy, double a, double b) { return cast_in_cell(r, ix, iy, a, b, t_hit); });
+}
+
+bool Terrain::cast_in_cell(const GridRay& r, int ix, int iy, double ta, double tb,
+                           double* t_hit) const {
+  const std::size_t i00 = flat({ix, iy});
+  const std::size_t nxs = static_cast<std::size_t>(nx_);
+  const double z00 = surface_[i00];
+  const double z10 = surface_[i00 + 1];
+  const double z01 = surface_[i00 + nxs];
+  const double z11 = surface_[i00 + nxs + 1];
+  const double z_max = std::max(std::max(z00, z10), std::max(z01, z11)) + kBoundSlack;
+  if (!clip_below(r.oz, r.dz, r.idz, z_max, ta, tb)) return false;
+  // Cell coordinates (u, v) ∈ [0, 1]² at ta; the patch is h = z00 + a·u + b·v + c·u·v, and along
+  // the ray u = u0 + ux·s, v = v0 + uy·s (s = t − ta), so the gap z_ray − h = A·s² + B·s + C.
+  const double u0 = r.px0 + r.ux * ta - ix;
+  const double v0 = r.py0 + r.uy * ta - iy;
+  const double a = z10 - z00;
+  const double b = z01 - z00;
+  const double c = z00 - z10 - z01 + z11;
+  const double C = (r.oz + r.dz * ta) - (z00 + a * u0 + b * v0 + c * u0 * v0);
+  if (C <= 0.0) {
+    *t_hit = ta;
+    return true;
+  }
+  const double B = r.dz - (a * r.ux + b * r.uy + c * (u0 * r.uy + v0 * r.ux));
+  const double A = -c * r.ux * r.uy;
+  const double s1 = tb - ta;
+  const double g1 = C + s1 * (B + s1 * A);
+  if (g1 > 0.0) {
+    // Both ends above: a crossing needs a convex gap dipping to <= 0 inside the interval.
+    if (!(A > 0.0 && B < 0.0) || -B > 2.0 * A * s1 || C - B * B / (4.0 * A) > 0.0) return false;
+  }
+  // C > 0, so the roots are q/A and C/q with q = −(B + sign(B)·√disc)/2 (no cancellation);
+  // the first crossing is the smaller positive one.
+  const double sq = std::sqrt(std::max(0.0, B * B - 4.0 * A * C));
+  const double q = -0.5 * (B + std::copysign(sq, B));
+  double s = s1;
+  for (const double root : {q / A, C / q}) {
+    if (root >= 0.0 && root < s) s = root;
+  }
+  *t_hit = ta + s;
+  return true;
+}
+
+std::optional<Terrain::SurfaceHit> Terrain::cast_ray(const Eigen::Vector3d& origin_I,
+                                                     const Eigen::Vector3d& u_I,
+                                                     double max_range) const {
+  if (!(max_range > 0.0)) return std::nullopt;
+  const Eigen::AlignedBox2d box = bounds();
+  if (!box.contains(origin_I.head<2>())) return std::nullopt;
+  if (origin_I.z() - surface_height(origin_I.x(), origin_I.y()) <= 0.0) return std::nullopt;
+
+  GridRay r{};
+  const double inv_cell = 1.0 / cell_;
+  r.px0 = (origin_I.x() - origin_.x()) * inv_cell;
+  r.py0 = (origin_I.y() - origin_.y()) * inv_cell;
+  // A rate below 1e-12 cells/m moves < 1e-9 cells over any range: treated as 0 (no division).
+  r.ux = std::abs(u_I.x()) * inv_cell < 1e-12 ? 0.0 : u_I.x() * inv_cell;
+  r.uy = std::abs(u_I.y()) * inv_cell < 1e-12 ? 0.0 : u_I.y() * inv_cell;
+  r.iux = r.ux == 0.0 ? 0.0 : 1.0 / r.ux;
+  r.iuy = r.uy == 0.0 ? 0.0 : 1.0 / r.uy;
+  r.sx = r.ux < 0.0 ? -1 : 1;
+  r.sy = r.uy < 0.0 ? -1 : 1;
+  r.oz = origin_I.z();
+  r.dz = u_I.z();
+  r.idz = r.dz == 0.0 ? 0.0 : 1.0 / r.dz;
+
+  // The walk ends at the range, at the grid's edge, or where the ray rises above all the ground.
+  double t_end = max_range;
+  if (r.ux != 0.0) t_end = std::min(t_end, ((r.ux > 0.0 ? nx_ - 1 : 0) - r.px0) * r.iux);
+  if (r.uy != 0.0) t_end = std::min(t_end, ((r.uy > 0.0 ? ny_ - 1 : 0) - r.py0) * r.iuy);
+  double t_begin = 0.0;
+  if (!clip_below(r.oz, r.dz, r.idz, global_max_ + kBoundSlack, t_begin, t_end)) {
+    return std::nullopt;
+  }
+  double t_hit = 0.0;
+  const bool hit = walk(r, kBlock, t_begin, t_end, 0, nbx_ - 1, 0, nby_ - 1,
+                        [&](int bx, int by, double a, double b) {
+                          return cast_in_block(r, bx, by, a, b, &t_hit);
+                        });
+  if (!hit) return std::nullopt;
+  const double x = origin_I.x() + t_hit * u_I.x();
+  const double y = origin_I.y() + t_hit * u_I.y();
+  return SurfaceHit{Eigen::Vector3d(x, y, surface_height(x, y)), t_hit};
+}
+
 std::optional<Eigen::Vector3d> Terrain::intersect_ray(const Eigen::Vector3d& origin_I,
                                                       const Eigen::Vector3d& dir_I,
                                                       double max_range) const {
   const double norm = dir_I.norm();
-  if (!(norm > 0.0) || !(max_range > 0.0)) return std::nullopt;
-  const Eigen::Vector3d d = dir_I / norm;
-  const Eigen::AlignedBox2d box = bounds();
-  auto gap = [&](double t) {
-    const Eigen::Vector3d p = origin_I + t * d;
-    return p.z() - surface_height(p.x(), p.y());
-  };
-  auto inside = [&](double t) {
-    const Eigen::Vector3d p = origin_I + t * d;
-    return box.contains(p.head<2>());
-  };
-  if (!inside(0.0) || gap(0.0) <= 0.0) return std::nullopt;
-  const double block_len = cell_ * kBlock;
-  const double fine = 0.5 * cell_;
-  double t = 0.0;
-  while (t < max_range) {
-    const Eigen::Vector3d p = origin_I + t * d;
-    if (!box.contains(p.head<2>())) return std::nullopt;
-    const int bx = std::clamp(static_cast<int>((p.x() - origin_.x()) / block_len), 0, nbx_ - 1);
-    const int by = std::clamp(static_cast<int>((p.y() - origin_.y()) / block_len), 0, nby_ - 1);
-    // Exit of the ray from this block's xy box (slab method).
-    double t_exit = max_range;
-    for (int k = 0; k < 2; ++k) {
-      const int bi = (k == 0) ? bx : by;
-      if (std::abs(d(k)) < 1e-12) continue;
-      const double lo = origin_(k) + bi * block_len;
-      const double hi = lo + block_len;
-      const double bound = d(k) > 0.0 ? hi : lo;
-      t_exit = std::min(t_exit, (bound - origin_I(k)) / d(k));
-    }
-    t_exit = std::max(t_exit, t);
-    const double z_max = block_max_[static_cast<std::size_t>(by) * static_cast<std::size_t>(nbx_) +
-                                    static_cast<std::size_t>(bx)];
-    const double z_low = std::min(p.z(), origin_I.z() + t_exit * d.z());
-    if (z_low > z_max) {
-      t = t_exit + 1e-6;
-      continue;
-    }
-    double t_prev = t;
-    for (double tf = t + fine;; tf += fine) {
-      const double te = std::min(tf, std::min(t_exit, max_range));
-      if (!inside(te)) return std::nullopt;
-      if (gap(te) <= 0.0) {
-        double a = t_prev;
-        double b = te;
-        while (b - a > 1e-3) {
-          const double m = 0.5 * (a + b);
-          (gap(m) > 0.0 ? a : b) = m;
-        }
-        const Eigen::Vector3d hit = origin_I + b * d;
-        return Eigen::Vector3d(hit.x(), hit.y(), surface_height(hit.x(), hit.y()));
-      }
-      t_prev = te;
-      if (te >= t_exit || te >= max_range) break;
-    }
-    t = t_exit + 1e-6;
-  }
+  if (!(norm > 0.0)) return std::nullopt;
+  if (auto h = cast_ray(origin_I, dir_I / norm, max_range)) return h->p_I;
   return std::nullopt;
 }
 

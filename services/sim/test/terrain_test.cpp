@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <optional>
+#include <numbers>
+#include <random>
 
 namespace dozer::sim {
 namespace {
@@ -77,6 +81,188 @@ TEST(Terrain, RayHitsTheSurface) {
   const auto hit4 = t.intersect_ray({0.0, 0.0, 2.0}, {1.0, 0.0, -1.0}, 30.0);
   ASSERT_TRUE(hit4.has_value());
   EXPECT_NEAR(hit4->x(), 2.0, 2e-3);
+}
+
+// A bump of one node in a 0.1 m grid makes the patch h = u·v in the cell below-left of it (u, v
+// the cell coordinates). A level ray at z = 0.25 along the cell's diagonal (u = v = s) meets
+// h = s² at s = 0.5, i.e. 0.5 · 0.1 · √2 = 0.0707107 m from the cell's corner: exact, not marched.
+TEST(Terrain, RaySolvesTheBilinearPatchExactly) {
+  Terrain t = small();
+  t.set_node({6, 4}, 1.0, -0.5);
+  t.refresh_block_bounds();
+  const Eigen::Vector3d o(0.5, 0.3, 0.25);  // node (5, 3), surface 0
+  const auto hit = t.cast_ray(o, Eigen::Vector3d(1.0, 1.0, 0.0).normalized(), 5.0);
+  ASSERT_TRUE(hit.has_value());
+  EXPECT_NEAR(hit->t, 0.05 * std::sqrt(2.0), 1e-9);
+  EXPECT_NEAR(hit->p_I.x(), 0.55, 1e-9);
+  EXPECT_NEAR(hit->p_I.y(), 0.35, 1e-9);
+  EXPECT_NEAR(hit->p_I.z(), 0.25, 1e-9);
+}
+
+// Degenerate directions: straight down onto a tilted plane z = 0.5·x (bilinear reproduces it),
+// along a grid line, and from the grid's edge outwards.
+TEST(Terrain, RayDegenerateDirections) {
+  Terrain t = small();
+  for (int iy = 0; iy < t.ny(); ++iy) {
+    for (int ix = 0; ix < t.nx(); ++ix) t.set_node({ix, iy}, 0.5 * t.position({ix, iy}).x(), -0.5);
+  }
+  t.refresh_block_bounds();
+  const auto down = t.cast_ray({1.234, 0.5, 3.0}, {0.0, 0.0, -1.0}, 5.0);
+  ASSERT_TRUE(down.has_value());
+  EXPECT_NEAR(down->p_I.z(), 0.617, 1e-9);
+  EXPECT_NEAR(down->t, 3.0 - 0.617, 1e-9);
+  // Level along the grid line y = 0.5 at z = 0.6: the plane reaches it at x = 1.2.
+  const auto level = t.cast_ray({0.1, 0.5, 0.6}, {1.0, 0.0, 0.0}, 5.0);
+  ASSERT_TRUE(level.has_value());
+  EXPECT_NEAR(level->p_I.x(), 1.2, 1e-9);
+  // Leaving the grid (x = 2 is its last node column) before reaching the ground: no hit.
+  EXPECT_FALSE(t.cast_ray({1.9, 0.5, 1.5}, Eigen::Vector3d(1.0, 0.0, -0.1).normalized(), 5.0));
+  // Starting outside the grid or under the surface: no hit.
+  EXPECT_FALSE(t.cast_ray({2.1, 0.5, 1.5}, {0.0, 0.0, -1.0}, 5.0));
+  EXPECT_FALSE(t.cast_ray({1.0, 0.5, 0.4}, {0.0, 0.0, -1.0}, 5.0));
+  // intersect_ray takes any length of direction and agrees.
+  const auto p = t.intersect_ray({1.234, 0.5, 3.0}, {0.0, 0.0, -7.0}, 5.0);
+  ASSERT_TRUE(p.has_value());
+  EXPECT_NEAR(p->z(), 0.617, 1e-9);
+}
+
+// Brute-force reference on surface_height alone: march the gap g(s) = z_ray − z_ground in 0.5 mm
+// steps up to the range or the grid's edge (whichever comes first) and bisect the first step that
+// ends at or below the ground. A ray can graze a crest between two samples, so at every sampled
+// local minimum of g below 1 mm the minimum is also searched (ternary) over the two steps around it.
+std::optional<double> reference_cast(const Terrain& t, const Eigen::Vector3d& o,
+                                     const Eigen::Vector3d& u, double max_range) {
+  auto gap = [&](double s) {
+    const Eigen::Vector3d p = o + s * u;
+    return p.z() - t.surface_height(p.x(), p.y());
+  };
+  auto bisect = [&](double a, double b) {  // g(a) > 0 >= g(b)
+    while (b - a > 1e-7) {
+      const double m = 0.5 * (a + b);
+      (gap(m) > 0.0 ? a : b) = m;
+    }
+    return b;
+  };
+  const Eigen::AlignedBox2d box = t.bounds();
+  double s_end = max_range;
+  for (int k = 0; k < 2; ++k) {
+    if (u(k) > 0.0) s_end = std::min(s_end, (box.max()(k) - o(k)) / u(k));
+    if (u(k) < 0.0) s_end = std::min(s_end, (box.min()(k) - o(k)) / u(k));
+  }
+  constexpr double kStep = 5e-4;
+  double s_prev2 = 0.0, s_prev = 0.0;
+  double g_prev2 = gap(0.0), g_prev = g_prev2;
+  for (int k = 1; s_prev < s_end; ++k) {
+    const double s = std::min(k * kStep, s_end);
+    const double g = gap(s);
+    if (g <= 0.0) return bisect(s_prev, s);
+    if (k >= 2 && g_prev < g_prev2 && g_prev <= g && g_prev < 1e-3) {
+      double a = s_prev2, b = s;
+      while (b - a > 1e-9) {
+        const double m1 = a + (b - a) / 3.0, m2 = b - (b - a) / 3.0;
+        if (gap(m1) < gap(m2)) {
+          b = m2;
+        } else {
+          a = m1;
+        }
+      }
+      if (gap(a) <= 0.0) return bisect(s_prev2, a);
+    }
+    s_prev2 = s_prev, g_prev2 = g_prev;
+    s_prev = s, g_prev = g;
+  }
+  return std::nullopt;
+}
+
+// Rough ground: long waves, a 0.2 m step, and ±2 cm node noise (slopes of ~1 between nodes).
+Terrain rough_terrain() {
+  Terrain t({-1.0, -2.0}, 0.05, 181, 81, 0.5);  // x in [-1, 8], y in [-2, 2]
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> noise(-0.02, 0.02);
+  for (int iy = 0; iy < t.ny(); ++iy) {
+    for (int ix = 0; ix < t.nx(); ++ix) {
+      const Eigen::Vector2d q = t.position({ix, iy});
+      const double z = 0.25 * std::sin(0.9 * q.x()) + 0.1 * std::sin(2.3 * q.y() + 1.1 * q.x()) +
+                       (q.x() > 5.0 ? 0.2 : 0.0) + noise(rng);
+      t.set_node({ix, iy}, z, z - 0.5);
+    }
+  }
+  t.refresh_block_bounds();
+  return t;
+}
+
+struct Agreement {
+  int rays = 0;
+  int hits = 0;
+  int hit_mismatch = 0;  // one says hit, the other not
+  double max_dt = 0.0;   // [m] over rays both hit
+  double max_off = 0.0;  // [m] distance of the returned point from the ray, its z from the ground
+};
+
+// Random rays (fixed seed) from 0.3–2 m above the ground, heading anywhere, from 60° down to 10°
+// up, 6 m range: cast_ray against the reference.
+Agreement compare_with_reference(const Terrain& t, std::uint64_t seed, int n) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> ux(-0.5, 7.5), uy(-1.8, 1.8), uh(0.3, 2.0);
+  std::uniform_real_distribution<double> uaz(-std::numbers::pi, std::numbers::pi), uel(-std::numbers::pi / 3.0, std::numbers::pi / 18.0);
+  Agreement out;
+  for (int k = 0; k < n; ++k) {
+    const double x = ux(rng), y = uy(rng);
+    const Eigen::Vector3d o(x, y, t.surface_height(x, y) + uh(rng));
+    const double az = uaz(rng), el = uel(rng);
+    const Eigen::Vector3d u(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+    const auto got = t.cast_ray(o, u, 6.0);
+    const auto want = reference_cast(t, o, u, 6.0);
+    ++out.rays;
+    if (got.has_value() != want.has_value()) {
+      ++out.hit_mismatch;
+      continue;
+    }
+    if (!got) continue;
+    ++out.hits;
+    out.max_dt = std::max(out.max_dt, std::abs(got->t - *want));
+    out.max_off = std::max(out.max_off, (got->p_I - (o + got->t * u)).norm());
+    out.max_off = std::max(out.max_off, std::abs(got->p_I.z() - t.surface_height(got->p_I.x(), got->p_I.y())));
+  }
+  return out;
+}
+
+// The brief's bar is the same hit within 1 mm; the exact solution agrees to the reference's own
+// bisection tolerance (1e-7 m), so that is what is asserted.
+TEST(Terrain, RayCastAgreesWithBruteForceOnRoughGround) {
+  const Terrain t = rough_terrain();
+  const Agreement a = compare_with_reference(t, 7, 4000);
+  EXPECT_EQ(a.hit_mismatch, 0);
+  EXPECT_GT(a.hits, a.rays / 3);  // both outcomes are well represented
+  EXPECT_LT(a.hits, a.rays * 2 / 3);
+  EXPECT_LT(a.max_dt, 2e-7);
+  EXPECT_LT(a.max_off, 1e-9);
+}
+
+// After a blade-like cut (a 2 m strip lowered 8 cm to a 1° ramp, its soil dumped as loose
+// windrows beside it) the bounds are stale until refreshed; both states must cast the same.
+TEST(Terrain, RayCastAgreesWithBruteForceAfterCutting) {
+  Terrain t = rough_terrain();
+  for (int iy = 0; iy < t.ny(); ++iy) {
+    for (int ix = 20; ix < 140; ++ix) {
+      const Eigen::Vector2d q = t.position({ix, iy});
+      if (std::abs(q.y()) < 1.0) {
+        t.cut_to({ix, iy}, t.surface_at({ix, iy}) - 0.08 - 0.0175 * q.x(), 1.25);
+      } else if (std::abs(q.y()) < 1.3) {
+        t.deposit_loose({ix, iy}, 0.15);
+      }
+    }
+  }
+  const Agreement stale = compare_with_reference(t, 11, 3000);
+  EXPECT_EQ(stale.hit_mismatch, 0);
+  EXPECT_GT(stale.hits, stale.rays / 3);
+  EXPECT_LT(stale.max_dt, 2e-7);
+  t.refresh_block_bounds();
+  const Agreement fresh = compare_with_reference(t, 11, 3000);
+  EXPECT_EQ(fresh.hit_mismatch, 0);
+  EXPECT_EQ(fresh.hits, stale.hits);
+  EXPECT_LT(fresh.max_dt, 2e-7);
+  EXPECT_LT(fresh.max_off, 1e-9);
 }
 
 TEST(Terrain, RejectsBadGeometry) {

@@ -70,21 +70,40 @@ class Terrain {
   double soil_bank_volume(double swell) const;
 
   // First intersection of the ray origin + t·dir (dir need not be unit) with the surface, for
-  // 0 < t·|dir| <= max_range [m]. Returns the point in I, or nothing if the ray leaves the grid or
-  // exceeds the range first. Marches with a conservative per-block maximum height, then refines by
-  // bisection to < 1 mm along the ray.
+  // 0 < t·|dir| <= max_range [m]. Returns the point in I (z = surface height there), or nothing if
+  // the ray starts below the surface, leaves the grid or exceeds the range first. Exact on the
+  // bilinear surface (see cast_ray).
   std::optional<Eigen::Vector3d> intersect_ray(const Eigen::Vector3d& origin_I,
                                                const Eigen::Vector3d& dir_I,
                                                double max_range) const;
+
+  // Where a ray meets the surface: the point in I and its distance along the ray.
+  struct SurfaceHit {
+    Eigen::Vector3d p_I;  // xy on the ray, z = surface_height(x, y) [m]
+    double t = 0.0;       // distance from the ray origin [m]
+  };
+  // intersect_ray for a unit direction u_I, with the distance. Walks the squares of the max
+  // pyramid (blocks of kBlock cells, tiles of kTile cells, cells) that the ray crosses (2D DDA),
+  // skips every square whose upper bound the ray passes above, and in a cell it cannot skip
+  // solves for the exact crossing: along a ray the bilinear patch is quadratic in t.
+  // No allocation; safe to call from several threads on a terrain nobody modifies meanwhile.
+  std::optional<SurfaceHit> cast_ray(const Eigen::Vector3d& origin_I, const Eigen::Vector3d& u_I,
+                                     double max_range) const;
 
   // Surface heights along a polyline from a to b every `step` [m], e.g. the pass profile.
   std::vector<double> profile(const Eigen::Vector2d& a_I, const Eigen::Vector2d& b_I,
                               double step) const;
 
-  // Edge length of the square blocks that hold an upper bound of the surface (ray marching).
+  // Edge lengths in cells of the squares of the max pyramid used by ray casting: blocks of
+  // kBlock × kBlock cells, each split into tiles of kTile × kTile cells. Every square holds an upper
+  // bound of the surface over its nodes: raising a node raises the bounds at once, lowering one
+  // (cut_to, set_node) leaves them high (still valid, only slower to cast over) until
+  // refresh_block_bounds().
   static constexpr int kBlock = 16;
-  // Recomputes exact block maxima of blocks lowered since the last call (bounds stay valid
-  // without it; this only makes ray casting faster after much cutting).
+  static constexpr int kTile = 4;
+  // Recomputes the exact bounds of the tiles and blocks lowered since the last call: O(number of
+  // such squares), so cheap to call every step or every lidar frame while the blade cuts. No
+  // allocation.
   void refresh_block_bounds();
 
  private:
@@ -93,12 +112,13 @@ class Terrain {
            static_cast<std::size_t>(n.ix);
   }
   double bilinear(const std::vector<double>& f, double x, double y, Eigen::Vector2d* grad) const;
-  void raise_block_bound(NodeIndex n, double z);
-  void mark_block_lowered(NodeIndex n);
-  std::size_t block_of(NodeIndex n) const {
-    return static_cast<std::size_t>(n.iy / kBlock) * static_cast<std::size_t>(nbx_) +
-           static_cast<std::size_t>(n.ix / kBlock);
-  }
+  void raise_bounds(NodeIndex n, double z);
+  void mark_lowered(NodeIndex n);
+  // Ray in grid units and the walk over one level of the pyramid (terrain.cpp).
+  struct GridRay;
+  bool cast_in_block(const GridRay& r, int bx, int by, double ta, double tb, double* t_hit) const;
+  bool cast_in_tile(const GridRay& r, int tx, int ty, double ta, double tb, double* t_hit) const;
+  bool cast_in_cell(const GridRay& r, int ix, int iy, double ta, double tb, double* t_hit) const;
 
   Eigen::Vector2d origin_;
   double cell_;
@@ -107,10 +127,17 @@ class Terrain {
   std::vector<double> surface_;
   std::vector<double> frozen_;
   std::vector<double> loose_;
-  int nbx_;
+  int ntx_;  // tiles along x, y
+  int nty_;
+  int nbx_;  // blocks along x, y
   int nby_;
-  std::vector<double> block_max_;     // upper bound of surface heights in each block [m]
+  std::vector<double> tile_max_;   // upper bound of surface heights on each tile's nodes [m]
+  std::vector<double> block_max_;  // the same per block [m]
+  double global_max_;              // upper bound of all surface heights [m]
+  std::vector<std::uint8_t> tile_dirty_;   // 1: lowered since the last refresh
   std::vector<std::uint8_t> block_dirty_;
+  std::vector<int> dirty_tiles_;   // flat indices of the dirty tiles (capacity: all tiles)
+  std::vector<int> dirty_blocks_;
 };
 
 }  // namespace dozer::sim
