@@ -27,3 +27,19 @@ control:                      # the control cores (docs/control.md: every parame
     k_adapt: 20.0             # eq. 3 adaptation gain [1/(m/s²)]
     a0: 0.1                   # eq. 3 threshold [m/s²]
     adapt_window: 40          # eq. 4 L [samples]
+rt:                           # the real-time shell (docs/control.md "Service")
+  can: "udp:29511:29510"      # udp:BIND:PEER (UDP tunnel on 127.0.0.1; dozer-sim binds 29510) | socketcan:can0
+  nmea: "udp:29520"           # udp:PORT on 127.0.0.1 (dozer-sim sends here) | tcp:HOST:PORT | serial:DEV:BAUD (validated, not implemented)
+  lock_memory: true           # mlockall; warns and continues when not permitted (CAP_IPC_LOCK)
+  fifo_priority: 80           # SCHED_FIFO priority of the loop thread; 0: normal scheduling (warns)
+  cpu: -1                     # pin the loop thread to this CPU; -1: no pinning
+  origin: {lat_deg: 61.4981, lon_deg: 23.7610, h: 120.0}  # WGS84 origin of I (as dozer-sim's GNSS)
+  geoid_separation: 18.0      # [m] when a GGA leaves it empty (altitude MSL + this = ellipsoidal h)
+  joystick_timeout: 0.1       # [s] OPERATOR_JOYSTICK safety-frame timeout
+map_check:                    # nominal path vs the mirrored map tiles before use
+  enabled: true
+  tolerance: 0.15             # [m] |z_G(s) - cell z| above this is a bad point
+  max_bad_fraction: 0.2       # more bad points than this fraction: path rejected, feedforward dropped
+  step: 0.2                   # [m] arc-length step of the checked points
+  min_checked: 5              # fewer points over mapped cells: accepted unchecked
+  keep_radius: 150.0          # [m] tiles farther than this from the machine are evicted

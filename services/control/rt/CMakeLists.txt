@@ -1,0 +1,12 @@
+# dozer::control_rt — the real-time shell of dozer-control: the 5 ms loop over CAN and NMEA
+# around control::ControlStep, the SpscQueue hand-over to and from the DDS threads, and the map
+# mirror that checks nominal paths (docs/control.md "Service").
+dozer_add_library(
+  NAME control_rt
+  SOURCES src/rt_loop.cpp src/map_mirror.cpp
+  DEPS dozer::control_core dozer::rt dozer::can dozer::nmea dozer::maptile_msg dozer::spline_msg
+       dozer::config dozer::idl
+  TESTS test/map_mirror_test.cpp
+)
+dozer_add_test(NAME rt_loop_test SOURCES test/rt_loop_test.cpp
+               DEPS dozer::control_rt dozer::rt_alloc_hook)

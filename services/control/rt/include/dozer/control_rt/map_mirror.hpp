@@ -1,0 +1,86 @@
+// Local mirror of the elevation-map tiles around the machine (decoded MapTile samples) and the
+// check of a nominal path against it before the control loop uses the path (DESIGN §7, issue 5
+// item 5). Runs on the DDS thread, never on the real-time thread (it allocates and decodes).
+//
+// Frames and units: tiles and paths are in the worksite frame I [m]. A path point at arc length s
+// lies at start_xy + s·(cos heading, sin heading); its elevation z_G(s) is compared with the
+// mirrored cell under it. A path is rejected when more than max_bad_fraction of the checked
+// points differ from their cell by more than tolerance [m]; points over unobserved or
+// unmirrored cells are not checked, and a path with fewer than min_checked checked points is
+// accepted as "unchecked" (the map has not seen that ground yet).
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <utility>
+
+#include "dozer/config/config.hpp"
+#include "dozer/maptile/codec.hpp"
+#include "dozer/spline/piecewise_cubic.hpp"
+#include "dozer_msgs/msg/MapTile.h"
+#include "dozer_msgs/msg/NominalPath.h"
+
+namespace dozer::control_rt {
+
+struct MapCheckParams {
+  bool enabled = true;
+  double tolerance = 0.15;        // [m] |z_G(s) − cell z| above this is a bad point
+  double max_bad_fraction = 0.2;  // [-] more bad points than this fraction: path rejected
+  double step = 0.2;              // [m] arc-length step of the checked points
+  int min_checked = 5;            // fewer checked points: accepted unchecked
+  double keep_radius = 150.0;     // [m] tiles whose centre is farther from the machine are evicted
+};
+void read(const config::Node& n, MapCheckParams& p);
+
+// A nominal path as the control loop takes it: trivially copyable, handed to the real-time
+// thread by value through an SpscQueue. Times are on the loop's monotonic clock [s].
+struct PathBuffer {
+  spline::PiecewiseCubic curve;  // z_G(s) [m]
+  double start_x = 0.0, start_y = 0.0;  // [m] blade edge in I at s = 0
+  double heading = 0.0;                 // [rad] yaw in I of the s direction
+  double t_fit = -1e9;                  // [s] fit time, monotonic clock
+  std::uint64_t seq = 0;
+  bool valid = false;     // the path says valid and its curve converted
+  bool rejected = false;  // failed the map check
+};
+
+// NominalPath → PathBuffer (curve, start, heading, valid); t_fit and rejected are the caller's.
+void to_buffer(const dozer_msgs::msg::NominalPath& msg, PathBuffer& out);
+
+struct PathCheck {
+  int checked = 0;        // points over observed mirrored cells
+  int bad = 0;            // of those, beyond the tolerance
+  double max_abs_dev = 0.0;  // [m]
+  bool accepted = true;
+};
+
+class MapMirror {
+ public:
+  explicit MapMirror(const MapCheckParams& p = {}) : p_(p) {}
+
+  // Decodes and stores a tile (replacing the key's older revision; a newer map epoch drops all
+  // tiles of older epochs). Returns the decoder's result; a bad tile leaves the mirror as it was.
+  maptile::Result add(const dozer_msgs::msg::MapTile& msg);
+  // Drops tiles whose centre is farther than keep_radius from (x, y) [m] in I.
+  std::size_t evict_far(double x, double y);
+  // Elevation [m] of the observed cell holding (x, y), or NaN.
+  double elevation(double x, double y) const;
+  PathCheck check(const PathBuffer& path) const;
+
+  std::size_t tiles() const { return tiles_.size(); }
+  std::uint32_t epoch() const { return epoch_; }
+  const MapCheckParams& params() const { return p_; }
+
+ private:
+  struct Tile {
+    std::uint64_t revision = 0;
+    double origin_x = 0.0, origin_y = 0.0;
+    float resolution = 0.2F;
+    maptile::TileLayers layers;
+  };
+  MapCheckParams p_;
+  std::uint32_t epoch_ = 0;
+  std::map<std::pair<std::int32_t, std::int32_t>, Tile> tiles_;
+};
+
+}  // namespace dozer::control_rt

@@ -1,0 +1,186 @@
+// The RT loop body with live loopback transports: a peer UdpTunnel plays the machine's CAN nodes
+// and a UDP socket plays the GNSS receiver. Start-up to STANDBY, engage to AUTO with valve
+// frames that pass the valve driver's SafetyRxChecker, stale CAN → FAULT with neutral, and
+// 10 000 cycles after start-up allocate nothing.
+#include "dozer/control_rt/rt_loop.hpp"
+
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <thread>
+
+#include "dozer/can/udp_tunnel.hpp"
+#include "dozer/rt/alloc_hook.hpp"
+
+namespace dozer::control_rt {
+namespace {
+
+constexpr std::uint16_t kLoopCan = 39611, kPeerCan = 39610, kNmea = 39620;
+
+class Machine {
+ public:
+  Machine() : tunnel_(can::UdpTunnelOptions{kPeerCan, kLoopCan, false, false}),
+              checker_(can::SafetyRxConfig{can::spec::kLiftValveCommand.id, 50'000'000, 3}) {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
+    to_.sin_family = AF_INET;
+    to_.sin_port = htons(kNmea);
+    to_.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  }
+  ~Machine() { ::close(fd_); }
+
+  // One 5 ms worth of sensor frames; a GNSS epoch every 20th call.
+  void send_sensors() {
+    can::Frame f;
+    can::encode(can::AngularRate{}, f);
+    tunnel_.send(f);
+    can::Acceleration a;
+    a.f_z = 9.81;
+    can::encode(a, f);
+    tunnel_.send(f);
+    can::encode(can::TrackSpeed{}, f);
+    tunnel_.send(f);
+    can::HstPressure p;
+    p.p_left_a = p.p_right_a = 3e6;
+    p.p_left_b = p.p_right_b = 2.5e6;
+    can::encode(p, f);
+    tunnel_.send(f);
+    can::BladeJoint b;
+    b.q_lift = 0.1;
+    can::encode(b, f);
+    tunnel_.send(f);
+    if (++n_ % 20 == 0) send_gnss();
+  }
+  void send_gnss() {
+    nmea::Gga g;
+    g.time_of_day_s = 3600.0;
+    g.has_position = true;
+    g.lat_deg = 61.4981;
+    g.lon_deg = 23.7610;
+    g.quality = nmea::FixQuality::kRtkFixed;
+    g.satellites = 14;
+    g.hdop = 0.7;
+    g.altitude_msl_m = 102.0;  // + geoid 18 m = the origin's 120 m
+    g.geoid_separation_m = 18.0;
+    nmea::Gst s;
+    s.time_of_day_s = 3600.0;
+    s.sigma_lat_m = s.sigma_lon_m = 0.01;
+    s.sigma_alt_m = 0.02;
+    nmea::Hdt h;
+    h.heading_rad = 1.5707963267948966;  // east: yaw 0 in I
+    std::size_t len = nmea::write(g, buf_);
+    len += nmea::write(s, std::span<char>(buf_).subspan(len));
+    len += nmea::write(h, std::span<char>(buf_).subspan(len));
+    ::sendto(fd_, buf_.data(), len, 0, reinterpret_cast<const sockaddr*>(&to_), sizeof to_);
+  }
+  // Drains valve frames; returns how many, the newest decoded into `last`.
+  int valve_frames(can::LiftValveCommand& last, std::int64_t real_now) {
+    int n = 0;
+    can::Frame f;
+    while (tunnel_.receive(f)) {
+      if (checker_.check(f, real_now) == can::SafetyVerdict::kAccepted &&
+          can::decode(f, last) == can::DecodeStatus::kOk) {
+        ++n;
+      }
+    }
+    return n;
+  }
+  const can::SafetyRxCounters& checker() const { return checker_.counters(); }
+
+ private:
+  can::UdpTunnel tunnel_;
+  can::SafetyRxChecker checker_;
+  int fd_ = -1;
+  sockaddr_in to_{};
+  std::array<char, 512> buf_{};
+  long n_ = 0;
+};
+
+std::int64_t real_ns() {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return ts.tv_sec * 1'000'000'000LL + ts.tv_nsec;
+}
+
+RtConfig test_config() {
+  RtConfig c;
+  c.can = "udp:" + std::to_string(kLoopCan) + ":" + std::to_string(kPeerCan);
+  c.nmea = "udp:" + std::to_string(kNmea);
+  return c;
+}
+
+void pace() { std::this_thread::sleep_for(std::chrono::microseconds(1000)); }
+
+TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
+  Machine machine;
+  RtLoop loop(test_config(), control::ControlParams{});
+  can::LiftValveCommand cmd;
+  Snapshot snap;
+
+  // Start-up: 1.5 s of sensors at a 1 ms pace (each call is one cycle).
+  for (int k = 0; k < 1500; ++k) {
+    machine.send_sensors();
+    loop.cycle(rt::monotonic_ns());
+    machine.valve_frames(cmd, real_ns());
+    pace();
+  }
+  EXPECT_EQ(loop.step().output().mode, control::Mode::kStandby);
+  EXPECT_EQ(loop.step().output().localization, control::LocStatus::kOk);
+  EXPECT_GT(loop.counters().gga, 60u);
+  EXPECT_EQ(loop.counters().can_decode_rejected, 0u);
+  EXPECT_FALSE(cmd.enable);                      // STANDBY: neutral frames
+  EXPECT_DOUBLE_EQ(cmd.spool, 0.0);
+  EXPECT_EQ(cmd.mode, can::ControlMode::kStandby);
+  EXPECT_GT(machine.checker().accepted, 1000u);  // counter + CRC valid every cycle
+  EXPECT_EQ(machine.checker().corrupt + machine.checker().repeated + machine.checker().skipped, 0u);
+
+  // Engage through the DDS-side queue.
+  OperatorSample op;
+  op.seq = 1;
+  op.op.engage = true;
+  ASSERT_TRUE(loop.operator_queue().try_push(op));
+
+  // 10 000 cycles after start-up: no allocation anywhere in the process (peer included).
+  const std::uint64_t before = rt::allocation_count();
+  int frames = 0;
+  for (int k = 0; k < 10000; ++k) {
+    if (k % 5 == 0) machine.send_sensors();
+    loop.cycle(rt::monotonic_ns());
+    frames += machine.valve_frames(cmd, real_ns());
+    if (k % 5 == 0) pace();
+    loop.snapshot_queue().drain_latest(snap);
+  }
+  EXPECT_EQ(rt::allocation_count() - before, 0u);
+  EXPECT_GT(frames, 9000);
+  EXPECT_EQ(loop.step().output().mode, control::Mode::kAutoLoading);
+  EXPECT_TRUE(cmd.enable);
+  EXPECT_EQ(cmd.mode, can::ControlMode::kAutoLoading);
+  EXPECT_EQ(snap.mode, static_cast<std::uint8_t>(control::Mode::kAutoLoading));
+
+  // Sensor frames stop: FAULT within max_age (0.1 s), valve neutral.
+  for (int k = 0; k < 60; ++k) {
+    loop.cycle(rt::monotonic_ns());
+    machine.valve_frames(cmd, real_ns());
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  EXPECT_EQ(loop.step().output().mode, control::Mode::kFault);
+  EXPECT_FALSE(cmd.enable);
+  EXPECT_DOUBLE_EQ(cmd.spool, 0.0);
+  EXPECT_EQ(cmd.mode, can::ControlMode::kFault);
+}
+
+TEST(RtConfig, NmeaDescriptions) {
+  EXPECT_NO_THROW(validate_nmea("udp:29520"));
+  EXPECT_NO_THROW(validate_nmea("tcp:127.0.0.1:2101"));
+  EXPECT_NO_THROW(validate_nmea("serial:/dev/ttyS0:115200"));
+  EXPECT_THROW(validate_nmea("udp:0"), std::invalid_argument);
+  EXPECT_THROW(validate_nmea("udp:70000"), std::invalid_argument);
+  EXPECT_THROW(validate_nmea("serial:/dev/ttyS0"), std::invalid_argument);
+  EXPECT_THROW(validate_nmea("file:x"), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace dozer::control_rt
