@@ -160,6 +160,38 @@ TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
   EXPECT_EQ(cmd.mode, can::ControlMode::kAutoLoading);
   EXPECT_EQ(snap.mode, static_cast<std::uint8_t>(control::Mode::kAutoLoading));
 
+  // A nominal path the map check rejected: feedforward dropped, FAULT_PATH_REJECTED reported,
+  // automatic control continues; the same path accepted turns the feedforward on.
+  PathBuffer path;
+  const spline::Segment flat{0.0, 0.0, 0.0, 0.0, 0.0};
+  ASSERT_TRUE(path.curve.assign(&flat, 1, 50.0));
+  path.valid = true;
+  path.rejected = true;
+  path.t_fit = static_cast<double>(rt::monotonic_ns()) * 1e-9;
+  ASSERT_TRUE(loop.path_queue().try_push(path));
+  for (int k = 0; k < 20; ++k) {
+    machine.send_sensors();
+    loop.cycle(rt::monotonic_ns());
+    machine.valve_frames(cmd, real_ns());
+    loop.snapshot_queue().drain_latest(snap);
+    pace();
+  }
+  EXPECT_NE(snap.fault_flags & control::fault::kPathRejected, 0u);
+  EXPECT_FALSE(snap.feedforward_active);
+  EXPECT_EQ(snap.mode, static_cast<std::uint8_t>(control::Mode::kAutoLoading));
+  path.rejected = false;
+  path.t_fit = static_cast<double>(rt::monotonic_ns()) * 1e-9;
+  ASSERT_TRUE(loop.path_queue().try_push(path));
+  for (int k = 0; k < 20; ++k) {
+    machine.send_sensors();
+    loop.cycle(rt::monotonic_ns());
+    machine.valve_frames(cmd, real_ns());
+    loop.snapshot_queue().drain_latest(snap);
+    pace();
+  }
+  EXPECT_EQ(snap.fault_flags & control::fault::kPathRejected, 0u);
+  EXPECT_TRUE(snap.feedforward_active);
+
   // Sensor frames stop: FAULT within max_age (0.1 s), valve neutral.
   for (int k = 0; k < 60; ++k) {
     loop.cycle(rt::monotonic_ns());
