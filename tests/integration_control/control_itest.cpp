@@ -60,8 +60,9 @@ TEST(ControlOverCanAndNmea, StandbyEngageFaultInRealTime) {
   std::cout << "machine: " << ready->text << "\nmachine: " << rates->text << "\nmachine: "
             << engaged->text << "\nmachine: " << fault->text << "\nmachine: " << loop->text
             << "\ncontrol: " << timing->text << "\n";
-  const auto rt = control.wait_for_line(std::regex("rt: "), milliseconds(100));
-  if (rt) std::cout << "control: " << rt->text << "\n";
+  for (const auto& l : control.lines()) {
+    if (l.text.find("rt: ") != std::string::npos) std::cout << "control: " << l.text << "\n";
+  }
 }
 
 }  // namespace
