@@ -12,7 +12,9 @@
 #include <atomic>
 #include <cmath>
 #include <mutex>
+#include <string>
 #include <thread>
+#include <vector>
 
 #include <spdlog/spdlog.h>
 
@@ -299,7 +301,17 @@ class ControlApp {
     }
     auto& h = health_;
     const auto& rx = s.rx;
-    h.set_state(s.mode == 4 ? 3 : (s.mode == 0 ? 0 : 1));
+    // OFF (no sensors yet) is a healthy service with nothing to control: OK, as STANDBY/AUTO.
+    h.set_state(s.mode == 4 ? 3 : 1);
+    std::vector<std::string> faults;
+    static const char* kFlags[] = {"stale localization", "stale CAN sensors", "implausible input",
+                                   "stale nominal path (feedforward dropped)",
+                                   "nominal path rejected by the map check (feedforward dropped)",
+                                   "operator override", "loop overrun", "valve feedback"};
+    for (int b = 0; b < 8; ++b) {
+      if ((s.fault_flags & (1U << b)) != 0) faults.emplace_back(kFlags[b]);
+    }
+    h.set_faults(std::move(faults));
     h.set_counter("cycles", static_cast<std::int64_t>(s.cycle));
     h.set_counter("loop_overruns", static_cast<std::int64_t>(s.overruns));
     h.set_counter("loop_skipped", static_cast<std::int64_t>(s.skipped));
