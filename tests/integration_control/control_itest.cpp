@@ -1,7 +1,8 @@
 // dozer-control over the CAN tunnel and NMEA against a machine stand-in (control_itest_machine,
 // the sim's side of the protocols; dozer-sim was not committed when this test was written), in
 // a private network namespace, in real time: STANDBY with localization OK, VehicleState and
-// ControlStatus at their rates, engage → valve frames with valid counter + CRC, sensor frames
+// ControlStatus at their rates, engage → valve frames with valid counter + CRC, a path off the
+// mapped tile → rejected by the map check (feedforward dropped), sensor frames
 // stop → FAULT with the valve neutral. The loop's jitter and overruns are printed.
 #include <gtest/gtest.h>
 
@@ -40,6 +41,14 @@ TEST(ControlOverCanAndNmea, StandbyEngageFaultInRealTime) {
   EXPECT_GT(number_after(engaged->text, "accepted="), 150.0) << engaged->text;
   EXPECT_EQ(number_after(engaged->text, "rejected="), 0.0) << engaged->text;
 
+  // A nominal path 0.5 m off the mapped tile: rejected (FAULT_PATH_REJECTED), feedforward off,
+  // automatic control continues.
+  const auto rejected = machine.wait_for_line(std::regex("^path rejected"), milliseconds(7000));
+  ASSERT_TRUE(rejected) << machine.transcript() << control.transcript();
+  EXPECT_EQ(number_after(rejected->text, "feedforward_active="), 0.0) << rejected->text;
+  EXPECT_EQ(number_after(rejected->text, "mode="), 2.0) << rejected->text;
+  ASSERT_TRUE(control.wait_for_line(std::regex("nominal path 1 rejected"), milliseconds(1000)));
+
   const auto fault = machine.wait_for_line(std::regex("^fault after"), milliseconds(6000));
   ASSERT_TRUE(fault) << machine.transcript() << control.transcript();
   EXPECT_EQ(number_after(fault->text, "spool="), 0.0) << fault->text;
@@ -58,7 +67,7 @@ TEST(ControlOverCanAndNmea, StandbyEngageFaultInRealTime) {
   const auto timing = control.wait_for_line(std::regex("loop timing:"), milliseconds(100));
   ASSERT_TRUE(timing) << control.transcript();
   std::cout << "machine: " << ready->text << "\nmachine: " << rates->text << "\nmachine: "
-            << engaged->text << "\nmachine: " << fault->text << "\nmachine: " << loop->text
+            << engaged->text << "\nmachine: " << rejected->text << "\nmachine: " << fault->text << "\nmachine: " << loop->text
             << "\ncontrol: " << timing->text << "\n";
   for (const auto& l : control.lines()) {
     if (l.text.find("rt: ") != std::string::npos) std::cout << "control: " << l.text << "\n";

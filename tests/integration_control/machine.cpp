@@ -8,6 +8,7 @@
 //   ready after T s: mode=STANDBY localization=OK
 //   rates: vehicle_state=R Hz control_status=R Hz over 2 s
 //   engaged after T s: mode=AUTO_LOADING valve accepted=N rejected=M enable=1 spool=S
+//   path rejected after T s: fault_flags=F feedforward_active=0 mode=2
 //   fault after T s: mode=FAULT valve enable=0 spool=S
 //   loop: jitter_us=J compute_us=C overruns=N
 //   done
@@ -31,7 +32,11 @@
 #include "dozer/dds/time.hpp"
 #include "dozer/nmea/nmea.hpp"
 #include "dozer/rt/periodic.hpp"
+#include "dozer/maptile/msg.hpp"
+#include "dozer/spline/msg.hpp"
 #include "dozer_msgs/msg/ControlStatusPubSubTypes.h"
+#include "dozer_msgs/msg/MapTilePubSubTypes.h"
+#include "dozer_msgs/msg/NominalPathPubSubTypes.h"
 #include "dozer_msgs/msg/OperatorCommandPubSubTypes.h"
 #include "dozer_msgs/msg/VehicleStatePubSubTypes.h"
 
@@ -76,6 +81,11 @@ int main() {
   dozer::dds::Writer<msg::OperatorCommandPubSubType> op_writer(participant, "rt/dozer/operator/command",
                                                         "operator_command");
 
+  dozer::dds::Writer<msg::MapTilePubSubType> tile_writer(participant, "rt/dozer/map/tiles",
+                                                         "map_tiles");
+  dozer::dds::Writer<msg::NominalPathPubSubType> path_writer(
+      participant, "rt/dozer/reference/nominal_path", "nominal_path");
+
   enum class Phase { kReady, kRates, kEngage, kRun, kFault, kDone } phase = Phase::kReady;
   Plant plant;
   msg::VehicleState vs;
@@ -85,6 +95,8 @@ int main() {
   dozer::can::LiftValveCommand cmd;
   long valve_accepted = 0;
   bool sensors_on = true;
+  bool path_sent = false, path_published = false;
+  double path_delay_t0 = 0.0;
   double phase_t0 = real_s();
   const double start = phase_t0;
   std::array<char, 512> buf{};
@@ -212,10 +224,51 @@ int main() {
         }
         break;
       case Phase::kRun:
-        if (in_phase > 1.0) {
+        // A flat mapped tile (z = 0) and a nominal path 0.5 m above it: the map check rejects it.
+        if (!path_sent) {
+          dozer::maptile::TileLayers l;
+          l.resize(64, 64);
+          for (std::size_t i = 0; i < l.cells(); ++i) {
+            l.z[i] = 0.0F;
+            l.variance[i] = 1e-4F;
+            l.age[i] = 0.0F;
+          }
+          msg::MapTile tile;
+          dozer::maptile::to_msg(l, dozer::maptile::TilePlacement{}, tile);
+          tile.map_epoch(1);
+          tile.revision(1);
+          tile.stamp(dozer::dds::to_msg(dozer::dds::now_ns()));
+          tile_writer.write(tile);
+          path_delay_t0 = now;
+          path_sent = true;
+        } else if (!path_published && now - path_delay_t0 > 0.3) {  // the tile first
+          dozer::spline::PiecewiseCubic curve;
+          const dozer::spline::Segment seg{0.0, 0.5, 0.0, 0.0, 0.0};
+          curve.assign(&seg, 1, 8.0);
+          msg::NominalPath path;
+          dozer::spline::to_msg(curve, path);
+          path.header().stamp(dozer::dds::to_msg(dozer::dds::now_ns()));
+          path.header().frame_id("I");
+          path.seq(1);
+          path.start().x(plant.x + 1.0);
+          path.start().y(0.0);
+          path.start().z(0.5);
+          path.heading(0.0);
+          path.valid(true);
+          path.confidence(0.9F);
+          path_writer.write(path);
+          path_published = true;
+        }
+        if (path_published && (cs.fault_flags() & 16U) != 0 && cs.mode() == 2) {
+          std::printf("path rejected after %.2f s: fault_flags=%u feedforward_active=%d mode=%d\n",
+                      in_phase, cs.fault_flags(), cs.feedforward_active() ? 1 : 0, cs.mode());
           sensors_on = false;
           phase = Phase::kFault;
           phase_t0 = now;
+        } else if (in_phase > 5.0) {
+          std::printf("FAIL path: fault_flags=%u\n", cs.fault_flags());
+          rc = 1;
+          phase = Phase::kDone;
         }
         break;
       case Phase::kFault:
