@@ -42,6 +42,11 @@ foreach(idl IN LISTS DOZER_IDL_FILES)
     VERBATIM)
   list(APPEND gen_sources ${outputs})
   string(APPEND type_object_registrations "    register${name}Types();\n")
+  # Alias under the ROS 2 type name the topics use, so writers announce type information.
+  string(REPLACE "/" "::" ns "${rel_dir}")
+  string(APPEND type_object_registrations
+    "    alias(\"${ns}::dds_::${name}_\", ${ns}::Get${name}Identifier(true), ${ns}::Get${name}Object(true));\n"
+    "    alias(\"${ns}::dds_::${name}_\", ${ns}::Get${name}Identifier(false), ${ns}::Get${name}Object(false));\n")
   string(APPEND type_object_includes "#include \"${rel_dir}/${name}TypeObject.h\"\n")
 endforeach()
 

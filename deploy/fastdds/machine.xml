@@ -147,16 +147,19 @@
             <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
             <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
         </data_reader>
-        <!-- rt/dozer/health: best effort; automatic liveliness, lease 1 s (asserted every 0.25 s) -->
+        <!-- rt/dozer/health: best effort; liveliness lease 1 s, MANUAL_BY_TOPIC: each service asserts
+             it every 0.25 s (and with every sample). AUTOMATIC would be per participant in the DDS
+             spec, but Fast DDS 2.9.1 lets a reader's own AUTOMATIC writers keep remote ones alive
+             (fixed upstream after 2.9), so a killed peer would only be noticed at the 3 s
+             participant lease. -->
         <data_writer profile_name="health">
             <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
             <qos>
                 <reliability><kind>BEST_EFFORT</kind></reliability>
                 <durability><kind>VOLATILE</kind></durability>
                 <liveliness>
-                    <kind>AUTOMATIC</kind>
+                    <kind>MANUAL_BY_TOPIC</kind>
                     <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
-                    <announcement_period><sec>0</sec><nanosec>250000000</nanosec></announcement_period>
                 </liveliness>
             </qos>
         </data_writer>
@@ -166,7 +169,7 @@
                 <reliability><kind>BEST_EFFORT</kind></reliability>
                 <durability><kind>VOLATILE</kind></durability>
                 <liveliness>
-                    <kind>AUTOMATIC</kind>
+                    <kind>MANUAL_BY_TOPIC</kind>
                     <lease_duration><sec>1</sec><nanosec>0</nanosec></lease_duration>
                 </liveliness>
             </qos>

@@ -26,6 +26,9 @@ Participant::Participant(const ParticipantOptions& options) : name_(options.name
   }
   // The qos read from the profile (never a fresh DomainParticipantQos), with the name set.
   if (!name_.empty()) qos.name(name_);
+  // Answer TypeLookup requests so tools (dozer-spy) can fetch complete type objects.
+  // Fast DDS 2.9's XML parser has no element for it.
+  qos.wire_protocol().builtin.typelookup_config.use_server = true;
   participant_ = factory->create_participant(static_cast<DomainId_t>(options.domain), qos);
   if (participant_ == nullptr) {
     throw ProfileError("Fast DDS could not create a participant from profile '" +
@@ -50,6 +53,10 @@ Topic& Participant::topic_for(const std::string& topic_name, TypeSupport type) {
   if (auto it = topics_.find(topic_name); it != topics_.end()) return *it->second;
   const std::string type_name = type.get_type_name();
   if (participant_->find_type(type_name).empty()) {
+    // Announce only the type information (hashes); complete objects are served on request.
+    // Sending complete type objects crashes Fast DDS 2.9 readers that lack the nested types.
+    type->auto_fill_type_object(false);
+    type->auto_fill_type_information(true);
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
       throw std::runtime_error("cannot register DDS type " + type_name);
     }

@@ -132,6 +132,9 @@ class ShellImpl {
              [this] { on_reader_status(); });
   }
 
+  // MANUAL_BY_TOPIC liveliness (see the health profile): asserted every shell tick.
+  void assert_liveliness() { writer_.get().assert_liveliness(); }
+
   void publish() {
     dozer_msgs::msg::Health h;
     const int64_t now = dds::now_ns();
@@ -257,13 +260,15 @@ int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_
   uint64_t watchdog_usec = 0;
   const bool watchdog = sd_watchdog_enabled(0, &watchdog_usec) > 0;
   const auto period = std::chrono::milliseconds(static_cast<int64_t>(common.health.period_s * 1000));
-  auto tick = period;
+  // 250 ms: a quarter of the Health liveliness lease (1 s).
+  auto tick = std::chrono::milliseconds(250);
   if (watchdog) {
     tick = std::min(tick, std::chrono::milliseconds(static_cast<int64_t>(watchdog_usec / 2000)));
   }
   auto next_health = std::chrono::steady_clock::now();
   loop.every(tick, [&] {
     if (watchdog) sd_notify(0, "WATCHDOG=1");
+    shell->assert_liveliness();
     const auto now = std::chrono::steady_clock::now();
     if (now >= next_health) {
       shell->publish();
