@@ -1,0 +1,49 @@
+// dozer::closedloop — the whole system in one process, faster than real time and deterministic
+// for a seed (except the measured compute times): the simulator runner (dozer::sim_runner) feeds
+// decoded sensor samples into the control core's ControlStep every 5 ms, lidar frames and the
+// controller's vehicle states into the mapping core, the mapping core's nominal path (fitted
+// every path.period, 1 s) back into the controller, and the valve command into the plant. The
+// scripted operator engages at the scenario's engage distance with its target c_Ld.
+//
+// Run folder (options.out, created): the runner's truth.csv, profile_before/after.csv,
+// scenario.yaml, meta.json; control.csv (one row per 20 ms, columns of ControlRecord);
+// paths.csv (one row per fitted path: t, seq, valid, start x/y/z, heading, then z_G every 0.5 m);
+// summary.json (summary.hpp, docs/results.md). Frames and units: DESIGN §4 (I worksite ENU, SI).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+
+#include "dozer/closedloop/summary.hpp"
+
+namespace dozer::closedloop {
+
+struct ClosedLoopOptions {
+  std::filesystem::path scenario = "config/scenarios/gentle.yaml";
+  std::filesystem::path machine;  // empty: the scenario's machine
+  std::filesystem::path control_config = "config/control.yaml";  // its `control:` section
+  std::filesystem::path mapping_config = "config/mapping.yaml";  // its `mapping:` section
+  std::filesystem::path out;      // run folder; empty: nothing written
+  bool feedforward = true;        // false: the reactive-only baseline
+  std::optional<std::uint64_t> seed;
+  std::optional<double> pass_length;  // [m] overrides the scenario's pass length
+  std::optional<double> duration;     // [s] ends the run earlier
+  // Called every simulated second with (t, distance, mode, c_L filtered) (progress line).
+  std::function<void(double, double, int, double)> progress;
+};
+
+struct RunResult {
+  Summary summary;
+  RunSeries series;
+  std::uint64_t lidar_frames = 0;
+  std::uint64_t paths = 0, valid_paths = 0;
+  double sim_time = 0.0;  // [s]
+};
+
+// Runs the pass to its end. Throws dozer::config::Error / std::invalid_argument on bad input,
+// std::runtime_error when the run folder cannot be written.
+RunResult run_closed_loop(const ClosedLoopOptions& options);
+
+}  // namespace dozer::closedloop

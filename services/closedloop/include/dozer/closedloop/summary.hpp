@@ -1,0 +1,80 @@
+// Run summary of a closed-loop pass (issue 6 item 3, docs/results.md): the figures of merit
+// computed from the recorded series of one run. Pure computation on plain vectors so it can be
+// tested on hand-made series. Units SI; distances along the travelled path [m], time plant
+// time [s] (the in-process runner's clock).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace dozer::closedloop {
+
+// One control record (every 20 ms), the fields of control.csv.
+struct ControlRecord {
+  double t = 0.0;            // [s]
+  double distance = 0.0;     // [m] travelled (truth, the plant's odometer)
+  int mode = 0;              // control::Mode
+  int subtask = 0;           // control::Subtask
+  bool engaged = false;      // the operator requests automatic control
+  double c_L_raw = 0.0, c_L_filtered = 0.0, alpha = 0.0, c_Ld = 0.0;  // [-]
+  double slip_left = 0.0, slip_right = 0.0;                           // [-] eq. 15
+  double z_d = 0.0, zdot_d = 0.0;   // [m], [m/s] blade reference
+  double z_G = 0.0, dzG_ds = 0.0;   // [m], [1] nominal path at the blade
+  double z_edge = 0.0;              // [m] edge height as the controller measures it
+  double z_edge_true = 0.0;         // [m] the plant's edge height (ground truth)
+  double valve = 0.0;               // [-1, 1] spool command sent
+  bool feedforward_active = false;
+  std::uint32_t faults = 0;         // control fault flags
+  double compute_us = 0.0;          // [µs] wall time of the control step of this cycle
+  double path_age = 0.0;            // [s] t − fit time of the path in use (0 without one)
+};
+
+struct RunSeries {
+  std::vector<ControlRecord> rows;  // increasing t
+  std::vector<double> compute_us;   // [µs] every control cycle (not only the recorded ones)
+  double period = 0.005;            // [s] control period (overrun: compute > period)
+  std::vector<double> lidar_to_path_latency;  // [s] per fitted path seen by control
+  std::vector<double> map_errors;   // [m] map − truth of cells ahead of the blade
+  double soil_moved_m3 = 0.0;       // bank m³ cut during the pass (plant truth)
+  double s0 = 0.15;                 // eq. 10 slip threshold (full slip: max slip > s0)
+  double valve_deadband = 0.05;     // |u| below this counts as neutral for reversals
+  double roughness_step = 0.1;      // [m] resampling step of z_d(s) for zd_roughness
+};
+
+struct Summary {
+  bool reached = false;          // the load reached c_Ld while engaged
+  double t_reached = 0.0;        // [s] first time c_L_filtered ≥ c_Ld while engaged
+  double distance_reached = 0.0; // [m]
+  bool carrying = false;         // subtask carrying seen after reaching
+  double distance_m = 0.0;       // [m] distance travelled in the whole run
+  double load_rms_error = 0.0;   // RMS of c_L_filtered − c_Ld
+  double load_max_overshoot = 0.0;  // max(c_L_filtered − c_Ld, 0)
+  double slip_max = 0.0;         // max of max(slip_L, slip_R)
+  double full_slip_s = 0.0;      // [s] time with max(slip_L, slip_R) > s0
+  double edge_rmse_m = 0.0;      // [m] RMS of z_edge − z_d
+  double edge_true_rmse_m = 0.0; // [m] RMS of z_edge_true − z_d
+  double zd_roughness = 0.0;     // [1/m] RMS second difference of z_d(s) / step²
+  double valve_reversals_per_10m = 0.0;
+  double soil_moved_m3 = 0.0;    // [m³] bank
+  double map_rmse_m = 0.0;       // [m]
+  double path_age_max_s = 0.0;   // [s]
+  double latency_p50_ms = 0.0, latency_p99_ms = 0.0;
+  std::uint64_t loop_overruns = 0;
+  double loop_compute_us_p99 = 0.0;
+  std::uint32_t faults = 0;      // OR of the fault flags while engaged
+  std::uint64_t fault_records = 0;  // 20 ms records with a fault flag while engaged
+};
+
+// Figures after the load first reaches c_Ld (while engaged) up to the last engaged record,
+// except distance_m (whole run), soil_moved_m3, latency, compute time and overruns (whole run),
+// faults (whole engaged period). Without reaching, the "after" figures cover the engaged period.
+Summary compute_summary(const RunSeries& s);
+
+// Nearest-rank percentile (p in [0, 100]) of v; 0 for an empty v.
+double percentile(std::vector<double> v, double p);
+
+// summary.json text (keys of issue 6 item 3 plus the extras above).
+std::string to_json(const Summary& s);
+
+}  // namespace dozer::closedloop

@@ -1,0 +1,148 @@
+#include "dozer/closedloop/summary.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace dozer::closedloop {
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double rank = std::ceil(p / 100.0 * static_cast<double>(v.size()));
+  const std::size_t k = rank < 1.0 ? 0 : static_cast<std::size_t>(rank) - 1;
+  return v[std::min(k, v.size() - 1)];
+}
+
+namespace {
+
+double rms(double sum_sq, std::size_t n) { return n ? std::sqrt(sum_sq / static_cast<double>(n)) : 0.0; }
+
+// z_d resampled every `step` along distance (linear between records), RMS of the second
+// difference divided by step².
+double roughness(const std::vector<ControlRecord>& rows, std::size_t lo, std::size_t hi, double step) {
+  if (hi <= lo + 1) return 0.0;
+  std::vector<double> z;
+  const double s_begin = rows[lo].distance, s_end = rows[hi - 1].distance;
+  std::size_t k = lo;
+  for (double s = s_begin; s <= s_end; s += step) {
+    while (k + 1 < hi && rows[k + 1].distance < s) ++k;
+    if (k + 1 >= hi) break;
+    const ControlRecord& a = rows[k];
+    const ControlRecord& b = rows[k + 1];
+    const double ds = b.distance - a.distance;
+    const double w = ds > 1e-12 ? std::clamp((s - a.distance) / ds, 0.0, 1.0) : 0.0;
+    z.push_back(a.z_d + w * (b.z_d - a.z_d));
+  }
+  if (z.size() < 3) return 0.0;
+  double sum = 0.0;
+  for (std::size_t i = 1; i + 1 < z.size(); ++i) {
+    const double d2 = (z[i + 1] - 2.0 * z[i] + z[i - 1]) / (step * step);
+    sum += d2 * d2;
+  }
+  return rms(sum, z.size() - 2);
+}
+
+}  // namespace
+
+Summary compute_summary(const RunSeries& s) {
+  Summary out;
+  const auto& r = s.rows;
+  if (!r.empty()) out.distance_m = r.back().distance - r.front().distance;
+  out.soil_moved_m3 = s.soil_moved_m3;
+  // Engaged period and the first time the load reaches the target.
+  std::size_t first_engaged = r.size(), last_engaged = 0;
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    if (!r[i].engaged) continue;
+    first_engaged = std::min(first_engaged, i);
+    last_engaged = i;
+  }
+  std::size_t lo = first_engaged, hi = first_engaged < r.size() ? last_engaged + 1 : 0;
+  for (std::size_t i = first_engaged; i < hi; ++i) {
+    if (r[i].c_Ld > 0.0 && r[i].c_L_filtered >= r[i].c_Ld) {
+      out.reached = true;
+      out.t_reached = r[i].t;
+      out.distance_reached = r[i].distance;
+      lo = i;
+      break;
+    }
+  }
+  double sum_load = 0.0, sum_edge = 0.0, sum_edge_true = 0.0;
+  std::size_t n = 0;
+  int last_sign = 0;
+  std::uint64_t reversals = 0;
+  for (std::size_t i = lo; i < hi; ++i) {
+    const ControlRecord& x = r[i];
+    const double e = x.c_L_filtered - x.c_Ld;
+    sum_load += e * e;
+    out.load_max_overshoot = std::max(out.load_max_overshoot, e);
+    const double slip = std::max(x.slip_left, x.slip_right);
+    out.slip_max = std::max(out.slip_max, slip);
+    if (slip > s.s0 && i + 1 < hi) out.full_slip_s += r[i + 1].t - x.t;
+    sum_edge += (x.z_edge - x.z_d) * (x.z_edge - x.z_d);
+    sum_edge_true += (x.z_edge_true - x.z_d) * (x.z_edge_true - x.z_d);
+    ++n;
+    if (x.subtask == 2) out.carrying = true;
+    const int sign = x.valve > s.valve_deadband ? 1 : (x.valve < -s.valve_deadband ? -1 : 0);
+    if (sign != 0) {
+      if (last_sign != 0 && sign != last_sign) ++reversals;
+      last_sign = sign;
+    }
+    out.path_age_max_s = std::max(out.path_age_max_s, x.path_age);
+  }
+  out.load_rms_error = rms(sum_load, n);
+  out.edge_rmse_m = rms(sum_edge, n);
+  out.edge_true_rmse_m = rms(sum_edge_true, n);
+  out.zd_roughness = roughness(r, lo, hi, s.roughness_step);
+  const double span = hi > lo ? r[hi - 1].distance - r[lo].distance : 0.0;
+  out.valve_reversals_per_10m = span > 0.0 ? static_cast<double>(reversals) * 10.0 / span : 0.0;
+  for (std::size_t i = first_engaged; i < hi; ++i) {
+    out.faults |= r[i].faults;
+    if (r[i].faults) ++out.fault_records;
+  }
+  double sum_map = 0.0;
+  for (double e : s.map_errors) sum_map += e * e;
+  out.map_rmse_m = rms(sum_map, s.map_errors.size());
+  out.latency_p50_ms = 1e3 * percentile(s.lidar_to_path_latency, 50.0);
+  out.latency_p99_ms = 1e3 * percentile(s.lidar_to_path_latency, 99.0);
+  for (double c : s.compute_us)
+    if (c * 1e-6 > s.period) ++out.loop_overruns;
+  out.loop_compute_us_p99 = percentile(s.compute_us, 99.0);
+  return out;
+}
+
+std::string to_json(const Summary& s) {
+  std::ostringstream o;
+  auto num = [&](const char* k, double v, bool comma = true) {
+    char b[64];
+    std::snprintf(b, sizeof b, "%.6g", v);
+    o << "  \"" << k << "\": " << b << (comma ? ",\n" : "\n");
+  };
+  o << "{\n";
+  num("distance_m", s.distance_m);
+  num("load_rms_error", s.load_rms_error);
+  num("load_max_overshoot", s.load_max_overshoot);
+  num("slip_max", s.slip_max);
+  num("full_slip_s", s.full_slip_s);
+  num("edge_rmse_m", s.edge_rmse_m);
+  num("edge_true_rmse_m", s.edge_true_rmse_m);
+  num("zd_roughness", s.zd_roughness);
+  num("valve_reversals_per_10m", s.valve_reversals_per_10m);
+  num("soil_moved_m3", s.soil_moved_m3);
+  num("map_rmse_m", s.map_rmse_m);
+  num("path_age_max_s", s.path_age_max_s);
+  o << "  \"lidar_to_path_latency_ms\": {\"p50\": " << s.latency_p50_ms << ", \"p99\": " << s.latency_p99_ms
+    << "},\n";
+  num("loop_overruns", static_cast<double>(s.loop_overruns));
+  num("loop_compute_us_p99", s.loop_compute_us_p99);
+  num("faults", static_cast<double>(s.faults));
+  num("fault_records", static_cast<double>(s.fault_records));
+  o << "  \"reached\": " << (s.reached ? "true" : "false") << ",\n";
+  num("t_reached_s", s.t_reached);
+  num("distance_reached_m", s.distance_reached);
+  o << "  \"carrying\": " << (s.carrying ? "true" : "false") << "\n}\n";
+  return o.str();
+}
+
+}  // namespace dozer::closedloop

@@ -1,0 +1,111 @@
+// compute_summary on hand-made series: every figure against a hand-derived value.
+#include "dozer/closedloop/summary.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+namespace dozer::closedloop {
+namespace {
+
+// 0.1 m per record at 0.5 m/s (0.2 s apart), engaged from record 2 on.
+RunSeries base(int n) {
+  RunSeries s;
+  for (int i = 0; i < n; ++i) {
+    ControlRecord r;
+    r.t = 0.2 * i;
+    r.distance = 0.1 * i;
+    r.engaged = i >= 2;
+    r.c_Ld = 0.5;
+    s.rows.push_back(r);
+  }
+  return s;
+}
+
+TEST(Summary, LoadFiguresStartWhenTheTargetIsFirstReached) {
+  RunSeries s = base(6);
+  // c_L: 0.9 before engaging (ignored), 0.3 engaged below target (ignored), then 0.5, 0.6, 0.4, 0.5.
+  const double c[] = {0.9, 0.9, 0.3, 0.5, 0.6, 0.4};
+  for (int i = 0; i < 6; ++i) s.rows[static_cast<std::size_t>(i)].c_L_filtered = c[i];
+  s.rows.push_back(s.rows.back());
+  s.rows.back().t = 1.2;
+  s.rows.back().distance = 0.6;
+  s.rows.back().c_L_filtered = 0.5;
+  const Summary m = compute_summary(s);
+  ASSERT_TRUE(m.reached);
+  EXPECT_DOUBLE_EQ(m.t_reached, 0.6);
+  // Errors after reaching: 0, 0.1, -0.1, 0 → RMS = sqrt(0.02 / 4).
+  EXPECT_NEAR(m.load_rms_error, std::sqrt(0.005), 1e-12);
+  EXPECT_NEAR(m.load_max_overshoot, 0.1, 1e-12);
+  EXPECT_NEAR(m.distance_m, 0.6, 1e-12) << "the whole run";
+}
+
+TEST(Summary, SlipEdgeFaultsAndCarrying) {
+  RunSeries s = base(5);
+  for (auto& r : s.rows) r.c_L_filtered = 0.5;  // reached at the first engaged record (index 2)
+  s.rows[0].slip_left = 0.9;                        // before engaging: ignored
+  s.rows[3].slip_right = 0.2;                       // > s0 for one 0.2 s interval
+  s.rows[2].z_edge = 0.03;                          // edge errors 0.03, -0.03, 0
+  s.rows[3].z_edge = -0.03;
+  s.rows[3].z_edge_true = 0.04;
+  s.rows[4].subtask = 2;
+  s.rows[3].faults = 8;
+  s.rows[4].faults = 2;
+  const Summary m = compute_summary(s);
+  EXPECT_DOUBLE_EQ(m.slip_max, 0.2);
+  EXPECT_NEAR(m.full_slip_s, 0.2, 1e-12);
+  EXPECT_NEAR(m.edge_rmse_m, std::sqrt((0.0009 + 0.0009) / 3.0), 1e-12);
+  EXPECT_NEAR(m.edge_true_rmse_m, std::sqrt(0.0016 / 3.0), 1e-12);
+  EXPECT_TRUE(m.carrying);
+  EXPECT_EQ(m.faults, 10u);
+  EXPECT_EQ(m.fault_records, 2u);
+}
+
+TEST(Summary, RoughnessOfAParabolaIsItsSecondDerivative) {
+  // z_d = 0.05 s² over 2 m: second difference / step² = 0.1 everywhere.
+  RunSeries s = base(22);
+  for (auto& r : s.rows) {
+    r.c_L_filtered = 0.5;
+    r.z_d = 0.05 * (r.distance - 0.2) * (r.distance - 0.2);
+  }
+  s.roughness_step = 0.1;
+  EXPECT_NEAR(compute_summary(s).zd_roughness, 0.1, 1e-6);
+  for (auto& r : s.rows) r.z_d = -0.05 * r.distance + 1.0;  // a straight line: 0
+  EXPECT_NEAR(compute_summary(s).zd_roughness, 0.0, 1e-9);
+}
+
+TEST(Summary, ValveReversalsIgnoreTheDeadbandAndCountPer10m) {
+  RunSeries s = base(12);  // engaged from 0.2 m to 1.1 m: 0.9 m
+  for (auto& r : s.rows) r.c_L_filtered = 0.5;
+  const double u[] = {0, 0, 0.5, 0.02, -0.3, -0.01, -0.4, 0.3, 0.3, 0, -0.2, 0.1};
+  for (int i = 0; i < 12; ++i) s.rows[static_cast<std::size_t>(i)].valve = u[i];
+  // Signs outside ±0.05: + − − + + − + → 4 reversals over 0.9 m.
+  EXPECT_NEAR(compute_summary(s).valve_reversals_per_10m, 4.0 * 10.0 / 0.9, 1e-9);
+}
+
+TEST(Summary, PercentilesLatencyOverrunsAndMap) {
+  RunSeries s = base(3);
+  for (int i = 1; i <= 100; ++i) s.compute_us.push_back(i);  // 1..100 µs
+  s.compute_us.push_back(6000.0);                            // one overrun of the 5 ms period
+  s.lidar_to_path_latency = {0.10, 0.30, 0.20};
+  s.map_errors = {0.03, -0.04};
+  const Summary m = compute_summary(s);
+  EXPECT_EQ(m.loop_overruns, 1u);
+  EXPECT_DOUBLE_EQ(m.loop_compute_us_p99, 100.0);  // rank ceil(0.99 · 101) = 100
+  EXPECT_NEAR(m.latency_p50_ms, 200.0, 1e-9);
+  EXPECT_NEAR(m.latency_p99_ms, 300.0, 1e-9);
+  EXPECT_NEAR(m.map_rmse_m, std::sqrt((0.0009 + 0.0016) / 2.0), 1e-12);
+  EXPECT_DOUBLE_EQ(percentile({}, 50.0), 0.0);
+}
+
+TEST(Summary, JsonHasEveryKeyOfTheIssue) {
+  const std::string j = to_json(Summary{});
+  for (const char* k : {"distance_m", "load_rms_error", "load_max_overshoot", "slip_max", "full_slip_s",
+                        "edge_rmse_m", "zd_roughness", "valve_reversals_per_10m", "soil_moved_m3", "map_rmse_m",
+                        "path_age_max_s", "lidar_to_path_latency_ms", "\"p50\"", "\"p99\"", "loop_overruns",
+                        "loop_compute_us_p99", "faults"})
+    EXPECT_NE(j.find(k), std::string::npos) << k;
+}
+
+}  // namespace
+}  // namespace dozer::closedloop
