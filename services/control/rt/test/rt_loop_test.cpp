@@ -1,6 +1,6 @@
 // The RT loop body with live loopback transports: a peer UdpTunnel plays the machine's CAN nodes
 // and a UDP socket plays the GNSS receiver. Start-up to STANDBY, engage to AUTO with valve
-// frames that pass the valve driver's SafetyRxChecker, stale CAN → FAULT with neutral, and
+// frames that pass the valve driver's SafetyRxChecker, stale sensors → FAULT with neutral, and
 // 10 000 cycles after start-up allocate nothing.
 #include "dozer/control_rt/rt_loop.hpp"
 
@@ -116,7 +116,12 @@ void pace() { std::this_thread::sleep_for(std::chrono::microseconds(1000)); }
 
 TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
   Machine machine;
-  RtLoop loop(test_config(), control::ControlParams{});
+  // Age limits relaxed to 0.5 s: the test runs cycles back to back on a shared machine, where a
+  // 1 ms sleep can take tens of ms; it checks the protocol and allocation paths, not scheduling.
+  control::ControlParams params;
+  params.modes.max_age_imu = params.modes.max_age_can = 0.5;
+  params.localization.gnss_timeout = 2.0;
+  RtLoop loop(test_config(), params);
   can::LiftValveCommand cmd;
   Snapshot snap;
 
@@ -192,12 +197,17 @@ TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
   EXPECT_EQ(snap.fault_flags & control::fault::kPathRejected, 0u);
   EXPECT_TRUE(snap.feedforward_active);
 
-  // Sensor frames stop: FAULT within max_age (0.1 s), valve neutral.
-  for (int k = 0; k < 60; ++k) {
+  // Sensor frames stop: FAULT once they are older than max_age (0.5 s here), valve neutral.
+  const std::int64_t stop_ns = rt::monotonic_ns();
+  while (loop.step().output().mode != control::Mode::kFault &&
+         rt::monotonic_ns() - stop_ns < 3'000'000'000) {
     loop.cycle(rt::monotonic_ns());
     machine.valve_frames(cmd, real_ns());
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
+  EXPECT_GE(rt::monotonic_ns() - stop_ns, 450'000'000);  // not before the age limit (less the last pace)
+  loop.cycle(rt::monotonic_ns());
+  machine.valve_frames(cmd, real_ns());
   EXPECT_EQ(loop.step().output().mode, control::Mode::kFault);
   EXPECT_FALSE(cmd.enable);
   EXPECT_DOUBLE_EQ(cmd.spool, 0.0);
