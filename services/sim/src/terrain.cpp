@@ -35,10 +35,9 @@ Terrain::Terrain(const Eigen::Vector2d& origin_I, double cell_size, int nx, int 
   tile_max_.assign(nt, 0.0);
   block_max_.assign(nb, 0.0);
   global_max_ = 0.0;
+  any_dirty_ = false;
   tile_dirty_.assign(nt, 0);
   block_dirty_.assign(nb, 0);
-  dirty_tiles_.reserve(nt);
-  dirty_blocks_.reserve(nb);
 }
 
 Eigen::AlignedBox2d Terrain::bounds() const {
@@ -130,11 +129,8 @@ void Terrain::mark_lowered(NodeIndex n) {
     if (b < 0) continue;
     for (int a : tx.k) {
       if (a < 0) continue;
-      const int k = b * ntx_ + a;
-      if (tile_dirty_[static_cast<std::size_t>(k)] == 0) {
-        tile_dirty_[static_cast<std::size_t>(k)] = 1;
-        dirty_tiles_.push_back(k);  // never reallocates: capacity is the tile count
-      }
+      tile_dirty_[static_cast<std::size_t>(b) * static_cast<std::size_t>(ntx_) +
+                  static_cast<std::size_t>(a)] = 1;
     }
   }
   const Owners bx = owners(n.ix, kBlock, nbx_);
@@ -143,49 +139,47 @@ void Terrain::mark_lowered(NodeIndex n) {
     if (b < 0) continue;
     for (int a : bx.k) {
       if (a < 0) continue;
-      const int k = b * nbx_ + a;
-      if (block_dirty_[static_cast<std::size_t>(k)] == 0) {
-        block_dirty_[static_cast<std::size_t>(k)] = 1;
-        dirty_blocks_.push_back(k);
-      }
+      block_dirty_[static_cast<std::size_t>(b) * static_cast<std::size_t>(nbx_) +
+                   static_cast<std::size_t>(a)] = 1;
     }
   }
+  any_dirty_ = true;
 }
 
 void Terrain::refresh_block_bounds() {
-  if (dirty_tiles_.empty() && dirty_blocks_.empty()) return;
-  // Tiles from their nodes, then blocks from their tiles (a block's tiles cover its nodes).
-  for (const int k : dirty_tiles_) {
-    const int a = k % ntx_;
-    const int b = k / ntx_;
-    const int x1 = std::min(nx_ - 1, (a + 1) * kTile);
-    const int y1 = std::min(ny_ - 1, (b + 1) * kTile);
-    double m = -std::numeric_limits<double>::infinity();
-    for (int iy = b * kTile; iy <= y1; ++iy) {
-      for (int ix = a * kTile; ix <= x1; ++ix) m = std::max(m, surface_[flat({ix, iy})]);
-    }
-    tile_max_[static_cast<std::size_t>(k)] = m;
-    tile_dirty_[static_cast<std::size_t>(k)] = 0;
-  }
-  dirty_tiles_.clear();
+  if (!any_dirty_) return;
+  // A lowered node marks its tiles and its blocks, and a tile lies in one block, so the dirty
+  // tiles are found inside the dirty blocks. Tiles from their nodes, then blocks from their tiles.
   constexpr int kTilesPerBlock = kBlock / kTile;
-  for (const int k : dirty_blocks_) {
-    const int a = k % nbx_;
-    const int b = k / nbx_;
-    const int tx1 = std::min(ntx_, (a + 1) * kTilesPerBlock);
-    const int ty1 = std::min(nty_, (b + 1) * kTilesPerBlock);
-    double m = -std::numeric_limits<double>::infinity();
-    for (int ty = b * kTilesPerBlock; ty < ty1; ++ty) {
-      for (int tx = a * kTilesPerBlock; tx < tx1; ++tx) {
-        m = std::max(m, tile_max_[static_cast<std::size_t>(ty) * static_cast<std::size_t>(ntx_) +
-                                  static_cast<std::size_t>(tx)]);
+  for (int b = 0; b < nby_; ++b) {
+    for (int a = 0; a < nbx_; ++a) {
+      const std::size_t k =
+          static_cast<std::size_t>(b) * static_cast<std::size_t>(nbx_) + static_cast<std::size_t>(a);
+      if (block_dirty_[k] == 0) continue;
+      double m_block = -std::numeric_limits<double>::infinity();
+      for (int ty = b * kTilesPerBlock; ty < std::min(nty_, (b + 1) * kTilesPerBlock); ++ty) {
+        for (int tx = a * kTilesPerBlock; tx < std::min(ntx_, (a + 1) * kTilesPerBlock); ++tx) {
+          const std::size_t kt = static_cast<std::size_t>(ty) * static_cast<std::size_t>(ntx_) +
+                                 static_cast<std::size_t>(tx);
+          if (tile_dirty_[kt] != 0) {
+            double m = -std::numeric_limits<double>::infinity();
+            const int x1 = std::min(nx_ - 1, (tx + 1) * kTile);
+            const int y1 = std::min(ny_ - 1, (ty + 1) * kTile);
+            for (int iy = ty * kTile; iy <= y1; ++iy) {
+              for (int ix = tx * kTile; ix <= x1; ++ix) m = std::max(m, surface_[flat({ix, iy})]);
+            }
+            tile_max_[kt] = m;
+            tile_dirty_[kt] = 0;
+          }
+          m_block = std::max(m_block, tile_max_[kt]);
+        }
       }
+      block_max_[k] = m_block;
+      block_dirty_[k] = 0;
     }
-    block_max_[static_cast<std::size_t>(k)] = m;
-    block_dirty_[static_cast<std::size_t>(k)] = 0;
   }
-  dirty_blocks_.clear();
   global_max_ = *std::max_element(block_max_.begin(), block_max_.end());
+  any_dirty_ = false;
 }
 
 void Terrain::set_node(NodeIndex n, double surface, double frozen) {
@@ -391,7 +385,9 @@ std::optional<Terrain::SurfaceHit> Terrain::cast_ray(const Eigen::Vector3d& orig
   if (!hit) return std::nullopt;
   const double x = origin_I.x() + t_hit * u_I.x();
   const double y = origin_I.y() + t_hit * u_I.y();
-  return SurfaceHit{Eigen::Vector3d(x, y, surface_height(x, y)), t_hit};
+  Eigen::Vector2d grad;
+  const double z = surface_height(x, y, &grad);
+  return SurfaceHit{Eigen::Vector3d(x, y, z), t_hit, grad};
 }
 
 std::optional<Eigen::Vector3d> Terrain::intersect_ray(const Eigen::Vector3d& origin_I,

@@ -97,6 +97,9 @@ TEST(Terrain, RaySolvesTheBilinearPatchExactly) {
   EXPECT_NEAR(hit->p_I.x(), 0.55, 1e-9);
   EXPECT_NEAR(hit->p_I.y(), 0.35, 1e-9);
   EXPECT_NEAR(hit->p_I.z(), 0.25, 1e-9);
+  // Slope of h = u·v with u = (x − 0.5)/0.1, v = (y − 0.3)/0.1 at u = v = 0.5: 0.5/0.1 = 5 each way.
+  EXPECT_NEAR(hit->grad_I.x(), 5.0, 1e-9);
+  EXPECT_NEAR(hit->grad_I.y(), 5.0, 1e-9);
 }
 
 // Degenerate directions: straight down onto a tilted plane z = 0.5·x (bilinear reproduces it),

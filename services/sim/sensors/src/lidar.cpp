@@ -22,6 +22,34 @@ Eigen::Isometry3d pose_of(const Eigen::Vector3d& p, const Eigen::Quaterniond& q)
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
+// A ball that holds a shape, to skip the exact intersection of rays that miss it.
+struct Ball {
+  Eigen::Vector3d c;
+  double r2;  // squared radius [m²], a little generous against rounding
+};
+// Parallelogram: its corners lie at ±(u + v)/2, ±(u − v)/2 from its centre.
+Ball ball_of(const Quad& q) {
+  const double r2 = 0.25 * std::max((q.edge_u + q.edge_v).squaredNorm(), (q.edge_u - q.edge_v).squaredNorm());
+  return {q.corner + 0.5 * (q.edge_u + q.edge_v), r2 * (1.0 + 1e-9) + 1e-12};
+}
+// Capsule: radius |b − a|/2 + r, bounded without a square root by (x + y)² <= 2(x² + y²).
+Ball ball_of(const Capsule& k) {
+  const double r2 = 2.0 * (0.25 * (k.b - k.a).squaredNorm() + k.radius * k.radius);
+  return {0.5 * (k.a + k.b), r2 * (1.0 + 1e-9) + 1e-12};
+}
+// False when the ray o + t·d (unit d, t > 0) certainly does not enter the ball before t_max.
+// Culling only: whatever lies in the ball is met no earlier than the ray enters it.
+bool may_hit(const Ball& b, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_max) {
+  const Eigen::Vector3d m = b.c - o;
+  const double along = m.dot(d);                  // closest approach along the ray [m]
+  const double m2 = m.squaredNorm();
+  const double half2 = b.r2 - (m2 - along * along);  // (half chord)² [m²]
+  if (half2 < 0.0) return false;                    // the line passes outside
+  if (m2 > b.r2 && along < 0.0) return false;       // outside and moving away
+  const double ahead = along - t_max;               // entry = along − half chord > t_max?
+  return !(ahead > 0.0 && ahead * ahead > half2);
+}
+
 }  // namespace
 
 Eigen::Isometry3d lidar_mount(const LidarParams& p) {
@@ -113,32 +141,28 @@ LidarPoint Lidar::cast(const Beam& beam, bool dust, const Eigen::Isometry3d& X_I
   Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
   double reflectivity = params_.reflectivity_ground;
   LidarLabel label = LidarLabel::kNone;
-  if (auto p = terrain.intersect_ray(o, d, params_.range_max)) {
-    const double t = (*p - o).norm();
-    if (t < best) {
-      best = t;
-      Eigen::Vector2d grad;
-      terrain.surface_height(p->x(), p->y(), &grad);
-      n = Eigen::Vector3d(-grad.x(), -grad.y(), 1.0).normalized();
-      label = LidarLabel::kGround;
-    }
+  if (auto h = terrain.cast_ray(o, d, params_.range_max); h && h->t < best) {
+    best = h->t;
+    n = Eigen::Vector3d(-h->grad_I.x(), -h->grad_I.y(), 1.0).normalized();
+    label = LidarLabel::kGround;
   }
-  auto consider = [&](const std::optional<RayHit>& h, LidarLabel l, double rho) {
-    if (h && h->t < best) {
+  auto consider = [&](const auto& shape, LidarLabel l, double rho) {
+    if (!may_hit(ball_of(shape), o, d, best)) return;
+    if (const std::optional<RayHit> h = intersect(shape, o, d); h && h->t < best) {
       best = h->t;
       n = h->n;
       label = l;
       reflectivity = rho;
     }
   };
-  consider(intersect(sil.blade, o, d), LidarLabel::kBlade, params_.reflectivity_blade);
-  consider(intersect(sil.pile_face, o, d), LidarLabel::kPile, params_.reflectivity_ground);
-  consider(intersect(sil.pile_top, o, d), LidarLabel::kPile, params_.reflectivity_ground);
+  consider(sil.blade, LidarLabel::kBlade, params_.reflectivity_blade);
+  consider(sil.pile_face, LidarLabel::kPile, params_.reflectivity_ground);
+  consider(sil.pile_top, LidarLabel::kPile, params_.reflectivity_ground);
   for (const Capsule& c : sil.masts) {
-    consider(intersect(c, o, d), LidarLabel::kMast, params_.reflectivity_blade);
+    consider(c, LidarLabel::kMast, params_.reflectivity_blade);
   }
   for (const Capsule& c : sil.arms) {
-    consider(intersect(c, o, d), LidarLabel::kPushArm, params_.reflectivity_blade);
+    consider(c, LidarLabel::kPushArm, params_.reflectivity_blade);
   }
   if (dust) {
     if (auto iv = intersect_box(X_IB, dust_half_, o, d)) {

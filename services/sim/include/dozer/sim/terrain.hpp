@@ -77,10 +77,11 @@ class Terrain {
                                                const Eigen::Vector3d& dir_I,
                                                double max_range) const;
 
-  // Where a ray meets the surface: the point in I and its distance along the ray.
+  // Where a ray meets the surface: the point in I, its distance along the ray and the slope.
   struct SurfaceHit {
-    Eigen::Vector3d p_I;  // xy on the ray, z = surface_height(x, y) [m]
-    double t = 0.0;       // distance from the ray origin [m]
+    Eigen::Vector3d p_I;     // xy on the ray, z = surface_height(x, y) [m]
+    double t = 0.0;          // distance from the ray origin [m]
+    Eigen::Vector2d grad_I;  // surface gradient (dz/dx, dz/dy) there, as surface_height gives it
   };
   // intersect_ray for a unit direction u_I, with the distance. Walks the squares of the max
   // pyramid (blocks of kBlock cells, tiles of kTile cells, cells) that the ray crosses (2D DDA),
@@ -101,9 +102,9 @@ class Terrain {
   // refresh_block_bounds().
   static constexpr int kBlock = 16;
   static constexpr int kTile = 4;
-  // Recomputes the exact bounds of the tiles and blocks lowered since the last call: O(number of
-  // such squares), so cheap to call every step or every lidar frame while the blade cuts. No
-  // allocation.
+  // Recomputes the exact bounds of the tiles and blocks lowered since the last call: a scan of the
+  // block flags plus O(nodes of the lowered tiles), so cheap to call every step or every lidar
+  // frame while the blade cuts. No allocation.
   void refresh_block_bounds();
 
  private:
@@ -134,10 +135,9 @@ class Terrain {
   std::vector<double> tile_max_;   // upper bound of surface heights on each tile's nodes [m]
   std::vector<double> block_max_;  // the same per block [m]
   double global_max_;              // upper bound of all surface heights [m]
-  std::vector<std::uint8_t> tile_dirty_;   // 1: lowered since the last refresh
+  std::vector<std::uint8_t> tile_dirty_;   // 1: a node was lowered since the last refresh
   std::vector<std::uint8_t> block_dirty_;
-  std::vector<int> dirty_tiles_;   // flat indices of the dirty tiles (capacity: all tiles)
-  std::vector<int> dirty_blocks_;
+  bool any_dirty_;
 };
 
 }  // namespace dozer::sim
