@@ -49,19 +49,25 @@ target_compile_definitions(dozer_mapping_pcl PRIVATE ${PCL_DEFINITIONS})
 dozer_add_library(NAME mapping_service
   SOURCES app/src/service_config.cpp app/src/pipeline.cpp app/src/service.cpp
   DEPS dozer::mapping_core dozer::mapping_config dozer::mapping_cloud_msg dozer::mapping_pcl
-       dozer::mapping_store dozer::maptile_msg dozer::spline dozer::service dozer::dds Threads::Threads)
+       dozer::mapping_store dozer::maptile_msg dozer::spline_msg dozer::service dozer::dds Threads::Threads)
 target_include_directories(dozer_mapping_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app/include)
 
 dozer_add_executable(NAME dozer-mapping SOURCES main.cpp DEPS dozer::mapping_service
   COMPONENT mapping)
 
-# In-process tests with the simulator's plant and lidar (ground-truth labels).
-if(TARGET dozer::sim_sensors AND TARGET dozer::sim_lidar_msg AND TARGET dozer::sim_config)
-  dozer_add_test(NAME mapping_sim_test
-    SOURCES test/pcl_filter_test.cpp test/pipeline_test.cpp test/sim_mapping_test.cpp
-    DEPS dozer::mapping_service dozer::sim_sensors dozer::sim_lidar_msg dozer::sim_config
-    TIMEOUT 120)
-endif()
+# In-process tests with the simulator's plant and lidar (ground-truth labels). services/sim is
+# added after this folder, so the test is defined at the end of the top-level configure.
+set(DOZER_MAPPING_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "")
+function(dozer_mapping_sim_test)
+  if(TARGET dozer::sim_sensors AND TARGET dozer::sim_lidar_msg AND TARGET dozer::sim_config)
+    dozer_add_test(NAME mapping_sim_test
+      SOURCES ${DOZER_MAPPING_DIR}/test/pcl_filter_test.cpp ${DOZER_MAPPING_DIR}/test/pipeline_test.cpp
+              ${DOZER_MAPPING_DIR}/test/sim_mapping_test.cpp
+      DEPS dozer::mapping_service dozer::sim_sensors dozer::sim_lidar_msg dozer::sim_config
+      TIMEOUT 120)
+  endif()
+endfunction()
+cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL dozer_mapping_sim_test)
 
 dozer_add_benchmark(NAME bench_mapping SOURCES bench/bench_mapping.cpp
   DEPS dozer::mapping_core dozer::maptile ${OCTOMAP_LIBRARIES})

@@ -39,14 +39,14 @@ TEST(MappingPipeline, TilesPathAndRestartFromTheStore) {
     FileTileStore store(dir, params.grid.resolution);
     MappingPipeline p(params, FilterBackend::kFast, &store);
     EXPECT_EQ(p.start(0.0), 0U);
-    drive(rig, p, 3.0);
+    drive(rig, p, 8.0);
     ASSERT_GT(p.take_tiles(tiles), 0U);
     // Every tile decodes, carries its revision and the stamp of its newest cell.
     for (const auto& m : tiles) {
       maptile::TileLayers l;
       ASSERT_TRUE(maptile::from_msg(m, l));
       EXPECT_GE(m.revision(), 1U);
-      EXPECT_LE(m.stamp().sec(), 3);
+      EXPECT_LE(m.stamp().sec(), 8);
     }
     EXPECT_EQ(p.take_tiles(tiles), 0U) << "nothing changed since";
     const NominalPath* path = p.fit_path();
@@ -58,7 +58,7 @@ TEST(MappingPipeline, TilesPathAndRestartFromTheStore) {
     EXPECT_TRUE(spline::from_msg(msg, curve));
     EXPECT_NEAR(msg.newest_lidar_stamp().sec() + 1e-9 * msg.newest_lidar_stamp().nanosec(),
                 p.counters().newest_lidar_stamp, 1e-6);
-    EXPECT_GT(p.counters().newest_lidar_stamp, 2.8);
+    EXPECT_GT(p.counters().newest_lidar_stamp, 7.8);
     // A cell 5 m ahead of the blade, remembered for after the restart.
     probe = index_of(Position(rig.plant.state().p_IE_I.x() + 5.0, rig.plant.state().p_IE_I.y()), params.grid.resolution);
     const Cell* c = p.map().find_cell(probe);

@@ -265,15 +265,20 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud, const PoseHistory
         continue;
       }
     }
-    // Adjacent-point outlier test (scan order): isolated in range from both neighbours.
-    if (i > 0 && i + 1 < n) {
-      const float ra = range_[i - 1];
-      const float rb = range_[i + 1];
+    // Adjacent-point outlier test (scan order): isolated in range from its neighbours. A
+    // neighbour without a return (NaN, or beyond the frame's ends) is left out of the test; a
+    // return with no neighbour at all is isolated by definition (dust against the sky).
+    {
+      const float ra = i > 0 ? range_[i - 1] : nan;
+      const float rb = i + 1 < n ? range_[i + 1] : nan;
+      const bool has_a = ra == ra;
+      const bool has_b = rb == rb;
       const float thr = std::max(jump, jump_rel * r);
       const float da = r - ra;
       const float db = r - rb;
-      // NaN neighbours compare false: a point next to a missing return is kept.
-      if ((da > thr && db > thr) || (da < -thr && db < -thr)) {
+      const bool nearer = (!has_a || da < -thr) && (!has_b || db < -thr);
+      const bool farther = (!has_a || da > thr) && (!has_b || db > thr);
+      if (nearer || farther) {
         ++c.outlier;
         continue;
       }

@@ -107,9 +107,10 @@ TEST(Integrator, SelfFilterBoxesInVAndInEKeepMachinePointsOut) {
   add_V(Eigen::Vector3d(0.5, 0.0, 0.6));    // cab
   add_V(Eigen::Vector3d(3.0, 0.5, 0.0));    // blade plate, 1.2 m above e
   add_V(Eigen::Vector3d(8.0, 0.0, -0.8));   // ground
+  add_V(Eigen::Vector3d(8.2, 0.0, -0.8));   // ground: a neighbour that agrees
   const FrameResult r = integ.integrate(f.view(1.0), hist, map);
   EXPECT_EQ(r.counters.self, 2U);
-  EXPECT_EQ(r.counters.fused, 1U);
+  EXPECT_EQ(r.counters.fused, 2U);
   // Lift the blade 1 m: the same blade point (now 0.2 m above e) is still inside the e box.
   PoseHistory lifted;
   for (double t = 0.0; t <= 2.0; t += 0.01) {
@@ -198,9 +199,13 @@ TEST(Integrator, VarianceMatchesFirstOrderPropagationByFiniteDifferences) {
   PoseHistory hist;
   hist.push(v);
   const Eigen::Vector3d p_s(9.0, 2.5, -3.0);
+  // Scan neighbours 0.5 m to either side (other cells, ranges within the outlier threshold):
+  // a lone return would be isolated.
   Frame f;
+  f.push(p_s + Eigen::Vector3d(0.0, 0.5, 0.0), 0.0F);
   f.push(p_s, 0.0F);
-  ASSERT_EQ(integ.integrate(f.view(1.0), hist, map).counters.fused, 1U);
+  f.push(p_s - Eigen::Vector3d(0.0, 0.5, 0.0), 0.0F);
+  ASSERT_EQ(integ.integrate(f.view(1.0), hist, map).counters.fused, 3U);
   const Eigen::Vector3d p_I = v.X_IV() * integ.X_VS() * p_s;
   const Cell* c = map.find_cell(index_of(p_I.head<2>(), 0.2));
   ASSERT_NE(c, nullptr);

@@ -99,6 +99,7 @@ class MappingPipeline {
   std::unique_ptr<PclCloudFilter> pcl_;
   CloudBuffer buffer_;
   std::vector<ObstaclePoint> obstacle_points_;
+  PipelineCounters counters_;
 };
 
 // VehicleState (DDS, quaternions x, y, z, w) → the core's sample (Eigen), t [s] Unix.
