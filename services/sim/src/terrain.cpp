@@ -36,7 +36,6 @@ Terrain::Terrain(const Eigen::Vector2d& origin_I, double cell_size, int nx, int 
   block_max_.assign(nb, 0.0);
   global_max_ = 0.0;
   any_dirty_ = false;
-  tile_dirty_.assign(nt, 0);
   block_dirty_.assign(nb, 0);
 }
 
@@ -123,16 +122,7 @@ void Terrain::raise_bounds(NodeIndex n, double z) {
 }
 
 void Terrain::mark_lowered(NodeIndex n) {
-  const Owners tx = owners(n.ix, kTile, ntx_);
-  const Owners ty = owners(n.iy, kTile, nty_);
-  for (int b : ty.k) {
-    if (b < 0) continue;
-    for (int a : tx.k) {
-      if (a < 0) continue;
-      tile_dirty_[static_cast<std::size_t>(b) * static_cast<std::size_t>(ntx_) +
-                  static_cast<std::size_t>(a)] = 1;
-    }
-  }
+  // Only blocks are flagged: a refresh recomputes every tile of a flagged block.
   const Owners bx = owners(n.ix, kBlock, nbx_);
   const Owners by = owners(n.iy, kBlock, nby_);
   for (int b : by.k) {
@@ -148,8 +138,7 @@ void Terrain::mark_lowered(NodeIndex n) {
 
 void Terrain::refresh_block_bounds() {
   if (!any_dirty_) return;
-  // A lowered node marks its tiles and its blocks, and a tile lies in one block, so the dirty
-  // tiles are found inside the dirty blocks. Tiles from their nodes, then blocks from their tiles.
+  // Every tile of a flagged block from its nodes, then the block from its tiles.
   constexpr int kTilesPerBlock = kBlock / kTile;
   for (int b = 0; b < nby_; ++b) {
     for (int a = 0; a < nbx_; ++a) {
@@ -161,17 +150,14 @@ void Terrain::refresh_block_bounds() {
         for (int tx = a * kTilesPerBlock; tx < std::min(ntx_, (a + 1) * kTilesPerBlock); ++tx) {
           const std::size_t kt = static_cast<std::size_t>(ty) * static_cast<std::size_t>(ntx_) +
                                  static_cast<std::size_t>(tx);
-          if (tile_dirty_[kt] != 0) {
-            double m = -std::numeric_limits<double>::infinity();
-            const int x1 = std::min(nx_ - 1, (tx + 1) * kTile);
-            const int y1 = std::min(ny_ - 1, (ty + 1) * kTile);
-            for (int iy = ty * kTile; iy <= y1; ++iy) {
-              for (int ix = tx * kTile; ix <= x1; ++ix) m = std::max(m, surface_[flat({ix, iy})]);
-            }
-            tile_max_[kt] = m;
-            tile_dirty_[kt] = 0;
+          double m = -std::numeric_limits<double>::infinity();
+          const int x1 = std::min(nx_ - 1, (tx + 1) * kTile);
+          const int y1 = std::min(ny_ - 1, (ty + 1) * kTile);
+          for (int iy = ty * kTile; iy <= y1; ++iy) {
+            for (int ix = tx * kTile; ix <= x1; ++ix) m = std::max(m, surface_[flat({ix, iy})]);
           }
-          m_block = std::max(m_block, tile_max_[kt]);
+          tile_max_[kt] = m;
+          m_block = std::max(m_block, m);
         }
       }
       block_max_[k] = m_block;
@@ -184,11 +170,15 @@ void Terrain::refresh_block_bounds() {
 
 void Terrain::set_node(NodeIndex n, double surface, double frozen) {
   const std::size_t i = flat(n);
+  const double before = surface_[i];
   surface_[i] = surface;
   frozen_[i] = std::min(frozen, surface);
   loose_[i] = std::clamp(loose_[i], 0.0, surface_[i] - frozen_[i]);
-  raise_bounds(n, surface);
-  mark_lowered(n);
+  if (surface > before) {
+    raise_bounds(n, surface);
+  } else if (surface < before) {
+    mark_lowered(n);
+  }
 }
 
 double Terrain::cut_to(NodeIndex n, double z_cut, double swell) {

@@ -102,9 +102,9 @@ class Terrain {
   // refresh_block_bounds().
   static constexpr int kBlock = 16;
   static constexpr int kTile = 4;
-  // Recomputes the exact bounds of the tiles and blocks lowered since the last call: a scan of the
-  // block flags plus O(nodes of the lowered tiles), so cheap to call every step or every lidar
-  // frame while the blade cuts. No allocation.
+  // Recomputes the exact bounds of the blocks (and their tiles) lowered since the last call: a scan
+  // of the block flags plus ~17² node reads per such block, so cheap to call every step or every
+  // lidar frame while the blade cuts. No allocation.
   void refresh_block_bounds();
 
  private:
@@ -135,8 +135,7 @@ class Terrain {
   std::vector<double> tile_max_;   // upper bound of surface heights on each tile's nodes [m]
   std::vector<double> block_max_;  // the same per block [m]
   double global_max_;              // upper bound of all surface heights [m]
-  std::vector<std::uint8_t> tile_dirty_;   // 1: a node was lowered since the last refresh
-  std::vector<std::uint8_t> block_dirty_;
+  std::vector<std::uint8_t> block_dirty_;  // 1: a node was lowered since the last refresh
   bool any_dirty_;
 };
 
