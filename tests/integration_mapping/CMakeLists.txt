@@ -11,7 +11,8 @@ dozer_add_executable(NAME itest_mapping_feeder SOURCES feeder.cpp
 set_target_properties(itest_mapping_feeder PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 dozer_add_test(NAME integration_mapping_test SOURCES mapping_itest.cpp DEPS dozer_itest_harness
-  LABELS integration TIMEOUT 90)
+  LABELS integration TIMEOUT 120)
+target_include_directories(integration_mapping_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
 foreach(exe dozer-mapping dozer-spy itest_mapping_feeder)
   if(TARGET ${exe})
     add_dependencies(integration_mapping_test ${exe})

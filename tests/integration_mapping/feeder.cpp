@@ -43,7 +43,8 @@ int main(int argc, char** argv) {
   app.add_option("--scenario", scenario, "scenario file");
   CLI11_PARSE(app, argc, argv);
 
-  using namespace dozer;
+  namespace sim = dozer::sim;
+  namespace dds = dozer::dds;
   const sim::ScenarioFile file = sim::load_scenario(scenario);
   const sim::MachineParams machine = sim::load_machine(file.machine);
   sim::Plant plant(machine, file.scenario, 2);

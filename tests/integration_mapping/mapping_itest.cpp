@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <iostream>
 #include <set>
+#include <thread>
 
 #include "dozer_itest.hpp"
 #include "json.hpp"
@@ -66,9 +67,12 @@ TEST(MappingOverDds, TilesPathLateJoinerAndRestartFromTheStore) {
   const std::vector<std::string> args{"--set", "store.directory=" + store.string(), "--set", "store.period=1.0"};
   auto mapping = std::make_unique<Process>("mapping", service_command(kMapping, args), in_namespace(ns));
   ASSERT_TRUE(mapping->wait_for_line(std::regex("started"), milliseconds(5000)));
-  Process feeder("feeder", {binary("itest_mapping_feeder"), "--seconds", "8"}, in_namespace(ns));
+  Process feeder("feeder", {binary("itest_mapping_feeder"), "--seconds", "12"}, in_namespace(ns));
+  // From parked, the ground just ahead of the blade is hidden by it; after ~6 s of driving the
+  // whole 8 m ahead has been seen (MappingPipeline.TilesPathAndRestartFromTheStore).
+  std::this_thread::sleep_for(milliseconds(7000));
 
-  // Paths at 1 Hz: 3 samples (the first may be the transient-local one) within ~4 s.
+  // Paths at 1 Hz: 4 samples (the first may be the transient-local one) within ~4 s.
   Process path_spy("path-spy", echo("rt/dozer/reference/nominal_path", 10, 4), in_namespace(ns));
   const auto ps = path_spy.wait_exit(milliseconds(15000));
   ASSERT_TRUE(ps.has_value());
@@ -90,6 +94,14 @@ TEST(MappingOverDds, TilesPathLateJoinerAndRestartFromTheStore) {
   std::cout << "nominal path period " << period << " s\n";
   EXPECT_NEAR(period, 1.0, 0.25);
   EXPECT_TRUE(any_valid) << "no valid path while driving over mapped ground";
+  // Tiles at their rate while driving: each tile revision is one publication of a change.
+  Process tile_spy("tile-spy", echo("rt/dozer/map/tiles", 2), in_namespace(ns));
+  tile_spy.wait_exit(milliseconds(6000));
+  tile_spy.wait_drained(milliseconds(1000));
+  int tile_samples = 0;
+  tile_keys(tile_spy, &tile_samples);
+  std::cout << "tiles in 2 s while driving: " << tile_samples << " samples\n";
+  EXPECT_GE(tile_samples, 4) << "changed tiles every 0.5 s";
 
   ASSERT_TRUE(feeder.wait_exit(milliseconds(15000)).has_value());
   std::this_thread::sleep_for(milliseconds(1500));  // last tiles published and stored
