@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <stdexcept>
 
@@ -110,7 +111,7 @@ class Sink : public sim::SimSink {
 
 void write_path_row(std::ofstream& f, const mapping::NominalPath& p, double d_L) {
   f << p.t << ',' << p.seq << ',' << (p.valid ? 1 : 0) << ',' << p.start_I.x() << ',' << p.start_I.y() << ','
-    << p.start_I.z() << ',' << p.heading << ',' << p.confidence;
+    << p.start_I.z() << ',' << p.heading << ',' << p.confidence << ',' << (p.valid ? "" : p.invalid_reason);
   for (double s = 0.0; s <= d_L + 1e-9; s += 0.5) {
     f << ',';
     if (p.valid && !p.curve.empty()) f << p.curve.evaluate(s).z;
@@ -153,7 +154,7 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     control_csv << "t,distance,mode,subtask,engaged,c_L_raw,c_L_filtered,alpha,c_Ld,slip_left,slip_right,"
                    "z_d,zdot_d,z_G,dzG_ds,z_edge,z_edge_true,valve,feedforward_active,faults,compute_us,"
                    "path_age\n";
-    paths_csv << "t,seq,valid,start_x,start_y,start_z,heading,confidence";
+    paths_csv << "t,seq,valid,start_x,start_y,start_z,heading,confidence,invalid_reason";
     for (double s = 0.0; s <= mp.path.d_L + 1e-9; s += 0.5) paths_csv << ",z_" << s;
     paths_csv << '\n';
   }
@@ -197,6 +198,10 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     const control::ControlOutputs& out = control.step(in);
     const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0).count();
     series.compute_us.push_back(us);
+    if (std::getenv("DOZER_CL_DEBUG") && (out.fault_flags & 4u))
+      std::fprintf(stderr, "t %.3f beta %.5f rate %.4f dp %.0f %.0f om %.3f %.3f joy %.3f w %.3f f %.3f imu %d\n", t, in.can.beta,
+                   in.can.beta_rate, in.can.dp_left, in.can.dp_right, in.can.omega_left, in.can.omega_right,
+                   in.can.joystick, in.imu[0].m.w_V.cwiseAbs().maxCoeff(), in.imu[0].m.f_V.cwiseAbs().maxCoeff(), in.imu_count);
     in.loop_overrun = us * 1e-6 > cp.period;
     runner.set_valve_command(out.send_valve ? out.valve : 0.0);
 
@@ -292,6 +297,11 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     if (o.progress && cycle % 200 == 199)
       o.progress(t, runner.plant().state().distance, static_cast<int>(out.mode), out.c_L_filtered);
     ++cycle;
+  }
+  if (std::getenv("DOZER_CL_DEBUG")) {
+    const auto& c = integrator.totals();
+    std::fprintf(stderr, "points in %lu fused %lu nf %lu range %lu self %lu outlier %lu var %lu obst %lu nopose %lu notile %lu tiles %zu\n",
+                 c.in, c.fused, c.not_finite, c.range, c.self, c.outlier, c.variance, c.obstacle, c.no_pose, c.no_tile, map.resident_tiles());
   }
   series.soil_moved_m3 = runner.plant().state().cut_bank_volume - cut0;
   res.sim_time = runner.time();

@@ -15,5 +15,6 @@ if(TARGET dozer::service AND TARGET dozer::sim_lidar_msg AND TARGET dozer::rt)
   dozer_add_executable(NAME dozer-sim
     SOURCES main.cpp
     DEPS dozer::sim_runner dozer::sim_lidar_msg dozer::service dozer::rt dozer::idl CLI11::CLI11
+         dozer::closedloop
     COMPONENT tools)
 endif()

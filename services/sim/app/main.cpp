@@ -7,6 +7,9 @@
 // Threads: the plant thread (deadlines, runner, CAN/NMEA I/O; no DDS calls, no logging), the
 // runner's lidar thread (ray casting, PointCloud2 packing and publication), and the shell's
 // wait-loop thread (Health, OperatorCommand publication, log lines), woken by a guard condition.
+//
+// --in-process: no shell, no DDS; simulator, mapping core and control core in this process,
+// faster than real time (dozer::closedloop), writing the run folder with summary.json.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <signal.h>
@@ -26,6 +29,7 @@
 #include <thread>
 
 #include "dozer/can/messages.hpp"
+#include "dozer/closedloop/closed_loop.hpp"
 #include "dozer/can/udp_tunnel.hpp"
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/time.hpp"
@@ -42,6 +46,7 @@ namespace {
 namespace sim = dozer::sim;
 namespace config = dozer::config;
 namespace can = dozer::can;
+namespace closedloop = dozer::closedloop;
 
 // ---- config/sim.yaml ----------------------------------------------------------------------
 
@@ -116,7 +121,37 @@ struct RunArgs {
   double speed = 1.0;
   std::optional<double> duration;
   std::string open_loop;
+  // --in-process: simulator, mapping core and control core in this process, faster than real
+  // time (dozer::closedloop); no DDS, the service shell is not started.
+  bool in_process = false;
+  std::string feedforward = "on";
+  std::optional<double> pass_length;
 };
+
+// The in-process closed loop: runs the pass, writes the run folder, prints the summary.
+int run_in_process(const RunArgs& a) {
+  closedloop::ClosedLoopOptions o;
+  o.scenario = a.scenario;
+  o.machine = a.machine;
+  o.out = a.out;
+  o.feedforward = a.feedforward == "on";
+  o.seed = a.seed;
+  o.duration = a.duration;
+  o.pass_length = a.pass_length;
+  o.progress = [](double t, double d, int mode, double c_L) {
+    std::fprintf(stderr, "\rt %6.1f s  distance %5.1f m  mode %d  c_L %.3f ", t, d, mode, c_L);
+  };
+  try {
+    const closedloop::RunResult r = closedloop::run_closed_loop(o);
+    std::fprintf(stderr, "\n");
+    std::cout << closedloop::to_json(r.summary);
+    if (!a.out.empty()) std::cout << "run folder: " << a.out << "\n";
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "\ndozer-sim: error: %s\n", e.what());
+    return 2;
+  }
+  return 0;
+}
 
 // Index of each CAN message kind in the sent-frame counters.
 struct KindCounter {
@@ -194,9 +229,9 @@ class SimApp final : public sim::SimSink {
     if (thread_.joinable()) thread_.join();
     const Snapshot s = snapshot();
     spdlog::info("loop: {} cycles, {} overruns, {} skipped deadlines, jitter p99 {} us, compute p99 {} us "
-                 "(max {} us)",
+                 "(max {} us), {} backlog resets",
                  s.cycles, s.overruns, s.skipped, s.jitter_p99_ns / 1000, s.compute_p99_ns / 1000,
-                 s.compute_max_ns / 1000);
+                 s.compute_max_ns / 1000, backlog_resets_);
     try {
       runner_->finish({{"loop_cycles", static_cast<double>(s.cycles)},
                        {"loop_overruns", static_cast<double>(s.overruns)},
@@ -293,8 +328,12 @@ class SimApp final : public sim::SimSink {
     const double step = cfg_.step;
     const auto period_ns = static_cast<std::int64_t>(std::llround(step / speed_ * 1e9));
     // Plant time t is wall time epoch + t/speed: align the monotonic origin with the epoch.
-    const std::int64_t mono0 =
+    std::int64_t mono0 =
         dozer::rt::monotonic_ns() - (dozer::dds::now_ns() - r.options().epoch_ns);
+    // A sim that fell more than this behind wall time (slow start-up, a stall) does not sprint
+    // to catch up: the backlog is dropped and plant time resumes at 1x from where it is, so the
+    // services always see sensor data at its real rate (stamps then trail the wall clock).
+    constexpr double kMaxBacklog = 0.25;  // [s] of plant time
     dozer::rt::PeriodicTimer timer(period_ns);
     timer.start();
     std::int64_t next_snapshot = 0;
@@ -303,7 +342,12 @@ class SimApp final : public sim::SimSink {
       const std::int64_t wake = timer.wait();
       can::Frame f;
       while (tunnel_.receive(f)) r.receive_can_frame(f, dozer::dds::now_ns());
-      const double target = static_cast<double>(wake - mono0) * 1e-9 * speed_;
+      double target = static_cast<double>(wake - mono0) * 1e-9 * speed_;
+      if (target - r.time() > kMaxBacklog) {
+        mono0 = wake - static_cast<std::int64_t>(std::llround(r.time() / speed_ * 1e9));
+        target = r.time() + step;
+        ++backlog_resets_;
+      }
       for (int n = 0; n < kMaxCatchUp && r.time() + 0.5 * step <= target && !r.finished(); ++n) {
         r.step();
         flush();
@@ -419,6 +463,7 @@ class SimApp final : public sim::SimSink {
 
   const SimSection cfg_;
   const double speed_;
+  std::uint64_t backlog_resets_ = 0;  // plant-loop thread only
   const std::string out_;
   dozer::service::HealthPublisher& health_;
   dozer::dds::Writer<sensor_msgs::msg::PointCloud2PubSubType> lidar_writer_;
@@ -468,6 +513,13 @@ int main(int argc, char** argv) {
   app.add_option("--speed", args.speed, "real-time factor")->check(CLI::Range(0.01, 100.0))->capture_default_str();
   app.add_option("--duration", args.duration, "stop after this much plant time [s]")->check(CLI::PositiveNumber);
   app.add_option("--open-loop", args.open_loop, "drive the valve from a CSV script (t,u or distance,u)");
+  app.add_flag("--in-process", args.in_process,
+               "run simulator, mapping and control cores in this process, faster than real time");
+  app.add_option("--feedforward", args.feedforward, "in-process: nominal-path feedforward (off: reactive only)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  app.add_option("--pass-length", args.pass_length, "in-process: override the scenario's pass length [m]")
+      ->check(CLI::PositiveNumber);
   bool help = false;
   app.add_flag("-h,--help", help);
   try {
@@ -477,6 +529,17 @@ int main(int argc, char** argv) {
     return 2;
   }
   std::vector<std::string> rest = app.remaining();
+  if (args.in_process && !help) {
+    if (!args.open_loop.empty()) {
+      std::fprintf(stderr, "dozer-sim: error: --open-loop does not combine with --in-process\n");
+      return 2;
+    }
+    if (!rest.empty()) {
+      std::fprintf(stderr, "dozer-sim: error: --in-process takes no service option (%s)\n", rest.front().c_str());
+      return 2;
+    }
+    return run_in_process(args);
+  }
   if (help) {
     std::cout << app.help("", CLI::AppFormatMode::Normal) << "\nService options:\n";
     rest.insert(rest.begin(), "--help");
