@@ -22,8 +22,7 @@ dozer_add_library(NAME mapping_cloud_msg
 dozer_add_library(NAME mapping_config
   SOURCES core/config/config.cpp
   DEPS dozer::mapping_core dozer::config
-  TESTS core/test/config_test.cpp
-  TEST_DEPS dozer::service)
+  TESTS core/test/config_test.cpp)
 
 # File-backed TileStore (map persistence) with the common/maptile codec.
 dozer_add_library(NAME mapping_store

@@ -101,6 +101,10 @@ TEST(MappingPipeline, VehicleStateMessageBecomesASample) {
 
 TEST(MappingServiceConfig, ShippedFileAndStoreFolder) {
   const auto c = config::load_file<ServiceConfig>(test::repo("config/mapping.yaml"));
+  EXPECT_EQ(validate(c.mapping), "");
+  EXPECT_DOUBLE_EQ(c.mapping.grid.resolution, 0.2);
+  EXPECT_FALSE(c.mapping.filter.boxes_V.empty());
+  EXPECT_FALSE(c.mapping.filter.boxes_E.empty());
   EXPECT_EQ(c.intake.filter, "pcl");
   EXPECT_EQ(c.store.directory, "");
   EXPECT_EQ(resolve_store_directory(c.store, nullptr), "");

@@ -12,6 +12,7 @@ void read(const config::Node& n, File& f) {
   n.get("mapping", f.mapping);
 }
 
+// The shipped config/mapping.yaml as a whole: MappingServiceConfig.ShippedFileAndStoreFolder.
 TEST(MappingConfig, ReadsEverySectionAndRejectsUnknownKeys) {
   const auto f = config::load_string<File>(R"(
 mapping:
@@ -32,30 +33,6 @@ mapping:
   EXPECT_EQ(validate(f.mapping), "");
   EXPECT_THROW(config::load_string<File>("mapping: {grid: {resolutoin: 0.2}}", "t.yaml"), config::Error);
   EXPECT_THROW(config::load_string<File>("mapping: {path: {d_L: 0.1}}", "t.yaml"), config::Error);
-}
-
-}  // namespace
-}  // namespace dozer::mapping
-
-#include "dozer/service/shell.hpp"
-
-namespace dozer::mapping {
-namespace {
-
-struct ServiceFile : service::CommonConfig {
-  MappingParams mapping;
-};
-void read(const config::Node& n, ServiceFile& c) {
-  service::read_common(n, c);
-  n.get("mapping", c.mapping);
-}
-
-TEST(MappingConfig, ShippedConfigFileLoadsAndIsValid) {
-  const auto c = config::load_file<ServiceFile>(std::string(DOZER_SOURCE_DIR) + "/config/mapping.yaml");
-  EXPECT_EQ(validate(c.mapping), "");
-  EXPECT_DOUBLE_EQ(c.mapping.grid.resolution, 0.2);
-  EXPECT_FALSE(c.mapping.filter.boxes_V.empty());
-  EXPECT_FALSE(c.mapping.filter.boxes_E.empty());
 }
 
 }  // namespace
