@@ -8,8 +8,8 @@
 
 namespace dozer::sim {
 
-Terrain::Terrain(const Eigen::Vector2d& origin_I, double cell_size, int nx, int ny,
-                 double frozen_depth)
+Terrain::Terrain(
+    const Eigen::Vector2d& origin_I, double cell_size, int nx, int ny, double frozen_depth)
     : origin_(origin_I), cell_(cell_size), nx_(nx), ny_(ny) {
   if (!(cell_size > 0.0)) {
     throw std::invalid_argument("terrain: cell_size must be > 0, got " + std::to_string(cell_size));
@@ -49,7 +49,9 @@ NodeIndex Terrain::nearest(double x, double y) const {
   return {std::clamp(ix, 0, nx_ - 1), std::clamp(iy, 0, ny_ - 1)};
 }
 
-double Terrain::bilinear(const std::vector<double>& f, double x, double y,
+double Terrain::bilinear(const std::vector<double>& f,
+                         double x,
+                         double y,
                          Eigen::Vector2d* grad) const {
   const double fx = std::clamp((x - origin_.x()) / cell_, 0.0, static_cast<double>(nx_ - 1));
   const double fy = std::clamp((y - origin_.y()) / cell_, 0.0, static_cast<double>(ny_ - 1));
@@ -76,7 +78,9 @@ double Terrain::surface_height(double x, double y) const {
 double Terrain::surface_height(double x, double y, Eigen::Vector2d* grad) const {
   return bilinear(surface_, x, y, grad);
 }
-double Terrain::frozen_height(double x, double y) const { return bilinear(frozen_, x, y, nullptr); }
+double Terrain::frozen_height(double x, double y) const {
+  return bilinear(frozen_, x, y, nullptr);
+}
 
 namespace {
 
@@ -142,8 +146,8 @@ void Terrain::refresh_block_bounds() {
   constexpr int kTilesPerBlock = kBlock / kTile;
   for (int b = 0; b < nby_; ++b) {
     for (int a = 0; a < nbx_; ++a) {
-      const std::size_t k =
-          static_cast<std::size_t>(b) * static_cast<std::size_t>(nbx_) + static_cast<std::size_t>(a);
+      const std::size_t k = static_cast<std::size_t>(b) * static_cast<std::size_t>(nbx_) +
+                            static_cast<std::size_t>(a);
       if (block_dirty_[k] == 0) continue;
       double m_block = -std::numeric_limits<double>::infinity();
       for (int ty = b * kTilesPerBlock; ty < std::min(nty_, (b + 1) * kTilesPerBlock); ++ty) {
@@ -239,7 +243,14 @@ inline bool clip_below(double oz, double dz, double idz, double z_max, double& t
 // 2D DDA over squares of side `size` cells for t in [t0, t1], starting in the square that holds the
 // ray at t0, indices kept in [ilo, ihi] × [jlo, jhi]. visit(i, j, ta, tb) returns true on a hit.
 template <class Ray, class Visit>
-inline bool walk(const Ray& r, int size, double t0, double t1, int ilo, int ihi, int jlo, int jhi,
+inline bool walk(const Ray& r,
+                 int size,
+                 double t0,
+                 double t1,
+                 int ilo,
+                 int ihi,
+                 int jlo,
+                 int jhi,
                  Visit&& visit) {
   const double s = size;
   const double inv = 1.0 / s;  // a power of two: exact
@@ -271,31 +282,33 @@ inline bool walk(const Ray& r, int size, double t0, double t1, int ilo, int ihi,
 
 }  // namespace
 
-bool Terrain::cast_in_block(const GridRay& r, int bx, int by, double ta, double tb,
-                            double* t_hit) const {
+bool Terrain::cast_in_block(
+    const GridRay& r, int bx, int by, double ta, double tb, double* t_hit) const {
   const double z_max = block_max_[static_cast<std::size_t>(by) * static_cast<std::size_t>(nbx_) +
                                   static_cast<std::size_t>(bx)] +
                        kBoundSlack;
   if (!clip_below(r.oz, r.dz, r.idz, z_max, ta, tb)) return false;
   constexpr int kTilesPerBlock = kBlock / kTile;
-  return walk(r, kTile, ta, tb, bx * kTilesPerBlock, std::min(ntx_, (bx + 1) * kTilesPerBlock) - 1,
-              by * kTilesPerBlock, std::min(nty_, (by + 1) * kTilesPerBlock) - 1,
-              [&](int tx, int ty, double a, double b) { return cast_in_tile(r, tx, ty, a, b, t_hit); });
+  return walk(
+      r, kTile, ta, tb, bx * kTilesPerBlock, std::min(ntx_, (bx + 1) * kTilesPerBlock) - 1,
+      by * kTilesPerBlock, std::min(nty_, (by + 1) * kTilesPerBlock) - 1,
+      [&](int tx, int ty, double a, double b) { return cast_in_tile(r, tx, ty, a, b, t_hit); });
 }
 
-bool Terrain::cast_in_tile(const GridRay& r, int tx, int ty, double ta, double tb,
-                           double* t_hit) const {
+bool Terrain::cast_in_tile(
+    const GridRay& r, int tx, int ty, double ta, double tb, double* t_hit) const {
   const double z_max = tile_max_[static_cast<std::size_t>(ty) * static_cast<std::size_t>(ntx_) +
                                  static_cast<std::size_t>(tx)] +
                        kBoundSlack;
   if (!clip_below(r.oz, r.dz, r.idz, z_max, ta, tb)) return false;
   return walk(r, 1, ta, tb, tx * kTile, std::min(nx_ - 1, (tx + 1) * kTile) - 1, ty * kTile,
-              std::min(ny_ - 1, (ty + 1) * kTile) - 1,
-              [&](int ix, int iy, double a, double b) { return cast_in_cell(r, ix, iy, a, b, t_hit); });
+              std::min(ny_ - 1, (ty + 1) * kTile) - 1, [&](int ix, int iy, double a, double b) {
+                return cast_in_cell(r, ix, iy, a, b, t_hit);
+              });
 }
 
-bool Terrain::cast_in_cell(const GridRay& r, int ix, int iy, double ta, double tb,
-                           double* t_hit) const {
+bool Terrain::cast_in_cell(
+    const GridRay& r, int ix, int iy, double ta, double tb, double* t_hit) const {
   const std::size_t i00 = flat({ix, iy});
   const std::size_t nxs = static_cast<std::size_t>(nx_);
   const double z00 = surface_[i00];
@@ -368,10 +381,9 @@ std::optional<Terrain::SurfaceHit> Terrain::cast_ray(const Eigen::Vector3d& orig
     return std::nullopt;
   }
   double t_hit = 0.0;
-  const bool hit = walk(r, kBlock, t_begin, t_end, 0, nbx_ - 1, 0, nby_ - 1,
-                        [&](int bx, int by, double a, double b) {
-                          return cast_in_block(r, bx, by, a, b, &t_hit);
-                        });
+  const bool hit = walk(
+      r, kBlock, t_begin, t_end, 0, nbx_ - 1, 0, nby_ - 1,
+      [&](int bx, int by, double a, double b) { return cast_in_block(r, bx, by, a, b, &t_hit); });
   if (!hit) return std::nullopt;
   const double x = origin_I.x() + t_hit * u_I.x();
   const double y = origin_I.y() + t_hit * u_I.y();
@@ -389,7 +401,8 @@ std::optional<Eigen::Vector3d> Terrain::intersect_ray(const Eigen::Vector3d& ori
   return std::nullopt;
 }
 
-std::vector<double> Terrain::profile(const Eigen::Vector2d& a_I, const Eigen::Vector2d& b_I,
+std::vector<double> Terrain::profile(const Eigen::Vector2d& a_I,
+                                     const Eigen::Vector2d& b_I,
                                      double step) const {
   std::vector<double> out;
   const double len = (b_I - a_I).norm();

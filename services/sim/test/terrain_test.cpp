@@ -4,15 +4,17 @@
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 #include <numbers>
+#include <optional>
 #include <random>
 
 namespace dozer::sim {
 namespace {
 
 // 0.1 m cells, 21 × 11 nodes from (0, 0): x in [0, 2], y in [0, 1]; frozen 0.5 m down.
-Terrain small() { return Terrain({0.0, 0.0}, 0.1, 21, 11, 0.5); }
+Terrain small() {
+  return Terrain({0.0, 0.0}, 0.1, 21, 11, 0.5);
+}
 
 TEST(Terrain, BilinearBetweenNodes) {
   Terrain t = small();
@@ -97,7 +99,8 @@ TEST(Terrain, RaySolvesTheBilinearPatchExactly) {
   EXPECT_NEAR(hit->p_I.x(), 0.55, 1e-9);
   EXPECT_NEAR(hit->p_I.y(), 0.35, 1e-9);
   EXPECT_NEAR(hit->p_I.z(), 0.25, 1e-9);
-  // Slope of h = u·v with u = (x − 0.5)/0.1, v = (y − 0.3)/0.1 at u = v = 0.5: 0.5/0.1 = 5 each way.
+  // Slope of h = u·v with u = (x − 0.5)/0.1, v = (y − 0.3)/0.1 at u = v = 0.5: 0.5/0.1 = 5 each
+  // way.
   EXPECT_NEAR(hit->grad_I.x(), 5.0, 1e-9);
   EXPECT_NEAR(hit->grad_I.y(), 5.0, 1e-9);
 }
@@ -132,9 +135,12 @@ TEST(Terrain, RayDegenerateDirections) {
 // Brute-force reference on surface_height alone: march the gap g(s) = z_ray − z_ground in 0.5 mm
 // steps up to the range or the grid's edge (whichever comes first) and bisect the first step that
 // ends at or below the ground. A ray can graze a crest between two samples, so at every sampled
-// local minimum of g below 1 mm the minimum is also searched (ternary) over the two steps around it.
-std::optional<double> reference_cast(const Terrain& t, const Eigen::Vector3d& o,
-                                     const Eigen::Vector3d& u, double max_range) {
+// local minimum of g below 1 mm the minimum is also searched (ternary) over the two steps around
+// it.
+std::optional<double> reference_cast(const Terrain& t,
+                                     const Eigen::Vector3d& o,
+                                     const Eigen::Vector3d& u,
+                                     double max_range) {
   auto gap = [&](double s) {
     const Eigen::Vector3d p = o + s * u;
     return p.z() - t.surface_height(p.x(), p.y());
@@ -207,7 +213,8 @@ struct Agreement {
 Agreement compare_with_reference(const Terrain& t, std::uint64_t seed, int n) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> ux(-0.5, 7.5), uy(-1.8, 1.8), uh(0.3, 2.0);
-  std::uniform_real_distribution<double> uaz(-std::numbers::pi, std::numbers::pi), uel(-std::numbers::pi / 3.0, std::numbers::pi / 18.0);
+  std::uniform_real_distribution<double> uaz(-std::numbers::pi, std::numbers::pi),
+      uel(-std::numbers::pi / 3.0, std::numbers::pi / 18.0);
   Agreement out;
   for (int k = 0; k < n; ++k) {
     const double x = ux(rng), y = uy(rng);
@@ -225,7 +232,8 @@ Agreement compare_with_reference(const Terrain& t, std::uint64_t seed, int n) {
     ++out.hits;
     out.max_dt = std::max(out.max_dt, std::abs(got->t - *want));
     out.max_off = std::max(out.max_off, (got->p_I - (o + got->t * u)).norm());
-    out.max_off = std::max(out.max_off, std::abs(got->p_I.z() - t.surface_height(got->p_I.x(), got->p_I.y())));
+    out.max_off = std::max(out.max_off,
+                           std::abs(got->p_I.z() - t.surface_height(got->p_I.x(), got->p_I.y())));
   }
   return out;
 }

@@ -29,7 +29,8 @@ struct Ball {
 };
 // Parallelogram: its corners lie at ±(u + v)/2, ±(u − v)/2 from its centre.
 Ball ball_of(const Quad& q) {
-  const double r2 = 0.25 * std::max((q.edge_u + q.edge_v).squaredNorm(), (q.edge_u - q.edge_v).squaredNorm());
+  const double r2 =
+      0.25 * std::max((q.edge_u + q.edge_v).squaredNorm(), (q.edge_u - q.edge_v).squaredNorm());
   return {q.corner + 0.5 * (q.edge_u + q.edge_v), r2 * (1.0 + 1e-9) + 1e-12};
 }
 // Capsule: radius |b − a|/2 + r, bounded without a square root by (x + y)² <= 2(x² + y²).
@@ -41,12 +42,12 @@ Ball ball_of(const Capsule& k) {
 // Culling only: whatever lies in the ball is met no earlier than the ray enters it.
 bool may_hit(const Ball& b, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_max) {
   const Eigen::Vector3d m = b.c - o;
-  const double along = m.dot(d);                  // closest approach along the ray [m]
+  const double along = m.dot(d);  // closest approach along the ray [m]
   const double m2 = m.squaredNorm();
   const double half2 = b.r2 - (m2 - along * along);  // (half chord)² [m²]
-  if (half2 < 0.0) return false;                    // the line passes outside
-  if (m2 > b.r2 && along < 0.0) return false;       // outside and moving away
-  const double ahead = along - t_max;               // entry = along − half chord > t_max?
+  if (half2 < 0.0) return false;                     // the line passes outside
+  if (m2 > b.r2 && along < 0.0) return false;        // outside and moving away
+  const double ahead = along - t_max;                // entry = along − half chord > t_max?
   return !(ahead > 0.0 && ahead * ahead > half2);
 }
 

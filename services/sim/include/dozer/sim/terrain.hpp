@@ -4,7 +4,8 @@
 // The field is a regular grid of nodes at p = origin + (ix, iy) * cell_size. Each node carries
 //   surface  z_s [m]  top of the soil (what the lidar sees and the tracks rest on),
 //   frozen   z_f [m]  top of the frozen layer, z_f <= z_s (the blade cannot cut below it),
-//   loose    t_l [m]  thickness of loose (swelled) soil at the top of the column, 0 <= t_l <= z_s - z_f.
+//   loose    t_l [m]  thickness of loose (swelled) soil at the top of the column, 0 <= t_l <= z_s -
+//   z_f.
 // Heights between nodes are bilinear. For volume accounting each node owns a cell_size² column, so
 // the soil in the field, in bank (in-situ) m³, is Σ A·((z_s − z_f − t_l) + t_l / swell).
 // Outside the grid the surface and frozen heights are those of the nearest edge node.
@@ -12,7 +13,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -31,7 +31,7 @@ class Terrain {
   // Throws std::invalid_argument on cell_size <= 0, nx or ny < 2, or frozen_depth < 0.
   Terrain(const Eigen::Vector2d& origin_I, double cell_size, int nx, int ny, double frozen_depth);
 
-  double cell_size() const { return cell_; }     // [m]
+  double cell_size() const { return cell_; }  // [m]
   int nx() const { return nx_; }
   int ny() const { return ny_; }
   Eigen::Vector2d origin() const { return origin_; }  // xy of node (0, 0) in I [m]
@@ -88,17 +88,19 @@ class Terrain {
   // skips every square whose upper bound the ray passes above, and in a cell it cannot skip
   // solves for the exact crossing: along a ray the bilinear patch is quadratic in t.
   // No allocation; safe to call from several threads on a terrain nobody modifies meanwhile.
-  std::optional<SurfaceHit> cast_ray(const Eigen::Vector3d& origin_I, const Eigen::Vector3d& u_I,
+  std::optional<SurfaceHit> cast_ray(const Eigen::Vector3d& origin_I,
+                                     const Eigen::Vector3d& u_I,
                                      double max_range) const;
 
   // Surface heights along a polyline from a to b every `step` [m], e.g. the pass profile.
-  std::vector<double> profile(const Eigen::Vector2d& a_I, const Eigen::Vector2d& b_I,
+  std::vector<double> profile(const Eigen::Vector2d& a_I,
+                              const Eigen::Vector2d& b_I,
                               double step) const;
 
   // Edge lengths in cells of the squares of the max pyramid used by ray casting: blocks of
-  // kBlock × kBlock cells, each split into tiles of kTile × kTile cells. Every square holds an upper
-  // bound of the surface over its nodes: raising a node raises the bounds at once, lowering one
-  // (cut_to, set_node) leaves them high (still valid, only slower to cast over) until
+  // kBlock × kBlock cells, each split into tiles of kTile × kTile cells. Every square holds an
+  // upper bound of the surface over its nodes: raising a node raises the bounds at once, lowering
+  // one (cut_to, set_node) leaves them high (still valid, only slower to cast over) until
   // refresh_block_bounds().
   static constexpr int kBlock = 16;
   static constexpr int kTile = 4;
