@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <stdexcept>
 
@@ -198,10 +197,6 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     const control::ControlOutputs& out = control.step(in);
     const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0).count();
     series.compute_us.push_back(us);
-    if (std::getenv("DOZER_CL_DEBUG") && (out.fault_flags & 4u))
-      std::fprintf(stderr, "t %.3f beta %.5f rate %.4f dp %.0f %.0f om %.3f %.3f joy %.3f w %.3f f %.3f imu %d\n", t, in.can.beta,
-                   in.can.beta_rate, in.can.dp_left, in.can.dp_right, in.can.omega_left, in.can.omega_right,
-                   in.can.joystick, in.imu[0].m.w_V.cwiseAbs().maxCoeff(), in.imu[0].m.f_V.cwiseAbs().maxCoeff(), in.imu_count);
     in.loop_overrun = us * 1e-6 > cp.period;
     runner.set_valve_command(out.send_valve ? out.valve : 0.0);
 
@@ -297,11 +292,6 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     if (o.progress && cycle % 200 == 199)
       o.progress(t, runner.plant().state().distance, static_cast<int>(out.mode), out.c_L_filtered);
     ++cycle;
-  }
-  if (std::getenv("DOZER_CL_DEBUG")) {
-    const auto& c = integrator.totals();
-    std::fprintf(stderr, "points in %lu fused %lu nf %lu range %lu self %lu outlier %lu var %lu obst %lu nopose %lu notile %lu tiles %zu\n",
-                 c.in, c.fused, c.not_finite, c.range, c.self, c.outlier, c.variance, c.obstacle, c.no_pose, c.no_tile, map.resident_tiles());
   }
   series.soil_moved_m3 = runner.plant().state().cut_bank_volume - cut0;
   res.sim_time = runner.time();
