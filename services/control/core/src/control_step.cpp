@@ -77,6 +77,7 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   mi.sensors.f_V = n_imu > 0 ? in.imu[static_cast<std::size_t>(n_imu - 1)].m.f_V : loc_.f_IV_V();
   mi.sensors.beta = in.can.beta;
   mi.sensors.beta_rate = in.can.beta_rate;
+  mi.sensors.t_beta = in.can.t_lift;
   mi.sensors.dp_left = in.can.dp_left;
   mi.sensors.dp_right = in.can.dp_right;
   mi.sensors.omega_left = in.can.omega_left;

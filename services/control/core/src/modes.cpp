@@ -4,6 +4,10 @@
 
 namespace dozer::control {
 namespace {
+// [rad] a lift-joint step the sensor's noise and quantization can make on its own
+// (simulated sensor: 1.5 mrad noise; 0.01 rad is more than 6 sigma of a difference).
+constexpr double kBetaStepNoise = 0.01;
+
 bool finite(const SensorValues& s) {
   return s.w_V.allFinite() && s.f_V.allFinite() && std::isfinite(s.beta) &&
          std::isfinite(s.beta_rate) && std::isfinite(s.dp_left) && std::isfinite(s.dp_right) &&
@@ -17,7 +21,12 @@ bool plausible(const SensorValues& s, const SensorValues& prev, double dt, const
   if (std::abs(s.omega_left) > p.max_abs_wheel_speed || std::abs(s.omega_right) > p.max_abs_wheel_speed) return false;
   if (s.beta < p.beta_min - p.beta_margin || s.beta > p.beta_max + p.beta_margin) return false;
   if (std::abs(s.beta_rate) > p.max_beta_rate) return false;
-  if (dt > 0.0 && std::abs(s.beta - prev.beta) > p.max_beta_rate * dt) return false;
+  // Rate of change between two lift-joint readings, over the time between them (the sensor
+  // reports slower than the 5 ms loop), with one reading's worth of noise allowed.
+  if (dt > 0.0 && s.t_beta > prev.t_beta) {
+    const double dt_beta = s.t_beta - prev.t_beta;
+    if (std::abs(s.beta - prev.beta) > p.max_beta_rate * dt_beta + kBetaStepNoise) return false;
+  }
   if (s.w_V.cwiseAbs().maxCoeff() > p.max_abs_gyro || s.f_V.cwiseAbs().maxCoeff() > p.max_abs_accel) return false;
   if (std::abs(s.joystick) > 1.0 + 1e-9) return false;
   return true;

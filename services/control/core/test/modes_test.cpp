@@ -146,10 +146,13 @@ TEST_F(ModesTest, ImplausibleValuesFault) {
   EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.beta = std::numeric_limits<double>::quiet_NaN(); }));
   EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.dp_left = 80e6; }));
   EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.beta = 0.6; }));            // beyond limits
-  EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.beta = 0.12; }));           // 0.02 rad in 5 ms: 4 rad/s
+  // A new lift-joint reading 10 ms after the previous one (beta was 0.1 rad): 0.05 rad is 5 rad/s.
+  EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.beta = 0.15; in.sensors.t_beta = 0.01; }));
   EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.omega_right = -30.0; }));
   EXPECT_TRUE(trips([](ModeInputs& in) { in.sensors.f_V.x() = std::numeric_limits<double>::infinity(); }));
-  EXPECT_FALSE(trips([](ModeInputs& in) { in.sensors.beta = 0.102; }));         // 0.4 rad/s: fine
+  EXPECT_FALSE(trips([](ModeInputs& in) { in.sensors.beta = 0.102; }));         // same reading held
+  // 5 mrad of sensor noise between readings 10 ms apart is not a 1 rad/s motion.
+  EXPECT_FALSE(trips([](ModeInputs& in) { in.sensors.beta = 0.105; in.sensors.t_beta = 0.01; }));
 }
 
 TEST_F(ModesTest, StalePathDropsFeedforwardOnly) {

@@ -60,6 +60,7 @@ struct SensorValues {
   Eigen::Vector3d w_V = Eigen::Vector3d::Zero();  // [rad/s]
   Eigen::Vector3d f_V = Eigen::Vector3d::Zero();  // [m/s²]
   double beta = 0.0, beta_rate = 0.0;             // [rad], [rad/s]
+  double t_beta = 0.0;                            // [s] stamp of the lift-joint reading
   double dp_left = 0.0, dp_right = 0.0;           // [Pa]
   double omega_left = 0.0, omega_right = 0.0;     // [rad/s]
   double joystick = 0.0;                          // [-1, 1]
