@@ -39,3 +39,10 @@ if(TARGET dozer::config)
 endif()
 
 dozer_add_benchmark(NAME bench_sim_lidar SOURCES bench/bench_sim_lidar.cpp DEPS dozer::sim_sensors)
+
+# The whole in-process gentle pass with the lidar, as a case of bench_sim (defined in
+# services/sim/CMakeLists.txt before this folder is added).
+if(TARGET bench_sim)
+  target_sources(bench_sim PRIVATE bench/bench_gentle_lidar.cpp)
+  target_link_libraries(bench_sim PRIVATE dozer::sim_sensors)
+endif()
