@@ -3,6 +3,7 @@
 dozer_add_library(NAME spy
   SOURCES src/type_model.cpp src/cdr_json.cpp src/type_object.cpp src/session.cpp src/commands.cpp
   DEPS dozer::dds fastrtps fastcdr
+  PRIVATE_DEPS dozer::maptile
   TESTS test/cdr_json_test.cpp test/type_object_test.cpp
   TEST_DEPS dozer::idl)
 

@@ -1,5 +1,7 @@
 #include "dozer/spy/cdr_json.hpp"
 
+#include "dozer/maptile/crc32c.hpp"
+
 #include <array>
 #include <bit>
 #include <charconv>
@@ -267,7 +269,7 @@ class Walker {
       out += "\"" + base64(raw) + "\"";
     } else {
       std::array<char, 9> hex;
-      std::snprintf(hex.data(), hex.size(), "%08x", crc32c(raw));
+      std::snprintf(hex.data(), hex.size(), "%08x", maptile::crc32c(raw));
       out += "{\"len\":" + std::to_string(raw.size()) + ",\"crc32c\":\"" + hex.data() + "\"}";
     }
     return true;
@@ -382,20 +384,5 @@ std::string base64(std::span<const uint8_t> bytes) {
   return out;
 }
 
-uint32_t crc32c(std::span<const uint8_t> bytes) {
-  // Castagnoli polynomial, reflected (0x82F63B78), as in iSCSI / MapTile.checksum.
-  static const std::array<uint32_t, 256> table = [] {
-    std::array<uint32_t, 256> t{};
-    for (uint32_t i = 0; i < 256; ++i) {
-      uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1) != 0 ? (c >> 1) ^ 0x82F63B78u : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
-  uint32_t crc = 0xFFFFFFFFu;
-  for (const uint8_t b : bytes) crc = table[(crc ^ b) & 0xFF] ^ (crc >> 8);
-  return crc ^ 0xFFFFFFFFu;
-}
 
 }  // namespace dozer::spy

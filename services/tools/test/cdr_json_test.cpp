@@ -122,10 +122,8 @@ TEST_F(Fixture, EnumsPrintTheirNames) {
   EXPECT_EQ(r.json, R"({"m":"AUTO"})");
 }
 
-TEST(Codecs, Base64AndCrc32cKnownValues) {
-  const std::string text = "123456789";
-  const std::vector<uint8_t> bytes(text.begin(), text.end());
-  EXPECT_EQ(crc32c(bytes), 0xE3069283u);  // the CRC-32C check value
+// (The CRC-32C of long byte sequences is common/maptile's, tested there.)
+TEST(Codecs, Base64KnownValues) {
   EXPECT_EQ(base64(std::vector<uint8_t>{'M', 'a', 'n'}), "TWFu");
   EXPECT_EQ(base64(std::vector<uint8_t>{'M', 'a'}), "TWE=");
   EXPECT_EQ(base64(std::vector<uint8_t>{'M'}), "TQ==");

@@ -38,6 +38,5 @@ DecodeResult decode_to_json(const TypeNode& type, std::span<const uint8_t> paylo
 // Helpers shared with the CLI and tests.
 std::string json_escape(const std::string& text);  // with the surrounding quotes
 std::string base64(std::span<const uint8_t> bytes);
-uint32_t crc32c(std::span<const uint8_t> bytes);
 
 }  // namespace dozer::spy
