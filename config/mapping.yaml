@@ -48,6 +48,7 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     d_L: 8.0                  # [m] ahead of e
     step: 0.2                 # [m] between fitted points
     neighbours: 5             # N cells averaged along the motion
+    lateral_half_width: 0.6   # [m] and across it, ±this (a strip of the blade; 0: one line)
     min_coverage: 0.6         # fraction of points that must be observed
     max_gap: 1.0              # [m] longest unobserved stretch
     variance_ref: 0.0025      # [m²] confidence scale

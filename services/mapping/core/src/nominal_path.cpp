@@ -30,6 +30,8 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map, double t,
   const int half = (p_.neighbours - 1) / 2;
   const int need = (p_.neighbours + 1) / 2;
   const double res = map.resolution();
+  const int lateral = static_cast<int>(std::floor(p_.lateral_half_width / res + 1e-9));
+  const Eigen::Vector2d across(-dir.y(), dir.x());
   const float tm = map.has_time_origin() ? map.map_time(t) : 0.0F;
 
   std::array<double, kMax> s{};
@@ -59,17 +61,23 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map, double t,
     const double sk = k * p_.step;
     double zsum = 0.0;
     double vsum = 0.0;
-    int m = 0;
+    int m = 0;       // observed cells in the window
+    int along = 0;   // offsets along the motion with at least one observed cell across
     for (int j = -half; j <= half; ++j) {
-      const Eigen::Vector2d q = p0 + (sk + j * res) * dir;
-      const Cell* c = map.find_cell(index_of(q, res));
-      if (c != nullptr && c->observed()) {
-        zsum += static_cast<double>(c->z);
-        vsum += static_cast<double>(ElevationMap::variance_at(*c, tm, map.forget()));
-        ++m;
+      bool any = false;
+      for (int l = -lateral; l <= lateral; ++l) {
+        const Eigen::Vector2d q = p0 + (sk + j * res) * dir + (l * res) * across;
+        const Cell* c = map.find_cell(index_of(q, res));
+        if (c != nullptr && c->observed()) {
+          zsum += static_cast<double>(c->z);
+          vsum += static_cast<double>(ElevationMap::variance_at(*c, tm, map.forget()));
+          ++m;
+          any = true;
+        }
       }
+      along += any ? 1 : 0;
     }
-    const bool ok = m >= need;
+    const bool ok = along >= need;
     if (ok) {
       ++observed_points;
       var_sum += vsum / m;

@@ -55,11 +55,44 @@ TEST(NominalPath, NeighbourAveragingSmoothsAlongTheMotion) {
   const CellIndex bump = index_of(Position(4.1, 0.1), 0.2);
   Cell& c = map.tile_for_update(tile_of(bump))->cells[static_cast<std::size_t>(offset_in_tile(bump))];
   c.z += 0.10F;
-  NominalPathFitter fitter(PathParams{});
-  const NominalPath& path = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
-  ASSERT_TRUE(path.valid);
   const double mean5 = (terrain(3.7) + terrain(3.9) + terrain(4.1) + terrain(4.3) + terrain(4.5)) / 5.0;
+  PathParams line;  // the paper's single line of cells
+  line.lateral_half_width = 0.0;
+  NominalPathFitter fitter_line(line);
+  const NominalPath& path = fitter_line.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(path.valid);
   EXPECT_NEAR(path.curve.evaluate(3.0).z, mean5 + 0.10 / 5.0, 1e-5);
+  // The default strip of ±0.6 m across (7 cells): the same bump weighs 1 in 35 (the terrain
+  // varies only along x, so the strip's mean is the line's).
+  NominalPathFitter fitter_strip(PathParams{});
+  const NominalPath& strip = fitter_strip.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(strip.valid);
+  EXPECT_NEAR(strip.curve.evaluate(3.0).z, mean5 + 0.10 / 35.0, 1e-5);
+}
+
+TEST(NominalPath, TheLateralStripFillsTheLinesBetweenScannerColumns) {
+  // Observed lines of cells every third row across (a sparse scanner's columns), none on the
+  // centre line: one line of cells finds nothing, the strip finds every point.
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  const double res = map.resolution();
+  for (double x = -2.0 + 0.5 * res; x < 12.0; x += res) {
+    for (int row : {-4, -1, 2, 5}) {
+      const CellIndex c = index_of(Position(x, (row + 0.5) * res), res);
+      Cell& cell = map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))];
+      ElevationMap::fuse(cell, static_cast<float>(terrain(center_of(c, res).x())), 1e-4F, 0.0F, map.forget());
+    }
+  }
+  PathParams line;
+  line.lateral_half_width = 0.0;
+  NominalPathFitter fitter_line(line);
+  const Eigen::Vector3d e(1.1, 0.1, 0.0);
+  EXPECT_FALSE(fitter_line.fit(map, 0.0, e, 0.0).valid);
+  NominalPathFitter fitter_strip(PathParams{});
+  const NominalPath& strip = fitter_strip.fit(map, 0.0, e, 0.0);
+  ASSERT_TRUE(strip.valid) << strip.invalid_reason;
+  EXPECT_DOUBLE_EQ(strip.coverage, 1.0);
+  EXPECT_NEAR(strip.curve.evaluate(3.0).z, terrain(4.1), 5e-3);
 }
 
 TEST(NominalPath, SuccessivePathsAreClampedC1AtTheNewStart) {

@@ -95,7 +95,11 @@ struct LocalizationParams {
   double init_sigma_position = 0.05;  // [m]
   double init_sigma_velocity = 0.1;   // [m/s]
   double init_sigma_gyro_bias = 2e-3; // [rad/s]
-  double init_sigma_accel_bias = 0.05;  // [m/s²]
+  // [m/s²] residual turn-on bias after the IMU's factory calibration (≈ 1 mg). Roll and pitch
+  // cannot be told from a horizontal accelerometer bias while the machine drives straight, so
+  // this bounds their σ to about init_sigma_accel_bias / g (1 mrad); the map's point variance
+  // grows with range × that σ (docs/control.md).
+  double init_sigma_accel_bias = 0.01;
   // Status.
   double ok_sigma_position = 0.10;  // [m] horizontal 1σ below which the filter is OK
   double ok_sigma_yaw = 0.02;       // [rad] yaw 1σ below which the filter is OK

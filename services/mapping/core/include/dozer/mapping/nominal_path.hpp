@@ -2,7 +2,8 @@
 //
 // From the blade edge e along the heading ψ (s = distance from e's xy, the paper's
 // s = √((x_e − x_0)² + (y_e − y_0)²)), points every `step` up to d_L; each is the mean of the
-// N observed cells centred on it along the direction of motion. A C2 cubic spline passes
+// observed cells of the window centred on it: N along the direction of motion, ±
+// lateral_half_width across it (needs ⌈N/2⌉ of the N offsets along to hold an observed cell). A C2 cubic spline passes
 // through them (common/spline): clamped at s = 0 to the previous path's z and dz/ds there when
 // that path is recent and has about the same heading, natural otherwise; natural at the end.
 // Confidence = coverage · v_ref / (v_ref + mean cell variance), 0 with an obstacle in the

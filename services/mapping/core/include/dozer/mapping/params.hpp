@@ -80,6 +80,11 @@ struct PathParams {
   double d_L = 8.0;                // [m] length ahead of frame e
   double step = 0.2;               // [m] spacing of the fitted points (one cell)
   int neighbours = 5;              // N: cells averaged along the direction of motion per point
+  // [m] the window also spans ±this across the motion (cells whose centre offset ≤ it), so a
+  // point is the mean of a strip of the blade's width instead of one line of cells: a sparse
+  // scanner (the YVT-35LX's 70 columns) leaves lines of unobserved cells between its columns.
+  // 0: the paper's single line.
+  double lateral_half_width = 0.6;
   double min_coverage = 0.6;       // fraction of points ahead that must be observed
   double max_gap = 1.0;            // [m] longest run of unobserved points allowed
   double variance_ref = 0.0025;    // [m²] confidence = coverage · v_ref / (v_ref + mean variance)
