@@ -39,5 +39,11 @@ test-asan:
 format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
 
+# Debian packages (dozer-common, dozer-mapping, dozer-control, dozer-tools) in $(BUILD)/packages;
+# docs/operations.md says how to install them.
+package: build
+	cd $(BUILD) && cpack --config CPackConfig.cmake -G DEB -B $(abspath $(BUILD))/packages
+	@ls -1 $(BUILD)/packages/*.deb
+
 clean:
 	rm -rf $(BUILD)

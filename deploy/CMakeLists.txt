@@ -1,8 +1,58 @@
-# Deployment files: Fast DDS profiles, systemd units, service user, defaults and configs.
+# Deployment files and their install rules, one install() component per Debian package
+# (common/cmake/Packaging.cmake; `make package`): Fast DDS profiles, systemd units, the service
+# user, the default environment and the shipped configs. Binaries are installed by
+# dozer_add_executable(... COMPONENT mapping|control|tools).
+#
+# Installed layout (prefix /usr):
+#   /usr/bin/dozer-*                               binaries
+#   /etc/dozer/{mapping,control,sim}.yaml          default configs (conffiles; DOZER_SYSCONFDIR)
+#   /etc/default/dozer                             units' environment (profile, link addresses)
+#   /usr/share/dozer/fastdds/{loopback,machine}.xml
+#   /usr/share/dozer/config/{machine,scenarios}/   simulator data (dozer-tools)
+#   /usr/share/dozer/can/dozer.dbc                 CAN database (reference for CAN tools)
+#   /lib/systemd/system/*.service                  units
+#   /usr/lib/sysusers.d/dozer.conf                 the `dozer` user
+#   /usr/share/doc/dozer-common/operations.md
+if(NOT DEFINED DOZER_SYSCONFDIR)
+  set(DOZER_SYSCONFDIR "/etc/dozer" CACHE PATH "Installed system config directory of dozer")
+endif()
+set(DOZER_SYSTEMD_UNITDIR "/lib/systemd/system" CACHE PATH "systemd system unit directory")
+set(cfg ${PROJECT_SOURCE_DIR}/config)
+
+# dozer-common
 install(FILES fastdds/loopback.xml fastdds/machine.xml DESTINATION share/dozer/fastdds COMPONENT common)
-install(FILES systemd/dozer-mapping.service DESTINATION lib/systemd/system COMPONENT mapping)
-install(FILES systemd/dozer-control.service DESTINATION lib/systemd/system COMPONENT control)
 install(FILES systemd/dozer.sysusers DESTINATION lib/sysusers.d RENAME dozer.conf COMPONENT common)
-install(FILES systemd/dozer.default DESTINATION share/dozer/default RENAME dozer COMPONENT common)
-install(FILES ${PROJECT_SOURCE_DIR}/config/mapping.yaml DESTINATION share/dozer/config COMPONENT mapping)
-install(FILES ${PROJECT_SOURCE_DIR}/config/control.yaml DESTINATION share/dozer/config COMPONENT control)
+install(FILES systemd/dozer.default DESTINATION /etc/default RENAME dozer COMPONENT common)
+install(FILES ${cfg}/can/dozer.dbc DESTINATION share/dozer/can COMPONENT common)
+install(FILES ${PROJECT_SOURCE_DIR}/docs/operations.md DESTINATION share/doc/dozer-common COMPONENT common)
+
+# dozer-mapping
+install(FILES systemd/dozer-mapping.service DESTINATION ${DOZER_SYSTEMD_UNITDIR} COMPONENT mapping)
+install(FILES ${cfg}/mapping.yaml DESTINATION ${DOZER_SYSCONFDIR} COMPONENT mapping)
+
+# dozer-control
+install(FILES systemd/dozer-control.service systemd/dozer-can@.service
+        DESTINATION ${DOZER_SYSTEMD_UNITDIR} COMPONENT control)
+install(FILES ${cfg}/control.yaml DESTINATION ${DOZER_SYSCONFDIR} COMPONENT control)
+
+# dozer-tools
+install(FILES ${cfg}/sim.yaml DESTINATION ${DOZER_SYSCONFDIR} COMPONENT tools)
+install(DIRECTORY ${cfg}/scenarios ${cfg}/machine DESTINATION share/dozer/config COMPONENT tools
+        FILES_MATCHING PATTERN "*.yaml")
+
+# Package test: cpack into a temp dir, then dpkg-deb -c/-I/-x checks of contents, control
+# fields, maintainer scripts and the paths the units reference. Needs the binaries built.
+find_program(DOZER_DPKG_DEB dpkg-deb)
+if(DOZER_DPKG_DEB)
+  set(binaries "")
+  foreach(exe dozer-mapping dozer-control dozer-spy dozer-sim)
+    if(TARGET ${exe})
+      list(APPEND binaries ${exe})
+    endif()
+  endforeach()
+  list(JOIN binaries "," binaries)
+  add_test(NAME deploy_packages
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test/package_test.sh
+                   ${PROJECT_BINARY_DIR} ${CMAKE_CPACK_COMMAND} ${binaries})
+  set_tests_properties(deploy_packages PROPERTIES LABELS deploy TIMEOUT 120)
+endif()
