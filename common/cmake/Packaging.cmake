@@ -15,6 +15,9 @@ set(CPACK_PACKAGE_NAME "dozer")
 set(CPACK_PACKAGE_VENDOR "dozer")
 set(CPACK_PACKAGE_CONTACT "dozer developers <dozer@localhost>")
 set(CPACK_PACKAGE_VERSION "${PROJECT_VERSION}")
+# Empty: each package's first description line is its own synopsis (CPackDeb would otherwise
+# put the project description above every package's text).
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "")
 set(CPACK_PACKAGING_INSTALL_PREFIX "/usr")
 set(CPACK_STRIP_FILES ON)
 
@@ -61,7 +64,7 @@ set(CPACK_DEBIAN_COMMON_PACKAGE_ARCHITECTURE "all")
 set(CPACK_DEBIAN_COMMON_PACKAGE_DEPENDS "passwd")
 set(CPACK_DEBIAN_COMMON_PACKAGE_RECOMMENDS "systemd, chrony | linuxptp, iproute2")
 set(CPACK_COMPONENT_COMMON_DESCRIPTION
-    "dozer automatic blade control: shared files\n Fast DDS profiles (loopback and two-computer), the dozer system user,\n /etc/default/dozer and the operations guide.")
+    "dozer automatic blade control: shared files\nFast DDS profiles (loopback and two-computer), the dozer system user,\n/etc/default/dozer and the operations guide.")
 dozer_deb_conffiles(common "/etc/default/dozer")
 set(CPACK_DEBIAN_COMMON_PACKAGE_CONTROL_EXTRA
     "${dozer_debian_dir}/common/postinst;${dozer_debian_gen}/common/conffiles")
@@ -70,7 +73,7 @@ set(CPACK_DEBIAN_COMMON_PACKAGE_CONTROL_EXTRA
 set(CPACK_DEBIAN_MAPPING_PACKAGE_NAME "dozer-mapping")
 set(CPACK_DEBIAN_MAPPING_PACKAGE_DEPENDS "dozer-common (= ${dozer_deb_version})")
 set(CPACK_COMPONENT_MAPPING_DESCRIPTION
-    "dozer terrain mapping service (perception computer)\n Lidar point clouds to a Bayesian elevation map and the nominal blade path,\n published over Fast DDS; systemd unit dozer-mapping.service.")
+    "dozer terrain mapping service (perception computer)\nLidar point clouds to a Bayesian elevation map and the nominal blade path,\npublished over Fast DDS; systemd unit dozer-mapping.service.")
 dozer_deb_conffiles(mapping "${DOZER_SYSCONFDIR}/mapping.yaml")
 dozer_deb_service_scripts(mapping dozer-mapping.service)
 set(CPACK_DEBIAN_MAPPING_PACKAGE_CONTROL_EXTRA
@@ -80,7 +83,7 @@ set(CPACK_DEBIAN_MAPPING_PACKAGE_CONTROL_EXTRA
 set(CPACK_DEBIAN_CONTROL_PACKAGE_NAME "dozer-control")
 set(CPACK_DEBIAN_CONTROL_PACKAGE_DEPENDS "dozer-common (= ${dozer_deb_version})")
 set(CPACK_COMPONENT_CONTROL_DESCRIPTION
-    "dozer blade control service (real-time box)\n EKF localisation, adaptive load filter, blade controller and CAN valve\n output in a 5 ms SCHED_FIFO loop; systemd units dozer-control.service and\n dozer-can@.service.")
+    "dozer blade control service (real-time box)\nEKF localisation, adaptive load filter, blade controller and CAN valve\noutput in a 5 ms SCHED_FIFO loop; systemd units dozer-control.service and\ndozer-can@.service.")
 dozer_deb_conffiles(control "${DOZER_SYSCONFDIR}/control.yaml")
 dozer_deb_service_scripts(control dozer-control.service)
 set(CPACK_DEBIAN_CONTROL_PACKAGE_CONTROL_EXTRA
@@ -90,7 +93,7 @@ set(CPACK_DEBIAN_CONTROL_PACKAGE_CONTROL_EXTRA
 set(CPACK_DEBIAN_TOOLS_PACKAGE_NAME "dozer-tools")
 set(CPACK_DEBIAN_TOOLS_PACKAGE_DEPENDS "dozer-common (= ${dozer_deb_version})")
 set(CPACK_COMPONENT_TOOLS_DESCRIPTION
-    "dozer tools: DDS spy and simulator\n dozer-spy (list, echo, rate of the DDS topics) and dozer-sim (the simulated\n dozer speaking the same CAN, NMEA and DDS protocols), with scenarios.")
+    "dozer tools: DDS spy and simulator\ndozer-spy (list, echo, rate of the DDS topics) and dozer-sim (the simulated\ndozer speaking the same CAN, NMEA and DDS protocols), with scenarios.")
 dozer_deb_conffiles(tools "${DOZER_SYSCONFDIR}/sim.yaml")
 set(CPACK_DEBIAN_TOOLS_PACKAGE_CONTROL_EXTRA "${dozer_debian_gen}/tools/conffiles")
 
