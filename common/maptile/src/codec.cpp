@@ -77,9 +77,9 @@ std::uint32_t get_u32(const std::uint8_t* p) {
   return v;
 }
 
-// Planar prediction left + below − below-left, with the first row/column falling back to
-// their one neighbour; clamped so that unobserved regions (which take their prediction) stay
-// bounded whatever the input.
+// Version 1 elevation predictor: planar left + below − below-left, the first row/column falling
+// back to their one neighbour; clamped so that unobserved regions (which take their prediction)
+// stay bounded whatever the input.
 std::int64_t predict(const std::vector<std::int64_t>& q, std::size_t nx, std::size_t ix,
                      std::size_t iy) {
   const std::size_t i = iy * nx + ix;
@@ -94,6 +94,55 @@ std::int64_t predict(const std::vector<std::int64_t>& q, std::size_t nx, std::si
   return std::clamp<std::int64_t>(p, -2 * kZMaxMm, 2 * kZMaxMm);
 }
 
+// Version 2 elevation predictors, chosen per tile (header flags). Interior cells:
+//   kPlaneExact  W + (SE − SW)/2           exact on any plane, noise gain 1.5 (planar: 3)
+//   kRowBelow    (SW + 2·S + SE)/4          exact on planes sloping along x only, gain 0.375
+//   kRowLeft     (W + WW)/2                 exact on planes sloping along y only, gain 0.5
+// Edges fall back to the planar predictor / the one neighbour there is. Clamped like v1.
+constexpr std::uint8_t kZPredictors = 3;
+std::int64_t predict_z2(const std::vector<std::int64_t>& q, std::size_t nx, std::size_t ix,
+                        std::size_t iy, std::uint8_t kind) {
+  const std::size_t i = iy * nx + ix;
+  std::int64_t p = 0;
+  if (kind == 0 && ix > 0 && iy > 0 && ix + 1 < nx) {
+    p = q[i - 1] + (q[i - nx + 1] - q[i - nx - 1]) / 2;
+  } else if (kind == 1 && ix > 0 && iy > 0 && ix + 1 < nx) {
+    p = (q[i - nx - 1] + 2 * q[i - nx] + q[i - nx + 1] + 2) >> 2;
+  } else if (kind == 2 && ix > 1) {
+    p = (q[i - 1] + q[i - 2] + 1) >> 1;
+  } else if (ix > 0 && iy > 0) {
+    p = q[i - 1] + q[i - nx] - q[i - nx - 1];
+  } else if (ix > 0) {
+    p = q[i - 1];
+  } else if (iy > 0) {
+    p = q[i - nx];
+  }
+  return std::clamp<std::int64_t>(p, -2 * kZMaxMm, 2 * kZMaxMm);
+}
+
+// Version 2 predictor of the variance and age codes: the median of W, S, SW, SE and WW in the
+// interior, else W, else S, else 0. A median of in-range codes stays in range.
+std::int64_t predict_code(const std::vector<std::int64_t>& c, std::size_t nx, std::size_t ix,
+                          std::size_t iy) {
+  const std::size_t i = iy * nx + ix;
+  if (ix > 1 && iy > 0 && ix + 1 < nx) {
+    // median5(a..e) = median3(e, max(min(a,b), min(c,d)), min(max(a,b), max(c,d)))
+    const std::int64_t a = c[i - 1], b = c[i - nx], d0 = c[i - nx - 1], d1 = c[i - nx + 1];
+    const std::int64_t f = std::max(std::min(a, b), std::min(d0, d1));
+    const std::int64_t g = std::min(std::max(a, b), std::max(d0, d1));
+    const std::int64_t e = c[i - 2];
+    return std::max(std::min(e, f), std::min(std::max(e, f), g));
+  }
+  if (ix > 0) return c[i - 1];
+  if (iy > 0) return c[i - nx];
+  return 0;
+}
+
+// Cost estimate of one residual as a varint-ish bit count (for choosing the predictor).
+unsigned cost_bits(std::int64_t r) {
+  return static_cast<unsigned>(std::bit_width(zigzag(r)));
+}
+
 struct ZstdDeleter {
   void operator()(ZSTD_CCtx* c) const { ZSTD_freeCCtx(c); }
   void operator()(ZSTD_DCtx* d) const { ZSTD_freeDCtx(d); }
@@ -101,6 +150,8 @@ struct ZstdDeleter {
 
 struct Scratch {
   std::vector<std::int64_t> q;
+  std::vector<std::int64_t> c, vc, ac;  // encoder: codes of the observed cells
+  std::vector<std::uint8_t> zs, vs, as;  // v2 streams before concatenation
   std::vector<std::uint8_t> body;
   std::unique_ptr<ZSTD_CCtx, ZstdDeleter> cctx{ZSTD_createCCtx()};
   std::unique_ptr<ZSTD_DCtx, ZstdDeleter> dctx{ZSTD_createDCtx()};
@@ -177,57 +228,129 @@ Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint
   const std::int64_t base_mm = observed ? std::llround(z_min * 1000.0) : 0;
 
   Scratch& s = scratch();
-  s.q.assign(n, 0);
+  // The codes of the observed cells: elevation [mm] above base, variance, age.
+  s.c.assign(n, 0);
+  s.vc.assign(n, 0);
+  s.ac.assign(n, 0);
+  std::int64_t age_base = kAgeCodeMax;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::isnan(tile.z[i])) continue;
+    s.c[i] = std::llround(static_cast<double>(tile.z[i]) * 1000.0) - base_mm;
+    s.vc[i] = static_cast<std::int64_t>(variance_code(tile.variance[i]));
+    s.ac[i] = static_cast<std::int64_t>(age_code(tile.age[i]));
+    age_base = std::min(age_base, s.ac[i]);
+  }
+  if (observed == 0) age_base = 0;
+  const std::size_t ny = tile.cells_y;
+  // Stream 1: the presence bitmap.
   std::vector<std::uint8_t>& body = s.body;
-  body.clear();
   const std::size_t mask_bytes = (n + 7) / 8;
-  body.resize(mask_bytes, 0);
-  body.reserve(mask_bytes + 3 * n);
+  body.assign(mask_bytes, 0);
   for (std::size_t i = 0; i < n; ++i) {
     if (!std::isnan(tile.z[i])) body[i / 8] = static_cast<std::uint8_t>(body[i / 8] | (1U << (i % 8)));
   }
-  for (std::size_t iy = 0, i = 0; iy < tile.cells_y; ++iy) {
+  // Stream 2: elevation residuals [mm] against the predictor that costs least on this tile.
+  s.q.assign(n, 0);
+  // Choose the predictor on the interior cells whose neighbours were all observed (one pass,
+  // no fill-in), which is where the three differ.
+  std::uint64_t cost[kZPredictors] = {};
+  const std::uint8_t* const mask = body.data();
+  auto seen = [mask](std::size_t i) { return ((mask[i / 8] >> (i % 8)) & 1U) != 0; };
+  for (std::size_t iy = 1; iy < ny; ++iy) {
+    for (std::size_t ix = 2; ix + 1 < nx; ++ix) {
+      const std::size_t i = iy * nx + ix;
+      if (!seen(i) || !seen(i - 1) || !seen(i - 2) || !seen(i - nx) || !seen(i - nx - 1) || !seen(i - nx + 1)) continue;
+      const std::int64_t* c = s.c.data();
+      cost[0] += cost_bits(c[i] - (c[i - 1] + (c[i - nx + 1] - c[i - nx - 1]) / 2));
+      cost[1] += cost_bits(c[i] - ((c[i - nx - 1] + 2 * c[i - nx] + c[i - nx + 1] + 2) >> 2));
+      cost[2] += cost_bits(c[i] - ((c[i - 1] + c[i - 2] + 1) >> 1));
+    }
+  }
+  std::uint8_t kind = 0;
+  for (std::uint8_t k = 1; k < kZPredictors; ++k) {
+    if (cost[k] < cost[kind]) kind = k;
+  }
+  s.q.assign(n, 0);
+  s.zs.clear();
+  for (std::size_t iy = 0, i = 0; iy < ny; ++iy) {
     for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
-      const std::int64_t pred = predict(s.q, nx, ix, iy);
+      const std::int64_t pred = predict_z2(s.q, nx, ix, iy, kind);
       if (std::isnan(tile.z[i])) {
         s.q[i] = pred;
         continue;
       }
-      s.q[i] = std::llround(static_cast<double>(tile.z[i]) * 1000.0) - base_mm;
-      put_varint(body, zigzag(s.q[i] - pred));
+      s.q[i] = s.c[i];
+      put_varint(s.zs, zigzag(s.q[i] - pred));
     }
   }
-  std::int64_t prev = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (std::isnan(tile.z[i])) continue;
-    const auto c = static_cast<std::int64_t>(variance_code(tile.variance[i]));
-    put_varint(body, zigzag(c - prev));
-    prev = c;
+  // Stream 3: variance codes against the median of their neighbours.
+  s.vs.clear();
+  for (std::size_t iy = 0, i = 0; iy < ny; ++iy) {
+    for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
+      const std::int64_t pred = predict_code(s.q, nx, ix, iy);
+      if (std::isnan(tile.z[i])) {
+        s.q[i] = pred;
+        continue;
+      }
+      s.q[i] = s.vc[i];
+      put_varint(s.vs, zigzag(s.q[i] - pred));
+    }
   }
-  prev = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (std::isnan(tile.z[i])) continue;
-    const auto c = static_cast<std::int64_t>(age_code(tile.age[i]));
-    put_varint(body, zigzag(c - prev));
-    prev = c;
+  // Stream 4: age codes − age_base against the same median, as (run of zero residuals,
+  // non-zero residual) pairs and a final run: a scan band of one age costs a few bytes.
+  s.as.clear();
+  std::uint64_t run = 0;
+  for (std::size_t iy = 0, i = 0; iy < ny; ++iy) {
+    for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
+      const std::int64_t pred = predict_code(s.q, nx, ix, iy);
+      if (std::isnan(tile.z[i])) {
+        s.q[i] = pred;
+        continue;
+      }
+      s.q[i] = s.ac[i] - age_base;
+      const std::int64_t r = s.q[i] - pred;
+      if (r == 0) {
+        ++run;
+        continue;
+      }
+      put_varint(s.as, run);
+      put_varint(s.as, zigzag(r > 0 ? r - 1 : r));
+      run = 0;
+    }
   }
+  put_varint(s.as, run);
 
-  data.resize(kHeaderBytes + ZSTD_compressBound(body.size()));
+  const std::size_t raw_size = body.size() + s.zs.size() + s.vs.size() + s.as.size();
+  data.resize(kHeaderBytes + ZSTD_compressBound(raw_size) + 64);
   std::uint8_t* h = data.data();
   std::memcpy(h, kMagic, 4);
   h[4] = kVersion;
-  h[5] = 0;
+  h[5] = kind;
   put_u16(h + 6, tile.cells_x);
   put_u16(h + 8, tile.cells_y);
-  put_u16(h + 10, 0);
+  put_u16(h + 10, static_cast<std::uint16_t>(age_base));
   put_u32(h + 12, static_cast<std::uint32_t>(static_cast<std::int32_t>(base_mm)));
   put_u32(h + 16, observed);
-  put_u32(h + 20, static_cast<std::uint32_t>(body.size()));
-  const std::size_t z = ZSTD_compressCCtx(s.cctx.get(), data.data() + kHeaderBytes,
-                                          data.size() - kHeaderBytes, body.data(), body.size(),
-                                          zstd_level);
-  if (ZSTD_isError(z)) return fail(Error::kBadInput, std::string("zstd: ") + ZSTD_getErrorName(z));
-  data.resize(kHeaderBytes + z);
+  put_u32(h + 20, static_cast<std::uint32_t>(raw_size));
+  // One zstd frame; a flush after each stream ends the block, so every stream gets its own
+  // entropy tables instead of sharing one over bytes of different statistics.
+  ZSTD_CCtx* cctx = s.cctx.get();
+  ZSTD_CCtx_reset(cctx, ZSTD_reset_session_only);
+  ZSTD_CCtx_setParameter(cctx, ZSTD_c_compressionLevel, zstd_level);
+  ZSTD_CCtx_setPledgedSrcSize(cctx, raw_size);
+  ZSTD_outBuffer zout{data.data() + kHeaderBytes, data.size() - kHeaderBytes, 0};
+  const std::vector<std::uint8_t>* parts[4] = {&body, &s.zs, &s.vs, &s.as};
+  for (int k = 0; k < 4; ++k) {
+    ZSTD_inBuffer zin{parts[k]->data(), parts[k]->size(), 0};
+    const ZSTD_EndDirective mode = k == 3 ? ZSTD_e_end : ZSTD_e_flush;
+    for (;;) {
+      const std::size_t left = ZSTD_compressStream2(cctx, &zout, &zin, mode);
+      if (ZSTD_isError(left)) return fail(Error::kBadInput, std::string("zstd: ") + ZSTD_getErrorName(left));
+      if (left == 0) break;
+      if (zout.pos == zout.size) return fail(Error::kBadInput, "zstd: output bound exceeded");
+    }
+  }
+  data.resize(kHeaderBytes + zout.pos);
   checksum = crc32c(data);
   return {};
 }
@@ -241,8 +364,16 @@ Result decode(std::span<const std::uint8_t> data, std::uint32_t checksum, TileLa
   if (crc != checksum) return fail(Error::kBadChecksum, format("crc32c 0x%08x, expected 0x%08x", crc, checksum));
   const std::uint8_t* h = data.data();
   if (std::memcmp(h, kMagic, 4) != 0) return fail(Error::kBadHeader, "magic is not DZMT");
-  if (h[4] != kVersion) return fail(Error::kBadVersion, format("version %u, decoder knows %u", h[4], kVersion));
-  if (h[5] != 0 || get_u16(h + 10) != 0) return fail(Error::kBadHeader, "flags/reserved not zero");
+  const std::uint8_t version = h[4];
+  if (version != 1 && version != kVersion) {
+    return fail(Error::kBadVersion, format("version %u, decoder knows 1 and %u", version, kVersion));
+  }
+  const std::uint8_t kind = h[5];
+  const std::int64_t age_base = get_u16(h + 10);
+  if (version == 1 && (kind != 0 || age_base != 0)) return fail(Error::kBadHeader, "v1 flags/reserved not zero");
+  if (version == 2 && kind >= kZPredictors) {
+    return fail(Error::kBadHeader, format("elevation predictor %u, decoder knows 0..%u", kind, kZPredictors - 1U));
+  }
   const std::uint16_t cx = get_u16(h + 6);
   const std::uint16_t cy = get_u16(h + 8);
   const std::size_t n = static_cast<std::size_t>(cx) * cy;
@@ -255,8 +386,12 @@ Result decode(std::span<const std::uint8_t> data, std::uint32_t checksum, TileLa
   const std::uint32_t raw_size = get_u32(h + 20);
   const std::size_t mask_bytes = (n + 7) / 8;
   if (observed > n) return fail(Error::kCellCountMismatch, format("%u observed of %zu cells", observed, n));
-  const std::size_t min_body = mask_bytes + 3U * observed;
-  const std::size_t max_body = mask_bytes + (kMaxVarintBytes + 2 * 3) * static_cast<std::size_t>(observed);
+  // v1: three varints per observed cell; v2: two, plus the age stream's (run, residual) pairs
+  // and its final run.
+  const std::size_t min_body = version == 1 ? mask_bytes + 3U * observed : mask_bytes + 2U * observed + 1U;
+  const std::size_t max_body =
+      version == 1 ? mask_bytes + (kMaxVarintBytes + 2 * 3) * static_cast<std::size_t>(observed)
+                   : mask_bytes + (2 * kMaxVarintBytes + 2 * 3) * static_cast<std::size_t>(observed) + kMaxVarintBytes;
   if (raw_size < min_body || raw_size > max_body) {
     return fail(Error::kCellCountMismatch,
                 format("body of %u bytes for %u observed cells (%zu..%zu)", raw_size, observed, min_body, max_body));
@@ -293,6 +428,75 @@ Result decode(std::span<const std::uint8_t> data, std::uint32_t checksum, TileLa
   out.resize(cx, cy);
   s.q.assign(n, 0);
   const std::size_t nx = cx;
+  if (version == 2) {
+    for (std::size_t iy = 0, i = 0; iy < cy; ++iy) {
+      for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
+        const std::int64_t pred = predict_z2(s.q, nx, ix, iy, kind);
+        if (!is_observed(i)) {
+          s.q[i] = pred;
+          continue;
+        }
+        std::uint64_t u = 0;
+        if (!get_varint(p, end, u)) return fail(Error::kCellCountMismatch, format("body ends in the elevation of cell %zu", i));
+        const std::int64_t r = unzigzag(u);
+        if (r > kResidualMax || r < -kResidualMax) return fail(Error::kValueOutOfRange, format("cell %zu: elevation residual %lld", i, static_cast<long long>(r)));
+        s.q[i] = pred + r;
+        const std::int64_t mm = base_mm + s.q[i];
+        if (mm > kZMaxMm || mm < -kZMaxMm) return fail(Error::kValueOutOfRange, format("cell %zu: elevation %lld mm", i, static_cast<long long>(mm)));
+        out.z[i] = static_cast<float>(static_cast<double>(mm) * 1e-3);
+      }
+    }
+    const auto var_max = static_cast<std::int64_t>(variance_code_max());
+    for (std::size_t iy = 0, i = 0; iy < cy; ++iy) {
+      for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
+        const std::int64_t pred = predict_code(s.q, nx, ix, iy);
+        if (!is_observed(i)) {
+          s.q[i] = pred;
+          continue;
+        }
+        std::uint64_t u = 0;
+        if (!get_varint(p, end, u)) return fail(Error::kCellCountMismatch, format("body ends in the variance of cell %zu", i));
+        const std::int64_t d = unzigzag(u);
+        if (d > var_max || d < -var_max) return fail(Error::kValueOutOfRange, format("cell %zu: variance code step %lld", i, static_cast<long long>(d)));
+        const std::int64_t c = pred + d;
+        if (c < 0 || c > var_max) return fail(Error::kValueOutOfRange, format("cell %zu: variance code %lld outside [0, %lld]", i, static_cast<long long>(c), static_cast<long long>(var_max)));
+        s.q[i] = c;
+        out.variance[i] = static_cast<float>(variance_from_code(static_cast<std::uint32_t>(c)));
+      }
+    }
+    const std::int64_t age_max = std::int64_t{kAgeCodeMax} - age_base;
+    std::uint64_t run = 0;
+    if (!get_varint(p, end, run)) return fail(Error::kCellCountMismatch, "body ends before the age stream");
+    for (std::size_t iy = 0, i = 0; iy < cy; ++iy) {
+      for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
+        const std::int64_t pred = predict_code(s.q, nx, ix, iy);
+        if (!is_observed(i)) {
+          s.q[i] = pred;
+          continue;
+        }
+        std::int64_t r = 0;
+        if (run > 0) {
+          --run;
+        } else {
+          std::uint64_t u = 0;
+          if (!get_varint(p, end, u)) return fail(Error::kCellCountMismatch, format("body ends in the age of cell %zu", i));
+          r = unzigzag(u);
+          if (r > age_max || r < -age_max) return fail(Error::kValueOutOfRange, format("cell %zu: age code step %lld", i, static_cast<long long>(r)));
+          r = r >= 0 ? r + 1 : r;
+          if (!get_varint(p, end, run)) return fail(Error::kCellCountMismatch, format("body ends in the age run after cell %zu", i));
+          if (run > observed) return fail(Error::kValueOutOfRange, format("cell %zu: age run of %llu cells, %u observed", i, static_cast<unsigned long long>(run), observed));
+        }
+        const std::int64_t c = pred + r;
+        if (c < 0 || c > age_max) return fail(Error::kValueOutOfRange, format("cell %zu: age code %lld outside [0, %lld] above base %lld", i, static_cast<long long>(c), static_cast<long long>(age_max), static_cast<long long>(age_base)));
+        s.q[i] = c;
+        out.age[i] = static_cast<float>(age_from_code(static_cast<std::uint32_t>(c + age_base)));
+      }
+    }
+    if (run != 0) return fail(Error::kCellCountMismatch, format("age runs cover %llu cells more than observed", static_cast<unsigned long long>(run)));
+    if (p != end) return fail(Error::kCellCountMismatch, format("%zu bytes left after the last cell", static_cast<std::size_t>(end - p)));
+    return {};
+  }
+  // Version 1 (stores written before v2): planar elevation predictor, codes as differences.
   for (std::size_t iy = 0, i = 0; iy < cy; ++iy) {
     for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
       const std::int64_t pred = predict(s.q, nx, ix, iy);

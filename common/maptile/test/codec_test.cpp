@@ -168,7 +168,7 @@ TEST_F(Corrupt, MagicAndVersion) {
   d[0] = 'X';
   EXPECT_EQ(decode_resigned(d).error, Error::kBadHeader);
   d = data_;
-  d[4] = 2;
+  d[4] = 3;  // the decoder knows 1 and 2
   EXPECT_EQ(decode_resigned(d).error, Error::kBadVersion);
 }
 

@@ -38,7 +38,7 @@ inline constexpr double kVarCodesPerOctave = 16.0;
 inline constexpr double kAgeStep = 0.1;            // [s]
 inline constexpr std::uint32_t kAgeCodeMax = 65535;
 inline constexpr std::size_t kHeaderBytes = 24;
-inline constexpr std::uint8_t kVersion = 1;
+inline constexpr std::uint8_t kVersion = 2;  // encoder writes 2, decoder reads 1 and 2
 inline constexpr std::size_t kMaxCells = 1U << 20;
 
 // Decoded or to-be-encoded layers of one tile.
