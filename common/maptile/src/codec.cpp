@@ -100,7 +100,7 @@ std::int64_t predict(const std::vector<std::int64_t>& q, std::size_t nx, std::si
 //   kRowLeft     (W + WW)/2                 exact on planes sloping along y only, gain 0.5
 // Edges fall back to the planar predictor / the one neighbour there is. Clamped like v1.
 constexpr std::uint8_t kZPredictors = 3;
-std::int64_t predict_z2(const std::vector<std::int64_t>& q, std::size_t nx, std::size_t ix,
+[[gnu::always_inline]] inline std::int64_t predict_z2(const std::vector<std::int64_t>& q, std::size_t nx, std::size_t ix,
                         std::size_t iy, std::uint8_t kind) {
   const std::size_t i = iy * nx + ix;
   std::int64_t p = 0;
@@ -122,7 +122,7 @@ std::int64_t predict_z2(const std::vector<std::int64_t>& q, std::size_t nx, std:
 
 // Version 2 predictor of the variance and age codes: the median of W, S, SW, SE and WW in the
 // interior, else W, else S, else 0. A median of in-range codes stays in range.
-std::int64_t predict_code(const std::vector<std::int64_t>& c, std::size_t nx, std::size_t ix,
+[[gnu::always_inline]] inline std::int64_t predict_code(const std::vector<std::int64_t>& c, std::size_t nx, std::size_t ix,
                           std::size_t iy) {
   const std::size_t i = iy * nx + ix;
   if (ix > 1 && iy > 0 && ix + 1 < nx) {
@@ -270,45 +270,30 @@ Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint
   for (std::uint8_t k = 1; k < kZPredictors; ++k) {
     if (cost[k] < cost[kind]) kind = k;
   }
-  s.q.assign(n, 0);
+  // Streams 2–4 in one scan. The code arrays hold the observed cells' codes; an unobserved
+  // cell gets its prediction written in, so that the predictors are defined everywhere.
+  // Stream 3: variance codes against the median of their neighbours. Stream 4: age codes −
+  // age_base against the same median, as (run of zero residuals, non-zero residual) pairs and
+  // a final run, so a scan band of one age costs a few bytes.
   s.zs.clear();
-  for (std::size_t iy = 0, i = 0; iy < ny; ++iy) {
-    for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
-      const std::int64_t pred = predict_z2(s.q, nx, ix, iy, kind);
-      if (std::isnan(tile.z[i])) {
-        s.q[i] = pred;
-        continue;
-      }
-      s.q[i] = s.c[i];
-      put_varint(s.zs, zigzag(s.q[i] - pred));
-    }
-  }
-  // Stream 3: variance codes against the median of their neighbours.
   s.vs.clear();
-  for (std::size_t iy = 0, i = 0; iy < ny; ++iy) {
-    for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
-      const std::int64_t pred = predict_code(s.q, nx, ix, iy);
-      if (std::isnan(tile.z[i])) {
-        s.q[i] = pred;
-        continue;
-      }
-      s.q[i] = s.vc[i];
-      put_varint(s.vs, zigzag(s.q[i] - pred));
-    }
-  }
-  // Stream 4: age codes − age_base against the same median, as (run of zero residuals,
-  // non-zero residual) pairs and a final run: a scan band of one age costs a few bytes.
   s.as.clear();
+  for (std::size_t i = 0; i < n; ++i) s.ac[i] -= age_base;  // unobserved cells: overwritten below
   std::uint64_t run = 0;
   for (std::size_t iy = 0, i = 0; iy < ny; ++iy) {
     for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
-      const std::int64_t pred = predict_code(s.q, nx, ix, iy);
-      if (std::isnan(tile.z[i])) {
-        s.q[i] = pred;
+      const std::int64_t pz = predict_z2(s.c, nx, ix, iy, kind);
+      const std::int64_t pv = predict_code(s.vc, nx, ix, iy);
+      const std::int64_t pa = predict_code(s.ac, nx, ix, iy);
+      if (!seen(i)) {
+        s.c[i] = pz;
+        s.vc[i] = pv;
+        s.ac[i] = pa;
         continue;
       }
-      s.q[i] = s.ac[i] - age_base;
-      const std::int64_t r = s.q[i] - pred;
+      put_varint(s.zs, zigzag(s.c[i] - pz));
+      put_varint(s.vs, zigzag(s.vc[i] - pv));
+      const std::int64_t r = s.ac[i] - pa;
       if (r == 0) {
         ++run;
         continue;

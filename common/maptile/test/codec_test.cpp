@@ -210,6 +210,115 @@ TEST_F(Corrupt, VarianceCodeOutOfRange) {
   EXPECT_EQ(r.error, Error::kValueOutOfRange) << r.detail;
 }
 
+// A tile from a hand-built header and body; the body travels as one raw zstd block (magic,
+// descriptor 0x20 = single segment with a 1-byte content size, block header last|raw|size).
+std::vector<std::uint8_t> hand_tile(std::uint8_t version, std::uint8_t flags, std::uint16_t age_base,
+                                    std::int32_t base_mm, std::uint32_t observed,
+                                    const std::vector<std::uint8_t>& body) {
+  std::vector<std::uint8_t> t{'D', 'Z', 'M', 'T', version, flags, 2, 0, 1, 0,
+                              static_cast<std::uint8_t>(age_base), static_cast<std::uint8_t>(age_base >> 8)};
+  for (int k = 0; k < 4; ++k) t.push_back(static_cast<std::uint8_t>(static_cast<std::uint32_t>(base_mm) >> (8 * k)));
+  for (int k = 0; k < 4; ++k) t.push_back(static_cast<std::uint8_t>(observed >> (8 * k)));
+  const auto size = static_cast<std::uint32_t>(body.size());
+  for (int k = 0; k < 4; ++k) t.push_back(static_cast<std::uint8_t>(size >> (8 * k)));
+  const std::uint32_t block = (size << 3) | 1U;
+  const std::vector<std::uint8_t> frame{0x28, 0xB5, 0x2F, 0xFD, 0x20, static_cast<std::uint8_t>(size),
+                                        static_cast<std::uint8_t>(block), static_cast<std::uint8_t>(block >> 8),
+                                        static_cast<std::uint8_t>(block >> 16)};
+  t.insert(t.end(), frame.begin(), frame.end());
+  t.insert(t.end(), body.begin(), body.end());
+  return t;
+}
+
+TEST(TileCodecVersions, Version1TilesStillDecode) {
+  // 2×1 tile, cell 0 observed at 1.000 m: mask, elevation residual 0, variance code 319
+  // (zigzag 638 = 0xFE 0x04), age code 0.
+  const auto t = hand_tile(1, 0, 0, 1000, 1, {0x01, 0x00, 0xFE, 0x04, 0x00});
+  TileLayers out;
+  const Result r = decode(t, crc32c(t), out, 2, 1);
+  ASSERT_TRUE(r) << r.detail;
+  EXPECT_FLOAT_EQ(out.z[0], 1.0F);
+  EXPECT_TRUE(std::isnan(out.z[1]));
+  EXPECT_NEAR(double{out.variance[0]} / variance_from_code(319), 1.0, 1e-6);
+  EXPECT_EQ(out.age[0], 0.0F);
+  // v1 has no predictor choice or age base: non-zero flags/reserved are rejected.
+  const auto bad = hand_tile(1, 1, 0, 1000, 1, {0x01, 0x00, 0xFE, 0x04, 0x00});
+  EXPECT_EQ(decode(bad, crc32c(bad), out).error, Error::kBadHeader);
+}
+
+TEST(TileCodecVersions, Version2AgeRunsAndPredictorChecked) {
+  // Same cell in v2: variance code 319 against prediction 0, age stream = one final run of 1
+  // zero residual, age base 12 (1.2 s).
+  auto t = hand_tile(2, 0, 12, 1000, 1, {0x01, 0x00, 0xFE, 0x04, 0x01});
+  TileLayers out;
+  Result r = decode(t, crc32c(t), out, 2, 1);
+  ASSERT_TRUE(r) << r.detail;
+  EXPECT_FLOAT_EQ(out.z[0], 1.0F);
+  EXPECT_NEAR(out.age[0], 1.2F, 1e-6F);
+  // A run covering more cells than observed.
+  t = hand_tile(2, 0, 12, 1000, 1, {0x01, 0x00, 0xFE, 0x04, 0x02});
+  r = decode(t, crc32c(t), out, 2, 1);
+  EXPECT_EQ(r.error, Error::kCellCountMismatch) << r.detail;
+  EXPECT_NE(r.detail.find("age runs"), std::string::npos) << r.detail;
+  // A non-zero age residual that lands above the saturation code: base 65535, residual +1.
+  t = hand_tile(2, 0, 65535, 1000, 1, {0x01, 0x00, 0xFE, 0x04, 0x00, 0x00, 0x00});
+  r = decode(t, crc32c(t), out, 2, 1);
+  EXPECT_EQ(r.error, Error::kValueOutOfRange) << r.detail;
+  // An elevation predictor this decoder does not know.
+  t = hand_tile(2, 3, 12, 1000, 1, {0x01, 0x00, 0xFE, 0x04, 0x01});
+  r = decode(t, crc32c(t), out, 2, 1);
+  EXPECT_EQ(r.error, Error::kBadHeader) << r.detail;
+  EXPECT_NE(r.detail.find("predictor"), std::string::npos) << r.detail;
+}
+
+// Each of the three elevation predictors is chosen where it fits, and round-trips.
+TEST(TileCodec, PredictorChosenPerTileAndRoundTrips) {
+  std::mt19937 rng(21);
+  std::normal_distribution<double> noise(0.0, 0.004);
+  auto plane = [&](double gx, double gy, double sigma) {
+    TileLayers t;
+    t.resize(64, 64);
+    for (int iy = 0; iy < 64; ++iy) {
+      for (int ix = 0; ix < 64; ++ix) {
+        const auto i = static_cast<std::size_t>(iy * 64 + ix);
+        t.z[i] = static_cast<float>(5.0 + gx * 0.2 * ix + gy * 0.2 * iy + sigma * noise(rng));
+        t.variance[i] = 1e-4F;
+        t.age[i] = 2.0F;
+      }
+    }
+    return t;
+  };
+  struct Case {
+    double gx, gy, sigma;
+    std::uint8_t kind;
+  };
+  // Noisy slope along x: the row below averages the noise; along y: the two cells to the
+  // left; a steep diagonal plane without noise: only the plane-exact predictor is exact.
+  for (const Case& c : {Case{0.05, 0.0, 1.0, 1}, Case{0.0, 0.05, 1.0, 2}, Case{0.3, 0.4, 0.0, 0}}) {
+    const TileLayers in = plane(c.gx, c.gy, c.sigma);
+    std::vector<std::uint8_t> data;
+    std::uint32_t crc = 0;
+    ASSERT_TRUE(encode(in, data, crc));
+    EXPECT_EQ(data[5], c.kind) << c.gx << " " << c.gy;
+    TileLayers out;
+    ASSERT_TRUE(decode(data, crc, out, 64, 64));
+    expect_round_trip(in, out);
+  }
+}
+
+TEST(TileCodec, SaturatedAgesAboveTheTileBaseRoundTrip) {
+  std::mt19937 rng(4);
+  TileLayers in = random_tile(rng, 16, 16, 0.7);
+  for (std::size_t i = 0; i < in.cells(); ++i) in.age[i] = static_cast<float>(7000.0 + static_cast<double>(i % 3));
+  in.age[5] = 6553.3F;  // just below saturation: the base is one code below the rest
+  std::vector<std::uint8_t> data;
+  std::uint32_t crc = 0;
+  ASSERT_TRUE(encode(in, data, crc));
+  TileLayers out;
+  ASSERT_TRUE(decode(data, crc, out));
+  expect_round_trip(in, out);
+}
+
 TEST_F(Corrupt, RandomAndMutatedBuffersNeverCrash) {
   std::mt19937 rng(1234);
   std::uniform_int_distribution<int> byte(0, 255);
