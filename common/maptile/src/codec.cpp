@@ -201,7 +201,7 @@ std::uint32_t age_code(double age) {
 double age_from_code(std::uint32_t code) { return kAgeStep * static_cast<double>(code); }
 
 Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint32_t& checksum,
-              int zstd_level) {
+              int zstd_level, EncodeStats* stats) {
   const std::size_t n = tile.cells();
   const std::size_t nx = tile.cells_x;
   if (n == 0 || n > kMaxCells) {
@@ -327,6 +327,7 @@ Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint
   const std::vector<std::uint8_t>* parts[4] = {&body, &s.zs, &s.vs, &s.as};
   for (int k = 0; k < 4; ++k) {
     ZSTD_inBuffer zin{parts[k]->data(), parts[k]->size(), 0};
+    const std::size_t before = zout.pos;
     const ZSTD_EndDirective mode = k == 3 ? ZSTD_e_end : ZSTD_e_flush;
     for (;;) {
       const std::size_t left = ZSTD_compressStream2(cctx, &zout, &zin, mode);
@@ -334,7 +335,12 @@ Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint
       if (left == 0) break;
       if (zout.pos == zout.size) return fail(Error::kBadInput, "zstd: output bound exceeded");
     }
+    if (stats != nullptr) {
+      stats->raw[k] = parts[k]->size();
+      stats->compressed[k] = zout.pos - before;
+    }
   }
+  if (stats != nullptr) stats->z_predictor = kind;
   data.resize(kHeaderBytes + zout.pos);
   checksum = crc32c(data);
   return {};

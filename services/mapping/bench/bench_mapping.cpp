@@ -5,7 +5,9 @@
 //                               the same clouds (in I)
 //   ElevationMap_NominalPathFit one nominal-path fit (8 m, N = 5)
 //   ElevationMap_TileEncode / TileDecode  codec MB/s (of raw float32 elevation + variance) and
-//                               compression_ratio against that raw size
+//                               compression_ratio against that raw size; the encoder also
+//                               reports the compressed bytes of each stream (bytes_bitmap,
+//                               bytes_z, bytes_var, bytes_age) and the elevation predictor chosen
 // Frames: a YVT-35LX-like fan (37 lines × 70 = 2590 points) and a dense 128 × 1024 = 131 072
 // point frame, from a lidar 2.1 m above undulating terrain (the `undulating` scenario's profile),
 // vehicle moving at 0.4 m/s. At the end the ElevationMap/OctoMap ratios are printed.
@@ -215,6 +217,15 @@ void ElevationMap_TileEncode(benchmark::State& state) {
   for (auto _ : state) {
     benchmark::DoNotOptimize(dozer::maptile::encode(L, data, crc));
   }
+  // Where the bytes go: each stream's share of the zstd frame (bytes per observed cell is
+  // bytes_x / observed_cells).
+  dozer::maptile::EncodeStats st;
+  dozer::maptile::encode(L, data, crc, 3, &st);
+  state.counters["bytes_bitmap"] = static_cast<double>(st.compressed[0]);
+  state.counters["bytes_z"] = static_cast<double>(st.compressed[1]);
+  state.counters["bytes_var"] = static_cast<double>(st.compressed[2]);
+  state.counters["bytes_age"] = static_cast<double>(st.compressed[3]);
+  state.counters["z_predictor"] = static_cast<double>(st.z_predictor);
   std::size_t observed = 0;
   for (float z : L.z) observed += std::isnan(z) ? 0 : 1;
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kRawBytes));

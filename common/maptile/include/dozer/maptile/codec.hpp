@@ -72,11 +72,19 @@ struct Result {
   explicit operator bool() const { return error == Error::kNone; }
 };
 
+// Where the bytes of one encoded tile went, per stream (bitmap, elevation, variance, age):
+// before zstd and inside the zstd frame (each stream ends its own block). For benchmarks.
+struct EncodeStats {
+  std::size_t raw[4] = {};
+  std::size_t compressed[4] = {};
+  std::uint8_t z_predictor = 0;
+};
+
 // Encodes `tile` into `data` (replaced) and its CRC-32C into `checksum`. Fails with kBadInput
 // when a layer's size is not cells_x·cells_y, a dimension is 0, an observed z is out of range
-// or an observed variance/age is negative or NaN.
+// or an observed variance/age is negative or NaN. `stats`, when given, receives the sizes.
 Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint32_t& checksum,
-              int zstd_level = 3);
+              int zstd_level = 3, EncodeStats* stats = nullptr);
 
 // Decodes `data` after checking `checksum` and, when expected_x/expected_y are non-zero, that
 // the header's dimensions match them. `out` is only meaningful when the result is ok.
