@@ -72,8 +72,14 @@ class ControlApp {
     ctx.loop.add(path_reader_.condition(StatusMask::data_available()), [this] { on_path(); });
     ctx.loop.add(tile_reader_.condition(StatusMask::data_available()), [this] { on_tile(); });
     ctx.loop.add(health_guard_, [this] { on_health(); });
-    spdlog::info("can {} , nmea {} (127.0.0.1:{}), period {} ms", cfg_.rt.can, cfg_.rt.nmea,
-                 loop_.nmea_port(), cfg_.control.period * 1e3);
+    if (loop_.nmea().kind() == dozer::control_rt::NmeaKind::kUdp) {
+      spdlog::info("can {} , nmea {} (127.0.0.1:{}), period {} ms", cfg_.rt.can, cfg_.rt.nmea,
+                   loop_.nmea_port(), cfg_.control.period * 1e3);
+    } else {
+      spdlog::info("can {} , nmea {} ({}), period {} ms", cfg_.rt.can, cfg_.rt.nmea,
+                   loop_.nmea().connected() ? "connected" : "connecting, reconnects with backoff",
+                   cfg_.control.period * 1e3);
+    }
     publisher_ = std::thread([this] { publish_loop(); });
     rt_thread_ = std::thread([this] { rt_main(); });
   }
@@ -134,6 +140,7 @@ class ControlApp {
     std::uint64_t seq = 0;
     std::int64_t win_jitter = 0, win_compute = 0;
     std::uint8_t last_mode = 255;
+    std::uint64_t nmea_connects = 0, nmea_disconnects = 0;
     auto next_health = std::chrono::steady_clock::now();
     while (!stop_) {
       while (loop_.snapshot_queue().try_pop(s)) {
@@ -145,6 +152,12 @@ class ControlApp {
           spdlog::info("mode {} (faults 0x{:x}, localization {})", mode_name(s.mode),
                        s.fault_flags, static_cast<int>(s.localization));
           last_mode = s.mode;
+        }
+        if (s.rx.nmea_connects != nmea_connects || s.rx.nmea_disconnects != nmea_disconnects) {
+          if (s.rx.nmea_disconnects != nmea_disconnects) spdlog::warn("nmea {}: connection lost", cfg_.rt.nmea);
+          if (s.rx.nmea_connects != nmea_connects) spdlog::info("nmea {}: connected", cfg_.rt.nmea);
+          nmea_connects = s.rx.nmea_connects;
+          nmea_disconnects = s.rx.nmea_disconnects;
         }
         if (s.cycle % 2 == 0) {
           fill(s, ++seq, vs);
@@ -335,6 +348,9 @@ class ControlApp {
     h.set_counter("joystick_rejected_wrong", static_cast<std::int64_t>(rx.joy_wrong));
     h.set_counter("nmea_accepted", static_cast<std::int64_t>(rx.nmea_accepted));
     h.set_counter("nmea_rejected", static_cast<std::int64_t>(rx.nmea_rejected));
+    h.set_counter("nmea_connects", static_cast<std::int64_t>(rx.nmea_connects));
+    h.set_counter("nmea_disconnects", static_cast<std::int64_t>(rx.nmea_disconnects));
+    h.set_counter("nmea_connect_failures", static_cast<std::int64_t>(rx.nmea_connect_failures));
     h.set_counter("valve_frames_sent", static_cast<std::int64_t>(rx.valve_sent));
     h.set_counter("valve_send_failed", static_cast<std::int64_t>(rx.valve_send_failed));
     h.set_counter("paths_rejected_by_map", static_cast<std::int64_t>(paths_rejected_));

@@ -3,10 +3,12 @@
 # mirror that checks nominal paths (docs/control.md "Service").
 dozer_add_library(
   NAME control_rt
-  SOURCES src/rt_loop.cpp src/map_mirror.cpp
+  SOURCES src/rt_loop.cpp src/map_mirror.cpp src/nmea_source.cpp
   DEPS dozer::control_core dozer::rt dozer::can dozer::nmea dozer::maptile_msg dozer::spline_msg
        dozer::config dozer::idl
   TESTS test/map_mirror_test.cpp
 )
 dozer_add_test(NAME rt_loop_test SOURCES test/rt_loop_test.cpp
+               DEPS dozer::control_rt dozer::rt_alloc_hook)
+dozer_add_test(NAME nmea_source_test SOURCES test/nmea_source_test.cpp
                DEPS dozer::control_rt dozer::rt_alloc_hook)

@@ -1,13 +1,9 @@
 #include "dozer/control_rt/rt_loop.hpp"
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <time.h>
 #include <unistd.h>
 
 #include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <stdexcept>
 #include <system_error>
@@ -23,14 +19,6 @@ std::int64_t clock_ns(clockid_t id) {
   timespec ts{};
   clock_gettime(id, &ts);
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
-}
-
-bool parse_port(std::string_view s, std::uint16_t& port) {
-  unsigned v = 0;
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (r.ec != std::errc() || r.ptr != s.data() + s.size() || v == 0 || v > 65535) return false;
-  port = static_cast<std::uint16_t>(v);
-  return true;
 }
 
 control::FixQuality quality_of(nmea::FixQuality q) {
@@ -87,26 +75,7 @@ void read(const config::Node& n, RtConfig& c) {
   }
 }
 
-void validate_nmea(const std::string& d) {
-  const std::string_view s(d);
-  std::uint16_t port = 0;
-  if (s.starts_with("udp:") && parse_port(s.substr(4), port)) return;
-  if (s.starts_with("tcp:")) {
-    const auto colon = s.rfind(':');
-    if (colon > 4 && parse_port(s.substr(colon + 1), port)) return;
-  }
-  if (s.starts_with("serial:")) {
-    const auto colon = s.rfind(':');
-    unsigned baud = 0;
-    const auto b = s.substr(colon + 1);
-    if (colon > 7 && std::from_chars(b.data(), b.data() + b.size(), baud).ec == std::errc() &&
-        baud > 0) {
-      return;
-    }
-  }
-  throw std::invalid_argument("'" + d +
-                              "' is not udp:PORT, tcp:HOST:PORT or serial:DEVICE:BAUD");
-}
+void validate_nmea(const std::string& d) { parse_nmea(d); }
 
 RtLoop::RtLoop(const RtConfig& rt, const control::ControlParams& params)
     : cfg_(rt),
@@ -114,36 +83,22 @@ RtLoop::RtLoop(const RtConfig& rt, const control::ControlParams& params)
       frame_(rt.origin),
       joystick_(can::SafetyRxConfig{can::spec::kOperatorJoystick.id,
                                     static_cast<std::int64_t>(rt.joystick_timeout * 1e9), 3}) {
-  validate_nmea(cfg_.nmea);
-  if (!cfg_.nmea.starts_with("udp:")) {
-    throw std::runtime_error("nmea '" + cfg_.nmea +
-                             "': only udp:PORT is implemented (tcp/serial are not yet)");
-  }
-  std::uint16_t port = 0;
-  parse_port(std::string_view(cfg_.nmea).substr(4), port);
   can_ = can::open_transport(cfg_.can);
-  nmea_fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-  if (nmea_fd_ < 0) throw std::system_error(errno, std::generic_category(), "nmea socket");
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_port = htons(port);
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  if (::bind(nmea_fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) {
-    const int e = errno;
-    ::close(nmea_fd_);
-    throw std::system_error(e, std::generic_category(),
-                            "nmea: bind 127.0.0.1:" + std::to_string(port));
-  }
-  socklen_t len = sizeof a;
-  ::getsockname(nmea_fd_, reinterpret_cast<sockaddr*>(&a), &len);
-  nmea_port_ = ntohs(a.sin_port);
+  nmea_ = std::make_unique<NmeaSource>(cfg_.nmea);
   op_.op.c_Ld = params.c_Ld_default;
   op_.op.engage = false;
   op_.op.feedforward = true;
 }
 
-RtLoop::~RtLoop() {
-  if (nmea_fd_ >= 0) ::close(nmea_fd_);
+RtLoop::~RtLoop() = default;
+
+std::uint16_t RtLoop::nmea_port() const {
+  switch (nmea_->kind()) {
+    case NmeaKind::kUdp: return nmea_->udp_port();
+    case NmeaKind::kTcp: return nmea_->endpoint().port;
+    case NmeaKind::kSerial: return 0;
+  }
+  return 0;
 }
 
 void RtLoop::on_frame(const can::Frame& f, std::int64_t real_ns, std::int64_t real_to_mono_ns) {
@@ -263,15 +218,22 @@ void RtLoop::on_sentence(std::string_view line) {
   }
 }
 
-void RtLoop::drain_nmea() {
+void RtLoop::drain_nmea(std::int64_t mono_ns) {
+  const auto on_line = [this](std::string_view l) { on_sentence(l); };
+  bool datagram = false;
   for (int k = 0; k < 64; ++k) {
-    const ssize_t n = ::recv(nmea_fd_, nmea_buf_.data(), nmea_buf_.size(), MSG_DONTWAIT);
-    if (n <= 0) break;
+    const std::size_t n = nmea_->poll(nmea_buf_, mono_ns, datagram);
+    if (n == 0) break;
     ++rx_.nmea_datagrams;
-    const auto on_line = [this](std::string_view l) { on_sentence(l); };
-    splitter_.feed(std::string_view(nmea_buf_.data(), static_cast<std::size_t>(n)), on_line);
-    splitter_.end_of_datagram(on_line);
+    // Streams (tcp, serial): a sentence cut between reads stays in the splitter until its CR/LF.
+    splitter_.feed(std::string_view(nmea_buf_.data(), n), on_line);
+    if (datagram) splitter_.end_of_datagram(on_line);
   }
+  const NmeaLinkCounters& c = nmea_->counters();
+  rx_.nmea_connects = c.connects;
+  rx_.nmea_disconnects = c.disconnects;
+  rx_.nmea_connect_failures = c.connect_failures;
+  rx_.nmea_bytes = c.bytes;
 }
 
 void RtLoop::send_valve(const control::ControlOutputs& out, std::int64_t real_ns) {
@@ -354,7 +316,7 @@ void RtLoop::cycle(std::int64_t mono_ns, std::int64_t jitter_ns, std::int64_t co
 
   drain_can(real_ns, real_to_mono);
   if (!joystick_.fresh(real_ns)) in_.can.joystick = 0.0;  // no joystick node: no override
-  drain_nmea();
+  drain_nmea(mono_ns);
 
   if (operator_q_.drain_latest(op_) > 0) ++rx_.operator_taken;
   if (path_q_.drain_latest(path_in_) > 0) {

@@ -1,6 +1,7 @@
 // The real-time shell of dozer-control (DESIGN §7, issue 5 item 6–7): one 5 ms cycle that drains
 // the CAN transport (IMU ARI/ACCS, track speed, HST pressure, blade joint, operator joystick
-// through a SafetyRxChecker) and the NMEA UDP socket (GGA, GST, HDT; WGS84 → I), takes the DDS
+// through a SafetyRxChecker) and the NMEA source (UDP, TCP or serial: nmea_source.hpp; GGA, GST,
+// HDT; WGS84 → I), takes the DDS
 // inputs handed in through SpscQueues (operator command, map-checked nominal path), runs
 // control::ControlStep, sends LIFT_VALVE_CMD (rolling counter + CRC) every cycle the mode logic
 // asks for it (AUTO: the command, STANDBY/FAULT: neutral, OFF: nothing), and pushes a Snapshot of
@@ -26,6 +27,7 @@
 #include "dozer/control/control_step.hpp"
 #include "dozer/control/geodetic.hpp"
 #include "dozer/control_rt/map_mirror.hpp"
+#include "dozer/control_rt/nmea_source.hpp"
 #include "dozer/nmea/nmea.hpp"
 #include "dozer/rt/periodic.hpp"
 #include "dozer/rt/spsc_queue.hpp"
@@ -40,8 +42,8 @@ namespace dozer::control_rt {
 // `rt:` section of config/control.yaml.
 struct RtConfig {
   std::string can = "udp:29511:29510";  // open_transport(): "udp:BIND:PEER" | "socketcan:IF"
-  // "udp:PORT" (127.0.0.1:PORT, implemented) | "tcp:HOST:PORT" | "serial:DEVICE:BAUD"
-  // (validated, not implemented yet: start-up fails with a message).
+  // "udp:PORT" (127.0.0.1:PORT) | "tcp:HOST:PORT" (client, reconnects) | "serial:DEVICE:BAUD"
+  // (raw 8N1 tty): NmeaSource.
   std::string nmea = "udp:29520";
   bool lock_memory = true;     // mlockall; a warning when not permitted
   int fifo_priority = 80;      // SCHED_FIFO priority of the loop thread, 0: normal scheduling
@@ -51,7 +53,8 @@ struct RtConfig {
   double joystick_timeout = 0.1;   // [s] SafetyRxChecker timeout of OPERATOR_JOYSTICK
 };
 void read(const config::Node& n, RtConfig& c);
-// Throws config-style std::invalid_argument when `nmea` is not one of the forms above.
+// Throws std::invalid_argument naming the value when `nmea` is not one of the forms above (or
+// a serial baud rate termios does not have).
 void validate_nmea(const std::string& description);
 
 struct OperatorSample {
@@ -66,7 +69,9 @@ struct RxCounters {
   std::uint64_t imu_overflow = 0;                // IMU samples beyond ControlInputs::kMaxImu
   std::uint64_t joy_accepted = 0, joy_corrupt = 0, joy_stale = 0, joy_repeated = 0,
                 joy_skipped = 0, joy_wrong = 0;
-  std::uint64_t nmea_datagrams = 0, nmea_accepted = 0, nmea_rejected = 0;
+  std::uint64_t nmea_datagrams = 0, nmea_accepted = 0, nmea_rejected = 0;  // datagrams: or stream reads
+  std::uint64_t nmea_connects = 0, nmea_disconnects = 0, nmea_connect_failures = 0;  // tcp, serial
+  std::uint64_t nmea_bytes = 0;
   std::uint64_t gga = 0, gst = 0, hdt = 0;
   std::uint64_t valve_sent = 0, valve_send_failed = 0;
   std::uint64_t paths_taken = 0, operator_taken = 0, snapshots_dropped = 0;
@@ -117,13 +122,17 @@ class RtLoop {
 
   const control::ControlStep& step() const { return step_; }
   const RxCounters& counters() const { return rx_; }
-  std::uint16_t nmea_port() const { return nmea_port_; }
+  std::uint16_t nmea_port() const;  // udp: the bound local port; tcp: the remote port; serial: 0
+  const NmeaSource& nmea() const { return *nmea_; }
+  // The inputs the last cycle() handed to ControlStep (gnss_new / heading_new: that cycle decoded
+  // a GGA / HDT; gnss and heading hold the newest).
+  const control::ControlInputs& last_inputs() const { return in_; }
   const can::Transport& transport() const { return *can_; }
 
  private:
   void drain_can(std::int64_t real_ns, std::int64_t real_to_mono_ns);
   void on_frame(const can::Frame& f, std::int64_t real_ns, std::int64_t real_to_mono_ns);
-  void drain_nmea();
+  void drain_nmea(std::int64_t mono_ns);
   void on_sentence(std::string_view line);
   void send_valve(const control::ControlOutputs& out, std::int64_t real_ns);
   void push_snapshot(const control::ControlOutputs& out, std::int64_t mono_ns, std::int64_t real_ns,
@@ -134,8 +143,7 @@ class RtLoop {
   control::ControlStep step_;
   control::WorksiteFrame frame_;
   std::unique_ptr<can::Transport> can_;
-  int nmea_fd_ = -1;
-  std::uint16_t nmea_port_ = 0;
+  std::unique_ptr<NmeaSource> nmea_;
   nmea::LineSplitter splitter_;
   nmea::Parser parser_;
   std::array<char, 2048> nmea_buf_{};
