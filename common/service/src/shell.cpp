@@ -15,6 +15,7 @@
 #include "dozer/dds/signals.hpp"
 #include "dozer/dds/time.hpp"
 #include "dozer/log/log.hpp"
+#include "dozer/service/paths.hpp"
 #include "dozer_msgs/msg/HealthPubSubTypes.h"
 
 namespace dozer::service {
@@ -73,7 +74,11 @@ Parsed parse_command_line(int argc, char** argv, const Spec& spec) {
   p.config_path = spec.default_config;
   CLI::App app{spec.description, spec.service};
   app.set_version_flag("--version", std::string(spec.service) + " " + DOZER_VERSION);
-  app.add_option("-c,--config", p.config_path, "YAML config file")->capture_default_str();
+  auto* config_option =
+      app.add_option("-c,--config", p.config_path,
+                     "YAML config file (default: " + spec.default_config +
+                         " in the working directory or the source tree, else the installed "
+                         "copy in " + sysconfdir() + ")");
   app.add_option("--profile-file", p.profile_file,
                  "Fast DDS XML profile file (default: config dds.profile_file, $DOZER_FASTDDS_PROFILE, "
                  "deploy/fastdds/loopback.xml)");
@@ -87,6 +92,8 @@ Parsed parse_command_line(int argc, char** argv, const Spec& spec) {
   app.add_flag("--print-config", p.print_config, "print the effective config as YAML and exit");
   try {
     app.parse(argc, argv);
+    // Not given: the default may live in the source tree or in /etc/dozer (dozer/service/paths.hpp).
+    if (config_option->count() == 0) p.config_path = find_data_file(spec.default_config).string();
   } catch (const CLI::CallForHelp& e) {
     p.exit_code = app.exit(e);
   } catch (const CLI::CallForVersion& e) {

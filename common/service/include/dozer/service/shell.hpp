@@ -60,7 +60,7 @@ void read_common(const config::Node& n, CommonConfig& c);
 
 struct Spec {
   std::string service;         // "dozer-mapping"
-  std::string default_config;  // "config/mapping.yaml"
+  std::string default_config;  // "config/mapping.yaml" (found as dozer/service/paths.hpp says)
   std::string description;     // one line for --help
 };
 
