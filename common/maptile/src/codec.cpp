@@ -161,6 +161,16 @@ Scratch& scratch() {
   return s;
 }
 
+// variance_from_code() as float for every code (decode looks it up instead of calling exp2).
+const std::vector<float>& variance_table() {
+  static const std::vector<float> table = [] {
+    std::vector<float> t(variance_code_max() + 1U);
+    for (std::size_t c = 0; c < t.size(); ++c) t[c] = static_cast<float>(variance_from_code(static_cast<std::uint32_t>(c)));
+    return t;
+  }();
+  return table;
+}
+
 }  // namespace
 
 void TileLayers::resize(std::uint16_t nx, std::uint16_t ny) {
@@ -419,72 +429,78 @@ Result decode(std::span<const std::uint8_t> data, std::uint32_t checksum, TileLa
   out.resize(cx, cy);
   s.q.assign(n, 0);
   const std::size_t nx = cx;
+  const std::vector<float>& var_table = variance_table();
   if (version == 2) {
-    for (std::size_t iy = 0, i = 0; iy < cy; ++iy) {
-      for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
-        const std::int64_t pred = predict_z2(s.q, nx, ix, iy, kind);
-        if (!is_observed(i)) {
-          s.q[i] = pred;
-          continue;
-        }
-        std::uint64_t u = 0;
-        if (!get_varint(p, end, u)) return fail(Error::kCellCountMismatch, format("body ends in the elevation of cell %zu", i));
-        const std::int64_t r = unzigzag(u);
-        if (r > kResidualMax || r < -kResidualMax) return fail(Error::kValueOutOfRange, format("cell %zu: elevation residual %lld", i, static_cast<long long>(r)));
-        s.q[i] = pred + r;
-        const std::int64_t mm = base_mm + s.q[i];
-        if (mm > kZMaxMm || mm < -kZMaxMm) return fail(Error::kValueOutOfRange, format("cell %zu: elevation %lld mm", i, static_cast<long long>(mm)));
-        out.z[i] = static_cast<float>(static_cast<double>(mm) * 1e-3);
+    // Find where the variance and age streams start (the end byte of every varint has its top
+    // bit clear), then decode the three layers in one scan.
+    auto skip_varints = [end](const std::uint8_t* q, std::size_t varints) -> const std::uint8_t* {
+      for (; varints > 0 && q != end; ++q) {
+        if ((*q & 0x80U) == 0) --varints;
       }
-    }
+      return varints == 0 ? q : nullptr;
+    };
+    const std::uint8_t* pv = skip_varints(p, observed);
+    const std::uint8_t* pa = pv == nullptr ? nullptr : skip_varints(pv, observed);
+    if (pa == nullptr) return fail(Error::kCellCountMismatch, format("body ends before %u elevation and variance codes", observed));
+    const std::uint8_t* const z_end = pv;
+    const std::uint8_t* const v_end = pa;
+    std::vector<std::int64_t>& qz = s.q;
+    std::vector<std::int64_t>& qv = s.c;
+    std::vector<std::int64_t>& qa = s.vc;
+    qv.assign(n, 0);
+    qa.assign(n, 0);
     const auto var_max = static_cast<std::int64_t>(variance_code_max());
-    for (std::size_t iy = 0, i = 0; iy < cy; ++iy) {
-      for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
-        const std::int64_t pred = predict_code(s.q, nx, ix, iy);
-        if (!is_observed(i)) {
-          s.q[i] = pred;
-          continue;
-        }
-        std::uint64_t u = 0;
-        if (!get_varint(p, end, u)) return fail(Error::kCellCountMismatch, format("body ends in the variance of cell %zu", i));
-        const std::int64_t d = unzigzag(u);
-        if (d > var_max || d < -var_max) return fail(Error::kValueOutOfRange, format("cell %zu: variance code step %lld", i, static_cast<long long>(d)));
-        const std::int64_t c = pred + d;
-        if (c < 0 || c > var_max) return fail(Error::kValueOutOfRange, format("cell %zu: variance code %lld outside [0, %lld]", i, static_cast<long long>(c), static_cast<long long>(var_max)));
-        s.q[i] = c;
-        out.variance[i] = static_cast<float>(variance_from_code(static_cast<std::uint32_t>(c)));
-      }
-    }
     const std::int64_t age_max = std::int64_t{kAgeCodeMax} - age_base;
     std::uint64_t run = 0;
-    if (!get_varint(p, end, run)) return fail(Error::kCellCountMismatch, "body ends before the age stream");
+    if (!get_varint(pa, end, run)) return fail(Error::kCellCountMismatch, "body ends before the age stream");
     for (std::size_t iy = 0, i = 0; iy < cy; ++iy) {
       for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
-        const std::int64_t pred = predict_code(s.q, nx, ix, iy);
+        const std::int64_t pz = predict_z2(qz, nx, ix, iy, kind);
+        const std::int64_t pvar = predict_code(qv, nx, ix, iy);
+        const std::int64_t page = predict_code(qa, nx, ix, iy);
         if (!is_observed(i)) {
-          s.q[i] = pred;
+          qz[i] = pz;
+          qv[i] = pvar;
+          qa[i] = page;
           continue;
         }
-        std::int64_t r = 0;
+        std::uint64_t u = 0;
+        if (!get_varint(p, z_end, u)) return fail(Error::kCellCountMismatch, format("body ends in the elevation of cell %zu", i));
+        const std::int64_t r = unzigzag(u);
+        if (r > kResidualMax || r < -kResidualMax) return fail(Error::kValueOutOfRange, format("cell %zu: elevation residual %lld", i, static_cast<long long>(r)));
+        qz[i] = pz + r;
+        const std::int64_t mm = base_mm + qz[i];
+        if (mm > kZMaxMm || mm < -kZMaxMm) return fail(Error::kValueOutOfRange, format("cell %zu: elevation %lld mm", i, static_cast<long long>(mm)));
+        out.z[i] = static_cast<float>(static_cast<double>(mm) * 1e-3);
+
+        if (!get_varint(pv, v_end, u)) return fail(Error::kCellCountMismatch, format("body ends in the variance of cell %zu", i));
+        const std::int64_t d = unzigzag(u);
+        if (d > var_max || d < -var_max) return fail(Error::kValueOutOfRange, format("cell %zu: variance code step %lld", i, static_cast<long long>(d)));
+        const std::int64_t c = pvar + d;
+        if (c < 0 || c > var_max) return fail(Error::kValueOutOfRange, format("cell %zu: variance code %lld outside [0, %lld]", i, static_cast<long long>(c), static_cast<long long>(var_max)));
+        qv[i] = c;
+        out.variance[i] = var_table[static_cast<std::size_t>(c)];
+
+        std::int64_t ra = 0;
         if (run > 0) {
           --run;
         } else {
-          std::uint64_t u = 0;
-          if (!get_varint(p, end, u)) return fail(Error::kCellCountMismatch, format("body ends in the age of cell %zu", i));
-          r = unzigzag(u);
-          if (r > age_max || r < -age_max) return fail(Error::kValueOutOfRange, format("cell %zu: age code step %lld", i, static_cast<long long>(r)));
-          r = r >= 0 ? r + 1 : r;
-          if (!get_varint(p, end, run)) return fail(Error::kCellCountMismatch, format("body ends in the age run after cell %zu", i));
+          if (!get_varint(pa, end, u)) return fail(Error::kCellCountMismatch, format("body ends in the age of cell %zu", i));
+          ra = unzigzag(u);
+          if (ra > age_max || ra < -age_max) return fail(Error::kValueOutOfRange, format("cell %zu: age code step %lld", i, static_cast<long long>(ra)));
+          ra = ra >= 0 ? ra + 1 : ra;
+          if (!get_varint(pa, end, run)) return fail(Error::kCellCountMismatch, format("body ends in the age run after cell %zu", i));
           if (run > observed) return fail(Error::kValueOutOfRange, format("cell %zu: age run of %llu cells, %u observed", i, static_cast<unsigned long long>(run), observed));
         }
-        const std::int64_t c = pred + r;
-        if (c < 0 || c > age_max) return fail(Error::kValueOutOfRange, format("cell %zu: age code %lld outside [0, %lld] above base %lld", i, static_cast<long long>(c), static_cast<long long>(age_max), static_cast<long long>(age_base)));
-        s.q[i] = c;
-        out.age[i] = static_cast<float>(age_from_code(static_cast<std::uint32_t>(c + age_base)));
+        const std::int64_t ca = page + ra;
+        if (ca < 0 || ca > age_max) return fail(Error::kValueOutOfRange, format("cell %zu: age code %lld outside [0, %lld] above base %lld", i, static_cast<long long>(ca), static_cast<long long>(age_max), static_cast<long long>(age_base)));
+        qa[i] = ca;
+        out.age[i] = static_cast<float>(age_from_code(static_cast<std::uint32_t>(ca + age_base)));
       }
     }
     if (run != 0) return fail(Error::kCellCountMismatch, format("age runs cover %llu cells more than observed", static_cast<unsigned long long>(run)));
-    if (p != end) return fail(Error::kCellCountMismatch, format("%zu bytes left after the last cell", static_cast<std::size_t>(end - p)));
+    if (p != z_end || pv != v_end) return fail(Error::kCellCountMismatch, "elevation/variance streams not consumed exactly");
+    if (pa != end) return fail(Error::kCellCountMismatch, format("%zu bytes left after the last cell", static_cast<std::size_t>(end - pa)));
     return {};
   }
   // Version 1 (stores written before v2): planar elevation predictor, codes as differences.
@@ -519,7 +535,7 @@ Result decode(std::span<const std::uint8_t> data, std::uint32_t checksum, TileLa
       if (c < 0 || c > max) return fail(Error::kValueOutOfRange, format("cell %zu: %s code %lld outside [0, %lld]", i, layer == 0 ? "variance" : "age", static_cast<long long>(c), static_cast<long long>(max)));
       prev = c;
       if (layer == 0) {
-        out.variance[i] = static_cast<float>(variance_from_code(static_cast<std::uint32_t>(c)));
+        out.variance[i] = var_table[static_cast<std::size_t>(c)];
       } else {
         out.age[i] = static_cast<float>(age_from_code(static_cast<std::uint32_t>(c)));
       }

@@ -220,7 +220,7 @@ void ElevationMap_TileEncode(benchmark::State& state) {
   // Where the bytes go: each stream's share of the zstd frame (bytes per observed cell is
   // bytes_x / observed_cells).
   dozer::maptile::EncodeStats st;
-  dozer::maptile::encode(L, data, crc, 3, &st);
+  dozer::maptile::encode(L, data, crc, dozer::maptile::kDefaultZstdLevel, &st);
   state.counters["bytes_bitmap"] = static_cast<double>(st.compressed[0]);
   state.counters["bytes_z"] = static_cast<double>(st.compressed[1]);
   state.counters["bytes_var"] = static_cast<double>(st.compressed[2]);

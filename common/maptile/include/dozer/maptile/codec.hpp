@@ -11,13 +11,22 @@
 //   variance  code = round(kVarCodesPerOctave · log2(var / kVarMin)), var clamped to
 //             [kVarMin, kVarMax] = [1e-10, 1e6] m²: relative error ≤ 2^(1/32) − 1 ≈ 2.2 % (1.1 % in σ).
 //   age       code = round(age / 0.1 s), saturating at 65535 (≥ 6553.5 s reads back as 6553.5 s).
-// Coding: a presence bitmap; elevation residuals against the planar predictor
-// left + below − below-left (unobserved neighbours take their own prediction, so the
-// predictor is defined everywhere); variance and age codes as differences to the previous
-// observed cell; all as zigzag LEB128 varints, then one zstd frame.
+// Coding (version 2, what encode() writes): four streams, all zigzag LEB128 varints after the
+// bitmap, scanned row by row; an unobserved cell takes its prediction so that every predictor
+// is defined everywhere:
+//   1. presence bitmap, bit i = cell i observed;
+//   2. elevation residuals [mm] against one of three predictors, chosen per tile (flags byte)
+//      as the cheapest on the tile's fully observed interior:
+//      0 plane-exact W + (SE − SW)/2, 1 row below (SW + 2S + SE)/4, 2 row left (W + WW)/2;
+//   3. variance codes against the median of W, S, SW, SE, WW;
+//   4. age codes − age_base (the tile's smallest) against the same median, as
+//      (run of zero residuals, non-zero residual) pairs and a final run.
+// The streams go into one zstd frame with a flush after each, so each gets its own block and
+// entropy tables. Version 1 (planar elevation predictor, variance/age as differences to the
+// previous observed cell, one block) is still decoded, for stores written before.
 // Wire layout of `data` (little-endian): a 24-byte header
-//   "DZMT" | version u8 (1) | flags u8 (0) | cells_x u16 | cells_y u16 | reserved u16 (0) |
-//   base_mm i32 | observed u32 | raw_size u32
+//   "DZMT" | version u8 (2) | z predictor u8 (v1: 0) | cells_x u16 | cells_y u16 |
+//   age_base u16 (v1: 0) | base_mm i32 | observed u32 | raw_size u32
 // followed by the zstd frame of the raw_size-byte body. The CRC-32C over all of `data` travels
 // beside it (MapTile.checksum).
 //
@@ -40,6 +49,9 @@ inline constexpr std::uint32_t kAgeCodeMax = 65535;
 inline constexpr std::size_t kHeaderBytes = 24;
 inline constexpr std::uint8_t kVersion = 2;  // encoder writes 2, decoder reads 1 and 2
 inline constexpr std::size_t kMaxCells = 1U << 20;
+// zstd level when the caller gives none: on mapped tiles level 1 is both smaller and faster
+// than 3 (the streams are short and noise-like; docs/mapping.md §Tile codec).
+inline constexpr int kDefaultZstdLevel = 1;
 
 // Decoded or to-be-encoded layers of one tile.
 struct TileLayers {
@@ -57,7 +69,7 @@ enum class Error {
   kNone,
   kBadChecksum,        // CRC-32C of data differs from the checksum given
   kWrongSize,          // shorter than the header, or dimensions differ from the expected ones
-  kBadHeader,          // magic, flags or reserved bytes wrong, zero or too many cells
+  kBadHeader,          // magic wrong, unknown z predictor, v1 flags/reserved not zero, zero or too many cells
   kBadVersion,         // a version this decoder does not know
   kCellCountMismatch,  // observed count or body size inconsistent with the cells
   kTruncatedFrame,     // zstd frame truncated, corrupt, or of another size than raw_size
@@ -84,7 +96,7 @@ struct EncodeStats {
 // when a layer's size is not cells_x·cells_y, a dimension is 0, an observed z is out of range
 // or an observed variance/age is negative or NaN. `stats`, when given, receives the sizes.
 Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint32_t& checksum,
-              int zstd_level = 3, EncodeStats* stats = nullptr);
+              int zstd_level = kDefaultZstdLevel, EncodeStats* stats = nullptr);
 
 // Decodes `data` after checking `checksum` and, when expected_x/expected_y are non-zero, that
 // the header's dimensions match them. `out` is only meaningful when the result is ok.

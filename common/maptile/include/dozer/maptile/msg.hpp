@@ -22,7 +22,7 @@ struct TilePlacement {
 // Encodes `layers` into `msg` (key, geometry, encoding, data, checksum). Stamp, epoch and
 // revision are the caller's. Fails when the encoder fails or the data exceed MAX_DATA_BYTES.
 Result to_msg(const TileLayers& layers, const TilePlacement& where, dozer_msgs::msg::MapTile& msg,
-              int zstd_level = 3);
+              int zstd_level = kDefaultZstdLevel);
 
 // Decodes `msg`: rejects an unknown encoding (kBadHeader), dims that disagree with the header
 // (kWrongSize), then whatever decode() rejects.
