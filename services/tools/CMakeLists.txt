@@ -21,3 +21,6 @@ dozer_add_test(NAME spy_echo_test SOURCES test/spy_echo_test.cpp DEPS dozer::spy
 target_compile_definitions(spy_echo_test PRIVATE
   SPY_TEST_PUBLISHER="$<TARGET_FILE:spy_test_publisher>" DOZER_SPY_EXE="$<TARGET_FILE:dozer-spy>")
 add_dependencies(spy_echo_test spy_test_publisher dozer-spy)
+
+# dozer-report (docs/report.md)
+add_subdirectory(report)
