@@ -3,9 +3,16 @@
 # Usage: tests/demo/run-demo.sh BUILD_DIR SCENARIO      (DEMO_DURATION=S limits the pass, seconds)
 #
 # Starts dozer-sim (plant, sensors, CAN tunnel, NMEA, lidar over DDS), dozer-mapping and
-# dozer-control as separate processes, waits until each sees the others' Health, prints a
-# progress line every second, watches the domain with dozer-spy, and stops everything cleanly.
-# Writes the run folder out/demo/<timestamp>/ and prints its path as the last line.
+# dozer-control as separate processes, waits until each sees the others' Health, records
+# ControlStatus, VehicleState and the nominal paths with dozer-spy echo (JSON lines), prints a
+# progress line every second, and stops everything cleanly. Then dozer-report writes
+# summary.json, the figures and report.html (docs/report.md).
+# Writes the run folder out/demo/<timestamp>/ and prints its path as the last line:
+#   control-status.jsonl, vehicle-state.jsonl, nominal-path.jsonl   the recordings
+#   sim/            dozer-sim --out: truth.csv, profile_before/after.csv, meta.json, scenario.yaml
+#   map-store/      dozer-mapping's tile files (store.directory), for the map figure
+#   control.yaml    the controller config used (s_0, period for the report)
+#   *.log, spy-list.txt, summary.json, figures/, report.html
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build=${1:-build}
@@ -54,11 +61,42 @@ start() {  # name log args...
 
 duration_args=()
 [ -n "${DEMO_DURATION:-}" ] && duration_args=(--duration "$DEMO_DURATION")
-echo "demo: scenario $scenario, run folder $run_dir"
-start dozer-mapping "$run_dir/dozer-mapping.log" "$bin/dozer-mapping" --config config/mapping.yaml
+# Expected plant time of the pass for "time left": start delay + pass length / speed, bounded by
+# the scenario's duration and DEMO_DURATION.
+expected_s=$(python3 - "$scenario_file" "${DEMO_DURATION:-}" <<'PY'
+import sys, yaml
+sc = yaml.safe_load(open(sys.argv[1]))
+d = sc.get('driver', {})
+t = float(d.get('start_delay', 0.0)) + float(sc['pass_length']) / float(d['speed'])
+t = min(t, float(sc.get('duration', t)))
+if sys.argv[2]:
+    t = min(t, float(sys.argv[2]))
+print(f"{t:.1f}")
+PY
+)
+cp config/control.yaml "$run_dir/control.yaml"
+
+echo "demo: scenario $scenario (about $expected_s s), run folder $run_dir"
+start dozer-mapping "$run_dir/dozer-mapping.log" "$bin/dozer-mapping" --config config/mapping.yaml \
+  --set "store.directory=$PWD/$run_dir/map-store"
 start dozer-control "$run_dir/dozer-control.log" "$bin/dozer-control" --config config/control.yaml
 wait_for_line "$run_dir/dozer-mapping.log" "peer seen: dozer-control" 15
 wait_for_line "$run_dir/dozer-control.log" "peer seen: dozer-mapping" 15
+
+# dozer-spy echoes the control status (also the progress line's source), the vehicle state and
+# the nominal paths as JSON lines for dozer-report, from before the simulator starts.
+record() {  # topic file
+  "$bin/dozer-spy" echo "$1" --count 100000000 --timeout 100000 > "$run_dir/$2" 2>> "$run_dir/spy.log" &
+  pids+=($!)
+  names+=(dozer-spy)
+}
+record rt/dozer/control/status control-status.jsonl
+record rt/dozer/state/vehicle vehicle-state.jsonl
+record rt/dozer/reference/nominal_path nominal-path.jsonl
+# The spies need a second or two for discovery and TypeLookup; the controller publishes its status
+# from the start, so its first line says the recording is on.
+wait_for_line "$run_dir/control-status.jsonl" '"_topic"' 15 || echo "demo: recording control status not confirmed" >&2
+
 start dozer-sim "$run_dir/dozer-sim.log" "$bin/dozer-sim" --scenario "$scenario_file" --out "$run_dir/sim" "${duration_args[@]}"
 sim_pid=${pids[-1]}
 wait_for_line "$run_dir/dozer-control.log" "peer seen: dozer-sim" 15
@@ -70,9 +108,10 @@ sed 's/^/  /' "$run_dir/spy-list.txt"
 
 # Progress line: distance, mode, c_L, slip from the control status, time from the sim.
 progress() {
-  python3 - "$run_dir" <<'PY'
+  python3 - "$run_dir" "$expected_s" <<'PY'
 import json, os, sys
 run = sys.argv[1]
+expected = float(sys.argv[2])
 def last_line(path):
     try:
         with open(path, 'rb') as f:
@@ -83,9 +122,10 @@ def last_line(path):
         return ''
 modes = {0: 'OFF', 1: 'STANDBY', 2: 'LOADING', 3: 'CARRYING', 4: 'FAULT'}
 truth = last_line(os.path.join(run, 'sim', 'truth.csv')).split(',')
-t = dist = '?'
+t = dist = left = '?'
 if len(truth) > 2 and truth[0] != 't':
     t, dist = f"{float(truth[0]):6.1f}", f"{float(truth[1]):5.1f}"
+    left = f"{max(0.0, expected - float(truth[0])):5.1f}"
 mode = cl = slip = '?'
 line = last_line(os.path.join(run, 'control-status.jsonl'))
 try:
@@ -95,15 +135,10 @@ try:
     slip = f"{d['slip_left']:.2f}/{d['slip_right']:.2f}"
 except Exception:
     pass
-print(f"  t {t} s  distance {dist} m  mode {mode}  c_L raw/filt {cl}  slip L/R {slip}", flush=True)
+print(f"  t {t} s  distance {dist} m  mode {mode}  c_L raw/filt {cl}  slip L/R {slip}  time left {left} s",
+      flush=True)
 PY
 }
-# dozer-spy echoes the control status as JSON lines for the progress line.
-"$bin/dozer-spy" echo rt/dozer/control/status --count 100000000 --timeout 100000 \
-  > "$run_dir/control-status.jsonl" 2> "$run_dir/spy.log" &
-pids+=($!)
-names+=(dozer-spy)
-
 while kill -0 "$sim_pid" 2>/dev/null; do
   progress
   sleep 1
@@ -114,6 +149,13 @@ echo "demo: dozer-sim finished (exit $sim_rc)"
 stop_all
 trap - EXIT
 grep -h "peer lost\|error" "$run_dir"/dozer-*.log | sed 's/^/  /' || true
-echo "demo: all processes stopped cleanly; logs, control status and ground truth in:"
+echo "demo: all processes stopped cleanly; dozer-report:"
+report_rc=0
+"$bin/dozer-report" "$run_dir" --control-config "$run_dir/control.yaml" > "$run_dir/dozer-report.log" 2>&1 || report_rc=$?
+sed 's/^/  /' "$run_dir/dozer-report.log"
+if [ "$report_rc" -ne 0 ]; then echo "demo: dozer-report exited with $report_rc" >&2; fi
+if [ -f "$run_dir/summary.json" ]; then sed 's/^/  /' "$run_dir/summary.json"; fi
+echo "demo: run folder (summary.json, figures/, report.html):"
 echo "$run_dir"
-exit $sim_rc
+if [ "$sim_rc" -ne 0 ]; then exit $sim_rc; fi
+exit $report_rc
