@@ -29,7 +29,7 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     boxes_V:                  # machine body, cab, push arms, in V [m]
       - {min: [-3.5, -1.6, -1.0], max: [2.2, 1.6, 2.8]}
     boxes_E:                  # blade and masts, in e (moves with the lift) [m]
-      - {min: [-0.8, -1.9, -0.15], max: [0.4, 1.9, 2.8]}
+      - {min: [-0.8, -1.9, -0.15], max: [2.0, 1.9, 2.8]}
   mount:                      # X_VS of the lidar
     p_VS_V: [0.8, 0.0, 1.3]   # [m]
     rpy_VS: [0.0, 0.436332312998582, 0.0]  # [rad] roll, pitch, yaw (Z-Y-X)
@@ -54,6 +54,8 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     variance_ref: 0.0025      # [m²] confidence scale
     clamp_max_age: 3.0        # [s]
     clamp_max_heading: 0.3    # [rad]
+    clamp_blend: 1.0          # [m] clamped start: points before this are left out (one blending cubic)
+    clamp_tolerance: 0.03     # [m] previous path vs map at the new start beyond this: natural start
 store:                        # map persistence (docs/mapping.md §Service)
   directory: ""               # tile files; "": $STATE_DIRECTORY/map under systemd, else off; "off": off
   period: 5.0                 # [s] changed tiles written this often and on shutdown

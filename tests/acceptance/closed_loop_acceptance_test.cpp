@@ -34,7 +34,7 @@ const RunResult& run(const std::string& scenario, bool feedforward) {
 
 TEST(Acceptance, GentleReachesTheTargetCarriesAndTracks) {
   const Summary& m = run("gentle", true).summary;
-  EXPECT_EQ(m.faults, 0u) << "fault flags (control::fault bits) while engaged";
+  EXPECT_EQ(m.faults, 0u) << "entries into FAULT while engaged (flags seen: " << m.fault_flags << ")";
   EXPECT_TRUE(m.reached) << "the load reaches c_Ld";
   EXPECT_TRUE(m.carrying) << "the transition to carrying happens";
   EXPECT_LE(m.load_rms_error, 0.05);

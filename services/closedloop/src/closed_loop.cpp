@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <stdexcept>
 
@@ -118,6 +119,29 @@ void write_path_row(std::ofstream& f, const mapping::NominalPath& p, double d_L)
   f << '\n';
 }
 
+// The observed cells of `map` inside [lo, hi] (m, I) grown by a margin: x, y (cell centre), z [m],
+// variance [m²] (as fused, without forgetting), count.
+void write_map_csv(const std::filesystem::path& file, const mapping::ElevationMap& map, Eigen::Vector2d lo,
+                   Eigen::Vector2d hi) {
+  constexpr double kMargin = 10.0;  // [m] beyond the blade's path: what the lidar saw around it
+  std::ofstream f(file);
+  if (!f) throw std::runtime_error("cannot write " + file.string());
+  f << "x,y,z,variance,count\n";
+  const double res = map.resolution();
+  const mapping::CellIndex a = mapping::index_of(lo - Eigen::Vector2d::Constant(kMargin), res);
+  const mapping::CellIndex b = mapping::index_of(hi + Eigen::Vector2d::Constant(kMargin), res);
+  for (std::int32_t iy = a.iy; iy <= b.iy; ++iy) {
+    for (std::int32_t ix = a.ix; ix <= b.ix; ++ix) {
+      const mapping::CellIndex c{ix, iy};
+      const mapping::Cell* cell = map.find_cell(c);
+      if (cell == nullptr || !cell->observed()) continue;
+      const mapping::Position p = mapping::center_of(c, res);
+      f << p.x() << ',' << p.y() << ',' << cell->z << ',' << cell->variance << ',' << cell->count << '\n';
+    }
+  }
+  if (!f) throw std::runtime_error("cannot write " + file.string());
+}
+
 }  // namespace
 
 RunResult run_closed_loop(const ClosedLoopOptions& o) {
@@ -175,10 +199,13 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
   long cycle = 0;
   const double cut0 = runner.plant().state().cut_bank_volume;
 
+  Eigen::Vector2d lo_xy = runner.plant().state().p_IE_I.head<2>(), hi_xy = lo_xy;  // the edge's extent
   while (!runner.finished()) {
     sink.begin();
     runner.step();
     const double t = runner.time();
+    lo_xy = lo_xy.cwiseMin(runner.plant().state().p_IE_I.head<2>());
+    hi_xy = hi_xy.cwiseMax(runner.plant().state().p_IE_I.head<2>());
     control::ControlInputs& in = sink.in;
     in.t = t;
     in.op.engage = sink.engage;
@@ -197,7 +224,8 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     const control::ControlOutputs& out = control.step(in);
     const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0).count();
     series.compute_us.push_back(us);
-    in.loop_overrun = us * 1e-6 > cp.period;
+    // No deadline in-process (the plant waits for the step): compute times are recorded as a
+    // figure, never fed back as a loop overrun (the RT shell does that against its 5 ms).
     runner.set_valve_command(out.send_valve ? out.valve : 0.0);
 
     // Vehicle states at 100 Hz into the pose history (as dozer-control publishes them).
@@ -210,6 +238,7 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
       v.p_IE_I = out.p_IE_I;
       v.q_IE = out.q_IE;
       history.push(v);
+      if (std::getenv("DBG") && cycle % 200 == 0) std::fprintf(stderr, "COV t=%.2f sz=%.4f sroll=%.5f spitch=%.5f syaw=%.5f sx=%.4f loc=%d\n", t, std::sqrt(v.pose_covariance(2,2)), std::sqrt(v.pose_covariance(3,3)), std::sqrt(v.pose_covariance(4,4)), std::sqrt(v.pose_covariance(5,5)), std::sqrt(v.pose_covariance(0,0)), static_cast<int>(out.localization));
     }
     for (const auto& f : sink.frames) {
       const std::size_t n = f.points.size();
@@ -226,6 +255,7 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
       map.set_time_origin(f.t0);
       const mapping::FrameResult fr = integrator.integrate(mapping::CloudView{f.t0, x, y, z, tt, {}}, history, map);
       if (fr.pose_ok) newest_frame_t0 = std::max(newest_frame_t0, f.t0);
+      if (std::getenv("DBG")) { const auto& c = fr.counters; std::fprintf(stderr, "DBG t=%.2f in=%lu fused=%lu nf=%lu range=%lu self=%lu outl=%lu var=%lu obst=%lu nopose=%lu notile=%lu\n", f.t0, c.in, c.fused, c.not_finite, c.range, c.self, c.outlier, c.variance, c.obstacle, c.no_pose, c.no_tile); }
     }
     res.lidar_frames += sink.frames.size();
     // Nominal path every path.period from the estimated edge along the estimated heading.
@@ -293,6 +323,17 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
       o.progress(t, runner.plant().state().distance, static_cast<int>(out.mode), out.c_L_filtered);
     ++cycle;
   }
+  if (std::getenv("DBG")) {
+    const double x0 = path.start_I.x();
+    for (int iy = 10; iy >= -10; --iy) {
+      for (int ix = -10; ix < 70; ++ix) {
+        const mapping::Cell* c = map.find_cell(mapping::index_of(Eigen::Vector2d(x0 + ix * 0.2, iy * 0.2), 0.2));
+        std::fputc(c == nullptr || !c->observed() ? '.' : (c->count > 9 ? '#' : static_cast<char>(0x30 + c->count)), stderr);
+      }
+      std::fputc('\n', stderr);
+    }
+  }
+  if (!o.out.empty()) write_map_csv(o.out / "map.csv", map, lo_xy, hi_xy);
   series.soil_moved_m3 = runner.plant().state().cut_bank_volume - cut0;
   res.sim_time = runner.time();
   res.summary = compute_summary(series);

@@ -97,9 +97,13 @@ Summary compute_summary(const RunSeries& s) {
   out.zd_roughness = roughness(r, lo, hi, s.roughness_step);
   const double span = hi > lo ? r[hi - 1].distance - r[lo].distance : 0.0;
   out.valve_reversals_per_10m = span > 0.0 ? static_cast<double>(reversals) * 10.0 / span : 0.0;
+  constexpr int kFaultMode = 4, kAutoLoading = 2, kAutoCarrying = 3;  // control::Mode
   for (std::size_t i = first_engaged; i < hi; ++i) {
-    out.faults |= r[i].faults;
+    out.fault_flags |= r[i].faults;
     if (r[i].faults) ++out.fault_records;
+    if (r[i].mode == kFaultMode && (i == 0 || r[i - 1].mode != kFaultMode)) ++out.faults;
+    const bool is_auto = r[i].mode == kAutoLoading || r[i].mode == kAutoCarrying;
+    if (is_auto && !r[i].feedforward_active && i + 1 < r.size()) out.feedforward_off_s += r[i + 1].t - r[i].t;
   }
   double sum_map = 0.0;
   for (double e : s.map_errors) sum_map += e * e;
@@ -137,7 +141,9 @@ std::string to_json(const Summary& s) {
   num("loop_overruns", static_cast<double>(s.loop_overruns));
   num("loop_compute_us_p99", s.loop_compute_us_p99);
   num("faults", static_cast<double>(s.faults));
+  num("fault_flags", static_cast<double>(s.fault_flags));
   num("fault_records", static_cast<double>(s.fault_records));
+  num("feedforward_off_s", s.feedforward_off_s);
   o << "  \"reached\": " << (s.reached ? "true" : "false") << ",\n";
   num("t_reached_s", s.t_reached);
   num("distance_reached_m", s.distance_reached);

@@ -49,16 +49,22 @@ TEST(Summary, SlipEdgeFaultsAndCarrying) {
   s.rows[3].z_edge = -0.03;
   s.rows[3].z_edge_true = 0.04;
   s.rows[4].subtask = 2;
-  s.rows[3].faults = 8;
-  s.rows[4].faults = 2;
+  s.rows[3].faults = 8;  // a stale path in AUTO_LOADING: feedforward off, not a fault
+  s.rows[3].mode = 2;
+  s.rows[2].mode = 2;
+  s.rows[2].feedforward_active = true;
+  s.rows[4].faults = 2;  // stale CAN: FAULT mode
+  s.rows[4].mode = 4;
   const Summary m = compute_summary(s);
   EXPECT_DOUBLE_EQ(m.slip_max, 0.2);
   EXPECT_NEAR(m.full_slip_s, 0.2, 1e-12);
   EXPECT_NEAR(m.edge_rmse_m, std::sqrt((0.0009 + 0.0009) / 3.0), 1e-12);
   EXPECT_NEAR(m.edge_true_rmse_m, std::sqrt(0.0016 / 3.0), 1e-12);
   EXPECT_TRUE(m.carrying);
-  EXPECT_EQ(m.faults, 10u);
+  EXPECT_EQ(m.faults, 1u) << "one entry into FAULT";
+  EXPECT_EQ(m.fault_flags, 10u);
   EXPECT_EQ(m.fault_records, 2u);
+  EXPECT_NEAR(m.feedforward_off_s, 0.2, 1e-12) << "record 3, AUTO without feedforward, until record 4";
 }
 
 TEST(Summary, RoughnessOfAParabolaIsItsSecondDerivative) {

@@ -126,6 +126,8 @@ struct RunArgs {
   bool in_process = false;
   std::string feedforward = "on";
   std::optional<double> pass_length;
+  std::string control_config = "config/control.yaml";
+  std::string mapping_config = "config/mapping.yaml";
 };
 
 // The in-process closed loop: runs the pass, writes the run folder, prints the summary.
@@ -138,6 +140,8 @@ int run_in_process(const RunArgs& a) {
   o.seed = a.seed;
   o.duration = a.duration;
   o.pass_length = a.pass_length;
+  o.control_config = a.control_config;
+  o.mapping_config = a.mapping_config;
   o.progress = [](double t, double d, int mode, double c_L) {
     std::fprintf(stderr, "\rt %6.1f s  distance %5.1f m  mode %d  c_L %.3f ", t, d, mode, c_L);
   };
@@ -520,6 +524,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--pass-length", args.pass_length, "in-process: override the scenario's pass length [m]")
       ->check(CLI::PositiveNumber);
+  app.add_option("--control-config", args.control_config, "in-process: dozer-control config (its control: section)")
+      ->capture_default_str();
+  app.add_option("--mapping-config", args.mapping_config, "in-process: dozer-mapping config (its mapping: section)")
+      ->capture_default_str();
   bool help = false;
   app.add_flag("-h,--help", help);
   try {

@@ -47,8 +47,18 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   const Eigen::Matrix3d R_IV = x.q_IV.toRotationMatrix();
   const Eigen::Vector3d w_V = loc_.w_IV_V();
 
-  // 2. Edge forward kinematics in I and its velocity.
-  const double beta = in.can.beta;
+  // 2. Edge forward kinematics in I and its velocity, from the filtered lift angle.
+  if (std::isfinite(in.can.beta) && std::isfinite(in.can.beta_rate) && in.can.t_lift != beta_hat_t_) {
+    const double dtb = in.can.t_lift - beta_hat_t_;
+    if (dtb > 0.0 && dtb < 0.1) {
+      const double predicted = beta_hat_ + in.can.beta_rate * dtb;
+      beta_hat_ = predicted + p_.position.beta_filter_gain * (in.can.beta - predicted);
+    } else {
+      beta_hat_ = in.can.beta;  // first sample or after a gap
+    }
+    beta_hat_t_ = in.can.t_lift;
+  }
+  const double beta = std::isfinite(in.can.beta) ? beta_hat_ : in.can.beta;
   const Eigen::Vector3d e_V = p_.linkage.edge_V(beta);
   const Eigen::Vector3d p_IE_I = x.p_IV_I + R_IV * e_V;
   const Eigen::Vector3d v_IE_I =

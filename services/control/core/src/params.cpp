@@ -113,6 +113,7 @@ void read(const config::Node& n, PositionControlParams& p) {
   n.get("deadband_zone", p.deadband_zone, Range{0.0, 0.5});
   n.get("limit_margin", p.limit_margin, non_negative());
   n.get("pitch_compensation", p.pitch_compensation);
+  n.get("beta_filter_gain", p.beta_filter_gain, Range{1e-3, 1.0});
 }
 
 void read(const config::Node& n, ModeParams& p) {

@@ -85,17 +85,37 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map, double t,
       max_gap = std::max(max_gap, sk - last_s - p_.step);
       last_s = sk;
     }
-    if (k == 0 && clamp) {
-      s[used] = 0.0;
-      z[used] = out.start_z;
-      ++used;
-    } else if (ok) {
+    if (ok) {
       s[used] = sk;
       z[used] = zsum / m;
       ++used;
     }
   }
   max_gap = std::max(max_gap, points * p_.step - last_s);
+  // The clamp holds only while the previous path agrees with the map at the new start (the
+  // first observed point within clamp_blend): otherwise the junction would carry the previous
+  // path's error forward, and the start is natural.
+  if (clamp) {
+    const double near = std::max(p_.clamp_blend, p_.step);
+    const bool agrees = used > 0 && s[0] < near - 1e-9 && std::fabs(z[0] - out.start_z) <= p_.clamp_tolerance;
+    if (!agrees) {
+      clamp = false;
+      out.start_z = 0.0;
+      out.start_dzds = 0.0;
+    }
+  }
+  if (clamp) {  // (0, start_z), then the points from clamp_blend on
+    std::size_t w = 1;
+    for (std::size_t r = 0; r < used; ++r) {
+      if (s[r] < p_.clamp_blend - 1e-9 || s[r] <= 0.0) continue;
+      s[w] = s[r];
+      z[w] = z[r];
+      ++w;
+    }
+    s[0] = 0.0;
+    z[0] = out.start_z;
+    used = w;
+  }
   out.coverage = static_cast<double>(observed_points) / (points + 1);
   out.mean_variance = var_n > 0 ? var_sum / var_n : 0.0;
 

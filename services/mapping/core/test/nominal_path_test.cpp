@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <utility>
+
 #include <cmath>
+#include <cstdio>
 
 namespace dozer::mapping {
 namespace {
@@ -113,6 +117,83 @@ TEST(NominalPath, SuccessivePathsAreClampedC1AtTheNewStart) {
   EXPECT_NEAR(now.dzds, prev.dzds, 1e-12);
   EXPECT_DOUBLE_EQ(second.start_z, prev.z);
   EXPECT_EQ(second.seq, first.seq + 1);
+}
+
+// Cells of [x0, x1) × [-3, 3) set to elevation z (replacing what was there).
+void paint_flat(ElevationMap& map, double x0, double x1, float z) {
+  const double res = map.resolution();
+  for (double x = x0 + 0.5 * res; x < x1; x += res) {
+    for (double y = -3.0 + 0.5 * res; y < 3.0; y += res) {
+      const CellIndex c = index_of(Position(x, y), res);
+      Cell& cell = map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))];
+      cell = Cell{};
+      ElevationMap::fuse(cell, z, 1e-4F, 0.0F, map.forget());
+    }
+  }
+}
+
+// min and max of z_G over [0, 8] m.
+std::pair<double, double> range_of(const NominalPath& p) {
+  double lo = 1e9, hi = -1e9;
+  for (double s = 0.0; s <= 8.0; s += 0.02) {
+    lo = std::min(lo, p.curve.evaluate(s).z);
+    hi = std::max(hi, p.curve.evaluate(s).z);
+  }
+  return {lo, hi};
+}
+
+TEST(NominalPath, AClampedStartBlendsIntoTheDataWithoutOvershoot) {
+  // A 10 % ramp, then the soil ahead of the new start is moved: the map reads flat at 0 from
+  // 0.4 m ahead of the new start on. The second path is clamped to the first (on the ramp:
+  // z ≈ 0.04, slope 0.1) at its start, which disagrees with the data right after it.
+  auto second_path = [](double blend) {
+    ElevationMap map(GridParams{}, ForgetParams{});
+    map.set_time_origin(0.0);
+    const double res = map.resolution();
+    for (double x = -2.0 + 0.5 * res; x < 14.0; x += res) paint_flat(map, x - 0.5 * res, x + 0.5 * res, static_cast<float>(0.1 * (x - 1.1)));
+    PathParams pp;
+    pp.clamp_blend = blend;
+    NominalPathFitter fitter(pp);
+    EXPECT_TRUE(fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0).valid);
+    paint_flat(map, 1.9, 14.0, 0.0F);
+    NominalPath p = fitter.fit(map, 1.0, Eigen::Vector3d(1.5, 0.1, 0.0), 0.0);
+    EXPECT_TRUE(p.valid && p.clamped);
+    return p;
+  };
+  const NominalPath blended = second_path(1.0);
+  const spline::Sample start = blended.curve.evaluate(0.0);
+  EXPECT_NEAR(start.z, 0.04, 5e-3) << "clamped to the first path on the ramp";
+  EXPECT_NEAR(start.dzds, 0.1, 0.02);
+  const auto [lo, hi] = range_of(blended);
+  EXPECT_GE(lo, -0.005) << "at most 5 mm below the data";
+  EXPECT_LE(hi, start.z + 0.02) << "a gentle crest, not a hump";
+  EXPECT_NEAR(blended.curve.evaluate(3.0).z, 0.0, 2e-3) << "follows the data after the blend";
+  // clamp_blend 0: through every point, e.g. s = 0.4 (x = 1.9): the window of cell centres
+  // x 1.5..2.3 holds three ramp cells (0.04, 0.06, 0.08; the flat part starts at the cell
+  // [2.0, 2.2)) and two flat ones: mean 0.036.
+  const NominalPath every = second_path(0.0);
+  EXPECT_NEAR(every.curve.evaluate(0.4).z, 0.036, 1e-6);
+  EXPECT_GT(std::fabs(blended.curve.evaluate(0.4).z - 0.036), 1e-3) << "the blend leaves that point out";
+}
+
+TEST(NominalPath, AClampThatDisagreesWithTheMapGivesANaturalStart) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint_flat(map, -2.0, 14.0, 0.0F);
+  NominalPathFitter fitter(PathParams{});
+  ASSERT_TRUE(fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0).valid);
+  paint_flat(map, -2.0, 14.0, 0.10F);  // 10 cm of soil everywhere: the old path is off by 10 cm
+  const NominalPath& p = fitter.fit(map, 1.0, Eigen::Vector3d(1.5, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(p.valid);
+  EXPECT_FALSE(p.clamped);
+  EXPECT_NEAR(p.curve.evaluate(0.0).z, 0.10, 1e-6);
+  EXPECT_NEAR(p.start_z, 0.10, 1e-6);
+  // Within the tolerance the clamp holds.
+  paint_flat(map, -2.0, 14.0, 0.12F);
+  const NominalPath& q = fitter.fit(map, 2.0, Eigen::Vector3d(1.9, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(q.valid);
+  EXPECT_TRUE(q.clamped);
+  EXPECT_NEAR(q.curve.evaluate(0.0).z, 0.10, 1e-6);
 }
 
 TEST(NominalPath, MissingCellsGiveInvalidWithAReason) {

@@ -62,8 +62,10 @@ struct Summary {
   double latency_p50_ms = 0.0, latency_p99_ms = 0.0;
   std::uint64_t loop_overruns = 0;
   double loop_compute_us_p99 = 0.0;
-  std::uint32_t faults = 0;      // OR of the fault flags while engaged
-  std::uint64_t fault_records = 0;  // 20 ms records with a fault flag while engaged
+  std::uint64_t faults = 0;      // entries into FAULT mode while engaged
+  std::uint32_t fault_flags = 0; // OR of the flags while engaged (faults and conditions such as a stale path)
+  std::uint64_t fault_records = 0;  // 20 ms records with any flag while engaged
+  double feedforward_off_s = 0.0;   // [s] in AUTO_* without the nominal-path feedforward
 };
 
 // Figures after the load first reaches c_Ld (while engaged) up to the last engaged record,

@@ -62,6 +62,11 @@ struct PositionControlParams {
   double deadband_zone = 0.02;  // opening below which the deadband jump is ramped in [-]
   double limit_margin = 0.005;  // [rad] stop commanding into a joint limit this close to it
   bool pitch_compensation = true;  // cancel body pitch rate and vertical speed
+  // Complementary filter of the lift joint angle used for the edge's kinematics (ControlStep):
+  // per sample β̂ ← β̂ + β̇_meas·Δt + g·(β_meas − β̂ − β̇_meas·Δt). The encoder's white noise
+  // (1.5 mrad ≈ 4.5 mm at the edge) drops by √(g/(2−g)) without lag (the rate carries the
+  // motion). 1: the raw angle.
+  double beta_filter_gain = 0.1;
 };
 
 struct PositionControlInput {

@@ -114,6 +114,8 @@ class ControlStep {
   bool have_imu_ = false;
   Eigen::Vector3d f_lp_ = Eigen::Vector3d(0.0, 0.0, 9.81);
   std::uint64_t imu_samples_ = 0;
+  double beta_hat_ = 0.0;     // [rad] filtered lift joint angle (position.beta_filter_gain)
+  double beta_hat_t_ = -1e9;  // [s] instant of the last sample it took
 };
 
 }  // namespace dozer::control

@@ -90,6 +90,14 @@ struct PathParams {
   double variance_ref = 0.0025;    // [m²] confidence = coverage · v_ref / (v_ref + mean variance)
   double clamp_max_age = 3.0;      // [s] previous path older than this: natural start
   double clamp_max_heading = 0.3;  // [rad] heading change beyond which the start is natural
+  // [m] with a clamped start, points in (0, clamp_blend) are left out, so one cubic blends the
+  // previous path's z and slope at s = 0 into the map data: an interpolating spline held to a
+  // slope that disagrees with the next point 0.2 m away overshoots, and the next path, clamped
+  // inside that overshoot, carries it along with the machine. 0: every point is used.
+  double clamp_blend = 1.0;
+  // [m] the clamp is dropped (natural start) when the previous path's z at the new start differs
+  // from the first observed point within clamp_blend by more than this
+  double clamp_tolerance = 0.03;
 };
 
 struct MappingParams {
