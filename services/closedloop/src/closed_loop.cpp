@@ -5,7 +5,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <fstream>
 #include <stdexcept>
 
@@ -238,7 +237,6 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
       v.p_IE_I = out.p_IE_I;
       v.q_IE = out.q_IE;
       history.push(v);
-      if (std::getenv("DBG") && cycle % 200 == 0) std::fprintf(stderr, "COV t=%.2f sz=%.4f sroll=%.5f spitch=%.5f syaw=%.5f sx=%.4f loc=%d\n", t, std::sqrt(v.pose_covariance(2,2)), std::sqrt(v.pose_covariance(3,3)), std::sqrt(v.pose_covariance(4,4)), std::sqrt(v.pose_covariance(5,5)), std::sqrt(v.pose_covariance(0,0)), static_cast<int>(out.localization));
     }
     for (const auto& f : sink.frames) {
       const std::size_t n = f.points.size();
@@ -255,7 +253,6 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
       map.set_time_origin(f.t0);
       const mapping::FrameResult fr = integrator.integrate(mapping::CloudView{f.t0, x, y, z, tt, {}}, history, map);
       if (fr.pose_ok) newest_frame_t0 = std::max(newest_frame_t0, f.t0);
-      if (std::getenv("DBG")) { const auto& c = fr.counters; std::fprintf(stderr, "DBG t=%.2f in=%lu fused=%lu nf=%lu range=%lu self=%lu outl=%lu var=%lu obst=%lu nopose=%lu notile=%lu\n", f.t0, c.in, c.fused, c.not_finite, c.range, c.self, c.outlier, c.variance, c.obstacle, c.no_pose, c.no_tile); }
     }
     res.lidar_frames += sink.frames.size();
     // Nominal path every path.period from the estimated edge along the estimated heading.
@@ -322,16 +319,6 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     if (o.progress && cycle % 200 == 199)
       o.progress(t, runner.plant().state().distance, static_cast<int>(out.mode), out.c_L_filtered);
     ++cycle;
-  }
-  if (std::getenv("DBG")) {
-    const double x0 = path.start_I.x();
-    for (int iy = 10; iy >= -10; --iy) {
-      for (int ix = -10; ix < 70; ++ix) {
-        const mapping::Cell* c = map.find_cell(mapping::index_of(Eigen::Vector2d(x0 + ix * 0.2, iy * 0.2), 0.2));
-        std::fputc(c == nullptr || !c->observed() ? '.' : (c->count > 9 ? '#' : static_cast<char>(0x30 + c->count)), stderr);
-      }
-      std::fputc('\n', stderr);
-    }
   }
   if (!o.out.empty()) write_map_csv(o.out / "map.csv", map, lo_xy, hi_xy);
   series.soil_moved_m3 = runner.plant().state().cut_bank_volume - cut0;
