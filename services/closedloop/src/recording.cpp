@@ -392,6 +392,22 @@ void load_live(RunRecording& rec) {
                            "DDS hop to dozer-control");
   }
 
+  const fs::path vehicle_file = rec.dir / "vehicle-state.jsonl";
+  if (fs::exists(vehicle_file, ec)) {
+    for (const auto& [d, line] : read_jsonl(vehicle_file)) {
+      EdgeEstimate e;
+      e.t = to_t(stamp_ns(member(member(d, "header", vehicle_file, line), "stamp", vehicle_file, line), vehicle_file, line));
+      const json& p = member(member(d, "pose_IE", vehicle_file, line), "position", vehicle_file, line);
+      e.x = number(p, "x", vehicle_file, line);
+      e.y = number(p, "y", vehicle_file, line);
+      e.z = number(p, "z", vehicle_file, line);
+      e.localization = static_cast<int>(number(d, "localization_status", vehicle_file, line));
+      rec.edge_estimates.push_back(e);
+    }
+    std::stable_sort(rec.edge_estimates.begin(), rec.edge_estimates.end(),
+                     [](const EdgeEstimate& a, const EdgeEstimate& b) { return a.t < b.t; });
+  }
+
   const fs::path status_file = rec.dir / "control-status.jsonl";
   struct Status {
     std::uint64_t cycle;

@@ -352,6 +352,16 @@ class FigureWriter {
     t << "# edge_x edge_y [m] in I (truth)\n";
     for (const auto& r : rec_.truth) t << num(r.edge_x) << ' ' << num(r.edge_y) << '\n';
     write_text(dir_ / "track.dat", t.str());
+    std::string overlay;
+    if (!rec_.edge_estimates.empty()) {
+      std::ostringstream e;
+      e << "# edge_x edge_y [m] in I (the controller's estimate, localization OK)\n";
+      for (const auto& v : rec_.edge_estimates) {
+        if (v.localization == 2) e << num(v.x) << ' ' << num(v.y) << '\n';
+      }
+      write_text(dir_ / "track_estimated.dat", e.str());
+      overlay = ", 'track_estimated.dat' u 1:2 w l lw 1 dt 2 lc rgb '#d62728' t 'edge track (estimated)'";
+    }
     const std::string n_cells = std::to_string(cells.size());
     // Colour range over the 1st–99th percentile: a few dust or blade cells would wash it out.
     std::vector<double> zs;
@@ -361,13 +371,14 @@ class FigureWriter {
     cb.add(robust(zs, 99.0));
     return script("e_map",
                   "(e) Elevation map around the pass from " + source + ": " + n_cells +
-                      " observed cells of " + num(res) + " m, coloured by elevation; the line is the true "
-                      "track of the blade's edge.",
+                      " observed cells of " + num(res) + " m, coloured by elevation; the black line is the "
+                      "true track of the blade's edge (red dashed, live runs: the controller's estimate).",
                   "set terminal pngcairo size 1100,560 font 'sans,10'\n"
                   "set title '(e) elevation map around the pass (" + n_cells + " cells)'\n"
                   "set xlabel 'x in I [m]'\nset ylabel 'y in I [m]'\nset cblabel 'z in I [m]'\n"
                   "set size ratio -1\n" + cb.gnuplot("cbrange") + "set palette defined (0 '#2c7bb6', 1 '#abd9e9', 2 '#ffffbf', 3 '#fdae61', 4 '#d7191c')\n"
-                  "plot 'map.dat' u 1:2:3 w image notitle, 'track.dat' u 1:2 w l lw 1.5 lc rgb '#000000' t 'edge track'\n");
+                  "plot 'map.dat' u 1:2:3 w image notitle, 'track.dat' u 1:2 w l lw 1.5 lc rgb '#000000' t 'edge track (true)'" +
+                      overlay + "\n");
   }
 
   // The distance axis of every figure against distance (the band's boxes would widen it).

@@ -178,7 +178,13 @@ fs::path live_folder() {
             "{\"_topic\":\"rt/dozer/control/status\",\"data\":{\"hea");
   // Paths: valid at 1.2 (lidar 1.15 → 50 ms), invalid at 2.2, valid at 3.2 (lidar 3.1 → 100 ms).
   write(d / "nominal-path.jsonl", path(1, 1.2, true, 1.15) + path(2, 2.2, false, 2.1) + path(3, 3.2, true, 3.1));
-  write(d / "vehicle-state.jsonl", "");
+  const auto vehicle = [](double t, double x, int loc) {
+    return "{\"_topic\":\"rt/dozer/state/vehicle\",\"data\":{\"header\":{\"stamp\":" + stamp(t) +
+           ",\"frame_id\":\"I\"},\"seq\":1,\"pose_IE\":{\"position\":{\"x\":" + std::to_string(x) +
+           ",\"y\":0.5,\"z\":-0.02},\"orientation\":{\"w\":1,\"x\":0,\"y\":0,\"z\":0}},\"speed_V\":0.45,"
+           "\"gnss_quality\":4,\"localization_status\":" + std::to_string(loc) + "}}\n";
+  };
+  write(d / "vehicle-state.jsonl", vehicle(1.0, 3.5, 2) + vehicle(0.5, 3.25, 1));
   return d;
 }
 
@@ -203,6 +209,11 @@ TEST(Recording, LiveFolderAlignsStatusWithTruthAndPaths) {
   EXPECT_NEAR(r[3].path_age, 1.3, 1e-9);       // the invalid path at 2.2 is not used
   EXPECT_NEAR(r[4].path_age, 0.3, 1e-9);       // path 3 at 3.2
   ASSERT_EQ(rec.series.lidar_to_path_latency.size(), 2u);
+  ASSERT_EQ(rec.edge_estimates.size(), 2u);  // sorted by stamp
+  EXPECT_NEAR(rec.edge_estimates[0].t, 0.5, 1e-9);
+  EXPECT_EQ(rec.edge_estimates[0].localization, 1);
+  EXPECT_DOUBLE_EQ(rec.edge_estimates[1].x, 3.5);
+  EXPECT_DOUBLE_EQ(rec.edge_estimates[1].y, 0.5);
 
   const Summary s = summarize(rec);
   // Engaged records 1..3 (t 1.5, 2.0, 2.5); reached at t 2.0 (0.6 ≥ 0.5): errors 0.1, −0.1 →

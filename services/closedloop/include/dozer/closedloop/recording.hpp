@@ -77,6 +77,13 @@ struct PathRecord {
   double newest_lidar_t = 0.0;  // [s] newest lidar frame in the map it was fitted on (live only)
 };
 
+// The controller's estimate of the edge (VehicleState pose_IE, live runs).
+struct EdgeEstimate {
+  double t = 0.0;                   // [s] plant time
+  double x = 0.0, y = 0.0, z = 0.0; // [m] p_IE_I
+  int localization = 0;             // VehicleState_Constants LOC_* (2 = OK)
+};
+
 // Summary figures whose raw series the folder does not hold, with where they came from.
 // compute_summary() leaves them at what RunSeries gives; summarize() replaces them.
 struct SummaryOverrides {
@@ -96,6 +103,7 @@ struct RunRecording {
   std::vector<TruthRow> truth;      // empty without truth.csv
   std::vector<ProfileRow> profile_before, profile_after;  // empty when the file is missing
   std::vector<PathRecord> paths;
+  std::vector<EdgeEstimate> edge_estimates;  // live: vehicle-state.jsonl (empty without it)
   std::string scenario;             // meta.json "scenario" ("" without it)
   std::int64_t epoch_ns = 0;        // meta.json epoch_ns (0 without it)
 };
@@ -121,6 +129,7 @@ std::vector<MapCell> load_map_csv(const std::filesystem::path& file);
 // lidar_to_path_latency = per valid path, its stamp − newest_lidar_stamp (publish, not receipt,
 // by control); loop_overruns = last − first status counter; soil_moved_m3 = truth.csv's last −
 // first soil_moved. map_rmse_m has no truth surface in a live folder: left at 0, noted.
+// edge_estimates from vehicle-state.jsonl (pose_IE position, localization status).
 RunRecording load_run(const std::filesystem::path& dir, double s0 = 0.15, double period = 0.005);
 
 // compute_summary(rec.series) with rec.overrides applied.
