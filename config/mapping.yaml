@@ -15,6 +15,9 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
   forget:                     # forgetfulness: P ← min(P + rate·Δt, max(P, variance_cap))
     rate: 1.0e-4              # [m²/s]
     variance_cap: 0.01        # [m²] bound: an unobserved cell keeps a usable estimate
+    gate_sigma: 3.0           # a point above its cell by more than this many σ is not fused (dust); 0: off
+    gate_min_count: 3         # the gate applies to cells observed at least this often
+    reject_inflation: 0.1     # a gated point grows the cell's variance by this · (h − z)²
   noise:                      # elevation variance of a point (Kolu et al. 2015)
     sigma_range: 0.015        # [m] lidar range noise
     sigma_angle: 0.0005       # [rad] lidar beam direction noise

@@ -143,6 +143,7 @@ struct MappingService::Impl {
     health.set_counter("rejected_range", static_cast<std::int64_t>(p.range));
     health.set_counter("rejected_self", static_cast<std::int64_t>(p.self));
     health.set_counter("rejected_outlier", static_cast<std::int64_t>(p.outlier));
+    health.set_counter("rejected_gated", static_cast<std::int64_t>(p.gated));
     health.set_counter("rejected_variance", static_cast<std::int64_t>(p.variance));
     health.set_counter("rejected_no_pose", static_cast<std::int64_t>(p.no_pose));
     health.set_counter("rejected_no_tile", static_cast<std::int64_t>(p.no_tile));

@@ -16,6 +16,9 @@ void read(const config::Node& n, GridParams& c) {
 void read(const config::Node& n, ForgetParams& c) {
   n.get("rate", c.rate, non_negative());
   n.get("variance_cap", c.variance_cap, positive());
+  n.get("gate_sigma", c.gate_sigma, non_negative());
+  n.get("gate_min_count", c.gate_min_count, Range{1, 1000});
+  n.get("reject_inflation", c.reject_inflation, non_negative());
 }
 void read(const config::Node& n, NoiseParams& c) {
   n.get("sigma_range", c.sigma_range, non_negative());

@@ -14,6 +14,7 @@ PointCounters& PointCounters::operator+=(const PointCounters& o) {
   range += o.range;
   self += o.self;
   outlier += o.outlier;
+  gated += o.gated;
   variance += o.variance;
   obstacle += o.obstacle;
   no_pose += o.no_pose;
@@ -330,7 +331,11 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud, const PoseHistory
       obstacles->push_back(ObstaclePoint{Eigen::Vector3f(ix, iy, h), false});
     }
     const float tm = t_stamp + tp;
-    ElevationMap::fuse(cell, h, var, tm, fg);
+    if (!ElevationMap::fuse_gated(cell, h, var, tm, fg)) {
+      ++c.gated;
+      ElevationMap::mark_dirty(*cur, tm);
+      continue;
+    }
     ElevationMap::mark_dirty(*cur, tm);
     ++c.fused;
   }

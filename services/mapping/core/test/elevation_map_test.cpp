@@ -76,6 +76,38 @@ TEST(Fuse, LoweredTerrainIsFollowedWithin2cmIn2s) {
   EXPECT_NEAR(c.z, -0.10F, 0.02F);
 }
 
+TEST(Fuse, GateDropsADustReturnButFollowsARealRiseAndEveryCut) {
+  const ForgetParams f{};  // gate 3σ after 3 observations, inflation 0.1
+  Cell c;
+  float t = 0.0F;
+  for (int i = 0; i < 20; ++i, t += 0.1F) EXPECT_TRUE(ElevationMap::fuse_gated(c, 0.0F, 2.25e-4F, t, f));
+  const float p_before = c.variance;
+  // A dust return 25 cm up: not fused, the variance grows by 0.1 · 0.25².
+  EXPECT_FALSE(ElevationMap::fuse_gated(c, 0.25F, 2.25e-4F, t, f));
+  EXPECT_FLOAT_EQ(c.z, 0.0F);
+  EXPECT_NEAR(c.variance, p_before + 0.1F * 0.0625F, 1e-6F);
+  // The next ground return resets the cell nearly to the ground (K ≈ 0.96).
+  EXPECT_TRUE(ElevationMap::fuse_gated(c, 0.0F, 2.25e-4F, t + 0.1F, f));
+  EXPECT_NEAR(c.z, 0.0F, 1e-6F);
+  // Soil pushed onto the cell: 10 cm higher from now on. Gated once, then followed.
+  Cell r;
+  t = 0.0F;
+  for (int i = 0; i < 20; ++i, t += 0.1F) ElevationMap::fuse_gated(r, 0.0F, 2.25e-4F, t, f);
+  int gated = 0;
+  for (int i = 0; i < 10; ++i, t += 0.1F) gated += ElevationMap::fuse_gated(r, 0.10F, 2.25e-4F, t, f) ? 0 : 1;
+  EXPECT_LE(gated, 2);
+  EXPECT_NEAR(r.z, 0.10F, 0.02F);
+  // A cut 10 cm down is never gated.
+  Cell d;
+  t = 0.0F;
+  for (int i = 0; i < 20; ++i, t += 0.1F) ElevationMap::fuse_gated(d, 0.0F, 2.25e-4F, t, f);
+  EXPECT_TRUE(ElevationMap::fuse_gated(d, -0.10F, 2.25e-4F, t, f));
+  // gate_sigma 0 turns it off.
+  ForgetParams off;
+  off.gate_sigma = 0.0;
+  EXPECT_TRUE(ElevationMap::fuse_gated(c, 0.5F, 2.25e-4F, t + 1.0F, off));
+}
+
 TEST(ElevationMap, UnobservedCellKeepsItsElevationFor10Minutes) {
   ElevationMap map(GridParams{}, ForgetParams{});
   Tile* t = map.tile_for_update(TileKey{0, 0});

@@ -56,7 +56,7 @@ struct ValveModel {
 };
 
 struct PositionControlParams {
-  double k_p = 2.0;             // position feedback [1/s]
+  double k_p = 1.0;             // position feedback [1/s]
   double k_i = 0.5;             // integral feedback [1/s²]
   double integral_limit = 0.05; // |∫e| clamp [m s]
   double deadband_zone = 0.02;  // opening below which the deadband jump is ramped in [-]

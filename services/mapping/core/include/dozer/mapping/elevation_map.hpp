@@ -85,6 +85,21 @@ class ElevationMap {
     ++cell.count;
   }
 
+  // fuse() behind the outlier gate of ForgetParams (gate_sigma, gate_min_count,
+  // reject_inflation). Returns false when the point was gated (not fused).
+  static bool fuse_gated(Cell& cell, float h, float var, float t, const ForgetParams& f) {
+    if (f.gate_sigma > 0.0 && cell.count >= static_cast<std::uint32_t>(f.gate_min_count) && h > cell.z) {
+      const float d = h - cell.z;
+      const auto g = static_cast<float>(f.gate_sigma);
+      if (d * d > g * g * (cell.variance + var)) {
+        cell.variance += static_cast<float>(f.reject_inflation) * d * d;
+        return false;
+      }
+    }
+    fuse(cell, h, var, t, f);
+    return true;
+  }
+
   // A cell's variance after forgetting up to map time t (what a fusion at t would start
   // from); for readers that weigh cells, like the nominal path.
   static float variance_at(const Cell& cell, float t, const ForgetParams& f);

@@ -63,6 +63,7 @@ struct PointCounters {
   std::uint64_t outlier = 0;
   std::uint64_t variance = 0;
   std::uint64_t obstacle = 0;   // routed to the obstacle layer instead of the map
+  std::uint64_t gated = 0;      // above its cell beyond the fusion's outlier gate (ForgetParams)
   std::uint64_t no_pose = 0;    // no vehicle state covering the point's time
   std::uint64_t no_tile = 0;    // tile pool exhausted
   PointCounters& operator+=(const PointCounters& o);

@@ -21,6 +21,14 @@ struct GridParams {
 struct ForgetParams {
   double rate = 1e-4;          // [m²/s] variance growth
   double variance_cap = 0.01;  // [m²] forgetting stops here ((0.1 m)²)
+  // Outlier gate of the fusion (ElevationMap::fuse_gated): a point above a cell observed at
+  // least gate_min_count times by more than gate_sigma·√(P + σ²) is not fused; the cell's
+  // variance grows by reject_inflation·(h − z)² instead, so one dust return is dropped and
+  // lets the next ground return through, while a real change (soil moved) wins within a frame
+  // or two. Points below the cell are always fused (a cut must show at once). gate_sigma 0: off.
+  double gate_sigma = 3.0;
+  int gate_min_count = 3;
+  double reject_inflation = 0.1;
 };
 
 // Noise model of a point (Kolu et al. 2015, docs/mapping.md §Measurement variance).
