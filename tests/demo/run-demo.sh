@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # make demo: the simulated worksite with both services, on the loopback profile.
-# Usage: tests/demo/run-demo.sh BUILD_DIR SCENARIO      (DEMO_DURATION=S limits the pass, seconds)
+# Usage: tests/demo/run-demo.sh BUILD_DIR SCENARIO      (DEMO_DURATION=S limits the pass, seconds;
+#        DEMO_MAP_STORE=off runs dozer-mapping without its tile store)
 #
 # Starts dozer-sim (plant, sensors, CAN tunnel, NMEA, lidar over DDS), dozer-mapping and
 # dozer-control as separate processes, waits until each sees the others' Health, records
@@ -77,8 +78,12 @@ PY
 cp config/control.yaml "$run_dir/control.yaml"
 
 echo "demo: scenario $scenario (about $expected_s s), run folder $run_dir"
+# The map store goes into the run folder (the map figure decodes its tiles); DEMO_MAP_STORE=off
+# leaves persistence off.
+store_dir="$PWD/$run_dir/map-store"
+[ "${DEMO_MAP_STORE:-on}" = off ] && store_dir=off
 start dozer-mapping "$run_dir/dozer-mapping.log" "$bin/dozer-mapping" --config config/mapping.yaml \
-  --set "store.directory=$PWD/$run_dir/map-store"
+  --set "store.directory=$store_dir"
 start dozer-control "$run_dir/dozer-control.log" "$bin/dozer-control" --config config/control.yaml
 wait_for_line "$run_dir/dozer-mapping.log" "peer seen: dozer-control" 15
 wait_for_line "$run_dir/dozer-control.log" "peer seen: dozer-mapping" 15
@@ -113,10 +118,12 @@ import json, os, sys
 run = sys.argv[1]
 expected = float(sys.argv[2])
 def last_line(path):
+    # The last complete line: the writers flush in blocks, so the file may end mid-line.
     try:
         with open(path, 'rb') as f:
-            f.seek(0, os.SEEK_END); size = f.tell(); f.seek(max(0, size - 4096))
-            lines = f.read().decode(errors='replace').strip().splitlines()
+            f.seek(0, os.SEEK_END); size = f.tell(); f.seek(max(0, size - 8192))
+            text = f.read().decode(errors='replace')
+            lines = text.split('\n')[:-1]
             return lines[-1] if lines else ''
     except OSError:
         return ''
@@ -146,10 +153,11 @@ done
 sim_rc=0
 wait "$sim_pid" || sim_rc=$?
 echo "demo: dozer-sim finished (exit $sim_rc)"
-stop_all
+stop_rc=0
+stop_all || stop_rc=$?
 trap - EXIT
 grep -h "peer lost\|error" "$run_dir"/dozer-*.log | sed 's/^/  /' || true
-echo "demo: all processes stopped cleanly; dozer-report:"
+if [ "$stop_rc" -eq 0 ]; then echo "demo: all processes stopped cleanly; dozer-report:"; else echo "demo: a process failed (above); dozer-report on what was recorded:"; fi
 report_rc=0
 "$bin/dozer-report" "$run_dir" --control-config "$run_dir/control.yaml" > "$run_dir/dozer-report.log" 2>&1 || report_rc=$?
 sed 's/^/  /' "$run_dir/dozer-report.log"
@@ -158,4 +166,5 @@ if [ -f "$run_dir/summary.json" ]; then sed 's/^/  /' "$run_dir/summary.json"; f
 echo "demo: run folder (summary.json, figures/, report.html):"
 echo "$run_dir"
 if [ "$sim_rc" -ne 0 ]; then exit $sim_rc; fi
+if [ "$stop_rc" -ne 0 ]; then exit $stop_rc; fi
 exit $report_rc

@@ -5,7 +5,7 @@ dozer_add_library(NAME report
   DEPS dozer::closedloop
   PRIVATE_DEPS dozer::maptile yaml-cpp
   TESTS test/recording_test.cpp test/map_store_test.cpp
-  TEST_DEPS dozer::maptile)
+  TEST_DEPS dozer::maptile dozer::mapping_store)
 
 dozer_add_executable(NAME dozer-report SOURCES src/main.cpp DEPS dozer::report CLI11::CLI11 COMPONENT tools)
 

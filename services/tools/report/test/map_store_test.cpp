@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "dozer/mapping/file_store.hpp"
 #include "dozer/maptile/codec.hpp"
 #include "dozer/maptile/crc32c.hpp"
 #include "dozer/report/report.hpp"
@@ -95,4 +96,28 @@ TEST(MapStore, TruncatedFileIsRejectedWithItsSize) {
   const std::string why = dozer::report::parse_tile_file(b, cells, res);
   EXPECT_NE(why.find("size"), std::string::npos) << why;
   EXPECT_TRUE(cells.empty());
+}
+
+TEST(MapStore, ReadsWhatTheMappingServicesFileTileStoreWrites) {
+  const fs::path d = fs::temp_directory_path() / ("dozer_map_store_real_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  dozer::mapping::FileTileStore store(d, 0.2);
+  dozer::mapping::Tile tile;
+  tile.key = {1, -1};
+  tile.revision = 5;
+  dozer::mapping::Cell& c = tile.cells[3 + 64 * 2];  // centre (13.5, −12.3) m as above
+  c.z = 0.231F;
+  c.variance = 1e-4F;
+  c.count = 300;  // the store saturates counts at 255
+  store.save(tile);
+  ASSERT_TRUE(fs::exists(d / "tile_1_-1.dzt"));
+  const auto m = dozer::report::load_map_store(d);
+  EXPECT_TRUE(m.rejected.empty()) << m.rejected.front();
+  ASSERT_EQ(m.cells.size(), 1u);
+  EXPECT_NEAR(m.cells[0].x, 13.5, 1e-5);
+  EXPECT_NEAR(m.cells[0].y, -12.3, 1e-5);
+  EXPECT_NEAR(m.cells[0].z, 0.231, 6e-4);
+  EXPECT_NEAR(m.cells[0].variance, 1e-4, 1e-4 * 0.025);
+  EXPECT_EQ(m.cells[0].count, 255u);
+  fs::remove_all(d);
 }
