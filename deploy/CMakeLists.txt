@@ -45,7 +45,7 @@ install(DIRECTORY ${cfg}/scenarios ${cfg}/machine DESTINATION share/dozer/config
 find_program(DOZER_DPKG_DEB dpkg-deb)
 if(DOZER_DPKG_DEB)
   set(binaries "")
-  foreach(exe dozer-mapping dozer-control dozer-spy dozer-sim)
+  foreach(exe dozer-mapping dozer-control dozer-spy dozer-sim dozer-report)
     if(TARGET ${exe})
       list(APPEND binaries ${exe})
     endif()

@@ -3,7 +3,7 @@
 #                  the CAN database and docs/operations.md (architecture all)
 #   dozer-mapping  dozer-mapping, /etc/dozer/mapping.yaml, dozer-mapping.service
 #   dozer-control  dozer-control, /etc/dozer/control.yaml, dozer-control.service, dozer-can@.service
-#   dozer-tools    dozer-spy, dozer-sim and any other executable of COMPONENT tools, sim.yaml,
+#   dozer-tools    dozer-spy, dozer-sim, dozer-report and any other executable of COMPONENT tools, sim.yaml,
 #                  the scenarios and machine parameters
 # One package per install() component (deploy/CMakeLists.txt, dozer_add_executable COMPONENT).
 # Prefix /usr; /etc/dozer (DOZER_SYSCONFDIR), /etc/default and /lib/systemd/system are absolute
@@ -92,8 +92,9 @@ set(CPACK_DEBIAN_CONTROL_PACKAGE_CONTROL_EXTRA
 # dozer-tools
 set(CPACK_DEBIAN_TOOLS_PACKAGE_NAME "dozer-tools")
 set(CPACK_DEBIAN_TOOLS_PACKAGE_DEPENDS "dozer-common (= ${dozer_deb_version})")
+set(CPACK_DEBIAN_TOOLS_PACKAGE_RECOMMENDS "gnuplot-nox")  # dozer-report draws with gnuplot
 set(CPACK_COMPONENT_TOOLS_DESCRIPTION
-    "dozer tools: DDS spy and simulator\ndozer-spy (list, echo, rate of the DDS topics) and dozer-sim (the simulated\ndozer speaking the same CAN, NMEA and DDS protocols), with scenarios.")
+    "dozer tools: DDS spy, simulator and run report\ndozer-spy (list, echo, rate of the DDS topics), dozer-sim (the simulated\ndozer speaking the same CAN, NMEA and DDS protocols) with its scenarios,\nand dozer-report (summary and figures of a recorded run).")
 dozer_deb_conffiles(tools "${DOZER_SYSCONFDIR}/sim.yaml")
 set(CPACK_DEBIAN_TOOLS_PACKAGE_CONTROL_EXTRA "${dozer_debian_gen}/tools/conffiles")
 

@@ -79,6 +79,7 @@ tools=(/etc/dozer/sim.yaml /usr/share/dozer/config/machine/dh13k.yaml /usr/share
   /usr/share/dozer/config/scenarios/undulating.yaml)
 has_bin dozer-spy && tools+=(/usr/bin/dozer-spy)
 has_bin dozer-sim && tools+=(/usr/bin/dozer-sim)
+has_bin dozer-report && tools+=(/usr/bin/dozer-report)
 check_contents dozer-tools "${tools[@]}"
 
 # Each file is in exactly one package (dpkg refuses two packages owning one path).
@@ -93,6 +94,11 @@ done
 
 # ---- control fields, conffiles, maintainer scripts -----------------------------------------------
 check_field dozer-common Architecture '^all$'
+# Each package has its own synopsis (the first Description line).
+check_field dozer-common Description 'shared files'
+check_field dozer-mapping Description 'mapping service'
+check_field dozer-control Description 'control service'
+check_field dozer-tools Description 'spy'
 for p in dozer-mapping dozer-control dozer-tools; do
   check_field $p Depends 'dozer-common \(= [0-9.]+-[0-9]+\)'
 done
