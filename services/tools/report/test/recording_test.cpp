@@ -5,9 +5,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <string>
 
 #include "dozer/closedloop/recording.hpp"
+#include "dozer/report/report.hpp"
 
 namespace fs = std::filesystem;
 using namespace dozer::closedloop;
@@ -253,4 +255,37 @@ TEST(Recording, TruthIsInterpolatedAndClamped) {
   EXPECT_NEAR(truth_at(t, 1.5).edge_z, -0.15, 1e-12);
   EXPECT_DOUBLE_EQ(truth_at(t, -1.0).distance, 0.0);
   EXPECT_DOUBLE_EQ(truth_at(t, 9.0).distance, 1.0);
+}
+
+TEST(Report, LiveFolderGetsItsSummaryJsonAndAnHtmlWithoutTheMapFigure) {
+  const fs::path d = live_folder();
+  dozer::report::ReportOptions o;
+  o.plots = false;  // scripts and data only; the gnuplot run is ReportRun's
+  const auto res = dozer::report::write_report(load_run(d), o);
+  EXPECT_TRUE(res.wrote_summary);
+  std::ifstream in(d / "summary.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string json = text.str();
+  EXPECT_NE(json.find("\"load_rms_error\": 0.1,"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"soil_moved_m3\": 0.3,"), std::string::npos) << json;
+  ASSERT_EQ(res.figures.size(), 4u);  // no map.csv, no map-store/
+  std::ifstream h(d / "report.html");
+  std::stringstream html;
+  html << h.rdbuf();
+  for (const auto& f : res.figures) EXPECT_NE(html.str().find("src=\"" + f + "\""), std::string::npos) << f;
+  EXPECT_NE(html.str().find("no map.csv or map-store/"), std::string::npos);
+  EXPECT_TRUE(fs::exists(d / "figures" / "a_terrain.gp"));
+  EXPECT_TRUE(fs::exists(d / "figures" / "control.dat"));
+}
+
+TEST(Report, CompareSummariesNamesTheKeysOutsideTheTolerance) {
+  const std::string a = R"({"x": 1.0, "y": {"p50": 2.0}, "b": true, "only_a": 1})";
+  const std::string b = R"({"x": 1.0005, "y": {"p50": 2.1}, "b": true})";
+  // x: |Δ| 5e-4 ≤ 1e-6 + 1e-3·1.0005; y.p50: 0.1 > 1e-6 + 1e-3·2.1.
+  const auto d = dozer::report::compare_summaries(a, b, 1e-3, 1e-6);
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_EQ(d[0], "y.p50 (2.0 vs 2.1)");
+  EXPECT_EQ(d[1], "only_a (missing in the second)");
+  EXPECT_TRUE(dozer::report::compare_summaries(a, b, 1e-3, 1e-6, {{"y.p50", 0.05}}).size() == 1u);
 }
