@@ -7,7 +7,7 @@ BUILD ?= build
 PRESET ?= default
 SCENARIO ?= gentle
 
-.PHONY: all deps configure build demo test acceptance test-asan clean format package
+.PHONY: all deps configure build demo test acceptance results test-asan clean format package
 
 all: build
 
@@ -32,6 +32,10 @@ test: build
 
 acceptance: build
 	cd $(BUILD) && ctest --output-on-failure --timeout 900 -L acceptance
+
+# The closed-loop figures of docs/results.md: 3 scenarios × feedforward on/off, in-process.
+results: build
+	./tests/results/results.sh $(BUILD)
 
 test-asan:
 	$(MAKE) test BUILD=build-asan PRESET=asan
