@@ -62,17 +62,18 @@ start() {  # name log args...
 
 duration_args=()
 [ -n "${DEMO_DURATION:-}" ] && duration_args=(--duration "$DEMO_DURATION")
-# Expected plant time of the pass for "time left": start delay + pass length / speed, bounded by
-# the scenario's duration and DEMO_DURATION.
-expected_s=$(python3 - "$scenario_file" "${DEMO_DURATION:-}" <<'PY'
+# "time left": the pass ends when the travelled distance reaches pass_length, or at the scenario's
+# duration / DEMO_DURATION: min(time limit − t, (pass_length − distance) / speed).
+read -r pass_length speed time_limit expected_s < <(python3 - "$scenario_file" "${DEMO_DURATION:-}" <<'PY'
 import sys, yaml
 sc = yaml.safe_load(open(sys.argv[1]))
 d = sc.get('driver', {})
-t = float(d.get('start_delay', 0.0)) + float(sc['pass_length']) / float(d['speed'])
-t = min(t, float(sc.get('duration', t)))
+length, speed = float(sc['pass_length']), float(d['speed'])
+limit = float(sc.get('duration', 1e9))
 if sys.argv[2]:
-    t = min(t, float(sys.argv[2]))
-print(f"{t:.1f}")
+    limit = min(limit, float(sys.argv[2]))
+expected = min(limit, float(d.get('start_delay', 0.0)) + length / speed)
+print(length, speed, limit, f"{expected:.0f}")
 PY
 )
 cp config/control.yaml "$run_dir/control.yaml"
@@ -113,10 +114,10 @@ sed 's/^/  /' "$run_dir/spy-list.txt"
 
 # Progress line: distance, mode, c_L, slip from the control status, time from the sim.
 progress() {
-  python3 - "$run_dir" "$expected_s" <<'PY'
+  python3 - "$run_dir" "$pass_length" "$speed" "$time_limit" <<'PY'
 import json, os, sys
 run = sys.argv[1]
-expected = float(sys.argv[2])
+pass_length, speed, time_limit = map(float, sys.argv[2:5])
 def last_line(path):
     # The last complete line: the writers flush in blocks, so the file may end mid-line.
     try:
@@ -132,7 +133,8 @@ truth = last_line(os.path.join(run, 'sim', 'truth.csv')).split(',')
 t = dist = left = '?'
 if len(truth) > 2 and truth[0] != 't':
     t, dist = f"{float(truth[0]):6.1f}", f"{float(truth[1]):5.1f}"
-    left = f"{max(0.0, expected - float(truth[0])):5.1f}"
+    left_s = min(time_limit - float(truth[0]), (pass_length - float(truth[1])) / speed)
+    left = f"{max(0.0, left_s):5.1f}"
 mode = cl = slip = '?'
 line = last_line(os.path.join(run, 'control-status.jsonl'))
 try:
