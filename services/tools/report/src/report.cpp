@@ -363,6 +363,9 @@ class FigureWriter {
       overlay = ", 'track_estimated.dat' u 1:2 w l lw 1 dt 2 lc rgb '#d62728' t 'edge track (estimated)'";
     }
     const std::string n_cells = std::to_string(cells.size());
+    // Image height for the map's aspect (size ratio −1) in a ~800 px wide plot area.
+    const double aspect = static_cast<double>(iy1 - iy0 + 1) / static_cast<double>(ix1 - ix0 + 1);
+    const int height = static_cast<int>(std::clamp(800.0 * aspect + 140.0, 320.0, 900.0));
     // Colour range over the 1st–99th percentile: a few dust or blade cells would wash it out.
     std::vector<double> zs;
     for (const auto& c : cells) zs.push_back(c.z);
@@ -373,7 +376,7 @@ class FigureWriter {
                   "(e) Elevation map around the pass from " + source + ": " + n_cells +
                       " observed cells of " + num(res) + " m, coloured by elevation; the black line is the "
                       "true track of the blade's edge (red dashed, live runs: the controller's estimate).",
-                  "set terminal pngcairo size 1100,560 font 'sans,10'\n"
+                  "set terminal pngcairo size 1100," + std::to_string(height) + " font 'sans,10'\n"
                   "set title '(e) elevation map around the pass (" + n_cells + " cells)'\n"
                   "set xlabel 'x in I [m]'\nset ylabel 'y in I [m]'\nset cblabel 'z in I [m]'\n"
                   "set size ratio -1\n" + cb.gnuplot("cbrange") + "set palette defined (0 '#2c7bb6', 1 '#abd9e9', 2 '#ffffbf', 3 '#fdae61', 4 '#d7191c')\n"
