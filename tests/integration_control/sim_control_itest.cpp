@@ -81,9 +81,13 @@ TEST(SimAndControl, FlatInRealTimeStandbyAutoValveFramesAndLoopTiming) {
   Process control("dozer-control", service_command(kControl), in_namespace(ns));
   ASSERT_TRUE(control.wait_for_line(std::regex("rt loop running"), milliseconds(10000)));
   // flat: drives at 0.4 m/s after 1 s, the operator engages at 2 m (≈ 6.5 s); 16 s of plant time.
+  // The sim stands for the machine's hardware, which keeps its time whatever the computer does:
+  // its plant thread runs SCHED_FIFO (below dozer-control's loop), else a loaded test machine
+  // starves it and dozer-control rightly faults on stale sensors.
   Process sim("dozer-sim",
               {binary("dozer-sim"), "--config", source_path("config/sim.yaml"), "--scenario",
-               source_path("config/scenarios/flat.yaml"), "--duration", "16", "--out", run.string()},
+               source_path("config/scenarios/flat.yaml"), "--duration", "16", "--out", run.string(), "--set",
+               "sim.realtime.fifo_priority=70", "--set", "sim.realtime.lock_memory=true"},
               in_namespace(ns));
 
   const auto standby = control.wait_for_line(std::regex("mode STANDBY"), milliseconds(15000));
@@ -132,8 +136,8 @@ TEST(SimAndControl, FlatInRealTimeStandbyAutoValveFramesAndLoopTiming) {
     if (svc == nullptr) continue;
     if (svc->string == "dozer-sim") {
       accepted.emplace_back(named(h, "gauges", "sim_time_s"), named(h, "counters", "valve_accepted"));
-      for (const char* c : {"valve_rejected_corrupt", "valve_rejected_repeated", "valve_rejected_skipped",
-                            "valve_rejected_wrong_frame", "valve_decode_errors"}) {
+      for (const char* c :
+           {"valve_rejected_corrupt", "valve_rejected_repeated", "valve_rejected_wrong_frame", "valve_decode_errors"}) {
         EXPECT_EQ(named(h, "counters", c), 0.0) << c;
       }
     } else if (svc->string == "dozer-control") {
@@ -173,12 +177,14 @@ TEST(SimAndControl, FlatInRealTimeStandbyAutoValveFramesAndLoopTiming) {
             << " of " << number(c, "loop_cycles") << "\n";
   // 200 Hz from STANDBY (≈ 0.3 s after the first frames) to the end of the 16 s run.
   EXPECT_GT(ok, 0.9 * 200.0 * 14.0);
-  for (const char* k : {"valve_rejected_corrupt", "valve_rejected_repeated", "valve_rejected_skipped",
-                        "valve_rejected_wrong_frame", "valve_decode_errors"}) {
+  // Counter and CRC valid on every frame: none corrupt, repeated or of the wrong kind.
+  for (const char* k :
+       {"valve_rejected_corrupt", "valve_rejected_repeated", "valve_rejected_wrong_frame", "valve_decode_errors"}) {
     EXPECT_EQ(number(c, k), 0.0) << k;
   }
-  // A frame the scheduler held back > 50 ms is stale by design; on a loaded machine a few may be.
-  EXPECT_LE(stale, 0.005 * ok);
+  // A frame the scheduler held back > 50 ms is stale by design, and the one after it then
+  // counts as skipped; on a loaded machine a few may be.
+  EXPECT_LE(stale + number(c, "valve_rejected_skipped"), 0.005 * ok);
 
   const auto timing = control.wait_for_line(std::regex("loop timing:"), milliseconds(100));
   ASSERT_TRUE(timing) << control.transcript();

@@ -107,10 +107,12 @@ TEST(MappingOverDds, SimControlMappingTilesPathLateJoinerAndRestartFromTheStore)
   Process control("dozer-control", service_command(kControl), in_namespace(ns));
   ASSERT_TRUE(control.wait_for_line(std::regex("rt loop running"), milliseconds(10000)));
   // gentle: drives at 0.45 m/s after 1 s, the operator engages at 2 m (≈ 6 s). --duration only
-  // bounds the run; the test stops the sim.
+  // bounds the run; the test stops the sim. Its plant thread runs SCHED_FIFO like the machine's
+  // hardware keeps its time (integration_control_sim_test).
   Process sim("dozer-sim",
               {binary("dozer-sim"), "--config", source_path("config/sim.yaml"), "--scenario",
-               source_path("config/scenarios/gentle.yaml"), "--duration", "45"},
+               source_path("config/scenarios/gentle.yaml"), "--duration", "45", "--set",
+               "sim.realtime.fifo_priority=70", "--set", "sim.realtime.lock_memory=true"},
               in_namespace(ns));
   ASSERT_TRUE(control.wait_for_line(std::regex("mode STANDBY"), milliseconds(15000)))
       << "dozer-control did not localize on the sim's sensors";
