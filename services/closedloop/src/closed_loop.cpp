@@ -172,6 +172,8 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
   if (!o.out.empty()) {
     control_csv.open(o.out / "control.csv");
     paths_csv.open(o.out / "paths.csv");
+    control_csv.precision(10);  // dozer-report recomputes the summary from this file
+    paths_csv.precision(10);
     if (!control_csv || !paths_csv) throw std::runtime_error("cannot write into " + o.out.string());
     control_csv << "t,distance,mode,subtask,engaged,c_L_raw,c_L_filtered,alpha,c_Ld,slip_left,slip_right,"
                    "z_d,zdot_d,z_G,dzG_ds,z_edge,z_edge_true,valve,feedforward_active,faults,compute_us,"

@@ -67,7 +67,7 @@ class MappingPipeline {
 
   // Changed tiles since the last call as messages (stamp = newest update in the tile, age
   // relative to it), appended to `out`. Returns how many.
-  std::size_t take_tiles(std::vector<dozer_msgs::msg::MapTile>& out, int zstd_level = 3);
+  std::size_t take_tiles(std::vector<dozer_msgs::msg::MapTile>& out, int zstd_level = 1);
   // Fits the nominal path from the newest vehicle state (e, heading = yaw of V). Nothing
   // before any state.
   const NominalPath* fit_path();

@@ -26,7 +26,7 @@ struct IntakeParams {
 
 struct PublishParams {
   double tile_period = 0.5;  // [s] changed tiles are published this often (≥ 2 Hz, DESIGN §5)
-  int zstd_level = 3;        // tile codec's zstd level
+  int zstd_level = 1;        // tile codec's zstd level (maptile::kDefaultZstdLevel)
 };
 
 struct ServiceConfig : service::CommonConfig {
