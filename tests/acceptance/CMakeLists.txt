@@ -12,3 +12,16 @@ dozer_add_test(NAME closed_loop_control_test
   DEPS dozer::closedloop
   LABELS integration
   TIMEOUT 300)
+
+# Issue 6 item 4, last sentence: gentle in real time, dozer-mapping in one network namespace and
+# dozer-sim + dozer-control in another over veth (machine.xml), figures within 20 % of the
+# in-process run (needs root and iproute2; uses the harness of tests/integration; ≈ 2.5 min).
+if(TARGET dozer-sim AND TARGET dozer-control AND TARGET dozer-mapping AND TARGET dozer-spy)
+  dozer_add_test(NAME acceptance_distributed_test
+    SOURCES distributed_test.cpp
+    DEPS dozer::closedloop dozer_itest_harness
+    LABELS acceptance
+    TIMEOUT 300)
+  target_include_directories(acceptance_distributed_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
+  add_dependencies(acceptance_distributed_test dozer-mapping dozer-control dozer-sim dozer-spy)
+endif()
