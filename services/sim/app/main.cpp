@@ -30,6 +30,7 @@
 
 #include "dozer/can/messages.hpp"
 #include "dozer/closedloop/closed_loop.hpp"
+#include "dozer/service/paths.hpp"
 #include "dozer/can/udp_tunnel.hpp"
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/time.hpp"
@@ -133,15 +134,15 @@ struct RunArgs {
 // The in-process closed loop: runs the pass, writes the run folder, prints the summary.
 int run_in_process(const RunArgs& a) {
   closedloop::ClosedLoopOptions o;
-  o.scenario = a.scenario;
+  o.scenario = dozer::service::find_data_file(a.scenario);
   o.machine = a.machine;
   o.out = a.out;
   o.feedforward = a.feedforward == "on";
   o.seed = a.seed;
   o.duration = a.duration;
   o.pass_length = a.pass_length;
-  o.control_config = a.control_config;
-  o.mapping_config = a.mapping_config;
+  o.control_config = dozer::service::find_data_file(a.control_config);
+  o.mapping_config = dozer::service::find_data_file(a.mapping_config);
   o.progress = [](double t, double d, int mode, double c_L) {
     std::fprintf(stderr, "\rt %6.1f s  distance %5.1f m  mode %d  c_L %.3f ", t, d, mode, c_L);
   };
@@ -555,7 +556,7 @@ int main(int argc, char** argv) {
   sim::RunnerInputs inputs;
   if (!help) {
     try {
-      inputs = sim::load_runner_inputs(args.scenario, args.machine);
+      inputs = sim::load_runner_inputs(dozer::service::find_data_file(args.scenario), args.machine);
       if (!args.open_loop.empty()) sim::load_open_loop(args.open_loop);  // fail before starting
     } catch (const std::exception& e) {
       std::fprintf(stderr, "dozer-sim: error: %s\n", e.what());

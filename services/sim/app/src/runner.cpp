@@ -119,6 +119,14 @@ RunnerInputs load_runner_inputs(const fs::path& scenario, const fs::path& machin
   in.scenario_path = scenario;
   in.scenario = load_scenario(scenario);
   in.machine_path = machine.empty() ? fs::path(in.scenario.machine) : machine;
+  // A scenario names its machine as a source-tree path ("config/machine/dh13k.yaml"). When that
+  // is not there from the working directory, try it from the tree the scenario sits in
+  // (<root>/config/scenarios/x.yaml → <root>/config/machine/…): the source tree, or
+  // /usr/share/dozer when installed.
+  if (machine.empty() && in.machine_path.is_relative() && !fs::exists(in.machine_path)) {
+    const fs::path beside = scenario.parent_path() / ".." / ".." / in.machine_path;
+    if (fs::exists(beside)) in.machine_path = beside.lexically_normal();
+  }
   in.machine = load_machine(in.machine_path);
   in.sensors = sensors::load_sensors(in.scenario.sensors.node, scenario.string() + ": sensors");
   return in;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <sstream>
@@ -335,6 +336,35 @@ TEST(Runner, LidarOnTheWorkerThreadGivesTheInlineFramesAt20Hz) {
     EXPECT_EQ(worker_frames[i].returns, inline_frames[i].returns);
     EXPECT_EQ(worker_frames[i].points[1000].p_s, inline_frames[i].points[1000].p_s);
   }
+}
+
+}  // namespace
+}  // namespace dozer::sim
+
+namespace dozer::sim {
+namespace {
+
+TEST(RunnerInputs, TheScenariosMachineIsFoundBesideTheScenarioFromAnyDirectory) {
+  // As installed (/usr/share/dozer/config/{scenarios,machine}) or run from elsewhere: the
+  // scenario's "config/machine/dh13k.yaml" is not under the working directory.
+  const std::filesystem::path cwd = std::filesystem::current_path();
+  const std::filesystem::path scenario =
+      std::filesystem::absolute("config/scenarios/flat.yaml");  // tests run in the source tree
+  ASSERT_TRUE(std::filesystem::exists(scenario)) << scenario;
+  const std::filesystem::path elsewhere = std::filesystem::temp_directory_path();
+  std::filesystem::current_path(elsewhere);
+  RunnerInputs in;
+  std::string error;
+  try {
+    in = load_runner_inputs(scenario);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  std::filesystem::current_path(cwd);
+  ASSERT_TRUE(error.empty()) << error;
+  EXPECT_EQ(in.machine.name, "dh13k");
+  EXPECT_TRUE(in.machine_path.is_absolute()) << in.machine_path;
+  EXPECT_TRUE(std::filesystem::exists(in.machine_path));
 }
 
 }  // namespace
