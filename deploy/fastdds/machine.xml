@@ -174,9 +174,19 @@
                 </liveliness>
             </qos>
         </data_reader>
-        <!-- Tools (dozer-spy): a reader that matches every writer above -->
+        <!-- Tools (dozer-spy): a reader that matches every writer above. Instances as many as a
+             map_tiles writer has (the default max_instances is 10: a reliable reader that refuses
+             an instance never acknowledges it, and delivers nothing after it; docs/spy.md). -->
         <data_reader profile_name="spy">
-            <topic><historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos></topic>
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>1638400</max_samples>
+                    <max_instances>16384</max_instances>
+                    <max_samples_per_instance>100</max_samples_per_instance>
+                    <allocated_samples>64</allocated_samples>
+                </resourceLimitsQos>
+            </topic>
             <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
         </data_reader>
     </profiles>

@@ -286,6 +286,7 @@ class ControlApp {
   void on_tile() {
     msg::MapTile m;
     while (tile_reader_.take(m)) {
+      ++tiles_received_;
       const auto r = mirror_.add(m);
       if (!r) {
         ++tiles_rejected_;
@@ -354,6 +355,7 @@ class ControlApp {
     h.set_counter("valve_frames_sent", static_cast<std::int64_t>(rx.valve_sent));
     h.set_counter("valve_send_failed", static_cast<std::int64_t>(rx.valve_send_failed));
     h.set_counter("paths_rejected_by_map", static_cast<std::int64_t>(paths_rejected_));
+    h.set_counter("map_tiles_received", static_cast<std::int64_t>(tiles_received_));
     h.set_counter("tiles_rejected", static_cast<std::int64_t>(tiles_rejected_));
     h.set_counter("map_tiles_mirrored", static_cast<std::int64_t>(mirror_.tiles()));
     h.set_counter("queue_full", static_cast<std::int64_t>(queue_full_));
@@ -385,6 +387,7 @@ class ControlApp {
          health_compute_max_ = 0;
   // Wait-set thread.
   std::uint64_t paths_rejected_ = 0, tiles_rejected_ = 0, queue_full_ = 0;
+  std::uint64_t tiles_received_ = 0;  // MapTile samples taken (the mirror's feed keeps flowing)
 };
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include <fastdds/rtps/common/Locator.h>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <mutex>
 #include <thread>
 #include <vector>
@@ -21,6 +22,7 @@
 #include "dozer/dds/time.hpp"
 #include "dozer/dds/wait_loop.hpp"
 #include "dozer_msgs/msg/HealthPubSubTypes.h"
+#include "dozer_msgs/msg/MapTilePubSubTypes.h"
 
 namespace {
 
@@ -186,6 +188,72 @@ TEST(Endpoint, HealthFlowsBetweenTwoParticipantsThroughAWaitLoop) {
   EXPECT_EQ(got[0].service(), "dozer-pub");
   EXPECT_LT(got[0].uptime_s(), got[2].uptime_s());
   EXPECT_EQ(got[0].stamp().nanosec(), 5u);
+}
+
+// dozer-control's map mirror feed: its reader of rt/dozer/map/tiles (profile map_tiles, one
+// instance per tile) joins after 24 tiles were written, gets all of them and keeps receiving
+// the changed tiles. With the default max_instances (10) a reader refuses the 11th tile and,
+// reliable, never acknowledges it: nothing after it is delivered (docs/spy.md "Keyed topics").
+TEST(Endpoint, LateMapTilesReaderGetsEveryTileAndKeepsReceivingChangedOnes) {
+  using dozer_msgs::msg::MapTilePubSubType;
+  Participant pub_side(options("dozer-mapping"));
+  dozer::dds::Writer<MapTilePubSubType> writer(pub_side, "rt/dozer/map/tiles", "map_tiles");
+  constexpr int kTiles = 24;
+  std::vector<std::uint64_t> revision(kTiles, 0);
+  dozer_msgs::msg::MapTile tile;
+  tile.cells_x(64);
+  tile.cells_y(64);
+  tile.resolution(0.2f);
+  tile.data(std::vector<std::uint8_t>(3000, 7));
+  auto publish = [&](int k) {
+    tile.tile_ix(k % 6);
+    tile.tile_iy(k / 6);
+    tile.revision(++revision[static_cast<std::size_t>(k)]);
+    return writer.write(tile);
+  };
+  for (int k = 0; k < kTiles; ++k) ASSERT_TRUE(publish(k));
+
+  Participant sub_side(options("dozer-control"));
+  dozer::dds::Reader<MapTilePubSubType> reader(sub_side, "rt/dozer/map/tiles", "map_tiles");
+  ASSERT_TRUE(wait_until([&] { return writer.matched() == 1; }, 5s));
+  std::map<std::pair<int, int>, std::uint64_t> got;  // newest revision per tile (loop thread)
+  std::size_t samples = 0;
+  std::atomic<bool> published{false};
+  dozer::dds::WaitLoop loop;
+  loop.add(reader.condition(eprosima::fastdds::dds::StatusMask::data_available()), [&] {
+    dozer_msgs::msg::MapTile m;
+    while (reader.take(m)) {
+      ++samples;
+      auto& r = got[{m.tile_ix(), m.tile_iy()}];
+      EXPECT_GT(m.revision(), r) << "tile " << m.tile_ix() << "," << m.tile_iy();
+      r = m.revision();
+    }
+  });
+  const auto deadline = std::chrono::steady_clock::now() + 15s;
+  loop.every(50ms, [&] {
+    bool all = published.load() && got.size() == static_cast<std::size_t>(kTiles);
+    for (int k = 0; all && k < kTiles; ++k) {
+      const std::pair<int, int> key{k % 6, k / 6};
+      all = got[key] == revision[static_cast<std::size_t>(k)];
+    }
+    if (all || std::chrono::steady_clock::now() > deadline) loop.stop();
+  });
+  std::thread publisher([&] {
+    // 40 batches of 4 changed tiles, 50 ms apart: every tile changes 6 or 7 times.
+    for (int batch = 0, next = 0; batch < 40; ++batch) {
+      for (int i = 0; i < 4; ++i, next = (next + 1) % kTiles) EXPECT_TRUE(publish(next));
+      std::this_thread::sleep_for(50ms);
+    }
+    published = true;
+  });
+  loop.run();
+  publisher.join();
+  ASSERT_EQ(got.size(), static_cast<std::size_t>(kTiles));
+  for (int k = 0; k < kTiles; ++k) {
+    const std::pair<int, int> key{k % 6, k / 6};
+    EXPECT_EQ(got[key], revision[static_cast<std::size_t>(k)]) << "tile " << key.first << "," << key.second;
+  }
+  EXPECT_GT(samples, static_cast<std::size_t>(kTiles) + 80) << "most changes delivered, not only the newest";
 }
 
 TEST(WaitLoop, TicksAndStopsFromAnotherThread) {

@@ -80,7 +80,11 @@ class RawPubSubType : public TopicDataType {
   void* createData() override { return new std::vector<uint8_t>(); }
   void deleteData(void* data) override { delete static_cast<std::vector<uint8_t>*>(data); }
 
-  // Only used when a writer sent no key hash: the whole payload stands for the instance.
+  // Only used when a writer sent no key hash with a sample. The raw type cannot find the @key
+  // members in the payload, so the whole payload stands for the instance: every distinct sample
+  // is then an instance of its own, which a reader's max_instances soon refuses. Fast DDS
+  // writers send no key hash unless the reader expects inline QoS, hence subscribe() asks for
+  // it on keyed topics (docs/spy.md "Keyed topics").
   bool getKey(void* data, rtps::InstanceHandle_t* handle, bool) override {
     const auto& bytes = *static_cast<std::vector<uint8_t>*>(data);
     ::MD5 md5;
@@ -363,6 +367,12 @@ class RawReaderImpl : public RawReader {
                           info.source_timestamp.nanosec();
       s.writer_guid = to_string(info.sample_identity.writer_guid());
       s.sequence = info.sample_identity.sequence_number().to64long();
+      static constexpr char kHex[] = "0123456789abcdef";
+      for (std::size_t i = 0; i < 16; ++i) {
+        const unsigned byte = info.instance_handle.value[i];
+        s.instance += kHex[byte >> 4];
+        s.instance += kHex[byte & 0x0fu];
+      }
       out.push_back(std::move(s));
       any = true;
     }
@@ -409,6 +419,12 @@ std::unique_ptr<RawReader> Session::subscribe(const std::string& topic, const st
   if (impl_->subscriber->get_datareader_qos_from_profile("spy", qos) != ReturnCode_t::RETCODE_OK) {
     qos = impl_->subscriber->get_default_datareader_qos();
   }
+  // Keyed topics: the writers' key hash with every sample (inline QoS), so an instance is the
+  // writer's (e.g. one map tile), not a hash of the whole payload. Without it every changed tile
+  // became a new instance, the 11th was refused (REJECTED_BY_INSTANCES_LIMIT) and, the reader
+  // being reliable, never acknowledged: the writer resent it forever and nothing after it was
+  // delivered (in-order) -- the echo of rt/dozer/map/tiles stalled after ~10 samples.
+  if (keyed) qos.expects_inline_qos(true);
   if (any && all_reliable) qos.reliability().kind = RELIABLE_RELIABILITY_QOS;
   if (any && all_reliable && all_transient) qos.durability().kind = TRANSIENT_LOCAL_DURABILITY_QOS;
   DataReader* reader = impl_->subscriber->create_datareader(t, qos);

@@ -10,7 +10,12 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <map>
+#include <regex>
+#include <set>
 #include <sstream>
+#include <thread>
 
 #include "dozer/spy/commands.hpp"
 #include "dozer/spy/session.hpp"
@@ -170,6 +175,66 @@ TEST_F(SpyEcho, CliEchoTwoHealthSamples) {
   EXPECT_EQ(code, 0);
   EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 2);
   EXPECT_THAT(out, HasSubstr("\"service\":\"dozer-control\""));
+}
+
+// Regression (echo of rt/dozer/map/tiles stalled after ~10 samples): a spy started after the
+// writer has changed its tiles many times keeps receiving them. The publisher is a separate
+// process (Fast DDS sends no key hash with samples between processes unless the reader asks for
+// inline QoS; in one process the instance would come along) on a domain of its own.
+TEST(SpyEchoKeyed, LateEchoOfMapTilesKeepsReceivingChangedTilesAtThePublishRate) {
+  const int domain = 200 + static_cast<int>(getpid() % 30);
+  Child publisher({SPY_TEST_PUBLISHER, "60", std::to_string(domain), "tiles"});
+  ASSERT_GT(publisher.pid(), 0);
+  ASSERT_TRUE(publisher.wait_for_line("ready", 20000));
+  std::this_thread::sleep_for(std::chrono::seconds(1));  // ≈ 40 changed tiles before the spy joins
+  SessionOptions session_options;
+  session_options.domain = domain;
+  session_options.name = "spy-keyed-test";
+  Session session(session_options);
+  EchoOptions options;
+  constexpr int kHistory = 16;  // the writer's 16 tiles, transient-local
+  constexpr int kLive = 200;    // 5 s of changed tiles at 40 tiles/s
+  options.count = kHistory + kLive;
+  options.timeout = std::chrono::seconds(20);
+  options.json.max_inline_bytes = 16;
+  std::ostringstream out;
+  std::ostringstream err;
+  EXPECT_EQ(run_echo(session, "rt/dozer/map/tiles", options, out, err), 0) << err.str();
+
+  const std::regex fields("\"_stamp_ns\":([0-9]+).*\"tile_ix\":(-?[0-9]+),\"tile_iy\":(-?[0-9]+).*"
+                          "\"revision\":([0-9]+)");
+  std::vector<double> stamps;  // [s]
+  std::map<std::pair<int, int>, uint64_t> revision;
+  std::istringstream lines(out.str());
+  for (std::string line; std::getline(lines, line);) {
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(line, m, fields)) << line;
+    stamps.push_back(std::stod(m[1].str()) * 1e-9);
+    const std::pair<int, int> key{std::stoi(m[2].str()), std::stoi(m[3].str())};
+    const uint64_t rev = std::stoull(m[4].str());
+    auto it = revision.find(key);
+    if (it != revision.end()) {
+      EXPECT_GT(rev, it->second) << "tile " << key.first << "," << key.second << " went back";
+    }
+    revision[key] = rev;
+  }
+  ASSERT_EQ(stamps.size(), static_cast<std::size_t>(kHistory + kLive));
+  EXPECT_EQ(revision.size(), static_cast<std::size_t>(kHistory)) << "every tile, each its own instance";
+  // The live part spans the publisher's 50 batches, 100 ms apart (more if revisions were
+  // replaced before delivery, keep last 1 per tile): at least 4.5 s of live tiles.
+  const auto live = std::minmax_element(stamps.begin() + kHistory, stamps.end());
+  EXPECT_GE(*live.second - *live.first, 4.5);
+
+  // The instances are the writer's tiles (its key hash), not one per distinct payload.
+  auto reader = session.subscribe("rt/dozer/map/tiles", "dozer_msgs::msg::dds_::MapTile_", true);
+  std::vector<RawSample> samples;
+  for (int i = 0; i < 20 && samples.size() < 3u * kHistory; ++i) {
+    reader->take(samples, std::chrono::milliseconds(100));
+  }
+  std::set<std::string> instances;
+  for (const auto& sample : samples) instances.insert(sample.instance);
+  ASSERT_GE(samples.size(), 2u * kHistory);
+  EXPECT_EQ(instances.size(), static_cast<std::size_t>(kHistory)) << samples.size() << " samples";
 }
 
 TEST(SpyCli, ExitCodes) {

@@ -1,5 +1,8 @@
 // Test helper: a real Fast DDS participant (loopback profile) publishing every dozer type with
 // the known content of samples.hpp at 10 Hz, until SIGTERM/SIGINT or argv[1] seconds.
+// argv[2]: DDS domain (default 42). argv[3] "tiles": only rt/dozer/map/tiles, as dozer-mapping
+// publishes it: 16 tiles (keys ix 0..3, iy 0..3) first, then batches of 4 changed tiles (the
+// next keys in turn, revision + 1) every 100 ms (40 tiles/s).
 //
 // It announces type information the way docs/spy.md asks every dozer writer to:
 //  1. the TypeObjects are registered under the ROS 2 type names as well (fastddsgen 2.3 registers
@@ -82,6 +85,8 @@ AnyWriter make_writer(DomainParticipant* p, Publisher* pub, const std::string& t
 
 int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::atof(argv[1]) : 60.0;
+  const int domain = argc > 2 ? std::atoi(argv[2]) : 42;
+  const bool tiles_only = argc > 3 && std::string(argv[3]) == "tiles";
   std::signal(SIGTERM, [](int) { g_stop = true; });
   std::signal(SIGINT, [](int) { g_stop = true; });
 
@@ -109,7 +114,7 @@ int main(int argc, char** argv) {
   }
   qos.name("spy-test-publisher");
   qos.wire_protocol().builtin.typelookup_config.use_server = true;
-  DomainParticipant* p = factory->create_participant(42, qos);
+  DomainParticipant* p = factory->create_participant(domain, qos);
   if (p == nullptr) return 2;
   Publisher* pub = p->create_publisher(PUBLISHER_QOS_DEFAULT);
 
@@ -120,6 +125,29 @@ int main(int argc, char** argv) {
   auto status = dozer::spy::test::make_control_status();
   auto command = dozer::spy::test::make_operator_command();
   auto cloud = dozer::spy::test::make_point_cloud();
+  if (tiles_only) {
+    AnyWriter w = make_writer<dozer_msgs::msg::MapTilePubSubType>(p, pub, "rt/dozer/map/tiles",
+                                                                  "map_tiles", &tile);
+    constexpr int kTiles = 16;
+    std::vector<uint64_t> revision(kTiles, 0);
+    auto publish = [&](int k) {
+      tile.tile_ix(k % 4);
+      tile.tile_iy(k / 4);
+      tile.revision(++revision[static_cast<std::size_t>(k)]);
+      w.writer->write(&tile);
+    };
+    for (int k = 0; k < kTiles; ++k) publish(k);
+    std::printf("ready\n");
+    std::fflush(stdout);
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    for (int next = 0; !g_stop && std::chrono::steady_clock::now() < end;) {
+      for (int i = 0; i < 4; ++i, next = (next + 1) % kTiles) publish(next);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    p->delete_contained_entities();
+    factory->delete_participant(p);
+    return 0;
+  }
   std::vector<AnyWriter> writers{
       make_writer<dozer_msgs::msg::HealthPubSubType>(p, pub, "rt/dozer/health", "health", &health),
       make_writer<dozer_msgs::msg::VehicleStatePubSubType>(p, pub, "rt/dozer/state/vehicle",

@@ -49,6 +49,7 @@ struct RawSample {
   int64_t source_stamp_ns = 0;   // writer's source timestamp
   std::string writer_guid;
   uint64_t sequence = 0;
+  std::string instance;  // the DDS instance handle (hex); keyed topics: one per key, e.g. a tile
 };
 
 // A reader of one topic that keeps every sample as its serialized bytes.
@@ -86,6 +87,8 @@ class Session {
 
   // Raw subscription; QoS from the XML "spy" reader profile, made reliable / transient-local
   // when every known writer of the topic offers it (so late joiners see latched samples).
+  // Keyed topics: the reader expects inline QoS, so each sample carries its writer's key hash
+  // (docs/spy.md "Keyed topics").
   std::unique_ptr<RawReader> subscribe(const std::string& topic, const std::string& type_name,
                                        bool keyed, std::size_t max_sample_bytes = 64u << 20);
 
