@@ -36,6 +36,7 @@ struct Snapshot {
   std::uint64_t frames_in = 0;
   std::uint64_t frames_dropped = 0;
   std::uint64_t states_in = 0;
+  std::uint64_t tiles_write_failed = 0;  // tile samples Fast DDS refused (write() false)
   std::size_t queued = 0;
   double frame_ms = 0.0;
   double frame_ms_max = 0.0;
@@ -150,6 +151,7 @@ struct MappingService::Impl {
     health.set_counter("obstacle_points", static_cast<std::int64_t>(p.obstacle));
     health.set_counter("cells_updated", static_cast<std::int64_t>(p.fused));
     health.set_counter("tiles_sent", static_cast<std::int64_t>(s.pipeline.tiles_sent));
+    health.set_counter("tiles_write_failed", static_cast<std::int64_t>(s.tiles_write_failed));
     health.set_counter("paths_sent", static_cast<std::int64_t>(s.pipeline.paths));
     health.set_counter("paths_invalid", static_cast<std::int64_t>(s.pipeline.paths_invalid));
     health.set_counter("store_written", static_cast<std::int64_t>(s.store.written));
@@ -219,7 +221,15 @@ struct MappingService::Impl {
       if (now >= next_tiles) {
         tiles.clear();
         pipeline.take_tiles(tiles, cfg.publish.zstd_level);
-        for (const auto& t : tiles) tile_writer.write(t);
+        // One write per changed tile (keyed: the writer keeps the newest per tile for late
+        // joiners). A refusal (e.g. the writer's max_instances) is counted, not silent.
+        std::uint64_t failed = 0;
+        for (const auto& t : tiles) failed += tile_writer.write(t) ? 0 : 1;
+        if (failed > 0) {
+          spdlog::warn("{} of {} map tiles refused by the DDS writer", failed, tiles.size());
+          std::lock_guard lock(mutex);
+          snapshot.tiles_write_failed += failed;
+        }
         next_tiles = now + seconds(cfg.publish.tile_period);
       }
       if (now >= next_path) {
