@@ -29,11 +29,15 @@
 //     faster than real time with nothing else to do, live on the SCHED_FIFO loop (and live
 //     compute is the max over 4 cycles per ControlStatus); not the same quantity.
 //   map_rmse_m — a live folder holds no true surface (the loader leaves it at 0).
-//   load_max_overshoot, full_slip_s, valve_reversals_per_10m — extremes and counts of a
-//     noisy 20 ms series: on gentle in-process the full-slip time is 0, so a ratio is undefined,
-//     and reversals count sensor-noise chatter whose rate depends on the sample timing.
+//   load_max_overshoot, full_slip_s, valve_reversals_per_10m — an extreme, a time above a
+//     threshold and a count on a noisy 20 ms series: one short episode more or less changes them
+//     by a large factor (slip_max already covers slip), and reversals count sensor-noise chatter
+//     whose rate depends on when the samples are taken.
+// On failure the test also prints both runs side by side every 2.5 m of the pass, to show where
+// the real-time loop parts from the in-process one.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -93,6 +97,28 @@ std::string ratio(double live, double in_process) {
   char b[32];
   std::snprintf(b, sizeof b, "%.3f", live / in_process);
   return b;
+}
+
+// Both runs side by side every 2.5 m of distance travelled (the first record at or past it).
+void print_side_by_side(const std::vector<cl::ControlRecord>& live, const std::vector<cl::ControlRecord>& ip) {
+  const auto at = [](const std::vector<cl::ControlRecord>& rows, double d) -> const cl::ControlRecord* {
+    for (const auto& r : rows) {
+      if (r.distance >= d) return &r;
+    }
+    return nullptr;
+  };
+  const auto cell = [](const cl::ControlRecord* r) {
+    char b[96] = "-";
+    if (r != nullptr) {
+      std::snprintf(b, sizeof b, "%5.1f %d %5.2f %5.2f %+6.3f %+6.3f %+6.3f", r->t, r->mode, r->c_L_filtered,
+                    std::max(r->slip_left, r->slip_right), r->z_d, r->z_G, r->z_edge);
+    }
+    return std::string(b);
+  };
+  std::printf("s [m] | live: t mode c_L slip z_d z_G z_edge      | in-process: t mode c_L slip z_d z_G z_edge\n");
+  for (double d = 0.0; d <= 35.0; d += 2.5) {
+    std::printf("%5.1f | %-43s | %s\n", d, cell(at(live, d)).c_str(), cell(at(ip, d)).c_str());
+  }
 }
 
 TEST(Distributed, GentleInRealTimeOverVethWithin20PercentOfInProcess) {
@@ -236,6 +262,9 @@ TEST(Distributed, GentleInRealTimeOverVethWithin20PercentOfInProcess) {
                 ratio(f.live, f.in_process).c_str());
   }
   std::printf("live fault flags 0x%x, in-process 0x%x (OR while engaged)\n", live.fault_flags, m.fault_flags);
+  bool all_within = true;
+  for (const Figure& f : compared) all_within = all_within && within(f);
+  if (!all_within) print_side_by_side(rec.series.rows, ip.series.rows);
   std::fflush(stdout);
   for (const Figure& f : compared) {
     EXPECT_TRUE(within(f)) << f.name << ": live " << f.live << " vs in-process " << f.in_process << " (ratio "
