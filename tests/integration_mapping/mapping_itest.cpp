@@ -164,7 +164,9 @@ TEST(MappingOverDds, SimControlMappingTilesPathLateJoinerAndRestartFromTheStore)
   EXPECT_GT(tiles_per_s, 2.0) << "changed tiles published every 0.5 s while driving";
   const auto b = batches(tiles);
   std::cout << "tile spy: " << tiles.size() << " samples in " << b.size() << " batches\n";
-  ASSERT_GE(b.size(), 3U) << "changed tiles every 0.5 s";
+  // ≈ 12 batches in 6 s; ≥ 6 leaves the spy's start-up (type lookup) under load. A reader that
+  // stalls after its first samples (the spy's instance-limit stall, docs/spy.md) sees 3.
+  ASSERT_GE(b.size(), 6U) << "changed tiles every 0.5 s, a late reader keeps receiving them";
   for (std::size_t k = 2; k < b.size(); ++k) {
     EXPECT_NEAR(b[k] - b[k - 1], 0.5, 0.15) << "tile batches " << k - 1 << " and " << k;
   }
