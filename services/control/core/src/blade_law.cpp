@@ -54,7 +54,12 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
     const spline::Sample g = in.path.curve->evaluate(out_.s);
     out_.z_G = g.z;
     out_.feedforward_active = in.feedforward && in.path.usable;
-    out_.dzG_ds = out_.feedforward_active ? g.dzds : 0.0;
+    double slope = g.dzds;
+    if (p_.slope_window > 0.0) {
+      const double h = 0.5 * p_.slope_window;
+      slope = (in.path.curve->evaluate(out_.s + h).z - in.path.curve->evaluate(out_.s - h).z) / p_.slope_window;
+    }
+    out_.dzG_ds = out_.feedforward_active ? slope : 0.0;
   } else {
     out_.s = 0.0;
     out_.z_G = 0.0;

@@ -85,6 +85,7 @@ void read(const config::Node& n, BladeLawParams& p) {
   n.get("eps_minus", p.eps_minus, positive());
   n.expect(p.eps_plus < p.eps_minus, "eps_plus", "must be < eps_minus (eq. 11)");
   n.get("zdot_max", p.zdot_max, positive());
+  n.get("slope_window", p.slope_window, Range{0.0, 5.0});
 }
 
 void read(const config::Node& n, LinkageModel& p) {

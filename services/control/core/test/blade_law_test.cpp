@@ -128,3 +128,33 @@ TEST_F(BladeLawTest, CarryingRaisesWhenOverloaded) {
 
 }  // namespace
 }  // namespace dozer::control
+
+namespace dozer::control {
+namespace {
+
+TEST(BladeLawSlope, WindowTakesTheSecantOverTheEdgeInsteadOfThePointSlope) {
+  spline::PiecewiseCubic cubic;
+  const spline::Segment seg{0.0, 0.0, 0.0, 0.0, 1.0};  // z_G = s³
+  ASSERT_TRUE(cubic.assign(&seg, 1, 10.0));
+  BladeLawInput in;
+  in.p_IE_I = Eigen::Vector3d(1.0, 0.0, 0.0);
+  in.v_IE_I = Eigen::Vector3d(0.4, 0.0, 0.0);
+  in.v_track = 0.5;
+  in.c_Ld = 0.5;
+  in.path.curve = &cubic;
+  in.path.usable = true;
+  BladeLawParams point;
+  point.slope_window = 0.0;
+  BladeLaw a(point);
+  a.engage(Eigen::Vector3d::Zero());
+  EXPECT_NEAR(a.step(in, 0.01).dzG_ds, 3.0, 1e-12) << "d(s³)/ds at 1";
+  BladeLawParams secant;
+  secant.slope_window = 2.0;
+  BladeLaw b(secant);
+  b.engage(Eigen::Vector3d::Zero());
+  EXPECT_NEAR(b.step(in, 0.01).dzG_ds, (8.0 - 0.0) / 2.0, 1e-12) << "(z(2) − z(0)) / 2";
+  EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_window, 2.0) << "the shipped default";
+}
+
+}  // namespace
+}  // namespace dozer::control

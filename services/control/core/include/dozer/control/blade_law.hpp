@@ -37,6 +37,12 @@ struct BladeLawParams {
   double eps_plus = 0.05;        // eq. 11 ε for ĉ_L > c_Ld (fast reaction) [-]
   double eps_minus = 0.15;       // eq. 11 ε for ĉ_L < c_Ld (gradual), ε+ < ε− [-]
   double zdot_max = 0.3;         // |ż_d| limit [m/s]
+  // [m] ∂z_G/∂s of eq. 7 as the secant over this window centred on the edge,
+  // (z_G(s + w/2) − z_G(s − w/2)) / w, instead of the spline's point slope: the blade is a
+  // rigid edge, and the cubic between 0.2 m knots carries the map's cell-to-cell noise into
+  // its slope. 0: the point slope. 2 m ≈ the track's 2.5 m on the ground: the body follows
+  // the ground over that length anyway.
+  double slope_window = 2.0;
 };
 
 // Eq. 9 (α_L = α_Δp α_ct).
