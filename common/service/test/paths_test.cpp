@@ -90,18 +90,20 @@ TEST_F(PathsTest, SysconfdirOnlyForConfigFolder) {
 }
 
 // The shell's default --config from a directory without config/: the test binary lives in
-// <build>/test-bin, so the build tree's source config is found.
+// <build>/test-bin and <build> holds CMakeCache.txt, so the process's own search directories
+// offer <build>/../config/mapping.yaml, and the shell takes its default through that lookup.
 TEST_F(PathsTest, ShellDefaultConfigFromAnyWorkingDirectory) {
-  if (fs::weakly_canonical(fs::path(DOZER_BINARY_DIR).parent_path()) !=
-      fs::weakly_canonical(DOZER_SOURCE_DIR)) {
-    GTEST_SKIP() << "build directory is not directly inside the source tree";
-  }
+  const auto candidates = data_file_candidates("config/mapping.yaml", dozer::service::default_search_dirs());
+  const fs::path beside_build = fs::weakly_canonical(fs::path(DOZER_BINARY_DIR) / ".." / "config/mapping.yaml");
+  bool offered = false;
+  for (const auto& c : candidates) offered = offered || fs::weakly_canonical(c) == beside_build;
+  EXPECT_TRUE(offered) << "the build tree's source config is a candidate";
+
   const dozer::service::Spec spec{"dozer-test", "config/mapping.yaml", "test"};
   char arg0[] = "dozer-test";
   char* argv[] = {arg0};
   const auto p = dozer::service::detail::parse_command_line(1, argv, spec);
-  EXPECT_EQ(fs::weakly_canonical(p.config_path),
-            fs::weakly_canonical(fs::path(DOZER_SOURCE_DIR) / "config/mapping.yaml"));
+  EXPECT_EQ(p.config_path, find_data_file("config/mapping.yaml"));
 
   // An explicit --config is taken literally, even when it does not exist here.
   char arg1[] = "--config";
