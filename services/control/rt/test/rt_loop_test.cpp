@@ -167,6 +167,16 @@ TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
 
   // A nominal path the map check rejected: feedforward dropped, FAULT_PATH_REJECTED reported,
   // automatic control continues; the same path accepted turns the feedforward on.
+  // n cycles with fresh sensor frames; snap holds the newest snapshot.
+  auto cycles_with_sensors = [&](int n) {
+    for (int k = 0; k < n; ++k) {
+      machine.send_sensors();
+      loop.cycle(rt::monotonic_ns());
+      machine.valve_frames(cmd, real_ns());
+      loop.snapshot_queue().drain_latest(snap);
+      pace();
+    }
+  };
   PathBuffer path;
   const spline::Segment flat{0.0, 0.0, 0.0, 0.0, 0.0};
   ASSERT_TRUE(path.curve.assign(&flat, 1, 50.0));
@@ -174,26 +184,14 @@ TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
   path.rejected = true;
   path.t_fit = static_cast<double>(rt::monotonic_ns()) * 1e-9;
   ASSERT_TRUE(loop.path_queue().try_push(path));
-  for (int k = 0; k < 20; ++k) {
-    machine.send_sensors();
-    loop.cycle(rt::monotonic_ns());
-    machine.valve_frames(cmd, real_ns());
-    loop.snapshot_queue().drain_latest(snap);
-    pace();
-  }
+  cycles_with_sensors(20);
   EXPECT_NE(snap.fault_flags & control::fault::kPathRejected, 0u);
   EXPECT_FALSE(snap.feedforward_active);
   EXPECT_EQ(snap.mode, static_cast<std::uint8_t>(control::Mode::kAutoLoading));
   path.rejected = false;
   path.t_fit = static_cast<double>(rt::monotonic_ns()) * 1e-9;
   ASSERT_TRUE(loop.path_queue().try_push(path));
-  for (int k = 0; k < 20; ++k) {
-    machine.send_sensors();
-    loop.cycle(rt::monotonic_ns());
-    machine.valve_frames(cmd, real_ns());
-    loop.snapshot_queue().drain_latest(snap);
-    pace();
-  }
+  cycles_with_sensors(20);
   EXPECT_EQ(snap.fault_flags & control::fault::kPathRejected, 0u);
   EXPECT_TRUE(snap.feedforward_active);
 
