@@ -5,6 +5,9 @@
 #include <cstdio>
 #include <sstream>
 
+#include "dozer/control/blade_law.hpp"
+#include "dozer/control/modes.hpp"
+
 namespace dozer::closedloop {
 
 double percentile(std::vector<double> v, double p) {
@@ -83,7 +86,7 @@ Summary compute_summary(const RunSeries& s) {
     sum_edge += (x.z_edge - x.z_d) * (x.z_edge - x.z_d);
     sum_edge_true += (x.z_edge_true - x.z_d) * (x.z_edge_true - x.z_d);
     ++n;
-    if (x.subtask == 2) out.carrying = true;
+    if (x.subtask == static_cast<int>(control::Subtask::kCarrying)) out.carrying = true;
     const int sign = x.valve > s.valve_deadband ? 1 : (x.valve < -s.valve_deadband ? -1 : 0);
     if (sign != 0) {
       if (last_sign != 0 && sign != last_sign) ++reversals;
@@ -97,7 +100,9 @@ Summary compute_summary(const RunSeries& s) {
   out.zd_roughness = roughness(r, lo, hi, s.roughness_step);
   const double span = hi > lo ? r[hi - 1].distance - r[lo].distance : 0.0;
   out.valve_reversals_per_10m = span > 0.0 ? static_cast<double>(reversals) * 10.0 / span : 0.0;
-  constexpr int kFaultMode = 4, kAutoLoading = 2, kAutoCarrying = 3;  // control::Mode
+  constexpr int kFaultMode = static_cast<int>(control::Mode::kFault);
+  constexpr int kAutoLoading = static_cast<int>(control::Mode::kAutoLoading);
+  constexpr int kAutoCarrying = static_cast<int>(control::Mode::kAutoCarrying);
   for (std::size_t i = first_engaged; i < hi; ++i) {
     out.fault_flags |= r[i].faults;
     if (r[i].faults) ++out.fault_records;
