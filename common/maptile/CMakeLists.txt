@@ -5,7 +5,7 @@ pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 dozer_add_library(NAME maptile
   SOURCES src/crc32c.cpp src/codec.cpp
   PRIVATE_DEPS PkgConfig::ZSTD
-  TESTS test/crc32c_test.cpp test/codec_test.cpp)
+  TESTS test/crc32c_test.cpp test/range_coder_test.cpp test/codec_test.cpp)
 
 if(TARGET dozer::idl)
   dozer_add_library(NAME maptile_msg
