@@ -1,3 +1,10 @@
+# Evicted map tiles leave the DDS history (issue 4): the mapping service's TilePublisher with real
+# Fast DDS participants on the loopback profile, in this process (no namespaces, no root).
+if(TARGET dozer::mapping_service)
+  dozer_add_test(NAME tile_eviction_test SOURCES tile_eviction_test.cpp DEPS dozer::mapping_service
+    TIMEOUT 60)
+endif()
+
 # The real system over DDS (label integration): dozer-sim (gentle, real time), dozer-control
 # (VehicleState from the sim's CAN and NMEA), dozer-mapping and dozer-spy, in a private network
 # namespace; reuses the harness of tests/integration.

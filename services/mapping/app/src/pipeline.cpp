@@ -105,11 +105,20 @@ FrameResult MappingPipeline::integrate(CloudBuffer& cloud) {
 }
 
 std::size_t MappingPipeline::take_tiles(std::vector<dozer_msgs::msg::MapTile>& out, int zstd_level) {
+  // Clears the dirty flags; every dirty tile's revision was bumped, so the revision test below
+  // finds it along with the reloaded and the undelivered ones.
+  map_.take_dirty();
+  offer_.clear();
+  map_.for_each_tile([&](const Tile& t) {
+    if (t.revision == 0) return;  // created, never changed
+    const auto it = published_.find(t.key);
+    if (it == published_.end() || it->second != t.revision) offer_.push_back(t.key);
+  });
+  std::sort(offer_.begin(), offer_.end());
   std::size_t n = 0;
   maptile::TileLayers layers;
-  for (const TileKey& key : map_.take_dirty()) {
+  for (const TileKey& key : offer_) {
     const Tile* t = map_.find_tile(key);
-    if (t == nullptr) continue;
     layers.resize(kTileCells, kTileCells);
     for (std::size_t i = 0; i < kCellsPerTile; ++i) {
       const Cell& c = t->cells[i];
@@ -118,6 +127,8 @@ std::size_t MappingPipeline::take_tiles(std::vector<dozer_msgs::msg::MapTile>& o
       layers.variance[i] = c.variance;
       layers.age[i] = std::max(0.0F, t->newest_t - c.t);
     }
+    // A refused encoding is not retried until the tile changes again.
+    published_[key] = t->revision;
     const Position origin = tile_origin(key, map_.resolution());
     const maptile::TilePlacement where{key.tx, key.ty, origin.x(), origin.y(), static_cast<float>(map_.resolution())};
     dozer_msgs::msg::MapTile msg;
@@ -133,6 +144,26 @@ std::size_t MappingPipeline::take_tiles(std::vector<dozer_msgs::msg::MapTile>& o
   }
   counters_.tiles_sent += n;
   return n;
+}
+
+std::size_t MappingPipeline::take_evicted(std::vector<TileKey>& out) {
+  std::size_t n = 0;
+  for (auto it = published_.begin(); it != published_.end();) {
+    if (map_.find_tile(it->first) != nullptr) {
+      ++it;
+      continue;
+    }
+    out.push_back(it->first);
+    it = published_.erase(it);
+    ++n;
+  }
+  counters_.tiles_evicted += n;
+  return n;
+}
+
+void MappingPipeline::publish_failed(const TileKey& key) {
+  const auto it = published_.find(key);
+  if (it != published_.end()) it->second = 0;
 }
 
 const NominalPath* MappingPipeline::fit_path() {

@@ -10,14 +10,13 @@
 #include <deque>
 #include <fastdds/dds/core/condition/GuardCondition.hpp>
 #include <fastdds/dds/core/status/StatusMask.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <mutex>
 #include <thread>
 
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/time.hpp"
-#include "dozer/mapping/pipeline.hpp"
 #include "dozer_msgs/msg/HealthPubSubTypes.h"
-#include "dozer_msgs/msg/MapTilePubSubTypes.h"
 #include "dozer_msgs/msg/NominalPathPubSubTypes.h"
 #include "dozer_msgs/msg/VehicleStatePubSubTypes.h"
 #include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
@@ -36,7 +35,8 @@ struct Snapshot {
   std::uint64_t frames_in = 0;
   std::uint64_t frames_dropped = 0;
   std::uint64_t states_in = 0;
-  std::uint64_t tiles_write_failed = 0;  // tile samples Fast DDS refused (write() false)
+  TilePublishCounts tiles;
+  std::size_t tiles_published = 0;  // tiles in the writer's published set
   std::size_t queued = 0;
   double frame_ms = 0.0;
   double frame_ms_max = 0.0;
@@ -61,6 +61,7 @@ struct MappingService::Impl {
   dds::Reader<dozer_msgs::msg::VehicleStatePubSubType> state_reader;
   dds::Writer<dozer_msgs::msg::MapTilePubSubType> tile_writer;
   dds::Writer<dozer_msgs::msg::NominalPathPubSubType> path_writer;
+  TilePublisher tile_publisher;
   eprosima::fastdds::dds::GuardCondition report;
 
   std::mutex mutex;  // guards everything below up to `snapshot`
@@ -81,7 +82,8 @@ struct MappingService::Impl {
         lidar_reader(ctx.participant, "rt/dozer/lidar/points", "lidar_points"),
         state_reader(ctx.participant, "rt/dozer/state/vehicle", "vehicle_state"),
         tile_writer(ctx.participant, "rt/dozer/map/tiles", "map_tiles"),
-        path_writer(ctx.participant, "rt/dozer/reference/nominal_path", "nominal_path") {}
+        path_writer(ctx.participant, "rt/dozer/reference/nominal_path", "nominal_path"),
+        tile_publisher(tile_writer) {}
 
   // Loop thread: lidar frames into the bounded queue.
   void on_lidar() {
@@ -151,7 +153,9 @@ struct MappingService::Impl {
     health.set_counter("obstacle_points", static_cast<std::int64_t>(p.obstacle));
     health.set_counter("cells_updated", static_cast<std::int64_t>(p.fused));
     health.set_counter("tiles_sent", static_cast<std::int64_t>(s.pipeline.tiles_sent));
-    health.set_counter("tiles_write_failed", static_cast<std::int64_t>(s.tiles_write_failed));
+    health.set_counter("tiles_write_failed", static_cast<std::int64_t>(s.tiles.write_failed));
+    health.set_counter("tiles_unregistered", static_cast<std::int64_t>(s.tiles.unregistered));
+    health.set_counter("tiles_unregister_failed", static_cast<std::int64_t>(s.tiles.unregister_failed));
     health.set_counter("paths_sent", static_cast<std::int64_t>(s.pipeline.paths));
     health.set_counter("paths_invalid", static_cast<std::int64_t>(s.pipeline.paths_invalid));
     health.set_counter("store_written", static_cast<std::int64_t>(s.store.written));
@@ -161,6 +165,7 @@ struct MappingService::Impl {
     health.set_gauge("frame_ms", s.frame_ms);
     health.set_gauge("frame_ms_max", s.frame_ms_max);
     health.set_gauge("queue", static_cast<double>(s.queued));
+    health.set_gauge("tiles_published", static_cast<double>(s.tiles_published));
     // No input yet is waiting, not a fault; with input, no path is.
     if (s.have_input && !s.path_ok) {
       health.set_state(dozer_msgs::msg::Health_Constants::DEGRADED);
@@ -178,7 +183,6 @@ struct MappingService::Impl {
     auto next_report = next_tiles;
     SteadyClock::time_point last_valid_path{};
     bool any_valid_path = false;
-    std::vector<dozer_msgs::msg::MapTile> tiles;
     dozer_msgs::msg::NominalPath path_msg;
     std::unique_ptr<sensor_msgs::msg::PointCloud2> frame;
     SteadyClock::time_point frame_since{};
@@ -219,16 +223,23 @@ struct MappingService::Impl {
 
       const auto now = SteadyClock::now();
       if (now >= next_tiles) {
-        tiles.clear();
-        pipeline.take_tiles(tiles, cfg.publish.zstd_level);
-        // One write per changed tile (keyed: the writer keeps the newest per tile for late
-        // joiners). A refusal (e.g. the writer's max_instances) is counted, not silent.
-        std::uint64_t failed = 0;
-        for (const auto& t : tiles) failed += tile_writer.write(t) ? 0 : 1;
-        if (failed > 0) {
-          spdlog::warn("{} of {} map tiles refused by the DDS writer", failed, tiles.size());
+        // Evicted tiles leave the writer, changed ones are written (keyed: the writer keeps the
+        // newest per tile for late joiners). A refusal is counted and logged, not silent.
+        const TilePublishCounts before = tile_publisher.counts();
+        const std::size_t written = tile_publisher.publish(pipeline, cfg.publish.zstd_level);
+        const TilePublishCounts& c = tile_publisher.counts();
+        if (c.write_failed > before.write_failed) {
+          spdlog::warn("{} of {} map tiles refused by the DDS writer", c.write_failed - before.write_failed,
+                       written + (c.write_failed - before.write_failed));
+        }
+        if (c.unregister_failed > before.unregister_failed) {
+          spdlog::warn("{} evicted map tiles not unregistered by the DDS writer",
+                       c.unregister_failed - before.unregister_failed);
+        }
+        {
           std::lock_guard lock(mutex);
-          snapshot.tiles_write_failed += failed;
+          snapshot.tiles = c;
+          snapshot.tiles_published = pipeline.published_tiles();
         }
         next_tiles = now + seconds(cfg.publish.tile_period);
       }
@@ -272,6 +283,42 @@ struct MappingService::Impl {
     }
   }
 };
+
+TilePublisher::TilePublisher(Writer& writer) : writer_(writer) {
+  eprosima::fastdds::dds::DataWriterQos qos = writer_.get().get_qos();
+  qos.writer_data_lifecycle().autodispose_unregistered_instances = false;
+  if (writer_.get().set_qos(qos) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error("rt/dozer/map/tiles: the writer refused autodispose_unregistered_instances = false");
+  }
+}
+
+std::size_t TilePublisher::publish(MappingPipeline& pipeline, int zstd_level) {
+  evicted_.clear();
+  pipeline.take_evicted(evicted_);
+  for (const TileKey& key : evicted_) {
+    key_only_.tile_ix(key.tx);
+    key_only_.tile_iy(key.ty);
+    const ReturnCode_t rc = writer_.get().unregister_instance(&key_only_, eprosima::fastdds::dds::HANDLE_NIL);
+    if (rc == ReturnCode_t::RETCODE_OK) {
+      ++counts_.unregistered;
+    } else if (rc != ReturnCode_t::RETCODE_PRECONDITION_NOT_MET) {  // never written: nothing held
+      ++counts_.unregister_failed;
+    }
+  }
+  tiles_.clear();
+  pipeline.take_tiles(tiles_, zstd_level);
+  std::size_t n = 0;
+  for (const auto& t : tiles_) {
+    if (writer_.write(t)) {
+      ++n;
+    } else {
+      ++counts_.write_failed;
+      pipeline.publish_failed(TileKey{t.tile_ix(), t.tile_iy()});
+    }
+  }
+  counts_.written += n;
+  return n;
+}
 
 namespace {
 

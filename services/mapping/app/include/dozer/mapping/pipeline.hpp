@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -35,6 +36,7 @@ struct PipelineCounters {
   std::uint64_t frames = 0;       // integrated
   std::uint64_t frames_refused = 0;  // malformed PointCloud2
   std::uint64_t tiles_sent = 0;   // MapTile messages produced
+  std::uint64_t tiles_evicted = 0;  // published tiles found evicted (take_evicted)
   std::uint64_t tiles_failed = 0; // encoder refused a tile
   std::uint64_t paths = 0;        // nominal paths fitted
   std::uint64_t paths_invalid = 0;
@@ -65,9 +67,23 @@ class MappingPipeline {
   // PCL backend, left empty by the fast one.
   FrameResult integrate(CloudBuffer& cloud);
 
-  // Changed tiles since the last call as messages (stamp = newest update in the tile, age
-  // relative to it), appended to `out`. Returns how many.
+  // Resident tiles whose newest revision has not been handed out yet, as messages (stamp =
+  // newest update in the tile, age relative to it), appended to `out` in key order: tiles
+  // changed since the last call, tiles reloaded from the store after an eviction and tiles whose
+  // last message was not delivered (publish_failed). Returns how many. Each key enters the
+  // published set with its revision.
   std::size_t take_tiles(std::vector<dozer_msgs::msg::MapTile>& out, int zstd_level = 1);
+  // Keys of the published set that are no longer resident (evicted to the store since),
+  // appended to `out` in key order; they leave the set. The service unregisters their DDS
+  // instances, so the writer's instances stay bounded by the resident tiles; when such a tile
+  // comes back (reloaded and changed) take_tiles hands it out again, its revision continuing.
+  // Returns how many.
+  std::size_t take_evicted(std::vector<TileKey>& out);
+  // The message take_tiles handed out for `key` was not delivered (the writer refused it): the
+  // next take_tiles offers the tile again. The key stays in the published set.
+  void publish_failed(const TileKey& key);
+  // Tiles in the published set (handed out and not yet taken by take_evicted).
+  std::size_t published_tiles() const { return published_.size(); }
   // Fits the nominal path from the newest vehicle state (e, heading = yaw of V). Nothing
   // before any state.
   const NominalPath* fit_path();
@@ -100,6 +116,8 @@ class MappingPipeline {
   CloudBuffer buffer_;
   std::vector<ObstaclePoint> obstacle_points_;
   PipelineCounters counters_;
+  std::map<TileKey, std::uint64_t> published_;  // key → revision handed out (0: offer again)
+  std::vector<TileKey> offer_;                  // take_tiles' scratch
 };
 
 // VehicleState (DDS, quaternions x, y, z, w) → the core's sample (Eigen), t [s] Unix.

@@ -3,7 +3,8 @@
 //        rt/dozer/state/vehicle  (VehicleState, profile vehicle_state)
 //   out  rt/dozer/map/tiles      (MapTile, profile map_tiles: only changed tiles, each with its
 //                                 revision, every publish.tile_period; transient-local keep last 1
-//                                 per key, so a late joiner gets the whole map)
+//                                 per key, so a late joiner gets the whole in-memory map; tiles
+//                                 evicted to the store are unregistered, see TilePublisher)
 //        rt/dozer/reference/nominal_path (NominalPath, profile nominal_path, every path.period)
 //        Health counters and gauges through the shell's HealthPublisher.
 // Threads: the shell's wait-set loop only takes samples — lidar frames into a bounded queue
@@ -13,11 +14,52 @@
 // slow frame never blocks intake. The destructor stops the worker and writes the store.
 #pragma once
 
+#include <cstdint>
 #include <memory>
+#include <vector>
 
+#include "dozer/dds/endpoint.hpp"
+#include "dozer/mapping/pipeline.hpp"
 #include "dozer/mapping/service_config.hpp"
+#include "dozer_msgs/msg/MapTilePubSubTypes.h"
 
 namespace dozer::mapping {
+
+struct TilePublishCounts {
+  std::uint64_t written = 0;            // MapTile samples the writer took
+  std::uint64_t write_failed = 0;       // samples the writer refused (offered again next cycle)
+  std::uint64_t unregistered = 0;       // instances of evicted tiles unregistered
+  std::uint64_t unregister_failed = 0;  // unregister_instance refused (other than "not registered")
+};
+
+// The tile side of rt/dozer/map/tiles for one writer (profile map_tiles). Each publish():
+//  1. unregisters the instance of every tile the pipeline evicted to the store since the last
+//     call (MappingPipeline::take_evicted). Unregister, not dispose: the tile still exists (in
+//     the store), this writer only stops holding it, and Fast DDS frees the writer's instance once
+//     the unregistration is acknowledged, and a reader's once it has taken the notification. The
+//     constructor sets writer_data_lifecycle.autodispose_unregistered_instances = false (the
+//     Fast DDS 2.9 XML has no element for it), so readers see NOT_ALIVE_NO_WRITERS, not DISPOSED.
+//  2. writes every tile take_tiles hands out; a refused write is offered again next cycle.
+// So the writer holds at most the resident tiles plus the unregistrations in flight, and a late
+// joiner gets exactly the in-memory map; evicted tiles live in the store, not in DDS history.
+// Not thread-safe: the service's worker thread calls it.
+class TilePublisher {
+ public:
+  using Writer = dds::Writer<dozer_msgs::msg::MapTilePubSubType>;
+  // Throws std::runtime_error when the writer refuses the lifecycle QoS change.
+  explicit TilePublisher(Writer& writer);
+
+  // One cycle (1. then 2. above); returns the tiles written.
+  std::size_t publish(MappingPipeline& pipeline, int zstd_level);
+  const TilePublishCounts& counts() const { return counts_; }
+
+ private:
+  Writer& writer_;
+  std::vector<TileKey> evicted_;
+  std::vector<dozer_msgs::msg::MapTile> tiles_;
+  dozer_msgs::msg::MapTile key_only_;
+  TilePublishCounts counts_;
+};
 
 class MappingService {
  public:
