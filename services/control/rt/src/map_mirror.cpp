@@ -41,9 +41,13 @@ maptile::Result MapMirror::add(const dozer_msgs::msg::MapTile& msg) {
     epoch_ = msg.map_epoch();
   }
   const auto key = std::make_pair(msg.tile_ix(), msg.tile_iy());
+  const std::int64_t stamp_ns = std::int64_t{msg.stamp().sec()} * 1'000'000'000 + msg.stamp().nanosec();
   auto it = tiles_.find(key);
-  if (it != tiles_.end() && it->second.revision > msg.revision()) return r;  // older: keep ours
+  // Older: keep ours. A lower revision with a newer stamp is a tile dozer-mapping made afresh
+  // after evicting it without a store (its revisions restart at 1): the newer ground wins.
+  if (it != tiles_.end() && it->second.revision > msg.revision() && it->second.stamp_ns >= stamp_ns) return r;
   t.revision = msg.revision();
+  t.stamp_ns = stamp_ns;
   t.origin_x = msg.origin_x();
   t.origin_y = msg.origin_y();
   t.resolution = msg.resolution();

@@ -84,5 +84,27 @@ TEST(MapMirror, NewerEpochReplacesOlderTilesAndFarTilesAreEvicted) {
   EXPECT_EQ(m.tiles(), 0u);
 }
 
+TEST(MapMirror, OlderRevisionIsRefusedUnlessItsGroundIsNewer) {
+  MapMirror m;
+  auto stamped = [](std::uint64_t revision, std::int32_t sec, float dz) {
+    dozer_msgs::msg::MapTile t = plane_tile(revision);
+    maptile::TileLayers l;
+    EXPECT_TRUE(maptile::from_msg(t, l));
+    for (float& z : l.z) z += dz;
+    EXPECT_TRUE(maptile::to_msg(l, maptile::TilePlacement{}, t));
+    t.revision(revision);
+    t.map_epoch(1);
+    t.stamp().sec(sec);
+    return t;
+  };
+  ASSERT_TRUE(m.add(stamped(5, 100, 0.0F)));
+  ASSERT_TRUE(m.add(stamped(4, 90, 1.0F)));  // a late, older copy: ours stays
+  EXPECT_NEAR(m.elevation(1.05, 5.05), 1.11, 1e-3);
+  // dozer-mapping evicted the tile without a store and rebuilt it: revision 1, newer ground.
+  ASSERT_TRUE(m.add(stamped(1, 200, -0.5F)));
+  EXPECT_NEAR(m.elevation(1.05, 5.05), 0.61, 1e-3);
+  EXPECT_EQ(m.tiles(), 1u);
+}
+
 }  // namespace
 }  // namespace dozer::control_rt

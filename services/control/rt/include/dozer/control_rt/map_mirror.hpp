@@ -58,10 +58,15 @@ class MapMirror {
  public:
   explicit MapMirror(const MapCheckParams& p = {}) : p_(p) {}
 
-  // Decodes and stores a tile (replacing the key's older revision; a newer map epoch drops all
-  // tiles of older epochs). Returns the decoder's result; a bad tile leaves the mirror as it was.
+  // Decodes and stores a tile (replacing the key's older revision — unless the older-revision
+  // tile has a newer stamp, i.e. dozer-mapping rebuilt it without a store —; a newer map epoch
+  // drops all tiles of older epochs). Returns the decoder's result; a bad tile leaves the mirror
+  // as it was.
   maptile::Result add(const dozer_msgs::msg::MapTile& msg);
-  // Drops tiles whose centre is farther than keep_radius from (x, y) [m] in I.
+  // Drops tiles whose centre is farther than keep_radius from (x, y) [m] in I. This is the
+  // mirror's only eviction: when dozer-mapping evicts a tile to its store it unregisters the
+  // tile's DDS instance, and the feed's take() consumes that notice (freeing the reader's
+  // instance) without touching the mirrored copy, which is still the tile's newest state.
   std::size_t evict_far(double x, double y);
   // Elevation [m] of the observed cell holding (x, y), or NaN.
   double elevation(double x, double y) const;
@@ -74,6 +79,7 @@ class MapMirror {
  private:
   struct Tile {
     std::uint64_t revision = 0;
+    std::int64_t stamp_ns = 0;  // [ns] Unix, MapTile.stamp (newest observation in the tile)
     double origin_x = 0.0, origin_y = 0.0;
     float resolution = 0.2F;
     maptile::TileLayers layers;
