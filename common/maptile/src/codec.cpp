@@ -11,27 +11,22 @@
 #include <limits>
 #include <memory>
 
+#include "codec_internal.hpp"
 #include "dozer/maptile/crc32c.hpp"
 
 namespace dozer::maptile {
 namespace {
 
-constexpr std::uint8_t kMagic[4] = {'D', 'Z', 'M', 'T'};
-constexpr double kZMax = 2e6;                 // [m] |z| accepted by the encoder
-constexpr std::int64_t kZMaxMm = 2'000'000'000;
+using internal::fail;
+using internal::format;
+using internal::get_u16;
+using internal::get_u32;
+using internal::kMagic;
+using internal::kZMaxMm;
+using internal::put_u16;
+using internal::put_u32;
 constexpr std::int64_t kResidualMax = std::int64_t{1} << 40;
 constexpr std::size_t kMaxVarintBytes = 10;
-
-__attribute__((format(printf, 1, 2))) std::string format(const char* fmt, ...) {
-  char buf[160];
-  va_list args;
-  va_start(args, fmt);
-  std::vsnprintf(buf, sizeof buf, fmt, args);
-  va_end(args);
-  return buf;
-}
-
-Result fail(Error e, std::string detail) { return Result{e, std::move(detail)}; }
 
 std::uint64_t zigzag(std::int64_t v) {
   return (static_cast<std::uint64_t>(v) << 1) ^ static_cast<std::uint64_t>(v >> 63);
@@ -59,22 +54,6 @@ bool get_varint(const std::uint8_t*& p, const std::uint8_t* end, std::uint64_t& 
     if ((b & 0x80U) == 0) return true;
   }
   return false;
-}
-
-void put_u16(std::uint8_t* p, std::uint16_t v) {
-  p[0] = static_cast<std::uint8_t>(v);
-  p[1] = static_cast<std::uint8_t>(v >> 8);
-}
-void put_u32(std::uint8_t* p, std::uint32_t v) {
-  for (int i = 0; i < 4; ++i) p[i] = static_cast<std::uint8_t>(v >> (8 * i));
-}
-std::uint16_t get_u16(const std::uint8_t* p) {
-  return static_cast<std::uint16_t>(p[0] | (p[1] << 8));
-}
-std::uint32_t get_u32(const std::uint8_t* p) {
-  std::uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(p[i]) << (8 * i);
-  return v;
 }
 
 // Version 1 elevation predictor: planar left + below − below-left, the first row/column falling
@@ -149,6 +128,7 @@ struct ZstdDeleter {
 };
 
 struct Scratch {
+  internal::Quantized quantized;
   std::vector<std::int64_t> q;
   std::vector<std::int64_t> c, vc, ac;  // encoder: codes of the observed cells
   std::vector<std::uint8_t> zs, vs, as;  // v2 streams before concatenation
@@ -161,17 +141,70 @@ Scratch& scratch() {
   return s;
 }
 
+}  // namespace
+
 // variance_from_code() as float for every code (decode looks it up instead of calling exp2).
-const std::vector<float>& variance_table() {
-  static const std::vector<float> table = [] {
-    std::vector<float> t(variance_code_max() + 1U);
-    for (std::size_t c = 0; c < t.size(); ++c) t[c] = static_cast<float>(variance_from_code(static_cast<std::uint32_t>(c)));
+const std::vector<float>& internal::variance_table(unsigned codes_per_octave) {
+  auto make = [](unsigned k) {
+    std::vector<float> t(variance_code_max(k) + 1U);
+    for (std::size_t c = 0; c < t.size(); ++c) t[c] = static_cast<float>(variance_from_code(static_cast<std::uint32_t>(c), k));
     return t;
-  }();
-  return table;
+  };
+  static const std::vector<float> t8 = make(8);
+  static const std::vector<float> t16 = make(16);
+  return codes_per_octave == 8 ? t8 : t16;
 }
 
-}  // namespace
+Result internal::quantize(const TileLayers& tile, unsigned var_codes_per_octave, Quantized& q) {
+  const std::size_t n = tile.cells();
+  if (n == 0 || n > kMaxCells) {
+    return fail(Error::kBadInput, format("%ux%u cells", tile.cells_x, tile.cells_y));
+  }
+  if (tile.z.size() != n || tile.variance.size() != n || tile.age.size() != n) {
+    return fail(Error::kBadInput, format("layers of %zu/%zu/%zu values for %zu cells",
+                                         tile.z.size(), tile.variance.size(), tile.age.size(), n));
+  }
+  if (var_codes_per_octave != 8 && var_codes_per_octave != 16) {
+    return fail(Error::kBadInput, format("%u variance codes per octave, supported 8 and 16", var_codes_per_octave));
+  }
+  double z_min = std::numeric_limits<double>::infinity();
+  std::uint32_t observed = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float z = tile.z[i];
+    if (std::isnan(z)) continue;
+    if (!(std::fabs(static_cast<double>(z)) <= internal::kZMax)) return fail(Error::kBadInput, format("cell %zu: z = %g", i, double{z}));
+    if (!(tile.variance[i] >= 0.0F) || !(tile.age[i] >= 0.0F)) {
+      return fail(Error::kBadInput, format("cell %zu: variance %g, age %g", i,
+                                           double{tile.variance[i]}, double{tile.age[i]}));
+    }
+    z_min = std::min(z_min, static_cast<double>(z));
+    ++observed;
+  }
+  q.nx = tile.cells_x;
+  q.ny = tile.cells_y;
+  q.n = n;
+  q.observed = observed;
+  q.var_codes_per_octave = var_codes_per_octave;
+  q.base_mm = observed ? std::llround(z_min * 1000.0) : 0;
+  q.seen.assign(n, 0);
+  q.z.assign(n, 0);
+  q.var.assign(n, 0);
+  q.age.assign(n, 0);
+  std::int64_t age_base = kAgeCodeMax;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (std::isnan(tile.z[i])) continue;
+    q.seen[i] = 1;
+    q.z[i] = std::llround(static_cast<double>(tile.z[i]) * 1000.0) - q.base_mm;
+    q.var[i] = static_cast<std::int64_t>(variance_code(tile.variance[i], var_codes_per_octave));
+    q.age[i] = static_cast<std::int64_t>(age_code(tile.age[i]));
+    age_base = std::min(age_base, q.age[i]);
+  }
+  q.age_base = observed ? age_base : 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (q.seen[i]) q.age[i] -= q.age_base;
+  }
+  return {};
+}
 
 void TileLayers::resize(std::uint16_t nx, std::uint16_t ny) {
   cells_x = nx;
@@ -189,21 +222,21 @@ std::string_view to_string(Error e) {
     case Error::kBadHeader: return "bad header";
     case Error::kBadVersion: return "bad version";
     case Error::kCellCountMismatch: return "cells count mismatch";
-    case Error::kTruncatedFrame: return "truncated or corrupt zstd frame";
+    case Error::kTruncatedFrame: return "truncated or corrupt frame";
     case Error::kValueOutOfRange: return "value out of range";
     case Error::kBadInput: return "bad input";
   }
   return "?";
 }
 
-std::uint32_t variance_code(double variance) {
+std::uint32_t variance_code(double variance, unsigned codes_per_octave) {
   const double v = std::clamp(variance, kVarMin, kVarMax);
-  return static_cast<std::uint32_t>(std::lround(kVarCodesPerOctave * std::log2(v / kVarMin)));
+  return static_cast<std::uint32_t>(std::lround(static_cast<double>(codes_per_octave) * std::log2(v / kVarMin)));
 }
-double variance_from_code(std::uint32_t code) {
-  return kVarMin * std::exp2(static_cast<double>(code) / kVarCodesPerOctave);
+double variance_from_code(std::uint32_t code, unsigned codes_per_octave) {
+  return kVarMin * std::exp2(static_cast<double>(code) / static_cast<double>(codes_per_octave));
 }
-std::uint32_t variance_code_max() { return variance_code(kVarMax); }
+std::uint32_t variance_code_max(unsigned codes_per_octave) { return variance_code(kVarMax, codes_per_octave); }
 std::uint32_t age_code(double age) {
   const double c = std::round(std::max(age, 0.0) / kAgeStep);
   return c >= kAgeCodeMax ? kAgeCodeMax : static_cast<std::uint32_t>(c);
@@ -212,45 +245,39 @@ double age_from_code(std::uint32_t code) { return kAgeStep * static_cast<double>
 
 Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint32_t& checksum,
               int zstd_level, EncodeStats* stats) {
-  const std::size_t n = tile.cells();
-  const std::size_t nx = tile.cells_x;
-  if (n == 0 || n > kMaxCells) {
-    return fail(Error::kBadInput, format("%ux%u cells", tile.cells_x, tile.cells_y));
-  }
-  if (tile.z.size() != n || tile.variance.size() != n || tile.age.size() != n) {
-    return fail(Error::kBadInput, format("layers of %zu/%zu/%zu values for %zu cells",
-                                         tile.z.size(), tile.variance.size(), tile.age.size(), n));
-  }
-  // Base elevation and validation.
-  double z_min = std::numeric_limits<double>::infinity();
-  std::uint32_t observed = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    const float z = tile.z[i];
-    if (std::isnan(z)) continue;
-    if (!(std::fabs(static_cast<double>(z)) <= kZMax)) return fail(Error::kBadInput, format("cell %zu: z = %g", i, double{z}));
-    if (!(tile.variance[i] >= 0.0F) || !(tile.age[i] >= 0.0F)) {
-      return fail(Error::kBadInput, format("cell %zu: variance %g, age %g", i,
-                                           double{tile.variance[i]}, double{tile.age[i]}));
-    }
-    z_min = std::min(z_min, static_cast<double>(z));
-    ++observed;
-  }
-  const std::int64_t base_mm = observed ? std::llround(z_min * 1000.0) : 0;
+  (void)zstd_level;  // version 3 has no zstd stage
+  return encode(tile, data, checksum, EncodeOptions{}, stats);
+}
 
-  Scratch& s = scratch();
-  // The codes of the observed cells: elevation [mm] above base, variance, age.
-  s.c.assign(n, 0);
-  s.vc.assign(n, 0);
-  s.ac.assign(n, 0);
-  std::int64_t age_base = kAgeCodeMax;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (std::isnan(tile.z[i])) continue;
-    s.c[i] = std::llround(static_cast<double>(tile.z[i]) * 1000.0) - base_mm;
-    s.vc[i] = static_cast<std::int64_t>(variance_code(tile.variance[i]));
-    s.ac[i] = static_cast<std::int64_t>(age_code(tile.age[i]));
-    age_base = std::min(age_base, s.ac[i]);
+Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint32_t& checksum,
+              const EncodeOptions& options, EncodeStats* stats) {
+  if (options.version != 2 && options.version != 3) {
+    return fail(Error::kBadInput, format("version %u, encoder writes 2 and 3", options.version));
   }
-  if (observed == 0) age_base = 0;
+  if (options.version == 2 && options.var_codes_per_octave != 16) {
+    return fail(Error::kBadInput, format("version 2 has 16 variance codes per octave, not %u", options.var_codes_per_octave));
+  }
+  Scratch& s = scratch();
+  internal::Quantized& qt = s.quantized;
+  if (Result r = internal::quantize(tile, options.var_codes_per_octave, qt); !r) return r;
+  if (options.version == 3) {
+    if (stats != nullptr) *stats = EncodeStats{};
+    Result r = internal::encode_v3(qt, data, stats);
+    if (!r) return r;
+    checksum = crc32c(data);
+    return {};
+  }
+  const int zstd_level = options.zstd_level;
+  const std::size_t n = qt.n;
+  const std::size_t nx = qt.nx;
+  const std::int64_t base_mm = qt.base_mm;
+  const std::int64_t age_base = qt.age_base;
+  const std::uint32_t observed = qt.observed;
+  // The codes of the observed cells: elevation [mm] above base, variance, age (v2 encodes the
+  // age codes above age_base, as quantize() gives them).
+  s.c = qt.z;
+  s.vc = qt.var;
+  s.ac = qt.age;
   const std::size_t ny = tile.cells_y;
   // Stream 1: the presence bitmap.
   std::vector<std::uint8_t>& body = s.body;
@@ -288,7 +315,6 @@ Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint
   s.zs.clear();
   s.vs.clear();
   s.as.clear();
-  for (std::size_t i = 0; i < n; ++i) s.ac[i] -= age_base;  // unobserved cells: overwritten below
   std::uint64_t run = 0;
   for (std::size_t iy = 0, i = 0; iy < ny; ++iy) {
     for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
@@ -319,7 +345,7 @@ Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint
   data.resize(kHeaderBytes + ZSTD_compressBound(raw_size) + 64);
   std::uint8_t* h = data.data();
   std::memcpy(h, kMagic, 4);
-  h[4] = kVersion;
+  h[4] = 2;
   h[5] = kind;
   put_u16(h + 6, tile.cells_x);
   put_u16(h + 8, tile.cells_y);
@@ -366,13 +392,14 @@ Result decode(std::span<const std::uint8_t> data, std::uint32_t checksum, TileLa
   const std::uint8_t* h = data.data();
   if (std::memcmp(h, kMagic, 4) != 0) return fail(Error::kBadHeader, "magic is not DZMT");
   const std::uint8_t version = h[4];
-  if (version != 1 && version != kVersion) {
-    return fail(Error::kBadVersion, format("version %u, decoder knows 1 and %u", version, kVersion));
+  if (version != 1 && version != 2 && version != 3) {
+    return fail(Error::kBadVersion, format("version %u, decoder knows 1, 2 and 3", version));
   }
+  if (version == 3) return internal::decode_v3(data, out, expected_x, expected_y);
   const std::uint8_t kind = h[5];
   const std::int64_t age_base = get_u16(h + 10);
   if (version == 1 && (kind != 0 || age_base != 0)) return fail(Error::kBadHeader, "v1 flags/reserved not zero");
-  if (version == 2 && kind >= kZPredictors) {
+  if (kind >= kZPredictors) {
     return fail(Error::kBadHeader, format("elevation predictor %u, decoder knows 0..%u", kind, kZPredictors - 1U));
   }
   const std::uint16_t cx = get_u16(h + 6);
@@ -429,7 +456,7 @@ Result decode(std::span<const std::uint8_t> data, std::uint32_t checksum, TileLa
   out.resize(cx, cy);
   s.q.assign(n, 0);
   const std::size_t nx = cx;
-  const std::vector<float>& var_table = variance_table();
+  const std::vector<float>& var_table = internal::variance_table(16);
   if (version == 2) {
     // Find where the variance and age streams start (the end byte of every varint has its top
     // bit clear), then decode the three layers in one scan.

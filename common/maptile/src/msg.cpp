@@ -8,8 +8,14 @@ namespace dozer::maptile {
 
 Result to_msg(const TileLayers& layers, const TilePlacement& where, dozer_msgs::msg::MapTile& msg,
               int zstd_level) {
+  (void)zstd_level;
+  return to_msg(layers, where, msg, EncodeOptions{});
+}
+
+Result to_msg(const TileLayers& layers, const TilePlacement& where, dozer_msgs::msg::MapTile& msg,
+              const EncodeOptions& options) {
   std::uint32_t crc = 0;
-  Result r = encode(layers, msg.data(), crc, zstd_level);
+  Result r = encode(layers, msg.data(), crc, options);
   if (!r) return r;
   if (msg.data().size() > dozer_msgs::msg::MapTile_Constants::MAX_DATA_BYTES) {
     return Result{Error::kBadInput, std::to_string(msg.data().size()) + " bytes exceed MAX_DATA_BYTES"};

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 #include "dozer/maptile/crc32c.hpp"
@@ -46,7 +47,9 @@ TileLayers terrain_tile(std::mt19937& rng) {
   return t;
 }
 
-void expect_round_trip(const TileLayers& in, const TileLayers& out) {
+void expect_round_trip(const TileLayers& in, const TileLayers& out, unsigned codes_per_octave = 16) {
+  // Half a code step in log2: 2^(1/(2K)) − 1 (2.19 % at K = 16, 4.43 % at K = 8), plus float.
+  const double var_tol = std::exp2(0.5 / codes_per_octave) - 1.0 + 1e-4;
   ASSERT_EQ(out.cells_x, in.cells_x);
   ASSERT_EQ(out.cells_y, in.cells_y);
   for (std::size_t i = 0; i < in.cells(); ++i) {
@@ -57,47 +60,137 @@ void expect_round_trip(const TileLayers& in, const TileLayers& out) {
     // 0.5 mm quantization plus float32 rounding of values up to 150 m (~8 µm)
     EXPECT_NEAR(out.z[i], in.z[i], 0.5e-3 + 2e-5) << i;
     const double v = std::clamp(double{in.variance[i]}, kVarMin, kVarMax);
-    EXPECT_NEAR(double{out.variance[i]} / v, 1.0, 0.022) << i;
+    EXPECT_NEAR(double{out.variance[i]} / v, 1.0, var_tol) << i;
     EXPECT_NEAR(out.age[i], std::min(double{in.age[i]}, 6553.5), 0.05 + 1e-3) << i;
   }
 }
 
+// The formats the encoder writes: default (v3, 16 codes/octave), v3 at 8, v2.
+const EncodeOptions kFormats[] = {EncodeOptions{}, EncodeOptions{.version = 3, .var_codes_per_octave = 8},
+                                  EncodeOptions{.version = 2}};
+
+// Encodes with `opt`, checks the header's version and precision, decodes, compares.
+void round_trip(const TileLayers& in, const EncodeOptions& opt, std::size_t* size = nullptr) {
+  std::vector<std::uint8_t> data;
+  std::uint32_t crc = 0;
+  const Result e = encode(in, data, crc, opt);
+  ASSERT_TRUE(e) << e.detail;
+  ASSERT_GE(data.size(), kHeaderBytes);
+  EXPECT_EQ(data[4], opt.version);
+  if (opt.version == 3) {
+    EXPECT_EQ(data[5], opt.var_codes_per_octave);
+  }
+  TileLayers out;
+  const Result r = decode(data, crc, out, in.cells_x, in.cells_y);
+  ASSERT_TRUE(r) << to_string(r.error) << ": " << r.detail;
+  expect_round_trip(in, out, opt.var_codes_per_octave);
+  if (size != nullptr) *size = data.size();
+}
+
 TEST(TileCodec, RandomTilesRoundTripWithinQuantization) {
-  std::mt19937 rng(7);
-  for (double p : {0.0, 0.1, 0.5, 1.0}) {
-    const TileLayers in = random_tile(rng, 64, 64, p);
-    std::vector<std::uint8_t> data;
-    std::uint32_t crc = 0;
-    ASSERT_TRUE(encode(in, data, crc)) << p;
-    TileLayers out;
-    const Result r = decode(data, crc, out, 64, 64);
-    ASSERT_TRUE(r) << r.detail;
-    expect_round_trip(in, out);
+  for (const EncodeOptions& opt : kFormats) {
+    std::mt19937 rng(7);
+    for (double p : {0.0, 0.1, 0.5, 0.9, 1.0}) {
+      SCOPED_TRACE(testing::Message() << "v" << int{opt.version} << "/" << int{opt.var_codes_per_octave} << " p " << p);
+      round_trip(random_tile(rng, 64, 64, p), opt);
+    }
   }
 }
 
-TEST(TileCodec, OddSizedTilesRoundTrip) {
-  std::mt19937 rng(11);
-  const TileLayers in = random_tile(rng, 7, 3, 0.6);
+TEST(TileCodec, DefaultFormatIsVersion3AtSixteenCodesPerOctave) {
+  std::mt19937 rng(8);
+  const TileLayers in = terrain_tile(rng);
   std::vector<std::uint8_t> data;
   std::uint32_t crc = 0;
   ASSERT_TRUE(encode(in, data, crc));
-  TileLayers out;
-  ASSERT_TRUE(decode(data, crc, out));
-  expect_round_trip(in, out);
+  EXPECT_EQ(data[4], 3);
+  EXPECT_EQ(data[5], 16);
+  EXPECT_EQ(kVersion, 3);
+}
+
+// Tiles at the edges of what the format holds, in every format.
+TEST(TileCodec, EdgeCaseTilesRoundTrip) {
+  std::vector<TileLayers> tiles;
+  TileLayers t;
+  t.resize(64, 64);  // nothing observed
+  tiles.push_back(t);
+  for (std::size_t i = 0; i < t.cells(); ++i) {  // every cell the same
+    t.z[i] = 3.25F;
+    t.variance[i] = 2.5e-5F;
+    t.age[i] = 0.7F;
+  }
+  tiles.push_back(t);
+  t.resize(16, 16);  // extremes: ±2·10⁶ m side by side, variances beyond both clamps, huge ages
+  for (std::size_t i = 0; i < t.cells(); ++i) {
+    t.z[i] = i % 2 == 0 ? -2e6F : 2e6F;
+    t.variance[i] = i % 3 == 0 ? 0.0F : (i % 3 == 1 ? 1e12F : 1e-10F);
+    t.age[i] = i % 5 == 0 ? 1e9F : static_cast<float>(i);
+  }
+  tiles.push_back(t);
+  t.resize(1, 1);  // one cell
+  t.z[0] = -7.5F;
+  t.variance[0] = 1e-3F;
+  t.age[0] = 6553.4F;
+  tiles.push_back(t);
+  std::mt19937 rng(17);
+  tiles.push_back(random_tile(rng, 1, 50, 0.8));   // one column
+  tiles.push_back(random_tile(rng, 50, 1, 0.8));   // one row
+  tiles.push_back(random_tile(rng, 2, 3, 1.0));    // narrower than the taps
+  tiles.push_back(random_tile(rng, 300, 200, 0.3));
+  // Partially observed terrain: a corner, scattered holes, and a band never seen.
+  TileLayers part = terrain_tile(rng);
+  std::bernoulli_distribution hole(0.3);
+  for (std::size_t i = 0; i < part.cells(); ++i) {
+    if (hole(rng) || (i / 64 > 20 && i / 64 < 30)) part.z[i] = std::numeric_limits<float>::quiet_NaN();
+  }
+  tiles.push_back(part);
+  for (const EncodeOptions& opt : kFormats) {
+    for (std::size_t k = 0; k < tiles.size(); ++k) {
+      SCOPED_TRACE(testing::Message() << "v" << int{opt.version} << "/" << int{opt.var_codes_per_octave} << " tile " << k);
+      round_trip(tiles[k], opt);
+    }
+  }
+}
+
+// On terrain the context-modelled v3 is smaller than v2, and 8 codes per octave smaller again.
+TEST(TileCodec, Version3SmallerThanVersion2OnTerrain) {
+  std::mt19937 rng(12);
+  const TileLayers in = terrain_tile(rng);
+  std::size_t v3 = 0, v3_8 = 0, v2 = 0;
+  round_trip(in, kFormats[0], &v3);
+  round_trip(in, kFormats[1], &v3_8);
+  round_trip(in, kFormats[2], &v2);
+  EXPECT_LT(v3, v2);
+  EXPECT_LT(v3_8, v3);
+}
+
+TEST(TileCodec, EncoderRejectsUnsupportedOptions) {
+  std::mt19937 rng(2);
+  const TileLayers in = random_tile(rng, 8, 8, 0.5);
+  std::vector<std::uint8_t> data;
+  std::uint32_t crc = 0;
+  Result r = encode(in, data, crc, EncodeOptions{.version = 3, .var_codes_per_octave = 12});
+  EXPECT_EQ(r.error, Error::kBadInput);
+  EXPECT_NE(r.detail.find("12"), std::string::npos) << r.detail;
+  EXPECT_EQ(encode(in, data, crc, EncodeOptions{.version = 2, .var_codes_per_octave = 8}).error, Error::kBadInput);
+  EXPECT_EQ(encode(in, data, crc, EncodeOptions{.version = 1}).error, Error::kBadInput);
+  EXPECT_EQ(encode(in, data, crc, EncodeOptions{.version = 4}).error, Error::kBadInput);
+}
+
+TEST(TileCodec, OddSizedTilesRoundTrip) {
+  for (const EncodeOptions& opt : kFormats) {
+    std::mt19937 rng(11);
+    round_trip(random_tile(rng, 7, 3, 0.6), opt);
+  }
 }
 
 TEST(TileCodec, TerrainTileRoundTripsAndCompressesEightfold) {
   std::mt19937 rng(3);
   const TileLayers in = terrain_tile(rng);
-  std::vector<std::uint8_t> data;
-  std::uint32_t crc = 0;
-  ASSERT_TRUE(encode(in, data, crc));
-  TileLayers out;
-  ASSERT_TRUE(decode(data, crc, out, 64, 64));
-  expect_round_trip(in, out);
+  std::size_t size = 0;
+  round_trip(in, EncodeOptions{}, &size);
   const double raw = 64.0 * 64.0 * 8.0;  // float32 elevation + variance
-  EXPECT_GE(raw / static_cast<double>(data.size()), 8.0) << data.size() << " bytes";
+  EXPECT_GE(raw / static_cast<double>(size), 8.0) << size << " bytes";
 }
 
 TEST(TileCodec, QuantizersByHand) {
@@ -109,6 +202,11 @@ TEST(TileCodec, QuantizersByHand) {
   EXPECT_EQ(age_code(1.26), 13U);
   EXPECT_EQ(age_code(1e9), kAgeCodeMax);
   EXPECT_DOUBLE_EQ(age_from_code(600), 60.0);
+  // 8 codes per octave: half the codes, one octave = 8.
+  EXPECT_EQ(variance_code(2 * kVarMin, 8), 8U);
+  EXPECT_DOUBLE_EQ(variance_from_code(16, 8), 4 * kVarMin);
+  EXPECT_EQ(variance_code_max(8), 425U);  // round(8 log2(1e16)) = round(425.2)
+  EXPECT_EQ(variance_code(3e-5, 8), 146U);  // 8 log2(3e5) = 145.56
 }
 
 TEST(TileCodec, EncoderRejectsBadLayers) {
@@ -168,7 +266,7 @@ TEST_F(Corrupt, MagicAndVersion) {
   d[0] = 'X';
   EXPECT_EQ(decode_resigned(d).error, Error::kBadHeader);
   d = data_;
-  d[4] = 3;  // the decoder knows 1 and 2
+  d[4] = 4;  // the decoder knows 1, 2 and 3
   EXPECT_EQ(decode_resigned(d).error, Error::kBadVersion);
 }
 
@@ -194,7 +292,7 @@ TEST_F(Corrupt, VarianceCodeOutOfRange) {
   t.variance[0] = 1e-4F;
   std::vector<std::uint8_t> d;
   std::uint32_t crc = 0;
-  ASSERT_TRUE(encode(t, d, crc));
+  ASSERT_TRUE(encode(t, d, crc, EncodeOptions{.version = 2}));
   // Hand-built body: mask 0b01, elevation residual 0, variance code step +4000 (> 850), age 0.
   std::vector<std::uint8_t> body{0x01, 0x00, 0xC0, 0x3E, 0x00};  // zigzag(4000) = 8000 = 0xC0 0x3E
   // A zstd frame holding the body as one raw block: magic, frame header descriptor 0x20
@@ -271,8 +369,8 @@ TEST(TileCodecVersions, Version2AgeRunsAndPredictorChecked) {
   EXPECT_NE(r.detail.find("predictor"), std::string::npos) << r.detail;
 }
 
-// Each of the three elevation predictors is chosen where it fits, and round-trips.
-TEST(TileCodec, PredictorChosenPerTileAndRoundTrips) {
+// Version 2: each of the three elevation predictors is chosen where it fits, and round-trips.
+TEST(TileCodecVersions, Version2PredictorChosenPerTileAndRoundTrips) {
   std::mt19937 rng(21);
   std::normal_distribution<double> noise(0.0, 0.004);
   auto plane = [&](double gx, double gy, double sigma) {
@@ -298,7 +396,8 @@ TEST(TileCodec, PredictorChosenPerTileAndRoundTrips) {
     const TileLayers in = plane(c.gx, c.gy, c.sigma);
     std::vector<std::uint8_t> data;
     std::uint32_t crc = 0;
-    ASSERT_TRUE(encode(in, data, crc));
+    ASSERT_TRUE(encode(in, data, crc, EncodeOptions{.version = 2}));
+    EXPECT_EQ(data[4], 2);
     EXPECT_EQ(data[5], c.kind) << c.gx << " " << c.gy;
     TileLayers out;
     ASSERT_TRUE(decode(data, crc, out, 64, 64));
@@ -319,37 +418,113 @@ TEST(TileCodec, SaturatedAgesAboveTheTileBaseRoundTrip) {
   expect_round_trip(in, out);
 }
 
-TEST_F(Corrupt, RandomAndMutatedBuffersNeverCrash) {
-  std::mt19937 rng(1234);
+// Random buffers and mutations (byte changes, truncations) of an encoded tile, each with its
+// checksum recomputed so that the structural checks are reached: never a crash or an
+// out-of-bounds read (run under the sanitizer preset too), and a rejection always says why.
+void fuzz(const std::vector<std::uint8_t>& good, int iterations, std::uint32_t seed) {
+  std::mt19937 rng(seed);
   std::uniform_int_distribution<int> byte(0, 255);
   int accepted = 0;
-  for (int iter = 0; iter < 3000; ++iter) {
+  for (int iter = 0; iter < iterations; ++iter) {
     std::vector<std::uint8_t> d;
     if (iter % 3 == 0) {
       d.resize(static_cast<std::size_t>(byte(rng)) * 4);
       for (auto& b : d) b = static_cast<std::uint8_t>(byte(rng));
-      if (d.size() >= 4 && iter % 2 == 0) {  // give it the right magic now and then
+      if (d.size() >= 6 && iter % 2 == 0) {  // give it the right magic and a known version now and then
         d[0] = 'D'; d[1] = 'Z'; d[2] = 'M'; d[3] = 'T';
+        d[4] = static_cast<std::uint8_t>(1 + iter % 3);
+        if (d[4] == 3) d[5] = iter % 4 == 0 ? 8 : 16;
       }
     } else {
-      d = data_;
+      d = good;
       const int flips = 1 + iter % 8;
       for (int k = 0; k < flips; ++k) {
-        d[static_cast<std::size_t>(rng() % d.size())] = static_cast<std::uint8_t>(byte(rng));
+        // Half of the changes inside the first 48 bytes (header, weights), half anywhere.
+        const std::size_t at = k % 2 == 0 ? rng() % std::min<std::size_t>(d.size(), 48) : rng() % d.size();
+        d[at] = static_cast<std::uint8_t>(byte(rng));
       }
       if (iter % 5 == 0) d.resize(rng() % d.size());
+      if (iter % 7 == 0) d.push_back(static_cast<std::uint8_t>(byte(rng)));
     }
     TileLayers out;
     const Result r = decode(d, crc32c(d), out);
     if (r) {
       ++accepted;
       ASSERT_EQ(out.z.size(), out.cells());
+      ASSERT_EQ(out.variance.size(), out.cells());
+      ASSERT_EQ(out.age.size(), out.cells());
     } else {
       EXPECT_NE(r.error, Error::kNone);
-      EXPECT_FALSE(r.detail.empty());
+      EXPECT_FALSE(r.detail.empty()) << to_string(r.error);
     }
   }
-  EXPECT_LT(accepted, 3000);
+  EXPECT_LT(accepted, iterations);
+}
+
+TEST_F(Corrupt, RandomAndMutatedBuffersNeverCrash) {
+  ASSERT_EQ(data_[4], 3);
+  fuzz(data_, 3000, 1234);
+}
+
+TEST_F(Corrupt, RandomAndMutatedBuffersNeverCrashOtherFormats) {
+  for (const EncodeOptions& opt : {kFormats[1], kFormats[2]}) {
+    std::vector<std::uint8_t> d;
+    std::uint32_t crc = 0;
+    ASSERT_TRUE(encode(tile_, d, crc, opt));
+    fuzz(d, 1000, 99U + opt.version);
+  }
+}
+
+TEST_F(Corrupt, Version3HeaderChecks) {
+  ASSERT_EQ(data_[4], 3);
+  auto d = data_;
+  d[5] = 12;  // codes per octave
+  Result r = decode_resigned(d);
+  EXPECT_EQ(r.error, Error::kBadHeader);
+  EXPECT_NE(r.detail.find("codes per octave"), std::string::npos) << r.detail;
+  d = data_;
+  d[22] = 1;  // reserved
+  EXPECT_EQ(decode_resigned(d).error, Error::kBadHeader);
+  d = data_;
+  d.resize(40);  // a v2-sized header, short of the v3 weights
+  EXPECT_EQ(decode_resigned(d).error, Error::kWrongSize);
+  d = data_;
+  d[kHeaderBytesV3] = 1;  // the range coder's first byte is always 0
+  r = decode_resigned(d);
+  EXPECT_NE(r.error, Error::kNone);
+  d = data_;
+  d[19] = 0x7F;  // observed count far above the cells
+  EXPECT_EQ(decode_resigned(d).error, Error::kCellCountMismatch);
+}
+
+TEST_F(Corrupt, Version3WrongWeightsGiveOutOfRangeValues) {
+  // Elevation weights of 127/64 each: predictions run to the clamp, elevations out of range.
+  auto d = data_;
+  for (std::size_t k = 0; k < 12; ++k) d[kHeaderBytes + k] = 127;
+  Result r = decode_resigned(d);
+  EXPECT_EQ(r.error, Error::kValueOutOfRange) << r.detail;
+  EXPECT_NE(r.detail.find("elevation"), std::string::npos) << r.detail;
+  // Variance weights likewise.
+  d = data_;
+  for (std::size_t k = 0; k < 12; ++k) d[kHeaderBytes + 12 + k] = 127;
+  r = decode_resigned(d);
+  EXPECT_EQ(r.error, Error::kValueOutOfRange) << r.detail;
+  EXPECT_NE(r.detail.find("variance"), std::string::npos) << r.detail;
+}
+
+TEST_F(Corrupt, Version3StreamEndsExactly) {
+  auto d = data_;
+  d.pop_back();
+  Result r = decode_resigned(d);
+  EXPECT_EQ(r.error, Error::kTruncatedFrame) << r.detail;
+  d = data_;
+  d.push_back(0);
+  r = decode_resigned(d);
+  EXPECT_EQ(r.error, Error::kTruncatedFrame) << r.detail;
+  EXPECT_NE(r.detail.find("after"), std::string::npos) << r.detail;
+  d = data_;
+  d.resize(kHeaderBytesV3);  // no stream at all
+  EXPECT_EQ(decode_resigned(d).error, Error::kTruncatedFrame);
 }
 
 }  // namespace

@@ -30,6 +30,27 @@ TEST(MapTileMsg, FillsEveryFieldAndRoundTrips) {
   EXPECT_TRUE(std::isnan(out.z[1]));
 }
 
+TEST(MapTileMsg, OptionsReachTheEncoder) {
+  TileLayers in;
+  in.resize(16, 16);
+  for (std::size_t i = 0; i < in.cells(); ++i) {
+    in.z[i] = 2.0F;
+    in.variance[i] = 3e-5F;
+    in.age[i] = 1.0F;
+  }
+  dozer_msgs::msg::MapTile msg;
+  ASSERT_TRUE(to_msg(in, TilePlacement{}, msg, EncodeOptions{.version = 3, .var_codes_per_octave = 8}));
+  ASSERT_GE(msg.data().size(), kHeaderBytesV3);
+  EXPECT_EQ(msg.data()[4], 3);
+  EXPECT_EQ(msg.data()[5], 8);
+  TileLayers out;
+  ASSERT_TRUE(from_msg(msg, out));
+  EXPECT_NEAR(double{out.variance[7]} / 3e-5, 1.0, 0.045);
+  ASSERT_TRUE(to_msg(in, TilePlacement{}, msg, EncodeOptions{.version = 2}));
+  EXPECT_EQ(msg.data()[4], 2);
+  ASSERT_TRUE(from_msg(msg, out));
+}
+
 TEST(MapTileMsg, RejectsOtherEncodingAndDisagreeingDims) {
   TileLayers in;
   in.resize(8, 8);

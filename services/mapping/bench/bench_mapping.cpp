@@ -5,9 +5,11 @@
 //                               the same clouds (in I)
 //   ElevationMap_NominalPathFit one nominal-path fit (8 m, N = 5)
 //   ElevationMap_TileEncode / TileDecode  codec MB/s (of raw float32 elevation + variance) and
-//                               compression_ratio against that raw size; the encoder also
-//                               reports the compressed bytes of each stream (bytes_bitmap,
-//                               bytes_z, bytes_var, bytes_age) and the elevation predictor chosen
+//                               compression_ratio against that raw size, default format (v3,
+//                               16 variance codes/octave); the encoder also reports the bytes of
+//                               each stream (bytes_bitmap, bytes_z, bytes_var, bytes_age,
+//                               bytes_header) and the elevation predictor chosen.
+//                               …Var8: v3 at 8 codes/octave; …V2: the zstd format v2
 // Frames: a YVT-35LX-like fan (37 lines × 70 = 2590 points) and a dense 128 × 1024 = 131 072
 // point frame, from a lidar 2.1 m above undulating terrain (the `undulating` scenario's profile),
 // vehicle moving at 0.4 m/s. At the end the ElevationMap/OctoMap ratios are printed.
@@ -210,21 +212,29 @@ dozer::maptile::TileLayers mapped_tile() {
 
 constexpr double kRawBytes = kCellsPerTile * 8.0;  // float32 elevation + variance
 
-void ElevationMap_TileEncode(benchmark::State& state) {
-  const auto L = mapped_tile();
+const dozer::maptile::TileLayers& the_mapped_tile() {
+  static const dozer::maptile::TileLayers tile = mapped_tile();
+  return tile;
+}
+
+// Encode of the mapped tile with `opt`; counters: compression_ratio (raw float32 z + variance
+// of all cells / encoded bytes), ratio_observed (the same for the observed cells only), and
+// where the bytes go (bytes_bitmap, bytes_z, bytes_var, bytes_age: v2 — each stream's zstd
+// block, v3 — each stream's share of the range-coded stream; bytes_header).
+void tile_encode(benchmark::State& state, const dozer::maptile::EncodeOptions& opt) {
+  const auto& L = the_mapped_tile();
   std::vector<std::uint8_t> data;
   std::uint32_t crc = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(dozer::maptile::encode(L, data, crc));
+    benchmark::DoNotOptimize(dozer::maptile::encode(L, data, crc, opt));
   }
-  // Where the bytes go: each stream's share of the zstd frame (bytes per observed cell is
-  // bytes_x / observed_cells).
   dozer::maptile::EncodeStats st;
-  dozer::maptile::encode(L, data, crc, dozer::maptile::kDefaultZstdLevel, &st);
-  state.counters["bytes_bitmap"] = static_cast<double>(st.compressed[0]);
-  state.counters["bytes_z"] = static_cast<double>(st.compressed[1]);
-  state.counters["bytes_var"] = static_cast<double>(st.compressed[2]);
-  state.counters["bytes_age"] = static_cast<double>(st.compressed[3]);
+  dozer::maptile::encode(L, data, crc, opt, &st);
+  state.counters["bytes_bitmap"] = st.compressed[0];
+  state.counters["bytes_z"] = st.compressed[1];
+  state.counters["bytes_var"] = st.compressed[2];
+  state.counters["bytes_age"] = st.compressed[3];
+  state.counters["bytes_header"] = static_cast<double>(st.header);
   state.counters["z_predictor"] = static_cast<double>(st.z_predictor);
   std::size_t observed = 0;
   for (float z : L.z) observed += std::isnan(z) ? 0 : 1;
@@ -234,13 +244,12 @@ void ElevationMap_TileEncode(benchmark::State& state) {
   // Against raw float32 elevation + variance of the observed cells only (the stricter figure).
   state.counters["ratio_observed"] = static_cast<double>(observed) * 8.0 / static_cast<double>(data.size());
 }
-BENCHMARK(ElevationMap_TileEncode);
 
-void ElevationMap_TileDecode(benchmark::State& state) {
-  const auto L = mapped_tile();
+void tile_decode(benchmark::State& state, const dozer::maptile::EncodeOptions& opt) {
+  const auto& L = the_mapped_tile();
   std::vector<std::uint8_t> data;
   std::uint32_t crc = 0;
-  dozer::maptile::encode(L, data, crc);
+  dozer::maptile::encode(L, data, crc, opt);
   dozer::maptile::TileLayers out;
   for (auto _ : state) {
     benchmark::DoNotOptimize(dozer::maptile::decode(data, crc, out));
@@ -248,7 +257,22 @@ void ElevationMap_TileDecode(benchmark::State& state) {
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kRawBytes));
   state.counters["compression_ratio"] = kRawBytes / static_cast<double>(data.size());
 }
+
+// The default format (v3, 16 variance codes per octave).
+void ElevationMap_TileEncode(benchmark::State& state) { tile_encode(state, {}); }
+BENCHMARK(ElevationMap_TileEncode);
+void ElevationMap_TileDecode(benchmark::State& state) { tile_decode(state, {}); }
 BENCHMARK(ElevationMap_TileDecode);
+// v3 at 8 variance codes per octave (≤ 4.4 % in variance, 2.2 % in σ), for comparison.
+void ElevationMap_TileEncodeVar8(benchmark::State& state) { tile_encode(state, {.version = 3, .var_codes_per_octave = 8}); }
+BENCHMARK(ElevationMap_TileEncodeVar8);
+void ElevationMap_TileDecodeVar8(benchmark::State& state) { tile_decode(state, {.version = 3, .var_codes_per_octave = 8}); }
+BENCHMARK(ElevationMap_TileDecodeVar8);
+// The previous format (v2, zstd), for comparison.
+void ElevationMap_TileEncodeV2(benchmark::State& state) { tile_encode(state, {.version = 2}); }
+BENCHMARK(ElevationMap_TileEncodeV2);
+void ElevationMap_TileDecodeV2(benchmark::State& state) { tile_decode(state, {.version = 2}); }
+BENCHMARK(ElevationMap_TileDecodeV2);
 
 // Console output as usual, plus the points/s of each run kept for the ratio.
 class RatioReporter : public benchmark::ConsoleReporter {

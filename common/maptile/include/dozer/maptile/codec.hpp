@@ -8,27 +8,40 @@
 // Quantization (what a round trip preserves):
 //   z         q = round(z·1000) − base_mm, base_mm = round(1000·min observed z): |Δz| ≤ 0.5 mm;
 //             |z| ≤ 2·10⁶ m.
-//   variance  code = round(kVarCodesPerOctave · log2(var / kVarMin)), var clamped to
-//             [kVarMin, kVarMax] = [1e-10, 1e6] m²: relative error ≤ 2^(1/32) − 1 ≈ 2.2 % (1.1 % in σ).
+//   variance  code = round(K · log2(var / kVarMin)), var clamped to [kVarMin, kVarMax] =
+//             [1e-10, 1e6] m², K codes per octave recorded in each v3 tile (EncodeOptions,
+//             default 16): relative error ≤ 2^(1/(2K)) − 1, i.e. 2.2 % for K = 16 (1.1 % in σ),
+//             4.4 % for K = 8 (2.2 % in σ). Versions 1 and 2 always use K = 16.
 //   age       code = round(age / 0.1 s), saturating at 65535 (≥ 6553.5 s reads back as 6553.5 s).
-// Coding (version 2, what encode() writes): four streams, all zigzag LEB128 varints after the
-// bitmap, scanned row by row; an unobserved cell takes its prediction so that every predictor
-// is defined everywhere:
-//   1. presence bitmap, bit i = cell i observed;
-//   2. elevation residuals [mm] against one of three predictors, chosen per tile (flags byte)
-//      as the cheapest on the tile's fully observed interior:
-//      0 plane-exact W + (SE − SW)/2, 1 row below (SW + 2S + SE)/4, 2 row left (W + WW)/2;
-//   3. variance codes against the median of W, S, SW, SE, WW;
-//   4. age codes − age_base (the tile's smallest) against the same median, as
-//      (run of zero residuals, non-zero residual) pairs and a final run.
-// The streams go into one zstd frame with a flush after each, so each gets its own block and
-// entropy tables. Version 1 (planar elevation predictor, variance/age as differences to the
-// previous observed cell, one block) is still decoded, for stores written before.
-// Wire layout of `data` (little-endian): a 24-byte header
-//   "DZMT" | version u8 (2) | z predictor u8 (v1: 0) | cells_x u16 | cells_y u16 |
-//   age_base u16 (v1: 0) | base_mm i32 | observed u32 | raw_size u32
-// followed by the zstd frame of the raw_size-byte body. The CRC-32C over all of `data` travels
-// beside it (MapTile.checksum).
+//
+// Coding, version 3 (what encode() writes by default): one adaptive binary range-coded stream
+// (range_coder.hpp) with context modelling, in two passes over the cells, row by row:
+//   1. presence bitmap, each bit in the context of its 8 causal neighbours W, S, SW, SE, WW,
+//      SS, SWW, SEE (outside the tile = unobserved);
+//   2. per observed cell: age code against the median of W, S, SW, SE, WW; variance code
+//      against a 12-tap linear predictor; elevation [mm] against a second 12-tap predictor.
+//      The taps are W, S, SW, SE, WW, SS, SWW, SEE, SSW, SSE, SSS, WWW with weights in 1/64
+//      (int8) chosen per tile by the encoder (least squares on the tile, or a fixed preset
+//      when that costs less) and sent in the header. Each residual is binarized (zero flag,
+//      sign, Exp-Golomb class in unary, the class's top mantissa bit context-coded, the rest
+//      direct) with contexts: age — observed 8-neighbours (all of them: the bitmap is known)
+//      and whether W and S had an age residual; variance — the cell's age residual magnitude
+//      and observed 8-neighbours; elevation — the magnitude of the elevation residuals of
+//      W, S, SW, SE, WW. A cell whose age residual is not zero (updated at another time than
+//      its neighbours, typically fewer hits) enters the variance predictor's grid with its
+//      prediction instead of its code, so it does not pull its neighbours' predictions.
+//   Unobserved cells take their prediction in every layer, so every predictor is defined
+//   everywhere; rows below and columns beside the tile are padded from its edge cells.
+// Versions 1 and 2 (zstd; see docs/mapping.md) are still decoded, for stores written before;
+// version 2 can still be written (EncodeOptions::version = 2).
+//
+// Wire layout of `data` (little-endian), a 24-byte header common to all versions:
+//   "DZMT" | version u8 | v1/v2: z predictor u8, v3: variance codes per octave u8 (8 or 16) |
+//   cells_x u16 | cells_y u16 | age_base u16 (v1: 0) | base_mm i32 | observed u32 |
+//   v1/v2: raw_size u32, v3: reserved u32 (0)
+// then v1/v2: the zstd frame of the raw_size-byte body; v3: z weights int8[12], variance
+// weights int8[12], and the range-coded stream to the end of `data`. The CRC-32C over all of
+// `data` travels beside it (MapTile.checksum).
 //
 // decode() never trusts its input: any byte string gives either a tile or an error naming why.
 #pragma once
@@ -43,11 +56,12 @@ namespace dozer::maptile {
 
 inline constexpr double kVarMin = 1e-10;           // [m²]
 inline constexpr double kVarMax = 1e6;             // [m²]
-inline constexpr double kVarCodesPerOctave = 16.0;
+inline constexpr double kVarCodesPerOctave = 16.0;  // default, and always in v1/v2
 inline constexpr double kAgeStep = 0.1;            // [s]
 inline constexpr std::uint32_t kAgeCodeMax = 65535;
-inline constexpr std::size_t kHeaderBytes = 24;
-inline constexpr std::uint8_t kVersion = 2;  // encoder writes 2, decoder reads 1 and 2
+inline constexpr std::size_t kHeaderBytes = 24;     // common header (all of it in v1/v2)
+inline constexpr std::size_t kHeaderBytesV3 = 48;   // + the two predictors' weights
+inline constexpr std::uint8_t kVersion = 3;  // encoder writes 3 by default, decoder reads 1, 2, 3
 inline constexpr std::size_t kMaxCells = 1U << 20;
 // zstd level when the caller gives none: on mapped tiles level 1 is both smaller and faster
 // than 3 (the streams are short and noise-like; docs/mapping.md §Tile codec).
@@ -69,10 +83,10 @@ enum class Error {
   kNone,
   kBadChecksum,        // CRC-32C of data differs from the checksum given
   kWrongSize,          // shorter than the header, or dimensions differ from the expected ones
-  kBadHeader,          // magic wrong, unknown z predictor, v1 flags/reserved not zero, zero or too many cells
+  kBadHeader,          // magic wrong, unknown z predictor or codes per octave, reserved not zero, zero or too many cells
   kBadVersion,         // a version this decoder does not know
   kCellCountMismatch,  // observed count or body size inconsistent with the cells
-  kTruncatedFrame,     // zstd frame truncated, corrupt, or of another size than raw_size
+  kTruncatedFrame,     // zstd frame / range-coded stream truncated, corrupt, or with bytes left over
   kValueOutOfRange,    // a decoded code outside its range (variance code, elevation overflow)
   kBadInput,           // encode only: sizes of the layers differ from cells_x·cells_y, bad value
 };
@@ -84,17 +98,33 @@ struct Result {
   explicit operator bool() const { return error == Error::kNone; }
 };
 
-// Where the bytes of one encoded tile went, per stream (bitmap, elevation, variance, age):
-// before zstd and inside the zstd frame (each stream ends its own block). For benchmarks.
+// Where the bytes of one encoded tile went, per stream (bitmap, elevation, variance, age).
+// v2: before zstd (raw) and inside the zstd frame (each stream ends its own block).
+// v3: raw = the number of binary decisions coded for the stream, compressed = its information
+// content −Σ log2 p [bytes] (the streams share one range-coded stream; their sum is its size
+// within a few bytes). For benchmarks.
 struct EncodeStats {
   std::size_t raw[4] = {};
-  std::size_t compressed[4] = {};
-  std::uint8_t z_predictor = 0;
+  double compressed[4] = {};
+  std::size_t header = 0;     // [bytes] fixed header (+ v3 predictor weights)
+  std::uint8_t z_predictor = 0;  // v2: predictor id; v3: 0 = least squares, else preset id
+  std::uint8_t var_predictor = 0;  // v3: 0 = least squares, else preset id
+};
+
+struct EncodeOptions {
+  std::uint8_t version = kVersion;       // 2 or 3
+  std::uint8_t var_codes_per_octave = 16;  // v3: 8 or 16 (v2: must be 16)
+  int zstd_level = kDefaultZstdLevel;    // v2 only
 };
 
 // Encodes `tile` into `data` (replaced) and its CRC-32C into `checksum`. Fails with kBadInput
-// when a layer's size is not cells_x·cells_y, a dimension is 0, an observed z is out of range
-// or an observed variance/age is negative or NaN. `stats`, when given, receives the sizes.
+// when a layer's size is not cells_x·cells_y, a dimension is 0, an observed z is out of range,
+// an observed variance/age is negative or NaN, or the options are not supported. `stats`, when
+// given, receives the sizes.
+Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint32_t& checksum,
+              const EncodeOptions& options, EncodeStats* stats = nullptr);
+// The default format (version 3, 16 codes per octave). `zstd_level` is kept for callers of
+// the version-2 API; version 3 has no zstd stage and ignores it.
 Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint32_t& checksum,
               int zstd_level = kDefaultZstdLevel, EncodeStats* stats = nullptr);
 
@@ -103,10 +133,10 @@ Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint
 Result decode(std::span<const std::uint8_t> data, std::uint32_t checksum, TileLayers& out,
               std::uint16_t expected_x = 0, std::uint16_t expected_y = 0);
 
-// The variance and age quantizers (exposed for tests and docs).
-std::uint32_t variance_code(double variance);
-double variance_from_code(std::uint32_t code);
-std::uint32_t variance_code_max();
+// The variance and age quantizers (exposed for tests and docs); codes_per_octave 8 or 16.
+std::uint32_t variance_code(double variance, unsigned codes_per_octave = 16);
+double variance_from_code(std::uint32_t code, unsigned codes_per_octave = 16);
+std::uint32_t variance_code_max(unsigned codes_per_octave = 16);
 std::uint32_t age_code(double age);
 double age_from_code(std::uint32_t code);
 

@@ -21,6 +21,11 @@ struct TilePlacement {
 
 // Encodes `layers` into `msg` (key, geometry, encoding, data, checksum). Stamp, epoch and
 // revision are the caller's. Fails when the encoder fails or the data exceed MAX_DATA_BYTES.
+// The encoding field keeps ENCODING_Q_DELTA_ZSTD for every codec version (the data's own
+// header says which version, 1–3, and decode() reads them all).
+Result to_msg(const TileLayers& layers, const TilePlacement& where, dozer_msgs::msg::MapTile& msg,
+              const EncodeOptions& options);
+// The default format (codec.hpp encode(): version 3; zstd_level is for the v2 API only).
 Result to_msg(const TileLayers& layers, const TilePlacement& where, dozer_msgs::msg::MapTile& msg,
               int zstd_level = kDefaultZstdLevel);
 
