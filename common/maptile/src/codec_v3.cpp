@@ -76,6 +76,23 @@ class Grid {
   std::vector<std::int64_t> v_;
 };
 
+// The presence bitmap with 2 cells of zeros (unobserved) around it, for the contexts.
+class Mask {
+ public:
+  void reset(std::size_t nx, std::size_t ny) {
+    stride_ = static_cast<std::ptrdiff_t>(nx) + 4;
+    v_.assign(static_cast<std::size_t>(stride_) * (ny + 4), 0);
+  }
+  std::uint8_t* at(std::size_t x, std::size_t y) {
+    return v_.data() + (static_cast<std::ptrdiff_t>(y) + 2) * stride_ + 2 + static_cast<std::ptrdiff_t>(x);
+  }
+  std::ptrdiff_t stride() const { return stride_; }
+
+ private:
+  std::ptrdiff_t stride_ = 0;
+  std::vector<std::uint8_t> v_;
+};
+
 struct Offsets {
   std::ptrdiff_t off[kTaps];
   explicit Offsets(std::ptrdiff_t stride) {
@@ -199,7 +216,7 @@ struct Header {
 struct Work {
   Model model;
   Grid gz, gv, ga, rz, fa;  // values (z, variance, age), |z residual|, age residual ≠ 0
-  std::vector<std::uint8_t> seen;
+  Mask seen;
   std::vector<std::int64_t> age_res;  // encoder: age residual per cell
 };
 Work& work() {
@@ -228,21 +245,16 @@ Result run_cells(Side& c, const Header& h, const Quantized* q, TileLayers* out) 
   const std::size_t nx = h.nx, ny = h.ny;
   // Pass 1: presence bitmap; contexts from the 8 causal neighbours (outside = unobserved).
   c.stream(kStreamBitmap);
-  w.seen.assign(h.n, 0);
-  std::uint8_t* seen = w.seen.data();
-  auto s_at = [&](std::size_t x, std::size_t y, int dx, int dy) -> unsigned {
-    const auto xx = static_cast<std::ptrdiff_t>(x) + dx;
-    const auto yy = static_cast<std::ptrdiff_t>(y) + dy;
-    if (xx < 0 || yy < 0 || xx >= static_cast<std::ptrdiff_t>(nx) || yy >= static_cast<std::ptrdiff_t>(ny)) return 0;
-    return seen[static_cast<std::size_t>(yy) * nx + static_cast<std::size_t>(xx)];
-  };
+  w.seen.reset(nx, ny);
+  const std::ptrdiff_t ms = w.seen.stride();
   std::size_t count = 0;
   for (std::size_t y = 0, i = 0; y < ny; ++y) {
-    for (std::size_t x = 0; x < nx; ++x, ++i) {
-      const unsigned ctx = s_at(x, y, -1, 0) | s_at(x, y, 0, -1) << 1 | s_at(x, y, -1, -1) << 2 | s_at(x, y, 1, -1) << 3 |
-                           s_at(x, y, -2, 0) << 4 | s_at(x, y, 0, -2) << 5 | s_at(x, y, -2, -1) << 6 | s_at(x, y, 2, -1) << 7;
-      seen[i] = static_cast<std::uint8_t>(c.bit(m.presence[ctx], Side::kEncoding ? q->seen[i] : 0U));
-      count += seen[i];
+    std::uint8_t* o = w.seen.at(0, y);
+    for (std::size_t x = 0; x < nx; ++x, ++i, ++o) {
+      const unsigned ctx = o[-1] | o[-ms] << 1 | o[-ms - 1] << 2 | o[-ms + 1] << 3 | o[-2] << 4 | o[-2 * ms] << 5 |
+                           o[-ms - 2] << 6 | o[-ms + 2] << 7;
+      *o = static_cast<std::uint8_t>(c.bit(m.presence[ctx], Side::kEncoding ? q->seen[i] : 0U));
+      count += *o;
     }
   }
   if constexpr (!Side::kEncoding) {
@@ -271,19 +283,19 @@ Result run_cells(Side& c, const Header& h, const Quantized* q, TileLayers* out) 
     std::int64_t* a = w.ga.row(y);
     std::int64_t* rz = w.rz.row(y);
     std::int64_t* fa = w.fa.row(y);
-    for (std::size_t x = 0; x < nx; ++x, ++i) {
+    const std::uint8_t* o = w.seen.at(0, y);
+    for (std::size_t x = 0; x < nx; ++x, ++i, ++o) {
       const std::int64_t pz = predict_linear(z + x, y, off, h.wz, kZQMax);
       const std::int64_t pv = predict_linear(v + x, y, off, h.wv, var_max);
       const std::int64_t pa = predict_median(a + x, y, st);
-      if (seen[i] == 0) {
+      if (*o == 0) {
         z[x] = pz;
         v[x] = pv;
         a[x] = pa;
         continue;
       }
       const auto xi = static_cast<std::ptrdiff_t>(x);
-      const int n8 = static_cast<int>(s_at(x, y, -1, -1) + s_at(x, y, 0, -1) + s_at(x, y, 1, -1) + s_at(x, y, -1, 0) +
-                                      s_at(x, y, 1, 0) + s_at(x, y, -1, 1) + s_at(x, y, 0, 1) + s_at(x, y, 1, 1));
+      const int n8 = o[-ms - 1] + o[-ms] + o[-ms + 1] + o[-1] + o[1] + o[ms - 1] + o[ms] + o[ms + 1];
       // Age.
       c.stream(kStreamAge);
       const int actx = bucket3(n8) * 4 + static_cast<int>(fa[xi - 1] + 2 * fa[xi - st]);
@@ -427,13 +439,16 @@ bool fit_weights(const Quantized& q, const std::vector<std::int64_t>& val, const
       for (int k = 0; k < K; ++k) d[k] = f[k + 1] - f[0];
       for (int r = 0; r < K; ++r) {
         b[r] += d[r] * t;
-        for (int s = 0; s < K; ++s) A[r][s] += d[r] * d[s];
+        for (int s = r; s < K; ++s) A[r][s] += d[r] * d[s];  // upper triangle; mirrored below
       }
       ++rows;
     }
   }
   if (rows < 4 * kTaps) return false;
-  for (int r = 0; r < K; ++r) A[r][r] += 1e-6 * A[r][r] + 1e-9;
+  for (int r = 0; r < K; ++r) {
+    for (int s = 0; s < r; ++s) A[r][s] = A[s][r];
+    A[r][r] += 1e-6 * A[r][r] + 1e-9;
+  }
   // Gauss–Jordan with partial pivoting (encoder only; the result is rounded to int8).
   for (int col = 0; col < K; ++col) {
     int piv = col;

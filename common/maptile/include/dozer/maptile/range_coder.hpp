@@ -10,6 +10,8 @@
 // start and one per shift, so a stream of S shifts is exactly S + 5 bytes and the decoder can
 // insist on consuming every byte, no more (truncation and trailing garbage are both caught).
 //
+// A direct bit (probability 1/2, no context) halves range; bit 1 takes the upper half.
+//
 // Probabilities adapt per context (`Bit`): p0 moves towards the observed bit by 1/(n + 2) of
 // the distance, n the number of bits seen so far, until n reaches kBitCountLimit (then the rate
 // stays 1/(limit + 2)) — a counting estimate while a context is young, a slowly forgetting one
@@ -69,8 +71,15 @@ class Encoder {
     encode_p0(b.p0, bit);
     b.update(bit);
   }
-  // A bit of probability 1/2 (no context).
-  void encode_direct(unsigned bit) { encode_p0(kProbOne / 2, bit); }
+  // A bit of probability 1/2 (no context): range halves, bit 1 takes the upper half.
+  void encode_direct(unsigned bit) {
+    range_ >>= 1;
+    if (bit != 0) low_ += range_;
+    while (range_ < kTop) {
+      range_ <<= 8;
+      shift_low();
+    }
+  }
   void encode_direct(std::uint64_t value, unsigned bits) {
     for (unsigned k = bits; k-- > 0;) encode_direct(static_cast<unsigned>((value >> k) & 1U));
   }
@@ -82,12 +91,9 @@ class Encoder {
  private:
   void encode_p0(std::uint32_t p0, unsigned bit) {
     const std::uint32_t bound = (range_ >> kProbBits) * p0;
-    if (bit == 0) {
-      range_ = bound;
-    } else {
-      low_ += bound;
-      range_ -= bound;
-    }
+    const std::uint32_t mask = 0U - (bit != 0 ? 1U : 0U);
+    low_ += bound & mask;
+    range_ = (bound & ~mask) | ((range_ - bound) & mask);
     while (range_ < kTop) {
       range_ <<= 8;
       shift_low();
@@ -127,7 +133,13 @@ class Decoder {
     b.update(bit);
     return bit;
   }
-  unsigned decode_direct() { return decode_p0(kProbOne / 2); }
+  unsigned decode_direct() {
+    range_ >>= 1;
+    const std::uint32_t bit = code_ >= range_ ? 1U : 0U;
+    code_ -= range_ & (0U - bit);
+    normalize();
+    return bit;
+  }
   std::uint64_t decode_direct(unsigned bits) {
     std::uint64_t v = 0;
     for (unsigned k = 0; k < bits; ++k) v = (v << 1) | decode_direct();
@@ -141,21 +153,22 @@ class Decoder {
   std::size_t left() const { return static_cast<std::size_t>(end_ - p_); }
 
  private:
+  // Branch-free split (the decoded bits are unpredictable; a mispredicted branch per bit
+  // would cost more than the arithmetic).
   unsigned decode_p0(std::uint32_t p0) {
     const std::uint32_t bound = (range_ >> kProbBits) * p0;
-    unsigned bit = 0;
-    if (code_ < bound) {
-      range_ = bound;
-    } else {
-      code_ -= bound;
-      range_ -= bound;
-      bit = 1;
-    }
+    const std::uint32_t bit = code_ >= bound ? 1U : 0U;
+    const std::uint32_t mask = 0U - bit;
+    code_ -= bound & mask;
+    range_ = (bound & ~mask) | ((range_ - bound) & mask);
+    normalize();
+    return bit;
+  }
+  void normalize() {
     while (range_ < kTop) {
       range_ <<= 8;
       code_ = (code_ << 8) | next();
     }
-    return bit;
   }
   std::uint32_t next() {
     if (p_ != end_) return *p_++;
