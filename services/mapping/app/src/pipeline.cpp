@@ -157,7 +157,6 @@ std::size_t MappingPipeline::take_evicted(std::vector<TileKey>& out) {
     it = published_.erase(it);
     ++n;
   }
-  counters_.tiles_evicted += n;
   return n;
 }
 

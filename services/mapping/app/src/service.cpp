@@ -293,18 +293,23 @@ TilePublisher::TilePublisher(Writer& writer) : writer_(writer) {
 }
 
 std::size_t TilePublisher::publish(MappingPipeline& pipeline, int zstd_level) {
-  evicted_.clear();
+  // evicted_ still holds the refusals of the last cycle: retried unless the tile is back.
   pipeline.take_evicted(evicted_);
+  std::size_t kept = 0;
   for (const TileKey& key : evicted_) {
+    if (pipeline.map().find_tile(key) != nullptr) continue;  // back: take_tiles writes it
     key_only_.tile_ix(key.tx);
     key_only_.tile_iy(key.ty);
+    // PRECONDITION_NOT_MET: the writer holds no such instance (it never took the tile).
     const ReturnCode_t rc = writer_.get().unregister_instance(&key_only_, eprosima::fastdds::dds::HANDLE_NIL);
     if (rc == ReturnCode_t::RETCODE_OK) {
       ++counts_.unregistered;
-    } else if (rc != ReturnCode_t::RETCODE_PRECONDITION_NOT_MET) {  // never written: nothing held
+    } else if (rc != ReturnCode_t::RETCODE_PRECONDITION_NOT_MET) {
       ++counts_.unregister_failed;
+      evicted_[kept++] = key;
     }
   }
+  evicted_.resize(kept);
   tiles_.clear();
   pipeline.take_tiles(tiles_, zstd_level);
   std::size_t n = 0;

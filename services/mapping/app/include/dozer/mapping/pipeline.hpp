@@ -36,7 +36,6 @@ struct PipelineCounters {
   std::uint64_t frames = 0;       // integrated
   std::uint64_t frames_refused = 0;  // malformed PointCloud2
   std::uint64_t tiles_sent = 0;   // MapTile messages produced
-  std::uint64_t tiles_evicted = 0;  // published tiles found evicted (take_evicted)
   std::uint64_t tiles_failed = 0; // encoder refused a tile
   std::uint64_t paths = 0;        // nominal paths fitted
   std::uint64_t paths_invalid = 0;

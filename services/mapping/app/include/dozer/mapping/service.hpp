@@ -29,12 +29,13 @@ struct TilePublishCounts {
   std::uint64_t written = 0;            // MapTile samples the writer took
   std::uint64_t write_failed = 0;       // samples the writer refused (offered again next cycle)
   std::uint64_t unregistered = 0;       // instances of evicted tiles unregistered
-  std::uint64_t unregister_failed = 0;  // unregister_instance refused (other than "not registered")
+  std::uint64_t unregister_failed = 0;  // unregister_instance refused (retried next cycle)
 };
 
 // The tile side of rt/dozer/map/tiles for one writer (profile map_tiles). Each publish():
 //  1. unregisters the instance of every tile the pipeline evicted to the store since the last
-//     call (MappingPipeline::take_evicted). Unregister, not dispose: the tile still exists (in
+//     call (MappingPipeline::take_evicted; a refusal is retried next cycle unless the tile is
+//     resident again). Unregister, not dispose: the tile still exists (in
 //     the store), this writer only stops holding it, and Fast DDS frees the writer's instance once
 //     the unregistration is acknowledged, and a reader's once it has taken the notification. The
 //     constructor sets writer_data_lifecycle.autodispose_unregistered_instances = false (the
