@@ -126,10 +126,12 @@ struct SignedModel {
 };
 
 constexpr int kAgeZeroCtx = 12;  // observed 8-neighbours (3 buckets) × W, S age residual ≠ 0
-constexpr int kVarCtx = 12;      // |age residual| (4 buckets) × observed 8-neighbours (3)
-constexpr int kZCtx = 8;         // elevation residual activity of W, S, SW, SE, WW
+constexpr int kVarCtx = 4;       // |age residual|: 0, 1, 2–3, ≥ 4
+constexpr int kZCtx = 4;         // Σ |elevation residual| of W, S, SW, SE, WW: ≤ 32, ≤ 128, ≤ 512, more [mm]
 
 struct Model {
+  rc::Bit weight_zero;
+  SignedModel weight;
   rc::Bit presence[256];
   rc::Bit age_zero[kAgeZeroCtx];
   SignedModel age;
@@ -139,14 +141,16 @@ struct Model {
   SignedModel z[kZCtx];
 };
 
-constexpr int kStreamBitmap = 0, kStreamZ = 1, kStreamVar = 2, kStreamAge = 3;
+constexpr int kStreamBitmap = 0, kStreamZ = 1, kStreamVar = 2, kStreamAge = 3, kStreamHeader = 4;
 
 class EncodeSide {
  public:
   static constexpr bool kEncoding = true;
   EncodeSide(std::vector<std::uint8_t>& out, EncodeStats* stats) : enc_(out), stats_(stats) {}
   unsigned bit(rc::Bit& b, unsigned v) {
-    if (stats_ != nullptr) {
+    if (stats_ != nullptr && stream_ == kStreamHeader) {
+      stats_->header_coded -= std::log2(v != 0 ? 1.0 - static_cast<double>(b.p0) / rc::kProbOne : static_cast<double>(b.p0) / rc::kProbOne) / 8.0;
+    } else if (stats_ != nullptr) {
       const double p0 = static_cast<double>(b.p0) / rc::kProbOne;
       stats_->compressed[stream_] -= std::log2(v != 0 ? 1.0 - p0 : p0) / 8.0;
       ++stats_->raw[stream_];
@@ -155,7 +159,9 @@ class EncodeSide {
     return v;
   }
   unsigned direct(unsigned v) {
-    if (stats_ != nullptr) {
+    if (stats_ != nullptr && stream_ == kStreamHeader) {
+      stats_->header_coded += 1.0 / 8.0;
+    } else if (stats_ != nullptr) {
       stats_->compressed[stream_] += 1.0 / 8.0;
       ++stats_->raw[stream_];
     }
@@ -229,20 +235,27 @@ int age_bucket(std::int64_t r) {
   const std::int64_t a = r < 0 ? -r : r;
   return a == 0 ? 0 : a == 1 ? 1 : a <= 3 ? 2 : 3;
 }
-int z_activity(std::int64_t s) {
-  int b = 0;
-  while (b < kZCtx - 1 && s > (std::int64_t{16} << b)) ++b;
-  return b;
-}
+int z_activity(std::int64_t s) { return s <= 32 ? 0 : s <= 128 ? 1 : s <= 512 ? 2 : 3; }
 
 // The whole model, shared by encoder and decoder. Encoder: `q` holds the values, `out` is
 // null. Decoder: `q` is null, `out` receives the layers. Returns a failure only when decoding.
 template <class Side>
-Result run_cells(Side& c, const Header& h, const Quantized* q, TileLayers* out) {
+Result run_cells(Side& c, Header& h, const Quantized* q, TileLayers* out) {
   Work& w = work();
   Model& m = w.model;
   m = Model{};
   const std::size_t nx = h.nx, ny = h.ny;
+  // The predictors' weights: 12 for elevation, 12 for variance, signed, in 1/64.
+  c.stream(kStreamHeader);
+  for (Weights* wt : {&h.wz, &h.wv}) {
+    for (std::int8_t& wk : *wt) {
+      const std::int64_t v = code_signed(c, m.weight_zero, m.weight, wk);
+      if constexpr (!Side::kEncoding) {
+        if (v < -128 || v > 127) return fail(Error::kValueOutOfRange, format("predictor weight %lld outside int8", static_cast<long long>(v)));
+      }
+      wk = static_cast<std::int8_t>(v);
+    }
+  }
   // Pass 1: presence bitmap; contexts from the 8 causal neighbours (outside = unobserved).
   c.stream(kStreamBitmap);
   w.seen.reset(nx, ny);
@@ -309,7 +322,7 @@ Result run_cells(Side& c, const Header& h, const Quantized* q, TileLayers* out) 
       fa[x] = ra != 0 ? 1 : 0;
       // Variance.
       c.stream(kStreamVar);
-      const int vctx = age_bucket(ra) * 3 + bucket3(n8);
+      const int vctx = age_bucket(ra);
       const std::int64_t rv = code_signed(c, m.var_zero[vctx], m.var[vctx], Side::kEncoding ? q->var[i] - pv : 0);
       const std::int64_t vv = pv + rv;
       if constexpr (!Side::kEncoding) {
@@ -527,7 +540,7 @@ Result encode_v3(const Quantized& q, std::vector<std::uint8_t>& data, EncodeStat
     h.wz = kZPresets[0];
     h.wv = kVarPresets[0];
   }
-  data.assign(kHeaderBytesV3, 0);
+  data.assign(kHeaderBytes, 0);
   std::uint8_t* p = data.data();
   std::memcpy(p, kMagic, 4);
   p[4] = 3;
@@ -538,15 +551,11 @@ Result encode_v3(const Quantized& q, std::vector<std::uint8_t>& data, EncodeStat
   put_u32(p + 12, static_cast<std::uint32_t>(static_cast<std::int32_t>(q.base_mm)));
   put_u32(p + 16, q.observed);
   put_u32(p + 20, 0);
-  for (int k = 0; k < kTaps; ++k) {
-    p[kHeaderBytes + k] = static_cast<std::uint8_t>(h.wz[static_cast<std::size_t>(k)]);
-    p[kHeaderBytes + kTaps + k] = static_cast<std::uint8_t>(h.wv[static_cast<std::size_t>(k)]);
-  }
   EncodeSide side(data, stats);
   (void)run_cells(side, h, &q, nullptr);
   side.flush();
   if (stats != nullptr) {
-    stats->header = kHeaderBytesV3;
+    stats->header = kHeaderBytes;
     stats->z_predictor = z_id;
     stats->var_predictor = v_id;
   }
@@ -555,9 +564,6 @@ Result encode_v3(const Quantized& q, std::vector<std::uint8_t>& data, EncodeStat
 
 Result decode_v3(std::span<const std::uint8_t> data, TileLayers& out, std::uint16_t expected_x,
                  std::uint16_t expected_y) {
-  if (data.size() < kHeaderBytesV3) {
-    return fail(Error::kWrongSize, format("%zu bytes, a version-3 header needs %zu", data.size(), kHeaderBytesV3));
-  }
   const std::uint8_t* p = data.data();
   Header h;
   h.cpo = p[5];
@@ -576,12 +582,8 @@ Result decode_v3(std::span<const std::uint8_t> data, TileLayers& out, std::uint1
   h.observed = get_u32(p + 16);
   if (get_u32(p + 20) != 0) return fail(Error::kBadHeader, format("reserved word 0x%08x, must be 0", get_u32(p + 20)));
   if (h.observed > h.n) return fail(Error::kCellCountMismatch, format("%u observed of %zu cells", h.observed, h.n));
-  for (int k = 0; k < kTaps; ++k) {
-    h.wz[static_cast<std::size_t>(k)] = static_cast<std::int8_t>(p[kHeaderBytes + k]);
-    h.wv[static_cast<std::size_t>(k)] = static_cast<std::int8_t>(p[kHeaderBytes + kTaps + k]);
-  }
   out.resize(cx, cy);
-  DecodeSide side(data.subspan(kHeaderBytesV3));
+  DecodeSide side(data.subspan(kHeaderBytes));
   if (Result r = run_cells(side, h, nullptr, &out); !r) return r;
   const rc::Decoder& d = side.decoder();
   if (!d.ok() && d.overrun() == 0) return fail(Error::kTruncatedFrame, "range-coded stream does not start with 0");

@@ -486,10 +486,10 @@ TEST_F(Corrupt, Version3HeaderChecks) {
   d[22] = 1;  // reserved
   EXPECT_EQ(decode_resigned(d).error, Error::kBadHeader);
   d = data_;
-  d.resize(40);  // a v2-sized header, short of the v3 weights
+  d.resize(kHeaderBytes - 1);
   EXPECT_EQ(decode_resigned(d).error, Error::kWrongSize);
   d = data_;
-  d[kHeaderBytesV3] = 1;  // the range coder's first byte is always 0
+  d[kHeaderBytes] = 1;  // the range coder's first byte is always 0
   r = decode_resigned(d);
   EXPECT_NE(r.error, Error::kNone);
   d = data_;
@@ -497,19 +497,36 @@ TEST_F(Corrupt, Version3HeaderChecks) {
   EXPECT_EQ(decode_resigned(d).error, Error::kCellCountMismatch);
 }
 
-TEST_F(Corrupt, Version3WrongWeightsGiveOutOfRangeValues) {
-  // Elevation weights of 127/64 each: predictions run to the clamp, elevations out of range.
-  auto d = data_;
-  for (std::size_t k = 0; k < 12; ++k) d[kHeaderBytes + k] = 127;
-  Result r = decode_resigned(d);
+// Header fields that disagree with the stream show up as decoded values out of range.
+TEST(TileCodecVersions, Version3ValuesOutOfRangeAreRejected) {
+  std::mt19937 rng(31);
+  const TileLayers in = random_tile(rng, 16, 16, 0.8);  // variances up to 1e5.9 m²: codes > 425
+  std::vector<std::uint8_t> data;
+  std::uint32_t crc = 0;
+  ASSERT_TRUE(encode(in, data, crc));
+  auto resigned = [](const std::vector<std::uint8_t>& d) {
+    TileLayers out;
+    return decode(d, crc32c(d), out);
+  };
+  // base_mm raised to 1.9999·10⁹ mm: the tile spans ≈ 200 m, so elevations beyond 2·10⁶ m.
+  auto d = data;
+  const std::uint32_t base = 1'999'900'000U;
+  for (int k = 0; k < 4; ++k) d[12 + static_cast<std::size_t>(k)] = static_cast<std::uint8_t>(base >> (8 * k));
+  Result r = resigned(d);
   EXPECT_EQ(r.error, Error::kValueOutOfRange) << r.detail;
   EXPECT_NE(r.detail.find("elevation"), std::string::npos) << r.detail;
-  // Variance weights likewise.
-  d = data_;
-  for (std::size_t k = 0; k < 12; ++k) d[kHeaderBytes + 12 + k] = 127;
-  r = decode_resigned(d);
+  // 8 codes per octave claimed for codes of 16: variance codes above 425.
+  d = data;
+  d[5] = 8;
+  r = resigned(d);
   EXPECT_EQ(r.error, Error::kValueOutOfRange) << r.detail;
   EXPECT_NE(r.detail.find("variance"), std::string::npos) << r.detail;
+  // age_base at the saturation code: any age above it is out of range.
+  d = data;
+  d[10] = d[11] = 0xFF;
+  r = resigned(d);
+  EXPECT_EQ(r.error, Error::kValueOutOfRange) << r.detail;
+  EXPECT_NE(r.detail.find("age"), std::string::npos) << r.detail;
 }
 
 TEST_F(Corrupt, Version3StreamEndsExactly) {
@@ -523,7 +540,7 @@ TEST_F(Corrupt, Version3StreamEndsExactly) {
   EXPECT_EQ(r.error, Error::kTruncatedFrame) << r.detail;
   EXPECT_NE(r.detail.find("after"), std::string::npos) << r.detail;
   d = data_;
-  d.resize(kHeaderBytesV3);  // no stream at all
+  d.resize(kHeaderBytes);  // no stream at all
   EXPECT_EQ(decode_resigned(d).error, Error::kTruncatedFrame);
 }
 

@@ -40,7 +40,7 @@ TEST(MapTileMsg, OptionsReachTheEncoder) {
   }
   dozer_msgs::msg::MapTile msg;
   ASSERT_TRUE(to_msg(in, TilePlacement{}, msg, EncodeOptions{.version = 3, .var_codes_per_octave = 8}));
-  ASSERT_GE(msg.data().size(), kHeaderBytesV3);
+  ASSERT_GE(msg.data().size(), kHeaderBytes);
   EXPECT_EQ(msg.data()[4], 3);
   EXPECT_EQ(msg.data()[5], 8);
   TileLayers out;

@@ -59,7 +59,8 @@ TEST(RangeCoder, RoundTripsAndEndsExactly) {
 
 TEST(RangeCoder, CompressesToNearTheEntropy) {
   // 200 000 bits with P(1) = 0.05: entropy 0.2864 bits/bit → 7160 bytes. The estimate keeps
-  // adapting at 1/62 per bit, whose noise costs ≈ 2.5 % here; the coder itself adds bytes only.
+  // adapting at 1/(kBitCountLimit + 2) per bit, whose noise costs ≈ 1–2.5 % here; the coder
+  // itself adds a few bytes only.
   std::mt19937 rng(1);
   std::bernoulli_distribution b(0.05);
   std::vector<std::uint8_t> out;
@@ -147,9 +148,9 @@ TEST(RangeCoder, ProbabilityAdaptsByCountThenStaysBounded) {
   b.update(0);  // n = 0: rate 1/2 → p0 = 0.5 + 0.5/2 = 0.75
   EXPECT_EQ(b.p0, 49152);
   EXPECT_EQ(b.n, 1);
-  // A long run pushes p0 as far as the step (65536 − p0)/62 stays ≥ 1, never past the bound.
+  // A long run pushes p0 as far as the step (65536 − p0)/(limit + 2) stays ≥ 1, never past the bound.
   for (int k = 0; k < 10000; ++k) b.update(0);
-  EXPECT_GT(b.p0, kProbOne - 70);
+  EXPECT_GT(b.p0, kProbOne - 2 * (kBitCountLimit + 2));
   EXPECT_LE(b.p0, kProbOne - kProbMin);
   EXPECT_EQ(b.n, kBitCountLimit);
   for (int k = 0; k < 10000; ++k) b.update(1);

@@ -21,13 +21,12 @@
 //   2. per observed cell: age code against the median of W, S, SW, SE, WW; variance code
 //      against a 12-tap linear predictor; elevation [mm] against a second 12-tap predictor.
 //      The taps are W, S, SW, SE, WW, SS, SWW, SEE, SSW, SSE, SSS, WWW with weights in 1/64
-//      (int8) chosen per tile by the encoder (least squares on the tile, or a fixed preset
-//      when that costs less) and sent in the header. Each residual is binarized (zero flag,
+//      (int8) chosen per tile by the encoder (least squares on the tile constrained to sum to
+//      1, or a fixed preset when that costs less), coded at the start of the stream. Each residual is binarized (zero flag,
 //      sign, Exp-Golomb class in unary, the class's top mantissa bit context-coded, the rest
 //      direct) with contexts: age — observed 8-neighbours (all of them: the bitmap is known)
-//      and whether W and S had an age residual; variance — the cell's age residual magnitude
-//      and observed 8-neighbours; elevation — the magnitude of the elevation residuals of
-//      W, S, SW, SE, WW. A cell whose age residual is not zero (updated at another time than
+//      and whether W and S had an age residual; variance — the cell's age residual magnitude;
+//      elevation — the summed magnitude of the elevation residuals of W, S, SW, SE, WW. A cell whose age residual is not zero (updated at another time than
 //      its neighbours, typically fewer hits) enters the variance predictor's grid with its
 //      prediction instead of its code, so it does not pull its neighbours' predictions.
 //   Unobserved cells take their prediction in every layer, so every predictor is defined
@@ -39,8 +38,8 @@
 //   "DZMT" | version u8 | v1/v2: z predictor u8, v3: variance codes per octave u8 (8 or 16) |
 //   cells_x u16 | cells_y u16 | age_base u16 (v1: 0) | base_mm i32 | observed u32 |
 //   v1/v2: raw_size u32, v3: reserved u32 (0)
-// then v1/v2: the zstd frame of the raw_size-byte body; v3: z weights int8[12], variance
-// weights int8[12], and the range-coded stream to the end of `data`. The CRC-32C over all of
+// then v1/v2: the zstd frame of the raw_size-byte body; v3: the range-coded stream (weights,
+// bitmap, cells) to the end of `data`. The CRC-32C over all of
 // `data` travels beside it (MapTile.checksum).
 //
 // decode() never trusts its input: any byte string gives either a tile or an error naming why.
@@ -59,8 +58,7 @@ inline constexpr double kVarMax = 1e6;             // [m²]
 inline constexpr double kVarCodesPerOctave = 16.0;  // default, and always in v1/v2
 inline constexpr double kAgeStep = 0.1;            // [s]
 inline constexpr std::uint32_t kAgeCodeMax = 65535;
-inline constexpr std::size_t kHeaderBytes = 24;     // common header (all of it in v1/v2)
-inline constexpr std::size_t kHeaderBytesV3 = 48;   // + the two predictors' weights
+inline constexpr std::size_t kHeaderBytes = 24;  // the header of every version
 inline constexpr std::uint8_t kVersion = 3;  // encoder writes 3 by default, decoder reads 1, 2, 3
 inline constexpr std::size_t kMaxCells = 1U << 20;
 // zstd level when the caller gives none: on mapped tiles level 1 is both smaller and faster
@@ -106,7 +104,8 @@ struct Result {
 struct EncodeStats {
   std::size_t raw[4] = {};
   double compressed[4] = {};
-  std::size_t header = 0;     // [bytes] fixed header (+ v3 predictor weights)
+  std::size_t header = 0;     // [bytes] fixed header
+  double header_coded = 0.0;  // [bytes] v3: the predictor weights inside the range-coded stream
   std::uint8_t z_predictor = 0;  // v2: predictor id; v3: 0 = least squares, else preset id
   std::uint8_t var_predictor = 0;  // v3: 0 = least squares, else preset id
 };

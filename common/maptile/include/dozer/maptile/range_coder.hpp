@@ -33,7 +33,7 @@ namespace dozer::maptile::rc {
 inline constexpr std::uint32_t kProbBits = 16;
 inline constexpr std::uint32_t kProbOne = 1U << kProbBits;
 inline constexpr std::uint32_t kProbMin = 32;  // p0 ∈ [32, 65504]: at most log2(65536/32) = 11 bits
-inline constexpr std::uint32_t kBitCountLimit = 60;
+inline constexpr std::uint32_t kBitCountLimit = 120;
 inline constexpr std::uint32_t kTop = 1U << 24;
 
 namespace detail {
