@@ -217,6 +217,7 @@ struct Header {
   std::int64_t age_base = 0;
   unsigned cpo = 16;
   Weights wz{}, wv{};
+  unsigned age_flat = 0;  // 1: age predicted as the tile's base (residual = code above base)
 };
 
 struct Work {
@@ -245,8 +246,10 @@ Result run_cells(Side& c, Header& h, const Quantized* q, TileLayers* out) {
   Model& m = w.model;
   m = Model{};
   const std::size_t nx = h.nx, ny = h.ny;
-  // The predictors' weights: 12 for elevation, 12 for variance, signed, in 1/64.
+  // The age predictor (median or flat), then the weights: 12 for elevation, 12 for variance,
+  // signed, in 1/64.
   c.stream(kStreamHeader);
+  h.age_flat = c.direct(h.age_flat);
   for (Weights* wt : {&h.wz, &h.wv}) {
     for (std::int8_t& wk : *wt) {
       const std::int64_t v = code_signed(c, m.weight_zero, m.weight, wk);
@@ -300,7 +303,7 @@ Result run_cells(Side& c, Header& h, const Quantized* q, TileLayers* out) {
     for (std::size_t x = 0; x < nx; ++x, ++i, ++o) {
       const std::int64_t pz = predict_linear(z + x, y, off, h.wz, kZQMax);
       const std::int64_t pv = predict_linear(v + x, y, off, h.wv, var_max);
-      const std::int64_t pa = predict_median(a + x, y, st);
+      const std::int64_t pa = h.age_flat != 0 ? 0 : predict_median(a + x, y, st);
       if (*o == 0) {
         z[x] = pz;
         v[x] = pv;
@@ -386,7 +389,7 @@ class CostEstimate {
 };
 
 // Age residuals of the observed cells as the coder will see them (median predictor).
-void age_residuals(const Quantized& q, Grid& g, std::vector<std::int64_t>& res) {
+void age_residuals(const Quantized& q, bool flat, Grid& g, std::vector<std::int64_t>& res) {
   g.reset(q.nx, q.ny);
   res.assign(q.n, 0);
   const std::ptrdiff_t st = g.stride();
@@ -394,7 +397,7 @@ void age_residuals(const Quantized& q, Grid& g, std::vector<std::int64_t>& res) 
     g.begin_row(y);
     std::int64_t* a = g.row(y);
     for (std::size_t x = 0; x < q.nx; ++x, ++i) {
-      const std::int64_t p = predict_median(a + x, y, st);
+      const std::int64_t p = flat ? 0 : predict_median(a + x, y, st);
       a[x] = q.seen[i] ? q.age[i] : p;
       if (q.seen[i]) res[i] = q.age[i] - p;
     }
@@ -533,7 +536,19 @@ Result encode_v3(const Quantized& q, std::vector<std::uint8_t>& data, EncodeStat
   h.cpo = q.var_codes_per_octave;
   std::uint8_t z_id = 1, v_id = 1;
   if (q.observed > 0) {
-    age_residuals(q, w.ga, w.age_res);
+    // Age: median or flat, whichever has the smaller estimate (residuals zero vs not, and
+    // their values).
+    double age_cost[2];
+    for (int flat = 0; flat < 2; ++flat) {
+      age_residuals(q, flat != 0, w.ga, w.age_res);
+      CostEstimate e;
+      for (std::size_t i = 0; i < q.n; ++i) {
+        if (q.seen[i]) e.add(w.age_res[i]);
+      }
+      age_cost[flat] = e.bits();
+    }
+    h.age_flat = age_cost[1] < age_cost[0] ? 1U : 0U;
+    age_residuals(q, h.age_flat != 0, w.ga, w.age_res);
     h.wz = choose(q, q.z, nullptr, kZPresets, kZQMax, w.gz, z_id);
     h.wv = choose(q, q.var, &w.age_res, kVarPresets, static_cast<std::int64_t>(variance_code_max(h.cpo)), w.gv, v_id);
   } else {
@@ -558,6 +573,7 @@ Result encode_v3(const Quantized& q, std::vector<std::uint8_t>& data, EncodeStat
     stats->header = kHeaderBytes;
     stats->z_predictor = z_id;
     stats->var_predictor = v_id;
+    stats->age_predictor = static_cast<std::uint8_t>(h.age_flat);
   }
   return {};
 }

@@ -164,6 +164,31 @@ TEST(TileCodec, Version3SmallerThanVersion2OnTerrain) {
   EXPECT_LT(v3_8, v3);
 }
 
+// v3 chooses its age predictor per tile: flat where nearly every cell has the base age and a
+// few stragglers are older, the median where ages sweep across the tile (a moving machine).
+TEST(TileCodec, Version3AgePredictorChosenPerTile) {
+  std::mt19937 rng(44);
+  TileLayers in = terrain_tile(rng);
+  for (std::size_t i = 0; i < in.cells(); ++i) in.age[i] = i % 17 == 0 ? 1.0F + 0.1F * static_cast<float>(i % 13) : 1.0F;
+  std::vector<std::uint8_t> data;
+  std::uint32_t crc = 0;
+  EncodeStats st;
+  ASSERT_TRUE(encode(in, data, crc, EncodeOptions{}, &st));
+  EXPECT_EQ(st.age_predictor, 1);
+  TileLayers out;
+  ASSERT_TRUE(decode(data, crc, out));
+  expect_round_trip(in, out);
+  for (std::size_t i = 0; i < in.cells(); ++i) in.age[i] = 0.1F * static_cast<float>(i % 64 + (i / 64) / 8);
+  ASSERT_TRUE(encode(in, data, crc, EncodeOptions{}, &st));
+  EXPECT_EQ(st.age_predictor, 0);
+  ASSERT_TRUE(decode(data, crc, out));
+  expect_round_trip(in, out);
+  // The stream-size shares add up to the data size within the range coder's flush.
+  double sum = static_cast<double>(st.header) + st.header_coded;
+  for (double b : st.compressed) sum += b;
+  EXPECT_NEAR(sum, static_cast<double>(data.size()), 6.0);
+}
+
 TEST(TileCodec, EncoderRejectsUnsupportedOptions) {
   std::mt19937 rng(2);
   const TileLayers in = random_tile(rng, 8, 8, 0.5);

@@ -18,11 +18,13 @@
 // (range_coder.hpp) with context modelling, in two passes over the cells, row by row:
 //   1. presence bitmap, each bit in the context of its 8 causal neighbours W, S, SW, SE, WW,
 //      SS, SWW, SEE (outside the tile = unobserved);
-//   2. per observed cell: age code against the median of W, S, SW, SE, WW; variance code
-//      against a 12-tap linear predictor; elevation [mm] against a second 12-tap predictor.
+//   2. per observed cell: age code against the median of W, S, SW, SE, WW or against the
+//      tile's base (flat; chosen per tile); variance code against a 12-tap linear predictor;
+//      elevation [mm] against a second 12-tap predictor.
 //      The taps are W, S, SW, SE, WW, SS, SWW, SEE, SSW, SSE, SSS, WWW with weights in 1/64
 //      (int8) chosen per tile by the encoder (least squares on the tile constrained to sum to
-//      1, or a fixed preset when that costs less), coded at the start of the stream. Each residual is binarized (zero flag,
+//      1, or a fixed preset when that costs less), coded at the start of the stream after the
+//      age predictor's bit. Each residual is binarized (zero flag,
 //      sign, Exp-Golomb class in unary, the class's top mantissa bit context-coded, the rest
 //      direct) with contexts: age — observed 8-neighbours (all of them: the bitmap is known)
 //      and whether W and S had an age residual; variance — the cell's age residual magnitude;
@@ -108,6 +110,7 @@ struct EncodeStats {
   double header_coded = 0.0;  // [bytes] v3: the predictor weights inside the range-coded stream
   std::uint8_t z_predictor = 0;  // v2: predictor id; v3: 0 = least squares, else preset id
   std::uint8_t var_predictor = 0;  // v3: 0 = least squares, else preset id
+  std::uint8_t age_predictor = 0;  // v3: 0 = median of W, S, SW, SE, WW; 1 = flat (the base)
 };
 
 struct EncodeOptions {
