@@ -50,8 +50,9 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     period: 1.0               # [s]
     d_L: 8.0                  # [m] ahead of e
     step: 0.2                 # [m] between fitted points
-    neighbours: 5             # N cells averaged along the motion
+    neighbours: 13            # N cells averaged along the motion (2.6 m ≈ the track on the ground)
     lateral_half_width: 0.6   # [m] and across it, ±this (a strip of the blade; 0: one line)
+    outlier_tolerance: 0.1    # [m] window cells farther than this from the window median are left out (dust)
     min_coverage: 0.6         # fraction of points that must be observed
     max_gap: 1.0              # [m] longest unobserved stretch
     variance_ref: 0.0025      # [m²] confidence scale

@@ -1,5 +1,6 @@
 #include "dozer/mapping/nominal_path.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -59,9 +60,7 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map, double t,
 
   for (int k = 0; k <= points; ++k) {
     const double sk = k * p_.step;
-    double zsum = 0.0;
-    double vsum = 0.0;
-    int m = 0;       // observed cells in the window
+    window_.clear();
     int along = 0;   // offsets along the motion with at least one observed cell across
     for (int j = -half; j <= half; ++j) {
       bool any = false;
@@ -69,13 +68,35 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map, double t,
         const Eigen::Vector2d q = p0 + (sk + j * res) * dir + (l * res) * across;
         const Cell* c = map.find_cell(index_of(q, res));
         if (c != nullptr && c->observed()) {
-          zsum += static_cast<double>(c->z);
-          vsum += static_cast<double>(ElevationMap::variance_at(*c, tm, map.forget()));
-          ++m;
+          window_.push_back({static_cast<double>(c->z),
+                             static_cast<double>(ElevationMap::variance_at(*c, tm, map.forget()))});
           any = true;
         }
       }
       along += any ? 1 : 0;
+    }
+    // Mean of the window's cells, leaving out those farther than outlier_tolerance from its
+    // median (with three or more cells; the median itself always stays).
+    double zsum = 0.0;
+    double vsum = 0.0;
+    int m = 0;  // cells in the mean
+    double median = 0.0;
+    const bool robust = p_.outlier_tolerance > 0.0 && window_.size() >= 3;
+    if (robust) {
+      median_.clear();
+      for (const WindowCell& w : window_) median_.push_back(w.z);
+      const auto mid = median_.begin() + static_cast<std::ptrdiff_t>(median_.size() / 2);
+      std::nth_element(median_.begin(), mid, median_.end());
+      median = *mid;
+    }
+    for (const WindowCell& w : window_) {
+      if (robust && std::fabs(w.z - median) > p_.outlier_tolerance) {
+        ++out.outlier_cells;
+        continue;
+      }
+      zsum += w.z;
+      vsum += w.variance;
+      ++m;
     }
     const bool ok = along >= need;
     if (ok) {

@@ -28,6 +28,8 @@ void paint(ElevationMap& map, double x0, double x1, float v = 1e-4F) {
   }
 }
 
+void paint_flat(ElevationMap& map, double x0, double x1, float z);
+
 TEST(NominalPath, FollowsTheMappedTerrainAhead) {
   ElevationMap map(GridParams{}, ForgetParams{});
   map.set_time_origin(0.0);
@@ -60,18 +62,59 @@ TEST(NominalPath, NeighbourAveragingSmoothsAlongTheMotion) {
   Cell& c = map.tile_for_update(tile_of(bump))->cells[static_cast<std::size_t>(offset_in_tile(bump))];
   c.z += 0.10F;
   const double mean5 = (terrain(3.7) + terrain(3.9) + terrain(4.1) + terrain(4.3) + terrain(4.5)) / 5.0;
-  PathParams line;  // the paper's single line of cells
+  PathParams line;  // the paper's single line of cells, plain mean
+  line.neighbours = 5;
   line.lateral_half_width = 0.0;
+  line.outlier_tolerance = 0.0;
   NominalPathFitter fitter_line(line);
   const NominalPath& path = fitter_line.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
   ASSERT_TRUE(path.valid);
   EXPECT_NEAR(path.curve.evaluate(3.0).z, mean5 + 0.10 / 5.0, 1e-5);
-  // The default strip of ±0.6 m across (7 cells): the same bump weighs 1 in 35 (the terrain
-  // varies only along x, so the strip's mean is the line's).
-  NominalPathFitter fitter_strip(PathParams{});
+  // A strip of ±0.6 m across (7 cells): the same bump weighs 1 in 35 (the terrain varies only
+  // along x, so the strip's mean is the line's).
+  PathParams strip_params;
+  strip_params.neighbours = 5;
+  strip_params.outlier_tolerance = 0.0;
+  NominalPathFitter fitter_strip(strip_params);
   const NominalPath& strip = fitter_strip.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
   ASSERT_TRUE(strip.valid);
   EXPECT_NEAR(strip.curve.evaluate(3.0).z, mean5 + 0.10 / 35.0, 1e-5);
+}
+
+TEST(NominalPath, ACellFarFromItsWindowsMedianIsLeftOutOfTheMean) {
+  // One cell initialised by a dust return 1.9 m up (its first and only hit: the map's gate had
+  // nothing to compare it with), as the gentle closed loop once saw 3 m ahead of the blade.
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, -2.0, 12.0);
+  const CellIndex dust = index_of(Position(4.1, 0.5), 0.2);
+  Cell& c = map.tile_for_update(tile_of(dust))->cells[static_cast<std::size_t>(offset_in_tile(dust))];
+  c.z += 1.9F;
+  const Eigen::Vector3d e(1.1, 0.1, 0.0);
+  PathParams plain;
+  plain.outlier_tolerance = 0.0;
+  NominalPathFitter fitter_plain(plain);
+  const NominalPath& lifted = fitter_plain.fit(map, 0.0, e, 0.0);
+  ASSERT_TRUE(lifted.valid);
+  EXPECT_GT(lifted.curve.evaluate(3.0).z - terrain(4.1), 0.02);  // the mean is lifted
+  EXPECT_EQ(lifted.outlier_cells, 0);
+  NominalPathFitter fitter(PathParams{});  // default tolerance 0.1 m
+  const NominalPath& path = fitter.fit(map, 0.0, e, 0.0);
+  ASSERT_TRUE(path.valid);
+  EXPECT_GT(path.outlier_cells, 0);
+  for (double s = 1.0; s <= 7.0; s += 0.1) {
+    EXPECT_NEAR(path.curve.evaluate(s).z, terrain(1.1 + s), 3e-3) << s;
+  }
+  // A real rise that fills the window is kept (it is the median).
+  ElevationMap step(GridParams{}, ForgetParams{});
+  step.set_time_origin(0.0);
+  paint_flat(step, -2.0, 4.0, 0.0F);
+  paint_flat(step, 4.0, 12.0, 0.3F);
+  NominalPathFitter fitter_step(PathParams{});
+  const NominalPath& rise = fitter_step.fit(step, 0.0, e, 0.0);
+  ASSERT_TRUE(rise.valid);
+  EXPECT_NEAR(rise.curve.evaluate(5.5).z, 0.3, 0.01);
+  EXPECT_NEAR(rise.curve.evaluate(1.0).z, 0.0, 0.01);
 }
 
 TEST(NominalPath, TheLateralStripFillsTheLinesBetweenScannerColumns) {
@@ -153,6 +196,8 @@ TEST(NominalPath, AClampedStartBlendsIntoTheDataWithoutOvershoot) {
     for (double x = -2.0 + 0.5 * res; x < 14.0; x += res) paint_flat(map, x - 0.5 * res, x + 0.5 * res, static_cast<float>(0.1 * (x - 1.1)));
     PathParams pp;
     pp.clamp_blend = blend;
+    pp.neighbours = 5;            // the window arithmetic below
+    pp.outlier_tolerance = 0.0;   // plain mean
     NominalPathFitter fitter(pp);
     EXPECT_TRUE(fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0).valid);
     paint_flat(map, 1.9, 14.0, 0.0F);

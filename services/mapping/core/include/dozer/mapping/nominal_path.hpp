@@ -2,7 +2,8 @@
 //
 // From the blade edge e along the heading ψ (s = distance from e's xy, the paper's
 // s = √((x_e − x_0)² + (y_e − y_0)²)), points every `step` up to d_L; each is the mean of the
-// observed cells of the window centred on it: N along the direction of motion, ±
+// observed cells of the window centred on it (without cells beyond outlier_tolerance of the
+// window median): N along the direction of motion, ±
 // lateral_half_width across it (needs ⌈N/2⌉ of the N offsets along to hold an observed cell). A C2 cubic spline passes
 // through them (common/spline): clamped at s = 0 to the previous path's z and dz/ds there when
 // that path is recent and has about the same heading, natural otherwise; natural at the end.
@@ -15,6 +16,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "dozer/mapping/elevation_map.hpp"
 #include "dozer/mapping/params.hpp"
@@ -33,6 +35,7 @@ struct NominalPath {
   double start_dzds = 0.0;                           // [1]
   double coverage = 0.0;                             // [0, 1] observed points / points
   double mean_variance = 0.0;                        // [m²] of the cells used
+  int outlier_cells = 0;  // window cells left out (beyond PathParams::outlier_tolerance of the median)
   float confidence = 0.0F;                           // [0, 1]
   bool obstacle = false;                             // something stands in the corridor
   bool valid = false;
@@ -53,7 +56,14 @@ class NominalPathFitter {
   void reset() { has_previous_ = false; }
 
  private:
+  struct WindowCell {
+    double z;         // [m]
+    double variance;  // [m²] with forgetfulness at the fit's time
+  };
   PathParams p_;
+  // Scratch for one point's window (grows to the window's size on the first fits, then reused).
+  std::vector<WindowCell> window_;
+  std::vector<double> median_;
   NominalPath path_;
   NominalPath previous_;
   bool has_previous_ = false;

@@ -87,12 +87,18 @@ struct PathParams {
   double period = 1.0;             // [s] fit interval
   double d_L = 8.0;                // [m] length ahead of frame e
   double step = 0.2;               // [m] spacing of the fitted points (one cell)
-  int neighbours = 5;              // N: cells averaged along the direction of motion per point
+  int neighbours = 13;             // N: cells averaged along the direction of motion per point (2.6 m)
   // [m] the window also spans ±this across the motion (cells whose centre offset ≤ it), so a
   // point is the mean of a strip of the blade's width instead of one line of cells: a sparse
   // scanner (the YVT-35LX's 70 columns) leaves lines of unobserved cells between its columns.
   // 0: the paper's single line.
   double lateral_half_width = 0.6;
+  // [m] a window cell farther than this from the window's median elevation is left out of the
+  // point's mean: a cell whose only return came from dust or a falling clod (first hit, so the
+  // map's own gate had nothing to compare it with; with a sparse scanner it may never be hit
+  // again) would otherwise lift the whole point, e.g. one cell at +1.9 m among 15 lifts it by
+  // 12 cm and the feedforward cuts a hump into the load. 0: plain mean.
+  double outlier_tolerance = 0.1;
   double min_coverage = 0.6;       // fraction of points ahead that must be observed
   double max_gap = 1.0;            // [m] longest run of unobserved points allowed
   double variance_ref = 0.0025;    // [m²] confidence = coverage · v_ref / (v_ref + mean variance)
