@@ -14,7 +14,7 @@ control:                      # the control cores (docs/control.md: every parame
   blade:
     dig_slope: -0.05          # Δz (eq. 8) [m/m]
     ramp_distance: 1.0        # Δp (eq. 9b) [m]
-    c_L0_ratio: 0.85          # c_L0 = ratio · c_Ld (eq. 9c)
+    c_L0_ratio: 0.75          # c_L0 = ratio · c_Ld (eq. 9c)
     c_L1_ratio: 0.60          # c_L1 = ratio · c_Ld (eq. 9c)
     k_f: 0.3                  # eq. 10 load gain [m/m]
     k_s: 0.5                  # eq. 10 slip gain [m/m]

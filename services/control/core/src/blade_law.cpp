@@ -59,8 +59,20 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
       const double h = 0.5 * p_.slope_window;
       slope = (in.path.curve->evaluate(out_.s + h).z - in.path.curve->evaluate(out_.s - h).z) / p_.slope_window;
     }
+    // First-order filter over the distance travelled: each new path (every second) differs from
+    // the last at the window's ends, a step in the secant of up to 0.01 that would put a kink
+    // into z_d at every handover.
+    if (p_.slope_filter_length > 0.0 && have_slope_) {
+      const double ds = std::abs(out_.v_e) * dt;
+      slope_f_ += (1.0 - std::exp(-ds / p_.slope_filter_length)) * (slope - slope_f_);
+    } else {
+      slope_f_ = slope;
+    }
+    have_slope_ = true;
+    slope = slope_f_;
     out_.dzG_ds = out_.feedforward_active ? slope : 0.0;
   } else {
+    have_slope_ = false;
     out_.s = 0.0;
     out_.z_G = 0.0;
     out_.feedforward_active = false;

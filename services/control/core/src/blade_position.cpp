@@ -73,6 +73,7 @@ BladePositionController::BladePositionController(const LinkageModel& linkage, co
 
 void BladePositionController::reset() {
   integral_ = 0.0;
+  spool_pred_ = 0.0;
   out_ = PositionControlOutput{};
 }
 
@@ -100,7 +101,14 @@ const PositionControlOutput& BladePositionController::step(const PositionControl
   out_.opening = o;
   const double o_sat = std::clamp(o, -o_max, o_max);
   out_.saturated = o_sat != o || out_.at_limit;
-  out_.u = std::clamp(deadband_compensate(o_sat, valve_.deadband, p_.deadband_zone), -1.0, 1.0);
+  const double u_des = std::clamp(deadband_compensate(o_sat, valve_.deadband, p_.deadband_zone), -1.0, 1.0);
+  out_.u_des = u_des;
+  if (valve_.lag > 0.0 && p_.spool_lead > 0.0) {
+    out_.u = std::clamp(u_des + p_.spool_lead * (u_des - spool_pred_), -1.0, 1.0);
+    spool_pred_ = out_.u + (spool_pred_ - out_.u) * std::exp(-dt / valve_.lag);
+  } else {
+    out_.u = u_des;
+  }
 
   // Anti-windup: integrate only when not saturated, or when the error unwinds the integral.
   const bool pushing = (out_.error > 0.0 && (o > 0.0 || out_.at_limit)) ||

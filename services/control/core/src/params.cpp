@@ -86,6 +86,7 @@ void read(const config::Node& n, BladeLawParams& p) {
   n.expect(p.eps_plus < p.eps_minus, "eps_plus", "must be < eps_minus (eq. 11)");
   n.get("zdot_max", p.zdot_max, positive());
   n.get("slope_window", p.slope_window, Range{0.0, 5.0});
+  n.get("slope_filter_length", p.slope_filter_length, Range{0.0, 10.0});
 }
 
 void read(const config::Node& n, LinkageModel& p) {
@@ -105,6 +106,7 @@ void read(const config::Node& n, ValveModel& p) {
   n.get("piston_area", p.piston_area, positive());
   n.get("annulus_area", p.annulus_area, positive());
   n.get("cylinders", p.cylinders, Range{1, 8});
+  n.get("lag", p.lag, non_negative());
 }
 
 void read(const config::Node& n, PositionControlParams& p) {
@@ -114,6 +116,7 @@ void read(const config::Node& n, PositionControlParams& p) {
   n.get("deadband_zone", p.deadband_zone, Range{0.0, 0.5});
   n.get("limit_margin", p.limit_margin, non_negative());
   n.get("pitch_compensation", p.pitch_compensation);
+  n.get("spool_lead", p.spool_lead, Range{0.0, 10.0});
   n.get("beta_filter_gain", p.beta_filter_gain, Range{1e-3, 1.0});
 }
 

@@ -156,5 +156,43 @@ TEST(BladeLawSlope, WindowTakesTheSecantOverTheEdgeInsteadOfThePointSlope) {
   EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_window, 2.0) << "the shipped default";
 }
 
+
+// A new path every second: the slope passes a first-order filter over the distance travelled,
+// so a step between successive paths reaches ∂z_G/∂s as 1 − exp(−d / slope_filter_length).
+TEST(BladeLawSlope, ANewPathsSlopeIsReachedOverTheFilterLength) {
+  spline::PiecewiseCubic first, second;
+  const spline::Segment a{0.0, 0.0, 0.10, 0.0, 0.0};
+  const spline::Segment b{0.0, 0.0, 0.20, 0.0, 0.0};
+  ASSERT_TRUE(first.assign(&a, 1, 100.0));
+  ASSERT_TRUE(second.assign(&b, 1, 100.0));
+  auto run = [&](double length) {
+    BladeLawParams p;
+    p.slope_filter_length = length;
+    BladeLaw law(p);
+    law.engage(Eigen::Vector3d::Zero());
+    BladeLawInput in;
+    in.v_IE_I = Eigen::Vector3d(0.5, 0.0, 0.0);
+    in.v_track = 0.5;
+    in.c_Ld = 0.5;
+    in.path.usable = true;
+    in.path.curve = &first;
+    const double dt = 0.01;
+    double x = 0.0;
+    for (int k = 0; k < 100; ++k, x += 0.5 * dt) {  // 0.5 m on the first path
+      in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
+      EXPECT_NEAR(law.step(in, dt).dzG_ds, 0.10, 1e-9);
+    }
+    in.path.curve = &second;
+    for (int k = 0; k < 200; ++k, x += 0.5 * dt) {  // 1.0 m on the second
+      in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
+      law.step(in, dt);
+    }
+    return law.output().dzG_ds;
+  };
+  EXPECT_NEAR(run(0.0), 0.20, 1e-9) << "unfiltered: the step at once";
+  EXPECT_NEAR(run(1.0), 0.20 - 0.10 * std::exp(-1.0), 1e-3) << "1 m travelled over a 1 m filter";
+  EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_filter_length, 1.0) << "the shipped default";
+}
+
 }  // namespace
 }  // namespace dozer::control

@@ -144,5 +144,72 @@ TEST(PositionController, ClosedLoopTracksConstantReference) {
   EXPECT_LT(std::abs(l.edge_I(beta, in.q_IV, in.p_IV_I).z()), 0.01);
 }
 
+
+// The spool lead: u = u_des + k (u_des − ŝ), ŝ the first-order spool prediction. From rest a
+// request is doubled at first (k = 1) and the lead fades as the predicted spool arrives.
+TEST(PositionController, SpoolLeadFadesAsThePredictedSpoolArrives) {
+  PositionControlParams pp;
+  pp.k_i = 0.0;
+  pp.spool_lead = 1.0;
+  BladePositionController c({}, {}, pp);
+  PositionControlParams none = pp;
+  none.spool_lead = 0.0;
+  BladePositionController plain({}, {}, none);
+  PositionControlInput in;
+  in.p_IV_I = Eigen::Vector3d(0, 0, 1.8);
+  in.beta = 0.05;
+  in.z_d = c.linkage().edge_I(in.beta, in.q_IV, in.p_IV_I).z() + 0.01;  // 1 cm up
+  const double dt = 0.005, lag = ValveModel{}.lag;
+  const PositionControlOutput first = c.step(in, dt);
+  const PositionControlOutput ref = plain.step(in, dt);
+  EXPECT_GT(first.u_des, 0.1) << "past the deadband";
+  EXPECT_DOUBLE_EQ(first.u_des, ref.u);
+  EXPECT_NEAR(first.u, 2.0 * first.u_des, 1e-12);
+  double s_hat = first.u * (1.0 - std::exp(-dt / lag));
+  for (int k = 1; k < 200; ++k) {  // 1 s, the same request
+    const PositionControlOutput& o = c.step(in, dt);
+    EXPECT_NEAR(o.u, o.u_des + (o.u_des - s_hat), 1e-12) << k;
+    s_hat = o.u + (s_hat - o.u) * std::exp(-dt / lag);
+  }
+  EXPECT_NEAR(c.step(in, dt).u, c.step(in, dt).u_des, 1e-3) << "steady: no lead left";
+}
+
+// Against the valve model (deadband behind an 80 ms spool lag) a reversal of the request gets
+// through the deadband sooner with the lead: the flow turns round in fewer cycles.
+TEST(PositionController, SpoolLeadTurnsTheFlowRoundSooner) {
+  auto cycles_to_reverse = [](double lead) {
+    PositionControlParams pp;
+    pp.k_i = 0.0;
+    pp.spool_lead = lead;
+    const ValveModel v;
+    BladePositionController c({}, v, pp);
+    PositionControlInput in;
+    in.p_IV_I = Eigen::Vector3d(0, 0, 1.8);
+    in.beta = 0.05;
+    const double z0 = c.linkage().edge_I(in.beta, in.q_IV, in.p_IV_I).z();
+    double spool = 0.0;
+    const double dt = 0.005;
+    in.z_d = z0 - 0.01;  // lowering, held for 1 s
+    for (int k = 0; k < 200; ++k) {
+      const double u = c.step(in, dt).u;
+      spool = u + (spool - u) * std::exp(-dt / v.lag);
+    }
+    EXPECT_LT(spool, -v.deadband);
+    in.z_d = z0 + 0.01;  // now raising: count the cycles until the valve passes flow upwards
+    for (int k = 0; k < 200; ++k) {
+      const double u = c.step(in, dt).u;
+      spool = u + (spool - u) * std::exp(-dt / v.lag);
+      if (spool > v.deadband) return k + 1;
+    }
+    return 1000;
+  };
+  const int plain = cycles_to_reverse(0.0);
+  const int lead = cycles_to_reverse(1.0);
+  RecordProperty("cycles_plain", plain);
+  RecordProperty("cycles_lead", lead);
+  EXPECT_LT(plain, 1000);
+  EXPECT_LT(lead, plain * 0.75) << plain << " vs " << lead;
+}
+
 }  // namespace
 }  // namespace dozer::control

@@ -28,7 +28,7 @@ enum class Subtask : std::uint8_t { kNone = 0, kLoading = 1, kCarrying = 2 };  /
 struct BladeLawParams {
   double dig_slope = -0.05;      // Δz of eq. 8 [m/m] (negative: the blade goes down)
   double ramp_distance = 1.0;    // Δp of eq. 9b [m]
-  double c_L0_ratio = 0.85;      // c_L0 = ratio · c_Ld: no further digging above it (eq. 9c) [-]
+  double c_L0_ratio = 0.75;      // c_L0 = ratio · c_Ld: no further digging above it (eq. 9c) [-]
   double c_L1_ratio = 0.60;      // c_L1 = ratio · c_Ld: digging starts to reduce above it [-]
   double max_loading_distance = 15.0;  // [m] loading ends after this much travel (0: never)
   double k_f = 0.3;              // eq. 10 load gain [m/m]
@@ -43,6 +43,10 @@ struct BladeLawParams {
   // its slope. 0: the point slope. 2 m ≈ the track's 2.5 m on the ground: the body follows
   // the ground over that length anyway.
   double slope_window = 2.0;
+  // [m] that slope then passes a first-order low-pass over the distance the edge travels
+  // (successive paths differ at the window's ends: without it every 1 s handover is a step in
+  // ∂z_G/∂s of up to 0.01). 0: none.
+  double slope_filter_length = 1.0;
 };
 
 // Eq. 9 (α_L = α_Δp α_ct).
@@ -104,6 +108,8 @@ class BladeLaw {
   BladeLawParams p_;
   BladeLawOutput out_;
   Eigen::Vector2d p0_ = Eigen::Vector2d::Zero();
+  double slope_f_ = 0.0;      // ∂z_G/∂s after the distance low-pass
+  bool have_slope_ = false;   // slope_f_ holds a value (set from the first path)
 };
 
 }  // namespace dozer::control

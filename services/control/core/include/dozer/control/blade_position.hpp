@@ -11,8 +11,11 @@
 //   ż_cmd = ż_d + k_p (z_d − z_IE) + k_i ∫(z_d − z_IE)                (feedforward + feedback)
 //   β̇_cmd = (ż_cmd − v_z − (R_IV (w_IV_V × p_VE)).z) / (∂z_IE/∂β)     (differential IK with
 //                                                                       body pitch/rate cancelled)
-//   l̇ = (dl/dβ) β̇_cmd → valve flow → spool u with deadband compensation, saturation to
-//   [−1, 1] (and the pump flow limit), anti-windup by conditional integration.
+//   l̇ = (dl/dβ) β̇_cmd → valve flow → spool u_des with deadband compensation, saturation to
+//   [−1, 1] (and the pump flow limit), anti-windup by conditional integration;
+//   u = u_des + k_lead (u_des − ŝ), ŝ the spool predicted by its first-order lag (spool lead:
+//   the deadband sits behind the lag, so a compensated command that changes sign would leave
+//   the spool inside the deadband for tens of ms; measured, the loop limit-cycled at 1.1–1.3 Hz).
 // Spool u > 0 raises the blade (cylinders retract: flow to the rod side). Units SI, angles rad.
 // Real-time safe (no allocation, lock or exception); explicit dt.
 #pragma once
@@ -53,6 +56,7 @@ struct ValveModel {
   double piston_area = 6.36e-3;          // one cylinder [m²]
   double annulus_area = 4.40e-3;         // one cylinder [m²]
   int cylinders = 2;
+  double lag = 0.08;                     // spool first-order time constant [s] (0: unknown)
 };
 
 struct PositionControlParams {
@@ -62,6 +66,10 @@ struct PositionControlParams {
   double deadband_zone = 0.02;  // opening below which the deadband jump is ramped in [-]
   double limit_margin = 0.005;  // [rad] stop commanding into a joint limit this close to it
   bool pitch_compensation = true;  // cancel body pitch rate and vertical speed
+  // k_lead of the spool lead: u = u_des + k_lead (u_des − ŝ), ŝ the spool the valve's lag
+  // predicts from the commands sent; 0: u = u_des. 1 moves the spool through the deadband about
+  // twice as fast (an aggressive lead amplifies command noise: more valve reversals).
+  double spool_lead = 1.0;
   // Complementary filter of the lift joint angle used for the edge's kinematics (ControlStep):
   // per sample β̂ ← β̂ + β̇_meas·Δt + g·(β_meas − β̂ − β̇_meas·Δt). The encoder's white noise
   // (1.5 mrad ≈ 4.5 mm at the edge) drops by √(g/(2−g)) without lag (the rate carries the
@@ -81,6 +89,7 @@ struct PositionControlInput {
 
 struct PositionControlOutput {
   double u = 0.0;           // spool command [-1, 1], + raises
+  double u_des = 0.0;       // the spool position wanted (before the spool lead) [-1, 1]
   double z_edge = 0.0;      // [m] measured edge elevation (FK)
   double error = 0.0;       // z_d − z_edge [m]
   double beta_rate_cmd = 0.0;   // [rad/s]
@@ -107,6 +116,7 @@ class BladePositionController {
   PositionControlParams p_;
   PositionControlOutput out_;
   double integral_ = 0.0;
+  double spool_pred_ = 0.0;  // ŝ, the predicted spool position [-1, 1]
 };
 
 }  // namespace dozer::control

@@ -38,7 +38,10 @@ struct LoadFilterParams {
 };
 
 struct SlipParams {
-  double tau = 0.2;             // first-order low-pass of the slip ratios [s]
+  // [s] first-order low-pass of the slip ratios. The EKF's ground speed carries ≈ 2 cm/s of
+  // error at 0.2–1 Hz (GNSS 1.5 cm at 10 Hz against 0.03 m/s²/√Hz of accelerometer noise), ≈ 0.04
+  // in slip at 0.45 m/s: 0.6 s halves it; a full-slip episode builds over seconds.
+  double tau = 0.6;
   double min_wheel_speed = 0.05;  // below r_w |ω_w| [m/s] and |v| the slip is 0 (standing still)
 };
 
