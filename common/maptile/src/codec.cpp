@@ -260,8 +260,8 @@ Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint
   Scratch& s = scratch();
   internal::Quantized& qt = s.quantized;
   if (Result r = internal::quantize(tile, options.var_codes_per_octave, qt); !r) return r;
+  if (stats != nullptr) *stats = EncodeStats{};
   if (options.version == 3) {
-    if (stats != nullptr) *stats = EncodeStats{};
     Result r = internal::encode_v3(qt, data, stats);
     if (!r) return r;
     checksum = crc32c(data);
@@ -376,7 +376,10 @@ Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint
       stats->compressed[k] = zout.pos - before;
     }
   }
-  if (stats != nullptr) stats->z_predictor = kind;
+  if (stats != nullptr) {
+    stats->z_predictor = kind;
+    stats->header = kHeaderBytes;
+  }
   data.resize(kHeaderBytes + zout.pos);
   checksum = crc32c(data);
   return {};

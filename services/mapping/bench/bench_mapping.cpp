@@ -220,7 +220,8 @@ const dozer::maptile::TileLayers& the_mapped_tile() {
 // Encode of the mapped tile with `opt`; counters: compression_ratio (raw float32 z + variance
 // of all cells / encoded bytes), ratio_observed (the same for the observed cells only), and
 // where the bytes go (bytes_bitmap, bytes_z, bytes_var, bytes_age: v2 — each stream's zstd
-// block, v3 — each stream's share of the range-coded stream; bytes_header).
+// block, v3 — each stream's share of the range-coded stream; bytes_header: the 24-byte header,
+// in v3 with the coded predictor weights) and the predictors chosen (v3: 0 = least squares).
 void tile_encode(benchmark::State& state, const dozer::maptile::EncodeOptions& opt) {
   const auto& L = the_mapped_tile();
   std::vector<std::uint8_t> data;
@@ -234,8 +235,12 @@ void tile_encode(benchmark::State& state, const dozer::maptile::EncodeOptions& o
   state.counters["bytes_z"] = st.compressed[1];
   state.counters["bytes_var"] = st.compressed[2];
   state.counters["bytes_age"] = st.compressed[3];
-  state.counters["bytes_header"] = static_cast<double>(st.header);
+  state.counters["bytes_header"] = static_cast<double>(st.header) + st.header_coded;  // v3: + weights
   state.counters["z_predictor"] = static_cast<double>(st.z_predictor);
+  if (opt.version == 3) {
+    state.counters["var_predictor"] = static_cast<double>(st.var_predictor);
+    state.counters["age_predictor"] = static_cast<double>(st.age_predictor);
+  }
   std::size_t observed = 0;
   for (float z : L.z) observed += std::isnan(z) ? 0 : 1;
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * kRawBytes));
