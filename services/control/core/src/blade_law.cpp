@@ -59,17 +59,27 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
       const double h = 0.5 * p_.slope_window;
       slope = (in.path.curve->evaluate(out_.s + h).z - in.path.curve->evaluate(out_.s - h).z) / p_.slope_window;
     }
-    // First-order filter over the distance travelled: each new path (every second) differs from
-    // the last at the window's ends, a step in the secant of up to 0.01 that would put a kink
-    // into z_d at every handover.
-    if (p_.slope_filter_length > 0.0 && have_slope_) {
-      const double ds = std::abs(out_.v_e) * dt;
-      slope_f_ += (1.0 - std::exp(-ds / p_.slope_filter_length)) * (slope - slope_f_);
+    // Path handover: each new path (every second) differs from the last at the secant's ends,
+    // a step of up to 0.01 in ∂z_G/∂s that would put a kink into z_d at every handover. The
+    // step is carried as an offset that fades linearly over slope_handover_length of travel,
+    // so the slope is continuous and, once faded, the new path's own (no lag).
+    const bool switched = !have_slope_ || in.path.curve != last_curve_ ||
+                          in.path.start_I != last_start_ || in.path.heading != last_heading_;
+    if (switched) {
+      handover_offset_ = have_slope_ ? slope_out_ - slope : 0.0;
+      handover_d_ = 0.0;
+      last_curve_ = in.path.curve;
+      last_start_ = in.path.start_I;
+      last_heading_ = in.path.heading;
     } else {
-      slope_f_ = slope;
+      handover_d_ += std::abs(out_.v_e) * dt;
     }
+    const double w = p_.slope_handover_length > 0.0
+                         ? std::max(0.0, 1.0 - handover_d_ / p_.slope_handover_length)
+                         : 0.0;
+    slope_out_ = slope + handover_offset_ * w;
     have_slope_ = true;
-    slope = slope_f_;
+    slope = slope_out_;
     out_.dzG_ds = out_.feedforward_active ? slope : 0.0;
   } else {
     have_slope_ = false;

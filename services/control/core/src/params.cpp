@@ -86,7 +86,7 @@ void read(const config::Node& n, BladeLawParams& p) {
   n.expect(p.eps_plus < p.eps_minus, "eps_plus", "must be < eps_minus (eq. 11)");
   n.get("zdot_max", p.zdot_max, positive());
   n.get("slope_window", p.slope_window, Range{0.0, 5.0});
-  n.get("slope_filter_length", p.slope_filter_length, Range{0.0, 10.0});
+  n.get("slope_handover_length", p.slope_handover_length, Range{0.0, 10.0});
 }
 
 void read(const config::Node& n, LinkageModel& p) {

@@ -157,17 +157,18 @@ TEST(BladeLawSlope, WindowTakesTheSecantOverTheEdgeInsteadOfThePointSlope) {
 }
 
 
-// A new path every second: the slope passes a first-order filter over the distance travelled,
-// so a step between successive paths reaches ∂z_G/∂s as 1 − exp(−d / slope_filter_length).
-TEST(BladeLawSlope, ANewPathsSlopeIsReachedOverTheFilterLength) {
+// A new path every second: the step between the new path's slope and the last one fades
+// linearly over slope_handover_length of travel; then the new path's own slope, without lag.
+TEST(BladeLawSlope, APathHandoverStepFadesOverTheHandoverLength) {
   spline::PiecewiseCubic first, second;
   const spline::Segment a{0.0, 0.0, 0.10, 0.0, 0.0};
   const spline::Segment b{0.0, 0.0, 0.20, 0.0, 0.0};
   ASSERT_TRUE(first.assign(&a, 1, 100.0));
   ASSERT_TRUE(second.assign(&b, 1, 100.0));
-  auto run = [&](double length) {
+  // Returns ∂z_G/∂s after `after` metres on the second path (edge at 0.5 m/s, 10 ms steps).
+  auto run = [&](double length, double after) {
     BladeLawParams p;
-    p.slope_filter_length = length;
+    p.slope_handover_length = length;
     BladeLaw law(p);
     law.engage(Eigen::Vector3d::Zero());
     BladeLawInput in;
@@ -183,15 +184,22 @@ TEST(BladeLawSlope, ANewPathsSlopeIsReachedOverTheFilterLength) {
       EXPECT_NEAR(law.step(in, dt).dzG_ds, 0.10, 1e-9);
     }
     in.path.curve = &second;
-    for (int k = 0; k < 200; ++k, x += 0.5 * dt) {  // 1.0 m on the second
+    in.path.start_I = Eigen::Vector2d(x, 0.0);
+    in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
+    double slope = law.step(in, dt).dzG_ds;  // the handover step itself
+    const int steps = static_cast<int>(std::lround(after / (0.5 * dt)));
+    for (int k = 0; k < steps; ++k) {
+      x += 0.5 * dt;
       in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
-      law.step(in, dt);
+      slope = law.step(in, dt).dzG_ds;
     }
-    return law.output().dzG_ds;
+    return slope;
   };
-  EXPECT_NEAR(run(0.0), 0.20, 1e-9) << "unfiltered: the step at once";
-  EXPECT_NEAR(run(1.0), 0.20 - 0.10 * std::exp(-1.0), 1e-3) << "1 m travelled over a 1 m filter";
-  EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_filter_length, 1.0) << "the shipped default";
+  EXPECT_NEAR(run(0.0, 0.0), 0.20, 1e-9) << "no handover: the step at once";
+  EXPECT_NEAR(run(2.0, 0.0), 0.10, 1e-9) << "continuous at the handover";
+  EXPECT_NEAR(run(2.0, 1.0), 0.15, 1e-9) << "half way";
+  EXPECT_NEAR(run(2.0, 2.5), 0.20, 1e-9) << "the new path's own slope once faded";
+  EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_handover_length, 2.0) << "the shipped default";
 }
 
 }  // namespace

@@ -43,10 +43,10 @@ struct BladeLawParams {
   // its slope. 0: the point slope. 2 m ≈ the track's 2.5 m on the ground: the body follows
   // the ground over that length anyway.
   double slope_window = 2.0;
-  // [m] that slope then passes a first-order low-pass over the distance the edge travels
-  // (successive paths differ at the window's ends: without it every 1 s handover is a step in
-  // ∂z_G/∂s of up to 0.01). 0: none.
-  double slope_filter_length = 1.0;
+  // [m] when a new path arrives, the step between its slope and the last one at the edge fades
+  // linearly over this distance of travel (successive paths differ at the window's ends; without
+  // it every 1 s handover is a step in ∂z_G/∂s of up to 0.01). 0: the step at once.
+  double slope_handover_length = 2.0;
 };
 
 // Eq. 9 (α_L = α_Δp α_ct).
@@ -108,8 +108,14 @@ class BladeLaw {
   BladeLawParams p_;
   BladeLawOutput out_;
   Eigen::Vector2d p0_ = Eigen::Vector2d::Zero();
-  double slope_f_ = 0.0;      // ∂z_G/∂s after the distance low-pass
-  bool have_slope_ = false;   // slope_f_ holds a value (set from the first path)
+  // Path handover of ∂z_G/∂s (see slope_handover_length).
+  double slope_out_ = 0.0;        // the slope last used
+  bool have_slope_ = false;       // slope_out_ holds a value (since the path appeared)
+  const spline::PiecewiseCubic* last_curve_ = nullptr;  // identifies the path in use
+  Eigen::Vector2d last_start_ = Eigen::Vector2d::Zero();
+  double last_heading_ = 0.0;
+  double handover_offset_ = 0.0;  // old − new slope at the handover
+  double handover_d_ = 0.0;       // [m] travelled since the handover
 };
 
 }  // namespace dozer::control
