@@ -272,10 +272,12 @@ Result run_cells(Side& c, Header& h, const Quantized* q, TileLayers* out) {
       *o = static_cast<std::uint8_t>(c.bit(m.presence[ctx], Side::kEncoding ? q->seen[i] : 0U));
       count += *o;
     }
+    if constexpr (!Side::kEncoding) {
+      // A valid stream is never read past its end (the decoder's look-ahead ends with it).
+      if (c.decoder().overrun() != 0) return fail(Error::kTruncatedFrame, format("range-coded stream ends in row %zu of the presence bitmap", y));
+    }
   }
   if constexpr (!Side::kEncoding) {
-    // A valid stream is never read past its end (the decoder's look-ahead ends with it).
-    if (c.decoder().overrun() != 0) return fail(Error::kTruncatedFrame, "range-coded stream ends in the presence bitmap");
     if (count != h.observed) return fail(Error::kCellCountMismatch, format("%zu cells marked observed, header says %u", count, h.observed));
   }
   // Pass 2: age, variance, elevation of each observed cell.
