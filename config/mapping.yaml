@@ -69,4 +69,4 @@ intake:
   pose_wait: 0.2              # [s] a frame waits at most this long for vehicle states covering it
 publish:
   tile_period: 0.5            # [s] changed tiles published this often
-  zstd_level: 1               # tile codec zstd level (1: smallest and fastest on mapped tiles)
+  variance_codes_per_octave: 8  # published tiles' variance precision: 8 (≤ 2.2 % in σ) or 16 (≤ 1.1 %)

@@ -171,5 +171,22 @@ TEST(BadInputTest, MalformedYamlErrorNamesTheLine) {
       << p.text(Stream::kStderr);
 }
 
+
+TEST(BadInputTest, MappingTileVariancePrecisionOutOfItsSetNamesKeyAndValue) {
+  ScratchDir dir;
+  const auto file = dir.write("codes.yaml", "publish:\n  variance_codes_per_octave: 12\n");
+  NetNamespace ns("badcodes");
+  Process p("mapping", {binary("dozer-mapping"), "--config", file}, in_namespace(ns));
+  const auto st = p.wait_exit(milliseconds(5000));
+  ASSERT_TRUE(st.has_value());
+  EXPECT_EQ(st->exit_code, 2) << st->describe();
+  p.wait_drained(milliseconds(1000));
+  const std::string err = p.text(Stream::kStderr);
+  EXPECT_NE(err.find(file), std::string::npos) << err;
+  EXPECT_NE(err.find("publish.variance_codes_per_octave"), std::string::npos) << err;
+  EXPECT_NE(err.find("12"), std::string::npos) << err;
+  EXPECT_NE(err.find("must be 8 or 16"), std::string::npos) << err;
+}
+
 }  // namespace
 }  // namespace dozer::itest

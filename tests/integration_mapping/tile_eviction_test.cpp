@@ -139,7 +139,7 @@ TEST_F(TileEviction, WriterWithoutReadersKeepsOnlyTheResidentTiles) {
   for (int k = 0; k < kDistinct; ++k) {
     observe(pipeline, k, 1.0F + 0.01F * static_cast<float>(k), static_cast<float>(k));
     pipeline.map().evict_far(centre(k));
-    ASSERT_EQ(publisher.publish(pipeline, 1), 1U) << "tile " << k << " not written";
+    ASSERT_EQ(publisher.publish(pipeline, {}), 1U) << "tile " << k << " not written";
   }
   const TilePublishCounts& c = publisher.counts();
   EXPECT_EQ(c.write_failed, 0U);
@@ -171,7 +171,7 @@ TEST_F(TileEviction, LiveReaderFollowsAndAReturningTileContinuesItsRevision) {
   for (int k = 0; k < kDistinct; ++k) {
     observe(pipeline, k, 1.0F, static_cast<float>(k));
     pipeline.map().evict_far(centre(k));
-    ASSERT_EQ(publisher.publish(pipeline, 1), 1U) << "tile " << k << " not written";
+    ASSERT_EQ(publisher.publish(pipeline, {}), 1U) << "tile " << k << " not written";
     ASSERT_TRUE(wait_until(
         [&] {
           seen.drain(live);
@@ -198,7 +198,7 @@ TEST_F(TileEviction, LiveReaderFollowsAndAReturningTileContinuesItsRevision) {
   observe(pipeline, 1, 1.5F, 40.0F);
   observe(pipeline, 0, 1.5F, 41.0F);
   pipeline.map().evict_far(centre(0));
-  ASSERT_EQ(publisher.publish(pipeline, 1), 2U);
+  ASSERT_EQ(publisher.publish(pipeline, {}), 2U);
   EXPECT_EQ(publisher.counts().write_failed, 0U);
   EXPECT_EQ(publisher.counts().unregistered, static_cast<std::uint64_t>(kDistinct));
   const auto expected = resident(pipeline);
@@ -240,10 +240,10 @@ TEST_F(TileEviction, EvictedTileIsUnregisteredNotDisposed) {
     }
   };
   observe(pipeline, 0, 1.0F, 0.0F);
-  ASSERT_EQ(publisher.publish(pipeline, 1), 1U);
+  ASSERT_EQ(publisher.publish(pipeline, {}), 1U);
   ASSERT_TRUE(wait_until([&] { take_all(); return valid == 1; }, 5000ms)) << "the tile never arrived";
   pipeline.map().evict_far(centre(10));
-  EXPECT_EQ(publisher.publish(pipeline, 1), 0U);
+  EXPECT_EQ(publisher.publish(pipeline, {}), 0U);
   EXPECT_EQ(publisher.counts().unregistered, 1U);
   const bool notified = wait_until([&] { take_all(); return invalid; }, 5000ms);
   ASSERT_TRUE(notified) << "no unregistration reached the reader";

@@ -104,7 +104,8 @@ FrameResult MappingPipeline::integrate(CloudBuffer& cloud) {
   return integrate_view(cloud.view(), cloud.stamp);
 }
 
-std::size_t MappingPipeline::take_tiles(std::vector<dozer_msgs::msg::MapTile>& out, int zstd_level) {
+std::size_t MappingPipeline::take_tiles(std::vector<dozer_msgs::msg::MapTile>& out,
+                                        const maptile::EncodeOptions& options) {
   // Clears the dirty flags; every dirty tile's revision was bumped, so the revision test below
   // finds it along with the reloaded and the undelivered ones.
   map_.take_dirty();
@@ -132,7 +133,7 @@ std::size_t MappingPipeline::take_tiles(std::vector<dozer_msgs::msg::MapTile>& o
     const Position origin = tile_origin(key, map_.resolution());
     const maptile::TilePlacement where{key.tx, key.ty, origin.x(), origin.y(), static_cast<float>(map_.resolution())};
     dozer_msgs::msg::MapTile msg;
-    if (!maptile::to_msg(layers, where, msg, zstd_level)) {
+    if (!maptile::to_msg(layers, where, msg, options)) {
       ++counters_.tiles_failed;
       continue;
     }

@@ -223,10 +223,12 @@ struct MappingService::Impl {
 
       const auto now = SteadyClock::now();
       if (now >= next_tiles) {
+        maptile::EncodeOptions encode_options;
+        encode_options.var_codes_per_octave = static_cast<std::uint8_t>(cfg.publish.variance_codes_per_octave);
         // Evicted tiles leave the writer, changed ones are written (keyed: the writer keeps the
         // newest per tile for late joiners). A refusal is counted and logged, not silent.
         const TilePublishCounts before = tile_publisher.counts();
-        const std::size_t written = tile_publisher.publish(pipeline, cfg.publish.zstd_level);
+        const std::size_t written = tile_publisher.publish(pipeline, encode_options);
         const TilePublishCounts& c = tile_publisher.counts();
         if (c.write_failed > before.write_failed) {
           spdlog::warn("{} of {} map tiles refused by the DDS writer", c.write_failed - before.write_failed,
@@ -292,7 +294,7 @@ TilePublisher::TilePublisher(Writer& writer) : writer_(writer) {
   }
 }
 
-std::size_t TilePublisher::publish(MappingPipeline& pipeline, int zstd_level) {
+std::size_t TilePublisher::publish(MappingPipeline& pipeline, const maptile::EncodeOptions& options) {
   // evicted_ still holds the refusals of the last cycle: retried unless the tile is back.
   pipeline.take_evicted(evicted_);
   std::size_t kept = 0;
@@ -311,7 +313,7 @@ std::size_t TilePublisher::publish(MappingPipeline& pipeline, int zstd_level) {
   }
   evicted_.resize(kept);
   tiles_.clear();
-  pipeline.take_tiles(tiles_, zstd_level);
+  pipeline.take_tiles(tiles_, options);
   std::size_t n = 0;
   for (const auto& t : tiles_) {
     if (writer_.write(t)) {

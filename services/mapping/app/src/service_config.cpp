@@ -17,7 +17,8 @@ void read(const config::Node& n, IntakeParams& c) {
 
 void read(const config::Node& n, PublishParams& c) {
   n.get("tile_period", c.tile_period, config::Range{0.05, 10.0});
-  n.get("zstd_level", c.zstd_level, config::Range{1, 19});
+  n.get("variance_codes_per_octave", c.variance_codes_per_octave,
+        config::Check{[](int v) { return v == 8 || v == 16; }, "must be 8 or 16"});
 }
 
 void read(const config::Node& n, ServiceConfig& c) {

@@ -20,6 +20,7 @@
 #include "dozer/mapping/obstacles.hpp"
 #include "dozer/mapping/params.hpp"
 #include "dozer/mapping/pose_history.hpp"
+#include "dozer/maptile/codec.hpp"
 #include "dozer_msgs/msg/MapTile.h"
 #include "dozer_msgs/msg/NominalPath.h"
 #include "dozer_msgs/msg/VehicleState.h"
@@ -71,7 +72,7 @@ class MappingPipeline {
   // changed since the last call, tiles reloaded from the store after an eviction and tiles whose
   // last message was not delivered (publish_failed). Returns how many. Each key enters the
   // published set with its revision.
-  std::size_t take_tiles(std::vector<dozer_msgs::msg::MapTile>& out, int zstd_level = 1);
+  std::size_t take_tiles(std::vector<dozer_msgs::msg::MapTile>& out, const maptile::EncodeOptions& options = {});
   // Keys of the published set that are no longer resident (evicted to the store since),
   // appended to `out` in key order; they leave the set. The service unregisters their DDS
   // instances, so the writer's instances stay bounded by the resident tiles; when such a tile

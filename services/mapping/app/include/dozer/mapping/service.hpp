@@ -51,7 +51,7 @@ class TilePublisher {
   explicit TilePublisher(Writer& writer);
 
   // One cycle (1. then 2. above); returns the tiles written.
-  std::size_t publish(MappingPipeline& pipeline, int zstd_level);
+  std::size_t publish(MappingPipeline& pipeline, const maptile::EncodeOptions& options);
   const TilePublishCounts& counts() const { return counts_; }
 
  private:

@@ -26,7 +26,9 @@ struct IntakeParams {
 
 struct PublishParams {
   double tile_period = 0.5;  // [s] changed tiles are published this often (≥ 2 Hz, DESIGN §5)
-  int zstd_level = 1;        // tile codec's zstd level (maptile::kDefaultZstdLevel)
+  // Precision of the published tiles' variance (maptile v3): 8 or 16 log-scale codes per
+  // octave, ≤ 4.4 % / 2.2 % in variance (2.2 % / 1.1 % in σ). The map store keeps 16.
+  int variance_codes_per_octave = 8;
 };
 
 struct ServiceConfig : service::CommonConfig {
