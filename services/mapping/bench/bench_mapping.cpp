@@ -3,13 +3,15 @@
 //                               gating, fusion, forgetfulness), single thread, N points/frame
 //   OctoMap_InsertPointCloud/N  octomap::OcTree::insertPointCloud at 0.2 m, 20 m max range, on
 //                               the same clouds (in I)
-//   ElevationMap_NominalPathFit one nominal-path fit (8 m, N = 5)
+//   ElevationMap_NominalPathFit one nominal-path fit (8 m, default PathParams: N = 13, ±0.6 m)
 //   ElevationMap_TileEncode / TileDecode  codec MB/s (of raw float32 elevation + variance) and
-//                               compression_ratio against that raw size, default format (v3,
-//                               16 variance codes/octave); the encoder also reports the bytes of
-//                               each stream (bytes_bitmap, bytes_z, bytes_var, bytes_age,
-//                               bytes_header) and the elevation predictor chosen.
-//                               …Var8: v3 at 8 codes/octave; …V2: the zstd format v2
+//                               compression_ratio against that raw size, the codec's default
+//                               format (v3, 16 variance codes/octave: what the map store keeps);
+//                               the encoder also reports the bytes of each stream (bytes_bitmap,
+//                               bytes_z, bytes_var, bytes_age, bytes_header) and the elevation
+//                               predictor chosen. …Var8: v3 at 8 codes/octave, what dozer-mapping
+//                               publishes by default (publish.variance_codes_per_octave);
+//                               …V2: the zstd format v2
 // Frames: a YVT-35LX-like fan (37 lines × 70 = 2590 points) and a dense 128 × 1024 = 131 072
 // point frame, from a lidar 2.1 m above undulating terrain (the `undulating` scenario's profile),
 // vehicle moving at 0.4 m/s. At the end the ElevationMap/OctoMap ratios are printed.
@@ -268,7 +270,7 @@ void ElevationMap_TileEncode(benchmark::State& state) { tile_encode(state, {}); 
 BENCHMARK(ElevationMap_TileEncode);
 void ElevationMap_TileDecode(benchmark::State& state) { tile_decode(state, {}); }
 BENCHMARK(ElevationMap_TileDecode);
-// v3 at 8 variance codes per octave (≤ 4.4 % in variance, 2.2 % in σ), for comparison.
+// v3 at 8 variance codes per octave (≤ 4.4 % in variance, 2.2 % in σ): the published tiles.
 void ElevationMap_TileEncodeVar8(benchmark::State& state) { tile_encode(state, {.version = 3, .var_codes_per_octave = 8}); }
 BENCHMARK(ElevationMap_TileEncodeVar8);
 void ElevationMap_TileDecodeVar8(benchmark::State& state) { tile_decode(state, {.version = 3, .var_codes_per_octave = 8}); }
