@@ -25,10 +25,10 @@ build: configure
 demo: build
 	./tests/demo/run-demo.sh $(BUILD) $(SCENARIO)
 
-# Every test except the closed-loop acceptance runs (label `acceptance`), which issue 6 tracks
-# until the closed loop meets its figures: `make acceptance` runs them.
+# Every test, including the closed-loop acceptance runs (label `acceptance`; the real-time
+# distributed one runs alone). `make acceptance` runs only those.
 test: build
-	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 600 -LE acceptance
+	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
 
 acceptance: build
 	cd $(BUILD) && ctest --output-on-failure --timeout 900 -L acceptance

@@ -34,10 +34,11 @@ function(dozer_add_library)
   endif()
 endfunction()
 
-# dozer_add_test(NAME foo_test SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s])
-# A GoogleTest executable in build/test-bin, each TEST registered with ctest.
+# dozer_add_test(NAME foo_test SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s] [RUN_SERIAL])
+# A GoogleTest executable in build/test-bin, each TEST registered with ctest. RUN_SERIAL: ctest
+# runs its tests alone (real-time runs whose figures a parallel build or test would distort).
 function(dozer_add_test)
-  cmake_parse_arguments(A "" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
+  cmake_parse_arguments(A "RUN_SERIAL" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 120)
   endif()
@@ -51,8 +52,12 @@ function(dozer_add_test)
   if(A_LABELS)
     set(labels ${A_LABELS})
   endif()
+  set(serial FALSE)
+  if(A_RUN_SERIAL)
+    set(serial TRUE)
+  endif()
   gtest_discover_tests(${A_NAME} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 30
-                       PROPERTIES LABELS "${labels}" TIMEOUT ${A_TIMEOUT}
+                       PROPERTIES LABELS "${labels}" TIMEOUT ${A_TIMEOUT} RUN_SERIAL ${serial}
                        WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endfunction()
 

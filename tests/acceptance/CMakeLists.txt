@@ -21,7 +21,8 @@ if(TARGET dozer-sim AND TARGET dozer-control AND TARGET dozer-mapping AND TARGET
     SOURCES distributed_test.cpp
     DEPS dozer::closedloop dozer_itest_harness
     LABELS acceptance
-    TIMEOUT 300)
+    TIMEOUT 300
+    RUN_SERIAL)
   target_include_directories(acceptance_distributed_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
   add_dependencies(acceptance_distributed_test dozer-mapping dozer-control dozer-sim dozer-spy)
 endif()
