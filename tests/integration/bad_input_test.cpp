@@ -7,6 +7,9 @@
 #include <fstream>
 #include <functional>
 #include <iostream>
+#include <regex>
+#include <string>
+#include <utility>
 
 #include "dozer_itest.hpp"
 
@@ -157,31 +160,33 @@ INSTANTIATE_TEST_SUITE_P(Services, BadInputTest, testing::ValuesIn(all_cases()),
                                   "_" + bad_inputs()[param_info.param.input].name;
                          });
 
-TEST(BadInputTest, MalformedYamlErrorNamesTheLine) {
-  ScratchDir dir;
-  const auto file = dir.write("tabbed.yaml", "domain: 42\n\tbad: indent\n");
-  NetNamespace ns("badline");
+// dozer-mapping started with `content` as its config file in a namespace of its own: expects
+// exit code 2 and returns the file's path and what it wrote to stderr.
+std::pair<std::string, std::string> mapping_config_error(const ScratchDir& dir, const std::string& name,
+                                                         const std::string& content) {
+  const auto file = dir.write(name, content);
+  NetNamespace ns("badcfg");
   Process p("mapping", {binary("dozer-mapping"), "--config", file}, in_namespace(ns));
   const auto st = p.wait_exit(milliseconds(5000));
-  ASSERT_TRUE(st.has_value());
-  EXPECT_EQ(st->exit_code, 2) << st->describe();
+  EXPECT_TRUE(st.has_value()) << "dozer-mapping hung on " << name;
+  if (st) {
+    EXPECT_EQ(st->exit_code, 2) << st->describe();
+  }
   p.wait_drained(milliseconds(1000));
+  return {file, p.text(Stream::kStderr)};
+}
+
+TEST(BadInputTest, MalformedYamlErrorNamesTheLine) {
+  ScratchDir dir;
+  const auto [file, err] = mapping_config_error(dir, "tabbed.yaml", "domain: 42\n\tbad: indent\n");
   // "file:2" or "line 2": the tab on line 2 is what yaml-cpp rejects.
-  EXPECT_TRUE(std::regex_search(p.text(Stream::kStderr), std::regex(file + "(:2\\b|.*line 2\\b)")))
-      << p.text(Stream::kStderr);
+  EXPECT_TRUE(std::regex_search(err, std::regex(file + "(:2\\b|.*line 2\\b)"))) << err;
 }
 
 
 TEST(BadInputTest, MappingTileVariancePrecisionOutOfItsSetNamesKeyAndValue) {
   ScratchDir dir;
-  const auto file = dir.write("codes.yaml", "publish:\n  variance_codes_per_octave: 12\n");
-  NetNamespace ns("badcodes");
-  Process p("mapping", {binary("dozer-mapping"), "--config", file}, in_namespace(ns));
-  const auto st = p.wait_exit(milliseconds(5000));
-  ASSERT_TRUE(st.has_value());
-  EXPECT_EQ(st->exit_code, 2) << st->describe();
-  p.wait_drained(milliseconds(1000));
-  const std::string err = p.text(Stream::kStderr);
+  const auto [file, err] = mapping_config_error(dir, "codes.yaml", "publish:\n  variance_codes_per_octave: 12\n");
   EXPECT_NE(err.find(file), std::string::npos) << err;
   EXPECT_NE(err.find("publish.variance_codes_per_octave"), std::string::npos) << err;
   EXPECT_NE(err.find("12"), std::string::npos) << err;

@@ -17,6 +17,7 @@
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/participant.hpp"
 #include "dozer/dds/profile.hpp"
+#include "dozer/dds/test_support.hpp"
 #include "dozer/mapping/file_store.hpp"
 #include "dozer/mapping/pipeline.hpp"
 #include "dozer/mapping/service.hpp"
@@ -38,25 +39,9 @@ constexpr int kDistinct = 30;   // distinct tiles driven past, > kInstances
 constexpr double kRes = 0.2;    // [m/cell]
 constexpr double kTile = kTileCells * kRes;  // [m] 12.8
 
-int test_domain() { return 100 + static_cast<int>(getpid() % 100); }
-
-dds::ParticipantOptions options(const std::string& name) {
-  dds::ParticipantOptions o;
-  o.domain = test_domain();
-  o.profile_file = kLoopback;
-  o.name = name;
-  return o;
-}
-
-template <typename Pred>
-bool wait_until(Pred pred, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return pred();
-}
+using dds::testing::test_domain;
+using dds::testing::wait_until;
+dds::ParticipantOptions options(const std::string& name) { return dds::testing::loopback_options(name, kLoopback); }
 
 // Evicted beyond 20 m: with the machine at a tile's centre only that tile and its neighbour
 // behind (12.8 m) stay resident.
@@ -118,6 +103,38 @@ void expect_late_joiner_gets(dds::Participant& part, const std::map<TileKey, std
   EXPECT_EQ(seen.samples, expected.size()) << "one sample per in-memory tile, nothing evicted";
 }
 
+// Loads the 8-instance profiles once the participant exists (the writer and reader use them).
+dds::Participant& with_small_profiles(dds::Participant& p) {
+  dds::load_profiles(kSmall);
+  return p;
+}
+
+// dozer-mapping's side: store, pipeline and the tiles writer with TilePublisher.
+struct MappingRig {
+  explicit MappingRig(const fs::path& dir)
+      : store(dir, kRes),
+        pipeline(params(), FilterBackend::kFast, &store),
+        mapping(options("tile_eviction_mapping")),
+        writer(with_small_profiles(mapping), kTopic, "map_tiles_small"),
+        publisher(writer) {
+    pipeline.start(1000.0);
+  }
+  FileTileStore store;
+  MappingPipeline pipeline;
+  dds::Participant mapping;
+  TilePublisher::Writer writer;
+  TilePublisher publisher;
+};
+
+// And a reader on dozer-control's side, matched before the test goes on.
+struct LiveRig : MappingRig {
+  explicit LiveRig(const fs::path& dir)
+      : MappingRig(dir), control(options("tile_eviction_control")), reader(control, kTopic, "map_tiles_small") {}
+  bool matched() { return wait_until([&] { return writer.matched() == 1; }, 5000ms); }
+  dds::Participant control;
+  TileReader reader;
+};
+
 class TileEviction : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -129,13 +146,9 @@ class TileEviction : public ::testing::Test {
 };
 
 TEST_F(TileEviction, WriterWithoutReadersKeepsOnlyTheResidentTiles) {
-  FileTileStore store(dir_, kRes);
-  MappingPipeline pipeline(params(), FilterBackend::kFast, &store);
-  pipeline.start(1000.0);
-  dds::Participant mapping(options("tile_eviction_mapping"));
-  dds::load_profiles(kSmall);
-  TilePublisher::Writer writer(mapping, kTopic, "map_tiles_small");
-  TilePublisher publisher(writer);
+  MappingRig rig(dir_);
+  MappingPipeline& pipeline = rig.pipeline;
+  TilePublisher& publisher = rig.publisher;
   for (int k = 0; k < kDistinct; ++k) {
     observe(pipeline, k, 1.0F + 0.01F * static_cast<float>(k), static_cast<float>(k));
     pipeline.map().evict_far(centre(k));
@@ -151,22 +164,17 @@ TEST_F(TileEviction, WriterWithoutReadersKeepsOnlyTheResidentTiles) {
   ASSERT_EQ(expected.size(), 2U);
   ASSERT_TRUE(expected.contains(TileKey{kDistinct - 1, 0}));
   // The evicted tiles are in the store, not in the DDS history.
-  EXPECT_EQ(store.keys().size(), static_cast<std::size_t>(kDistinct - 2));
+  EXPECT_EQ(rig.store.keys().size(), static_cast<std::size_t>(kDistinct - 2));
   dds::Participant control(options("tile_eviction_control"));
   expect_late_joiner_gets(control, expected);
 }
 
 TEST_F(TileEviction, LiveReaderFollowsAndAReturningTileContinuesItsRevision) {
-  FileTileStore store(dir_, kRes);
-  MappingPipeline pipeline(params(), FilterBackend::kFast, &store);
-  pipeline.start(1000.0);
-  dds::Participant mapping(options("tile_eviction_mapping"));
-  dds::load_profiles(kSmall);
-  TilePublisher::Writer writer(mapping, kTopic, "map_tiles_small");
-  TilePublisher publisher(writer);
-  dds::Participant control(options("tile_eviction_control"));
-  TileReader live(control, kTopic, "map_tiles_small");
-  ASSERT_TRUE(wait_until([&] { return writer.matched() == 1; }, 5000ms));
+  LiveRig rig(dir_);
+  ASSERT_TRUE(rig.matched());
+  MappingPipeline& pipeline = rig.pipeline;
+  TilePublisher& publisher = rig.publisher;
+  TileReader& live = rig.reader;
   Seen seen;
   for (int k = 0; k < kDistinct; ++k) {
     observe(pipeline, k, 1.0F, static_cast<float>(k));
@@ -210,22 +218,17 @@ TEST_F(TileEviction, LiveReaderFollowsAndAReturningTileContinuesItsRevision) {
         return seen.revision.at(TileKey{0, 0}) == 2U && seen.revision.at(TileKey{1, 0}) == 2U;
       },
       5000ms));
-  expect_late_joiner_gets(control, expected);
+  expect_late_joiner_gets(rig.control, expected);
 }
 
 // The reader learns that the writer let go of the tile (NOT_ALIVE_NO_WRITERS), not that the
 // tile was deleted (NOT_ALIVE_DISPOSED): it still exists, in the mapping store.
 TEST_F(TileEviction, EvictedTileIsUnregisteredNotDisposed) {
-  FileTileStore store(dir_, kRes);
-  MappingPipeline pipeline(params(), FilterBackend::kFast, &store);
-  pipeline.start(1000.0);
-  dds::Participant mapping(options("tile_eviction_mapping"));
-  dds::load_profiles(kSmall);
-  TilePublisher::Writer writer(mapping, kTopic, "map_tiles_small");
-  TilePublisher publisher(writer);
-  dds::Participant control(options("tile_eviction_control"));
-  TileReader reader(control, kTopic, "map_tiles_small");
-  ASSERT_TRUE(wait_until([&] { return writer.matched() == 1; }, 5000ms));
+  LiveRig rig(dir_);
+  ASSERT_TRUE(rig.matched());
+  MappingPipeline& pipeline = rig.pipeline;
+  TilePublisher& publisher = rig.publisher;
+  TileReader& reader = rig.reader;
   int valid = 0;
   bool invalid = false;
   eprosima::fastdds::dds::SampleInfo info;

@@ -18,6 +18,7 @@
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/participant.hpp"
 #include "dozer/dds/profile.hpp"
+#include "dozer/dds/test_support.hpp"
 #include "dozer/dds/signals.hpp"
 #include "dozer/dds/time.hpp"
 #include "dozer/dds/wait_loop.hpp"
@@ -35,25 +36,9 @@ using dozer::dds::ProfileError;
 const std::string kLoopback = std::string(DOZER_SOURCE_DIR) + "/deploy/fastdds/loopback.xml";
 
 // A domain per test binary run keeps parallel ctest runs apart.
-int test_domain() { return 100 + static_cast<int>(getpid() % 100); }
-
-ParticipantOptions options(const std::string& name) {
-  ParticipantOptions o;
-  o.domain = test_domain();
-  o.profile_file = kLoopback;
-  o.name = name;
-  return o;
-}
-
-template <typename Pred>
-bool wait_until(Pred pred, std::chrono::milliseconds timeout) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(10ms);
-  }
-  return pred();
-}
+using dozer::dds::testing::test_domain;
+using dozer::dds::testing::wait_until;
+ParticipantOptions options(const std::string& name) { return dozer::dds::testing::loopback_options(name, kLoopback); }
 
 TEST(Profile, ExpandsVariablesAndNamesTheUnsetOne) {
   auto lookup = [](const char* n) -> const char* {
