@@ -60,6 +60,7 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     clamp_max_heading: 0.3    # [rad]
     clamp_blend: 1.0          # [m] clamped start: points before this are left out (one blending cubic)
     clamp_tolerance: 0.03     # [m] previous path vs map at the new start beyond this: natural start
+    max_data_age: 1.0         # [s] newest lidar frame older than this at the fit: path invalid (0: unchecked)
 store:                        # map persistence (docs/mapping.md §Service)
   directory: ""               # tile files; "": $STATE_DIRECTORY/map under systemd, else off; "off": off
   period: 5.0                 # [s] changed tiles written this often and on shutdown

@@ -195,6 +195,7 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
   bool path_new = false;            // fitted, not yet seen by control
   double newest_frame_t0 = -1e9;    // [s] stamp of the newest integrated frame
   double path_frame_t0 = -1e9;      // newest frame included in `path`
+  double timed_frame_t0 = -1e9;     // newest frame whose path latency was counted
   double next_fit = mp.path.period;
   std::vector<float> x, y, z, tt;
   long cycle = 0;
@@ -218,7 +219,11 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     in.path.t_fit = path.valid ? path.t : -1e9;
     in.path.valid = path.valid;
     in.path.rejected = false;
-    if (path_new && path.valid) series.lidar_to_path_latency.push_back(t - path_frame_t0);
+    // A frame's latency is counted once, with the first path that includes it.
+    if (path_new && path.valid && path_frame_t0 > timed_frame_t0) {
+      series.lidar_to_path_latency.push_back(t - path_frame_t0);
+      timed_frame_t0 = path_frame_t0;
+    }
     path_new = false;
 
     const auto c0 = std::chrono::steady_clock::now();
@@ -261,7 +266,8 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     if (t + 1e-9 >= next_fit) {
       next_fit += mp.path.period;
       if (out.localization == control::LocStatus::kOk && map.has_time_origin()) {
-        const mapping::NominalPath& p = fitter.fit(map, t, out.p_IE_I, yaw_of(out.q_IV));
+        const mapping::NominalPath& p = fitter.fit(map, t, out.p_IE_I, yaw_of(out.q_IV), false,
+                                                   newest_frame_t0 > -1e8 ? newest_frame_t0 : -1e300);
         ++res.paths;
         if (paths_csv.is_open()) write_path_row(paths_csv, p, mp.path.d_L);
         if (p.valid) {

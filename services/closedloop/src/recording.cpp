@@ -384,8 +384,13 @@ void load_live(RunRecording& rec) {
   } else {
     rec.notes.emplace_back("path_age_max_s, lidar_to_path_latency_ms: no nominal-path.jsonl");
   }
+  // A frame's latency is counted once, with the first valid path that includes it (a path fitted
+  // without a new frame, e.g. after the lidar stopped, does not time any frame).
+  double timed = -std::numeric_limits<double>::infinity();
   for (const PathRecord& p : rec.paths) {
-    if (p.valid) rec.series.lidar_to_path_latency.push_back(p.t - p.newest_lidar_t);
+    if (!p.valid || !(p.newest_lidar_t > timed)) continue;
+    rec.series.lidar_to_path_latency.push_back(p.t - p.newest_lidar_t);
+    timed = p.newest_lidar_t;
   }
   if (!rec.series.lidar_to_path_latency.empty()) {
     rec.notes.emplace_back("lidar_to_path_latency_ms: path stamp (publish) − newest_lidar_stamp, without the "

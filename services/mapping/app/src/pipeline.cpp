@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "dozer/mapping/pcl_filter.hpp"
 #include "dozer/maptile/msg.hpp"
@@ -174,7 +175,8 @@ const NominalPath* MappingPipeline::fit_path() {
   const Eigen::Vector3d x_V = s->q_IV * Eigen::Vector3d::UnitX();
   const double heading = std::atan2(x_V.y(), x_V.x());
   const bool obstacle = p_.obstacle.enabled && obstacles_.query(s->p_IE_I, heading, p_.path.d_L).in_path;
-  const NominalPath& path = fitter_.fit(map_, *newest, s->p_IE_I, heading, obstacle);
+  const double data_t = counters_.frames > 0 ? counters_.newest_lidar_stamp : -std::numeric_limits<double>::infinity();
+  const NominalPath& path = fitter_.fit(map_, *newest, s->p_IE_I, heading, obstacle, data_t);
   ++counters_.paths;
   if (!path.valid) ++counters_.paths_invalid;
   return &path;

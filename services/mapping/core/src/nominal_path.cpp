@@ -17,7 +17,7 @@ double wrap(double a) { return std::remainder(a, 2.0 * std::numbers::pi); }
 
 const NominalPath& NominalPathFitter::fit(const ElevationMap& map, double t,
                                           const Eigen::Vector3d& p_IE_I, double heading,
-                                          bool obstacle_in_path) {
+                                          bool obstacle_in_path, double newest_data_t) {
   constexpr std::size_t kMax = spline::PiecewiseCubic::kMaxSegments + 1;
   NominalPath out;
   out.t = t;
@@ -141,7 +141,10 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map, double t,
   out.mean_variance = var_n > 0 ? var_sum / var_n : 0.0;
 
   char why[128] = "";
-  if (out.coverage < p_.min_coverage) {
+  const double data_age = t - newest_data_t;
+  if (p_.max_data_age > 0.0 && data_age > p_.max_data_age) {
+    std::snprintf(why, sizeof why, "newest lidar frame %.1f s old (> %.1f s)", data_age, p_.max_data_age);
+  } else if (out.coverage < p_.min_coverage) {
     std::snprintf(why, sizeof why, "%d of %d points ahead observed (< %.0f %%)", observed_points,
                   points + 1, 100.0 * p_.min_coverage);
   } else if (max_gap > p_.max_gap + 1e-9) {

@@ -268,5 +268,19 @@ TEST(NominalPath, AGapIsInvalidAndAnObstacleZeroesConfidence) {
   EXPECT_EQ(blocked.confidence, 0.0F);
 }
 
+
+TEST(NominalPath, AStaleLidarMakesThePathInvalid) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, -2.0, 12.0);
+  NominalPathFitter fitter(PathParams{});  // max_data_age 1 s
+  const Eigen::Vector3d e(1.1, 0.1, 0.0);
+  EXPECT_TRUE(fitter.fit(map, 10.0, e, 0.0, false, 9.2).valid) << "a frame 0.8 s old";
+  const NominalPath& stale = fitter.fit(map, 11.0, e, 0.0, false, 9.2);
+  EXPECT_FALSE(stale.valid);
+  EXPECT_NE(stale.invalid_reason.find("newest lidar frame 1.8 s old"), std::string::npos) << stale.invalid_reason;
+  EXPECT_TRUE(fitter.fit(map, 12.0, e, 0.0).valid) << "not checked without a frame time";
+}
+
 }  // namespace
 }  // namespace dozer::mapping

@@ -15,6 +15,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -47,10 +48,12 @@ class NominalPathFitter {
   explicit NominalPathFitter(const PathParams& params) : p_(params) {}
 
   // Fits a path at time t [s] (PoseHistory clock) from e at p_IE_I heading `heading`.
-  // `obstacle_in_path` comes from the obstacle layer. Keeps the result as the previous path
-  // (when valid) for the next clamp.
+  // `obstacle_in_path` comes from the obstacle layer; `newest_data_t` [s, same clock] is the
+  // stamp of the newest lidar frame in the map (invalid when older than max_data_age; the
+  // default: not checked). Keeps the result as the previous path (when valid) for the next clamp.
   const NominalPath& fit(const ElevationMap& map, double t, const Eigen::Vector3d& p_IE_I,
-                         double heading, bool obstacle_in_path = false);
+                         double heading, bool obstacle_in_path = false,
+                         double newest_data_t = std::numeric_limits<double>::infinity());
 
   const NominalPath& last() const { return path_; }
   void reset() { has_previous_ = false; }

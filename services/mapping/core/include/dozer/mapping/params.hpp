@@ -112,6 +112,9 @@ struct PathParams {
   // [m] the clamp is dropped (natural start) when the previous path's z at the new start differs
   // from the first observed point within clamp_blend by more than this
   double clamp_tolerance = 0.03;
+  // [s] the path is invalid when the newest lidar frame integrated is older than this at the fit
+  // (a dead lidar leaves a map that no longer shows what the blade has moved). 0: not checked.
+  double max_data_age = 1.0;
 };
 
 struct MappingParams {
