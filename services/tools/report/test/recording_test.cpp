@@ -179,9 +179,10 @@ fs::path live_folder() {
             status(500, 2.5, 0.4, 0.05, -0.06, "0.3", 4, 24) + status(700, 3.5, 0.5, 0.0, 0.0, "0.3", 5, 21) +
             "{\"_topic\":\"rt/dozer/control/status\",\"data\":{\"hea");
   // Paths: valid at 1.2 (lidar 1.15 → 50 ms), invalid at 2.2, valid at 3.2 (lidar 3.1 → 100 ms),
-  // valid at 4.2 with no newer frame (the lidar stopped: it times no frame).
+  // valid at 3.9 with no newer frame (times no frame), valid at 4.5 with a newer one but fitted
+  // after the simulator's end at 4 (not timed either).
   write(d / "nominal-path.jsonl", path(1, 1.2, true, 1.15) + path(2, 2.2, false, 2.1) + path(3, 3.2, true, 3.1) +
-                                      path(4, 4.2, true, 3.1));
+                                      path(4, 3.9, true, 3.1) + path(5, 4.5, true, 3.95));
   const auto vehicle = [](double t, double x, int loc) {
     return "{\"_topic\":\"rt/dozer/state/vehicle\",\"data\":{\"header\":{\"stamp\":" + stamp(t) +
            ",\"frame_id\":\"I\"},\"seq\":1,\"pose_IE\":{\"position\":{\"x\":" + std::to_string(x) +
@@ -212,7 +213,7 @@ TEST(Recording, LiveFolderAlignsStatusWithTruthAndPaths) {
   EXPECT_NEAR(r[2].path_age, 0.8, 1e-9);       // t 2.0 − path 1 at 1.2
   EXPECT_NEAR(r[3].path_age, 1.3, 1e-9);       // the invalid path at 2.2 is not used
   EXPECT_NEAR(r[4].path_age, 0.3, 1e-9);       // path 3 at 3.2
-  ASSERT_EQ(rec.series.lidar_to_path_latency.size(), 2u) << "path 4 brought no new frame";
+  ASSERT_EQ(rec.series.lidar_to_path_latency.size(), 2u) << "paths 4 and 5 time no frame";
   ASSERT_EQ(rec.edge_estimates.size(), 2u);  // sorted by stamp
   EXPECT_NEAR(rec.edge_estimates[0].t, 0.5, 1e-9);
   EXPECT_EQ(rec.edge_estimates[0].localization, 1);
