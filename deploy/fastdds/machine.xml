@@ -138,10 +138,13 @@
             <topic><historyQos><kind>KEEP_LAST</kind><depth>100</depth></historyQos></topic>
             <qos><reliability><kind>BEST_EFFORT</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
         </data_reader>
-        <!-- rt/dozer/operator/command: reliable, transient-local -->
+        <!-- rt/dozer/operator/command: reliable, transient-local; heartbeats every 0.5 s (default 3 s),
+             so a command whose packets were lost (a socket buffer full of lidar frames) is repaired
+             within half a second -->
         <data_writer profile_name="operator_command">
             <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
             <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>TRANSIENT_LOCAL</kind></durability></qos>
+            <times><heartbeatPeriod><sec>0</sec><nanosec>500000000</nanosec></heartbeatPeriod></times>
         </data_writer>
         <data_reader profile_name="operator_command">
             <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>

@@ -12,6 +12,7 @@
 #include <atomic>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -260,8 +261,14 @@ class ControlApp {
                                                  : cfg_.control.c_Ld_default;
       o.op.feedforward = m.feedforward();
       if (!loop_.operator_queue().try_push(o)) ++queue_full_;
-      spdlog::info("operator: engage={} c_Ld={} feedforward={} (seq {})", o.op.engage, o.op.c_Ld,
-                   o.op.feedforward, o.seq);
+      // The operator station re-publishes its state every second: log what changed only.
+      const bool changed = !last_operator_ || last_operator_->seq != o.seq || last_operator_->op.engage != o.op.engage ||
+                           last_operator_->op.c_Ld != o.op.c_Ld || last_operator_->op.feedforward != o.op.feedforward;
+      if (changed) {
+        spdlog::info("operator: engage={} c_Ld={} feedforward={} (seq {})", o.op.engage, o.op.c_Ld,
+                     o.op.feedforward, o.seq);
+      }
+      last_operator_ = o;
     }
   }
 
@@ -370,6 +377,7 @@ class ControlApp {
   dozer::dds::Writer<msg::VehicleStatePubSubType> vehicle_;
   dozer::dds::Writer<msg::ControlStatusPubSubType> status_;
   dozer::dds::Reader<msg::OperatorCommandPubSubType> op_reader_;
+  std::optional<dozer::control_rt::OperatorSample> last_operator_;  // wait-set thread only
   dozer::dds::Reader<msg::NominalPathPubSubType> path_reader_;
   dozer::dds::Reader<msg::MapTilePubSubType> tile_reader_;
   eprosima::fastdds::dds::GuardCondition health_guard_;

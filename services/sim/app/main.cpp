@@ -18,6 +18,7 @@
 
 #include <CLI/CLI.hpp>
 #include <atomic>
+#include <chrono>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -408,6 +409,7 @@ class SimApp final : public sim::SimSink {
       std::lock_guard<std::mutex> lk(operator_mutex_);
       e.swap(pending_operator_);
     }
+    const auto now = std::chrono::steady_clock::now();
     if (e) {
       dozer_msgs::msg::OperatorCommand m;
       m.stamp(dozer::dds::to_msg(runner_->stamp_ns(e->t)));
@@ -416,8 +418,16 @@ class SimApp final : public sim::SimSink {
       m.target_c_Ld(static_cast<float>(e->target_c_ld));
       m.feedforward(e->feedforward);
       operator_writer_.write(m);
+      last_operator_ = m;
+      last_operator_write_ = now;
       spdlog::info("operator: {} at t={:.2f} s (target c_Ld {:.2f}, feedforward {})",
                    e->engage ? "engage" : "disengage", e->t, e->target_c_ld, e->feedforward ? "on" : "off");
+    } else if (last_operator_ && now - last_operator_write_ >= kOperatorRepublish) {
+      // The command is state: written again, same seq, every second. Fast DDS 2.9 now and then
+      // fails to hand a transient-local sample to a reader that joins late (eProsima/Fast-DDS
+      // #3822), and a reader must not miss the operator's last word.
+      operator_writer_.write(*last_operator_);
+      last_operator_write_ = now;
     }
     const Snapshot s = snapshot();
     const auto& c = s.runner;
@@ -492,6 +502,10 @@ class SimApp final : public sim::SimSink {
   Snapshot snapshot_;
   std::mutex operator_mutex_;
   std::optional<sim::OperatorEvent> pending_operator_;
+  // Loop thread only: the last OperatorCommand written and when, for the 1 s re-publication.
+  static constexpr std::chrono::seconds kOperatorRepublish{1};
+  std::optional<dozer_msgs::msg::OperatorCommand> last_operator_;
+  std::chrono::steady_clock::time_point last_operator_write_{};
   std::atomic<bool> stop_{false};
   // Loop thread.
   std::uint64_t logged_rejected_ = 0;
