@@ -63,14 +63,10 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
     // a step of up to 0.01 in ∂z_G/∂s that would put a kink into z_d at every handover. The
     // step is carried as an offset that fades linearly over slope_handover_length of travel,
     // so the slope is continuous and, once faded, the new path's own (no lag).
-    const bool switched = !have_slope_ || in.path.curve != last_curve_ ||
-                          in.path.start_I != last_start_ || in.path.heading != last_heading_;
-    if (switched) {
+    if (!have_slope_ || in.path.t_fit != last_t_fit_) {
       handover_offset_ = have_slope_ ? slope_out_ - slope : 0.0;
       handover_d_ = 0.0;
-      last_curve_ = in.path.curve;
-      last_start_ = in.path.start_I;
-      last_heading_ = in.path.heading;
+      last_t_fit_ = in.path.t_fit;
     } else {
       handover_d_ += std::abs(out_.v_e) * dt;
     }

@@ -120,6 +120,7 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   bi.path.curve = in.path.curve;
   bi.path.start_I = in.path.start_I;
   bi.path.heading = in.path.heading;
+  bi.path.t_fit = in.path.t_fit;
   bi.path.usable = mo.feedforward_allowed;
   const BladeLawOutput& bo = blade_.step(bi, dt);
 

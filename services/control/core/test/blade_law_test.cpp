@@ -185,6 +185,7 @@ TEST(BladeLawSlope, APathHandoverStepFadesOverTheHandoverLength) {
     }
     in.path.curve = &second;
     in.path.start_I = Eigen::Vector2d(x, 0.0);
+    in.path.t_fit = 1.0;  // a new fit
     in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
     double slope = law.step(in, dt).dzG_ds;  // the handover step itself
     const int steps = static_cast<int>(std::lround(after / (0.5 * dt)));

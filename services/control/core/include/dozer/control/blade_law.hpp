@@ -62,6 +62,7 @@ struct PathView {
   const spline::PiecewiseCubic* curve = nullptr;
   Eigen::Vector2d start_I = Eigen::Vector2d::Zero();  // [m] (x, y) in I where s = 0
   double heading = 0.0;  // [rad] yaw in I of the direction of s
+  double t_fit = -1e9;   // [s] when the path was fitted: a new value is a new path (handover)
   bool usable = false;   // fresh, valid and checked: feedforward may use it
 };
 
@@ -111,9 +112,7 @@ class BladeLaw {
   // Path handover of ∂z_G/∂s (see slope_handover_length).
   double slope_out_ = 0.0;        // the slope last used
   bool have_slope_ = false;       // slope_out_ holds a value (since the path appeared)
-  const spline::PiecewiseCubic* last_curve_ = nullptr;  // identifies the path in use
-  Eigen::Vector2d last_start_ = Eigen::Vector2d::Zero();
-  double last_heading_ = 0.0;
+  double last_t_fit_ = -1e9;      // [s] fit time of the path in use
   double handover_offset_ = 0.0;  // old − new slope at the handover
   double handover_d_ = 0.0;       // [m] travelled since the handover
 };
