@@ -82,12 +82,11 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map, double t,
     int m = 0;  // cells in the mean
     double median = 0.0;
     const bool robust = p_.outlier_tolerance > 0.0 && window_.size() >= 3;
-    if (robust) {
-      median_.clear();
-      for (const WindowCell& w : window_) median_.push_back(w.z);
-      const auto mid = median_.begin() + static_cast<std::ptrdiff_t>(median_.size() / 2);
-      std::nth_element(median_.begin(), mid, median_.end());
-      median = *mid;
+    if (robust) {  // the window's order does not matter to the mean
+      const auto mid = window_.begin() + static_cast<std::ptrdiff_t>(window_.size() / 2);
+      std::nth_element(window_.begin(), mid, window_.end(),
+                       [](const WindowCell& a, const WindowCell& b) { return a.z < b.z; });
+      median = mid->z;
     }
     for (const WindowCell& w : window_) {
       if (robust && std::fabs(w.z - median) > p_.outlier_tolerance) {

@@ -66,7 +66,6 @@ class NominalPathFitter {
   PathParams p_;
   // Scratch for one point's window (grows to the window's size on the first fits, then reused).
   std::vector<WindowCell> window_;
-  std::vector<double> median_;
   NominalPath path_;
   NominalPath previous_;
   bool has_previous_ = false;
