@@ -132,12 +132,8 @@ TEST(Distributed, GentleInRealTimeOverVethWithin20PercentOfInProcess) {
   const auto perc_before = perception.counters("perc0");
   const auto rt_before = rtbox.counters("rt0");
 
-  // The two-computer profile as /etc/default/dozer sets it for the systemd units.
-  const std::string profile = "DOZER_FASTDDS_PROFILE=" + source_path("deploy/fastdds/machine.xml");
-  const std::vector<std::string> env_a{profile, "DOZER_LOCAL_ADDRESS=" + link.address_a,
-                                       "DOZER_PEER_ADDRESS=" + link.address_b};
-  const std::vector<std::string> env_b{profile, "DOZER_LOCAL_ADDRESS=" + link.address_b,
-                                       "DOZER_PEER_ADDRESS=" + link.address_a};
+  const std::vector<std::string> env_a = machine_profile_env(link, true);
+  const std::vector<std::string> env_b = machine_profile_env(link, false);
   auto quiet = [](SpawnOptions o) {  // the spies' transcripts are the recordings: too long to print
     o.transcript_on_failure = false;
     return o;

@@ -51,14 +51,11 @@ TEST(Discovery, TwoHostServicesSeeEachOthersHealthAcrossTheLink) {
   const auto perc_before = perception.counters("perc0");
   const auto rt_before = rtbox.counters("rt0");
 
-  // The two-computer profile as the systemd units select it: /etc/default/dozer sets these.
-  const std::string profile = "DOZER_FASTDDS_PROFILE=" + source_path("deploy/fastdds/machine.xml");
+  // The two-computer profile as the systemd units select it (machine_profile_env).
   Process mapping("mapping", service_command(kMapping),
-                  in_namespace(perception, {profile, "DOZER_LOCAL_ADDRESS=" + link.address_a,
-                                            "DOZER_PEER_ADDRESS=" + link.address_b}));
+                  in_namespace(perception, machine_profile_env(link, true)));
   Process control("control", service_command(kControl),
-                  in_namespace(rtbox, {profile, "DOZER_LOCAL_ADDRESS=" + link.address_b,
-                                       "DOZER_PEER_ADDRESS=" + link.address_a}));
+                  in_namespace(rtbox, machine_profile_env(link, false)));
   const auto both_started = control.started();
   const double m = expect_sees(mapping, kControl.name, both_started);
   const double c = expect_sees(control, kMapping.name, both_started);
@@ -83,13 +80,10 @@ TEST(Discovery, TwoHostLinkDownIsReportedAsPeerLostOnBothSides) {
   NetNamespace perception("perception");
   NetNamespace rtbox("rtbox");
   VethLink link(perception, "perc0", rtbox, "rt0");
-  const std::string profile = "DOZER_FASTDDS_PROFILE=" + source_path("deploy/fastdds/machine.xml");
   Process mapping("mapping", service_command(kMapping),
-                  in_namespace(perception, {profile, "DOZER_LOCAL_ADDRESS=" + link.address_a,
-                                            "DOZER_PEER_ADDRESS=" + link.address_b}));
+                  in_namespace(perception, machine_profile_env(link, true)));
   Process control("control", service_command(kControl),
-                  in_namespace(rtbox, {profile, "DOZER_LOCAL_ADDRESS=" + link.address_b,
-                                       "DOZER_PEER_ADDRESS=" + link.address_a}));
+                  in_namespace(rtbox, machine_profile_env(link, false)));
   expect_sees(mapping, kControl.name, control.started());
   expect_sees(control, kMapping.name, control.started());
   ASSERT_FALSE(testing::Test::HasFailure());

@@ -47,6 +47,15 @@ inline SpawnOptions in_namespace(const NetNamespace& ns, std::vector<std::string
 
 // The services' log contract: one line when the peer's health is first seen, one when its
 // liveliness is lost.
+// The two-computer environment (deploy/fastdds/machine.xml, as /etc/default/dozer sets it for the
+// systemd units) of the host on side A of `link` (`side_a`) or on side B.
+inline std::vector<std::string> machine_profile_env(const VethLink& link, bool side_a) {
+  const std::string& local = side_a ? link.address_a : link.address_b;
+  const std::string& peer = side_a ? link.address_b : link.address_a;
+  return {"DOZER_FASTDDS_PROFILE=" + source_path("deploy/fastdds/machine.xml"), "DOZER_LOCAL_ADDRESS=" + local,
+          "DOZER_PEER_ADDRESS=" + peer};
+}
+
 inline std::regex peer_seen(const std::string& peer) {
   return std::regex("peer seen: " + peer + " state=OK");
 }
