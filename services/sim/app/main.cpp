@@ -233,6 +233,9 @@ class SimApp final : public sim::SimSink {
   ~SimApp() override {
     stop_ = true;
     if (thread_.joinable()) thread_.join();
+    // The lidar thread calls on_lidar_frame, which uses runner_: it must end while runner_ is
+    // whole (unique_ptr::reset nulls the pointer before the destructor joins the thread).
+    runner_->stop_lidar();
     const Snapshot s = snapshot();
     spdlog::info("loop: {} cycles, {} overruns, {} skipped deadlines, jitter p99 {} us, compute p99 {} us "
                  "(max {} us), {} backlog resets",
@@ -251,7 +254,7 @@ class SimApp final : public sim::SimSink {
     } catch (const std::exception& e) {
       spdlog::error("writing the run folder failed: {}", e.what());
     }
-    runner_.reset();  // joins the lidar thread while the writers still exist
+    runner_.reset();
     if (nmea_fd_ >= 0) ::close(nmea_fd_);
   }
 

@@ -391,13 +391,15 @@ Runner::Runner(const RunnerInputs& inputs, const RunnerOptions& options, SimSink
 }
 
 Runner::~Runner() {
-  lidar_worker_.reset();
+  stop_lidar();
   try {
     finish();
   } catch (...) {
     // A destructor must not throw; finish() reports write errors when called explicitly.
   }
 }
+
+void Runner::stop_lidar() { lidar_worker_.reset(); }
 
 bool Runner::finished() const {
   return plant_->finished() || (options_.duration && time() >= *options_.duration - 1e-9);

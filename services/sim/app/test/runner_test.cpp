@@ -338,6 +338,26 @@ TEST(Runner, LidarOnTheWorkerThreadGivesTheInlineFramesAt20Hz) {
   }
 }
 
+TEST(Runner, AfterStopLidarNoFrameComesFromTheWorkerThread) {
+  // dozer-sim's shell tears down what on_lidar_frame uses after stop_lidar(); a frame from the
+  // worker after it had crashed the shell on SIGTERM.
+  Recorder rec;
+  RunnerOptions o;
+  o.lidar = LidarMode::kWorker;
+  Runner r(flat(), o, &rec);
+  run_for(r, 0.3);
+  for (int i = 0; i < 200 && r.lidar_frames() < 2; ++i) {  // bounded: let the worker catch up
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  r.stop_lidar();
+  const std::size_t at_stop = rec.lidar.size();  // the worker is joined: safe to read
+  EXPECT_GE(at_stop, 1U);
+  run_for(r, 0.8);  // 10 more frames would fall due
+  r.stop_lidar();   // idempotent
+  EXPECT_EQ(rec.lidar.size(), at_stop);
+  EXPECT_GT(r.time(), 0.79);
+}
+
 }  // namespace
 }  // namespace dozer::sim
 

@@ -192,6 +192,11 @@ class Runner {
   // added to meta.json's counters (e.g. the shell's loop overruns).
   void finish(const std::vector<std::pair<std::string, double>>& extra = {});
 
+  // Worker mode: stops and joins the lidar thread (idempotent); no sink call comes from it
+  // afterwards and step() casts no more lidar. A shell calls it once its stepping thread has
+  // stopped and before it tears down what on_lidar_frame uses.
+  void stop_lidar();
+
   const Plant& plant() const { return *plant_; }
   const RunnerCounters& counters() const { return counters_; }
   std::uint64_t lidar_frames() const { return lidar_frames_.load(std::memory_order_relaxed); }
