@@ -82,7 +82,13 @@ class ControlApp {
                    cfg_.control.period * 1e3);
     }
     publisher_ = std::thread([this] { publish_loop(); });
-    rt_thread_ = std::thread([this] { rt_main(); });
+    try {
+      rt_thread_ = std::thread([this] { rt_main(); });
+    } catch (...) {  // a joinable publisher_ must not be destroyed by the unwinding
+      stop_ = true;
+      publisher_.join();
+      throw;
+    }
   }
 
   ~ControlApp() {

@@ -23,7 +23,10 @@ StopSignal::StopSignal(std::function<void(int)> on_signal) : on_signal_(std::mov
     for (;;) {
       int sig = 0;
       if (sigwait(&set, &sig) != 0) continue;
-      if (sig == SIGUSR2) return;
+      if (sig == SIGUSR2) {
+        if (stopping_.load()) return;
+        continue;  // not ours (someone else's SIGUSR2): keep waiting for SIGINT/SIGTERM
+      }
       g_received.store(sig);
       if (on_signal_) on_signal_(sig);
     }
@@ -31,6 +34,7 @@ StopSignal::StopSignal(std::function<void(int)> on_signal) : on_signal_(std::mov
 }
 
 StopSignal::~StopSignal() {
+  stopping_.store(true);
   pthread_kill(thread_.native_handle(), SIGUSR2);
   thread_.join();
 }

@@ -9,8 +9,14 @@ using namespace eprosima::fastdds::dds;
 WaitLoop::WaitLoop() { wait_set_.attach_condition(stop_); }
 
 WaitLoop::~WaitLoop() {
-  for (auto& e : entries_) wait_set_.detach_condition(*e.condition);
+  clear();
   wait_set_.detach_condition(stop_);
+}
+
+void WaitLoop::clear() {
+  for (auto& e : entries_) wait_set_.detach_condition(*e.condition);
+  entries_.clear();
+  tick_ = nullptr;
 }
 
 void WaitLoop::add(Condition& condition, std::function<void()> handler) {

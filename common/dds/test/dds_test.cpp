@@ -275,6 +275,44 @@ TEST(StopSignal, SigtermReachesTheCallbackThread) {
   EXPECT_EQ(WEXITSTATUS(status), 0);
 }
 
+TEST(StopSignal, ASigusr2FromOutsideDoesNotEndTheWaiter) {
+  // SIGUSR2 is how the destructor wakes the waiter; one sent by anybody else must not end it,
+  // or a later SIGTERM would go unheard (blocked in every thread) until systemd's SIGKILL.
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    std::atomic<int> got{0};
+    int code = 10;
+    {
+      dozer::dds::StopSignal stop([&](int sig) { got = sig; });
+      kill(getpid(), SIGUSR2);
+      std::this_thread::sleep_for(50ms);
+      kill(getpid(), SIGTERM);
+      if (wait_until([&] { return got.load() != 0; }, 2s) && stop.received() == SIGTERM) code = 0;
+    }
+    _exit(got.load() == SIGTERM ? code : 11);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status)) << "child died from signal " << WTERMSIG(status);
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+TEST(WaitLoop, ClearDropsTheHandlersAndWhatTheyCaptured) {
+  // A service's conditions and handlers belong to objects destroyed after the loop ends: the
+  // shell clears the loop first, so nothing is left pointing at them.
+  auto owner = std::make_shared<int>(7);
+  dozer::dds::WaitLoop loop;
+  {
+    auto guard = std::make_unique<eprosima::fastdds::dds::GuardCondition>();
+    loop.add(*guard, [owner] { (void)*owner; });
+    loop.every(10ms, [owner] { (void)*owner; });
+    EXPECT_EQ(owner.use_count(), 3);
+    loop.clear();
+    EXPECT_EQ(owner.use_count(), 1);
+  }  // the condition dies after clear(): the loop's destructor must not touch it
+}
+
 TEST(Time, ConvertsBothWays) {
   const int64_t ns = 1'765'000'000'123'456'789LL;
   EXPECT_EQ(dozer::dds::to_ns(dozer::dds::to_msg(ns)), ns);

@@ -261,6 +261,9 @@ int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_
     return report_error(spec, e.what());
   } catch (const config::Error& e) {
     return report_error(spec, e.what());
+  } catch (const std::exception& e) {  // a runtime failure while starting (documented exit 1)
+    std::fprintf(stderr, "%s: error: %s\n", spec.service.c_str(), e.what());
+    return 1;
   }
   shell->attach(loop);
 
@@ -288,6 +291,7 @@ int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_
   sd_notify(0, "READY=1");
   loop.run();
   sd_notify(0, "STOPPING=1");
+  loop.clear();  // the conditions belong to the app and the shell, destroyed next
   app.reset();
   shell.reset();
   participant.reset();

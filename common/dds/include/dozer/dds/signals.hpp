@@ -3,6 +3,7 @@
 // thread waits for them with sigwait(), then calls the callback (an ordinary function call, not a
 // signal handler, so it may take locks, log, or trigger a guard condition).
 
+#include <atomic>
 #include <functional>
 #include <thread>
 
@@ -23,6 +24,7 @@ class StopSignal {
 
  private:
   std::function<void(int)> on_signal_;
+  std::atomic<bool> stopping_{false};  // set by the destructor before it wakes the thread
   std::thread thread_;
 };
 

@@ -28,6 +28,9 @@ class WaitLoop {
   // Thread-safe; makes run() return promptly.
   void stop();
   bool stopped() const;
+  // Detaches every added condition and drops the handlers (and what they captured). Call it
+  // after run() returns and before the conditions' owners are destroyed.
+  void clear();
 
  private:
   struct Entry {
