@@ -193,5 +193,15 @@ TEST(BadInputTest, MappingTileVariancePrecisionOutOfItsSetNamesKeyAndValue) {
   EXPECT_NE(err.find("must be 8 or 16"), std::string::npos) << err;
 }
 
+TEST(BadInputTest, MappingStoreFolderThatCannotBeMadeNamesFileKeyAndValue) {
+  ScratchDir dir;
+  const auto blocker = dir.write("a-file", "not a folder\n");  // the store would go under a file
+  const auto [file, err] =
+      mapping_config_error(dir, "store.yaml", "store:\n  directory: " + blocker + "/map\n");
+  EXPECT_NE(err.find(file), std::string::npos) << err;
+  EXPECT_NE(err.find("store.directory = " + blocker + "/map"), std::string::npos) << err;
+  EXPECT_NE(err.find("cannot create the folder"), std::string::npos) << err;
+}
+
 }  // namespace
 }  // namespace dozer::itest

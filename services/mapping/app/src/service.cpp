@@ -329,7 +329,7 @@ std::size_t TilePublisher::publish(MappingPipeline& pipeline, const maptile::Enc
 
 namespace {
 
-std::unique_ptr<FileTileStore> open_store(const ServiceConfig& cfg) {
+std::unique_ptr<FileTileStore> open_store(const ServiceConfig& cfg, const std::string& config_path) {
   const std::string dir = resolve_store_directory(cfg.store, std::getenv("STATE_DIRECTORY"));
   if (dir.empty()) {
     spdlog::info("map store: off (store.directory empty and no STATE_DIRECTORY)");
@@ -338,14 +338,14 @@ std::unique_ptr<FileTileStore> open_store(const ServiceConfig& cfg) {
   try {
     return std::make_unique<FileTileStore>(dir, cfg.mapping.grid.resolution);
   } catch (const std::runtime_error& e) {
-    throw config::Error("", 0, 0, "store.directory", e.what());
+    throw config::Error(config_path, 0, 0, "store.directory", "store.directory = " + dir + ": " + e.what());
   }
 }
 
 }  // namespace
 
 MappingService::MappingService(service::Context<ServiceConfig>& ctx)
-    : impl_(std::make_unique<Impl>(ctx, open_store(ctx.config))) {
+    : impl_(std::make_unique<Impl>(ctx, open_store(ctx.config, ctx.config_path))) {
   Impl& m = *impl_;
   const std::size_t loaded = m.pipeline.start(static_cast<double>(dds::now_ns()) * 1e-9);
   if (m.store) {
