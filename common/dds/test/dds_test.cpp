@@ -1,5 +1,7 @@
 // common/dds against real Fast DDS participants on the loopback profile.
 #include <gtest/gtest.h>
+
+#include <functional>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -255,8 +257,9 @@ TEST(WaitLoop, TicksAndStopsFromAnotherThread) {
 }
 
 // In a child process: StopSignal must be constructed before any other thread exists (as in a
-// service's main), which the test binary's earlier tests would violate.
-TEST(StopSignal, SigtermReachesTheCallbackThread) {
+// service's main), which the test binary's earlier tests would violate. `send` signals the
+// child's own process; the child exits 0 when SIGTERM then reached the callback.
+void expect_sigterm_reaches_the_callback(const std::function<void()>& send) {
   const pid_t child = fork();
   ASSERT_GE(child, 0);
   if (child == 0) {
@@ -264,7 +267,7 @@ TEST(StopSignal, SigtermReachesTheCallbackThread) {
     int code = 10;
     {
       dozer::dds::StopSignal stop([&](int sig) { got = sig; });
-      kill(getpid(), SIGTERM);
+      send();
       if (wait_until([&] { return got.load() != 0; }, 2s) && stop.received() == SIGTERM) code = 0;
     }
     _exit(got.load() == SIGTERM ? code : 11);
@@ -275,27 +278,18 @@ TEST(StopSignal, SigtermReachesTheCallbackThread) {
   EXPECT_EQ(WEXITSTATUS(status), 0);
 }
 
+TEST(StopSignal, SigtermReachesTheCallbackThread) {
+  expect_sigterm_reaches_the_callback([] { kill(getpid(), SIGTERM); });
+}
+
 TEST(StopSignal, ASigusr2FromOutsideDoesNotEndTheWaiter) {
   // SIGUSR2 is how the destructor wakes the waiter; one sent by anybody else must not end it,
   // or a later SIGTERM would go unheard (blocked in every thread) until systemd's SIGKILL.
-  const pid_t child = fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
-    std::atomic<int> got{0};
-    int code = 10;
-    {
-      dozer::dds::StopSignal stop([&](int sig) { got = sig; });
-      kill(getpid(), SIGUSR2);
-      std::this_thread::sleep_for(50ms);
-      kill(getpid(), SIGTERM);
-      if (wait_until([&] { return got.load() != 0; }, 2s) && stop.received() == SIGTERM) code = 0;
-    }
-    _exit(got.load() == SIGTERM ? code : 11);
-  }
-  int status = 0;
-  ASSERT_EQ(waitpid(child, &status, 0), child);
-  ASSERT_TRUE(WIFEXITED(status)) << "child died from signal " << WTERMSIG(status);
-  EXPECT_EQ(WEXITSTATUS(status), 0);
+  expect_sigterm_reaches_the_callback([] {
+    kill(getpid(), SIGUSR2);
+    std::this_thread::sleep_for(50ms);
+    kill(getpid(), SIGTERM);
+  });
 }
 
 TEST(WaitLoop, ClearDropsTheHandlersAndWhatTheyCaptured) {
