@@ -1,7 +1,5 @@
 // common/dds against real Fast DDS participants on the loopback profile.
 #include <gtest/gtest.h>
-
-#include <functional>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -12,6 +10,7 @@
 #include <fastdds/rtps/common/Locator.h>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <thread>
