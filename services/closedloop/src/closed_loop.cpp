@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <stdexcept>
 
 #include "dozer/config/config.hpp"
@@ -194,8 +195,8 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
   mapping::NominalPath path;        // copy of the newest fit in use by control
   bool path_new = false;            // fitted, not yet seen by control
   double newest_frame_t0 = -1e9;    // [s] stamp of the newest integrated frame
-  double path_frame_t0 = -1e9;      // newest frame included in `path`
-  double timed_frame_t0 = -1e9;     // newest frame whose path latency was counted
+  double path_frame_t0 = -std::numeric_limits<double>::infinity();  // newest frame in `path`
+  FrameLatencyTimer latency;
   double next_fit = mp.path.period;
   std::vector<float> x, y, z, tt;
   long cycle = 0;
@@ -219,11 +220,7 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     in.path.t_fit = path.valid ? path.t : -1e9;
     in.path.valid = path.valid;
     in.path.rejected = false;
-    // A frame's latency is counted once, with the first path that includes it.
-    if (path_new && path.valid && path_frame_t0 > timed_frame_t0) {
-      series.lidar_to_path_latency.push_back(t - path_frame_t0);
-      timed_frame_t0 = path_frame_t0;
-    }
+    if (path_new) latency.on_path(t, path_frame_t0, path.valid, series.lidar_to_path_latency);
     path_new = false;
 
     const auto c0 = std::chrono::steady_clock::now();

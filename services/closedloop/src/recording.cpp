@@ -384,15 +384,13 @@ void load_live(RunRecording& rec) {
   } else {
     rec.notes.emplace_back("path_age_max_s, lidar_to_path_latency_ms: no nominal-path.jsonl");
   }
-  // A frame's latency is counted once, with the first valid path that includes it (a path fitted
-  // without a new frame does not time any frame), and only for paths fitted while the simulator
-  // ran: the last fit after its end holds the final frames, which simply waited for the 1 Hz fit.
-  double timed = -std::numeric_limits<double>::infinity();
+  // FrameLatencyTimer's rule, and only for paths fitted while the simulator ran: the last fit
+  // after its end holds the final frames, which simply waited for the 1 Hz fit.
+  FrameLatencyTimer latency;
   const double sim_end = rec.truth.back().t;  // truth is required for live runs (above)
   for (const PathRecord& p : rec.paths) {
-    if (!p.valid || !(p.newest_lidar_t > timed) || p.t > sim_end) continue;
-    rec.series.lidar_to_path_latency.push_back(p.t - p.newest_lidar_t);
-    timed = p.newest_lidar_t;
+    if (p.t > sim_end) continue;
+    latency.on_path(p.t, p.newest_lidar_t, p.valid, rec.series.lidar_to_path_latency);
   }
   if (!rec.series.lidar_to_path_latency.empty()) {
     rec.notes.emplace_back("lidar_to_path_latency_ms: path stamp (publish) − newest_lidar_stamp, without the "

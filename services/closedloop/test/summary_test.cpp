@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 namespace dozer::closedloop {
 namespace {
@@ -102,6 +103,22 @@ TEST(Summary, PercentilesLatencyOverrunsAndMap) {
   EXPECT_NEAR(m.latency_p99_ms, 300.0, 1e-9);
   EXPECT_NEAR(m.map_rmse_m, std::sqrt((0.0009 + 0.0016) / 2.0), 1e-12);
   EXPECT_DOUBLE_EQ(percentile({}, 50.0), 0.0);
+}
+
+TEST(Summary, EachLidarFrameIsTimedOnceWithTheFirstValidPathThatHoldsIt) {
+  FrameLatencyTimer timer;
+  std::vector<double> out;
+  timer.on_path(1.00, 0.95, false, out);  // invalid: times nothing
+  timer.on_path(2.00, 1.95, true, out);   // 50 ms
+  timer.on_path(3.00, 1.95, true, out);   // no new frame since: nothing
+  timer.on_path(4.00, 3.90, true, out);   // 100 ms
+  timer.on_path(4.50, 3.80, true, out);   // an older frame: nothing
+  const double no_frame = -std::numeric_limits<double>::infinity();
+  FrameLatencyTimer fresh;
+  fresh.on_path(5.0, no_frame, true, out);  // a path without frames times nothing
+  ASSERT_EQ(out.size(), 2U);
+  EXPECT_NEAR(out[0], 0.05, 1e-12);
+  EXPECT_NEAR(out[1], 0.10, 1e-12);
 }
 
 TEST(Summary, JsonHasEveryKeyOfTheIssue) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,23 @@ struct RunSeries {
   double s0 = 0.15;                 // eq. 10 slip threshold (full slip: max slip > s0)
   double valve_deadband = 0.05;     // |u| below this counts as neutral for reversals
   double roughness_step = 0.1;      // [m] resampling step of z_d(s) for zd_roughness
+};
+
+// lidar_to_path_latency's rule, for the in-process loop and for live folders alike: a lidar
+// frame is timed once, with the first valid path that includes it; a path whose newest frame
+// was already timed (fitted without a new frame) times nothing.
+class FrameLatencyTimer {
+ public:
+  // A path seen at t_seen [s] holding lidar frames up to newest_frame_t [s]; appends
+  // t_seen − newest_frame_t to `out` when that frame is timed now.
+  void on_path(double t_seen, double newest_frame_t, bool valid, std::vector<double>& out) {
+    if (!valid || !(newest_frame_t > timed_)) return;
+    out.push_back(t_seen - newest_frame_t);
+    timed_ = newest_frame_t;
+  }
+
+ private:
+  double timed_ = -std::numeric_limits<double>::infinity();  // newest frame timed so far [s]
 };
 
 struct Summary {
