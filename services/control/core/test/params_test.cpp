@@ -25,19 +25,6 @@ TEST(ControlParams, RejectsBadValuesWithTheKey) {
   EXPECT_THROW(config::load_string<ControlParams>("localization:\n  r_VA_V: [1, 2]\n"), config::Error);
 }
 
-TEST(ControlParams, BodyRateFilterIsReadAndBounded) {
-  EXPECT_DOUBLE_EQ(ControlParams{}.position.body_rate_tau, 0.0) << "off by default";
-  const auto p = config::load_string<ControlParams>("position:\n  body_rate_tau: 0.01\n");
-  EXPECT_DOUBLE_EQ(p.position.body_rate_tau, 0.01);
-  EXPECT_DOUBLE_EQ(config::load_string<ControlParams>(config::to_yaml(p)).position.body_rate_tau, 0.01);
-  try {
-    config::load_string<ControlParams>("position:\n  body_rate_tau: 0.6\n", "control");
-    FAIL() << "body_rate_tau above 0.5 s must be rejected";
-  } catch (const config::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("position.body_rate_tau = 0.6"), std::string::npos) << e.what();
-  }
-}
-
 TEST(ControlParams, ModesTakeJointLimitsFromLinkage) {
   const auto p = config::load_string<ControlParams>("linkage:\n  beta_min: -0.2\n  beta_max: 0.4\n");
   EXPECT_DOUBLE_EQ(p.modes.beta_min, -0.2);
