@@ -74,8 +74,6 @@ BladePositionController::BladePositionController(const LinkageModel& linkage, co
 void BladePositionController::reset() {
   integral_ = 0.0;
   spool_pred_ = 0.0;
-  zdot_body_f_ = 0.0;
-  zdot_body_init_ = false;
   out_ = PositionControlOutput{};
 }
 
@@ -86,15 +84,7 @@ const PositionControlOutput& BladePositionController::step(const PositionControl
   const double zdot_cmd = in.zdot_d + p_.k_p * out_.error + p_.k_i * integral_;
   // Vertical speed of the edge that the body's own motion produces (pitch compensation).
   double zdot_body = 0.0;
-  if (p_.pitch_compensation) {
-    zdot_body = in.v_IV_I.z() + (in.q_IV * in.w_IV_V.cross(e_V)).z();
-    if (p_.body_rate_tau > 0.0) {
-      if (!zdot_body_init_) zdot_body_f_ = zdot_body;
-      zdot_body_f_ += (1.0 - std::exp(-dt / p_.body_rate_tau)) * (zdot_body - zdot_body_f_);
-      zdot_body = zdot_body_f_;
-    }
-    zdot_body_init_ = true;
-  }
+  if (p_.pitch_compensation) zdot_body = in.v_IV_I.z() + (in.q_IV * in.w_IV_V.cross(e_V)).z();
   const double J = linkage_.dz_dbeta(in.beta, in.q_IV);
   double beta_rate = std::abs(J) > 1e-6 ? (zdot_cmd - zdot_body) / J : 0.0;
   out_.at_limit = (beta_rate > 0.0 && in.beta >= linkage_.beta_max - p_.limit_margin) ||

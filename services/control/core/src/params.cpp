@@ -118,7 +118,6 @@ void read(const config::Node& n, PositionControlParams& p) {
   n.get("pitch_compensation", p.pitch_compensation);
   n.get("spool_lead", p.spool_lead, Range{0.0, 10.0});
   n.get("beta_filter_gain", p.beta_filter_gain, Range{1e-3, 1.0});
-  n.get("body_rate_tau", p.body_rate_tau, Range{0.0, 0.5});
 }
 
 void read(const config::Node& n, ModeParams& p) {

@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <vector>
 
 namespace dozer::control {
 namespace {
@@ -77,50 +76,6 @@ TEST(PositionController, PitchRateIsCancelled) {
   EXPECT_NEAR(zdot_body + c.linkage().dz_dbeta(in.beta, in.q_IV) * o.beta_rate_cmd, 0.0, 1e-12);
   EXPECT_GT(o.beta_rate_cmd, 0.0) << "pitching nose-down lowers the edge: the joint must raise";
   EXPECT_GT(o.u, 0.0);
-}
-
-// body_rate_tau low-passes the pitch compensation: a steady pitch rate is still cancelled in
-// full, white gyro noise reaches the joint-rate command much weakened.
-TEST(PositionController, BodyRateFilterKeepsSteadyCompensationAndDampsGyroNoise) {
-  PositionControlParams pp;
-  pp.k_p = 0.0;
-  pp.k_i = 0.0;
-  PositionControlParams filtered = pp;
-  filtered.body_rate_tau = 0.01;
-  BladePositionController raw({}, {}, pp), lp({}, {}, filtered);
-  PositionControlInput in;
-  in.beta = 0.05;
-  in.p_IV_I = Eigen::Vector3d(0, 0, 1.8);
-  in.w_IV_V = Eigen::Vector3d(0.0, 0.05, 0.0);
-  const double dt = 0.005;
-  // First step: the filter starts at the input (no transient from zero).
-  EXPECT_NEAR(lp.step(in, dt).beta_rate_cmd, raw.step(in, dt).beta_rate_cmd, 1e-12);
-  in.w_IV_V.y() = 0.08;  // a step in the pitch rate: reached within a few τ
-  double lp_rate = 0.0, raw_rate = 0.0;
-  for (int k = 0; k < 20; ++k) {  // 100 ms = 10 τ
-    lp_rate = lp.step(in, dt).beta_rate_cmd;
-    raw_rate = raw.step(in, dt).beta_rate_cmd;
-  }
-  EXPECT_NEAR(lp_rate, raw_rate, 1e-4 * std::abs(raw_rate));
-  // Gyro noise alternating ±0.02 rad/s every cycle (the Nyquist rate of the 200 Hz loop).
-  double sq_raw = 0.0, sq_lp = 0.0, mean_raw = 0.0, mean_lp = 0.0;
-  const int n = 400;
-  std::vector<double> r(n), l(n);
-  for (int k = 0; k < n; ++k) {
-    in.w_IV_V.y() = 0.08 + ((k % 2) != 0 ? 0.02 : -0.02);
-    r[k] = raw.step(in, dt).beta_rate_cmd;
-    l[k] = lp.step(in, dt).beta_rate_cmd;
-    mean_raw += r[k] / n;
-    mean_lp += l[k] / n;
-  }
-  for (int k = 0; k < n; ++k) {
-    sq_raw += (r[k] - mean_raw) * (r[k] - mean_raw);
-    sq_lp += (l[k] - mean_lp) * (l[k] - mean_lp);
-  }
-  EXPECT_NEAR(mean_lp, mean_raw, 1e-3 * std::abs(mean_raw));
-  // First-order low-pass at the Nyquist rate: gain (1 − a)/(1 + a), a = exp(−dt/τ) ≈ 0.61 → 0.24.
-  const double a = std::exp(-dt / filtered.body_rate_tau);
-  EXPECT_NEAR(std::sqrt(sq_lp / sq_raw), (1.0 - a) / (1.0 + a), 0.02);
 }
 
 TEST(PositionController, SaturatesWithoutWindup) {

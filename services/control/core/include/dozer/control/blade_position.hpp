@@ -76,9 +76,6 @@ struct PositionControlParams {
   // (1.5 mrad ≈ 4.5 mm at the edge) drops by √(g/(2−g)) without lag (the rate carries the
   // motion). 1: the raw angle.
   double beta_filter_gain = 0.1;
-  // [s] first-order low-pass of the body's edge speed that pitch compensation cancels
-  // (v_z + (R ω×p_VE).z, from the EKF and the gyro); 0: unfiltered.
-  double body_rate_tau = 0.0;
 };
 
 struct PositionControlInput {
@@ -121,8 +118,6 @@ class BladePositionController {
   PositionControlOutput out_;
   double integral_ = 0.0;
   double spool_pred_ = 0.0;  // ŝ, the predicted spool position [-1, 1]
-  double zdot_body_f_ = 0.0; // [m/s] the body's edge speed, low-passed (body_rate_tau)
-  bool zdot_body_init_ = false;
 };
 
 }  // namespace dozer::control
