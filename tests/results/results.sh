@@ -30,7 +30,7 @@ def f(v):
     return f'{v:.3g}'
 keys = ['distance_m', 'reached', 'carrying', 't_reached_s', 'load_rms_error', 'load_max_overshoot', 'slip_max',
         'full_slip_s', 'edge_rmse_m', 'edge_true_rmse_m', 'zd_roughness', 'valve_reversals_per_10m',
-        'soil_moved_m3', 'map_rmse_m', 'path_age_max_s', 'lidar_to_path_latency_ms', 'loop_overruns',
+        'spool_reversals_per_10m', 'soil_moved_m3', 'map_rmse_m', 'path_age_max_s', 'lidar_to_path_latency_ms', 'loop_overruns',
         'loop_compute_us_p99', 'faults', 'fault_flags', 'feedforward_off_s']
 print('| figure | ' + ' | '.join(f'{s} ff {ff}' for s, ff in runs) + ' |')
 print('|---|' + '---|' * len(runs))

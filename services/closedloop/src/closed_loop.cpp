@@ -178,7 +178,7 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     if (!control_csv || !paths_csv) throw std::runtime_error("cannot write into " + o.out.string());
     control_csv << "t,distance,mode,subtask,engaged,c_L_raw,c_L_filtered,alpha,c_Ld,slip_left,slip_right,"
                    "z_d,zdot_d,z_G,dzG_ds,z_edge,z_edge_true,valve,feedforward_active,faults,compute_us,"
-                   "path_age\n";
+                   "path_age,spool_true\n";
     paths_csv << "t,seq,valid,start_x,start_y,start_z,heading,confidence,invalid_reason";
     for (double s = 0.0; s <= mp.path.d_L + 1e-9; s += 0.5) paths_csv << ",z_" << s;
     paths_csv << '\n';
@@ -188,6 +188,7 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
   RunSeries& series = res.series;
   series.period = cp.period;
   series.s0 = cp.blade.s0;
+  series.spool_deadband = runner.plant().machine().valve.deadband;
   series.rows.reserve(8192);
   series.compute_us.reserve(32768);
 
@@ -306,6 +307,7 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
       r.dzG_ds = out.dzG_ds;
       r.z_edge = out.z_edge;
       r.z_edge_true = runner.plant().state().p_IE_I.z();
+      r.spool_true = runner.plant().state().spool;
       r.valve = out.send_valve ? out.valve : 0.0;
       r.feedforward_active = out.feedforward_active;
       r.faults = out.fault_flags;
@@ -318,7 +320,7 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
                     << r.slip_left << ',' << r.slip_right << ',' << r.z_d << ',' << r.zdot_d << ',' << r.z_G << ','
                     << r.dzG_ds << ',' << r.z_edge << ',' << r.z_edge_true << ',' << r.valve << ','
                     << (r.feedforward_active ? 1 : 0) << ',' << r.faults << ',' << r.compute_us << ','
-                    << r.path_age << '\n';
+                    << r.path_age << ',' << r.spool_true << '\n';
       }
     }
     if (o.progress && cycle % 200 == 199)

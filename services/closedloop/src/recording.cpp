@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 
 namespace dozer::closedloop {
@@ -59,6 +60,12 @@ class Csv {
     if (header_.empty()) fail(file, 0, "empty (no header row)");
   }
 
+  // Index of column `name`, or nothing when the file has none (an optional column).
+  std::optional<std::size_t> find_column(const std::string& name) const {
+    const auto it = std::find(header_.begin(), header_.end(), name);
+    if (it == header_.end()) return std::nullopt;
+    return static_cast<std::size_t>(it - header_.begin());
+  }
   // Index of column `name`; throws naming the file and the missing column.
   std::size_t column(const std::string& name) const {
     const auto it = std::find(header_.begin(), header_.end(), name);
@@ -187,6 +194,7 @@ std::vector<ControlRecord> load_control_csv(const fs::path& file) {
                     c_valve = csv.column("valve"), c_ff = csv.column("feedforward_active"),
                     c_faults = csv.column("faults"), c_us = csv.column("compute_us"),
                     c_age = csv.column("path_age");
+  const std::optional<std::size_t> c_spool = csv.find_column("spool_true");  // absent before 2026-12-14
   std::vector<ControlRecord> rows(csv.rows());
   std::vector<double> t(csv.rows());
   for (std::size_t i = 0; i < csv.rows(); ++i) {
@@ -217,6 +225,7 @@ std::vector<ControlRecord> load_control_csv(const fs::path& file) {
     r.faults = static_cast<std::uint32_t>(faults);
     r.compute_us = csv.get(i, c_us);
     r.path_age = csv.get(i, c_age);
+    r.spool_true = c_spool ? csv.get(i, *c_spool) : 0.0;
   }
   require_increasing_t(file, csv, t);
   return rows;
@@ -227,6 +236,7 @@ std::vector<TruthRow> load_truth_csv(const fs::path& file) {
   const std::size_t c_t = csv.column("t"), c_d = csv.column("distance"), c_x = csv.column("x"),
                     c_y = csv.column("y"), c_ex = csv.column("edge_x"), c_ey = csv.column("edge_y"),
                     c_ez = csv.column("edge_z"), c_soil = csv.column("soil_moved"), c_mode = csv.column("mode");
+  const std::optional<std::size_t> c_spool = csv.find_column("spool");
   std::vector<TruthRow> rows(csv.rows());
   std::vector<double> t(csv.rows());
   for (std::size_t i = 0; i < csv.rows(); ++i) {
@@ -239,6 +249,7 @@ std::vector<TruthRow> load_truth_csv(const fs::path& file) {
     r.edge_y = csv.get(i, c_ey);
     r.edge_z = csv.get(i, c_ez);
     r.soil_moved = csv.get(i, c_soil);
+    r.spool = c_spool ? csv.get(i, *c_spool) : 0.0;
     r.mode = static_cast<int>(csv.get(i, c_mode));
   }
   require_increasing_t(file, csv, t);
@@ -287,6 +298,7 @@ TruthRow truth_at(const std::vector<TruthRow>& truth, double t) {
   r.edge_y = lerp(a.edge_y, b.edge_y, w);
   r.edge_z = lerp(a.edge_z, b.edge_z, w);
   r.soil_moved = lerp(a.soil_moved, b.soil_moved, w);
+  r.spool = lerp(a.spool, b.spool, w);
   r.mode = w >= 1.0 ? b.mode : a.mode;  // the operator's mode holds until the next row
   return r;
 }
@@ -459,6 +471,7 @@ void load_live(RunRecording& rec) {
     r.distance = tr.distance;
     r.engaged = tr.mode == kOperatorEngaged;
     r.z_edge_true = tr.edge_z;
+    r.spool_true = tr.spool;
     while (k < rec.paths.size() && rec.paths[k].t <= r.t) {
       if (rec.paths[k].valid) in_use = &rec.paths[k];
       ++k;

@@ -73,8 +73,8 @@ Summary compute_summary(const RunSeries& s) {
   }
   double sum_load = 0.0, sum_edge = 0.0, sum_edge_true = 0.0;
   std::size_t n = 0;
-  int last_sign = 0;
-  std::uint64_t reversals = 0;
+  int last_sign = 0, last_flow = 0;
+  std::uint64_t reversals = 0, flow_reversals = 0;
   for (std::size_t i = lo; i < hi; ++i) {
     const ControlRecord& x = r[i];
     const double e = x.c_L_filtered - x.c_Ld;
@@ -92,6 +92,11 @@ Summary compute_summary(const RunSeries& s) {
       if (last_sign != 0 && sign != last_sign) ++reversals;
       last_sign = sign;
     }
+    const int flow = x.spool_true > s.spool_deadband ? 1 : (x.spool_true < -s.spool_deadband ? -1 : 0);
+    if (flow != 0) {
+      if (last_flow != 0 && flow != last_flow) ++flow_reversals;
+      last_flow = flow;
+    }
     out.path_age_max_s = std::max(out.path_age_max_s, x.path_age);
   }
   out.load_rms_error = rms(sum_load, n);
@@ -100,6 +105,7 @@ Summary compute_summary(const RunSeries& s) {
   out.zd_roughness = roughness(r, lo, hi, s.roughness_step);
   const double span = hi > lo ? r[hi - 1].distance - r[lo].distance : 0.0;
   out.valve_reversals_per_10m = span > 0.0 ? static_cast<double>(reversals) * 10.0 / span : 0.0;
+  out.spool_reversals_per_10m = span > 0.0 ? static_cast<double>(flow_reversals) * 10.0 / span : 0.0;
   constexpr int kFaultMode = static_cast<int>(control::Mode::kFault);
   constexpr int kAutoLoading = static_cast<int>(control::Mode::kAutoLoading);
   constexpr int kAutoCarrying = static_cast<int>(control::Mode::kAutoCarrying);
@@ -138,6 +144,7 @@ std::string to_json(const Summary& s) {
   num("edge_true_rmse_m", s.edge_true_rmse_m);
   num("zd_roughness", s.zd_roughness);
   num("valve_reversals_per_10m", s.valve_reversals_per_10m);
+  num("spool_reversals_per_10m", s.spool_reversals_per_10m);
   num("soil_moved_m3", s.soil_moved_m3);
   num("map_rmse_m", s.map_rmse_m);
   num("path_age_max_s", s.path_age_max_s);

@@ -90,6 +90,18 @@ TEST(Summary, ValveReversalsIgnoreTheDeadbandAndCountPer10m) {
   EXPECT_NEAR(compute_summary(s).valve_reversals_per_10m, 4.0 * 10.0 / 0.9, 1e-9);
 }
 
+TEST(Summary, SpoolFlowReversalsCountOnlyTheSpoolPastItsDeadband) {
+  RunSeries s = base(12);  // engaged from 0.2 m to 1.1 m: 0.9 m
+  for (auto& r : s.rows) r.c_L_filtered = 0.5;
+  // The true spool: inside ±0.1 (the valve's overlap) no oil flows, whatever the command did.
+  const double spool[] = {0, 0.15, 0.05, -0.08, 0.12, -0.11, -0.3, 0.09, -0.05, 0.2, 0.1, -0.1};
+  for (int i = 0; i < 12; ++i) s.rows[static_cast<std::size_t>(i)].spool_true = spool[i];
+  // Flow from record 2 on: + (0.12) − (−0.11) − + (0.2) → 2 reversals over 0.9 m.
+  EXPECT_NEAR(compute_summary(s).spool_reversals_per_10m, 2.0 * 10.0 / 0.9, 1e-9);
+  s.spool_deadband = 0.2;  // a wider overlap: only −0.3 is flow
+  EXPECT_DOUBLE_EQ(compute_summary(s).spool_reversals_per_10m, 0.0);
+}
+
 TEST(Summary, PercentilesLatencyOverrunsAndMap) {
   RunSeries s = base(3);
   for (int i = 1; i <= 100; ++i) s.compute_us.push_back(i);  // 1..100 µs
@@ -124,7 +136,8 @@ TEST(Summary, EachLidarFrameIsTimedOnceWithTheFirstValidPathThatHoldsIt) {
 TEST(Summary, JsonHasEveryKeyOfTheIssue) {
   const std::string j = to_json(Summary{});
   for (const char* k : {"distance_m", "load_rms_error", "load_max_overshoot", "slip_max", "full_slip_s",
-                        "edge_rmse_m", "zd_roughness", "valve_reversals_per_10m", "soil_moved_m3", "map_rmse_m",
+                        "edge_rmse_m", "zd_roughness", "valve_reversals_per_10m", "spool_reversals_per_10m",
+                        "soil_moved_m3", "map_rmse_m",
                         "path_age_max_s", "lidar_to_path_latency_ms", "\"p50\"", "\"p99\"", "loop_overruns",
                         "loop_compute_us_p99", "faults"})
     EXPECT_NE(j.find(k), std::string::npos) << k;

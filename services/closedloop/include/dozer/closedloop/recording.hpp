@@ -50,6 +50,7 @@ struct TruthRow {
   double x = 0.0, y = 0.0;            // [m] V in I
   double edge_x = 0.0, edge_y = 0.0, edge_z = 0.0;  // [m] cutting-edge centre in I
   double soil_moved = 0.0;            // [bank m³]
+  double spool = 0.0;                 // [-1, 1] valve spool position
   int mode = 0;                       // sim::OperatorMode (2 = engaged)
 };
 

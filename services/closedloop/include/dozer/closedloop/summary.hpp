@@ -24,6 +24,7 @@ struct ControlRecord {
   double z_G = 0.0, dzG_ds = 0.0;   // [m], [1] nominal path at the blade
   double z_edge = 0.0;              // [m] edge height as the controller measures it
   double z_edge_true = 0.0;         // [m] the plant's edge height (ground truth)
+  double spool_true = 0.0;          // [-1, 1] the plant's valve spool position (ground truth)
   double valve = 0.0;               // [-1, 1] spool command sent
   bool feedforward_active = false;
   std::uint32_t faults = 0;         // control fault flags
@@ -40,6 +41,7 @@ struct RunSeries {
   double soil_moved_m3 = 0.0;       // bank m³ cut during the pass (plant truth)
   double s0 = 0.15;                 // eq. 10 slip threshold (full slip: max slip > s0)
   double valve_deadband = 0.05;     // |u| below this counts as neutral for reversals
+  double spool_deadband = 0.1;      // the valve's overlap: |spool| below it passes no oil (dh13k)
   double roughness_step = 0.1;      // [m] resampling step of z_d(s) for zd_roughness
 };
 
@@ -73,7 +75,8 @@ struct Summary {
   double edge_rmse_m = 0.0;      // [m] RMS of z_edge − z_d
   double edge_true_rmse_m = 0.0; // [m] RMS of z_edge_true − z_d
   double zd_roughness = 0.0;     // [1/m] RMS second difference of z_d(s) / step²
-  double valve_reversals_per_10m = 0.0;
+  double valve_reversals_per_10m = 0.0;  // sign changes of the valve command (|u| > valve_deadband)
+  double spool_reversals_per_10m = 0.0;  // flow reversals: the true spool past the deadband on the other side
   double soil_moved_m3 = 0.0;    // [m³] bank
   double map_rmse_m = 0.0;       // [m]
   double path_age_max_s = 0.0;   // [s]

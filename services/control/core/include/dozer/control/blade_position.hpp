@@ -68,9 +68,10 @@ struct PositionControlParams {
   bool pitch_compensation = true;  // cancel body pitch rate and vertical speed
   // k_lead of the spool lead: u = u_des + k_lead (u_des − ŝ), ŝ the spool the valve's lag
   // predicts from the commands sent; 0: u = u_des. 1 moves the spool through the deadband about
-  // twice as fast; a lead amplifies command noise too (valve reversals), 0.5 keeps the gain with
-  // 30 % fewer reversals than 1 (docs/control.md).
-  double spool_lead = 0.5;
+  // twice as fast. The lead makes the command's sign flicker more, but the spool reverses the
+  // oil flow less often (no limit cycle): 14 flow reversals per 10 m on gentle against 23 at
+  // 0.5 and 35 without (docs/control.md).
+  double spool_lead = 1.0;
   // Complementary filter of the lift joint angle used for the edge's kinematics (ControlStep):
   // per sample β̂ ← β̂ + β̇_meas·Δt + g·(β_meas − β̂ − β̇_meas·Δt). The encoder's white noise
   // (1.5 mrad ≈ 4.5 mm at the edge) drops by √(g/(2−g)) without lag (the rate carries the
