@@ -195,8 +195,9 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
   // Mapping state: the path handed to control and the lidar frames it includes.
   mapping::NominalPath path;        // copy of the newest fit in use by control
   bool path_new = false;            // fitted, not yet seen by control
-  double newest_frame_t0 = -1e9;    // [s] stamp of the newest integrated frame
-  double path_frame_t0 = -std::numeric_limits<double>::infinity();  // newest frame in `path`
+  constexpr double kNoFrame = -std::numeric_limits<double>::infinity();
+  double newest_frame_t0 = kNoFrame;  // [s] stamp of the newest integrated frame
+  double path_frame_t0 = kNoFrame;    // [s] the newest frame included in `path`
   FrameLatencyTimer latency;
   double next_fit = mp.path.period;
   std::vector<float> x, y, z, tt;
@@ -264,8 +265,7 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     if (t + 1e-9 >= next_fit) {
       next_fit += mp.path.period;
       if (out.localization == control::LocStatus::kOk && map.has_time_origin()) {
-        const mapping::NominalPath& p = fitter.fit(map, t, out.p_IE_I, yaw_of(out.q_IV), false,
-                                                   newest_frame_t0 > -1e8 ? newest_frame_t0 : -1e300);
+        const mapping::NominalPath& p = fitter.fit(map, t, out.p_IE_I, yaw_of(out.q_IV), false, newest_frame_t0);
         ++res.paths;
         if (paths_csv.is_open()) write_path_row(paths_csv, p, mp.path.d_L);
         if (p.valid) {

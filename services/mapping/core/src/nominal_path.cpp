@@ -141,7 +141,9 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map, double t,
 
   char why[128] = "";
   const double data_age = t - newest_data_t;
-  if (p_.max_data_age > 0.0 && data_age > p_.max_data_age) {
+  if (p_.max_data_age > 0.0 && std::isinf(data_age) && data_age > 0.0) {
+    std::snprintf(why, sizeof why, "no lidar frame integrated yet");
+  } else if (p_.max_data_age > 0.0 && data_age > p_.max_data_age) {
     std::snprintf(why, sizeof why, "newest lidar frame %.1f s old (> %.1f s)", data_age, p_.max_data_age);
   } else if (out.coverage < p_.min_coverage) {
     std::snprintf(why, sizeof why, "%d of %d points ahead observed (< %.0f %%)", observed_points,

@@ -3,10 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <utility>
-
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <utility>
 
 namespace dozer::mapping {
 namespace {
@@ -280,6 +280,9 @@ TEST(NominalPath, AStaleLidarMakesThePathInvalid) {
   EXPECT_FALSE(stale.valid);
   EXPECT_NE(stale.invalid_reason.find("newest lidar frame 1.8 s old"), std::string::npos) << stale.invalid_reason;
   EXPECT_TRUE(fitter.fit(map, 12.0, e, 0.0).valid) << "not checked without a frame time";
+  const NominalPath& none = fitter.fit(map, 13.0, e, 0.0, false, -std::numeric_limits<double>::infinity());
+  EXPECT_FALSE(none.valid);
+  EXPECT_EQ(none.invalid_reason, "no lidar frame integrated yet");
 }
 
 }  // namespace

@@ -49,8 +49,8 @@ class NominalPathFitter {
 
   // Fits a path at time t [s] (PoseHistory clock) from e at p_IE_I heading `heading`.
   // `obstacle_in_path` comes from the obstacle layer; `newest_data_t` [s, same clock] is the
-  // stamp of the newest lidar frame in the map (invalid when older than max_data_age; the
-  // default: not checked). Keeps the result as the previous path (when valid) for the next clamp.
+  // stamp of the newest lidar frame in the map (invalid when older than max_data_age; −∞: no
+  // frame yet, invalid; the default +∞: not checked). Keeps the result as the previous path (when valid) for the next clamp.
   const NominalPath& fit(const ElevationMap& map, double t, const Eigen::Vector3d& p_IE_I,
                          double heading, bool obstacle_in_path = false,
                          double newest_data_t = std::numeric_limits<double>::infinity());
