@@ -20,6 +20,21 @@ double percentile(std::vector<double> v, double p) {
 
 namespace {
 
+// Sign changes of a signal that counts as neutral inside ±deadband (neutral samples are skipped:
+// + 0 + is no reversal, + 0 − is one).
+struct ReversalCounter {
+  explicit ReversalCounter(double neutral_band) : deadband(neutral_band) {}
+  void add(double v) {
+    const int sign = v > deadband ? 1 : (v < -deadband ? -1 : 0);
+    if (sign == 0) return;
+    if (last != 0 && sign != last) ++reversals;
+    last = sign;
+  }
+  double deadband;
+  int last = 0;
+  std::uint64_t reversals = 0;
+};
+
 double rms(double sum_sq, std::size_t n) { return n ? std::sqrt(sum_sq / static_cast<double>(n)) : 0.0; }
 
 // z_d resampled every `step` along distance (linear between records), RMS of the second
@@ -73,8 +88,7 @@ Summary compute_summary(const RunSeries& s) {
   }
   double sum_load = 0.0, sum_edge = 0.0, sum_edge_true = 0.0;
   std::size_t n = 0;
-  int last_sign = 0, last_flow = 0;
-  std::uint64_t reversals = 0, flow_reversals = 0;
+  ReversalCounter command(s.valve_deadband), flow(s.spool_deadband);
   for (std::size_t i = lo; i < hi; ++i) {
     const ControlRecord& x = r[i];
     const double e = x.c_L_filtered - x.c_Ld;
@@ -87,16 +101,8 @@ Summary compute_summary(const RunSeries& s) {
     sum_edge_true += (x.z_edge_true - x.z_d) * (x.z_edge_true - x.z_d);
     ++n;
     if (x.subtask == static_cast<int>(control::Subtask::kCarrying)) out.carrying = true;
-    const int sign = x.valve > s.valve_deadband ? 1 : (x.valve < -s.valve_deadband ? -1 : 0);
-    if (sign != 0) {
-      if (last_sign != 0 && sign != last_sign) ++reversals;
-      last_sign = sign;
-    }
-    const int flow = x.spool_true > s.spool_deadband ? 1 : (x.spool_true < -s.spool_deadband ? -1 : 0);
-    if (flow != 0) {
-      if (last_flow != 0 && flow != last_flow) ++flow_reversals;
-      last_flow = flow;
-    }
+    command.add(x.valve);
+    flow.add(x.spool_true);
     out.path_age_max_s = std::max(out.path_age_max_s, x.path_age);
   }
   out.load_rms_error = rms(sum_load, n);
@@ -104,8 +110,8 @@ Summary compute_summary(const RunSeries& s) {
   out.edge_true_rmse_m = rms(sum_edge_true, n);
   out.zd_roughness = roughness(r, lo, hi, s.roughness_step);
   const double span = hi > lo ? r[hi - 1].distance - r[lo].distance : 0.0;
-  out.valve_reversals_per_10m = span > 0.0 ? static_cast<double>(reversals) * 10.0 / span : 0.0;
-  out.spool_reversals_per_10m = span > 0.0 ? static_cast<double>(flow_reversals) * 10.0 / span : 0.0;
+  out.valve_reversals_per_10m = span > 0.0 ? static_cast<double>(command.reversals) * 10.0 / span : 0.0;
+  out.spool_reversals_per_10m = span > 0.0 ? static_cast<double>(flow.reversals) * 10.0 / span : 0.0;
   constexpr int kFaultMode = static_cast<int>(control::Mode::kFault);
   constexpr int kAutoLoading = static_cast<int>(control::Mode::kAutoLoading);
   constexpr int kAutoCarrying = static_cast<int>(control::Mode::kAutoCarrying);
