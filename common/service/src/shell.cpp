@@ -64,9 +64,9 @@ void HealthPublisher::set_gauge(const std::string& name, double value) {
 
 namespace detail {
 
-int report_error(const Spec& spec, const std::string& message) {
+int report_error(const Spec& spec, const std::string& message, int exit_code) {
   std::fprintf(stderr, "%s: error: %s\n", spec.service.c_str(), message.c_str());
-  return 2;
+  return exit_code;
 }
 
 Parsed parse_command_line(int argc, char** argv, const Spec& spec) {
@@ -262,8 +262,7 @@ int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_
   } catch (const config::Error& e) {
     return report_error(spec, e.what());
   } catch (const std::exception& e) {  // a runtime failure while starting (documented exit 1)
-    std::fprintf(stderr, "%s: error: %s\n", spec.service.c_str(), e.what());
-    return 1;
+    return report_error(spec, e.what(), 1);
   }
   shell->attach(loop);
 

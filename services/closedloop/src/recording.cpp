@@ -68,9 +68,9 @@ class Csv {
   }
   // Index of column `name`; throws naming the file and the missing column.
   std::size_t column(const std::string& name) const {
-    const auto it = std::find(header_.begin(), header_.end(), name);
-    if (it == header_.end()) fail(file_, 1, "no column '" + name + "'");
-    return static_cast<std::size_t>(it - header_.begin());
+    const std::optional<std::size_t> c = find_column(name);
+    if (!c) fail(file_, 1, "no column '" + name + "'");
+    return *c;
   }
   std::size_t rows() const { return rows_.size(); }
   double get(std::size_t row, std::size_t col) const {

@@ -113,7 +113,8 @@ void apply_overrides(const Parsed& p, CommonConfig& c);
 using Holder = std::shared_ptr<void>;
 int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_path,
               const std::function<Holder(dds::Participant&, dds::WaitLoop&, HealthPublisher&)>& setup);
-int report_error(const Spec& spec, const std::string& message);
+// "<service>: error: <message>" on stderr; returns exit_code (2: bad input, 1: runtime failure).
+int report_error(const Spec& spec, const std::string& message, int exit_code = 2);
 }  // namespace detail
 
 template <typename Config>
