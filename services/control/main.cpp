@@ -268,9 +268,7 @@ class ControlApp {
       o.op.feedforward = m.feedforward();
       if (!loop_.operator_queue().try_push(o)) ++queue_full_;
       // The operator station re-publishes its state every second: log what changed only.
-      const bool changed = !last_operator_ || last_operator_->seq != o.seq || last_operator_->op.engage != o.op.engage ||
-                           last_operator_->op.c_Ld != o.op.c_Ld || last_operator_->op.feedforward != o.op.feedforward;
-      if (changed) {
+      if (last_operator_ != o) {
         spdlog::info("operator: engage={} c_Ld={} feedforward={} (seq {})", o.op.engage, o.op.c_Ld,
                      o.op.feedforward, o.seq);
       }

@@ -40,6 +40,7 @@ struct OperatorInput {
   bool engage = false;
   double c_Ld = 0.55;       // [-] clamped to c_Ld_max
   bool feedforward = true;
+  bool operator==(const OperatorInput&) const = default;
 };
 
 struct PathInput {

@@ -60,6 +60,7 @@ void validate_nmea(const std::string& description);
 struct OperatorSample {
   std::uint64_t seq = 0;
   control::OperatorInput op;
+  bool operator==(const OperatorSample&) const = default;
 };
 
 // Rejected-input counters (monotonic since start).
