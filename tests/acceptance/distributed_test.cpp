@@ -240,6 +240,7 @@ TEST(Distributed, GentleInRealTimeOverVethWithin20PercentOfInProcess) {
       {"full_slip_s", live.full_slip_s, m.full_slip_s},
       {"edge_true_rmse_m", live.edge_true_rmse_m, m.edge_true_rmse_m},
       {"valve_reversals_per_10m", live.valve_reversals_per_10m, m.valve_reversals_per_10m},
+      {"spool_reversals_per_10m", live.spool_reversals_per_10m, m.spool_reversals_per_10m},
       {"feedforward_off_s", live.feedforward_off_s, m.feedforward_off_s},
       {"fault_records", static_cast<double>(live.fault_records), static_cast<double>(m.fault_records)},
       {"path_age_max_s", live.path_age_max_s, m.path_age_max_s},
