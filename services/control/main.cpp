@@ -8,6 +8,7 @@
 //     from the loop's Snapshot queue.
 #include <pthread.h>
 #include <sched.h>
+#include <spdlog/spdlog.h>
 
 #include <atomic>
 #include <cmath>
@@ -17,10 +18,10 @@
 #include <thread>
 #include <vector>
 
-#include <spdlog/spdlog.h>
-
-#include "dozer/control/params.hpp"
+#include "dozer/control_rt/config.hpp"
+#include "dozer/control_rt/dds_intake.hpp"
 #include "dozer/control_rt/rt_loop.hpp"
+#include "dozer/control_rt/status_msg.hpp"
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/profile.hpp"
 #include "dozer/dds/time.hpp"
@@ -38,18 +39,7 @@ namespace {
 using dozer::control_rt::Snapshot;
 namespace msg = dozer_msgs::msg;
 
-struct ControlConfig : dozer::service::CommonConfig {
-  dozer::control::ControlParams control;        // `control:` section (docs/control.md)
-  dozer::control_rt::RtConfig rt;               // `rt:` transports and scheduling
-  dozer::control_rt::MapCheckParams map_check;  // `map_check:` nominal path vs map mirror
-};
-
-void read(const dozer::config::Node& n, ControlConfig& c) {
-  dozer::service::read_common(n, c);
-  n.get("control", c.control);
-  n.get("rt", c.rt);
-  n.get("map_check", c.map_check);
-}
+using dozer::control_rt::ControlConfig;
 
 const char* mode_name(std::uint8_t m) {
   static const char* kNames[] = {"OFF", "STANDBY", "AUTO_LOADING", "AUTO_CARRYING", "FAULT"};
@@ -62,7 +52,7 @@ class ControlApp {
       : cfg_(ctx.config),
         health_(ctx.health),
         loop_(cfg_.rt, cfg_.control),
-        mirror_(cfg_.map_check),
+        dds_(cfg_.map_check, cfg_.control),
         vehicle_(ctx.participant, "rt/dozer/state/vehicle", "vehicle_state"),
         status_(ctx.participant, "rt/dozer/control/status", "control_status"),
         op_reader_(ctx.participant, "rt/dozer/operator/command", "operator_command"),
@@ -142,8 +132,6 @@ class ControlApp {
     Snapshot s;
     msg::VehicleState vs;
     msg::ControlStatus cs;
-    vs.header().frame_id("I");
-    cs.header().frame_id("I");
     std::uint64_t seq = 0;
     std::int64_t win_jitter = 0, win_compute = 0;
     std::uint8_t last_mode = 255;
@@ -156,22 +144,23 @@ class ControlApp {
         win_jitter = std::max(win_jitter, s.jitter_ns);
         win_compute = std::max(win_compute, s.compute_ns);
         if (s.mode != last_mode) {
-          spdlog::info("mode {} (faults 0x{:x}, localization {})", mode_name(s.mode),
-                       s.fault_flags, static_cast<int>(s.localization));
+          spdlog::info("mode {} (faults 0x{:x}, localization {})", mode_name(s.mode), s.fault_flags,
+                       static_cast<int>(s.localization));
           last_mode = s.mode;
         }
         if (s.rx.nmea_connects != nmea_connects || s.rx.nmea_disconnects != nmea_disconnects) {
-          if (s.rx.nmea_disconnects != nmea_disconnects) spdlog::warn("nmea {}: connection lost", cfg_.rt.nmea);
+          if (s.rx.nmea_disconnects != nmea_disconnects)
+            spdlog::warn("nmea {}: connection lost", cfg_.rt.nmea);
           if (s.rx.nmea_connects != nmea_connects) spdlog::info("nmea {}: connected", cfg_.rt.nmea);
           nmea_connects = s.rx.nmea_connects;
           nmea_disconnects = s.rx.nmea_disconnects;
         }
         if (s.cycle % 2 == 0) {
-          fill(s, ++seq, vs);
+          dozer::control_rt::to_msg(s, ++seq, vs);
           vehicle_.write(vs);
         }
         if (s.cycle % 4 == 0) {
-          fill(s, win_jitter, win_compute, cs);
+          dozer::control_rt::to_msg(s, win_jitter, win_compute, cs);
           status_.write(cs);
           win_jitter = win_compute = 0;
         }
@@ -195,77 +184,11 @@ class ControlApp {
     }
   }
 
-  static void fill(const Snapshot& s, std::uint64_t seq, msg::VehicleState& v) {
-    v.header().stamp(dozer::dds::to_msg(s.real_ns));
-    v.seq(seq);
-    auto& p = v.pose_IV();
-    p.position().x(s.p_IV[0]);
-    p.position().y(s.p_IV[1]);
-    p.position().z(s.p_IV[2]);
-    p.orientation().w(s.q_IV[0]);
-    p.orientation().x(s.q_IV[1]);
-    p.orientation().y(s.q_IV[2]);
-    p.orientation().z(s.q_IV[3]);
-    v.v_IV_I().x(s.v_IV[0]);
-    v.v_IV_I().y(s.v_IV[1]);
-    v.v_IV_I().z(s.v_IV[2]);
-    v.w_IV_V().x(s.w_IV_V[0]);
-    v.w_IV_V().y(s.w_IV_V[1]);
-    v.w_IV_V().z(s.w_IV_V[2]);
-    v.a_IV_V().x(s.a_IV_V[0]);
-    v.a_IV_V().y(s.a_IV_V[1]);
-    v.a_IV_V().z(s.a_IV_V[2]);
-    for (std::size_t i = 0; i < 36; ++i) v.pose_covariance()[i] = s.pose_cov[i];
-    auto& e = v.pose_IE();
-    e.position().x(s.p_IE[0]);
-    e.position().y(s.p_IE[1]);
-    e.position().z(s.p_IE[2]);
-    e.orientation().w(s.q_IE[0]);
-    e.orientation().x(s.q_IE[1]);
-    e.orientation().y(s.q_IE[2]);
-    e.orientation().z(s.q_IE[3]);
-    v.speed_V(s.speed_V);
-    v.gnss_quality(s.gnss_quality);
-    v.localization_status(s.localization);
-  }
-
-  static void fill(const Snapshot& s, std::int64_t jitter, std::int64_t compute,
-                   msg::ControlStatus& c) {
-    c.header().stamp(dozer::dds::to_msg(s.real_ns));
-    c.cycle(s.cycle);
-    c.mode(s.mode);
-    c.subtask(s.subtask);
-    c.c_L_raw(static_cast<float>(s.c_L_raw));
-    c.c_L_filtered(static_cast<float>(s.c_L_filtered));
-    c.alpha(static_cast<float>(s.alpha));
-    c.c_Ld(static_cast<float>(s.c_Ld));
-    c.slip_left(static_cast<float>(s.slip_left));
-    c.slip_right(static_cast<float>(s.slip_right));
-    c.distance(s.distance);
-    c.z_d(s.z_d);
-    c.zdot_d(s.zdot_d);
-    c.z_G(s.z_G);
-    c.dzG_ds(s.dzG_ds);
-    c.z_edge(s.z_edge);
-    c.valve_command(static_cast<float>(s.send_valve ? s.valve : 0.0));
-    c.feedforward_enabled(s.feedforward_enabled);
-    c.feedforward_active(s.feedforward_active);
-    c.fault_flags(s.fault_flags);
-    c.loop_jitter_us(static_cast<float>(jitter) * 1e-3F);
-    c.loop_compute_us(static_cast<float>(compute) * 1e-3F);
-    c.loop_overruns(static_cast<std::uint32_t>(s.overruns));
-  }
-
   // Wait-set thread from here on.
   void on_operator() {
     msg::OperatorCommand m;
     while (op_reader_.take(m)) {
-      dozer::control_rt::OperatorSample o;
-      o.seq = m.seq();
-      o.op.engage = m.engage();
-      o.op.c_Ld = std::isfinite(m.target_c_Ld()) ? static_cast<double>(m.target_c_Ld())
-                                                 : cfg_.control.c_Ld_default;
-      o.op.feedforward = m.feedforward();
+      const dozer::control_intake::OperatorSample o = dds_.on_operator(m);
       if (!loop_.operator_queue().try_push(o)) ++queue_full_;
       // The operator station re-publishes its state every second: log what changed only.
       if (last_operator_ != o) {
@@ -279,37 +202,32 @@ class ControlApp {
   void on_path() {
     msg::NominalPath m;
     while (path_reader_.take(m)) {
-      dozer::control_rt::to_buffer(m, path_);
       // Fit time (wall clock) → the loop's monotonic clock.
       const std::int64_t age_ns = dozer::dds::now_ns() - dozer::dds::to_ns(m.header().stamp());
-      path_.t_fit = static_cast<double>(dozer::rt::monotonic_ns() - age_ns) * 1e-9;
-      const auto c = mirror_.check(path_);
-      path_.rejected = !c.accepted;
-      if (path_.rejected) {
-        ++paths_rejected_;
-        spdlog::warn("nominal path {} rejected: {} of {} points off the map by > {} m (max {:.3f} m)",
-                     m.seq(), c.bad, c.checked, mirror_.params().tolerance, c.max_abs_dev);
+      const double t_fit = static_cast<double>(dozer::rt::monotonic_ns() - age_ns) * 1e-9;
+      dozer::control_rt::PathCheck c;
+      const dozer::control_rt::PathBuffer& path = dds_.on_path(m, t_fit, &c);
+      if (path.rejected) {
+        spdlog::warn(
+            "nominal path {} rejected: {} of {} points off the map by > {} m (max {:.3f} m)",
+            m.seq(), c.bad, c.checked, dds_.mirror().params().tolerance, c.max_abs_dev);
       }
-      if (!loop_.path_queue().try_push(path_)) ++queue_full_;
+      if (!loop_.path_queue().try_push(path)) ++queue_full_;
     }
   }
 
   void on_tile() {
     msg::MapTile m;
     while (tile_reader_.take(m)) {
-      ++tiles_received_;
-      const auto r = mirror_.add(m);
-      if (!r) {
-        ++tiles_rejected_;
-        spdlog::warn("map tile ({}, {}) rejected: {}", m.tile_ix(), m.tile_iy(), r.detail);
-      }
+      const auto r = dds_.on_tile(m);
+      if (!r) spdlog::warn("map tile ({}, {}) rejected: {}", m.tile_ix(), m.tile_iy(), r.detail);
     }
     Snapshot s;
     {
       std::lock_guard lock(mutex_);
       s = health_snap_;
     }
-    mirror_.evict_far(s.p_IV[0], s.p_IV[1]);
+    dds_.evict_far(s.p_IV[0], s.p_IV[1]);
   }
 
   void on_health() {
@@ -329,10 +247,14 @@ class ControlApp {
     // OFF (no sensors yet) is a healthy service with nothing to control: OK, as STANDBY/AUTO.
     h.set_state(s.mode == 4 ? 3 : 1);
     std::vector<std::string> faults;
-    static const char* kFlags[] = {"stale localization", "stale CAN sensors", "implausible input",
+    static const char* kFlags[] = {"stale localization",
+                                   "stale CAN sensors",
+                                   "implausible input",
                                    "stale nominal path (feedforward dropped)",
                                    "nominal path rejected by the map check (feedforward dropped)",
-                                   "operator override", "loop overrun", "valve feedback"};
+                                   "operator override",
+                                   "loop overrun",
+                                   "valve feedback"};
     for (int b = 0; b < 8; ++b) {
       if ((s.fault_flags & (1U << b)) != 0) faults.emplace_back(kFlags[b]);
     }
@@ -345,30 +267,32 @@ class ControlApp {
     h.set_gauge("loop_compute_p99_us", cp99);
     h.set_gauge("loop_compute_max_us", cmax);
     h.set_gauge("mode", s.mode);
-    h.set_counter("can_frames", static_cast<std::int64_t>(rx.can_frames));
-    h.set_counter("can_unknown", static_cast<std::int64_t>(rx.can_unknown));
-    h.set_counter("can_rejected_length", static_cast<std::int64_t>(rx.can_by_status[2]));
-    h.set_counter("can_rejected_not_available", static_cast<std::int64_t>(rx.can_by_status[3]));
-    h.set_counter("can_rejected_error", static_cast<std::int64_t>(rx.can_by_status[4]));
-    h.set_counter("can_rejected_range", static_cast<std::int64_t>(rx.can_by_status[5]));
-    h.set_counter("imu_overflow", static_cast<std::int64_t>(rx.imu_overflow));
-    h.set_counter("joystick_accepted", static_cast<std::int64_t>(rx.joy_accepted));
-    h.set_counter("joystick_rejected_corrupt", static_cast<std::int64_t>(rx.joy_corrupt));
-    h.set_counter("joystick_rejected_stale", static_cast<std::int64_t>(rx.joy_stale));
-    h.set_counter("joystick_rejected_repeated", static_cast<std::int64_t>(rx.joy_repeated));
-    h.set_counter("joystick_rejected_skipped", static_cast<std::int64_t>(rx.joy_skipped));
-    h.set_counter("joystick_rejected_wrong", static_cast<std::int64_t>(rx.joy_wrong));
-    h.set_counter("nmea_accepted", static_cast<std::int64_t>(rx.nmea_accepted));
-    h.set_counter("nmea_rejected", static_cast<std::int64_t>(rx.nmea_rejected));
+    h.set_counter("can_frames", static_cast<std::int64_t>(rx.intake.can_frames));
+    h.set_counter("can_unknown", static_cast<std::int64_t>(rx.intake.can_unknown));
+    h.set_counter("can_rejected_length", static_cast<std::int64_t>(rx.intake.can_by_status[2]));
+    h.set_counter("can_rejected_not_available",
+                  static_cast<std::int64_t>(rx.intake.can_by_status[3]));
+    h.set_counter("can_rejected_error", static_cast<std::int64_t>(rx.intake.can_by_status[4]));
+    h.set_counter("can_rejected_range", static_cast<std::int64_t>(rx.intake.can_by_status[5]));
+    h.set_counter("imu_overflow", static_cast<std::int64_t>(rx.intake.imu_overflow));
+    h.set_counter("joystick_accepted", static_cast<std::int64_t>(rx.intake.joy_accepted));
+    h.set_counter("joystick_rejected_corrupt", static_cast<std::int64_t>(rx.intake.joy_corrupt));
+    h.set_counter("joystick_rejected_stale", static_cast<std::int64_t>(rx.intake.joy_stale));
+    h.set_counter("joystick_rejected_repeated", static_cast<std::int64_t>(rx.intake.joy_repeated));
+    h.set_counter("joystick_rejected_skipped", static_cast<std::int64_t>(rx.intake.joy_skipped));
+    h.set_counter("joystick_rejected_wrong", static_cast<std::int64_t>(rx.intake.joy_wrong));
+    h.set_counter("nmea_accepted", static_cast<std::int64_t>(rx.intake.nmea_accepted));
+    h.set_counter("nmea_rejected", static_cast<std::int64_t>(rx.intake.nmea_rejected));
     h.set_counter("nmea_connects", static_cast<std::int64_t>(rx.nmea_connects));
     h.set_counter("nmea_disconnects", static_cast<std::int64_t>(rx.nmea_disconnects));
     h.set_counter("nmea_connect_failures", static_cast<std::int64_t>(rx.nmea_connect_failures));
     h.set_counter("valve_frames_sent", static_cast<std::int64_t>(rx.valve_sent));
     h.set_counter("valve_send_failed", static_cast<std::int64_t>(rx.valve_send_failed));
-    h.set_counter("paths_rejected_by_map", static_cast<std::int64_t>(paths_rejected_));
-    h.set_counter("map_tiles_received", static_cast<std::int64_t>(tiles_received_));
-    h.set_counter("tiles_rejected", static_cast<std::int64_t>(tiles_rejected_));
-    h.set_counter("map_tiles_mirrored", static_cast<std::int64_t>(mirror_.tiles()));
+    const dozer::control_rt::DdsIntakeCounters& d = dds_.counters();
+    h.set_counter("paths_rejected_by_map", static_cast<std::int64_t>(d.paths_rejected));
+    h.set_counter("map_tiles_received", static_cast<std::int64_t>(d.tiles_received));
+    h.set_counter("tiles_rejected", static_cast<std::int64_t>(d.tiles_rejected));
+    h.set_counter("map_tiles_mirrored", static_cast<std::int64_t>(dds_.mirror().tiles()));
     h.set_counter("queue_full", static_cast<std::int64_t>(queue_full_));
     h.set_counter("snapshots_dropped", static_cast<std::int64_t>(rx.snapshots_dropped));
   }
@@ -376,8 +300,7 @@ class ControlApp {
   ControlConfig cfg_;
   dozer::service::HealthPublisher& health_;
   dozer::control_rt::RtLoop loop_;
-  dozer::control_rt::MapMirror mirror_;
-  dozer::control_rt::PathBuffer path_;
+  dozer::control_rt::DdsIntake dds_;  // wait-set thread only
   dozer::dds::Writer<msg::VehicleStatePubSubType> vehicle_;
   dozer::dds::Writer<msg::ControlStatusPubSubType> status_;
   dozer::dds::Reader<msg::OperatorCommandPubSubType> op_reader_;
@@ -398,8 +321,7 @@ class ControlApp {
   double health_jitter_p99_ = 0, health_jitter_max_ = 0, health_compute_p99_ = 0,
          health_compute_max_ = 0;
   // Wait-set thread.
-  std::uint64_t paths_rejected_ = 0, tiles_rejected_ = 0, queue_full_ = 0;
-  std::uint64_t tiles_received_ = 0;  // MapTile samples taken (the mirror's feed keeps flowing)
+  std::uint64_t queue_full_ = 0;
 };
 
 }  // namespace

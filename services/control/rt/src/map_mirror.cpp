@@ -17,16 +17,6 @@ void read(const config::Node& n, MapCheckParams& p) {
   n.get("keep_radius", p.keep_radius, config::positive());
 }
 
-void to_buffer(const dozer_msgs::msg::NominalPath& msg, PathBuffer& out) {
-  const bool curve_ok = spline::from_msg(msg, out.curve);
-  out.start_x = msg.start().x();
-  out.start_y = msg.start().y();
-  out.heading = msg.heading();
-  out.seq = msg.seq();
-  out.valid = msg.valid() && curve_ok && std::isfinite(out.start_x) && std::isfinite(out.start_y) &&
-              std::isfinite(out.heading);
-}
-
 maptile::Result MapMirror::add(const dozer_msgs::msg::MapTile& msg) {
   Tile t;
   maptile::Result r = maptile::from_msg(msg, t.layers);
@@ -41,11 +31,13 @@ maptile::Result MapMirror::add(const dozer_msgs::msg::MapTile& msg) {
     epoch_ = msg.map_epoch();
   }
   const auto key = std::make_pair(msg.tile_ix(), msg.tile_iy());
-  const std::int64_t stamp_ns = std::int64_t{msg.stamp().sec()} * 1'000'000'000 + msg.stamp().nanosec();
+  const std::int64_t stamp_ns =
+      std::int64_t{msg.stamp().sec()} * 1'000'000'000 + msg.stamp().nanosec();
   auto it = tiles_.find(key);
   // Older: keep ours. A lower revision with a newer stamp is a tile dozer-mapping made afresh
   // after evicting it without a store (its revisions restart at 1): the newer ground wins.
-  if (it != tiles_.end() && it->second.revision > msg.revision() && it->second.stamp_ns >= stamp_ns) return r;
+  if (it != tiles_.end() && it->second.revision > msg.revision() && it->second.stamp_ns >= stamp_ns)
+    return r;
   t.revision = msg.revision();
   t.stamp_ns = stamp_ns;
   t.origin_x = msg.origin_x();

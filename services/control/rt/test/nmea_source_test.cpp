@@ -149,14 +149,14 @@ TEST(NmeaOverTcp, DecodesAcrossCutReadsCountsBadSentencesReconnectsWithoutAlloca
 
   // The epoch in three pieces, each cut mid-sentence, with cycles in between; then a bad one.
   server.send(e.substr(0, 20));
-  ASSERT_FALSE(cycle_until(loop, [&] { return loop.counters().nmea_accepted > 0; }, milliseconds(30)));
+  ASSERT_FALSE(cycle_until(loop, [&] { return loop.counters().intake.nmea_accepted > 0; }, milliseconds(30)));
   server.send(e.substr(20, 70));
   server.send(e.substr(90));
   server.send(kBadChecksum);
-  ASSERT_TRUE(cycle_until(loop, [&] { return loop.counters().nmea_rejected == 1 && loop.counters().hdt == 1; }));
-  EXPECT_EQ(loop.counters().gga, 1U);
-  EXPECT_EQ(loop.counters().gst, 1U);
-  EXPECT_EQ(loop.counters().nmea_accepted, 3U);
+  ASSERT_TRUE(cycle_until(loop, [&] { return loop.counters().intake.nmea_rejected == 1 && loop.counters().intake.hdt == 1; }));
+  EXPECT_EQ(loop.counters().intake.gga, 1U);
+  EXPECT_EQ(loop.counters().intake.gst, 1U);
+  EXPECT_EQ(loop.counters().intake.nmea_accepted, 3U);
   const control::ControlInputs& in = loop.last_inputs();
   EXPECT_EQ(in.gnss.quality, control::FixQuality::kRtkFixed);
   EXPECT_NEAR(in.gnss.p_IA_I.y(), 11.12, 0.1);  // north in ENU
@@ -169,12 +169,12 @@ TEST(NmeaOverTcp, DecodesAcrossCutReadsCountsBadSentencesReconnectsWithoutAlloca
   ASSERT_TRUE(cycle_until(loop, [&] { return loop.counters().nmea_disconnects == 1; }));
   ASSERT_TRUE(cycle_until(loop, [&] { return server.try_accept() && loop.counters().nmea_connects == 2; }));
   server.send(e);
-  ASSERT_TRUE(cycle_until(loop, [&] { return loop.counters().gga == 2 && loop.counters().hdt == 2; }));
+  ASSERT_TRUE(cycle_until(loop, [&] { return loop.counters().intake.gga == 2 && loop.counters().intake.hdt == 2; }));
   EXPECT_EQ(rt::allocation_count() - before, 0U) << "the RT loop allocated on the TCP path";
   // The GST of an epoch goes with the next GGA (dozer-sim sends GGA, GST, HDT).
   EXPECT_NEAR(loop.last_inputs().gnss.sigma_enu.z(), 0.02, 1e-9);
   EXPECT_NEAR(loop.last_inputs().gnss.sigma_enu.x(), 0.01, 1e-9);
-  EXPECT_EQ(loop.counters().nmea_rejected, 1U);
+  EXPECT_EQ(loop.counters().intake.nmea_rejected, 1U);
 }
 
 TEST(NmeaOverTcp, NoReceiverYetRetriesWithBackoffUntilOneListens) {
@@ -203,17 +203,17 @@ TEST(NmeaOverSerial, RawPtyDecodesCountsBadSentencesAndNoticesTheDeviceGoing) {
   const std::string_view e(buf.data(), n);
   const std::uint64_t before = rt::allocation_count();
   ASSERT_EQ(::write(master, e.data(), 50), 50);
-  ASSERT_FALSE(cycle_until(loop, [&] { return loop.counters().nmea_accepted > 0; }, milliseconds(30)));
+  ASSERT_FALSE(cycle_until(loop, [&] { return loop.counters().intake.nmea_accepted > 0; }, milliseconds(30)));
   ASSERT_EQ(::write(master, e.data() + 50, n - 50), static_cast<ssize_t>(n - 50));
   ASSERT_EQ(::write(master, kBadChecksum.data(), kBadChecksum.size()), static_cast<ssize_t>(kBadChecksum.size()));
-  ASSERT_TRUE(cycle_until(loop, [&] { return loop.counters().nmea_rejected == 1 && loop.counters().hdt == 1; }));
+  ASSERT_TRUE(cycle_until(loop, [&] { return loop.counters().intake.nmea_rejected == 1 && loop.counters().intake.hdt == 1; }));
   EXPECT_EQ(rt::allocation_count() - before, 0U) << "the RT loop allocated on the serial path";
-  EXPECT_EQ(loop.counters().gga, 1U);
-  EXPECT_EQ(loop.counters().gst, 1U);
+  EXPECT_EQ(loop.counters().intake.gga, 1U);
+  EXPECT_EQ(loop.counters().intake.gst, 1U);
   EXPECT_NEAR(loop.last_inputs().gnss.p_IA_I.y(), -5.56, 0.1);
   EXPECT_NEAR(loop.last_inputs().heading.yaw_I, 0.0, 1e-6);
   // Raw mode: CR LF reach the splitter untranslated, so no sentence was merged or split.
-  EXPECT_EQ(loop.counters().nmea_accepted, 3U);
+  EXPECT_EQ(loop.counters().intake.nmea_accepted, 3U);
 
   // The other end goes away (a USB receiver unplugged): the read fails, the loop drops the
   // device and retries it with backoff.

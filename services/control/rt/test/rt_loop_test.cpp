@@ -13,6 +13,7 @@
 #include <chrono>
 #include <thread>
 
+#include "dozer/can/messages.hpp"
 #include "dozer/can/udp_tunnel.hpp"
 #include "dozer/rt/alloc_hook.hpp"
 
@@ -134,8 +135,8 @@ TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
   }
   EXPECT_EQ(loop.step().output().mode, control::Mode::kStandby);
   EXPECT_EQ(loop.step().output().localization, control::LocStatus::kOk);
-  EXPECT_GT(loop.counters().gga, 60u);
-  EXPECT_EQ(loop.counters().can_decode_rejected, 0u);
+  EXPECT_GT(loop.counters().intake.gga, 60u);
+  EXPECT_EQ(loop.counters().intake.can_decode_rejected, 0u);
   EXPECT_FALSE(cmd.enable);                      // STANDBY: neutral frames
   EXPECT_DOUBLE_EQ(cmd.spool, 0.0);
   EXPECT_EQ(cmd.mode, can::ControlMode::kStandby);

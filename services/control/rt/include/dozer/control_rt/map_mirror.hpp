@@ -15,6 +15,7 @@
 #include <utility>
 
 #include "dozer/config/config.hpp"
+#include "dozer/control_intake/node.hpp"
 #include "dozer/maptile/codec.hpp"
 #include "dozer/spline/piecewise_cubic.hpp"
 #include "dozer_msgs/msg/MapTile.h"
@@ -32,24 +33,11 @@ struct MapCheckParams {
 };
 void read(const config::Node& n, MapCheckParams& p);
 
-// A nominal path as the control loop takes it: trivially copyable, handed to the real-time
-// thread by value through an SpscQueue. Times are on the loop's monotonic clock [s].
-struct PathBuffer {
-  spline::PiecewiseCubic curve;  // z_G(s) [m]
-  double start_x = 0.0, start_y = 0.0;  // [m] blade edge in I at s = 0
-  double heading = 0.0;                 // [rad] yaw in I of the s direction
-  double t_fit = -1e9;                  // [s] fit time, monotonic clock
-  std::uint64_t seq = 0;
-  bool valid = false;     // the path says valid and its curve converted
-  bool rejected = false;  // failed the map check
-};
-
-// NominalPath → PathBuffer (curve, start, heading, valid); t_fit and rejected are the caller's.
-void to_buffer(const dozer_msgs::msg::NominalPath& msg, PathBuffer& out);
+using control_intake::PathBuffer;  // node.hpp
 
 struct PathCheck {
-  int checked = 0;        // points over observed mirrored cells
-  int bad = 0;            // of those, beyond the tolerance
+  int checked = 0;           // points over observed mirrored cells
+  int bad = 0;               // of those, beyond the tolerance
   double max_abs_dev = 0.0;  // [m]
   bool accepted = true;
 };

@@ -1,0 +1,94 @@
+// dozer::control_intake::ControlNode — one 5 ms cycle of dozer-control without its transports
+// and threads: the intake (intake.hpp) turns the cycle's CAN frames and NMEA bytes into
+// ControlInputs, the operator command and the map-checked nominal path are set from the DDS
+// side, control::ControlStep runs, and the LIFT_VALVE_CMD frame the mode logic asks for is
+// built (rolling counter + CRC, DESIGN §8). control_rt::RtLoop drives it from its socket
+// transports on CLOCK_MONOTONIC; the in-process closed loop drives it from the simulator's
+// bus encoder on plant time. Both run this code, so a figure measured in-process is the
+// shipped loop's.
+//
+//   node.begin_cycle(t, now_ns, stamp_to_t_ns, overran);
+//   for (frame : received) node.intake().on_can_frame(frame);
+//   node.intake().on_nmea(bytes, true);
+//   node.set_operator(op); node.set_path(path);            // newest from the DDS side
+//   const auto& out = node.step();
+//   if (const can::Frame* f = node.valve_frame()) bus.send(*f);
+//
+// Real-time contract: after construction nothing here allocates, locks, logs or throws.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+
+#include "dozer/can/frame.hpp"
+#include "dozer/can/safety.hpp"
+#include "dozer/control/control_step.hpp"
+#include "dozer/control/params.hpp"
+#include "dozer/control_intake/intake.hpp"
+#include "dozer/spline/piecewise_cubic.hpp"
+#include "dozer_msgs/msg/NominalPath.h"
+#include "dozer_msgs/msg/OperatorCommand.h"
+
+namespace dozer::control_intake {
+
+// The operator's command as the loop takes it (from OperatorCommand).
+struct OperatorSample {
+  std::uint64_t seq = 0;
+  control::OperatorInput op;
+  bool operator==(const OperatorSample&) const = default;
+};
+// OperatorCommand → OperatorSample; a non-finite target becomes params.c_Ld_default (the
+// control step clamps it to c_Ld_max).
+OperatorSample from_msg(const dozer_msgs::msg::OperatorCommand& msg,
+                        const control::ControlParams& params);
+
+// A nominal path as the control loop takes it: trivially copyable, handed to the real-time
+// thread by value through an SpscQueue. Times are on the loop's clock [s].
+struct PathBuffer {
+  spline::PiecewiseCubic curve;         // z_G(s) [m]
+  double start_x = 0.0, start_y = 0.0;  // [m] blade edge in I at s = 0
+  double heading = 0.0;                 // [rad] yaw in I of the s direction
+  double t_fit = -1e9;                  // [s] fit time on the loop's clock
+  std::uint64_t seq = 0;
+  bool valid = false;     // the path says valid and its curve converted
+  bool rejected = false;  // failed the map check
+};
+// NominalPath → PathBuffer (curve, start, heading, valid); t_fit and rejected are the caller's.
+void to_buffer(const dozer_msgs::msg::NominalPath& msg, PathBuffer& out);
+
+class ControlNode {
+ public:
+  ControlNode(const IntakeConfig& intake, const control::ControlParams& params);
+
+  // Starts the cycle at t [s] on the controller's clock (see intake.hpp for now_ns and
+  // stamp_to_t_ns); `loop_overrun`: the previous cycle overran its period.
+  void begin_cycle(double t, std::int64_t now_ns, std::int64_t stamp_to_t_ns, bool loop_overrun);
+  ControlIntake& intake() { return intake_; }
+  const ControlIntake& intake() const { return intake_; }
+  void set_operator(const OperatorSample& op) { op_ = op; }
+  // Copies the path (the curve must stay valid as long as it is in use: the node keeps its
+  // own copy).
+  void set_path(const PathBuffer& path) { path_ = path; }
+  // Ends the intake and runs the control step on this cycle's inputs.
+  const control::ControlOutputs& step();
+  // The LIFT_VALVE_CMD of the last step (stamped now_ns), or nullptr in OFF (no frames).
+  // AUTO: enabled with the spool command (neutral when not finite); STANDBY/FAULT: neutral.
+  const can::Frame* valve_frame() const { return send_valve_ ? &valve_ : nullptr; }
+
+  const control::ControlStep& control() const { return step_; }
+  const control::ControlInputs& inputs() const { return intake_.inputs(); }
+  const OperatorSample& operator_sample() const { return op_; }
+  const PathBuffer& path() const { return path_; }
+
+ private:
+  ControlIntake intake_;
+  control::ControlStep step_;
+  can::RollingCounter valve_counter_;
+  OperatorSample op_;
+  PathBuffer path_;
+  can::Frame valve_{};
+  bool send_valve_ = false;
+  std::int64_t now_ns_ = 0;
+};
+
+}  // namespace dozer::control_intake

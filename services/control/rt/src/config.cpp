@@ -1,0 +1,12 @@
+#include "dozer/control_rt/config.hpp"
+
+namespace dozer::control_rt {
+
+void read(const config::Node& n, ControlConfig& c) {
+  service::read_common(n, c);
+  n.get("control", c.control);
+  n.get("rt", c.rt);
+  n.get("map_check", c.map_check);
+}
+
+}  // namespace dozer::control_rt
