@@ -4,5 +4,18 @@
 dozer_add_library(NAME closedloop
   SOURCES src/summary.cpp src/closed_loop.cpp src/recording.cpp
   DEPS dozer::sim_runner dozer::control_core dozer::mapping_core
-  PRIVATE_DEPS dozer::mapping_config dozer::config yaml-cpp
-  TESTS test/summary_test.cpp)
+  PRIVATE_DEPS dozer::control_intake dozer::control_rt dozer::mapping_service dozer::sim_msg
+               dozer::sim_lidar_msg dozer::config
+  TESTS test/summary_test.cpp test/intake_parity_test.cpp
+  TEST_DEPS dozer::control_rt dozer::control_intake)
+
+# The in-process closed loop as a case of bench_sim (defined in services/sim, added after this
+# folder: attached at the end of the configure).
+set(DOZER_CLOSEDLOOP_DIR ${CMAKE_CURRENT_SOURCE_DIR} CACHE INTERNAL "")
+function(dozer_closedloop_bench)
+  if(TARGET bench_sim)
+    target_sources(bench_sim PRIVATE ${DOZER_CLOSEDLOOP_DIR}/bench/bench_closed_loop.cpp)
+    target_link_libraries(bench_sim PRIVATE dozer::closedloop)
+  endif()
+endfunction()
+cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL dozer_closedloop_bench)

@@ -1,117 +1,68 @@
 #include "dozer/closedloop/closed_loop.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <chrono>
 #include <cmath>
-#include <cstdio>
+#include <deque>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
+#include "dozer/can/frame.hpp"
 #include "dozer/config/config.hpp"
-#include "dozer/control/control_step.hpp"
-#include "dozer/control/geodetic.hpp"
-#include "dozer/control/params.hpp"
-#include "dozer/mapping/config.hpp"
-#include "dozer/mapping/elevation_map.hpp"
-#include "dozer/mapping/integrator.hpp"
-#include "dozer/mapping/nominal_path.hpp"
-#include "dozer/mapping/pose_history.hpp"
+#include "dozer/control_intake/node.hpp"
+#include "dozer/control_rt/config.hpp"
+#include "dozer/control_rt/dds_intake.hpp"
+#include "dozer/control_rt/status_msg.hpp"
+#include "dozer/mapping/pipeline.hpp"
+#include "dozer/mapping/service_config.hpp"
+#include "dozer/sim/operator_msg.hpp"
 #include "dozer/sim/runner.hpp"
+#include "dozer/sim/sensors/lidar_msg.hpp"
 
 namespace dozer::closedloop {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
-// The `section:` of a service config file as its own YAML text (the other sections belong to
-// the service shell and are not read here).
-template <class T>
-T load_section(const std::filesystem::path& file, const char* section) {
-  const YAML::Node root = YAML::LoadFile(file.string());
-  if (!root[section]) return T{};
-  YAML::Emitter e;
-  e << root[section];
-  return config::load_string<T>(e.c_str(), file.string() + " (" + section + ")");
+double seconds(const builtin_interfaces::msg::Time& t) {
+  return t.sec() + 1e-9 * t.nanosec();
 }
 
-double yaw_of(const Eigen::Quaterniond& q) {
-  const Eigen::Matrix3d r = q.toRotationMatrix();
-  return std::atan2(r(1, 0), r(0, 0));
-}
-
-control::FixQuality quality(sim::sensors::FixQuality q) {
-  switch (q) {
-    case sim::sensors::FixQuality::kFixed: return control::FixQuality::kRtkFixed;
-    case sim::sensors::FixQuality::kFloat: return control::FixQuality::kRtkFloat;
-    default: return control::FixQuality::kNone;
-  }
-}
-
-// Collects what one runner step emitted, as the control core's inputs.
-class Sink : public sim::SimSink {
+// The in-memory transports: what dozer-sim would put on the CAN tunnel, the NMEA socket and the
+// DDS lidar and operator topics during one runner step, in the same encodings.
+class Bus : public sim::SimSink {
  public:
-  control::ControlInputs in;
-  std::vector<sim::sensors::LidarFrame> frames;  // this step's frames (integrated after control)
-  bool engage = false;
-  double target = 0.55;
-  bool feedforward = true;
-  bool ff_option = true;
+  Bus() {
+    frames.reserve(256);
+    nmea.reserve(1024);
+    pack.frame_id = "s";  // dozer-sim's default lidar frame_id; no-return beams left out
+  }
+  const sim::Runner* runner = nullptr;  // set once constructed (stamps of the lidar frames)
+  std::vector<can::Frame> frames;
+  std::string nmea;  // one datagram per step, as dozer-sim sends
+  std::deque<sensor_msgs::msg::PointCloud2> clouds;
+  std::optional<sim::OperatorEvent> op;
+  sim::sensors::PackOptions pack;
 
-  void begin() {
-    in.imu_count = 0;
-    in.gnss_new = false;
-    in.heading_new = false;
+  void clear() {
     frames.clear();
+    nmea.clear();
+    op.reset();
   }
-  void on_imu(const sim::sensors::ImuSample& s) override {
-    if (in.imu_count >= control::ControlInputs::kMaxImu) return;
-    auto& x = in.imu[static_cast<std::size_t>(in.imu_count++)];
-    x.t = s.t;
-    x.m.w_V = s.w_IV_V;
-    x.m.f_V = s.f_V;
-  }
-  void on_lift_joint(const sim::sensors::LiftJointSample& s) override {
-    in.can.t_lift = s.t;
-    in.can.beta = s.beta;
-    in.can.beta_rate = s.beta_rate;
-  }
-  void on_track_rpm(const sim::sensors::TrackRpmSample& s) override {
-    in.can.t_rpm = s.t;
-    in.can.omega_left = s.rpm[0] * 2.0 * kPi / 60.0;
-    in.can.omega_right = s.rpm[1] * 2.0 * kPi / 60.0;
-  }
-  void on_hst_pressure(const sim::sensors::HstPressureSample& s) override {
-    in.can.t_hst = s.t;
-    in.can.dp_left = s.dp[0];
-    in.can.dp_right = s.dp[1];
-  }
-  void on_joystick(const sim::sensors::JoystickSample& s) override { in.can.joystick = s.lever; }
-  void on_gnss(const sim::sensors::GnssSample& s) override {
-    if (s.has_position && s.quality != sim::sensors::FixQuality::kLost) {
-      in.gnss_new = true;
-      in.gnss.p_IA_I = s.p_IA_I;
-      in.gnss.sigma_enu = Eigen::Vector3d(s.sigma_east, s.sigma_north, s.sigma_up);
-      in.gnss.quality = quality(s.quality);
-    }
-    if (s.has_heading) {
-      in.heading_new = true;
-      in.heading.yaw_I = control::yaw_from_true_heading(s.heading);
-      in.heading.sigma = s.sigma_heading;
-    }
-  }
-  void on_lidar_frame(const sim::sensors::LidarFrame& f) override { frames.push_back(f); }
-  void on_operator(const sim::OperatorEvent& e) override {
-    engage = e.engage;
-    target = e.target_c_ld;
-    feedforward = e.feedforward && ff_option;
+  void on_can_frame(const can::Frame& f) override { frames.push_back(f); }
+  void on_nmea(std::string_view s) override { nmea.append(s); }
+  void on_operator(const sim::OperatorEvent& e) override { op = e; }
+  void on_lidar_frame(const sim::sensors::LidarFrame& f) override {
+    clouds.emplace_back();
+    sim::sensors::pack_point_cloud(f, runner->stamp_ns(f.t0), pack, clouds.back());
   }
 };
 
-void write_path_row(std::ofstream& f, const mapping::NominalPath& p, double d_L) {
-  f << p.t << ',' << p.seq << ',' << (p.valid ? 1 : 0) << ',' << p.start_I.x() << ',' << p.start_I.y() << ','
-    << p.start_I.z() << ',' << p.heading << ',' << p.confidence << ',' << (p.valid ? "" : p.invalid_reason);
+void write_path_row(std::ofstream& f, const mapping::NominalPath& p, double t, double d_L) {
+  f << t << ',' << p.seq << ',' << (p.valid ? 1 : 0) << ',' << p.start_I.x() << ',' << p.start_I.y()
+    << ',' << p.start_I.z() << ',' << p.heading << ',' << p.confidence << ','
+    << (p.valid ? "" : p.invalid_reason);
   for (double s = 0.0; s <= d_L + 1e-9; s += 0.5) {
     f << ',';
     if (p.valid && !p.curve.empty()) f << p.curve.evaluate(s).z;
@@ -121,7 +72,9 @@ void write_path_row(std::ofstream& f, const mapping::NominalPath& p, double d_L)
 
 // The observed cells of `map` inside [lo, hi] (m, I) grown by a margin: x, y (cell centre), z [m],
 // variance [m²] (as fused, without forgetting), count.
-void write_map_csv(const std::filesystem::path& file, const mapping::ElevationMap& map, Eigen::Vector2d lo,
+void write_map_csv(const std::filesystem::path& file,
+                   const mapping::ElevationMap& map,
+                   Eigen::Vector2d lo,
                    Eigen::Vector2d hi) {
   constexpr double kMargin = 10.0;  // [m] beyond the blade's path: what the lidar saw around it
   std::ofstream f(file);
@@ -136,209 +89,321 @@ void write_map_csv(const std::filesystem::path& file, const mapping::ElevationMa
       const mapping::Cell* cell = map.find_cell(c);
       if (cell == nullptr || !cell->observed()) continue;
       const mapping::Position p = mapping::center_of(c, res);
-      f << p.x() << ',' << p.y() << ',' << cell->z << ',' << cell->variance << ',' << cell->count << '\n';
+      f << p.x() << ',' << p.y() << ',' << cell->z << ',' << cell->variance << ',' << cell->count
+        << '\n';
     }
   }
   if (!f) throw std::runtime_error("cannot write " + file.string());
 }
 
+// The run folder's control.csv (one row per ControlRecord) and paths.csv (one row per fit).
+class RunFiles {
+ public:
+  RunFiles(const std::filesystem::path& out, double d_L) : d_L_(d_L) {
+    if (out.empty()) return;
+    control_.open(out / "control.csv");
+    paths_.open(out / "paths.csv");
+    control_.precision(10);  // dozer-report recomputes the summary from this file
+    paths_.precision(10);
+    if (!control_ || !paths_) throw std::runtime_error("cannot write into " + out.string());
+    control_
+        << "t,distance,mode,subtask,engaged,c_L_raw,c_L_filtered,alpha,c_Ld,slip_left,slip_right,"
+           "z_d,zdot_d,z_G,dzG_ds,z_edge,z_edge_true,valve,feedforward_active,faults,compute_us,"
+           "path_age,spool_true\n";
+    paths_ << "t,seq,valid,start_x,start_y,start_z,heading,confidence,invalid_reason";
+    for (double s = 0.0; s <= d_L + 1e-9; s += 0.5) paths_ << ",z_" << s;
+    paths_ << '\n';
+  }
+  void path(const mapping::NominalPath& p, double t) {
+    if (paths_.is_open()) write_path_row(paths_, p, t, d_L_);
+  }
+  void record(const ControlRecord& r) {
+    if (!control_.is_open()) return;
+    control_ << r.t << ',' << r.distance << ',' << r.mode << ',' << r.subtask << ','
+             << (r.engaged ? 1 : 0) << ',' << r.c_L_raw << ',' << r.c_L_filtered << ',' << r.alpha
+             << ',' << r.c_Ld << ',' << r.slip_left << ',' << r.slip_right << ',' << r.z_d << ','
+             << r.zdot_d << ',' << r.z_G << ',' << r.dzG_ds << ',' << r.z_edge << ','
+             << r.z_edge_true << ',' << r.valve << ',' << (r.feedforward_active ? 1 : 0) << ','
+             << r.faults << ',' << r.compute_us << ',' << r.path_age << ',' << r.spool_true << '\n';
+  }
+
+ private:
+  double d_L_;
+  std::ofstream control_, paths_;
+};
+
+// dozer-sim, dozer-control and dozer-mapping in one process, joined by in-memory transports
+// that carry the same encodings as the wire: the runner's CAN frames and NMEA sentences into
+// dozer-control's node (intake → ControlStep → valve frame into the runner's valve driver),
+// its vehicle states as VehicleState messages and the lidar as PointCloud2 into dozer-mapping's
+// pipeline (PCL or inline filter as configured, obstacles, eviction), the pipeline's tiles
+// (encoded) into control's map mirror and its paths (as NominalPath messages) through control's
+// map check. Scheduling follows the services: tiles every publish.tile_period, a path every
+// path.period, a frame integrated once the vehicle states cover it (or after intake.pose_wait).
+class InProcessLoop {
+ public:
+  explicit InProcessLoop(const ClosedLoopOptions& o)
+      : o_(o),
+        inputs_(load_inputs(o)),
+        control_cfg_(config::load_file<control_rt::ControlConfig>(o.control_config)),
+        mapping_cfg_(config::load_file<mapping::ServiceConfig>(o.mapping_config)),
+        runner_(inputs_, runner_options(o, control_cfg_), &bus_),
+        epoch_ns_(runner_.options().epoch_ns),
+        node_(control_cfg_.rt.intake(), control_cfg_.control),
+        dds_(control_cfg_.map_check, control_cfg_.control),
+        mapper_(mapping_cfg_.mapping,
+                mapping_cfg_.intake.filter == "fast" ? mapping::FilterBackend::kFast
+                                                     : mapping::FilterBackend::kPcl),
+        files_(o.out, mapping_cfg_.mapping.path.d_L) {
+    if (const std::string err = mapping::validate(mapping_cfg_.mapping); !err.empty())
+      throw std::invalid_argument(o.mapping_config.string() + ": " + err);
+    bus_.runner = &runner_;
+    mapper_.start(static_cast<double>(epoch_ns_) * 1e-9);
+    encode_.var_codes_per_octave =
+        static_cast<std::uint8_t>(mapping_cfg_.publish.variance_codes_per_octave);
+    RunSeries& series = res_.series;
+    series.period = control_cfg_.control.period;
+    series.s0 = control_cfg_.control.blade.s0;
+    series.spool_deadband = runner_.plant().machine().valve.deadband;
+    series.rows.reserve(8192);
+    series.compute_us.reserve(32768);
+    next_tiles_ = mapping_cfg_.publish.tile_period;
+    next_fit_ = mapping_cfg_.mapping.path.period;
+    cut0_ = runner_.plant().state().cut_bank_volume;
+    lo_xy_ = hi_xy_ = runner_.plant().state().p_IE_I.head<2>();
+  }
+
+  RunResult run() {
+    while (!runner_.finished()) {
+      bus_.clear();
+      runner_.step();
+      const double t = runner_.time();
+      const Eigen::Vector2d edge = runner_.plant().state().p_IE_I.head<2>();
+      lo_xy_ = lo_xy_.cwiseMin(edge);
+      hi_xy_ = hi_xy_.cwiseMax(edge);
+      const control::ControlOutputs& out = control_cycle(t);
+      publish_state(out);
+      map_cycle(t);
+      record(t, out);
+      if (o_.progress && cycle_ % 200 == 199)
+        o_.progress(t, runner_.plant().state().distance, static_cast<int>(out.mode),
+                    out.c_L_filtered);
+      ++cycle_;
+    }
+    return finish();
+  }
+
+ private:
+  static sim::RunnerInputs load_inputs(const ClosedLoopOptions& o) {
+    sim::RunnerInputs in = sim::load_runner_inputs(o.scenario, o.machine);
+    if (o.pass_length) in.scenario.scenario.pass_length = *o.pass_length;
+    return in;
+  }
+  static sim::RunnerOptions runner_options(const ClosedLoopOptions& o,
+                                           const control_rt::ControlConfig& c) {
+    sim::RunnerOptions ro;
+    ro.seed = o.seed;
+    ro.step = c.control.period;
+    ro.duration = o.duration;
+    ro.lidar = sim::LidarMode::kInline;
+    ro.encode = true;
+    ro.geoid_separation = c.rt.geoid_separation;
+    ro.run_dir = o.out;
+    if (!o.out.empty()) std::filesystem::create_directories(o.out);
+    return ro;
+  }
+  std::int64_t stamp_ns(double t) const { return runner_.stamp_ns(t); }
+  double loop_time(const builtin_interfaces::msg::Time& stamp) const {
+    return seconds(stamp) - static_cast<double>(epoch_ns_) * 1e-9;
+  }
+
+  // dozer-control's cycle: operator and path from the DDS side, the step's frames and sentences
+  // through the intake, the control step, the valve frame to the runner's valve driver.
+  const control::ControlOutputs& control_cycle(double t) {
+    if (bus_.op) {
+      sim::to_msg(*bus_.op, stamp_ns(bus_.op->t), op_msg_);
+      op_msg_.feedforward(op_msg_.feedforward() && o_.feedforward);  // the reactive-only baseline
+      node_.set_operator(dds_.on_operator(op_msg_));
+    }
+    if (path_new_) {
+      node_.set_path(path_);
+      latency_.on_path(t, path_frame_t0_, path_.valid && !path_.rejected,
+                       res_.series.lidar_to_path_latency);
+      path_new_ = false;
+    }
+    const auto c0 = std::chrono::steady_clock::now();
+    const std::int64_t now = stamp_ns(t);
+    node_.begin_cycle(t, now, -epoch_ns_, false);
+    for (const can::Frame& f : bus_.frames) node_.intake().on_can_frame(f);
+    if (!bus_.nmea.empty()) node_.intake().on_nmea(bus_.nmea, true);
+    const control::ControlOutputs& out = node_.step();
+    if (const can::Frame* f = node_.valve_frame()) runner_.receive_can_frame(*f, now);
+    // No deadline in-process (the plant waits for the step): compute times are a figure, never
+    // fed back as a loop overrun (the RT shell does that against its 5 ms).
+    compute_us_ =
+        std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0).count();
+    res_.series.compute_us.push_back(compute_us_);
+    return out;
+  }
+
+  // dozer-control's publisher: VehicleState at 100 Hz into dozer-mapping's intake.
+  void publish_state(const control::ControlOutputs& out) {
+    if (cycle_ % 2 != 0) return;
+    control_rt::to_snapshot(out, snapshot_);
+    snapshot_.cycle = static_cast<std::uint64_t>(cycle_);
+    snapshot_.real_ns = stamp_ns(runner_.time());
+    control_rt::to_msg(snapshot_, ++state_seq_, state_msg_);
+    if (mapping::pose_usable(state_msg_)) mapper_.add_state(mapping::from_msg(state_msg_));
+  }
+
+  // dozer-mapping's worker: frames once covered by states, tiles and paths on their periods.
+  void map_cycle(double t) {
+    while (!bus_.clouds.empty()) {
+      const double stamp = seconds(bus_.clouds.front().header().stamp());
+      const bool waited =
+          t - loop_time(bus_.clouds.front().header().stamp()) >= mapping_cfg_.intake.pose_wait;
+      if (!mapper_.covers(stamp) && !waited) break;
+      mapper_.integrate(bus_.clouds.front());
+      bus_.clouds.pop_front();
+      ++res_.lidar_frames;
+    }
+    if (t + 1e-9 >= next_tiles_) {
+      next_tiles_ += mapping_cfg_.publish.tile_period;
+      publish_tiles();
+    }
+    if (t + 1e-9 >= next_fit_) {
+      next_fit_ += mapping_cfg_.mapping.path.period;
+      fit_path(t);
+    }
+  }
+
+  void publish_tiles() {
+    tiles_.clear();
+    evicted_.clear();
+    mapper_.take_evicted(evicted_);  // the mirror keeps an unregistered tile's last state
+    mapper_.take_tiles(tiles_, encode_);
+    for (const auto& m : tiles_) dds_.on_tile(m);
+    dds_.evict_far(snapshot_.p_IV[0], snapshot_.p_IV[1]);
+  }
+
+  void fit_path(double t) {
+    if (mapper_.counters().frames == 0) return;
+    const mapping::NominalPath* p = mapper_.fit_path();
+    if (p == nullptr) return;
+    ++res_.paths;
+    files_.path(*p, p->t - static_cast<double>(epoch_ns_) * 1e-9);
+    mapper_.to_msg(*p, path_msg_);
+    path_ = dds_.on_path(path_msg_, loop_time(path_msg_.header().stamp()));
+    path_new_ = true;
+    path_frame_t0_ = loop_time(path_msg_.newest_lidar_stamp());
+    if (p->valid) {
+      ++res_.valid_paths;
+      path_t_ = t;
+      map_error(*p);
+    }
+  }
+
+  // Map error ahead of the blade: the fitted points' cells against the current true surface.
+  void map_error(const mapping::NominalPath& p) {
+    const auto& terrain = runner_.plant().terrain();
+    const mapping::ElevationMap& map = mapper_.map();
+    const auto& path = mapping_cfg_.mapping.path;
+    const Eigen::Vector2d dir(std::cos(p.heading), std::sin(p.heading));
+    for (double s = 0.5; s <= path.d_L; s += path.step) {
+      const Eigen::Vector2d q = p.start_I.head<2>() + s * dir;
+      const mapping::CellIndex c = mapping::index_of(q, map.resolution());
+      const mapping::Cell* cell = map.find_cell(c);
+      if (cell == nullptr || !cell->observed()) continue;
+      const mapping::Position cc = mapping::center_of(c, map.resolution());
+      res_.series.map_errors.push_back(static_cast<double>(cell->z) -
+                                       terrain.surface_height(cc.x(), cc.y()));
+    }
+  }
+
+  // Records every 20 ms.
+  void record(double t, const control::ControlOutputs& out) {
+    if (cycle_ % 4 != 3) return;
+    ControlRecord r;
+    r.t = t;
+    r.distance = runner_.plant().state().distance;
+    r.mode = static_cast<int>(out.mode);
+    r.subtask = static_cast<int>(out.subtask);
+    r.engaged = node_.operator_sample().op.engage;
+    r.c_L_raw = out.c_L_raw;
+    r.c_L_filtered = out.c_L_filtered;
+    r.alpha = out.alpha;
+    r.c_Ld = out.c_Ld;
+    r.slip_left = out.slip_left;
+    r.slip_right = out.slip_right;
+    r.z_d = out.z_d;
+    r.zdot_d = out.zdot_d;
+    r.z_G = out.z_G;
+    r.dzG_ds = out.dzG_ds;
+    r.z_edge = out.z_edge;
+    r.z_edge_true = runner_.plant().state().p_IE_I.z();
+    r.spool_true = runner_.plant().state().spool;
+    r.valve = out.send_valve ? out.valve : 0.0;
+    r.feedforward_active = out.feedforward_active;
+    r.faults = out.fault_flags;
+    r.compute_us = compute_us_;
+    r.path_age = path_t_ ? t - *path_t_ : 0.0;
+    res_.series.rows.push_back(r);
+    files_.record(r);
+  }
+
+  RunResult finish() {
+    if (!o_.out.empty()) write_map_csv(o_.out / "map.csv", mapper_.map(), lo_xy_, hi_xy_);
+    res_.series.soil_moved_m3 = runner_.plant().state().cut_bank_volume - cut0_;
+    res_.sim_time = runner_.time();
+    res_.summary = compute_summary(res_.series);
+    runner_.finish({{"control_loop_overruns", static_cast<double>(res_.summary.loop_overruns)},
+                    {"paths", static_cast<double>(res_.paths)}});
+    if (!o_.out.empty()) {
+      std::ofstream j(o_.out / "summary.json");
+      j << to_json(res_.summary);
+      if (!j) throw std::runtime_error("cannot write " + (o_.out / "summary.json").string());
+    }
+    return std::move(res_);
+  }
+
+  ClosedLoopOptions o_;
+  sim::RunnerInputs inputs_;
+  control_rt::ControlConfig control_cfg_;
+  mapping::ServiceConfig mapping_cfg_;
+  Bus bus_;
+  sim::Runner runner_;
+  std::int64_t epoch_ns_;
+  control_intake::ControlNode node_;
+  control_rt::DdsIntake dds_;
+  mapping::MappingPipeline mapper_;
+  maptile::EncodeOptions encode_;
+  RunFiles files_;
+  RunResult res_;
+  // Messages on the in-memory DDS topics (reused).
+  dozer_msgs::msg::OperatorCommand op_msg_;
+  dozer_msgs::msg::VehicleState state_msg_;
+  dozer_msgs::msg::NominalPath path_msg_;
+  std::vector<dozer_msgs::msg::MapTile> tiles_;
+  std::vector<mapping::TileKey> evicted_;
+  control_rt::Snapshot snapshot_;
+  std::uint64_t state_seq_ = 0;
+  // The path control takes next, and the lidar frames it includes.
+  control_intake::PathBuffer path_;
+  bool path_new_ = false;
+  double path_frame_t0_ = -std::numeric_limits<double>::infinity();  // [s] newest frame in `path_`
+  std::optional<double> path_t_;  // [s] when the newest valid path was fitted
+  FrameLatencyTimer latency_;
+  double next_tiles_ = 0.0, next_fit_ = 0.0;
+  double compute_us_ = 0.0;
+  long cycle_ = 0;
+  double cut0_ = 0.0;
+  Eigen::Vector2d lo_xy_, hi_xy_;  // the edge's extent
+};
+
 }  // namespace
 
-RunResult run_closed_loop(const ClosedLoopOptions& o) {
-  sim::RunnerInputs inputs = sim::load_runner_inputs(o.scenario, o.machine);
-  if (o.pass_length) inputs.scenario.scenario.pass_length = *o.pass_length;
-  const auto cp = load_section<control::ControlParams>(o.control_config, "control");
-  const auto mp = load_section<mapping::MappingParams>(o.mapping_config, "mapping");
-  if (const std::string err = mapping::validate(mp); !err.empty())
-    throw std::invalid_argument(o.mapping_config.string() + ": " + err);
-
-  sim::RunnerOptions ro;
-  ro.seed = o.seed;
-  ro.step = cp.period;
-  ro.duration = o.duration;
-  ro.lidar = sim::LidarMode::kInline;
-  ro.run_dir = o.out;
-  if (!o.out.empty()) std::filesystem::create_directories(o.out);
-
-  Sink sink;
-  sink.ff_option = o.feedforward;
-  sim::Runner runner(inputs, ro, &sink);
-  control::ControlStep control(cp);
-  mapping::ElevationMap map(mp.grid, mp.forget);
-  mapping::PoseHistory history;
-  mapping::CloudIntegrator integrator(mp);
-  mapping::NominalPathFitter fitter(mp.path);
-
-  std::ofstream control_csv, paths_csv;
-  if (!o.out.empty()) {
-    control_csv.open(o.out / "control.csv");
-    paths_csv.open(o.out / "paths.csv");
-    control_csv.precision(10);  // dozer-report recomputes the summary from this file
-    paths_csv.precision(10);
-    if (!control_csv || !paths_csv) throw std::runtime_error("cannot write into " + o.out.string());
-    control_csv << "t,distance,mode,subtask,engaged,c_L_raw,c_L_filtered,alpha,c_Ld,slip_left,slip_right,"
-                   "z_d,zdot_d,z_G,dzG_ds,z_edge,z_edge_true,valve,feedforward_active,faults,compute_us,"
-                   "path_age,spool_true\n";
-    paths_csv << "t,seq,valid,start_x,start_y,start_z,heading,confidence,invalid_reason";
-    for (double s = 0.0; s <= mp.path.d_L + 1e-9; s += 0.5) paths_csv << ",z_" << s;
-    paths_csv << '\n';
-  }
-
-  RunResult res;
-  RunSeries& series = res.series;
-  series.period = cp.period;
-  series.s0 = cp.blade.s0;
-  series.spool_deadband = runner.plant().machine().valve.deadband;
-  series.rows.reserve(8192);
-  series.compute_us.reserve(32768);
-
-  // Mapping state: the path handed to control and the lidar frames it includes.
-  mapping::NominalPath path;        // copy of the newest fit in use by control
-  bool path_new = false;            // fitted, not yet seen by control
-  constexpr double kNoFrame = -std::numeric_limits<double>::infinity();
-  double newest_frame_t0 = kNoFrame;  // [s] stamp of the newest integrated frame
-  double path_frame_t0 = kNoFrame;    // [s] the newest frame included in `path`
-  FrameLatencyTimer latency;
-  double next_fit = mp.path.period;
-  std::vector<float> x, y, z, tt;
-  long cycle = 0;
-  const double cut0 = runner.plant().state().cut_bank_volume;
-
-  Eigen::Vector2d lo_xy = runner.plant().state().p_IE_I.head<2>(), hi_xy = lo_xy;  // the edge's extent
-  while (!runner.finished()) {
-    sink.begin();
-    runner.step();
-    const double t = runner.time();
-    lo_xy = lo_xy.cwiseMin(runner.plant().state().p_IE_I.head<2>());
-    hi_xy = hi_xy.cwiseMax(runner.plant().state().p_IE_I.head<2>());
-    control::ControlInputs& in = sink.in;
-    in.t = t;
-    in.op.engage = sink.engage;
-    in.op.c_Ld = sink.target;
-    in.op.feedforward = sink.feedforward;
-    in.path.curve = path.valid ? &path.curve : nullptr;
-    in.path.start_I = path.start_I.head<2>();
-    in.path.heading = path.heading;
-    in.path.t_fit = path.valid ? path.t : -1e9;
-    in.path.valid = path.valid;
-    in.path.rejected = false;
-    if (path_new) latency.on_path(t, path_frame_t0, path.valid, series.lidar_to_path_latency);
-    path_new = false;
-
-    const auto c0 = std::chrono::steady_clock::now();
-    const control::ControlOutputs& out = control.step(in);
-    const double us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0).count();
-    series.compute_us.push_back(us);
-    // No deadline in-process (the plant waits for the step): compute times are recorded as a
-    // figure, never fed back as a loop overrun (the RT shell does that against its 5 ms).
-    runner.set_valve_command(out.send_valve ? out.valve : 0.0);
-
-    // Vehicle states at 100 Hz into the pose history (as dozer-control publishes them).
-    if (cycle % 2 == 0 && out.localization != control::LocStatus::kUninitialized) {
-      mapping::VehicleSample v;
-      v.t = t;
-      v.p_IV_I = out.p_IV_I;
-      v.q_IV = out.q_IV;
-      v.pose_covariance = out.pose_covariance;
-      v.p_IE_I = out.p_IE_I;
-      v.q_IE = out.q_IE;
-      history.push(v);
-    }
-    for (const auto& f : sink.frames) {
-      const std::size_t n = f.points.size();
-      x.resize(n);
-      y.resize(n);
-      z.resize(n);
-      tt.resize(n);
-      for (std::size_t i = 0; i < n; ++i) {
-        x[i] = f.points[i].p_s.x();
-        y[i] = f.points[i].p_s.y();
-        z[i] = f.points[i].p_s.z();
-        tt[i] = f.points[i].t;
-      }
-      map.set_time_origin(f.t0);
-      const mapping::FrameResult fr = integrator.integrate(mapping::CloudView{f.t0, x, y, z, tt, {}}, history, map);
-      if (fr.pose_ok) newest_frame_t0 = std::max(newest_frame_t0, f.t0);
-    }
-    res.lidar_frames += sink.frames.size();
-    // Nominal path every path.period from the estimated edge along the estimated heading.
-    if (t + 1e-9 >= next_fit) {
-      next_fit += mp.path.period;
-      if (out.localization == control::LocStatus::kOk && map.has_time_origin()) {
-        const mapping::NominalPath& p = fitter.fit(map, t, out.p_IE_I, yaw_of(out.q_IV), false, newest_frame_t0);
-        ++res.paths;
-        if (paths_csv.is_open()) write_path_row(paths_csv, p, mp.path.d_L);
-        if (p.valid) {
-          ++res.valid_paths;
-          path = p;
-          path_new = true;
-          path_frame_t0 = newest_frame_t0;
-          // Map error ahead of the blade: fitted points' cells vs the current true surface.
-          const auto& terrain = runner.plant().terrain();
-          const Eigen::Vector2d dir(std::cos(p.heading), std::sin(p.heading));
-          for (double s = 0.5; s <= mp.path.d_L; s += mp.path.step) {
-            const Eigen::Vector2d q = p.start_I.head<2>() + s * dir;
-            const mapping::CellIndex c = mapping::index_of(q, map.resolution());
-            const mapping::Cell* cell = map.find_cell(c);
-            if (cell == nullptr || !cell->observed()) continue;
-            const mapping::Position cc = mapping::center_of(c, map.resolution());
-            series.map_errors.push_back(static_cast<double>(cell->z) - terrain.surface_height(cc.x(), cc.y()));
-          }
-        }
-      }
-    }
-    // Records every 20 ms.
-    if (cycle % 4 == 3) {
-      ControlRecord r;
-      r.t = t;
-      r.distance = runner.plant().state().distance;
-      r.mode = static_cast<int>(out.mode);
-      r.subtask = static_cast<int>(out.subtask);
-      r.engaged = sink.engage;
-      r.c_L_raw = out.c_L_raw;
-      r.c_L_filtered = out.c_L_filtered;
-      r.alpha = out.alpha;
-      r.c_Ld = out.c_Ld;
-      r.slip_left = out.slip_left;
-      r.slip_right = out.slip_right;
-      r.z_d = out.z_d;
-      r.zdot_d = out.zdot_d;
-      r.z_G = out.z_G;
-      r.dzG_ds = out.dzG_ds;
-      r.z_edge = out.z_edge;
-      r.z_edge_true = runner.plant().state().p_IE_I.z();
-      r.spool_true = runner.plant().state().spool;
-      r.valve = out.send_valve ? out.valve : 0.0;
-      r.feedforward_active = out.feedforward_active;
-      r.faults = out.fault_flags;
-      r.compute_us = us;
-      r.path_age = path.valid ? t - path.t : 0.0;
-      series.rows.push_back(r);
-      if (control_csv.is_open()) {
-        control_csv << r.t << ',' << r.distance << ',' << r.mode << ',' << r.subtask << ',' << (r.engaged ? 1 : 0)
-                    << ',' << r.c_L_raw << ',' << r.c_L_filtered << ',' << r.alpha << ',' << r.c_Ld << ','
-                    << r.slip_left << ',' << r.slip_right << ',' << r.z_d << ',' << r.zdot_d << ',' << r.z_G << ','
-                    << r.dzG_ds << ',' << r.z_edge << ',' << r.z_edge_true << ',' << r.valve << ','
-                    << (r.feedforward_active ? 1 : 0) << ',' << r.faults << ',' << r.compute_us << ','
-                    << r.path_age << ',' << r.spool_true << '\n';
-      }
-    }
-    if (o.progress && cycle % 200 == 199)
-      o.progress(t, runner.plant().state().distance, static_cast<int>(out.mode), out.c_L_filtered);
-    ++cycle;
-  }
-  if (!o.out.empty()) write_map_csv(o.out / "map.csv", map, lo_xy, hi_xy);
-  series.soil_moved_m3 = runner.plant().state().cut_bank_volume - cut0;
-  res.sim_time = runner.time();
-  res.summary = compute_summary(series);
-  runner.finish({{"control_loop_overruns", static_cast<double>(res.summary.loop_overruns)},
-                 {"paths", static_cast<double>(res.paths)}});
-  if (!o.out.empty()) {
-    std::ofstream j(o.out / "summary.json");
-    j << to_json(res.summary);
-    if (!j) throw std::runtime_error("cannot write " + (o.out / "summary.json").string());
-  }
-  return res;
+RunResult run_closed_loop(const ClosedLoopOptions& options) {
+  return InProcessLoop(options).run();
 }
 
 }  // namespace dozer::closedloop

@@ -11,10 +11,15 @@ dozer_add_library(NAME sim_runner
        dozer::nmea Threads::Threads
   TESTS test/runner_test.cpp)
 
+# The simulator's messages on the DDS side (the operator station's command).
+dozer_add_library(NAME sim_msg
+  SOURCES src/operator_msg.cpp
+  DEPS dozer::sim_runner dozer::idl dozer::dds)
+
 if(TARGET dozer::service AND TARGET dozer::sim_lidar_msg AND TARGET dozer::rt)
   dozer_add_executable(NAME dozer-sim
     SOURCES main.cpp
-    DEPS dozer::sim_runner dozer::sim_lidar_msg dozer::service dozer::rt dozer::idl CLI11::CLI11
+    DEPS dozer::sim_runner dozer::sim_msg dozer::sim_lidar_msg dozer::service dozer::rt dozer::idl CLI11::CLI11
          dozer::closedloop
     COMPONENT tools)
 endif()

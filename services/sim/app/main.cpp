@@ -40,6 +40,7 @@
 #include "dozer/service/shell.hpp"
 #include "dozer/sim/runner.hpp"
 #include "dozer/sim/sensors/lidar_msg.hpp"
+#include "dozer/sim/operator_msg.hpp"
 #include "dozer_msgs/msg/OperatorCommandPubSubTypes.h"
 #include "sensor_msgs/msg/PointCloud2PubSubTypes.h"
 
@@ -415,11 +416,7 @@ class SimApp final : public sim::SimSink {
     const auto now = std::chrono::steady_clock::now();
     if (e) {
       dozer_msgs::msg::OperatorCommand m;
-      m.stamp(dozer::dds::to_msg(runner_->stamp_ns(e->t)));
-      m.seq(e->seq);
-      m.engage(e->engage);
-      m.target_c_Ld(static_cast<float>(e->target_c_ld));
-      m.feedforward(e->feedforward);
+      sim::to_msg(*e, runner_->stamp_ns(e->t), m);
       operator_writer_.write(m);
       last_operator_ = m;
       last_operator_write_ = now;

@@ -44,6 +44,10 @@ VehicleSample from_msg(const dozer_msgs::msg::VehicleState& m) {
   return s;
 }
 
+bool pose_usable(const dozer_msgs::msg::VehicleState& m) {
+  return m.localization_status() != dozer_msgs::msg::VehicleState_Constants::LOC_UNINITIALIZED;
+}
+
 MappingPipeline::MappingPipeline(const MappingParams& params, FilterBackend backend, FileTileStore* store)
     : p_(params),
       backend_(backend),

@@ -118,7 +118,9 @@ struct MappingService::Impl {
   void on_state() {
     dozer_msgs::msg::VehicleState m;
     std::vector<VehicleSample> got;
-    while (state_reader.take(m)) got.push_back(from_msg(m));
+    while (state_reader.take(m)) {
+      if (pose_usable(m)) got.push_back(from_msg(m));
+    }
     if (got.empty()) return;
     std::lock_guard lock(mutex);
     snapshot.states_in += got.size();
@@ -206,9 +208,7 @@ struct MappingService::Impl {
       if (frame) {
         // Wait (bounded) until the vehicle states cover the frame's end.
         const double stamp = frame->header().stamp().sec() + 1e-9 * frame->header().stamp().nanosec();
-        const auto newest = pipeline.history().newest_t();
-        const bool covered = newest && *newest >= stamp + 0.05;
-        if (covered || SteadyClock::now() - frame_since >= seconds(cfg.intake.pose_wait)) {
+        if (pipeline.covers(stamp) || SteadyClock::now() - frame_since >= seconds(cfg.intake.pose_wait)) {
           const auto t0 = SteadyClock::now();
           const std::string why = pipeline.integrate(*frame);
           const double ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - t0).count();

@@ -59,6 +59,14 @@ class MappingPipeline {
 
   void add_state(const VehicleSample& s) { history_.push(s); }
   const PoseHistory& history() const { return history_; }
+  // True once the vehicle states reach the end of a frame stamped `stamp` [s] (its start, the
+  // scan taking up to kFrameSpan): the frame can be integrated with poses on both sides of
+  // every point. A frame waits for this at most intake.pose_wait.
+  static constexpr double kFrameSpan = 0.05;  // [s]
+  bool covers(double stamp) const {
+    const auto newest = history_.newest_t();
+    return newest && *newest >= stamp + kFrameSpan;
+  }
 
   // One frame from the wire: conversion, filtering by the backend, integration, obstacles,
   // eviction. Returns "" or why the message was refused.
@@ -122,5 +130,8 @@ class MappingPipeline {
 
 // VehicleState (DDS, quaternions x, y, z, w) → the core's sample (Eigen), t [s] Unix.
 VehicleSample from_msg(const dozer_msgs::msg::VehicleState& msg);
+// Whether a vehicle state's pose may place lidar points: the localization has initialized
+// (LOC_UNINITIALIZED states carry no pose and are not taken into the history).
+bool pose_usable(const dozer_msgs::msg::VehicleState& msg);
 
 }  // namespace dozer::mapping
