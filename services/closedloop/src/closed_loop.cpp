@@ -1,6 +1,11 @@
 #include "dozer/closedloop/closed_loop.hpp"
 
 #include <chrono>
+#include <condition_variable>
+#include <exception>
+#include <functional>
+#include <mutex>
+#include <thread>
 #include <cmath>
 #include <deque>
 #include <fstream>
@@ -41,13 +46,14 @@ class Bus : public sim::SimSink {
   const sim::Runner* runner = nullptr;  // set once constructed (stamps of the lidar frames)
   std::vector<can::Frame> frames;
   std::string nmea;  // one datagram per step, as dozer-sim sends
-  std::deque<sensor_msgs::msg::PointCloud2> clouds;
+  std::vector<sensor_msgs::msg::PointCloud2> clouds;  // handed to the mapping worker each step
   std::optional<sim::OperatorEvent> op;
   sim::sensors::PackOptions pack;
 
   void clear() {
     frames.clear();
     nmea.clear();
+    clouds.clear();
     op.reset();
   }
   void on_can_frame(const can::Frame& f) override { frames.push_back(f); }
@@ -106,10 +112,13 @@ class RunFiles {
     control_.precision(10);  // dozer-report recomputes the summary from this file
     paths_.precision(10);
     if (!control_ || !paths_) throw std::runtime_error("cannot write into " + out.string());
-    control_
-        << "t,distance,mode,subtask,engaged,c_L_raw,c_L_filtered,alpha,c_Ld,slip_left,slip_right,"
-           "z_d,zdot_d,z_G,dzG_ds,z_edge,z_edge_true,valve,feedforward_active,faults,compute_us,"
-           "path_age,spool_true\n";
+    const char* sep = "";
+    ControlRecord header;
+    for_each_column(header, [&](const char* name, const auto&) {
+      control_ << sep << name;
+      sep = ",";
+    });
+    control_ << '\n';
     paths_ << "t,seq,valid,start_x,start_y,start_z,heading,confidence,invalid_reason";
     for (double s = 0.0; s <= d_L + 1e-9; s += 0.5) paths_ << ",z_" << s;
     paths_ << '\n';
@@ -119,17 +128,98 @@ class RunFiles {
   }
   void record(const ControlRecord& r) {
     if (!control_.is_open()) return;
-    control_ << r.t << ',' << r.distance << ',' << r.mode << ',' << r.subtask << ','
-             << (r.engaged ? 1 : 0) << ',' << r.c_L_raw << ',' << r.c_L_filtered << ',' << r.alpha
-             << ',' << r.c_Ld << ',' << r.slip_left << ',' << r.slip_right << ',' << r.z_d << ','
-             << r.zdot_d << ',' << r.z_G << ',' << r.dzG_ds << ',' << r.z_edge << ','
-             << r.z_edge_true << ',' << r.valve << ',' << (r.feedforward_active ? 1 : 0) << ','
-             << r.faults << ',' << r.compute_us << ',' << r.path_age << ',' << r.spool_true << '\n';
+    const char* sep = "";
+    for_each_column(r, [&](const char*, const auto& v) {
+      control_ << sep << v;  // bools as 1/0
+      sep = ",";
+    });
+    control_ << '\n';
   }
 
  private:
   double d_L_;
   std::ofstream control_, paths_;
+};
+
+// dozer-mapping's worker thread, in-process: the pipeline's per-step work (vehicle states,
+// frames once covered, tiles into control's mirror) runs beside the simulator and the
+// controller, in the order the main thread hands it over. Before a path fit the main thread
+// waits until the worker has caught up (sync), so nothing depends on thread timing: a run is
+// deterministic for a seed, as with one thread.
+class MappingWorker {
+ public:
+  struct Step {
+    double t = 0.0;                         // [s] plant time of the step
+    std::optional<mapping::VehicleSample> state;
+    std::vector<sensor_msgs::msg::PointCloud2> clouds;
+    bool tiles = false;                     // publish the changed tiles after this step
+    Eigen::Vector2d p_IV_I = Eigen::Vector2d::Zero();  // [m] the machine (mirror eviction)
+  };
+  using Work = std::function<void(Step&)>;
+
+  explicit MappingWorker(Work work) : work_(std::move(work)), thread_([this] { run(); }) {}
+  ~MappingWorker() {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    wake_.notify_all();
+    thread_.join();
+  }
+  MappingWorker(const MappingWorker&) = delete;
+  MappingWorker& operator=(const MappingWorker&) = delete;
+
+  void push(Step&& s) {
+    {
+      std::lock_guard lock(mutex_);
+      queue_.push_back(std::move(s));
+    }
+    wake_.notify_all();
+  }
+  // Returns once every pushed step is done; rethrows what the worker threw.
+  void sync() {
+    std::unique_lock lock(mutex_);
+    idle_.wait(lock, [this] { return (queue_.empty() && !busy_) || error_; });
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  void run() {
+    for (;;) {
+      Step s;
+      {
+        std::unique_lock lock(mutex_);
+        wake_.wait(lock, [this] { return stop_ || !queue_.empty(); });
+        if (queue_.empty()) return;  // stop_
+        s = std::move(queue_.front());
+        queue_.pop_front();
+        busy_ = true;
+      }
+      std::exception_ptr error;
+      try {
+        work_(s);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      {
+        std::lock_guard lock(mutex_);
+        busy_ = false;
+        if (error) {
+          error_ = error;
+          queue_.clear();
+        }
+      }
+      idle_.notify_all();
+    }
+  }
+
+  Work work_;
+  std::mutex mutex_;
+  std::condition_variable wake_, idle_;
+  std::deque<Step> queue_;
+  bool busy_ = false, stop_ = false;
+  std::exception_ptr error_;
+  std::thread thread_;  // last: starts once the rest is constructed
 };
 
 // dozer-sim, dozer-control and dozer-mapping in one process, joined by in-memory transports
@@ -182,8 +272,7 @@ class InProcessLoop {
       lo_xy_ = lo_xy_.cwiseMin(edge);
       hi_xy_ = hi_xy_.cwiseMax(edge);
       const control::ControlOutputs& out = control_cycle(t);
-      publish_state(out);
-      map_cycle(t);
+      map_cycle(t, out);
       record(t, out);
       if (o_.progress && cycle_ % 200 == 199)
         o_.progress(t, runner_.plant().state().distance, static_cast<int>(out.mode),
@@ -246,44 +335,54 @@ class InProcessLoop {
     return out;
   }
 
-  // dozer-control's publisher: VehicleState at 100 Hz into dozer-mapping's intake.
-  void publish_state(const control::ControlOutputs& out) {
-    if (cycle_ % 2 != 0) return;
-    control_rt::to_snapshot(out, snapshot_);
-    snapshot_.cycle = static_cast<std::uint64_t>(cycle_);
-    snapshot_.real_ns = stamp_ns(runner_.time());
-    control_rt::to_msg(snapshot_, ++state_seq_, state_msg_);
-    if (mapping::pose_usable(state_msg_)) mapper_.add_state(mapping::from_msg(state_msg_));
-  }
-
-  // dozer-mapping's worker: frames once covered by states, tiles and paths on their periods.
-  void map_cycle(double t) {
-    while (!bus_.clouds.empty()) {
-      const double stamp = seconds(bus_.clouds.front().header().stamp());
-      const bool waited =
-          t - loop_time(bus_.clouds.front().header().stamp()) >= mapping_cfg_.intake.pose_wait;
-      if (!mapper_.covers(stamp) && !waited) break;
-      mapper_.integrate(bus_.clouds.front());
-      bus_.clouds.pop_front();
-      ++res_.lidar_frames;
+  // dozer-control's publisher (VehicleState at 100 Hz) and dozer-mapping's intake: the step's
+  // state and lidar frames go to the mapping worker; tiles and paths on their periods.
+  void map_cycle(double t, const control::ControlOutputs& out) {
+    MappingWorker::Step step;
+    step.t = t;
+    if (cycle_ % 2 == 0) {
+      control_rt::to_snapshot(out, snapshot_);
+      snapshot_.cycle = static_cast<std::uint64_t>(cycle_);
+      snapshot_.real_ns = stamp_ns(t);
+      control_rt::to_msg(snapshot_, ++state_seq_, state_msg_);
+      if (mapping::pose_usable(state_msg_)) step.state = mapping::from_msg(state_msg_);
     }
+    step.clouds.swap(bus_.clouds);
     if (t + 1e-9 >= next_tiles_) {
       next_tiles_ += mapping_cfg_.publish.tile_period;
-      publish_tiles();
+      step.tiles = true;
+      step.p_IV_I = Eigen::Vector2d(snapshot_.p_IV[0], snapshot_.p_IV[1]);
     }
+    worker_.push(std::move(step));
     if (t + 1e-9 >= next_fit_) {
       next_fit_ += mapping_cfg_.mapping.path.period;
+      worker_.sync();  // the map as of this step; the worker waits until the fit is done
       fit_path(t);
     }
   }
 
-  void publish_tiles() {
+  // Mapping worker thread (or the main thread while the worker is idle).
+  void map_step(MappingWorker::Step& s) {
+    if (s.state) mapper_.add_state(*s.state);
+    for (auto& c : s.clouds) pending_clouds_.push_back(std::move(c));
+    while (!pending_clouds_.empty()) {
+      const auto& stamp = pending_clouds_.front().header().stamp();
+      const bool waited = s.t - loop_time(stamp) >= mapping_cfg_.intake.pose_wait;
+      if (!mapper_.covers(seconds(stamp)) && !waited) break;
+      mapper_.integrate(pending_clouds_.front());
+      pending_clouds_.pop_front();
+      ++lidar_frames_;
+    }
+    if (s.tiles) publish_tiles(s.p_IV_I);
+  }
+
+  void publish_tiles(const Eigen::Vector2d& p_IV_I) {
     tiles_.clear();
     evicted_.clear();
     mapper_.take_evicted(evicted_);  // the mirror keeps an unregistered tile's last state
     mapper_.take_tiles(tiles_, encode_);
     for (const auto& m : tiles_) dds_.on_tile(m);
-    dds_.evict_far(snapshot_.p_IV[0], snapshot_.p_IV[1]);
+    dds_.evict_far(p_IV_I.x(), p_IV_I.y());
   }
 
   void fit_path(double t) {
@@ -352,6 +451,8 @@ class InProcessLoop {
   }
 
   RunResult finish() {
+    worker_.sync();
+    res_.lidar_frames = lidar_frames_;
     if (!o_.out.empty()) write_map_csv(o_.out / "map.csv", mapper_.map(), lo_xy_, hi_xy_);
     res_.series.soil_moved_m3 = runner_.plant().state().cut_bank_volume - cut0_;
     res_.sim_time = runner_.time();
@@ -384,6 +485,8 @@ class InProcessLoop {
   dozer_msgs::msg::VehicleState state_msg_;
   dozer_msgs::msg::NominalPath path_msg_;
   std::vector<dozer_msgs::msg::MapTile> tiles_;
+  std::deque<sensor_msgs::msg::PointCloud2> pending_clouds_;  // waiting for covering states
+  std::uint64_t lidar_frames_ = 0;                            // integrated (worker)
   std::vector<mapping::TileKey> evicted_;
   control_rt::Snapshot snapshot_;
   std::uint64_t state_seq_ = 0;
@@ -398,6 +501,7 @@ class InProcessLoop {
   long cycle_ = 0;
   double cut0_ = 0.0;
   Eigen::Vector2d lo_xy_, hi_xy_;  // the edge's extent
+  MappingWorker worker_{[this](MappingWorker::Step& s) { map_step(s); }};  // last: joined first
 };
 
 }  // namespace

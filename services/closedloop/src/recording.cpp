@@ -7,6 +7,8 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <string_view>
+#include <type_traits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -184,48 +186,36 @@ RunKind detect_run_kind(const fs::path& dir) {
 
 std::vector<ControlRecord> load_control_csv(const fs::path& file) {
   const Csv csv(file);
-  const std::size_t c_t = csv.column("t"), c_dist = csv.column("distance"), c_mode = csv.column("mode"),
-                    c_sub = csv.column("subtask"), c_eng = csv.column("engaged"),
-                    c_raw = csv.column("c_L_raw"), c_filt = csv.column("c_L_filtered"),
-                    c_alpha = csv.column("alpha"), c_ld = csv.column("c_Ld"),
-                    c_sl = csv.column("slip_left"), c_sr = csv.column("slip_right"), c_zd = csv.column("z_d"),
-                    c_zdd = csv.column("zdot_d"), c_zg = csv.column("z_G"), c_dzg = csv.column("dzG_ds"),
-                    c_ze = csv.column("z_edge"), c_zet = csv.column("z_edge_true"),
-                    c_valve = csv.column("valve"), c_ff = csv.column("feedforward_active"),
-                    c_faults = csv.column("faults"), c_us = csv.column("compute_us"),
-                    c_age = csv.column("path_age");
-  const std::optional<std::size_t> c_spool = csv.find_column("spool_true");  // absent before 2026-12-14
+  std::vector<std::optional<std::size_t>> cols;
+  ControlRecord probe;
+  for_each_column(probe, [&](const char* name, const auto&) {
+    cols.push_back(std::string_view(name) == "spool_true" ? csv.find_column(name)
+                                                          : std::optional<std::size_t>(csv.column(name)));
+  });
   std::vector<ControlRecord> rows(csv.rows());
   std::vector<double> t(csv.rows());
   for (std::size_t i = 0; i < csv.rows(); ++i) {
     ControlRecord& r = rows[i];
-    r.t = t[i] = csv.get(i, c_t);
-    r.distance = csv.get(i, c_dist);
-    r.mode = static_cast<int>(csv.get(i, c_mode));
-    r.subtask = static_cast<int>(csv.get(i, c_sub));
-    r.engaged = csv.get(i, c_eng) != 0.0;
-    r.c_L_raw = csv.get(i, c_raw);
-    r.c_L_filtered = csv.get(i, c_filt);
-    r.alpha = csv.get(i, c_alpha);
-    r.c_Ld = csv.get(i, c_ld);
-    r.slip_left = csv.get(i, c_sl);
-    r.slip_right = csv.get(i, c_sr);
-    r.z_d = csv.get(i, c_zd);
-    r.zdot_d = csv.get(i, c_zdd);
-    r.z_G = csv.get(i, c_zg);
-    r.dzG_ds = csv.get(i, c_dzg);
-    r.z_edge = csv.get(i, c_ze);
-    r.z_edge_true = csv.get(i, c_zet);
-    r.valve = csv.get(i, c_valve);
-    r.feedforward_active = csv.get(i, c_ff) != 0.0;
-    const double faults = csv.get(i, c_faults);
-    if (faults < 0.0 || faults > 4294967295.0) {
-      fail(file, csv.line(i), "column 'faults': " + csv.text(i, c_faults) + " is not a uint32");
-    }
-    r.faults = static_cast<std::uint32_t>(faults);
-    r.compute_us = csv.get(i, c_us);
-    r.path_age = csv.get(i, c_age);
-    r.spool_true = c_spool ? csv.get(i, *c_spool) : 0.0;
+    std::size_t k = 0;
+    for_each_column(r, [&](const char* name, auto& field) {
+      const std::optional<std::size_t> c = cols[k++];
+      if (!c) return;  // optional column absent: the field keeps its default
+      const double v = csv.get(i, *c);
+      using T = std::remove_reference_t<decltype(field)>;
+      if constexpr (std::is_same_v<T, bool>) {
+        field = v != 0.0;
+      } else if constexpr (std::is_same_v<T, std::uint32_t>) {
+        if (v < 0.0 || v > 4294967295.0) {
+          fail(file, csv.line(i), std::string("column '") + name + "': " + csv.text(i, *c) + " is not a uint32");
+        }
+        field = static_cast<std::uint32_t>(v);
+      } else if constexpr (std::is_integral_v<T>) {
+        field = static_cast<T>(v);
+      } else {
+        field = v;
+      }
+    });
+    t[i] = r.t;
   }
   require_increasing_t(file, csv, t);
   return rows;

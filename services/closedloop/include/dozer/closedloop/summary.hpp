@@ -32,6 +32,35 @@ struct ControlRecord {
   double path_age = 0.0;            // [s] t − fit time of the path in use (0 without one)
 };
 
+// The columns of control.csv in file order: f(name, field) for each ControlRecord field. The
+// in-process loop's writer and load_control_csv both walk this list, so a field is named once.
+template <class Record, class F>
+void for_each_column(Record& r, F&& f) {
+  f("t", r.t);
+  f("distance", r.distance);
+  f("mode", r.mode);
+  f("subtask", r.subtask);
+  f("engaged", r.engaged);
+  f("c_L_raw", r.c_L_raw);
+  f("c_L_filtered", r.c_L_filtered);
+  f("alpha", r.alpha);
+  f("c_Ld", r.c_Ld);
+  f("slip_left", r.slip_left);
+  f("slip_right", r.slip_right);
+  f("z_d", r.z_d);
+  f("zdot_d", r.zdot_d);
+  f("z_G", r.z_G);
+  f("dzG_ds", r.dzG_ds);
+  f("z_edge", r.z_edge);
+  f("z_edge_true", r.z_edge_true);
+  f("valve", r.valve);
+  f("feedforward_active", r.feedforward_active);
+  f("faults", r.faults);
+  f("compute_us", r.compute_us);
+  f("path_age", r.path_age);
+  f("spool_true", r.spool_true);  // absent from files written before 2026-12-14 (read as 0)
+}
+
 struct RunSeries {
   std::vector<ControlRecord> rows;  // increasing t
   std::vector<double> compute_us;   // [µs] every control cycle (not only the recorded ones)
