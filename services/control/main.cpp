@@ -20,8 +20,8 @@
 
 #include "dozer/control_rt/config.hpp"
 #include "dozer/control_rt/dds_intake.hpp"
+#include "dozer/control_rt/publisher.hpp"
 #include "dozer/control_rt/rt_loop.hpp"
-#include "dozer/control_rt/status_msg.hpp"
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/profile.hpp"
 #include "dozer/dds/time.hpp"
@@ -41,11 +41,6 @@ namespace msg = dozer_msgs::msg;
 
 using dozer::control_rt::ControlConfig;
 
-const char* mode_name(std::uint8_t m) {
-  static const char* kNames[] = {"OFF", "STANDBY", "AUTO_LOADING", "AUTO_CARRYING", "FAULT"};
-  return m < 5 ? kNames[m] : "?";
-}
-
 class ControlApp {
  public:
   explicit ControlApp(dozer::service::Context<ControlConfig>& ctx)
@@ -57,7 +52,10 @@ class ControlApp {
         status_(ctx.participant, "rt/dozer/control/status", "control_status"),
         op_reader_(ctx.participant, "rt/dozer/operator/command", "operator_command"),
         path_reader_(ctx.participant, "rt/dozer/reference/nominal_path", "nominal_path"),
-        tile_reader_(ctx.participant, "rt/dozer/map/tiles", "map_tiles") {
+        tile_reader_(ctx.participant, "rt/dozer/map/tiles", "map_tiles"),
+        publisher_(loop_, vehicle_, status_, cfg_.rt.nmea, [this] {
+          health_guard_.set_trigger_value(true);
+        }) {
     using eprosima::fastdds::dds::StatusMask;
     ctx.loop.add(op_reader_.condition(StatusMask::data_available()), [this] { on_operator(); });
     ctx.loop.add(path_reader_.condition(StatusMask::data_available()), [this] { on_path(); });
@@ -71,12 +69,12 @@ class ControlApp {
                    loop_.nmea().connected() ? "connected" : "connecting, reconnects with backoff",
                    cfg_.control.period * 1e3);
     }
-    publisher_ = std::thread([this] { publish_loop(); });
+    publisher_thread_ = std::thread([this] { publisher_.run(stop_); });
     try {
       rt_thread_ = std::thread([this] { rt_main(); });
     } catch (...) {  // a joinable publisher_ must not be destroyed by the unwinding
       stop_ = true;
-      publisher_.join();
+      publisher_thread_.join();
       throw;
     }
   }
@@ -84,7 +82,7 @@ class ControlApp {
   ~ControlApp() {
     stop_ = true;
     if (rt_thread_.joinable()) rt_thread_.join();
-    if (publisher_.joinable()) publisher_.join();
+    if (publisher_thread_.joinable()) publisher_thread_.join();
     const auto& j = stats_.jitter;
     const auto& c = stats_.compute;
     spdlog::info(
@@ -128,62 +126,6 @@ class ControlApp {
     stats_ = loop_.run(stop_);  // nothing below allocates, locks or logs until stop_
   }
 
-  void publish_loop() {
-    Snapshot s;
-    msg::VehicleState vs;
-    msg::ControlStatus cs;
-    std::uint64_t seq = 0;
-    std::int64_t win_jitter = 0, win_compute = 0;
-    std::uint8_t last_mode = 255;
-    std::uint64_t nmea_connects = 0, nmea_disconnects = 0;
-    auto next_health = std::chrono::steady_clock::now();
-    while (!stop_) {
-      while (loop_.snapshot_queue().try_pop(s)) {
-        jitter_.record(s.jitter_ns);
-        compute_.record(s.compute_ns);
-        win_jitter = std::max(win_jitter, s.jitter_ns);
-        win_compute = std::max(win_compute, s.compute_ns);
-        if (s.mode != last_mode) {
-          spdlog::info("mode {} (faults 0x{:x}, localization {})", mode_name(s.mode), s.fault_flags,
-                       static_cast<int>(s.localization));
-          last_mode = s.mode;
-        }
-        if (s.rx.nmea_connects != nmea_connects || s.rx.nmea_disconnects != nmea_disconnects) {
-          if (s.rx.nmea_disconnects != nmea_disconnects)
-            spdlog::warn("nmea {}: connection lost", cfg_.rt.nmea);
-          if (s.rx.nmea_connects != nmea_connects) spdlog::info("nmea {}: connected", cfg_.rt.nmea);
-          nmea_connects = s.rx.nmea_connects;
-          nmea_disconnects = s.rx.nmea_disconnects;
-        }
-        if (s.cycle % 2 == 0) {
-          dozer::control_rt::to_msg(s, ++seq, vs);
-          vehicle_.write(vs);
-        }
-        if (s.cycle % 4 == 0) {
-          dozer::control_rt::to_msg(s, win_jitter, win_compute, cs);
-          status_.write(cs);
-          win_jitter = win_compute = 0;
-        }
-        have_ = true;
-        last_ = s;
-      }
-      const auto now = std::chrono::steady_clock::now();
-      if (have_ && now >= next_health) {
-        {
-          std::lock_guard lock(mutex_);
-          health_snap_ = last_;
-          health_jitter_p99_ = static_cast<double>(jitter_.quantile_ns(0.99)) * 1e-3;
-          health_jitter_max_ = static_cast<double>(jitter_.max_ns()) * 1e-3;
-          health_compute_p99_ = static_cast<double>(compute_.quantile_ns(0.99)) * 1e-3;
-          health_compute_max_ = static_cast<double>(compute_.max_ns()) * 1e-3;
-        }
-        health_guard_.set_trigger_value(true);
-        next_health = now + std::chrono::milliseconds(500);
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-  }
-
   // Wait-set thread from here on.
   void on_operator() {
     msg::OperatorCommand m;
@@ -222,79 +164,13 @@ class ControlApp {
       const auto r = dds_.on_tile(m);
       if (!r) spdlog::warn("map tile ({}, {}) rejected: {}", m.tile_ix(), m.tile_iy(), r.detail);
     }
-    Snapshot s;
-    {
-      std::lock_guard lock(mutex_);
-      s = health_snap_;
-    }
+    const Snapshot s = publisher_.health().snapshot;
     dds_.evict_far(s.p_IV[0], s.p_IV[1]);
   }
 
   void on_health() {
     health_guard_.set_trigger_value(false);
-    Snapshot s;
-    double jp99, jmax, cp99, cmax;
-    {
-      std::lock_guard lock(mutex_);
-      s = health_snap_;
-      jp99 = health_jitter_p99_;
-      jmax = health_jitter_max_;
-      cp99 = health_compute_p99_;
-      cmax = health_compute_max_;
-    }
-    auto& h = health_;
-    const auto& rx = s.rx;
-    // OFF (no sensors yet) is a healthy service with nothing to control: OK, as STANDBY/AUTO.
-    h.set_state(s.mode == 4 ? 3 : 1);
-    std::vector<std::string> faults;
-    static const char* kFlags[] = {"stale localization",
-                                   "stale CAN sensors",
-                                   "implausible input",
-                                   "stale nominal path (feedforward dropped)",
-                                   "nominal path rejected by the map check (feedforward dropped)",
-                                   "operator override",
-                                   "loop overrun",
-                                   "valve feedback"};
-    for (int b = 0; b < 8; ++b) {
-      if ((s.fault_flags & (1U << b)) != 0) faults.emplace_back(kFlags[b]);
-    }
-    h.set_faults(std::move(faults));
-    h.set_counter("cycles", static_cast<std::int64_t>(s.cycle));
-    h.set_counter("loop_overruns", static_cast<std::int64_t>(s.overruns));
-    h.set_counter("loop_skipped", static_cast<std::int64_t>(s.skipped));
-    h.set_gauge("loop_jitter_p99_us", jp99);
-    h.set_gauge("loop_jitter_max_us", jmax);
-    h.set_gauge("loop_compute_p99_us", cp99);
-    h.set_gauge("loop_compute_max_us", cmax);
-    h.set_gauge("mode", s.mode);
-    h.set_counter("can_frames", static_cast<std::int64_t>(rx.intake.can_frames));
-    h.set_counter("can_unknown", static_cast<std::int64_t>(rx.intake.can_unknown));
-    h.set_counter("can_rejected_length", static_cast<std::int64_t>(rx.intake.can_by_status[2]));
-    h.set_counter("can_rejected_not_available",
-                  static_cast<std::int64_t>(rx.intake.can_by_status[3]));
-    h.set_counter("can_rejected_error", static_cast<std::int64_t>(rx.intake.can_by_status[4]));
-    h.set_counter("can_rejected_range", static_cast<std::int64_t>(rx.intake.can_by_status[5]));
-    h.set_counter("imu_overflow", static_cast<std::int64_t>(rx.intake.imu_overflow));
-    h.set_counter("joystick_accepted", static_cast<std::int64_t>(rx.intake.joy_accepted));
-    h.set_counter("joystick_rejected_corrupt", static_cast<std::int64_t>(rx.intake.joy_corrupt));
-    h.set_counter("joystick_rejected_stale", static_cast<std::int64_t>(rx.intake.joy_stale));
-    h.set_counter("joystick_rejected_repeated", static_cast<std::int64_t>(rx.intake.joy_repeated));
-    h.set_counter("joystick_rejected_skipped", static_cast<std::int64_t>(rx.intake.joy_skipped));
-    h.set_counter("joystick_rejected_wrong", static_cast<std::int64_t>(rx.intake.joy_wrong));
-    h.set_counter("nmea_accepted", static_cast<std::int64_t>(rx.intake.nmea_accepted));
-    h.set_counter("nmea_rejected", static_cast<std::int64_t>(rx.intake.nmea_rejected));
-    h.set_counter("nmea_connects", static_cast<std::int64_t>(rx.nmea_connects));
-    h.set_counter("nmea_disconnects", static_cast<std::int64_t>(rx.nmea_disconnects));
-    h.set_counter("nmea_connect_failures", static_cast<std::int64_t>(rx.nmea_connect_failures));
-    h.set_counter("valve_frames_sent", static_cast<std::int64_t>(rx.valve_sent));
-    h.set_counter("valve_send_failed", static_cast<std::int64_t>(rx.valve_send_failed));
-    const dozer::control_rt::DdsIntakeCounters& d = dds_.counters();
-    h.set_counter("paths_rejected_by_map", static_cast<std::int64_t>(d.paths_rejected));
-    h.set_counter("map_tiles_received", static_cast<std::int64_t>(d.tiles_received));
-    h.set_counter("tiles_rejected", static_cast<std::int64_t>(d.tiles_rejected));
-    h.set_counter("map_tiles_mirrored", static_cast<std::int64_t>(dds_.mirror().tiles()));
-    h.set_counter("queue_full", static_cast<std::int64_t>(queue_full_));
-    h.set_counter("snapshots_dropped", static_cast<std::int64_t>(rx.snapshots_dropped));
+    dozer::control_rt::fill_health(publisher_.health(), dds_, queue_full_, health_);
   }
 
   ControlConfig cfg_;
@@ -308,20 +184,11 @@ class ControlApp {
   dozer::dds::Reader<msg::NominalPathPubSubType> path_reader_;
   dozer::dds::Reader<msg::MapTilePubSubType> tile_reader_;
   eprosima::fastdds::dds::GuardCondition health_guard_;
+  dozer::control_rt::StatusPublisher publisher_;
   std::atomic<bool> stop_{false};
-  std::thread rt_thread_, publisher_;
+  std::thread rt_thread_, publisher_thread_;
   dozer::rt::LoopStats stats_;
-  // Publisher thread.
-  dozer::rt::DurationHistogram jitter_, compute_;
-  Snapshot last_;
-  bool have_ = false;
-  // Shared publisher → wait-set thread.
-  std::mutex mutex_;
-  Snapshot health_snap_;
-  double health_jitter_p99_ = 0, health_jitter_max_ = 0, health_compute_p99_ = 0,
-         health_compute_max_ = 0;
-  // Wait-set thread.
-  std::uint64_t queue_full_ = 0;
+  std::uint64_t queue_full_ = 0;  // wait-set thread
 };
 
 }  // namespace

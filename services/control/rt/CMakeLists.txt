@@ -3,7 +3,7 @@
 # mirror that checks nominal paths (docs/control.md "Service").
 dozer_add_library(
   NAME control_rt
-  SOURCES src/rt_loop.cpp src/map_mirror.cpp src/nmea_source.cpp src/dds_intake.cpp src/status_msg.cpp src/config.cpp
+  SOURCES src/rt_loop.cpp src/map_mirror.cpp src/nmea_source.cpp src/dds_intake.cpp src/status_msg.cpp src/config.cpp src/publisher.cpp
   DEPS dozer::control_intake dozer::control_core dozer::rt dozer::can dozer::nmea dozer::maptile_msg dozer::spline_msg
        dozer::config dozer::idl dozer::service dozer::dds
   TESTS test/map_mirror_test.cpp

@@ -1,0 +1,142 @@
+#include "dozer/control_rt/publisher.hpp"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dozer/control_rt/status_msg.hpp"
+
+namespace dozer::control_rt {
+
+const char* mode_name(std::uint8_t m) {
+  static const char* kNames[] = {"OFF", "STANDBY", "AUTO_LOADING", "AUTO_CARRYING", "FAULT"};
+  return m < 5 ? kNames[m] : "?";
+}
+
+void StatusPublisher::run(const std::atomic<bool>& stop) {
+  Snapshot s, last;
+  bool have = false;
+  dozer_msgs::msg::VehicleState vs;
+  dozer_msgs::msg::ControlStatus cs;
+  std::uint64_t seq = 0;
+  std::int64_t win_jitter = 0, win_compute = 0;
+  std::uint8_t last_mode = 255;
+  std::uint64_t nmea_connects = 0, nmea_disconnects = 0;
+  auto next_health = std::chrono::steady_clock::now();
+  while (!stop) {
+    while (loop_.snapshot_queue().try_pop(s)) {
+      jitter_.record(s.jitter_ns);
+      compute_.record(s.compute_ns);
+      win_jitter = std::max(win_jitter, s.jitter_ns);
+      win_compute = std::max(win_compute, s.compute_ns);
+      if (s.mode != last_mode) {
+        spdlog::info("mode {} (faults 0x{:x}, localization {})", mode_name(s.mode), s.fault_flags,
+                     static_cast<int>(s.localization));
+        last_mode = s.mode;
+      }
+      if (s.rx.nmea_connects != nmea_connects || s.rx.nmea_disconnects != nmea_disconnects) {
+        if (s.rx.nmea_disconnects != nmea_disconnects)
+          spdlog::warn("nmea {}: connection lost", nmea_);
+        if (s.rx.nmea_connects != nmea_connects) spdlog::info("nmea {}: connected", nmea_);
+        nmea_connects = s.rx.nmea_connects;
+        nmea_disconnects = s.rx.nmea_disconnects;
+      }
+      if (s.cycle % 2 == 0) {
+        to_msg(s, ++seq, vs);
+        vehicle_.write(vs);
+      }
+      if (s.cycle % 4 == 0) {
+        to_msg(s, win_jitter, win_compute, cs);
+        status_.write(cs);
+        win_jitter = win_compute = 0;
+      }
+      have = true;
+      last = s;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (have && now >= next_health) {
+      {
+        std::lock_guard lock(mutex_);
+        view_.snapshot = last;
+        view_.jitter_p99_us = static_cast<double>(jitter_.quantile_ns(0.99)) * 1e-3;
+        view_.jitter_max_us = static_cast<double>(jitter_.max_ns()) * 1e-3;
+        view_.compute_p99_us = static_cast<double>(compute_.quantile_ns(0.99)) * 1e-3;
+        view_.compute_max_us = static_cast<double>(compute_.max_ns()) * 1e-3;
+      }
+      health_due_();
+      next_health = now + std::chrono::milliseconds(500);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
+
+HealthView StatusPublisher::health() const {
+  std::lock_guard lock(mutex_);
+  return view_;
+}
+
+void fill_health(const HealthView& view,
+                 const DdsIntake& dds,
+                 std::uint64_t queue_full,
+                 service::HealthPublisher& health) {
+  const Snapshot& s = view.snapshot;
+  auto& h = health;
+  const auto& rx = s.rx;
+  // OFF (no sensors yet) is a healthy service with nothing to control: OK, as STANDBY/AUTO.
+  h.set_state(s.mode == 4 ? 3 : 1);
+  std::vector<std::string> faults;
+  static const char* kFlags[] = {"stale localization",
+                                 "stale CAN sensors",
+                                 "implausible input",
+                                 "stale nominal path (feedforward dropped)",
+                                 "nominal path rejected by the map check (feedforward dropped)",
+                                 "operator override",
+                                 "loop overrun",
+                                 "valve feedback"};
+  for (int b = 0; b < 8; ++b) {
+    if ((s.fault_flags & (1U << b)) != 0) faults.emplace_back(kFlags[b]);
+  }
+  h.set_faults(std::move(faults));
+  h.set_counter("cycles", static_cast<std::int64_t>(s.cycle));
+  h.set_counter("loop_overruns", static_cast<std::int64_t>(s.overruns));
+  h.set_counter("loop_skipped", static_cast<std::int64_t>(s.skipped));
+  h.set_gauge("loop_jitter_p99_us", view.jitter_p99_us);
+  h.set_gauge("loop_jitter_max_us", view.jitter_max_us);
+  h.set_gauge("loop_compute_p99_us", view.compute_p99_us);
+  h.set_gauge("loop_compute_max_us", view.compute_max_us);
+  h.set_gauge("mode", s.mode);
+  h.set_counter("can_frames", static_cast<std::int64_t>(rx.intake.can_frames));
+  h.set_counter("can_unknown", static_cast<std::int64_t>(rx.intake.can_unknown));
+  h.set_counter("can_rejected_length", static_cast<std::int64_t>(rx.intake.can_by_status[2]));
+  h.set_counter("can_rejected_not_available",
+                static_cast<std::int64_t>(rx.intake.can_by_status[3]));
+  h.set_counter("can_rejected_error", static_cast<std::int64_t>(rx.intake.can_by_status[4]));
+  h.set_counter("can_rejected_range", static_cast<std::int64_t>(rx.intake.can_by_status[5]));
+  h.set_counter("imu_overflow", static_cast<std::int64_t>(rx.intake.imu_overflow));
+  h.set_counter("joystick_accepted", static_cast<std::int64_t>(rx.intake.joy_accepted));
+  h.set_counter("joystick_rejected_corrupt", static_cast<std::int64_t>(rx.intake.joy_corrupt));
+  h.set_counter("joystick_rejected_stale", static_cast<std::int64_t>(rx.intake.joy_stale));
+  h.set_counter("joystick_rejected_repeated", static_cast<std::int64_t>(rx.intake.joy_repeated));
+  h.set_counter("joystick_rejected_skipped", static_cast<std::int64_t>(rx.intake.joy_skipped));
+  h.set_counter("joystick_rejected_wrong", static_cast<std::int64_t>(rx.intake.joy_wrong));
+  h.set_counter("nmea_accepted", static_cast<std::int64_t>(rx.intake.nmea_accepted));
+  h.set_counter("nmea_rejected", static_cast<std::int64_t>(rx.intake.nmea_rejected));
+  h.set_counter("nmea_connects", static_cast<std::int64_t>(rx.nmea_connects));
+  h.set_counter("nmea_disconnects", static_cast<std::int64_t>(rx.nmea_disconnects));
+  h.set_counter("nmea_connect_failures", static_cast<std::int64_t>(rx.nmea_connect_failures));
+  h.set_counter("valve_frames_sent", static_cast<std::int64_t>(rx.valve_sent));
+  h.set_counter("valve_send_failed", static_cast<std::int64_t>(rx.valve_send_failed));
+  const DdsIntakeCounters& d = dds.counters();
+  h.set_counter("paths_rejected_by_map", static_cast<std::int64_t>(d.paths_rejected));
+  h.set_counter("map_tiles_received", static_cast<std::int64_t>(d.tiles_received));
+  h.set_counter("tiles_rejected", static_cast<std::int64_t>(d.tiles_rejected));
+  h.set_counter("map_tiles_mirrored", static_cast<std::int64_t>(dds.mirror().tiles()));
+  h.set_counter("queue_full", static_cast<std::int64_t>(queue_full));
+  h.set_counter("snapshots_dropped", static_cast<std::int64_t>(rx.snapshots_dropped));
+}
+
+}  // namespace dozer::control_rt
