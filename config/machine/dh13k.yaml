@@ -1,8 +1,12 @@
-# Simulated machine: a 13–14 t hydrostatic crawler dozer of the Shantui DH13K (LGP) class, the
-# paper's test machine (§V). SI units, angles in rad. Frames: V = body at the cabin IMU
-# (x forward, y left, z up), e = blade cutting-edge centre. Keys: services/sim/include/dozer/sim/
-# machine.hpp. "est." marks values estimated for this class of machine (no manufacturer data);
-# values from DESIGN §10 are marked "DESIGN".
+# Machine description: a 13–14 t hydrostatic crawler dozer of the Shantui DH13K (LGP) class, the
+# paper's test machine (§V). The one place for the machine's dimensions, hydraulics, sensor mounts
+# and worksite origin: dozer-sim's plant (a scenario's `machine:`), dozer-control's model
+# (config/control.yaml `machine:`) and dozer-mapping's (config/mapping.yaml `machine:`) all read
+# this file (docs/conventions.md "Machine description"). SI units, angles in rad. Frames: V = body
+# at the cabin IMU (x forward, y left, z up; the IMU's mount is V itself), e = blade cutting-edge
+# centre, s = lidar, a = main GNSS antenna. Keys: common/machine/include/dozer/machine/machine.hpp;
+# unknown keys are errors. "est." marks values estimated for this class of machine (no
+# manufacturer data); values from DESIGN §10 are marked "DESIGN".
 name: dh13k
 body:
   mass: 13500.0          # [kg] DESIGN (13–14 t)
@@ -54,3 +58,16 @@ blade:
   mast_radius: 0.04      # [m] est.
   arm_radius: 0.12       # [m] est.
   r_E_arm: [-0.5, 0.3]   # [m] est.
+mounts:                  # sensor mounts in V (sensor noise is a scenario's `sensors:` section)
+  lidar:                 # X_VS of the Hokuyo YVT-35LX on the cabin roof
+    p_VS_V: [0.8, 0.0, 1.3]                # [m] est.
+    rpy_VS: [0.0, 0.436332312998582, 0.0]  # [rad] roll, pitch, yaw (Z-Y-X): pitched 25° down
+  gnss:                  # dual-antenna RTK receiver
+    p_VA_V: [-1.0, 0.5, 2.2]   # [m] est. main antenna a (the position GGA reports)
+    baseline_V: [1.0, 0.0, 0.0]  # [-] main → secondary antenna (HDT is its true heading)
+self_filter:             # where the machine itself is, with margin: the mapper drops lidar points inside
+  boxes_V:               # body, cab, push arms, in V [m]
+    - {min: [-3.5, -1.6, -1.0], max: [2.2, 1.6, 2.8]}
+  boxes_E:               # blade and masts, in e (moves with the lift) [m]
+    - {min: [-0.8, -1.9, -0.15], max: [2.0, 1.9, 2.8]}
+origin: {lat_deg: 61.4981, lon_deg: 23.7610, h: 120.0}  # WGS84 origin of I [deg, deg, m ellipsoidal]

@@ -1,17 +1,17 @@
 # dozer-sim: the simulated plant (core library, no I/O), its YAML config reader, sensors,
 # and (later) the real-time executable and the in-process runner.
 
-# Plant core: Eigen only; no DDS, CAN, files or clocks.
+# Plant core: Eigen + the machine description and geometry; no DDS, CAN, files or clocks.
 dozer_add_library(NAME sim_plant
   SOURCES src/terrain.cpp src/silhouette.cpp src/validate.cpp src/models.cpp src/plant.cpp
-  DEPS Eigen3::Eigen
+  DEPS Eigen3::Eigen dozer::machine dozer::geometry
   TESTS test/models_test.cpp test/terrain_test.cpp test/plant_test.cpp)
 
 # Machine and scenario YAML (dozer::config) — the plant core's file boundary.
 if(TARGET dozer::config)
   dozer_add_library(NAME sim_config
     SOURCES src/sim_config.cpp
-    DEPS dozer::sim_plant dozer::config yaml-cpp
+    DEPS dozer::sim_plant dozer::config dozer::machine_config yaml-cpp
     TESTS test/scenario_test.cpp)
 endif()
 

@@ -3,19 +3,10 @@
 # dozer::sim_lidar_msg — packs a lidar frame into sensor_msgs::msg::PointCloud2 (DDS types).
 # dozer::sim_sensors_config — reads the scenario's `sensors:` section (dozer::config).
 
-find_library(DOZER_GEOGRAPHICLIB_LIBRARY NAMES GeographicLib Geographic REQUIRED)
-find_path(DOZER_GEOGRAPHICLIB_INCLUDE GeographicLib/LocalCartesian.hpp REQUIRED)
-if(NOT TARGET dozer_geographiclib)
-  add_library(dozer_geographiclib INTERFACE)
-  target_link_libraries(dozer_geographiclib INTERFACE ${DOZER_GEOGRAPHICLIB_LIBRARY})
-  target_include_directories(dozer_geographiclib SYSTEM INTERFACE ${DOZER_GEOGRAPHICLIB_INCLUDE})
-endif()
-
 dozer_add_library(NAME sim_sensors
   SOURCES src/noise.cpp src/scan_pattern.cpp src/gnss.cpp src/imu.cpp src/machine_sensors.cpp
           src/raycast.cpp src/lidar.cpp src/suite.cpp
-  DEPS dozer::sim_plant Eigen3::Eigen
-  PRIVATE_DEPS dozer_geographiclib
+  DEPS dozer::sim_plant dozer::geometry Eigen3::Eigen
   TESTS test/noise_test.cpp test/scan_pattern_test.cpp test/gnss_test.cpp test/imu_test.cpp
         test/machine_sensors_test.cpp test/raycast_test.cpp test/lidar_test.cpp test/suite_test.cpp)
 

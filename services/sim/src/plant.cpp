@@ -1,5 +1,6 @@
 #include "dozer/sim/plant.hpp"
 
+#include "dozer/geometry/rotation.hpp"
 #include "dozer/sim/models.hpp"
 
 #include <algorithm>
@@ -109,13 +110,6 @@ Terrain build_terrain(const Scenario& s, std::uint64_t seed) {
   }
   terrain.refresh_block_bounds();
   return terrain;
-}
-
-Eigen::Matrix3d rotation_zyx(double yaw, double pitch, double roll) {
-  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
-          Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
-          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
-      .toRotationMatrix();
 }
 
 }  // namespace
@@ -284,7 +278,7 @@ void Plant::update_body(double dt, bool initialise) {
   const TrackParams& tp = machine_.track;
   const double v = 0.5 * (state_.ground_speed[0] + state_.ground_speed[1]);
   const double yaw_rate = (state_.ground_speed[1] - state_.ground_speed[0]) / tp.gauge;
-  const Eigen::Matrix3d R_prev = rotation_zyx(yaw_, pitch_, roll_);
+  const Eigen::Matrix3d R_prev = geometry::R_from_rpy(roll_, pitch_, yaw_);
   if (!initialise) {
     const Eigen::Vector3d fwd = R_prev.col(0);
     x_ += v * fwd.x() * dt;
@@ -336,7 +330,7 @@ void Plant::update_body(double dt, bool initialise) {
     settle(roll_, roll_rate_, roll_t);
     settle(zc_, zc_rate_, zc_t);
   }
-  const Eigen::Matrix3d R_IV = rotation_zyx(yaw_, pitch_, roll_);
+  const Eigen::Matrix3d R_IV = geometry::R_from_rpy(roll_, pitch_, yaw_);
   // The body turns about the contact centre C, which is at (x_c, 0, z_g) in V.
   const Eigen::Vector3d p_IC(x_, y_, zc_);
   const Eigen::Vector3d p_IV =

@@ -18,72 +18,6 @@ using dozer::config::Range;
 using dozer::config::non_negative;
 using dozer::config::positive;
 
-void read(const Node& n, BodyParams& b) {
-  n.get("mass", b.mass, Range{1000, 100000});
-  n.get("cg_height", b.cg_height, positive());
-  n.get("yaw_inertia", b.yaw_inertia, positive());
-}
-void read(const Node& n, TrackParams& t) {
-  n.get("length_on_ground", t.length_on_ground, positive());
-  n.get("width", t.width, positive());
-  n.get("gauge", t.gauge, positive());
-  n.get("contact_centre_x_V", t.contact_centre_x_V);
-  n.get("ground_z_V", t.ground_z_V);
-  n.get("wheel_radius", t.wheel_radius, positive());
-  n.get("speed_lag", t.speed_lag, positive());
-  n.get("max_speed", t.max_speed, positive());
-  n.get("samples_per_track", t.samples_per_track, Range{2, 50});
-  n.get("suspension_frequency", t.suspension_frequency, positive());
-  n.get("suspension_damping", t.suspension_damping, positive());
-}
-void read(const Node& n, LinkageParams& l) {
-  n.get("p_VP", l.p_VP);
-  n.get("r_PE", l.r_PE);
-  n.get("p_VC", l.p_VC);
-  n.get("r_PD", l.r_PD);
-  n.get("arm_y", l.arm_y, positive());
-  n.get("beta_min", l.beta_min, Range{-1.5, 1.5});
-  n.get("beta_max", l.beta_max, Range{-1.5, 1.5});
-}
-void read(const Node& n, ValveParams& v) {
-  n.get("deadband", v.deadband, Range{0, 0.9});
-  n.get("lag", v.lag, positive());
-  n.get("rated_flow", v.rated_flow, positive());
-  n.get("max_flow", v.max_flow, positive());
-  n.get("piston_area", v.piston_area, positive());
-  n.get("annulus_area", v.annulus_area, positive());
-  n.get("cylinders", v.cylinders, Range{1, 8});
-  n.get("command_timeout", v.command_timeout, positive());
-}
-void read(const Node& n, HstParams& h) {
-  n.get("gear_ratio", h.gear_ratio, positive());
-  n.get("relative_displacement", h.relative_displacement, Range{0.01, 1});
-  n.get("max_displacement", h.max_displacement, positive());
-  n.get("hydromech_efficiency", h.hydromech_efficiency, Range{0.01, 1});
-  n.get("pressure_lag", h.pressure_lag, positive());
-  n.get("relief_pressure", h.relief_pressure, positive());
-}
-void read(const Node& n, BladeParams& b) {
-  n.get("width", b.width, positive());
-  n.get("height", b.height, positive());
-  n.get("capacity", b.capacity, positive());
-  n.get("r_E_top", b.r_E_top);
-  n.get("mast_y", b.mast_y, non_negative());
-  n.get("mast_height", b.mast_height, non_negative());
-  n.get("mast_radius", b.mast_radius, non_negative());
-  n.get("arm_radius", b.arm_radius, non_negative());
-  n.get("r_E_arm", b.r_E_arm);
-}
-void read(const Node& n, MachineParams& m) {
-  n.get("name", m.name);
-  n.get("body", m.body);
-  n.get("track", m.track);
-  n.get("linkage", m.linkage);
-  n.get("valve", m.valve);
-  n.get("hst", m.hst);
-  n.get("blade", m.blade);
-}
-
 void read(const Node& n, SoilParams& s) {
   n.get("bank_density", s.bank_density, positive());
   n.get("swell", s.swell, Range{1, 2});
@@ -160,12 +94,6 @@ void read(const Node& n, ScenarioFile& f) {
   n.get("duration", s.duration, positive());
   n.get("pass_length", s.pass_length, positive());
   n.get("sensors", f.sensors);
-}
-
-MachineParams load_machine(const std::filesystem::path& file) {
-  auto m = dozer::config::load_file<MachineParams>(file);
-  validate(m);
-  return m;
 }
 
 ScenarioFile load_scenario(const std::filesystem::path& file) {

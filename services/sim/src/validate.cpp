@@ -22,44 +22,6 @@ void non_negative(const std::string& f, double v) {
 
 }  // namespace
 
-void validate(const MachineParams& m) {
-  positive("body.mass", m.body.mass);
-  positive("body.cg_height", m.body.cg_height);
-  positive("track.length_on_ground", m.track.length_on_ground);
-  positive("track.width", m.track.width);
-  positive("track.gauge", m.track.gauge);
-  positive("track.wheel_radius", m.track.wheel_radius);
-  positive("track.speed_lag", m.track.speed_lag);
-  positive("track.max_speed", m.track.max_speed);
-  require(m.track.samples_per_track >= 2, "track.samples_per_track", m.track.samples_per_track,
-          ">= 2");
-  positive("track.suspension_frequency", m.track.suspension_frequency);
-  positive("track.suspension_damping", m.track.suspension_damping);
-  require(m.linkage.beta_min < m.linkage.beta_max, "linkage.beta_min", m.linkage.beta_min,
-          "< linkage.beta_max");
-  positive("linkage.arm_y", m.linkage.arm_y);
-  require(m.valve.deadband >= 0.0 && m.valve.deadband < 1.0, "valve.deadband", m.valve.deadband,
-          "in [0, 1)");
-  positive("valve.lag", m.valve.lag);
-  positive("valve.max_flow", m.valve.max_flow);
-  positive("valve.piston_area", m.valve.piston_area);
-  positive("valve.annulus_area", m.valve.annulus_area);
-  require(m.valve.cylinders >= 1, "valve.cylinders", m.valve.cylinders, ">= 1");
-  positive("valve.command_timeout", m.valve.command_timeout);
-  positive("hst.gear_ratio", m.hst.gear_ratio);
-  require(m.hst.relative_displacement > 0.0 && m.hst.relative_displacement <= 1.0,
-          "hst.relative_displacement", m.hst.relative_displacement, "in (0, 1]");
-  positive("hst.max_displacement", m.hst.max_displacement);
-  require(m.hst.hydromech_efficiency > 0.0 && m.hst.hydromech_efficiency <= 1.0,
-          "hst.hydromech_efficiency", m.hst.hydromech_efficiency, "in (0, 1]");
-  positive("hst.pressure_lag", m.hst.pressure_lag);
-  positive("hst.relief_pressure", m.hst.relief_pressure);
-  positive("blade.width", m.blade.width);
-  positive("blade.height", m.blade.height);
-  positive("blade.capacity", m.blade.capacity);
-  non_negative("blade.mast_height", m.blade.mast_height);
-}
-
 void validate(const Scenario& s) {
   const TerrainSpec& t = s.terrain;
   require(t.x_max > t.x_min, "terrain.x_max", t.x_max, "> terrain.x_min");

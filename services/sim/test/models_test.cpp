@@ -64,14 +64,16 @@ TEST(Valve, FirstOrderLag) {
 }
 
 TEST(Valve, DeadbandAndSaturation) {
-  ValveParams v;  // deadband 0.1, rated 130 L/min, pump 100 L/min, 2 × (6.36e-3, 4.40e-3) m²
+  // deadband 0.1, rated 2.1667e-3 m³/s (≈ 130 L/min), pump 1.6667e-3 m³/s (≈ 100 L/min),
+  // 2 × (6.36e-3, 4.40e-3) m² (config/machine/dh13k.yaml)
+  ValveParams v;
   EXPECT_EQ(ValveModel::flow(0.08, v), 0.0);
   EXPECT_EQ(ValveModel::flow(-0.1, v), 0.0);
-  // spool 0.55 -> opening (0.55 − 0.1)/0.9 = 0.5 -> 65 L/min = 1.08333e-3 m³/s
-  EXPECT_NEAR(ValveModel::flow(0.55, v), 1.08333e-3, 1e-8);
+  // spool 0.55 -> opening (0.55 − 0.1)/0.9 = 0.5 -> 0.5 · 2.1667e-3 = 1.08335e-3 m³/s
+  EXPECT_NEAR(ValveModel::flow(0.55, v), 1.08335e-3, 1e-12);
   // spool 0.9 -> 115.6 L/min, above the pump: saturates at 100 L/min, as does full spool.
-  EXPECT_NEAR(ValveModel::flow(0.9, v), 100.0 / 60000.0, 1e-12);
-  EXPECT_NEAR(ValveModel::flow(1.0, v), 100.0 / 60000.0, 1e-12);
+  EXPECT_NEAR(ValveModel::flow(0.9, v), 1.6667e-3, 1e-12);
+  EXPECT_NEAR(ValveModel::flow(1.0, v), 1.6667e-3, 1e-12);
   // Raising retracts through the annulus: 1.6667e-3 / (2·4.40e-3) = 0.18939 m/s.
   EXPECT_NEAR(ValveModel::cylinder_speed(100.0 / 60000.0, v), -0.18939, 1e-5);
   // Lowering extends through the piston side: 1.6667e-3 / (2·6.36e-3) = 0.13103 m/s.

@@ -1,32 +1,18 @@
 #include "dozer/sim/sensors/gnss.hpp"
 
-#include <GeographicLib/LocalCartesian.hpp>
-
 #include <cmath>
-#include <numbers>
 #include <random>
+
+#include "dozer/geometry/rotation.hpp"
 
 namespace dozer::sim::sensors {
 
-struct Gnss::Geo {
-  GeographicLib::LocalCartesian lc;
-};
-
-double heading_from_yaw(double yaw) {
-  double h = 0.5 * std::numbers::pi - yaw;
-  h = std::fmod(h, 2.0 * std::numbers::pi);
-  if (h < 0.0) {
-    h += 2.0 * std::numbers::pi;
-  }
-  return h;
-}
-
-Gnss::Gnss(const GnssParams& params, Rng rng)
+Gnss::Gnss(const GnssParams& params, const MachineParams& machine, Rng rng)
     : params_(params),
+      mount_(machine.mounts.gnss),
       rng_(std::move(rng)),
       clock_(params.rate_hz),
-      geo_(std::make_unique<Geo>(Geo{GeographicLib::LocalCartesian(params.origin.lat_deg, params.origin.lon_deg,
-                                                                   params.origin.h)})),
+      frame_(machine.origin),
       quality_(params.initial),
       wander_e_(params.tau_float, params.sigma_float_h),
       wander_n_(params.tau_float, params.sigma_float_h),
@@ -100,7 +86,7 @@ GnssSample Gnss::measure(double t, const Eigen::Isometry3d& X_IV) {
     s.hdop = 9.9;
     return s;
   }
-  const Eigen::Vector3d p_IA_I = X_IV * params_.p_VA_V;
+  const Eigen::Vector3d p_IA_I = X_IV * mount_.p_VA_V;
   Eigen::Vector3d e(params_.sigma_fixed_h * std_normal(rng_), params_.sigma_fixed_h * std_normal(rng_),
                     params_.sigma_fixed_v * std_normal(rng_));
   s.sigma_east = params_.sigma_fixed_h;
@@ -124,14 +110,15 @@ GnssSample Gnss::measure(double t, const Eigen::Isometry3d& X_IV) {
   }
   s.p_IA_I = p_IA_I + e;
   s.has_position = true;
-  const Eigen::Vector3d llh = to_geodetic(s.p_IA_I);
+  const Eigen::Vector3d llh = frame_.to_geodetic(s.p_IA_I);
   s.lat_deg = llh.x();
   s.lon_deg = llh.y();
   s.h = llh.z();
 
-  const Eigen::Vector3d x_V_I = X_IV.linear().col(0);
-  const double yaw = std::atan2(x_V_I.y(), x_V_I.x());
-  s.heading = heading_from_yaw(yaw + s.sigma_heading * std_normal(rng_));
+  // The baseline's direction in I; for baseline_V = x_V this is yaw_of(R_IV).
+  const Eigen::Vector3d b_I = X_IV.linear() * mount_.baseline_V;
+  const double yaw = std::atan2(b_I.y(), b_I.x());
+  s.heading = geometry::true_heading_from_yaw(yaw + s.sigma_heading * std_normal(rng_));
   s.has_heading = true;
   return s;
 }
@@ -155,20 +142,6 @@ std::optional<GnssSample> Gnss::pop_delivered(double t) {
   GnssSample s = pending_.front();
   pending_.pop_front();
   return s;
-}
-
-Eigen::Vector3d Gnss::to_geodetic(const Eigen::Vector3d& p_I) const {
-  double lat = 0.0;
-  double lon = 0.0;
-  double h = 0.0;
-  geo_->lc.Reverse(p_I.x(), p_I.y(), p_I.z(), lat, lon, h);
-  return {lat, lon, h};
-}
-
-Eigen::Vector3d Gnss::to_local(double lat_deg, double lon_deg, double h) const {
-  Eigen::Vector3d p;
-  geo_->lc.Forward(lat_deg, lon_deg, h, p.x(), p.y(), p.z());
-  return p;
 }
 
 }  // namespace dozer::sim::sensors

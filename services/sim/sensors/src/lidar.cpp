@@ -53,21 +53,11 @@ bool may_hit(const Ball& b, const Eigen::Vector3d& o, const Eigen::Vector3d& d, 
 
 }  // namespace
 
-Eigen::Isometry3d lidar_mount(const LidarParams& p) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = (Eigen::AngleAxisd(p.rpy_VS.z(), Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(p.rpy_VS.y(), Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(p.rpy_VS.x(), Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  X.translation() = p.p_VS_V;
-  return X;
-}
-
 Lidar::Lidar(const LidarParams& params, const MachineParams& machine, Rng rng)
     : params_(params),
       machine_(machine),
       rng_(std::move(rng)),
-      X_VS_(lidar_mount(params)),
+      X_VS_(machine.mounts.lidar.X_VS()),
       clock_(1.0 / params.pattern.frame_period) {
   if (!(params.range_min >= 0.0) || !(params.range_max > params.range_min)) {
     throw std::invalid_argument("lidar: need 0 <= range_min < range_max, got " + std::to_string(params.range_min) +

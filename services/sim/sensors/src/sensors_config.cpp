@@ -81,12 +81,6 @@ void read(const Node& n, JoystickParams& p) {
   outages(n, p.outages);
 }
 
-void read(const Node& n, GeodeticOrigin& o) {
-  n.get("lat_deg", o.lat_deg, Range{-90.0, 90.0});
-  n.get("lon_deg", o.lon_deg, Range{-180.0, 180.0});
-  n.get("h", o.h, Range{-1000.0, 10000.0});
-}
-
 void read(const Node& n, FixEpisode& e) {
   n.require("t_begin", e.t_begin);
   n.require("quality", e.quality);
@@ -104,8 +98,6 @@ void read(const Node& n, FixMarkovParams& m) {
 void read(const Node& n, GnssParams& p) {
   n.get("rate_hz", p.rate_hz, Range{0.1, 100.0});
   n.get("latency", p.latency, Range{0.0, 2.0});
-  n.get("p_VA_V", p.p_VA_V);
-  n.get("origin", p.origin);
   n.get("episodes", p.episodes);
   for (std::size_t i = 1; i < p.episodes.size(); ++i) {
     n.expect(p.episodes[i].t_begin >= p.episodes[i - 1].t_begin, "episodes", "t_begin must not decrease");
@@ -147,8 +139,6 @@ void read(const Node& n, DustParams& p) {
 
 void read(const Node& n, LidarParams& p) {
   n.get("pattern", p.pattern);
-  n.get("p_VS_V", p.p_VS_V);
-  n.get("rpy_VS", p.rpy_VS);
   n.get("range_min", p.range_min, non_negative());
   n.get("range_max", p.range_max, positive());
   n.expect(p.range_max > p.range_min, "range_max", "must be > range_min");

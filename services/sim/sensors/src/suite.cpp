@@ -1,5 +1,7 @@
 #include "dozer/sim/sensors/suite.hpp"
 
+#include "dozer/geometry/rotation.hpp"
+
 namespace dozer::sim::sensors {
 
 namespace {
@@ -23,7 +25,7 @@ SensorSuite::SensorSuite(const SensorsConfig& config, const MachineParams& machi
       track_rpm_(config.track_rpm, stream(seed, Stream::kTrackRpm)),
       hst_pressure_(config.hst_pressure, stream(seed, Stream::kHstPressure)),
       joystick_(config.joystick, stream(seed, Stream::kJoystick)),
-      gnss_(config.gnss, stream(seed, Stream::kGnss)),
+      gnss_(config.gnss, machine, stream(seed, Stream::kGnss)),
       lidar_(config.lidar, machine, stream(seed, Stream::kLidar)) {}
 
 void SensorSuite::step(const PlantState& state, const Terrain& terrain, const OperatorInput& input,
@@ -34,10 +36,7 @@ void SensorSuite::step(const PlantState& state, const Terrain& terrain, const Op
   track_rpm_.step(state, out.track_rpm);
   hst_pressure_.step(state, out.hst_pressure);
   joystick_.step(state.t, input, out.joystick);
-  Eigen::Isometry3d X_IV = Eigen::Isometry3d::Identity();
-  X_IV.linear() = state.q_IV.normalized().toRotationMatrix();
-  X_IV.translation() = state.p_IV_I;
-  gnss_.step(state.t, X_IV);
+  gnss_.step(state.t, geometry::make_pose(state.p_IV_I, state.q_IV));
   while (auto g = gnss_.pop_delivered(state.t)) {
     out.gnss.push_back(*g);
   }

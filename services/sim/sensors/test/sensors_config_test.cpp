@@ -27,8 +27,6 @@ hst_pressure: {lag: 0.02}
 joystick: {rate_hz: 20}
 gnss:
   latency: 0.1
-  p_VA_V: [-0.5, 0.6, 2.4]
-  origin: {lat_deg: 60.0, lon_deg: 25.0, h: 30.0}
   episodes:
     - {t_begin: 0, quality: fixed}
     - {t_begin: 30, quality: float}
@@ -48,8 +46,6 @@ lidar:
   EXPECT_EQ(c.track_rpm.noise.sigma, 0.3);
   EXPECT_EQ(c.hst_pressure.lag, 0.02);
   EXPECT_EQ(c.joystick.rate_hz, 20.0);
-  EXPECT_EQ(c.gnss.p_VA_V.y(), 0.6);
-  EXPECT_EQ(c.gnss.origin.lat_deg, 60.0);
   ASSERT_EQ(c.gnss.episodes.size(), 3U);
   EXPECT_EQ(c.gnss.episodes[1].quality, FixQuality::kFloat);
   EXPECT_EQ(c.gnss.episodes[2].quality, FixQuality::kLost);
@@ -67,6 +63,10 @@ TEST(SensorsConfig, RejectsUnknownKeysAndBadValues) {
   EXPECT_THROW(load_sensors_string("gnss: {episodes: [{t_begin: 5, quality: fixed}, {t_begin: 1, quality: lost}]}"),
                dozer::config::Error);
   EXPECT_THROW(load_sensors_string("lidar: {outages: [{t_begin: 3, t_end: 1}]}"), dozer::config::Error);
+  // Mounts and the origin of I are the machine description's, not a scenario's sensor keys.
+  EXPECT_THROW(load_sensors_string("gnss: {p_VA_V: [0, 0, 1]}"), dozer::config::Error);
+  EXPECT_THROW(load_sensors_string("gnss: {origin: {lat_deg: 60}}"), dozer::config::Error);
+  EXPECT_THROW(load_sensors_string("lidar: {rpy_VS: [0, 0.4, 0]}"), dozer::config::Error);
   try {
     load_sensors_string("track_rpm:\n  step: -1\n", "scenario.yaml");
     FAIL() << "no error";

@@ -1,9 +1,11 @@
-// YAML reading for the simulator (library dozer::sim_config, uses dozer::config): machine
-// parameters (config/machine/*.yaml) and scenarios (config/scenarios/*.yaml). The plant core
-// (dozer::sim_plant) does no file I/O; this is its boundary. Key names equal the struct member
-// names in machine.hpp / scenario.hpp; unknown keys are errors.
+// YAML reading for the simulator (library dozer::sim_config, uses dozer::config): scenarios
+// (config/scenarios/*.yaml) and, through dozer::machine_config, the machine description
+// (config/machine/*.yaml). The plant core (dozer::sim_plant) does no file I/O; this is its
+// boundary. Key names equal the struct member names in scenario.hpp and
+// common/machine/include/dozer/machine/machine.hpp; unknown keys are errors.
 #pragma once
 
+#include "dozer/machine/machine_config.hpp"
 #include "dozer/sim/machine.hpp"
 #include "dozer/sim/scenario.hpp"
 
@@ -31,13 +33,12 @@ struct ScenarioFile {
 };
 
 // Throw dozer::config::Error (file:line:col: key = value: expected) or std::invalid_argument
-// (cross-field checks of validate()).
-MachineParams load_machine(const std::filesystem::path& file);
+// (cross-field checks of validate()). load_machine is dozer::machine::load_machine.
+using machine::load_machine;
 ScenarioFile load_scenario(const std::filesystem::path& file);
 ScenarioFile load_scenario_string(const std::string& yaml, const std::string& name = "<string>");
 
 // dozer::config read functions (found by ADL).
-void read(const dozer::config::Node& n, MachineParams& m);
 void read(const dozer::config::Node& n, ScenarioFile& s);
 
 }  // namespace dozer::sim

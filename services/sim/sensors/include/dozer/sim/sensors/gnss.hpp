@@ -1,9 +1,11 @@
 // Simulated dual-antenna RTK-GNSS receiver at 10 Hz: what a receiver puts into GGA (position of
 // the main antenna a, fix quality), HDT (true heading) and GST (reported standard deviations).
 //
-// Position: p_IA_I = p_IV_I + R_IV p_VA_V, plus an error e_I (east, north, up) that depends on
-// the fix quality, converted to WGS84 latitude/longitude/ellipsoidal height around the worksite
-// origin with GeographicLib::LocalCartesian (I is the ENU tangent plane there, DESIGN §4).
+// Position: p_IA_I = p_IV_I + R_IV p_VA_V (p_VA_V: the machine description's mounts.gnss),
+// plus an error e_I (east, north, up) that depends on the fix quality, converted to WGS84
+// latitude/longitude/ellipsoidal height by dozer::geometry::WorksiteFrame around the machine
+// description's origin (I is the ENU tangent plane there, DESIGN §4). Heading: the true heading
+// of R_IV · baseline_V (mounts.gnss.baseline_V).
 //   fixed (4): e = white noise, sigma_fixed_h / sigma_fixed_v (≈ 1–2 cm);
 //   float (5): e = Gauss-Markov wander (sigma_float_*, tau_float) + fixed-level white noise;
 //              the wander starts from zero when float begins, so the solution drifts away;
@@ -16,24 +18,19 @@
 
 #include <cstdint>
 #include <deque>
-#include <memory>
 #include <optional>
 #include <vector>
 
 #include <Eigen/Geometry>
 
+#include "dozer/geometry/worksite_frame.hpp"
+#include "dozer/sim/machine.hpp"
 #include "dozer/sim/sensors/noise.hpp"
 
 namespace dozer::sim::sensors {
 
 // GGA fix quality indicator values the simulator produces.
 enum class FixQuality : std::uint8_t { kLost = 0, kFixed = 4, kFloat = 5 };
-
-struct GeodeticOrigin {
-  double lat_deg = 61.4981;  // [deg] WGS84 latitude of the origin of I (Tampere, Finland)
-  double lon_deg = 23.7610;  // [deg]
-  double h = 120.0;          // [m] ellipsoidal height
-};
 
 // From t_begin [s] on the receiver reports `quality` (until the next episode).
 struct FixEpisode {
@@ -53,8 +50,6 @@ struct FixMarkovParams {
 struct GnssParams {
   double rate_hz = 10.0;
   double latency = 0.05;                                 // [s] measurement → delivery
-  Eigen::Vector3d p_VA_V = Eigen::Vector3d(-1.0, 0.5, 2.2);  // [m] main antenna lever arm in V
-  GeodeticOrigin origin;
   // Fix quality: scripted when `episodes` is non-empty, else Markov from `initial`.
   std::vector<FixEpisode> episodes;
   bool markov = false;  // with no episodes: Markov chain (true) or always `initial` (false)
@@ -90,12 +85,10 @@ struct GnssSample {
   double age_of_corrections = 0.0;  // [s] (for GGA)
 };
 
-// ENU heading convention: yaw ψ about z_I from east → heading = π/2 - ψ (clockwise from north).
-double heading_from_yaw(double yaw);
-
 class Gnss {
  public:
-  Gnss(const GnssParams& params, Rng rng);
+  // The antenna mount and the origin of I are the machine's (machine.mounts.gnss, machine.origin).
+  Gnss(const GnssParams& params, const MachineParams& machine, Rng rng);
   ~Gnss();
   Gnss(Gnss&&) noexcept;
   Gnss& operator=(Gnss&&) noexcept;
@@ -111,19 +104,18 @@ class Gnss {
   // The quality scripted for time t (episodes only; the initial quality before the first).
   static FixQuality scripted_quality(const std::vector<FixEpisode>& episodes, FixQuality initial, double t);
 
-  // WGS84 ↔ I for this receiver's origin (GeographicLib::LocalCartesian).
-  Eigen::Vector3d to_geodetic(const Eigen::Vector3d& p_I) const;  // (lat_deg, lon_deg, h)
-  Eigen::Vector3d to_local(double lat_deg, double lon_deg, double h) const;
+  // WGS84 ↔ I at the machine's origin.
+  const geometry::WorksiteFrame& frame() const { return frame_; }
 
  private:
   void advance_quality(double t);
   GnssSample measure(double t, const Eigen::Isometry3d& X_IV);
 
   GnssParams params_;
+  machine::GnssMount mount_;
   Rng rng_;
   RateClock clock_;
-  struct Geo;
-  std::unique_ptr<Geo> geo_;
+  geometry::WorksiteFrame frame_;
   FixQuality quality_;
   double quality_until_ = 0.0;  // [s] Markov: end of the current dwell
   bool started_ = false;

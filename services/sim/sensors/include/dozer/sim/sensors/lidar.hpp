@@ -1,4 +1,5 @@
-// Simulated Hokuyo YVT-35LX lidar on the cabin roof (mount X_VS), 20 Hz frames of 2590 points.
+// Simulated Hokuyo YVT-35LX lidar on the cabin roof (mount X_VS: the machine description's
+// mounts.lidar, the one the mapper uses), 20 Hz frames of 2590 points.
 //
 // Each beam of the scan pattern (scan_pattern.hpp) is cast at its own firing time with the
 // plant state of the step that reached it, so a frame shows the machine's motion like the real
@@ -57,9 +58,6 @@ struct DustParams {
 
 struct LidarParams {
   ScanPatternParams pattern;
-  // Mount of s in V: on the cabin roof, looking forward and pitched 25° down.
-  Eigen::Vector3d p_VS_V = Eigen::Vector3d(0.8, 0.0, 1.3);  // [m]
-  Eigen::Vector3d rpy_VS = Eigen::Vector3d(0.0, 0.436332312998582, 0.0);  // [rad] roll, pitch, yaw (Z-Y-X)
   double range_min = 0.3;        // [m]
   double range_max = 35.0;       // [m]
   double sigma_range = 0.015;    // [m] (YVT-35LX accuracy ±15 mm class)
@@ -73,12 +71,9 @@ struct LidarParams {
   std::vector<Outage> outages;   // frames starting inside are not delivered
 };
 
-// X_VS from the position and Z-Y-X roll/pitch/yaw above.
-Eigen::Isometry3d lidar_mount(const LidarParams& params);
-
 class Lidar {
  public:
-  // Throws std::invalid_argument on an invalid pattern or ranges.
+  // Throws std::invalid_argument on an invalid pattern or ranges. X_VS = machine.mounts.lidar.
   Lidar(const LidarParams& params, const MachineParams& machine, Rng rng);
 
   // Casts the beams whose firing time fell due up to state.t. When a frame is complete, swaps

@@ -2,7 +2,9 @@
 // dozer::sim_sensors_config, uses dozer::config; the sensor core does no file I/O). Key names
 // equal the member names in imu.hpp, machine_sensors.hpp, gnss.hpp, lidar.hpp and
 // scan_pattern.hpp; every key is optional (defaults in those headers, schema in
-// docs/simulator.md "Sensors"); unknown keys and out-of-range values are errors.
+// docs/simulator.md "Sensors"); unknown keys and out-of-range values are errors. Noise, rates,
+// outages and fix episodes only: sensor mounts and the origin of I are the machine
+// description's (config/machine/*.yaml `mounts:`, `origin:`).
 #pragma once
 
 #include <string>
@@ -32,7 +34,6 @@ void read(const dozer::config::Node& n, LiftJointParams& p);
 void read(const dozer::config::Node& n, TrackRpmParams& p);
 void read(const dozer::config::Node& n, HstPressureParams& p);
 void read(const dozer::config::Node& n, JoystickParams& p);
-void read(const dozer::config::Node& n, GeodeticOrigin& o);
 void read(const dozer::config::Node& n, FixEpisode& e);
 void read(const dozer::config::Node& n, FixMarkovParams& m);
 void read(const dozer::config::Node& n, GnssParams& p);
