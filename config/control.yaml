@@ -1,4 +1,10 @@
 # dozer-control configuration. Unknown keys are errors; every key is optional (defaults shown).
+# The machine description: linkage, valve, HST, tracks, mass, GNSS antenna, origin of I. Found like
+# a default config file (working directory, source tree, /etc/dozer/machine/, docs/operations.md);
+# in-process runs (dozer-sim --in-process) give the controller the plant's machine instead.
+machine: config/machine/dh13k.yaml
+# machine_override:           # the controller's model only, when a study wants it to differ from
+#   linkage: {r_PE: [2.90, -0.40]}  # the machine (machine-file schema, every key optional)
 dds:
   domain: 42                  # DDS domain id
   profile_file: ""            # Fast DDS XML; empty: $DOZER_FASTDDS_PROFILE or deploy/fastdds/loopback.xml
@@ -33,7 +39,6 @@ rt:                           # the real-time shell (docs/control.md "Service")
   lock_memory: true           # mlockall; warns and continues when not permitted (CAP_IPC_LOCK)
   fifo_priority: 80           # SCHED_FIFO priority of the loop thread; 0: normal scheduling (warns)
   cpu: -1                     # pin the loop thread to this CPU; -1: no pinning
-  origin: {lat_deg: 61.4981, lon_deg: 23.7610, h: 120.0}  # WGS84 origin of I (as dozer-sim's GNSS)
   geoid_separation: 18.0      # [m] when a GGA leaves it empty (altitude MSL + this = ellipsoidal h)
   joystick_timeout: 0.1       # [s] OPERATOR_JOYSTICK safety-frame timeout
 map_check:                    # nominal path vs the mirrored map tiles before use

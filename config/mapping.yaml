@@ -1,4 +1,7 @@
 # dozer-mapping configuration. Unknown keys are errors; every key is optional (defaults shown).
+# The machine description: lidar mount X_VS and self-filter boxes (found as for control.yaml;
+# in-process runs give the mapper the plant's machine). machine_override: as in control.yaml.
+machine: config/machine/dh13k.yaml
 dds:
   domain: 42                  # DDS domain id
   profile_file: ""            # Fast DDS XML; empty: $DOZER_FASTDDS_PROFILE or deploy/fastdds/loopback.xml
@@ -29,13 +32,7 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     range_max: 30.0           # [m]
     outlier_jump: 0.3         # [m] adjacent-point outlier test (paper §III.B)
     outlier_jump_rel: 0.05    # [1] of the range
-    boxes_V:                  # machine body, cab, push arms, in V [m]
-      - {min: [-3.5, -1.6, -1.0], max: [2.2, 1.6, 2.8]}
-    boxes_E:                  # blade and masts, in e (moves with the lift) [m]
-      - {min: [-0.8, -1.9, -0.15], max: [2.0, 1.9, 2.8]}
-  mount:                      # X_VS of the lidar
-    p_VS_V: [0.8, 0.0, 1.3]   # [m]
-    rpy_VS: [0.0, 0.436332312998582, 0.0]  # [rad] roll, pitch, yaw (Z-Y-X)
+    # self filter boxes: the machine file's self_filter
   obstacle:                   # OctoMap layer of what stands above the terrain
     enabled: true
     height_above_ground: 0.6  # [m]

@@ -3,7 +3,7 @@
 set(DOZER_SYSCONFDIR "/etc/dozer" CACHE PATH "Installed system config directory of dozer")
 
 dozer_add_library(NAME service
-  SOURCES src/shell.cpp src/health.cpp src/paths.cpp
-  DEPS dozer::dds dozer::config dozer::log CLI11::CLI11 spdlog::spdlog PkgConfig::SYSTEMD
-  TESTS test/health_test.cpp test/paths_test.cpp test/shell_test.cpp)
+  SOURCES src/shell.cpp src/health.cpp src/paths.cpp src/machine.cpp
+  DEPS dozer::dds dozer::config dozer::machine_config dozer::log CLI11::CLI11 spdlog::spdlog PkgConfig::SYSTEMD
+  TESTS test/health_test.cpp test/paths_test.cpp test/shell_test.cpp test/machine_test.cpp)
 target_compile_definitions(dozer_service PRIVATE DOZER_SYSCONFDIR="${DOZER_SYSCONFDIR}")

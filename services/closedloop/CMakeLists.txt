@@ -4,5 +4,5 @@
 dozer_add_library(NAME closedloop
   SOURCES src/summary.cpp src/closed_loop.cpp src/recording.cpp
   DEPS dozer::sim_runner dozer::control_core dozer::mapping_core
-  PRIVATE_DEPS dozer::mapping_config dozer::config yaml-cpp
+  PRIVATE_DEPS dozer::mapping_config dozer::machine_config dozer::geometry dozer::config yaml-cpp
   TESTS test/summary_test.cpp)

@@ -19,6 +19,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "dozer/control/machine_model.hpp"
 #include "dozer/control/params.hpp"
 #include "dozer/control_rt/rt_loop.hpp"
 #include "dozer/dds/endpoint.hpp"
@@ -26,6 +27,7 @@
 #include "dozer/dds/time.hpp"
 #include "dozer/rt/realtime.hpp"
 #include "dozer/rt/stats.hpp"
+#include "dozer/service/machine.hpp"
 #include "dozer/service/shell.hpp"
 #include "dozer_msgs/msg/ControlStatusPubSubTypes.h"
 #include "dozer_msgs/msg/MapTilePubSubTypes.h"
@@ -39,6 +41,8 @@ using dozer::control_rt::Snapshot;
 namespace msg = dozer_msgs::msg;
 
 struct ControlConfig : dozer::service::CommonConfig {
+  std::string machine = "config/machine/dh13k.yaml";  // machine description (control::apply)
+  dozer::machine::Override machine_override;          // the controller's model ≠ the machine
   dozer::control::ControlParams control;        // `control:` section (docs/control.md)
   dozer::control_rt::RtConfig rt;               // `rt:` transports and scheduling
   dozer::control_rt::MapCheckParams map_check;  // `map_check:` nominal path vs map mirror
@@ -46,6 +50,8 @@ struct ControlConfig : dozer::service::CommonConfig {
 
 void read(const dozer::config::Node& n, ControlConfig& c) {
   dozer::service::read_common(n, c);
+  n.get("machine", c.machine, dozer::config::non_empty());
+  n.get("machine_override", c.machine_override);
   n.get("control", c.control);
   n.get("rt", c.rt);
   n.get("map_check", c.map_check);
@@ -410,6 +416,10 @@ int main(int argc, char** argv) {
   return dozer::service::run<ControlConfig>(
       argc, argv, spec, [](dozer::service::Context<ControlConfig>& ctx) -> std::shared_ptr<void> {
         try {
+          const auto m = dozer::service::load_machine(ctx.config.machine, ctx.config.machine_override,
+                                                      ctx.config_path);
+          dozer::control::apply(m, ctx.config.control);
+          ctx.config.rt.origin = m.origin;
           return std::make_shared<ControlApp>(ctx);
         } catch (const dozer::config::Error&) {
           throw;

@@ -5,10 +5,11 @@ find_package(octomap REQUIRED)
 dozer_add_library(NAME mapping_core
   SOURCES core/src/params.cpp core/src/pose_history.cpp core/src/elevation_map.cpp
           core/src/integrator.cpp core/src/nominal_path.cpp core/src/obstacles.cpp
-  DEPS Eigen3::Eigen dozer::spline
+          core/src/machine_model.cpp
+  DEPS Eigen3::Eigen dozer::spline dozer::machine
   PRIVATE_DEPS ${OCTOMAP_LIBRARIES}
   TESTS core/test/elevation_map_test.cpp core/test/integrator_test.cpp
-        core/test/nominal_path_test.cpp core/test/obstacles_test.cpp)
+        core/test/nominal_path_test.cpp core/test/obstacles_test.cpp core/test/machine_model_test.cpp)
 target_include_directories(dozer_mapping_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 target_include_directories(dozer_mapping_core SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 
@@ -48,7 +49,8 @@ target_compile_definitions(dozer_mapping_pcl PRIVATE ${PCL_DEFINITIONS})
 dozer_add_library(NAME mapping_service
   SOURCES app/src/service_config.cpp app/src/pipeline.cpp app/src/service.cpp
   DEPS dozer::mapping_core dozer::mapping_config dozer::mapping_cloud_msg dozer::mapping_pcl
-       dozer::mapping_store dozer::maptile_msg dozer::spline_msg dozer::service dozer::dds Threads::Threads)
+       dozer::mapping_store dozer::maptile_msg dozer::spline_msg dozer::service dozer::dds
+       dozer::machine_config dozer::geometry Threads::Threads)
 target_include_directories(dozer_mapping_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app/include)
 
 dozer_add_executable(NAME dozer-mapping SOURCES main.cpp DEPS dozer::mapping_service

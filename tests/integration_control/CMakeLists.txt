@@ -7,7 +7,7 @@ endif()
 # Plays dozer-sim's protocol side (CAN tunnel, NMEA, DDS operator command and readers).
 add_executable(control_itest_machine machine.cpp)
 target_link_libraries(control_itest_machine PRIVATE dozer::can dozer::nmea dozer::rt dozer::dds
-                      dozer::idl dozer::control_core dozer::maptile_msg dozer::spline_msg)
+                      dozer::idl dozer::control_core dozer::geometry dozer::maptile_msg dozer::spline_msg)
 dozer_warnings(control_itest_machine)
 
 dozer_add_test(NAME integration_control_test

@@ -25,7 +25,7 @@
 #include "dozer/can/messages.hpp"
 #include "dozer/can/safety.hpp"
 #include "dozer/can/udp_tunnel.hpp"
-#include "dozer/control/geodetic.hpp"
+#include "dozer/geometry/worksite_frame.hpp"
 #include "dozer/control/traction.hpp"
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/participant.hpp"
@@ -67,7 +67,7 @@ int main() {
   to.sin_family = AF_INET;
   to.sin_port = htons(29520);
   to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  const dozer::control::WorksiteFrame frame(dozer::control::GeodeticOrigin{});
+  const dozer::geometry::WorksiteFrame frame(dozer::machine::MachineDescription{}.origin);
   const Eigen::Vector3d r_VA(-1.0, 0.5, 2.2);  // LocalizationParams default lever arm
   const double wheel_r = dozer::control::DriveParams{}.wheel_radius;
 

@@ -11,11 +11,13 @@
 
 #include "dozer/config/config.hpp"
 #include "dozer/control/control_step.hpp"
-#include "dozer/control/geodetic.hpp"
+#include "dozer/control/machine_model.hpp"
 #include "dozer/control/params.hpp"
+#include "dozer/geometry/rotation.hpp"
 #include "dozer/mapping/config.hpp"
 #include "dozer/mapping/elevation_map.hpp"
 #include "dozer/mapping/integrator.hpp"
+#include "dozer/mapping/machine_model.hpp"
 #include "dozer/mapping/nominal_path.hpp"
 #include "dozer/mapping/pose_history.hpp"
 #include "dozer/sim/runner.hpp"
@@ -34,11 +36,6 @@ T load_section(const std::filesystem::path& file, const char* section) {
   YAML::Emitter e;
   e << root[section];
   return config::load_string<T>(e.c_str(), file.string() + " (" + section + ")");
-}
-
-double yaw_of(const Eigen::Quaterniond& q) {
-  const Eigen::Matrix3d r = q.toRotationMatrix();
-  return std::atan2(r(1, 0), r(0, 0));
 }
 
 control::FixQuality quality(sim::sensors::FixQuality q) {
@@ -97,7 +94,7 @@ class Sink : public sim::SimSink {
     }
     if (s.has_heading) {
       in.heading_new = true;
-      in.heading.yaw_I = control::yaw_from_true_heading(s.heading);
+      in.heading.yaw_I = geometry::yaw_from_true_heading(s.heading);
       in.heading.sigma = s.sigma_heading;
     }
   }
@@ -147,8 +144,11 @@ void write_map_csv(const std::filesystem::path& file, const mapping::ElevationMa
 RunResult run_closed_loop(const ClosedLoopOptions& o) {
   sim::RunnerInputs inputs = sim::load_runner_inputs(o.scenario, o.machine);
   if (o.pass_length) inputs.scenario.scenario.pass_length = *o.pass_length;
-  const auto cp = load_section<control::ControlParams>(o.control_config, "control");
-  const auto mp = load_section<mapping::MappingParams>(o.mapping_config, "mapping");
+  auto cp = load_section<control::ControlParams>(o.control_config, "control");
+  auto mp = load_section<mapping::MappingParams>(o.mapping_config, "mapping");
+  // The plant's machine description, with the configs' explicit `machine_override:` if any.
+  control::apply(machine::with_override(inputs.machine, machine::load_override(o.control_config)), cp);
+  mapping::apply(machine::with_override(inputs.machine, machine::load_override(o.mapping_config)), mp);
   if (const std::string err = mapping::validate(mp); !err.empty())
     throw std::invalid_argument(o.mapping_config.string() + ": " + err);
 
@@ -265,7 +265,7 @@ RunResult run_closed_loop(const ClosedLoopOptions& o) {
     if (t + 1e-9 >= next_fit) {
       next_fit += mp.path.period;
       if (out.localization == control::LocStatus::kOk && map.has_time_origin()) {
-        const mapping::NominalPath& p = fitter.fit(map, t, out.p_IE_I, yaw_of(out.q_IV), false, newest_frame_t0);
+        const mapping::NominalPath& p = fitter.fit(map, t, out.p_IE_I, geometry::yaw_of(out.q_IV), false, newest_frame_t0);
         ++res.paths;
         if (paths_csv.is_open()) write_path_row(paths_csv, p, mp.path.d_L);
         if (p.valid) {

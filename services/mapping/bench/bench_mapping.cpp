@@ -61,7 +61,7 @@ struct Scene {
 Scene make_scene(int lines, int per_line) {
   Scene sc;
   sc.params.noise.variance_max = 0.01;
-  sc.X_VS = mount_transform(sc.params.mount);
+  sc.X_VS = sc.params.mount.X_VS();
   for (double t = 0.0; t <= 2.0; t += 0.01) {
     VehicleSample v;
     v.t = t;

@@ -103,8 +103,14 @@ TEST(MappingServiceConfig, ShippedFileAndStoreFolder) {
   const auto c = config::load_file<ServiceConfig>(test::repo("config/mapping.yaml"));
   EXPECT_EQ(validate(c.mapping), "");
   EXPECT_DOUBLE_EQ(c.mapping.grid.resolution, 0.2);
-  EXPECT_FALSE(c.mapping.filter.boxes_V.empty());
-  EXPECT_FALSE(c.mapping.filter.boxes_E.empty());
+  // The self filter and the lidar mount are the machine description's (config/machine).
+  EXPECT_EQ(c.machine, "config/machine/dh13k.yaml");
+  EXPECT_TRUE(c.machine_override.empty());
+  EXPECT_TRUE(c.mapping.filter.boxes_V.empty());
+  const MappingParams p = test::shipped_params();
+  EXPECT_FALSE(p.filter.boxes_V.empty());
+  EXPECT_FALSE(p.filter.boxes_E.empty());
+  EXPECT_EQ(p.mount.p_VS_V, Eigen::Vector3d(0.8, 0.0, 1.3));
   EXPECT_EQ(c.intake.filter, "pcl");
   EXPECT_EQ(c.store.directory, "");
   EXPECT_EQ(resolve_store_directory(c.store, nullptr), "");

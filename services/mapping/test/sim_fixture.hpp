@@ -1,5 +1,6 @@
 // The simulator in-process for the mapping tests: the `gentle` scenario's plant, the YVT-35LX
-// lidar model (with its ground-truth labels) and the mapping parameters of config/mapping.yaml.
+// lidar model (with its ground-truth labels) and the mapping parameters of config/mapping.yaml
+// with the machine description it names (lidar mount, self-filter boxes).
 // Times are plant seconds; vehicle states are the plant's true pose (zero covariance).
 #pragma once
 
@@ -8,6 +9,7 @@
 #include "dozer/config/config.hpp"
 #include "dozer/mapping/cloud_msg.hpp"
 #include "dozer/mapping/config.hpp"
+#include "dozer/mapping/machine_model.hpp"
 #include "dozer/mapping/service_config.hpp"
 #include "dozer/mapping/pose_history.hpp"
 #include "dozer/sim/plant.hpp"
@@ -20,7 +22,10 @@ namespace dozer::mapping::test {
 inline std::string repo(const std::string& rel) { return std::string(DOZER_SOURCE_DIR) + "/" + rel; }
 
 inline MappingParams shipped_params() {
-  return config::load_file<ServiceConfig>(repo("config/mapping.yaml")).mapping;
+  const auto c = config::load_file<ServiceConfig>(repo("config/mapping.yaml"));
+  MappingParams p = c.mapping;
+  apply(machine::load_machine(repo(c.machine), c.machine_override), p);
+  return p;
 }
 
 inline VehicleSample sample_of(const sim::PlantState& s) {

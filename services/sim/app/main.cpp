@@ -542,9 +542,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--pass-length", args.pass_length, "in-process: override the scenario's pass length [m]")
       ->check(CLI::PositiveNumber);
-  app.add_option("--control-config", args.control_config, "in-process: dozer-control config (its control: section)")
+  app.add_option("--control-config", args.control_config, "in-process: dozer-control config (its control: and machine_override: sections; the machine is the plant's)")
       ->capture_default_str();
-  app.add_option("--mapping-config", args.mapping_config, "in-process: dozer-mapping config (its mapping: section)")
+  app.add_option("--mapping-config", args.mapping_config, "in-process: dozer-mapping config (its mapping: and machine_override: sections)")
       ->capture_default_str();
   bool help = false;
   app.add_flag("-h,--help", help);

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "dozer/geometry/rotation.hpp"
+
 namespace dozer::control {
 namespace {
 
@@ -83,8 +85,7 @@ void Localization::initialize_from(const Vec3& f_V_mean, double yaw_I, const Vec
   const double roll = std::atan2(f_V_mean.y(), f_V_mean.z());
   const double pitch = std::atan2(-f_V_mean.x(), std::hypot(f_V_mean.y(), f_V_mean.z()));
   State x;
-  x.q_IV = Eigen::AngleAxisd(yaw_I, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY()) *
-           Eigen::AngleAxisd(roll, Vec3::UnitX());
+  x.q_IV = geometry::q_from_rpy(roll, pitch, yaw_I);
   x.p_IV_I = p_IA_I - x.q_IV * p_.r_VA_V;
   x.v_IV_I = v_IV_I;
   initialize(x, yaw_known);

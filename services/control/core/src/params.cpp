@@ -17,10 +17,6 @@ void read(const config::Node& n, LocalizationParams& p) {
   n.get("k_adapt", p.k_adapt, non_negative());
   n.get("a0", p.a0, non_negative());
   n.get("adapt_window", p.adapt_window, Range{1, 256});
-  n.get("r_VA_V", p.r_VA_V);
-  n.get("baseline_V", p.baseline_V);
-  n.expect(p.baseline_V.norm() > 0.0, "baseline_V", "must not be zero");
-  n.get("r_VN_V", p.r_VN_V);
   n.get("nhc_sigma_lateral", p.nhc_sigma_lateral, positive());
   n.get("nhc_sigma_vertical", p.nhc_sigma_vertical, positive());
   n.get("nhc_max_yaw_sigma", p.nhc_max_yaw_sigma, positive());
@@ -45,17 +41,8 @@ void read(const config::Node& n, LocalizationParams& p) {
   n.get("dead_reckoning_limit", p.dead_reckoning_limit, positive());
 }
 
-void read(const config::Node& n, DriveParams& p) {
-  n.get("gear_ratio", p.gear_ratio, positive());
-  n.get("relative_displacement", p.relative_displacement, Range{1e-6, 1.0});
-  n.get("max_displacement", p.max_displacement, positive());
-  n.get("hydromech_efficiency", p.hydromech_efficiency, Range{1e-6, 1.0});
-  n.get("wheel_radius", p.wheel_radius, positive());
-  n.get("gauge", p.gauge, positive());
-  n.get("r_VT_V", p.r_VT_V);
-  n.get("mass", p.mass, positive());
-  n.get("gravity", p.gravity, Range{9.7, 9.9});
-}
+// The machine's part of DriveParams comes from the machine description (control::apply).
+void read(const config::Node& n, DriveParams& p) { n.get("gravity", p.gravity, Range{9.7, 9.9}); }
 
 void read(const config::Node& n, LoadFilterParams& p) {
   n.get("alpha0", p.alpha0, Range{1e-6, 1.0});
@@ -87,26 +74,6 @@ void read(const config::Node& n, BladeLawParams& p) {
   n.get("zdot_max", p.zdot_max, positive());
   n.get("slope_window", p.slope_window, Range{0.0, 5.0});
   n.get("slope_handover_length", p.slope_handover_length, Range{0.0, 10.0});
-}
-
-void read(const config::Node& n, LinkageModel& p) {
-  n.get("p_VP", p.p_VP);
-  n.get("r_PE", p.r_PE);
-  n.get("p_VC", p.p_VC);
-  n.get("r_PD", p.r_PD);
-  n.get("beta_min", p.beta_min);
-  n.get("beta_max", p.beta_max);
-  n.expect(p.beta_min < p.beta_max, "beta_min", "must be < beta_max");
-}
-
-void read(const config::Node& n, ValveModel& p) {
-  n.get("deadband", p.deadband, Range{0.0, 0.9});
-  n.get("rated_flow", p.rated_flow, positive());
-  n.get("max_flow", p.max_flow, positive());
-  n.get("piston_area", p.piston_area, positive());
-  n.get("annulus_area", p.annulus_area, positive());
-  n.get("cylinders", p.cylinders, Range{1, 8});
-  n.get("lag", p.lag, non_negative());
 }
 
 void read(const config::Node& n, PositionControlParams& p) {
@@ -147,13 +114,8 @@ void read(const config::Node& n, ControlParams& p) {
   n.get("load_filter", p.load_filter);
   n.get("slip", p.slip);
   n.get("blade", p.blade);
-  n.get("linkage", p.linkage);
-  n.get("valve", p.valve);
   n.get("position", p.position);
   n.get("modes", p.modes);
-  // The mode logic checks β against the linkage's limits.
-  p.modes.beta_min = p.linkage.beta_min;
-  p.modes.beta_max = p.linkage.beta_max;
 }
 
 }  // namespace dozer::control

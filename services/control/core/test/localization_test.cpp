@@ -6,7 +6,7 @@
 #include <numbers>
 #include <random>
 
-#include "dozer/control/geodetic.hpp"
+#include "dozer/geometry/rotation.hpp"
 #include "synthetic.hpp"
 
 namespace dozer::control {
@@ -175,10 +175,7 @@ TEST(LocalizationConsistency, NeesWithin95PercentBounds) {
   EXPECT_LT(mean, hi);
 }
 
-double yaw_of(const State& x) {
-  const Eigen::Vector3d u = x.q_IV * Eigen::Vector3d::UnitX();
-  return std::atan2(u.y(), u.x());
-}
+double yaw_of(const State& x) { return geometry::yaw_of(x.q_IV); }
 
 TEST(LocalizationConvergence, HeadingConvergesFrom30DegreesError) {
   const LocalizationParams lp;
@@ -329,28 +326,10 @@ TEST(LocalizationInit, LevelsFromGravityAndUsesLeverArm) {
   loc.initialize_from({-g * std::sin(0.1), 0.0, g * std::cos(0.1)}, 0.5, {1.0, 2.0, 3.0}, true);
   // Not OK before a GNSS epoch has been accepted, however small the initial covariance.
   const Eigen::Matrix3d R = loc.state().q_IV.toRotationMatrix();
-  EXPECT_NEAR(std::asin(-R(2, 0)), 0.1, 1e-12);  // pitch
-  EXPECT_NEAR(std::atan2(R(1, 0), R(0, 0)), 0.5, 1e-12);  // yaw
+  EXPECT_NEAR(geometry::rpy_of(R).y(), 0.1, 1e-12);  // pitch
+  EXPECT_NEAR(geometry::yaw_of(R), 0.5, 1e-12);
   EXPECT_TRUE((loc.state().p_IV_I + R * lp.r_VA_V).isApprox(Eigen::Vector3d(1.0, 2.0, 3.0), 1e-12));
   EXPECT_EQ(loc.status(), LocStatus::kConverging);
-}
-
-TEST(Geodetic, OriginMapsToZeroAndRoundTrips) {
-  const GeodeticOrigin o;
-  const WorksiteFrame frame(o);
-  EXPECT_LT(frame.to_I(o.lat_deg, o.lon_deg, o.h).norm(), 1e-9);
-  // 0.001° north ≈ 111.4 m at 61.5° N (meridian arc), east of it shrinks with cos(lat).
-  const Eigen::Vector3d n = frame.to_I(o.lat_deg + 0.001, o.lon_deg, o.h);
-  EXPECT_NEAR(n.y(), 111.4, 0.3);
-  EXPECT_NEAR(n.x(), 0.0, 1e-6);
-  const Eigen::Vector3d e = frame.to_I(o.lat_deg, o.lon_deg + 0.001, o.h);
-  EXPECT_NEAR(e.x(), 111.4 * std::cos(o.lat_deg * std::numbers::pi / 180.0), 0.3);
-  const Eigen::Vector3d back = frame.to_geodetic({123.0, -45.0, 2.0});
-  EXPECT_TRUE(frame.to_I(back.x(), back.y(), back.z()).isApprox(Eigen::Vector3d(123.0, -45.0, 2.0), 1e-9));
-  // HDT 0° (north) is ENU yaw +90°; 90° (east) is yaw 0.
-  EXPECT_NEAR(yaw_from_true_heading(0.0), std::numbers::pi / 2, 1e-12);
-  EXPECT_NEAR(yaw_from_true_heading(std::numbers::pi / 2), 0.0, 1e-12);
-  EXPECT_NEAR(yaw_from_true_heading(3 * std::numbers::pi / 2), std::numbers::pi, 1e-12);
 }
 
 }  // namespace

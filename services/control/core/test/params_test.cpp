@@ -25,10 +25,14 @@ TEST(ControlParams, RejectsBadValuesWithTheKey) {
   EXPECT_THROW(config::load_string<ControlParams>("localization:\n  r_VA_V: [1, 2]\n"), config::Error);
 }
 
-TEST(ControlParams, ModesTakeJointLimitsFromLinkage) {
-  const auto p = config::load_string<ControlParams>("linkage:\n  beta_min: -0.2\n  beta_max: 0.4\n");
-  EXPECT_DOUBLE_EQ(p.modes.beta_min, -0.2);
-  EXPECT_DOUBLE_EQ(p.modes.beta_max, 0.4);
+TEST(ControlParams, MachineValuesAreNotControlKeys) {
+  // The linkage, valve, drive geometry and antenna are the machine description's
+  // (machine_model_test.cpp): here they are unknown keys, so no second copy can drift.
+  EXPECT_THROW(config::load_string<ControlParams>("linkage:\n  beta_min: -0.2\n"), config::Error);
+  EXPECT_THROW(config::load_string<ControlParams>("valve:\n  deadband: 0.1\n"), config::Error);
+  EXPECT_THROW(config::load_string<ControlParams>("drive:\n  wheel_radius: 0.33\n"), config::Error);
+  EXPECT_THROW(config::load_string<ControlParams>("localization:\n  baseline_V: [1, 0, 0]\n"), config::Error);
+  EXPECT_DOUBLE_EQ(config::load_string<ControlParams>("drive:\n  gravity: 9.8\n").drive.gravity, 9.8);
 }
 
 TEST(ControlParams, RepositoryConfigLoads) {

@@ -10,6 +10,7 @@
 #include <variant>
 
 #include "dozer/can/open.hpp"
+#include "dozer/geometry/rotation.hpp"
 
 namespace dozer::control_rt {
 
@@ -47,25 +48,12 @@ void copyq(const Eigen::Quaterniond& q, double* out) {
 
 }  // namespace
 
-}  // namespace dozer::control_rt
-
-namespace dozer::control {
-void read(const config::Node& n, GeodeticOrigin& o) {
-  n.get("lat_deg", o.lat_deg, config::Range{-90.0, 90.0});
-  n.get("lon_deg", o.lon_deg, config::Range{-180.0, 180.0});
-  n.get("h", o.h, config::Range{-1000.0, 10000.0});
-}
-}  // namespace dozer::control
-
-namespace dozer::control_rt {
-
 void read(const config::Node& n, RtConfig& c) {
   n.get("can", c.can);
   n.get("nmea", c.nmea);
   n.get("lock_memory", c.lock_memory);
   n.get("fifo_priority", c.fifo_priority, config::Range{0, 99});
   n.get("cpu", c.cpu, config::Range{-1, 1023});
-  n.get("origin", c.origin);
   n.get("geoid_separation", c.geoid_separation, config::Range{-200.0, 200.0});
   n.get("joystick_timeout", c.joystick_timeout, config::positive());
   try {
@@ -212,7 +200,7 @@ void RtLoop::on_sentence(std::string_view line) {
     ++rx_.hdt;
     if (hdt->heading_rad) {
       in_.heading_new = true;
-      in_.heading.yaw_I = control::yaw_from_true_heading(*hdt->heading_rad);
+      in_.heading.yaw_I = geometry::yaw_from_true_heading(*hdt->heading_rad);
       in_.heading.sigma = 0.0;
     }
   }

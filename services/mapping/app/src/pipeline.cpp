@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "dozer/geometry/rotation.hpp"
 #include "dozer/mapping/pcl_filter.hpp"
 #include "dozer/maptile/msg.hpp"
 #include "dozer/spline/msg.hpp"
@@ -172,8 +173,7 @@ const NominalPath* MappingPipeline::fit_path() {
   if (!newest) return nullptr;
   const auto s = history_.at(*newest);
   if (!s) return nullptr;
-  const Eigen::Vector3d x_V = s->q_IV * Eigen::Vector3d::UnitX();
-  const double heading = std::atan2(x_V.y(), x_V.x());
+  const double heading = geometry::yaw_of(s->q_IV);
   const bool obstacle = p_.obstacle.enabled && obstacles_.query(s->p_IE_I, heading, p_.path.d_L).in_path;
   const double data_t = counters_.frames > 0 ? counters_.newest_lidar_stamp : -std::numeric_limits<double>::infinity();
   const NominalPath& path = fitter_.fit(map_, *newest, s->p_IE_I, heading, obstacle, data_t);

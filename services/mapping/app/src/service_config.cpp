@@ -23,6 +23,8 @@ void read(const config::Node& n, PublishParams& c) {
 
 void read(const config::Node& n, ServiceConfig& c) {
   service::read_common(n, c);
+  n.get("machine", c.machine, config::non_empty());
+  n.get("machine_override", c.machine_override);
   n.get("mapping", c.mapping);
   n.expect(validate(c.mapping).empty(), "mapping", validate(c.mapping));
   n.get("store", c.store);

@@ -27,23 +27,13 @@ void read(const config::Node& n, NoiseParams& c) {
   n.get("sigma_calib_pos", c.sigma_calib_pos);
   n.get("variance_max", c.variance_max, positive());
 }
-void read(const config::Node& n, Box& c) {
-  n.require("min", c.min);
-  n.require("max", c.max);
-  n.expect((c.min.array() <= c.max.array()).all(), "max", "must be >= min on every axis");
-}
 void read(const config::Node& n, FilterParams& c) {
   n.get("range_min", c.range_min, non_negative());
   n.get("range_max", c.range_max, positive());
   n.expect(c.range_max > c.range_min, "range_max", "must be > range_min");
   n.get("outlier_jump", c.outlier_jump, positive());
   n.get("outlier_jump_rel", c.outlier_jump_rel, non_negative());
-  n.get("boxes_V", c.boxes_V, config::Check{[](const std::vector<Box>& v) { return v.size() <= 8; }, "at most 8 boxes"});
-  n.get("boxes_E", c.boxes_E, config::Check{[](const std::vector<Box>& v) { return v.size() <= 8; }, "at most 8 boxes"});
-}
-void read(const config::Node& n, MountParams& c) {
-  n.get("p_VS_V", c.p_VS_V);
-  n.get("rpy_VS", c.rpy_VS);
+  // boxes_V, boxes_E: the machine description's self_filter (mapping::apply).
 }
 void read(const config::Node& n, ObstacleParams& c) {
   n.get("enabled", c.enabled);
@@ -78,7 +68,6 @@ void read(const config::Node& n, MappingParams& c) {
   n.get("forget", c.forget);
   n.get("noise", c.noise);
   n.get("filter", c.filter);
-  n.get("mount", c.mount);
   n.get("obstacle", c.obstacle);
   n.get("path", c.path);
 }

@@ -22,18 +22,8 @@ PointCounters& PointCounters::operator+=(const PointCounters& o) {
   return *this;
 }
 
-Eigen::Isometry3d mount_transform(const MountParams& m) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = (Eigen::AngleAxisd(m.rpy_VS.z(), Eigen::Vector3d::UnitZ()) *
-                Eigen::AngleAxisd(m.rpy_VS.y(), Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(m.rpy_VS.x(), Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
-  X.translation() = m.p_VS_V;
-  return X;
-}
-
 CloudIntegrator::CloudIntegrator(const MappingParams& params)
-    : p_(params), X_VS_(mount_transform(params.mount)) {}
+    : p_(params), X_VS_(params.mount.X_VS()) {}
 
 namespace {
 

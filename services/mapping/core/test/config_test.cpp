@@ -18,21 +18,21 @@ TEST(MappingConfig, ReadsEverySectionAndRejectsUnknownKeys) {
 mapping:
   grid: {resolution: 0.25, max_tiles: 64}
   forget: {rate: 2.0e-4, variance_cap: 0.02}
-  filter:
-    boxes_E:
-      - {min: [-0.5, -2.0, -0.2], max: [0.5, 2.0, 2.5]}
+  filter: {range_max: 25.0}
   path: {d_L: 10.0, neighbours: 3}
 )",
                                            "test.yaml");
   EXPECT_DOUBLE_EQ(f.mapping.grid.resolution, 0.25);
   EXPECT_EQ(f.mapping.grid.max_tiles, 64);
   EXPECT_DOUBLE_EQ(f.mapping.forget.variance_cap, 0.02);
-  ASSERT_EQ(f.mapping.filter.boxes_E.size(), 1U);
-  EXPECT_DOUBLE_EQ(f.mapping.filter.boxes_E[0].max.z(), 2.5);
+  EXPECT_DOUBLE_EQ(f.mapping.filter.range_max, 25.0);
   EXPECT_EQ(f.mapping.path.neighbours, 3);
   EXPECT_EQ(validate(f.mapping), "");
   EXPECT_THROW(config::load_string<File>("mapping: {grid: {resolutoin: 0.2}}", "t.yaml"), config::Error);
   EXPECT_THROW(config::load_string<File>("mapping: {path: {d_L: 0.1}}", "t.yaml"), config::Error);
+  // The machine's part is the machine description's (machine_model_test.cpp), not a key here.
+  EXPECT_THROW(config::load_string<File>("mapping: {mount: {p_VS_V: [0, 0, 1]}}", "t.yaml"), config::Error);
+  EXPECT_THROW(config::load_string<File>("mapping: {filter: {boxes_V: []}}", "t.yaml"), config::Error);
 }
 
 }  // namespace

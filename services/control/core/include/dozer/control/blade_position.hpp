@@ -1,8 +1,8 @@
 // Blade position control (paper §IV.D, [16]): kinematics of the lift linkage and a Cartesian
 // elevation controller for the cutting-edge centre e.
 //
-// Linkage (planar, in the x–z plane of V; same geometry as services/sim machine.hpp and
-// config/machine/dh13k.yaml): the push arm turns about pivot P by the lift joint angle β
+// Linkage (planar, in the x–z plane of V; the machine description's dozer::machine::Linkage,
+// config/machine/*.yaml `linkage:`, filled by control::apply): the push arm turns about pivot P by the lift joint angle β
 // (β > 0 raises the edge); the edge E is fixed in the arm frame; the lift cylinders act between
 // C (body) and D (arm).
 //   p_VE(β) = p_VP + Rot(β) r_PE,   l(β) = ‖p_VP + Rot(β) r_PD − p_VC‖
@@ -23,16 +23,13 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "dozer/machine/machine.hpp"
+
 namespace dozer::control {
 
-struct LinkageModel {
-  Eigen::Vector2d p_VP{0.4, -1.4};   // pivot (x, z) in V [m]
-  Eigen::Vector2d r_PE{2.95, -0.4};  // edge from pivot in the arm frame (x, z) [m]
-  Eigen::Vector2d p_VC{1.4, -0.3};   // cylinder body anchor (x, z) in V [m]
-  Eigen::Vector2d r_PD{2.7, 0.6};    // cylinder arm anchor from pivot in the arm frame [m]
-  double beta_min = -0.17;           // [rad]
-  double beta_max = 0.38;            // [rad]
-
+// The machine's linkage (p_VP, r_PE, p_VC, r_PD [m], beta_min/max [rad]: machine.hpp) with its
+// kinematics.
+struct LinkageModel : machine::Linkage {
   Eigen::Vector3d edge_V(double beta) const;        // p_VE [m], y = 0 (edge centre)
   Eigen::Vector3d edge_V_dbeta(double beta) const;  // ∂p_VE/∂β [m/rad]
   double cylinder_length(double beta) const;        // l [m]
@@ -49,15 +46,9 @@ struct LinkageModel {
   double beta_for_cylinder_length(double l, double beta_guess = 0.0) const;
 };
 
-struct ValveModel {
-  double deadband = 0.1;                 // |u| below this passes no flow [-]
-  double rated_flow = 130.0 / 60000.0;   // flow at full spool, both cylinders [m³/s]
-  double max_flow = 100.0 / 60000.0;     // pump flow limit [m³/s]
-  double piston_area = 6.36e-3;          // one cylinder [m²]
-  double annulus_area = 4.40e-3;         // one cylinder [m²]
-  int cylinders = 2;
-  double lag = 0.08;                     // spool first-order time constant [s] (0: unknown)
-};
+// The machine's valve and cylinders (deadband [-], lag [s], rated/max flow [m³/s], piston/annulus
+// area [m²], cylinders: machine.hpp).
+using ValveModel = machine::Valve;
 
 struct PositionControlParams {
   double k_p = 1.0;             // position feedback [1/s]

@@ -5,7 +5,7 @@
 //   compensation, deadband, anti-windup) → valve command and status.
 // The filter initializes itself from the first usable GNSS fix + heading (levelled by the low-
 // passed accelerometer). Inputs are values with their stamps [s] on the caller's monotonic
-// clock; the caller decodes CAN/NMEA and converts WGS84 → I beforehand (WorksiteFrame).
+// clock; the caller decodes CAN/NMEA and converts WGS84 → I beforehand (dozer::geometry::WorksiteFrame).
 //
 // Real-time contract: step() does not allocate, lock, throw or format; all memory is inside the
 // object (construct it at start-up). Not thread-safe: one thread owns it.

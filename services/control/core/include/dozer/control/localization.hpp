@@ -16,11 +16,13 @@
 //
 // Real-time contract: every method after construction is allocation-, lock- and exception-free
 // (fixed-size Eigen). No clock reads: dt is explicit. WGS84 → I conversion happens outside
-// (dozer/control/geodetic.hpp).
+// (dozer::geometry::WorksiteFrame, common/geometry).
 #pragma once
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+
+#include "dozer/machine/machine.hpp"
 
 #include <array>
 #include <cstdint>
@@ -69,9 +71,10 @@ struct LocalizationParams {
   double a0 = 0.1;                 // [m/s²] external-acceleration threshold
   int adapt_window = 40;           // L, samples in the â_ext mean (1..256)
   // Geometry (in V).
-  Eigen::Vector3d r_VA_V{-1.0, 0.5, 2.2};   // [m] IMU → main GNSS antenna lever arm
-  Eigen::Vector3d baseline_V{1.0, 0.0, 0.0};  // direction of the heading baseline (unit)
-  Eigen::Vector3d r_VN_V{-0.3, 0.0, -1.8};  // [m] IMU → track contact centre (nonholonomic point)
+  // Machine values (defaults: dozer::machine's; set from the machine file by control::apply).
+  Eigen::Vector3d r_VA_V = machine::GnssMount{}.p_VA_V;          // [m] IMU → main GNSS antenna lever arm
+  Eigen::Vector3d baseline_V = machine::GnssMount{}.baseline_V;  // direction of the heading baseline (unit)
+  Eigen::Vector3d r_VN_V = machine::Track{}.p_VT_V();  // [m] IMU → track contact centre (nonholonomic point)
   // Measurement noise.
   double nhc_sigma_lateral = 0.05;   // [m/s] allowed lateral velocity of the contact centre
   double nhc_sigma_vertical = 0.05;  // [m/s] allowed vertical velocity

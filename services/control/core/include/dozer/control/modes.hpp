@@ -20,6 +20,7 @@
 #include <cstdint>
 
 #include "dozer/control/localization.hpp"
+#include "dozer/machine/machine.hpp"
 
 namespace dozer::control {
 
@@ -51,8 +52,8 @@ struct ModeParams {
   double max_beta_rate = 1.0;       // [rad/s] |measured β̇| and |Δβ / dt| above this: implausible
   double max_abs_gyro = 5.0;        // [rad/s]
   double max_abs_accel = 60.0;      // [m/s²]
-  double beta_min = -0.17;          // [rad] joint limits (from the linkage)
-  double beta_max = 0.38;
+  double beta_min = machine::Linkage{}.beta_min;  // [rad] joint limits (the machine's linkage: apply)
+  double beta_max = machine::Linkage{}.beta_max;  // [rad]
 };
 
 // The CAN and IMU values of this cycle, for the plausibility checks.

@@ -1,6 +1,8 @@
-// All parameters of the control cores, read from the `control:` section of config/control.yaml
-// (dozer::config: unknown keys are errors, ranges checked, the bad value in the message).
-// Machine geometry defaults match config/machine/dh13k.yaml (services/sim machine.hpp).
+// All parameters of the control cores. The tuning is read from the `control:` section of
+// config/control.yaml (dozer::config: unknown keys are errors, ranges checked, the bad value in
+// the message); the machine's part (linkage, valve, drive/HST, track geometry, mass, GNSS
+// antenna) is not a key there: control::apply (machine_model.hpp) fills it from the machine
+// description, config/machine/*.yaml. Defaults are dozer::machine's (the dh13k file).
 #pragma once
 
 #include "dozer/config/config.hpp"
@@ -24,10 +26,10 @@ struct ControlParams {
   LoadFilterParams load_filter;
   SlipParams slip;
   BladeLawParams blade;
-  LinkageModel linkage;
-  ValveModel valve;
+  LinkageModel linkage;  // machine (apply)
+  ValveModel valve;      // machine (apply)
   PositionControlParams position;
-  ModeParams modes;
+  ModeParams modes;      // beta_min/max: the machine's linkage (apply)
 };
 
 void read(const config::Node& n, LocalizationParams& p);
@@ -35,8 +37,6 @@ void read(const config::Node& n, DriveParams& p);
 void read(const config::Node& n, LoadFilterParams& p);
 void read(const config::Node& n, SlipParams& p);
 void read(const config::Node& n, BladeLawParams& p);
-void read(const config::Node& n, LinkageModel& p);
-void read(const config::Node& n, ValveModel& p);
 void read(const config::Node& n, PositionControlParams& p);
 void read(const config::Node& n, ModeParams& p);
 void read(const config::Node& n, ControlParams& p);

@@ -11,19 +11,22 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "dozer/machine/machine.hpp"
+
 namespace dozer::control {
 
 // Drive-train parameters (eq. 12, 15); defaults match config/machine/dh13k.yaml.
+// The machine values (defaults: dozer::machine's, set from the machine file by control::apply).
 struct DriveParams {
-  double gear_ratio = 40.0;            // i_G, motor to sprocket [-]
-  double relative_displacement = 1.0;  // ε_m [-]
-  double max_displacement = 110e-6;    // V_g,m [m³/rev]
-  double hydromech_efficiency = 0.92;  // η_m,hm [-]
-  double wheel_radius = 0.33;          // r_w [m]; d_t = 2 r_w
-  double gauge = 1.9;                  // B, track centre distance [m]
-  Eigen::Vector3d r_VT_V{-0.3, 0.0, -1.8};  // [m] IMU → middle of the track contact, centre line
-  double mass = 13500.0;               // [kg], W_v = mass · g
-  double gravity = 9.81;               // [m/s²]
+  double gear_ratio = machine::Hst{}.gear_ratio;                        // i_G, motor to sprocket [-]
+  double relative_displacement = machine::Hst{}.relative_displacement;  // ε_m [-]
+  double max_displacement = machine::Hst{}.max_displacement;            // V_g,m [m³/rev]
+  double hydromech_efficiency = machine::Hst{}.hydromech_efficiency;    // η_m,hm [-]
+  double wheel_radius = machine::Track{}.wheel_radius;  // r_w [m]; d_t = 2 r_w
+  double gauge = machine::Track{}.gauge;                // B, track centre distance [m]
+  Eigen::Vector3d r_VT_V = machine::Track{}.p_VT_V();   // [m] IMU → middle of the track contact, centre line
+  double mass = machine::Body{}.mass;                   // [kg], W_v = mass · g
+  double gravity = 9.81;               // [m/s²] (config key drive.gravity)
   double weight() const { return mass * gravity; }  // W_v [N]
 };
 

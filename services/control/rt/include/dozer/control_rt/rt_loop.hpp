@@ -25,17 +25,12 @@
 #include "dozer/can/transport.hpp"
 #include "dozer/config/config.hpp"
 #include "dozer/control/control_step.hpp"
-#include "dozer/control/geodetic.hpp"
+#include "dozer/geometry/worksite_frame.hpp"
 #include "dozer/control_rt/map_mirror.hpp"
 #include "dozer/control_rt/nmea_source.hpp"
 #include "dozer/nmea/nmea.hpp"
 #include "dozer/rt/periodic.hpp"
 #include "dozer/rt/spsc_queue.hpp"
-
-namespace dozer::control {
-// `origin:` {lat_deg, lon_deg, h}.
-void read(const config::Node& n, GeodeticOrigin& o);
-}  // namespace dozer::control
 
 namespace dozer::control_rt {
 
@@ -48,7 +43,7 @@ struct RtConfig {
   bool lock_memory = true;     // mlockall; a warning when not permitted
   int fifo_priority = 80;      // SCHED_FIFO priority of the loop thread, 0: normal scheduling
   int cpu = -1;                // pin the loop thread to this CPU, -1: no pinning
-  control::GeodeticOrigin origin;  // WGS84 origin of I
+  geometry::GeodeticOrigin origin;  // WGS84 origin of I: the machine description's (not a key)
   double geoid_separation = 18.0;  // [m] used when a GGA leaves it empty
   double joystick_timeout = 0.1;   // [s] SafetyRxChecker timeout of OPERATOR_JOYSTICK
 };
@@ -142,7 +137,7 @@ class RtLoop {
 
   RtConfig cfg_;
   control::ControlStep step_;
-  control::WorksiteFrame frame_;
+  geometry::WorksiteFrame frame_;
   std::unique_ptr<can::Transport> can_;
   std::unique_ptr<NmeaSource> nmea_;
   nmea::LineSplitter splitter_;

@@ -1,10 +1,12 @@
 // dozer-mapping's whole config file (config/mapping.yaml): the shell's sections (dds, log,
-// health), the core's `mapping:` and the service's own `store:`, `intake:` and `publish:`.
+// health), the machine description's file (`machine:`) and optional `machine_override:`, the
+// core's `mapping:` and the service's own `store:`, `intake:` and `publish:`.
 #pragma once
 
 #include <string>
 
 #include "dozer/config/config.hpp"
+#include "dozer/machine/machine_config.hpp"
 #include "dozer/mapping/params.hpp"
 #include "dozer/service/shell.hpp"
 
@@ -32,6 +34,10 @@ struct PublishParams {
 };
 
 struct ServiceConfig : service::CommonConfig {
+  // The machine description (lidar mount, self-filter boxes): main.cpp loads it
+  // (service::load_machine) and mapping::apply copies it into `mapping`.
+  std::string machine = "config/machine/dh13k.yaml";
+  machine::Override machine_override;  // the mapper's model ≠ the machine (studies)
   MappingParams mapping;
   StoreParams store;
   IntakeParams intake;

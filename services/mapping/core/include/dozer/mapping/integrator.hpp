@@ -106,7 +106,5 @@ class CloudIntegrator {
   PointCounters totals_;
 };
 
-// X_VS from MountParams (Z-Y-X roll, pitch, yaw).
-Eigen::Isometry3d mount_transform(const MountParams& m);
 
 }  // namespace dozer::mapping

@@ -1,8 +1,11 @@
 // Parameters of the mapping core, in SI units (config/mapping.yaml `mapping:`, docs/mapping.md
-// lists each with its default and tuning advice).
+// lists each with its default and tuning advice). The machine's part — the lidar mount and the
+// self-filter boxes — comes from the machine description (mapping::apply, machine_model.hpp).
 #pragma once
 
 #include <Eigen/Core>
+
+#include "dozer/machine/machine.hpp"
 
 #include <string>
 #include <vector>
@@ -59,15 +62,14 @@ struct FilterParams {
   double outlier_jump_rel = 0.05; // [1]
   // Self filter: points inside any box are the machine (body, push arms, cab) or, for boxes_E,
   // the blade and its masts, which move with the lift (frame e from VehicleState.pose_IE).
+  // The machine description's self_filter (mapping::apply), not keys of `mapping:`.
   std::vector<Box> boxes_V;
   std::vector<Box> boxes_E;
 };
 
-// Lidar mount X_VS: position and Z-Y-X roll, pitch, yaw.
-struct MountParams {
-  Eigen::Vector3d p_VS_V = Eigen::Vector3d(0.8, 0.0, 1.3);   // [m]
-  Eigen::Vector3d rpy_VS = Eigen::Vector3d(0.0, 0.436332312998582, 0.0);  // [rad]
-};
+// Lidar mount X_VS (p_VS_V [m], Z-Y-X rpy_VS [rad], X_VS()): the machine description's
+// mounts.lidar (mapping::apply, machine_model.hpp), not a key of `mapping:`.
+using MountParams = machine::LidarMount;
 
 struct ObstacleParams {
   bool enabled = true;

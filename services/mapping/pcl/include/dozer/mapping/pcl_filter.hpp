@@ -26,7 +26,7 @@ namespace dozer::mapping {
 
 class PclCloudFilter {
  public:
-  // `filter`: range gate and boxes; X_VS: the lidar mount (mount_transform(params.mount)).
+  // `filter`: range gate and boxes; X_VS: the lidar mount (params.mount.X_VS()).
   PclCloudFilter(const FilterParams& filter, const Eigen::Isometry3d& X_VS);
   ~PclCloudFilter();
   PclCloudFilter(const PclCloudFilter&) = delete;
