@@ -6,9 +6,10 @@
 # Installed layout (prefix /usr):
 #   /usr/bin/dozer-*                               binaries
 #   /etc/dozer/{mapping,control,sim}.yaml          default configs (conffiles; DOZER_SYSCONFDIR)
+#   /etc/dozer/machine/*.yaml                      machine descriptions the services read (conffiles)
 #   /etc/default/dozer                             units' environment (profile, link addresses)
 #   /usr/share/dozer/fastdds/{loopback,machine}.xml
-#   /usr/share/dozer/config/{machine,scenarios}/   simulator data (dozer-tools)
+#   /usr/share/dozer/config/{machine,scenarios}/   simulator data (dozer-tools; the plant's machine)
 #   /usr/share/dozer/can/dozer.dbc                 CAN database (reference for CAN tools)
 #   /lib/systemd/system/*.service                  units
 #   /usr/lib/sysusers.d/dozer.conf                 the `dozer` user
@@ -25,6 +26,9 @@ install(FILES systemd/dozer.sysusers DESTINATION lib/sysusers.d RENAME dozer.con
 install(FILES systemd/dozer.default DESTINATION /etc/default RENAME dozer COMPONENT common)
 install(FILES ${cfg}/can/dozer.dbc DESTINATION share/dozer/can COMPONENT common)
 install(FILES ${PROJECT_SOURCE_DIR}/docs/operations.md DESTINATION share/doc/dozer-common COMPONENT common)
+# The machine description (config/machine/*.yaml), read by dozer-control and dozer-mapping through
+# `machine: config/machine/<name>.yaml` (found as /etc/dozer/machine/<name>.yaml, dozer/service/paths.hpp).
+install(DIRECTORY ${cfg}/machine DESTINATION ${DOZER_SYSCONFDIR} COMPONENT common FILES_MATCHING PATTERN "*.yaml")
 
 # dozer-mapping
 install(FILES systemd/dozer-mapping.service DESTINATION ${DOZER_SYSTEMD_UNITDIR} COMPONENT mapping)

@@ -1,5 +1,6 @@
 # Debian packages of dozer, built by CPack (`make package`, docs/operations.md):
 #   dozer-common   Fast DDS profiles, the `dozer` system user (sysusers.d), /etc/default/dozer,
+#                  /etc/dozer/machine/*.yaml (the machine description both services read),
 #                  the CAN database and docs/operations.md (architecture all)
 #   dozer-mapping  dozer-mapping, /etc/dozer/mapping.yaml, dozer-mapping.service
 #   dozer-control  dozer-control, /etc/dozer/control.yaml, dozer-control.service, dozer-can@.service
@@ -64,8 +65,11 @@ set(CPACK_DEBIAN_COMMON_PACKAGE_ARCHITECTURE "all")
 set(CPACK_DEBIAN_COMMON_PACKAGE_DEPENDS "passwd")
 set(CPACK_DEBIAN_COMMON_PACKAGE_RECOMMENDS "systemd, chrony | linuxptp, iproute2")
 set(CPACK_COMPONENT_COMMON_DESCRIPTION
-    "dozer automatic blade control: shared files\nFast DDS profiles (loopback and two-computer), the dozer system user,\n/etc/default/dozer and the operations guide.")
-dozer_deb_conffiles(common "/etc/default/dozer")
+    "dozer automatic blade control: shared files\nFast DDS profiles (loopback and two-computer), the dozer system user,\n/etc/default/dozer, the machine descriptions in /etc/dozer/machine and the operations guide.")
+# The machine descriptions both services read (`machine:` in control.yaml and mapping.yaml).
+file(GLOB dozer_machine_files RELATIVE "${PROJECT_SOURCE_DIR}/config/machine" "${PROJECT_SOURCE_DIR}/config/machine/*.yaml")
+list(TRANSFORM dozer_machine_files PREPEND "${DOZER_SYSCONFDIR}/machine/")
+dozer_deb_conffiles(common "/etc/default/dozer" ${dozer_machine_files})
 set(CPACK_DEBIAN_COMMON_PACKAGE_CONTROL_EXTRA
     "${dozer_debian_dir}/common/postinst;${dozer_debian_gen}/common/conffiles")
 

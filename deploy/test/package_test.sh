@@ -68,7 +68,7 @@ check_control_file() {
 # ---- contents --------------------------------------------------------------------------------
 check_contents dozer-common /usr/share/dozer/fastdds/loopback.xml /usr/share/dozer/fastdds/machine.xml \
   /usr/lib/sysusers.d/dozer.conf /etc/default/dozer /usr/share/dozer/can/dozer.dbc \
-  /usr/share/doc/dozer-common/operations.md
+  /usr/share/doc/dozer-common/operations.md /etc/dozer/machine/dh13k.yaml
 mapping=(/etc/dozer/mapping.yaml /lib/systemd/system/dozer-mapping.service)
 has_bin dozer-mapping && mapping+=(/usr/bin/dozer-mapping)
 check_contents dozer-mapping "${mapping[@]}"
@@ -110,6 +110,7 @@ if command -v dpkg-shlibdeps >/dev/null; then
 fi
 check_control_file dozer-common postinst 'systemd-sysusers /usr/lib/sysusers.d/dozer.conf'
 check_control_file dozer-common conffiles '^/etc/default/dozer$'
+check_control_file dozer-common conffiles '^/etc/dozer/machine/dh13k.yaml$'
 for svc in mapping control; do
   check_control_file dozer-$svc postinst 'systemctl daemon-reload'
   check_control_file dozer-$svc prerm "systemctl stop dozer-$svc.service"
