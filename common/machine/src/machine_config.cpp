@@ -170,7 +170,7 @@ void Codec<dozer::machine::Override>::decode(const Value& v, dozer::machine::Ove
 }
 
 YAML::Node Codec<dozer::machine::Override>::encode(const dozer::machine::Override& o) {
-  return o.node ? YAML::Clone(o.node) : YAML::Node(YAML::NodeType::Map);
+  return o.empty() ? YAML::Node(YAML::NodeType::Map) : YAML::Clone(o.node);
 }
 
 }  // namespace dozer::config::detail

@@ -119,6 +119,8 @@ TEST(MachineConfig, OverrideRoundTripsThroughToYaml) {
   const Override o = load_override(write_temp("dozer_override_rt.yaml", "machine_override:\n  hst: {gear_ratio: 38}\n"));
   const std::string text = YAML::Dump(config::detail::Codec<Override>::encode(o));
   EXPECT_NE(text.find("gear_ratio: 38"), std::string::npos) << text;
+  // No override prints as an empty map, which reads back as no override.
+  EXPECT_EQ(YAML::Dump(config::detail::Codec<Override>::encode(Override{})), "{}");
 }
 
 }  // namespace
