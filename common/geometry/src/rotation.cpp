@@ -12,10 +12,13 @@ Eigen::Matrix3d R_from_rpy(double roll, double pitch, double yaw) {
       .toRotationMatrix();
 }
 
-Eigen::Matrix3d R_from_rpy(const Eigen::Vector3d& rpy) { return R_from_rpy(rpy.x(), rpy.y(), rpy.z()); }
+Eigen::Matrix3d R_from_rpy(const Eigen::Vector3d& rpy) {
+  return R_from_rpy(rpy.x(), rpy.y(), rpy.z());
+}
 
 Eigen::Quaterniond q_from_rpy(double roll, double pitch, double yaw) {
-  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
+  return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *
+         Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX());
 }
 
@@ -32,9 +35,13 @@ Eigen::Vector3d rpy_of(const Eigen::Matrix3d& R) {
   return {std::atan2(R(2, 1), R(2, 2)), pitch, std::atan2(R(1, 0), R(0, 0))};
 }
 
-double yaw_of(const Eigen::Matrix3d& R) { return std::atan2(R(1, 0), R(0, 0)); }
+double yaw_of(const Eigen::Matrix3d& R) {
+  return std::atan2(R(1, 0), R(0, 0));
+}
 
-double yaw_of(const Eigen::Quaterniond& q) { return yaw_of(q.toRotationMatrix()); }
+double yaw_of(const Eigen::Quaterniond& q) {
+  return yaw_of(q.toRotationMatrix());
+}
 
 double yaw_from_true_heading(double heading) {
   double yaw = std::remainder(0.5 * std::numbers::pi - heading, 2.0 * std::numbers::pi);

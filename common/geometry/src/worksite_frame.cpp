@@ -1,7 +1,6 @@
 #include "dozer/geometry/worksite_frame.hpp"
 
 #include <GeographicLib/LocalCartesian.hpp>
-
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -24,8 +23,10 @@ struct WorksiteFrame::Impl {
 };
 
 WorksiteFrame::WorksiteFrame(const GeodeticOrigin& o) : origin_(o) {
-  check(std::isfinite(o.lat_deg) && std::abs(o.lat_deg) <= 90.0, "lat_deg", o.lat_deg, "in [-90, 90]");
-  check(std::isfinite(o.lon_deg) && std::abs(o.lon_deg) <= 180.0, "lon_deg", o.lon_deg, "in [-180, 180]");
+  check(std::isfinite(o.lat_deg) && std::abs(o.lat_deg) <= 90.0, "lat_deg", o.lat_deg,
+        "in [-90, 90]");
+  check(std::isfinite(o.lon_deg) && std::abs(o.lon_deg) <= 180.0, "lon_deg", o.lon_deg,
+        "in [-180, 180]");
   check(std::isfinite(o.h), "h", o.h, "finite");
   impl_ = std::make_unique<Impl>(Impl{GeographicLib::LocalCartesian(o.lat_deg, o.lon_deg, o.h)});
 }

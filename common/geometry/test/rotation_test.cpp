@@ -34,10 +34,11 @@ TEST(Rotation, ZyxOrderIsYawOfThePitchedFrame) {
   EXPECT_TRUE((R * Eigen::Vector3d::UnitX()).isApprox(Eigen::Vector3d(0, 0, -1), 1e-12));
   EXPECT_TRUE((R * Eigen::Vector3d::UnitZ()).isApprox(Eigen::Vector3d(0, 1, 0), 1e-12));
   const Eigen::Vector3d rpy(0.1, -0.2, 2.5);
-  EXPECT_TRUE(R_from_rpy(rpy).isApprox(Eigen::Matrix3d(Eigen::AngleAxisd(2.5, Eigen::Vector3d::UnitZ()) *
-                                                       Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitY()) *
-                                                       Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX())),
-                                       1e-15));
+  EXPECT_TRUE(
+      R_from_rpy(rpy).isApprox(Eigen::Matrix3d(Eigen::AngleAxisd(2.5, Eigen::Vector3d::UnitZ()) *
+                                               Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitY()) *
+                                               Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX())),
+                               1e-15));
   EXPECT_TRUE(q_from_rpy(0.1, -0.2, 2.5).toRotationMatrix().isApprox(R_from_rpy(rpy), 1e-15));
 }
 
@@ -74,13 +75,13 @@ TEST(Rotation, YawIgnoresPitchAndRoll) {
 }
 
 TEST(Heading, TrueHeadingIsClockwiseFromNorth) {
-  EXPECT_NEAR(true_heading_from_yaw(0.0), kPi / 2, 1e-12);         // facing east
-  EXPECT_NEAR(true_heading_from_yaw(kPi / 2), 0.0, 1e-12);         // north
-  EXPECT_NEAR(true_heading_from_yaw(-kPi / 2), kPi, 1e-12);        // south
-  EXPECT_NEAR(true_heading_from_yaw(kPi), 1.5 * kPi, 1e-12);       // west
+  EXPECT_NEAR(true_heading_from_yaw(0.0), kPi / 2, 1e-12);    // facing east
+  EXPECT_NEAR(true_heading_from_yaw(kPi / 2), 0.0, 1e-12);    // north
+  EXPECT_NEAR(true_heading_from_yaw(-kPi / 2), kPi, 1e-12);   // south
+  EXPECT_NEAR(true_heading_from_yaw(kPi), 1.5 * kPi, 1e-12);  // west
   EXPECT_NEAR(yaw_from_true_heading(0.0), kPi / 2, 1e-12);
   EXPECT_NEAR(yaw_from_true_heading(kPi / 2), 0.0, 1e-12);
-  EXPECT_NEAR(yaw_from_true_heading(1.5 * kPi), kPi, 1e-12);       // west: +π
+  EXPECT_NEAR(yaw_from_true_heading(1.5 * kPi), kPi, 1e-12);  // west: +π
   for (double yaw = -3.1; yaw <= 3.1; yaw += 0.05) {
     const double h = true_heading_from_yaw(yaw);
     EXPECT_GE(h, 0.0);
@@ -93,14 +94,17 @@ TEST(Pose, MountPoseMapsSensorPointsIntoTheBody) {
   // Lidar 0.8 m ahead of and 1.3 m above V, pitched 90° down: a point 2 m along x_s lies 2 m
   // below the sensor.
   const Eigen::Isometry3d X_VS = pose_from_xyz_rpy({0.8, 0.0, 1.3}, {0.0, 0.5 * kPi, 0.0});
-  EXPECT_TRUE((X_VS * Eigen::Vector3d(2.0, 0.0, 0.0)).isApprox(Eigen::Vector3d(0.8, 0.0, -0.7), 1e-12));
+  EXPECT_TRUE(
+      (X_VS * Eigen::Vector3d(2.0, 0.0, 0.0)).isApprox(Eigen::Vector3d(0.8, 0.0, -0.7), 1e-12));
   // Composition by matching letters: X_IS = X_IV · X_VS.
-  const Eigen::Isometry3d X_IV = make_pose(Eigen::Vector3d(10.0, 5.0, 0.0), q_from_rpy(0.0, 0.0, 0.5 * kPi));
+  const Eigen::Isometry3d X_IV =
+      make_pose(Eigen::Vector3d(10.0, 5.0, 0.0), q_from_rpy(0.0, 0.0, 0.5 * kPi));
   const Eigen::Vector3d p_IS_I = (X_IV * X_VS).translation();
   EXPECT_TRUE(p_IS_I.isApprox(Eigen::Vector3d(10.0, 5.8, 1.3), 1e-12));
   // The quaternion form normalizes.
   const Eigen::Quaterniond q(2.0, 0.0, 0.0, 0.0);
-  EXPECT_TRUE(make_pose(Eigen::Vector3d::Zero(), q).linear().isApprox(Eigen::Matrix3d::Identity(), 1e-15));
+  EXPECT_TRUE(
+      make_pose(Eigen::Vector3d::Zero(), q).linear().isApprox(Eigen::Matrix3d::Identity(), 1e-15));
 }
 
 }  // namespace

@@ -24,7 +24,8 @@ TEST(WorksiteFrame, OriginIsZeroAndAxesAreEastNorthUp) {
   EXPECT_NEAR(e.x(), 53.258, 0.005);
   EXPECT_NEAR(e.y(), 0.0, 0.01);
   // Up is the ellipsoid normal: 10 m higher at the origin is z = 10.
-  EXPECT_TRUE(frame.to_I(o.lat_deg, o.lon_deg, o.h + 10.0).isApprox(Eigen::Vector3d(0, 0, 10), 1e-9));
+  EXPECT_TRUE(
+      frame.to_I(o.lat_deg, o.lon_deg, o.h + 10.0).isApprox(Eigen::Vector3d(0, 0, 10), 1e-9));
   // The tangent plane drops below the ellipsoid: 1 km east, a point at h = origin h lies
   // ≈ d²/(2R) = 1000²/(2·6.3947e6) ≈ 0.078 m below the plane.
   const Eigen::Vector3d far = frame.to_I(o.lat_deg, o.lon_deg + 1000.0 / 53.258 * 0.001, o.h);

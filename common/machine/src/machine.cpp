@@ -16,8 +16,12 @@ void require(bool ok, const std::string& field, double value, const char* rule) 
   msg << field << " = " << value << ": must be " << rule;
   throw std::invalid_argument(msg.str());
 }
-void positive(const std::string& f, double v) { require(std::isfinite(v) && v > 0.0, f, v, "> 0"); }
-void non_negative(const std::string& f, double v) { require(std::isfinite(v) && v >= 0.0, f, v, ">= 0"); }
+void positive(const std::string& f, double v) {
+  require(std::isfinite(v) && v > 0.0, f, v, "> 0");
+}
+void non_negative(const std::string& f, double v) {
+  require(std::isfinite(v) && v >= 0.0, f, v, ">= 0");
+}
 void boxes(const std::string& f, const std::vector<Box>& b) {
   for (std::size_t i = 0; i < b.size(); ++i) {
     for (int k = 0; k < 3; ++k) {
@@ -29,7 +33,9 @@ void boxes(const std::string& f, const std::vector<Box>& b) {
 
 }  // namespace
 
-Eigen::Isometry3d LidarMount::X_VS() const { return geometry::pose_from_xyz_rpy(p_VS_V, rpy_VS); }
+Eigen::Isometry3d LidarMount::X_VS() const {
+  return geometry::pose_from_xyz_rpy(p_VS_V, rpy_VS);
+}
 
 void validate(const MachineDescription& m) {
   positive("body.mass", m.body.mass);
@@ -40,12 +46,15 @@ void validate(const MachineDescription& m) {
   positive("track.wheel_radius", m.track.wheel_radius);
   positive("track.speed_lag", m.track.speed_lag);
   positive("track.max_speed", m.track.max_speed);
-  require(m.track.samples_per_track >= 2, "track.samples_per_track", m.track.samples_per_track, ">= 2");
+  require(m.track.samples_per_track >= 2, "track.samples_per_track", m.track.samples_per_track,
+          ">= 2");
   positive("track.suspension_frequency", m.track.suspension_frequency);
   positive("track.suspension_damping", m.track.suspension_damping);
-  require(m.linkage.beta_min < m.linkage.beta_max, "linkage.beta_min", m.linkage.beta_min, "< linkage.beta_max");
+  require(m.linkage.beta_min < m.linkage.beta_max, "linkage.beta_min", m.linkage.beta_min,
+          "< linkage.beta_max");
   positive("linkage.arm_y", m.linkage.arm_y);
-  require(m.valve.deadband >= 0.0 && m.valve.deadband < 1.0, "valve.deadband", m.valve.deadband, "in [0, 1)");
+  require(m.valve.deadband >= 0.0 && m.valve.deadband < 1.0, "valve.deadband", m.valve.deadband,
+          "in [0, 1)");
   positive("valve.lag", m.valve.lag);
   positive("valve.rated_flow", m.valve.rated_flow);
   positive("valve.max_flow", m.valve.max_flow);
@@ -54,11 +63,11 @@ void validate(const MachineDescription& m) {
   require(m.valve.cylinders >= 1, "valve.cylinders", m.valve.cylinders, ">= 1");
   positive("valve.command_timeout", m.valve.command_timeout);
   positive("hst.gear_ratio", m.hst.gear_ratio);
-  require(m.hst.relative_displacement > 0.0 && m.hst.relative_displacement <= 1.0, "hst.relative_displacement",
-          m.hst.relative_displacement, "in (0, 1]");
+  require(m.hst.relative_displacement > 0.0 && m.hst.relative_displacement <= 1.0,
+          "hst.relative_displacement", m.hst.relative_displacement, "in (0, 1]");
   positive("hst.max_displacement", m.hst.max_displacement);
-  require(m.hst.hydromech_efficiency > 0.0 && m.hst.hydromech_efficiency <= 1.0, "hst.hydromech_efficiency",
-          m.hst.hydromech_efficiency, "in (0, 1]");
+  require(m.hst.hydromech_efficiency > 0.0 && m.hst.hydromech_efficiency <= 1.0,
+          "hst.hydromech_efficiency", m.hst.hydromech_efficiency, "in (0, 1]");
   positive("hst.pressure_lag", m.hst.pressure_lag);
   positive("hst.relief_pressure", m.hst.relief_pressure);
   positive("blade.width", m.blade.width);
@@ -70,7 +79,8 @@ void validate(const MachineDescription& m) {
   boxes("self_filter.boxes_V", m.self_filter.boxes_V);
   boxes("self_filter.boxes_E", m.self_filter.boxes_E);
   require(std::abs(m.origin.lat_deg) <= 90.0, "origin.lat_deg", m.origin.lat_deg, "in [-90, 90]");
-  require(std::abs(m.origin.lon_deg) <= 180.0, "origin.lon_deg", m.origin.lon_deg, "in [-180, 180]");
+  require(std::abs(m.origin.lon_deg) <= 180.0, "origin.lon_deg", m.origin.lon_deg,
+          "in [-180, 180]");
 }
 
 }  // namespace dozer::machine

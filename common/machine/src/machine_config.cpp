@@ -94,7 +94,8 @@ void read(const Node& n, Box& b) {
   n.expect((b.min.array() <= b.max.array()).all(), "max", "must be >= min on every axis");
 }
 void read(const Node& n, SelfFilter& s) {
-  const auto at_most_8 = config::Check{[](const std::vector<Box>& v) { return v.size() <= 8; }, "at most 8 boxes"};
+  const auto at_most_8 =
+      config::Check{[](const std::vector<Box>& v) { return v.size() <= 8; }, "at most 8 boxes"};
   n.get("boxes_V", s.boxes_V, at_most_8);
   n.get("boxes_E", s.boxes_E, at_most_8);
 }
@@ -132,7 +133,8 @@ MachineDescription load_machine(const std::filesystem::path& file, const Overrid
 MachineDescription with_override(MachineDescription m, const Override& override) {
   if (override.empty()) return m;
   // Read over the loaded values: keys absent from the override keep them.
-  const config::detail::Document doc = config::detail::parse_string(YAML::Dump(override.node), override.source);
+  const config::detail::Document doc =
+      config::detail::parse_string(YAML::Dump(override.node), override.source);
   config::read_document(doc, m);
   validate_named(m, override.source);
   return m;
@@ -149,7 +151,8 @@ Override load_override(const std::filesystem::path& config_file, const std::stri
     throw config::Error(config_file.string(), e.mark.line + 1, e.mark.column + 1, "", e.msg);
   }
   if (!root.IsMap() || !root[section] || root[section].IsNull()) return {};
-  const config::detail::Document doc = config::detail::parse_string(YAML::Dump(root[section]), name);
+  const config::detail::Document doc =
+      config::detail::parse_string(YAML::Dump(root[section]), name);
   Override o;
   config::detail::Codec<Override>::decode(doc.value(), o);
   o.source = name;

@@ -54,11 +54,15 @@ TEST(MachineConfig, LidarMountPoseIsPositionThenZyx) {
 }
 
 TEST(MachineConfig, ErrorsNameFileKeyAndValue) {
-  EXPECT_EQ(message_of("valve:\n  deadband: 1.5\n"), "m.yaml:2:13: valve.deadband = 1.5: out of range [0, 0.9]");
+  EXPECT_EQ(message_of("valve:\n  deadband: 1.5\n"),
+            "m.yaml:2:13: valve.deadband = 1.5: out of range [0, 0.9]");
   EXPECT_EQ(message_of("mounts:\n  lidar:\n    p_VS_v: [0, 0, 1]\n"),
-            "m.yaml:3:5: mounts.lidar.p_VS_v: unknown key (did you mean 'p_VS_V'?); known keys: p_VS_V, rpy_VS");
-  EXPECT_EQ(message_of("origin: {lat_deg: 95}\n"), "m.yaml:1:19: origin.lat_deg = 95: out of range [-90, 90]");
-  EXPECT_EQ(message_of("linkage: {beta_min: 0.5}\n"), "linkage.beta_min = 0.5: must be < linkage.beta_max");
+            "m.yaml:3:5: mounts.lidar.p_VS_v: unknown key (did you mean 'p_VS_V'?); known keys: "
+            "p_VS_V, rpy_VS");
+  EXPECT_EQ(message_of("origin: {lat_deg: 95}\n"),
+            "m.yaml:1:19: origin.lat_deg = 95: out of range [-90, 90]");
+  EXPECT_EQ(message_of("linkage: {beta_min: 0.5}\n"),
+            "linkage.beta_min = 0.5: must be < linkage.beta_max");
 }
 
 TEST(MachineConfig, CrossFieldErrorsNameTheSource) {
@@ -66,7 +70,8 @@ TEST(MachineConfig, CrossFieldErrorsNameTheSource) {
     (void)load_machine(write_temp("dozer_machine_bad.yaml", "linkage: {beta_min: 0.5}\n"));
     FAIL() << "no throw";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("dozer_machine_bad.yaml: linkage.beta_min = 0.5: must be < linkage.beta_max"),
+    EXPECT_NE(std::string(e.what()).find(
+                  "dozer_machine_bad.yaml: linkage.beta_min = 0.5: must be < linkage.beta_max"),
               std::string::npos)
         << e.what();
   }
@@ -95,19 +100,23 @@ TEST(MachineConfig, OverrideChangesOnlyItsKeys) {
 }
 
 TEST(MachineConfig, OverrideKeysAreCheckedWhenTheConfigIsRead) {
-  const auto bad_key = write_temp("dozer_override_key.yaml", "machine_override:\n  linkage: {r_PF: [1, 2]}\n");
+  const auto bad_key =
+      write_temp("dozer_override_key.yaml", "machine_override:\n  linkage: {r_PF: [1, 2]}\n");
   try {
     (void)load_override(bad_key);
     FAIL() << "no throw";
   } catch (const config::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("(machine_override):1:11: linkage.r_PF: unknown key (did you mean 'r_PE'?)"),
+    EXPECT_NE(std::string(e.what()).find(
+                  "(machine_override):1:11: linkage.r_PF: unknown key (did you mean 'r_PE'?)"),
               std::string::npos)
         << e.what();
   }
-  const auto bad_value = write_temp("dozer_override_value.yaml", "machine_override:\n  valve: {deadband: -1}\n");
+  const auto bad_value =
+      write_temp("dozer_override_value.yaml", "machine_override:\n  valve: {deadband: -1}\n");
   EXPECT_THROW((void)load_override(bad_value), config::Error);
   // Cross-field checks against the machine it is applied to.
-  const auto crossing = write_temp("dozer_override_cross.yaml", "machine_override:\n  linkage: {beta_min: 0.4}\n");
+  const auto crossing =
+      write_temp("dozer_override_cross.yaml", "machine_override:\n  linkage: {beta_min: 0.4}\n");
   const Override o = load_override(crossing);
   EXPECT_THROW((void)with_override(MachineDescription{}, o), std::invalid_argument);
   MachineDescription wide;
@@ -116,7 +125,8 @@ TEST(MachineConfig, OverrideKeysAreCheckedWhenTheConfigIsRead) {
 }
 
 TEST(MachineConfig, OverrideRoundTripsThroughToYaml) {
-  const Override o = load_override(write_temp("dozer_override_rt.yaml", "machine_override:\n  hst: {gear_ratio: 38}\n"));
+  const Override o = load_override(
+      write_temp("dozer_override_rt.yaml", "machine_override:\n  hst: {gear_ratio: 38}\n"));
   const std::string text = YAML::Dump(config::detail::Codec<Override>::encode(o));
   EXPECT_NE(text.find("gear_ratio: 38"), std::string::npos) << text;
   // No override prints as an empty map, which reads back as no override.

@@ -16,13 +16,15 @@ namespace fs = std::filesystem;
 
 TEST(ServiceMachine, InstalledMachineFileIsInSysconfdir) {
   // /etc/dozer/machine/<name>.yaml is where dozer-common installs the machine descriptions.
-  const fs::path root = fs::temp_directory_path() / ("dozer_service_machine_" + std::to_string(getpid()));
+  const fs::path root =
+      fs::temp_directory_path() / ("dozer_service_machine_" + std::to_string(getpid()));
   fs::create_directories(root / "etc/dozer/machine");
   std::ofstream(root / "etc/dozer/machine/dh13k.yaml") << "name: installed\n";
   const dozer::service::SearchDirs dirs{root / "usr/bin", root / "etc/dozer"};
   const fs::path old = fs::current_path();
   fs::current_path(root);
-  EXPECT_EQ(dozer::service::find_data_file("config/machine/dh13k.yaml", dirs), root / "etc/dozer/machine/dh13k.yaml");
+  EXPECT_EQ(dozer::service::find_data_file("config/machine/dh13k.yaml", dirs),
+            root / "etc/dozer/machine/dh13k.yaml");
   fs::current_path(old);
   fs::remove_all(root);
 }
@@ -38,7 +40,8 @@ TEST(ServiceMachine, ShippedMachineLoadsFromTheSourceTreeWithItsOverride) {
 }
 
 TEST(ServiceMachine, ErrorsAreConfigErrorsNamingTheFiles) {
-  EXPECT_THROW(dozer::service::load_machine("config/machine/none.yaml", {}, "control.yaml"), dozer::config::Error);
+  EXPECT_THROW(dozer::service::load_machine("config/machine/none.yaml", {}, "control.yaml"),
+               dozer::config::Error);
   dozer::machine::Override o;
   o.node = YAML::Load("linkage: {beta_min: 0.5}");
   o.source = "control.yaml (machine_override)";
@@ -47,8 +50,9 @@ TEST(ServiceMachine, ErrorsAreConfigErrorsNamingTheFiles) {
     FAIL() << "no throw";
   } catch (const dozer::config::Error& e) {
     EXPECT_EQ(e.file(), "control.yaml");
-    EXPECT_NE(std::string(e.what()).find("machine = config/machine/dh13k.yaml: control.yaml (machine_override): "
-                                         "linkage.beta_min = 0.5: must be < linkage.beta_max"),
+    EXPECT_NE(std::string(e.what()).find(
+                  "machine = config/machine/dh13k.yaml: control.yaml (machine_override): "
+                  "linkage.beta_min = 0.5: must be < linkage.beta_max"),
               std::string::npos)
         << e.what();
   }

@@ -46,7 +46,8 @@ TEST(MachineModel, ApplyCopiesEveryMachineValue) {
 
 TEST(MachineModel, DefaultsAreTheShippedMachine) {
   // ControlParams{} (unit tests) is the controller of config/machine/dh13k.yaml.
-  const auto m = machine::load_machine(std::string(DOZER_SOURCE_DIR) + "/config/machine/dh13k.yaml");
+  const auto m =
+      machine::load_machine(std::string(DOZER_SOURCE_DIR) + "/config/machine/dh13k.yaml");
   const ControlParams shipped = params_for(m);
   const ControlParams defaults;
   EXPECT_EQ(config::to_yaml(static_cast<const machine::Linkage&>(shipped.linkage)),

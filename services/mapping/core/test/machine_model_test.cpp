@@ -18,7 +18,8 @@ TEST(MachineModel, MapperTakesTheLidarMountAndSelfFilterOfTheMachine) {
   apply(m, p);
   EXPECT_EQ(p.mount.p_VS_V, Eigen::Vector3d(1.0, 0.1, 1.5));
   // A return 2 m along x_s is 2 m below the sensor in V.
-  EXPECT_TRUE((p.mount.X_VS() * Eigen::Vector3d(2.0, 0.0, 0.0)).isApprox(Eigen::Vector3d(1.0, 0.1, -0.5), 1e-12));
+  EXPECT_TRUE((p.mount.X_VS() * Eigen::Vector3d(2.0, 0.0, 0.0))
+                  .isApprox(Eigen::Vector3d(1.0, 0.1, -0.5), 1e-12));
   ASSERT_EQ(p.filter.boxes_V.size(), 2U);
   EXPECT_EQ(p.filter.boxes_V[1].min, Eigen::Vector3d(2, -1, 0));
   EXPECT_TRUE(p.filter.boxes_V[0].contains(Eigen::Vector3d::Zero()));

@@ -14,7 +14,6 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <string>
 #include <vector>
 
@@ -29,17 +28,17 @@ struct Body {
 };
 
 struct Track {
-  double length_on_ground = 2.5;     // [m] L, idler to idler contact length
-  double width = 0.6;                // [m] shoe width b
-  double gauge = 1.9;                // [m] B, centre-to-centre of the tracks
-  double contact_centre_x_V = -0.3;  // [m] x of the middle of the contact patch in V
-  double ground_z_V = -1.8;          // [m] z of the contact plane in V (V is above it)
-  double wheel_radius = 0.33;        // [m] r_w, sprocket pitch radius (eq. 15)
-  double speed_lag = 0.4;            // [s] first-order lag of track speed to its command
-  double max_speed = 3.0;            // [m/s] |track speed| limit
-  int samples_per_track = 5;         // terrain samples under each track for the body pose
-  double suspension_frequency = 2.5; // [Hz] natural frequency of body settling on the ground
-  double suspension_damping = 0.8;   // [-] damping ratio of that settling
+  double length_on_ground = 2.5;      // [m] L, idler to idler contact length
+  double width = 0.6;                 // [m] shoe width b
+  double gauge = 1.9;                 // [m] B, centre-to-centre of the tracks
+  double contact_centre_x_V = -0.3;   // [m] x of the middle of the contact patch in V
+  double ground_z_V = -1.8;           // [m] z of the contact plane in V (V is above it)
+  double wheel_radius = 0.33;         // [m] r_w, sprocket pitch radius (eq. 15)
+  double speed_lag = 0.4;             // [s] first-order lag of track speed to its command
+  double max_speed = 3.0;             // [m/s] |track speed| limit
+  int samples_per_track = 5;          // terrain samples under each track for the body pose
+  double suspension_frequency = 2.5;  // [Hz] natural frequency of body settling on the ground
+  double suspension_damping = 0.8;    // [-] damping ratio of that settling
   // p_VT_V [m]: the middle of the track contact on the centre line (the nonholonomic point).
   Eigen::Vector3d p_VT_V() const { return {contact_centre_x_V, 0.0, ground_z_V}; }
 };
@@ -66,7 +65,7 @@ struct Valve {
   double piston_area = 6.36e-3;   // [m²] one cylinder, piston side
   double annulus_area = 4.40e-3;  // [m²] one cylinder, rod side
   int cylinders = 2;
-  double command_timeout = 0.1;   // [s] the spool returns to neutral when no command for this long
+  double command_timeout = 0.1;  // [s] the spool returns to neutral when no command for this long
 };
 
 // Hydrostatic transmission, one pump/motor loop per track (eq. 12 parameters).

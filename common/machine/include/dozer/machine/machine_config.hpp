@@ -42,7 +42,8 @@ MachineDescription with_override(MachineDescription m, const Override& override)
 
 // The `section:` of a config file (e.g. config/control.yaml `machine_override:`) as an Override,
 // checked as above; empty when the section is absent. Throws dozer::config::Error.
-Override load_override(const std::filesystem::path& config_file, const std::string& section = "machine_override");
+Override load_override(const std::filesystem::path& config_file,
+                       const std::string& section = "machine_override");
 
 // dozer::config read functions (found by ADL).
 void read(const config::Node& n, Body& b);

@@ -15,7 +15,8 @@ namespace dozer::service {
 // Throws dozer::config::Error (exit code 2 in the shell): the machine file's own errors (file,
 // line, key, value), or, for a violated cross-field rule, one located at `config_path` that
 // names the machine file and the field.
-machine::MachineDescription load_machine(const std::string& machine, const machine::Override& override,
+machine::MachineDescription load_machine(const std::string& machine,
+                                         const machine::Override& override,
                                          const std::string& config_path);
 
 }  // namespace dozer::service
