@@ -5,7 +5,7 @@ dozer_add_library(NAME closedloop
   SOURCES src/summary.cpp src/closed_loop.cpp src/recording.cpp
   DEPS dozer::sim_runner dozer::control_core dozer::mapping_core
   PRIVATE_DEPS dozer::control_intake dozer::control_rt dozer::mapping_service dozer::sim_msg
-               dozer::sim_lidar_msg dozer::config
+               dozer::sim_lidar_msg dozer::machine_config dozer::geometry dozer::config
   TESTS test/summary_test.cpp test/intake_parity_test.cpp
   TEST_DEPS dozer::control_rt dozer::control_intake)
 

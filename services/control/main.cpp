@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "dozer/control/machine_model.hpp"
 #include "dozer/control_rt/config.hpp"
 #include "dozer/control_rt/dds_intake.hpp"
 #include "dozer/control_rt/publisher.hpp"
@@ -27,6 +28,7 @@
 #include "dozer/dds/time.hpp"
 #include "dozer/rt/realtime.hpp"
 #include "dozer/rt/stats.hpp"
+#include "dozer/service/machine.hpp"
 #include "dozer/service/shell.hpp"
 #include "dozer_msgs/msg/ControlStatusPubSubTypes.h"
 #include "dozer_msgs/msg/MapTilePubSubTypes.h"
@@ -199,6 +201,10 @@ int main(int argc, char** argv) {
   return dozer::service::run<ControlConfig>(
       argc, argv, spec, [](dozer::service::Context<ControlConfig>& ctx) -> std::shared_ptr<void> {
         try {
+          const auto m = dozer::service::load_machine(ctx.config.machine, ctx.config.machine_override,
+                                                      ctx.config_path);
+          dozer::control::apply(m, ctx.config.control);
+          ctx.config.rt.origin = m.origin;
           return std::make_shared<ControlApp>(ctx);
         } catch (const dozer::config::Error&) {
           throw;

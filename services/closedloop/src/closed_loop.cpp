@@ -17,10 +17,13 @@
 
 #include "dozer/can/frame.hpp"
 #include "dozer/config/config.hpp"
+#include "dozer/control/machine_model.hpp"
 #include "dozer/control_intake/node.hpp"
 #include "dozer/control_rt/config.hpp"
 #include "dozer/control_rt/dds_intake.hpp"
 #include "dozer/control_rt/status_msg.hpp"
+#include "dozer/machine/machine_config.hpp"
+#include "dozer/mapping/machine_model.hpp"
 #include "dozer/mapping/pipeline.hpp"
 #include "dozer/mapping/service_config.hpp"
 #include "dozer/sim/operator_msg.hpp"
@@ -235,8 +238,8 @@ class InProcessLoop {
   explicit InProcessLoop(const ClosedLoopOptions& o)
       : o_(o),
         inputs_(load_inputs(o)),
-        control_cfg_(config::load_file<control_rt::ControlConfig>(o.control_config)),
-        mapping_cfg_(config::load_file<mapping::ServiceConfig>(o.mapping_config)),
+        control_cfg_(load_control(o, inputs_.machine)),
+        mapping_cfg_(load_mapping(o, inputs_.machine)),
         runner_(inputs_, runner_options(o, control_cfg_), &bus_),
         epoch_ns_(runner_.options().epoch_ns),
         node_(control_cfg_.rt.intake(), control_cfg_.control),
@@ -287,6 +290,21 @@ class InProcessLoop {
     sim::RunnerInputs in = sim::load_runner_inputs(o.scenario, o.machine);
     if (o.pass_length) in.scenario.scenario.pass_length = *o.pass_length;
     return in;
+  }
+  // The services' own config files read by their readers, with the plant's machine description
+  // plus each file's explicit `machine_override:` (their `machine:` key names the deployed
+  // machine file; in-process the plant's description stands in for it).
+  static control_rt::ControlConfig load_control(const ClosedLoopOptions& o, const machine::MachineDescription& m) {
+    auto c = config::load_file<control_rt::ControlConfig>(o.control_config);
+    const machine::MachineDescription model = machine::with_override(m, c.machine_override);
+    control::apply(model, c.control);
+    c.rt.origin = model.origin;
+    return c;
+  }
+  static mapping::ServiceConfig load_mapping(const ClosedLoopOptions& o, const machine::MachineDescription& m) {
+    auto c = config::load_file<mapping::ServiceConfig>(o.mapping_config);
+    mapping::apply(machine::with_override(m, c.machine_override), c.mapping);
+    return c;
   }
   static sim::RunnerOptions runner_options(const ClosedLoopOptions& o,
                                            const control_rt::ControlConfig& c) {

@@ -3,6 +3,7 @@
 #include <variant>
 
 #include "dozer/can/messages.hpp"
+#include "dozer/geometry/rotation.hpp"
 
 namespace dozer::control_intake {
 
@@ -166,7 +167,7 @@ void ControlIntake::on_sentence(std::string_view line) {
     ++counters_.hdt;
     if (hdt->heading_rad) {
       in_.heading_new = true;
-      in_.heading.yaw_I = control::yaw_from_true_heading(*hdt->heading_rad);
+      in_.heading.yaw_I = geometry::yaw_from_true_heading(*hdt->heading_rad);
       in_.heading.sigma = 0.0;
     }
   }

@@ -36,13 +36,13 @@
 #include "dozer/can/frame.hpp"
 #include "dozer/can/safety.hpp"
 #include "dozer/control/control_step.hpp"
-#include "dozer/control/geodetic.hpp"
+#include "dozer/geometry/worksite_frame.hpp"
 #include "dozer/nmea/nmea.hpp"
 
 namespace dozer::control_intake {
 
 struct IntakeConfig {
-  control::GeodeticOrigin origin;  // WGS84 origin of I
+  geometry::GeodeticOrigin origin;  // WGS84 origin of I
   double geoid_separation = 18.0;  // [m] used when a GGA leaves it empty
   double joystick_timeout = 0.1;   // [s] SafetyRxChecker timeout of OPERATOR_JOYSTICK
 };
@@ -81,7 +81,7 @@ class ControlIntake {
   const IntakeCounters& counters() const { return counters_; }
 
  private:
-  control::WorksiteFrame frame_;
+  geometry::WorksiteFrame frame_;
   double geoid_separation_;
   can::SafetyRxChecker joystick_;
   nmea::LineSplitter splitter_;

@@ -8,11 +8,14 @@
 #include "dozer/control/params.hpp"
 #include "dozer/control_rt/map_mirror.hpp"
 #include "dozer/control_rt/rt_loop.hpp"
+#include "dozer/machine/machine_config.hpp"
 #include "dozer/service/shell.hpp"
 
 namespace dozer::control_rt {
 
 struct ControlConfig : service::CommonConfig {
+  std::string machine = "config/machine/dh13k.yaml";  // machine description (control::apply)
+  machine::Override machine_override;                 // the controller's model ≠ the machine
   control::ControlParams control;  // `control:` section (docs/control.md)
   RtConfig rt;                     // `rt:` transports and scheduling
   MapCheckParams map_check;        // `map_check:` nominal path vs map mirror
