@@ -1,15 +1,20 @@
 # dozer::sim_runner — plant + sensors + encoders + valve driver as one steppable object (the
 # in-process mode, deterministic for a seed), and dozer-sim, the real-time shell around it.
+#   runner.cpp       the stepping core (plant → sensors → sink, valve driver, operator script)
+#   bus_encoder.cpp  sensor samples → CAN frames of config/can/dozer.dbc and NMEA sentences
+#   open_loop.cpp    the --open-loop valve script
+#   truth_log.cpp    ground truth: truth.csv, profile_before/after.csv, meta.json
+#   lidar_worker.cpp the lidar on its own thread (LidarMode::kWorker)
 if(NOT (TARGET dozer::sim_config AND TARGET dozer::sim_sensors_config AND TARGET dozer::can
         AND TARGET dozer::nmea))
   return()
 endif()
 
 dozer_add_library(NAME sim_runner
-  SOURCES src/runner.cpp
+  SOURCES src/runner.cpp src/bus_encoder.cpp src/open_loop.cpp src/truth_log.cpp src/lidar_worker.cpp
   DEPS dozer::sim_plant dozer::sim_config dozer::sim_sensors dozer::sim_sensors_config dozer::can
        dozer::nmea Threads::Threads
-  TESTS test/runner_test.cpp)
+  TESTS test/runner_test.cpp test/bus_encoder_test.cpp)
 
 if(TARGET dozer::service AND TARGET dozer::sim_lidar_msg AND TARGET dozer::rt)
   dozer_add_executable(NAME dozer-sim
