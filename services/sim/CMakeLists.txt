@@ -4,7 +4,7 @@
 # Plant core: Eigen only; no DDS, CAN, files or clocks.
 dozer_add_library(NAME sim_plant
   SOURCES src/terrain.cpp src/silhouette.cpp src/validate.cpp src/models.cpp src/plant.cpp
-  DEPS Eigen3::Eigen
+  DEPS Eigen3::Eigen dozer::time
   TESTS test/models_test.cpp test/terrain_test.cpp test/plant_test.cpp)
 
 # Machine and scenario YAML (dozer::config) — the plant core's file boundary.

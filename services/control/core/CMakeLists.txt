@@ -5,7 +5,7 @@ dozer_add_library(
   NAME control_core
   SOURCES src/localization.cpp src/geodetic.cpp src/traction.cpp src/blade_law.cpp
           src/blade_position.cpp src/modes.cpp src/control_step.cpp src/params.cpp
-  DEPS Eigen3::Eigen dozer::config dozer::spline
+  DEPS Eigen3::Eigen dozer::config dozer::spline dozer::time
   PRIVATE_DEPS GeographicLib
   TESTS test/localization_test.cpp test/traction_test.cpp test/blade_law_test.cpp
         test/blade_position_test.cpp test/modes_test.cpp test/params_test.cpp

@@ -2,13 +2,13 @@
 // the comments from the default machine (13.5 t: W = 132 435 N) and soil.
 #include "dozer/sim/plant.hpp"
 
-#include "dozer/sim/dig_driver.hpp"
-#include "dozer/sim/models.hpp"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+
+#include "dozer/sim/dig_driver.hpp"
+#include "dozer/sim/models.hpp"
 
 namespace dozer::sim {
 namespace {
@@ -29,7 +29,9 @@ Scenario flat_scenario() {
   return s;
 }
 
-void run(Plant& p, double seconds) { p.step(seconds); }
+void run(Plant& p, double seconds) {
+  p.step(seconds);
+}
 
 TEST(Plant, LevelOnFlatGround) {
   MachineParams m;
@@ -181,6 +183,19 @@ TEST(Plant, ValveTimeoutReturnsToNeutral) {
   const double beta = p.state().beta;
   p.step(1.0);
   EXPECT_DOUBLE_EQ(p.state().beta, beta);
+}
+
+TEST(Plant, ValveIsTimedOutUntilTheFirstCommand) {
+  // No command yet (kNever): the age is +∞, so the valve is neutral from the first step on.
+  MachineParams m;
+  Plant p(m, flat_scenario(), 1);
+  p.step(0.01);
+  EXPECT_TRUE(p.state().valve_timed_out);
+  EXPECT_EQ(p.state().spool_command, 0.0);
+  p.set_valve_command(0.5, p.state().t);
+  p.step(0.01);
+  EXPECT_FALSE(p.state().valve_timed_out);
+  EXPECT_EQ(p.state().spool_command, 0.5);
 }
 
 TEST(Plant, ValveDeadbandAndSaturatedSpeed) {

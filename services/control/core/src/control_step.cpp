@@ -14,30 +14,31 @@ ControlStep::ControlStep(const ControlParams& params)
       modes_(params.modes) {}
 
 const ControlOutputs& ControlStep::step(const ControlInputs& in) {
-  const double dt = last_t_ > -1e8 ? std::max(0.0, in.t - last_t_) : p_.period;
+  const double dt = last_t_ ? std::max(0.0, in.t - *last_t_) : p_.period;
   last_t_ = in.t;
 
   // 1. Localization: predict per IMU sample, then the GNSS epoch of this cycle.
   const int n_imu = std::clamp(in.imu_count, 0, ControlInputs::kMaxImu);
   for (int k = 0; k < n_imu; ++k) {
     const ImuSample& s = in.imu[static_cast<std::size_t>(k)];
-    const double dt_imu = have_imu_ ? s.t - last_imu_t_ : 0.0;
-    const double a = have_imu_ ? 1.0 - std::exp(-std::max(0.0, dt_imu) / p_.init_accel_tau) : 1.0;
+    const double dt_imu = last_imu_t_ ? s.t - *last_imu_t_ : 0.0;
+    const double a = last_imu_t_ ? 1.0 - std::exp(-std::max(0.0, dt_imu) / p_.init_accel_tau) : 1.0;
     if (s.m.f_V.allFinite()) f_lp_ += a * (s.m.f_V - f_lp_);
-    if (have_imu_ && dt_imu > 0.0 && dt_imu < 0.1) {
+    if (last_imu_t_ && dt_imu > 0.0 && dt_imu < 0.1) {
       loc_.predict(s.m, dt_imu);
-      if (++imu_samples_ % static_cast<std::uint64_t>(p_.nhc_every) == 0) loc_.update_nonholonomic();
+      if (++imu_samples_ % static_cast<std::uint64_t>(p_.nhc_every) == 0)
+        loc_.update_nonholonomic();
     }
     last_imu_t_ = s.t;
-    have_imu_ = true;
   }
-  const bool usable_fix =
-      in.gnss_new && (in.gnss.quality == FixQuality::kRtkFixed || in.gnss.quality == FixQuality::kRtkFloat);
+  const bool usable_fix = in.gnss_new && (in.gnss.quality == FixQuality::kRtkFixed ||
+                                          in.gnss.quality == FixQuality::kRtkFloat);
   if (!loc_.initialized()) {
-    if (usable_fix && in.heading_new && have_imu_) {
+    if (usable_fix && in.heading_new && last_imu_t_) {
       const Eigen::Vector3d b = p_.localization.baseline_V.normalized();
       // The heading is the baseline's yaw; the body yaw differs by the baseline's yaw in V.
-      loc_.initialize_from(f_lp_, in.heading.yaw_I - std::atan2(b.y(), b.x()), in.gnss.p_IA_I, true);
+      loc_.initialize_from(f_lp_, in.heading.yaw_I - std::atan2(b.y(), b.x()), in.gnss.p_IA_I,
+                           true);
     }
   } else {
     if (in.gnss_new) loc_.update_gnss(in.gnss);
@@ -48,7 +49,8 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   const Eigen::Vector3d w_V = loc_.w_IV_V();
 
   // 2. Edge forward kinematics in I and its velocity, from the filtered lift angle.
-  if (std::isfinite(in.can.beta) && std::isfinite(in.can.beta_rate) && in.can.t_lift != beta_hat_t_) {
+  if (std::isfinite(in.can.beta) && std::isfinite(in.can.beta_rate) &&
+      in.can.t_lift != beta_hat_t_) {
     const double dtb = in.can.t_lift - beta_hat_t_;
     if (dtb > 0.0 && dtb < 0.1) {
       const double predicted = beta_hat_ + in.can.beta_rate * dtb;
@@ -77,9 +79,9 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
 
   // 4. Modes.
   ModeInputs mi;
-  mi.age_imu = have_imu_ ? in.t - last_imu_t_ : 1e9;
-  mi.age_can = in.t - std::min({in.can.t_lift, in.can.t_hst, in.can.t_rpm});
-  mi.age_path = in.path.curve != nullptr ? in.t - in.path.t_fit : 1e9;
+  mi.age_imu = age(in.t, last_imu_t_.value_or(kNever));
+  mi.age_can = age(in.t, std::min({in.can.t_lift, in.can.t_hst, in.can.t_rpm}));
+  if (in.path.curve != nullptr) mi.age_path = age(in.t, in.path.t_fit);
   mi.path_valid = in.path.valid && in.path.curve != nullptr && !in.path.curve->empty();
   mi.path_rejected = in.path.rejected;
   mi.localization = loc_.status();

@@ -40,7 +40,9 @@ class Rig {
     const LinkageModel l;
     spool_ = valve_ + (spool_ - valve_) * std::exp(-kDt / 0.08);
     const double a = std::abs(spool_);
-    const double open = a <= v.deadband ? 0.0 : std::copysign(std::min(1.0, (a - v.deadband) / (1 - v.deadband)), spool_);
+    const double open =
+        a <= v.deadband ? 0.0
+                        : std::copysign(std::min(1.0, (a - v.deadband) / (1 - v.deadband)), spool_);
     const double q = std::clamp(v.rated_flow * open, -v.max_flow, v.max_flow);
     const double ldot = q > 0.0 ? -q / (2 * v.annulus_area) : -q / (2 * v.piston_area);
     const double beta_rate = ldot / l.cylinder_length_dbeta(beta_);
@@ -51,7 +53,8 @@ class Rig {
     const double dp = c_L * DriveParams{}.weight() / (2.0 * eq12_force(1.0, {}));
     in.can.dp_left = in.can.dp_right = dp;
     // Sprockets 5 % faster than each track's ground speed (slip 0.048), yaw rate included.
-    const double u = sim_.speed(sim_.t()), half = 0.5 * DriveParams{}.gauge, r = DriveParams{}.wheel_radius;
+    const double u = sim_.speed(sim_.t()), half = 0.5 * DriveParams{}.gauge,
+                 r = DriveParams{}.wheel_radius;
     in.can.omega_left = (u - sim_.omega(sim_.t()).z() * half) * 1.05 / r;
     in.can.omega_right = (u + sim_.omega(sim_.t()).z() * half) * 1.05 / r;
     in.can.joystick = joystick;
@@ -113,6 +116,42 @@ TEST(ControlStep, StaleCanGoesToFaultWithValveNeutral) {
   EXPECT_EQ(o.mode, Mode::kFault);
   EXPECT_DOUBLE_EQ(o.valve, 0.0);
   EXPECT_TRUE(o.send_valve);
+}
+
+// "No frame yet" is kNever (−∞): its age is +∞, so a signal that never arrived is stale on any
+// clock, and a path never fitted is stale too (feedforward dropped, reactive control goes on).
+TEST(ControlStep, ASignalNeverReceivedIsStaleOnAnyClock) {
+  Rig rig(24);
+  ControlStep step;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));
+  rig.engage = true;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));
+  ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
+  ControlInputs in = rig.next(0.2);
+  in.path.t_fit = kNever;  // a curve, but no fit time
+  const ControlOutputs& o1 = step.step(in);
+  EXPECT_EQ(o1.mode, Mode::kAutoLoading);
+  EXPECT_TRUE(o1.fault_flags & fault::kStalePath);
+  EXPECT_FALSE(o1.feedforward_active);
+  in = rig.next(0.2);
+  in.can.t_rpm = CanValues{}.t_rpm;  // the default: no track speed frame ever
+  EXPECT_EQ(in.can.t_rpm, kNever);
+  const ControlOutputs& o2 = step.step(in);
+  EXPECT_EQ(o2.mode, Mode::kFault);
+  EXPECT_TRUE(o2.fault_flags & fault::kStaleCan);
+  EXPECT_DOUBLE_EQ(o2.valve, 0.0);
+}
+
+TEST(ControlStep, BeforeAnyImuSampleLocalizationIsStaleAndBeforeAnyCanFrameCanIs) {
+  ControlStep step;
+  ControlInputs in;                // every stamp kNever, no IMU sample
+  for (double t : {0.0, 1.7e9}) {  // a clock from zero or the Unix epoch
+    in.t = t;
+    const ControlOutputs& o = step.step(in);
+    EXPECT_TRUE(o.fault_flags & fault::kStaleLocalization) << "t = " << t;
+    EXPECT_TRUE(o.fault_flags & fault::kStaleCan) << "t = " << t;
+    EXPECT_TRUE(o.fault_flags & fault::kStalePath) << "t = " << t;
+  }
 }
 
 TEST(ControlStep, TenThousandCyclesAfterStartUpAllocateNothing) {

@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 
 #include "dozer/control/blade_law.hpp"
 #include "dozer/control/blade_position.hpp"
@@ -20,6 +21,7 @@
 #include "dozer/control/modes.hpp"
 #include "dozer/control/params.hpp"
 #include "dozer/control/traction.hpp"
+#include "dozer/time/never.hpp"
 
 namespace dozer::control {
 
@@ -29,16 +31,16 @@ struct ImuSample {
 };
 
 struct CanValues {
-  double t_lift = -1e9, t_hst = -1e9, t_rpm = -1e9;  // [s] stamps of the newest frames
-  double beta = 0.0, beta_rate = 0.0;                // [rad], [rad/s] lift joint
-  double dp_left = 0.0, dp_right = 0.0;              // [Pa] HST motor pressures
-  double omega_left = 0.0, omega_right = 0.0;        // [rad/s] sprocket speeds
-  double joystick = 0.0;                             // [-1, 1] operator's blade lever
+  double t_lift = kNever, t_hst = kNever, t_rpm = kNever;  // [s] stamps of the newest frames
+  double beta = 0.0, beta_rate = 0.0;                      // [rad], [rad/s] lift joint
+  double dp_left = 0.0, dp_right = 0.0;                    // [Pa] HST motor pressures
+  double omega_left = 0.0, omega_right = 0.0;              // [rad/s] sprocket speeds
+  double joystick = 0.0;                                   // [-1, 1] operator's blade lever
 };
 
 struct OperatorInput {
   bool engage = false;
-  double c_Ld = 0.55;       // [-] clamped to c_Ld_max
+  double c_Ld = 0.55;  // [-] clamped to c_Ld_max
   bool feedforward = true;
   bool operator==(const OperatorInput&) const = default;
 };
@@ -47,7 +49,7 @@ struct PathInput {
   const spline::PiecewiseCubic* curve = nullptr;
   Eigen::Vector2d start_I = Eigen::Vector2d::Zero();
   double heading = 0.0;
-  double t_fit = -1e9;    // [s] when it was fitted (same clock as t)
+  double t_fit = kNever;  // [s] when it was fitted (same clock as t)
   bool valid = false;
   bool rejected = false;  // failed the check against the map mirror
 };
@@ -69,8 +71,8 @@ struct ControlInputs {
 
 struct ControlOutputs {
   // Valve.
-  bool send_valve = false;   // false in OFF: no frames at all
-  double valve = 0.0;        // spool command [-1, 1], 0 = neutral
+  bool send_valve = false;  // false in OFF: no frames at all
+  double valve = 0.0;       // spool command [-1, 1], 0 = neutral
   // Status (ControlStatus).
   Mode mode = Mode::kOff;
   Subtask subtask = Subtask::kNone;
@@ -110,13 +112,12 @@ class ControlStep {
   BladePositionController position_;
   ModeLogic modes_;
   ControlOutputs out_;
-  double last_imu_t_ = -1e9;
-  double last_t_ = -1e9;
-  bool have_imu_ = false;
+  std::optional<double> last_imu_t_;  // [s] newest IMU sample taken
+  std::optional<double> last_t_;      // [s] previous cycle
   Eigen::Vector3d f_lp_ = Eigen::Vector3d(0.0, 0.0, 9.81);
   std::uint64_t imu_samples_ = 0;
-  double beta_hat_ = 0.0;     // [rad] filtered lift joint angle (position.beta_filter_gain)
-  double beta_hat_t_ = -1e9;  // [s] instant of the last sample it took
+  double beta_hat_ = 0.0;       // [rad] filtered lift joint angle (position.beta_filter_gain)
+  double beta_hat_t_ = kNever;  // [s] instant of the last sample it took
 };
 
 }  // namespace dozer::control
