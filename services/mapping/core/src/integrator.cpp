@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace dozer::mapping {
 
@@ -46,8 +47,10 @@ struct BoxF {
   }
 };
 BoxF to_f(const Box& b) {
-  return {{static_cast<float>(b.min.x()), static_cast<float>(b.min.y()), static_cast<float>(b.min.z())},
-          {static_cast<float>(b.max.x()), static_cast<float>(b.max.y()), static_cast<float>(b.max.z())}};
+  return {
+      {static_cast<float>(b.min.x()), static_cast<float>(b.min.y()), static_cast<float>(b.min.z())},
+      {static_cast<float>(b.max.x()), static_cast<float>(b.max.y()),
+       static_cast<float>(b.max.z())}};
 }
 
 // One knot of the per-frame pose table: X_IS, and the slope to the next knot.
@@ -56,13 +59,282 @@ struct Knot {
   float dR[9];  // R_IS(next) − R_IS
   float p[3];   // p_IS_I
   float dp[3];
-  float v[3];   // p_IV_I (lever arm origin for the attitude covariance)
-  float n[3];   // R_IS^T e_z: I's vertical expressed in s
+  float v[3];  // p_IV_I (lever arm origin for the attitude covariance)
+  float n[3];  // R_IS^T e_z: I's vertical expressed in s
 };
 
-int fast_floor(float v) {
+[[gnu::always_inline]] inline int fast_floor(float v) {
   const int i = static_cast<int>(v);
   return i - static_cast<int>(v < static_cast<float>(i));
+}
+
+constexpr int kKnots = CloudIntegrator::kKnots;
+
+// A point of the frame in I at its own time, with what the variance model needs of it.
+struct PointI {
+  float x, y, h;  // [m] p_I; h is the elevation
+  float np;       // [m] n·p_s: the point's offset from s along I's vertical
+  float lx, ly;   // [m] lever arm from V's origin, in I
+};
+
+}  // namespace
+
+// The frame's poses: X_IS sampled at kKnots + 1 instants across the points' time span, each
+// point's pose blended linearly between the two knots around its time (integrator.hpp), and
+// the vehicle's state at the frame middle.
+struct CloudIntegrator::FramePoses {
+  std::array<Knot, kKnots + 1> knots{};
+  float t_lo = 0.0F;    // [s] offset of the first knot from the stamp
+  float inv_dt = 0.0F;  // [1/s] knots per second of point time (0 for a frame without a span)
+  Matrix6d pose_covariance = Matrix6d::Zero();  // at the middle knot
+  Eigen::Isometry3d X_VE = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d p_IS_I = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_IV_I = Eigen::Vector3d::Zero();
+
+  const Knot& middle() const { return knots[kKnots / 2]; }
+
+  // p_I = X_IS(t)·p_s at point time offset tp [s].
+  [[gnu::always_inline]] PointI to_world(float tp, float px, float py, float pz) const {
+    float u = (tp - t_lo) * inv_dt;
+    u = u < 0.0F ? 0.0F : (u > static_cast<float>(kKnots) ? static_cast<float>(kKnots) : u);
+    int j = static_cast<int>(u);
+    if (j >= kKnots) j = kKnots - 1;
+    const float f = u - static_cast<float>(j);
+    const Knot& K = knots[static_cast<std::size_t>(j)];
+    const float R0 = K.R[0] + f * K.dR[0], R1 = K.R[1] + f * K.dR[1], R2 = K.R[2] + f * K.dR[2];
+    const float R3 = K.R[3] + f * K.dR[3], R4 = K.R[4] + f * K.dR[4], R5 = K.R[5] + f * K.dR[5];
+    const float R6 = K.R[6] + f * K.dR[6], R7 = K.R[7] + f * K.dR[7], R8 = K.R[8] + f * K.dR[8];
+    PointI q;
+    q.x = R0 * px + R1 * py + R2 * pz + K.p[0] + f * K.dp[0];
+    q.y = R3 * px + R4 * py + R5 * pz + K.p[1] + f * K.dp[1];
+    q.h = R6 * px + R7 * py + R8 * pz + K.p[2] + f * K.dp[2];
+    q.np = R6 * px + R7 * py + R8 * pz;  // (R_IS p_s)·e_z = n·p_s
+    q.lx = q.x - K.v[0];
+    q.ly = q.y - K.v[1];
+    return q;
+  }
+};
+
+std::optional<CloudIntegrator::FramePoses> CloudIntegrator::sample_poses(
+    double stamp, const FrameSpan& fs, const PoseHistory& history) const {
+  FramePoses fp;
+  const float span = fs.t_hi - fs.t_lo;
+  fp.t_lo = fs.t_lo;
+  fp.inv_dt = span > 0.0F ? static_cast<float>(kKnots) / span : 0.0F;
+  for (int k = 0; k <= kKnots; ++k) {
+    const double tk = stamp + static_cast<double>(fs.t_lo) + static_cast<double>(span) * k / kKnots;
+    const auto s = history.at(tk);
+    if (!s) return std::nullopt;
+    const Eigen::Isometry3d X_IS = s->X_IV() * X_VS_;
+    Knot& kn = fp.knots[static_cast<std::size_t>(k)];
+    for (int r = 0; r < 3; ++r) {
+      for (int q = 0; q < 3; ++q) kn.R[3 * r + q] = static_cast<float>(X_IS.linear()(r, q));
+      kn.p[r] = static_cast<float>(X_IS.translation()[r]);
+      kn.v[r] = static_cast<float>(s->p_IV_I[r]);
+      kn.n[r] = static_cast<float>(X_IS.linear()(2, r));
+    }
+    if (k == kKnots / 2) {
+      fp.pose_covariance = s->pose_covariance;
+      fp.X_VE = s->X_IV().inverse() * s->X_IE();
+      fp.p_IS_I = X_IS.translation();
+      fp.p_IV_I = s->p_IV_I;
+    }
+  }
+  for (int k = 0; k < kKnots; ++k) {
+    Knot& a = fp.knots[static_cast<std::size_t>(k)];
+    const Knot& b = fp.knots[static_cast<std::size_t>(k + 1)];
+    for (int i = 0; i < 9; ++i) a.dR[i] = b.R[i] - a.R[i];
+    for (int i = 0; i < 3; ++i) a.dp[i] = b.p[i] - a.p[i];
+  }
+  fp.knots[kKnots] =
+      fp.knots[kKnots - 1];  // a point exactly at t_hi uses the last interval at f = 1
+  return fp;
+}
+
+namespace {
+
+// Elevation variance of a point (Kolu et al. 2015; first-order propagation, docs/mapping.md),
+// with the frame's constants taken at the middle knot:
+//   σ² = A + σ_r² (n·p)²/r² + σ_a² (r² − (n·p)²) + [ℓ_y, −ℓ_x] Σ_att [ℓ_y, −ℓ_x]ᵀ + cross terms
+struct VarianceModel {
+  float A, c_y, c_x, c_yy, c_xy, c_xx;  // pose and calibration terms
+  float sr2, sa2;                       // [m²], [rad²] range and angle noise
+  float var_max;                        // [m²] larger: the point is dropped
+
+  [[gnu::always_inline]] float operator()(const PointI& q, float r2) const {
+    const float np2 = q.np * q.np;
+    return A + sr2 * np2 / r2 + sa2 * (r2 - np2) + c_y * q.ly + c_x * q.lx + c_yy * q.ly * q.ly +
+           c_xy * q.lx * q.ly + c_xx * q.lx * q.lx;
+  }
+};
+
+VarianceModel variance_model(const NoiseParams& nz,
+                             const Knot& mid,
+                             const Matrix6d& cov,
+                             const Eigen::Isometry3d& X_VS) {
+  const Eigen::Vector3d n_mid(mid.n[0], mid.n[1], mid.n[2]);
+  const Eigen::Vector3d g_V = X_VS.linear() * n_mid;  // R_IVᵀ e_z: I's vertical in V
+  double calib_pos = 0.0;
+  for (int i = 0; i < 3; ++i)
+    calib_pos += g_V[i] * g_V[i] * nz.sigma_calib_pos[i] * nz.sigma_calib_pos[i];
+  VarianceModel m;
+  m.A = static_cast<float>(cov(2, 2) + calib_pos);
+  m.c_y = static_cast<float>(2.0 * cov(2, 3));
+  m.c_x = static_cast<float>(-2.0 * cov(2, 4));
+  m.c_yy = static_cast<float>(cov(3, 3));
+  m.c_xy = static_cast<float>(-2.0 * cov(3, 4));
+  m.c_xx = static_cast<float>(cov(4, 4));
+  m.sr2 = static_cast<float>(nz.sigma_range * nz.sigma_range);
+  m.sa2 = static_cast<float>(nz.sigma_angle * nz.sigma_angle +
+                             nz.sigma_calib_angle * nz.sigma_calib_angle);
+  m.var_max = static_cast<float>(nz.variance_max);
+  return m;
+}
+
+// Self filter: the machine's boxes in V (body, push arms, cab) and in e (blade and masts, which
+// move with the lift), in float for the per-point test. At most 8 boxes of each.
+struct SelfFilter {
+  std::array<BoxF, 8> boxes_V{};
+  std::array<BoxF, 8> boxes_E{};
+  std::size_t nbV = 0;
+  std::size_t nbE = 0;
+  float RVS[9];  // R_VS: s → V
+  float pVS[3];
+  float REV[9];  // R_VE^T: V → e
+  float pEV[3];  // −R_VEᵀ p_VE
+
+  bool any() const { return nbV + nbE > 0; }
+
+  // Whether p_s [m] lies inside one of the boxes.
+  [[gnu::always_inline]] bool contains(float px, float py, float pz) const {
+    const float vx = RVS[0] * px + RVS[1] * py + RVS[2] * pz + pVS[0];
+    const float vy = RVS[3] * px + RVS[4] * py + RVS[5] * pz + pVS[1];
+    const float vz = RVS[6] * px + RVS[7] * py + RVS[8] * pz + pVS[2];
+    bool inside = false;
+    for (std::size_t b = 0; b < nbV && !inside; ++b) inside = boxes_V[b].contains(vx, vy, vz);
+    if (!inside && nbE > 0) {
+      const float ex = REV[0] * vx + REV[1] * vy + REV[2] * vz + pEV[0];
+      const float ey = REV[3] * vx + REV[4] * vy + REV[5] * vz + pEV[1];
+      const float ez = REV[6] * vx + REV[7] * vy + REV[8] * vz + pEV[2];
+      for (std::size_t b = 0; b < nbE && !inside; ++b) inside = boxes_E[b].contains(ex, ey, ez);
+    }
+    return inside;
+  }
+};
+
+SelfFilter self_filter(const FilterParams& fp,
+                       const Eigen::Isometry3d& X_VS,
+                       const Eigen::Isometry3d& X_VE) {
+  SelfFilter sf;
+  sf.nbV = std::min<std::size_t>(fp.boxes_V.size(), sf.boxes_V.size());
+  sf.nbE = std::min<std::size_t>(fp.boxes_E.size(), sf.boxes_E.size());
+  for (std::size_t i = 0; i < sf.nbV; ++i) sf.boxes_V[i] = to_f(fp.boxes_V[i]);
+  for (std::size_t i = 0; i < sf.nbE; ++i) sf.boxes_E[i] = to_f(fp.boxes_E[i]);
+  const Eigen::Isometry3d X_EV = X_VE.inverse();
+  for (int r = 0; r < 3; ++r) {
+    for (int q = 0; q < 3; ++q) {
+      sf.RVS[3 * r + q] = static_cast<float>(X_VS.linear()(r, q));
+      sf.REV[3 * r + q] = static_cast<float>(X_EV.linear()(r, q));
+    }
+    sf.pVS[r] = static_cast<float>(X_VS.translation()[r]);
+    sf.pEV[r] = static_cast<float>(X_EV.translation()[r]);
+  }
+  return sf;
+}
+
+// Adjacent-point outlier test in scan order (paper §III.B): isolated in range from its
+// neighbours. A neighbour without a return (NaN, or beyond the frame's ends) is left out of the
+// test; a return with no neighbour at all is isolated by definition (dust against the sky).
+struct OutlierTest {
+  float jump;      // [m]
+  float jump_rel;  // [1]
+
+  [[gnu::always_inline]] bool isolated(const float* range, std::size_t i, std::size_t n) const {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const float r = range[i];
+    const float ra = i > 0 ? range[i - 1] : nan;
+    const float rb = i + 1 < n ? range[i + 1] : nan;
+    const bool has_a = ra == ra;
+    const bool has_b = rb == rb;
+    const float thr = std::max(jump, jump_rel * r);
+    const float da = r - ra;
+    const float db = r - rb;
+    const bool nearer = (!has_a || da < -thr) && (!has_b || db < -thr);
+    const bool farther = (!has_a || da > thr) && (!has_b || db > thr);
+    return nearer || farther;
+  }
+};
+
+// The obstacle layer's share of the points (ObstacleParams): above-ground points and every
+// stride-th ground point within max_range go to the list.
+struct ObstacleRouting {
+  std::vector<ObstaclePoint>* out;  // null: nothing is collected
+  float h_obst;                     // [m] above an observed cell: an obstacle, not terrain
+  float r2_obst;                    // [m²] range² limit of collected points
+  std::uint64_t stride;
+  std::uint64_t ground_seen = 0;
+
+  bool is_obstacle(const Cell& cell, float h) const {
+    return cell.count != 0 && h - cell.z > h_obst;
+  }
+  void obstacle(const PointI& q, float r2) {
+    if (out != nullptr && r2 <= r2_obst)
+      out->push_back(ObstaclePoint{Eigen::Vector3f(q.x, q.y, q.h), true});
+  }
+  void ground(const PointI& q, float r2) {
+    if (out != nullptr && r2 <= r2_obst && (ground_seen++ % stride) == 0) {
+      out->push_back(ObstaclePoint{Eigen::Vector3f(q.x, q.y, q.h), false});
+    }
+  }
+};
+
+ObstacleRouting obstacle_routing(const ObstacleParams& op, std::vector<ObstaclePoint>* obstacles) {
+  const bool collect = obstacles != nullptr && op.enabled;
+  if (collect) obstacles->clear();
+  return ObstacleRouting{collect ? obstacles : nullptr, static_cast<float>(op.height_above_ground),
+                         static_cast<float>(op.max_range * op.max_range),
+                         static_cast<std::uint64_t>(std::max(1.0, op.clear_stride))};
+}
+
+// The tile of the previous point, so that runs of points in one tile look it up once.
+class TileCursor {
+ public:
+  [[gnu::always_inline]] Tile* at(ElevationMap& map, const TileKey& key) {
+    if (!(key == key_)) {
+      tile_ = map.tile_for_update(key);
+      key_ = key;
+    }
+    return tile_;
+  }
+
+ private:
+  TileKey key_{std::numeric_limits<std::int32_t>::min(), 0};
+  Tile* tile_ = nullptr;
+};
+
+// The views a frame must have: y, z (and t, prefilter when given) as long as x.
+bool well_formed(const CloudView& cloud) {
+  const std::size_t n = cloud.size();
+  if (n == 0 || cloud.y.size() != n || cloud.z.size() != n ||
+      (!cloud.t.empty() && cloud.t.size() != n)) {
+    return false;
+  }
+  return cloud.prefilter.empty() || cloud.prefilter.size() == n;
+}
+
+// Range of every point [m], NaN where the point is not finite (the outlier test needs both
+// neighbours' ranges before the point's turn).
+void compute_ranges(const CloudView& cloud, std::vector<float>& range) {
+  const std::size_t n = cloud.size();
+  range.resize(n);
+  const float* X = cloud.x.data();
+  const float* Y = cloud.y.data();
+  const float* Z = cloud.z.data();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (std::size_t i = 0; i < n; ++i) {
+    const float r2 = X[i] * X[i] + Y[i] * Y[i] + Z[i] * Z[i];
+    range[i] = std::isfinite(r2) ? std::sqrt(r2) : nan;
+  }
 }
 
 }  // namespace
@@ -85,147 +357,71 @@ FrameSpan frame_span(const CloudView& cloud) {
   return fs;
 }
 
-FrameResult CloudIntegrator::integrate(const CloudView& cloud, const PoseHistory& history,
-                                       ElevationMap& map, std::vector<ObstaclePoint>* obstacles) {
+FrameResult CloudIntegrator::integrate(const CloudView& cloud,
+                                       const PoseHistory& history,
+                                       ElevationMap& map,
+                                       std::vector<ObstaclePoint>* obstacles) {
   FrameResult res;
   PointCounters& c = res.counters;
   const std::size_t n = cloud.size();
   c.in = n;
-  if (n == 0 || cloud.y.size() != n || cloud.z.size() != n || (!cloud.t.empty() && cloud.t.size() != n)) {
+  if (!well_formed(cloud)) {
     c.not_finite = n;
     totals_ += c;
     return res;
   }
-  const bool timed = !cloud.t.empty();
   const FrameSpan fs = frame_span(cloud);
-  const float t_lo = fs.t_lo;
-  const float t_hi = fs.t_hi;
-  const bool prefiltered = !cloud.prefilter.empty();
-  if (prefiltered && cloud.prefilter.size() != n) {
-    c.not_finite = n;
-    totals_ += c;
-    return res;
-  }
-  res.t_first = cloud.stamp + static_cast<double>(t_lo);
-  res.t_last = cloud.stamp + static_cast<double>(t_hi);
+  res.t_first = cloud.stamp + static_cast<double>(fs.t_lo);
+  res.t_last = cloud.stamp + static_cast<double>(fs.t_hi);
   map.set_time_origin(cloud.stamp);
 
-  // Pose knots across [t_lo, t_hi].
-  std::array<Knot, kKnots + 1> knots{};
-  const float span = t_hi - t_lo;
-  const float inv_dt = span > 0.0F ? static_cast<float>(kKnots) / span : 0.0F;
-  Matrix6d cov = Matrix6d::Zero();
-  Eigen::Isometry3d X_VE = Eigen::Isometry3d::Identity();
-  for (int k = 0; k <= kKnots; ++k) {
-    const double tk = cloud.stamp + static_cast<double>(t_lo) +
-                      static_cast<double>(span) * k / kKnots;
-    const auto s = history.at(tk);
-    if (!s) {
-      c.no_pose = n;
-      totals_ += c;
-      return res;
-    }
-    const Eigen::Isometry3d X_IS = s->X_IV() * X_VS_;
-    Knot& kn = knots[static_cast<std::size_t>(k)];
-    for (int r = 0; r < 3; ++r) {
-      for (int q = 0; q < 3; ++q) kn.R[3 * r + q] = static_cast<float>(X_IS.linear()(r, q));
-      kn.p[r] = static_cast<float>(X_IS.translation()[r]);
-      kn.v[r] = static_cast<float>(s->p_IV_I[r]);
-      kn.n[r] = static_cast<float>(X_IS.linear()(2, r));
-    }
-    if (k == kKnots / 2) {
-      cov = s->pose_covariance;
-      X_VE = s->X_IV().inverse() * s->X_IE();
-      res.p_IS_I = X_IS.translation();
-      res.p_IV_I = s->p_IV_I;
-    }
+  const std::optional<FramePoses> poses = sample_poses(cloud.stamp, fs, history);
+  if (!poses) {
+    c.no_pose = n;
+    totals_ += c;
+    return res;
   }
-  for (int k = 0; k < kKnots; ++k) {
-    Knot& a = knots[static_cast<std::size_t>(k)];
-    const Knot& b = knots[static_cast<std::size_t>(k + 1)];
-    for (int i = 0; i < 9; ++i) a.dR[i] = b.R[i] - a.R[i];
-    for (int i = 0; i < 3; ++i) a.dp[i] = b.p[i] - a.p[i];
-  }
-  knots[kKnots] = knots[kKnots - 1];  // a point exactly at t_hi uses the last interval at f = 1
+  res.p_IS_I = poses->p_IS_I;
+  res.p_IV_I = poses->p_IV_I;
   res.pose_ok = true;
 
-  // Per-frame constants of the variance model (docs/mapping.md):
-  //   σ² = A + σ_r² (n·p)²/r² + σ_a² (r² − (n·p)²) + [ℓ_y, −ℓ_x] Σ_att [ℓ_y, −ℓ_x]ᵀ + cross terms
-  const NoiseParams& nz = p_.noise;
-  const Knot& mid = knots[kKnots / 2];
-  const Eigen::Vector3d n_mid(mid.n[0], mid.n[1], mid.n[2]);
-  const Eigen::Vector3d g_V = X_VS_.linear() * n_mid;  // R_IVᵀ e_z: I's vertical in V
-  double calib_pos = 0.0;
-  for (int i = 0; i < 3; ++i) calib_pos += g_V[i] * g_V[i] * nz.sigma_calib_pos[i] * nz.sigma_calib_pos[i];
-  const auto A = static_cast<float>(cov(2, 2) + calib_pos);
-  const auto c_y = static_cast<float>(2.0 * cov(2, 3));
-  const auto c_x = static_cast<float>(-2.0 * cov(2, 4));
-  const auto c_yy = static_cast<float>(cov(3, 3));
-  const auto c_xy = static_cast<float>(-2.0 * cov(3, 4));
-  const auto c_xx = static_cast<float>(cov(4, 4));
-  const auto sr2 = static_cast<float>(nz.sigma_range * nz.sigma_range);
-  const auto sa2 = static_cast<float>(nz.sigma_angle * nz.sigma_angle + nz.sigma_calib_angle * nz.sigma_calib_angle);
-  const auto var_max = static_cast<float>(nz.variance_max);
+  compute_ranges(cloud, range_);
+  fuse_points(cloud, *poses, map, obstacles, c);
+  totals_ += c;
+  return res;
+}
 
-  // Filters.
+void CloudIntegrator::fuse_points(const CloudView& cloud,
+                                  const FramePoses& poses,
+                                  ElevationMap& map,
+                                  std::vector<ObstaclePoint>* obstacles,
+                                  PointCounters& c) {
+  const std::size_t n = cloud.size();
   const FilterParams& fp = p_.filter;
   const auto r2_min = static_cast<float>(fp.range_min * fp.range_min);
   const auto r2_max = static_cast<float>(fp.range_max * fp.range_max);
-  const auto jump = static_cast<float>(fp.outlier_jump);
-  const auto jump_rel = static_cast<float>(fp.outlier_jump_rel);
-  std::array<BoxF, 8> boxes_V{};
-  std::array<BoxF, 8> boxes_E{};
-  const std::size_t nbV = std::min<std::size_t>(fp.boxes_V.size(), boxes_V.size());
-  const std::size_t nbE = std::min<std::size_t>(fp.boxes_E.size(), boxes_E.size());
-  for (std::size_t i = 0; i < nbV; ++i) boxes_V[i] = to_f(fp.boxes_V[i]);
-  for (std::size_t i = 0; i < nbE; ++i) boxes_E[i] = to_f(fp.boxes_E[i]);
-  float RVS[9];
-  float pVS[3];
-  float REV[9];  // R_VE^T: V → e
-  float pEV[3];  // −R_VEᵀ p_VE
-  {
-    const Eigen::Isometry3d X_EV = X_VE.inverse();
-    for (int r = 0; r < 3; ++r) {
-      for (int q = 0; q < 3; ++q) {
-        RVS[3 * r + q] = static_cast<float>(X_VS_.linear()(r, q));
-        REV[3 * r + q] = static_cast<float>(X_EV.linear()(r, q));
-      }
-      pVS[r] = static_cast<float>(X_VS_.translation()[r]);
-      pEV[r] = static_cast<float>(X_EV.translation()[r]);
-    }
-  }
-  const bool self_filter = !prefiltered && nbV + nbE > 0;
-  const Prefilter* PF = prefiltered ? cloud.prefilter.data() : nullptr;
+  const Prefilter* PF = cloud.prefilter.empty() ? nullptr : cloud.prefilter.data();
+  const SelfFilter self = self_filter(fp, X_VS_, poses.X_VE);
+  const bool self_test = PF == nullptr && self.any();
+  const OutlierTest outlier{static_cast<float>(fp.outlier_jump),
+                            static_cast<float>(fp.outlier_jump_rel)};
+  const VarianceModel variance =
+      variance_model(p_.noise, poses.middle(), poses.pose_covariance, X_VS_);
+  ObstacleRouting routing = obstacle_routing(p_.obstacle, obstacles);
 
-  const ObstacleParams& op = p_.obstacle;
-  const bool collect = obstacles != nullptr && op.enabled;
-  const auto h_obst = static_cast<float>(op.height_above_ground);
-  const auto r2_obst = static_cast<float>(op.max_range * op.max_range);
-  const auto stride = static_cast<std::uint64_t>(std::max(1.0, op.clear_stride));
-  std::uint64_t ground_seen = 0;
-  if (collect) obstacles->clear();
-
-  // Pass 1: ranges (the outlier test needs both neighbours).
-  range_.resize(n);
   const float* X = cloud.x.data();
   const float* Y = cloud.y.data();
   const float* Z = cloud.z.data();
-  const float* T = timed ? cloud.t.data() : nullptr;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (std::size_t i = 0; i < n; ++i) {
-    const float r2 = X[i] * X[i] + Y[i] * Y[i] + Z[i] * Z[i];
-    range_[i] = std::isfinite(r2) ? std::sqrt(r2) : nan;
-  }
-
+  const float* T = cloud.t.empty() ? nullptr : cloud.t.data();
+  const float* range = range_.data();
   const float inv_res = static_cast<float>(map.inv_resolution());
   const float t_stamp = map.map_time(cloud.stamp);
   const ForgetParams& fg = map.forget();
-  TileKey cur_key{std::numeric_limits<std::int32_t>::min(), 0};
-  Tile* cur = nullptr;
+  TileCursor tiles;
 
-  // Pass 2: the per-point pipeline.
   for (std::size_t i = 0; i < n; ++i) {
-    const float r = range_[i];
+    // Filters, in the order the counters report them.
+    const float r = range[i];
     if (!(r == r) || (T != nullptr && !std::isfinite(T[i]))) {
       ++c.not_finite;
       continue;
@@ -246,101 +442,47 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud, const PoseHistory
       ++c.range;
       continue;
     }
-    const float px = X[i];
-    const float py = Y[i];
-    const float pz = Z[i];
-    if (self_filter) {
-      const float vx = RVS[0] * px + RVS[1] * py + RVS[2] * pz + pVS[0];
-      const float vy = RVS[3] * px + RVS[4] * py + RVS[5] * pz + pVS[1];
-      const float vz = RVS[6] * px + RVS[7] * py + RVS[8] * pz + pVS[2];
-      bool inside = false;
-      for (std::size_t b = 0; b < nbV && !inside; ++b) inside = boxes_V[b].contains(vx, vy, vz);
-      if (!inside && nbE > 0) {
-        const float ex = REV[0] * vx + REV[1] * vy + REV[2] * vz + pEV[0];
-        const float ey = REV[3] * vx + REV[4] * vy + REV[5] * vz + pEV[1];
-        const float ez = REV[6] * vx + REV[7] * vy + REV[8] * vz + pEV[2];
-        for (std::size_t b = 0; b < nbE && !inside; ++b) inside = boxes_E[b].contains(ex, ey, ez);
-      }
-      if (inside) {
-        ++c.self;
-        continue;
-      }
+    if (self_test && self.contains(X[i], Y[i], Z[i])) {
+      ++c.self;
+      continue;
     }
-    // Adjacent-point outlier test (scan order): isolated in range from its neighbours. A
-    // neighbour without a return (NaN, or beyond the frame's ends) is left out of the test; a
-    // return with no neighbour at all is isolated by definition (dust against the sky).
-    {
-      const float ra = i > 0 ? range_[i - 1] : nan;
-      const float rb = i + 1 < n ? range_[i + 1] : nan;
-      const bool has_a = ra == ra;
-      const bool has_b = rb == rb;
-      const float thr = std::max(jump, jump_rel * r);
-      const float da = r - ra;
-      const float db = r - rb;
-      const bool nearer = (!has_a || da < -thr) && (!has_b || db < -thr);
-      const bool farther = (!has_a || da > thr) && (!has_b || db > thr);
-      if (nearer || farther) {
-        ++c.outlier;
-        continue;
-      }
+    if (outlier.isolated(range, i, n)) {
+      ++c.outlier;
+      continue;
     }
-    // Pose at the point's time: knot j, fraction f.
+    // Into I at the point's own time; its elevation variance.
     const float tp = T != nullptr ? T[i] : 0.0F;
-    float u = (tp - t_lo) * inv_dt;
-    u = u < 0.0F ? 0.0F : (u > static_cast<float>(kKnots) ? static_cast<float>(kKnots) : u);
-    int j = static_cast<int>(u);
-    if (j >= kKnots) j = kKnots - 1;
-    const float f = u - static_cast<float>(j);
-    const Knot& K = knots[static_cast<std::size_t>(j)];
-    const float R0 = K.R[0] + f * K.dR[0], R1 = K.R[1] + f * K.dR[1], R2 = K.R[2] + f * K.dR[2];
-    const float R3 = K.R[3] + f * K.dR[3], R4 = K.R[4] + f * K.dR[4], R5 = K.R[5] + f * K.dR[5];
-    const float R6 = K.R[6] + f * K.dR[6], R7 = K.R[7] + f * K.dR[7], R8 = K.R[8] + f * K.dR[8];
-    const float ix = R0 * px + R1 * py + R2 * pz + K.p[0] + f * K.dp[0];
-    const float iy = R3 * px + R4 * py + R5 * pz + K.p[1] + f * K.dp[1];
-    const float h = R6 * px + R7 * py + R8 * pz + K.p[2] + f * K.dp[2];
-    // Elevation variance (Kolu et al. 2015; first-order propagation, docs/mapping.md).
-    const float np = R6 * px + R7 * py + R8 * pz;  // (R_IS p_s)·e_z = n·p_s
-    const float np2 = np * np;
-    const float lx = ix - K.v[0];
-    const float ly = iy - K.v[1];
-    const float var = A + sr2 * np2 / r2 + sa2 * (r2 - np2) + c_y * ly + c_x * lx + c_yy * ly * ly +
-                      c_xy * lx * ly + c_xx * lx * lx;
-    if (!(var <= var_max)) {
+    const PointI q = poses.to_world(tp, X[i], Y[i], Z[i]);
+    const float var = variance(q, r2);
+    if (!(var <= variance.var_max)) {
       ++c.variance;
       continue;
     }
-    // Cell lookup: integer arithmetic, tile cached.
-    const CellIndex ci{fast_floor(ix * inv_res), fast_floor(iy * inv_res)};
-    const TileKey key = tile_of(ci);
-    if (!(key == cur_key)) {
-      cur = map.tile_for_update(key);
-      cur_key = key;
-    }
-    if (cur == nullptr) {
+    // Its cell: integer arithmetic, tile cached.
+    const CellIndex ci{fast_floor(q.x * inv_res), fast_floor(q.y * inv_res)};
+    Tile* tile = tiles.at(map, tile_of(ci));
+    if (tile == nullptr) {
       ++c.no_tile;
       continue;
     }
-    Cell& cell = cur->cells[static_cast<std::size_t>(offset_in_tile(ci))];
-    if (cell.count != 0 && h - cell.z > h_obst) {
+    Cell& cell = tile->cells[static_cast<std::size_t>(offset_in_tile(ci))];
+    if (routing.is_obstacle(cell, q.h)) {
       // Stands above the known terrain: a person, a machine. Not terrain.
       ++c.obstacle;
-      if (collect && r2 <= r2_obst) obstacles->push_back(ObstaclePoint{Eigen::Vector3f(ix, iy, h), true});
+      routing.obstacle(q, r2);
       continue;
     }
-    if (collect && r2 <= r2_obst && (ground_seen++ % stride) == 0) {
-      obstacles->push_back(ObstaclePoint{Eigen::Vector3f(ix, iy, h), false});
-    }
+    routing.ground(q, r2);
+    // Forgetfulness + Kalman fusion behind the gate.
     const float tm = t_stamp + tp;
-    if (!ElevationMap::fuse_gated(cell, h, var, tm, fg)) {
+    const bool fused = ElevationMap::fuse_gated(cell, q.h, var, tm, fg);
+    ElevationMap::mark_dirty(*tile, tm);
+    if (fused) {
+      ++c.fused;
+    } else {
       ++c.gated;
-      ElevationMap::mark_dirty(*cur, tm);
-      continue;
     }
-    ElevationMap::mark_dirty(*cur, tm);
-    ++c.fused;
   }
-  totals_ += c;
-  return res;
 }
 
 }  // namespace dozer::mapping
