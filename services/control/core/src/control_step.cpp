@@ -16,9 +16,33 @@ ControlStep::ControlStep(const ControlParams& params)
 const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   const double dt = last_t_ ? std::max(0.0, in.t - *last_t_) : p_.period;
   last_t_ = in.t;
-
-  // 1. Localization: predict per IMU sample, then the GNSS epoch of this cycle.
   const int n_imu = std::clamp(in.imu_count, 0, ControlInputs::kMaxImu);
+
+  localize(in, n_imu);  // 1.
+  const Body body = body_state();
+  const Edge edge = edge_kinematics(in.can, body);                              // 2.
+  const TractionOutput& tr = traction_.step(traction_input(in.can, body), dt);  // 3.
+  const ModeOutputs& mo = modes_.step(mode_inputs(in, n_imu), dt);              // 4.
+  if (mo.engaged_now) {
+    blade_.engage(edge.p_IE_I);
+    position_.reset();
+    traction_.reset(tr.c_L_filtered);
+  }
+  if (mo.disengaged_now || !mo.auto_active) blade_.disengage();
+  const double c_Ld = std::clamp(in.op.c_Ld, 0.0, p_.c_Ld_max);
+  const BladeLawOutput& bo =
+      blade_.step(blade_input(in, edge, tr, c_Ld, mo.feedforward_allowed), dt);   // 5.
+  const BladeCommand cmd = mo.auto_active ? position_control(bo, edge, body, dt)  // 6.
+                                          : BladeCommand{0.0, edge.p_IE_I.z()};
+  write_status(in, mo, tr, bo, c_Ld, cmd);  // 7.
+  write_vehicle_state(body, edge);
+  return out_;
+}
+
+// 1. Localization: predict per IMU sample (the accelerometer low-passed for the levelling at
+// start-up), then the GNSS epoch of this cycle: it initializes the filter from the first
+// usable fix + heading, and updates it afterwards.
+void ControlStep::localize(const ControlInputs& in, int n_imu) {
   for (int k = 0; k < n_imu; ++k) {
     const ImuSample& s = in.imu[static_cast<std::size_t>(k)];
     const double dt_imu = last_imu_t_ ? s.t - *last_imu_t_ : 0.0;
@@ -44,40 +68,58 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
     if (in.gnss_new) loc_.update_gnss(in.gnss);
     if (in.heading_new) loc_.update_heading(in.heading);
   }
+}
+
+ControlStep::Body ControlStep::body_state() const {
   const Localization::State& x = loc_.state();
-  const Eigen::Matrix3d R_IV = x.q_IV.toRotationMatrix();
-  const Eigen::Vector3d w_V = loc_.w_IV_V();
+  Body b;
+  b.q_IV = x.q_IV;
+  b.R_IV = x.q_IV.toRotationMatrix();
+  b.p_IV_I = x.p_IV_I;
+  b.v_IV_I = x.v_IV_I;
+  b.v_IV_V = b.R_IV.transpose() * x.v_IV_I;
+  b.w_IV_V = loc_.w_IV_V();
+  return b;
+}
 
-  // 2. Edge forward kinematics in I and its velocity, from the filtered lift angle.
-  if (std::isfinite(in.can.beta) && std::isfinite(in.can.beta_rate) &&
-      in.can.t_lift != beta_hat_t_) {
-    const double dtb = in.can.t_lift - beta_hat_t_;
+// 2. The edge in I and its velocity, from the lift angle low-passed against its own rate
+// (position.beta_filter_gain); a non-finite angle passes through for the mode logic to reject.
+ControlStep::Edge ControlStep::edge_kinematics(const CanValues& can, const Body& b) {
+  if (std::isfinite(can.beta) && std::isfinite(can.beta_rate) && can.t_lift != beta_hat_t_) {
+    const double dtb = can.t_lift - beta_hat_t_;
     if (dtb > 0.0 && dtb < 0.1) {
-      const double predicted = beta_hat_ + in.can.beta_rate * dtb;
-      beta_hat_ = predicted + p_.position.beta_filter_gain * (in.can.beta - predicted);
+      const double predicted = beta_hat_ + can.beta_rate * dtb;
+      beta_hat_ = predicted + p_.position.beta_filter_gain * (can.beta - predicted);
     } else {
-      beta_hat_ = in.can.beta;  // first sample or after a gap
+      beta_hat_ = can.beta;  // first sample or after a gap
     }
-    beta_hat_t_ = in.can.t_lift;
+    beta_hat_t_ = can.t_lift;
   }
-  const double beta = std::isfinite(in.can.beta) ? beta_hat_ : in.can.beta;
-  const Eigen::Vector3d e_V = p_.linkage.edge_V(beta);
-  const Eigen::Vector3d p_IE_I = x.p_IV_I + R_IV * e_V;
-  const Eigen::Vector3d v_IE_I =
-      x.v_IV_I + R_IV * (w_V.cross(e_V) + p_.linkage.edge_V_dbeta(beta) * in.can.beta_rate);
+  Edge e;
+  e.beta = std::isfinite(can.beta) ? beta_hat_ : can.beta;
+  const Eigen::Vector3d e_V = p_.linkage.edge_V(e.beta);
+  e.p_IE_I = b.p_IV_I + b.R_IV * e_V;
+  e.v_IE_I =
+      b.v_IV_I + b.R_IV * (b.w_IV_V.cross(e_V) + p_.linkage.edge_V_dbeta(e.beta) * can.beta_rate);
+  return e;
+}
 
-  // 3. Traction (eq. 12–15).
+// 3. Traction (eq. 12–15): HST pressures and sprocket speeds against the filter's motion.
+TractionInput ControlStep::traction_input(const CanValues& can, const Body& b) const {
   TractionInput ti;
-  ti.dp_left = in.can.dp_left;
-  ti.dp_right = in.can.dp_right;
-  ti.omega_left = in.can.omega_left;
-  ti.omega_right = in.can.omega_right;
-  ti.v_V = R_IV.transpose() * x.v_IV_I;
-  ti.w_V = w_V;
+  ti.dp_left = can.dp_left;
+  ti.dp_right = can.dp_right;
+  ti.omega_left = can.omega_left;
+  ti.omega_right = can.omega_right;
+  ti.v_V = b.v_IV_V;
+  ti.w_V = b.w_IV_V;
   ti.a_ext = loc_.a_ext();
-  const TractionOutput& tr = traction_.step(ti, dt);
+  return ti;
+}
 
-  // 4. Modes.
+// 4. What the mode logic judges: the inputs' ages, the path's state, the newest raw sensor
+// values (plausibility) and the operator. Called before this cycle's blade law step.
+ModeInputs ControlStep::mode_inputs(const ControlInputs& in, int n_imu) const {
   ModeInputs mi;
   mi.age_imu = age(in.t, last_imu_t_.value_or(kNever));
   mi.age_can = age(in.t, std::min({in.can.t_lift, in.can.t_hst, in.can.t_rpm}));
@@ -98,19 +140,19 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   mi.engage = in.op.engage;
   mi.carrying = blade_.output().subtask == Subtask::kCarrying;
   mi.loop_overrun = in.loop_overrun;
-  const ModeOutputs& mo = modes_.step(mi, dt);
-  if (mo.engaged_now) {
-    blade_.engage(p_IE_I);
-    position_.reset();
-    traction_.reset(tr.c_L_filtered);
-  }
-  if (mo.disengaged_now || !mo.auto_active) blade_.disengage();
+  return mi;
+}
 
-  // 5. Blade law (eq. 7–11).
-  const double c_Ld = std::clamp(in.op.c_Ld, 0.0, p_.c_Ld_max);
+// 5. Blade law (eq. 7–11) input: the edge, traction, target and the path (feedforward only
+// when the mode logic allows it).
+BladeLawInput ControlStep::blade_input(const ControlInputs& in,
+                                       const Edge& e,
+                                       const TractionOutput& tr,
+                                       double c_Ld,
+                                       bool path_usable) const {
   BladeLawInput bi;
-  bi.p_IE_I = p_IE_I;
-  bi.v_IE_I = v_IE_I;
+  bi.p_IE_I = e.p_IE_I;
+  bi.v_IE_I = e.v_IE_I;
   bi.v_track = tr.v_track;
   bi.c_L_hat = tr.c_L_filtered;
   bi.c_Ld = c_Ld;
@@ -123,35 +165,43 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   bi.path.start_I = in.path.start_I;
   bi.path.heading = in.path.heading;
   bi.path.t_fit = in.path.t_fit;
-  bi.path.usable = mo.feedforward_allowed;
-  const BladeLawOutput& bo = blade_.step(bi, dt);
+  bi.path.usable = path_usable;
+  return bi;
+}
 
-  // 6. Blade position control.
-  double u = 0.0;
-  double z_edge = p_IE_I.z();
-  if (mo.auto_active) {
-    // Reference anti-windup: z_d may lead the edge by at most max_reference_lead (e.g. the
-    // edge resting on frozen ground while the law asks for more depth).
-    const double lead = bo.z_d - z_edge;
-    if (std::abs(lead) > p_.max_reference_lead) {
-      blade_.hold_reference(z_edge + std::copysign(p_.max_reference_lead, lead));
-    }
-    PositionControlInput pi;
-    pi.z_d = blade_.output().z_d;
-    pi.zdot_d = bo.zdot_d;
-    pi.beta = beta;
-    pi.q_IV = x.q_IV;
-    pi.p_IV_I = x.p_IV_I;
-    pi.v_IV_I = x.v_IV_I;
-    pi.w_IV_V = w_V;
-    const PositionControlOutput& po = position_.step(pi, dt);
-    u = po.u;
-    z_edge = po.z_edge;
+// 6. Blade position control in AUTO: reference anti-windup, then IK with pitch compensation.
+ControlStep::BladeCommand ControlStep::position_control(const BladeLawOutput& bo,
+                                                        const Edge& e,
+                                                        const Body& b,
+                                                        double dt) {
+  // Reference anti-windup: z_d may lead the edge by at most max_reference_lead (e.g. the edge
+  // resting on frozen ground while the law asks for more depth).
+  const double z_edge = e.p_IE_I.z();
+  const double lead = bo.z_d - z_edge;
+  if (std::abs(lead) > p_.max_reference_lead) {
+    blade_.hold_reference(z_edge + std::copysign(p_.max_reference_lead, lead));
   }
+  PositionControlInput pi;
+  pi.z_d = blade_.output().z_d;
+  pi.zdot_d = bo.zdot_d;
+  pi.beta = e.beta;
+  pi.q_IV = b.q_IV;
+  pi.p_IV_I = b.p_IV_I;
+  pi.v_IV_I = b.v_IV_I;
+  pi.w_IV_V = b.w_IV_V;
+  const PositionControlOutput& po = position_.step(pi, dt);
+  return BladeCommand{po.u, po.z_edge};
+}
 
-  // 7. Outputs.
+// 7. Outputs: valve and status (ControlStatus) ...
+void ControlStep::write_status(const ControlInputs& in,
+                               const ModeOutputs& mo,
+                               const TractionOutput& tr,
+                               const BladeLawOutput& bo,
+                               double c_Ld,
+                               const BladeCommand& cmd) {
   out_.send_valve = mo.send_valve;
-  out_.valve = mo.auto_active ? u : 0.0;
+  out_.valve = mo.auto_active ? cmd.u : 0.0;
   out_.mode = mo.mode;
   out_.subtask = blade_.output().subtask;
   out_.fault_flags = mo.fault_flags;
@@ -166,21 +216,24 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   out_.zdot_d = bo.zdot_d;
   out_.z_G = bo.z_G;
   out_.dzG_ds = bo.dzG_ds;
-  out_.z_edge = z_edge;
+  out_.z_edge = cmd.z_edge;
   out_.feedforward_enabled = in.op.feedforward;
   out_.feedforward_active = bo.feedforward_active && mo.auto_active;
-  out_.q_IV = x.q_IV;
-  out_.p_IV_I = x.p_IV_I;
-  out_.v_IV_I = x.v_IV_I;
-  out_.w_IV_V = w_V;
+}
+
+// ... and the vehicle state (VehicleState).
+void ControlStep::write_vehicle_state(const Body& b, const Edge& e) {
+  out_.q_IV = b.q_IV;
+  out_.p_IV_I = b.p_IV_I;
+  out_.v_IV_I = b.v_IV_I;
+  out_.w_IV_V = b.w_IV_V;
   out_.a_IV_V = loc_.a_IV_V();
   out_.pose_covariance = loc_.pose_covariance_I();
-  out_.p_IE_I = p_IE_I;
-  out_.q_IE = x.q_IV * Eigen::Quaterniond(Eigen::AngleAxisd(-beta, Eigen::Vector3d::UnitY()));
-  out_.speed_V = ti.v_V.x();
+  out_.p_IE_I = e.p_IE_I;
+  out_.q_IE = b.q_IV * Eigen::Quaterniond(Eigen::AngleAxisd(-e.beta, Eigen::Vector3d::UnitY()));
+  out_.speed_V = b.v_IV_V.x();
   out_.gnss_quality = loc_.last_quality();
   out_.localization = loc_.status();
-  return out_;
 }
 
 }  // namespace dozer::control

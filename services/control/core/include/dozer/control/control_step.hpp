@@ -105,6 +105,48 @@ class ControlStep {
   const ControlParams& params() const { return p_; }
 
  private:
+  // What one cycle's steps hand on (see step()).
+  struct Body {  // V after this cycle's filter updates
+    Eigen::Quaterniond q_IV = Eigen::Quaterniond::Identity();
+    Eigen::Matrix3d R_IV = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d p_IV_I = Eigen::Vector3d::Zero();  // [m]
+    Eigen::Vector3d v_IV_I = Eigen::Vector3d::Zero();  // [m/s]
+    Eigen::Vector3d v_IV_V = Eigen::Vector3d::Zero();  // [m/s] the same, expressed in V
+    Eigen::Vector3d w_IV_V = Eigen::Vector3d::Zero();  // [rad/s] bias-corrected
+  };
+  struct Edge {                                        // the blade's cutting edge e
+    double beta = 0.0;                                 // [rad] filtered lift joint angle
+    Eigen::Vector3d p_IE_I = Eigen::Vector3d::Zero();  // [m]
+    Eigen::Vector3d v_IE_I = Eigen::Vector3d::Zero();  // [m/s]
+  };
+  struct BladeCommand {
+    double u = 0.0;       // [-1, 1] spool command
+    double z_edge = 0.0;  // [m] edge elevation the position controller saw
+  };
+
+  // The steps of step(), in order; each touches only the members it names.
+  void localize(const ControlInputs& in, int n_imu);  // loc_, f_lp_, last_imu_t_
+  Body body_state() const;
+  Edge edge_kinematics(const CanValues& can, const Body& b);  // beta_hat_
+  TractionInput traction_input(const CanValues& can, const Body& b) const;
+  ModeInputs mode_inputs(const ControlInputs& in, int n_imu) const;
+  BladeLawInput blade_input(const ControlInputs& in,
+                            const Edge& e,
+                            const TractionOutput& tr,
+                            double c_Ld,
+                            bool path_usable) const;
+  BladeCommand position_control(const BladeLawOutput& bo,
+                                const Edge& e,
+                                const Body& b,
+                                double dt);  // blade_, position_
+  void write_status(const ControlInputs& in,
+                    const ModeOutputs& mo,
+                    const TractionOutput& tr,
+                    const BladeLawOutput& bo,
+                    double c_Ld,
+                    const BladeCommand& cmd);
+  void write_vehicle_state(const Body& b, const Edge& e);
+
   ControlParams p_;
   Localization loc_;
   TractionEstimator traction_;
