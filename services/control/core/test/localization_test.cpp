@@ -28,6 +28,13 @@ State random_state(unsigned seed) {
   return x;
 }
 
+TEST(Localization, BeforeAnyGnssUpdateTheTimeSinceOneIsOlderThanAnyTimeout) {
+  const Localization loc(LocalizationParams{});
+  EXPECT_GT(loc.time_since_gnss(), LocalizationParams{}.gnss_timeout);
+  EXPECT_TRUE(std::isinf(loc.time_since_gnss()));  // not a large number a long run could reach
+  EXPECT_EQ(loc.status(), LocStatus::kUninitialized);
+}
+
 TEST(LocalizationJacobian, TransitionMatchesFiniteDifferences) {
   const State x = random_state(1);
   ImuInput imu;

@@ -24,6 +24,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 
 namespace dozer::control {
 
@@ -212,7 +213,7 @@ class Localization {
   double adapt_sum_ = 0.0;
   double a_ext_ = 0.0;
   double adapt_ = 1.0;
-  double since_gnss_ = 1e9;
+  double since_gnss_ = std::numeric_limits<double>::infinity();  // [s] since the last GNSS update (+∞: none yet)
   double dead_reckoning_ = 0.0;
   int consecutive_rejects_ = 0;
   FixQuality last_quality_ = FixQuality::kNone;
