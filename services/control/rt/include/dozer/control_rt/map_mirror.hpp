@@ -17,6 +17,7 @@
 #include "dozer/config/config.hpp"
 #include "dozer/maptile/codec.hpp"
 #include "dozer/spline/piecewise_cubic.hpp"
+#include "dozer/time/never.hpp"
 #include "dozer_msgs/msg/MapTile.h"
 #include "dozer_msgs/msg/NominalPath.h"
 
@@ -38,7 +39,7 @@ struct PathBuffer {
   spline::PiecewiseCubic curve;  // z_G(s) [m]
   double start_x = 0.0, start_y = 0.0;  // [m] blade edge in I at s = 0
   double heading = 0.0;                 // [rad] yaw in I of the s direction
-  double t_fit = -1e9;                  // [s] fit time, monotonic clock
+  double t_fit = kNever;                // [s] fit time, monotonic clock (kNever: none yet)
   std::uint64_t seq = 0;
   bool valid = false;     // the path says valid and its curve converted
   bool rejected = false;  // failed the map check
