@@ -1,12 +1,12 @@
 #include "dozer/sim/plant.hpp"
 
+#include "dozer/sim/models.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <stdexcept>
-
-#include "dozer/sim/models.hpp"
 
 namespace dozer::sim {
 namespace {
@@ -129,8 +129,8 @@ Plant::Plant(const MachineParams& machine, const Scenario& scenario, std::uint64
   yaw_ = scenario.start_yaw;
   x_ = scenario.start_I.x() + std::cos(yaw_) * machine.track.contact_centre_x_V;
   y_ = scenario.start_I.y() + std::sin(yaw_) * machine.track.contact_centre_x_V;
-  state_.beta =
-      std::clamp(scenario.driver.initial_beta, machine.linkage.beta_min, machine.linkage.beta_max);
+  state_.beta = std::clamp(scenario.driver.initial_beta, machine.linkage.beta_min,
+                           machine.linkage.beta_max);
   update_body(0.0, true);
   update_blade(0.0);
   state_.traction_limit = 0.0;
@@ -216,14 +216,14 @@ void Plant::update_tracks(double dt) {
   state_.traction_limit = 2.0 * f_max_track;
 
   state_.force_rolling = soil.rolling_resistance * W * cos_slope;
-  state_.force_grade = W * R_IV(2, 0);  // x_V·z_I: nose up resists
+  state_.force_grade = W * R_IV(2, 0);                           // x_V·z_I: nose up resists
   const double pitch_inertia = -m * machine_.body.cg_height * pitch_acc_;  // nose-up pitch acc.
   state_.external_load = state_.force_cut + state_.force_pile + state_.force_frozen +
                          state_.force_rolling + state_.force_grade;
   // Skid steering: lateral resistance moment M_r = mu_t·W·L/4 (Wong), developed with yaw rate.
   const double yaw_rate = state_.w_IV_V.z();
-  state_.turning_moment =
-      soil.lateral_resistance * W * L / 4.0 * std::tanh(yaw_rate / soil.steer_rate_ref);
+  state_.turning_moment = soil.lateral_resistance * W * L / 4.0 *
+                          std::tanh(yaw_rate / soil.steer_rate_ref);
   const double steer_force = state_.turning_moment / tp.gauge;
 
   const double a_lag = 1.0 - std::exp(-dt / tp.speed_lag);
@@ -342,12 +342,11 @@ void Plant::update_body(double dt, bool initialise) {
   const Eigen::Vector3d p_IV =
       p_IC - R_IV * Eigen::Vector3d(tp.contact_centre_x_V, 0.0, tp.ground_z_V);
 
-  const Eigen::Vector3d v_I = (initialise || dt <= 0.0)
-                                  ? Eigen::Vector3d::Zero()
-                                  : Eigen::Vector3d((p_IV - state_.p_IV_I) / dt);
-  const Eigen::Vector3d a_I = (initialise || dt <= 0.0 || first_step_)
-                                  ? Eigen::Vector3d::Zero()
-                                  : Eigen::Vector3d((v_I - v_prev_I_) / dt);
+  const Eigen::Vector3d v_I =
+      (initialise || dt <= 0.0) ? Eigen::Vector3d::Zero() : Eigen::Vector3d((p_IV - state_.p_IV_I) / dt);
+  const Eigen::Vector3d a_I =
+      (initialise || dt <= 0.0 || first_step_) ? Eigen::Vector3d::Zero()
+                                               : Eigen::Vector3d((v_I - v_prev_I_) / dt);
   if (!initialise) first_step_ = false;
   v_prev_I_ = v_I;
 
@@ -420,8 +419,7 @@ void Plant::update_blade(double dt) {
   state_.cylinder_speed = ldot;
   state_.cylinder_length = LiftLinkage::cylinder_length(beta, lk);
   state_.p_IE_I = edge_point(beta, 0.0);
-  const Eigen::Matrix3d R_VE =
-      Eigen::AngleAxisd(-beta, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d R_VE = Eigen::AngleAxisd(-beta, Eigen::Vector3d::UnitY()).toRotationMatrix();
   state_.q_IE = Eigen::Quaterniond(R_IV * R_VE);
 }
 
@@ -459,8 +457,7 @@ void Plant::interact_soil() {
 
   // Bounding box of the strip behind the edge, windrows included.
   const Eigen::Vector2d corners[4] = {pe + reach * left, pe - reach * left,
-                                      pe + reach * left - band * fwd,
-                                      pe - reach * left - band * fwd};
+                                      pe + reach * left - band * fwd, pe - reach * left - band * fwd};
   Eigen::Vector2d lo = corners[0], hi = corners[0];
   for (const auto& cpt : corners) {
     lo = lo.cwiseMin(cpt);
@@ -536,9 +533,9 @@ void Plant::update_hst(double dt) {
   const double a = dt > 0.0 ? 1.0 - std::exp(-dt / hst.pressure_lag) : 1.0;
   double sum_abs = 0.0;
   for (std::size_t k = 0; k < 2; ++k) {
-    const double target =
-        std::clamp(eq12_pressure(state_.track_force[k], hst, machine_.track.wheel_radius),
-                   -hst.relief_pressure, hst.relief_pressure);
+    const double target = std::clamp(
+        eq12_pressure(state_.track_force[k], hst, machine_.track.wheel_radius),
+        -hst.relief_pressure, hst.relief_pressure);
     state_.hst_pressure[k] += (target - state_.hst_pressure[k]) * a;
     sum_abs += std::abs(state_.hst_pressure[k]);
   }

@@ -2,13 +2,13 @@
 // the comments from the default machine (13.5 t: W = 132 435 N) and soil.
 #include "dozer/sim/plant.hpp"
 
+#include "dozer/sim/dig_driver.hpp"
+#include "dozer/sim/models.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
-
-#include "dozer/sim/dig_driver.hpp"
-#include "dozer/sim/models.hpp"
 
 namespace dozer::sim {
 namespace {
@@ -29,9 +29,7 @@ Scenario flat_scenario() {
   return s;
 }
 
-void run(Plant& p, double seconds) {
-  p.step(seconds);
-}
+void run(Plant& p, double seconds) { p.step(seconds); }
 
 TEST(Plant, LevelOnFlatGround) {
   MachineParams m;

@@ -40,9 +40,7 @@ class Rig {
     const LinkageModel l;
     spool_ = valve_ + (spool_ - valve_) * std::exp(-kDt / 0.08);
     const double a = std::abs(spool_);
-    const double open =
-        a <= v.deadband ? 0.0
-                        : std::copysign(std::min(1.0, (a - v.deadband) / (1 - v.deadband)), spool_);
+    const double open = a <= v.deadband ? 0.0 : std::copysign(std::min(1.0, (a - v.deadband) / (1 - v.deadband)), spool_);
     const double q = std::clamp(v.rated_flow * open, -v.max_flow, v.max_flow);
     const double ldot = q > 0.0 ? -q / (2 * v.annulus_area) : -q / (2 * v.piston_area);
     const double beta_rate = ldot / l.cylinder_length_dbeta(beta_);
@@ -53,8 +51,7 @@ class Rig {
     const double dp = c_L * DriveParams{}.weight() / (2.0 * eq12_force(1.0, {}));
     in.can.dp_left = in.can.dp_right = dp;
     // Sprockets 5 % faster than each track's ground speed (slip 0.048), yaw rate included.
-    const double u = sim_.speed(sim_.t()), half = 0.5 * DriveParams{}.gauge,
-                 r = DriveParams{}.wheel_radius;
+    const double u = sim_.speed(sim_.t()), half = 0.5 * DriveParams{}.gauge, r = DriveParams{}.wheel_radius;
     in.can.omega_left = (u - sim_.omega(sim_.t()).z() * half) * 1.05 / r;
     in.can.omega_right = (u + sim_.omega(sim_.t()).z() * half) * 1.05 / r;
     in.can.joystick = joystick;

@@ -7,85 +7,86 @@
 // Equations: docs/simulator.md.
 #pragma once
 
-#include <Eigen/Core>
-#include <Eigen/Geometry>
-#include <array>
-#include <cstdint>
-#include <vector>
-
 #include "dozer/sim/machine.hpp"
 #include "dozer/sim/scenario.hpp"
 #include "dozer/sim/terrain.hpp"
 #include "dozer/time/never.hpp"
 
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
 namespace dozer::sim {
 
 // True state of the plant after a step. Everything a sensor model or the ground-truth log needs.
 struct PlantState {
-  double t = 0.0;  // simulated time since start [s]
+  double t = 0.0;                         // simulated time since start [s]
   // Body pose X_IV and motion.
-  Eigen::Vector3d p_IV_I = Eigen::Vector3d::Zero();          // [m]
-  Eigen::Quaterniond q_IV = Eigen::Quaterniond::Identity();  // R_IV (Eigen w,x,y,z)
-  Eigen::Vector3d v_IV_I = Eigen::Vector3d::Zero();          // [m/s]
-  Eigen::Vector3d w_IV_V = Eigen::Vector3d::Zero();          // [rad/s]
-  Eigen::Vector3d a_IV_V = Eigen::Vector3d::Zero();          // kinematic acceleration, in V [m/s²]
-  Eigen::Vector3d f_IV_V = Eigen::Vector3d::Zero();  // specific force R_VI(a − g), what an
-                                                     // accelerometer at V reads [m/s²]
+  Eigen::Vector3d p_IV_I = Eigen::Vector3d::Zero();            // [m]
+  Eigen::Quaterniond q_IV = Eigen::Quaterniond::Identity();    // R_IV (Eigen w,x,y,z)
+  Eigen::Vector3d v_IV_I = Eigen::Vector3d::Zero();            // [m/s]
+  Eigen::Vector3d w_IV_V = Eigen::Vector3d::Zero();            // [rad/s]
+  Eigen::Vector3d a_IV_V = Eigen::Vector3d::Zero();   // kinematic acceleration, in V [m/s²]
+  Eigen::Vector3d f_IV_V = Eigen::Vector3d::Zero();   // specific force R_VI(a − g), what an
+                                                      // accelerometer at V reads [m/s²]
   double yaw = 0.0, pitch = 0.0, roll = 0.0;  // Z-Y-X Euler of R_IV, pitch > 0 nose down [rad]
-  double distance = 0.0;                      // travelled ground distance along the path [m]
+  double distance = 0.0;                  // travelled ground distance along the path [m]
   // Blade.
-  Eigen::Vector3d p_IE_I = Eigen::Vector3d::Zero();          // cutting-edge centre [m]
-  Eigen::Quaterniond q_IE = Eigen::Quaterniond::Identity();  // R_IE
-  double beta = 0.0;             // lift joint angle, > 0 raises the edge [rad]
-  double beta_rate = 0.0;        // [rad/s]
-  double cylinder_length = 0.0;  // C–D distance [m]
-  double cylinder_speed = 0.0;   // [m/s], < 0 retracting (raising)
-  double spool = 0.0;            // valve spool position after lag [-1, 1]
-  double spool_command = 0.0;    // command in force (0 after a timeout) [-1, 1]
-  bool valve_timed_out = true;   // no command within the timeout
-  bool frozen_contact = false;   // edge wedged on the frozen layer (cylinder stalled)
-  double cut_depth = 0.0;        // mean depth of the edge below the surface [m]
+  Eigen::Vector3d p_IE_I = Eigen::Vector3d::Zero();            // cutting-edge centre [m]
+  Eigen::Quaterniond q_IE = Eigen::Quaterniond::Identity();    // R_IE
+  double beta = 0.0;                      // lift joint angle, > 0 raises the edge [rad]
+  double beta_rate = 0.0;                 // [rad/s]
+  double cylinder_length = 0.0;           // C–D distance [m]
+  double cylinder_speed = 0.0;            // [m/s], < 0 retracting (raising)
+  double spool = 0.0;                     // valve spool position after lag [-1, 1]
+  double spool_command = 0.0;             // command in force (0 after a timeout) [-1, 1]
+  bool valve_timed_out = true;            // no command within the timeout
+  bool frozen_contact = false;            // edge wedged on the frozen layer (cylinder stalled)
+  double cut_depth = 0.0;                 // mean depth of the edge below the surface [m]
   // Soil.
-  double pile_volume = 0.0;           // loose m³ in front of the blade
-  double pile_height = 0.0;           // height of the pile's triangular section [m]
-  double pile_length = 0.0;           // its length ahead of the blade [m]
-  double cut_bank_volume = 0.0;       // bank m³ cut since start
-  double spilled_loose_volume = 0.0;  // loose m³ spilled to the sides since start
-  double leaked_loose_volume = 0.0;   // loose m³ left under/behind the edge since start
+  double pile_volume = 0.0;               // loose m³ in front of the blade
+  double pile_height = 0.0;               // height of the pile's triangular section [m]
+  double pile_length = 0.0;               // its length ahead of the blade [m]
+  double cut_bank_volume = 0.0;           // bank m³ cut since start
+  double spilled_loose_volume = 0.0;      // loose m³ spilled to the sides since start
+  double leaked_loose_volume = 0.0;       // loose m³ left under/behind the edge since start
   // Forces [N] (positive resisting forward motion).
   double force_cut = 0.0, force_pile = 0.0, force_frozen = 0.0;
   double force_rolling = 0.0, force_grade = 0.0, force_inertia = 0.0;
-  double turning_moment = 0.0;  // skid-steer resistance moment [N m]
-  double external_load = 0.0;   // cut + pile + frozen + rolling + grade [N] (no dynamics)
-  double load_force = 0.0;      // F_L = |F_track,L| + |F_track,R| [N]; what eq. 12 gives
-                                // from the two motors' pressures in steady state
-  double traction_limit = 0.0;  // F_max of the whole machine (Mohr–Coulomb) [N]
+  double turning_moment = 0.0;            // skid-steer resistance moment [N m]
+  double external_load = 0.0;             // cut + pile + frozen + rolling + grade [N] (no dynamics)
+  double load_force = 0.0;                // F_L = |F_track,L| + |F_track,R| [N]; what eq. 12 gives
+                                          // from the two motors' pressures in steady state
+  double traction_limit = 0.0;            // F_max of the whole machine (Mohr–Coulomb) [N]
   // Tracks, left [0] and right [1].
-  std::array<double, 2> track_speed{0.0, 0.0};   // sprocket surface speed r_w·ω_w [m/s]
-  std::array<double, 2> ground_speed{0.0, 0.0};  // track longitudinal ground speed v_i [m/s]
-  std::array<double, 2> wheel_rpm{0.0, 0.0};     // sprocket [rev/min]
-  std::array<double, 2> slip{0.0, 0.0};          // eq. 15 convention [-1, 1]
-  std::array<double, 2> track_force{0.0, 0.0};   // tractive force of each track [N]
-  std::array<double, 2> hst_pressure{0.0, 0.0};  // Δp_m across each travel motor [Pa] (signed)
-  double hst_pressure_mean = 0.0;  // mean of |Δp_L|, |Δp_R| [Pa]; F_L(eq. 12) uses it ×2
+  std::array<double, 2> track_speed{0.0, 0.0};    // sprocket surface speed r_w·ω_w [m/s]
+  std::array<double, 2> ground_speed{0.0, 0.0};   // track longitudinal ground speed v_i [m/s]
+  std::array<double, 2> wheel_rpm{0.0, 0.0};      // sprocket [rev/min]
+  std::array<double, 2> slip{0.0, 0.0};           // eq. 15 convention [-1, 1]
+  std::array<double, 2> track_force{0.0, 0.0};    // tractive force of each track [N]
+  std::array<double, 2> hst_pressure{0.0, 0.0};   // Δp_m across each travel motor [Pa] (signed)
+  double hst_pressure_mean = 0.0;         // mean of |Δp_L|, |Δp_R| [Pa]; F_L(eq. 12) uses it ×2
 };
 
 // Primitive shapes of the machine in I that a lidar can see (blade, masts, push arms, pile).
 struct Quad {
-  Eigen::Vector3d corner;  // one corner [m]
-  Eigen::Vector3d edge_u;  // first side from the corner [m]
-  Eigen::Vector3d edge_v;  // second side from the corner [m]
+  Eigen::Vector3d corner;   // one corner [m]
+  Eigen::Vector3d edge_u;   // first side from the corner [m]
+  Eigen::Vector3d edge_v;   // second side from the corner [m]
 };
 struct Capsule {
-  Eigen::Vector3d a, b;  // segment end points [m]
-  double radius = 0.0;   // [m]
+  Eigen::Vector3d a, b;     // segment end points [m]
+  double radius = 0.0;      // [m]
 };
 struct MachineSilhouette {
-  Quad blade;                    // mouldboard as a flat plate from the edge to the top
-  std::array<Capsule, 2> masts;  // left, right
-  std::array<Capsule, 2> arms;   // left, right push arms (pivot to blade back)
-  Quad pile_face;                // sloping front face of the pile (zero area when empty)
-  Quad pile_top;                 // unused when the pile is a triangle: zero area
+  Quad blade;                     // mouldboard as a flat plate from the edge to the top
+  std::array<Capsule, 2> masts;   // left, right
+  std::array<Capsule, 2> arms;    // left, right push arms (pivot to blade back)
+  Quad pile_face;                 // sloping front face of the pile (zero area when empty)
+  Quad pile_top;                  // unused when the pile is a triangle: zero area
 };
 MachineSilhouette machine_silhouette(const PlantState& s, const MachineParams& m);
 
@@ -143,8 +144,8 @@ class Plant {
   Terrain initial_terrain_;
   PlantState state_;
   // Internal integrator state.
-  double x_ = 0.0, y_ = 0.0, yaw_ = 0.0;  // track contact centre xy in I, heading [m, rad]
-  double zc_ = 0.0, zc_rate_ = 0.0;       // height of the track contact centre and its rate
+  double x_ = 0.0, y_ = 0.0, yaw_ = 0.0;     // track contact centre xy in I, heading [m, rad]
+  double zc_ = 0.0, zc_rate_ = 0.0;          // height of the track contact centre and its rate
   double pitch_ = 0.0, pitch_rate_ = 0.0;
   double roll_ = 0.0, roll_rate_ = 0.0;
   double pitch_acc_ = 0.0;

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <Eigen/Core>
+
 #include <cstdint>
 
 #include "dozer/spline/piecewise_cubic.hpp"
@@ -26,17 +27,17 @@ namespace dozer::control {
 enum class Subtask : std::uint8_t { kNone = 0, kLoading = 1, kCarrying = 2 };  // as ControlStatus
 
 struct BladeLawParams {
-  double dig_slope = -0.05;    // Δz of eq. 8 [m/m] (negative: the blade goes down)
-  double ramp_distance = 1.0;  // Δp of eq. 9b [m]
-  double c_L0_ratio = 0.75;    // c_L0 = ratio · c_Ld: no further digging above it (eq. 9c) [-]
-  double c_L1_ratio = 0.60;    // c_L1 = ratio · c_Ld: digging starts to reduce above it [-]
+  double dig_slope = -0.05;      // Δz of eq. 8 [m/m] (negative: the blade goes down)
+  double ramp_distance = 1.0;    // Δp of eq. 9b [m]
+  double c_L0_ratio = 0.75;      // c_L0 = ratio · c_Ld: no further digging above it (eq. 9c) [-]
+  double c_L1_ratio = 0.60;      // c_L1 = ratio · c_Ld: digging starts to reduce above it [-]
   double max_loading_distance = 15.0;  // [m] loading ends after this much travel (0: never)
-  double k_f = 0.3;                    // eq. 10 load gain [m/m]
-  double k_s = 0.5;                    // eq. 10 slip gain [m/m]
-  double s0 = 0.15;                    // eq. 10 slip threshold s_0 [-]
-  double eps_plus = 0.05;              // eq. 11 ε for ĉ_L > c_Ld (fast reaction) [-]
-  double eps_minus = 0.15;             // eq. 11 ε for ĉ_L < c_Ld (gradual), ε+ < ε− [-]
-  double zdot_max = 0.3;               // |ż_d| limit [m/s]
+  double k_f = 0.3;              // eq. 10 load gain [m/m]
+  double k_s = 0.5;              // eq. 10 slip gain [m/m]
+  double s0 = 0.15;              // eq. 10 slip threshold s_0 [-]
+  double eps_plus = 0.05;        // eq. 11 ε for ĉ_L > c_Ld (fast reaction) [-]
+  double eps_minus = 0.15;       // eq. 11 ε for ĉ_L < c_Ld (gradual), ε+ < ε− [-]
+  double zdot_max = 0.3;         // |ż_d| limit [m/s]
   // [m] ∂z_G/∂s of eq. 7 as the secant over this window centred on the edge,
   // (z_G(s + w/2) − z_G(s − w/2)) / w, instead of the spline's point slope: the blade is a
   // rigid edge, and the cubic between 0.2 m knots carries the map's cell-to-cell noise into
@@ -54,41 +55,41 @@ double eq9_alpha(double distance, double c_L_hat, double c_L0, double c_L1, doub
 // Eq. 11.
 double eq11_f_eps(double u, double eps_plus, double eps_minus);
 // Eq. 10.
-double eq10_carry(
-    double c_L_hat, double c_Ld, double slip_max, double slip_rate_max, const BladeLawParams& p);
+double eq10_carry(double c_L_hat, double c_Ld, double slip_max, double slip_rate_max,
+                  const BladeLawParams& p);
 
 // The nominal path as the control loop holds it: z_G(s) along `heading` from `start_I`.
 struct PathView {
   const spline::PiecewiseCubic* curve = nullptr;
   Eigen::Vector2d start_I = Eigen::Vector2d::Zero();  // [m] (x, y) in I where s = 0
-  double heading = 0.0;                               // [rad] yaw in I of the direction of s
+  double heading = 0.0;  // [rad] yaw in I of the direction of s
   double t_fit = kNever;  // [s] when the path was fitted: a new value is a new path (handover)
-  bool usable = false;    // fresh, valid and checked: feedforward may use it
+  bool usable = false;   // fresh, valid and checked: feedforward may use it
 };
 
 struct BladeLawInput {
-  Eigen::Vector3d p_IE_I = Eigen::Vector3d::Zero();    // [m] measured edge position in I
-  Eigen::Vector3d v_IE_I = Eigen::Vector3d::Zero();    // [m/s] measured edge velocity in I
-  double v_track = 0.0;                                // v_t [m/s]
-  double c_L_hat = 0.0;                                // ĉ_L [-]
-  double c_Ld = 0.5;                                   // target [-]
+  Eigen::Vector3d p_IE_I = Eigen::Vector3d::Zero();  // [m] measured edge position in I
+  Eigen::Vector3d v_IE_I = Eigen::Vector3d::Zero();  // [m/s] measured edge velocity in I
+  double v_track = 0.0;       // v_t [m/s]
+  double c_L_hat = 0.0;       // ĉ_L [-]
+  double c_Ld = 0.5;          // target [-]
   double slip_left = 0.0, slip_right = 0.0;            // [-] low-passed
   double slip_rate_left = 0.0, slip_rate_right = 0.0;  // [1/s]
-  bool feedforward = true;                             // operator's switch
+  bool feedforward = true;    // operator's switch
   PathView path;
 };
 
 struct BladeLawOutput {
   Subtask subtask = Subtask::kNone;
-  double z_d = 0.0;       // [m]
-  double zdot_d = 0.0;    // [m/s]
-  double zdot_i = 0.0;    // [m/m] subtask term
-  double alpha_L = 0.0;   // eq. 9 [-] (loading)
-  double z_G = 0.0;       // [m] nominal path at the edge (0 without a path)
-  double dzG_ds = 0.0;    // [1] gradient used in eq. 7
-  double s = 0.0;         // [m] edge arc length on the path
-  double v_e = 0.0;       // [m/s]
-  double distance = 0.0;  // [m] ‖p_B − p_0‖ since engage
+  double z_d = 0.0;        // [m]
+  double zdot_d = 0.0;     // [m/s]
+  double zdot_i = 0.0;     // [m/m] subtask term
+  double alpha_L = 0.0;    // eq. 9 [-] (loading)
+  double z_G = 0.0;        // [m] nominal path at the edge (0 without a path)
+  double dzG_ds = 0.0;     // [1] gradient used in eq. 7
+  double s = 0.0;          // [m] edge arc length on the path
+  double v_e = 0.0;        // [m/s]
+  double distance = 0.0;   // [m] ‖p_B − p_0‖ since engage
   bool feedforward_active = false;
   bool transitioned = false;  // loading → carrying happened this cycle
 };

@@ -32,15 +32,15 @@ struct ImuSample {
 
 struct CanValues {
   double t_lift = kNever, t_hst = kNever, t_rpm = kNever;  // [s] stamps of the newest frames
-  double beta = 0.0, beta_rate = 0.0;                      // [rad], [rad/s] lift joint
-  double dp_left = 0.0, dp_right = 0.0;                    // [Pa] HST motor pressures
-  double omega_left = 0.0, omega_right = 0.0;              // [rad/s] sprocket speeds
-  double joystick = 0.0;                                   // [-1, 1] operator's blade lever
+  double beta = 0.0, beta_rate = 0.0;                // [rad], [rad/s] lift joint
+  double dp_left = 0.0, dp_right = 0.0;              // [Pa] HST motor pressures
+  double omega_left = 0.0, omega_right = 0.0;        // [rad/s] sprocket speeds
+  double joystick = 0.0;                             // [-1, 1] operator's blade lever
 };
 
 struct OperatorInput {
   bool engage = false;
-  double c_Ld = 0.55;  // [-] clamped to c_Ld_max
+  double c_Ld = 0.55;       // [-] clamped to c_Ld_max
   bool feedforward = true;
   bool operator==(const OperatorInput&) const = default;
 };
@@ -71,8 +71,8 @@ struct ControlInputs {
 
 struct ControlOutputs {
   // Valve.
-  bool send_valve = false;  // false in OFF: no frames at all
-  double valve = 0.0;       // spool command [-1, 1], 0 = neutral
+  bool send_valve = false;   // false in OFF: no frames at all
+  double valve = 0.0;        // spool command [-1, 1], 0 = neutral
   // Status (ControlStatus).
   Mode mode = Mode::kOff;
   Subtask subtask = Subtask::kNone;
@@ -114,7 +114,7 @@ class ControlStep {
     Eigen::Vector3d v_IV_V = Eigen::Vector3d::Zero();  // [m/s] the same, expressed in V
     Eigen::Vector3d w_IV_V = Eigen::Vector3d::Zero();  // [rad/s] bias-corrected
   };
-  struct Edge {                                        // the blade's cutting edge e
+  struct Edge {  // the blade's cutting edge e
     double beta = 0.0;                                 // [rad] filtered lift joint angle
     Eigen::Vector3d p_IE_I = Eigen::Vector3d::Zero();  // [m]
     Eigen::Vector3d v_IE_I = Eigen::Vector3d::Zero();  // [m/s]
@@ -158,7 +158,7 @@ class ControlStep {
   std::optional<double> last_t_;      // [s] previous cycle
   Eigen::Vector3d f_lp_ = Eigen::Vector3d(0.0, 0.0, 9.81);
   std::uint64_t imu_samples_ = 0;
-  double beta_hat_ = 0.0;       // [rad] filtered lift joint angle (position.beta_filter_gain)
+  double beta_hat_ = 0.0;     // [rad] filtered lift joint angle (position.beta_filter_gain)
   double beta_hat_t_ = kNever;  // [s] instant of the last sample it took
 };
 

@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+
 #include <cstdint>
 #include <limits>
 
@@ -23,13 +24,7 @@
 
 namespace dozer::control {
 
-enum class Mode : std::uint8_t {
-  kOff = 0,
-  kStandby = 1,
-  kAutoLoading = 2,
-  kAutoCarrying = 3,
-  kFault = 4
-};
+enum class Mode : std::uint8_t { kOff = 0, kStandby = 1, kAutoLoading = 2, kAutoCarrying = 3, kFault = 4 };
 
 // Fault flag bits (as ControlStatus_Constants FAULT_*).
 namespace fault {
@@ -44,20 +39,20 @@ constexpr std::uint32_t kValveFeedback = 128;
 }  // namespace fault
 
 struct ModeParams {
-  double max_age_imu = 0.05;        // [s] IMU (and so the EKF prediction) older than this: fault
-  double max_age_can = 0.1;         // [s] lift joint, HST pressure, track rpm
-  double max_age_path = 1.5;        // [s] nominal path (the topic's deadline): feedforward dropped
+  double max_age_imu = 0.05;     // [s] IMU (and so the EKF prediction) older than this: fault
+  double max_age_can = 0.1;      // [s] lift joint, HST pressure, track rpm
+  double max_age_path = 1.5;     // [s] nominal path (the topic's deadline): feedforward dropped
   double max_dead_reckoning = 5.0;  // [s] in AUTO without GNSS longer than this: fault
   double joystick_threshold = 0.1;  // |blade joystick| [-1, 1] above this is an operator override
   double fault_clear_time = 0.5;    // [s] conditions must be clear this long to leave FAULT
   // Plausibility.
-  double max_abs_pressure = 50e6;     // [Pa]
+  double max_abs_pressure = 50e6;   // [Pa]
   double max_abs_wheel_speed = 20.0;  // [rad/s]
-  double beta_margin = 0.05;          // [rad] outside the joint limits by more: implausible
-  double max_beta_rate = 1.0;   // [rad/s] |measured β̇| and |Δβ / dt| above this: implausible
-  double max_abs_gyro = 5.0;    // [rad/s]
-  double max_abs_accel = 60.0;  // [m/s²]
-  double beta_min = -0.17;      // [rad] joint limits (from the linkage)
+  double beta_margin = 0.05;        // [rad] outside the joint limits by more: implausible
+  double max_beta_rate = 1.0;       // [rad/s] |measured β̇| and |Δβ / dt| above this: implausible
+  double max_abs_gyro = 5.0;        // [rad/s]
+  double max_abs_accel = 60.0;      // [m/s²]
+  double beta_min = -0.17;          // [rad] joint limits (from the linkage)
   double beta_max = 0.38;
 };
 
@@ -73,37 +68,32 @@ struct SensorValues {
 };
 
 struct ModeInputs {
-  // Ages [s]; +∞: no sample yet (older than any limit).
-  double age_imu = std::numeric_limits<double>::infinity();  // since the newest IMU sample
-  double age_can = std::numeric_limits<double>::infinity();  // since the oldest of the newest
-                                                             // lift/HST/rpm samples
-  double age_path =
-      std::numeric_limits<double>::infinity();  // since the nominal path in use was fitted
-  bool path_valid = false;                      // the path says valid and passed the map check
-  bool path_rejected = false;                   // the map check rejected it
+  static constexpr double kNoSample = std::numeric_limits<double>::infinity();  // age of none yet
+  double age_imu = kNoSample;   // [s] since the newest IMU sample
+  double age_can = kNoSample;   // [s] since the oldest of the newest lift/HST/rpm samples
+  double age_path = kNoSample;  // [s] since the nominal path in use was fitted
+  bool path_valid = false; // the path says valid and passed the map check
+  bool path_rejected = false;  // the map check rejected it
   LocStatus localization = LocStatus::kUninitialized;
   SensorValues sensors;
-  bool engage = false;    // operator: automatic control requested
-  bool carrying = false;  // blade law switched to carrying
+  bool engage = false;     // operator: automatic control requested
+  bool carrying = false;   // blade law switched to carrying
   bool loop_overrun = false;
 };
 
 struct ModeOutputs {
   Mode mode = Mode::kOff;
-  std::uint32_t fault_flags = 0;     // conditions of this cycle | latched fault cause
-  bool send_valve = false;           // valve frames go out (neutral unless auto)
-  bool auto_active = false;          // the blade law drives the valve
+  std::uint32_t fault_flags = 0;  // conditions of this cycle | latched fault cause
+  bool send_valve = false;     // valve frames go out (neutral unless auto)
+  bool auto_active = false;    // the blade law drives the valve
   bool feedforward_allowed = false;  // path fresh and valid
-  bool engaged_now = false;          // entered AUTO_LOADING this cycle (blade law engage)
-  bool disengaged_now = false;       // left AUTO this cycle
+  bool engaged_now = false;    // entered AUTO_LOADING this cycle (blade law engage)
+  bool disengaged_now = false; // left AUTO this cycle
   bool armed = true;
 };
 
 // Implausible values: any NaN/Inf, out of range, or β changing faster than max_beta_rate.
-bool plausible(const SensorValues& now,
-               const SensorValues& previous,
-               double dt,
-               const ModeParams& p);
+bool plausible(const SensorValues& now, const SensorValues& previous, double dt, const ModeParams& p);
 
 class ModeLogic {
  public:

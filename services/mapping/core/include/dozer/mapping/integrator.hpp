@@ -32,11 +32,11 @@ namespace dozer::mapping {
 enum class Prefilter : std::uint8_t { kKeep = 0, kNotFinite = 1, kRange = 2, kSelf = 3 };
 
 struct CloudView {
-  double stamp = 0.0;        // [s] frame time (the clock of PoseHistory)
-  std::span<const float> x;  // [m] in s
+  double stamp = 0.0;          // [s] frame time (the clock of PoseHistory)
+  std::span<const float> x;    // [m] in s
   std::span<const float> y;
   std::span<const float> z;
-  std::span<const float> t;  // [s] per-point offset from stamp; empty: all at stamp
+  std::span<const float> t;    // [s] per-point offset from stamp; empty: all at stamp
   // Empty: the core runs its own NaN, range and self tests (the fast path). Otherwise one
   // Prefilter per point, and the core takes those three decisions from it; all points stay in
   // the view so the adjacent-point outlier test sees the same scan neighbours either way.
@@ -49,9 +49,7 @@ struct CloudView {
 struct FrameSpan {
   float t_lo = 0.0F;
   float t_hi = 0.0F;
-  double middle(double stamp) const {
-    return stamp + static_cast<double>(t_lo) + 0.5 * static_cast<double>(t_hi - t_lo);
-  }
+  double middle(double stamp) const { return stamp + static_cast<double>(t_lo) + 0.5 * static_cast<double>(t_hi - t_lo); }
 };
 FrameSpan frame_span(const CloudView& cloud);
 
@@ -64,10 +62,10 @@ struct PointCounters {
   std::uint64_t self = 0;
   std::uint64_t outlier = 0;
   std::uint64_t variance = 0;
-  std::uint64_t obstacle = 0;  // routed to the obstacle layer instead of the map
-  std::uint64_t gated = 0;     // above its cell beyond the fusion's outlier gate (ForgetParams)
-  std::uint64_t no_pose = 0;   // no vehicle state covering the point's time
-  std::uint64_t no_tile = 0;   // tile pool exhausted
+  std::uint64_t obstacle = 0;   // routed to the obstacle layer instead of the map
+  std::uint64_t gated = 0;      // above its cell beyond the fusion's outlier gate (ForgetParams)
+  std::uint64_t no_pose = 0;    // no vehicle state covering the point's time
+  std::uint64_t no_tile = 0;    // tile pool exhausted
   PointCounters& operator+=(const PointCounters& o);
 };
 
@@ -95,9 +93,7 @@ class CloudIntegrator {
   // Integrates one frame. `obstacles` (optional) receives above-ground points and every
   // clear_stride-th ground point within obstacle.max_range. Real-time-ish: no allocation once
   // the scratch has grown to the largest frame (and obstacles' capacity suffices).
-  FrameResult integrate(const CloudView& cloud,
-                        const PoseHistory& history,
-                        ElevationMap& map,
+  FrameResult integrate(const CloudView& cloud, const PoseHistory& history, ElevationMap& map,
                         std::vector<ObstaclePoint>* obstacles = nullptr);
 
   const PointCounters& totals() const { return totals_; }

@@ -4,12 +4,12 @@
 // s = √((x_e − x_0)² + (y_e − y_0)²)), points every `step` up to d_L; each is the mean of the
 // observed cells of the window centred on it (without cells beyond outlier_tolerance of the
 // window median): N along the direction of motion, ±
-// lateral_half_width across it (needs ⌈N/2⌉ of the N offsets along to hold an observed cell). A C2
-// cubic spline passes through them (common/spline): clamped at s = 0 to the previous path's z and
-// dz/ds there when that path is recent and has about the same heading, natural otherwise; natural
-// at the end. Confidence = coverage · v_ref / (v_ref + mean cell variance), 0 with an obstacle in
-// the blade's corridor. valid = false, with a reason, when too few points ahead are observed or the
-// gap between observed points is too long.
+// lateral_half_width across it (needs ⌈N/2⌉ of the N offsets along to hold an observed cell). A C2 cubic spline passes
+// through them (common/spline): clamped at s = 0 to the previous path's z and dz/ds there when
+// that path is recent and has about the same heading, natural otherwise; natural at the end.
+// Confidence = coverage · v_ref / (v_ref + mean cell variance), 0 with an obstacle in the
+// blade's corridor. valid = false, with a reason, when too few points ahead are observed or
+// the gap between observed points is too long.
 #pragma once
 
 #include <Eigen/Core>
@@ -28,20 +28,19 @@
 namespace dozer::mapping {
 
 struct NominalPath {
-  double t = 0.0;  // [s] fit time
+  double t = 0.0;                                    // [s] fit time
   std::uint64_t seq = 0;
-  Eigen::Vector3d start_I = Eigen::Vector3d::Zero();  // [m] e where s = 0
-  double heading = 0.0;                               // [rad] yaw in I of the direction of s
-  spline::PiecewiseCubic curve;                       // z_G(s) [m]
-  bool clamped = false;                               // START_CLAMPED vs START_FREE
-  double start_z = 0.0;                               // [m]
-  double start_dzds = 0.0;                            // [1]
-  double coverage = 0.0;                              // [0, 1] observed points / points
-  double mean_variance = 0.0;                         // [m²] of the cells used
-  int outlier_cells =
-      0;  // window cells left out (beyond PathParams::outlier_tolerance of the median)
-  float confidence = 0.0F;  // [0, 1]
-  bool obstacle = false;    // something stands in the corridor
+  Eigen::Vector3d start_I = Eigen::Vector3d::Zero(); // [m] e where s = 0
+  double heading = 0.0;                              // [rad] yaw in I of the direction of s
+  spline::PiecewiseCubic curve;                      // z_G(s) [m]
+  bool clamped = false;                              // START_CLAMPED vs START_FREE
+  double start_z = 0.0;                              // [m]
+  double start_dzds = 0.0;                           // [1]
+  double coverage = 0.0;                             // [0, 1] observed points / points
+  double mean_variance = 0.0;                        // [m²] of the cells used
+  int outlier_cells = 0;  // window cells left out (beyond PathParams::outlier_tolerance of the median)
+  float confidence = 0.0F;                           // [0, 1]
+  bool obstacle = false;                             // something stands in the corridor
   bool valid = false;
   std::string invalid_reason;
 };
@@ -53,13 +52,9 @@ class NominalPathFitter {
   // Fits a path at time t [s] (PoseHistory clock) from e at p_IE_I heading `heading`.
   // `obstacle_in_path` comes from the obstacle layer; `newest_data_t` [s, same clock] is the
   // stamp of the newest lidar frame in the map (invalid when older than max_data_age; −∞: no
-  // frame yet, invalid; the default +∞: not checked). Keeps the result as the previous path (when
-  // valid) for the next clamp.
-  const NominalPath& fit(const ElevationMap& map,
-                         double t,
-                         const Eigen::Vector3d& p_IE_I,
-                         double heading,
-                         bool obstacle_in_path = false,
+  // frame yet, invalid; the default +∞: not checked). Keeps the result as the previous path (when valid) for the next clamp.
+  const NominalPath& fit(const ElevationMap& map, double t, const Eigen::Vector3d& p_IE_I,
+                         double heading, bool obstacle_in_path = false,
                          double newest_data_t = std::numeric_limits<double>::infinity());
 
   const NominalPath& last() const { return path_; }

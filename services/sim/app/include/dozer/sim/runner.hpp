@@ -51,10 +51,10 @@ namespace dozer::sim {
 
 // What the scripted operator is doing (truth.csv column `mode`).
 enum class OperatorMode : std::uint8_t {
-  kWaiting = 0,   // standing still before the start delay ran out
-  kDriving = 1,   // driving, automatic control not yet engaged
-  kEngaged = 2,   // engage distance reached: automatic control requested
-  kFinished = 3,  // pass length, scenario duration or --duration reached: disengaged
+  kWaiting = 0,  // standing still before the start delay ran out
+  kDriving = 1,  // driving, automatic control not yet engaged
+  kEngaged = 2,  // engage distance reached: automatic control requested
+  kFinished = 3, // pass length, scenario duration or --duration reached: disengaged
 };
 const char* to_string(OperatorMode m);
 
@@ -99,18 +99,18 @@ struct RunnerOptions {
   std::optional<double> duration;     // [s] end the run earlier than the scenario does
   std::int64_t epoch_ns = 1'700'000'000'000'000'000;  // Unix time of t = 0 [ns] (fixed default
                                                       // keeps in-process runs reproducible)
-  bool encode = false;                                // also emit CAN frames and NMEA sentences
+  bool encode = false;                // also emit CAN frames and NMEA sentences
   LidarMode lidar = LidarMode::kInline;
   std::optional<OpenLoopScript> open_loop;  // drives the valve (commands from the caller and
                                             // from CAN are then ignored and counted)
-  std::filesystem::path run_dir;            // empty: no ground-truth files
-  double truth_rate_hz = 50.0;              // [Hz] truth.csv rows
-  double profile_step = 0.05;               // [m] spacing of profile_before/after.csv
-  double profile_margin = 8.0;              // [m] profiles run over pass_length + margin
+  std::filesystem::path run_dir;      // empty: no ground-truth files
+  double truth_rate_hz = 50.0;        // [Hz] truth.csv rows
+  double profile_step = 0.05;         // [m] spacing of profile_before/after.csv
+  double profile_margin = 8.0;        // [m] profiles run over pass_length + margin
   // Encoders.
-  double hst_charge_pressure = 2.5e6;   // [Pa] low-side (charge) pressure of the HST loops
-  double geoid_separation = 18.0;       // [m] GGA geoid separation (altitude = h − separation)
-  double valve_status_rate_hz = 100.0;  // [Hz] LIFT_VALVE_STATUS
+  double hst_charge_pressure = 2.5e6;  // [Pa] low-side (charge) pressure of the HST loops
+  double geoid_separation = 18.0;      // [m] GGA geoid separation (altitude = h − separation)
+  double valve_status_rate_hz = 100.0; // [Hz] LIFT_VALVE_STATUS
   // Valve driver: the SafetyRxChecker's timeout for LIFT_VALVE_CMD [s].
   double valve_frame_timeout = 0.05;
 };
@@ -118,7 +118,7 @@ struct RunnerOptions {
 // Everything a run is made of, read from the repository's YAML files.
 struct RunnerInputs {
   MachineParams machine;
-  ScenarioFile scenario;  // scenario + machine file name + raw `sensors:` section
+  ScenarioFile scenario;        // scenario + machine file name + raw `sensors:` section
   sensors::SensorsConfig sensors;
   std::filesystem::path scenario_path;  // copied into the run folder (may be empty)
   std::filesystem::path machine_path;
@@ -135,15 +135,15 @@ struct RunnerCounters {
   std::uint64_t steps = 0;
   std::uint64_t imu = 0, lift_joint = 0, track_rpm = 0, hst_pressure = 0, joystick = 0;
   std::uint64_t gnss_epochs = 0;
-  std::uint64_t can_frames = 0;    // encoded frames handed to on_can_frame
-  std::uint64_t valve_status = 0;  // LIFT_VALVE_STATUS frames
+  std::uint64_t can_frames = 0;      // encoded frames handed to on_can_frame
+  std::uint64_t valve_status = 0;    // LIFT_VALVE_STATUS frames
   std::uint64_t nmea_sentences = 0;
   // Valve commands (receive_can_frame / set_valve_command).
-  can::SafetyRxCounters valve_checker;     // accepted / corrupt / stale / repeated / skipped ...
-  std::uint64_t valve_decode_errors = 0;   // passed the checker but failed the DBC decode
-  std::uint64_t valve_disabled = 0;        // accepted with enable = 0 (valve held at neutral)
-  std::uint64_t valve_ignored = 0;         // commands ignored because an open-loop script drives
-  std::uint64_t other_frames = 0;          // received frames that are not LIFT_VALVE_CMD
+  can::SafetyRxCounters valve_checker;   // accepted / corrupt / stale / repeated / skipped ...
+  std::uint64_t valve_decode_errors = 0; // passed the checker but failed the DBC decode
+  std::uint64_t valve_disabled = 0;      // accepted with enable = 0 (valve held at neutral)
+  std::uint64_t valve_ignored = 0;       // commands ignored because an open-loop script drives
+  std::uint64_t other_frames = 0;        // received frames that are not LIFT_VALVE_CMD
   std::uint64_t lidar_states_dropped = 0;  // worker mode: states the lidar thread could not take
 };
 
@@ -174,7 +174,7 @@ class Runner {
 
   bool finished() const;
   double time() const { return plant_->state().t; }  // [s] plant time
-  std::int64_t stamp_ns(double t) const;             // epoch_ns + t·1e9
+  std::int64_t stamp_ns(double t) const;              // epoch_ns + t·1e9
   OperatorMode mode() const { return mode_; }
 
   // Writes profile_after.csv and meta.json and flushes truth.csv (idempotent). `extra` are
