@@ -3,10 +3,10 @@
 #include <zstd.h>
 
 #include <algorithm>
-#include <bit>
-#include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <bit>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <memory>
@@ -59,9 +59,7 @@ bool get_varint(const std::uint8_t*& p, const std::uint8_t* end, std::uint64_t& 
 // Version 1 elevation predictor: planar left + below − below-left, the first row/column falling
 // back to their one neighbour; clamped so that unobserved regions (which take their prediction)
 // stay bounded whatever the input.
-std::int64_t predict(const std::vector<std::int64_t>& q,
-                     std::size_t nx,
-                     std::size_t ix,
+std::int64_t predict(const std::vector<std::int64_t>& q, std::size_t nx, std::size_t ix,
                      std::size_t iy) {
   const std::size_t i = iy * nx + ix;
   std::int64_t p = 0;
@@ -81,11 +79,8 @@ std::int64_t predict(const std::vector<std::int64_t>& q,
 //   kRowLeft     (W + WW)/2                 exact on planes sloping along y only, gain 0.5
 // Edges fall back to the planar predictor / the one neighbour there is. Clamped like v1.
 constexpr std::uint8_t kZPredictors = 3;
-[[gnu::always_inline]] inline std::int64_t predict_z2(const std::vector<std::int64_t>& q,
-                                                      std::size_t nx,
-                                                      std::size_t ix,
-                                                      std::size_t iy,
-                                                      std::uint8_t kind) {
+[[gnu::always_inline]] inline std::int64_t predict_z2(const std::vector<std::int64_t>& q, std::size_t nx, std::size_t ix,
+                        std::size_t iy, std::uint8_t kind) {
   const std::size_t i = iy * nx + ix;
   std::int64_t p = 0;
   if (kind == 0 && ix > 0 && iy > 0 && ix + 1 < nx) {
@@ -106,10 +101,8 @@ constexpr std::uint8_t kZPredictors = 3;
 
 // Version 2 predictor of the variance and age codes: the median of W, S, SW, SE and WW in the
 // interior, else W, else S, else 0. A median of in-range codes stays in range.
-[[gnu::always_inline]] inline std::int64_t predict_code(const std::vector<std::int64_t>& c,
-                                                        std::size_t nx,
-                                                        std::size_t ix,
-                                                        std::size_t iy) {
+[[gnu::always_inline]] inline std::int64_t predict_code(const std::vector<std::int64_t>& c, std::size_t nx, std::size_t ix,
+                          std::size_t iy) {
   const std::size_t i = iy * nx + ix;
   if (ix > 1 && iy > 0 && ix + 1 < nx) {
     // median5(a..e) = median3(e, max(min(a,b), min(c,d)), min(max(a,b), max(c,d)))
@@ -137,7 +130,7 @@ struct ZstdDeleter {
 struct Scratch {
   internal::Quantized quantized;
   std::vector<std::int64_t> q;
-  std::vector<std::int64_t> c, vc, ac;   // encoder: codes of the observed cells
+  std::vector<std::int64_t> c, vc, ac;  // encoder: codes of the observed cells
   std::vector<std::uint8_t> zs, vs, as;  // v2 streams before concatenation
   std::vector<std::uint8_t> body;
   std::unique_ptr<ZSTD_CCtx, ZstdDeleter> cctx{ZSTD_createCCtx()};
@@ -154,8 +147,7 @@ Scratch& scratch() {
 const std::vector<float>& internal::variance_table(unsigned codes_per_octave) {
   auto make = [](unsigned k) {
     std::vector<float> t(variance_code_max(k) + 1U);
-    for (std::size_t c = 0; c < t.size(); ++c)
-      t[c] = static_cast<float>(variance_from_code(static_cast<std::uint32_t>(c), k));
+    for (std::size_t c = 0; c < t.size(); ++c) t[c] = static_cast<float>(variance_from_code(static_cast<std::uint32_t>(c), k));
     return t;
   };
   static const std::vector<float> t8 = make(8);
@@ -173,16 +165,14 @@ Result internal::quantize(const TileLayers& tile, unsigned var_codes_per_octave,
                                          tile.z.size(), tile.variance.size(), tile.age.size(), n));
   }
   if (var_codes_per_octave != 8 && var_codes_per_octave != 16) {
-    return fail(Error::kBadInput,
-                format("%u variance codes per octave, supported 8 and 16", var_codes_per_octave));
+    return fail(Error::kBadInput, format("%u variance codes per octave, supported 8 and 16", var_codes_per_octave));
   }
   double z_min = std::numeric_limits<double>::infinity();
   std::uint32_t observed = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const float z = tile.z[i];
     if (std::isnan(z)) continue;
-    if (!(std::fabs(static_cast<double>(z)) <= internal::kZMax))
-      return fail(Error::kBadInput, format("cell %zu: z = %g", i, double{z}));
+    if (!(std::fabs(static_cast<double>(z)) <= internal::kZMax)) return fail(Error::kBadInput, format("cell %zu: z = %g", i, double{z}));
     if (!(tile.variance[i] >= 0.0F) || !(tile.age[i] >= 0.0F)) {
       return fail(Error::kBadInput, format("cell %zu: variance %g, age %g", i,
                                            double{tile.variance[i]}, double{tile.age[i]}));
@@ -226,67 +216,46 @@ void TileLayers::resize(std::uint16_t nx, std::uint16_t ny) {
 
 std::string_view to_string(Error e) {
   switch (e) {
-    case Error::kNone:
-      return "ok";
-    case Error::kBadChecksum:
-      return "bad checksum";
-    case Error::kWrongSize:
-      return "wrong size";
-    case Error::kBadHeader:
-      return "bad header";
-    case Error::kBadVersion:
-      return "bad version";
-    case Error::kCellCountMismatch:
-      return "cells count mismatch";
-    case Error::kTruncatedFrame:
-      return "truncated or corrupt frame";
-    case Error::kValueOutOfRange:
-      return "value out of range";
-    case Error::kBadInput:
-      return "bad input";
+    case Error::kNone: return "ok";
+    case Error::kBadChecksum: return "bad checksum";
+    case Error::kWrongSize: return "wrong size";
+    case Error::kBadHeader: return "bad header";
+    case Error::kBadVersion: return "bad version";
+    case Error::kCellCountMismatch: return "cells count mismatch";
+    case Error::kTruncatedFrame: return "truncated or corrupt frame";
+    case Error::kValueOutOfRange: return "value out of range";
+    case Error::kBadInput: return "bad input";
   }
   return "?";
 }
 
 std::uint32_t variance_code(double variance, unsigned codes_per_octave) {
   const double v = std::clamp(variance, kVarMin, kVarMax);
-  return static_cast<std::uint32_t>(
-      std::lround(static_cast<double>(codes_per_octave) * std::log2(v / kVarMin)));
+  return static_cast<std::uint32_t>(std::lround(static_cast<double>(codes_per_octave) * std::log2(v / kVarMin)));
 }
 double variance_from_code(std::uint32_t code, unsigned codes_per_octave) {
   return kVarMin * std::exp2(static_cast<double>(code) / static_cast<double>(codes_per_octave));
 }
-std::uint32_t variance_code_max(unsigned codes_per_octave) {
-  return variance_code(kVarMax, codes_per_octave);
-}
+std::uint32_t variance_code_max(unsigned codes_per_octave) { return variance_code(kVarMax, codes_per_octave); }
 std::uint32_t age_code(double age) {
   const double c = std::round(std::max(age, 0.0) / kAgeStep);
   return c >= kAgeCodeMax ? kAgeCodeMax : static_cast<std::uint32_t>(c);
 }
-double age_from_code(std::uint32_t code) {
-  return kAgeStep * static_cast<double>(code);
-}
+double age_from_code(std::uint32_t code) { return kAgeStep * static_cast<double>(code); }
 
-Result encode(const TileLayers& tile,
-              std::vector<std::uint8_t>& data,
-              std::uint32_t& checksum,
-              int zstd_level,
-              EncodeStats* stats) {
+Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint32_t& checksum,
+              int zstd_level, EncodeStats* stats) {
   (void)zstd_level;  // version 3 has no zstd stage
   return encode(tile, data, checksum, EncodeOptions{}, stats);
 }
 
-Result encode(const TileLayers& tile,
-              std::vector<std::uint8_t>& data,
-              std::uint32_t& checksum,
-              const EncodeOptions& options,
-              EncodeStats* stats) {
+Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint32_t& checksum,
+              const EncodeOptions& options, EncodeStats* stats) {
   if (options.version != 2 && options.version != 3) {
     return fail(Error::kBadInput, format("version %u, encoder writes 2 and 3", options.version));
   }
   if (options.version == 2 && options.var_codes_per_octave != 16) {
-    return fail(Error::kBadInput, format("version 2 has 16 variance codes per octave, not %u",
-                                         options.var_codes_per_octave));
+    return fail(Error::kBadInput, format("version 2 has 16 variance codes per octave, not %u", options.var_codes_per_octave));
   }
   Scratch& s = scratch();
   internal::Quantized& qt = s.quantized;
@@ -315,8 +284,7 @@ Result encode(const TileLayers& tile,
   const std::size_t mask_bytes = (n + 7) / 8;
   body.assign(mask_bytes, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    if (!std::isnan(tile.z[i]))
-      body[i / 8] = static_cast<std::uint8_t>(body[i / 8] | (1U << (i % 8)));
+    if (!std::isnan(tile.z[i])) body[i / 8] = static_cast<std::uint8_t>(body[i / 8] | (1U << (i % 8)));
   }
   // Stream 2: elevation residuals [mm] against the predictor that costs least on this tile.
   s.q.assign(n, 0);
@@ -328,9 +296,7 @@ Result encode(const TileLayers& tile,
   for (std::size_t iy = 1; iy < ny; ++iy) {
     for (std::size_t ix = 2; ix + 1 < nx; ++ix) {
       const std::size_t i = iy * nx + ix;
-      if (!seen(i) || !seen(i - 1) || !seen(i - 2) || !seen(i - nx) || !seen(i - nx - 1) ||
-          !seen(i - nx + 1))
-        continue;
+      if (!seen(i) || !seen(i - 1) || !seen(i - 2) || !seen(i - nx) || !seen(i - nx - 1) || !seen(i - nx + 1)) continue;
       const std::int64_t* c = s.c.data();
       cost[0] += cost_bits(c[i] - (c[i - 1] + (c[i - nx + 1] - c[i - nx - 1]) / 2));
       cost[1] += cost_bits(c[i] - ((c[i - nx - 1] + 2 * c[i - nx] + c[i - nx + 1] + 2) >> 2));
@@ -401,8 +367,7 @@ Result encode(const TileLayers& tile,
     const ZSTD_EndDirective mode = k == 3 ? ZSTD_e_end : ZSTD_e_flush;
     for (;;) {
       const std::size_t left = ZSTD_compressStream2(cctx, &zout, &zin, mode);
-      if (ZSTD_isError(left))
-        return fail(Error::kBadInput, std::string("zstd: ") + ZSTD_getErrorName(left));
+      if (ZSTD_isError(left)) return fail(Error::kBadInput, std::string("zstd: ") + ZSTD_getErrorName(left));
       if (left == 0) break;
       if (zout.pos == zout.size) return fail(Error::kBadInput, "zstd: output bound exceeded");
     }
@@ -422,7 +387,7 @@ Result encode(const TileLayers& tile,
 
 namespace {
 
-// What decode needs of a version 1 or 2 header (the layout: docs/interfaces.md, encode()).
+// What decode needs of a version 1 or 2 header (the wire layout: codec.hpp).
 struct HeaderV12 {
   std::uint8_t version = 0;
   std::uint8_t kind = 0;      // v2 elevation predictor (0 in v1)
