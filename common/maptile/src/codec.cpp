@@ -385,169 +385,265 @@ Result encode(const TileLayers& tile, std::vector<std::uint8_t>& data, std::uint
   return {};
 }
 
-Result decode(std::span<const std::uint8_t> data, std::uint32_t checksum, TileLayers& out,
-              std::uint16_t expected_x, std::uint16_t expected_y) {
-  if (data.size() < kHeaderBytes) {
-    return fail(Error::kWrongSize, format("%zu bytes, header needs %zu", data.size(), kHeaderBytes));
-  }
-  const std::uint32_t crc = crc32c(data);
-  if (crc != checksum) return fail(Error::kBadChecksum, format("crc32c 0x%08x, expected 0x%08x", crc, checksum));
+namespace {
+
+// What decode needs of a version 1 or 2 header (the wire layout: codec.hpp).
+struct HeaderV12 {
+  std::uint8_t version = 0;
+  std::uint8_t kind = 0;      // v2 elevation predictor (0 in v1)
+  std::int64_t age_base = 0;  // v2: age codes are stored above it (0 in v1)
+  std::uint16_t cx = 0, cy = 0;
+  std::size_t n = 0;           // cx·cy cells
+  std::int64_t base_mm = 0;    // [mm] elevation of code 0
+  std::uint32_t observed = 0;  // cells with data
+  std::uint32_t raw_size = 0;  // body bytes inside the zstd frame
+  std::size_t mask_bytes = 0;  // presence bitmap
+};
+
+// Reads and bounds-checks the header: predictor, cell counts, expected size, and a body size
+// that the observed cells can fill (so a forged size cannot make the decoder allocate).
+Result read_header_v12(std::span<const std::uint8_t> data,
+                       std::uint16_t expected_x,
+                       std::uint16_t expected_y,
+                       HeaderV12& hd) {
   const std::uint8_t* h = data.data();
-  if (std::memcmp(h, kMagic, 4) != 0) return fail(Error::kBadHeader, "magic is not DZMT");
-  const std::uint8_t version = h[4];
-  if (version != 1 && version != 2 && version != 3) {
-    return fail(Error::kBadVersion, format("version %u, decoder knows 1, 2 and 3", version));
+  hd.version = h[4];
+  hd.kind = h[5];
+  hd.age_base = get_u16(h + 10);
+  if (hd.version == 1 && (hd.kind != 0 || hd.age_base != 0))
+    return fail(Error::kBadHeader, "v1 flags/reserved not zero");
+  if (hd.kind >= kZPredictors) {
+    return fail(Error::kBadHeader,
+                format("elevation predictor %u, decoder knows 0..%u", hd.kind, kZPredictors - 1U));
   }
-  if (version == 3) return internal::decode_v3(data, out, expected_x, expected_y);
-  const std::uint8_t kind = h[5];
-  const std::int64_t age_base = get_u16(h + 10);
-  if (version == 1 && (kind != 0 || age_base != 0)) return fail(Error::kBadHeader, "v1 flags/reserved not zero");
-  if (kind >= kZPredictors) {
-    return fail(Error::kBadHeader, format("elevation predictor %u, decoder knows 0..%u", kind, kZPredictors - 1U));
+  hd.cx = get_u16(h + 6);
+  hd.cy = get_u16(h + 8);
+  hd.n = static_cast<std::size_t>(hd.cx) * hd.cy;
+  if (hd.n == 0 || hd.n > kMaxCells)
+    return fail(Error::kBadHeader, format("%ux%u cells", hd.cx, hd.cy));
+  if ((expected_x != 0 && hd.cx != expected_x) || (expected_y != 0 && hd.cy != expected_y)) {
+    return fail(Error::kWrongSize,
+                format("%ux%u cells, expected %ux%u", hd.cx, hd.cy, expected_x, expected_y));
   }
-  const std::uint16_t cx = get_u16(h + 6);
-  const std::uint16_t cy = get_u16(h + 8);
-  const std::size_t n = static_cast<std::size_t>(cx) * cy;
-  if (n == 0 || n > kMaxCells) return fail(Error::kBadHeader, format("%ux%u cells", cx, cy));
-  if ((expected_x != 0 && cx != expected_x) || (expected_y != 0 && cy != expected_y)) {
-    return fail(Error::kWrongSize, format("%ux%u cells, expected %ux%u", cx, cy, expected_x, expected_y));
-  }
-  const auto base_mm = static_cast<std::int64_t>(static_cast<std::int32_t>(get_u32(h + 12)));
-  const std::uint32_t observed = get_u32(h + 16);
-  const std::uint32_t raw_size = get_u32(h + 20);
-  const std::size_t mask_bytes = (n + 7) / 8;
-  if (observed > n) return fail(Error::kCellCountMismatch, format("%u observed of %zu cells", observed, n));
+  hd.base_mm = static_cast<std::int64_t>(static_cast<std::int32_t>(get_u32(h + 12)));
+  hd.observed = get_u32(h + 16);
+  hd.raw_size = get_u32(h + 20);
+  hd.mask_bytes = (hd.n + 7) / 8;
+  if (hd.observed > hd.n)
+    return fail(Error::kCellCountMismatch, format("%u observed of %zu cells", hd.observed, hd.n));
   // v1: three varints per observed cell; v2: two, plus the age stream's (run, residual) pairs
   // and its final run.
-  const std::size_t min_body = version == 1 ? mask_bytes + 3U * observed : mask_bytes + 2U * observed + 1U;
+  const std::size_t observed = hd.observed;
+  const std::size_t min_body =
+      hd.version == 1 ? hd.mask_bytes + 3U * observed : hd.mask_bytes + 2U * observed + 1U;
   const std::size_t max_body =
-      version == 1 ? mask_bytes + (kMaxVarintBytes + 2 * 3) * static_cast<std::size_t>(observed)
-                   : mask_bytes + (2 * kMaxVarintBytes + 2 * 3) * static_cast<std::size_t>(observed) + kMaxVarintBytes;
-  if (raw_size < min_body || raw_size > max_body) {
+      hd.version == 1 ? hd.mask_bytes + (kMaxVarintBytes + 2 * 3) * observed
+                      : hd.mask_bytes + (2 * kMaxVarintBytes + 2 * 3) * observed + kMaxVarintBytes;
+  if (hd.raw_size < min_body || hd.raw_size > max_body) {
     return fail(Error::kCellCountMismatch,
-                format("body of %u bytes for %u observed cells (%zu..%zu)", raw_size, observed, min_body, max_body));
+                format("body of %u bytes for %u observed cells (%zu..%zu)", hd.raw_size,
+                       hd.observed, min_body, max_body));
   }
+  return {};
+}
+
+// The body: exactly one zstd frame after the header, holding raw_size bytes, into `body`.
+Result inflate_body(std::span<const std::uint8_t> data,
+                    const HeaderV12& hd,
+                    ZSTD_DCtx* dctx,
+                    std::vector<std::uint8_t>& body) {
   const std::span<const std::uint8_t> frame = data.subspan(kHeaderBytes);
   const std::size_t frame_size = ZSTD_findFrameCompressedSize(frame.data(), frame.size());
   if (ZSTD_isError(frame_size)) {
     return fail(Error::kTruncatedFrame, std::string("zstd: ") + ZSTD_getErrorName(frame_size));
   }
   if (frame_size != frame.size()) {
-    return fail(Error::kTruncatedFrame, format("%zu bytes after the zstd frame", frame.size() - frame_size));
+    return fail(Error::kTruncatedFrame,
+                format("%zu bytes after the zstd frame", frame.size() - frame_size));
   }
   const unsigned long long content = ZSTD_getFrameContentSize(frame.data(), frame.size());
-  if (content != raw_size) return fail(Error::kTruncatedFrame, format("frame holds %llu bytes, header says %u", content, raw_size));
+  if (content != hd.raw_size) {
+    return fail(Error::kTruncatedFrame,
+                format("frame holds %llu bytes, header says %u", content, hd.raw_size));
+  }
+  body.resize(hd.raw_size);
+  const std::size_t got =
+      ZSTD_decompressDCtx(dctx, body.data(), body.size(), frame.data(), frame.size());
+  if (ZSTD_isError(got))
+    return fail(Error::kTruncatedFrame, std::string("zstd: ") + ZSTD_getErrorName(got));
+  if (got != hd.raw_size)
+    return fail(Error::kTruncatedFrame,
+                format("frame gave %zu bytes, header says %u", got, hd.raw_size));
+  return {};
+}
 
-  Scratch& s = scratch();
-  s.body.resize(raw_size);
-  const std::size_t got = ZSTD_decompressDCtx(s.dctx.get(), s.body.data(), s.body.size(), frame.data(), frame.size());
-  if (ZSTD_isError(got)) return fail(Error::kTruncatedFrame, std::string("zstd: ") + ZSTD_getErrorName(got));
-  if (got != raw_size) return fail(Error::kTruncatedFrame, format("frame gave %zu bytes, header says %u", got, raw_size));
-
-  const std::uint8_t* p = s.body.data();
-  const std::uint8_t* const end = p + s.body.size();
-  const std::uint8_t* const mask = p;
-  auto is_observed = [&](std::size_t i) { return ((mask[i / 8] >> (i % 8)) & 1U) != 0; };
+// The presence bitmap agrees with the header: no bit past the last cell, `observed` bits set.
+Result check_presence(const std::uint8_t* mask, const HeaderV12& hd) {
   std::size_t count = 0;
-  for (std::size_t b = 0; b < mask_bytes; ++b) count += static_cast<std::size_t>(std::popcount(mask[b]));
-  if (n % 8 != 0 && (mask[mask_bytes - 1] >> (n % 8)) != 0) {
+  for (std::size_t b = 0; b < hd.mask_bytes; ++b)
+    count += static_cast<std::size_t>(std::popcount(mask[b]));
+  if (hd.n % 8 != 0 && (mask[hd.mask_bytes - 1] >> (hd.n % 8)) != 0) {
     return fail(Error::kCellCountMismatch, "presence bits set past the last cell");
   }
-  if (count != observed) return fail(Error::kCellCountMismatch, format("%zu cells marked observed, header says %u", count, observed));
-  p += mask_bytes;
-
-  out.resize(cx, cy);
-  s.q.assign(n, 0);
-  const std::size_t nx = cx;
-  const std::vector<float>& var_table = internal::variance_table(16);
-  if (version == 2) {
-    // Find where the variance and age streams start (the end byte of every varint has its top
-    // bit clear), then decode the three layers in one scan.
-    auto skip_varints = [end](const std::uint8_t* q, std::size_t varints) -> const std::uint8_t* {
-      for (; varints > 0 && q != end; ++q) {
-        if ((*q & 0x80U) == 0) --varints;
-      }
-      return varints == 0 ? q : nullptr;
-    };
-    const std::uint8_t* pv = skip_varints(p, observed);
-    const std::uint8_t* pa = pv == nullptr ? nullptr : skip_varints(pv, observed);
-    if (pa == nullptr) return fail(Error::kCellCountMismatch, format("body ends before %u elevation and variance codes", observed));
-    const std::uint8_t* const z_end = pv;
-    const std::uint8_t* const v_end = pa;
-    std::vector<std::int64_t>& qz = s.q;
-    std::vector<std::int64_t>& qv = s.c;
-    std::vector<std::int64_t>& qa = s.vc;
-    qv.assign(n, 0);
-    qa.assign(n, 0);
-    const auto var_max = static_cast<std::int64_t>(variance_code_max());
-    const std::int64_t age_max = std::int64_t{kAgeCodeMax} - age_base;
-    std::uint64_t run = 0;
-    if (!get_varint(pa, end, run)) return fail(Error::kCellCountMismatch, "body ends before the age stream");
-    for (std::size_t iy = 0, i = 0; iy < cy; ++iy) {
-      for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
-        const std::int64_t pz = predict_z2(qz, nx, ix, iy, kind);
-        const std::int64_t pvar = predict_code(qv, nx, ix, iy);
-        const std::int64_t page = predict_code(qa, nx, ix, iy);
-        if (!is_observed(i)) {
-          qz[i] = pz;
-          qv[i] = pvar;
-          qa[i] = page;
-          continue;
-        }
-        std::uint64_t u = 0;
-        if (!get_varint(p, z_end, u)) return fail(Error::kCellCountMismatch, format("body ends in the elevation of cell %zu", i));
-        const std::int64_t r = unzigzag(u);
-        if (r > kResidualMax || r < -kResidualMax) return fail(Error::kValueOutOfRange, format("cell %zu: elevation residual %lld", i, static_cast<long long>(r)));
-        qz[i] = pz + r;
-        const std::int64_t mm = base_mm + qz[i];
-        if (mm > kZMaxMm || mm < -kZMaxMm) return fail(Error::kValueOutOfRange, format("cell %zu: elevation %lld mm", i, static_cast<long long>(mm)));
-        out.z[i] = static_cast<float>(static_cast<double>(mm) * 1e-3);
-
-        if (!get_varint(pv, v_end, u)) return fail(Error::kCellCountMismatch, format("body ends in the variance of cell %zu", i));
-        const std::int64_t d = unzigzag(u);
-        if (d > var_max || d < -var_max) return fail(Error::kValueOutOfRange, format("cell %zu: variance code step %lld", i, static_cast<long long>(d)));
-        const std::int64_t c = pvar + d;
-        if (c < 0 || c > var_max) return fail(Error::kValueOutOfRange, format("cell %zu: variance code %lld outside [0, %lld]", i, static_cast<long long>(c), static_cast<long long>(var_max)));
-        qv[i] = c;
-        out.variance[i] = var_table[static_cast<std::size_t>(c)];
-
-        std::int64_t ra = 0;
-        if (run > 0) {
-          --run;
-        } else {
-          if (!get_varint(pa, end, u)) return fail(Error::kCellCountMismatch, format("body ends in the age of cell %zu", i));
-          ra = unzigzag(u);
-          if (ra > age_max || ra < -age_max) return fail(Error::kValueOutOfRange, format("cell %zu: age code step %lld", i, static_cast<long long>(ra)));
-          ra = ra >= 0 ? ra + 1 : ra;
-          if (!get_varint(pa, end, run)) return fail(Error::kCellCountMismatch, format("body ends in the age run after cell %zu", i));
-          if (run > observed) return fail(Error::kValueOutOfRange, format("cell %zu: age run of %llu cells, %u observed", i, static_cast<unsigned long long>(run), observed));
-        }
-        const std::int64_t ca = page + ra;
-        if (ca < 0 || ca > age_max) return fail(Error::kValueOutOfRange, format("cell %zu: age code %lld outside [0, %lld] above base %lld", i, static_cast<long long>(ca), static_cast<long long>(age_max), static_cast<long long>(age_base)));
-        qa[i] = ca;
-        out.age[i] = static_cast<float>(age_from_code(static_cast<std::uint32_t>(ca + age_base)));
-      }
-    }
-    if (run != 0) return fail(Error::kCellCountMismatch, format("age runs cover %llu cells more than observed", static_cast<unsigned long long>(run)));
-    if (p != z_end || pv != v_end) return fail(Error::kCellCountMismatch, "elevation/variance streams not consumed exactly");
-    if (pa != end) return fail(Error::kCellCountMismatch, format("%zu bytes left after the last cell", static_cast<std::size_t>(end - pa)));
-    return {};
+  if (count != hd.observed) {
+    return fail(Error::kCellCountMismatch,
+                format("%zu cells marked observed, header says %u", count, hd.observed));
   }
-  // Version 1 (stores written before v2): planar elevation predictor, codes as differences.
-  for (std::size_t iy = 0, i = 0; iy < cy; ++iy) {
+  return {};
+}
+
+[[gnu::always_inline]] inline bool is_observed(const std::uint8_t* mask, std::size_t i) {
+  return ((mask[i / 8] >> (i % 8)) & 1U) != 0;
+}
+
+// Version 2: the elevation, variance and age streams follow the bitmap back to back. Finds
+// where the variance and age streams start (the end byte of every varint has its top bit
+// clear), then decodes the three layers in one scan, each against its predictor; unobserved
+// cells take their predictions, so that the predictors are defined everywhere.
+Result decode_cells_v2(const HeaderV12& hd,
+                       const std::uint8_t* p,
+                       const std::uint8_t* end,
+                       const std::uint8_t* mask,
+                       Scratch& s,
+                       TileLayers& out) {
+  auto skip_varints = [end](const std::uint8_t* q, std::size_t varints) -> const std::uint8_t* {
+    for (; varints > 0 && q != end; ++q) {
+      if ((*q & 0x80U) == 0) --varints;
+    }
+    return varints == 0 ? q : nullptr;
+  };
+  const std::uint32_t observed = hd.observed;
+  const std::uint8_t* pv = skip_varints(p, observed);
+  const std::uint8_t* pa = pv == nullptr ? nullptr : skip_varints(pv, observed);
+  if (pa == nullptr)
+    return fail(Error::kCellCountMismatch,
+                format("body ends before %u elevation and variance codes", observed));
+  const std::uint8_t* const z_end = pv;
+  const std::uint8_t* const v_end = pa;
+  const std::size_t n = hd.n;
+  const std::size_t nx = hd.cx;
+  const std::uint8_t kind = hd.kind;
+  const std::int64_t age_base = hd.age_base;
+  const std::vector<float>& var_table = internal::variance_table(16);
+  std::vector<std::int64_t>& qz = s.q;
+  std::vector<std::int64_t>& qv = s.c;
+  std::vector<std::int64_t>& qa = s.vc;
+  qv.assign(n, 0);
+  qa.assign(n, 0);
+  const auto var_max = static_cast<std::int64_t>(variance_code_max());
+  const std::int64_t age_max = std::int64_t{kAgeCodeMax} - age_base;
+  std::uint64_t run = 0;
+  if (!get_varint(pa, end, run))
+    return fail(Error::kCellCountMismatch, "body ends before the age stream");
+  for (std::size_t iy = 0, i = 0; iy < hd.cy; ++iy) {
+    for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
+      const std::int64_t pz = predict_z2(qz, nx, ix, iy, kind);
+      const std::int64_t pvar = predict_code(qv, nx, ix, iy);
+      const std::int64_t page = predict_code(qa, nx, ix, iy);
+      if (!is_observed(mask, i)) {
+        qz[i] = pz;
+        qv[i] = pvar;
+        qa[i] = page;
+        continue;
+      }
+      std::uint64_t u = 0;
+      if (!get_varint(p, z_end, u))
+        return fail(Error::kCellCountMismatch, format("body ends in the elevation of cell %zu", i));
+      const std::int64_t r = unzigzag(u);
+      if (r > kResidualMax || r < -kResidualMax)
+        return fail(Error::kValueOutOfRange,
+                    format("cell %zu: elevation residual %lld", i, static_cast<long long>(r)));
+      qz[i] = pz + r;
+      const std::int64_t mm = hd.base_mm + qz[i];
+      if (mm > kZMaxMm || mm < -kZMaxMm)
+        return fail(Error::kValueOutOfRange,
+                    format("cell %zu: elevation %lld mm", i, static_cast<long long>(mm)));
+      out.z[i] = static_cast<float>(static_cast<double>(mm) * 1e-3);
+
+      if (!get_varint(pv, v_end, u))
+        return fail(Error::kCellCountMismatch, format("body ends in the variance of cell %zu", i));
+      const std::int64_t d = unzigzag(u);
+      if (d > var_max || d < -var_max)
+        return fail(Error::kValueOutOfRange,
+                    format("cell %zu: variance code step %lld", i, static_cast<long long>(d)));
+      const std::int64_t c = pvar + d;
+      if (c < 0 || c > var_max)
+        return fail(Error::kValueOutOfRange,
+                    format("cell %zu: variance code %lld outside [0, %lld]", i,
+                           static_cast<long long>(c), static_cast<long long>(var_max)));
+      qv[i] = c;
+      out.variance[i] = var_table[static_cast<std::size_t>(c)];
+
+      std::int64_t ra = 0;
+      if (run > 0) {
+        --run;
+      } else {
+        if (!get_varint(pa, end, u))
+          return fail(Error::kCellCountMismatch, format("body ends in the age of cell %zu", i));
+        ra = unzigzag(u);
+        if (ra > age_max || ra < -age_max)
+          return fail(Error::kValueOutOfRange,
+                      format("cell %zu: age code step %lld", i, static_cast<long long>(ra)));
+        ra = ra >= 0 ? ra + 1 : ra;
+        if (!get_varint(pa, end, run))
+          return fail(Error::kCellCountMismatch,
+                      format("body ends in the age run after cell %zu", i));
+        if (run > observed)
+          return fail(Error::kValueOutOfRange,
+                      format("cell %zu: age run of %llu cells, %u observed", i,
+                             static_cast<unsigned long long>(run), observed));
+      }
+      const std::int64_t ca = page + ra;
+      if (ca < 0 || ca > age_max)
+        return fail(Error::kValueOutOfRange,
+                    format("cell %zu: age code %lld outside [0, %lld] above base %lld", i,
+                           static_cast<long long>(ca), static_cast<long long>(age_max),
+                           static_cast<long long>(age_base)));
+      qa[i] = ca;
+      out.age[i] = static_cast<float>(age_from_code(static_cast<std::uint32_t>(ca + age_base)));
+    }
+  }
+  if (run != 0)
+    return fail(Error::kCellCountMismatch, format("age runs cover %llu cells more than observed",
+                                                  static_cast<unsigned long long>(run)));
+  if (p != z_end || pv != v_end)
+    return fail(Error::kCellCountMismatch, "elevation/variance streams not consumed exactly");
+  if (pa != end)
+    return fail(Error::kCellCountMismatch,
+                format("%zu bytes left after the last cell", static_cast<std::size_t>(end - pa)));
+  return {};
+}
+
+// Version 1 (stores written before v2): planar elevation predictor over the grid, then the
+// variance and age codes of the observed cells as differences from the previous one.
+Result decode_cells_v1(const HeaderV12& hd,
+                       const std::uint8_t* p,
+                       const std::uint8_t* end,
+                       const std::uint8_t* mask,
+                       Scratch& s,
+                       TileLayers& out) {
+  const std::size_t n = hd.n;
+  const std::size_t nx = hd.cx;
+  const std::vector<float>& var_table = internal::variance_table(16);
+  for (std::size_t iy = 0, i = 0; iy < hd.cy; ++iy) {
     for (std::size_t ix = 0; ix < nx; ++ix, ++i) {
       const std::int64_t pred = predict(s.q, nx, ix, iy);
-      if (!is_observed(i)) {
+      if (!is_observed(mask, i)) {
         s.q[i] = pred;
         continue;
       }
       std::uint64_t u = 0;
-      if (!get_varint(p, end, u)) return fail(Error::kCellCountMismatch, format("body ends in the elevation of cell %zu", i));
+      if (!get_varint(p, end, u))
+        return fail(Error::kCellCountMismatch, format("body ends in the elevation of cell %zu", i));
       const std::int64_t r = unzigzag(u);
-      if (r > kResidualMax || r < -kResidualMax) return fail(Error::kValueOutOfRange, format("cell %zu: elevation residual %lld", i, static_cast<long long>(r)));
+      if (r > kResidualMax || r < -kResidualMax)
+        return fail(Error::kValueOutOfRange,
+                    format("cell %zu: elevation residual %lld", i, static_cast<long long>(r)));
       s.q[i] = pred + r;
-      const std::int64_t mm = base_mm + s.q[i];
-      if (mm > kZMaxMm || mm < -kZMaxMm) return fail(Error::kValueOutOfRange, format("cell %zu: elevation %lld mm", i, static_cast<long long>(mm)));
+      const std::int64_t mm = hd.base_mm + s.q[i];
+      if (mm > kZMaxMm || mm < -kZMaxMm)
+        return fail(Error::kValueOutOfRange,
+                    format("cell %zu: elevation %lld mm", i, static_cast<long long>(mm)));
       out.z[i] = static_cast<float>(static_cast<double>(mm) * 1e-3);
     }
   }
@@ -556,13 +652,21 @@ Result decode(std::span<const std::uint8_t> data, std::uint32_t checksum, TileLa
     std::int64_t prev = 0;
     const std::int64_t max = layer == 0 ? var_max : std::int64_t{kAgeCodeMax};
     for (std::size_t i = 0; i < n; ++i) {
-      if (!is_observed(i)) continue;
+      if (!is_observed(mask, i)) continue;
       std::uint64_t u = 0;
-      if (!get_varint(p, end, u)) return fail(Error::kCellCountMismatch, format("body ends in layer %d of cell %zu", layer + 1, i));
+      if (!get_varint(p, end, u))
+        return fail(Error::kCellCountMismatch,
+                    format("body ends in layer %d of cell %zu", layer + 1, i));
       const std::int64_t d = unzigzag(u);
-      if (d > max || d < -max) return fail(Error::kValueOutOfRange, format("cell %zu: code step %lld", i, static_cast<long long>(d)));
+      if (d > max || d < -max)
+        return fail(Error::kValueOutOfRange,
+                    format("cell %zu: code step %lld", i, static_cast<long long>(d)));
       const std::int64_t c = prev + d;
-      if (c < 0 || c > max) return fail(Error::kValueOutOfRange, format("cell %zu: %s code %lld outside [0, %lld]", i, layer == 0 ? "variance" : "age", static_cast<long long>(c), static_cast<long long>(max)));
+      if (c < 0 || c > max)
+        return fail(
+            Error::kValueOutOfRange,
+            format("cell %zu: %s code %lld outside [0, %lld]", i, layer == 0 ? "variance" : "age",
+                   static_cast<long long>(c), static_cast<long long>(max)));
       prev = c;
       if (layer == 0) {
         out.variance[i] = var_table[static_cast<std::size_t>(c)];
@@ -571,8 +675,46 @@ Result decode(std::span<const std::uint8_t> data, std::uint32_t checksum, TileLa
       }
     }
   }
-  if (p != end) return fail(Error::kCellCountMismatch, format("%zu bytes left after the last cell", static_cast<std::size_t>(end - p)));
+  if (p != end)
+    return fail(Error::kCellCountMismatch,
+                format("%zu bytes left after the last cell", static_cast<std::size_t>(end - p)));
   return {};
+}
+
+}  // namespace
+
+Result decode(std::span<const std::uint8_t> data,
+              std::uint32_t checksum,
+              TileLayers& out,
+              std::uint16_t expected_x,
+              std::uint16_t expected_y) {
+  if (data.size() < kHeaderBytes) {
+    return fail(Error::kWrongSize,
+                format("%zu bytes, header needs %zu", data.size(), kHeaderBytes));
+  }
+  const std::uint32_t crc = crc32c(data);
+  if (crc != checksum)
+    return fail(Error::kBadChecksum, format("crc32c 0x%08x, expected 0x%08x", crc, checksum));
+  const std::uint8_t* h = data.data();
+  if (std::memcmp(h, kMagic, 4) != 0) return fail(Error::kBadHeader, "magic is not DZMT");
+  const std::uint8_t version = h[4];
+  if (version != 1 && version != 2 && version != 3) {
+    return fail(Error::kBadVersion, format("version %u, decoder knows 1, 2 and 3", version));
+  }
+  if (version == 3) return internal::decode_v3(data, out, expected_x, expected_y);
+
+  HeaderV12 hd;
+  if (Result r = read_header_v12(data, expected_x, expected_y, hd); !r) return r;
+  Scratch& s = scratch();
+  if (Result r = inflate_body(data, hd, s.dctx.get(), s.body); !r) return r;
+  const std::uint8_t* const mask = s.body.data();
+  if (Result r = check_presence(mask, hd); !r) return r;
+  const std::uint8_t* const cells = mask + hd.mask_bytes;
+  const std::uint8_t* const end = s.body.data() + s.body.size();
+  out.resize(hd.cx, hd.cy);
+  s.q.assign(hd.n, 0);
+  return version == 2 ? decode_cells_v2(hd, cells, end, mask, s, out)
+                      : decode_cells_v1(hd, cells, end, mask, s, out);
 }
 
 }  // namespace dozer::maptile

@@ -363,7 +363,7 @@ void Plant::update_body(double dt, bool initialise) {
 void Plant::update_blade(double dt) {
   const ValveParams& vp = machine_.valve;
   const LinkageParams& lk = machine_.linkage;
-  state_.valve_timed_out = (state_.t - last_command_t_) > vp.command_timeout;
+  state_.valve_timed_out = age(state_.t, last_command_t_) > vp.command_timeout;
   state_.spool_command = state_.valve_timed_out ? 0.0 : command_;
   if (dt > 0.0) state_.spool = ValveModel::step_spool(state_.spool, state_.spool_command, dt, vp);
   const double q = ValveModel::flow(state_.spool, vp);

@@ -183,6 +183,19 @@ TEST(Plant, ValveTimeoutReturnsToNeutral) {
   EXPECT_DOUBLE_EQ(p.state().beta, beta);
 }
 
+TEST(Plant, ValveIsTimedOutUntilTheFirstCommand) {
+  // No command yet (kNever): the age is +∞, so the valve is neutral from the first step on.
+  MachineParams m;
+  Plant p(m, flat_scenario(), 1);
+  p.step(0.01);
+  EXPECT_TRUE(p.state().valve_timed_out);
+  EXPECT_EQ(p.state().spool_command, 0.0);
+  p.set_valve_command(0.5, p.state().t);
+  p.step(0.01);
+  EXPECT_FALSE(p.state().valve_timed_out);
+  EXPECT_EQ(p.state().spool_command, 0.5);
+}
+
 TEST(Plant, ValveDeadbandAndSaturatedSpeed) {
   MachineParams m;
   Plant p(m, flat_scenario(), 1);

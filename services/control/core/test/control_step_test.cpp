@@ -115,6 +115,42 @@ TEST(ControlStep, StaleCanGoesToFaultWithValveNeutral) {
   EXPECT_TRUE(o.send_valve);
 }
 
+// "No frame yet" is kNever (−∞): its age is +∞, so a signal that never arrived is stale on any
+// clock, and a path never fitted is stale too (feedforward dropped, reactive control goes on).
+TEST(ControlStep, ASignalNeverReceivedIsStaleOnAnyClock) {
+  Rig rig(24);
+  ControlStep step;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));
+  rig.engage = true;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));
+  ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
+  ControlInputs in = rig.next(0.2);
+  in.path.t_fit = kNever;  // a curve, but no fit time
+  const ControlOutputs& o1 = step.step(in);
+  EXPECT_EQ(o1.mode, Mode::kAutoLoading);
+  EXPECT_TRUE(o1.fault_flags & fault::kStalePath);
+  EXPECT_FALSE(o1.feedforward_active);
+  in = rig.next(0.2);
+  in.can.t_rpm = CanValues{}.t_rpm;  // the default: no track speed frame ever
+  EXPECT_EQ(in.can.t_rpm, kNever);
+  const ControlOutputs& o2 = step.step(in);
+  EXPECT_EQ(o2.mode, Mode::kFault);
+  EXPECT_TRUE(o2.fault_flags & fault::kStaleCan);
+  EXPECT_DOUBLE_EQ(o2.valve, 0.0);
+}
+
+TEST(ControlStep, BeforeAnyImuSampleLocalizationIsStaleAndBeforeAnyCanFrameCanIs) {
+  ControlStep step;
+  ControlInputs in;                // every stamp kNever, no IMU sample
+  for (double t : {0.0, 1.7e9}) {  // a clock from zero or the Unix epoch
+    in.t = t;
+    const ControlOutputs& o = step.step(in);
+    EXPECT_TRUE(o.fault_flags & fault::kStaleLocalization) << "t = " << t;
+    EXPECT_TRUE(o.fault_flags & fault::kStaleCan) << "t = " << t;
+    EXPECT_TRUE(o.fault_flags & fault::kStalePath) << "t = " << t;
+  }
+}
+
 TEST(ControlStep, TenThousandCyclesAfterStartUpAllocateNothing) {
   Rig rig(23);
   ControlStep step;

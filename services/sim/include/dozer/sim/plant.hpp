@@ -10,6 +10,7 @@
 #include "dozer/sim/machine.hpp"
 #include "dozer/sim/scenario.hpp"
 #include "dozer/sim/terrain.hpp"
+#include "dozer/time/never.hpp"
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -150,7 +151,7 @@ class Plant {
   double pitch_acc_ = 0.0;
   std::array<double, 2> track_cmd_{0.0, 0.0};
   bool script_drives_ = true;
-  double last_command_t_ = -1e9;
+  double last_command_t_ = kNever;  // [s] plant time of the newest valve command
   double command_ = 0.0;
   std::size_t valve_script_index_ = 0;
   int soil_counter_ = 0;

@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 
 #include "dozer/control/blade_law.hpp"
 #include "dozer/control/blade_position.hpp"
@@ -20,6 +21,7 @@
 #include "dozer/control/modes.hpp"
 #include "dozer/control/params.hpp"
 #include "dozer/control/traction.hpp"
+#include "dozer/time/never.hpp"
 
 namespace dozer::control {
 
@@ -29,7 +31,7 @@ struct ImuSample {
 };
 
 struct CanValues {
-  double t_lift = -1e9, t_hst = -1e9, t_rpm = -1e9;  // [s] stamps of the newest frames
+  double t_lift = kNever, t_hst = kNever, t_rpm = kNever;  // [s] stamps of the newest frames
   double beta = 0.0, beta_rate = 0.0;                // [rad], [rad/s] lift joint
   double dp_left = 0.0, dp_right = 0.0;              // [Pa] HST motor pressures
   double omega_left = 0.0, omega_right = 0.0;        // [rad/s] sprocket speeds
@@ -47,7 +49,7 @@ struct PathInput {
   const spline::PiecewiseCubic* curve = nullptr;
   Eigen::Vector2d start_I = Eigen::Vector2d::Zero();
   double heading = 0.0;
-  double t_fit = -1e9;    // [s] when it was fitted (same clock as t)
+  double t_fit = kNever;  // [s] when it was fitted (same clock as t)
   bool valid = false;
   bool rejected = false;  // failed the check against the map mirror
 };
@@ -103,6 +105,48 @@ class ControlStep {
   const ControlParams& params() const { return p_; }
 
  private:
+  // What one cycle's steps hand on (see step()).
+  struct Body {  // V after this cycle's filter updates
+    Eigen::Quaterniond q_IV = Eigen::Quaterniond::Identity();
+    Eigen::Matrix3d R_IV = Eigen::Matrix3d::Identity();
+    Eigen::Vector3d p_IV_I = Eigen::Vector3d::Zero();  // [m]
+    Eigen::Vector3d v_IV_I = Eigen::Vector3d::Zero();  // [m/s]
+    Eigen::Vector3d v_IV_V = Eigen::Vector3d::Zero();  // [m/s] the same, expressed in V
+    Eigen::Vector3d w_IV_V = Eigen::Vector3d::Zero();  // [rad/s] bias-corrected
+  };
+  struct Edge {  // the blade's cutting edge e
+    double beta = 0.0;                                 // [rad] filtered lift joint angle
+    Eigen::Vector3d p_IE_I = Eigen::Vector3d::Zero();  // [m]
+    Eigen::Vector3d v_IE_I = Eigen::Vector3d::Zero();  // [m/s]
+  };
+  struct BladeCommand {
+    double u = 0.0;       // [-1, 1] spool command
+    double z_edge = 0.0;  // [m] edge elevation the position controller saw
+  };
+
+  // The steps of step(), in order; each touches only the members it names.
+  void localize(const ControlInputs& in, int n_imu);  // loc_, f_lp_, last_imu_t_
+  Body body_state() const;
+  Edge edge_kinematics(const CanValues& can, const Body& b);  // beta_hat_
+  TractionInput traction_input(const CanValues& can, const Body& b) const;
+  ModeInputs mode_inputs(const ControlInputs& in, int n_imu) const;
+  BladeLawInput blade_input(const ControlInputs& in,
+                            const Edge& e,
+                            const TractionOutput& tr,
+                            double c_Ld,
+                            bool path_usable) const;
+  BladeCommand position_control(const BladeLawOutput& bo,
+                                const Edge& e,
+                                const Body& b,
+                                double dt);  // blade_, position_
+  void write_status(const ControlInputs& in,
+                    const ModeOutputs& mo,
+                    const TractionOutput& tr,
+                    const BladeLawOutput& bo,
+                    double c_Ld,
+                    const BladeCommand& cmd);
+  void write_vehicle_state(const Body& b, const Edge& e);
+
   ControlParams p_;
   Localization loc_;
   TractionEstimator traction_;
@@ -110,13 +154,12 @@ class ControlStep {
   BladePositionController position_;
   ModeLogic modes_;
   ControlOutputs out_;
-  double last_imu_t_ = -1e9;
-  double last_t_ = -1e9;
-  bool have_imu_ = false;
+  std::optional<double> last_imu_t_;  // [s] newest IMU sample taken
+  std::optional<double> last_t_;      // [s] previous cycle
   Eigen::Vector3d f_lp_ = Eigen::Vector3d(0.0, 0.0, 9.81);
   std::uint64_t imu_samples_ = 0;
   double beta_hat_ = 0.0;     // [rad] filtered lift joint angle (position.beta_filter_gain)
-  double beta_hat_t_ = -1e9;  // [s] instant of the last sample it took
+  double beta_hat_t_ = kNever;  // [s] instant of the last sample it took
 };
 
 }  // namespace dozer::control

@@ -18,6 +18,7 @@
 #include <Eigen/Geometry>
 
 #include <cstdint>
+#include <limits>
 
 #include "dozer/control/localization.hpp"
 #include "dozer/machine/machine.hpp"
@@ -68,9 +69,10 @@ struct SensorValues {
 };
 
 struct ModeInputs {
-  double age_imu = 1e9;    // [s] since the newest IMU sample
-  double age_can = 1e9;    // [s] since the oldest of the newest lift/HST/rpm samples
-  double age_path = 1e9;   // [s] since the nominal path in use was fitted
+  static constexpr double kNoSample = std::numeric_limits<double>::infinity();  // age of none yet
+  double age_imu = kNoSample;   // [s] since the newest IMU sample
+  double age_can = kNoSample;   // [s] since the oldest of the newest lift/HST/rpm samples
+  double age_path = kNoSample;  // [s] since the nominal path in use was fitted
   bool path_valid = false; // the path says valid and passed the map check
   bool path_rejected = false;  // the map check rejected it
   LocStatus localization = LocStatus::kUninitialized;

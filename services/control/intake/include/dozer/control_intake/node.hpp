@@ -26,6 +26,7 @@
 #include "dozer/control/params.hpp"
 #include "dozer/control_intake/intake.hpp"
 #include "dozer/spline/piecewise_cubic.hpp"
+#include "dozer/time/never.hpp"
 #include "dozer_msgs/msg/NominalPath.h"
 #include "dozer_msgs/msg/OperatorCommand.h"
 
@@ -48,7 +49,7 @@ struct PathBuffer {
   spline::PiecewiseCubic curve;         // z_G(s) [m]
   double start_x = 0.0, start_y = 0.0;  // [m] blade edge in I at s = 0
   double heading = 0.0;                 // [rad] yaw in I of the s direction
-  double t_fit = -1e9;                  // [s] fit time on the loop's clock
+  double t_fit = kNever;                // [s] fit time on the loop's clock (kNever: none yet)
   std::uint64_t seq = 0;
   bool valid = false;     // the path says valid and its curve converted
   bool rejected = false;  // failed the map check

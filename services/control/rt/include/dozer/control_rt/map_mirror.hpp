@@ -18,6 +18,7 @@
 #include "dozer/control_intake/node.hpp"
 #include "dozer/maptile/codec.hpp"
 #include "dozer/spline/piecewise_cubic.hpp"
+#include "dozer/time/never.hpp"
 #include "dozer_msgs/msg/MapTile.h"
 #include "dozer_msgs/msg/NominalPath.h"
 

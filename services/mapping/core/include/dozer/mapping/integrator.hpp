@@ -16,8 +16,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -100,6 +100,20 @@ class CloudIntegrator {
   const Eigen::Isometry3d& X_VS() const { return X_VS_; }
 
  private:
+  struct FramePoses;  // X_IS across the frame (integrator.cpp)
+
+  // The frame's pose table; nothing when the history does not cover the frame's time span.
+  std::optional<FramePoses> sample_poses(double stamp,
+                                         const FrameSpan& fs,
+                                         const PoseHistory& history) const;
+  // The per-point pipeline of a frame whose poses are known: filters (counted in `c`), the
+  // point in I, its variance, its cell, the obstacle test, fusion. Uses range_ (computed).
+  void fuse_points(const CloudView& cloud,
+                   const FramePoses& poses,
+                   ElevationMap& map,
+                   std::vector<ObstaclePoint>* obstacles,
+                   PointCounters& c);
+
   MappingParams p_;
   Eigen::Isometry3d X_VS_;
   std::vector<float> range_;  // scratch: range per point, NaN when not finite

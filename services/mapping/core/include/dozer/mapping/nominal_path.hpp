@@ -13,9 +13,11 @@
 #pragma once
 
 #include <Eigen/Core>
-
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -59,10 +61,52 @@ class NominalPathFitter {
   void reset() { has_previous_ = false; }
 
  private:
+  static constexpr std::size_t kMaxPoints = spline::PiecewiseCubic::kMaxSegments + 1;
+  static constexpr std::size_t kReasonSize = 128;
   struct WindowCell {
     double z;         // [m]
     double variance;  // [m²] with forgetfulness at the fit's time
   };
+  // The points ahead that the spline passes through.
+  struct Profile {
+    std::array<double, kMaxPoints> s{};  // [m] along the heading from the start
+    std::array<double, kMaxPoints> z{};  // [m]
+    std::size_t used = 0;                // points in s, z
+    int points = 0;                      // points asked for: k = 0..points
+    int observed = 0;                    // of those, with enough observed cells
+    double var_sum = 0.0;                // [m²] sum of the observed points' mean cell variance
+    double max_gap = 0.0;                // [m] longest stretch without an observed point
+    int outlier_cells = 0;               // window cells left out (outlier_tolerance)
+  };
+  // One point's window: the mean of its observed cells without the outliers.
+  struct WindowMean {
+    bool enough = false;    // ⌈N/2⌉ of the N offsets along hold an observed cell
+    double z = 0.0;         // [m]
+    double variance = 0.0;  // [m²]
+    int outliers = 0;       // cells left out
+  };
+
+  // The steps of fit(), in order.
+  std::optional<spline::Sample> previous_at(double t,
+                                            const Eigen::Vector2d& p0,
+                                            double heading) const;
+  Profile sample_profile(const ElevationMap& map,
+                         double t,
+                         const Eigen::Vector2d& p0,
+                         double heading);
+  WindowMean window_mean(const ElevationMap& map,
+                         const Eigen::Vector2d& p0,
+                         const Eigen::Vector2d& dir,
+                         double s,
+                         float tm);
+  bool agrees_with_map(const Profile& pr, double start_z) const;
+  void clamp_start(Profile& pr, double start_z) const;
+  void check(const Profile& pr, double coverage, double data_age, char (&why)[kReasonSize]) const;
+  void fit_curve(const Profile& pr,
+                 const std::optional<spline::Sample>& start,
+                 spline::PiecewiseCubic& curve,
+                 char (&why)[kReasonSize]) const;
+
   PathParams p_;
   // Scratch for one point's window (grows to the window's size on the first fits, then reused).
   std::vector<WindowCell> window_;

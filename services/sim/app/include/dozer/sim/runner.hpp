@@ -14,9 +14,10 @@
 //
 // Each step(): operator script → plant (1 ms substeps) → sensors → sink callbacks, in this
 // order: decoded samples (on_imu, ..., on_gnss), then their encoded forms (on_can_frame,
-// on_nmea) when RunnerOptions::encode, then on_lidar_frame (LidarMode::kInline), then
-// on_operator when the operator changes the command. Callbacks run inside step() on the
-// caller's thread, except on_lidar_frame in LidarMode::kWorker (the runner's lidar thread).
+// on_nmea: BusEncoder, bus_encoder.hpp) when RunnerOptions::encode, then on_lidar_frame
+// (LidarMode::kInline), then the valve driver's LIFT_VALVE_STATUS (on_can_frame, when due and
+// encode), then on_operator when the operator changes the command. Callbacks run inside step() on
+// the caller's thread, except on_lidar_frame in LidarMode::kWorker (the runner's lidar thread).
 //
 // Frames and units: DESIGN §4 (V body at the IMU, I worksite ENU, SI). Time inside the runner
 // is plant time t [s] from 0; interface stamps (CAN Frame::stamp_ns, NMEA UTC time of day) are
@@ -39,10 +40,12 @@
 
 #include "dozer/can/frame.hpp"
 #include "dozer/can/safety.hpp"
+#include "dozer/sim/bus_encoder.hpp"
 #include "dozer/sim/machine.hpp"
+#include "dozer/sim/open_loop.hpp"
 #include "dozer/sim/plant.hpp"
-#include "dozer/sim/sim_config.hpp"
 #include "dozer/sim/sensors/suite.hpp"
+#include "dozer/sim/sim_config.hpp"
 
 namespace dozer::sim {
 
@@ -82,22 +85,6 @@ class SimSink {
   virtual void on_can_frame(const can::Frame&) {}
   virtual void on_nmea(std::string_view) {}
 };
-
-// Open-loop valve script (--open-loop FILE): CSV with a header line `t,u` or `distance,u`, then
-// rows of increasing t [s] (plant time) or distance [m] (travelled) and spool command u in
-// [-1, 1]. From each row's key on, u holds until the next row (like scenario open_loop_valve);
-// before the first row the valve gets no command (neutral). Lines starting with '#' and blank
-// lines are ignored.
-struct OpenLoopScript {
-  enum class Key : std::uint8_t { kTime, kDistance };
-  Key key = Key::kTime;
-  std::vector<std::array<double, 2>> rows;  // (key, u), keys strictly increasing
-  // The command in force at (t, distance), if any.
-  std::optional<double> command(double t, double distance) const;
-};
-// Throws std::invalid_argument "FILE:LINE: what" on a bad header, number, range or order.
-OpenLoopScript load_open_loop(const std::filesystem::path& file);
-OpenLoopScript parse_open_loop(std::string_view csv, const std::string& name = "<string>");
 
 enum class LidarMode : std::uint8_t {
   kInline,  // cast in step() (deterministic: the in-process mode)
@@ -160,6 +147,8 @@ struct RunnerCounters {
   std::uint64_t lidar_states_dropped = 0;  // worker mode: states the lidar thread could not take
 };
 
+class TruthLog;
+
 class Runner {
  public:
   // Builds plant and sensors and, with a run folder, writes profile_before.csv, scenario.yaml
@@ -205,7 +194,6 @@ class Runner {
 
  private:
   class LidarWorker;
-  class TruthLog;
   void emit(const sensors::SensorOutputs& out);
   void encode_valve_status();
   void update_operator();
@@ -226,8 +214,9 @@ class Runner {
   OperatorMode mode_ = OperatorMode::kWaiting;
   OperatorEvent operator_;
   bool operator_sent_ = false;
+  BusEncoder bus_;
+  BusTraffic traffic_;  // one step's frames and sentences (reused)
   sensors::RateClock valve_status_clock_;
-  std::uint8_t joystick_counter_ = 0;
   std::uint8_t last_valve_counter_ = 0;
   bool valve_rejecting_ = false;  // the last valve frame failed the checker
   bool finished_written_ = false;
