@@ -5,6 +5,18 @@ if(TARGET dozer::mapping_service)
     TIMEOUT 60)
 endif()
 
+# The in-process mapper and dozer-mapping give the same tiles and paths for the same recorded
+# input (issue 11, label integration): a real dozer-mapping on the loopback profile, fed by Fast
+# DDS writers in this process, against a MappingPipeline fed the same messages.
+if(TARGET dozer_itest_harness AND TARGET dozer-mapping AND TARGET dozer::mapping_service AND TARGET dozer::sim_runner
+   AND TARGET dozer::sim_lidar_msg)
+  dozer_add_test(NAME mapper_parity_test SOURCES mapper_parity_test.cpp
+    DEPS dozer_itest_harness dozer::mapping_service dozer::sim_runner dozer::sim_lidar_msg LABELS integration
+    TIMEOUT 90)
+  target_include_directories(mapper_parity_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
+  add_dependencies(mapper_parity_test dozer-mapping)
+endif()
+
 # The real system over DDS (label integration): dozer-sim (gentle, real time), dozer-control
 # (VehicleState from the sim's CAN and NMEA), dozer-mapping and dozer-spy, in a private network
 # namespace; reuses the harness of tests/integration.
