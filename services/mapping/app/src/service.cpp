@@ -247,7 +247,9 @@ struct MappingService::Impl {
       }
       if (now >= next_path) {
         next_path = now + seconds(cfg.mapping.path.period);
-        if (const NominalPath* p = pipeline.fit_path(); p != nullptr && pipeline.counters().frames > 0) {
+        // No fit before the first frame, as in the in-process loop: it would not be published
+        // but would take a sequence number and count in paths_sent.
+        if (const NominalPath* p = pipeline.counters().frames > 0 ? pipeline.fit_path() : nullptr; p != nullptr) {
           pipeline.to_msg(*p, path_msg);
           path_writer.write(path_msg);
           if (p->valid) {
