@@ -27,10 +27,13 @@
 // the Kalman gains after it, and ages. Geometry, filtering and every discrete choice are the
 // same. What reaches the wire is quantized (maptile codec: z to 1 mm, variance to 8 codes per
 // octave, age to 0.1 s), so a cell's codes are equal unless its value lies within that tiny
-// difference of a code boundary: a cell may differ by one code, and only a few may (the test
-// allows 1 % of the observed cells; a real divergence, e.g. one frame fewer, moves most of the
-// cells it touches by more than a code). Paths are fitted in double from the (unquantized) cells:
-// kPathZTol and kPathSlopeTol bound what the cells' tiny differences can do to them.
+// difference of a code boundary: a cell may differ by one code, and only a few may — z and
+// variance in ≤ 0.5 % of the observed cells, age in ≤ 1 % (ages sit near code boundaries more
+// often: frames are 0.05 s apart, half an age step). Measured: z and variance codes all equal,
+// age codes in 2–6 of ≈ 3450 cells. One frame fewer on the replay's side moves z codes in 2.7 %
+// of the cells (by up to 3 mm) and variance codes in 3.1 % (by up to 5 codes). Paths are fitted
+// in double from the unquantized cells: kPathZTol and kPathSlopeTol bound what the cells' tiny
+// differences can do to them (measured 2e-9 m and 6e-9; one frame fewer: 2.6e-4 m, 1.5e-3).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -407,12 +410,15 @@ TEST(MapperParity, InProcessPipelineAndDozerMappingGiveTheSameTilesAndPaths) {
         20000ms))
         << "dozer-mapping integrated " << link.count("frames_integrated") << " frames of " << f << " sent";
     ASSERT_TRUE(link.lidar.write(rec.frames[f]));
-    std::this_thread::sleep_for(20ms);  // the lidar reader keeps 5 frames: never more in flight
+    // The lidar reader keeps 5 frames (best effort): one every 20 ms leaves its wait-set thread
+    // the time to take each into the service's queue.
+    std::this_thread::sleep_for(20ms);
   }
   for (; si < n_states; ++si) ASSERT_TRUE(link.state.write(rec.states[si]));
   const double last_state = stamp_of(rec.states.back());
   const double last_frame = stamp_of(rec.frames.back());
-  // All input integrated, and two fits on the final state (the second clamped to the first).
+  // All input integrated, and two fits on the final state (the second with the first as its
+  // previous path).
   auto fits_on_final = [&] {
     return std::count_if(link.received_paths.begin(), link.received_paths.end(), [&](const NominalPath& p) {
       return std::fabs(seconds_of(p.header().stamp()) - last_state) < kStampTol &&
@@ -512,8 +518,8 @@ TEST(MapperParity, InProcessPipelineAndDozerMappingGiveTheSameTilesAndPaths) {
   EXPECT_LE(d.z_codes, 1);
   EXPECT_LE(d.var_codes, 1);
   EXPECT_LE(d.age_codes, 1);
-  EXPECT_LE(d.z_differs, d.observed / 100);
-  EXPECT_LE(d.var_differs, d.observed / 100);
+  EXPECT_LE(d.z_differs, d.observed / 200);
+  EXPECT_LE(d.var_differs, d.observed / 200);
   EXPECT_LE(d.age_differs, d.observed / 100);
 
   const auto end = service.stop(3000ms);
