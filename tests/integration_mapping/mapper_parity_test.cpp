@@ -53,10 +53,12 @@
 #include "dozer/dds/participant.hpp"
 #include "dozer/dds/test_support.hpp"
 #include "dozer/dds/time.hpp"
+#include "dozer/mapping/machine_model.hpp"
 #include "dozer/mapping/pipeline.hpp"
 #include "dozer/mapping/service_config.hpp"
 #include "dozer/maptile/codec.hpp"
 #include "dozer/maptile/msg.hpp"
+#include "dozer/service/machine.hpp"
 #include "dozer/sim/runner.hpp"
 #include "dozer/sim/sensors/lidar_msg.hpp"
 #include "dozer/spline/msg.hpp"
@@ -347,8 +349,11 @@ void compare_tiles(const MapTile& got, const MapTile& want, unsigned codes_per_o
 }
 
 TEST(MapperParity, InProcessPipelineAndDozerMappingGiveTheSameTilesAndPaths) {
-  const auto cfg = config::load_file<mapping::ServiceConfig>(source_path("config/mapping.yaml"),
-                                                             config::Overrides{{kOverlay}, {}});
+  auto cfg = config::load_file<mapping::ServiceConfig>(source_path("config/mapping.yaml"),
+                                                       config::Overrides{{kOverlay}, {}});
+  // The machine description, as dozer-mapping's main() applies it (lidar mount, self filter).
+  mapping::apply(service::load_machine(source_path(cfg.machine), cfg.machine_override, source_path("config/mapping.yaml")),
+                 cfg.mapping);
   const auto backend = cfg.intake.filter == "fast" ? mapping::FilterBackend::kFast : mapping::FilterBackend::kPcl;
   maptile::EncodeOptions encode;
   encode.var_codes_per_octave = static_cast<std::uint8_t>(cfg.publish.variance_codes_per_octave);
