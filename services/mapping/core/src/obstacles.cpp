@@ -3,12 +3,80 @@
 #include <octomap/OcTree.h>
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <iterator>
 #include <vector>
 
 namespace dozer::mapping {
+
+namespace {
+
+// A set of voxel Morton codes (open addressing, linear probing, backward-shift erase): the
+// free voxels at the clamping minimum, asked about for every voxel of every clearing ray.
+class CodeSet {
+ public:
+  bool contains(std::uint64_t c) const {
+    if (slots_.empty()) return false;
+    for (std::size_t i = slot(c);; i = (i + 1) & mask_) {
+      if (slots_[i] == c) return true;
+      if (slots_[i] == kEmpty) return false;
+    }
+  }
+  void insert(std::uint64_t c) {
+    if (2 * (size_ + 1) > slots_.size()) grow();
+    std::size_t i = slot(c);
+    while (slots_[i] != kEmpty) {
+      if (slots_[i] == c) return;
+      i = (i + 1) & mask_;
+    }
+    slots_[i] = c;
+    ++size_;
+  }
+  void erase(std::uint64_t c) {
+    if (slots_.empty()) return;
+    std::size_t i = slot(c);
+    while (slots_[i] != c) {
+      if (slots_[i] == kEmpty) return;
+      i = (i + 1) & mask_;
+    }
+    // Backward shift: move later entries of the probe run into the hole.
+    for (std::size_t j = (i + 1) & mask_; slots_[j] != kEmpty; j = (j + 1) & mask_) {
+      const std::size_t home = slot(slots_[j]);
+      if (((j - home) & mask_) >= ((j - i) & mask_)) {
+        slots_[i] = slots_[j];
+        i = j;
+      }
+    }
+    slots_[i] = kEmpty;
+    --size_;
+  }
+
+ private:
+  static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  // no 48-bit code is this
+  std::size_t slot(std::uint64_t c) const {
+    return static_cast<std::size_t>((c * 0x9E3779B97F4A7C15ULL) >> shift_);
+  }
+  void grow() {
+    std::vector<std::uint64_t> old;
+    old.swap(slots_);
+    const std::size_t n = old.empty() ? 4096 : 2 * old.size();
+    slots_.assign(n, kEmpty);
+    mask_ = n - 1;
+    shift_ = 64 - static_cast<int>(std::countr_zero(n));
+    size_ = 0;
+    for (const std::uint64_t c : old) {
+      if (c != kEmpty) insert(c);
+    }
+  }
+  std::vector<std::uint64_t> slots_;
+  std::size_t mask_ = 0, size_ = 0;
+  int shift_ = 64;
+};
+
+}  // namespace
 
 struct ObstacleMap::Impl {
   explicit Impl(double res) : tree(res) {}
@@ -26,6 +94,14 @@ struct ObstacleMap::Impl {
   // One frame's batch as Morton codes of the voxel keys, sorted: each voxel is updated once,
   // and in the tree's own order (neighbouring updates share their path from the root).
   std::vector<std::uint64_t> free_codes, occupied_codes, free_only;
+  // Voxels whose log-odds sit at the clamping minimum (free for sure). A further miss changes
+  // nothing there (OctoMap's updateNode returns early for them after its own search), so their
+  // ray voxels are dropped before the batch; a hit takes a voxel out of the set.
+  CodeSet clamped_free;
+  // The frame's ray voxels seen last in each slot: most rays share their first voxels, which
+  // are then appended once (the sort below removes the remaining duplicates).
+  std::array<std::uint64_t, 4096> recent{};
+  std::uint64_t frame = 0;
   octomap::KeyRay ray;
 };
 
@@ -80,6 +156,9 @@ void ObstacleMap::insert(const Eigen::Vector3d& p_IS_I, std::span<const Obstacle
   auto& free_codes = impl_->free_codes;
   auto& occupied_codes = impl_->occupied_codes;
   octomap::KeyRay& ray = impl_->ray;
+  CodeSet& clamped = impl_->clamped_free;
+  auto& recent = impl_->recent;
+  impl_->frame = (impl_->frame + 1) & 0xFFFF;
   free_codes.clear();
   occupied_codes.clear();
   const double res = tree.getResolution();
@@ -94,7 +173,15 @@ void ObstacleMap::insert(const Eigen::Vector3d& p_IS_I, std::span<const Obstacle
       stop = origin + d * static_cast<float>((len - 1.5 * res) / len);
     }
     if (tree.computeRayKeys(origin, stop, ray)) {
-      for (const octomap::OcTreeKey& k : ray) free_codes.push_back(morton(k));
+      for (const octomap::OcTreeKey& k : ray) {
+        const std::uint64_t m = morton(k);
+        std::uint64_t& seen = recent[static_cast<std::size_t>((m * 0x9E3779B97F4A7C15ULL) >> 52)];
+        const std::uint64_t tagged =
+            m | (impl_->frame << 48);  // a slot from another frame never matches
+        if (seen == tagged || clamped.contains(m)) continue;
+        seen = tagged;
+        free_codes.push_back(m);
+      }
     }
     if (q.above_ground) {
       octomap::OcTreeKey key;
@@ -107,8 +194,15 @@ void ObstacleMap::insert(const Eigen::Vector3d& p_IS_I, std::span<const Obstacle
   free_only.clear();
   std::set_difference(free_codes.begin(), free_codes.end(), occupied_codes.begin(),
                       occupied_codes.end(), std::back_inserter(free_only));
-  for (const std::uint64_t m : free_only) tree.updateNode(key_of(m), false, true);
-  for (const std::uint64_t m : occupied_codes) tree.updateNode(key_of(m), true, true);
+  const float clamp_min = tree.getClampingThresMinLog();
+  for (const std::uint64_t m : free_only) {
+    const octomap::OcTreeNode* node = tree.updateNode(key_of(m), false, true);
+    if (node != nullptr && node->getLogOdds() <= clamp_min) clamped.insert(m);
+  }
+  for (const std::uint64_t m : occupied_codes) {
+    clamped.erase(m);
+    tree.updateNode(key_of(m), true, true);
+  }
   impl_->inner_stale = true;
 }
 
