@@ -6,14 +6,35 @@ namespace dozer::sim::sensors {
 
 Rng make_rng(std::uint64_t scenario_seed, std::uint64_t stream_id) {
   // seed_seq mixes both words, so nearby seeds and ids give unrelated streams.
-  std::seed_seq seq{static_cast<std::uint32_t>(scenario_seed), static_cast<std::uint32_t>(scenario_seed >> 32),
-                    static_cast<std::uint32_t>(stream_id), static_cast<std::uint32_t>(stream_id >> 32)};
+  std::seed_seq seq{
+      static_cast<std::uint32_t>(scenario_seed), static_cast<std::uint32_t>(scenario_seed >> 32),
+      static_cast<std::uint32_t>(stream_id), static_cast<std::uint32_t>(stream_id >> 32)};
   return Rng(seq);
 }
 
+namespace {
+
+// std::generate_canonical<double, 53>(rng) as libstdc++ computes it for a 64-bit engine: one
+// draw scaled by 2^-64 (exact), kept below 1 — without its long-double arithmetic.
+double canonical(Rng& rng) {
+  const double u = static_cast<double>(rng() - Rng::min()) * 0x1p-64;
+  return u >= 1.0 ? std::nextafter(1.0, 0.0) : u;
+}
+
+}  // namespace
+
+// What a fresh std::normal_distribution<double>(0, 1) returns (libstdc++: Marsaglia's polar
+// method, the pair's second value discarded with the object), bit for bit and with the same
+// draws from rng (noise_test proves both), at a fraction of the cost: the lidar draws three per
+// beam.
 double std_normal(Rng& rng) {
-  std::normal_distribution<double> n(0.0, 1.0);
-  return n(rng);
+  double x = 0.0, y = 0.0, r2 = 0.0;
+  do {
+    x = 2.0 * canonical(rng) - 1.0;
+    y = 2.0 * canonical(rng) - 1.0;
+    r2 = x * x + y * y;
+  } while (r2 > 1.0 || r2 == 0.0);
+  return y * std::sqrt(-2 * std::log(r2) / r2);
 }
 
 double ScalarNoise::sample(Rng& rng, double dt) {

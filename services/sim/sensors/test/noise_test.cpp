@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <random>
 #include <vector>
 
 namespace dozer::sim::sensors {
@@ -108,4 +111,16 @@ TEST(RateClock, YieldsEveryInstantEvenWithCoarseSteps) {
 }
 
 }  // namespace
+TEST(StdNormal, SameNumbersAndDrawsAsAFreshStdNormalDistribution) {
+  Rng a(12345), b(12345);
+  for (int k = 0; k < 200000; ++k) {
+    std::normal_distribution<double> n(0.0, 1.0);
+    const double want = n(a);
+    const double got = std_normal(b);
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(got), std::bit_cast<std::uint64_t>(want))
+        << "draw " << k;
+  }
+  EXPECT_TRUE(a == b);  // the engines consumed the same draws
+}
+
 }  // namespace dozer::sim::sensors
