@@ -1,18 +1,18 @@
 #include "dozer/closedloop/closed_loop.hpp"
 
 #include <chrono>
-#include <condition_variable>
-#include <exception>
-#include <functional>
-#include <mutex>
-#include <thread>
 #include <cmath>
+#include <condition_variable>
 #include <deque>
+#include <exception>
 #include <fstream>
+#include <functional>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "dozer/can/frame.hpp"
@@ -48,7 +48,7 @@ class Bus : public sim::SimSink {
   }
   const sim::Runner* runner = nullptr;  // set once constructed (stamps of the lidar frames)
   std::vector<can::Frame> frames;
-  std::string nmea;  // one datagram per step, as dozer-sim sends
+  std::string nmea;                                   // one datagram per step, as dozer-sim sends
   std::vector<sensor_msgs::msg::PointCloud2> clouds;  // handed to the mapping worker each step
   std::optional<sim::OperatorEvent> op;
   sim::sensors::PackOptions pack;
@@ -152,10 +152,11 @@ class RunFiles {
 class MappingWorker {
  public:
   struct Step {
-    double t = 0.0;                         // [s] plant time of the step
+    double t = 0.0;  // [s] plant time of the step
     std::optional<mapping::VehicleSample> state;
     std::vector<sensor_msgs::msg::PointCloud2> clouds;
-    bool tiles = false;                     // publish the changed tiles after this step
+    bool tiles = false;                                // publish the changed tiles after this step
+    bool fit = false;                                  // then fit a nominal path
     Eigen::Vector2d p_IV_I = Eigen::Vector2d::Zero();  // [m] the machine (mirror eviction)
   };
   using Work = std::function<void(Step&)>;
@@ -274,6 +275,7 @@ class InProcessLoop {
       const Eigen::Vector2d edge = runner_.plant().state().p_IE_I.head<2>();
       lo_xy_ = lo_xy_.cwiseMin(edge);
       hi_xy_ = hi_xy_.cwiseMax(edge);
+      if (fit_pending_) take_path();
       const control::ControlOutputs& out = control_cycle(t);
       map_cycle(t, out);
       record(t, out);
@@ -294,14 +296,16 @@ class InProcessLoop {
   // The services' own config files read by their readers, with the plant's machine description
   // plus each file's explicit `machine_override:` (their `machine:` key names the deployed
   // machine file; in-process the plant's description stands in for it).
-  static control_rt::ControlConfig load_control(const ClosedLoopOptions& o, const machine::MachineDescription& m) {
+  static control_rt::ControlConfig load_control(const ClosedLoopOptions& o,
+                                                const machine::MachineDescription& m) {
     auto c = config::load_file<control_rt::ControlConfig>(o.control_config);
     const machine::MachineDescription model = machine::with_override(m, c.machine_override);
     control::apply(model, c.control);
     c.rt.origin = model.origin;
     return c;
   }
-  static mapping::ServiceConfig load_mapping(const ClosedLoopOptions& o, const machine::MachineDescription& m) {
+  static mapping::ServiceConfig load_mapping(const ClosedLoopOptions& o,
+                                             const machine::MachineDescription& m) {
     auto c = config::load_file<mapping::ServiceConfig>(o.mapping_config);
     mapping::apply(machine::with_override(m, c.machine_override), c.mapping);
     return c;
@@ -371,12 +375,12 @@ class InProcessLoop {
       step.tiles = true;
       step.p_IV_I = Eigen::Vector2d(snapshot_.p_IV[0], snapshot_.p_IV[1]);
     }
-    worker_.push(std::move(step));
     if (t + 1e-9 >= next_fit_) {
       next_fit_ += mapping_cfg_.mapping.path.period;
-      worker_.sync();  // the map as of this step; the worker waits until the fit is done
-      fit_path(t);
+      step.fit = true;
+      fit_pending_ = true;
     }
+    worker_.push(std::move(step));
   }
 
   // Mapping worker thread (or the main thread while the worker is idle).
@@ -392,6 +396,7 @@ class InProcessLoop {
       ++lidar_frames_;
     }
     if (s.tiles) publish_tiles(s.p_IV_I);
+    if (s.fit) fit_path(s.t);
   }
 
   void publish_tiles(const Eigen::Vector2d& p_IV_I) {
@@ -403,24 +408,38 @@ class InProcessLoop {
     dds_.evict_far(p_IV_I.x(), p_IV_I.y());
   }
 
+  // Worker: the fit, the path as a NominalPath message, control's map check of it.
   void fit_path(double t) {
+    fitted_ = nullptr;
     if (mapper_.counters().frames == 0) return;
     const mapping::NominalPath* p = mapper_.fit_path();
     if (p == nullptr) return;
-    ++res_.paths;
-    files_.path(*p, p->t - static_cast<double>(epoch_ns_) * 1e-9);
+    fitted_ = p;
+    fit_t_ = t;
     mapper_.to_msg(*p, path_msg_);
     path_ = dds_.on_path(path_msg_, loop_time(path_msg_.header().stamp()));
+  }
+
+  // Main thread, at the step after a fit: waits for the worker (the map is then as of the fit),
+  // records the path and hands it to the controller.
+  void take_path() {
+    worker_.sync();
+    fit_pending_ = false;
+    if (fitted_ == nullptr) return;
+    const mapping::NominalPath& p = *fitted_;
+    ++res_.paths;
+    files_.path(p, p.t - static_cast<double>(epoch_ns_) * 1e-9);
     path_new_ = true;
     path_frame_t0_ = loop_time(path_msg_.newest_lidar_stamp());
-    if (p->valid) {
+    if (p.valid) {
       ++res_.valid_paths;
-      path_t_ = t;
-      map_error(*p);
+      path_t_ = fit_t_;
+      map_error(p);
     }
   }
 
-  // Map error ahead of the blade: the fitted points' cells against the current true surface.
+  // Map error ahead of the blade: the fitted points' cells against the true surface one step
+  // (5 ms) after the fit, 0.5 m and more ahead of the edge.
   void map_error(const mapping::NominalPath& p) {
     const auto& terrain = runner_.plant().terrain();
     const mapping::ElevationMap& map = mapper_.map();
@@ -469,6 +488,7 @@ class InProcessLoop {
   }
 
   RunResult finish() {
+    if (fit_pending_) take_path();
     worker_.sync();
     res_.lidar_frames = lidar_frames_;
     if (!o_.out.empty()) write_map_csv(o_.out / "map.csv", mapper_.map(), lo_xy_, hi_xy_);
@@ -513,12 +533,15 @@ class InProcessLoop {
   bool path_new_ = false;
   double path_frame_t0_ = -std::numeric_limits<double>::infinity();  // [s] newest frame in `path_`
   std::optional<double> path_t_;  // [s] when the newest valid path was fitted
+  bool fit_pending_ = false;      // a fit was handed to the worker with the last step
+  const mapping::NominalPath* fitted_ = nullptr;  // its result (worker; read after sync)
+  double fit_t_ = 0.0;                            // [s] the step it was fitted after
   FrameLatencyTimer latency_;
   double next_tiles_ = 0.0, next_fit_ = 0.0;
   double compute_us_ = 0.0;
   long cycle_ = 0;
   double cut0_ = 0.0;
-  Eigen::Vector2d lo_xy_, hi_xy_;  // the edge's extent
+  Eigen::Vector2d lo_xy_, hi_xy_;                                          // the edge's extent
   MappingWorker worker_{[this](MappingWorker::Step& s) { map_step(s); }};  // last: joined first
 };
 
