@@ -6,9 +6,9 @@
 #include <string>
 
 #include "dozer/geometry/rotation.hpp"
+#include "dozer/machine/checks.hpp"
 
 namespace dozer::machine {
-namespace {
 
 void require(bool ok, const std::string& field, double value, const char* rule) {
   if (ok) return;
@@ -16,12 +16,17 @@ void require(bool ok, const std::string& field, double value, const char* rule) 
   msg << field << " = " << value << ": must be " << rule;
   throw std::invalid_argument(msg.str());
 }
-void positive(const std::string& f, double v) {
+void require_positive(const std::string& f, double v) {
   require(std::isfinite(v) && v > 0.0, f, v, "> 0");
 }
-void non_negative(const std::string& f, double v) {
+void require_non_negative(const std::string& f, double v) {
   require(std::isfinite(v) && v >= 0.0, f, v, ">= 0");
 }
+
+namespace {
+
+void positive(const std::string& f, double v) { require_positive(f, v); }
+void non_negative(const std::string& f, double v) { require_non_negative(f, v); }
 void boxes(const std::string& f, const std::vector<Box>& b) {
   for (std::size_t i = 0; i < b.size(); ++i) {
     for (int k = 0; k < 3; ++k) {

@@ -2,23 +2,17 @@
 #include "dozer/sim/scenario.hpp"
 
 #include <cmath>
-#include <sstream>
 #include <stdexcept>
 #include <string>
+
+#include "dozer/machine/checks.hpp"
 
 namespace dozer::sim {
 namespace {
 
-void require(bool ok, const std::string& field, double value, const char* rule) {
-  if (ok) return;
-  std::ostringstream msg;
-  msg << field << " = " << value << ": must be " << rule;
-  throw std::invalid_argument(msg.str());
-}
-void positive(const std::string& f, double v) { require(std::isfinite(v) && v > 0.0, f, v, "> 0"); }
-void non_negative(const std::string& f, double v) {
-  require(std::isfinite(v) && v >= 0.0, f, v, ">= 0");
-}
+using machine::require;
+void positive(const std::string& f, double v) { machine::require_positive(f, v); }
+void non_negative(const std::string& f, double v) { machine::require_non_negative(f, v); }
 
 }  // namespace
 
