@@ -6,17 +6,11 @@
 //     mirror) and MapTile (decoded into the mirror) handed to the loop through SpscQueues;
 //   - the publisher thread: VehicleState 100 Hz, ControlStatus 50 Hz and the Health counters
 //     from the loop's Snapshot queue.
-#include <pthread.h>
-#include <sched.h>
 #include <spdlog/spdlog.h>
 
 #include <atomic>
-#include <cmath>
-#include <mutex>
 #include <optional>
-#include <string>
 #include <thread>
-#include <vector>
 
 #include "dozer/control/machine_model.hpp"
 #include "dozer/control_rt/config.hpp"
@@ -26,8 +20,6 @@
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/profile.hpp"
 #include "dozer/dds/time.hpp"
-#include "dozer/rt/realtime.hpp"
-#include "dozer/rt/stats.hpp"
 #include "dozer/service/machine.hpp"
 #include "dozer/service/shell.hpp"
 #include "dozer_msgs/msg/ControlStatusPubSubTypes.h"
@@ -63,14 +55,7 @@ class ControlApp {
     ctx.loop.add(path_reader_.condition(StatusMask::data_available()), [this] { on_path(); });
     ctx.loop.add(tile_reader_.condition(StatusMask::data_available()), [this] { on_tile(); });
     ctx.loop.add(health_guard_, [this] { on_health(); });
-    if (loop_.nmea().kind() == dozer::control_rt::NmeaKind::kUdp) {
-      spdlog::info("can {} , nmea {} (127.0.0.1:{}), period {} ms", cfg_.rt.can, cfg_.rt.nmea,
-                   loop_.nmea_port(), cfg_.control.period * 1e3);
-    } else {
-      spdlog::info("can {} , nmea {} ({}), period {} ms", cfg_.rt.can, cfg_.rt.nmea,
-                   loop_.nmea().connected() ? "connected" : "connecting, reconnects with backoff",
-                   cfg_.control.period * 1e3);
-    }
+    dozer::control_rt::log_transports(loop_, cfg_.rt, cfg_.control.period);
     publisher_thread_ = std::thread([this] { publisher_.run(stop_); });
     try {
       rt_thread_ = std::thread([this] { rt_main(); });
@@ -85,46 +70,12 @@ class ControlApp {
     stop_ = true;
     if (rt_thread_.joinable()) rt_thread_.join();
     if (publisher_thread_.joinable()) publisher_thread_.join();
-    const auto& j = stats_.jitter;
-    const auto& c = stats_.compute;
-    spdlog::info(
-        "loop timing: cycles {} overruns {} skipped {} jitter p50 {} us p99 {} us max {} us, "
-        "compute p50 {} us p99 {} us max {} us",
-        stats_.cycles, stats_.overruns, stats_.skipped, j.quantile_ns(0.5) / 1000,
-        j.quantile_ns(0.99) / 1000, j.max_ns() / 1000, c.quantile_ns(0.5) / 1000,
-        c.quantile_ns(0.99) / 1000, c.max_ns() / 1000);
+    dozer::control_rt::log_loop_stats(stats_);
   }
 
  private:
   void rt_main() {
-    if (cfg_.rt.lock_memory) {
-      const auto r = dozer::rt::lock_memory();
-      if (r.ok) {
-        spdlog::info("rt: {}", r.message);
-      } else {
-        spdlog::warn("rt: memory NOT locked: {}", r.message);
-      }
-    }
-    if (cfg_.rt.cpu >= 0) {
-      cpu_set_t set;
-      CPU_ZERO(&set);
-      CPU_SET(static_cast<unsigned>(cfg_.rt.cpu), &set);
-      if (pthread_setaffinity_np(pthread_self(), sizeof set, &set) != 0) {
-        spdlog::warn("rt: could not pin the loop to CPU {}", cfg_.rt.cpu);
-      }
-    }
-    if (cfg_.rt.fifo_priority > 0) {
-      const auto r = dozer::rt::set_fifo_priority(cfg_.rt.fifo_priority);
-      if (r.ok) {
-        spdlog::info("rt: {}", r.message);
-      } else {
-        spdlog::warn("rt: NOT real-time scheduled (loop runs SCHED_OTHER): {}", r.message);
-      }
-    } else {
-      spdlog::warn("rt: fifo_priority 0: loop runs SCHED_OTHER");
-    }
-    dozer::rt::prefault_stack();
-    spdlog::info("rt loop running");
+    dozer::control_rt::prepare_rt_thread(cfg_.rt);
     stats_ = loop_.run(stop_);  // nothing below allocates, locks or logs until stop_
   }
 
@@ -201,8 +152,8 @@ int main(int argc, char** argv) {
   return dozer::service::run<ControlConfig>(
       argc, argv, spec, [](dozer::service::Context<ControlConfig>& ctx) -> std::shared_ptr<void> {
         try {
-          const auto m = dozer::service::load_machine(ctx.config.machine, ctx.config.machine_override,
-                                                      ctx.config_path);
+          const auto m = dozer::service::load_machine(ctx.config.machine,
+                                                      ctx.config.machine_override, ctx.config_path);
           dozer::control::apply(m, ctx.config.control);
           ctx.config.rt.origin = m.origin;
           return std::make_shared<ControlApp>(ctx);

@@ -1,5 +1,7 @@
 #include "dozer/control_rt/publisher.hpp"
 
+#include <pthread.h>
+#include <sched.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -9,6 +11,7 @@
 #include <vector>
 
 #include "dozer/control_rt/status_msg.hpp"
+#include "dozer/rt/realtime.hpp"
 
 namespace dozer::control_rt {
 
@@ -72,6 +75,58 @@ void StatusPublisher::run(const std::atomic<bool>& stop) {
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
+}
+
+void prepare_rt_thread(const RtConfig& c) {
+  if (c.lock_memory) {
+    const auto r = rt::lock_memory();
+    if (r.ok) {
+      spdlog::info("rt: {}", r.message);
+    } else {
+      spdlog::warn("rt: memory NOT locked: {}", r.message);
+    }
+  }
+  if (c.cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(static_cast<unsigned>(c.cpu), &set);
+    if (pthread_setaffinity_np(pthread_self(), sizeof set, &set) != 0) {
+      spdlog::warn("rt: could not pin the loop to CPU {}", c.cpu);
+    }
+  }
+  if (c.fifo_priority > 0) {
+    const auto r = rt::set_fifo_priority(c.fifo_priority);
+    if (r.ok) {
+      spdlog::info("rt: {}", r.message);
+    } else {
+      spdlog::warn("rt: NOT real-time scheduled (loop runs SCHED_OTHER): {}", r.message);
+    }
+  } else {
+    spdlog::warn("rt: fifo_priority 0: loop runs SCHED_OTHER");
+  }
+  rt::prefault_stack();
+  spdlog::info("rt loop running");
+}
+
+void log_transports(const RtLoop& loop, const RtConfig& c, double period) {
+  if (loop.nmea().kind() == NmeaKind::kUdp) {
+    spdlog::info("can {} , nmea {} (127.0.0.1:{}), period {} ms", c.can, c.nmea, loop.nmea_port(),
+                 period * 1e3);
+  } else {
+    spdlog::info("can {} , nmea {} ({}), period {} ms", c.can, c.nmea,
+                 loop.nmea().connected() ? "connected" : "connecting, reconnects with backoff",
+                 period * 1e3);
+  }
+}
+
+void log_loop_stats(const rt::LoopStats& s) {
+  const auto& j = s.jitter;
+  const auto& c = s.compute;
+  spdlog::info(
+      "loop timing: cycles {} overruns {} skipped {} jitter p50 {} us p99 {} us max {} us, "
+      "compute p50 {} us p99 {} us max {} us",
+      s.cycles, s.overruns, s.skipped, j.quantile_ns(0.5) / 1000, j.quantile_ns(0.99) / 1000,
+      j.max_ns() / 1000, c.quantile_ns(0.5) / 1000, c.quantile_ns(0.99) / 1000, c.max_ns() / 1000);
 }
 
 HealthView StatusPublisher::health() const {

@@ -6,7 +6,8 @@
 //     `health_due` (the service triggers its Health guard condition with it).
 //   - fill_health: the Health state, fault list and counters from that view and the DDS-side
 //     intake's counters (docs/operations.md lists every counter).
-// Neither runs on the 5 ms thread (they allocate, log and lock).
+//   - prepare_rt_thread, log_transports, log_loop_stats: the shell's start-up and stop lines.
+// None runs on the 5 ms loop (they allocate, log and lock).
 #pragma once
 
 #include <atomic>
@@ -64,6 +65,14 @@ class StatusPublisher {
 };
 
 const char* mode_name(std::uint8_t mode);
+
+// Prepares the calling thread for the 5 ms loop as `rt` asks: mlockall, CPU pin, SCHED_FIFO,
+// stack prefault. Logs each outcome; a refusal is a warning and the loop runs anyway.
+void prepare_rt_thread(const RtConfig& rt);
+// One log line each: the transports at start (NMEA peer or link state, period [s]); the loop's
+// timing statistics at stop.
+void log_transports(const RtLoop& loop, const RtConfig& rt, double period);
+void log_loop_stats(const rt::LoopStats& stats);
 
 // Health of dozer-control: state OK (OFF, STANDBY, AUTO) or ERROR (FAULT), the fault flags in
 // words, and the counters of the RT loop (`view.snapshot.rx`), the DDS-side intake and the
