@@ -49,9 +49,9 @@ Inputs make_inputs(int n) {
     c.can.omega_left = c.can.omega_right = 0.42 / 0.33;
     c.op.engage = true;
     c.op.c_Ld = 0.55;
-    c.path.curve = &in.curve;
-    c.path.start_I = sim.truth().p_IV_I.head<2>();
-    c.path.t_fit = std::floor(c.t);
+    c.path.view.curve = &in.curve;
+    c.path.view.start_I = sim.truth().p_IV_I.head<2>();
+    c.path.view.t_fit = std::floor(c.t);
     c.path.valid = true;
   }
   return in;

@@ -123,8 +123,9 @@ ModeInputs ControlStep::mode_inputs(const ControlInputs& in, int n_imu) const {
   ModeInputs mi;
   mi.age_imu = age(in.t, last_imu_t_.value_or(kNever));
   mi.age_can = age(in.t, std::min({in.can.t_lift, in.can.t_hst, in.can.t_rpm}));
-  if (in.path.curve != nullptr) mi.age_path = age(in.t, in.path.t_fit);
-  mi.path_valid = in.path.valid && in.path.curve != nullptr && !in.path.curve->empty();
+  const PathView& path = in.path.view;
+  if (path.curve != nullptr) mi.age_path = age(in.t, path.t_fit);
+  mi.path_valid = in.path.valid && path.curve != nullptr && !path.curve->empty();
   mi.path_rejected = in.path.rejected;
   mi.localization = loc_.status();
   mi.sensors.w_V = n_imu > 0 ? in.imu[static_cast<std::size_t>(n_imu - 1)].m.w_V : loc_.w_IV_V();
@@ -161,10 +162,7 @@ BladeLawInput ControlStep::blade_input(const ControlInputs& in,
   bi.slip_rate_left = tr.slip_rate_left;
   bi.slip_rate_right = tr.slip_rate_right;
   bi.feedforward = in.op.feedforward;
-  bi.path.curve = in.path.curve;
-  bi.path.start_I = in.path.start_I;
-  bi.path.heading = in.path.heading;
-  bi.path.t_fit = in.path.t_fit;
+  bi.path = in.path.view;
   bi.path.usable = path_usable;
   return bi;
 }

@@ -57,9 +57,9 @@ class Rig {
     in.can.joystick = joystick;
     in.op.engage = engage;
     in.op.c_Ld = 0.55;
-    in.path.curve = &curve_;
-    in.path.start_I = sim_.truth().p_IV_I.head<2>();
-    in.path.t_fit = std::floor(t_);  // refitted every second
+    in.path.view.curve = &curve_;
+    in.path.view.start_I = sim_.truth().p_IV_I.head<2>();
+    in.path.view.t_fit = std::floor(t_);  // refitted every second
     in.path.valid = true;
     return in;
   }
@@ -125,7 +125,7 @@ TEST(ControlStep, ASignalNeverReceivedIsStaleOnAnyClock) {
   for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));
   ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
   ControlInputs in = rig.next(0.2);
-  in.path.t_fit = kNever;  // a curve, but no fit time
+  in.path.view.t_fit = kNever;  // a curve, but no fit time
   const ControlOutputs& o1 = step.step(in);
   EXPECT_EQ(o1.mode, Mode::kAutoLoading);
   EXPECT_TRUE(o1.fault_flags & fault::kStalePath);

@@ -48,10 +48,7 @@ const control::ControlOutputs& ControlNode::step() {
   intake_.end_cycle();
   control::ControlInputs& in = intake_.inputs();
   in.op = op_.op;
-  in.path.curve = path_.valid ? &path_.curve : nullptr;
-  in.path.start_I = Eigen::Vector2d(path_.start_x, path_.start_y);
-  in.path.heading = path_.heading;
-  in.path.t_fit = path_.t_fit;
+  in.path.view = path_.view();
   in.path.valid = path_.valid && !path_.rejected;
   in.path.rejected = path_.rejected;
   const control::ControlOutputs& out = step_.step(in);

@@ -45,12 +45,11 @@ struct OperatorInput {
   bool operator==(const OperatorInput&) const = default;
 };
 
+// The nominal path as the shell hands it over: the non-owning view the blade law reads (its
+// `usable` is the step's to decide: fresh, valid and not rejected) and the shell's verdicts.
 struct PathInput {
-  const spline::PiecewiseCubic* curve = nullptr;
-  Eigen::Vector2d start_I = Eigen::Vector2d::Zero();
-  double heading = 0.0;
-  double t_fit = kNever;  // [s] when it was fitted (same clock as t)
-  bool valid = false;
+  PathView view;
+  bool valid = false;     // the path says valid and its curve converted
   bool rejected = false;  // failed the check against the map mirror
 };
 

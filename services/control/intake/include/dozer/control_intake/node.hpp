@@ -53,6 +53,10 @@ struct PathBuffer {
   std::uint64_t seq = 0;
   bool valid = false;     // the path says valid and its curve converted
   bool rejected = false;  // failed the map check
+  // The view the control step takes (valid paths only: an invalid one has no curve).
+  control::PathView view() const {
+    return {valid ? &curve : nullptr, Eigen::Vector2d(start_x, start_y), heading, t_fit, false};
+  }
 };
 // NominalPath → PathBuffer (curve, start, heading, valid); t_fit and rejected are the caller's.
 void to_buffer(const dozer_msgs::msg::NominalPath& msg, PathBuffer& out);
