@@ -1,5 +1,5 @@
-# dozer::closedloop — simulator, mapping core and control core composed in one process, faster
-# than real time (issue 6: in-process runs, run summary). dozer-sim --in-process uses it; the
+# dozer::closedloop — dozer-sim's runner, dozer-control's node and dozer-mapping's pipeline in one
+# process with in-memory transports, faster than real time (in-process runs, run summary). dozer-sim --in-process uses it; the
 # acceptance tests (tests/acceptance) too.
 dozer_add_library(NAME closedloop
   SOURCES src/summary.cpp src/closed_loop.cpp src/recording.cpp

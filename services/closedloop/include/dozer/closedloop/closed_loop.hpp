@@ -1,9 +1,14 @@
-// dozer::closedloop — the whole system in one process, faster than real time and deterministic
-// for a seed (except the measured compute times): the simulator runner (dozer::sim_runner) feeds
-// decoded sensor samples into the control core's ControlStep every 5 ms, lidar frames and the
-// controller's vehicle states into the mapping core, the mapping core's nominal path (fitted
-// every path.period, 1 s) back into the controller, and the valve command into the plant. The
-// scripted operator engages at the scenario's engage distance with its target c_Ld.
+// dozer::closedloop — the shipped system in one process with in-memory transports, faster than
+// real time and deterministic for a seed (except the measured compute times). Every 5 ms the
+// simulator runner's CAN frames and NMEA sentences (the encodings dozer-sim puts on the wire) go
+// into dozer-control's node (control_intake::ControlNode: intake → ControlStep → valve frame),
+// whose LIFT_VALVE_CMD goes into the runner's valve driver; the controller's VehicleState
+// messages and the lidar as PointCloud2 go into dozer-mapping's pipeline (mapping::
+// MappingPipeline, on its own thread); its encoded tiles go into control's map mirror and its
+// NominalPath messages through control's map check (control_rt::DdsIntake) back to the node.
+// The configs are the services' own files, read by their readers, with the plant's machine
+// description plus each file's machine_override. The scripted operator engages at the
+// scenario's engage distance with its target c_Ld (OperatorCommand as dozer-sim publishes it).
 //
 // Run folder (options.out, created): the runner's truth.csv, profile_before/after.csv,
 // scenario.yaml, meta.json; control.csv (one row per 20 ms, columns of ControlRecord);
