@@ -101,7 +101,7 @@ struct ObstacleMap::Impl {
   // The frame's ray voxels seen last in each slot: most rays share their first voxels, which
   // are then appended once (the sort below removes the remaining duplicates).
   std::array<std::uint64_t, 4096> recent{};
-  std::uint64_t frame = 0;
+  std::uint64_t frame = 0;  // tag of the current frame, 1..0xFFFF
   octomap::KeyRay ray;
 };
 
@@ -158,7 +158,12 @@ void ObstacleMap::insert(const Eigen::Vector3d& p_IS_I, std::span<const Obstacle
   octomap::KeyRay& ray = impl_->ray;
   CodeSet& clamped = impl_->clamped_free;
   auto& recent = impl_->recent;
-  impl_->frame = (impl_->frame + 1) & 0xFFFF;
+  // Frames are tagged 1..0xFFFF in the slots' top 16 bits; at the wrap the slots are cleared
+  // (tag 0, never a frame's), so a slot from 65535 frames ago cannot pass for this frame's.
+  if (++impl_->frame > 0xFFFF) {
+    impl_->frame = 1;
+    recent.fill(0);
+  }
   free_codes.clear();
   occupied_codes.clear();
   const double res = tree.getResolution();
