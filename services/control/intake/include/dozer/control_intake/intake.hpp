@@ -25,7 +25,8 @@
 // both); begin_cycle() gives the stamp clock's `now_ns` and the offset that maps a stamp onto
 // the controller's clock: t_frame = (stamp_ns + stamp_to_t_ns) · 1e-9.
 //
-// Real-time contract: after construction nothing here allocates, locks, logs or throws.
+// Real-time contract: after construction nothing here allocates, locks, logs or throws. The
+// constructor throws std::invalid_argument for an origin outside WGS84 (geometry::WorksiteFrame).
 #pragma once
 
 #include <Eigen/Core>

@@ -2,7 +2,9 @@
 // nominal paths checked against it (map_mirror.hpp), operator commands. dozer-control's wait-set
 // thread calls it with the samples its readers take; the in-process closed loop calls it with
 // the messages dozer-mapping's pipeline produces, so both check every tile and path the same
-// way. Not real-time: it decodes and allocates (never call it on the 5 ms thread).
+// way. Not real-time: it decodes and allocates (never call it on the 5 ms thread). Frames and
+// units: tiles and paths in I [m], fit times on the loop's clock [s]. Bad input is refused and
+// counted, never thrown (only allocation failure throws).
 #pragma once
 
 #include <cstdint>
