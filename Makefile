@@ -7,7 +7,7 @@ BUILD ?= build
 PRESET ?= default
 SCENARIO ?= gentle
 
-.PHONY: all deps configure build demo test acceptance results test-asan clean format package
+.PHONY: all deps configure build demo test acceptance results reliability test-asan clean format package
 
 all: build
 
@@ -36,6 +36,13 @@ acceptance: build
 # The closed-loop figures of docs/results.md: 3 scenarios × feedforward on/off, in-process.
 results: build
 	./tests/results/results.sh $(BUILD)
+
+# The fault matrix of docs/reliability.md: every fault-injection test (label `faults`, the real
+# processes in network namespaces; needs root), then the table regenerated from their records.
+reliability: build
+	rm -rf $(BUILD)/faults
+	cd $(BUILD) && ctest --output-on-failure --timeout 900 -L faults
+	$(BUILD)/bin/faults_table $(BUILD)/faults docs/reliability.md
 
 test-asan:
 	$(MAKE) test BUILD=build-asan PRESET=asan

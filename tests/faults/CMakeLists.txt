@@ -1,0 +1,50 @@
+# The fault-injection matrix of issue 12 (ctest label `faults`; docs/reliability.md): the real
+# processes in private network namespaces (needs root, iproute2, nftables), one fault per case.
+# Each test records its cases (fault_report.hpp) in <build>/faults/; `make reliability` runs
+# the label and regenerates the table of docs/reliability.md with faults_table. The longest
+# cases carry the extra label `faults_long` (developers: ctest -L faults -LE faults_long).
+if(NOT TARGET dozer_itest_harness)
+  return()
+endif()
+
+add_library(dozer_faults_report STATIC fault_report.cpp)
+target_include_directories(dozer_faults_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(dozer_faults_report PRIVATE DOZER_BINARY_DIR="${CMAKE_BINARY_DIR}")
+dozer_warnings(dozer_faults_report)
+
+add_executable(faults_table faults_table.cpp)
+target_link_libraries(faults_table PRIVATE dozer_itest_harness)
+dozer_warnings(faults_table)
+
+dozer_add_test(NAME faults_report_test SOURCES fault_report_test.cpp DEPS dozer_faults_report dozer_itest_harness)
+
+# dozer_add_fault_test(NAME x SOURCES ... [DEPS ...] [TIMEOUT s] [LONG]): a fault-matrix test
+# (label `faults`, plus `faults_long` with LONG), run alone (real time), building every
+# executable it starts.
+function(dozer_add_fault_test)
+  cmake_parse_arguments(A "LONG" "NAME;TIMEOUT" "SOURCES;DEPS" ${ARGN})
+  if(NOT A_TIMEOUT)
+    set(A_TIMEOUT 300)
+  endif()
+  set(labels faults)
+  if(A_LONG)
+    list(APPEND labels faults_long)
+  endif()
+  dozer_add_test(NAME ${A_NAME} SOURCES ${A_SOURCES}
+                 DEPS dozer_faults_report dozer_itest_harness ${A_DEPS}
+                 LABELS ${labels} TIMEOUT ${A_TIMEOUT} RUN_SERIAL)
+  target_include_directories(${A_NAME} PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
+  foreach(exe dozer-mapping dozer-control dozer-sim dozer-spy)
+    if(TARGET ${exe})
+      add_dependencies(${A_NAME} ${exe})
+    endif()
+  endforeach()
+endfunction()
+
+# Test tools (a second DDS participant that forges inputs, a fault proxy on the CAN tunnel and
+# NMEA) live in tools/.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt)
+  add_subdirectory(tools)
+endif()
+
+# The fault tests, one line each (keep in name order).
