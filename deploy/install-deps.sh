@@ -12,7 +12,7 @@ packages=(
   libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev libgeographiclib-dev libzstd-dev
   libgtest-dev libgmock-dev libbenchmark-dev libsystemd-dev nlohmann-json3-dev dpkg-dev
   # integration tests, deployment checks, reports
-  iproute2 systemd procps gnuplot-nox python3
+  iproute2 nftables systemd procps gnuplot-nox python3
 )
 
 missing=()

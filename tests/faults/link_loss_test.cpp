@@ -1,0 +1,323 @@
+// Fault matrix, DDS link between the two computers (issue 12 deliverable 7): dozer-mapping in
+// namespace *perception*, dozer-sim + dozer-control in namespace *rtbox*, joined by a veth pair
+// and talking DDS over deploy/fastdds/machine.xml (as tests/acceptance/distributed_test.cpp).
+// While the `gentle` pass runs engaged in AUTO, nftables rules inside rtbox (this kernel has no
+// netem) first cut the link completely for 2 s, then drop 30 % of its packets at random in both
+// directions for 10 s.
+//
+// What a user expects, and what the test asserts:
+//   - the controller's own inputs (CAN, NMEA, the operator) are on rtbox: losing the link to the
+//     perception computer is not a safety fault. Control stays in AUTO with the reactive law;
+//     the feedforward is dropped when the nominal path goes stale (FAULT_STALE_PATH in
+//     ControlStatus, detected within the path deadline 1.5 s + one fit period) and comes back by
+//     itself after the link returns (reliable paths and tiles are repaired by DDS);
+//   - nothing self-engages, nothing hangs: ControlStatus keeps coming at 50 Hz through the fault;
+//   - mapping keeps its map: lidar frames lost on the link are frames never received (best
+//     effort by design), counted in mapping's Health (frames_in), not map data lost.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "dozer_itest.hpp"
+#include "fault_report.hpp"
+#include "json.hpp"
+
+namespace dozer::itest {
+namespace {
+
+namespace fs = std::filesystem;
+using std::chrono::milliseconds;
+using faults::FaultCase;
+
+constexpr std::uint32_t kStalePath = 8;  // ControlStatus_Constants FAULT_STALE_PATH
+constexpr double kPathDeadline = 1.5;    // [s] config/control.yaml modes.max_age_path
+constexpr double kFitPeriod = 1.0;       // [s] config/mapping.yaml path period
+
+struct Status {
+  Clock::time_point arrived;
+  int mode = -1;
+  std::uint32_t flags = 0;
+  bool feedforward = false;
+};
+
+const JsonValue* data_of(const JsonValue& v) { return v.find("data") != nullptr ? v.find("data") : &v; }
+
+double number(const JsonValue& v, std::string_view key) {
+  const JsonValue* x = v.find(key);
+  return x == nullptr ? std::nan("") : x->number;
+}
+
+// ControlStatus samples the spy printed so far, with the time each line arrived.
+std::vector<Status> statuses(const Process& spy) {
+  std::vector<Status> out;
+  for (const auto& line : spy.lines()) {
+    if (line.stream != Stream::kStdout || line.text.empty()) continue;
+    const auto v = parse_json(line.text);
+    if (!v) continue;
+    const JsonValue& d = *data_of(*v);
+    const JsonValue* ff = d.find("feedforward_active");
+    out.push_back({line.arrived, static_cast<int>(number(d, "mode")), static_cast<std::uint32_t>(number(d, "fault_flags")),
+                   ff != nullptr && ff->boolean});
+  }
+  return out;
+}
+
+// A counter of the newest Health sample of `service` the spy printed, NaN when none.
+double health_counter(const Process& spy, const std::string& service, std::string_view name) {
+  double value = std::nan("");
+  for (const auto& line : spy.lines()) {
+    if (line.stream != Stream::kStdout || line.text.find(service) == std::string::npos) continue;
+    const auto v = parse_json(line.text);
+    if (!v) continue;
+    const JsonValue& d = *data_of(*v);
+    const JsonValue* svc = d.find("service");
+    const JsonValue* list = d.find("counters");
+    if (svc == nullptr || svc->string != service || list == nullptr) continue;
+    for (const auto& e : list->array) {
+      const JsonValue* n = e.find("name");
+      if (n != nullptr && n->string == name) value = number(e, "value");
+    }
+  }
+  return value;
+}
+
+bool is_auto(int mode) { return mode == 2 || mode == 3; }
+
+// Waits (bounded) until the newest ControlStatus satisfies `pred`; the sample, or nullopt.
+template <typename Pred>
+std::optional<Status> wait_status(const Process& spy, Clock::time_point after, Duration timeout, Pred pred) {
+  const auto deadline = Clock::now() + timeout;
+  while (Clock::now() < deadline) {
+    for (const Status& s : statuses(spy)) {
+      if (s.arrived >= after && pred(s)) return s;
+    }
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  return std::nullopt;
+}
+
+// nftables rules in one namespace, on its veth end: a table of our own, removed when done.
+class LinkFault {
+ public:
+  LinkFault(const NetNamespace& ns, std::string dev) : ns_(ns), dev_(std::move(dev)) {}
+  ~LinkFault() { clear(); }
+  // Drops `percent` % of the packets in and out of the device at random (100: a cut).
+  void drop(int percent) {
+    clear();
+    ns_.run({"nft", "add", "table", "inet", "dozer_fault"});
+    ns_.run({"nft", "add", "chain", "inet", "dozer_fault", "in", "{ type filter hook input priority 0; }"});
+    ns_.run({"nft", "add", "chain", "inet", "dozer_fault", "out", "{ type filter hook output priority 0; }"});
+    const std::string n = std::to_string(percent);
+    if (percent >= 100) {
+      ns_.run({"nft", "add", "rule", "inet", "dozer_fault", "in", "iifname", "\"" + dev_ + "\"", "counter", "drop"});
+      ns_.run({"nft", "add", "rule", "inet", "dozer_fault", "out", "oifname", "\"" + dev_ + "\"", "counter", "drop"});
+    } else {
+      ns_.run({"nft", "add", "rule", "inet", "dozer_fault", "in", "iifname", "\"" + dev_ + "\"", "numgen", "random", "mod", "100",
+               "<", n, "counter", "drop"});
+      ns_.run({"nft", "add", "rule", "inet", "dozer_fault", "out", "oifname", "\"" + dev_ + "\"", "numgen", "random", "mod", "100",
+               "<", n, "counter", "drop"});
+    }
+    active_ = true;
+  }
+  void clear() {
+    if (!active_) return;
+    run_command({"ip", "netns", "exec", ns_.name(), "nft", "delete", "table", "inet", "dozer_fault"});
+    active_ = false;
+  }
+  // The rules' drop counters (nft's ruleset text), for the transcript.
+  std::string ruleset() const {
+    return run_command({"ip", "netns", "exec", ns_.name(), "nft", "list", "table", "inet", "dozer_fault"}).out;
+  }
+
+ private:
+  const NetNamespace& ns_;
+  std::string dev_;
+  bool active_ = false;
+};
+
+// What the statuses in [from, to) show: every sample AUTO, samples per second, and the share
+// with the feedforward active.
+struct Window {
+  std::size_t samples = 0;
+  bool all_auto = true;
+  bool any_fault = false;
+  double rate_hz = 0.0;
+  double feedforward_share = 0.0;
+  double longest_gap_s = 0.0;  // between consecutive ControlStatus samples
+};
+
+Window window(const std::vector<Status>& all, Clock::time_point from, Clock::time_point to) {
+  Window w;
+  std::size_t ff = 0;
+  std::optional<Clock::time_point> previous;
+  for (const Status& s : all) {
+    if (s.arrived < from || s.arrived >= to) continue;
+    ++w.samples;
+    w.all_auto = w.all_auto && is_auto(s.mode);
+    w.any_fault = w.any_fault || s.mode == 4;
+    if (s.feedforward) ++ff;
+    if (previous) w.longest_gap_s = std::max(w.longest_gap_s, seconds(s.arrived - *previous));
+    previous = s.arrived;
+  }
+  const double span = seconds(to - from);
+  w.rate_hz = span > 0.0 ? static_cast<double>(w.samples) / span : 0.0;
+  w.feedforward_share = w.samples > 0 ? static_cast<double>(ff) / static_cast<double>(w.samples) : 0.0;
+  return w;
+}
+
+double ms_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+TEST(LinkLoss, CutAndRandomLossBetweenTheComputersDropOnlyTheFeedforward) {
+  NetNamespace perception("perception");
+  NetNamespace rtbox("rtbox");
+  VethLink link(perception, "perc0", rtbox, "rt0");
+  const std::vector<std::string> env_a = machine_profile_env(link, true);
+  const std::vector<std::string> env_b = machine_profile_env(link, false);
+  auto quiet = [](SpawnOptions o) {
+    o.transcript_on_failure = false;
+    return o;
+  };
+
+  Process mapping("dozer-mapping", service_command(kMapping, {"--set", "store.directory=off"}),
+                  in_namespace(perception, env_a));
+  ASSERT_TRUE(mapping.wait_for_line(std::regex("started"), milliseconds(15000)));
+  Process control("dozer-control", service_command(kControl), in_namespace(rtbox, env_b));
+  ASSERT_TRUE(control.wait_for_line(std::regex("rt loop running"), milliseconds(15000)));
+  ASSERT_TRUE(control.wait_for_line(peer_seen(kMapping.name), milliseconds(15000)));
+
+  Process status_spy("status-spy", {binary("dozer-spy"), "echo", "rt/dozer/control/status", "--timeout", "120"},
+                     quiet(in_namespace(rtbox, env_b)));
+  Process health_spy("health-spy", {binary("dozer-spy"), "echo", "rt/dozer/health", "--timeout", "120"},
+                     quiet(in_namespace(rtbox, env_b)));
+  ASSERT_TRUE(status_spy.wait_for_line(std::regex("\"_topic\""), milliseconds(20000), Stream::kStdout));
+
+  // gentle: drives after 1 s, engages at 2 m; 60 s are enough for both faults.
+  const fs::path run = fs::temp_directory_path() / ("dozer_faults_link_" + std::to_string(::getpid()));
+  fs::remove_all(run);
+  Process sim("dozer-sim",
+              {binary("dozer-sim"), "--config", source_path("config/sim.yaml"), "--scenario",
+               source_path("config/scenarios/gentle.yaml"), "--duration", "60", "--out", run.string(), "--set",
+               "sim.realtime.fifo_priority=70", "--set", "sim.realtime.lock_memory=true"},
+              in_namespace(rtbox, env_b));
+  ASSERT_TRUE(control.wait_for_line(std::regex("mode AUTO_(LOADING|CARRYING)"), milliseconds(40000)))
+      << "no AUTO on the gentle pass";
+  const auto ff_on = wait_status(status_spy, Clock::now(), milliseconds(15000),
+                                 [](const Status& s) { return is_auto(s.mode) && s.feedforward; });
+  ASSERT_TRUE(ff_on) << "the feedforward never became active (no fresh path across the link)";
+
+  LinkFault fault(rtbox, "rt0");
+  const double mapping_frames_before = health_counter(health_spy, "dozer-mapping", "frames_in");
+
+  // Case 1: the link cut for 2 s.
+  const Clock::time_point cut = Clock::now();
+  fault.drop(100);
+  std::this_thread::sleep_for(milliseconds(2000));
+  fault.clear();
+  const Clock::time_point restored = Clock::now();
+  const auto back = wait_status(status_spy, restored, milliseconds(8000),
+                                [](const Status& s) { return is_auto(s.mode) && s.feedforward; });
+  {
+    const std::vector<Status> all = statuses(status_spy);
+    std::optional<Clock::time_point> stale;
+    for (const Status& s : all) {
+      if (s.arrived >= cut && (s.flags & kStalePath) != 0U) {
+        stale = s.arrived;
+        break;
+      }
+    }
+    const Window w = window(all, cut, back ? back->arrived : restored);
+    FaultCase c;
+    c.id = "link.cut_2s";
+    c.group = "DDS link between the computers";
+    c.fault = "veth between perception and rtbox cut (nftables drop all) for 2 s while engaged";
+    c.detected = stale.has_value();
+    if (stale) c.t_detect_ms = ms_between(cut, *stale);
+    c.mode = w.all_auto ? "AUTO (reactive law)" : (w.any_fault ? "FAULT" : "left AUTO");
+    c.operator_sees = "FAULT_STALE_PATH, feedforward_active false; feedforward back " +
+                      (back ? std::to_string(static_cast<int>(ms_between(restored, back->arrived))) + " ms after the link"
+                            : std::string("never"));
+    c.map_lost = "none (lidar frames on the cut link never arrived)";
+    c.note = "valve not neutralized by design: the controller's sensors and operator are local; ControlStatus " +
+             std::to_string(static_cast<int>(w.rate_hz)) + " Hz through the fault";
+    c.hang = w.longest_gap_s > 0.5;
+    faults::record(c);
+    EXPECT_TRUE(stale.has_value()) << "control never flagged the stale path during a 2 s cut";
+    if (stale) {
+      EXPECT_LE(seconds(*stale - cut), kPathDeadline + kFitPeriod + 0.5);
+    }
+    EXPECT_TRUE(w.all_auto) << "control left AUTO on a link cut to the perception computer";
+    EXPECT_GT(w.rate_hz, 40.0) << "ControlStatus stalled during the cut";
+    ASSERT_TRUE(back) << "the feedforward did not come back within 8 s of the link";
+    EXPECT_LE(seconds(back->arrived - restored), 5.0);
+  }
+
+  // Case 2: 30 % of the packets dropped at random in both directions for 10 s.
+  const Clock::time_point lossy = Clock::now();
+  fault.drop(30);
+  std::this_thread::sleep_for(milliseconds(10000));
+  const std::string rules = fault.ruleset();
+  fault.clear();
+  const Clock::time_point clean = Clock::now();
+  const auto back2 = wait_status(status_spy, clean, milliseconds(8000),
+                                 [](const Status& s) { return is_auto(s.mode) && s.feedforward; });
+  std::this_thread::sleep_for(milliseconds(1500));  // mapping's next Health across the link
+  const double mapping_frames_after = health_counter(health_spy, "dozer-mapping", "frames_in");
+  {
+    const std::vector<Status> all = statuses(status_spy);
+    const Window w = window(all, lossy, clean);
+    std::optional<Clock::time_point> stale;
+    for (const Status& s : all) {
+      if (s.arrived >= lossy && s.arrived < clean && (s.flags & kStalePath) != 0U) {
+        stale = s.arrived;
+        break;
+      }
+    }
+    std::cout << "30 % loss: " << w.samples << " ControlStatus, feedforward active " << 100.0 * w.feedforward_share
+              << " % of them, mapping frames_in " << mapping_frames_before << " -> " << mapping_frames_after << "\n"
+              << rules << "\n";
+    FaultCase c;
+    c.id = "link.loss_30pct_10s";
+    c.group = "DDS link between the computers";
+    c.fault = "30 % of the packets on the veth dropped at random, both directions, for 10 s while engaged";
+    c.detected = stale.has_value() || w.feedforward_share < 1.0;
+    if (stale) c.t_detect_ms = ms_between(lossy, *stale);
+    c.mode = w.all_auto ? "AUTO (reactive law when the path is stale)" : (w.any_fault ? "FAULT" : "left AUTO");
+    char share[96];
+    std::snprintf(share, sizeof share, "feedforward active %.0f %% of the window", 100.0 * w.feedforward_share);
+    c.operator_sees = std::string(share) + (stale ? ", FAULT_STALE_PATH at times" : ", no stale path");
+    c.map_lost = "none (lidar frames lost on the link were never received)";
+    c.note = "reliable paths and tiles repaired by DDS; ControlStatus " + std::to_string(static_cast<int>(w.rate_hz)) +
+             " Hz; feedforward back " +
+             (back2 ? std::to_string(static_cast<int>(ms_between(clean, back2->arrived))) + " ms after" : "never");
+    c.hang = w.longest_gap_s > 0.5;
+    faults::record(c);
+    EXPECT_TRUE(w.all_auto) << "control left AUTO on a lossy link to the perception computer";
+    EXPECT_GT(w.rate_hz, 40.0);
+    ASSERT_TRUE(back2) << "the feedforward did not come back within 8 s of a clean link";
+    if (std::isfinite(mapping_frames_before) && std::isfinite(mapping_frames_after)) {
+      EXPECT_GT(mapping_frames_after, mapping_frames_before) << "mapping received no lidar frames over the lossy link";
+    }
+  }
+
+  // No hang on either side: both services stop on SIGTERM.
+  sim.stop(milliseconds(3000));
+  status_spy.stop(milliseconds(2000));
+  health_spy.stop(milliseconds(2000));
+  const auto st_c = control.stop(milliseconds(3000));
+  EXPECT_TRUE(st_c.exited && st_c.exit_code == 0) << st_c.describe();
+  const auto st_m = mapping.stop(milliseconds(3000));
+  EXPECT_TRUE(st_m.exited && st_m.exit_code == 0) << st_m.describe();
+  fs::remove_all(run);
+}
+
+}  // namespace
+}  // namespace dozer::itest
