@@ -48,3 +48,5 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt)
 endif()
 
 # The fault tests, one line each (keep in name order).
+dozer_add_fault_test(NAME faults_forge_map_test SOURCES forge_map_test.cpp TIMEOUT 400)
+add_dependencies(faults_forge_map_test fault_forge_map)
