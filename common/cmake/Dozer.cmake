@@ -86,11 +86,17 @@ endfunction()
 # DOZER_ONLY (cache list of source-relative paths, e.g. "common/dds;services/mapping") limits the
 # build to those folders and what lies on the way to them: handy to build one part while another
 # part of the tree is mid-edit. Empty (the default) builds everything.
+# FIRST a b ...: these subdirectories before the others (targets the others use).
 set(DOZER_ONLY "" CACHE STRING "Build only these source-relative folders (empty: all)")
 function(dozer_add_subdirectories)
+  cmake_parse_arguments(A "" "" "FIRST" ${ARGN})
   file(GLOB children LIST_DIRECTORIES true RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}
        ${CMAKE_CURRENT_SOURCE_DIR}/*)
   list(SORT children)
+  if(A_FIRST)
+    list(REMOVE_ITEM children ${A_FIRST})
+    list(PREPEND children ${A_FIRST})
+  endif()
   file(RELATIVE_PATH here ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR})
   foreach(child IN LISTS children)
     if(IS_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/${child}
