@@ -65,13 +65,14 @@ double since(Clock::time_point t0) {
 std::int64_t counter_sum(const msg::Health& h, const std::string& prefix) {
   std::int64_t n = 0;
   for (const auto& c : h.counters()) {
-    if (c.name().rfind(prefix, 0) == 0 && c.name().find("received") == std::string::npos) n += c.value();
+    const std::string name = c.name().to_string();
+    if (name.rfind(prefix, 0) == 0 && name.find("received") == std::string::npos) n += c.value();
   }
   return n;
 }
 std::int64_t counter(const msg::Health& h, const std::string& name) {
   for (const auto& c : h.counters()) {
-    if (c.name() == name) return c.value();
+    if (c.name().to_string() == name) return c.value();
   }
   return -1;
 }
@@ -168,7 +169,7 @@ int main(int argc, char** argv) {
   auto poll = [&] {
     msg::Health h;
     while (health.take(h)) {
-      if (h.service() != "dozer-control") continue;
+      if (h.service().to_string() != "dozer-control") continue;
       const auto now = Clock::now();
       if (in_window && last_health) {
         max_health_gap = std::max(max_health_gap, std::chrono::duration<double>(now - last_health_t).count());
