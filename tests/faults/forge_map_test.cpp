@@ -45,8 +45,10 @@ const Case kCases[] = {
     {"path_1e300", "dds.path.coefficient_1e300", "NominalPath with g2=1e300 (5 Hz)"},
     {"path_knots", "dds.path.knots", "NominalPath of 256 knots 1 mm apart / 8 knots over 5 km (5 Hz)"},
     {"path_s_range", "dds.path.s_range_1e12", "NominalPath over s in [-1e12, 1e12] (5 Hz)"},
-    {"tile_flood", "dds.tile.flood",
-     "200 MapTiles declaring 1024x1024 cells, a disengage 0.2 s into the flood"},
+};
+// Its own process set: the disengage ends AUTO.
+const Case kFlood[] = {
+    {"tile_flood", "dds.tile.flood", "200 MapTiles declaring 1024x1024 cells, a disengage 0.2 s into the flood"},
 };
 
 double num(const JsonValue& v, const char* key) {
@@ -62,11 +64,12 @@ const char* mode_name(int m) {
   return m >= 0 && m < 5 ? kNames[m] : "?";
 }
 
-TEST(ForgeMap, ForgedTilesAndPathsAreRejectedCountedAndNeverMoveTheBlade) {
-  NetNamespace ns("forgemap");
-  const fs::path run = fs::temp_directory_path() / ("dozer_faults_forgemap_" + std::to_string(::getpid()));
+// dozer-mapping, dozer-control and dozer-sim (flat, engaged) in namespace `name`; runs `cases`
+// in order with fault_forge_map, then SIGTERMs control (recorded as `term_id`).
+void run_cases(const char* name, const Case* begin, const Case* end, const char* term_id) {
+  NetNamespace ns(name);
+  const fs::path run = fs::temp_directory_path() / ("dozer_faults_" + std::string(name) + "_" + std::to_string(::getpid()));
   fs::remove_all(run);
-
   Process mapping("dozer-mapping", service_command(kMapping, {"--set", "store.directory=off"}), in_namespace(ns));
   ASSERT_TRUE(mapping.wait_for_line(std::regex("started"), milliseconds(15000)));
   Process control("dozer-control", service_command(kControl), in_namespace(ns));
@@ -81,7 +84,8 @@ TEST(ForgeMap, ForgedTilesAndPathsAreRejectedCountedAndNeverMoveTheBlade) {
       << "no AUTO after the scenario's engage";
 
   bool hung = false;  // once control hung, later cases cannot be judged
-  for (const Case& c : kCases) {
+  for (const Case* it = begin; it != end; ++it) {
+    const Case& c = *it;
     SCOPED_TRACE(c.name);
     faults::FaultCase fc;
     fc.id = c.id;
@@ -155,7 +159,7 @@ TEST(ForgeMap, ForgedTilesAndPathsAreRejectedCountedAndNeverMoveTheBlade) {
   // SIGTERM ends dozer-control (within 5 s).
   const auto st = control.stop(milliseconds(5000));
   faults::FaultCase term;
-  term.id = "dds.tile.sigterm_after_forgeries";
+  term.id = term_id;
   term.group = "DDS inputs";
   term.fault = "SIGTERM after the forged tiles and paths";
   term.detected = st.exited;
@@ -168,6 +172,14 @@ TEST(ForgeMap, ForgedTilesAndPathsAreRejectedCountedAndNeverMoveTheBlade) {
   sim.stop(milliseconds(3000));
   mapping.stop(milliseconds(3000));
   fs::remove_all(run);
+}
+
+TEST(ForgeMap, ForgedTilesAndPathsAreRejectedCountedAndNeverMoveTheBlade) {
+  run_cases("forgemap", std::begin(kCases), std::end(kCases), "dds.sigterm_after_forgeries");
+}
+
+TEST(ForgeMap, TileFloodLeavesTheWaitSetFreeForADisengage) {
+  run_cases("forgeflood", std::begin(kFlood), std::end(kFlood), "dds.sigterm_after_flood");
 }
 
 }  // namespace

@@ -259,6 +259,8 @@ int main(int argc, char** argv) {
     return p;
   };
 
+  const msg::MapTile flood_tile = kase == "tile_flood" ? make_tile(kx, ky, 1024, 1, 0.0F) : msg::MapTile{};
+
   // Injection.
   const auto t0 = Clock::now();
   in_window = true;
@@ -276,9 +278,17 @@ int main(int argc, char** argv) {
   } else if (kase == "tile_epoch_max") {
     tiles.write(make_tile(kx + 1, ky, kCells, std::numeric_limits<std::uint32_t>::max(), 0.0F));
   } else if (kase == "tile_flood") {
+    // One 1024×1024 tile encoded once (≈ 90 ms), written under 200 keys around the machine.
+    msg::MapTile m = flood_tile;
     int n = 0;
     for (int dx = -7; dx <= 7 && n < 200; ++dx) {
-      for (int dy = -7; dy <= 7 && n < 200; ++dy, ++n) tiles.write(make_tile(kx + dx, ky + dy, 1024, 1, 0.0F));
+      for (int dy = -7; dy <= 7 && n < 200; ++dy, ++n) {
+        m.tile_ix(kx + dx);
+        m.tile_iy(ky + dy);
+        m.origin_x((kx + dx) * kTileSide);
+        m.origin_y((ky + dy) * kTileSide);
+        tiles.write(m);
+      }
     }
   }
   const double t_written = since(t0);
