@@ -41,10 +41,27 @@ rt:                           # the real-time shell (docs/control.md "Service")
   cpu: -1                     # pin the loop thread to this CPU; -1: no pinning
   geoid_separation: 18.0      # [m] when a GGA leaves it empty (altitude MSL + this = ellipsoidal h)
   joystick_timeout: 0.1       # [s] OPERATOR_JOYSTICK safety-frame timeout
-map_check:                    # nominal path vs the mirrored map tiles before use
-  enabled: true
+map_check:                    # map tiles into the mirror, nominal paths bounded and checked against it (docs/control.md "Map mirror")
+  enabled: true               # the path vs map check (the tile and path bounds always apply)
   tolerance: 0.15             # [m] |z_G(s) - cell z| above this is a bad point
   max_bad_fraction: 0.2       # more bad points than this fraction: path rejected, feedforward dropped
   step: 0.2                   # [m] arc-length step of the checked points
   min_checked: 5              # fewer points over mapped cells: accepted unchecked
-  keep_radius: 150.0          # [m] tiles farther than this from the machine are evicted
+  max_check_points: 2000      # points checked per path at most (the check loop is bounded by count)
+  keep_radius: 150.0          # [m] tiles farther than this from the machine are refused / evicted
+  tile_cells: 64              # cells per tile side: any other geometry is refused (dozer-mapping's tiles)
+  tile_resolution: 0.2        # [m/cell] (mapping map.resolution)
+  max_tiles: 600              # tiles mirrored at most (16 KiB each); a new key beyond is refused
+  max_future_stamp: 1.0       # [s] a tile stamped later than now + this is refused
+  max_tiles_per_wake: 32      # tile samples taken per wake-up of the wait-set (the rest waits in the reader)
+  path:                       # bounds of a NominalPath before it is converted or checked
+    max_future_stamp: 1.0     # [s] stamped later than now + this: refused
+    max_age: 1.5              # [s] older than this on arrival: refused (as control.modes.max_age_path)
+    max_segments: 256         # knots at most (NominalPath MAX_SEGMENTS)
+    min_knot_spacing: 0.01    # [m] consecutive knots closer: refused
+    max_s_range: 50.0         # [m] s_end - first knot
+    max_abs_s: 100.0          # [m] |first knot|, |s_end|
+    max_abs_z: 1000.0         # [m] |z_G(s)| anywhere on the range
+    max_slope: 1.0            # [1] |dz_G/ds| anywhere on the range
+    max_curvature: 5.0        # [1/m] |d2z_G/ds2| anywhere on the range
+    max_start_distance: 150.0 # [m] start from the machine (once localized)

@@ -2,13 +2,18 @@
 // participant, Health, systemd notify) around three threads:
 //   - the RT loop (control_rt::RtLoop::run): CAN + NMEA in, ControlStep, valve frames out;
 //     mlockall + SCHED_FIFO when permitted (a warning when not);
-//   - the shell's wait-set thread: OperatorCommand, NominalPath (checked against the map
-//     mirror) and MapTile (decoded into the mirror) handed to the loop through SpscQueues;
+//   - the shell's wait-set thread: OperatorCommand, NominalPath (bounded and checked against the
+//     map mirror) and MapTile (checked, then decoded into the mirror; at most
+//     map_check.max_tiles_per_wake per wake-up) handed to the loop through SpscQueues;
 //   - the publisher thread: VehicleState 100 Hz, ControlStatus 50 Hz and the Health counters
 //     from the loop's Snapshot queue.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
+#include <chrono>
+#include <mutex>
+#include <vector>
 #include <optional>
 #include <thread>
 
@@ -27,6 +32,7 @@
 #include "dozer_msgs/msg/NominalPathPubSubTypes.h"
 #include "dozer_msgs/msg/OperatorCommandPubSubTypes.h"
 #include "dozer_msgs/msg/VehicleStatePubSubTypes.h"
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
 
 namespace {
 
@@ -46,7 +52,8 @@ class ControlApp {
         status_(ctx.participant, "rt/dozer/control/status", "control_status"),
         op_reader_(ctx.participant, "rt/dozer/operator/command", "operator_command"),
         path_reader_(ctx.participant, "rt/dozer/reference/nominal_path", "nominal_path"),
-        tile_reader_(ctx.participant, "rt/dozer/map/tiles", "map_tiles"),
+        tile_reader_(ctx.participant, "rt/dozer/map/tiles", "map_tiles", &tile_writers_,
+                     eprosima::fastdds::dds::StatusMask::subscription_matched()),
         publisher_(loop_, vehicle_, status_, cfg_.rt.nmea, [this] {
           health_guard_.set_trigger_value(true);
         }) {
@@ -54,6 +61,10 @@ class ControlApp {
     ctx.loop.add(op_reader_.condition(StatusMask::data_available()), [this] { on_operator(); });
     ctx.loop.add(path_reader_.condition(StatusMask::data_available()), [this] { on_path(); });
     ctx.loop.add(tile_reader_.condition(StatusMask::data_available()), [this] { on_tile(); });
+    ctx.loop.add(more_tiles_, [this] { on_tile(); });
+    // The mapping writer's liveliness (DdsIntake pins one writer of tiles): matched-publication
+    // events (tile_writers_, attached when the reader was created) read on the wait-set thread.
+    dds_.set_writer_alive([this](const dozer::control_rt::WriterId& w) { return tile_writers_.alive(w); });
     ctx.loop.add(health_guard_, [this] { on_health(); });
     dozer::control_rt::log_transports(loop_, cfg_.rt, cfg_.control.period);
     publisher_thread_ = std::thread([this] { publisher_.run(stop_); });
@@ -67,6 +78,7 @@ class ControlApp {
   }
 
   ~ControlApp() {
+    tile_reader_.get().set_listener(nullptr);
     stop_ = true;
     if (rt_thread_.joinable()) rt_thread_.join();
     if (publisher_thread_.joinable()) publisher_thread_.join();
@@ -96,29 +108,67 @@ class ControlApp {
 
   void on_path() {
     msg::NominalPath m;
-    while (path_reader_.take(m)) {
-      // Fit time (wall clock) → the loop's monotonic clock.
-      const std::int64_t age_ns = dozer::dds::now_ns() - dozer::dds::to_ns(m.header().stamp());
+    eprosima::fastdds::dds::SampleInfo info;
+    while (path_reader_.take(m, &info)) {
+      // Fit time (wall clock) → the loop's monotonic clock; a stamp ahead of now (within the
+      // tolerance the intake allows) counts as fitted now, never as fresh for longer.
+      const std::int64_t now_ns = dozer::dds::now_ns();
+      const std::int64_t age_ns = std::max<std::int64_t>(0, now_ns - dozer::dds::to_ns(m.header().stamp()));
       const double t_fit = static_cast<double>(dozer::rt::monotonic_ns() - age_ns) * 1e-9;
-      dozer::control_rt::PathCheck c;
-      const dozer::control_rt::PathBuffer& path = dds_.on_path(m, t_fit, &c);
-      if (path.rejected) {
-        spdlog::warn(
-            "nominal path {} rejected: {} of {} points off the map by > {} m (max {:.3f} m)",
-            m.seq(), c.bad, c.checked, dds_.mirror().params().tolerance, c.max_abs_dev);
+      const auto r = dds_.on_path(m, t_fit, now_ns, writer_id(info));
+      if (!r.verdict) {
+        warn_limited(last_path_warn_, "nominal path {} rejected ({}): {} [{} paths rejected so far]", m.seq(),
+                     dozer::control_rt::to_string(r.verdict.reason), r.verdict.detail,
+                     dds_.counters().paths_rejected);
       }
-      if (!loop_.path_queue().try_push(path)) ++queue_full_;
+      if (r.path != nullptr && !loop_.path_queue().try_push(*r.path)) ++queue_full_;
     }
   }
 
+  // Bounded work per wake-up: at most max_tiles_per_wake samples (each decoded at most once, at
+  // the configured geometry); the rest waits in the reader's history and more_tiles_ brings the
+  // wait-set back here after it has served the other conditions.
   void on_tile() {
-    msg::MapTile m;
-    while (tile_reader_.take(m)) {
-      const auto r = dds_.on_tile(m);
-      if (!r) spdlog::warn("map tile ({}, {}) rejected: {}", m.tile_ix(), m.tile_iy(), r.detail);
-    }
+    more_tiles_.set_trigger_value(false);
     const Snapshot s = publisher_.health().snapshot;
-    dds_.evict_far(s.p_IV[0], s.p_IV[1]);
+    if (s.localization != 0) dds_.set_machine(s.p_IV[0], s.p_IV[1]);
+    msg::MapTile m;
+    eprosima::fastdds::dds::SampleInfo info;
+    int taken = 0;
+    const std::uint64_t pins = dds_.counters().map_writer_changes;
+    while (taken < cfg_.map_check.max_tiles_per_wake && tile_reader_.take(m, &info)) {
+      ++taken;
+      const auto v = dds_.on_tile(m, dozer::dds::now_ns(), writer_id(info));
+      if (!v) {
+        warn_limited(last_tile_warn_, "map tile ({}, {}) rejected ({}): {} [{} tiles rejected so far]",
+                     m.tile_ix(), m.tile_iy(), dozer::control_rt::to_string(v.reason), v.detail,
+                     dds_.counters().tiles_rejected);
+      }
+    }
+    if (dds_.counters().map_writer_changes != pins) {
+      spdlog::info("map tiles: mapping writer pinned ({} so far)", dds_.counters().map_writer_changes);
+    }
+    if (taken >= cfg_.map_check.max_tiles_per_wake) {
+      dds_.note_tiles_deferred();
+      more_tiles_.set_trigger_value(true);
+    }
+    if (s.localization != 0) dds_.evict_far(s.p_IV[0], s.p_IV[1]);
+  }
+
+  static dozer::control_rt::WriterId writer_id(const eprosima::fastdds::dds::SampleInfo& info) {
+    dozer::control_rt::WriterId w;
+    for (std::size_t i = 0; i < w.guid.size(); ++i) w.guid[i] = info.publication_handle.value[i];
+    return w;
+  }
+
+  // One warning per second at most per kind (the counters in Health carry the totals).
+  template <typename... Args>
+  static void warn_limited(std::chrono::steady_clock::time_point& last, spdlog::format_string_t<Args...> f,
+                           Args&&... args) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last < std::chrono::seconds(1)) return;
+    last = now;
+    spdlog::warn(f, std::forward<Args>(args)...);
   }
 
   void on_health() {
@@ -135,7 +185,35 @@ class ControlApp {
   dozer::dds::Reader<msg::OperatorCommandPubSubType> op_reader_;
   std::optional<dozer::control_rt::OperatorSample> last_operator_;  // wait-set thread only
   dozer::dds::Reader<msg::NominalPathPubSubType> path_reader_;
+  // The writers of tiles currently matched (Fast DDS's listener thread adds and removes them).
+  class MatchedWriters : public eprosima::fastdds::dds::DataReaderListener {
+   public:
+    void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
+                                 const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+      dozer::control_rt::WriterId w;
+      for (std::size_t i = 0; i < w.guid.size(); ++i) w.guid[i] = s.last_publication_handle.value[i];
+      std::lock_guard lock(mutex_);
+      if (s.current_count_change > 0) {
+        writers_.push_back(w);
+      } else if (s.current_count_change < 0) {
+        writers_.erase(std::remove(writers_.begin(), writers_.end(), w), writers_.end());
+      }
+      spdlog::info("map tiles: writer {}matched ({} writers)", s.current_count_change < 0 ? "un" : "",
+                   writers_.size());
+    }
+    bool alive(const dozer::control_rt::WriterId& w) const {
+      std::lock_guard lock(mutex_);
+      return std::find(writers_.begin(), writers_.end(), w) != writers_.end();
+    }
+
+   private:
+    mutable std::mutex mutex_;
+    std::vector<dozer::control_rt::WriterId> writers_;
+  };
+  MatchedWriters tile_writers_;  // before tile_reader_: outlives it
   dozer::dds::Reader<msg::MapTilePubSubType> tile_reader_;
+  eprosima::fastdds::dds::GuardCondition more_tiles_;  // tile samples left after a wake-up's budget
+  std::chrono::steady_clock::time_point last_tile_warn_{}, last_path_warn_{};  // wait-set thread
   eprosima::fastdds::dds::GuardCondition health_guard_;
   dozer::control_rt::StatusPublisher publisher_;
   std::atomic<bool> stop_{false};

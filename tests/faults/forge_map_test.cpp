@@ -126,10 +126,11 @@ void run_cases(const char* name, const Case* begin, const Case* end, const char*
     const bool tile = std::string(c.name).rfind("tile", 0) == 0 && !std::string(c.name).ends_with("epoch_max");
     fc.operator_sees = !fc.detected ? "nothing" : tile ? "Health: tiles_rejected_* counters"
                                                        : "Health: paths_rejected_* counters";
-    char note[256];
-    std::snprintf(note, sizeof note, "rejected %g, edge moved %.3f m, z_G moved %.3f m, valve 0 in AUTO %.2f s, "
+    char note[512];
+    const JsonValue* reasons = r.find("reasons");
+    std::snprintf(note, sizeof note, "%s; rejected %g, edge moved %.3f m, z_G moved %.3f m, valve 0 in AUTO %.2f s, "
                   "Health gap %.2f s",
-                  num(r, "rejected"), num(r, "dz_edge_max"), num(r, "dz_G_max"), num(r, "zero_valve_auto_s"), gap);
+                  reasons != nullptr ? reasons->string.c_str() : "", num(r, "rejected"), num(r, "dz_edge_max"), num(r, "dz_G_max"), num(r, "zero_valve_auto_s"), gap);
     fc.note = note;
     if (flood) {
       const double latency = num(r, "t_left_auto_ms") - num(r, "t_disengage_ms");

@@ -20,14 +20,16 @@ DataWriter* create_writer(Participant& p, Topic& t, const std::string& qos_profi
   return w;
 }
 
-DataReader* create_reader(Participant& p, Topic& t, const std::string& qos_profile) {
+DataReader* create_reader(Participant& p, Topic& t, const std::string& qos_profile,
+                          eprosima::fastdds::dds::DataReaderListener* listener,
+                          const eprosima::fastdds::dds::StatusMask& mask) {
   DataReaderQos qos;
   if (p.subscriber().get_datareader_qos_from_profile(qos_profile, qos) !=
       ReturnCode_t::RETCODE_OK) {
     throw ProfileError("unknown data_reader profile '" + qos_profile + "' for topic " +
                        t.get_name());
   }
-  DataReader* r = p.subscriber().create_datareader(&t, qos);
+  DataReader* r = p.subscriber().create_datareader(&t, qos, listener, mask);
   if (r == nullptr) throw ProfileError("cannot create reader on " + t.get_name());
   return r;
 }

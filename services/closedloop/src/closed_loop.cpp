@@ -395,16 +395,18 @@ class InProcessLoop {
       pending_clouds_.pop_front();
       ++lidar_frames_;
     }
-    if (s.tiles) publish_tiles(s.p_IV_I);
+    if (s.tiles) publish_tiles(s.p_IV_I, s.t);
     if (s.fit) fit_path(s.t);
   }
 
-  void publish_tiles(const Eigen::Vector2d& p_IV_I) {
+  void publish_tiles(const Eigen::Vector2d& p_IV_I, double t) {
     tiles_.clear();
     evicted_.clear();
     mapper_.take_evicted(evicted_);  // the mirror keeps an unregistered tile's last state
     mapper_.take_tiles(tiles_, encode_);
-    for (const auto& m : tiles_) dds_.on_tile(m);
+    dds_.set_machine(p_IV_I.x(), p_IV_I.y());
+    const std::int64_t now = stamp_ns(t);
+    for (const auto& m : tiles_) dds_.on_tile(m, now);
     dds_.evict_far(p_IV_I.x(), p_IV_I.y());
   }
 
@@ -417,7 +419,11 @@ class InProcessLoop {
     fitted_ = p;
     fit_t_ = t;
     mapper_.to_msg(*p, path_msg_);
-    path_ = dds_.on_path(path_msg_, loop_time(path_msg_.header().stamp()));
+    const control_rt::PathResult r =
+        dds_.on_path(path_msg_, loop_time(path_msg_.header().stamp()), stamp_ns(t));
+    // Refused by the bounds: nothing for the loop (it keeps its last good path), as in the service.
+    path_usable_ = r.path != nullptr;
+    if (r.path != nullptr) path_ = *r.path;
   }
 
   // Main thread, at the step after a fit: waits for the worker (the map is then as of the fit),
@@ -429,7 +435,7 @@ class InProcessLoop {
     const mapping::NominalPath& p = *fitted_;
     ++res_.paths;
     files_.path(p, p.t - static_cast<double>(epoch_ns_) * 1e-9);
-    path_new_ = true;
+    path_new_ = path_usable_;
     path_frame_t0_ = loop_time(path_msg_.newest_lidar_stamp());
     if (p.valid) {
       ++res_.valid_paths;
@@ -531,6 +537,7 @@ class InProcessLoop {
   // The path control takes next, and the lidar frames it includes.
   control_intake::PathBuffer path_;
   bool path_new_ = false;
+  bool path_usable_ = true;  // the last fit passed control's path bounds (worker, read after sync)
   double path_frame_t0_ = -std::numeric_limits<double>::infinity();  // [s] newest frame in `path_`
   std::optional<double> path_t_;  // [s] when the newest valid path was fitted
   bool fit_pending_ = false;      // a fit was handed to the worker with the last step

@@ -61,15 +61,28 @@ double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-// Sum of dozer-control's Health counters whose name starts with `prefix`.
+std::int64_t counter(const msg::Health& h, const std::string& name);
+
+// Refusals of the kind `prefix` ("tiles_rejected" / "paths_rejected") in dozer-control's Health:
+// the total counter, or (a build without it) the map check's path counter.
 std::int64_t counter_sum(const msg::Health& h, const std::string& prefix) {
-  std::int64_t n = 0;
-  for (const auto& c : h.counters()) {
-    const std::string name = c.name().to_string();
-    if (name.rfind(prefix, 0) == 0 && name.find("received") == std::string::npos) n += c.value();
-  }
-  return n;
+  const std::int64_t total = counter(h, prefix);
+  if (total >= 0) return total;
+  return std::max<std::int64_t>(0, counter(h, prefix + "_by_map"));
 }
+
+// The counters starting with `prefix` that grew from `before` to `after`: "name +n, ...".
+std::string grown(const msg::Health& before, const msg::Health& after, const std::string& prefix) {
+  std::string out;
+  for (const auto& c : after.counters()) {
+    const std::string name = c.name().to_string();
+    if (name.rfind(prefix, 0) != 0 || name == prefix) continue;
+    const std::int64_t b = std::max<std::int64_t>(0, counter(before, name));
+    if (c.value() > b) out += (out.empty() ? "" : ", ") + name + " +" + std::to_string(c.value() - b);
+  }
+  return out;
+}
+
 std::int64_t counter(const msg::Health& h, const std::string& name) {
   for (const auto& c : h.counters()) {
     if (c.name().to_string() == name) return c.value();
@@ -208,6 +221,7 @@ int main(int argc, char** argv) {
     return 3;
   }
   const std::string prefix = tile_case ? "tiles_rejected" : "paths_rejected";
+  const msg::Health health0 = *last_health;
   const std::int64_t rejected0 = counter_sum(*last_health, prefix);
   const std::int64_t mirrored0 = counter(*last_health, "map_tiles_mirrored");
   const std::int64_t tiles_rej0 = counter_sum(*last_health, "tiles_rejected");
@@ -366,12 +380,14 @@ int main(int argc, char** argv) {
       "\"t_written_ms\": %.1f, \"left_auto\": %s, \"t_left_auto_ms\": %.1f, \"t_disengage_ms\": %.1f, "
       "\"faulted\": %s, \"mode_end\": %d, \"dz_edge_max\": %.4f, \"dz_G_max\": %.4f, "
       "\"zero_valve_auto_s\": %.3f, \"nonfinite\": %s, \"health_gap_s\": %.3f, \"mirrored_before\": %lld, "
-      "\"mirrored_after\": %lld, \"genuine_tiles_rejected\": %lld}\n",
+      "\"mirrored_after\": %lld, \"genuine_tiles_rejected\": %lld, \"reasons\": \"%s\"}\n",
       kase.c_str(), std::isnan(t_detect) ? "false" : "true", std::isnan(t_detect) ? -1.0 : t_detect * 1e3,
       static_cast<long long>(rejected_end - rejected0), t_written * 1e3, left_auto ? "true" : "false",
       std::isnan(t_left_auto) ? -1.0 : t_left_auto * 1e3, std::isnan(t_disengage) ? -1.0 : t_disengage * 1e3,
       faulted ? "true" : "false", static_cast<int>(mode_end), dz_edge_max, dz_G_max, zero_valve_auto,
       nonfinite ? "true" : "false", max_health_gap, static_cast<long long>(mirrored0),
-      static_cast<long long>(mirrored_end), static_cast<long long>(genuine_rej));
+      static_cast<long long>(mirrored_end), static_cast<long long>(genuine_rej),
+      last_health ? (grown(health0, *last_health, "tiles_rejected") + "; " + grown(health0, *last_health, "paths_rejected")).c_str()
+                  : "");
   return 0;
 }

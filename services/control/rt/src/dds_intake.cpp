@@ -2,24 +2,87 @@
 
 namespace dozer::control_rt {
 
-maptile::Result DdsIntake::on_tile(const dozer_msgs::msg::MapTile& msg) {
-  ++counters_.tiles_received;
-  maptile::Result r = mirror_.add(msg);
-  if (!r) ++counters_.tiles_rejected;
-  return r;
+void DdsIntake::count(TileReject r) {
+  DdsIntakeCounters& c = counters_;
+  ++c.tiles_rejected;
+  switch (r) {
+    case TileReject::kGeometry: ++c.tiles_rejected_geometry; break;
+    case TileReject::kFar: ++c.tiles_rejected_far; break;
+    case TileReject::kStamp: ++c.tiles_rejected_stamp; break;
+    case TileReject::kWriter: ++c.tiles_rejected_writer; break;
+    case TileReject::kFull: ++c.tiles_rejected_full; break;
+    case TileReject::kDecode: ++c.tiles_rejected_decode; break;
+    case TileReject::kNone: --c.tiles_rejected; break;
+  }
 }
 
-const PathBuffer& DdsIntake::on_path(const dozer_msgs::msg::NominalPath& msg,
-                                     double t_fit,
-                                     PathCheck* check) {
+void DdsIntake::count(PathReject r) {
+  DdsIntakeCounters& c = counters_;
+  ++c.paths_rejected;
+  switch (r) {
+    case PathReject::kStamp: ++c.paths_rejected_stamp; break;
+    case PathReject::kShape: ++c.paths_rejected_shape; break;
+    case PathReject::kValues: ++c.paths_rejected_values; break;
+    case PathReject::kFar: ++c.paths_rejected_far; break;
+    case PathReject::kMap: ++c.paths_rejected_by_map; break;
+    case PathReject::kWriter: ++c.paths_rejected_writer; break;
+    case PathReject::kNone: --c.paths_rejected; break;
+  }
+}
+
+TileVerdict DdsIntake::on_tile(const dozer_msgs::msg::MapTile& msg, std::int64_t now_ns, const WriterId& writer) {
+  ++counters_.tiles_received;
+  // The cheap checks first: a forged geometry is never decoded.
+  TileVerdict v = mirror_.validate(msg, now_ns);
+  if (v && pinned_ && !(writer == writer_)) {
+    if (alive_ && alive_(writer_)) {
+      v = {TileReject::kWriter, "not the mapping writer (pinned; alive)"};
+    }
+  }
+  if (v) {
+    const bool new_writer = !pinned_ || !(writer == writer_);
+    const std::uint32_t epoch = mirror_.epoch();
+    const bool had_tiles = mirror_.tiles() > 0;
+    v = mirror_.add(msg, now_ns);
+    if (v) {
+      if (new_writer) {
+        writer_ = writer;
+        pinned_ = true;
+        ++counters_.map_writer_changes;
+      }
+      if (had_tiles && mirror_.epoch() != epoch) ++counters_.map_epoch_resets;
+    }
+  }
+  count(v.reason);
+  return v;
+}
+
+PathResult DdsIntake::on_path(const dozer_msgs::msg::NominalPath& msg, double t_fit, std::int64_t now_ns,
+                              const WriterId& writer) {
   ++counters_.paths;
-  control_intake::to_buffer(msg, path_);
-  path_.t_fit = t_fit;
-  const PathCheck c = mirror_.check(path_);
-  path_.rejected = !c.accepted;
-  if (path_.rejected) ++counters_.paths_rejected;
-  if (check != nullptr) *check = c;
-  return path_;
+  PathResult r;
+  r.verdict = mirror_.bounds(msg, now_ns);
+  if (r.verdict) {
+    control_intake::to_buffer(msg, path_);
+    path_.t_fit = t_fit;
+    r.check = mirror_.check(path_);
+    path_.rejected = !r.check.accepted;
+    if (path_.rejected) {
+      char b[160];
+      std::snprintf(b, sizeof b, "%d of %d points off the map by > %g m (max %.3f m)", r.check.bad, r.check.checked,
+                    mirror_.params().tolerance, r.check.max_abs_dev);
+      r.verdict = {PathReject::kMap, b};
+    }
+  }
+  const bool from_mapping = !pinned_ || writer.same_participant(writer_);
+  if (!from_mapping && r.verdict.reason != PathReject::kMap && r.verdict) {
+    r.verdict = {PathReject::kWriter, "not from the mapping participant"};
+  }
+  count(r.verdict.reason);
+  // A map-rejected path of the mapping peer goes to the loop marked rejected (it drops the
+  // feedforward and shows FAULT_PATH_REJECTED); anything else refused never reaches it.
+  if (r.verdict || (r.verdict.reason == PathReject::kMap && from_mapping)) r.path = &path_;
+  return r;
 }
 
 }  // namespace dozer::control_rt

@@ -6,6 +6,7 @@
 #include <fastdds/dds/core/condition/StatusCondition.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <string>
 
@@ -17,7 +18,9 @@ namespace detail {
 eprosima::fastdds::dds::DataWriter* create_writer(Participant& p, eprosima::fastdds::dds::Topic& t,
                                                   const std::string& qos_profile);
 eprosima::fastdds::dds::DataReader* create_reader(Participant& p, eprosima::fastdds::dds::Topic& t,
-                                                  const std::string& qos_profile);
+                                                  const std::string& qos_profile,
+                                                  eprosima::fastdds::dds::DataReaderListener* listener,
+                                                  const eprosima::fastdds::dds::StatusMask& mask);
 void delete_writer(Participant& p, eprosima::fastdds::dds::DataWriter* w);
 void delete_reader(Participant& p, eprosima::fastdds::dds::DataReader* r);
 }  // namespace detail
@@ -59,10 +62,15 @@ class Reader {
   using Sample = typename PubSubType::type;
 
   // Throws ProfileError when `qos_profile` is not a data_reader profile of the loaded XML.
-  Reader(Participant& participant, const std::string& topic_name, const std::string& qos_profile)
+  // `listener` (optional, for the statuses in `mask`) is attached at creation, so it sees the
+  // matches made while the reader is created (writers already discovered); it must outlive
+  // the reader.
+  Reader(Participant& participant, const std::string& topic_name, const std::string& qos_profile,
+         eprosima::fastdds::dds::DataReaderListener* listener = nullptr,
+         const eprosima::fastdds::dds::StatusMask& mask = eprosima::fastdds::dds::StatusMask::none())
       : participant_(participant),
         reader_(detail::create_reader(participant, participant.topic<PubSubType>(topic_name),
-                                      qos_profile)) {}
+                                      qos_profile, listener, mask)) {}
   ~Reader() { detail::delete_reader(participant_, reader_); }
   Reader(const Reader&) = delete;
   Reader& operator=(const Reader&) = delete;
