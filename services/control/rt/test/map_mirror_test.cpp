@@ -318,5 +318,25 @@ TEST(MapMirror, OlderRevisionIsRefusedUnlessItsGroundIsNewer) {
   EXPECT_EQ(m.tiles(), 1u);
 }
 
+TEST(MapMirror, ConfigLimitsAreReadAndBadValuesNameTheKey) {
+  const auto p = config::load_string<MapCheckParams>(
+      "tile_cells: 32\nmax_tiles: 100\npath:\n  max_slope: 0.5\n  max_segments: 64\n", "control");
+  EXPECT_EQ(p.tile_cells, 32);
+  EXPECT_EQ(p.max_tiles, 100);
+  EXPECT_EQ(p.path.max_slope, 0.5);
+  EXPECT_EQ(p.path.max_segments, 64);
+  for (const char* bad : {"path:\n  max_slope: .inf\n", "path:\n  max_future_stamp: .nan\n",
+                          "tile_resolution: 0\n", "max_tiles_per_wake: 0\n", "path:\n  max_segments: 257\n",
+                          "max_check_points: -1\n", "keep_radius: .inf\n"}) {
+    try {
+      config::load_string<MapCheckParams>(bad, "control");
+      ADD_FAILURE() << "accepted: " << bad;
+    } catch (const config::Error& e) {
+      const std::string key = std::string(bad).substr(0, std::string(bad).find(':'));
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  }
+}
+
 }  // namespace
 }  // namespace dozer::control_rt
