@@ -16,7 +16,9 @@
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <string>
+#include <thread>
 
 #include "dozer_itest.hpp"
 #include "fault_report.hpp"
@@ -66,7 +68,10 @@ const char* mode_name(int m) {
 
 // dozer-mapping, dozer-control and dozer-sim (flat, engaged) in namespace `name`; runs `cases`
 // in order with fault_forge_map, then SIGTERMs control (recorded as `term_id`).
-void run_cases(const char* name, const Case* begin, const Case* end, const char* term_id) {
+// With `restart_mapping`, dozer-mapping is then killed (-9) and restarted: its new writer must take
+// over the mirror (once the old writer's lease expired) while control stays in AUTO.
+void run_cases(const char* name, const Case* begin, const Case* end, const char* term_id,
+               bool restart_mapping = false) {
   NetNamespace ns(name);
   const fs::path run = fs::temp_directory_path() / ("dozer_faults_" + std::string(name) + "_" + std::to_string(::getpid()));
   fs::remove_all(run);
@@ -157,6 +162,48 @@ void run_cases(const char* name, const Case* begin, const Case* end, const char*
     }
   }
 
+  std::optional<Process> mapping2;
+  if (restart_mapping && !hung) {
+    faults::FaultCase fc;
+    fc.id = "dds.tile.mapping_restart";
+    fc.group = "DDS inputs";
+    fc.fault = "dozer-mapping killed (-9) and restarted 1 s later: its new writer takes over the mirror";
+    fc.map_lost = "none";
+    const auto killed = mapping.kill_hard();
+    std::this_thread::sleep_for(milliseconds(1000));
+    mapping2.emplace("dozer-mapping", service_command(kMapping, {"--set", "store.directory=off"}), in_namespace(ns));
+    Process tool("forge-map_takeover", {binary("fault_forge_map"), "map_takeover", "--window", "20"}, in_namespace(ns));
+    const auto line = tool.wait_for_line(std::regex("^(RESULT|NOTREADY)"), milliseconds(60000), Stream::kStdout);
+    tool.stop(milliseconds(1000));
+    std::optional<JsonValue> result;
+    if (line && line->text.rfind("RESULT ", 0) == 0) result = parse_json(line->text.substr(7));
+    if (result) {
+      const JsonValue& r = *result;
+      std::cout << "FORGE map_takeover: " << line->text << "\n";
+      fc.detected = flag(r, "detected");
+      // From the kill: the tool started after the restart; its t_detect counts from its own start.
+      const double tool_start_ms = std::chrono::duration<double, std::milli>(tool.started() - killed).count();
+      fc.t_detect_ms = fc.detected ? tool_start_ms + num(r, "t_detect_ms") : faults::kNotApplicable;
+      fc.mode = mode_name(static_cast<int>(num(r, "mode_end")));
+      fc.hang = num(r, "health_gap_s") > 3.0;
+      fc.operator_sees = "log \"map tiles: mapping writer pinned\", Health map_writer_changes +1";
+      char note[256];
+      std::snprintf(note, sizeof note, "new writer pinned %.1f s after the kill (lease 3 s); mirrored tiles %g → %g",
+                    fc.t_detect_ms * 1e-3, num(r, "mirrored_before"), num(r, "mirrored_after"));
+      fc.note = note;
+      EXPECT_TRUE(fc.detected) << "the restarted mapping never took over the mirror";
+      EXPECT_LT(fc.t_detect_ms, 15000.0);
+      EXPECT_FALSE(flag(r, "faulted"));
+      EXPECT_FALSE(flag(r, "left_auto")) << "control left AUTO on a mapping restart";
+      EXPECT_GE(num(r, "mirrored_after"), num(r, "mirrored_before")) << "the restart lost mirrored tiles";
+      EXPECT_FALSE(fc.hang);
+    } else {
+      fc.note = line ? line->text : "fault_forge_map gave no result";
+      ADD_FAILURE() << "map_takeover: " << fc.note;
+    }
+    faults::record(fc);
+  }
+
   // SIGTERM ends dozer-control (within 5 s).
   const auto st = control.stop(milliseconds(5000));
   faults::FaultCase term;
@@ -172,11 +219,12 @@ void run_cases(const char* name, const Case* begin, const Case* end, const char*
   EXPECT_TRUE(st.exited && st.exit_code == 0) << "dozer-control did not end on SIGTERM: " << st.describe();
   sim.stop(milliseconds(3000));
   mapping.stop(milliseconds(3000));
+  if (mapping2) mapping2->stop(milliseconds(3000));
   fs::remove_all(run);
 }
 
 TEST(ForgeMap, ForgedTilesAndPathsAreRejectedCountedAndNeverMoveTheBlade) {
-  run_cases("forgemap", std::begin(kCases), std::end(kCases), "dds.sigterm_after_forgeries");
+  run_cases("forgemap", std::begin(kCases), std::end(kCases), "dds.sigterm_after_forgeries", true);
 }
 
 TEST(ForgeMap, TileFloodLeavesTheWaitSetFreeForADisengage) {

@@ -19,6 +19,9 @@
 //   path_1e300       the newest genuine path with g2 = 1e300 in its first segment, at 5 Hz
 //   path_s_range     a path over s ∈ [−1e12, 1e12] (two segments), at 5 Hz
 //   path_knots       a path of 256 segments 1 mm apart and one of 8 segments over 5 km, at 5 Hz
+//   map_takeover     nothing forged: dozer-mapping was just killed and restarted; waits (the
+//                    window) until dozer-control's Health shows a new mapping writer pinned
+//                    (map_writer_changes grows): "detected" is the takeover
 //   tile_flood       200 tiles declaring 1024×1024 cells around the machine, then 0.2 s later a
 //                    disengage (OperatorCommand engage = false, a fresh seq and stamp) at 10 Hz:
 //                    the time until ControlStatus leaves AUTO is the disengage latency
@@ -145,14 +148,14 @@ int main(int argc, char** argv) {
   }
   static const char* kCases[] = {"tile_oversize", "tile_nan_res", "tile_nan_origin", "tile_epoch_max",
                                  "path_future",   "path_huge",    "path_1e300",      "path_s_range",
-                                 "path_knots",    "tile_flood"};
+                                 "path_knots",    "tile_flood",   "map_takeover"};
   bool known = false;
   for (const char* c : kCases) known = known || kase == c;
   if (!known) {
     std::fprintf(stderr, "unknown case %s\n", kase.c_str());
     return 2;
   }
-  const bool tile_case = kase.rfind("tile_", 0) == 0 && kase != "tile_epoch_max";
+  const bool tile_case = kase.rfind("tile_", 0) == 0 && kase != "tile_epoch_max";  // map_takeover: below
 
   dozer::dds::ParticipantOptions po;
   po.name = "fault_forge_map";
@@ -220,7 +223,8 @@ int main(int argc, char** argv) {
                 last_path ? 1 : 0);
     return 3;
   }
-  const std::string prefix = tile_case ? "tiles_rejected" : "paths_rejected";
+  const bool takeover = kase == "map_takeover";
+  const std::string prefix = takeover ? "map_writer_changes" : tile_case ? "tiles_rejected" : "paths_rejected";
   const msg::Health health0 = *last_health;
   const std::int64_t rejected0 = counter_sum(*last_health, prefix);
   const std::int64_t mirrored0 = counter(*last_health, "map_tiles_mirrored");
@@ -347,6 +351,7 @@ int main(int argc, char** argv) {
       const std::int64_t r = counter_sum(*last_health, prefix);
       if (r > rejected0 && std::isnan(t_detect)) t_detect = since(t0);
       rejected_end = r;
+      if (takeover && !std::isnan(t_detect)) break;  // done: the new writer is pinned
     }
     if (last_status && last_status->cycle() != status_cycle) {
       status_cycle = last_status->cycle();

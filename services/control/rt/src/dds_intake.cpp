@@ -74,7 +74,9 @@ PathResult DdsIntake::on_path(const dozer_msgs::msg::NominalPath& msg, double t_
       r.verdict = {PathReject::kMap, b};
     }
   }
-  const bool from_mapping = !pinned_ || writer.same_participant(writer_);
+  // Once a tile writer is pinned, paths come from its participant — unless it is gone (a
+  // restarted mapping's paths are taken before its first tile re-pins it).
+  const bool from_mapping = !pinned_ || writer.same_participant(writer_) || (alive_ && !alive_(writer_));
   if (!from_mapping && r.verdict.reason != PathReject::kMap && r.verdict) {
     r.verdict = {PathReject::kWriter, "not from the mapping participant"};
   }

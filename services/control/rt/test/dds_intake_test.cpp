@@ -130,9 +130,15 @@ TEST_F(DdsIntakeTest, ARestartedMappingTakesOverOnceTheOldWriterIsGone) {
   alive.insert(kRestarted.guid);
   // The old writer still matched (its lease not yet expired): the new one waits.
   EXPECT_EQ(intake.on_tile(flat_tile(1), kNow, kRestarted).reason, TileReject::kWriter);
+  EXPECT_EQ(intake.on_path(flat_path(0.0), 1.0, kNow, writer(5, 2)).verdict.reason, PathReject::kWriter);
   alive.erase(kMappingTiles.guid);
+  // Its paths are taken once the old writer is gone, before its first tile pins it.
+  const WriterId restarted_paths = writer(5, 2);
+  EXPECT_NE(intake.on_path(flat_path(0.0), 1.0, kNow, restarted_paths).path, nullptr);
   ASSERT_TRUE(intake.on_tile(flat_tile(1), kNow, kRestarted));
   EXPECT_EQ(intake.mirror().tiles(), 2u);  // same epoch: the old tiles stay
+  EXPECT_NE(intake.on_path(flat_path(0.0), 1.0, kNow, restarted_paths).path, nullptr);
+  EXPECT_EQ(intake.on_path(flat_path(0.0), 1.0, kNow, kForger).verdict.reason, PathReject::kWriter);
   EXPECT_EQ(intake.counters().map_writer_changes, 2u);
   // The old writer's GUID (were it to come back) is now "another writer".
   alive.insert(kMappingTiles.guid);
