@@ -12,10 +12,11 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
 #include <mutex>
-#include <vector>
 #include <optional>
 #include <thread>
+#include <vector>
 
 #include "dozer/control/machine_model.hpp"
 #include "dozer/control_rt/config.hpp"
@@ -32,7 +33,6 @@
 #include "dozer_msgs/msg/NominalPathPubSubTypes.h"
 #include "dozer_msgs/msg/OperatorCommandPubSubTypes.h"
 #include "dozer_msgs/msg/VehicleStatePubSubTypes.h"
-#include <fastdds/dds/subscriber/DataReaderListener.hpp>
 
 namespace {
 
@@ -52,7 +52,10 @@ class ControlApp {
         status_(ctx.participant, "rt/dozer/control/status", "control_status"),
         op_reader_(ctx.participant, "rt/dozer/operator/command", "operator_command"),
         path_reader_(ctx.participant, "rt/dozer/reference/nominal_path", "nominal_path"),
-        tile_reader_(ctx.participant, "rt/dozer/map/tiles", "map_tiles", &tile_writers_,
+        tile_reader_(ctx.participant,
+                     "rt/dozer/map/tiles",
+                     "map_tiles",
+                     &tile_writers_,
                      eprosima::fastdds::dds::StatusMask::subscription_matched()),
         publisher_(loop_, vehicle_, status_, cfg_.rt.nmea, [this] {
           health_guard_.set_trigger_value(true);
@@ -64,7 +67,8 @@ class ControlApp {
     ctx.loop.add(more_tiles_, [this] { on_tile(); });
     // The mapping writer's liveliness (DdsIntake pins one writer of tiles): matched-publication
     // events (tile_writers_, attached when the reader was created) read on the wait-set thread.
-    dds_.set_writer_alive([this](const dozer::control_rt::WriterId& w) { return tile_writers_.alive(w); });
+    dds_.set_writer_alive(
+        [this](const dozer::control_rt::WriterId& w) { return tile_writers_.alive(w); });
     ctx.loop.add(health_guard_, [this] { on_health(); });
     dozer::control_rt::log_transports(loop_, cfg_.rt, cfg_.control.period);
     publisher_thread_ = std::thread([this] { publisher_.run(stop_); });
@@ -113,11 +117,13 @@ class ControlApp {
       // Fit time (wall clock) → the loop's monotonic clock; a stamp ahead of now (within the
       // tolerance the intake allows) counts as fitted now, never as fresh for longer.
       const std::int64_t now_ns = dozer::dds::now_ns();
-      const std::int64_t age_ns = std::max<std::int64_t>(0, now_ns - dozer::dds::to_ns(m.header().stamp()));
+      const std::int64_t age_ns =
+          std::max<std::int64_t>(0, now_ns - dozer::dds::to_ns(m.header().stamp()));
       const double t_fit = static_cast<double>(dozer::rt::monotonic_ns() - age_ns) * 1e-9;
       const auto r = dds_.on_path(m, t_fit, now_ns, writer_id(info));
       if (!r.verdict) {
-        warn_limited(last_path_warn_, "nominal path {} rejected ({}): {} [{} paths rejected so far]", m.seq(),
+        warn_limited(last_path_warn_,
+                     "nominal path {} rejected ({}): {} [{} paths rejected so far]", m.seq(),
                      dozer::control_rt::to_string(r.verdict.reason), r.verdict.detail,
                      dds_.counters().paths_rejected);
       }
@@ -140,13 +146,15 @@ class ControlApp {
       ++taken;
       const auto v = dds_.on_tile(m, dozer::dds::now_ns(), writer_id(info));
       if (!v) {
-        warn_limited(last_tile_warn_, "map tile ({}, {}) rejected ({}): {} [{} tiles rejected so far]",
-                     m.tile_ix(), m.tile_iy(), dozer::control_rt::to_string(v.reason), v.detail,
+        warn_limited(last_tile_warn_,
+                     "map tile ({}, {}) rejected ({}): {} [{} tiles rejected so far]", m.tile_ix(),
+                     m.tile_iy(), dozer::control_rt::to_string(v.reason), v.detail,
                      dds_.counters().tiles_rejected);
       }
     }
     if (dds_.counters().map_writer_changes != pins) {
-      spdlog::info("map tiles: mapping writer pinned ({} so far)", dds_.counters().map_writer_changes);
+      spdlog::info("map tiles: mapping writer pinned ({} so far)",
+                   dds_.counters().map_writer_changes);
     }
     if (taken >= cfg_.map_check.max_tiles_per_wake) {
       dds_.note_tiles_deferred();
@@ -163,7 +171,8 @@ class ControlApp {
 
   // One warning per second at most per kind (the counters in Health carry the totals).
   template <typename... Args>
-  static void warn_limited(std::chrono::steady_clock::time_point& last, spdlog::format_string_t<Args...> f,
+  static void warn_limited(std::chrono::steady_clock::time_point& last,
+                           spdlog::format_string_t<Args...> f,
                            Args&&... args) {
     const auto now = std::chrono::steady_clock::now();
     if (now - last < std::chrono::seconds(1)) return;
@@ -188,18 +197,20 @@ class ControlApp {
   // The writers of tiles currently matched (Fast DDS's listener thread adds and removes them).
   class MatchedWriters : public eprosima::fastdds::dds::DataReaderListener {
    public:
-    void on_subscription_matched(eprosima::fastdds::dds::DataReader*,
-                                 const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
+    void on_subscription_matched(
+        eprosima::fastdds::dds::DataReader*,
+        const eprosima::fastdds::dds::SubscriptionMatchedStatus& s) override {
       dozer::control_rt::WriterId w;
-      for (std::size_t i = 0; i < w.guid.size(); ++i) w.guid[i] = s.last_publication_handle.value[i];
+      for (std::size_t i = 0; i < w.guid.size(); ++i)
+        w.guid[i] = s.last_publication_handle.value[i];
       std::lock_guard lock(mutex_);
       if (s.current_count_change > 0) {
         writers_.push_back(w);
       } else if (s.current_count_change < 0) {
         writers_.erase(std::remove(writers_.begin(), writers_.end(), w), writers_.end());
       }
-      spdlog::info("map tiles: writer {}matched ({} writers)", s.current_count_change < 0 ? "un" : "",
-                   writers_.size());
+      spdlog::info("map tiles: writer {}matched ({} writers)",
+                   s.current_count_change < 0 ? "un" : "", writers_.size());
     }
     bool alive(const dozer::control_rt::WriterId& w) const {
       std::lock_guard lock(mutex_);

@@ -31,9 +31,9 @@ namespace fs = std::filesystem;
 using std::chrono::milliseconds;
 
 struct Case {
-  const char* name;  // fault_forge_map CASE
-  const char* id;    // fault matrix id
-  const char* fault; // what was injected
+  const char* name;   // fault_forge_map CASE
+  const char* id;     // fault matrix id
+  const char* fault;  // what was injected
 };
 
 const Case kCases[] = {
@@ -45,12 +45,14 @@ const Case kCases[] = {
     {"path_future", "dds.path.future_stamp", "NominalPath stamped a year ahead (5 Hz)"},
     {"path_huge", "dds.path.huge_coefficients", "NominalPath with g1=50, g2=1e4, g3=1e6 (5 Hz)"},
     {"path_1e300", "dds.path.coefficient_1e300", "NominalPath with g2=1e300 (5 Hz)"},
-    {"path_knots", "dds.path.knots", "NominalPath of 256 knots 1 mm apart / 8 knots over 5 km (5 Hz)"},
+    {"path_knots", "dds.path.knots",
+     "NominalPath of 256 knots 1 mm apart / 8 knots over 5 km (5 Hz)"},
     {"path_s_range", "dds.path.s_range_1e12", "NominalPath over s in [-1e12, 1e12] (5 Hz)"},
 };
 // Its own process set: the disengage ends AUTO.
 const Case kFlood[] = {
-    {"tile_flood", "dds.tile.flood", "200 MapTiles declaring 1024x1024 cells, a disengage 0.2 s into the flood"},
+    {"tile_flood", "dds.tile.flood",
+     "200 MapTiles declaring 1024x1024 cells, a disengage 0.2 s into the flood"},
 };
 
 double num(const JsonValue& v, const char* key) {
@@ -70,22 +72,29 @@ const char* mode_name(int m) {
 // in order with fault_forge_map, then SIGTERMs control (recorded as `term_id`).
 // With `restart_mapping`, dozer-mapping is then killed (-9) and restarted: its new writer must take
 // over the mirror (once the old writer's lease expired) while control stays in AUTO.
-void run_cases(const char* name, const Case* begin, const Case* end, const char* term_id,
+void run_cases(const char* name,
+               const Case* begin,
+               const Case* end,
+               const char* term_id,
                bool restart_mapping = false) {
   NetNamespace ns(name);
-  const fs::path run = fs::temp_directory_path() / ("dozer_faults_" + std::string(name) + "_" + std::to_string(::getpid()));
+  const fs::path run = fs::temp_directory_path() /
+                       ("dozer_faults_" + std::string(name) + "_" + std::to_string(::getpid()));
   fs::remove_all(run);
-  Process mapping("dozer-mapping", service_command(kMapping, {"--set", "store.directory=off"}), in_namespace(ns));
+  Process mapping("dozer-mapping", service_command(kMapping, {"--set", "store.directory=off"}),
+                  in_namespace(ns));
   ASSERT_TRUE(mapping.wait_for_line(std::regex("started"), milliseconds(15000)));
   Process control("dozer-control", service_command(kControl), in_namespace(ns));
   ASSERT_TRUE(control.wait_for_line(std::regex("rt loop running"), milliseconds(15000)));
   // flat: the operator engages at 2 m (≈ 6.5 s); the pass lasts ≈ 90 s, enough for every case.
-  Process sim("dozer-sim",
-              {binary("dozer-sim"), "--config", source_path("config/sim.yaml"), "--scenario",
-               source_path("config/scenarios/flat.yaml"), "--duration", "110", "--out", run.string(), "--set",
-               "sim.realtime.fifo_priority=70", "--set", "sim.realtime.lock_memory=true"},
-              in_namespace(ns));
-  ASSERT_TRUE(control.wait_for_line(std::regex("mode AUTO_(LOADING|CARRYING)"), milliseconds(30000)))
+  Process sim(
+      "dozer-sim",
+      {binary("dozer-sim"), "--config", source_path("config/sim.yaml"), "--scenario",
+       source_path("config/scenarios/flat.yaml"), "--duration", "110", "--out", run.string(),
+       "--set", "sim.realtime.fifo_priority=70", "--set", "sim.realtime.lock_memory=true"},
+      in_namespace(ns));
+  ASSERT_TRUE(
+      control.wait_for_line(std::regex("mode AUTO_(LOADING|CARRYING)"), milliseconds(30000)))
       << "no AUTO after the scenario's engage";
 
   bool hung = false;  // once control hung, later cases cannot be judged
@@ -101,9 +110,10 @@ void run_cases(const char* name, const Case* begin, const Case* end, const char*
     std::optional<JsonValue> result;
     std::string raw;
     if (!hung) {
-      Process tool(std::string("forge-") + c.name, {binary("fault_forge_map"), c.name, "--window", "4"},
-                   in_namespace(ns));
-      const auto line = tool.wait_for_line(std::regex("^(RESULT|NOTREADY)"), milliseconds(45000), Stream::kStdout);
+      Process tool(std::string("forge-") + c.name,
+                   {binary("fault_forge_map"), c.name, "--window", "4"}, in_namespace(ns));
+      const auto line = tool.wait_for_line(std::regex("^(RESULT|NOTREADY)"), milliseconds(45000),
+                                           Stream::kStdout);
       tool.stop(milliseconds(1000));
       if (line && line->text.rfind("RESULT ", 0) == 0) {
         raw = line->text;
@@ -128,21 +138,27 @@ void run_cases(const char* name, const Case* begin, const Case* end, const char*
     fc.hang = gap > 3.0;
     hung = hung || fc.hang;
     const bool flood = std::string(c.name) == "tile_flood";
-    const bool tile = std::string(c.name).rfind("tile", 0) == 0 && !std::string(c.name).ends_with("epoch_max");
-    fc.operator_sees = !fc.detected ? "nothing" : tile ? "Health: tiles_rejected_* counters"
-                                                       : "Health: paths_rejected_* counters";
+    const bool tile =
+        std::string(c.name).rfind("tile", 0) == 0 && !std::string(c.name).ends_with("epoch_max");
+    fc.operator_sees = !fc.detected ? "nothing"
+                       : tile       ? "Health: tiles_rejected_* counters"
+                                    : "Health: paths_rejected_* counters";
     char note[512];
     const JsonValue* reasons = r.find("reasons");
-    std::snprintf(note, sizeof note, "%s; rejected %g, edge moved %.3f m, z_G moved %.3f m, valve 0 in AUTO %.2f s, "
+    std::snprintf(note, sizeof note,
+                  "%s; rejected %g, edge moved %.3f m, z_G moved %.3f m, valve 0 in AUTO %.2f s, "
                   "Health gap %.2f s",
-                  reasons != nullptr ? reasons->string.c_str() : "", num(r, "rejected"), num(r, "dz_edge_max"), num(r, "dz_G_max"), num(r, "zero_valve_auto_s"), gap);
+                  reasons != nullptr ? reasons->string.c_str() : "", num(r, "rejected"),
+                  num(r, "dz_edge_max"), num(r, "dz_G_max"), num(r, "zero_valve_auto_s"), gap);
     fc.note = note;
     if (flood) {
       const double latency = num(r, "t_left_auto_ms") - num(r, "t_disengage_ms");
       fc.note += "; disengage processed after " +
-                 (flag(r, "left_auto") ? std::to_string(static_cast<int>(latency)) + " ms" : std::string("never"));
+                 (flag(r, "left_auto") ? std::to_string(static_cast<int>(latency)) + " ms"
+                                       : std::string("never"));
       fc.t_neutral_ms = flag(r, "left_auto") ? num(r, "t_left_auto_ms") : faults::kNotApplicable;
-      EXPECT_TRUE(flag(r, "left_auto")) << "the disengage sent during the flood was never processed";
+      EXPECT_TRUE(flag(r, "left_auto"))
+          << "the disengage sent during the flood was never processed";
       EXPECT_LT(latency, 1000.0) << "disengage during the flood took " << latency << " ms";
     } else {
       EXPECT_FALSE(flag(r, "left_auto")) << "control left AUTO because of a forged input";
@@ -158,7 +174,8 @@ void run_cases(const char* name, const Case* begin, const Case* end, const char*
     EXPECT_FALSE(flag(r, "nonfinite")) << "non-finite reference or command in ControlStatus";
     if (std::string(c.name) == "tile_epoch_max") {
       EXPECT_GE(num(r, "mirrored_after"), num(r, "mirrored_before")) << "genuine tiles dropped";
-      EXPECT_LE(num(r, "genuine_tiles_rejected"), 1.0) << "genuine tiles rejected after the forged epoch";
+      EXPECT_LE(num(r, "genuine_tiles_rejected"), 1.0)
+          << "genuine tiles rejected after the forged epoch";
     }
   }
 
@@ -167,13 +184,17 @@ void run_cases(const char* name, const Case* begin, const Case* end, const char*
     faults::FaultCase fc;
     fc.id = "dds.tile.mapping_restart";
     fc.group = "DDS inputs";
-    fc.fault = "dozer-mapping killed (-9) and restarted 1 s later: its new writer takes over the mirror";
+    fc.fault =
+        "dozer-mapping killed (-9) and restarted 1 s later: its new writer takes over the mirror";
     fc.map_lost = "none";
     const auto killed = mapping.kill_hard();
     std::this_thread::sleep_for(milliseconds(1000));
-    mapping2.emplace("dozer-mapping", service_command(kMapping, {"--set", "store.directory=off"}), in_namespace(ns));
-    Process tool("forge-map_takeover", {binary("fault_forge_map"), "map_takeover", "--window", "20"}, in_namespace(ns));
-    const auto line = tool.wait_for_line(std::regex("^(RESULT|NOTREADY)"), milliseconds(60000), Stream::kStdout);
+    mapping2.emplace("dozer-mapping", service_command(kMapping, {"--set", "store.directory=off"}),
+                     in_namespace(ns));
+    Process tool("forge-map_takeover",
+                 {binary("fault_forge_map"), "map_takeover", "--window", "20"}, in_namespace(ns));
+    const auto line =
+        tool.wait_for_line(std::regex("^(RESULT|NOTREADY)"), milliseconds(60000), Stream::kStdout);
     tool.stop(milliseconds(1000));
     std::optional<JsonValue> result;
     if (line && line->text.rfind("RESULT ", 0) == 0) result = parse_json(line->text.substr(7));
@@ -182,20 +203,23 @@ void run_cases(const char* name, const Case* begin, const Case* end, const char*
       std::cout << "FORGE map_takeover: " << line->text << "\n";
       fc.detected = flag(r, "detected");
       // From the kill: the tool started after the restart; its t_detect counts from its own start.
-      const double tool_start_ms = std::chrono::duration<double, std::milli>(tool.started() - killed).count();
+      const double tool_start_ms =
+          std::chrono::duration<double, std::milli>(tool.started() - killed).count();
       fc.t_detect_ms = fc.detected ? tool_start_ms + num(r, "t_detect_ms") : faults::kNotApplicable;
       fc.mode = mode_name(static_cast<int>(num(r, "mode_end")));
       fc.hang = num(r, "health_gap_s") > 3.0;
       fc.operator_sees = "log \"map tiles: mapping writer pinned\", Health map_writer_changes +1";
       char note[256];
-      std::snprintf(note, sizeof note, "new writer pinned %.1f s after the kill (lease 3 s); mirrored tiles %g → %g",
+      std::snprintf(note, sizeof note,
+                    "new writer pinned %.1f s after the kill (lease 3 s); mirrored tiles %g → %g",
                     fc.t_detect_ms * 1e-3, num(r, "mirrored_before"), num(r, "mirrored_after"));
       fc.note = note;
       EXPECT_TRUE(fc.detected) << "the restarted mapping never took over the mirror";
       EXPECT_LT(fc.t_detect_ms, 15000.0);
       EXPECT_FALSE(flag(r, "faulted"));
       EXPECT_FALSE(flag(r, "left_auto")) << "control left AUTO on a mapping restart";
-      EXPECT_GE(num(r, "mirrored_after"), num(r, "mirrored_before")) << "the restart lost mirrored tiles";
+      EXPECT_GE(num(r, "mirrored_after"), num(r, "mirrored_before"))
+          << "the restart lost mirrored tiles";
       EXPECT_FALSE(fc.hang);
     } else {
       fc.note = line ? line->text : "fault_forge_map gave no result";
@@ -216,7 +240,8 @@ void run_cases(const char* name, const Case* begin, const Case* end, const char*
   term.hang = !st.exited;
   term.note = st.describe();
   faults::record(term);
-  EXPECT_TRUE(st.exited && st.exit_code == 0) << "dozer-control did not end on SIGTERM: " << st.describe();
+  EXPECT_TRUE(st.exited && st.exit_code == 0)
+      << "dozer-control did not end on SIGTERM: " << st.describe();
   sim.stop(milliseconds(3000));
   mapping.stop(milliseconds(3000));
   if (mapping2) mapping2->stop(milliseconds(3000));

@@ -56,7 +56,7 @@ namespace {
 namespace msg = dozer_msgs::msg;
 using Clock = std::chrono::steady_clock;
 
-constexpr int kCells = 64;          // the mapping's tile geometry (config/control.yaml)
+constexpr int kCells = 64;           // the mapping's tile geometry (config/control.yaml)
 constexpr float kResolution = 0.2F;  // [m/cell]
 constexpr double kTileSide = kCells * kResolution;
 
@@ -81,7 +81,8 @@ std::string grown(const msg::Health& before, const msg::Health& after, const std
     const std::string name = c.name().to_string();
     if (name.rfind(prefix, 0) != 0 || name == prefix) continue;
     const std::int64_t b = std::max<std::int64_t>(0, counter(before, name));
-    if (c.value() > b) out += (out.empty() ? "" : ", ") + name + " +" + std::to_string(c.value() - b);
+    if (c.value() > b)
+      out += (out.empty() ? "" : ", ") + name + " +" + std::to_string(c.value() - b);
   }
   return out;
 }
@@ -93,11 +94,13 @@ std::int64_t counter(const msg::Health& h, const std::string& name) {
   return -1;
 }
 
-bool is_auto(std::uint8_t mode) { return mode == 2 || mode == 3; }
+bool is_auto(std::uint8_t mode) {
+  return mode == 2 || mode == 3;
+}
 
 // A tile message; `cells` declared and encoded, one observed cell at z.
-msg::MapTile make_tile(std::int32_t ix, std::int32_t iy, std::uint16_t cells, std::uint32_t epoch,
-                       float z) {
+msg::MapTile make_tile(
+    std::int32_t ix, std::int32_t iy, std::uint16_t cells, std::uint32_t epoch, float z) {
   dozer::maptile::TileLayers l;
   l.resize(cells, cells);
   l.z[0] = z;
@@ -146,32 +149,34 @@ int main(int argc, char** argv) {
   for (int i = 2; i + 1 < argc; i += 2) {
     if (std::strcmp(argv[i], "--window") == 0) window = std::stod(argv[i + 1]);
   }
-  static const char* kCases[] = {"tile_oversize", "tile_nan_res", "tile_nan_origin", "tile_epoch_max",
-                                 "path_future",   "path_huge",    "path_1e300",      "path_s_range",
-                                 "path_knots",    "tile_flood",   "map_takeover"};
+  static const char* kCases[] = {"tile_oversize",  "tile_nan_res", "tile_nan_origin",
+                                 "tile_epoch_max", "path_future",  "path_huge",
+                                 "path_1e300",     "path_s_range", "path_knots",
+                                 "tile_flood",     "map_takeover"};
   bool known = false;
   for (const char* c : kCases) known = known || kase == c;
   if (!known) {
     std::fprintf(stderr, "unknown case %s\n", kase.c_str());
     return 2;
   }
-  const bool tile_case = kase.rfind("tile_", 0) == 0 && kase != "tile_epoch_max";  // map_takeover: below
+  const bool tile_case =
+      kase.rfind("tile_", 0) == 0 && kase != "tile_epoch_max";  // map_takeover: below
 
   dozer::dds::ParticipantOptions po;
   po.name = "fault_forge_map";
   dozer::dds::Participant participant(po);
   dozer::dds::Writer<msg::MapTilePubSubType> tiles(participant, "rt/dozer/map/tiles", "map_tiles");
-  dozer::dds::Writer<msg::NominalPathPubSubType> paths(participant, "rt/dozer/reference/nominal_path",
-                                                      "nominal_path");
+  dozer::dds::Writer<msg::NominalPathPubSubType> paths(
+      participant, "rt/dozer/reference/nominal_path", "nominal_path");
   dozer::dds::Writer<msg::OperatorCommandPubSubType> op(participant, "rt/dozer/operator/command",
-                                                       "operator_command");
+                                                        "operator_command");
   dozer::dds::Reader<msg::HealthPubSubType> health(participant, "rt/dozer/health", "health");
   dozer::dds::Reader<msg::ControlStatusPubSubType> status(participant, "rt/dozer/control/status",
-                                                         "control_status");
+                                                          "control_status");
   dozer::dds::Reader<msg::VehicleStatePubSubType> vehicle(participant, "rt/dozer/state/vehicle",
-                                                         "vehicle_state");
-  dozer::dds::Reader<msg::NominalPathPubSubType> genuine(participant, "rt/dozer/reference/nominal_path",
-                                                        "nominal_path");
+                                                          "vehicle_state");
+  dozer::dds::Reader<msg::NominalPathPubSubType> genuine(
+      participant, "rt/dozer/reference/nominal_path", "nominal_path");
 
   // State seen so far (polled every 2 ms).
   std::optional<msg::Health> last_health;
@@ -188,7 +193,8 @@ int main(int argc, char** argv) {
       if (h.service().to_string() != "dozer-control") continue;
       const auto now = Clock::now();
       if (in_window && last_health) {
-        max_health_gap = std::max(max_health_gap, std::chrono::duration<double>(now - last_health_t).count());
+        max_health_gap =
+            std::max(max_health_gap, std::chrono::duration<double>(now - last_health_t).count());
       }
       last_health = h;
       last_health_t = now;
@@ -217,14 +223,17 @@ int main(int argc, char** argv) {
     if (ready) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  if (!(last_status && is_auto(last_status->mode()) && last_health && have_pose && (!needs_path || last_path))) {
+  if (!(last_status && is_auto(last_status->mode()) && last_health && have_pose &&
+        (!needs_path || last_path))) {
     std::printf("NOTREADY auto=%d health=%d pose=%d path=%d\n",
-                last_status ? static_cast<int>(last_status->mode()) : -1, last_health ? 1 : 0, have_pose ? 1 : 0,
-                last_path ? 1 : 0);
+                last_status ? static_cast<int>(last_status->mode()) : -1, last_health ? 1 : 0,
+                have_pose ? 1 : 0, last_path ? 1 : 0);
     return 3;
   }
   const bool takeover = kase == "map_takeover";
-  const std::string prefix = takeover ? "map_writer_changes" : tile_case ? "tiles_rejected" : "paths_rejected";
+  const std::string prefix = takeover    ? "map_writer_changes"
+                             : tile_case ? "tiles_rejected"
+                                         : "paths_rejected";
   const msg::Health health0 = *last_health;
   const std::int64_t rejected0 = counter_sum(*last_health, prefix);
   const std::int64_t mirrored0 = counter(*last_health, "map_tiles_mirrored");
@@ -277,7 +286,8 @@ int main(int argc, char** argv) {
     return p;
   };
 
-  const msg::MapTile flood_tile = kase == "tile_flood" ? make_tile(kx, ky, 1024, 1, 0.0F) : msg::MapTile{};
+  const msg::MapTile flood_tile =
+      kase == "tile_flood" ? make_tile(kx, ky, 1024, 1, 0.0F) : msg::MapTile{};
 
   // Injection.
   const auto t0 = Clock::now();
@@ -314,7 +324,8 @@ int main(int argc, char** argv) {
   // The window: forged paths at 5 Hz, a disengage at 10 Hz (flood), observation.
   double t_detect = std::nan(""), t_left_auto = std::nan(""), t_disengage = std::nan("");
   double dz_edge_max = 0.0, dz_G_max = 0.0, zero_valve_auto = 0.0, zero_since = -1.0;
-  bool nonfinite = false, faulted = false, left_auto = false, path_phase = kase.rfind("path_", 0) == 0;
+  bool nonfinite = false, faulted = false, left_auto = false,
+       path_phase = kase.rfind("path_", 0) == 0;
   std::uint8_t mode_end = last_status->mode();
   std::uint64_t op_seq = 1000000;
   std::int64_t rejected_end = rejected0, mirrored_end = mirrored0, genuine_rej = 0;
@@ -357,7 +368,8 @@ int main(int argc, char** argv) {
       status_cycle = last_status->cycle();
       const auto& s = *last_status;
       mode_end = s.mode();
-      if (!std::isfinite(s.z_G()) || !std::isfinite(s.z_d()) || !std::isfinite(s.valve_command())) nonfinite = true;
+      if (!std::isfinite(s.z_G()) || !std::isfinite(s.z_d()) || !std::isfinite(s.valve_command()))
+        nonfinite = true;
       if (s.mode() == 4) faulted = true;
       if (!is_auto(s.mode()) && !left_auto) {
         left_auto = true;
@@ -378,21 +390,28 @@ int main(int argc, char** argv) {
   }
   const double health_age = std::chrono::duration<double>(Clock::now() - last_health_t).count();
   max_health_gap = std::max(max_health_gap, health_age);
-  if (kase != "tile_epoch_max" && last_health) mirrored_end = counter(*last_health, "map_tiles_mirrored");
+  if (kase != "tile_epoch_max" && last_health)
+    mirrored_end = counter(*last_health, "map_tiles_mirrored");
 
   std::printf(
       "RESULT {\"case\": \"%s\", \"detected\": %s, \"t_detect_ms\": %.1f, \"rejected\": %lld, "
-      "\"t_written_ms\": %.1f, \"left_auto\": %s, \"t_left_auto_ms\": %.1f, \"t_disengage_ms\": %.1f, "
+      "\"t_written_ms\": %.1f, \"left_auto\": %s, \"t_left_auto_ms\": %.1f, \"t_disengage_ms\": "
+      "%.1f, "
       "\"faulted\": %s, \"mode_end\": %d, \"dz_edge_max\": %.4f, \"dz_G_max\": %.4f, "
-      "\"zero_valve_auto_s\": %.3f, \"nonfinite\": %s, \"health_gap_s\": %.3f, \"mirrored_before\": %lld, "
+      "\"zero_valve_auto_s\": %.3f, \"nonfinite\": %s, \"health_gap_s\": %.3f, "
+      "\"mirrored_before\": %lld, "
       "\"mirrored_after\": %lld, \"genuine_tiles_rejected\": %lld, \"reasons\": \"%s\"}\n",
-      kase.c_str(), std::isnan(t_detect) ? "false" : "true", std::isnan(t_detect) ? -1.0 : t_detect * 1e3,
-      static_cast<long long>(rejected_end - rejected0), t_written * 1e3, left_auto ? "true" : "false",
-      std::isnan(t_left_auto) ? -1.0 : t_left_auto * 1e3, std::isnan(t_disengage) ? -1.0 : t_disengage * 1e3,
-      faulted ? "true" : "false", static_cast<int>(mode_end), dz_edge_max, dz_G_max, zero_valve_auto,
+      kase.c_str(), std::isnan(t_detect) ? "false" : "true",
+      std::isnan(t_detect) ? -1.0 : t_detect * 1e3,
+      static_cast<long long>(rejected_end - rejected0), t_written * 1e3,
+      left_auto ? "true" : "false", std::isnan(t_left_auto) ? -1.0 : t_left_auto * 1e3,
+      std::isnan(t_disengage) ? -1.0 : t_disengage * 1e3, faulted ? "true" : "false",
+      static_cast<int>(mode_end), dz_edge_max, dz_G_max, zero_valve_auto,
       nonfinite ? "true" : "false", max_health_gap, static_cast<long long>(mirrored0),
       static_cast<long long>(mirrored_end), static_cast<long long>(genuine_rej),
-      last_health ? (grown(health0, *last_health, "tiles_rejected") + "; " + grown(health0, *last_health, "paths_rejected")).c_str()
+      last_health ? (grown(health0, *last_health, "tiles_rejected") + "; " +
+                     grown(health0, *last_health, "paths_rejected"))
+                        .c_str()
                   : "");
   return 0;
 }

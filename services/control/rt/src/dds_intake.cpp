@@ -6,13 +6,27 @@ void DdsIntake::count(TileReject r) {
   DdsIntakeCounters& c = counters_;
   ++c.tiles_rejected;
   switch (r) {
-    case TileReject::kGeometry: ++c.tiles_rejected_geometry; break;
-    case TileReject::kFar: ++c.tiles_rejected_far; break;
-    case TileReject::kStamp: ++c.tiles_rejected_stamp; break;
-    case TileReject::kWriter: ++c.tiles_rejected_writer; break;
-    case TileReject::kFull: ++c.tiles_rejected_full; break;
-    case TileReject::kDecode: ++c.tiles_rejected_decode; break;
-    case TileReject::kNone: --c.tiles_rejected; break;
+    case TileReject::kGeometry:
+      ++c.tiles_rejected_geometry;
+      break;
+    case TileReject::kFar:
+      ++c.tiles_rejected_far;
+      break;
+    case TileReject::kStamp:
+      ++c.tiles_rejected_stamp;
+      break;
+    case TileReject::kWriter:
+      ++c.tiles_rejected_writer;
+      break;
+    case TileReject::kFull:
+      ++c.tiles_rejected_full;
+      break;
+    case TileReject::kDecode:
+      ++c.tiles_rejected_decode;
+      break;
+    case TileReject::kNone:
+      --c.tiles_rejected;
+      break;
   }
 }
 
@@ -20,17 +34,33 @@ void DdsIntake::count(PathReject r) {
   DdsIntakeCounters& c = counters_;
   ++c.paths_rejected;
   switch (r) {
-    case PathReject::kStamp: ++c.paths_rejected_stamp; break;
-    case PathReject::kShape: ++c.paths_rejected_shape; break;
-    case PathReject::kValues: ++c.paths_rejected_values; break;
-    case PathReject::kFar: ++c.paths_rejected_far; break;
-    case PathReject::kMap: ++c.paths_rejected_by_map; break;
-    case PathReject::kWriter: ++c.paths_rejected_writer; break;
-    case PathReject::kNone: --c.paths_rejected; break;
+    case PathReject::kStamp:
+      ++c.paths_rejected_stamp;
+      break;
+    case PathReject::kShape:
+      ++c.paths_rejected_shape;
+      break;
+    case PathReject::kValues:
+      ++c.paths_rejected_values;
+      break;
+    case PathReject::kFar:
+      ++c.paths_rejected_far;
+      break;
+    case PathReject::kMap:
+      ++c.paths_rejected_by_map;
+      break;
+    case PathReject::kWriter:
+      ++c.paths_rejected_writer;
+      break;
+    case PathReject::kNone:
+      --c.paths_rejected;
+      break;
   }
 }
 
-TileVerdict DdsIntake::on_tile(const dozer_msgs::msg::MapTile& msg, std::int64_t now_ns, const WriterId& writer) {
+TileVerdict DdsIntake::on_tile(const dozer_msgs::msg::MapTile& msg,
+                               std::int64_t now_ns,
+                               const WriterId& writer) {
   ++counters_.tiles_received;
   // The cheap checks first: a forged geometry is never decoded.
   TileVerdict v = mirror_.validate(msg, now_ns);
@@ -57,7 +87,9 @@ TileVerdict DdsIntake::on_tile(const dozer_msgs::msg::MapTile& msg, std::int64_t
   return v;
 }
 
-PathResult DdsIntake::on_path(const dozer_msgs::msg::NominalPath& msg, double t_fit, std::int64_t now_ns,
+PathResult DdsIntake::on_path(const dozer_msgs::msg::NominalPath& msg,
+                              double t_fit,
+                              std::int64_t now_ns,
                               const WriterId& writer) {
   ++counters_.paths;
   PathResult r;
@@ -69,14 +101,15 @@ PathResult DdsIntake::on_path(const dozer_msgs::msg::NominalPath& msg, double t_
     path_.rejected = !r.check.accepted;
     if (path_.rejected) {
       char b[160];
-      std::snprintf(b, sizeof b, "%d of %d points off the map by > %g m (max %.3f m)", r.check.bad, r.check.checked,
-                    mirror_.params().tolerance, r.check.max_abs_dev);
+      std::snprintf(b, sizeof b, "%d of %d points off the map by > %g m (max %.3f m)", r.check.bad,
+                    r.check.checked, mirror_.params().tolerance, r.check.max_abs_dev);
       r.verdict = {PathReject::kMap, b};
     }
   }
   // Once a tile writer is pinned, paths come from its participant — unless it is gone (a
   // restarted mapping's paths are taken before its first tile re-pins it).
-  const bool from_mapping = !pinned_ || writer.same_participant(writer_) || (alive_ && !alive_(writer_));
+  const bool from_mapping =
+      !pinned_ || writer.same_participant(writer_) || (alive_ && !alive_(writer_));
   if (!from_mapping && r.verdict.reason != PathReject::kMap && r.verdict) {
     r.verdict = {PathReject::kWriter, "not from the mapping participant"};
   }

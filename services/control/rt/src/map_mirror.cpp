@@ -95,26 +95,40 @@ void read(const config::Node& n, MapCheckParams& p) {
 
 const char* to_string(TileReject r) {
   switch (r) {
-    case TileReject::kNone: return "ok";
-    case TileReject::kGeometry: return "geometry";
-    case TileReject::kFar: return "far";
-    case TileReject::kStamp: return "stamp";
-    case TileReject::kWriter: return "writer";
-    case TileReject::kFull: return "full";
-    case TileReject::kDecode: return "decode";
+    case TileReject::kNone:
+      return "ok";
+    case TileReject::kGeometry:
+      return "geometry";
+    case TileReject::kFar:
+      return "far";
+    case TileReject::kStamp:
+      return "stamp";
+    case TileReject::kWriter:
+      return "writer";
+    case TileReject::kFull:
+      return "full";
+    case TileReject::kDecode:
+      return "decode";
   }
   return "?";
 }
 
 const char* to_string(PathReject r) {
   switch (r) {
-    case PathReject::kNone: return "ok";
-    case PathReject::kStamp: return "stamp";
-    case PathReject::kShape: return "shape";
-    case PathReject::kValues: return "values";
-    case PathReject::kFar: return "far";
-    case PathReject::kMap: return "map";
-    case PathReject::kWriter: return "writer";
+    case PathReject::kNone:
+      return "ok";
+    case PathReject::kStamp:
+      return "stamp";
+    case PathReject::kShape:
+      return "shape";
+    case PathReject::kValues:
+      return "values";
+    case PathReject::kFar:
+      return "far";
+    case PathReject::kMap:
+      return "map";
+    case PathReject::kWriter:
+      return "writer";
   }
   return "?";
 }
@@ -156,7 +170,8 @@ TileVerdict MapMirror::validate(const dozer_msgs::msg::MapTile& msg, std::int64_
   if (msg.revision() == 0) return {R::kGeometry, "revision 0"};
   const std::int64_t stamp = to_ns(msg.stamp());
   if (stamp - now_ns > static_cast<std::int64_t>(p_.max_future_stamp * 1e9)) {
-    return {R::kStamp, "stamp " + num(static_cast<double>(stamp - now_ns) * 1e-9) + " s in the future"};
+    return {R::kStamp,
+            "stamp " + num(static_cast<double>(stamp - now_ns) * 1e-9) + " s in the future"};
   }
   if (!near_machine(ox + 0.5 * side, oy + 0.5 * side, p_.keep_radius)) {
     return {R::kFar, "centre (" + num(ox + 0.5 * side) + ", " + num(oy + 0.5 * side) +
@@ -224,14 +239,19 @@ double MapMirror::elevation(double x, double y) const {
   const double fx = std::floor(x / r), fy = std::floor(y / r);
   if (std::abs(fx) > 2e9 || std::abs(fy) > 2e9) return kNaN;
   const auto cx = static_cast<std::int64_t>(fx), cy = static_cast<std::int64_t>(fy);
-  auto floordiv = [](std::int64_t a, std::int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); };
+  auto floordiv = [](std::int64_t a, std::int64_t b) {
+    return a >= 0 ? a / b : -((-a + b - 1) / b);
+  };
   const std::int64_t kx = floordiv(cx, cells), ky = floordiv(cy, cells);
-  if (kx < std::numeric_limits<std::int32_t>::min() || kx > std::numeric_limits<std::int32_t>::max() ||
-      ky < std::numeric_limits<std::int32_t>::min() || ky > std::numeric_limits<std::int32_t>::max())
+  if (kx < std::numeric_limits<std::int32_t>::min() ||
+      kx > std::numeric_limits<std::int32_t>::max() ||
+      ky < std::numeric_limits<std::int32_t>::min() ||
+      ky > std::numeric_limits<std::int32_t>::max())
     return kNaN;
   const auto it = tiles_.find({static_cast<std::int32_t>(kx), static_cast<std::int32_t>(ky)});
   if (it == tiles_.end()) return kNaN;
-  const auto ix = static_cast<std::size_t>(cx - kx * cells), iy = static_cast<std::size_t>(cy - ky * cells);
+  const auto ix = static_cast<std::size_t>(cx - kx * cells),
+             iy = static_cast<std::size_t>(cy - ky * cells);
   const float z = it->second.z[iy * static_cast<std::size_t>(cells) + ix];
   return std::isfinite(z) ? static_cast<double>(z) : kNaN;
 }
@@ -241,11 +261,13 @@ PathVerdict MapMirror::bounds(const dozer_msgs::msg::NominalPath& msg, std::int6
   const PathLimits& l = p_.path;
   const double ahead = static_cast<double>(to_ns(msg.header().stamp()) - now_ns) * 1e-9;
   if (ahead > l.max_future_stamp) return {R::kStamp, "stamp " + num(ahead) + " s in the future"};
-  if (-ahead > l.max_age) return {R::kStamp, "stamp " + num(-ahead) + " s old (max_age " + num(l.max_age) + ")"};
+  if (-ahead > l.max_age)
+    return {R::kStamp, "stamp " + num(-ahead) + " s old (max_age " + num(l.max_age) + ")"};
   const auto& segs = msg.segments();
   if (!msg.valid()) return {};  // an invalid path carries no curve: the loop drops the feedforward
   if (segs.empty() || segs.size() > static_cast<std::size_t>(l.max_segments)) {
-    return {R::kShape, std::to_string(segs.size()) + " segments (1.." + std::to_string(l.max_segments) + ")"};
+    return {R::kShape,
+            std::to_string(segs.size()) + " segments (1.." + std::to_string(l.max_segments) + ")"};
   }
   const double s_begin = segs.front().s0(), s_end = msg.s_end();
   if (!std::isfinite(s_begin) || !std::isfinite(s_end) || std::abs(s_begin) > l.max_abs_s ||
@@ -255,7 +277,8 @@ PathVerdict MapMirror::bounds(const dozer_msgs::msg::NominalPath& msg, std::int6
   for (std::size_t k = 0; k < segs.size(); ++k) {
     const double next = k + 1 < segs.size() ? segs[k + 1].s0() : s_end;
     if (!(next - segs[k].s0() >= l.min_knot_spacing)) {
-      return {R::kShape, "knots " + num(segs[k].s0()) + " and " + num(next) + " closer than min_knot_spacing"};
+      return {R::kShape,
+              "knots " + num(segs[k].s0()) + " and " + num(next) + " closer than min_knot_spacing"};
     }
   }
   const double sx = msg.start().x(), sy = msg.start().y(), h = msg.heading();
@@ -267,13 +290,15 @@ PathVerdict MapMirror::bounds(const dozer_msgs::msg::NominalPath& msg, std::int6
     const auto& m = segs[k];
     const spline::Segment g{m.s0(), m.g0(), m.g1(), m.g2(), m.g3()};
     const double len = (k + 1 < segs.size() ? segs[k + 1].s0() : s_end) - g.s0;
-    if (!std::isfinite(g.g0) || !std::isfinite(g.g1) || !std::isfinite(g.g2) || !std::isfinite(g.g3)) {
+    if (!std::isfinite(g.g0) || !std::isfinite(g.g1) || !std::isfinite(g.g2) ||
+        !std::isfinite(g.g3)) {
       return {R::kValues, "segment " + std::to_string(k) + ": non-finite coefficient"};
     }
     const Extremes e = extremes(g, len);
     if (!(e.z <= l.max_abs_z) || !(e.slope <= l.max_slope) || !(e.curvature <= l.max_curvature)) {
-      return {R::kValues, "segment " + std::to_string(k) + ": |z_G| " + num(e.z) + " m, |dz/ds| " + num(e.slope) +
-                              ", |d2z/ds2| " + num(e.curvature) + " 1/m beyond max_abs_z/max_slope/max_curvature"};
+      return {R::kValues, "segment " + std::to_string(k) + ": |z_G| " + num(e.z) + " m, |dz/ds| " +
+                              num(e.slope) + ", |d2z/ds2| " + num(e.curvature) +
+                              " 1/m beyond max_abs_z/max_slope/max_curvature"};
     }
   }
   if (!near_machine(sx, sy, l.max_start_distance)) {

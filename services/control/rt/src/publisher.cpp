@@ -186,7 +186,9 @@ void fill_health(const HealthView& view,
   h.set_counter("valve_frames_sent", static_cast<std::int64_t>(rx.valve_sent));
   h.set_counter("valve_send_failed", static_cast<std::int64_t>(rx.valve_send_failed));
   const DdsIntakeCounters& d = dds.counters();
-  auto set = [&h](const char* name, std::uint64_t v) { h.set_counter(name, static_cast<std::int64_t>(v)); };
+  auto set = [&h](const char* name, std::uint64_t v) {
+    h.set_counter(name, static_cast<std::int64_t>(v));
+  };
   set("map_tiles_received", d.tiles_received);
   set("tiles_rejected", d.tiles_rejected);
   set("tiles_rejected_geometry", d.tiles_rejected_geometry);

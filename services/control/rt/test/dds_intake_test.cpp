@@ -25,7 +25,9 @@ const WriterId kMappingTiles = writer(1, 1), kMappingPaths = writer(1, 2), kForg
                kRestarted = writer(5, 1);
 
 // A flat tile z = 0 at key (kx, 0), all cells observed.
-dozer_msgs::msg::MapTile flat_tile(std::int32_t kx, std::uint32_t epoch = 1, std::uint64_t revision = 1) {
+dozer_msgs::msg::MapTile flat_tile(std::int32_t kx,
+                                   std::uint32_t epoch = 1,
+                                   std::uint64_t revision = 1) {
   maptile::TileLayers l;
   l.resize(64, 64);
   for (std::size_t i = 0; i < l.cells(); ++i) {
@@ -82,8 +84,9 @@ TEST_F(DdsIntakeTest, TheFirstGoodWriterIsPinnedAndAnotherCannotChangeTheEpoch) 
   ASSERT_TRUE(intake.on_tile(flat_tile(1), kNow, kMappingTiles));
   EXPECT_TRUE(intake.writer_pinned());
   // map_epoch UINT32_MAX from another writer: refused, the mirror untouched.
-  EXPECT_EQ(intake.on_tile(flat_tile(2, std::numeric_limits<std::uint32_t>::max()), kNow, kForger).reason,
-            TileReject::kWriter);
+  EXPECT_EQ(
+      intake.on_tile(flat_tile(2, std::numeric_limits<std::uint32_t>::max()), kNow, kForger).reason,
+      TileReject::kWriter);
   EXPECT_EQ(intake.mirror().epoch(), 1u);
   EXPECT_EQ(intake.mirror().tiles(), 2u);
   // Genuine tiles still go in, and a path 0.5 m below the ground is rejected by the map check.
@@ -130,7 +133,8 @@ TEST_F(DdsIntakeTest, ARestartedMappingTakesOverOnceTheOldWriterIsGone) {
   alive.insert(kRestarted.guid);
   // The old writer still matched (its lease not yet expired): the new one waits.
   EXPECT_EQ(intake.on_tile(flat_tile(1), kNow, kRestarted).reason, TileReject::kWriter);
-  EXPECT_EQ(intake.on_path(flat_path(0.0), 1.0, kNow, writer(5, 2)).verdict.reason, PathReject::kWriter);
+  EXPECT_EQ(intake.on_path(flat_path(0.0), 1.0, kNow, writer(5, 2)).verdict.reason,
+            PathReject::kWriter);
   alive.erase(kMappingTiles.guid);
   // Its paths are taken once the old writer is gone, before its first tile pins it.
   const WriterId restarted_paths = writer(5, 2);

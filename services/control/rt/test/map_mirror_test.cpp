@@ -19,7 +19,9 @@ constexpr std::int64_t kNow = 1'800'000'000LL * 1'000'000'000;  // [ns] Unix, "n
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // A 64×64 tile of 0.2 m at key (kx, ky): the plane z = 1 + 0.1·x, all cells observed.
-dozer_msgs::msg::MapTile plane_tile(std::uint64_t revision = 1, std::uint32_t epoch = 1, std::int32_t kx = 0,
+dozer_msgs::msg::MapTile plane_tile(std::uint64_t revision = 1,
+                                    std::uint32_t epoch = 1,
+                                    std::int32_t kx = 0,
                                     std::int32_t ky = 0) {
   maptile::TileLayers l;
   l.resize(64, 64);
@@ -260,7 +262,8 @@ TEST(MapMirror, PathValueBoundsOverTheWholeRange) {
   MapCheckParams low;
   low.path.max_abs_z = 3.0;
   EXPECT_EQ(reason(with({{0.0, 1.1, 0.9, -0.09, 0.0}}, 10.0)), PathReject::kNone);
-  EXPECT_EQ(MapMirror(low).bounds(with({{0.0, 1.1, 0.9, -0.09, 0.0}}, 10.0), kNow).reason, PathReject::kValues);
+  EXPECT_EQ(MapMirror(low).bounds(with({{0.0, 1.1, 0.9, -0.09, 0.0}}, 10.0), kNow).reason,
+            PathReject::kValues);
   EXPECT_EQ(reason(with({{0.0, 1.1, 0.0, 6.0, 0.0}}, 0.05)), PathReject::kValues);  // curvature 12
   auto bad_start = path_msg(1.1);
   bad_start.heading(kNaN);
@@ -325,9 +328,10 @@ TEST(MapMirror, ConfigLimitsAreReadAndBadValuesNameTheKey) {
   EXPECT_EQ(p.max_tiles, 100);
   EXPECT_EQ(p.path.max_slope, 0.5);
   EXPECT_EQ(p.path.max_segments, 64);
-  for (const char* bad : {"path:\n  max_slope: .inf\n", "path:\n  max_future_stamp: .nan\n",
-                          "tile_resolution: 0\n", "max_tiles_per_wake: 0\n", "path:\n  max_segments: 257\n",
-                          "max_check_points: -1\n", "keep_radius: .inf\n"}) {
+  for (const char* bad :
+       {"path:\n  max_slope: .inf\n", "path:\n  max_future_stamp: .nan\n", "tile_resolution: 0\n",
+        "max_tiles_per_wake: 0\n", "path:\n  max_segments: 257\n", "max_check_points: -1\n",
+        "keep_radius: .inf\n"}) {
     try {
       config::load_string<MapCheckParams>(bad, "control");
       ADD_FAILURE() << "accepted: " << bad;

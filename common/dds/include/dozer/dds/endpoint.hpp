@@ -17,10 +17,12 @@ namespace dozer::dds {
 namespace detail {
 eprosima::fastdds::dds::DataWriter* create_writer(Participant& p, eprosima::fastdds::dds::Topic& t,
                                                   const std::string& qos_profile);
-eprosima::fastdds::dds::DataReader* create_reader(Participant& p, eprosima::fastdds::dds::Topic& t,
-                                                  const std::string& qos_profile,
-                                                  eprosima::fastdds::dds::DataReaderListener* listener,
-                                                  const eprosima::fastdds::dds::StatusMask& mask);
+eprosima::fastdds::dds::DataReader* create_reader(
+    Participant& p,
+    eprosima::fastdds::dds::Topic& t,
+    const std::string& qos_profile,
+    eprosima::fastdds::dds::DataReaderListener* listener,
+    const eprosima::fastdds::dds::StatusMask& mask);
 void delete_writer(Participant& p, eprosima::fastdds::dds::DataWriter* w);
 void delete_reader(Participant& p, eprosima::fastdds::dds::DataReader* r);
 }  // namespace detail

@@ -45,11 +45,11 @@ struct DdsIntakeCounters {
   std::uint64_t tiles_rejected = 0;  // refused, any reason (the sum of the next six)
   std::uint64_t tiles_rejected_geometry = 0, tiles_rejected_far = 0, tiles_rejected_stamp = 0,
                 tiles_rejected_writer = 0, tiles_rejected_full = 0, tiles_rejected_decode = 0;
-  std::uint64_t map_writer_changes = 0;  // pinned writer taken over (the first pin included)
-  std::uint64_t map_epoch_resets = 0;    // mirror reset by a new epoch from the pinned writer
+  std::uint64_t map_writer_changes = 0;   // pinned writer taken over (the first pin included)
+  std::uint64_t map_epoch_resets = 0;     // mirror reset by a new epoch from the pinned writer
   std::uint64_t tile_wakes_deferred = 0;  // wake-ups that left tiles for the next (budget)
-  std::uint64_t paths = 0;               // NominalPath samples taken
-  std::uint64_t paths_rejected = 0;      // refused, any reason (the sum of the next six)
+  std::uint64_t paths = 0;                // NominalPath samples taken
+  std::uint64_t paths_rejected = 0;       // refused, any reason (the sum of the next six)
   std::uint64_t paths_rejected_stamp = 0, paths_rejected_shape = 0, paths_rejected_values = 0,
                 paths_rejected_far = 0, paths_rejected_writer = 0;
   std::uint64_t paths_rejected_by_map = 0;  // failed the map check
@@ -74,13 +74,17 @@ class DdsIntake {
   void set_machine(double x, double y) { mirror_.set_machine(x, y); }
 
   // A tile from `writer` into the mirror; the verdict (a refused tile leaves the mirror as it was).
-  TileVerdict on_tile(const dozer_msgs::msg::MapTile& msg, std::int64_t now_ns, const WriterId& writer = {});
+  TileVerdict on_tile(const dozer_msgs::msg::MapTile& msg,
+                      std::int64_t now_ns,
+                      const WriterId& writer = {});
   // A path as the loop takes it: bounded (PathLimits), converted, fit time `t_fit` [s] on the
   // loop's clock, checked against the mirror. A path that fails the bounds or comes from
   // another participant gives no buffer; one the map check rejects gives a buffer marked
   // rejected when it comes from the mapping peer (the loop drops the feedforward, and says so),
   // none otherwise. The buffer is valid until the next call.
-  PathResult on_path(const dozer_msgs::msg::NominalPath& msg, double t_fit, std::int64_t now_ns,
+  PathResult on_path(const dozer_msgs::msg::NominalPath& msg,
+                     double t_fit,
+                     std::int64_t now_ns,
                      const WriterId& writer = {});
   control_intake::OperatorSample on_operator(const dozer_msgs::msg::OperatorCommand& msg) const {
     return control_intake::from_msg(msg, params_);

@@ -44,14 +44,14 @@ namespace dozer::control_rt {
 // validated when read).
 struct PathLimits {
   double max_future_stamp = 1.0;  // [s] header.stamp later than now by more: rejected
-  double max_age = 1.5;           // [s] older than this on arrival: rejected (control.modes.max_age_path)
-  int max_segments = 256;         // [count] knots (1 .. NominalPath MAX_SEGMENTS)
-  double min_knot_spacing = 0.01; // [m] consecutive knots closer than this: rejected
-  double max_s_range = 50.0;      // [m] s_end − first knot
-  double max_abs_s = 100.0;       // [m] |first knot|, |s_end|
-  double max_abs_z = 1000.0;      // [m] |z_G(s)| over the whole range
-  double max_slope = 1.0;         // [1] |dz_G/ds| over the whole range
-  double max_curvature = 5.0;     // [1/m] |d²z_G/ds²| over the whole range
+  double max_age = 1.5;    // [s] older than this on arrival: rejected (control.modes.max_age_path)
+  int max_segments = 256;  // [count] knots (1 .. NominalPath MAX_SEGMENTS)
+  double min_knot_spacing = 0.01;     // [m] consecutive knots closer than this: rejected
+  double max_s_range = 50.0;          // [m] s_end − first knot
+  double max_abs_s = 100.0;           // [m] |first knot|, |s_end|
+  double max_abs_z = 1000.0;          // [m] |z_G(s)| over the whole range
+  double max_slope = 1.0;             // [1] |dz_G/ds| over the whole range
+  double max_curvature = 5.0;         // [1/m] |d²z_G/ds²| over the whole range
   double max_start_distance = 150.0;  // [m] start (xy) from the machine, once its position is known
 };
 
@@ -64,9 +64,9 @@ struct MapCheckParams {
   int max_check_points = 2000;    // [count] points checked per path at most
   double keep_radius = 150.0;     // [m] tiles whose centre is farther from the machine are evicted
   // Tiles.
-  int tile_cells = 64;            // cells per tile side (dozer-mapping's kTileCells)
-  double tile_resolution = 0.2;   // [m/cell] (mapping.map.resolution)
-  int max_tiles = 600;            // tiles mirrored at most (≈ π·keep_radius² / side², plus the rim)
+  int tile_cells = 64;           // cells per tile side (dozer-mapping's kTileCells)
+  double tile_resolution = 0.2;  // [m/cell] (mapping.map.resolution)
+  int max_tiles = 600;  // tiles mirrored at most (≈ π·keep_radius² / side², plus the rim)
   double max_future_stamp = 1.0;  // [s] tile stamp later than now by more: rejected
   int max_tiles_per_wake = 32;    // samples taken per wake-up of the tile reader (the rest waits)
   PathLimits path;                // `map_check.path:`
