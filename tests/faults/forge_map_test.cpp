@@ -160,6 +160,10 @@ void run_cases(const char* name,
       EXPECT_TRUE(flag(r, "left_auto"))
           << "the disengage sent during the flood was never processed";
       EXPECT_LT(latency, 1000.0) << "disengage during the flood took " << latency << " ms";
+      // The flood was taken in slices (max_tiles_per_wake), the wait-set serving the rest between.
+      EXPECT_GE(num(r, "wakes_deferred"), 1.0) << "the tile reader was drained in one wake-up";
+      fc.note +=
+          ", " + std::to_string(static_cast<int>(num(r, "wakes_deferred"))) + " wake-ups deferred";
     } else {
       EXPECT_FALSE(flag(r, "left_auto")) << "control left AUTO because of a forged input";
       EXPECT_FALSE(flag(r, "faulted"));

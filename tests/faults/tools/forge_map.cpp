@@ -235,6 +235,7 @@ int main(int argc, char** argv) {
                              : tile_case ? "tiles_rejected"
                                          : "paths_rejected";
   const msg::Health health0 = *last_health;
+  const std::int64_t deferred0 = counter(*last_health, "tile_wakes_deferred");
   const std::int64_t rejected0 = counter_sum(*last_health, prefix);
   const std::int64_t mirrored0 = counter(*last_health, "map_tiles_mirrored");
   const std::int64_t tiles_rej0 = counter_sum(*last_health, "tiles_rejected");
@@ -400,7 +401,8 @@ int main(int argc, char** argv) {
       "\"faulted\": %s, \"mode_end\": %d, \"dz_edge_max\": %.4f, \"dz_G_max\": %.4f, "
       "\"zero_valve_auto_s\": %.3f, \"nonfinite\": %s, \"health_gap_s\": %.3f, "
       "\"mirrored_before\": %lld, "
-      "\"mirrored_after\": %lld, \"genuine_tiles_rejected\": %lld, \"reasons\": \"%s\"}\n",
+      "\"mirrored_after\": %lld, \"genuine_tiles_rejected\": %lld, \"reasons\": \"%s\", "
+      "\"wakes_deferred\": %lld}\n",
       kase.c_str(), std::isnan(t_detect) ? "false" : "true",
       std::isnan(t_detect) ? -1.0 : t_detect * 1e3,
       static_cast<long long>(rejected_end - rejected0), t_written * 1e3,
@@ -412,6 +414,8 @@ int main(int argc, char** argv) {
       last_health ? (grown(health0, *last_health, "tiles_rejected") + "; " +
                      grown(health0, *last_health, "paths_rejected"))
                         .c_str()
-                  : "");
+                  : "",
+      static_cast<long long>(last_health ? counter(*last_health, "tile_wakes_deferred") - deferred0
+                                         : 0));
   return 0;
 }
