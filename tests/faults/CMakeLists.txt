@@ -48,3 +48,5 @@ endif()
 
 # The fault tests, one line each (keep in name order).
 dozer_add_fault_test(NAME faults_link_loss_test SOURCES link_loss_test.cpp TIMEOUT 180)
+dozer_add_fault_test(NAME faults_forge_map_test SOURCES forge_map_test.cpp TIMEOUT 400)
+add_dependencies(faults_forge_map_test fault_forge_map)

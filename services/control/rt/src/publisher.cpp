@@ -186,10 +186,29 @@ void fill_health(const HealthView& view,
   h.set_counter("valve_frames_sent", static_cast<std::int64_t>(rx.valve_sent));
   h.set_counter("valve_send_failed", static_cast<std::int64_t>(rx.valve_send_failed));
   const DdsIntakeCounters& d = dds.counters();
-  h.set_counter("paths_rejected_by_map", static_cast<std::int64_t>(d.paths_rejected));
-  h.set_counter("map_tiles_received", static_cast<std::int64_t>(d.tiles_received));
-  h.set_counter("tiles_rejected", static_cast<std::int64_t>(d.tiles_rejected));
-  h.set_counter("map_tiles_mirrored", static_cast<std::int64_t>(dds.mirror().tiles()));
+  auto set = [&h](const char* name, std::uint64_t v) {
+    h.set_counter(name, static_cast<std::int64_t>(v));
+  };
+  set("map_tiles_received", d.tiles_received);
+  set("tiles_rejected", d.tiles_rejected);
+  set("tiles_rejected_geometry", d.tiles_rejected_geometry);
+  set("tiles_rejected_far", d.tiles_rejected_far);
+  set("tiles_rejected_stamp", d.tiles_rejected_stamp);
+  set("tiles_rejected_writer", d.tiles_rejected_writer);
+  set("tiles_rejected_full", d.tiles_rejected_full);
+  set("tiles_rejected_decode", d.tiles_rejected_decode);
+  set("map_tiles_mirrored", dds.mirror().tiles());
+  set("map_writer_changes", d.map_writer_changes);
+  set("map_epoch_resets", d.map_epoch_resets);
+  set("tile_wakes_deferred", d.tile_wakes_deferred);
+  set("paths_received", d.paths);
+  set("paths_rejected", d.paths_rejected);
+  set("paths_rejected_stamp", d.paths_rejected_stamp);
+  set("paths_rejected_shape", d.paths_rejected_shape);
+  set("paths_rejected_values", d.paths_rejected_values);
+  set("paths_rejected_far", d.paths_rejected_far);
+  set("paths_rejected_writer", d.paths_rejected_writer);
+  set("paths_rejected_by_map", d.paths_rejected_by_map);
   h.set_counter("queue_full", static_cast<std::int64_t>(queue_full));
   h.set_counter("snapshots_dropped", static_cast<std::int64_t>(rx.snapshots_dropped));
 }
