@@ -3,8 +3,7 @@
 # Each test records its cases (fault_report.hpp) in <build>/faults/; `make reliability` runs
 # the label and regenerates the table of docs/reliability.md with faults_table. The longest
 # cases carry the extra label `faults_long` (developers: ctest -L faults -LE faults_long).
-# (tests/integration, which defines dozer_itest_harness, is added after this folder: targets
-# are resolved when the build is generated, so no TARGET check here.)
+# (tests/CMakeLists.txt adds tests/integration, which defines dozer_itest_harness, first.)
 
 add_library(dozer_faults_report STATIC fault_report.cpp)
 target_include_directories(dozer_faults_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
