@@ -13,6 +13,10 @@ struct Codec<dozer::sim::RawYaml> {
 
 namespace dozer::sim {
 
+constexpr dozer::config::EnumNames<SceneObject::Shape, 2> config_enum_names(SceneObject::Shape) {
+  return {{{"box", SceneObject::Shape::kBox}, {"cylinder", SceneObject::Shape::kCylinder}}};
+}
+
 using dozer::config::Node;
 using dozer::config::Range;
 using dozer::config::non_negative;
@@ -81,6 +85,16 @@ void read(const Node& n, OperatorScript& d) {
   n.get("initial_beta", d.initial_beta, Range{-1.5, 1.5});
   n.get("open_loop_valve", d.open_loop_valve);
 }
+void read(const Node& n, SceneObject& o) {
+  n.get("shape", o.shape);
+  n.require("centre", o.centre_I);
+  n.get("size_x", o.size_x, Range{0.01, 50});
+  n.get("size_y", o.size_y, Range{0.01, 50});
+  n.get("radius", o.radius, Range{0.01, 25});
+  n.get("height", o.height, Range{0.01, 20});
+  n.get("appear", o.appear, non_negative());
+  n.get("leave", o.leave, positive());
+}
 void read(const Node& n, ScenarioFile& f) {
   Scenario& s = f.scenario;
   n.require("name", s.name);
@@ -94,6 +108,7 @@ void read(const Node& n, ScenarioFile& f) {
   n.get("duration", s.duration, positive());
   n.get("pass_length", s.pass_length, positive());
   n.get("sensors", f.sensors);
+  n.get("objects", s.objects);
 }
 
 ScenarioFile load_scenario(const std::filesystem::path& file) {

@@ -63,6 +63,15 @@ void validate(const Scenario& s) {
   }
   positive("duration", s.duration);
   positive("pass_length", s.pass_length);
+  for (const SceneObject& o : s.objects) {
+    require(o.centre_I.allFinite(), "objects[].centre", o.centre_I.x(), "finite");
+    positive("objects[].size_x", o.size_x);
+    positive("objects[].size_y", o.size_y);
+    positive("objects[].radius", o.radius);
+    positive("objects[].height", o.height);
+    non_negative("objects[].appear", o.appear);
+    require(o.leave > o.appear, "objects[].leave", o.leave, "> objects[].appear");
+  }
 }
 
 }  // namespace dozer::sim

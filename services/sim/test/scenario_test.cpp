@@ -82,5 +82,37 @@ TEST(Scenarios, GentleOpenLoopDigConservesSoil) {
   EXPECT_NEAR((p.total_bank_volume() - v0) / v0, 0.0, 0.01);
 }
 
+TEST(SimConfig, ObstacleScenariosCarryTheirObjects) {
+  const ScenarioFile o = load_scenario(kRoot + "/config/scenarios/obstacle.yaml");
+  ASSERT_EQ(o.scenario.objects.size(), 1u);
+  const SceneObject& person = o.scenario.objects.front();
+  EXPECT_EQ(person.shape, SceneObject::Shape::kBox);
+  EXPECT_DOUBLE_EQ(person.centre_I.x(), 20.0);
+  EXPECT_DOUBLE_EQ(person.height, 1.8);
+  EXPECT_TRUE(person.present(1e6)) << "no leave: there for good";
+  const ScenarioFile l = load_scenario(kRoot + "/config/scenarios/obstacle_leaves.yaml");
+  ASSERT_EQ(l.scenario.objects.size(), 1u);
+  EXPECT_TRUE(l.scenario.objects.front().present(37.9));
+  EXPECT_FALSE(l.scenario.objects.front().present(38.0));
+}
+
+TEST(SimConfig, BadObjectsAreRejectedNamingTheKey) {
+  const std::string head = "name: x\nobjects:\n  - ";
+  const auto error_of = [&](const std::string& object) -> std::string {
+    try {
+      load_scenario_string(head + object + "\n", "obj.yaml");
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(error_of("{shape: cone, centre: [1, 0]}").find("shape"), std::string::npos);
+  EXPECT_NE(error_of("{centre: [1, 0], height: -1}").find("height"), std::string::npos);
+  EXPECT_NE(error_of("{height: 1}").find("centre"), std::string::npos) << "centre is required";
+  EXPECT_NE(error_of("{centre: [1, 0], appear: 5, leave: 4}").find("leave"), std::string::npos);
+  EXPECT_NE(error_of("{centre: [1, 0], colour: red}").find("colour"), std::string::npos) << "unknown key";
+  EXPECT_EQ(error_of("{shape: cylinder, centre: [1, 0], radius: 0.3, height: 1.8, appear: 2, leave: 9}"), "");
+}
+
 }  // namespace
 }  // namespace dozer::sim

@@ -14,6 +14,7 @@ Runner::LidarWorker::LidarWorker(Runner& owner,
              sensors::make_rng(seed, static_cast<std::uint64_t>(sensors::Stream::kLidar))),
       terrain_(plant.terrain()),
       ring_(kCapacity) {
+  lidar_.set_objects(plant.scenario().objects);
   thread_ = std::thread([this] { run(); });
 }
 

@@ -99,6 +99,7 @@ Runner::Runner(const RunnerInputs& inputs, const RunnerOptions& options, SimSink
   plant_ = std::make_unique<Plant>(inputs.machine, inputs.scenario.scenario, seed_);
   suite_ = std::make_unique<sensors::SensorSuite>(suite_config(inputs.sensors, options_.lidar),
                                                   inputs.machine, seed_);
+  suite_->lidar().set_objects(plant_->scenario().objects);
   if (!options_.run_dir.empty()) {
     truth_ = std::make_unique<TruthLog>(options_.run_dir, options_.truth_rate_hz);
     write_profile(options_.run_dir / "profile_before.csv", plant_->initial_terrain(),

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <random>
 #include <stdexcept>
 #include <string>
@@ -49,6 +50,51 @@ bool may_hit(const Ball& b, const Eigen::Vector3d& o, const Eigen::Vector3d& d, 
   if (m2 > b.r2 && along < 0.0) return false;        // outside and moving away
   const double ahead = along - t_max;                // entry = along − half chord > t_max?
   return !(ahead > 0.0 && ahead * ahead > half2);
+}
+
+// Entry of the ray o + t·d (unit d) into an upright object standing at base height z_base [m]:
+// the box's slabs, or the cylinder's side and top cap.
+std::optional<RayHit> intersect_object(const SceneObject& obj, double z_base, const Eigen::Vector3d& o,
+                                       const Eigen::Vector3d& d) {
+  const Eigen::Vector3d c(obj.centre_I.x(), obj.centre_I.y(), z_base + 0.5 * obj.height);
+  if (obj.shape == SceneObject::Shape::kBox) {
+    Eigen::Isometry3d X_IB = Eigen::Isometry3d::Identity();
+    X_IB.translation() = c;
+    const Eigen::Vector3d half(0.5 * obj.size_x, 0.5 * obj.size_y, 0.5 * obj.height);
+    const std::optional<Interval> iv = intersect_box(X_IB, half, o, d);
+    if (!iv || iv->t0 <= 0.0) return std::nullopt;  // none, or the ray starts inside
+    // The face entered: the axis whose slab is met last.
+    const Eigen::Vector3d q = (o + iv->t0 * d - c).cwiseQuotient(half).cwiseAbs();
+    Eigen::Index axis = 0;
+    q.maxCoeff(&axis);
+    return RayHit{iv->t0, Eigen::Vector3d::Unit(axis)};
+  }
+  // Side: |(o + t d − c)_xy|² = r² with z inside; top: z = z_base + height within the radius.
+  const Eigen::Vector2d m = o.head<2>() - c.head<2>();
+  const Eigen::Vector2d dx = d.head<2>();
+  const double r2 = obj.radius * obj.radius;
+  const double z0 = z_base;
+  const double z1 = z_base + obj.height;
+  std::optional<RayHit> best;
+  const double qa = dx.squaredNorm();
+  if (qa > 1e-18) {
+    const double qb = m.dot(dx);
+    const double disc = qb * qb - qa * (m.squaredNorm() - r2);
+    if (disc >= 0.0) {
+      const double t = (-qb - std::sqrt(disc)) / qa;
+      const double z = o.z() + t * d.z();
+      if (t > 0.0 && z >= z0 && z <= z1) {
+        best = RayHit{t, Eigen::Vector3d(m.x() + t * dx.x(), m.y() + t * dx.y(), 0.0).normalized()};
+      }
+    }
+  }
+  if (std::abs(d.z()) > 1e-15) {
+    const double t = (z1 - o.z()) / d.z();
+    if (t > 0.0 && (m + t * dx).squaredNorm() <= r2 && (!best || t < best->t)) {
+      best = RayHit{t, Eigen::Vector3d::UnitZ()};
+    }
+  }
+  return best;
 }
 
 }  // namespace
@@ -120,7 +166,7 @@ void Lidar::begin_frame(double t0, const PlantState& state) {
 }
 
 LidarPoint Lidar::cast(const Beam& beam, bool dust, const Eigen::Isometry3d& X_IS, const MachineSilhouette& sil,
-                       const Eigen::Isometry3d& X_IB, const Terrain& terrain) {
+                       const Eigen::Isometry3d& X_IB, const Terrain& terrain, double t) {
   LidarPoint pt;
   pt.t = static_cast<float>(beam.t);
   const double az = beam.azimuth + params_.sigma_angle * std_normal(rng_);
@@ -154,6 +200,16 @@ LidarPoint Lidar::cast(const Beam& beam, bool dust, const Eigen::Isometry3d& X_I
   }
   for (const Capsule& c : sil.arms) {
     consider(c, LidarLabel::kPushArm, params_.reflectivity_blade);
+  }
+  for (const SceneObject& obj : objects_) {
+    if (!obj.present(t)) continue;
+    const double z_base = terrain.surface_height(obj.centre_I.x(), obj.centre_I.y());
+    if (const std::optional<RayHit> h = intersect_object(obj, z_base, o, d); h && h->t < best) {
+      best = h->t;
+      n = h->n;
+      label = LidarLabel::kObject;
+      reflectivity = params_.reflectivity_ground;
+    }
   }
   if (dust) {
     if (auto iv = intersect_box(X_IB, dust_half_, o, d)) {
@@ -196,7 +252,7 @@ void Lidar::cast_until(double t, const PlantState& state, const Terrain& terrain
   const Eigen::Isometry3d X_IB = dust_box(state, &dust_half_);
   while (next_beam_ < beams_.size() && beams_[next_beam_].t <= rel) {
     LidarPoint& p = frame_.points[next_beam_];
-    p = cast(beams_[next_beam_], dust_[next_beam_] != 0, X_IS, sil, X_IB, terrain);
+    p = cast(beams_[next_beam_], dust_[next_beam_] != 0, X_IS, sil, X_IB, terrain, state.t);
     if (p.label != LidarLabel::kNone) {
       ++frame_.returns;
     }

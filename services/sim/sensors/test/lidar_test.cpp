@@ -260,5 +260,79 @@ TEST(Lidar, SameSeedSameFrame) {
   }
 }
 
+// A person-sized box 8 m ahead of the parked machine (its centre on the pass line): the lidar
+// returns from it, every such point lies on the box's surface in I, and the ground behind it
+// outside its time window the box is not there.
+TEST(Lidar, SeesASceneObjectOnlyInsideItsTimeWindow) {
+  const Terrain terrain = flat_terrain();
+  SceneObject person;
+  person.centre_I = Eigen::Vector2d(8.0, 0.0);
+  person.size_x = 0.5;
+  person.size_y = 0.5;
+  person.height = 1.8;
+  person.appear = 5.0;
+  person.leave = 10.0;
+  LidarParams p;
+  p.dust.rate_hz = 0.0;
+  Lidar lidar(p, MachineParams{}, make_rng(1, 7));
+  lidar.set_objects({person});
+  PlantState s = test::parked();
+  const Eigen::Isometry3d X_IS = X_IV_of(s) * lidar.X_VS();
+  LidarFrame f;
+  for (const double t : {1.0, 6.0, 12.0}) {
+    s.t = t;
+    lidar.generate_frame(s, terrain, t, f);
+    const auto n = count_labels(f);
+    const int hits = n.count(LidarLabel::kObject) ? n.at(LidarLabel::kObject) : 0;
+    if (!person.present(t)) {
+      EXPECT_EQ(hits, 0) << "t = " << t << ": the object is not in the scene";
+      continue;
+    }
+    // 0.5 m wide at 8 m is ~3.6°: several of the 70 columns (1.6° apart at the interlace), each
+    // with rows 0.5° to 1° apart over 1.8 m of height.
+    EXPECT_GE(hits, 10) << "t = " << t;
+    for (const LidarPoint& pt : f.points) {
+      if (pt.label != LidarLabel::kObject) continue;
+      const Eigen::Vector3d q = X_IS * pt.p_s.cast<double>();
+      EXPECT_GE(q.x(), 7.75 - 0.1) << "on the face towards the machine or on top";
+      EXPECT_LE(q.x(), 8.25 + 0.1);
+      EXPECT_LE(std::abs(q.y()), 0.25 + 0.05);
+      EXPECT_GE(q.z(), -0.05);
+      EXPECT_LE(q.z(), 1.85);
+    }
+  }
+}
+
+TEST(Lidar, SeesACylinderFromTheSide) {
+  const Terrain terrain = flat_terrain();
+  SceneObject post;
+  post.shape = SceneObject::Shape::kCylinder;
+  post.centre_I = Eigen::Vector2d(7.0, 0.0);
+  post.radius = 0.3;
+  post.height = 1.5;
+  LidarParams p;
+  p.dust.rate_hz = 0.0;
+  Lidar lidar(p, MachineParams{}, make_rng(1, 7));
+  lidar.set_objects({post});
+  const PlantState s = test::parked();
+  const Eigen::Isometry3d X_IS = X_IV_of(s) * lidar.X_VS();
+  LidarFrame f;
+  lidar.generate_frame(s, terrain, 0.0, f);
+  int hits = 0;
+  for (const LidarPoint& pt : f.points) {
+    if (pt.label != LidarLabel::kObject) continue;
+    ++hits;
+    const Eigen::Vector3d q = X_IS * pt.p_s.cast<double>();
+    const double r = (q.head<2>() - post.centre_I).norm();
+    if (q.z() < 1.45) {
+      EXPECT_NEAR(r, 0.3, 0.08) << "on the mantle";
+    } else {
+      EXPECT_LE(r, 0.3 + 0.05) << "on the top cap";
+      EXPECT_NEAR(q.z(), 1.5, 0.05);
+    }
+  }
+  EXPECT_GE(hits, 5);
+}
+
 }  // namespace
 }  // namespace dozer::sim::sensors

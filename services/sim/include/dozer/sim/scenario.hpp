@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -84,6 +85,23 @@ struct OperatorScript {
   std::vector<ValveStep> open_loop_valve;  // optional scripted valve commands (plant studies)
 };
 
+// Something standing in the scene that the lidar sees and the plant does not (no collision, no
+// change to the soil): a person, a post, a parked pickup. An upright box (axis-aligned in I) or
+// cylinder whose base is the terrain surface at its centre, present for plant times t with
+// appear <= t < leave (a person walking in, and away again).
+struct SceneObject {
+  enum class Shape : std::uint8_t { kBox = 0, kCylinder = 1 };
+  Shape shape = Shape::kBox;
+  Eigen::Vector2d centre_I{0.0, 0.0};  // [m] xy of the centre in I
+  double size_x = 0.5;                 // [m] box: extent along I x
+  double size_y = 0.5;                 // [m] box: extent along I y
+  double radius = 0.25;                // [m] cylinder
+  double height = 1.8;                 // [m] above the surface at the centre
+  double appear = 0.0;                 // [s] plant time it enters the scene
+  double leave = std::numeric_limits<double>::infinity();  // [s] plant time it leaves
+  bool present(double t) const { return t >= appear && t < leave; }
+};
+
 struct Scenario {
   std::string name;
   std::uint64_t seed = 1;
@@ -94,6 +112,7 @@ struct Scenario {
   double start_yaw = 0.0;                   // [rad]
   double duration = 90.0;                   // [s]
   double pass_length = 35.0;                // the pass ends when this distance is travelled [m]
+  std::vector<SceneObject> objects;         // seen by the lidar only
 };
 
 // Throws std::invalid_argument naming the offending field and value.

@@ -6,7 +6,9 @@
 // sensor does. A beam leaves the optical centre p_IS_I along R_IS·d_s, perturbed by angle noise
 // (the sensor still reports it at the nominal angle), and returns from the nearest of
 //   terrain (Terrain::intersect_ray), blade plate, masts, push arms, pile faces
-//   (machine_silhouette), or airborne dust in a box in front of the blade;
+//   (machine_silhouette), the scene's objects present at the state's time (set_objects:
+//   upright boxes and cylinders standing on the surface), or airborne dust in a box in front of
+//   the blade;
 // beyond range_max or into the sky it returns nothing (label kNone, coordinates NaN). The
 // reported range is r_true + range_bias + N(0, sigma_range²); the point is that range along the
 // nominal beam direction, in frame s. Dust: per frame a Poisson number of returns with mean
@@ -16,6 +18,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -30,7 +33,7 @@
 namespace dozer::sim::sensors {
 
 // Ground truth of what a point hit (for tests and evaluation only; the real sensor has none).
-enum class LidarLabel : std::uint8_t { kNone = 0, kGround = 1, kBlade = 2, kMast = 3, kPushArm = 4, kPile = 5, kDust = 6 };
+enum class LidarLabel : std::uint8_t { kNone = 0, kGround = 1, kBlade = 2, kMast = 3, kPushArm = 4, kPile = 5, kDust = 6, kObject = 7 };
 
 struct LidarPoint {
   Eigen::Vector3f p_s = Eigen::Vector3f::Zero();  // [m] position in s (NaN without a return)
@@ -76,6 +79,10 @@ class Lidar {
   // Throws std::invalid_argument on an invalid pattern or ranges. X_VS = machine.mounts.lidar.
   Lidar(const LidarParams& params, const MachineParams& machine, Rng rng);
 
+  // The scene's objects (Scenario::objects, frame I); none by default. Not real-time: call
+  // before stepping.
+  void set_objects(std::vector<SceneObject> objects) { objects_ = std::move(objects); }
+
   // Casts the beams whose firing time fell due up to state.t. When a frame is complete, swaps
   // it into `out` and returns true (at most one frame per call; a later call catches up).
   bool step(const PlantState& state, const Terrain& terrain, LidarFrame& out);
@@ -90,7 +97,7 @@ class Lidar {
   void begin_frame(double t0, const PlantState& state);
   void cast_until(double t, const PlantState& state, const Terrain& terrain);
   LidarPoint cast(const Beam& beam, bool dust, const Eigen::Isometry3d& X_IS, const MachineSilhouette& sil,
-                  const Eigen::Isometry3d& X_IDust, const Terrain& terrain);
+                  const Eigen::Isometry3d& X_IDust, const Terrain& terrain, double t);
   Eigen::Isometry3d dust_box(const PlantState& state, Eigen::Vector3d* half_extent) const;
 
   LidarParams params_;
@@ -103,6 +110,7 @@ class Lidar {
   std::vector<std::uint8_t> dust_;           // per beam: return dust this frame
   std::vector<std::size_t> candidates_;      // scratch for the dust draw
   Eigen::Vector3d dust_half_ = Eigen::Vector3d::Zero();
+  std::vector<SceneObject> objects_;
   LidarFrame frame_;
   bool in_frame_ = false;
   bool deliver_ = true;

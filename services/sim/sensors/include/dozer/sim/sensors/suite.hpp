@@ -59,6 +59,7 @@ class SensorSuite {
   const SensorsConfig& config() const { return config_; }
   const Gnss& gnss() const { return gnss_; }
   const Lidar& lidar() const { return lidar_; }
+  Lidar& lidar() { return lidar_; }  // set_objects before stepping
 
  private:
   SensorsConfig config_;
