@@ -43,6 +43,7 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     occupancy_threshold: 0.7
     corridor_half_width: 2.0  # [m] blade half width + margin
     corridor_height: 3.0      # [m] above the blade edge
+    corridor_start: 0.5       # [m] the obstacle signal to control starts this far ahead of e (nearer: the blade's own parts)
   path:                       # nominal path (paper §III.C)
     period: 1.0               # [s]
     d_L: 8.0                  # [m] ahead of e

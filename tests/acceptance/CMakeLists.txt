@@ -26,3 +26,11 @@ if(TARGET dozer-sim AND TARGET dozer-control AND TARGET dozer-mapping AND TARGET
   target_include_directories(acceptance_distributed_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
   add_dependencies(acceptance_distributed_test dozer-mapping dozer-control dozer-sim dozer-spy)
 endif()
+
+# Issue 12 item 6: a person in the blade's path (obstacle.yaml) and one that walks away again
+# (obstacle_leaves.yaml), the closed loop in one process (≈ 1 min).
+dozer_add_test(NAME obstacle_acceptance_test
+  SOURCES obstacle_acceptance_test.cpp
+  DEPS dozer::closedloop dozer::control_core
+  LABELS acceptance
+  TIMEOUT 600)

@@ -233,7 +233,10 @@ class MappingWorker {
 // pipeline (PCL or inline filter as configured, obstacles, eviction), the pipeline's tiles
 // (encoded) into control's map mirror and its paths (as NominalPath messages) through control's
 // map check. Scheduling follows the services: tiles every publish.tile_period, a path every
-// path.period, a frame integrated once the vehicle states cover it (or after intake.pose_wait).
+// path.period, a frame integrated once the vehicle states cover it (or after intake.pose_wait),
+// and, as the service does, a path at once after a frame that changed the obstacle verdict
+// (handed to control at the next 50 ms sync: the worker is joined there, so the run stays
+// deterministic).
 class InProcessLoop {
  public:
   explicit InProcessLoop(const ClosedLoopOptions& o)
@@ -277,6 +280,7 @@ class InProcessLoop {
       hi_xy_ = hi_xy_.cwiseMax(edge);
       if (fit_pending_) take_path();
       const control::ControlOutputs& out = control_cycle(t);
+      watch_obstacles(t, out);
       map_cycle(t, out);
       record(t, out);
       if (o_.progress && cycle_ % 200 == 199)
@@ -380,6 +384,7 @@ class InProcessLoop {
       step.fit = true;
       fit_pending_ = true;
     }
+    if (cycle_ % kObstacleSync == kObstacleSync - 1) fit_pending_ = true;  // an obstacle fit, if any
     worker_.push(std::move(step));
   }
 
@@ -394,6 +399,7 @@ class InProcessLoop {
       mapper_.integrate(pending_clouds_.front());
       pending_clouds_.pop_front();
       ++lidar_frames_;
+      if (mapper_.obstacle_changed()) fit_path(s.t);
     }
     if (s.tiles) publish_tiles(s.p_IV_I);
     if (s.fit) fit_path(s.t);
@@ -427,6 +433,7 @@ class InProcessLoop {
     fit_pending_ = false;
     if (fitted_ == nullptr) return;
     const mapping::NominalPath& p = *fitted_;
+    fitted_ = nullptr;  // taken once
     ++res_.paths;
     files_.path(p, p.t - static_cast<double>(epoch_ns_) * 1e-9);
     path_new_ = true;
@@ -454,6 +461,44 @@ class InProcessLoop {
       res_.series.map_errors.push_back(static_cast<double>(cell->z) -
                                        terrain.surface_height(cc.x(), cc.y()));
     }
+  }
+
+  // The scene's objects against the true edge (summary.json "obstacle"): the nearest present
+  // object's near face along the heading, and when control left AUTO for it.
+  void watch_obstacles(double t, const control::ControlOutputs& out) {
+    const auto& objects = runner_.plant().scenario().objects;
+    if (objects.empty()) return;
+    const auto& st = runner_.plant().state();
+    const double yaw = std::atan2(2.0 * (st.q_IV.w() * st.q_IV.z() + st.q_IV.x() * st.q_IV.y()),
+                                  1.0 - 2.0 * (st.q_IV.y() * st.q_IV.y() + st.q_IV.z() * st.q_IV.z()));
+    const Eigen::Vector2d dir(std::cos(yaw), std::sin(yaw));
+    const Eigen::Vector2d p_lidar = (st.p_IV_I + st.q_IV * inputs_.machine.mounts.lidar.p_VS_V).head<2>();
+    double nearest = std::numeric_limits<double>::infinity();
+    bool in_range = false;
+    for (const sim::SceneObject& obj : objects) {
+      if (!obj.present(t)) continue;
+      const double half = obj.shape == sim::SceneObject::Shape::kBox
+                              ? 0.5 * (std::abs(dir.x()) * obj.size_x + std::abs(dir.y()) * obj.size_y)
+                              : obj.radius;
+      nearest = std::min(nearest, (obj.centre_I - st.p_IE_I.head<2>()).dot(dir) - half);
+      in_range = in_range || (obj.centre_I - p_lidar).norm() - half <= mapping_cfg_.mapping.obstacle.max_range;
+    }
+    ObstacleStop& b = obstacle_;
+    if (in_range && b.t_in_range < 0.0) b.t_in_range = t;
+    const bool is_auto = out.mode == control::Mode::kAutoLoading || out.mode == control::Mode::kAutoCarrying;
+    if (is_auto && std::isfinite(nearest)) b.min_distance_auto_m = std::min(b.min_distance_auto_m, nearest);
+    if (was_auto_ && !is_auto && !b.stopped && (out.fault_flags & control::fault::kObstacle) != 0 &&
+        std::isfinite(nearest)) {
+      b.stopped = true;
+      b.t_stop = t;
+      b.distance_m = nearest;
+      engage_dropped_ = false;
+    }
+    if (b.stopped && !node_.operator_sample().op.engage) engage_dropped_ = true;
+    if (b.stopped && b.t_clear < 0.0 && !std::isfinite(out.obstacle_distance)) b.t_clear = t;
+    b.mode_at_end = static_cast<int>(out.mode);
+    if (b.stopped && is_auto && !was_auto_ && !engage_dropped_) b.reengaged = true;
+    was_auto_ = is_auto;
   }
 
   // Records every 20 ms.
@@ -495,6 +540,8 @@ class InProcessLoop {
     res_.series.soil_moved_m3 = runner_.plant().state().cut_bank_volume - cut0_;
     res_.sim_time = runner_.time();
     res_.summary = compute_summary(res_.series);
+    res_.summary.has_obstacle = !runner_.plant().scenario().objects.empty();
+    res_.summary.obstacle = obstacle_;
     runner_.finish({{"control_loop_overruns", static_cast<double>(res_.summary.loop_overruns)},
                     {"paths", static_cast<double>(res_.paths)}});
     if (!o_.out.empty()) {
@@ -533,6 +580,10 @@ class InProcessLoop {
   bool path_new_ = false;
   double path_frame_t0_ = -std::numeric_limits<double>::infinity();  // [s] newest frame in `path_`
   std::optional<double> path_t_;  // [s] when the newest valid path was fitted
+  static constexpr long kObstacleSync = 10;  // [cycles] worker joined for an obstacle fit (50 ms)
+  ObstacleStop obstacle_;
+  bool was_auto_ = false;
+  bool engage_dropped_ = false;  // the operator's engage read false since the obstacle stop
   bool fit_pending_ = false;      // a fit was handed to the worker with the last step
   const mapping::NominalPath* fitted_ = nullptr;  // its result (worker; read after sync)
   double fit_t_ = 0.0;                            // [s] the step it was fitted after

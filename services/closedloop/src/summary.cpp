@@ -165,6 +165,14 @@ std::string to_json(const Summary& s) {
   o << "  \"reached\": " << (s.reached ? "true" : "false") << ",\n";
   num("t_reached_s", s.t_reached);
   num("distance_reached_m", s.distance_reached);
+  if (s.has_obstacle) {
+    const ObstacleStop& b = s.obstacle;
+    o << "  \"obstacle\": {\"stopped\": " << (b.stopped ? "true" : "false") << ", \"t_stop_s\": " << b.t_stop
+      << ", \"distance_at_stop_m\": " << b.distance_m << ", \"t_in_range_s\": " << b.t_in_range
+      << ", \"min_distance_in_auto_m\": " << (std::isfinite(b.min_distance_auto_m) ? b.min_distance_auto_m : -1.0)
+      << ", \"reengaged\": " << (b.reengaged ? "true" : "false") << ", \"t_clear_s\": " << b.t_clear
+      << ", \"mode_at_end\": " << b.mode_at_end << "},\n";
+  }
   o << "  \"carrying\": " << (s.carrying ? "true" : "false") << "\n}\n";
   return o.str();
 }

@@ -92,8 +92,9 @@ TEST(SimConfig, ObstacleScenariosCarryTheirObjects) {
   EXPECT_TRUE(person.present(1e6)) << "no leave: there for good";
   const ScenarioFile l = load_scenario(kRoot + "/config/scenarios/obstacle_leaves.yaml");
   ASSERT_EQ(l.scenario.objects.size(), 1u);
-  EXPECT_TRUE(l.scenario.objects.front().present(37.9));
-  EXPECT_FALSE(l.scenario.objects.front().present(38.0));
+  EXPECT_TRUE(l.scenario.objects.front().present(36.1));
+  EXPECT_FALSE(l.scenario.objects.front().present(27.9)) << "walks in at 28 s";
+  EXPECT_FALSE(l.scenario.objects.front().present(36.2));
 }
 
 TEST(SimConfig, BadObjectsAreRejectedNamingTheKey) {

@@ -22,7 +22,8 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   const Body body = body_state();
   const Edge edge = edge_kinematics(in.can, body);                              // 2.
   const TractionOutput& tr = traction_.step(traction_input(in.can, body), dt);  // 3.
-  const ModeOutputs& mo = modes_.step(mode_inputs(in, n_imu), dt);              // 4.
+  const ModeInputs mi = mode_inputs(in, n_imu, edge);
+  const ModeOutputs& mo = modes_.step(mi, dt);                                   // 4.
   if (mo.engaged_now) {
     blade_.engage(edge.p_IE_I);
     position_.reset();
@@ -35,6 +36,7 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   const BladeCommand cmd = mo.auto_active ? position_control(bo, edge, body, dt)  // 6.
                                           : BladeCommand{0.0, edge.p_IE_I.z()};
   write_status(in, mo, tr, bo, c_Ld, cmd);  // 7.
+  out_.obstacle_distance = mi.obstacle_distance;
   write_vehicle_state(body, edge);
   return out_;
 }
@@ -119,7 +121,7 @@ TractionInput ControlStep::traction_input(const CanValues& can, const Body& b) c
 
 // 4. What the mode logic judges: the inputs' ages, the path's state, the newest raw sensor
 // values (plausibility) and the operator. Called before this cycle's blade law step.
-ModeInputs ControlStep::mode_inputs(const ControlInputs& in, int n_imu) const {
+ModeInputs ControlStep::mode_inputs(const ControlInputs& in, int n_imu, const Edge& e) const {
   ModeInputs mi;
   mi.age_imu = age(in.t, last_imu_t_.value_or(kNever));
   mi.age_can = age(in.t, std::min({in.can.t_lift, in.can.t_hst, in.can.t_rpm}));
@@ -127,6 +129,14 @@ ModeInputs ControlStep::mode_inputs(const ControlInputs& in, int n_imu) const {
   if (path.curve != nullptr) mi.age_path = age(in.t, path.t_fit);
   mi.path_valid = in.path.valid && path.curve != nullptr && !path.curve->empty();
   mi.path_rejected = in.path.rejected;
+  // The obstacle: its s on the path minus the edge's s now (the machine moved since the fit).
+  // Non-finite is "reached" (0), never "clear".
+  mi.age_obstacle = age(in.t, path.t_fit);
+  if (in.path.obstacle) {
+    const Eigen::Vector2d dir(std::cos(path.heading), std::sin(path.heading));
+    const double d = in.path.obstacle_s - (e.p_IE_I.head<2>() - path.start_I).dot(dir);
+    mi.obstacle_distance = std::isfinite(d) ? std::max(0.0, d) : 0.0;
+  }
   mi.localization = loc_.status();
   mi.sensors.w_V = n_imu > 0 ? in.imu[static_cast<std::size_t>(n_imu - 1)].m.w_V : loc_.w_IV_V();
   mi.sensors.f_V = n_imu > 0 ? in.imu[static_cast<std::size_t>(n_imu - 1)].m.f_V : loc_.f_IV_V();

@@ -64,6 +64,11 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
   if (!path_fresh || !in.path_valid) info |= fault::kStalePath;
   if (in.path_rejected) info |= fault::kPathRejected;
   if (in.loop_overrun) info |= fault::kLoopOverrun;
+  // Obstacle rule: near, or the signal lost after it was once there (blind is not clear).
+  obstacle_signal_seen_ = obstacle_signal_seen_ || std::isfinite(in.age_obstacle);
+  const bool obstacle = in.obstacle_distance <= p_.obstacle_stop_distance ||
+                        (obstacle_signal_seen_ && !(in.age_obstacle <= p_.obstacle_max_blind));
+  if (obstacle) info |= fault::kObstacle;
   const std::uint32_t tripping = now & (fault::kStaleLocalization | fault::kStaleCan | fault::kImplausibleInput);
   const bool joystick = std::abs(in.sensors.joystick) > p_.joystick_threshold;
 
@@ -84,15 +89,18 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
         latched_ = tripping;
         clear_for_ = 0.0;
         out_.armed = false;
-      } else if (before != Mode::kStandby && (joystick || !in.engage)) {
+      } else if (before != Mode::kStandby && (joystick || !in.engage || obstacle)) {
         mode = Mode::kStandby;
         if (joystick) {
           latched_ = fault::kOperatorOverride;
           out_.armed = false;
+        } else if (obstacle) {
+          latched_ = fault::kObstacle;
+          out_.armed = false;
         }
       } else if (before == Mode::kStandby) {
-        if (joystick) {
-          out_.armed = false;  // the operator holds the blade: no engage until released and re-armed
+        if (joystick || obstacle) {
+          out_.armed = false;  // the operator holds the blade, or something is ahead: no engage until released and re-armed
         } else if (in.engage && out_.armed && in.localization == LocStatus::kOk) {
           mode = Mode::kAutoLoading;
           latched_ = 0;

@@ -94,6 +94,8 @@ void read(const config::Node& n, ModeParams& p) {
   n.get("max_dead_reckoning", p.max_dead_reckoning, non_negative());
   n.get("joystick_threshold", p.joystick_threshold, Range{0.0, 1.0});
   n.get("fault_clear_time", p.fault_clear_time, non_negative());
+  n.get("obstacle_stop_distance", p.obstacle_stop_distance, Range{0.0, 50.0});
+  n.get("obstacle_max_blind", p.obstacle_max_blind, Range{0.1, 60.0});
   n.get("max_abs_pressure", p.max_abs_pressure, positive());
   n.get("max_abs_wheel_speed", p.max_abs_wheel_speed, positive());
   n.get("beta_margin", p.beta_margin, non_negative());

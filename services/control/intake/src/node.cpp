@@ -1,5 +1,6 @@
 #include "dozer/control_intake/node.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "dozer/can/messages.hpp"
@@ -24,6 +25,8 @@ void to_buffer(const dozer_msgs::msg::NominalPath& msg, PathBuffer& out) {
   out.start_y = msg.start().y();
   out.heading = msg.heading();
   out.seq = msg.seq();
+  out.obstacle = msg.obstacle();
+  out.obstacle_s = std::isfinite(msg.obstacle_s()) ? std::max(0.0, msg.obstacle_s()) : 0.0;
   out.valid = msg.valid() && curve_ok && std::isfinite(out.start_x) && std::isfinite(out.start_y) &&
               std::isfinite(out.heading);
 }
@@ -51,6 +54,8 @@ const control::ControlOutputs& ControlNode::step() {
   in.path.view = path_.view();
   in.path.valid = path_.valid && !path_.rejected;
   in.path.rejected = path_.rejected;
+  in.path.obstacle = path_.obstacle;
+  in.path.obstacle_s = path_.obstacle_s;
   const control::ControlOutputs& out = step_.step(in);
 
   send_valve_ = out.send_valve;

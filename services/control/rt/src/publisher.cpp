@@ -155,6 +155,7 @@ void fill_health(const HealthView& view,
   for (int b = 0; b < 8; ++b) {
     if ((s.fault_flags & (1U << b)) != 0) faults.emplace_back(kFlags[b]);
   }
+  if ((s.fault_flags & 1024U) != 0) faults.emplace_back("obstacle in the blade's path (AUTO left; engage again)");
   h.set_faults(std::move(faults));
   h.set_counter("cycles", static_cast<std::int64_t>(s.cycle));
   h.set_counter("loop_overruns", static_cast<std::int64_t>(s.overruns));

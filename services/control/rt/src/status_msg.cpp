@@ -27,6 +27,7 @@ void to_snapshot(const control::ControlOutputs& o, Snapshot& s) {
   s.gnss_quality = static_cast<std::uint8_t>(o.gnss_quality);
   s.localization = static_cast<std::uint8_t>(o.localization);
   s.fault_flags = o.fault_flags;
+  s.obstacle_distance = o.obstacle_distance;
   s.send_valve = o.send_valve;
   s.feedforward_enabled = o.feedforward_enabled;
   s.feedforward_active = o.feedforward_active;
@@ -119,6 +120,7 @@ void to_msg(const Snapshot& s,
   c.loop_jitter_us(static_cast<float>(jitter) * 1e-3F);
   c.loop_compute_us(static_cast<float>(compute) * 1e-3F);
   c.loop_overruns(static_cast<std::uint32_t>(s.overruns));
+  c.obstacle_distance(static_cast<float>(s.obstacle_distance));
 }
 
 }  // namespace dozer::control_rt

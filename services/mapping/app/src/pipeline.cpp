@@ -178,12 +178,30 @@ const NominalPath* MappingPipeline::fit_path() {
   const auto s = history_.at(*newest);
   if (!s) return nullptr;
   const double heading = geometry::yaw_of(s->q_IV);
-  const bool obstacle = p_.obstacle.enabled && obstacles_.query(s->p_IE_I, heading, p_.path.d_L).in_path;
+  path_obstacle_ = obstacle_now().value_or(ObstacleReport{});
+  const bool obstacle = path_obstacle_.in_path;  // the confidence's, from e on
   const double data_t = counters_.frames > 0 ? counters_.newest_lidar_stamp : -std::numeric_limits<double>::infinity();
   const NominalPath& path = fitter_.fit(map_, *newest, s->p_IE_I, heading, obstacle, data_t);
   ++counters_.paths;
   if (!path.valid) ++counters_.paths_invalid;
   return &path;
+}
+
+std::optional<ObstacleReport> MappingPipeline::obstacle_now() const {
+  if (!p_.obstacle.enabled) return std::nullopt;
+  const auto newest = history_.newest_t();
+  if (!newest) return std::nullopt;
+  const auto s = history_.at(*newest);
+  if (!s) return std::nullopt;
+  ObstacleReport r = obstacles_.query(s->p_IE_I, geometry::yaw_of(s->q_IV), p_.path.d_L);
+  // The query measures to voxel centres; the object's face may be half a voxel nearer.
+  if (r.ahead) r.ahead_distance = std::max(0.0, r.ahead_distance - 0.5 * map_.resolution());
+  return r;
+}
+
+bool MappingPipeline::obstacle_changed() const {
+  const std::optional<ObstacleReport> r = obstacle_now();
+  return r && r->ahead != path_obstacle_.ahead;
 }
 
 void MappingPipeline::to_msg(const NominalPath& path, dozer_msgs::msg::NominalPath& msg) const {
@@ -205,6 +223,8 @@ void MappingPipeline::to_msg(const NominalPath& path, dozer_msgs::msg::NominalPa
   msg.valid(path.valid);
   msg.invalid_reason(path.invalid_reason.substr(0, 128));
   msg.newest_lidar_stamp(to_time(counters_.newest_lidar_stamp));
+  msg.obstacle(path_obstacle_.ahead);
+  msg.obstacle_s(path_obstacle_.ahead ? path_obstacle_.ahead_distance : 0.0);
 }
 
 std::size_t MappingPipeline::persist() { return store_ != nullptr ? store_->flush(map_) : 0; }

@@ -205,12 +205,14 @@ struct MappingService::Impl {
       }
       for (const auto& s : states) pipeline.add_state(s);
 
+      bool integrated = false;
       if (frame) {
         // Wait (bounded) until the vehicle states cover the frame's end.
         const double stamp = frame->header().stamp().sec() + 1e-9 * frame->header().stamp().nanosec();
         if (pipeline.covers(stamp) || SteadyClock::now() - frame_since >= seconds(cfg.intake.pose_wait)) {
           const auto t0 = SteadyClock::now();
           const std::string why = pipeline.integrate(*frame);
+          integrated = why.empty();
           const double ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - t0).count();
           if (!why.empty()) spdlog::warn("lidar frame refused: {}", why);
           std::lock_guard lock(mutex);
@@ -245,7 +247,9 @@ struct MappingService::Impl {
         }
         next_tiles = now + seconds(cfg.publish.tile_period);
       }
-      if (now >= next_path) {
+      // The obstacle verdict for the corridor changed with this frame: the path (which carries
+      // it to control) goes out at once, not at the next period (docs/mapping.md).
+      if (now >= next_path || (integrated && pipeline.obstacle_changed())) {
         next_path = now + seconds(cfg.mapping.path.period);
         // No fit before the first frame, as in the in-process loop: it would not be published
         // but would take a sequence number and count in paths_sent.

@@ -45,6 +45,7 @@ void read(const config::Node& n, ObstacleParams& c) {
   n.get("occupancy_threshold", c.occupancy_threshold, Range{0.5, 1.0});
   n.get("corridor_half_width", c.corridor_half_width, positive());
   n.get("corridor_height", c.corridor_height, positive());
+  n.get("corridor_start", c.corridor_start, Range{0.0, 5.0});
 }
 void read(const config::Node& n, PathParams& c) {
   n.get("period", c.period, positive());

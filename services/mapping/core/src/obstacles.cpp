@@ -236,6 +236,7 @@ ObstacleReport ObstacleMap::query(const Eigen::Vector3d& p_IE_I, double heading,
   const octomap::point3d hi(static_cast<float>(x1), static_cast<float>(y1),
                             static_cast<float>(p_IE_I.z() + p_.corridor_height));
   r.distance = d_L;
+  r.ahead_distance = d_L;
   for (auto it = tree.begin_leafs_bbx(lo, hi), end = tree.end_leafs_bbx(); it != end; ++it) {
     if (!tree.isNodeOccupied(*it)) continue;
     const Eigen::Vector2d q(it.getX(), it.getY());
@@ -245,6 +246,10 @@ ObstacleReport ObstacleMap::query(const Eigen::Vector3d& p_IE_I, double heading,
     ++r.occupied_voxels;
     r.in_path = true;
     r.distance = std::min(r.distance, along);
+    if (along >= p_.corridor_start) {
+      r.ahead = true;
+      r.ahead_distance = std::min(r.ahead_distance, along);
+    }
   }
   return r;
 }

@@ -91,6 +91,19 @@ class FrameLatencyTimer {
   double timed_ = -std::numeric_limits<double>::infinity();  // newest frame timed so far [s]
 };
 
+// A scenario with objects (sim::SceneObject): how control met the first one it stopped for.
+// Distances are from the true edge along the machine's heading to the object's near face [m].
+struct ObstacleStop {
+  bool stopped = false;      // left AUTO with FAULT_OBSTACLE while an object was present
+  double t_stop = 0.0;       // [s] the first such cycle
+  double distance_m = 0.0;   // [m] at t_stop
+  double t_in_range = -1.0;  // [s] an object first within the obstacle layer's max_range of the lidar (−1: never)
+  double min_distance_auto_m = std::numeric_limits<double>::infinity();  // [m] nearest approach while in AUTO
+  bool reengaged = false;    // AUTO again after t_stop without the operator's engage going false first
+  double t_clear = -1.0;     // [s] first time after t_stop control hears "no obstacle" again (−1: never)
+  int mode_at_end = 0;       // control::Mode at the end of the run
+};
+
 struct Summary {
   bool reached = false;          // the load reached c_Ld while engaged
   double t_reached = 0.0;        // [s] first time c_L_filtered ≥ c_Ld while engaged
@@ -116,6 +129,8 @@ struct Summary {
   std::uint32_t fault_flags = 0; // OR of the flags while engaged (faults and conditions such as a stale path)
   std::uint64_t fault_records = 0;  // 20 ms records with any flag while engaged
   double feedforward_off_s = 0.0;   // [s] in AUTO_* without the nominal-path feedforward
+  bool has_obstacle = false;        // the scenario has objects: `obstacle` is written to summary.json
+  ObstacleStop obstacle;
 };
 
 // Figures after the load first reaches c_Ld (while engaged) up to the last engaged record,

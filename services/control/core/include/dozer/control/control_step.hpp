@@ -51,6 +51,10 @@ struct PathInput {
   PathView view;
   bool valid = false;     // the path says valid and its curve converted
   bool rejected = false;  // failed the check against the map mirror
+  // The obstacle signal the path carries (NominalPath.obstacle/obstacle_s), valid or not;
+  // view.start/heading/t_fit place it. obstacle_s [m] along the heading from view.start.
+  bool obstacle = false;
+  double obstacle_s = 0.0;
 };
 
 struct ControlInputs {
@@ -80,6 +84,7 @@ struct ControlOutputs {
   double slip_left = 0.0, slip_right = 0.0;
   double distance = 0.0, z_d = 0.0, zdot_d = 0.0, z_G = 0.0, dzG_ds = 0.0, z_edge = 0.0;
   bool feedforward_enabled = false, feedforward_active = false;
+  double obstacle_distance = ModeInputs::kNoSample;  // [m] edge to the reported obstacle ahead, +inf: none
   // Vehicle state (VehicleState).
   Eigen::Quaterniond q_IV = Eigen::Quaterniond::Identity();
   Eigen::Vector3d p_IV_I = Eigen::Vector3d::Zero();
@@ -128,7 +133,7 @@ class ControlStep {
   Body body_state() const;
   Edge edge_kinematics(const CanValues& can, const Body& b);  // beta_hat_
   TractionInput traction_input(const CanValues& can, const Body& b) const;
-  ModeInputs mode_inputs(const ControlInputs& in, int n_imu) const;
+  ModeInputs mode_inputs(const ControlInputs& in, int n_imu, const Edge& e) const;
   BladeLawInput blade_input(const ControlInputs& in,
                             const Edge& e,
                             const TractionOutput& tr,

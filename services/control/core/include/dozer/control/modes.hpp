@@ -7,6 +7,9 @@
 //   STANDBY / AUTO_* ──(stale IMU/localization or CAN, localization failed, implausible input,
 //                       dead reckoning too long)──▶ FAULT (latched, disarms)
 //   FAULT ──(conditions clear for fault_clear_time and the operator disengaged)──▶ STANDBY
+//   AUTO_* ──(obstacle within obstacle_stop_distance ahead of the edge, or the obstacle signal
+//             older than obstacle_max_blind once one was seen: at once, disarms)──▶ STANDBY
+//             with FAULT_OBSTACLE latched until the next engage (docs/control.md §Obstacle rule)
 // "Armed" is set again when the operator's command reads disengaged: after an override or a
 // fault, automatic control needs a fresh engage. A stale or invalid nominal path is not a
 // fault: the feedforward is dropped (FAULT_STALE_PATH / FAULT_PATH_REJECTED in the flags) and
@@ -37,6 +40,7 @@ constexpr std::uint32_t kPathRejected = 16;
 constexpr std::uint32_t kOperatorOverride = 32;
 constexpr std::uint32_t kLoopOverrun = 64;
 constexpr std::uint32_t kValveFeedback = 128;
+constexpr std::uint32_t kObstacle = 1024;
 }  // namespace fault
 
 struct ModeParams {
@@ -46,6 +50,12 @@ struct ModeParams {
   double max_dead_reckoning = 5.0;  // [s] in AUTO without GNSS longer than this: fault
   double joystick_threshold = 0.1;  // |blade joystick| [-1, 1] above this is an operator override
   double fault_clear_time = 0.5;    // [s] conditions must be clear this long to leave FAULT
+  // [m] an obstacle nearer than this ahead of the edge leaves AUTO: v·(t_detect + t_react) +
+  // v²/(2·a) with v = 1 m/s, t_detect = 0.5 s, t_react = 1.5 s, a = 1 m/s² (docs/control.md).
+  double obstacle_stop_distance = 3.0;
+  // [s] once an obstacle signal (a nominal path) was seen, none newer than this is "obstacle
+  // unknown" and leaves AUTO like an obstacle (2 × the path topic's deadline).
+  double obstacle_max_blind = 3.0;
   // Plausibility.
   double max_abs_pressure = 50e6;   // [Pa]
   double max_abs_wheel_speed = 20.0;  // [rad/s]
@@ -80,6 +90,10 @@ struct ModeInputs {
   bool engage = false;     // operator: automatic control requested
   bool carrying = false;   // blade law switched to carrying
   bool loop_overrun = false;
+  // [m] from the edge along the path heading to the nearest obstacle the newest path reports
+  // (0 when already reached; kNoSample: none reported).
+  double obstacle_distance = kNoSample;
+  double age_obstacle = kNoSample;  // [s] since the newest obstacle signal (path message)
 };
 
 struct ModeOutputs {
@@ -110,6 +124,7 @@ class ModeLogic {
   std::uint32_t latched_ = 0;
   double clear_for_ = 0.0;
   double dead_reckoning_ = 0.0;
+  bool obstacle_signal_seen_ = false;
 };
 
 }  // namespace dozer::control

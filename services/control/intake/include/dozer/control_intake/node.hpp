@@ -53,12 +53,17 @@ struct PathBuffer {
   std::uint64_t seq = 0;
   bool valid = false;     // the path says valid and its curve converted
   bool rejected = false;  // failed the map check
+  // The obstacle signal (NominalPath.obstacle, obstacle_s [m] along `heading` from the start),
+  // taken from valid and invalid paths alike; a non-finite or negative obstacle_s reads 0.
+  bool obstacle = false;
+  double obstacle_s = 0.0;
   // The view the control step takes (valid paths only: an invalid one has no curve).
   control::PathView view() const {
     return {valid ? &curve : nullptr, Eigen::Vector2d(start_x, start_y), heading, t_fit, false};
   }
 };
-// NominalPath → PathBuffer (curve, start, heading, valid); t_fit and rejected are the caller's.
+// NominalPath → PathBuffer (curve, start, heading, valid, obstacle); t_fit and rejected are the
+// caller's.
 void to_buffer(const dozer_msgs::msg::NominalPath& msg, PathBuffer& out);
 
 class ControlNode {

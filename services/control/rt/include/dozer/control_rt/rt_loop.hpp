@@ -87,6 +87,7 @@ struct Snapshot {
   double q_IE[4] = {1, 0, 0, 0};
   double pose_cov[36] = {};
   double speed_V = 0.0;
+  double obstacle_distance = 0.0;  // [m] +inf: none
   RxCounters rx;
 };
 

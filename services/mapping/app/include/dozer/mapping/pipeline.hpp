@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -92,10 +93,23 @@ class MappingPipeline {
   void publish_failed(const TileKey& key);
   // Tiles in the published set (handed out and not yet taken by take_evicted).
   std::size_t published_tiles() const { return published_.size(); }
-  // Fits the nominal path from the newest vehicle state (e, heading = yaw of V). Nothing
-  // before any state.
+  // Fits the nominal path from the newest vehicle state (e, heading = yaw of V), with the
+  // obstacle layer's verdict for the corridor ahead of e (path_obstacle()). Nothing before any
+  // state.
   const NominalPath* fit_path();
-  // The path as a message; newest_lidar_stamp = newest frame integrated.
+  // The obstacle layer's verdict now for the corridor ahead of the newest vehicle state's edge
+  // (ObstacleMap::query over d_L); `ahead_distance` [m] from e along the heading to the nearest
+  // occupied voxel's near face from corridor_start on. Nothing before any state, or with the
+  // layer disabled.
+  std::optional<ObstacleReport> obstacle_now() const;
+  // The verdict the last fit_path() used (in_path false before any fit).
+  const ObstacleReport& path_obstacle() const { return path_obstacle_; }
+  // True when obstacle_now().ahead differs from path_obstacle().ahead: the caller fits and
+  // publishes a path at once instead of waiting for the period, so control hears of an
+  // obstacle (and of its leaving) one frame after the layer does.
+  bool obstacle_changed() const;
+  // The path as a message; newest_lidar_stamp = newest frame integrated; obstacle and
+  // obstacle_s from path_obstacle() (ahead, ahead_distance).
   void to_msg(const NominalPath& path, dozer_msgs::msg::NominalPath& msg) const;
 
   // Writes changed tiles to the store (no-op without one). Returns how many.
@@ -124,6 +138,7 @@ class MappingPipeline {
   CloudBuffer buffer_;
   std::vector<ObstaclePoint> obstacle_points_;
   PipelineCounters counters_;
+  ObstacleReport path_obstacle_;  // of the last fit_path()
   std::map<TileKey, std::uint64_t> published_;  // key → revision handed out (0: offer again)
   std::vector<TileKey> offer_;                  // take_tiles' scratch
 };

@@ -19,6 +19,10 @@ struct ObstacleReport {
   bool in_path = false;        // an occupied voxel in the blade's corridor within d_L
   double distance = 0.0;       // [m] along the heading from e to the nearest such voxel
   std::size_t occupied_voxels = 0;  // in the corridor
+  // The same from ObstacleParams::corridor_start on: what control is told (the voxels nearer
+  // than that are the blade's own end plates and masts at the self filter's fringe).
+  bool ahead = false;
+  double ahead_distance = 0.0;  // [m] along the heading from e (d_L when !ahead)
 };
 
 class ObstacleMap {

@@ -82,6 +82,10 @@ struct ObstacleParams {
   double occupancy_threshold = 0.7;  // a voxel needs repeated hits (dust does not persist)
   double corridor_half_width = 2.0;  // [m] blade half width 1.6 m + margin
   double corridor_height = 3.0;      // [m] above the blade edge
+  // [m] the obstacle signal to control starts this far ahead of e: nearer voxels are the blade's
+  // own end plates and masts (points just outside the self filter's boxes_E); within 2 m ahead
+  // and ±1.9 m the self filter hides everything anyway
+  double corridor_start = 0.5;
 };
 
 // Nominal path (paper §III.C, eq. 5–6).
