@@ -33,7 +33,7 @@ class ObstacleRule : public ::testing::Test {
     EXPECT_EQ(step(in).mode, Mode::kAutoLoading);
     return in;
   }
-  ModeLogic logic;  // obstacle_stop_distance 3 m, obstacle_max_blind 3 s
+  ModeLogic logic;  // obstacle_stop_distance 3 m, obstacle_max_blind 5 s
 };
 
 TEST_F(ObstacleRule, FarObstacleKeepsAutoNearOneLeavesItInTheSameCycle) {
@@ -84,9 +84,9 @@ TEST_F(ObstacleRule, NoEngageWhileAnObstacleIsNear) {
 
 TEST_F(ObstacleRule, ALostObstacleSignalIsNotClear) {
   ModeInputs in = engaged();
-  in.age_obstacle = 2.9;
+  in.age_obstacle = 4.9;
   EXPECT_EQ(step(in).mode, Mode::kAutoLoading) << "within the blind time";
-  in.age_obstacle = 3.1;
+  in.age_obstacle = 5.1;
   const ModeOutputs& o = step(in);
   EXPECT_EQ(o.mode, Mode::kStandby);
   EXPECT_NE(o.fault_flags & fault::kObstacle, 0u);

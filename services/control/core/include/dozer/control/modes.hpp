@@ -54,8 +54,9 @@ struct ModeParams {
   // v²/(2·a) with v = 1 m/s, t_detect = 0.5 s, t_react = 1.5 s, a = 1 m/s² (docs/control.md).
   double obstacle_stop_distance = 3.0;
   // [s] once an obstacle signal (a nominal path) was seen, none newer than this is "obstacle
-  // unknown" and leaves AUTO like an obstacle (2 × the path topic's deadline).
-  double obstacle_max_blind = 3.0;
+  // unknown" and leaves AUTO like an obstacle: above a 2 s link cut plus the 1 s fit period and
+  // the reliable writer's resend (the matrix's DDS link case keeps AUTO), 2 m at 0.4 m/s.
+  double obstacle_max_blind = 5.0;
   // Plausibility.
   double max_abs_pressure = 50e6;   // [Pa]
   double max_abs_wheel_speed = 20.0;  // [rad/s]
