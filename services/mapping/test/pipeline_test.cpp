@@ -124,5 +124,23 @@ TEST(MappingServiceConfig, ShippedFileAndStoreFolder) {
   EXPECT_THROW(config::load_string<ServiceConfig>("intake: {filter: octree}", "t.yaml"), config::Error);
 }
 
+// The obstacle verdict rides on the path: clear on gentle (nothing stands there), and the
+// pipeline reports no change to publish off the period.
+TEST(MappingPipeline, PathCarriesTheObstacleVerdict) {
+  const MappingParams params = test::shipped_params();
+  test::SimRig rig(2);
+  MappingPipeline p(params, FilterBackend::kFast);
+  drive(rig, p, 6.0);
+  const NominalPath* path = p.fit_path();
+  ASSERT_NE(path, nullptr);
+  dozer_msgs::msg::NominalPath msg;
+  p.to_msg(*path, msg);
+  EXPECT_FALSE(msg.obstacle());
+  EXPECT_EQ(msg.obstacle_s(), 0.0);
+  ASSERT_TRUE(p.obstacle_now().has_value());
+  EXPECT_FALSE(p.obstacle_now()->ahead);
+  EXPECT_FALSE(p.obstacle_changed()) << "the verdict the path carries is the current one";
+}
+
 }  // namespace
 }  // namespace dozer::mapping

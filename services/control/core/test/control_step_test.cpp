@@ -127,7 +127,10 @@ TEST(ControlStep, ASignalNeverReceivedIsStaleOnAnyClock) {
   ControlInputs in = rig.next(0.2);
   in.path.view.t_fit = kNever;  // a curve, but no fit time
   const ControlOutputs& o1 = step.step(in);
-  EXPECT_EQ(o1.mode, Mode::kAutoLoading);
+  // A path without a fit time is also the obstacle signal lost: not "clear" (docs/control.md
+  // §Obstacle rule), so AUTO is left as for an obstacle.
+  EXPECT_EQ(o1.mode, Mode::kStandby);
+  EXPECT_TRUE(o1.fault_flags & fault::kObstacle);
   EXPECT_TRUE(o1.fault_flags & fault::kStalePath);
   EXPECT_FALSE(o1.feedforward_active);
   in = rig.next(0.2);

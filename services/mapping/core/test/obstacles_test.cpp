@@ -53,5 +53,28 @@ TEST(ObstacleMap, PersonInTheBladePathIsReportedThenClearedWhenGone) {
   std::filesystem::remove(file);
 }
 
+// What control is told (ahead, ahead_distance) starts corridor_start ahead of e: a voxel at the
+// blade's own fringe (a mast top 0.1 m ahead of the edge) zeroes the confidence (in_path) but
+// is not an obstacle for control; the person 4 m ahead is both.
+TEST(ObstacleMap, TheSignalToControlStartsAtCorridorStart) {
+  ObstacleParams params;
+  ASSERT_DOUBLE_EQ(params.corridor_start, 0.5);
+  ObstacleMap om(params, 0.2);
+  const Eigen::Vector3d sensor(0.0, 0.0, 2.1);
+  const Eigen::Vector3d e(1.0, 0.0, 0.0);
+  const std::vector<ObstaclePoint> mast{{Eigen::Vector3f(1.1F, -1.85F, 2.1F), true}};
+  for (int i = 0; i < 4; ++i) om.insert(sensor, mast);
+  const ObstacleReport fringe = om.query(e, 0.0, 8.0);
+  EXPECT_TRUE(fringe.in_path);
+  EXPECT_FALSE(fringe.ahead) << "the blade's own parts are not an obstacle for control";
+  EXPECT_DOUBLE_EQ(fringe.ahead_distance, 8.0);
+  const auto person = person_frame();
+  for (int i = 0; i < 4; ++i) om.insert(sensor, person);
+  const ObstacleReport r = om.query(e, 0.0, 8.0);
+  EXPECT_TRUE(r.ahead);
+  EXPECT_NEAR(r.ahead_distance, 4.0, 0.2);
+  EXPECT_LT(r.distance, 0.5) << "the confidence's corridor still starts at e";
+}
+
 }  // namespace
 }  // namespace dozer::mapping
