@@ -35,8 +35,8 @@ const RunResult& run(const std::string& scenario) {
   o.out = std::string(DOZER_BINARY_DIR) + "/acceptance/" + scenario;
   RunResult r = run_closed_loop(o);
   std::printf("== %s: %llu lidar frames, %llu paths, %.1f s simulated\n%s", scenario.c_str(),
-              static_cast<unsigned long long>(r.lidar_frames), static_cast<unsigned long long>(r.paths),
-              r.sim_time, to_json(r.summary).c_str());
+              static_cast<unsigned long long>(r.lidar_frames),
+              static_cast<unsigned long long>(r.paths), r.sim_time, to_json(r.summary).c_str());
   return cache.emplace(scenario, std::move(r)).first->second;
 }
 
@@ -63,7 +63,8 @@ TEST(ObstacleAcceptance, ControlLeavesAutoAndHoldsTheBladeBeforeTheObject) {
     after = true;
     ASSERT_EQ(row.mode, static_cast<int>(control::Mode::kStandby)) << "t = " << row.t;
     ASSERT_EQ(row.valve, 0.0) << "t = " << row.t;
-    ASSERT_NE(row.faults & control::fault::kObstacle, 0u) << "t = " << row.t << ": the operator sees why";
+    ASSERT_NE(row.faults & control::fault::kObstacle, 0u)
+        << "t = " << row.t << ": the operator sees why";
   }
   EXPECT_TRUE(after);
   EXPECT_FALSE(b.reengaged);

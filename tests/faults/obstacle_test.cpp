@@ -29,8 +29,8 @@ namespace dozer::itest {
 namespace {
 
 namespace fs = std::filesystem;
-using std::chrono::milliseconds;
 using faults::FaultCase;
+using std::chrono::milliseconds;
 
 constexpr std::uint32_t kObstacleFlag = 1024;  // ControlStatus_Constants FAULT_OBSTACLE
 constexpr double kStatedDistance = 2.5;        // [m] docs/control.md §Obstacle rule
@@ -38,7 +38,9 @@ constexpr double kFaceX = 19.75;               // [m] obstacle.yaml: centre x 20
 constexpr double kLidarAheadOfV = 0.8;         // [m] dh13k mounts.lidar p_VS_V.x
 constexpr double kLayerRange = 15.0;           // [m] config/mapping.yaml obstacle.max_range
 
-const JsonValue* data_of(const JsonValue& v) { return v.find("data") != nullptr ? v.find("data") : &v; }
+const JsonValue* data_of(const JsonValue& v) {
+  return v.find("data") != nullptr ? v.find("data") : &v;
+}
 
 double number(const JsonValue* v, std::string_view key) {
   const JsonValue* x = v != nullptr ? v->find(key) : nullptr;
@@ -104,27 +106,34 @@ TEST(FaultObstacle, PersonInTheBladePathStopsAutoShortOfItAndNeverReengages) {
   fs::remove_all(run);
   fs::create_directories(run);
 
-  Process mapping("dozer-mapping", service_command(kMapping, {"--set", "store.directory=off"}), in_namespace(ns));
+  Process mapping("dozer-mapping", service_command(kMapping, {"--set", "store.directory=off"}),
+                  in_namespace(ns));
   ASSERT_TRUE(mapping.wait_for_line(std::regex("started"), milliseconds(15000)));
   Process control("dozer-control", service_command(kControl), in_namespace(ns));
   ASSERT_TRUE(control.wait_for_line(std::regex("rt loop running"), milliseconds(15000)));
   SpawnOptions quiet = in_namespace(ns);
   quiet.transcript_on_failure = false;
-  Process status_spy("status-spy", {binary("dozer-spy"), "echo", "rt/dozer/control/status", "--timeout", "120"}, quiet);
-  Process path_spy("path-spy", {binary("dozer-spy"), "echo", "rt/dozer/reference/nominal_path", "--timeout", "120"},
-                   quiet);
-  ASSERT_TRUE(status_spy.wait_for_line(std::regex("\"_topic\""), milliseconds(20000), Stream::kStdout));
+  Process status_spy("status-spy",
+                     {binary("dozer-spy"), "echo", "rt/dozer/control/status", "--timeout", "120"},
+                     quiet);
+  Process path_spy(
+      "path-spy",
+      {binary("dozer-spy"), "echo", "rt/dozer/reference/nominal_path", "--timeout", "120"}, quiet);
+  ASSERT_TRUE(
+      status_spy.wait_for_line(std::regex("\"_topic\""), milliseconds(20000), Stream::kStdout));
 
   // obstacle.yaml: 1 s standstill, 0.4 m/s, engage at 2 m; the stop comes near t = 36 s. The
   // plant thread runs SCHED_FIFO below control's loop (tests/integration_control).
   Process sim("dozer-sim",
               {binary("dozer-sim"), "--config", source_path("config/sim.yaml"), "--scenario",
-               source_path("config/scenarios/obstacle.yaml"), "--duration", "42", "--out", (run / "sim").string(),
-               "--set", "sim.realtime.fifo_priority=70", "--set", "sim.realtime.lock_memory=true"},
+               source_path("config/scenarios/obstacle.yaml"), "--duration", "42", "--out",
+               (run / "sim").string(), "--set", "sim.realtime.fifo_priority=70", "--set",
+               "sim.realtime.lock_memory=true"},
               in_namespace(ns));
   ASSERT_TRUE(control.wait_for_line(std::regex("mode STANDBY"), milliseconds(20000)));
   ASSERT_TRUE(sim.wait_for_line(std::regex("operator: engage at t="), milliseconds(30000)));
-  ASSERT_TRUE(control.wait_for_line(std::regex("mode AUTO_(LOADING|CARRYING)"), milliseconds(10000)));
+  ASSERT_TRUE(
+      control.wait_for_line(std::regex("mode AUTO_(LOADING|CARRYING)"), milliseconds(10000)));
   const auto sim_end = sim.wait_exit(milliseconds(90000));
   ASSERT_TRUE(sim_end.has_value()) << "dozer-sim did not finish within 90 s";
   EXPECT_TRUE(sim_end->exited && sim_end->exit_code == 0) << sim_end->describe();
@@ -173,7 +182,8 @@ TEST(FaultObstacle, PersonInTheBladePathStopsAutoShortOfItAndNeverReengages) {
     const double t = stamp_of(s) - epoch;
     const bool is_auto = mode == 2 || mode == 3;
     if (is_auto) {
-      if (const TruthRow* r = truth_at(truth, t)) min_auto_distance = std::min(min_auto_distance, kFaceX - r->edge_x);
+      if (const TruthRow* r = truth_at(truth, t))
+        min_auto_distance = std::min(min_auto_distance, kFaceX - r->edge_x);
     }
     if (!stopped && was_auto && mode == 1 && (flags & kObstacleFlag) != 0) {
       stopped = true;
@@ -185,7 +195,8 @@ TEST(FaultObstacle, PersonInTheBladePathStopsAutoShortOfItAndNeverReengages) {
       // Latched in STANDBY (when the sim ends, stale sensors put control in FAULT, which
       // shows its own cause).
       if (mode == 1) {
-        EXPECT_NE(flags & kObstacleFlag, 0u) << "t = " << t << ": FAULT_OBSTACLE latched after the stop";
+        EXPECT_NE(flags & kObstacleFlag, 0u)
+            << "t = " << t << ": FAULT_OBSTACLE latched after the stop";
       }
     }
     was_auto = was_auto || is_auto;
@@ -193,12 +204,13 @@ TEST(FaultObstacle, PersonInTheBladePathStopsAutoShortOfItAndNeverReengages) {
   ASSERT_TRUE(was_auto);
   const TruthRow* at_stop = stopped ? truth_at(truth, t_stop) : nullptr;
   const double distance = at_stop != nullptr ? kFaceX - at_stop->edge_x : std::nan("");
-  std::cout << "object within " << kLayerRange << " m of the lidar at t = " << t_in_range << " s, flagged in a path at "
-            << t_flag << " s, AUTO left at " << t_stop << " s with the edge " << distance
-            << " m from its face (control's estimate " << reported << " m), nearest in AUTO " << min_auto_distance
-            << " m\n";
+  std::cout << "object within " << kLayerRange << " m of the lidar at t = " << t_in_range
+            << " s, flagged in a path at " << t_flag << " s, AUTO left at " << t_stop
+            << " s with the edge " << distance << " m from its face (control's estimate "
+            << reported << " m), nearest in AUTO " << min_auto_distance << " m\n";
 
-  EXPECT_TRUE(stopped) << "control never left AUTO for the person (nearest in AUTO: " << min_auto_distance << " m)";
+  EXPECT_TRUE(stopped) << "control never left AUTO for the person (nearest in AUTO: "
+                       << min_auto_distance << " m)";
   EXPECT_GE(distance, kStatedDistance);
   EXPECT_GE(min_auto_distance, kStatedDistance);
   EXPECT_FALSE(auto_after) << "AUTO again without a fresh engage";
@@ -207,21 +219,28 @@ TEST(FaultObstacle, PersonInTheBladePathStopsAutoShortOfItAndNeverReengages) {
   FaultCase c;
   c.id = "obstacle.person_ahead";
   c.group = "Obstacle";
-  c.fault = "a person (0.5 × 0.5 × 1.8 m) standing on the pass line ahead of the blade, engaged at 0.4 m/s";
+  c.fault =
+      "a person (0.5 × 0.5 × 1.8 m) standing on the pass line ahead of the blade, engaged at 0.4 "
+      "m/s";
   c.detected = stopped;
-  c.t_detect_ms = stopped && t_in_range >= 0.0 ? 1e3 * (t_stop - t_in_range) : faults::kNotApplicable;
+  c.t_detect_ms =
+      stopped && t_in_range >= 0.0 ? 1e3 * (t_stop - t_in_range) : faults::kNotApplicable;
   c.t_neutral_ms = c.t_detect_ms;  // the same ControlStatus: STANDBY, valve_command 0
   c.mode = stopped ? "STANDBY" : "AUTO";
   char sees[200];
-  std::snprintf(sees, sizeof sees, "FAULT_OBSTACLE, obstacle_distance %.2f m; edge %.2f m from it at the stop (stop distance 3 m)",
+  std::snprintf(sees, sizeof sees,
+                "FAULT_OBSTACLE, obstacle_distance %.2f m; edge %.2f m from it at the stop (stop "
+                "distance 3 m)",
                 reported, distance);
   c.operator_sees = sees;
   c.map_lost = "none";
   c.self_engaged = auto_after;
   c.hang = false;
   char note[200];
-  std::snprintf(note, sizeof note, "time is from the object within 15 m of the lidar; mapping flagged it %.1f s before the stop",
-                t_stop - t_flag);
+  std::snprintf(
+      note, sizeof note,
+      "time is from the object within 15 m of the lidar; mapping flagged it %.1f s before the stop",
+      t_stop - t_flag);
   c.note = note;
   faults::record(c);
 }
