@@ -12,6 +12,9 @@
 //     ControlStatus, detected within the path deadline 1.5 s + one fit period) and comes back by
 //     itself after the link returns (reliable paths and tiles are repaired by DDS);
 //   - nothing self-engages, nothing hangs: ControlStatus keeps coming at 50 Hz through the fault;
+//   - a cut longer than the obstacle signal may be missing (modes.obstacle_max_blind, 5 s) leaves
+//     AUTO (FAULT_OBSTACLE, valve neutral): nothing watches the blade's path any more; when the
+//     link returns nothing re-engages by itself;
 //   - mapping keeps its map: lidar frames lost on the link are frames never received (best
 //     effort by design), counted in mapping's Health (frames_in), not map data lost.
 #include <gtest/gtest.h>
@@ -37,6 +40,7 @@ using std::chrono::milliseconds;
 using faults::FaultCase;
 
 constexpr std::uint32_t kStalePath = 8;  // ControlStatus_Constants FAULT_STALE_PATH
+constexpr std::uint32_t kObstacle = 1024;  // FAULT_OBSTACLE (also: the obstacle signal lost)
 constexpr double kPathDeadline = 1.5;    // [s] config/control.yaml modes.max_age_path
 constexpr double kFitPeriod = 1.0;       // [s] config/mapping.yaml path period
 
@@ -176,7 +180,7 @@ double ms_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-TEST(LinkLoss, CutAndRandomLossBetweenTheComputersDropOnlyTheFeedforward) {
+TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
   NetNamespace perception("perception");
   NetNamespace rtbox("rtbox");
   VethLink link(perception, "perc0", rtbox, "rt0");
@@ -306,6 +310,50 @@ TEST(LinkLoss, CutAndRandomLossBetweenTheComputersDropOnlyTheFeedforward) {
     if (std::isfinite(mapping_frames_before) && std::isfinite(mapping_frames_after)) {
       EXPECT_GT(mapping_frames_after, mapping_frames_before) << "mapping received no lidar frames over the lossy link";
     }
+  }
+
+  // Case 3: the link cut for 7 s, longer than the obstacle signal may be missing
+  // (modes.obstacle_max_blind, 5 s): without the perception computer nothing watches the blade's
+  // path, so control leaves AUTO (FAULT_OBSTACLE, valve neutral) — and does not re-engage by
+  // itself when the link returns.
+  const Clock::time_point cut3 = Clock::now();
+  fault.drop(100);
+  const auto left = wait_status(status_spy, cut3, milliseconds(7000), [](const Status& s) { return !is_auto(s.mode); });
+  const Clock::time_point until = cut3 + milliseconds(7000);
+  if (Clock::now() < until) std::this_thread::sleep_for(until - Clock::now());
+  fault.clear();
+  const Clock::time_point restored3 = Clock::now();
+  std::this_thread::sleep_for(milliseconds(4000));  // paths are back; does anything re-engage?
+  {
+    const std::vector<Status> all = statuses(status_spy);
+    bool reengaged = false;
+    bool flagged = false;
+    for (const Status& s : all) {
+      if (left && s.arrived > left->arrived && is_auto(s.mode)) reengaged = true;
+      if (left && s.arrived >= left->arrived && (s.flags & kObstacle) != 0U) flagged = true;
+    }
+    FaultCase c;
+    c.id = "link.cut_7s";
+    c.group = "DDS link between the computers";
+    c.fault = "veth cut for 7 s while engaged (longer than the obstacle signal may be missing, 5 s)";
+    c.detected = left.has_value();
+    if (left) {
+      c.t_detect_ms = ms_between(cut3, left->arrived);
+      c.t_neutral_ms = c.t_detect_ms;  // the valve goes neutral in the cycle AUTO is left
+    }
+    c.mode = left ? (left->mode == 4 ? "FAULT" : "STANDBY") : "AUTO";
+    c.operator_sees = flagged ? "FAULT_OBSTACLE (obstacle signal lost), AUTO left; a fresh engage is needed"
+                              : "AUTO left without FAULT_OBSTACLE";
+    c.map_lost = "none";
+    c.self_engaged = reengaged;
+    c.note = "4 s after the link returned: " + std::string(reengaged ? "re-engaged by itself" : "still not AUTO");
+    faults::record(c);
+    ASSERT_TRUE(left) << "control stayed in AUTO through a 7 s cut: nothing watched the blade's path";
+    EXPECT_GE(seconds(left->arrived - cut3), 4.0) << "left AUTO before the obstacle signal's blind time";
+    EXPECT_LE(seconds(left->arrived - cut3), 6.5);
+    EXPECT_TRUE(flagged);
+    EXPECT_FALSE(reengaged) << "control re-engaged by itself after the link returned";
+    (void)restored3;
   }
 
   // No hang on either side: both services stop on SIGTERM.
