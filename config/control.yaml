@@ -29,6 +29,10 @@ control:                      # the control cores (docs/control.md: every parame
     eps_minus: 0.15           # eq. 11, ĉ_L below target (ε+ < ε−)
   load_filter:
     alpha0: 0.02              # eq. 13 nominal EWMA weight per 5 ms cycle
+  modes:                      # docs/control.md "Operator contract"
+    operator_timeout: 0.5     # [s] no newer operator command (heartbeat) this long: AUTO → FAULT (finite, > 0)
+    operator_future_tolerance: 0.1  # [s] a command stamped further ahead of the clock is rejected
+    operator_takeover: 1.0    # [s] pinned operator station silent this long: another may take over (>= timeout)
   localization:
     k_adapt: 20.0             # eq. 3 adaptation gain [1/(m/s²)]
     a0: 0.1                   # eq. 3 threshold [m/s²]

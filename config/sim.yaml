@@ -26,3 +26,6 @@ sim:
   realtime:
     lock_memory: false        # mlockall (needs CAP_IPC_LOCK)
     fifo_priority: 0          # SCHED_FIFO priority of the plant thread; 0: normal scheduling
+  operator:                   # the simulated operator station (HMI) on rt/dozer/operator/command
+    publish: true             # false: no OperatorCommand at all (a test or a real HMI plays the operator)
+    rate_hz: 10.0             # [Hz] heartbeat: the command re-published with seq + 1 and a new stamp

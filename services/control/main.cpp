@@ -2,17 +2,22 @@
 // participant, Health, systemd notify) around three threads:
 //   - the RT loop (control_rt::RtLoop::run): CAN + NMEA in, ControlStep, valve frames out;
 //     mlockall + SCHED_FIFO when permitted (a warning when not);
-//   - the shell's wait-set thread: OperatorCommand, NominalPath (checked against the map
-//     mirror) and MapTile (decoded into the mirror) handed to the loop through SpscQueues;
+//   - the operator thread (its own wait-set): OperatorCommand through the OperatorGate (one
+//     pinned operator station, heartbeat seq + stamp, engage edges; docs/control.md "Operator
+//     contract") to the loop's SpscQueue; it never waits behind tile decoding;
+//   - the shell's wait-set thread: NominalPath (checked against the map mirror) and MapTile
+//     (decoded into the mirror) handed to the loop through an SpscQueue, and Health;
 //   - the publisher thread: VehicleState 100 Hz, ControlStatus 50 Hz and the Health counters
 //     from the loop's Snapshot queue.
 #include <spdlog/spdlog.h>
 
+#include <array>
 #include <atomic>
 #include <optional>
 #include <thread>
 
 #include "dozer/control/machine_model.hpp"
+#include "dozer/control_intake/operator_gate.hpp"
 #include "dozer/control_rt/config.hpp"
 #include "dozer/control_rt/dds_intake.hpp"
 #include "dozer/control_rt/publisher.hpp"
@@ -20,6 +25,7 @@
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/profile.hpp"
 #include "dozer/dds/time.hpp"
+#include "dozer/dds/wait_loop.hpp"
 #include "dozer/service/machine.hpp"
 #include "dozer/service/shell.hpp"
 #include "dozer_msgs/msg/ControlStatusPubSubTypes.h"
@@ -34,6 +40,16 @@ using dozer::control_rt::Snapshot;
 namespace msg = dozer_msgs::msg;
 
 using dozer::control_rt::ControlConfig;
+using dozer::control_intake::OperatorVerdict;
+
+// A stable id of the DataWriter that wrote a sample: its instance handle (the writer's GUID),
+// folded to 64 bits (FNV-1a).
+std::uint64_t writer_id(const eprosima::fastdds::dds::SampleInfo& info) {
+  std::uint64_t h = 1469598103934665603ULL;
+  const auto& v = info.publication_handle.value;
+  for (std::size_t i = 0; i < 16; ++i) h = (h ^ static_cast<std::uint8_t>(v[i])) * 1099511628211ULL;
+  return h;
+}
 
 class ControlApp {
  public:
@@ -42,6 +58,7 @@ class ControlApp {
         health_(ctx.health),
         loop_(cfg_.rt, cfg_.control),
         dds_(cfg_.map_check, cfg_.control),
+        gate_(cfg_.control, dozer::dds::now_ns()),
         vehicle_(ctx.participant, "rt/dozer/state/vehicle", "vehicle_state"),
         status_(ctx.participant, "rt/dozer/control/status", "control_status"),
         op_reader_(ctx.participant, "rt/dozer/operator/command", "operator_command"),
@@ -51,7 +68,7 @@ class ControlApp {
           health_guard_.set_trigger_value(true);
         }) {
     using eprosima::fastdds::dds::StatusMask;
-    ctx.loop.add(op_reader_.condition(StatusMask::data_available()), [this] { on_operator(); });
+    op_loop_.add(op_reader_.condition(StatusMask::data_available()), [this] { on_operator(); });
     ctx.loop.add(path_reader_.condition(StatusMask::data_available()), [this] { on_path(); });
     ctx.loop.add(tile_reader_.condition(StatusMask::data_available()), [this] { on_tile(); });
     ctx.loop.add(health_guard_, [this] { on_health(); });
@@ -59,8 +76,10 @@ class ControlApp {
     publisher_thread_ = std::thread([this] { publisher_.run(stop_); });
     try {
       rt_thread_ = std::thread([this] { rt_main(); });
-    } catch (...) {  // a joinable publisher_ must not be destroyed by the unwinding
+      operator_thread_ = std::thread([this] { op_loop_.run(); });
+    } catch (...) {  // joinable threads must not be destroyed by the unwinding
       stop_ = true;
+      if (rt_thread_.joinable()) rt_thread_.join();
       publisher_thread_.join();
       throw;
     }
@@ -68,6 +87,9 @@ class ControlApp {
 
   ~ControlApp() {
     stop_ = true;
+    op_loop_.stop();
+    if (operator_thread_.joinable()) operator_thread_.join();
+    op_loop_.clear();
     if (rt_thread_.joinable()) rt_thread_.join();
     if (publisher_thread_.joinable()) publisher_thread_.join();
     dozer::control_rt::log_loop_stats(stats_);
@@ -79,21 +101,53 @@ class ControlApp {
     stats_ = loop_.run(stop_);  // nothing below allocates, locks or logs until stop_
   }
 
-  // Wait-set thread from here on.
+  // Operator thread. The reader keeps one sample (KEEP_LAST 1, no key), so a wake-up takes at
+  // most a handful; the cap bounds the work per wake-up whatever the QoS says.
   void on_operator() {
+    constexpr int kMaxPerWake = 16;
     msg::OperatorCommand m;
-    while (op_reader_.take(m)) {
-      const dozer::control_intake::OperatorSample o = dds_.on_operator(m);
-      if (!loop_.operator_queue().try_push(o)) ++queue_full_;
-      // The operator station re-publishes its state every second: log what changed only.
-      if (last_operator_ != o) {
-        spdlog::info("operator: engage={} c_Ld={} feedforward={} (seq {})", o.op.engage, o.op.c_Ld,
-                     o.op.feedforward, o.seq);
+    eprosima::fastdds::dds::SampleInfo info;
+    for (int n = 0; n < kMaxPerWake && op_reader_.take(m, &info); ++n) {
+      const std::int64_t now_ns = dozer::dds::now_ns();
+      const double t_now = static_cast<double>(dozer::rt::monotonic_ns()) * 1e-9;
+      const OperatorVerdict v = gate_.on_command(m, writer_id(info), now_ns, t_now);
+      publish_operator_counters();
+      if (v != OperatorVerdict::kAccepted && v != OperatorVerdict::kForeignDisengage) {
+        // Rejections are logged at the first and then every 100th, with the counts.
+        if (rejections_logged_++ % 100 == 0) {
+          const auto& c = gate_.counters();
+          spdlog::warn("operator command seq {} rejected: {} (rejected so far: seq {}, stamp {}, writer {}, history {})",
+                       m.seq(), dozer::control_intake::to_string(v), c.rejected_seq, c.rejected_stamp,
+                       c.rejected_writer, c.history);
+        }
+        continue;
+      }
+      const dozer::control_intake::OperatorSample& o = gate_.sample();
+      if (!loop_.operator_queue().try_push(o)) operator_queue_full_.fetch_add(1, std::memory_order_relaxed);
+      // The HMI re-publishes its command at 10 Hz: log what changed only.
+      if (!last_operator_ || last_operator_->op.engage != o.op.engage || last_operator_->op.c_Ld != o.op.c_Ld ||
+          last_operator_->op.feedforward != o.op.feedforward ||
+          last_operator_->op.engage_edges != o.op.engage_edges) {
+        spdlog::info("operator: engage={} c_Ld={} feedforward={} (seq {}, engage edges {}{})", o.op.engage,
+                     o.op.c_Ld, o.op.feedforward, o.seq, o.op.engage_edges,
+                     v == OperatorVerdict::kForeignDisengage ? ", disengage from another writer" : "");
       }
       last_operator_ = o;
     }
   }
+  void publish_operator_counters() {
+    const auto& c = gate_.counters();
+    op_counters_[0].store(c.accepted, std::memory_order_relaxed);
+    op_counters_[1].store(c.rejected_seq, std::memory_order_relaxed);
+    op_counters_[2].store(c.rejected_stamp, std::memory_order_relaxed);
+    op_counters_[3].store(c.rejected_writer, std::memory_order_relaxed);
+    op_counters_[4].store(c.history, std::memory_order_relaxed);
+    op_counters_[5].store(c.foreign_disengage, std::memory_order_relaxed);
+    op_counters_[6].store(c.writer_changes, std::memory_order_relaxed);
+    op_counters_[7].store(c.engage_edges, std::memory_order_relaxed);
+  }
 
+  // Wait-set thread from here on.
   void on_path() {
     msg::NominalPath m;
     while (path_reader_.take(m)) {
@@ -123,23 +177,37 @@ class ControlApp {
 
   void on_health() {
     health_guard_.set_trigger_value(false);
-    dozer::control_rt::fill_health(publisher_.health(), dds_, queue_full_, health_);
+    dozer::control_rt::fill_health(publisher_.health(), dds_,
+                                   queue_full_ + operator_queue_full_.load(std::memory_order_relaxed), health_);
+    static const char* kOperatorCounters[] = {"operator_accepted",        "operator_rejected_seq",
+                                              "operator_rejected_stamp",  "operator_rejected_writer",
+                                              "operator_history",         "operator_foreign_disengage",
+                                              "operator_writer_changes",  "operator_engage_edges"};
+    for (std::size_t k = 0; k < op_counters_.size(); ++k) {
+      health_.set_counter(kOperatorCounters[k],
+                          static_cast<std::int64_t>(op_counters_[k].load(std::memory_order_relaxed)));
+    }
   }
 
   ControlConfig cfg_;
   dozer::service::HealthPublisher& health_;
   dozer::control_rt::RtLoop loop_;
   dozer::control_rt::DdsIntake dds_;  // wait-set thread only
+  dozer::control_intake::OperatorGate gate_;  // operator thread only
+  dozer::dds::WaitLoop op_loop_;             // the operator thread's wait-set
   dozer::dds::Writer<msg::VehicleStatePubSubType> vehicle_;
   dozer::dds::Writer<msg::ControlStatusPubSubType> status_;
   dozer::dds::Reader<msg::OperatorCommandPubSubType> op_reader_;
-  std::optional<dozer::control_rt::OperatorSample> last_operator_;  // wait-set thread only
+  std::optional<dozer::control_rt::OperatorSample> last_operator_;  // operator thread only
+  std::uint64_t rejections_logged_ = 0;                             // operator thread only
+  std::array<std::atomic<std::uint64_t>, 8> op_counters_{};         // operator → Health
+  std::atomic<std::uint64_t> operator_queue_full_{0};
   dozer::dds::Reader<msg::NominalPathPubSubType> path_reader_;
   dozer::dds::Reader<msg::MapTilePubSubType> tile_reader_;
   eprosima::fastdds::dds::GuardCondition health_guard_;
   dozer::control_rt::StatusPublisher publisher_;
   std::atomic<bool> stop_{false};
-  std::thread rt_thread_, publisher_thread_;
+  std::thread rt_thread_, publisher_thread_, operator_thread_;
   dozer::rt::LoopStats stats_;
   std::uint64_t queue_full_ = 0;  // wait-set thread
 };

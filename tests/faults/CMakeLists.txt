@@ -3,7 +3,8 @@
 # Each test records its cases (fault_report.hpp) in <build>/faults/; `make reliability` runs
 # the label and regenerates the table of docs/reliability.md with faults_table. The longest
 # cases carry the extra label `faults_long` (developers: ctest -L faults -LE faults_long).
-if(NOT TARGET dozer_itest_harness)
+# The harness is tests/integration's, added after this folder (name order): link it by name.
+if(NOT EXISTS ${PROJECT_SOURCE_DIR}/tests/integration/CMakeLists.txt)
   return()
 endif()
 
@@ -48,3 +49,7 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt)
 endif()
 
 # The fault tests, one line each (keep in name order).
+dozer_add_fault_test(NAME faults_engage_test SOURCES engage_test.cpp TIMEOUT 240)
+if(TARGET fault_forge_operator)
+  add_dependencies(faults_engage_test fault_forge_operator)
+endif()

@@ -99,6 +99,9 @@ int main() {
   double path_delay_t0 = 0.0;
   double phase_t0 = real_s();
   const double start = phase_t0;
+  bool op_engage = false;   // the operator station: disengaged until the engage phase
+  std::uint64_t op_seq = 0;
+  double op_last = -1.0;    // [s] real_s() of the last OperatorCommand written
   std::array<char, 512> buf{};
   dozer::rt::PeriodicTimer timer(5'000'000);
   timer.start();
@@ -177,6 +180,18 @@ int main() {
     const double now = real_s(), in_phase = now - phase_t0;
     const auto rejected = valve.counters().corrupt + valve.counters().repeated +
                           valve.counters().skipped + valve.counters().wrong_frame;
+    // The operator station's heartbeat (docs/control.md "Operator contract"): 10 Hz, seq + 1,
+    // stamp now; disengaged until the engage below (a fresh false → true edge).
+    if (now - op_last >= 0.1) {
+      msg::OperatorCommand op;
+      op.stamp(dozer::dds::to_msg(dozer::dds::now_ns()));
+      op.seq(++op_seq);
+      op.engage(op_engage);
+      op.target_c_Ld(0.55F);
+      op.feedforward(true);
+      op_writer.write(op);
+      op_last = now;
+    }
     switch (phase) {
       case Phase::kReady:
         if (mode == 1 && loc == 2) {
@@ -195,13 +210,8 @@ int main() {
           std::printf("rates: vehicle_state=%.1f Hz control_status=%.1f Hz over 2 s\n",
                       static_cast<double>(vs_count) / in_phase,
                       static_cast<double>(cs_count) / in_phase);
-          msg::OperatorCommand op;
-          op.stamp(dozer::dds::to_msg(dozer::dds::now_ns()));
-          op.seq(1);
-          op.engage(true);
-          op.target_c_Ld(0.55F);
-          op.feedforward(true);
-          op_writer.write(op);
+          op_engage = true;
+          op_last = -1.0;  // written at once
           phase = Phase::kEngage;
           phase_t0 = now;
           valve_accepted = 0;

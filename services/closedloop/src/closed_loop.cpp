@@ -20,7 +20,9 @@
 #include "dozer/control/machine_model.hpp"
 #include "dozer/control_intake/node.hpp"
 #include "dozer/control_rt/config.hpp"
+#include "dozer/control_intake/operator_gate.hpp"
 #include "dozer/control_rt/dds_intake.hpp"
+#include "dozer/dds/time.hpp"
 #include "dozer/control_rt/status_msg.hpp"
 #include "dozer/machine/machine_config.hpp"
 #include "dozer/mapping/machine_model.hpp"
@@ -245,6 +247,7 @@ class InProcessLoop {
         epoch_ns_(runner_.options().epoch_ns),
         node_(control_cfg_.rt.intake(), control_cfg_.control),
         dds_(control_cfg_.map_check, control_cfg_.control),
+        gate_(control_cfg_.control, runner_.stamp_ns(0.0)),
         mapper_(mapping_cfg_.mapping,
                 mapping_cfg_.intake.filter == "fast" ? mapping::FilterBackend::kFast
                                                      : mapping::FilterBackend::kPcl),
@@ -331,10 +334,20 @@ class InProcessLoop {
   // dozer-control's cycle: operator and path from the DDS side, the step's frames and sentences
   // through the intake, the control step, the valve frame to the runner's valve driver.
   const control::ControlOutputs& control_cycle(double t) {
+    // The operator station as dozer-sim plays it: the command on every change and as a
+    // heartbeat every kOperatorHeartbeat [s] of plant time (seq + 1, stamp now), through the
+    // same OperatorGate as dozer-control's operator thread.
     if (bus_.op) {
       sim::to_msg(*bus_.op, stamp_ns(bus_.op->t), op_msg_);
       op_msg_.feedforward(op_msg_.feedforward() && o_.feedforward);  // the reactive-only baseline
-      node_.set_operator(dds_.on_operator(op_msg_));
+      have_op_ = true;
+    }
+    if (have_op_ && (bus_.op || t - op_sent_t_ >= kOperatorHeartbeat - 1e-9)) {
+      op_msg_.seq(++op_seq_);
+      op_msg_.stamp(dozer::dds::to_msg(stamp_ns(t)));
+      gate_.on_command(op_msg_, 1, stamp_ns(t), t);
+      node_.set_operator(gate_.sample());
+      op_sent_t_ = t;
     }
     if (path_new_) {
       node_.set_path(path_);
@@ -514,12 +527,17 @@ class InProcessLoop {
   std::int64_t epoch_ns_;
   control_intake::ControlNode node_;
   control_rt::DdsIntake dds_;
+  control_intake::OperatorGate gate_;
   mapping::MappingPipeline mapper_;
   maptile::EncodeOptions encode_;
   RunFiles files_;
   RunResult res_;
   // Messages on the in-memory DDS topics (reused).
   dozer_msgs::msg::OperatorCommand op_msg_;
+  static constexpr double kOperatorHeartbeat = 0.1;  // [s] plant time (dozer-sim: 10 Hz)
+  bool have_op_ = false;
+  std::uint64_t op_seq_ = 0;
+  double op_sent_t_ = 0.0;  // [s] plant time of the last command handed to the gate
   dozer_msgs::msg::VehicleState state_msg_;
   dozer_msgs::msg::NominalPath path_msg_;
   std::vector<dozer_msgs::msg::MapTile> tiles_;

@@ -4,8 +4,8 @@
 # in-process closed loop (services/closedloop), so both run the same intake.
 dozer_add_library(
   NAME control_intake
-  SOURCES src/intake.cpp src/node.cpp
+  SOURCES src/intake.cpp src/node.cpp src/operator_gate.cpp
   DEPS dozer::control_core dozer::geometry dozer::can dozer::nmea dozer::spline_msg dozer::idl
-  TESTS test/intake_test.cpp
+  TESTS test/intake_test.cpp test/operator_gate_test.cpp
   TEST_DEPS dozer::rt_alloc_hook
 )

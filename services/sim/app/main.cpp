@@ -69,6 +69,11 @@ struct RealtimeSection {
   bool lock_memory = false;  // mlockall (needs CAP_IPC_LOCK)
   int fifo_priority = 0;     // SCHED_FIFO priority of the plant thread, 0: normal scheduling
 };
+// The simulated operator station (HMI) on rt/dozer/operator/command.
+struct OperatorSection {
+  bool publish = true;   // false: no OperatorCommand at all (a test plays the HMI)
+  double rate_hz = 10.0;  // [Hz] heartbeat: the command re-published with seq + 1 and a new stamp
+};
 struct SimSection {
   double step = 0.005;               // [s] plant time per cycle (the plant steps 1 ms inside)
   double truth_rate_hz = 50.0;       // [Hz] truth.csv rows
@@ -78,6 +83,7 @@ struct SimSection {
   NmeaSection nmea;
   LidarSection lidar;
   RealtimeSection realtime;
+  OperatorSection operator_station;
 };
 struct SimConfig : dozer::service::CommonConfig {
   SimSection sim;
@@ -99,6 +105,10 @@ void read(const config::Node& n, RealtimeSection& c) {
   n.get("lock_memory", c.lock_memory);
   n.get("fifo_priority", c.fifo_priority, config::Range{0, 99});
 }
+void read(const config::Node& n, OperatorSection& c) {
+  n.get("publish", c.publish);
+  n.get("rate_hz", c.rate_hz, config::Range{1.0, 100.0});
+}
 void read(const config::Node& n, SimSection& c) {
   n.get("step", c.step, config::Range{0.001, 0.02});
   n.get("truth_rate_hz", c.truth_rate_hz, config::Range{1.0, 1000.0});
@@ -108,6 +118,7 @@ void read(const config::Node& n, SimSection& c) {
   n.get("nmea", c.nmea);
   n.get("lidar", c.lidar);
   n.get("realtime", c.realtime);
+  n.get("operator", c.operator_station);
 }
 void read(const config::Node& n, SimConfig& c) {
   dozer::service::read_common(n, c);
@@ -347,6 +358,8 @@ class SimApp final : public sim::SimSink {
     dozer::rt::PeriodicTimer timer(period_ns);
     timer.start();
     std::int64_t next_snapshot = 0;
+    std::int64_t next_heartbeat = 0;  // the loop thread re-publishes the operator's command
+    const auto heartbeat_ns = static_cast<std::int64_t>(std::llround(0.5e9 / cfg_.operator_station.rate_hz));
     constexpr int kMaxCatchUp = 20;  // steps per cycle after a stall (then the sim falls behind)
     while (!stop_.load(std::memory_order_relaxed)) {
       const std::int64_t wake = timer.wait();
@@ -367,6 +380,10 @@ class SimApp final : public sim::SimSink {
       if (wake >= next_snapshot || done) {
         publish_snapshot(timer.stats(), done);
         next_snapshot = wake + 250'000'000;
+        wake_.set_trigger_value(true);
+      }
+      if (wake >= next_heartbeat) {  // twice the heartbeat rate: on_wake writes when one is due
+        next_heartbeat = wake + heartbeat_ns;
         wake_.set_trigger_value(true);
       }
       if (done) break;
@@ -415,18 +432,20 @@ class SimApp final : public sim::SimSink {
     }
     const auto now = std::chrono::steady_clock::now();
     if (e) {
-      dozer_msgs::msg::OperatorCommand m;
-      sim::to_msg(*e, runner_->stamp_ns(e->t), m);
-      operator_writer_.write(m);
-      last_operator_ = m;
-      last_operator_write_ = now;
+      sim::to_msg(*e, dozer::dds::now_ns(), operator_msg_);
+      have_operator_ = true;
       spdlog::info("operator: {} at t={:.2f} s (target c_Ld {:.2f}, feedforward {})",
                    e->engage ? "engage" : "disengage", e->t, e->target_c_ld, e->feedforward ? "on" : "off");
-    } else if (last_operator_ && now - last_operator_write_ >= kOperatorRepublish) {
-      // The command is state: written again, same seq, every second. Fast DDS 2.9 now and then
-      // fails to hand a transient-local sample to a reader that joins late (eProsima/Fast-DDS
-      // #3822), and a reader must not miss the operator's last word.
-      operator_writer_.write(*last_operator_);
+    }
+    // The HMI's heartbeat (docs/control.md "Operator contract"): the command is state, written on
+    // every change and again every 1/rate_hz, each time with the next seq and a new stamp, so
+    // dozer-control can tell a live operator station from a silent one.
+    const auto heartbeat = std::chrono::duration<double>(1.0 / cfg_.operator_station.rate_hz);
+    if (have_operator_ && cfg_.operator_station.publish &&
+        (e || now - last_operator_write_ >= heartbeat * 0.95)) {
+      operator_msg_.seq(++operator_seq_);
+      operator_msg_.stamp(dozer::dds::to_msg(dozer::dds::now_ns()));
+      operator_writer_.write(operator_msg_);
       last_operator_write_ = now;
     }
     const Snapshot s = snapshot();
@@ -502,9 +521,10 @@ class SimApp final : public sim::SimSink {
   Snapshot snapshot_;
   std::mutex operator_mutex_;
   std::optional<sim::OperatorEvent> pending_operator_;
-  // Loop thread only: the last OperatorCommand written and when, for the 1 s re-publication.
-  static constexpr std::chrono::seconds kOperatorRepublish{1};
-  std::optional<dozer_msgs::msg::OperatorCommand> last_operator_;
+  // Loop thread only: the operator's command, its heartbeat seq and when it was last written.
+  dozer_msgs::msg::OperatorCommand operator_msg_;
+  bool have_operator_ = false;
+  std::uint64_t operator_seq_ = 0;
   std::chrono::steady_clock::time_point last_operator_write_{};
   std::atomic<bool> stop_{false};
   // Loop thread.

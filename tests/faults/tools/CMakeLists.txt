@@ -4,3 +4,6 @@
 #   fault_proxy           a UDP proxy on the CAN tunnel and NMEA that drops, freezes, corrupts,
 #                         replays or delays chosen frame ids / sentences
 # One add_executable block per tool below.
+add_executable(fault_forge_operator forge_operator.cpp)
+target_link_libraries(fault_forge_operator PRIVATE dozer::dds dozer::idl)
+dozer_warnings(fault_forge_operator)

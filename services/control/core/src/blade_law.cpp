@@ -64,7 +64,9 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
     // step is carried as an offset that fades linearly over slope_handover_length of travel,
     // so the slope is continuous and, once faded, the new path's own (no lag).
     if (!have_slope_ || in.path.t_fit != last_t_fit_) {
+      // A non-finite slope (a broken path the step faulted on) must not live on in the offset.
       handover_offset_ = have_slope_ ? slope_out_ - slope : 0.0;
+      if (!std::isfinite(handover_offset_)) handover_offset_ = 0.0;
       handover_d_ = 0.0;
       last_t_fit_ = in.path.t_fit;
     } else {

@@ -22,19 +22,26 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   const Body body = body_state();
   const Edge edge = edge_kinematics(in.can, body);                              // 2.
   const TractionOutput& tr = traction_.step(traction_input(in.can, body), dt);  // 3.
-  const ModeOutputs& mo = modes_.step(mode_inputs(in, n_imu), dt);              // 4.
-  if (mo.engaged_now) {
+  const ModeOutputs* mo = &modes_.step(mode_inputs(in, n_imu), dt);             // 4.
+  if (mo->engaged_now) {
     blade_.engage(edge.p_IE_I);
     position_.reset();
     traction_.reset(tr.c_L_filtered);
   }
-  if (mo.disengaged_now || !mo.auto_active) blade_.disengage();
+  if (mo->disengaged_now || !mo->auto_active) blade_.disengage();
   const double c_Ld = std::clamp(in.op.c_Ld, 0.0, p_.c_Ld_max);
   const BladeLawOutput& bo =
-      blade_.step(blade_input(in, edge, tr, c_Ld, mo.feedforward_allowed), dt);   // 5.
-  const BladeCommand cmd = mo.auto_active ? position_control(bo, edge, body, dt)  // 6.
-                                          : BladeCommand{0.0, edge.p_IE_I.z()};
-  write_status(in, mo, tr, bo, c_Ld, cmd);  // 7.
+      blade_.step(blade_input(in, edge, tr, c_Ld, mo->feedforward_allowed), dt);   // 5.
+  BladeCommand cmd = mo->auto_active ? position_control(bo, edge, body, dt)  // 6.
+                                     : BladeCommand{0.0, edge.p_IE_I.z()};
+  // A reference or command that is not a number never reaches the valve as a silent 0: FAULT.
+  if (mo->auto_active && !(std::isfinite(blade_.output().z_d) && std::isfinite(bo.zdot_d) &&
+                           std::isfinite(bo.z_G) && std::isfinite(bo.dzG_ds) && std::isfinite(cmd.u))) {
+    mo = &modes_.trip(fault::kNonFinite);
+    blade_.disengage();
+    cmd = BladeCommand{0.0, edge.p_IE_I.z()};
+  }
+  write_status(in, *mo, tr, bo, c_Ld, cmd);  // 7.
   write_vehicle_state(body, edge);
   return out_;
 }
@@ -139,6 +146,8 @@ ModeInputs ControlStep::mode_inputs(const ControlInputs& in, int n_imu) const {
   mi.sensors.omega_right = in.can.omega_right;
   mi.sensors.joystick = in.can.joystick;
   mi.engage = in.op.engage;
+  mi.engage_edges = in.op.engage_edges;
+  mi.age_operator = age(in.t, in.op.t_stamp);
   mi.carrying = blade_.output().subtask == Subtask::kCarrying;
   mi.loop_overrun = in.loop_overrun;
   return mi;

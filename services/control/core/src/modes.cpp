@@ -1,5 +1,6 @@
 #include "dozer/control/modes.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace dozer::control {
@@ -66,12 +67,18 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
   if (in.loop_overrun) info |= fault::kLoopOverrun;
   const std::uint32_t tripping = now & (fault::kStaleLocalization | fault::kStaleCan | fault::kImplausibleInput);
   const bool joystick = std::abs(in.sensors.joystick) > p_.joystick_threshold;
-
-  if (!in.engage) out_.armed = true;
+  // The operator: live while its newest accepted command is younger than the timeout (and not
+  // stamped ahead beyond the tolerance); a lost operator's engage counts as a disengage.
+  const bool op_live =
+      in.age_operator <= p_.operator_timeout && in.age_operator >= -p_.operator_future_tolerance;
+  const bool engage = in.engage && op_live;
+  const bool fresh_edge = in.engage_edges > edges_used_;
+  const auto disarm = [&] { edges_used_ = in.engage_edges; };
 
   Mode mode = before;
   switch (before) {
     case Mode::kOff:
+      disarm();  // an engage before control had its sensors is not taken later
       if (loc_alive && (now & (fault::kStaleCan | fault::kImplausibleInput)) == 0 && in.age_imu <= p_.max_age_imu) {
         mode = Mode::kStandby;
       }
@@ -82,34 +89,45 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
       if (tripping != 0) {
         mode = Mode::kFault;
         latched_ = tripping;
+        operator_lost_ = false;
         clear_for_ = 0.0;
-        out_.armed = false;
-      } else if (before != Mode::kStandby && (joystick || !in.engage)) {
+        disarm();
+      } else if (before != Mode::kStandby && !op_live) {
+        mode = Mode::kFault;  // the operator station went silent: hold the blade
+        latched_ = fault::kOperatorLost;
+        operator_lost_ = true;
+        clear_for_ = 0.0;
+        disarm();
+      } else if (before != Mode::kStandby && (joystick || !engage)) {
         mode = Mode::kStandby;
-        if (joystick) {
-          latched_ = fault::kOperatorOverride;
-          out_.armed = false;
-        }
+        latched_ = joystick ? fault::kOperatorOverride : 0;
+        disarm();
       } else if (before == Mode::kStandby) {
-        if (joystick) {
-          out_.armed = false;  // the operator holds the blade: no engage until released and re-armed
-        } else if (in.engage && out_.armed && in.localization == LocStatus::kOk) {
+        if (joystick || !engage) {
+          disarm();  // the operator holds the blade, or is not asking: no engage pending
+        } else if (fresh_edge && in.localization == LocStatus::kOk) {
           mode = Mode::kAutoLoading;
           latched_ = 0;
+          disarm();  // this edge is used
         }
       } else if (before == Mode::kAutoLoading && in.carrying) {
         mode = Mode::kAutoCarrying;
       }
       break;
     case Mode::kFault:
-      // Quiet time counts from the operator's disengage on.
-      clear_for_ = (tripping == 0 && !in.engage) ? clear_for_ + dt : 0.0;
-      if (clear_for_ >= p_.fault_clear_time && !in.engage) {
+      disarm();
+      // Quiet time counts from the operator's disengage on (and, after an operator loss, from
+      // its return).
+      clear_for_ = (tripping == 0 && !engage && (!operator_lost_ || op_live)) ? clear_for_ + dt : 0.0;
+      if (clear_for_ >= p_.fault_clear_time) {
         mode = Mode::kStandby;
         latched_ = 0;
+        operator_lost_ = false;
       }
       break;
   }
+  out_.armed = in.engage_edges > edges_used_;
+  last_edges_ = in.engage_edges;
 
   const bool was_auto = before == Mode::kAutoLoading || before == Mode::kAutoCarrying;
   const bool is_auto = mode == Mode::kAutoLoading || mode == Mode::kAutoCarrying;
@@ -119,6 +137,22 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
   out_.auto_active = is_auto;
   out_.send_valve = mode != Mode::kOff;
   out_.fault_flags = now | info | latched_;
+  return out_;
+}
+
+const ModeOutputs& ModeLogic::trip(std::uint32_t cause) {
+  out_.fault_flags |= cause;
+  if (!out_.auto_active) return out_;
+  out_.mode = Mode::kFault;
+  latched_ = cause;
+  operator_lost_ = false;
+  clear_for_ = 0.0;
+  out_.auto_active = false;
+  out_.feedforward_allowed = false;
+  out_.disengaged_now = true;
+  out_.engaged_now = false;
+  out_.armed = false;
+  edges_used_ = std::max(edges_used_, last_edges_);
   return out_;
 }
 

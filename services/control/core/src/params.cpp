@@ -2,11 +2,20 @@
 
 #include "dozer/config/eigen.hpp"
 
+#include <cmath>
+
 namespace dozer::control {
 
 using config::non_negative;
 using config::positive;
 using config::Range;
+
+namespace {
+// A time limit: finite and > 0 (".inf" would switch the check off).
+auto finite_positive() {
+  return config::Check{[](double v) { return std::isfinite(v) && v > 0; }, "must be finite and > 0"};
+}
+}  // namespace
 
 void read(const config::Node& n, LocalizationParams& p) {
   n.get("gyro_noise", p.gyro_noise, positive());
@@ -94,6 +103,10 @@ void read(const config::Node& n, ModeParams& p) {
   n.get("max_dead_reckoning", p.max_dead_reckoning, non_negative());
   n.get("joystick_threshold", p.joystick_threshold, Range{0.0, 1.0});
   n.get("fault_clear_time", p.fault_clear_time, non_negative());
+  n.get("operator_timeout", p.operator_timeout, finite_positive());
+  n.get("operator_future_tolerance", p.operator_future_tolerance, finite_positive());
+  n.get("operator_takeover", p.operator_takeover, finite_positive());
+  n.expect(p.operator_takeover >= p.operator_timeout, "operator_takeover", "must be >= operator_timeout");
   n.get("max_abs_pressure", p.max_abs_pressure, positive());
   n.get("max_abs_wheel_speed", p.max_abs_wheel_speed, positive());
   n.get("beta_margin", p.beta_margin, non_negative());

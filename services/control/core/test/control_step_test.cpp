@@ -55,7 +55,12 @@ class Rig {
     in.can.omega_left = (u - sim_.omega(sim_.t()).z() * half) * 1.05 / r;
     in.can.omega_right = (u + sim_.omega(sim_.t()).z() * half) * 1.05 / r;
     in.can.joystick = joystick;
+    // The operator station: a heartbeat every cycle; setting engage is a fresh edge.
+    if (engage && !engaged_) ++edges_;
+    engaged_ = engage;
     in.op.engage = engage;
+    in.op.engage_edges = edges_;
+    in.op.t_stamp = t_;
     in.op.c_Ld = 0.55;
     in.path.view.curve = &curve_;
     in.path.view.start_I = sim_.truth().p_IV_I.head<2>();
@@ -64,6 +69,8 @@ class Rig {
     return in;
   }
   void apply(const ControlOutputs& o) { valve_ = o.send_valve ? o.valve : 0.0; }
+  // The path the next inputs carry (z_G(s) [m] over 200 m).
+  void set_path(const spline::Segment& s) { curve_.assign(&s, 1, 200.0); }
 
   bool engage = false;
 
@@ -73,6 +80,8 @@ class Rig {
   double t_ = 0.0;
   long cycle_ = 0;
   double beta_ = 0.1, spool_ = 0.0, valve_ = 0.0;
+  bool engaged_ = false;
+  std::uint64_t edges_ = 0;
 };
 
 TEST(ControlStep, StartsUpEngagesAndOverrideNeutralizesAtOnce) {
@@ -98,6 +107,47 @@ TEST(ControlStep, StartsUpEngagesAndOverrideNeutralizesAtOnce) {
   EXPECT_EQ(o.mode, Mode::kStandby);
   EXPECT_DOUBLE_EQ(o.valve, 0.0);
   EXPECT_TRUE(o.fault_flags & fault::kOperatorOverride);
+}
+
+// A nominal path whose coefficients overflow (1.7e308) makes z_G and ∂z_G/∂s non-finite: in
+// AUTO that is a FAULT (FAULT_NONFINITE) with the valve neutral in the same cycle — never a
+// valve command of 0 while the mode says AUTO; a fresh engage is needed afterwards.
+TEST(ControlStep, NonFiniteReferenceIsAFaultWithValveNeutral) {
+  Rig rig(23);
+  ControlStep step;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));
+  rig.engage = true;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));
+  ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
+  ASSERT_TRUE(step.output().feedforward_active);
+  rig.set_path(spline::Segment{0.0, 0.0, 1.7e308, 1.7e308, 1.7e308});
+  bool tripped = false;
+  for (int k = 0; k < 20 && !tripped; ++k) {
+    const ControlOutputs& o = step.step(rig.next(0.2));
+    rig.apply(o);
+    if (o.mode == Mode::kAutoLoading || o.mode == Mode::kAutoCarrying) {
+      EXPECT_TRUE(std::isfinite(o.valve)) << "AUTO with a non-finite valve command";
+      continue;
+    }
+    tripped = true;
+    EXPECT_EQ(o.mode, Mode::kFault);
+    EXPECT_TRUE(o.fault_flags & fault::kNonFinite);
+    EXPECT_DOUBLE_EQ(o.valve, 0.0);
+    EXPECT_TRUE(o.send_valve);
+  }
+  ASSERT_TRUE(tripped) << "20 cycles of a non-finite reference without a fault";
+  const spline::Segment flat{0.0, 0.0, 0.0, 0.0, 0.0};
+  rig.set_path(flat);
+  for (int k = 0; k < 200; ++k) rig.apply(step.step(rig.next(0.2)));
+  EXPECT_EQ(step.output().mode, Mode::kFault) << "engage still held: latched";
+  rig.engage = false;
+  for (int k = 0; k < 200; ++k) rig.apply(step.step(rig.next(0.2)));
+  EXPECT_EQ(step.output().mode, Mode::kStandby);
+  rig.engage = true;
+  for (int k = 0; k < 10; ++k) rig.apply(step.step(rig.next(0.2)));
+  EXPECT_EQ(step.output().mode, Mode::kAutoLoading)
+      << "a fresh edge engages again; flags " << step.output().fault_flags << " z_d " << step.output().z_d
+      << " z_G " << step.output().z_G << " dzG " << step.output().dzG_ds << " zdot_d " << step.output().zdot_d;
 }
 
 TEST(ControlStep, StaleCanGoesToFaultWithValveNeutral) {

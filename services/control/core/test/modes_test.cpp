@@ -18,7 +18,14 @@ ModeInputs healthy() {
   in.localization = LocStatus::kOk;
   in.sensors.f_V = Eigen::Vector3d(0, 0, 9.81);
   in.sensors.beta = 0.1;
+  in.age_operator = 0.05;  // the HMI's heartbeat: 10 Hz
   return in;
+}
+
+// The operator presses engage: the level and a new edge (control_intake::OperatorGate counts them).
+void press(ModeInputs& in) {
+  in.engage = true;
+  ++in.engage_edges;
 }
 
 class ModesTest : public ::testing::Test {
@@ -31,7 +38,7 @@ class ModesTest : public ::testing::Test {
   void engage() {
     ModeInputs in = healthy();
     ASSERT_EQ(step(in).mode, Mode::kStandby);
-    in.engage = true;
+    press(in);
     const ModeOutputs& o = step(in);
     ASSERT_EQ(o.mode, Mode::kAutoLoading);
     ASSERT_TRUE(o.engaged_now);
@@ -53,7 +60,7 @@ TEST_F(ModesTest, OffUntilSensorsAliveThenStandbyNeutral) {
 TEST_F(ModesTest, EngageNeedsGoodLocalization) {
   ModeInputs in = healthy();
   step(in);
-  in.engage = true;
+  press(in);
   in.localization = LocStatus::kConverging;
   EXPECT_EQ(step(in).mode, Mode::kStandby);
   in.localization = LocStatus::kOk;
@@ -82,7 +89,7 @@ TEST_F(ModesTest, JoystickDisengagesAtOnceAndDisarms) {
   EXPECT_EQ(step(in, 20).mode, Mode::kStandby);
   in.engage = false;
   step(in);
-  in.engage = true;
+  press(in);
   EXPECT_EQ(step(in).mode, Mode::kAutoLoading);
 }
 
@@ -137,7 +144,7 @@ TEST_F(ModesTest, ImplausibleValuesFault) {
     ModeLogic fresh;
     ModeInputs in = healthy();
     fresh.step(in, kDt);
-    in.engage = true;
+    press(in);
     fresh.step(in, kDt);
     mutate(in);
     const ModeOutputs& o = fresh.step(in, kDt);
@@ -188,7 +195,133 @@ TEST_F(ModesTest, FaultClearsOnlyAfterDisengageAndQuiet) {
   EXPECT_EQ(step(in, 50).mode, Mode::kFault) << "0.25 s quiet is not enough";
   EXPECT_EQ(step(in, 60).mode, Mode::kStandby);
   in.engage = true;
+  EXPECT_EQ(step(in).mode, Mode::kStandby) << "the engage level from before the fault is no edge";
+  in.engage = false;
+  step(in);
+  press(in);
   EXPECT_EQ(step(in).mode, Mode::kAutoLoading);
+}
+
+// Engage is an edge, not a level: the state starts disarmed, so an engage level that was there
+// before the start (the transient-local OperatorCommand of a previous run) never engages.
+TEST_F(ModesTest, EngageLevelWithoutFreshEdgeNeverEngages) {
+  ModeInputs in = healthy();
+  in.engage = true;  // engage_edges 0: the intake saw no false → true change
+  EXPECT_EQ(step(in, 400).mode, Mode::kStandby);
+  EXPECT_FALSE(logic.output().armed);
+  press(in);
+  EXPECT_TRUE(step(in).engaged_now);
+}
+
+TEST_F(ModesTest, AfterDisengageOnlyANewEdgeReengages) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage_edges = 1;
+  in.engage = false;
+  EXPECT_EQ(step(in).mode, Mode::kStandby);
+  in.engage = true;  // level back on, no new edge (e.g. the disengage came from another writer)
+  EXPECT_EQ(step(in, 100).mode, Mode::kStandby);
+  press(in);
+  EXPECT_EQ(step(in).mode, Mode::kAutoLoading);
+}
+
+TEST_F(ModesTest, EdgeWhileOffOrHeldJoystickIsDropped) {
+  ModeInputs in;  // OFF: no sensors
+  press(in);
+  in.age_operator = 0.05;
+  step(in, 5);
+  ModeInputs h = healthy();
+  h.engage = true;
+  h.engage_edges = in.engage_edges;
+  EXPECT_EQ(step(h, 50).mode, Mode::kStandby) << "an engage pressed while OFF is not taken later";
+  h.sensors.joystick = 0.5;
+  press(h);
+  EXPECT_EQ(step(h).mode, Mode::kStandby) << "joystick on the blade: no engage";
+  h.sensors.joystick = 0.0;
+  EXPECT_EQ(step(h, 20).mode, Mode::kStandby) << "the edge pressed with the joystick held is gone";
+}
+
+TEST_F(ModesTest, DisengageAndJoystickWinInTheSameCycle) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage_edges = 1;
+  in.engage = false;
+  const ModeOutputs& d = step(in);
+  EXPECT_EQ(d.mode, Mode::kStandby);
+  EXPECT_TRUE(d.disengaged_now);
+  EXPECT_FALSE(d.auto_active);
+  press(in);
+  ASSERT_EQ(step(in).mode, Mode::kAutoLoading);
+  press(in);  // a new edge in the same cycle as the joystick: the joystick wins
+  in.sensors.joystick = -0.4;
+  const ModeOutputs& j = step(in);
+  EXPECT_EQ(j.mode, Mode::kStandby);
+  EXPECT_FALSE(j.auto_active);
+  EXPECT_TRUE(j.fault_flags & fault::kOperatorOverride);
+}
+
+// The HMI's heartbeat stops while engaged: FAULT (blade held) once the newest command is older
+// than operator_timeout; when it is back and still says engage, FAULT stays; a disengage, the
+// quiet time and a new edge are needed.
+TEST_F(ModesTest, OperatorLostInAutoFaultsUntilBackDisengagedAndReengaged) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.engage_edges = 1;
+  in.age_operator = 0.49;
+  EXPECT_EQ(step(in).mode, Mode::kAutoLoading);
+  in.age_operator = 0.51;
+  const ModeOutputs& o = step(in);
+  EXPECT_EQ(o.mode, Mode::kFault);
+  EXPECT_TRUE(o.disengaged_now);
+  EXPECT_FALSE(o.auto_active) << "valve neutral";
+  EXPECT_TRUE(o.fault_flags & fault::kOperatorLost);
+  in.age_operator = 5.0;
+  EXPECT_EQ(step(in, 400).mode, Mode::kFault) << "stays while the operator is lost";
+  EXPECT_TRUE(logic.output().fault_flags & fault::kOperatorLost);
+  in.age_operator = 0.05;  // back, still saying engage
+  EXPECT_EQ(step(in, 400).mode, Mode::kFault);
+  in.engage = false;
+  EXPECT_EQ(step(in, 110).mode, Mode::kStandby);
+  press(in);
+  EXPECT_EQ(step(in).mode, Mode::kAutoLoading);
+}
+
+TEST_F(ModesTest, StaleOrFutureOperatorCannotEngage) {
+  ModeInputs in = healthy();
+  step(in);
+  in.age_operator = 0.6;
+  press(in);
+  EXPECT_EQ(step(in, 10).mode, Mode::kStandby);
+  EXPECT_FALSE(logic.output().armed) << "a stale operator's edge is dropped";
+  in.age_operator = -0.5;  // stamped 0.5 s ahead of the loop's clock
+  press(in);
+  EXPECT_EQ(step(in, 10).mode, Mode::kStandby);
+  in.age_operator = std::numeric_limits<double>::quiet_NaN();
+  press(in);
+  EXPECT_EQ(step(in, 10).mode, Mode::kStandby);
+  in.age_operator = ModeInputs::kNoSample;
+  press(in);
+  EXPECT_EQ(step(in, 10).mode, Mode::kStandby);
+}
+
+TEST_F(ModesTest, TripNonFiniteFaultsInAutoAndFlagsElsewhere) {
+  ModeInputs in = healthy();
+  step(in);
+  const ModeOutputs& s = logic.trip(fault::kNonFinite);
+  EXPECT_EQ(s.mode, Mode::kStandby);
+  EXPECT_TRUE(s.fault_flags & fault::kNonFinite);
+  press(in);
+  ASSERT_EQ(step(in).mode, Mode::kAutoLoading);
+  const ModeOutputs& t = logic.trip(fault::kNonFinite);
+  EXPECT_EQ(t.mode, Mode::kFault);
+  EXPECT_FALSE(t.auto_active);
+  EXPECT_TRUE(t.disengaged_now);
+  EXPECT_TRUE(t.fault_flags & fault::kNonFinite);
+  EXPECT_EQ(step(in).mode, Mode::kFault) << "latched";
+  EXPECT_TRUE(logic.output().fault_flags & fault::kNonFinite);
+  in.engage = false;
+  EXPECT_EQ(step(in, 110).mode, Mode::kStandby);
 }
 
 }  // namespace

@@ -25,6 +25,24 @@ TEST(ControlParams, RejectsBadValuesWithTheKey) {
   EXPECT_THROW(config::load_string<ControlParams>("localization:\n  r_VA_V: [1, 2]\n"), config::Error);
 }
 
+// The operator's liveness limits must be finite and > 0: ".inf" would switch the check off.
+TEST(ControlParams, OperatorTimeoutsFiniteAndPositive) {
+  for (const char* bad : {"modes:\n  operator_timeout: .inf\n", "modes:\n  operator_timeout: 0\n",
+                          "modes:\n  operator_timeout: .nan\n", "modes:\n  operator_future_tolerance: -0.1\n",
+                          "modes:\n  operator_takeover: .inf\n",
+                          "modes:\n  operator_timeout: 2.0\n  operator_takeover: 1.0\n"}) {
+    try {
+      config::load_string<ControlParams>(bad, "control");
+      ADD_FAILURE() << "accepted: " << bad;
+    } catch (const config::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("operator_"), std::string::npos) << e.what();
+    }
+  }
+  const ControlParams p = config::load_string<ControlParams>("modes:\n  operator_timeout: 0.3\n");
+  EXPECT_DOUBLE_EQ(p.modes.operator_timeout, 0.3);
+  EXPECT_DOUBLE_EQ(ControlParams{}.modes.operator_timeout, 0.5);
+}
+
 TEST(ControlParams, MachineValuesAreNotControlKeys) {
   // The linkage, valve, drive geometry and antenna are the machine description's
   // (machine_model_test.cpp): here they are unknown keys, so no second copy can drift.

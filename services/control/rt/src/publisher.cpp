@@ -151,8 +151,10 @@ void fill_health(const HealthView& view,
                                  "nominal path rejected by the map check (feedforward dropped)",
                                  "operator override",
                                  "loop overrun",
-                                 "valve feedback"};
-  for (int b = 0; b < 8; ++b) {
+                                 "valve feedback",
+                                 "operator lost (no heartbeat)",
+                                 "non-finite reference or valve command"};
+  for (int b = 0; b < static_cast<int>(std::size(kFlags)); ++b) {
     if ((s.fault_flags & (1U << b)) != 0) faults.emplace_back(kFlags[b]);
   }
   h.set_faults(std::move(faults));

@@ -143,16 +143,28 @@ TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
   EXPECT_GT(machine.checker().accepted, 1000u);  // counter + CRC valid every cycle
   EXPECT_EQ(machine.checker().corrupt + machine.checker().repeated + machine.checker().skipped, 0u);
 
-  // Engage through the DDS-side queue.
+  // Engage through the DDS-side queue: a fresh edge, and the operator station's heartbeat (a
+  // command with a new stamp every 50 ms) from then on.
   OperatorSample op;
   op.seq = 1;
   op.op.engage = true;
-  ASSERT_TRUE(loop.operator_queue().try_push(op));
+  op.op.engage_edges = 1;
+  std::int64_t last_heartbeat = 0;
+  const auto heartbeat = [&] {
+    const std::int64_t now = rt::monotonic_ns();
+    if (now - last_heartbeat < 50'000'000) return;
+    ++op.seq;
+    op.op.t_stamp = static_cast<double>(now) * 1e-9;
+    ASSERT_TRUE(loop.operator_queue().try_push(op));
+    last_heartbeat = now;
+  };
+  heartbeat();
 
   // 10 000 cycles after start-up: no allocation anywhere in the process (peer included).
   const std::uint64_t before = rt::allocation_count();
   int frames = 0;
   for (int k = 0; k < 10000; ++k) {
+    heartbeat();
     if (k % 5 == 0) machine.send_sensors();
     loop.cycle(rt::monotonic_ns());
     frames += machine.valve_frames(cmd, real_ns());
@@ -171,6 +183,7 @@ TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
   // n cycles with fresh sensor frames; snap holds the newest snapshot.
   auto cycles_with_sensors = [&](int n) {
     for (int k = 0; k < n; ++k) {
+      heartbeat();
       machine.send_sensors();
       loop.cycle(rt::monotonic_ns());
       machine.valve_frames(cmd, real_ns());
@@ -200,6 +213,7 @@ TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
   const std::int64_t stop_ns = rt::monotonic_ns();
   while (loop.step().output().mode != control::Mode::kFault &&
          rt::monotonic_ns() - stop_ns < 3'000'000'000) {
+    heartbeat();
     loop.cycle(rt::monotonic_ns());
     machine.valve_frames(cmd, real_ns());
     std::this_thread::sleep_for(std::chrono::milliseconds(5));

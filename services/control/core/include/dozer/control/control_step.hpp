@@ -2,7 +2,9 @@
 //   EKF predict per IMU sample (+ nonholonomic every nhc_every samples) → GNSS position and
 //   heading updates when an epoch arrived → forward kinematics of the edge in I → traction
 //   (eq. 12–15) → mode logic → blade law (eq. 7–11) → blade position control (IK, pitch
-//   compensation, deadband, anti-windup) → valve command and status.
+//   compensation, deadband, anti-windup) → valve command and status. In AUTO, a non-finite
+//   z_d, ż_d, z_G, ∂z_G/∂s or valve command is a FAULT (FAULT_NONFINITE, ModeLogic::trip) in
+//   the same cycle with the valve neutral — never a silent 0 while the mode says AUTO.
 // The filter initializes itself from the first usable GNSS fix + heading (levelled by the low-
 // passed accelerometer). Inputs are values with their stamps [s] on the caller's monotonic
 // clock; the caller decodes CAN/NMEA and converts WGS84 → I beforehand (dozer::geometry::WorksiteFrame).
@@ -38,10 +40,13 @@ struct CanValues {
   double joystick = 0.0;                             // [-1, 1] operator's blade lever
 };
 
+// The operator's command as the intake accepted it (control_intake::OperatorGate).
 struct OperatorInput {
-  bool engage = false;
+  bool engage = false;      // level: automatic control requested
   double c_Ld = 0.55;       // [-] clamped to c_Ld_max
   bool feedforward = true;
+  std::uint64_t engage_edges = 0;  // fresh engage edges (false → true) counted since the start
+  double t_stamp = kNever;  // [s] the newest accepted command's stamp on the caller's clock
   bool operator==(const OperatorInput&) const = default;
 };
 

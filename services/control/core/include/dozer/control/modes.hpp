@@ -1,16 +1,26 @@
 // Modes and safety logic of dozer-control (DESIGN §7) as a pure state machine.
 //
 //   OFF ──(localization initialized and CAN sensors fresh)──▶ STANDBY
-//   STANDBY ──(engage, armed, localization OK, no fault)──▶ AUTO_LOADING
+//   STANDBY ──(a fresh engage edge pending, operator live, localization OK, no fault)──▶ AUTO_LOADING
 //   AUTO_LOADING ──(blade law: ĉ_L ≥ c_Ld or slip ≥ s_0)──▶ AUTO_CARRYING
-//   AUTO_* ──(disengage, or joystick on the blade: at once, disarms)──▶ STANDBY
+//   AUTO_* ──(disengage, or joystick on the blade: at once, in the same cycle)──▶ STANDBY
 //   STANDBY / AUTO_* ──(stale IMU/localization or CAN, localization failed, implausible input,
-//                       dead reckoning too long)──▶ FAULT (latched, disarms)
-//   FAULT ──(conditions clear for fault_clear_time and the operator disengaged)──▶ STANDBY
-// "Armed" is set again when the operator's command reads disengaged: after an override or a
-// fault, automatic control needs a fresh engage. A stale or invalid nominal path is not a
-// fault: the feedforward is dropped (FAULT_STALE_PATH / FAULT_PATH_REJECTED in the flags) and
-// reactive control continues. Valve: OFF sends nothing; STANDBY and FAULT send neutral.
+//                       dead reckoning too long)──▶ FAULT (latched)
+//   AUTO_* ──(operator heartbeat older than operator_timeout)──▶ FAULT (FAULT_OPERATOR_LOST)
+//   AUTO_* ──(trip(): a non-finite reference or valve command in the step)──▶ FAULT (FAULT_NONFINITE)
+//   FAULT ──(conditions clear for fault_clear_time, the operator live again if it was lost,
+//            and disengaged)──▶ STANDBY
+//
+// Engage is an edge, not a level (docs/control.md "Operator contract"): the operator intake
+// (control_intake::OperatorGate) counts the false → true edges of the pinned operator station's
+// commands stamped after the service started, and hands the count on (ModeInputs::engage_edges)
+// with the level. AUTO starts only on an edge this logic has not used yet; entering AUTO uses
+// it, and every disarm (a fault, a disengage, the joystick on the blade, OFF) drops the edges
+// seen so far, so after any of them only a new edge engages. The state starts disarmed: a
+// command from before the start (transient-local history) never engages.
+// A stale or invalid nominal path is not a fault: the feedforward is dropped (FAULT_STALE_PATH /
+// FAULT_PATH_REJECTED in the flags) and reactive control continues. Valve: OFF sends nothing;
+// STANDBY and FAULT send neutral.
 // Real-time safe (no allocation, lock or exception); explicit dt; ages are computed by the caller.
 #pragma once
 
@@ -37,6 +47,8 @@ constexpr std::uint32_t kPathRejected = 16;
 constexpr std::uint32_t kOperatorOverride = 32;
 constexpr std::uint32_t kLoopOverrun = 64;
 constexpr std::uint32_t kValveFeedback = 128;
+constexpr std::uint32_t kOperatorLost = 256;  // operator heartbeat older than operator_timeout in AUTO
+constexpr std::uint32_t kNonFinite = 512;     // non-finite reference or valve command in AUTO
 }  // namespace fault
 
 struct ModeParams {
@@ -46,6 +58,10 @@ struct ModeParams {
   double max_dead_reckoning = 5.0;  // [s] in AUTO without GNSS longer than this: fault
   double joystick_threshold = 0.1;  // |blade joystick| [-1, 1] above this is an operator override
   double fault_clear_time = 0.5;    // [s] conditions must be clear this long to leave FAULT
+  // Operator liveness (the HMI re-publishes its command with seq + 1 at ≥ 10 Hz).
+  double operator_timeout = 0.5;    // [s] newest accepted command older than this: operator lost
+  double operator_future_tolerance = 0.1;  // [s] a command stamped further ahead is rejected
+  double operator_takeover = 1.0;   // [s] pinned operator station silent this long: another may pin
   // Plausibility.
   double max_abs_pressure = 50e6;   // [Pa]
   double max_abs_wheel_speed = 20.0;  // [rad/s]
@@ -77,7 +93,9 @@ struct ModeInputs {
   bool path_rejected = false;  // the map check rejected it
   LocStatus localization = LocStatus::kUninitialized;
   SensorValues sensors;
-  bool engage = false;     // operator: automatic control requested
+  bool engage = false;     // operator: automatic control requested (level)
+  std::uint64_t engage_edges = 0;  // fresh engage edges counted by the operator intake
+  double age_operator = kNoSample;  // [s] since the stamp of the newest accepted command
   bool carrying = false;   // blade law switched to carrying
   bool loop_overrun = false;
 };
@@ -90,7 +108,7 @@ struct ModeOutputs {
   bool feedforward_allowed = false;  // path fresh and valid
   bool engaged_now = false;    // entered AUTO_LOADING this cycle (blade law engage)
   bool disengaged_now = false; // left AUTO this cycle
-  bool armed = true;
+  bool armed = false;          // an unused fresh engage edge is pending
 };
 
 // Implausible values: any NaN/Inf, out of range, or β changing faster than max_beta_rate.
@@ -100,6 +118,10 @@ class ModeLogic {
  public:
   explicit ModeLogic(const ModeParams& p = {});
   const ModeOutputs& step(const ModeInputs& in, double dt);
+  // After step(), in the same cycle: the control step found a non-finite value (`cause`,
+  // fault::kNonFinite) on its way to the valve. AUTO → FAULT (latched, disarmed); the outputs
+  // say so at once (auto_active false, disengaged_now). Outside AUTO only the flag is set.
+  const ModeOutputs& trip(std::uint32_t cause);
   const ModeOutputs& output() const { return out_; }
 
  private:
@@ -110,6 +132,9 @@ class ModeLogic {
   std::uint32_t latched_ = 0;
   double clear_for_ = 0.0;
   double dead_reckoning_ = 0.0;
+  std::uint64_t edges_used_ = 0;  // engage edges consumed or dropped (disarm)
+  std::uint64_t last_edges_ = 0;  // ModeInputs::engage_edges of the last step
+  bool operator_lost_ = false;    // the latched fault was the operator's
 };
 
 }  // namespace dozer::control

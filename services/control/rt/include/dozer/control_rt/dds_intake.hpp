@@ -1,5 +1,6 @@
 // The DDS side of dozer-control's inputs, without DDS endpoints: map tiles into the mirror,
-// nominal paths checked against it (map_mirror.hpp), operator commands. dozer-control's wait-set
+// nominal paths checked against it (map_mirror.hpp). Operator commands have their own intake
+// and thread (control_intake::OperatorGate). dozer-control's wait-set
 // thread calls it with the samples its readers take; the in-process closed loop calls it with
 // the messages dozer-mapping's pipeline produces, so both check every tile and path the same
 // way. Not real-time: it decodes and allocates (never call it on the 5 ms thread). Frames and
@@ -15,7 +16,6 @@
 #include "dozer/maptile/codec.hpp"
 #include "dozer_msgs/msg/MapTile.h"
 #include "dozer_msgs/msg/NominalPath.h"
-#include "dozer_msgs/msg/OperatorCommand.h"
 
 namespace dozer::control_rt {
 
@@ -39,9 +39,6 @@ class DdsIntake {
   const PathBuffer& on_path(const dozer_msgs::msg::NominalPath& msg,
                             double t_fit,
                             PathCheck* check = nullptr);
-  control_intake::OperatorSample on_operator(const dozer_msgs::msg::OperatorCommand& msg) const {
-    return control_intake::from_msg(msg, params_);
-  }
   // Drops mirrored tiles far from the machine at (x, y) [m] in I.
   void evict_far(double x, double y) { mirror_.evict_far(x, y); }
 
