@@ -32,14 +32,16 @@
 
 namespace dozer::control_intake {
 
-// The operator's command as the loop takes it (from OperatorCommand).
+// The operator's command as the loop takes it: what OperatorGate (operator_gate.hpp) accepted,
+// with its engage-edge count and stamp on the loop's clock (OperatorInput).
 struct OperatorSample {
   std::uint64_t seq = 0;
   control::OperatorInput op;
   bool operator==(const OperatorSample&) const = default;
 };
-// OperatorCommand → OperatorSample; a non-finite target becomes params.c_Ld_default (the
-// control step clamps it to c_Ld_max).
+// OperatorCommand → OperatorSample, the fields only (no edge, no stamp, no checks: a sample from
+// here never engages); a non-finite target becomes params.c_Ld_default (the control step clamps
+// it to c_Ld_max). The services take commands through OperatorGate.
 OperatorSample from_msg(const dozer_msgs::msg::OperatorCommand& msg,
                         const control::ControlParams& params);
 
