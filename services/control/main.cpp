@@ -1,5 +1,5 @@
 // dozer-control: the 5 ms blade control loop (DESIGN §7). The service shell (config, DDS
-// participant, Health, systemd notify) around three threads:
+// participant, Health, systemd notify) around four threads:
 //   - the RT loop (control_rt::RtLoop::run): CAN + NMEA in, ControlStep, valve frames out;
 //     mlockall + SCHED_FIFO when permitted (a warning when not);
 //   - the operator thread (its own wait-set): OperatorCommand through the OperatorGate (one
@@ -69,6 +69,8 @@ class ControlApp {
         }) {
     using eprosima::fastdds::dds::StatusMask;
     op_loop_.add(op_reader_.condition(StatusMask::data_available()), [this] { on_operator(); });
+    // Samples left over by the per-wake-up cap do not trigger the condition again: a tick takes them.
+    op_loop_.every(std::chrono::milliseconds(50), [this] { on_operator(); });
     ctx.loop.add(path_reader_.condition(StatusMask::data_available()), [this] { on_path(); });
     ctx.loop.add(tile_reader_.condition(StatusMask::data_available()), [this] { on_tile(); });
     ctx.loop.add(health_guard_, [this] { on_health(); });

@@ -4,8 +4,8 @@
 // SIGUSR1), ControlStatus watched with dozer-spy. One process set, the cases in sequence:
 //   operator.seq_replay      the HMI engages with a seq it already used: rejected, no AUTO
 //   operator.future_stamp    the HMI engages with a stamp 10 s ahead: rejected, no AUTO
-//   operator.second_writer   a second participant publishes engage / c_Ld: no AUTO, no c_Ld,
-//                            counted in Health
+//   operator.second_writer   a second participant publishes engage / c_Ld: no AUTO, counted
+//                            in Health; operator.second_writer_c_Ld: in AUTO its c_Ld is ignored
 //   restart.control_engaged  engaged in AUTO, kill -9 dozer-control, restart 1 s later: never
 //                            AUTO from the transient-local history; a fresh edge engages again
 //   operator.heartbeat_lost  the HMI is killed while engaged: control leaves AUTO within the
@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
@@ -236,6 +237,35 @@ TEST(FaultsEngage, OperatorContractRestartAndHeartbeat) {
     ASSERT_TRUE(again) << "a fresh edge after the restart did not engage";
   }
   std::this_thread::sleep_for(milliseconds(1500));
+
+  // --- operator.second_writer_c_Ld: in AUTO, a second participant sends engage with c_Ld 0.10:
+  // control stays in AUTO on the HMI's target (0.55).
+  {
+    const auto t0 = Clock::now();
+    Process forger("forger", {binary("fault_forge_operator"), "--seq-start", "2000000", "1:0.10"}, in_namespace(ns));
+    std::this_thread::sleep_for(milliseconds(2500));
+    forger.stop();
+    const auto st = statuses(status_spy, t0);
+    double c_min = 1.0;
+    bool left_auto = false;
+    for (const auto& x : st) {
+      c_min = std::min(c_min, x.c_Ld);
+      left_auto = left_auto || !is_auto(x.mode);
+    }
+    FaultCase c;
+    c.id = "operator.second_writer_c_Ld";
+    c.group = "Operator";
+    c.fault = "in AUTO, a second participant publishes engage with c_Ld 0.10 at 10 Hz";
+    c.detected = c_min > 0.5;
+    c.mode = left_auto ? "left AUTO" : "AUTO (unchanged)";
+    c.operator_sees = "ControlStatus c_Ld: lowest " + std::to_string(c_min) + " (the HMI sends 0.55)";
+    c.map_lost = "n/a";
+    faults::record(c);
+    ASSERT_FALSE(st.empty());
+    EXPECT_GT(c_min, 0.5) << "the second writer's c_Ld reached the loop";
+    EXPECT_FALSE(left_auto);
+  }
+  std::this_thread::sleep_for(milliseconds(1000));
 
   // --- operator.heartbeat_lost: the HMI dies while engaged.
   {
