@@ -1,6 +1,8 @@
 // The simulated operator station's command as it goes on the wire: sim::OperatorEvent →
-// dozer_msgs::msg::OperatorCommand (stamp = stamp_ns [ns Unix] of the change). dozer-sim
-// publishes it; the in-process closed loop hands it to dozer-control's DDS intake.
+// dozer_msgs::msg::OperatorCommand (stamp = stamp_ns [ns Unix] of the change, seq = the event's).
+// dozer-sim and the in-process closed loop then write it as the HMI's heartbeat: every change and
+// every 0.1 s again, each time with their own seq + 1 and a new stamp (docs/control.md "Operator
+// contract"); the closed loop hands it to dozer-control's OperatorGate.
 #pragma once
 
 #include <cstdint>
