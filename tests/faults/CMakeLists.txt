@@ -50,3 +50,7 @@ dozer_add_fault_test(NAME faults_link_loss_test SOURCES link_loss_test.cpp TIMEO
 dozer_add_fault_test(NAME faults_forge_map_test SOURCES forge_map_test.cpp TIMEOUT 400)
 add_dependencies(faults_forge_map_test fault_forge_map)
 dozer_add_fault_test(NAME faults_obstacle_test SOURCES obstacle_test.cpp TIMEOUT 180)
+dozer_add_fault_test(NAME faults_engage_test SOURCES engage_test.cpp TIMEOUT 240)
+if(TARGET fault_forge_operator)
+  add_dependencies(faults_engage_test fault_forge_operator)
+endif()

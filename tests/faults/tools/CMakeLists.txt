@@ -7,3 +7,6 @@
 add_executable(fault_forge_map forge_map.cpp)
 target_link_libraries(fault_forge_map PRIVATE dozer::dds dozer::idl dozer::maptile_msg dozer::spline_msg)
 dozer_warnings(fault_forge_map)
+add_executable(fault_forge_operator forge_operator.cpp)
+target_link_libraries(fault_forge_operator PRIVATE dozer::dds dozer::idl)
+dozer_warnings(fault_forge_operator)

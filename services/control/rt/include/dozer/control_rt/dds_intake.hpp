@@ -1,5 +1,6 @@
 // The DDS side of dozer-control's inputs, without DDS endpoints: map tiles into the mirror,
-// nominal paths bounded and checked against it (map_mirror.hpp), operator commands.
+// nominal paths bounded and checked against it (map_mirror.hpp). Operator commands have their own
+// intake and thread (control_intake::OperatorGate).
 // dozer-control's wait-set thread calls it with the samples its readers take (and the writer
 // each came from: SampleInfo's publication handle); the in-process closed loop calls it with the
 // messages dozer-mapping's pipeline produces (one writer), so both check every tile and path the
@@ -26,7 +27,6 @@
 #include "dozer/control_rt/map_mirror.hpp"
 #include "dozer_msgs/msg/MapTile.h"
 #include "dozer_msgs/msg/NominalPath.h"
-#include "dozer_msgs/msg/OperatorCommand.h"
 
 namespace dozer::control_rt {
 
@@ -86,9 +86,6 @@ class DdsIntake {
                      double t_fit,
                      std::int64_t now_ns,
                      const WriterId& writer = {});
-  control_intake::OperatorSample on_operator(const dozer_msgs::msg::OperatorCommand& msg) const {
-    return control_intake::from_msg(msg, params_);
-  }
   // The caller stopped taking tiles at its per-wake-up budget (counted).
   void note_tiles_deferred() { ++counters_.tile_wakes_deferred; }
   // Drops mirrored tiles far from the machine at (x, y) [m] in I.
