@@ -48,12 +48,10 @@ namespace msg = dozer_msgs::msg;
 using dozer::control_rt::ControlConfig;
 using dozer::control_intake::OperatorVerdict;
 
-// A stable id of the DataWriter that wrote a sample: its instance handle (the writer's GUID),
-// folded to 64 bits (FNV-1a).
-std::uint64_t writer_id(const eprosima::fastdds::dds::SampleInfo& info) {
+// The writer's GUID folded to the 64-bit station id the OperatorGate pins (FNV-1a).
+std::uint64_t station_id(const dozer::control_rt::WriterId& w) {
   std::uint64_t h = 1469598103934665603ULL;
-  const auto& v = info.publication_handle.value;
-  for (std::size_t i = 0; i < 16; ++i) h = (h ^ static_cast<std::uint8_t>(v[i])) * 1099511628211ULL;
+  for (const std::uint8_t b : w.guid) h = (h ^ b) * 1099511628211ULL;
   return h;
 }
 
@@ -128,7 +126,7 @@ class ControlApp {
     for (int n = 0; n < kMaxPerWake && op_reader_.take(m, &info); ++n) {
       const std::int64_t now_ns = dozer::dds::now_ns();
       const double t_now = static_cast<double>(dozer::rt::monotonic_ns()) * 1e-9;
-      const OperatorVerdict v = gate_.on_command(m, writer_id(info), now_ns, t_now);
+      const OperatorVerdict v = gate_.on_command(m, station_id(writer_id(info)), now_ns, t_now);
       publish_operator_counters();
       if (v != OperatorVerdict::kAccepted && v != OperatorVerdict::kForeignDisengage) {
         // Rejections are logged at the first and then every 100th, with the counts.
