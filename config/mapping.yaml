@@ -11,6 +11,11 @@ log:
 health:
   period_s: 0.5               # [s] Health publication period (2 Hz)
 mapping:                      # the mapping core (docs/mapping.md explains each key)
+  pose:                       # the pose gate: which VehicleStates may place lidar points (docs/mapping.md)
+    max_position_sigma: 0.3   # [m] largest 1σ of x, y, z allowed (besides LOC_OK and a finite pose)
+    max_attitude_sigma: 0.05  # [rad] largest 1σ of rx, ry, rz
+    max_future: 0.5           # [s] a state stamped further ahead of the receiver's clock is refused
+    max_gap: 0.25             # [s] poses farther apart are not interpolated between
   grid:
     resolution: 0.2           # [m/cell] (paper §III.B)
     max_tiles: 256            # tiles of 64×64 cells resident in memory (64 KiB each)
@@ -60,7 +65,7 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     max_data_age: 1.0         # [s] newest lidar frame older than this at the fit: path invalid (0: unchecked)
 store:                        # map persistence (docs/mapping.md §Service)
   directory: ""               # tile files; "": $STATE_DIRECTORY/map under systemd, else off; "off": off
-  period: 5.0                 # [s] changed tiles written this often and on shutdown
+  period: 1.0                 # [s] changed tiles written this often and on shutdown (a crash loses at most this much)
 intake:
   filter: pcl                 # pcl: PCL CropBox + ConditionalRemoval; fast: the core's inline filters
   queue_depth: 4              # lidar frames waiting for the worker; full: the oldest is dropped

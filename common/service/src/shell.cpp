@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 #include <systemd/sd-daemon.h>
+#include <sched.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -60,6 +61,37 @@ void HealthPublisher::set_gauge(const std::string& name, double value) {
     }
   }
   gauges_.emplace_back(name, value);
+}
+
+void Supervisor::fail(const std::string& who, const std::string& what) {
+  std::lock_guard lock(mutex_);
+  spdlog::error("{} failed: {}", who, what);
+  if (failed_.load()) return;
+  failure_ = who + " failed: " + what;
+  failed_.store(true);
+}
+
+std::string Supervisor::failure() const {
+  std::lock_guard lock(mutex_);
+  return failure_;
+}
+
+void Supervisor::watch(std::string name, const std::atomic<std::uint64_t>& counter, std::chrono::milliseconds stall) {
+  watches_.push_back(Watch{std::move(name), &counter, stall, counter.load(), std::chrono::steady_clock::now()});
+}
+
+bool Supervisor::progressing(std::chrono::steady_clock::time_point now, std::vector<std::string>& stalled) {
+  stalled.clear();
+  for (Watch& w : watches_) {
+    const std::uint64_t v = w.counter->load(std::memory_order_relaxed);
+    if (v != w.last) {
+      w.last = v;
+      w.changed = now;
+    } else if (now - w.changed > w.stall) {
+      stalled.push_back(w.name);
+    }
+  }
+  return stalled.empty();
 }
 
 namespace detail {
@@ -142,6 +174,10 @@ class ShellImpl {
   // MANUAL_BY_TOPIC liveliness (see the health profile): asserted every shell tick.
   void assert_liveliness() { writer_.get().assert_liveliness(); }
 
+  // The Health state and faults the shell itself imposes (a worker failure, a stalled
+  // progress counter) over the service's own; empty: the service's.
+  void override_faults(std::vector<std::string> faults) { shell_faults_ = std::move(faults); }
+
   void publish() {
     dozer_msgs::msg::Health h;
     const int64_t now = dds::now_ns();
@@ -150,8 +186,9 @@ class ShellImpl {
     h.host(host_.substr(0, 64));
     h.pid(static_cast<uint32_t>(getpid()));
     h.version(DOZER_VERSION);
-    h.state(health_.state_);
+    h.state(shell_faults_.empty() ? health_.state_ : dozer_msgs::msg::Health_Constants::FAULT);
     h.uptime_s(static_cast<double>(now - start_ns_) * 1e-9);
+    for (const auto& f : shell_faults_) h.faults().push_back(f.substr(0, 128));
     for (const auto& f : health_.faults_) {
       if (h.faults().size() < 32) h.faults().push_back(f.substr(0, 128));
     }
@@ -227,13 +264,26 @@ class ShellImpl {
   dds::Reader<dozer_msgs::msg::HealthPubSubType> reader_;
   int64_t start_ns_;
   std::string host_;
+  std::vector<std::string> shell_faults_;
 };
 
 namespace detail {
 
 int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_path,
-              const std::function<Holder(dds::Participant&, dds::WaitLoop&, HealthPublisher&)>& setup) {
+              const std::function<Holder(dds::Participant&, dds::WaitLoop&, HealthPublisher&, Supervisor&)>& setup) {
   log::init(spec.service, log::parse_level(common.log.level));
+  // Only a thread that asks for it runs real-time (dozer-control's 5 ms loop raises itself): a
+  // policy inherited from the launcher (e.g. a unit with CPUSchedulingPolicy=fifo) would make
+  // every DDS and worker thread created from here FIFO too, so it is dropped first.
+  if (const int policy = sched_getscheduler(0); policy == SCHED_FIFO || policy == SCHED_RR) {
+    sched_param normal{};
+    normal.sched_priority = 0;
+    if (sched_setscheduler(0, SCHED_OTHER, &normal) == 0) {
+      spdlog::warn("started with a real-time scheduling policy: the shell and its threads run SCHED_OTHER");
+    } else {
+      spdlog::warn("started with a real-time scheduling policy and could not drop it");
+    }
+  }
 
   dds::WaitLoop loop;
   std::atomic<bool> signalled{false};
@@ -246,6 +296,7 @@ int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_
 
   std::unique_ptr<dds::Participant> participant;
   HealthPublisher health;
+  Supervisor supervisor;
   std::unique_ptr<ShellImpl> shell;
   Holder app;
   try {
@@ -256,7 +307,7 @@ int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_
     opts.name = spec.service;
     participant = std::make_unique<dds::Participant>(opts);
     shell = std::make_unique<ShellImpl>(spec, common, *participant, health);
-    app = setup(*participant, loop, health);
+    app = setup(*participant, loop, health, supervisor);
   } catch (const dds::ProfileError& e) {
     return report_error(spec, e.what());
   } catch (const config::Error& e) {
@@ -275,10 +326,36 @@ int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_
     tick = std::min(tick, std::chrono::milliseconds(static_cast<int64_t>(watchdog_usec / 2000)));
   }
   auto next_health = std::chrono::steady_clock::now();
+  std::vector<std::string> stalled;
+  std::vector<std::string> reported_stall;
+  bool failed = false;
+  // A failure (worker or handler): FAULT with its text in one last Health, then stop.
+  const auto on_failure = [&] {
+    failed = true;
+    shell->override_faults({supervisor.failure()});
+    shell->publish();
+    loop.stop();
+  };
   loop.every(tick, [&] {
-    if (watchdog) sd_notify(0, "WATCHDOG=1");
-    shell->assert_liveliness();
+    if (supervisor.failed()) {
+      on_failure();
+      return;
+    }
     const auto now = std::chrono::steady_clock::now();
+    // The watchdog is fed only while the service's threads make progress: a stalled thread
+    // ends in systemd's kill and restart, not in a live process that does nothing.
+    const bool progress = supervisor.progressing(now, stalled);
+    if (stalled != reported_stall) {
+      for (const auto& name : stalled) spdlog::error("{} makes no progress: systemd watchdog not fed", name);
+      if (stalled.empty()) spdlog::info("all threads progress again");
+      reported_stall = stalled;
+      std::vector<std::string> faults;
+      for (const auto& name : stalled) faults.push_back(name + " makes no progress (watchdog not fed)");
+      shell->override_faults(std::move(faults));
+      next_health = now;
+    }
+    if (watchdog && progress) sd_notify(0, "WATCHDOG=1");
+    shell->assert_liveliness();
     if (now >= next_health) {
       shell->publish();
       next_health = now + period;
@@ -288,12 +365,25 @@ int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_
   spdlog::info("started (config {}, domain {}, profile {})", config_path, common.dds.domain,
                common.dds.profile);
   sd_notify(0, "READY=1");
-  loop.run();
+  try {
+    loop.run();
+  } catch (const std::exception& e) {  // a wait-set handler threw
+    supervisor.fail("wait-set handler", e.what());
+    on_failure();
+  } catch (...) {
+    supervisor.fail("wait-set handler", "unknown exception");
+    on_failure();
+  }
+  if (supervisor.failed() && !failed) on_failure();  // failed while stopping
   sd_notify(0, "STOPPING=1");
   loop.clear();  // the conditions belong to the app and the shell, destroyed next
   app.reset();
   shell.reset();
   participant.reset();
+  if (failed) {
+    spdlog::error("stopped after a failure: {}", supervisor.failure());
+    return 1;
+  }
   spdlog::info("stopped");
   return signalled ? 0 : 1;
 }

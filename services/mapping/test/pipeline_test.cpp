@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include <unistd.h>
 
@@ -97,6 +99,165 @@ TEST(MappingPipeline, VehicleStateMessageBecomesASample) {
   EXPECT_DOUBLE_EQ(s.pose_covariance(2, 2), 0.04);
   EXPECT_DOUBLE_EQ(s.p_IE_I.x(), 4.0);
   EXPECT_NEAR(s.q_IE.angularDistance(s.q_IV), 0.0, 1e-12) << "an unset X_IE attitude takes V's";
+}
+
+// A VehicleState as dozer-control publishes it: LOC_OK, a small covariance, plant state `s`.
+dozer_msgs::msg::VehicleState genuine(const sim::PlantState& s) {
+  dozer_msgs::msg::VehicleState m;
+  const double sec = std::floor(s.t);
+  m.header().stamp().sec(static_cast<std::int32_t>(sec));
+  m.header().stamp().nanosec(static_cast<std::uint32_t>(std::llround((s.t - sec) * 1e9)));
+  m.pose_IV().position().x(s.p_IV_I.x());
+  m.pose_IV().position().y(s.p_IV_I.y());
+  m.pose_IV().position().z(s.p_IV_I.z());
+  m.pose_IV().orientation().x(s.q_IV.x());
+  m.pose_IV().orientation().y(s.q_IV.y());
+  m.pose_IV().orientation().z(s.q_IV.z());
+  m.pose_IV().orientation().w(s.q_IV.w());
+  m.pose_IE().position().x(s.p_IE_I.x());
+  m.pose_IE().position().y(s.p_IE_I.y());
+  m.pose_IE().position().z(s.p_IE_I.z());
+  m.pose_IE().orientation().x(s.q_IE.x());
+  m.pose_IE().orientation().y(s.q_IE.y());
+  m.pose_IE().orientation().z(s.q_IE.z());
+  m.pose_IE().orientation().w(s.q_IE.w());
+  const double diag[6] = {1e-4, 1e-4, 4e-4, 1e-5, 1e-5, 1e-4};
+  for (std::size_t i = 0; i < 6; ++i) m.pose_covariance()[7 * i] = diag[i];
+  m.localization_status(dozer_msgs::msg::VehicleState_Constants::LOC_OK);
+  return m;
+}
+
+TEST(PoseGate, EachKindOfUntrustworthyStateIsRefusedWithItsReason) {
+  sim::PlantState ps;
+  ps.t = 100.0;
+  ps.p_IV_I = {10.0, 5.0, 1.0};
+  ps.p_IE_I = {14.0, 5.0, 0.2};
+  const PoseParams p;  // the defaults of config/mapping.yaml
+  const double now = 100.0;
+  const auto ok = genuine(ps);
+  EXPECT_EQ(gate_pose(ok, p, now), PoseVerdict::kOk);
+  using C = dozer_msgs::msg::VehicleState_Constants;
+  for (const std::uint8_t loc : {C::LOC_UNINITIALIZED, C::LOC_CONVERGING, C::LOC_DEAD_RECKONING, C::LOC_FAILED}) {
+    auto m = ok;
+    m.localization_status(loc);
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kNotLocalized) << int(loc);
+  }
+  constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  {
+    auto m = ok;
+    m.pose_IV().position().x(kNaN);
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kInvalid);
+    m = ok;
+    m.pose_IV().orientation().w(kInf);
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kInvalid);
+    m = ok;
+    m.pose_IV().orientation().w(0.0);  // (0, 0, 0, 0): no rotation at all
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kInvalid);
+    m = ok;
+    m.pose_IE().position().z(kNaN);
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kInvalid);
+    m = ok;
+    m.pose_covariance()[3] = kNaN;  // off the diagonal too
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kInvalid);
+  }
+  {
+    auto m = ok;
+    m.pose_covariance()[0] = 1e6;  // σx = 1 km
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kCovariance);
+    m = ok;
+    m.pose_covariance()[35] = 0.06 * 0.06;  // σ yaw 0.06 rad > 0.05
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kCovariance);
+    m = ok;
+    m.pose_covariance()[14] = -1e-4;
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kCovariance);
+    m = ok;
+    m.pose_covariance()[0] = 0.29 * 0.29;  // inside the bound
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kOk);
+  }
+  {
+    auto m = ok;
+    m.header().stamp().sec(100 + 3600);
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kFuture);
+    EXPECT_EQ(gate_pose(m, p, std::numeric_limits<double>::quiet_NaN()), PoseVerdict::kOk) << "no clock: unchecked";
+    EXPECT_EQ(gate_pose(ok, p, now - 0.4), PoseVerdict::kOk) << "within max_future";
+    EXPECT_EQ(gate_pose(ok, p, now - 0.6), PoseVerdict::kFuture);
+  }
+}
+
+TEST(PoseGate, ForgedStatesNeverFreezeThePoseHistory) {
+  const MappingParams params = test::shipped_params();
+  MappingPipeline p(params, FilterBackend::kFast);
+  sim::PlantState ps;
+  using C = dozer_msgs::msg::VehicleState_Constants;
+  for (int i = 0; i < 300; ++i) {
+    ps.t = 1000.0 + 0.01 * i;
+    ps.p_IV_I = {0.01 * i, 0.0, 1.0};
+    const double now = ps.t;
+    EXPECT_EQ(p.offer_state(genuine(ps), now), PoseVerdict::kOk) << i;
+    // Between every genuine state, a forged one of each kind.
+    auto fut = genuine(ps);
+    fut.header().stamp().sec(fut.header().stamp().sec() + 365 * 86400);
+    EXPECT_EQ(p.offer_state(fut, now), PoseVerdict::kFuture);
+    auto nan = genuine(ps);
+    nan.pose_IV().position().y(std::numeric_limits<double>::quiet_NaN());
+    EXPECT_EQ(p.offer_state(nan, now), PoseVerdict::kInvalid);
+    auto huge = genuine(ps);
+    huge.pose_covariance()[0] = 1e12;
+    EXPECT_EQ(p.offer_state(huge, now), PoseVerdict::kCovariance);
+    auto lost = genuine(ps);
+    lost.localization_status(C::LOC_FAILED);
+    lost.pose_IV().position().x(500.0);
+    EXPECT_EQ(p.offer_state(lost, now), PoseVerdict::kNotLocalized);
+  }
+  ASSERT_TRUE(p.history().newest_t());
+  EXPECT_NEAR(*p.history().newest_t(), 1002.99, 1e-9);
+  const auto s = p.history().at(1002.5);
+  ASSERT_TRUE(s);
+  EXPECT_NEAR(s->p_IV_I.x(), 2.5, 1e-9) << "a forged pose got into the history";
+  EXPECT_NEAR(s->p_IV_I.y(), 0.0, 1e-12);
+  const auto& n = p.counters().states;
+  EXPECT_EQ(n[static_cast<std::size_t>(PoseVerdict::kOk)], 300U);
+  EXPECT_EQ(n[static_cast<std::size_t>(PoseVerdict::kFuture)], 300U);
+  EXPECT_EQ(n[static_cast<std::size_t>(PoseVerdict::kInvalid)], 300U);
+  EXPECT_EQ(n[static_cast<std::size_t>(PoseVerdict::kCovariance)], 300U);
+  EXPECT_EQ(n[static_cast<std::size_t>(PoseVerdict::kNotLocalized)], 300U);
+  // A genuine state repeated (best-effort duplicates) is out of order, not fatal.
+  EXPECT_EQ(p.offer_state(genuine(ps), ps.t), PoseVerdict::kOutOfOrder);
+}
+
+TEST(PoseGate, NothingBuiltBeforeLocalizationConvergedIsPersisted) {
+  const fs::path dir = fs::temp_directory_path() / ("dozer_pipeline_gate_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const MappingParams params = test::shipped_params();
+  test::SimRig rig(2);
+  FileTileStore store(dir, params.grid.resolution);
+  MappingPipeline p(params, FilterBackend::kFast, &store);
+  p.start(0.0);
+  using C = dozer_msgs::msg::VehicleState_Constants;
+  CloudBuffer cloud;
+  auto drive_with = [&](double until, std::uint8_t loc) {
+    while (rig.plant.state().t < until) {
+      const bool frame = rig.step([&](const sim::PlantState& s) {
+        auto m = genuine(s);
+        m.localization_status(loc);
+        p.offer_state(m, s.t);
+      });
+      if (!frame) continue;
+      test::to_buffer(rig.frame, cloud);
+      p.integrate(cloud);
+    }
+  };
+  drive_with(3.0, C::LOC_CONVERGING);
+  EXPECT_EQ(p.counters().frames, 0U) << "frames fused against a converging localization";
+  EXPECT_EQ(p.map().counters().tiles_created, 0U);
+  EXPECT_EQ(p.persist(), 0U);
+  EXPECT_TRUE(store.keys().empty());
+  drive_with(6.0, C::LOC_OK);
+  EXPECT_GT(p.counters().frames, 0U);
+  EXPECT_GT(p.persist(), 0U);
+  EXPECT_FALSE(store.keys().empty());
+  fs::remove_all(dir);
 }
 
 TEST(MappingServiceConfig, ShippedFileAndStoreFolder) {

@@ -45,6 +45,52 @@ VehicleSample from_msg(const dozer_msgs::msg::VehicleState& m) {
   return s;
 }
 
+const char* to_string(PoseVerdict v) {
+  switch (v) {
+    case PoseVerdict::kOk:
+      return "ok";
+    case PoseVerdict::kNotLocalized:
+      return "localization not OK";
+    case PoseVerdict::kInvalid:
+      return "pose not finite";
+    case PoseVerdict::kCovariance:
+      return "covariance out of bounds";
+    case PoseVerdict::kFuture:
+      return "stamped in the future";
+    case PoseVerdict::kOutOfOrder:
+      return "not newer than the history";
+  }
+  return "?";
+}
+
+PoseVerdict gate_pose(const dozer_msgs::msg::VehicleState& m, const PoseParams& p, double now) {
+  if (m.localization_status() != dozer_msgs::msg::VehicleState_Constants::LOC_OK) return PoseVerdict::kNotLocalized;
+  const auto& o = m.pose_IV().orientation();
+  const auto& x = m.pose_IV().position();
+  const double qn = std::sqrt(o.x() * o.x() + o.y() * o.y() + o.z() * o.z() + o.w() * o.w());
+  if (!std::isfinite(x.x()) || !std::isfinite(x.y()) || !std::isfinite(x.z()) || !std::isfinite(qn) ||
+      std::abs(qn - 1.0) > 0.01) {
+    return PoseVerdict::kInvalid;
+  }
+  const auto& e = m.pose_IE();
+  if (!std::isfinite(e.position().x()) || !std::isfinite(e.position().y()) || !std::isfinite(e.position().z()) ||
+      !std::isfinite(e.orientation().x()) || !std::isfinite(e.orientation().y()) ||
+      !std::isfinite(e.orientation().z()) || !std::isfinite(e.orientation().w())) {
+    return PoseVerdict::kInvalid;
+  }
+  for (const double c : m.pose_covariance()) {
+    if (!std::isfinite(c)) return PoseVerdict::kInvalid;
+  }
+  const double pos2 = p.max_position_sigma * p.max_position_sigma;
+  const double att2 = p.max_attitude_sigma * p.max_attitude_sigma;
+  for (std::size_t i = 0; i < 6; ++i) {
+    const double v = m.pose_covariance()[7 * i];  // diagonal (i, i)
+    if (v < 0.0 || v > (i < 3 ? pos2 : att2)) return PoseVerdict::kCovariance;
+  }
+  if (std::isfinite(now) && seconds(m.header().stamp()) - now > p.max_future) return PoseVerdict::kFuture;
+  return PoseVerdict::kOk;
+}
+
 bool pose_usable(const dozer_msgs::msg::VehicleState& m) {
   return m.localization_status() != dozer_msgs::msg::VehicleState_Constants::LOC_UNINITIALIZED;
 }
@@ -58,6 +104,7 @@ MappingPipeline::MappingPipeline(const MappingParams& params, FilterBackend back
       obstacles_(params.obstacle, params.grid.resolution),
       fitter_(params.path) {
   if (store_ != nullptr) store_->set_clock(&map_);
+  history_.set_max_gap(params.pose.max_gap);
   if (backend_ == FilterBackend::kPcl) pcl_ = std::make_unique<PclCloudFilter>(params.filter, integrator_.X_VS());
 }
 
@@ -77,6 +124,13 @@ std::size_t MappingPipeline::start(double t_origin) {
     }
   }
   return n;
+}
+
+PoseVerdict MappingPipeline::offer_state(const dozer_msgs::msg::VehicleState& msg, double now) {
+  PoseVerdict v = gate_pose(msg, p_.pose, now);
+  if (v == PoseVerdict::kOk && !history_.push(from_msg(msg))) v = PoseVerdict::kOutOfOrder;
+  ++counters_.states[static_cast<std::size_t>(v)];
+  return v;
 }
 
 FrameResult MappingPipeline::integrate_view(const CloudView& view, double stamp) {

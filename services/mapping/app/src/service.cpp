@@ -44,7 +44,15 @@ struct Snapshot {
   bool have_input = false;
   bool path_ok = false;
   std::string path_reason;
+  std::uint64_t evict_failed = 0;  // evictions held back because the store could not save
+  bool store_failing = false;      // the newest store write failed
+  std::string store_error;         // its reason
 };
+
+// The worker must come round at least this often (it wakes every 200 ms for its report), else
+// the shell stops feeding systemd's watchdog (a store flush of every resident tile with an fsync
+// each is the slowest step).
+constexpr std::chrono::milliseconds kWorkerStall{1500};
 
 std::chrono::steady_clock::duration seconds(double s) {
   return std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(s));
@@ -68,10 +76,17 @@ struct MappingService::Impl {
   std::condition_variable wake;
   std::deque<std::unique_ptr<sensor_msgs::msg::PointCloud2>> queue;
   std::vector<std::unique_ptr<sensor_msgs::msg::PointCloud2>> spare;
-  std::vector<VehicleSample> pending_states;
+  std::vector<dozer_msgs::msg::VehicleState> pending_states;
   bool stopping = false;
   Snapshot snapshot;
 
+  service::Supervisor& supervisor;
+  // Fault injection for the fault matrix (docs/mapping.md "Failures"): with
+  // DOZER_FAULT_INJECT=mapping_worker_throw_after_frames=N in the environment the worker throws
+  // after N integrated frames, as any unforeseen exception would. Off (0) unless set; a warning
+  // at start says when it is armed.
+  std::uint64_t throw_after_frames = 0;
+  std::atomic<std::uint64_t> worker_progress{0};  // worker loop turns (the watchdog's evidence)
   std::thread worker;
 
   Impl(service::Context<ServiceConfig>& ctx, std::unique_ptr<FileTileStore> s)
@@ -83,7 +98,19 @@ struct MappingService::Impl {
         state_reader(ctx.participant, "rt/dozer/state/vehicle", "vehicle_state"),
         tile_writer(ctx.participant, "rt/dozer/map/tiles", "map_tiles"),
         path_writer(ctx.participant, "rt/dozer/reference/nominal_path", "nominal_path"),
-        tile_publisher(tile_writer) {}
+        tile_publisher(tile_writer),
+        supervisor(ctx.supervisor) {
+    if (const char* f = std::getenv("DOZER_FAULT_INJECT"); f != nullptr && *f != '\0') {
+      const std::string v = f;
+      const std::string key = "mapping_worker_throw_after_frames=";
+      if (v.rfind(key, 0) == 0) throw_after_frames = std::strtoull(v.c_str() + key.size(), nullptr, 10);
+      if (throw_after_frames > 0) {
+        spdlog::warn("DOZER_FAULT_INJECT: the mapping worker throws after {} frames", throw_after_frames);
+      } else {
+        spdlog::warn("DOZER_FAULT_INJECT={}: not understood, ignored", v);
+      }
+    }
+  }
 
   // Loop thread: lidar frames into the bounded queue.
   void on_lidar() {
@@ -114,13 +141,11 @@ struct MappingService::Impl {
     }
   }
 
-  // Loop thread: vehicle states into the pending list.
+  // Loop thread: vehicle states into the pending list (the worker gates them).
   void on_state() {
     dozer_msgs::msg::VehicleState m;
-    std::vector<VehicleSample> got;
-    while (state_reader.take(m)) {
-      if (pose_usable(m)) got.push_back(from_msg(m));
-    }
+    std::vector<dozer_msgs::msg::VehicleState> got;
+    while (state_reader.take(m)) got.push_back(m);
     if (got.empty()) return;
     std::lock_guard lock(mutex);
     snapshot.states_in += got.size();
@@ -163,19 +188,33 @@ struct MappingService::Impl {
     health.set_counter("store_written", static_cast<std::int64_t>(s.store.written));
     health.set_counter("store_loaded", static_cast<std::int64_t>(s.store.loaded));
     health.set_counter("store_rejected", static_cast<std::int64_t>(s.store.rejected));
+    health.set_counter("store_write_failed", static_cast<std::int64_t>(s.store.write_failed));
+    health.set_counter("store_pruned", static_cast<std::int64_t>(s.store.pruned));
+    health.set_counter("tiles_evict_failed", static_cast<std::int64_t>(s.evict_failed));
+    const auto& st = s.pipeline.states;
+    health.set_counter("states_used", static_cast<std::int64_t>(st[static_cast<std::size_t>(PoseVerdict::kOk)]));
+    health.set_counter("states_not_localized",
+                       static_cast<std::int64_t>(st[static_cast<std::size_t>(PoseVerdict::kNotLocalized)]));
+    health.set_counter("states_invalid", static_cast<std::int64_t>(st[static_cast<std::size_t>(PoseVerdict::kInvalid)]));
+    health.set_counter("states_covariance",
+                       static_cast<std::int64_t>(st[static_cast<std::size_t>(PoseVerdict::kCovariance)]));
+    health.set_counter("states_future", static_cast<std::int64_t>(st[static_cast<std::size_t>(PoseVerdict::kFuture)]));
+    health.set_counter("states_out_of_order",
+                       static_cast<std::int64_t>(st[static_cast<std::size_t>(PoseVerdict::kOutOfOrder)]));
     health.set_gauge("path_age_s", s.path_age_s);
     health.set_gauge("frame_ms", s.frame_ms);
     health.set_gauge("frame_ms_max", s.frame_ms_max);
     health.set_gauge("queue", static_cast<double>(s.queued));
     health.set_gauge("tiles_published", static_cast<double>(s.tiles_published));
-    // No input yet is waiting, not a fault; with input, no path is.
-    if (s.have_input && !s.path_ok) {
-      health.set_state(dozer_msgs::msg::Health_Constants::DEGRADED);
-      health.set_faults({"no nominal path: " + s.path_reason});
-    } else {
-      health.set_state(dozer_msgs::msg::Health_Constants::OK);
-      health.set_faults({});
+    // No input yet is waiting, not a fault; with input, no path is. A failing store write is
+    // degraded too: the map stays in memory, but a crash now would lose it.
+    std::vector<std::string> faults;
+    if (s.have_input && !s.path_ok) faults.push_back("no nominal path: " + s.path_reason);
+    if (s.store_failing) {
+      faults.push_back("map store: writes failing (" + std::to_string(s.store.write_failed) + "): " + s.store_error);
     }
+    health.set_state(faults.empty() ? dozer_msgs::msg::Health_Constants::OK : dozer_msgs::msg::Health_Constants::DEGRADED);
+    health.set_faults(std::move(faults));
   }
 
   void run_worker() {
@@ -188,8 +227,13 @@ struct MappingService::Impl {
     dozer_msgs::msg::NominalPath path_msg;
     std::unique_ptr<sensor_msgs::msg::PointCloud2> frame;
     SteadyClock::time_point frame_since{};
+    std::uint64_t failed_logged = 0;
+    bool failure_reported = false;
+    std::uint64_t rejected_pruned = store ? store->counters().rejected : 0;
+    std::vector<dozer_msgs::msg::VehicleState> states;
     for (;;) {
-      std::vector<VehicleSample> states;
+      worker_progress.fetch_add(1, std::memory_order_relaxed);
+      states.clear();
       {
         std::unique_lock lock(mutex);
         const auto deadline = std::min({next_tiles, next_path, next_store, next_report});
@@ -203,7 +247,10 @@ struct MappingService::Impl {
           frame_since = SteadyClock::now();
         }
       }
-      for (const auto& s : states) pipeline.add_state(s);
+      if (!states.empty()) {
+        const double now_s = static_cast<double>(dds::now_ns()) * 1e-9;
+        for (const auto& s : states) pipeline.offer_state(s, now_s);
+      }
 
       if (frame) {
         // Wait (bounded) until the vehicle states cover the frame's end.
@@ -213,6 +260,10 @@ struct MappingService::Impl {
           const std::string why = pipeline.integrate(*frame);
           const double ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - t0).count();
           if (!why.empty()) spdlog::warn("lidar frame refused: {}", why);
+          if (throw_after_frames > 0 && pipeline.counters().frames >= throw_after_frames) {
+            throw std::runtime_error("injected fault (DOZER_FAULT_INJECT) after " +
+                                     std::to_string(pipeline.counters().frames) + " frames");
+          }
           std::lock_guard lock(mutex);
           snapshot.frame_ms = ms;
           snapshot.frame_ms_max = std::max(snapshot.frame_ms_max, ms);
@@ -268,6 +319,20 @@ struct MappingService::Impl {
       if (now >= next_store) {
         next_store = now + seconds(cfg.store.period);
         pipeline.persist();
+        // Failures logged once per store period while they last, recovery once.
+        if (store && store->counters().write_failed > failed_logged) {
+          spdlog::warn("map store: {} tile writes failed so far, last: {}; unsaved tiles stay in memory",
+                       store->counters().write_failed, store->last_write_error());
+          failed_logged = store->counters().write_failed;
+          failure_reported = true;
+        } else if (store && failure_reported && !store->failing()) {
+          spdlog::info("map store: writes succeed again");
+          failure_reported = false;
+        }
+        if (store && store->counters().rejected > rejected_pruned) {
+          store->prune();
+          rejected_pruned = store->counters().rejected;
+        }
         if (store && store->counters().rejected > 0) {
           static std::uint64_t logged = 0;
           if (store->counters().rejected > logged) {
@@ -280,7 +345,12 @@ struct MappingService::Impl {
         next_report = now + std::chrono::milliseconds(200);
         std::lock_guard lock(mutex);
         snapshot.pipeline = pipeline.counters();
-        if (store) snapshot.store = store->counters();
+        if (store) {
+          snapshot.store = store->counters();
+          snapshot.store_failing = store->failing();
+          snapshot.store_error = store->last_write_error();
+        }
+        snapshot.evict_failed = pipeline.map().counters().evict_failed;
         snapshot.path_age_s = any_valid_path ? std::chrono::duration<double>(now - last_valid_path).count() : -1.0;
         report.set_trigger_value(true);
       }
@@ -361,7 +431,10 @@ MappingService::MappingService(service::Context<ServiceConfig>& ctx)
   spdlog::info("mapping: filter {}, queue {}, tiles every {} s, path every {} s, store every {} s",
                m.cfg.intake.filter, m.cfg.intake.queue_depth, m.cfg.publish.tile_period,
                m.cfg.mapping.path.period, m.cfg.store.period);
-  m.worker = std::thread([&m] { m.run_worker(); });
+  ctx.supervisor.watch("mapping worker", m.worker_progress, kWorkerStall);
+  // An exception in the worker ends the process (exit 1, systemd restarts it); the destructor
+  // writes the store first.
+  m.worker = std::thread([&m] { m.supervisor.guard("mapping worker", [&m] { m.run_worker(); }); });
 }
 
 MappingService::~MappingService() {
@@ -372,8 +445,15 @@ MappingService::~MappingService() {
   }
   m.wake.notify_all();
   if (m.worker.joinable()) m.worker.join();
-  const std::size_t n = m.pipeline.persist();
-  if (m.store) spdlog::info("map store: {} tiles written on shutdown", n);
+  try {
+    const std::size_t n = m.pipeline.persist();
+    if (m.store) {
+      spdlog::info("map store: {} tiles written on shutdown{}", n,
+                   m.store->failing() ? ", some failed: " + m.store->last_write_error() : std::string());
+    }
+  } catch (const std::exception& e) {
+    spdlog::error("map store: writing on shutdown failed: {}", e.what());
+  }
 }
 
 }  // namespace dozer::mapping

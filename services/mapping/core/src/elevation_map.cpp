@@ -54,7 +54,11 @@ std::size_t ElevationMap::evict_far(const Position& p_I) {
   for (auto it = tiles_.begin(); it != tiles_.end();) {
     const Position c = tile_origin(it->first, res_) + Position(half, half);
     if ((c - p_I).squaredNorm() > d2) {
-      if (store_ != nullptr) store_->save(*it->second);
+      if (store_ != nullptr && !store_->save(*it->second)) {
+        ++counters_.evict_failed;
+        ++it;
+        continue;
+      }
       CacheEntry& e = cache_[cache_slot(it->first)];
       if (e.tile == it->second.get()) e = CacheEntry{};
       it = tiles_.erase(it);

@@ -15,6 +15,16 @@ std::string bad(const char* key, T value, const char* what) {
 }  // namespace
 
 std::string validate(const MappingParams& p) {
+  if (!(p.pose.max_position_sigma > 0.0 && p.pose.max_position_sigma <= 10.0)) {
+    return bad("pose.max_position_sigma", p.pose.max_position_sigma, "must be in (0, 10] m");
+  }
+  if (!(p.pose.max_attitude_sigma > 0.0 && p.pose.max_attitude_sigma <= 1.0)) {
+    return bad("pose.max_attitude_sigma", p.pose.max_attitude_sigma, "must be in (0, 1] rad");
+  }
+  if (!(p.pose.max_future >= 0.0 && p.pose.max_future <= 10.0)) {
+    return bad("pose.max_future", p.pose.max_future, "must be in [0, 10] s");
+  }
+  if (!(p.pose.max_gap > 0.0 && p.pose.max_gap <= 5.0)) return bad("pose.max_gap", p.pose.max_gap, "must be in (0, 5] s");
   if (!(p.grid.resolution > 0.0)) return bad("grid.resolution", p.grid.resolution, "must be > 0");
   if (p.grid.max_tiles < 1) return bad("grid.max_tiles", p.grid.max_tiles, "must be >= 1");
   if (!(p.forget.rate >= 0.0)) return bad("forget.rate", p.forget.rate, "must be >= 0");

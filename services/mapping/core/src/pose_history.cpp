@@ -1,5 +1,7 @@
 #include "dozer/mapping/pose_history.hpp"
 
+#include <cmath>
+
 namespace dozer::mapping {
 
 Eigen::Isometry3d VehicleSample::X_IV() const {
@@ -16,7 +18,13 @@ Eigen::Isometry3d VehicleSample::X_IE() const {
   return X;
 }
 
+bool finite(const VehicleSample& s) {
+  return std::isfinite(s.t) && s.p_IV_I.allFinite() && s.q_IV.coeffs().allFinite() && s.pose_covariance.allFinite() &&
+         s.p_IE_I.allFinite() && s.q_IE.coeffs().allFinite();
+}
+
 bool PoseHistory::push(const VehicleSample& s) {
+  if (!finite(s)) return false;
   if (size_ > 0 && !(s.t > get(size_ - 1).t)) return false;
   if (size_ < kCapacity) {
     buf_[(head_ + size_) % kCapacity] = s;
@@ -59,6 +67,7 @@ std::optional<VehicleSample> PoseHistory::at(double t, double max_extrapolation)
   }
   const VehicleSample& a = get(lo);
   const VehicleSample& b = get(lo + 1);
+  if (b.t - a.t > max_gap_) return std::nullopt;
   const double f = (t - a.t) / (b.t - a.t);
   VehicleSample s;
   s.t = t;

@@ -1,6 +1,7 @@
 #include "dozer/mapping/file_store.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -64,13 +65,67 @@ bool write_all(int fd, const std::vector<std::uint8_t>& bytes) {
 
 }  // namespace
 
-FileTileStore::FileTileStore(std::filesystem::path directory, double resolution)
-    : dir_(std::move(directory)), res_(resolution) {
+FileTileStore::FileTileStore(std::filesystem::path directory, double resolution, std::size_t keep_rejected)
+    : dir_(std::move(directory)), res_(resolution), keep_rejected_(keep_rejected) {
   std::error_code ec;
   std::filesystem::create_directories(dir_, ec);
   if (ec || !std::filesystem::is_directory(dir_)) {
     throw std::runtime_error("map store " + dir_.string() + ": cannot create the folder (" + ec.message() + ")");
   }
+  const std::string lock = (dir_ / ".lock").string();
+  lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_fd_ < 0) {
+    throw std::runtime_error("map store " + dir_.string() + ": cannot open " + lock + " (" + std::strerror(errno) + ")");
+  }
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    char pid[32] = {};
+    const ssize_t n = ::pread(lock_fd_, pid, sizeof pid - 1, 0);
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    std::string holder = n > 0 ? std::string(pid, static_cast<std::size_t>(n)) : std::string("?");
+    while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+    if (err == EWOULDBLOCK) {
+      throw std::runtime_error("map store " + dir_.string() + " is in use by another process (pid " + holder +
+                               "): one dozer-mapping per store");
+    }
+    throw std::runtime_error("map store " + dir_.string() + ": cannot lock " + lock + " (" + std::strerror(err) + ")");
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(lock_fd_, 0) == 0) {
+    [[maybe_unused]] const ssize_t n = ::pwrite(lock_fd_, pid.data(), pid.size(), 0);
+  }
+  prune();
+}
+
+FileTileStore::~FileTileStore() {
+  if (lock_fd_ >= 0) ::close(lock_fd_);  // releases the flock
+}
+
+std::size_t FileTileStore::prune() {
+  std::error_code ec;
+  std::vector<std::pair<std::filesystem::file_time_type, std::filesystem::path>> rejected;
+  std::size_t n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir_, ec)) {
+    std::error_code fe;
+    if (!e.is_regular_file(fe)) continue;
+    const auto& path = e.path();
+    const std::string ext = path.extension().string();
+    if (ext == ".tmp") {
+      if (std::filesystem::remove(path, fe)) ++n;
+    } else if (ext == ".rejected") {
+      rejected.emplace_back(e.last_write_time(fe), path);
+    }
+  }
+  if (rejected.size() > keep_rejected_) {
+    std::sort(rejected.begin(), rejected.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (std::size_t i = keep_rejected_; i < rejected.size(); ++i) {
+      std::error_code fe;
+      if (std::filesystem::remove(rejected[i].second, fe)) ++n;
+    }
+  }
+  counters_.pruned += n;
+  return n;
 }
 
 std::filesystem::path FileTileStore::path_of(const TileKey& key) const { return dir_ / file_name(key); }
@@ -188,21 +243,42 @@ bool FileTileStore::write_file(const Tile& tile, bool sync_dir) {
   const std::vector<std::uint8_t> bytes = serialize(tile);
   const auto file = path_of(tile.key);
   const std::string tmp = file.string() + ".tmp";
-  bool ok = !bytes.empty();
-  if (ok) {
+  // The step that failed and errno's text, for last_write_error().
+  const char* step = nullptr;
+  int err = 0;
+  if (bytes.empty()) {
+    step = "encode";
+  } else {
     const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-    ok = fd >= 0;
-    if (ok) {
-      ok = write_all(fd, bytes) && ::fsync(fd) == 0;
-      ok = (::close(fd) == 0) && ok;
+    if (fd < 0) {
+      step = "open";
+      err = errno;
+    } else {
+      if (!write_all(fd, bytes)) {
+        step = "write";
+        err = errno;
+      } else if (::fsync(fd) != 0) {
+        step = "fsync";
+        err = errno;
+      }
+      if (::close(fd) != 0 && step == nullptr) {
+        step = "close";
+        err = errno;
+      }
     }
-    ok = ok && std::rename(tmp.c_str(), file.c_str()) == 0;
+    if (step == nullptr && std::rename(tmp.c_str(), file.c_str()) != 0) {
+      step = "rename";
+      err = errno;
+    }
   }
-  if (!ok) {
+  if (step != nullptr) {
     ++counters_.write_failed;
+    failing_ = true;
+    last_write_error_ = file.filename().string() + ": " + step + (err != 0 ? std::string(": ") + std::strerror(err) : "");
     ::unlink(tmp.c_str());
     return false;
   }
+  failing_ = false;
   if (sync_dir) sync_directory();
   ++counters_.written;
   written_[tile.key] = {tile.revision, tile.newest_t};
@@ -216,7 +292,7 @@ void FileTileStore::sync_directory() {
   ::close(fd);
 }
 
-void FileTileStore::save(const Tile& tile) { write_file(tile, true); }
+bool FileTileStore::save(const Tile& tile) { return write_file(tile, true); }
 
 std::size_t FileTileStore::flush(const ElevationMap& map) {
   std::size_t n = 0;

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <random>
@@ -52,11 +53,14 @@ TEST(FileTileStore, SavedTileReloadsEqualWithinQuantization) {
   EXPECT_TRUE(fs::exists(dir / "tile_2_-3.dzt"));
   EXPECT_FALSE(fs::exists(dir / "tile_2_-3.dzt.tmp"));
 
-  // A new process whose map clock starts 500 s later.
+  // A new process whose map clock starts 500 s later, on a copy of the folder (store_a keeps
+  // the original locked).
+  const fs::path dir_b = fresh_dir("roundtrip_b");
+  fs::copy(dir, dir_b);
   GridParams grid;
   ElevationMap b(grid, ForgetParams{});
   b.set_time_origin(1500.0);
-  FileTileStore store_b(dir, 0.2);
+  FileTileStore store_b(dir_b, 0.2);
   store_b.set_clock(&b);
   ASSERT_EQ(store_b.keys(), (std::vector<TileKey>{{2, -3}}));
   Tile t;
@@ -77,6 +81,7 @@ TEST(FileTileStore, SavedTileReloadsEqualWithinQuantization) {
   ElevationMap::mark_dirty(*a.tile, 11.0F);
   EXPECT_EQ(store_a.flush(a.map), 1U);
   fs::remove_all(dir);
+  fs::remove_all(dir_b);
 }
 
 TEST(FileTileStore, TornOrCorruptFilesAreRejectedWithAReasonAndSetAside) {
@@ -110,8 +115,10 @@ TEST(FileTileStore, TornOrCorruptFilesAreRejectedWithAReasonAndSetAside) {
   for (const Case& c : cases) EXPECT_NE(store.parse(c.bytes, nullptr, t).find(c.reason), std::string::npos) << c.what << ": " << store.parse(c.bytes, nullptr, t);
 
   // Resolution of another map.
-  FileTileStore other(dir, 0.25);
+  const fs::path other_dir = fresh_dir("corrupt_other");
+  FileTileStore other(other_dir, 0.25);
   EXPECT_NE(other.parse(good, nullptr, t).find("resolution"), std::string::npos);
+  fs::remove_all(other_dir);
 
   // A torn file on disk: load() refuses it, counts it, renames it, and the tile starts empty.
   {
@@ -152,6 +159,82 @@ TEST(FileTileStore, EvictedTilesComeBackThroughTheMap) {
   ASSERT_NE(back, nullptr);
   EXPECT_NEAR(back->cells[5].z, 2.345F, 0.0005F);
   EXPECT_EQ(map.counters().tiles_loaded, 1U);
+  fs::remove_all(dir);
+}
+
+TEST(FileTileStore, ASecondWriterOnTheSameFolderIsRefused) {
+  const fs::path dir = fresh_dir("lock");
+  {
+    FileTileStore first(dir, 0.2);
+    try {
+      FileTileStore second(dir, 0.2);
+      ADD_FAILURE() << "a second store on " << dir << " was opened";
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("in use by another process (pid " + std::to_string(::getpid()) + ")"), std::string::npos)
+          << what;
+    }
+  }
+  // The lock goes with its holder.
+  EXPECT_NO_THROW(FileTileStore(dir, 0.2));
+  fs::remove_all(dir);
+}
+
+TEST(FileTileStore, StaleTmpFilesArePrunedAndRejectedOnesBounded) {
+  const fs::path dir = fresh_dir("prune");
+  fs::create_directories(dir);
+  const auto now = fs::file_time_type::clock::now();
+  std::ofstream(dir / "tile_1_1.dzt.tmp") << "torn";
+  std::ofstream(dir / "tile_1_2.dzt.tmp") << "torn";
+  for (int i = 0; i < 20; ++i) {
+    const fs::path f = dir / ("tile_" + std::to_string(i) + "_0.dzt.rejected");
+    std::ofstream(f) << "bad";
+    fs::last_write_time(f, now - std::chrono::hours(20 - i));  // i = 19 is the newest
+  }
+  std::ofstream(dir / "tile_0_0.dzt") << "kept: not housekeeping's to judge";
+  FileTileStore store(dir, 0.2, 16);
+  EXPECT_EQ(store.counters().pruned, 2U + 4U);
+  EXPECT_FALSE(fs::exists(dir / "tile_1_1.dzt.tmp"));
+  EXPECT_FALSE(fs::exists(dir / "tile_1_2.dzt.tmp"));
+  for (int i = 0; i < 20; ++i) {
+    EXPECT_EQ(fs::exists(dir / ("tile_" + std::to_string(i) + "_0.dzt.rejected")), i >= 4) << i;
+  }
+  EXPECT_TRUE(fs::exists(dir / "tile_0_0.dzt"));
+  EXPECT_EQ(store.prune(), 0U);
+  fs::remove_all(dir);
+}
+
+TEST(FileTileStore, ATileWhoseSaveFailedStaysInMemoryUntilAWriteSucceeds) {
+  const fs::path dir = fresh_dir("save_failed");
+  GridParams grid;
+  grid.evict_distance = 30.0;
+  FileTileStore store(dir, grid.resolution);
+  ElevationMap map(grid, ForgetParams{}, &store);
+  store.set_clock(&map);
+  map.set_time_origin(0.0);
+  Tile* t = map.tile_for_update({0, 0});
+  ElevationMap::fuse(t->cells[5], 2.345F, 1e-4F, 1.0F, map.forget());
+  ElevationMap::mark_dirty(*t, 1.0F);
+  // The folder disappears (as good as a full or read-only disk for the writer, and root-proof).
+  fs::remove_all(dir);
+  EXPECT_EQ(map.evict_far(Position(1000.0, 0.0)), 0U);
+  ASSERT_NE(map.find_tile({0, 0}), nullptr) << "the tile was dropped although its save failed";
+  EXPECT_NEAR(map.find_tile({0, 0})->cells[5].z, 2.345F, 1e-6F);
+  EXPECT_EQ(map.counters().evict_failed, 1U);
+  EXPECT_EQ(store.counters().write_failed, 1U);
+  EXPECT_TRUE(store.failing());
+  EXPECT_NE(store.last_write_error().find("tile_0_0.dzt: open: No such file"), std::string::npos)
+      << store.last_write_error();
+  EXPECT_EQ(store.flush(map), 0U);
+  EXPECT_EQ(store.counters().write_failed, 2U);
+  // Space is back: the next eviction writes and drops it, and it reloads intact.
+  fs::create_directories(dir);
+  EXPECT_EQ(map.evict_far(Position(1000.0, 0.0)), 1U);
+  EXPECT_FALSE(store.failing());
+  EXPECT_EQ(map.find_tile({0, 0}), nullptr);
+  Tile* back = map.tile_for_update({0, 0});
+  ASSERT_NE(back, nullptr);
+  EXPECT_NEAR(back->cells[5].z, 2.345F, 0.0005F);
   fs::remove_all(dir);
 }
 

@@ -12,10 +12,23 @@
 //   }
 //
 // Exit codes: 0 after SIGINT/SIGTERM, 2 for bad input (missing or malformed config, unknown
-// profile, missing XML, bad arguments) with a one-line message on stderr, 1 for a runtime failure.
+// profile, missing XML, bad arguments) with a one-line message on stderr, 1 for a runtime failure
+// (while starting, or later: an exception in a wait-set handler or in a worker thread the service
+// runs through Supervisor::guard — see Supervisor).
+//
+// Process robustness (docs/operations.md "Restart behaviour"): a worker's failure is logged,
+// published in one last Health (state FAULT, the failure as fault text), the service is
+// destroyed normally (dozer-mapping writes its store there) and the process exits 1, so
+// systemd's Restart=on-failure brings it back. The systemd watchdog (WATCHDOG=1) is fed by the
+// shell's tick only while every progress counter the service registered (Supervisor::watch)
+// keeps advancing; a stalled one is logged, shown in Health (FAULT) and starves the watchdog,
+// so systemd kills and restarts the process.
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <exception>
+#include <mutex>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -64,6 +77,50 @@ struct Spec {
   std::string description;     // one line for --help
 };
 
+// Worker-thread failures and progress, for the shell (thread-safe unless noted).
+class Supervisor {
+ public:
+  // A thread of the service failed: logs "<who> failed: <what>" (error), and makes the shell put
+  // Health in FAULT with that text, publish it, stop the loop and exit 1 after destroying the
+  // service. The first failure wins; later ones are logged only.
+  void fail(const std::string& who, const std::string& what);
+  // Runs `body`, turning any exception it lets out into fail(who, what()). For thread bodies.
+  template <class F>
+  void guard(const std::string& who, F&& body) noexcept {
+    try {
+      body();
+    } catch (const std::exception& e) {
+      fail(who, e.what());
+    } catch (...) {
+      fail(who, "unknown exception");
+    }
+  }
+  bool failed() const { return failed_.load(); }
+  // "<who> failed: <what>" of the first failure ("" before any).
+  std::string failure() const;
+
+  // Registers a progress counter (before the loop runs; setup thread only): the shell feeds the
+  // systemd watchdog only while `counter` has changed within the last `stall`. `counter` must
+  // outlive the loop. Without any registration the watchdog is fed by the loop alone.
+  void watch(std::string name, const std::atomic<std::uint64_t>& counter, std::chrono::milliseconds stall);
+  // The shell's side (loop thread only): true when every watched counter changed within its
+  // stall time before `now`; the stalled ones' names go to `stalled` (cleared first).
+  bool progressing(std::chrono::steady_clock::time_point now, std::vector<std::string>& stalled);
+
+ private:
+  struct Watch {
+    std::string name;
+    const std::atomic<std::uint64_t>* counter;
+    std::chrono::milliseconds stall;
+    std::uint64_t last = 0;
+    std::chrono::steady_clock::time_point changed{};
+  };
+  std::atomic<bool> failed_{false};
+  mutable std::mutex mutex_;
+  std::string failure_;
+  std::vector<Watch> watches_;
+};
+
 // What the service's setup function gets. Everything lives until run() returns.
 class HealthPublisher;
 template <typename Config>
@@ -73,6 +130,7 @@ struct Context {
   dds::Participant& participant;
   dds::WaitLoop& loop;
   HealthPublisher& health;
+  Supervisor& supervisor;
 };
 
 // Own Health contents; the setup function may keep a reference and update counters from the
@@ -112,7 +170,7 @@ void apply_overrides(const Parsed& p, CommonConfig& c);
 // Runs the shell with an already loaded config; `setup` wires the service in.
 using Holder = std::shared_ptr<void>;
 int run_shell(const Spec& spec, CommonConfig& common, const std::string& config_path,
-              const std::function<Holder(dds::Participant&, dds::WaitLoop&, HealthPublisher&)>& setup);
+              const std::function<Holder(dds::Participant&, dds::WaitLoop&, HealthPublisher&, Supervisor&)>& setup);
 // "<service>: error: <message>" on stderr; returns exit_code (2: bad input, 1: runtime failure).
 int report_error(const Spec& spec, const std::string& message, int exit_code = 2);
 }  // namespace detail
@@ -138,8 +196,9 @@ int run(int argc, char** argv, const Spec& spec,
     return 0;
   }
   return detail::run_shell(spec, cfg, parsed.config_path,
-                           [&](dds::Participant& p, dds::WaitLoop& loop, HealthPublisher& health) {
-                             Context<Config> ctx{cfg, parsed.config_path, p, loop, health};
+                           [&](dds::Participant& p, dds::WaitLoop& loop, HealthPublisher& health,
+                               Supervisor& supervisor) {
+                             Context<Config> ctx{cfg, parsed.config_path, p, loop, health, supervisor};
                              return setup(ctx);
                            });
 }

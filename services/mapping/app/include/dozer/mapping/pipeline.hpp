@@ -6,6 +6,7 @@
 // service, plant time in the simulator).
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -32,6 +33,18 @@ class PclCloudFilter;
 
 enum class FilterBackend { kPcl, kFast };
 
+// The pose gate's verdict on one VehicleState (docs/mapping.md "Pose gate"), in test order.
+enum class PoseVerdict : std::uint8_t {
+  kOk,            // into the pose history
+  kNotLocalized,  // localization_status ≠ LOC_OK (uninitialized, converging, dead reckoning, failed)
+  kInvalid,       // a non-finite position, attitude or covariance entry, or no unit quaternion
+  kCovariance,    // a negative variance, or a 1σ beyond mapping.pose.max_position/attitude_sigma
+  kFuture,        // stamped more than mapping.pose.max_future ahead of the receiver's clock
+  kOutOfOrder,    // passed the gate but not newer than the newest state in the history
+};
+inline constexpr std::size_t kPoseVerdicts = 6;
+const char* to_string(PoseVerdict v);
+
 struct PipelineCounters {
   PointCounters points;           // per reason, all frames
   std::uint64_t frames = 0;       // integrated
@@ -40,6 +53,7 @@ struct PipelineCounters {
   std::uint64_t tiles_failed = 0; // encoder refused a tile
   std::uint64_t paths = 0;        // nominal paths fitted
   std::uint64_t paths_invalid = 0;
+  std::array<std::uint64_t, kPoseVerdicts> states{};  // vehicle states offered, per PoseVerdict
   double newest_lidar_stamp = 0.0;  // [s] newest frame integrated (0: none)
   double last_frame_s = 0.0;      // [s] processing time of the last frame (set by the caller)
 };
@@ -57,7 +71,13 @@ class MappingPipeline {
   // take_tiles() publishes the whole stored map. Returns how many tiles were loaded.
   std::size_t start(double t_origin);
 
+  // A sample straight into the pose history (in-process tests; no gate but push()'s own).
   void add_state(const VehicleSample& s) { history_.push(s); }
+  // A vehicle state from the wire through the pose gate (gate_pose) into the history, counted
+  // per verdict. `now` [s]: the receiver's clock on the stamps' time base (the service: Unix
+  // seconds); NaN skips the future test. Only kOk states place lidar points, so nothing is
+  // fused, and so nothing persisted, before localization converged (LOC_OK).
+  PoseVerdict offer_state(const dozer_msgs::msg::VehicleState& msg, double now);
   const PoseHistory& history() const { return history_; }
   // True once the vehicle states reach the end of a frame stamped `stamp` [s] (its start, the
   // scan taking up to kFrameSpan): the frame can be integrated with poses on both sides of
@@ -130,8 +150,11 @@ class MappingPipeline {
 
 // VehicleState (DDS, quaternions x, y, z, w) → the core's sample (Eigen), t [s] Unix.
 VehicleSample from_msg(const dozer_msgs::msg::VehicleState& msg);
-// Whether a vehicle state's pose may place lidar points: the localization has initialized
-// (LOC_UNINITIALIZED states carry no pose and are not taken into the history).
+// The pose gate: whether a vehicle state may place lidar points (kOk) or why not. `now` as in
+// MappingPipeline::offer_state. Never kOutOfOrder (that is the history's verdict).
+PoseVerdict gate_pose(const dozer_msgs::msg::VehicleState& msg, const PoseParams& p, double now);
+// The in-process loop's (services/closedloop) older, weaker test: the localization has
+// initialized (LOC_UNINITIALIZED states carry no pose). dozer-mapping uses gate_pose.
 bool pose_usable(const dozer_msgs::msg::VehicleState& msg);
 
 }  // namespace dozer::mapping

@@ -17,7 +17,7 @@ struct StoreParams {
   // Folder of the tile files. "" : $STATE_DIRECTORY/map when systemd set STATE_DIRECTORY
   // (StateDirectory= in the unit), else persistence is off. "off": always off.
   std::string directory;
-  double period = 5.0;  // [s] changed tiles are written this often (and on shutdown)
+  double period = 1.0;  // [s] changed tiles are written this often (and on shutdown): what a crash can lose
 };
 
 struct IntakeParams {

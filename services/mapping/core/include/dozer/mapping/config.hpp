@@ -9,6 +9,7 @@
 
 namespace dozer::mapping {
 
+void read(const config::Node& n, PoseParams& c);
 void read(const config::Node& n, GridParams& c);
 void read(const config::Node& n, ForgetParams& c);
 void read(const config::Node& n, NoiseParams& c);

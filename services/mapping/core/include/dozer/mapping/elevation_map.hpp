@@ -26,6 +26,7 @@ struct MapCounters {
   std::uint64_t tiles_created = 0;
   std::uint64_t tiles_loaded = 0;   // from the store
   std::uint64_t tiles_evicted = 0;  // to the store
+  std::uint64_t evict_failed = 0;   // evictions refused because the store could not save the tile
   std::uint64_t tile_pool_full = 0; // points dropped: no tile could be made resident
 };
 
@@ -105,7 +106,9 @@ class ElevationMap {
   static float variance_at(const Cell& cell, float t, const ForgetParams& f);
 
   // Saves to the store and drops every resident tile whose centre is farther than
-  // evict_distance from p_I. Returns how many were evicted.
+  // evict_distance from p_I. A tile the store could not save stays resident (counted in
+  // evict_failed; the next call tries again), so a full disk never loses map data. Returns how
+  // many were evicted.
   std::size_t evict_far(const Position& p_I);
   // Saves every resident tile to the store (shutdown, periodic persistence).
   void save_all();

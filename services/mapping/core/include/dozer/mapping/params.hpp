@@ -119,7 +119,20 @@ struct PathParams {
   double max_data_age = 1.0;
 };
 
+// The pose gate (docs/mapping.md "Pose gate"): which vehicle states may place lidar points.
+// Only a state with localization LOC_OK, a finite pose, a finite covariance whose diagonal is
+// within the bounds below and a stamp not ahead of the receiver's clock by more than
+// max_future enters the pose history; the history never interpolates across a gap longer than
+// max_gap (a stretch of refused states between two good ones places no point).
+struct PoseParams {
+  double max_position_sigma = 0.3;   // [m] largest 1σ of x, y, z (√ of the covariance diagonal)
+  double max_attitude_sigma = 0.05;  // [rad] largest 1σ of rx, ry, rz
+  double max_future = 0.5;           // [s] a stamp this far ahead of the receiver's clock is refused
+  double max_gap = 0.25;             // [s] poses farther apart are not interpolated between
+};
+
 struct MappingParams {
+  PoseParams pose;
   GridParams grid;
   ForgetParams forget;
   NoiseParams noise;

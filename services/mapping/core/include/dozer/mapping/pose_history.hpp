@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cstddef>
+#include <limits>
 #include <optional>
 
 namespace dozer::mapping {
@@ -31,15 +32,23 @@ class PoseHistory {
  public:
   static constexpr std::size_t kCapacity = 512;  // 5 s at 100 Hz
 
-  // Appends a sample; a sample not newer than the newest is ignored (returns false).
+  // Appends a sample; a sample not newer than the newest is ignored (returns false), and so is
+  // one with a non-finite time, position, attitude or covariance (it would otherwise become the
+  // newest and, NaN comparing false, make every later sample "not newer": a frozen history).
+  // A sample stamped in the future is the caller's to refuse (the pose gate, pipeline.hpp): the
+  // history cannot know the clock.
   bool push(const VehicleSample& s);
+  // [s] at() does not interpolate between two samples farther apart than this (default: no
+  // bound), e.g. across a stretch of states the pose gate refused.
+  void set_max_gap(double gap) { max_gap_ = gap; }
   void clear() { size_ = 0; }
   std::size_t size() const { return size_; }
   std::optional<double> oldest_t() const;
   std::optional<double> newest_t() const;
 
-  // The state at time t, or nothing when t lies before the oldest sample or more than
-  // max_extrapolation [s] after the newest (then the newest is held, not extrapolated).
+  // The state at time t, or nothing when t lies before the oldest sample, more than
+  // max_extrapolation [s] after the newest (then the newest is held, not extrapolated) or
+  // between two samples more than max_gap apart.
   std::optional<VehicleSample> at(double t, double max_extrapolation = 0.05) const;
 
  private:
@@ -47,6 +56,10 @@ class PoseHistory {
   std::array<VehicleSample, kCapacity> buf_{};
   std::size_t head_ = 0;  // index of the oldest
   std::size_t size_ = 0;
+  double max_gap_ = std::numeric_limits<double>::infinity();
 };
+
+// Whether every field of the sample is finite (the pose gate and push() refuse others).
+bool finite(const VehicleSample& s);
 
 }  // namespace dozer::mapping

@@ -37,7 +37,8 @@ class TileStore {
   virtual ~TileStore() = default;
   // Fills `out` (key included) and returns true if the store has the tile.
   virtual bool load(const TileKey& key, Tile& out) = 0;
-  virtual void save(const Tile& tile) = 0;
+  // Writes the tile; false when it could not (the map then keeps it resident and retries).
+  virtual bool save(const Tile& tile) = 0;
 };
 
 class InMemoryTileStore final : public TileStore {
@@ -48,7 +49,10 @@ class InMemoryTileStore final : public TileStore {
     out = *it->second;
     return true;
   }
-  void save(const Tile& tile) override { tiles_[tile.key] = std::make_unique<Tile>(tile); }
+  bool save(const Tile& tile) override {
+    tiles_[tile.key] = std::make_unique<Tile>(tile);
+    return true;
+  }
   std::size_t size() const { return tiles_.size(); }
 
  private:

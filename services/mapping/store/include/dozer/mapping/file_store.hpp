@@ -16,6 +16,16 @@
 // so what a restart loses is the 0.1 s age quantum and the counts above 255.
 // A file that fails any check is rejected with a reason (counted, last reason kept), renamed to
 // "<name>.rejected" for inspection, and the tile starts empty; it never crashes the load.
+//
+// One writer per folder: the constructor takes an exclusive flock(2) on "<folder>/.lock" (it
+// holds the writer's pid) and throws when another process holds it; the kernel drops the lock
+// when the process ends, however it ends, so a crash never leaves the folder locked.
+// Housekeeping (prune(), also run by the constructor): "*.tmp" files left by a crash between
+// write and rename are removed, and at most keep_rejected "*.rejected" files are kept (the
+// newest by modification time).
+// A write that fails (full disk, folder gone, I/O error) is counted, its reason kept
+// (last_write_error, with errno's text), and save() returns false, so the map keeps the tile in
+// memory; failing() is true until a write succeeds again.
 #pragma once
 
 #include <cstdint>
@@ -33,22 +43,29 @@ struct StoreCounters {
   std::uint64_t written = 0;   // tile files written
   std::uint64_t loaded = 0;    // tile files loaded
   std::uint64_t rejected = 0;  // files that failed a check
-  std::uint64_t write_failed = 0;
+  std::uint64_t write_failed = 0;  // tile writes that failed (each attempt)
+  std::uint64_t pruned = 0;        // stale .tmp / surplus .rejected files removed
 };
 
 class FileTileStore final : public TileStore {
  public:
-  // Creates `directory` if needed (throws std::runtime_error naming it when that fails).
+  static constexpr std::size_t kKeepRejected = 16;
+
+  // Creates `directory` if needed and locks it (throws std::runtime_error naming it when
+  // either fails: "... is in use by another process (pid N)" when locked), then prunes it.
   // `resolution` [m/cell] must match the stored tiles'. Cell times are converted through the
   // map's time origin (set_clock before the first save/load).
-  FileTileStore(std::filesystem::path directory, double resolution);
+  FileTileStore(std::filesystem::path directory, double resolution, std::size_t keep_rejected = kKeepRejected);
+  ~FileTileStore() override;
+  FileTileStore(const FileTileStore&) = delete;
+  FileTileStore& operator=(const FileTileStore&) = delete;
 
   // The map whose time origin converts cell times; must outlive the store's use.
   void set_clock(const ElevationMap* map) { clock_ = map; }
 
   bool load(const TileKey& key, Tile& out) override;
-  // Writes the tile now (eviction): one crash-safe file.
-  void save(const Tile& tile) override;
+  // Writes the tile now (eviction): one crash-safe file. False when the write failed.
+  bool save(const Tile& tile) override;
   // Writes every resident tile of `map` changed (revision or newest_t) since it was last written
   // (fsync per file, one folder fsync at the end). Returns how many were written.
   std::size_t flush(const ElevationMap& map);
@@ -62,6 +79,13 @@ class FileTileStore final : public TileStore {
   const std::filesystem::path& directory() const { return dir_; }
   const StoreCounters& counters() const { return counters_; }
   const std::string& last_rejection() const { return last_rejection_; }
+  // Why the last failed write failed ("" before any), e.g. "tile_3_-1.dzt: write: No space left on device".
+  const std::string& last_write_error() const { return last_write_error_; }
+  // True while the newest write attempt failed.
+  bool failing() const { return failing_; }
+  // Removes stale "*.tmp" files and all but the newest keep_rejected "*.rejected" ones.
+  // Returns how many files were removed.
+  std::size_t prune();
 
   // The file's bytes for a tile (exposed for tests): the format above.
   std::vector<std::uint8_t> serialize(const Tile& tile) const;
@@ -75,6 +99,10 @@ class FileTileStore final : public TileStore {
 
   std::filesystem::path dir_;
   double res_;
+  std::size_t keep_rejected_;
+  int lock_fd_ = -1;
+  std::string last_write_error_;
+  bool failing_ = false;
   const ElevationMap* clock_ = nullptr;
   std::map<TileKey, std::pair<std::uint64_t, float>> written_;  // revision, newest_t
   StoreCounters counters_;
