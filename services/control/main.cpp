@@ -40,6 +40,7 @@ class ControlApp {
   explicit ControlApp(dozer::service::Context<ControlConfig>& ctx)
       : cfg_(ctx.config),
         health_(ctx.health),
+        supervisor_(ctx.supervisor),
         loop_(cfg_.rt, cfg_.control),
         dds_(cfg_.map_check, cfg_.control),
         vehicle_(ctx.participant, "rt/dozer/state/vehicle", "vehicle_state"),
@@ -56,9 +57,12 @@ class ControlApp {
     ctx.loop.add(tile_reader_.condition(StatusMask::data_available()), [this] { on_tile(); });
     ctx.loop.add(health_guard_, [this] { on_health(); });
     dozer::control_rt::log_transports(loop_, cfg_.rt, cfg_.control.period);
-    publisher_thread_ = std::thread([this] { publisher_.run(stop_); });
+    // systemd's watchdog is fed only while the loop cycles (its cycle number, as the publisher
+    // drains it, advances); an exception in either thread ends the process with exit 1.
+    ctx.supervisor.watch("rt loop", publisher_.loop_cycle(), std::chrono::milliseconds(500));
+    publisher_thread_ = std::thread([this] { supervisor_.guard("publisher thread", [this] { publisher_.run(stop_); }); });
     try {
-      rt_thread_ = std::thread([this] { rt_main(); });
+      rt_thread_ = std::thread([this] { supervisor_.guard("rt loop", [this] { rt_main(); }); });
     } catch (...) {  // a joinable publisher_ must not be destroyed by the unwinding
       stop_ = true;
       publisher_thread_.join();
@@ -128,6 +132,7 @@ class ControlApp {
 
   ControlConfig cfg_;
   dozer::service::HealthPublisher& health_;
+  dozer::service::Supervisor& supervisor_;
   dozer::control_rt::RtLoop loop_;
   dozer::control_rt::DdsIntake dds_;  // wait-set thread only
   dozer::dds::Writer<msg::VehicleStatePubSubType> vehicle_;

@@ -48,3 +48,5 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt)
 endif()
 
 # The fault tests, one line each (keep in name order).
+dozer_add_fault_test(NAME faults_mapping_test SOURCES mapping_test.cpp TIMEOUT 300)
+add_dependencies(faults_mapping_test fault_forge_state)

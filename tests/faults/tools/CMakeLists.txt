@@ -4,3 +4,10 @@
 #   fault_proxy           a UDP proxy on the CAN tunnel and NMEA that drops, freezes, corrupts,
 #                         replays or delays chosen frame ids / sentences
 # One add_executable block per tool below.
+
+# fault_forge_state: forged VehicleState (future stamp, NaN pose, localization not OK, huge
+# covariance) from a second participant (the mapping cases of mapping_test.cpp).
+add_executable(fault_forge_state fault_forge_state.cpp)
+target_link_libraries(fault_forge_state PRIVATE dozer::dds dozer::idl)
+set_target_properties(fault_forge_state PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+dozer_warnings(fault_forge_state)

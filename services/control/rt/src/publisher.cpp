@@ -32,6 +32,7 @@ void StatusPublisher::run(const std::atomic<bool>& stop) {
   auto next_health = std::chrono::steady_clock::now();
   while (!stop) {
     while (loop_.snapshot_queue().try_pop(s)) {
+      loop_cycle_.store(s.cycle, std::memory_order_relaxed);
       jitter_.record(s.jitter_ns);
       compute_.record(s.compute_ns);
       win_jitter = std::max(win_jitter, s.jitter_ns);

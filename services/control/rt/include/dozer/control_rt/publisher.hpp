@@ -52,6 +52,10 @@ class StatusPublisher {
   void run(const std::atomic<bool>& stop);
   // The view last handed over (a copy, under the lock).
   HealthView health() const;
+  // The newest RT loop cycle number the publisher took from the snapshot queue (any thread):
+  // the evidence the shell's watchdog feeding needs (service::Supervisor::watch). It stops
+  // advancing when the loop stops cycling (or this thread stops draining).
+  const std::atomic<std::uint64_t>& loop_cycle() const { return loop_cycle_; }
 
  private:
   RtLoop& loop_;
@@ -62,12 +66,16 @@ class StatusPublisher {
   rt::DurationHistogram jitter_, compute_;  // publisher thread
   mutable std::mutex mutex_;
   HealthView view_;
+  std::atomic<std::uint64_t> loop_cycle_{0};
 };
 
 const char* mode_name(std::uint8_t mode);
 
 // Prepares the calling thread for the 5 ms loop as `rt` asks: mlockall, CPU pin, SCHED_FIFO,
-// stack prefault. Logs each outcome; a refusal is a warning and the loop runs anyway.
+// stack prefault. Logs each outcome; a refusal is a warning and the loop runs anyway. Only the
+// calling thread is raised: the process starts SCHED_OTHER (the systemd unit sets no
+// CPUSchedulingPolicy, only LimitRTPRIO; the shell drops an inherited real-time policy before
+// any thread exists), so DDS, decoding and publishing threads run at normal priority.
 void prepare_rt_thread(const RtConfig& rt);
 // One log line each: the transports at start (NMEA peer or link state, period [s]); the loop's
 // timing statistics at stop.
