@@ -3,9 +3,8 @@
 # Each test records its cases (fault_report.hpp) in <build>/faults/; `make reliability` runs
 # the label and regenerates the table of docs/reliability.md with faults_table. The longest
 # cases carry the extra label `faults_long` (developers: ctest -L faults -LE faults_long).
-if(NOT TARGET dozer_itest_harness)
-  return()
-endif()
+# (tests/integration, which defines dozer_itest_harness, is added after this folder: targets
+# are resolved when the build is generated, so no TARGET check here.)
 
 add_library(dozer_faults_report STATIC fault_report.cpp)
 target_include_directories(dozer_faults_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

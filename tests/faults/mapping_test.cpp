@@ -42,6 +42,14 @@ using std::chrono::milliseconds;
 
 constexpr const char* kGroup = "Mapping and processes";
 
+FaultCase make_case(const std::string& id, const std::string& fault) {
+  FaultCase c;
+  c.id = id;
+  c.group = kGroup;
+  c.fault = fault;
+  return c;
+}
+
 // A tmpfs of `size` mounted on `dir` for the test's lifetime.
 class Tmpfs {
  public:
@@ -267,21 +275,24 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9AndWorkerException) {
 
   // --- mapping.store.second_writer ----------------------------------------------------------
   {
-    FaultCase c{.id = "mapping.store.second_writer", .group = kGroup,
-                .fault = "a second dozer-mapping started on the same map store"};
+    FaultCase c = make_case("mapping.store.second_writer", "a second dozer-mapping started on the same map store");
     const auto t0 = Clock::now();
     Process second("dozer-mapping-2", mapping_command(store), in_namespace(ns));
-    const auto st = second.wait_exit(milliseconds(15000));
-    ASSERT_TRUE(st.has_value()) << "the second dozer-mapping kept running on the same store";
+    auto st = second.wait_exit(milliseconds(15000));
+    const bool refused = st.has_value();
+    if (!refused) st = second.stop(milliseconds(3000));  // two writers on one store
     second.wait_drained(milliseconds(2000));
     const std::string err = second.text(Stream::kStderr);
     const std::string expect = "in use by another process (pid " + std::to_string(mapping->pid()) + ")";
-    c.detected = st->exited && st->exit_code == 2 && err.find(expect) != std::string::npos;
-    c.t_detect_ms = ms_between(t0, st->when);
+    c.detected = refused && st->exited && st->exit_code == 2 && err.find(expect) != std::string::npos;
+    if (refused) c.t_detect_ms = ms_between(t0, st->when);
     c.mode = "first dozer-mapping unaffected";
-    c.operator_sees = "exit 2: " + err.substr(0, err.find('\n')).substr(0, 160);
-    c.map_lost = "none";
+    const auto at = err.find("map store " + store.string() + " is in use");
+    c.operator_sees = refused ? "exit 2: " + (at == std::string::npos ? err.substr(0, 120) : err.substr(at, 150))
+                              : "nothing: both wrote the store";
+    c.map_lost = refused ? "none" : "two writers overwrite each other's tiles";
     faults::record(c);
+    EXPECT_TRUE(refused) << "the second dozer-mapping kept running on the same store";
     EXPECT_TRUE(st->exited && st->exit_code == 2) << st->describe();
     EXPECT_NE(err.find(expect), std::string::npos) << err;
     EXPECT_FALSE(mapping->exit_status().has_value()) << "the first dozer-mapping ended";
@@ -289,9 +300,8 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9AndWorkerException) {
 
   // --- mapping.state.forged -----------------------------------------------------------------
   {
-    FaultCase c{.id = "mapping.state.forged", .group = kGroup,
-                .fault = "2nd participant: VehicleState 100 Hz for 6 s, in turn stamped +1 year, NaN x, "
-                         "LOC_CONVERGING, σx 1 km (pose 1 km away)"};
+    FaultCase c = make_case("mapping.state.forged", "2nd participant: VehicleState 100 Hz for 6 s, in turn stamped +1 year, NaN x, "
+                         "LOC_CONVERGING, σx 1 km (pose 1 km away)");
     const auto before = health.newest("dozer-mapping", mapping->pid());
     ASSERT_TRUE(before);
     const double frames0 = named(*before, "counters", "frames_integrated");
@@ -308,7 +318,17 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9AndWorkerException) {
         milliseconds(8000), mapping->pid());
     const auto fe = forge.wait_exit(milliseconds(15000));
     ASSERT_TRUE(fe.has_value());
-    std::this_thread::sleep_for(milliseconds(1500));  // Health after the last forged sample
+    // A frozen history's newest state is the forged one (a year ahead, 1 km away): the nominal
+    // path is fitted from it and stays invalid. A history that kept the genuine states fits a
+    // valid path within a path period or two.
+    health.mark();
+    const auto path_ok = health.wait(
+        "dozer-mapping",
+        [](const JsonValue& h) {
+          const double age = named(h, "gauges", "path_age_s");
+          return age >= 0.0 && age < 1.5 && faults_of(h).find("no nominal path") == std::string::npos;
+        },
+        milliseconds(5000), mapping->pid());
     const auto after = health.newest("dozer-mapping", mapping->pid());
     ASSERT_TRUE(after);
     const double frames = named(*after, "counters", "frames_integrated") - frames0;
@@ -323,7 +343,7 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9AndWorkerException) {
     // The lidar runs at 10 Hz: over ≈ 7.5 s, well over 30 frames unless the history froze.
     c.detected = refused.has_value();
     if (refused) c.t_detect_ms = ms_between(t0, refused->second);
-    c.mode = "AUTO (control unaffected)";
+    c.mode = path_ok ? "AUTO (control unaffected), path valid" : "mapping: no valid path (history frozen)";
     c.operator_sees = "mapping Health: states_future/_invalid/_covariance/_not_localized counted";
     c.map_lost = "none";
     c.note = std::to_string(static_cast<int>(frames)) + " frames integrated in " +
@@ -333,12 +353,14 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9AndWorkerException) {
     EXPECT_TRUE(refused.has_value()) << "mapping's Health does not count the refused states";
     EXPECT_GT(frames, 30) << "the pose history froze: " << frames << " frames integrated while forging";
     EXPECT_EQ(far, 0) << "a forged pose was fused";
+    EXPECT_TRUE(path_ok.has_value()) << "no valid nominal path after the forging: the pose history froze on a forged state ("
+                                     << (after ? faults_of(*after) : "") << ")";
     std::cout << "forged states: " << c.note << ", detected after " << c.t_detect_ms << " ms\n";
   }
 
   // --- mapping.store.full_disk --------------------------------------------------------------
   {
-    FaultCase c{.id = "mapping.store.full_disk", .group = kGroup, .fault = "the map store's file system full for 5 s"};
+    FaultCase c = make_case("mapping.store.full_disk", "the map store's file system full for 5 s");
     const fs::path filler = store / "filler";
     health.mark();
     const auto t0 = Clock::now();
@@ -386,9 +408,14 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9AndWorkerException) {
 
   // --- mapping.kill9 ------------------------------------------------------------------------
   {
-    FaultCase c{.id = "mapping.kill9", .group = kGroup, .fault = "kill -9 of dozer-mapping mid-pass (engaged), restart after 2 s"};
+    FaultCase c = make_case("mapping.kill9", "kill -9 of dozer-mapping mid-pass (engaged), restart after 2 s");
     const std::size_t control_lines = control.line_count();
-    std::this_thread::sleep_for(milliseconds(1300));  // somewhere inside a store period
+    // The worst moment the test can find within 6 s: as soon as the store's newest update is
+    // more than 1.5 s old (never, if the store is written every second), else at the end.
+    const auto search_end = Clock::now() + milliseconds(6000);
+    while (Clock::now() < search_end && unix_now() - newest_t_ref(stored_tiles(store)) <= 1.5) {
+      std::this_thread::sleep_for(milliseconds(50));
+    }
     mapping->kill_hard();
     const double t_kill = unix_now();
     const auto stored = stored_tiles(store);
@@ -433,8 +460,7 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9AndWorkerException) {
 
   // --- mapping.worker_exception -------------------------------------------------------------
   {
-    FaultCase c{.id = "mapping.worker_exception", .group = kGroup,
-                .fault = "an exception in the mapping worker (DOZER_FAULT_INJECT after 40 frames)"};
+    FaultCase c = make_case("mapping.worker_exception", "an exception in the mapping worker (DOZER_FAULT_INJECT after 40 frames)");
     const auto st = mapping->stop(milliseconds(5000));
     EXPECT_TRUE(st.exited && st.exit_code == 0) << st.describe();
     mapping.reset();

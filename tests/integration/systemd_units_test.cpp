@@ -10,6 +10,7 @@
 #include <stdlib.h>
 
 #include <filesystem>
+#include <regex>
 #include <fstream>
 #include <sstream>
 
@@ -105,12 +106,37 @@ INSTANTIATE_TEST_SUITE_P(Units, SystemdUnit,
                            return param_info.param.exe == "dozer-control" ? "Control" : "Mapping";
                          });
 
-TEST(SystemdUnitControl, RunsRealTime) {
+TEST(SystemdUnitControl, OnlyTheLoopThreadRunsRealTime) {
   const auto text = read_file(std::string(DOZER_SOURCE_DIR) + "/deploy/systemd/dozer-control.service");
-  for (const std::string line : {"CPUSchedulingPolicy=fifo", "CPUSchedulingPriority=80",
-                                 "CPUAffinity=1", "LimitMEMLOCK=infinity"}) {
+  // The loop thread raises itself to rt.fifo_priority (80): the unit allows exactly that.
+  for (const std::string line : {"LimitRTPRIO=80", "CPUAffinity=1", "LimitMEMLOCK=infinity"}) {
     EXPECT_NE(text.find("\n" + line + "\n"), std::string::npos) << line;
   }
+  // A unit-wide policy would make every thread (DDS, decoding, publishing) FIFO.
+  for (const std::string key : {"CPUSchedulingPolicy=", "CPUSchedulingPriority=", "Nice=-"}) {
+    EXPECT_EQ(text.find("\n" + key), std::string::npos) << key;
+  }
+}
+
+// MemoryMax=<n>M|G in [min_mib, max_mib] (bytes as systemd reads it).
+void expect_memory_max(const std::string& file, double min_mib, double max_mib) {
+  const auto text = read_file(std::string(DOZER_SOURCE_DIR) + "/deploy/systemd/" + file);
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(text, m, std::regex("\nMemoryMax=([0-9]+)([MG])\n"))) << file << ": no MemoryMax";
+  const double mib = std::stod(m[1]) * (m[2] == "G" ? 1024.0 : 1.0);
+  EXPECT_GE(mib, min_mib) << file;
+  EXPECT_LE(mib, max_mib) << file;
+}
+
+TEST(SystemdUnitControl, HasAMemoryLimit) {
+  // Measured peak RSS ≈ 60–80 MiB (tests/faults/mapping_test.cpp); all of it locked.
+  expect_memory_max("dozer-control.service", 256, 1024);
+  const auto text = read_file(std::string(DOZER_SOURCE_DIR) + "/deploy/systemd/dozer-control.service");
+  EXPECT_NE(text.find("\nMemorySwapMax=0\n"), std::string::npos);
+}
+
+TEST(SystemdUnitMapping, HasAMemoryLimitSizedFromItsMeasuredUse) {
+  expect_memory_max("dozer-mapping.service", 512, 2048);
 }
 
 TEST(SystemdUnitControl, VerifyReportsAMisspelledKeyAndABadValue) {
@@ -119,10 +145,10 @@ TEST(SystemdUnitControl, VerifyReportsAMisspelledKeyAndABadValue) {
   ScratchUnits scratch;
   auto broken = text;
   broken.replace(broken.find("WatchdogSec="), 12, "WatchdogSecs=");
-  broken.replace(broken.find("CPUSchedulingPolicy=fifo"), 24, "CPUSchedulingPolicy=fifoo");
+  broken.replace(broken.find("MemoryMax=512M"), 14, "MemoryMax=512Mo");
   const auto diagnostics = verify(scratch.write("dozer-control.service", broken, "dozer-control"));
   EXPECT_NE(diagnostics.find("WatchdogSecs"), std::string::npos) << diagnostics;
-  EXPECT_NE(diagnostics.find("fifoo"), std::string::npos) << diagnostics;
+  EXPECT_NE(diagnostics.find("512Mo"), std::string::npos) << diagnostics;
 }
 
 TEST(SystemdSysusers, DeclaresTheServiceUser) {

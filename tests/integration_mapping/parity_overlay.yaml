@@ -13,3 +13,5 @@ publish:
 mapping:
   path:
     period: 0.25       # [s] several fits while the recording is fed, each one replayed in-process
+  pose:
+    max_future: 10.0   # [s] the 8 s recording is stamped from "now" and fed faster than real time

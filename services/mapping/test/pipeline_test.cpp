@@ -136,7 +136,7 @@ TEST(PoseGate, EachKindOfUntrustworthyStateIsRefusedWithItsReason) {
   const double now = 100.0;
   const auto ok = genuine(ps);
   EXPECT_EQ(gate_pose(ok, p, now), PoseVerdict::kOk);
-  using C = dozer_msgs::msg::VehicleState_Constants;
+  namespace C = dozer_msgs::msg::VehicleState_Constants;
   for (const std::uint8_t loc : {C::LOC_UNINITIALIZED, C::LOC_CONVERGING, C::LOC_DEAD_RECKONING, C::LOC_FAILED}) {
     auto m = ok;
     m.localization_status(loc);
@@ -189,7 +189,7 @@ TEST(PoseGate, ForgedStatesNeverFreezeThePoseHistory) {
   const MappingParams params = test::shipped_params();
   MappingPipeline p(params, FilterBackend::kFast);
   sim::PlantState ps;
-  using C = dozer_msgs::msg::VehicleState_Constants;
+  namespace C = dozer_msgs::msg::VehicleState_Constants;
   for (int i = 0; i < 300; ++i) {
     ps.t = 1000.0 + 0.01 * i;
     ps.p_IV_I = {0.01 * i, 0.0, 1.0};
@@ -234,7 +234,7 @@ TEST(PoseGate, NothingBuiltBeforeLocalizationConvergedIsPersisted) {
   FileTileStore store(dir, params.grid.resolution);
   MappingPipeline p(params, FilterBackend::kFast, &store);
   p.start(0.0);
-  using C = dozer_msgs::msg::VehicleState_Constants;
+  namespace C = dozer_msgs::msg::VehicleState_Constants;
   CloudBuffer cloud;
   auto drive_with = [&](double until, std::uint8_t loc) {
     while (rig.plant.state().t < until) {

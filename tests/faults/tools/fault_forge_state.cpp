@@ -83,7 +83,7 @@ int main(int argc, char** argv) {
   std::printf("forging %s at %g Hz\n", list.c_str(), rate);
   std::fflush(stdout);
 
-  using C = dozer_msgs::msg::VehicleState_Constants;
+  namespace C = dozer_msgs::msg::VehicleState_Constants;
   const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(1.0 / rate));
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                           std::chrono::duration<double>(duration));
