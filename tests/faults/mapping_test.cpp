@@ -15,19 +15,27 @@
 //   mapping.worker_exception     an exception in the mapping worker (DOZER_FAULT_INJECT, the
 //                                documented test hook): Health FAULT with the text, the store
 //                                written, exit 1
+//   mapping.worker_stall         the worker stops coming round (the hook's stall): Health FAULT,
+//                                WATCHDOG=1 (to a NOTIFY_SOCKET the test holds) stops
 // dozer-control starts under `chrt -f 10` (as a unit with CPUSchedulingPolicy=fifo would start
 // it): only its 5 ms loop thread may run SCHED_FIFO.
 #include <gtest/gtest.h>
 #include <sys/mount.h>
+#include <sys/socket.h>
 #include <sys/statvfs.h>
+#include <sys/un.h>
+#include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "dozer_itest.hpp"
 #include "fault_report.hpp"
@@ -224,11 +232,62 @@ double peak_rss_mib(pid_t pid) {
   return std::nan("");
 }
 
+// systemd's side of sd_notify: a datagram socket at `path` (NOTIFY_SOCKET), each message kept
+// with its arrival time.
+class NotifySocket {
+ public:
+  explicit NotifySocket(fs::path path) : path_(std::move(path)) {
+    fd_ = ::socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un a{};
+    a.sun_family = AF_UNIX;
+    std::snprintf(a.sun_path, sizeof a.sun_path, "%s", path_.c_str());
+    fs::remove(path_);
+    if (fd_ < 0 || ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+      throw std::runtime_error("notify socket " + path_.string() + ": " + std::strerror(errno));
+    }
+    timeval tv{0, 100000};
+    ::setsockopt(fd_, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
+    reader_ = std::thread([this] {
+      char buf[512];
+      while (!stop_) {
+        const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+        if (n <= 0) continue;
+        std::lock_guard lock(mutex_);
+        got_.emplace_back(std::string(buf, static_cast<std::size_t>(n)), Clock::now());
+      }
+    });
+  }
+  ~NotifySocket() {
+    stop_ = true;
+    reader_.join();
+    ::close(fd_);
+    fs::remove(path_);
+  }
+  // Arrival times of the messages containing `what`.
+  std::vector<Clock::time_point> times(const std::string& what) const {
+    std::lock_guard lock(mutex_);
+    std::vector<Clock::time_point> out;
+    for (const auto& [m, t] : got_) {
+      if (m.find(what) != std::string::npos) out.push_back(t);
+    }
+    return out;
+  }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+  int fd_ = -1;
+  std::atomic<bool> stop_{false};
+  std::thread reader_;
+  mutable std::mutex mutex_;
+  std::vector<std::pair<std::string, Clock::time_point>> got_;
+};
+
 std::vector<std::string> mapping_command(const fs::path& store) {
   return service_command(kMapping, {"--set", "store.directory=" + store.string()});
 }
 
-TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9AndWorkerException) {
+TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9WorkerExceptionAndStall) {
   NetNamespace ns("mapfault");
   const fs::path root = fs::temp_directory_path() / ("dozer_faults_mapping_" + std::to_string(::getpid()));
   fs::remove_all(root);
@@ -411,9 +470,9 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9AndWorkerException) {
     FaultCase c = make_case("mapping.kill9", "kill -9 of dozer-mapping mid-pass (engaged), restart after 2 s");
     const std::size_t control_lines = control.line_count();
     // The worst moment the test can find within 6 s: as soon as the store's newest update is
-    // more than 1.5 s old (never, if the store is written every second), else at the end.
+    // more than 2.2 s old (never, if the store is written every second), else at the end.
     const auto search_end = Clock::now() + milliseconds(6000);
-    while (Clock::now() < search_end && unix_now() - newest_t_ref(stored_tiles(store)) <= 1.5) {
+    while (Clock::now() < search_end && unix_now() - newest_t_ref(stored_tiles(store)) <= 2.2) {
       std::this_thread::sleep_for(milliseconds(50));
     }
     mapping->kill_hard();
@@ -449,7 +508,8 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9AndWorkerException) {
     EXPECT_FALSE(control_faulted) << "control faulted because mapping died";
     EXPECT_EQ(reloaded, stored.size());
     EXPECT_TRUE(again.has_value()) << "the restarted dozer-mapping does not integrate";
-    EXPECT_LT(lost_s, 1.8) << "map data lost beyond the last unsaved second";
+    // The store period (1 s) plus the frame latency (pose wait ≤ 0.2 s) and a loaded machine's margin.
+    EXPECT_LT(lost_s, 2.0) << "map data lost beyond the last unsaved second";
     std::cout << "kill -9: " << stored.size() << " tiles stored, newest update " << lost_s << " s before the kill, "
               << reloaded << " reloaded\n";
   }
@@ -495,6 +555,52 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9AndWorkerException) {
     EXPECT_LT(lost_s, 0.8) << "map data lost although the store is written on exit";
     std::cout << "worker exception: exit " << ex->describe() << ", " << c.operator_sees << ", newest stored update "
               << lost_s << " s before the failure\n";
+  }
+
+  // --- mapping.worker_stall -----------------------------------------------------------------
+  {
+    FaultCase c = make_case("mapping.worker_stall",
+                            "the mapping worker stops coming round (DOZER_FAULT_INJECT stall after 40 frames), "
+                            "systemd watchdog 2 s");
+    mapping.reset();
+    NotifySocket notify(root / "notify.sock");
+    mapping = std::make_unique<Process>(
+        "dozer-mapping", mapping_command(store),
+        in_namespace(ns, {"DOZER_FAULT_INJECT=mapping_worker_stall_after_frames=40", "NOTIFY_SOCKET=" + notify.path().string(),
+                          "WATCHDOG_USEC=2000000"}));
+    const auto stall = mapping->wait_for_line(std::regex("mapping worker stalls now"), milliseconds(20000));
+    ASSERT_TRUE(stall) << "the worker did not reach the stall";
+    const auto fault = health.wait(
+        "dozer-mapping",
+        [](const JsonValue& h) {
+          return number(h, "state") == 3.0 && faults_of(h).find("mapping worker makes no progress") != std::string::npos;
+        },
+        milliseconds(5000), mapping->pid());
+    std::this_thread::sleep_for(milliseconds(4000));
+    const auto feeds = notify.times("WATCHDOG=1");
+    std::size_t before = 0;
+    std::size_t late = 0;  // fed more than 2.5 s after the stall: systemd would not have killed it
+    Clock::time_point last = stall->arrived;
+    for (const auto& t : feeds) {
+      if (t <= stall->arrived) ++before;
+      if (t > stall->arrived) last = std::max(last, t);
+      if (t > stall->arrived + milliseconds(2500)) ++late;
+    }
+    const double fed_after_ms = ms_between(stall->arrived, last);
+    c.detected = fault.has_value() && late == 0 && before > 0;
+    if (fault) c.t_detect_ms = ms_between(stall->arrived, fault->second);
+    c.mode = "watchdog starves; systemd kills and restarts mapping";
+    c.operator_sees = fault ? "mapping Health FAULT: " + faults_of(fault->first).substr(0, 120) : "nothing";
+    c.map_lost = "≤ 1 s (the last store period)";
+    c.hang = late > 0;
+    c.note = "last WATCHDOG=1 " + std::to_string(static_cast<int>(fed_after_ms)) + " ms after the stall, " +
+             std::to_string(before) + " before it";
+    faults::record(c);
+    EXPECT_GT(before, 3U) << "the watchdog was not fed while the worker ran";
+    EXPECT_EQ(late, 0U) << "the watchdog kept being fed although the worker stalled";
+    EXPECT_TRUE(fault.has_value()) << "no Health FAULT for the stalled worker";
+    std::cout << "worker stall: " << c.note << ", " << c.operator_sees << "\n";
+    mapping->stop(milliseconds(5000));
   }
 
   sim.stop(milliseconds(3000));

@@ -129,7 +129,7 @@ void expect_memory_max(const std::string& file, double min_mib, double max_mib) 
 }
 
 TEST(SystemdUnitControl, HasAMemoryLimit) {
-  // Measured peak RSS ≈ 60–80 MiB (tests/faults/mapping_test.cpp); all of it locked.
+  // Measured peak RSS 137 MiB (tests/faults/mapping_test.cpp prints it); all of it locked.
   expect_memory_max("dozer-control.service", 256, 1024);
   const auto text = read_file(std::string(DOZER_SOURCE_DIR) + "/deploy/systemd/dozer-control.service");
   EXPECT_NE(text.find("\nMemorySwapMax=0\n"), std::string::npos);

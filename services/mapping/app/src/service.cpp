@@ -81,11 +81,13 @@ struct MappingService::Impl {
   Snapshot snapshot;
 
   service::Supervisor& supervisor;
-  // Fault injection for the fault matrix (docs/mapping.md "Failures"): with
+  // Fault injection for the fault matrix (docs/mapping.md "Failures and restarts"): with
   // DOZER_FAULT_INJECT=mapping_worker_throw_after_frames=N in the environment the worker throws
-  // after N integrated frames, as any unforeseen exception would. Off (0) unless set; a warning
-  // at start says when it is armed.
+  // after N integrated frames, as any unforeseen exception would; with
+  // mapping_worker_stall_after_frames=N it stops coming round (it only waits for the stop), as a
+  // hung worker would. Off (0) unless set; a warning at start says when one is armed.
   std::uint64_t throw_after_frames = 0;
+  std::uint64_t stall_after_frames = 0;
   std::atomic<std::uint64_t> worker_progress{0};  // worker loop turns (the watchdog's evidence)
   std::thread worker;
 
@@ -103,9 +105,13 @@ struct MappingService::Impl {
     if (const char* f = std::getenv("DOZER_FAULT_INJECT"); f != nullptr && *f != '\0') {
       const std::string v = f;
       const std::string key = "mapping_worker_throw_after_frames=";
+      const std::string stall = "mapping_worker_stall_after_frames=";
       if (v.rfind(key, 0) == 0) throw_after_frames = std::strtoull(v.c_str() + key.size(), nullptr, 10);
+      if (v.rfind(stall, 0) == 0) stall_after_frames = std::strtoull(v.c_str() + stall.size(), nullptr, 10);
       if (throw_after_frames > 0) {
         spdlog::warn("DOZER_FAULT_INJECT: the mapping worker throws after {} frames", throw_after_frames);
+      } else if (stall_after_frames > 0) {
+        spdlog::warn("DOZER_FAULT_INJECT: the mapping worker stalls after {} frames", stall_after_frames);
       } else {
         spdlog::warn("DOZER_FAULT_INJECT={}: not understood, ignored", v);
       }
@@ -263,6 +269,12 @@ struct MappingService::Impl {
           if (throw_after_frames > 0 && pipeline.counters().frames >= throw_after_frames) {
             throw std::runtime_error("injected fault (DOZER_FAULT_INJECT) after " +
                                      std::to_string(pipeline.counters().frames) + " frames");
+          }
+          if (stall_after_frames > 0 && pipeline.counters().frames >= stall_after_frames) {
+            spdlog::warn("DOZER_FAULT_INJECT: the mapping worker stalls now");
+            std::unique_lock lock(mutex);
+            wake.wait(lock, [&] { return stopping; });
+            return;
           }
           std::lock_guard lock(mutex);
           snapshot.frame_ms = ms;

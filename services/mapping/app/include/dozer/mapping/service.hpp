@@ -11,7 +11,11 @@
 // (intake.queue_depth, a full queue drops the oldest frame, counted), vehicle states into a
 // pending list — and copies counters into Health when the worker signals. One worker thread
 // converts, filters and integrates frames, publishes tiles and paths and writes the store, so a
-// slow frame never blocks intake. The destructor stops the worker and writes the store.
+// slow frame never blocks intake; it also passes the vehicle states through the pose gate
+// (MappingPipeline::offer_state). The worker runs under the shell's Supervisor: an exception
+// ends the process with exit 1 (Health FAULT first), and the systemd watchdog is fed only while
+// the worker comes round (service::Supervisor::watch, stall limit 1.5 s). The destructor stops
+// the worker and writes the store (also after a worker failure).
 #pragma once
 
 #include <cstdint>
@@ -65,7 +69,8 @@ class TilePublisher {
 class MappingService {
  public:
   // Creates readers, writers and the store, reloads the stored map and starts the worker.
-  // Throws config::Error-like std::runtime_error when the store folder cannot be created.
+  // Throws config::Error (exit 2) when the store folder cannot be created or another process
+  // holds its lock (one dozer-mapping per store).
   explicit MappingService(service::Context<ServiceConfig>& ctx);
   ~MappingService();
   MappingService(const MappingService&) = delete;
