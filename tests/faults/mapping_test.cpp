@@ -347,8 +347,9 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9WorkerExceptionAndStall
     if (refused) c.t_detect_ms = ms_between(t0, st->when);
     c.mode = "first dozer-mapping unaffected";
     const auto at = err.find("map store " + store.string() + " is in use");
-    c.operator_sees = refused ? "exit 2: " + (at == std::string::npos ? err.substr(0, 120) : err.substr(at, 150))
-                              : "nothing: both wrote the store";
+    std::string said = at == std::string::npos ? err.substr(0, 120) : err.substr(at, 150);
+    said = said.substr(0, said.find('\n'));
+    c.operator_sees = refused ? "exit 2: " + said : "nothing: both wrote the store";
     c.map_lost = refused ? "none" : "two writers overwrite each other's tiles";
     faults::record(c);
     EXPECT_TRUE(refused) << "the second dozer-mapping kept running on the same store";

@@ -26,7 +26,7 @@ SetupResult set_fifo_priority(int priority) {
   return {false, "WARNING: SCHED_FIFO priority " + std::to_string(priority) + " not permitted (" +
                      std::strerror(err) +
                      "): the loop runs with normal scheduling and may miss deadlines; grant "
-                     "CAP_SYS_NICE or an rtprio limit (LimitRTPRIO=99 in the systemd unit)"};
+                     "CAP_SYS_NICE or an rtprio limit (LimitRTPRIO=80 in the systemd unit)"};
 }
 
 void prefault_stack(std::size_t bytes) {
