@@ -59,7 +59,7 @@ class ControlApp {
     dozer::control_rt::log_transports(loop_, cfg_.rt, cfg_.control.period);
     // systemd's watchdog is fed only while the loop cycles (its cycle number, as the publisher
     // drains it, advances); an exception in either thread ends the process with exit 1.
-    ctx.supervisor.watch("rt loop", publisher_.loop_cycle(), std::chrono::milliseconds(500));
+    ctx.supervisor.watch("rt loop", publisher_.loop_cycle(), std::chrono::milliseconds(1000));
     publisher_thread_ = std::thread([this] { supervisor_.guard("publisher thread", [this] { publisher_.run(stop_); }); });
     try {
       rt_thread_ = std::thread([this] { supervisor_.guard("rt loop", [this] { rt_main(); }); });

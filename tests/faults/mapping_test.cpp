@@ -302,12 +302,14 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9WorkerExceptionAndStall
                        return o;
                      }());
   HealthLog health(health_spy);
+  // systemd's side for dozer-control: READY=1 and WATCHDOG=1 while its loop cycles.
+  NotifySocket control_notify(root.string() + "-control.sock");
   Process control("dozer-control", [] {
     std::vector<std::string> argv{"chrt", "-f", "10"};
     const auto c = service_command(kControl);
     argv.insert(argv.end(), c.begin(), c.end());
     return argv;
-  }(), in_namespace(ns));
+  }(), in_namespace(ns, {"NOTIFY_SOCKET=" + control_notify.path().string(), "WATCHDOG_USEC=2000000"}));
   ASSERT_TRUE(control.wait_for_line(std::regex("rt loop running"), milliseconds(15000)));
   auto mapping = std::make_unique<Process>("dozer-mapping", mapping_command(store), in_namespace(ns));
   ASSERT_TRUE(mapping->wait_for_line(std::regex("map store: .* \\(0 tiles reloaded"), milliseconds(15000)));
@@ -604,6 +606,17 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9WorkerExceptionAndStall
     mapping->stop(milliseconds(5000));
   }
 
+  // dozer-control fed its watchdog all along (its loop never stopped): a feed at least every
+  // 0.5 s of its life.
+  {
+    const auto feeds = control_notify.times("WATCHDOG=1");
+    ASSERT_FALSE(feeds.empty()) << "dozer-control never fed the watchdog";
+    double gap_ms = ms_between(control.started(), feeds.front());
+    for (std::size_t i = 1; i < feeds.size(); ++i) gap_ms = std::max(gap_ms, ms_between(feeds[i - 1], feeds[i]));
+    std::cout << "dozer-control: " << feeds.size() << " WATCHDOG=1, longest gap " << gap_ms << " ms\n";
+    EXPECT_FALSE(control_notify.times("READY=1").empty());
+    EXPECT_LT(gap_ms, 1000.0) << "dozer-control's watchdog went unfed although its loop ran";
+  }
   sim.stop(milliseconds(3000));
   const auto st_c = control.stop(milliseconds(3000));
   EXPECT_TRUE(st_c.exited && st_c.exit_code == 0) << st_c.describe();
