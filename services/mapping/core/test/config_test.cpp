@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+#include <string>
+
 namespace dozer::mapping {
 namespace {
 
@@ -33,6 +36,30 @@ mapping:
   // The machine's part is the machine description's (machine_model_test.cpp), not a key here.
   EXPECT_THROW(config::load_string<File>("mapping: {mount: {p_VS_V: [0, 0, 1]}}", "t.yaml"), config::Error);
   EXPECT_THROW(config::load_string<File>("mapping: {filter: {boxes_V: []}}", "t.yaml"), config::Error);
+}
+
+TEST(MappingConfig, ThePoseGatesBoundsAreFiniteAndInRangeOrAnErrorNamingFileKeyAndValue) {
+  const auto f = config::load_string<File>(
+      "mapping:\n  pose: {max_position_sigma: 0.2, max_attitude_sigma: 0.03, max_future: 0.3, max_gap: 0.1}\n", "t.yaml");
+  EXPECT_DOUBLE_EQ(f.mapping.pose.max_position_sigma, 0.2);
+  EXPECT_DOUBLE_EQ(f.mapping.pose.max_attitude_sigma, 0.03);
+  EXPECT_DOUBLE_EQ(f.mapping.pose.max_future, 0.3);
+  EXPECT_DOUBLE_EQ(f.mapping.pose.max_gap, 0.1);
+  EXPECT_EQ(validate(f.mapping), "");
+  for (const std::string bad : {"max_position_sigma: .inf", "max_position_sigma: 0", "max_attitude_sigma: .nan",
+                                "max_future: -1", "max_future: .inf", "max_gap: 0", "max_gap: 60"}) {
+    try {
+      config::load_string<File>("mapping:\n  pose: {" + bad + "}\n", "t.yaml");
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const config::Error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("t.yaml"), std::string::npos) << what;
+      EXPECT_NE(what.find(bad.substr(0, bad.find(':'))), std::string::npos) << what;
+    }
+  }
+  MappingParams p;
+  p.pose.max_future = std::numeric_limits<double>::infinity();
+  EXPECT_NE(validate(p).find("pose.max_future"), std::string::npos);
 }
 
 }  // namespace
