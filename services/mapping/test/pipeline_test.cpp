@@ -226,6 +226,25 @@ TEST(PoseGate, ForgedStatesNeverFreezeThePoseHistory) {
   EXPECT_EQ(p.offer_state(genuine(ps), ps.t), PoseVerdict::kOutOfOrder);
 }
 
+TEST(PoseGate, AClockSteppedBackDoesNotFreezeTheHistory) {
+  const MappingParams params = test::shipped_params();
+  MappingPipeline p(params, FilterBackend::kFast);
+  sim::PlantState ps;
+  for (int i = 0; i < 100; ++i) {
+    ps.t = 1000.0 + 0.01 * i;
+    ASSERT_EQ(p.offer_state(genuine(ps), ps.t), PoseVerdict::kOk);
+  }
+  // Both clocks step back 10 s (an NTP step): the states are genuine, the history's newest
+  // (1000.99) now lies 10 s in the future.
+  for (int i = 0; i < 10; ++i) {
+    ps.t = 991.0 + 0.01 * i;
+    EXPECT_EQ(p.offer_state(genuine(ps), ps.t), PoseVerdict::kOk) << i;
+  }
+  EXPECT_EQ(p.counters().history_resets, 1U);
+  EXPECT_NEAR(*p.history().newest_t(), 991.09, 1e-9);
+  EXPECT_NEAR(*p.history().oldest_t(), 991.0, 1e-9);
+}
+
 TEST(PoseGate, NothingBuiltBeforeLocalizationConvergedIsPersisted) {
   const fs::path dir = fs::temp_directory_path() / ("dozer_pipeline_gate_" + std::to_string(::getpid()));
   fs::remove_all(dir);

@@ -128,6 +128,14 @@ std::size_t MappingPipeline::start(double t_origin) {
 
 PoseVerdict MappingPipeline::offer_state(const dozer_msgs::msg::VehicleState& msg, double now) {
   PoseVerdict v = gate_pose(msg, p_.pose, now);
+  // A history whose newest state now lies in the future (the clocks stepped back) would refuse
+  // every genuine state until the clock caught up: it starts afresh instead.
+  if (v == PoseVerdict::kOk && std::isfinite(now)) {
+    if (const auto newest = history_.newest_t(); newest && *newest - now > p_.pose.max_future) {
+      history_.clear();
+      ++counters_.history_resets;
+    }
+  }
   if (v == PoseVerdict::kOk && !history_.push(from_msg(msg))) v = PoseVerdict::kOutOfOrder;
   ++counters_.states[static_cast<std::size_t>(v)];
   return v;

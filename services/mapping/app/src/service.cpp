@@ -205,6 +205,7 @@ struct MappingService::Impl {
     health.set_counter("states_covariance",
                        static_cast<std::int64_t>(st[static_cast<std::size_t>(PoseVerdict::kCovariance)]));
     health.set_counter("states_future", static_cast<std::int64_t>(st[static_cast<std::size_t>(PoseVerdict::kFuture)]));
+    health.set_counter("pose_history_resets", static_cast<std::int64_t>(s.pipeline.history_resets));
     health.set_counter("states_out_of_order",
                        static_cast<std::int64_t>(st[static_cast<std::size_t>(PoseVerdict::kOutOfOrder)]));
     health.set_gauge("path_age_s", s.path_age_s);

@@ -54,6 +54,7 @@ struct PipelineCounters {
   std::uint64_t paths = 0;        // nominal paths fitted
   std::uint64_t paths_invalid = 0;
   std::array<std::uint64_t, kPoseVerdicts> states{};  // vehicle states offered, per PoseVerdict
+  std::uint64_t history_resets = 0;  // pose history cleared: its newest state lay in the future (clock step)
   double newest_lidar_stamp = 0.0;  // [s] newest frame integrated (0: none)
   double last_frame_s = 0.0;      // [s] processing time of the last frame (set by the caller)
 };
@@ -76,7 +77,9 @@ class MappingPipeline {
   // A vehicle state from the wire through the pose gate (gate_pose) into the history, counted
   // per verdict. `now` [s]: the receiver's clock on the stamps' time base (the service: Unix
   // seconds); NaN skips the future test. Only kOk states place lidar points, so nothing is
-  // fused, and so nothing persisted, before localization converged (LOC_OK).
+  // fused, and so nothing persisted, before localization converged (LOC_OK). When the history's
+  // newest state lies more than max_future ahead of `now` (the clocks stepped back), the history
+  // is cleared first (history_resets), so a clock step cannot freeze it either.
   PoseVerdict offer_state(const dozer_msgs::msg::VehicleState& msg, double now);
   const PoseHistory& history() const { return history_; }
   // True once the vehicle states reach the end of a frame stamped `stamp` [s] (its start, the
