@@ -367,6 +367,14 @@ TEST(MappingFaults, SecondWriterForgedStatesFullDiskKill9WorkerExceptionAndStall
     const auto before = health.newest("dozer-mapping", mapping->pid());
     ASSERT_TRUE(before);
     const double frames0 = named(*before, "counters", "frames_integrated");
+    // The genuine states of dozer-control pass the gate once localized (the default bounds fit
+    // the real EKF): nothing refused for covariance, validity or stamp so far.
+    EXPECT_EQ(named(*before, "counters", "states_covariance"), 0.0);
+    EXPECT_EQ(named(*before, "counters", "states_invalid"), 0.0);
+    EXPECT_EQ(named(*before, "counters", "states_future"), 0.0);
+    EXPECT_GT(named(*before, "counters", "states_used"), 100.0);
+    std::cout << "genuine states before forging: " << named(*before, "counters", "states_used") << " used, "
+              << named(*before, "counters", "states_not_localized") << " before LOC_OK\n";
     health.mark();
     const auto t0 = Clock::now();
     Process forge("fault_forge_state", {binary("fault_forge_state"), "--duration", "6"}, in_namespace(ns));
