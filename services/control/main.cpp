@@ -60,6 +60,7 @@ class ControlApp {
   explicit ControlApp(dozer::service::Context<ControlConfig>& ctx)
       : cfg_(ctx.config),
         health_(ctx.health),
+        supervisor_(ctx.supervisor),
         loop_(cfg_.rt, cfg_.control),
         dds_(cfg_.map_check, cfg_.control),
         gate_(cfg_.control, dozer::dds::now_ns()),
@@ -88,10 +89,14 @@ class ControlApp {
         [this](const dozer::control_rt::WriterId& w) { return tile_writers_.alive(w); });
     ctx.loop.add(health_guard_, [this] { on_health(); });
     dozer::control_rt::log_transports(loop_, cfg_.rt, cfg_.control.period);
-    publisher_thread_ = std::thread([this] { publisher_.run(stop_); });
+    // systemd's watchdog is fed only while the loop cycles (its cycle number, as the publisher
+    // drains it, advances); an exception in either thread ends the process with exit 1.
+    ctx.supervisor.watch("rt loop", publisher_.loop_cycle(), std::chrono::milliseconds(1000));
+    publisher_thread_ = std::thread([this] { supervisor_.guard("publisher thread", [this] { publisher_.run(stop_); }); });
     try {
-      rt_thread_ = std::thread([this] { rt_main(); });
-      operator_thread_ = std::thread([this] { op_loop_.run(); });
+      rt_thread_ = std::thread([this] { supervisor_.guard("rt loop", [this] { rt_main(); }); });
+      operator_thread_ =
+          std::thread([this] { supervisor_.guard("operator thread", [this] { op_loop_.run(); }); });
     } catch (...) {  // joinable threads must not be destroyed by the unwinding
       stop_ = true;
       if (rt_thread_.joinable()) rt_thread_.join();
@@ -250,6 +255,7 @@ class ControlApp {
 
   ControlConfig cfg_;
   dozer::service::HealthPublisher& health_;
+  dozer::service::Supervisor& supervisor_;
   dozer::control_rt::RtLoop loop_;
   dozer::control_rt::DdsIntake dds_;  // wait-set thread only
   dozer::control_intake::OperatorGate gate_;  // operator thread only

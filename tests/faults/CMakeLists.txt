@@ -54,3 +54,5 @@ dozer_add_fault_test(NAME faults_engage_test SOURCES engage_test.cpp TIMEOUT 240
 if(TARGET fault_forge_operator)
   add_dependencies(faults_engage_test fault_forge_operator)
 endif()
+dozer_add_fault_test(NAME faults_mapping_test SOURCES mapping_test.cpp TIMEOUT 300)
+add_dependencies(faults_mapping_test fault_forge_state)

@@ -10,3 +10,10 @@ dozer_warnings(fault_forge_map)
 add_executable(fault_forge_operator forge_operator.cpp)
 target_link_libraries(fault_forge_operator PRIVATE dozer::dds dozer::idl)
 dozer_warnings(fault_forge_operator)
+
+# fault_forge_state: forged VehicleState (future stamp, NaN pose, localization not OK, huge
+# covariance) from a second participant (the mapping cases of mapping_test.cpp).
+add_executable(fault_forge_state fault_forge_state.cpp)
+target_link_libraries(fault_forge_state PRIVATE dozer::dds dozer::idl)
+set_target_properties(fault_forge_state PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+dozer_warnings(fault_forge_state)
