@@ -20,7 +20,14 @@ ModeInputs healthy() {
   in.localization = LocStatus::kOk;
   in.sensors.f_V = Eigen::Vector3d(0, 0, 9.81);
   in.sensors.beta = 0.1;
+  in.age_operator = 0.05;  // the HMI's heartbeat is live
   return in;
+}
+
+// The operator presses engage: the level, and one more edge counted by the operator intake.
+void press(ModeInputs& in) {
+  in.engage = true;
+  ++in.engage_edges;
 }
 
 class ObstacleRule : public ::testing::Test {
@@ -29,7 +36,7 @@ class ObstacleRule : public ::testing::Test {
   ModeInputs engaged() {
     ModeInputs in = healthy();
     EXPECT_EQ(step(in).mode, Mode::kStandby);
-    in.engage = true;
+    press(in);
     EXPECT_EQ(step(in).mode, Mode::kAutoLoading);
     return in;
   }
@@ -64,7 +71,7 @@ TEST_F(ObstacleRule, NoReengageWhenTheObstacleLeavesUntilAFreshEngage) {
   }
   in.engage = false;
   EXPECT_EQ(step(in).mode, Mode::kStandby);
-  in.engage = true;
+  press(in);
   const ModeOutputs& o = step(in);
   EXPECT_EQ(o.mode, Mode::kAutoLoading) << "a fresh engage with the path clear";
   EXPECT_EQ(o.fault_flags & fault::kObstacle, 0u);
@@ -74,7 +81,7 @@ TEST_F(ObstacleRule, NoEngageWhileAnObstacleIsNear) {
   ModeInputs in = healthy();
   in.obstacle_distance = 2.0;
   ASSERT_EQ(step(in).mode, Mode::kStandby);
-  in.engage = true;
+  press(in);
   const ModeOutputs& o = step(in);
   EXPECT_EQ(o.mode, Mode::kStandby);
   EXPECT_NE(o.fault_flags & fault::kObstacle, 0u);
@@ -93,7 +100,7 @@ TEST_F(ObstacleRule, ALostObstacleSignalIsNotClear) {
   in.age_obstacle = ModeInputs::kNoSample;  // e.g. the path was dropped altogether
   in.engage = false;
   step(in);
-  in.engage = true;
+  press(in);
   EXPECT_EQ(step(in).mode, Mode::kStandby) << "once seen, a missing signal stays blind";
 }
 
@@ -102,7 +109,7 @@ TEST_F(ObstacleRule, WithoutAnySignalYetTheRuleIsNotArmed) {
   ModeInputs in = healthy();
   in.age_obstacle = ModeInputs::kNoSample;
   step(in);
-  in.engage = true;
+  press(in);
   const ModeOutputs& o = step(in);
   EXPECT_EQ(o.mode, Mode::kAutoLoading);
   EXPECT_EQ(o.fault_flags & fault::kObstacle, 0u);
