@@ -3,7 +3,9 @@
 # Each test records its cases (fault_report.hpp) in <build>/faults/; `make reliability` runs
 # the label and regenerates the table of docs/reliability.md with faults_table. The longest
 # cases carry the extra label `faults_long` (developers: ctest -L faults -LE faults_long).
-if(NOT TARGET dozer_itest_harness)
+# tests/integration (the harness) is added after this folder (name order): link targets resolve
+# at generation, so check that it will be there rather than that it already is.
+if(NOT EXISTS ${PROJECT_SOURCE_DIR}/tests/integration/CMakeLists.txt)
   return()
 endif()
 
@@ -48,3 +50,10 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tools/CMakeLists.txt)
 endif()
 
 # The fault tests, one line each (keep in name order).
+dozer_add_fault_test(NAME faults_sensors_test SOURCES sensors_test.cpp TIMEOUT 400)
+dozer_add_fault_test(NAME faults_sensors_values_test SOURCES sensors_test.cpp TIMEOUT 400 LONG)
+foreach(t faults_sensors_test faults_sensors_values_test)
+  add_dependencies(${t} fault_proxy)
+endforeach()
+target_compile_definitions(faults_sensors_test PRIVATE DOZER_SENSORS_PART=1)
+target_compile_definitions(faults_sensors_values_test PRIVATE DOZER_SENSORS_PART=2)
