@@ -40,7 +40,19 @@ rt:                           # the real-time shell (docs/control.md "Service")
   fifo_priority: 80           # SCHED_FIFO priority of the loop thread; 0: normal scheduling (warns)
   cpu: -1                     # pin the loop thread to this CPU; -1: no pinning
   geoid_separation: 18.0      # [m] when a GGA leaves it empty (altitude MSL + this = ellipsoidal h)
-  joystick_timeout: 0.1       # [s] OPERATOR_JOYSTICK safety-frame timeout
+  joystick_timeout: 0.08      # [s] OPERATOR_JOYSTICK safety-frame timeout (20 ms frames); stale: FAULT_STALE_JOYSTICK
+  timeouts:                   # [s] a signal whose last accepted sample is older is a FAULT (finite, > 0; docs/control.md)
+    ari: 0.05                 # ARI (5 ms) → FAULT_STALE_LOCALIZATION
+    accs: 0.05                # ACCS (5 ms) → FAULT_STALE_LOCALIZATION
+    ssi: 0.08                 # SSI (10 ms, IMU node liveness) → FAULT_STALE_CAN
+    blade_joint: 0.08         # BLADE_JOINT (10 ms) → FAULT_STALE_CAN
+    hst_pressure: 0.08        # HST_PRESSURE (10 ms) → FAULT_STALE_CAN
+    track_speed: 0.08         # TRACK_SPEED (10 ms) → FAULT_STALE_CAN
+    valve_status: 0.08        # LIFT_VALVE_STATUS (10 ms) while commands go out → FAULT_VALVE_FEEDBACK
+    valve_counter_window: 0.04  # its last-accepted counter must be one sent within this
+    gga: 0.25                 # GGA (10 Hz epochs) → FAULT_STALE_LOCALIZATION
+    gst: 0.25                 # GST (with a position only)
+    hdt: 0.25                 # HDT
 map_check:                    # nominal path vs the mirrored map tiles before use
   enabled: true
   tolerance: 0.15             # [m] |z_G(s) - cell z| above this is a bad point

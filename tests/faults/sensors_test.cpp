@@ -162,7 +162,8 @@ void check(const Spec& c) {
   r.t_detect_ms = o.t_detect_ms;
   r.t_neutral_ms = o.t_neutral_ms;
   r.mode = o.mode;
-  r.operator_sees = "ControlStatus FAULT, flags " + flag_words(o.flags);
+  r.operator_sees = o.detected ? "ControlStatus FAULT, flags " + flag_words(o.flags) + "; Health ERROR"
+                               : "nothing: AUTO continues";
   r.map_lost = "n/a";
   r.note = o.same_frame ? "valve neutral in the detecting cycle" : "";
   faults::record(r);
@@ -202,12 +203,12 @@ TEST(SensorFaults, CanFrameLossIsAFaultWithinTheGoal) {
   check(can_drop("TRACK_SPEED", kTrack, kStaleCan));
 }
 
-TEST(SensorFaults, JoystickLossFreezeAndReplayAreFaults) {
+// (Old joystick frames replayed between the live ones are refused by the counter check and the
+// live ones used: no fault; intake_test covers it.)
+TEST(SensorFaults, JoystickLossFreezeAndCorruptionAreFaults) {
   check(can_drop("OPERATOR_JOYSTICK", kJoy, kStaleJoystick));
   check({"can.freeze.OPERATOR_JOYSTICK", "CAN sensors", "OPERATOR_JOYSTICK frozen (the same frame repeated)",
          {"--can-id", kJoy}, "freeze", kStaleJoystick});
-  check({"can.replay.OPERATOR_JOYSTICK", "CAN sensors", "OPERATOR_JOYSTICK frames of 1 s ago replayed in between",
-         {"--can-id", kJoy}, "replay", kStaleJoystick});
   check({"can.corrupt.OPERATOR_JOYSTICK", "CAN sensors", "OPERATOR_JOYSTICK bit flipped (CRC fails)",
          {"--can-id", kJoy}, "corrupt", kStaleJoystick});
 }

@@ -89,6 +89,11 @@ SafetyVerdict SafetyRxChecker::check(const Frame& f, int64_t now_ns) {
       last_counter_ = counter;  // resynchronise on the sender's sequence
       return SafetyVerdict::kSkipped;
     }
+  } else if (has_last_ && counter == last_counter_) {
+    // The last accepted frame again after a gap: a frozen sender, not a restart (a sender's
+    // counter moves with every frame; 1 in 16 restarts waits one frame longer).
+    ++counters_.repeated;
+    return SafetyVerdict::kRepeated;
   } else {
     ++counters_.resyncs;
   }

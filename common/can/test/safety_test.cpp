@@ -100,10 +100,25 @@ TEST_F(CheckerTest, RejectsStaleFramesAndTimesOut) {
   ASSERT_EQ(checker_.check(command(1, t), t), SafetyVerdict::kAccepted);
   EXPECT_TRUE(checker_.fresh(t + 50 * kMs));
   EXPECT_FALSE(checker_.fresh(t + 51 * kMs));
-  // After a gap longer than the timeout any counter starts a new sequence.
+  // After a gap longer than the timeout any other counter starts a new sequence.
   const int64_t later = t + 200 * kMs;
-  EXPECT_EQ(checker_.check(command(1, later), later), SafetyVerdict::kAccepted);
+  EXPECT_EQ(checker_.check(command(2, later), later), SafetyVerdict::kAccepted);
   EXPECT_EQ(checker_.counters().resyncs, 2u);
+}
+
+// A frozen sender repeats its last frame (same counter) at its rate: it must not come back to
+// life by the resynchronisation after each timeout (issue 12: a frozen joystick read as fresh
+// once per timeout).
+TEST_F(CheckerTest, AFrozenSenderIsNeverReacceptedAfterTheTimeout) {
+  int64_t t = 1000 * kMs;
+  ASSERT_EQ(checker_.check(command(7, t), t), SafetyVerdict::kAccepted);
+  for (int k = 0; k < 40; ++k) {
+    t += 20 * kMs;
+    EXPECT_EQ(checker_.check(command(7, t), t), SafetyVerdict::kRepeated) << k;
+  }
+  EXPECT_FALSE(checker_.fresh(t));
+  t += 20 * kMs;
+  EXPECT_EQ(checker_.check(command(8, t), t), SafetyVerdict::kAccepted);  // alive again
 }
 
 TEST_F(CheckerTest, RejectsOtherIdsAndShortFrames) {

@@ -156,7 +156,10 @@ ParseError parse_gga(const Fields& f, Gga& g) {
       !parse_optional(f.f[12], g.age_of_differential_s)) {
     return ParseError::kBadNumber;
   }
-  if ((g.hdop && *g.hdop < 0.0) || (g.age_of_differential_s && *g.age_of_differential_s < 0.0)) {
+  const auto outside = [](const std::optional<double>& v, double lo, double hi) { return v && !(*v >= lo && *v <= hi); };
+  if (outside(g.hdop, 0.0, limits::kMaxHdop) || outside(g.age_of_differential_s, 0.0, limits::kMaxDifferentialAge) ||
+      outside(g.altitude_msl_m, limits::kMinAltitude, limits::kMaxAltitude) ||
+      outside(g.geoid_separation_m, -limits::kMaxGeoidSeparation, limits::kMaxGeoidSeparation)) {
     return ParseError::kBadNumber;
   }
   if ((!f.f[9].empty() && f.f[9] != "M") || (!f.f[11].empty() && f.f[11] != "M") ||
@@ -196,7 +199,7 @@ ParseError parse_gst(const Fields& f, Gst& g) {
                                             &g.orientation_rad, &g.sigma_lat_m,   &g.sigma_lon_m,
                                             &g.sigma_alt_m};
   for (std::size_t i = 0; i < out.size(); ++i) {
-    if (!parse_optional(f.f[i + 1], *out[i]) || (*out[i] && **out[i] < 0.0)) {
+    if (!parse_optional(f.f[i + 1], *out[i]) || (*out[i] && !(**out[i] >= 0.0 && **out[i] <= limits::kMaxSigma))) {
       return ParseError::kBadNumber;
     }
   }

@@ -168,6 +168,29 @@ TEST(Reject, GgaFieldRanges) {
             ParseError::kBadNumber);  // station id > 1023
 }
 
+// Finite but absurd numbers (issue 12: an altitude of 1e49 m was accepted, the fields checked
+// for sign only) are refused with the limits of nmea.hpp.
+TEST(Reject, HugeNumbersOutsideThePhysicalLimits) {
+  const std::string gga = "$GPGGA,123519,4807.038,N,01131.000,E,1,08,";
+  const std::string huge = "100000000000000000000000000000000000000000000000000.0";
+  EXPECT_EQ(reason(with_checksum(gga + "0.9,545.4,M,46.9,M,,")), ParseError::kOk);
+  EXPECT_EQ(reason(with_checksum(gga + "0.9," + huge + ",M,46.9,M,,")), ParseError::kBadNumber);
+  EXPECT_EQ(reason(with_checksum(gga + "0.9,-1001.0,M,46.9,M,,")), ParseError::kBadNumber);
+  EXPECT_EQ(reason(with_checksum(gga + "0.9,20001.0,M,46.9,M,,")), ParseError::kBadNumber);
+  EXPECT_EQ(reason(with_checksum(gga + "0.9,545.4,M,201.0,M,,")), ParseError::kBadNumber);
+  EXPECT_EQ(reason(with_checksum(gga + "0.9,545.4,M,-201.0,M,,")), ParseError::kBadNumber);
+  EXPECT_EQ(reason(with_checksum(gga + huge + ",545.4,M,46.9,M,,")), ParseError::kBadNumber);
+  EXPECT_EQ(reason(with_checksum(gga + "0.9,545.4,M,46.9,M," + huge + ",")), ParseError::kBadNumber);
+  EXPECT_EQ(reason(with_checksum("$GPGST,172814.0," + huge + ",0.023,0.020,273.6,0.023,0.020,0.031")),
+            ParseError::kBadNumber);
+  EXPECT_EQ(reason(with_checksum("$GPGST,172814.0,0.006,0.023,0.020,273.6,0.023,0.020," + huge)),
+            ParseError::kBadNumber);
+  EXPECT_EQ(reason(with_checksum("$GPGST,172814.0,nan,0.023,0.020,273.6,0.023,0.020,0.031")),
+            ParseError::kBadNumber);
+  EXPECT_EQ(reason(with_checksum("$GPHDT," + huge + ",T")), ParseError::kBadNumber);
+  EXPECT_EQ(reason(with_checksum("$GPHDT,inf,T")), ParseError::kBadNumber);
+}
+
 // --- writer and round trips ------------------------------------------------------------------
 
 TEST(Write, ReproducesTheClassicSentenceLayout) {

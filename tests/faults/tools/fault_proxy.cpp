@@ -164,6 +164,7 @@ class Proxy {
   std::uint16_t can_sim = 29510, can_sim_side = 29512, can_control = 29511, can_control_side = 29513;
   std::uint16_t nmea_in = 0, nmea_out = 29520;
   bool after_auto = false;
+  bool verbose = false;  // one line per LIFT_VALVE_STATUS
   double duration = 0.0;
   std::vector<Fault> faults;
 
@@ -240,7 +241,12 @@ class Proxy {
   void watch_sim_frame(const dozer::can::Frame& f, double t) {
     if (f.id == dozer::can::spec::kLiftValveStatus.id) {
       dozer::can::LiftValveStatus s;
-      if (dozer::can::decode(f, s) != dozer::can::DecodeStatus::kOk) return;
+      const dozer::can::DecodeStatus ds = dozer::can::decode(f, s);
+      if (verbose) {
+        std::printf("status-frame t=%.6f decode=%s state=%d counter=%d rejected=%d\n", t, dozer::can::to_string(ds),
+                    static_cast<int>(s.state), s.last_command_counter, s.rejected_commands);
+      }
+      if (ds != dozer::can::DecodeStatus::kOk) return;
       const int st = static_cast<int>(s.state);
       if (st != last_status_) {
         std::printf("status t=%.6f state=%d\n", t, st);
@@ -299,7 +305,8 @@ class Proxy {
   }
 
   void send_frames(bool to_control, const std::vector<dozer::can::Frame>& frames) {
-    const int fd = to_control ? sim_side_ : control_side_;
+    // Out of the socket the receiver takes as its peer (the tunnel may refuse other ports).
+    const int fd = to_control ? control_side_ : sim_side_;
     const std::uint16_t port = to_control ? can_control : can_sim;
     for (std::size_t i = 0; i < frames.size(); i += dozer::can::tunnel::kMaxFramesPerDatagram) {
       const std::size_t n = std::min(frames.size() - i, dozer::can::tunnel::kMaxFramesPerDatagram);
@@ -468,6 +475,7 @@ int main(int argc, char** argv) {
       else if (a == "--nmea-in") p.nmea_in = port_arg(next());
       else if (a == "--nmea-out") p.nmea_out = port_arg(next());
       else if (a == "--after-auto") p.after_auto = true;
+      else if (a == "--verbose-status") p.verbose = true;
       else if (a == "--duration") p.duration = std::stod(next());
       else if (a == "--at") {
         flush();

@@ -141,6 +141,7 @@ ModeInputs ControlStep::mode_inputs(const ControlInputs& in, int n_imu) const {
   mi.engage = in.op.engage;
   mi.carrying = blade_.output().subtask == Subtask::kCarrying;
   mi.loop_overrun = in.loop_overrun;
+  mi.sensor_faults = in.sensor_faults;
   return mi;
 }
 

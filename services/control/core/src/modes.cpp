@@ -51,6 +51,7 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
   const bool auto_mode = before == Mode::kAutoLoading || before == Mode::kAutoCarrying;
   if (auto_mode && dead_reckoning_ > p_.max_dead_reckoning) now |= fault::kStaleLocalization;
   if (in.age_can > p_.max_age_can) now |= fault::kStaleCan;
+  now |= in.sensor_faults;
   // The rate-of-change check compares with the previous cycle only when both were fresh.
   const bool can_fresh = in.age_can <= p_.max_age_can;
   const bool rate_check = have_previous_ && can_fresh;
@@ -64,7 +65,8 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
   if (!path_fresh || !in.path_valid) info |= fault::kStalePath;
   if (in.path_rejected) info |= fault::kPathRejected;
   if (in.loop_overrun) info |= fault::kLoopOverrun;
-  const std::uint32_t tripping = now & (fault::kStaleLocalization | fault::kStaleCan | fault::kImplausibleInput);
+  const std::uint32_t tripping = now & (fault::kStaleLocalization | fault::kStaleCan | fault::kImplausibleInput |
+                                        fault::kStaleJoystick | fault::kValveFeedback);
   const bool joystick = std::abs(in.sensors.joystick) > p_.joystick_threshold;
 
   if (!in.engage) out_.armed = true;
@@ -72,7 +74,8 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
   Mode mode = before;
   switch (before) {
     case Mode::kOff:
-      if (loc_alive && (now & (fault::kStaleCan | fault::kImplausibleInput)) == 0 && in.age_imu <= p_.max_age_imu) {
+      if (loc_alive && (now & (fault::kStaleCan | fault::kImplausibleInput | fault::kStaleJoystick)) == 0 &&
+          in.age_imu <= p_.max_age_imu) {
         mode = Mode::kStandby;
       }
       break;

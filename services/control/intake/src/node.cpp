@@ -64,6 +64,7 @@ const control::ControlOutputs& ControlNode::step() {
     cmd.counter = valve_counter_.next();
     can::encode(cmd, valve_);
     valve_.stamp_ns = now_ns_;
+    intake_.note_valve_command(cmd.counter);  // the driver's status must echo it
   }
   return out;
 }

@@ -9,9 +9,14 @@
 #include <array>
 #include <cmath>
 #include <span>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "dozer/can/messages.hpp"
+#include "dozer/control/modes.hpp"
 #include "dozer/control_intake/node.hpp"
 #include "dozer/rt/alloc_hook.hpp"
 
@@ -195,6 +200,7 @@ TEST_F(IntakeTest, GgaIsConvertedToTheWorksiteFrameAndCarriesThePreviousEpochsGs
 
   begin(1.1);
   EXPECT_FALSE(intake.inputs().gnss_new);
+  g.time_of_day_s = 3600.1;  // the next epoch
   intake.on_nmea(write(g), true);
   EXPECT_NEAR(in.gnss.sigma_enu.x(), 0.01, 1e-3);  // east = σ_lon
   EXPECT_NEAR(in.gnss.sigma_enu.y(), 0.02, 1e-3);
@@ -219,6 +225,7 @@ TEST_F(IntakeTest, AFixWithoutPositionOrAltitudeIsQualityNoneAndBadSentencesAreC
   EXPECT_EQ(intake.counters().nmea_rejected, 2u);
   EXPECT_EQ(intake.counters().nmea_accepted, 1u);
   // A sentence cut between two stream reads is taken once whole.
+  g.time_of_day_s = 10.1;
   const std::string whole = write(g);
   intake.on_nmea(std::string_view(whole).substr(0, 10), false);
   EXPECT_EQ(intake.counters().gga, 1u);
@@ -240,9 +247,11 @@ TEST_F(IntakeTest, ACycleAllocatesNothing) {
   g.lon_deg = 23.761;
   g.quality = nmea::FixQuality::kRtkFixed;
   g.altitude_msl_m = 102.0;
-  const std::string gga = write(g);
+  std::string gga = write(g);
   begin(0.0);
   intake.on_nmea(gga, true);  // warm-up
+  g.time_of_day_s = 2.0;
+  const std::string gga2 = write(g);
   const std::uint64_t before = rt::allocation_count();
   for (int k = 1; k <= 1000; ++k) {
     const double t = 0.005 * k;
@@ -251,11 +260,311 @@ TEST_F(IntakeTest, ACycleAllocatesNothing) {
       f->stamp_ns = stamp(t);
       intake.on_can_frame(*f);
     }
-    if (k % 20 == 0) intake.on_nmea(gga, true);
+    if (k % 20 == 0) intake.on_nmea(k % 40 == 0 ? gga : gga2, true);
     intake.end_cycle();
   }
   EXPECT_EQ(rt::allocation_count() - before, 0u);
   EXPECT_EQ(intake.counters().can_frames, 3000u);
+}
+
+// --- sensor integrity (issue 12) ----------------------------------------------------------
+
+// Every signal the loop uses, fresh at t: the frames and the GNSS epoch the machine sends.
+class FreshnessTest : public IntakeTest {
+ protected:
+  std::uint8_t joy_counter = 0;
+  double tod = 3600.0;
+  bool position = true;  // the GGA has a fix
+  void all_but(double t, Signal skip) {
+    if (skip != Signal::kAri) send(can::AngularRate{}, t);
+    can::Acceleration a;
+    a.f_z = 9.81;
+    if (skip != Signal::kAccs) send(a, t);
+    if (skip != Signal::kSsi) send(can::SlopeSensor{}, t);
+    if (skip != Signal::kBladeJoint) send(can::BladeJoint{0.1, 0.0}, t);
+    if (skip != Signal::kHstPressure) send(can::HstPressure{3e6, 2.5e6, 3e6, 2.5e6}, t);
+    if (skip != Signal::kTrackSpeed) send(can::TrackSpeed{1.0, 1.0}, t);
+    if (skip != Signal::kJoystick) {
+      can::OperatorJoystick j;
+      j.counter = joy_counter;
+      joy_counter = static_cast<std::uint8_t>((joy_counter + 1) & 0x0F);
+      send(j, t);
+    }
+    tod += 0.1;
+    nmea::Gga g;
+    g.time_of_day_s = tod;
+    if (position) {
+      g.has_position = true;
+      g.lat_deg = 61.4981;
+      g.lon_deg = 23.761;
+      g.quality = nmea::FixQuality::kRtkFixed;
+      g.altitude_msl_m = 102.0;
+    }
+    nmea::Gst s;
+    s.time_of_day_s = tod;
+    s.sigma_lat_m = s.sigma_lon_m = s.sigma_alt_m = 0.02;
+    nmea::Hdt h;
+    h.heading_rad = 1.0;
+    if (skip != Signal::kGga) intake.on_nmea(write(g), true);
+    if (skip != Signal::kHdt) intake.on_nmea(write(h), true);
+    if (skip != Signal::kGst) intake.on_nmea(write(s), true);
+  }
+  std::uint32_t cycle(double t, Signal skip = Signal::kCount) {
+    begin(t);
+    all_but(t - 0.001, skip);
+    intake.end_cycle();
+    return intake.inputs().sensor_faults;
+  }
+};
+
+// The issue's finding: ARI lost for 25 s went unnoticed (the held gyro drove the EKF). Each
+// signal alone, missing for longer than its timeout, is a fault with its flag; the others
+// stay fresh.
+TEST_F(FreshnessTest, EachSignalAloneGoesStaleWithItsOwnFlag) {
+  const std::pair<Signal, std::uint32_t> cases[] = {
+      {Signal::kAri, control::fault::kStaleLocalization},   {Signal::kAccs, control::fault::kStaleLocalization},
+      {Signal::kSsi, control::fault::kStaleCan},            {Signal::kBladeJoint, control::fault::kStaleCan},
+      {Signal::kHstPressure, control::fault::kStaleCan},    {Signal::kTrackSpeed, control::fault::kStaleCan},
+      {Signal::kJoystick, control::fault::kStaleJoystick},  {Signal::kGga, control::fault::kStaleLocalization},
+      {Signal::kGst, control::fault::kStaleLocalization},   {Signal::kHdt, control::fault::kStaleLocalization}};
+  for (const auto& [sig, flag] : cases) {
+    SCOPED_TRACE(name(sig));
+    ControlIntake fresh{IntakeConfig{}};
+    std::swap(intake, fresh);
+    double t = 1.0;
+    EXPECT_EQ(cycle(t), 0u);
+    const double timeout = SensorTimeouts{}.of(sig, IntakeConfig{}.joystick_timeout);
+    // Missing for less than the timeout: fresh (GNSS sentences count at the cycle they came in).
+    for (; t < 1.0 + timeout - 0.01; t += 0.005) EXPECT_EQ(cycle(t, sig), 0u) << t;
+    // Beyond it: stale, at the latest one cycle after.
+    for (; t < 1.0 + timeout + 0.006; t += 0.005) cycle(t, sig);
+    EXPECT_EQ(cycle(t, sig), flag) << t;
+    EXPECT_GT(intake.ages()[sig], timeout);
+    EXPECT_GT(intake.counters().stale[static_cast<std::size_t>(sig)], 0u);
+    // Back: fresh again.
+    EXPECT_EQ(cycle(t + 0.005), 0u);
+  }
+}
+
+TEST_F(FreshnessTest, AnAccelerationWithoutAFreshGyroMakesNoImuSample) {
+  cycle(1.0);
+  begin(1.1);  // ARI gone for 0.1 s: ACCS alone must not pair with the held gyro
+  can::Acceleration a;
+  a.f_z = 9.81;
+  send(a, 1.099);
+  intake.end_cycle();
+  EXPECT_EQ(intake.inputs().imu_count, 0);
+  EXPECT_NE(intake.inputs().sensor_faults & control::fault::kStaleLocalization, 0u);
+}
+
+TEST_F(FreshnessTest, FutureStampsAreRefusedAndTimeGoingBackwardsIsStale) {
+  EXPECT_EQ(cycle(1.0), 0u);
+  begin(1.005);
+  send(can::BladeJoint{0.3, 0.0}, 1.5);  // stamped 0.5 s ahead
+  intake.end_cycle();
+  EXPECT_EQ(intake.counters().future, 1u);
+  EXPECT_NEAR(intake.inputs().can.beta, 0.1, 1e-3);  // the held value, not the future one
+  // The controller's clock behind every sample (stepped back 1 s): nothing is fresh.
+  begin(0.0);
+  intake.end_cycle();
+  EXPECT_EQ(intake.ages()[Signal::kAri], control::ModeInputs::kNoSample);
+  EXPECT_NE(intake.inputs().sensor_faults & control::fault::kStaleLocalization, 0u);
+  EXPECT_NE(intake.inputs().sensor_faults & control::fault::kStaleCan, 0u);
+}
+
+TEST_F(FreshnessTest, RefusedValuesAreCountedAndTurnTheSignalStale) {
+  EXPECT_EQ(cycle(1.0), 0u);
+  double t = 1.0;
+  for (int k = 0; k < 30; ++k) {
+    t += 0.005;
+    begin(t);
+    all_but(t - 0.001, Signal::kBladeJoint);
+    can::Frame f = frame_at(t - 0.001);
+    can::encode(can::BladeJoint{0.2, 0.0}, f);
+    f.data[0] = f.data[1] = 0xFF;  // J1939 "not available"
+    intake.on_can_frame(f);
+    intake.end_cycle();
+  }
+  EXPECT_EQ(intake.counters().rejected[static_cast<std::size_t>(Signal::kBladeJoint)], 30u);
+  EXPECT_NEAR(intake.inputs().can.beta, 0.1, 1e-3);
+  EXPECT_EQ(intake.inputs().sensor_faults, control::fault::kStaleCan);
+}
+
+TEST_F(FreshnessTest, FrozenOrBackwardsTimeOfFixIsRefused) {
+  nmea::Gga g;
+  g.time_of_day_s = 100.0;
+  g.quality = nmea::FixQuality::kInvalid;
+  begin(1.0);
+  intake.on_nmea(write(g), true);
+  intake.on_nmea(write(g), true);  // the same time again: frozen
+  g.time_of_day_s = 99.9;
+  intake.on_nmea(write(g), true);  // back
+  g.time_of_day_s = 100.1;
+  intake.on_nmea(write(g), true);
+  EXPECT_EQ(intake.counters().gga, 2u);
+  EXPECT_EQ(intake.counters().nmea_time_repeated, 1u);
+  EXPECT_EQ(intake.counters().nmea_time_back, 1u);
+  // Midnight: 23:59:59.9 → 00:00:00.0 is the next epoch.
+  g.time_of_day_s = 86399.9;
+  intake.on_nmea(write(g), true);
+  g.time_of_day_s = 0.0;
+  intake.on_nmea(write(g), true);
+  EXPECT_EQ(intake.counters().gga, 4u);
+  nmea::Gst s;
+  s.time_of_day_s = 5.0;
+  intake.on_nmea(write(s), true);
+  intake.on_nmea(write(s), true);
+  EXPECT_EQ(intake.counters().gst, 1u);
+}
+
+TEST_F(FreshnessTest, WithoutAPositionTheReceiverSendsNoGstAndThatIsNoFault) {
+  position = false;  // GGA quality 0 without a position, HDT empty: no GST from the receiver
+  for (int k = 0; k < 100; ++k) EXPECT_EQ(cycle(1.0 + 0.005 * k, Signal::kGst), 0u) << k;
+  position = true;  // a fix again: GST must come with it
+  std::uint32_t f = 0;
+  for (int k = 100; k < 200 && f == 0; ++k) f = cycle(1.0 + 0.005 * k, Signal::kGst);
+  EXPECT_EQ(f, control::fault::kStaleLocalization);
+}
+
+// Joystick frames of 1 s ago (50 frames: counter − 2) replayed between the live ones: the old
+// ones are refused as out of sequence, the live ones keep the joystick fresh.
+TEST_F(FreshnessTest, ReplayedJoystickFramesAreRefusedAndTheLiveOnesUsed) {
+  double t = 1.0;
+  for (int k = 0; k < 200; ++k, t += 0.005) {
+    begin(t);
+    all_but(t - 0.001, Signal::kJoystick);
+    if (k % 4 == 0) {
+      can::OperatorJoystick live;
+      live.counter = joy_counter;
+      send(live, t - 0.001);
+      can::OperatorJoystick old;
+      old.counter = static_cast<std::uint8_t>((joy_counter - 2) & 0x0F);
+      old.blade_lever = 0.9;  // what the operator did a second ago
+      old.lever_neutral = false;
+      send(old, t - 0.0005);
+      joy_counter = static_cast<std::uint8_t>((joy_counter + 1) & 0x0F);
+    }
+    intake.end_cycle();
+    EXPECT_EQ(intake.inputs().sensor_faults, 0u) << k;
+    EXPECT_DOUBLE_EQ(intake.inputs().can.joystick, 0.0) << k;
+  }
+  EXPECT_EQ(intake.counters().joy_accepted, 50u);
+  EXPECT_EQ(intake.counters().joy_skipped, 50u);
+}
+
+// The same joystick frame repeated (a frozen node): refused every time, stale after the timeout.
+TEST_F(FreshnessTest, AFrozenJoystickTurnsStale) {
+  EXPECT_EQ(cycle(1.0), 0u);
+  can::OperatorJoystick frozen;
+  frozen.counter = static_cast<std::uint8_t>((joy_counter - 1) & 0x0F);
+  std::uint32_t f = 0;
+  int k = 0;
+  for (; k < 100 && f == 0; ++k) {
+    const double t = 1.005 + 0.005 * k;
+    begin(t);
+    all_but(t - 0.001, Signal::kJoystick);
+    if (k % 4 == 0) send(frozen, t - 0.001);
+    intake.end_cycle();
+    f = intake.inputs().sensor_faults;
+  }
+  EXPECT_EQ(f, control::fault::kStaleJoystick);
+  EXPECT_NEAR(0.005 * k, IntakeConfig{}.joystick_timeout, 0.011);
+  for (; k < 100; ++k) {  // and stays stale: a frozen sender never resynchronises
+    const double t = 1.005 + 0.005 * k;
+    begin(t);
+    all_but(t - 0.001, Signal::kJoystick);
+    if (k % 4 == 0) send(frozen, t - 0.001);
+    intake.end_cycle();
+    EXPECT_EQ(intake.inputs().sensor_faults, control::fault::kStaleJoystick) << k;
+  }
+}
+
+TEST(IntakeConfigTest, TimeoutsMustBeFiniteAndPositive) {
+  for (const double bad : {std::numeric_limits<double>::infinity(), std::nan(""), 0.0, -0.05}) {
+    IntakeConfig c;
+    c.timeouts.ari = bad;
+    EXPECT_THROW(ControlIntake{c}, std::invalid_argument);
+    c = IntakeConfig{};
+    c.joystick_timeout = bad;
+    EXPECT_THROW(ControlIntake{c}, std::invalid_argument);
+  }
+  IntakeConfig c;
+  c.timeouts.gst = std::numeric_limits<double>::infinity();
+  try {
+    validate(c);
+    ADD_FAILURE() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("timeouts.gst"), std::string::npos) << e.what();
+  }
+}
+
+// The valve driver's LIFT_VALVE_STATUS while we send commands.
+class ValveFeedbackTest : public ::testing::Test {
+ protected:
+  ControlIntake intake{IntakeConfig{}};
+  std::uint8_t counter = 0;
+  double t = 1.0;
+  // One 5 ms cycle: the status (every 2nd cycle) echoing the counter sent `lag` cycles ago,
+  // in `state`; then our command.
+  std::uint32_t cycle(can::ValveDriverState state = can::ValveDriverState::kActive, int lag = 1,
+                      bool status = true) {
+    t += 0.005;
+    intake.begin_cycle(t, stamp(t), -kEpoch);
+    if (status && std::lround(t / 0.005) % 2 == 0) {
+      can::LiftValveStatus s;
+      s.state = state;
+      s.last_command_counter = static_cast<std::uint8_t>((counter - lag) & 0x0F);
+      can::Frame f = frame_at(t - 0.001);
+      can::encode(s, f);
+      intake.on_can_frame(f);
+    }
+    intake.end_cycle();
+    const std::uint32_t faults = intake.inputs().sensor_faults & control::fault::kValveFeedback;
+    intake.note_valve_command(counter);
+    counter = static_cast<std::uint8_t>((counter + 1) & 0x0F);
+    return faults;
+  }
+  void run(int n, can::ValveDriverState state = can::ValveDriverState::kActive, int lag = 1, bool status = true) {
+    for (int k = 0; k < n; ++k) cycle(state, lag, status);
+  }
+};
+
+TEST_F(ValveFeedbackTest, AFollowingDriverIsNoFaultAndItsStartUpTimeoutIsForgiven) {
+  // The first statuses after we start sending still say timeout (OFF → STANDBY).
+  for (int k = 0; k < 8; ++k) EXPECT_EQ(cycle(can::ValveDriverState::kNeutralTimeout), 0u) << k;
+  for (int k = 0; k < 200; ++k) EXPECT_EQ(cycle(), 0u) << k;
+  EXPECT_GT(intake.counters().valve_status, 90u);
+}
+
+TEST(ValveFeedback, NotSendingASilentDriverIsNoFault) {
+  ControlIntake intake{IntakeConfig{}};
+  for (int k = 1; k <= 100; ++k) {
+    intake.begin_cycle(0.005 * k, stamp(0.005 * k), -kEpoch);
+    intake.end_cycle();
+    EXPECT_EQ(intake.inputs().sensor_faults & control::fault::kValveFeedback, 0u);
+  }
+}
+
+TEST_F(ValveFeedbackTest, SilentRejectingFaultyOrNotFollowingIsAFault) {
+  run(40);
+  EXPECT_EQ(cycle(), 0u);
+  // Silent: stale after the status timeout.
+  int k = 0;
+  while (cycle(can::ValveDriverState::kActive, 1, false) == 0 && k < 100) ++k;
+  EXPECT_NEAR(k * 0.005, SensorTimeouts{}.valve_status, 0.011);
+  run(40);
+  EXPECT_EQ(cycle(), 0u);
+  for (const auto st : {can::ValveDriverState::kNeutralRejected, can::ValveDriverState::kNeutralTimeout,
+                        can::ValveDriverState::kFault}) {
+    run(2, st);
+    EXPECT_NE(cycle(st), 0u) << static_cast<int>(st);
+    run(4);
+    EXPECT_EQ(cycle(), 0u);
+  }
+  // The counter of 12 cycles ago (60 ms > the 40 ms window): the driver is not taking ours.
+  run(8, can::ValveDriverState::kActive, 12);
+  EXPECT_NE(cycle(can::ValveDriverState::kActive, 12), 0u);
+  EXPECT_GT(intake.counters().valve_counter_lag, 2u);
 }
 
 TEST(ControlNode, NoValveFrameInOffAndTheOperatorsDefaultTarget) {

@@ -5,11 +5,13 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <string>
 #include <thread>
 #include <vector>
 
+#include "dozer/control/modes.hpp"
 #include "dozer/control_rt/status_msg.hpp"
 #include "dozer/rt/realtime.hpp"
 
@@ -155,6 +157,7 @@ void fill_health(const HealthView& view,
   for (int b = 0; b < 8; ++b) {
     if ((s.fault_flags & (1U << b)) != 0) faults.emplace_back(kFlags[b]);
   }
+  if ((s.fault_flags & control::fault::kStaleJoystick) != 0) faults.emplace_back("stale joystick");
   h.set_faults(std::move(faults));
   h.set_counter("cycles", static_cast<std::int64_t>(s.cycle));
   h.set_counter("loop_overruns", static_cast<std::int64_t>(s.overruns));
@@ -183,6 +186,21 @@ void fill_health(const HealthView& view,
   h.set_counter("nmea_connects", static_cast<std::int64_t>(rx.nmea_connects));
   h.set_counter("nmea_disconnects", static_cast<std::int64_t>(rx.nmea_disconnects));
   h.set_counter("nmea_connect_failures", static_cast<std::int64_t>(rx.nmea_connect_failures));
+  // Sensor integrity (issue 12): each signal's age [ms] (-1: none yet, or time went backwards),
+  // its refused samples and the cycles it was stale; the valve driver's feedback.
+  for (std::size_t i = 0; i < control_intake::kSignalCount; ++i) {
+    const std::string n = control_intake::name(static_cast<control_intake::Signal>(i));
+    const double age = rx.ages.age[i];
+    h.set_gauge("age_" + n + "_ms", std::isfinite(age) ? age * 1e3 : -1.0);
+    h.set_counter("rejected_" + n, static_cast<std::int64_t>(rx.intake.rejected[i]));
+    h.set_counter("stale_cycles_" + n, static_cast<std::int64_t>(rx.intake.stale[i]));
+  }
+  h.set_counter("can_future_stamps", static_cast<std::int64_t>(rx.intake.future));
+  h.set_counter("nmea_time_repeated", static_cast<std::int64_t>(rx.intake.nmea_time_repeated));
+  h.set_counter("nmea_time_back", static_cast<std::int64_t>(rx.intake.nmea_time_back));
+  h.set_counter("valve_status_frames", static_cast<std::int64_t>(rx.intake.valve_status));
+  h.set_counter("valve_status_bad_state", static_cast<std::int64_t>(rx.intake.valve_bad_state));
+  h.set_counter("valve_status_counter_lag", static_cast<std::int64_t>(rx.intake.valve_counter_lag));
   h.set_counter("valve_frames_sent", static_cast<std::int64_t>(rx.valve_sent));
   h.set_counter("valve_send_failed", static_cast<std::int64_t>(rx.valve_send_failed));
   const DdsIntakeCounters& d = dds.counters();

@@ -22,7 +22,33 @@ std::int64_t clock_ns(clockid_t id) {
   return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
 }
 
+// A timeout: finite and > 0 (YAML's .inf would be "never stale").
+auto timeout() {
+  return config::Check{[](double v) { return std::isfinite(v) && v > 0.0; }, "a timeout must be finite and > 0 [s]"};
+}
+
 }  // namespace
+
+}  // namespace dozer::control_rt
+
+namespace dozer::control_intake {
+void read(const config::Node& n, SensorTimeouts& t) {
+  const auto to = control_rt::timeout();
+  n.get("ari", t.ari, to);
+  n.get("accs", t.accs, to);
+  n.get("ssi", t.ssi, to);
+  n.get("blade_joint", t.blade_joint, to);
+  n.get("hst_pressure", t.hst_pressure, to);
+  n.get("track_speed", t.track_speed, to);
+  n.get("valve_status", t.valve_status, to);
+  n.get("gga", t.gga, to);
+  n.get("gst", t.gst, to);
+  n.get("hdt", t.hdt, to);
+  n.get("valve_counter_window", t.valve_counter_window, to);
+}
+}  // namespace dozer::control_intake
+
+namespace dozer::control_rt {
 
 void read(const config::Node& n, RtConfig& c) {
   n.get("can", c.can);
@@ -31,7 +57,8 @@ void read(const config::Node& n, RtConfig& c) {
   n.get("fifo_priority", c.fifo_priority, config::Range{0, 99});
   n.get("cpu", c.cpu, config::Range{-1, 1023});
   n.get("geoid_separation", c.geoid_separation, config::Range{-200.0, 200.0});
-  n.get("joystick_timeout", c.joystick_timeout, config::positive());
+  n.get("joystick_timeout", c.joystick_timeout, timeout());
+  n.get("timeouts", c.timeouts);
   try {
     validate_nmea(c.nmea);
   } catch (const std::invalid_argument& e) {
@@ -112,6 +139,7 @@ void RtLoop::push_snapshot(const control::ControlOutputs& o,
   s.skipped = skipped;
   to_snapshot(o, s);
   rx_.intake = node_.intake().counters();
+  rx_.ages = node_.intake().ages();
   s.rx = rx_;
   if (!snapshot_q_.try_push(s)) ++rx_.snapshots_dropped;
 }

@@ -82,6 +82,18 @@ void BusEncoder::encode_can(const sensors::SensorOutputs& samples,
     can::encode(j, f);
     send(x.t);
   }
+  // SSI at 10 ms (every other IMU sample): the IMU's tilt from its accelerometers, as a static
+  // inclinometer reports it (roll = atan2(f_y, f_z), pitch positive nose down).
+  for (const auto& x : samples.imu) {
+    if (x.t + 1e-9 < next_ssi_t_) continue;
+    next_ssi_t_ = x.t + kSsiPeriod - 1e-6;
+    can::SlopeSensor ssi;
+    ssi.roll = std::atan2(x.f_V.y(), x.f_V.z());
+    ssi.pitch = std::atan2(-x.f_V.x(), std::hypot(x.f_V.y(), x.f_V.z()));
+    ssi.pitch_rate = x.w_IV_V.y();
+    can::encode(ssi, f);
+    send(x.t);
+  }
 }
 
 void BusEncoder::encode_nmea(const std::vector<sensors::GnssSample>& epochs,

@@ -57,8 +57,8 @@ TEST(BusEncoder, EachSampleBecomesItsDbcFramesThatDecodeBackToTheSample) {
   BusEncoder bus = encoder();
   BusTraffic traffic;
   bus.encode(one_of_each(), traffic);
-  // ARI + ACCS, BLADE_JOINT, TRACK_SPEED, HST_PRESSURE, OPERATOR_JOYSTICK, in that order.
-  ASSERT_EQ(traffic.frames.size(), 6U);
+  // ARI + ACCS, BLADE_JOINT, TRACK_SPEED, HST_PRESSURE, OPERATOR_JOYSTICK, SSI in that order.
+  ASSERT_EQ(traffic.frames.size(), 7U);
   const auto& f = traffic.frames;
 
   const auto ari = can::decode_as<can::AngularRate>(f[0]);
@@ -103,6 +103,15 @@ TEST(BusEncoder, EachSampleBecomesItsDbcFramesThatDecodeBackToTheSample) {
   EXPECT_TRUE(joy->auto_engage);
   EXPECT_FALSE(joy->lever_neutral);
   EXPECT_EQ(joy->counter, 0);
+
+  // SSI: the tilt of f_V = (0.5, −0.25, 9.81): roll atan2(−0.25, 9.81), pitch (nose down +)
+  // atan2(−0.5, |(−0.25, 9.81)|), at 0.002° per bit.
+  const auto ssi = can::decode_as<can::SlopeSensor>(f[6]);
+  ASSERT_TRUE(ssi.has_value());
+  EXPECT_NEAR(ssi->roll, std::atan2(-0.25, 9.81), 0.002 * kDeg);
+  EXPECT_NEAR(ssi->pitch, std::atan2(-0.5, std::hypot(-0.25, 9.81)), 0.002 * kDeg);
+  EXPECT_NEAR(ssi->pitch_rate, -0.02, 0.002 * kDeg);
+  EXPECT_EQ(f[6].stamp_ns, kEpoch + 1'000'000'000);
 }
 
 TEST(BusEncoder, JoystickFramesCarryTheRollingCounterAndCrcTheControlSideChecks) {
@@ -184,10 +193,12 @@ TEST(BusEncoder, TrafficIsAppendedInOrderAndClearEmptiesIt) {
   BusTraffic traffic;
   bus.encode(one_of_each(), traffic);
   bus.encode(one_of_each(), traffic);
-  EXPECT_EQ(traffic.frames.size(), 12U);
+  // The same instant twice: SSI (10 ms) only once.
+  EXPECT_EQ(traffic.frames.size(), 13U);
   EXPECT_EQ(traffic.sentences.size(), 6U);
   EXPECT_EQ(traffic.frames[0].id, can::spec::kAngularRate.id);
-  EXPECT_EQ(traffic.frames[6].id, can::spec::kAngularRate.id);
+  EXPECT_EQ(traffic.frames[6].id, can::spec::kSlopeSensor.id);
+  EXPECT_EQ(traffic.frames[7].id, can::spec::kAngularRate.id);
   traffic.clear();
   EXPECT_TRUE(traffic.frames.empty());
   EXPECT_TRUE(traffic.sentences.empty());

@@ -69,7 +69,9 @@ struct SafetyRxCounters {
 /// Sequence rule: with last accepted counter c, a frame with counter c' is accepted when
 /// (c' − c) mod 16 ∈ [1, max_counter_step]; 0 is a repeat; a larger step is rejected as skipped
 /// but becomes the new reference, so the sender is accepted again from its next frame. The first
-/// frame after construction, reset() or a gap longer than the timeout starts a new sequence.
+/// frame after construction, reset() or a gap longer than the timeout starts a new sequence —
+/// unless after a gap it carries the last accepted counter again (a frozen sender repeating its
+/// last frame is kRepeated, never re-accepted).
 class SafetyRxChecker {
  public:
   explicit SafetyRxChecker(const SafetyRxConfig& config) : config_(config) {}

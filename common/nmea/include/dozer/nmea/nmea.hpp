@@ -25,6 +25,17 @@ namespace dozer::nmea {
 /// accepts up to 128.
 inline constexpr std::size_t kMaxSentenceLength = 128;
 
+/// Physical limits of the numbers a sentence may carry; a finite value outside them is
+/// refused as kBadNumber like one that does not parse (a receiver never reports them).
+namespace limits {
+inline constexpr double kMinAltitude = -1000.0;   ///< [m] MSL (Dead Sea shore −430 m)
+inline constexpr double kMaxAltitude = 20000.0;   ///< [m] MSL (above any ground vehicle)
+inline constexpr double kMaxGeoidSeparation = 200.0;  ///< [m] |N| (EGM96 spans −107 … +86 m)
+inline constexpr double kMaxHdop = 100.0;         ///< [1] (receivers print 99.99 for "none")
+inline constexpr double kMaxDifferentialAge = 9999.0;  ///< [s] the field's 4 digits
+inline constexpr double kMaxSigma = 100000.0;     ///< [m] GST RMS and σ (99999 = "unknown")
+}  // namespace limits
+
 /// Two-letter talker id: GP (GPS), GN (multi-constellation), GL (GLONASS), GA (Galileo),
 /// GB/BD (BeiDou), GQ (QZSS), ... any two upper-case letters are accepted.
 using Talker = std::array<char, 2>;

@@ -66,6 +66,7 @@ struct ControlInputs {
   OperatorInput op;
   PathInput path;
   bool loop_overrun = false;  // the previous cycle overran (from the RT shell)
+  std::uint32_t sensor_faults = 0;  // fault:: bits from the intake's freshness and feedback checks
 };
 
 struct ControlOutputs {

@@ -5,7 +5,8 @@
 //   AUTO_LOADING ──(blade law: ĉ_L ≥ c_Ld or slip ≥ s_0)──▶ AUTO_CARRYING
 //   AUTO_* ──(disengage, or joystick on the blade: at once, disarms)──▶ STANDBY
 //   STANDBY / AUTO_* ──(stale IMU/localization or CAN, localization failed, implausible input,
-//                       dead reckoning too long)──▶ FAULT (latched, disarms)
+//                       dead reckoning too long, the intake's sensor_faults: a stale signal,
+//                       stale joystick, valve driver feedback)──▶ FAULT (latched, disarms)
 //   FAULT ──(conditions clear for fault_clear_time and the operator disengaged)──▶ STANDBY
 // "Armed" is set again when the operator's command reads disengaged: after an override or a
 // fault, automatic control needs a fresh engage. A stale or invalid nominal path is not a
@@ -37,6 +38,7 @@ constexpr std::uint32_t kPathRejected = 16;
 constexpr std::uint32_t kOperatorOverride = 32;
 constexpr std::uint32_t kLoopOverrun = 64;
 constexpr std::uint32_t kValveFeedback = 128;
+constexpr std::uint32_t kStaleJoystick = 2048;
 }  // namespace fault
 
 struct ModeParams {
@@ -80,6 +82,9 @@ struct ModeInputs {
   bool engage = false;     // operator: automatic control requested
   bool carrying = false;   // blade law switched to carrying
   bool loop_overrun = false;
+  // Faults the intake found this cycle (fault:: bits: a stale or refused signal, the valve
+  // driver's feedback; control_intake::ControlIntake::end_cycle): each one trips FAULT.
+  std::uint32_t sensor_faults = 0;
 };
 
 struct ModeOutputs {

@@ -30,6 +30,12 @@
 #include "dozer/rt/periodic.hpp"
 #include "dozer/rt/spsc_queue.hpp"
 
+namespace dozer::control_intake {
+// `rt.timeouts:` (each finite and > 0: `.inf`, NaN, 0 or a negative value is an error naming
+// the file, key and value).
+void read(const config::Node& n, SensorTimeouts& t);
+}  // namespace dozer::control_intake
+
 namespace dozer::control_rt {
 
 // `rt:` section of config/control.yaml.
@@ -43,9 +49,10 @@ struct RtConfig {
   int cpu = -1;                // pin the loop thread to this CPU, -1: no pinning
   geometry::GeodeticOrigin origin;  // WGS84 origin of I: the machine description's (not a key)
   double geoid_separation = 18.0;  // [m] used when a GGA leaves it empty
-  double joystick_timeout = 0.1;   // [s] SafetyRxChecker timeout of OPERATOR_JOYSTICK
+  double joystick_timeout = 0.08;  // [s] SafetyRxChecker timeout of OPERATOR_JOYSTICK (20 ms frames)
+  control_intake::SensorTimeouts timeouts;  // [s] per signal: older is a fault (docs/control.md)
   control_intake::IntakeConfig intake() const {
-    return {origin, geoid_separation, joystick_timeout};
+    return {origin, geoid_separation, joystick_timeout, timeouts};
   }
 };
 void read(const config::Node& n, RtConfig& c);
@@ -59,6 +66,7 @@ using control_intake::PathBuffer;
 // Input and transport counters (monotonic since start).
 struct RxCounters {
   control_intake::IntakeCounters intake;  // frames and sentences as decoded
+  control_intake::SignalAges ages;        // [s] per signal, of the cycle (not a counter)
   std::uint64_t nmea_datagrams = 0;       // datagrams, or stream reads
   std::uint64_t nmea_connects = 0, nmea_disconnects = 0, nmea_connect_failures = 0;  // tcp, serial
   std::uint64_t nmea_bytes = 0;

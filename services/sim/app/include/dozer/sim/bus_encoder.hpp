@@ -45,8 +45,9 @@ struct NmeaSentence {
 };
 
 // Wire traffic in the order the machine sends it: all CAN frames (per sample kind in the order
-// IMU ARI + ACCS, lift joint, track speed, HST pressure, operator joystick; samples oldest
-// first), then the NMEA sentences of the GNSS epochs.
+// IMU ARI + ACCS, lift joint, track speed, HST pressure, operator joystick, SSI (the IMU's
+// tilt, every other IMU sample: 10 ms); samples oldest first), then the NMEA sentences of the
+// GNSS epochs.
 struct BusTraffic {
   std::vector<can::Frame> frames;
   std::vector<NmeaSentence> sentences;
@@ -88,6 +89,8 @@ class BusEncoder {
 
   BusEncoderOptions options_;
   std::uint8_t joystick_counter_ = 0;  // 4-bit rolling counter of OPERATOR_JOYSTICK
+  static constexpr double kSsiPeriod = 0.01;  // [s] SSI every other 5 ms IMU sample
+  double next_ssi_t_ = -1e300;                // [s] plant time of the next SSI frame
 };
 
 }  // namespace dozer::sim
