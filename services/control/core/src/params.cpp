@@ -1,11 +1,14 @@
 #include "dozer/control/params.hpp"
 
+#include <cmath>
+
 #include "dozer/config/eigen.hpp"
 
 namespace dozer::control {
 
 using config::non_negative;
 using config::positive;
+using config::Check;
 using config::Range;
 
 void read(const config::Node& n, LocalizationParams& p) {
@@ -88,12 +91,17 @@ void read(const config::Node& n, PositionControlParams& p) {
 }
 
 void read(const config::Node& n, ModeParams& p) {
-  n.get("max_age_imu", p.max_age_imu, positive());
-  n.get("max_age_can", p.max_age_can, positive());
-  n.get("max_age_path", p.max_age_path, positive());
-  n.get("max_dead_reckoning", p.max_dead_reckoning, non_negative());
+  // Ages and timeouts must be finite: `.inf` would mean "never stale".
+  const auto finite_positive =
+      Check{[](double v) { return std::isfinite(v) && v > 0.0; }, "a timeout must be finite and > 0 [s]"};
+  const auto finite_non_negative =
+      Check{[](double v) { return std::isfinite(v) && v >= 0.0; }, "must be finite and >= 0 [s]"};
+  n.get("max_age_imu", p.max_age_imu, finite_positive);
+  n.get("max_age_can", p.max_age_can, finite_positive);
+  n.get("max_age_path", p.max_age_path, finite_positive);
+  n.get("max_dead_reckoning", p.max_dead_reckoning, finite_non_negative);
   n.get("joystick_threshold", p.joystick_threshold, Range{0.0, 1.0});
-  n.get("fault_clear_time", p.fault_clear_time, non_negative());
+  n.get("fault_clear_time", p.fault_clear_time, finite_non_negative);
   n.get("max_abs_pressure", p.max_abs_pressure, positive());
   n.get("max_abs_wheel_speed", p.max_abs_wheel_speed, positive());
   n.get("beta_margin", p.beta_margin, non_negative());

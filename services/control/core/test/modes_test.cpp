@@ -132,6 +132,32 @@ TEST_F(ModesTest, StaleCanFaults) {
   EXPECT_TRUE(o.fault_flags & fault::kStaleCan);
 }
 
+// The intake's sensor faults (a stale signal, a stale joystick, the valve driver's feedback)
+// trip FAULT in the cycle they arrive, with the valve neutral in that cycle; a stale joystick
+// also keeps OFF from reaching STANDBY.
+TEST_F(ModesTest, IntakeSensorFaultsTripInTheSameCycle) {
+  for (const std::uint32_t f : {fault::kStaleLocalization, fault::kStaleCan, fault::kStaleJoystick,
+                                fault::kValveFeedback}) {
+    SCOPED_TRACE(f);
+    logic = ModeLogic{};
+    engage();
+    ModeInputs in = healthy();
+    in.engage = true;
+    in.sensor_faults = f;
+    const ModeOutputs& o = step(in);
+    EXPECT_EQ(o.mode, Mode::kFault);
+    EXPECT_FALSE(o.auto_active);
+    EXPECT_TRUE(o.disengaged_now);
+    EXPECT_NE(o.fault_flags & f, 0u);
+  }
+  logic = ModeLogic{};
+  ModeInputs in = healthy();
+  in.sensor_faults = fault::kStaleJoystick;
+  EXPECT_EQ(step(in, 10).mode, Mode::kOff);
+  in.sensor_faults = 0;
+  EXPECT_EQ(step(in).mode, Mode::kStandby);
+}
+
 TEST_F(ModesTest, ImplausibleValuesFault) {
   const auto trips = [](auto mutate) {
     ModeLogic fresh;

@@ -11,11 +11,13 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <string>
 #include <thread>
 
 #include "dozer/can/messages.hpp"
 #include "dozer/can/udp_tunnel.hpp"
 #include "dozer/rt/alloc_hook.hpp"
+#include "dozer/config/config.hpp"
 
 namespace dozer::control_rt {
 namespace {
@@ -53,11 +55,26 @@ class Machine {
     b.q_lift = 0.1;
     can::encode(b, f);
     tunnel_.send(f);
+    can::encode(can::SlopeSensor{}, f);
+    tunnel_.send(f);
+    if (n_ % 4 == 0) {  // the joystick node, in detent
+      can::OperatorJoystick j;
+      j.counter = joystick_.next();
+      can::encode(j, f);
+      tunnel_.send(f);
+    }
+    // The valve driver's status, echoing the newest command it accepted.
+    can::LiftValveStatus st;
+    st.state = can::ValveDriverState::kActive;
+    st.last_command_counter = last_counter_;
+    can::encode(st, f);
+    tunnel_.send(f);
     if (++n_ % 20 == 0) send_gnss();
   }
   void send_gnss() {
+    tod_ += 0.1;  // the epoch's time of fix moves on
     nmea::Gga g;
-    g.time_of_day_s = 3600.0;
+    g.time_of_day_s = tod_;
     g.has_position = true;
     g.lat_deg = 61.4981;
     g.lon_deg = 23.7610;
@@ -67,7 +84,7 @@ class Machine {
     g.altitude_msl_m = 102.0;  // + geoid 18 m = the origin's 120 m
     g.geoid_separation_m = 18.0;
     nmea::Gst s;
-    s.time_of_day_s = 3600.0;
+    s.time_of_day_s = tod_;
     s.sigma_lat_m = s.sigma_lon_m = 0.01;
     s.sigma_alt_m = 0.02;
     nmea::Hdt h;
@@ -85,6 +102,7 @@ class Machine {
       if (checker_.check(f, real_now) == can::SafetyVerdict::kAccepted &&
           can::decode(f, last) == can::DecodeStatus::kOk) {
         ++n;
+        last_counter_ = last.counter;
       }
     }
     return n;
@@ -98,6 +116,9 @@ class Machine {
   sockaddr_in to_{};
   std::array<char, 512> buf_{};
   long n_ = 0;
+  double tod_ = 3600.0;             // [s] UTC time of the GNSS epochs
+  can::RollingCounter joystick_;
+  std::uint8_t last_counter_ = 0;   // of the newest accepted LIFT_VALVE_CMD
 };
 
 std::int64_t real_ns() {
@@ -110,6 +131,12 @@ RtConfig test_config() {
   RtConfig c;
   c.can = "udp:" + std::to_string(kLoopCan) + ":" + std::to_string(kPeerCan);
   c.nmea = "udp:" + std::to_string(kNmea);
+  // As relaxed as the mode logic's ages below (the test paces cycles by sleeps).
+  auto& t = c.timeouts;
+  t.ari = t.accs = t.ssi = t.blade_joint = t.hst_pressure = t.track_speed = t.valve_status = 0.5;
+  t.gga = t.gst = t.hdt = 2.0;
+  t.valve_counter_window = 0.07;  // under the counter's 80 ms wrap
+  c.joystick_timeout = 0.5;
   return c;
 }
 
@@ -211,6 +238,29 @@ TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
   EXPECT_FALSE(cmd.enable);
   EXPECT_DOUBLE_EQ(cmd.spool, 0.0);
   EXPECT_EQ(cmd.mode, can::ControlMode::kFault);
+}
+
+// Timeouts are finite and > 0: `.inf` would be "never stale" (issue 12). The error names the key
+// and the value.
+TEST(RtConfig, TimeoutsMustBeFinite) {
+  for (const char* bad : {".inf", "0", "-0.1"}) {
+    for (const char* key : {"joystick_timeout: ", "timeouts: {ari: ", "timeouts: {gga: ", "timeouts: {valve_status: "}) {
+      const std::string k(key);
+      const std::string yaml = k + bad + (k.find('{') != std::string::npos ? "}" : "") + "\n";
+      try {
+        config::load_string<RtConfig>(yaml, "control.yaml");
+        ADD_FAILURE() << yaml << " accepted";
+      } catch (const config::Error& e) {
+        EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("finite"), std::string::npos) << e.what();
+      }
+    }
+  }
+  const auto c = config::load_string<RtConfig>("timeouts: {ari: 0.03, hdt: 0.5}\n");
+  EXPECT_DOUBLE_EQ(c.timeouts.ari, 0.03);
+  EXPECT_DOUBLE_EQ(c.intake().timeouts.hdt, 0.5);
+  EXPECT_THROW(config::load_string<control::ControlParams>("modes:\n  max_age_imu: .inf\n"), config::Error);
+  EXPECT_THROW(config::load_string<control::ControlParams>("modes:\n  max_age_can: .inf\n"), config::Error);
 }
 
 TEST(RtConfig, NmeaDescriptions) {

@@ -53,7 +53,7 @@ struct ModeParams {
   double max_abs_wheel_speed = 20.0;  // [rad/s]
   double beta_margin = 0.05;        // [rad] outside the joint limits by more: implausible
   double max_beta_rate = 1.0;       // [rad/s] |measured β̇| and |Δβ / dt| above this: implausible
-  double max_abs_gyro = 5.0;        // [rad/s]
+  double max_abs_gyro = 3.0;        // [rad/s] (a dozer turns and pitches < 1 rad/s; ARI's full scale is 4.4)
   double max_abs_accel = 60.0;      // [m/s²]
   double beta_min = machine::Linkage{}.beta_min;  // [rad] joint limits (the machine's linkage: apply)
   double beta_max = machine::Linkage{}.beta_max;  // [rad]
