@@ -2,7 +2,7 @@
 // test's network namespace. The `flat` scenario reduced to what control sees: level ground, the
 // machine at rest for 2 s, then accelerating at 0.2 m/s² to 0.4 m/s and driving east (yaw 0 in I).
 // It sends the sensor frames on the CAN tunnel (ARI + ACCS every 5 ms, track speed, HST
-// pressure, blade joint every 10 ms) and GGA/GST/HDT at 10 Hz on UDP, reads LIFT_VALVE_CMD
+// pressure, blade joint, SSI and the valve driver's status every 10 ms, the joystick every 20 ms) and GGA/GST/HDT at 10 Hz on UDP, reads LIFT_VALVE_CMD
 // through a SafetyRxChecker, and on DDS reads VehicleState / ControlStatus and publishes the
 // OperatorCommand. Phases print one line each (the test matches them):
 //   ready after T s: mode=STANDBY localization=OK
@@ -94,6 +94,8 @@ int main() {
   long vs_count = 0, cs_count = 0;
   dozer::can::LiftValveCommand cmd;
   long valve_accepted = 0;
+  double last_valve_t = 0.0;               // [s] wall time of the newest accepted command
+  dozer::can::RollingCounter joystick_counter;
   bool sensors_on = true;
   bool path_sent = false, path_published = false;
   double path_delay_t0 = 0.0;
@@ -131,6 +133,22 @@ int main() {
         b.q_lift = 0.1;
         dozer::can::encode(b, f);
         tunnel.send(f);
+        dozer::can::SlopeSensor ssi;
+        dozer::can::encode(ssi, f);
+        tunnel.send(f);
+        // The valve driver's status: following while commands arrive, neutral-timeout before.
+        dozer::can::LiftValveStatus st;
+        st.state = valve_accepted > 0 && real_s() - last_valve_t < 0.1 ? dozer::can::ValveDriverState::kActive
+                                                                     : dozer::can::ValveDriverState::kNeutralTimeout;
+        st.last_command_counter = cmd.counter;
+        dozer::can::encode(st, f);
+        tunnel.send(f);
+      }
+      if (cycle % 4 == 0) {  // the operator's joystick node, lever in detent
+        dozer::can::OperatorJoystick j;
+        j.counter = joystick_counter.next();
+        dozer::can::encode(j, f);
+        tunnel.send(f);
       }
       if (cycle % 20 == 0) {
         const Eigen::Vector3d ant(plant.x + r_VA.x(), r_VA.y(), r_VA.z());
@@ -164,6 +182,7 @@ int main() {
       if (valve.check(rx, dozer::dds::now_ns()) == dozer::can::SafetyVerdict::kAccepted &&
           dozer::can::decode(rx, cmd) == dozer::can::DecodeStatus::kOk) {
         ++valve_accepted;
+        last_valve_t = real_s();
       }
     }
     while (vs_reader.take(vs)) {
