@@ -86,14 +86,22 @@ void validate(const IntakeConfig& c) {
   check("timeouts.valve_counter_window", c.timeouts.valve_counter_window);
 }
 
+namespace {
+// Validates before any member is built from the values (a non-finite timeout must not reach the
+// checker's integer nanoseconds).
+const IntakeConfig& validated(const IntakeConfig& c) {
+  validate(c);
+  return c;
+}
+}  // namespace
+
 ControlIntake::ControlIntake(const IntakeConfig& c)
-    : frame_(c.origin),
+    : frame_(validated(c).origin),
       geoid_separation_(c.geoid_separation),
       joystick_timeout_(c.joystick_timeout),
       timeouts_(c.timeouts),
       joystick_(can::SafetyRxConfig{can::spec::kOperatorJoystick.id,
                                     static_cast<std::int64_t>(c.joystick_timeout * 1e9), 3}) {
-  validate(c);
   last_.fill(kNever);
   ages_.age.fill(control::ModeInputs::kNoSample);
   sent_at_.fill(kNever);
