@@ -51,7 +51,7 @@ endif()
 
 # The fault tests, one line each (keep in name order).
 dozer_add_fault_test(NAME faults_sensors_test SOURCES sensors_test.cpp TIMEOUT 400)
-dozer_add_fault_test(NAME faults_sensors_values_test SOURCES sensors_test.cpp TIMEOUT 400 LONG)
+dozer_add_fault_test(NAME faults_sensors_values_test SOURCES sensors_test.cpp TIMEOUT 400)
 foreach(t faults_sensors_test faults_sensors_values_test)
   add_dependencies(${t} fault_proxy)
 endforeach()

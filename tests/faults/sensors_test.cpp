@@ -9,9 +9,9 @@
 // loaded 2-core machine (kDetectMargin); the measured figure is recorded (fault_report.hpp).
 //
 // One process set per case (a FAULT is latched until the operator disengages, and the
-// scenario's operator engages once); the cases run in sequence, ~7 s each. Part 1 (this file
-// built with DOZER_SENSORS_PART=1, faults_sensors_test): frame loss, joystick, valve driver;
-// part 2 (faults_sensors_values_test, LONG): bad values and NMEA.
+// scenario's operator engages once); the cases run in sequence, ~3 s each (~40 s a binary).
+// Part 1 (this file built with DOZER_SENSORS_PART=1, faults_sensors_test): frame loss,
+// joystick, valve driver; part 2 (faults_sensors_values_test): bad values and NMEA.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -27,11 +27,12 @@ namespace {
 
 using std::chrono::milliseconds;
 
-// One GNSS epoch (GGA + GST + HDT) at `north_m` north of the configured origin, heading east.
-std::size_t epoch(std::span<char> out, double north_m) {
+// One GNSS epoch (GGA + GST + HDT) at `north_m` north of the configured origin, heading east,
+// at UTC time of fix `tod` [s] (a repeated time is a frozen receiver: refused).
+std::size_t epoch(std::span<char> out, double north_m, double tod = 3600.0) {
   const RtConfig defaults;
   nmea::Gga g;
-  g.time_of_day_s = 3600.0;
+  g.time_of_day_s = tod;
   g.has_position = true;
   g.lat_deg = defaults.origin.lat_deg + north_m / 111'200.0;  // ≈ m per degree of latitude at 61.5°
   g.lon_deg = defaults.origin.lon_deg;
@@ -41,7 +42,7 @@ std::size_t epoch(std::span<char> out, double north_m) {
   g.altitude_msl_m = defaults.origin.h - 18.0;
   g.geoid_separation_m = 18.0;
   nmea::Gst s;
-  s.time_of_day_s = 3600.0;
+  s.time_of_day_s = tod;
   s.sigma_lat_m = s.sigma_lon_m = 0.01;
   s.sigma_alt_m = 0.02;
   nmea::Hdt h;
@@ -168,7 +169,9 @@ TEST(NmeaOverTcp, DecodesAcrossCutReadsCountsBadSentencesReconnectsWithoutAlloca
   server.close_client();
   ASSERT_TRUE(cycle_until(loop, [&] { return loop.counters().nmea_disconnects == 1; }));
   ASSERT_TRUE(cycle_until(loop, [&] { return server.try_accept() && loop.counters().nmea_connects == 2; }));
-  server.send(e);
+  std::array<char, 512> buf2{};
+  const std::size_t n2 = epoch(buf2, 11.12, 3600.1);  // the next epoch
+  server.send(std::string_view(buf2.data(), n2));
   ASSERT_TRUE(cycle_until(loop, [&] { return loop.counters().intake.gga == 2 && loop.counters().intake.hdt == 2; }));
   EXPECT_EQ(rt::allocation_count() - before, 0U) << "the RT loop allocated on the TCP path";
   // The GST of an epoch goes with the next GGA (dozer-sim sends GGA, GST, HDT).
