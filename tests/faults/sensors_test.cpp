@@ -218,6 +218,10 @@ TEST(SensorFaults, ValveDriverFeedbackIsAFault) {
          "drop", kValveFeedback});
   check({"can.corrupt.LIFT_VALVE_CMD", "Valve", "LIFT_VALVE_CMD bit flipped on the way (driver rejects)",
          {"--can-id", kCmd}, "corrupt", kValveFeedback});
+  // Our commands lost on the way: the driver falls to neutral after its command timeout (0.1 s,
+  // config/machine) and reports it (VST_State 2).
+  check({"can.drop.LIFT_VALVE_CMD", "Valve", "LIFT_VALVE_CMD dropped (driver reports neutral-timeout)",
+         {"--can-id", kCmd}, "drop", kValveFeedback});
   check({"can.freeze.LIFT_VALVE_STATUS", "Valve", "LIFT_VALVE_STATUS frozen (last accepted counter stops)",
          {"--can-id", kStatus}, "freeze", kValveFeedback});
 }
