@@ -17,3 +17,7 @@ add_executable(fault_forge_state fault_forge_state.cpp)
 target_link_libraries(fault_forge_state PRIVATE dozer::dds dozer::idl)
 set_target_properties(fault_forge_state PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 dozer_warnings(fault_forge_state)
+
+add_executable(fault_proxy fault_proxy.cpp)
+target_link_libraries(fault_proxy PRIVATE dozer::can)
+dozer_warnings(fault_proxy)

@@ -160,6 +160,7 @@ ModeInputs ControlStep::mode_inputs(const ControlInputs& in, int n_imu, const Ed
   mi.age_operator = age(in.t, in.op.t_stamp);
   mi.carrying = blade_.output().subtask == Subtask::kCarrying;
   mi.loop_overrun = in.loop_overrun;
+  mi.sensor_faults = in.sensor_faults;
   return mi;
 }
 

@@ -52,6 +52,7 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
   const bool auto_mode = before == Mode::kAutoLoading || before == Mode::kAutoCarrying;
   if (auto_mode && dead_reckoning_ > p_.max_dead_reckoning) now |= fault::kStaleLocalization;
   if (in.age_can > p_.max_age_can) now |= fault::kStaleCan;
+  now |= in.sensor_faults;
   // The rate-of-change check compares with the previous cycle only when both were fresh.
   const bool can_fresh = in.age_can <= p_.max_age_can;
   const bool rate_check = have_previous_ && can_fresh;
@@ -70,7 +71,8 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
   const bool obstacle = in.obstacle_distance <= p_.obstacle_stop_distance ||
                         (obstacle_signal_seen_ && !(in.age_obstacle <= p_.obstacle_max_blind));
   if (obstacle) info |= fault::kObstacle;
-  const std::uint32_t tripping = now & (fault::kStaleLocalization | fault::kStaleCan | fault::kImplausibleInput);
+  const std::uint32_t tripping = now & (fault::kStaleLocalization | fault::kStaleCan | fault::kImplausibleInput |
+                                        fault::kStaleJoystick | fault::kValveFeedback);
   const bool joystick = std::abs(in.sensors.joystick) > p_.joystick_threshold;
   // The operator: live while its newest accepted command is younger than the timeout (and not
   // stamped ahead beyond the tolerance); a lost operator's engage counts as a disengage.
@@ -84,7 +86,8 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
   switch (before) {
     case Mode::kOff:
       disarm();  // an engage before control had its sensors is not taken later
-      if (loc_alive && (now & (fault::kStaleCan | fault::kImplausibleInput)) == 0 && in.age_imu <= p_.max_age_imu) {
+      if (loc_alive && (now & (fault::kStaleCan | fault::kImplausibleInput | fault::kStaleJoystick)) == 0 &&
+          in.age_imu <= p_.max_age_imu) {
         mode = Mode::kStandby;
       }
       break;

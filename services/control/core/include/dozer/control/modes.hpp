@@ -5,7 +5,8 @@
 //   AUTO_LOADING ──(blade law: ĉ_L ≥ c_Ld or slip ≥ s_0)──▶ AUTO_CARRYING
 //   AUTO_* ──(disengage, or joystick on the blade: at once, in the same cycle)──▶ STANDBY
 //   STANDBY / AUTO_* ──(stale IMU/localization or CAN, localization failed, implausible input,
-//                       dead reckoning too long)──▶ FAULT (latched)
+//                       dead reckoning too long, the intake's sensor_faults: a stale signal,
+//                       stale joystick, valve driver feedback)──▶ FAULT (latched)
 //   AUTO_* ──(obstacle within obstacle_stop_distance ahead of the edge, or the obstacle signal
 //             older than obstacle_max_blind once one was seen: at once, disarms)──▶ STANDBY
 //             with FAULT_OBSTACLE latched until the next engage (docs/control.md §Obstacle rule)
@@ -50,9 +51,10 @@ constexpr std::uint32_t kPathRejected = 16;
 constexpr std::uint32_t kOperatorOverride = 32;
 constexpr std::uint32_t kLoopOverrun = 64;
 constexpr std::uint32_t kValveFeedback = 128;
-constexpr std::uint32_t kObstacle = 1024;
 constexpr std::uint32_t kOperatorLost = 256;  // operator heartbeat older than operator_timeout in AUTO
 constexpr std::uint32_t kNonFinite = 512;     // non-finite reference or valve command in AUTO
+constexpr std::uint32_t kObstacle = 1024;     // obstacle near, or its signal lost, in AUTO
+constexpr std::uint32_t kStaleJoystick = 2048;  // OPERATOR_JOYSTICK not accepted within its timeout
 }  // namespace fault
 
 struct ModeParams {
@@ -78,7 +80,7 @@ struct ModeParams {
   double max_abs_wheel_speed = 20.0;  // [rad/s]
   double beta_margin = 0.05;        // [rad] outside the joint limits by more: implausible
   double max_beta_rate = 1.0;       // [rad/s] |measured β̇| and |Δβ / dt| above this: implausible
-  double max_abs_gyro = 5.0;        // [rad/s]
+  double max_abs_gyro = 3.0;        // [rad/s] (a dozer turns and pitches < 1 rad/s; ARI's full scale is 4.4)
   double max_abs_accel = 60.0;      // [m/s²]
   double beta_min = machine::Linkage{}.beta_min;  // [rad] joint limits (the machine's linkage: apply)
   double beta_max = machine::Linkage{}.beta_max;  // [rad]
@@ -113,6 +115,9 @@ struct ModeInputs {
   // (0 when already reached; kNoSample: none reported).
   double obstacle_distance = kNoSample;
   double age_obstacle = kNoSample;  // [s] since the newest obstacle signal (path message)
+  // Faults the intake found this cycle (fault:: bits: a stale or refused signal, the valve
+  // driver's feedback; control_intake::ControlIntake::end_cycle): each one trips FAULT.
+  std::uint32_t sensor_faults = 0;
 };
 
 struct ModeOutputs {
