@@ -192,15 +192,21 @@ class ShellImpl {
     for (const auto& f : health_.faults_) {
       if (h.faults().size() < 32) h.faults().push_back(f.substr(0, 128));
     }
+    namespace hc = dozer_msgs::msg::Health_Constants;
+    if (!overflow_logged_ && (health_.counters_.size() > hc::MAX_COUNTERS || health_.gauges_.size() > hc::MAX_GAUGES)) {
+      overflow_logged_ = true;  // a service that outgrows the type must not lose counters silently
+      spdlog::error("health: {} counters / {} gauges set, the Health type holds {} / {}: the rest are not published",
+                    health_.counters_.size(), health_.gauges_.size(), hc::MAX_COUNTERS, hc::MAX_GAUGES);
+    }
     for (const auto& [name, value] : health_.counters_) {
-      if (h.counters().size() >= 64) break;
+      if (h.counters().size() >= hc::MAX_COUNTERS) break;
       dozer_msgs::msg::Counter c;
       c.name(name.substr(0, 48));
       c.value(value);
       h.counters().push_back(c);
     }
     for (const auto& [name, value] : health_.gauges_) {
-      if (h.gauges().size() >= 64) break;
+      if (h.gauges().size() >= hc::MAX_GAUGES) break;
       dozer_msgs::msg::Gauge g;
       g.name(name.substr(0, 48));
       g.value(value);
@@ -263,6 +269,7 @@ class ShellImpl {
   dds::Writer<dozer_msgs::msg::HealthPubSubType> writer_;
   dds::Reader<dozer_msgs::msg::HealthPubSubType> reader_;
   int64_t start_ns_;
+  bool overflow_logged_ = false;
   std::string host_;
   std::vector<std::string> shell_faults_;
 };
