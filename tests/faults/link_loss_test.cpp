@@ -43,6 +43,7 @@ constexpr std::uint32_t kStalePath = 8;  // ControlStatus_Constants FAULT_STALE_
 constexpr std::uint32_t kObstacle = 1024;  // FAULT_OBSTACLE (also: the obstacle signal lost)
 constexpr double kPathDeadline = 1.5;    // [s] config/control.yaml modes.max_age_path
 constexpr double kFitPeriod = 1.0;       // [s] config/mapping.yaml path period
+constexpr double kObstacleBlind = 5.0;   // [s] config/control.yaml modes.obstacle_max_blind
 
 struct Status {
   Clock::time_point arrived;
@@ -349,8 +350,10 @@ TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
     c.note = "4 s after the link returned: " + std::string(reengaged ? "re-engaged by itself" : "still not AUTO");
     faults::record(c);
     ASSERT_TRUE(left) << "control stayed in AUTO through a 7 s cut: nothing watched the blade's path";
-    EXPECT_GE(seconds(left->arrived - cut3), 4.0) << "left AUTO before the obstacle signal's blind time";
-    EXPECT_LE(seconds(left->arrived - cut3), 6.5);
+    // The blind time counts from the newest path's fit (up to one fit period before the cut).
+    EXPECT_GE(seconds(left->arrived - cut3), kObstacleBlind - kFitPeriod - 0.5)
+        << "left AUTO before the obstacle signal's blind time";
+    EXPECT_LE(seconds(left->arrived - cut3), kObstacleBlind + 1.5);
     EXPECT_TRUE(flagged);
     EXPECT_FALSE(reengaged) << "control re-engaged by itself after the link returned";
     (void)restored3;
