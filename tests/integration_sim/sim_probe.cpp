@@ -152,6 +152,9 @@ int main(int argc, char** argv) {
         can::Acceleration m;
         st = can::decode(f, m);
         if (st == can::DecodeStatus::kOk && (m.f_z < 8.0 || m.f_z > 11.5)) ++decode_errors;
+      } else if (f.id == can::spec::kSlopeSensor.id) {
+        can::SlopeSensor m;
+        st = can::decode(f, m);
       } else if (f.id == can::spec::kBladeJoint.id) {
         can::BladeJoint m;
         st = can::decode(f, m);
@@ -222,6 +225,7 @@ int main(int argc, char** argv) {
   gga.print("gga", false);
   stream(can::spec::kAngularRate).print("angular_rate", false);
   stream(can::spec::kAcceleration).print("acceleration", false);
+  stream(can::spec::kSlopeSensor).print("slope", false);
   stream(can::spec::kBladeJoint).print("blade_joint", false);
   stream(can::spec::kTrackSpeed).print("track_speed", false);
   stream(can::spec::kHstPressure).print("hst_pressure", false);

@@ -93,7 +93,7 @@ TEST(DozerSim, StreamsArriveAtTheirRatesDecodeAndValveCommandsAreTakenOrRejected
   const JsonValue& streams = *summary->find("streams");
   const std::pair<const char*, double> expected[] = {
       {"lidar", 20.0},        {"gga", 10.0},          {"angular_rate", 200.0}, {"acceleration", 200.0},
-      {"blade_joint", 100.0}, {"track_speed", 100.0}, {"hst_pressure", 100.0}, {"joystick", 50.0},
+      {"slope", 100.0},       {"blade_joint", 100.0}, {"track_speed", 100.0}, {"hst_pressure", 100.0}, {"joystick", 50.0},
       {"valve_status", 100.0}};
   for (const auto& [name, rate] : expected) {
     const JsonValue* s = streams.find(name);
