@@ -141,8 +141,10 @@ int main() {
         tunnel.send(f);
         // The valve driver's status: following while commands arrive, neutral-timeout before.
         dozer::can::LiftValveStatus st;
-        st.state = valve_accepted > 0 && real_s() - last_valve_t < 0.1 ? dozer::can::ValveDriverState::kActive
-                                                                     : dozer::can::ValveDriverState::kNeutralTimeout;
+        // (Judged on the newest accepted command's time, not on valve_accepted: the engage phase
+        // restarts that count, and a driver does not report a timeout because a test counts.)
+        st.state = last_valve_t > 0.0 && real_s() - last_valve_t < 0.1 ? dozer::can::ValveDriverState::kActive
+                                                                        : dozer::can::ValveDriverState::kNeutralTimeout;
         st.last_command_counter = cmd.counter;
         dozer::can::encode(st, f);
         tunnel.send(f);
