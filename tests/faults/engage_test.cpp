@@ -22,6 +22,7 @@
 #include "dozer_itest.hpp"
 #include "fault_report.hpp"
 #include "json.hpp"
+#include "spy_json.hpp"
 
 namespace dozer::itest {
 namespace {
@@ -31,11 +32,6 @@ using std::chrono::milliseconds;
 using faults::FaultCase;
 
 constexpr std::uint32_t kOperatorLost = 256;
-
-double number(const JsonValue& v, std::string_view key) {
-  const JsonValue* x = v.find(key);
-  return x == nullptr ? std::nan("") : x->number;
-}
 
 // A ControlStatus sample as the spy printed it, with the time its line arrived.
 struct Status {
@@ -62,13 +58,6 @@ std::vector<Status> statuses(const Process& spy, Clock::time_point after) {
     out.push_back(s);
   }
   return out;
-}
-
-bool is_auto(int mode) { return mode == 2 || mode == 3; }
-
-std::string mode_name(int m) {
-  static const char* k[] = {"OFF", "STANDBY", "AUTO_LOADING", "AUTO_CARRYING", "FAULT"};
-  return m >= 0 && m <= 4 ? k[m] : "?";
 }
 
 double ms(Clock::duration d) { return std::chrono::duration<double, std::milli>(d).count(); }

@@ -23,6 +23,7 @@
 #include "dozer_itest.hpp"
 #include "fault_report.hpp"
 #include "json.hpp"
+#include "spy_json.hpp"
 
 namespace dozer::itest {
 namespace {
@@ -55,18 +56,6 @@ const Case kFlood[] = {
      "200 MapTiles declaring 1024x1024 cells, a disengage 0.2 s into the flood"},
 };
 
-double num(const JsonValue& v, const char* key) {
-  const JsonValue* x = v.find(key);
-  return x == nullptr ? std::nan("") : x->number;
-}
-bool flag(const JsonValue& v, const char* key) {
-  const JsonValue* x = v.find(key);
-  return x != nullptr && x->boolean;
-}
-const char* mode_name(int m) {
-  static const char* kNames[] = {"OFF", "STANDBY", "AUTO_LOADING", "AUTO_CARRYING", "FAULT"};
-  return m >= 0 && m < 5 ? kNames[m] : "?";
-}
 
 // dozer-mapping, dozer-control and dozer-sim (flat, engaged) in namespace `name`; runs `cases`
 // in order with fault_forge_map, then SIGTERMs control (recorded as `term_id`).
@@ -131,10 +120,10 @@ void run_cases(const char* name,
       continue;
     }
     const JsonValue& r = *result;
-    const double gap = num(r, "health_gap_s");
+    const double gap = number(r, "health_gap_s");
     fc.detected = flag(r, "detected");
-    fc.t_detect_ms = fc.detected ? num(r, "t_detect_ms") : faults::kNotApplicable;
-    fc.mode = mode_name(static_cast<int>(num(r, "mode_end")));
+    fc.t_detect_ms = fc.detected ? number(r, "t_detect_ms") : faults::kNotApplicable;
+    fc.mode = mode_name(static_cast<int>(number(r, "mode_end")));
     fc.hang = gap > 3.0;
     hung = hung || fc.hang;
     const bool flood = std::string(c.name) == "tile_flood";
@@ -148,22 +137,22 @@ void run_cases(const char* name,
     std::snprintf(note, sizeof note,
                   "%s; rejected %g, edge moved %.3f m, z_G moved %.3f m, valve 0 in AUTO %.2f s, "
                   "Health gap %.2f s",
-                  reasons != nullptr ? reasons->string.c_str() : "", num(r, "rejected"),
-                  num(r, "dz_edge_max"), num(r, "dz_G_max"), num(r, "zero_valve_auto_s"), gap);
+                  reasons != nullptr ? reasons->string.c_str() : "", number(r, "rejected"),
+                  number(r, "dz_edge_max"), number(r, "dz_G_max"), number(r, "zero_valve_auto_s"), gap);
     fc.note = note;
     if (flood) {
-      const double latency = num(r, "t_left_auto_ms") - num(r, "t_disengage_ms");
+      const double latency = number(r, "t_left_auto_ms") - number(r, "t_disengage_ms");
       fc.note += "; disengage processed after " +
                  (flag(r, "left_auto") ? std::to_string(static_cast<int>(latency)) + " ms"
                                        : std::string("never"));
-      fc.t_neutral_ms = flag(r, "left_auto") ? num(r, "t_left_auto_ms") : faults::kNotApplicable;
+      fc.t_neutral_ms = flag(r, "left_auto") ? number(r, "t_left_auto_ms") : faults::kNotApplicable;
       EXPECT_TRUE(flag(r, "left_auto"))
           << "the disengage sent during the flood was never processed";
       EXPECT_LT(latency, 1000.0) << "disengage during the flood took " << latency << " ms";
       // The flood was taken in slices (max_tiles_per_wake), the wait-set serving the rest between.
-      EXPECT_GE(num(r, "wakes_deferred"), 1.0) << "the tile reader was drained in one wake-up";
+      EXPECT_GE(number(r, "wakes_deferred"), 1.0) << "the tile reader was drained in one wake-up";
       fc.note +=
-          ", " + std::to_string(static_cast<int>(num(r, "wakes_deferred"))) + " wake-ups deferred";
+          ", " + std::to_string(static_cast<int>(number(r, "wakes_deferred"))) + " wake-ups deferred";
     } else {
       EXPECT_FALSE(flag(r, "left_auto")) << "control left AUTO because of a forged input";
       EXPECT_FALSE(flag(r, "faulted"));
@@ -172,13 +161,13 @@ void run_cases(const char* name,
     faults::record(fc);
     EXPECT_TRUE(fc.detected) << "forgery not rejected/counted";
     EXPECT_FALSE(fc.hang) << "Health stopped for " << gap << " s";
-    EXPECT_LT(num(r, "dz_edge_max"), 0.25) << "the blade moved with the forgery";
-    EXPECT_LT(num(r, "dz_G_max"), 0.3) << "the forged path reached the feedforward";
-    EXPECT_LT(num(r, "zero_valve_auto_s"), 0.5) << "valve held at exactly 0 while AUTO";
+    EXPECT_LT(number(r, "dz_edge_max"), 0.25) << "the blade moved with the forgery";
+    EXPECT_LT(number(r, "dz_G_max"), 0.3) << "the forged path reached the feedforward";
+    EXPECT_LT(number(r, "zero_valve_auto_s"), 0.5) << "valve held at exactly 0 while AUTO";
     EXPECT_FALSE(flag(r, "nonfinite")) << "non-finite reference or command in ControlStatus";
     if (std::string(c.name) == "tile_epoch_max") {
-      EXPECT_GE(num(r, "mirrored_after"), num(r, "mirrored_before")) << "genuine tiles dropped";
-      EXPECT_LE(num(r, "genuine_tiles_rejected"), 1.0)
+      EXPECT_GE(number(r, "mirrored_after"), number(r, "mirrored_before")) << "genuine tiles dropped";
+      EXPECT_LE(number(r, "genuine_tiles_rejected"), 1.0)
           << "genuine tiles rejected after the forged epoch";
     }
   }
@@ -209,20 +198,20 @@ void run_cases(const char* name,
       // From the kill: the tool started after the restart; its t_detect counts from its own start.
       const double tool_start_ms =
           std::chrono::duration<double, std::milli>(tool.started() - killed).count();
-      fc.t_detect_ms = fc.detected ? tool_start_ms + num(r, "t_detect_ms") : faults::kNotApplicable;
-      fc.mode = mode_name(static_cast<int>(num(r, "mode_end")));
-      fc.hang = num(r, "health_gap_s") > 3.0;
+      fc.t_detect_ms = fc.detected ? tool_start_ms + number(r, "t_detect_ms") : faults::kNotApplicable;
+      fc.mode = mode_name(static_cast<int>(number(r, "mode_end")));
+      fc.hang = number(r, "health_gap_s") > 3.0;
       fc.operator_sees = "log \"map tiles: mapping writer pinned\", Health map_writer_changes +1";
       char note[256];
       std::snprintf(note, sizeof note,
                     "new writer pinned %.1f s after the kill (lease 3 s); mirrored tiles %g → %g",
-                    fc.t_detect_ms * 1e-3, num(r, "mirrored_before"), num(r, "mirrored_after"));
+                    fc.t_detect_ms * 1e-3, number(r, "mirrored_before"), number(r, "mirrored_after"));
       fc.note = note;
       EXPECT_TRUE(fc.detected) << "the restarted mapping never took over the mirror";
       EXPECT_LT(fc.t_detect_ms, 15000.0);
       EXPECT_FALSE(flag(r, "faulted"));
       EXPECT_FALSE(flag(r, "left_auto")) << "control left AUTO on a mapping restart";
-      EXPECT_GE(num(r, "mirrored_after"), num(r, "mirrored_before"))
+      EXPECT_GE(number(r, "mirrored_after"), number(r, "mirrored_before"))
           << "the restart lost mirrored tiles";
       EXPECT_FALSE(fc.hang);
     } else {

@@ -31,6 +31,7 @@
 #include "dozer_itest.hpp"
 #include "fault_report.hpp"
 #include "json.hpp"
+#include "spy_json.hpp"
 
 namespace dozer::itest {
 namespace {
@@ -52,13 +53,6 @@ struct Status {
   bool feedforward = false;
 };
 
-const JsonValue* data_of(const JsonValue& v) { return v.find("data") != nullptr ? v.find("data") : &v; }
-
-double number(const JsonValue& v, std::string_view key) {
-  const JsonValue* x = v.find(key);
-  return x == nullptr ? std::nan("") : x->number;
-}
-
 // ControlStatus samples the spy printed so far, with the time each line arrived.
 std::vector<Status> statuses(const Process& spy) {
   std::vector<Status> out;
@@ -66,7 +60,7 @@ std::vector<Status> statuses(const Process& spy) {
     if (line.stream != Stream::kStdout || line.text.empty()) continue;
     const auto v = parse_json(line.text);
     if (!v) continue;
-    const JsonValue& d = *data_of(*v);
+    const JsonValue& d = sample_data(*v);
     const JsonValue* ff = d.find("feedforward_active");
     out.push_back({line.arrived, static_cast<int>(number(d, "mode")), static_cast<std::uint32_t>(number(d, "fault_flags")),
                    ff != nullptr && ff->boolean});
@@ -81,7 +75,7 @@ double health_counter(const Process& spy, const std::string& service, std::strin
     if (line.stream != Stream::kStdout || line.text.find(service) == std::string::npos) continue;
     const auto v = parse_json(line.text);
     if (!v) continue;
-    const JsonValue& d = *data_of(*v);
+    const JsonValue& d = sample_data(*v);
     const JsonValue* svc = d.find("service");
     const JsonValue* list = d.find("counters");
     if (svc == nullptr || svc->string != service || list == nullptr) continue;
@@ -92,8 +86,6 @@ double health_counter(const Process& spy, const std::string& service, std::strin
   }
   return value;
 }
-
-bool is_auto(int mode) { return mode == 2 || mode == 3; }
 
 // Waits (bounded) until the newest ControlStatus satisfies `pred`; the sample, or nullopt.
 template <typename Pred>
@@ -175,10 +167,6 @@ Window window(const std::vector<Status>& all, Clock::time_point from, Clock::tim
   w.rate_hz = span > 0.0 ? static_cast<double>(w.samples) / span : 0.0;
   w.feedforward_share = w.samples > 0 ? static_cast<double>(ff) / static_cast<double>(w.samples) : 0.0;
   return w;
-}
-
-double ms_between(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
 TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {

@@ -40,6 +40,7 @@
 #include "dozer_itest.hpp"
 #include "fault_report.hpp"
 #include "json.hpp"
+#include "spy_json.hpp"
 
 namespace dozer::itest {
 namespace {
@@ -77,21 +78,6 @@ class Tmpfs {
  private:
   fs::path dir_;
 };
-
-double number(const JsonValue& v, std::string_view key) {
-  const JsonValue* x = v.find(key);
-  return x == nullptr ? std::nan("") : x->number;
-}
-
-double named(const JsonValue& health, std::string_view list, std::string_view name) {
-  const JsonValue* l = health.find(list);
-  if (l == nullptr) return std::nan("");
-  for (const auto& e : l->array) {
-    const JsonValue* n = e.find("name");
-    if (n != nullptr && n->string == name) return number(e, "value");
-  }
-  return std::nan("");
-}
 
 std::string faults_of(const JsonValue& health) {
   std::string out;
@@ -188,10 +174,6 @@ double newest_t_ref(const std::vector<StoredTile>& tiles) {
 
 double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
-double ms_between(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
 // Threads of `pid` by scheduling policy (field 41 of /proc/<pid>/task/<tid>/stat; 1 = FIFO).

@@ -24,6 +24,7 @@
 #include "dozer_itest.hpp"
 #include "fault_report.hpp"
 #include "json.hpp"
+#include "spy_json.hpp"
 
 namespace dozer::itest {
 namespace {
@@ -38,15 +39,6 @@ constexpr double kFaceX = 19.75;               // [m] obstacle.yaml: centre x 20
 constexpr double kLidarAheadOfV = 0.8;         // [m] dh13k mounts.lidar p_VS_V.x
 constexpr double kLayerRange = 15.0;           // [m] config/mapping.yaml obstacle.max_range
 
-const JsonValue* data_of(const JsonValue& v) {
-  return v.find("data") != nullptr ? v.find("data") : &v;
-}
-
-double number(const JsonValue* v, std::string_view key) {
-  const JsonValue* x = v != nullptr ? v->find(key) : nullptr;
-  return x == nullptr ? std::nan("") : x->number;
-}
-
 // header.stamp of a sample [s].
 double stamp_of(const JsonValue& d) {
   const JsonValue* h = d.find("header");
@@ -58,7 +50,7 @@ std::vector<JsonValue> samples(const Process& spy) {
   std::vector<JsonValue> out;
   for (const auto& line : spy.lines()) {
     if (line.stream != Stream::kStdout || line.text.empty()) continue;
-    if (auto v = parse_json(line.text)) out.push_back(*data_of(*v));
+    if (auto v = parse_json(line.text)) out.push_back(sample_data(*v));
   }
   return out;
 }

@@ -1,6 +1,7 @@
 # Integration tests: real dozer processes over DDS, each test inside private network namespaces
 # it creates (needs root and iproute2). See docs/testing.md.
-add_library(dozer_itest_harness STATIC harness/process.cpp harness/netns.cpp harness/json.cpp)
+add_library(dozer_itest_harness STATIC harness/process.cpp harness/netns.cpp harness/json.cpp
+            harness/spy_json.cpp)
 target_include_directories(dozer_itest_harness PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/harness)
 target_link_libraries(dozer_itest_harness PUBLIC GTest::gtest Threads::Threads)
 dozer_warnings(dozer_itest_harness)

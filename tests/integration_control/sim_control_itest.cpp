@@ -15,6 +15,7 @@
 
 #include "dozer_itest.hpp"
 #include "json.hpp"
+#include "spy_json.hpp"
 
 namespace dozer::itest {
 namespace {
@@ -29,33 +30,10 @@ std::string slurp(const fs::path& p) {
   return s.str();
 }
 
-// The sample of a dozer-spy JSON line (under "data").
-const JsonValue* data_of(const JsonValue& v) { return v.find("data") != nullptr ? v.find("data") : &v; }
-
-double number(const JsonValue& v, std::string_view key) {
-  const JsonValue* x = v.find(key);
-  return x == nullptr ? std::nan("") : x->number;
-}
-
-// A named entry of Health.counters or Health.gauges, NaN when absent.
-double named(const JsonValue& health, std::string_view list, std::string_view name) {
-  const JsonValue* l = health.find(list);
-  if (l == nullptr) return std::nan("");
-  for (const auto& e : l->array) {
-    const JsonValue* n = e.find("name");
-    if (n != nullptr && n->string == name) return number(e, "value");
-  }
-  return std::nan("");
-}
-
 // Parsed "data" of every JSON line on the spy's stdout.
 std::vector<JsonValue> samples(const Process& spy) {
   std::vector<JsonValue> out;
-  for (const auto& line : spy.lines()) {
-    if (line.stream != Stream::kStdout || line.text.empty()) continue;
-    auto v = parse_json(line.text);
-    if (v) out.push_back(*data_of(*v));
-  }
+  for (auto& s : spy_samples(spy)) out.push_back(std::move(s.data));
   return out;
 }
 
