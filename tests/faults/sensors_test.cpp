@@ -162,7 +162,7 @@ void check(const Spec& c) {
   r.t_detect_ms = o.t_detect_ms;
   r.t_neutral_ms = o.t_neutral_ms;
   r.mode = o.mode;
-  r.operator_sees = o.detected ? "ControlStatus FAULT, flags " + flag_words(o.flags) + "; Health ERROR"
+  r.operator_sees = o.detected ? "ControlStatus mode FAULT, fault_flags " + flag_words(o.flags)
                                : "nothing: AUTO continues";
   r.map_lost = "n/a";
   r.note = o.same_frame ? "valve neutral in the detecting cycle" : "";
@@ -201,6 +201,11 @@ TEST(SensorFaults, CanFrameLossIsAFaultWithinTheGoal) {
   check(can_drop("BLADE_JOINT", kBlade, kStaleCan));
   check(can_drop("HST_PRESSURE", kHst, kStaleCan));
   check(can_drop("TRACK_SPEED", kTrack, kStaleCan));
+  // A link that starts holding frames: the stream pauses for the delay, then runs late. The
+  // pause is what the receiver can see (frames are stamped on arrival; a constant latency is not
+  // detectable without sender stamps: docs/reliability.md "Known limits").
+  check({"can.delay.ARI", "CAN sensors", "ARI frames delayed by 200 ms (the stream pauses, then runs late)",
+         {"--can-id", kAri}, "delay:200ms", kStaleLocalization});
 }
 
 // (Old joystick frames replayed between the live ones are refused by the counter check and the
@@ -259,6 +264,8 @@ TEST(SensorFaults, NmeaLossFreezeAndBadNumbersAreFaults) {
          kStaleLocalization, kNmeaGoal});
   check({"nmea.nan.GST", "NMEA", "GST RMS 'nan'", {"--nmea", "GST"}, "nan", kStaleLocalization, kNmeaGoal});
   check({"nmea.huge.HDT", "NMEA", "HDT heading 1e50 deg", {"--nmea", "HDT"}, "huge", kStaleLocalization, kNmeaGoal});
+  check({"nmea.delay.GGA", "NMEA", "GGA sentences delayed by 500 ms (the stream pauses, then runs late)",
+         {"--nmea", "GGA"}, "delay:500ms", kStaleLocalization, kNmeaGoal});
 }
 
 #endif
