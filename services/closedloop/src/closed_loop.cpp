@@ -384,7 +384,11 @@ class InProcessLoop {
       snapshot_.cycle = static_cast<std::uint64_t>(cycle_);
       snapshot_.real_ns = stamp_ns(t);
       control_rt::to_msg(snapshot_, ++state_seq_, state_msg_);
-      if (mapping::pose_usable(state_msg_)) step.state = mapping::from_msg(state_msg_);
+      // dozer-mapping's pose gate (LOC_OK, finite, bounded covariance); no future check here:
+      // the in-process stamps are the plant's clock, not a receiver's.
+      if (mapping::gate_pose(state_msg_, mapping_cfg_.mapping.pose, std::nan("")) == mapping::PoseVerdict::kOk) {
+        step.state = mapping::from_msg(state_msg_);
+      }
     }
     step.clouds.swap(bus_.clouds);
     if (t + 1e-9 >= next_tiles_) {

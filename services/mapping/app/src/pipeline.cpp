@@ -91,10 +91,6 @@ PoseVerdict gate_pose(const dozer_msgs::msg::VehicleState& m, const PoseParams& 
   return PoseVerdict::kOk;
 }
 
-bool pose_usable(const dozer_msgs::msg::VehicleState& m) {
-  return m.localization_status() != dozer_msgs::msg::VehicleState_Constants::LOC_UNINITIALIZED;
-}
-
 MappingPipeline::MappingPipeline(const MappingParams& params, FilterBackend backend, FileTileStore* store)
     : p_(params),
       backend_(backend),

@@ -171,8 +171,5 @@ VehicleSample from_msg(const dozer_msgs::msg::VehicleState& msg);
 // The pose gate: whether a vehicle state may place lidar points (kOk) or why not. `now` as in
 // MappingPipeline::offer_state. Never kOutOfOrder (that is the history's verdict).
 PoseVerdict gate_pose(const dozer_msgs::msg::VehicleState& msg, const PoseParams& p, double now);
-// The in-process loop's (services/closedloop) older, weaker test: the localization has
-// initialized (LOC_UNINITIALIZED states carry no pose). dozer-mapping uses gate_pose.
-bool pose_usable(const dozer_msgs::msg::VehicleState& msg);
 
 }  // namespace dozer::mapping
