@@ -48,7 +48,7 @@ class ControlApp {
         health_(ctx.health),
         supervisor_(ctx.supervisor),
         loop_(cfg_.rt, cfg_.control),
-        dds_(cfg_.map_check, cfg_.control),
+        dds_(cfg_.map_check),
         vehicle_(ctx.participant, "rt/dozer/state/vehicle", "vehicle_state"),
         status_(ctx.participant, "rt/dozer/control/status", "control_status"),
         operator_(ctx.participant, cfg_.control, dozer::dds::now_ns(), loop_.operator_queue()),

@@ -249,7 +249,7 @@ class InProcessLoop {
         runner_(inputs_, runner_options(o, control_cfg_), &bus_),
         epoch_ns_(runner_.options().epoch_ns),
         node_(control_cfg_.rt.intake(), control_cfg_.control),
-        dds_(control_cfg_.map_check, control_cfg_.control),
+        dds_(control_cfg_.map_check),
         gate_(control_cfg_.control, runner_.stamp_ns(0.0)),
         mapper_(mapping_cfg_.mapping,
                 mapping_cfg_.intake.filter == "fast" ? mapping::FilterBackend::kFast

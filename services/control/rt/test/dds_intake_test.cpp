@@ -65,7 +65,7 @@ dozer_msgs::msg::NominalPath flat_path(double z0) {
 }
 
 struct DdsIntakeTest : ::testing::Test {
-  DdsIntakeTest() : intake(MapCheckParams{}, control::ControlParams{}) {
+  DdsIntakeTest() : intake(MapCheckParams{}) {
     intake.set_writer_alive([this](const WriterId& w) { return alive.count(w.guid) > 0; });
     alive.insert(kMappingTiles.guid);
     alive.insert(kForger.guid);

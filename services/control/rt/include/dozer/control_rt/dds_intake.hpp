@@ -22,7 +22,6 @@
 #include <cstdint>
 #include <functional>
 
-#include "dozer/control/params.hpp"
 #include "dozer/control_intake/node.hpp"
 #include "dozer/control_rt/map_mirror.hpp"
 #include "dozer_msgs/msg/MapTile.h"
@@ -65,8 +64,7 @@ struct PathResult {
 
 class DdsIntake {
  public:
-  DdsIntake(const MapCheckParams& map_check, const control::ControlParams& params)
-      : mirror_(map_check), params_(params) {}
+  explicit DdsIntake(const MapCheckParams& map_check) : mirror_(map_check) {}
 
   // Tells whether a writer is still matched and alive (default: always).
   void set_writer_alive(std::function<bool(const WriterId&)> alive) { alive_ = std::move(alive); }
@@ -100,7 +98,6 @@ class DdsIntake {
   void count(PathReject r);
 
   MapMirror mirror_;
-  control::ControlParams params_;
   PathBuffer path_;
   DdsIntakeCounters counters_;
   std::function<bool(const WriterId&)> alive_;
