@@ -39,6 +39,7 @@ std::unique_ptr<Transport> open_transport(std::string_view description,
     UdpTunnelOptions o;
     o.bind_port = parse_port(rest.substr(0, colon), description);
     o.peer_port = parse_port(rest.substr(colon + 1), description);
+    o.only_from_peer = true;  // a service takes frames from its configured peer only
     return std::make_unique<UdpTunnel>(o);
   }
   throw std::invalid_argument("CAN transport '" + std::string(description) +

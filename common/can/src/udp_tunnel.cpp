@@ -228,7 +228,8 @@ bool UdpTunnel::receive(Frame& frame) {
       return false;
     }
     ++stats_.datagrams_received;
-    if (options_.only_from_peer && ntohs(from.sin_port) != options_.peer_port) {
+    if (options_.only_from_peer &&
+        (ntohs(from.sin_port) != options_.peer_port || from.sin_addr.s_addr != htonl(INADDR_LOOPBACK))) {
       ++stats_.rejected_datagrams;
       ++stats_.rejected_foreign_sender;
       continue;

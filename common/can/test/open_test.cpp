@@ -6,6 +6,7 @@
 
 #include <stdexcept>
 #include <system_error>
+#include <vector>
 
 #include "dozer/can/messages.hpp"
 #include "dozer/can/udp_tunnel.hpp"
@@ -25,6 +26,33 @@ TEST(OpenTransport, UdpDescriptionMakesAWorkingTunnel) {
   Frame in;
   ASSERT_TRUE(peer.receive(in));
   EXPECT_NEAR(decode_as<BladeJoint>(in)->q_lift, 0.5, 5e-5);
+}
+
+// Issue 13 item 3: the tunnel a service opens from its config takes frames from its configured
+// peer only; another local program sending to its port is dropped and counted, never decoded.
+TEST(OpenTransport, UdpTunnelTakesFramesFromItsPeerOnly) {
+  UdpTunnel peer({0, 0});
+  UdpTunnel stranger({0, 0});
+  auto t = open_transport("udp:0:" + std::to_string(peer.local_port()));
+  auto* tunnel = dynamic_cast<UdpTunnel*>(t.get());
+  ASSERT_NE(tunnel, nullptr);
+  peer.set_peer_port(tunnel->local_port());
+  stranger.set_peer_port(tunnel->local_port());
+  Frame f;
+  encode(BladeJoint{-0.25, 0.0}, f);
+  ASSERT_EQ(stranger.send(f), SendStatus::kOk);
+  encode(BladeJoint{0.5, 0.0}, f);
+  ASSERT_EQ(peer.send(f), SendStatus::kOk);
+  std::vector<Frame> got;
+  Frame in;
+  for (int spins = 0; spins < 50 && t->stats().datagrams_received < 2; ++spins) {
+    pollfd p{t->fd(), POLLIN, 0};
+    ::poll(&p, 1, 100);
+    while (t->receive(in)) got.push_back(in);
+  }
+  ASSERT_EQ(got.size(), 1u) << "the stranger's frame was taken";
+  EXPECT_NEAR(decode_as<BladeJoint>(got[0])->q_lift, 0.5, 5e-5);
+  EXPECT_EQ(t->stats().rejected_foreign_sender, 1u);
 }
 
 TEST(OpenTransport, SocketCanFailsLoudlyHere) {

@@ -207,6 +207,8 @@ void fill_health(const HealthView& view,
   h.set_counter("valve_status_counter_lag", static_cast<std::int64_t>(rx.intake.valve_counter_lag));
   h.set_counter("valve_frames_sent", static_cast<std::int64_t>(rx.valve_sent));
   h.set_counter("valve_send_failed", static_cast<std::int64_t>(rx.valve_send_failed));
+  h.set_counter("can_rejected_datagrams", static_cast<std::int64_t>(rx.can_rejected_datagrams));
+  h.set_counter("can_rejected_foreign_sender", static_cast<std::int64_t>(rx.can_rejected_foreign_sender));
   const DdsIntakeCounters& d = dds.counters();
   auto set = [&h](const char* name, std::uint64_t v) {
     h.set_counter(name, static_cast<std::int64_t>(v));

@@ -140,6 +140,8 @@ void RtLoop::push_snapshot(const control::ControlOutputs& o,
   to_snapshot(o, s);
   rx_.intake = node_.intake().counters();
   rx_.ages = node_.intake().ages();
+  rx_.can_rejected_datagrams = can_->stats().rejected_datagrams;
+  rx_.can_rejected_foreign_sender = can_->stats().rejected_foreign_sender;
   s.rx = rx_;
   if (!snapshot_q_.try_push(s)) ++rx_.snapshots_dropped;
 }

@@ -72,7 +72,8 @@ struct UdpTunnelOptions {
   /// true: received frames keep the sender's stamp; false (default): stamp_ns is the local
   /// receive time (CLOCK_REALTIME), as SocketCAN stamps frames.
   bool keep_sender_stamp = false;
-  /// true: datagrams from any loopback port other than peer_port are rejected and counted.
+  /// true: datagrams from any sender but 127.0.0.1:peer_port are rejected and counted
+  /// (rejected_foreign_sender). open_transport() sets it: services take their configured peer only.
   bool only_from_peer = false;
 };
 

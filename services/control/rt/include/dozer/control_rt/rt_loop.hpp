@@ -72,6 +72,9 @@ struct RxCounters {
   std::uint64_t nmea_bytes = 0;
   std::uint64_t valve_sent = 0, valve_send_failed = 0;
   std::uint64_t paths_taken = 0, operator_taken = 0, snapshots_dropped = 0;
+  // The CAN transport's refusals (UDP tunnel: malformed datagrams, and datagrams from a sender
+  // other than the configured peer, dropped before decoding).
+  std::uint64_t can_rejected_datagrams = 0, can_rejected_foreign_sender = 0;
 };
 
 // One cycle as the publisher thread sees it. Plain data (SpscQueue needs trivially copyable).
