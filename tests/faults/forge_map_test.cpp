@@ -149,8 +149,10 @@ void run_cases(const char* name,
       EXPECT_TRUE(flag(r, "left_auto"))
           << "the disengage sent during the flood was never processed";
       EXPECT_LT(latency, 1000.0) << "disengage during the flood took " << latency << " ms";
-      // The flood was taken in slices (max_tiles_per_wake), the wait-set serving the rest between.
-      EXPECT_GE(number(r, "wakes_deferred"), 1.0) << "the tile reader was drained in one wake-up";
+      // Whether the flood is taken in slices (max_tiles_per_wake) depends on how many samples
+      // pile up before the wait-set wakes: when it keeps up, no wake-up is deferred. So the
+      // count is recorded, not asserted (a clean-clone CI run saw 0 while the disengage took
+      // 18 ms); what must hold is the outcome above: the disengage and Health get through.
       fc.note +=
           ", " + std::to_string(static_cast<int>(number(r, "wakes_deferred"))) + " wake-ups deferred";
     } else {
