@@ -35,9 +35,7 @@
 namespace dozer::closedloop {
 namespace {
 
-double seconds(const builtin_interfaces::msg::Time& t) {
-  return t.sec() + 1e-9 * t.nanosec();
-}
+using dds::to_seconds;
 
 // The in-memory transports: what dozer-sim would put on the CAN tunnel, the NMEA socket and the
 // DDS lidar and operator topics during one runner step, in the same encodings.
@@ -332,7 +330,7 @@ class InProcessLoop {
   }
   std::int64_t stamp_ns(double t) const { return runner_.stamp_ns(t); }
   double loop_time(const builtin_interfaces::msg::Time& stamp) const {
-    return seconds(stamp) - static_cast<double>(epoch_ns_) * 1e-9;
+    return to_seconds(stamp) - static_cast<double>(epoch_ns_) * 1e-9;
   }
 
   // dozer-control's cycle: operator and path from the DDS side, the step's frames and sentences
@@ -412,7 +410,7 @@ class InProcessLoop {
     while (!pending_clouds_.empty()) {
       const auto& stamp = pending_clouds_.front().header().stamp();
       const bool waited = s.t - loop_time(stamp) >= mapping_cfg_.intake.pose_wait;
-      if (!mapper_.covers(seconds(stamp)) && !waited) break;
+      if (!mapper_.covers(to_seconds(stamp)) && !waited) break;
       mapper_.integrate(pending_clouds_.front());
       pending_clouds_.pop_front();
       ++lidar_frames_;

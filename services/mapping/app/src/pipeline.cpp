@@ -1,3 +1,4 @@
+#include "dozer/dds/time.hpp"
 #include "dozer/mapping/pipeline.hpp"
 
 #include <algorithm>
@@ -23,13 +24,13 @@ builtin_interfaces::msg::Time to_time(double t) {
   return m;
 }
 
-double seconds(const builtin_interfaces::msg::Time& t) { return t.sec() + 1e-9 * t.nanosec(); }
+using dds::to_seconds;
 
 }  // namespace
 
 VehicleSample from_msg(const dozer_msgs::msg::VehicleState& m) {
   VehicleSample s;
-  s.t = seconds(m.header().stamp());
+  s.t = to_seconds(m.header().stamp());
   const auto& pv = m.pose_IV();
   s.p_IV_I = {pv.position().x(), pv.position().y(), pv.position().z()};
   s.q_IV = Eigen::Quaterniond(pv.orientation().w(), pv.orientation().x(), pv.orientation().y(), pv.orientation().z());
@@ -87,7 +88,7 @@ PoseVerdict gate_pose(const dozer_msgs::msg::VehicleState& m, const PoseParams& 
     const double v = m.pose_covariance()[7 * i];  // diagonal (i, i)
     if (v < 0.0 || v > (i < 3 ? pos2 : att2)) return PoseVerdict::kCovariance;
   }
-  if (std::isfinite(now) && seconds(m.header().stamp()) - now > p.max_future) return PoseVerdict::kFuture;
+  if (std::isfinite(now) && to_seconds(m.header().stamp()) - now > p.max_future) return PoseVerdict::kFuture;
   return PoseVerdict::kOk;
 }
 

@@ -26,6 +26,9 @@ inline int64_t to_ns(const builtin_interfaces::msg::Time& t) {
   return static_cast<int64_t>(t.sec()) * 1'000'000'000 + static_cast<int64_t>(t.nanosec());
 }
 
+// [s] since the Unix epoch, as a double (for ages and differences, not for exact stamps).
+inline double to_seconds(const builtin_interfaces::msg::Time& t) { return t.sec() + 1e-9 * t.nanosec(); }
+
 // Wall-clock now [ns since the Unix epoch]; for shells only, cores take time as input.
 inline int64_t now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
