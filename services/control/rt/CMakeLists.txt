@@ -4,7 +4,7 @@
 dozer_add_library(
   NAME control_rt
   SOURCES src/rt_loop.cpp src/map_mirror.cpp src/nmea_source.cpp src/dds_intake.cpp src/status_msg.cpp src/config.cpp src/publisher.cpp
-          src/writers.cpp src/operator_thread.cpp
+          src/writers.cpp src/operator_thread.cpp src/reference_readers.cpp
   DEPS dozer::control_intake dozer::control_core dozer::rt dozer::can dozer::nmea dozer::maptile_msg dozer::spline_msg
        dozer::config dozer::idl dozer::service dozer::dds dozer::machine_config dozer::geometry
   TESTS test/map_mirror_test.cpp test/dds_intake_test.cpp

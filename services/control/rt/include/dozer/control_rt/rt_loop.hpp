@@ -104,6 +104,7 @@ struct Snapshot {
 
 class RtLoop {
  public:
+  using PathQueue = rt::SpscQueue<PathBuffer, 4>;
   // Opens the CAN transport and the NMEA socket (throws with the reason), allocates everything.
   RtLoop(const RtConfig& rt, const control::ControlParams& params);
   ~RtLoop();
@@ -112,7 +113,7 @@ class RtLoop {
 
   // DDS side (one producer thread each) and publisher side (one consumer thread).
   rt::SpscQueue<OperatorSample, 8>& operator_queue() { return operator_q_; }
-  rt::SpscQueue<PathBuffer, 4>& path_queue() { return path_q_; }
+  PathQueue& path_queue() { return path_q_; }
   rt::SpscQueue<Snapshot, 256>& snapshot_queue() { return snapshot_q_; }
 
   // One cycle at `mono_ns` (CLOCK_MONOTONIC). jitter/compute/overruns go into the snapshot.
@@ -151,7 +152,7 @@ class RtLoop {
   std::unique_ptr<NmeaSource> nmea_;
   std::array<char, 2048> nmea_buf_{};
   rt::SpscQueue<OperatorSample, 8> operator_q_;
-  rt::SpscQueue<PathBuffer, 4> path_q_;
+  PathQueue path_q_;
   rt::SpscQueue<Snapshot, 256> snapshot_q_;
   PathBuffer path_in_;    // scratch for draining
   OperatorSample op_in_;  // scratch for draining
