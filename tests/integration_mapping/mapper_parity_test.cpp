@@ -100,9 +100,8 @@ constexpr double kConfidenceTol = 1e-5;
 const std::string kLoopback = source_path("deploy/fastdds/loopback.xml");
 const std::string kOverlay = source_path("tests/integration_mapping/parity_overlay.yaml");
 
-double seconds_of(const builtin_interfaces::msg::Time& t) { return t.sec() + 1e-9 * t.nanosec(); }
-double stamp_of(const PointCloud2& m) { return seconds_of(m.header().stamp()); }
-double stamp_of(const VehicleState& m) { return seconds_of(m.header().stamp()); }
+double stamp_of(const PointCloud2& m) { return dozer::dds::to_seconds(m.header().stamp()); }
+double stamp_of(const VehicleState& m) { return dozer::dds::to_seconds(m.header().stamp()); }
 
 struct Recording {
   std::vector<VehicleState> states;  // every 10 ms
@@ -323,7 +322,7 @@ void compare_tiles(const MapTile& got, const MapTile& want, unsigned codes_per_o
   EXPECT_EQ(got.origin_y(), want.origin_y()) << what;
   EXPECT_EQ(got.resolution(), want.resolution()) << what;
   EXPECT_EQ(got.map_epoch(), want.map_epoch()) << what;
-  EXPECT_NEAR(seconds_of(got.stamp()), seconds_of(want.stamp()), kTileStampTol) << what;
+  EXPECT_NEAR(dozer::dds::to_seconds(got.stamp()), dozer::dds::to_seconds(want.stamp()), kTileStampTol) << what;
   for (std::size_t i = 0; i < b.cells(); ++i) {
     const bool ga = !std::isnan(a.z[i]);
     const bool gb = !std::isnan(b.z[i]);
@@ -426,8 +425,8 @@ TEST(MapperParity, InProcessPipelineAndDozerMappingGiveTheSameTilesAndPaths) {
   // previous path).
   auto fits_on_final = [&] {
     return std::count_if(link.received_paths.begin(), link.received_paths.end(), [&](const NominalPath& p) {
-      return std::fabs(seconds_of(p.header().stamp()) - last_state) < kStampTol &&
-             std::fabs(seconds_of(p.newest_lidar_stamp()) - last_frame) < kStampTol;
+      return std::fabs(dozer::dds::to_seconds(p.header().stamp()) - last_state) < kStampTol &&
+             std::fabs(dozer::dds::to_seconds(p.newest_lidar_stamp()) - last_frame) < kStampTol;
     });
   };
   ASSERT_TRUE(wait_until(
@@ -463,8 +462,8 @@ TEST(MapperParity, InProcessPipelineAndDozerMappingGiveTheSameTilesAndPaths) {
   for (std::size_t k = 0; k < paths.size(); ++k) {
     const NominalPath& got = paths[k];
     ASSERT_EQ(got.seq(), k + 1) << "a path was not received, or a fit that was not published took a sequence number";
-    const double t_state = seconds_of(got.header().stamp());
-    const double t_frame = seconds_of(got.newest_lidar_stamp());
+    const double t_state = dozer::dds::to_seconds(got.header().stamp());
+    const double t_frame = dozer::dds::to_seconds(got.newest_lidar_stamp());
     for (; rf < n_frames && stamp_of(rec.frames[rf]) <= t_frame + kStampTol; ++rf) {
       add_states_to(std::min(t_state, stamp_of(rec.frames[rf]) + mapping::MappingPipeline::kFrameSpan + kStateLead));
       ASSERT_TRUE(replay.covers(stamp_of(rec.frames[rf]))) << "frame " << rf;
@@ -500,7 +499,7 @@ TEST(MapperParity, InProcessPipelineAndDozerMappingGiveTheSameTilesAndPaths) {
         return std::all_of(mine.begin(), mine.end(), [&](const MapTile& m) {
           const auto it = link.latest_tile.find(mapping::TileKey{m.tile_ix(), m.tile_iy()});
           return it != link.latest_tile.end() &&
-                 std::fabs(seconds_of(it->second.stamp()) - seconds_of(m.stamp())) < 1e-3;
+                 std::fabs(dozer::dds::to_seconds(it->second.stamp()) - dozer::dds::to_seconds(m.stamp())) < 1e-3;
         });
       },
       10000ms);

@@ -5,7 +5,7 @@
 dozer_add_library(
   NAME control_intake
   SOURCES src/intake.cpp src/node.cpp src/operator_gate.cpp
-  DEPS dozer::control_core dozer::geometry dozer::can dozer::nmea dozer::spline_msg dozer::idl
+  DEPS dozer::control_core dozer::geometry dozer::can dozer::nmea dozer::spline_msg dozer::idl dozer::dds
   TESTS test/intake_test.cpp test/operator_gate_test.cpp
   TEST_DEPS dozer::rt_alloc_hook
 )

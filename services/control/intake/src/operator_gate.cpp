@@ -2,12 +2,11 @@
 
 #include <cmath>
 
+#include "dozer/dds/time.hpp"
+
 namespace dozer::control_intake {
 namespace {
-std::int64_t stamp_ns(const dozer_msgs::msg::OperatorCommand& m) {
-  return static_cast<std::int64_t>(m.stamp().sec()) * 1'000'000'000 +
-         static_cast<std::int64_t>(m.stamp().nanosec());
-}
+std::int64_t stamp_ns(const dozer_msgs::msg::OperatorCommand& m) { return dds::to_ns(m.stamp()); }
 std::int64_t to_ns(double s) { return static_cast<std::int64_t>(std::llround(s * 1e9)); }
 }  // namespace
 

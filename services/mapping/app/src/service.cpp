@@ -262,7 +262,7 @@ struct MappingService::Impl {
       bool integrated = false;
       if (frame) {
         // Wait (bounded) until the vehicle states cover the frame's end.
-        const double stamp = frame->header().stamp().sec() + 1e-9 * frame->header().stamp().nanosec();
+        const double stamp = dds::to_seconds(frame->header().stamp());
         if (pipeline.covers(stamp) || SteadyClock::now() - frame_since >= seconds(cfg.intake.pose_wait)) {
           const auto t0 = SteadyClock::now();
           const std::string why = pipeline.integrate(*frame);
