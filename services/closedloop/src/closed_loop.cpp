@@ -24,6 +24,7 @@
 #include "dozer/control_rt/dds_intake.hpp"
 #include "dozer/dds/time.hpp"
 #include "dozer/control_rt/status_msg.hpp"
+#include "dozer/closedloop/status_record.hpp"
 #include "dozer/machine/machine_config.hpp"
 #include "dozer/mapping/machine_model.hpp"
 #include "dozer/mapping/pipeline.hpp"
@@ -525,29 +526,18 @@ class InProcessLoop {
   // Records every 20 ms.
   void record(double t, const control::ControlOutputs& out) {
     if (cycle_ % 4 != 3) return;
+    // The fields dozer-control publishes, through the message it publishes them in.
+    control_rt::to_snapshot(out, status_snapshot_);
+    status_snapshot_.cycle = static_cast<std::uint64_t>(cycle_);
+    status_snapshot_.real_ns = stamp_ns(t);
+    control_rt::to_msg(status_snapshot_, 0, static_cast<std::int64_t>(compute_us_ * 1e3), status_msg_);
     ControlRecord r;
+    from_status(status_msg_, r);
     r.t = t;
     r.distance = runner_.plant().state().distance;
-    r.mode = static_cast<int>(out.mode);
-    r.subtask = static_cast<int>(out.subtask);
     r.engaged = node_.operator_sample().op.engage;
-    r.c_L_raw = out.c_L_raw;
-    r.c_L_filtered = out.c_L_filtered;
-    r.alpha = out.alpha;
-    r.c_Ld = out.c_Ld;
-    r.slip_left = out.slip_left;
-    r.slip_right = out.slip_right;
-    r.z_d = out.z_d;
-    r.zdot_d = out.zdot_d;
-    r.z_G = out.z_G;
-    r.dzG_ds = out.dzG_ds;
-    r.z_edge = out.z_edge;
     r.z_edge_true = runner_.plant().state().p_IE_I.z();
     r.spool_true = runner_.plant().state().spool;
-    r.valve = out.send_valve ? out.valve : 0.0;
-    r.feedforward_active = out.feedforward_active;
-    r.faults = out.fault_flags;
-    r.compute_us = compute_us_;
     r.path_age = path_t_ ? t - *path_t_ : 0.0;
     res_.series.rows.push_back(r);
     files_.record(r);
@@ -600,6 +590,8 @@ class InProcessLoop {
   std::uint64_t lidar_frames_ = 0;                            // integrated (worker)
   std::vector<mapping::TileKey> evicted_;
   control_rt::Snapshot snapshot_;
+  control_rt::Snapshot status_snapshot_;  // record(): the ControlStatus of the recorded cycle
+  dozer_msgs::msg::ControlStatus status_msg_;
   std::uint64_t state_seq_ = 0;
   // The path control takes next, and the lidar frames it includes.
   control_intake::PathBuffer path_;

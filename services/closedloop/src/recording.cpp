@@ -1,5 +1,7 @@
 #include "dozer/closedloop/recording.hpp"
 
+#include "dozer/closedloop/status_record.hpp"
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -428,23 +430,14 @@ void load_live(RunRecording& rec) {
     s.cycle = static_cast<std::uint64_t>(num("cycle"));
     ControlRecord& r = s.r;
     r.t = to_t(stamp_ns(member(member(d, "header", status_file, line), "stamp", status_file, line), status_file, line));
-    r.mode = static_cast<int>(num("mode"));
-    r.subtask = static_cast<int>(num("subtask"));
-    r.c_L_raw = num("c_L_raw");
-    r.c_L_filtered = num("c_L_filtered");
-    r.alpha = num("alpha");
-    r.c_Ld = num("c_Ld");
-    r.slip_left = num("slip_left");
-    r.slip_right = num("slip_right");
-    r.z_d = num("z_d");
-    r.zdot_d = num("zdot_d");
-    r.z_G = num("z_G");
-    r.dzG_ds = num("dzG_ds");
-    r.z_edge = num("z_edge");
-    r.valve = num("valve_command");
-    r.feedforward_active = num("feedforward_active") != 0.0;
-    r.faults = static_cast<std::uint32_t>(num("fault_flags"));
-    r.compute_us = num("loop_compute_us");
+    for_each_status_field([&](const char* name, auto member, auto) {
+      using T = std::remove_reference_t<decltype(r.*member)>;
+      if constexpr (std::is_same_v<T, bool>) {
+        r.*member = num(name) != 0.0;
+      } else {
+        r.*member = static_cast<T>(num(name));
+      }
+    });
     s.overruns = num("loop_overruns");
     st.push_back(s);
   }
