@@ -9,9 +9,13 @@ cd "$(dirname "$0")/../.."
 build=${1:-build}
 out=${2:-out/results}
 mkdir -p "$out"
+# Progress on stderr (run k of n, elapsed), so the Markdown on stdout stays clean.
+n=6 k=0 t0=$SECONDS
 for s in gentle undulating uphill; do
   for ff in on off; do
+    k=$((k + 1))
     dir="$out/$s-ff-$ff"
+    printf 'results: run %d of %d: %s, feedforward %s (elapsed %d s)\n' "$k" "$n" "$s" "$ff" $((SECONDS - t0)) >&2
     "$build/bin/dozer-sim" --in-process --scenario "config/scenarios/$s.yaml" --feedforward "$ff" --out "$dir" \
       > "$dir.log" 2>&1 || { echo "results: $s ff $ff failed (see $dir.log)" >&2; exit 1; }
     if [ -x "$build/bin/dozer-report" ]; then
@@ -19,6 +23,7 @@ for s in gentle undulating uphill; do
     fi
   done
 done
+printf 'results: %d runs in %d s; table follows\n' "$n" $((SECONDS - t0)) >&2
 python3 - "$out" <<'PY'
 import json, os, sys
 out = sys.argv[1]

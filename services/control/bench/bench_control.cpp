@@ -79,8 +79,9 @@ void BM_ControlStep(benchmark::State& state) {
   state.counters["p99_ns"] = p99;
   state.counters["p99_budget_pct"] = 100.0 * p99 / kBudgetNs;
   state.counters["auto"] = step.output().mode == Mode::kAutoLoading || step.output().mode == Mode::kAutoCarrying;
-  std::printf("ControlStep: p50 %.0f ns, p99 %.0f ns = %.3f %% of the 5 ms budget (goal p99 <= 20000 ns, 0.4 %%)\n",
-              p50, p99, 100.0 * p99 / kBudgetNs);
+  // The sentence on stderr: stdout carries only the reporter's format (--benchmark_format).
+  std::fprintf(stderr, "ControlStep: p50 %.0f ns, p99 %.0f ns = %.3f %% of the 5 ms budget (goal p99 <= 20000 ns, 0.4 %%)\n",
+               p50, p99, 100.0 * p99 / kBudgetNs);
 }
 BENCHMARK(BM_ControlStep)->Unit(benchmark::kNanosecond)->Iterations(20000);
 

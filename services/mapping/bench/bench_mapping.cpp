@@ -21,6 +21,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <numbers>
 #include <random>
 #include <string>
@@ -281,27 +282,37 @@ BENCHMARK(ElevationMap_TileEncodeV2);
 void ElevationMap_TileDecodeV2(benchmark::State& state) { tile_decode(state, {.version = 2}); }
 BENCHMARK(ElevationMap_TileDecodeV2);
 
-// Console output as usual, plus the points/s of each run kept for the ratio.
-class RatioReporter : public benchmark::ConsoleReporter {
+// Google Benchmark's own display reporter (console, json or csv as --benchmark_format asks),
+// with the points/s of each run kept for the ratio; --benchmark_out works as usual.
+class RatioReporter : public benchmark::BenchmarkReporter {
  public:
+  RatioReporter() : display_(benchmark::CreateDefaultDisplayReporter()) {}
+  bool ReportContext(const Context& context) override {
+    display_->SetOutputStream(&GetOutputStream());
+    display_->SetErrorStream(&GetErrorStream());
+    return display_->ReportContext(context);
+  }
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
       const auto it = r.counters.find("items_per_second");
       if (it != r.counters.end()) rate_[r.benchmark_name()] = it->second.value;
     }
-    ConsoleReporter::ReportRuns(runs);
+    display_->ReportRuns(runs);
   }
+  void Finalize() override { display_->Finalize(); }
+  // The ratios on stderr: stdout carries only the reporter's format (json stays parseable).
   void print_ratios() const {
     for (const char* n : {"2590", "131072"}) {
       const auto a = rate_.find(std::string("ElevationMap_Frame/") + n);
       const auto b = rate_.find(std::string("OctoMap_InsertPointCloud/") + n);
       if (a == rate_.end() || b == rate_.end() || b->second <= 0.0) continue;
-      std::printf("ratio ElevationMap/OctoMap at %s points/frame: %.1f× (%.2f M points/s vs %.3f M points/s)\n",
-                  n, a->second / b->second, a->second * 1e-6, b->second * 1e-6);
+      std::fprintf(stderr, "ratio ElevationMap/OctoMap at %s points/frame: %.1f× (%.2f M points/s vs %.3f M points/s)\n",
+                   n, a->second / b->second, a->second * 1e-6, b->second * 1e-6);
     }
   }
 
  private:
+  std::unique_ptr<benchmark::BenchmarkReporter> display_;
   std::map<std::string, double> rate_;
 };
 
