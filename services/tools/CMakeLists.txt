@@ -7,7 +7,14 @@ dozer_add_library(NAME spy
   TESTS test/cdr_json_test.cpp test/type_object_test.cpp
   TEST_DEPS dozer::idl)
 
-dozer_add_executable(NAME dozer-spy SOURCES src/main.cpp DEPS dozer::spy CLI11::CLI11 COMPONENT tools)
+# dozer-spy metrics: Health as Prometheus text (compiled-in Health type; the decoding of other
+# topics stays generic).
+dozer_add_library(NAME spy_metrics
+  SOURCES src/metrics.cpp
+  DEPS dozer::spy dozer::dds dozer::idl
+  TESTS test/metrics_test.cpp)
+
+dozer_add_executable(NAME dozer-spy SOURCES src/main.cpp DEPS dozer::spy dozer::spy_metrics CLI11::CLI11 COMPONENT tools)
 
 # A real publisher of every dozer type, run as a separate process by spy_echo_test so the spy's
 # process has no compiled-in knowledge of the types it decodes.

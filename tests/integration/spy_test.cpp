@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <iostream>
+#include <regex>
+#include <thread>
 #include <set>
 
 #include "dozer_itest.hpp"
@@ -68,6 +70,36 @@ TEST_F(Spy, EchoPrintsHealthOfBothServicesAsJsonLines) {
   }
   EXPECT_EQ(samples, 8);
   EXPECT_EQ(services, (std::set<std::string>{"dozer-control", "dozer-mapping"}));
+}
+
+TEST_F(Spy, MetricsServesBothServicesHealthInPrometheusText) {
+  Process spy("spy", {binary("dozer-spy"), "metrics", "--listen", "127.0.0.1:9464", "--duration", "20"},
+              in_namespace(ns_));
+  ASSERT_TRUE(spy.wait_for_line(std::regex("http://127.0.0.1:9464/metrics"), milliseconds(5000)))
+      << spy.text();
+  // Scraped from inside the namespace, as a Prometheus on the same computer would; Health is
+  // 2 Hz, so within 3 s both services are in the table.
+  std::this_thread::sleep_for(milliseconds(3000));
+  Process scrape("scrape",
+                 {"python3", "-c",
+                  "import urllib.request, sys; r = urllib.request.urlopen('http://127.0.0.1:9464/metrics', timeout=5); "
+                  "sys.stdout.write(r.headers['Content-Type'] + '\\n' + r.read().decode())"},
+                 in_namespace(ns_));
+  const auto st = scrape.wait_exit(milliseconds(10000));
+  ASSERT_TRUE(st.has_value());
+  EXPECT_TRUE(st->exited && st->exit_code == 0) << st->describe() << scrape.text();
+  scrape.wait_drained(milliseconds(1000));
+  const std::string out = scrape.text(Stream::kStdout);
+  EXPECT_NE(out.find("text/plain; version=0.0.4"), std::string::npos) << out;
+  for (const char* service : {"dozer-mapping", "dozer-control"}) {
+    EXPECT_TRUE(std::regex_search(out, std::regex(std::string("dozer_up\\{service=\"") + service + "\",host=\"[^\"]*\"\\} 1")))
+        << service << "\n" << out;
+  }
+  // A counter only dozer-control has, and one every service shell has.
+  EXPECT_TRUE(std::regex_search(out, std::regex("dozer_cycles_total\\{service=\"dozer-control\",[^}]*\\} [0-9]+")))
+      << out;
+  EXPECT_NE(out.find("# TYPE dozer_cycles_total counter"), std::string::npos) << out;
+  spy.stop();
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
-// dozer-spy: DDS diagnostics — participants, topics, live samples as JSON lines, rates.
+// dozer-spy: DDS diagnostics — participants, topics, live samples as JSON lines, rates, and
+// Health as Prometheus metrics.
 // Decodes any topic from the type information its writers announce; see docs/spy.md.
 // GCC 12 reports a false -Wnull-dereference inside libstdc++ when it inlines CLI11's
 // detail::split (vector<string> relocation); this file only wires CLI11 to the spy library.
@@ -10,6 +11,7 @@
 
 #include "dozer/dds/profile.hpp"
 #include "dozer/spy/commands.hpp"
+#include "dozer/spy/metrics.hpp"
 #include "dozer/spy/session.hpp"
 
 namespace {
@@ -65,6 +67,16 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0.1, 3600.0));
 
+  std::string metrics_listen = "127.0.0.1:9464";
+  double metrics_duration = 0.0;
+  auto* metrics = app.add_subcommand(
+      "metrics", "serve every service's Health in Prometheus text format (GET /metrics)");
+  metrics->add_option("--listen", metrics_listen, "IPv4 address and port to serve on")
+      ->capture_default_str();
+  metrics->add_option("--duration", metrics_duration, "stop after this many seconds (0: never)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e7));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -74,6 +86,23 @@ int main(int argc, char** argv) {
   }
 
   try {
+    if (*metrics) {
+      dozer::spy::MetricsOptions options;
+      const auto colon = metrics_listen.rfind(':');
+      if (colon == std::string::npos) {
+        std::cerr << "dozer-spy: --listen " << metrics_listen << ": expected HOST:PORT\n";
+        return 2;
+      }
+      options.listen_host = metrics_listen.substr(0, colon);
+      try {
+        options.listen_port = std::stoi(metrics_listen.substr(colon + 1));
+      } catch (const std::exception&) {
+        std::cerr << "dozer-spy: --listen " << metrics_listen << ": the port is not a number\n";
+        return 2;
+      }
+      options.duration = to_ms(metrics_duration);
+      return dozer::spy::run_metrics(session_options, options, std::cout, std::cerr);
+    }
     dozer::spy::Session session(session_options);
     if (*list) return dozer::spy::run_list(session, to_ms(list_wait), list_json, std::cout);
     if (*echo) {
