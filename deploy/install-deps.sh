@@ -13,6 +13,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libsystemd-dev nlohmann-json3-dev dpkg-dev
   # integration tests, deployment checks, reports
   iproute2 nftables systemd procps gnuplot-nox python3
+  # the CAN log checked by an independent reader (tests/integration_sim/candump_test.py)
+  python3-can python3-canmatrix
 )
 
 missing=()

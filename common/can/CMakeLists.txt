@@ -3,9 +3,9 @@
 dozer_add_library(
   NAME can
   SOURCES src/messages.cpp src/safety.cpp src/socketcan.cpp src/udp_tunnel.cpp src/dbc.cpp
-          src/open.cpp
+          src/open.cpp src/candump.cpp
   TESTS test/signal_test.cpp test/messages_test.cpp test/safety_test.cpp test/dbc_test.cpp
-        test/socketcan_test.cpp test/udp_tunnel_test.cpp test/open_test.cpp)
+        test/socketcan_test.cpp test/udp_tunnel_test.cpp test/open_test.cpp test/candump_test.cpp)
 
 # Proves the real-time paths (encode, decode, safety check, tunnel send/receive) do not allocate;
 # a separate binary because the hook replaces the global allocator.

@@ -24,3 +24,10 @@ add_dependencies(integration_sim_test dozer-sim sim_probe)
 if(TARGET integration_test)
   add_dependencies(integration_test dozer-sim)
 endif()
+
+# dozer-sim --candump read by independent tools (python-can, canmatrix with the project's DBC),
+# signals checked against the simulator's ground truth.
+add_test(NAME sim_candump_test
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/candump_test.py $<TARGET_FILE:dozer-sim>
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(sim_candump_test PROPERTIES LABELS integration TIMEOUT 120)

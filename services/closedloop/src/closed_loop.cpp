@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "dozer/can/candump.hpp"
 #include "dozer/can/frame.hpp"
 #include "dozer/config/config.hpp"
 #include "dozer/control/machine_model.hpp"
@@ -257,6 +258,7 @@ class InProcessLoop {
     if (const std::string err = mapping::validate(mapping_cfg_.mapping); !err.empty())
       throw std::invalid_argument(o.mapping_config.string() + ": " + err);
     bus_.runner = &runner_;
+    if (!o.candump.empty()) candump_.emplace(o.candump.string());
     mapper_.start(static_cast<double>(epoch_ns_) * 1e-9);
     encode_.var_codes_per_octave =
         static_cast<std::uint8_t>(mapping_cfg_.publish.variance_codes_per_octave);
@@ -362,9 +364,19 @@ class InProcessLoop {
     const std::int64_t now = stamp_ns(t);
     node_.begin_cycle(t, now, -epoch_ns_, false);
     for (const can::Frame& f : bus_.frames) node_.intake().on_can_frame(f);
+    if (candump_) {
+      for (const can::Frame& f : bus_.frames) candump_->write(f, "can0");
+    }
     if (!bus_.nmea.empty()) node_.intake().on_nmea(bus_.nmea, true);
     const control::ControlOutputs& out = node_.step();
-    if (const can::Frame* f = node_.valve_frame()) runner_.receive_can_frame(*f, now);
+    if (const can::Frame* f = node_.valve_frame()) {
+      runner_.receive_can_frame(*f, now);
+      if (candump_) {
+        can::Frame sent = *f;
+        sent.stamp_ns = now;
+        candump_->write(sent, "can0");
+      }
+    }
     // No deadline in-process (the plant waits for the step): compute times are a figure, never
     // fed back as a loop overrun (the RT shell does that against its 5 ms).
     compute_us_ =
@@ -576,6 +588,7 @@ class InProcessLoop {
   mapping::MappingPipeline mapper_;
   maptile::EncodeOptions encode_;
   RunFiles files_;
+  std::optional<can::CandumpWriter> candump_;  // options.candump
   RunResult res_;
   // Messages on the in-memory DDS topics (reused).
   dozer_msgs::msg::OperatorCommand op_msg_;

@@ -142,6 +142,7 @@ struct RunArgs {
   std::optional<double> pass_length;
   std::string control_config = "config/control.yaml";
   std::string mapping_config = "config/mapping.yaml";
+  std::string candump;  // candump log of the CAN bus; empty: none
 };
 
 // The in-process closed loop: runs the pass, writes the run folder, prints the summary.
@@ -154,6 +155,7 @@ int run_in_process(const RunArgs& a) {
   o.seed = a.seed;
   o.duration = a.duration;
   o.pass_length = a.pass_length;
+  o.candump = a.candump;
   o.control_config = dozer::service::find_data_file(a.control_config);
   o.mapping_config = dozer::service::find_data_file(a.mapping_config);
   o.progress = [](double t, double d, int mode, double c_L) {
@@ -552,6 +554,8 @@ int main(int argc, char** argv) {
   app.add_option("--speed", args.speed, "real-time factor")->check(CLI::Range(0.01, 100.0))->capture_default_str();
   app.add_option("--duration", args.duration, "stop after this much plant time [s]")->check(CLI::PositiveNumber);
   app.add_option("--open-loop", args.open_loop, "drive the valve from a CSV script (t,u or distance,u)");
+  app.add_option("--candump", args.candump,
+                 "in-process: write every CAN frame (sensors and valve) as a candump log to FILE");
   app.add_flag("--in-process", args.in_process,
                "run simulator, mapping and control cores in this process, faster than real time");
   app.add_option("--feedforward", args.feedforward, "in-process: nominal-path feedforward (off: reactive only)")
@@ -582,6 +586,12 @@ int main(int argc, char** argv) {
       return 2;
     }
     return run_in_process(args);
+  }
+  if (!args.candump.empty() && !help) {
+    // The real-time tunnel is not a bus a file tap belongs on (its loop is real-time); on a
+    // machine, candump the SocketCAN interface itself (can-utils: candump -l can0).
+    std::fprintf(stderr, "dozer-sim: error: --candump is for --in-process runs\n");
+    return 2;
   }
   if (help) {
     std::cout << app.help("", CLI::AppFormatMode::Normal) << "\nService options:\n";

@@ -36,6 +36,10 @@ struct ClosedLoopOptions {
   std::optional<std::uint64_t> seed;
   std::optional<double> pass_length;  // [m] overrides the scenario's pass length
   std::optional<double> duration;     // [s] ends the run earlier
+  // A candump log (can::CandumpWriter, interface "can0") of every CAN frame on the bus: the
+  // simulator's sensor frames as control's intake takes them and control's valve frames as the
+  // plant takes them, stamped on the wire clock (epoch_ns + t). Empty: none.
+  std::filesystem::path candump;
   // Called every simulated second with (t, distance, mode, c_L filtered) (progress line).
   std::function<void(double, double, int, double)> progress;
 };
