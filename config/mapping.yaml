@@ -71,6 +71,7 @@ intake:
   filter: pcl                 # pcl: PCL CropBox + ConditionalRemoval; fast: the core's inline filters
   queue_depth: 4              # lidar frames waiting for the worker; full: the oldest is dropped
   pose_wait: 0.2              # [s] a frame waits at most this long for vehicle states covering it
+  frame_id: s                 # PointCloud2 header.frame_id of the lidar (its mount: machine file lidar:); others refused
 publish:
   tile_period: 0.5            # [s] changed tiles published this often
   variance_codes_per_octave: 8  # published tiles' variance precision: 8 (≤ 2.2 % in σ) or 16 (≤ 1.1 %)

@@ -1,5 +1,6 @@
 // dozer::log: level names, the line formats, and that output reaches the configured sink.
 #include "dozer/log/log.hpp"
+#include "dozer/log/rate_limit.hpp"
 
 #include <gtest/gtest.h>
 #include <spdlog/sinks/ostream_sink.h>
@@ -153,3 +154,18 @@ TEST_F(JournalStream, MatchesOnlyStderrsDeviceAndInode) {
 
 }  // namespace
 }  // namespace dozer::log
+
+// RateLimit: one line per interval; the lines in between are counted for the next one.
+TEST(RateLimit, OneLinePerIntervalAndTheNextSaysHowManyWereLeftOut) {
+  using namespace std::chrono_literals;
+  dozer::log::RateLimit r(1s);
+  const auto t0 = dozer::log::RateLimit::Clock::time_point{} + 100s;
+  EXPECT_TRUE(r.allow(t0));
+  EXPECT_EQ(r.suppressed(), 0U);
+  for (int i = 0; i < 5; ++i) EXPECT_FALSE(r.allow(t0 + 100ms * (i + 1)));
+  EXPECT_FALSE(r.allow(t0 + 999ms));
+  EXPECT_TRUE(r.allow(t0 + 1s));
+  EXPECT_EQ(r.suppressed(), 6U);
+  EXPECT_TRUE(r.allow(t0 + 2500ms));
+  EXPECT_EQ(r.suppressed(), 0U);
+}

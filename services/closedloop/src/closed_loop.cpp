@@ -259,6 +259,7 @@ class InProcessLoop {
       throw std::invalid_argument(o.mapping_config.string() + ": " + err);
     bus_.runner = &runner_;
     if (!o.candump.empty()) candump_.emplace(o.candump.string());
+    mapper_.set_lidar_frame(mapping_cfg_.intake.frame_id);
     mapper_.start(static_cast<double>(epoch_ns_) * 1e-9);
     encode_.var_codes_per_octave =
         static_cast<std::uint8_t>(mapping_cfg_.publish.variance_codes_per_octave);

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include "dozer/maptile/msg.hpp"
+#include "dozer/sim/sensors/lidar_msg.hpp"
 #include "dozer/spline/msg.hpp"
 #include "sim_fixture.hpp"
 
@@ -79,6 +80,32 @@ TEST(MappingPipeline, TilesPathAndRestartFromTheStore) {
   std::vector<dozer_msgs::msg::MapTile> again;
   EXPECT_EQ(q.take_tiles(again), stored);
   fs::remove_all(dir);
+}
+
+// A cloud must be in the configured lidar frame: one in another frame (a driver's default such
+// as "velodyne") would be placed with the wrong mount, so it is refused and counted; the same
+// cloud in the lidar frame is integrated.
+TEST(MappingPipeline, ACloudInAnotherFrameIsRefusedAndCounted) {
+  const MappingParams params = test::shipped_params();
+  test::SimRig rig(2);
+  MappingPipeline p(params, FilterBackend::kFast);
+  p.set_lidar_frame("s");
+  sensor_msgs::msg::PointCloud2 msg;
+  int frames = 0;
+  while (frames < 4 && rig.plant.state().t < 5.0) {
+    if (!rig.step([&](const sim::PlantState& s) { p.add_state(test::sample_of(s)); })) continue;
+    ++frames;
+    const auto stamp_ns = static_cast<std::int64_t>(std::llround(rig.frame.t0 * 1e9));
+    sim::sensors::pack_point_cloud(rig.frame, stamp_ns, {.frame_id = "velodyne"}, msg);
+    const std::string why = p.integrate(msg);
+    EXPECT_NE(why.find("frame_id 'velodyne' is not the lidar frame 's'"), std::string::npos) << why;
+    sim::sensors::pack_point_cloud(rig.frame, stamp_ns, {.frame_id = "s"}, msg);
+    EXPECT_EQ(p.integrate(msg), "");
+  }
+  ASSERT_EQ(frames, 4);
+  EXPECT_EQ(p.counters().frames_refused_frame_id, 4U);
+  EXPECT_EQ(p.counters().frames_refused, 4U);
+  EXPECT_EQ(p.counters().frames, 4U);
 }
 
 TEST(MappingPipeline, VehicleStateMessageBecomesASample) {

@@ -151,6 +151,12 @@ FrameResult MappingPipeline::integrate_view(const CloudView& view, double stamp)
 }
 
 std::string MappingPipeline::integrate(const sensor_msgs::msg::PointCloud2& msg) {
+  if (!lidar_frame_.empty() && msg.header().frame_id() != lidar_frame_) {
+    ++counters_.frames_refused;
+    ++counters_.frames_refused_frame_id;
+    return "frame_id '" + msg.header().frame_id() + "' is not the lidar frame '" + lidar_frame_ +
+           "' (mapping intake.frame_id)";
+  }
   std::string why = pcl_ ? pcl_->apply(msg, history_, buffer_) : from_msg(msg, buffer_);
   if (!why.empty()) {
     ++counters_.frames_refused;

@@ -16,6 +16,7 @@
 
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/time.hpp"
+#include "dozer/log/rate_limit.hpp"
 #include "dozer_msgs/msg/HealthPubSubTypes.h"
 #include "dozer_msgs/msg/NominalPathPubSubTypes.h"
 #include "dozer_msgs/msg/VehicleStatePubSubTypes.h"
@@ -102,6 +103,7 @@ struct MappingService::Impl {
         path_writer(ctx.participant, "rt/dozer/reference/nominal_path", "nominal_path"),
         tile_publisher(tile_writer),
         supervisor(ctx.supervisor) {
+    pipeline.set_lidar_frame(cfg.intake.frame_id);
     if (const char* f = std::getenv("DOZER_FAULT_INJECT"); f != nullptr && *f != '\0') {
       const std::string v = f;
       const std::string key = "mapping_worker_throw_after_frames=";
@@ -173,6 +175,7 @@ struct MappingService::Impl {
     health.set_counter("frames_dropped", static_cast<std::int64_t>(s.frames_dropped));
     health.set_counter("frames_integrated", static_cast<std::int64_t>(s.pipeline.frames));
     health.set_counter("frames_refused", static_cast<std::int64_t>(s.pipeline.frames_refused));
+    health.set_counter("frames_refused_frame_id", static_cast<std::int64_t>(s.pipeline.frames_refused_frame_id));
     health.set_counter("states_in", static_cast<std::int64_t>(s.states_in));
     health.set_counter("points_in", static_cast<std::int64_t>(p.in));
     health.set_counter("rejected_not_finite", static_cast<std::int64_t>(p.not_finite));
@@ -238,6 +241,7 @@ struct MappingService::Impl {
     bool failure_reported = false;
     std::uint64_t rejected_pruned = store ? store->counters().rejected : 0;
     std::vector<dozer_msgs::msg::VehicleState> states;
+    log::RateLimit refused_warn;  // one line a second at most; Health counts them all
     for (;;) {
       worker_progress.fetch_add(1, std::memory_order_relaxed);
       states.clear();
@@ -268,7 +272,10 @@ struct MappingService::Impl {
           const std::string why = pipeline.integrate(*frame);
           integrated = why.empty();
           const double ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - t0).count();
-          if (!why.empty()) spdlog::warn("lidar frame refused: {}", why);
+          if (!why.empty()) {
+            refused_warn.warn("lidar frame refused: {} [{} refused so far]", why,
+                              pipeline.counters().frames_refused);
+          }
           if (throw_after_frames > 0 && pipeline.counters().frames >= throw_after_frames) {
             throw std::runtime_error("injected fault (DOZER_FAULT_INJECT) after " +
                                      std::to_string(pipeline.counters().frames) + " frames");

@@ -13,6 +13,7 @@ void read(const config::Node& n, IntakeParams& c) {
   n.get("filter", c.filter, config::OneOf{"pcl", "fast"});
   n.get("queue_depth", c.queue_depth, config::Range{1, 64});
   n.get("pose_wait", c.pose_wait, config::Range{0.0, 2.0});
+  n.get("frame_id", c.frame_id, config::non_empty());
 }
 
 void read(const config::Node& n, PublishParams& c) {

@@ -49,7 +49,8 @@ const char* to_string(PoseVerdict v);
 struct PipelineCounters {
   PointCounters points;           // per reason, all frames
   std::uint64_t frames = 0;       // integrated
-  std::uint64_t frames_refused = 0;  // malformed PointCloud2
+  std::uint64_t frames_refused = 0;  // malformed PointCloud2, or not in the lidar's frame
+  std::uint64_t frames_refused_frame_id = 0;  // of those: header.frame_id ≠ the configured lidar frame
   std::uint64_t tiles_sent = 0;   // MapTile messages produced
   std::uint64_t tiles_failed = 0; // encoder refused a tile
   std::uint64_t paths = 0;        // nominal paths fitted
@@ -95,6 +96,10 @@ class MappingPipeline {
   // One frame from the wire: conversion, filtering by the backend, integration, obstacles,
   // eviction. Returns "" or why the message was refused.
   std::string integrate(const sensor_msgs::msg::PointCloud2& msg);
+  // The frame every PointCloud2 must be in (header.frame_id; the lidar frame s whose mount the
+  // machine file gives). Empty (the default): not checked. A cloud in another frame would be
+  // placed with the wrong mount, so it is refused (counted in frames_refused_frame_id).
+  void set_lidar_frame(std::string frame_id) { lidar_frame_ = std::move(frame_id); }
   // One frame already in SoA form (in-process simulator); `cloud.prefilter` is filled by the
   // PCL backend, left empty by the fast one.
   FrameResult integrate(CloudBuffer& cloud);
@@ -161,6 +166,7 @@ class MappingPipeline {
   CloudBuffer buffer_;
   std::vector<ObstaclePoint> obstacle_points_;
   PipelineCounters counters_;
+  std::string lidar_frame_;  // "" : any
   ObstacleReport path_obstacle_;  // of the last fit_path()
   std::map<TileKey, std::uint64_t> published_;  // key → revision handed out (0: offer again)
   std::vector<TileKey> offer_;                  // take_tiles' scratch

@@ -24,6 +24,7 @@ struct IntakeParams {
   std::string filter = "pcl";  // pcl: PCL CropBox/ConditionalRemoval; fast: the core's inline filters
   int queue_depth = 4;         // lidar frames waiting for the worker; a full queue drops the oldest
   double pose_wait = 0.2;      // [s] how long a frame waits for vehicle states covering it
+  std::string frame_id = "s";  // PointCloud2 header.frame_id every cloud must carry (the lidar frame)
 };
 
 struct PublishParams {
