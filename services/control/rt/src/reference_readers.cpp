@@ -5,6 +5,7 @@
 #include <algorithm>
 
 #include "dozer/dds/time.hpp"
+#include "dozer/log/rate_limit.hpp"
 #include "dozer/rt/periodic.hpp"
 
 namespace dozer::control_rt {
@@ -13,17 +14,6 @@ namespace {
 
 using eprosima::fastdds::dds::SampleInfo;
 using eprosima::fastdds::dds::StatusMask;
-
-// One warning per second at most per kind (the counters in Health carry the totals).
-template <typename... Args>
-void warn_limited(std::chrono::steady_clock::time_point& last,
-                  spdlog::format_string_t<Args...> f,
-                  Args&&... args) {
-  const auto now = std::chrono::steady_clock::now();
-  if (now - last < std::chrono::seconds(1)) return;
-  last = now;
-  spdlog::warn(f, std::forward<Args>(args)...);
-}
 
 }  // namespace
 
@@ -58,7 +48,7 @@ void ReferenceReaders::on_path() {
     const double t_fit = static_cast<double>(rt::monotonic_ns() - age_ns) * 1e-9;
     const auto r = intake_.on_path(m, t_fit, now_ns, writer_id(info));
     if (!r.verdict) {
-      warn_limited(last_path_warn_, "nominal path {} rejected ({}): {} [{} paths rejected so far]",
+      path_warn_.warn("nominal path {} rejected ({}): {} [{} paths rejected so far]",
                    m.seq(), to_string(r.verdict.reason), r.verdict.detail,
                    intake_.counters().paths_rejected);
     }
@@ -78,7 +68,7 @@ void ReferenceReaders::on_tile() {
     ++taken;
     const auto v = intake_.on_tile(m, dds::now_ns(), writer_id(info));
     if (!v) {
-      warn_limited(last_tile_warn_, "map tile ({}, {}) rejected ({}): {} [{} tiles rejected so far]",
+      tile_warn_.warn("map tile ({}, {}) rejected ({}): {} [{} tiles rejected so far]",
                    m.tile_ix(), m.tile_iy(), to_string(v.reason), v.detail,
                    intake_.counters().tiles_rejected);
     }

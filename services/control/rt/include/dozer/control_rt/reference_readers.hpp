@@ -25,6 +25,7 @@
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/participant.hpp"
 #include "dozer/dds/wait_loop.hpp"
+#include "dozer/log/rate_limit.hpp"
 #include "dozer_msgs/msg/MapTilePubSubTypes.h"
 #include "dozer_msgs/msg/NominalPathPubSubTypes.h"
 
@@ -59,7 +60,7 @@ class ReferenceReaders {
   MatchedWriters tile_writers_{"map tiles"};  // before tile_reader_: outlives it
   dds::Reader<dozer_msgs::msg::MapTilePubSubType> tile_reader_;
   eprosima::fastdds::dds::GuardCondition more_tiles_;  // samples left after a wake-up's budget
-  std::chrono::steady_clock::time_point last_tile_warn_{}, last_path_warn_{};
+  log::RateLimit tile_warn_, path_warn_;  // one line a second per kind; Health counts them all
   std::uint64_t queue_full_ = 0;
 };
 
