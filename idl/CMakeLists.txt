@@ -15,7 +15,22 @@ set(DOZER_IDL_FILES
   dozer_msgs/msg/MapTile.idl
   dozer_msgs/msg/NominalPath.idl
   dozer_msgs/msg/ControlStatus.idl
-  dozer_msgs/msg/OperatorCommand.idl)
+  dozer_msgs/msg/OperatorCommand.idl
+  # Standard ROS 2 / Foxglove types dozer-viz publishes for the ecosystem's viewers.
+  geometry_msgs/msg/Transform.idl
+  geometry_msgs/msg/TransformStamped.idl
+  geometry_msgs/msg/PoseStamped.idl
+  geometry_msgs/msg/Point32.idl
+  geometry_msgs/msg/Polygon.idl
+  geometry_msgs/msg/PolygonStamped.idl
+  tf2_msgs/msg/TFMessage.idl
+  nav_msgs/msg/Path.idl
+  diagnostic_msgs/msg/KeyValue.idl
+  diagnostic_msgs/msg/DiagnosticStatus.idl
+  diagnostic_msgs/msg/DiagnosticArray.idl
+  foxglove_msgs/msg/Vector2.idl
+  foxglove_msgs/msg/PackedElementField.idl
+  foxglove_msgs/msg/Grid.idl)
 
 set(gen_root "${CMAKE_CURRENT_BINARY_DIR}/gen")
 set(all_idl "")
