@@ -2,10 +2,13 @@
 // viewers draw (docs/visualization.md): rt/tf (REP-105 frames), rt/dozer/viz/path
 // (nav_msgs/Path), rt/dozer/viz/elevation (foxglove_msgs/Grid), rt/dozer/viz/blade
 // (geometry_msgs/PolygonStamped), rt/diagnostics (diagnostic_msgs/DiagnosticArray). It only reads
-// dozer's topics; nothing it writes is read by dozer-mapping or dozer-control.
+// dozer's topics; nothing it writes is read by dozer-mapping or dozer-control. One bridge thread
+// (tf_rate) takes every sample and writes; the shell's wait-set only publishes Health.
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <chrono>
+#include <thread>
 #include <map>
 
 #include "dozer/dds/endpoint.hpp"
@@ -48,14 +51,38 @@ class VizApp {
     X_VS_ = m.mounts.lidar.X_VS();
     blade_width_ = m.blade.width;
     blade_height_ = m.blade.height;
-    const auto tick = std::chrono::milliseconds(static_cast<int>(1000.0 / cfg_.viz.tf_rate));
-    ctx.loop.every(tick, [this] { on_tick(); });
+    // Its own thread at tf_rate (the shell's wait-set keeps its own tick for Health); Health's
+    // counters are set on the shell's thread when the bridge triggers health_guard_.
+    ctx.loop.add(health_guard_, [this] { on_health(); });
+    const auto tick = std::chrono::microseconds(static_cast<std::int64_t>(1e6 / cfg_.viz.tf_rate));
+    thread_ = std::thread([this, tick, &sup = ctx.supervisor] {
+      sup.guard("viz thread", [this, tick] {
+        auto next = Clock::now();
+        while (!stop_.load()) {
+          on_tick();
+          next += tick;
+          std::this_thread::sleep_until(next);
+        }
+      });
+    });
     spdlog::info("viz: rt/tf at {} Hz, elevation grid ±{} m every {} s, diagnostics every {} s",
                  cfg_.viz.tf_rate, cfg_.viz.grid_half_size, cfg_.viz.grid_period,
                  cfg_.viz.diagnostics_period);
   }
 
+  ~VizApp() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+
  private:
+  void on_health() {
+    health_guard_.set_trigger_value(false);
+    health_.set_counter("tiles_mirrored", tiles_mirrored_.load());
+    health_.set_counter("tiles_rejected", tiles_rejected_.load());
+    health_.set_counter("services_seen", services_seen_.load());
+  }
+
   void on_tick() {
     const auto now = Clock::now();
     msg::VehicleState s;
@@ -97,9 +124,10 @@ class VizApp {
       dozer::viz::to_diagnostics(hs, at, dozer::dds::now_ns(),
                                  static_cast<std::int64_t>(cfg_.viz.stale_after * 1e9), frames_, diag_msg_);
       diagnostics_.write(diag_msg_);
-      health_.set_counter("tiles_mirrored", static_cast<std::int64_t>(mirror_.tiles()));
-      health_.set_counter("tiles_rejected", static_cast<std::int64_t>(mirror_.rejected()));
-      health_.set_counter("services_seen", static_cast<std::int64_t>(services_.size()));
+      tiles_mirrored_ = static_cast<std::int64_t>(mirror_.tiles());
+      tiles_rejected_ = static_cast<std::int64_t>(mirror_.rejected());
+      services_seen_ = static_cast<std::int64_t>(services_.size());
+      health_guard_.set_trigger_value(true);
     }
   }
 
@@ -127,6 +155,10 @@ class VizApp {
   geometry_msgs::msg::PolygonStamped blade_msg_;
   diagnostic_msgs::msg::DiagnosticArray diag_msg_;
   Clock::time_point last_grid_{}, last_diag_{};
+  eprosima::fastdds::dds::GuardCondition health_guard_;
+  std::atomic<std::int64_t> tiles_mirrored_{0}, tiles_rejected_{0}, services_seen_{0};
+  std::atomic<bool> stop_{false};
+  std::thread thread_;  // last: started after every member above exists
 };
 
 }  // namespace
