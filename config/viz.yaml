@@ -8,3 +8,4 @@ viz:
   path_step: 0.25             # [m] nav_msgs/Path pose spacing along the nominal path
   diagnostics_period: 1.0     # [s] rt/diagnostics from every service's Health
   stale_after: 2.0            # [s] a service without Health this long is STALE
+  lidar_frame: s              # TF name of the lidar frame = the clouds' header.frame_id (mapping intake.frame_id)

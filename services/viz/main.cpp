@@ -49,6 +49,7 @@ class VizApp {
         diagnostics_(ctx.participant, "rt/diagnostics", "viz") {
     const auto m = dozer::service::load_machine(cfg_.machine, cfg_.machine_override, ctx.config_path);
     X_VS_ = m.mounts.lidar.X_VS();
+    frames_.lidar = cfg_.viz.lidar_frame;  // so a viewer places the clouds by TF
     blade_width_ = m.blade.width;
     blade_height_ = m.blade.height;
     // Its own thread at tf_rate (the shell's wait-set keeps its own tick for Health); Health's

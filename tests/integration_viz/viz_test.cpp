@@ -131,7 +131,7 @@ TEST(DozerViz, PublishesTfPathGridBladeAndDiagnosticsFromDozersTopics) {
   ASSERT_EQ(tf_msg.transforms().size(), 4U);
   EXPECT_EQ(tf_msg.transforms()[1].child_frame_id(), "base_link");
   EXPECT_DOUBLE_EQ(tf_msg.transforms()[1].transform().translation().z(), 2.0);
-  EXPECT_EQ(tf_msg.transforms()[2].child_frame_id(), "lidar");
+  EXPECT_EQ(tf_msg.transforms()[2].child_frame_id(), "s");  // viz.lidar_frame: the clouds' frame
   EXPECT_NEAR(tf_msg.transforms()[3].transform().translation().x(), 3.0, 1e-9);  // edge 3 m ahead of V
   ASSERT_TRUE(got_path);
   ASSERT_EQ(path_msg.poses().size(), 21U);  // 0 … 5 m every 0.25 m

@@ -9,6 +9,7 @@ void read(const config::Node& n, VizParams& p) {
   n.get("path_step", p.path_step, config::Range{0.01, 10.0});
   n.get("diagnostics_period", p.diagnostics_period, config::Range{0.1, 60.0});
   n.get("stale_after", p.stale_after, config::Range{0.1, 600.0});
+  n.get("lidar_frame", p.lidar_frame, config::non_empty());
 }
 
 void read(const config::Node& n, VizConfig& c) {

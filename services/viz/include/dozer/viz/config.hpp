@@ -16,6 +16,7 @@ struct VizParams {
   double path_step = 0.25;          // [m]
   double diagnostics_period = 1.0;  // [s]
   double stale_after = 2.0;         // [s]
+  std::string lidar_frame = "s";    // TF name of the lidar frame: the clouds' header.frame_id
 };
 void read(const config::Node& n, VizParams& p);
 
