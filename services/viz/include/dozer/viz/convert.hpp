@@ -5,7 +5,8 @@
 //   map        the worksite frame I (ENU at the geodetic origin, DESIGN §3)
 //   odom       = map (dozer's EKF fuses RTK GNSS: no separate drifting odometry frame), identity
 //   base_link  the vehicle frame V (pose_IV of VehicleState)
-//   lidar      the lidar frame s (the machine file's lidar mount X_VS, static under base_link)
+//   lidar      the lidar frame s (the machine file's lidar mount X_VS, static under base_link),
+//              named as the clouds' header.frame_id (viz.lidar_frame, default "s")
 //   blade      the cutting-edge frame e (pose_IE of VehicleState), under base_link
 // Units SI; angles as quaternions; stamps from the source messages.
 #pragma once
