@@ -5,7 +5,7 @@
 #
 # Installed layout (prefix /usr):
 #   /usr/bin/dozer-*                               binaries
-#   /etc/dozer/{mapping,control,sim}.yaml          default configs (conffiles; DOZER_SYSCONFDIR)
+#   /etc/dozer/{mapping,control,sim,viz}.yaml      default configs (conffiles; DOZER_SYSCONFDIR)
 #   /etc/dozer/machine/*.yaml                      machine descriptions the services read (conffiles)
 #   /etc/default/dozer                             units' environment (profile, link addresses)
 #   /usr/share/dozer/fastdds/{loopback,machine}.xml
@@ -40,7 +40,8 @@ install(FILES systemd/dozer-control.service systemd/dozer-can@.service
 install(FILES ${cfg}/control.yaml DESTINATION ${DOZER_SYSCONFDIR} COMPONENT control)
 
 # dozer-tools
-install(FILES ${cfg}/sim.yaml DESTINATION ${DOZER_SYSCONFDIR} COMPONENT tools)
+install(FILES ${cfg}/sim.yaml ${cfg}/viz.yaml DESTINATION ${DOZER_SYSCONFDIR} COMPONENT tools)
+install(FILES foxglove/dozer-layout.json DESTINATION share/dozer/foxglove COMPONENT tools)
 install(DIRECTORY ${cfg}/scenarios ${cfg}/machine DESTINATION share/dozer/config COMPONENT tools
         FILES_MATCHING PATTERN "*.yaml")
 
@@ -49,7 +50,7 @@ install(DIRECTORY ${cfg}/scenarios ${cfg}/machine DESTINATION share/dozer/config
 find_program(DOZER_DPKG_DEB dpkg-deb)
 if(DOZER_DPKG_DEB)
   set(binaries "")
-  foreach(exe dozer-mapping dozer-control dozer-spy dozer-sim dozer-report)
+  foreach(exe dozer-mapping dozer-control dozer-spy dozer-sim dozer-report dozer-viz)
     if(TARGET ${exe})
       list(APPEND binaries ${exe})
     endif()

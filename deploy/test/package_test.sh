@@ -80,6 +80,7 @@ tools=(/etc/dozer/sim.yaml /usr/share/dozer/config/machine/dh13k.yaml /usr/share
 has_bin dozer-spy && tools+=(/usr/bin/dozer-spy)
 has_bin dozer-sim && tools+=(/usr/bin/dozer-sim)
 has_bin dozer-report && tools+=(/usr/bin/dozer-report)
+has_bin dozer-viz && tools+=(/usr/bin/dozer-viz /etc/dozer/viz.yaml /usr/share/dozer/foxglove/dozer-layout.json)
 check_contents dozer-tools "${tools[@]}"
 
 # Each file is in exactly one package (dpkg refuses two packages owning one path).
