@@ -39,7 +39,7 @@ control:                      # the control cores (docs/control.md: every parame
     adapt_window: 40          # eq. 4 L [samples]
 rt:                           # the real-time shell (docs/control.md "Service")
   can: "udp:29511:29510"      # udp:BIND:PEER (UDP tunnel on 127.0.0.1; dozer-sim binds 29510) | socketcan:can0
-  nmea: "udp:29520"           # udp:PORT on 127.0.0.1 (dozer-sim sends here) | tcp:HOST:PORT (client, reconnects) | serial:DEV:BAUD (raw 8N1)
+  nmea: "udp:29520:29519"     # udp:PORT:FROM_PORT (127.0.0.1:PORT, datagrams from 127.0.0.1:FROM_PORT only: dozer-sim's sim.nmea.bind_port) | tcp:HOST:PORT (client, reconnects) | serial:DEV:BAUD (raw 8N1)
   lock_memory: true           # mlockall; warns and continues when not permitted (CAP_IPC_LOCK)
   fifo_priority: 80           # SCHED_FIFO priority of the loop thread; 0: normal scheduling (warns)
   cpu: -1                     # pin the loop thread to this CPU; -1: no pinning

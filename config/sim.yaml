@@ -19,6 +19,7 @@ sim:
     peer_port: 29511          # dozer-control's end (its config must bind this port and send to 29510)
   nmea:
     port: 29520               # dozer-control's NMEA UDP port on 127.0.0.1
+    bind_port: 29519          # dozer-sim sends from 127.0.0.1:29519 (control's rt.nmea udp:29520:29519 takes only this sender)
     geoid_separation: 18.0    # [m] GGA geoid separation (altitude MSL = ellipsoidal height - this)
   lidar:
     frame_id: s               # PointCloud2 header.frame_id

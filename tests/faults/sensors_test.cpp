@@ -90,7 +90,8 @@ Outcome run_case(const Spec& c) {
   proxy_argv.push_back(c.action);
   Process proxy("fault_proxy", proxy_argv, in_namespace(ns));
   EXPECT_TRUE(proxy.wait_for_line(std::regex("proxy ready"), milliseconds(5000)));
-  Process control("dozer-control", service_command(kControl, {"--set", "rt.can=udp:29511:29513"}),
+  Process control("dozer-control", service_command(kControl, {"--set", "rt.can=udp:29511:29513", "--set",
+                                                             "rt.nmea=udp:29520:29521"}),
                   in_namespace(ns));
   EXPECT_TRUE(control.wait_for_line(std::regex("rt loop running"), milliseconds(10000)));
   Process sim("dozer-sim",

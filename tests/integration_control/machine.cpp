@@ -63,6 +63,14 @@ int main() {
   dozer::can::UdpTunnel tunnel(dozer::can::UdpTunnelOptions{29510, 29511, false, false});
   dozer::can::SafetyRxChecker valve(dozer::can::SafetyRxConfig{dozer::can::spec::kLiftValveCommand.id, 50'000'000, 3});
   const int nmea_fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in from{};  // dozer-sim's NMEA port: control's rt.nmea (udp:29520:29519) takes this sender only
+  from.sin_family = AF_INET;
+  from.sin_port = htons(29519);
+  from.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (::bind(nmea_fd, reinterpret_cast<const sockaddr*>(&from), sizeof from) != 0) {
+    std::perror("control_itest_machine: bind 127.0.0.1:29519");
+    return 1;
+  }
   sockaddr_in to{};
   to.sin_family = AF_INET;
   to.sin_port = htons(29520);

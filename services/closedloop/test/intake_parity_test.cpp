@@ -24,7 +24,7 @@
 namespace dozer::closedloop {
 namespace {
 
-constexpr std::uint16_t kLoopCan = 39711, kPeerCan = 39710, kNmea = 39720;
+constexpr std::uint16_t kLoopCan = 39711, kPeerCan = 39710, kNmea = 39720, kGnss = 39719;
 
 // One runner step's encoded output.
 struct StepOutput : sim::SimSink {
@@ -85,13 +85,18 @@ TEST(IntakeParity, InProcessIntakeAndTheRtLoopTakeTheSameInputsFromTheSimulators
 
   control_rt::RtConfig cfg;
   cfg.can = "udp:" + std::to_string(kLoopCan) + ":" + std::to_string(kPeerCan);
-  cfg.nmea = "udp:" + std::to_string(kNmea);
+  cfg.nmea = "udp:" + std::to_string(kNmea) + ":" + std::to_string(kGnss);
   control_rt::RtLoop loop(cfg, control::ControlParams{});
   control_intake::ControlIntake direct(cfg.intake());
 
   can::UdpTunnel machine(can::UdpTunnelOptions{kPeerCan, kLoopCan, false, false});
   const int gnss_fd = ::socket(AF_INET, SOCK_DGRAM, 0);
   ASSERT_GE(gnss_fd, 0);
+  sockaddr_in from{};  // the loop takes NMEA from its configured sender port only
+  from.sin_family = AF_INET;
+  from.sin_port = htons(kGnss);
+  from.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(gnss_fd, reinterpret_cast<const sockaddr*>(&from), sizeof from), 0);
   sockaddr_in to{};
   to.sin_family = AF_INET;
   to.sin_port = htons(kNmea);

@@ -59,6 +59,7 @@ struct CanSection {
 };
 struct NmeaSection {
   int port = 29520;                // dozer-control's NMEA UDP port (127.0.0.1)
+  int bind_port = 29519;           // dozer-sim sends from 127.0.0.1:bind_port (control's rt.nmea FROM_PORT)
   double geoid_separation = 18.0;  // [m] written in GGA
 };
 struct LidarSection {
@@ -95,6 +96,8 @@ void read(const config::Node& n, CanSection& c) {
 }
 void read(const config::Node& n, NmeaSection& c) {
   n.get("port", c.port, config::Range{1, 65535});
+  n.get("bind_port", c.bind_port, config::Range{1, 65535});
+  n.expect(c.bind_port != c.port, "bind_port", "equals port: dozer-sim would send the sentences to itself");
   n.get("geoid_separation", c.geoid_separation, config::Range{-120.0, 120.0});
 }
 void read(const config::Node& n, LidarSection& c) {
@@ -236,8 +239,8 @@ class SimApp final : public sim::SimSink {
                  inputs.scenario.scenario.name, runner_->seed(), inputs.machine.name, speed_,
                  cfg_.step * 1e3, args.open_loop.empty() ? "" : ", open loop from " + args.open_loop,
                  args.out.empty() ? "" : ", run folder " + args.out);
-    spdlog::info("CAN tunnel 127.0.0.1:{} -> :{}, NMEA -> 127.0.0.1:{}", tunnel_.local_port(),
-                 cfg_.can.peer_port, cfg_.nmea.port);
+    spdlog::info("CAN tunnel 127.0.0.1:{} -> :{}, NMEA 127.0.0.1:{} -> :{}", tunnel_.local_port(),
+                 cfg_.can.peer_port, cfg_.nmea.bind_port, cfg_.nmea.port);
     if (cfg_.realtime.lock_memory) spdlog::info("mlockall: {}", dozer::rt::lock_memory().message);
     thread_ = std::thread([this] { plant_loop(); });
   }
@@ -305,8 +308,11 @@ class SimApp final : public sim::SimSink {
     sockaddr_in local{};
     local.sin_family = AF_INET;
     local.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    // A fixed source port: dozer-control takes NMEA from 127.0.0.1:bind_port only.
+    local.sin_port = htons(static_cast<std::uint16_t>(cfg_.nmea.bind_port));
     if (::bind(nmea_fd_, reinterpret_cast<const sockaddr*>(&local), sizeof(local)) != 0) {
-      throw std::system_error(errno, std::generic_category(), "NMEA socket bind 127.0.0.1");
+      throw std::system_error(errno, std::generic_category(),
+                              "NMEA socket bind 127.0.0.1:" + std::to_string(cfg_.nmea.bind_port));
     }
     nmea_peer_.sin_family = AF_INET;
     nmea_peer_.sin_addr.s_addr = htonl(INADDR_LOOPBACK);

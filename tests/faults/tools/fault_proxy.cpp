@@ -23,7 +23,8 @@
 // Ports (all on 127.0.0.1): sim → --can-sim-side (the sim's peer port), forwarded to
 // --can-control (dozer-control's bind port); control → --can-control-side (its peer port),
 // forwarded to --can-sim (the sim's bind port). NMEA: --nmea-in (the sim's nmea.port) →
-// --nmea-out (dozer-control's udp port).
+// --nmea-out (dozer-control's udp port), sent from --nmea-in's socket, so dozer-control takes
+// them with rt.nmea udp:<nmea-out>:<nmea-in> (it refuses any other sender).
 //
 //   fault_proxy --can-sim 29510 --can-sim-side 29512 --can-control 29511 --can-control-side 29513
 //               --nmea-in 29521 --nmea-out 29520 --after-auto

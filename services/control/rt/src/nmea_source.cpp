@@ -53,7 +53,7 @@ std::invalid_argument bad(const std::string& d, const std::string& why) {
   return std::invalid_argument("'" + d + "' " + why);
 }
 
-constexpr const char* kForms = "is not udp:PORT, tcp:HOST:PORT or serial:DEVICE:BAUD";
+constexpr const char* kForms = "is not udp:PORT:FROM_PORT, tcp:HOST:PORT or serial:DEVICE:BAUD";
 
 }  // namespace
 
@@ -62,7 +62,15 @@ NmeaEndpoint parse_nmea(const std::string& d) {
   NmeaEndpoint e;
   if (s.starts_with("udp:")) {
     e.kind = NmeaKind::kUdp;
-    if (!parse_u16(s.substr(4), e.port, false)) throw bad(d, kForms);
+    const auto rest = s.substr(4);
+    const auto colon = rest.find(':');
+    if (colon == std::string_view::npos) {
+      throw bad(d, "names no sender: use udp:PORT:FROM_PORT (datagrams to 127.0.0.1:PORT are taken from "
+                   "127.0.0.1:FROM_PORT only, e.g. udp:29520:29519 for dozer-sim)");
+    }
+    if (!parse_u16(rest.substr(0, colon), e.port, false) || !parse_u16(rest.substr(colon + 1), e.from_port, false)) {
+      throw bad(d, kForms);
+    }
     return e;
   }
   if (s.starts_with("tcp:")) {
@@ -260,14 +268,39 @@ std::size_t NmeaSource::poll(std::span<char> buf, std::int64_t mono_ns, bool& da
     if (::poll(&p, 1, 0) > 0 && (p.revents & (POLLHUP | POLLERR | POLLNVAL)) != 0) drop(mono_ns, true);
     return 0;
   }
+  if (ep_.kind == NmeaKind::kUdp) return receive_datagram(buf);
   const ssize_t n = ::recv(fd_, buf.data(), buf.size(), MSG_DONTWAIT);
   if (n > 0) {
     ++counters_.reads;
     counters_.bytes += static_cast<std::uint64_t>(n);
     return static_cast<std::size_t>(n);
   }
-  if (ep_.kind == NmeaKind::kTcp && (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR))) {
+  if (n == 0 || (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)) {
     drop(mono_ns, true);  // the receiver closed the connection or it broke: reconnect later
+  }
+  return 0;
+}
+
+// The next datagram from 127.0.0.1:from_port. Datagrams from any other sender are read off the
+// socket, counted and dropped before the parser sees a byte; after kForeignPerPoll + 1 of them
+// in a row the call returns 0 (nothing now), which ends the cycle's NMEA drain: a flood cannot
+// keep the RT cycle here.
+std::size_t NmeaSource::receive_datagram(std::span<char> buf) {
+  constexpr int kForeignPerPoll = 64;
+  for (int k = 0; k <= kForeignPerPoll; ++k) {
+    sockaddr_in from{};
+    socklen_t len = sizeof from;
+    const ssize_t n = ::recvfrom(fd_, buf.data(), buf.size(), MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &len);
+    if (n < 0) return 0;  // nothing now (a UDP socket has no connection to lose)
+    if (from.sin_family != AF_INET || from.sin_addr.s_addr != htonl(INADDR_LOOPBACK) ||
+        ntohs(from.sin_port) != ep_.from_port) {
+      ++counters_.rejected_foreign_sender;
+      continue;
+    }
+    if (n == 0) return 0;
+    ++counters_.reads;
+    counters_.bytes += static_cast<std::uint64_t>(n);
+    return static_cast<std::size_t>(n);
   }
   return 0;
 }

@@ -190,6 +190,7 @@ void fill_health(const HealthView& view,
   h.set_counter("nmea_connects", static_cast<std::int64_t>(rx.nmea_connects));
   h.set_counter("nmea_disconnects", static_cast<std::int64_t>(rx.nmea_disconnects));
   h.set_counter("nmea_connect_failures", static_cast<std::int64_t>(rx.nmea_connect_failures));
+  h.set_counter("nmea_rejected_foreign_sender", static_cast<std::int64_t>(rx.nmea_rejected_foreign_sender));
   // Sensor integrity (issue 12): each signal's age [ms] (-1: none yet, or time went backwards),
   // its refused samples and the cycles it was stale; the valve driver's feedback.
   for (std::size_t i = 0; i < control_intake::kSignalCount; ++i) {

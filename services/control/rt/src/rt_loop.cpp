@@ -110,6 +110,7 @@ void RtLoop::drain_nmea(std::int64_t mono_ns) {
   rx_.nmea_disconnects = c.disconnects;
   rx_.nmea_connect_failures = c.connect_failures;
   rx_.nmea_bytes = c.bytes;
+  rx_.nmea_rejected_foreign_sender = c.rejected_foreign_sender;
 }
 
 void RtLoop::send_valve() {

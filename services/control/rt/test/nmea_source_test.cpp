@@ -85,7 +85,18 @@ TEST(NmeaEndpoint, ParsesTheThreeFormsAndNamesBadValues) {
   EXPECT_EQ(e.kind, NmeaKind::kSerial);
   EXPECT_EQ(e.device, "/dev/ttyUSB0");
   EXPECT_EQ(e.baud, 115200U);
-  EXPECT_EQ(parse_nmea("udp:29520").port, 29520);
+  e = parse_nmea("udp:29520:29519");
+  EXPECT_EQ(e.kind, NmeaKind::kUdp);
+  EXPECT_EQ(e.port, 29520);
+  EXPECT_EQ(e.from_port, 29519);
+  try {
+    parse_nmea("udp:29520");  // no sender: anyone on the computer could send fixes
+    FAIL() << "udp:PORT without the sender's port accepted";
+  } catch (const std::invalid_argument& x) {
+    EXPECT_NE(std::string(x.what()).find("FROM_PORT"), std::string::npos) << x.what();
+  }
+  EXPECT_THROW(parse_nmea("udp:29520:0"), std::invalid_argument);  // an ephemeral sender cannot be pinned
+  EXPECT_THROW(parse_nmea("udp:29520:70000"), std::invalid_argument);
   EXPECT_THROW(parse_nmea("tcp::2101"), std::invalid_argument);
   EXPECT_THROW(parse_nmea("tcp:host:0"), std::invalid_argument);
   EXPECT_THROW(parse_nmea("serial:/dev/ttyS0:abc"), std::invalid_argument);
@@ -96,6 +107,64 @@ TEST(NmeaEndpoint, ParsesTheThreeFormsAndNamesBadValues) {
     EXPECT_NE(std::string(x.what()).find("12345"), std::string::npos) << x.what();
   }
   EXPECT_THROW(NmeaSource("serial:/nonexistent/tty:9600"), std::system_error);
+}
+
+// A UDP socket on 127.0.0.1 (port 0: ephemeral) that sends to 127.0.0.1:`to`.
+class Sender {
+ public:
+  explicit Sender(std::uint16_t port = 0) {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(port);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    EXPECT_EQ(::bind(fd_, reinterpret_cast<const sockaddr*>(&a), sizeof a), 0);
+    socklen_t len = sizeof a;
+    ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len);
+    port_ = ntohs(a.sin_port);
+  }
+  ~Sender() { ::close(fd_); }
+  std::uint16_t port() const { return port_; }
+  void send(std::uint16_t to, std::string_view bytes) const {
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(to);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ASSERT_EQ(::sendto(fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&a), sizeof a),
+              static_cast<ssize_t>(bytes.size()));
+  }
+
+ private:
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+};
+
+// Issue 13 item 3: another program on the computer sending valid sentences to the NMEA port is
+// not a GNSS receiver. Its datagrams are dropped before the parser and counted; the configured
+// sender's are taken. Both send a valid epoch; only the peer's position arrives.
+TEST(NmeaOverUdp, TakesDatagramsFromTheConfiguredSenderOnly) {
+  Sender receiver;  // the GNSS receiver stand-in (dozer-sim's fixed NMEA port in the real set-up)
+  Sender stranger;  // any other local program
+  std::uint16_t port = 0;  // a free port: bind one and close it
+  { port = Sender().port(); }
+  RtLoop loop(config_with("udp:" + std::to_string(port) + ":" + std::to_string(receiver.port())),
+              control::ControlParams{});
+  ASSERT_EQ(loop.nmea().kind(), NmeaKind::kUdp);
+  std::array<char, 512> buf{};
+  std::size_t n = epoch(buf, -50.0, 3600.0);
+  stranger.send(loop.nmea_port(), std::string_view(buf.data(), n));
+  ASSERT_TRUE(cycle_until(loop, [&] { return loop.counters().nmea_rejected_foreign_sender == 1; }))
+      << "the stranger's datagram was not refused";
+  EXPECT_EQ(loop.counters().intake.nmea_accepted, 0U) << "a stranger's sentences reached the parser";
+  EXPECT_EQ(loop.counters().intake.gga, 0U);
+
+  n = epoch(buf, 11.12, 3600.1);
+  receiver.send(loop.nmea_port(), std::string_view(buf.data(), n));
+  ASSERT_TRUE(cycle_until(loop, [&] { return loop.counters().intake.gga == 1; }));
+  EXPECT_EQ(loop.counters().intake.nmea_accepted, 3U);
+  EXPECT_NEAR(loop.last_inputs().gnss.p_IA_I.y(), 11.12, 0.1);  // the receiver's fix, not the stranger's
+  EXPECT_EQ(loop.counters().nmea_rejected_foreign_sender, 1U);
+  EXPECT_EQ(loop.nmea().counters().rejected_foreign_sender, 1U);
 }
 
 class Listener {

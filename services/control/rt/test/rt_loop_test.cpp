@@ -22,13 +22,18 @@
 namespace dozer::control_rt {
 namespace {
 
-constexpr std::uint16_t kLoopCan = 39611, kPeerCan = 39610, kNmea = 39620;
+constexpr std::uint16_t kLoopCan = 39611, kPeerCan = 39610, kNmea = 39620, kGnss = 39619;
 
 class Machine {
  public:
   Machine() : tunnel_(can::UdpTunnelOptions{kPeerCan, kLoopCan, false, false}),
               checker_(can::SafetyRxConfig{can::spec::kLiftValveCommand.id, 50'000'000, 3}) {
     fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in local{};  // the GNSS receiver sends from its configured port (rt.nmea's FROM_PORT)
+    local.sin_family = AF_INET;
+    local.sin_port = htons(kGnss);
+    local.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    EXPECT_EQ(::bind(fd_, reinterpret_cast<const sockaddr*>(&local), sizeof local), 0);
     to_.sin_family = AF_INET;
     to_.sin_port = htons(kNmea);
     to_.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
@@ -130,7 +135,7 @@ std::int64_t real_ns() {
 RtConfig test_config() {
   RtConfig c;
   c.can = "udp:" + std::to_string(kLoopCan) + ":" + std::to_string(kPeerCan);
-  c.nmea = "udp:" + std::to_string(kNmea);
+  c.nmea = "udp:" + std::to_string(kNmea) + ":" + std::to_string(kGnss);
   // As relaxed as the mode logic's ages below (the test paces cycles by sleeps).
   auto& t = c.timeouts;
   t.ari = t.accs = t.ssi = t.blade_joint = t.hst_pressure = t.track_speed = t.valve_status = 0.5;
@@ -278,10 +283,11 @@ TEST(RtConfig, TimeoutsMustBeFinite) {
 }
 
 TEST(RtConfig, NmeaDescriptions) {
-  EXPECT_NO_THROW(validate_nmea("udp:29520"));
+  EXPECT_NO_THROW(validate_nmea("udp:29520:29519"));
+  EXPECT_THROW(validate_nmea("udp:29520"), std::invalid_argument);  // the sender's port is required
   EXPECT_NO_THROW(validate_nmea("tcp:127.0.0.1:2101"));
   EXPECT_NO_THROW(validate_nmea("serial:/dev/ttyS0:115200"));
-  EXPECT_THROW(validate_nmea("udp:0"), std::invalid_argument);
+  EXPECT_THROW(validate_nmea("udp:0:29519"), std::invalid_argument);
   EXPECT_THROW(validate_nmea("udp:70000"), std::invalid_argument);
   EXPECT_THROW(validate_nmea("serial:/dev/ttyS0"), std::invalid_argument);
   EXPECT_THROW(validate_nmea("file:x"), std::invalid_argument);

@@ -1,6 +1,8 @@
 // Where dozer-control's GNSS sentences come from (`rt.nmea`, docs/control.md "Service"):
-//   udp:PORT            datagrams on 127.0.0.1:PORT (dozer-sim sends there); one datagram ends a
-//                       pending sentence;
+//   udp:PORT:FROM_PORT  datagrams on 127.0.0.1:PORT from 127.0.0.1:FROM_PORT only (dozer-sim
+//                       sends from its fixed sim.nmea.bind_port); datagrams from any other
+//                       sender are dropped before parsing and counted (rejected_foreign_sender).
+//                       One datagram ends a pending sentence;
 //   tcp:HOST:PORT       a TCP client of a receiver's NMEA port (or an NTRIP caster's NMEA relay):
 //                       non-blocking connect, reconnect with exponential backoff after the
 //                       peer closes or an error;
@@ -30,6 +32,7 @@ struct NmeaEndpoint {
   std::string host;          // tcp: host name or address
   std::string device;        // serial: device path
   std::uint16_t port = 0;    // udp: local port; tcp: remote port
+  std::uint16_t from_port = 0;  // udp: the only sender port taken (on 127.0.0.1)
   unsigned baud = 0;         // serial: one of the termios rates 1200 … 921600
 };
 NmeaEndpoint parse_nmea(const std::string& description);
@@ -41,6 +44,7 @@ struct NmeaLinkCounters {
   std::uint64_t connect_failures = 0;  // refused, timed out, open() failed
   std::uint64_t bytes = 0;
   std::uint64_t reads = 0;  // datagrams (udp) or successful reads (tcp, serial)
+  std::uint64_t rejected_foreign_sender = 0;  // udp: datagrams not from 127.0.0.1:FROM_PORT, dropped
 };
 
 class NmeaSource {
@@ -63,12 +67,12 @@ class NmeaSource {
 
   // Reads at most one chunk of what has arrived into `buf` without blocking; `mono_ns` is the
   // cycle time (CLOCK_MONOTONIC) for connect and backoff deadlines. Returns the bytes read (0:
-  // nothing now). For UDP a chunk is one datagram (`datagram` true).
+  // nothing now). For UDP a chunk is one datagram from the configured sender (`datagram` true).
   std::size_t poll(std::span<char> buf, std::int64_t mono_ns, bool& datagram);
 
   NmeaKind kind() const { return ep_.kind; }
   bool connected() const { return fd_ >= 0 && !connecting_; }
-  std::uint16_t udp_port() const { return udp_port_; }  // the bound port (udp:0 → ephemeral)
+  std::uint16_t udp_port() const { return udp_port_; }  // udp: the bound port
   const NmeaLinkCounters& counters() const { return counters_; }
   const NmeaEndpoint& endpoint() const { return ep_; }
 
@@ -78,6 +82,7 @@ class NmeaSource {
   void check_connect(std::int64_t mono_ns);
   bool open_serial(bool throw_on_error);
   void drop(std::int64_t mono_ns, bool was_connected);
+  std::size_t receive_datagram(std::span<char> buf);
 
   NmeaEndpoint ep_;
   Options opt_;

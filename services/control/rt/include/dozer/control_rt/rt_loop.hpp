@@ -41,9 +41,9 @@ namespace dozer::control_rt {
 // `rt:` section of config/control.yaml.
 struct RtConfig {
   std::string can = "udp:29511:29510";  // open_transport(): "udp:BIND:PEER" | "socketcan:IF"
-  // "udp:PORT" (127.0.0.1:PORT) | "tcp:HOST:PORT" (client, reconnects) | "serial:DEVICE:BAUD"
-  // (raw 8N1 tty): NmeaSource.
-  std::string nmea = "udp:29520";
+  // "udp:PORT:FROM_PORT" (127.0.0.1:PORT, from 127.0.0.1:FROM_PORT only) | "tcp:HOST:PORT"
+  // (client, reconnects) | "serial:DEVICE:BAUD" (raw 8N1 tty): NmeaSource.
+  std::string nmea = "udp:29520:29519";
   bool lock_memory = true;     // mlockall; a warning when not permitted
   int fifo_priority = 80;      // SCHED_FIFO priority of the loop thread, 0: normal scheduling
   int cpu = -1;                // pin the loop thread to this CPU, -1: no pinning
@@ -70,6 +70,7 @@ struct RxCounters {
   std::uint64_t nmea_datagrams = 0;       // datagrams, or stream reads
   std::uint64_t nmea_connects = 0, nmea_disconnects = 0, nmea_connect_failures = 0;  // tcp, serial
   std::uint64_t nmea_bytes = 0;
+  std::uint64_t nmea_rejected_foreign_sender = 0;  // udp: datagrams not from the configured sender
   std::uint64_t valve_sent = 0, valve_send_failed = 0;
   std::uint64_t paths_taken = 0, operator_taken = 0, snapshots_dropped = 0;
   // The CAN transport's refusals (UDP tunnel: malformed datagrams, and datagrams from a sender
