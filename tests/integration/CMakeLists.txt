@@ -27,9 +27,10 @@ foreach(exe dozer-mapping dozer-control dozer-spy)
   endif()
 endforeach()
 
-# deploy/systemd units checked by systemd-analyze verify (no root needed).
+# deploy/systemd units checked by systemd-analyze verify and security --offline (no root, no
+# running systemd needed).
 dozer_add_test(NAME systemd_units_test SOURCES systemd_units_test.cpp DEPS dozer_itest_harness
-  LABELS deploy TIMEOUT 60)
+  LABELS deploy integration TIMEOUT 60)
 foreach(exe dozer-mapping dozer-control)
   if(TARGET ${exe})
     add_dependencies(systemd_units_test ${exe})

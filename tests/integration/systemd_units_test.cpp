@@ -1,5 +1,6 @@
-// deploy/systemd: both units pass `systemd-analyze verify` without a single diagnostic, and
-// carry the settings the services depend on.
+// deploy/systemd: every unit passes `systemd-analyze verify` without a single diagnostic,
+// carries the settings the services depend on, and `systemd-analyze security --offline=yes`
+// rates it at or below its documented exposure (docs/operations.md "systemd hardening").
 //
 // verify checks that ExecStart's binary exists, and /usr/bin/dozer-* is not installed on a
 // build machine. So each unit is copied to a scratch directory with only the ExecStart path
@@ -12,6 +13,7 @@
 #include <filesystem>
 #include <regex>
 #include <fstream>
+#include <iostream>
 #include <sstream>
 
 #include "process.hpp"
@@ -41,8 +43,14 @@ class ScratchUnits {
     std::error_code ec;
     std::filesystem::remove_all(dir_, ec);
   }
-  // Writes `text` as unit `name` with /usr/bin/<exe> replaced by the built binary.
+  // Writes `text` as unit `name` with /usr/bin/<exe> replaced by the built binary (exe empty:
+  // unchanged, for a unit that runs a system tool).
   std::string write(const std::string& name, std::string text, const std::string& exe) const {
+    if (exe.empty()) {
+      const auto path = (dir_ / name).string();
+      std::ofstream(path) << text;
+      return path;
+    }
     const std::string installed = "ExecStart=/usr/bin/" + exe + " ";
     const auto at = text.find(installed);
     if (at == std::string::npos) {
@@ -149,6 +157,108 @@ TEST(SystemdUnitControl, VerifyReportsAMisspelledKeyAndABadValue) {
   const auto diagnostics = verify(scratch.write("dozer-control.service", broken, "dozer-control"));
   EXPECT_NE(diagnostics.find("WatchdogSecs"), std::string::npos) << diagnostics;
   EXPECT_NE(diagnostics.find("512Mo"), std::string::npos) << diagnostics;
+}
+
+// ---- exposure (systemd-analyze security) -------------------------------------------------
+// systemd's scale (analyze-security.c): 0.0 PERFECT, < 1.0 SAFE, < 5.0 OK, < 7.5 MEDIUM,
+// < 9.0 EXPOSED, < 10.0 UNSAFE, 10.0 DANGEROUS. Each unit's limit is its documented exposure
+// (docs/operations.md) plus a little: a change that drops a hardening line fails here.
+
+// The overall exposure of the unit file at `path`, as systemd-analyze prints it ("→ Overall
+// exposure level for NAME: 1.8 OK"); -1 with `out` set to its output when there is no such line.
+double exposure(const std::string& path, std::string& out) {
+  const auto r = run_command({"systemd-analyze", "security", "--offline=yes", "--no-pager", path},
+                             milliseconds(30000));
+  out = r.out + r.err;
+  std::smatch m;
+  if (!std::regex_search(out, m, std::regex("Overall exposure level for [^:]+: ([0-9]+\\.[0-9]) ([A-Z]+)"))) {
+    return -1.0;
+  }
+  return std::stod(m[1]);
+}
+
+struct Exposure {
+  std::string file;      // in deploy/systemd
+  std::string scratch;   // the name it is analysed under (a template gets an instance)
+  double at_most;        // documented exposure + margin
+};
+void PrintTo(const Exposure& e, std::ostream* os) { *os << e.file; }
+
+class SystemdExposure : public testing::TestWithParam<Exposure> {};
+
+TEST_P(SystemdExposure, IsAtMostItsDocumentedLevel) {
+  const Exposure& e = GetParam();
+  const auto text = read_file(std::string(DOZER_SOURCE_DIR) + "/deploy/systemd/" + e.file);
+  ASSERT_FALSE(text.empty()) << e.file << " missing";
+  ScratchUnits scratch;
+  std::string out;
+  const double level = exposure(scratch.write(e.scratch, text, ""), out);
+  ASSERT_GE(level, 0.0) << out;
+  EXPECT_LE(level, e.at_most) << out;
+  EXPECT_LT(level, 5.0) << "not OK on systemd's scale\n" << out;
+  std::cout << "[ exposure ] " << e.file << ": " << level << "\n";
+}
+
+INSTANTIATE_TEST_SUITE_P(Units, SystemdExposure,
+                         testing::Values(Exposure{"dozer-control.service", "dozer-control.service", 2.0},
+                                         Exposure{"dozer-mapping.service", "dozer-mapping.service", 1.2},
+                                         Exposure{"dozer-can@.service", "dozer-can@can0.service", 1.3}),
+                         [](const testing::TestParamInfo<Exposure>& param_info) {
+                           const auto& f = param_info.param.file;
+                           return f == "dozer-control.service" ? "Control"
+                                  : f == "dozer-mapping.service" ? "Mapping" : "Can";
+                         });
+
+TEST(SystemdExposure, RisesWhenTheSystemCallFilterAndSandboxGo) {
+  // The limits above are only worth something if the analysis sees the unit's lines: the
+  // control unit without its SystemCallFilter=, RestrictAddressFamilies= and Protect* lines
+  // must score far worse.
+  auto text = read_file(std::string(DOZER_SOURCE_DIR) + "/deploy/systemd/dozer-control.service");
+  std::string stripped;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    if (line.starts_with("SystemCallFilter=") || line.starts_with("RestrictAddressFamilies=") ||
+        line.starts_with("Protect")) {
+      continue;
+    }
+    stripped += line + "\n";
+  }
+  ScratchUnits scratch;
+  std::string out;
+  const double level = exposure(scratch.write("dozer-control.service", stripped, ""), out);
+  ASSERT_GE(level, 0.0) << out;
+  EXPECT_GT(level, 4.0) << out;
+}
+
+TEST(SystemdUnitCan, VerifiesWithoutDiagnosticsAndRunsWithOneCapability) {
+  const auto text = read_file(std::string(DOZER_SOURCE_DIR) + "/deploy/systemd/dozer-can@.service");
+  ASSERT_FALSE(text.empty());
+  ScratchUnits scratch;
+  EXPECT_EQ(verify(scratch.write("dozer-can@can0.service", text, "")), "");
+  for (const std::string line : {"DynamicUser=yes", "AmbientCapabilities=CAP_NET_ADMIN",
+                                 "CapabilityBoundingSet=CAP_NET_ADMIN", "RestrictAddressFamilies=AF_NETLINK",
+                                 "IPAddressDeny=any"}) {
+    EXPECT_NE(text.find("\n" + line + "\n"), std::string::npos) << line;
+  }
+}
+
+TEST(SystemdUnitControl, HardeningLeavesWhatTheLoopNeeds) {
+  const auto text = read_file(std::string(DOZER_SOURCE_DIR) + "/deploy/systemd/dozer-control.service");
+  // SCHED_FIFO for the loop thread, SocketCAN, the serial GNSS receiver.
+  EXPECT_EQ(text.find("\nRestrictRealtime="), std::string::npos);
+  EXPECT_EQ(text.find("\nPrivateDevices=yes"), std::string::npos);
+  EXPECT_NE(text.find("\nSystemCallFilter=sched_setscheduler sched_setaffinity\n"), std::string::npos);
+  EXPECT_TRUE(std::regex_search(text, std::regex("\nRestrictAddressFamilies=[^\n]*AF_CAN")));
+  EXPECT_NE(text.find("\nDeviceAllow=char-ttyUSB rw\n"), std::string::npos);
+  EXPECT_NE(text.find("\nIPAddressAllow=localhost\n"), std::string::npos);
+}
+
+TEST(SystemdUnitMapping, HasNoRealTimeNoDevicesNoCapabilities) {
+  const auto text = read_file(std::string(DOZER_SOURCE_DIR) + "/deploy/systemd/dozer-mapping.service");
+  for (const std::string line : {"RestrictRealtime=yes", "PrivateDevices=yes", "CapabilityBoundingSet=",
+                                 "MemoryDenyWriteExecute=yes", "IPAddressDeny=any"}) {
+    EXPECT_NE(text.find("\n" + line + "\n"), std::string::npos) << line;
+  }
 }
 
 TEST(SystemdSysusers, DeclaresTheServiceUser) {
