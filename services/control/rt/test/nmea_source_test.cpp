@@ -167,6 +167,30 @@ TEST(NmeaOverUdp, TakesDatagramsFromTheConfiguredSenderOnly) {
   EXPECT_EQ(loop.nmea().counters().rejected_foreign_sender, 1U);
 }
 
+// A flood of foreign datagrams cannot hold the RT cycle in the NMEA read: one poll() reads at
+// most 65 of them and returns "nothing now"; the configured sender's datagram behind them is
+// taken by a later poll.
+TEST(NmeaOverUdp, AFloodOfForeignDatagramsEndsOnePollAfter65) {
+  Sender receiver;
+  Sender stranger;
+  std::uint16_t port = 0;
+  { port = Sender().port(); }
+  NmeaSource src("udp:" + std::to_string(port) + ":" + std::to_string(receiver.port()));
+  for (int i = 0; i < 100; ++i) stranger.send(port, kBadChecksum);
+  std::array<char, 512> buf{};
+  const std::size_t n = epoch(buf, 1.0);
+  receiver.send(port, std::string_view(buf.data(), n));
+  bool datagram = false;
+  std::array<char, 2048> in{};
+  EXPECT_EQ(src.poll(in, 0, datagram), 0U);
+  EXPECT_EQ(src.counters().rejected_foreign_sender, 65U);
+  EXPECT_EQ(src.poll(in, 0, datagram), n);  // the other 35, then the receiver's epoch
+  EXPECT_TRUE(datagram);
+  EXPECT_EQ(src.counters().rejected_foreign_sender, 100U);
+  EXPECT_EQ(std::string_view(in.data(), n), std::string_view(buf.data(), n));
+  EXPECT_EQ(src.counters().reads, 1U);
+}
+
 class Listener {
  public:
   Listener() {
