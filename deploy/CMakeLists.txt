@@ -8,12 +8,15 @@
 #   /etc/dozer/{mapping,control,sim}.yaml          default configs (conffiles; DOZER_SYSCONFDIR)
 #   /etc/dozer/machine/*.yaml                      machine descriptions the services read (conffiles)
 #   /etc/default/dozer                             units' environment (profile, link addresses)
-#   /usr/share/dozer/fastdds/{loopback,machine}.xml
+#   /usr/share/dozer/fastdds/{loopback,machine,machine-secure}.xml
+#   /usr/sbin/dozer-security-setup                 DDS Security provisioning (docs/security.md)
+#   /etc/dozer/security/                           its documents on a machine (empty as shipped;
+#                                                  /etc/default/dozer: DOZER_SECURITY_DIR)
 #   /usr/share/dozer/config/{machine,scenarios}/   simulator data (dozer-tools; the plant's machine)
 #   /usr/share/dozer/can/dozer.dbc                 CAN database (reference for CAN tools)
 #   /lib/systemd/system/*.service                  units
 #   /usr/lib/sysusers.d/dozer.conf                 the `dozer` user
-#   /usr/share/doc/dozer-common/operations.md
+#   /usr/share/doc/dozer-common/{operations,security}.md
 if(NOT DEFINED DOZER_SYSCONFDIR)
   set(DOZER_SYSCONFDIR "/etc/dozer" CACHE PATH "Installed system config directory of dozer")
 endif()
@@ -21,7 +24,13 @@ set(DOZER_SYSTEMD_UNITDIR "/lib/systemd/system" CACHE PATH "systemd system unit 
 set(cfg ${PROJECT_SOURCE_DIR}/config)
 
 # dozer-common
-install(FILES fastdds/loopback.xml fastdds/machine.xml DESTINATION share/dozer/fastdds COMPONENT common)
+install(FILES fastdds/loopback.xml fastdds/machine.xml fastdds/machine-secure.xml
+        DESTINATION share/dozer/fastdds COMPONENT common)
+# DDS Security: the provisioning script and the (empty) directory its documents go to; the
+# package ships no key or certificate — each machine gets its own (docs/security.md).
+install(PROGRAMS security/dozer-security-setup DESTINATION sbin COMPONENT common)
+install(DIRECTORY DESTINATION ${DOZER_SYSCONFDIR}/security COMPONENT common)
+install(FILES ${PROJECT_SOURCE_DIR}/docs/security.md DESTINATION share/doc/dozer-common COMPONENT common)
 install(FILES systemd/dozer.sysusers DESTINATION lib/sysusers.d RENAME dozer.conf COMPONENT common)
 install(FILES systemd/dozer.default DESTINATION /etc/default RENAME dozer COMPONENT common)
 install(FILES ${cfg}/can/dozer.dbc DESTINATION share/dozer/can COMPONENT common)

@@ -63,9 +63,9 @@ endfunction()
 set(CPACK_DEBIAN_COMMON_PACKAGE_NAME "dozer-common")
 set(CPACK_DEBIAN_COMMON_PACKAGE_ARCHITECTURE "all")
 set(CPACK_DEBIAN_COMMON_PACKAGE_DEPENDS "passwd")
-set(CPACK_DEBIAN_COMMON_PACKAGE_RECOMMENDS "systemd, chrony | linuxptp, iproute2")
+set(CPACK_DEBIAN_COMMON_PACKAGE_RECOMMENDS "systemd, chrony | linuxptp, iproute2, openssl")
 set(CPACK_COMPONENT_COMMON_DESCRIPTION
-    "dozer automatic blade control: shared files\nFast DDS profiles (loopback and two-computer), the dozer system user,\n/etc/default/dozer, the machine descriptions in /etc/dozer/machine and the operations guide.")
+    "dozer automatic blade control: shared files\nFast DDS profiles (loopback, two-computer, two-computer with DDS Security and its\nprovisioning script dozer-security-setup), the dozer system user,\n/etc/default/dozer, the machine descriptions in /etc/dozer/machine and the operations guide.")
 # The machine descriptions both services read (`machine:` in control.yaml and mapping.yaml).
 file(GLOB dozer_machine_files RELATIVE "${PROJECT_SOURCE_DIR}/config/machine" "${PROJECT_SOURCE_DIR}/config/machine/*.yaml")
 list(TRANSFORM dozer_machine_files PREPEND "${DOZER_SYSCONFDIR}/machine/")

@@ -67,6 +67,8 @@ check_control_file() {
 
 # ---- contents --------------------------------------------------------------------------------
 check_contents dozer-common /usr/share/dozer/fastdds/loopback.xml /usr/share/dozer/fastdds/machine.xml \
+  /usr/share/dozer/fastdds/machine-secure.xml /usr/sbin/dozer-security-setup /etc/dozer/security \
+  /usr/share/doc/dozer-common/security.md \
   /usr/lib/sysusers.d/dozer.conf /etc/default/dozer /usr/share/dozer/can/dozer.dbc \
   /usr/share/doc/dozer-common/operations.md /etc/dozer/machine/dh13k.yaml
 mapping=(/etc/dozer/mapping.yaml /lib/systemd/system/dozer-mapping.service)
