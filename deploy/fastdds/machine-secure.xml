@@ -62,6 +62,8 @@
                         <property><name>dds.sec.auth.plugin</name><value>builtin.PKI-DH</value></property>
                         <property><name>dds.sec.auth.builtin.PKI-DH.identity_ca</name><value>file://${DOZER_SECURITY_DIR}/ca/identity_ca.pem</value></property>
                         <property><name>dds.sec.auth.builtin.PKI-DH.identity_certificate</name><value>file://${DOZER_SECURITY_DIR}/${DOZER_SECURITY_IDENTITY}/cert.pem</value></property>
+                        <!-- Revoked identities (revoked by dozer-security-setup), read when the participant starts. -->
+                        <property><name>dds.sec.auth.builtin.PKI-DH.identity_crl</name><value>file://${DOZER_SECURITY_DIR}/ca/identity_crl.pem</value></property>
                         <property><name>dds.sec.auth.builtin.PKI-DH.private_key</name><value>file://${DOZER_SECURITY_DIR}/${DOZER_SECURITY_IDENTITY}/key.pem</value></property>
                         <!-- Access control: governance and permissions signed by the permissions CA. -->
                         <property><name>dds.sec.access.plugin</name><value>builtin.Access-Permissions</value></property>

@@ -9,10 +9,14 @@
 //   dozer-forger          a genuine certificate with permissions it signed itself (its own
 //                         permissions CA granting every topic): its own participant believes
 //                         them, so only dozer-control's remote checks stand in its way
+//   dozer-revoked         an operator station (permissions to publish OperatorCommand) whose
+//                         certificate was revoked; it still holds the documents from before the
+//                         revocation (an empty CRL), so its own participant starts
 // Asserted from dozer-control's Health counters (read by dozer-spy with the spy identity):
 // it takes 0 OperatorCommand, MapTile and NominalPath samples of them. Then a genuine
 // dozer-mapping identity publishes marked tiles and paths (a dozer-control identity listens and
-// measures their delivery time): they arrive and control counts them (the counters are live),
+// measures their delivery time) and the genuine dozer-operator identity commands: they arrive and
+// control counts them (the counters are live),
 // while the capture of the whole run on the veth holds none of the markers, topic or type names.
 //
 // The same test on the unsecured profile (machine.xml, the no-certificate attacker) must show the
@@ -131,6 +135,7 @@ void run_attack(bool secure) {
     attackers.push_back({"dozer-intruder", env_pc("dozer-intruder")});
     attackers.push_back({"dozer-spy", env_pc("dozer-spy")});
     attackers.push_back({"dozer-forger", secure_env(link, true, docs.forger_dir(), "dozer-forger")});
+    attackers.push_back({"dozer-revoked", secure_env(link, true, docs.stale_dir(), "dozer-revoked")});
   }
   std::vector<std::unique_ptr<Process>> running;
   for (const auto& a : attackers) {
@@ -179,13 +184,17 @@ void run_attack(bool secure) {
     EXPECT_EQ(number(results[3].find("max_matched"), "operator"), 0.0) << "the forger's writer matched a reader";
     EXPECT_EQ(number(results[0].find("max_matched"), "operator"), 0.0)
         << "the participant without a certificate matched a reader";
+    EXPECT_TRUE(has(results[4], "writers", "operator")) << "the revoked operator's stale permissions allow its writer";
+    EXPECT_EQ(number(results[4].find("max_matched"), "operator"), 0.0) << "the revoked operator's writer matched a reader";
   }
 
   // The genuine publisher: marked tiles and paths from dozer-mapping's identity, delivered.
   Process listener("listener", {probe, "listen", "8"}, in_namespace(rtbox, env_rt("dozer-control")));
   std::this_thread::sleep_for(milliseconds(1500));  // its readers exist before the first sample
   Process publisher("publisher", {probe, "forge", "5"}, in_namespace(perception, env_pc("dozer-mapping")));
+  Process operator_station("operator", {probe, "forge", "5"}, in_namespace(perception, env_pc("dozer-operator")));
   ASSERT_TRUE(publisher.wait_exit(milliseconds(30000)).has_value());
+  ASSERT_TRUE(operator_station.wait_exit(milliseconds(30000)).has_value());
   ASSERT_TRUE(listener.wait_exit(milliseconds(30000)).has_value());
   std::this_thread::sleep_for(milliseconds(1000));
   const auto genuine = wait_control_health(spy, Clock::now(), milliseconds(5000));
@@ -202,9 +211,13 @@ void run_attack(bool secure) {
   const auto taken_genuine = taken(*genuine);
   EXPECT_GT(taken_genuine.at("MapTile"), taken_after.at("MapTile"))
       << "dozer-control did not count the genuine tiles: its counters cannot show an attack either";
+  EXPECT_GT(taken_genuine.at("OperatorCommand"), taken_after.at("OperatorCommand"))
+      << "dozer-control did not count the genuine operator's commands";
   if (secure) {
+    const JsonValue op = result_of(operator_station);
     EXPECT_FALSE(has(pub, "writers", "operator")) << "dozer-mapping's identity may not publish OperatorCommand";
-    EXPECT_EQ(taken_genuine.at("OperatorCommand"), taken_before.at("OperatorCommand"));
+    EXPECT_FALSE(has(op, "writers", "tiles") || has(op, "writers", "paths"))
+        << "the operator's identity may not publish tiles or paths";
   }
 
   spy.stop(milliseconds(2000));

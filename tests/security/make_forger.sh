@@ -10,7 +10,7 @@ set -euo pipefail
 machine=$1 out=$2 id=$3
 umask 077
 mkdir -p "$out/ca" "$out/$id"
-cp "$machine/ca/identity_ca.pem" "$out/ca/identity_ca.pem"
+cp "$machine/ca/identity_ca.pem" "$machine/ca/identity_crl.pem" "$out/ca/"
 cp "$machine/$id/cert.pem" "$machine/$id/key.pem" "$out/$id/"
 openssl genpkey -algorithm EC -pkeyopt ec_paramgen_curve:P-256 -out "$out/ca/permissions_ca.key" 2>/dev/null
 openssl req -x509 -new -key "$out/ca/permissions_ca.key" -sha256 -days 30 -subj "/O=dozer/CN=dozer permissions CA" \

@@ -15,7 +15,7 @@ fi
 props=$(sed -n '/<propertiesPolicy>/,/<\/propertiesPolicy>/p' "$dir/machine-secure.xml")
 for p in dds.sec.auth.plugin dds.sec.access.plugin dds.sec.crypto.plugin \
          dds.sec.auth.builtin.PKI-DH.identity_ca dds.sec.auth.builtin.PKI-DH.identity_certificate \
-         dds.sec.auth.builtin.PKI-DH.private_key dds.sec.access.builtin.Access-Permissions.permissions_ca \
+         dds.sec.auth.builtin.PKI-DH.private_key dds.sec.auth.builtin.PKI-DH.identity_crl dds.sec.access.builtin.Access-Permissions.permissions_ca \
          dds.sec.access.builtin.Access-Permissions.governance dds.sec.access.builtin.Access-Permissions.permissions; do
   grep -q "<name>$p</name>" <<<"$props" || { echo "machine-secure.xml lacks $p" >&2; exit 1; }
 done

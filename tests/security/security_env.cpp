@@ -27,10 +27,14 @@ Provisioned::Provisioned() {
   fs::create_directories(root_);
   dir_ = root_ / "machine";
   forger_ = root_ / "forger";
+  stale_ = root_ / "stale";
   std::vector<std::string> argv{source_path("deploy/security/dozer-security-setup"), dir_.string()};
   argv.insert(argv.end(), kIdentities.begin(), kIdentities.end());
   itest::run_checked(argv, Duration(60000));
   itest::run_checked({source_path("tests/security/make_forger.sh"), dir_.string(), forger_.string(), "dozer-forger"},
+                     Duration(30000));
+  fs::copy(dir_, stale_, fs::copy_options::recursive);
+  itest::run_checked({source_path("deploy/security/dozer-security-setup"), "--revoke", "dozer-revoked", dir_.string()},
                      Duration(30000));
 }
 

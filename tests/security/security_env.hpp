@@ -20,16 +20,18 @@ namespace dozer::security_test {
 namespace fs = std::filesystem;
 
 // Every identity the tests use: the machine's roles, a valid identity with no right to any
-// command topic ("dozer-intruder"), and "dozer-forger" whose certificate is genuine but whose
-// permissions it signed itself (forger_dir()).
-inline const std::vector<std::string> kIdentities{"dozer-mapping", "dozer-control", "dozer-sim",
-                                                  "dozer-operator", "dozer-spy", "dozer-intruder",
-                                                  "dozer-forger"};
+// command topic ("dozer-intruder"), "dozer-forger" whose certificate is genuine but whose
+// permissions it signed itself (forger_dir()), and "dozer-revoked", an operator station whose
+// certificate was revoked (stale_dir(): the documents as they were before, empty CRL).
+inline const std::vector<std::string> kIdentities{"dozer-mapping",  "dozer-control",  "dozer-sim",
+                                                  "dozer-operator", "dozer-spy",      "dozer-intruder",
+                                                  "dozer-forger",   "dozer-revoked:dozer-operator"};
 
-// A fresh temporary directory with the machine's documents (dir()) and the forger's (forger_dir():
-// the genuine identity CA and the forger's genuine certificate and key, but a permissions CA of
-// its own that signed a governance and permissions letting it publish everything). Removed when
-// the object goes away.
+// A fresh temporary directory with the machine's documents (dir(), dozer-revoked's certificate in
+// its CRL), the forger's (forger_dir(): the genuine identity CA and the forger's genuine
+// certificate and key, but a permissions CA of its own that signed a governance and permissions
+// letting it publish everything) and the machine's as they were before the revocation
+// (stale_dir()). Removed when the object goes away.
 class Provisioned {
  public:
   Provisioned();
@@ -38,9 +40,10 @@ class Provisioned {
   Provisioned& operator=(const Provisioned&) = delete;
   const fs::path& dir() const { return dir_; }
   const fs::path& forger_dir() const { return forger_; }
+  const fs::path& stale_dir() const { return stale_; }
 
  private:
-  fs::path root_, dir_, forger_;
+  fs::path root_, dir_, forger_, stale_;
 };
 
 // The secure two-computer environment of side A (`side_a`) or B of `link`, as identity `id` with

@@ -32,6 +32,15 @@ pubs() { sed -n '/<publish>/,/<\/publish>/p' "$tmp/out/$1/permissions.xml" | gre
 [[ "$(pubs dozer-operator)" == "rt/dozer/health rt/dozer/operator/command " ]] || fail "operator publishes: $(pubs dozer-operator)"
 [[ "$(pubs dozer-sim)" == "rt/dozer/health rt/dozer/lidar/points rt/dozer/operator/command " ]] || fail "sim publishes: $(pubs dozer-sim)"
 [[ -z "$(pubs dozer-spy)" ]] || fail "spy publishes: $(pubs dozer-spy)"
+# A second identity of a role, and revocation: the CRL starts empty, then lists the revoked one.
+"$script" "$tmp/out" hmi-2:dozer-operator >/dev/null
+[[ "$(pubs hmi-2)" == "rt/dozer/health rt/dozer/operator/command " ]] || fail "hmi-2 publishes: $(pubs hmi-2)"
+grep -q "<subject_name>CN=hmi-2,O=dozer</subject_name>" "$tmp/out/hmi-2/permissions.xml" || fail "hmi-2: subject"
+crl_ok() { openssl verify -crl_check -CRLfile "$tmp/out/ca/identity_crl.pem" -CAfile "$tmp/out/ca/identity_ca.pem" "$1" >/dev/null 2>&1; }
+crl_ok "$tmp/out/hmi-2/cert.pem" || fail "hmi-2 fails the CRL check before revocation"
+"$script" --revoke hmi-2 "$tmp/out" >/dev/null
+crl_ok "$tmp/out/hmi-2/cert.pem" && fail "hmi-2 passes the CRL check after revocation"
+crl_ok "$tmp/out/dozer-operator/cert.pem" || fail "dozer-operator fails the CRL check after hmi-2's revocation"
 # Idempotent.
 sums() { find "$tmp/out" -type f -exec md5sum {} + | sort; }
 before=$(sums)
