@@ -13,6 +13,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev libsystemd-dev nlohmann-json3-dev dpkg-dev
   # integration tests, deployment checks, reports
   iproute2 nftables systemd procps gnuplot-nox python3
+  # DDS Security provisioning (deploy/security/dozer-security-setup) and its tests
+  openssl
 )
 
 missing=()
