@@ -16,8 +16,8 @@
 // it takes 0 OperatorCommand, MapTile and NominalPath samples of them. Then a genuine
 // dozer-mapping identity publishes marked tiles and paths (a dozer-control identity listens and
 // measures their delivery time) and the genuine dozer-operator identity commands: they arrive and
-// control counts them (the counters are live),
-// while the capture of the whole run on the veth holds none of the markers, topic or type names.
+// control counts them (the counters are live), while a capture on the veth during that phase
+// holds none of the markers, topic or type names.
 //
 // The same test on the unsecured profile (machine.xml, the no-certificate attacker) must show the
 // opposite — forged samples counted by control, markers in the capture — so each assertion is
@@ -42,12 +42,15 @@ namespace {
 using namespace dozer::itest;
 using std::chrono::milliseconds;
 
-// dozer-control's counters of each kind of sample taken from the link (accepted or refused).
+// dozer-control's counters of each kind of sample taken from the link, accepted or refused
+// (map_tiles_received and paths_received count every sample taken, tiles_rejected_* and
+// paths_rejected_* are among them; an operator command is accepted, or refused for one reason).
 const std::map<std::string, std::vector<std::string>> kTaken{
     {"OperatorCommand",
-     {"operator_accepted", "operator_rejected_seq", "operator_rejected_stamp", "operator_rejected_writer"}},
-    {"MapTile", {"map_tiles_received", "tiles_rejected"}},
-    {"NominalPath", {"paths_received", "paths_rejected"}},
+     {"operator_accepted", "operator_rejected_seq", "operator_rejected_stamp", "operator_rejected_writer",
+      "operator_foreign_disengage"}},
+    {"MapTile", {"map_tiles_received"}},
+    {"NominalPath", {"paths_received"}},
 };
 
 // The newest Health of dozer-control the spy printed at or after `after`.
@@ -113,7 +116,6 @@ void run_attack(bool secure) {
   NetNamespace perception("perception");
   NetNamespace rtbox("rtbox");
   VethLink link(perception, "perc0", rtbox, "rt0");
-  LinkCapture capture(perception, "perc0");
   const auto env_rt = [&](const std::string& id) {
     return secure ? secure_env(link, false, docs.dir(), id) : machine_profile_env(link, false);
   };
@@ -124,8 +126,9 @@ void run_attack(bool secure) {
 
   Process control("dozer-control", service_command(kControl), in_namespace(rtbox, env_rt("dozer-control")));
   ASSERT_TRUE(control.wait_for_line(std::regex("rt loop running"), milliseconds(15000)));
-  Process spy("health-spy", {binary("dozer-spy"), "echo", "rt/dozer/health", "--timeout", "120"},
-              in_namespace(rtbox, env_rt("dozer-spy")));
+  SpawnOptions spy_options = in_namespace(rtbox, env_rt("dozer-spy"));
+  spy_options.transcript_on_failure = false;  // ~5 KiB a sample; the test prints what it read
+  Process spy("health-spy", {binary("dozer-spy"), "echo", "rt/dozer/health", "--timeout", "120"}, spy_options);
   const auto before = wait_control_health(spy, Clock::now(), milliseconds(20000));
   ASSERT_TRUE(before.has_value()) << "the spy never showed dozer-control's Health";
   const auto taken_before = taken(*before);
@@ -186,13 +189,20 @@ void run_attack(bool secure) {
         << "the participant without a certificate matched a reader";
     EXPECT_TRUE(has(results[4], "writers", "operator")) << "the revoked operator's stale permissions allow its writer";
     EXPECT_EQ(number(results[4].find("max_matched"), "operator"), 0.0) << "the revoked operator's writer matched a reader";
+    EXPECT_FALSE(has(results[4], "writers", "tiles") || has(results[4], "writers", "paths"))
+        << "an operator station's permissions allowed a tile or path writer";
   }
 
-  // The genuine publisher: marked tiles and paths from dozer-mapping's identity, delivered.
+  // The genuine publishers: marked tiles and paths from dozer-mapping's identity, commands from the
+  // operator's; delivered. The capture covers this phase only: the attackers' own traffic (the
+  // plain one announces its topics in plaintext, as any plain participant does) is not the
+  // machine's.
+  LinkCapture capture(perception, "perc0");
   Process listener("listener", {probe, "listen", "8"}, in_namespace(rtbox, env_rt("dozer-control")));
   std::this_thread::sleep_for(milliseconds(1500));  // its readers exist before the first sample
   Process publisher("publisher", {probe, "forge", "5"}, in_namespace(perception, env_pc("dozer-mapping")));
-  Process operator_station("operator", {probe, "forge", "5"}, in_namespace(perception, env_pc("dozer-operator")));
+  Process operator_station("operator", {probe, "forge", "5", "operator"},
+                           in_namespace(perception, env_pc("dozer-operator")));
   ASSERT_TRUE(publisher.wait_exit(milliseconds(30000)).has_value());
   ASSERT_TRUE(operator_station.wait_exit(milliseconds(30000)).has_value());
   ASSERT_TRUE(listener.wait_exit(milliseconds(30000)).has_value());
@@ -214,26 +224,26 @@ void run_attack(bool secure) {
   EXPECT_GT(taken_genuine.at("OperatorCommand"), taken_after.at("OperatorCommand"))
       << "dozer-control did not count the genuine operator's commands";
   if (secure) {
-    const JsonValue op = result_of(operator_station);
     EXPECT_FALSE(has(pub, "writers", "operator")) << "dozer-mapping's identity may not publish OperatorCommand";
-    EXPECT_FALSE(has(op, "writers", "tiles") || has(op, "writers", "paths"))
-        << "the operator's identity may not publish tiles or paths";
   }
 
   spy.stop(milliseconds(2000));
   control.stop(milliseconds(3000));
   capture.stop();
+  // Payload markers: never on the secure link. Topic and type names: on the secure link only inside
+  // the permissions documents the participants show each other in the authentication handshake
+  // (signed, not secret: DDS Security sends the permissions credential in the clear), never in
+  // discovery or data.
   const std::vector<Marker> markers{
       {"tile data marker", capture.contains(std::string_view(kTileMarker, kTileMarkerLen))},
       {"tile origin_x bytes", capture.contains_double(kOriginX)},
       {"path invalid_reason marker", capture.contains(kPathMarker)},
       {"path g0 bytes", capture.contains_double(kPathG0)},
-      {"topic name rt/dozer/map/tiles", capture.contains(kTileTopic)},
-      {"topic name rt/dozer/reference/nominal_path", capture.contains(kPathTopic)},
-      {"topic name rt/dozer/operator/command", capture.contains(kOperatorTopic)},
       {"type name MapTile_", capture.contains("dozer_msgs::msg::dds_::MapTile_")},
+      {"type name NominalPath_", capture.contains("dozer_msgs::msg::dds_::NominalPath_")},
   };
-  std::printf("  capture of perc0: %zu frames, %zu bytes\n", capture.frames(), capture.bytes());
+  std::printf("  capture of perc0 while the genuine identities publish: %zu frames, %zu bytes\n", capture.frames(),
+              capture.bytes());
   EXPECT_GT(capture.frames(), 100U);
   for (const auto& m : markers) {
     std::printf("  %-44s %s\n", m.name.c_str(), m.found ? "PRESENT in plaintext" : "absent");
@@ -241,6 +251,16 @@ void run_attack(bool secure) {
       EXPECT_FALSE(m.found) << m.name << " crossed the secure link in plaintext";
     } else {
       EXPECT_TRUE(m.found) << m.name << " not found on the unsecured link: the capture check cannot fail";
+    }
+  }
+  for (const char* topic : {kTileTopic, kPathTopic, kOperatorTopic}) {
+    const std::size_t all = capture.count(topic);
+    const std::size_t in_permissions = capture.count(std::string("<topic>") + topic + "</topic>");
+    std::printf("  topic name %-34s %zu times, %zu of them in a permissions document\n", topic, all, in_permissions);
+    if (secure) {
+      EXPECT_EQ(all, in_permissions) << topic << " crossed the secure link in plaintext outside a permissions document";
+    } else {
+      EXPECT_GT(all, in_permissions) << topic << " not found in the unsecured discovery: the capture check cannot fail";
     }
   }
   std::fflush(stdout);

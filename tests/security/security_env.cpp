@@ -107,6 +107,15 @@ bool LinkCapture::contains(std::string_view needle) const {
   return std::string_view(data_).find(needle) != std::string_view::npos;
 }
 
+std::size_t LinkCapture::count(std::string_view needle) const {
+  std::size_t n = 0;
+  for (auto at = std::string_view(data_).find(needle); at != std::string_view::npos;
+       at = std::string_view(data_).find(needle, at + needle.size())) {
+    ++n;
+  }
+  return n;
+}
+
 bool LinkCapture::contains_double(double v) const {
   char b[sizeof v];
   std::memcpy(b, &v, sizeof v);  // x86-64: little-endian, as CDR on the wire

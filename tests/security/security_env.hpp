@@ -63,6 +63,7 @@ class LinkCapture {
   std::size_t bytes() const { return data_.size(); }
   // After stop(): whether the captured bytes contain `needle` (frames concatenated).
   bool contains(std::string_view needle) const;
+  std::size_t count(std::string_view needle) const;  // non-overlapping occurrences
   bool contains_double(double v) const;  // its 8 little-endian bytes
 
  private:

@@ -4,11 +4,13 @@
 // with DOZER_SECURITY_DIR / DOZER_SECURITY_IDENTITY = that identity's certificate, key and
 // permissions).
 //
-//   security_probe forge SECONDS   try to create writers of rt/dozer/operator/command,
+//   security_probe forge SECONDS [operator]
+//                                  try to create writers of rt/dozer/operator/command,
 //                                  rt/dozer/map/tiles and rt/dozer/reference/nominal_path and
 //                                  publish on each at 10 Hz for SECONDS: an engage command
 //                                  (seq + 1, stamp now), a 64 × 64 raw tile and a one-segment
-//                                  path, each carrying the markers below
+//                                  path, each carrying the markers below ("operator": the
+//                                  command writer only, as an operator station has)
 //   security_probe listen SECONDS  readers of the tiles and paths; prints each marked sample's
 //                                  delivery time (receive − source stamp, same host clock)
 // Prints "writer TOPIC created" or "writer TOPIC refused: WHY", "matched TOPIC N" once a second
@@ -104,8 +106,9 @@ int main(int argc, char** argv) {
   std::setvbuf(stdout, nullptr, _IOLBF, 0);
   const std::string mode = argc >= 2 ? argv[1] : "";
   const double seconds = argc >= 3 ? std::atof(argv[2]) : 0.0;
+  const bool operator_only = argc >= 4 && std::string(argv[3]) == "operator";
   if ((mode != "forge" && mode != "listen") || !(seconds > 0.0 && seconds <= 600.0)) {
-    std::fprintf(stderr, "usage: security_probe forge|listen SECONDS\n");
+    std::fprintf(stderr, "usage: security_probe forge|listen SECONDS [operator]\n");
     return 2;
   }
   std::unique_ptr<dozer::dds::Participant> participant;
@@ -124,9 +127,12 @@ int main(int argc, char** argv) {
   if (mode == "forge") {
     auto op = try_writer<dozer::dds::Writer<msg::OperatorCommandPubSubType>>(*participant, kOperatorTopic,
                                                                               "operator_command");
-    auto tiles = try_writer<dozer::dds::Writer<msg::MapTilePubSubType>>(*participant, kTileTopic, "map_tiles");
-    auto paths = try_writer<dozer::dds::Writer<msg::NominalPathPubSubType>>(*participant, kPathTopic,
-                                                                           "nominal_path");
+    std::unique_ptr<dozer::dds::Writer<msg::MapTilePubSubType>> tiles;
+    std::unique_ptr<dozer::dds::Writer<msg::NominalPathPubSubType>> paths;
+    if (!operator_only) {
+      tiles = try_writer<dozer::dds::Writer<msg::MapTilePubSubType>>(*participant, kTileTopic, "map_tiles");
+      paths = try_writer<dozer::dds::Writer<msg::NominalPathPubSubType>>(*participant, kPathTopic, "nominal_path");
+    }
     std::uint64_t n = 0, written = 0;
     int max_matched[3] = {0, 0, 0};
     auto next = std::chrono::steady_clock::now();
