@@ -28,7 +28,7 @@ using std::chrono::milliseconds;
 
 constexpr double kTolerance = 0.20;
 
-struct Run {
+struct PassResult {
   cl::Summary summary;
   double cpu_mapping = 0, cpu_control = 0, cpu_sim = 0, wall = 0;
   std::size_t paths = 0;
@@ -46,7 +46,7 @@ std::size_t write_lines(const Process& spy, const fs::path& file) {
   return n;
 }
 
-void run_pass(bool secure, const Provisioned& docs, Run& result) {
+void run_pass(bool secure, const Provisioned& docs, PassResult& result) {
   const fs::path run = fs::path(DOZER_BINARY_DIR) / "security" / (secure ? "closed-loop-secure" : "closed-loop-unsecured");
   fs::remove_all(run);
   fs::create_directories(run);
@@ -144,7 +144,7 @@ bool within(const Figure& f) {
 
 TEST(SecureClosedLoop, FiguresWithin20PercentOfTheUnsecuredRunAndTheCostPrinted) {
   const Provisioned docs;
-  Run plain, secure;
+  PassResult plain, secure;
   run_pass(false, docs, plain);
   ASSERT_TRUE(plain.ok) << "the unsecured run failed";
   run_pass(true, docs, secure);
