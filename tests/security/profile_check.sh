@@ -19,6 +19,7 @@ for p in dds.sec.auth.plugin dds.sec.access.plugin dds.sec.crypto.plugin \
          dds.sec.access.builtin.Access-Permissions.governance dds.sec.access.builtin.Access-Permissions.permissions; do
   grep -q "<name>$p</name>" <<<"$props" || { echo "machine-secure.xml lacks $p" >&2; exit 1; }
 done
+# shellcheck disable=SC2016  # the ${...} is literal: the profile's own placeholder
 if grep -o '<value>file:[^<]*' <<<"$props" | grep -v '^<value>file://\${DOZER_SECURITY_DIR}/'; then
   echo "a document URI above is not file://\${DOZER_SECURITY_DIR}/..." >&2
   exit 1

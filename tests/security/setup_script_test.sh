@@ -51,4 +51,6 @@ set +e
 "$script" >/dev/null 2>&1; [[ $? -eq 2 ]] || fail "no OUTDIR: exit not 2"
 "$script" --domain 999 "$tmp/x" >/dev/null 2>&1; [[ $? -eq 2 ]] || fail "domain 999: exit not 2"
 "$script" "$tmp/x" '../evil' >/dev/null 2>&1; [[ $? -eq 2 ]] || fail "identity ../evil: exit not 2"
+"$script" --revoke dozer-spy "$tmp/none" >/dev/null 2>&1; [[ $? -eq 2 ]] || fail "--revoke without a CA: exit not 2"
+[[ ! -e "$tmp/none/ca/identity_ca.key" ]] || fail "--revoke without a CA made one"
 echo "dozer-security-setup: ${#ids[@]} identities verified, idempotent"
