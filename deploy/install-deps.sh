@@ -15,6 +15,8 @@ packages=(
   iproute2 nftables systemd procps gnuplot-nox python3
   # the CAN log checked by an independent reader (tests/integration_sim/candump_test.py)
   python3-can python3-canmatrix
+  # DDS Security provisioning (deploy/security/dozer-security-setup) and its tests
+  openssl
 )
 
 missing=()
