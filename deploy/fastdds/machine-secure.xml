@@ -200,6 +200,16 @@
                 </liveliness>
             </qos>
         </data_reader>
+        <!-- dozer-viz's standard types for viewers (rt/tf, rt/diagnostics, rt/dozer/viz/*):
+             reliable keep-last 1, volatile (a late viewer gets the next sample, within 1 s). -->
+        <data_writer profile_name="viz">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+            <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+        </data_writer>
+        <data_reader profile_name="viz">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+            <qos><reliability><kind>RELIABLE</kind></reliability><durability><kind>VOLATILE</kind></durability></qos>
+        </data_reader>
         <!-- Tools (dozer-spy): a reader that matches every writer above. Instances as many as a
              map_tiles writer has (the default max_instances is 10: a reliable reader that refuses
              an instance never acknowledges it, and delivers nothing after it; docs/spy.md). -->
