@@ -9,7 +9,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 "$script" "$tmp/out" >/dev/null
-ids=(dozer-mapping dozer-control dozer-sim dozer-operator dozer-lidar dozer-spy)
+ids=(dozer-mapping dozer-control dozer-sim dozer-operator dozer-lidar dozer-spy dozer-viz)
 openssl smime -verify -in "$tmp/out/governance.p7s" -CAfile "$tmp/out/ca/permissions_ca.pem" -text \
   -out "$tmp/gov.xml" 2>/dev/null || fail "governance.p7s does not verify"
 grep -q '<allow_unauthenticated_participants>false' "$tmp/gov.xml" || fail "governance allows unauthenticated participants"
@@ -32,6 +32,7 @@ pubs() { sed -n '/<publish>/,/<\/publish>/p' "$tmp/out/$1/permissions.xml" | gre
 [[ "$(pubs dozer-operator)" == "rt/dozer/health rt/dozer/operator/command " ]] || fail "operator publishes: $(pubs dozer-operator)"
 [[ "$(pubs dozer-sim)" == "rt/dozer/health rt/dozer/lidar/points rt/dozer/operator/command " ]] || fail "sim publishes: $(pubs dozer-sim)"
 [[ -z "$(pubs dozer-spy)" ]] || fail "spy publishes: $(pubs dozer-spy)"
+[[ "$(pubs dozer-viz)" == "rt/diagnostics rt/dozer/health rt/dozer/viz/* rt/tf " ]] || fail "viz publishes: $(pubs dozer-viz)"
 # A second identity of a role, and revocation: the CRL starts empty, then lists the revoked one.
 "$script" "$tmp/out" hmi-2:dozer-operator >/dev/null
 [[ "$(pubs hmi-2)" == "rt/dozer/health rt/dozer/operator/command " ]] || fail "hmi-2 publishes: $(pubs hmi-2)"
