@@ -1,11 +1,31 @@
+add_subdirectory(mcap)
+
+# The TypeObjects writers announce name nested structs without their modules ("Time"): the
+# recorder's schemas take the modules from the project's IDL files (pkg/msg/File.idl), a table
+# made here at configure time (docs/spy.md "Schema choice").
+file(GLOB_RECURSE idl_files RELATIVE ${PROJECT_SOURCE_DIR}/idl ${PROJECT_SOURCE_DIR}/idl/*/msg/*.idl)
+list(SORT idl_files)
+set(known_types "")
+foreach(f ${idl_files})
+  string(REGEX REPLACE "^([^/]+)/msg/.*" "\\1" pkg "${f}")
+  file(STRINGS ${PROJECT_SOURCE_DIR}/idl/${f} structs REGEX "^[ \t]*struct[ \t]+[A-Za-z0-9_]+")
+  foreach(line ${structs})
+    string(REGEX REPLACE "^[ \t]*struct[ \t]+([A-Za-z0-9_]+).*" "\\1" name "${line}")
+    string(APPEND known_types "    {\"${name}\", \"${pkg}::msg\"},\n")
+  endforeach()
+endforeach()
+file(CONFIGURE OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/gen/known_types.inc CONTENT "${known_types}")
+
 # dozer-spy: DDS diagnostics (docs/spy.md). The library decodes CDR from announced TypeObjects;
 # the executable is a thin CLI over it.
 dozer_add_library(NAME spy
   SOURCES src/type_model.cpp src/cdr_json.cpp src/type_object.cpp src/session.cpp src/commands.cpp
-  DEPS dozer::dds fastrtps fastcdr
+          src/ros2idl.cpp src/record.cpp src/play.cpp
+  DEPS dozer::dds dozer::mcap fastrtps fastcdr
   PRIVATE_DEPS dozer::maptile
-  TESTS test/cdr_json_test.cpp test/type_object_test.cpp
+  TESTS test/cdr_json_test.cpp test/type_object_test.cpp test/ros2idl_test.cpp
   TEST_DEPS dozer::idl)
+target_include_directories(dozer_spy PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen)
 
 # dozer-spy metrics: Health as Prometheus text (compiled-in Health type; the decoding of other
 # topics stays generic).

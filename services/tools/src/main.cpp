@@ -6,12 +6,16 @@
 #pragma GCC diagnostic ignored "-Wnull-dereference"
 #include <CLI/CLI.hpp>
 
+#include <atomic>
 #include <csignal>
 #include <iostream>
+#include <optional>
 
 #include "dozer/dds/profile.hpp"
+#include "dozer/dds/signals.hpp"
 #include "dozer/spy/commands.hpp"
 #include "dozer/spy/metrics.hpp"
+#include "dozer/spy/record.hpp"
 #include "dozer/spy/session.hpp"
 
 namespace {
@@ -77,6 +81,39 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1e7));
 
+  dozer::spy::RecordOptions record_options;
+  double record_duration = 0.0, split_mb = 0.0, split_s = 0.0, chunk_mb = 4.0, chunk_s = 1.0;
+  std::string compression = "zstd";
+  auto* record = app.add_subcommand("record", "record topics into MCAP (raw CDR, ros2idl schemas)");
+  record->add_option("topics", record_options.topics, "topics (default: every topic discovered)");
+  record->add_option("--out", record_options.out, "MCAP file")->capture_default_str();
+  record->add_option("--duration", record_duration, "stop after S seconds (0: at SIGINT/SIGTERM)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1e7));
+  record->add_option("--split-size", split_mb, "start a new file after MB megabytes (0: never)")
+      ->check(CLI::Range(0.0, 1e6));
+  record->add_option("--split-duration", split_s, "start a new file after S seconds (0: never)")
+      ->check(CLI::Range(0.0, 1e7));
+  record->add_option("--chunk-size", chunk_mb, "MB of uncompressed messages per chunk (memory bound)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 256.0));
+  record->add_option("--chunk-duration", chunk_s,
+                     "seconds after which an open chunk is written (what a kill can lose)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 3600.0));
+  record->add_option("--compression", compression, "zstd or none")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"zstd", "none"}));
+
+  std::string play_file;
+  dozer::spy::PlayOptions play_options;
+  auto* play = app.add_subcommand("play", "republish an MCAP recording with its timing");
+  play->add_option("file", play_file, "MCAP file written by dozer-spy record")->required();
+  play->add_option("--rate", play_options.rate, "speed factor (2: twice as fast)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 1000.0));
+  play->add_option("--topics", play_options.topics, "topics to play (default: all)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -103,6 +140,21 @@ int main(int argc, char** argv) {
       options.duration = to_ms(metrics_duration);
       return dozer::spy::run_metrics(session_options, options, std::cout, std::cerr);
     }
+    if (*record || *play) {
+      std::atomic<bool> stop{false};
+      const dozer::dds::StopSignal signals([&stop](int) { stop.store(true); });
+      dozer::spy::Session session(session_options);
+      if (*play) return dozer::spy::run_play(session, play_file, play_options, stop, std::cout, std::cerr);
+      record_options.duration = to_ms(record_duration);
+      record_options.split.max_bytes = static_cast<uint64_t>(split_mb * 1e6);
+      record_options.split.max_duration_ns = static_cast<uint64_t>(split_s * 1e9);
+      record_options.writer.chunk_bytes = static_cast<uint64_t>(chunk_mb * 1e6);
+      record_options.writer.chunk_age_ns = static_cast<uint64_t>(chunk_s * 1e9);
+      record_options.writer.compression =
+          compression == "none" ? dozer::mcap::Compression::kNone : dozer::mcap::Compression::kZstd;
+      record_options.writer.library = std::string("dozer-spy ") + DOZER_VERSION;
+      return dozer::spy::run_record(session, record_options, stop, std::cout, std::cerr);
+    }
     dozer::spy::Session session(session_options);
     if (*list) return dozer::spy::run_list(session, to_ms(list_wait), list_json, std::cout);
     if (*echo) {
@@ -113,6 +165,9 @@ int main(int argc, char** argv) {
       return dozer::spy::run_echo(session, echo_topic, options, std::cout, std::cerr);
     }
     return dozer::spy::run_rate(session, rate_topics, to_ms(rate_window), std::cout, std::cerr);
+  } catch (const dozer::mcap::Error& e) {
+    std::cerr << "dozer-spy: " << e.what() << "\n";
+    return 1;
   } catch (const dozer::dds::ProfileError& e) {
     std::cerr << "dozer-spy: " << e.what() << "\n";
     return 2;

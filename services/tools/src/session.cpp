@@ -4,6 +4,9 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
@@ -242,6 +245,8 @@ std::vector<TopicInfo> Session::topics() const {
     TopicInfo& t = by_name[e.topic];
     t.name = e.topic;
     if (e.writer) {
+      t.reliable = (t.writers == 0 || t.reliable) && e.reliable;
+      t.transient_local = (t.writers == 0 || t.transient_local) && e.transient_local;
       ++t.writers;
       t.type_name = e.type_name;
       t.keyed = e.keyed;
@@ -365,6 +370,8 @@ class RawReaderImpl : public RawReader {
       bytes.clear();
       s.source_stamp_ns = static_cast<int64_t>(info.source_timestamp.seconds()) * 1000000000 +
                           info.source_timestamp.nanosec();
+      s.reception_stamp_ns = static_cast<int64_t>(info.reception_timestamp.seconds()) * 1000000000 +
+                             info.reception_timestamp.nanosec();
       s.writer_guid = to_string(info.sample_identity.writer_guid());
       s.sequence = info.sample_identity.sequence_number().to64long();
       static constexpr char kHex[] = "0123456789abcdef";
@@ -387,7 +394,66 @@ class RawReaderImpl : public RawReader {
   WaitSet waitset_;
 };
 
+class RawWriterImpl : public RawWriter {
+ public:
+  RawWriterImpl(Publisher* publisher, DomainParticipant* participant, Topic* topic, DataWriter* writer)
+      : publisher_(publisher), participant_(participant), topic_(topic), writer_(writer) {}
+  ~RawWriterImpl() override {
+    publisher_->delete_datawriter(writer_);
+    participant_->delete_publisher(publisher_);
+    participant_->delete_topic(topic_);
+  }
+  bool write(const std::vector<uint8_t>& payload) override {
+    return writer_->write(const_cast<std::vector<uint8_t>*>(&payload));
+  }
+  int matched() const override {
+    PublicationMatchedStatus s;
+    writer_->get_publication_matched_status(s);
+    return s.current_count;
+  }
+
+ private:
+  Publisher* publisher_;
+  DomainParticipant* participant_;
+  Topic* topic_;
+  DataWriter* writer_;
+};
+
 }  // namespace
+
+std::unique_ptr<RawWriter> Session::publish(const std::string& topic, const std::string& type_name,
+                                            bool keyed, const std::string& qos_profile,
+                                            bool reliable, bool transient_local) {
+  DomainParticipant* p = impl_->participant;
+  if (p->find_type(type_name).empty()) {
+    TypeSupport type(new RawPubSubType(type_name, keyed, 64u << 20));
+    if (type.register_type(p) != ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("cannot register raw type " + type_name);
+    }
+  }
+  Publisher* publisher = p->create_publisher(PUBLISHER_QOS_DEFAULT);
+  if (publisher == nullptr) throw std::runtime_error("cannot create a publisher");
+  DataWriterQos qos = publisher->get_default_datawriter_qos();
+  if (qos_profile.empty()) {
+    qos.reliability().kind = reliable ? RELIABLE_RELIABILITY_QOS : BEST_EFFORT_RELIABILITY_QOS;
+    qos.durability().kind = transient_local ? TRANSIENT_LOCAL_DURABILITY_QOS : VOLATILE_DURABILITY_QOS;
+  } else if (publisher->get_datawriter_qos_from_profile(qos_profile, qos) != ReturnCode_t::RETCODE_OK) {
+    p->delete_publisher(publisher);
+    throw dds::ProfileError("no data_writer profile '" + qos_profile + "' for " + topic);
+  }
+  Topic* t = p->create_topic(topic, type_name, TOPIC_QOS_DEFAULT);
+  if (t == nullptr) {
+    p->delete_publisher(publisher);
+    throw std::runtime_error("cannot create topic " + topic);
+  }
+  DataWriter* writer = publisher->create_datawriter(t, qos);
+  if (writer == nullptr) {
+    p->delete_topic(t);
+    p->delete_publisher(publisher);
+    throw std::runtime_error("cannot create a writer of " + topic);
+  }
+  return std::make_unique<RawWriterImpl>(publisher, p, t, writer);
+}
 
 std::unique_ptr<RawReader> Session::subscribe(const std::string& topic, const std::string& type_name,
                                               bool keyed, std::size_t max_sample_bytes) {

@@ -42,11 +42,14 @@ struct TopicInfo {
   int readers = 0;
   bool type_announced = false;  // some writer announced TypeInformation
   bool keyed = false;           // WITH_KEY topic (e.g. MapTile's tile_ix, tile_iy)
+  bool reliable = false;        // every writer offers reliable
+  bool transient_local = false; // every writer offers transient-local (or more)
 };
 
 struct RawSample {
   std::vector<uint8_t> payload;  // encapsulation header included
   int64_t source_stamp_ns = 0;   // writer's source timestamp
+  int64_t reception_stamp_ns = 0;  // when this participant received it (ns since the Unix epoch)
   std::string writer_guid;
   uint64_t sequence = 0;
   std::string instance;  // the DDS instance handle (hex); keyed topics: one per key, e.g. a tile
@@ -60,6 +63,15 @@ class RawReader {
   virtual void take(std::vector<RawSample>& out, std::chrono::milliseconds timeout) = 0;
   // Samples dropped because they exceeded the size limit.
   virtual uint64_t oversized() const = 0;
+};
+
+// A writer of one topic that publishes serialized bytes as they are (encapsulation included).
+class RawWriter {
+ public:
+  virtual ~RawWriter() = default;
+  // False when Fast DDS refused the sample (e.g. too large, history full).
+  virtual bool write(const std::vector<uint8_t>& payload) = 0;
+  virtual int matched() const = 0;  // readers currently matched
 };
 
 struct ResolvedTopic {
@@ -91,6 +103,14 @@ class Session {
   // (docs/spy.md "Keyed topics").
   std::unique_ptr<RawReader> subscribe(const std::string& topic, const std::string& type_name,
                                        bool keyed, std::size_t max_sample_bytes = 64u << 20);
+
+  // Raw publication under `type_name` with the XML data_writer profile `qos_profile` (e.g.
+  // "lidar_points"); throws dds::ProfileError when the profile is unknown. An empty profile:
+  // the default writer QoS with the given reliability and durability. A keyed topic's
+  // instance is then one per distinct payload (the raw type cannot find the key members).
+  std::unique_ptr<RawWriter> publish(const std::string& topic, const std::string& type_name,
+                                     bool keyed, const std::string& qos_profile,
+                                     bool reliable = false, bool transient_local = false);
 
   // Waits until at least one writer is known for the topic (or the deadline passes).
   bool wait_for_writer(const std::string& topic, std::chrono::steady_clock::time_point deadline);
