@@ -22,6 +22,13 @@ for p in "${packages[@]}"; do
   fi
 done
 
+# node and npm for the record tests' independent MCAP reader (tests/integration_record/node; the
+# npm packages themselves are installed into the build tree by its setup.sh when the test runs).
+# Any node that is there will do (NodeSource's nodejs package carries its own npm).
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  missing+=(nodejs npm)
+fi
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
   exit 0
