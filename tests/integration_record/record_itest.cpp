@@ -86,7 +86,7 @@ std::string json_number(double v) {
   return s.str();
 }
 
-class Recording : public testing::Test {
+class McapRecording : public testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = fs::temp_directory_path() / ("dozer_record_itest_" + std::to_string(::getpid()));
@@ -319,7 +319,7 @@ void check_replay(const fs::path& dir) {
 }
 
 // One test: the recording is made once (≈ 35 s) and read three ways.
-TEST_F(Recording, RecordKillReadWithFoxglovesReaderAndReplayIntoMapping) {
+TEST_F(McapRecording, RecordKillReadWithFoxglovesReaderAndReplayIntoMapping) {
   ASSERT_TRUE(summary_.has_value()) << "the original run was not recorded";
   {
     SCOPED_TRACE("finished file, indexed reader");

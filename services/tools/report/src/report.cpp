@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <map>
@@ -474,6 +475,23 @@ std::string html(const RunRecording& rec, const ordered_json& summary, const std
     h << " over " << num(rec.series.rows.back().t - rec.series.rows.front().t) << " s";
   }
   h << ". Summary: <a href=\"summary.json\">summary.json</a> (keys: docs/results.md).</p>\n";
+  // MCAP recordings of the run (dozer-spy record): open in Foxglove, replay with dozer-spy play.
+  std::vector<std::filesystem::path> mcaps;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator(rec.dir, ec)) {
+    if (e.is_regular_file() && e.path().extension() == ".mcap") mcaps.push_back(e.path());
+  }
+  std::sort(mcaps.begin(), mcaps.end());
+  if (!mcaps.empty()) {
+    h << "<p>Recording (every topic, MCAP; open in Foxglove, replay with <code>dozer-spy play</code>, "
+         "docs/spy.md):";
+    for (const auto& m : mcaps) {
+      const auto bytes = std::filesystem::file_size(m, ec);
+      h << " <a href=\"" << html_escape(m.filename().string()) << "\">" << html_escape(m.filename().string())
+        << "</a> (" << num(static_cast<double>(ec ? 0 : bytes) / 1e6) << " MB)";
+    }
+    h << "</p>\n";
+  }
   if (rec.kind == closedloop::RunKind::kInProcess) {
     if (res.disagreements.empty()) {
       h << "<p>Recomputed from control.csv: agrees with the run's summary.json.</p>\n";

@@ -282,6 +282,19 @@ TEST(Report, LiveFolderGetsItsSummaryJsonAndAnHtmlWithoutTheMapFigure) {
   EXPECT_TRUE(fs::exists(d / "figures" / "control.dat"));
 }
 
+TEST(Report, LinksTheRunsMcapRecording) {
+  const fs::path d = live_folder();
+  std::ofstream(d / "recording.mcap") << std::string(1500000, 'x');
+  dozer::report::ReportOptions o;
+  o.plots = false;
+  dozer::report::write_report(load_run(d), o);
+  std::ifstream h(d / "report.html");
+  std::stringstream html;
+  html << h.rdbuf();
+  EXPECT_NE(html.str().find("<a href=\"recording.mcap\">recording.mcap</a> (1.5 MB)"), std::string::npos)
+      << html.str();
+}
+
 TEST(Report, CompareSummariesNamesTheKeysOutsideTheTolerance) {
   const std::string a = R"({"x": 1.0, "y": {"p50": 2.0}, "b": true, "only_a": 1})";
   const std::string b = R"({"x": 1.0005, "y": {"p50": 2.1}, "b": true})";
