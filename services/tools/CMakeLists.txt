@@ -51,3 +51,9 @@ add_dependencies(spy_echo_test spy_test_publisher dozer-spy)
 
 # dozer-report (docs/report.md)
 add_subdirectory(report)
+
+# dozer-remap: the in-process mapper on an MCAP recording (docs/spy.md "Remap").
+if(TARGET dozer::mapping_service)
+  dozer_add_executable(NAME dozer-remap SOURCES src/remap_main.cpp
+    DEPS dozer::mapping_service dozer::mcap dozer::idl CLI11::CLI11 COMPONENT tools)
+endif()

@@ -9,6 +9,7 @@
 //    recorder's own;
 //  * the killed file is read by node's streaming reader (no summary) and by dozer::mcap: the same
 //    messages, every channel's sequence without a gap;
+//  * dozer-remap runs the in-process mapper on the recording offline: the same map again;
 //  * in a second namespace a fresh dozer-mapping is fed the recorded lidar clouds and vehicle
 //    states by `dozer-spy play`; its tiles (recorded by a third recorder, stopped with SIGTERM)
 //    are compared with the original run's tiles (tolerance: see ReplayedMapMatchesTheOriginal).
@@ -256,6 +257,42 @@ void check_killed_file(const fs::path& dir, bool npm_ok) {
   }
 }
 
+// Compared per cell over the tiles' last revisions. A replay is the same input in the same
+// order, but not bit-identical: best-effort clouds can be lost on either run, the recorders
+// start ~1 s after the first frames may have been mapped (all while parked, of ground the later
+// frames see again) and the pose interpolation pairs each frame with the states that arrived
+// within pose_wait. Hence: ≥ 95 % of the originally observed cells observed again, and the
+// elevations of cells observed in both agree within 2 cm for ≥ 95 % of them and 1 cm median.
+void expect_same_map(const Tiles& original, const Tiles& replayed, const std::string& label) {
+  ASSERT_GT(original.last.size(), 3u);
+  uint64_t observed = 0, again = 0;
+  std::vector<double> dz;
+  for (const auto& [key, tile] : original.last) {
+    maptile::TileLayers a, b;
+    ASSERT_EQ(maptile::from_msg(tile, a).error, maptile::Error::kNone);
+    const auto it = replayed.last.find(key);
+    const bool have = it != replayed.last.end() && maptile::from_msg(it->second, b).error == maptile::Error::kNone;
+    for (std::size_t i = 0; i < a.cells(); ++i) {
+      if (std::isnan(a.z[i])) continue;
+      ++observed;
+      if (!have || std::isnan(b.z[i])) continue;
+      ++again;
+      dz.push_back(std::abs(static_cast<double>(a.z[i]) - static_cast<double>(b.z[i])));
+    }
+  }
+  ASSERT_GT(observed, 100u);
+  std::sort(dz.begin(), dz.end());
+  const double coverage = static_cast<double>(again) / static_cast<double>(observed);
+  const double median = dz.empty() ? 1.0 : dz[dz.size() / 2];
+  const double p95 = dz.empty() ? 1.0 : dz[dz.size() * 95 / 100];
+  std::cout << label << ": " << original.last.size() << " tiles originally, " << replayed.last.size()
+            << " now; cells observed " << observed << ", again " << again << " (" << coverage * 100
+            << " %), |dz| median " << median << " m, p95 " << p95 << " m\n";
+  EXPECT_GE(coverage, 0.95) << label;
+  EXPECT_LE(median, 0.01) << label;
+  EXPECT_LE(p95, 0.02) << label;
+}
+
 void check_replay(const fs::path& dir) {
   const std::string file = (dir / "run.mcap").string();
   const std::string replay_tiles = (dir / "replay_tiles.mcap").string();
@@ -281,41 +318,22 @@ void check_replay(const fs::path& dir) {
   const auto summary = mcap::read_file(replay_tiles, {});
   ASSERT_TRUE(summary.ok && summary.has_summary) << "SIGTERM must leave a finished file: " << summary.error;
 
-  const Tiles original = read_tiles(file);
-  const Tiles replayed = read_tiles(replay_tiles);
-  ASSERT_GT(original.last.size(), 3u);
-  // Compared per cell over the tiles' last revisions. The replay is the same input in the same
-  // order, but not bit-identical: best-effort clouds can be lost on either run, the recorders
-  // start ~1 s after the first frames may have been mapped (all while parked, of ground the later
-  // frames see again) and the pose interpolation pairs each frame with the states that arrived
-  // within pose_wait. Hence: ≥ 95 % of the originally observed cells observed again, and the
-  // elevations of cells observed in both agree within 2 cm for ≥ 95 % of them and 1 cm median.
-  uint64_t observed = 0, again = 0;
-  std::vector<double> dz;
-  for (const auto& [key, tile] : original.last) {
-    maptile::TileLayers a, b;
-    ASSERT_EQ(maptile::from_msg(tile, a).error, maptile::Error::kNone);
-    const auto it = replayed.last.find(key);
-    const bool have = it != replayed.last.end() && maptile::from_msg(it->second, b).error == maptile::Error::kNone;
-    for (std::size_t i = 0; i < a.cells(); ++i) {
-      if (std::isnan(a.z[i])) continue;
-      ++observed;
-      if (!have || std::isnan(b.z[i])) continue;
-      ++again;
-      dz.push_back(std::abs(static_cast<double>(a.z[i]) - static_cast<double>(b.z[i])));
-    }
-  }
-  ASSERT_GT(observed, 100u);
-  std::sort(dz.begin(), dz.end());
-  const double coverage = static_cast<double>(again) / static_cast<double>(observed);
-  const double median = dz.empty() ? 1.0 : dz[dz.size() / 2];
-  const double p95 = dz.empty() ? 1.0 : dz[dz.size() * 95 / 100];
-  std::cout << "replay: " << original.last.size() << " tiles originally, " << replayed.last.size()
-            << " replayed; cells observed " << observed << ", again " << again << " (" << coverage * 100
-            << " %), |dz| median " << median << " m, p95 " << p95 << " m\n";
-  EXPECT_GE(coverage, 0.95);
-  EXPECT_LE(median, 0.01);
-  EXPECT_LE(p95, 0.02);
+  expect_same_map(read_tiles(file), read_tiles(replay_tiles), "replay");
+}
+
+// The in-process mapper on the recording, offline (dozer-remap): the same map.
+void check_remap(const fs::path& dir) {
+  const std::string out = (dir / "remap.mcap").string();
+  const auto r = run_command({binary("dozer-remap"), (dir / "run.mcap").string(), "--out", out, "--config",
+                              source_path("config/mapping.yaml")},
+                             milliseconds(60000), SpawnOptions{"", minimal_environment(), DOZER_SOURCE_DIR});
+  std::cout << "remap: " << r.out << r.err;
+  ASSERT_TRUE(r.ok()) << r.status.describe();
+  const auto v = parse_json(r.out);
+  ASSERT_TRUE(v.has_value()) << r.out;
+  EXPECT_GT(v->find("integrated")->number, 100.0);
+  EXPECT_EQ(v->find("undecodable")->number, 0.0);
+  expect_same_map(read_tiles((dir / "run.mcap").string()), read_tiles(out), "remap");
 }
 
 // One test: the recording is made once (≈ 35 s) and read three ways.
@@ -333,6 +351,11 @@ TEST_F(McapRecording, RecordKillReadWithFoxglovesReaderAndReplayIntoMapping) {
     SCOPED_TRACE("replay into a fresh dozer-mapping");
     check_replay(dir_);
   }
+  {
+    SCOPED_TRACE("the in-process mapper on the recording (dozer-remap)");
+    check_remap(dir_);
+  }
+  if (!HasFailure()) fs::remove_all(dir_);  // kept for a look when something failed
 }
 
 }  // namespace
