@@ -14,6 +14,7 @@
 #   map-store/      dozer-mapping's tile files (store.directory), for the map figure
 #   control.yaml    the controller config used (s_0, period for the report)
 #   *.log, spy-list.txt, summary.json, figures/, report.html
+#   recording.mcap  every topic as MCAP (dozer-spy record; open in Foxglove, replay with play)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build=${1:-build}
@@ -99,6 +100,11 @@ record() {  # topic file
 record rt/dozer/control/status control-status.jsonl
 record rt/dozer/state/vehicle vehicle-state.jsonl
 record rt/dozer/reference/nominal_path nominal-path.jsonl
+# Every topic, lidar clouds and map tiles included, as MCAP for Foxglove and replay (docs/spy.md
+# "Record"); SIGTERM at the end closes it with its summary, record.json has its figures.
+"$bin/dozer-spy" record --out "$run_dir/recording.mcap" > "$run_dir/record.json" 2>> "$run_dir/spy.log" &
+pids+=($!)
+names+=(dozer-spy-record)
 # The spies need a second or two for discovery and TypeLookup; the controller publishes its status
 # from the start, so its first line says the recording is on.
 wait_for_line "$run_dir/control-status.jsonl" '"_topic"' 15 || echo "demo: recording control status not confirmed" >&2

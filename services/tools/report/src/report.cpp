@@ -487,8 +487,10 @@ std::string html(const RunRecording& rec, const ordered_json& summary, const std
          "docs/spy.md):";
     for (const auto& m : mcaps) {
       const auto bytes = std::filesystem::file_size(m, ec);
+      char mb[32];
+      std::snprintf(mb, sizeof mb, "%.1f", static_cast<double>(ec ? 0 : bytes) / 1e6);
       h << " <a href=\"" << html_escape(m.filename().string()) << "\">" << html_escape(m.filename().string())
-        << "</a> (" << num(static_cast<double>(ec ? 0 : bytes) / 1e6) << " MB)";
+        << "</a> (" << mb << " MB)";
     }
     h << "</p>\n";
   }
