@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <map>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include "dozer/dds/profile.hpp"
@@ -60,8 +61,12 @@ int run_record(Session& session, const RecordOptions& options, const std::atomic
     for (const TopicInfo& t : session.topics()) {
       if (t.writers == 0 || topics.count(t.name) || !wanted(t.name)) continue;
       if (t.name.rfind("ros_discovery_info", 0) == 0) continue;
-      std::string error;
-      const auto resolved = session.resolve(t.name, clock::now() + options.type_wait, error);
+      std::string error = "the writers announce no type information";
+      // Writers that announce no type information (e.g. dozer-spy play's raw writers) are
+      // recorded at once without a schema; the others get type_wait per attempt.
+      std::optional<ResolvedTopic> resolved;
+      if (t.type_announced) resolved = session.resolve(t.name, clock::now() + options.type_wait, error);
+      else unresolved[t.name] = 2;
       Recorded r;
       r.type_name = t.type_name;
       std::string schema_text;
