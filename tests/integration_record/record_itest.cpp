@@ -69,7 +69,7 @@ Tiles read_tiles(const std::string& file) {
   mcap::ReadVisitor v;
   v.channel = [&](const mcap::Channel& c) { topics[c.id] = c.topic; };
   v.message = [&](const mcap::Message& m) {
-    if (topics[m.channel_id] != "rt/dozer/map/tiles") return;
+    if (topics[m.channel_id] != "/dozer/map/tiles") return;
     dozer_msgs::msg::MapTile tile;
     ASSERT_TRUE(deserialize<dozer_msgs::msg::MapTilePubSubType>(m.data, tile));
     auto& slot = t.last[{tile.tile_ix(), tile.tile_iy()}];
@@ -142,8 +142,8 @@ void check_finished_file(const fs::path& dir, bool npm_ok, const std::optional<J
   const std::string file = (dir / "run.mcap").string();
   const JsonValue* topics = summary->find("topics");
   ASSERT_NE(topics, nullptr);
-  for (const char* t : {"rt/dozer/lidar/points", "rt/dozer/map/tiles", "rt/dozer/state/vehicle",
-                        "rt/dozer/control/status", "rt/dozer/health", "rt/dozer/reference/nominal_path"}) {
+  for (const char* t : {"/dozer/lidar/points", "/dozer/map/tiles", "/dozer/state/vehicle",
+                        "/dozer/control/status", "/dozer/health", "/dozer/reference/nominal_path"}) {
     ASSERT_NE(topics->find(t), nullptr) << t << " not recorded";
     EXPECT_GT(topics->find(t)->find("messages")->number, 0.0) << t;
   }
@@ -158,7 +158,7 @@ void check_finished_file(const fs::path& dir, bool npm_ok, const std::optional<J
   v.channel = [&](const mcap::Channel& c) { channel_topic[c.id] = c.topic; };
   v.message = [&](const mcap::Message& m) {
     const std::string& topic = channel_topic[m.channel_id];
-    if (topic == "rt/dozer/lidar/points" && !cloud) {
+    if (topic == "/dozer/lidar/points" && !cloud) {
       // The bytes as Fast DDS 2.9 wrote them: CDR_LE (00 01), options 0, then the Header; no
       // DHEADER (PointCloud2 is @final-less plain, and @appendable dozer types look the same).
       ASSERT_GE(m.data.size(), 8u);
@@ -170,7 +170,7 @@ void check_finished_file(const fs::path& dir, bool npm_ok, const std::optional<J
       cloud_seq = m.sequence;
     }
     // The first status in AUTO (the operator engages ≈ 6 s into the pass): non-zero c_L, z_d.
-    if (topic == "rt/dozer/control/status" && (!status || status->mode() < 2)) {
+    if (topic == "/dozer/control/status" && (!status || status->mode() < 2)) {
       EXPECT_EQ(m.data[1], 0x01) << "ControlStatus (@appendable) is CDR_LE too, not a D_CDR2 kind";
       dozer_msgs::msg::ControlStatus s;
       ASSERT_TRUE(deserialize<dozer_msgs::msg::ControlStatusPubSubType>(m.data, s));
@@ -201,14 +201,14 @@ void check_finished_file(const fs::path& dir, bool npm_ok, const std::optional<J
   for (const auto& f : cloud->fields()) {
     if (f.name() == "x") std::memcpy(&x0, cloud->data().data() + f.offset(), sizeof x0);
   }
-  expect += "}," + schemas + "},\"cloud\":{\"topic\":\"rt/dozer/lidar/points\",\"sequence\":" +
+  expect += "}," + schemas + "},\"cloud\":{\"topic\":\"/dozer/lidar/points\",\"sequence\":" +
             std::to_string(cloud_seq) + ",\"width\":" + std::to_string(cloud->width()) +
             ",\"height\":" + std::to_string(cloud->height()) + ",\"point_step\":" + std::to_string(cloud->point_step()) +
             ",\"row_step\":" + std::to_string(cloud->row_step()) + ",\"is_bigendian\":" +
             (cloud->is_bigendian() ? "true" : "false") + ",\"is_dense\":" + (cloud->is_dense() ? "true" : "false") +
             ",\"frame_id\":\"" + cloud->header().frame_id() + "\",\"data_length\":" +
             std::to_string(cloud->data().size()) + ",\"fields\":\"" + fields + "\",\"first_x\":" + json_number(x0) +
-            "},\"status\":{\"topic\":\"rt/dozer/control/status\",\"sequence\":" + std::to_string(status_seq) +
+            "},\"status\":{\"topic\":\"/dozer/control/status\",\"sequence\":" + std::to_string(status_seq) +
             ",\"cycle\":" + std::to_string(status->cycle()) + ",\"mode\":" + std::to_string(status->mode()) +
             ",\"subtask\":" + std::to_string(status->subtask()) + ",\"fault_flags\":" +
             std::to_string(status->fault_flags()) + ",\"feedforward_enabled\":" +
@@ -241,7 +241,7 @@ void check_killed_file(const fs::path& dir, bool npm_ok) {
   EXPECT_TRUE(own.truncated);
   EXPECT_FALSE(own.has_summary);
   EXPECT_GE(own.chunks, 5u) << "chunks are written every 0.5 s";
-  ASSERT_GT(counts["rt/dozer/lidar/points"], 0u);
+  ASSERT_GT(counts["/dozer/lidar/points"], 0u);
 
   const auto node = run_command({"node", kChecker, kNodeModules, file, "--lenient"}, milliseconds(60000));
   std::cout << node.out << node.err;
@@ -301,11 +301,11 @@ void check_replay(const fs::path& dir) {
     const std::string store = (dir / "store_replay").string();
     Process mapping("dozer-mapping", service_command(kMapping, {"--set", "store.directory=" + store}), in_namespace(ns));
     ASSERT_TRUE(mapping.wait_for_line(std::regex("started"), milliseconds(10000)));
-    Process tiles("record-tiles", {binary("dozer-spy"), "record", "rt/dozer/map/tiles", "--out", replay_tiles},
+    Process tiles("record-tiles", {binary("dozer-spy"), "record", "/dozer/map/tiles", "--out", replay_tiles},
                   in_namespace(ns));
     std::this_thread::sleep_for(milliseconds(2000));
-    Process play("play", {binary("dozer-spy"), "play", file, "--topics", "rt/dozer/lidar/points",
-                          "rt/dozer/state/vehicle"},
+    Process play("play", {binary("dozer-spy"), "play", file, "--topics", "/dozer/lidar/points",
+                          "/dozer/state/vehicle"},
                  in_namespace(ns));
     const auto played = play.wait_exit(milliseconds(40000));
     ASSERT_TRUE(played && played->exited && played->exit_code == 0) << (played ? played->describe() : "running");

@@ -58,8 +58,11 @@ int run_play(Session& session, const std::string& file, const PlayOptions& optio
   visitor.schema = [&](const mcap::Schema& s) { schema_names[s.id] = s.name; };
   visitor.channel = [&](const mcap::Channel& c) {
     if (channels.count(c.id) || stopped) return;
+    const std::string topic = meta(c, "dds_topic").empty() ? dds_topic(c.topic) : meta(c, "dds_topic");
+    // --topics in either form: "/dozer/lidar/points" or "rt/dozer/lidar/points".
     if (!options.topics.empty() &&
-        std::find(options.topics.begin(), options.topics.end(), c.topic) == options.topics.end()) {
+        std::find(options.topics.begin(), options.topics.end(), c.topic) == options.topics.end() &&
+        std::find(options.topics.begin(), options.topics.end(), topic) == options.topics.end()) {
       return;
     }
     std::string type = meta(c, "dds_type");
@@ -69,8 +72,8 @@ int run_play(Session& session, const std::string& file, const PlayOptions& optio
       return;
     }
     Played p;
-    p.topic = c.topic;
-    p.writer = session.publish(c.topic, type, meta(c, "keyed") == "true", writer_profile_for(c.topic),
+    p.topic = topic;
+    p.writer = session.publish(topic, type, meta(c, "keyed") == "true", writer_profile_for(topic),
                                meta(c, "reliability") == "reliable",
                                meta(c, "durability") == "transient_local");
     channels.emplace(c.id, std::move(p));

@@ -34,6 +34,7 @@ double cpu_seconds() {
 struct Recorded {
   std::unique_ptr<RawReader> reader;
   uint16_t channel = 0;
+  std::string topic;  // the channel's (ROS 2) topic name
   std::string type_name;
   std::string schema_name;  // empty: no type information, recorded without a schema
   uint64_t messages = 0;
@@ -52,7 +53,8 @@ int run_record(Session& session, const RecordOptions& options, const std::atomic
   std::map<std::string, int> unresolved;    // topic -> attempts
   auto wanted = [&](const std::string& name) {
     return options.topics.empty() ||
-           std::find(options.topics.begin(), options.topics.end(), name) != options.topics.end();
+           std::find(options.topics.begin(), options.topics.end(), name) != options.topics.end() ||
+           std::find(options.topics.begin(), options.topics.end(), ros2_topic(name)) != options.topics.end();
   };
 
   // Adds every newly discovered topic: its type from the writers' type information (ros2idl
@@ -96,8 +98,12 @@ int run_record(Session& session, const RecordOptions& options, const std::atomic
           {"durability", t.transient_local ? "transient_local" : "volatile"},
           {"keyed", t.keyed ? "true" : "false"},
           {"qos_profile", writer_profile_for(t.name)},
+          {"dds_topic", t.name},
+          {"offered_qos_profiles", offered_qos_yaml(t.reliable, t.transient_local)},
       };
-      r.channel = writer.add_channel(schema_id, t.name, "cdr", metadata);
+      // Channels carry the ROS 2 topic name ("/dozer/lidar/points"), as rosbag2 writes them.
+      r.topic = ros2_topic(t.name);
+      r.channel = writer.add_channel(schema_id, r.topic, "cdr", metadata);
       r.reader = session.subscribe(t.name, t.type_name, t.keyed);
       topics.emplace(t.name, std::move(r));
     }
@@ -132,7 +138,7 @@ int run_record(Session& session, const RecordOptions& options, const std::atomic
     writer.flush_if_older(static_cast<uint64_t>(now_ns()));
   }
   std::map<std::string, std::pair<uint64_t, std::string>> counts;
-  for (const auto& [name, r] : topics) counts[name] = {r.messages, r.schema_name};
+  for (const auto& [name, r] : topics) counts[r.topic] = {r.messages, r.schema_name};
   topics.clear();  // readers first
   writer.close();
 

@@ -1,6 +1,6 @@
 // dozer-remap: the in-process mapper (dozer::mapping::MappingPipeline, the code dozer-mapping
 // runs) on an MCAP recording, offline and as fast as it computes — to re-tune mapping on
-// recorded data (docs/spy.md "Remap"). Reads rt/dozer/state/vehicle and rt/dozer/lidar/points
+// recorded data (docs/spy.md "Remap"). Reads /dozer/state/vehicle and /dozer/lidar/points
 // in file order, integrates each frame once the vehicle states cover it (as the service's
 // pose_wait does, without the wait), and writes the resulting tiles (one message per tile, last
 // revision) to an MCAP file with the recording's MapTile schema; prints one JSON line of counts.
@@ -92,7 +92,8 @@ int main(int argc, char** argv) {
     v.channel = [&](const dozer::mcap::Channel& c) { topics[c.id] = c.topic; };
     v.message = [&](const dozer::mcap::Message& m) {
       const std::string& topic = topics[m.channel_id];
-      if (topic == "rt/dozer/state/vehicle") {
+      // Channel names are ROS 2's ("/dozer/…"); files of other writers may use the DDS names.
+      if (topic == "/dozer/state/vehicle" || topic == "rt/dozer/state/vehicle") {
         dozer_msgs::msg::VehicleState s;
         if (!deserialize<dozer_msgs::msg::VehicleStatePubSubType>(m.data, s)) return void(++bad);
         if (!started) {
@@ -102,7 +103,7 @@ int main(int argc, char** argv) {
         pipeline.offer_state(s, std::nan(""));
         ++states;
         while (!waiting.empty() && pipeline.covers(stamp_s(waiting.front().header().stamp()))) integrate_front();
-      } else if (topic == "rt/dozer/lidar/points") {
+      } else if (topic == "/dozer/lidar/points" || topic == "rt/dozer/lidar/points") {
         sensor_msgs::msg::PointCloud2 c;
         if (!deserialize<sensor_msgs::msg::PointCloud2PubSubType>(m.data, c)) return void(++bad);
         ++frames;
@@ -126,8 +127,9 @@ int main(int argc, char** argv) {
     wo.library = std::string("dozer-remap ") + DOZER_VERSION;
     dozer::mcap::Writer w(out, wo);
     const uint16_t schema = tile_schema.name.empty() ? 0 : w.add_schema(tile_schema.name, tile_schema.encoding, tile_schema.data);
-    const uint16_t channel = w.add_channel(schema, "rt/dozer/map/tiles", "cdr",
-                                           {{"dds_type", "dozer_msgs::msg::dds_::MapTile_"}, {"keyed", "true"}});
+    const uint16_t channel =
+        w.add_channel(schema, "/dozer/map/tiles", "cdr",
+                      {{"dds_type", "dozer_msgs::msg::dds_::MapTile_"}, {"dds_topic", "rt/dozer/map/tiles"}, {"keyed", "true"}});
     uint32_t seq = 0;
     for (auto& t : tiles) {
       const auto bytes = serialize(t);

@@ -176,6 +176,23 @@ std::string dds_type_name(const std::string& ros2) {
   return s + "dds_::" + parts.back() + "_";
 }
 
+std::string ros2_topic(const std::string& dds) {
+  return dds.rfind("rt/", 0) == 0 ? dds.substr(2) : dds;
+}
+
+std::string dds_topic(const std::string& ros2) {
+  return !ros2.empty() && ros2[0] == '/' ? "rt" + ros2 : ros2;
+}
+
+std::string offered_qos_yaml(bool reliable, bool transient_local) {
+  // rmw enums: history 3 unknown; reliability 1 reliable, 2 best effort; durability 1
+  // transient local, 2 volatile; liveliness 1 automatic; durations "infinite".
+  const std::string inf = "\n    sec: 2147483647\n    nsec: 4294967295";
+  return "- history: 3\n  depth: 0\n  reliability: " + std::string(reliable ? "1" : "2") +
+         "\n  durability: " + (transient_local ? "1" : "2") + "\n  deadline:" + inf + "\n  lifespan:" + inf +
+         "\n  liveliness: 1\n  liveliness_lease_duration:" + inf + "\n  avoid_ros_namespace_conventions: false";
+}
+
 std::string ros2idl_schema(const TypeNode& root, const std::string& dds_type_name) {
   if (root.kind != Kind::kStruct) throw std::invalid_argument("the root of a schema is a struct");
   // The root's own name comes from the topic's registered type name when it has modules.

@@ -43,6 +43,16 @@ TEST_F(Ros2Idl, NamesMapBothWays) {
   EXPECT_EQ(dds_type_name(ros2_name("dozer_msgs::msg::dds_::MapTile_")), "dozer_msgs::msg::dds_::MapTile_");
 }
 
+TEST_F(Ros2Idl, TopicNamesAndOfferedQos) {
+  EXPECT_EQ(ros2_topic("rt/dozer/lidar/points"), "/dozer/lidar/points");
+  EXPECT_EQ(dds_topic("/dozer/lidar/points"), "rt/dozer/lidar/points");
+  EXPECT_EQ(ros2_topic("DCPSFoo"), "DCPSFoo");
+  EXPECT_EQ(dds_topic("DCPSFoo"), "DCPSFoo");
+  const std::string q = offered_qos_yaml(true, true);
+  EXPECT_NE(q.find("reliability: 1\n  durability: 1\n"), std::string::npos) << q;
+  EXPECT_NE(offered_qos_yaml(false, false).find("reliability: 2\n  durability: 2\n"), std::string::npos);
+}
+
 TEST_F(Ros2Idl, PointCloud2RootFirstThenDependencies) {
   const std::string s = schema_of(sensor_msgs::msg::GetPointCloud2Identifier(true), "sensor_msgs::msg::dds_::PointCloud2_");
   EXPECT_EQ(s.rfind("module sensor_msgs {\n  module msg {\n    struct PointCloud2 {\n", 0), 0u) << s;

@@ -23,6 +23,15 @@ std::string ros2_name(const std::string& dds_type_name);
 // "dozer_msgs/msg/Health" -> "dozer_msgs::msg::dds_::Health_" (the -typeros2 registered name).
 std::string dds_type_name(const std::string& ros2_name);
 
+// ROS 2 topic names: "rt/dozer/lidar/points" <-> "/dozer/lidar/points" (the rt prefix is how
+// ROS 2 maps its topics onto DDS); a DDS topic without the prefix keeps its name both ways.
+std::string ros2_topic(const std::string& dds_topic);
+std::string dds_topic(const std::string& ros2_topic);
+
+// The rosbag2 offered_qos_profiles YAML of one writer QoS (channel metadata, so that rosbag2's
+// player offers the recorded reliability and durability).
+std::string offered_qos_yaml(bool reliable, bool transient_local);
+
 // The ros2idl schema text of `root` (a struct) registered as `dds_type_name`. Announced
 // TypeObjects name structs without modules ("Time"): nested structs get theirs from the
 // project's IDL files (compiled in), else the root's. Throws std::invalid_argument for kinds
