@@ -8,7 +8,7 @@
 //    the generated Fast DDS types decode from the same bytes; topics and counts must be the
 //    recorder's own;
 //  * the killed file is read by node's streaming reader (no summary) and by dozer::mcap: the same
-//    messages, every channel's sequence without a gap;
+//    messages, every channel's sequence without a gap (its chunks are lz4, the other file's zstd);
 //  * dozer-remap runs the in-process mapper on the recording offline: the same map again;
 //  * in a second namespace a fresh dozer-mapping is fed the recorded lidar clouds and vehicle
 //    states by `dozer-spy play`; its tiles (recorded by a third recorder, stopped with SIGTERM)
@@ -113,7 +113,7 @@ class McapRecording : public testing::Test {
                                 "--duration", "22", "--chunk-duration", "0.5"},
                      in_namespace(ns));
     Process killed("record-killed", {binary("dozer-spy"), "record", "--out", (dir_ / "killed.mcap").string(),
-                                     "--chunk-duration", "0.5"},
+                                     "--chunk-duration", "0.5", "--compression", "lz4"},
                    in_namespace(ns));
     std::this_thread::sleep_for(milliseconds(2500));  // the recorders have the services' topics
     Process sim("dozer-sim",

@@ -101,9 +101,9 @@ int main(int argc, char** argv) {
                      "seconds after which an open chunk is written (what a kill can lose)")
       ->capture_default_str()
       ->check(CLI::Range(0.01, 3600.0));
-  record->add_option("--compression", compression, "zstd or none")
+  record->add_option("--compression", compression, "zstd, lz4 or none")
       ->capture_default_str()
-      ->check(CLI::IsMember({"zstd", "none"}));
+      ->check(CLI::IsMember({"zstd", "lz4", "none"}));
 
   std::string play_file;
   dozer::spy::PlayOptions play_options;
@@ -150,8 +150,9 @@ int main(int argc, char** argv) {
       record_options.split.max_duration_ns = static_cast<uint64_t>(split_s * 1e9);
       record_options.writer.chunk_bytes = static_cast<uint64_t>(chunk_mb * 1e6);
       record_options.writer.chunk_age_ns = static_cast<uint64_t>(chunk_s * 1e9);
-      record_options.writer.compression =
-          compression == "none" ? dozer::mcap::Compression::kNone : dozer::mcap::Compression::kZstd;
+      record_options.writer.compression = compression == "none"  ? dozer::mcap::Compression::kNone
+                                          : compression == "lz4" ? dozer::mcap::Compression::kLz4
+                                                                 : dozer::mcap::Compression::kZstd;
       record_options.writer.library = std::string("dozer-spy ") + DOZER_VERSION;
       return dozer::spy::run_record(session, record_options, stop, std::cout, std::cerr);
     }

@@ -1,5 +1,5 @@
 // Reads a dozer-spy recording with readers that are not ours: @mcap/core (Foxglove's MCAP
-// library), fzstd for the chunks, @foxglove/ros2idl-parser for the schemas and
+// library), fzstd and lz4js for the chunks, @foxglove/ros2idl-parser for the schemas and
 // @foxglove/rosmsg2-serialization (the CDR decoder Foxglove uses for ROS 2 data).
 //
 //   node check_mcap.mjs MODULES_DIR FILE EXPECT.json           indexed read of a finished file
@@ -19,12 +19,16 @@ const [modules, file, third] = process.argv.slice(2);
 const require = createRequire(modules.replace(/\/?$/, "/") + "node_modules/");
 const { McapIndexedReader, McapStreamReader } = require("@mcap/core");
 const { decompress } = require("fzstd");
+const lz4 = require("lz4js");
 const { parseRos2idl } = require("@foxglove/ros2idl-parser");
 const { MessageReader } = require("@foxglove/rosmsg2-serialization");
 
 const failures = [];
 const fail = (what) => failures.push(what);
-const decompressHandlers = { zstd: (buffer, size) => decompress(buffer, new Uint8Array(Number(size))) };
+const decompressHandlers = {
+  zstd: (buffer, size) => decompress(buffer, new Uint8Array(Number(size))),
+  lz4: (buffer, size) => Uint8Array.from(lz4.decompress(buffer, Number(size))),
+};
 
 // Decoders by schema id; the root definition is the one named like the schema.
 const readers = new Map();

@@ -8,7 +8,8 @@ dir=${1:-$here/../../../build/node-mcap}
 mkdir -p "$dir"
 if [ -f "$dir/package.json" ] && cmp -s "$here/package.json" "$dir/package.json" &&
    [ -d "$dir/node_modules/@mcap/core" ] && [ -d "$dir/node_modules/@foxglove/ros2idl-parser" ] &&
-   [ -d "$dir/node_modules/@foxglove/rosmsg2-serialization" ] && [ -d "$dir/node_modules/fzstd" ]; then
+   [ -d "$dir/node_modules/@foxglove/rosmsg2-serialization" ] && [ -d "$dir/node_modules/fzstd" ] &&
+   [ -d "$dir/node_modules/lz4js" ]; then
   echo "node-mcap: $dir up to date"
   exit 0
 fi

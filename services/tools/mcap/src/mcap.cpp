@@ -1,5 +1,6 @@
 #include "dozer/mcap/mcap.hpp"
 
+#include <lz4frame.h>
 #include <zstd.h>
 
 #include <array>
@@ -111,7 +112,14 @@ uint32_t crc32(std::span<const uint8_t> data, uint32_t previous) {
   return c ^ 0xFFFFFFFFu;
 }
 
-const char* compression_name(Compression c) { return c == Compression::kZstd ? "zstd" : ""; }
+const char* compression_name(Compression c) {
+  switch (c) {
+    case Compression::kZstd: return "zstd";
+    case Compression::kLz4: return "lz4";
+    case Compression::kNone: break;
+  }
+  return "";
+}
 
 // ---- Writer ----
 
@@ -212,6 +220,14 @@ void Writer::flush_chunk() {
     const std::size_t n = ZSTD_compress(compressed_.data(), compressed_.size(), chunk_.data(),
                                         chunk_.size(), options_.zstd_level);
     if (ZSTD_isError(n)) throw Error(std::string("zstd: ") + ZSTD_getErrorName(n));
+    payload = std::span<const uint8_t>(compressed_.data(), n);
+  } else if (options_.compression == Compression::kLz4) {
+    LZ4F_preferences_t prefs{};
+    prefs.frameInfo.contentSize = chunk_.size();
+    compressed_.resize(LZ4F_compressFrameBound(chunk_.size(), &prefs));
+    const std::size_t n = LZ4F_compressFrame(compressed_.data(), compressed_.size(), chunk_.data(),
+                                             chunk_.size(), &prefs);
+    if (LZ4F_isError(n)) throw Error(std::string("lz4: ") + LZ4F_getErrorName(n));
     payload = std::span<const uint8_t>(compressed_.data(), n);
   }
   const uint64_t start_time = chunk_has_messages_ ? chunk_start_ : 0;
@@ -589,6 +605,20 @@ ReadResult read_file(const std::string& path, const ReadVisitor& visitor) {
         const std::size_t out = ZSTD_decompress(plain.data(), plain.size(), r.p, n);
         if (ZSTD_isError(out) || out != uncompressed_size) {
           result.error = "chunk " + std::to_string(result.chunks) + ": zstd failed";
+          return result;
+        }
+      } else if (compression == "lz4") {
+        plain.resize(uncompressed_size);
+        LZ4F_dctx* dctx = nullptr;
+        if (LZ4F_isError(LZ4F_createDecompressionContext(&dctx, LZ4F_VERSION))) {
+          result.error = "lz4: no decompression context";
+          return result;
+        }
+        std::size_t out_size = plain.size(), in_size = n;
+        const std::size_t rc = LZ4F_decompress(dctx, plain.data(), &out_size, r.p, &in_size, nullptr);
+        LZ4F_freeDecompressionContext(dctx);
+        if (LZ4F_isError(rc) || rc != 0 || out_size != uncompressed_size) {
+          result.error = "chunk " + std::to_string(result.chunks) + ": lz4 failed";
           return result;
         }
       } else {

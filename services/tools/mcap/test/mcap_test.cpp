@@ -67,7 +67,7 @@ TEST(Crc32, CheckValue) {
 }
 
 TEST(Mcap, RoundTripWithSummaryAndCrcs) {
-  for (const Compression c : {Compression::kZstd, Compression::kNone}) {
+  for (const Compression c : {Compression::kZstd, Compression::kLz4, Compression::kNone}) {
     const std::string path = temp_path(std::string("rt_") + compression_name(c) + ".mcap");
     WriterOptions options;
     options.compression = c;

@@ -38,8 +38,8 @@ class Error : public std::runtime_error {
 // CRC-32 (zlib); crc32("123456789") = 0xCBF43926. Continue with crc32(data, previous).
 uint32_t crc32(std::span<const uint8_t> data, uint32_t previous = 0);
 
-enum class Compression { kNone, kZstd };
-const char* compression_name(Compression c);  // "" or "zstd", as in the Chunk record
+enum class Compression { kNone, kZstd, kLz4 };  // kLz4: the LZ4 frame format, as MCAP names "lz4"
+const char* compression_name(Compression c);  // "", "zstd" or "lz4", as in the Chunk record
 
 struct WriterOptions {
   std::string profile = "ros2";           // Header.profile
