@@ -144,6 +144,34 @@ TEST(Mcap, TruncatedFileReadsEveryCompleteChunk) {
   EXPECT_GT(last, 80u);  // the last cuts keep all but the last chunk
 }
 
+// What a SIGKILL leaves: the file as it is while the writer is still open. Every chunk written
+// (full, old, or flushed when idle) is readable; the open chunk is not there yet.
+TEST(Mcap, OpenWriterFileHoldsEveryWrittenChunk) {
+  const std::string path = temp_path("open.mcap");
+  WriterOptions options;
+  options.chunk_age_ns = 1000;
+  Writer w(path, options);
+  const uint16_t c = w.add_channel(w.add_schema("a", "ros2idl", "x"), "/a", "cdr");
+  const std::vector<uint8_t> data(100, 3);
+  for (uint32_t i = 0; i < 10; ++i) w.write({c, i, 100u * i, 0, data});  // 100 ns apart
+  EXPECT_EQ(w.statistics().chunk_count, 0u) << "all within 1000 ns: one open chunk";
+  Collected before;
+  EXPECT_EQ(read_file(path, before.visitor()).messages, 0u);
+  w.flush_if_older(999);  // its first message is not 1000 ns old yet
+  EXPECT_EQ(w.statistics().chunk_count, 0u);
+  w.flush_if_older(5000);  // idle: written
+  EXPECT_EQ(w.statistics().chunk_count, 1u);
+  w.write({c, 10, 6000, 0, data});  // a new open chunk
+  Collected got;
+  const ReadResult r = read_file(path, got.visitor());
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_TRUE(r.truncated);
+  EXPECT_EQ(r.messages, 10u);
+  ASSERT_EQ(got.channels.size(), 1u) << "the channel is in the first chunk";
+  w.close();
+  EXPECT_EQ(read_file(path, {}).messages, 11u);
+}
+
 TEST(Mcap, CorruptChunkIsAnError) {
   const std::string path = temp_path("corrupt.mcap");
   WriterOptions options;
