@@ -9,7 +9,7 @@ packages=(
   build-essential cmake ninja-build pkg-config git clang libclang-rt-14-dev
   # libraries
   libfastrtps-dev libfastcdr-dev fastddsgen libeigen3-dev libpcl-dev liboctomap-dev
-  libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev libgeographiclib-dev libzstd-dev
+  libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev libgeographiclib-dev libzstd-dev liblz4-dev
   libgtest-dev libgmock-dev libbenchmark-dev libsystemd-dev nlohmann-json3-dev dpkg-dev
   # integration tests, deployment checks, reports
   iproute2 nftables systemd procps gnuplot-nox python3
@@ -25,6 +25,13 @@ for p in "${packages[@]}"; do
     missing+=("$p")
   fi
 done
+
+# node and npm for the record tests' independent MCAP reader (tests/integration_record/node; the
+# npm packages themselves are installed into the build tree by its setup.sh when the test runs).
+# Any node that is there will do (NodeSource's nodejs package carries its own npm).
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  missing+=(nodejs npm)
+fi
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
