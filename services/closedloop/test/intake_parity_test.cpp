@@ -86,6 +86,16 @@ TEST(IntakeParity, InProcessIntakeAndTheRtLoopTakeTheSameInputsFromTheSimulators
   control_rt::RtConfig cfg;
   cfg.can = "udp:" + std::to_string(kLoopCan) + ":" + std::to_string(kPeerCan);
   cfg.nmea = "udp:" + std::to_string(kNmea) + ":" + std::to_string(kGnss);
+  // The comparison is of decoding, not of timing: the RT side stamps frames on receipt, so a
+  // test thread descheduled between two sends (a loaded machine) would age a gyro sample past
+  // its 50 ms ARI timeout on that side only. Timeouts of 5 s take wall-clock scheduling out of it
+  // (both sides use the same config; the timeout rules have their own tests in intake_test).
+  for (double* t : {&cfg.timeouts.ari, &cfg.timeouts.accs, &cfg.timeouts.ssi, &cfg.timeouts.blade_joint,
+                    &cfg.timeouts.hst_pressure, &cfg.timeouts.track_speed, &cfg.timeouts.valve_status,
+                    &cfg.timeouts.gga, &cfg.timeouts.gst, &cfg.timeouts.hdt}) {
+    *t = 5.0;
+  }
+  cfg.joystick_timeout = 5.0;
   control_rt::RtLoop loop(cfg, control::ControlParams{});
   control_intake::ControlIntake direct(cfg.intake());
 
