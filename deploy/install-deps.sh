@@ -15,6 +15,8 @@ packages=(
   iproute2 nftables systemd procps gnuplot-nox python3
   # the CAN log checked by an independent reader (tests/integration_sim/candump_test.py)
   python3-can python3-canmatrix
+  # the interop test's Cyclone DDS peers (tests/interop): libddsc, its CMake config and idlc
+  cyclonedds-dev cyclonedds-tools
 )
 
 missing=()

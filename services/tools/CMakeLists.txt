@@ -16,8 +16,9 @@ dozer_add_library(NAME spy_metrics
 
 dozer_add_executable(NAME dozer-spy SOURCES src/main.cpp DEPS dozer::spy dozer::spy_metrics CLI11::CLI11 COMPONENT tools)
 
-# A real publisher of every dozer type, run as a separate process by spy_echo_test so the spy's
-# process has no compiled-in knowledge of the types it decodes.
+# A real publisher of every dozer type that announces type information, run as a separate process
+# by spy_echo_test: the spy fetches the announced types over TypeLookup (they win over its
+# compiled-in ones).
 add_executable(spy_test_publisher test/spy_test_publisher.cpp)
 target_link_libraries(spy_test_publisher PRIVATE dozer::dds dozer::idl)
 set_target_properties(spy_test_publisher PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/test-bin)

@@ -26,9 +26,9 @@ Participant::Participant(const ParticipantOptions& options) : name_(options.name
   }
   // The qos read from the profile (never a fresh DomainParticipantQos), with the name set.
   if (!name_.empty()) qos.name(name_);
-  // Answer TypeLookup requests so tools (dozer-spy) can fetch complete type objects.
-  // Fast DDS 2.9's XML parser has no element for it.
-  qos.wire_protocol().builtin.typelookup_config.use_server = true;
+  // No TypeLookup server: dozer announces no type information (see topic_for), so nobody has
+  // identifiers to ask for. Fast DDS 2.9's XML parser has no element for it.
+  qos.wire_protocol().builtin.typelookup_config.use_server = false;
   participant_ = factory->create_participant(static_cast<DomainId_t>(options.domain), qos);
   if (participant_ == nullptr) {
     throw ProfileError("Fast DDS could not create a participant from profile '" +
@@ -53,10 +53,13 @@ Topic& Participant::topic_for(const std::string& topic_name, TypeSupport type) {
   if (auto it = topics_.find(topic_name); it != topics_.end()) return *it->second;
   const std::string type_name = type.get_type_name();
   if (participant_->find_type(type_name).empty()) {
-    // Announce only the type information (hashes); complete objects are served on request.
-    // Sending complete type objects crashes Fast DDS 2.9 readers that lack the nested types.
+    // Announce no type information and no type object (docs/interop.md). Fast DDS 2.9 writes
+    // PID_TYPE_INFORMATION in a pre-XTypes-1.3 layout that Cyclone DDS 0.10 rejects as invalid,
+    // dropping the whole endpoint announcement; complete type objects crash Fast DDS 2.9 readers
+    // that lack the nested types. Endpoints then match by topic and type name, as ROS 2's do.
+    // dozer-spy decodes dozer's own types from the TypeObjects compiled into it.
     type->auto_fill_type_object(false);
-    type->auto_fill_type_information(true);
+    type->auto_fill_type_information(false);
     if (type.register_type(participant_) != ReturnCode_t::RETCODE_OK) {
       throw std::runtime_error("cannot register DDS type " + type_name);
     }

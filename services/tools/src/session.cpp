@@ -24,6 +24,7 @@
 #include <sstream>
 
 #include "dozer/dds/profile.hpp"
+#include "dozer/idl/register_types.hpp"
 #include "dozer/spy/type_object.hpp"
 
 namespace dozer::spy {
@@ -205,6 +206,8 @@ Session::Session(const SessionOptions& options) : impl_(std::make_unique<Impl>()
     throw dds::ProfileError("DDS domain " + std::to_string(options.domain) +
                             " out of range [0, 232]");
   }
+  // dozer's own types, for writers that announce no type information (all of dozer's).
+  idl::register_all_type_objects();
   // The profile's QoS (never a fresh DomainParticipantQos) plus the TypeLookup client.
   qos.name(options.name);
   qos.wire_protocol().builtin.typelookup_config.use_client = true;
@@ -271,11 +274,31 @@ std::optional<ResolvedTopic> Session::resolve(const std::string& topic,
   std::unique_lock lock(impl_->mutex);
   for (;;) {
     const EndpointRecord* writer = nullptr;
-    bool any_writer = false;
+    const EndpointRecord* silent_writer = nullptr;  // announces no type information
     for (const auto& [guid, e] : impl_->endpoints) {
       if (!e.writer || e.topic != topic) continue;
-      any_writer = true;
       if (e.complete_type) writer = &e;
+      else silent_writer = &e;
+    }
+    const bool any_writer = writer != nullptr || silent_writer != nullptr;
+    // A type announced by a writer wins; otherwise (dozer's own writers, Cyclone DDS and ROS 2
+    // peers announce none Fast DDS 2.9 can use) the compiled-in type registered under the name.
+    if (writer == nullptr && silent_writer != nullptr) {
+      const std::string key = "compiled-in " + silent_writer->type_name;
+      if (auto it = impl_->graphs.find(key); it != impl_->graphs.end()) {
+        return ResolvedTopic{silent_writer->type_name, silent_writer->keyed, it->second};
+      }
+      if (const auto id = compiled_in_type(silent_writer->type_name)) {
+        BuildResult built = build_type_graph(*id, compiled_in_lookup());
+        if (built.graph) {
+          std::shared_ptr<const TypeGraph> graph(std::move(built.graph));
+          impl_->graphs[key] = graph;
+          return ResolvedTopic{silent_writer->type_name, silent_writer->keyed, graph};
+        }
+        error = "compiled-in type " + silent_writer->type_name + " of " + topic + ": " +
+                (built.error.empty() ? std::string("nested types not registered") : built.error);
+        return std::nullopt;
+      }
     }
     if (writer != nullptr) {
       const std::string root_key = identifier_key(*writer->complete_type);
@@ -315,7 +338,8 @@ std::optional<ResolvedTopic> Session::resolve(const std::string& topic,
       if (!any_writer) {
         error = "no writer of " + topic + " discovered";
       } else if (writer == nullptr) {
-        error = "the writers of " + topic + " announce no type information (see docs/spy.md)";
+        error = "the writers of " + topic + " announce no type information and its type " +
+                silent_writer->type_name + " is not compiled into dozer-spy (see docs/spy.md)";
       } else {
         error = "type of " + topic + " not fully received from its writers (TypeLookup)";
       }
@@ -392,6 +416,11 @@ class RawReaderImpl : public RawReader {
 std::unique_ptr<RawReader> Session::subscribe(const std::string& topic, const std::string& type_name,
                                               bool keyed, std::size_t max_sample_bytes) {
   auto* raw = new RawPubSubType(type_name, keyed, max_sample_bytes);
+  // dozer's TypeObjects are registered in this process (compiled-in types): without this Fast DDS
+  // would announce the reader's type information, which Cyclone DDS 0.10 peers reject along with
+  // the reader (docs/interop.md).
+  raw->auto_fill_type_information(false);
+  raw->auto_fill_type_object(false);
   TypeSupport type(raw);
   DomainParticipant* p = impl_->participant;
   if (p->find_type(type_name).empty() && type.register_type(p) != ReturnCode_t::RETCODE_OK) {

@@ -1,5 +1,6 @@
 #include "dozer/spy/type_object.hpp"
 
+#include <fastrtps/types/TypeObjectFactory.h>
 #include <fastrtps/types/TypesBase.h>
 
 #include <map>
@@ -187,6 +188,19 @@ BuildResult build_type_graph(const types::TypeIdentifier& root, const TypeObject
   }
   result.graph->set_root(node);
   return result;
+}
+
+std::optional<types::TypeIdentifier> compiled_in_type(const std::string& type_name) {
+  const types::TypeIdentifier* id =
+      types::TypeObjectFactory::get_instance()->get_type_identifier(type_name, true);
+  if (id == nullptr || id->_d() != types::EK_COMPLETE) return std::nullopt;
+  return *id;
+}
+
+TypeObjectLookup compiled_in_lookup() {
+  return [](const types::TypeIdentifier& id) -> const types::TypeObject* {
+    return types::TypeObjectFactory::get_instance()->get_type_object(&id);
+  };
 }
 
 }  // namespace dozer::spy

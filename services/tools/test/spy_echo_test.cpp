@@ -1,6 +1,9 @@
-// End to end: spy_test_publisher (a separate process, so this one has no compiled-in knowledge of
-// the types) publishes every dozer type; the spy library discovers it, fetches the TypeObjects
-// over TypeLookup and decodes each topic field by field. Also the dozer-spy CLI's exit codes.
+// End to end: spy_test_publisher (a separate process) publishes every dozer type and, unlike
+// dozer's own writers (docs/interop.md), announces type information — as a foreign Fast DDS
+// writer may. The spy library discovers it, fetches the TypeObjects over TypeLookup and decodes
+// each topic field by field: a type a writer announces wins over the spy's compiled-in copy
+// (Session::resolve), so this still exercises the TypeLookup path although dozer's types are now
+// compiled into the spy too. Also the dozer-spy CLI's exit codes.
 #include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

@@ -4,7 +4,8 @@
 // publishes it: 16 tiles (keys ix 0..3, iy 0..3) first, then batches of 4 changed tiles (the
 // next keys in turn, revision + 1) every 100 ms (40 tiles/s).
 //
-// It announces type information the way docs/spy.md asks every dozer writer to:
+// It announces type information the way docs/spy.md asks a foreign writer to (dozer's own
+// writers announce none since issue 14, docs/interop.md):
 //  1. the TypeObjects are registered under the ROS 2 type names as well (fastddsgen 2.3 registers
 //     them as "dozer_msgs::msg::Health" but the topic type is "dozer_msgs::msg::dds_::Health_", so
 //     without the alias Fast DDS announces no type information at all);

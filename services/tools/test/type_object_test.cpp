@@ -121,5 +121,27 @@ TEST_F(TypeObjectDecode, MissingNestedObjectsAreReportedForLookup) {
   EXPECT_EQ(built.missing.size(), 4u);
 }
 
+// dozer's writers announce no type information (docs/interop.md): the spy finds the compiled-in
+// type by the ROS 2 type name a writer registers, and decodes Fast CDR's bytes with it.
+TEST_F(TypeObjectDecode, CompiledInTypesAreFoundByTheirRos2TypeName) {
+  const auto health = compiled_in_type("dozer_msgs::msg::dds_::Health_");
+  ASSERT_TRUE(health.has_value());
+  EXPECT_EQ(identifier_key(*health), identifier_key(*dozer_msgs::msg::GetHealthIdentifier(true)));
+  BuildResult built = build_type_graph(*health, compiled_in_lookup());
+  ASSERT_TRUE(built.graph) << built.error;
+  const auto bytes = serialize<dozer_msgs::msg::HealthPubSubType>(test::make_health());
+  const DecodeResult r = decode_to_json(*built.graph->root(), bytes);
+  ASSERT_TRUE(r.ok) << r.error;
+  EXPECT_EQ(r.json, decode(dozer_msgs::msg::GetHealthIdentifier(true), bytes));
+  for (const char* name : {"sensor_msgs::msg::dds_::PointCloud2_", "dozer_msgs::msg::dds_::MapTile_",
+                           "dozer_msgs::msg::dds_::VehicleState_", "dozer_msgs::msg::dds_::NominalPath_",
+                           "dozer_msgs::msg::dds_::ControlStatus_", "dozer_msgs::msg::dds_::OperatorCommand_"}) {
+    const auto id = compiled_in_type(name);
+    ASSERT_TRUE(id.has_value()) << name;
+    EXPECT_TRUE(build_type_graph(*id, compiled_in_lookup()).graph) << name;
+  }
+  EXPECT_FALSE(compiled_in_type("other_msgs::msg::dds_::Unknown_").has_value());
+}
+
 }  // namespace
 }  // namespace dozer::spy

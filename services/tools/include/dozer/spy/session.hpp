@@ -3,11 +3,13 @@
 // records discovered participants, writers and readers, fetches the TypeObjects of a topic's type
 // from its writers, and subscribes to any topic as raw serialized payloads.
 //
-// Type information: a writer announces the TypeInformation of its type in discovery (the writer
-// side must register its TypeObjects under the registered type name, leave auto_fill_type_object
-// off and run the TypeLookup server — see docs/spy.md). The spy then asks for the complete
-// TypeObject of the type and of every nested struct by hash (TypeLookup getTypes) until the
-// whole type is known. No DynamicType or DynamicData is built: samples are decoded by cdr_json.
+// Type information: a writer may announce the TypeInformation of its type in discovery (the
+// writer side must register its TypeObjects under the registered type name, leave
+// auto_fill_type_object off and run the TypeLookup server — see docs/spy.md). The spy then asks
+// for the complete TypeObject of the type and of every nested struct by hash (TypeLookup
+// getTypes) until the whole type is known. A writer that announces none (every dozer writer:
+// Cyclone DDS 0.10 rejects Fast DDS 2.9's type information, docs/interop.md) is decoded with the
+// TypeObject compiled into this process under its type name (dozer::idl, registered by Session). No DynamicType or DynamicData is built: samples are decoded by cdr_json.
 
 #include <chrono>
 #include <cstdint>

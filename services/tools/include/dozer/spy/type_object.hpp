@@ -11,6 +11,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,5 +36,14 @@ struct BuildResult {
 
 BuildResult build_type_graph(const eprosima::fastrtps::types::TypeIdentifier& root,
                              const TypeObjectLookup& lookup);
+
+// Compiled-in types: the TypeObjects this process registered with Fast DDS's TypeObjectFactory
+// (dozer::idl::register_all_type_objects registers every dozer type under its ROS 2 name, e.g.
+// dozer_msgs::msg::dds_::MapTile_). dozer's writers announce no type information (Cyclone DDS
+// 0.10 rejects Fast DDS 2.9's; docs/interop.md), so the spy decodes dozer's own types from these.
+// The complete identifier registered under `type_name`, nullopt when the name is unknown.
+std::optional<eprosima::fastrtps::types::TypeIdentifier> compiled_in_type(const std::string& type_name);
+// A lookup over the factory's registered objects, for build_type_graph.
+TypeObjectLookup compiled_in_lookup();
 
 }  // namespace dozer::spy
