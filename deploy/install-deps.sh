@@ -17,6 +17,8 @@ packages=(
   python3-can python3-canmatrix
   # DDS Security provisioning (deploy/security/dozer-security-setup) and its tests
   openssl
+  # the interop test's Cyclone DDS peers (tests/interop): libddsc, its CMake config and idlc
+  cyclonedds-dev cyclonedds-tools
 )
 
 missing=()
