@@ -71,13 +71,14 @@ SafetyVerdict SafetyRxChecker::check(const Frame& f, int64_t now_ns) {
     ++counters_.corrupt;
     return SafetyVerdict::kCorrupt;
   }
-  const int64_t age_ns = now_ns - f.stamp_ns;
+  const int64_t age_ns = saturating_sub_ns(now_ns, f.stamp_ns);
   if (age_ns > config_.timeout_ns || age_ns < -config_.timeout_ns) {
     ++counters_.stale;
     return SafetyVerdict::kStale;
   }
   const uint8_t counter = rolling_counter_of(f);
-  const bool new_sequence = !has_last_ || f.stamp_ns - last_accepted_stamp_ns_ > config_.timeout_ns;
+  const bool new_sequence =
+      !has_last_ || saturating_sub_ns(f.stamp_ns, last_accepted_stamp_ns_) > config_.timeout_ns;
   if (!new_sequence) {
     const auto step = static_cast<uint8_t>((counter - last_counter_) & 0x0Fu);
     if (step == 0) {

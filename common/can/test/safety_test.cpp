@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <string_view>
 
 #include "dozer/can/messages.hpp"
@@ -131,6 +132,25 @@ TEST_F(CheckerTest, RejectsOtherIdsAndShortFrames) {
   s.dlc = 7;
   EXPECT_EQ(checker_.check(s, t), SafetyVerdict::kWrongFrame);
   EXPECT_EQ(checker_.counters().wrong_frame, 2u);
+}
+
+// Stamps straight from the wire (a tunnel with keep_sender_stamp, or a fuzzer): any int64 must
+// be judged without signed overflow (issue 13: now − stamp overflowed). The true differences
+// below are far beyond the timeout; the wrapped ones would have been −2 ns and +11 ns.
+TEST_F(CheckerTest, ExtremeStampsAreStaleNotWrappedAround) {
+  constexpr int64_t kMin = std::numeric_limits<int64_t>::min();
+  constexpr int64_t kMax = std::numeric_limits<int64_t>::max();
+  EXPECT_EQ(checker_.check(command(0, kMin + 1), kMax), SafetyVerdict::kStale);
+  EXPECT_EQ(checker_.check(command(1, kMax), kMin), SafetyVerdict::kStale);
+  EXPECT_EQ(checker_.check(command(2, kMin), 0), SafetyVerdict::kStale);
+  EXPECT_EQ(checker_.counters().stale, 3u);
+  EXPECT_EQ(checker_.counters().accepted, 0u);
+  // Accepted near the top of the clock; a clock read near the bottom is not "fresh".
+  ASSERT_EQ(checker_.check(command(3, kMax - 10), kMax - 10), SafetyVerdict::kAccepted);
+  EXPECT_TRUE(checker_.fresh(kMax));
+  EXPECT_FALSE(checker_.fresh(kMin));
+  // The next frame stamped at the bottom of the clock is stale, not a continuation.
+  EXPECT_EQ(checker_.check(command(4, kMin), kMax - 5), SafetyVerdict::kStale);
 }
 
 TEST(RollingCounter, CountsModulo16) {

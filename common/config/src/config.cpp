@@ -9,6 +9,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <yaml-cpp/eventhandler.h>
+
 namespace dozer::config {
 
 namespace {
@@ -411,21 +413,93 @@ Value Document::value() const {
 
 namespace {
 
+// Config files are a few kB; anything near this is not one (and yaml-cpp's memory grows with
+// the input: bounded before it is parsed).
+constexpr std::size_t kMaxConfigBytes = std::size_t{1} << 20;
+
+// Counts a document's events only to find where it starts and where its first node is.
+class DocumentMarks : public YAML::EventHandler {
+ public:
+  YAML::Mark start, first_node;
+  bool has_node = false;
+  void OnDocumentStart(const YAML::Mark& m) override { start = m; }
+  void OnDocumentEnd() override {}
+  void OnNull(const YAML::Mark& m, YAML::anchor_t) override { node(m); }
+  void OnAlias(const YAML::Mark& m, YAML::anchor_t) override { node(m); }
+  void OnScalar(const YAML::Mark& m, const std::string&, YAML::anchor_t,
+                const std::string&) override {
+    node(m);
+  }
+  void OnSequenceStart(const YAML::Mark& m, const std::string&, YAML::anchor_t,
+                       YAML::EmitterStyle::value) override {
+    node(m);
+  }
+  void OnSequenceEnd() override {}
+  void OnMapStart(const YAML::Mark& m, const std::string&, YAML::anchor_t,
+                  YAML::EmitterStyle::value) override {
+    node(m);
+  }
+  void OnMapEnd() override {}
+
+ private:
+  void node(const YAML::Mark& m) {
+    if (!has_node) first_node = m;
+    has_node = true;
+  }
+};
+
+[[noreturn]] void syntax_error(const std::string& name, const YAML::Exception& e) {
+  const int line = valid(e.mark) ? e.mark.line + 1 : 0;
+  const int column = valid(e.mark) ? e.mark.column + 1 : 0;
+  throw Error(name, line, column, "", "YAML syntax error: " + e.msg);
+}
+
+// The one document of `text`. Not YAML::LoadAll: yaml-cpp 0.7 returns an empty document for a
+// `,` where a document should start without consuming it, so LoadAll never ends (and its
+// vector of documents grows without bound: issue 13). The documents are walked here with the
+// event parser instead, and a document that starts where the previous one started is the
+// parser standing still: a syntax error at that place.
 YAML::Node parse_text(const std::string& text, const std::string& name) {
-  std::vector<YAML::Node> docs;
+  if (text.size() > kMaxConfigBytes) {
+    throw Error(name, 0, 0, "",
+                "config text of " + std::to_string(text.size()) + " bytes: more than " +
+                    std::to_string(kMaxConfigBytes));
+  }
+  std::size_t documents = 0;
+  YAML::Mark second;
   try {
-    docs = YAML::LoadAll(text);
+    std::istringstream in(text);
+    YAML::Parser parser(in);
+    bool have_previous = false;
+    YAML::Mark previous;
+    for (;;) {
+      DocumentMarks marks;
+      if (!parser.HandleNextDocument(marks)) break;
+      if (have_previous && marks.start.pos == previous.pos) {
+        const char c = static_cast<std::size_t>(marks.start.pos) < text.size()
+                           ? text[static_cast<std::size_t>(marks.start.pos)]
+                           : ' ';
+        throw Error(name, marks.start.line + 1, marks.start.column + 1, "",
+                    std::string("YAML syntax error: unexpected '") + c + "'");
+      }
+      ++documents;
+      if (documents == 2) second = marks.has_node ? marks.first_node : marks.start;
+      have_previous = true;
+      previous = marks.start;
+    }
   } catch (const YAML::Exception& e) {
-    const int line = valid(e.mark) ? e.mark.line + 1 : 0;
-    const int column = valid(e.mark) ? e.mark.column + 1 : 0;
-    throw Error(name, line, column, "", "YAML syntax error: " + e.msg);
+    syntax_error(name, e);
   }
-  if (docs.size() > 1) {
-    const YAML::Mark m = docs[1].Mark();
-    throw Error(name, valid(m) ? m.line + 1 : 0, valid(m) ? m.column + 1 : 0, "",
-                "expected one YAML document, found " + std::to_string(docs.size()));
+  if (documents > 1) {
+    throw Error(name, valid(second) ? second.line + 1 : 0, valid(second) ? second.column + 1 : 0,
+                "", "expected one YAML document, found " + std::to_string(documents));
   }
-  return docs.empty() ? YAML::Node(YAML::NodeType::Null) : docs[0];
+  if (documents == 0) return YAML::Node(YAML::NodeType::Null);
+  try {
+    return YAML::Load(text);  // the first (and only) document
+  } catch (const YAML::Exception& e) {
+    syntax_error(name, e);
+  }
 }
 
 std::string read_text(const std::filesystem::path& path) {

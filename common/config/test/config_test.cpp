@@ -1,7 +1,11 @@
 // dozer::config: values, defaults, and the exact wording and location of every error kind.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -391,6 +395,39 @@ TEST_F(ConfigFiles, SyntaxErrorNamesLineAndColumn) {
 TEST_F(ConfigFiles, TabIndentationIsASyntaxError) {
   const auto p = write("tab.yaml", "dds:\n\tdomain: 1\n");
   EXPECT_EQ(error_of_file(p), p.string() + ":2:8: YAML syntax error: illegal map value");
+}
+
+// Issue 13: a config starting with `,` (or a `,` after a document end) made yaml-cpp 0.7's
+// LoadAll return empty documents without ever consuming the comma: the loading never ended and
+// its memory grew by ~300 MB/s. Parsed in a child process with a 5 s alarm, so today's hang
+// fails the test instead of the machine; the error must name where the parser stuck.
+void expect_config_error(const std::string& yaml, const std::string& expected) {
+  EXPECT_EXIT(
+      {
+        alarm(5);
+        std::string what = "no error";
+        try {
+          (void)cfg::load_string<Root>(yaml, "t.yaml");
+        } catch (const cfg::Error& e) {
+          what = e.what();
+        }
+        std::fprintf(stderr, "[%s]\n", what.c_str());
+        std::_Exit(what == expected ? 0 : 1);
+      },
+      ::testing::ExitedWithCode(0), "")
+      << yaml;
+}
+
+TEST(ConfigErrors, LeadingCommaIsASyntaxErrorNotAnEndlessStreamOfDocuments) {
+  expect_config_error(",", "t.yaml:1:1: YAML syntax error: unexpected ','");
+  expect_config_error(",dds: {domain: 3}\n", "t.yaml:1:1: YAML syntax error: unexpected ','");
+  expect_config_error("  ,\n", "t.yaml:1:3: YAML syntax error: unexpected ','");
+  expect_config_error("dds: {}\n...\n,\n", "t.yaml:3:1: YAML syntax error: unexpected ','");
+}
+
+TEST(ConfigErrors, ConfigTextIsBoundedInSize) {
+  const std::string big = "# " + std::string(1 << 20, 'x') + "\n";
+  expect_config_error(big, "t.yaml: config text of 1048579 bytes: more than 1048576");
 }
 
 TEST_F(ConfigFiles, OneDocumentOnly) {

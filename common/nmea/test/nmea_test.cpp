@@ -175,6 +175,10 @@ TEST(Reject, HugeNumbersOutsideThePhysicalLimits) {
   const std::string huge = "100000000000000000000000000000000000000000000000000.0";
   EXPECT_EQ(reason(with_checksum(gga + "0.9,545.4,M,46.9,M,,")), ParseError::kOk);
   EXPECT_EQ(reason(with_checksum(gga + "0.9," + huge + ",M,46.9,M,,")), ParseError::kBadNumber);
+  // The altitude of issue 13's fuzzing campaign, 1e49 m, in both spellings.
+  EXPECT_EQ(reason(with_checksum(gga + "0.9,1" + std::string(49, '0') + ",M,46.9,M,,")),
+            ParseError::kBadNumber);
+  EXPECT_EQ(reason(with_checksum(gga + "0.9,1e49,M,46.9,M,,")), ParseError::kBadNumber);
   EXPECT_EQ(reason(with_checksum(gga + "0.9,-1001.0,M,46.9,M,,")), ParseError::kBadNumber);
   EXPECT_EQ(reason(with_checksum(gga + "0.9,20001.0,M,46.9,M,,")), ParseError::kBadNumber);
   EXPECT_EQ(reason(with_checksum(gga + "0.9,545.4,M,201.0,M,,")), ParseError::kBadNumber);

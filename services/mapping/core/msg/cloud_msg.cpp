@@ -2,6 +2,7 @@
 
 #include <cstring>
 #include <optional>
+#include <string>
 
 namespace dozer::mapping {
 namespace {
@@ -47,6 +48,9 @@ std::string from_msg(const sensor_msgs::msg::PointCloud2& m, CloudBuffer& out) {
     absolute = ft.has_value();
   }
   if (ft && ft->type != FLOAT32 && ft->type != UINT32 && ft->type != FLOAT64) return "time field must be FLOAT32, UINT32 or FLOAT64";
+  // No columns but rows: every size check below holds with 0 bytes, and the row loop would
+  // visit up to 2³² empty rows (issue 13).
+  if (m.width() == 0 && m.height() > 0) return "width 0 with height " + std::to_string(m.height());
   const std::size_t step = m.point_step();
   const std::size_t n = static_cast<std::size_t>(m.width()) * m.height();
   for (const auto& f : {fx, fy, fz, ft}) {

@@ -68,5 +68,30 @@ TEST(CloudMsg, RefusesInconsistentClouds) {
   EXPECT_NE(from_msg(m, b), "");
 }
 
+// Issue 13: width 0 and height 0xFFFFFFFF with no data passed every size check (0 · step ≤
+// row_step, row_step · height = 0 ≤ 0 bytes) and kept the mapping worker in the row loop for
+// 38 s. Such a cloud has no points to give: it is refused, before any row is visited.
+TEST(CloudMsg, RefusesRowsWithoutColumns) {
+  CloudBuffer b;
+  auto m = cloud(sensor_msgs::msg::PointField_Constants::FLOAT32, "t");
+  m.width(0);
+  m.height(0xFFFFFFFFu);
+  m.row_step(0);
+  m.data().clear();
+  EXPECT_EQ(from_msg(m, b), "width 0 with height 4294967295");
+  EXPECT_TRUE(b.x.empty());
+  // The same rows with a row_step and data for them are refused as well (no columns).
+  m.height(3);
+  m.row_step(40);
+  m.data().resize(120);
+  EXPECT_EQ(from_msg(m, b), "width 0 with height 3");
+  // A cloud without rows or columns is an empty frame, as before.
+  m.height(0);
+  m.row_step(0);
+  m.data().clear();
+  EXPECT_EQ(from_msg(m, b), "");
+  EXPECT_TRUE(b.x.empty());
+}
+
 }  // namespace
 }  // namespace dozer::mapping

@@ -13,6 +13,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 
 #include "dozer/can/frame.hpp"
@@ -34,6 +35,17 @@ uint8_t safety_checksum(const Frame& f);
 void seal_safety_frame(Frame& f, uint8_t counter);
 constexpr uint8_t rolling_counter_of(const Frame& f) {
   return f.data[kCounterByte] & 0x0Fu;
+}
+
+/// a − b [ns], saturated to the int64 range. Frame stamps may come from the wire (any value), so
+/// every age in the checker is taken this way: a signed overflow would be undefined behaviour,
+/// and its usual wrap-around turns an absurd stamp into a fresh one.
+constexpr int64_t saturating_sub_ns(int64_t a, int64_t b) {
+  int64_t d = 0;
+  if (__builtin_sub_overflow(a, b, &d)) {
+    return b < 0 ? std::numeric_limits<int64_t>::max() : std::numeric_limits<int64_t>::min();
+  }
+  return d;
 }
 
 enum class SafetyVerdict : uint8_t {
@@ -79,9 +91,12 @@ class SafetyRxChecker {
   /// Judges `f` at time `now_ns` (same clock as f.stamp_ns) and counts the verdict.
   SafetyVerdict check(const Frame& f, int64_t now_ns);
 
-  /// True while the last accepted frame is younger than the timeout.
+  /// True while the last accepted frame is younger than the timeout (and not more than the
+  /// timeout in the future of now_ns: a clock that jumped back is not fresh either).
   bool fresh(int64_t now_ns) const {
-    return has_last_ && now_ns - last_accepted_stamp_ns_ <= config_.timeout_ns;
+    if (!has_last_) return false;
+    const int64_t age_ns = saturating_sub_ns(now_ns, last_accepted_stamp_ns_);
+    return age_ns <= config_.timeout_ns && age_ns >= -config_.timeout_ns;
   }
   void reset() { has_last_ = false; }
 
