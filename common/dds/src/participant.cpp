@@ -10,6 +10,13 @@ namespace dozer::dds {
 
 using namespace eprosima::fastdds::dds;
 
+std::atomic<std::uint64_t>& detail::malformed_counter() {
+  static std::atomic<std::uint64_t> n{0};
+  return n;
+}
+
+std::uint64_t malformed_samples() { return detail::malformed_counter().load(); }
+
 Participant::Participant(const ParticipantOptions& options) : name_(options.name) {
   const auto file = resolve_profile_file(options.profile_file);
   load_profiles(file);

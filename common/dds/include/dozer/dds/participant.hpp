@@ -7,12 +7,40 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastcdr/exceptions/Exception.h>
+#include <atomic>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
 
 namespace dozer::dds {
+
+// Samples this process's readers dropped because their bytes did not decode (any topic).
+std::uint64_t malformed_samples();
+
+namespace detail {
+std::atomic<std::uint64_t>& malformed_counter();
+
+// The generated type with a deserialize that never throws: fastcdr exceptions (a bad
+// encapsulation header throws BadParamException, which the generated code does not catch) make
+// the sample refused and counted (malformed_samples), whatever Fast DDS does with an exception.
+template <typename PubSubType>
+class CheckedType final : public PubSubType {
+ public:
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    bool ok = false;
+    try {
+      ok = PubSubType::deserialize(payload, data);
+    } catch (const eprosima::fastcdr::exception::Exception&) {
+      ok = false;
+    }
+    if (!ok) ++malformed_counter();
+    return ok;
+  }
+};
+}  // namespace detail
 
 struct ParticipantOptions {
   int domain = 42;                              // DDS domain id (DESIGN §5 default)
@@ -41,7 +69,7 @@ class Participant {
   // registering the type on first use. The same name returns the same Topic.
   template <typename PubSubType>
   eprosima::fastdds::dds::Topic& topic(const std::string& topic_name) {
-    eprosima::fastdds::dds::TypeSupport type(new PubSubType());
+    eprosima::fastdds::dds::TypeSupport type(new detail::CheckedType<PubSubType>());
     return topic_for(topic_name, type);
   }
 
