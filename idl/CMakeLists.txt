@@ -61,5 +61,11 @@ target_link_libraries(dozer_idl PUBLIC fastrtps fastcdr)
 set_target_properties(dozer_idl PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # Generated code is not ours: no warnings-as-errors, quiet warnings.
 target_compile_options(dozer_idl PRIVATE -w)
+# clang 14 in C++20 finds `uint8_t == Cdr::Endianness` in fastcdr's templates ambiguous with
+# the reversed form of Fast DDS's operator==(T, const ReturnCode_t&) (TypesBase.h); the
+# generated sources are C++17 code, so they are compiled as such there.
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  set_target_properties(dozer_idl PROPERTIES CXX_STANDARD 17)
+endif()
 
 dozer_add_test(NAME idl_test SOURCES test/idl_test.cpp DEPS dozer::idl)

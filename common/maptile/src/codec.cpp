@@ -172,10 +172,10 @@ Result internal::quantize(const TileLayers& tile, unsigned var_codes_per_octave,
   for (std::size_t i = 0; i < n; ++i) {
     const float z = tile.z[i];
     if (std::isnan(z)) continue;
-    if (!(std::fabs(static_cast<double>(z)) <= internal::kZMax)) return fail(Error::kBadInput, format("cell %zu: z = %g", i, double{z}));
+    if (!(std::fabs(static_cast<double>(z)) <= internal::kZMax)) return fail(Error::kBadInput, format("cell %zu: z = %g", i, static_cast<double>(z)));
     if (!(tile.variance[i] >= 0.0F) || !(tile.age[i] >= 0.0F)) {
       return fail(Error::kBadInput, format("cell %zu: variance %g, age %g", i,
-                                           double{tile.variance[i]}, double{tile.age[i]}));
+                                           static_cast<double>(tile.variance[i]), static_cast<double>(tile.age[i])));
     }
     z_min = std::min(z_min, static_cast<double>(z));
     ++observed;
@@ -195,8 +195,8 @@ Result internal::quantize(const TileLayers& tile, unsigned var_codes_per_octave,
     if (std::isnan(tile.z[i])) continue;
     q.seen[i] = 1;
     q.z[i] = std::llround(static_cast<double>(tile.z[i]) * 1000.0) - q.base_mm;
-    q.var[i] = static_cast<std::int64_t>(variance_code(tile.variance[i], var_codes_per_octave));
-    q.age[i] = static_cast<std::int64_t>(age_code(tile.age[i]));
+    q.var[i] = static_cast<std::int64_t>(variance_code(static_cast<double>(tile.variance[i]), var_codes_per_octave));
+    q.age[i] = static_cast<std::int64_t>(age_code(static_cast<double>(tile.age[i])));
     age_base = std::min(age_base, q.age[i]);
   }
   q.age_base = observed ? age_base : 0;

@@ -59,9 +59,9 @@ void expect_round_trip(const TileLayers& in, const TileLayers& out, unsigned cod
     }
     // 0.5 mm quantization plus float32 rounding of values up to 150 m (~8 µm)
     EXPECT_NEAR(out.z[i], in.z[i], 0.5e-3 + 2e-5) << i;
-    const double v = std::clamp(double{in.variance[i]}, kVarMin, kVarMax);
-    EXPECT_NEAR(double{out.variance[i]} / v, 1.0, var_tol) << i;
-    EXPECT_NEAR(out.age[i], std::min(double{in.age[i]}, 6553.5), 0.05 + 1e-3) << i;
+    const double v = std::clamp(static_cast<double>(in.variance[i]), kVarMin, kVarMax);
+    EXPECT_NEAR(static_cast<double>(out.variance[i]) / v, 1.0, var_tol) << i;
+    EXPECT_NEAR(out.age[i], std::min(static_cast<double>(in.age[i]), 6553.5), 0.05 + 1e-3) << i;
   }
 }
 
@@ -362,7 +362,7 @@ TEST(TileCodecVersions, Version1TilesStillDecode) {
   ASSERT_TRUE(r) << r.detail;
   EXPECT_FLOAT_EQ(out.z[0], 1.0F);
   EXPECT_TRUE(std::isnan(out.z[1]));
-  EXPECT_NEAR(double{out.variance[0]} / variance_from_code(319), 1.0, 1e-6);
+  EXPECT_NEAR(static_cast<double>(out.variance[0]) / variance_from_code(319), 1.0, 1e-6);
   EXPECT_EQ(out.age[0], 0.0F);
   // v1 has no predictor choice or age base: non-zero flags/reserved are rejected.
   const auto bad = hand_tile(1, 1, 0, 1000, 1, {0x01, 0x00, 0xFE, 0x04, 0x00});

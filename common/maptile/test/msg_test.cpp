@@ -45,7 +45,7 @@ TEST(MapTileMsg, OptionsReachTheEncoder) {
   EXPECT_EQ(msg.data()[5], 8);
   TileLayers out;
   ASSERT_TRUE(from_msg(msg, out));
-  EXPECT_NEAR(double{out.variance[7]} / 3e-5, 1.0, 0.045);
+  EXPECT_NEAR(static_cast<double>(out.variance[7]) / 3e-5, 1.0, 0.045);
   ASSERT_TRUE(to_msg(in, TilePlacement{}, msg, EncodeOptions{.version = 2}));
   EXPECT_EQ(msg.data()[4], 2);
   ASSERT_TRUE(from_msg(msg, out));

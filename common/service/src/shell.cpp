@@ -149,10 +149,9 @@ void apply_overrides(const Parsed& p, CommonConfig& c) {
 // The running shell: participant, Health writer/reader, peer events, watchdog.
 class ShellImpl {
  public:
-  ShellImpl(const Spec& spec, const CommonConfig& cfg, dds::Participant& participant,
+  ShellImpl(const Spec& spec, const CommonConfig& /*cfg*/, dds::Participant& participant,
             HealthPublisher& health)
       : spec_(spec),
-        cfg_(cfg),
         health_(health),
         monitor_(spec.service),
         writer_(participant, "rt/dozer/health", "health"),
@@ -263,7 +262,6 @@ class ShellImpl {
   }
 
   const Spec& spec_;
-  const CommonConfig& cfg_;
   HealthPublisher& health_;
   PeerMonitor monitor_;
   dds::Writer<dozer_msgs::msg::HealthPubSubType> writer_;

@@ -48,7 +48,7 @@ TEST(PiecewiseCubic, RejectsBadSegments) {
   PiecewiseCubic c;
   const Segment two[2] = {{0.0, 0, 0, 0, 0}, {0.0, 0, 0, 0, 0}};
   EXPECT_FALSE(c.assign(two, 2, 1.0));  // knots equal
-  const Segment one{0.0, NAN, 0, 0, 0};
+  const Segment one{0.0, std::nan(""), 0, 0, 0};
   EXPECT_FALSE(c.assign(&one, 1, 1.0));
   const Segment ok{0.0, 0, 0, 0, 0};
   EXPECT_FALSE(c.assign(&ok, 1, 0.0));  // s_end must lie past the last knot
@@ -167,7 +167,7 @@ TEST(Fit, ReportsBadInput) {
   const std::vector<double> z2{0.0, 1.0};
   EXPECT_EQ(fit(s, z2, FitOptions{}, c), FitError::kSizeMismatch);
   const std::vector<double> sn{0.0, 1.0, 2.0};
-  const std::vector<double> zn{0.0, NAN, 2.0};
+  const std::vector<double> zn{0.0, std::nan(""), 2.0};
   EXPECT_EQ(fit(sn, zn, FitOptions{}, c), FitError::kNotFinite);
   std::vector<double> many(PiecewiseCubic::kMaxSegments + 2);
   for (std::size_t i = 0; i < many.size(); ++i) many[i] = static_cast<double>(i);

@@ -373,7 +373,9 @@ void load_live(RunRecording& rec) {
   std::error_code ec;
   const fs::path path_file = rec.dir / "nominal-path.jsonl";
   if (fs::exists(path_file, ec)) {
-    for (const auto& [d, line] : read_jsonl(path_file)) {
+    for (const auto& row : read_jsonl(path_file)) {
+      const json& d = row.first;
+      const std::size_t line = row.second;
       PathRecord p;
       p.t = to_t(stamp_ns(member(member(d, "header", path_file, line), "stamp", path_file, line), path_file, line));
       p.seq = static_cast<std::uint64_t>(number(d, "seq", path_file, line));
@@ -401,7 +403,9 @@ void load_live(RunRecording& rec) {
 
   const fs::path vehicle_file = rec.dir / "vehicle-state.jsonl";
   if (fs::exists(vehicle_file, ec)) {
-    for (const auto& [d, line] : read_jsonl(vehicle_file)) {
+    for (const auto& row : read_jsonl(vehicle_file)) {
+      const json& d = row.first;
+      const std::size_t line = row.second;
       EdgeEstimate e;
       e.t = to_t(stamp_ns(member(member(d, "header", vehicle_file, line), "stamp", vehicle_file, line), vehicle_file, line));
       const json& p = member(member(d, "pose_IE", vehicle_file, line), "position", vehicle_file, line);
@@ -422,7 +426,9 @@ void load_live(RunRecording& rec) {
     double overruns;
   };
   std::vector<Status> st;
-  for (const auto& [d, line] : read_jsonl(status_file)) {
+  for (const auto& row : read_jsonl(status_file)) {
+    const json& d = row.first;
+    const std::size_t line = row.second;
     const auto num = [&](const char* k) { return number(d, k, status_file, line); };
     Status s{};
     s.cycle = static_cast<std::uint64_t>(num("cycle"));

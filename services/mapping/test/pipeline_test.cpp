@@ -65,7 +65,7 @@ TEST(MappingPipeline, TilesPathAndRestartFromTheStore) {
     probe = index_of(Position(rig.plant.state().p_IE_I.x() + 5.0, rig.plant.state().p_IE_I.y()), params.grid.resolution);
     const Cell* c = p.map().find_cell(probe);
     ASSERT_TRUE(c != nullptr && c->observed());
-    z_probe = c->z;
+    z_probe = static_cast<double>(c->z);
     stored = p.persist();
     EXPECT_EQ(stored, p.map().resident_tiles());
   }

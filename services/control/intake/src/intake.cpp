@@ -155,12 +155,17 @@ void ControlIntake::end_cycle() {
     if (st) ++counters_.stale[idx(s)];
     return st;
   };
-  if (stale(Signal::kAri) | stale(Signal::kAccs) | stale(Signal::kGga) | stale(Signal::kHdt)) {
+  // Every signal is judged (and its staleness counted) before the flags are combined.
+  const bool ari = stale(Signal::kAri), accs = stale(Signal::kAccs), gga = stale(Signal::kGga),
+             hdt = stale(Signal::kHdt);
+  if (ari || accs || gga || hdt) {
     f |= control::fault::kStaleLocalization;
   }
   // The receiver sends GST with a position only.
   if (gga_position_ && stale(Signal::kGst)) f |= control::fault::kStaleLocalization;
-  if (stale(Signal::kSsi) | stale(Signal::kBladeJoint) | stale(Signal::kHstPressure) | stale(Signal::kTrackSpeed)) {
+  const bool ssi = stale(Signal::kSsi), joint = stale(Signal::kBladeJoint),
+             hst = stale(Signal::kHstPressure), track = stale(Signal::kTrackSpeed);
+  if (ssi || joint || hst || track) {
     f |= control::fault::kStaleCan;
   }
   if (stale(Signal::kJoystick)) f |= control::fault::kStaleJoystick;

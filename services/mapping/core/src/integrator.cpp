@@ -162,7 +162,8 @@ VarianceModel variance_model(const NoiseParams& nz,
                              const Knot& mid,
                              const Matrix6d& cov,
                              const Eigen::Isometry3d& X_VS) {
-  const Eigen::Vector3d n_mid(mid.n[0], mid.n[1], mid.n[2]);
+  const Eigen::Vector3d n_mid(static_cast<double>(mid.n[0]), static_cast<double>(mid.n[1]),
+                             static_cast<double>(mid.n[2]));
   const Eigen::Vector3d g_V = X_VS.linear() * n_mid;  // R_IVᵀ e_z: I's vertical in V
   double calib_pos = 0.0;
   for (int i = 0; i < 3; ++i)

@@ -140,7 +140,7 @@ TEST(Integrator, PoseIsTakenAtEachPointsOwnTime) {
   double worst = 0.0;
   map.for_each_tile([&](const Tile& t) {
     for (const Cell& c : t.cells) {
-      if (c.observed()) worst = std::max(worst, std::fabs(double{c.z}));
+      if (c.observed()) worst = std::max(worst, std::fabs(static_cast<double>(c.z)));
     }
   });
   EXPECT_LT(worst, 1e-3);
@@ -231,8 +231,8 @@ TEST(Integrator, VarianceMatchesFirstOrderPropagationByFiniteDifferences) {
     J(3 + k) = d([&](Perturb& q, double e) { q.att[k] = e; });
   }
   var += (J * S * J.transpose())(0, 0);
-  EXPECT_NEAR(double{c->variance}, var, 1e-3 * var);
-  EXPECT_NEAR(double{c->z}, p_I.z(), 1e-5);
+  EXPECT_NEAR(static_cast<double>(c->variance), var, 1e-3 * var);
+  EXPECT_NEAR(static_cast<double>(c->z), p_I.z(), 1e-5);
 }
 
 }  // namespace

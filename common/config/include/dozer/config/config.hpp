@@ -332,10 +332,18 @@ struct Codec<std::optional<T>> {
   }
 };
 
+// A Readable struct is read through Node, which is defined below; the members forward to
+// functions defined after it (clang 14 refuses an out-of-line member definition of this
+// constrained partial specialization: "type constraint differs in template redeclaration").
+template <class T>
+void decode_readable(const Value& v, T& out);
+template <class T>
+YAML::Node encode_readable(const T& x);
+
 template <Readable T>
 struct Codec<T> {
-  static void decode(const Value& v, T& out);
-  static YAML::Node encode(const T& x);
+  static void decode(const Value& v, T& out) { decode_readable(v, out); }
+  static YAML::Node encode(const T& x) { return encode_readable(x); }
 };
 
 // ---- checks ----
@@ -459,15 +467,15 @@ class Node {
 
 namespace detail {
 
-template <Readable T>
-void Codec<T>::decode(const Value& v, T& out) {
+template <class T>
+void decode_readable(const Value& v, T& out) {
   const Node n = Node::reading(v);
   read(n, out);
   n.finish();
 }
 
-template <Readable T>
-YAML::Node Codec<T>::encode(const T& x) {
+template <class T>
+YAML::Node encode_readable(const T& x) {
   YAML::Node out(YAML::NodeType::Map);
   T copy = x;  // read functions take T&; writing never modifies it
   const Node n = Node::writer(&out);
