@@ -15,6 +15,16 @@ if(DOZER_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
+# clang only (preset `fuzz`): coverage instrumentation for libFuzzer on all project code, so the
+# fuzz targets in tests/fuzz link the ordinary libraries and still see their branches.
+option(DOZER_FUZZ "Instrument for libFuzzer and build tests/fuzz as libFuzzer binaries (clang)" OFF)
+if(DOZER_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "DOZER_FUZZ needs clang (cmake --preset fuzz)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+  add_link_options(-fsanitize=fuzzer-no-link)
+endif()
 
 list(APPEND CMAKE_MODULE_PATH ${PROJECT_SOURCE_DIR}/common/cmake)
 include(Dozer)

@@ -7,7 +7,7 @@ BUILD ?= build
 PRESET ?= default
 SCENARIO ?= gentle
 
-.PHONY: all deps configure build demo test acceptance results reliability test-asan clean format package
+.PHONY: all deps configure build demo test acceptance results reliability test-asan test-fuzz fuzz clean format package
 
 all: build
 
@@ -29,6 +29,33 @@ demo: build
 # distributed one runs alone). `make acceptance` runs only those.
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS) --timeout 900
+	$(if $(filter default,$(PRESET)),$(MAKE) test-fuzz)
+
+# The sanitizer stage of `make test` (docs/testing.md "Fuzzing"): clang 14 with ASan + UBSan in
+# $(FUZZ_BUILD) (preset `fuzz`), only the fuzz targets and the unit tests of the cores and
+# decoders built; each fuzz target runs FUZZ_CI_SECONDS from its corpus (ctest label `fuzz`),
+# then those unit tests (label `unit`) run in that build.
+FUZZ_BUILD ?= build-fuzz
+FUZZ_CI_SECONDS ?= 25
+CCACHE := $(shell command -v ccache 2>/dev/null)
+FUZZ_CONFIGURE = cmake --preset fuzz -DDOZER_FUZZ_SECONDS=$(FUZZ_CI_SECONDS) \
+	$(if $(CCACHE),-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+test-fuzz: deps
+	$(FUZZ_CONFIGURE)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target dozer_sanitizer_ci
+	cd $(FUZZ_BUILD) && ctest --output-on-failure -j $(JOBS) -L fuzz
+	cd $(FUZZ_BUILD) && ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1 \
+		ctest --output-on-failure -j $(JOBS) -L unit --timeout 300
+
+# A longer fuzzing campaign: FUZZ_SECONDS per target (default 600), FUZZ_TARGETS (default all),
+# new inputs kept in $(FUZZ_BUILD)/fuzz/corpus-<target>, the figures in
+# $(FUZZ_BUILD)/fuzz/campaign/summary.md (the table of docs/testing.md).
+FUZZ_SECONDS ?= 600
+FUZZ_TARGETS ?=
+fuzz: deps
+	$(FUZZ_CONFIGURE)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target dozer_sanitizer_ci
+	./tests/fuzz/campaign.sh $(FUZZ_BUILD) $(FUZZ_SECONDS) $(FUZZ_TARGETS)
 
 acceptance: build
 	cd $(BUILD) && ctest --output-on-failure --timeout 900 -L acceptance

@@ -6,7 +6,9 @@ set -euo pipefail
 
 packages=(
   # toolchain
-  build-essential cmake ninja-build pkg-config git clang libclang-rt-14-dev
+  build-essential cmake ninja-build pkg-config git ccache
+  # clang 14 (presets clang and fuzz): compiler, libFuzzer + sanitizer runtimes, symbolizer
+  clang clang-14 libclang-rt-14-dev llvm-14
   # libraries
   libfastrtps-dev libfastcdr-dev fastddsgen libeigen3-dev libpcl-dev liboctomap-dev
   libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev libgeographiclib-dev libzstd-dev

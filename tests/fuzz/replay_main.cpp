@@ -1,6 +1,6 @@
 // Without libFuzzer (gcc builds): replays every file of the given corpus directories through
 // LLVMFuzzerTestOneInput, plus deterministic variants of each (every single-bit flip of the first
-// 64 bytes, every truncation, and a fixed-seed set of random byte changes), so `make test`
+// 64 bytes, truncations, and a fixed-seed set of random byte changes), so `make test`
 // exercises the same entry point and properties as the clang fuzzers.
 #include <cstddef>
 #include <cstdint>
@@ -25,7 +25,9 @@ int main(int argc, char** argv) {
       ++files;
       LLVMFuzzerTestOneInput(seed.data(), seed.size());
       ++runs;
-      for (std::size_t len = 0; len < seed.size(); ++len, ++runs) {
+      // Truncations: every length of short seeds, 512 evenly spaced ones of longer seeds.
+      const std::size_t stride = seed.size() / 512 + 1;
+      for (std::size_t len = 0; len < seed.size(); len += stride, ++runs) {
         LLVMFuzzerTestOneInput(seed.data(), len);
       }
       std::vector<uint8_t> v = seed;

@@ -1,0 +1,76 @@
+# dozer-mapping configuration. Unknown keys are errors; every key is optional (defaults shown).
+# The machine description: lidar mount X_VS and self-filter boxes (found as for control.yaml;
+# in-process runs give the mapper the plant's machine). machine_override: as in control.yaml.
+machine: config/machine/dh13k.yaml
+dds:
+  domain: 42                  # DDS domain id
+  profile_file: ""            # Fast DDS XML; empty: $DOZER_FASTDDS_PROFILE or deploy/fastdds/loopback.xml
+  profile: dozer_participant  # participant profile in that file
+log:
+  level: info                 # trace | debug | info | warn | error
+health:
+  period_s: 0.5               # [s] Health publication period (2 Hz)
+mapping:                      # the mapping core (docs/mapping.md explains each key)
+  pose:                       # the pose gate: which VehicleStates may place lidar points (docs/mapping.md)
+    max_position_sigma: 0.3   # [m] largest 1σ of x, y, z allowed (besides LOC_OK and a finite pose)
+    max_attitude_sigma: 0.05  # [rad] largest 1σ of rx, ry, rz
+    max_future: 0.5           # [s] a state stamped further ahead of the receiver's clock is refused
+    max_gap: 0.25             # [s] poses farther apart are not interpolated between
+  grid:
+    resolution: 0.2           # [m/cell] (paper §III.B)
+    max_tiles: 256            # tiles of 64×64 cells resident in memory (64 KiB each)
+    evict_distance: 60.0      # [m] tiles farther from the machine go to the store
+  forget:                     # forgetfulness: P ← min(P + rate·Δt, max(P, variance_cap))
+    rate: 1.0e-4              # [m²/s]
+    variance_cap: 0.01        # [m²] bound: an unobserved cell keeps a usable estimate
+    gate_sigma: 3.0           # a point above its cell by more than this many σ is not fused (dust); 0: off
+    gate_min_count: 3         # the gate applies to cells observed at least this often
+    reject_inflation: 0.1     # a gated point grows the cell's variance by this · (h − z)²
+  noise:                      # elevation variance of a point (Kolu et al. 2015)
+    sigma_range: 0.015        # [m] lidar range noise
+    sigma_angle: 0.0005       # [rad] lidar beam direction noise
+    sigma_calib_angle: 0.002  # [rad] R_VS calibration uncertainty, per axis
+    sigma_calib_pos: [0.005, 0.005, 0.005]  # [m] p_VS_V calibration uncertainty
+    variance_max: 0.0025      # [m²] points with a larger elevation variance are dropped
+  filter:
+    range_min: 0.5            # [m]
+    range_max: 30.0           # [m]
+    outlier_jump: 0.3         # [m] adjacent-point outlier test (paper §III.B)
+    outlier_jump_rel: 0.05    # [1] of the range
+    # self filter boxes: the machine file's self_filter
+  obstacle:                   # OctoMap layer of what stands above the terrain
+    enabled: true
+    height_above_ground: 0.6  # [m]
+    max_range: 15.0           # [m]
+    clear_stride: 4           # every n-th ground point clears its ray
+    prob_hit: 0.6
+    prob_miss: 0.4
+    occupancy_threshold: 0.7
+    corridor_half_width: 2.0  # [m] blade half width + margin
+    corridor_height: 3.0      # [m] above the blade edge
+    corridor_start: 0.5       # [m] the obstacle signal to control starts this far ahead of e (nearer: the blade's own parts)
+  path:                       # nominal path (paper §III.C)
+    period: 1.0               # [s]
+    d_L: 8.0                  # [m] ahead of e
+    step: 0.2                 # [m] between fitted points
+    neighbours: 13            # N cells averaged along the motion (2.6 m ≈ the track on the ground)
+    lateral_half_width: 0.6   # [m] and across it, ±this (a strip of the blade; 0: one line)
+    outlier_tolerance: 0.1    # [m] window cells farther than this from the window median are left out (dust)
+    min_coverage: 0.6         # fraction of points that must be observed
+    max_gap: 1.0              # [m] longest unobserved stretch
+    variance_ref: 0.0025      # [m²] confidence scale
+    clamp_max_age: 3.0        # [s]
+    clamp_max_heading: 0.3    # [rad]
+    clamp_blend: 1.0          # [m] clamped start: points before this are left out (one blending cubic)
+    clamp_tolerance: 0.03     # [m] previous path vs map at the new start beyond this: natural start
+    max_data_age: 1.0         # [s] newest lidar frame older than this at the fit: path invalid (0: unchecked)
+store:                        # map persistence (docs/mapping.md §Service)
+  directory: ""               # tile files; "": $STATE_DIRECTORY/map under systemd, else off; "off": off
+  period: 1.0                 # [s] changed tiles written this often and on shutdown (a crash loses at most this much)
+intake:
+  filter: pcl                 # pcl: PCL CropBox + ConditionalRemoval; fast: the core's inline filters
+  queue_depth: 4              # lidar frames waiting for the worker; full: the oldest is dropped
+  pose_wait: 0.2              # [s] a frame waits at most this long for vehicle states covering it
+publish:
+  tile_period: 0.5            # [s] changed tiles published this often
+  variance_codes_per_octave: 8  # published tiles' variance precision: 8 (≤ 2.2 % in σ) or 16 (≤ 1.1 %)
