@@ -58,7 +58,7 @@ struct Knot {
   return i - static_cast<int>(v < static_cast<float>(i));
 }
 
-constexpr int kKnots = CloudIntegrator::kKnots;
+[[maybe_unused]] constexpr int kKnots = CloudIntegrator::kKnots;  // clang 14 misses its uses in types
 
 // A point of the frame in I at its own time, with what the variance model needs of it.
 struct PointI {
