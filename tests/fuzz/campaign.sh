@@ -12,6 +12,7 @@ seconds=${2:?seconds per target}
 shift 2
 src=$(cd "$(dirname "$0")/../.." && pwd)
 out="$build/fuzz/campaign"
+summary="$out/${CAMPAIGN_SUMMARY:-summary.md}"  # another name for a second, parallel campaign
 mkdir -p "$out" "$build/fuzz/artifacts"
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
@@ -25,7 +26,7 @@ status=0
 {
   echo "| target | seconds | executions | exec/s | cov | ft | corpus | result |"
   echo "|---|---|---|---|---|---|---|---|"
-} > "$out/summary.md"
+} > "$summary"
 for t in "${targets[@]}"; do
   bin="$build/test-bin/fuzz_$t"
   work="$build/fuzz/corpus-$t"
@@ -47,7 +48,7 @@ for t in "${targets[@]}"; do
   cov=$(sed -n 's/.* cov: \([0-9]*\).*/\1/p' <<<"$last")
   ft=$(sed -n 's/.* ft: \([0-9]*\).*/\1/p' <<<"$last")
   corp=$(sed -n 's/.* corp: \([0-9]*\/[0-9a-zA-Z]*\).*/\1/p' <<<"$last")
-  echo "| $t | $seconds | ${execs:-?} | ${rate:-?} | ${cov:-?} | ${ft:-?} | ${corp:-?} | $result |" >> "$out/summary.md"
+  echo "| $t | $seconds | ${execs:-?} | ${rate:-?} | ${cov:-?} | ${ft:-?} | ${corp:-?} | $result |" >> "$summary"
 done
-cat "$out/summary.md"
+cat "$summary"
 exit $status
