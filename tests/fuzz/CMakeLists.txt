@@ -81,7 +81,7 @@ endforeach()
 if(TARGET dozer::mapping_store AND TARGET dozer::maptile_msg AND TARGET dozer::spline_msg AND NOT DOZER_FUZZ)
   add_executable(fuzz_make_corpus make_corpus.cpp)
   target_link_libraries(fuzz_make_corpus PRIVATE dozer::mapping_store dozer::maptile_msg
-                                                 dozer::spline_msg dozer::idl)
+                                                 dozer::spline_msg dozer::idl dozer::dds)
   dozer_warnings(fuzz_make_corpus)
   set_target_properties(fuzz_make_corpus PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/test-bin)
 endif()
