@@ -38,16 +38,27 @@ bool Runner::LidarWorker::push(const PlantState& s) {
   return true;
 }
 
+bool Runner::LidarWorker::wait_idle(std::chrono::milliseconds limit) {
+  std::unique_lock<std::mutex> lk(mutex_);
+  return idle_cv_.wait_for(lk, limit, [this] { return stop_ || (count_ == 0 && !busy_); });
+}
+
 void Runner::LidarWorker::run() {
   PlantState s;
   for (;;) {
     {
       std::unique_lock<std::mutex> lk(mutex_);
+      busy_ = false;
+      if (count_ == 0) idle_cv_.notify_all();
       cv_.wait(lk, [this] { return stop_ || count_ > 0; });
-      if (stop_) return;
+      if (stop_) {
+        idle_cv_.notify_all();
+        return;
+      }
       s = ring_[head_];
       head_ = (head_ + 1) % kCapacity;
       --count_;
+      busy_ = true;
     }
     if (lidar_.step(s, terrain_, frame_)) {
       owner_.deliver_lidar(frame_);

@@ -2,6 +2,7 @@
 // mode). Private to sim_runner.
 #pragma once
 
+#include <chrono>
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
@@ -32,6 +33,9 @@ class Runner::LidarWorker {
 
   // False when the worker is kCapacity states behind (the state is dropped).
   bool push(const PlantState& s);
+  // Blocks until every state pushed so far has been cast and its frame delivered, or `limit`
+  // passed (false).
+  bool wait_idle(std::chrono::milliseconds limit);
   std::mutex& terrain_mutex() { return terrain_mutex_; }
 
  private:
@@ -49,9 +53,11 @@ class Runner::LidarWorker {
   std::mutex terrain_mutex_;
   std::mutex mutex_;
   std::condition_variable cv_;
+  std::condition_variable idle_cv_;  // signalled when the ring is empty and no state is in hand
   std::vector<PlantState> ring_;
   std::size_t head_ = 0;
   std::size_t count_ = 0;
+  bool busy_ = false;  // a state taken from the ring is being cast
   bool stop_ = false;
   std::thread thread_;
 };

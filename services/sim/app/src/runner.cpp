@@ -129,6 +129,10 @@ void Runner::stop_lidar() {
   lidar_worker_.reset();
 }
 
+bool Runner::wait_lidar(std::chrono::milliseconds limit) {
+  return lidar_worker_ == nullptr || lidar_worker_->wait_idle(limit);
+}
+
 bool Runner::finished() const {
   return plant_->finished() || (options_.duration && time() >= *options_.duration - 1e-9);
 }

@@ -308,33 +308,50 @@ TEST(Runner, WritesTheGroundTruthFolder) {
 }
 
 TEST(Runner, LidarOnTheWorkerThreadGivesTheInlineFramesAt20Hz) {
-  auto frames = [](LidarMode mode) {
+  // Counted on plant time, not wall time: after 0.5 s of steps the worker is waited for until it
+  // has cast every state it was handed (wait_lidar), so a slow build (Debug + ASan) or a loaded
+  // machine gives the same frames as a fast one. The limit only guards against a hang.
+  constexpr auto kHangGuard = std::chrono::seconds(60);
+  struct Run {
+    std::vector<sensors::LidarFrame> frames;
+    std::uint64_t counted = 0;
+    std::uint64_t dropped = 0;
+  };
+  auto frames = [&](LidarMode mode) {
     Recorder rec;
     RunnerOptions o;
     o.lidar = mode;
+    Run out;
     {
       Runner r(flat(), o, &rec);
       run_for(r, 0.5);
-      // The worker may still be casting the last states: wait (bounded) until it caught up.
-      for (int i = 0; i < 200 && r.lidar_frames() < 9; ++i) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(10));
-      }
+      EXPECT_TRUE(r.wait_lidar(kHangGuard));
+      out.counted = r.lidar_frames();
+      out.dropped = r.counters().lidar_states_dropped;
     }
-    return rec.lidar;
+    out.frames = rec.lidar;
+    return out;
   };
-  const auto inline_frames = frames(LidarMode::kInline);
-  const auto worker_frames = frames(LidarMode::kWorker);
-  // 20 Hz: frames complete at 0.05, 0.10, ... ; the one ending at 0.5 s may or may not be in.
-  EXPECT_GE(inline_frames.size(), 9U);
-  EXPECT_LE(inline_frames.size(), 10U);
-  ASSERT_GE(worker_frames.size(), 9U);
+  const Run inline_run = frames(LidarMode::kInline);
+  const Run worker_run = frames(LidarMode::kWorker);
+  // 20 Hz: frames complete at 0.05, 0.10, ... ; whether the one ending at 0.5 s is in depends on
+  // the last step's rounding, the same in both modes.
+  EXPECT_GE(inline_run.frames.size(), 9U);
+  EXPECT_LE(inline_run.frames.size(), 10U);
+  EXPECT_EQ(inline_run.counted, inline_run.frames.size());
+  // The worker took every state (100 steps, ring of 512) and cast exactly the inline frames.
+  EXPECT_EQ(worker_run.dropped, 0U);
+  EXPECT_EQ(worker_run.counted, worker_run.frames.size());
+  ASSERT_EQ(worker_run.frames.size(), inline_run.frames.size());
   // Same random stream and (before any soil moved) the same terrain: the same points.
-  for (std::size_t i = 0; i < 9; ++i) {
-    EXPECT_EQ(worker_frames[i].index, inline_frames[i].index);
-    EXPECT_DOUBLE_EQ(worker_frames[i].t0, inline_frames[i].t0);
-    ASSERT_EQ(worker_frames[i].points.size(), 2590U);
-    EXPECT_EQ(worker_frames[i].returns, inline_frames[i].returns);
-    EXPECT_EQ(worker_frames[i].points[1000].p_s, inline_frames[i].points[1000].p_s);
+  for (std::size_t i = 0; i < inline_run.frames.size(); ++i) {
+    const auto& w = worker_run.frames[i];
+    const auto& in = inline_run.frames[i];
+    EXPECT_EQ(w.index, in.index);
+    EXPECT_DOUBLE_EQ(w.t0, in.t0);
+    ASSERT_EQ(w.points.size(), 2590U);
+    EXPECT_EQ(w.returns, in.returns);
+    EXPECT_EQ(w.points[1000].p_s, in.points[1000].p_s);
   }
 }
 
@@ -346,9 +363,7 @@ TEST(Runner, AfterStopLidarNoFrameComesFromTheWorkerThread) {
   o.lidar = LidarMode::kWorker;
   Runner r(flat(), o, &rec);
   run_for(r, 0.3);
-  for (int i = 0; i < 200 && r.lidar_frames() < 2; ++i) {  // bounded: let the worker catch up
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
+  ASSERT_TRUE(r.wait_lidar(std::chrono::seconds(60)));  // the worker caught up (guard: a hang)
   r.stop_lidar();
   const std::size_t at_stop = rec.lidar.size();  // the worker is joined: safe to read
   EXPECT_GE(at_stop, 1U);

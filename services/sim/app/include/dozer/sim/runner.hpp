@@ -30,6 +30,7 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -185,6 +186,11 @@ class Runner {
   // afterwards and step() casts no more lidar. A shell calls it once its stepping thread has
   // stopped and before it tears down what on_lidar_frame uses.
   void stop_lidar();
+  // Worker mode: blocks until the lidar thread has cast every state step() handed it so far and
+  // delivered its frames (true), or `limit` passed (false). Then lidar_frames() and the sink's
+  // frames are exactly those of the steps taken, however fast the worker runs. True at once in
+  // the other modes.
+  bool wait_lidar(std::chrono::milliseconds limit);
 
   const Plant& plant() const { return *plant_; }
   const RunnerCounters& counters() const { return counters_; }
