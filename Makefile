@@ -44,8 +44,12 @@ reliability: build
 	cd $(BUILD) && ctest --output-on-failure --timeout 900 -L faults
 	$(BUILD)/bin/faults_table $(BUILD)/faults docs/reliability.md
 
+# Every test in the Debug + ASan + UBSan build (preset asan, build-asan/; docs/testing.md,
+# "Sanitizers"): the asan test preset's ASAN_OPTIONS/UBSAN_OPTIONS, timeouts scaled by
+# DOZER_TEST_TIMEOUT_SCALE. Any sanitizer report fails the test that produced it.
 test-asan:
-	$(MAKE) test BUILD=build-asan PRESET=asan
+	$(MAKE) build BUILD=build-asan PRESET=asan
+	ctest --preset asan -j $(JOBS) --timeout 3600
 
 format:
 	git ls-files '*.cpp' '*.hpp' | xargs clang-format -i
