@@ -135,6 +135,7 @@ TEST(IntakeParity, InProcessIntakeAndTheRtLoopTakeTheSameInputsFromTheSimulators
     ASSERT_EQ(loop.counters().intake.can_frames, frames_sent);
     ASSERT_EQ(loop.counters().nmea_datagrams, nmea_sent);
     expect_same(a, b, step);
+    EXPECT_EQ(loop.counters().intake.future, 0u) << "frames the RT loop refused as stamped ahead";
     fixes += a.fixes.size();
     imu += a.imu.size();
     if (HasFatalFailure() || HasNonfatalFailure()) break;
