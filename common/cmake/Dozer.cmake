@@ -220,6 +220,21 @@ function(dozer_sanitizer_fastdds_options)
       list(APPEND without ${t})
     endif()
   endforeach()
+  # GCC 12 at -O1 with -fsanitize=address warns -Wmaybe-uninitialized inside libstdc++'s <regex>
+  # (std::function moved in _State, regex_automaton.h:149) for some instantiations: a false
+  # positive in the library's code, an error with -Werror. Kept a warning, in the targets that
+  # use std::regex only: spy_echo_test and everything built on the integration harness
+  # (harness/process.hpp).
+  foreach(t IN LISTS targets)
+    get_target_property(type ${t} TYPE)
+    if(NOT type STREQUAL "EXECUTABLE")
+      continue()
+    endif()
+    _dozer_links_transitively(${t} dozer_itest_harness uses_harness)
+    if(uses_harness OR t STREQUAL "spy_echo_test")
+      target_compile_options(${t} PRIVATE -Wno-error=maybe-uninitialized)
+    endif()
+  endforeach()
   message(STATUS "DOZER_SANITIZE: new_delete_type_mismatch=0 in ${n} executables that link Fast DDS")
   string(REPLACE ";" " " without_s "${without}")
   message(STATUS "DOZER_SANITIZE: full ASan checks (no Fast DDS): ${without_s}")
