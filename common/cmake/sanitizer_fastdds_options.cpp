@@ -14,7 +14,7 @@
 // new_delete_type_mismatch=0, for the processes that contain Fast DDS. Every other ASan check
 // (heap/stack/global overflows, use after free/return/scope, double free, alloc/dealloc
 // mismatch, leaks) stays on in them, and the check stays on in every process without Fast DDS.
-// Upstream: eProsima/Fast-DDS #4448, backported as #4457, #4459, #4460 ("[20511] Add missing
+// Upstream: eProsima/Fast-DDS #4448, backported as #4457-#4460 ("[20511] Add missing
 // virtual destructor for StatisticsAncillary", 2024); docs/testing.md, "Sanitizers".
 // ASAN_OPTIONS from the environment still applies on top (it is parsed after these defaults).
 
