@@ -37,10 +37,15 @@ endfunction()
 # dozer_add_test(NAME foo_test SOURCES ... DEPS ... [LABELS ...] [TIMEOUT s] [RUN_SERIAL])
 # A GoogleTest executable in build/test-bin, each TEST registered with ctest. RUN_SERIAL: ctest
 # runs its tests alone (real-time runs whose figures a parallel build or test would distort).
+# TIMEOUT (default 120 s) is the RelWithDebInfo budget; it is multiplied by
+# DOZER_TEST_TIMEOUT_SCALE (4 in a DOZER_SANITIZE build, see the end of this file).
 function(dozer_add_test)
   cmake_parse_arguments(A "RUN_SERIAL" "NAME;TIMEOUT" "SOURCES;DEPS;LABELS" ${ARGN})
   if(NOT A_TIMEOUT)
     set(A_TIMEOUT 120)
+  endif()
+  if(DOZER_TEST_TIMEOUT_SCALE AND NOT DOZER_TEST_TIMEOUT_SCALE EQUAL 1)
+    math(EXPR A_TIMEOUT "${A_TIMEOUT} * ${DOZER_TEST_TIMEOUT_SCALE}")
   endif()
   add_executable(${A_NAME} ${A_SOURCES})
   target_link_libraries(${A_NAME} PRIVATE ${A_DEPS} GTest::gtest GTest::gmock GTest::gtest_main)
@@ -118,4 +123,119 @@ function(dozer_add_subdirectories)
       endif()
     endif()
   endforeach()
+endfunction()
+
+# --- Sanitizer builds (DOZER_SANITIZE, the `asan` preset, `make test-asan`; docs/testing.md) ---
+
+# Test timeouts scale with the build: Debug + ASan + UBSan runs the same work several times
+# slower than RelWithDebInfo. Only the ctest budget grows; what a test asserts is the same in
+# every build.
+if(DOZER_SANITIZE)
+  set(_dozer_timeout_scale_default 4)
+else()
+  set(_dozer_timeout_scale_default 1)
+endif()
+set(DOZER_TEST_TIMEOUT_SCALE ${_dozer_timeout_scale_default} CACHE STRING
+    "Factor applied to every dozer_add_test TIMEOUT (default 4 with DOZER_SANITIZE, else 1)")
+
+# Whether `target` (or anything it links, transitively) links `wanted`. Follows LINK_LIBRARIES
+# and INTERFACE_LINK_LIBRARIES (including $<LINK_ONLY:...>, a static library's private deps).
+function(_dozer_links_transitively target wanted out)
+  set(todo ${target})
+  set(seen "")
+  set(found FALSE)
+  while(todo AND NOT found)
+    list(POP_FRONT todo t)
+    if(t IN_LIST seen)
+      continue()
+    endif()
+    list(APPEND seen ${t})
+    if(t STREQUAL wanted)
+      set(found TRUE)
+      break()
+    endif()
+    if(NOT TARGET ${t})
+      continue()
+    endif()
+    get_target_property(aliased ${t} ALIASED_TARGET)
+    if(aliased)
+      list(APPEND todo ${aliased})
+      continue()
+    endif()
+    set(deps "")
+    get_target_property(type ${t} TYPE)
+    if(NOT type STREQUAL "INTERFACE_LIBRARY")
+      get_target_property(direct ${t} LINK_LIBRARIES)
+      if(direct)
+        list(APPEND deps ${direct})
+      endif()
+    endif()
+    get_target_property(iface ${t} INTERFACE_LINK_LIBRARIES)
+    if(iface)
+      list(APPEND deps ${iface})
+    endif()
+    foreach(d IN LISTS deps)
+      string(REGEX REPLACE "^\\$<LINK_ONLY:(.*)>$" "\\1" d "${d}")
+      if(NOT d MATCHES "^\\$<" AND NOT d MATCHES "^-")
+        list(APPEND todo ${d})
+      endif()
+    endforeach()
+  endwhile()
+  set(${out} ${found} PARENT_SCOPE)
+endfunction()
+
+function(_dozer_targets_in dir out)
+  get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+  get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+  foreach(sub IN LISTS subdirs)
+    _dozer_targets_in(${sub} more)
+    list(APPEND targets ${more})
+  endforeach()
+  set(${out} ${targets} PARENT_SCOPE)
+endfunction()
+
+# Called once at the end of the top-level CMakeLists.txt. With DOZER_SANITIZE, every executable
+# that links Fast DDS (fastrtps) gets sanitizer_fastdds_options.cpp: ASan's
+# new_delete_type_mismatch check off in that process only, for the Fast DDS 2.9.1 defect that
+# file describes. Baked into the binary (not ASAN_OPTIONS), so it also holds for the services
+# the integration harness starts with a clean environment. Executables without Fast DDS keep
+# the check.
+function(dozer_sanitizer_fastdds_options)
+  if(NOT DOZER_SANITIZE)
+    return()
+  endif()
+  _dozer_targets_in(${PROJECT_SOURCE_DIR} targets)
+  set(n 0)
+  foreach(t IN LISTS targets)
+    get_target_property(type ${t} TYPE)
+    if(NOT type STREQUAL "EXECUTABLE")
+      continue()
+    endif()
+    _dozer_links_transitively(${t} fastrtps uses)
+    if(uses)
+      target_sources(${t} PRIVATE ${PROJECT_SOURCE_DIR}/common/cmake/sanitizer_fastdds_options.cpp)
+      math(EXPR n "${n} + 1")
+      list(APPEND with ${t})
+    else()
+      list(APPEND without ${t})
+    endif()
+  endforeach()
+  # GCC 12 at -O1 with -fsanitize=address warns -Wmaybe-uninitialized inside libstdc++'s <regex>
+  # (std::function moved in _State, regex_automaton.h:149) for some instantiations: a false
+  # positive in the library's code, an error with -Werror. Kept a warning, in the targets that
+  # use std::regex only: spy_echo_test and everything built on the integration harness
+  # (harness/process.hpp).
+  foreach(t IN LISTS targets)
+    get_target_property(type ${t} TYPE)
+    if(NOT type STREQUAL "EXECUTABLE")
+      continue()
+    endif()
+    _dozer_links_transitively(${t} dozer_itest_harness uses_harness)
+    if(uses_harness OR t STREQUAL "spy_echo_test")
+      target_compile_options(${t} PRIVATE -Wno-error=maybe-uninitialized)
+    endif()
+  endforeach()
+  message(STATUS "DOZER_SANITIZE: new_delete_type_mismatch=0 in ${n} executables that link Fast DDS")
+  string(REPLACE ";" " " without_s "${without}")
+  message(STATUS "DOZER_SANITIZE: full ASan checks (no Fast DDS): ${without_s}")
 endfunction()
