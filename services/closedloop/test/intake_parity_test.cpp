@@ -141,7 +141,11 @@ TEST(IntakeParity, InProcessIntakeAndTheRtLoopTakeTheSameInputsFromTheSimulators
     }
     Taken b;
     for (int k = 0; k < 2000; ++k) {
-      loop.cycle(rt::monotonic_ns());
+      // The cycle's time 50 ms ahead of now: a thread preempted between taking its cycle time and
+      // reading the socket (a loaded machine) would otherwise see frames received after it as
+      // stamped ahead (> 10 ms) and refuse them on this side only. Decoding is what is compared;
+      // the future-stamp rule has its own tests (intake_test).
+      loop.cycle(rt::monotonic_ns() + 50'000'000);
       collect(loop.last_inputs(), b);
       if (loop.counters().intake.can_frames == frames_sent &&
           loop.counters().nmea_datagrams == nmea_sent)
