@@ -192,6 +192,9 @@ class ShellImpl {
       if (h.faults().size() < 32) h.faults().push_back(f.substr(0, 128));
     }
     namespace hc = dozer_msgs::msg::Health_Constants;
+    // Samples of any topic whose bytes did not decode (dds::malformed_samples): refused before
+    // the service saw them; every service reports its own.
+    health_.set_counter("dds_malformed_samples", static_cast<std::int64_t>(dds::malformed_samples()));
     if (!overflow_logged_ && (health_.counters_.size() > hc::MAX_COUNTERS || health_.gauges_.size() > hc::MAX_GAUGES)) {
       overflow_logged_ = true;  // a service that outgrows the type must not lose counters silently
       spdlog::error("health: {} counters / {} gauges set, the Health type holds {} / {}: the rest are not published",

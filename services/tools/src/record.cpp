@@ -64,11 +64,12 @@ int run_record(Session& session, const RecordOptions& options, const std::atomic
       if (t.writers == 0 || topics.count(t.name) || !wanted(t.name)) continue;
       if (t.name.rfind("ros_discovery_info", 0) == 0) continue;
       std::string error = "the writers announce no type information";
-      // Writers that announce no type information (e.g. dozer-spy play's raw writers) are
-      // recorded at once without a schema; the others get type_wait per attempt.
-      std::optional<ResolvedTopic> resolved;
-      if (t.type_announced) resolved = session.resolve(t.name, clock::now() + options.type_wait, error);
-      else unresolved[t.name] = 2;
+      // Writers that announce no type information (dozer's own, Cyclone and ROS 2 peers,
+      // dozer-spy play's raw writers) get the compiled-in type of their type name at once
+      // (Session::resolve), or are recorded without a schema; the others get type_wait per attempt.
+      std::optional<ResolvedTopic> resolved =
+          session.resolve(t.name, t.type_announced ? clock::now() + options.type_wait : clock::now(), error);
+      if (!resolved && !t.type_announced) unresolved[t.name] = 2;
       Recorded r;
       r.type_name = t.type_name;
       std::string schema_text;

@@ -149,6 +149,9 @@ ObstacleMap::ObstacleMap(const ObstacleParams& params, double resolution)
 ObstacleMap::~ObstacleMap() = default;
 
 void ObstacleMap::insert(const Eigen::Vector3d& p_IS_I, std::span<const ObstaclePoint> points) {
+  // Non-finite coordinates have no voxel: OctoMap would log each one (a stream of absurd poses
+  // would flood stderr) and insert nothing. Skipped here, as the elevation map skips them.
+  if (!p_IS_I.allFinite()) return;
   // Batch as OctoMap does: collect the free and the occupied keys first, update each once.
   octomap::OcTree& tree = impl_->tree;
   const octomap::point3d origin(static_cast<float>(p_IS_I.x()), static_cast<float>(p_IS_I.y()),
@@ -168,6 +171,7 @@ void ObstacleMap::insert(const Eigen::Vector3d& p_IS_I, std::span<const Obstacle
   occupied_codes.clear();
   const double res = tree.getResolution();
   for (const ObstaclePoint& q : points) {
+    if (!q.p_I.allFinite()) continue;
     const octomap::point3d end(q.p_I.x(), q.p_I.y(), q.p_I.z());
     octomap::point3d stop = end;
     if (!q.above_ground) {

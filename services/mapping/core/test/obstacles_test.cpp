@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
+#include <string>
 #include <vector>
 
 namespace dozer::mapping {
@@ -51,6 +53,21 @@ TEST(ObstacleMap, PersonInTheBladePathIsReportedThenClearedWhenGone) {
   ASSERT_TRUE(om.save(file.string()));
   EXPECT_GT(std::filesystem::file_size(file), 0U);
   std::filesystem::remove(file);
+}
+
+// Non-finite coordinates (a corrupt pose or point) are skipped without a word from OctoMap (it
+// logged one "out of bounds" line per point: a stream of them flooded stderr) and change nothing.
+TEST(ObstacleMap, NonFinitePointsAndSensorAreSkippedSilently) {
+  ObstacleMap om(ObstacleParams{}, 0.2);
+  const Eigen::Vector3d e(1.0, 0.0, 0.0);
+  std::vector<ObstaclePoint> bad = person_frame();
+  for (auto& q : bad) q.p_I.x() = std::nanf("");
+  testing::internal::CaptureStderr();
+  for (int i = 0; i < 4; ++i) om.insert(Eigen::Vector3d(0.0, 0.0, 2.1), bad);
+  for (int i = 0; i < 4; ++i) om.insert(Eigen::Vector3d(std::nan(""), 0.0, 2.1), person_frame());
+  const std::string err = testing::internal::GetCapturedStderr();
+  EXPECT_EQ(err, "");
+  EXPECT_FALSE(om.query(e, 0.0, 8.0).in_path);
 }
 
 // What control is told (ahead, ahead_distance) starts corridor_start ahead of e: a voxel at the
