@@ -10,7 +10,7 @@
 
 namespace dozer::faults {
 
-inline constexpr double kNotApplicable = std::nan("");
+inline const double kNotApplicable = std::nan("");  // not constexpr: std::nan is not, in clang
 
 struct FaultCase {
   std::string id;             // stable, sortable: "<group>.<what>", e.g. "can.drop.ARI"

@@ -30,8 +30,9 @@ namespace {
 namespace fs = std::filesystem;
 using std::chrono::milliseconds;
 
-// Fault flag bits (ControlStatus FAULT_*).
-constexpr std::uint32_t kStaleLocalization = 1, kStaleCan = 2, kImplausible = 4, kValveFeedback = 128,
+// Fault flag bits (ControlStatus FAULT_*). [[maybe_unused]]: clang 14 misses their uses in the
+// case tables below (-Wunused-const-variable).
+[[maybe_unused]] constexpr std::uint32_t kStaleLocalization = 1, kStaleCan = 2, kImplausible = 4, kValveFeedback = 128,
                         kStaleJoystick = 2048;
 // Allowance over the 100 ms goal for a loaded machine (other builds on 2 cores).
 constexpr double kDetectMargin = 60.0;  // [ms]

@@ -34,7 +34,7 @@ const std::string kLoopback = std::string(DOZER_SOURCE_DIR) + "/deploy/fastdds/l
 const std::string kSmall = std::string(DOZER_SOURCE_DIR) + "/tests/integration_mapping/tiles_small.xml";
 // A topic of its own, so parallel DDS tests on the same domain never see these tiles.
 const std::string kTopic = "rt/dozer/test/tile_eviction";
-constexpr int kInstances = 8;   // max_instances of map_tiles_small
+[[maybe_unused]] constexpr int kInstances = 8;  // max_instances of map_tiles_small (named in comments)
 constexpr int kDistinct = 30;   // distinct tiles driven past, > kInstances
 constexpr double kRes = 0.2;    // [m/cell]
 constexpr double kTile = kTileCells * kRes;  // [m] 12.8

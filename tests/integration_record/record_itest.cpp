@@ -207,14 +207,14 @@ void check_finished_file(const fs::path& dir, bool npm_ok, const std::optional<J
             ",\"row_step\":" + std::to_string(cloud->row_step()) + ",\"is_bigendian\":" +
             (cloud->is_bigendian() ? "true" : "false") + ",\"is_dense\":" + (cloud->is_dense() ? "true" : "false") +
             ",\"frame_id\":\"" + cloud->header().frame_id() + "\",\"data_length\":" +
-            std::to_string(cloud->data().size()) + ",\"fields\":\"" + fields + "\",\"first_x\":" + json_number(x0) +
+            std::to_string(cloud->data().size()) + ",\"fields\":\"" + fields + "\",\"first_x\":" + json_number(static_cast<double>(x0)) +
             "},\"status\":{\"topic\":\"/dozer/control/status\",\"sequence\":" + std::to_string(status_seq) +
             ",\"cycle\":" + std::to_string(status->cycle()) + ",\"mode\":" + std::to_string(status->mode()) +
             ",\"subtask\":" + std::to_string(status->subtask()) + ",\"fault_flags\":" +
             std::to_string(status->fault_flags()) + ",\"feedforward_enabled\":" +
-            (status->feedforward_enabled() ? "true" : "false") + ",\"c_L_raw\":" + json_number(status->c_L_raw()) +
+            (status->feedforward_enabled() ? "true" : "false") + ",\"c_L_raw\":" + json_number(static_cast<double>(status->c_L_raw())) +
             ",\"z_d\":" + json_number(status->z_d()) + ",\"distance\":" + json_number(status->distance()) +
-            ",\"valve_command\":" + json_number(status->valve_command()) + "}}";
+            ",\"valve_command\":" + json_number(static_cast<double>(status->valve_command())) + "}}";
   const std::string expect_file = (dir / "expect.json").string();
   std::ofstream(expect_file) << expect;
 

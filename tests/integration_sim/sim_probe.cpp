@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
     while (op_reader.take(op)) {
       if (op_count == 0) {
         op_first_engage = op.engage();
-        op_target = op.target_c_Ld();
+        op_target = static_cast<double>(op.target_c_Ld());
       }
       ++op_count;
     }

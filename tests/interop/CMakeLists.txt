@@ -53,7 +53,9 @@ target_compile_options(dozer_cyclone_types PRIVATE -w)  # generated
 foreach(peer cyclone_listen cyclone_cloud)
   add_executable(${peer} ${peer}.c)
   target_link_libraries(${peer} PRIVATE dozer_cyclone_types m)
-  target_compile_options(${peer} PRIVATE -Wall -Wextra -Werror -Wno-discarded-qualifiers)
+  target_compile_options(${peer} PRIVATE -Wall -Wextra -Werror
+                         $<$<C_COMPILER_ID:GNU>:-Wno-discarded-qualifiers>
+                         $<$<C_COMPILER_ID:Clang>:-Wno-incompatible-pointer-types-discards-qualifiers>)
   set_target_properties(${peer} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/test-bin)
 endforeach()
 

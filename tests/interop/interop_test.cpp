@@ -226,7 +226,7 @@ TEST(Interop, CycloneReadsTilesAndPathsAndItsCloudsFillTheMap) {
     EXPECT_GE(z.size(), 400U) << c.reliability << " " << c.point_step << ": cells observed";
     if (z.empty()) continue;
     std::sort(z.begin(), z.end());
-    const double median = z[z.size() / 2];
+    const double median = static_cast<double>(z[z.size() / 2]);
     std::cout << c.reliability << " point_step " << c.point_step << ": " << z.size() << " cells, median z "
               << median << " m (sent " << c.height << "), range [" << z.front() << ", " << z.back() << "]\n";
     EXPECT_NEAR(median, c.height, 0.02) << c.reliability << " " << c.point_step;

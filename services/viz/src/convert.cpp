@@ -199,7 +199,7 @@ bool ElevationMirror::to_grid(double cx, double cy, double half_size, std::int64
   if (tiles_.empty() || !(resolution_ > 0.0F) || !std::isfinite(cx) || !std::isfinite(cy)) return false;
   last_cx_ = cx;
   last_cy_ = cy;
-  const double r = resolution_;
+  const double r = static_cast<double>(resolution_);
   const auto cells = static_cast<std::int64_t>(std::ceil(2.0 * half_size / r));
   if (cells <= 0 || cells > 4000) return false;
   // Cell-aligned corner so the grid's cells coincide with the map's.

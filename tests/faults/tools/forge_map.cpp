@@ -58,7 +58,7 @@ using Clock = std::chrono::steady_clock;
 
 constexpr int kCells = 64;           // the mapping's tile geometry (config/control.yaml)
 constexpr float kResolution = 0.2F;  // [m/cell]
-constexpr double kTileSide = kCells * kResolution;
+constexpr double kTileSide = kCells * static_cast<double>(kResolution);
 
 double since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();

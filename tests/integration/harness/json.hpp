@@ -11,6 +11,8 @@
 
 namespace dozer::itest {
 
+struct JsonMember;
+
 struct JsonValue {
   enum class Kind { kNull, kBool, kNumber, kString, kArray, kObject };
   Kind kind = Kind::kNull;
@@ -18,10 +20,18 @@ struct JsonValue {
   double number = 0.0;
   std::string string;
   std::vector<JsonValue> array;
-  std::vector<std::pair<std::string, JsonValue>> object;  // in document order
+  // In document order. A struct of its own, not std::pair: clang (with libstdc++) refuses a
+  // std::pair of the type being defined.
+  std::vector<JsonMember> object;
 
   // The member `key` of an object, or nullptr (also when this is not an object).
   const JsonValue* find(std::string_view key) const;
+};
+
+struct JsonMember {
+  JsonMember(std::string k, JsonValue v) : first(std::move(k)), second(std::move(v)) {}
+  std::string first;  // the key
+  JsonValue second;   // its value
 };
 
 // Parses `text` (surrounding whitespace allowed). On failure returns nullopt and, if `error`
