@@ -14,6 +14,19 @@ namespace dozer::mapping {
 
 namespace {
 
+// OctoMap's keys cover ±32768 voxels around the origin, and coordToKeyChecked casts to int
+// before its range check: a coordinate far outside (or non-finite) is undefined behaviour there
+// (found by fuzz_mapping_intake under UBSan), so such coordinates never reach the tree.
+template <class V>
+bool in_key_range(const V& p, double resolution) {
+  const double limit = 32000.0 * resolution;
+  for (int k = 0; k < 3; ++k) {
+    const double v = static_cast<double>(p[k]);
+    if (!std::isfinite(v) || std::fabs(v) >= limit) return false;
+  }
+  return true;
+}
+
 // A set of voxel Morton codes (open addressing, linear probing, backward-shift erase): the
 // free voxels at the clamping minimum, asked about for every voxel of every clearing ray.
 class CodeSet {
@@ -149,9 +162,9 @@ ObstacleMap::ObstacleMap(const ObstacleParams& params, double resolution)
 ObstacleMap::~ObstacleMap() = default;
 
 void ObstacleMap::insert(const Eigen::Vector3d& p_IS_I, std::span<const ObstaclePoint> points) {
-  // Non-finite coordinates have no voxel: OctoMap would log each one (a stream of absurd poses
-  // would flood stderr) and insert nothing. Skipped here, as the elevation map skips them.
-  if (!p_IS_I.allFinite()) return;
+  // Non-finite or out-of-range coordinates have no voxel: OctoMap would log each one (a stream
+  // of absurd poses would flood stderr) or worse (in_key_range). Skipped here.
+  if (!in_key_range(p_IS_I, impl_->tree.getResolution())) return;
   // Batch as OctoMap does: collect the free and the occupied keys first, update each once.
   octomap::OcTree& tree = impl_->tree;
   const octomap::point3d origin(static_cast<float>(p_IS_I.x()), static_cast<float>(p_IS_I.y()),
@@ -171,7 +184,7 @@ void ObstacleMap::insert(const Eigen::Vector3d& p_IS_I, std::span<const Obstacle
   occupied_codes.clear();
   const double res = tree.getResolution();
   for (const ObstaclePoint& q : points) {
-    if (!q.p_I.allFinite()) continue;
+    if (!in_key_range(q.p_I, res)) continue;
     const octomap::point3d end(q.p_I.x(), q.p_I.y(), q.p_I.z());
     octomap::point3d stop = end;
     if (!q.above_ground) {
@@ -234,6 +247,10 @@ ObstacleReport ObstacleMap::query(const Eigen::Vector3d& p_IE_I, double heading,
     x1 = std::max(x1, q.x());
     y0 = std::min(y0, q.y());
     y1 = std::max(y1, q.y());
+  }
+  if (!in_key_range(Eigen::Vector3d(x0, y0, p_IE_I.z() - 0.5), tree.getResolution()) ||
+      !in_key_range(Eigen::Vector3d(x1, y1, p_IE_I.z() + p_.corridor_height), tree.getResolution())) {
+    return r;  // an edge position outside the map's range: nothing known there
   }
   const octomap::point3d lo(static_cast<float>(x0), static_cast<float>(y0),
                             static_cast<float>(p_IE_I.z() - 0.5));

@@ -55,9 +55,10 @@ TEST(ObstacleMap, PersonInTheBladePathIsReportedThenClearedWhenGone) {
   std::filesystem::remove(file);
 }
 
-// Non-finite coordinates (a corrupt pose or point) are skipped without a word from OctoMap (it
-// logged one "out of bounds" line per point: a stream of them flooded stderr) and change nothing.
-TEST(ObstacleMap, NonFinitePointsAndSensorAreSkippedSilently) {
+// Non-finite or out-of-range coordinates (a corrupt pose or point) are skipped without a word
+// from OctoMap (it logged one "out of bounds" line per point: a stream of them flooded stderr, and
+// a huge finite one was undefined behaviour in its key cast) and change nothing.
+TEST(ObstacleMap, NonFiniteAndOutOfRangeCoordinatesAreSkippedSilently) {
   ObstacleMap om(ObstacleParams{}, 0.2);
   const Eigen::Vector3d e(1.0, 0.0, 0.0);
   std::vector<ObstaclePoint> bad = person_frame();
@@ -65,9 +66,17 @@ TEST(ObstacleMap, NonFinitePointsAndSensorAreSkippedSilently) {
   testing::internal::CaptureStderr();
   for (int i = 0; i < 4; ++i) om.insert(Eigen::Vector3d(0.0, 0.0, 2.1), bad);
   for (int i = 0; i < 4; ++i) om.insert(Eigen::Vector3d(std::nan(""), 0.0, 2.1), person_frame());
+  // Finite but far beyond OctoMap's key range (±32768 voxels): its int cast would be undefined
+  // behaviour (fuzz_mapping_intake, UBSan: -4.37e29 outside the range of int).
+  std::vector<ObstaclePoint> far = person_frame();
+  for (auto& q : far) q.p_I.x() = -4.37e29F;
+  for (int i = 0; i < 4; ++i) om.insert(Eigen::Vector3d(0.0, 0.0, 2.1), far);
+  for (int i = 0; i < 4; ++i) om.insert(Eigen::Vector3d(1e12, 0.0, 2.1), person_frame());
   const std::string err = testing::internal::GetCapturedStderr();
   EXPECT_EQ(err, "");
   EXPECT_FALSE(om.query(e, 0.0, 8.0).in_path);
+  EXPECT_FALSE(om.query(Eigen::Vector3d(-4.37e29, 0.0, 0.0), 0.0, 8.0).in_path);
+  EXPECT_FALSE(om.query(Eigen::Vector3d(std::nan(""), 0.0, 0.0), 0.0, 8.0).in_path);
 }
 
 // What control is told (ahead, ahead_distance) starts corridor_start ahead of e: a voxel at the
