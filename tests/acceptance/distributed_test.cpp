@@ -50,6 +50,7 @@
 #include "dozer/closedloop/closed_loop.hpp"
 #include "dozer/closedloop/recording.hpp"
 #include "dozer_itest.hpp"
+#include "figures.hpp"
 
 namespace dozer::itest {
 namespace {
@@ -80,24 +81,8 @@ std::size_t write_lines(const Process& spy, const fs::path& file) {
   return n;
 }
 
-struct Figure {
-  const char* name;
-  double live;
-  double in_process;
-};
-
-// |live − in-process| ≤ 20 % of |in-process|; a zero in-process figure needs a zero live one.
-bool within(const Figure& f) {
-  if (f.in_process == 0.0) return f.live == 0.0;
-  return std::abs(f.live - f.in_process) <= kTolerance * std::abs(f.in_process);
-}
-
-std::string ratio(double live, double in_process) {
-  if (in_process == 0.0) return live == 0.0 ? "1 (both 0)" : "n/a (in-process 0)";
-  char b[32];
-  std::snprintf(b, sizeof b, "%.3f", live / in_process);
-  return b;
-}
+using itest::FigurePair;  // {name, live, in-process}
+using itest::ratio;
 
 // Both runs side by side every 2.5 m of distance travelled (the first record at or past it).
 void print_side_by_side(const std::vector<cl::ControlRecord>& live, const std::vector<cl::ControlRecord>& ip) {
@@ -225,7 +210,7 @@ TEST(Distributed, GentleInRealTimeOverVethWithin20PercentOfInProcess) {
   for (const auto& note : rec.notes) std::cout << "live note: " << note << "\n";
 
   EXPECT_TRUE(live.reached) << "the live load never reached c_Ld: the figures after reaching are not comparable";
-  const std::vector<Figure> compared{
+  const std::vector<FigurePair> compared{
       {"distance_m", live.distance_m, m.distance_m},
       {"load_rms_error", live.load_rms_error, m.load_rms_error},
       {"slip_max", live.slip_max, m.slip_max},
@@ -234,7 +219,7 @@ TEST(Distributed, GentleInRealTimeOverVethWithin20PercentOfInProcess) {
       {"soil_moved_m3", live.soil_moved_m3, m.soil_moved_m3},
       {"faults", static_cast<double>(live.faults), static_cast<double>(m.faults)},
   };
-  const std::vector<Figure> printed{
+  const std::vector<FigurePair> printed{
       {"distance_reached_m", live.distance_reached, m.distance_reached},
       {"load_max_overshoot", live.load_max_overshoot, m.load_max_overshoot},
       {"full_slip_s", live.full_slip_s, m.full_slip_s},
@@ -249,23 +234,15 @@ TEST(Distributed, GentleInRealTimeOverVethWithin20PercentOfInProcess) {
       {"loop_compute_us_p99", live.loop_compute_us_p99, m.loop_compute_us_p99},
       {"loop_overruns", static_cast<double>(live.loop_overruns), static_cast<double>(m.loop_overruns)},
   };
-  std::printf("%-24s %12s %12s %18s\n", "figure", "live", "in-process", "live/in-process");
-  for (const Figure& f : compared) {
-    std::printf("%-24s %12.5g %12.5g %18s  %s\n", f.name, f.live, f.in_process, ratio(f.live, f.in_process).c_str(),
-                within(f) ? "within 20 %" : "OUTSIDE 20 %");
-  }
-  for (const Figure& f : printed) {
-    std::printf("%-24s %12.5g %12.5g %18s  (not compared)\n", f.name, f.live, f.in_process,
-                ratio(f.live, f.in_process).c_str());
-  }
+  itest::print_figures("live", "in-process", compared, printed, kTolerance);
   std::printf("live fault flags 0x%x, in-process 0x%x (OR while engaged)\n", live.fault_flags, m.fault_flags);
   bool all_within = true;
-  for (const Figure& f : compared) all_within = all_within && within(f);
+  for (const FigurePair& f : compared) all_within = all_within && itest::within(f, kTolerance);
   if (!all_within) print_side_by_side(rec.series.rows, ip.series.rows);
   std::fflush(stdout);
-  for (const Figure& f : compared) {
-    EXPECT_TRUE(within(f)) << f.name << ": live " << f.live << " vs in-process " << f.in_process << " (ratio "
-                           << ratio(f.live, f.in_process) << "), more than 20 % apart";
+  for (const FigurePair& f : compared) {
+    EXPECT_TRUE(itest::within(f, kTolerance)) << f.name << ": live " << f.run << " vs in-process " << f.reference
+                                              << " (ratio " << ratio(f.run, f.reference) << "), more than 20 % apart";
   }
 }
 

@@ -17,6 +17,7 @@
 
 #include "dozer/closedloop/closed_loop.hpp"
 #include "dozer/closedloop/recording.hpp"
+#include "figures.hpp"
 #include "security_env.hpp"
 
 namespace dozer::security_test {
@@ -131,16 +132,7 @@ void run_pass(bool secure, const Provisioned& docs, PassResult& result) {
   result.ok = true;
 }
 
-struct Figure {
-  const char* name;
-  double secure;
-  double plain;
-};
-
-bool within(const Figure& f) {
-  if (f.plain == 0.0) return f.secure == 0.0;
-  return std::abs(f.secure - f.plain) <= kTolerance * std::abs(f.plain);
-}
+using itest::FigurePair;  // {name, secure, unsecured}
 
 TEST(SecureClosedLoop, FiguresWithin20PercentOfTheUnsecuredRunAndTheCostPrinted) {
   const Provisioned docs;
@@ -151,7 +143,7 @@ TEST(SecureClosedLoop, FiguresWithin20PercentOfTheUnsecuredRunAndTheCostPrinted)
   ASSERT_TRUE(secure.ok) << "the secure run failed";
   const cl::Summary& p = plain.summary;
   const cl::Summary& s = secure.summary;
-  const std::vector<Figure> compared{
+  const std::vector<FigurePair> compared{
       {"distance_m", s.distance_m, p.distance_m},
       {"load_rms_error", s.load_rms_error, p.load_rms_error},
       {"slip_max", s.slip_max, p.slip_max},
@@ -160,7 +152,7 @@ TEST(SecureClosedLoop, FiguresWithin20PercentOfTheUnsecuredRunAndTheCostPrinted)
       {"soil_moved_m3", s.soil_moved_m3, p.soil_moved_m3},
       {"faults", static_cast<double>(s.faults), static_cast<double>(p.faults)},
   };
-  const std::vector<Figure> cost{
+  const std::vector<FigurePair> cost{
       {"cpu_s dozer-mapping", secure.cpu_mapping, plain.cpu_mapping},
       {"cpu_s dozer-control", secure.cpu_control, plain.cpu_control},
       {"cpu_s dozer-sim", secure.cpu_sim, plain.cpu_sim},
@@ -170,18 +162,10 @@ TEST(SecureClosedLoop, FiguresWithin20PercentOfTheUnsecuredRunAndTheCostPrinted)
       {"path_age_max_s", s.path_age_max_s, p.path_age_max_s},
       {"paths recorded", static_cast<double>(secure.paths), static_cast<double>(plain.paths)},
   };
-  std::printf("%-26s %12s %12s %10s\n", "figure", "secure", "unsecured", "ratio");
-  for (const Figure& f : compared) {
-    std::printf("%-26s %12.5g %12.5g %10.3f  %s\n", f.name, f.secure, f.plain, f.plain != 0 ? f.secure / f.plain : 1.0,
-                within(f) ? "within 20 %" : "OUTSIDE 20 %");
-  }
-  for (const Figure& f : cost) {
-    std::printf("%-26s %12.5g %12.5g %10.3f  (cost, printed)\n", f.name, f.secure, f.plain,
-                f.plain != 0 ? f.secure / f.plain : 1.0);
-  }
-  std::fflush(stdout);
-  for (const Figure& f : compared) {
-    EXPECT_TRUE(within(f)) << f.name << ": secure " << f.secure << " vs unsecured " << f.plain << ", more than 20 % apart";
+  itest::print_figures("secure", "unsecured", compared, cost, kTolerance, "(cost, printed)");
+  for (const FigurePair& f : compared) {
+    EXPECT_TRUE(itest::within(f, kTolerance)) << f.name << ": secure " << f.run << " vs unsecured " << f.reference
+                                              << ", more than 20 % apart";
   }
 }
 
