@@ -75,11 +75,15 @@ void run_cases(const char* name,
   ASSERT_TRUE(mapping.wait_for_line(std::regex("started"), milliseconds(15000)));
   Process control("dozer-control", service_command(kControl), in_namespace(ns));
   ASSERT_TRUE(control.wait_for_line(std::regex("rt loop running"), milliseconds(15000)));
-  // flat: the operator engages at 2 m (≈ 6.5 s); the pass lasts ≈ 90 s, enough for every case.
+  // flat: the operator engages at 2 m (≈ 6.5 s); the pass is lengthened to 44 m (≈ 110 s; the
+  // terrain ends at 50 m), so that every case runs in AUTO even when the machine is loaded and
+  // each tool's discovery is slow (at 35 m the pass once ended during the last cases of a loaded
+  // run: "left AUTO", then NOTREADY).
   Process sim(
       "dozer-sim",
       {binary("dozer-sim"), "--config", source_path("config/sim.yaml"), "--scenario",
-       source_path("config/scenarios/flat.yaml"), "--duration", "110", "--out", run.string(),
+       source_path("config/scenarios/flat.yaml"), "--pass-length", "44", "--duration", "140",
+       "--out", run.string(),
        "--set", "sim.realtime.fifo_priority=70", "--set", "sim.realtime.lock_memory=true"},
       in_namespace(ns));
   ASSERT_TRUE(

@@ -567,7 +567,7 @@ int main(int argc, char** argv) {
   app.add_option("--feedforward", args.feedforward, "in-process: nominal-path feedforward (off: reactive only)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
-  app.add_option("--pass-length", args.pass_length, "in-process: override the scenario's pass length [m]")
+  app.add_option("--pass-length", args.pass_length, "override the scenario's pass length [m]")
       ->check(CLI::PositiveNumber);
   app.add_option("--control-config", args.control_config, "in-process: dozer-control config (its control: and machine_override: sections; the machine is the plant's)")
       ->capture_default_str();
@@ -607,6 +607,7 @@ int main(int argc, char** argv) {
   if (!help) {
     try {
       inputs = sim::load_runner_inputs(dozer::service::find_data_file(args.scenario), args.machine);
+      if (args.pass_length) inputs.scenario.scenario.pass_length = *args.pass_length;
       if (!args.open_loop.empty()) sim::load_open_loop(args.open_loop);  // fail before starting
     } catch (const std::exception& e) {
       std::fprintf(stderr, "dozer-sim: error: %s\n", e.what());
