@@ -89,6 +89,9 @@ Summary compute_summary(const RunSeries& s) {
   double sum_load = 0.0, sum_edge = 0.0, sum_edge_true = 0.0;
   std::size_t n = 0;
   ReversalCounter command(s.valve_deadband), flow(s.spool_deadband);
+  constexpr int kAutoLoading = static_cast<int>(control::Mode::kAutoLoading);
+  constexpr int kAutoCarrying = static_cast<int>(control::Mode::kAutoCarrying);
+  double slip_from = -1.0;  // [m] distance where the current full-slip episode began (−1: none)
   for (std::size_t i = lo; i < hi; ++i) {
     const ControlRecord& x = r[i];
     const double e = x.c_L_filtered - x.c_Ld;
@@ -97,6 +100,14 @@ Summary compute_summary(const RunSeries& s) {
     const double slip = std::max(x.slip_left, x.slip_right);
     out.slip_max = std::max(out.slip_max, slip);
     if (slip > s.s0 && i + 1 < hi) out.full_slip_s += r[i + 1].t - x.t;
+    if (slip > s.s0 && slip_from < 0.0) slip_from = x.distance;
+    if (slip_from >= 0.0 && (slip <= s.s0 || i + 1 == hi)) {
+      out.slip_recovery_max_m = std::max(out.slip_recovery_max_m, x.distance - slip_from);
+      slip_from = -1.0;
+    }
+    if (x.mode == kAutoLoading || x.mode == kAutoCarrying)
+      out.edge_estimate_error_max_m =
+          std::max(out.edge_estimate_error_max_m, std::abs(x.z_edge - x.z_edge_true));
     sum_edge += (x.z_edge - x.z_d) * (x.z_edge - x.z_d);
     sum_edge_true += (x.z_edge_true - x.z_d) * (x.z_edge_true - x.z_d);
     ++n;
@@ -113,8 +124,6 @@ Summary compute_summary(const RunSeries& s) {
   out.valve_reversals_per_10m = span > 0.0 ? static_cast<double>(command.reversals) * 10.0 / span : 0.0;
   out.spool_reversals_per_10m = span > 0.0 ? static_cast<double>(flow.reversals) * 10.0 / span : 0.0;
   constexpr int kFaultMode = static_cast<int>(control::Mode::kFault);
-  constexpr int kAutoLoading = static_cast<int>(control::Mode::kAutoLoading);
-  constexpr int kAutoCarrying = static_cast<int>(control::Mode::kAutoCarrying);
   for (std::size_t i = first_engaged; i < hi; ++i) {
     out.fault_flags |= r[i].faults;
     if (r[i].faults) ++out.fault_records;
@@ -146,8 +155,10 @@ std::string to_json(const Summary& s) {
   num("load_max_overshoot", s.load_max_overshoot);
   num("slip_max", s.slip_max);
   num("full_slip_s", s.full_slip_s);
+  num("slip_recovery_max_m", s.slip_recovery_max_m);
   num("edge_rmse_m", s.edge_rmse_m);
   num("edge_true_rmse_m", s.edge_true_rmse_m);
+  num("edge_estimate_error_max_m", s.edge_estimate_error_max_m);
   num("zd_roughness", s.zd_roughness);
   num("valve_reversals_per_10m", s.valve_reversals_per_10m);
   num("spool_reversals_per_10m", s.spool_reversals_per_10m);

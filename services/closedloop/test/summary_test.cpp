@@ -133,10 +133,38 @@ TEST(Summary, EachLidarFrameIsTimedOnceWithTheFirstValidPathThatHoldsIt) {
   EXPECT_NEAR(out[1], 0.10, 1e-12);
 }
 
+TEST(Summary, SlipRecoveryIsTheLongestFullSlipEpisodeInMetres) {
+  RunSeries s = base(12);  // 0.1 m per record, engaged from record 2
+  for (auto& r : s.rows) r.c_L_filtered = 0.5;
+  // Episode 1: records 3–4 above s0, below again at record 5 → 0.2 m.
+  s.rows[3].slip_left = 0.3;
+  s.rows[4].slip_right = 0.2;
+  // Episode 2: from record 8 to the end (never recovers) → 0.3 m (record 11 is the last).
+  for (int i = 8; i < 12; ++i) s.rows[static_cast<std::size_t>(i)].slip_left = 0.5;
+  s.rows[1].slip_left = 0.9;  // before engaging: ignored
+  EXPECT_NEAR(compute_summary(s).slip_recovery_max_m, 0.3, 1e-12);
+  s.rows[11].slip_left = 0.1;  // recovers at the last record: 0.3 m as well
+  EXPECT_NEAR(compute_summary(s).slip_recovery_max_m, 0.3, 1e-12);
+  for (int i = 8; i < 12; ++i) s.rows[static_cast<std::size_t>(i)].slip_left = 0.0;
+  EXPECT_NEAR(compute_summary(s).slip_recovery_max_m, 0.2, 1e-12);
+}
+
+TEST(Summary, EdgeEstimateErrorCountsOnlyAuto) {
+  RunSeries s = base(6);
+  for (auto& r : s.rows) r.c_L_filtered = 0.5;
+  s.rows[3].mode = 2;  // AUTO_LOADING: estimate 0.02 above the true edge
+  s.rows[3].z_edge = 0.02;
+  s.rows[4].mode = 3;  // AUTO_CARRYING: 0.04 below
+  s.rows[4].z_edge_true = 0.04;
+  s.rows[5].mode = 1;  // not AUTO: ignored
+  s.rows[5].z_edge = 0.5;
+  EXPECT_NEAR(compute_summary(s).edge_estimate_error_max_m, 0.04, 1e-12);
+}
+
 TEST(Summary, JsonHasEveryKeyOfTheIssue) {
   const std::string j = to_json(Summary{});
   for (const char* k : {"distance_m", "load_rms_error", "load_max_overshoot", "slip_max", "full_slip_s",
-                        "edge_rmse_m", "zd_roughness", "valve_reversals_per_10m", "spool_reversals_per_10m",
+                        "edge_rmse_m", "zd_roughness", "slip_recovery_max_m", "edge_estimate_error_max_m", "valve_reversals_per_10m", "spool_reversals_per_10m",
                         "soil_moved_m3", "map_rmse_m",
                         "path_age_max_s", "lidar_to_path_latency_ms", "\"p50\"", "\"p99\"", "loop_overruns",
                         "loop_compute_us_p99", "faults"})

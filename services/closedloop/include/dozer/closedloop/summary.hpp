@@ -114,8 +114,16 @@ struct Summary {
   double load_max_overshoot = 0.0;  // max(c_L_filtered − c_Ld, 0)
   double slip_max = 0.0;         // max of max(slip_L, slip_R)
   double full_slip_s = 0.0;      // [s] time with max(slip_L, slip_R) > s0
+  // [m] longest full-slip episode: travelled distance from slip first > s0 until it is ≤ s0
+  // again (to the last record when it never is). Issue 15: where a frozen layer makes full
+  // slip unavoidable, slip must fall below s0 within 3 m.
+  double slip_recovery_max_m = 0.0;
   double edge_rmse_m = 0.0;      // [m] RMS of z_edge − z_d
   double edge_true_rmse_m = 0.0; // [m] RMS of z_edge_true − z_d
+  // [m] max |z_edge − z_edge_true| in AUTO_*: how far the controller's edge estimate (the
+  // localization) was from the true edge. With RTK float the blade is as wrong as this figure
+  // (issue 15: within 5 cm, or control leaves AUTO).
+  double edge_estimate_error_max_m = 0.0;
   double zd_roughness = 0.0;     // [1/m] RMS second difference of z_d(s) / step²
   double valve_reversals_per_10m = 0.0;  // sign changes of the valve command (|u| > valve_deadband)
   double spool_reversals_per_10m = 0.0;  // flow reversals: the true spool past the deadband on the other side
