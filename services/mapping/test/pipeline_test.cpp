@@ -164,10 +164,26 @@ TEST(PoseGate, EachKindOfUntrustworthyStateIsRefusedWithItsReason) {
   const auto ok = genuine(ps);
   EXPECT_EQ(gate_pose(ok, p, now), PoseVerdict::kOk);
   namespace C = dozer_msgs::msg::VehicleState_Constants;
-  for (const std::uint8_t loc : {C::LOC_UNINITIALIZED, C::LOC_CONVERGING, C::LOC_DEAD_RECKONING, C::LOC_FAILED}) {
+  for (const std::uint8_t loc : {C::LOC_UNINITIALIZED, C::LOC_CONVERGING, C::LOC_FAILED}) {
     auto m = ok;
     m.localization_status(loc);
     EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kNotLocalized) << int(loc);
+  }
+  {
+    // Dead reckoning (GNSS lost or RTK float): its height is good for seconds, so its states
+    // place points by default, within the bounds; a config may refuse them.
+    auto m = ok;
+    m.localization_status(C::LOC_DEAD_RECKONING);
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kOk);
+    m.pose_covariance()[0] = 0.6 * 0.6;  // along-track σ after seconds without GNSS
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kOk);
+    m.pose_covariance()[14] = 0.06 * 0.06;  // σz beyond max_height_sigma (0.05 m)
+    EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kCovariance);
+    PoseParams strict = p;
+    strict.dead_reckoning = false;
+    m = ok;
+    m.localization_status(C::LOC_DEAD_RECKONING);
+    EXPECT_EQ(gate_pose(m, strict, now), PoseVerdict::kNotLocalized);
   }
   constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -199,7 +215,7 @@ TEST(PoseGate, EachKindOfUntrustworthyStateIsRefusedWithItsReason) {
     m.pose_covariance()[14] = -1e-4;
     EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kCovariance);
     m = ok;
-    m.pose_covariance()[0] = 0.29 * 0.29;  // inside the bound
+    m.pose_covariance()[0] = 0.99 * 0.99;  // inside the bound (1 m horizontally)
     EXPECT_EQ(gate_pose(m, p, now), PoseVerdict::kOk);
   }
   {

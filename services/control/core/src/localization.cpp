@@ -263,7 +263,7 @@ UpdateResult Localization::update_gnss(const GnssFix& fix) {
   double floor = 0.0;
   switch (fix.quality) {
     case FixQuality::kRtkFixed: floor = p_.sigma_floor_rtk_fixed; break;
-    case FixQuality::kRtkFloat: floor = p_.sigma_floor_rtk_float; break;
+    case FixQuality::kRtkFloat: floor = p_.use_float ? p_.sigma_floor_rtk_float : 0.0; break;
     case FixQuality::kDgps: floor = p_.use_single ? p_.sigma_floor_dgps : 0.0; break;
     case FixQuality::kSingle: floor = p_.use_single ? p_.sigma_floor_single : 0.0; break;
     case FixQuality::kNone: floor = 0.0; break;

@@ -29,6 +29,7 @@ void read(const config::Node& n, LocalizationParams& p) {
   n.get("sigma_floor_dgps", p.sigma_floor_dgps, positive());
   n.get("sigma_floor_single", p.sigma_floor_single, positive());
   n.get("use_single", p.use_single);
+  n.get("use_float", p.use_float);
   n.get("gate_gnss", p.gate_gnss, positive());
   n.get("gate_heading", p.gate_heading, positive());
   n.get("gate_max_rejects", p.gate_max_rejects, Range{1, 1000});

@@ -301,20 +301,26 @@ TEST(LocalizationGating, PersistentOffsetReanchorsAfterLimit) {
   EXPECT_NEAR(loc.state().p_IV_I.y() - sim.truth().p_IV_I.y(), 5.0, 0.1);
 }
 
-TEST(LocalizationQuality, NoFixIsSkippedAndFloatWeighsLess) {
+TEST(LocalizationQuality, NoFixAndFloatAreSkippedByDefaultAndFloatWeighsLessWhenUsed) {
   LocalizationParams lp;
   Localization loc(lp);
   State x;
   loc.initialize(x, true);
   GnssFix none;
   EXPECT_EQ(loc.update_gnss(none), UpdateResult::kSkipped);
-  // Same 5 cm offset: an RTK-fixed epoch pulls harder than a float one (floors 1 cm / 15 cm).
-  Localization a(lp), b(lp);
-  a.initialize(x, true);
-  b.initialize(x, true);
   GnssFix f;
   f.p_IA_I = lp.r_VA_V + Eigen::Vector3d(0.05, 0.0, 0.0);
   f.sigma_enu.setConstant(0.005);
+  // RTK float wanders by decimetres: by default it is not fused (the filter dead-reckons).
+  f.quality = FixQuality::kRtkFloat;
+  EXPECT_EQ(loc.update_gnss(f), UpdateResult::kSkipped);
+  EXPECT_EQ(loc.state().p_IV_I.x(), 0.0);
+  // With use_float, the same 5 cm offset: an RTK-fixed epoch pulls harder than a float one
+  // (floors 1 cm / 15 cm).
+  lp.use_float = true;
+  Localization a(lp), b(lp);
+  a.initialize(x, true);
+  b.initialize(x, true);
   f.quality = FixQuality::kRtkFixed;
   EXPECT_EQ(a.update_gnss(f), UpdateResult::kAccepted);
   f.quality = FixQuality::kRtkFloat;

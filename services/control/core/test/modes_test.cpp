@@ -125,8 +125,8 @@ TEST_F(ModesTest, LongDeadReckoningFaults) {
   ModeInputs in = healthy();
   in.engage = true;
   in.localization = LocStatus::kDeadReckoning;
-  EXPECT_EQ(step(in, 900).mode, Mode::kAutoLoading) << "4.5 s without GNSS is tolerated";
-  EXPECT_EQ(step(in, 200).mode, Mode::kFault) << "after 5 s it is not";
+  EXPECT_EQ(step(in, 2300).mode, Mode::kAutoLoading) << "11.5 s without GNSS is tolerated";
+  EXPECT_EQ(step(in, 200).mode, Mode::kFault) << "after 12 s it is not";
 }
 
 TEST_F(ModesTest, StaleCanFaults) {

@@ -65,7 +65,10 @@ const char* to_string(PoseVerdict v) {
 }
 
 PoseVerdict gate_pose(const dozer_msgs::msg::VehicleState& m, const PoseParams& p, double now) {
-  if (m.localization_status() != dozer_msgs::msg::VehicleState_Constants::LOC_OK) return PoseVerdict::kNotLocalized;
+  namespace C = dozer_msgs::msg::VehicleState_Constants;
+  const std::uint8_t loc = m.localization_status();
+  if (!(loc == C::LOC_OK || (p.dead_reckoning && loc == C::LOC_DEAD_RECKONING)))
+    return PoseVerdict::kNotLocalized;
   const auto& o = m.pose_IV().orientation();
   const auto& x = m.pose_IV().position();
   const double qn = std::sqrt(o.x() * o.x() + o.y() * o.y() + o.z() * o.z() + o.w() * o.w());
@@ -82,11 +85,11 @@ PoseVerdict gate_pose(const dozer_msgs::msg::VehicleState& m, const PoseParams& 
   for (const double c : m.pose_covariance()) {
     if (!std::isfinite(c)) return PoseVerdict::kInvalid;
   }
-  const double pos2 = p.max_position_sigma * p.max_position_sigma;
-  const double att2 = p.max_attitude_sigma * p.max_attitude_sigma;
+  const double bound[6] = {p.max_position_sigma, p.max_position_sigma, p.max_height_sigma,
+                           p.max_attitude_sigma, p.max_attitude_sigma, p.max_attitude_sigma};
   for (std::size_t i = 0; i < 6; ++i) {
     const double v = m.pose_covariance()[7 * i];  // diagonal (i, i)
-    if (v < 0.0 || v > (i < 3 ? pos2 : att2)) return PoseVerdict::kCovariance;
+    if (v < 0.0 || v > bound[i] * bound[i]) return PoseVerdict::kCovariance;
   }
   if (std::isfinite(now) && to_seconds(m.header().stamp()) - now > p.max_future) return PoseVerdict::kFuture;
   return PoseVerdict::kOk;

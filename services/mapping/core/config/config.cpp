@@ -65,7 +65,9 @@ void read(const config::Node& n, PathParams& c) {
   n.expect(c.d_L >= 3.0 * c.step && c.d_L / c.step <= 256.0, "d_L", "must span 3..256 steps");
 }
 void read(const config::Node& n, PoseParams& c) {
+  n.get("dead_reckoning", c.dead_reckoning);
   n.get("max_position_sigma", c.max_position_sigma, Range{1e-6, 10.0});
+  n.get("max_height_sigma", c.max_height_sigma, Range{1e-6, 1.0});
   n.get("max_attitude_sigma", c.max_attitude_sigma, Range{1e-6, 1.0});
   n.get("max_future", c.max_future, Range{0.0, 10.0});
   n.get("max_gap", c.max_gap, Range{1e-3, 5.0});

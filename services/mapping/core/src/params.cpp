@@ -18,6 +18,9 @@ std::string validate(const MappingParams& p) {
   if (!(p.pose.max_position_sigma > 0.0 && p.pose.max_position_sigma <= 10.0)) {
     return bad("pose.max_position_sigma", p.pose.max_position_sigma, "must be in (0, 10] m");
   }
+  if (!(p.pose.max_height_sigma > 0.0 && p.pose.max_height_sigma <= 1.0)) {
+    return bad("pose.max_height_sigma", p.pose.max_height_sigma, "must be in (0, 1] m");
+  }
   if (!(p.pose.max_attitude_sigma > 0.0 && p.pose.max_attitude_sigma <= 1.0)) {
     return bad("pose.max_attitude_sigma", p.pose.max_attitude_sigma, "must be in (0, 1] rad");
   }

@@ -12,7 +12,9 @@ health:
   period_s: 0.5               # [s] Health publication period (2 Hz)
 mapping:                      # the mapping core (docs/mapping.md explains each key)
   pose:                       # the pose gate: which VehicleStates may place lidar points (docs/mapping.md)
-    max_position_sigma: 0.3   # [m] largest 1σ of x, y, z allowed (besides LOC_OK and a finite pose)
+    dead_reckoning: true      # LOC_DEAD_RECKONING states (GNSS lost or RTK float) place points too
+    max_position_sigma: 1.0   # [m] largest 1σ of x and y allowed (besides LOC_OK and a finite pose)
+    max_height_sigma: 0.05    # [m] largest 1σ of z
     max_attitude_sigma: 0.05  # [rad] largest 1σ of rx, ry, rz
     max_future: 0.5           # [s] a state stamped further ahead of the receiver's clock is refused
     max_gap: 0.25             # [s] poses farther apart are not interpolated between

@@ -89,6 +89,11 @@ struct LocalizationParams {
   double sigma_floor_dgps = 0.5;        // [m]
   double sigma_floor_single = 2.0;      // [m]
   bool use_single = false;              // use non-RTK fixes at all
+  // RTK float: its error wanders by decimetres within seconds (vertical worst), far beyond what
+  // the blade needs. false: float fixes are not fused (counted in gnss_skipped) and the filter
+  // dead-reckons on the IMU and the nonholonomic constraint, which keeps the height within a
+  // few centimetres for about 10 s; the mode logic bounds how long (ModeParams).
+  bool use_float = false;
   // Gating (chi-square thresholds) and recovery.
   double gate_gnss = 16.27;     // 3 dof, 99.9 %
   double gate_heading = 10.83;  // 1 dof, 99.9 %

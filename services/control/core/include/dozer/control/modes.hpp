@@ -61,7 +61,11 @@ struct ModeParams {
   double max_age_imu = 0.05;     // [s] IMU (and so the EKF prediction) older than this: fault
   double max_age_can = 0.1;      // [s] lift joint, HST pressure, track rpm
   double max_age_path = 1.5;     // [s] nominal path (the topic's deadline): feedforward dropped
-  double max_dead_reckoning = 5.0;  // [s] in AUTO without GNSS longer than this: fault
+  // [s] in AUTO without a fused GNSS fix (quality 0, or RTK float: LocalizationParams::use_float)
+  // longer than this: fault. 12 s rides through the typical 10 s float episode under trees or
+  // beside a wall; the height error of the IMU + nonholonomic dead reckoning stays within about
+  // 4 cm in that time (docs/control.md "RTK float").
+  double max_dead_reckoning = 12.0;
   double joystick_threshold = 0.1;  // |blade joystick| [-1, 1] above this is an operator override
   double fault_clear_time = 0.5;    // [s] conditions must be clear this long to leave FAULT
   // [m] an obstacle nearer than this ahead of the edge leaves AUTO: v·(t_detect + t_react) +

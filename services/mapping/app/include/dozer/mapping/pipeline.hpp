@@ -37,7 +37,7 @@ enum class FilterBackend { kPcl, kFast };
 // The pose gate's verdict on one VehicleState (docs/mapping.md "Pose gate"), in test order.
 enum class PoseVerdict : std::uint8_t {
   kOk,            // into the pose history
-  kNotLocalized,  // localization_status ≠ LOC_OK (uninitialized, converging, dead reckoning, failed)
+  kNotLocalized,  // not LOC_OK (uninitialized, converging, failed; dead reckoning unless PoseParams::dead_reckoning)
   kInvalid,       // a non-finite position, attitude or covariance entry, or no unit quaternion
   kCovariance,    // a negative variance, or a 1σ beyond mapping.pose.max_position/attitude_sigma
   kFuture,        // stamped more than mapping.pose.max_future ahead of the receiver's clock

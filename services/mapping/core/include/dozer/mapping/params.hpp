@@ -124,12 +124,19 @@ struct PathParams {
 };
 
 // The pose gate (docs/mapping.md "Pose gate"): which vehicle states may place lidar points.
-// Only a state with localization LOC_OK, a finite pose, a finite covariance whose diagonal is
-// within the bounds below and a stamp not ahead of the receiver's clock by more than
-// max_future enters the pose history; the history never interpolates across a gap longer than
-// max_gap (a stretch of refused states between two good ones places no point).
+// Only a state with localization LOC_OK (or LOC_DEAD_RECKONING, when dead_reckoning), a finite
+// pose, a finite covariance whose diagonal is within the bounds below and a stamp not ahead of
+// the receiver's clock by more than max_future enters the pose history; the history never
+// interpolates across a gap longer than max_gap (a stretch of refused states between two good
+// ones places no point). Frame I: x, y horizontal, z up.
 struct PoseParams {
-  double max_position_sigma = 0.3;   // [m] largest 1σ of x, y, z (√ of the covariance diagonal)
+  // Dead reckoning (no usable GNSS fix: lost, or RTK float, which dozer-control does not fuse)
+  // keeps the height within centimetres for about ten seconds while the along-track position
+  // σ grows by decimetres (forward speed is unobserved). Those states place points: a point's
+  // height error is its own σ_z plus the slope times the horizontal error.
+  bool dead_reckoning = true;
+  double max_position_sigma = 1.0;   // [m] largest 1σ of x and y (√ of the covariance diagonal)
+  double max_height_sigma = 0.05;    // [m] largest 1σ of z
   double max_attitude_sigma = 0.05;  // [rad] largest 1σ of rx, ry, rz
   double max_future = 0.5;           // [s] a stamp this far ahead of the receiver's clock is refused
   double max_gap = 0.25;             // [s] poses farther apart are not interpolated between
