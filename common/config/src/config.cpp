@@ -577,8 +577,10 @@ void apply_overlay_file(Document& doc, const std::filesystem::path& path) {
   merge(doc.root, over, "", *doc.context, name);
 }
 
-void apply_set(Document& doc, std::string_view assignment) {
-  const std::string name = "--set " + std::string(assignment);
+void apply_set(Document& doc, std::string_view assignment, std::string_view option) {
+  const std::string name = option == "--set"
+                               ? "--set " + std::string(assignment)
+                               : doc.context->file + " (" + std::string(option) + " " + std::string(assignment) + ")";
   const std::size_t eq = assignment.find('=');
   if (eq == std::string_view::npos || eq == 0) {
     throw Error(name, 0, 0, "", "expected key.path=value");

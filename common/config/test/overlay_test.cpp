@@ -95,6 +95,19 @@ TEST_F(Overlay, SetAssignsScalarsAndSequences) {
   EXPECT_EQ(r.control.queue, 4);
 }
 
+// A program with several set options (dozer-sim --control-set / --mapping-set / --scenario-set)
+// names its option, and then the file the assignment was applied to.
+TEST_F(Overlay, SetErrorsNameTheirOptionAndFile) {
+  const std::string f = base_.string();
+  EXPECT_EQ(error_of_load({.set = {"dds.domain=abc"}, .set_option = "--control-set"}),
+            f + " (--control-set dds.domain=abc): dds.domain = abc: expected an integer");
+  EXPECT_EQ(error_of_load({.set = {"dds.domian=3"}, .set_option = "--control-set"}),
+            f + " (--control-set dds.domian=3): dds.domian: unknown key (did you mean 'domain'?); "
+                "known keys: domain, profile");
+  EXPECT_EQ(cfg::load_file<Root>(base_, {.set = {"dds.domain=12"}, .set_option = "--control-set"}).dds.domain,
+            12);
+}
+
 TEST_F(Overlay, SetCreatesMissingSections) {
   const auto empty = write("empty.yaml", "");
   const Root r = cfg::load_file<Root>(empty, {.set = {"control.traction.c_Ld=0.6"}});

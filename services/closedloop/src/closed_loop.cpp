@@ -1,5 +1,7 @@
 #include "dozer/closedloop/closed_loop.hpp"
 
+#include <yaml-cpp/yaml.h>
+
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
@@ -297,8 +299,15 @@ class InProcessLoop {
   }
 
  private:
+  static config::Overrides overrides(const std::vector<std::string>& set, const char* option) {
+    config::Overrides ov;
+    ov.set = set;
+    ov.set_option = option;
+    return ov;
+  }
   static sim::RunnerInputs load_inputs(const ClosedLoopOptions& o) {
-    sim::RunnerInputs in = sim::load_runner_inputs(o.scenario, o.machine);
+    sim::RunnerInputs in =
+        sim::load_runner_inputs(o.scenario, o.machine, overrides(o.scenario_set, "--scenario-set"));
     if (o.pass_length) in.scenario.scenario.pass_length = *o.pass_length;
     return in;
   }
@@ -307,7 +316,8 @@ class InProcessLoop {
   // machine file; in-process the plant's description stands in for it).
   static control_rt::ControlConfig load_control(const ClosedLoopOptions& o,
                                                 const machine::MachineDescription& m) {
-    auto c = config::load_file<control_rt::ControlConfig>(o.control_config);
+    auto c = config::load_file<control_rt::ControlConfig>(o.control_config,
+                                                          overrides(o.control_set, "--control-set"));
     const machine::MachineDescription model = machine::with_override(m, c.machine_override);
     control::apply(model, c.control);
     c.rt.origin = model.origin;
@@ -315,7 +325,8 @@ class InProcessLoop {
   }
   static mapping::ServiceConfig load_mapping(const ClosedLoopOptions& o,
                                              const machine::MachineDescription& m) {
-    auto c = config::load_file<mapping::ServiceConfig>(o.mapping_config);
+    auto c = config::load_file<mapping::ServiceConfig>(o.mapping_config,
+                                                       overrides(o.mapping_set, "--mapping-set"));
     mapping::apply(machine::with_override(m, c.machine_override), c.mapping);
     return c;
   }
@@ -572,8 +583,30 @@ class InProcessLoop {
       std::ofstream j(o_.out / "summary.json");
       j << to_json(res_.summary);
       if (!j) throw std::runtime_error("cannot write " + (o_.out / "summary.json").string());
+      write_overrides();
     }
     return std::move(res_);
+  }
+
+  // overrides.yaml: the assignments this run applied on top of its files (scenario.yaml in the
+  // run folder is the file as it was, without them).
+  void write_overrides() const {
+    if (o_.control_set.empty() && o_.mapping_set.empty() && o_.scenario_set.empty()) return;
+    YAML::Emitter e;
+    e << YAML::BeginMap;
+    auto list = [&](const char* key, const std::filesystem::path& file, const std::vector<std::string>& set) {
+      e << YAML::Key << key << YAML::Value << YAML::BeginMap << YAML::Key << "file" << YAML::Value
+        << file.string() << YAML::Key << "set" << YAML::Value << YAML::BeginSeq;
+      for (const auto& a : set) e << YAML::DoubleQuoted << a;
+      e << YAML::EndSeq << YAML::EndMap;
+    };
+    list("control", o_.control_config, o_.control_set);
+    list("mapping", o_.mapping_config, o_.mapping_set);
+    list("scenario", o_.scenario, o_.scenario_set);
+    e << YAML::EndMap;
+    std::ofstream f(o_.out / "overrides.yaml");
+    f << e.c_str() << '\n';
+    if (!f) throw std::runtime_error("cannot write " + (o_.out / "overrides.yaml").string());
   }
 
   ClosedLoopOptions o_;

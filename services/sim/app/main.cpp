@@ -146,6 +146,9 @@ struct RunArgs {
   std::string control_config = "config/control.yaml";
   std::string mapping_config = "config/mapping.yaml";
   std::string candump;  // candump log of the CAN bus; empty: none
+  // --control-set / --mapping-set / --scenario-set KEY=VALUE (in-process): assignments on top of
+  // the control config, the mapping config and the scenario (dozer::config::Overrides).
+  std::vector<std::string> control_set, mapping_set, scenario_set;
 };
 
 // The in-process closed loop: runs the pass, writes the run folder, prints the summary.
@@ -161,6 +164,9 @@ int run_in_process(const RunArgs& a) {
   o.candump = a.candump;
   o.control_config = dozer::service::find_data_file(a.control_config);
   o.mapping_config = dozer::service::find_data_file(a.mapping_config);
+  o.control_set = a.control_set;
+  o.mapping_set = a.mapping_set;
+  o.scenario_set = a.scenario_set;
   o.progress = [](double t, double d, int mode, double c_L) {
     std::fprintf(stderr, "\rt %6.1f s  distance %5.1f m  mode %d  c_L %.3f ", t, d, mode, c_L);
   };
@@ -573,6 +579,15 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--mapping-config", args.mapping_config, "in-process: dozer-mapping config (its mapping: and machine_override: sections)")
       ->capture_default_str();
+  app.add_option("--control-set", args.control_set,
+                 "in-process: KEY=VALUE on top of the control config, e.g. control.blade.k_f=0.4 (repeatable)")
+      ->take_all()->allow_extra_args(false);
+  app.add_option("--mapping-set", args.mapping_set,
+                 "in-process: KEY=VALUE on top of the mapping config, e.g. mapping.path.d_L=6 (repeatable)")
+      ->take_all()->allow_extra_args(false);
+  app.add_option("--scenario-set", args.scenario_set,
+                 "in-process: KEY=VALUE on top of the scenario, e.g. driver.speed=0.3 (repeatable)")
+      ->take_all()->allow_extra_args(false);
   bool help = false;
   app.add_flag("-h,--help", help);
   try {
@@ -592,6 +607,12 @@ int main(int argc, char** argv) {
       return 2;
     }
     return run_in_process(args);
+  }
+  if (!help && !(args.control_set.empty() && args.mapping_set.empty() && args.scenario_set.empty())) {
+    // The real-time mode reads no control or mapping config (those are the services' own, with
+    // their --set); its scenario takes --pass-length only.
+    std::fprintf(stderr, "dozer-sim: error: --control-set, --mapping-set and --scenario-set are for --in-process runs\n");
+    return 2;
   }
   if (!args.candump.empty() && !help) {
     // The real-time tunnel is not a bus a file tap belongs on (its loop is real-time); on a

@@ -111,8 +111,8 @@ void read(const Node& n, ScenarioFile& f) {
   n.get("objects", s.objects);
 }
 
-ScenarioFile load_scenario(const std::filesystem::path& file) {
-  auto s = dozer::config::load_file<ScenarioFile>(file);
+ScenarioFile load_scenario(const std::filesystem::path& file, const dozer::config::Overrides& overrides) {
+  auto s = dozer::config::load_file<ScenarioFile>(file, overrides);
   validate(s.scenario);
   return s;
 }

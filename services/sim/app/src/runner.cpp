@@ -27,10 +27,11 @@ const char* to_string(OperatorMode m) {
   return "?";
 }
 
-RunnerInputs load_runner_inputs(const fs::path& scenario, const fs::path& machine) {
+RunnerInputs load_runner_inputs(const fs::path& scenario, const fs::path& machine,
+                                const dozer::config::Overrides& scenario_overrides) {
   RunnerInputs in;
   in.scenario_path = scenario;
-  in.scenario = load_scenario(scenario);
+  in.scenario = load_scenario(scenario, scenario_overrides);
   in.machine_path = machine.empty() ? fs::path(in.scenario.machine) : machine;
   // A scenario names its machine as a source-tree path ("config/machine/dh13k.yaml"). When that
   // is not there from the working directory, try it from the tree the scenario sits in

@@ -502,7 +502,10 @@ struct Document {
 Document parse_file(const std::filesystem::path& path);
 Document parse_string(std::string_view yaml, std::string_view name);
 void apply_overlay_file(Document& doc, const std::filesystem::path& path);
-void apply_set(Document& doc, std::string_view assignment);
+// `option` names the assignment in error messages: "--set key=value"; any other option (a
+// program with several, e.g. "--control-set") also names the document's file:
+// "config/control.yaml (--control-set key=value)".
+void apply_set(Document& doc, std::string_view assignment, std::string_view option = "--set");
 std::string dump(const YAML::Node& node);
 
 }  // namespace detail
@@ -514,6 +517,11 @@ std::string dump(const YAML::Node& node);
 struct Overrides {
   std::vector<std::filesystem::path> files = {};
   std::vector<std::string> set = {};
+  // The command-line option the `set` entries came from, as error messages name them. A program
+  // with one set option keeps "--set"; one with several (dozer-sim --in-process: --control-set,
+  // --mapping-set, --scenario-set) names its own, and the messages then name the file too, e.g.
+  // "config/control.yaml (--control-set control.blade.kf=1): control.blade.kf = 1: unknown key".
+  std::string set_option = "--set";
 };
 
 // Reads `value` from the document (unknown keys, type and range errors throw Error).
@@ -528,7 +536,7 @@ template <Readable T>
 T load_file(const std::filesystem::path& path, const Overrides& overrides = {}) {
   detail::Document doc = detail::parse_file(path);
   for (const auto& f : overrides.files) detail::apply_overlay_file(doc, f);
-  for (const auto& s : overrides.set) detail::apply_set(doc, s);
+  for (const auto& s : overrides.set) detail::apply_set(doc, s, overrides.set_option);
   T value{};
   read_document(doc, value);
   return value;

@@ -14,13 +14,15 @@
 // scenario.yaml, meta.json; control.csv (one row per 20 ms, columns of ControlRecord);
 // paths.csv (one row per fitted path: t, seq, valid, start x/y/z, heading, confidence, invalid
 // reason, then z_G every 0.5 m);
-// summary.json (summary.hpp, docs/results.md). Frames and units: DESIGN §4 (I worksite ENU, SI).
+// summary.json (summary.hpp, docs/results.md); overrides.yaml when options set any (below). Frames and units: DESIGN §4 (I worksite ENU, SI).
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include "dozer/closedloop/summary.hpp"
 
@@ -36,6 +38,14 @@ struct ClosedLoopOptions {
   std::optional<std::uint64_t> seed;
   std::optional<double> pass_length;  // [m] overrides the scenario's pass length
   std::optional<double> duration;     // [s] ends the run earlier
+  // key.path=value assignments applied on top of each file before it is read (config::Overrides
+  // set, value in YAML syntax), in order: `control_set` to control_config ("control.blade.k_f=0.4"),
+  // `mapping_set` to mapping_config, `scenario_set` to the scenario ("driver.speed=0.3"). Errors
+  // name the file and the assignment ("config/control.yaml (--control-set ...): ..."); with a run
+  // folder they are listed in its overrides.yaml.
+  std::vector<std::string> control_set;
+  std::vector<std::string> mapping_set;
+  std::vector<std::string> scenario_set;
   // A candump log (can::CandumpWriter, interface "can0") of every CAN frame on the bus: the
   // simulator's sensor frames as control's intake takes them and control's valve frames as the
   // plant takes them, stamped on the wire clock (epoch_ns + t). Empty: none.

@@ -5,6 +5,7 @@
 // common/machine/include/dozer/machine/machine.hpp; unknown keys are errors.
 #pragma once
 
+#include "dozer/config/config.hpp"
 #include "dozer/machine/machine_config.hpp"
 #include "dozer/sim/machine.hpp"
 #include "dozer/sim/scenario.hpp"
@@ -13,10 +14,6 @@
 
 #include <filesystem>
 #include <string>
-
-namespace dozer::config {
-class Node;
-}
 
 namespace dozer::sim {
 
@@ -34,8 +31,11 @@ struct ScenarioFile {
 
 // Throw dozer::config::Error (file:line:col: key = value: expected) or std::invalid_argument
 // (cross-field checks of validate()). load_machine is dozer::machine::load_machine.
+// `overrides` (files merged, then key.path=value assignments such as "driver.speed=0.3") apply
+// to the scenario document before it is read, the `sensors:` section included; their errors
+// name the assignment (config::Overrides).
 using machine::load_machine;
-ScenarioFile load_scenario(const std::filesystem::path& file);
+ScenarioFile load_scenario(const std::filesystem::path& file, const dozer::config::Overrides& overrides = {});
 ScenarioFile load_scenario_string(const std::string& yaml, const std::string& name = "<string>");
 
 // dozer::config read functions (found by ADL).

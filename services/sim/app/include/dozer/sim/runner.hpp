@@ -125,10 +125,12 @@ struct RunnerInputs {
   std::filesystem::path machine_path;
 };
 // Loads the scenario, its sensors section and the machine (`machine` empty: the scenario's
-// `machine:` key, relative to the working directory). Throws dozer::config::Error or
-// std::invalid_argument with the offending file and value.
+// `machine:` key, relative to the working directory). `scenario_overrides` apply to the scenario
+// document (sim::load_scenario; e.g. {.set = {"driver.speed=0.3"}}). Throws dozer::config::Error
+// or std::invalid_argument with the offending file and value.
 RunnerInputs load_runner_inputs(const std::filesystem::path& scenario,
-                                const std::filesystem::path& machine = {});
+                                const std::filesystem::path& machine = {},
+                                const dozer::config::Overrides& scenario_overrides = {});
 
 // Counters of one run (frames per kind, valve driver verdicts). Plain values, read on the
 // stepping thread (lidar_frames() is atomic for the worker mode).
