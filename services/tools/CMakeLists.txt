@@ -53,6 +53,9 @@ add_dependencies(spy_echo_test spy_test_publisher dozer-spy)
 # dozer-report (docs/report.md)
 add_subdirectory(report)
 
+# dozer-sweep (docs/results.md "Sweeps")
+add_subdirectory(sweep)
+
 # dozer-remap: the in-process mapper on an MCAP recording (docs/spy.md "Remap").
 if(TARGET dozer::mapping_service)
   dozer_add_executable(NAME dozer-remap SOURCES src/remap_main.cpp
