@@ -7,7 +7,7 @@ BUILD ?= build
 PRESET ?= default
 SCENARIO ?= gentle
 
-.PHONY: all deps configure build demo test acceptance results reliability test-asan test-fuzz fuzz clean format package
+.PHONY: all deps configure build demo test acceptance results sweep reliability test-asan test-fuzz fuzz clean format package
 
 all: build
 
@@ -63,6 +63,14 @@ acceptance: build
 # The closed-loop figures of docs/results.md: 3 scenarios × feedforward on/off, in-process.
 results: build
 	./tests/results/results.sh $(BUILD)
+
+# The closed-loop distributions of docs/results.md "Sweeps": config/sweeps/full.yaml (the shipped
+# scenarios × 20 seeds × feedforward on/off), JOBS dozer-sim processes at a time, into out/sweep
+# (runs.csv, table.csv, ratios.csv, table.md); goals reported, not asserted (SWEEP_SPEC, SWEEP_OUT).
+SWEEP_SPEC ?= config/sweeps/full.yaml
+SWEEP_OUT ?= out/sweep
+sweep: build
+	$(BUILD)/bin/dozer-sweep $(SWEEP_SPEC) --jobs $(JOBS) --out $(SWEEP_OUT)
 
 # The fault matrix of docs/reliability.md: every fault-injection test (label `faults`, the real
 # processes in network namespaces; needs root), then the table regenerated from their records.
