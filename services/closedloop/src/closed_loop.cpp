@@ -325,7 +325,7 @@ class InProcessLoop {
     ro.seed = o.seed;
     ro.step = c.control.period;
     ro.duration = o.duration;
-    ro.lidar = sim::LidarMode::kInline;
+    ro.lidar = o.lidar_thread ? sim::LidarMode::kThreaded : sim::LidarMode::kInline;
     ro.encode = true;
     ro.geoid_separation = c.rt.geoid_separation;
     ro.run_dir = o.out;

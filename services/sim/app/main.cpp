@@ -146,6 +146,7 @@ struct RunArgs {
   std::string control_config = "config/control.yaml";
   std::string mapping_config = "config/mapping.yaml";
   std::string candump;  // candump log of the CAN bus; empty: none
+  std::string lidar_thread = "on";  // in-process: lidar on its own thread (same run either way)
 };
 
 // The in-process closed loop: runs the pass, writes the run folder, prints the summary.
@@ -159,6 +160,7 @@ int run_in_process(const RunArgs& a) {
   o.duration = a.duration;
   o.pass_length = a.pass_length;
   o.candump = a.candump;
+  o.lidar_thread = a.lidar_thread == "on";
   o.control_config = dozer::service::find_data_file(a.control_config);
   o.mapping_config = dozer::service::find_data_file(a.mapping_config);
   o.progress = [](double t, double d, int mode, double c_L) {
@@ -565,6 +567,10 @@ int main(int argc, char** argv) {
   app.add_flag("--in-process", args.in_process,
                "run simulator, mapping and control cores in this process, faster than real time");
   app.add_option("--feedforward", args.feedforward, "in-process: nominal-path feedforward (off: reactive only)")
+      ->check(CLI::IsMember({"on", "off"}))
+      ->capture_default_str();
+  app.add_option("--lidar-thread", args.lidar_thread,
+                 "in-process: cast the lidar on its own thread (off: on the stepping thread; the run is the same)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   app.add_option("--pass-length", args.pass_length, "override the scenario's pass length [m]")

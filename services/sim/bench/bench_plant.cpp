@@ -1,7 +1,9 @@
 // bench_sim: in-process plant stepping on the `gentle` scenario with a fixed dig (DigDriver: 6 cm
 // below the initial surface, lift at x = 28 m).
-// Reports `realtime_factor` = simulated seconds per CPU second (goal: plant ≥ 500×, so that the
-// whole in-process gentle with lidar makes ≥ 50×). This file owns main(); other bench_sim cases
+// Reports `realtime_factor` = simulated seconds per CPU second of the benchmark thread (the plant
+// alone; issue 17 asks ≥ 100× of the simulator with its lidar, so the plant is a small part of
+// that budget) and `goal_ratio` = realtime_factor / 100. The runner cases (lidar off / inline /
+// threaded, bench_runner.cpp) and the closed loop give wall and CPU factors of the whole process. This file owns main(); other bench_sim cases
 // (the lidar, added from services/sim/sensors with target_sources) only register BENCHMARKs.
 #include "dozer/sim/dig_driver.hpp"
 #include "dozer/sim/plant.hpp"
@@ -53,6 +55,7 @@ void BM_PlantGentle(benchmark::State& state) {
     benchmark::DoNotOptimize(plant->state().p_IV_I);
   }
   state.counters["realtime_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+  state.counters["goal_ratio"] = benchmark::Counter(simulated / 100.0, benchmark::Counter::kIsRate);
   state.counters["pile_m3"] = plant->state().pile_volume;
 }
 BENCHMARK(BM_PlantGentle)->Unit(benchmark::kMillisecond);

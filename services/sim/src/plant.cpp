@@ -459,6 +459,12 @@ void Plant::interact_soil() {
   }
   const NodeIndex n0 = terrain_.nearest(lo.x() - h, lo.y() - h);
   const NodeIndex n1 = terrain_.nearest(hi.x() + h, hi.y() + h);
+  if (changed_.empty()) {
+    changed_ = NodeBox{n0, n1};
+  } else {
+    changed_.lo = {std::min(changed_.lo.ix, n0.ix), std::min(changed_.lo.iy, n0.iy)};
+    changed_.hi = {std::max(changed_.hi.ix, n1.ix), std::max(changed_.hi.iy, n1.iy)};
+  }
 
   double pile = state_.pile_volume;
   double cut_bank = 0.0;

@@ -276,6 +276,45 @@ TEST(Terrain, RayCastAgreesWithBruteForceAfterCutting) {
   EXPECT_LT(fresh.max_off, 1e-9);
 }
 
+// The hit is a function of the ray and the heights alone, not of the state of the max-pyramid
+// bounds: a terrain with stale bounds, the same refreshed, and a copy that reached the same heights
+// through set_node (the threaded lidar's snapshot) cast bit for bit the same distances.
+TEST(Terrain, RayCastDoesNotDependOnTheBoundsState) {
+  Terrain stale = rough_terrain();
+  Terrain copy = stale;  // takes the cut through set_node, then refreshes
+  for (int iy = 0; iy < stale.ny(); ++iy) {
+    for (int ix = 30; ix < 150; ++ix) {
+      const Eigen::Vector2d q = stale.position({ix, iy});
+      if (std::abs(q.y()) < 1.2) stale.cut_to({ix, iy}, stale.surface_at({ix, iy}) - 0.1, 1.25);
+      const NodeIndex n{ix, iy};
+      if (stale.surface_at(n) != copy.surface_at(n)) copy.set_node(n, stale.surface_at(n), copy.frozen_at(n));
+    }
+  }
+  Terrain fresh = stale;
+  fresh.refresh_block_bounds();
+  copy.refresh_block_bounds();
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> ux(-0.5, 7.5), uy(-1.8, 1.8), uh(0.3, 2.0);
+  std::uniform_real_distribution<double> uaz(-std::numbers::pi, std::numbers::pi), uel(-1.0, 0.1);
+  int hits = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const double x = ux(rng), y = uy(rng);
+    const Eigen::Vector3d o(x, y, stale.surface_height(x, y) + uh(rng));
+    const double az = uaz(rng), el = uel(rng);
+    const Eigen::Vector3d u(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+    const auto a = stale.cast_ray(o, u, 6.0);
+    const auto b = fresh.cast_ray(o, u, 6.0);
+    const auto c = copy.cast_ray(o, u, 6.0);
+    ASSERT_EQ(a.has_value(), b.has_value()) << k;
+    ASSERT_EQ(a.has_value(), c.has_value()) << k;
+    if (!a) continue;
+    ++hits;
+    EXPECT_EQ(a->t, b->t) << k;  // exactly: no tolerance
+    EXPECT_EQ(a->t, c->t) << k;
+  }
+  EXPECT_GT(hits, 1000);
+}
+
 TEST(Terrain, RejectsBadGeometry) {
   EXPECT_THROW(Terrain({0, 0}, 0.0, 10, 10, 0.5), std::invalid_argument);
   EXPECT_THROW(Terrain({0, 0}, 0.1, 1, 10, 0.5), std::invalid_argument);

@@ -6,6 +6,7 @@
 
 #include "dozer/can/messages.hpp"
 #include "dozer/sim/sensors/sensors_config.hpp"
+#include "lidar_thread.hpp"
 #include "lidar_worker.hpp"
 #include "truth_log.hpp"
 
@@ -114,6 +115,10 @@ Runner::Runner(const RunnerInputs& inputs, const RunnerOptions& options, SimSink
     lidar_worker_ =
         std::make_unique<LidarWorker>(*this, inputs.sensors.lidar, inputs.machine, seed_, *plant_);
   }
+  if (options_.lidar == LidarMode::kThreaded && inputs.sensors.lidar_enabled) {
+    plant_->take_changed_nodes();  // the snapshot starts as a copy of the terrain now
+    lidar_thread_ = std::make_unique<LidarThread>(inputs.sensors.lidar, inputs.machine, seed_, *plant_);
+  }
 }
 
 Runner::~Runner() {
@@ -127,6 +132,7 @@ Runner::~Runner() {
 
 void Runner::stop_lidar() {
   lidar_worker_.reset();
+  lidar_thread_.reset();
 }
 
 bool Runner::wait_lidar(std::chrono::milliseconds limit) {
@@ -190,8 +196,15 @@ void Runner::step() {
     plant_->step(options_.step);
   }
   const PlantState& s = plant_->state();
+  // Threaded lidar: hand the step over first, so that it is cast while the other sensors run.
+  const bool lidar_frame_due =
+      lidar_thread_ && lidar_thread_->push(s, plant_->take_changed_nodes(), plant_->terrain());
   suite_->step(s, plant_->terrain(), sensors::scripted_operator(s, plant_->scenario()), outputs_);
   emit(outputs_);
+  if (lidar_frame_due) {
+    lidar_thread_->join();
+    deliver_lidar(lidar_thread_->frame());  // where emit() delivers the inline frame: last
+  }
   if (lidar_worker_ && !lidar_worker_->push(s)) ++counters_.lidar_states_dropped;
   if (options_.encode) encode_valve_status();
   update_operator();

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
@@ -353,6 +355,72 @@ TEST(Runner, LidarOnTheWorkerThreadGivesTheInlineFramesAt20Hz) {
     EXPECT_EQ(w.returns, in.returns);
     EXPECT_EQ(w.points[1000].p_s, in.points[1000].p_s);
   }
+}
+
+// The in-process mode: the lidar cast on the runner's lidar thread from a snapshot of the terrain
+// that the blade is cutting gives bit for bit the frames of the stepping thread, in the same steps.
+TEST(Runner, ThreadedLidarGivesTheInlineFramesInTheSameStepsWhileTheBladeCuts) {
+  static const RunnerInputs gentle = [] {
+    RunnerInputs in = load_runner_inputs("config/scenarios/gentle.yaml");
+    in.scenario.scenario.driver.initial_beta = 0.0;
+    return in;
+  }();
+  struct StepRecorder : SimSink {
+    const Runner* runner = nullptr;
+    std::vector<sensors::LidarFrame> frames;
+    std::vector<std::uint64_t> steps;  // runner step count when each frame came
+    void on_lidar_frame(const sensors::LidarFrame& f) override {
+      frames.push_back(f);
+      steps.push_back(runner->counters().steps);
+    }
+  };
+  struct Run {
+    StepRecorder rec;
+    double cut_m3 = 0.0;
+  };
+  auto run = [&](LidarMode mode, Run& out) {
+    RunnerOptions o;
+    o.lidar = mode;
+    Runner r(gentle, o, &out.rec);
+    out.rec.runner = &r;
+    // DigDriver's law (6 cm below the initial surface) through the runner's valve.
+    while (r.time() < 8.0 - 1e-9) {
+      const PlantState& s = r.plant().state();
+      const double ground = r.plant().initial_terrain().surface_height(s.p_IE_I.x(), s.p_IE_I.y());
+      r.set_valve_command(std::clamp(3.0 * (ground - 0.06 - s.p_IE_I.z()), -1.0, 1.0));
+      r.step();
+    }
+    out.cut_m3 = r.plant().state().cut_bank_volume;
+  };
+  Run in, th;
+  run(LidarMode::kInline, in);
+  run(LidarMode::kThreaded, th);
+  EXPECT_GT(in.cut_m3, 0.2);  // the terrain changed under the lidar
+  EXPECT_EQ(th.cut_m3, in.cut_m3);
+  ASSERT_GE(in.rec.frames.size(), 159U);  // 20 Hz over 8 s
+  ASSERT_EQ(th.rec.frames.size(), in.rec.frames.size());
+  EXPECT_EQ(th.rec.steps, in.rec.steps);
+  std::size_t differing = 0, returns = 0;
+  for (std::size_t i = 0; i < in.rec.frames.size(); ++i) {
+    const auto& a = in.rec.frames[i];
+    const auto& b = th.rec.frames[i];
+    ASSERT_EQ(a.points.size(), b.points.size());
+    EXPECT_EQ(a.index, b.index);
+    EXPECT_EQ(a.t0, b.t0);
+    EXPECT_EQ(a.returns, b.returns);
+    returns += static_cast<std::size_t>(a.returns);
+    for (std::size_t k = 0; k < a.points.size(); ++k) {
+      const auto& p = a.points[k];
+      const auto& q = b.points[k];
+      // Bit patterns: NaN coordinates (no return) compare equal too.
+      if (std::memcmp(p.p_s.data(), q.p_s.data(), sizeof(float) * 3) != 0 || p.intensity != q.intensity ||
+          p.t != q.t || p.label != q.label) {
+        ++differing;
+      }
+    }
+  }
+  EXPECT_EQ(differing, 0U);
+  EXPECT_GT(returns, in.rec.frames.size() * 500);
 }
 
 TEST(Runner, AfterStopLidarNoFrameComesFromTheWorkerThread) {

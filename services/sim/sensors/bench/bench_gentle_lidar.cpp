@@ -1,7 +1,8 @@
 // bench_sim case: the in-process `gentle` pass with the lidar — the plant under the same fixed
 // dig as BM_PlantGentle plus one 2590-point YVT-35LX frame ray-cast every 50 ms (20 Hz) on the
-// terrain the blade is cutting. `realtime_factor` = simulated seconds per CPU second (issue 3
-// goal: >= 50x on one core). Linked into bench_sim, whose main() is in bench/bench_plant.cpp.
+// terrain the blade is cutting, all on one thread. `realtime_factor` = simulated seconds per CPU
+// second, `goal_ratio` = realtime_factor / 100 (issue 17: the simulator with the lidar >= 100x;
+// BM_RunnerGentle/lidar_threaded casts on a second thread). Linked into bench_sim, whose main() is in bench/bench_plant.cpp.
 #include <benchmark/benchmark.h>
 
 #include <memory>
@@ -48,6 +49,7 @@ void BM_GentleWithLidar(benchmark::State& state) {
     benchmark::DoNotOptimize(frame.points.data());
   }
   state.counters["realtime_factor"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+  state.counters["goal_ratio"] = benchmark::Counter(simulated / 100.0, benchmark::Counter::kIsRate);
   state.counters["lidar_frames_per_s"] =
       benchmark::Counter(static_cast<double>(frames), benchmark::Counter::kIsRate);
 }

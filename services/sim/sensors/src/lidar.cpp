@@ -24,10 +24,7 @@ Eigen::Isometry3d pose_of(const Eigen::Vector3d& p, const Eigen::Quaterniond& q)
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 // A ball that holds a shape, to skip the exact intersection of rays that miss it.
-struct Ball {
-  Eigen::Vector3d c;
-  double r2;  // squared radius [m²], a little generous against rounding
-};
+using Ball = detail::CullBall;  // r2 a little generous against rounding
 // Parallelogram: its corners lie at ±(u + v)/2, ±(u − v)/2 from its centre.
 Ball ball_of(const Quad& q) {
   const double r2 =
@@ -116,10 +113,10 @@ Lidar::Lidar(const LidarParams& params, const MachineParams& machine, Rng rng)
   for (int k = 0; k < params.pattern.interlace; ++k) {
     patterns_.push_back(make_scan_pattern(params.pattern, k));
   }
-  beams_ = patterns_.front();
-  dust_.assign(beams_.size(), 0);
-  candidates_.reserve(beams_.size());
-  frame_.points.resize(beams_.size());
+  beams_ = &patterns_.front();
+  dust_.assign(beams_->size(), 0);
+  candidates_.reserve(beams_->size());
+  frame_.points.resize(beams_->size());
 }
 
 Eigen::Isometry3d Lidar::dust_box(const PlantState& state, Eigen::Vector3d* half_extent) const {
@@ -131,25 +128,30 @@ Eigen::Isometry3d Lidar::dust_box(const PlantState& state, Eigen::Vector3d* half
   return pose_of(state.p_IE_I, state.q_IE) * X_EB;
 }
 
-void Lidar::begin_frame(double t0, const PlantState& state) {
+void Lidar::begin_frame(double t0, const PlantState* state) {
   frame_.t0 = t0;
   frame_.index = frame_count_;
   frame_.returns = 0;
-  frame_.points.resize(patterns_.front().size());
-  beams_ = patterns_[static_cast<std::size_t>(frame_count_ % params_.pattern.interlace)];
+  beams_ = &patterns_[static_cast<std::size_t>(frame_count_ % params_.pattern.interlace)];
   ++frame_count_;
   next_beam_ = 0;
   deliver_ = !in_outage(params_.outages, t0);
+  if (state == nullptr) return;  // schedule only
+  frame_.points.resize(beams_->size());
   std::fill(dust_.begin(), dust_.end(), std::uint8_t{0});
   if (!deliver_ || params_.dust.rate_hz <= 0.0) {
     return;
   }
-  // Beams that cross the dust box (free of the terrain or not: decided when cast).
-  const Eigen::Isometry3d X_IS = pose_of(state.p_IV_I, state.q_IV) * X_VS_;
-  const Eigen::Isometry3d X_IB = dust_box(state, &dust_half_);
+  // Beams that cross the dust box (free of the terrain or not: decided when cast). The box's
+  // bounding ball culls the beams that cannot (most of the field); the rest take the slab test.
+  const Eigen::Isometry3d X_IS = pose_of(state->p_IV_I, state->q_IV) * X_VS_;
+  const Eigen::Isometry3d X_IB = dust_box(*state, &dust_half_);
+  const Ball ball{X_IB.translation(), dust_half_.squaredNorm() * (1.0 + 1e-9) + 1e-12};
+  const double t_far = params_.range_max + std::sqrt(ball.r2);
   candidates_.clear();
-  for (std::size_t i = 0; i < beams_.size(); ++i) {
-    const Eigen::Vector3d d_I = X_IS.linear() * beams_[i].d_s;
+  for (std::size_t i = 0; i < beams_->size(); ++i) {
+    const Eigen::Vector3d d_I = X_IS.linear() * (*beams_)[i].d_s;
+    if (!may_hit(ball, X_IS.translation(), d_I, t_far)) continue;
     if (auto iv = intersect_box(X_IB, dust_half_, X_IS.translation(), d_I);
         iv && iv->t1 > params_.range_min && iv->t0 < params_.range_max) {
       candidates_.push_back(i);
@@ -165,8 +167,10 @@ void Lidar::begin_frame(double t0, const PlantState& state) {
   }
 }
 
-LidarPoint Lidar::cast(const Beam& beam, bool dust, const Eigen::Isometry3d& X_IS, const MachineSilhouette& sil,
-                       const Eigen::Isometry3d& X_IB, const Terrain& terrain, double t) {
+LidarPoint Lidar::cast(const Beam& beam, bool dust, const StepGeometry& g, const Terrain& terrain, double t) {
+  const Eigen::Isometry3d& X_IS = g.X_IS;
+  const MachineSilhouette& sil = g.sil;
+  const Eigen::Isometry3d& X_IB = g.X_IB;
   LidarPoint pt;
   pt.t = static_cast<float>(beam.t);
   const double az = beam.azimuth + params_.sigma_angle * std_normal(rng_);
@@ -183,8 +187,9 @@ LidarPoint Lidar::cast(const Beam& beam, bool dust, const Eigen::Isometry3d& X_I
     n = Eigen::Vector3d(-h->grad_I.x(), -h->grad_I.y(), 1.0).normalized();
     label = LidarLabel::kGround;
   }
+  std::size_t k = 0;  // g.balls in the order below
   auto consider = [&](const auto& shape, LidarLabel l, double rho) {
-    if (!may_hit(ball_of(shape), o, d, best)) return;
+    if (!may_hit(g.balls[k++], o, d, best)) return;
     if (const std::optional<RayHit> h = intersect(shape, o, d); h && h->t < best) {
       best = h->t;
       n = h->n;
@@ -236,23 +241,32 @@ LidarPoint Lidar::cast(const Beam& beam, bool dust, const Eigen::Isometry3d& X_I
   return pt;
 }
 
-void Lidar::cast_until(double t, const PlantState& state, const Terrain& terrain) {
+void Lidar::cast_until(double t, const PlantState* state, const Terrain* terrain) {
+  const std::vector<Beam>& beams = *beams_;
   const double rel = t - frame_.t0 + 1e-9;
-  if (next_beam_ >= beams_.size() || beams_[next_beam_].t > rel) {
+  if (next_beam_ >= beams.size() || beams[next_beam_].t > rel) {
     return;
   }
-  if (!deliver_) {
-    while (next_beam_ < beams_.size() && beams_[next_beam_].t <= rel) {
+  if (!deliver_ || state == nullptr || terrain == nullptr) {
+    while (next_beam_ < beams.size() && beams[next_beam_].t <= rel) {
       ++next_beam_;
     }
     return;
   }
-  const Eigen::Isometry3d X_IS = pose_of(state.p_IV_I, state.q_IV) * X_VS_;
-  const MachineSilhouette sil = machine_silhouette(state, machine_);
-  const Eigen::Isometry3d X_IB = dust_box(state, &dust_half_);
-  while (next_beam_ < beams_.size() && beams_[next_beam_].t <= rel) {
+  // Everything that is the same for all the beams of this step, once.
+  StepGeometry g;
+  g.X_IS = pose_of(state->p_IV_I, state->q_IV) * X_VS_;
+  g.sil = machine_silhouette(*state, machine_);
+  g.X_IB = dust_box(*state, &dust_half_);
+  std::size_t k = 0;
+  g.balls[k++] = ball_of(g.sil.blade);
+  g.balls[k++] = ball_of(g.sil.pile_face);
+  g.balls[k++] = ball_of(g.sil.pile_top);
+  for (const Capsule& c : g.sil.masts) g.balls[k++] = ball_of(c);
+  for (const Capsule& c : g.sil.arms) g.balls[k++] = ball_of(c);
+  while (next_beam_ < beams.size() && beams[next_beam_].t <= rel) {
     LidarPoint& p = frame_.points[next_beam_];
-    p = cast(beams_[next_beam_], dust_[next_beam_] != 0, X_IS, sil, X_IB, terrain, state.t);
+    p = this->cast(beams[next_beam_], dust_[next_beam_] != 0, g, *terrain, state->t);
     if (p.label != LidarLabel::kNone) {
       ++frame_.returns;
     }
@@ -260,30 +274,36 @@ void Lidar::cast_until(double t, const PlantState& state, const Terrain& terrain
   }
 }
 
-bool Lidar::step(const PlantState& state, const Terrain& terrain, LidarFrame& out) {
+bool Lidar::advance(double t, const PlantState* state, const Terrain* terrain, LidarFrame* out) {
   for (;;) {
     if (!in_frame_) {
-      if (!clock_.due(state.t)) {
+      if (!clock_.due(t)) {
         return false;
       }
       begin_frame(clock_.last_instant(), state);
       in_frame_ = true;
     }
-    cast_until(state.t, state, terrain);
-    if (next_beam_ < beams_.size()) {
+    cast_until(t, state, terrain);
+    if (next_beam_ < beams_->size()) {
       return false;
     }
     in_frame_ = false;
     if (deliver_) {
-      std::swap(out, frame_);
+      if (out != nullptr) std::swap(*out, frame_);
       return true;
     }
   }
 }
 
+bool Lidar::step(const PlantState& state, const Terrain& terrain, LidarFrame& out) {
+  return advance(state.t, &state, &terrain, &out);
+}
+
+bool Lidar::step_schedule(double t) { return advance(t, nullptr, nullptr, nullptr); }
+
 void Lidar::generate_frame(const PlantState& state, const Terrain& terrain, double t0, LidarFrame& out) {
-  begin_frame(t0, state);
-  cast_until(t0 + params_.pattern.frame_period, state, terrain);
+  begin_frame(t0, &state);
+  cast_until(t0 + params_.pattern.frame_period, &state, &terrain);
   std::swap(out, frame_);
 }
 

@@ -36,6 +36,9 @@ struct ClosedLoopOptions {
   std::optional<std::uint64_t> seed;
   std::optional<double> pass_length;  // [m] overrides the scenario's pass length
   std::optional<double> duration;     // [s] ends the run earlier
+  // Cast the lidar on its own thread while the loop steps (sim::LidarMode::kThreaded): the same
+  // frames in the same steps as on the stepping thread (kInline), so the run is the same.
+  bool lidar_thread = true;
   // A candump log (can::CandumpWriter, interface "can0") of every CAN frame on the bus: the
   // simulator's sensor frames as control's intake takes them and control's valve frames as the
   // plant takes them, stamped on the wire clock (epoch_ns + t). Empty: none.

@@ -113,6 +113,20 @@ class Plant {
   const Terrain& terrain() const { return terrain_; }
   Terrain& terrain_mut() { return terrain_; }
   const Terrain& initial_terrain() const { return initial_terrain_; }
+  // The nodes whose surface step() may have changed since the last call (cutting, leak, spill:
+  // the strip behind the edge), as one inclusive box of node indices; empty (lo > hi) when none.
+  // Changes through terrain_mut() are not tracked. A terrain copy that takes these boxes after
+  // every step stays equal to terrain() (the threaded lidar's snapshot, sim::Runner).
+  struct NodeBox {
+    NodeIndex lo{0, 0};
+    NodeIndex hi{-1, -1};
+    bool empty() const { return hi.ix < lo.ix || hi.iy < lo.iy; }
+  };
+  NodeBox take_changed_nodes() {
+    const NodeBox b = changed_;
+    changed_ = NodeBox{};
+    return b;
+  }
   const MachineParams& machine() const { return machine_; }
   const Scenario& scenario() const { return scenario_; }
 
@@ -155,6 +169,7 @@ class Plant {
   double command_ = 0.0;
   std::size_t valve_script_index_ = 0;
   int soil_counter_ = 0;
+  NodeBox changed_;  // union of the node boxes interact_soil() touched since take_changed_nodes()
   Eigen::Vector3d v_prev_I_ = Eigen::Vector3d::Zero();
   bool first_step_ = true;
 };

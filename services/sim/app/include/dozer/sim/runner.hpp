@@ -15,7 +15,7 @@
 // Each step(): operator script → plant (1 ms substeps) → sensors → sink callbacks, in this
 // order: decoded samples (on_imu, ..., on_gnss), then their encoded forms (on_can_frame,
 // on_nmea: BusEncoder, bus_encoder.hpp) when RunnerOptions::encode, then on_lidar_frame
-// (LidarMode::kInline), then the valve driver's LIFT_VALVE_STATUS (on_can_frame, when due and
+// (LidarMode::kInline, kThreaded), then the valve driver's LIFT_VALVE_STATUS (on_can_frame, when due and
 // encode), then on_operator when the operator changes the command. Callbacks run inside step() on
 // the caller's thread, except on_lidar_frame in LidarMode::kWorker (the runner's lidar thread).
 //
@@ -88,7 +88,10 @@ class SimSink {
 };
 
 enum class LidarMode : std::uint8_t {
-  kInline,  // cast in step() (deterministic: the in-process mode)
+  kInline,  // cast in step() (deterministic: the single-threaded reference)
+  kThreaded,  // cast on the runner's lidar thread while the caller goes on, from a snapshot of
+              // the terrain kept equal to the plant's step by step: the kInline frames, delivered
+              // in the same step() on the caller's thread (deterministic: the in-process mode)
   kWorker,  // cast on the runner's lidar thread from the states step() hands it; the terrain it
             // sees is refreshed around the blade once per frame (dozer-sim's real-time mode)
   kOff,     // no lidar
@@ -200,6 +203,7 @@ class Runner {
 
  private:
   class LidarWorker;
+  class LidarThread;
   void emit(const sensors::SensorOutputs& out);
   void encode_valve_status();
   void update_operator();
@@ -213,6 +217,7 @@ class Runner {
   std::unique_ptr<sensors::SensorSuite> suite_;
   sensors::SensorOutputs outputs_;
   std::unique_ptr<LidarWorker> lidar_worker_;
+  std::unique_ptr<LidarThread> lidar_thread_;
   std::unique_ptr<TruthLog> truth_;
   can::SafetyRxChecker valve_checker_;
   RunnerCounters counters_;

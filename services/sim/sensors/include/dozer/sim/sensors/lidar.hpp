@@ -74,6 +74,14 @@ struct LidarParams {
   std::vector<Outage> outages;   // frames starting inside are not delivered
 };
 
+namespace detail {
+// A ball that holds a shape, to skip the exact intersection of beams that miss it (lidar.cpp).
+struct CullBall {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();  // [m] centre in I
+  double r2 = 0.0;                              // [m²] squared radius
+};
+}  // namespace detail
+
 class Lidar {
  public:
   // Throws std::invalid_argument on an invalid pattern or ranges. X_VS = machine.mounts.lidar.
@@ -87,17 +95,31 @@ class Lidar {
   // it into `out` and returns true (at most one frame per call; a later call catches up).
   bool step(const PlantState& state, const Terrain& terrain, LidarFrame& out);
 
+  // What step() would return at plant time t, without casting (no state, terrain or random
+  // draw): a second Lidar with the same params advanced this way tells the stepping thread in
+  // which step the casting one completes a frame (sim::Runner's threaded lidar).
+  bool step_schedule(double t);
+
   // A whole frame at one frozen state (tests, benchmarks): no motion within the frame.
   void generate_frame(const PlantState& state, const Terrain& terrain, double t0, LidarFrame& out);
 
   const Eigen::Isometry3d& X_VS() const { return X_VS_; }
-  std::size_t points_per_frame() const { return beams_.size(); }
+  std::size_t points_per_frame() const { return beams_->size(); }
 
  private:
-  void begin_frame(double t0, const PlantState& state);
-  void cast_until(double t, const PlantState& state, const Terrain& terrain);
-  LidarPoint cast(const Beam& beam, bool dust, const Eigen::Isometry3d& X_IS, const MachineSilhouette& sil,
-                  const Eigen::Isometry3d& X_IDust, const Terrain& terrain, double t);
+  // Where the beams of one step start, and what they may hit besides the terrain.
+  using Ball = detail::CullBall;
+  struct StepGeometry {
+    Eigen::Isometry3d X_IS;
+    MachineSilhouette sil;
+    Eigen::Isometry3d X_IB;  // dust box
+    Ball balls[7];           // bounding balls: blade, pile face, pile top, masts, arms
+  };
+  // state / terrain null: advance the schedule only.
+  bool advance(double t, const PlantState* state, const Terrain* terrain, LidarFrame* out);
+  void begin_frame(double t0, const PlantState* state);
+  void cast_until(double t, const PlantState* state, const Terrain* terrain);
+  LidarPoint cast(const Beam& beam, bool dust, const StepGeometry& g, const Terrain& terrain, double t);
   Eigen::Isometry3d dust_box(const PlantState& state, Eigen::Vector3d* half_extent) const;
 
   LidarParams params_;
@@ -106,7 +128,7 @@ class Lidar {
   Eigen::Isometry3d X_VS_;
   RateClock clock_;
   std::vector<std::vector<Beam>> patterns_;  // one per interlace phase
-  std::vector<Beam> beams_;                  // current frame's pattern
+  const std::vector<Beam>* beams_ = nullptr; // current frame's pattern (one of patterns_)
   std::vector<std::uint8_t> dust_;           // per beam: return dust this frame
   std::vector<std::size_t> candidates_;      // scratch for the dust draw
   Eigen::Vector3d dust_half_ = Eigen::Vector3d::Zero();
