@@ -221,7 +221,6 @@ struct Terrain::GridRay {
   int sx, sy;       // step direction of the walk along x, y (±1)
   double oz, dz;    // z = oz + dz·t [m]
   double idz;       // 1/dz (unused when dz = 0)
-  double t_end;     // [m] the range or the grid's edge, whichever comes first
 };
 
 namespace {
@@ -317,22 +316,6 @@ bool Terrain::cast_in_cell(
   const double z01 = surface_[i00 + nxs];
   const double z11 = surface_[i00 + nxs + 1];
   const double z_max = std::max(std::max(z00, z10), std::max(z01, z11)) + kBoundSlack;
-  // The cell's own stretch of the ray, from its edges rather than from the (ta, tb) the walk
-  // clipped with the tile and block bounds: the hit is then a function of the ray and these four
-  // heights only, the same whatever state the bounds are in (a copy of the terrain whose bounds
-  // were refreshed at other times casts bit for bit the same).
-  ta = 0.0;
-  tb = r.t_end;
-  if (r.ux != 0.0) {
-    const double t0 = (ix - r.px0) * r.iux, t1 = (ix + 1 - r.px0) * r.iux;
-    ta = std::max(ta, std::min(t0, t1));
-    tb = std::min(tb, std::max(t0, t1));
-  }
-  if (r.uy != 0.0) {
-    const double t0 = (iy - r.py0) * r.iuy, t1 = (iy + 1 - r.py0) * r.iuy;
-    ta = std::max(ta, std::min(t0, t1));
-    tb = std::min(tb, std::max(t0, t1));
-  }
   if (!clip_below(r.oz, r.dz, r.idz, z_max, ta, tb)) return false;
   // Cell coordinates (u, v) ∈ [0, 1]² at ta; the patch is h = z00 + a·u + b·v + c·u·v, and along
   // the ray u = u0 + ux·s, v = v0 + uy·s (s = t − ta), so the gap z_ray − h = A·s² + B·s + C.
@@ -393,7 +376,6 @@ std::optional<Terrain::SurfaceHit> Terrain::cast_ray(const Eigen::Vector3d& orig
   double t_end = max_range;
   if (r.ux != 0.0) t_end = std::min(t_end, ((r.ux > 0.0 ? nx_ - 1 : 0) - r.px0) * r.iux);
   if (r.uy != 0.0) t_end = std::min(t_end, ((r.uy > 0.0 ? ny_ - 1 : 0) - r.py0) * r.iuy);
-  r.t_end = t_end;
   double t_begin = 0.0;
   if (!clip_below(r.oz, r.dz, r.idz, global_max_ + kBoundSlack, t_begin, t_end)) {
     return std::nullopt;

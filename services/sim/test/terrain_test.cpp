@@ -277,8 +277,10 @@ TEST(Terrain, RayCastAgreesWithBruteForceAfterCutting) {
 }
 
 // The hit is a function of the ray and the heights alone, not of the state of the max-pyramid
-// bounds: a terrain with stale bounds, the same refreshed, and a copy that reached the same heights
-// through set_node (the threaded lidar's snapshot) cast bit for bit the same distances.
+// bounds (a bound only skips squares the ray passes above; each cell clips the ray with its own
+// heights, which are never above a bound): a terrain with stale bounds, the same refreshed, and a
+// copy that reached the same heights through set_node (the threaded lidar's snapshot, sim::Runner)
+// cast bit for bit the same distances.
 TEST(Terrain, RayCastDoesNotDependOnTheBoundsState) {
   Terrain stale = rough_terrain();
   Terrain copy = stale;  // takes the cut through set_node, then refreshes

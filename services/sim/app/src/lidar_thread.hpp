@@ -7,8 +7,10 @@
 // surface heights of the nodes the step may have changed (Plant::take_changed_nodes: the strip
 // behind the blade), in a ring of preallocated slots; the thread applies them to its snapshot
 // before it casts that step's beams, so every beam sees the heights of its own step exactly, as
-// inline. Terrain::cast_ray depends on the heights only, not on the state of the max-pyramid
-// bounds, so the snapshot may refresh its bounds whenever it likes. A second Lidar on the stepping
+// inline. Terrain::cast_ray's hit depends on the heights only, not on the state of the max-pyramid
+// bounds (they only skip squares the ray passes above; the crossing is clipped by the cell's own
+// heights; terrain_test RayCastDoesNotDependOnTheBoundsState), so the snapshot may refresh its
+// bounds when it likes. A second Lidar on the stepping
 // thread advances the schedule alone (Lidar::step_schedule) and says in which step a frame
 // completes; that step waits for the thread (join before use) and hands the frame to the sink on
 // the stepping thread. No allocation per step once the slots are sized (the changed box of one
