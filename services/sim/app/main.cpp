@@ -570,7 +570,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   app.add_option("--lidar-thread", args.lidar_thread,
-                 "in-process: cast the lidar on its own thread (off: on the stepping thread; the run is the same)")
+                 "in-process: cast the lidar on its own thread (off: on the stepping thread; the "
+                 "run is the same)")
       ->check(CLI::IsMember({"on", "off"}))
       ->capture_default_str();
   app.add_option("--pass-length", args.pass_length, "override the scenario's pass length [m]")

@@ -3,8 +3,9 @@
 // Reports `realtime_factor` = simulated seconds per CPU second of the benchmark thread (the plant
 // alone; issue 17 asks ≥ 100× of the simulator with its lidar, so the plant is a small part of
 // that budget) and `goal_ratio` = realtime_factor / 100. The runner cases (lidar off / inline /
-// threaded, bench_runner.cpp) and the closed loop give wall and CPU factors of the whole process. This file owns main(); other bench_sim cases
-// (the lidar, added from services/sim/sensors with target_sources) only register BENCHMARKs.
+// threaded, bench_runner.cpp) and the closed loop give wall and CPU factors of the whole
+// process. This file owns main(); other bench_sim cases (the lidar, added from
+// services/sim/sensors with target_sources) only register BENCHMARKs.
 #include "dozer/sim/dig_driver.hpp"
 #include "dozer/sim/plant.hpp"
 #include "dozer/sim/sim_config.hpp"

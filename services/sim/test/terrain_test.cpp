@@ -289,7 +289,9 @@ TEST(Terrain, RayCastDoesNotDependOnTheBoundsState) {
       const Eigen::Vector2d q = stale.position({ix, iy});
       if (std::abs(q.y()) < 1.2) stale.cut_to({ix, iy}, stale.surface_at({ix, iy}) - 0.1, 1.25);
       const NodeIndex n{ix, iy};
-      if (stale.surface_at(n) != copy.surface_at(n)) copy.set_node(n, stale.surface_at(n), copy.frozen_at(n));
+      if (stale.surface_at(n) != copy.surface_at(n)) {
+        copy.set_node(n, stale.surface_at(n), copy.frozen_at(n));
+      }
     }
   }
   Terrain fresh = stale;

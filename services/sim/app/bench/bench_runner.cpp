@@ -29,8 +29,8 @@ double process_cpu_s() {
 
 void BM_RunnerGentle(benchmark::State& state, LidarMode mode) {
   const std::string root = DOZER_SOURCE_DIR;
-  dozer::sim::RunnerInputs in = dozer::sim::load_runner_inputs(root + "/config/scenarios/gentle.yaml",
-                                                               root + "/config/machine/dh13k.yaml");
+  dozer::sim::RunnerInputs in = dozer::sim::load_runner_inputs(
+      root + "/config/scenarios/gentle.yaml", root + "/config/machine/dh13k.yaml");
   in.scenario.scenario.driver.initial_beta = 0.0;
   dozer::sim::RunnerOptions o;
   o.lidar = mode;
@@ -55,7 +55,8 @@ void BM_RunnerGentle(benchmark::State& state, LidarMode mode) {
     wall += std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
     simulated += r.time();
     frames += r.lidar_frames();
-    state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
+    state.SetIterationTime(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count());
   }
   state.counters["realtime_factor"] = simulated / wall;
   state.counters["goal_ratio"] = simulated / wall / 100.0;
@@ -63,10 +64,16 @@ void BM_RunnerGentle(benchmark::State& state, LidarMode mode) {
   state.counters["lidar_frames_per_sim_s"] = static_cast<double>(frames) / simulated;
 }
 BENCHMARK_CAPTURE(BM_RunnerGentle, lidar_off, LidarMode::kOff)
-    ->Unit(benchmark::kMillisecond)->UseManualTime()->MinTime(2.0);
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_RunnerGentle, lidar_inline, LidarMode::kInline)
-    ->Unit(benchmark::kMillisecond)->UseManualTime()->MinTime(2.0);
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->MinTime(2.0);
 BENCHMARK_CAPTURE(BM_RunnerGentle, lidar_threaded, LidarMode::kThreaded)
-    ->Unit(benchmark::kMillisecond)->UseManualTime()->MinTime(2.0);
+    ->Unit(benchmark::kMillisecond)
+    ->UseManualTime()
+    ->MinTime(2.0);
 
 }  // namespace

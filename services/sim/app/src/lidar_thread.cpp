@@ -4,10 +4,13 @@
 
 namespace dozer::sim {
 
-Runner::LidarThread::LidarThread(const sensors::LidarParams& params, const MachineParams& machine,
-                                 std::uint64_t seed, const Plant& plant)
+Runner::LidarThread::LidarThread(const sensors::LidarParams& params,
+                                 const MachineParams& machine,
+                                 std::uint64_t seed,
+                                 const Plant& plant)
     : schedule_(params, machine, sensors::make_rng(seed, 0)),
-      lidar_(params, machine,
+      lidar_(params,
+             machine,
              sensors::make_rng(seed, static_cast<std::uint64_t>(sensors::Stream::kLidar))),
       terrain_(plant.terrain()),
       slots_(kSlots) {
@@ -28,7 +31,9 @@ Runner::LidarThread::~LidarThread() {
   thread_.join();
 }
 
-bool Runner::LidarThread::push(const PlantState& s, const Plant::NodeBox& box, const Terrain& terrain) {
+bool Runner::LidarThread::push(const PlantState& s,
+                               const Plant::NodeBox& box,
+                               const Terrain& terrain) {
   const std::uint64_t k = pushed_.load(std::memory_order_relaxed);
   for (std::uint64_t d = done_.load(std::memory_order_acquire); k - d >= kSlots;
        d = done_.load(std::memory_order_acquire)) {
@@ -40,7 +45,8 @@ bool Runner::LidarThread::push(const PlantState& s, const Plant::NodeBox& box, c
   slot.z.clear();
   if (!box.empty()) {
     for (int iy = box.lo.iy; iy <= box.hi.iy; ++iy) {
-      for (int ix = box.lo.ix; ix <= box.hi.ix; ++ix) slot.z.push_back(terrain.surface_at({ix, iy}));
+      for (int ix = box.lo.ix; ix <= box.hi.ix; ++ix)
+        slot.z.push_back(terrain.surface_at({ix, iy}));
     }
   }
   pushed_.store(k + 1, std::memory_order_release);
@@ -63,7 +69,8 @@ void Runner::LidarThread::apply(const Slot& slot) {
   for (int iy = slot.box.lo.iy; iy <= slot.box.hi.iy; ++iy) {
     for (int ix = slot.box.lo.ix; ix <= slot.box.hi.ix; ++ix, ++i) {
       const NodeIndex n{ix, iy};
-      if (slot.z[i] != terrain_.surface_at(n)) terrain_.set_node(n, slot.z[i], terrain_.frozen_at(n));
+      if (slot.z[i] != terrain_.surface_at(n))
+        terrain_.set_node(n, slot.z[i], terrain_.frozen_at(n));
     }
   }
 }

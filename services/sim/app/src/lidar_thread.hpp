@@ -31,7 +31,9 @@ namespace dozer::sim {
 
 class Runner::LidarThread {
  public:
-  LidarThread(const sensors::LidarParams& params, const MachineParams& machine, std::uint64_t seed,
+  LidarThread(const sensors::LidarParams& params,
+              const MachineParams& machine,
+              std::uint64_t seed,
               const Plant& plant);
   ~LidarThread();  // stops and joins the thread
   LidarThread(const LidarThread&) = delete;

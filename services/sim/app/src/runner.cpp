@@ -117,7 +117,8 @@ Runner::Runner(const RunnerInputs& inputs, const RunnerOptions& options, SimSink
   }
   if (options_.lidar == LidarMode::kThreaded && inputs.sensors.lidar_enabled) {
     plant_->take_changed_nodes();  // the snapshot starts as a copy of the terrain now
-    lidar_thread_ = std::make_unique<LidarThread>(inputs.sensors.lidar, inputs.machine, seed_, *plant_);
+    lidar_thread_ =
+        std::make_unique<LidarThread>(inputs.sensors.lidar, inputs.machine, seed_, *plant_);
   }
 }
 

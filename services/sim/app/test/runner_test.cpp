@@ -413,8 +413,8 @@ TEST(Runner, ThreadedLidarGivesTheInlineFramesInTheSameStepsWhileTheBladeCuts) {
       const auto& p = a.points[k];
       const auto& q = b.points[k];
       // Bit patterns: NaN coordinates (no return) compare equal too.
-      if (std::memcmp(p.p_s.data(), q.p_s.data(), sizeof(float) * 3) != 0 || p.intensity != q.intensity ||
-          p.t != q.t || p.label != q.label) {
+      if (std::memcmp(p.p_s.data(), q.p_s.data(), sizeof(float) * 3) != 0 ||
+          p.intensity != q.intensity || p.t != q.t || p.label != q.label) {
         ++differing;
       }
     }

@@ -2,7 +2,8 @@
 // dig as BM_PlantGentle plus one 2590-point YVT-35LX frame ray-cast every 50 ms (20 Hz) on the
 // terrain the blade is cutting, all on one thread. `realtime_factor` = simulated seconds per CPU
 // second, `goal_ratio` = realtime_factor / 100 (issue 17: the simulator with the lidar >= 100x;
-// BM_RunnerGentle/lidar_threaded casts on a second thread). Linked into bench_sim, whose main() is in bench/bench_plant.cpp.
+// BM_RunnerGentle/lidar_threaded casts on a second thread). Linked into bench_sim, whose main()
+// is in bench/bench_plant.cpp.
 #include <benchmark/benchmark.h>
 
 #include <memory>

@@ -15,9 +15,10 @@
 // Each step(): operator script → plant (1 ms substeps) → sensors → sink callbacks, in this
 // order: decoded samples (on_imu, ..., on_gnss), then their encoded forms (on_can_frame,
 // on_nmea: BusEncoder, bus_encoder.hpp) when RunnerOptions::encode, then on_lidar_frame
-// (LidarMode::kInline, kThreaded), then the valve driver's LIFT_VALVE_STATUS (on_can_frame, when due and
-// encode), then on_operator when the operator changes the command. Callbacks run inside step() on
-// the caller's thread, except on_lidar_frame in LidarMode::kWorker (the runner's lidar thread).
+// (LidarMode::kInline, kThreaded), then the valve driver's LIFT_VALVE_STATUS (on_can_frame, when
+// due and encode), then on_operator when the operator changes the command. Callbacks run inside
+// step() on the caller's thread, except on_lidar_frame in LidarMode::kWorker (the runner's lidar
+// thread; kThreaded casts there too but delivers on the caller's thread).
 //
 // Frames and units: DESIGN §4 (V body at the IMU, I worksite ENU, SI). Time inside the runner
 // is plant time t [s] from 0; interface stamps (CAN Frame::stamp_ns, NMEA UTC time of day) are
