@@ -46,6 +46,9 @@ struct ClosedLoopOptions {
   std::vector<std::string> control_set;
   std::vector<std::string> mapping_set;
   std::vector<std::string> scenario_set;
+  // Cast the lidar on its own thread while the loop steps (sim::LidarMode::kThreaded): the same
+  // frames in the same steps as on the stepping thread (kInline), so the run is the same.
+  bool lidar_thread = true;
   // A candump log (can::CandumpWriter, interface "can0") of every CAN frame on the bus: the
   // simulator's sensor frames as control's intake takes them and control's valve frames as the
   // plant takes them, stamped on the wire clock (epoch_ns + t). Empty: none.
