@@ -24,6 +24,88 @@ double janosi_hanamoto_slip(double force, double f_max, double track_length, dou
   return -k / track_length * std::log(1.0 - force / f_max);
 }
 
+TrackSupport track_support(const double* x, const double* z, int n, double sinkage,
+                           double sinkage_max) {
+  // In units of one spring's stiffness: compression p_k = z_k + sinkage − (a + b·x_k), spring
+  // force f(p) = p on (0, p_max], p_max + K·(p − p_max) beyond, weight W = n·sinkage acting at
+  // x = 0 (so on level ground the line is the ground itself).
+  constexpr double kStiff = 100.0;
+  const double p_max = sinkage_max;
+  const double nn = static_cast<double>(n);
+  const double W = nn * sinkage;
+  auto compression = [&](double a, double b, int k) { return z[k] + sinkage - (a + b * x[k]); };
+  auto energy = [&](double a, double b) {
+    double e = W * a;
+    for (int k = 0; k < n; ++k) {
+      const double p = compression(a, b, k);
+      if (p <= 0.0) continue;
+      e += p <= p_max ? 0.5 * p * p
+                      : 0.5 * p_max * p_max + p_max * (p - p_max) +
+                            0.5 * kStiff * (p - p_max) * (p - p_max);
+    }
+    return e;
+  };
+  // Every spring linear and in contact: Σp = W and Σx·p = 0, i.e. n·a + Σx·b = Σz and
+  // Σx·a + Σx²·b = Σxz + sinkage·Σx (least squares when the samples are centred on x = 0).
+  double sx = 0.0, sz = 0.0, sxx = 0.0, sxz = 0.0;
+  for (int k = 0; k < n; ++k) {
+    sx += x[k];
+    sz += z[k];
+    sxx += x[k] * x[k];
+    sxz += x[k] * z[k];
+  }
+  const double r1 = sxz + sinkage * sx;
+  const double det0 = nn * sxx - sx * sx;
+  double a = (sz * sxx - sx * r1) / det0;
+  double b = (nn * r1 - sx * sz) / det0;
+  bool linear_contact = true;
+  for (int k = 0; k < n && linear_contact; ++k) {
+    const double p = compression(a, b, k);
+    linear_contact = p > 0.0 && p <= p_max;
+  }
+  if (!linear_contact) {
+    // Newton on the convex, piecewise-quadratic energy, steps capped and backtracked.
+    for (int it = 0; it < 100; ++it) {
+      double g0 = W, g1 = 0.0, h00 = 0.0, h01 = 0.0, h11 = 0.0;
+      for (int k = 0; k < n; ++k) {
+        const double p = compression(a, b, k);
+        if (p <= 0.0) continue;
+        const double f = p <= p_max ? p : p_max + kStiff * (p - p_max);
+        const double df = p <= p_max ? 1.0 : kStiff;
+        g0 -= f;
+        g1 -= x[k] * f;
+        h00 += df;
+        h01 += df * x[k];
+        h11 += df * x[k] * x[k];
+      }
+      // A little damping keeps the step defined with fewer than two contacts (no contact: the
+      // line drops; one contact: it turns about it).
+      const double mu = 1e-3;
+      h00 += mu;
+      h11 += mu;
+      const double det = h00 * h11 - h01 * h01;
+      double da = -(g0 * h11 - h01 * g1) / det;
+      double db = -(h00 * g1 - h01 * g0) / det;
+      const double cap = std::max(std::abs(da) / 0.2, std::abs(db) / 0.2);
+      if (cap > 1.0) {
+        da /= cap;
+        db /= cap;
+      }
+      const double e0 = energy(a, b);
+      double t = 1.0;
+      while (t > 1e-6 && energy(a + t * da, b + t * db) > e0 + 0.25 * t * (g0 * da + g1 * db)) {
+        t *= 0.5;
+      }
+      a += t * da;
+      b += t * db;
+      if (std::abs(t * da) < 1e-10 && std::abs(t * db) < 1e-10) break;
+    }
+  }
+  TrackSupport out{a, b, 0};
+  for (int k = 0; k < n; ++k) out.contacts += compression(a, b, k) > 0.0 ? 1 : 0;
+  return out;
+}
+
 double slip_ratio(double v_ground, double v_track) {
   const double av = std::abs(v_ground);
   const double at = std::abs(v_track);

@@ -52,46 +52,6 @@ class SmoothNoise {
   std::vector<double> v_;
 };
 
-double profile_height(const TerrainSpec& t, double x) {
-  double z = t.z0;
-  double xs = t.profile_start;
-  double g = 0.0;
-  if (x > xs) {
-    for (const auto& seg : t.segments) {
-      g = seg.gradient;
-      const double run = std::min(x - xs, seg.length);
-      z += g * run;
-      xs += seg.length;
-      if (x <= xs) return z;
-    }
-    z += g * (x - xs);  // the last gradient continues
-  }
-  return z;
-}
-
-double bumps_height(const TerrainSpec& t, double x) {
-  double z = 0.0;
-  for (const auto& b : t.bumps) {
-    const double u = (x - b.x) / b.length;
-    if (std::abs(u) < 0.5) z += b.height * 0.5 * (1.0 + std::cos(2.0 * 3.141592653589793 * u));
-  }
-  return z;
-}
-
-double frozen_depth_at(const TerrainSpec& t, double x) {
-  const auto& f = t.frozen_depth;
-  if (f.empty()) return 1.0;
-  if (x <= f.front().x) return f.front().depth;
-  for (std::size_t i = 1; i < f.size(); ++i) {
-    if (x <= f[i].x) {
-      const double span = f[i].x - f[i - 1].x;
-      const double a = span > 0.0 ? (x - f[i - 1].x) / span : 1.0;
-      return f[i - 1].depth + a * (f[i].depth - f[i - 1].depth);
-    }
-  }
-  return f.back().depth;
-}
-
 Terrain build_terrain(const Scenario& s, std::uint64_t seed) {
   const TerrainSpec& t = s.terrain;
   const int nx = static_cast<int>(std::lround((t.x_max - t.x_min) / t.cell_size)) + 1;
@@ -100,7 +60,7 @@ Terrain build_terrain(const Scenario& s, std::uint64_t seed) {
   const SmoothNoise noise(t, seed);
   for (int ix = 0; ix < nx; ++ix) {
     const double x = t.x_min + ix * t.cell_size;
-    const double z_smooth = profile_height(t, x) + bumps_height(t, x);
+    const double z_smooth = profile_height(t, x);
     const double z_frozen = z_smooth - frozen_depth_at(t, x);
     for (int iy = 0; iy < ny; ++iy) {
       const double y = t.y_min + iy * t.cell_size;
@@ -205,8 +165,10 @@ void Plant::update_tracks(double dt) {
   const Eigen::Matrix3d R_IV = state_.q_IV.toRotationMatrix();
   const double cos_slope = std::max(0.0, R_IV(2, 2));
   const double L = tp.length_on_ground;
+  // The soil's hardness where the tracks are scales its cohesion (soil_zones).
+  const double cohesion = soil.cohesion * soil_hardness_at(scenario_.soil_zones, x_);
   const double f_max_track =
-      traction_limit(tp.width * L, soil.cohesion, 0.5 * W * cos_slope, soil.friction_angle);
+      traction_limit(tp.width * L, cohesion, 0.5 * W * cos_slope, soil.friction_angle);
   state_.traction_limit = 2.0 * f_max_track;
 
   state_.force_rolling = soil.rolling_resistance * W * cos_slope;
@@ -289,25 +251,26 @@ void Plant::update_body(double dt, bool initialise) {
   // Terrain under the tracks.
   const double c = std::cos(yaw_);
   const double s = std::sin(yaw_);
-  const int n = tp.samples_per_track;
+  const int n = std::min(tp.samples_per_track, kMaxTrackSamples);
   double z_track[2];
   double g_track[2];
+  std::array<double, kMaxTrackSamples> xs{};
+  std::array<double, kMaxTrackSamples> zs{};
   for (int i = 0; i < 2; ++i) {
     const double yl = (i == 0 ? 0.5 : -0.5) * tp.gauge;
-    double sx = 0.0, sz = 0.0, sxx = 0.0, sxz = 0.0;
     for (int k = 0; k < n; ++k) {
       const double xl = (static_cast<double>(k) / (n - 1) - 0.5) * tp.length_on_ground;
       const double px = x_ + c * xl - s * yl;
       const double py = y_ + s * xl + c * yl;
-      const double z = terrain_.surface_height(px, py);
-      sx += xl;
-      sz += z;
-      sxx += xl * xl;
-      sxz += xl * z;
+      xs[static_cast<std::size_t>(k)] = xl;
+      zs[static_cast<std::size_t>(k)] = terrain_.surface_height(px, py);
     }
-    const double nn = static_cast<double>(n);
-    g_track[i] = (nn * sxz - sx * sz) / (nn * sxx - sx * sx);
-    z_track[i] = (sz - g_track[i] * sx) / nn;  // height at the contact centre
+    // Each track rests on the ground it can press on (unilateral soil springs, stiff beyond
+    // track_sinkage_max): least squares on ordinary ground, tipping over a ledge's lip.
+    const TrackSupport sup = track_support(xs.data(), zs.data(), n, scenario_.soil.track_sinkage,
+                                           scenario_.soil.track_sinkage_max);
+    g_track[i] = sup.slope;
+    z_track[i] = sup.height;  // height at the contact centre
   }
   const double pitch_t = -std::atan(0.5 * (g_track[0] + g_track[1]));  // > 0 nose down
   const double roll_t = std::atan((z_track[0] - z_track[1]) / tp.gauge);
@@ -517,7 +480,10 @@ void Plant::interact_soil() {
   // Resistances (positive against forward motion).
   const double d = state_.cut_depth;
   const double rho = soil.bank_density;
-  state_.force_cut = bp.width * (soil.cutting_resistance * d + rho * kG * soil.n_gamma * d * d);
+  // The soil's hardness at the edge scales the specific cutting resistance, not the weight term.
+  state_.soil_hardness = soil_hardness_at(scenario_.soil_zones, pe.x());
+  const double k_c = soil.cutting_resistance * state_.soil_hardness;
+  state_.force_cut = bp.width * (k_c * d + rho * kG * soil.n_gamma * d * d);
   state_.force_pile = soil.pile_friction * (rho / soil.swell) * state_.pile_volume * kG;
   state_.force_frozen = state_.frozen_contact ? soil.frozen_contact * machine_.weight() : 0.0;
 }

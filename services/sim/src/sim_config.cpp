@@ -38,6 +38,12 @@ void read(const Node& n, SoilParams& s) {
   n.get("steer_rate_ref", s.steer_rate_ref, positive());
   n.get("frozen_contact", s.frozen_contact, non_negative());
   n.get("frozen_release", s.frozen_release, positive());
+  n.get("track_sinkage", s.track_sinkage, Range{0.001, 0.5});
+  n.get("track_sinkage_max", s.track_sinkage_max, Range{0.001, 1.0});
+}
+void read(const Node& n, SoilZone& z) {
+  n.require("x", z.x);
+  n.require("hardness", z.hardness, Range{0.1, 10});
 }
 void read(const Node& n, TerrainSpec::Segment& s) {
   n.require("length", s.length, non_negative());
@@ -52,6 +58,18 @@ void read(const Node& n, TerrainSpec::FrozenPoint& f) {
   n.require("x", f.x);
   n.require("depth", f.depth, non_negative());
 }
+void read(const Node& n, TerrainSpec::Wave& w) {
+  n.require("x_start", w.x_start);
+  n.require("x_end", w.x_end);
+  n.require("wavelength", w.wavelength, Range{0.5, 100});
+  n.require("amplitude", w.amplitude, Range{0, 0.5});
+  n.get("phase", w.phase, Range{-7, 7});
+}
+void read(const Node& n, TerrainSpec::Ledge& l) {
+  n.require("x", l.x);
+  n.require("height", l.height, Range{-1, 1});
+  n.get("width", l.width, Range{0.01, 10});
+}
 void read(const Node& n, TerrainSpec& t) {
   n.get("x_min", t.x_min);
   n.get("x_max", t.x_max);
@@ -63,6 +81,8 @@ void read(const Node& n, TerrainSpec& t) {
   n.get("segments", t.segments);
   n.get("bumps", t.bumps);
   n.get("frozen_depth", t.frozen_depth);
+  n.get("waves", t.waves);
+  n.get("ledges", t.ledges);
   n.get("roughness", t.roughness, non_negative());
   n.get("roughness_length", t.roughness_length, positive());
 }
@@ -109,6 +129,7 @@ void read(const Node& n, ScenarioFile& f) {
   n.get("pass_length", s.pass_length, positive());
   n.get("sensors", f.sensors);
   n.get("objects", s.objects);
+  n.get("soil_zones", s.soil_zones);
 }
 
 ScenarioFile load_scenario(const std::filesystem::path& file) {

@@ -13,6 +13,54 @@ namespace {
 using machine::require;
 void positive(const std::string& f, double v) { machine::require_positive(f, v); }
 void non_negative(const std::string& f, double v) { machine::require_non_negative(f, v); }
+std::string at(const char* list, std::size_t i, const char* key) {
+  return std::string(list) + "[" + std::to_string(i) + "]." + key;
+}
+
+void validate_features(const TerrainSpec& t) {
+  for (std::size_t i = 0; i < t.frozen_depth.size(); ++i) {
+    if (i > 0) {
+      require(t.frozen_depth[i].x >= t.frozen_depth[i - 1].x, at("terrain.frozen_depth", i, "x"),
+              t.frozen_depth[i].x, ">= the x of the point before (points in increasing x)");
+    }
+  }
+  constexpr double kTwoPi = 6.283185307179586;
+  for (std::size_t i = 0; i < t.waves.size(); ++i) {
+    const TerrainSpec::Wave& w = t.waves[i];
+    require(std::isfinite(w.x_start), at("terrain.waves", i, "x_start"), w.x_start, "finite");
+    require(w.wavelength >= 0.5 && w.wavelength <= 100.0, at("terrain.waves", i, "wavelength"),
+            w.wavelength, "in [0.5, 100] m");
+    require(w.amplitude >= 0.0 && w.amplitude <= 0.5, at("terrain.waves", i, "amplitude"),
+            w.amplitude, "in [0, 0.5] m");
+    require(std::isfinite(w.x_end) && w.x_end - w.x_start >= 0.5 * w.wavelength,
+            at("terrain.waves", i, "x_end"), w.x_end,
+            ">= x_start + wavelength/2 (room for the quarter-wavelength taper at each end)");
+    require(kTwoPi * w.amplitude / w.wavelength < 1.0, at("terrain.waves", i, "amplitude"),
+            w.amplitude, "< wavelength/(2π) (steepest slope 2π·A/λ below 1, like a gradient)");
+    require(std::isfinite(w.phase), at("terrain.waves", i, "phase"), w.phase, "finite");
+  }
+  for (std::size_t i = 0; i < t.ledges.size(); ++i) {
+    const TerrainSpec::Ledge& l = t.ledges[i];
+    require(std::isfinite(l.x), at("terrain.ledges", i, "x"), l.x, "finite");
+    require(std::abs(l.height) <= 1.0, at("terrain.ledges", i, "height"), l.height,
+            "in [-1, 1] m");
+    require(l.width >= t.cell_size && l.width <= 10.0, at("terrain.ledges", i, "width"), l.width,
+            "in [terrain.cell_size, 10] m (the grid must resolve the step)");
+  }
+}
+
+void validate_soil_zones(const std::vector<SoilZone>& zones) {
+  for (std::size_t i = 0; i < zones.size(); ++i) {
+    const SoilZone& z = zones[i];
+    require(std::isfinite(z.x), at("soil_zones", i, "x"), z.x, "finite");
+    if (i > 0) {
+      require(z.x > zones[i - 1].x, at("soil_zones", i, "x"), z.x,
+              "> the x of the zone point before (points in strictly increasing x)");
+    }
+    require(z.hardness >= 0.1 && z.hardness <= 10.0, at("soil_zones", i, "hardness"), z.hardness,
+            "in [0.1, 10] (factor on the soil: section)");
+  }
+}
 
 }  // namespace
 
@@ -29,6 +77,7 @@ void validate(const Scenario& s) {
   }
   for (const auto& b : t.bumps) positive("terrain.bumps[].length", b.length);
   for (const auto& f : t.frozen_depth) non_negative("terrain.frozen_depth[].depth", f.depth);
+  validate_features(t);
   non_negative("terrain.roughness", t.roughness);
   positive("terrain.roughness_length", t.roughness_length);
   const SoilParams& so = s.soil;
@@ -48,6 +97,9 @@ void validate(const Scenario& s) {
   positive("soil.steer_rate_ref", so.steer_rate_ref);
   non_negative("soil.frozen_contact", so.frozen_contact);
   positive("soil.frozen_release", so.frozen_release);
+  positive("soil.track_sinkage", so.track_sinkage);
+  require(so.track_sinkage_max > so.track_sinkage, "soil.track_sinkage_max",
+          so.track_sinkage_max, "> soil.track_sinkage");
   const OperatorScript& d = s.driver;
   require(std::isfinite(d.speed) && std::abs(d.speed) <= 3.0, "driver.speed", d.speed,
           "in [-3, 3] m/s");
@@ -61,6 +113,7 @@ void validate(const Scenario& s) {
   for (const auto& v : d.open_loop_valve) {
     require(v.u >= -1.0 && v.u <= 1.0, "driver.open_loop_valve[].u", v.u, "in [-1, 1]");
   }
+  validate_soil_zones(s.soil_zones);
   positive("duration", s.duration);
   positive("pass_length", s.pass_length);
   for (const SceneObject& o : s.objects) {

@@ -7,7 +7,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
 #include <string>
+#include <vector>
 
 namespace dozer::sim {
 namespace {
@@ -23,7 +27,7 @@ TEST(SimConfig, MachineFileMatchesTheDesignValues) {
   EXPECT_DOUBLE_EQ(m.linkage.r_PE.x(), 2.95);
 }
 
-TEST(SimConfig, AllScenariosLoad) {
+TEST(SimConfig, TheOriginalScenariosLoad) {
   for (const char* name : {"flat", "gentle", "undulating", "uphill"}) {
     const ScenarioFile f = load_scenario(kRoot + "/config/scenarios/" + name + ".yaml");
     EXPECT_EQ(f.scenario.name, name);
@@ -38,6 +42,93 @@ TEST(SimConfig, AllScenariosLoad) {
   EXPECT_DOUBLE_EQ(u.scenario.driver.speed, 0.35);
 }
 
+// Every scenario file shipped under config/scenarios (classes/ included).
+std::vector<std::filesystem::path> shipped_scenarios() {
+  std::vector<std::filesystem::path> out;
+  for (const auto& e :
+       std::filesystem::recursive_directory_iterator(kRoot + "/config/scenarios")) {
+    if (e.is_regular_file() && e.path().extension() == ".yaml") out.push_back(e.path());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+TEST(SimConfig, EveryShippedScenarioFileLoadsAndValidates) {
+  const auto files = shipped_scenarios();
+  ASSERT_GE(files.size(), 6u + 12u) << "the six originals and the twelve class scenarios";
+  const MachineParams m = load_machine(kRoot + "/config/machine/dh13k.yaml");
+  for (const auto& file : files) {
+    SCOPED_TRACE(file.string());
+    ScenarioFile f;
+    ASSERT_NO_THROW(f = load_scenario(file));
+    EXPECT_EQ(f.scenario.name, file.stem().string()) << "file name = scenario name";
+    EXPECT_EQ(f.machine, "config/machine/dh13k.yaml");
+    EXPECT_TRUE(f.sensors.node.IsDefined());
+    EXPECT_NO_THROW(Plant(m, f.scenario, f.scenario.seed)) << "builds";
+  }
+}
+
+TEST(SimConfig, ClassScenariosExpressTheirClass) {
+  const std::string dir = kRoot + "/config/scenarios/classes/";
+  auto load = [&](const char* name) { return load_scenario(dir + name + ".yaml").scenario; };
+  const Scenario p3 = load("periodic_3m");
+  ASSERT_EQ(p3.terrain.waves.size(), 1u);
+  EXPECT_DOUBLE_EQ(p3.terrain.waves[0].wavelength, 3.0);
+  EXPECT_DOUBLE_EQ(p3.terrain.waves[0].amplitude, 0.12);
+  const Scenario p8 = load("periodic_8m");
+  EXPECT_DOUBLE_EQ(p8.terrain.waves.at(0).wavelength, 8.0);
+  EXPECT_DOUBLE_EQ(p8.terrain.waves.at(0).amplitude, 0.10);
+  EXPECT_DOUBLE_EQ(load("ledge_down").terrain.ledges.at(0).height, -0.25);
+  EXPECT_DOUBLE_EQ(load("ledge_up").terrain.ledges.at(0).height, 0.25);
+  const Scenario up = load("grade_up_8pct");
+  const Scenario down = load("grade_down_8pct");
+  EXPECT_NEAR(profile_height(up.terrain, 30.0) - profile_height(up.terrain, 20.0), 0.8, 1e-9);
+  EXPECT_NEAR(profile_height(down.terrain, 30.0) - profile_height(down.terrain, 20.0), -0.8, 1e-9);
+  const Scenario hard = load("soil_hardening");
+  EXPECT_DOUBLE_EQ(soil_hardness_at(hard.soil_zones, 10.0), 1.0);
+  EXPECT_DOUBLE_EQ(soil_hardness_at(hard.soil_zones, 25.0), 2.0);
+  const Scenario frozen = load("frozen_rising");
+  EXPECT_DOUBLE_EQ(frozen_depth_at(frozen.terrain, 10.0), 0.40);
+  EXPECT_DOUBLE_EQ(frozen_depth_at(frozen.terrain, 25.0), 0.05);
+  EXPECT_DOUBLE_EQ(load("speed_slow").driver.speed, 0.25);
+  EXPECT_DOUBLE_EQ(load("speed_fast").driver.speed, 0.70);
+  EXPECT_EQ(load("steering_heavy").driver.steering.size(), 4u);
+  const ScenarioFile g = load_scenario(dir + "gnss_float.yaml");
+  const YAML::Node episodes = g.sensors.node["gnss"]["episodes"];
+  ASSERT_EQ(episodes.size(), 3u);
+  EXPECT_EQ(episodes[1]["quality"].as<std::string>(), "float");
+  EXPECT_DOUBLE_EQ(episodes[2]["t_begin"].as<double>() - episodes[1]["t_begin"].as<double>(), 10.0);
+}
+
+TEST(Scenarios, EveryClassPassStaysOnTheTerrain) {
+  // The operator's script with the blade raised clear (no soil work): the pass ends by its
+  // distance within the duration, and the machine and both blade ends stay inside the grid with
+  // a margin (steering included), so the lidar and the path always have ground ahead.
+  const MachineParams m = load_machine(kRoot + "/config/machine/dh13k.yaml");
+  for (const auto& file : shipped_scenarios()) {
+    if (file.parent_path().filename() != "classes") continue;
+    SCOPED_TRACE(file.string());
+    ScenarioFile f = load_scenario(file);
+    f.scenario.driver.initial_beta = 0.3;
+    Plant p(m, f.scenario, f.scenario.seed);
+    const Eigen::AlignedBox2d box = p.terrain().bounds();
+    double worst_margin = 1e9;
+    while (!p.finished()) {
+      p.step(0.05);
+      const PlantState& s = p.state();
+      const Eigen::Vector3d left = s.q_IE.toRotationMatrix().col(1);
+      for (double u : {-0.5 * m.blade.width, 0.5 * m.blade.width}) {
+        const Eigen::Vector2d e = (s.p_IE_I + u * left).head<2>();
+        worst_margin = std::min({worst_margin, e.x() - box.min().x(), box.max().x() - e.x(),
+                                 e.y() - box.min().y(), box.max().y() - e.y()});
+      }
+    }
+    EXPECT_GE(p.state().distance, f.scenario.pass_length) << "ends by distance, not by duration";
+    EXPECT_GT(worst_margin, 2.0) << "blade ends at least 2 m inside the terrain";
+    EXPECT_GE(box.max().x() - p.state().p_IE_I.x(), 8.0) << "d_L of ground beyond the last edge";
+  }
+}
+
 TEST(SimConfig, UnknownKeysAndBadValuesAreErrors) {
   EXPECT_THROW(load_scenario_string("name: x\nsoil: {swel: 1.2}\n"), dozer::config::Error);
   EXPECT_THROW(load_scenario_string("name: x\nsoil: {swell: 3.0}\n"), dozer::config::Error);
@@ -45,6 +136,23 @@ TEST(SimConfig, UnknownKeysAndBadValuesAreErrors) {
   // The sensors section is passed through untouched, whatever it holds.
   const ScenarioFile f = load_scenario_string("name: x\nsensors: {imu: {rate: 200}}\n");
   EXPECT_EQ(f.sensors.node["imu"]["rate"].as<int>(), 200);
+  // The feature keys: unknown keys inside them and out-of-range values name the key.
+  EXPECT_THROW(load_scenario_string("name: x\nterrain: {waves: [{x_start: 0, x_end: 9, wavelength: 3, amp: 0.1}]}\n"),
+               dozer::config::Error);
+  EXPECT_THROW(load_scenario_string("name: x\nterrain: {ledges: [{x: 5, height: 0.25, width: 20}]}\n"),
+               dozer::config::Error);
+  EXPECT_THROW(load_scenario_string("name: x\nsoil_zones: [{x: 5}]\n"), dozer::config::Error);
+  try {
+    load_scenario_string("name: x\nterrain: {waves: [{x_start: 0, x_end: 1, wavelength: 4, amplitude: 0.1}]}\n");
+    ADD_FAILURE() << "a wave shorter than half its wavelength loaded";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("terrain.waves[0].x_end"), std::string::npos) << e.what();
+  }
+  const ScenarioFile ok = load_scenario_string(
+      "name: x\nterrain: {waves: [{x_start: 2, x_end: 20, wavelength: 3, amplitude: 0.12}],\n"
+      "  ledges: [{x: 10, height: -0.25}]}\nsoil_zones: [{x: 10, hardness: 1}, {x: 12, hardness: 2}]\n");
+  EXPECT_DOUBLE_EQ(ok.scenario.terrain.ledges.at(0).width, 0.15) << "default width";
+  EXPECT_EQ(ok.scenario.soil_zones.size(), 2u);
 }
 
 TEST(Scenarios, UndulatingFrozenLayerStopsADeepCut) {

@@ -20,6 +20,26 @@ double janosi_hanamoto_slip(double force, double f_max, double track_length, dou
 // Slip ratio of eq. 15 from track ground speed v and sprocket surface speed r_w·ω_w.
 double slip_ratio(double v_ground, double v_track);
 
+// --- Body on the ground ---------------------------------------------------------------------
+// The line z = height + slope·x on which one track rests, from ground heights z[k] sampled at
+// x[k] along the track (x = 0 under the track's share of the weight, at its contact centre) [m].
+// Each sample is a soil spring that only pushes (unilateral contact); all springs together
+// sink `sinkage` under the weight, and a spring compressed beyond `sinkage_max` becomes 100×
+// stiffer (the ground gives no more: a ledge's lip, a stone). The line minimises the springs'
+// energy plus the weight's potential, so the forces balance the weight and its moment about
+// x = 0. While every sample is in contact and within sinkage_max this is exactly the
+// least-squares line through the samples; off a ledge or a crest the track rests on what
+// carries it, and tips when the weight passes the lip. n in [2, kMaxTrackSamples]; the x
+// need not be symmetric. No allocation.
+struct TrackSupport {
+  double height = 0.0;  // the line at x = 0 [m]
+  double slope = 0.0;   // dz/dx [-]
+  int contacts = 0;     // samples pressing on the ground [-]
+};
+inline constexpr int kMaxTrackSamples = 50;
+TrackSupport track_support(const double* x, const double* z, int n, double sinkage,
+                           double sinkage_max);
+
 // --- HST (eq. 12) ------------------------------------------------------------------------
 // k_12 = i_G·eps_m·V_g,m·eta_m,hm / (d_t·pi) [m²]: eq. 12 reads F = k_12·Δp_m.
 double eq12_gain(const HstParams& hst, double wheel_radius);

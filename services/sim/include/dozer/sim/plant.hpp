@@ -46,6 +46,7 @@ struct PlantState {
   bool valve_timed_out = true;            // no command within the timeout
   bool frozen_contact = false;            // edge wedged on the frozen layer (cylinder stalled)
   double cut_depth = 0.0;                 // mean depth of the edge below the surface [m]
+  double soil_hardness = 1.0;             // hardness factor of the soil at the edge (soil_zones)
   // Soil.
   double pile_volume = 0.0;               // loose m³ in front of the blade
   double pile_height = 0.0;               // height of the pile's triangular section [m]

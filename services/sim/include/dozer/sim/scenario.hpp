@@ -28,6 +28,19 @@ struct SoilParams {
   double steer_rate_ref = 0.05;   // yaw rate at which the turning moment is 76 % developed [rad/s]
   double frozen_contact = 0.5;    // extra resistance with the edge wedged on frozen ground [W_v]
   double frozen_release = 0.01;   // edge clearance that frees a wedged edge [m]
+  double track_sinkage = 0.04;    // static sinkage of a track under half the machine's weight
+                                  // (soil compliance of the body-on-ground model) [m]
+  double track_sinkage_max = 0.10;  // deepest a track sinks into a point of ground, e.g. a
+                                    // ledge's lip carrying the machine; stiff beyond [m]
+};
+
+// Soil that gets harder (or softer) along the pass: a hardness factor, piecewise linear in I x
+// between the points and constant beyond the ends (1 everywhere when there are none). It scales
+// the soil's strength: the specific cutting resistance k_c at the edge and the cohesion c under
+// the tracks (docs/simulator.md §3).
+struct SoilZone {
+  double x = 0.0;                 // [m] along I x
+  double hardness = 1.0;          // factor on the soil: section's k_c and c [-]
 };
 
 // Piecewise terrain along x (the pass direction). Across y the terrain is level.
@@ -56,6 +69,26 @@ struct TerrainSpec {
     double depth = 0.3;           // soil thickness above the frozen layer [m]
   };
   std::vector<FrozenPoint> frozen_depth;  // piecewise linear in x, constant beyond the ends
+  // Periodic ground: A·e(x)·sin(2π(x − x_start)/λ + phase) on [x_start, x_end], where the
+  // envelope e rises from 0 to 1 over the first quarter wavelength and falls back over the last
+  // (raised cosine): the surface stays C¹ at both ends.
+  struct Wave {
+    double x_start = 0.0;         // [m]
+    double x_end = 0.0;           // [m], x_end − x_start >= wavelength / 2
+    double wavelength = 5.0;      // λ [m]
+    double amplitude = 0.0;       // A [m], >= 0
+    double phase = 0.0;           // [rad] at x_start
+  };
+  std::vector<Wave> waves;
+  // A step of `height` (> 0 up, < 0 down along +x) over [x − width/2, x + width/2], shaped as a
+  // half raised cosine (steepest slope π·height/(2·width) at x); the ground stays at the new
+  // level after it. The frozen layer steps with the surface.
+  struct Ledge {
+    double x = 0.0;               // centre of the step [m]
+    double height = 0.0;          // [m]
+    double width = 0.15;          // [m]
+  };
+  std::vector<Ledge> ledges;
   double roughness = 0.0;         // std-dev of seeded smooth surface noise [m]
   double roughness_length = 0.5;  // correlation length of that noise [m]
 };
@@ -113,9 +146,18 @@ struct Scenario {
   double duration = 90.0;                   // [s]
   double pass_length = 35.0;                // the pass ends when this distance is travelled [m]
   std::vector<SceneObject> objects;         // seen by the lidar only
+  std::vector<SoilZone> soil_zones;         // hardness along the pass (empty: 1)
 };
 
 // Throws std::invalid_argument naming the offending field and value.
 void validate(const Scenario& s);
+
+// The scenario's smooth surface height at I x [m]: z0, gradient segments, bumps, waves and
+// ledges (no roughness). Level across y.
+double profile_height(const TerrainSpec& t, double x);
+// Soil thickness above the frozen layer at I x [m] (frozen_depth; 1 m when there is none).
+double frozen_depth_at(const TerrainSpec& t, double x);
+// Hardness factor at I x [-] (soil_zones; 1 when there are none).
+double soil_hardness_at(const std::vector<SoilZone>& zones, double x);
 
 }  // namespace dozer::sim
