@@ -257,6 +257,48 @@ TEST(PlantOnALedge, UpClimbsNoseUpWithoutSinkingIntoTheFace) {
   EXPECT_GT(p.state().distance, 19.9) << "drives onto the upper level";
 }
 
+TEST(PlantOnALedge, AFixedDigCutsThroughTheFaceAndFillsTheDropConservingSoil) {
+  // A fixed dig 6 cm below the higher of the initial surface at the edge and 0.5 m ahead of it
+  // (DigDriver's law with a look-ahead for a step up: held at the ground under the edge it would
+  // push into the 0.29 m face and stall the machine for good — which the plant does, as a dozer
+  // would; looking ahead down, it would dig into the upper level). Up, the edge still lags the
+  // step through the valve and cuts into the face, deeper for a moment; down, it follows the
+  // lower ground and the pile leaks into the drop. No soil is created or lost, and the pass goes
+  // on past the ledge.
+  const MachineParams m = dense_tracks();
+  for (double height : {0.25, -0.25}) {
+    SCOPED_TRACE(height);
+    Scenario sc = ledge_scenario(height);
+    sc.driver.initial_beta = 0.0;
+    sc.pass_length = 16.0;
+    Plant p(m, sc, 2);
+    const double v0 = p.total_bank_volume();
+    double depth_max = 0.0;
+    double force_max = 0.0;
+    while (!p.finished()) {
+      const PlantState& s = p.state();
+      const Terrain& t0 = p.initial_terrain();
+      const double z_ref = std::max(t0.surface_height(s.p_IE_I.x(), s.p_IE_I.y()),
+                                    t0.surface_height(s.p_IE_I.x() + 0.5, s.p_IE_I.y())) -
+                           0.06;
+      p.set_valve_command(std::clamp(3.0 * (z_ref - s.p_IE_I.z()), -1.0, 1.0), s.t);
+      p.step(0.005);
+      depth_max = std::max(depth_max, p.state().cut_depth);
+      force_max = std::max(force_max, p.state().force_cut);
+      ASSERT_TRUE(std::isfinite(p.state().pitch) && std::isfinite(p.state().force_cut));
+    }
+    EXPECT_GE(p.state().distance, 16.0) << "past the ledge within the duration";
+    EXPECT_GT(p.state().p_IE_I.x(), 10.5);
+    EXPECT_NEAR(p.total_bank_volume(), v0, 1e-6 * v0);
+    if (height > 0.0) {
+      EXPECT_GT(depth_max, 0.08) << "the edge met the face";
+    } else {
+      EXPECT_GT(p.state().leaked_loose_volume, 0.1) << "the pile fell into the drop";
+    }
+    EXPECT_GT(force_max, 0.0);
+  }
+}
+
 TEST(SoilHardness, ScalesTheCuttingResistanceAndTheTrackCohesion) {
   // The same fixed 6 cm dig on level ground, soil of hardness 1 and 2.
   MachineParams m;
