@@ -1,7 +1,9 @@
 # steering_heavy: the gentle ground with four steering manoeuvres of ±0.06 m/s track speed
-# difference (+16°, −32°, +24°, −8° of yaw: 80° in all, back to the start heading, at most
-# 1.7 m off the start line). Tests load rejection of the skid-steer moment (the outer track pushes
-# ~12 kN more while it lasts) and the path along a heading that keeps changing.
+# difference (a slip-free machine would turn +16°, −32°, +24°, −8°; track slip under the
+# skid-steer resistance halves that: measured ≈ 40° of yaw changes in all, heading between −6°
+# and +10°, at most 1.2 m off the start line, back to within 1° of the start heading). Tests load
+# rejection of the skid-steer moment (the outer track pushes ~12 kN more while it lasts) and the
+# path along a heading that keeps changing.
 # Class scenario (config/scenarios/classes/, docs/simulator.md "Scenario classes").
 # Keys: services/sim/include/dozer/sim/scenario.hpp (docs/simulator.md explains each model).
 name: steering_heavy
