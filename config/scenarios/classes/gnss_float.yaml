@@ -1,5 +1,5 @@
-# gnss_float: the gentle ground with the GNSS in RTK float for 10 s mid-pass (t = 38–48 s,
-# x ≈ 16–20 m): the position wanders by decimetres (Gauss–Markov, σ 0.30 m horizontal, 0.45 m
+# gnss_float: the gentle ground with the GNSS in RTK float for 10 s mid-pass (t = 38–48 s: V at
+# x ≈ 16–20 m, the edge at 19–23 m): the position wanders by decimetres (Gauss–Markov, σ 0.30 m horizontal, 0.45 m
 # vertical, τ 30 s) and the reported sigmas grow. Tests that the true edge stays within 5 cm of
 # where a fixed solution would put it, or that control leaves AUTO and says so.
 # Class scenario (config/scenarios/classes/, docs/simulator.md "Scenario classes").
