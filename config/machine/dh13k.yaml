@@ -21,7 +21,7 @@ track:
   wheel_radius: 0.33     # [m] est. sprocket pitch radius
   speed_lag: 0.4         # [s] est.
   max_speed: 3.0         # [m/s] est.
-  samples_per_track: 26      # every 0.1 m along the 2.5 m on the ground (a ledge's lip is felt)
+  samples_per_track: 5
   suspension_frequency: 2.5  # [Hz] est.
   suspension_damping: 0.8    # [-] est.
 linkage:

@@ -28,6 +28,7 @@ terrain:
     - {x: 17.0, length: 3.0, height: 0.04}
   frozen_depth:
     - {x: 0.0, depth: 0.4}
+  track_samples: 26       # ground under each track every 0.1 m for the body pose (docs/simulator.md §5)
   roughness: 0.01
   roughness_length: 0.5
 soil:                    # the gentle scenario's soil (loosened soil over frozen ground, paper §V)

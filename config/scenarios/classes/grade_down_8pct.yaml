@@ -25,6 +25,7 @@ terrain:
   bumps: []
   frozen_depth:
     - {x: 0.0, depth: 0.5}
+  track_samples: 26       # ground under each track every 0.1 m for the body pose (docs/simulator.md §5)
   roughness: 0.005
   roughness_length: 0.5
 soil:                    # the gentle scenario's soil (loosened soil over frozen ground, paper §V)

@@ -251,7 +251,9 @@ void Plant::update_body(double dt, bool initialise) {
   // Terrain under the tracks.
   const double c = std::cos(yaw_);
   const double s = std::sin(yaw_);
-  const int n = std::min(tp.samples_per_track, kMaxTrackSamples);
+  const int n = std::min(scenario_.terrain.track_samples > 0 ? scenario_.terrain.track_samples
+                                                             : tp.samples_per_track,
+                         kMaxTrackSamples);
   double z_track[2];
   double g_track[2];
   std::array<double, kMaxTrackSamples> xs{};

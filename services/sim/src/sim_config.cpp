@@ -83,6 +83,7 @@ void read(const Node& n, TerrainSpec& t) {
   n.get("frozen_depth", t.frozen_depth);
   n.get("waves", t.waves);
   n.get("ledges", t.ledges);
+  n.get("track_samples", t.track_samples, Range{0, 50});
   n.get("roughness", t.roughness, non_negative());
   n.get("roughness_length", t.roughness_length, positive());
 }

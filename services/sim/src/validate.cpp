@@ -78,6 +78,8 @@ void validate(const Scenario& s) {
   for (const auto& b : t.bumps) positive("terrain.bumps[].length", b.length);
   for (const auto& f : t.frozen_depth) non_negative("terrain.frozen_depth[].depth", f.depth);
   validate_features(t);
+  require(t.track_samples == 0 || (t.track_samples >= 2 && t.track_samples <= 50),
+          "terrain.track_samples", t.track_samples, "0 (the machine's) or in [2, 50]");
   non_negative("terrain.roughness", t.roughness);
   positive("terrain.roughness_length", t.roughness_length);
   const SoilParams& so = s.soil;

@@ -113,6 +113,9 @@ TEST(FeatureValidation, BadValuesNameTheKeyWithItsIndex) {
   s.terrain.frozen_depth = {{5.0, 0.3}, {2.0, 0.1}};
   EXPECT_NE(error_of(s).find("terrain.frozen_depth[1].x"), std::string::npos) << error_of(s);
   s.terrain.frozen_depth = {};
+  s.terrain.track_samples = 1;
+  EXPECT_NE(error_of(s).find("terrain.track_samples"), std::string::npos) << error_of(s);
+  s.terrain.track_samples = 0;
   s.soil.track_sinkage_max = 0.03;  // below the static sinkage 0.04
   EXPECT_NE(error_of(s).find("soil.track_sinkage_max"), std::string::npos) << error_of(s);
 }
@@ -195,6 +198,7 @@ Scenario ledge_scenario(double height) {
   s.terrain.y_max = 4.0;
   s.terrain.frozen_depth = {{0.0, 0.5}};
   s.terrain.ledges = {{10.0, height, 0.15}};
+  s.terrain.track_samples = 26;  // every 0.1 m, as the class scenarios
   s.driver.speed = 0.45;
   s.driver.start_delay = 0.5;
   s.driver.initial_beta = 0.3;  // blade well up: the body alone meets the ledge
@@ -203,14 +207,8 @@ Scenario ledge_scenario(double height) {
   return s;
 }
 
-MachineParams dense_tracks() {
-  MachineParams m;
-  m.track.samples_per_track = 26;  // as config/machine/dh13k.yaml
-  return m;
-}
-
 TEST(PlantOnALedge, DownTipsWhenTheContactCentrePassesTheLipAndEndsLevelBelow) {
-  const MachineParams m = dense_tracks();
+  const MachineParams m;
   Plant p(m, ledge_scenario(-0.25), 1);
   const double z0 = p.state().p_IV_I.z();
   double pitch_before = 0.0, pitch_max = 0.0;
@@ -231,7 +229,7 @@ TEST(PlantOnALedge, DownTipsWhenTheContactCentrePassesTheLipAndEndsLevelBelow) {
 }
 
 TEST(PlantOnALedge, UpClimbsNoseUpWithoutSinkingIntoTheFace) {
-  const MachineParams m = dense_tracks();
+  const MachineParams m;
   Plant p(m, ledge_scenario(0.25), 1);
   const double z0 = p.state().p_IV_I.z();
   double pitch_min = 0.0;
@@ -265,7 +263,7 @@ TEST(PlantOnALedge, AFixedDigCutsThroughTheFaceAndFillsTheDropConservingSoil) {
   // step through the valve and cuts into the face, deeper for a moment; down, it follows the
   // lower ground and the pile leaks into the drop. No soil is created or lost, and the pass goes
   // on past the ledge.
-  const MachineParams m = dense_tracks();
+  const MachineParams m;
   for (double height : {0.25, -0.25}) {
     SCOPED_TRACE(height);
     Scenario sc = ledge_scenario(height);

@@ -93,6 +93,7 @@ TEST(SimConfig, ClassScenariosExpressTheirClass) {
   EXPECT_DOUBLE_EQ(load("speed_slow").driver.speed, 0.25);
   EXPECT_DOUBLE_EQ(load("speed_fast").driver.speed, 0.70);
   EXPECT_EQ(load("steering_heavy").driver.steering.size(), 4u);
+  EXPECT_EQ(p3.terrain.track_samples, 26) << "class ground is resolved under the tracks";
   const ScenarioFile g = load_scenario(dir + "gnss_float.yaml");
   const YAML::Node episodes = g.sensors.node["gnss"]["episodes"];
   ASSERT_EQ(episodes.size(), 3u);

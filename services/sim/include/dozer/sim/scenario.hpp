@@ -89,6 +89,10 @@ struct TerrainSpec {
     double width = 0.15;          // [m]
   };
   std::vector<Ledge> ledges;
+  // Ground samples under each track for the body pose (0: the machine's samples_per_track).
+  // Ledges and short waves need one every ~0.1 m (26 over 2.5 m); a numerical choice of the
+  // plant, not a property of the machine, so it lives with the terrain that needs it.
+  int track_samples = 0;
   double roughness = 0.0;         // std-dev of seeded smooth surface noise [m]
   double roughness_length = 0.5;  // correlation length of that noise [m]
 };
