@@ -78,6 +78,6 @@ map_check:                    # map tiles into the mirror, nominal paths bounded
     max_s_range: 50.0         # [m] s_end - first knot
     max_abs_s: 100.0          # [m] |first knot|, |s_end|
     max_abs_z: 1000.0         # [m] |z_G(s)| anywhere on the range
-    max_slope: 1.0            # [1] |dz_G/ds| anywhere on the range
-    max_curvature: 5.0        # [1/m] |d2z_G/ds2| anywhere on the range
+    max_slope: 4.0            # [1] |dz_G/ds| anywhere on the range (a 0.25 m ledge over 0.15 m: 2.6)
+    max_curvature: 100.0      # [1/m] |d2z_G/ds2| anywhere on the range (a ledge through 0.2 m knots: tens)
     max_start_distance: 150.0 # [m] start from the machine (once localized)

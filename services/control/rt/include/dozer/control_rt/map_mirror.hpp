@@ -50,8 +50,8 @@ struct PathLimits {
   double max_s_range = 50.0;          // [m] s_end − first knot
   double max_abs_s = 100.0;           // [m] |first knot|, |s_end|
   double max_abs_z = 1000.0;          // [m] |z_G(s)| over the whole range
-  double max_slope = 1.0;             // [1] |dz_G/ds| over the whole range
-  double max_curvature = 5.0;         // [1/m] |d²z_G/ds²| over the whole range
+  double max_slope = 4.0;             // [1] |dz_G/ds| over the whole range (ledges: 2.6)
+  double max_curvature = 100.0;       // [1/m] |d²z_G/ds²| over the whole range
   double max_start_distance = 150.0;  // [m] start (xy) from the machine, once its position is known
 };
 
