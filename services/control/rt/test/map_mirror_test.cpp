@@ -250,13 +250,14 @@ TEST(MapMirror, PathValueBoundsOverTheWholeRange) {
   EXPECT_EQ(reason(with({{0.0, 1.1, 0.0, 0.0, 1e300}}, 10.0)), PathReject::kValues);
   EXPECT_EQ(reason(with({{0.0, kNaN, 0.0, 0.0, 0.0}}, 10.0)), PathReject::kValues);
   EXPECT_EQ(reason(with({{0.0, 1.1, 0.5, 0.0, 0.0}}, 10.0)), PathReject::kNone);
-  EXPECT_EQ(reason(with({{0.0, 1.1, 1.5, 0.0, 0.0}}, 10.0)), PathReject::kValues);  // slope 1.5
+  EXPECT_EQ(reason(with({{0.0, 1.1, 2.6, 0.0, 0.0}}, 10.0)), PathReject::kNone);  // a ledge's face
+  EXPECT_EQ(reason(with({{0.0, 1.1, 4.5, 0.0, 0.0}}, 10.0)), PathReject::kValues);  // slope 4.5
   // 0.003 s³ over [0, 10]: slope 0.009 s², 0.9 at the end — within; 0.03 s³: 9 — beyond.
   EXPECT_EQ(reason(with({{0.0, 1.1, 0.0, 0.0, 0.003}}, 10.0)), PathReject::kNone);
   EXPECT_EQ(reason(with({{0.0, 1.1, 0.0, 0.0, 0.03}}, 10.0)), PathReject::kValues);
-  // The slope's extreme inside a segment: g1 = 0.5, g2 = 0.3, g3 = −0.02 on [0, 10] has
-  // dz/ds = 0.5 + 0.6 s − 0.06 s², 2.0 at s = 5 (ends: 0.5 and 0.5).
-  EXPECT_EQ(reason(with({{0.0, 1.1, 0.5, 0.3, -0.02}}, 10.0)), PathReject::kValues);
+  // The slope's extreme inside a segment: g1 = 0.5, g2 = 1.2, g3 = −0.08 on [0, 10] has
+  // dz/ds = 0.5 + 2.4 s − 0.24 s², 6.5 at s = 5 (ends: 0.5 and 0.5).
+  EXPECT_EQ(reason(with({{0.0, 1.1, 0.5, 1.2, -0.08}}, 10.0)), PathReject::kValues);
   // z's extreme inside: g1 = 0.9, g2 = −0.09 peaks at s = 5 (+2.25 m), ends at 1.1 m: a 3 m
   // bound catches the peak only (3.35 m).
   MapCheckParams low;
@@ -264,7 +265,8 @@ TEST(MapMirror, PathValueBoundsOverTheWholeRange) {
   EXPECT_EQ(reason(with({{0.0, 1.1, 0.9, -0.09, 0.0}}, 10.0)), PathReject::kNone);
   EXPECT_EQ(MapMirror(low).bounds(with({{0.0, 1.1, 0.9, -0.09, 0.0}}, 10.0), kNow).reason,
             PathReject::kValues);
-  EXPECT_EQ(reason(with({{0.0, 1.1, 0.0, 6.0, 0.0}}, 0.05)), PathReject::kValues);  // curvature 12
+  EXPECT_EQ(reason(with({{0.0, 1.1, 0.0, 40.0, 0.0}}, 0.02)), PathReject::kNone);  // curvature 80
+  EXPECT_EQ(reason(with({{0.0, 1.1, 0.0, 60.0, 0.0}}, 0.02)), PathReject::kValues);  // curvature 120
   auto bad_start = path_msg(1.1);
   bad_start.heading(kNaN);
   EXPECT_EQ(reason(bad_start), PathReject::kValues);
