@@ -22,7 +22,8 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   const Body body = body_state();
   const Edge edge = edge_kinematics(in.can, body);                              // 2.
   const TractionOutput& tr = traction_.step(traction_input(in.can, body), dt);  // 3.
-  const ModeInputs mi = mode_inputs(in, n_imu, edge);
+  ModeInputs mi = mode_inputs(in, n_imu, edge);
+  hold_obstacle(mi, in, edge);
   const ModeOutputs* mo = &modes_.step(mi, dt);                                  // 4.
   if (mo->engaged_now) {
     blade_.engage(edge.p_IE_I);
@@ -124,6 +125,37 @@ TractionInput ControlStep::traction_input(const CanValues& can, const Body& b) c
   ti.w_V = b.w_IV_V;
   ti.a_ext = loc_.a_ext();
   return ti;
+}
+
+// 4b. The near obstacle hold: an obstacle reported within obstacle_hold_distance in AUTO stays
+// at its place until AUTO is left or the edge has passed it (distance along the reporting
+// path's heading ≤ 0 is "reached", which the mode logic stops for). Allocation-free.
+void ControlStep::hold_obstacle(ModeInputs& mi, const ControlInputs& in, const Edge& e) {
+  const Mode m = modes_.output().mode;
+  const bool auto_mode = m == Mode::kAutoLoading || m == Mode::kAutoCarrying;
+  const double hold = p_.modes.obstacle_hold_distance;
+  if (!auto_mode || hold <= 0.0) {
+    held_.active = false;
+    return;
+  }
+  if (in.path.obstacle && mi.obstacle_distance <= hold) {
+    const PathView& path = in.path.view;
+    const Eigen::Vector2d dir(std::cos(path.heading), std::sin(path.heading));
+    const Eigen::Vector2d p = path.start_I + dir * in.path.obstacle_s;
+    if (p.allFinite() && dir.allFinite()) {
+      // The nearest one reported is the one held.
+      const bool nearer = !held_.active || (p - e.p_IE_I.head<2>()).dot(dir) <
+                                               (held_.p_I - e.p_IE_I.head<2>()).dot(held_.dir_I);
+      if (nearer) held_ = {true, p, dir};
+    }
+  }
+  if (!held_.active) return;
+  const double d = (held_.p_I - e.p_IE_I.head<2>()).dot(held_.dir_I);
+  if (d < -hold) {  // passed well behind the edge (it was never in the way)
+    held_.active = false;
+    return;
+  }
+  mi.obstacle_distance = std::min(mi.obstacle_distance, std::max(0.0, d));
 }
 
 // 4. What the mode logic judges: the inputs' ages, the path's state, the newest raw sensor

@@ -78,6 +78,7 @@ void read(const config::Node& n, BladeLawParams& p) {
   n.get("zdot_max", p.zdot_max, positive());
   n.get("slope_window", p.slope_window, Range{0.0, 5.0});
   n.get("slope_handover_length", p.slope_handover_length, Range{0.0, 10.0});
+  n.get("slope_noise", p.slope_noise, Range{0.0, 0.05});
 }
 
 void read(const config::Node& n, PositionControlParams& p) {
@@ -105,6 +106,7 @@ void read(const config::Node& n, ModeParams& p) {
   n.get("fault_clear_time", p.fault_clear_time, finite_non_negative);
   n.get("obstacle_stop_distance", p.obstacle_stop_distance, Range{0.0, 50.0});
   n.get("obstacle_max_blind", p.obstacle_max_blind, Range{0.1, 60.0});
+  n.get("obstacle_hold_distance", p.obstacle_hold_distance, Range{0.0, 50.0});
   n.get("operator_timeout", p.operator_timeout, finite_positive);
   n.get("operator_future_tolerance", p.operator_future_tolerance, finite_positive);
   n.get("operator_takeover", p.operator_takeover, finite_positive);

@@ -227,3 +227,49 @@ TEST(ControlStep, TenThousandCyclesAfterStartUpAllocateNothing) {
 
 }  // namespace
 }  // namespace dozer::control
+
+namespace dozer::control {
+namespace {
+
+// The near obstacle hold (ModeParams::obstacle_hold_distance): an obstacle one path reports 5 m
+// ahead, which the next paths no longer report (the lidar lost it close in front of the
+// blade), still stops the machine when the edge comes within obstacle_stop_distance of where
+// it was. Without the hold the machine drove on (obstacle.yaml seed 2 drove through the person).
+double run_until_obstacle_stop(double hold, double* travelled) {
+  Rig rig(31);
+  ControlParams p;
+  p.modes.obstacle_hold_distance = hold;
+  ControlStep step(p);
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));
+  rig.engage = true;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.2)));
+  EXPECT_EQ(step.output().mode, Mode::kAutoLoading);
+  ControlInputs in = rig.next(0.2);
+  const Eigen::Vector2d edge0 = step.output().p_IE_I.head<2>();
+  const Eigen::Vector2d dir(std::cos(in.path.view.heading), std::sin(in.path.view.heading));
+  in.path.obstacle = true;
+  in.path.obstacle_s = (edge0 - in.path.view.start_I).dot(dir) + 5.0;
+  rig.apply(step.step(in));
+  EXPECT_TRUE(step.output().mode == Mode::kAutoLoading || step.output().mode == Mode::kAutoCarrying)
+      << "5 m is beyond the stop distance";
+  for (int k = 0; k < 4000; ++k) {  // 20 s: the paths say "clear" from now on
+    rig.apply(step.step(rig.next(0.2)));
+    *travelled = (step.output().p_IE_I.head<2>() - edge0).dot(dir);
+    if (step.output().mode == Mode::kStandby) return step.output().fault_flags;
+  }
+  return -1.0;
+}
+
+TEST(ControlStep, ANearObstacleIsHeldUntilTheMachineStopsForIt) {
+  double travelled = 0.0;
+  const double flags = run_until_obstacle_stop(6.0, &travelled);
+  ASSERT_GE(flags, 0.0) << "drove on past the obstacle's place (" << travelled << " m)";
+  EXPECT_TRUE(static_cast<std::uint32_t>(flags) & fault::kObstacle);
+  EXPECT_NEAR(travelled, 2.0, 0.05) << "stopped 3 m short of where it was reported";
+  // Without the hold, "clear" is believed and the machine drives past the place.
+  EXPECT_LT(run_until_obstacle_stop(0.0, &travelled), 0.0);
+  EXPECT_GT(travelled, 5.0);
+}
+
+}  // namespace
+}  // namespace dozer::control

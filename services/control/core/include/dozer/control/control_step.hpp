@@ -140,6 +140,7 @@ class ControlStep {
   Edge edge_kinematics(const CanValues& can, const Body& b);  // beta_hat_
   TractionInput traction_input(const CanValues& can, const Body& b) const;
   ModeInputs mode_inputs(const ControlInputs& in, int n_imu, const Edge& e) const;
+  void hold_obstacle(ModeInputs& mi, const ControlInputs& in, const Edge& e);  // held_
   BladeLawInput blade_input(const ControlInputs& in,
                             const Edge& e,
                             const TractionOutput& tr,
@@ -170,6 +171,12 @@ class ControlStep {
   std::uint64_t imu_samples_ = 0;
   double beta_hat_ = 0.0;     // [rad] filtered lift joint angle (position.beta_filter_gain)
   double beta_hat_t_ = kNever;  // [s] instant of the last sample it took
+  // The near obstacle held in AUTO (ModeParams::obstacle_hold_distance).
+  struct HeldObstacle {
+    bool active = false;
+    Eigen::Vector2d p_I = Eigen::Vector2d::Zero();  // [m] its place on the path in I
+    Eigen::Vector2d dir_I = Eigen::Vector2d::UnitX();  // heading of the path that reported it
+  } held_;
 };
 
 }  // namespace dozer::control

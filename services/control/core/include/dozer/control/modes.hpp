@@ -75,6 +75,13 @@ struct ModeParams {
   // unknown" and leaves AUTO like an obstacle: above a 2 s link cut plus the 1 s fit period and
   // the reliable writer's resend (the matrix's DDS link case keeps AUTO), 2 m at 0.4 m/s.
   double obstacle_max_blind = 5.0;
+  // [m] an obstacle reported this near ahead of the edge in AUTO is held at its place in I
+  // (ControlStep): a later path that no longer reports it does not clear it until AUTO is left
+  // or the edge has passed it. The lidar loses a person close in front of the blade (below its
+  // field of view, or among the blade's own points) a few decimetres inside the stop distance;
+  // without the hold, a path fitted in that window said "clear" and the machine drove through
+  // (obstacle.yaml seed 2). 0: no hold.
+  double obstacle_hold_distance = 6.0;
   // Operator liveness (the HMI re-publishes its command with seq + 1 at ≥ 10 Hz).
   double operator_timeout = 0.5;    // [s] newest accepted command older than this: operator lost
   double operator_future_tolerance = 0.1;  // [s] a command stamped further ahead is rejected
