@@ -73,7 +73,8 @@ class Bus : public sim::SimSink {
 void write_path_row(std::ofstream& f, const mapping::NominalPath& p, double t, double d_L) {
   f << t << ',' << p.seq << ',' << (p.valid ? 1 : 0) << ',' << p.start_I.x() << ',' << p.start_I.y()
     << ',' << p.start_I.z() << ',' << p.heading << ',' << p.confidence << ','
-    << (p.valid ? "" : p.invalid_reason);
+    << (p.valid ? "" : p.invalid_reason) << ',' << p.coverage << ',' << p.interpolated << ','
+    << p.held << ',' << p.s_data_end;
   for (double s = 0.0; s <= d_L + 1e-9; s += 0.5) {
     f << ',';
     if (p.valid && !p.curve.empty()) f << p.curve.evaluate(s).z;
@@ -124,7 +125,8 @@ class RunFiles {
       sep = ",";
     });
     control_ << '\n';
-    paths_ << "t,seq,valid,start_x,start_y,start_z,heading,confidence,invalid_reason";
+    paths_ << "t,seq,valid,start_x,start_y,start_z,heading,confidence,invalid_reason,coverage,"
+              "interpolated,held,s_data_end";
     for (double s = 0.0; s <= d_L + 1e-9; s += 0.5) paths_ << ",z_" << s;
     paths_ << '\n';
   }

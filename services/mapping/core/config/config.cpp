@@ -56,6 +56,9 @@ void read(const config::Node& n, PathParams& c) {
   n.get("outlier_tolerance", c.outlier_tolerance, non_negative());
   n.get("min_coverage", c.min_coverage, Range{0.0, 1.0});
   n.get("max_gap", c.max_gap, non_negative());
+  n.get("min_length", c.min_length, non_negative());
+  n.get("interpolated_weight", c.interpolated_weight, Range{0.0, 1.0});
+  n.get("held_weight", c.held_weight, Range{0.0, 1.0});
   n.get("variance_ref", c.variance_ref, positive());
   n.get("clamp_max_age", c.clamp_max_age, non_negative());
   n.get("clamp_max_heading", c.clamp_max_heading, non_negative());
@@ -63,6 +66,7 @@ void read(const config::Node& n, PathParams& c) {
   n.get("clamp_tolerance", c.clamp_tolerance, positive());
   n.get("max_data_age", c.max_data_age, non_negative());
   n.expect(c.d_L >= 3.0 * c.step && c.d_L / c.step <= 256.0, "d_L", "must span 3..256 steps");
+  n.expect(c.min_length <= c.d_L, "min_length", "must be <= d_L");
 }
 void read(const config::Node& n, PoseParams& c) {
   n.get("max_position_sigma", c.max_position_sigma, Range{1e-6, 10.0});

@@ -32,7 +32,10 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map,
 
   std::optional<spline::Sample> start = previous_at(t, p0, heading);
   Profile profile = sample_profile(map, t, p0, heading);
+  fill_gaps(profile, t, p0, heading);
   out.outlier_cells = profile.outlier_cells;
+  out.interpolated = profile.interpolated;
+  out.held = profile.held;
   if (start && !agrees_with_map(profile, start->z)) start.reset();
   if (start) {
     out.start_z = start->z;
@@ -41,9 +44,10 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map,
   }
   out.coverage = static_cast<double>(profile.observed) / (profile.points + 1);
   out.mean_variance = profile.observed > 0 ? profile.var_sum / profile.observed : 0.0;
+  out.s_data_end = profile.used > 0 ? profile.s[profile.used - 1] : 0.0;
 
   char why[kReasonSize] = "";
-  check(profile, out.coverage, t - newest_data_t, why);
+  check(profile, t - newest_data_t, why);
   if (why[0] == '\0') fit_curve(profile, start, out.curve, why);
   out.valid = why[0] == '\0';
   out.invalid_reason = why;
@@ -54,8 +58,11 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map,
     out.start_dzds = v.dzds;
   }
   const double vr = p_.variance_ref;
+  const double known = (profile.observed + p_.interpolated_weight * profile.interpolated +
+                        p_.held_weight * profile.held) /
+                       (profile.points + 1);
   out.confidence = out.valid && !obstacle_in_path
-                       ? static_cast<float>(out.coverage * vr / (vr + out.mean_variance))
+                       ? static_cast<float>(known * vr / (vr + out.mean_variance))
                        : 0.0F;
   path_ = std::move(out);
   if (path_.valid) {
@@ -92,22 +99,139 @@ NominalPathFitter::Profile NominalPathFitter::sample_profile(const ElevationMap&
                             static_cast<int>(kMaxPoints) - 1);
   const Eigen::Vector2d dir(std::cos(heading), std::sin(heading));
   const float tm = map.has_time_origin() ? map.map_time(t) : 0.0F;
-  double last_s = 0.0;
   for (int k = 0; k <= pr.points; ++k) {
-    const double sk = k * p_.step;
-    const WindowMean w = window_mean(map, p0, dir, sk, tm);
+    const WindowMean w = window_mean(map, p0, dir, k * p_.step, tm);
     pr.outlier_cells += w.outliers;
     if (!w.enough) continue;
     ++pr.observed;
-    pr.var_sum += w.variance;
-    pr.max_gap = std::max(pr.max_gap, sk - last_s - p_.step);
-    last_s = sk;
-    pr.s[pr.used] = sk;
-    pr.z[pr.used] = w.z;
-    ++pr.used;
+    pr.vk[static_cast<std::size_t>(k)] = w.variance;
+    pr.kind[static_cast<std::size_t>(k)] = Source::kObserved;
+    pr.zk[static_cast<std::size_t>(k)] = w.z;
   }
-  pr.max_gap = std::max(pr.max_gap, pr.points * p_.step - last_s);
   return pr;
+}
+
+namespace {
+
+// Fritsch–Carlson slope at a knot between secants d0 and d1: 0 at an extremum (signs differ),
+// else their harmonic mean, ≤ 2·min(|d0|, |d1|), which keeps the cubic monotone.
+double monotone_slope(double d0, double d1) {
+  if (!(d0 * d1 > 0.0)) return 0.0;
+  return 2.0 / (1.0 / d0 + 1.0 / d1);
+}
+
+}  // namespace
+
+// Unobserved points (docs/mapping.md "Occlusion"), in three passes over the sampled points:
+// 1. a run of unobserved points between two observed ones, at most max_gap long, is filled by
+//    the monotone cubic Hermite between them (end slopes from the neighbouring secants,
+//    Fritsch–Carlson), so it stays between the two known elevations: never a crest or trough the
+//    data do not show;
+// 2. what is still unknown takes the previous valid path's shape where that path covers it (no
+//    older than clamp_max_age, heading within clamp_max_heading), shifted to meet the observed
+//    point next to the run; a run whose shift exceeds clamp_tolerance is not held (the map and
+//    the previous path disagree);
+// 3. the path ends before the first point still unknown after the first known one; a leading
+//    unknown stretch stays (check() bounds it by max_gap).
+void NominalPathFitter::fill_gaps(Profile& pr,
+                                  double t,
+                                  const Eigen::Vector2d& p0,
+                                  double heading) const {
+  const int n = pr.points + 1;
+  const auto at = [](int k) { return static_cast<std::size_t>(k); };
+  const auto known = [&](int k) { return k >= 0 && k < n && pr.kind[at(k)] != Source::kNone; };
+  // 1. Short interior gaps.
+  for (int k = 0; k < n; ++k) {
+    if (known(k)) continue;
+    int b = k;
+    while (b < n && !known(b)) ++b;
+    const int a = k - 1;
+    if (a >= 0 && b < n && (b - a - 1) * p_.step <= p_.max_gap + 1e-9) {
+      const double h = (b - a) * p_.step;
+      const double za = pr.zk[at(a)], zb = pr.zk[at(b)];
+      const double d = (zb - za) / h;
+      const double d0 = known(a - 1) ? (za - pr.zk[at(a - 1)]) / p_.step : d;
+      const double d1 = known(b + 1) ? (pr.zk[at(b + 1)] - zb) / p_.step : d;
+      const double ma = monotone_slope(d0, d), mb = monotone_slope(d, d1);
+      for (int j = a + 1; j < b; ++j) {
+        const double u = (j - a) * p_.step / h;
+        const double u2 = u * u, u3 = u2 * u;
+        pr.zk[at(j)] = (2 * u3 - 3 * u2 + 1) * za + (u3 - 2 * u2 + u) * h * ma +
+                       (-2 * u3 + 3 * u2) * zb + (u3 - u2) * h * mb;
+        pr.kind[at(j)] = Source::kInterpolated;
+        ++pr.interpolated;
+      }
+    }
+    k = b;
+  }
+  // 2. Held from the previous path.
+  const bool can_hold = has_previous_ && t - previous_.t <= p_.clamp_max_age &&
+                        std::fabs(wrap(heading - previous_.heading)) <= p_.clamp_max_heading &&
+                        !previous_.curve.empty();
+  if (can_hold) {
+    const Eigen::Vector2d dprev(std::cos(previous_.heading), std::sin(previous_.heading));
+    const Eigen::Vector2d dir(std::cos(heading), std::sin(heading));
+    const auto s_prev = [&](int k) { return (p0 + k * p_.step * dir - previous_.start_I.head<2>()).dot(dprev); };
+    const auto covered = [&](int k) {
+      const double sp = s_prev(k);
+      return sp >= previous_.curve.s_begin() - 1e-9 && sp <= previous_.curve.s_end() + 1e-9;
+    };
+    for (int k = 0; k < n; ++k) {
+      if (known(k)) continue;
+      int b = k;
+      while (b < n && !known(b)) ++b;
+      // The observed point the run meets: before it, else after it (a leading run).
+      const int ref = k > 0 ? k - 1 : (b < n ? b : -1);
+      if (ref >= 0 && covered(ref)) {
+        const double shift = pr.zk[at(ref)] - previous_.curve.evaluate(s_prev(ref)).z;
+        if (std::fabs(shift) <= p_.clamp_tolerance) {
+          // Contiguous from the reference point: a leading run backwards from b, else forwards.
+          if (k == 0) {
+            for (int j = b - 1; j >= 0 && covered(j); --j) {
+              pr.zk[at(j)] = previous_.curve.evaluate(s_prev(j)).z + shift;
+              pr.kind[at(j)] = Source::kHeld;
+              ++pr.held;
+            }
+          } else {
+            for (int j = k; j < b && covered(j); ++j) {
+              pr.zk[at(j)] = previous_.curve.evaluate(s_prev(j)).z + shift;
+              pr.kind[at(j)] = Source::kHeld;
+              ++pr.held;
+            }
+          }
+        }
+      }
+      k = b;
+    }
+  }
+  // 3. Compact: the leading unknown stretch, then known points up to the first unknown one.
+  int k = 0;
+  while (k < n && !known(k)) ++k;
+  pr.lead = k * p_.step;
+  int observed = 0, interpolated = 0, held = 0;
+  for (; k < n && known(k); ++k) {
+    pr.s[pr.used] = k * p_.step;
+    pr.z[pr.used] = pr.zk[at(k)];
+    ++pr.used;
+    pr.end = k;
+    switch (pr.kind[at(k)]) {
+      case Source::kObserved:
+        ++observed;
+        pr.var_sum += pr.vk[at(k)];
+        break;
+      case Source::kInterpolated: ++interpolated; break;
+      case Source::kHeld: ++held; break;
+      case Source::kNone: break;
+    }
+  }
+  // What ends the path: the unknown run after it (to the next observed point or d_L).
+  int next = k;
+  while (next < n && pr.kind[at(next)] != Source::kObserved) ++next;
+  pr.gap_after = k < n ? (next - k) * p_.step : 0.0;
+  pr.beyond_observed = pr.observed - observed;  // observed points the path does not reach
+  pr.observed = observed;
+  pr.interpolated = interpolated;
+  pr.held = held;
 }
 
 // Mean z and variance of the observed cells of the window centred on p0 + s·dir (N offsets along
@@ -170,10 +294,15 @@ NominalPathFitter::WindowMean NominalPathFitter::window_mean(const ElevationMap&
 
 // The clamp holds only while the previous path agrees with the map at the new start (the first
 // observed point within clamp_blend): otherwise the junction would carry the previous path's
-// error forward, and the start is natural.
+// error forward, and the start is natural. With no observed point there but the start held from
+// the previous path (the blade's own shadow, the pile), the previous path is all that is known.
 bool NominalPathFitter::agrees_with_map(const Profile& pr, double start_z) const {
   const double near = std::max(p_.clamp_blend, p_.step);
-  return pr.used > 0 && pr.s[0] < near - 1e-9 && std::fabs(pr.z[0] - start_z) <= p_.clamp_tolerance;
+  for (int k = 0; k <= pr.points && k * p_.step < near - 1e-9; ++k) {
+    const Source src = pr.kind[static_cast<std::size_t>(k)];
+    if (src == Source::kObserved) return std::fabs(pr.zk[static_cast<std::size_t>(k)] - start_z) <= p_.clamp_tolerance;
+  }
+  return pr.kind[0] == Source::kHeld;
 }
 
 // A clamped start: (0, start_z), then the points from clamp_blend on.
@@ -191,21 +320,33 @@ void NominalPathFitter::clamp_start(Profile& pr, double start_z) const {
 }
 
 // Why the profile cannot make a path (the first reason that applies), or nothing.
-void NominalPathFitter::check(const Profile& pr,
-                              double coverage,
-                              double data_age,
-                              char (&why)[kReasonSize]) const {
+void NominalPathFitter::check(const Profile& pr, double data_age, char (&why)[kReasonSize]) const {
+  const double s_end = pr.end >= 0 ? pr.end * p_.step : 0.0;
+  // The share observed counts within min_length (what the blade uses before the next path);
+  // beyond it interpolated and held points only lower the confidence.
+  int kept = 0, observed = 0;
+  for (int k = 0; k <= pr.end && k * p_.step <= p_.min_length + 1e-9; ++k) {
+    const Source src = pr.kind[static_cast<std::size_t>(k)];
+    kept += src != Source::kNone ? 1 : 0;
+    observed += src == Source::kObserved ? 1 : 0;
+  }
   if (p_.max_data_age > 0.0 && std::isinf(data_age) && data_age > 0.0) {
     std::snprintf(why, sizeof why, "no lidar frame integrated yet");
   } else if (p_.max_data_age > 0.0 && data_age > p_.max_data_age) {
     std::snprintf(why, sizeof why, "newest lidar frame %.1f s old (> %.1f s)", data_age,
                   p_.max_data_age);
-  } else if (coverage < p_.min_coverage) {
-    std::snprintf(why, sizeof why, "%d of %d points ahead observed (< %.0f %%)", pr.observed,
-                  pr.points + 1, 100.0 * p_.min_coverage);
-  } else if (pr.max_gap > p_.max_gap + 1e-9) {
-    std::snprintf(why, sizeof why, "gap of %.1f m without observed cells (> %.1f m)", pr.max_gap,
-                  p_.max_gap);
+  } else if (pr.end < 0) {
+    std::snprintf(why, sizeof why, "0 of %d points ahead observed", pr.points + 1);
+  } else if (pr.lead > p_.max_gap + 1e-9) {
+    std::snprintf(why, sizeof why, "nothing observed within %.1f m of the blade (> %.1f m)",
+                  pr.lead, p_.max_gap);
+  } else if (s_end < p_.min_length - 1e-9) {
+    std::snprintf(why, sizeof why, "known only to %.1f m ahead (< %.1f m): %s %.1f m follows",
+                  s_end, p_.min_length, pr.beyond_observed > 0 ? "a gap of" : "nothing observed in",
+                  pr.gap_after);
+  } else if (observed < p_.min_coverage * kept - 1e-9) {
+    std::snprintf(why, sizeof why, "%d of %d points within %.1f m observed (< %.0f %%)", observed,
+                  kept, p_.min_length, 100.0 * p_.min_coverage);
   } else if (pr.used < 3) {
     std::snprintf(why, sizeof why, "%zu points to fit", pr.used);
   }

@@ -41,6 +41,15 @@ std::string validate(const MappingParams& p) {
     return bad("path.d_L", p.path.d_L, "must be >= 3 steps");
   }
   if (p.path.d_L / p.path.step > 256.0) return bad("path.d_L", p.path.d_L, "more than 256 segments");
+  if (!(p.path.min_length >= 0.0 && p.path.min_length <= p.path.d_L)) {
+    return bad("path.min_length", p.path.min_length, "must be in [0, d_L]");
+  }
+  if (!(p.path.interpolated_weight >= 0.0 && p.path.interpolated_weight <= 1.0)) {
+    return bad("path.interpolated_weight", p.path.interpolated_weight, "must be in [0, 1]");
+  }
+  if (!(p.path.held_weight >= 0.0 && p.path.held_weight <= 1.0)) {
+    return bad("path.held_weight", p.path.held_weight, "must be in [0, 1]");
+  }
   return {};
 }
 

@@ -62,5 +62,29 @@ TEST(MappingConfig, ThePoseGatesBoundsAreFiniteAndInRangeOrAnErrorNamingFileKeyA
   EXPECT_NE(validate(p).find("pose.max_future"), std::string::npos);
 }
 
+TEST(MappingConfig, TheOcclusionKeysAreReadAndBoundedOrAnErrorNamingFileKeyAndValue) {
+  const auto f = config::load_string<File>(
+      "mapping:\n  path: {min_length: 2.5, interpolated_weight: 0.25, held_weight: 0.75, max_gap: 1.5}\n", "t.yaml");
+  EXPECT_DOUBLE_EQ(f.mapping.path.min_length, 2.5);
+  EXPECT_DOUBLE_EQ(f.mapping.path.interpolated_weight, 0.25);
+  EXPECT_DOUBLE_EQ(f.mapping.path.held_weight, 0.75);
+  EXPECT_DOUBLE_EQ(f.mapping.path.max_gap, 1.5);
+  EXPECT_EQ(validate(f.mapping), "");
+  for (const std::string bad : {"min_length: -1", "min_length: 9", "interpolated_weight: 1.5", "held_weight: -0.1"}) {
+    try {
+      config::load_string<File>("mapping:\n  path: {" + bad + "}\n", "t.yaml");
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const config::Error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("t.yaml"), std::string::npos) << what;
+      EXPECT_NE(what.find(bad.substr(0, bad.find(':'))), std::string::npos) << what;
+    }
+  }
+  MappingParams p;
+  p.path.min_length = 20.0;
+  EXPECT_NE(validate(p).find("path.min_length"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace dozer::mapping
+

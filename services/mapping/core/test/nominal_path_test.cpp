@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <numbers>
 #include <utility>
 
 namespace dozer::mapping {
@@ -249,18 +250,44 @@ TEST(NominalPath, MissingCellsGiveInvalidWithAReason) {
   const NominalPath& path = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
   EXPECT_FALSE(path.valid);
   EXPECT_EQ(path.confidence, 0.0F);
-  EXPECT_NE(path.invalid_reason.find("points ahead observed"), std::string::npos) << path.invalid_reason;
+  EXPECT_NE(path.invalid_reason.find("known only to 1.8 m ahead (< 3.0 m)"), std::string::npos) << path.invalid_reason;
+  ElevationMap empty(GridParams{}, ForgetParams{});
+  empty.set_time_origin(0.0);
+  const NominalPath& none = fitter.fit(empty, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  EXPECT_FALSE(none.valid);
+  EXPECT_EQ(none.invalid_reason, "0 of 41 points ahead observed");
+  // Nothing under the blade for 1.4 m (> max_gap) and no previous path: invalid.
+  ElevationMap far(GridParams{}, ForgetParams{});
+  far.set_time_origin(0.0);
+  paint(far, 2.4, 12.0);
+  const NominalPath& lead = fitter.fit(far, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  EXPECT_FALSE(lead.valid);
+  EXPECT_NE(lead.invalid_reason.find("nothing observed within 1.4 m of the blade"), std::string::npos) << lead.invalid_reason;
 }
 
-TEST(NominalPath, AGapIsInvalidAndAnObstacleZeroesConfidence) {
+TEST(NominalPath, ALongGapEndsThePathAndAnObstacleZeroesConfidence) {
   ElevationMap map(GridParams{}, ForgetParams{});
   map.set_time_origin(0.0);
   paint(map, 0.0, 4.0);
-  paint(map, 5.6, 12.0);  // 1.6 m hole
+  paint(map, 5.6, 12.0);  // 1.6 m hole 2.9 m ahead of e: not interpolated (> max_gap 1 m)
   NominalPathFitter fitter(PathParams{});
   const NominalPath& gap = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
-  EXPECT_FALSE(gap.valid);
-  EXPECT_NE(gap.invalid_reason.find("gap"), std::string::npos) << gap.invalid_reason;
+  EXPECT_FALSE(gap.valid) << "the path would end 2.8 m ahead, before min_length";
+  EXPECT_NE(gap.invalid_reason.find("a gap of"), std::string::npos) << gap.invalid_reason;
+  EXPECT_EQ(gap.interpolated, 0);
+  // With min_length 2 m the same map gives a valid path that ends before the hole.
+  PathParams shorter;
+  shorter.min_length = 2.0;
+  NominalPathFitter fitter2(shorter);
+  const NominalPath& cut = fitter2.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(cut.valid) << cut.invalid_reason;
+  EXPECT_EQ(cut.interpolated, 0);
+  EXPECT_EQ(cut.held, 0);
+  EXPECT_LT(cut.s_data_end, 3.0);
+  EXPECT_GT(cut.s_data_end, 2.0);
+  EXPECT_NEAR(cut.curve.s_end(), cut.s_data_end, 1e-9) << "the curve ends at the last known point";
+  // Confidence: the points beyond the end count nothing.
+  EXPECT_LT(cut.confidence, 0.5F);
   paint(map, 3.0, 7.0);
   const NominalPath& blocked = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0, true);
   EXPECT_TRUE(blocked.valid);
@@ -268,6 +295,121 @@ TEST(NominalPath, AGapIsInvalidAndAnObstacleZeroesConfidence) {
   EXPECT_EQ(blocked.confidence, 0.0F);
 }
 
+// A crest at x = 5 m with its shadow: cells of [5.2, 5.8) behind it unobserved (0.6 m, ≤ max_gap).
+// On the single line (N = 1), the gap's points are filled by the monotone cubic between the crest
+// and the next observed point: within the two known elevations, never above the crest.
+double crest(double x) { return 0.1 * std::cos(2.0 * std::numbers::pi * (x - 5.0) / 4.0); }
+
+void paint_fn(ElevationMap& map, double x0, double x1, double (*f)(double)) {
+  const double res = map.resolution();
+  for (double x = x0 + 0.5 * res; x < x1; x += res) {
+    for (double y = -3.0 + 0.5 * res; y < 3.0; y += res) {
+      const CellIndex c = index_of(Position(x, y), res);
+      Cell& cell = map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))];
+      cell = Cell{};
+      ElevationMap::fuse(cell, static_cast<float>(f(center_of(c, res).x())), 1e-4F, 0.0F, map.forget());
+    }
+  }
+}
+
+PathParams single_line() {
+  PathParams pp;
+  pp.neighbours = 1;
+  pp.lateral_half_width = 0.0;
+  pp.outlier_tolerance = 0.0;
+  return pp;
+}
+
+TEST(NominalPath, AShadowGapBehindACrestIsInterpolatedWithoutACrest) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint_fn(map, -2.0, 5.2, crest);
+  paint_fn(map, 5.8, 12.0, crest);
+  NominalPathFitter fitter(single_line());
+  const Eigen::Vector3d e(1.1, 0.1, 0.0);  // points at cell centres x = 1.1 + 0.2 k
+  const NominalPath& p = fitter.fit(map, 0.0, e, 0.0);
+  ASSERT_TRUE(p.valid) << p.invalid_reason;
+  EXPECT_EQ(p.interpolated, 3);  // x = 5.3, 5.5, 5.7
+  EXPECT_NEAR(p.s_data_end, 8.0, 1e-9);
+  // The known neighbours: x = 5.1 (0.0988) and 5.9 (0.0891): the fill is between them (the
+  // natural spline through the observed points alone would follow the trend across).
+  const double za = crest(5.1), zb = crest(5.9);
+  for (double x = 5.15; x < 5.9; x += 0.05) {
+    const double z = p.curve.evaluate(x - 1.1).z;
+    EXPECT_LE(z, za + 2e-4) << x;
+    EXPECT_GE(z, zb - 2e-4) << x;
+  }
+  // The true terrain is within 1 cm there (the chord of a gentle crest).
+  for (double x = 5.3; x < 5.8; x += 0.2) EXPECT_NEAR(p.curve.evaluate(x - 1.1).z, crest(x), 0.01) << x;
+  // Confidence: 38 observed + 0.5 · 3 interpolated of 41, times v_ref / (v_ref + 1e-4).
+  EXPECT_NEAR(p.confidence, (38.0 + 1.5) / 41.0 * 0.0025 / 0.0026, 1e-4);
+}
+
+TEST(NominalPath, FullyObservedGroundIsUnchangedByTheOcclusionHandling) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint_fn(map, -2.0, 12.0, crest);
+  NominalPathFitter fitter(PathParams{});
+  const NominalPath& p = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(p.valid);
+  EXPECT_EQ(p.interpolated, 0);
+  EXPECT_EQ(p.held, 0);
+  EXPECT_DOUBLE_EQ(p.coverage, 1.0);
+  EXPECT_NEAR(p.s_data_end, 8.0, 1e-9);
+  EXPECT_EQ(p.curve.size(), 40U);
+  EXPECT_NEAR(p.confidence, 0.0025 / 0.0026, 1e-4);
+}
+
+TEST(NominalPath, BeyondTheLastObservedPointThePreviousShapeIsHeldWithLowerConfidence) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint_fn(map, -2.0, 12.0, crest);
+  NominalPathFitter fitter(single_line());
+  const NominalPath first = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(first.valid);
+  // 1 s later, 0.4 m on, and the map has nothing beyond x = 4.0 (e.g. a new map after a restart
+  // of the lidar intake whose far cells are not in yet; or behind a crest): the previous path is
+  // held from there to its end (x = 9.1), 5.0 m of shape instead of an invalid path.
+  ElevationMap near(GridParams{}, ForgetParams{});
+  near.set_time_origin(0.0);
+  paint_fn(near, -2.0, 4.0, crest);
+  const NominalPath& held = fitter.fit(near, 1.0, Eigen::Vector3d(1.5, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(held.valid) << held.invalid_reason;
+  EXPECT_EQ(held.held, 26);    // x = 4.1 .. 9.1 (the previous path's end)
+  EXPECT_EQ(held.interpolated, 0);
+  EXPECT_NEAR(held.s_data_end, 7.6, 1e-9);
+  for (double x = 4.5; x <= 9.0; x += 0.5) {
+    EXPECT_NEAR(held.curve.evaluate(x - 1.5).z, first.curve.evaluate(x - 1.1).z, 2e-3) << x;
+  }
+  // 13 observed points (x = 1.5..3.9) + 0.5 · 26 held of 41; the cells, painted at t = 0 with
+  // 1e-4 m², have forgotten for 1 s at q = 1e-4 m²/s: 2e-4 m².
+  EXPECT_NEAR(held.confidence, (13.0 + 13.0) / 41.0 * 0.0025 / 0.0027, 1e-4);
+  EXPECT_LT(held.confidence, first.confidence * 0.7F);
+  // Too old (> clamp_max_age) or turned (> clamp_max_heading): nothing is held.
+  NominalPathFitter late(single_line());
+  ASSERT_TRUE(late.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0).valid);
+  const NominalPath& old = late.fit(near, 4.0, Eigen::Vector3d(1.5, 0.1, 0.0), 0.0);
+  EXPECT_EQ(old.held, 0);
+  EXPECT_FALSE(old.valid) << "known only to 2.4 m";
+  NominalPathFitter turned(single_line());
+  ASSERT_TRUE(turned.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0).valid);
+  EXPECT_EQ(turned.fit(near, 1.0, Eigen::Vector3d(1.5, 0.1, 0.0), 0.4).held, 0);
+}
+
+TEST(NominalPath, AHeldShapeThatDisagreesWithTheMapIsNotHeld) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint_fn(map, -2.0, 12.0, crest);
+  NominalPathFitter fitter(single_line());
+  ASSERT_TRUE(fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0).valid);
+  // The ground before the unobserved part was cut 10 cm: the old shape beyond does not fit it.
+  ElevationMap cut(GridParams{}, ForgetParams{});
+  cut.set_time_origin(0.0);
+  paint_flat(cut, -2.0, 4.0, -0.10F);
+  const NominalPath& p = fitter.fit(cut, 1.0, Eigen::Vector3d(1.5, 0.1, 0.0), 0.0);
+  EXPECT_EQ(p.held, 0);
+  EXPECT_FALSE(p.valid);
+}
 
 TEST(NominalPath, AStaleLidarMakesThePathInvalid) {
   ElevationMap map(GridParams{}, ForgetParams{});

@@ -56,8 +56,11 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     neighbours: 13            # N cells averaged along the motion (2.6 m ≈ the track on the ground)
     lateral_half_width: 0.6   # [m] and across it, ±this (a strip of the blade; 0: one line)
     outlier_tolerance: 0.1    # [m] window cells farther than this from the window median are left out (dust)
-    min_coverage: 0.6         # fraction of points that must be observed
-    max_gap: 1.0              # [m] longest unobserved stretch
+    min_coverage: 0.6         # of the path's points within min_length, this fraction must be observed (docs/mapping.md "Occlusion")
+    max_gap: 1.0              # [m] unobserved runs up to this long are interpolated (monotone cubic); longer: held or the path ends
+    min_length: 3.0           # [m] a path that ends nearer to the blade than this is invalid
+    interpolated_weight: 0.5  # an interpolated point's share in the confidence
+    held_weight: 0.5          # a point held from the previous path: its share in the confidence
     variance_ref: 0.0025      # [m²] confidence scale
     clamp_max_age: 3.0        # [s]
     clamp_max_heading: 0.3    # [rad]

@@ -4,12 +4,19 @@
 // s = √((x_e − x_0)² + (y_e − y_0)²)), points every `step` up to d_L; each is the mean of the
 // observed cells of the window centred on it (without cells beyond outlier_tolerance of the
 // window median): N along the direction of motion, ±
-// lateral_half_width across it (needs ⌈N/2⌉ of the N offsets along to hold an observed cell). A C2 cubic spline passes
-// through them (common/spline): clamped at s = 0 to the previous path's z and dz/ds there when
-// that path is recent and has about the same heading, natural otherwise; natural at the end.
-// Confidence = coverage · v_ref / (v_ref + mean cell variance), 0 with an obstacle in the
-// blade's corridor. valid = false, with a reason, when too few points ahead are observed or
-// the gap between observed points is too long.
+// lateral_half_width across it (needs ⌈N/2⌉ of the N offsets along to hold an observed cell).
+// Points the lidar did not see (behind a crest, under the pile, beyond its reach) are handled
+// explicitly (docs/mapping.md "Occlusion"): a run of at most max_gap between two known points is
+// filled by a monotone cubic between them (never a crest or trough the data do not show); a
+// longer or open-ended run takes the previous valid path's shape where it covers it (recent, about
+// the same heading, level-matched to the adjacent observed point: "held"); what is left ends the
+// path before it. A C2 cubic spline passes through the points (common/spline): clamped at s = 0
+// to the previous path's z and dz/ds there when that path is recent and has about the same
+// heading, natural otherwise; natural at the end (eq. 5; eq. 6 its slope).
+// Confidence = (observed + interpolated_weight·interpolated + held_weight·held) / points ·
+// v_ref / (v_ref + mean cell variance), 0 with an obstacle in the blade's corridor. valid = false,
+// with a reason, only when the path honestly has nothing: no known point within max_gap of e, a
+// path shorter than min_length, or fewer than min_coverage of its points observed.
 #pragma once
 
 #include <Eigen/Core>
@@ -36,7 +43,11 @@ struct NominalPath {
   bool clamped = false;                              // START_CLAMPED vs START_FREE
   double start_z = 0.0;                              // [m]
   double start_dzds = 0.0;                           // [1]
-  double coverage = 0.0;                             // [0, 1] observed points / points
+  double coverage = 0.0;                             // [0, 1] observed points / points to d_L
+  int interpolated = 0;                              // points filled across a short gap
+  int held = 0;                                      // points taken from the previous path
+  double s_data_end = 0.0;  // [m] the last point the curve passes through (≤ d_L; beyond it the
+                            // curve continues linearly and nothing is known)
   double mean_variance = 0.0;                        // [m²] of the cells used
   int outlier_cells = 0;  // window cells left out (beyond PathParams::outlier_tolerance of the median)
   float confidence = 0.0F;                           // [0, 1]
@@ -67,16 +78,28 @@ class NominalPathFitter {
     double z;         // [m]
     double variance;  // [m²] with forgetfulness at the fit's time
   };
-  // The points ahead that the spline passes through.
+  // Where a point's elevation comes from.
+  enum class Source : std::uint8_t { kNone, kObserved, kInterpolated, kHeld };
+  // The points ahead: sampled at k·step (k = 0..points, `kind`/`zk`), then compacted into the
+  // points the spline passes through (s, z, used).
   struct Profile {
-    std::array<double, kMaxPoints> s{};  // [m] along the heading from the start
-    std::array<double, kMaxPoints> z{};  // [m]
-    std::size_t used = 0;                // points in s, z
-    int points = 0;                      // points asked for: k = 0..points
-    int observed = 0;                    // of those, with enough observed cells
-    double var_sum = 0.0;                // [m²] sum of the observed points' mean cell variance
-    double max_gap = 0.0;                // [m] longest stretch without an observed point
-    int outlier_cells = 0;               // window cells left out (outlier_tolerance)
+    std::array<Source, kMaxPoints> kind{};  // per sampled point k
+    std::array<double, kMaxPoints> zk{};    // [m] per sampled point k (kind != kNone)
+    std::array<double, kMaxPoints> vk{};    // [m²] mean cell variance per observed point k
+    std::array<double, kMaxPoints> s{};     // [m] along the heading from the start
+    std::array<double, kMaxPoints> z{};     // [m]
+    std::size_t used = 0;                   // points in s, z
+    int points = 0;                         // points asked for: k = 0..points
+    // Sampled, then (after fill_gaps) of the points kept up to the end:
+    int observed = 0;                       // with enough observed cells
+    int interpolated = 0;                   // filled across a gap ≤ max_gap
+    int held = 0;                           // from the previous path
+    int end = -1;                           // last sampled point kept (−1: none)
+    double lead = 0.0;                      // [m] from s = 0 to the first known point
+    double gap_after = 0.0;                 // [m] unknown run after the end (to the next observed)
+    int beyond_observed = 0;                // observed points beyond the end
+    double var_sum = 0.0;                   // [m²] sum of the observed points' mean cell variance
+    int outlier_cells = 0;                  // window cells left out (outlier_tolerance)
   };
   // One point's window: the mean of its observed cells without the outliers.
   struct WindowMean {
@@ -99,9 +122,10 @@ class NominalPathFitter {
                          const Eigen::Vector2d& dir,
                          double s,
                          float tm);
+  void fill_gaps(Profile& pr, double t, const Eigen::Vector2d& p0, double heading) const;
   bool agrees_with_map(const Profile& pr, double start_z) const;
   void clamp_start(Profile& pr, double start_z) const;
-  void check(const Profile& pr, double coverage, double data_age, char (&why)[kReasonSize]) const;
+  void check(const Profile& pr, double data_age, char (&why)[kReasonSize]) const;
   void fit_curve(const Profile& pr,
                  const std::optional<spline::Sample>& start,
                  spline::PiecewiseCubic& curve,

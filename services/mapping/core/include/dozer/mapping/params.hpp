@@ -105,18 +105,34 @@ struct PathParams {
   // again) would otherwise lift the whole point, e.g. one cell at +1.9 m among 15 lifts it by
   // 12 cm and the feedforward cuts a hump into the load. 0: plain mean.
   double outlier_tolerance = 0.1;
-  double min_coverage = 0.6;       // fraction of points ahead that must be observed
-  double max_gap = 1.0;            // [m] longest run of unobserved points allowed
-  double variance_ref = 0.0025;    // [m²] confidence = coverage · v_ref / (v_ref + mean variance)
-  double clamp_max_age = 3.0;      // [s] previous path older than this: natural start
-  double clamp_max_heading = 0.3;  // [rad] heading change beyond which the start is natural
+  // Occlusion (docs/mapping.md "Occlusion"): of the points the path passes through within
+  // min_length of e, at least this fraction must be observed (not interpolated or held); below:
+  // invalid.
+  double min_coverage = 0.6;
+  // [m] an unobserved run between two known points up to this long is filled by a monotone cubic
+  // between them; a longer one is held from the previous path or ends the path. Also the longest
+  // stretch from e to the first known point (longer: invalid).
+  double max_gap = 1.0;
+  // [m] a path that ends (nothing known beyond) nearer than this to e is invalid: the blade
+  // uses ∂z_G/∂s over its slope window around e for one period, ≈ 2 m at 0.7 m/s.
+  double min_length = 3.0;
+  double interpolated_weight = 0.5;  // [0, 1] an interpolated point's share in the confidence
+  double held_weight = 0.5;          // [0, 1] a held point's share in the confidence
+  // [m²] confidence = (observed + weighted interpolated and held points) / points ·
+  // v_ref / (v_ref + mean variance)
+  double variance_ref = 0.0025;
+  // [s] previous path older than this: natural start, nothing held from it
+  double clamp_max_age = 3.0;
+  // [rad] heading change beyond which the start is natural and nothing is held
+  double clamp_max_heading = 0.3;
   // [m] with a clamped start, points in (0, clamp_blend) are left out, so one cubic blends the
   // previous path's z and slope at s = 0 into the map data: an interpolating spline held to a
   // slope that disagrees with the next point 0.2 m away overshoots, and the next path, clamped
   // inside that overshoot, carries it along with the machine. 0: every point is used.
   double clamp_blend = 1.0;
   // [m] the clamp is dropped (natural start) when the previous path's z at the new start differs
-  // from the first observed point within clamp_blend by more than this
+  // from the first observed point within clamp_blend by more than this; a held run is dropped
+  // when the previous path differs by more than this from the observed point next to it
   double clamp_tolerance = 0.03;
   // [s] the path is invalid when the newest lidar frame integrated is older than this at the fit
   // (a dead lidar leaves a map that no longer shows what the blade has moved). 0: not checked.
