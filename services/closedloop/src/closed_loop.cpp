@@ -383,6 +383,7 @@ class InProcessLoop {
     compute_us_ =
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - c0).count();
     res_.series.compute_us.push_back(compute_us_);
+    if (o_.on_control_cycle) o_.on_control_cycle(node_.inputs(), node_.control());
     return out;
   }
 

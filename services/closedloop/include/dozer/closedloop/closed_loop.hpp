@@ -23,6 +23,7 @@
 #include <optional>
 
 #include "dozer/closedloop/summary.hpp"
+#include "dozer/control/control_step.hpp"
 
 namespace dozer::closedloop {
 
@@ -42,6 +43,10 @@ struct ClosedLoopOptions {
   std::filesystem::path candump;
   // Called every simulated second with (t, distance, mode, c_L filtered) (progress line).
   std::function<void(double, double, int, double)> progress;
+  // Called after every control cycle with the inputs the control step took (operator and path
+  // included; in.path.view.curve points into the node's own copy of the path, valid until the
+  // next cycle) and the step itself (its params and outputs). bench_control replays them.
+  std::function<void(const control::ControlInputs&, const control::ControlStep&)> on_control_cycle;
 };
 
 struct RunResult {
