@@ -1,5 +1,7 @@
 #include "dozer/control/localization.hpp"
 
+#include <Eigen/Cholesky>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -49,6 +51,17 @@ double wrap_pi(double a) {
 
 bool finite(const Localization::Covariance& P) { return P.allFinite(); }
 
+// P ← ½ (P + Pᵀ), exactly symmetric afterwards.
+void symmetrize(Localization::Covariance& P) {
+  for (int j = 0; j < Localization::kN; ++j) {
+    for (int i = 0; i < j; ++i) {
+      const double m = 0.5 * (P(i, j) + P(j, i));
+      P(i, j) = m;
+      P(j, i) = m;
+    }
+  }
+}
+
 }  // namespace
 
 Localization::Localization(const LocalizationParams& params) : p_(params) {
@@ -71,6 +84,7 @@ void Localization::initialize(const State& x, bool yaw_known) {
   P_.block<3, 3>(kP, kP).diagonal().setConstant(p_.init_sigma_position * p_.init_sigma_position);
   P_.block<3, 3>(kV, kV).diagonal().setConstant(p_.init_sigma_velocity * p_.init_sigma_velocity);
   P_.block<3, 3>(kBa, kBa).diagonal().setConstant(p_.init_sigma_accel_bias * p_.init_sigma_accel_bias);
+  symmetrize(P_);  // predict and the updates rely on an exactly symmetric P
   initialized_ = true;
   anchored_ = false;
   healthy_ = true;
@@ -95,6 +109,7 @@ void Localization::initialize_from(const Vec3& f_V_mean, double yaw_I, const Vec
   P_.block<3, 3>(kP, kP) += G * Ptt * G.transpose();
   P_.block<3, 3>(kP, kTheta) = G * Ptt;
   P_.block<3, 3>(kTheta, kP) = (G * Ptt).transpose();
+  symmetrize(P_);
 }
 
 double Localization::adaptation(double a_ext, double k_adapt, double a0) {
@@ -129,19 +144,92 @@ Localization::State Localization::propagate(const State& x, const ImuInput& imu,
   return y;
 }
 
-Localization::Covariance Localization::transition(const State& x, const ImuInput& imu, double dt) {
+namespace {
+
+// The non-identity blocks of F = ∂δx'/∂δx (error-state order θ, b_g, p, v, b_a; every other
+// diagonal block is I, every other off-diagonal block 0). The whole F is 15×15 but has 7 such
+// 3×3 blocks: predict() propagates P through them instead of two dense 15×15 products.
+struct Transition {
+  Mat3 Phi;    // θθ: Exp(−(ω − b_g) dt)
+  Mat3 Gamma;  // θ b_g: −J_r((ω − b_g) dt) dt
+  Mat3 A_p;    // p θ: −½ R [f − b_a]× dt²
+  Mat3 B_p;    // p b_a: −½ R dt²
+  Mat3 A_v;    // v θ: −R [f − b_a]× dt
+  Mat3 B_v;    // v b_a: −R dt
+  double dt;   // p v: I dt
+};
+
+Transition transition_blocks(const Localization::State& x, const ImuInput& imu, double dt) {
   const Vec3 w = imu.w_V - x.b_g;
   const Vec3 f = imu.f_V - x.b_a;
   const Mat3 R = x.q_IV.toRotationMatrix();
   const Mat3 RF = R * skew(f);
+  Transition t;
+  t.Phi = exp_q(-w * dt).toRotationMatrix();
+  t.Gamma = -right_jacobian(w * dt) * dt;
+  t.A_p = -0.5 * RF * dt * dt;
+  t.B_p = -0.5 * R * dt * dt;
+  t.A_v = -RF * dt;
+  t.B_v = -R * dt;
+  t.dt = dt;
+  return t;
+}
+
+// P ← F P Fᵀ through F's blocks (Transition), exactly symmetric afterwards. With the block rows
+// θ, g, p, v, a of P (each 3 × 15):
+//   A = F P:   A_θ = Φ P_θ + Γ P_g,  A_g = P_g,  A_p = P_p + dt P_v + A_p P_θ + B_p P_a,
+//              A_v = P_v + A_v P_θ + B_v P_a,  A_a = P_a
+//   P' = A Fᵀ: the same on A's block columns, of which only the rows on and above the diagonal
+//              block are formed (P' is symmetric); the rest is mirrored.
+// About 1 100 multiply-adds instead of 6 750 for the two dense 15×15 products.
+void propagate_covariance(const Transition& t, Localization::Covariance& P) {
+  using Cov = Localization::Covariance;
+  constexpr int kT = Localization::kTheta, kG = Localization::kBg, kP = Localization::kP,
+                kV = Localization::kV, kA = Localization::kBa;
+  Cov A;
+  A.middleRows<3>(kT).noalias() = t.Phi.lazyProduct(P.middleRows<3>(kT));
+  A.middleRows<3>(kT).noalias() += t.Gamma.lazyProduct(P.middleRows<3>(kG));
+  A.middleRows<3>(kG) = P.middleRows<3>(kG);
+  A.middleRows<3>(kP) = P.middleRows<3>(kP) + t.dt * P.middleRows<3>(kV);
+  A.middleRows<3>(kP).noalias() += t.A_p.lazyProduct(P.middleRows<3>(kT));
+  A.middleRows<3>(kP).noalias() += t.B_p.lazyProduct(P.middleRows<3>(kA));
+  A.middleRows<3>(kV) = P.middleRows<3>(kV);
+  A.middleRows<3>(kV).noalias() += t.A_v.lazyProduct(P.middleRows<3>(kT));
+  A.middleRows<3>(kV).noalias() += t.B_v.lazyProduct(P.middleRows<3>(kA));
+  A.middleRows<3>(kA) = P.middleRows<3>(kA);
+  // Block columns of P' = A Fᵀ, rows 0 .. end of the column's own block.
+  P.block<3, 3>(kT, kT).noalias() = A.block<3, 3>(kT, kT).lazyProduct(t.Phi.transpose());
+  P.block<3, 3>(kT, kT).noalias() += A.block<3, 3>(kT, kG).lazyProduct(t.Gamma.transpose());
+  P.block<6, 3>(kT, kG) = A.block<6, 3>(kT, kG);
+  P.block<9, 3>(kT, kP) = A.block<9, 3>(kT, kP) + t.dt * A.block<9, 3>(kT, kV);
+  P.block<9, 3>(kT, kP).noalias() += A.block<9, 3>(kT, kT).lazyProduct(t.A_p.transpose());
+  P.block<9, 3>(kT, kP).noalias() += A.block<9, 3>(kT, kA).lazyProduct(t.B_p.transpose());
+  P.block<12, 3>(kT, kV) = A.block<12, 3>(kT, kV);
+  P.block<12, 3>(kT, kV).noalias() += A.block<12, 3>(kT, kT).lazyProduct(t.A_v.transpose());
+  P.block<12, 3>(kT, kV).noalias() += A.block<12, 3>(kT, kA).lazyProduct(t.B_v.transpose());
+  P.block<15, 3>(kT, kA) = A.block<15, 3>(kT, kA);
+  // Mirror: each diagonal block from its upper triangle, the blocks below from those above.
+  for (int j = 0; j < Localization::kN; ++j) {
+    for (int i = j + 1; i < Localization::kN && i < (j / 3 + 1) * 3; ++i) P(i, j) = P(j, i);
+  }
+  for (int b = 0; b < 4; ++b) {
+    const int r = 3 * (b + 1);
+    P.block(r, 3 * b, Localization::kN - r, 3) = P.block(3 * b, r, 3, Localization::kN - r).transpose();
+  }
+}
+
+}  // namespace
+
+Localization::Covariance Localization::transition(const State& x, const ImuInput& imu, double dt) {
+  const Transition t = transition_blocks(x, imu, dt);
   Covariance F = Covariance::Identity();
-  F.block<3, 3>(kTheta, kTheta) = exp_q(-w * dt).toRotationMatrix();
-  F.block<3, 3>(kTheta, kBg) = -right_jacobian(w * dt) * dt;
-  F.block<3, 3>(kP, kTheta) = -0.5 * RF * dt * dt;
+  F.block<3, 3>(kTheta, kTheta) = t.Phi;
+  F.block<3, 3>(kTheta, kBg) = t.Gamma;
+  F.block<3, 3>(kP, kTheta) = t.A_p;
   F.block<3, 3>(kP, kV) = Mat3::Identity() * dt;
-  F.block<3, 3>(kP, kBa) = -0.5 * R * dt * dt;
-  F.block<3, 3>(kV, kTheta) = -RF * dt;
-  F.block<3, 3>(kV, kBa) = -R * dt;
+  F.block<3, 3>(kP, kBa) = t.B_p;
+  F.block<3, 3>(kV, kTheta) = t.A_v;
+  F.block<3, 3>(kV, kBa) = t.B_v;
   return F;
 }
 
@@ -171,14 +259,14 @@ void Localization::predict(const ImuInput& imu, double dt) {
   w_V_ = imu.w_V - x_.b_g;
   f_V_ = imu.f_V - x_.b_a;
   if (!initialized_ || !(dt > 0.0)) return;
-  const Covariance F = transition(x_, imu, dt);
+  const Transition t = transition_blocks(x_, imu, dt);
   x_ = propagate(x_, imu, dt, p_.gravity);
   // Discrete process noise from the densities; accelerometer entries scaled by eq. 2–3.
   const double qg = p_.gyro_noise * p_.gyro_noise * dt;
   const double qa = p_.accel_noise * p_.accel_noise * adapt_;
   const double qbg = p_.gyro_bias_walk * p_.gyro_bias_walk * dt;
   const double qba = p_.accel_bias_walk * p_.accel_bias_walk * dt;
-  P_ = F * P_ * F.transpose();
+  propagate_covariance(t, P_);
   for (int i = 0; i < 3; ++i) {
     P_(kTheta + i, kTheta + i) += qg;
     P_(kBg + i, kBg + i) += qbg;
@@ -203,17 +291,28 @@ void Localization::inject(const ErrorVector& dx) { x_ = boxplus(x_, dx); }
 template <int M>
 bool Localization::apply(const Eigen::Matrix<double, M, 1>& y, const Eigen::Matrix<double, M, kN>& H,
                          const Eigen::Matrix<double, M, M>& R, double gate) {
-  const Eigen::Matrix<double, kN, M> PHt = P_ * H.transpose();
-  const Eigen::Matrix<double, M, M> S = H * PHt + R;
-  const Eigen::Matrix<double, M, M> S_inv = S.inverse();
-  const double d2 = y.dot(S_inv * y);
+  using MatM = Eigen::Matrix<double, M, M>;
+  // U = P Hᵀ and S = H U + R (M ≤ 3). P is symmetric (predict and every update keep it so),
+  // so H P = Uᵀ.
+  const Eigen::Matrix<double, kN, M> U = P_.lazyProduct(H.transpose());
+  MatM S = H.lazyProduct(U) + R;
+  S = (0.5 * (S + S.transpose())).eval();
+  const Eigen::LLT<MatM> llt(S);
+  if (llt.info() != Eigen::Success) return false;  // not positive definite: no update
+  const double d2 = y.dot(llt.solve(y));
   if (!(d2 <= gate)) return false;
-  const Eigen::Matrix<double, kN, M> K = PHt * S_inv;
+  // K = U S⁻¹, from Kᵀ = S⁻¹ Uᵀ.
+  const Eigen::Matrix<double, kN, M> K = llt.solve(U.transpose()).transpose();
   const ErrorVector dx = K * y;
-  // Joseph form keeps P symmetric positive semi-definite.
-  const Covariance IKH = Covariance::Identity() - K * H;
-  P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
-  P_ = 0.5 * (P_ + P_.transpose());
+  // Joseph form P' = (I − K H) P (I − K H)ᵀ + K R Kᵀ (keeps P positive semi-definite), formed
+  // without the dense 15×15 products: T = (I − K H) P = P − K Uᵀ, then
+  // P' = T − T Hᵀ Kᵀ + K R Kᵀ = T − (T Hᵀ − K R) Kᵀ.
+  Covariance T = P_;
+  T.noalias() -= K.lazyProduct(U.transpose());
+  const Eigen::Matrix<double, kN, M> W = T.lazyProduct(H.transpose()) - K * R;
+  P_ = T;
+  P_.noalias() -= W.lazyProduct(K.transpose());
+  symmetrize(P_);
   inject(dx);
   return true;
 }

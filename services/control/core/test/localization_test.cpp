@@ -89,6 +89,110 @@ TEST(LocalizationJacobian, MeasurementModelsMatchFiniteDifferences) {
   }
 }
 
+// A filter a few seconds into a synthetic run: P dense and correlated, as in the loop.
+Localization settled_filter(test::Synthetic& sim, const LocalizationParams& lp) {
+  Localization loc(lp);
+  loc.initialize(sim.truth(), true);
+  for (int k = 1; k <= 600; ++k) {
+    loc.predict(sim.step(0.005), 0.005);
+    if (k % 10 == 0) loc.update_nonholonomic();
+    if (k % 20 == 0) {
+      loc.update_gnss(sim.gnss(lp.r_VA_V, 0.015));
+      loc.update_heading(sim.heading(0.003));
+    }
+  }
+  return loc;
+}
+
+double max_abs(const Localization::Covariance& A) { return A.cwiseAbs().maxCoeff(); }
+
+// predict() propagates P through F's blocks; it must equal the textbook dense F P Fᵀ + Q (the
+// discrete noise of the header's densities), to rounding, and stay exactly symmetric.
+TEST(LocalizationCovariance, PredictIsDenseFPFtPlusQ) {
+  const LocalizationParams lp;
+  test::Synthetic sim({}, 7);
+  Localization loc = settled_filter(sim, lp);
+  for (int k = 0; k < 20; ++k) {
+    const Localization::Covariance P0 = loc.covariance();
+    const State x0 = loc.state();
+    ImuInput imu = sim.step(0.005);
+    imu.f_V += Eigen::Vector3d(0.8, -0.4, 0.6);  // external acceleration: eq. 3 adapts
+    const double dt = 0.005;
+    loc.predict(imu, dt);
+    const auto F = Localization::transition(x0, imu, dt);
+    Localization::Covariance Q = Localization::Covariance::Zero();
+    const double qa = lp.accel_noise * lp.accel_noise * loc.accel_adaptation();
+    for (int i = 0; i < 3; ++i) {
+      Q(i, i) = lp.gyro_noise * lp.gyro_noise * dt;
+      Q(3 + i, 3 + i) = lp.gyro_bias_walk * lp.gyro_bias_walk * dt;
+      Q(6 + i, 6 + i) = qa * dt * dt * dt / 3.0;
+      Q(6 + i, 9 + i) = Q(9 + i, 6 + i) = qa * dt * dt / 2.0;
+      Q(9 + i, 9 + i) = qa * dt;
+      Q(12 + i, 12 + i) = lp.accel_bias_walk * lp.accel_bias_walk * dt;
+    }
+    const Localization::Covariance expected = F * P0 * F.transpose() + Q;
+    EXPECT_LE(max_abs(loc.covariance() - expected), 1e-14 * max_abs(expected)) << "predict " << k;
+    EXPECT_TRUE(loc.covariance() == loc.covariance().transpose()) << "predict " << k;
+  }
+}
+
+// The updates: S = H P Hᵀ + R, K = P Hᵀ S⁻¹, P' = (I − K H) P (I − K H)ᵀ + K R Kᵀ, x' = x ⊞ K y,
+// formed densely here; Localization forms them without 15×15 products.
+template <int M>
+void expect_joseph(const Localization& loc, const State& x0, const Localization::Covariance& P0,
+                   const Eigen::Matrix<double, M, kN>& H, const Eigen::Matrix<double, M, M>& R,
+                   const Eigen::Matrix<double, M, 1>& y) {
+  const Eigen::Matrix<double, M, M> S = H * P0 * H.transpose() + R;
+  const Eigen::Matrix<double, kN, M> K = P0 * H.transpose() * S.inverse();
+  const Localization::Covariance IKH = Localization::Covariance::Identity() - K * H;
+  const Localization::Covariance P = IKH * P0 * IKH.transpose() + K * R * K.transpose();
+  EXPECT_LE(max_abs(loc.covariance() - P), 1e-12 * max_abs(P));
+  EXPECT_TRUE(loc.covariance() == loc.covariance().transpose());
+  // The correction, read back through ⊟ on a state ~100 m from the origin: rounding ~1e-14.
+  const Err dx = Localization::boxminus(loc.state(), x0);
+  EXPECT_LE((dx - K * y).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_GT((K * y).cwiseAbs().maxCoeff(), 1e-9);  // there was a correction to compare
+}
+
+TEST(LocalizationCovariance, UpdatesAreTheJosephForm) {
+  const LocalizationParams lp;
+  test::Synthetic sim({}, 8);
+  Localization loc = settled_filter(sim, lp);
+  const ImuInput imu = sim.step(0.005);
+  loc.predict(imu, 0.005);
+  {  // GNSS (3 dof)
+    const State x0 = loc.state();
+    const Localization::Covariance P0 = loc.covariance();
+    const GnssFix f = sim.gnss(lp.r_VA_V, 0.02);
+    ASSERT_EQ(loc.update_gnss(f), UpdateResult::kAccepted);
+    Eigen::Matrix<double, 3, kN> H;
+    const Eigen::Vector3d y = f.p_IA_I - Localization::gnss_model(x0, lp.r_VA_V, &H);
+    const Eigen::Matrix3d R = Eigen::Vector3d::Constant(0.02 * 0.02).asDiagonal();
+    expect_joseph<3>(loc, x0, P0, H, R, y);
+  }
+  {  // heading (1 dof)
+    const State x0 = loc.state();
+    const Localization::Covariance P0 = loc.covariance();
+    const HeadingFix f = sim.heading(0.004);
+    ASSERT_EQ(loc.update_heading(f), UpdateResult::kAccepted);
+    Eigen::Matrix<double, 1, kN> H;
+    Eigen::Matrix<double, 1, 1> y, R;
+    y(0) = std::remainder(f.yaw_I - Localization::heading_model(x0, lp.baseline_V, &H), 2.0 * std::numbers::pi);
+    R(0) = 0.004 * 0.004;
+    expect_joseph<1>(loc, x0, P0, H, R, y);
+  }
+  {  // nonholonomic (2 dof), at the last gyro sample
+    const State x0 = loc.state();
+    const Localization::Covariance P0 = loc.covariance();
+    ASSERT_EQ(loc.update_nonholonomic(), UpdateResult::kAccepted);
+    Eigen::Matrix<double, 2, kN> H;
+    const Eigen::Vector2d y = -Localization::nhc_model(x0, imu.w_V, lp.r_VN_V, &H);
+    const Eigen::Matrix2d R = Eigen::Vector2d(lp.nhc_sigma_lateral * lp.nhc_sigma_lateral,
+                                              lp.nhc_sigma_vertical * lp.nhc_sigma_vertical).asDiagonal();
+    expect_joseph<2>(loc, x0, P0, H, R, y);
+  }
+}
+
 TEST(LocalizationAdaptation, Eq3And4HandNumbers) {
   LocalizationParams p;
   p.adapt_window = 4;
