@@ -49,7 +49,9 @@ double wrap_pi(double a) {
   return a;
 }
 
-bool finite(const Localization::Covariance& P) { return P.allFinite(); }
+// All entries finite: x − x is 0 for a finite x and NaN for ±inf or NaN, so the sum is 0 exactly
+// when every entry is finite (vectorized, no per-entry branch; IEEE arithmetic, no fast-math).
+bool finite(const Localization::Covariance& P) { return (P - P).sum() == 0.0; }
 
 // P ← ½ (P + Pᵀ), exactly symmetric afterwards.
 void symmetrize(Localization::Covariance& P) {
@@ -132,16 +134,23 @@ void Localization::update_adaptation(const Vec3& f_V) {
   adapt_ = adaptation(a_ext_, p_.k_adapt, p_.a0);
 }
 
-Localization::State Localization::propagate(const State& x, const ImuInput& imu, double dt,
-                                            double gravity) {
-  State y = x;
-  const Vec3 w = imu.w_V - x.b_g;
+namespace {
+// propagate() with the rotation increment dq = Exp((ω − b_g) dt) given.
+Localization::State propagate_with(const Localization::State& x, const ImuInput& imu, double dt,
+                                   double gravity, const Eigen::Quaterniond& dq) {
+  Localization::State y = x;
   const Vec3 f = imu.f_V - x.b_a;
   const Vec3 a_I = x.q_IV * f + Vec3(0.0, 0.0, -gravity);
-  y.q_IV = (x.q_IV * exp_q(w * dt)).normalized();
+  y.q_IV = (x.q_IV * dq).normalized();
   y.p_IV_I = x.p_IV_I + x.v_IV_I * dt + 0.5 * a_I * dt * dt;
   y.v_IV_I = x.v_IV_I + a_I * dt;
   return y;
+}
+}  // namespace
+
+Localization::State Localization::propagate(const State& x, const ImuInput& imu, double dt,
+                                            double gravity) {
+  return propagate_with(x, imu, dt, gravity, exp_q((imu.w_V - x.b_g) * dt));
 }
 
 namespace {
@@ -159,13 +168,15 @@ struct Transition {
   double dt;   // p v: I dt
 };
 
-Transition transition_blocks(const Localization::State& x, const ImuInput& imu, double dt) {
+// dq = Exp((ω − b_g) dt), which propagate() applies too; Exp(−φ) is its conjugate exactly.
+Transition transition_blocks(const Localization::State& x, const ImuInput& imu, double dt,
+                             const Eigen::Quaterniond& dq) {
   const Vec3 w = imu.w_V - x.b_g;
   const Vec3 f = imu.f_V - x.b_a;
   const Mat3 R = x.q_IV.toRotationMatrix();
   const Mat3 RF = R * skew(f);
   Transition t;
-  t.Phi = exp_q(-w * dt).toRotationMatrix();
+  t.Phi = dq.conjugate().toRotationMatrix();
   t.Gamma = -right_jacobian(w * dt) * dt;
   t.A_p = -0.5 * RF * dt * dt;
   t.B_p = -0.5 * R * dt * dt;
@@ -221,7 +232,7 @@ void propagate_covariance(const Transition& t, Localization::Covariance& P) {
 }  // namespace
 
 Localization::Covariance Localization::transition(const State& x, const ImuInput& imu, double dt) {
-  const Transition t = transition_blocks(x, imu, dt);
+  const Transition t = transition_blocks(x, imu, dt, exp_q((imu.w_V - x.b_g) * dt));
   Covariance F = Covariance::Identity();
   F.block<3, 3>(kTheta, kTheta) = t.Phi;
   F.block<3, 3>(kTheta, kBg) = t.Gamma;
@@ -259,8 +270,9 @@ void Localization::predict(const ImuInput& imu, double dt) {
   w_V_ = imu.w_V - x_.b_g;
   f_V_ = imu.f_V - x_.b_a;
   if (!initialized_ || !(dt > 0.0)) return;
-  const Transition t = transition_blocks(x_, imu, dt);
-  x_ = propagate(x_, imu, dt, p_.gravity);
+  const Eigen::Quaterniond dq = exp_q((imu.w_V - x_.b_g) * dt);
+  const Transition t = transition_blocks(x_, imu, dt, dq);
+  x_ = propagate_with(x_, imu, dt, p_.gravity, dq);
   // Discrete process noise from the densities; accelerometer entries scaled by eq. 2–3.
   const double qg = p_.gyro_noise * p_.gyro_noise * dt;
   const double qa = p_.accel_noise * p_.accel_noise * adapt_;
@@ -288,13 +300,29 @@ void Localization::predict(const ImuInput& imu, double dt) {
 
 void Localization::inject(const ErrorVector& dx) { x_ = boxplus(x_, dx); }
 
-template <int M>
+namespace {
+// A Hᵀ for an H (M × 15) that is zero outside the column blocks in kHBlocks (see apply): only
+// those blocks' products are formed.
+template <unsigned kHBlocks, int M, class Lhs>
+Eigen::Matrix<double, Localization::kN, M> times_Ht(const Lhs& A,
+                                                    const Eigen::Matrix<double, M, Localization::kN>& H) {
+  Eigen::Matrix<double, Localization::kN, M> r = Eigen::Matrix<double, Localization::kN, M>::Zero();
+  for (int b = 0; b < Localization::kN / 3; ++b) {
+    if ((kHBlocks & (1u << b)) != 0u)
+      r.noalias() += A.template middleCols<3>(3 * b).lazyProduct(H.template middleCols<3>(3 * b).transpose());
+  }
+  return r;
+}
+constexpr unsigned block_bit(int offset) { return 1u << (offset / 3); }
+}  // namespace
+
+template <int M, unsigned kHBlocks>
 bool Localization::apply(const Eigen::Matrix<double, M, 1>& y, const Eigen::Matrix<double, M, kN>& H,
                          const Eigen::Matrix<double, M, M>& R, double gate) {
   using MatM = Eigen::Matrix<double, M, M>;
   // U = P Hᵀ and S = H U + R (M ≤ 3). P is symmetric (predict and every update keep it so),
   // so H P = Uᵀ.
-  const Eigen::Matrix<double, kN, M> U = P_.lazyProduct(H.transpose());
+  const Eigen::Matrix<double, kN, M> U = times_Ht<kHBlocks>(P_, H);
   MatM S = H.lazyProduct(U) + R;
   S = (0.5 * (S + S.transpose())).eval();
   const Eigen::LLT<MatM> llt(S);
@@ -309,7 +337,7 @@ bool Localization::apply(const Eigen::Matrix<double, M, 1>& y, const Eigen::Matr
   // P' = T − T Hᵀ Kᵀ + K R Kᵀ = T − (T Hᵀ − K R) Kᵀ.
   Covariance T = P_;
   T.noalias() -= K.lazyProduct(U.transpose());
-  const Eigen::Matrix<double, kN, M> W = T.lazyProduct(H.transpose()) - K * R;
+  const Eigen::Matrix<double, kN, M> W = times_Ht<kHBlocks>(T, H) - K * R;
   P_ = T;
   P_.noalias() -= W.lazyProduct(K.transpose());
   symmetrize(P_);
@@ -379,7 +407,8 @@ UpdateResult Localization::update_gnss(const GnssFix& fix) {
     const double s = std::max(floor, fix.sigma_enu[i]);
     R(i, i) = s * s;
   }
-  if (apply<3>(y, H, R, p_.gate_gnss)) {
+  constexpr unsigned kGnssBlocks = block_bit(kTheta) | block_bit(kP);  // gnss_model's H
+  if (apply<3, kGnssBlocks>(y, H, R, p_.gate_gnss)) {
     ++counters_.gnss_accepted;
     anchored_ = true;
     consecutive_rejects_ = 0;
@@ -391,7 +420,7 @@ UpdateResult Localization::update_gnss(const GnssFix& fix) {
   // The receiver has disagreed for too long: the filter, not the receiver, is off. Re-anchor:
   // widen the position uncertainty to the innovation and accept.
   for (int i = 0; i < 3; ++i) P_(kP + i, kP + i) += y[i] * y[i] + R(i, i);
-  apply<3>(y, H, R, 1e300);
+  apply<3, kGnssBlocks>(y, H, R, 1e300);
   ++counters_.gnss_reanchored;
   consecutive_rejects_ = 0;
   since_gnss_ = 0.0;
@@ -407,7 +436,7 @@ UpdateResult Localization::update_heading(const HeadingFix& fix) {
   const double s = fix.sigma > 0.0 ? fix.sigma : p_.heading_sigma;
   Eigen::Matrix<double, 1, 1> R;
   R(0) = s * s;
-  if (apply<1>(y, H, R, p_.gate_heading)) {
+  if (apply<1, block_bit(kTheta)>(y, H, R, p_.gate_heading)) {  // heading_model's H
     ++counters_.heading_accepted;
     return UpdateResult::kAccepted;
   }
@@ -416,8 +445,9 @@ UpdateResult Localization::update_heading(const HeadingFix& fix) {
 }
 
 double Localization::yaw_sigma() const {
-  const Mat3 R = x_.q_IV.toRotationMatrix();
-  return std::sqrt(std::max(0.0, (R * P_.block<3, 3>(kTheta, kTheta) * R.transpose())(2, 2)));
+  // (R P_θθ Rᵀ)(2, 2) from R's last row only.
+  const Eigen::RowVector3d r = x_.q_IV.toRotationMatrix().row(2);
+  return std::sqrt(std::max(0.0, r.dot(P_.block<3, 3>(kTheta, kTheta) * r.transpose())));
 }
 
 UpdateResult Localization::update_nonholonomic() {
@@ -428,7 +458,8 @@ UpdateResult Localization::update_nonholonomic() {
   Eigen::Matrix2d R = Eigen::Matrix2d::Zero();
   R(0, 0) = p_.nhc_sigma_lateral * p_.nhc_sigma_lateral;
   R(1, 1) = p_.nhc_sigma_vertical * p_.nhc_sigma_vertical;
-  apply<2>(y, H, R, 1e300);  // a constraint, never gated
+  // A constraint, never gated; nhc_model's H has the θ, b_g and v blocks.
+  apply<2, block_bit(kTheta) | block_bit(kBg) | block_bit(kV)>(y, H, R, 1e300);
   ++counters_.nhc_updates;
   return UpdateResult::kAccepted;
 }

@@ -194,7 +194,9 @@ class Localization {
   static double adaptation(double a_ext, double k_adapt, double a0);
 
  private:
-  template <int M>
+  // One EKF update of an M-dof measurement whose H is zero outside the error-state blocks in
+  // kHBlocks (bit b: columns 3b .. 3b + 2, so kTheta is bit 0 … kBa bit 4).
+  template <int M, unsigned kHBlocks>
   bool apply(const Eigen::Matrix<double, M, 1>& y, const Eigen::Matrix<double, M, kN>& H,
              const Eigen::Matrix<double, M, M>& R, double gate);
   void inject(const ErrorVector& dx);
