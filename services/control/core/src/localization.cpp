@@ -1,5 +1,7 @@
 #include "dozer/control/localization.hpp"
 
+#include <Eigen/Cholesky>
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -47,7 +49,20 @@ double wrap_pi(double a) {
   return a;
 }
 
-bool finite(const Localization::Covariance& P) { return P.allFinite(); }
+// All entries finite: x − x is 0 for a finite x and NaN for ±inf or NaN, so the sum is 0 exactly
+// when every entry is finite (vectorized, no per-entry branch; IEEE arithmetic, no fast-math).
+bool finite(const Localization::Covariance& P) { return (P - P).sum() == 0.0; }
+
+// P ← ½ (P + Pᵀ), exactly symmetric afterwards.
+void symmetrize(Localization::Covariance& P) {
+  for (int j = 0; j < Localization::kN; ++j) {
+    for (int i = 0; i < j; ++i) {
+      const double m = 0.5 * (P(i, j) + P(j, i));
+      P(i, j) = m;
+      P(j, i) = m;
+    }
+  }
+}
 
 }  // namespace
 
@@ -71,6 +86,7 @@ void Localization::initialize(const State& x, bool yaw_known) {
   P_.block<3, 3>(kP, kP).diagonal().setConstant(p_.init_sigma_position * p_.init_sigma_position);
   P_.block<3, 3>(kV, kV).diagonal().setConstant(p_.init_sigma_velocity * p_.init_sigma_velocity);
   P_.block<3, 3>(kBa, kBa).diagonal().setConstant(p_.init_sigma_accel_bias * p_.init_sigma_accel_bias);
+  symmetrize(P_);  // predict and the updates rely on an exactly symmetric P
   initialized_ = true;
   anchored_ = false;
   healthy_ = true;
@@ -95,6 +111,7 @@ void Localization::initialize_from(const Vec3& f_V_mean, double yaw_I, const Vec
   P_.block<3, 3>(kP, kP) += G * Ptt * G.transpose();
   P_.block<3, 3>(kP, kTheta) = G * Ptt;
   P_.block<3, 3>(kTheta, kP) = (G * Ptt).transpose();
+  symmetrize(P_);
 }
 
 double Localization::adaptation(double a_ext, double k_adapt, double a0) {
@@ -117,31 +134,113 @@ void Localization::update_adaptation(const Vec3& f_V) {
   adapt_ = adaptation(a_ext_, p_.k_adapt, p_.a0);
 }
 
-Localization::State Localization::propagate(const State& x, const ImuInput& imu, double dt,
-                                            double gravity) {
-  State y = x;
-  const Vec3 w = imu.w_V - x.b_g;
+namespace {
+// propagate() with the rotation increment dq = Exp((ω − b_g) dt) given.
+Localization::State propagate_with(const Localization::State& x, const ImuInput& imu, double dt,
+                                   double gravity, const Eigen::Quaterniond& dq) {
+  Localization::State y = x;
   const Vec3 f = imu.f_V - x.b_a;
   const Vec3 a_I = x.q_IV * f + Vec3(0.0, 0.0, -gravity);
-  y.q_IV = (x.q_IV * exp_q(w * dt)).normalized();
+  y.q_IV = (x.q_IV * dq).normalized();
   y.p_IV_I = x.p_IV_I + x.v_IV_I * dt + 0.5 * a_I * dt * dt;
   y.v_IV_I = x.v_IV_I + a_I * dt;
   return y;
 }
+}  // namespace
 
-Localization::Covariance Localization::transition(const State& x, const ImuInput& imu, double dt) {
+Localization::State Localization::propagate(const State& x, const ImuInput& imu, double dt,
+                                            double gravity) {
+  return propagate_with(x, imu, dt, gravity, exp_q((imu.w_V - x.b_g) * dt));
+}
+
+namespace {
+
+// The non-identity blocks of F = ∂δx'/∂δx (error-state order θ, b_g, p, v, b_a; every other
+// diagonal block is I, every other off-diagonal block 0). The whole F is 15×15 but has 7 such
+// 3×3 blocks: predict() propagates P through them instead of two dense 15×15 products.
+struct Transition {
+  Mat3 Phi;    // θθ: Exp(−(ω − b_g) dt)
+  Mat3 Gamma;  // θ b_g: −J_r((ω − b_g) dt) dt
+  Mat3 A_p;    // p θ: −½ R [f − b_a]× dt²
+  Mat3 B_p;    // p b_a: −½ R dt²
+  Mat3 A_v;    // v θ: −R [f − b_a]× dt
+  Mat3 B_v;    // v b_a: −R dt
+  double dt;   // p v: I dt
+};
+
+// dq = Exp((ω − b_g) dt), which propagate() applies too; Exp(−φ) is its conjugate exactly.
+Transition transition_blocks(const Localization::State& x, const ImuInput& imu, double dt,
+                             const Eigen::Quaterniond& dq) {
   const Vec3 w = imu.w_V - x.b_g;
   const Vec3 f = imu.f_V - x.b_a;
   const Mat3 R = x.q_IV.toRotationMatrix();
   const Mat3 RF = R * skew(f);
+  Transition t;
+  t.Phi = dq.conjugate().toRotationMatrix();
+  t.Gamma = -right_jacobian(w * dt) * dt;
+  t.A_p = -0.5 * RF * dt * dt;
+  t.B_p = -0.5 * R * dt * dt;
+  t.A_v = -RF * dt;
+  t.B_v = -R * dt;
+  t.dt = dt;
+  return t;
+}
+
+// P ← F P Fᵀ through F's blocks (Transition), exactly symmetric afterwards. With the block rows
+// θ, g, p, v, a of P (each 3 × 15):
+//   A = F P:   A_θ = Φ P_θ + Γ P_g,  A_g = P_g,  A_p = P_p + dt P_v + A_p P_θ + B_p P_a,
+//              A_v = P_v + A_v P_θ + B_v P_a,  A_a = P_a
+//   P' = A Fᵀ: the same on A's block columns, of which only the rows on and above the diagonal
+//              block are formed (P' is symmetric); the rest is mirrored.
+// About 1 100 multiply-adds instead of 6 750 for the two dense 15×15 products.
+void propagate_covariance(const Transition& t, Localization::Covariance& P) {
+  using Cov = Localization::Covariance;
+  constexpr int kT = Localization::kTheta, kG = Localization::kBg, kP = Localization::kP,
+                kV = Localization::kV, kA = Localization::kBa;
+  Cov A;
+  A.middleRows<3>(kT).noalias() = t.Phi.lazyProduct(P.middleRows<3>(kT));
+  A.middleRows<3>(kT).noalias() += t.Gamma.lazyProduct(P.middleRows<3>(kG));
+  A.middleRows<3>(kG) = P.middleRows<3>(kG);
+  A.middleRows<3>(kP) = P.middleRows<3>(kP) + t.dt * P.middleRows<3>(kV);
+  A.middleRows<3>(kP).noalias() += t.A_p.lazyProduct(P.middleRows<3>(kT));
+  A.middleRows<3>(kP).noalias() += t.B_p.lazyProduct(P.middleRows<3>(kA));
+  A.middleRows<3>(kV) = P.middleRows<3>(kV);
+  A.middleRows<3>(kV).noalias() += t.A_v.lazyProduct(P.middleRows<3>(kT));
+  A.middleRows<3>(kV).noalias() += t.B_v.lazyProduct(P.middleRows<3>(kA));
+  A.middleRows<3>(kA) = P.middleRows<3>(kA);
+  // Block columns of P' = A Fᵀ, rows 0 .. end of the column's own block.
+  P.block<3, 3>(kT, kT).noalias() = A.block<3, 3>(kT, kT).lazyProduct(t.Phi.transpose());
+  P.block<3, 3>(kT, kT).noalias() += A.block<3, 3>(kT, kG).lazyProduct(t.Gamma.transpose());
+  P.block<6, 3>(kT, kG) = A.block<6, 3>(kT, kG);
+  P.block<9, 3>(kT, kP) = A.block<9, 3>(kT, kP) + t.dt * A.block<9, 3>(kT, kV);
+  P.block<9, 3>(kT, kP).noalias() += A.block<9, 3>(kT, kT).lazyProduct(t.A_p.transpose());
+  P.block<9, 3>(kT, kP).noalias() += A.block<9, 3>(kT, kA).lazyProduct(t.B_p.transpose());
+  P.block<12, 3>(kT, kV) = A.block<12, 3>(kT, kV);
+  P.block<12, 3>(kT, kV).noalias() += A.block<12, 3>(kT, kT).lazyProduct(t.A_v.transpose());
+  P.block<12, 3>(kT, kV).noalias() += A.block<12, 3>(kT, kA).lazyProduct(t.B_v.transpose());
+  P.block<15, 3>(kT, kA) = A.block<15, 3>(kT, kA);
+  // Mirror: each diagonal block from its upper triangle, the blocks below from those above.
+  for (int j = 0; j < Localization::kN; ++j) {
+    for (int i = j + 1; i < Localization::kN && i < (j / 3 + 1) * 3; ++i) P(i, j) = P(j, i);
+  }
+  for (int b = 0; b < 4; ++b) {
+    const int r = 3 * (b + 1);
+    P.block(r, 3 * b, Localization::kN - r, 3) = P.block(3 * b, r, 3, Localization::kN - r).transpose();
+  }
+}
+
+}  // namespace
+
+Localization::Covariance Localization::transition(const State& x, const ImuInput& imu, double dt) {
+  const Transition t = transition_blocks(x, imu, dt, exp_q((imu.w_V - x.b_g) * dt));
   Covariance F = Covariance::Identity();
-  F.block<3, 3>(kTheta, kTheta) = exp_q(-w * dt).toRotationMatrix();
-  F.block<3, 3>(kTheta, kBg) = -right_jacobian(w * dt) * dt;
-  F.block<3, 3>(kP, kTheta) = -0.5 * RF * dt * dt;
+  F.block<3, 3>(kTheta, kTheta) = t.Phi;
+  F.block<3, 3>(kTheta, kBg) = t.Gamma;
+  F.block<3, 3>(kP, kTheta) = t.A_p;
   F.block<3, 3>(kP, kV) = Mat3::Identity() * dt;
-  F.block<3, 3>(kP, kBa) = -0.5 * R * dt * dt;
-  F.block<3, 3>(kV, kTheta) = -RF * dt;
-  F.block<3, 3>(kV, kBa) = -R * dt;
+  F.block<3, 3>(kP, kBa) = t.B_p;
+  F.block<3, 3>(kV, kTheta) = t.A_v;
+  F.block<3, 3>(kV, kBa) = t.B_v;
   return F;
 }
 
@@ -171,14 +270,15 @@ void Localization::predict(const ImuInput& imu, double dt) {
   w_V_ = imu.w_V - x_.b_g;
   f_V_ = imu.f_V - x_.b_a;
   if (!initialized_ || !(dt > 0.0)) return;
-  const Covariance F = transition(x_, imu, dt);
-  x_ = propagate(x_, imu, dt, p_.gravity);
+  const Eigen::Quaterniond dq = exp_q((imu.w_V - x_.b_g) * dt);
+  const Transition t = transition_blocks(x_, imu, dt, dq);
+  x_ = propagate_with(x_, imu, dt, p_.gravity, dq);
   // Discrete process noise from the densities; accelerometer entries scaled by eq. 2–3.
   const double qg = p_.gyro_noise * p_.gyro_noise * dt;
   const double qa = p_.accel_noise * p_.accel_noise * adapt_;
   const double qbg = p_.gyro_bias_walk * p_.gyro_bias_walk * dt;
   const double qba = p_.accel_bias_walk * p_.accel_bias_walk * dt;
-  P_ = F * P_ * F.transpose();
+  propagate_covariance(t, P_);
   for (int i = 0; i < 3; ++i) {
     P_(kTheta + i, kTheta + i) += qg;
     P_(kBg + i, kBg + i) += qbg;
@@ -200,20 +300,47 @@ void Localization::predict(const ImuInput& imu, double dt) {
 
 void Localization::inject(const ErrorVector& dx) { x_ = boxplus(x_, dx); }
 
-template <int M>
+namespace {
+// A Hᵀ for an H (M × 15) that is zero outside the column blocks in kHBlocks (see apply): only
+// those blocks' products are formed.
+template <unsigned kHBlocks, int M, class Lhs>
+Eigen::Matrix<double, Localization::kN, M> times_Ht(const Lhs& A,
+                                                    const Eigen::Matrix<double, M, Localization::kN>& H) {
+  Eigen::Matrix<double, Localization::kN, M> r = Eigen::Matrix<double, Localization::kN, M>::Zero();
+  for (int b = 0; b < Localization::kN / 3; ++b) {
+    if ((kHBlocks & (1u << b)) != 0u)
+      r.noalias() += A.template middleCols<3>(3 * b).lazyProduct(H.template middleCols<3>(3 * b).transpose());
+  }
+  return r;
+}
+constexpr unsigned block_bit(int offset) { return 1u << (offset / 3); }
+}  // namespace
+
+template <int M, unsigned kHBlocks>
 bool Localization::apply(const Eigen::Matrix<double, M, 1>& y, const Eigen::Matrix<double, M, kN>& H,
                          const Eigen::Matrix<double, M, M>& R, double gate) {
-  const Eigen::Matrix<double, kN, M> PHt = P_ * H.transpose();
-  const Eigen::Matrix<double, M, M> S = H * PHt + R;
-  const Eigen::Matrix<double, M, M> S_inv = S.inverse();
-  const double d2 = y.dot(S_inv * y);
+  using MatM = Eigen::Matrix<double, M, M>;
+  // U = P Hᵀ and S = H U + R (M ≤ 3). P is symmetric (predict and every update keep it so),
+  // so H P = Uᵀ.
+  const Eigen::Matrix<double, kN, M> U = times_Ht<kHBlocks>(P_, H);
+  MatM S = H.lazyProduct(U) + R;
+  S = (0.5 * (S + S.transpose())).eval();
+  const Eigen::LLT<MatM> llt(S);
+  if (llt.info() != Eigen::Success) return false;  // not positive definite: no update
+  const double d2 = y.dot(llt.solve(y));
   if (!(d2 <= gate)) return false;
-  const Eigen::Matrix<double, kN, M> K = PHt * S_inv;
+  // K = U S⁻¹, from Kᵀ = S⁻¹ Uᵀ.
+  const Eigen::Matrix<double, kN, M> K = llt.solve(U.transpose()).transpose();
   const ErrorVector dx = K * y;
-  // Joseph form keeps P symmetric positive semi-definite.
-  const Covariance IKH = Covariance::Identity() - K * H;
-  P_ = IKH * P_ * IKH.transpose() + K * R * K.transpose();
-  P_ = 0.5 * (P_ + P_.transpose());
+  // Joseph form P' = (I − K H) P (I − K H)ᵀ + K R Kᵀ (keeps P positive semi-definite), formed
+  // without the dense 15×15 products: T = (I − K H) P = P − K Uᵀ, then
+  // P' = T − T Hᵀ Kᵀ + K R Kᵀ = T − (T Hᵀ − K R) Kᵀ.
+  Covariance T = P_;
+  T.noalias() -= K.lazyProduct(U.transpose());
+  const Eigen::Matrix<double, kN, M> W = times_Ht<kHBlocks>(T, H) - K * R;
+  P_ = T;
+  P_.noalias() -= W.lazyProduct(K.transpose());
+  symmetrize(P_);
   inject(dx);
   return true;
 }
@@ -280,7 +407,8 @@ UpdateResult Localization::update_gnss(const GnssFix& fix) {
     const double s = std::max(floor, fix.sigma_enu[i]);
     R(i, i) = s * s;
   }
-  if (apply<3>(y, H, R, p_.gate_gnss)) {
+  constexpr unsigned kGnssBlocks = block_bit(kTheta) | block_bit(kP);  // gnss_model's H
+  if (apply<3, kGnssBlocks>(y, H, R, p_.gate_gnss)) {
     ++counters_.gnss_accepted;
     anchored_ = true;
     consecutive_rejects_ = 0;
@@ -292,7 +420,7 @@ UpdateResult Localization::update_gnss(const GnssFix& fix) {
   // The receiver has disagreed for too long: the filter, not the receiver, is off. Re-anchor:
   // widen the position uncertainty to the innovation and accept.
   for (int i = 0; i < 3; ++i) P_(kP + i, kP + i) += y[i] * y[i] + R(i, i);
-  apply<3>(y, H, R, 1e300);
+  apply<3, kGnssBlocks>(y, H, R, 1e300);
   ++counters_.gnss_reanchored;
   consecutive_rejects_ = 0;
   since_gnss_ = 0.0;
@@ -308,7 +436,7 @@ UpdateResult Localization::update_heading(const HeadingFix& fix) {
   const double s = fix.sigma > 0.0 ? fix.sigma : p_.heading_sigma;
   Eigen::Matrix<double, 1, 1> R;
   R(0) = s * s;
-  if (apply<1>(y, H, R, p_.gate_heading)) {
+  if (apply<1, block_bit(kTheta)>(y, H, R, p_.gate_heading)) {  // heading_model's H
     ++counters_.heading_accepted;
     return UpdateResult::kAccepted;
   }
@@ -317,8 +445,9 @@ UpdateResult Localization::update_heading(const HeadingFix& fix) {
 }
 
 double Localization::yaw_sigma() const {
-  const Mat3 R = x_.q_IV.toRotationMatrix();
-  return std::sqrt(std::max(0.0, (R * P_.block<3, 3>(kTheta, kTheta) * R.transpose())(2, 2)));
+  // (R P_θθ Rᵀ)(2, 2) from R's last row only.
+  const Eigen::RowVector3d r = x_.q_IV.toRotationMatrix().row(2);
+  return std::sqrt(std::max(0.0, r.dot(P_.block<3, 3>(kTheta, kTheta) * r.transpose())));
 }
 
 UpdateResult Localization::update_nonholonomic() {
@@ -329,7 +458,8 @@ UpdateResult Localization::update_nonholonomic() {
   Eigen::Matrix2d R = Eigen::Matrix2d::Zero();
   R(0, 0) = p_.nhc_sigma_lateral * p_.nhc_sigma_lateral;
   R(1, 1) = p_.nhc_sigma_vertical * p_.nhc_sigma_vertical;
-  apply<2>(y, H, R, 1e300);  // a constraint, never gated
+  // A constraint, never gated; nhc_model's H has the θ, b_g and v blocks.
+  apply<2, block_bit(kTheta) | block_bit(kBg) | block_bit(kV)>(y, H, R, 1e300);
   ++counters_.nhc_updates;
   return UpdateResult::kAccepted;
 }
