@@ -78,10 +78,6 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
     slope_out_ = slope + handover_offset_ * w;
     have_slope_ = true;
     slope = slope_out_;
-    if (p_.slope_noise > 0.0) {
-      const double g2 = slope * slope;
-      slope *= g2 / (g2 + p_.slope_noise * p_.slope_noise);
-    }
     out_.dzG_ds = out_.feedforward_active ? slope : 0.0;
   } else {
     have_slope_ = false;

@@ -78,7 +78,6 @@ void read(const config::Node& n, BladeLawParams& p) {
   n.get("zdot_max", p.zdot_max, positive());
   n.get("slope_window", p.slope_window, Range{0.0, 5.0});
   n.get("slope_handover_length", p.slope_handover_length, Range{0.0, 10.0});
-  n.get("slope_noise", p.slope_noise, Range{0.0, 0.05});
 }
 
 void read(const config::Node& n, PositionControlParams& p) {

@@ -48,11 +48,6 @@ struct BladeLawParams {
   // linearly over this distance of travel (successive paths differ at the window's ends; without
   // it every 1 s handover is a step in ∂z_G/∂s of up to 0.01). 0: the step at once.
   double slope_handover_length = 2.0;
-  // [m/m] the map's noise on the secant slope: the feedforward slope g is shrunk to
-  // g·g²/(g² + σ²), so slopes well above σ pass (a 2 % grade keeps 98 % with σ = 0.003) and
-  // slopes of the order of the noise, which on level ground are all there is, fade out
-  // instead of steering z_d with the map's cell noise. 0: no shrink (the paper's eq. 7).
-  double slope_noise = 0.0;
 };
 
 // Eq. 9 (α_L = α_Δp α_ct).
