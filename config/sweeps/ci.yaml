@@ -1,9 +1,15 @@
-# The CI sweep (ctest sweep_ci, labels sweep and acceptance): the shipped scenarios over three
-# seeds, feedforward on and off, every goal below asserted by
+# The CI sweep (ctest sweep_ci, labels sweep and acceptance): the shipped scenarios and issue
+# 15's scenario classes over three seeds, feedforward on and off, every goal below asserted by
 #   dozer-sweep config/sweeps/ci.yaml --check
-# 24 in-process runs, ~5 s of CPU each: about 1 min of wall time on 2 free cores.
+# 96 in-process runs, 1.8-5 s of CPU each: 2 min 38 s of wall time on 2 free cores.
 # Format: docs/results.md "Sweeps" (services/tools/sweep/include/dozer/sweep/spec.hpp). A new
 # scenario is one more line under scenarios:, a goal for it alone a rule with scenarios: [name].
+#
+# The goals: issue 6's closed-loop acceptance on the four original scenarios, judged over seeds;
+# on the classes, issue 15's goals where they hold today (docs/results.md "Issue 15 goals by
+# class" lists every goal and class, met or not, from the 20-seed sweep). A goal that does not
+# hold on a class is not asserted for it; it is listed there with its figure instead.
+scenarios:, a goal for it alone a rule with scenarios: [name].
 #
 # The goals are the closed-loop acceptance of issue 6 (tests/acceptance) judged over seeds
 # instead of on one: they hold on the current controller. Issue 15's goals (load_rms_error <= 0.05
@@ -15,32 +21,73 @@ scenarios:
   - config/scenarios/undulating.yaml
   - config/scenarios/uphill.yaml
   - config/scenarios/flat.yaml
+  # issue 15's scenario classes (config/scenarios/classes/, docs/simulator.md)
+  - config/scenarios/classes/frozen_rising.yaml
+  - config/scenarios/classes/gnss_float.yaml
+  - config/scenarios/classes/grade_down_8pct.yaml
+  - config/scenarios/classes/grade_up_8pct.yaml
+  - config/scenarios/classes/ledge_down.yaml
+  - config/scenarios/classes/ledge_up.yaml
+  - config/scenarios/classes/periodic_3m.yaml
+  - config/scenarios/classes/periodic_8m.yaml
+  - config/scenarios/classes/soil_hardening.yaml
+  - config/scenarios/classes/speed_fast.yaml
+  - config/scenarios/classes/speed_slow.yaml
+  - config/scenarios/classes/steering_heavy.yaml
 seeds: [1, 2, 3]
 feedforward: [on, off]
 
 goals:
-  # Every scenario, both modes: no FAULT entry, the target load reached and carrying begun, the
-  # edge tracks z_d.
-  - figures:
+  # The four original scenarios, both modes: no FAULT entry, the target load reached and
+  # carrying begun, the edge tracks z_d.
+  - scenarios: [gentle, undulating, uphill, flat]
+    figures:
       faults: {worst_max: 0}
       reached: {worst_min: 1}
       carrying: {worst_min: 1}
       edge_rmse_m: {worst_max: 0.03}
-  # With feedforward every pass is driven to its end.
+  # Every scenario with feedforward: no FAULT, every pass driven to its end, the edge on z_d.
   - feedforward: [on]
     figures:
+      faults: {worst_max: 0}
       distance_m: {worst_min: 34}
+      edge_rmse_m: {median_max: 0.03}
+      reached: {median_min: 1}
   # gentle (the paper's ground): the load error and slip of the acceptance test, over seeds.
   - scenarios: [gentle]
     feedforward: [on]
     figures:
       load_rms_error: {median_max: 0.05, worst_max: 0.05}
       slip_max: {median_max: 0.15, worst_max: 0.2}
+  # Issue 15: load_rms_error <= 0.05 and slip_max < 0.2 (medians) where they hold.
+  - scenarios: [gentle, flat, uphill, grade_up_8pct, grade_down_8pct, speed_slow, speed_fast, steering_heavy]
+    feedforward: [on]
+    figures:
+      load_rms_error: {median_max: 0.05}
+      slip_max: {median_max: 0.2}
+  - scenarios: [soil_hardening, ledge_down]
+    feedforward: [on]
+    figures:
+      slip_max: {median_max: 0.2}
+  # A frozen layer rising to 5 cm below the surface: full slip is unavoidable there, and slip
+  # must fall below s0 again within 3 m.
+  - scenarios: [frozen_rising, undulating]
+    feedforward: [on]
+    figures:
+      slip_recovery_max_m: {worst_max: 3.0}
+  # RTK float for 10 s mid-pass: the controller's edge within 5 cm of the true edge, in AUTO.
+  - scenarios: [gnss_float]
+    feedforward: [on]
+    figures:
+      edge_estimate_error_max_m: {worst_max: 0.05}
 
 ratio_goals:
-  # Feedforward beats reactive-only where the ground has shape (flat ground gives it nothing to
-  # anticipate: ratios about 1, see docs/results.md "Sweeps").
+  # Feedforward never worse than reactive-only (ratio of medians), where it holds today.
+  - scenarios: [gentle, undulating, uphill, grade_up_8pct, grade_down_8pct, speed_slow, speed_fast,
+                steering_heavy, periodic_8m, ledge_up]
+    figures:
+      load_rms_error: {median_max: 1.0}
+      zd_roughness: {median_max: 1.0}
   - scenarios: [gentle, undulating, uphill]
     figures:
-      load_rms_error: {median_max: 1.0, worst_max: 1.0}
-      zd_roughness: {median_max: 1.0}
+      load_rms_error: {worst_max: 1.0}

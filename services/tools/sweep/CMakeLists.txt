@@ -18,9 +18,9 @@ if(TARGET dozer-sim)
     DOZER_SIM_EXE="$<TARGET_FILE:dozer-sim>" DOZER_SWEEP_EXE="$<TARGET_FILE:dozer-sweep>")
   add_dependencies(sweep_run_test dozer-sim dozer-sweep)
 
-  # The CI sweep (config/sweeps/ci.yaml): the shipped scenarios over a few seeds, feedforward on
-  # and off, every goal of the spec asserted (--check). Two dozer-sim processes at a time.
-  set(sweep_timeout 600)
+  # The CI sweep (config/sweeps/ci.yaml): the shipped scenarios and the classes over 3 seeds,
+  # feedforward on and off, every goal of the spec asserted (--check). Two dozer-sim at a time.
+  set(sweep_timeout 900)  # 96 runs: 2 min 38 s on 2 free cores
   if(DOZER_TEST_TIMEOUT_SCALE AND NOT DOZER_TEST_TIMEOUT_SCALE EQUAL 1)
     math(EXPR sweep_timeout "${sweep_timeout} * ${DOZER_TEST_TIMEOUT_SCALE}")
   endif()
