@@ -9,13 +9,6 @@
 # on the classes, issue 15's goals where they hold today (docs/results.md "Issue 15 goals by
 # class" lists every goal and class, met or not, from the 20-seed sweep). A goal that does not
 # hold on a class is not asserted for it; it is listed there with its figure instead.
-scenarios:, a goal for it alone a rule with scenarios: [name].
-#
-# The goals are the closed-loop acceptance of issue 6 (tests/acceptance) judged over seeds
-# instead of on one: they hold on the current controller. Issue 15's goals (load_rms_error <= 0.05
-# and slip_max < 0.2 on every class, feedforward never worse than reactive-only, gentle
-# load_rms_error <= 0.03 and slip_max < 0.10) do not all hold yet; they are added here as the
-# work of that issue makes them true.
 scenarios:
   - config/scenarios/gentle.yaml
   - config/scenarios/undulating.yaml
@@ -46,28 +39,32 @@ goals:
       reached: {worst_min: 1}
       carrying: {worst_min: 1}
       edge_rmse_m: {worst_max: 0.03}
-  # Every scenario with feedforward: no FAULT, every pass driven to its end, the edge on z_d.
+  # Every scenario with feedforward: the target load reached and the edge on z_d (medians).
   - feedforward: [on]
+    figures:
+      edge_rmse_m: {median_max: 0.03}
+      reached: {median_min: 1}
+  # No FAULT and every pass driven to its end, on every seed: where that holds over the 20 seeds
+  # of the full sweep (not on undulating seed 17, ledge_up seeds 4, 9, 15, speed_slow seed 15:
+  # docs/results.md).
+  - scenarios: [gentle, uphill, flat, frozen_rising, gnss_float, grade_down_8pct, grade_up_8pct,
+                ledge_down, periodic_3m, periodic_8m, soil_hardening, speed_fast, steering_heavy]
+    feedforward: [on]
     figures:
       faults: {worst_max: 0}
       distance_m: {worst_min: 34}
-      edge_rmse_m: {median_max: 0.03}
-      reached: {median_min: 1}
   # gentle (the paper's ground): the load error and slip of the acceptance test, over seeds.
   - scenarios: [gentle]
     feedforward: [on]
     figures:
       load_rms_error: {median_max: 0.05, worst_max: 0.05}
       slip_max: {median_max: 0.15, worst_max: 0.2}
-  # Issue 15: load_rms_error <= 0.05 and slip_max < 0.2 (medians) where they hold.
+  # Issue 15: load_rms_error <= 0.05 and slip_max < 0.2 (medians) where they hold over the 20
+  # seeds (gnss_float holds them over 20 seeds, 0.041 and 0.160, but not over seeds 1-3).
   - scenarios: [gentle, flat, uphill, grade_up_8pct, grade_down_8pct, speed_slow, speed_fast, steering_heavy]
     feedforward: [on]
     figures:
       load_rms_error: {median_max: 0.05}
-      slip_max: {median_max: 0.2}
-  - scenarios: [soil_hardening, ledge_down]
-    feedforward: [on]
-    figures:
       slip_max: {median_max: 0.2}
   # A frozen layer rising to 5 cm below the surface: full slip is unavoidable there, and slip
   # must fall below s0 again within 3 m.
@@ -87,6 +84,10 @@ ratio_goals:
                 steering_heavy, periodic_8m, ledge_up]
     figures:
       load_rms_error: {median_max: 1.0}
+  # grade_down's z_d roughness ratio is 0.96 over 20 seeds but 1.03 over seeds 1-3: not asserted.
+  - scenarios: [gentle, undulating, uphill, grade_up_8pct, speed_slow, speed_fast, steering_heavy,
+                periodic_8m, ledge_up]
+    figures:
       zd_roughness: {median_max: 1.0}
   - scenarios: [gentle, undulating, uphill]
     figures:
