@@ -128,8 +128,8 @@ TractionInput ControlStep::traction_input(const CanValues& can, const Body& b) c
 }
 
 // 4b. The near obstacle hold: an obstacle reported within obstacle_hold_distance in AUTO stays
-// at its place until AUTO is left or the edge has passed it (distance along the reporting
-// path's heading ≤ 0 is "reached", which the mode logic stops for). Allocation-free.
+// at its place until AUTO is left (distance along the reporting path's heading ≤ 0 is
+// "reached", which the mode logic stops for). Allocation-free.
 void ControlStep::hold_obstacle(ModeInputs& mi, const ControlInputs& in, const Edge& e) {
   const Mode m = modes_.output().mode;
   const bool auto_mode = m == Mode::kAutoLoading || m == Mode::kAutoCarrying;
@@ -150,11 +150,8 @@ void ControlStep::hold_obstacle(ModeInputs& mi, const ControlInputs& in, const E
     }
   }
   if (!held_.active) return;
+  // The hold ends only with AUTO: in AUTO the edge stops obstacle_stop_distance short of it.
   const double d = (held_.p_I - e.p_IE_I.head<2>()).dot(held_.dir_I);
-  if (d < -hold) {  // passed well behind the edge (it was never in the way)
-    held_.active = false;
-    return;
-  }
   mi.obstacle_distance = std::min(mi.obstacle_distance, std::max(0.0, d));
 }
 

@@ -76,9 +76,9 @@ struct ModeParams {
   // the reliable writer's resend (the matrix's DDS link case keeps AUTO), 2 m at 0.4 m/s.
   double obstacle_max_blind = 5.0;
   // [m] an obstacle reported this near ahead of the edge in AUTO is held at its place in I
-  // (ControlStep): a later path that no longer reports it does not clear it until AUTO is left
-  // or the edge has passed it. The lidar loses a person close in front of the blade (below its
-  // field of view, or among the blade's own points) a few decimetres inside the stop distance;
+  // (ControlStep): a later path that no longer reports it does not clear it until AUTO is
+  // left. The lidar loses a person close in front of the blade (below its field of view, or
+  // among the blade's own points) a few decimetres inside the stop distance;
   // without the hold, a path fitted in that window said "clear" and the machine drove through
   // (obstacle.yaml seed 2). 0: no hold.
   double obstacle_hold_distance = 6.0;
