@@ -29,6 +29,7 @@ BladeLaw::BladeLaw(const BladeLawParams& p) : p_(p) {}
 
 void BladeLaw::engage(const Eigen::Vector3d& p_IE_I) {
   out_ = BladeLawOutput{};
+  surface_next_ = 0;
   out_.subtask = Subtask::kLoading;
   out_.z_d = p_IE_I.z();
   p0_ = p_IE_I.head<2>();
@@ -41,6 +42,57 @@ void BladeLaw::disengage() {
 }
 
 void BladeLaw::hold_reference(double z) { out_.z_d = z; }
+
+void BladeLaw::record_surface(double z) {
+  // Every sample point passed since the last cycle gets this cycle's surface (at 0.45 m/s and
+  // 5 ms the edge moves 2 mm per cycle, so this is one sample at most but after a gap; a gap
+  // longer than the record restarts it there).
+  if (!std::isfinite(out_.travel)) return;
+  const long due = static_cast<long>(std::floor(out_.travel / kSurfaceStep)) + 1;
+  if (due - surface_next_ > kSurfaceSamples) surface_next_ = due - kSurfaceSamples;
+  while (surface_next_ * kSurfaceStep <= out_.travel) {
+    surface_[static_cast<std::size_t>(surface_next_ % kSurfaceSamples)] = z;
+    ++surface_next_;
+  }
+}
+
+bool BladeLaw::surface_at(double d, double& z) const {
+  const long newest = surface_next_ - 1;
+  const long oldest = std::max(0L, surface_next_ - kSurfaceSamples);
+  if (newest < 1 || !(d >= oldest * kSurfaceStep) || d > newest * kSurfaceStep) return false;
+  const long k = std::min(newest - 1, static_cast<long>(std::floor(d / kSurfaceStep)));
+  const double f = d / kSurfaceStep - static_cast<double>(k);
+  const double z0 = surface_[static_cast<std::size_t>(k % kSurfaceSamples)];
+  const double z1 = surface_[static_cast<std::size_t>((k + 1) % kSurfaceSamples)];
+  z = z0 + f * (z1 - z0);
+  return true;
+}
+
+bool BladeLaw::grade_at(double d, double length, double& g) const {
+  double z_front = 0.0, z_rear = 0.0;
+  if (!surface_at(d + 0.5 * length, z_front) || !surface_at(d - 0.5 * length, z_rear)) return false;
+  g = (z_front - z_rear) / length;
+  return true;
+}
+
+void BladeLaw::predict_grade(const BladeLawInput& in) {
+  out_.grade_known = false;
+  out_.grade_now = 0.0;
+  out_.grade_change = 0.0;
+  if (p_.grade_gain <= 0.0 || in.track_length <= 0.0) return;
+  // The record ends at the edge: the track's front end may look at most that far ahead.
+  const double reach = in.track_behind_edge - 0.5 * in.track_length;
+  const double ahead = std::min(p_.grade_lookahead, reach);
+  if (ahead <= 0.0) return;
+  const double d_track = out_.travel - in.track_behind_edge;
+  double g_now = 0.0, g_ahead = 0.0;
+  if (!grade_at(d_track, in.track_length, g_now) ||
+      !grade_at(d_track + ahead, in.track_length, g_ahead))
+    return;
+  out_.grade_known = true;
+  out_.grade_now = g_now;
+  out_.grade_change = g_ahead - g_now;
+}
 
 const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
   out_.transitioned = false;
@@ -67,6 +119,8 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
       // A non-finite slope (a broken path the step faulted on) must not live on in the offset.
       handover_offset_ = have_slope_ ? slope_out_ - slope : 0.0;
       if (!std::isfinite(handover_offset_)) handover_offset_ = 0.0;
+      if (p_.slope_handover_max > 0.0)
+        handover_offset_ = std::clamp(handover_offset_, -p_.slope_handover_max, p_.slope_handover_max);
       handover_d_ = 0.0;
       last_t_fit_ = in.path.t_fit;
     } else {
@@ -93,6 +147,13 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
   }
 
   out_.distance = (in.p_IE_I.head<2>() - p0_).norm();
+  out_.travel += out_.v_e * dt;
+  // The surface the edge leaves: the edge where it cuts; where it runs above the nominal path
+  // (the terrain ahead), the terrain stays.
+  double z_surface = in.p_IE_I.z();
+  if (has_path && in.path.usable && std::isfinite(out_.z_G)) z_surface = std::min(z_surface, out_.z_G);
+  if (std::isfinite(z_surface)) record_surface(z_surface);
+  predict_grade(in);
   const double slip_max = std::max(in.slip_left, in.slip_right);
   const double slip_rate_max = std::max(in.slip_rate_left, in.slip_rate_right);
   if (out_.subtask == Subtask::kLoading) {
@@ -110,7 +171,9 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
     out_.zdot_i = out_.alpha_L * p_.dig_slope;  // eq. 8
   } else {
     out_.alpha_L = 0.0;
-    out_.zdot_i = eq10_carry(in.c_L_hat, in.c_Ld, slip_max, slip_rate_max, p_);
+    // Eq. 10 on the predicted load (header: grade prediction; 0 when the record is short).
+    const double c_L_pred = in.c_L_hat + p_.grade_gain * out_.grade_change;
+    out_.zdot_i = eq10_carry(c_L_pred, in.c_Ld, slip_max, slip_rate_max, p_);
   }
   out_.zdot_d = std::clamp(out_.v_e * out_.dzG_ds + in.v_track * out_.zdot_i, -p_.zdot_max,
                            p_.zdot_max);  // eq. 7

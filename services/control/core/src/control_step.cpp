@@ -33,7 +33,7 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   if (mo->disengaged_now || !mo->auto_active) blade_.disengage();
   const double c_Ld = std::clamp(in.op.c_Ld, 0.0, p_.c_Ld_max);
   const BladeLawOutput& bo =
-      blade_.step(blade_input(in, edge, tr, c_Ld, mo->feedforward_allowed), dt);   // 5.
+      blade_.step(blade_input(in, body, edge, tr, c_Ld, mo->feedforward_allowed), dt);   // 5.
   BladeCommand cmd = mo->auto_active ? position_control(bo, edge, body, dt)  // 6.
                                      : BladeCommand{0.0, edge.p_IE_I.z()};
   // A reference or command that is not a number never reaches the valve as a silent 0: FAULT.
@@ -196,6 +196,7 @@ ModeInputs ControlStep::mode_inputs(const ControlInputs& in, int n_imu, const Ed
 // 5. Blade law (eq. 7–11) input: the edge, traction, target and the path (feedforward only
 // when the mode logic allows it).
 BladeLawInput ControlStep::blade_input(const ControlInputs& in,
+                                       const Body& b,
                                        const Edge& e,
                                        const TractionOutput& tr,
                                        double c_Ld,
@@ -213,6 +214,12 @@ BladeLawInput ControlStep::blade_input(const ControlInputs& in,
   bi.feedforward = in.op.feedforward;
   bi.path = in.path.view;
   bi.path.usable = path_usable;
+  // Grade prediction: the tracks' contact middle, behind the edge along the body's heading.
+  const Eigen::Vector3d p_IT_I = b.p_IV_I + b.R_IV * p_.drive.r_VT_V;
+  const Eigen::Vector2d fwd = b.R_IV.col(0).head<2>();
+  const double n = fwd.norm();
+  bi.track_behind_edge = n > 1e-6 ? (e.p_IE_I - p_IT_I).head<2>().dot(fwd / n) : 0.0;
+  bi.track_length = p_.drive.track_length;
   return bi;
 }
 

@@ -11,6 +11,7 @@ void apply(const machine::MachineDescription& m, ControlParams& p) {
   d.wheel_radius = m.track.wheel_radius;
   d.gauge = m.track.gauge;
   d.r_VT_V = m.track.p_VT_V();
+  d.track_length = m.track.length_on_ground;
   d.mass = m.body.mass;
   p.localization.r_VA_V = m.mounts.gnss.p_VA_V;
   p.localization.baseline_V = m.mounts.gnss.baseline_V;

@@ -166,9 +166,10 @@ TEST(BladeLawSlope, APathHandoverStepFadesOverTheHandoverLength) {
   ASSERT_TRUE(first.assign(&a, 1, 100.0));
   ASSERT_TRUE(second.assign(&b, 1, 100.0));
   // Returns ∂z_G/∂s after `after` metres on the second path (edge at 0.5 m/s, 10 ms steps).
-  auto run = [&](double length, double after) {
+  auto run = [&](double length, double after, double max_step = 0.0) {
     BladeLawParams p;
     p.slope_handover_length = length;
+    p.slope_handover_max = max_step;
     BladeLaw law(p);
     law.engage(Eigen::Vector3d::Zero());
     BladeLawInput in;
@@ -200,7 +201,95 @@ TEST(BladeLawSlope, APathHandoverStepFadesOverTheHandoverLength) {
   EXPECT_NEAR(run(2.0, 0.0), 0.10, 1e-9) << "continuous at the handover";
   EXPECT_NEAR(run(2.0, 1.0), 0.15, 1e-9) << "half way";
   EXPECT_NEAR(run(2.0, 2.5), 0.20, 1e-9) << "the new path's own slope once faded";
+  // A step larger than slope_handover_max is terrain coming into view: only that much of it
+  // fades, the rest is taken at once.
+  EXPECT_NEAR(run(2.0, 0.0, 0.03), 0.17, 1e-9) << "0.1 step: 0.07 at once, 0.03 fades";
+  EXPECT_NEAR(run(2.0, 1.0, 0.03), 0.185, 1e-9) << "half of the 0.03 faded";
+  EXPECT_NEAR(run(2.0, 0.0, 0.5), 0.10, 1e-9) << "a step within the limit fades whole";
   EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_handover_length, 2.0) << "the shipped default";
+}
+
+
+// Grade prediction: the edge cuts a crest at travel 5 m (level, then 10 % down). The tracks,
+// 3.65 m behind the edge and 2.5 m long, reach it later; the law sees the grade they will be on
+// 1.5 m ahead and digs before the load falls (the load is on target throughout, so without the
+// prediction the carrying term is 0).
+double crest(double d) { return d < 5.0 ? 0.0 : -0.1 * (d - 5.0); }
+
+struct CrestRun {
+  BladeLawOutput at_8_4, at_10, at_4;  // outputs when the edge had travelled 8.4, 10 and 4 m
+};
+
+CrestRun drive_over_crest(double grade_gain) {
+  BladeLawParams p;
+  p.grade_gain = grade_gain;
+  p.grade_lookahead = 1.5;
+  BladeLaw law(p);
+  law.engage(Eigen::Vector3d::Zero());
+  CrestRun r;
+  const double v = 0.5, dt = 0.005;
+  for (int k = 1; k <= 4800; ++k) {  // 2.5 mm per cycle: to 12 m
+    const double d = v * dt * k;
+    BladeLawInput in;
+    in.p_IE_I = Eigen::Vector3d(d, 0.0, crest(d));
+    in.v_IE_I = Eigen::Vector3d(v, 0.0, 0.0);
+    in.v_track = v;
+    in.c_L_hat = 0.5;
+    in.c_Ld = 0.5;  // on target: the reactive term alone is 0
+    in.feedforward = false;
+    in.track_behind_edge = 3.65;
+    in.track_length = 2.5;
+    const BladeLawOutput& o = law.step(in, dt);
+    if (k == 1600) r.at_4 = o;
+    if (k == 3360) r.at_8_4 = o;
+    if (k == 4000) r.at_10 = o;
+  }
+  return r;
+}
+
+TEST(GradePrediction, SeesTheCrestTheEdgeCutBeforeTheTracksReachIt) {
+  const CrestRun r = drive_over_crest(1.0);
+  // At 4 m of travel the record does not yet reach back to the tracks' rear: no prediction.
+  EXPECT_FALSE(r.at_4.grade_known);
+  EXPECT_DOUBLE_EQ(r.at_4.zdot_i, 0.0);
+  // At 8.4 m: tracks' middle at 4.75 m. Now [3.5, 6.0] m: grade −0.1/2.5 = −0.04; 1.5 m ahead
+  // [5.0, 7.5] m: −0.1. Change −0.06: the load will fall by that much, so dig now.
+  ASSERT_TRUE(r.at_8_4.grade_known);
+  EXPECT_NEAR(r.at_8_4.grade_now, -0.04, 1e-3);
+  EXPECT_NEAR(r.at_8_4.grade_change, -0.06, 1e-3);
+  EXPECT_EQ(r.at_8_4.subtask, Subtask::kCarrying);
+  // eq. 10 on the predicted load: 0.3 · f_ε(−0.06) = 0.3 · −0.0036 / (0.06 + 0.15).
+  EXPECT_NEAR(r.at_8_4.zdot_i, 0.3 * -0.0036 / 0.21, 2e-4);
+  // At 10 m the tracks are on the 10 % down grade and stay on it: no change ahead, no action.
+  ASSERT_TRUE(r.at_10.grade_known);
+  EXPECT_NEAR(r.at_10.grade_now, -0.1, 1e-3);
+  EXPECT_NEAR(r.at_10.grade_change, 0.0, 1e-3);
+  EXPECT_NEAR(r.at_10.zdot_i, 0.0, 1e-6);
+}
+
+TEST(GradePrediction, OffIsThePapersLaw) {
+  const CrestRun r = drive_over_crest(0.0);
+  EXPECT_FALSE(r.at_8_4.grade_known);
+  EXPECT_DOUBLE_EQ(r.at_8_4.zdot_i, 0.0);
+  EXPECT_DOUBLE_EQ(BladeLawParams{}.grade_gain, 0.0) << "the shipped default (until measured)";
+}
+
+TEST(GradePrediction, AGapInTravelLongerThanTheRecordRestartsIt) {
+  BladeLawParams p;
+  p.grade_gain = 1.0;
+  BladeLaw law(p);
+  law.engage(Eigen::Vector3d::Zero());
+  BladeLawInput in;
+  in.c_L_hat = in.c_Ld = 0.5;
+  in.track_behind_edge = 3.65;
+  in.track_length = 2.5;
+  in.v_IE_I = Eigen::Vector3d(1.0e6, 0.0, 0.0);  // one cycle covers a kilometre: bounded work
+  law.step(in, 0.005);
+  EXPECT_TRUE(std::isfinite(law.output().travel));
+  in.v_IE_I = Eigen::Vector3d(1.0, 0.0, 0.0);
+  const BladeLawOutput& o = law.step(in, 0.005);
+  EXPECT_TRUE(o.grade_known) << "the record restarted at the end of the gap, level";
+  EXPECT_DOUBLE_EQ(o.grade_change, 0.0);
 }
 
 }  // namespace

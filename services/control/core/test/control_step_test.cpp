@@ -206,7 +206,9 @@ TEST(ControlStep, BeforeAnyImuSampleLocalizationIsStaleAndBeforeAnyCanFrameCanIs
 
 TEST(ControlStep, TenThousandCyclesAfterStartUpAllocateNothing) {
   Rig rig(23);
-  ControlStep step;
+  ControlParams params;
+  params.blade.grade_gain = 1.0;  // the grade prediction's surface record runs too
+  ControlStep step(params);
   for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));  // start-up: EKF converges
   rig.engage = true;
   for (int k = 0; k < 600; ++k) rig.apply(step.step(rig.next(0.3)));

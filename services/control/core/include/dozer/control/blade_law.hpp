@@ -10,6 +10,14 @@
 //   carrying (eq. 10–11): ż_CARRY = k_f f_ε(ĉ_L − c_Ld) + k_s (max(s_L, s_R) − s_0)
 //                        (slip term only while max(s) > s_0 and max(ṡ) > 0),
 //                        f_ε(u) = sign(u) u² / (sign(u) u + ε), ε = ε+ for u > 0, ε− for u < 0.
+// Grade prediction (ours, not the paper's): c_L = F_L / W_v carries the grade under the tracks,
+// so a crest or a ledge moves it at once by the change of grade. The machine drives on the
+// surface its own edge cut, so that change is known metres ahead: the law records the edge's
+// path (the cut surface; the nominal path where the blade runs above it) along its travel, takes
+// the grade a track of length l sees now and after grade_lookahead of travel (secants over l of
+// that record, behind the edge by the edge-to-track distance), and regulates the predicted load
+// in eq. 10: u = ĉ_L + k_g (g_ahead − g_now) − c_Ld. Once the tracks are there ĉ_L holds the
+// grade itself and the prediction is 0 again, so it moves the timing, not the target.
 // Loading → carrying when ĉ_L ≥ c_Ld, or max(s) ≥ s_0, or (optional) after max_loading_distance.
 // Since ż_i multiplies v_t, Δz, k_f and k_s are slopes: metres of elevation per metre travelled.
 // Real-time safe (no allocation, lock or exception); explicit dt.
@@ -17,6 +25,7 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstdint>
 
 #include "dozer/spline/piecewise_cubic.hpp"
@@ -48,6 +57,17 @@ struct BladeLawParams {
   // linearly over this distance of travel (successive paths differ at the window's ends; without
   // it every 1 s handover is a step in ∂z_G/∂s of up to 0.01). 0: the step at once.
   double slope_handover_length = 2.0;
+  // [1] the largest step in that slope the handover fades; the part of a step beyond it is taken
+  // at once. Successive paths differ by up to ~0.01 at the window's ends (noise); a larger step
+  // is terrain the newer path sees better (a ledge coming into view), and fading it would carry
+  // the older path's error over the handover length (on a 0.25 m ledge: the drop cancelled, the
+  // blade in the air for 2 m). 0: no limit.
+  double slope_handover_max = 0.0;
+  // Grade prediction (header comment): gain k_g on the predicted change of the tracks' grade
+  // [-] (0: off, the paper's law) and how far ahead [m] of travel it looks (at most the distance
+  // from the edge back to the track's front end, where the record ends).
+  double grade_gain = 0.0;
+  double grade_lookahead = 1.5;
 };
 
 // Eq. 9 (α_L = α_Δp α_ct).
@@ -77,6 +97,10 @@ struct BladeLawInput {
   double slip_rate_left = 0.0, slip_rate_right = 0.0;  // [1/s]
   bool feedforward = true;    // operator's switch
   PathView path;
+  // Grade prediction: horizontal distance from the edge back to the middle of the tracks'
+  // contact along the heading [m], and the tracks' length on the ground [m].
+  double track_behind_edge = 0.0;
+  double track_length = 0.0;
 };
 
 struct BladeLawOutput {
@@ -90,6 +114,10 @@ struct BladeLawOutput {
   double s = 0.0;          // [m] edge arc length on the path
   double v_e = 0.0;        // [m/s]
   double distance = 0.0;   // [m] ‖p_B − p_0‖ since engage
+  double travel = 0.0;     // [m] the edge's travel along the heading since engage (∫ v_e dt)
+  double grade_now = 0.0;    // [1] grade of the recorded surface under the tracks (0: unknown)
+  double grade_change = 0.0; // [1] predicted change of that grade after grade_lookahead
+  bool grade_known = false;  // the record covers the tracks now and ahead
   bool feedforward_active = false;
   bool transitioned = false;  // loading → carrying happened this cycle
 };
@@ -106,7 +134,19 @@ class BladeLaw {
   // (anti-windup of the reference), e.g. on the frozen layer.
   void hold_reference(double z);
 
+  // The surface record: one sample of the surface the edge left every kSurfaceStep of travel,
+  // the newest kSurfaceSamples of them (kSurfaceSamples · kSurfaceStep metres behind the edge).
+  static constexpr double kSurfaceStep = 0.1;  // [m]
+  static constexpr int kSurfaceSamples = 80;   // 8 m: the edge-to-track-rear distance and margin
+
  private:
+  void record_surface(double z);
+  // The recorded surface at travel d [m]; false outside the record.
+  bool surface_at(double d, double& z) const;
+  // Grade over the track's length centred at travel d; false outside the record.
+  bool grade_at(double d, double length, double& g) const;
+  void predict_grade(const BladeLawInput& in);
+
   BladeLawParams p_;
   BladeLawOutput out_;
   Eigen::Vector2d p0_ = Eigen::Vector2d::Zero();
@@ -116,6 +156,8 @@ class BladeLaw {
   double last_t_fit_ = kNever;    // [s] fit time of the path in use
   double handover_offset_ = 0.0;  // old − new slope at the handover
   double handover_d_ = 0.0;       // [m] travelled since the handover
+  std::array<double, kSurfaceSamples> surface_{};  // ring: sample k at surface_[k % N]
+  long surface_next_ = 0;         // index of the next sample to take (travel kSurfaceStep · k)
 };
 
 }  // namespace dozer::control

@@ -142,6 +142,7 @@ class ControlStep {
   ModeInputs mode_inputs(const ControlInputs& in, int n_imu, const Edge& e) const;
   void hold_obstacle(ModeInputs& mi, const ControlInputs& in, const Edge& e);  // held_
   BladeLawInput blade_input(const ControlInputs& in,
+                            const Body& b,
                             const Edge& e,
                             const TractionOutput& tr,
                             double c_Ld,

@@ -25,6 +25,7 @@ struct DriveParams {
   double wheel_radius = machine::Track{}.wheel_radius;  // r_w [m]; d_t = 2 r_w
   double gauge = machine::Track{}.gauge;                // B, track centre distance [m]
   Eigen::Vector3d r_VT_V = machine::Track{}.p_VT_V();   // [m] IMU → middle of the track contact, centre line
+  double track_length = machine::Track{}.length_on_ground;  // [m] contact length (grade prediction)
   double mass = machine::Body{}.mass;                   // [kg], W_v = mass · g
   double gravity = 9.81;               // [m/s²] (config key drive.gravity)
   double weight() const { return mass * gravity; }  // W_v [N]
