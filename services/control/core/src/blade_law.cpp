@@ -119,8 +119,11 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
       // A non-finite slope (a broken path the step faulted on) must not live on in the offset.
       handover_offset_ = have_slope_ ? slope_out_ - slope : 0.0;
       if (!std::isfinite(handover_offset_)) handover_offset_ = 0.0;
-      if (p_.slope_handover_max > 0.0)
-        handover_offset_ = std::clamp(handover_offset_, -p_.slope_handover_max, p_.slope_handover_max);
+      // offset < 0: the new path rises more than the last one (up); > 0: it falls more (down).
+      if (p_.slope_handover_max_up > 0.0)
+        handover_offset_ = std::max(handover_offset_, -p_.slope_handover_max_up);
+      if (p_.slope_handover_max_down > 0.0)
+        handover_offset_ = std::min(handover_offset_, p_.slope_handover_max_down);
       handover_d_ = 0.0;
       last_t_fit_ = in.path.t_fit;
     } else {

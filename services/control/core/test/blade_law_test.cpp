@@ -166,10 +166,11 @@ TEST(BladeLawSlope, APathHandoverStepFadesOverTheHandoverLength) {
   ASSERT_TRUE(first.assign(&a, 1, 100.0));
   ASSERT_TRUE(second.assign(&b, 1, 100.0));
   // Returns ∂z_G/∂s after `after` metres on the second path (edge at 0.5 m/s, 10 ms steps).
-  auto run = [&](double length, double after, double max_step = 0.0) {
+  auto run = [&](double length, double after, double max_up = 0.0, double max_down = 0.0) {
     BladeLawParams p;
     p.slope_handover_length = length;
-    p.slope_handover_max = max_step;
+    p.slope_handover_max_up = max_up;
+    p.slope_handover_max_down = max_down;
     BladeLaw law(p);
     law.engage(Eigen::Vector3d::Zero());
     BladeLawInput in;
@@ -201,11 +202,12 @@ TEST(BladeLawSlope, APathHandoverStepFadesOverTheHandoverLength) {
   EXPECT_NEAR(run(2.0, 0.0), 0.10, 1e-9) << "continuous at the handover";
   EXPECT_NEAR(run(2.0, 1.0), 0.15, 1e-9) << "half way";
   EXPECT_NEAR(run(2.0, 2.5), 0.20, 1e-9) << "the new path's own slope once faded";
-  // A step larger than slope_handover_max is terrain coming into view: only that much of it
-  // fades, the rest is taken at once.
-  EXPECT_NEAR(run(2.0, 0.0, 0.03), 0.17, 1e-9) << "0.1 step: 0.07 at once, 0.03 fades";
+  // A rising step larger than slope_handover_max_up is terrain coming into view: only that much
+  // of it fades, the rest is taken at once.
+  EXPECT_NEAR(run(2.0, 0.0, 0.03), 0.17, 1e-9) << "0.1 step up: 0.07 at once, 0.03 fades";
   EXPECT_NEAR(run(2.0, 1.0, 0.03), 0.185, 1e-9) << "half of the 0.03 faded";
   EXPECT_NEAR(run(2.0, 0.0, 0.5), 0.10, 1e-9) << "a step within the limit fades whole";
+  EXPECT_NEAR(run(2.0, 0.0, 0.0, 0.03), 0.10, 1e-9) << "the down limit leaves a rise alone";
   EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_handover_length, 2.0) << "the shipped default";
 }
 

@@ -57,12 +57,14 @@ struct BladeLawParams {
   // linearly over this distance of travel (successive paths differ at the window's ends; without
   // it every 1 s handover is a step in ∂z_G/∂s of up to 0.01). 0: the step at once.
   double slope_handover_length = 2.0;
-  // [1] the largest step in that slope the handover fades; the part of a step beyond it is taken
-  // at once. Successive paths differ by up to ~0.01 at the window's ends (noise); a larger step
-  // is terrain the newer path sees better (a ledge coming into view), and fading it would carry
-  // the older path's error over the handover length (on a 0.25 m ledge: the drop cancelled, the
-  // blade in the air for 2 m). 0: no limit.
-  double slope_handover_max = 0.0;
+  // [1] the largest step in that slope the handover fades, for a new path that rises more than
+  // the last one (up) and one that falls more (down); the part of a step beyond it is taken at
+  // once. Successive paths differ by up to ~0.01 at the window's ends (noise); a larger step is
+  // terrain the newer path sees better (a ledge coming into view), and fading it carries the
+  // older path's error over the handover length (on a 0.25 m ledge up: the rise cancelled, the
+  // blade against the face). 0: no limit.
+  double slope_handover_max_up = 0.0;
+  double slope_handover_max_down = 0.0;
   // Grade prediction (header comment): gain k_g on the predicted change of the tracks' grade
   // [-] (0: off, the paper's law) and how far ahead [m] of travel it looks (at most the distance
   // from the edge back to the track's front end, where the record ends).
