@@ -10,6 +10,10 @@ constexpr dozer::config::EnumNames<FixQuality, 3> config_enum_names(FixQuality) 
   return {{{"fixed", FixQuality::kFixed}, {"float", FixQuality::kFloat}, {"lost", FixQuality::kLost}}};
 }
 
+constexpr dozer::config::EnumNames<ScanModel, 2> config_enum_names(ScanModel) {
+  return {{{"zigzag", ScanModel::kZigzag}, {"spinning", ScanModel::kSpinning}}};
+}
+
 namespace {
 
 using dozer::config::Node;
@@ -116,6 +120,12 @@ void read(const Node& n, GnssParams& p) {
 }
 
 void read(const Node& n, ScanPatternParams& p) {
+  // The model first: `model: spinning` starts from the spinning lidar's defaults
+  // (spinning_pattern(): 1024 columns × 128 channels, 360° × 45°, 10 Hz), which the keys
+  // below may then change.
+  ScanModel model = p.model;
+  n.get("model", model);
+  if (model != p.model) p = model == ScanModel::kSpinning ? spinning_pattern() : ScanPatternParams{};
   n.get("h_fov", p.h_fov, Range{0.01, 6.2832});
   n.get("v_min", p.v_min, Range{-1.5708, 1.5708});
   n.get("v_max", p.v_max, Range{-1.5708, 1.5708});
@@ -124,6 +134,7 @@ void read(const Node& n, ScanPatternParams& p) {
   n.get("points_per_line", p.points_per_line, Range{2, 10000});
   n.get("frame_period", p.frame_period, Range{0.001, 10.0});
   n.get("interlace", p.interlace, Range{1, 64});
+  n.expect(p.model == ScanModel::kZigzag || p.interlace == 1, "interlace", "must be 1 for model spinning");
 }
 
 void read(const Node& n, DustParams& p) {

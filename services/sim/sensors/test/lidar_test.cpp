@@ -53,6 +53,42 @@ TEST(Lidar, FrameHas2590PointsWithTimesWithin50Ms) {
   EXPECT_EQ(f.returns, 2590 - n.at(LidarLabel::kNone));
 }
 
+// The 128-beam spinning model through the same caster: one revolution per 0.1 s frame, the
+// forward half (pitched 25° down) on the ground, the backward half in the sky.
+TEST(Lidar, SpinningFrameHas131072PointsOverOneRevolutionInTenthOfASecond) {
+  const Terrain terrain = flat_terrain();
+  LidarParams p;
+  p.pattern = spinning_pattern();
+  p.dust.rate_hz = 0.0;
+  Lidar lidar(p, MachineParams{}, make_rng(1, 7));
+  LidarFrame f;
+  lidar.generate_frame(test::parked(), terrain, 2.0, f);
+  ASSERT_EQ(f.points.size(), 131072U);
+  int front_ground = 0, back_ground = 0;
+  for (std::size_t i = 0; i < f.points.size(); ++i) {
+    const LidarPoint& pt = f.points[i];
+    ASSERT_GE(pt.t, 0.0F);
+    ASSERT_LT(pt.t, 0.1F);
+    if (pt.label != LidarLabel::kGround) continue;
+    const std::size_t column = i / 128;
+    // Columns 256..767 face forward (azimuth within ±90°).
+    if (column >= 256 && column < 768) {
+      ++front_ground;
+    } else {
+      ++back_ground;
+    }
+  }
+  // Forward the channels span el − 25°·cos(azimuth) below V's horizon, el in ±22.5°; from
+  // 3.1 m up the ground lies within 35 m from 5.1° down: (25°·cos a + 17.4°)/45° of the
+  // channels, 94 % straight ahead, 39 % sideways, 74 % averaged over ±90° (48 500 beams), less
+  // what the blade and masts take.
+  EXPECT_GT(front_ground, 512 * 128 * 6 / 10);
+  EXPECT_LT(front_ground, 512 * 128 * 8 / 10);
+  // Backward and sideways the field tilts up: the lower channels of the side columns only.
+  EXPECT_LT(back_ground, front_ground / 2);
+  EXPECT_EQ(f.returns, 131072 - count_labels(f)[LidarLabel::kNone]);
+}
+
 TEST(Lidar, RangeErrorOnFlatGroundMatchesConfiguredNoise) {
   const Terrain terrain = flat_terrain();
   LidarParams p;

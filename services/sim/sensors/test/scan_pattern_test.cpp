@@ -64,5 +64,28 @@ TEST(ScanPattern, RejectsEmptyPattern) {
   EXPECT_THROW(make_scan_pattern(p), std::invalid_argument);
 }
 
+TEST(ScanPattern, SpinningFrameIs1024ColumnsOf128ChannelsOver360By45DegreesAt10Hz) {
+  const ScanPatternParams p = spinning_pattern();
+  const std::vector<Beam> beams = make_scan_pattern(p);
+  ASSERT_EQ(beams.size(), 131072U);
+  EXPECT_EQ(p.frame_period, 0.1);
+  // Column 0 sits half a column (360°/1024/2 = 0.176°) in from -180°, the last one as far from +180°.
+  EXPECT_NEAR(beams.front().azimuth, (-180.0 + 180.0 / 1024.0) * kDeg, 1e-9);
+  EXPECT_NEAR(beams.back().azimuth, (180.0 - 180.0 / 1024.0) * kDeg, 1e-9);
+  // Channels top down, 45°/127 apart; every column fires all of them at once.
+  EXPECT_NEAR(beams[0].elevation, 22.5 * kDeg, 1e-12);
+  EXPECT_NEAR(beams[127].elevation, -22.5 * kDeg, 1e-12);
+  EXPECT_NEAR(beams[0].elevation - beams[1].elevation, 45.0 / 127.0 * kDeg, 1e-12);
+  EXPECT_EQ(beams[127].t, beams[0].t);
+  EXPECT_NEAR(beams[128].t - beams[0].t, 0.1 / 1024.0, 1e-15);
+  EXPECT_NEAR(beams[128].azimuth - beams[0].azimuth, 360.0 / 1024.0 * kDeg, 1e-12);
+  EXPECT_LT(beams.back().t, 0.1);
+  // Forward (+x_s) at the middle of the frame: columns 511 and 512 straddle azimuth 0.
+  EXPECT_NEAR(beams[512 * 128].azimuth, 180.0 / 1024.0 * kDeg, 1e-12);
+  EXPECT_NEAR(beams[512 * 128].t, 0.05, 1e-15);
+  for (std::size_t i = 1; i < beams.size(); ++i) ASSERT_GE(beams[i].t, beams[i - 1].t);
+  for (const Beam& b : beams) ASSERT_NEAR(b.d_s.norm(), 1.0, 1e-12);
+}
+
 }  // namespace
 }  // namespace dozer::sim::sensors

@@ -56,6 +56,23 @@ lidar:
   EXPECT_EQ(c.lidar.range_max, 35.0);  // untouched default
 }
 
+TEST(SensorsConfig, ModelSpinningStartsFromTheSpinningDefaults) {
+  const SensorsConfig c = load_sensors_string("lidar: {pattern: {model: spinning}}");
+  EXPECT_EQ(c.lidar.pattern.model, ScanModel::kSpinning);
+  EXPECT_EQ(c.lidar.pattern.lines, 1024);
+  EXPECT_EQ(c.lidar.pattern.points_per_line, 128);
+  EXPECT_EQ(c.lidar.pattern.frame_period, 0.1);
+  // Keys after the model change the preset.
+  const SensorsConfig d = load_sensors_string("lidar: {pattern: {model: spinning, lines: 512, frame_period: 0.05}}");
+  EXPECT_EQ(d.lidar.pattern.lines, 512);
+  EXPECT_EQ(d.lidar.pattern.points_per_line, 128);
+  EXPECT_EQ(d.lidar.pattern.frame_period, 0.05);
+  EXPECT_THROW(load_sensors_string("lidar: {pattern: {model: spinning, interlace: 2}}"), dozer::config::Error);
+  EXPECT_THROW(load_sensors_string("lidar: {pattern: {model: velodyne}}"), dozer::config::Error);
+  const SensorsConfig z = load_sensors_string("lidar: {pattern: {model: zigzag}}");
+  EXPECT_EQ(z.lidar.pattern.lines * z.lidar.pattern.points_per_line, 2590);
+}
+
 TEST(SensorsConfig, RejectsUnknownKeysAndBadValues) {
   EXPECT_THROW(load_sensors_string("imu: {rate: 100}"), dozer::config::Error);
   EXPECT_THROW(load_sensors_string("lidar: {sigma_range: -0.01}"), dozer::config::Error);
