@@ -45,6 +45,7 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     height_above_ground: 0.6  # [m]
     max_range: 15.0           # [m]
     clear_stride: 4           # every n-th ground point clears its ray
+    clear_cell: 0.0           # [m] > 0: one clearing ray per such column per frame instead (dense lidars: 0.4)
     prob_hit: 0.6
     prob_miss: 0.4
     occupancy_threshold: 0.7

@@ -85,6 +85,66 @@ TEST(MappingPipeline, TilesPathAndRestartFromTheStore) {
 // A cloud must be in the configured lidar frame: one in another frame (a driver's default such
 // as "velodyne") would be placed with the wrong mount, so it is refused and counted; the same
 // cloud in the lidar frame is integrated.
+// The 128-beam spinning lidar's PointCloud2 (all 131 072 points, no-return beams as NaN), read
+// in place by both backends: the same decisions and bit-equal cells, and the frames' 0.1 s span
+// learnt for covers().
+TEST(MappingPipeline, SpinningLidarCloudsThroughBothBackendsInPlace) {
+  MappingParams params = test::shipped_params();
+  params.obstacle.clear_cell = 0.4;
+  sim::sensors::LidarParams lp;
+  lp.pattern = sim::sensors::spinning_pattern();
+  test::SimRig rig(2, "config/scenarios/gentle.yaml", lp);
+  MappingPipeline fast(params, FilterBackend::kFast);
+  MappingPipeline pcl(params, FilterBackend::kPcl);
+  EXPECT_EQ(fast.frame_span_max(), MappingPipeline::kFrameSpan);
+  sensor_msgs::msg::PointCloud2 msg;
+  int frames = 0;
+  double newest = 0.0, last_stamp = 0.0;
+  while (frames < 3) {
+    const bool done = rig.step([&](const sim::PlantState& s) {
+      fast.add_state(test::sample_of(s));
+      pcl.add_state(test::sample_of(s));
+      newest = s.t;
+    });
+    if (!done) continue;
+    ++frames;
+    last_stamp = rig.frame.t0;
+    sim::sensors::pack_point_cloud(rig.frame, static_cast<std::int64_t>(std::llround(rig.frame.t0 * 1e9)),
+                                   {.frame_id = "s", .keep_no_return = true}, msg);
+    ASSERT_EQ(msg.width(), 131072U);
+    ASSERT_EQ(fast.integrate(msg), "");
+    ASSERT_EQ(pcl.integrate(msg), "");
+  }
+  const PointCounters& a = fast.counters().points;
+  const PointCounters& b = pcl.counters().points;
+  EXPECT_EQ(a.in, 3U * 131072U);
+  // About 16 000 fused a frame: gentle's terrain is 12 m wide, the range gate 30 m (measured 47 423).
+  EXPECT_GT(a.fused, 3U * 12000U);
+  EXPECT_EQ(a.fused, b.fused);
+  EXPECT_EQ(a.not_finite, b.not_finite);
+  EXPECT_EQ(a.range, b.range);
+  EXPECT_EQ(a.self, b.self);
+  EXPECT_EQ(a.outlier, b.outlier);
+  EXPECT_GT(a.self, 0U);  // the blade and masts are in view
+  std::size_t cells = 0;
+  fast.map().for_each_tile([&](const Tile& t) {
+    const Tile* u = pcl.map().find_tile(t.key);
+    ASSERT_NE(u, nullptr);
+    for (std::size_t i = 0; i < kCellsPerTile; ++i) {
+      if (!t.cells[i].observed()) continue;
+      ++cells;
+      ASSERT_EQ(t.cells[i].z, u->cells[i].z);
+      ASSERT_EQ(t.cells[i].count, u->cells[i].count);
+    }
+  });
+  EXPECT_GT(cells, 3000U);  // measured 4573
+  // The frames span 0.1 s (the last column fires at 1023/1024 of it).
+  EXPECT_NEAR(fast.frame_span_max(), 0.1 * 1023.0 / 1024.0, 1e-6);
+  EXPECT_TRUE(fast.covers(newest - 0.1));
+  EXPECT_FALSE(fast.covers(newest - 0.09));
+  EXPECT_GT(last_stamp, 0.0);
+}
+
 TEST(MappingPipeline, ACloudInAnotherFrameIsRefusedAndCounted) {
   const MappingParams params = test::shipped_params();
   test::SimRig rig(2);

@@ -60,11 +60,12 @@ struct SimRig {
   sim::sensors::Lidar lidar;
   sim::sensors::LidarFrame frame;
 
-  explicit SimRig(std::uint64_t seed = 2, const std::string& scenario = "config/scenarios/gentle.yaml")
+  explicit SimRig(std::uint64_t seed = 2, const std::string& scenario = "config/scenarios/gentle.yaml",
+                  const sim::sensors::LidarParams& lidar_params = {})
       : file(sim::load_scenario(repo(scenario))),
         machine(sim::load_machine(repo(file.machine))),
         plant(machine, file.scenario, seed),
-        lidar(sim::sensors::LidarParams{}, machine, sim::sensors::make_rng(seed, 11)) {}
+        lidar(lidar_params, machine, sim::sensors::make_rng(seed, 11)) {}
 
   // Steps the plant by 10 ms; `on_state` gets every state, returns true when a lidar frame
   // completed (in `frame`).

@@ -145,6 +145,8 @@ FrameResult MappingPipeline::integrate_view(const CloudView& view, double stamp)
   const bool collect = p_.obstacle.enabled;
   FrameResult r = integrator_.integrate(view, history_, map_, collect ? &obstacle_points_ : nullptr);
   counters_.points += r.counters;
+  // Bounded: a corrupt time field must not make every later frame wait for pose_wait.
+  if (const double span = r.t_last - stamp; span > frame_span_ && span <= 1.0) frame_span_ = span;
   if (!r.pose_ok) return r;
   ++counters_.frames;
   if (stamp > counters_.newest_lidar_stamp) counters_.newest_lidar_stamp = stamp;
@@ -160,12 +162,14 @@ std::string MappingPipeline::integrate(const sensor_msgs::msg::PointCloud2& msg)
     return "frame_id '" + msg.header().frame_id() + "' is not the lidar frame '" + lidar_frame_ +
            "' (mapping intake.frame_id)";
   }
-  std::string why = pcl_ ? pcl_->apply(msg, history_, buffer_) : from_msg(msg, buffer_);
+  // Read in place (no copy of the points; the PCL backend makes the one its filters need).
+  CloudView view;
+  std::string why = pcl_ ? pcl_->apply(msg, history_, buffer_, view) : view_msg(msg, buffer_, view);
   if (!why.empty()) {
     ++counters_.frames_refused;
     return why;
   }
-  integrate_view(buffer_.view(), buffer_.stamp);
+  integrate_view(view, view.stamp);
   return {};
 }
 

@@ -40,6 +40,7 @@ void read(const config::Node& n, ObstacleParams& c) {
   n.get("height_above_ground", c.height_above_ground, positive());
   n.get("max_range", c.max_range, positive());
   n.get("clear_stride", c.clear_stride, Range{1, 1000});
+  n.get("clear_cell", c.clear_cell, Range{0.0, 10.0});
   n.get("prob_hit", c.prob_hit, Range{0.5, 1.0});
   n.get("prob_miss", c.prob_miss, Range{0.0, 0.5});
   n.get("occupancy_threshold", c.occupancy_threshold, Range{0.5, 1.0});

@@ -69,6 +69,27 @@ struct PointI {
 
 }  // namespace
 
+// X_IS at one point time: R_IS and p_IS = p + fdp blended between two knots (FramePoses::blend).
+struct BlendedPose {
+  float R[9] = {};
+  float p[3] = {};    // the earlier knot's p_IS_I
+  float fdp[3] = {};  // f · (its step to the next knot), added after p as the blend always did
+  float v[2] = {};    // p_IV_I (x, y) of the earlier knot
+  float tp = std::numeric_limits<float>::quiet_NaN();  // [s] the time blended for (NaN: none)
+
+  // p_I = X_IS(t)·p_s.
+  [[gnu::always_inline]] PointI to_world(float px, float py, float pz) const {
+    PointI q;
+    q.x = R[0] * px + R[1] * py + R[2] * pz + p[0] + fdp[0];
+    q.y = R[3] * px + R[4] * py + R[5] * pz + p[1] + fdp[1];
+    q.h = R[6] * px + R[7] * py + R[8] * pz + p[2] + fdp[2];
+    q.np = R[6] * px + R[7] * py + R[8] * pz;  // (R_IS p_s)·e_z = n·p_s
+    q.lx = q.x - v[0];
+    q.ly = q.y - v[1];
+    return q;
+  }
+};
+
 // The frame's poses: X_IS sampled at kKnots + 1 instants across the points' time span, each
 // point's pose blended linearly between the two knots around its time (integrator.hpp), and
 // the vehicle's state at the frame middle.
@@ -83,25 +104,24 @@ struct CloudIntegrator::FramePoses {
 
   const Knot& middle() const { return knots[kKnots / 2]; }
 
-  // p_I = X_IS(t)·p_s at point time offset tp [s].
-  [[gnu::always_inline]] PointI to_world(float tp, float px, float py, float pz) const {
+  // X_IS at point time offset tp [s], blended between the two knots around it. Kept apart from
+  // its use (BlendedPose::to_world), so the points of one firing time — a spinning lidar's
+  // column, 128 points — blend it once; the arithmetic per point is the same either way.
+  [[gnu::always_inline]] void blend(float tp, BlendedPose& b) const {
     float u = (tp - t_lo) * inv_dt;
     u = u < 0.0F ? 0.0F : (u > static_cast<float>(kKnots) ? static_cast<float>(kKnots) : u);
     int j = static_cast<int>(u);
     if (j >= kKnots) j = kKnots - 1;
     const float f = u - static_cast<float>(j);
     const Knot& K = knots[static_cast<std::size_t>(j)];
-    const float R0 = K.R[0] + f * K.dR[0], R1 = K.R[1] + f * K.dR[1], R2 = K.R[2] + f * K.dR[2];
-    const float R3 = K.R[3] + f * K.dR[3], R4 = K.R[4] + f * K.dR[4], R5 = K.R[5] + f * K.dR[5];
-    const float R6 = K.R[6] + f * K.dR[6], R7 = K.R[7] + f * K.dR[7], R8 = K.R[8] + f * K.dR[8];
-    PointI q;
-    q.x = R0 * px + R1 * py + R2 * pz + K.p[0] + f * K.dp[0];
-    q.y = R3 * px + R4 * py + R5 * pz + K.p[1] + f * K.dp[1];
-    q.h = R6 * px + R7 * py + R8 * pz + K.p[2] + f * K.dp[2];
-    q.np = R6 * px + R7 * py + R8 * pz;  // (R_IS p_s)·e_z = n·p_s
-    q.lx = q.x - K.v[0];
-    q.ly = q.y - K.v[1];
-    return q;
+    for (int i = 0; i < 9; ++i) b.R[i] = K.R[i] + f * K.dR[i];
+    for (int i = 0; i < 3; ++i) {
+      b.p[i] = K.p[i];
+      b.fdp[i] = f * K.dp[i];
+    }
+    b.v[0] = K.v[0];
+    b.v[1] = K.v[1];
+    b.tp = tp;
   }
 };
 
@@ -194,6 +214,8 @@ struct SelfFilter {
   float REV[9];  // R_VE^T: V → e
   float pEV[3];  // −R_VEᵀ p_VE
 
+  BoxF bound{};  // in V: holds every box of both lists (boxes_E through X_VE), grown by a margin
+
   bool any() const { return nbV + nbE > 0; }
 
   // Whether p_s [m] lies inside one of the boxes.
@@ -201,6 +223,8 @@ struct SelfFilter {
     const float vx = RVS[0] * px + RVS[1] * py + RVS[2] * pz + pVS[0];
     const float vy = RVS[3] * px + RVS[4] * py + RVS[5] * pz + pVS[1];
     const float vz = RVS[6] * px + RVS[7] * py + RVS[8] * pz + pVS[2];
+    // Most points lie far from the machine: one test of the bound instead of every box.
+    if (!bound.contains(vx, vy, vz)) return false;
     bool inside = false;
     for (std::size_t b = 0; b < nbV && !inside; ++b) inside = boxes_V[b].contains(vx, vy, vz);
     if (!inside && nbE > 0) {
@@ -230,6 +254,29 @@ SelfFilter self_filter(const FilterParams& fp,
     sf.pVS[r] = static_cast<float>(X_VS.translation()[r]);
     sf.pEV[r] = static_cast<float>(X_EV.translation()[r]);
   }
+  // The bound, in double and then grown by 1 cm (far more than the float rounding of the
+  // per-box tests), so it never excludes a point that a box test would take.
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi = -lo;
+  for (std::size_t i = 0; i < sf.nbV; ++i) {
+    lo = lo.cwiseMin(fp.boxes_V[i].min);
+    hi = hi.cwiseMax(fp.boxes_V[i].max);
+  }
+  for (std::size_t i = 0; i < sf.nbE; ++i) {
+    const Box& b = fp.boxes_E[i];
+    for (int c = 0; c < 8; ++c) {
+      const Eigen::Vector3d corner((c & 1) ? b.max.x() : b.min.x(), (c & 2) ? b.max.y() : b.min.y(),
+                                   (c & 4) ? b.max.z() : b.min.z());
+      const Eigen::Vector3d q = X_VE * corner;
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+    }
+  }
+  constexpr double kMargin = 0.01;  // [m]
+  for (int k = 0; k < 3; ++k) {
+    sf.bound.lo[k] = static_cast<float>(lo[k] - kMargin);
+    sf.bound.hi[k] = static_cast<float>(hi[k] + kMargin);
+  }
   return sf;
 }
 
@@ -256,13 +303,17 @@ struct OutlierTest {
   }
 };
 
-// The obstacle layer's share of the points (ObstacleParams): above-ground points and every
-// stride-th ground point within max_range go to the list.
+// The obstacle layer's share of the points (ObstacleParams): above-ground points and, of the
+// ground points within max_range, every stride-th, or (clear_cell > 0) the first of each
+// clear_cell column this frame, go to the list.
 struct ObstacleRouting {
   std::vector<ObstaclePoint>* out;  // null: nothing is collected
   float h_obst;                     // [m] above an observed cell: an obstacle, not terrain
   float r2_obst;                    // [m²] range² limit of collected points
   std::uint64_t stride;
+  float inv_clear_cell;             // [1/m] 0: the stride
+  std::vector<std::uint64_t>* columns;  // clear_cell: the columns of this frame (hash set, tagged)
+  std::uint64_t tag;                // this frame's tag in `columns` (top 16 bits)
   std::uint64_t ground_seen = 0;
 
   bool is_obstacle(const Cell& cell, float h) const {
@@ -273,18 +324,51 @@ struct ObstacleRouting {
       out->push_back(ObstaclePoint{Eigen::Vector3f(q.x, q.y, q.h), true});
   }
   void ground(const PointI& q, float r2) {
-    if (out != nullptr && r2 <= r2_obst && (ground_seen++ % stride) == 0) {
+    if (out == nullptr || r2 > r2_obst) return;
+    if (inv_clear_cell > 0.0F ? first_in_column(q) : (ground_seen++ % stride) == 0) {
       out->push_back(ObstaclePoint{Eigen::Vector3f(q.x, q.y, q.h), false});
+    }
+  }
+  // Open addressing over 2^k slots holding (tag << 48 | column code); a slot of another frame
+  // counts as empty. At most ~1/4 full (sized in obstacle_routing).
+  bool first_in_column(const PointI& q) {
+    const auto cx = static_cast<std::uint64_t>(static_cast<std::uint32_t>(fast_floor(q.x * inv_clear_cell)) & 0xFFFFFFU);
+    const auto cy = static_cast<std::uint64_t>(static_cast<std::uint32_t>(fast_floor(q.y * inv_clear_cell)) & 0xFFFFFFU);
+    const std::uint64_t code = (cy << 24) | cx;
+    const std::uint64_t entry = (tag << 48) | code;
+    std::vector<std::uint64_t>& slots = *columns;
+    const std::size_t mask = slots.size() - 1;
+    for (std::size_t i = static_cast<std::size_t>((code * 0x9E3779B97F4A7C15ULL) >> 40) & mask;; i = (i + 1) & mask) {
+      if (slots[i] == entry) return false;
+      if ((slots[i] >> 48) != tag) {
+        slots[i] = entry;
+        return true;
+      }
     }
   }
 };
 
-ObstacleRouting obstacle_routing(const ObstacleParams& op, std::vector<ObstaclePoint>* obstacles) {
+ObstacleRouting obstacle_routing(const ObstacleParams& op, std::vector<ObstaclePoint>* obstacles,
+                                 std::vector<std::uint64_t>& columns, std::uint64_t& frame_tag) {
   const bool collect = obstacles != nullptr && op.enabled;
   if (collect) obstacles->clear();
-  return ObstacleRouting{collect ? obstacles : nullptr, static_cast<float>(op.height_above_ground),
-                         static_cast<float>(op.max_range * op.max_range),
-                         static_cast<std::uint64_t>(std::max(1.0, op.clear_stride))};
+  ObstacleRouting r{collect ? obstacles : nullptr, static_cast<float>(op.height_above_ground),
+                    static_cast<float>(op.max_range * op.max_range),
+                    static_cast<std::uint64_t>(std::max(1.0, op.clear_stride)), 0.0F, &columns, 0};
+  if (collect && op.clear_cell > 0.0) {
+    // Columns within max_range: at most π·(max_range/clear_cell)²; 4× that many slots.
+    const double side = op.max_range / op.clear_cell;
+    std::size_t want = 1024;
+    while (static_cast<double>(want) < 4.0 * 3.15 * side * side && want < (std::size_t{1} << 24)) want *= 2;
+    if (columns.size() < want) columns.assign(want, 0);  // grows once (tag 0 is no frame's)
+    if (++frame_tag > 0xFFFF) {  // tags 1..0xFFFF; at the wrap the slots are cleared
+      frame_tag = 1;
+      std::fill(columns.begin(), columns.end(), 0);
+    }
+    r.inv_clear_cell = static_cast<float>(1.0 / op.clear_cell);
+    r.tag = frame_tag;
+  }
+  return r;
 }
 
 // The tile of the previous point, so that runs of points in one tile look it up once.
@@ -313,19 +397,37 @@ bool well_formed(const CloudView& cloud) {
   return cloud.prefilter.empty() || cloud.prefilter.size() == n;
 }
 
-// Range of every point [m], NaN where the point is not finite (the outlier test needs both
-// neighbours' ranges before the point's turn).
-void compute_ranges(const CloudView& cloud, std::vector<float>& range) {
+// One pass over the cloud: the range of every point [m], NaN where the point is not finite (the
+// outlier test needs both neighbours' ranges before the point's turn), and the span of the
+// points' times (frame_span's result).
+FrameSpan scan_cloud(const CloudView& cloud, std::vector<float>& range) {
   const std::size_t n = cloud.size();
   range.resize(n);
-  const float* X = cloud.x.data();
-  const float* Y = cloud.y.data();
-  const float* Z = cloud.z.data();
+  const FieldView& X = cloud.x;
+  const FieldView& Y = cloud.y;
+  const FieldView& Z = cloud.z;
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  const bool timed = !cloud.t.empty();
+  float lo = std::numeric_limits<float>::infinity();
+  float hi = -lo;
   for (std::size_t i = 0; i < n; ++i) {
-    const float r2 = X[i] * X[i] + Y[i] * Y[i] + Z[i] * Z[i];
+    const float x = X[i], y = Y[i], z = Z[i];
+    const float r2 = x * x + y * y + z * z;
     range[i] = std::isfinite(r2) ? std::sqrt(r2) : nan;
+    if (timed) {
+      const float t = cloud.t[i];
+      if (std::isfinite(t)) {
+        lo = std::min(lo, t);
+        hi = std::max(hi, t);
+      }
+    }
   }
+  FrameSpan fs;
+  if (lo <= hi) {
+    fs.t_lo = lo;
+    fs.t_hi = hi;
+  }
+  return fs;
 }
 
 }  // namespace
@@ -335,8 +437,8 @@ FrameSpan frame_span(const CloudView& cloud) {
   if (cloud.t.empty()) return fs;
   float lo = std::numeric_limits<float>::infinity();
   float hi = -lo;
-  for (float t : cloud.t) {
-    if (std::isfinite(t)) {
+  for (std::size_t i = 0; i < cloud.t.size(); ++i) {
+    if (const float t = cloud.t[i]; std::isfinite(t)) {
       lo = std::min(lo, t);
       hi = std::max(hi, t);
     }
@@ -361,7 +463,7 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud,
     totals_ += c;
     return res;
   }
-  const FrameSpan fs = frame_span(cloud);
+  const FrameSpan fs = scan_cloud(cloud, range_);
   res.t_first = cloud.stamp + static_cast<double>(fs.t_lo);
   res.t_last = cloud.stamp + static_cast<double>(fs.t_hi);
   map.set_time_origin(cloud.stamp);
@@ -376,7 +478,6 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud,
   res.p_IV_I = poses->p_IV_I;
   res.pose_ok = true;
 
-  compute_ranges(cloud, range_);
   fuse_points(cloud, *poses, map, obstacles, c);
   totals_ += c;
   return res;
@@ -398,22 +499,24 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
                             static_cast<float>(fp.outlier_jump_rel)};
   const VarianceModel variance =
       variance_model(p_.noise, poses.middle(), poses.pose_covariance, X_VS_);
-  ObstacleRouting routing = obstacle_routing(p_.obstacle, obstacles);
+  ObstacleRouting routing = obstacle_routing(p_.obstacle, obstacles, clear_columns_, clear_tag_);
 
-  const float* X = cloud.x.data();
-  const float* Y = cloud.y.data();
-  const float* Z = cloud.z.data();
-  const float* T = cloud.t.empty() ? nullptr : cloud.t.data();
+  const FieldView& X = cloud.x;
+  const FieldView& Y = cloud.y;
+  const FieldView& Z = cloud.z;
+  const FieldView* T = cloud.t.empty() ? nullptr : &cloud.t;
   const float* range = range_.data();
+  BlendedPose pose;  // of the previous point's time; reblended when the time changes
   const float inv_res = static_cast<float>(map.inv_resolution());
   const float t_stamp = map.map_time(cloud.stamp);
-  const ForgetParams& fg = map.forget();
+  const ElevationMap::ForgetF fg(map.forget());
   TileCursor tiles;
 
   for (std::size_t i = 0; i < n; ++i) {
     // Filters, in the order the counters report them.
     const float r = range[i];
-    if (!(r == r) || (T != nullptr && !std::isfinite(T[i]))) {
+    const float tp = T != nullptr ? (*T)[i] : 0.0F;
+    if (!(r == r) || !std::isfinite(tp)) {
       ++c.not_finite;
       continue;
     }
@@ -433,7 +536,8 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
       ++c.range;
       continue;
     }
-    if (self_test && self.contains(X[i], Y[i], Z[i])) {
+    const float px = X[i], py = Y[i], pz = Z[i];
+    if (self_test && self.contains(px, py, pz)) {
       ++c.self;
       continue;
     }
@@ -442,8 +546,8 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
       continue;
     }
     // Into I at the point's own time; its elevation variance.
-    const float tp = T != nullptr ? T[i] : 0.0F;
-    const PointI q = poses.to_world(tp, X[i], Y[i], Z[i]);
+    if (!(tp == pose.tp)) poses.blend(tp, pose);
+    const PointI q = pose.to_world(px, py, pz);
     const float var = variance(q, r2);
     if (!(var <= variance.var_max)) {
       ++c.variance;

@@ -93,5 +93,58 @@ TEST(CloudMsg, RefusesRowsWithoutColumns) {
   EXPECT_TRUE(b.x.empty());
 }
 
+// view_msg reads the message's own bytes: the view's points are the buffer's (no copy), and
+// equal what from_msg copies out, for every time encoding and for padded rows.
+TEST(CloudMsg, ViewReadsTheBufferInPlaceAndAgreesWithTheCopy) {
+  using sensor_msgs::msg::PointField_Constants::FLOAT32;
+  using sensor_msgs::msg::PointField_Constants::UINT32;
+  const auto m = cloud(FLOAT32, "t");
+  CloudBuffer scratch;
+  CloudView v;
+  ASSERT_EQ(view_msg(m, scratch, v), "");
+  EXPECT_DOUBLE_EQ(v.stamp, 100.5);
+  ASSERT_EQ(v.size(), 2U);
+  EXPECT_EQ(v.x.stride(), 20U);
+  EXPECT_TRUE(scratch.x.empty());  // nothing copied
+  EXPECT_TRUE(scratch.t.empty());
+  EXPECT_FLOAT_EQ(v.x[1], -1.0F);
+  EXPECT_FLOAT_EQ(v.z[0], 3.0F);
+  EXPECT_FLOAT_EQ(v.t[1], 0.025F);
+  // In place: a byte changed in the message shows in the view.
+  auto m2 = m;
+  ASSERT_EQ(view_msg(m2, scratch, v), "");
+  const float moved = 7.0F;
+  std::memcpy(m2.data().data() + 20, &moved, 4);
+  EXPECT_FLOAT_EQ(v.x[1], 7.0F);
+  // UINT32 nanoseconds: only the times are converted, into scratch.t.
+  ASSERT_EQ(view_msg(cloud(UINT32, "t"), scratch, v), "");
+  EXPECT_TRUE(scratch.x.empty());
+  ASSERT_EQ(scratch.t.size(), 2U);
+  EXPECT_NEAR(v.t[1], 0.025F, 1e-9F);
+  // Two rows padded by 8 bytes each: no single stride, so the copy.
+  auto padded = cloud(FLOAT32, "t");
+  padded.width(1);
+  padded.height(2);
+  padded.row_step(28);
+  padded.data().assign(56, 0);
+  const float q0[4] = {1.0F, 2.0F, 3.0F, 0.0F};
+  const float q1[4] = {4.0F, 5.0F, 6.0F, 0.01F};
+  std::memcpy(padded.data().data(), q0, 16);
+  std::memcpy(padded.data().data() + 28, q1, 16);
+  ASSERT_EQ(view_msg(padded, scratch, v), "");
+  ASSERT_EQ(v.size(), 2U);
+  EXPECT_FLOAT_EQ(v.x[1], 4.0F);
+  EXPECT_FLOAT_EQ(v.t[1], 0.01F);
+  CloudBuffer copy;
+  ASSERT_EQ(from_msg(padded, copy), "");
+  EXPECT_EQ(copy.z, (std::vector<float>{3.0F, 6.0F}));
+  // Refused with from_msg's reason.
+  auto bad = cloud(FLOAT32, "t");
+  bad.data().resize(30);
+  EXPECT_EQ(view_msg(bad, scratch, v), from_msg(bad, copy));
+  EXPECT_NE(view_msg(bad, scratch, v), "");
+  EXPECT_EQ(v.size(), 0U);
+}
+
 }  // namespace
 }  // namespace dozer::mapping

@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <random>
+#include <set>
+#include <utility>
+#include <vector>
 
 #include "synthetic.hpp"
 
@@ -50,6 +53,46 @@ TEST(Integrator, FlatGroundLandsAtZeroAndEveryPointIsCounted) {
     }
   });
   EXPECT_GT(checked, 500);
+}
+
+// obstacle.clear_cell: of the ground points within max_range, one per clear_cell column of I
+// per frame clears its ray (the first in scan order), instead of every clear_stride-th.
+TEST(Integrator, ClearCellKeepsOneClearingPointPerColumnPerFrame) {
+  MappingParams p = params();
+  p.obstacle.max_range = 10.0;
+  const auto hist = history_still(Eigen::Vector3d(0, 0, 0.8));
+  // The dense fan of a 128-beam lidar's size class: 128 lines × 400 points.
+  const Frame f = test::scan([](double, double) { return 0.0; }, [&](double t) { return *hist.at(t); },
+                             CloudIntegrator(p).X_VS(), 1.0, 128, 400);
+  auto run = [&](double clear_cell, int frames) {
+    MappingParams q = p;
+    q.obstacle.clear_cell = clear_cell;
+    ElevationMap map(q.grid, q.forget);
+    CloudIntegrator integ(q);
+    std::vector<ObstaclePoint> out;
+    for (int k = 0; k < frames; ++k) integ.integrate(f.view(1.0), hist, map, &out);
+    return out;  // of the last frame
+  };
+  const std::vector<ObstaclePoint> strided = run(0.0, 1);
+  const std::vector<ObstaclePoint> cells = run(0.4, 1);
+  ASSERT_GT(strided.size(), 1000U);
+  std::set<std::pair<int, int>> columns;
+  for (const ObstaclePoint& o : cells) {
+    ASSERT_FALSE(o.above_ground);  // flat ground: nothing stands above it
+    ASSERT_LE(o.p_I.head<2>().norm(), 11.0F);  // within max_range of the sensor (x = 0.8 m in V)
+    const auto key = std::make_pair(static_cast<int>(std::floor(o.p_I.x() / 0.4F)),
+                                    static_cast<int>(std::floor(o.p_I.y() / 0.4F)));
+    EXPECT_TRUE(columns.insert(key).second) << "two clearing points in column " << key.first << ", " << key.second;
+  }
+  // Every column the strided points reach within the range gets its ray.
+  std::set<std::pair<int, int>> reached;
+  for (const ObstaclePoint& o : strided) {
+    reached.insert({static_cast<int>(std::floor(o.p_I.x() / 0.4F)), static_cast<int>(std::floor(o.p_I.y() / 0.4F))});
+  }
+  for (const auto& c : reached) EXPECT_TRUE(columns.count(c) == 1) << c.first << ", " << c.second;
+  EXPECT_LT(cells.size(), strided.size());
+  // The next frame starts afresh: the same columns again, not none.
+  EXPECT_EQ(run(0.4, 3).size(), cells.size());
 }
 
 TEST(Integrator, NanRangeAndOutliersAreRejectedAndCounted) {

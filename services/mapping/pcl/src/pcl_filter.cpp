@@ -1,6 +1,5 @@
 #include "dozer/mapping/pcl_filter.hpp"
 
-#include <pcl/conversions.h>
 #include <pcl/filters/conditional_removal.h>
 #include <pcl/filters/crop_box.h>
 #include <pcl/filters/filter.h>
@@ -15,29 +14,10 @@ namespace {
 
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 
-// sensor_msgs PointCloud2 (DDS) → pcl::PCLPointCloud2 → pcl::PointCloud<PointXYZ>.
-void to_pcl(const sensor_msgs::msg::PointCloud2& msg, pcl::PCLPointCloud2& blob, Cloud& out) {
-  blob.height = msg.height();
-  blob.width = msg.width();
-  blob.is_bigendian = msg.is_bigendian() ? 1 : 0;
-  blob.point_step = msg.point_step();
-  blob.row_step = msg.row_step();
-  blob.is_dense = msg.is_dense() ? 1 : 0;
-  blob.fields.clear();
-  for (const auto& f : msg.fields()) {
-    pcl::PCLPointField pf;
-    pf.name = f.name();
-    pf.offset = f.offset();
-    pf.datatype = f.datatype();
-    pf.count = f.count();
-    blob.fields.push_back(pf);
-  }
-  blob.data.assign(msg.data().begin(), msg.data().end());
-  pcl::fromPCLPointCloud2(blob, out);
-}
-
-void to_pcl(const CloudBuffer& in, Cloud& out) {
-  const std::size_t n = in.x.size();
+// The one copy the PCL filters need: the cloud (SoA, or a PointCloud2 read in place) in PCL's
+// own point layout.
+void to_pcl(const CloudView& in, Cloud& out) {
+  const std::size_t n = in.size();
   out.resize(n);
   out.width = static_cast<std::uint32_t>(n);
   out.height = 1;
@@ -52,7 +32,6 @@ Eigen::Vector4f homogeneous(const Eigen::Vector3d& v) { return {static_cast<floa
 struct PclCloudFilter::Impl {
   FilterParams params;
   Eigen::Isometry3d X_VS;
-  pcl::PCLPointCloud2 blob;
   Cloud::Ptr cloud{new Cloud};
   Cloud scratch;
   pcl::IndicesPtr finite{new pcl::Indices};
@@ -117,17 +96,17 @@ PclCloudFilter::PclCloudFilter(const FilterParams& filter, const Eigen::Isometry
 PclCloudFilter::~PclCloudFilter() = default;
 
 std::string PclCloudFilter::apply(const sensor_msgs::msg::PointCloud2& msg, const PoseHistory& history,
-                                  CloudBuffer& out) {
-  if (std::string why = from_msg(msg, out); !why.empty()) return why;
-  to_pcl(msg, impl_->blob, *impl_->cloud);
-  if (impl_->cloud->size() != out.x.size()) return "PCL conversion gave another point count";
-  const auto s = history.at(frame_span(out.view()).middle(out.stamp));
-  impl_->run(s ? blade_in_vehicle(*s) : Eigen::Isometry3d::Identity(), s.has_value(), out);
+                                  CloudBuffer& scratch, CloudView& view) {
+  if (std::string why = view_msg(msg, scratch, view); !why.empty()) return why;
+  to_pcl(view, *impl_->cloud);
+  const auto s = history.at(frame_span(view).middle(view.stamp));
+  impl_->run(s ? blade_in_vehicle(*s) : Eigen::Isometry3d::Identity(), s.has_value(), scratch);
+  view.prefilter = scratch.prefilter;
   return {};
 }
 
 void PclCloudFilter::filter(const Eigen::Isometry3d& X_VE, CloudBuffer& out) {
-  to_pcl(out, *impl_->cloud);
+  to_pcl(out.view(), *impl_->cloud);
   impl_->run(X_VE, true, out);
 }
 

@@ -85,13 +85,16 @@ class MappingPipeline {
   PoseVerdict offer_state(const dozer_msgs::msg::VehicleState& msg, double now);
   const PoseHistory& history() const { return history_; }
   // True once the vehicle states reach the end of a frame stamped `stamp` [s] (its start, the
-  // scan taking up to kFrameSpan): the frame can be integrated with poses on both sides of
-  // every point. A frame waits for this at most intake.pose_wait.
-  static constexpr double kFrameSpan = 0.05;  // [s]
+  // scan taking frame_span_max()): the frame can be integrated with poses on both sides of every
+  // point. A frame waits for this at most intake.pose_wait.
+  static constexpr double kFrameSpan = 0.05;  // [s] 20 Hz (the YVT-35LX): the least span assumed
   bool covers(double stamp) const {
     const auto newest = history_.newest_t();
-    return newest && *newest >= stamp + kFrameSpan;
+    return newest && *newest >= stamp + frame_span_;
   }
+  // [s] The longest point-time span of the frames seen so far, at least kFrameSpan (a 10 Hz
+  // spinning lidar's frames span 0.1 s).
+  double frame_span_max() const { return frame_span_; }
 
   // One frame from the wire: conversion, filtering by the backend, integration, obstacles,
   // eviction. Returns "" or why the message was refused.
@@ -164,6 +167,7 @@ class MappingPipeline {
   PoseHistory history_;
   std::unique_ptr<PclCloudFilter> pcl_;
   CloudBuffer buffer_;
+  double frame_span_ = kFrameSpan;
   std::vector<ObstaclePoint> obstacle_points_;
   PipelineCounters counters_;
   std::string lidar_frame_;  // "" : any

@@ -20,8 +20,18 @@ struct CloudBuffer {
   CloudView view() const { return CloudView{stamp, x, y, z, t, prefilter}; }
 };
 
-// Fills `out` (reusing its capacity). Returns an empty string, or why the message was refused
-// (missing/mistyped field, big-endian, point_step/row_step/data size inconsistent).
+// Fills `out` (reusing its capacity): a full copy as SoA. Returns an empty string, or why the
+// message was refused (missing/mistyped field, big-endian, point_step/row_step/data size
+// inconsistent).
 std::string from_msg(const sensor_msgs::msg::PointCloud2& msg, CloudBuffer& out);
+
+// The same cloud without copying it: `view`'s x, y, z (and t when FLOAT32) read msg.data() in
+// place, strided by point_step, so `view` is valid while `msg` lives and is unchanged. What
+// cannot be read in place goes through `scratch`: a UINT32 or FLOAT64 time field is converted
+// into scratch.t (4 bytes a point), and a cloud whose rows are padded (row_step > width ·
+// point_step with height > 1) is copied whole by from_msg. scratch.stamp is set either way,
+// scratch.prefilter cleared; view.prefilter is empty. Refuses what from_msg refuses, with the
+// same reasons.
+std::string view_msg(const sensor_msgs::msg::PointCloud2& msg, CloudBuffer& scratch, CloudView& view);
 
 }  // namespace dozer::mapping

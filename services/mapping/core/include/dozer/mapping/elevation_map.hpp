@@ -66,17 +66,30 @@ class ElevationMap {
     return t ? &t->cells[static_cast<std::size_t>(offset_in_tile(c))] : nullptr;
   }
 
+  // ForgetParams as the per-point code uses them (float, converted once per frame).
+  struct ForgetF {
+    explicit ForgetF(const ForgetParams& f)
+        : rate(static_cast<float>(f.rate)),
+          variance_cap(static_cast<float>(f.variance_cap)),
+          gate_sigma(static_cast<float>(f.gate_sigma)),
+          reject_inflation(static_cast<float>(f.reject_inflation)),
+          gate_min_count(static_cast<std::uint32_t>(f.gate_min_count)),
+          gate(f.gate_sigma > 0.0) {}
+    float rate, variance_cap, gate_sigma, reject_inflation;
+    std::uint32_t gate_min_count;
+    bool gate;
+  };
+
   // Fuses one measurement into a cell (equations above). `t` is map time.
-  static void fuse(Cell& cell, float h, float var, float t, const ForgetParams& f) {
+  static void fuse(Cell& cell, float h, float var, float t, const ForgetParams& f) { fuse(cell, h, var, t, ForgetF(f)); }
+  static void fuse(Cell& cell, float h, float var, float t, const ForgetF& f) {
     if (cell.count == 0) {
       cell.z = h;
       cell.variance = var;
     } else {
       const float dt = t > cell.t ? t - cell.t : 0.0F;
-      const float grown = cell.variance + static_cast<float>(f.rate) * dt;
-      const float bound = cell.variance > static_cast<float>(f.variance_cap)
-                              ? cell.variance
-                              : static_cast<float>(f.variance_cap);
+      const float grown = cell.variance + f.rate * dt;
+      const float bound = cell.variance > f.variance_cap ? cell.variance : f.variance_cap;
       const float prior = grown < bound ? grown : bound;
       const float k = prior / (prior + var);
       cell.z += k * (h - cell.z);
@@ -89,11 +102,14 @@ class ElevationMap {
   // fuse() behind the outlier gate of ForgetParams (gate_sigma, gate_min_count,
   // reject_inflation). Returns false when the point was gated (not fused).
   static bool fuse_gated(Cell& cell, float h, float var, float t, const ForgetParams& f) {
-    if (f.gate_sigma > 0.0 && cell.count >= static_cast<std::uint32_t>(f.gate_min_count) && h > cell.z) {
+    return fuse_gated(cell, h, var, t, ForgetF(f));
+  }
+  static bool fuse_gated(Cell& cell, float h, float var, float t, const ForgetF& f) {
+    if (f.gate && cell.count >= f.gate_min_count && h > cell.z) {
       const float d = h - cell.z;
-      const auto g = static_cast<float>(f.gate_sigma);
+      const float g = f.gate_sigma;
       if (d * d > g * g * (cell.variance + var)) {
-        cell.variance += static_cast<float>(f.reject_inflation) * d * d;
+        cell.variance += f.reject_inflation * d * d;
         return false;
       }
     }

@@ -17,6 +17,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <cstring>
 #include <optional>
 #include <span>
 #include <vector>
@@ -31,12 +32,38 @@ namespace dozer::mapping {
 // services/mapping/pcl): per point, kept or the first filter that rejected it.
 enum class Prefilter : std::uint8_t { kKeep = 0, kNotFinite = 1, kRange = 2, kSelf = 3 };
 
+// One float32 field of a cloud, read where it lies: element i at data + i·stride bytes. A SoA
+// vector is stride 4; a PointCloud2's byte buffer, read in place (cloud_msg.hpp view_msg), is
+// its point_step. Unaligned reads are fine (memcpy, one load on x86-64 and arm64).
+class FieldView {
+ public:
+  FieldView() = default;
+  FieldView(std::span<const float> s)  // NOLINT(google-explicit-constructor): SoA callers
+      : data_(reinterpret_cast<const unsigned char*>(s.data())), size_(s.size()), stride_(sizeof(float)) {}
+  FieldView(const std::vector<float>& v) : FieldView(std::span<const float>(v)) {}  // NOLINT
+  FieldView(const unsigned char* data, std::size_t size, std::size_t stride)
+      : data_(data), size_(size), stride_(stride) {}
+  [[gnu::always_inline]] float operator[](std::size_t i) const {
+    float v;
+    std::memcpy(&v, data_ + i * stride_, sizeof v);
+    return v;
+  }
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  std::size_t stride() const { return stride_; }  // [byte]
+
+ private:
+  const unsigned char* data_ = nullptr;
+  std::size_t size_ = 0;
+  std::size_t stride_ = sizeof(float);
+};
+
 struct CloudView {
-  double stamp = 0.0;          // [s] frame time (the clock of PoseHistory)
-  std::span<const float> x;    // [m] in s
-  std::span<const float> y;
-  std::span<const float> z;
-  std::span<const float> t;    // [s] per-point offset from stamp; empty: all at stamp
+  double stamp = 0.0;  // [s] frame time (the clock of PoseHistory)
+  FieldView x;         // [m] in s
+  FieldView y;
+  FieldView z;
+  FieldView t;         // [s] per-point offset from stamp; empty: all at stamp
   // Empty: the core runs its own NaN, range and self tests (the fast path). Otherwise one
   // Prefilter per point, and the core takes those three decisions from it; all points stay in
   // the view so the adjacent-point outlier test sees the same scan neighbours either way.
@@ -117,6 +144,8 @@ class CloudIntegrator {
   MappingParams p_;
   Eigen::Isometry3d X_VS_;
   std::vector<float> range_;  // scratch: range per point, NaN when not finite
+  std::vector<std::uint64_t> clear_columns_;  // scratch: ObstacleParams::clear_cell columns of a frame
+  std::uint64_t clear_tag_ = 0;               // frame tag in clear_columns_
   PointCounters totals_;
 };
 

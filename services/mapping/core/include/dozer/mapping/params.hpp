@@ -76,7 +76,12 @@ struct ObstacleParams {
   double height_above_ground = 0.6;  // [m] points this far above an observed cell are obstacles,
                                      // not terrain (they go to the OctoMap, not the elevation map)
   double max_range = 15.0;           // [m] rays longer than this are not inserted
-  double clear_stride = 4;           // every n-th ground point clears its ray
+  double clear_stride = 4;           // every n-th ground point clears its ray (clear_cell = 0)
+  // [m] > 0: instead of the stride, the first ground point of each clear_cell × clear_cell
+  // column (in I) clears its ray, once per frame: a dense lidar's clearing rays downsampled to
+  // a fixed spatial density (a 128-beam lidar puts tens of points in one 0.2 m cell near the
+  // machine, whose rays are nearly the same). 0: off (every clear_stride-th ground point).
+  double clear_cell = 0.0;
   double prob_hit = 0.6;
   double prob_miss = 0.4;
   double occupancy_threshold = 0.7;  // a voxel needs repeated hits (dust does not persist)

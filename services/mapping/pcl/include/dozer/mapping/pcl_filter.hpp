@@ -1,6 +1,6 @@
-// The dozer-mapping intake path for real PointCloud2 input (DESIGN §6): PointCloud2 →
-// pcl::PointCloud<pcl::PointXYZ> → PCL filters, whose verdicts go to the core as
-// CloudView::prefilter:
+// The dozer-mapping intake path for real PointCloud2 input (DESIGN §6): PointCloud2 (read in
+// place, cloud_msg.hpp view_msg) → pcl::PointCloud<pcl::PointXYZ> (the one copy: PCL's own
+// layout) → PCL filters, whose verdicts go to the core as CloudView::prefilter:
 //   NaN/Inf      pcl::removeNaNFromPointCloud
 //   range gate   pcl::ConditionalRemoval with two pcl::TfQuadraticXYZComparison on
 //                |p_s|² (range_min² ≤ |p_s|² ≤ range_max², p_s in frame s)
@@ -32,11 +32,13 @@ class PclCloudFilter {
   PclCloudFilter(const PclCloudFilter&) = delete;
   PclCloudFilter& operator=(const PclCloudFilter&) = delete;
 
-  // Converts `msg` (cloud_msg's from_msg for the SoA and per-point times, then the PCL cloud
-  // through pcl::PCLPointCloud2) and filters it into out.prefilter. The blade boxes use X_VE
-  // from `history` at the frame middle; without a pose there they are skipped (the core then
-  // rejects the frame as no_pose anyway). Returns "" or why the message was refused.
-  std::string apply(const sensor_msgs::msg::PointCloud2& msg, const PoseHistory& history, CloudBuffer& out);
+  // Views `msg` in place (view_msg; `scratch` for what cannot be), copies its points into the
+  // PCL cloud and filters it into scratch.prefilter, which view.prefilter then refers to: `view`
+  // is valid while `msg` and `scratch` are. The blade boxes use X_VE from `history` at the
+  // frame middle; without a pose there they are skipped (the core then rejects the frame as
+  // no_pose anyway). Returns "" or why the message was refused.
+  std::string apply(const sensor_msgs::msg::PointCloud2& msg, const PoseHistory& history, CloudBuffer& scratch,
+                    CloudView& view);
 
   // The filters on a cloud already in `out` (its x, y, z), X_VE given: fills out.prefilter.
   void filter(const Eigen::Isometry3d& X_VE, CloudBuffer& out);
