@@ -50,7 +50,7 @@ dozer_add_library(NAME mapping_service
   SOURCES app/src/service_config.cpp app/src/pipeline.cpp app/src/service.cpp
   DEPS dozer::mapping_core dozer::mapping_config dozer::mapping_cloud_msg dozer::mapping_pcl
        dozer::mapping_store dozer::maptile_msg dozer::spline_msg dozer::service dozer::dds
-       dozer::machine_config dozer::geometry Threads::Threads)
+       dozer::machine_config dozer::geometry dozer::rt Threads::Threads)
 target_include_directories(dozer_mapping_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app/include)
 
 dozer_add_executable(NAME dozer-mapping SOURCES main.cpp DEPS dozer::mapping_service
@@ -70,6 +70,6 @@ function(dozer_mapping_sim_test)
 endfunction()
 cmake_language(DEFER DIRECTORY ${CMAKE_SOURCE_DIR} CALL dozer_mapping_sim_test)
 
-dozer_add_benchmark(NAME bench_mapping SOURCES bench/bench_mapping.cpp
-  DEPS dozer::mapping_core dozer::maptile ${OCTOMAP_LIBRARIES})
+dozer_add_benchmark(NAME bench_mapping SOURCES bench/bench_mapping.cpp bench/bench_lidar128.cpp
+  DEPS dozer::mapping_core dozer::mapping_service dozer::maptile ${OCTOMAP_LIBRARIES})
 target_include_directories(bench_mapping SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

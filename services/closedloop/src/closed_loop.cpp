@@ -2,7 +2,9 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <condition_variable>
 #include <deque>
@@ -32,6 +34,7 @@
 #include "dozer/mapping/machine_model.hpp"
 #include "dozer/mapping/pipeline.hpp"
 #include "dozer/mapping/service_config.hpp"
+#include "dozer/rt/usage.hpp"
 #include "dozer/sim/operator_msg.hpp"
 #include "dozer/sim/runner.hpp"
 #include "dozer/sim/sensors/lidar_msg.hpp"
@@ -433,13 +436,23 @@ class InProcessLoop {
 
   // Mapping worker thread (or the main thread while the worker is idle).
   void map_step(MappingWorker::Step& s) {
+    const double cpu0 = rt::thread_cpu_seconds();
+    map_step_work(s);
+    map_cpu_s_ += rt::thread_cpu_seconds() - cpu0;
+  }
+
+  void map_step_work(MappingWorker::Step& s) {
     if (s.state) mapper_.add_state(*s.state);
     for (auto& c : s.clouds) pending_clouds_.push_back(std::move(c));
     while (!pending_clouds_.empty()) {
       const auto& stamp = pending_clouds_.front().header().stamp();
       const bool waited = s.t - loop_time(stamp) >= mapping_cfg_.intake.pose_wait;
       if (!mapper_.covers(to_seconds(stamp)) && !waited) break;
+      const double c0 = rt::thread_cpu_seconds();
       mapper_.integrate(pending_clouds_.front());
+      frame_cpu_ms_.push_back(1e3 * (rt::thread_cpu_seconds() - c0));
+      lidar_points_ += static_cast<std::uint64_t>(pending_clouds_.front().width()) * pending_clouds_.front().height();
+      if (oldest_unpublished_end_ < 0.0) oldest_unpublished_end_ = loop_time(stamp) + mapper_.frame_span_max();
       pending_clouds_.pop_front();
       ++lidar_frames_;
       if (mapper_.obstacle_changed()) fit_path(s.t);
@@ -452,7 +465,13 @@ class InProcessLoop {
     tiles_.clear();
     evicted_.clear();
     mapper_.take_evicted(evicted_);  // the mirror keeps an unregistered tile's last state
+    const double c0 = rt::thread_cpu_seconds();
     mapper_.take_tiles(tiles_, encode_);
+    tiles_cpu_s_ += rt::thread_cpu_seconds() - c0;
+    if (!tiles_.empty() && oldest_unpublished_end_ >= 0.0) {
+      frame_to_tile_ms_.push_back(1e3 * (t - oldest_unpublished_end_));
+      oldest_unpublished_end_ = -1.0;
+    }
     dds_.set_machine(p_IV_I.x(), p_IV_I.y());
     const std::int64_t now = stamp_ns(t);
     for (const auto& m : tiles_) dds_.on_tile(m, now);
@@ -574,6 +593,7 @@ class InProcessLoop {
     if (fit_pending_) take_path();
     worker_.sync();
     res_.lidar_frames = lidar_frames_;
+    res_.mapping_load = mapping_load();
     if (!o_.out.empty()) write_map_csv(o_.out / "map.csv", mapper_.map(), lo_xy_, hi_xy_);
     res_.series.soil_moved_m3 = runner_.plant().state().cut_bank_volume - cut0_;
     res_.sim_time = runner_.time();
@@ -587,8 +607,35 @@ class InProcessLoop {
       j << to_json(res_.summary);
       if (!j) throw std::runtime_error("cannot write " + (o_.out / "summary.json").string());
       write_overrides();
+      std::ofstream l(o_.out / "mapping_load.json");
+      l << to_json(res_.mapping_load);
+      if (!l) throw std::runtime_error("cannot write " + (o_.out / "mapping_load.json").string());
     }
     return std::move(res_);
+  }
+
+  MappingLoad mapping_load() {
+    MappingLoad m;
+    m.sim_time = runner_.time();
+    m.cpu_s = map_cpu_s_;
+    m.cpu_ms_per_s = m.sim_time > 0.0 ? 1e3 * map_cpu_s_ / m.sim_time : 0.0;
+    m.frames = lidar_frames_;
+    m.points = lidar_points_;
+    if (!frame_cpu_ms_.empty()) {
+      std::vector<double> v = frame_cpu_ms_;
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+      m.frame_cpu_ms_p50 = v[v.size() / 2];
+      m.frame_cpu_ms_max = *std::max_element(frame_cpu_ms_.begin(), frame_cpu_ms_.end());
+    }
+    m.tiles_cpu_ms_per_s = m.sim_time > 0.0 ? 1e3 * tiles_cpu_s_ / m.sim_time : 0.0;
+    if (!frame_to_tile_ms_.empty()) {
+      double sum = 0.0;
+      for (const double x : frame_to_tile_ms_) sum += x;
+      m.frame_to_tile_ms_mean = sum / static_cast<double>(frame_to_tile_ms_.size());
+      m.frame_to_tile_ms_max = *std::max_element(frame_to_tile_ms_.begin(), frame_to_tile_ms_.end());
+    }
+    m.rss_peak_mib = static_cast<double>(rt::peak_resident_bytes()) / (1024.0 * 1024.0);
+    return m;
   }
 
   // overrides.yaml: the assignments this run applied on top of its files (scenario.yaml in the
@@ -638,6 +685,13 @@ class InProcessLoop {
   std::vector<dozer_msgs::msg::MapTile> tiles_;
   std::deque<sensor_msgs::msg::PointCloud2> pending_clouds_;  // waiting for covering states
   std::uint64_t lidar_frames_ = 0;                            // integrated (worker)
+  // The mapping load (worker; read after the last sync): MappingLoad.
+  double map_cpu_s_ = 0.0;
+  double tiles_cpu_s_ = 0.0;
+  std::uint64_t lidar_points_ = 0;
+  std::vector<double> frame_cpu_ms_;
+  std::vector<double> frame_to_tile_ms_;
+  double oldest_unpublished_end_ = -1.0;  // [s] plant time; −1: every integrated frame is in a published batch
   std::vector<mapping::TileKey> evicted_;
   control_rt::Snapshot snapshot_;
   control_rt::Snapshot status_snapshot_;  // record(): the ControlStatus of the recorded cycle
@@ -666,6 +720,19 @@ class InProcessLoop {
 };
 
 }  // namespace
+
+std::string to_json(const MappingLoad& m) {
+  char buf[1024];
+  std::snprintf(buf, sizeof buf,
+                "{\n  \"sim_time_s\": %.3f,\n  \"cpu_s\": %.4f,\n  \"cpu_ms_per_s\": %.2f,\n"
+                "  \"cpu_pct_core_at_real_time\": %.2f,\n  \"frames\": %llu,\n  \"points\": %llu,\n"
+                "  \"frame_cpu_ms_p50\": %.3f,\n  \"frame_cpu_ms_max\": %.3f,\n  \"tiles_cpu_ms_per_s\": %.2f,\n"
+                "  \"frame_to_tile_ms_mean\": %.1f,\n  \"frame_to_tile_ms_max\": %.1f,\n  \"rss_peak_mib\": %.1f\n}\n",
+                m.sim_time, m.cpu_s, m.cpu_ms_per_s, 0.1 * m.cpu_ms_per_s, static_cast<unsigned long long>(m.frames),
+                static_cast<unsigned long long>(m.points), m.frame_cpu_ms_p50, m.frame_cpu_ms_max, m.tiles_cpu_ms_per_s,
+                m.frame_to_tile_ms_mean, m.frame_to_tile_ms_max, m.rss_peak_mib);
+  return buf;
+}
 
 RunResult run_closed_loop(const ClosedLoopOptions& options) {
   return InProcessLoop(options).run();

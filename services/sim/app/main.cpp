@@ -174,7 +174,13 @@ int run_in_process(const RunArgs& a) {
   };
   try {
     const closedloop::RunResult r = closedloop::run_closed_loop(o);
-    std::fprintf(stderr, "\n");
+    const closedloop::MappingLoad& m = r.mapping_load;
+    std::fprintf(stderr,
+                 "\nmapping: %.1f ms CPU per simulated s (%.2f %% of one core at real time), %llu frames, "
+                 "frame CPU p50 %.2f ms max %.2f ms, frame -> tile %.0f ms mean %.0f ms max (plant time), "
+                 "peak RSS %.0f MiB\n",
+                 m.cpu_ms_per_s, 0.1 * m.cpu_ms_per_s, static_cast<unsigned long long>(m.frames), m.frame_cpu_ms_p50,
+                 m.frame_cpu_ms_max, m.frame_to_tile_ms_mean, m.frame_to_tile_ms_max, m.rss_peak_mib);
     std::cout << closedloop::to_json(r.summary);
     if (!a.out.empty()) std::cout << "run folder: " << a.out << "\n";
   } catch (const std::exception& e) {

@@ -17,6 +17,7 @@
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/time.hpp"
 #include "dozer/log/rate_limit.hpp"
+#include "dozer/rt/usage.hpp"
 #include "dozer_msgs/msg/HealthPubSubTypes.h"
 #include "dozer_msgs/msg/NominalPathPubSubTypes.h"
 #include "dozer_msgs/msg/VehicleStatePubSubTypes.h"
@@ -41,6 +42,13 @@ struct Snapshot {
   std::size_t queued = 0;
   double frame_ms = 0.0;
   double frame_ms_max = 0.0;
+  // Load over the last kLoadWindow (−1 before the first window ends).
+  double cpu_pct = -1.0;            // [% of one core] the whole process
+  double worker_cpu_pct = -1.0;     // [% of one core] the worker thread (intake, map, tiles, path, store)
+  double cpu_ms_per_data_s = -1.0;  // [ms] worker CPU per second of lidar data integrated
+  double frame_to_tile_ms = -1.0;   // [ms] newest tile batch: its oldest frame's end → the write
+  double frame_to_tile_ms_max = -1.0;
+  double rss_mib = 0.0;             // [MiB] resident set now
   double path_age_s = -1.0;  // [s] since the last valid path, −1 before any
   bool have_input = false;
   bool path_ok = false;
@@ -54,6 +62,9 @@ struct Snapshot {
 // the shell stops feeding systemd's watchdog (a store flush of every resident tile with an fsync
 // each is the slowest step).
 constexpr std::chrono::milliseconds kWorkerStall{1500};
+
+// The window over which the load gauges (cpu_pct, worker_cpu_pct, cpu_ms_per_data_s) are taken.
+constexpr std::chrono::seconds kLoadWindow{2};
 
 std::chrono::steady_clock::duration seconds(double s) {
   return std::chrono::duration_cast<SteadyClock::duration>(std::chrono::duration<double>(s));
@@ -214,6 +225,12 @@ struct MappingService::Impl {
     health.set_gauge("path_age_s", s.path_age_s);
     health.set_gauge("frame_ms", s.frame_ms);
     health.set_gauge("frame_ms_max", s.frame_ms_max);
+    health.set_gauge("cpu_pct", s.cpu_pct);
+    health.set_gauge("worker_cpu_pct", s.worker_cpu_pct);
+    health.set_gauge("cpu_ms_per_data_s", s.cpu_ms_per_data_s);
+    health.set_gauge("frame_to_tile_ms", s.frame_to_tile_ms);
+    health.set_gauge("frame_to_tile_ms_max", s.frame_to_tile_ms_max);
+    health.set_gauge("rss_mib", s.rss_mib);
     health.set_gauge("queue", static_cast<double>(s.queued));
     health.set_gauge("tiles_published", static_cast<double>(s.tiles_published));
     // No input yet is waiting, not a fault; with input, no path is. A failing store write is
@@ -242,6 +259,13 @@ struct MappingService::Impl {
     std::uint64_t rejected_pruned = store ? store->counters().rejected : 0;
     std::vector<dozer_msgs::msg::VehicleState> states;
     log::RateLimit refused_warn;  // one line a second at most; Health counts them all
+    // Load: CPU of the process and of this thread over kLoadWindow, and the lidar data time
+    // (newest integrated stamp) it covered; the oldest frame not yet in a published tile batch.
+    auto load_t0 = SteadyClock::now();
+    double worker_cpu0 = rt::thread_cpu_seconds();
+    double process_cpu0 = rt::process_cpu_seconds();
+    double data0 = 0.0;
+    double oldest_unpublished_end = -1.0;  // [s] Unix time a frame was complete; −1: none
     for (;;) {
       worker_progress.fetch_add(1, std::memory_order_relaxed);
       states.clear();
@@ -286,6 +310,7 @@ struct MappingService::Impl {
             wake.wait(lock, [&] { return stopping; });
             return;
           }
+          if (integrated && oldest_unpublished_end < 0.0) oldest_unpublished_end = stamp + pipeline.frame_span_max();
           std::lock_guard lock(mutex);
           snapshot.frame_ms = ms;
           snapshot.frame_ms_max = std::max(snapshot.frame_ms_max, ms);
@@ -311,10 +336,19 @@ struct MappingService::Impl {
           spdlog::warn("{} evicted map tiles not unregistered by the DDS writer",
                        c.unregister_failed - before.unregister_failed);
         }
+        const double latency_ms =
+            written > 0 && oldest_unpublished_end >= 0.0
+                ? 1e3 * (static_cast<double>(dds::now_ns()) * 1e-9 - oldest_unpublished_end)
+                : -1.0;
+        if (written > 0) oldest_unpublished_end = -1.0;
         {
           std::lock_guard lock(mutex);
           snapshot.tiles = c;
           snapshot.tiles_published = pipeline.published_tiles();
+          if (latency_ms >= 0.0) {
+            snapshot.frame_to_tile_ms = latency_ms;
+            snapshot.frame_to_tile_ms_max = std::max(snapshot.frame_to_tile_ms_max, latency_ms);
+          }
         }
         next_tiles = now + seconds(cfg.publish.tile_period);
       }
@@ -367,7 +401,29 @@ struct MappingService::Impl {
       }
       if (now >= next_report) {
         next_report = now + std::chrono::milliseconds(200);
+        const double wall = std::chrono::duration<double>(now - load_t0).count();
+        const bool window_done = now - load_t0 >= kLoadWindow;
+        double worker_cpu = 0.0, process_cpu = 0.0, data = 0.0;
+        if (window_done) {
+          const double w = rt::thread_cpu_seconds();
+          const double p = rt::process_cpu_seconds();
+          const double d = pipeline.counters().newest_lidar_stamp;
+          worker_cpu = w - worker_cpu0;
+          process_cpu = p - process_cpu0;
+          data = data0 > 0.0 ? d - data0 : 0.0;
+          load_t0 = now;
+          worker_cpu0 = w;
+          process_cpu0 = p;
+          data0 = d;
+        }
+        const double rss_mib = static_cast<double>(rt::resident_bytes()) / (1024.0 * 1024.0);
         std::lock_guard lock(mutex);
+        snapshot.rss_mib = rss_mib;
+        if (window_done) {
+          snapshot.cpu_pct = 100.0 * process_cpu / wall;
+          snapshot.worker_cpu_pct = 100.0 * worker_cpu / wall;
+          snapshot.cpu_ms_per_data_s = data > 0.0 ? 1e3 * worker_cpu / data : -1.0;
+        }
         snapshot.pipeline = pipeline.counters();
         if (store) {
           snapshot.store = store->counters();

@@ -62,8 +62,28 @@ struct ClosedLoopOptions {
   std::function<void(const control::ControlInputs&, const control::ControlStep&)> on_control_cycle;
 };
 
+// dozer-mapping's load in the run (issue 17 item 2): the mapping worker's CPU time, per frame
+// and per simulated second, the frame → tile latency of the loop's schedule, and the process's
+// memory. CPU figures are measured (they vary with the machine's load), the latency is plant
+// time (deterministic). Written to mapping_load.json in the run folder, not to summary.json.
+struct MappingLoad {
+  double sim_time = 0.0;             // [s] plant time of the run
+  double cpu_s = 0.0;                // [s] mapping worker CPU, all of it (frames, tiles, paths)
+  double cpu_ms_per_s = 0.0;         // [ms] of it per simulated second (= % of one core × 10 at real time)
+  std::uint64_t frames = 0;          // integrated
+  std::uint64_t points = 0;          // in those frames (PointCloud2 width × height)
+  double frame_cpu_ms_p50 = 0.0;     // [ms] CPU of one frame's integration (decode, filter, map, obstacles)
+  double frame_cpu_ms_max = 0.0;
+  double tiles_cpu_ms_per_s = 0.0;   // [ms] CPU of tile encoding per simulated second
+  double frame_to_tile_ms_mean = 0.0;  // [ms] plant time from a frame's last point to the tile batch carrying it
+  double frame_to_tile_ms_max = 0.0;
+  double rss_peak_mib = 0.0;         // [MiB] the process's peak resident set at the end
+};
+std::string to_json(const MappingLoad& load);
+
 struct RunResult {
   Summary summary;
+  MappingLoad mapping_load;
   RunSeries series;
   std::uint64_t lidar_frames = 0;
   std::uint64_t paths = 0, valid_paths = 0;
