@@ -449,10 +449,14 @@ class InProcessLoop {
       const bool waited = s.t - loop_time(stamp) >= mapping_cfg_.intake.pose_wait;
       if (!mapper_.covers(to_seconds(stamp)) && !waited) break;
       const double c0 = rt::thread_cpu_seconds();
+      const std::uint64_t fused0 = mapper_.counters().points.fused;
       mapper_.integrate(pending_clouds_.front());
       frame_cpu_ms_.push_back(1e3 * (rt::thread_cpu_seconds() - c0));
       lidar_points_ += static_cast<std::uint64_t>(pending_clouds_.front().width()) * pending_clouds_.front().height();
-      if (oldest_unpublished_end_ < 0.0) oldest_unpublished_end_ = loop_time(stamp) + mapper_.frame_span_max();
+      // Only a frame that changed the map waits for a tile batch (not one without a pose yet).
+      if (oldest_unpublished_end_ < 0.0 && mapper_.counters().points.fused > fused0) {
+        oldest_unpublished_end_ = loop_time(stamp) + mapper_.frame_span_max();
+      }
       pending_clouds_.pop_front();
       ++lidar_frames_;
       if (mapper_.obstacle_changed()) fit_path(s.t);

@@ -293,6 +293,7 @@ struct MappingService::Impl {
         const double stamp = dds::to_seconds(frame->header().stamp());
         if (pipeline.covers(stamp) || SteadyClock::now() - frame_since >= seconds(cfg.intake.pose_wait)) {
           const auto t0 = SteadyClock::now();
+          const std::uint64_t fused0 = pipeline.counters().points.fused;
           const std::string why = pipeline.integrate(*frame);
           integrated = why.empty();
           const double ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - t0).count();
@@ -310,7 +311,10 @@ struct MappingService::Impl {
             wake.wait(lock, [&] { return stopping; });
             return;
           }
-          if (integrated && oldest_unpublished_end < 0.0) oldest_unpublished_end = stamp + pipeline.frame_span_max();
+          // Only a frame that changed the map waits for a tile batch (not one without a pose yet).
+          if (integrated && oldest_unpublished_end < 0.0 && pipeline.counters().points.fused > fused0) {
+            oldest_unpublished_end = stamp + pipeline.frame_span_max();
+          }
           std::lock_guard lock(mutex);
           snapshot.frame_ms = ms;
           snapshot.frame_ms_max = std::max(snapshot.frame_ms_max, ms);
