@@ -12,6 +12,7 @@ packages=(
   # libraries
   libfastrtps-dev libfastcdr-dev fastddsgen libeigen3-dev libpcl-dev liboctomap-dev
   libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev libgeographiclib-dev libzstd-dev liblz4-dev
+  libtinyxml2-dev
   libgtest-dev libgmock-dev libbenchmark-dev libsystemd-dev nlohmann-json3-dev dpkg-dev
   # integration tests, deployment checks, reports
   iproute2 nftables systemd procps gnuplot-nox python3
