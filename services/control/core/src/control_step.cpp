@@ -11,7 +11,8 @@ ControlStep::ControlStep(const ControlParams& params)
       traction_(params.drive, params.load_filter, params.slip),
       blade_(params.blade),
       position_(params.linkage, params.valve, params.position),
-      modes_(params.modes) {}
+      modes_(params.modes),
+      design_(params.design, params.blade) {}
 
 const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   const double dt = last_t_ ? std::max(0.0, in.t - *last_t_) : p_.period;
@@ -34,17 +35,25 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   const double c_Ld = std::clamp(in.op.c_Ld, 0.0, p_.c_Ld_max);
   const BladeLawOutput& bo =
       blade_.step(blade_input(in, edge, tr, c_Ld, mo->feedforward_allowed), dt);   // 5.
-  BladeCommand cmd = mo->auto_active ? position_control(bo, edge, body, dt)  // 6.
+  const double zdot_d = follow_design(in, edge, body, tr, c_Ld, mo->auto_active, bo, dt);  // 5b.
+  BladeCommand cmd = mo->auto_active ? position_control(bo, zdot_d, edge, body, dt)  // 6.
                                      : BladeCommand{0.0, edge.p_IE_I.z()};
   // A reference or command that is not a number never reaches the valve as a silent 0: FAULT.
-  if (mo->auto_active && !(std::isfinite(blade_.output().z_d) && std::isfinite(bo.zdot_d) &&
+  if (mo->auto_active && !(std::isfinite(blade_.output().z_d) && std::isfinite(bo.zdot_d) && std::isfinite(zdot_d) &&
                            std::isfinite(bo.z_G) && std::isfinite(bo.dzG_ds) && std::isfinite(cmd.u))) {
     mo = &modes_.trip(fault::kNonFinite);
     blade_.disengage();
     cmd = BladeCommand{0.0, edge.p_IE_I.z()};
   }
   write_status(in, *mo, tr, bo, c_Ld, cmd);  // 7.
+  out_.zdot_d = zdot_d;
   out_.obstacle_distance = mi.obstacle_distance;
+  const DesignLawOutput& dz = design_.output();
+  out_.design_state = dz.state;
+  out_.z_design = dz.z_design;
+  out_.design_clearance = dz.clearance;
+  out_.design_lift = dz.lift;
+  if (dz.stale) out_.fault_flags |= fault::kDesignStale;
   write_vehicle_state(body, edge);
   return out_;
 }
@@ -216,8 +225,44 @@ BladeLawInput ControlStep::blade_input(const ControlInputs& in,
   return bi;
 }
 
+// 5b. The design (design_law.hpp): z_d = max(the law's z_d, the design floor at the edge), or in
+// finishing the floor plus the load/slip guard's lift. The law integrates on from there.
+double ControlStep::follow_design(const ControlInputs& in,
+                                  const Edge& e,
+                                  const Body& b,
+                                  const TractionOutput& tr,
+                                  double c_Ld,
+                                  bool auto_active,
+                                  const BladeLawOutput& bo,
+                                  double dt) {
+  DesignLawInput di;
+  di.grid = in.design.grid;
+  di.t = in.t;
+  di.t_confirmed = in.design.t_confirmed;
+  di.auto_active = auto_active && bo.subtask != Subtask::kNone;
+  di.p_IE_I = e.p_IE_I;
+  di.v_IE_I = e.v_IE_I;
+  di.R_IV = b.R_IV;
+  di.path = in.path.view;
+  di.path.usable = bo.feedforward_active;
+  di.v_track = tr.v_track;
+  di.c_L_hat = tr.c_L_filtered;
+  di.c_Ld = c_Ld;
+  di.slip_max = std::max(tr.slip_left, tr.slip_right);
+  di.slip_rate_max = std::max(tr.slip_rate_left, tr.slip_rate_right);
+  di.z_d = blade_.output().z_d;
+  di.zdot_d = bo.zdot_d;
+  const DesignLawOutput& dz = design_.step(di, dt);
+  if (dz.state == DesignState::kClamped || dz.state == DesignState::kFinishing) {
+    blade_.hold_reference(dz.z_d);
+    return dz.zdot_d;
+  }
+  return bo.zdot_d;
+}
+
 // 6. Blade position control in AUTO: reference anti-windup, then IK with pitch compensation.
 ControlStep::BladeCommand ControlStep::position_control(const BladeLawOutput& bo,
+                                                        double zdot_d,
                                                         const Edge& e,
                                                         const Body& b,
                                                         double dt) {
@@ -228,9 +273,14 @@ ControlStep::BladeCommand ControlStep::position_control(const BladeLawOutput& bo
   if (std::abs(lead) > p_.max_reference_lead) {
     blade_.hold_reference(z_edge + std::copysign(p_.max_reference_lead, lead));
   }
+  // The design floor has the last word: nothing lowers z_d below it (design_law.hpp).
+  const double floor = design_.output().z_floor;
+  if (design_.output().state != DesignState::kNone && blade_.output().z_d < floor) {
+    blade_.hold_reference(floor);
+  }
   PositionControlInput pi;
   pi.z_d = blade_.output().z_d;
-  pi.zdot_d = bo.zdot_d;
+  pi.zdot_d = zdot_d;
   pi.beta = e.beta;
   pi.q_IV = b.q_IV;
   pi.p_IV_I = b.p_IV_I;

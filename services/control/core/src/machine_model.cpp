@@ -19,6 +19,7 @@ void apply(const machine::MachineDescription& m, ControlParams& p) {
   p.valve = m.valve;
   p.modes.beta_min = m.linkage.beta_min;
   p.modes.beta_max = m.linkage.beta_max;
+  p.design.blade_width = m.blade.width;
 }
 
 ControlParams params_for(const machine::MachineDescription& m, ControlParams p) {

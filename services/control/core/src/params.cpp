@@ -118,6 +118,17 @@ void read(const config::Node& n, ModeParams& p) {
   n.get("max_abs_accel", p.max_abs_accel, positive());
 }
 
+void read(const config::Node& n, DesignLawParams& p) {
+  n.get("enabled", p.enabled);
+  n.get("edge_points", p.edge_points, Range{2, 33});
+  n.get("finish_tolerance", p.finish_tolerance, Range{0.0, 1.0});
+  n.get("finish_exit", p.finish_exit, Range{0.0, 2.0});
+  n.expect(p.finish_exit >= p.finish_tolerance, "finish_exit", "must be >= finish_tolerance");
+  n.get("finish_lookahead", p.finish_lookahead, Range{0.0, 20.0});
+  n.get("finish_max_lift", p.finish_max_lift, Range{0.0, 2.0});
+  n.get("max_age", p.max_age, Range{0.1, 86400.0});
+}
+
 void read(const config::Node& n, ControlParams& p) {
   n.get("period", p.period, Range{1e-4, 0.1});
   n.get("c_Ld_default", p.c_Ld_default, Range{0.0, 1.0});
@@ -132,6 +143,7 @@ void read(const config::Node& n, ControlParams& p) {
   n.get("blade", p.blade);
   n.get("position", p.position);
   n.get("modes", p.modes);
+  n.get("design", p.design);
 }
 
 }  // namespace dozer::control

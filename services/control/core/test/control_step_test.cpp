@@ -273,3 +273,50 @@ TEST(ControlStep, ANearObstacleIsHeldUntilTheMachineStopsForIt) {
 
 }  // namespace
 }  // namespace dozer::control
+
+namespace dozer::control {
+namespace {
+
+// With a design loaded (a plane 0.10 m below the edge at engage), loading digs down to it and
+// no further: z_d and the true edge's points stay on or above the design; and the 5 ms path
+// still allocates nothing over 10 000 cycles (the rt contract with a design).
+TEST(ControlStep, WithADesignTheReferenceStopsAtItAndNothingIsAllocated) {
+  Rig rig(23);
+  ControlStep step;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));
+  const Eigen::Vector3d e0 = step.output().p_IE_I;
+  design::Tin t;
+  t.name = "pad";
+  const double z = e0.z() - 0.10;
+  t.p_I = {{e0.x() - 300, e0.y() - 300, z}, {e0.x() + 300, e0.y() - 300, z},
+           {e0.x() + 300, e0.y() + 300, z}, {e0.x() - 300, e0.y() + 300, z}};
+  t.faces = {{0, 1, 2}, {0, 2, 3}};
+  design::DesignGrid grid;
+  grid.build(t, {1.0, 1u << 20}, design::content_id(t));
+  auto with_design = [&](ControlInputs in) {
+    in.design.grid = &grid;
+    in.design.t_confirmed = in.t;
+    return in;
+  };
+  rig.engage = true;
+  for (int k = 0; k < 600; ++k) rig.apply(step.step(with_design(rig.next(0.3))));
+  ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
+  const std::uint64_t before = rt::allocation_count();
+  double min_zd = 1e9;
+  int clamped = 0;
+  for (int k = 0; k < 10000; ++k) {
+    const ControlOutputs& o = step.step(with_design(rig.next(0.3)));
+    rig.apply(o);
+    if (o.mode == Mode::kAutoLoading || o.mode == Mode::kAutoCarrying) min_zd = std::min(min_zd, o.z_d);
+    if (o.design_state == DesignState::kClamped) ++clamped;
+  }
+  EXPECT_EQ(rt::allocation_count() - before, 0u);
+  EXPECT_GT(clamped, 1000) << "the dig reached the design";
+  // The floor is the design plus the low end's roll offset: never below the design itself.
+  EXPECT_GE(min_zd, z - 1e-6);
+  EXPECT_NEAR(step.output().z_design, z, 1e-4);
+  EXPECT_EQ(step.output().fault_flags & fault::kDesignStale, 0u);
+}
+
+}  // namespace
+}  // namespace dozer::control

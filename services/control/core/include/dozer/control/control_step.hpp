@@ -19,6 +19,7 @@
 
 #include "dozer/control/blade_law.hpp"
 #include "dozer/control/blade_position.hpp"
+#include "dozer/control/design_law.hpp"
 #include "dozer/control/localization.hpp"
 #include "dozer/control/modes.hpp"
 #include "dozer/control/params.hpp"
@@ -62,6 +63,13 @@ struct PathInput {
   double obstacle_s = 0.0;
 };
 
+// The design surface the loop holds (design::DesignExchange::acquire(); docs/design.md): a
+// non-owning pointer valid for this cycle, nullptr without a design.
+struct DesignInput {
+  const design::DesignGrid* grid = nullptr;
+  double t_confirmed = kNever;  // [s] its source last confirmed it (the caller's clock)
+};
+
 struct ControlInputs {
   double t = 0.0;  // [s] cycle time
   static constexpr int kMaxImu = 8;
@@ -74,6 +82,7 @@ struct ControlInputs {
   CanValues can;
   OperatorInput op;
   PathInput path;
+  DesignInput design;
   bool loop_overrun = false;  // the previous cycle overran (from the RT shell)
   std::uint32_t sensor_faults = 0;  // fault:: bits from the intake's freshness and feedback checks
 };
@@ -91,6 +100,11 @@ struct ControlOutputs {
   double distance = 0.0, z_d = 0.0, zdot_d = 0.0, z_G = 0.0, dzG_ds = 0.0, z_edge = 0.0;
   bool feedforward_enabled = false, feedforward_active = false;
   double obstacle_distance = ModeInputs::kNoSample;  // [m] edge to the reported obstacle ahead, +inf: none
+  // The design (docs/design.md): state, design under the edge centre [m] and the edge points'
+  // lowest height above it [m] (NaN: no design there), finishing's lift above it [m].
+  DesignState design_state = DesignState::kNone;
+  double z_design = DesignLawOutput::kNaN, design_clearance = DesignLawOutput::kNaN;
+  double design_lift = 0.0;
   // Vehicle state (VehicleState).
   Eigen::Quaterniond q_IV = Eigen::Quaterniond::Identity();
   Eigen::Vector3d p_IV_I = Eigen::Vector3d::Zero();
@@ -146,7 +160,17 @@ class ControlStep {
                             const TractionOutput& tr,
                             double c_Ld,
                             bool path_usable) const;
+  // 5b. The design floor and finishing (design_law.hpp): returns the reference rate to follow.
+  double follow_design(const ControlInputs& in,
+                       const Edge& e,
+                       const Body& b,
+                       const TractionOutput& tr,
+                       double c_Ld,
+                       bool auto_active,
+                       const BladeLawOutput& bo,
+                       double dt);  // design_, blade_
   BladeCommand position_control(const BladeLawOutput& bo,
+                                double zdot_d,
                                 const Edge& e,
                                 const Body& b,
                                 double dt);  // blade_, position_
@@ -164,6 +188,7 @@ class ControlStep {
   BladeLaw blade_;
   BladePositionController position_;
   ModeLogic modes_;
+  DesignLaw design_;
   ControlOutputs out_;
   std::optional<double> last_imu_t_;  // [s] newest IMU sample taken
   std::optional<double> last_t_;      // [s] previous cycle

@@ -55,6 +55,7 @@ constexpr std::uint32_t kOperatorLost = 256;  // operator heartbeat older than o
 constexpr std::uint32_t kNonFinite = 512;     // non-finite reference or valve command in AUTO
 constexpr std::uint32_t kObstacle = 1024;     // obstacle near, or its signal lost, in AUTO
 constexpr std::uint32_t kStaleJoystick = 2048;  // OPERATOR_JOYSTICK not accepted within its timeout
+constexpr std::uint32_t kDesignStale = 4096;    // design not confirmed within design.max_age (still followed; not a FAULT)
 }  // namespace fault
 
 struct ModeParams {

@@ -8,6 +8,7 @@
 #include "dozer/config/config.hpp"
 #include "dozer/control/blade_law.hpp"
 #include "dozer/control/blade_position.hpp"
+#include "dozer/control/design_law.hpp"
 #include "dozer/control/localization.hpp"
 #include "dozer/control/modes.hpp"
 #include "dozer/control/traction.hpp"
@@ -30,6 +31,7 @@ struct ControlParams {
   ValveModel valve;      // machine (apply)
   PositionControlParams position;
   ModeParams modes;      // beta_min/max: the machine's linkage (apply)
+  DesignLawParams design;  // blade_width: the machine's blade (apply); docs/design.md
 };
 
 void read(const config::Node& n, LocalizationParams& p);
@@ -39,6 +41,7 @@ void read(const config::Node& n, SlipParams& p);
 void read(const config::Node& n, BladeLawParams& p);
 void read(const config::Node& n, PositionControlParams& p);
 void read(const config::Node& n, ModeParams& p);
+void read(const config::Node& n, DesignLawParams& p);
 void read(const config::Node& n, ControlParams& p);
 
 }  // namespace dozer::control
