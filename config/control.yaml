@@ -33,6 +33,14 @@ control:                      # the control cores (docs/control.md: every parame
     operator_timeout: 0.5     # [s] no newer operator command (heartbeat) this long: AUTO → FAULT (finite, > 0)
     operator_future_tolerance: 0.1  # [s] a command stamped further ahead of the clock is rejected
     operator_takeover: 1.0    # [s] pinned operator station silent this long: another may take over (>= timeout)
+  design:                     # following a design surface (docs/design.md)
+    enabled: true             # false: a received design is reported, not followed
+    edge_points: 5            # points across the blade checked against the design (both ends included)
+    finish_tolerance: 0.03    # [m] terrain within ± this of the design at the edge and ahead: finishing
+    finish_exit: 0.08         # [m] terrain more than this off the design: finishing left (the floor alone)
+    finish_lookahead: 2.0     # [m] the terrain is checked this far ahead of the edge (nominal path)
+    finish_max_lift: 0.3      # [m] finishing: the load/slip guard lifts the blade at most this above the design
+    max_age: 30.0             # [s] design not re-confirmed by dozer-mapping this long: FAULT_DESIGN_STALE flag (still followed)
   localization:
     k_adapt: 20.0             # eq. 3 adaptation gain [1/(m/s²)]
     a0: 0.1                   # eq. 3 threshold [m/s²]
@@ -81,3 +89,10 @@ map_check:                    # map tiles into the mirror, nominal paths bounded
     max_slope: 4.0            # [1] |dz_G/ds| anywhere on the range (a 0.25 m ledge over 0.15 m: 2.6)
     max_curvature: 100.0      # [1/m] |d2z_G/ds2| anywhere on the range (a ledge through 0.2 m knots: tens)
     max_start_distance: 150.0 # [m] start from the machine (once localized)
+design_check:                 # the design surface from DDS, before it is rasterised (docs/design.md)
+  max_future_stamp: 1.0       # [s] stamped later than now + this: refused
+  max_age: 15.0               # [s] older than this on arrival: refused (mapping re-publishes every 5 s)
+  max_abs_xy: 20000.0         # [m] |x|, |y| of every vertex in I
+  max_abs_z: 1000.0           # [m] |z| of every vertex in I
+  resolution: 0.25            # [m] node spacing of the rasterised design the loop reads
+  max_nodes: 4194304          # grid nodes at most (12 bytes each, three grids: ≈ 150 MB at most)

@@ -80,3 +80,12 @@ intake:
 publish:
   tile_period: 0.5            # [s] changed tiles published this often
   variance_codes_per_octave: 8  # published tiles' variance precision: 8 (≤ 2.2 % in σ) or 16 (≤ 1.1 %)
+  design_period: 5.0          # [s] the design surface is re-published this often (rt/dozer/design/surface)
+design:                       # the site's design surface, published to dozer-control (docs/design.md)
+  file: ""                    # LandXML 1.2 (.xml, .landxml: one <Surface> TIN) or plane (.yaml, .yml); empty: no design
+  surface: ""                 # LandXML Surface name; empty: the file's only surface
+  coordinates: local          # local: the design's (E, N, Z) are metres from local_origin, the grid point at I's origin | utm: UTM grid through the geodetic origin
+  local_origin: [0.0, 0.0, 0.0]  # [m] (easting, northing, elevation) of I's origin in the design's grid (coordinates: local)
+  utm_zone: 0                 # 1..60 (coordinates: utm); 0: from the file's <CoordinateSystem epsgCode>
+  northern: true              # hemisphere of utm_zone
+  geoid_separation: 18.0      # [m] ellipsoidal height − design elevation (utm: design elevations are orthometric)

@@ -16,6 +16,7 @@ set(DOZER_IDL_FILES
   dozer_msgs/msg/NominalPath.idl
   dozer_msgs/msg/ControlStatus.idl
   dozer_msgs/msg/OperatorCommand.idl
+  dozer_msgs/msg/DesignSurface.idl
   # Standard ROS 2 / Foxglove types dozer-viz publishes for the ecosystem's viewers.
   geometry_msgs/msg/Transform.idl
   geometry_msgs/msg/TransformStamped.idl

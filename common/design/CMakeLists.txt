@@ -21,3 +21,9 @@ dozer_add_library(
   TESTS test/landxml_test.cpp test/plane_test.cpp
   TEST_DEPS dozer::config GeographicLib
 )
+# dozer::design_msg — the TIN ↔ dozer_msgs::msg::DesignSurface (rt/dozer/design/surface).
+dozer_add_library(
+  NAME design_msg
+  SOURCES src/msg.cpp
+  DEPS dozer::design dozer::idl
+)

@@ -152,6 +152,23 @@
                 <deadline><period><sec>1</sec><nanosec>500000000</nanosec></period></deadline>
             </qos>
         </data_reader>
+        <!-- rt/dozer/design/surface: reliable, transient-local, depth 1; up to 1.2 MB a sample
+             (32768 vertices, 65536 faces): fragmented, so asynchronous (docs/design.md) -->
+        <data_writer profile_name="design_surface">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+                <publishMode><kind>ASYNCHRONOUS</kind></publishMode>
+            </qos>
+        </data_writer>
+        <data_reader profile_name="design_surface">
+            <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+            <qos>
+                <reliability><kind>RELIABLE</kind></reliability>
+                <durability><kind>TRANSIENT_LOCAL</kind></durability>
+            </qos>
+        </data_reader>
         <!-- rt/dozer/control/status: best effort -->
         <data_writer profile_name="control_status">
             <topic><historyQos><kind>KEEP_LAST</kind><depth>10</depth></historyQos></topic>

@@ -17,6 +17,7 @@
 
 #include "dozer/control/machine_model.hpp"
 #include "dozer/control_rt/config.hpp"
+#include "dozer/control_rt/design_reader.hpp"
 #include "dozer/control_rt/operator_thread.hpp"
 #include "dozer/control_rt/publisher.hpp"
 #include "dozer/control_rt/reference_readers.hpp"
@@ -47,7 +48,8 @@ class ControlApp {
         publisher_(loop_, vehicle_, status_, cfg_.rt.nmea,
                    [this] { health_guard_.set_trigger_value(true); }),
         operator_(ctx.participant, cfg_.control, dozer::dds::now_ns(), loop_.operator_queue()),
-        references_(ctx.participant, cfg_.map_check, ctx.loop, loop_.path_queue(), publisher_) {
+        references_(ctx.participant, cfg_.map_check, ctx.loop, loop_.path_queue(), publisher_),
+        design_(ctx.participant, cfg_.design_check, ctx.loop, loop_.design_exchange(), references_.intake()) {
     ctx.loop.add(health_guard_, [this] { on_health(); });
     dozer::control_rt::log_transports(loop_, cfg_.rt, cfg_.control.period);
     // systemd's watchdog is fed only while the loop cycles (its cycle number, as the publisher
@@ -86,6 +88,7 @@ class ControlApp {
     dozer::control_rt::fill_health(publisher_.health(), references_.intake(),
                                    references_.queue_full(), health_);
     operator_.fill_health(health_);
+    design_.fill_health(health_);
   }
 
   ControlConfig cfg_;
@@ -98,6 +101,7 @@ class ControlApp {
   dozer::control_rt::StatusPublisher publisher_;
   dozer::control_rt::OperatorThread operator_;
   dozer::control_rt::ReferenceReaders references_;  // NominalPath and MapTile, wait-set thread
+  dozer::control_rt::DesignReader design_;           // DesignSurface, wait-set thread
   std::atomic<bool> stop_{false};
   std::thread rt_thread_, publisher_thread_;
   dozer::rt::LoopStats stats_;

@@ -12,9 +12,10 @@ int main(int argc, char** argv) {
                                   "dozer-mapping: terrain mapping and nominal blade path"};
   return dozer::service::run<dozer::mapping::ServiceConfig>(
       argc, argv, spec, [](dozer::service::Context<dozer::mapping::ServiceConfig>& ctx) -> std::shared_ptr<void> {
-        dozer::mapping::apply(
-            dozer::service::load_machine(ctx.config.machine, ctx.config.machine_override, ctx.config_path),
-            ctx.config.mapping);
+        const auto machine =
+            dozer::service::load_machine(ctx.config.machine, ctx.config.machine_override, ctx.config_path);
+        dozer::mapping::apply(machine, ctx.config.mapping);
+        ctx.config.design.frame.origin = machine.origin;  // the design's frame is I (docs/design.md)
         return std::make_shared<dozer::mapping::MappingService>(ctx);
       });
 }

@@ -56,6 +56,7 @@ const control::ControlOutputs& ControlNode::step() {
   in.path.rejected = path_.rejected;
   in.path.obstacle = path_.obstacle;
   in.path.obstacle_s = path_.obstacle_s;
+  in.design = design_;
   const control::ControlOutputs& out = step_.step(in);
 
   send_valve_ = out.send_valve;

@@ -9,6 +9,7 @@ void read(const config::Node& n, ControlConfig& c) {
   n.get("control", c.control);
   n.get("rt", c.rt);
   n.get("map_check", c.map_check);
+  n.get("design_check", c.design_check);
 }
 
 }  // namespace dozer::control_rt

@@ -87,6 +87,10 @@ TileVerdict DdsIntake::on_tile(const dozer_msgs::msg::MapTile& msg,
   return v;
 }
 
+bool DdsIntake::from_mapping(const WriterId& writer) const {
+  return !pinned_ || writer.same_participant(writer_) || (alive_ && !alive_(writer_));
+}
+
 PathResult DdsIntake::on_path(const dozer_msgs::msg::NominalPath& msg,
                               double t_fit,
                               std::int64_t now_ns,
@@ -108,8 +112,7 @@ PathResult DdsIntake::on_path(const dozer_msgs::msg::NominalPath& msg,
   }
   // Once a tile writer is pinned, paths come from its participant — unless it is gone (a
   // restarted mapping's paths are taken before its first tile re-pins it).
-  const bool from_mapping =
-      !pinned_ || writer.same_participant(writer_) || (alive_ && !alive_(writer_));
+  const bool from_mapping = this->from_mapping(writer);
   if (!from_mapping && r.verdict.reason != PathReject::kMap && r.verdict) {
     r.verdict = {PathReject::kWriter, "not from the mapping participant"};
   }

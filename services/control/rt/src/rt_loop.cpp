@@ -170,6 +170,8 @@ void RtLoop::cycle(std::int64_t mono_ns,
     node_.set_path(path_in_);
     ++rx_.paths_taken;
   }
+  const design::DesignExchange::View design = design_.acquire();
+  node_.set_design({design.grid, design.t_confirmed});
   const control::ControlOutputs& out = node_.step();
   send_valve();
   push_snapshot(out, mono_ns, real_ns, jitter_ns, compute_ns, overruns, skipped);

@@ -28,6 +28,10 @@ void to_snapshot(const control::ControlOutputs& o, Snapshot& s) {
   s.localization = static_cast<std::uint8_t>(o.localization);
   s.fault_flags = o.fault_flags;
   s.obstacle_distance = o.obstacle_distance;
+  s.design_state = static_cast<std::uint8_t>(o.design_state);
+  s.z_design = o.z_design;
+  s.design_clearance = o.design_clearance;
+  s.design_lift = o.design_lift;
   s.send_valve = o.send_valve;
   s.feedforward_enabled = o.feedforward_enabled;
   s.feedforward_active = o.feedforward_active;
@@ -121,6 +125,10 @@ void to_msg(const Snapshot& s,
   c.loop_compute_us(static_cast<float>(compute) * 1e-3F);
   c.loop_overruns(static_cast<std::uint32_t>(s.overruns));
   c.obstacle_distance(static_cast<float>(s.obstacle_distance));
+  c.design_state(s.design_state);
+  c.z_design(static_cast<float>(s.z_design));
+  c.design_clearance(static_cast<float>(s.design_clearance));
+  c.design_lift(static_cast<float>(s.design_lift));
 }
 
 }  // namespace dozer::control_rt

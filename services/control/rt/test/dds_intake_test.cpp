@@ -183,5 +183,19 @@ TEST_F(DdsIntakeTest, BoundsRejectionsAreCountedByReasonAndNeverReachTheLoop) {
   EXPECT_EQ(intake.counters().tiles_rejected_geometry, 1u);
 }
 
+// The design surface's source rule (design_intake.hpp rule 1) is the paths': anyone until a tile
+// writer is pinned, then its participant only, and anyone again once it is gone.
+TEST(DdsIntake, DesignsComeFromTheMappingParticipant) {
+  DdsIntake intake{MapCheckParams{}};
+  bool alive = true;
+  intake.set_writer_alive([&alive](const WriterId&) { return alive; });
+  EXPECT_TRUE(intake.from_mapping(kForger));
+  ASSERT_TRUE(intake.on_tile(flat_tile(0), kNow, kMappingTiles));
+  EXPECT_TRUE(intake.from_mapping(kMappingPaths));
+  EXPECT_FALSE(intake.from_mapping(kForger));
+  alive = false;
+  EXPECT_TRUE(intake.from_mapping(kRestarted));
+}
+
 }  // namespace
 }  // namespace dozer::control_rt

@@ -192,10 +192,33 @@ TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
   };
   heartbeat();
 
+  // A design surface loaded (docs/design.md): a plane 2 m below the edge, and a second one
+  // (1.5 m below) rasterised now and swapped in half-way through the cycles below — the swap
+  // itself (DesignExchange::publish) and the loop's lookups allocate nothing.
+  const Eigen::Vector3d e0 = loop.step().output().p_IE_I;
+  auto plane = [&](double below) {
+    design::Tin t;
+    t.name = "pad";
+    const double z = e0.z() - below;
+    t.p_I = {{e0.x() - 200, e0.y() - 200, z}, {e0.x() + 200, e0.y() - 200, z},
+             {e0.x() + 200, e0.y() + 200, z}, {e0.x() - 200, e0.y() + 200, z}};
+    t.faces = {{0, 1, 2}, {0, 2, 3}};
+    return t;
+  };
+  design::DesignExchange& designs = loop.design_exchange();
+  design::DesignGrid* first = designs.writable();
+  first->build(plane(2.0), {0.5, 1u << 22}, 1);
+  designs.publish(first, static_cast<double>(rt::monotonic_ns()) * 1e-9);
+  loop.cycle(rt::monotonic_ns());  // the loop holds the first
+  design::DesignGrid* second = designs.writable();
+  ASSERT_NE(second, first);
+  second->build(plane(1.5), {0.5, 1u << 22}, 2);
+
   // 10 000 cycles after start-up: no allocation anywhere in the process (peer included).
   const std::uint64_t before = rt::allocation_count();
   int frames = 0;
   for (int k = 0; k < 10000; ++k) {
+    if (k == 5000) designs.publish(second, static_cast<double>(rt::monotonic_ns()) * 1e-9);
     heartbeat();
     if (k % 5 == 0) machine.send_sensors();
     loop.cycle(rt::monotonic_ns());
@@ -209,6 +232,8 @@ TEST(RtLoop, StandbyEngageFaultOverLoopbackAndNoAllocationInTheLoop) {
   EXPECT_TRUE(cmd.enable);
   EXPECT_EQ(cmd.mode, can::ControlMode::kAutoLoading);
   EXPECT_EQ(snap.mode, static_cast<std::uint8_t>(control::Mode::kAutoLoading));
+  EXPECT_EQ(snap.design_state, static_cast<std::uint8_t>(control::DesignState::kGuarding));
+  EXPECT_NEAR(snap.z_design, e0.z() - 1.5, 1e-3);  // the second design is the one in use
 
   // A nominal path the map check rejected: feedforward dropped, FAULT_PATH_REJECTED reported,
   // automatic control continues; the same path accepted turns the feedforward on.

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "dozer/dds/endpoint.hpp"
+#include "dozer/mapping/design_publisher.hpp"
 #include "dozer/dds/time.hpp"
 #include "dozer/log/rate_limit.hpp"
 #include "dozer_msgs/msg/HealthPubSubTypes.h"
@@ -71,6 +72,7 @@ struct MappingService::Impl {
   dds::Writer<dozer_msgs::msg::MapTilePubSubType> tile_writer;
   dds::Writer<dozer_msgs::msg::NominalPathPubSubType> path_writer;
   TilePublisher tile_publisher;
+  std::unique_ptr<DesignPublisher> design;  // design.file set: the design surface (docs/design.md)
   eprosima::fastdds::dds::GuardCondition report;
 
   std::mutex mutex;  // guards everything below up to `snapshot`
@@ -104,6 +106,7 @@ struct MappingService::Impl {
         tile_publisher(tile_writer),
         supervisor(ctx.supervisor) {
     pipeline.set_lidar_frame(cfg.intake.frame_id);
+    if (!cfg.design.file.empty()) design = std::make_unique<DesignPublisher>(ctx.participant, cfg.design, ctx.config_path);
     if (const char* f = std::getenv("DOZER_FAULT_INJECT"); f != nullptr && *f != '\0') {
       const std::string v = f;
       const std::string key = "mapping_worker_throw_after_frames=";
@@ -193,6 +196,10 @@ struct MappingService::Impl {
     health.set_counter("tiles_unregistered", static_cast<std::int64_t>(s.tiles.unregistered));
     health.set_counter("tiles_unregister_failed", static_cast<std::int64_t>(s.tiles.unregister_failed));
     health.set_counter("paths_sent", static_cast<std::int64_t>(s.pipeline.paths));
+    if (design) {
+      health.set_counter("designs_sent", static_cast<std::int64_t>(design->published()));
+      health.set_counter("designs_write_failed", static_cast<std::int64_t>(design->write_failed()));
+    }
     health.set_counter("paths_invalid", static_cast<std::int64_t>(s.pipeline.paths_invalid));
     health.set_counter("store_written", static_cast<std::int64_t>(s.store.written));
     health.set_counter("store_loaded", static_cast<std::int64_t>(s.store.loaded));
@@ -232,6 +239,7 @@ struct MappingService::Impl {
     auto next_path = next_tiles + seconds(cfg.mapping.path.period);
     auto next_store = next_tiles + seconds(cfg.store.period);
     auto next_report = next_tiles;
+    auto next_design = next_tiles;
     SteadyClock::time_point last_valid_path{};
     bool any_valid_path = false;
     dozer_msgs::msg::NominalPath path_msg;
@@ -247,7 +255,8 @@ struct MappingService::Impl {
       states.clear();
       {
         std::unique_lock lock(mutex);
-        const auto deadline = std::min({next_tiles, next_path, next_store, next_report});
+        const auto deadline = std::min({next_tiles, next_path, next_store, next_report,
+                                        design ? next_design : SteadyClock::time_point::max()});
         wake.wait_until(lock, frame ? std::min(deadline, SteadyClock::now() + std::chrono::milliseconds(10)) : deadline,
                         [&] { return stopping || (!frame && !queue.empty()) || !pending_states.empty(); });
         if (stopping) break;
@@ -339,6 +348,10 @@ struct MappingService::Impl {
           snapshot.path_ok = false;
           snapshot.path_reason = "no vehicle state or lidar frame yet";
         }
+      }
+      if (design && now >= next_design) {
+        next_design = now + seconds(cfg.publish.design_period);
+        if (!design->publish()) spdlog::warn("design surface refused by the DDS writer");
       }
       if (now >= next_store) {
         next_store = now + seconds(cfg.store.period);

@@ -20,6 +20,7 @@ void read(const config::Node& n, PublishParams& c) {
   n.get("tile_period", c.tile_period, config::Range{0.05, 10.0});
   n.get("variance_codes_per_octave", c.variance_codes_per_octave,
         config::Check{[](int v) { return v == 8 || v == 16; }, "must be 8 or 16"});
+  n.get("design_period", c.design_period, config::Range{0.5, 600.0});
 }
 
 void read(const config::Node& n, ServiceConfig& c) {
@@ -31,6 +32,7 @@ void read(const config::Node& n, ServiceConfig& c) {
   n.get("store", c.store);
   n.get("intake", c.intake);
   n.get("publish", c.publish);
+  n.get("design", c.design);
 }
 
 std::string resolve_store_directory(const StoreParams& c, const char* state_directory) {

@@ -11,6 +11,7 @@
 //   for (frame : received) node.intake().on_can_frame(frame);
 //   node.intake().on_nmea(bytes, true);
 //   node.set_operator(op); node.set_path(path);            // newest from the DDS side
+//   node.set_design(design);                               // the design the loop holds
 //   const auto& out = node.step();
 //   if (const can::Frame* f = node.valve_frame()) bus.send(*f);
 //
@@ -81,6 +82,9 @@ class ControlNode {
   // Copies the path (the curve must stay valid as long as it is in use: the node keeps its
   // own copy).
   void set_path(const PathBuffer& path) { path_ = path; }
+  // The design surface for the next steps (design::DesignExchange::acquire(): the grid must stay
+  // valid until the next call; nullptr: none).
+  void set_design(const control::DesignInput& design) { design_ = design; }
   // Ends the intake and runs the control step on this cycle's inputs.
   const control::ControlOutputs& step();
   // The LIFT_VALVE_CMD of the last step (stamped now_ns), or nullptr in OFF (no frames).
@@ -98,6 +102,7 @@ class ControlNode {
   can::RollingCounter valve_counter_;
   OperatorSample op_;
   PathBuffer path_;
+  control::DesignInput design_;
   can::Frame valve_{};
   bool send_valve_ = false;
   std::int64_t now_ns_ = 0;

@@ -89,6 +89,10 @@ class DdsIntake {
   // Drops mirrored tiles far from the machine at (x, y) [m] in I.
   void evict_far(double x, double y) { mirror_.evict_far(x, y); }
 
+  // Whether `writer` belongs to the mapping participant: the pinned tile writer's participant,
+  // or anyone while none is pinned or it is gone (the rule for paths and designs).
+  bool from_mapping(const WriterId& writer) const;
+
   const MapMirror& mirror() const { return mirror_; }
   const DdsIntakeCounters& counters() const { return counters_; }
   bool writer_pinned() const { return pinned_; }

@@ -2,7 +2,8 @@
 // and the NMEA source (UDP, TCP or serial: nmea_source.hpp) into the control node
 // (control_intake::ControlNode: the intake's decoding rules, ControlStep and the valve frame —
 // the same code the in-process closed loop runs), takes the DDS inputs handed in through
-// SpscQueues (operator command, map-checked nominal path), sends the node's LIFT_VALVE_CMD
+// SpscQueues (operator command, map-checked nominal path) and the design surface through a
+// design::DesignExchange, sends the node's LIFT_VALVE_CMD
 // every cycle the mode logic asks for it (AUTO: the command, STANDBY/FAULT: neutral, OFF:
 // nothing), and pushes a Snapshot of the cycle into an SpscQueue for the non-RT publisher
 // thread.
@@ -24,6 +25,7 @@
 #include "dozer/config/config.hpp"
 #include "dozer/control/control_step.hpp"
 #include "dozer/control_intake/node.hpp"
+#include "dozer/design/exchange.hpp"
 #include "dozer/geometry/worksite_frame.hpp"
 #include "dozer/control_rt/map_mirror.hpp"
 #include "dozer/control_rt/nmea_source.hpp"
@@ -100,6 +102,8 @@ struct Snapshot {
   double pose_cov[36] = {};
   double speed_V = 0.0;
   double obstacle_distance = 0.0;  // [m] +inf: none
+  std::uint8_t design_state = 0;
+  double z_design = 0.0, design_clearance = 0.0, design_lift = 0.0;  // [m] NaN: none
   RxCounters rx;
 };
 
@@ -115,6 +119,8 @@ class RtLoop {
   // DDS side (one producer thread each) and publisher side (one consumer thread).
   rt::SpscQueue<OperatorSample, 8>& operator_queue() { return operator_q_; }
   PathQueue& path_queue() { return path_q_; }
+  // The design surface (docs/design.md): the wait-set thread publishes, each cycle takes the newest.
+  design::DesignExchange& design_exchange() { return design_; }
   rt::SpscQueue<Snapshot, 256>& snapshot_queue() { return snapshot_q_; }
 
   // One cycle at `mono_ns` (CLOCK_MONOTONIC). jitter/compute/overruns go into the snapshot.
@@ -154,6 +160,7 @@ class RtLoop {
   std::array<char, 2048> nmea_buf_{};
   rt::SpscQueue<OperatorSample, 8> operator_q_;
   PathQueue path_q_;
+  design::DesignExchange design_;
   rt::SpscQueue<Snapshot, 256> snapshot_q_;
   PathBuffer path_in_;    // scratch for draining
   OperatorSample op_in_;  // scratch for draining

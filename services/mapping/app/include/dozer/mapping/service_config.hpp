@@ -1,11 +1,13 @@
 // dozer-mapping's whole config file (config/mapping.yaml): the shell's sections (dds, log,
 // health), the machine description's file (`machine:`) and optional `machine_override:`, the
-// core's `mapping:` and the service's own `store:`, `intake:` and `publish:`.
+// core's `mapping:`, the service's own `store:`, `intake:` and `publish:`, and the design
+// surface's `design:`.
 #pragma once
 
 #include <string>
 
 #include "dozer/config/config.hpp"
+#include "dozer/design/load.hpp"
 #include "dozer/machine/machine_config.hpp"
 #include "dozer/mapping/params.hpp"
 #include "dozer/service/shell.hpp"
@@ -32,6 +34,7 @@ struct PublishParams {
   // Precision of the published tiles' variance (maptile v3): 8 or 16 log-scale codes per
   // octave, ≤ 4.4 % / 2.2 % in variance (2.2 % / 1.1 % in σ). The map store keeps 16.
   int variance_codes_per_octave = 8;
+  double design_period = 5.0;  // [s] the design surface is re-published this often (docs/design.md)
 };
 
 struct ServiceConfig : service::CommonConfig {
@@ -43,6 +46,7 @@ struct ServiceConfig : service::CommonConfig {
   StoreParams store;
   IntakeParams intake;
   PublishParams publish;
+  design::DesignFileConfig design;  // `design:` the site's design surface (docs/design.md); frame.origin: the machine's
 };
 
 void read(const config::Node& n, StoreParams& c);
