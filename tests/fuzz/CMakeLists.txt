@@ -1,7 +1,7 @@
 # Fuzz targets for every decoder of outside input (docs/testing.md "Fuzzing"): NMEA, CAN tunnel
 # datagrams, CAN frames + safety checker, MapTile codec data, the DDS intakes (PointCloud2,
 # VehicleState, MapTile, NominalPath, OperatorCommand: raw CDR bytes decoded with the generated
-# PubSubType, as a reader does), map store files and config YAML.
+# PubSubType, as a reader does), map store files, config YAML and LandXML design files.
 #
 # DOZER_FUZZ (preset `fuzz`: clang, ASan + UBSan, all project code coverage-instrumented):
 # libFuzzer binaries, and a ctest per target (label `fuzz`) that fuzzes for DOZER_FUZZ_SECONDS
@@ -11,7 +11,7 @@
 set(DOZER_FUZZ_SECONDS 25 CACHE STRING "Seconds each fuzz ctest runs its target (DOZER_FUZZ)")
 
 set(fuzz_targets nmea tunnel can maptile cloud mapping_intake control_tiles control_path operator
-                 store config)
+                 store config landxml)
 set(fuzz_deps_nmea dozer::nmea)
 set(fuzz_deps_tunnel dozer::can)
 set(fuzz_deps_can dozer::can)
@@ -23,6 +23,7 @@ set(fuzz_deps_control_path dozer::control_rt dozer::dds)
 set(fuzz_deps_operator dozer::control_intake dozer::dds)
 set(fuzz_deps_store dozer::mapping_store dozer::maptile)
 set(fuzz_deps_config dozer::control_rt dozer::mapping_service)
+set(fuzz_deps_landxml dozer::design_io)
 # Largest input libFuzzer makes [bytes]: a sample or a record stream of a few tiles.
 set(fuzz_max_len_default 4096)
 set(fuzz_max_len_maptile 16384)
@@ -31,6 +32,7 @@ set(fuzz_max_len_mapping_intake 65536)
 set(fuzz_max_len_control_tiles 65536)
 set(fuzz_max_len_store 16384)
 set(fuzz_max_len_config 8192)
+set(fuzz_max_len_landxml 8192)
 
 set(DOZER_FUZZ_TARGETS "" CACHE INTERNAL "")
 foreach(t IN LISTS fuzz_targets)

@@ -1,0 +1,1 @@
+<LandXML><Surfaces><Surface name="s"><Definition surfType="TIN"><Pnts><P id="1">0 0 1</P><P id="2">0 5 1</P><P id="3">5 0 x</P></Pnts><Faces><F>1 2 9</F></Faces></Definition></Surface></Surfaces></LandXML>
