@@ -27,3 +27,5 @@ dozer_add_library(
   SOURCES src/msg.cpp
   DEPS dozer::design dozer::idl
 )
+# bench_design: the loop's grid lookup against an exact TIN search, and the rasterisation.
+dozer_add_benchmark(NAME bench_design SOURCES bench/bench_design.cpp DEPS dozer::design)
