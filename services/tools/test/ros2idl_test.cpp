@@ -9,6 +9,7 @@
 #include "dozer/idl/register_types.hpp"
 #include "dozer/spy/type_object.hpp"
 #include "dozer_msgs/msg/ControlStatusTypeObject.h"
+#include "dozer_msgs/msg/DesignSurfaceTypeObject.h"
 #include "dozer_msgs/msg/HealthTypeObject.h"
 #include "dozer_msgs/msg/MapTileTypeObject.h"
 #include "dozer_msgs/msg/NominalPathTypeObject.h"
@@ -81,7 +82,8 @@ TEST_F(Ros2Idl, EveryDozerTypeHasASchemaWithItsMemberNames) {
   const std::pair<const types::TypeIdentifier*, std::string> others[] = {
       {dozer_msgs::msg::GetMapTileIdentifier(true), "MapTile"},
       {dozer_msgs::msg::GetNominalPathIdentifier(true), "NominalPath"},
-      {dozer_msgs::msg::GetOperatorCommandIdentifier(true), "OperatorCommand"}};
+      {dozer_msgs::msg::GetOperatorCommandIdentifier(true), "OperatorCommand"},
+      {dozer_msgs::msg::GetDesignSurfaceIdentifier(true), "DesignSurface"}};
   for (const auto& [id, name] : others) {
     const std::string s = schema_of(id, "dozer_msgs::msg::dds_::" + name + "_");
     EXPECT_EQ(s.rfind("module dozer_msgs {\n  module msg {\n    struct " + name + " {\n", 0), 0u) << s;
