@@ -155,7 +155,15 @@
         <!-- rt/dozer/design/surface: reliable, transient-local, depth 1; up to 1.2 MB a sample
              (32768 vertices, 65536 faces): fragmented, so asynchronous (docs/design.md) -->
         <data_writer profile_name="design_surface">
-            <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>2</max_samples>
+                    <max_instances>1</max_instances>
+                    <max_samples_per_instance>2</max_samples_per_instance>
+                    <allocated_samples>1</allocated_samples>
+                </resourceLimitsQos>
+            </topic>
             <qos>
                 <reliability><kind>RELIABLE</kind></reliability>
                 <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -163,7 +171,15 @@
             </qos>
         </data_writer>
         <data_reader profile_name="design_surface">
-            <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+            <topic>
+                <historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+                <resourceLimitsQos>
+                    <max_samples>2</max_samples>
+                    <max_instances>1</max_instances>
+                    <max_samples_per_instance>2</max_samples_per_instance>
+                    <allocated_samples>1</allocated_samples>
+                </resourceLimitsQos>
+            </topic>
             <qos>
                 <reliability><kind>RELIABLE</kind></reliability>
                 <durability><kind>TRANSIENT_LOCAL</kind></durability>
