@@ -27,6 +27,10 @@ control:                      # the control cores (docs/control.md: every parame
     s0: 0.15                  # eq. 10 slip threshold
     eps_plus: 0.05            # eq. 11, ĉ_L above target
     eps_minus: 0.15           # eq. 11, ĉ_L below target (ε+ < ε−)
+    grade_gain: 1.0           # grade prediction: eq. 10 on the load the tracks will carry (0: the paper's law; docs/control.md)
+    grade_lookahead: 1.5      # [m] of travel it looks ahead
+    slope_handover_max_up: 0.01    # largest ∂z_G/∂s step a path handover fades (rising / falling); beyond it, at once
+    slope_handover_max_down: 0.01
   load_filter:
     alpha0: 0.02              # eq. 13 nominal EWMA weight per 5 ms cycle
   modes:                      # docs/control.md "Operator contract"

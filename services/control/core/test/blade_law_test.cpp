@@ -166,7 +166,7 @@ TEST(BladeLawSlope, APathHandoverStepFadesOverTheHandoverLength) {
   ASSERT_TRUE(first.assign(&a, 1, 100.0));
   ASSERT_TRUE(second.assign(&b, 1, 100.0));
   // Returns ∂z_G/∂s after `after` metres on the second path (edge at 0.5 m/s, 10 ms steps).
-  auto run = [&](double length, double after, double max_up = 0.0, double max_down = 0.0) {
+  auto run = [&](double length, double after, double max_up = 0.0, double max_down = 0.0) {  // 0: no limit
     BladeLawParams p;
     p.slope_handover_length = length;
     p.slope_handover_max_up = max_up;
@@ -208,6 +208,8 @@ TEST(BladeLawSlope, APathHandoverStepFadesOverTheHandoverLength) {
   EXPECT_NEAR(run(2.0, 1.0, 0.03), 0.185, 1e-9) << "half of the 0.03 faded";
   EXPECT_NEAR(run(2.0, 0.0, 0.5), 0.10, 1e-9) << "a step within the limit fades whole";
   EXPECT_NEAR(run(2.0, 0.0, 0.0, 0.03), 0.10, 1e-9) << "the down limit leaves a rise alone";
+  EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_handover_max_up, 0.01) << "the shipped default";
+  EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_handover_max_down, 0.01) << "the shipped default";
   EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_handover_length, 2.0) << "the shipped default";
 }
 
@@ -273,7 +275,7 @@ TEST(GradePrediction, OffIsThePapersLaw) {
   const CrestRun r = drive_over_crest(0.0);
   EXPECT_FALSE(r.at_8_4.grade_known);
   EXPECT_DOUBLE_EQ(r.at_8_4.zdot_i, 0.0);
-  EXPECT_DOUBLE_EQ(BladeLawParams{}.grade_gain, 0.0) << "the shipped default (until measured)";
+  EXPECT_DOUBLE_EQ(BladeLawParams{}.grade_gain, 1.0) << "the shipped default (docs/control.md)";
 }
 
 TEST(GradePrediction, AGapInTravelLongerThanTheRecordRestartsIt) {

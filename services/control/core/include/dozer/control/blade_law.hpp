@@ -63,12 +63,12 @@ struct BladeLawParams {
   // terrain the newer path sees better (a ledge coming into view), and fading it carries the
   // older path's error over the handover length (on a 0.25 m ledge up: the rise cancelled, the
   // blade against the face). 0: no limit.
-  double slope_handover_max_up = 0.0;
-  double slope_handover_max_down = 0.0;
+  double slope_handover_max_up = 0.01;
+  double slope_handover_max_down = 0.01;
   // Grade prediction (header comment): gain k_g on the predicted change of the tracks' grade
   // [-] (0: off, the paper's law) and how far ahead [m] of travel it looks (at most the distance
   // from the edge back to the track's front end, where the record ends).
-  double grade_gain = 0.0;
+  double grade_gain = 1.0;
   double grade_lookahead = 1.5;
 };
 
