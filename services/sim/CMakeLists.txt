@@ -6,7 +6,7 @@ dozer_add_library(NAME sim_plant
   SOURCES src/terrain.cpp src/silhouette.cpp src/scenario.cpp src/validate.cpp src/models.cpp src/plant.cpp
   DEPS Eigen3::Eigen dozer::machine dozer::geometry dozer::time
   TESTS test/models_test.cpp test/terrain_test.cpp test/plant_test.cpp
-        test/features_test.cpp)
+        test/features_test.cpp test/multipass_test.cpp)
 
 # Machine and scenario YAML (dozer::config) — the plant core's file boundary.
 if(TARGET dozer::config)

@@ -92,7 +92,15 @@ Plant::Plant(const MachineParams& machine, const Scenario& scenario, std::uint64
 }
 
 bool Plant::finished() const {
-  return state_.distance >= scenario_.pass_length || state_.t >= scenario_.duration;
+  if (state_.t >= scenario_.duration || state_.phase == OperatorPhase::kDone) return true;
+  const OperatorScript& d = scenario_.driver;
+  return state_.phase == OperatorPhase::kForward && state_.pass_distance >= scenario_.pass_length &&
+         state_.pass + 1 >= d.passes && !d.return_after_last;
+}
+
+Eigen::Vector2d Plant::pass_start(int k) const {
+  const Eigen::Vector2d left(-std::sin(scenario_.start_yaw), std::cos(scenario_.start_yaw));
+  return scenario_.start_I.head<2>() + static_cast<double>(k) * scenario_.driver.lateral_offset * left;
 }
 
 void Plant::set_valve_command(double u, double t) {
@@ -141,17 +149,162 @@ void Plant::apply_operator_script() {
     set_valve_command(d.open_loop_valve[valve_script_index_].u, t);
   }
   if (!script_drives_) return;
+  if (state_.phase == OperatorPhase::kForward && state_.pass_distance >= scenario_.pass_length &&
+      (state_.pass + 1 < d.passes || d.return_after_last)) {
+    state_.phase = OperatorPhase::kStopping;
+  }
+  if (state_.phase != OperatorPhase::kForward) {
+    run_return_phases();
+    return;
+  }
   if (t < d.start_delay) {
     track_cmd_ = {0.0, 0.0};
     return;
   }
   double diff = 0.0;
   for (const auto& e : d.steering) {
-    if (state_.distance >= e.start_distance && state_.distance < e.start_distance + e.length) {
+    if (state_.pass_distance >= e.start_distance &&
+        state_.pass_distance < e.start_distance + e.length) {
       diff += e.track_speed_difference;
     }
   }
   track_cmd_ = {d.speed - 0.5 * diff, d.speed + 0.5 * diff};
+}
+
+// The operator between passes: stop, leave the pile, lift, back up to the next start (steering
+// onto its line), lower the blade, drive on. The operator's hand on the lift lever is a valve
+// command given every substep (it overrides the controller's neutral, as the lever does on the
+// machine; automatic control is disengaged in these phases).
+void Plant::run_return_phases() {
+  const OperatorScript& d = scenario_.driver;
+  const double t = state_.t;
+  constexpr double kStill = 1e-3;  // [m/s] ground speed taken as standing
+  const bool still = std::abs(state_.ground_speed[0]) < kStill &&
+                     std::abs(state_.ground_speed[1]) < kStill &&
+                     std::abs(state_.track_speed[0]) < 0.01 && std::abs(state_.track_speed[1]) < 0.01;
+  switch (state_.phase) {
+    case OperatorPhase::kStopping:
+      track_cmd_ = {0.0, 0.0};
+      if (still) {
+        release_pile();
+        state_.phase = OperatorPhase::kLifting;
+      }
+      break;
+    case OperatorPhase::kLifting: {
+      track_cmd_ = {0.0, 0.0};
+      const double ground = terrain_.surface_height(state_.p_IE_I.x(), state_.p_IE_I.y());
+      if (state_.p_IE_I.z() - ground >= d.lift_clearance ||
+          state_.beta >= machine_.linkage.beta_max - 1e-3) {
+        state_.phase = OperatorPhase::kReversing;
+      } else {
+        set_valve_command(0.6, t);
+      }
+      break;
+    }
+    case OperatorPhase::kReversing: {
+      // Lane keeping while backing up: the heading is turned toward the next start's line
+      // (lateral error e to the left of the line; backing up with the nose turned left by psi
+      // moves the machine right at v·sin psi), the yaw rate toward that heading.
+      const int target = state_.pass + 1 < d.passes ? state_.pass + 1 : state_.pass;
+      const Eigen::Vector2d u0(std::cos(scenario_.start_yaw), std::sin(scenario_.start_yaw));
+      const Eigen::Vector2d left0(-u0.y(), u0.x());
+      const Eigen::Vector2d rel = state_.p_IV_I.head<2>() - pass_start(target);
+      if (rel.dot(u0) <= 0.0) {
+        track_cmd_ = {0.0, 0.0};
+        state_.phase = OperatorPhase::kLowering;
+        break;
+      }
+      const double e = rel.dot(left0);
+      const double psi = std::remainder(yaw_ - scenario_.start_yaw, 2.0 * 3.141592653589793);
+      const double psi_d = std::clamp(0.3 * e, -0.25, 0.25);
+      const double diff = std::clamp(0.8 * (psi_d - psi) * machine_.track.gauge, -0.2, 0.2);
+      const double v = -d.reverse_speed;
+      track_cmd_ = {v - 0.5 * diff, v + 0.5 * diff};
+      break;
+    }
+    case OperatorPhase::kLowering: {
+      track_cmd_ = {0.0, 0.0};
+      // The valve's overlap passes no oil below ~0.1 of the spool: the hand gives at least 0.2
+      // until the joint is within 0.008 rad (≈ 2.5 cm of edge height) of initial_beta.
+      const double err = d.initial_beta - state_.beta;
+      constexpr double kTolerance = 0.008;  // [rad]
+      if (std::abs(err) < kTolerance && still) {
+        if (state_.pass + 1 < d.passes) {
+          ++state_.pass;
+          pass_start_distance_ = state_.distance;
+          state_.pass_distance = 0.0;
+          state_.phase = OperatorPhase::kForward;
+        } else {
+          state_.phase = OperatorPhase::kDone;
+        }
+      } else {
+        const double u = std::abs(err) < kTolerance ? 0.0 : std::clamp(8.0 * err, -0.5, 0.5);
+        set_valve_command(u == 0.0 ? 0.0 : std::copysign(std::max(0.2, std::abs(u)), u), t);
+      }
+      break;
+    }
+    case OperatorPhase::kForward:
+    case OperatorPhase::kDone:
+      track_cmd_ = {0.0, 0.0};
+      break;
+  }
+}
+
+// The pile stays where it is when the machine backs away: its triangular prism (section area
+// V/w, sloping to zero pile_length ahead of the edge) becomes loose soil on the nodes ahead of
+// the edge, scaled so that exactly V is deposited.
+void Plant::release_pile() {
+  const double V = state_.pile_volume;
+  if (!(V > 0.0)) return;
+  const double h = terrain_.cell_size();
+  const double A = terrain_.cell_area();
+  const Eigen::Matrix3d R_IE = state_.q_IE.toRotationMatrix();
+  Eigen::Vector2d fwd(R_IE(0, 0), R_IE(1, 0));
+  if (fwd.norm() < 1e-9) return;
+  fwd.normalize();
+  const Eigen::Vector2d left(-fwd.y(), fwd.x());
+  const Eigen::Vector2d pe = state_.p_IE_I.head<2>();
+  const double hw = 0.5 * machine_.blade.width;
+  const double len = std::max(state_.pile_length, 2.0 * h);
+  const Eigen::Vector2d corners[4] = {pe + hw * left, pe - hw * left, pe + hw * left + len * fwd,
+                                      pe - hw * left + len * fwd};
+  Eigen::Vector2d lo = corners[0], hi = corners[0];
+  for (const auto& c : corners) {
+    lo = lo.cwiseMin(c);
+    hi = hi.cwiseMax(c);
+  }
+  const NodeIndex n0 = terrain_.nearest(lo.x() - h, lo.y() - h);
+  const NodeIndex n1 = terrain_.nearest(hi.x() + h, hi.y() + h);
+  auto weight = [&](NodeIndex nd) {
+    const Eigen::Vector2d dd = terrain_.position(nd) - pe;
+    const double ell = dd.dot(fwd);
+    if (ell <= 0.0 || ell > len || std::abs(dd.dot(left)) > hw) return 0.0;
+    return 1.0 - ell / len;
+  };
+  double sum = 0.0;
+  for (int iy = n0.iy; iy <= n1.iy; ++iy)
+    for (int ix = n0.ix; ix <= n1.ix; ++ix) sum += weight({ix, iy});
+  if (!(sum > 0.0)) return;
+  for (int iy = n0.iy; iy <= n1.iy; ++iy) {
+    for (int ix = n0.ix; ix <= n1.ix; ++ix) {
+      const double w = weight({ix, iy});
+      if (w > 0.0) terrain_.deposit_loose({ix, iy}, V * w / (sum * A));
+    }
+  }
+  grow_changed(n0, n1);
+  state_.released_loose_volume += V;
+  state_.pile_volume = 0.0;
+  state_.pile_height = state_.pile_length = 0.0;
+  state_.force_pile = 0.0;
+}
+
+void Plant::grow_changed(NodeIndex n0, NodeIndex n1) {
+  if (changed_.empty()) {
+    changed_ = NodeBox{n0, n1};
+  } else {
+    changed_.lo = {std::min(changed_.lo.ix, n0.ix), std::min(changed_.lo.iy, n0.iy)};
+    changed_.hi = {std::max(changed_.hi.ix, n1.ix), std::max(changed_.hi.iy, n1.iy)};
+  }
 }
 
 // Longitudinal dynamics of each track carrying half the machine, solved implicitly for the
@@ -186,11 +339,17 @@ void Plant::update_tracks(double dt) {
   double inertia = 0.0;
   for (int i = 0; i < 2; ++i) {
     const auto k = static_cast<std::size_t>(i);
-    double& vt = state_.track_speed[k];
-    vt += (track_cmd_[k] - vt) * a_lag;
-    const double v0 = state_.ground_speed[k];
+    double& vt_signed = state_.track_speed[k];
+    vt_signed += (track_cmd_[k] - vt_signed) * a_lag;
+    // Backing up is solved as the mirror image of driving forward (dir = −1: speeds and forces
+    // negated), with the rolling resistance resisting the backward motion.
+    const bool back = vt_signed < -1e-6;
+    const double dir = back ? -1.0 : 1.0;
+    const double vt = dir * vt_signed;
+    const double v0 = dir * state_.ground_speed[k];
     const double side = (i == 0) ? -1.0 : 1.0;  // right track is outer in a left turn
-    const double R = 0.5 * (state_.external_load + pitch_inertia) + side * steer_force;
+    double R = 0.5 * (state_.external_load + pitch_inertia) + side * steer_force;
+    if (back) R = -R + state_.force_rolling;
     const double mh = 0.5 * m / dt;
     const double kk = soil.shear_modulus_k;
     // g(v) and dg/dv (> 0): g is increasing in v, so a Newton step kept inside a shrinking
@@ -221,13 +380,22 @@ void Plant::update_tracks(double dt) {
         if (done) break;
       }
     }
-    state_.ground_speed[k] = v;
-    state_.slip[k] = vt > 1e-6 ? slip_ratio(v, vt) : 0.0;
-    state_.track_force[k] =
-        vt > 1e-6 ? janosi_hanamoto_force(state_.slip[k], f_max_track, L, soil.shear_modulus_k)
+    const double slip = vt > 1e-6 ? slip_ratio(v, vt) : 0.0;
+    const double force =
+        vt > 1e-6 ? janosi_hanamoto_force(slip, f_max_track, L, soil.shear_modulus_k)
                   : std::min(R, f_max_track);
-    inertia += mh * (v - v0);
-    state_.wheel_rpm[k] = vt / tp.wheel_radius * 60.0 / (2.0 * 3.141592653589793);
+    if (back) {
+      state_.ground_speed[k] = -v;
+      state_.slip[k] = slip;  // eq. 15 on the speeds' magnitudes
+      state_.track_force[k] = -force;
+      inertia -= mh * (v - v0);
+    } else {
+      state_.ground_speed[k] = v;
+      state_.slip[k] = slip;
+      state_.track_force[k] = force;
+      inertia += mh * (v - v0);
+    }
+    state_.wheel_rpm[k] = vt_signed / tp.wheel_radius * 60.0 / (2.0 * 3.141592653589793);
   }
   state_.force_inertia = inertia;
   state_.load_force = std::abs(state_.track_force[0]) + std::abs(state_.track_force[1]);
@@ -246,7 +414,8 @@ void Plant::update_body(double dt, bool initialise) {
     x_ += v * fwd.x() * dt;
     y_ += v * fwd.y() * dt;
     yaw_ += yaw_rate * dt;
-    state_.distance += v * dt;
+    state_.distance += std::abs(v) * dt;
+    if (state_.phase == OperatorPhase::kForward) state_.pass_distance = state_.distance - pass_start_distance_;
   }
   // Terrain under the tracks.
   const double c = std::cos(yaw_);
@@ -424,12 +593,7 @@ void Plant::interact_soil() {
   }
   const NodeIndex n0 = terrain_.nearest(lo.x() - h, lo.y() - h);
   const NodeIndex n1 = terrain_.nearest(hi.x() + h, hi.y() + h);
-  if (changed_.empty()) {
-    changed_ = NodeBox{n0, n1};
-  } else {
-    changed_.lo = {std::min(changed_.lo.ix, n0.ix), std::min(changed_.lo.iy, n0.iy)};
-    changed_.hi = {std::max(changed_.hi.ix, n1.ix), std::max(changed_.hi.iy, n1.iy)};
-  }
+  grow_changed(n0, n1);
 
   double pile = state_.pile_volume;
   double cut_bank = 0.0;

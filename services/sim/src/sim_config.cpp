@@ -105,6 +105,11 @@ void read(const Node& n, OperatorScript& d) {
   n.get("feedforward", d.feedforward);
   n.get("initial_beta", d.initial_beta, Range{-1.5, 1.5});
   n.get("open_loop_valve", d.open_loop_valve);
+  n.get("passes", d.passes, Range{1, 50});
+  n.get("lateral_offset", d.lateral_offset, Range{-20, 20});
+  n.get("reverse_speed", d.reverse_speed, Range{0.05, 3});
+  n.get("lift_clearance", d.lift_clearance, Range{0, 1.5});
+  n.get("return_after_last", d.return_after_last);
 }
 void read(const Node& n, SceneObject& o) {
   n.get("shape", o.shape);

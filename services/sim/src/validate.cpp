@@ -115,6 +115,13 @@ void validate(const Scenario& s) {
   for (const auto& v : d.open_loop_valve) {
     require(v.u >= -1.0 && v.u <= 1.0, "driver.open_loop_valve[].u", v.u, "in [-1, 1]");
   }
+  require(d.passes >= 1 && d.passes <= 50, "driver.passes", d.passes, "in [1, 50]");
+  require(std::isfinite(d.lateral_offset) && std::abs(d.lateral_offset) <= 20.0,
+          "driver.lateral_offset", d.lateral_offset, "in [-20, 20] m");
+  require(d.reverse_speed > 0.0 && d.reverse_speed <= 3.0, "driver.reverse_speed",
+          d.reverse_speed, "in (0, 3] m/s");
+  require(d.lift_clearance >= 0.0 && d.lift_clearance <= 1.5, "driver.lift_clearance",
+          d.lift_clearance, "in [0, 1.5] m");
   validate_soil_zones(s.soil_zones);
   positive("duration", s.duration);
   positive("pass_length", s.pass_length);

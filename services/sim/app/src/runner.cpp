@@ -24,6 +24,8 @@ const char* to_string(OperatorMode m) {
       return "engaged";
     case OperatorMode::kFinished:
       return "finished";
+    case OperatorMode::kReturning:
+      return "returning";
   }
   return "?";
 }
@@ -277,6 +279,8 @@ void Runner::update_operator() {
     mode_ = OperatorMode::kFinished;
   } else if (plant_->engaged()) {
     mode_ = OperatorMode::kEngaged;
+  } else if (s.phase != OperatorPhase::kForward) {
+    mode_ = OperatorMode::kReturning;
   } else if (s.t < d.start_delay) {
     mode_ = OperatorMode::kWaiting;
   } else {

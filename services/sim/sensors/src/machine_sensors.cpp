@@ -5,7 +5,8 @@
 namespace dozer::sim::sensors {
 
 OperatorInput scripted_operator(const PlantState& state, const Scenario& scenario) {
-  return {0.0, state.distance >= scenario.driver.engage_distance};
+  return {0.0, state.phase == OperatorPhase::kForward &&
+                   state.pass_distance >= scenario.driver.engage_distance};
 }
 
 LiftJointSensor::LiftJointSensor(const LiftJointParams& params, Rng rng)

@@ -21,6 +21,17 @@
 
 namespace dozer::sim {
 
+// What the scripted operator does with the machine (OperatorScript; docs/simulator.md
+// "Multi-pass operator"). A single-pass run is kForward throughout.
+enum class OperatorPhase : std::uint8_t {
+  kForward = 0,    // driving the pass (engaged from engage_distance on)
+  kStopping = 1,   // pass over: tracks stopped, automatic control disengaged
+  kLifting = 2,    // pile left ahead of the blade, blade lifted by lift_clearance
+  kReversing = 3,  // backing up to the start of the next pass
+  kLowering = 4,   // stopped at the start, blade lowered to initial_beta
+  kDone = 5,       // the last pass's return is over
+};
+
 // True state of the plant after a step. Everything a sensor model or the ground-truth log needs.
 struct PlantState {
   double t = 0.0;                         // simulated time since start [s]
@@ -34,6 +45,10 @@ struct PlantState {
                                                       // accelerometer at V reads [m/s²]
   double yaw = 0.0, pitch = 0.0, roll = 0.0;  // Z-Y-X Euler of R_IV, pitch > 0 nose down [rad]
   double distance = 0.0;                  // travelled ground distance along the path [m]
+                                          // (odometer: backing up adds to it too)
+  int pass = 0;                           // the current pass, from 0 [-]
+  double pass_distance = 0.0;             // distance travelled forward in this pass [m]
+  OperatorPhase phase = OperatorPhase::kForward;
   // Blade.
   Eigen::Vector3d p_IE_I = Eigen::Vector3d::Zero();            // cutting-edge centre [m]
   Eigen::Quaterniond q_IE = Eigen::Quaterniond::Identity();    // R_IE
@@ -54,6 +69,7 @@ struct PlantState {
   double cut_bank_volume = 0.0;           // bank m³ cut since start
   double spilled_loose_volume = 0.0;      // loose m³ spilled to the sides since start
   double leaked_loose_volume = 0.0;       // loose m³ left under/behind the edge since start
+  double released_loose_volume = 0.0;     // loose m³ of piles left as heaps at pass ends
   // Forces [N] (positive resisting forward motion).
   double force_cut = 0.0, force_pile = 0.0, force_frozen = 0.0;
   double force_rolling = 0.0, force_grade = 0.0, force_inertia = 0.0;
@@ -131,10 +147,17 @@ class Plant {
   const MachineParams& machine() const { return machine_; }
   const Scenario& scenario() const { return scenario_; }
 
-  // Operator script state: whether the operator has engaged automatic control (distance reached)
-  // and the pass is over (distance or duration reached).
-  bool engaged() const { return state_.distance >= scenario_.driver.engage_distance; }
+  // Operator script state: whether the operator has engaged automatic control (engage distance
+  // of the current pass reached) and the run is over (the last pass, or its return, done; or
+  // the duration reached).
+  bool engaged() const {
+    return state_.phase == OperatorPhase::kForward &&
+           state_.pass_distance >= scenario_.driver.engage_distance;
+  }
   bool finished() const;
+  // Start of pass k: V's planned xy in I (start_I shifted by k·lateral_offset to the left of
+  // start_yaw) [m].
+  Eigen::Vector2d pass_start(int k) const;
 
   // Ground truth: bank m³ of soil in the terrain plus the pile (conserved quantity).
   double total_bank_volume() const;
@@ -152,6 +175,9 @@ class Plant {
   void update_blade(double dt);
   void interact_soil();
   void update_hst(double dt);
+  void run_return_phases();
+  void release_pile();
+  void grow_changed(NodeIndex lo, NodeIndex hi);
 
   MachineParams machine_;
   Scenario scenario_;
@@ -169,6 +195,7 @@ class Plant {
   double last_command_t_ = kNever;  // [s] plant time of the newest valve command
   double command_ = 0.0;
   std::size_t valve_script_index_ = 0;
+  double pass_start_distance_ = 0.0;  // odometer at the start of the current pass [m]
   int soil_counter_ = 0;
   NodeBox changed_;  // union of the node boxes interact_soil() touched since take_changed_nodes()
   Eigen::Vector3d v_prev_I_ = Eigen::Vector3d::Zero();

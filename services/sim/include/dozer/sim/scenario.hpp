@@ -120,6 +120,17 @@ struct OperatorScript {
   bool feedforward = true;        // nominal-path feedforward on (handed to the controller)
   double initial_beta = 0.05;     // lift joint angle at start [rad]
   std::vector<ValveStep> open_loop_valve;  // optional scripted valve commands (plant studies)
+  // Several passes (docs/simulator.md "Multi-pass operator"). After a pass the operator stops,
+  // disengages, leaves the pile as a heap ahead of the blade, lifts the blade by
+  // lift_clearance, backs up to the start of the next pass (lateral_offset to the left of the
+  // previous pass's start, along start_yaw), lowers the blade to initial_beta and drives the next
+  // pass, engaging at engage_distance again. With passes = 1 and return_after_last false (the
+  // defaults) the run is the single pass it always was.
+  int passes = 1;                 // number of forward passes [-]
+  double lateral_offset = 0.0;    // [m] start of pass k+1 relative to pass k, to the left (+y of V)
+  double reverse_speed = 0.8;     // [m/s] back-up speed (> 0)
+  double lift_clearance = 0.3;    // [m] edge above the ground while backing up
+  bool return_after_last = false; // back up after the last pass too (the map then sees its cut)
 };
 
 // Something standing in the scene that the lidar sees and the plant does not (no collision, no

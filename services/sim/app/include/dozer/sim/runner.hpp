@@ -57,6 +57,7 @@ enum class OperatorMode : std::uint8_t {
   kDriving = 1,  // driving, automatic control not yet engaged
   kEngaged = 2,  // engage distance reached: automatic control requested
   kFinished = 3, // pass length, scenario duration or --duration reached: disengaged
+  kReturning = 4, // between passes (driver.passes): stopping, lifting, backing up, lowering
 };
 const char* to_string(OperatorMode m);
 
