@@ -80,3 +80,21 @@ intake:
 publish:
   tile_period: 0.5            # [s] changed tiles published this often
   variance_codes_per_octave: 8  # published tiles' variance precision: 8 (≤ 2.2 % in σ) or 16 (≤ 1.1 %)
+survey:                       # as-built surface and volumes per pass (docs/mapping.md "As-built surface and volumes")
+  as_built:
+    blade: true               # the cutting edge's path where it cuts below the surface is the as-built ground
+    blade_sigma: 0.02         # [m] 1σ of the edge height
+    blade_margin: 0.01        # [m] the edge this far below the surface counts as cutting
+    traversal_gap: 0.5        # [s] edge samples of a cell further apart start a new crossing
+    dust_height: 0.10         # [m] a few-hit cell this far above its neighbours' median is dust (left out)
+    dust_max_count: 3         # "few hits"
+  volumes:
+    enabled: true
+    swell: 1.25               # loose / bank volume of the soil (bank m³ = loose m³ / swell)
+    min_change: 0.02          # [m] |Δz| below this is map noise
+    approach: 3.0             # [m] a cell's "before" height stays once the edge is this near ahead of it
+    swath_half_width: 2.6     # [m] half the blade + windrows + margin
+    window: 25.0              # [m] half side of the square surveyed around the edge
+    start_speed: 0.1          # [m/s] forward speed that starts a pass
+    reverse_speed: 0.1        # [m/s] backward speed that counts as backing up
+    speed_tau: 0.3            # [s] time constant of the speed estimate

@@ -2,11 +2,11 @@
 # process with in-memory transports, faster than real time (in-process runs, run summary). dozer-sim --in-process uses it; the
 # acceptance tests (tests/acceptance) too.
 dozer_add_library(NAME closedloop
-  SOURCES src/summary.cpp src/closed_loop.cpp src/recording.cpp
-  DEPS dozer::sim_runner dozer::control_core dozer::mapping_core
+  SOURCES src/summary.cpp src/closed_loop.cpp src/recording.cpp src/volumes.cpp
+  DEPS dozer::sim_runner dozer::control_core dozer::mapping_core dozer::mapping_survey
   PRIVATE_DEPS dozer::control_intake dozer::control_rt dozer::mapping_service dozer::sim_msg
                dozer::sim_lidar_msg dozer::machine_config dozer::geometry dozer::config
-  TESTS test/summary_test.cpp test/intake_parity_test.cpp test/status_record_test.cpp
+  TESTS test/summary_test.cpp test/volumes_test.cpp test/intake_parity_test.cpp test/status_record_test.cpp
   TEST_DEPS dozer::control_rt dozer::control_intake)
 
 # The in-process closed loop as a case of bench_sim (defined in services/sim, added after this

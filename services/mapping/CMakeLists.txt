@@ -13,6 +13,12 @@ dozer_add_library(NAME mapping_core
 target_include_directories(dozer_mapping_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 target_include_directories(dozer_mapping_core SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 
+# As-built surface (map + the blade edge's path, dust left out) and volumes per pass (issue 16).
+dozer_add_library(NAME mapping_survey
+  SOURCES core/src/as_built.cpp core/src/volumes.cpp
+  DEPS dozer::mapping_core
+  TESTS core/test/as_built_test.cpp core/test/volumes_test.cpp)
+
 # sensor_msgs PointCloud2 → the core's SoA cloud.
 dozer_add_library(NAME mapping_cloud_msg
   SOURCES core/msg/cloud_msg.cpp
@@ -48,7 +54,7 @@ target_compile_definitions(dozer_mapping_pcl PRIVATE ${PCL_DEFINITIONS})
 # DDS wiring with its worker thread; main.cpp only starts it.
 dozer_add_library(NAME mapping_service
   SOURCES app/src/service_config.cpp app/src/pipeline.cpp app/src/service.cpp
-  DEPS dozer::mapping_core dozer::mapping_config dozer::mapping_cloud_msg dozer::mapping_pcl
+  DEPS dozer::mapping_core dozer::mapping_survey dozer::mapping_config dozer::mapping_cloud_msg dozer::mapping_pcl
        dozer::mapping_store dozer::maptile_msg dozer::spline_msg dozer::service dozer::dds
        dozer::machine_config dozer::geometry Threads::Threads)
 target_include_directories(dozer_mapping_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app/include)

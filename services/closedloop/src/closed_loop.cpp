@@ -31,6 +31,9 @@
 #include "dozer/machine/machine_config.hpp"
 #include "dozer/mapping/machine_model.hpp"
 #include "dozer/mapping/pipeline.hpp"
+#include "dozer/mapping/as_built.hpp"
+#include "dozer/mapping/volumes.hpp"
+#include "dozer/closedloop/volumes.hpp"
 #include "dozer/mapping/service_config.hpp"
 #include "dozer/sim/operator_msg.hpp"
 #include "dozer/sim/runner.hpp"
@@ -258,7 +261,12 @@ class InProcessLoop {
         mapper_(mapping_cfg_.mapping,
                 mapping_cfg_.intake.filter == "fast" ? mapping::FilterBackend::kFast
                                                      : mapping::FilterBackend::kPcl),
-        files_(o.out, mapping_cfg_.mapping.path.d_L) {
+        files_(o.out, mapping_cfg_.mapping.path.d_L),
+        as_built_(mapping_cfg_.mapping.grid.resolution, as_built_params(mapping_cfg_, inputs_.machine)),
+        survey_(mapping_cfg_.mapping.grid.resolution, mapping_cfg_.survey.volumes),
+        truth_volumes_(runner_.plant()) {
+    if (const std::string err = mapping::validate(mapping_cfg_.survey.volumes); !err.empty())
+      throw std::invalid_argument(o.mapping_config.string() + ": survey.volumes." + err);
     if (const std::string err = mapping::validate(mapping_cfg_.mapping); !err.empty())
       throw std::invalid_argument(o.mapping_config.string() + ": " + err);
     bus_.runner = &runner_;
@@ -283,6 +291,7 @@ class InProcessLoop {
     while (!runner_.finished()) {
       bus_.clear();
       runner_.step();
+      truth_volumes_.on_step(runner_.plant());
       const double t = runner_.time();
       const Eigen::Vector2d edge = runner_.plant().state().p_IE_I.head<2>();
       lo_xy_ = lo_xy_.cwiseMin(edge);
@@ -331,6 +340,12 @@ class InProcessLoop {
                                                        overrides(o.mapping_set, "--mapping-set"));
     mapping::apply(machine::with_override(m, c.machine_override), c.mapping);
     return c;
+  }
+  static mapping::AsBuiltParams as_built_params(const mapping::ServiceConfig& c,
+                                                const machine::MachineDescription& m) {
+    mapping::AsBuiltParams p = c.survey.as_built;
+    p.blade_width = machine::with_override(m, c.machine_override).blade.width;
+    return p;
   }
   static sim::RunnerOptions runner_options(const ClosedLoopOptions& o,
                                            const control_rt::ControlConfig& c) {
@@ -433,7 +448,12 @@ class InProcessLoop {
 
   // Mapping worker thread (or the main thread while the worker is idle).
   void map_step(MappingWorker::Step& s) {
-    if (s.state) mapper_.add_state(*s.state);
+    if (s.state) {
+      mapper_.add_state(*s.state);
+      as_built_.on_state(mapper_.map(), *s.state);
+      if (auto v = survey_.on_state(mapper_.map(), as_built_, *s.state)) map_passes_.push_back(*v);
+      last_state_t_ = s.state->t;
+    }
     for (auto& c : s.clouds) pending_clouds_.push_back(std::move(c));
     while (!pending_clouds_.empty()) {
       const auto& stamp = pending_clouds_.front().header().stamp();
@@ -444,7 +464,10 @@ class InProcessLoop {
       ++lidar_frames_;
       if (mapper_.obstacle_changed()) fit_path(s.t);
     }
-    if (s.tiles) publish_tiles(s.p_IV_I, s.t);
+    if (s.tiles) {
+      publish_tiles(s.p_IV_I, s.t);
+      survey_.update(mapper_.map(), as_built_);
+    }
     if (s.fit) fit_path(s.t);
   }
 
@@ -575,9 +598,11 @@ class InProcessLoop {
     worker_.sync();
     res_.lidar_frames = lidar_frames_;
     if (!o_.out.empty()) write_map_csv(o_.out / "map.csv", mapper_.map(), lo_xy_, hi_xy_);
+    finish_volumes();
     res_.series.soil_moved_m3 = runner_.plant().state().cut_bank_volume - cut0_;
     res_.sim_time = runner_.time();
     res_.summary = compute_summary(res_.series);
+    res_.summary.volumes = summarize_volumes(res_.volumes);
     res_.summary.has_obstacle = !runner_.plant().scenario().objects.empty();
     res_.summary.obstacle = obstacle_;
     runner_.finish({{"control_loop_overruns", static_cast<double>(res_.summary.loop_overruns)},
@@ -589,6 +614,66 @@ class InProcessLoop {
       write_overrides();
     }
     return std::move(res_);
+  }
+
+  // Volumes per pass: the survey's passes (the map) beside the plant's (truth), by index.
+  void finish_volumes() {
+    if (auto v = survey_.finish(mapper_.map(), as_built_, last_state_t_)) map_passes_.push_back(*v);
+    truth_volumes_.finish(runner_.plant());
+    const double t0 = static_cast<double>(epoch_ns_) * 1e-9;
+    std::vector<PassVolumeRow> rows;
+    const auto& truth = truth_volumes_.passes();
+    for (std::size_t i = 0; i < map_passes_.size(); ++i) {
+      const mapping::PassVolume& m = map_passes_[i];
+      PassVolumeRow r;
+      r.pass = m.pass;
+      r.t_start = m.t_start - t0;
+      r.t_end = m.t_end - t0;
+      r.cut_bank_m3 = m.cut_bank_m3;
+      r.placed_loose_m3 = m.placed_loose_m3;
+      r.placed_bank_m3 = m.placed_bank_m3;
+      r.carried_loose_m3 = m.carried_loose_m3;
+      r.cells = static_cast<double>(m.cells);
+      if (i < truth.size()) {
+        r.truth_cut_bank_m3 = truth[i].cut_m3;
+        r.truth_placed_loose_m3 = truth[i].placed_m3;
+        r.truth_carried_loose_m3 = truth[i].carried_loose_m3;
+      }
+      rows.push_back(r);
+    }
+    res_.volumes = rows;
+    if (!o_.out.empty()) {
+      write_volumes_csv(o_.out / "volumes.csv", rows);
+      write_as_built_csv(o_.out / "as_built.csv");
+    }
+  }
+
+  // as_built.csv: x, y (cell centres), z (the as-built surface: map + blade, dust left out),
+  // z_ref (the first pass's "before" surface; empty where it had none), source (map | blade) —
+  // the cells around the edge's track as in map.csv.
+  void write_as_built_csv(const std::filesystem::path& file) const {
+    constexpr double kMargin = 10.0;  // [m]
+    std::ofstream f(file);
+    if (!f) throw std::runtime_error("cannot write " + file.string());
+    f << "x,y,z,z_ref,source\n";
+    const mapping::ElevationMap& map = mapper_.map();
+    const double res = map.resolution();
+    const mapping::CellIndex a = mapping::index_of(lo_xy_ - Eigen::Vector2d::Constant(kMargin), res);
+    const mapping::CellIndex b = mapping::index_of(hi_xy_ + Eigen::Vector2d::Constant(kMargin), res);
+    for (std::int32_t iy = a.iy; iy <= b.iy; ++iy) {
+      for (std::int32_t ix = a.ix; ix <= b.ix; ++ix) {
+        const mapping::CellIndex c{ix, iy};
+        const std::optional<float> z = as_built_.height(map, c);
+        if (!z) continue;
+        const mapping::Position p = mapping::center_of(c, res);
+        const mapping::Cell* cell = map.find_cell(c);
+        const bool from_map = cell != nullptr && cell->observed() && *z == cell->z;
+        f << p.x() << ',' << p.y() << ',' << *z << ',';
+        if (const auto r = survey_.initial_height(c)) f << *r;
+        f << ',' << (from_map ? "map" : "blade") << '\n';
+      }
+    }
+    if (!f) throw std::runtime_error("cannot write " + file.string());
   }
 
   // overrides.yaml: the assignments this run applied on top of its files (scenario.yaml in the
@@ -661,6 +746,11 @@ class InProcessLoop {
   double compute_us_ = 0.0;
   long cycle_ = 0;
   double cut0_ = 0.0;
+  mapping::AsBuiltLayer as_built_;    // worker
+  mapping::VolumeSurvey survey_;      // worker
+  std::vector<mapping::PassVolume> map_passes_;  // worker; read after sync
+  double last_state_t_ = 0.0;         // [s] newest vehicle state the worker took
+  TruthVolumes truth_volumes_;        // main thread
   Eigen::Vector2d lo_xy_, hi_xy_;                                          // the edge's extent
   MappingWorker worker_{[this](MappingWorker::Step& s) { map_step(s); }};  // last: joined first
 };

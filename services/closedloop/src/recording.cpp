@@ -491,6 +491,8 @@ RunRecording load_run(const fs::path& dir, double s0, double period) {
   } else {
     load_live(rec);
   }
+  std::error_code ec;
+  if (fs::exists(dir / "volumes.csv", ec)) rec.volumes = read_volumes_csv(dir / "volumes.csv");
   return rec;
 }
 
@@ -503,6 +505,7 @@ Summary summarize(const RunRecording& rec) {
   if (o.latency_p99_ms) s.latency_p99_ms = *o.latency_p99_ms;
   if (o.loop_overruns) s.loop_overruns = *o.loop_overruns;
   if (o.loop_compute_us_p99) s.loop_compute_us_p99 = *o.loop_compute_us_p99;
+  s.volumes = summarize_volumes(rec.volumes);
   return s;
 }
 

@@ -184,6 +184,17 @@ std::string to_json(const Summary& s) {
       << ", \"reengaged\": " << (b.reengaged ? "true" : "false") << ", \"t_clear_s\": " << b.t_clear
       << ", \"mode_at_end\": " << b.mode_at_end << "},\n";
   }
+  if (s.volumes.present) {
+    const VolumeSummary& v = s.volumes;
+    char b[512];
+    std::snprintf(b, sizeof b,
+                  "  \"volumes\": {\"passes\": %d, \"cut_bank_m3\": %.6g, \"truth_cut_bank_m3\": %.6g, "
+                  "\"placed_loose_m3\": %.6g, \"truth_placed_loose_m3\": %.6g, \"volume_error_ratio\": %.6g, "
+                  "\"placed_error_ratio\": %.6g},\n",
+                  v.passes, v.cut_bank_m3, v.truth_cut_bank_m3, v.placed_loose_m3, v.truth_placed_loose_m3,
+                  v.volume_error_ratio, v.placed_error_ratio);
+    o << b;
+  }
   o << "  \"carrying\": " << (s.carrying ? "true" : "false") << "\n}\n";
   return o.str();
 }

@@ -22,6 +22,32 @@ void read(const config::Node& n, PublishParams& c) {
         config::Check{[](int v) { return v == 8 || v == 16; }, "must be 8 or 16"});
 }
 
+void read(const config::Node& n, AsBuiltParams& c) {
+  n.get("blade", c.blade);
+  n.get("blade_sigma", c.blade_sigma, config::Range{1e-4, 0.5});
+  n.get("blade_margin", c.blade_margin, config::Range{0.0, 0.5});
+  n.get("traversal_gap", c.traversal_gap, config::Range{0.01, 10.0});
+  n.get("dust_height", c.dust_height, config::Range{0.01, 5.0});
+  n.get("dust_max_count", c.dust_max_count, config::Range{0, 1000});
+}
+
+void read(const config::Node& n, VolumeParams& c) {
+  n.get("enabled", c.enabled);
+  n.get("swell", c.swell, config::Range{1.0, 2.0});
+  n.get("min_change", c.min_change, config::Range{0.0, 0.5});
+  n.get("approach", c.approach, config::Range{0.0, 20.0});
+  n.get("swath_half_width", c.swath_half_width, config::Range{0.1, 20.0});
+  n.get("window", c.window, config::Range{1.0, 200.0});
+  n.get("start_speed", c.start_speed, config::Range{0.01, 2.0});
+  n.get("reverse_speed", c.reverse_speed, config::Range{0.01, 2.0});
+  n.get("speed_tau", c.speed_tau, config::Range{0.01, 10.0});
+}
+
+void read(const config::Node& n, SurveyParams& c) {
+  n.get("as_built", c.as_built);
+  n.get("volumes", c.volumes);
+}
+
 void read(const config::Node& n, ServiceConfig& c) {
   service::read_common(n, c);
   n.get("machine", c.machine, config::non_empty());
@@ -31,6 +57,7 @@ void read(const config::Node& n, ServiceConfig& c) {
   n.get("store", c.store);
   n.get("intake", c.intake);
   n.get("publish", c.publish);
+  n.get("survey", c.survey);
 }
 
 std::string resolve_store_directory(const StoreParams& c, const char* state_directory) {

@@ -68,6 +68,7 @@ struct RunResult {
   std::uint64_t lidar_frames = 0;
   std::uint64_t paths = 0, valid_paths = 0;
   double sim_time = 0.0;  // [s]
+  std::vector<PassVolumeRow> volumes;  // per pass: the map's survey and the plant's truth
 };
 
 // Runs the pass to its end. Throws dozer::config::Error / std::invalid_argument on bad input,

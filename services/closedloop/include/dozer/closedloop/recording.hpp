@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "dozer/closedloop/summary.hpp"
+#include "dozer/closedloop/volumes.hpp"
 
 namespace dozer::closedloop {
 
@@ -107,6 +108,7 @@ struct RunRecording {
   std::vector<EdgeEstimate> edge_estimates;  // live: vehicle-state.jsonl (empty without it)
   std::string scenario;             // meta.json "scenario" ("" without it)
   std::int64_t epoch_ns = 0;        // meta.json epoch_ns (0 without it)
+  std::vector<PassVolumeRow> volumes;  // volumes.csv (empty without it)
 };
 
 // Loaders of the single files (exposed for tests). Each throws RunFolderError on a malformed

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "dozer/closedloop/volumes.hpp"
+
 namespace dozer::closedloop {
 
 // One control record (every 20 ms), the fields of control.csv.
@@ -139,6 +141,8 @@ struct Summary {
   double feedforward_off_s = 0.0;   // [s] in AUTO_* without the nominal-path feedforward
   bool has_obstacle = false;        // the scenario has objects: `obstacle` is written to summary.json
   ObstacleStop obstacle;
+  // Volumes per pass (volumes.csv of the run folder; written as "volumes" when present).
+  VolumeSummary volumes;
 };
 
 // Figures after the load first reaches c_Ld (while engaged) up to the last engaged record,

@@ -8,6 +8,7 @@
 #include "dozer/config/config.hpp"
 #include "dozer/machine/machine_config.hpp"
 #include "dozer/mapping/params.hpp"
+#include "dozer/mapping/volumes.hpp"
 #include "dozer/service/shell.hpp"
 
 namespace dozer::mapping {
@@ -43,11 +44,15 @@ struct ServiceConfig : service::CommonConfig {
   StoreParams store;
   IntakeParams intake;
   PublishParams publish;
+  SurveyParams survey;  // as-built surface and volumes per pass (docs/mapping.md "As-built")
 };
 
 void read(const config::Node& n, StoreParams& c);
 void read(const config::Node& n, IntakeParams& c);
 void read(const config::Node& n, PublishParams& c);
+void read(const config::Node& n, AsBuiltParams& c);
+void read(const config::Node& n, VolumeParams& c);
+void read(const config::Node& n, SurveyParams& c);
 void read(const config::Node& n, ServiceConfig& c);
 
 // The store folder `c.directory` resolves to ("" when persistence is off); `state_directory`

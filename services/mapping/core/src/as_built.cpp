@@ -1,0 +1,93 @@
+#include "dozer/mapping/as_built.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+
+namespace dozer::mapping {
+
+std::string validate(const AsBuiltParams& p) {
+  auto bad = [](const char* key, double v, const char* what) {
+    return std::string(key) + " = " + std::to_string(v) + ": " + what;
+  };
+  if (!(p.blade_width > 0.0 && p.blade_width < 20.0)) return bad("blade_width", p.blade_width, "in (0, 20) m");
+  if (!(p.blade_sigma > 0.0 && p.blade_sigma < 1.0)) return bad("blade_sigma", p.blade_sigma, "in (0, 1) m");
+  if (!(p.blade_margin >= 0.0 && p.blade_margin < 1.0)) return bad("blade_margin", p.blade_margin, "in [0, 1) m");
+  if (!(p.traversal_gap > 0.0)) return bad("traversal_gap", p.traversal_gap, "> 0 s");
+  if (!(p.dust_height > 0.0)) return bad("dust_height", p.dust_height, "> 0 m");
+  if (p.dust_max_count < 0) return bad("dust_max_count", p.dust_max_count, ">= 0");
+  return {};
+}
+
+AsBuiltLayer::AsBuiltLayer(double resolution, const AsBuiltParams& params)
+    : res_(resolution), p_(params) {}
+
+bool AsBuiltLayer::is_dust(const ElevationMap& map, const CellIndex& c) const {
+  const Cell* cell = map.find_cell(c);
+  if (cell == nullptr || !cell->observed()) return false;
+  if (cell->count > static_cast<std::uint32_t>(p_.dust_max_count)) return false;
+  std::array<float, 8> z{};
+  std::size_t n = 0;
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      if (dx == 0 && dy == 0) continue;
+      const Cell* nb = map.find_cell({c.ix + dx, c.iy + dy});
+      if (nb != nullptr && nb->observed()) z[n++] = nb->z;
+    }
+  }
+  if (n < 3) return false;
+  std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(n / 2), z.begin() + static_cast<std::ptrdiff_t>(n));
+  return cell->z - z[n / 2] > static_cast<float>(p_.dust_height);
+}
+
+std::optional<float> AsBuiltLayer::height(const ElevationMap& map, const CellIndex& c) const {
+  const Cell* cell = map.find_cell(c);
+  const bool have_map = cell != nullptr && cell->observed() && !is_dust(map, c);
+  const auto it = cells_.find(key(c));
+  if (it != cells_.end() && it->second.n > 0 && (!have_map || it->second.t >= cell->t)) return it->second.z;
+  if (have_map) return cell->z;
+  return std::nullopt;
+}
+
+// Height of a cell as the edge starts crossing it: the as-built height without the crossing
+// in progress (that is what the edge compares itself with).
+std::optional<float> AsBuiltLayer::height_before(const ElevationMap& map, const CellIndex& c) const {
+  return height(map, c);
+}
+
+void AsBuiltLayer::on_state(const ElevationMap& map, const VehicleSample& s) {
+  if (!p_.blade || !map.has_time_origin()) return;
+  ++stamp_;
+  const float t = map.map_time(s.t);
+  const Eigen::Vector3d y_E = s.q_IE * Eigen::Vector3d::UnitY();  // along the edge, to the left
+  const double hw = 0.5 * p_.blade_width;
+  const int samples = static_cast<int>(std::ceil(p_.blade_width / (0.5 * res_))) + 1;
+  for (int k = 0; k < samples; ++k) {
+    const double u = -hw + p_.blade_width * static_cast<double>(k) / (samples - 1);
+    const Eigen::Vector3d p = s.p_IE_I + u * y_E;
+    const CellIndex c = index_of(Position(p.x(), p.y()), res_);
+    const std::uint64_t kc = key(c);
+    auto& seen = seen_[kc];
+    if (seen == stamp_) continue;  // one sample per cell and state
+    seen = stamp_;
+    const auto z_edge = static_cast<float>(p.z());
+    auto it = cells_.find(kc);
+    if (it != cells_.end() && t - it->second.t <= static_cast<float>(p_.traversal_gap)) {
+      // The same crossing: average the edge over it while it stays below the height the
+      // crossing began at (the cell's ground is what the edge leaves behind).
+      Measure& m = it->second;
+      if (z_edge < m.z_ref - static_cast<float>(p_.blade_margin)) {
+        ++m.n;
+        m.z += (z_edge - m.z) / static_cast<float>(m.n);
+        m.t = t;
+      }
+      continue;
+    }
+    const std::optional<float> ref = height_before(map, c);
+    if (!ref || !(z_edge < *ref - static_cast<float>(p_.blade_margin))) continue;
+    cells_[kc] = Measure{z_edge, *ref, t, 1};
+  }
+}
+
+}  // namespace dozer::mapping

@@ -1,0 +1,152 @@
+#include "dozer/mapping/volumes.hpp"
+
+#include <cmath>
+
+namespace dozer::mapping {
+
+std::string validate(const VolumeParams& p) {
+  auto bad = [](const char* key, double v, const char* what) {
+    return std::string(key) + " = " + std::to_string(v) + ": " + what;
+  };
+  if (!(p.swell >= 1.0 && p.swell <= 2.0)) return bad("swell", p.swell, "in [1, 2]");
+  if (!(p.min_change >= 0.0 && p.min_change < 1.0)) return bad("min_change", p.min_change, "in [0, 1) m");
+  if (!(p.approach >= 0.0)) return bad("approach", p.approach, ">= 0 m");
+  if (!(p.swath_half_width > 0.0)) return bad("swath_half_width", p.swath_half_width, "> 0 m");
+  if (!(p.window > 0.0 && p.window <= 200.0)) return bad("window", p.window, "in (0, 200] m");
+  if (!(p.start_speed > 0.0)) return bad("start_speed", p.start_speed, "> 0 m/s");
+  if (!(p.reverse_speed > 0.0)) return bad("reverse_speed", p.reverse_speed, "> 0 m/s");
+  if (!(p.speed_tau > 0.0)) return bad("speed_tau", p.speed_tau, "> 0 s");
+  return {};
+}
+
+PassDetector::Event PassDetector::on_state(const VehicleSample& s) {
+  if (!have_) {
+    have_ = true;
+    p_prev_ = s.p_IV_I;
+    t_prev_ = s.t;
+    return Event::kNone;
+  }
+  const double dt = s.t - t_prev_;
+  if (!(dt > 0.0)) return Event::kNone;
+  const Eigen::Vector3d x_V = s.q_IV * Eigen::Vector3d::UnitX();
+  const double v = (s.p_IV_I - p_prev_).dot(x_V) / dt;
+  const double a = 1.0 - std::exp(-dt / p_.speed_tau);
+  v_ += (v - v_) * a;
+  p_prev_ = s.p_IV_I;
+  t_prev_ = s.t;
+  if (v_ < -p_.reverse_speed) backed_ = true;
+  if (v_ > p_.start_speed && (!in_pass_ || backed_)) {
+    in_pass_ = true;
+    backed_ = false;
+    return Event::kPassStart;
+  }
+  return Event::kNone;
+}
+
+VolumeSurvey::VolumeSurvey(double resolution, const VolumeParams& p)
+    : res_(resolution), p_(p), detector_(p) {}
+
+std::optional<PassVolume> VolumeSurvey::on_state(const ElevationMap& map, const AsBuiltLayer& layer,
+                                                 const VehicleSample& s) {
+  if (!p_.enabled) return std::nullopt;
+  last_ = s;
+  std::optional<PassVolume> closed;
+  if (detector_.on_state(s) == PassDetector::Event::kPassStart) {
+    if (active_) closed = close(map, layer, s.t);
+    active_ = true;
+    t_start_ = s.t;
+    const Eigen::Vector3d x_V = s.q_IV * Eigen::Vector3d::UnitX();
+    heading_ = Eigen::Vector2d(x_V.x(), x_V.y());
+    if (heading_.norm() > 1e-6) heading_.normalize();
+    front_ = s;
+    front_s_ = s.p_IE_I.head<2>().dot(heading_);
+    ref_.clear();
+    update(map, layer);
+  } else if (active_) {
+    const double sf = s.p_IE_I.head<2>().dot(heading_);
+    if (sf > front_s_) {
+      front_s_ = sf;
+      front_ = s;
+    }
+  }
+  return closed;
+}
+
+void VolumeSurvey::update(const ElevationMap& map, const AsBuiltLayer& layer) {
+  if (!p_.enabled || !active_ || !last_ || !front_) return;
+  // Relative to the front: the edge farthest along the pass so far (backing up does not move
+  // it, so the cut behind it keeps its reference while the lidar looks at it).
+  const Eigen::Vector2d e = front_->p_IE_I.head<2>();
+  const Eigen::Vector2d left(-heading_.y(), heading_.x());
+  const Eigen::Vector2d here = last_->p_IE_I.head<2>();
+  const CellIndex a = index_of(here - Eigen::Vector2d::Constant(p_.window), res_);
+  const CellIndex b = index_of(here + Eigen::Vector2d::Constant(p_.window), res_);
+  for (std::int32_t iy = a.iy; iy <= b.iy; ++iy) {
+    for (std::int32_t ix = a.ix; ix <= b.ix; ++ix) {
+      const CellIndex c{ix, iy};
+      auto it = ref_.find(key(c));
+      if (it != ref_.end() && it->second.frozen) continue;
+      const Eigen::Vector2d d = center_of(c, res_) - e;
+      const bool near = d.dot(heading_) < p_.approach && std::abs(d.dot(left)) < p_.swath_half_width;
+      const std::optional<float> z = layer.height(map, c);
+      if (!z) continue;  // not seen yet: no reference (if it never is before the edge comes near,
+                         // the pass's change there is not counted)
+      if (it == ref_.end()) {
+        ref_.emplace(key(c), Ref{*z, near});
+      } else {
+        it->second.z = *z;
+        it->second.frozen = near;
+      }
+    }
+  }
+}
+
+PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& layer, double t) {
+  PassVolume v;
+  v.pass = pass_++;
+  v.t_start = t_start_;
+  v.t_end = t;
+  const double area = res_ * res_;
+  Eigen::Vector2d stop_e = Eigen::Vector2d::Zero();
+  Eigen::Vector2d stop_fwd = heading_;
+  if (front_) {
+    stop_e = front_->p_IE_I.head<2>();
+    const Eigen::Vector3d x = front_->q_IV * Eigen::Vector3d::UnitX();
+    stop_fwd = Eigen::Vector2d(x.x(), x.y());
+    if (stop_fwd.norm() > 1e-6) stop_fwd.normalize();
+  }
+  const Eigen::Vector2d stop_left(-stop_fwd.y(), stop_fwd.x());
+  for (const auto& [k, r] : ref_) {
+    const CellIndex c{static_cast<std::int32_t>(static_cast<std::uint32_t>(k >> 32)),
+                      static_cast<std::int32_t>(static_cast<std::uint32_t>(k & 0xffffffffU))};
+    const std::optional<float> z = layer.height(map, c);
+    if (!z) continue;
+    ++v.cells;
+    const double dz = static_cast<double>(*z) - static_cast<double>(r.z);
+    if (std::abs(dz) < p_.min_change) continue;
+    ++v.cells_changed;
+    if (dz < 0.0) {
+      v.cut_bank_m3 += -dz * area;
+    } else {
+      v.placed_loose_m3 += dz * area;
+      const Eigen::Vector2d d = center_of(c, res_) - stop_e;
+      if (front_ && d.dot(stop_fwd) > 0.0 && std::abs(d.dot(stop_left)) < p_.swath_half_width) {
+        v.carried_loose_m3 += dz * area;
+      }
+    }
+  }
+  v.placed_bank_m3 = v.placed_loose_m3 / p_.swell;
+  // Cells first surveyed in a later pass (its new ground) join the initial surface then.
+  for (const auto& [k, r] : ref_) initial_.try_emplace(k, r.z);
+  done_.push_back(v);
+  ref_.clear();
+  return v;
+}
+
+std::optional<PassVolume> VolumeSurvey::finish(const ElevationMap& map, const AsBuiltLayer& layer, double t) {
+  if (!p_.enabled || !active_) return std::nullopt;
+  active_ = false;
+  return close(map, layer, t);
+}
+
+}  // namespace dozer::mapping

@@ -1,0 +1,104 @@
+#include "dozer/mapping/volumes.hpp"
+
+#include <gtest/gtest.h>
+
+namespace dozer::mapping {
+namespace {
+
+constexpr double kRes = 0.2;
+
+Cell& cell_at(ElevationMap& map, const CellIndex& c) {
+  return map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))];
+}
+
+// V moving along I x at speed v [m/s]; the edge 3 m ahead of V at height z_edge.
+VehicleSample state(double x_V, double t, double z_edge = 0.5) {
+  VehicleSample s;
+  s.t = t;
+  s.p_IV_I = Eigen::Vector3d(x_V, 0.0, 1.0);
+  s.p_IE_I = Eigen::Vector3d(x_V + 3.0, 0.0, z_edge);
+  return s;
+}
+
+TEST(PassDetector, APassStartsAtTheFirstForwardMotionAndAgainAfterBackingUp) {
+  VolumeParams p;
+  PassDetector d(p);
+  int starts = 0;
+  double x = 0.0, t = 0.0;
+  auto drive = [&](double v, double seconds) {
+    for (double k = 0; k < seconds / 0.02; ++k) {
+      x += v * 0.02;
+      t += 0.02;
+      VehicleSample s = state(x, t);
+      if (d.on_state(s) == PassDetector::Event::kPassStart) ++starts;
+    }
+  };
+  drive(0.0, 1.0);
+  EXPECT_EQ(starts, 0);
+  drive(0.45, 5.0);
+  EXPECT_EQ(starts, 1);
+  drive(0.0, 1.0);
+  drive(0.45, 5.0);  // stopping and going on is the same pass
+  EXPECT_EQ(starts, 1);
+  drive(-0.8, 5.0);
+  EXPECT_EQ(starts, 1);
+  drive(0.45, 2.0);
+  EXPECT_EQ(starts, 2);
+}
+
+TEST(VolumeSurvey, ACutAndAHeapAheadOfTheStopAreMeasuredFromTheMapBeforeAndAfter) {
+  GridParams g;
+  g.resolution = kRes;
+  ElevationMap map(g, ForgetParams{});
+  map.set_time_origin(0.0);
+  for (int iy = -30; iy < 30; ++iy)
+    for (int ix = -60; ix < 150; ++ix) {
+      Cell& c = cell_at(map, {ix, iy});
+      c.z = 0.0F;
+      c.variance = 1e-4F;
+      c.count = 10;
+    }
+  AsBuiltParams ap;
+  ap.blade = false;  // the lidar map only
+  AsBuiltLayer layer(kRes, ap);
+  VolumeParams vp;
+  vp.swell = 1.25;
+  VolumeSurvey survey(kRes, vp);
+  double t = 0.0;
+  double x = 0.0;
+  auto step = [&](double v) {
+    x += v * 0.02;
+    t += 0.02;
+    const VehicleSample s = state(x, t);
+    auto closed = survey.on_state(map, layer, s);
+    if (static_cast<long>(t / 0.02) % 25 == 0) survey.update(map, layer);
+    return closed;
+  };
+  for (int k = 0; k < 50; ++k) step(0.0);
+  // Drive 10 m; the ground behind the edge lowered by 10 cm over the blade's 3.2 m as it goes
+  // (cells x ∈ [3, 13) m, |y| < 1.6 m), and a heap of 0.3 m left ahead of where it stops.
+  for (int k = 0; k < 1112; ++k) {  // 10.008 m
+    step(0.45);
+    const double xe = x + 3.0;
+    for (int ix = 15; ix * kRes + kRes <= xe && ix < 65; ++ix)
+      for (int iy = -8; iy < 8; ++iy) cell_at(map, {ix, iy}).z = -0.1F;
+  }
+  EXPECT_TRUE(survey.in_pass());
+  for (int ix = 66; ix < 71; ++ix)
+    for (int iy = -8; iy < 8; ++iy) cell_at(map, {ix, iy}).z = 0.3F;  // the pile left at the end
+  for (int k = 0; k < 500; ++k) step(-0.8);
+  std::optional<PassVolume> v;
+  for (int k = 0; k < 100 && !v; ++k) v = step(0.45);
+  ASSERT_TRUE(v.has_value());
+  // Cut: 50 × 16 cells of 0.04 m² by 0.1 m = 3.2 m³; placed: 5 × 16 × 0.04 × 0.3 = 0.96 m³,
+  // all of it ahead of where the edge stopped (carried), 0.768 bank m³ at swell 1.25.
+  EXPECT_NEAR(v->cut_bank_m3, 3.2, 1e-4);
+  EXPECT_NEAR(v->placed_loose_m3, 0.96, 1e-4);
+  EXPECT_NEAR(v->carried_loose_m3, 0.96, 1e-4);
+  EXPECT_NEAR(v->placed_bank_m3, 0.768, 1e-4);
+  EXPECT_EQ(v->pass, 0);
+  EXPECT_TRUE(survey.in_pass());  // the next pass has begun
+}
+
+}  // namespace
+}  // namespace dozer::mapping
