@@ -10,7 +10,7 @@ packages=(
   # clang 14 (presets clang and fuzz): compiler, libFuzzer + sanitizer runtimes, symbolizer
   clang clang-14 libclang-rt-14-dev llvm-14
   # libraries
-  libfastrtps-dev libfastcdr-dev fastddsgen libeigen3-dev libpcl-dev liboctomap-dev
+  libfastrtps-dev libfastcdr-dev fastddsgen libeigen3-dev libpcl-dev liboctomap-dev libgdal-dev
   libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev libgeographiclib-dev libzstd-dev liblz4-dev
   libgtest-dev libgmock-dev libbenchmark-dev libsystemd-dev nlohmann-json3-dev dpkg-dev
   # integration tests, deployment checks, reports

@@ -34,3 +34,12 @@ dozer_add_test(NAME obstacle_acceptance_test
   DEPS dozer::closedloop dozer::control_core
   LABELS acceptance
   TIMEOUT 600)
+
+# Issue 16 items 3 and 4: two passes with the operator backing up between them
+# (multipass.yaml) and gentle; volumes per pass from the as-built survey against the plant's
+# truth (≈ 3 min).
+dozer_add_test(NAME multipass_acceptance_test
+  SOURCES multipass_acceptance_test.cpp
+  DEPS dozer::closedloop
+  LABELS acceptance
+  TIMEOUT 900)

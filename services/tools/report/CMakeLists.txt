@@ -1,11 +1,13 @@
+find_package(GDAL REQUIRED)  # libgdal-dev: the as-built surface as GeoTIFF
+
 # dozer-report RUN_DIR (docs/report.md): summary.json, gnuplot figures against distance (paper
 # Fig. 5 and 6) and report.html from a run folder of either kind (in-process or live demo).
 dozer_add_library(NAME report
-  SOURCES src/map_store.cpp src/report.cpp
+  SOURCES src/map_store.cpp src/report.cpp src/surface.cpp
   DEPS dozer::closedloop
-  PRIVATE_DEPS dozer::maptile yaml-cpp
-  TESTS test/recording_test.cpp test/map_store_test.cpp
-  TEST_DEPS dozer::maptile dozer::mapping_store)
+  PRIVATE_DEPS dozer::maptile yaml-cpp GDAL::GDAL
+  TESTS test/recording_test.cpp test/map_store_test.cpp test/surface_test.cpp
+  TEST_DEPS dozer::maptile dozer::mapping_store GDAL::GDAL)
 
 dozer_add_executable(NAME dozer-report SOURCES src/main.cpp DEPS dozer::report CLI11::CLI11 COMPONENT tools)
 

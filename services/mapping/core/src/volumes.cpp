@@ -61,7 +61,9 @@ std::optional<PassVolume> VolumeSurvey::on_state(const ElevationMap& map, const 
     front_ = s;
     front_s_ = s.p_IE_I.head<2>().dot(heading_);
     ref_.clear();
+    first_update_ = true;
     update(map, layer);
+    first_update_ = false;
   } else if (active_) {
     const double sf = s.p_IE_I.head<2>().dot(heading_);
     if (sf > front_s_) {
@@ -89,10 +91,11 @@ void VolumeSurvey::update(const ElevationMap& map, const AsBuiltLayer& layer) {
       const Eigen::Vector2d d = center_of(c, res_) - e;
       const bool near = d.dot(heading_) < p_.approach && std::abs(d.dot(left)) < p_.swath_half_width;
       const std::optional<float> z = layer.height(map, c);
-      if (!z) continue;  // not seen yet: no reference (if it never is before the edge comes near,
-                         // the pass's change there is not counted)
+      if (!z) continue;  // not seen yet: no reference yet
       if (it == ref_.end()) {
-        ref_.emplace(key(c), Ref{*z, near});
+        // First seen with the edge (and its pile) already near: what it was before is unknown,
+        // and its change is not counted (the pile's face is often the first return there).
+        ref_.emplace(key(c), Ref{*z, near, !near || first_update_});
       } else {
         it->second.z = *z;
         it->second.frozen = near;
@@ -119,6 +122,7 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
   for (const auto& [k, r] : ref_) {
     const CellIndex c{static_cast<std::int32_t>(static_cast<std::uint32_t>(k >> 32)),
                       static_cast<std::int32_t>(static_cast<std::uint32_t>(k & 0xffffffffU))};
+    if (!r.valid) continue;
     const std::optional<float> z = layer.height(map, c);
     if (!z) continue;
     ++v.cells;
@@ -137,7 +141,9 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
   }
   v.placed_bank_m3 = v.placed_loose_m3 / p_.swell;
   // Cells first surveyed in a later pass (its new ground) join the initial surface then.
-  for (const auto& [k, r] : ref_) initial_.try_emplace(k, r.z);
+  for (const auto& [k, r] : ref_) {
+    if (r.valid) initial_.try_emplace(k, r.z);
+  }
   done_.push_back(v);
   ref_.clear();
   return v;

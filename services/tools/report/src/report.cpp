@@ -1,4 +1,5 @@
 #include "dozer/report/report.hpp"
+#include "dozer/report/surface.hpp"
 
 #include <sys/wait.h>
 
@@ -153,6 +154,7 @@ class FigureWriter {
     figs.push_back(fig_c());
     figs.push_back(fig_d());
     if (auto e = fig_e(notes)) figs.push_back(*e);
+    if (auto f = fig_f(notes)) figs.push_back(*f);
     return figs;
   }
 
@@ -385,6 +387,52 @@ class FigureWriter {
                       overlay + "\n");
   }
 
+  // (f) cut/fill: the as-built surface (as_built.csv) minus a reference surface — the ground
+  // before the first pass as the survey saw it; the design surface plugs in as another
+  // ReferenceSurface. Also exports the surface: RUN_DIR/as_built.tif (GDAL GeoTIFF, bands z and
+  // cut_fill) and RUN_DIR/as_built_grid.csv.
+  std::optional<Figure> fig_f(std::vector<std::string>& notes) {
+    const fs::path file = rec_.dir / "as_built.csv";
+    std::error_code ec;
+    if (!fs::exists(file, ec)) {
+      notes.emplace_back("figure (f): no as_built.csv: cut/fill not drawn, no GeoTIFF");
+      return std::nullopt;
+    }
+    const AsBuilt ab = load_as_built_csv(file);
+    if (ab.surface.known() == 0) {
+      notes.emplace_back("figure (f): as_built.csv holds no cell");
+      return std::nullopt;
+    }
+    const SurfaceGrid cf = cut_fill(ab.surface, reference_from(ab.reference));
+    write_geotiff(rec_.dir / "as_built.tif", {&ab.surface, &cf}, {"z", "cut_fill"});
+    write_surface_csv(rec_.dir / "as_built_grid.csv", {&ab.surface, &cf}, {"z", "cut_fill"});
+    std::ostringstream o;
+    o << "# x y cut_fill [m] (as-built − reference; < 0 cut), cell centres; NaN = unknown\n";
+    double worst = 0.0;
+    for (int iy = 0; iy < cf.ny; ++iy) {
+      for (int ix = 0; ix < cf.nx; ++ix) {
+        const double v = cf.at(ix, iy);
+        if (std::isfinite(v)) worst = std::max(worst, std::abs(v));
+        o << num(cf.cx(ix)) << ' ' << num(cf.cy(iy)) << ' ' << num(v) << '\n';
+      }
+      o << '\n';
+    }
+    write_text(dir_ / "cutfill.dat", o.str());
+    const double lim = std::max(0.05, std::min(worst, 0.4));
+    const double aspect = static_cast<double>(cf.ny) / static_cast<double>(std::max(1, cf.nx));
+    const int height = static_cast<int>(std::clamp(800.0 * aspect + 140.0, 320.0, 900.0));
+    return script("f_cutfill",
+                  "(f) Cut/fill: the as-built surface (lidar map with the blade edge's path, dust left out) "
+                  "minus the ground before the first pass, " + std::to_string(cf.known()) +
+                      " cells; blue cut, red fill. Exported as as_built.tif (GeoTIFF) and as_built_grid.csv.",
+                  "set terminal pngcairo size 1100," + std::to_string(height) + " font 'sans,10'\n"
+                  "set title '(f) cut (-) / fill (+) against the ground before the first pass'\n"
+                  "set xlabel 'x in I [m]'\nset ylabel 'y in I [m]'\nset cblabel 'as-built - reference [m]'\n"
+                  "set size ratio -1\nset cbrange [" + num(-lim) + ":" + num(lim) + "]\n"
+                  "set palette defined (-1 '#2166ac', 0 '#f7f7f7', 1 '#b2182b')\n"
+                  "plot 'cutfill.dat' u 1:2:3 w image notitle, 'track.dat' u 1:2 w l lw 1 lc rgb '#000000' t 'edge track (true)'\n");
+  }
+
   // The distance axis of every figure against distance (the band's boxes would widen it).
   std::string x_range() const {
     const auto& r = rec_.series.rows;
@@ -514,6 +562,31 @@ std::string html(const RunRecording& rec, const ordered_json& summary, const std
     h << "<h3>Notes</h3>\n<ul>\n";
     for (const auto& n : res.notes) h << "<li>" << html_escape(n) << "</li>\n";
     h << "</ul>\n";
+  }
+  if (!rec.volumes.empty()) {
+    auto f3 = [](double v) {
+      if (!std::isfinite(v)) return std::string("–");
+      char b[32];
+      std::snprintf(b, sizeof b, "%.3f", v);
+      return std::string(b);
+    };
+    h << "<h2>Volumes per pass</h2>\n<p>From the as-built surface before and after each pass "
+         "(volumes.csv; docs/mapping.md \"As-built surface and volumes\"); truth: the simulator's "
+         "terrain.</p>\n<table>\n<tr><th>pass</th><th>t [s]</th><th>cut [bank m³]</th><th>truth</th>"
+         "<th>placed [loose m³]</th><th>truth</th><th>placed [bank m³]</th><th>carried [loose m³]</th>"
+         "<th>truth</th><th>cut error</th></tr>\n";
+    for (const auto& r : rec.volumes) {
+      const bool t = std::isfinite(r.truth_cut_bank_m3) && r.truth_cut_bank_m3 > 0.0;
+      char b[64];
+      std::snprintf(b, sizeof b, "%+.1f %%", t ? 100.0 * (r.cut_bank_m3 / r.truth_cut_bank_m3 - 1.0) : 0.0);
+      h << "<tr><td>" << r.pass << "</td><td class=\"v\">" << num(std::round(r.t_start)) << "–" << num(std::round(r.t_end))
+        << "</td><td class=\"v\">" << f3(r.cut_bank_m3) << "</td><td class=\"v\">" << f3(r.truth_cut_bank_m3)
+        << "</td><td class=\"v\">" << f3(r.placed_loose_m3) << "</td><td class=\"v\">"
+        << f3(r.truth_placed_loose_m3) << "</td><td class=\"v\">" << f3(r.placed_bank_m3)
+        << "</td><td class=\"v\">" << f3(r.carried_loose_m3) << "</td><td class=\"v\">"
+        << f3(r.truth_carried_loose_m3) << "</td><td class=\"v\">" << (t ? b : "") << "</td></tr>\n";
+    }
+    h << "</table>\n";
   }
   h << "<h2>Figures (against distance travelled, like the paper's Fig. 5 and 6)</h2>\n";
   for (const Figure& f : figs) {

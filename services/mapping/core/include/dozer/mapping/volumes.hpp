@@ -105,6 +105,7 @@ class VolumeSurvey {
   struct Ref {
     float z = 0.0F;
     bool frozen = false;
+    bool valid = true;  // false: first seen with the edge already near (its "before" is unknown)
   };
   static std::uint64_t key(const CellIndex& c) {
     return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.ix)) << 32) |
@@ -122,6 +123,7 @@ class VolumeSurvey {
   Eigen::Vector2d heading_ = Eigen::Vector2d::UnitX();  // of the pass, at its start
   std::optional<VehicleSample> front_;    // state with the edge farthest along the pass
   double front_s_ = 0.0;
+  bool first_update_ = false;  // the update at the pass's start: every cell seen is "before"
   std::unordered_map<std::uint64_t, Ref> ref_;
   std::vector<PassVolume> done_;
   std::unordered_map<std::uint64_t, float> initial_;

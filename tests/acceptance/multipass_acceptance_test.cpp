@@ -1,0 +1,69 @@
+// Issue 16 items 3 and 4 in process: config/scenarios/multipass.yaml, two passes side by side
+// with the simulated operator backing up between them (and after the last), the closed loop
+// (dozer::closedloop) with the shipped configs. The mapper's as-built survey gives the volumes
+// per pass (docs/mapping.md "As-built surface and volumes"), compared here with the plant's
+// truth for the same pass: the issue's goal is 5 %. gentle (one pass, no back-up) checks that
+// the blade edge's path alone gives the cut the lidar never sees. Run folders land in
+// <build>/acceptance/<scenario>/.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <string>
+
+#include "dozer/closedloop/closed_loop.hpp"
+
+namespace dozer::closedloop {
+namespace {
+
+constexpr double kGoal = 0.05;  // issue 16: volumes within 5 % of truth
+
+const RunResult& run(const std::string& scenario) {
+  static std::map<std::string, RunResult> cache;
+  auto it = cache.find(scenario);
+  if (it != cache.end()) return it->second;
+  ClosedLoopOptions o;
+  o.scenario = std::string(DOZER_SOURCE_DIR) + "/config/scenarios/" + scenario + ".yaml";
+  o.control_config = std::string(DOZER_SOURCE_DIR) + "/config/control.yaml";
+  o.mapping_config = std::string(DOZER_SOURCE_DIR) + "/config/mapping.yaml";
+  o.out = std::string(DOZER_BINARY_DIR) + "/acceptance/" + scenario;
+  RunResult r = run_closed_loop(o);
+  std::printf("== %s: %.1f s simulated\n%s", scenario.c_str(), r.sim_time, to_json(r.summary).c_str());
+  for (const PassVolumeRow& v : r.volumes) {
+    std::printf("pass %d [%.1f, %.1f] s: cut %.3f (truth %.3f) bank m3, placed %.3f (truth %.3f) loose m3, "
+                "carried %.3f (truth %.3f), %g cells\n",
+                v.pass, v.t_start, v.t_end, v.cut_bank_m3, v.truth_cut_bank_m3, v.placed_loose_m3,
+                v.truth_placed_loose_m3, v.carried_loose_m3, v.truth_carried_loose_m3, v.cells);
+  }
+  return cache.emplace(scenario, std::move(r)).first->second;
+}
+
+TEST(MultiPassAcceptance, BothPassesAreEngagedAndTheirCutIsWithin5PercentOfTruth) {
+  const RunResult& r = run("multipass");
+  // The operator engaged twice: two rising edges of `engaged`, AUTO in each.
+  int engages = 0;
+  bool was = false;
+  for (const ControlRecord& c : r.series.rows) {
+    if (c.engaged && !was) ++engages;
+    was = c.engaged;
+  }
+  EXPECT_EQ(engages, 2);
+  ASSERT_EQ(r.volumes.size(), 2U) << "one survey pass per pass";
+  for (const PassVolumeRow& v : r.volumes) {
+    ASSERT_TRUE(std::isfinite(v.truth_cut_bank_m3));
+    EXPECT_GT(v.truth_cut_bank_m3, 2.0) << "pass " << v.pass << " cut something";
+    EXPECT_NEAR(v.cut_bank_m3, v.truth_cut_bank_m3, kGoal * v.truth_cut_bank_m3) << "pass " << v.pass;
+  }
+  EXPECT_LE(r.summary.volumes.volume_error_ratio, kGoal);
+}
+
+TEST(MultiPassAcceptance, OnePassWithoutBackingUpGetsItsCutFromTheBladeEdge) {
+  const RunResult& r = run("gentle");
+  ASSERT_EQ(r.volumes.size(), 1U);
+  const PassVolumeRow& v = r.volumes.front();
+  EXPECT_NEAR(v.cut_bank_m3, v.truth_cut_bank_m3, kGoal * v.truth_cut_bank_m3);
+}
+
+}  // namespace
+}  // namespace dozer::closedloop
