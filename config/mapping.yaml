@@ -86,6 +86,7 @@ survey:                       # as-built surface and volumes per pass (docs/mapp
     blade_sigma: 0.02         # [m] 1σ of the edge height
     blade_margin: 0.01        # [m] the edge this far below the surface counts as cutting
     traversal_gap: 0.5        # [s] edge samples of a cell further apart start a new crossing
+    blade_override: 0.05      # [m] a newer lidar height replaces the edge's only when it differs by more
     dust_height: 0.10         # [m] a few-hit cell this far above its neighbours' median is dust (left out)
     dust_max_count: 3         # "few hits"
   volumes:

@@ -649,13 +649,15 @@ class InProcessLoop {
   }
 
   // as_built.csv: x, y (cell centres), z (the as-built surface: map + blade, dust left out),
-  // z_ref (the first pass's "before" surface; empty where it had none), source (map | blade) —
+  // z_ref (the first pass's "before" surface; empty where it had none), source (map | blade),
+  // z_true (the plant's surface at the end, mean over the cell) —
   // the cells around the edge's track as in map.csv.
   void write_as_built_csv(const std::filesystem::path& file) const {
     constexpr double kMargin = 10.0;  // [m]
     std::ofstream f(file);
     if (!f) throw std::runtime_error("cannot write " + file.string());
-    f << "x,y,z,z_ref,source\n";
+    f << "x,y,z,z_ref,source,z_true\n";
+    const sim::Terrain& terrain = runner_.plant().terrain();
     const mapping::ElevationMap& map = mapper_.map();
     const double res = map.resolution();
     const mapping::CellIndex a = mapping::index_of(lo_xy_ - Eigen::Vector2d::Constant(kMargin), res);
@@ -670,7 +672,17 @@ class InProcessLoop {
         const bool from_map = cell != nullptr && cell->observed() && *z == cell->z;
         f << p.x() << ',' << p.y() << ',' << *z << ',';
         if (const auto r = survey_.initial_height(c)) f << *r;
-        f << ',' << (from_map ? "map" : "blade") << '\n';
+        // The plant's surface averaged over the cell's nodes (the simulation's truth).
+        const double h = terrain.cell_size();
+        double sum = 0.0;
+        int n = 0;
+        for (double yy = p.y() - 0.5 * res + 0.5 * h; yy < p.y() + 0.5 * res; yy += h) {
+          for (double xx = p.x() - 0.5 * res + 0.5 * h; xx < p.x() + 0.5 * res; xx += h) {
+            sum += terrain.surface_height(xx, yy);
+            ++n;
+          }
+        }
+        f << ',' << (from_map ? "map" : "blade") << ',' << (n > 0 ? sum / n : 0.0) << '\n';
       }
     }
     if (!f) throw std::runtime_error("cannot write " + file.string());

@@ -27,6 +27,7 @@ void read(const config::Node& n, AsBuiltParams& c) {
   n.get("blade_sigma", c.blade_sigma, config::Range{1e-4, 0.5});
   n.get("blade_margin", c.blade_margin, config::Range{0.0, 0.5});
   n.get("traversal_gap", c.traversal_gap, config::Range{0.01, 10.0});
+  n.get("blade_override", c.blade_override, config::Range{0.0, 1.0});
   n.get("dust_height", c.dust_height, config::Range{0.01, 5.0});
   n.get("dust_max_count", c.dust_max_count, config::Range{0, 1000});
 }

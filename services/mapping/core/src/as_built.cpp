@@ -45,15 +45,34 @@ std::optional<float> AsBuiltLayer::height(const ElevationMap& map, const CellInd
   const Cell* cell = map.find_cell(c);
   const bool have_map = cell != nullptr && cell->observed() && !is_dust(map, c);
   const auto it = cells_.find(key(c));
-  if (it != cells_.end() && it->second.n > 0 && (!have_map || it->second.t >= cell->t)) return it->second.z;
+  // The edge's measurement stands until the lidar sees something else there: a newer map value
+  // within blade_override of it is the same ground seen with the lidar's larger error.
+  if (it != cells_.end() && it->second.n > 0 &&
+      (!have_map || it->second.t >= cell->t ||
+       std::abs(cell->z - it->second.z) <= static_cast<float>(p_.blade_override))) {
+    return it->second.z;
+  }
   if (have_map) return cell->z;
   return std::nullopt;
 }
 
-// Height of a cell as the edge starts crossing it: the as-built height without the crossing
-// in progress (that is what the edge compares itself with).
+// Height of a cell as the edge starts crossing it: its as-built height, or, for a cell the lidar
+// never hit (its 70 columns leave lines of cells unobserved at 5–10 m), the mean of the known
+// cells within two cells (at least 3): whether the edge cuts there is told from the ground around.
 std::optional<float> AsBuiltLayer::height_before(const ElevationMap& map, const CellIndex& c) const {
-  return height(map, c);
+  if (auto z = height(map, c)) return z;
+  double sum = 0.0;
+  int n = 0;
+  for (int dy = -2; dy <= 2; ++dy) {
+    for (int dx = -2; dx <= 2; ++dx) {
+      if (auto z = height(map, {c.ix + dx, c.iy + dy})) {
+        sum += static_cast<double>(*z);
+        ++n;
+      }
+    }
+  }
+  if (n < 3) return std::nullopt;
+  return static_cast<float>(sum / n);
 }
 
 void AsBuiltLayer::on_state(const ElevationMap& map, const VehicleSample& s) {

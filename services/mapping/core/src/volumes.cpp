@@ -1,6 +1,10 @@
 #include "dozer/mapping/volumes.hpp"
 
+#include <algorithm>
+#include <climits>
 #include <cmath>
+#include <utility>
+#include <vector>
 
 namespace dozer::mapping {
 
@@ -119,14 +123,50 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
     if (stop_fwd.norm() > 1e-6) stop_fwd.normalize();
   }
   const Eigen::Vector2d stop_left(-stop_fwd.y(), stop_fwd.x());
+  // Cells the lidar never saw before the edge came near (the scanner's 70 columns leave lines of
+  // cells between their returns at 5–10 m; the pile shadows a strip ahead of it) take the mean
+  // of the valid references within two cells (at least 3 of them): the ground before the pass
+  // is smooth at that scale.
+  auto valid_ref = [&](const CellIndex& c) -> std::optional<float> {
+    const auto it = ref_.find(key(c));
+    if (it == ref_.end() || !it->second.valid) return std::nullopt;
+    return it->second.z;
+  };
+  std::int32_t ix0 = INT32_MAX, ix1 = INT32_MIN, iy0 = INT32_MAX, iy1 = INT32_MIN;
   for (const auto& [k, r] : ref_) {
-    const CellIndex c{static_cast<std::int32_t>(static_cast<std::uint32_t>(k >> 32)),
-                      static_cast<std::int32_t>(static_cast<std::uint32_t>(k & 0xffffffffU))};
-    if (!r.valid) continue;
+    const auto ix = static_cast<std::int32_t>(static_cast<std::uint32_t>(k >> 32));
+    const auto iy = static_cast<std::int32_t>(static_cast<std::uint32_t>(k & 0xffffffffU));
+    ix0 = std::min(ix0, ix);
+    ix1 = std::max(ix1, ix);
+    iy0 = std::min(iy0, iy);
+    iy1 = std::max(iy1, iy);
+  }
+  std::vector<std::pair<CellIndex, float>> cells;
+  for (std::int32_t iy = iy0; iy <= iy1 && ix0 <= ix1; ++iy) {
+    for (std::int32_t ix = ix0; ix <= ix1; ++ix) {
+      const CellIndex c{ix, iy};
+      if (auto r = valid_ref(c)) {
+        cells.emplace_back(c, *r);
+        continue;
+      }
+      double sum = 0.0;
+      int n = 0;
+      for (int dy = -2; dy <= 2; ++dy) {
+        for (int dx = -2; dx <= 2; ++dx) {
+          if (auto r = valid_ref({ix + dx, iy + dy})) {
+            sum += static_cast<double>(*r);
+            ++n;
+          }
+        }
+      }
+      if (n >= 3) cells.emplace_back(c, static_cast<float>(sum / n));
+    }
+  }
+  for (const auto& [c, ref_z] : cells) {
     const std::optional<float> z = layer.height(map, c);
     if (!z) continue;
     ++v.cells;
-    const double dz = static_cast<double>(*z) - static_cast<double>(r.z);
+    const double dz = static_cast<double>(*z) - static_cast<double>(ref_z);
     if (std::abs(dz) < p_.min_change) continue;
     ++v.cells_changed;
     if (dz < 0.0) {

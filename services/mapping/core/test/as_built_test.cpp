@@ -49,18 +49,22 @@ TEST(AsBuilt, CellsTheEdgeCutTakeTheMeanEdgeHeightOfTheirCrossing) {
   EXPECT_FLOAT_EQ(*layer.height(map, {12, 0}), 0.0F);        // not reached yet: the map's
 }
 
-TEST(AsBuilt, AnEdgeAboveTheGroundMeasuresNothingAndNewerLidarWins) {
+TEST(AsBuilt, AnEdgeAboveTheGroundMeasuresNothingAndNewerLidarWinsWhereTheGroundChanged) {
   ElevationMap map = flat_map(0.0F, 20);
   AsBuiltLayer layer(kRes, AsBuiltParams{});
   layer.on_state(map, edge_at(2.05, 0.005, 110.0));  // within blade_margin: not cutting
   EXPECT_EQ(layer.blade_cells(), 0U);
   layer.on_state(map, edge_at(2.05, -0.2, 111.0));
   EXPECT_NEAR(*layer.height(map, {10, 0}), -0.2F, 1e-6F);
-  // The lidar sees the cell again later (backing up): the newer measurement wins.
+  // The lidar sees the cell again later (backing up): within blade_override (5 cm) of the
+  // edge's height it is the same ground and the edge's value stands; beyond it, something
+  // changed there and the newer measurement wins.
   Cell& cell = map.tile_for_update(tile_of(CellIndex{10, 0}))->cells[static_cast<std::size_t>(offset_in_tile(CellIndex{10, 0}))];
   cell.z = -0.18F;
   cell.t = 20.0F;  // map time 20 s = absolute 120 s
-  EXPECT_NEAR(*layer.height(map, {10, 0}), -0.18F, 1e-6F);
+  EXPECT_NEAR(*layer.height(map, {10, 0}), -0.2F, 1e-6F);
+  cell.z = 0.1F;  // soil left there since
+  EXPECT_NEAR(*layer.height(map, {10, 0}), 0.1F, 1e-6F);
 }
 
 TEST(AsBuilt, AFewHitCellFarAboveItsNeighboursIsDust) {

@@ -28,6 +28,8 @@ struct AsBuiltParams {
   double blade_sigma = 0.02;    // [m] 1σ of the edge height (localization + linkage)
   double blade_margin = 0.01;   // [m] the edge this far below the surface is cutting
   double traversal_gap = 0.5;   // [s] edge samples of one cell further apart start a new crossing
+  double blade_override = 0.05; // [m] a newer lidar height replaces the edge's only when it
+                                // differs by more (soil placed or cut there since)
   double dust_height = 0.10;    // [m] a few-hit cell this far above its neighbours' median is dust
   int dust_max_count = 3;       // [1] "few hits": observed at most this often
 };
