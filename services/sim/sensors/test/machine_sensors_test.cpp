@@ -113,10 +113,19 @@ TEST(Joystick, FollowsTheScriptedOperator) {
   Scenario sc;
   sc.driver.engage_distance = 2.0;
   PlantState s = test::parked();
-  s.distance = 1.9;
+  s.distance = s.pass_distance = 1.9;  // one pass: its distance is the odometer's
   EXPECT_FALSE(scripted_operator(s, sc).engage);
-  s.distance = 2.0;
+  s.distance = s.pass_distance = 2.0;
   EXPECT_TRUE(scripted_operator(s, sc).engage);
+  // A later pass engages at the engage distance of that pass; never between passes.
+  s.pass = 1;
+  s.distance = 60.0;
+  s.pass_distance = 1.9;
+  EXPECT_FALSE(scripted_operator(s, sc).engage);
+  s.pass_distance = 2.0;
+  EXPECT_TRUE(scripted_operator(s, sc).engage);
+  s.phase = OperatorPhase::kReversing;
+  EXPECT_FALSE(scripted_operator(s, sc).engage);
 
   JoystickParams p;
   Joystick joy(p, make_rng(5, 5));
