@@ -10,6 +10,7 @@
 #include "dozer/design/load.hpp"
 #include "dozer/machine/machine_config.hpp"
 #include "dozer/mapping/params.hpp"
+#include "dozer/mapping/volumes.hpp"
 #include "dozer/service/shell.hpp"
 
 namespace dozer::mapping {
@@ -47,11 +48,15 @@ struct ServiceConfig : service::CommonConfig {
   IntakeParams intake;
   PublishParams publish;
   design::DesignFileConfig design;  // `design:` the site's design surface (docs/design.md); frame.origin: the machine's
+  SurveyParams survey;  // as-built surface and volumes per pass (docs/mapping.md "As-built")
 };
 
 void read(const config::Node& n, StoreParams& c);
 void read(const config::Node& n, IntakeParams& c);
 void read(const config::Node& n, PublishParams& c);
+void read(const config::Node& n, AsBuiltParams& c);
+void read(const config::Node& n, VolumeParams& c);
+void read(const config::Node& n, SurveyParams& c);
 void read(const config::Node& n, ServiceConfig& c);
 
 // The store folder `c.directory` resolves to ("" when persistence is off); `state_directory`
