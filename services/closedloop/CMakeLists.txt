@@ -2,7 +2,7 @@
 # process with in-memory transports, faster than real time (in-process runs, run summary). dozer-sim --in-process uses it; the
 # acceptance tests (tests/acceptance) too.
 dozer_add_library(NAME closedloop
-  SOURCES src/summary.cpp src/closed_loop.cpp src/recording.cpp
+  SOURCES src/summary.cpp src/closed_loop.cpp src/recording.cpp src/worksite.cpp
   DEPS dozer::sim_runner dozer::control_core dozer::mapping_core
   PRIVATE_DEPS dozer::control_intake dozer::control_rt dozer::mapping_service dozer::sim_msg
                dozer::sim_lidar_msg dozer::machine_config dozer::geometry dozer::config

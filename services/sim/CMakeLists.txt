@@ -3,10 +3,10 @@
 
 # Plant core: Eigen + the machine description and geometry; no DDS, CAN, files or clocks.
 dozer_add_library(NAME sim_plant
-  SOURCES src/terrain.cpp src/silhouette.cpp src/scenario.cpp src/validate.cpp src/models.cpp src/plant.cpp
+  SOURCES src/terrain.cpp src/silhouette.cpp src/scenario.cpp src/validate.cpp src/models.cpp src/plant.cpp src/plant_worksite.cpp src/route.cpp
   DEPS Eigen3::Eigen dozer::machine dozer::geometry dozer::time
   TESTS test/models_test.cpp test/terrain_test.cpp test/plant_test.cpp
-        test/features_test.cpp)
+        test/features_test.cpp test/worksite_test.cpp)
 
 # Machine and scenario YAML (dozer::config) — the plant core's file boundary.
 if(TARGET dozer::config)

@@ -34,3 +34,11 @@ dozer_add_test(NAME obstacle_acceptance_test
   DEPS dozer::closedloop dozer::control_core
   LABELS acceptance
   TIMEOUT 600)
+
+# Issue 17 item 5: the worksite route, bounded version (two 60 m passes; ≈ 1–3 min): memory of
+# each part bounded, tiles evicted to and restored from the store, tile traffic reported.
+dozer_add_test(NAME worksite_acceptance_test
+  SOURCES worksite_acceptance_test.cpp
+  DEPS dozer::closedloop
+  LABELS acceptance worksite
+  TIMEOUT 900)

@@ -28,6 +28,8 @@
 #include "dozer/dds/time.hpp"
 #include "dozer/control_rt/status_msg.hpp"
 #include "dozer/closedloop/status_record.hpp"
+#include "dozer/closedloop/worksite.hpp"
+#include "dozer/mapping/file_store.hpp"
 #include "dozer/machine/machine_config.hpp"
 #include "dozer/mapping/machine_model.hpp"
 #include "dozer/mapping/pipeline.hpp"
@@ -255,9 +257,11 @@ class InProcessLoop {
         node_(control_cfg_.rt.intake(), control_cfg_.control),
         dds_(control_cfg_.map_check),
         gate_(control_cfg_.control, runner_.stamp_ns(0.0)),
+        store_(open_store(mapping_cfg_, o.mapping_config)),
         mapper_(mapping_cfg_.mapping,
                 mapping_cfg_.intake.filter == "fast" ? mapping::FilterBackend::kFast
-                                                     : mapping::FilterBackend::kPcl),
+                                                     : mapping::FilterBackend::kPcl,
+                store_.get()),
         files_(o.out, mapping_cfg_.mapping.path.d_L) {
     if (const std::string err = mapping::validate(mapping_cfg_.mapping); !err.empty())
       throw std::invalid_argument(o.mapping_config.string() + ": " + err);
@@ -277,6 +281,9 @@ class InProcessLoop {
     next_fit_ = mapping_cfg_.mapping.path.period;
     cut0_ = runner_.plant().state().cut_bank_volume;
     lo_xy_ = hi_xy_ = runner_.plant().state().p_IE_I.head<2>();
+    const sim::Scenario& sc = runner_.plant().scenario();
+    worksite_on_ = store_ != nullptr || sc.route.passes > 0 || sc.terrain.window > 0.0;
+    wall0_ = std::chrono::steady_clock::now();
   }
 
   RunResult run() {
@@ -292,6 +299,7 @@ class InProcessLoop {
       watch_obstacles(t, out);
       map_cycle(t, out);
       record(t, out);
+      if (worksite_on_) watch_worksite(out);
       if (o_.progress && cycle_ % 200 == 199)
         o_.progress(t, runner_.plant().state().distance, static_cast<int>(out.mode),
                     out.c_L_filtered);
@@ -324,6 +332,22 @@ class InProcessLoop {
     control::apply(model, c.control);
     c.rt.origin = model.origin;
     return c;
+  }
+  // dozer-mapping's tile store in-process: only when `store.directory` names a folder (the
+  // default "" resolves without $STATE_DIRECTORY, i.e. off), which must be new or empty (a run
+  // starts from no map), with the restore audit on (FileTileStore::set_audit).
+  static std::unique_ptr<mapping::FileTileStore> open_store(const mapping::ServiceConfig& c,
+                                                            const std::filesystem::path& file) {
+    const std::string dir = mapping::resolve_store_directory(c.store, nullptr);
+    if (dir.empty()) return nullptr;
+    std::error_code ec;
+    if (std::filesystem::exists(dir, ec) && !std::filesystem::is_empty(dir, ec)) {
+      throw std::invalid_argument(file.string() + ": store.directory: " + dir +
+                                  " is not empty: an in-process run starts from no map, give a new folder");
+    }
+    auto store = std::make_unique<mapping::FileTileStore>(dir, c.mapping.grid.resolution);
+    store->set_audit(true);
+    return store;
   }
   static mapping::ServiceConfig load_mapping(const ClosedLoopOptions& o,
                                              const machine::MachineDescription& m) {
@@ -457,6 +481,71 @@ class InProcessLoop {
     const std::int64_t now = stamp_ns(t);
     for (const auto& m : tiles_) dds_.on_tile(m, now);
     dds_.evict_far(p_IV_I.x(), p_IV_I.y());
+    if (worksite_on_) measure_tiles(t);
+  }
+
+  // Worksite figures (worksite.hpp), on the mapping worker after each publish cycle: the tile
+  // samples on the link, what each side holds.
+  void measure_tiles(double t) {
+    WorksiteFigures& w = ws_;
+    std::uint64_t bytes = 0;
+    for (const auto& m : tiles_) bytes += dozer_msgs::msg::MapTile::getCdrSerializedSize(m);
+    traffic_.add(t, bytes);
+    w.tiles_unregistered += evicted_.size();
+    w.map_tiles_max = std::max<std::uint64_t>(w.map_tiles_max, mapper_.map().resident_tiles());
+    w.mirror_tiles_max = std::max<std::uint64_t>(w.mirror_tiles_max, dds_.mirror().tiles());
+    w.obstacle_bytes_max = std::max<std::uint64_t>(w.obstacle_bytes_max, mapper_.obstacles().memory_bytes());
+    if (store_) w.audit_bytes_max = std::max<std::uint64_t>(w.audit_bytes_max, store_->audit().kept_bytes);
+  }
+
+  // Stepping thread, every cycle: AUTO entered.
+  void watch_worksite(const control::ControlOutputs& out) {
+    const bool is_auto = out.mode == control::Mode::kAutoLoading || out.mode == control::Mode::kAutoCarrying;
+    if (is_auto && !ws_auto_) ++ws_.engagements;
+    ws_auto_ = is_auto;
+  }
+
+  void finish_worksite() {
+    WorksiteFigures& w = ws_;
+    const sim::Plant& plant = runner_.plant();
+    const sim::Terrain& terrain = plant.terrain();
+    w.sim_time_s = runner_.time();
+    w.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+    w.route_m = plant.state().distance;
+    w.extent_x_m = hi_xy_.x() - lo_xy_.x();
+    w.extent_y_m = hi_xy_.y() - lo_xy_.y();
+    const mapping::MapCounters& mc = mapper_.map().counters();
+    w.map_tiles_end = mapper_.map().resident_tiles();
+    w.map_tiles_bound = static_cast<std::uint64_t>(mapping_cfg_.mapping.grid.max_tiles);
+    w.map_tile_bytes = sizeof(mapping::Tile);
+    w.obstacle_bytes_end = mapper_.obstacles().memory_bytes();
+    w.tiles_created = mc.tiles_created;
+    w.tiles_evicted = mc.tiles_evicted;
+    w.tiles_restored = mc.tiles_loaded;
+    if (store_) {
+      w.store_written = store_->counters().written;
+      w.store_files = store_->keys().size();
+      const mapping::FileTileStore::Audit& a = store_->audit();
+      w.restore_compared = a.compared;
+      w.restore_equal = a.equal;
+      w.restore_max_dz_m = a.max_dz;
+      w.restore_max_dvar_rel = a.max_dvar_rel;
+    }
+    w.mirror_tiles_end = dds_.mirror().tiles();
+    w.mirror_tiles_bound = static_cast<std::uint64_t>(control_cfg_.map_check.max_tiles);
+    w.mirror_tile_bytes = static_cast<std::uint64_t>(control_cfg_.map_check.tile_cells) *
+                          static_cast<std::uint64_t>(control_cfg_.map_check.tile_cells) * sizeof(float);
+    w.tile_samples = traffic_.samples();
+    w.tile_bytes = traffic_.total_bytes();
+    w.tile_kBps_mean = traffic_.mean_kBps(w.sim_time_s);
+    w.tile_kBps_peak = traffic_.peak_kBps();
+    w.sim_window_nodes = static_cast<std::uint64_t>(terrain.nx()) * static_cast<std::uint64_t>(terrain.ny());
+    w.sim_window_moves = plant.terrain_moves();
+    w.sim_terrain_bytes = w.sim_window_nodes * 3 * sizeof(double);
+    w.sim_nodes_outside = plant.nodes_held_outside();
+    w.sim_outside_bytes = plant.worksite_bytes();
+    w.rss_peak_mb = rss_peak_mb();
+    w.rss_end_mb = rss_now_mb();
   }
 
   // Worker: the fit, the path as a NominalPath message, control's map check of it.
@@ -580,6 +669,12 @@ class InProcessLoop {
     res_.summary = compute_summary(res_.series);
     res_.summary.has_obstacle = !runner_.plant().scenario().objects.empty();
     res_.summary.obstacle = obstacle_;
+    if (worksite_on_) {
+      finish_worksite();
+      res_.summary.worksite_json = to_json(ws_);
+      res_.has_worksite = true;
+      res_.worksite = ws_;
+    }
     runner_.finish({{"control_loop_overruns", static_cast<double>(res_.summary.loop_overruns)},
                     {"paths", static_cast<double>(res_.paths)}});
     if (!o_.out.empty()) {
@@ -622,6 +717,7 @@ class InProcessLoop {
   control_intake::ControlNode node_;
   control_rt::DdsIntake dds_;
   control_intake::OperatorGate gate_;
+  std::unique_ptr<mapping::FileTileStore> store_;  // store.directory set: eviction and restore
   mapping::MappingPipeline mapper_;
   maptile::EncodeOptions encode_;
   RunFiles files_;
@@ -662,6 +758,12 @@ class InProcessLoop {
   long cycle_ = 0;
   double cut0_ = 0.0;
   Eigen::Vector2d lo_xy_, hi_xy_;                                          // the edge's extent
+  // Worksite figures (a route, a terrain window or a store): worksite.hpp.
+  bool worksite_on_ = false;
+  bool ws_auto_ = false;
+  WorksiteFigures ws_;
+  TrafficMeter traffic_;
+  std::chrono::steady_clock::time_point wall0_;
   MappingWorker worker_{[this](MappingWorker::Step& s) { map_step(s); }};  // last: joined first
 };
 

@@ -184,6 +184,7 @@ std::string to_json(const Summary& s) {
       << ", \"reengaged\": " << (b.reengaged ? "true" : "false") << ", \"t_clear_s\": " << b.t_clear
       << ", \"mode_at_end\": " << b.mode_at_end << "},\n";
   }
+  if (!s.worksite_json.empty()) o << "  \"worksite\": " << s.worksite_json << ",\n";
   o << "  \"carrying\": " << (s.carrying ? "true" : "false") << "\n}\n";
   return o.str();
 }

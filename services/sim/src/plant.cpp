@@ -2,6 +2,8 @@
 
 #include "dozer/geometry/rotation.hpp"
 #include "dozer/sim/models.hpp"
+#include "dozer/sim/route.hpp"
+#include "worksite.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -53,6 +55,7 @@ class SmoothNoise {
 };
 
 Terrain build_terrain(const Scenario& s, std::uint64_t seed) {
+  if (s.terrain.window > 0.0) return build_window_terrain(s, seed);
   const TerrainSpec& t = s.terrain;
   const int nx = static_cast<int>(std::lround((t.x_max - t.x_min) / t.cell_size)) + 1;
   const int ny = static_cast<int>(std::lround((t.y_max - t.y_min) / t.cell_size)) + 1;
@@ -89,10 +92,17 @@ Plant::Plant(const MachineParams& machine, const Scenario& scenario, std::uint64
   update_blade(0.0);
   state_.traction_limit = 0.0;
   v_prev_I_.setZero();
+  state_.operator_engage = state_.distance >= scenario.driver.engage_distance;
+  init_worksite(seed);
 }
 
+Plant::~Plant() = default;
+Plant::Plant(Plant&&) noexcept = default;
+Plant& Plant::operator=(Plant&&) noexcept = default;
+
 bool Plant::finished() const {
-  return state_.distance >= scenario_.pass_length || state_.t >= scenario_.duration;
+  return state_.distance >= scenario_.pass_length || state_.t >= scenario_.duration ||
+         route_done_;
 }
 
 void Plant::set_valve_command(double u, double t) {
@@ -109,6 +119,7 @@ void Plant::set_track_speed_command(double left, double right) {
 
 void Plant::step(double dt) {
   if (!(dt > 0.0)) return;
+  if (worksite_) move_window();
   double left = dt;
   while (left > 1e-12) {
     const double h = std::min(kInternalStep, left);
@@ -128,6 +139,8 @@ void Plant::substep(double dt) {
   }
   update_hst(dt);
   state_.t += dt;
+  state_.operator_engage =
+      route_ ? engage_route_ : state_.distance >= scenario_.driver.engage_distance;
 }
 
 void Plant::apply_operator_script() {
@@ -141,6 +154,7 @@ void Plant::apply_operator_script() {
     set_valve_command(d.open_loop_valve[valve_script_index_].u, t);
   }
   if (!script_drives_) return;
+  if (route_ && t >= d.start_delay) return apply_route();
   if (t < d.start_delay) {
     track_cmd_ = {0.0, 0.0};
     return;
@@ -512,7 +526,7 @@ void Plant::update_hst(double dt) {
 
 double Plant::total_bank_volume() const {
   return terrain_.soil_bank_volume(scenario_.soil.swell) +
-         state_.pile_volume / scenario_.soil.swell;
+         state_.pile_volume / scenario_.soil.swell + outside_bank_volume();
 }
 
 double Plant::soil_moved_bank() const {
@@ -527,7 +541,7 @@ double Plant::soil_moved_bank() const {
       v += std::max(0.0, bank(initial_terrain_) - bank(terrain_));
     }
   }
-  return v * terrain_.cell_area();
+  return v * terrain_.cell_area() + outside_moved_volume();
 }
 
 std::vector<double> Plant::profile_before(double length, double step) const {

@@ -86,6 +86,19 @@ void read(const Node& n, TerrainSpec& t) {
   n.get("track_samples", t.track_samples, Range{0, 50});
   n.get("roughness", t.roughness, non_negative());
   n.get("roughness_length", t.roughness_length, positive());
+  n.get("window", t.window, Range{0, 2000});
+}
+void read(const Node& n, RouteSpec& r) {
+  n.get("passes", r.passes, Range{0, 1000});  // 0: no route (the key absent)
+  n.get("length", r.length, Range{1, 10000});
+  n.get("spacing", r.spacing, Range{0.5, 1000});
+  n.get("turn_radius", r.turn_radius, Range{1, 100});
+  n.get("work_start", r.work_start, non_negative());
+  n.get("work_end", r.work_end, non_negative());
+  n.get("lower_distance", r.lower_distance, non_negative());
+  n.get("raise_beta", r.raise_beta, Range{-1.5, 1.5});
+  n.get("lookahead", r.lookahead, Range{0.5, 50});
+  n.get("max_track_difference", r.max_track_difference, Range{0.01, 2});
 }
 void read(const Node& n, SteeringEvent& e) {
   n.require("start_distance", e.start_distance, non_negative());
@@ -131,6 +144,7 @@ void read(const Node& n, ScenarioFile& f) {
   n.get("sensors", f.sensors);
   n.get("objects", s.objects);
   n.get("soil_zones", s.soil_zones);
+  n.get("route", s.route);
 }
 
 ScenarioFile load_scenario(const std::filesystem::path& file, const dozer::config::Overrides& overrides) {

@@ -172,6 +172,41 @@ void Terrain::refresh_block_bounds() {
   any_dirty_ = false;
 }
 
+void Terrain::shift(int dx, int dy, const std::function<NodeValues(NodeIndex)>& fill) {
+  if (dx % kBlock != 0 || dy % kBlock != 0) {
+    throw std::invalid_argument("terrain: shift by whole blocks of " + std::to_string(kBlock) +
+                                " nodes, got " + std::to_string(dx) + ", " + std::to_string(dy));
+  }
+  std::vector<double> surface(surface_.size());
+  std::vector<double> frozen(frozen_.size());
+  std::vector<double> loose(loose_.size());
+  for (int iy = 0; iy < ny_; ++iy) {
+    for (int ix = 0; ix < nx_; ++ix) {
+      const NodeIndex n{ix, iy};
+      const NodeIndex from{ix + dx, iy + dy};
+      const std::size_t i = flat(n);
+      if (contains(from)) {
+        const std::size_t j = flat(from);
+        surface[i] = surface_[j];
+        frozen[i] = frozen_[j];
+        loose[i] = loose_[j];
+      } else {
+        const NodeValues v = fill(n);
+        surface[i] = v.surface;
+        frozen[i] = std::min(v.frozen, v.surface);
+        loose[i] = std::clamp(v.loose, 0.0, surface[i] - frozen[i]);
+      }
+    }
+  }
+  surface_.swap(surface);
+  frozen_.swap(frozen);
+  loose_.swap(loose);
+  origin_ += cell_ * Eigen::Vector2d(dx, dy);
+  std::fill(block_dirty_.begin(), block_dirty_.end(), std::uint8_t{1});
+  any_dirty_ = true;
+  refresh_block_bounds();
+}
+
 void Terrain::set_node(NodeIndex n, double surface, double frozen) {
   const std::size_t i = flat(n);
   const double before = surface_[i];

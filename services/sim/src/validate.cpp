@@ -62,6 +62,25 @@ void validate_soil_zones(const std::vector<SoilZone>& zones) {
   }
 }
 
+// The worksite window and the route (docs/simulator.md §1 "Worksite window", §8 "Route").
+void validate_worksite(const Scenario& s) {
+  const TerrainSpec& t = s.terrain;
+  require(t.window == 0.0 || (t.window >= 40.0 && t.window <= 2000.0), "terrain.window", t.window,
+          "0 (one dense grid) or in [40, 2000] m (room for the machine and its lidar)");
+  const RouteSpec& r = s.route;
+  if (r.passes == 0) return;
+  require(r.passes >= 1 && r.passes <= 1000, "route.passes", r.passes, "in [1, 1000]");
+  require(r.turn_radius >= 1.0, "route.turn_radius", r.turn_radius, ">= 1 m");
+  require(r.spacing >= 2.0 * r.turn_radius, "route.spacing", r.spacing,
+          ">= 2 × route.turn_radius (two quarter turns and a straight between passes)");
+  require(r.work_start + r.work_end < r.length, "route.length", r.length,
+          "> route.work_start + route.work_end (room for AUTO in each pass)");
+  require(r.lower_distance <= r.work_start + 2.0 * r.turn_radius, "route.lower_distance",
+          r.lower_distance, "<= route.work_start + 2 × route.turn_radius");
+  positive("route.lookahead", r.lookahead);
+  positive("route.max_track_difference", r.max_track_difference);
+}
+
 }  // namespace
 
 void validate(const Scenario& s) {
@@ -116,6 +135,7 @@ void validate(const Scenario& s) {
     require(v.u >= -1.0 && v.u <= 1.0, "driver.open_loop_valve[].u", v.u, "in [-1, 1]");
   }
   validate_soil_zones(s.soil_zones);
+  validate_worksite(s);
   positive("duration", s.duration);
   positive("pass_length", s.pass_length);
   for (const SceneObject& o : s.objects) {

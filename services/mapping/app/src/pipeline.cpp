@@ -149,7 +149,9 @@ FrameResult MappingPipeline::integrate_view(const CloudView& view, double stamp)
   ++counters_.frames;
   if (stamp > counters_.newest_lidar_stamp) counters_.newest_lidar_stamp = stamp;
   if (collect && !obstacle_points_.empty()) obstacles_.insert(r.p_IS_I, obstacle_points_);
-  map_.evict_far(r.p_IV_I.head<2>());
+  if (map_.evict_far(r.p_IV_I.head<2>()) > 0) {
+    obstacles_.evict_far(r.p_IV_I.head<2>(), p_.grid.evict_distance);  // the layer follows
+  }
   return r;
 }
 

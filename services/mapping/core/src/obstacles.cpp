@@ -67,6 +67,19 @@ class CodeSet {
     --size_;
   }
 
+  // Keeps the codes keep(c) is true for (evict_far).
+  template <class Keep>
+  void retain(Keep keep) {
+    std::vector<std::uint64_t> old;
+    old.swap(slots_);
+    slots_.assign(old.size(), kEmpty);
+    size_ = 0;
+    for (const std::uint64_t c : old) {
+      if (c != kEmpty && keep(c)) insert(c);
+    }
+  }
+  std::size_t bytes() const { return slots_.capacity() * sizeof(std::uint64_t); }
+
  private:
   static constexpr std::uint64_t kEmpty = ~std::uint64_t{0};  // no 48-bit code is this
   std::size_t slot(std::uint64_t c) const {
@@ -91,6 +104,85 @@ class CodeSet {
 
 }  // namespace
 
+// The OcTree with eviction of far subtrees (ObstacleMap::evict_far). OctoMap 1.9's own
+// deleteNode(key, depth) deletes a node whose last child it removed while the node still holds
+// its (empty) child array, which trips the node destructor's assertion; here a subtree is
+// collapsed into one leaf first (missing children created, then pruneNode with
+// isNodeCollapsible forced, which frees the array) and that leaf deleted.
+class EvictingOcTree : public octomap::OcTree {
+ public:
+  explicit EvictingOcTree(double res) : octomap::OcTree(res) {}
+
+  // Deletes every subtree whose xy square lies entirely farther than d [m] from (px, py).
+  // Returns the number of tree nodes removed.
+  std::size_t evict_far(double px, double py, double d) {
+    if (root == nullptr) return 0;
+    const std::size_t before = size();
+    px_ = px;
+    py_ = py;
+    d_ = d;
+    if (evict(root, 0, 0, 0)) clear();
+    return before - size();
+  }
+
+ protected:
+  bool isNodeCollapsible(const octomap::OcTreeNode* node) const override {
+    return force_collapse_ || octomap::OcTree::isNodeCollapsible(node);
+  }
+
+ private:
+  using Node = octomap::OcTreeNode;
+  // Nearest and farthest xy distance [m] of the key square [x0, x0 + n) × [y0, y0 + n).
+  void span(long x0, long y0, long n, double* near, double* far) const {
+    const double res = getResolution();
+    const double lx = static_cast<double>(x0 - static_cast<long>(tree_max_val)) * res;
+    const double ly = static_cast<double>(y0 - static_cast<long>(tree_max_val)) * res;
+    const double side = static_cast<double>(n) * res;
+    const double dx = std::max({0.0, lx - px_, px_ - (lx + side)});
+    const double dy = std::max({0.0, ly - py_, py_ - (ly + side)});
+    *near = std::hypot(dx, dy);
+    *far = std::hypot(std::max(std::fabs(px_ - lx), std::fabs(px_ - lx - side)),
+                      std::max(std::fabs(py_ - ly), std::fabs(py_ - ly - side)));
+  }
+  // Makes `x` a leaf without a child array. `emptied`: x's children were all deleted (its
+  // array is still there).
+  void collapse(Node* x, bool emptied) {
+    if (!nodeHasChildren(x) && !emptied) return;
+    for (unsigned i = 0; i < 8; ++i) {
+      if (nodeChildExists(x, i)) {
+        collapse(getNodeChild(x, i), false);
+      } else {
+        createNodeChild(x, i);
+      }
+    }
+    force_collapse_ = true;
+    pruneNode(x);
+    force_collapse_ = false;
+  }
+  // True when `n` (an inner node at `depth`, keys from (x0, y0)) has no children left.
+  bool evict(Node* n, unsigned depth, long x0, long y0) {
+    const long half = 1L << (tree_depth - 1 - depth);
+    for (unsigned i = 0; i < 8; ++i) {
+      if (!nodeChildExists(n, i)) continue;
+      const long cx = x0 + ((i & 1U) != 0 ? half : 0);
+      const long cy = y0 + ((i & 2U) != 0 ? half : 0);
+      double near = 0.0, far = 0.0;
+      span(cx, cy, half, &near, &far);
+      Node* c = getNodeChild(n, i);
+      bool drop = near > d_;
+      if (!drop && far > d_ && nodeHasChildren(c)) drop = evict(c, depth + 1, cx, cy);
+      if (drop) {
+        collapse(c, !nodeHasChildren(c) && near <= d_);
+        deleteNodeChild(n, i);
+      }
+    }
+    return !nodeHasChildren(n);
+  }
+
+  double px_ = 0.0, py_ = 0.0, d_ = 0.0;
+  bool force_collapse_ = false;
+};
+
 struct ObstacleMap::Impl {
   explicit Impl(double res) : tree(res) {}
   // Inner nodes are brought up to date before the tree is read (query, save), not after every
@@ -102,7 +194,7 @@ struct ObstacleMap::Impl {
     tree.updateInnerOccupancy();
     inner_stale = false;
   }
-  octomap::OcTree tree;
+  EvictingOcTree tree;
   bool inner_stale = false;
   // One frame's batch as Morton codes of the voxel keys, sorted: each voxel is updated once,
   // and in the tree's own order (neighbouring updates share their path from the root).
@@ -282,6 +374,24 @@ std::size_t ObstacleMap::occupied_leaves() const {
     if (tree.isNodeOccupied(*it)) ++n;
   }
   return n;
+}
+
+std::size_t ObstacleMap::memory_bytes() const {
+  return impl_->tree.memoryUsage() + impl_->clamped_free.bytes();
+}
+
+std::size_t ObstacleMap::evict_far(const Eigen::Vector2d& p_I, double distance) {
+  EvictingOcTree& tree = impl_->tree;
+  const std::size_t dropped = tree.evict_far(p_I.x(), p_I.y(), distance);
+  if (dropped > 0) {
+    const double d2 = distance * distance;
+    impl_->clamped_free.retain([&](std::uint64_t m) {
+      const octomap::point3d c = tree.keyToCoord(key_of(m));
+      return (Eigen::Vector2d(c.x(), c.y()) - p_I).squaredNorm() <= d2;
+    });
+    impl_->inner_stale = true;
+  }
+  return dropped;
 }
 
 bool ObstacleMap::save(const std::string& path) const {

@@ -55,6 +55,45 @@ TEST(ObstacleMap, PersonInTheBladePathIsReportedThenClearedWhenGone) {
   std::filesystem::remove(file);
 }
 
+// Eviction (the layer follows the elevation map's evict_distance): a person 200 m away and the
+// free space around it go, the person near the machine stays, and the tree takes new points
+// afterwards (OctoMap's own deleteNode aborts on a node it emptied: EvictingOcTree).
+TEST(ObstacleMap, EvictFarDropsFarVoxelsAndKeepsNearOnes) {
+  ObstacleMap om(ObstacleParams{}, 0.2);
+  auto shifted = [](std::vector<ObstaclePoint> pts, float dx, float dy) {
+    for (auto& q : pts) {
+      q.p_I.x() += dx;
+      q.p_I.y() += dy;
+    }
+    return pts;
+  };
+  const Eigen::Vector3d near_sensor(0.0, 0.0, 2.1);
+  const Eigen::Vector3d far_sensor(200.0, 0.0, 2.1);
+  for (int i = 0; i < 4; ++i) {
+    om.insert(near_sensor, person_frame());
+    om.insert(far_sensor, shifted(person_frame(), 200.0F, 0.0F));
+    om.insert(far_sensor, shifted(ground_frame(), 200.0F, 20.0F));  // rays clear of the person
+  }
+  const Eigen::Vector3d e_near(1.0, 0.0, 0.0);
+  const Eigen::Vector3d e_far(201.0, 0.0, 0.0);
+  ASSERT_TRUE(om.query(e_near, 0.0, 8.0).in_path);
+  ASSERT_TRUE(om.query(e_far, 0.0, 8.0).in_path);
+  const std::size_t bytes = om.memory_bytes();
+  const std::size_t occupied = om.occupied_leaves();
+  EXPECT_GT(om.evict_far(Eigen::Vector2d(0.0, 0.0), 60.0), 0U);
+  EXPECT_TRUE(om.query(e_near, 0.0, 8.0).in_path);
+  EXPECT_FALSE(om.query(e_far, 0.0, 8.0).in_path);
+  EXPECT_LT(om.occupied_leaves(), occupied);
+  EXPECT_LT(om.memory_bytes(), bytes / 2) << "the far ground's free voxels went too";
+  EXPECT_EQ(om.evict_far(Eigen::Vector2d(0.0, 0.0), 60.0), 0U) << "nothing left to drop";
+  // Everything (the root emptied), then new points again.
+  EXPECT_GT(om.evict_far(Eigen::Vector2d(1000.0, 0.0), 1.0), 0U);
+  EXPECT_FALSE(om.query(e_near, 0.0, 8.0).in_path);
+  EXPECT_EQ(om.occupied_leaves(), 0U);
+  for (int i = 0; i < 4; ++i) om.insert(near_sensor, person_frame());
+  EXPECT_TRUE(om.query(e_near, 0.0, 8.0).in_path);
+}
+
 // Non-finite or out-of-range coordinates (a corrupt pose or point) are skipped without a word
 // from OctoMap (it logged one "out of bounds" line per point: a stream of them flooded stderr, and
 // a huge finite one was undefined behaviour in its key cast) and change nothing.

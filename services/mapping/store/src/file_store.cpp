@@ -236,7 +236,60 @@ bool FileTileStore::load(const TileKey& key, Tile& out) {
   }
   ++counters_.loaded;
   written_[key] = {out.revision, out.newest_t};
+  if (audit_on_) audit_load(out);
   return true;
+}
+
+namespace {
+constexpr auto kAuditCells = static_cast<std::size_t>(kCellsPerTile);
+}  // namespace
+
+void FileTileStore::audit_save(const Tile& tile) {
+  Kept& k = kept_[tile.key];
+  if (k.z.empty()) audit_.kept_bytes += kAuditCells * (2 * sizeof(float) + 1);
+  k.z.resize(kAuditCells);
+  k.variance.resize(kAuditCells);
+  k.count.resize(kAuditCells);
+  for (std::size_t i = 0; i < kAuditCells; ++i) {
+    const Cell& c = tile.cells[i];
+    k.z[i] = c.z;
+    k.variance[i] = c.variance;
+    k.count[i] = static_cast<std::uint8_t>(std::min<std::uint32_t>(c.count, 255));
+  }
+  audit_.kept = kept_.size();
+}
+
+void FileTileStore::audit_load(const Tile& tile) {
+  const auto it = kept_.find(tile.key);
+  if (it == kept_.end()) return;
+  const Kept& k = it->second;
+  ++audit_.compared;
+  // Precision of the file: elevation to 1 mm (± half of it), variance on a log scale of 16
+  // codes per octave (± half a code, 2.2 %; 3 % allowed for rounding at the code's edges); plus
+  // the float rounding of z (a few ulp: 4e-7 relative).
+  constexpr double kDz = 0.0005 + 1e-6;
+  constexpr double kDzRel = 4e-7;
+  constexpr double kVarRel = 0.03;
+  bool equal = true;
+  for (std::size_t i = 0; i < kAuditCells; ++i) {
+    const Cell& c = tile.cells[i];
+    const bool observed = k.count[i] != 0;
+    if (observed != c.observed() || std::min<std::uint32_t>(c.count, 255) != k.count[i]) {
+      equal = false;
+      continue;
+    }
+    if (!observed) continue;
+    const double dz = std::abs(static_cast<double>(c.z) - static_cast<double>(k.z[i]));
+    const double dv = std::abs(static_cast<double>(c.variance) - static_cast<double>(k.variance[i])) /
+                      std::max(static_cast<double>(k.variance[i]), 1e-12);
+    audit_.max_dz = std::max(audit_.max_dz, dz);
+    audit_.max_dvar_rel = std::max(audit_.max_dvar_rel, dv);
+    if (dz > kDz + kDzRel * std::abs(static_cast<double>(k.z[i])) || dv > kVarRel) equal = false;
+  }
+  if (equal) ++audit_.equal;
+  audit_.kept_bytes -= kAuditCells * (2 * sizeof(float) + 1);
+  kept_.erase(it);
+  audit_.kept = kept_.size();
 }
 
 bool FileTileStore::write_file(const Tile& tile, bool sync_dir) {
@@ -292,7 +345,11 @@ void FileTileStore::sync_directory() {
   ::close(fd);
 }
 
-bool FileTileStore::save(const Tile& tile) { return write_file(tile, true); }
+bool FileTileStore::save(const Tile& tile) {
+  const bool ok = write_file(tile, true);
+  if (ok && audit_on_) audit_save(tile);
+  return ok;
+}
 
 std::size_t FileTileStore::flush(const ElevationMap& map) {
   std::size_t n = 0;

@@ -240,3 +240,43 @@ TEST(FileTileStore, ATileWhoseSaveFailedStaysInMemoryUntilAWriteSucceeds) {
 
 }  // namespace
 }  // namespace dozer::mapping
+
+namespace dozer::mapping {
+namespace {
+
+// The restore audit (the worksite run's "restored tiles equal what was saved"): a tile evicted
+// (save) and loaded back compares equal; a file changed in between (another tile's cells
+// written under its name) does not.
+TEST(FileTileStore, AuditComparesEachRestoredTileWithTheEvictedOne) {
+  const fs::path dir = fresh_dir("audit");
+  Fixture a(1000.0);
+  FileTileStore store(dir, 0.2);
+  store.set_clock(&a.map);
+  store.set_audit(true);
+  ASSERT_TRUE(store.save(*a.tile));
+  EXPECT_EQ(store.audit().kept, 1U);
+  EXPECT_EQ(store.audit().kept_bytes, static_cast<std::size_t>(kCellsPerTile) * 9U);
+  Tile back;
+  ASSERT_TRUE(store.load({2, -3}, back));
+  EXPECT_EQ(store.audit().compared, 1U);
+  EXPECT_EQ(store.audit().equal, 1U);
+  EXPECT_LE(store.audit().max_dz, 0.0005 + 1e-6 + 4e-7 * 101.3);  // z ≈ 101 m: float ulps too
+  EXPECT_EQ(store.audit().kept, 0U);
+  // Evicted again, then the file replaced by one whose cells are 2 mm higher.
+  ASSERT_TRUE(store.save(*a.tile));
+  Tile other = *a.tile;
+  for (Cell& c : other.cells) c.z += 0.002F;
+  const std::vector<std::uint8_t> bytes = store.serialize(other);
+  {
+    std::ofstream f(dir / "tile_2_-3.dzt", std::ios::binary | std::ios::trunc);
+    f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  }
+  ASSERT_TRUE(store.load({2, -3}, back));
+  EXPECT_EQ(store.audit().compared, 2U);
+  EXPECT_EQ(store.audit().equal, 1U) << "the changed file is not what was saved";
+  EXPECT_NEAR(store.audit().max_dz, 0.002, 0.0006);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace dozer::mapping

@@ -63,6 +63,11 @@ void Runner::LidarThread::join() {
   if (error_) std::rethrow_exception(error_);
 }
 
+void Runner::LidarThread::resync(const Terrain& terrain) {
+  join();
+  terrain_ = terrain;  // the thread is idle until the next push (released by pushed_)
+}
+
 void Runner::LidarThread::apply(const Slot& slot) {
   if (slot.box.empty()) return;
   std::size_t i = 0;

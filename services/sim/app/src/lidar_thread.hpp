@@ -45,6 +45,9 @@ class Runner::LidarThread {
   bool push(const PlantState& s, const Plant::NodeBox& box, const Terrain& terrain);
   // Blocks until every pushed step has been cast; rethrows what the thread threw.
   void join();
+  // After the plant's worksite window moved (Plant::terrain_moves): join(), then the snapshot
+  // becomes a copy of `terrain`. Before the next push().
+  void resync(const Terrain& terrain);
   // The frame completed by the last step push() returned true for (valid after join(), until the
   // next push()).
   const sensors::LidarFrame& frame() const { return frame_; }

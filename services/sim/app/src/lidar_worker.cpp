@@ -70,6 +70,10 @@ void Runner::LidarWorker::run() {
 void Runner::LidarWorker::refresh(const PlantState& s) {
   std::lock_guard<std::mutex> lk(terrain_mutex_);
   const Terrain& src = plant_.terrain();
+  if (src.origin() != terrain_.origin()) {  // the worksite window moved: copy it all
+    terrain_ = src;
+    return;
+  }
   const double x = s.p_IE_I.x();
   const double y = s.p_IE_I.y();
   const NodeIndex lo = src.nearest(x - kRefreshHalfWidth, y - kRefreshHalfWidth);

@@ -198,6 +198,10 @@ void Runner::step() {
     plant_->step(options_.step);
   }
   const PlantState& s = plant_->state();
+  if (lidar_thread_ && plant_->terrain_moves() != terrain_moves_) {
+    terrain_moves_ = plant_->terrain_moves();
+    lidar_thread_->resync(plant_->terrain());  // the worksite window moved: a fresh snapshot
+  }
   // Threaded lidar: hand the step over first, so that it is cast while the other sensors run.
   const bool lidar_frame_due =
       lidar_thread_ && lidar_thread_->push(s, plant_->take_changed_nodes(), plant_->terrain());

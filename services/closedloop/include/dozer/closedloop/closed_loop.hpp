@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "dozer/closedloop/summary.hpp"
+#include "dozer/closedloop/worksite.hpp"
 #include "dozer/control/control_step.hpp"
 
 namespace dozer::closedloop {
@@ -68,6 +69,10 @@ struct RunResult {
   std::uint64_t lidar_frames = 0;
   std::uint64_t paths = 0, valid_paths = 0;
   double sim_time = 0.0;  // [s]
+  // Worksite figures (worksite.hpp): filled when the scenario has a route or a terrain window, or
+  // the mapping config a store.directory (then summary.json has "worksite").
+  bool has_worksite = false;
+  WorksiteFigures worksite;
 };
 
 // Runs the pass to its end. Throws dozer::config::Error / std::invalid_argument on bad input,

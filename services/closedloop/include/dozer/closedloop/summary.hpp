@@ -139,6 +139,7 @@ struct Summary {
   double feedforward_off_s = 0.0;   // [s] in AUTO_* without the nominal-path feedforward
   bool has_obstacle = false;        // the scenario has objects: `obstacle` is written to summary.json
   ObstacleStop obstacle;
+  std::string worksite_json;        // summary.json's "worksite" object (worksite.hpp); "" = none
 };
 
 // Figures after the load first reaches c_Ld (while engaged) up to the last engaged record,

@@ -17,9 +17,12 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace dozer::sim {
+
+class RouteFollower;
 
 // True state of the plant after a step. Everything a sensor model or the ground-truth log needs.
 struct PlantState {
@@ -70,6 +73,9 @@ struct PlantState {
   std::array<double, 2> track_force{0.0, 0.0};    // tractive force of each track [N]
   std::array<double, 2> hst_pressure{0.0, 0.0};   // Δp_m across each travel motor [Pa] (signed)
   double hst_pressure_mean = 0.0;         // mean of |Δp_L|, |Δp_R| [Pa]; F_L(eq. 12) uses it ×2
+  // Operator script: the engage button held (engage_distance travelled, or a route's work
+  // section).
+  bool operator_engage = false;
 };
 
 // Primitive shapes of the machine in I that a lidar can see (blade, masts, push arms, pile).
@@ -99,8 +105,12 @@ class Plant {
   // Builds the terrain from the scenario (seeded roughness) and places the machine at its start,
   // resting on the ground. Throws std::invalid_argument on invalid parameters.
   Plant(const MachineParams& machine, const Scenario& scenario, std::uint64_t seed);
+  ~Plant();
+  Plant(Plant&&) noexcept;
+  Plant& operator=(Plant&&) noexcept;
 
-  // Advances by dt [s] (any dt > 0; split into ≤ 1 ms substeps). Real-time safe: no allocation.
+  // Advances by dt [s] (any dt > 0; split into ≤ 1 ms substeps). Real-time safe: no allocation,
+  // except on a worksite window's move (terrain.window > 0: every few tens of metres).
   void step(double dt);
 
   // Valve spool command u in [-1, 1] (> 0 raises) received at plant time t [s]. The spool goes to
@@ -133,8 +143,19 @@ class Plant {
 
   // Operator script state: whether the operator has engaged automatic control (distance reached)
   // and the pass is over (distance or duration reached).
-  bool engaged() const { return state_.distance >= scenario_.driver.engage_distance; }
+  bool engaged() const { return state_.operator_engage; }
   bool finished() const;
+
+  // Worksite window (terrain.window > 0, plant_worksite.cpp): how often terrain() (and
+  // initial_terrain()) moved over the worksite so far; a terrain copy is stale after a move
+  // (take_changed_nodes() tells nothing about it). 0 without a window.
+  std::uint64_t terrain_moves() const;
+  // Changed nodes of the worksite held outside the window (the plant remembers every cut),
+  // and the memory they take [bytes]. 0 without a window.
+  std::size_t nodes_held_outside() const;
+  std::size_t worksite_bytes() const;
+  // The operator's route (scenario `route:`), or null without one.
+  const class RouteFollower* route() const { return route_.get(); }
 
   // Ground truth: bank m³ of soil in the terrain plus the pile (conserved quantity).
   double total_bank_volume() const;
@@ -152,6 +173,12 @@ class Plant {
   void update_blade(double dt);
   void interact_soil();
   void update_hst(double dt);
+  // plant_worksite.cpp: the window that follows the machine, and the route's operator.
+  void init_worksite(std::uint64_t seed);
+  void move_window();
+  void apply_route();
+  double outside_bank_volume() const;   // [bank m³] change of the soil outside the window
+  double outside_moved_volume() const;  // [bank m³] soil_moved_bank() of the nodes outside
 
   MachineParams machine_;
   Scenario scenario_;
@@ -173,6 +200,12 @@ class Plant {
   NodeBox changed_;  // union of the node boxes interact_soil() touched since take_changed_nodes()
   Eigen::Vector3d v_prev_I_ = Eigen::Vector3d::Zero();
   bool first_step_ = true;
+  // Worksite window and route (plant_worksite.cpp).
+  struct Worksite;
+  std::unique_ptr<Worksite> worksite_;
+  std::unique_ptr<RouteFollower> route_;
+  bool engage_route_ = false;  // the route's work section
+  bool route_done_ = false;
 };
 
 }  // namespace dozer::sim

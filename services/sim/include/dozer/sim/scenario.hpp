@@ -93,6 +93,11 @@ struct TerrainSpec {
   // Ledges and short waves need one every ~0.1 m (26 over 2.5 m); a numerical choice of the
   // plant, not a property of the machine, so it lives with the terrain that needs it.
   int track_samples = 0;
+  // 0: the terrain is one dense grid over [x_min, x_max] × [y_min, y_max]. > 0: that extent is
+  // the worksite and the plant holds a square window of this side [m] around the machine, moved
+  // by whole blocks as it drives (docs/simulator.md §1 "Worksite window"); the roughness is then
+  // a hash of the lattice point, so any part of the worksite is generated alike.
+  double window = 0.0;
   double roughness = 0.0;         // std-dev of seeded smooth surface noise [m]
   double roughness_length = 0.5;  // correlation length of that noise [m]
 };
@@ -139,6 +144,26 @@ struct SceneObject {
   bool present(double t) const { return t >= appear && t < leave; }
 };
 
+// The operator's route over a worksite (scenario key `route:`, docs/simulator.md §8 "Route"): a
+// lawnmower of `passes` straight passes of `length` from start_I along start_yaw, alternating
+// in direction, each `spacing` to the left of the one before, joined by turns of turn_radius
+// (quarter circle, straight, quarter circle). The operator steers along it (pure pursuit),
+// engages AUTO work_start into each pass and disengages work_end before its end, raises the
+// blade to raise_beta for the turn and lowers it to driver.initial_beta over the last
+// lower_distance before the next engage. passes = 0: no route (the operator script's pass).
+struct RouteSpec {
+  int passes = 0;
+  double length = 100.0;          // [m] straight of each pass
+  double spacing = 10.0;          // [m] between pass lines, >= 2·turn_radius
+  double turn_radius = 5.0;       // [m]
+  double work_start = 5.0;        // [m] into a pass
+  double work_end = 5.0;          // [m] before a pass ends
+  double lower_distance = 4.0;    // [m] before work_start
+  double raise_beta = 0.2;        // [rad] lift joint angle in the turns
+  double lookahead = 4.0;         // [m] of the operator's steering
+  double max_track_difference = 0.3;  // [m/s] |v_R − v_L| the operator uses at most
+};
+
 struct Scenario {
   std::string name;
   std::uint64_t seed = 1;
@@ -151,6 +176,7 @@ struct Scenario {
   double pass_length = 35.0;                // the pass ends when this distance is travelled [m]
   std::vector<SceneObject> objects;         // seen by the lidar only
   std::vector<SoilZone> soil_zones;         // hardness along the pass (empty: 1)
+  RouteSpec route;                          // passes = 0: none
 };
 
 // Throws std::invalid_argument naming the offending field and value.

@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <vector>
 
@@ -108,6 +109,20 @@ class Terrain {
   // of the block flags plus ~17² node reads per such block, so cheap to call every step or every
   // lidar frame while the blade cuts. No allocation.
   void refresh_block_bounds();
+
+  // The heights of one node (what shift() asks for the nodes it brings in).
+  struct NodeValues {
+    double surface = 0.0;  // [m]
+    double frozen = 0.0;   // [m], <= surface
+    double loose = 0.0;    // [m], in [0, surface − frozen]
+  };
+  // Moves the grid over the worksite by (dx, dy) nodes, each a multiple of kBlock: afterwards
+  // node n holds what node n + (dx, dy) held, the origin is origin + (dx, dy)·cell_size, and the
+  // nodes with no such predecessor get fill(n) (n in the moved grid). Bounds exact afterwards.
+  // O(nx·ny), allocates: for a window that follows the machine (the plant's windowed terrain,
+  // docs/simulator.md §1), called every few tens of metres, not per step. Throws
+  // std::invalid_argument when dx or dy is not a multiple of kBlock.
+  void shift(int dx, int dy, const std::function<NodeValues(NodeIndex)>& fill);
 
  private:
   std::size_t flat(NodeIndex n) const {

@@ -40,6 +40,12 @@ class ObstacleMap {
   ObstacleReport query(const Eigen::Vector3d& p_IE_I, double heading, double d_L) const;
 
   std::size_t occupied_leaves() const;
+  // Memory the layer holds [bytes]: the octree's nodes and the set of voxels known free.
+  std::size_t memory_bytes() const;
+  // Drops every voxel whose centre is farther than `distance` [m] in xy from p_I (frame I): the
+  // layer keeps the machine's surroundings, as the elevation map keeps its tiles (the pipeline
+  // calls it when the map evicts). Returns how many leaves were dropped. O(leaves).
+  std::size_t evict_far(const Eigen::Vector2d& p_I, double distance);
   // Writes the tree as an OctoMap binary .bt (for octovis). False on I/O failure.
   bool save(const std::string& path) const;
 

@@ -87,6 +87,22 @@ class FileTileStore final : public TileStore {
   // Returns how many files were removed.
   std::size_t prune();
 
+  // Audit of eviction and restore (tests and the in-process worksite run, off by default): while
+  // on, every tile handed to save() (an eviction) is kept in memory as it was (elevation,
+  // variance, count: 9 bytes per cell), and the next load() of its key compares the tile read
+  // back with it cell by cell, within the file's precision (elevation 1 mm, variance one code of
+  // the log scale, count saturated at 255, the same cells observed); then the kept copy goes.
+  struct Audit {
+    std::uint64_t compared = 0;   // loads of an audited tile
+    std::uint64_t equal = 0;      // of those: every cell within the file's precision
+    double max_dz = 0.0;          // [m] largest |Δz| of an observed cell seen
+    double max_dvar_rel = 0.0;    // largest |Δvariance| / variance seen
+    std::size_t kept = 0;         // tiles kept now
+    std::size_t kept_bytes = 0;   // [bytes] their memory
+  };
+  void set_audit(bool on) { audit_on_ = on; }
+  const Audit& audit() const { return audit_; }
+
   // The file's bytes for a tile (exposed for tests): the format above.
   std::vector<std::uint8_t> serialize(const Tile& tile) const;
   // Parses bytes into `out`; "" or why not.
@@ -107,6 +123,15 @@ class FileTileStore final : public TileStore {
   std::map<TileKey, std::pair<std::uint64_t, float>> written_;  // revision, newest_t
   StoreCounters counters_;
   std::string last_rejection_;
+  struct Kept {
+    std::vector<float> z, variance;
+    std::vector<std::uint8_t> count;
+  };
+  void audit_save(const Tile& tile);
+  void audit_load(const Tile& tile);
+  bool audit_on_ = false;
+  Audit audit_;
+  std::map<TileKey, Kept> kept_;
 };
 
 }  // namespace dozer::mapping

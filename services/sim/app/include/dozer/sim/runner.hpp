@@ -221,6 +221,7 @@ class Runner {
   sensors::SensorOutputs outputs_;
   std::unique_ptr<LidarWorker> lidar_worker_;
   std::unique_ptr<LidarThread> lidar_thread_;
+  std::uint64_t terrain_moves_ = 0;  // Plant::terrain_moves() the lidar snapshot was taken at
   std::unique_ptr<TruthLog> truth_;
   can::SafetyRxChecker valve_checker_;
   RunnerCounters counters_;
