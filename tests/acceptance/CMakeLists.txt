@@ -35,7 +35,7 @@ dozer_add_test(NAME obstacle_acceptance_test
   LABELS acceptance
   TIMEOUT 600)
 
-# Issue 17 item 5: the worksite route, bounded version (two 60 m passes; ≈ 1–3 min): memory of
+# Issue 17 item 5: the worksite route, bounded version (two 70 m passes; ≈ 1.5 min CPU): memory of
 # each part bounded, tiles evicted to and restored from the store, tile traffic reported.
 dozer_add_test(NAME worksite_acceptance_test
   SOURCES worksite_acceptance_test.cpp

@@ -1,6 +1,5 @@
 // Issue 17 item 5, the bounded version of the worksite hour (docs/performance.md "Worksite
-// scale"): config/scenarios/worksite_1km2.yaml with two 60 m passes at 0.7 m/s instead of three
-// of 520 m, dozer-mapping's store in the run folder and grid.evict_distance 45 m (the lidar
+// scale"): config/scenarios/worksite_1km2.yaml with two 70 m passes instead of three of 520 m, dozer-mapping's store in the run folder and grid.evict_distance 45 m (the lidar
 // reaches 35 m: a tile it can hit has its centre within 44 m), so that the first pass evicts the
 // tiles at its start and the second pass, driving back 10 m beside it, restores them. Asserts
 // that the memory of each part stays bounded (resident map tiles ≤ grid.max_tiles, mirrored
@@ -29,7 +28,7 @@ const RunResult& run() {
     o.mapping_config = std::string(DOZER_SOURCE_DIR) + "/config/mapping.yaml";
     o.out = std::string(DOZER_BINARY_DIR) + "/acceptance/worksite_short";
     std::filesystem::remove_all(o.out);
-    o.scenario_set = {"route.passes=2", "route.length=60", "driver.speed=0.7", "duration=600"};
+    o.scenario_set = {"route.passes=2", "route.length=70", "duration=900"};
     o.mapping_set = {"mapping.grid.evict_distance=45",
                      "mapping.grid.max_tiles=" + std::to_string(kMaxTiles),
                      "store.directory=" + (o.out / "store").string()};
@@ -46,7 +45,7 @@ TEST(WorksiteAcceptance, BoundedMemoryEvictionRestoreAndTileTrafficOnAShortRoute
   ASSERT_TRUE(r.has_worksite);
   const WorksiteFigures& w = r.worksite;
   // the route: AUTO in each pass.
-  EXPECT_GE(w.route_m, 2 * 60.0 + 3.14 * 5.0) << "both passes and the turn";
+  EXPECT_GE(w.route_m, 2 * 70.0 + 3.14 * 5.0) << "both passes and the turn";
   EXPECT_EQ(w.engagements, 2u) << "AUTO once in each pass, re-engaged after the turn";
   EXPECT_NEAR(w.extent_y_m, 10.0, 2.0) << "the second pass 10 m beside the first";
   EXPECT_EQ(r.summary.faults, 0u);
