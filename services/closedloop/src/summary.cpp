@@ -195,6 +195,7 @@ std::string to_json(const Summary& s) {
                   v.volume_error_ratio, v.placed_error_ratio);
     o << b;
   }
+  if (!s.worksite_json.empty()) o << "  \"worksite\": " << s.worksite_json << ",\n";
   o << "  \"carrying\": " << (s.carrying ? "true" : "false") << "\n}\n";
   return o.str();
 }

@@ -143,6 +143,7 @@ struct Summary {
   ObstacleStop obstacle;
   // Volumes per pass (volumes.csv of the run folder; written as "volumes" when present).
   VolumeSummary volumes;
+  std::string worksite_json;        // summary.json's "worksite" object (worksite.hpp); "" = none
 };
 
 // Figures after the load first reaches c_Ld (while engaged) up to the last engaged record,
