@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # make demo: the simulated worksite with both services, on the loopback profile.
 # Usage: tests/demo/run-demo.sh BUILD_DIR SCENARIO      (DEMO_DURATION=S limits the pass, seconds;
-#        DEMO_MAP_STORE=off runs dozer-mapping without its tile store)
+#        DEMO_MAP_STORE=off runs dozer-mapping without its tile store; DEMO_MAPPING_SET="k=v ..."
+#        overrides dozer-mapping config keys, e.g. DEMO_MAPPING_SET=mapping.path.period=1.0;
+#        DEMO_DOMAIN=N runs every process on DDS domain N instead of the configs' 42)
 #
 # Starts dozer-sim (plant, sensors, CAN tunnel, NMEA, lidar over DDS), dozer-mapping and
 # dozer-control as separate processes, waits until each sees the others' Health, records
@@ -61,6 +63,8 @@ start() {  # name log args...
   names+=("$name")
 }
 
+domain_args=()
+[ -n "${DEMO_DOMAIN:-}" ] && domain_args=(--domain "$DEMO_DOMAIN")
 duration_args=()
 [ -n "${DEMO_DURATION:-}" ] && duration_args=(--duration "$DEMO_DURATION")
 # "time left": the pass ends when the travelled distance reaches pass_length, or at the scenario's
@@ -84,16 +88,18 @@ echo "demo: scenario $scenario (about $expected_s s), run folder $run_dir"
 # leaves persistence off.
 store_dir="$PWD/$run_dir/map-store"
 [ "${DEMO_MAP_STORE:-on}" = off ] && store_dir=off
+mapping_sets=()
+for kv in ${DEMO_MAPPING_SET:-}; do mapping_sets+=(--set "$kv"); done
 start dozer-mapping "$run_dir/dozer-mapping.log" "$bin/dozer-mapping" --config config/mapping.yaml \
-  --set "store.directory=$store_dir"
-start dozer-control "$run_dir/dozer-control.log" "$bin/dozer-control" --config config/control.yaml
+  --set "store.directory=$store_dir" "${mapping_sets[@]}" "${domain_args[@]}"
+start dozer-control "$run_dir/dozer-control.log" "$bin/dozer-control" --config config/control.yaml "${domain_args[@]}"
 wait_for_line "$run_dir/dozer-mapping.log" "peer seen: dozer-control" 15
 wait_for_line "$run_dir/dozer-control.log" "peer seen: dozer-mapping" 15
 
 # dozer-spy echoes the control status (also the progress line's source), the vehicle state and
 # the nominal paths as JSON lines for dozer-report, from before the simulator starts.
 record() {  # topic file
-  "$bin/dozer-spy" echo "$1" --count 100000000 --timeout 100000 > "$run_dir/$2" 2>> "$run_dir/spy.log" &
+  "$bin/dozer-spy" "${domain_args[@]}" echo "$1" --count 100000000 --timeout 100000 > "$run_dir/$2" 2>> "$run_dir/spy.log" &
   pids+=($!)
   names+=(dozer-spy)
 }
@@ -102,20 +108,20 @@ record rt/dozer/state/vehicle vehicle-state.jsonl
 record rt/dozer/reference/nominal_path nominal-path.jsonl
 # Every topic, lidar clouds and map tiles included, as MCAP for Foxglove and replay (docs/spy.md
 # "Record"); SIGTERM at the end closes it with its summary, record.json has its figures.
-"$bin/dozer-spy" record --out "$run_dir/recording.mcap" > "$run_dir/record.json" 2>> "$run_dir/spy.log" &
+"$bin/dozer-spy" "${domain_args[@]}" record --out "$run_dir/recording.mcap" > "$run_dir/record.json" 2>> "$run_dir/spy.log" &
 pids+=($!)
 names+=(dozer-spy-record)
 # The spies need a second or two for discovery and TypeLookup; the controller publishes its status
 # from the start, so its first line says the recording is on.
 wait_for_line "$run_dir/control-status.jsonl" '"_topic"' 15 || echo "demo: recording control status not confirmed" >&2
 
-start dozer-sim "$run_dir/dozer-sim.log" "$bin/dozer-sim" --scenario "$scenario_file" --out "$run_dir/sim" "${duration_args[@]}"
+start dozer-sim "$run_dir/dozer-sim.log" "$bin/dozer-sim" --scenario "$scenario_file" --out "$run_dir/sim" "${duration_args[@]}" "${domain_args[@]}"
 sim_pid=${pids[-1]}
 wait_for_line "$run_dir/dozer-control.log" "peer seen: dozer-sim" 15
 grep -h "peer seen" "$run_dir"/dozer-*.log | sed 's/^/  /'
 
 echo "demo: dozer-spy list"
-"$bin/dozer-spy" list --wait 2 > "$run_dir/spy-list.txt" || true
+"$bin/dozer-spy" "${domain_args[@]}" list --wait 2 > "$run_dir/spy-list.txt" || true
 sed 's/^/  /' "$run_dir/spy-list.txt"
 
 # Progress line: distance, mode, c_L, slip from the control status, time from the sim.

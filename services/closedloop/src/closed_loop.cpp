@@ -30,6 +30,7 @@
 #include "dozer/closedloop/status_record.hpp"
 #include "dozer/machine/machine_config.hpp"
 #include "dozer/mapping/machine_model.hpp"
+#include "dozer/mapping/path_schedule.hpp"
 #include "dozer/mapping/pipeline.hpp"
 #include "dozer/mapping/service_config.hpp"
 #include "dozer/sim/operator_msg.hpp"
@@ -162,7 +163,6 @@ class MappingWorker {
     std::optional<mapping::VehicleSample> state;
     std::vector<sensor_msgs::msg::PointCloud2> clouds;
     bool tiles = false;                                // publish the changed tiles after this step
-    bool fit = false;                                  // then fit a nominal path
     Eigen::Vector2d p_IV_I = Eigen::Vector2d::Zero();  // [m] the machine (mirror eviction)
   };
   using Work = std::function<void(Step&)>;
@@ -274,7 +274,7 @@ class InProcessLoop {
     series.rows.reserve(8192);
     series.compute_us.reserve(32768);
     next_tiles_ = mapping_cfg_.publish.tile_period;
-    next_fit_ = mapping_cfg_.mapping.path.period;
+    schedule_.fitted(0.0, -std::numeric_limits<double>::infinity());  // the first timer fit after one period
     cut0_ = runner_.plant().state().cut_bank_volume;
     lo_xy_ = hi_xy_ = runner_.plant().state().p_IE_I.head<2>();
   }
@@ -372,6 +372,17 @@ class InProcessLoop {
       node_.set_path(path_);
       latency_.on_path(t, path_frame_t0_, path_.valid && !path_.rejected,
                        res_.series.lidar_to_path_latency);
+      if (path_.valid && !path_.rejected) {  // as RtLoop::cycle: ControlStatus path_*_stamp
+        status_snapshot_.path_lidar_ns = path_.lidar_stamp_ns;
+        status_snapshot_.path_taken_ns = stamp_ns(t);
+        // Frames before the first valid path are the start-up (the map reaching min_length
+        // ahead), not the pipeline's latency: not timed.
+        if (any_valid_taken_) {
+          for (const double f : frames_untimed_) res_.series.frame_to_path_latency.push_back(t - f);
+        }
+        any_valid_taken_ = true;
+        frames_untimed_.clear();
+      }
       path_new_ = false;
     }
     const auto c0 = std::chrono::steady_clock::now();
@@ -422,13 +433,31 @@ class InProcessLoop {
       step.tiles = true;
       step.p_IV_I = Eigen::Vector2d(snapshot_.p_IV[0], snapshot_.p_IV[1]);
     }
-    if (t + 1e-9 >= next_fit_) {
-      next_fit_ += mapping_cfg_.mapping.path.period;
-      step.fit = true;
-      fit_pending_ = true;
-    }
-    if (cycle_ % kObstacleSync == kObstacleSync - 1) fit_pending_ = true;  // an obstacle fit, if any
+    if (fit_may_follow(step)) fit_pending_ = true;  // joined at the next step, as control would take it
+    if (cycle_ % kObstacleSync == kObstacleSync - 1) fit_pending_ = true;  // an obstacle or timer fit, if any
     worker_.push(std::move(step));
+  }
+
+  // Main thread: whether the worker may fit a path after this step (PathSchedule due after a frame
+  // it integrates in this step), predicted from what the worker is handed (its frames and the
+  // gated states) with the covers()/pose_wait rule of map_step, against the newest frame of the
+  // last path taken. A superset of the worker's fits (a frame predicted may find no pose); fits
+  // it misses (obstacle, timer) are taken at the 50 ms join. Deterministic: data, not timing.
+  bool fit_may_follow(const MappingWorker::Step& step) {
+    for (const auto& c : step.clouds) predicted_frames_.push_back(to_seconds(c.header().stamp()));
+    if (step.state) predicted_state_t_ = step.state->t;
+    bool due = false;
+    while (!predicted_frames_.empty()) {
+      const double stamp = predicted_frames_.front();
+      const bool covered = predicted_state_t_ >= stamp + mapping::MappingPipeline::kFrameSpan;
+      const bool waited = step.t - (stamp - static_cast<double>(epoch_ns_) * 1e-9) >= mapping_cfg_.intake.pose_wait;
+      if (!covered && !waited) break;
+      predicted_frames_.pop_front();
+      if (stamp - taken_frame_stamp_ >= mapping_cfg_.mapping.path.period - mapping::PathSchedule::kStampTolerance) {
+        due = true;
+      }
+    }
+    return due;
   }
 
   // Mapping worker thread (or the main thread while the worker is idle).
@@ -439,13 +468,20 @@ class InProcessLoop {
       const auto& stamp = pending_clouds_.front().header().stamp();
       const bool waited = s.t - loop_time(stamp) >= mapping_cfg_.intake.pose_wait;
       if (!mapper_.covers(to_seconds(stamp)) && !waited) break;
+      const std::uint64_t placed = mapper_.counters().frames;
+      const double frame_t = loop_time(stamp);  // before the pop: `stamp` is the frame's
       mapper_.integrate(pending_clouds_.front());
       pending_clouds_.pop_front();
       ++lidar_frames_;
-      if (mapper_.obstacle_changed()) fit_path(s.t);
+      // As the service: the path right after the frame that makes it due, or that changed the
+      // obstacle verdict; a timer fit only while no frame comes (PathSchedule).
+      const bool due = mapper_.counters().frames > placed &&
+                       schedule_.due_after_frame(mapper_.counters().newest_lidar_stamp);
+      if (mapper_.counters().frames > placed) integrated_frames_.push_back(frame_t);
+      if (due || mapper_.obstacle_changed()) fit_path(s.t);
     }
+    if (schedule_.due_on_timer(s.t)) fit_path(s.t);
     if (s.tiles) publish_tiles(s.p_IV_I, s.t);
-    if (s.fit) fit_path(s.t);
   }
 
   void publish_tiles(const Eigen::Vector2d& p_IV_I, double t) {
@@ -462,6 +498,8 @@ class InProcessLoop {
   // Worker: the fit, the path as a NominalPath message, control's map check of it.
   void fit_path(double t) {
     fitted_ = nullptr;
+    schedule_.fitted(t, mapper_.counters().frames > 0 ? mapper_.counters().newest_lidar_stamp
+                                                     : -std::numeric_limits<double>::infinity());
     if (mapper_.counters().frames == 0) return;
     const mapping::NominalPath* p = mapper_.fit_path();
     if (p == nullptr) return;
@@ -487,6 +525,12 @@ class InProcessLoop {
     files_.path(p, p.t - static_cast<double>(epoch_ns_) * 1e-9);
     path_new_ = path_usable_;
     path_frame_t0_ = loop_time(path_msg_.newest_lidar_stamp());
+    taken_frame_stamp_ = std::max(taken_frame_stamp_, to_seconds(path_msg_.newest_lidar_stamp()));
+    // The frames this path holds wait for control to take the first valid one (control_cycle).
+    while (!integrated_frames_.empty() && integrated_frames_.front() <= path_frame_t0_ + 1e-9) {
+      frames_untimed_.push_back(integrated_frames_.front());
+      integrated_frames_.pop_front();
+    }
     if (p.valid) {
       ++res_.valid_paths;
       path_t_ = fit_t_;
@@ -657,7 +701,18 @@ class InProcessLoop {
   const mapping::NominalPath* fitted_ = nullptr;  // its result (worker; read after sync)
   double fit_t_ = 0.0;                            // [s] the step it was fitted after
   FrameLatencyTimer latency_;
-  double next_tiles_ = 0.0, next_fit_ = 0.0;
+  double next_tiles_ = 0.0;
+  mapping::PathSchedule schedule_{mapping_cfg_.mapping.path.period};  // worker
+  // fit_may_follow (main thread): frames handed over and not yet predicted integrated [s, stamps],
+  // the newest gated state handed over [s], the newest frame of the last path taken [s].
+  std::deque<double> predicted_frames_;
+  // Stamps [s, loop time] of the frames the worker placed and no path taken yet holds (worker;
+  // read after sync), and of those a taken path holds but no valid one was used yet (main).
+  std::deque<double> integrated_frames_;
+  std::vector<double> frames_untimed_;
+  bool any_valid_taken_ = false;  // control took a valid path (frame_to_path_latency from then on)
+  double predicted_state_t_ = -std::numeric_limits<double>::infinity();
+  double taken_frame_stamp_ = -std::numeric_limits<double>::infinity();
   double compute_us_ = 0.0;
   long cycle_ = 0;
   double cut0_ = 0.0;

@@ -426,6 +426,7 @@ void load_live(RunRecording& rec) {
     std::uint64_t cycle;
     ControlRecord r;
     double overruns;
+    std::int64_t path_lidar_ns, path_taken_ns;  // ControlStatus path_lidar_stamp, path_taken_stamp (0: none)
   };
   std::vector<Status> st;
   for (const auto& row : read_jsonl(status_file)) {
@@ -445,12 +446,38 @@ void load_live(RunRecording& rec) {
       }
     });
     s.overruns = num("loop_overruns");
+    // Written by dozer-control since the path-latency fields (absent in older recordings).
+    if (d.contains("path_taken_stamp") && d.contains("path_lidar_stamp")) {
+      s.path_taken_ns = stamp_ns(member(d, "path_taken_stamp", status_file, line), status_file, line);
+      s.path_lidar_ns = stamp_ns(member(d, "path_lidar_stamp", status_file, line), status_file, line);
+    }
     st.push_back(s);
   }
   if (st.empty()) throw RunFolderError(status_file.string() + ": no ControlStatus samples");
   std::stable_sort(st.begin(), st.end(), [](const Status& a, const Status& b) { return a.cycle < b.cycle; });
   st.erase(std::unique(st.begin(), st.end(), [](const Status& a, const Status& b) { return a.cycle == b.cycle; }),
            st.end());
+
+  // Where dozer-control says when it took each path into use, that is the latency: lidar frame →
+  // path in use, the DDS hop and the loop's pick-up included (FrameLatencyTimer's rule, while the
+  // simulator ran). It replaces the publish-time figure above.
+  {
+    FrameLatencyTimer taken;
+    std::vector<double> in_use;
+    std::int64_t last_taken = 0;
+    for (const Status& s : st) {
+      if (s.path_taken_ns == 0 || s.path_taken_ns == last_taken) continue;
+      last_taken = s.path_taken_ns;
+      if (to_t(s.path_taken_ns) > sim_end) continue;
+      taken.on_path(to_t(s.path_taken_ns), to_t(s.path_lidar_ns), true, in_use);
+    }
+    if (!in_use.empty()) {
+      rec.series.lidar_to_path_latency = std::move(in_use);
+      std::erase_if(rec.notes, [](const std::string& n) { return n.rfind("lidar_to_path_latency_ms", 0) == 0; });
+      rec.notes.emplace_back("lidar_to_path_latency_ms: ControlStatus path_taken_stamp − path_lidar_stamp (the cycle "
+                             "dozer-control took the path into use)");
+    }
+  }
 
   std::size_t k = 0;  // newest valid path at or before t
   const PathRecord* in_use = nullptr;

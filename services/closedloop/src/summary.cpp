@@ -136,6 +136,9 @@ Summary compute_summary(const RunSeries& s) {
   out.map_rmse_m = rms(sum_map, s.map_errors.size());
   out.latency_p50_ms = 1e3 * percentile(s.lidar_to_path_latency, 50.0);
   out.latency_p99_ms = 1e3 * percentile(s.lidar_to_path_latency, 99.0);
+  out.has_frame_latency = !s.frame_to_path_latency.empty();
+  out.frame_latency_p50_ms = 1e3 * percentile(s.frame_to_path_latency, 50.0);
+  out.frame_latency_p99_ms = 1e3 * percentile(s.frame_to_path_latency, 99.0);
   for (double c : s.compute_us)
     if (c * 1e-6 > s.period) ++out.loop_overruns;
   out.loop_compute_us_p99 = percentile(s.compute_us, 99.0);
@@ -167,6 +170,10 @@ std::string to_json(const Summary& s) {
   num("path_age_max_s", s.path_age_max_s);
   o << "  \"lidar_to_path_latency_ms\": {\"p50\": " << s.latency_p50_ms << ", \"p99\": " << s.latency_p99_ms
     << "},\n";
+  if (s.has_frame_latency) {
+    o << "  \"frame_to_path_latency_ms\": {\"p50\": " << s.frame_latency_p50_ms
+      << ", \"p99\": " << s.frame_latency_p99_ms << "},\n";
+  }
   num("loop_overruns", static_cast<double>(s.loop_overruns));
   num("loop_compute_us_p99", s.loop_compute_us_p99);
   num("faults", static_cast<double>(s.faults));

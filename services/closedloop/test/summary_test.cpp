@@ -117,6 +117,19 @@ TEST(Summary, PercentilesLatencyOverrunsAndMap) {
   EXPECT_DOUBLE_EQ(percentile({}, 50.0), 0.0);
 }
 
+TEST(Summary, EveryFramesLatencyIsWrittenWhenTheRunHasOne) {
+  RunSeries s = base(3);
+  EXPECT_EQ(to_json(compute_summary(s)).find("frame_to_path_latency_ms"), std::string::npos)
+      << "live runs have no per-frame series: no key, not a 0";
+  s.frame_to_path_latency = {0.06, 0.11, 0.06, 0.06};  // fitted after every second frame
+  const Summary m = compute_summary(s);
+  EXPECT_TRUE(m.has_frame_latency);
+  EXPECT_NEAR(m.frame_latency_p50_ms, 60.0, 1e-9);
+  EXPECT_NEAR(m.frame_latency_p99_ms, 110.0, 1e-9);
+  EXPECT_NE(to_json(m).find("\"frame_to_path_latency_ms\": {\"p50\": 60, \"p99\": 110}"), std::string::npos)
+      << to_json(m);
+}
+
 TEST(Summary, EachLidarFrameIsTimedOnceWithTheFirstValidPathThatHoldsIt) {
   FrameLatencyTimer timer;
   std::vector<double> out;

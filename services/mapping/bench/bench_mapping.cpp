@@ -3,7 +3,10 @@
 //                               gating, fusion, forgetfulness), single thread, N points/frame
 //   OctoMap_InsertPointCloud/N  octomap::OcTree::insertPointCloud at 0.2 m, 20 m max range, on
 //                               the same clouds (in I)
-//   ElevationMap_NominalPathFit one nominal-path fit (8 m, default PathParams: N = 13, ±0.6 m)
+//   ElevationMap_NominalPathFit/rows:1  one nominal-path fit (8 m, default PathParams: N = 13,
+//                               ±0.6 m) as dozer-mapping fits it (each line of cells across read
+//                               once, shared by the N windows on it); /rows:0 the full refit that
+//                               reads every window afresh (the reference); the ratio is printed
 //   ElevationMap_TileEncode / TileDecode  codec MB/s (of raw float32 elevation + variance) and
 //                               compression_ratio against that raw size, the codec's default
 //                               format (v3, 16 variance codes/octave: what the map store keeps);
@@ -152,7 +155,7 @@ void ElevationMap_NominalPathFit(benchmark::State& state) {
   ElevationMap map(sc.params.grid, sc.params.forget);
   CloudIntegrator integ(sc.params);
   for (int i = 0; i < 20; ++i) integ.integrate(CloudView{1.0 + 0.05 * i, sc.x, sc.y, sc.z, sc.t, {}}, sc.history, map);
-  NominalPathFitter fitter(sc.params.path);
+  NominalPathFitter fitter(sc.params.path, state.range(0) != 0 ? WindowSampling::kRows : WindowSampling::kWindows);
   const Eigen::Vector3d e = sc.history.at(1.0)->p_IE_I;
   int k = 0;
   for (auto _ : state) {
@@ -160,10 +163,11 @@ void ElevationMap_NominalPathFit(benchmark::State& state) {
     benchmark::DoNotOptimize(p.confidence);
     ++k;
   }
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations()));  // fits
   state.counters["valid"] = fitter.last().valid ? 1.0 : 0.0;
   if (!fitter.last().valid) std::fprintf(stderr, "path invalid: %s\n", fitter.last().invalid_reason.c_str());
 }
-BENCHMARK(ElevationMap_NominalPathFit)->Unit(benchmark::kMicrosecond);
+BENCHMARK(ElevationMap_NominalPathFit)->ArgName("rows")->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
 
 // A tile of the map after 2 s of dense frames (fresh range noise in each) of the undulating
 // terrain from a standing machine: the cells the lidar saw; the rest NaN.
@@ -294,8 +298,10 @@ class RatioReporter : public benchmark::BenchmarkReporter {
   }
   void ReportRuns(const std::vector<Run>& runs) override {
     for (const Run& r : runs) {
+      // With --benchmark_repetitions the median stands for the run (under its plain name).
+      if (r.run_type == Run::RT_Aggregate && r.aggregate_name != "median") continue;
       const auto it = r.counters.find("items_per_second");
-      if (it != r.counters.end()) rate_[r.benchmark_name()] = it->second.value;
+      if (it != r.counters.end()) rate_[r.run_name.str()] = it->second.value;
     }
     display_->ReportRuns(runs);
   }
@@ -308,6 +314,14 @@ class RatioReporter : public benchmark::BenchmarkReporter {
       if (a == rate_.end() || b == rate_.end() || b->second <= 0.0) continue;
       std::fprintf(stderr, "ratio ElevationMap/OctoMap at %s points/frame: %.1f× (%.2f M points/s vs %.3f M points/s)\n",
                    n, a->second / b->second, a->second * 1e-6, b->second * 1e-6);
+    }
+    const auto rows = rate_.find("ElevationMap_NominalPathFit/rows:1");
+    const auto full = rate_.find("ElevationMap_NominalPathFit/rows:0");
+    if (rows != rate_.end() && full != rate_.end() && rows->second > 0.0 && full->second > 0.0) {
+      std::fprintf(stderr,
+                   "ratio nominal-path fit full/shared rows: %.1f× (%.1f µs vs %.1f µs CPU per fit; at 10 Hz "
+                   "%.2f %% of a core)\n",
+                   rows->second / full->second, 1e6 / rows->second, 1e6 / full->second, 10.0 * 100.0 / rows->second);
     }
   }
 

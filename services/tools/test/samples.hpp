@@ -160,6 +160,10 @@ inline dozer_msgs::msg::ControlStatus make_control_status() {
   c.loop_compute_us(250.0f);
   c.loop_overruns(1);
   c.obstacle_distance(3.25f);
+  c.path_lidar_stamp().sec(10);
+  c.path_lidar_stamp().nanosec(950000000);
+  c.path_taken_stamp().sec(11);
+  c.path_taken_stamp().nanosec(5000000);
   return c;
 }
 
@@ -211,7 +215,7 @@ inline constexpr const char* kJson_map_tile =
 inline constexpr const char* kJson_nominal_path =
     R"json({"header":{"stamp":{"sec":9,"nanosec":0},"frame_id":"I"},"seq":3,"start":{"x":10,"y":20,"z":0.5},"heading":1.5,"segments":[{"s0":0,"g0":0.5,"g1":-0.25,"g2":0.125,"g3":-0.0625},{"s0":2,"g0":0.25,"g1":0,"g2":0,"g3":0.001}],"s_end":4,"start_constraint":1,"start_z":0.5,"start_dzds":-0.25,"confidence":0.875,"valid":true,"invalid_reason":"","newest_lidar_stamp":{"sec":8,"nanosec":999999999},"obstacle":true,"obstacle_s":2.5})json";
 inline constexpr const char* kJson_control_status =
-    R"json({"header":{"stamp":{"sec":11,"nanosec":0},"frame_id":"V"},"cycle":1000,"mode":3,"subtask":2,"c_L_raw":0.5,"c_L_filtered":0.25,"alpha":0.125,"c_Ld":0.5,"slip_left":0.0625,"slip_right":0.03125,"distance":7.5,"z_d":-0.5,"zdot_d":0.01,"z_G":-0.25,"dzG_ds":0.05,"z_edge":-0.375,"valve_command":-0.5,"feedforward_enabled":true,"feedforward_active":false,"fault_flags":40,"loop_jitter_us":12.5,"loop_compute_us":250,"loop_overruns":1,"obstacle_distance":3.25})json";
+    R"json({"header":{"stamp":{"sec":11,"nanosec":0},"frame_id":"V"},"cycle":1000,"mode":3,"subtask":2,"c_L_raw":0.5,"c_L_filtered":0.25,"alpha":0.125,"c_Ld":0.5,"slip_left":0.0625,"slip_right":0.03125,"distance":7.5,"z_d":-0.5,"zdot_d":0.01,"z_G":-0.25,"dzG_ds":0.05,"z_edge":-0.375,"valve_command":-0.5,"feedforward_enabled":true,"feedforward_active":false,"fault_flags":40,"loop_jitter_us":12.5,"loop_compute_us":250,"loop_overruns":1,"obstacle_distance":3.25,"path_lidar_stamp":{"sec":10,"nanosec":950000000},"path_taken_stamp":{"sec":11,"nanosec":5000000}})json";
 inline constexpr const char* kJson_operator_command =
     R"json({"stamp":{"sec":12,"nanosec":13},"seq":14,"engage":true,"target_c_Ld":0.55,"feedforward":false})json";
 inline constexpr const char* kJson_point_cloud =

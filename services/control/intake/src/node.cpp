@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "dozer/can/messages.hpp"
+#include "dozer/dds/time.hpp"
 #include "dozer/spline/msg.hpp"
 
 namespace dozer::control_intake {
@@ -25,6 +26,7 @@ void to_buffer(const dozer_msgs::msg::NominalPath& msg, PathBuffer& out) {
   out.start_y = msg.start().y();
   out.heading = msg.heading();
   out.seq = msg.seq();
+  out.lidar_stamp_ns = dds::to_ns(msg.newest_lidar_stamp());
   out.obstacle = msg.obstacle();
   out.obstacle_s = std::isfinite(msg.obstacle_s()) ? std::max(0.0, msg.obstacle_s()) : 0.0;
   out.valid = msg.valid() && curve_ok && std::isfinite(out.start_x) && std::isfinite(out.start_y) &&

@@ -139,6 +139,8 @@ void RtLoop::push_snapshot(const control::ControlOutputs& o,
   s.overruns = overruns;
   s.skipped = skipped;
   to_snapshot(o, s);
+  s.path_lidar_ns = path_lidar_ns_;
+  s.path_taken_ns = path_taken_ns_;
   rx_.intake = node_.intake().counters();
   rx_.ages = node_.intake().ages();
   rx_.can_rejected_datagrams = can_->stats().rejected_datagrams;
@@ -169,6 +171,10 @@ void RtLoop::cycle(std::int64_t mono_ns,
   if (path_q_.drain_latest(path_in_) > 0) {
     node_.set_path(path_in_);
     ++rx_.paths_taken;
+    if (path_in_.valid && !path_in_.rejected) {  // one the feedforward can use
+      path_lidar_ns_ = path_in_.lidar_stamp_ns;
+      path_taken_ns_ = real_ns;
+    }
   }
   const control::ControlOutputs& out = node_.step();
   send_valve();

@@ -121,6 +121,8 @@ void to_msg(const Snapshot& s,
   c.loop_compute_us(static_cast<float>(compute) * 1e-3F);
   c.loop_overruns(static_cast<std::uint32_t>(s.overruns));
   c.obstacle_distance(static_cast<float>(s.obstacle_distance));
+  c.path_lidar_stamp(dozer::dds::to_msg(s.path_lidar_ns));
+  c.path_taken_stamp(dozer::dds::to_msg(s.path_taken_ns));
 }
 
 }  // namespace dozer::control_rt

@@ -8,6 +8,7 @@
 #include <condition_variable>
 #include <cstdlib>
 #include <deque>
+#include <limits>
 #include <fastdds/dds/core/condition/GuardCondition.hpp>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
@@ -17,6 +18,7 @@
 #include "dozer/dds/endpoint.hpp"
 #include "dozer/dds/time.hpp"
 #include "dozer/log/rate_limit.hpp"
+#include "dozer/mapping/path_schedule.hpp"
 #include "dozer_msgs/msg/HealthPubSubTypes.h"
 #include "dozer_msgs/msg/NominalPathPubSubTypes.h"
 #include "dozer_msgs/msg/VehicleStatePubSubTypes.h"
@@ -229,7 +231,12 @@ struct MappingService::Impl {
 
   void run_worker() {
     auto next_tiles = SteadyClock::now();
-    auto next_path = next_tiles + seconds(cfg.mapping.path.period);
+    // The path follows the frame that makes it due (PathSchedule), timers only while no frame
+    // comes; the schedule's clock is the worker's steady clock in seconds.
+    const auto t_start = next_tiles;
+    const auto steady_s = [&](SteadyClock::time_point t) { return std::chrono::duration<double>(t - t_start).count(); };
+    PathSchedule schedule(cfg.mapping.path.period);
+    schedule.fitted(0.0, -std::numeric_limits<double>::infinity());  // the first timer fit after one period
     auto next_store = next_tiles + seconds(cfg.store.period);
     auto next_report = next_tiles;
     SteadyClock::time_point last_valid_path{};
@@ -247,6 +254,8 @@ struct MappingService::Impl {
       states.clear();
       {
         std::unique_lock lock(mutex);
+        const auto next_path = t_start + std::chrono::duration_cast<SteadyClock::duration>(
+                                             std::chrono::duration<double>(schedule.timer_deadline()));
         const auto deadline = std::min({next_tiles, next_path, next_store, next_report});
         wake.wait_until(lock, frame ? std::min(deadline, SteadyClock::now() + std::chrono::milliseconds(10)) : deadline,
                         [&] { return stopping || (!frame && !queue.empty()) || !pending_states.empty(); });
@@ -269,8 +278,9 @@ struct MappingService::Impl {
         const double stamp = dds::to_seconds(frame->header().stamp());
         if (pipeline.covers(stamp) || SteadyClock::now() - frame_since >= seconds(cfg.intake.pose_wait)) {
           const auto t0 = SteadyClock::now();
+          const std::uint64_t frames_before = pipeline.counters().frames;
           const std::string why = pipeline.integrate(*frame);
-          integrated = why.empty();
+          integrated = pipeline.counters().frames > frames_before;  // placed (a pose covered it)
           const double ms = std::chrono::duration<double, std::milli>(SteadyClock::now() - t0).count();
           if (!why.empty()) {
             refused_warn.warn("lidar frame refused: {} [{} refused so far]", why,
@@ -294,7 +304,32 @@ struct MappingService::Impl {
         }
       }
 
+      // The path first: it follows the frame that made it due (PathSchedule) before the tiles
+      // are encoded (milliseconds). The obstacle verdict for the corridor changed with this
+      // frame: the path (which carries it to control) goes out at once (docs/mapping.md).
       const auto now = SteadyClock::now();
+      const bool frame_due = integrated && schedule.due_after_frame(pipeline.counters().newest_lidar_stamp);
+      if (frame_due || schedule.due_on_timer(steady_s(now)) || (integrated && pipeline.obstacle_changed())) {
+        schedule.fitted(steady_s(now), pipeline.counters().frames > 0 ? pipeline.counters().newest_lidar_stamp
+                                                                      : -std::numeric_limits<double>::infinity());
+        // No fit before the first frame, as in the in-process loop: it would not be published
+        // but would take a sequence number and count in paths_sent.
+        if (const NominalPath* p = pipeline.counters().frames > 0 ? pipeline.fit_path() : nullptr; p != nullptr) {
+          pipeline.to_msg(*p, path_msg);
+          path_writer.write(path_msg);
+          if (p->valid) {
+            last_valid_path = now;
+            any_valid_path = true;
+          }
+          std::lock_guard lock(mutex);
+          snapshot.path_ok = p->valid;
+          snapshot.path_reason = p->valid ? "" : p->invalid_reason;
+        } else {
+          std::lock_guard lock(mutex);
+          snapshot.path_ok = false;
+          snapshot.path_reason = "no vehicle state or lidar frame yet";
+        }
+      }
       if (now >= next_tiles) {
         maptile::EncodeOptions encode_options;
         encode_options.var_codes_per_octave = static_cast<std::uint8_t>(cfg.publish.variance_codes_per_octave);
@@ -317,28 +352,6 @@ struct MappingService::Impl {
           snapshot.tiles_published = pipeline.published_tiles();
         }
         next_tiles = now + seconds(cfg.publish.tile_period);
-      }
-      // The obstacle verdict for the corridor changed with this frame: the path (which carries
-      // it to control) goes out at once, not at the next period (docs/mapping.md).
-      if (now >= next_path || (integrated && pipeline.obstacle_changed())) {
-        next_path = now + seconds(cfg.mapping.path.period);
-        // No fit before the first frame, as in the in-process loop: it would not be published
-        // but would take a sequence number and count in paths_sent.
-        if (const NominalPath* p = pipeline.counters().frames > 0 ? pipeline.fit_path() : nullptr; p != nullptr) {
-          pipeline.to_msg(*p, path_msg);
-          path_writer.write(path_msg);
-          if (p->valid) {
-            last_valid_path = now;
-            any_valid_path = true;
-          }
-          std::lock_guard lock(mutex);
-          snapshot.path_ok = p->valid;
-          snapshot.path_reason = p->valid ? "" : p->invalid_reason;
-        } else {
-          std::lock_guard lock(mutex);
-          snapshot.path_ok = false;
-          snapshot.path_reason = "no vehicle state or lidar frame yet";
-        }
       }
       if (now >= next_store) {
         next_store = now + seconds(cfg.store.period);

@@ -99,6 +99,12 @@ NominalPathFitter::Profile NominalPathFitter::sample_profile(const ElevationMap&
                             static_cast<int>(kMaxPoints) - 1);
   const Eigen::Vector2d dir(std::cos(heading), std::sin(heading));
   const float tm = map.has_time_origin() ? map.map_time(t) : 0.0F;
+  const double cells = p_.step / map.resolution();
+  const auto per_step = static_cast<int>(std::lround(cells));
+  if (sampling_ == WindowSampling::kRows && per_step >= 1 && std::fabs(cells - per_step) < 1e-9) {
+    sample_rows(map, p0, dir, per_step, tm, pr);
+    return pr;
+  }
   for (int k = 0; k <= pr.points; ++k) {
     const WindowMean w = window_mean(map, p0, dir, k * p_.step, tm);
     pr.outlier_cells += w.outliers;
@@ -234,6 +240,56 @@ void NominalPathFitter::fill_gaps(Profile& pr,
   pr.held = held;
 }
 
+// The windows of sample_profile from shared rows: with `step` = n cells, offset j along the motion
+// of point k is row m = n·k + j, a line of 2·lateral + 1 cells across at p0 + m·res·dir. Each
+// row is read once (instead of once per window holding it, N times) and each window is its N rows'
+// cells in window_mean's order, so the means are window_mean's.
+void NominalPathFitter::sample_rows(const ElevationMap& map,
+                                    const Eigen::Vector2d& p0,
+                                    const Eigen::Vector2d& dir,
+                                    int cells_per_step,
+                                    float tm,
+                                    Profile& pr) {
+  const int half = (p_.neighbours - 1) / 2;
+  const double res = map.resolution();
+  const int lateral = static_cast<int>(std::floor(p_.lateral_half_width / res + 1e-9));
+  const Eigen::Vector2d across(-dir.y(), dir.x());
+  const int m0 = -half;
+  const int m1 = cells_per_step * pr.points + half;
+  row_cells_.clear();
+  row_begin_.resize(static_cast<std::size_t>(m1 - m0 + 2));
+  for (int m = m0; m <= m1; ++m) {
+    row_begin_[static_cast<std::size_t>(m - m0)] = row_cells_.size();
+    for (int l = -lateral; l <= lateral; ++l) {
+      const Eigen::Vector2d q = p0 + (m * res) * dir + (l * res) * across;
+      const Cell* c = map.find_cell(index_of(q, res));
+      if (c != nullptr && c->observed()) {
+        row_cells_.push_back({static_cast<double>(c->z),
+                              static_cast<double>(ElevationMap::variance_at(*c, tm, map.forget()))});
+      }
+    }
+  }
+  row_begin_[static_cast<std::size_t>(m1 - m0 + 1)] = row_cells_.size();
+  for (int k = 0; k <= pr.points; ++k) {
+    window_.clear();
+    int along = 0;
+    for (int j = -half; j <= half; ++j) {
+      const auto r = static_cast<std::size_t>(cells_per_step * k + j - m0);
+      const auto b = row_cells_.begin() + static_cast<std::ptrdiff_t>(row_begin_[r]);
+      const auto e = row_cells_.begin() + static_cast<std::ptrdiff_t>(row_begin_[r + 1]);
+      along += e > b ? 1 : 0;
+      window_.insert(window_.end(), b, e);
+    }
+    const WindowMean w = window_stats(along);
+    pr.outlier_cells += w.outliers;
+    if (!w.enough) continue;
+    ++pr.observed;
+    pr.vk[static_cast<std::size_t>(k)] = w.variance;
+    pr.kind[static_cast<std::size_t>(k)] = Source::kObserved;
+    pr.zk[static_cast<std::size_t>(k)] = w.z;
+  }
+}
+
 // Mean z and variance of the observed cells of the window centred on p0 + s·dir (N offsets along
 // `dir`, ± lateral_half_width across), leaving out those farther than outlier_tolerance from the
 // window's median (with three or more cells; the median itself always stays). Enough when
@@ -244,7 +300,6 @@ NominalPathFitter::WindowMean NominalPathFitter::window_mean(const ElevationMap&
                                                              double s,
                                                              float tm) {
   const int half = (p_.neighbours - 1) / 2;
-  const int need = (p_.neighbours + 1) / 2;
   const double res = map.resolution();
   const int lateral = static_cast<int>(std::floor(p_.lateral_half_width / res + 1e-9));
   const Eigen::Vector2d across(-dir.y(), dir.x());
@@ -263,6 +318,11 @@ NominalPathFitter::WindowMean NominalPathFitter::window_mean(const ElevationMap&
     }
     along += any ? 1 : 0;
   }
+  return window_stats(along);
+}
+
+NominalPathFitter::WindowMean NominalPathFitter::window_stats(int along) {
+  const int need = (p_.neighbours + 1) / 2;
   WindowMean mean;
   double zsum = 0.0;
   double vsum = 0.0;

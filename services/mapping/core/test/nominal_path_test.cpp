@@ -1,13 +1,16 @@
 #include "dozer/mapping/nominal_path.hpp"
+#include "dozer/mapping/path_schedule.hpp"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <limits>
 #include <numbers>
 #include <utility>
+#include <vector>
 
 namespace dozer::mapping {
 namespace {
@@ -425,6 +428,131 @@ TEST(NominalPath, AStaleLidarMakesThePathInvalid) {
   const NominalPath& none = fitter.fit(map, 13.0, e, 0.0, false, -std::numeric_limits<double>::infinity());
   EXPECT_FALSE(none.valid);
   EXPECT_EQ(none.invalid_reason, "no lidar frame integrated yet");
+}
+
+
+// A map like the lidar leaves it: terrain plus 1 cm noise, a few dust cells 20 cm high, and a
+// third of the cells never observed (lines between the scanner's columns, holes), fixed seed.
+void paint_scanned(ElevationMap& map, unsigned seed) {
+  const double res = map.resolution();
+  std::uint32_t r = seed;
+  const auto next = [&] {  // xorshift: the same sequence on every platform
+    r ^= r << 13;
+    r ^= r >> 17;
+    r ^= r << 5;
+    return static_cast<double>(r) / 4294967296.0;
+  };
+  for (double x = -4.0 + 0.5 * res; x < 16.0; x += res) {
+    for (double y = -5.0 + 0.5 * res; y < 5.0; y += res) {
+      const double u = next(), n = next() - 0.5, d = next();
+      if (u < 0.33) continue;
+      const CellIndex c = index_of(Position(x, y), res);
+      Cell& cell = map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))];
+      cell = Cell{};
+      const double z = terrain(center_of(c, res).x()) + 0.02 * n + (d < 0.01 ? 0.2 : 0.0);
+      ElevationMap::fuse(cell, static_cast<float>(z), 1e-4F, static_cast<float>(next()), map.forget());
+    }
+  }
+}
+
+TEST(NominalPath, SharedRowsGiveTheWindowsMeansExactly) {
+  // kRows (the default) reads each line of cells across once for the N windows holding it;
+  // kWindows reads every window afresh. Same cells, same order: the same paths, bit for bit,
+  // over 40 successive fits (clamped, held, outliers), at a heading off the grid's axes too.
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint_scanned(map, 7U);
+  for (const double heading : {0.0, 0.37}) {
+    NominalPathFitter rows(PathParams{}, WindowSampling::kRows);
+    NominalPathFitter windows(PathParams{}, WindowSampling::kWindows);
+    const Eigen::Vector2d dir(std::cos(heading), std::sin(heading));
+    int valid = 0, outliers = 0;
+    for (int k = 0; k < 40; ++k) {
+      // Off the cell boundaries: a point exactly on one may round to either side, and the two
+      // sum s + j·res differently there (one row is one position in kRows).
+      const Eigen::Vector2d p = Eigen::Vector2d(-1.0313, -0.4127) + (0.04507 * k) * dir;
+      const Eigen::Vector3d e(p.x(), p.y(), 0.0);
+      const NominalPath& a = rows.fit(map, 0.1 * k, e, heading);
+      const NominalPath& b = windows.fit(map, 0.1 * k, e, heading);
+      ASSERT_EQ(a.valid, b.valid) << k;
+      ASSERT_EQ(a.clamped, b.clamped) << k;
+      EXPECT_EQ(a.outlier_cells, b.outlier_cells) << k;
+      EXPECT_EQ(a.coverage, b.coverage) << k;
+      EXPECT_EQ(a.mean_variance, b.mean_variance) << k;
+      ASSERT_EQ(a.curve.size(), b.curve.size()) << k;
+      for (std::size_t i = 0; i < a.curve.size(); ++i) {
+        EXPECT_EQ(a.curve.segment(i).g0, b.curve.segment(i).g0) << k << " " << i;
+        EXPECT_EQ(a.curve.segment(i).g1, b.curve.segment(i).g1) << k << " " << i;
+      }
+      valid += a.valid ? 1 : 0;
+      outliers += a.outlier_cells;
+    }
+    EXPECT_EQ(valid, 40) << heading;
+    EXPECT_GT(outliers, 0) << "the dust cells were in the windows";
+  }
+}
+
+TEST(NominalPath, TenFitsASecondStayC1AtEveryHandoverAndOnTheTerrain) {
+  // 10 Hz at 0.45 m/s: a new path every 4.5 cm, each clamped to the one in use at its start.
+  // The chain of clamps must neither break C1 at a handover nor drift from the terrain (each
+  // start is the previous path's value, each blend reaches the map 1 m ahead).
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, -2.0, 20.0);
+  NominalPathFitter fitter(PathParams{});
+  NominalPath previous;
+  double worst = 0.0;
+  for (int k = 0; k < 100; ++k) {
+    const double x = 0.1 + 0.045 * k;
+    const NominalPath& p = fitter.fit(map, 0.1 * k, Eigen::Vector3d(x, 0.1, 0.0), 0.0);
+    ASSERT_TRUE(p.valid) << k << ": " << p.invalid_reason;
+    if (k > 0) {
+      ASSERT_TRUE(p.clamped) << k;
+      const spline::Sample old = previous.curve.evaluate(x - previous.start_I.x());
+      const spline::Sample now = p.curve.evaluate(0.0);
+      EXPECT_NEAR(now.z, old.z, 1e-12) << k;
+      EXPECT_NEAR(now.dzds, old.dzds, 1e-12) << k;
+    }
+    for (double s = 0.0; s <= 6.0; s += 0.1) worst = std::max(worst, std::fabs(p.curve.evaluate(s).z - terrain(x + s)));
+    previous = p;
+  }
+  // The window's averaging of a curved terrain (N = 13 cells, 2.4 m) and the blend: millimetres.
+  EXPECT_LT(worst, 0.01);
+}
+
+
+// Frames every 50 ms with ±2 ms of stamp jitter: which of them make a fit due.
+std::vector<int> fitted_frames(double period, int frames) {
+  PathSchedule sched(period);
+  std::vector<int> out;
+  for (int i = 0; i < frames; ++i) {
+    const double stamp = 100.0 + 0.05 * i + ((i * 7) % 5 - 2) * 0.001;
+    if (sched.due_after_frame(stamp)) {
+      out.push_back(i);
+      sched.fitted(stamp + 0.06, stamp);
+    }
+  }
+  return out;
+}
+
+TEST(PathSchedule, AFitFollowsTheFrameThatMakesItDue) {
+  EXPECT_EQ(fitted_frames(0.1, 10), (std::vector<int>{0, 2, 4, 6, 8})) << "10 Hz: every second frame, jitter or not";
+  EXPECT_EQ(fitted_frames(0.05, 4), (std::vector<int>{0, 1, 2, 3})) << "20 Hz: every frame";
+  EXPECT_EQ(fitted_frames(1.0, 45), (std::vector<int>{0, 20, 40})) << "1 Hz: every twentieth";
+}
+
+TEST(PathSchedule, TimerFitsOnlyWhileNoFrameComes) {
+  PathSchedule sched(0.1);
+  sched.fitted(0.0, -std::numeric_limits<double>::infinity());
+  EXPECT_FALSE(sched.due_on_timer(0.3));
+  EXPECT_TRUE(sched.due_on_timer(0.36));  // past period + kFallback
+  EXPECT_NEAR(sched.timer_deadline(), 0.35, 1e-12);
+  sched.fitted(0.35, 5.0);
+  EXPECT_FALSE(sched.due_on_timer(0.5)) << "a frame fit re-arms the timer";
+  EXPECT_FALSE(sched.due_after_frame(5.05)) << "the frame after the fitted one is not due at 10 Hz";
+  EXPECT_TRUE(sched.due_after_frame(5.1));
+  sched.fitted(0.8, -std::numeric_limits<double>::infinity());  // a timer fit without frames
+  EXPECT_FALSE(sched.due_after_frame(5.05)) << "keeps the newest frame fitted";
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 // hand in the comments.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -235,6 +237,35 @@ TEST(Recording, LiveFolderAlignsStatusWithTruthAndPaths) {
   EXPECT_EQ(s.loop_overruns, 4u);                // counter 5 − 1
   EXPECT_NEAR(s.loop_compute_us_p99, 30.0, 1e-9);
   EXPECT_NEAR(s.soil_moved_m3, 0.3, 1e-12);
+}
+
+// ControlStatus with path_taken_stamp / path_lidar_stamp (t_taken, t_lidar [s] from the epoch; 0: none).
+static std::string with_path_stamps(std::string line, double t_taken, double t_lidar) {
+  const auto at = line.rfind("}}");
+  const auto st = [](double t) { return t == 0.0 ? std::string("{\"sec\":0,\"nanosec\":0}") : stamp(t); };
+  line.insert(at, ",\"path_lidar_stamp\":" + st(t_lidar) + ",\"path_taken_stamp\":" + st(t_taken));
+  return line;
+}
+
+TEST(Recording, LiveLatencyIsWhenControlTookThePathWhereItSaysSo) {
+  // dozer-control's own word: path 1 (lidar 1.15) taken at 1.23 → 80 ms; path 3 (lidar 3.1)
+  // taken at 3.26 → 160 ms; the same taking seen again is one sample. Without the fields (older
+  // recordings) the publish stamps of nominal-path.jsonl give 50 and 100 ms (test above).
+  const fs::path d = live_folder();
+  write(d / "control-status.jsonl",
+        with_path_stamps(status(100, 0.5, 0.3, 0.02, -0.004, "0.1", 1, 20), 0.0, 0.0) +
+            with_path_stamps(status(300, 1.5, 0.45, 0.05, -0.05, "0.1", 1, 22), 1.23, 1.15) +
+            with_path_stamps(status(400, 2.0, 0.6, 0.20, -0.04, "0.3", 2, 30), 1.23, 1.15) +
+            with_path_stamps(status(700, 3.5, 0.5, 0.0, 0.0, "0.3", 5, 21), 3.26, 3.1));
+  const RunRecording rec = load_run(d, 0.15, 0.005);
+  ASSERT_EQ(rec.series.lidar_to_path_latency.size(), 2u);
+  EXPECT_NEAR(rec.series.lidar_to_path_latency[0], 0.08, 1e-6);
+  EXPECT_NEAR(rec.series.lidar_to_path_latency[1], 0.16, 1e-6);
+  const Summary s = summarize(rec);
+  EXPECT_NEAR(s.latency_p50_ms, 80.0, 1e-3);
+  EXPECT_NEAR(s.latency_p99_ms, 160.0, 1e-3);
+  EXPECT_TRUE(std::any_of(rec.notes.begin(), rec.notes.end(),
+                          [](const std::string& n) { return n.find("path_taken_stamp") != std::string::npos; }));
 }
 
 TEST(Recording, LiveFolderWithoutTruthIsRejectedNamingTheFile) {

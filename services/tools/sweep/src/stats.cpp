@@ -38,6 +38,8 @@ constexpr DirectionEntry kDirections[] = {
     {"path_age_max_s", Direction::kHigherIsWorse},
     {"lidar_to_path_latency_ms.p50", Direction::kHigherIsWorse},
     {"lidar_to_path_latency_ms.p99", Direction::kHigherIsWorse},
+    {"frame_to_path_latency_ms.p50", Direction::kHigherIsWorse},
+    {"frame_to_path_latency_ms.p99", Direction::kHigherIsWorse},
     {"loop_overruns", Direction::kHigherIsWorse},
     {"loop_compute_us_p99", Direction::kHigherIsWorse},
     {"faults", Direction::kHigherIsWorse},

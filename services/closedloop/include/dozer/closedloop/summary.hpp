@@ -66,6 +66,10 @@ struct RunSeries {
   std::vector<double> compute_us;   // [µs] every control cycle (not only the recorded ones)
   double period = 0.005;            // [s] control period (overrun: compute > period)
   std::vector<double> lidar_to_path_latency;  // [s] per fitted path seen by control
+  // [s] per lidar frame integrated after control took its first valid path: from its stamp
+  // until control takes the first valid path that holds it (every frame, not only each path's
+  // newest: a frame that waited for the next fit counts that wait)
+  std::vector<double> frame_to_path_latency;
   std::vector<double> map_errors;   // [m] map − truth of cells ahead of the blade
   double soil_moved_m3 = 0.0;       // bank m³ cut during the pass (plant truth)
   double s0 = 0.15;                 // eq. 10 slip threshold (full slip: max slip > s0)
@@ -131,6 +135,8 @@ struct Summary {
   double map_rmse_m = 0.0;       // [m]
   double path_age_max_s = 0.0;   // [s]
   double latency_p50_ms = 0.0, latency_p99_ms = 0.0;
+  double frame_latency_p50_ms = 0.0, frame_latency_p99_ms = 0.0;  // of frame_to_path_latency
+  bool has_frame_latency = false;  // frame_to_path_latency_ms is written (in-process runs)
   std::uint64_t loop_overruns = 0;
   double loop_compute_us_p99 = 0.0;
   std::uint64_t faults = 0;      // entries into FAULT mode while engaged

@@ -53,6 +53,7 @@ struct PathBuffer {
   double heading = 0.0;                 // [rad] yaw in I of the s direction
   double t_fit = kNever;                // [s] fit time on the loop's clock (kNever: none yet)
   std::uint64_t seq = 0;
+  std::int64_t lidar_stamp_ns = 0;  // [ns, Unix] NominalPath.newest_lidar_stamp: the newest frame it holds
   bool valid = false;     // the path says valid and its curve converted
   bool rejected = false;  // failed the map check
   // The obstacle signal (NominalPath.obstacle, obstacle_s [m] along `heading` from the start),

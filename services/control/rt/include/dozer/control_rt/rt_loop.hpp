@@ -100,6 +100,9 @@ struct Snapshot {
   double pose_cov[36] = {};
   double speed_V = 0.0;
   double obstacle_distance = 0.0;  // [m] +inf: none
+  // The newest valid, map-checked path taken into use (0: none yet): the newest lidar frame it
+  // holds and the cycle that took it (real_ns of that cycle), both Unix ns.
+  std::int64_t path_lidar_ns = 0, path_taken_ns = 0;
   RxCounters rx;
 };
 
@@ -161,6 +164,7 @@ class RtLoop {
   std::uint64_t last_overruns_ = 0;
   RxCounters rx_;
   Snapshot snap_;
+  std::int64_t path_lidar_ns_ = 0, path_taken_ns_ = 0;  // Snapshot::path_lidar_ns, path_taken_ns
 };
 
 }  // namespace dozer::control_rt

@@ -56,9 +56,17 @@ struct NominalPath {
   std::string invalid_reason;
 };
 
+// How the points' windows are gathered (the result is the same, docs/performance.md "Path
+// latency"): kRows reads each line of cells across the motion once and shares it between the N
+// windows that overlap on it (when `step` is a whole number of cells, as by default); kWindows
+// reads every window's N × (2·lateral + 1) cells afresh (the reference, and any other step).
+enum class WindowSampling : std::uint8_t { kRows, kWindows };
+
 class NominalPathFitter {
  public:
-  explicit NominalPathFitter(const PathParams& params) : p_(params) {}
+  explicit NominalPathFitter(const PathParams& params,
+                             WindowSampling sampling = WindowSampling::kRows)
+      : p_(params), sampling_(sampling) {}
 
   // Fits a path at time t [s] (PoseHistory clock) from e at p_IE_I heading `heading`.
   // `obstacle_in_path` comes from the obstacle layer; `newest_data_t` [s, same clock] is the
@@ -122,6 +130,16 @@ class NominalPathFitter {
                          const Eigen::Vector2d& dir,
                          double s,
                          float tm);
+  // kRows: every row's observed cells once, then each point's window from its N rows.
+  void sample_rows(const ElevationMap& map,
+                   const Eigen::Vector2d& p0,
+                   const Eigen::Vector2d& dir,
+                   int cells_per_step,
+                   float tm,
+                   Profile& pr);
+  // The mean of window_ (its cells, in window order) without its outliers; `along` offsets
+  // along the motion held an observed cell.
+  WindowMean window_stats(int along);
   void fill_gaps(Profile& pr, double t, const Eigen::Vector2d& p0, double heading) const;
   bool agrees_with_map(const Profile& pr, double start_z) const;
   void clamp_start(Profile& pr, double start_z) const;
@@ -132,8 +150,12 @@ class NominalPathFitter {
                  char (&why)[kReasonSize]) const;
 
   PathParams p_;
+  WindowSampling sampling_;
   // Scratch for one point's window (grows to the window's size on the first fits, then reused).
   std::vector<WindowCell> window_;
+  // kRows scratch: the observed cells of every row ahead, row r's in [row_begin_[r], row_begin_[r+1]).
+  std::vector<WindowCell> row_cells_;
+  std::vector<std::size_t> row_begin_;
   NominalPath path_;
   NominalPath previous_;
   bool has_previous_ = false;
