@@ -52,7 +52,7 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     corridor_height: 3.0      # [m] above the blade edge
     corridor_start: 0.5       # [m] the obstacle signal to control starts this far ahead of e (nearer: the blade's own parts)
   path:                       # nominal path (paper §III.C)
-    period: 0.05              # [s] a fit follows the first frame this long after the last fit's newest: 0.05 = every lidar frame (20 Hz; docs/mapping.md)
+    period: 1.0               # [s] a fit follows the first frame this long after the last fit's newest (0.05: every frame; docs/performance.md "Path latency")
     d_L: 8.0                  # [m] ahead of e
     step: 0.2                 # [m] between fitted points
     neighbours: 13            # N cells averaged along the motion (2.6 m ≈ the track on the ground)
