@@ -129,6 +129,8 @@ void to_msg(const Snapshot& s,
   c.z_design(static_cast<float>(s.z_design));
   c.design_clearance(static_cast<float>(s.design_clearance));
   c.design_lift(static_cast<float>(s.design_lift));
+  c.path_lidar_stamp(dozer::dds::to_msg(s.path_lidar_ns));
+  c.path_taken_stamp(dozer::dds::to_msg(s.path_taken_ns));
 }
 
 }  // namespace dozer::control_rt
