@@ -42,6 +42,8 @@ dozer_add_test(NAME multipass_acceptance_test
   SOURCES multipass_acceptance_test.cpp
   DEPS dozer::closedloop
   LABELS acceptance
+  TIMEOUT 900)
+
 # Issue 17 item 5: the worksite route, bounded version (two 70 m passes; ≈ 1.5 min CPU): memory of
 # each part bounded, tiles evicted to and restored from the store, tile traffic reported.
 dozer_add_test(NAME worksite_acceptance_test
