@@ -338,6 +338,17 @@ void carry_from_summary(RunRecording& rec) {
     rec.overrides.latency_p99_ms = number(l, "p99", file, 0);
     note("lidar_to_path_latency_ms");
   }
+  // Figures of the run itself that no file of the folder has the series of: carried as they are.
+  if (j.contains("frame_to_path_latency_ms") && j["frame_to_path_latency_ms"].is_object()) {
+    const json& l = j["frame_to_path_latency_ms"];
+    rec.overrides.frame_latency_p50_ms = number(l, "p50", file, 0);
+    rec.overrides.frame_latency_p99_ms = number(l, "p99", file, 0);
+    note("frame_to_path_latency_ms");
+  }
+  if (j.contains("worksite") && j["worksite"].is_object()) {
+    rec.overrides.worksite_json = j["worksite"].dump();
+    note("worksite");
+  }
   if (const auto v = get("loop_overruns")) {
     rec.overrides.loop_overruns = static_cast<std::uint64_t>(*v);
     note("loop_overruns");
@@ -530,6 +541,12 @@ Summary summarize(const RunRecording& rec) {
   if (o.map_rmse_m) s.map_rmse_m = *o.map_rmse_m;
   if (o.latency_p50_ms) s.latency_p50_ms = *o.latency_p50_ms;
   if (o.latency_p99_ms) s.latency_p99_ms = *o.latency_p99_ms;
+  if (o.frame_latency_p50_ms && o.frame_latency_p99_ms) {
+    s.has_frame_latency = true;
+    s.frame_latency_p50_ms = *o.frame_latency_p50_ms;
+    s.frame_latency_p99_ms = *o.frame_latency_p99_ms;
+  }
+  if (!o.worksite_json.empty()) s.worksite_json = o.worksite_json;
   if (o.loop_overruns) s.loop_overruns = *o.loop_overruns;
   if (o.loop_compute_us_p99) s.loop_compute_us_p99 = *o.loop_compute_us_p99;
   s.volumes = summarize_volumes(rec.volumes);
