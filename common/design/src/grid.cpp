@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -31,11 +32,14 @@ void DesignGrid::build(const Tin& tin, const GridParams& params, std::uint64_t i
   const double nxd = std::floor((b.x_max - b.x_min) / res) + 2.0;
   const double nyd = std::floor((b.y_max - b.y_min) / res) + 2.0;
   if (nxd * nyd > static_cast<double>(params.max_nodes) || nxd > 1e9 || nyd > 1e9) {
+    // The node count as a double: an absurd extent (1e90 m) is outside any integer type.
+    char nodes[32];
+    std::snprintf(nodes, sizeof nodes, "%.3g", nxd * nyd);
     throw std::invalid_argument(
         "design '" + tin.name + "': " + std::to_string(b.x_max - b.x_min) + " m x " +
-        std::to_string(b.y_max - b.y_min) + " m at " + std::to_string(res) + " m is " +
-        std::to_string(static_cast<long long>(nxd * nyd)) + " grid nodes, more than max_nodes " +
-        std::to_string(params.max_nodes) + " (use a coarser resolution)");
+        std::to_string(b.y_max - b.y_min) + " m at " + std::to_string(res) + " m is " + nodes +
+        " grid nodes, more than max_nodes " + std::to_string(params.max_nodes) +
+        " (use a coarser resolution)");
   }
   clear();
   id_ = id;

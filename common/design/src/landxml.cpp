@@ -206,8 +206,10 @@ Tin parse_landxml(std::string_view xml, std::string_view file, const std::string
     std::array<std::uint32_t, 3> t{};
     for (int k = 0; k < 3; ++k) {
       const double id = v[static_cast<std::size_t>(k)];
-      const auto it = id >= 0.0 && id == std::floor(id) ? index.find(static_cast<std::uint64_t>(id))
-                                                        : index.end();
+      // An id beyond 2^53 (or 1e105) is no point's id, and outside any integer type.
+      const auto it = id >= 0.0 && id < 9.0e15 && id == std::floor(id)
+                          ? index.find(static_cast<std::uint64_t>(id))
+                          : index.end();
       if (it == index.end()) {
         std::ostringstream m;
         m << "face index " << id << " names no <P id> of this surface";
