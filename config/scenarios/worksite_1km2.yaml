@@ -1,16 +1,16 @@
 # worksite_1km2: an hour of work on a 1 km × 1 km worksite (issue 17 item 5, docs/performance.md
 # "Worksite scale"). The operator drives a lawnmower route of three 520 m passes 10 m apart with
-# U-turns between them (route:), engages AUTO 5 m into each pass, disengages 5 m before its end,
-# raises the blade for the turn and lowers it again before the next pass. Passes two and three
-# drive back past ground mapped on the pass before, long after dozer-mapping evicted those tiles
-# to its store: they are restored. The simulator holds a 120 m window of the 1 km² terrain around
+# U-turns between them (route:), engages AUTO 5 m into each pass, stops 5 m before its end, leaves
+# the pile there, raises the blade, backs up 8 m and turns, and lowers the blade again before the
+# next pass. Passes two and three drive back past ground mapped on the pass before, long after
+# dozer-mapping evicted those tiles to its store: they are restored. The simulator holds a 120 m window of the 1 km² terrain around
 # the machine (terrain.window) at 0.1 m nodes and keeps every node it changed.
 # Keys: services/sim/include/dozer/sim/scenario.hpp (docs/simulator.md §1 "Worksite window",
 # §8 "Route").
 name: worksite_1km2
 machine: config/machine/dh13k.yaml
 seed: 17
-duration: 3600.0         # [s] one hour; the route (1591 m at 0.45 m/s) ends at ≈ 3540 s
+duration: 3600.0         # [s] one hour; the route (≈ 1566 m, 16 m of it backing up) ends at ≈ 3500 s
 pass_length: 5000.0      # [m] the route ends the run, not the distance
 start_I: [0.0, 0.0, 0.0]
 start_yaw: 0.0
@@ -63,7 +63,8 @@ route:
   spacing: 10.0          # [m] pass lines, to the left of the first
   turn_radius: 5.0       # [m]
   work_start: 5.0        # [m] into a pass: engage
-  work_end: 5.0          # [m] before its end: disengage, raise the blade
+  work_end: 5.0          # [m] before its end: stop, disengage, leave the pile, raise the blade
+  back_up: 8.0           # [m] backed up from the pile before the turn
   lower_distance: 4.0    # [m] before the engage: blade back to initial_beta
   raise_beta: 0.2        # [rad] in the turns
   lookahead: 4.0         # [m]

@@ -40,18 +40,14 @@ const RunResult& run() {
 }
 
 // One test case, one run (ctest runs every case as its own process): the four parts below.
-// DISABLED (2026-12-24): after the merge with the multi-pass plant (issue 16), the route's machine
-// stalls in full slip at the first U-turn (t ≈ 167 s, 71.5 m; most likely the heap the lifted
-// blade leaves, which the turn then climbs), so the second pass never comes. It passed on its own
-// branch. Not a figure of this test's subject (memory, eviction, restore, traffic); the fix (the
-// route operator leaving the pile before lifting, as the multi-pass one does) is open in
-// issue 17. Run it with --gtest_also_run_disabled_tests.
-TEST(WorksiteAcceptance, DISABLED_BoundedMemoryEvictionRestoreAndTileTrafficOnAShortRoute) {
+TEST(WorksiteAcceptance, BoundedMemoryEvictionRestoreAndTileTrafficOnAShortRoute) {
   const RunResult& r = run();
   ASSERT_TRUE(r.has_worksite);
   const WorksiteFigures& w = r.worksite;
   // the route: AUTO in each pass.
-  EXPECT_GE(w.route_m, 2 * 70.0 + 3.14 * 5.0) << "both passes and the turn";
+  // Pass 1 to its stop 5 m short of 70 m, 8 m backed up, the turn (π·5 m), pass 2 from where the
+  // turn lands (57 m) to its stop at 5 m.
+  EXPECT_GE(w.route_m, 65.0 + 8.0 + 3.14 * 5.0 + 52.0 - 1.0) << "both passes and the turn";
   EXPECT_EQ(w.engagements, 2u) << "AUTO once in each pass, re-engaged after the turn";
   EXPECT_NEAR(w.extent_y_m, 10.0, 2.0) << "the second pass 10 m beside the first";
   EXPECT_EQ(r.summary.faults, 0u);

@@ -15,6 +15,7 @@ namespace dozer::sim {
 namespace {
 
 constexpr double kG = 9.81;
+constexpr double kLeverTolerance = 0.008;  // [rad] the operator's lever: close enough
 
 // Smooth seeded noise: a coarse grid of N(0, sigma²) values (Box–Muller on mt19937_64, which is
 // specified exactly by the standard, so the terrain is the same on every platform), bilinear.
@@ -192,10 +193,7 @@ void Plant::apply_operator_script() {
 void Plant::run_return_phases() {
   const OperatorScript& d = scenario_.driver;
   const double t = state_.t;
-  constexpr double kStill = 1e-3;  // [m/s] ground speed taken as standing
-  const bool still = std::abs(state_.ground_speed[0]) < kStill &&
-                     std::abs(state_.ground_speed[1]) < kStill &&
-                     std::abs(state_.track_speed[0]) < 0.01 && std::abs(state_.track_speed[1]) < 0.01;
+  const bool still = standing();
   switch (state_.phase) {
     case OperatorPhase::kStopping:
       track_cmd_ = {0.0, 0.0};
@@ -238,11 +236,7 @@ void Plant::run_return_phases() {
     }
     case OperatorPhase::kLowering: {
       track_cmd_ = {0.0, 0.0};
-      // The valve's overlap passes no oil below ~0.1 of the spool: the hand gives at least 0.2
-      // until the joint is within 0.008 rad (≈ 2.5 cm of edge height) of initial_beta.
-      const double err = d.initial_beta - state_.beta;
-      constexpr double kTolerance = 0.008;  // [rad]
-      if (std::abs(err) < kTolerance && still) {
+      if (std::abs(d.initial_beta - state_.beta) < kLeverTolerance && still) {
         if (state_.pass + 1 < d.passes) {
           ++state_.pass;
           pass_start_distance_ = state_.distance;
@@ -252,8 +246,7 @@ void Plant::run_return_phases() {
           state_.phase = OperatorPhase::kDone;
         }
       } else {
-        const double u = std::abs(err) < kTolerance ? 0.0 : std::clamp(8.0 * err, -0.5, 0.5);
-        set_valve_command(u == 0.0 ? 0.0 : std::copysign(std::max(0.2, std::abs(u)), u), t);
+        operator_lever(d.initial_beta);
       }
       break;
     }
@@ -262,6 +255,27 @@ void Plant::run_return_phases() {
       track_cmd_ = {0.0, 0.0};
       break;
   }
+}
+
+bool Plant::standing() const {
+  constexpr double kStill = 1e-3;  // [m/s] ground speed taken as standing
+  return std::abs(state_.ground_speed[0]) < kStill && std::abs(state_.ground_speed[1]) < kStill &&
+         std::abs(state_.track_speed[0]) < 0.01 && std::abs(state_.track_speed[1]) < 0.01;
+}
+
+// The valve's overlap passes no oil below ~0.1 of the spool: the hand gives at least 0.2 until
+// the joint is within 0.008 rad (≈ 2.5 cm of edge height) of the target, or at a lift stop.
+bool Plant::operator_lever(double beta_target) {
+  const double err = beta_target - state_.beta;
+  const bool at_stop = (err > 0.0 && state_.beta >= machine_.linkage.beta_max - 1e-3) ||
+                       (err < 0.0 && state_.beta <= machine_.linkage.beta_min + 1e-3);
+  if (std::abs(err) < kLeverTolerance || at_stop) {
+    set_valve_command(0.0, state_.t);
+    return false;
+  }
+  const double u = std::clamp(8.0 * err, -0.5, 0.5);
+  set_valve_command(std::copysign(std::max(0.2, std::abs(u)), u), state_.t);
+  return true;
 }
 
 // The pile stays where it is when the machine backs away: its triangular prism (section area

@@ -209,22 +209,37 @@ void Plant::move_window() {
 
 // The route's operator: steering by pure pursuit, engage in the work sections, and outside them
 // the blade held at the route's target by the operator's own lever on the valve (manual
-// hydraulics take precedence over the controller's neutral command while AUTO is off).
+// hydraulics take precedence over the controller's neutral command while AUTO is off). At the end
+// of each pass: stop, leave the pile, lift the blade, back up, turn (as the multi-pass operator
+// leaves its pile before backing up; driving on over it, the lifted blade dug into the ground
+// behind the heap and the machine stalled).
 void Plant::apply_route() {
   const OperatorScript& d = scenario_.driver;
   const RouteFollower::Command c =
-      route_->update({x_, y_}, yaw_, d.speed, machine_.track.gauge);
+      route_->update({x_, y_}, yaw_, d.speed, d.reverse_speed, machine_.track.gauge);
   route_done_ = c.done;
   engage_route_ = c.engage && !c.done;
   if (c.done) {
     track_cmd_ = {0.0, 0.0};
     return;
   }
-  track_cmd_ = {d.speed - 0.5 * c.track_speed_difference, d.speed + 0.5 * c.track_speed_difference};
-  if (!c.engage) {
-    constexpr double kLeverGain = 8.0;  // [1/rad] the operator's lever per joint-angle error
-    set_valve_command(std::clamp(kLeverGain * (c.beta_target - state_.beta), -1.0, 1.0), state_.t);
+  if (c.hold) {
+    track_cmd_ = {0.0, 0.0};
+    if (!standing()) return;
+    if (c.leave_pile) {
+      if (!route_pile_left_) {
+        release_pile();
+        route_pile_left_ = true;
+      }
+      if (operator_lever(c.beta_target)) return;  // still lifting
+    }
+    route_pile_left_ = false;
+    route_->next_leg();
+    return;
   }
+  const double v = c.reverse ? -d.reverse_speed : d.speed;
+  track_cmd_ = {v - 0.5 * c.track_speed_difference, v + 0.5 * c.track_speed_difference};
+  if (!c.engage) operator_lever(c.beta_target);
 }
 
 }  // namespace dozer::sim

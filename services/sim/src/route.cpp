@@ -20,27 +20,46 @@ RouteFollower::RouteFollower(const RouteSpec& spec,
   const Eigen::Vector2d n(-u.y(), u.x());  // left of the first pass
   const double r = spec.turn_radius;
   push(start_I);
+  Eigen::Vector2d a = start_I;  // where the pass's straight begins
   for (int k = 0; k < spec.passes; ++k) {
     const bool forward = k % 2 == 0;
     const Eigen::Vector2d d = forward ? u : Eigen::Vector2d(-u);
-    const Eigen::Vector2d a =
-        start_I + k * spec.spacing * n + (forward ? Eigen::Vector2d::Zero() : Eigen::Vector2d(spec.length * u));
-    const Eigen::Vector2d b = a + spec.length * d;
-    pass_start_.push_back(s_.back());
-    add_straight(a, b);
+    // The pass line's far end; the machine stops work_end short of it and leaves its pile there.
+    const Eigen::Vector2d far =
+        start_I + k * spec.spacing * n + (forward ? Eigen::Vector2d(spec.length * u) : Eigen::Vector2d::Zero());
+    const Eigen::Vector2d stop = far - spec.work_end * d;
+    const double straight_s = s_.back();
+    add_straight(a, stop);
+    work_.push_back({straight_s + spec.work_start, s_.back()});
+    close_leg(false, true);
     if (k + 1 == spec.passes) break;
-    // To the next pass line, `spacing` along n: a quarter turn towards n, a straight, a quarter
-    // turn onto the reversed heading. Turning left when d = u, right when d = −u.
+    // Back up from the pile, then to the next pass line, `spacing` along n: a quarter turn
+    // towards n, a straight, a quarter turn onto the reversed heading. Turning left when d = u,
+    // right when d = −u. Backed up by at least the turn's radius, neither the blade nor the
+    // tracks reach the pile in the turn (Route.TheTurnKeepsClearOfThePileItLeft).
+    const Eigen::Vector2d back = stop - spec.back_up * d;
+    add_straight(stop, back);
+    close_leg(true, false);
     const double heading = std::atan2(d.y(), d.x());
     const double side = forward ? 1.0 : -1.0;  // +1 left turn
-    const Eigen::Vector2d c1 = b + r * n;
+    const Eigen::Vector2d c1 = back + r * n;
     add_arc(c1, r, heading - side * 0.5 * kPi, side * 0.5 * kPi);
-    const Eigen::Vector2d q1 = b + r * d + r * n;
+    const Eigen::Vector2d q1 = back + r * d + r * n;
     const Eigen::Vector2d q2 = q1 + (spec.spacing - 2.0 * r) * n;
     add_straight(q1, q2);
     const Eigen::Vector2d c2 = q2 - r * d;
     add_arc(c2, r, heading, side * 0.5 * kPi);
+    a = back + spec.spacing * n;
   }
+}
+
+void RouteFollower::close_leg(bool reverse, bool pass) {
+  Leg leg;
+  leg.first = legs_.empty() ? 0 : legs_.back().last;
+  leg.last = points_.size() - 1;
+  leg.reverse = reverse;
+  leg.pass = pass;
+  legs_.push_back(leg);
 }
 
 void RouteFollower::push(const Eigen::Vector2d& p) {
@@ -72,32 +91,48 @@ void RouteFollower::add_arc(const Eigen::Vector2d& centre, double radius, double
 }
 
 bool RouteFollower::work_at(double s) const {
-  for (double s0 : pass_start_) {
-    if (s >= s0 + spec_.work_start && s < s0 + spec_.length - spec_.work_end) return true;
+  for (const Work& w : work_) {
+    if (s >= w.begin && s < w.end) return true;
   }
   return false;
 }
 
 double RouteFollower::beta_at(double s) const {
   // Before the first engage and over lower_distance before each engage: the working height.
-  if (s < pass_start_.front() + spec_.work_start) return initial_beta_;
-  for (double s0 : pass_start_) {
-    const double engage = s0 + spec_.work_start;
-    if (s >= engage - spec_.lower_distance && s < engage) return initial_beta_;
+  if (s < work_.front().begin) return initial_beta_;
+  for (const Work& w : work_) {
+    if (s >= w.begin - spec_.lower_distance && s < w.begin) return initial_beta_;
   }
   return spec_.raise_beta;
+}
+
+void RouteFollower::next_leg() {
+  if (done_) return;
+  if (leg_ + 1 < legs_.size()) {
+    ++leg_;
+    index_ = legs_[leg_].first;
+  } else {
+    done_ = true;
+  }
 }
 
 RouteFollower::Command RouteFollower::update(const Eigen::Vector2d& p_I,
                                              double yaw,
                                              double speed,
+                                             double reverse_speed,
                                              double gauge) {
-  // Progress: the nearest route point over the next few metres (never backwards).
-  const std::size_t last = points_.size() - 1;
+  Command c;
+  c.beta_target = spec_.raise_beta;
+  if (done_) {
+    c.done = true;
+    return c;
+  }
+  const Leg& leg = legs_[leg_];
+  // Progress: the nearest point of this leg over the next few metres (never backwards).
   const std::size_t window = static_cast<std::size_t>(std::ceil(4.0 / step_)) + 1;
   std::size_t best = index_;
   double best_d = (points_[index_] - p_I).squaredNorm();
-  for (std::size_t i = index_ + 1; i <= std::min(last, index_ + window); ++i) {
+  for (std::size_t i = index_ + 1; i <= std::min(leg.last, index_ + window); ++i) {
     const double d = (points_[i] - p_I).squaredNorm();
     if (d < best_d) {
       best_d = d;
@@ -105,20 +140,27 @@ RouteFollower::Command RouteFollower::update(const Eigen::Vector2d& p_I,
     }
   }
   index_ = best;
-  Command c;
   const double s = s_[index_];
-  c.done = index_ == last || s >= s_.back() - 0.5 * step_;
+  c.reverse = leg.reverse;
   c.engage = work_at(s);
   c.beta_target = beta_at(s);
-  // Pure pursuit: the point lookahead ahead on the route; curvature κ = 2 sin α / L, yaw rate
-  // v·κ = (v_R − v_L)/B.
+  if (index_ == leg.last) {  // the leg is over: the next one drives the other way
+    c.hold = true;
+    c.leave_pile = leg.pass;
+    c.engage = false;
+    return c;
+  }
+  // Pure pursuit: the point lookahead ahead on the leg; curvature κ = 2 sin α / L about the
+  // direction of travel (the heading, or its reverse when backing up), yaw rate v·κ = (v_R − v_L)/B.
   std::size_t j = index_;
-  while (j < last && s_[j] - s < spec_.lookahead) ++j;
+  while (j < leg.last && s_[j] - s < spec_.lookahead) ++j;
   const Eigen::Vector2d to = points_[j] - p_I;
   const double L = std::max(to.norm(), 1e-3);
-  const double alpha = wrap(std::atan2(to.y(), to.x()) - yaw);
+  const double travel = leg.reverse ? yaw + kPi : yaw;
+  const double alpha = wrap(std::atan2(to.y(), to.x()) - travel);
   const double kappa = 2.0 * std::sin(alpha) / L;
-  c.track_speed_difference = std::clamp(speed * kappa * gauge, -spec_.max_track_difference,
+  const double v = leg.reverse ? reverse_speed : speed;
+  c.track_speed_difference = std::clamp(v * kappa * gauge, -spec_.max_track_difference,
                                         spec_.max_track_difference);
   return c;
 }

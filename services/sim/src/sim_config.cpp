@@ -95,6 +95,7 @@ void read(const Node& n, RouteSpec& r) {
   n.get("turn_radius", r.turn_radius, Range{1, 100});
   n.get("work_start", r.work_start, non_negative());
   n.get("work_end", r.work_end, non_negative());
+  n.get("back_up", r.back_up, Range{0, 1000});
   n.get("lower_distance", r.lower_distance, non_negative());
   n.get("raise_beta", r.raise_beta, Range{-1.5, 1.5});
   n.get("lookahead", r.lookahead, Range{0.5, 50});

@@ -73,8 +73,14 @@ void validate_worksite(const Scenario& s) {
   require(r.turn_radius >= 1.0, "route.turn_radius", r.turn_radius, ">= 1 m");
   require(r.spacing >= 2.0 * r.turn_radius, "route.spacing", r.spacing,
           ">= 2 × route.turn_radius (two quarter turns and a straight between passes)");
-  require(r.work_start + r.work_end < r.length, "route.length", r.length,
-          "> route.work_start + route.work_end (room for AUTO in each pass)");
+  require(r.back_up >= r.turn_radius, "route.back_up", r.back_up,
+          ">= route.turn_radius (a shorter back-up turns the blade into the pile it left)");
+  // Passes after the first start where the turn lands, back_up + work_end short of the line's end.
+  const double later = r.passes > 1 ? r.back_up + r.work_end : 0.0;
+  require(r.work_start + r.work_end + later < r.length, "route.length", r.length,
+          r.passes > 1 ? "> route.work_start + 2 × route.work_end + route.back_up (room for AUTO in "
+                         "each pass after a turn)"
+                       : "> route.work_start + route.work_end (room for AUTO in the pass)");
   require(r.lower_distance <= r.work_start + 2.0 * r.turn_radius, "route.lower_distance",
           r.lower_distance, "<= route.work_start + 2 × route.turn_radius");
   positive("route.lookahead", r.lookahead);

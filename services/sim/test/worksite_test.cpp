@@ -57,10 +57,11 @@ RouteSpec lawnmower() {
 TEST(Route, LawnmowerGeometry) {
   const RouteSpec r = lawnmower();
   const RouteFollower f(r, {2.0, 1.0}, 0.0, 0.05);
-  // Per turn: two quarter circles (π·r) and a straight of spacing − 2r.
+  // Pass 1 from x = 2 to its stop 6 m short of x = 52; backed up 8 m; the turn (two quarter
+  // circles, π·r, and a straight of spacing − 2r) lands on pass 2 at x = 38, which runs back to
+  // its stop at x = 8; backed up to 16; pass 3 from x = 16 to its stop at 46.
   const double turn = kPi * r.turn_radius + (r.spacing - 2.0 * r.turn_radius);
-  EXPECT_NEAR(f.length(), 3 * r.length + 2 * turn, 0.01);
-  // Pass 2 runs back along y = 1 + 12 from x = 52 to 2; pass 3 along y = 25 out again.
+  EXPECT_NEAR(f.length(), 44.0 + 8.0 + turn + 30.0 + 8.0 + turn + 30.0, 0.01);
   const auto& pts = f.points();
   auto near = [&](double x, double y) {
     double best = 1e9;
@@ -69,19 +70,74 @@ TEST(Route, LawnmowerGeometry) {
   };
   EXPECT_LT(near(27.0, 13.0), 0.2);
   EXPECT_LT(near(27.0, 25.0), 0.2);
-  EXPECT_LT(near(56.0, 7.0), 0.2);  // the first turn's straight, r beyond the pass end
-  EXPECT_NEAR((pts.back() - Eigen::Vector2d(52.0, 25.0)).norm(), 0.0, 1e-9);
-  // AUTO from 5 m into a pass to 6 m before its end; blade up in between, down 3 m before.
+  EXPECT_LT(near(42.0, 7.0), 0.2);  // the first turn's straight, r beyond the backed-up point
+  EXPECT_GT(near(50.0, 7.0), 3.0);  // not beyond the pile
+  EXPECT_NEAR((pts.back() - Eigen::Vector2d(46.0, 25.0)).norm(), 0.0, 1e-9);
+  // Legs between changes of direction: pass, back-up, turn and pass, back-up, turn and pass.
+  ASSERT_EQ(f.legs(), 5u);
+  EXPECT_FALSE(f.leg_reverse(0));
+  EXPECT_TRUE(f.leg_reverse(1));
+  EXPECT_FALSE(f.leg_reverse(2));
+  EXPECT_TRUE(f.leg_reverse(3));
+  // AUTO from 5 m into a pass to its stop; blade up in between, down 3 m before the engage.
   EXPECT_FALSE(f.work_at(4.9));
   EXPECT_TRUE(f.work_at(5.0));
   EXPECT_TRUE(f.work_at(43.9));
   EXPECT_FALSE(f.work_at(44.0));
-  const double s2 = r.length + turn;  // pass 2 begins
+  const double s2 = 44.0 + 8.0 + turn;  // pass 2 begins
+  EXPECT_NEAR(f.work_begin(1), s2 + 5.0, 0.01);  // the arcs as chords
+  EXPECT_NEAR(f.work_end(1), s2 + 30.0, 0.01);
   EXPECT_DOUBLE_EQ(f.beta_at(1.0), 0.05);
   EXPECT_DOUBLE_EQ(f.beta_at(45.0), 0.25);
   EXPECT_DOUBLE_EQ(f.beta_at(s2 + 1.0), 0.25);
   EXPECT_DOUBLE_EQ(f.beta_at(s2 + 2.5), 0.05);
   EXPECT_TRUE(f.work_at(s2 + 5.5));
+}
+
+// The pile a pass leaves lies ahead of its stop: from the blade's reach to a few metres beyond,
+// as wide as the blade. Over the back-up and the turn after it, no corner of the blade or the
+// tracks comes into that box (driving on over the heap, the lifted blade dug in behind it and
+// the machine stalled in full slip). Without the back-up the turn's blade sweeps it.
+double deepest_into_pile(const RouteSpec& r) {
+  const RouteFollower f(r, {0.0, 0.0}, 0.0, 0.05);
+  const auto& pts = f.points();
+  constexpr double kReach = 4.0;       // [m] blade edge ahead of the tracks' middle (dh13k 3.65)
+  constexpr double kHalfWidth = 1.9;   // [m] half the blade (3.2 m) and its spill windrow
+  constexpr double kPileLength = 3.0;  // [m]
+  const Eigen::Vector2d stop(r.length - r.work_end, 0.0);  // pass 1's stop, heading +x
+  std::size_t i = 0;
+  while (pts[i].x() < stop.x() - 1e-9) ++i;  // pass 1 up to its stop
+  double deepest = -1e9;                      // > 0: inside the pile's box
+  for (++i; i < pts.size() && pts[i].y() < r.spacing - 1e-6; ++i) {  // until on pass 2
+    Eigen::Vector2d h = (pts[i] - pts[i - 1]).normalized();
+    if (h.x() < 0.0 && std::abs(pts[i].y()) < 1e-9) h = -h;  // backing up: the nose ahead
+    const Eigen::Vector2d side(-h.y(), h.x());
+    for (double along : {kReach, -2.0}) {
+      for (double across : {-kHalfWidth, kHalfWidth}) {
+        const Eigen::Vector2d c = pts[i] + along * h + across * side - stop;
+        // The pile from 0.1 m ahead of the edge at the stop.
+        const double in = std::min({c.x() - kReach - 0.1, kReach + kPileLength - c.x(),
+                                    kHalfWidth - std::abs(c.y())});
+        deepest = std::max(deepest, in);
+      }
+    }
+  }
+  return deepest;
+}
+
+TEST(Route, TheTurnKeepsClearOfThePileItLeft) {
+  RouteSpec r = lawnmower();
+  r.passes = 2;
+  EXPECT_LT(deepest_into_pile(r), 0.0) << "back_up 8 m, turn radius 4 m";
+  r.back_up = r.turn_radius;  // the least validate() takes
+  EXPECT_LT(deepest_into_pile(r), 0.0);
+  r.turn_radius = 1.0;
+  r.back_up = 1.0;
+  EXPECT_LT(deepest_into_pile(r), 0.0);
+  r = lawnmower();
+  r.passes = 2;
+  r.back_up = 0.0;  // turning on from the stop
+  EXPECT_GT(deepest_into_pile(r), 0.5);
 }
 
 TEST(Route, BadRoutesAreRejectedNamingTheKey) {
@@ -96,6 +152,17 @@ TEST(Route, BadRoutesAreRejectedNamingTheKey) {
   }
   s.route = lawnmower();
   s.route.work_start = 45.0;  // + work_end 6 > length 50
+  EXPECT_THROW(validate(s), std::invalid_argument);
+  s.route = lawnmower();
+  s.route.back_up = 3.0;  // < turn radius 4 m: the turn reaches the pile
+  try {
+    validate(s);
+    FAIL() << "back_up below the turn radius accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("route.back_up"), std::string::npos) << e.what();
+  }
+  s.route = lawnmower();
+  s.route.work_start = 31.0;  // 31 + 6 + 6 + 8 > 50: no AUTO left in the passes after a turn
   EXPECT_THROW(validate(s), std::invalid_argument);
   s.route.passes = 0;  // no route: its other keys are not checked
   EXPECT_NO_THROW(validate(s));
@@ -145,7 +212,7 @@ TEST(WorksiteWindow, FollowsTheMachineOverARouteAndRemembersWhatChanged) {
     p.step(0.01);
     held_max = std::max(held_max, p.nodes_held_outside());
     const PlantState& s = p.state();
-    if (s.distance > 50 + 30 && s.distance < 50 + 20 + 40 && std::abs(s.yaw) > 3.0)
+    if (s.distance > 80.0 && s.distance < 95.0 && std::abs(s.yaw) > 3.0)
       off_line_max = std::max(off_line_max, std::abs(s.p_IV_I.y() - 12.0));
     // Back on pass 2 near the hole (the window reaches it again): the hole is as it was left.
     if (std::abs(s.yaw) > 3.0 && s.p_IV_I.x() < 12.0 && z_back_seen < -1e8)
@@ -155,8 +222,9 @@ TEST(WorksiteWindow, FollowsTheMachineOverARouteAndRemembersWhatChanged) {
   }
   const PlantState& s = p.state();
   EXPECT_LT(s.t, 900.0) << "the route's end finishes the run";
-  EXPECT_LT((p.route()->points().back() - Eigen::Vector2d(50.0, 24.0)).norm(), 1e-9);
-  EXPECT_LT((s.p_IV_I.head<2>() - Eigen::Vector2d(50.0, 24.0)).norm(), 1.0);
+  // The last pass stops work_end (6 m) short of its line's end at x = 50.
+  EXPECT_LT((p.route()->points().back() - Eigen::Vector2d(44.0, 24.0)).norm(), 1e-9);
+  EXPECT_LT((s.p_IV_I.head<2>() - Eigen::Vector2d(44.0, 24.0)).norm(), 1.0);
   EXPECT_GT(p.terrain_moves(), 5u);
   EXPECT_EQ(p.terrain().nx() * p.terrain().ny(), nodes);
   EXPECT_EQ(held_max, 1u) << "the hole, while outside the window";

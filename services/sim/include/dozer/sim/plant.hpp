@@ -197,6 +197,10 @@ class Plant {
   void interact_soil();
   void update_hst(double dt);
   void run_return_phases();
+  bool standing() const;  // tracks and ground speed at rest
+  // The operator's hand on the lift lever toward beta_target [rad] (P, at least the valve's
+  // overlap); false once there (the valve then neutral).
+  bool operator_lever(double beta_target);
   void release_pile();
   void grow_changed(NodeIndex lo, NodeIndex hi);
   // plant_worksite.cpp: the window that follows the machine, and the route's operator.
@@ -233,6 +237,7 @@ class Plant {
   std::unique_ptr<RouteFollower> route_;
   bool engage_route_ = false;  // the route's work section
   bool route_done_ = false;
+  bool route_pile_left_ = false;  // at a pass's end: the pile is down, the blade lifting
 };
 
 }  // namespace dozer::sim

@@ -25,15 +25,24 @@ class RouteFollower {
 
   struct Command {
     double track_speed_difference = 0.0;  // v_R − v_L [m/s]
+    bool reverse = false;                 // this leg is driven backwards
     bool engage = false;                  // AUTO requested (work section of a pass)
     double beta_target = 0.0;             // [rad] where the operator holds the blade when not
                                           // engaged
+    // The leg is over and the next one drives the other way: stand still, and once standing
+    // (after leaving the pile and lifting the blade where leave_pile says so) call next_leg().
+    bool hold = false;
+    bool leave_pile = false;              // the held leg is a pass: its pile stays here
     bool done = false;                    // the route's end is reached
   };
   // Operator at the track contact centre p_I [m] with heading yaw [rad], driving at `speed`
-  // [m/s] on tracks `gauge` [m] apart. Advances the progress (never backwards, searched over the
-  // next few metres of the route).
-  Command update(const Eigen::Vector2d& p_I, double yaw, double speed, double gauge);
+  // forwards and `reverse_speed` backwards (both > 0) [m/s] on tracks `gauge` [m] apart.
+  // Advances the progress along the current leg (never backwards, searched over the next few
+  // metres of that leg only, so a leg driven back over the one before is never mistaken for it).
+  Command update(const Eigen::Vector2d& p_I, double yaw, double speed, double reverse_speed,
+                 double gauge);
+  // After a hold: go on with the next leg (the last one's: the route is done).
+  void next_leg();
 
   double length() const { return s_.back(); }  // [m] along the route
   double progress() const { return s_[index_]; }  // [m] along the route so far
@@ -42,19 +51,38 @@ class RouteFollower {
   bool work_at(double s) const;
   // Blade target at route distance s [m] outside the work sections [rad].
   double beta_at(double s) const;
+  // Route distance [m] where pass k's work section begins and ends (its stop at the pile).
+  double work_begin(int k) const { return work_[static_cast<std::size_t>(k)].begin; }
+  double work_end(int k) const { return work_[static_cast<std::size_t>(k)].end; }
+  // Legs between changes of direction: a pass (with the turn before it, forwards) and the
+  // back-up after it.
+  std::size_t legs() const { return legs_.size(); }
+  bool leg_reverse(std::size_t i) const { return legs_[i].reverse; }
 
  private:
+  struct Leg {
+    std::size_t first = 0, last = 0;  // indices into points_
+    bool reverse = false;
+    bool pass = false;                // ends at a pass's work end (pile left, blade lifted)
+  };
+  struct Work {
+    double begin = 0.0, end = 0.0;    // [m] route distance
+  };
   void add_straight(const Eigen::Vector2d& a, const Eigen::Vector2d& b);
   void add_arc(const Eigen::Vector2d& centre, double radius, double polar0, double turn);
   void push(const Eigen::Vector2d& p);
+  void close_leg(bool reverse, bool pass);
 
   RouteSpec spec_;
   double step_;
   double initial_beta_;
   std::vector<Eigen::Vector2d> points_;
   std::vector<double> s_;            // [m] route distance of each point
-  std::vector<double> pass_start_;   // [m] route distance where each pass's straight begins
+  std::vector<Work> work_;           // per pass
+  std::vector<Leg> legs_;
+  std::size_t leg_ = 0;              // the current leg
   std::size_t index_ = 0;
+  bool done_ = false;
 };
 
 }  // namespace dozer::sim

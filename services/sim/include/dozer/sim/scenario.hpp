@@ -168,7 +168,8 @@ struct RouteSpec {
   double spacing = 10.0;          // [m] between pass lines, >= 2·turn_radius
   double turn_radius = 5.0;       // [m]
   double work_start = 5.0;        // [m] into a pass
-  double work_end = 5.0;          // [m] before a pass ends
+  double work_end = 5.0;          // [m] before a pass ends: stop, leave the pile, lift
+  double back_up = 8.0;           // [m] backed up from the pile before the turn (>= turn_radius)
   double lower_distance = 4.0;    // [m] before work_start
   double raise_beta = 0.2;        // [rad] lift joint angle in the turns
   double lookahead = 4.0;         // [m] of the operator's steering
