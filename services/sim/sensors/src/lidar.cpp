@@ -94,12 +94,35 @@ std::optional<RayHit> intersect_object(const SceneObject& obj, double z_base, co
   return best;
 }
 
+// jittered() (lidar.hpp), inlined into the beam loop.
+// d = (c·cos a, c·sin a, sin e), c = cos e: ∂d/∂a = (−d_y, d_x, 0), ∂d/∂e = (−s·cos a, −s·sin a, c)
+// with s = sin e = d_z and (cos a, sin a) = (d_x, d_y)/c; the two are orthogonal to d and to each
+// other, so the stepped vector has squared norm 1 + ε, ε = (c·da)² + de², and 1 − ε/2 normalizes
+// it to within 3ε²/8 (10⁻⁹ for steps of 5 mrad, 10⁻¹³ at σ_angle) without a square root. At the
+// poles (c = 0) the azimuth does not move the beam and the elevation step is taken along +x.
+inline Eigen::Vector3d jitter(const Eigen::Vector3d& d_s, double da, double de) {
+  const double c2 = d_s.x() * d_s.x() + d_s.y() * d_s.y();
+  const double c = std::sqrt(c2);
+  Eigen::Vector3d e_el(-d_s.z(), 0.0, 0.0);
+  if (c > 1e-12) {
+    const double k = -d_s.z() / c;
+    e_el = Eigen::Vector3d(k * d_s.x(), k * d_s.y(), c);
+  }
+  const double eps = c2 * da * da + de * de;
+  return (1.0 - 0.5 * eps) * (d_s + da * Eigen::Vector3d(-d_s.y(), d_s.x(), 0.0) + de * e_el);
+}
+
 }  // namespace
+
+Eigen::Vector3d jittered(const Eigen::Vector3d& d_s, double d_azimuth, double d_elevation) {
+  return jitter(d_s, d_azimuth, d_elevation);
+}
 
 Lidar::Lidar(const LidarParams& params, const MachineParams& machine, Rng rng)
     : params_(params),
       machine_(machine),
       rng_(std::move(rng)),
+      noise_key_(rng_()),
       X_VS_(machine.mounts.lidar.X_VS()),
       clock_(1.0 / params.pattern.frame_period) {
   if (!(params.range_min >= 0.0) || !(params.range_max > params.range_min)) {
@@ -167,16 +190,21 @@ void Lidar::begin_frame(double t0, const PlantState* state) {
   }
 }
 
-LidarPoint Lidar::cast(const Beam& beam, bool dust, const StepGeometry& g, const Terrain& terrain, double t) {
+LidarPoint Lidar::cast(std::size_t i, bool dust, const StepGeometry& g, const Terrain& terrain,
+                       double t) const {
+  const Beam& beam = (*beams_)[i];
   const Eigen::Isometry3d& X_IS = g.X_IS;
   const MachineSilhouette& sil = g.sil;
   const Eigen::Isometry3d& X_IB = g.X_IB;
   LidarPoint pt;
   pt.t = static_cast<float>(beam.t);
-  const double az = beam.azimuth + params_.sigma_angle * std_normal(rng_);
-  const double el = beam.elevation + params_.sigma_angle * std_normal(rng_);
+  // The beam's own draws: counter (frame · beams + beam) · kDraws + draw (lidar.hpp).
+  const std::uint64_t c0 =
+      (static_cast<std::uint64_t>(frame_.index) * beams_->size() + i) * kDrawsPerBeam;
+  const double da = params_.sigma_angle * counter_normal(noise_key_, c0);
+  const double de = params_.sigma_angle * counter_normal(noise_key_, c0 + 1);
   const Eigen::Vector3d o = X_IS.translation();
-  const Eigen::Vector3d d = X_IS.linear() * beam_direction(az, el);
+  const Eigen::Vector3d d = X_IS.linear() * jitter(beam.d_s, da, de);
 
   double best = params_.range_max;
   Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
@@ -221,8 +249,7 @@ LidarPoint Lidar::cast(const Beam& beam, bool dust, const StepGeometry& g, const
       const double t0 = std::max(iv->t0, params_.range_min);
       const double t1 = std::min(iv->t1, best);
       if (t1 > t0) {
-        std::uniform_real_distribution<double> u(t0, t1);
-        best = u(rng_);
+        best = t0 + (t1 - t0) * counter_uniform(noise_key_, c0 + 3);
         n = -d;
         label = LidarLabel::kDust;
         reflectivity = params_.reflectivity_dust;
@@ -233,7 +260,8 @@ LidarPoint Lidar::cast(const Beam& beam, bool dust, const StepGeometry& g, const
     pt.p_s = Eigen::Vector3f::Constant(kNaN);
     return pt;
   }
-  const double range = best + params_.range_bias + params_.sigma_range * std_normal(rng_);
+  const double range =
+      best + params_.range_bias + params_.sigma_range * counter_normal(noise_key_, c0 + 2);
   pt.p_s = (range * beam.d_s).cast<float>();
   const double falloff = std::min(1.0, std::pow(params_.intensity_range_ref / best, 2));
   pt.intensity = static_cast<float>(reflectivity * std::max(std::abs(n.dot(d)), 0.05) * falloff);
@@ -266,7 +294,7 @@ void Lidar::cast_until(double t, const PlantState* state, const Terrain* terrain
   for (const Capsule& c : g.sil.arms) g.balls[k++] = ball_of(c);
   while (next_beam_ < beams.size() && beams[next_beam_].t <= rel) {
     LidarPoint& p = frame_.points[next_beam_];
-    p = this->cast(beams[next_beam_], dust_[next_beam_] != 0, g, *terrain, state->t);
+    p = this->cast(next_beam_, dust_[next_beam_] != 0, g, *terrain, state->t);
     if (p.label != LidarLabel::kNone) {
       ++frame_.returns;
     }

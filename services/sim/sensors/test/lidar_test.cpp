@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <map>
+#include <random>
 
 #include "dozer/sim/sensors/raycast.hpp"
 #include "test_state.hpp"
@@ -368,6 +369,59 @@ TEST(Lidar, SeesACylinderFromTheSide) {
     }
   }
   EXPECT_GE(hits, 5);
+}
+
+// Counter-based beam noise: a frame cast in 1 ms steps at a frozen pose (the plant's stepping)
+// equals the same frame cast in one go, bit for bit, and the next frame's noise differs.
+TEST(Lidar, BeamNoiseDependsOnSeedFrameAndBeamNotOnHowTheFrameIsCast) {
+  const Terrain terrain = flat_terrain();
+  LidarParams p;
+  p.dust.rate_hz = 0.0;  // the dust beams come from the frame-start draw: same here, but off
+  Lidar once(p, MachineParams{}, make_rng(9, 7));
+  Lidar stepped(p, MachineParams{}, make_rng(9, 7));
+  LidarFrame f_once, f_stepped, f_next;
+  once.generate_frame(test::parked(), terrain, 0.0, f_once);
+  once.generate_frame(test::parked(), terrain, 0.05, f_next);
+  bool delivered = false;
+  for (int k = 0; k <= 50 && !delivered; ++k) {
+    PlantState s = test::parked();
+    s.t = k * 1e-3;
+    delivered = stepped.step(s, terrain, f_stepped);
+  }
+  ASSERT_TRUE(delivered);
+  ASSERT_EQ(f_once.points.size(), f_stepped.points.size());
+  int returns = 0, moved = 0;
+  for (std::size_t i = 0; i < f_once.points.size(); ++i) {
+    ASSERT_EQ(f_once.points[i].label, f_stepped.points[i].label) << "beam " << i;
+    if (f_once.points[i].label == LidarLabel::kNone) continue;
+    ++returns;
+    ASSERT_EQ(f_once.points[i].p_s, f_stepped.points[i].p_s) << "beam " << i;
+    const LidarPoint& next = f_next.points[i];
+    if (next.label != LidarLabel::kNone && next.p_s != f_once.points[i].p_s) ++moved;
+  }
+  EXPECT_GT(returns, 1000);
+  EXPECT_GT(moved, returns * 9 / 10);  // a new frame, new noise
+}
+
+// The small-angle jitter against the exact direction beam_direction(a + da, e + de): within
+// 1.5·(da² + de²) rad for steps up to 5 mrad, over the whole field (including ±85° elevation).
+TEST(Lidar, JitteredDirectionMatchesTheExactOneToSecondOrder) {
+  Rng rng = make_rng(10, 1);
+  std::uniform_real_distribution<double> az(-3.1, 3.1), el(-1.48, 1.48), step(-0.005, 0.005);
+  double worst = 0.0;
+  for (int k = 0; k < 10000; ++k) {
+    const double a = az(rng), e = el(rng), da = step(rng), de = step(rng);
+    const Eigen::Vector3d got = jittered(beam_direction(a, e), da, de);
+    const Eigen::Vector3d want = beam_direction(a + da, e + de);
+    ASSERT_NEAR(got.norm(), 1.0, 1e-9);  // 3ε²/8, ε = (c·da)² + de² <= 5·10⁻⁵
+    const double angle = std::asin(std::min(1.0, got.cross(want).norm()));
+    worst = std::max(worst, angle / (da * da + de * de));
+  }
+  EXPECT_LT(worst, 1.5);
+  // The lidar's own scale: 5σ of 0.5 mrad on both axes is off by < 2·10⁻⁶ rad (0.07 mm at 35 m,
+  // against σ_range = 15 mm).
+  const Eigen::Vector3d d = jittered(beam_direction(0.3, -0.2), 0.0025, 0.0025);
+  EXPECT_LT(d.cross(beam_direction(0.3025, -0.1975)).norm(), 2e-6);
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -121,6 +122,92 @@ TEST(StdNormal, SameNumbersAndDrawsAsAFreshStdNormalDistribution) {
         << "draw " << k;
   }
   EXPECT_TRUE(a == b);  // the engines consumed the same draws
+}
+
+// The lidar's per-beam generator (counter_normal), 10⁶ draws of one key, counters 0 … 10⁶ − 1.
+// Standard errors for N = 10⁶: mean 0.001, variance √2·10⁻³ = 0.0014, P(|x| > 2) = 0.0455 ±
+// 0.0002, P(|x| > 3) = 0.0027 ± 0.00005; one-sided P(x > 4) = 3.17·10⁻⁵ (31.7 ± 5.6 draws).
+TEST(CounterNormal, MeanVarianceAndTailsOfAStandardNormal) {
+  constexpr int kN = 1000000;
+  const std::uint64_t key = counter_bits(2026, 17);
+  double s1 = 0.0, s2 = 0.0, s3 = 0.0, s4 = 0.0;
+  int beyond2 = 0, beyond3 = 0, above4 = 0, below4 = 0;
+  for (int k = 0; k < kN; ++k) {
+    const double x = counter_normal(key, static_cast<std::uint64_t>(k));
+    ASSERT_TRUE(std::isfinite(x)) << "counter " << k;
+    s1 += x;
+    s2 += x * x;
+    s3 += x * x * x;
+    s4 += x * x * x * x;
+    beyond2 += std::abs(x) > 2.0;
+    beyond3 += std::abs(x) > 3.0;
+    above4 += x > 4.0;
+    below4 += x < -4.0;
+  }
+  const double n = kN;
+  EXPECT_NEAR(s1 / n, 0.0, 0.004);
+  EXPECT_NEAR(s2 / n, 1.0, 0.006);
+  EXPECT_NEAR(s3 / n, 0.0, 0.015);  // skewness, standard error √15/√N = 0.004
+  EXPECT_NEAR(s4 / n, 3.0, 0.04);   // kurtosis, standard error √96/√N = 0.01
+  EXPECT_NEAR(beyond2 / n, 0.0455003, 0.0008);
+  EXPECT_NEAR(beyond3 / n, 0.0026998, 0.0002);
+  // The ziggurat's tail beyond r = 3.654 on both sides.
+  EXPECT_GE(above4, 10);
+  EXPECT_LE(above4, 60);
+  EXPECT_GE(below4, 10);
+  EXPECT_LE(below4, 60);
+}
+
+// Kolmogorov–Smirnov against Φ on 2·10⁵ draws: the 1 % critical value is 1.63/√N = 0.0036.
+TEST(CounterNormal, DistributionFunctionIsPhi) {
+  constexpr int kN = 200000;
+  std::vector<double> xs(kN);
+  for (int k = 0; k < kN; ++k) xs[k] = counter_normal(99, static_cast<std::uint64_t>(k));
+  std::sort(xs.begin(), xs.end());
+  double d = 0.0;
+  for (int k = 0; k < kN; ++k) {
+    const double phi = 0.5 * std::erfc(-xs[k] / std::sqrt(2.0));
+    const double below = k / static_cast<double>(kN), above = (k + 1) / static_cast<double>(kN);
+    d = std::max({d, std::abs(phi - below), std::abs(phi - above)});
+  }
+  EXPECT_LT(d, 0.0036);
+}
+
+// A value depends on (key, counter) alone; neighbouring counters and keys are uncorrelated
+// (standard error of a correlation over 10⁵ pairs: 0.003).
+TEST(CounterNormal, PureFunctionOfKeyAndCounterWithUncorrelatedNeighbours) {
+  EXPECT_EQ(std::bit_cast<std::uint64_t>(counter_normal(5, 1234)),
+            std::bit_cast<std::uint64_t>(counter_normal(5, 1234)));
+  EXPECT_NE(counter_normal(5, 1234), counter_normal(5, 1235));
+  EXPECT_NE(counter_normal(5, 1234), counter_normal(6, 1234));
+  constexpr int kN = 100000;
+  double lag = 0.0, keys = 0.0;
+  for (int k = 0; k < kN; ++k) {
+    const auto c = static_cast<std::uint64_t>(k);
+    lag += counter_normal(5, c) * counter_normal(5, c + 1);
+    keys += counter_normal(5, c) * counter_normal(6, c);
+  }
+  EXPECT_NEAR(lag / kN, 0.0, 0.015);
+  EXPECT_NEAR(keys / kN, 0.0, 0.015);
+}
+
+// Uniform on [0, 1): mean 1/2, variance 1/12 (standard errors 0.0003, 0.0002 for N = 10⁶).
+TEST(CounterUniform, MeanAndVarianceOfTheUnitInterval) {
+  constexpr int kN = 1000000;
+  double s1 = 0.0, s2 = 0.0, lo = 1.0, hi = 0.0;
+  for (int k = 0; k < kN; ++k) {
+    const double u = counter_uniform(3, static_cast<std::uint64_t>(k));
+    s1 += u;
+    s2 += u * u;
+    lo = std::min(lo, u);
+    hi = std::max(hi, u);
+  }
+  EXPECT_NEAR(s1 / kN, 0.5, 0.0015);
+  EXPECT_NEAR(s2 / kN - 0.25, 1.0 / 12.0, 0.001);
+  EXPECT_GE(lo, 0.0);
+  EXPECT_LT(hi, 1.0);
+  EXPECT_LT(lo, 1e-4);
+  EXPECT_GT(hi, 1.0 - 1e-4);
 }
 
 }  // namespace dozer::sim::sensors

@@ -14,6 +14,12 @@
 // nominal beam direction, in frame s. Dust: per frame a Poisson number of returns with mean
 // dust_rate_hz · frame_period, on beams (chosen uniformly among those that cross the dust box at
 // the frame start) at a uniform point of the beam's free path inside the box.
+//
+// Random numbers: the per-frame dust draw takes the lidar's stream (the Rng given); every
+// per-beam draw (the two angle jitters, the range noise, the dust point) is counter-based
+// (noise.hpp counter_normal / counter_uniform), keyed by the stream's first value and the counter
+// (frame index · beams per frame + beam) · kDrawsPerBeam + draw, so a beam's noise depends on
+// (seed, frame, beam) only, not on the order or the thread in which the beams are cast.
 // Intensity [0, 1] (arbitrary units): reflectivity · |cos incidence| · min(1, (r_ref/r)²).
 #pragma once
 
@@ -74,6 +80,13 @@ struct LidarParams {
   std::vector<Outage> outages;   // frames starting inside are not delivered
 };
 
+// The direction d(azimuth + d_azimuth, elevation + d_elevation) of a beam jittered by small
+// angles [rad] from its unit direction d_s (frame s), to first order and normalized: d_s plus
+// the two tangent steps, over its norm, with no trigonometric call. Its angle from the exact
+// direction is O(d_azimuth² + d_elevation²): ≈ 1.4·10⁻⁶ rad at 5σ of sigma_angle = 0.5 mrad on
+// both axes, 0.05 mm at 35 m (σ_range is 15 mm).
+Eigen::Vector3d jittered(const Eigen::Vector3d& d_s, double d_azimuth, double d_elevation);
+
 namespace detail {
 // A ball that holds a shape, to skip the exact intersection of beams that miss it (lidar.cpp).
 struct CullBall {
@@ -119,12 +132,15 @@ class Lidar {
   bool advance(double t, const PlantState* state, const Terrain* terrain, LidarFrame* out);
   void begin_frame(double t0, const PlantState* state);
   void cast_until(double t, const PlantState* state, const Terrain* terrain);
-  LidarPoint cast(const Beam& beam, bool dust, const StepGeometry& g, const Terrain& terrain, double t);
+  static constexpr std::uint64_t kDrawsPerBeam = 4;  // azimuth, elevation, range, dust point
+  LidarPoint cast(std::size_t i, bool dust, const StepGeometry& g, const Terrain& terrain,
+                  double t) const;
   Eigen::Isometry3d dust_box(const PlantState& state, Eigen::Vector3d* half_extent) const;
 
   LidarParams params_;
   MachineParams machine_;
-  Rng rng_;
+  Rng rng_;                   // per frame: the dust draw
+  std::uint64_t noise_key_;  // per beam: key of the counter-based draws
   Eigen::Isometry3d X_VS_;
   RateClock clock_;
   std::vector<std::vector<Beam>> patterns_;  // one per interlace phase

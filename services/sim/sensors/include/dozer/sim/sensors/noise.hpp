@@ -19,6 +19,20 @@ Rng make_rng(std::uint64_t scenario_seed, std::uint64_t stream_id);
 // Standard normal sample N(0, 1).
 double std_normal(Rng& rng);
 
+// Counter-based random numbers: each value is a pure function of (key, counter), with no state
+// carried from one draw to the next, so a sensor can give every sample its own counter (the
+// lidar: frame, beam and draw) and cast its samples in any order or on any thread with the same
+// result. counter_bits is SplitMix64's output function applied to key + (counter + 1)·γ
+// (γ = 2^64/φ, the golden-ratio increment), i.e. the counter-th output of the SplitMix64 stream
+// started at key: 64 uniform bits, distinct counters giving independent-looking values.
+std::uint64_t counter_bits(std::uint64_t key, std::uint64_t counter);
+// Uniform on [0, 1) with 53 random bits, from counter_bits.
+double counter_uniform(std::uint64_t key, std::uint64_t counter);
+// Standard normal N(0, 1) from (key, counter): Marsaglia & Tsang's ziggurat (256 layers), fed by
+// the SplitMix64 stream started at counter_bits(key, counter) (one 64-bit value in ≈ 99 % of the
+// calls; the rejections and the tail beyond r = 3.654 draw more from the same stream).
+double counter_normal(std::uint64_t key, std::uint64_t counter);
+
 // Scalar measurement error e = b + n: constant bias b plus a random walk on it, plus white noise
 // n ~ N(0, sigma²) per sample. Units are those of the measured quantity [u].
 struct ScalarNoiseParams {
