@@ -56,7 +56,7 @@ dozer_add_library(NAME mapping_service
   SOURCES app/src/service_config.cpp app/src/pipeline.cpp app/src/service.cpp app/src/design_publisher.cpp
   DEPS dozer::mapping_core dozer::mapping_survey dozer::mapping_config dozer::mapping_cloud_msg dozer::mapping_pcl
        dozer::mapping_store dozer::maptile_msg dozer::spline_msg dozer::service dozer::dds
-       dozer::machine_config dozer::geometry dozer::rt dozer::design_io dozer::design_msg Threads::Threads)
+       dozer::machine_config dozer::geometry dozer::rt dozer::design dozer::design_io dozer::design_msg Threads::Threads)
 target_include_directories(dozer_mapping_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app/include)
 
 dozer_add_executable(NAME dozer-mapping SOURCES main.cpp DEPS dozer::mapping_service

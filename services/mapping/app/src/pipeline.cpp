@@ -184,6 +184,39 @@ FrameResult MappingPipeline::integrate(CloudBuffer& cloud) {
   return integrate_view(cloud.view(), cloud.stamp);
 }
 
+bool MappingPipeline::cut_fill_tile(const dozer_msgs::msg::MapTile& tile, const design::DesignGrid& design,
+                                    const maptile::EncodeOptions& options,
+                                    dozer_msgs::msg::MapTile& out) const {
+  const TileKey key{tile.tile_ix(), tile.tile_iy()};
+  const Tile* t = map_.find_tile(key);
+  if (t == nullptr || design.empty()) return false;
+  const double res = map_.resolution();
+  const Position origin = tile_origin(key, res);
+  maptile::TileLayers layers;
+  layers.resize(kTileCells, kTileCells);
+  std::size_t inside = 0;
+  for (std::size_t i = 0; i < kCellsPerTile; ++i) {
+    const Cell& c = t->cells[i];
+    if (!c.observed()) continue;
+    // Row-major, iy rows of ix (offset_in_tile).
+    const double x = origin.x() + (static_cast<double>(i % kTileCells) + 0.5) * res;
+    const double y = origin.y() + (static_cast<double>(i / kTileCells) + 0.5) * res;
+    const design::DesignSample d = design.at(x, y);
+    if (!d.valid) continue;
+    layers.z[i] = static_cast<float>(static_cast<double>(c.z) - d.z);
+    layers.variance[i] = c.variance;
+    layers.age[i] = std::max(0.0F, t->newest_t - c.t);
+    ++inside;
+  }
+  if (inside == 0) return false;
+  const maptile::TilePlacement where{key.tx, key.ty, origin.x(), origin.y(), static_cast<float>(res)};
+  if (!maptile::to_msg(layers, where, out, options)) return false;
+  out.stamp(tile.stamp());
+  out.map_epoch(tile.map_epoch());
+  out.revision(tile.revision());
+  return true;
+}
+
 std::size_t MappingPipeline::take_tiles(std::vector<dozer_msgs::msg::MapTile>& out,
                                         const maptile::EncodeOptions& options) {
   // Clears the dirty flags; every dirty tile's revision was bumped, so the revision test below

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -16,6 +17,7 @@
 #include <thread>
 
 #include "dozer/dds/endpoint.hpp"
+#include "dozer/config/config.hpp"
 #include "dozer/mapping/design_publisher.hpp"
 #include "dozer/dds/time.hpp"
 #include "dozer/log/rate_limit.hpp"
@@ -86,6 +88,10 @@ struct MappingService::Impl {
   dds::Writer<dozer_msgs::msg::NominalPathPubSubType> path_writer;
   TilePublisher tile_publisher;
   std::unique_ptr<DesignPublisher> design;  // design.file set: the design surface (docs/design.md)
+  // With a design: the design rasterised at the map's resolution and the writer of the cut/fill
+  // tiles (rt/dozer/map/cutfill, docs/design.md "Cut/fill").
+  design::DesignGrid design_grid;
+  std::unique_ptr<TilePublisher::Writer> cut_fill_writer;
   eprosima::fastdds::dds::GuardCondition report;
 
   std::mutex mutex;  // guards everything below up to `snapshot`
@@ -107,6 +113,26 @@ struct MappingService::Impl {
   std::atomic<std::uint64_t> worker_progress{0};  // worker loop turns (the watchdog's evidence)
   std::thread worker;
 
+  // The design grid for the cut/fill layer: the map's resolution, coarser only when the design
+  // would need more than GridParams::max_nodes nodes (a design of more than ~400 m × 400 m).
+  void build_cut_fill(service::Context<ServiceConfig>& ctx) {
+    design::GridParams gp;
+    gp.resolution = cfg.mapping.grid.resolution;
+    const design::Bounds b = design::bounds(design->tin());
+    const double area = std::max(0.0, b.x_max - b.x_min + 2.0 * gp.resolution) *
+                        std::max(0.0, b.y_max - b.y_min + 2.0 * gp.resolution);
+    gp.resolution = std::max(gp.resolution, std::sqrt(area / (0.9 * static_cast<double>(gp.max_nodes))));
+    try {
+      design_grid.build(design->tin(), gp, design->design_id());
+    } catch (const std::invalid_argument& e) {
+      throw config::Error(ctx.config_path, 0, 0, "design.file", "design.file = " + cfg.design.file + ": " + e.what());
+    }
+    cut_fill_writer = std::make_unique<TilePublisher::Writer>(ctx.participant, "rt/dozer/map/cutfill", "map_tiles");
+    tile_publisher.set_cut_fill(cut_fill_writer.get(), &design_grid);
+    spdlog::info("design: cut/fill tiles on rt/dozer/map/cutfill (design grid {:.2f} m, {} nodes inside)",
+                 design_grid.resolution(), design_grid.nodes_inside());
+  }
+
   Impl(service::Context<ServiceConfig>& ctx, std::unique_ptr<FileTileStore> s)
       : cfg(ctx.config),
         health(ctx.health),
@@ -119,7 +145,10 @@ struct MappingService::Impl {
         tile_publisher(tile_writer),
         supervisor(ctx.supervisor) {
     pipeline.set_lidar_frame(cfg.intake.frame_id);
-    if (!cfg.design.file.empty()) design = std::make_unique<DesignPublisher>(ctx.participant, cfg.design, ctx.config_path);
+    if (!cfg.design.file.empty()) {
+      design = std::make_unique<DesignPublisher>(ctx.participant, cfg.design, ctx.config_path);
+      build_cut_fill(ctx);
+    }
     if (const char* f = std::getenv("DOZER_FAULT_INJECT"); f != nullptr && *f != '\0') {
       const std::string v = f;
       const std::string key = "mapping_worker_throw_after_frames=";
@@ -210,6 +239,8 @@ struct MappingService::Impl {
     health.set_counter("tiles_unregister_failed", static_cast<std::int64_t>(s.tiles.unregister_failed));
     health.set_counter("paths_sent", static_cast<std::int64_t>(s.pipeline.paths));
     if (design) {
+      health.set_counter("cut_fill_sent", static_cast<std::int64_t>(s.tiles.cut_fill_written));
+      health.set_counter("cut_fill_failed", static_cast<std::int64_t>(s.tiles.cut_fill_failed));
       health.set_counter("designs_sent", static_cast<std::int64_t>(design->published()));
       health.set_counter("designs_write_failed", static_cast<std::int64_t>(design->write_failed()));
     }
@@ -468,12 +499,26 @@ struct MappingService::Impl {
   }
 };
 
-TilePublisher::TilePublisher(Writer& writer) : writer_(writer) {
-  eprosima::fastdds::dds::DataWriterQos qos = writer_.get().get_qos();
+namespace {
+
+void keep_unregistered_instances(TilePublisher::Writer& w, const char* topic) {
+  eprosima::fastdds::dds::DataWriterQos qos = w.get().get_qos();
   qos.writer_data_lifecycle().autodispose_unregistered_instances = false;
-  if (writer_.get().set_qos(qos) != ReturnCode_t::RETCODE_OK) {
-    throw std::runtime_error("rt/dozer/map/tiles: the writer refused autodispose_unregistered_instances = false");
+  if (w.get().set_qos(qos) != ReturnCode_t::RETCODE_OK) {
+    throw std::runtime_error(std::string(topic) + ": the writer refused autodispose_unregistered_instances = false");
   }
+}
+
+}  // namespace
+
+TilePublisher::TilePublisher(Writer& writer) : writer_(writer) {
+  keep_unregistered_instances(writer_, "rt/dozer/map/tiles");
+}
+
+void TilePublisher::set_cut_fill(Writer* cut_fill, const design::DesignGrid* design) {
+  if (cut_fill != nullptr && design != nullptr) keep_unregistered_instances(*cut_fill, "rt/dozer/map/cutfill");
+  cut_fill_ = design != nullptr ? cut_fill : nullptr;
+  design_ = cut_fill != nullptr ? design : nullptr;
 }
 
 std::size_t TilePublisher::publish(MappingPipeline& pipeline, const maptile::EncodeOptions& options) {
@@ -485,6 +530,11 @@ std::size_t TilePublisher::publish(MappingPipeline& pipeline, const maptile::Enc
     key_only_.tile_ix(key.tx);
     key_only_.tile_iy(key.ty);
     // PRECONDITION_NOT_MET: the writer holds no such instance (it never took the tile).
+    // The cut/fill twin's instance goes with it (PRECONDITION_NOT_MET: it never had one, the
+    // tile lay outside the design); not retried, a refusal leaves one stale instance at most.
+    if (cut_fill_ != nullptr) {
+      (void)cut_fill_->get().unregister_instance(&key_only_, eprosima::fastdds::dds::HANDLE_NIL);
+    }
     const ReturnCode_t rc = writer_.get().unregister_instance(&key_only_, eprosima::fastdds::dds::HANDLE_NIL);
     if (rc == ReturnCode_t::RETCODE_OK) {
       ++counts_.unregistered;
@@ -503,6 +553,13 @@ std::size_t TilePublisher::publish(MappingPipeline& pipeline, const maptile::Enc
     } else {
       ++counts_.write_failed;
       pipeline.publish_failed(TileKey{t.tile_ix(), t.tile_iy()});
+    }
+    if (cut_fill_ != nullptr && pipeline.cut_fill_tile(t, *design_, options, cut_fill_msg_)) {
+      if (cut_fill_->write(cut_fill_msg_)) {
+        ++counts_.cut_fill_written;
+      } else {
+        ++counts_.cut_fill_failed;
+      }
     }
   }
   counts_.written += n;

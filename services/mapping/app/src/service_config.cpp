@@ -31,6 +31,10 @@ void read(const config::Node& n, AsBuiltParams& c) {
   n.get("blade_override", c.blade_override, config::Range{0.0, 1.0});
   n.get("dust_height", c.dust_height, config::Range{0.01, 5.0});
   n.get("dust_max_count", c.dust_max_count, config::Range{0, 1000});
+  n.get("heap", c.heap);
+  n.get("heap_reach", c.heap_reach, config::Range{0.0, 10.0});
+  n.get("heap_side", c.heap_side, config::Range{0.0, 5.0});
+  n.get("heap_blade_down", c.heap_blade_down, config::Range{0.01, 2.0});
 }
 
 void read(const config::Node& n, VolumeParams& c) {

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "dozer/design/grid.hpp"
 #include "dozer/mapping/cloud_msg.hpp"
 #include "dozer/mapping/elevation_map.hpp"
 #include "dozer/mapping/file_store.hpp"
@@ -113,6 +114,14 @@ class MappingPipeline {
   // last message was not delivered (publish_failed). Returns how many. Each key enters the
   // published set with its revision.
   std::size_t take_tiles(std::vector<dozer_msgs::msg::MapTile>& out, const maptile::EncodeOptions& options = {});
+  // The cut/fill twin of a resident tile (rt/dozer/map/cutfill, docs/design.md "Cut/fill"):
+  // the same key, placement, stamp and revision as `tile` (a message take_tiles just handed
+  // out), with z = map − design [m] at each cell centre (> 0 above grade: to cut; < 0 below it:
+  // to fill), the map cell's variance [m²] and age [s]; a cell not observed or outside the design
+  // is empty. False when the tile is not resident, no cell lies inside the design, or the
+  // encoder refused it.
+  bool cut_fill_tile(const dozer_msgs::msg::MapTile& tile, const design::DesignGrid& design,
+                     const maptile::EncodeOptions& options, dozer_msgs::msg::MapTile& out) const;
   // Keys of the published set that are no longer resident (evicted to the store since),
   // appended to `out` in key order; they leave the set. The service unregisters their DDS
   // instances, so the writer's instances stay bounded by the resident tiles; when such a tile
@@ -149,6 +158,9 @@ class MappingPipeline {
   const ElevationMap& map() const { return map_; }
   ElevationMap& map() { return map_; }
   const ObstacleMap& obstacles() const { return obstacles_; }
+  // The obstacle layer's points of the last frame integrated (frame I; within obstacle.max_range;
+  // above_ground: left out of the map). The as-built survey takes the blade's heap from them.
+  const std::vector<ObstaclePoint>& frame_obstacle_points() const { return obstacle_points_; }
   const PipelineCounters& counters() const { return counters_; }
   PipelineCounters& counters() { return counters_; }
   const MappingParams& params() const { return p_; }

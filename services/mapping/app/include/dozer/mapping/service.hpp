@@ -34,6 +34,9 @@ struct TilePublishCounts {
   std::uint64_t write_failed = 0;       // samples the writer refused (offered again next cycle)
   std::uint64_t unregistered = 0;       // instances of evicted tiles unregistered
   std::uint64_t unregister_failed = 0;  // unregister_instance refused (retried next cycle)
+  std::uint64_t cut_fill_written = 0;   // cut/fill tiles the cut/fill writer took
+  std::uint64_t cut_fill_failed = 0;    // cut/fill tiles refused by the encoder or the writer
+                                        // (not retried: the next change of the tile sends it)
 };
 
 // The tile side of rt/dozer/map/tiles for one writer (profile map_tiles). Each publish():
@@ -53,6 +56,12 @@ class TilePublisher {
   using Writer = dds::Writer<dozer_msgs::msg::MapTilePubSubType>;
   // Throws std::runtime_error when the writer refuses the lifecycle QoS change.
   explicit TilePublisher(Writer& writer);
+  // With a design loaded: every tile written also goes out, as its cut/fill twin
+  // (MappingPipeline::cut_fill_tile), on `cut_fill` (rt/dozer/map/cutfill, profile map_tiles),
+  // and an evicted tile's instance is unregistered there too, so that writer holds at most the
+  // resident tiles as well. Both must outlive this; null: no cut/fill (the default). Throws as
+  // the constructor.
+  void set_cut_fill(Writer* cut_fill, const design::DesignGrid* design);
 
   // One cycle (1. then 2. above); returns the tiles written.
   std::size_t publish(MappingPipeline& pipeline, const maptile::EncodeOptions& options);
@@ -60,6 +69,9 @@ class TilePublisher {
 
  private:
   Writer& writer_;
+  Writer* cut_fill_ = nullptr;
+  const design::DesignGrid* design_ = nullptr;
+  dozer_msgs::msg::MapTile cut_fill_msg_;
   std::vector<TileKey> evicted_;
   std::vector<dozer_msgs::msg::MapTile> tiles_;
   dozer_msgs::msg::MapTile key_only_;
