@@ -99,6 +99,10 @@ survey:                       # as-built surface and volumes per pass (docs/mapp
     blade_override: 0.05      # [m] a newer lidar height replaces the edge's only when it differs by more
     dust_height: 0.10         # [m] a few-hit cell this far above its neighbours' median is dust (left out)
     dust_max_count: 3         # "few hits"
+    heap: true                # lidar points above the terrain where the blade pushed its pile are soil (the heap), not obstacles
+    heap_reach: 2.5           # [m] the pile reaches this far ahead of the edge
+    heap_side: 0.4            # [m] and this far beside the blade ends
+    heap_blade_down: 0.15     # [m] the pile is pushed while the edge is at most this far above the ground
   volumes:
     enabled: true
     swell: 1.25               # loose / bank volume of the soil (bank m³ = loose m³ / swell)

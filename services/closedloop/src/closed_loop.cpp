@@ -513,6 +513,7 @@ class InProcessLoop {
     if (s.state) {
       mapper_.add_state(*s.state);
       as_built_.on_state(mapper_.map(), *s.state);
+      last_state_ = *s.state;
       if (auto v = survey_.on_state(mapper_.map(), as_built_, *s.state)) map_passes_.push_back(*v);
       last_state_t_ = s.state->t;
     }
@@ -526,6 +527,10 @@ class InProcessLoop {
       const std::uint64_t placed = mapper_.counters().frames;
       const double frame_t = loop_time(stamp);  // before the pop: `stamp` is the frame's
       mapper_.integrate(pending_clouds_.front());
+      // The heap ahead of the blade: points the map leaves out as obstacles (as_built.hpp).
+      if (mapper_.counters().frames > placed && last_state_) {
+        as_built_.on_points(mapper_.map(), mapper_.frame_obstacle_points(), *last_state_);
+      }
       frame_cpu_ms_.push_back(1e3 * (rt::thread_cpu_seconds() - c0));
       lidar_points_ += static_cast<std::uint64_t>(pending_clouds_.front().width()) * pending_clouds_.front().height();
       // Only a frame that changed the map waits for a tile batch (not one without a pose yet).
@@ -840,13 +845,14 @@ class InProcessLoop {
 
   // as_built.csv: x, y (cell centres), z (the as-built surface: map + blade, dust left out),
   // z_ref (the first pass's "before" surface; empty where it had none), source (map | blade),
-  // z_true (the plant's surface at the end, mean over the cell) —
+  // z_true (the plant's surface at the end, mean over the cell), z_true_before (the plant's
+  // surface at the start of the run, mean over the cell) —
   // the cells around the edge's track as in map.csv.
   void write_as_built_csv(const std::filesystem::path& file) const {
     constexpr double kMargin = 10.0;  // [m]
     std::ofstream f(file);
     if (!f) throw std::runtime_error("cannot write " + file.string());
-    f << "x,y,z,z_ref,source,z_true\n";
+    f << "x,y,z,z_ref,source,z_true,z_true_before\n";
     const sim::Terrain& terrain = runner_.plant().terrain();
     const mapping::ElevationMap& map = mapper_.map();
     const double res = map.resolution();
@@ -864,15 +870,17 @@ class InProcessLoop {
         if (const auto r = survey_.initial_height(c)) f << *r;
         // The plant's surface averaged over the cell's nodes (the simulation's truth).
         const double h = terrain.cell_size();
-        double sum = 0.0;
+        double sum = 0.0, sum0 = 0.0;
         int n = 0;
         for (double yy = p.y() - 0.5 * res + 0.5 * h; yy < p.y() + 0.5 * res; yy += h) {
           for (double xx = p.x() - 0.5 * res + 0.5 * h; xx < p.x() + 0.5 * res; xx += h) {
             sum += terrain.surface_height(xx, yy);
+            sum0 += truth_volumes_.initial_surface(terrain, xx, yy);
             ++n;
           }
         }
-        f << ',' << (from_map ? "map" : "blade") << ',' << (n > 0 ? sum / n : 0.0) << '\n';
+        f << ',' << (from_map ? "map" : "blade") << ',' << (n > 0 ? sum / n : 0.0) << ','
+          << (n > 0 ? sum0 / n : 0.0) << '\n';
       }
     }
     if (!f) throw std::runtime_error("cannot write " + file.string());
@@ -968,6 +976,7 @@ class InProcessLoop {
   long cycle_ = 0;
   double cut0_ = 0.0;
   mapping::AsBuiltLayer as_built_;    // worker
+  std::optional<mapping::VehicleSample> last_state_;  // worker: the newest state
   mapping::VolumeSurvey survey_;      // worker
   std::vector<mapping::PassVolume> map_passes_;  // worker; read after sync
   double last_state_t_ = 0.0;         // [s] newest vehicle state the worker took

@@ -134,8 +134,14 @@ TruthVolumes::TruthVolumes(const sim::Plant& plant) {
     for (int ix = 0; ix < t.nx(); ++ix)
       before_[static_cast<std::size_t>(iy) * static_cast<std::size_t>(t.nx()) + static_cast<std::size_t>(ix)] =
           t.surface_at({ix, iy});
+  initial_ = before_;
   released0_ = plant.state().released_loose_volume;
   t_start_ = plant.state().t;
+}
+
+double TruthVolumes::initial_surface(const sim::Terrain& t, double x, double y) const {
+  const sim::NodeIndex n = t.nearest(x, y);
+  return initial_[static_cast<std::size_t>(n.iy) * static_cast<std::size_t>(t.nx()) + static_cast<std::size_t>(n.ix)];
 }
 
 void TruthVolumes::close(const sim::Plant& plant) {

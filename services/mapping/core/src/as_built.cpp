@@ -17,6 +17,9 @@ std::string validate(const AsBuiltParams& p) {
   if (!(p.traversal_gap > 0.0)) return bad("traversal_gap", p.traversal_gap, "> 0 s");
   if (!(p.dust_height > 0.0)) return bad("dust_height", p.dust_height, "> 0 m");
   if (p.dust_max_count < 0) return bad("dust_max_count", p.dust_max_count, ">= 0");
+  if (!(p.heap_reach >= 0.0 && p.heap_reach <= 10.0)) return bad("heap_reach", p.heap_reach, "in [0, 10] m");
+  if (!(p.heap_side >= 0.0 && p.heap_side <= 5.0)) return bad("heap_side", p.heap_side, "in [0, 5] m");
+  if (!(p.heap_blade_down > 0.0)) return bad("heap_blade_down", p.heap_blade_down, "> 0 m");
   return {};
 }
 
@@ -45,12 +48,18 @@ std::optional<float> AsBuiltLayer::height(const ElevationMap& map, const CellInd
   const Cell* cell = map.find_cell(c);
   const bool have_map = cell != nullptr && cell->observed() && !is_dust(map, c);
   const auto it = cells_.find(key(c));
+  // The heap's points, when they are the newest measurement of the cell.
+  if (const auto h = heap_.find(key(c)); h != heap_.end() && h->second.t > -1e29F &&
+                                         (!have_map || h->second.t >= cell->t) &&
+                                         (it == cells_.end() || it->second.n == 0 || h->second.t > it->second.t)) {
+    return h->second.z;
+  }
   // The edge's measurement stands until the lidar sees something else there: a newer map value
   // within blade_override of it is the same ground seen with the lidar's larger error.
-  if (it != cells_.end() && it->second.n > 0 &&
-      (!have_map || it->second.t >= cell->t ||
-       std::abs(cell->z - it->second.z) <= static_cast<float>(p_.blade_override))) {
-    return it->second.z;
+  if (it != cells_.end() && it->second.n > 0) {
+    const Measure& m = it->second;
+    const float z = m.cover * m.z + (1.0F - m.cover) * m.z_ref;  // the cell's mean ground
+    if (!have_map || m.t >= cell->t || std::abs(cell->z - z) <= static_cast<float>(p_.blade_override)) return z;
   }
   if (have_map) return cell->z;
   return std::nullopt;
@@ -82,10 +91,22 @@ void AsBuiltLayer::on_state(const ElevationMap& map, const VehicleSample& s) {
   const Eigen::Vector3d y_E = s.q_IE * Eigen::Vector3d::UnitY();  // along the edge, to the left
   const double hw = 0.5 * p_.blade_width;
   const int samples = static_cast<int>(std::ceil(p_.blade_width / (0.5 * res_))) + 1;
+  // The edge's direction in plan and the half extent of a cell along it [m].
+  Eigen::Vector2d y_h = y_E.head<2>();
+  if (y_h.norm() < 1e-6) return;
+  y_h.normalize();
+  const double half_extent = 0.5 * res_ * (std::abs(y_h.x()) + std::abs(y_h.y()));
   for (int k = 0; k < samples; ++k) {
     const double u = -hw + p_.blade_width * static_cast<double>(k) / (samples - 1);
     const Eigen::Vector3d p = s.p_IE_I + u * y_E;
     const CellIndex c = index_of(Position(p.x(), p.y()), res_);
+    // At a blade end the cell reaches beyond the edge, where the windrow is spilled while the
+    // edge passes: only the part under the edge (its share across the edge, `cover`) is cut to
+    // the edge's height, the rest keeps the ground it had (in the gentle run, taking the edge for
+    // the whole cell put such cells 3–20 cm below the plant's surface).
+    const double u_c = (center_of(c, res_) - s.p_IE_I.head<2>()).dot(y_h);
+    const auto cover = static_cast<float>(std::clamp((hw - (std::abs(u_c) - half_extent)) / (2.0 * half_extent), 0.0, 1.0));
+    if (!(cover > 0.0F)) continue;
     const std::uint64_t kc = key(c);
     auto& seen = seen_[kc];
     if (seen == stamp_) continue;  // one sample per cell and state
@@ -99,13 +120,58 @@ void AsBuiltLayer::on_state(const ElevationMap& map, const VehicleSample& s) {
       if (z_edge < m.z_ref - static_cast<float>(p_.blade_margin)) {
         ++m.n;
         m.z += (z_edge - m.z) / static_cast<float>(m.n);
+        m.cover = std::max(m.cover, cover);
         m.t = t;
       }
       continue;
     }
     const std::optional<float> ref = height_before(map, c);
     if (!ref || !(z_edge < *ref - static_cast<float>(p_.blade_margin))) continue;
-    cells_[kc] = Measure{z_edge, *ref, t, 1};
+    cells_[kc] = Measure{z_edge, *ref, t, 1, cover};
+  }
+}
+
+void AsBuiltLayer::on_points(const ElevationMap& map, const std::vector<ObstaclePoint>& points,
+                             const VehicleSample& s) {
+  if (!p_.heap || !map.has_time_origin()) return;
+  const Eigen::Vector2d e = s.p_IE_I.head<2>();
+  Eigen::Vector2d y_E = (s.q_IE * Eigen::Vector3d::UnitY()).head<2>();
+  if (y_E.norm() < 1e-6) return;
+  y_E.normalize();
+  const Eigen::Vector2d x_E(y_E.y(), -y_E.x());  // ahead of the edge, level
+  // The blade is down (pushing) when its edge is near the ground under it.
+  const std::optional<float> ground = height_before(map, index_of(Position(e.x(), e.y()), res_));
+  if (ground && s.p_IE_I.z() < static_cast<double>(*ground) + p_.heap_blade_down) {
+    const double half = 0.5 * p_.blade_width + p_.heap_side;
+    const CellIndex a = index_of(Position(e - Eigen::Vector2d::Constant(p_.heap_reach + half)), res_);
+    const CellIndex b = index_of(Position(e + Eigen::Vector2d::Constant(p_.heap_reach + half)), res_);
+    for (std::int32_t iy = a.iy; iy <= b.iy; ++iy) {
+      for (std::int32_t ix = a.ix; ix <= b.ix; ++ix) {
+        const Eigen::Vector2d d = center_of({ix, iy}, res_) - e;
+        const double ahead = d.dot(x_E);
+        if (ahead < 0.0 || ahead > p_.heap_reach || std::abs(d.dot(y_E)) > half) continue;
+        heap_.try_emplace(key({ix, iy}));
+      }
+    }
+  }
+  if (heap_.empty()) return;
+  touched_.clear();
+  for (const ObstaclePoint& q : points) {
+    if (!q.above_ground) continue;
+    const auto k = key(index_of(Position(q.p_I.x(), q.p_I.y()), res_));
+    const auto it = heap_.find(k);
+    if (it == heap_.end()) continue;
+    if (it->second.n == 0) touched_.push_back(k);
+    it->second.sum += static_cast<double>(q.p_I.z());
+    ++it->second.n;
+  }
+  const float t = map.map_time(s.t);
+  for (const std::uint64_t k : touched_) {
+    Heap& h = heap_[k];
+    h.z = static_cast<float>(h.sum / h.n);
+    h.t = t;
+    h.sum = 0.0;
+    h.n = 0;
   }
 }
 

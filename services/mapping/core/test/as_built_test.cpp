@@ -84,5 +84,50 @@ TEST(AsBuilt, AFewHitCellFarAboveItsNeighboursIsDust) {
   EXPECT_FALSE(layer.is_dust(map, c));
 }
 
+TEST(AsBuilt, ACellABladeEndCrossesIsCutOnlyOverItsShareUnderTheEdge) {
+  ElevationMap map = flat_map(0.0F, 20);
+  AsBuiltParams p;
+  p.blade_width = 3.0;  // ends at y = ±1.5 m, mid-cell (cells of 0.2 m from y = 0)
+  AsBuiltLayer layer(kRes, p);
+  for (int k = 0; k < 4; ++k) layer.on_state(map, edge_at(2.02 + 0.05 * k, -0.1, 110.0 + 0.02 * k));
+  EXPECT_NEAR(*layer.height(map, {10, 6}), -0.1F, 1e-6F);  // y in [1.2, 1.4): under the edge
+  // y in [1.4, 1.6): the edge ends in its middle, so half of it is cut 10 cm and the rest (where
+  // a windrow grows while the edge passes) keeps the map's 0: mean ground −5 cm.
+  EXPECT_NEAR(*layer.height(map, {10, 7}), -0.05F, 1e-6F);
+  EXPECT_NEAR(*layer.height(map, {10, -8}), -0.05F, 1e-6F);  // y in [-1.6, -1.4)
+  EXPECT_FLOAT_EQ(*layer.height(map, {10, 8}), 0.0F);         // y in [1.6, 1.8): beside the edge
+}
+
+// Obstacle-layer points: above-ground points at (x, y, z) [m].
+std::vector<ObstaclePoint> points_at(std::initializer_list<Eigen::Vector3f> ps) {
+  std::vector<ObstaclePoint> v;
+  for (const auto& q : ps) v.push_back(ObstaclePoint{q, true});
+  return v;
+}
+
+TEST(AsBuilt, TheHeapAheadOfALoweredBladeIsSoilAndAnObstacleBesideItIsNot) {
+  ElevationMap map = flat_map(0.0F, 20);
+  AsBuiltParams p;
+  p.blade_width = 3.2;
+  AsBuiltLayer layer(kRes, p);
+  // The edge at x = 2 m on the ground (blade down): the pile 0.5–1.2 m ahead, 1 m high (two
+  // points in cell (13, 0) at 0.9 and 1.1 m: mean 1.0). A person 3 m to the side of the blade
+  // (y = 4.5 m) and one 4 m ahead (x = 6 m, beyond heap_reach) are not the heap's.
+  const VehicleSample s = edge_at(2.0, 0.0, 110.0);
+  layer.on_points(map, points_at({{2.65F, 0.05F, 0.9F}, {2.7F, 0.1F, 1.1F}, {2.0F, 4.5F, 1.5F}, {6.1F, 0.1F, 1.7F}}), s);
+  EXPECT_NEAR(*layer.height(map, {13, 0}), 1.0F, 1e-6F);
+  EXPECT_FLOAT_EQ(*layer.height(map, {10, 22}), 0.0F);
+  EXPECT_FLOAT_EQ(*layer.height(map, {30, 0}), 0.0F);
+  // Left at the pass's end, the blade lifted and backing up: the heap's cells keep taking its
+  // points (the newest frame's), new cells ahead are not marked.
+  const VehicleSample up = edge_at(0.5, 0.4, 115.0);
+  layer.on_points(map, points_at({{2.7F, 0.1F, 0.8F}, {0.7F, 0.1F, 1.0F}}), up);
+  EXPECT_NEAR(*layer.height(map, {13, 0}), 0.8F, 1e-6F);
+  EXPECT_FLOAT_EQ(*layer.height(map, {3, 0}), 0.0F) << "ahead of a lifted blade: not the heap";
+  // The blade cutting through the heap's cells later: its edge is the newer measurement.
+  for (int k = 0; k < 4; ++k) layer.on_state(map, edge_at(2.62 + 0.05 * k, -0.05, 120.0 + 0.02 * k));
+  EXPECT_NEAR(*layer.height(map, {13, 0}), -0.05F, 1e-6F);
+}
+
 }  // namespace
 }  // namespace dozer::mapping

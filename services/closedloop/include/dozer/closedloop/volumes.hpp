@@ -17,6 +17,7 @@
 
 namespace dozer::sim {
 class Plant;
+class Terrain;
 }
 
 namespace dozer::closedloop {
@@ -64,10 +65,14 @@ class TruthVolumes {
     double cut_m3 = 0.0, placed_m3 = 0.0, carried_loose_m3 = 0.0;
   };
   const std::vector<Pass>& passes() const { return passes_; }
+  // The plant's surface at the start of the run [m] at the node nearest (x, y) (the truth the
+  // as-built's "before" is checked against: as_built.csv z_true_before).
+  double initial_surface(const sim::Terrain& t, double x, double y) const;
 
  private:
   void close(const sim::Plant& plant);
   std::vector<double> before_;  // surface of every node at the start of the pass [m]
+  std::vector<double> initial_;  // and at the start of the run [m]
   int pass_ = 0;
   double t_start_ = 0.0;
   double released0_ = 0.0;

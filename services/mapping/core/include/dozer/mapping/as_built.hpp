@@ -13,11 +13,13 @@
 #include <cstdint>
 #include <optional>
 #include <unordered_map>
+#include <vector>
 
 #include <Eigen/Core>
 
 #include "dozer/mapping/elevation_map.hpp"
 #include "dozer/mapping/grid.hpp"
+#include "dozer/mapping/integrator.hpp"
 #include "dozer/mapping/pose_history.hpp"
 
 namespace dozer::mapping {
@@ -32,6 +34,12 @@ struct AsBuiltParams {
                                 // differs by more (soil placed or cut there since)
   double dust_height = 0.10;    // [m] a few-hit cell this far above its neighbours' median is dust
   int dust_max_count = 3;       // [1] "few hits": observed at most this often
+  // The blade's heap (on_points): lidar points above the terrain in the cells the pile has been
+  // pushed through are soil, not an obstacle (the map leaves them out: height_above_ground).
+  bool heap = true;             // take the heap's points
+  double heap_reach = 2.5;      // [m] the pile reaches this far ahead of the edge (3.5 m³ at 35°: 1.8 m)
+  double heap_side = 0.4;       // [m] and this far beside the blade ends (the windrows)
+  double heap_blade_down = 0.15;  // [m] the pile is pushed while the edge is at most this far above the ground
 };
 
 // Empty when valid, else "<key> = <value>: <what>".
@@ -43,17 +51,27 @@ class AsBuiltLayer {
 
   // One vehicle state (its X_IE, stamp t [s] on the map's clock base: map.map_time(t)). Each
   // cell under the edge line whose as-built height is known and above the edge by more than
-  // blade_margin when the edge reaches it takes the mean edge height of that crossing.
+  // blade_margin when the edge reaches it takes the mean edge height of that crossing; a cell a
+  // blade end crosses, only over the share of it under the edge (the rest keeps its height).
   void on_state(const ElevationMap& map, const VehicleSample& s);
 
-  // As-built elevation of a cell [m]: the newer of the lidar map's cell and the edge's
-  // measurement; nullopt when neither is known or the map cell is dust (see dust_height).
+  // One lidar frame's obstacle-layer points (the integrator's list, frame I) with the newest
+  // vehicle state: first the cells ahead of the edge within heap_reach, across the blade plus
+  // heap_side, are marked as the heap's while the blade is down (edge within heap_blade_down of
+  // the ground under it); then the above-ground points in marked cells give each such cell the
+  // mean height of this frame's points in it (the heap as the lidar sees it now).
+  void on_points(const ElevationMap& map, const std::vector<ObstaclePoint>& points, const VehicleSample& s);
+
+  // As-built elevation of a cell [m]: the newest of the lidar map's cell, the edge's
+  // measurement and the heap's points; nullopt when none is known or the map cell is dust (see
+  // dust_height).
   std::optional<float> height(const ElevationMap& map, const CellIndex& c) const;
   // The lidar map's cell is dust: observed at most dust_max_count times and more than
   // dust_height above the median of its observed 8 neighbours (at least 3 of them).
   bool is_dust(const ElevationMap& map, const CellIndex& c) const;
 
   std::size_t blade_cells() const { return cells_.size(); }
+  std::size_t heap_cells() const { return heap_.size(); }
   const AsBuiltParams& params() const { return p_; }
 
  private:
@@ -62,6 +80,7 @@ class AsBuiltLayer {
     float z_ref = 0.0F;   // [m] as-built height when the crossing began
     float t = 0.0F;       // [s] map time of the newest sample
     std::uint32_t n = 0;  // edge samples in the crossing
+    float cover = 1.0F;   // [1] share of the cell across the edge that lies under it (blade ends < 1)
   };
   static std::uint64_t key(const CellIndex& c) {
     return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(c.ix)) << 32) |
@@ -74,6 +93,14 @@ class AsBuiltLayer {
   std::unordered_map<std::uint64_t, Measure> cells_;
   std::uint64_t stamp_ = 0;  // on_state calls (dedups a cell hit twice by one state)
   std::unordered_map<std::uint64_t, std::uint64_t> seen_;  // cell → last on_state that hit it
+  struct Heap {
+    float z = 0.0F;         // [m] mean height of the newest frame's points in the cell
+    float t = -1e30F;       // [s] map time of that frame (none yet: never)
+    double sum = 0.0;       // this frame's points
+    std::uint32_t n = 0;
+  };
+  std::unordered_map<std::uint64_t, Heap> heap_;  // cells the pile was pushed through
+  std::vector<std::uint64_t> touched_;            // on_points' scratch
 };
 
 }  // namespace dozer::mapping
