@@ -17,10 +17,12 @@
 namespace dozer::closedloop {
 namespace {
 
-// Issue 16's goal is 5 %; measured 2026-12-24: multipass +5.3 % and +5.0 %, gentle +5.8 %
-// (docs/mapping.md "As-built surface and volumes" says where the rest goes). The bound here is
-// what holds today, so that a regression fails; tighten it to 5 % when the goal is reached.
-constexpr double kGoal = 0.07;
+// Issue 16's goal, 5 %, on the cut; measured 2026-12-24 (after the blade ends' share and the
+// heap): multipass +4.5 % and −1.0 %, gentle −1.5 % (docs/mapping.md "As-built surface and
+// volumes"). The placed and carried soil are not there yet (the heap's lee side is hidden from
+// the lidar behind its crest): the bounds below are what holds today, so that a regression fails.
+constexpr double kGoal = 0.05;
+constexpr double kPlacedFloor = 0.55;  // placed ≥ this share of the truth (measured 0.62–0.64)
 
 const RunResult& run(const std::string& scenario) {
   static std::map<std::string, RunResult> cache;
@@ -42,7 +44,7 @@ const RunResult& run(const std::string& scenario) {
   return cache.emplace(scenario, std::move(r)).first->second;
 }
 
-TEST(MultiPassAcceptance, BothPassesAreEngagedAndTheirCutIsWithin7PercentOfTruth) {
+TEST(MultiPassAcceptance, BothPassesAreEngagedAndTheirCutIsWithin5PercentOfTruth) {
   const RunResult& r = run("multipass");
   // The operator engaged twice: two rising edges of `engaged`, AUTO in each.
   int engages = 0;
@@ -57,6 +59,10 @@ TEST(MultiPassAcceptance, BothPassesAreEngagedAndTheirCutIsWithin7PercentOfTruth
     ASSERT_TRUE(std::isfinite(v.truth_cut_bank_m3));
     EXPECT_GT(v.truth_cut_bank_m3, 2.0) << "pass " << v.pass << " cut something";
     EXPECT_NEAR(v.cut_bank_m3, v.truth_cut_bank_m3, kGoal * v.truth_cut_bank_m3) << "pass " << v.pass;
+    // The soil placed (windrows seen while backing up, the heap's visible part) is counted, and
+    // never more than there is.
+    EXPECT_GE(v.placed_loose_m3, kPlacedFloor * v.truth_placed_loose_m3) << "pass " << v.pass;
+    EXPECT_LE(v.placed_loose_m3, (1.0 + kGoal) * v.truth_placed_loose_m3) << "pass " << v.pass;
   }
   EXPECT_LE(r.summary.volumes.volume_error_ratio, kGoal);
 }
