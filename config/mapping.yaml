@@ -68,6 +68,7 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     clamp_max_age: 3.0        # [s]
     clamp_max_heading: 0.3    # [rad]
     clamp_blend: 1.0          # [m] clamped start: points before this are left out (one blending cubic)
+    clamp_blend_hold: 0.0     # [m] the blend's end stays put in the world while the blade travels this far into it (0: a new blend every fit; docs/performance.md "Path latency")
     clamp_tolerance: 0.03     # [m] previous path vs map at the new start beyond this: natural start
     max_data_age: 1.0         # [s] newest lidar frame older than this at the fit: path invalid (0: unchecked)
 store:                        # map persistence (docs/mapping.md §Service)

@@ -64,6 +64,7 @@ void read(const config::Node& n, PathParams& c) {
   n.get("clamp_max_age", c.clamp_max_age, non_negative());
   n.get("clamp_max_heading", c.clamp_max_heading, non_negative());
   n.get("clamp_blend", c.clamp_blend, Range{0.0, 5.0});
+  n.get("clamp_blend_hold", c.clamp_blend_hold, Range{0.0, 5.0});
   n.get("clamp_tolerance", c.clamp_tolerance, positive());
   n.get("max_data_age", c.max_data_age, non_negative());
   n.expect(c.d_L >= 3.0 * c.step && c.d_L / c.step <= 256.0, "d_L", "must span 3..256 steps");

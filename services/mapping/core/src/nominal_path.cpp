@@ -40,7 +40,8 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map,
   if (start) {
     out.start_z = start->z;
     out.start_dzds = start->dzds;
-    clamp_start(profile, start->z);
+    out.blend_end = blend_end(p0, heading);
+    clamp_start(profile, start->z, out.blend_end);
   }
   out.coverage = static_cast<double>(profile.observed) / (profile.points + 1);
   out.mean_variance = profile.observed > 0 ? profile.var_sum / profile.observed : 0.0;
@@ -365,11 +366,30 @@ bool NominalPathFitter::agrees_with_map(const Profile& pr, double start_z) const
   return pr.kind[0] == Source::kHeld;
 }
 
-// A clamped start: (0, start_z), then the points from clamp_blend on.
-void NominalPathFitter::clamp_start(Profile& pr, double start_z) const {
+// Where the blend of a start clamped to the previous path ends. Each fit used to blend over
+// clamp_blend from its own start; at 20 Hz e then never left the first 2.25 cm of a blend, and
+// the chain of clamps (each start slope the previous path's slope 2.25 cm on, inside its blend)
+// relaxed to the map's slope only over ~0.25 m of travel: the feedforward slope lagged the 1 Hz
+// one by 0.10–0.15 m (docs/performance.md "Path latency"). Held fixed in I, the blend is the same
+// cubic from fit to fit while the data agree, and e passes through it as at 1 Hz.
+double NominalPathFitter::blend_end(const Eigen::Vector2d& p0, double heading) const {
+  if (p_.clamp_blend_hold > 0.0 && previous_.clamped && previous_.blend_end > 0.0) {
+    const Eigen::Vector2d dprev(std::cos(previous_.heading), std::sin(previous_.heading));
+    const Eigen::Vector2d end_I = previous_.start_I.head<2>() + previous_.blend_end * dprev;
+    const Eigen::Vector2d dir(std::cos(heading), std::sin(heading));
+    const double ahead = (end_I - p0).dot(dir);
+    const double hold = std::min(p_.clamp_blend_hold, p_.clamp_blend);
+    if (ahead >= p_.clamp_blend - hold - 1e-9 && ahead <= p_.clamp_blend + 1e-9)
+      return ahead;
+  }
+  return p_.clamp_blend;
+}
+
+// A clamped start: (0, start_z), then the points from `blend_end` on.
+void NominalPathFitter::clamp_start(Profile& pr, double start_z, double blend_end) const {
   std::size_t w = 1;
   for (std::size_t r = 0; r < pr.used; ++r) {
-    if (pr.s[r] < p_.clamp_blend - 1e-9 || pr.s[r] <= 0.0) continue;
+    if (pr.s[r] < blend_end - 1e-9 || pr.s[r] <= 0.0) continue;
     pr.s[w] = pr.s[r];
     pr.z[w] = pr.z[r];
     ++w;

@@ -521,6 +521,70 @@ TEST(NominalPath, TenFitsASecondStayC1AtEveryHandoverAndOnTheTerrain) {
 }
 
 
+// Flat to x = 4 m, then a 10 % ramp up.
+double ramp_at_4(double x) { return x < 4.0 ? 0.0 : 0.1 * (x - 4.0); }
+
+// The feedforward slope dozer-control takes from the paths while e travels from x = 0.1 to 9 m
+// over the ramp in steps of 2.25 cm (20 Hz at 0.45 m/s), a path fitted every `every` steps: the
+// 2 m secant around e on the path in use, linear before s = 0 as PiecewiseCubic continues it,
+// with the handover fade of BladeLaw as shipped (docs/control.md: the step to a new path's slope,
+// at most ±0.01, fades linearly over 2 m of travel). Each handover is checked C1. Returns
+// ∫ slope dx over the travel [m]: for the same ramp, 0.1 m less means the slope comes 1 m later.
+double feedforward_slope_area(const PathParams& pp, int every) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint_fn(map, -3.0, 20.0, ramp_at_4);
+  NominalPathFitter fitter(pp);
+  NominalPath in_use;
+  double area = 0.0, offset = 0.0, faded = 0.0, slope_out = 0.0;
+  for (int k = 0; k < 400; ++k) {
+    const double x = 0.1 + 0.0225 * k;
+    const double s = x - (k == 0 ? x : in_use.start_I.x());
+    if (k % every == 0) {
+      const NominalPath& p = fitter.fit(map, 0.05 * k, Eigen::Vector3d(x, 0.1, 0.0), 0.0);
+      EXPECT_TRUE(p.valid) << k << ": " << p.invalid_reason;
+      if (k > 0) {
+        EXPECT_TRUE(p.clamped) << k;
+        const spline::Sample old = in_use.curve.evaluate(s);
+        const spline::Sample now = p.curve.evaluate(0.0);
+        EXPECT_NEAR(now.z, old.z, 1e-12) << k;
+        EXPECT_NEAR(now.dzds, old.dzds, 1e-12) << k;
+      }
+      in_use = p;
+    }
+    const double se = x - in_use.start_I.x();
+    const double secant = (in_use.curve.evaluate(se + 1.0).z - in_use.curve.evaluate(se - 1.0).z) / 2.0;
+    if (k % every == 0) {
+      offset = k > 0 ? std::clamp(slope_out - secant, -0.01, 0.01) : 0.0;
+      faded = 0.0;
+    } else {
+      faded += 0.0225;
+    }
+    slope_out = secant + offset * std::max(0.0, 1.0 - faded / 2.0);
+    area += slope_out * 0.0225;
+  }
+  return area;
+}
+
+TEST(NominalPath, TwentyFitsASecondKeepUpWithTheSlopeOfOneFitASecond) {
+  // At 20 Hz each path is clamped 2.25 cm into the last one. With a new blend at every fit e
+  // stayed in the first centimetres of a blend, and the feedforward slope over the ramp came
+  // 0.09 m of travel after the 1 Hz one, on a map that does not change (in the closed loop
+  // 0.10–0.15 m; docs/performance.md "Path latency"). With the blend's end held in place
+  // (clamp_blend_hold 0.3) e passes through each blend as at 1 Hz: the slope is no later. (The
+  // closed loop did not gain from it: docs/performance.md "Path latency"; the shipped value is 0.)
+  PathParams before;
+  before.clamp_blend_hold = 0.0;  // a new blend at every fit, as before
+  const double one_hz = feedforward_slope_area(before, 20);
+  EXPECT_NEAR(one_hz, 0.1 * (9.0 - 4.0), 0.1) << "the ramp's slope from about x = 4 on";
+  const double lag_before = (one_hz - feedforward_slope_area(before, 1)) / 0.1;
+  PathParams held;
+  held.clamp_blend_hold = 0.3;
+  const double lag = (one_hz - feedforward_slope_area(held, 1)) / 0.1;
+  EXPECT_GT(lag_before, 0.05) << "a new blend at every fit: the 20 Hz slope lagged [m of travel]";
+  EXPECT_LE(lag, 0.0) << "20 Hz, blend held: no later than 1 Hz [m of travel]";
+}
+
 // Frames every 50 ms with ±2 ms of stamp jitter: which of them make a fit due.
 std::vector<int> fitted_frames(double period, int frames) {
   PathSchedule sched(period);

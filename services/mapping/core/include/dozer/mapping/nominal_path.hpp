@@ -12,7 +12,10 @@
 // the same heading, level-matched to the adjacent observed point: "held"); what is left ends the
 // path before it. A C2 cubic spline passes through the points (common/spline): clamped at s = 0
 // to the previous path's z and dz/ds there when that path is recent and has about the same
-// heading, natural otherwise; natural at the end (eq. 5; eq. 6 its slope).
+// heading, natural otherwise; natural at the end (eq. 5; eq. 6 its slope). With a clamped start
+// the points before the blend's end are left out (one cubic blends the previous path into the
+// map); that end stays put in I while e travels clamp_blend_hold into it, so at any fit rate the
+// blade passes through the blend as at 1 Hz (docs/performance.md "Path latency").
 // Confidence = (observed + interpolated_weight·interpolated + held_weight·held) / points ·
 // v_ref / (v_ref + mean cell variance), 0 with an obstacle in the blade's corridor. valid = false,
 // with a reason, only when the path honestly has nothing: no known point within max_gap of e, a
@@ -43,6 +46,10 @@ struct NominalPath {
   bool clamped = false;                              // START_CLAMPED vs START_FREE
   double start_z = 0.0;                              // [m]
   double start_dzds = 0.0;                           // [1]
+  // [m] a clamped start's blend reaches from s = 0 to the first point at or beyond this s; the
+  // point start_I + blend_end · (cos, sin)(heading) stays fixed in I over the next fits while e
+  // travels up to PathParams::clamp_blend_hold into the blend (0: natural start, no blend).
+  double blend_end = 0.0;
   double coverage = 0.0;                             // [0, 1] observed points / points to d_L
   int interpolated = 0;                              // points filled across a short gap
   int held = 0;                                      // points taken from the previous path
@@ -142,7 +149,10 @@ class NominalPathFitter {
   WindowMean window_stats(int along);
   void fill_gaps(Profile& pr, double t, const Eigen::Vector2d& p0, double heading) const;
   bool agrees_with_map(const Profile& pr, double start_z) const;
-  void clamp_start(Profile& pr, double start_z) const;
+  // The blend's end [m, s from p0] for a start clamped to the previous path: the previous
+  // path's blend end while e is at most clamp_blend_hold into it, else clamp_blend.
+  double blend_end(const Eigen::Vector2d& p0, double heading) const;
+  void clamp_start(Profile& pr, double start_z, double blend_end) const;
   void check(const Profile& pr, double data_age, char (&why)[kReasonSize]) const;
   void fit_curve(const Profile& pr,
                  const std::optional<spline::Sample>& start,

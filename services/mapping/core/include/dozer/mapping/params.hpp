@@ -135,6 +135,14 @@ struct PathParams {
   // slope that disagrees with the next point 0.2 m away overshoots, and the next path, clamped
   // inside that overshoot, carries it along with the machine. 0: every point is used.
   double clamp_blend = 1.0;
+  // [m] the blend's end stays where it is in the world while e travels up to this far into it;
+  // only then does a fit start a new blend clamp_blend ahead (docs/performance.md "Path
+  // latency"). Measured in travel, not per fit: at 20 Hz e moves 2.25 cm between fits, and a new
+  // blend at every fit would keep e in the first centimetres of a blend that relaxes the clamped
+  // slope towards the map's only over ~0.25 m of travel, so the slope lagged the 1 Hz one.
+  // 0 (shipped): a new blend at every fit; above clamp_blend it counts as clamp_blend. 0.3 at
+  // 20 Hz removed the lag on a static map but not the closed-loop loss (docs/performance.md).
+  double clamp_blend_hold = 0.0;
   // [m] the clamp is dropped (natural start) when the previous path's z at the new start differs
   // from the first observed point within clamp_blend by more than this; a held run is dropped
   // when the previous path differs by more than this from the observed point next to it
