@@ -94,44 +94,6 @@ void BladeLaw::predict_grade(const BladeLawInput& in) {
   out_.grade_change = g_ahead - g_now;
 }
 
-double BladeLaw::handover_offset() const {
-  if (!(p_.slope_handover_length > 0.0)) return 0.0;
-  double sum = 0.0;
-  for (int i = 0; i < handover_count_; ++i) {
-    const HandoverStep& h = handovers_[static_cast<std::size_t>((handover_first_ + i) % kHandoverSteps)];
-    sum += h.step * std::max(0.0, 1.0 - (fade_d_ - h.at) / p_.slope_handover_length);
-  }
-  return sum;
-}
-
-void BladeLaw::add_handover_step(double step) {
-  if (!(p_.slope_handover_length > 0.0) || !std::isfinite(step)) return;
-  // Drop the faded ones (the oldest first: they were added in travel order).
-  while (handover_count_ > 0 &&
-         fade_d_ - handovers_[static_cast<std::size_t>(handover_first_)].at >= p_.slope_handover_length) {
-    handover_first_ = (handover_first_ + 1) % kHandoverSteps;
-    --handover_count_;
-  }
-  if (handover_count_ > 0) {
-    HandoverStep& newest =
-        handovers_[static_cast<std::size_t>((handover_first_ + handover_count_ - 1) % kHandoverSteps)];
-    // Near in travel (or no room left): one entry, scaled so that it takes `step` on now in
-    // full; it keeps its older start, at most a kHandoverSteps-th of the length back.
-    const double w = 1.0 - (fade_d_ - newest.at) / p_.slope_handover_length;
-    if (fade_d_ - newest.at < p_.slope_handover_length / kHandoverSteps || handover_count_ == kHandoverSteps) {
-      if (w > 1e-3) {
-        newest.step += step / w;
-      } else {
-        newest = HandoverStep{newest.step * std::max(0.0, w) + step, fade_d_};
-      }
-      return;
-    }
-  }
-  handovers_[static_cast<std::size_t>((handover_first_ + handover_count_) % kHandoverSteps)] =
-      HandoverStep{step, fade_d_};
-  ++handover_count_;
-}
-
 const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
   out_.transitioned = false;
   // Nominal path at the edge: s along the path heading (the paper's distance from the start,
@@ -149,31 +111,28 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
       const double h = 0.5 * p_.slope_window;
       slope = (in.path.curve->evaluate(out_.s + h).z - in.path.curve->evaluate(out_.s - h).z) / p_.slope_window;
     }
-    // Path handover: each new path differs from the last at the secant's ends, a step of up to
-    // 0.01 in ∂z_G/∂s that would put a kink into z_d at every handover. The step is carried as
-    // an offset that fades linearly over slope_handover_length of travel from its handover, so
-    // the slope is continuous and, once faded, the new path's own (no lag); the steps of later
-    // handovers (20 a second at path.period 0.05) fade on top, each on its own travel.
-    if (!have_slope_) {
-      handover_count_ = 0;
-      fade_d_ = 0.0;
-    } else {
-      fade_d_ += std::abs(out_.v_e) * dt;
-    }
+    // Path handover: each new path (every second) differs from the last at the secant's ends,
+    // a step of up to 0.01 in ∂z_G/∂s that would put a kink into z_d at every handover. The
+    // step is carried as an offset that fades linearly over slope_handover_length of travel,
+    // so the slope is continuous and, once faded, the new path's own (no lag).
     if (!have_slope_ || in.path.t_fit != last_t_fit_) {
-      if (have_slope_) {
-        const double faded = handover_offset();
-        // A non-finite slope (a broken path the step faulted on) must not live on in the offset.
-        double total = slope_out_ - slope;
-        if (!std::isfinite(total)) total = faded;
-        // total < 0: the new path rises more than the last one (up); > 0: it falls more (down).
-        if (p_.slope_handover_max_up > 0.0) total = std::max(total, -p_.slope_handover_max_up);
-        if (p_.slope_handover_max_down > 0.0) total = std::min(total, p_.slope_handover_max_down);
-        add_handover_step(total - faded);
-      }
+      // A non-finite slope (a broken path the step faulted on) must not live on in the offset.
+      handover_offset_ = have_slope_ ? slope_out_ - slope : 0.0;
+      if (!std::isfinite(handover_offset_)) handover_offset_ = 0.0;
+      // offset < 0: the new path rises more than the last one (up); > 0: it falls more (down).
+      if (p_.slope_handover_max_up > 0.0)
+        handover_offset_ = std::max(handover_offset_, -p_.slope_handover_max_up);
+      if (p_.slope_handover_max_down > 0.0)
+        handover_offset_ = std::min(handover_offset_, p_.slope_handover_max_down);
+      handover_d_ = 0.0;
       last_t_fit_ = in.path.t_fit;
+    } else {
+      handover_d_ += std::abs(out_.v_e) * dt;
     }
-    slope_out_ = slope + handover_offset();
+    const double w = p_.slope_handover_length > 0.0
+                         ? std::max(0.0, 1.0 - handover_d_ / p_.slope_handover_length)
+                         : 0.0;
+    slope_out_ = slope + handover_offset_ * w;
     have_slope_ = true;
     slope = slope_out_;
     out_.dzG_ds = out_.feedforward_active ? slope : 0.0;

@@ -2,8 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <vector>
-
 #include <cmath>
 
 namespace dozer::control {
@@ -161,51 +159,6 @@ TEST(BladeLawSlope, WindowTakesTheSecantOverTheEdgeInsteadOfThePointSlope) {
 
 // A new path every second: the step between the new path's slope and the last one fades
 // linearly over slope_handover_length of travel; then the new path's own slope, without lag.
-// 20 paths a second (path.period 0.05) at 0.45 m/s: a handover every 2.25 cm, each new path's
-// slope 0.001 above the last (terrain coming into view). Every step fades over 2 m of travel
-// from its own handover, so the offset behind the paths is the sum of the steps of the last 2 m,
-// each by what is left of its fade: 89 steps · 0.001 / 2 ≈ 0.044. Restarting one fade of the
-// whole offset at every handover (before) made it a decay over 2 m and twice that (0.089): the
-// feedforward slope kept 2 m of travel behind the paths at any rate.
-TEST(BladeLawSlope, HandoverStepsFadeEachOverItsOwnTravel) {
-  constexpr int kPaths = 300;
-  std::vector<spline::PiecewiseCubic> paths(kPaths);
-  for (int k = 0; k < kPaths; ++k) {
-    const spline::Segment seg{0.0, 0.0, 0.001 * k, 0.0, 0.0};
-    ASSERT_TRUE(paths[static_cast<std::size_t>(k)].assign(&seg, 1, 100.0));
-  }
-  BladeLawParams p;
-  p.slope_handover_max_up = 0.0;  // no limit: the fades alone
-  p.slope_handover_max_down = 0.0;
-  BladeLaw law(p);
-  law.engage(Eigen::Vector3d::Zero());
-  BladeLawInput in;
-  in.v_IE_I = Eigen::Vector3d(0.45, 0.0, 0.0);
-  in.v_track = 0.45;
-  in.c_Ld = 0.5;
-  in.path.usable = true;
-  const double dt = 0.005;
-  double x = 0.0, slope = 0.0;
-  for (int k = 0; k < kPaths; ++k) {
-    in.path.curve = &paths[static_cast<std::size_t>(k)];
-    in.path.start_I = Eigen::Vector2d(x, 0.0);
-    in.path.t_fit = 0.05 * k;
-    for (int c = 0; c < 10; ++c, x += 0.45 * dt) {  // 50 ms of 5 ms cycles on this path
-      in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
-      const double before = slope;
-      slope = law.step(in, dt).dzG_ds;
-      if (k > 0) {
-        ASSERT_GE(slope, before - 1e-12) << k;
-        ASSERT_LE(slope - before, 0.001) << k << ": continuous at the handover";
-      }
-    }
-  }
-  const double behind = 0.001 * (kPaths - 1) - slope;
-  // 0.049: the newest steps have also faded for the 45 ms since their handover.
-  EXPECT_NEAR(behind, 0.001 * (2.0 / 0.0225) / 2.0, 0.006) << "the superposed fades of the last 2 m";
-  EXPECT_LT(behind, 0.06) << "not the one restarted fade (0.089)";
-}
-
 TEST(BladeLawSlope, APathHandoverStepFadesOverTheHandoverLength) {
   spline::PiecewiseCubic first, second;
   const spline::Segment a{0.0, 0.0, 0.10, 0.0, 0.0};

@@ -156,23 +156,8 @@ class BladeLaw {
   double slope_out_ = 0.0;        // the slope last used
   bool have_slope_ = false;       // slope_out_ holds a value (since the path appeared)
   double last_t_fit_ = kNever;    // [s] fit time of the path in use
-  // Each handover's step (old − new slope, after the limits) fades over slope_handover_length
-  // of travel from its own handover, the steps of later handovers added on top: at 20 Hz a new
-  // path comes every 2.25 cm, and restarting one fade at every handover kept the slope behind the
-  // paths' (docs/performance.md "Path latency"). Steps less than a kHandoverSteps-th of the
-  // length apart in travel share an entry.
-  struct HandoverStep {
-    double step = 0.0;  // [1]
-    double at = 0.0;    // [m] fade_d_ at the handover
-  };
-  static constexpr int kHandoverSteps = 128;
-  // The sum of the steps still fading, each weighted by what is left of its fade.
-  double handover_offset() const;
-  void add_handover_step(double step);
-  std::array<HandoverStep, kHandoverSteps> handovers_{};  // ring, oldest at handover_first_
-  int handover_first_ = 0;
-  int handover_count_ = 0;
-  double fade_d_ = 0.0;           // [m] |travel| since the path appeared (the fades' clock)
+  double handover_offset_ = 0.0;  // old − new slope at the handover
+  double handover_d_ = 0.0;       // [m] travelled since the handover
   std::array<double, kSurfaceSamples> surface_{};  // ring: sample k at surface_[k % N]
   long surface_next_ = 0;         // index of the next sample to take (travel kSurfaceStep · k)
 };
