@@ -8,7 +8,8 @@ dozer_add_library(NAME mapping_core
           core/src/machine_model.cpp
   DEPS Eigen3::Eigen dozer::spline dozer::machine
   PRIVATE_DEPS ${OCTOMAP_LIBRARIES}
-  TESTS core/test/elevation_map_test.cpp core/test/integrator_test.cpp core/test/pose_history_test.cpp
+  TESTS core/test/elevation_map_test.cpp core/test/integrator_test.cpp core/test/integrator_parity_test.cpp
+        core/test/pose_history_test.cpp
         core/test/nominal_path_test.cpp core/test/obstacles_test.cpp core/test/machine_model_test.cpp)
 target_include_directories(dozer_mapping_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 target_include_directories(dozer_mapping_core SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})

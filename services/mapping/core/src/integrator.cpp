@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <optional>
 
@@ -215,8 +217,18 @@ struct SelfFilter {
   float pEV[3];  // −R_VEᵀ p_VE
 
   BoxF bound{};  // in V: holds every box of both lists (boxes_E through X_VE), grown by a margin
+  BoxF bound_s{};  // in s: holds `bound` (its corners through X_SV), grown by a margin
 
   bool any() const { return nbV + nbE > 0; }
+
+  // contains(), first testing bound_s on p_s itself (the fast loop): a point outside bound_s
+  // is outside `bound` (and so in no box) without the transform into V. The answer is
+  // contains()'s: bound_s holds `bound` with 1 cm to spare, far more than the float error of
+  // the transform at the range gate's distances (< 1e-5 m at 100 m).
+  [[gnu::always_inline]] bool contains_prefiltered(float px, float py, float pz) const {
+    if (!bound_s.contains(px, py, pz)) return false;
+    return contains(px, py, pz);
+  }
 
   // Whether p_s [m] lies inside one of the boxes.
   [[gnu::always_inline]] bool contains(float px, float py, float pz) const {
@@ -276,6 +288,22 @@ SelfFilter self_filter(const FilterParams& fp,
   for (int k = 0; k < 3; ++k) {
     sf.bound.lo[k] = static_cast<float>(lo[k] - kMargin);
     sf.bound.hi[k] = static_cast<float>(hi[k] + kMargin);
+  }
+  // The same bound seen from s: the corners of the grown V bound through X_SV, grown again.
+  const Eigen::Isometry3d X_SV = X_VS.inverse();
+  Eigen::Vector3d lo_s = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d hi_s = -lo_s;
+  for (int c = 0; c < 8; ++c) {
+    const Eigen::Vector3d corner((c & 1) ? hi.x() + kMargin : lo.x() - kMargin,
+                                 (c & 2) ? hi.y() + kMargin : lo.y() - kMargin,
+                                 (c & 4) ? hi.z() + kMargin : lo.z() - kMargin);
+    const Eigen::Vector3d q = X_SV * corner;
+    lo_s = lo_s.cwiseMin(q);
+    hi_s = hi_s.cwiseMax(q);
+  }
+  for (int k = 0; k < 3; ++k) {
+    sf.bound_s.lo[k] = static_cast<float>(lo_s[k] - kMargin);
+    sf.bound_s.hi[k] = static_cast<float>(hi_s[k] + kMargin);
   }
   return sf;
 }
@@ -478,7 +506,11 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud,
   res.p_IV_I = poses->p_IV_I;
   res.pose_ok = true;
 
-  fuse_points(cloud, *poses, map, obstacles, c);
+  if (loop_ == Loop::kFast) {
+    fuse_points_fast(cloud, *poses, map, obstacles, c);
+  } else {
+    fuse_points(cloud, *poses, map, obstacles, c);
+  }
   totals_ += c;
   return res;
 }
@@ -576,6 +608,285 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
       ++c.fused;
     } else {
       ++c.gated;
+    }
+  }
+}
+
+namespace {
+
+// Four floats as one SIMD register (GCC/Clang vector extensions: SSE on x86-64, NEON on arm64),
+// element-wise IEEE arithmetic; comparisons give lanes of 0 or −1.
+using V4 = float __attribute__((vector_size(16)));
+using V4i = std::int32_t __attribute__((vector_size(16)));
+[[gnu::always_inline]] inline V4 load4(const float* p) {
+  V4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+[[gnu::always_inline]] inline bool all_nan(const V4& v) {
+  const V4i m = v == v;
+  return (m[0] | m[1] | m[2] | m[3]) == 0;
+}
+[[gnu::always_inline]] inline bool all_equal(const V4& v, float s) {
+  const V4i m = v == s;
+  return (m[0] & m[1] & m[2] & m[3]) != 0;
+}
+
+
+// ElevationMap::fuse_gated and mark_dirty with the same arithmetic, their data-dependent
+// branches (the gate's h > z, the forgetting's t > t_c, the tile's newest time) as selects: a
+// point's height against its cell's is a coin toss, a branch on it mispredicts every other time.
+[[gnu::always_inline]] inline float select(bool c, float a, float b) {
+  std::uint32_t ua, ub;
+  std::memcpy(&ua, &a, sizeof ua);
+  std::memcpy(&ub, &b, sizeof ub);
+  const std::uint32_t m = 0U - static_cast<std::uint32_t>(c);
+  const std::uint32_t u = (ua & m) | (ub & ~m);
+  float v;
+  std::memcpy(&v, &u, sizeof v);
+  return v;
+}
+[[gnu::always_inline]] inline bool fuse_gated_fast(Cell& cell, float h, float var, float t,
+                                                   const ElevationMap::ForgetF& f) {
+  const float z = cell.z;
+  const float P = cell.variance;
+  const std::uint32_t n = cell.count;
+  const float d = h - z;
+  const float g = f.gate_sigma;
+  // All four terms evaluated (none has side effects), combined without short-circuit.
+  const bool gated = f.gate & (n >= f.gate_min_count) & (h > z) & (d * d > g * g * (P + var));
+  if (gated) [[unlikely]] {
+    cell.variance += f.reject_inflation * d * d;
+    return false;
+  }
+  if (n == 0) [[unlikely]] {
+    cell.z = h;
+    cell.variance = var;
+  } else {
+    const float tc = cell.t;
+    const float dt = select(t > tc, t - tc, 0.0F);
+    const float grown = P + f.rate * dt;
+    const float bound = P > f.variance_cap ? P : f.variance_cap;
+    const float prior = grown < bound ? grown : bound;
+    const float k = prior / (prior + var);
+    cell.z = z + k * (h - z);
+    cell.variance = (1.0F - k) * prior;
+  }
+  cell.t = t;
+  cell.count = n + 1;
+  return true;
+}
+[[gnu::always_inline]] inline void mark_dirty_fast(Tile& tile, float time) {
+  if (!tile.dirty) [[unlikely]] {
+    tile.dirty = true;
+    ++tile.revision;
+  }
+  tile.newest_t = select(time > tile.newest_t, time, tile.newest_t);
+}
+
+}  // namespace
+
+// The fast loop (Loop::kFast): fuse_points' per-point steps, in blocks of kBlock points.
+// Phase A takes each point of the block through the filters, the pose, the variance and the
+// tile lookup — none of which reads a cell — and prefetches its cell; phase B then runs, in
+// scan order, what reads and writes the cells: the obstacle test, the obstacle routing, the
+// gated fusion and the dirty marking. Every point meets the same arithmetic as in fuse_points,
+// in the same order per point and per cell, and tiles are looked up (and created) in the same
+// order, so the map, the counters and the obstacle list are fuse_points' own; only the
+// memory latency of the cells now overlaps with the arithmetic of the points before them.
+void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
+                                       const FramePoses& poses,
+                                       ElevationMap& map,
+                                       std::vector<ObstaclePoint>* obstacles,
+                                       PointCounters& c) {
+  const std::size_t n = cloud.size();
+  const FilterParams& fp = p_.filter;
+  const auto r2_min = static_cast<float>(fp.range_min * fp.range_min);
+  const auto r2_max = static_cast<float>(fp.range_max * fp.range_max);
+  const Prefilter* PF = cloud.prefilter.empty() ? nullptr : cloud.prefilter.data();
+  const SelfFilter self = self_filter(fp, X_VS_, poses.X_VE);
+  const bool self_test = PF == nullptr && self.any();
+  const OutlierTest outlier{static_cast<float>(fp.outlier_jump),
+                            static_cast<float>(fp.outlier_jump_rel)};
+  const VarianceModel variance =
+      variance_model(p_.noise, poses.middle(), poses.pose_covariance, X_VS_);
+  ObstacleRouting routing = obstacle_routing(p_.obstacle, obstacles, clear_columns_, clear_tag_);
+
+  const FieldView& X = cloud.x;
+  const FieldView& Y = cloud.y;
+  const FieldView& Z = cloud.z;
+  const FieldView* T = cloud.t.empty() ? nullptr : &cloud.t;
+  const float* range = range_.data();
+  BlendedPose pose;
+  const float inv_res = static_cast<float>(map.inv_resolution());
+  const float t_stamp = map.map_time(cloud.stamp);
+  const ElevationMap::ForgetF fg(map.forget());
+  TileCursor tiles;
+
+  // A point past phase A: its cell and what phase B needs of it.
+  struct Pending {
+    Cell* cell;
+    Tile* tile;
+    float x, y, h;  // [m] p_I
+    float var;      // [m²]
+    float tm;       // [s] map time
+    float r2;       // [m²]
+  };
+  std::array<Pending, kBlock> pending;
+  // The 4-wide path needs the core's own filters (no prefilter) and per-point times (or none).
+  const bool vector_ok = PF == nullptr;
+
+  for (std::size_t i0 = 0; i0 < n; i0 += kBlock) {
+    const std::size_t i1 = std::min(n, i0 + kBlock);
+    std::size_t np = 0;
+    // Phase A: filters, pose, variance, cell (in the order the counters report them).
+    // One point at a time (fuse_points' steps):
+    auto one = [&](std::size_t i) {
+      const float r = range[i];
+      const float tp = T != nullptr ? (*T)[i] : 0.0F;
+      if (!(r == r) || !std::isfinite(tp)) {
+        ++c.not_finite;
+        return;
+      }
+      const float r2 = r * r;
+      if (PF != nullptr) {
+        if (PF[i] != Prefilter::kKeep) {
+          if (PF[i] == Prefilter::kSelf) {
+            ++c.self;
+          } else {
+            ++c.range;
+          }
+          return;
+        }
+      } else if (r2 < r2_min || r2 > r2_max) {
+        ++c.range;
+        return;
+      }
+      const float px = X[i], py = Y[i], pz = Z[i];
+      if (self_test && self.contains_prefiltered(px, py, pz)) {
+        ++c.self;
+        return;
+      }
+      if (outlier.isolated(range, i, n)) {
+        ++c.outlier;
+        return;
+      }
+      if (!(tp == pose.tp)) poses.blend(tp, pose);
+      const PointI q = pose.to_world(px, py, pz);
+      const float var = variance(q, r2);
+      if (!(var <= variance.var_max)) {
+        ++c.variance;
+        return;
+      }
+      const CellIndex ci{fast_floor(q.x * inv_res), fast_floor(q.y * inv_res)};
+      Tile* tile = tiles.at(map, tile_of(ci));
+      if (tile == nullptr) {
+        ++c.no_tile;
+        return;
+      }
+      Cell* cell = &tile->cells[static_cast<std::size_t>(offset_in_tile(ci))];
+      __builtin_prefetch(cell, 1);
+      pending[np++] = Pending{cell, tile, q.x, q.y, q.h, var, t_stamp + tp, r2};
+    };
+    std::size_t i = i0;
+    // Four points at a time where fuse_points would take all four through the same pose (their
+    // time equals that of the pose in use) and each has both scan neighbours: the filters, the
+    // transform and the variance as 4-wide vectors, the same operations in the same order per
+    // lane as one() (IEEE arithmetic is exact per lane); then each lane's verdict in the
+    // counters' order, and the survivors' cells one by one.
+    for (; vector_ok && i + 4 <= i1; i += 4) {
+      const V4 r = load4(range + i);
+      if (all_nan(r)) {  // sky: no return in any of the four
+        c.not_finite += 4;
+        continue;
+      }
+      const V4 tp = T != nullptr ? V4{(*T)[i], (*T)[i + 1], (*T)[i + 2], (*T)[i + 3]} : V4{0, 0, 0, 0};
+      if (i == 0 || i + 4 >= n || !all_equal(tp, pose.tp)) {
+        for (std::size_t k = 0; k < 4; ++k) one(i + k);
+        continue;
+      }
+      const V4i finite = r == r;
+      const V4 r2 = r * r;
+      const V4i in_range = (r2 >= r2_min) & (r2 <= r2_max);  // !(r2 < min || r2 > max) for finite r
+      const V4 px{X[i], X[i + 1], X[i + 2], X[i + 3]};
+      const V4 py{Y[i], Y[i + 1], Y[i + 2], Y[i + 3]};
+      const V4 pz{Z[i], Z[i + 1], Z[i + 2], Z[i + 3]};
+      const BoxF& bs = self.bound_s;
+      const V4i near_machine = (px >= bs.lo[0]) & (px <= bs.hi[0]) & (py >= bs.lo[1]) & (py <= bs.hi[1]) &
+                               (pz >= bs.lo[2]) & (pz <= bs.hi[2]);
+      // OutlierTest::isolated
+      const V4 ra = load4(range + i - 1);
+      const V4 rb = load4(range + i + 1);
+      const V4i no_a = ~(ra == ra);
+      const V4i no_b = ~(rb == rb);
+      const V4 jr = outlier.jump_rel * r;
+      const V4 jump = V4{outlier.jump, outlier.jump, outlier.jump, outlier.jump};
+      const V4 thr = jump < jr ? jr : jump;  // std::max(jump, jump_rel·r)
+      const V4 da = r - ra;
+      const V4 db = r - rb;
+      const V4i nearer = (no_a | (da < -thr)) & (no_b | (db < -thr));
+      const V4i farther = (no_a | (da > thr)) & (no_b | (db > thr));
+      const V4i isolated = nearer | farther;
+      // BlendedPose::to_world
+      const float* R = pose.R;
+      const V4 qx = R[0] * px + R[1] * py + R[2] * pz + pose.p[0] + pose.fdp[0];
+      const V4 qy = R[3] * px + R[4] * py + R[5] * pz + pose.p[1] + pose.fdp[1];
+      const V4 qh = R[6] * px + R[7] * py + R[8] * pz + pose.p[2] + pose.fdp[2];
+      const V4 qnp = R[6] * px + R[7] * py + R[8] * pz;
+      const V4 lx = qx - pose.v[0];
+      const V4 ly = qy - pose.v[1];
+      // VarianceModel::operator()
+      const VarianceModel& vm = variance;
+      const V4 np2 = qnp * qnp;
+      const V4 var = vm.A + vm.sr2 * np2 / r2 + vm.sa2 * (r2 - np2) + vm.c_y * ly + vm.c_x * lx +
+                     vm.c_yy * ly * ly + vm.c_xy * lx * ly + vm.c_xx * lx * lx;
+      const V4i var_ok = var <= vm.var_max;
+      for (std::size_t k = 0; k < 4; ++k) {
+        if (finite[k] == 0) {
+          ++c.not_finite;
+        } else if (in_range[k] == 0) {
+          ++c.range;
+        } else if (self_test && near_machine[k] != 0 && self.contains(px[k], py[k], pz[k])) {
+          ++c.self;
+        } else if (isolated[k] != 0) {
+          ++c.outlier;
+        } else if (var_ok[k] == 0) {
+          ++c.variance;
+        } else {
+          const CellIndex ci{fast_floor(qx[k] * inv_res), fast_floor(qy[k] * inv_res)};
+          Tile* tile = tiles.at(map, tile_of(ci));
+          if (tile == nullptr) {
+            ++c.no_tile;
+            continue;
+          }
+          Cell* cell = &tile->cells[static_cast<std::size_t>(offset_in_tile(ci))];
+          __builtin_prefetch(cell, 1);
+          pending[np++] = Pending{cell, tile, qx[k], qy[k], qh[k], var[k], t_stamp + tp[k], r2[k]};
+        }
+      }
+    }
+    for (; i < i1; ++i) one(i);
+    // Phase B: the cells, in scan order.
+    for (std::size_t k = 0; k < np; ++k) {
+      const Pending& e = pending[k];
+      Cell& cell = *e.cell;
+      PointI q{};
+      q.x = e.x;
+      q.y = e.y;
+      q.h = e.h;
+      if (routing.is_obstacle(cell, e.h)) {
+        ++c.obstacle;
+        routing.obstacle(q, e.r2);
+        continue;
+      }
+      routing.ground(q, e.r2);
+      const bool fused = fuse_gated_fast(cell, e.h, e.var, e.tm, fg);
+      mark_dirty_fast(*e.tile, e.tm);
+      if (fused) {
+        ++c.fused;
+      } else {
+        ++c.gated;
+      }
     }
   }
 }

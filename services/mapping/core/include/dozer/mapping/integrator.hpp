@@ -126,6 +126,16 @@ class CloudIntegrator {
   const PointCounters& totals() const { return totals_; }
   const Eigen::Isometry3d& X_VS() const { return X_VS_; }
 
+  // Which per-point loop integrate() runs. kFast (the default): points in blocks of
+  // kBlock, first the filters, the pose, the variance and the cell of each (its cache line
+  // prefetched), then the cells fused in scan order. kReference: the original one-point-at-a-
+  // time loop, kept as the specification the fast loop is tested against (integrator_test:
+  // the same cells bit for bit, the same counters, the same obstacle list on random frames).
+  enum class Loop { kFast, kReference };
+  static constexpr std::size_t kBlock = 128;
+  void set_loop(Loop l) { loop_ = l; }
+  Loop loop() const { return loop_; }
+
  private:
   struct FramePoses;  // X_IS across the frame (integrator.cpp)
 
@@ -140,6 +150,11 @@ class CloudIntegrator {
                    ElevationMap& map,
                    std::vector<ObstaclePoint>* obstacles,
                    PointCounters& c);
+  void fuse_points_fast(const CloudView& cloud,
+                        const FramePoses& poses,
+                        ElevationMap& map,
+                        std::vector<ObstaclePoint>* obstacles,
+                        PointCounters& c);
 
   MappingParams p_;
   Eigen::Isometry3d X_VS_;
@@ -147,6 +162,7 @@ class CloudIntegrator {
   std::vector<std::uint64_t> clear_columns_;  // scratch: ObstacleParams::clear_cell columns of a frame
   std::uint64_t clear_tag_ = 0;               // frame tag in clear_columns_
   PointCounters totals_;
+  Loop loop_ = Loop::kFast;
 };
 
 
