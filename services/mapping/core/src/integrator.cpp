@@ -8,6 +8,12 @@
 #include <limits>
 #include <optional>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#elif defined(__aarch64__)
+#include <arm_neon.h>
+#endif
+
 namespace dozer::mapping {
 
 PointCounters& PointCounters::operator+=(const PointCounters& o) {
@@ -458,6 +464,154 @@ FrameSpan scan_cloud(const CloudView& cloud, std::vector<float>& range) {
   return fs;
 }
 
+
+// Four floats as one SIMD register (GCC/Clang vector extensions: SSE on x86-64, NEON on arm64),
+// element-wise IEEE arithmetic; comparisons give lanes of 0 or −1.
+using V4 = float __attribute__((vector_size(16)));
+using V4i = std::int32_t __attribute__((vector_size(16)));
+[[gnu::always_inline]] inline V4 load4(const float* p) {
+  V4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+[[gnu::always_inline]] inline bool all_nan(const V4& v) {
+  const V4i m = v == v;
+  return (m[0] | m[1] | m[2] | m[3]) == 0;
+}
+[[gnu::always_inline]] inline bool all_equal(const V4& v, float s) {
+  const V4i m = v == s;
+  return (m[0] & m[1] & m[2] & m[3]) != 0;
+}
+
+
+// ElevationMap::fuse_gated and mark_dirty with the same arithmetic, their data-dependent
+// branches (the gate's h > z, the forgetting's t > t_c, the tile's newest time) as selects: a
+// point's height against its cell's is a coin toss, a branch on it mispredicts every other time.
+[[gnu::always_inline]] inline float select(bool c, float a, float b) {
+  std::uint32_t ua, ub;
+  std::memcpy(&ua, &a, sizeof ua);
+  std::memcpy(&ub, &b, sizeof ub);
+  const std::uint32_t m = 0U - static_cast<std::uint32_t>(c);
+  const std::uint32_t u = (ua & m) | (ub & ~m);
+  float v;
+  std::memcpy(&v, &u, sizeof v);
+  return v;
+}
+[[gnu::always_inline]] inline bool fuse_gated_fast(Cell& cell, float h, float var, float t,
+                                                   const ElevationMap::ForgetF& f) {
+  const float z = cell.z;
+  const float P = cell.variance;
+  const std::uint32_t n = cell.count;
+  const float d = h - z;
+  const float g = f.gate_sigma;
+  // All four terms evaluated (none has side effects), combined without short-circuit.
+  const bool gated = f.gate & (n >= f.gate_min_count) & (h > z) & (d * d > g * g * (P + var));
+  if (gated) [[unlikely]] {
+    cell.variance += f.reject_inflation * d * d;
+    return false;
+  }
+  if (n == 0) [[unlikely]] {
+    cell.z = h;
+    cell.variance = var;
+  } else {
+    const float tc = cell.t;
+    const float dt = select(t > tc, t - tc, 0.0F);
+    const float grown = P + f.rate * dt;
+    const float bound = P > f.variance_cap ? P : f.variance_cap;
+    const float prior = grown < bound ? grown : bound;
+    const float k = prior / (prior + var);
+    cell.z = z + k * (h - z);
+    cell.variance = (1.0F - k) * prior;
+  }
+  cell.t = t;
+  cell.count = n + 1;
+  return true;
+}
+[[gnu::always_inline]] inline void mark_dirty_fast(Tile& tile, float time) {
+  if (!tile.dirty) [[unlikely]] {
+    tile.dirty = true;
+    ++tile.revision;
+  }
+  tile.newest_t = select(time > tile.newest_t, time, tile.newest_t);
+}
+
+
+// scan_cloud, four points at a time (Loop::kFast): the same range per point (x² + y² + z² in
+// that order, the correctly rounded square root) and the same span. A minimum over a set does
+// not depend on the order it is taken in, but for the sign of a zero: scan_cloud keeps the
+// first of equal values, so a span end that is zero is taken from the first such time.
+[[gnu::always_inline]] inline V4 sqrt4(const V4& v) {
+#if defined(__SSE2__)
+  return _mm_sqrt_ps(v);
+#elif defined(__aarch64__)
+  return vsqrtq_f32(v);
+#else
+  return V4{std::sqrt(v[0]), std::sqrt(v[1]), std::sqrt(v[2]), std::sqrt(v[3])};
+#endif
+}
+FrameSpan scan_cloud_fast(const CloudView& cloud, std::vector<float>& range) {
+  const std::size_t n = cloud.size();
+  range.resize(n);
+  const FieldView& X = cloud.x;
+  const FieldView& Y = cloud.y;
+  const FieldView& Z = cloud.z;
+  const FieldView& T = cloud.t;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  const bool timed = !T.empty();
+  V4 lo4{inf, inf, inf, inf};
+  V4 hi4{-inf, -inf, -inf, -inf};
+  const V4 nan4{nan, nan, nan, nan};
+  float* out = range.data();
+  std::size_t i = 0;
+  for (; i + 4 <= n; i += 4) {
+    const V4 x{X[i], X[i + 1], X[i + 2], X[i + 3]};
+    const V4 y{Y[i], Y[i + 1], Y[i + 2], Y[i + 3]};
+    const V4 z{Z[i], Z[i + 1], Z[i + 2], Z[i + 3]};
+    const V4 r2 = x * x + y * y + z * z;
+    const V4i finite = r2 < inf;  // r2 ≥ 0: false for NaN and +inf, as !isfinite
+    const V4 r = finite ? sqrt4(r2) : nan4;
+    std::memcpy(out + i, &r, sizeof r);
+    if (timed) {
+      const V4 t{T[i], T[i + 1], T[i + 2], T[i + 3]};
+      const V4i tf = (t - t) == 0.0F;  // finite
+      lo4 = (tf & (t < lo4)) ? t : lo4;
+      hi4 = (tf & (t > hi4)) ? t : hi4;
+    }
+  }
+  float lo = std::min(std::min(lo4[0], lo4[1]), std::min(lo4[2], lo4[3]));
+  float hi = std::max(std::max(hi4[0], hi4[1]), std::max(hi4[2], hi4[3]));
+  for (; i < n; ++i) {
+    const float x = X[i], y = Y[i], z = Z[i];
+    const float r2 = x * x + y * y + z * z;
+    range[i] = std::isfinite(r2) ? std::sqrt(r2) : nan;
+    if (timed) {
+      const float t = T[i];
+      if (std::isfinite(t)) {
+        lo = std::min(lo, t);
+        hi = std::max(hi, t);
+      }
+    }
+  }
+  // A zero end: the first finite time equal to it, as the one-by-one scan keeps.
+  if (timed && (lo == 0.0F || hi == 0.0F)) {
+    bool lo_done = lo != 0.0F, hi_done = hi != 0.0F;
+    for (std::size_t k = 0; k < n && !(lo_done && hi_done); ++k) {
+      const float t = T[k];
+      if (t == 0.0F) {
+        if (!lo_done) lo = t;
+        if (!hi_done) hi = t;
+        lo_done = hi_done = true;
+      }
+    }
+  }
+  FrameSpan fs;
+  if (lo <= hi) {
+    fs.t_lo = lo;
+    fs.t_hi = hi;
+  }
+  return fs;
+}
 }  // namespace
 
 FrameSpan frame_span(const CloudView& cloud) {
@@ -491,7 +645,7 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud,
     totals_ += c;
     return res;
   }
-  const FrameSpan fs = scan_cloud(cloud, range_);
+  const FrameSpan fs = loop_ == Loop::kFast ? scan_cloud_fast(cloud, range_) : scan_cloud(cloud, range_);
   res.t_first = cloud.stamp + static_cast<double>(fs.t_lo);
   res.t_last = cloud.stamp + static_cast<double>(fs.t_hi);
   map.set_time_origin(cloud.stamp);
@@ -612,79 +766,6 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
   }
 }
 
-namespace {
-
-// Four floats as one SIMD register (GCC/Clang vector extensions: SSE on x86-64, NEON on arm64),
-// element-wise IEEE arithmetic; comparisons give lanes of 0 or −1.
-using V4 = float __attribute__((vector_size(16)));
-using V4i = std::int32_t __attribute__((vector_size(16)));
-[[gnu::always_inline]] inline V4 load4(const float* p) {
-  V4 v;
-  std::memcpy(&v, p, sizeof v);
-  return v;
-}
-[[gnu::always_inline]] inline bool all_nan(const V4& v) {
-  const V4i m = v == v;
-  return (m[0] | m[1] | m[2] | m[3]) == 0;
-}
-[[gnu::always_inline]] inline bool all_equal(const V4& v, float s) {
-  const V4i m = v == s;
-  return (m[0] & m[1] & m[2] & m[3]) != 0;
-}
-
-
-// ElevationMap::fuse_gated and mark_dirty with the same arithmetic, their data-dependent
-// branches (the gate's h > z, the forgetting's t > t_c, the tile's newest time) as selects: a
-// point's height against its cell's is a coin toss, a branch on it mispredicts every other time.
-[[gnu::always_inline]] inline float select(bool c, float a, float b) {
-  std::uint32_t ua, ub;
-  std::memcpy(&ua, &a, sizeof ua);
-  std::memcpy(&ub, &b, sizeof ub);
-  const std::uint32_t m = 0U - static_cast<std::uint32_t>(c);
-  const std::uint32_t u = (ua & m) | (ub & ~m);
-  float v;
-  std::memcpy(&v, &u, sizeof v);
-  return v;
-}
-[[gnu::always_inline]] inline bool fuse_gated_fast(Cell& cell, float h, float var, float t,
-                                                   const ElevationMap::ForgetF& f) {
-  const float z = cell.z;
-  const float P = cell.variance;
-  const std::uint32_t n = cell.count;
-  const float d = h - z;
-  const float g = f.gate_sigma;
-  // All four terms evaluated (none has side effects), combined without short-circuit.
-  const bool gated = f.gate & (n >= f.gate_min_count) & (h > z) & (d * d > g * g * (P + var));
-  if (gated) [[unlikely]] {
-    cell.variance += f.reject_inflation * d * d;
-    return false;
-  }
-  if (n == 0) [[unlikely]] {
-    cell.z = h;
-    cell.variance = var;
-  } else {
-    const float tc = cell.t;
-    const float dt = select(t > tc, t - tc, 0.0F);
-    const float grown = P + f.rate * dt;
-    const float bound = P > f.variance_cap ? P : f.variance_cap;
-    const float prior = grown < bound ? grown : bound;
-    const float k = prior / (prior + var);
-    cell.z = z + k * (h - z);
-    cell.variance = (1.0F - k) * prior;
-  }
-  cell.t = t;
-  cell.count = n + 1;
-  return true;
-}
-[[gnu::always_inline]] inline void mark_dirty_fast(Tile& tile, float time) {
-  if (!tile.dirty) [[unlikely]] {
-    tile.dirty = true;
-    ++tile.revision;
-  }
-  tile.newest_t = select(time > tile.newest_t, time, tile.newest_t);
-}
-
-}  // namespace
 
 // The fast loop (Loop::kFast): fuse_points' per-point steps, in blocks of kBlock points.
 // Phase A takes each point of the block through the filters, the pose, the variance and the
@@ -801,10 +882,18 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
         continue;
       }
       const V4 tp = T != nullptr ? V4{(*T)[i], (*T)[i + 1], (*T)[i + 2], (*T)[i + 3]} : V4{0, 0, 0, 0};
-      if (i == 0 || i + 4 >= n || !all_equal(tp, pose.tp)) {
+      // The pose: fuse_points' own (the four times equal its time), or blended here for their
+      // common time when that is neither zero nor follows a zero. fuse_points would blend it at
+      // the first of the four that passes the filters; blending it before changes nothing
+      // because the blend is a function of the time alone, and equal non-zero floats are one
+      // and the same float: only the sign of a zero time could tell whose time the pose holds.
+      const float t0 = tp[0];
+      if (i == 0 || i + 4 >= n || !all_equal(tp, t0) || !std::isfinite(t0) ||
+          (!(t0 == pose.tp) && (t0 == 0.0F || pose.tp == 0.0F))) {
         for (std::size_t k = 0; k < 4; ++k) one(i + k);
         continue;
       }
+      if (!(t0 == pose.tp)) poses.blend(t0, pose);
       const V4i finite = r == r;
       const V4 r2 = r * r;
       const V4i in_range = (r2 >= r2_min) & (r2 <= r2_max);  // !(r2 < min || r2 > max) for finite r
@@ -841,28 +930,47 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       const V4 var = vm.A + vm.sr2 * np2 / r2 + vm.sa2 * (r2 - np2) + vm.c_y * ly + vm.c_x * lx +
                      vm.c_yy * ly * ly + vm.c_xy * lx * ly + vm.c_xx * lx * lx;
       const V4i var_ok = var <= vm.var_max;
-      for (std::size_t k = 0; k < 4; ++k) {
-        if (finite[k] == 0) {
-          ++c.not_finite;
-        } else if (in_range[k] == 0) {
-          ++c.range;
-        } else if (self_test && near_machine[k] != 0 && self.contains(px[k], py[k], pz[k])) {
-          ++c.self;
-        } else if (isolated[k] != 0) {
-          ++c.outlier;
-        } else if (var_ok[k] == 0) {
-          ++c.variance;
-        } else {
-          const CellIndex ci{fast_floor(qx[k] * inv_res), fast_floor(qy[k] * inv_res)};
-          Tile* tile = tiles.at(map, tile_of(ci));
-          if (tile == nullptr) {
-            ++c.no_tile;
-            continue;
+      // fast_floor, per lane: truncation, minus one where that rounded up.
+      const V4 sx = qx * inv_res;
+      const V4 sy = qy * inv_res;
+      const V4i tx = __builtin_convertvector(sx, V4i);
+      const V4i ty = __builtin_convertvector(sy, V4i);
+      const V4i fx = tx + (sx < __builtin_convertvector(tx, V4));  // true lanes are −1
+      const V4i fy = ty + (sy < __builtin_convertvector(ty, V4));
+      // Each lane's verdict, the first filter that rejects it (the counters' order).
+      V4i self_hit = V4i{0, 0, 0, 0};
+      const V4i live = finite & in_range;
+      if (self_test) {
+        const V4i ask = live & near_machine;
+        if ((ask[0] | ask[1] | ask[2] | ask[3]) != 0) {
+          for (std::size_t k = 0; k < 4; ++k) {
+            if (ask[k] != 0 && self.contains(px[k], py[k], pz[k])) self_hit[k] = -1;
           }
-          Cell* cell = &tile->cells[static_cast<std::size_t>(offset_in_tile(ci))];
-          __builtin_prefetch(cell, 1);
-          pending[np++] = Pending{cell, tile, qx[k], qy[k], qh[k], var[k], t_stamp + tp[k], r2[k]};
         }
+      }
+      const V4i after_self = live & ~self_hit;
+      const V4i after_outlier = after_self & ~isolated;
+      const V4i keep = after_outlier & var_ok;
+      // Lanes are 0 or −1: minus their sum counts them.
+      auto count = [](const V4i& m) {
+        return static_cast<std::uint64_t>(-(m[0] + m[1] + m[2] + m[3]));
+      };
+      c.not_finite += count(~finite);
+      c.range += count(finite & ~in_range);
+      c.self += count(self_hit & live);
+      c.outlier += count(after_self & isolated);
+      c.variance += count(after_outlier & ~var_ok);
+      for (std::size_t k = 0; k < 4; ++k) {
+        if (keep[k] == 0) continue;
+        const CellIndex ci{fx[k], fy[k]};
+        Tile* tile = tiles.at(map, tile_of(ci));
+        if (tile == nullptr) {
+          ++c.no_tile;
+          continue;
+        }
+        Cell* cell = &tile->cells[static_cast<std::size_t>(offset_in_tile(ci))];
+        __builtin_prefetch(cell, 1);
+        pending[np++] = Pending{cell, tile, qx[k], qy[k], qh[k], var[k], t_stamp + tp[k], r2[k]};
       }
     }
     for (; i < i1; ++i) one(i);

@@ -139,6 +139,9 @@ TEST_P(IntegratorParity, FastLoopEqualsReferenceBitForBit) {
     const FrameResult a = ref.integrate(view, hist, map_ref, &obst_ref);
     const FrameResult b = fast.integrate(view, hist, map_fast, &obst_fast);
     expect_same_counters(a.counters, b.counters, k);
+    EXPECT_EQ(std::memcmp(&a.t_first, &b.t_first, sizeof(double)), 0) << k;
+    EXPECT_EQ(std::memcmp(&a.t_last, &b.t_last, sizeof(double)), 0) << k;
+    EXPECT_EQ(a.pose_ok, b.pose_ok) << k;
     fused += a.counters.fused;
     obstacles += a.counters.obstacle;
     self += a.counters.self;
