@@ -185,10 +185,14 @@ class EvictingOcTree : public octomap::OcTree {
 
 struct ObstacleMap::Impl {
   explicit Impl(double res) : tree(res) {}
-  // Inner nodes are brought up to date before the tree is read (query, save), not after every
-  // frame: updateInnerOccupancy() walks the whole tree, and a frame's batch only touches leaves
-  // (lazy evaluation, as OctoMap's batch insertion does). Leaf occupancy, which query() reads,
-  // is exact either way.
+  // Inner nodes are brought up to date only before the tree is written (save), not after every
+  // frame nor before every query: updateInnerOccupancy() walks the whole tree (it was a third of
+  // the mapping thread in the closed loop, the pipeline queries after every frame), and nothing
+  // else reads them. A frame's batch only touches leaves (lazy evaluation, as OctoMap's batch
+  // insertion does), and a lazy update never prunes, so the tree's shape does not depend on the
+  // inner nodes' values either; query() walks that shape (the leaf bbx iterator follows child
+  // pointers only) and reads leaf occupancy, exact either way (obstacles_test: the same reports
+  // with the inner nodes refreshed before every query and never).
   void refresh() {
     if (!inner_stale) return;
     tree.updateInnerOccupancy();
@@ -321,7 +325,6 @@ void ObstacleMap::insert(const Eigen::Vector3d& p_IS_I, std::span<const Obstacle
 }
 
 ObstacleReport ObstacleMap::query(const Eigen::Vector3d& p_IE_I, double heading, double d_L) const {
-  impl_->refresh();
   const octomap::OcTree& tree = impl_->tree;
   ObstacleReport r;
   const double c = std::cos(heading);

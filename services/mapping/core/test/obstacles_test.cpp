@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -92,6 +93,55 @@ TEST(ObstacleMap, EvictFarDropsFarVoxelsAndKeepsNearOnes) {
   EXPECT_EQ(om.occupied_leaves(), 0U);
   for (int i = 0; i < 4; ++i) om.insert(near_sensor, person_frame());
   EXPECT_TRUE(om.query(e_near, 0.0, 8.0).in_path);
+}
+
+// query() reads only the tree's shape and its leaves, so it does not refresh the inner nodes
+// (a walk of the whole tree, once per frame in the pipeline): the reports are the same with the
+// inner nodes brought up to date before every query (save() does) and never. Random frames of
+// people, posts and ground around a moving sensor, fixed seed, with eviction in between.
+TEST(ObstacleMap, QueriesDoNotDependOnTheInnerNodes) {
+  ObstacleParams params;
+  ObstacleMap fresh(params, 0.2), lazy(params, 0.2);
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> u(0.0F, 1.0F);
+  const std::string bt = (std::filesystem::temp_directory_path() / "dozer_obstacles_inner.bt").string();
+  std::size_t in_path = 0, clear = 0;
+  for (int f = 0; f < 40; ++f) {
+    const Eigen::Vector3d sensor(0.3 * f, 0.1 * f, 2.1);
+    std::vector<ObstaclePoint> pts;
+    for (int k = 0; k < 400; ++k) {
+      const float x = static_cast<float>(sensor.x()) + 2.0F + 12.0F * u(rng);
+      const float y = static_cast<float>(sensor.y()) - 6.0F + 12.0F * u(rng);
+      const bool up = u(rng) < 0.3F;
+      pts.push_back({Eigen::Vector3f(x, y, up ? 0.7F + 1.0F * u(rng) : 0.0F), up});
+    }
+    // A person standing at (9, 1) for a while, then gone.
+    if (f < 25) {
+      for (const ObstaclePoint& q : person_frame()) pts.push_back({q.p_I + Eigen::Vector3f(4.0F, 1.0F, 0.0F), true});
+    }
+    fresh.insert(sensor, pts);
+    lazy.insert(sensor, pts);
+    if (f % 10 == 9) {
+      EXPECT_EQ(fresh.evict_far(sensor.head<2>(), 12.0), lazy.evict_far(sensor.head<2>(), 12.0));
+    }
+    ASSERT_TRUE(fresh.save(bt));  // updateInnerOccupancy() on `fresh` only
+    for (int h = 0; h < 8; ++h) {
+      const Eigen::Vector3d e = sensor + Eigen::Vector3d(1.0, 0.0, -2.1);
+      const double heading = -0.6 + 0.15 * h;
+      const ObstacleReport a = fresh.query(e, heading, 8.0);
+      const ObstacleReport b = lazy.query(e, heading, 8.0);
+      EXPECT_EQ(a.in_path, b.in_path);
+      EXPECT_EQ(a.ahead, b.ahead);
+      EXPECT_EQ(a.occupied_voxels, b.occupied_voxels);
+      EXPECT_EQ(a.distance, b.distance);
+      EXPECT_EQ(a.ahead_distance, b.ahead_distance);
+      (a.ahead ? in_path : clear) += 1;
+    }
+    EXPECT_EQ(fresh.occupied_leaves(), lazy.occupied_leaves());
+  }
+  std::filesystem::remove(bt);
+  EXPECT_GT(in_path, 10U);  // both answers occur
+  EXPECT_GT(clear, 10U);
 }
 
 // Non-finite or out-of-range coordinates (a corrupt pose or point) are skipped without a word
