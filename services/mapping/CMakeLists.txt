@@ -13,6 +13,9 @@ dozer_add_library(NAME mapping_core
         core/test/nominal_path_test.cpp core/test/obstacles_test.cpp core/test/machine_model_test.cpp)
 target_include_directories(dozer_mapping_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core/include)
 target_include_directories(dozer_mapping_core SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+# The integrator's fast loop equals its reference loop bit for bit only if neither has its
+# multiply-adds contracted (GCC contracts by default where the target has FMA, e.g. arm64).
+set_source_files_properties(core/src/integrator.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # As-built surface (map + the blade edge's path, dust left out) and volumes per pass (issue 16).
 dozer_add_library(NAME mapping_survey

@@ -23,7 +23,8 @@
 //       scalar Kalman fusion with a constant variance — the least a map update must do per
 //       point. Both run in every iteration, alternately, on the same thread. Counters:
 //       update_ns_per_point, bare_ns_per_point, bare_ratio = bare / update (goal ≥ 0.5: the
-//       real update within 2× of the bare bound).
+//       real update within 2× of the bare bound). /fast runs the integrator's default loop,
+//       /reference its reference loop (CloudIntegrator::Loop, the same output bit for bit).
 #include <benchmark/benchmark.h>
 #include <time.h>
 
@@ -257,10 +258,11 @@ std::size_t bare_frame(const sensor_msgs::msg::PointCloud2& m, const Eigen::Isom
   return fused;
 }
 
-void Lidar128_MapUpdateVsBare(benchmark::State& state) {
+void Lidar128_MapUpdateVsBare(benchmark::State& state, CloudIntegrator::Loop loop) {
   const Data& d = data();
   ElevationMap map(d.params.grid, d.params.forget);
   CloudIntegrator integ(d.params);
+  integ.set_loop(loop);
   CloudBuffer scratch;
   BareGrid grid;
   const Eigen::Vector3d p0 = d.history.at(kT0)->p_IV_I;
@@ -295,6 +297,9 @@ void Lidar128_MapUpdateVsBare(benchmark::State& state) {
   state.counters["fused_update"] = static_cast<double>(fused) / points;
   state.counters["fused_bare"] = static_cast<double>(fused_bare) / points;
 }
-BENCHMARK(Lidar128_MapUpdateVsBare)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+// `fast`: the integrator's default loop; `reference`: its one-point-at-a-time reference loop
+// (CloudIntegrator::Loop::kReference, the loop before issue 17's fast path), same output.
+BENCHMARK_CAPTURE(Lidar128_MapUpdateVsBare, fast, CloudIntegrator::Loop::kFast)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+BENCHMARK_CAPTURE(Lidar128_MapUpdateVsBare, reference, CloudIntegrator::Loop::kReference)->Unit(benchmark::kMillisecond)->MinTime(2.0);
 
 }  // namespace
