@@ -897,6 +897,16 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       const V4i finite = r == r;
       const V4 r2 = r * r;
       const V4i in_range = (r2 >= r2_min) & (r2 <= r2_max);  // !(r2 < min || r2 > max) for finite r
+      {
+        const V4i any = finite & in_range;
+        if ((any[0] | any[1] | any[2] | any[3]) == 0) {  // none passes the range gate
+          const V4i nf = ~finite;
+          const V4i rg = finite & ~in_range;
+          c.not_finite += static_cast<std::uint64_t>(-(nf[0] + nf[1] + nf[2] + nf[3]));
+          c.range += static_cast<std::uint64_t>(-(rg[0] + rg[1] + rg[2] + rg[3]));
+          continue;
+        }
+      }
       const V4 px{X[i], X[i + 1], X[i + 2], X[i + 3]};
       const V4 py{Y[i], Y[i + 1], Y[i + 2], Y[i + 3]};
       const V4 pz{Z[i], Z[i + 1], Z[i + 2], Z[i + 3]};
