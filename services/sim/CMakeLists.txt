@@ -12,7 +12,7 @@ dozer_add_library(NAME sim_plant
 if(TARGET dozer::config)
   dozer_add_library(NAME sim_config
     SOURCES src/sim_config.cpp
-    DEPS dozer::sim_plant dozer::config dozer::machine_config yaml-cpp
+    DEPS dozer::sim_plant dozer::config dozer::machine_config dozer::design_io yaml-cpp
     TESTS test/scenario_test.cpp)
 endif()
 

@@ -81,6 +81,14 @@ expected = min(limit, float(d.get('start_delay', 0.0)) + length / speed)
 print(length, speed, limit, f"{expected:.0f}")
 PY
 )
+# The scenario's design (`design:`, docs/design.md "Design scenarios") goes to dozer-mapping as a
+# deployment's config/mapping.yaml `design:` would give it: one --set with the same keys.
+scenario_design=$(python3 - "$scenario_file" <<'PY'
+import sys, yaml, json
+d = (yaml.safe_load(open(sys.argv[1])) or {}).get('design') or {}
+print(json.dumps(d, separators=(',', ':')) if d.get('file') else '')
+PY
+)
 cp config/control.yaml "$run_dir/control.yaml"
 
 echo "demo: scenario $scenario (about $expected_s s), run folder $run_dir"
@@ -90,6 +98,7 @@ store_dir="$PWD/$run_dir/map-store"
 [ "${DEMO_MAP_STORE:-on}" = off ] && store_dir=off
 mapping_sets=()
 for kv in ${DEMO_MAPPING_SET:-}; do mapping_sets+=(--set "$kv"); done
+[ -n "$scenario_design" ] && mapping_sets+=(--set "design=$scenario_design")
 start dozer-mapping "$run_dir/dozer-mapping.log" "$bin/dozer-mapping" --config config/mapping.yaml \
   --set "store.directory=$store_dir" "${mapping_sets[@]}" "${domain_args[@]}"
 start dozer-control "$run_dir/dozer-control.log" "$bin/dozer-control" --config config/control.yaml "${domain_args[@]}"

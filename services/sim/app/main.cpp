@@ -255,6 +255,14 @@ class SimApp final : public sim::SimSink {
                  inputs.scenario.scenario.name, runner_->seed(), inputs.machine.name, speed_,
                  cfg_.step * 1e3, args.open_loop.empty() ? "" : ", open loop from " + args.open_loop,
                  args.out.empty() ? "" : ", run folder " + args.out);
+    if (inputs.design) {
+      // The plant does not follow the design: dozer-mapping publishes it to dozer-control, as on
+      // a machine, from its own `design:` (tests/demo/run-demo.sh passes the scenario's).
+      spdlog::info("scenario design '{}' from {} ({} vertices, {} faces): start dozer-mapping with "
+                   "--set design.file={} (and the scenario's other design: keys)",
+                   inputs.design->name, inputs.scenario.design.file, inputs.design->p_I.size(),
+                   inputs.design->faces.size(), inputs.scenario.design.file);
+    }
     spdlog::info("CAN tunnel 127.0.0.1:{} -> :{}, NMEA 127.0.0.1:{} -> :{}", tunnel_.local_port(),
                  cfg_.can.peer_port, cfg_.nmea.bind_port, cfg_.nmea.port);
     if (cfg_.realtime.lock_memory) spdlog::info("mlockall: {}", dozer::rt::lock_memory().message);

@@ -150,6 +150,7 @@ void read(const Node& n, ScenarioFile& f) {
   n.get("objects", s.objects);
   n.get("soil_zones", s.soil_zones);
   n.get("route", s.route);
+  n.get("design", f.design);
 }
 
 ScenarioFile load_scenario(const std::filesystem::path& file, const dozer::config::Overrides& overrides) {

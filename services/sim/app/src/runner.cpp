@@ -46,6 +46,23 @@ RunnerInputs load_runner_inputs(const fs::path& scenario, const fs::path& machin
   }
   in.machine = load_machine(in.machine_path);
   in.sensors = sensors::load_sensors(in.scenario.sensors.node, scenario.string() + ": sensors");
+  design::DesignFileConfig& d = in.scenario.design;
+  if (!d.file.empty()) {
+    fs::path file = d.file;
+    if (file.is_relative() && !fs::exists(file)) {
+      const fs::path beside = scenario.parent_path() / ".." / ".." / file;
+      if (fs::exists(beside)) file = beside.lexically_normal();
+    }
+    const std::string given = d.file;
+    d.file = file.string();
+    d.frame.origin = in.machine.origin;  // the design's frame is I (docs/design.md)
+    try {
+      in.design = design::load_design(d);
+    } catch (const std::exception& e) {
+      throw dozer::config::Error(scenario.string(), 0, 0, "design.file",
+                                 "design.file = " + given + ": " + e.what());
+    }
+  }
   return in;
 }
 

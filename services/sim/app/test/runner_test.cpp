@@ -470,5 +470,60 @@ TEST(RunnerInputs, TheScenariosMachineIsFoundBesideTheScenarioFromAnyDirectory) 
   EXPECT_TRUE(std::filesystem::exists(in.machine_path));
 }
 
+// The scenario's `design:` (docs/design.md "Design scenarios"): the keys of mapping.yaml's.
+TEST(RunnerInputs, TheScenariosDesignIsLoadedIntoTheWorksiteFrame) {
+  const RunnerInputs pad = load_runner_inputs("config/scenarios/design_pad_gentle.yaml");
+  ASSERT_TRUE(pad.design.has_value());
+  EXPECT_EQ(pad.design->faces.size(), 2U);  // a plane: two faces
+  for (const Eigen::Vector3d& p : pad.design->p_I) EXPECT_NEAR(p.z(), -0.06, 1e-9);
+  // A LandXML TIN in a local grid: E = x + 1000, N = y + 2000, Z = z + 100.
+  const RunnerInputs slope = load_runner_inputs("config/scenarios/design_slope_undulating.yaml");
+  ASSERT_TRUE(slope.design.has_value());
+  EXPECT_EQ(slope.design->faces.size(), 20U);
+  for (const Eigen::Vector3d& p : slope.design->p_I) EXPECT_NEAR(p.z(), 0.02 * (p.x() - 4.0) - 0.03, 1e-9);
+  EXPECT_FALSE(load_runner_inputs("config/scenarios/multipass.yaml").design.has_value());
+}
+
+TEST(RunnerInputs, ABadDesignNamesTheScenarioTheKeyAndTheValue) {
+  const fs::path dir = fs::temp_directory_path() / "dozer_runner_design_test";
+  fs::create_directories(dir);
+  std::ifstream in("config/scenarios/design_pad_gentle.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  std::string base = text.str();
+  base = base.substr(0, base.rfind("\ndesign:") + 1);
+  auto error = [&](const std::string& design_yaml, const std::string& plane_yaml = {}) {
+    if (!plane_yaml.empty()) std::ofstream(dir / "bad_plane.yaml") << plane_yaml;
+    const fs::path file = dir / "scenario.yaml";
+    std::ofstream(file) << base << design_yaml;
+    try {
+      load_runner_inputs(file);
+    } catch (const std::exception& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  // A missing file: the scenario, the key and the value.
+  std::string e = error("design:\n  file: config/designs/no_such_pad.yaml\n");
+  EXPECT_NE(e.find("scenario.yaml"), std::string::npos) << e;
+  EXPECT_NE(e.find("design.file = config/designs/no_such_pad.yaml"), std::string::npos) << e;
+  // An extension that is neither LandXML nor a plane: the scenario's line.
+  e = error("design:\n  file: pad.txt\n");
+  EXPECT_NE(e.find("scenario.yaml:"), std::string::npos) << e;
+  EXPECT_NE(e.find("design.file"), std::string::npos) << e;
+  EXPECT_NE(e.find("pad.txt"), std::string::npos) << e;
+  // A bad value inside the plane file: that file, its key and value, under the scenario's key.
+  const std::string plane = "plane:\n  point_I: [0.0, 0.0, 0.0]\n  mainfall: steep\n";
+  e = error("design:\n  file: " + (dir / "bad_plane.yaml").string() + "\n", plane);
+  EXPECT_NE(e.find("design.file = "), std::string::npos) << e;
+  EXPECT_NE(e.find("bad_plane.yaml:3"), std::string::npos) << e;
+  EXPECT_NE(e.find("mainfall"), std::string::npos) << e;
+  EXPECT_NE(e.find("steep"), std::string::npos) << e;
+  // An unknown key under design:.
+  e = error("design:\n  file: config/designs/pad_gentle.yaml\n  coordinate: local\n");
+  EXPECT_NE(e.find("design.coordinate"), std::string::npos) << e;
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace dozer::sim

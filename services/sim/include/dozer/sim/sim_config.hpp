@@ -6,6 +6,7 @@
 #pragma once
 
 #include "dozer/config/config.hpp"
+#include "dozer/design/load.hpp"
 #include "dozer/machine/machine_config.hpp"
 #include "dozer/sim/machine.hpp"
 #include "dozer/sim/scenario.hpp"
@@ -27,6 +28,13 @@ struct ScenarioFile {
   Scenario scenario;
   std::string machine = "config/machine/dh13k.yaml";  // machine file, relative to the repo root
   RawYaml sensors;                                     // `sensors:` untouched (null if absent)
+  // `design:` the site's design surface for this scenario (docs/design.md, docs/simulator.md
+  // "Design scenarios"): the keys of config/mapping.yaml `design:` (file, surface, coordinates,
+  // local_origin, utm_zone, northern, geoid_separation); file empty: no design. The in-process
+  // run hands it to mapping and control as a deployment's mapping.yaml does; the live run's
+  // dozer-mapping gets it with --set (tests/demo/run-demo.sh). frame.origin is not read here: the
+  // machine's (load_runner_inputs).
+  design::DesignFileConfig design;
 };
 
 // Throw dozer::config::Error (file:line:col: key = value: expected) or std::invalid_argument

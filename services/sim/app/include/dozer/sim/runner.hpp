@@ -128,11 +128,16 @@ struct RunnerInputs {
   sensors::SensorsConfig sensors;
   std::filesystem::path scenario_path;  // copied into the run folder (may be empty)
   std::filesystem::path machine_path;
+  // The scenario's `design:` loaded into I through the machine's geodetic origin (nullopt: the
+  // scenario names no design). Its file is found as the machine file is: from the working
+  // directory, else from the tree the scenario sits in; scenario.design.file is the path used.
+  std::optional<design::Tin> design;
 };
 // Loads the scenario, its sensors section and the machine (`machine` empty: the scenario's
 // `machine:` key, relative to the working directory). `scenario_overrides` apply to the scenario
 // document (sim::load_scenario; e.g. {.set = {"driver.speed=0.3"}}). Throws dozer::config::Error
-// or std::invalid_argument with the offending file and value.
+// or std::invalid_argument with the offending file and value (a bad design: the scenario file,
+// key design.file, its value and the design reader's message naming the element or key).
 RunnerInputs load_runner_inputs(const std::filesystem::path& scenario,
                                 const std::filesystem::path& machine = {},
                                 const dozer::config::Overrides& scenario_overrides = {});

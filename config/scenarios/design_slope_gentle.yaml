@@ -1,0 +1,60 @@
+# design_slope_gentle: a 2 % slope rising along +x (config/designs/slope_gentle.yaml, a plane
+# through z = -0.05 m at x = 4 m) under gentle ground that rises 2 % on average (+3 %, +1.2 %,
+# +2.5 %, +2 %): the design 5-11 cm below it where the blade works; three passes in the same lane.
+# Issue 16 item 4.
+# Keys: services/sim/include/dozer/sim/scenario.hpp; design: docs/design.md "Design scenarios".
+name: design_slope_gentle
+machine: config/machine/dh13k.yaml
+seed: 23
+duration: 300.0          # [s] three passes of 20 m with the back-ups (≈ 80 s each)
+pass_length: 20.0        # [m] each pass (the edge from x ≈ 3.4 to ≈ 23.4 m)
+start_I: [0.0, 0.0, 0.0]
+start_yaw: 0.0
+terrain:
+  x_min: -10.0
+  x_max: 40.0
+  y_min: -6.0
+  y_max: 6.0
+  cell_size: 0.05
+  z0: 0.0
+  profile_start: 4.0
+  segments:
+    - {length: 6.0, gradient: 0.03}
+    - {length: 8.0, gradient: 0.012}
+    - {length: 6.0, gradient: 0.025}
+    - {length: 30.0, gradient: 0.02}
+  frozen_depth:
+    - {x: 0.0, depth: 0.45}
+  roughness: 0.01
+  roughness_length: 0.5
+soil:                    # loosened soil over frozen ground (paper §V); values are estimates
+  bank_density: 1800.0
+  swell: 1.25
+  cohesion: 3000.0
+  friction_angle: 0.55
+  shear_modulus_k: 0.1
+  cutting_resistance: 120000.0
+  n_gamma: 2.5
+  pile_friction: 0.7
+  repose_angle: 0.65
+  windrow_width: 0.6
+  rolling_resistance: 0.06
+  lateral_resistance: 0.5
+  steer_rate_ref: 0.05
+  frozen_contact: 0.5
+  frozen_release: 0.01
+driver:
+  speed: 0.45
+  start_delay: 1.0
+  engage_distance: 2.0
+  target_c_ld: 0.55
+  feedforward: true
+  initial_beta: 0.05
+  passes: 3
+  lateral_offset: 0.0    # [m] every pass in the same lane, each one deeper, down to the design
+  reverse_speed: 0.8     # [m/s]
+  lift_clearance: 0.3    # [m]
+  return_after_last: false
+sensors: {}
+design:
+  file: config/designs/slope_gentle.yaml
