@@ -2,10 +2,11 @@
 # process with in-memory transports, faster than real time (in-process runs, run summary). dozer-sim --in-process uses it; the
 # acceptance tests (tests/acceptance) too.
 dozer_add_library(NAME closedloop
-  SOURCES src/summary.cpp src/closed_loop.cpp src/recording.cpp src/volumes.cpp src/worksite.cpp
-  DEPS dozer::sim_runner dozer::control_core dozer::mapping_core dozer::mapping_survey
+  SOURCES src/summary.cpp src/closed_loop.cpp src/recording.cpp src/volumes.cpp src/worksite.cpp src/design_figures.cpp
+  DEPS dozer::sim_runner dozer::control_core dozer::mapping_core dozer::mapping_survey dozer::design
   PRIVATE_DEPS dozer::control_intake dozer::control_rt dozer::mapping_service dozer::sim_msg
-               dozer::sim_lidar_msg dozer::machine_config dozer::geometry dozer::config
+               dozer::sim_lidar_msg dozer::machine_config dozer::geometry dozer::config dozer::design_io
+               dozer::design_msg
   TESTS test/summary_test.cpp test/volumes_test.cpp test/intake_parity_test.cpp test/status_record_test.cpp
   TEST_DEPS dozer::control_rt dozer::control_intake)
 

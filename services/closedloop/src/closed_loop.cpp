@@ -27,6 +27,11 @@
 #include "dozer/control_rt/config.hpp"
 #include "dozer/control_intake/operator_gate.hpp"
 #include "dozer/control_rt/dds_intake.hpp"
+#include "dozer/control_rt/design_intake.hpp"
+#include "dozer/design/exchange.hpp"
+#include "dozer/design/load.hpp"
+#include "dozer/design/msg.hpp"
+#include "dozer/closedloop/design_figures.hpp"
 #include "dozer/dds/time.hpp"
 #include "dozer/control_rt/status_msg.hpp"
 #include "dozer/closedloop/status_record.hpp"
@@ -294,6 +299,7 @@ class InProcessLoop {
     lo_xy_ = hi_xy_ = runner_.plant().state().p_IE_I.head<2>();
     const sim::Scenario& sc = runner_.plant().scenario();
     worksite_on_ = store_ != nullptr || sc.route.passes > 0 || sc.terrain.window > 0.0;
+    setup_design(sc);
     wall0_ = std::chrono::steady_clock::now();
   }
 
@@ -387,6 +393,59 @@ class InProcessLoop {
     if (!o.out.empty()) std::filesystem::create_directories(o.out);
     return ro;
   }
+  // The design (docs/design.md "Design scenarios"): the scenario's `design:` or the mapping
+  // config's (one of them), loaded as dozer-mapping loads it, sent as the DesignSurface it
+  // publishes (at start and every publish.design_period) through dozer-control's DesignIntake
+  // checks into the DesignExchange the loop reads every cycle.
+  void setup_design(const sim::Scenario& sc) {
+    std::string source;
+    if (inputs_.design) {
+      if (!mapping_cfg_.design.file.empty()) {
+        throw config::Error(o_.mapping_config.string(), 0, 0, "design.file",
+                            "design.file = " + mapping_cfg_.design.file + ": the scenario " + o_.scenario.string() +
+                                " names a design too (design.file = " + inputs_.scenario.design.file +
+                                "): give the design in one of them");
+      }
+      design_tin_ = *inputs_.design;
+      source = inputs_.scenario.design.file;
+    } else if (!mapping_cfg_.design.file.empty()) {
+      design::DesignFileConfig c = mapping_cfg_.design;
+      c.frame.origin = machine::with_override(inputs_.machine, mapping_cfg_.machine_override).origin;
+      try {
+        design_tin_ = design::load_design(c);
+      } catch (const std::exception& e) {
+        throw config::Error(o_.mapping_config.string(), 0, 0, "design.file",
+                            "design.file = " + c.file + ": " + e.what());
+      }
+      source = c.file;
+    }
+    if (!design_tin_) return;
+    try {
+      design::to_msg(*design_tin_, design::content_id(*design_tin_), source, design_msg_);
+    } catch (const std::exception& e) {
+      throw std::invalid_argument("design.file = " + source + ": " + e.what());
+    }
+    design_intake_ = std::make_unique<control_rt::DesignIntake>(control_cfg_.design_check, design_exchange_);
+    if (sc.terrain.window <= 0.0) {
+      design_tracker_.emplace(*design_tin_, runner_.plant().terrain(), runner_.plant().machine().blade.width);
+    }
+  }
+  void design_cycle(double t) {
+    if (!design_intake_) return;
+    if (t + 1e-9 >= next_design_) {
+      next_design_ = t + mapping_cfg_.publish.design_period;
+      design_msg_.header().stamp(dozer::dds::to_msg(stamp_ns(t)));
+      design_msg_.seq(++design_seq_);
+      const control_rt::DesignVerdict v = design_intake_->on_design(design_msg_, stamp_ns(t), t, true);
+      if (!v) {
+        throw std::invalid_argument(std::string("design surface '") + design_msg_.name().to_string() + "' refused by control's " +
+                                    "design_check (" + control_rt::to_string(v.reason) + "): " + v.detail);
+      }
+    }
+    const design::DesignExchange::View view = design_exchange_.acquire();
+    node_.set_design({view.grid, view.t_confirmed});
+  }
+
   std::int64_t stamp_ns(double t) const { return runner_.stamp_ns(t); }
   double loop_time(const builtin_interfaces::msg::Time& stamp) const {
     return to_seconds(stamp) - static_cast<double>(epoch_ns_) * 1e-9;
@@ -435,7 +494,21 @@ class InProcessLoop {
       for (const can::Frame& f : bus_.frames) candump_->write(f, "can0");
     }
     if (!bus_.nmea.empty()) node_.intake().on_nmea(bus_.nmea, true);
+    design_cycle(t);
     const control::ControlOutputs& out = node_.step();
+    if (design_tracker_) {
+      const sim::PlantState& ps = runner_.plant().state();
+      const bool is_auto = out.mode == control::Mode::kAutoLoading || out.mode == control::Mode::kAutoCarrying;
+      design_tracker_->on_cycle(ps.p_IE_I, ps.q_IV, is_auto, static_cast<int>(out.design_state), out.design_lift,
+                                out.design_clearance, control_cfg_.control.period);
+      // The plant's lifting phase begins with the pile left ahead of the edge (its prism over
+      // pile_length, as Plant deposits it; + 0.3 m): not at grade there.
+      if (ps.phase == sim::OperatorPhase::kLifting && last_phase_ != sim::OperatorPhase::kLifting) {
+        design_tracker_->on_pile_left(ps.p_IE_I, ps.yaw, pile_length_ + 0.3);
+      }
+      last_phase_ = ps.phase;
+      pile_length_ = ps.pile_length;
+    }
     if (const can::Frame* f = node_.valve_frame()) {
       runner_.receive_can_frame(*f, now);
       if (candump_) {
@@ -762,6 +835,11 @@ class InProcessLoop {
     res_.summary.volumes = summarize_volumes(res_.volumes);
     res_.summary.has_obstacle = !runner_.plant().scenario().objects.empty();
     res_.summary.obstacle = obstacle_;
+    if (design_tracker_) {
+      res_.design = design_tracker_->finish(runner_.plant().terrain());
+      res_.summary.design_json = to_json(*res_.design);
+      if (!o_.out.empty()) design_tracker_->write_csv(o_.out / "design_surface.csv", runner_.plant().terrain(), 0.1);
+    }
     if (worksite_on_) {
       finish_worksite();
       res_.summary.worksite_json = to_json(ws_);
@@ -979,6 +1057,17 @@ class InProcessLoop {
   WorksiteFigures ws_;
   TrafficMeter traffic_;
   std::chrono::steady_clock::time_point wall0_;
+  // The design (setup_design): the TIN, the message dozer-mapping would publish, control's intake
+  // and exchange, and the truth figures.
+  std::optional<design::Tin> design_tin_;
+  dozer_msgs::msg::DesignSurface design_msg_;
+  design::DesignExchange design_exchange_;
+  std::unique_ptr<control_rt::DesignIntake> design_intake_;
+  std::optional<DesignTracker> design_tracker_;
+  double next_design_ = 0.0;
+  sim::OperatorPhase last_phase_ = sim::OperatorPhase::kForward;
+  double pile_length_ = 0.0;  // [m] the plant's pile before the lifting phase cleared it
+  std::uint64_t design_seq_ = 0;
   MappingWorker worker_{[this](MappingWorker::Step& s) { map_step(s); }};  // last: joined first
 };
 

@@ -349,6 +349,10 @@ void carry_from_summary(RunRecording& rec) {
     rec.overrides.worksite_json = j["worksite"].dump();
     note("worksite");
   }
+  if (j.contains("design") && j["design"].is_object()) {  // the final surface vs the design (design_figures.hpp)
+    rec.overrides.design_json = j["design"].dump();
+    note("design");
+  }
   if (const auto v = get("loop_overruns")) {
     rec.overrides.loop_overruns = static_cast<std::uint64_t>(*v);
     note("loop_overruns");
@@ -547,6 +551,7 @@ Summary summarize(const RunRecording& rec) {
     s.frame_latency_p99_ms = *o.frame_latency_p99_ms;
   }
   if (!o.worksite_json.empty()) s.worksite_json = o.worksite_json;
+  if (!o.design_json.empty()) s.design_json = o.design_json;
   if (o.loop_overruns) s.loop_overruns = *o.loop_overruns;
   if (o.loop_compute_us_p99) s.loop_compute_us_p99 = *o.loop_compute_us_p99;
   s.volumes = summarize_volumes(rec.volumes);

@@ -203,6 +203,7 @@ std::string to_json(const Summary& s) {
     o << b;
   }
   if (!s.worksite_json.empty()) o << "  \"worksite\": " << s.worksite_json << ",\n";
+  if (!s.design_json.empty()) o << "  \"design\": " << s.design_json << ",\n";
   o << "  \"carrying\": " << (s.carrying ? "true" : "false") << "\n}\n";
   return o.str();
 }

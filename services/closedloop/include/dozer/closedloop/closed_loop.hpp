@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "dozer/closedloop/design_figures.hpp"
 #include "dozer/closedloop/summary.hpp"
 #include "dozer/closedloop/worksite.hpp"
 #include "dozer/control/control_step.hpp"
@@ -94,6 +95,9 @@ struct RunResult {
   // the mapping config a store.directory (then summary.json has "worksite").
   bool has_worksite = false;
   WorksiteFigures worksite;
+  // A run with a design (the scenario's `design:` or the mapping config's): the plant's final
+  // surface against it (design_figures.hpp; summary.json "design", design_surface.csv).
+  std::optional<DesignFigures> design;
 };
 
 // Runs the pass to its end. Throws dozer::config::Error / std::invalid_argument on bad input,

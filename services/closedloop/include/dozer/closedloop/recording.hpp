@@ -94,6 +94,7 @@ struct SummaryOverrides {
   std::optional<double> latency_p50_ms, latency_p99_ms;
   std::optional<double> frame_latency_p50_ms, frame_latency_p99_ms;  // in-process only
   std::string worksite_json;  // summary.json's "worksite" object, as it was ("": none)
+  std::string design_json;    // summary.json's "design" object, as it was ("": no design)
   std::optional<std::uint64_t> loop_overruns;
   std::optional<double> loop_compute_us_p99;
 };

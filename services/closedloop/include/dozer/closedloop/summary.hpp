@@ -150,6 +150,7 @@ struct Summary {
   // Volumes per pass (volumes.csv of the run folder; written as "volumes" when present).
   VolumeSummary volumes;
   std::string worksite_json;        // summary.json's "worksite" object (worksite.hpp); "" = none
+  std::string design_json;          // summary.json's "design" object (design_figures.hpp); "" = no design
 };
 
 // Figures after the load first reaches c_Ld (while engaged) up to the last engaged record,
