@@ -21,7 +21,7 @@ void DesignLaw::edge_floor(const DesignLawInput& in) {
     const Eigen::Vector3d p = in.p_IE_I + o * y_I;
     const design::DesignSample s = in.grid->at(p.x(), p.y());
     if (!s.valid) continue;
-    const double f = s.z - o * y_I.z();
+    const double f = s.z + p_.clearance_target - o * y_I.z();
     if (f > floor) {
       floor = f;
       zdot = s.dz_dx * v_xy.x() + s.dz_dy * v_xy.y();

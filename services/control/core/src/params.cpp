@@ -131,6 +131,7 @@ void read(const config::Node& n, DesignLawParams& p) {
   n.get("finish_lookahead", p.finish_lookahead, Range{0.0, 20.0});
   n.get("finish_max_lift", p.finish_max_lift, Range{0.0, 2.0});
   n.get("max_age", p.max_age, Range{0.1, 86400.0});
+  n.get("clearance_target", p.clearance_target, Range{0.0, 0.5});
 }
 
 void read(const config::Node& n, ControlParams& p) {

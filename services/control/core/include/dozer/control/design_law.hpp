@@ -43,6 +43,10 @@ struct DesignLawParams {
   double finish_lookahead = 2.0;   // [m] the terrain is also checked this far ahead on the path
   double finish_max_lift = 0.3;    // [m] finishing's load/slip guard lifts at most this
   double max_age = 30.0;           // [s] unconfirmed longer: FAULT flag DESIGN_STALE (still followed)
+  // [m] the floor this far above the design: the edge follows its reference with the position
+  // controller's error, so an edge that must itself stay on or above the design needs a margin
+  // of that error (docs/design.md "Tolerances"). 0: the reference on the design.
+  double clearance_target = 0.0;
 };
 
 // The design's state in ControlStatus.design_state.
