@@ -155,6 +155,7 @@ class FigureWriter {
     figs.push_back(fig_d());
     if (auto e = fig_e(notes)) figs.push_back(*e);
     if (auto f = fig_f(notes)) figs.push_back(*f);
+    if (auto g = fig_g()) figs.push_back(*g);
     return figs;
   }
 
@@ -433,6 +434,72 @@ class FigureWriter {
                   "plot 'cutfill.dat' u 1:2:3 w image notitle, 'track.dat' u 1:2 w l lw 1 lc rgb '#000000' t 'edge track (true)'\n");
   }
 
+  // (g) the final surface against the design (a run with a design: design_surface.csv of the
+  // in-process loop, the plant's TRUE terrain at the end on a 0.1 m lattice inside the design;
+  // docs/design.md "Design scenarios"): dz = z_true − z_design, and issue 16's figures on that
+  // lattice — where a pass reached grade (the last crossing of the edge with control's reference
+  // on the design) the share within ±3 cm, and anywhere the lowest dz (goal: ≥ −2 cm).
+  std::optional<Figure> fig_g() {
+    const fs::path file = rec_.dir / "design_surface.csv";
+    std::ifstream in(file);
+    if (!in) return std::nullopt;  // no design in this run
+    std::string line;
+    std::getline(in, line);
+    if (line.rfind("x,y,z_true,z_design,dz", 0) != 0)
+      throw std::runtime_error(file.string() + ":1: header '" + line + "', expected x,y,z_true,z_design,dz,graded,worked");
+    std::ostringstream o, og;
+    o << "# x y dz [m] (true final surface - design)\n";
+    og << "# x y of the nodes where a pass reached grade\n";
+    std::size_t n = 0, graded = 0, within = 0, below2 = 0, lineno = 1;
+    double dz_min = std::numeric_limits<double>::infinity(), gmin = dz_min, gmax = -dz_min, xmin = 0.0, ymin = 0.0;
+    double last_y = std::numeric_limits<double>::quiet_NaN();
+    while (std::getline(in, line)) {
+      ++lineno;
+      double x, y, zt, zd, dz;
+      int g = 0, w = 0;
+      if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%lf,%lf,%d,%d", &x, &y, &zt, &zd, &dz, &g, &w) != 7)
+        throw std::runtime_error(file.string() + ":" + std::to_string(lineno) + ": expected 7 numbers, got '" + line + "'");
+      if (y != last_y && n > 0) o << '\n';  // gnuplot image: one block per row
+      last_y = y;
+      o << num(x) << ' ' << num(y) << ' ' << num(dz) << '\n';
+      ++n;
+      if (dz < dz_min) {
+        dz_min = dz;
+        xmin = x;
+        ymin = y;
+      }
+      if (dz < -0.02) ++below2;
+      if (g != 0) {
+        ++graded;
+        if (std::abs(dz) <= 0.03) ++within;
+        gmin = std::min(gmin, dz);
+        gmax = std::max(gmax, dz);
+        if (static_cast<long>(std::lround(x * 10.0)) % 3 == 0 && static_cast<long>(std::lround(y * 10.0)) % 3 == 0)
+          og << num(x) << ' ' << num(y) << '\n';
+      }
+    }
+    if (n == 0) return std::nullopt;
+    write_text(dir_ / "design_dz.dat", o.str());
+    write_text(dir_ / "design_graded.dat", og.str() + (graded == 0 ? "nan nan\n" : ""));
+    char figs[512];
+    std::snprintf(figs, sizeof figs,
+                  "reached grade at %zu of %zu lattice points, %.1f %% of them within ±3 cm (dz %.3f .. %.3f m); "
+                  "lowest dz anywhere %.3f m at (%.1f, %.1f) m, %zu points more than 2 cm below",
+                  graded, n, graded > 0 ? 100.0 * static_cast<double>(within) / static_cast<double>(graded) : 0.0,
+                  graded > 0 ? gmin : 0.0, graded > 0 ? gmax : 0.0, dz_min, xmin, ymin, below2);
+    return script("g_design",
+                  std::string("(g) The final surface against the design: the plant's true terrain at the end minus the "
+                              "design surface (design_surface.csv, 0.1 m lattice); blue below the design, red above, "
+                              "dots where a pass reached grade (control's reference on the design). ") + figs + ".",
+                  "set terminal pngcairo size 1100,420 font 'sans,10'\n"
+                  "set title '(g) true final surface - design [m]'\n"
+                  "set xlabel 'x in I [m]'\nset ylabel 'y in I [m]'\nset cblabel 'z_{true} - z_{design} [m]'\n"
+                  "set size ratio -1\nset cbrange [-0.1:0.1]\n"
+                  "set palette defined (-1 '#2166ac', -0.3 '#92c5de', 0 '#f7f7f7', 0.3 '#f4a582', 1 '#b2182b')\n"
+                  "plot 'design_dz.dat' u 1:2:3 w image notitle, 'design_graded.dat' u 1:2 w dots lc rgb '#000000' "
+                  "t 'reached grade', 'track.dat' u 1:2 w l lw 1 lc rgb '#404040' t 'edge track (true)'\n");
+  }
+
   // The distance axis of every figure against distance (the band's boxes would widen it).
   std::string x_range() const {
     const auto& r = rec_.series.rows;
@@ -501,6 +568,14 @@ const std::map<std::string, std::string>& meanings() {
       {"t_reached_s", "[s] when it first did"},
       {"distance_reached_m", "[m] where it first did"},
       {"carrying", "subtask carrying seen after reaching"},
+      {"design.graded_nodes", "terrain nodes where a pass reached grade (last edge crossing on the design floor)"},
+      {"design.graded_fraction", "[-] of the nodes the edge worked in AUTO"},
+      {"design.graded_within_3cm", "[-] share of those with |true z − design| ≤ 3 cm"},
+      {"design.graded_dz_rms_m", "[m] RMS of true z − design where a pass reached grade"},
+      {"design.dz_min_m", "[m] lowest true z − design anywhere in the design (goal ≥ −0.02)"},
+      {"design.below_2cm_nodes", "terrain nodes more than 2 cm below the design"},
+      {"design.edge_clearance_min_m", "[m] the true edge's lowest point above the design in AUTO"},
+      {"design.reported_clearance_min_m", "[m] the same from control's estimate (ControlStatus design_clearance)"},
   };
   return m;
 }
