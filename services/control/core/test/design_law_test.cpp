@@ -65,6 +65,22 @@ TEST(DesignLaw, RollPutsTheLowBladeEndOnTheDesign) {
   EXPECT_NEAR(ends.step(in, 0.005).z_floor, 1.6 * std::sin(0.05), 1e-5);
 }
 
+TEST(DesignLaw, ClearanceTargetLiftsTheFloorAndLeavesTheMeasuredClearanceAgainstTheDesign) {
+  // clearance_target 2 cm: every edge point at least 2 cm above the design; with roll the low
+  // end decides as before. The clearance reported stays the height above the design itself.
+  const design::DesignGrid g = plane(0.0);
+  DesignLawParams p;
+  p.clearance_target = 0.02;
+  DesignLaw law(p);
+  DesignLawInput in = at_rest(g, 0.0);
+  in.R_IV = Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const DesignLawOutput& o = law.step(in, 0.005);
+  EXPECT_EQ(o.state, DesignState::kClamped);
+  EXPECT_NEAR(o.z_floor, 0.02 + 1.6 * std::sin(0.05), 1e-5);
+  EXPECT_NEAR(o.z_d, o.z_floor, 1e-12);
+  EXPECT_NEAR(o.clearance, -1.6 * std::sin(0.05), 1e-5);  // the edge at z = 0, its low end below
+}
+
 TEST(DesignLaw, OnlyTheEdgePointsInsideTheDesignConstrain) {
   // A design covering x ≥ 0 only, the blade across x = 0 turned 90° (its y axis along −x): the
   // ends at x = ±1.6 — one is inside. Outside altogether: no floor.
