@@ -45,6 +45,7 @@ control:                      # the control cores (docs/control.md: every parame
     finish_lookahead: 2.0     # [m] the terrain is checked this far ahead of the edge (nominal path)
     finish_max_lift: 0.3      # [m] finishing: the load/slip guard lifts the blade at most this above the design
     max_age: 30.0             # [s] design not re-confirmed by dozer-mapping this long: FAULT_DESIGN_STALE flag (still followed)
+    clearance_target: 0.01    # [m] the floor this far above the design: the edge's tracking error kept above it (docs/design.md "Tolerances")
   localization:
     k_adapt: 20.0             # eq. 3 adaptation gain [1/(m/s²)]
     a0: 0.1                   # eq. 3 threshold [m/s²]
