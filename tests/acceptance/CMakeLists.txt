@@ -54,7 +54,7 @@ dozer_add_test(NAME worksite_acceptance_test
 
 # Issue 16 item 4: digging to a design surface in three passes in the same lane — a level pad
 # over gentle ground (plane YAML) and a 2 % slope over undulating ground (LandXML TIN); the
-# plant's true final surface against the design (≈ 2 × 1.5 min).
+# plant's true final surface against the design (≈ 30 s).
 dozer_add_test(NAME design_acceptance_test
   SOURCES design_acceptance_test.cpp
   DEPS dozer::closedloop
