@@ -27,7 +27,7 @@ for id in "${ids[@]}"; do
 done
 # Who may publish what (the rules).
 pubs() { sed -n '/<publish>/,/<\/publish>/p' "$tmp/out/$1/permissions.xml" | grep -o '<topic>[^<]*' | sed 's/<topic>//' | sort | tr '\n' ' '; }
-[[ "$(pubs dozer-mapping)" == "rt/dozer/design/surface rt/dozer/health rt/dozer/map/tiles rt/dozer/reference/nominal_path " ]] || fail "mapping publishes: $(pubs dozer-mapping)"
+[[ "$(pubs dozer-mapping)" == "rt/dozer/design/surface rt/dozer/health rt/dozer/map/cutfill rt/dozer/map/tiles rt/dozer/reference/nominal_path " ]] || fail "mapping publishes: $(pubs dozer-mapping)"
 [[ "$(pubs dozer-control)" == "rt/dozer/control/status rt/dozer/health rt/dozer/state/vehicle " ]] || fail "control publishes: $(pubs dozer-control)"
 [[ "$(pubs dozer-operator)" == "rt/dozer/health rt/dozer/operator/command " ]] || fail "operator publishes: $(pubs dozer-operator)"
 [[ "$(pubs dozer-sim)" == "rt/dozer/health rt/dozer/lidar/points rt/dozer/operator/command " ]] || fail "sim publishes: $(pubs dozer-sim)"
