@@ -51,7 +51,7 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     occupancy_threshold: 0.7
     corridor_half_width: 2.0  # [m] blade half width + margin
     corridor_height: 3.0      # [m] above the blade edge
-    corridor_start: 1.0       # [m] the obstacle signal to control starts this far ahead of e (nearer: the blade's own parts and its pile; 0.5 took the pile for an obstacle on flat seed 2)
+    corridor_start: 1.5       # [m] the obstacle signal to control starts this far ahead of e (nearer: the blade's own parts and its pile; 0.5 took the pile for an obstacle on flat seed 2, 1.0 a full pile on undulating seed 3 with feedforward off)
   path:                       # nominal path (paper §III.C)
     period: 1.0               # [s] a fit follows the first frame this long after the last fit's newest (0.05: every frame; docs/performance.md "Path latency")
     d_L: 8.0                  # [m] ahead of e
