@@ -10,6 +10,7 @@
 #include <string>
 
 #include "dozer/closedloop/closed_loop.hpp"
+#include "shipped_options.hpp"
 
 namespace dozer::closedloop {
 namespace {
@@ -19,11 +20,7 @@ const RunResult& run(const std::string& scenario, bool feedforward) {
   const std::string key = scenario + (feedforward ? "-ff-on" : "-ff-off");
   auto it = cache.find(key);
   if (it != cache.end()) return it->second;
-  ClosedLoopOptions o;
-  o.scenario = std::string(DOZER_SOURCE_DIR) + "/config/scenarios/" + scenario + ".yaml";
-  o.control_config = std::string(DOZER_SOURCE_DIR) + "/config/control.yaml";
-  o.mapping_config = std::string(DOZER_SOURCE_DIR) + "/config/mapping.yaml";
-  o.out = std::string(DOZER_BINARY_DIR) + "/acceptance/" + key;
+  ClosedLoopOptions o = shipped_options(scenario, key);
   o.feedforward = feedforward;
   RunResult r = run_closed_loop(o);
   std::printf("== %s: %llu lidar frames, %llu paths (%llu valid), %.1f s simulated\n%s", key.c_str(),

@@ -10,16 +10,13 @@
 #include <string>
 
 #include "dozer/closedloop/closed_loop.hpp"
+#include "shipped_options.hpp"
 
 namespace dozer::closedloop {
 namespace {
 
 RunResult run(const std::string& scenario) {
-  ClosedLoopOptions o;
-  o.scenario = std::string(DOZER_SOURCE_DIR) + "/config/scenarios/" + scenario + ".yaml";
-  o.control_config = std::string(DOZER_SOURCE_DIR) + "/config/control.yaml";
-  o.mapping_config = std::string(DOZER_SOURCE_DIR) + "/config/mapping.yaml";
-  o.out = std::string(DOZER_BINARY_DIR) + "/closed-loop-control/" + scenario;
+  ClosedLoopOptions o = shipped_options(scenario, scenario, "closed-loop-control");
   RunResult r = run_closed_loop(o);
   std::printf("== %s: %.1f s simulated, %llu valid paths of %llu\n%s", scenario.c_str(), r.sim_time,
               static_cast<unsigned long long>(r.valid_paths), static_cast<unsigned long long>(r.paths),

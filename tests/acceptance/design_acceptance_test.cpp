@@ -16,6 +16,7 @@
 #include <string>
 
 #include "dozer/closedloop/closed_loop.hpp"
+#include "shipped_options.hpp"
 
 namespace dozer::closedloop {
 namespace {
@@ -36,11 +37,7 @@ const RunResult& run(const std::string& scenario) {
   static std::map<std::string, RunResult> cache;
   auto it = cache.find(scenario);
   if (it != cache.end()) return it->second;
-  ClosedLoopOptions o;
-  o.scenario = std::string(DOZER_SOURCE_DIR) + "/config/scenarios/" + scenario + ".yaml";
-  o.control_config = std::string(DOZER_SOURCE_DIR) + "/config/control.yaml";
-  o.mapping_config = std::string(DOZER_SOURCE_DIR) + "/config/mapping.yaml";
-  o.out = std::string(DOZER_BINARY_DIR) + "/acceptance/" + scenario;
+  ClosedLoopOptions o = shipped_options(scenario, scenario);
   // The obstacle layer takes the heap the previous pass left at the lane's end (≈ 1.3 m high)
   // for an obstacle and stops AUTO ≈ 3 m short of it, while the scripted operator drives on with
   // the blade in neutral (docs/design.md "Design scenarios": a known limit of same-lane passes).
@@ -93,10 +90,7 @@ void expect_on_grade(const std::string& scenario) {
 TEST(DesignAcceptance, WithoutADesignTheSummaryHasNoDesignFigures) {
   // The design code runs only with a design: the existing scenarios' figures are those of
   // before (their own acceptance tests); here only that nothing of it shows without one.
-  ClosedLoopOptions o;
-  o.scenario = std::string(DOZER_SOURCE_DIR) + "/config/scenarios/flat.yaml";
-  o.control_config = std::string(DOZER_SOURCE_DIR) + "/config/control.yaml";
-  o.mapping_config = std::string(DOZER_SOURCE_DIR) + "/config/mapping.yaml";
+  ClosedLoopOptions o = shipped_options("flat", "");
   o.duration = 8.0;
   const RunResult r = run_closed_loop(o);
   EXPECT_FALSE(r.design.has_value());

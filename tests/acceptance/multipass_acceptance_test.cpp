@@ -13,6 +13,7 @@
 #include <string>
 
 #include "dozer/closedloop/closed_loop.hpp"
+#include "shipped_options.hpp"
 
 namespace dozer::closedloop {
 namespace {
@@ -33,11 +34,7 @@ const RunResult& run(const std::string& scenario) {
   static std::map<std::string, RunResult> cache;
   auto it = cache.find(scenario);
   if (it != cache.end()) return it->second;
-  ClosedLoopOptions o;
-  o.scenario = std::string(DOZER_SOURCE_DIR) + "/config/scenarios/" + scenario + ".yaml";
-  o.control_config = std::string(DOZER_SOURCE_DIR) + "/config/control.yaml";
-  o.mapping_config = std::string(DOZER_SOURCE_DIR) + "/config/mapping.yaml";
-  o.out = std::string(DOZER_BINARY_DIR) + "/acceptance/" + scenario;
+  ClosedLoopOptions o = shipped_options(scenario, scenario);
   RunResult r = run_closed_loop(o);
   std::printf("== %s: %.1f s simulated\n%s", scenario.c_str(), r.sim_time, to_json(r.summary).c_str());
   for (const PassVolumeRow& v : r.volumes) {

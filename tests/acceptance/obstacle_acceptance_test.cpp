@@ -15,6 +15,7 @@
 #include <string>
 
 #include "dozer/closedloop/closed_loop.hpp"
+#include "shipped_options.hpp"
 #include "dozer/control/modes.hpp"
 
 namespace dozer::closedloop {
@@ -28,11 +29,7 @@ const RunResult& run(const std::string& scenario) {
   static std::map<std::string, RunResult> cache;
   auto it = cache.find(scenario);
   if (it != cache.end()) return it->second;
-  ClosedLoopOptions o;
-  o.scenario = std::string(DOZER_SOURCE_DIR) + "/config/scenarios/" + scenario + ".yaml";
-  o.control_config = std::string(DOZER_SOURCE_DIR) + "/config/control.yaml";
-  o.mapping_config = std::string(DOZER_SOURCE_DIR) + "/config/mapping.yaml";
-  o.out = std::string(DOZER_BINARY_DIR) + "/acceptance/" + scenario;
+  ClosedLoopOptions o = shipped_options(scenario, scenario);
   RunResult r = run_closed_loop(o);
   std::printf("== %s: %llu lidar frames, %llu paths, %.1f s simulated\n%s", scenario.c_str(),
               static_cast<unsigned long long>(r.lidar_frames),

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "dozer/closedloop/closed_loop.hpp"
+#include "shipped_options.hpp"
 
 namespace dozer::closedloop {
 namespace {
@@ -22,11 +23,7 @@ constexpr int kMaxTiles = 96;  // grid.max_tiles of this run (the shipped config
 
 const RunResult& run() {
   static const RunResult r = [] {
-    ClosedLoopOptions o;
-    o.scenario = std::string(DOZER_SOURCE_DIR) + "/config/scenarios/worksite_1km2.yaml";
-    o.control_config = std::string(DOZER_SOURCE_DIR) + "/config/control.yaml";
-    o.mapping_config = std::string(DOZER_SOURCE_DIR) + "/config/mapping.yaml";
-    o.out = std::string(DOZER_BINARY_DIR) + "/acceptance/worksite_short";
+    ClosedLoopOptions o = shipped_options("worksite_1km2", "worksite_short");
     std::filesystem::remove_all(o.out);
     o.scenario_set = {"route.passes=2", "route.length=70", "duration=900"};
     o.mapping_set = {"mapping.grid.evict_distance=45",
