@@ -32,3 +32,12 @@ dozer_add_test(NAME integration_mapping_test SOURCES mapping_itest.cpp DEPS doze
   LABELS integration TIMEOUT 90)
 target_include_directories(integration_mapping_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
 add_dependencies(integration_mapping_test dozer-mapping dozer-control dozer-sim dozer-spy)
+
+# The design surface through the real processes (issue 16, label integration): a LandXML file the
+# test writes goes to dozer-mapping, dozer-control takes and follows it while dozer-sim drives
+# design_pad_gentle in real time, the cut/fill tiles twin the map tiles; a malformed file stops
+# dozer-mapping with the file, line and element.
+dozer_add_test(NAME integration_design_test SOURCES design_itest.cpp DEPS dozer_itest_harness
+  LABELS integration TIMEOUT 120)
+target_include_directories(integration_design_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/integration)
+add_dependencies(integration_design_test dozer-mapping dozer-control dozer-sim dozer-spy)
