@@ -16,6 +16,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "dozer/design/grid.hpp"
+#include "dozer/sim/runner.hpp"
+
 namespace dozer::report {
 
 namespace fs = std::filesystem;
@@ -153,9 +156,13 @@ class FigureWriter {
     figs.push_back(fig_b());
     figs.push_back(fig_c());
     figs.push_back(fig_d());
-    if (auto e = fig_e(notes)) figs.push_back(*e);
+    const std::optional<MapGrid> map = run_map(notes);
+    if (map) figs.push_back(fig_e(*map));
     if (auto f = fig_f(notes)) figs.push_back(*f);
     if (auto g = fig_g()) figs.push_back(*g);
+    if (map) {
+      if (auto h = fig_h(*map, notes)) figs.push_back(*h);
+    }
     return figs;
   }
 
@@ -286,7 +293,17 @@ class FigureWriter {
                   std::string("set terminal pngcairo size 1100,480 font 'sans,10'\n") + p);
   }
 
-  std::optional<Figure> fig_e(std::vector<std::string>& notes) {
+  // The run's elevation map around the pass, on its cell lattice (figures (e) and (h)).
+  struct MapGrid {
+    std::map<std::pair<long, long>, double> z;  // (ix, iy) → z [m] in I; cell centre (i + 0.5)·res
+    double res = 0.0;                          // [m/cell]
+    long ix0 = 0, ix1 = 0, iy0 = 0, iy1 = 0;   // the lattice's bounds (inclusive)
+    std::size_t cells = 0;
+    std::string source;
+    std::vector<double> zs;  // every cell's z, for the colour range
+  };
+
+  std::optional<MapGrid> run_map(std::vector<std::string>& notes) const {
     std::vector<closedloop::MapCell> cells;
     double res = 0.0;
     std::string source;
@@ -331,16 +348,29 @@ class FigureWriter {
       }
       res = d < 1e299 ? d : 0.2;
     }
-    std::map<std::pair<long, long>, double> grid;
-    long ix0 = std::numeric_limits<long>::max(), ix1 = std::numeric_limits<long>::min(), iy0 = ix0, iy1 = ix1;
+    MapGrid m;
+    m.res = res;
+    m.source = source;
+    m.cells = cells.size();
+    m.ix0 = m.iy0 = std::numeric_limits<long>::max();
+    m.ix1 = m.iy1 = std::numeric_limits<long>::min();
     for (const auto& c : cells) {
       const long ix = std::lround(std::floor(c.x / res)), iy = std::lround(std::floor(c.y / res));
-      grid[{ix, iy}] = c.z;
-      ix0 = std::min(ix0, ix);
-      ix1 = std::max(ix1, ix);
-      iy0 = std::min(iy0, iy);
-      iy1 = std::max(iy1, iy);
+      m.z[{ix, iy}] = c.z;
+      m.zs.push_back(c.z);
+      m.ix0 = std::min(m.ix0, ix);
+      m.ix1 = std::max(m.ix1, ix);
+      m.iy0 = std::min(m.iy0, iy);
+      m.iy1 = std::max(m.iy1, iy);
     }
+    return m;
+  }
+
+  Figure fig_e(const MapGrid& m) {
+    const double res = m.res;
+    const long ix0 = m.ix0, ix1 = m.ix1, iy0 = m.iy0, iy1 = m.iy1;
+    const auto& grid = m.z;
+    const std::string& source = m.source;
     std::ostringstream o;
     o << "# x y z [m] in I, cell centres; NaN = not observed\n";
     for (long iy = iy0; iy <= iy1; ++iy) {
@@ -366,16 +396,14 @@ class FigureWriter {
       write_text(dir_ / "track_estimated.dat", e.str());
       overlay = ", 'track_estimated.dat' u 1:2 w l lw 1 dt 2 lc rgb '#d62728' t 'edge track (estimated)'";
     }
-    const std::string n_cells = std::to_string(cells.size());
+    const std::string n_cells = std::to_string(m.cells);
     // Image height for the map's aspect (size ratio −1) in a ~800 px wide plot area.
     const double aspect = static_cast<double>(iy1 - iy0 + 1) / static_cast<double>(ix1 - ix0 + 1);
     const int height = static_cast<int>(std::clamp(800.0 * aspect + 140.0, 320.0, 900.0));
     // Colour range over the 1st–99th percentile: a few dust or blade cells would wash it out.
-    std::vector<double> zs;
-    for (const auto& c : cells) zs.push_back(c.z);
     Range cb;
-    cb.add(robust(zs, 1.0));
-    cb.add(robust(zs, 99.0));
+    cb.add(robust(m.zs, 1.0));
+    cb.add(robust(m.zs, 99.0));
     return script("e_map",
                   "(e) Elevation map around the pass from " + source + ": " + n_cells +
                       " observed cells of " + num(res) + " m, coloured by elevation; the black line is the "
@@ -498,6 +526,79 @@ class FigureWriter {
                   "set palette defined (-1 '#2166ac', -0.3 '#92c5de', 0 '#f7f7f7', 0.3 '#f4a582', 1 '#b2182b')\n"
                   "plot 'design_dz.dat' u 1:2:3 w image notitle, 'design_graded.dat' u 1:2 w dots lc rgb '#000000' "
                   "t 'reached grade', 'track.dat' u 1:2 w l lw 1 lc rgb '#404040' t 'edge track (true)'\n");
+  }
+
+  // (h) the map against the design: what dozer-mapping's cut/fill layer holds (map − design,
+  // rt/dozer/map/cutfill, docs/design.md "Cut/fill"), from the run's map (map.csv in-process,
+  // the decoded map-store/ tiles live) and the design the run's scenario names (scenario.yaml
+  // in the run folder, or sim/scenario.yaml of a live run; its design file found as dozer-sim
+  // finds it). > 0: above grade (to cut), < 0: below (to fill); the remaining volumes to cut
+  // and to fill over the observed cells inside the design and the share within ±3 cm.
+  std::optional<Figure> fig_h(const MapGrid& m, std::vector<std::string>& notes) {
+    std::error_code ec;
+    fs::path scenario;
+    for (const fs::path& p : {rec_.dir / "scenario.yaml", rec_.dir / "sim" / "scenario.yaml"}) {
+      if (fs::exists(p, ec)) {
+        scenario = p;
+        break;
+      }
+    }
+    if (scenario.empty()) return std::nullopt;
+    design::DesignGrid grid;
+    try {
+      const sim::RunnerInputs in = sim::load_runner_inputs(scenario);
+      if (!in.design) return std::nullopt;  // no design in this run
+      grid.build(*in.design, design::GridParams{m.res, 16U << 20}, design::content_id(*in.design));
+    } catch (const std::exception& e) {
+      notes.push_back(std::string("figure (h): the scenario's design not loaded: ") + e.what());
+      return std::nullopt;
+    }
+    std::ostringstream o;
+    o << "# x y z_map - z_design [m] (> 0 above grade: to cut), cell centres; NaN = unknown or outside\n";
+    std::size_t n = 0, within = 0;
+    double to_cut = 0.0, to_fill = 0.0, worst = 0.0;
+    const double area = m.res * m.res;
+    for (long iy = m.iy0; iy <= m.iy1; ++iy) {
+      for (long ix = m.ix0; ix <= m.ix1; ++ix) {
+        const double x = (static_cast<double>(ix) + 0.5) * m.res, y = (static_cast<double>(iy) + 0.5) * m.res;
+        double v = kNaN;
+        const auto it = m.z.find({ix, iy});
+        const design::DesignSample d = grid.at(x, y);
+        if (it != m.z.end() && d.valid) {
+          v = it->second - d.z;
+          ++n;
+          if (std::abs(v) <= 0.03) ++within;
+          (v > 0.0 ? to_cut : to_fill) += std::abs(v) * area;
+          worst = std::max(worst, std::abs(v));
+        }
+        o << num(x) << ' ' << num(y) << ' ' << num(v) << '\n';
+      }
+      o << '\n';
+    }
+    if (n == 0) {
+      notes.emplace_back("figure (h): no observed map cell inside the design");
+      return std::nullopt;
+    }
+    write_text(dir_ / "design_cutfill.dat", o.str());
+    char figs[512];
+    std::snprintf(figs, sizeof figs,
+                  "%zu observed cells inside design '%s', %.1f %% of them within ±3 cm of it; still to cut "
+                  "%.2f m³, to fill %.2f m³ (bank, over those cells)",
+                  n, grid.name().c_str(), 100.0 * static_cast<double>(within) / static_cast<double>(n), to_cut, to_fill);
+    const double lim = std::max(0.05, std::min(worst, 0.4));
+    const double aspect = static_cast<double>(m.iy1 - m.iy0 + 1) / static_cast<double>(m.ix1 - m.ix0 + 1);
+    const int height = static_cast<int>(std::clamp(800.0 * aspect + 140.0, 320.0, 900.0));
+    return script("h_cutfill_design",
+                  std::string("(h) Cut/fill against the design, as dozer-mapping's cut/fill layer holds it: the elevation "
+                              "map of (e) minus the design surface; red above grade (to cut), blue below (to fill). ") +
+                      figs + ".",
+                  "set terminal pngcairo size 1100," + std::to_string(height) + " font 'sans,10'\n"
+                  "set title '(h) map - design: cut (+) / fill (-) still to do'\n"
+                  "set xlabel 'x in I [m]'\nset ylabel 'y in I [m]'\nset cblabel 'z_{map} - z_{design} [m]'\n"
+                  "set size ratio -1\nset cbrange [" + num(-lim) + ":" + num(lim) + "]\n"
+                  "set palette defined (-1 '#2166ac', 0 '#f7f7f7', 1 '#b2182b')\n"
+                  "plot 'design_cutfill.dat' u 1:2:3 w image notitle, 'track.dat' u 1:2 w l lw 1 lc rgb '#000000' "
+                  "t 'edge track (true)'\n");
   }
 
   // The distance axis of every figure against distance (the band's boxes would widen it).
