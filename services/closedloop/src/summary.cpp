@@ -142,6 +142,39 @@ Summary compute_summary(const RunSeries& s) {
   for (double c : s.compute_us)
     if (c * 1e-6 > s.period) ++out.loop_overruns;
   out.loop_compute_us_p99 = percentile(s.compute_us, 99.0);
+  // Each engagement on its own: the records from an engage to the last engaged one before the
+  // release, through the same rules (a sub-series of one engagement has no passes of its own).
+  std::vector<std::pair<std::size_t, std::size_t>> episodes;  // [begin, end) of r
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    if (!r[i].engaged) continue;
+    if (episodes.empty() || episodes.back().second != i) episodes.emplace_back(i, i);
+    episodes.back().second = i + 1;
+  }
+  if (episodes.size() >= 2) {
+    RunSeries one;
+    one.period = s.period;
+    one.s0 = s.s0;
+    one.valve_deadband = s.valve_deadband;
+    one.spool_deadband = s.spool_deadband;
+    one.roughness_step = s.roughness_step;
+    for (const auto& [b, e] : episodes) {
+      one.rows.assign(r.begin() + static_cast<std::ptrdiff_t>(b), r.begin() + static_cast<std::ptrdiff_t>(e));
+      const Summary x = compute_summary(one);
+      PassSummary p;
+      p.t_start = r[b].t;
+      p.t_end = r[e - 1].t;
+      p.distance_m = x.distance_m;
+      p.reached = x.reached;
+      p.load_rms_error = x.load_rms_error;
+      p.slip_max = x.slip_max;
+      p.slip_recovery_max_m = x.slip_recovery_max_m;
+      p.edge_rmse_m = x.edge_rmse_m;
+      p.zd_roughness = x.zd_roughness;
+      p.faults = x.faults;
+      p.fault_flags = x.fault_flags;
+      out.passes.push_back(p);
+    }
+  }
   return out;
 }
 
@@ -204,6 +237,22 @@ std::string to_json(const Summary& s) {
   }
   if (!s.worksite_json.empty()) o << "  \"worksite\": " << s.worksite_json << ",\n";
   if (!s.design_json.empty()) o << "  \"design\": " << s.design_json << ",\n";
+  if (!s.passes.empty()) {
+    o << "  \"passes\": {";
+    for (std::size_t i = 0; i < s.passes.size(); ++i) {
+      const PassSummary& p = s.passes[i];
+      char b[512];
+      std::snprintf(b, sizeof b,
+                    "%s\n    \"%zu\": {\"t_start_s\": %.6g, \"t_end_s\": %.6g, \"distance_m\": %.6g, \"reached\": %s, "
+                    "\"load_rms_error\": %.6g, \"slip_max\": %.6g, \"slip_recovery_max_m\": %.6g, \"edge_rmse_m\": %.6g, "
+                    "\"zd_roughness\": %.6g, \"faults\": %llu, \"fault_flags\": %u}",
+                    i == 0 ? "" : ",", i, p.t_start, p.t_end, p.distance_m, p.reached ? "true" : "false",
+                    p.load_rms_error, p.slip_max, p.slip_recovery_max_m, p.edge_rmse_m, p.zd_roughness,
+                    static_cast<unsigned long long>(p.faults), static_cast<unsigned>(p.fault_flags));
+      o << b;
+    }
+    o << "\n  },\n";
+  }
   o << "  \"carrying\": " << (s.carrying ? "true" : "false") << "\n}\n";
   return o.str();
 }

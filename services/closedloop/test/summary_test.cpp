@@ -174,6 +174,50 @@ TEST(Summary, EdgeEstimateErrorCountsOnlyAuto) {
   EXPECT_NEAR(compute_summary(s).edge_estimate_error_max_m, 0.04, 1e-12);
 }
 
+// Two engagements with a release between them (a multi-pass run backing up): each pass's
+// figures come from its own records only; the run-wide load error takes the released records
+// (c_L 0 against c_Ld 0.5) in, the passes do not. One engagement: no passes.
+TEST(Summary, EachEngagementHasItsOwnFiguresAndTheReleaseBetweenStaysOut) {
+  RunSeries s;
+  for (int i = 0; i < 30; ++i) {
+    ControlRecord r;
+    r.t = 0.2 * i;
+    r.distance = 0.1 * i;
+    r.c_Ld = 0.5;
+    r.engaged = (i >= 2 && i < 10) || (i >= 18 && i < 28);  // pass 0: 2..9, pass 1: 18..27
+    r.c_L_filtered = r.engaged ? (i < 10 ? 0.5 : 0.6) : 0.0;  // pass 1 sits 0.1 above the target
+    r.slip_left = (i == 5) ? 0.3 : 0.05;                          // a slip spike in pass 0 only
+    s.rows.push_back(r);
+  }
+  const Summary m = compute_summary(s);
+  ASSERT_EQ(m.passes.size(), 2U);
+  const PassSummary& a = m.passes[0];
+  const PassSummary& b = m.passes[1];
+  EXPECT_DOUBLE_EQ(a.t_start, 0.4);
+  EXPECT_DOUBLE_EQ(a.t_end, 1.8);
+  EXPECT_NEAR(a.distance_m, 0.7, 1e-12);
+  EXPECT_TRUE(a.reached);
+  EXPECT_NEAR(a.load_rms_error, 0.0, 1e-12);
+  EXPECT_NEAR(a.slip_max, 0.3, 1e-12);
+  EXPECT_DOUBLE_EQ(b.t_start, 3.6);
+  EXPECT_DOUBLE_EQ(b.t_end, 5.4);
+  EXPECT_TRUE(b.reached);
+  EXPECT_NEAR(b.load_rms_error, 0.1, 1e-12);
+  EXPECT_NEAR(b.slip_max, 0.05, 1e-12);
+  // Run-wide, from pass 0's reaching (record 2) to the last engaged record (27): the released
+  // records 10..17 count with an error of −0.5.
+  EXPECT_GT(m.load_rms_error, 0.25);
+  const std::string j = to_json(m);
+  EXPECT_NE(j.find("\"passes\": {\n    \"0\": {\"t_start_s\": 0.4, \"t_end_s\": 1.8"), std::string::npos) << j;
+  EXPECT_NE(j.find("\"1\": {\"t_start_s\": 3.6"), std::string::npos) << j;
+
+  RunSeries single = base(6);
+  for (auto& r : single.rows) r.c_L_filtered = 0.5;
+  const Summary one = compute_summary(single);
+  EXPECT_TRUE(one.passes.empty());
+  EXPECT_EQ(to_json(one).find("\"passes\""), std::string::npos);
+}
+
 TEST(Summary, JsonHasEveryKeyOfTheIssue) {
   const std::string j = to_json(Summary{});
   for (const char* k : {"distance_m", "load_rms_error", "load_max_overshoot", "slip_max", "full_slip_s",

@@ -644,7 +644,9 @@ std::vector<std::pair<std::string, ordered_json>> flatten(const ordered_json& j,
 
 const std::map<std::string, std::string>& meanings() {
   static const std::map<std::string, std::string> m = {
-      {"distance_m", "[m] distance travelled, whole run"},
+      {"distance_m", "[m] distance travelled, whole run (passes.N: while engaged)"},
+      {"t_start_s", "[s] the engagement's first record (passes.N)"},
+      {"t_end_s", "[s] the engagement's last engaged record (passes.N)"},
       {"load_rms_error", "[-] RMS of c_L filtered − c_Ld after reaching"},
       {"load_max_overshoot", "[-] max(c_L filtered − c_Ld, 0) after reaching"},
       {"slip_max", "[-] max of max(slip L, slip R) after reaching"},
@@ -729,7 +731,9 @@ std::string html(const RunRecording& rec, const ordered_json& summary, const std
   }
   h << "<h2>Summary</h2>\n<table>\n<tr><th>key</th><th>value</th><th>meaning</th></tr>\n";
   for (const auto& [k, v] : flatten(summary)) {
-    const auto it = meanings().find(k);
+    // passes.N.figure: the figure's meaning, over engagement N alone.
+    const std::size_t pass_dot = k.rfind("passes.", 0) == 0 ? k.find('.', 7) : std::string::npos;
+    const auto it = meanings().find(pass_dot == std::string::npos ? k : k.substr(pass_dot + 1));
     h << "<tr><td><code>" << html_escape(k) << "</code></td><td class=\"v\">" << html_escape(v.dump())
       << "</td><td>" << html_escape(it != meanings().end() ? it->second : "") << "</td></tr>\n";
   }

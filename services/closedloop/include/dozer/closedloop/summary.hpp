@@ -110,6 +110,19 @@ struct ObstacleStop {
   int mode_at_end = 0;       // control::Mode at the end of the run
 };
 
+// One engagement of a run with several (a multi-pass run, a route: the operator engages each
+// pass and releases at its end): the figures of compute_summary over that engagement's records
+// alone, so that the backing up and turning between passes (not engaged, no load) stay out.
+struct PassSummary {
+  double t_start = 0.0, t_end = 0.0;  // [s] first and last engaged record
+  double distance_m = 0.0;            // [m] travelled while engaged
+  bool reached = false;
+  double load_rms_error = 0.0, slip_max = 0.0, slip_recovery_max_m = 0.0;
+  double edge_rmse_m = 0.0, zd_roughness = 0.0;
+  std::uint64_t faults = 0;
+  std::uint32_t fault_flags = 0;
+};
+
 struct Summary {
   bool reached = false;          // the load reached c_Ld while engaged
   double t_reached = 0.0;        // [s] first time c_L_filtered ≥ c_Ld while engaged
@@ -151,11 +164,16 @@ struct Summary {
   VolumeSummary volumes;
   std::string worksite_json;        // summary.json's "worksite" object (worksite.hpp); "" = none
   std::string design_json;          // summary.json's "design" object (design_figures.hpp); "" = no design
+  // Per engagement, in order, when the run has two or more (summary.json "passes": {"0": …});
+  // empty for a run of one engagement (its figures are the run's).
+  std::vector<PassSummary> passes;
 };
 
 // Figures after the load first reaches c_Ld (while engaged) up to the last engaged record,
 // except distance_m (whole run), soil_moved_m3, latency, compute time and overruns (whole run),
 // faults (whole engaged period). Without reaching, the "after" figures cover the engaged period.
+// With several engagements these run-wide figures span the records between them too (backing up,
+// turning); `passes` has each engagement's own.
 Summary compute_summary(const RunSeries& s);
 
 // Nearest-rank percentile (p in [0, 100]) of v; 0 for an empty v.
