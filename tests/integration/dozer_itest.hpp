@@ -63,4 +63,14 @@ inline std::regex peer_lost(const std::string& peer) { return std::regex("peer l
 
 inline double seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
+// argv of `dozer-spy echo TOPIC` for `timeout_s` [s], ending after `count` samples (0: no count);
+// `max_inline_bytes` > 0 prints byte sequences longer than that as their length only (map tiles).
+inline std::vector<std::string> spy_echo(const std::string& topic, int timeout_s, int count = 0,
+                                         int max_inline_bytes = 0) {
+  std::vector<std::string> argv{binary("dozer-spy"), "echo", topic, "--timeout", std::to_string(timeout_s)};
+  if (max_inline_bytes > 0) argv.insert(argv.end(), {"--max-inline-bytes", std::to_string(max_inline_bytes)});
+  if (count > 0) argv.insert(argv.end(), {"--count", std::to_string(count)});
+  return argv;
+}
+
 }  // namespace dozer::itest

@@ -37,15 +37,6 @@ std::vector<JsonValue> samples(const Process& spy) {
   return out;
 }
 
-std::vector<std::string> echo(const std::string& topic, int timeout_s, int count = 0) {
-  std::vector<std::string> argv{binary("dozer-spy"), "echo", topic, "--timeout", std::to_string(timeout_s)};
-  if (count > 0) {
-    argv.push_back("--count");
-    argv.push_back(std::to_string(count));
-  }
-  return argv;
-}
-
 double field(const std::string& text, const std::string& key) {
   const auto p = text.find(key);
   return p == std::string::npos ? std::nan("") : std::stod(text.substr(p + key.size()));
@@ -78,8 +69,8 @@ TEST(SimAndControl, FlatInRealTimeStandbyAutoValveFramesAndLoopTiming) {
             << seconds(autom->arrived - engage->arrived) << " s after the engage\n";
 
   // While in AUTO: ControlStatus at 50 Hz carries the loop figures; Health of both services.
-  Process status_spy("status-spy", echo("rt/dozer/control/status", 8, 50), in_namespace(ns));
-  Process health_spy("health-spy", echo("rt/dozer/health", 5), in_namespace(ns));
+  Process status_spy("status-spy", spy_echo("rt/dozer/control/status", 8, 50), in_namespace(ns));
+  Process health_spy("health-spy", spy_echo("rt/dozer/health", 5), in_namespace(ns));
   const auto ss = status_spy.wait_exit(milliseconds(12000));
   ASSERT_TRUE(ss.has_value());
   EXPECT_TRUE(ss->exited && ss->exit_code == 0) << ss->describe();

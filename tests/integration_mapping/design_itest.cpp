@@ -63,16 +63,6 @@ std::vector<std::string> design_set(const fs::path& file) {
   return {"--set", "design={\"file\":\"" + file.string() + "\"}"};
 }
 
-std::vector<std::string> echo(const std::string& topic, int timeout_s, int count = 0) {
-  std::vector<std::string> argv{binary("dozer-spy"), "echo", topic, "--timeout", std::to_string(timeout_s),
-                                "--max-inline-bytes", "16"};
-  if (count > 0) {
-    argv.push_back("--count");
-    argv.push_back(std::to_string(count));
-  }
-  return argv;
-}
-
 std::vector<JsonValue> run_echo(const NetNamespace& ns, const std::string& label, std::vector<std::string> argv,
                                 int limit_s) {
   Process spy(label, std::move(argv), in_namespace(ns));
@@ -117,7 +107,7 @@ TEST(DesignOverDds, LandXmlFromDozerMappingReachesControlWhichFollowsItAndCutFil
       << control.transcript();
 
   // The published design: transient-local, so a late spy gets it.
-  const auto designs = run_echo(ns, "design-spy", echo("rt/dozer/design/surface", 8, 1), 12);
+  const auto designs = run_echo(ns, "design-spy", spy_echo("rt/dozer/design/surface", 8, 1, 16), 12);
   ASSERT_EQ(designs.size(), 1U);
   const JsonValue& d = designs.front();
   ASSERT_NE(d.find("vertices"), nullptr);
@@ -142,8 +132,8 @@ TEST(DesignOverDds, LandXmlFromDozerMappingReachesControlWhichFollowsItAndCutFil
       << "no AUTO after the operator engaged";
 
   // In AUTO over the pad: 250 ControlStatus samples (5 s at 50 Hz) and dozer-control's Health.
-  Process status_spy("status-spy", echo("rt/dozer/control/status", 10, 250), in_namespace(ns));
-  Process health_spy("health-spy", echo("rt/dozer/health", 5), in_namespace(ns));
+  Process status_spy("status-spy", spy_echo("rt/dozer/control/status", 10, 250, 16), in_namespace(ns));
+  Process health_spy("health-spy", spy_echo("rt/dozer/health", 5, 0, 16), in_namespace(ns));
   ASSERT_TRUE(status_spy.wait_exit(milliseconds(15000)).has_value());
   ASSERT_TRUE(health_spy.wait_exit(milliseconds(10000)).has_value());
   status_spy.wait_drained(milliseconds(1000));
@@ -151,8 +141,11 @@ TEST(DesignOverDds, LandXmlFromDozerMappingReachesControlWhichFollowsItAndCutFil
 
   int in_auto = 0, following = 0;
   double clearance_min = 1e9, z_design_err = 0.0;
+  std::map<std::string, int> modes;  // for the failure message: what the samples were
   for (const auto& s : spy_samples(status_spy)) {
-    if (!is_auto(static_cast<int>(number(s.data, "mode")))) continue;
+    const int mode = static_cast<int>(number(s.data, "mode"));
+    ++modes[std::string(mode_name(mode)) + " flags " + std::to_string(static_cast<long>(number(s.data, "fault_flags")))];
+    if (!is_auto(mode)) continue;
     ++in_auto;
     if (number(s.data, "design_state") >= 1.0) ++following;
     const double zd = number(s.data, "z_design");
@@ -163,7 +156,9 @@ TEST(DesignOverDds, LandXmlFromDozerMappingReachesControlWhichFollowsItAndCutFil
   std::cout << "ControlStatus: " << in_auto << " samples in AUTO, " << following
             << " following the design; |z_design - pad| <= " << z_design_err << " m, lowest clearance "
             << clearance_min << " m\n";
-  ASSERT_GE(in_auto, 200) << "control left AUTO over the pad";
+  std::string seen;
+  for (const auto& [m, n] : modes) seen += " " + m + ": " + std::to_string(n) + ";";
+  ASSERT_GE(in_auto, 200) << "control left AUTO over the pad; samples:" << seen << "\n" << control.transcript();
   EXPECT_EQ(following, in_auto) << "design_state NONE with the edge over the design";
   EXPECT_LT(z_design_err, 0.005) << "z_design is not the pad's elevation under the edge";
   EXPECT_GE(clearance_min, -0.02) << "the edge went more than 2 cm below the design";
@@ -185,8 +180,8 @@ TEST(DesignOverDds, LandXmlFromDozerMappingReachesControlWhichFollowsItAndCutFil
   const auto sim_end = sim.stop(milliseconds(5000));
   EXPECT_TRUE(sim_end.exited && sim_end.exit_code == 0) << sim_end.describe();
   std::this_thread::sleep_for(milliseconds(2000));
-  Process tiles_spy("tiles-spy", echo("rt/dozer/map/tiles", 4), in_namespace(ns));
-  Process cutfill_spy("cutfill-spy", echo("rt/dozer/map/cutfill", 4), in_namespace(ns));
+  Process tiles_spy("tiles-spy", spy_echo("rt/dozer/map/tiles", 4, 0, 16), in_namespace(ns));
+  Process cutfill_spy("cutfill-spy", spy_echo("rt/dozer/map/cutfill", 4, 0, 16), in_namespace(ns));
   ASSERT_TRUE(tiles_spy.wait_exit(milliseconds(10000)).has_value());
   ASSERT_TRUE(cutfill_spy.wait_exit(milliseconds(10000)).has_value());
   tiles_spy.wait_drained(milliseconds(1000));

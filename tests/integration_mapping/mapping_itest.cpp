@@ -64,16 +64,6 @@ Keys store_keys(const fs::path& dir) {
   return keys;
 }
 
-std::vector<std::string> echo(const std::string& topic, int timeout_s, int count = 0) {
-  std::vector<std::string> argv{binary("dozer-spy"), "echo", topic, "--timeout", std::to_string(timeout_s),
-                                "--max-inline-bytes", "16"};
-  if (count > 0) {
-    argv.push_back("--count");
-    argv.push_back(std::to_string(count));
-  }
-  return argv;
-}
-
 // Runs a dozer-spy echo to its end and returns its samples.
 std::vector<Sample> run_echo(const NetNamespace& ns, const std::string& label, std::vector<std::string> argv,
                              int limit_s) {
@@ -122,7 +112,7 @@ TEST(MappingOverDds, SimControlMappingTilesPathLateJoinerAndRestartFromTheStore)
   // Paths at 1 Hz: 10 samples (the first may be the transient-local one). At the engage the
   // ground just ahead of the blade has a gap of ≈ 3 m not yet observed (the blade hid it while
   // parked); it closes as the machine drives, so a valid path follows within a few seconds.
-  const auto paths = run_echo(ns, "path-spy", echo("rt/dozer/reference/nominal_path", 20, 10), 30);
+  const auto paths = run_echo(ns, "path-spy", spy_echo("rt/dozer/reference/nominal_path", 20, 10, 16), 30);
   ASSERT_EQ(paths.size(), 10U);
   bool any_valid = false;
   for (const auto& p : paths) {
@@ -142,8 +132,8 @@ TEST(MappingOverDds, SimControlMappingTilesPathLateJoinerAndRestartFromTheStore)
   // Changed tiles every 0.5 s while driving, seen two ways over the same 6 s: dozer-mapping's
   // own Health (tiles_sent against uptime) and a spy's publication batches (the first batch is
   // the transient-local history it gets on joining; source stamps 0.5 s apart after that).
-  Process tile_spy("tile-spy", echo("rt/dozer/map/tiles", 6), in_namespace(ns));
-  Process health_spy("health-spy", echo("rt/dozer/health", 6), in_namespace(ns));
+  Process tile_spy("tile-spy", spy_echo("rt/dozer/map/tiles", 6, 0, 16), in_namespace(ns));
+  Process health_spy("health-spy", spy_echo("rt/dozer/health", 6, 0, 16), in_namespace(ns));
   ASSERT_TRUE(tile_spy.wait_exit(milliseconds(15000)).has_value());
   ASSERT_TRUE(health_spy.wait_exit(milliseconds(15000)).has_value());
   tile_spy.wait_drained(milliseconds(1000));
@@ -192,7 +182,7 @@ TEST(MappingOverDds, SimControlMappingTilesPathLateJoinerAndRestartFromTheStore)
   }
 
   // A late joiner gets the whole map (transient-local, keep last 1 per tile).
-  const auto late = run_echo(ns, "late-spy", echo("rt/dozer/map/tiles", 3), 10);
+  const auto late = run_echo(ns, "late-spy", spy_echo("rt/dozer/map/tiles", 3, 0, 16), 10);
   const Keys seen = tile_keys(late);
   std::cout << "late joiner: " << late.size() << " tile samples, " << seen.size() << " tiles; store "
             << stored.size() << " tiles\n";
@@ -210,7 +200,7 @@ TEST(MappingOverDds, SimControlMappingTilesPathLateJoinerAndRestartFromTheStore)
   std::smatch m;
   ASSERT_TRUE(std::regex_search(reloaded->text, m, std::regex("\\(([0-9]+) tiles reloaded")));
   EXPECT_EQ(std::stoul(m[1].str()), stored.size());
-  EXPECT_EQ(tile_keys(run_echo(ns, "spy-after", echo("rt/dozer/map/tiles", 3), 10)), stored);
+  EXPECT_EQ(tile_keys(run_echo(ns, "spy-after", spy_echo("rt/dozer/map/tiles", 3, 0, 16), 10)), stored);
   const auto st = again.stop(milliseconds(3000));
   EXPECT_TRUE(st.exited && st.exit_code == 0) << st.describe();
   const auto cst = control.stop(milliseconds(3000));
