@@ -70,6 +70,8 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     clamp_blend: 1.0          # [m] clamped start: points before this are left out (one blending cubic)
     clamp_blend_hold: 0.0     # [m] the blend's end stays put in the world while the blade travels this far into it (0: a new blend every fit; docs/performance.md "Path latency")
     clamp_tolerance: 0.03     # [m] previous path vs map at the new start beyond this: natural start
+    keep_ahead: 0.0           # [m] incremental refit: keep the path in use up to this far ahead of e, fit only beyond, C1 at the join (0: refit the whole path; docs/mapping.md "Nominal path")
+    keep_behind: 1.5          # [m] and from this far behind e (≥ half control's slope window)
     max_data_age: 1.0         # [s] newest lidar frame older than this at the fit: path invalid (0: unchecked)
 store:                        # map persistence (docs/mapping.md §Service)
   directory: ""               # tile files; "": $STATE_DIRECTORY/map under systemd, else off; "off": off

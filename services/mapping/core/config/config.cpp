@@ -65,10 +65,14 @@ void read(const config::Node& n, PathParams& c) {
   n.get("clamp_max_heading", c.clamp_max_heading, non_negative());
   n.get("clamp_blend", c.clamp_blend, Range{0.0, 5.0});
   n.get("clamp_blend_hold", c.clamp_blend_hold, Range{0.0, 5.0});
+  n.get("keep_ahead", c.keep_ahead, Range{0.0, 5.0});
+  n.get("keep_behind", c.keep_behind, Range{0.0, 5.0});
   n.get("clamp_tolerance", c.clamp_tolerance, positive());
   n.get("max_data_age", c.max_data_age, non_negative());
   n.expect(c.d_L >= 3.0 * c.step && c.d_L / c.step <= 256.0, "d_L", "must span 3..256 steps");
   n.expect(c.min_length <= c.d_L, "min_length", "must be <= d_L");
+  n.expect(c.keep_ahead == 0.0 || c.keep_ahead + c.step <= c.d_L, "keep_ahead",
+           "must leave at least one step to d_L");
 }
 void read(const config::Node& n, PoseParams& c) {
   n.get("dead_reckoning", c.dead_reckoning);

@@ -36,8 +36,14 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map,
   out.outlier_cells = profile.outlier_cells;
   out.interpolated = profile.interpolated;
   out.held = profile.held;
-  if (start && !agrees_with_map(profile, start->z)) start.reset();
-  if (start) {
+  // Incremental refit first: keep the path in use around e, fit only beyond the join.
+  const bool kept = start && p_.keep_ahead > 0.0 && keep_previous(profile, p0, heading);
+  if (!kept && start && !agrees_with_map(profile, start->z)) start.reset();
+  if (kept) {
+    out.start_z = start->z;
+    out.start_dzds = start->dzds;
+    out.keep_end = kept_.join;
+  } else if (start) {
     out.start_z = start->z;
     out.start_dzds = start->dzds;
     out.blend_end = blend_end(p0, heading);
@@ -49,7 +55,13 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map,
 
   char why[kReasonSize] = "";
   check(profile, t - newest_data_t, why);
-  if (why[0] == '\0') fit_curve(profile, start, out.curve, why);
+  if (why[0] == '\0') {
+    if (kept) {
+      fit_kept(profile, out.curve, why);
+    } else {
+      fit_curve(profile, start, out.curve, why);
+    }
+  }
   out.valid = why[0] == '\0';
   out.invalid_reason = why;
   out.clamped = start.has_value() && out.valid;
@@ -397,6 +409,120 @@ void NominalPathFitter::clamp_start(Profile& pr, double start_z, double blend_en
   pr.s[0] = 0.0;
   pr.z[0] = start_z;
   pr.used = w;
+}
+
+// The incremental refit's kept part. The previous path, re-based: a point at s along the new
+// heading from p0 is at s_prev = d + c·s on the previous path (d: the new start's s there, c: the
+// cosine between the headings), so segment z = Σ g_i u^i with u = s_prev − s0 becomes, cut at a
+// new knot a, Σ h_i c^i (s − a)^i with h_i the previous cubic's Taylor coefficients at a (eq. 5,
+// re-expanded; eq. 6 scales by c). On the new heading through p0 the kept curve is the previous
+// one exactly: the same z and dz/ds at e as the path in use, C1 at the join by construction.
+bool NominalPathFitter::keep_previous(const Profile& pr,
+                                      const Eigen::Vector2d& p0,
+                                      double heading) {
+  const spline::PiecewiseCubic& pc = previous_.curve;
+  if (pc.empty()) return false;
+  const Eigen::Vector2d dprev(std::cos(previous_.heading), std::sin(previous_.heading));
+  const Eigen::Vector2d dir(std::cos(heading), std::sin(heading));
+  const double c = dir.dot(dprev);
+  if (!(c > 0.5)) return false;
+  const double d = (p0 - previous_.start_I.head<2>()).dot(dprev);
+  const auto to_new = [&](double s_prev) { return (s_prev - d) / c; };
+  const auto to_prev = [&](double s) { return d + c * s; };
+  const double half = 0.5 * p_.step;
+  double join = p_.keep_ahead;
+  if (to_new(pc.s_end()) < join) return false;  // the path in use does not reach the join
+  // A kept knot less than half a step below the join becomes the join (no sliver segments: at
+  // 20 Hz e moves 2.25 cm between fits, and control refuses knots closer than min_knot_spacing).
+  const double knot_below = to_new(pc.segment(pc.find(to_prev(join))).s0);
+  if (join - knot_below < half) join = knot_below;
+  const double begin = std::max(-p_.keep_behind, to_new(pc.s_begin()));
+  if (!(join - begin >= half)) return false;
+  // The map must agree with the path in use just beyond the join (the first observed point within
+  // the blend, against the path in use at the same place), else the terrain there is news the
+  // whole path should take: the clamp at e decides then (agrees_with_map).
+  const double blend = std::max(p_.clamp_blend, half);
+  for (int k = 0; k <= pr.points; ++k) {
+    const double s = k * p_.step;
+    if (s < join - 1e-9) continue;
+    if (s >= join + blend - 1e-9) break;
+    if (pr.kind[static_cast<std::size_t>(k)] != Source::kObserved) continue;
+    const double z_prev = pc.evaluate(to_prev(s)).z;
+    if (std::fabs(pr.zk[static_cast<std::size_t>(k)] - z_prev) > p_.clamp_tolerance) return false;
+    break;
+  }
+  // Something to fit beyond the blend.
+  bool beyond = false;
+  for (std::size_t r = 0; r < pr.used && !beyond; ++r) beyond = pr.s[r] >= join + blend - 1e-9;
+  if (!beyond) return false;
+  std::size_t n = 0;
+  for (std::size_t i = pc.find(to_prev(begin)); i < pc.size(); ++i) {
+    const spline::Segment& g = pc.segment(i);
+    const double a = std::max(begin, to_new(g.s0));
+    if (a >= join - 1e-9) break;
+    if (n == kept_.segs.size()) return false;
+    const double w = to_prev(a) - g.s0;
+    const double h0 = g.g0 + w * (g.g1 + w * (g.g2 + w * g.g3));
+    const double h1 = g.g1 + w * (2.0 * g.g2 + 3.0 * w * g.g3);
+    const double h2 = g.g2 + 3.0 * w * g.g3;
+    kept_.segs[n++] = spline::Segment{a, h0, c * h1, c * c * h2, c * c * c * g.g3};
+  }
+  // A first segment cut to less than half a step (begin just before a knot) is left out.
+  if (n >= 2 && kept_.segs[1].s0 - kept_.segs[0].s0 < half) {
+    std::copy(kept_.segs.begin() + 1, kept_.segs.begin() + static_cast<std::ptrdiff_t>(n),
+              kept_.segs.begin());
+    --n;
+  }
+  if (n == 0) return false;
+  const spline::Sample at_join = pc.evaluate(to_prev(join));
+  kept_.n = n;
+  kept_.join = join;
+  kept_.z = at_join.z;
+  kept_.dzds = c * at_join.dzds;
+  return true;
+}
+
+// The kept segments, then the spline through (join, z) and the profile's points from the join's
+// blend on: clamped to the kept z and dz/ds at the join (the paper's C1 constraint, §III.C, moved
+// from s = 0 to the join), natural at the end; the blend leaves out the points in (join,
+// join + clamp_blend) for the reason it does at e (no overshoot from a slope the next point
+// disagrees with).
+void NominalPathFitter::fit_kept(const Profile& pr,
+                                 spline::PiecewiseCubic& curve,
+                                 char (&why)[kReasonSize]) const {
+  std::array<double, kMaxPoints> s{};
+  std::array<double, kMaxPoints> z{};
+  std::size_t m = 0;
+  s[m] = kept_.join;
+  z[m++] = kept_.z;
+  const double from = kept_.join + std::max(p_.clamp_blend, 0.5 * p_.step);
+  for (std::size_t r = 0; r < pr.used && m < kMaxPoints; ++r) {
+    if (pr.s[r] < from - 1e-9) continue;
+    s[m] = pr.s[r];
+    z[m++] = pr.z[r];
+  }
+  spline::FitOptions o;
+  o.start = spline::StartCondition::kClamped;
+  o.start_z = kept_.z;
+  o.start_dzds = kept_.dzds;
+  spline::PiecewiseCubic fitted;
+  const spline::FitError e = spline::fit(std::span<const double>(s.data(), m),
+                                         std::span<const double>(z.data(), m), o, fitted);
+  if (e != spline::FitError::kNone) {
+    std::snprintf(why, sizeof why, "fit beyond the join: %.*s",
+                  static_cast<int>(spline::to_string(e).size()), spline::to_string(e).data());
+    return;
+  }
+  if (kept_.n + fitted.size() > spline::PiecewiseCubic::kMaxSegments) {
+    std::snprintf(why, sizeof why, "%zu kept + %zu fitted segments (> %zu)", kept_.n,
+                  fitted.size(), spline::PiecewiseCubic::kMaxSegments);
+    return;
+  }
+  std::array<spline::Segment, spline::PiecewiseCubic::kMaxSegments> all{};
+  std::copy(kept_.segs.begin(), kept_.segs.begin() + static_cast<std::ptrdiff_t>(kept_.n), all.begin());
+  for (std::size_t k = 0; k < fitted.size(); ++k) all[kept_.n + k] = fitted.segment(k);
+  if (!curve.assign(all.data(), kept_.n + fitted.size(), fitted.s_end()))
+    std::snprintf(why, sizeof why, "kept segments do not join the fit at %.3f m", kept_.join);
 }
 
 // Why the profile cannot make a path (the first reason that applies), or nothing.

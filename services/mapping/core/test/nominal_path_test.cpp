@@ -585,6 +585,152 @@ TEST(NominalPath, TwentyFitsASecondKeepUpWithTheSlopeOfOneFitASecond) {
   EXPECT_LE(lag, 0.0) << "20 Hz, blend held: no later than 1 Hz [m of travel]";
 }
 
+// The kept part's value at the join from the left: the segment before the join's knot,
+// evaluated at its far end (evaluate() at the join gives the fitted segment, the right side).
+spline::Sample left_of(const spline::PiecewiseCubic& c, double join) {
+  const std::size_t k = c.find(join);
+  EXPECT_GT(k, 0U);
+  EXPECT_NEAR(c.segment(k).s0, join, 1e-12) << "the join is a knot";
+  const spline::Segment& g = c.segment(k - 1);
+  const double d = join - g.s0;
+  return spline::Sample{g.g0 + d * (g.g1 + d * (g.g2 + d * g.g3)), g.g1 + d * (2.0 * g.g2 + 3.0 * d * g.g3),
+                        0.0, false};
+}
+
+PathParams incremental() {
+  PathParams pp;
+  pp.keep_ahead = 1.2;
+  pp.keep_behind = 1.5;
+  return pp;
+}
+
+TEST(NominalPath, AnIncrementalRefitKeepsThePathInUseAroundTheBladeAndJoinsItC1) {
+  // 10 Hz at 0.45 m/s: a path every 4.5 cm. Each keeps the one in use from 1.5 m behind e to the
+  // join 1.2 m ahead (snapped to a kept knot < 0.1 m below), fitted beyond: at the blade and over
+  // the 2 m secant window it is the path in use exactly, C1 at the join, and the chain of
+  // fits neither drifts from the terrain nor packs knots closer than half a step.
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, -3.0, 20.0);
+  NominalPathFitter fitter(incremental());
+  NominalPath in_use;
+  double worst = 0.0;
+  int kept = 0;
+  for (int k = 0; k < 100; ++k) {
+    const double x = 0.1 + 0.045 * k;
+    const NominalPath& p = fitter.fit(map, 0.1 * k, Eigen::Vector3d(x, 0.1, 0.0), 0.0);
+    ASSERT_TRUE(p.valid) << k << ": " << p.invalid_reason;
+    if (k > 0) {
+      ASSERT_TRUE(p.clamped) << k;
+      ASSERT_GT(p.keep_end, 1.1 - 1e-9) << k;
+      ASSERT_LE(p.keep_end, 1.2 + 1e-9) << k;
+      ++kept;
+      const double d = x - in_use.start_I.x();  // the new start on the path in use
+      for (double s = -1.0; s <= p.keep_end; s += 0.05) {
+        const spline::Sample old = in_use.curve.evaluate(d + s);
+        const spline::Sample now = p.curve.evaluate(s);
+        EXPECT_NEAR(now.z, old.z, 1e-9) << k << " s " << s;
+        EXPECT_NEAR(now.dzds, old.dzds, 1e-9) << k << " s " << s;
+      }
+      const spline::Sample left = left_of(p.curve, p.keep_end);
+      const spline::Sample right = p.curve.evaluate(p.keep_end);
+      EXPECT_NEAR(left.z, right.z, 1e-9) << k << ": z continuous at the join";
+      EXPECT_NEAR(left.dzds, right.dzds, 1e-9) << k << ": dz/ds continuous at the join";
+      EXPECT_GE(p.curve.s_begin(), -1.5 - 1e-9) << k << ": the kept part reaches keep_behind back";
+      for (std::size_t i = 1; i < p.curve.size(); ++i)
+        EXPECT_GE(p.curve.segment(i).s0 - p.curve.segment(i - 1).s0, 0.1 - 1e-9) << k << " knot " << i;
+    }
+    for (double s = 0.0; s <= 6.0; s += 0.1) worst = std::max(worst, std::fabs(p.curve.evaluate(s).z - terrain(x + s)));
+    in_use = p;
+  }
+  EXPECT_EQ(kept, 99);
+  // The windows' averaging (N = 13 cells) and the blend beyond each join: millimetres.
+  EXPECT_LT(worst, 0.01);
+}
+
+TEST(NominalPath, AKeptPartFollowsThePathInUseAlongATurnedHeading) {
+  // The machine turns by 0.05 rad between two fits: the kept part along the new heading is the
+  // path in use where control evaluates it, at s_prev = d + cos(0.05)·s (eq. 6 scaled by it).
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, -3.0, 20.0);
+  NominalPathFitter fitter(incremental());
+  const NominalPath first = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(first.valid) << first.invalid_reason;
+  const double psi = 0.05;
+  const NominalPath& p = fitter.fit(map, 0.1, Eigen::Vector3d(1.15, 0.1, 0.0), psi);
+  ASSERT_TRUE(p.valid) << p.invalid_reason;
+  ASSERT_GT(p.keep_end, 0.0);
+  const double c = std::cos(psi);
+  for (double s = -1.0; s <= p.keep_end; s += 0.05) {
+    const spline::Sample old = first.curve.evaluate(0.05 + c * s);
+    const spline::Sample now = p.curve.evaluate(s);
+    EXPECT_NEAR(now.z, old.z, 1e-9) << s;
+    EXPECT_NEAR(now.dzds, c * old.dzds, 1e-9) << s;
+  }
+}
+
+TEST(NominalPath, ATerrainChangeAtTheJoinRefitsTheWholePath) {
+  // A 10 cm step painted at x = 2.2..4 m after the first fit: beyond the join (e + 1.2 m) the map
+  // now disagrees with the path in use by more than clamp_tolerance, so nothing is kept (the path
+  // in use carried the old ground), and the clamp at e decides as without keep_ahead.
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, -3.0, 20.0);
+  NominalPathFitter fitter(incremental());
+  ASSERT_TRUE(fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0).valid);
+  ASSERT_GT(fitter.fit(map, 0.1, Eigen::Vector3d(1.15, 0.1, 0.0), 0.0).keep_end, 0.0)
+      << "unchanged ground: kept";
+  for (double x = 2.3; x < 4.0; x += 0.2) paint_flat(map, x - 0.1, x + 0.1, static_cast<float>(terrain(x) + 0.1));
+  const NominalPath& p = fitter.fit(map, 0.2, Eigen::Vector3d(1.2, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(p.valid) << p.invalid_reason;
+  EXPECT_EQ(p.keep_end, 0.0);
+  EXPECT_TRUE(p.clamped) << "the ground at e is unchanged: clamped at e";
+  EXPECT_GT(p.curve.evaluate(2.0).z, terrain(3.2) + 0.05) << "the step is in the path";
+}
+
+// The feedforward model of feedforward_slope_area, without control's fade: the largest step of
+// the 2 m secant at e across a handover, with a path every `every` steps of 2.25 cm over the ramp.
+double largest_secant_step(const PathParams& pp, int every, double* area) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint_fn(map, -3.0, 20.0, ramp_at_4);
+  NominalPathFitter fitter(pp);
+  NominalPath in_use;
+  double worst = 0.0;
+  *area = 0.0;
+  for (int k = 0; k < 400; ++k) {
+    const double x = 0.1 + 0.0225 * k;
+    const auto secant = [&](const NominalPath& p) {
+      const double se = x - p.start_I.x();
+      return (p.curve.evaluate(se + 1.0).z - p.curve.evaluate(se - 1.0).z) / 2.0;
+    };
+    if (k % every == 0) {
+      const NominalPath& p = fitter.fit(map, 0.05 * k, Eigen::Vector3d(x, 0.1, 0.0), 0.0);
+      EXPECT_TRUE(p.valid) << k << ": " << p.invalid_reason;
+      if (k > 0) worst = std::max(worst, std::fabs(secant(p) - secant(in_use)));
+      in_use = p;
+    }
+    *area += secant(in_use) * 0.0225;
+  }
+  return worst;
+}
+
+TEST(NominalPath, AnIncrementalRefitChangesNothingTheBladesSecantSeesAtAHandover) {
+  // Over the ramp at 20 Hz, refitted whole, each handover steps control's secant (what its fade
+  // then smooths); kept from 1.5 m behind to 1.2 m ahead, no handover moves it (1e-9), and the
+  // slope still rises with the ramp as at 1 Hz.
+  double area_1hz = 0.0, area_refit = 0.0, area_kept = 0.0;
+  largest_secant_step(PathParams{}, 20, &area_1hz);
+  const double refit = largest_secant_step(PathParams{}, 1, &area_refit);
+  const double kept = largest_secant_step(incremental(), 1, &area_kept);
+  EXPECT_GT(refit, 1e-4) << "refitted at e, a handover steps the secant";
+  EXPECT_LT(kept, 1e-9);
+  EXPECT_NEAR(area_kept, 0.1 * (9.0 - 4.0), 0.1) << "the ramp's slope from about x = 4 on";
+  std::printf("secant area 1 Hz %.4f, 20 Hz refit %.4f, 20 Hz kept %.4f [m]; largest handover step refit %.2e kept %.2e\n",
+              area_1hz, area_refit, area_kept, refit, kept);
+}
+
 // Frames every 50 ms with ±2 ms of stamp jitter: which of them make a fit due.
 std::vector<int> fitted_frames(double period, int frames) {
   PathSchedule sched(period);

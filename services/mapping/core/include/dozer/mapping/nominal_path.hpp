@@ -16,6 +16,12 @@
 // the points before the blend's end are left out (one cubic blends the previous path into the
 // map); that end stays put in I while e travels clamp_blend_hold into it, so at any fit rate the
 // blade passes through the blend as at 1 Hz (docs/performance.md "Path latency").
+// Incremental refit (keep_ahead > 0): the path in use is kept unchanged from keep_behind behind e
+// to a join keep_ahead ahead of it, and only the curve beyond is fitted, clamped C1 to the path in
+// use at the join (its z and dz/ds there), with the blend after the join; so the handover changes
+// nothing around the blade while each fit brings the map's newest frames in beyond the join.
+// Falls back to the clamped start at e when the path in use does not reach the join, disagrees
+// with the map there (clamp_tolerance), or too little data lies beyond it.
 // Confidence = (observed + interpolated_weight·interpolated + held_weight·held) / points ·
 // v_ref / (v_ref + mean cell variance), 0 with an obstacle in the blade's corridor. valid = false,
 // with a reason, only when the path honestly has nothing: no known point within max_gap of e, a
@@ -50,6 +56,9 @@ struct NominalPath {
   // point start_I + blend_end · (cos, sin)(heading) stays fixed in I over the next fits while e
   // travels up to PathParams::clamp_blend_hold into the blend (0: natural start, no blend).
   double blend_end = 0.0;
+  // [m] incremental refit: the curve on [first knot, keep_end] is the previous path's, re-based
+  // to this start (s may be negative behind e); beyond it the fit, C1 at keep_end. 0: not kept.
+  double keep_end = 0.0;
   double coverage = 0.0;                             // [0, 1] observed points / points to d_L
   int interpolated = 0;                              // points filled across a short gap
   int held = 0;                                      // points taken from the previous path
@@ -153,6 +162,13 @@ class NominalPathFitter {
   // path's blend end while e is at most clamp_blend_hold into it, else clamp_blend.
   double blend_end(const Eigen::Vector2d& p0, double heading) const;
   void clamp_start(Profile& pr, double start_z, double blend_end) const;
+  // Incremental refit: the previous path's segments on [−keep_behind, join] re-based to the new
+  // start p0/heading into kept_, and its z, dz/ds at the join; false when it cannot be kept (see
+  // the header comment), then the clamp at e applies.
+  bool keep_previous(const Profile& pr, const Eigen::Vector2d& p0, double heading);
+  // kept_ followed by the spline through the profile's points beyond the join's blend, clamped to
+  // kept_'s z and dz/ds at the join (eq. 5–6, C1 there).
+  void fit_kept(const Profile& pr, spline::PiecewiseCubic& curve, char (&why)[kReasonSize]) const;
   void check(const Profile& pr, double data_age, char (&why)[kReasonSize]) const;
   void fit_curve(const Profile& pr,
                  const std::optional<spline::Sample>& start,
@@ -166,6 +182,15 @@ class NominalPathFitter {
   // kRows scratch: the observed cells of every row ahead, row r's in [row_begin_[r], row_begin_[r+1]).
   std::vector<WindowCell> row_cells_;
   std::vector<std::size_t> row_begin_;
+  // The part of the previous path kept by keep_previous (re-based segments on [s0_0, join]).
+  struct Kept {
+    std::array<spline::Segment, spline::PiecewiseCubic::kMaxSegments> segs{};
+    std::size_t n = 0;
+    double join = 0.0;  // [m] s of the join
+    double z = 0.0;     // [m] at the join
+    double dzds = 0.0;  // [1] at the join
+  };
+  Kept kept_;
   NominalPath path_;
   NominalPath previous_;
   bool has_previous_ = false;

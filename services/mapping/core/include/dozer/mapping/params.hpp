@@ -143,6 +143,19 @@ struct PathParams {
   // 0 (shipped): a new blend at every fit; above clamp_blend it counts as clamp_blend. 0.3 at
   // 20 Hz removed the lag on a static map but not the closed-loop loss (docs/performance.md).
   double clamp_blend_hold = 0.0;
+  // [m] incremental refit (docs/mapping.md "Nominal path", docs/performance.md "Path latency"):
+  // when the start may be clamped, the new path keeps the path in use unchanged (its segments,
+  // re-based to the new start) from keep_behind behind e to the join keep_ahead ahead of it, and
+  // only the part beyond the join is fitted from the map, clamped C1 to the path in use at the
+  // join (paper §III.C: each new curve takes the previous curve's elevation and gradient where
+  // they meet). With keep_ahead ≥ half of control's slope window plus the travel until the path
+  // is in use, a handover changes nothing the blade's secant sees: no step to fade. The join
+  // snaps to a kept knot less than step/2 below it, so kept knots stay ≥ step/2 apart.
+  // 0 (off): the whole path is refitted, clamped at e.
+  double keep_ahead = 0.0;
+  // [m] how far behind e the kept part reaches (≥ half the slope window: the secant around e
+  // looks back as far as ahead).
+  double keep_behind = 1.5;
   // [m] the clamp is dropped (natural start) when the previous path's z at the new start differs
   // from the first observed point within clamp_blend by more than this; a held run is dropped
   // when the previous path differs by more than this from the observed point next to it
