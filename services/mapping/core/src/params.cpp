@@ -53,6 +53,13 @@ std::string validate(const MappingParams& p) {
   if (!(p.path.held_weight >= 0.0 && p.path.held_weight <= 1.0)) {
     return bad("path.held_weight", p.path.held_weight, "must be in [0, 1]");
   }
+  if (!(p.path.keep_ahead == 0.0 ||
+        (p.path.keep_ahead > 0.0 && p.path.keep_ahead + p.path.step <= p.path.d_L))) {
+    return bad("path.keep_ahead", p.path.keep_ahead, "must be 0 or in (0, d_L - step]");
+  }
+  if (!(p.path.keep_behind >= 0.0 && p.path.keep_behind <= 5.0)) {
+    return bad("path.keep_behind", p.path.keep_behind, "must be in [0, 5]");
+  }
   return {};
 }
 

@@ -85,6 +85,27 @@ TEST(MappingConfig, TheOcclusionKeysAreReadAndBoundedOrAnErrorNamingFileKeyAndVa
   EXPECT_NE(validate(p).find("path.min_length"), std::string::npos);
 }
 
+TEST(MappingConfig, TheIncrementalRefitKeysAreReadAndBoundedOrAnErrorNamingFileKeyAndValue) {
+  const auto f = config::load_string<File>("mapping:\n  path: {keep_ahead: 1.2, keep_behind: 1.0}\n", "t.yaml");
+  EXPECT_DOUBLE_EQ(f.mapping.path.keep_ahead, 1.2);
+  EXPECT_DOUBLE_EQ(f.mapping.path.keep_behind, 1.0);
+  EXPECT_EQ(validate(f.mapping), "");
+  EXPECT_DOUBLE_EQ(PathParams{}.keep_ahead, 0.0) << "off unless configured";
+  for (const std::string bad : {"keep_ahead: -0.1", "keep_ahead: .nan", "keep_ahead: 7.9", "keep_behind: 6"}) {
+    try {
+      config::load_string<File>("mapping:\n  path: {" + bad + "}\n", "t.yaml");
+      ADD_FAILURE() << bad << " accepted";
+    } catch (const config::Error& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("t.yaml"), std::string::npos) << what;
+      EXPECT_NE(what.find(bad.substr(0, bad.find(':'))), std::string::npos) << what;
+    }
+  }
+  MappingParams p;
+  p.path.keep_ahead = 8.0;
+  EXPECT_NE(validate(p).find("path.keep_ahead"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace dozer::mapping
 
