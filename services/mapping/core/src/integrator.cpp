@@ -481,6 +481,49 @@ using V4i = std::int32_t __attribute__((vector_size(16)));
   return (m[0] & m[1] & m[2] & m[3]) != 0;
 }
 
+// x, y, z of points i .. i + 3 as three vectors, read in one of three ways with the same values:
+// a PointCloud2's usual layout (x, y, z adjacent in points of 16 bytes or more: four 16-byte
+// loads, one per point, and a 4 × 4 transpose), SoA (four floats apart: one load per field),
+// or any other stride (a load per point and field).
+struct Xyz4 {
+  V4 x, y, z;
+};
+enum class Layout { kStrided, kPacked, kSoA };
+Layout layout_of(const CloudView& c) {
+  const std::size_t s = c.x.stride();
+  if (c.y.stride() != s || c.z.stride() != s) return Layout::kStrided;
+  if (s == sizeof(float)) return Layout::kSoA;
+  if (s >= 4 * sizeof(float) && c.y.data() == c.x.data() + 4 && c.z.data() == c.x.data() + 8) {
+    return Layout::kPacked;
+  }
+  return Layout::kStrided;
+}
+[[gnu::always_inline]] inline Xyz4 load_xyz4(const CloudView& c, Layout layout, std::size_t i) {
+  if (layout == Layout::kPacked) {
+    const std::size_t s = c.x.stride();
+    const unsigned char* p = c.x.data() + i * s;
+    const V4 a = load4(reinterpret_cast<const float*>(p));  // x0 y0 z0 (next field)
+    const V4 b = load4(reinterpret_cast<const float*>(p + s));
+    const V4 d = load4(reinterpret_cast<const float*>(p + 2 * s));
+    const V4 e = load4(reinterpret_cast<const float*>(p + 3 * s));
+    const V4 ab_lo = __builtin_shufflevector(a, b, 0, 4, 1, 5);  // x0 x1 y0 y1
+    const V4 de_lo = __builtin_shufflevector(d, e, 0, 4, 1, 5);  // x2 x3 y2 y3
+    const V4 ab_hi = __builtin_shufflevector(a, b, 2, 6, 3, 7);  // z0 z1 . .
+    const V4 de_hi = __builtin_shufflevector(d, e, 2, 6, 3, 7);  // z2 z3 . .
+    return {__builtin_shufflevector(ab_lo, de_lo, 0, 1, 4, 5), __builtin_shufflevector(ab_lo, de_lo, 2, 3, 6, 7),
+            __builtin_shufflevector(ab_hi, de_hi, 0, 1, 4, 5)};
+  }
+  if (layout == Layout::kSoA) {
+    return {load4(reinterpret_cast<const float*>(c.x.data()) + i), load4(reinterpret_cast<const float*>(c.y.data()) + i),
+            load4(reinterpret_cast<const float*>(c.z.data()) + i)};
+  }
+  const FieldView& X = c.x;
+  const FieldView& Y = c.y;
+  const FieldView& Z = c.z;
+  return {V4{X[i], X[i + 1], X[i + 2], X[i + 3]}, V4{Y[i], Y[i + 1], Y[i + 2], Y[i + 3]},
+          V4{Z[i], Z[i + 1], Z[i + 2], Z[i + 3]}};
+}
+
 
 // ElevationMap::fuse_gated and mark_dirty with the same arithmetic, their data-dependent
 // branches (the gate's h > z, the forgetting's t > t_c, the tile's newest time) as selects: a
@@ -561,11 +604,10 @@ FrameSpan scan_cloud_fast(const CloudView& cloud, std::vector<float>& range) {
   V4 hi4{-inf, -inf, -inf, -inf};
   const V4 nan4{nan, nan, nan, nan};
   float* out = range.data();
+  const Layout layout = layout_of(cloud);
   std::size_t i = 0;
   for (; i + 4 <= n; i += 4) {
-    const V4 x{X[i], X[i + 1], X[i + 2], X[i + 3]};
-    const V4 y{Y[i], Y[i + 1], Y[i + 2], Y[i + 3]};
-    const V4 z{Z[i], Z[i + 1], Z[i + 2], Z[i + 3]};
+    const auto [x, y, z] = load_xyz4(cloud, layout, i);
     const V4 r2 = x * x + y * y + z * z;
     const V4i finite = r2 < inf;  // r2 ≥ 0: false for NaN and +inf, as !isfinite
     const V4 r = finite ? sqrt4(r2) : nan4;
@@ -828,6 +870,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
   std::array<Pending, kBlock> pending;
   // The 4-wide path needs the core's own filters (no prefilter) and per-point times (or none).
   const bool vector_ok = PF == nullptr;
+  const Layout layout = layout_of(cloud);
   // The ranges of points i0 − 1 .. i1 as the outlier test sees them: NaN for a point without a
   // return, beyond the frame's ends, or whose verdict is `self` (fuse_points' self_filtered);
   // for a point with a return in the range gate, NaN here is its own self verdict.
@@ -941,9 +984,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
           continue;
         }
       }
-      const V4 px{X[i], X[i + 1], X[i + 2], X[i + 3]};
-      const V4 py{Y[i], Y[i + 1], Y[i + 2], Y[i + 3]};
-      const V4 pz{Z[i], Z[i + 1], Z[i + 2], Z[i + 3]};
+      const auto [px, py, pz] = load_xyz4(cloud, layout, i);
       // OutlierTest::isolated, on the neighbours as it sees them (vouch)
       const V4 ra = load4(&vr(i - 1));
       const V4 rv = load4(&vr(i));
@@ -1008,7 +1049,12 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       }
     }
     for (; i < i1; ++i) one(i);
-    // Phase B: the cells, in scan order.
+    // Phase B: the cells, in scan order. The tile's newest time is kept in a register while
+    // the points stay in one tile (mark_dirty_fast on each point, the same running maximum) and
+    // stored when the tile changes: one store per run of points instead of a load-compare-
+    // store chain through memory per point.
+    Tile* run_tile = nullptr;
+    float run_newest = 0.0F;
     for (std::size_t k = 0; k < np; ++k) {
       const Pending& e = pending[k];
       Cell& cell = *e.cell;
@@ -1023,13 +1069,18 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       }
       routing.ground(q, e.r2);
       const bool fused = fuse_gated_fast(cell, e.h, e.var, e.tm, fg);
-      mark_dirty_fast(*e.tile, e.tm);
-      if (fused) {
-        ++c.fused;
+      if (e.tile != run_tile) [[unlikely]] {
+        if (run_tile != nullptr) run_tile->newest_t = run_newest;
+        run_tile = e.tile;
+        mark_dirty_fast(*run_tile, e.tm);
+        run_newest = run_tile->newest_t;
       } else {
-        ++c.gated;
+        run_newest = select(e.tm > run_newest, e.tm, run_newest);
       }
+      c.fused += fused;
+      c.gated += !fused;
     }
+    if (run_tile != nullptr) run_tile->newest_t = run_newest;
   }
 }
 

@@ -2,7 +2,8 @@
 // random frames with fixed seeds: the same cells bit for bit, the same tile revisions, the same
 // counters and the same obstacle list, frame after frame, for spinning-lidar columns (one time
 // per column) and per-point times, with the self filter, outliers, obstacles, the gate, the
-// range gate, non-finite points and the PCL adapter's prefilter verdicts all exercised.
+// range gate, non-finite points and the PCL adapter's prefilter verdicts all exercised, the
+// points as SoA vectors and as a PointCloud2 lays them out.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -22,6 +23,7 @@ struct Case {
   double clear_cell;   // obstacle routing: 0 = the stride
   bool prefilter;      // the PCL adapter's verdicts instead of the core's own tests
   unsigned seed;
+  bool packed = false;  // the points as a PointCloud2 lays them out (x, y, z, intensity, t: 20 bytes)
 };
 
 MappingParams make_params(const Case& c) {
@@ -135,6 +137,19 @@ TEST_P(IntegratorParity, FastLoopEqualsReferenceBitForBit) {
     RandomFrame fr = make_frame(rng, c, n);
     const double stamp = 0.5 + 0.1 * k;
     CloudView view = fr.f.view(stamp);
+    std::vector<unsigned char> bytes;
+    if (c.packed) {
+      constexpr std::size_t kStep = 20;
+      bytes.resize(kStep * n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const float v[5] = {fr.f.x[i], fr.f.y[i], fr.f.z[i], 0.5F, fr.f.t[i]};
+        std::memcpy(bytes.data() + kStep * i, v, sizeof v);
+      }
+      view.x = FieldView(bytes.data(), n, kStep);
+      view.y = FieldView(bytes.data() + 4, n, kStep);
+      view.z = FieldView(bytes.data() + 8, n, kStep);
+      view.t = FieldView(bytes.data() + 16, n, kStep);
+    }
     if (c.prefilter) view.prefilter = fr.pf;
     const FrameResult a = ref.integrate(view, hist, map_ref, &obst_ref);
     const FrameResult b = fast.integrate(view, hist, map_fast, &obst_fast);
@@ -184,7 +199,8 @@ INSTANTIATE_TEST_SUITE_P(Frames, IntegratorParity,
                          ::testing::Values(Case{true, 0.0, false, 1}, Case{true, 0.4, false, 2},
                                            Case{false, 0.0, false, 3}, Case{false, 0.4, false, 4},
                                            Case{true, 0.0, true, 5}, Case{false, 0.4, true, 6},
-                                           Case{true, 0.2, false, 7}));
+                                           Case{true, 0.2, false, 7}, Case{true, 0.0, false, 8, true},
+                                           Case{false, 0.4, false, 9, true}, Case{true, 0.0, true, 10, true}));
 
 }  // namespace
 }  // namespace dozer::mapping

@@ -52,6 +52,7 @@ class FieldView {
   std::size_t size() const { return size_; }
   bool empty() const { return size_ == 0; }
   std::size_t stride() const { return stride_; }  // [byte]
+  const unsigned char* data() const { return data_; }
 
  private:
   const unsigned char* data_ = nullptr;
