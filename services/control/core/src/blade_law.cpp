@@ -94,6 +94,26 @@ void BladeLaw::predict_grade(const BladeLawInput& in) {
   out_.grade_change = g_ahead - g_now;
 }
 
+double BladeLaw::path_slope(const spline::PiecewiseCubic& curve, double s) const {
+  const double w = p_.slope_window;
+  const double h = 0.5 * w;
+  auto secant = [&](double c) { return (curve.evaluate(c + h).z - curve.evaluate(c - h).z) / w; };
+  const double centred = secant(s);
+  const double lag = std::min(p_.slope_lag_down, w);
+  if (!(lag > 0.0)) return centred;
+  // The envelope max(A(s), A(s − lag)) of the window average A (header): its slope is the
+  // secant of the higher one. A(s − lag) − A(s) by the trapezoid rule, at most kSteps points
+  // per window (bounded work per cycle).
+  constexpr int kSteps = 20;
+  const double ds = w / kSteps;
+  auto average = [&](double c) {
+    double sum = 0.5 * (curve.evaluate(c - h).z + curve.evaluate(c + h).z);
+    for (int k = 1; k < kSteps; ++k) sum += curve.evaluate(c - h + k * ds).z;
+    return sum / kSteps;
+  };
+  return average(s - lag) > average(s) ? secant(s - lag) : centred;
+}
+
 const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
   out_.transitioned = false;
   // Nominal path at the edge: s along the path heading (the paper's distance from the start,
@@ -106,11 +126,7 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
     const spline::Sample g = in.path.curve->evaluate(out_.s);
     out_.z_G = g.z;
     out_.feedforward_active = in.feedforward && in.path.usable;
-    double slope = g.dzds;
-    if (p_.slope_window > 0.0) {
-      const double h = 0.5 * p_.slope_window;
-      slope = (in.path.curve->evaluate(out_.s + h).z - in.path.curve->evaluate(out_.s - h).z) / p_.slope_window;
-    }
+    double slope = p_.slope_window > 0.0 ? path_slope(*in.path.curve, out_.s) : g.dzds;
     // Path handover: each new path (every second) differs from the last at the secant's ends,
     // a step of up to 0.01 in ∂z_G/∂s that would put a kink into z_d at every handover. The
     // step is carried as an offset that fades linearly over slope_handover_length of travel,

@@ -77,6 +77,8 @@ void read(const config::Node& n, BladeLawParams& p) {
   n.expect(p.eps_plus < p.eps_minus, "eps_plus", "must be < eps_minus (eq. 11)");
   n.get("zdot_max", p.zdot_max, positive());
   n.get("slope_window", p.slope_window, Range{0.0, 5.0});
+  n.get("slope_lag_down", p.slope_lag_down, Range{0.0, 5.0});
+  n.expect(p.slope_lag_down <= p.slope_window, "slope_lag_down", "must be <= slope_window");
   n.get("slope_handover_length", p.slope_handover_length, Range{0.0, 10.0});
   n.get("slope_handover_max_up", p.slope_handover_max_up, Range{0.0, 1.0});
   n.get("slope_handover_max_down", p.slope_handover_max_down, Range{0.0, 1.0});

@@ -296,5 +296,51 @@ TEST(GradePrediction, AGapInTravelLongerThanTheRecordRestartsIt) {
   EXPECT_DOUBLE_EQ(o.grade_change, 0.0);
 }
 
+// A 0.25 m step over 0.15 m at s = 5 (down for sign −1, up for +1), level on both sides.
+spline::PiecewiseCubic step_path(double sign) {
+  const double h = 0.25 * sign;
+  const spline::Segment seg[3] = {
+      {0.0, 0.0, 0.0, 0.0, 0.0}, {5.0, 0.0, h / 0.15, 0.0, 0.0}, {5.15, h, 0.0, 0.0, 0.0}};
+  spline::PiecewiseCubic c;
+  EXPECT_TRUE(c.assign(seg, 3, 30.0));
+  return c;
+}
+
+double slope_at(const BladeLawParams& p, const spline::PiecewiseCubic& curve, double s) {
+  BladeLaw law(p);  // not engaged: step() still computes the path slope of eq. 7
+  BladeLawInput in;
+  in.p_IE_I = Eigen::Vector3d(s, 0.0, 0.0);
+  in.v_IE_I = Eigen::Vector3d(0.4, 0.0, 0.0);
+  in.path.curve = &curve;
+  in.path.usable = true;
+  return law.step(in, 0.005).dzG_ds;
+}
+
+TEST(BladeLawSlope, LagDownTakesADropWhenTheLaggedWindowReachesItAndARiseAsBefore) {
+  BladeLawParams centred;  // slope_lag_down 0: the centred 2 m secant
+  BladeLawParams lagged;
+  lagged.slope_lag_down = 0.7;
+  const spline::PiecewiseCubic down = step_path(-1.0), up = step_path(1.0);
+  // Edge 0.5 m before the lip: the centred window [3.5, 5.5] already falls, (−0.25 − 0)/2.
+  EXPECT_NEAR(slope_at(centred, down, 4.5), -0.125, 1e-12);
+  // The lagged window [2.8, 4.8] is level and its average is the higher: no drop yet.
+  EXPECT_NEAR(slope_at(lagged, down, 4.5), 0.0, 1e-12);
+  // 0.3 m past the lip both windows hold the whole step: the full secant.
+  EXPECT_NEAR(slope_at(lagged, down, 5.3), -0.125, 1e-12);
+  // A rise is anticipated as before: the centred average is the higher one.
+  EXPECT_NEAR(slope_at(lagged, up, 4.5), 0.125, 1e-12);
+  EXPECT_NEAR(slope_at(lagged, up, 4.5), slope_at(centred, up, 4.5), 1e-12);
+  // Over the whole drop the lagged slope integrates to the same step (no drift, only timing).
+  double z_centred = 0.0, z_lagged = 0.0;
+  const double ds = 0.01;
+  for (double s = 2.0; s < 9.0; s += ds) {
+    z_centred += slope_at(centred, down, s) * ds;
+    z_lagged += slope_at(lagged, down, s) * ds;
+  }
+  EXPECT_NEAR(z_centred, -0.25, 2e-3);
+  EXPECT_NEAR(z_lagged, -0.25, 2e-3);
+  EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_lag_down, 0.0) << "the shipped default";
+}
+
 }  // namespace
 }  // namespace dozer::control

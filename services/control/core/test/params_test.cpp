@@ -25,6 +25,27 @@ TEST(ControlParams, RejectsBadValuesWithTheKey) {
   EXPECT_THROW(config::load_string<ControlParams>("localization:\n  r_VA_V: [1, 2]\n"), config::Error);
 }
 
+// slope_lag_down (docs/control.md): 0 (off) up to the window it shifts; a lag beyond the window
+// would compare windows that no longer overlap.
+TEST(ControlParams, SlopeLagDownWithinTheWindow) {
+  EXPECT_DOUBLE_EQ(
+      config::load_string<ControlParams>("blade:\n  slope_lag_down: 0.7\n").blade.slope_lag_down,
+      0.7);
+  EXPECT_DOUBLE_EQ(
+      config::load_string<ControlParams>("blade:\n  slope_window: 1.0\n  slope_lag_down: 1.0\n")
+          .blade.slope_lag_down,
+      1.0);
+  EXPECT_THROW(config::load_string<ControlParams>("blade:\n  slope_lag_down: -0.1\n"),
+               config::Error);
+  try {
+    config::load_string<ControlParams>("blade:\n  slope_window: 1.0\n  slope_lag_down: 1.5\n",
+                                       "control");
+    FAIL() << "slope_lag_down > slope_window must be rejected";
+  } catch (const config::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("slope_lag_down"), std::string::npos) << e.what();
+  }
+}
+
 // The operator's liveness limits must be finite and > 0: ".inf" would switch the check off.
 TEST(ControlParams, OperatorTimeoutsFiniteAndPositive) {
   for (const char* bad : {"modes:\n  operator_timeout: .inf\n", "modes:\n  operator_timeout: 0\n",

@@ -53,6 +53,15 @@ struct BladeLawParams {
   // its slope. 0: the point slope. 2 m ≈ the track's 2.5 m on the ground: the body follows
   // the ground over that length anyway.
   double slope_window = 2.0;
+  // [m] falling ground taken this much later than rising ground (0: off, the centred secant).
+  // The reference follows the higher of two window averages of z_G: the centred one and one
+  // shifted back by this lag; eq. 7's slope is the derivative of that envelope. A rise is still
+  // anticipated by the centred window, a drop (a ledge's lip, a wave's back) is followed only
+  // when the lagged window reaches it, so the edge does not cut deeper before the ground falls
+  // (the paper §I: positive gradients cause slip, and cutting into a drop early adds depth
+  // while the pile is full). Both averages agree on uniform ground, so the envelope ends a
+  // feature at the same height as the centred one: no drift, only timing. At most slope_window.
+  double slope_lag_down = 0.0;
   // [m] when a new path arrives, the step between its slope and the last one at the edge fades
   // linearly over this distance of travel (successive paths differ at the window's ends; without
   // it every 1 s handover is a step in ∂z_G/∂s of up to 0.01). 0: the step at once.
@@ -148,6 +157,8 @@ class BladeLaw {
   // Grade over the track's length centred at travel d; false outside the record.
   bool grade_at(double d, double length, double& g) const;
   void predict_grade(const BladeLawInput& in);
+  // ∂z_G/∂s at s of eq. 7 from the window (slope_window, slope_lag_down; header of the params).
+  double path_slope(const spline::PiecewiseCubic& curve, double s) const;
 
   BladeLawParams p_;
   BladeLawOutput out_;
