@@ -474,6 +474,14 @@ Eigen::Matrix<double, 6, 6> Localization::pose_covariance_I() const {
   return C;
 }
 
+double Localization::height_variance(const Vec3& r_VP_V) const {
+  // z = p_z + (R Exp(δθ) r)_z ⇒ δz = δp_z − (R [r]× δθ)_z.
+  const Eigen::RowVector3d j_theta = -x_.q_IV.toRotationMatrix().row(2) * skew(r_VP_V);
+  const double v = P_(kP + 2, kP + 2) + j_theta.dot(P_.block<3, 3>(kTheta, kTheta) * j_theta.transpose()) +
+                   2.0 * j_theta.dot(P_.block<3, 1>(kTheta, kP + 2));
+  return std::max(0.0, v);
+}
+
 LocStatus Localization::status() const {
   if (!initialized_) return LocStatus::kUninitialized;
   if (!healthy_ || dead_reckoning_ > p_.dead_reckoning_limit) return LocStatus::kFailed;

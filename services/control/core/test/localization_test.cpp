@@ -355,6 +355,83 @@ TEST(LocalizationOutage, TenSecondGnssOutageStaysWithinBound) {
             3.0 * std::sqrt(loc.covariance().block<3, 3>(6, 6).trace()));
 }
 
+// The blade's cutting edge in V, roughly where dh13k's linkage puts it (ahead of and below the IMU).
+const Eigen::Vector3d kEdge_V(3.6, 0.0, -1.7);
+
+double height_of(const State& x, const Eigen::Vector3d& r_V) { return (x.p_IV_I + x.q_IV * r_V).z(); }
+
+TEST(LocalizationHeightVariance, IsJPJtWithTheFiniteDifferenceJacobian) {
+  const LocalizationParams lp;
+  test::Synthetic sim({}, 21);
+  Localization loc(lp);
+  // initialize_from correlates position and attitude through the lever arm; 20 s of driving
+  // with GNSS and the constraint mixes the rest.
+  const State& t = sim.truth();
+  loc.initialize_from(t.q_IV.conjugate() * Eigen::Vector3d(0.0, 0.0, 9.81), yaw_of(t),
+                      t.p_IV_I + t.q_IV * lp.r_VA_V, true, t.v_IV_I);
+  for (int k = 1; k <= 4000; ++k) {
+    loc.predict(sim.step(0.005), 0.005);
+    if (k % 10 == 0) loc.update_nonholonomic();
+    if (k % 20 == 0 && k < 3000) loc.update_gnss(sim.gnss(lp.r_VA_V, 0.015));
+  }
+  const Localization::Covariance& P = loc.covariance();
+  ASSERT_GT(std::abs(P(Localization::kTheta + 1, Localization::kP + 2)), 0.0) << "the test needs P_θp ≠ 0";
+  for (const Eigen::Vector3d& r : {Eigen::Vector3d::Zero().eval(), kEdge_V, Eigen::Vector3d(-1.0, 0.5, 2.2)}) {
+    Eigen::Matrix<double, 1, kN> J;
+    constexpr double h = 1e-6;
+    for (int i = 0; i < kN; ++i) {
+      Err d = Err::Zero();
+      d[i] = h;
+      J(i) = (height_of(Localization::boxplus(loc.state(), d), r) -
+              height_of(Localization::boxplus(loc.state(), -d), r)) / (2.0 * h);
+    }
+    const double expected = (J * P * J.transpose())(0, 0);
+    EXPECT_NEAR(loc.height_variance(r), expected, 1e-6 * expected) << "r_V " << r.transpose();
+  }
+  EXPECT_DOUBLE_EQ(loc.height_variance(Eigen::Vector3d::Zero()), P(Localization::kP + 2, Localization::kP + 2));
+}
+
+// The bound dozer-control puts on the edge during RTK float (docs/control.md "RTK float"): the
+// edge height's σ grows while the filter dead-reckons, covers the actual error (not
+// over-confident, over 20 seeds), and the first fixes after the outage bring it back.
+TEST(LocalizationHeightVariance, EdgeSigmaGrowsInDeadReckoningCoversTheErrorAndAFixResetsIt) {
+  constexpr int kRuns = 20;
+  constexpr double kDt = 0.005;
+  double nees_end = 0.0;  // mean of (edge height error / σ)² at the end of the outage
+  for (int r = 0; r < kRuns; ++r) {
+    const LocalizationParams lp = nees_params();
+    test::Synthetic sim({}, 300u + static_cast<unsigned>(r));
+    Localization loc(lp);
+    loc.initialize(sim.truth(), true);
+    double sigma_fixed = 0.0, sigma_prev = 0.0;
+    for (int k = 1; k <= 15000; ++k) {  // 60 s fixed, 10 s dead reckoning, 5 s fixed
+      loc.predict(sim.step(kDt), kDt);
+      if (k % 10 == 0) loc.update_nonholonomic();
+      const bool outage = k > 12000 && k <= 14000;
+      if (!outage && k % 20 == 0) {
+        loc.update_gnss(sim.gnss(lp.r_VA_V, 0.015));
+        loc.update_heading(sim.heading(0.003));
+      }
+      const double sigma = std::sqrt(loc.height_variance(kEdge_V));
+      if (k == 12000) sigma_fixed = sigma;
+      if (outage && k % 200 == 0) {
+        EXPECT_GT(sigma, sigma_prev) << "seed " << r << " t " << k * kDt << ": σ grows every second";
+        sigma_prev = sigma;
+      }
+      if (k == 14000) {
+        EXPECT_GT(sigma, 2.0 * sigma_fixed) << "seed " << r;
+        const double e = height_of(loc.state(), kEdge_V) - height_of(sim.truth(), kEdge_V);
+        nees_end += e * e / (sigma * sigma) / kRuns;
+      }
+      if (k == 14400) {
+        EXPECT_LT(sigma, 1.5 * sigma_fixed) << "seed " << r << ": 2 s of fixes reset it";
+      }
+    }
+  }
+  // Not over-confident: the mean of 20 squared 1-dof normalized errors below the 97.5 % χ²(20)/20.
+  EXPECT_LT(nees_end, chi2_quantile(kRuns, 1.96) / kRuns);
+}
+
 TEST(LocalizationGating, GnssJumpIsGatedAndCounted) {
   const LocalizationParams lp;
   test::Synthetic sim({}, 13);

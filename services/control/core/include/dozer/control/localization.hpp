@@ -168,6 +168,10 @@ class Localization {
   const Covariance& covariance() const { return P_; }
   // Row-major-ready 6×6 over (x, y, z [m], rx, ry, rz [rad]) in I (attitude error rotated to I).
   Eigen::Matrix<double, 6, 6> pose_covariance_I() const;
+  // [m²] variance of the height in I (z_I) of a point fixed in V at r_VP_V [m] (e.g. the blade's
+  // cutting edge), from P: J P Jᵀ with J = ∂z/∂δx = e_zᵀ [−R [r_VP_V]× on δθ, I on δp]; the
+  // position-attitude correlation is kept. Allocation-free.
+  double height_variance(const Eigen::Vector3d& r_VP_V) const;
   LocStatus status() const;
   const Counters& counters() const { return counters_; }
   double a_ext() const { return a_ext_; }            // eq. 4 [m/s²]
