@@ -71,6 +71,9 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
   const bool obstacle = in.obstacle_distance <= p_.obstacle_stop_distance ||
                         (obstacle_signal_seen_ && !(in.age_obstacle <= p_.obstacle_max_blind));
   if (obstacle) info |= fault::kObstacle;
+  // The edge height bound (docs/control.md "RTK float"): only once the filter runs.
+  const bool edge_uncertain = loc_alive && !(p_.edge_sigmas * in.edge_sigma_z <= p_.max_edge_error);
+  if (edge_uncertain) info |= fault::kEdgeUncertain;
   const std::uint32_t tripping = now & (fault::kStaleLocalization | fault::kStaleCan | fault::kImplausibleInput |
                                         fault::kStaleJoystick | fault::kValveFeedback);
   const bool joystick = std::abs(in.sensors.joystick) > p_.joystick_threshold;
@@ -106,16 +109,17 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
         operator_lost_ = true;
         clear_for_ = 0.0;
         disarm();
-      } else if (before != Mode::kStandby && (joystick || !engage || obstacle)) {
+      } else if (before != Mode::kStandby && (joystick || !engage || obstacle || edge_uncertain)) {
         mode = Mode::kStandby;
-        latched_ = joystick ? fault::kOperatorOverride : (obstacle ? fault::kObstacle : 0);
+        latched_ = joystick ? fault::kOperatorOverride
+                            : (obstacle ? fault::kObstacle : (edge_uncertain ? fault::kEdgeUncertain : 0));
         disarm();
       } else if (before == Mode::kStandby) {
         if (joystick || !engage || obstacle) {
           // The operator holds the blade, is not asking, or something is ahead: no engage
           // pending; after it, only a new edge engages.
           disarm();
-        } else if (fresh_edge && in.localization == LocStatus::kOk) {
+        } else if (fresh_edge && in.localization == LocStatus::kOk && !edge_uncertain) {
           mode = Mode::kAutoLoading;
           latched_ = 0;
           disarm();  // this edge is used

@@ -129,6 +129,80 @@ TEST_F(ModesTest, LongDeadReckoningFaults) {
   EXPECT_EQ(step(in, 200).mode, Mode::kFault) << "after 12 s it is not";
 }
 
+// The edge height bound (docs/control.md "RTK float"): 2 × 1σ against 5 cm by default.
+TEST_F(ModesTest, EdgeUncertaintyLeavesAutoForStandbyWithTheReason) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.localization = LocStatus::kDeadReckoning;
+  // The σ of a dead-reckoned edge grows; 2 × 0.0249 = 0.0498 m is still inside.
+  for (double sigma = 0.010; sigma <= 0.0249; sigma += 0.0005) {
+    in.edge_sigma_z = sigma;
+    const ModeOutputs& o = step(in);
+    ASSERT_EQ(o.mode, Mode::kAutoLoading) << "σ " << sigma;
+    ASSERT_EQ(o.fault_flags & fault::kEdgeUncertain, 0u) << "σ " << sigma;
+  }
+  in.edge_sigma_z = 0.0251;  // 2σ = 0.0502 m > 0.05 m
+  const ModeOutputs& o = step(in);
+  EXPECT_EQ(o.mode, Mode::kStandby) << "leaves AUTO, not a FAULT: the blade holds";
+  EXPECT_TRUE(o.disengaged_now);
+  EXPECT_FALSE(o.auto_active);
+  EXPECT_NE(o.fault_flags & fault::kEdgeUncertain, 0u) << "and says why";
+  EXPECT_EQ(o.fault_flags & fault::kStaleLocalization, 0u);
+  // A fix comes back: the σ falls and the condition clears, but the flag stays latched and
+  // nothing engages by itself (the operator's level is still on, no new edge).
+  in.localization = LocStatus::kOk;
+  in.edge_sigma_z = 0.01;
+  const ModeOutputs& back = step(in, 100);
+  EXPECT_EQ(back.mode, Mode::kStandby);
+  EXPECT_NE(back.fault_flags & fault::kEdgeUncertain, 0u) << "latched until the next engage";
+  press(in);
+  const ModeOutputs& re = step(in);
+  EXPECT_EQ(re.mode, Mode::kAutoLoading) << "a fresh edge engages once the bound is inside";
+  EXPECT_EQ(re.fault_flags & fault::kEdgeUncertain, 0u);
+}
+
+TEST_F(ModesTest, NoEngageWhileTheEdgeIsUncertain) {
+  ModeInputs in = healthy();
+  in.edge_sigma_z = 0.03;
+  ASSERT_EQ(step(in).mode, Mode::kStandby);
+  press(in);
+  const ModeOutputs& o = step(in, 10);
+  EXPECT_EQ(o.mode, Mode::kStandby);
+  EXPECT_NE(o.fault_flags & fault::kEdgeUncertain, 0u);
+  EXPECT_TRUE(o.armed) << "the edge waits while the operator keeps engage on";
+  in.edge_sigma_z = 0.01;
+  EXPECT_EQ(step(in).mode, Mode::kAutoLoading);
+  in.edge_sigma_z = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(step(in).mode, Mode::kStandby) << "a NaN σ is uncertain, never certain";
+}
+
+TEST_F(ModesTest, EdgeBoundFollowsItsParameters) {
+  ModeParams p;
+  p.max_edge_error = 0.10;
+  p.edge_sigmas = 3.0;
+  logic = ModeLogic(p);
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.edge_sigma_z = 0.033;  // 3σ = 0.099 m
+  EXPECT_EQ(step(in).mode, Mode::kAutoLoading);
+  in.edge_sigma_z = 0.034;  // 3σ = 0.102 m
+  EXPECT_EQ(step(in).mode, Mode::kStandby);
+}
+
+TEST_F(ModesTest, MaxDeadReckoningStaysTheOuterLimit) {
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.localization = LocStatus::kDeadReckoning;
+  in.edge_sigma_z = 0.005;  // however certain the filter claims to be
+  EXPECT_EQ(step(in, 2300).mode, Mode::kAutoLoading);
+  const ModeOutputs& o = step(in, 200);
+  EXPECT_EQ(o.mode, Mode::kFault);
+  EXPECT_NE(o.fault_flags & fault::kStaleLocalization, 0u);
+}
+
 TEST_F(ModesTest, StaleCanFaults) {
   engage();
   ModeInputs in = healthy();

@@ -43,6 +43,25 @@ TEST(ControlParams, OperatorTimeoutsFiniteAndPositive) {
   EXPECT_DOUBLE_EQ(ControlParams{}.modes.operator_timeout, 0.5);
 }
 
+// The edge height bound (docs/control.md "RTK float"): read, and out-of-range values name the key.
+TEST(ControlParams, EdgeBoundKeys) {
+  const ControlParams p =
+      config::load_string<ControlParams>("modes:\n  max_edge_error: 0.08\n  edge_sigmas: 3\n");
+  EXPECT_DOUBLE_EQ(p.modes.max_edge_error, 0.08);
+  EXPECT_DOUBLE_EQ(p.modes.edge_sigmas, 3.0);
+  EXPECT_DOUBLE_EQ(ControlParams{}.modes.max_edge_error, 0.05);
+  EXPECT_DOUBLE_EQ(ControlParams{}.modes.edge_sigmas, 2.0);
+  for (const char* bad : {"modes:\n  max_edge_error: 0\n", "modes:\n  max_edge_error: .nan\n",
+                          "modes:\n  max_edge_error: .inf\n", "modes:\n  edge_sigmas: 0.1\n"}) {
+    try {
+      config::load_string<ControlParams>(bad, "control");
+      ADD_FAILURE() << "accepted: " << bad;
+    } catch (const config::Error& e) {
+      EXPECT_NE(std::string(e.what()).find("edge_"), std::string::npos) << e.what();
+    }
+  }
+}
+
 TEST(ControlParams, MachineValuesAreNotControlKeys) {
   // The linkage, valve, drive geometry and antenna are the machine description's
   // (machine_model_test.cpp): here they are unknown keys, so no second copy can drift.

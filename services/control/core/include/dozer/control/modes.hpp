@@ -10,6 +10,9 @@
 //   AUTO_* ──(obstacle within obstacle_stop_distance ahead of the edge, or the obstacle signal
 //             older than obstacle_max_blind once one was seen: at once, disarms)──▶ STANDBY
 //             with FAULT_OBSTACLE latched until the next engage (docs/control.md §Obstacle rule)
+//   AUTO_* ──(edge_sigmas × the filter's 1σ of the edge height above max_edge_error: at once,
+//             disarms)──▶ STANDBY with FAULT_EDGE_UNCERTAIN latched until the next engage; no
+//             engage while it is above (docs/control.md "RTK float")
 //   AUTO_* ──(operator heartbeat older than operator_timeout)──▶ FAULT (FAULT_OPERATOR_LOST)
 //   AUTO_* ──(trip(): a non-finite reference or valve command in the step)──▶ FAULT (FAULT_NONFINITE)
 //   FAULT ──(conditions clear for fault_clear_time, the operator live again if it was lost,
@@ -56,6 +59,8 @@ constexpr std::uint32_t kNonFinite = 512;     // non-finite reference or valve c
 constexpr std::uint32_t kObstacle = 1024;     // obstacle near, or its signal lost, in AUTO
 constexpr std::uint32_t kStaleJoystick = 2048;  // OPERATOR_JOYSTICK not accepted within its timeout
 constexpr std::uint32_t kDesignStale = 4096;    // design not confirmed within design.max_age (still followed; not a FAULT)
+// edge_sigmas × the edge height's 1σ above max_edge_error: AUTO left for STANDBY (not a FAULT)
+constexpr std::uint32_t kEdgeUncertain = 8192;
 }  // namespace fault
 
 struct ModeParams {
@@ -63,10 +68,17 @@ struct ModeParams {
   double max_age_can = 0.1;      // [s] lift joint, HST pressure, track rpm
   double max_age_path = 1.5;     // [s] nominal path (the topic's deadline): feedforward dropped
   // [s] in AUTO without a fused GNSS fix (quality 0, or RTK float: LocalizationParams::use_float)
-  // longer than this: fault. 12 s rides through the typical 10 s float episode under trees or
-  // beside a wall; the height error of the IMU + nonholonomic dead reckoning stays within about
-  // 4 cm in that time (docs/control.md "RTK float").
+  // longer than this: fault. The outer limit; inside it, the edge height's own uncertainty
+  // decides (max_edge_error). 12 s rides through the typical 10 s float episode under trees or
+  // beside a wall (docs/control.md "RTK float").
   double max_dead_reckoning = 12.0;
+  // [m] how far the edge height may be off where a fixed solution would put it (issue 15: 5 cm).
+  // In AUTO, edge_sigmas × ModeInputs::edge_sigma_z above this leaves AUTO for STANDBY with
+  // FAULT_EDGE_UNCERTAIN latched until the next engage; in STANDBY it holds an engage back.
+  // During dead reckoning (RTK float, no fix) that σ grows with the filter's P; a fused fix
+  // shrinks it again.
+  double max_edge_error = 0.05;
+  double edge_sigmas = 2.0;  // [-] the bound is this many 1σ (2: two-sided 95 %)
   double joystick_threshold = 0.1;  // |blade joystick| [-1, 1] above this is an operator override
   double fault_clear_time = 0.5;    // [s] conditions must be clear this long to leave FAULT
   // [m] an obstacle nearer than this ahead of the edge leaves AUTO: v·(t_detect + t_react) +
@@ -127,6 +139,9 @@ struct ModeInputs {
   // (0 when already reached; kNoSample: none reported).
   double obstacle_distance = kNoSample;
   double age_obstacle = kNoSample;  // [s] since the newest obstacle signal (path message)
+  // [m] 1σ of the edge height in I from the filter's covariance (Localization::height_variance
+  // at the edge; NaN reads as uncertain).
+  double edge_sigma_z = 0.0;
   // Faults the intake found this cycle (fault:: bits: a stale or refused signal, the valve
   // driver's feedback; control_intake::ControlIntake::end_cycle): each one trips FAULT.
   std::uint32_t sensor_faults = 0;
