@@ -822,6 +822,7 @@ class InProcessLoop {
     r.engaged = node_.operator_sample().op.engage;
     r.z_edge_true = runner_.plant().state().p_IE_I.z();
     r.spool_true = runner_.plant().state().spool;
+    r.edge_sigma_z = out.edge_sigma_z;
     r.path_age = path_t_ ? t - *path_t_ : 0.0;
     res_.series.rows.push_back(r);
     files_.record(r);

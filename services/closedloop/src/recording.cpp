@@ -191,8 +191,8 @@ std::vector<ControlRecord> load_control_csv(const fs::path& file) {
   std::vector<std::optional<std::size_t>> cols;
   ControlRecord probe;
   for_each_column(probe, [&](const char* name, const auto&) {
-    cols.push_back(std::string_view(name) == "spool_true" ? csv.find_column(name)
-                                                          : std::optional<std::size_t>(csv.column(name)));
+    const bool optional = std::string_view(name) == "spool_true" || std::string_view(name) == "edge_sigma_z";
+    cols.push_back(optional ? csv.find_column(name) : std::optional<std::size_t>(csv.column(name)));
   });
   std::vector<ControlRecord> rows(csv.rows());
   std::vector<double> t(csv.rows());

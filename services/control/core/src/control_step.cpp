@@ -48,6 +48,7 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   write_status(in, *mo, tr, bo, c_Ld, cmd);  // 7.
   out_.zdot_d = zdot_d;
   out_.obstacle_distance = mi.obstacle_distance;
+  out_.edge_sigma_z = edge.sigma_z;
   const DesignLawOutput& dz = design_.output();
   out_.design_state = dz.state;
   out_.z_design = dz.z_design;
@@ -120,6 +121,9 @@ ControlStep::Edge ControlStep::edge_kinematics(const CanValues& can, const Body&
   e.p_IE_I = b.p_IV_I + b.R_IV * e_V;
   e.v_IE_I =
       b.v_IV_I + b.R_IV * (b.w_IV_V.cross(e_V) + p_.linkage.edge_V_dbeta(e.beta) * can.beta_rate);
+  // The localization's share of the edge height's uncertainty (the lift angle's is the same
+  // under fixed and float, so it is left out: the mode logic bounds the drift from the GNSS).
+  e.sigma_z = std::sqrt(loc_.height_variance(e_V));
   return e;
 }
 
@@ -183,6 +187,7 @@ ModeInputs ControlStep::mode_inputs(const ControlInputs& in, int n_imu, const Ed
     mi.obstacle_distance = std::isfinite(d) ? std::max(0.0, d) : 0.0;
   }
   mi.localization = loc_.status();
+  mi.edge_sigma_z = e.sigma_z;
   mi.sensors.w_V = n_imu > 0 ? in.imu[static_cast<std::size_t>(n_imu - 1)].m.w_V : loc_.w_IV_V();
   mi.sensors.f_V = n_imu > 0 ? in.imu[static_cast<std::size_t>(n_imu - 1)].m.f_V : loc_.f_IV_V();
   mi.sensors.beta = in.can.beta;

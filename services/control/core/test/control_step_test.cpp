@@ -32,6 +32,7 @@ class Rig {
     if (++cycle_ % 20 == 0) {
       in.gnss_new = true;
       in.gnss = sim_.gnss(LocalizationParams{}.r_VA_V, 0.015);
+      if (rtk_float) in.gnss.quality = FixQuality::kRtkFloat;  // not fused (use_float false)
       in.heading_new = true;
       in.heading = sim_.heading(0.003);
     }
@@ -73,6 +74,7 @@ class Rig {
   void set_path(const spline::Segment& s) { curve_.assign(&s, 1, 200.0); }
 
   bool engage = false;
+  bool rtk_float = false;  // GGA quality 5 instead of 4
 
  private:
   test::Synthetic sim_;
@@ -202,6 +204,58 @@ TEST(ControlStep, BeforeAnyImuSampleLocalizationIsStaleAndBeforeAnyCanFrameCanIs
     EXPECT_TRUE(o.fault_flags & fault::kStaleCan) << "t = " << t;
     EXPECT_TRUE(o.fault_flags & fault::kStalePath) << "t = " << t;
   }
+}
+
+// Issue 15's RTK float rule (docs/control.md "The edge height bound"): under float the filter
+// dead-reckons, the edge height's σ grows, and once 2σ passes 5 cm AUTO is left for STANDBY with
+// FAULT_EDGE_UNCERTAIN (not a FAULT: the blade holds); fixes bring σ back and a fresh engage
+// engages again.
+TEST(ControlStep, UnderRtkFloatTheEdgeSigmaGrowsAutoIsLeftWithTheReasonAndAFixResetsIt) {
+  Rig rig(25);
+  ControlStep step;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));
+  rig.engage = true;
+  for (int k = 0; k < 600; ++k) rig.apply(step.step(rig.next(0.3)));
+  ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
+  const double sigma_fixed = step.output().edge_sigma_z;
+  EXPECT_GT(sigma_fixed, 0.0);
+  EXPECT_LT(2.0 * sigma_fixed, 0.05) << "RTK fixed never trips the bound";
+  EXPECT_EQ(step.output().fault_flags & fault::kEdgeUncertain, 0u);
+  rig.rtk_float = true;
+  double sigma_prev = sigma_fixed, t_left = -1.0;
+  for (int k = 1; k <= 2400 && t_left < 0.0; ++k) {  // ≤ 12 s
+    const ControlOutputs& o = step.step(rig.next(0.3));
+    rig.apply(o);
+    if (k % 100 == 0) {
+      EXPECT_GT(o.edge_sigma_z, sigma_prev) << k * kDt << " s of float: σ grows";
+      sigma_prev = o.edge_sigma_z;
+    }
+    if (o.mode != Mode::kAutoLoading && o.mode != Mode::kAutoCarrying) {
+      t_left = k * kDt;
+      EXPECT_EQ(o.mode, Mode::kStandby);
+      EXPECT_NE(o.fault_flags & fault::kEdgeUncertain, 0u) << "the reason is reported";
+      EXPECT_EQ(o.fault_flags & fault::kStaleLocalization, 0u) << "before max_dead_reckoning";
+      EXPECT_GT(2.0 * o.edge_sigma_z, 0.05);
+      EXPECT_DOUBLE_EQ(o.valve, 0.0) << "valve neutral in the same cycle";
+      EXPECT_EQ(o.localization, LocStatus::kDeadReckoning);
+    }
+  }
+  ASSERT_GT(t_left, 0.5) << "AUTO left on the bound, not at once";
+  EXPECT_LT(t_left, ModeParams{}.max_dead_reckoning);
+  RecordProperty("float_seconds_to_leave_auto", std::to_string(t_left));
+  // Fixed again: σ falls back within 2 s, the flag stays latched, nothing engages by itself.
+  rig.rtk_float = false;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));
+  EXPECT_LT(step.output().edge_sigma_z, 1.5 * sigma_fixed);
+  EXPECT_EQ(step.output().localization, LocStatus::kOk);
+  EXPECT_EQ(step.output().mode, Mode::kStandby);
+  EXPECT_NE(step.output().fault_flags & fault::kEdgeUncertain, 0u);
+  rig.engage = false;
+  rig.apply(step.step(rig.next(0.3)));
+  rig.engage = true;
+  for (int k = 0; k < 10; ++k) rig.apply(step.step(rig.next(0.3)));
+  EXPECT_EQ(step.output().mode, Mode::kAutoLoading) << "a fresh engage after the fix";
+  EXPECT_EQ(step.output().fault_flags & fault::kEdgeUncertain, 0u);
 }
 
 TEST(ControlStep, TenThousandCyclesAfterStartUpAllocateNothing) {

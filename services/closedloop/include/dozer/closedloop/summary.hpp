@@ -32,6 +32,9 @@ struct ControlRecord {
   std::uint32_t faults = 0;         // control fault flags
   double compute_us = 0.0;          // [µs] wall time of the control step of this cycle
   double path_age = 0.0;            // [s] t − fit time of the path in use (0 without one)
+  // [m] the controller's 1σ of its edge height (ControlOutputs::edge_sigma_z; in-process runs
+  // only: not in ControlStatus, so 0 in a live run's records)
+  double edge_sigma_z = 0.0;
 };
 
 // The columns of control.csv in file order: f(name, field) for each ControlRecord field. The
@@ -61,6 +64,7 @@ void for_each_column(Record& r, F&& f) {
   f("compute_us", r.compute_us);
   f("path_age", r.path_age);
   f("spool_true", r.spool_true);  // absent from files written before 2026-12-14 (read as 0)
+  f("edge_sigma_z", r.edge_sigma_z);  // absent from files written before 2026-12-24 (read as 0)
 }
 
 struct RunSeries {

@@ -98,6 +98,8 @@ struct ControlOutputs {
   double c_L_raw = 0.0, c_L_filtered = 0.0, alpha = 0.0, c_Ld = 0.0;
   double slip_left = 0.0, slip_right = 0.0;
   double distance = 0.0, z_d = 0.0, zdot_d = 0.0, z_G = 0.0, dzG_ds = 0.0, z_edge = 0.0;
+  // [m] 1σ of the edge height in I from the filter's covariance (what modes.max_edge_error bounds)
+  double edge_sigma_z = 0.0;
   bool feedforward_enabled = false, feedforward_active = false;
   double obstacle_distance = ModeInputs::kNoSample;  // [m] edge to the reported obstacle ahead, +inf: none
   // The design (docs/design.md): state, design under the edge centre [m] and the edge points'
@@ -142,6 +144,7 @@ class ControlStep {
     double beta = 0.0;                                 // [rad] filtered lift joint angle
     Eigen::Vector3d p_IE_I = Eigen::Vector3d::Zero();  // [m]
     Eigen::Vector3d v_IE_I = Eigen::Vector3d::Zero();  // [m/s]
+    double sigma_z = 0.0;  // [m] 1σ of p_IE_I.z() from the filter's P (Localization::height_variance)
   };
   struct BladeCommand {
     double u = 0.0;       // [-1, 1] spool command
