@@ -37,8 +37,8 @@ control:                      # the control cores (docs/control.md: every parame
     operator_timeout: 0.5     # [s] no newer operator command (heartbeat) this long: AUTO → FAULT (finite, > 0)
     operator_future_tolerance: 0.1  # [s] a command stamped further ahead of the clock is rejected
     operator_takeover: 1.0    # [s] pinned operator station silent this long: another may take over (>= timeout)
-    max_edge_error: 0.05      # [m] edge_sigmas × the edge height's 1σ (the EKF's P) above this: AUTO → STANDBY, FAULT_EDGE_UNCERTAIN (docs/control.md "RTK float")
-    edge_sigmas: 2.0          # [-] how many 1σ the bound is
+    max_edge_error: 0.05      # [m] edge_sigmas × the edge height's 1σ (the EKF's P) above this: AUTO → STANDBY, FAULT_EDGE_UNCERTAIN (docs/control.md "The edge height bound")
+    edge_sigmas: 0.0          # [-] how many 1σ the bound is; 0: off (the EKF's float σ is ≈ 3× the real drift: 2 trips after 2.5 s of float)
   design:                     # following a design surface (docs/design.md)
     enabled: true             # false: a received design is reported, not followed
     edge_points: 5            # points across the blade checked against the design (both ends included)

@@ -71,8 +71,9 @@ const ModeOutputs& ModeLogic::step(const ModeInputs& in, double dt) {
   const bool obstacle = in.obstacle_distance <= p_.obstacle_stop_distance ||
                         (obstacle_signal_seen_ && !(in.age_obstacle <= p_.obstacle_max_blind));
   if (obstacle) info |= fault::kObstacle;
-  // The edge height bound (docs/control.md "RTK float"): only once the filter runs.
-  const bool edge_uncertain = loc_alive && !(p_.edge_sigmas * in.edge_sigma_z <= p_.max_edge_error);
+  // The edge height bound (docs/control.md "The edge height bound"): when on, once the filter runs.
+  const bool edge_uncertain =
+      p_.edge_sigmas > 0.0 && loc_alive && !(p_.edge_sigmas * in.edge_sigma_z <= p_.max_edge_error);
   if (edge_uncertain) info |= fault::kEdgeUncertain;
   const std::uint32_t tripping = now & (fault::kStaleLocalization | fault::kStaleCan | fault::kImplausibleInput |
                                         fault::kStaleJoystick | fault::kValveFeedback);

@@ -106,7 +106,7 @@ void read(const config::Node& n, ModeParams& p) {
   n.get("max_age_path", p.max_age_path, finite_positive);
   n.get("max_dead_reckoning", p.max_dead_reckoning, finite_non_negative);
   n.get("max_edge_error", p.max_edge_error, Range{1e-3, 100.0});
-  n.get("edge_sigmas", p.edge_sigmas, Range{0.5, 10.0});
+  n.get("edge_sigmas", p.edge_sigmas, Range{0.0, 10.0});  // 0: off
   n.get("joystick_threshold", p.joystick_threshold, Range{0.0, 1.0});
   n.get("fault_clear_time", p.fault_clear_time, finite_non_negative);
   n.get("obstacle_stop_distance", p.obstacle_stop_distance, Range{0.0, 50.0});

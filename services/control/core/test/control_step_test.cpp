@@ -206,13 +206,15 @@ TEST(ControlStep, BeforeAnyImuSampleLocalizationIsStaleAndBeforeAnyCanFrameCanIs
   }
 }
 
-// Issue 15's RTK float rule (docs/control.md "The edge height bound"): under float the filter
-// dead-reckons, the edge height's σ grows, and once 2σ passes 5 cm AUTO is left for STANDBY with
-// FAULT_EDGE_UNCERTAIN (not a FAULT: the blade holds); fixes bring σ back and a fresh engage
-// engages again.
+// Issue 15's RTK float rule (docs/control.md "The edge height bound"), switched on
+// (modes.edge_sigmas 2): under float the filter dead-reckons, the edge height's σ grows, and once
+// 2σ passes 5 cm AUTO is left for STANDBY with FAULT_EDGE_UNCERTAIN (not a FAULT: the blade
+// holds); fixes bring σ back and a fresh engage engages again.
 TEST(ControlStep, UnderRtkFloatTheEdgeSigmaGrowsAutoIsLeftWithTheReasonAndAFixResetsIt) {
   Rig rig(25);
-  ControlStep step;
+  ControlParams params;
+  params.modes.edge_sigmas = 2.0;
+  ControlStep step(params);
   for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));
   rig.engage = true;
   for (int k = 0; k < 600; ++k) rig.apply(step.step(rig.next(0.3)));
@@ -256,6 +258,27 @@ TEST(ControlStep, UnderRtkFloatTheEdgeSigmaGrowsAutoIsLeftWithTheReasonAndAFixRe
   for (int k = 0; k < 10; ++k) rig.apply(step.step(rig.next(0.3)));
   EXPECT_EQ(step.output().mode, Mode::kAutoLoading) << "a fresh engage after the fix";
   EXPECT_EQ(step.output().fault_flags & fault::kEdgeUncertain, 0u);
+}
+
+// With the shipped default (the bound off) a 10 s float episode stays in AUTO; σ is still
+// computed and reported, and max_dead_reckoning (12 s) stays the limit.
+TEST(ControlStep, UnderRtkFloatTheDefaultRidesThroughTenSeconds) {
+  Rig rig(25);
+  ControlStep step;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));
+  rig.engage = true;
+  for (int k = 0; k < 600; ++k) rig.apply(step.step(rig.next(0.3)));
+  ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
+  const double sigma_fixed = step.output().edge_sigma_z;
+  rig.rtk_float = true;
+  for (int k = 1; k <= 2000; ++k) {  // 10 s
+    const ControlOutputs& o = step.step(rig.next(0.3));
+    rig.apply(o);
+    ASSERT_TRUE(o.mode == Mode::kAutoLoading || o.mode == Mode::kAutoCarrying) << k * kDt << " s of float";
+    ASSERT_EQ(o.fault_flags & fault::kEdgeUncertain, 0u);
+  }
+  EXPECT_EQ(step.output().localization, LocStatus::kDeadReckoning);
+  EXPECT_GT(step.output().edge_sigma_z, 2.0 * sigma_fixed) << "σ_e grows and is reported";
 }
 
 TEST(ControlStep, TenThousandCyclesAfterStartUpAllocateNothing) {

@@ -129,8 +129,28 @@ TEST_F(ModesTest, LongDeadReckoningFaults) {
   EXPECT_EQ(step(in, 200).mode, Mode::kFault) << "after 12 s it is not";
 }
 
-// The edge height bound (docs/control.md "RTK float"): 2 × 1σ against 5 cm by default.
+// The edge height bound (docs/control.md "The edge height bound"): off by default.
+TEST_F(ModesTest, EdgeBoundIsOffByDefault) {
+  EXPECT_DOUBLE_EQ(ModeParams{}.edge_sigmas, 0.0);
+  engage();
+  ModeInputs in = healthy();
+  in.engage = true;
+  in.localization = LocStatus::kDeadReckoning;
+  in.edge_sigma_z = 1.0;
+  const ModeOutputs& o = step(in, 200);
+  EXPECT_EQ(o.mode, Mode::kAutoLoading);
+  EXPECT_EQ(o.fault_flags & fault::kEdgeUncertain, 0u);
+}
+
+// On (edge_sigmas 2): 2 × 1σ against 5 cm.
+ModeParams edge_bound_on() {
+  ModeParams p;
+  p.edge_sigmas = 2.0;
+  return p;
+}
+
 TEST_F(ModesTest, EdgeUncertaintyLeavesAutoForStandbyWithTheReason) {
+  logic = ModeLogic(edge_bound_on());
   engage();
   ModeInputs in = healthy();
   in.engage = true;
@@ -163,6 +183,7 @@ TEST_F(ModesTest, EdgeUncertaintyLeavesAutoForStandbyWithTheReason) {
 }
 
 TEST_F(ModesTest, NoEngageWhileTheEdgeIsUncertain) {
+  logic = ModeLogic(edge_bound_on());
   ModeInputs in = healthy();
   in.edge_sigma_z = 0.03;
   ASSERT_EQ(step(in).mode, Mode::kStandby);
@@ -192,6 +213,7 @@ TEST_F(ModesTest, EdgeBoundFollowsItsParameters) {
 }
 
 TEST_F(ModesTest, MaxDeadReckoningStaysTheOuterLimit) {
+  logic = ModeLogic(edge_bound_on());
   engage();
   ModeInputs in = healthy();
   in.engage = true;

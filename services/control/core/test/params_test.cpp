@@ -50,9 +50,11 @@ TEST(ControlParams, EdgeBoundKeys) {
   EXPECT_DOUBLE_EQ(p.modes.max_edge_error, 0.08);
   EXPECT_DOUBLE_EQ(p.modes.edge_sigmas, 3.0);
   EXPECT_DOUBLE_EQ(ControlParams{}.modes.max_edge_error, 0.05);
-  EXPECT_DOUBLE_EQ(ControlParams{}.modes.edge_sigmas, 2.0);
+  EXPECT_DOUBLE_EQ(ControlParams{}.modes.edge_sigmas, 0.0) << "off by default";
+  EXPECT_DOUBLE_EQ(config::load_string<ControlParams>("modes:\n  edge_sigmas: 0\n").modes.edge_sigmas, 0.0);
   for (const char* bad : {"modes:\n  max_edge_error: 0\n", "modes:\n  max_edge_error: .nan\n",
-                          "modes:\n  max_edge_error: .inf\n", "modes:\n  edge_sigmas: 0.1\n"}) {
+                          "modes:\n  max_edge_error: .inf\n", "modes:\n  edge_sigmas: -1\n",
+                          "modes:\n  edge_sigmas: 11\n"}) {
     try {
       config::load_string<ControlParams>(bad, "control");
       ADD_FAILURE() << "accepted: " << bad;

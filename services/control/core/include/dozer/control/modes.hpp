@@ -10,9 +10,10 @@
 //   AUTO_* ──(obstacle within obstacle_stop_distance ahead of the edge, or the obstacle signal
 //             older than obstacle_max_blind once one was seen: at once, disarms)──▶ STANDBY
 //             with FAULT_OBSTACLE latched until the next engage (docs/control.md §Obstacle rule)
-//   AUTO_* ──(edge_sigmas × the filter's 1σ of the edge height above max_edge_error: at once,
-//             disarms)──▶ STANDBY with FAULT_EDGE_UNCERTAIN latched until the next engage; no
-//             engage while it is above (docs/control.md "RTK float")
+//   AUTO_* ──(edge_sigmas > 0 and edge_sigmas × the filter's 1σ of the edge height above
+//             max_edge_error: at once, disarms)──▶ STANDBY with FAULT_EDGE_UNCERTAIN latched
+//             until the next engage; no engage while it is above (off by default; docs/control.md
+//             "The edge height bound")
 //   AUTO_* ──(operator heartbeat older than operator_timeout)──▶ FAULT (FAULT_OPERATOR_LOST)
 //   AUTO_* ──(trip(): a non-finite reference or valve command in the step)──▶ FAULT (FAULT_NONFINITE)
 //   FAULT ──(conditions clear for fault_clear_time, the operator live again if it was lost,
@@ -73,12 +74,16 @@ struct ModeParams {
   // beside a wall (docs/control.md "RTK float").
   double max_dead_reckoning = 12.0;
   // [m] how far the edge height may be off where a fixed solution would put it (issue 15: 5 cm).
-  // In AUTO, edge_sigmas × ModeInputs::edge_sigma_z above this leaves AUTO for STANDBY with
-  // FAULT_EDGE_UNCERTAIN latched until the next engage; in STANDBY it holds an engage back.
-  // During dead reckoning (RTK float, no fix) that σ grows with the filter's P; a fused fix
-  // shrinks it again.
+  // With edge_sigmas > 0, in AUTO edge_sigmas × ModeInputs::edge_sigma_z above this leaves AUTO
+  // for STANDBY with FAULT_EDGE_UNCERTAIN latched until the next engage; in STANDBY it holds an
+  // engage back. During dead reckoning (RTK float, no fix) that σ grows with the filter's P; a
+  // fused fix shrinks it again.
   double max_edge_error = 0.05;
-  double edge_sigmas = 2.0;  // [-] the bound is this many 1σ (2: two-sided 95 %)
+  // [-] the bound is this many 1σ (2: two-sided 95 %); 0: the bound is off (the default: the
+  // EKF's dead-reckoning σ overstates the edge's drift about 3×, so 2σ passes 5 cm after 2.5 s
+  // of every float episode while the true edge is within 2 cm; docs/control.md "The edge
+  // height bound").
+  double edge_sigmas = 0.0;
   double joystick_threshold = 0.1;  // |blade joystick| [-1, 1] above this is an operator override
   double fault_clear_time = 0.5;    // [s] conditions must be clear this long to leave FAULT
   // [m] an obstacle nearer than this ahead of the edge leaves AUTO: v·(t_detect + t_react) +
