@@ -51,7 +51,9 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     occupancy_threshold: 0.7
     corridor_half_width: 2.0  # [m] blade half width + margin
     corridor_height: 3.0      # [m] above the blade edge
-    corridor_start: 1.5       # [m] the obstacle signal to control starts this far ahead of e (nearer: the blade's own parts and its pile; 0.5 took the pile for an obstacle on flat seed 2, 1.0 a full pile on undulating seed 3 with feedforward off)
+    corridor_start: 0.5       # [m] the obstacle signal to control starts this far ahead of e: nearer are the blade's own end plates and mast tops at the self filter's fringe (one was 0.13 m ahead on undulating); the pile is not special-cased here but left out as terrain (terrain_slope)
+    terrain_slope: 0.8        # [m/m] occupied voxel columns that rise from the observed ground no steeper than this (≥ tan of loose soil's angle of repose, 30–40°) are soil the machine moved, not obstacles; 0: off (docs/mapping.md "Soil the machine moved")
+    terrain_step: 0.25        # [m] allowed on top of terrain_slope · distance: one voxel plus the map's noise (a person's 0.6 m above the ground never passes)
   path:                       # nominal path (paper §III.C)
     period: 1.0               # [s] a fit follows the first frame this long after the last fit's newest (0.05: every frame; docs/performance.md "Path latency")
     d_L: 8.0                  # [m] ahead of e

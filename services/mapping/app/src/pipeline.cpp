@@ -300,7 +300,7 @@ std::optional<ObstacleReport> MappingPipeline::obstacle_now() const {
   if (!newest) return std::nullopt;
   const auto s = history_.at(*newest);
   if (!s) return std::nullopt;
-  ObstacleReport r = obstacles_.query(s->p_IE_I, geometry::yaw_of(s->q_IV), p_.path.d_L);
+  ObstacleReport r = obstacles_.query(s->p_IE_I, geometry::yaw_of(s->q_IV), p_.path.d_L, &map_);
   // The query measures to voxel centres; the object's face may be half a voxel nearer.
   if (r.ahead) r.ahead_distance = std::max(0.0, r.ahead_distance - 0.5 * map_.resolution());
   return r;

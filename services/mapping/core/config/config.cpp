@@ -47,6 +47,8 @@ void read(const config::Node& n, ObstacleParams& c) {
   n.get("corridor_half_width", c.corridor_half_width, positive());
   n.get("corridor_height", c.corridor_height, positive());
   n.get("corridor_start", c.corridor_start, Range{0.0, 5.0});
+  n.get("terrain_slope", c.terrain_slope, Range{0.0, 2.0});
+  n.get("terrain_step", c.terrain_step, Range{0.0, 1.0});
 }
 void read(const config::Node& n, PathParams& c) {
   n.get("period", c.period, positive());

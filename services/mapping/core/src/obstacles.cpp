@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <iterator>
+#include <limits>
 #include <vector>
 
 namespace dozer::mapping {
@@ -212,6 +213,18 @@ struct ObstacleMap::Impl {
   std::array<std::uint64_t, 4096> recent{};
   std::uint64_t frame = 0;  // tag of the current frame, 1..0xFFFF
   octomap::KeyRay ray;
+  // query()'s scratch: the occupied voxels in and around the corridor, and the terrain rule's
+  // columns (top voxel, surface, taken), reused from query to query.
+  struct Hit {
+    double along;      // [m] from e along the heading
+    bool in_corridor;  // else only a neighbour that may carry a corridor column
+    double cx, cy;     // the map cell (column) of the voxel's centre [cells, integral]
+    double z;          // [m] the voxel's centre
+    bool terrain = false;
+  };
+  std::vector<Hit> hits;
+  std::vector<double> top, surface;
+  std::vector<std::uint8_t> taken;
 };
 
 namespace {
@@ -324,7 +337,8 @@ void ObstacleMap::insert(const Eigen::Vector3d& p_IS_I, std::span<const Obstacle
   impl_->inner_stale = true;
 }
 
-ObstacleReport ObstacleMap::query(const Eigen::Vector3d& p_IE_I, double heading, double d_L) const {
+ObstacleReport ObstacleMap::query(const Eigen::Vector3d& p_IE_I, double heading, double d_L,
+                                  const ElevationMap* map) const {
   const octomap::OcTree& tree = impl_->tree;
   ObstacleReport r;
   const double c = std::cos(heading);
@@ -343,31 +357,121 @@ ObstacleReport ObstacleMap::query(const Eigen::Vector3d& p_IE_I, double heading,
     y0 = std::min(y0, q.y());
     y1 = std::max(y1, q.y());
   }
-  if (!in_key_range(Eigen::Vector3d(x0, y0, p_IE_I.z() - 0.5), tree.getResolution()) ||
-      !in_key_range(Eigen::Vector3d(x1, y1, p_IE_I.z() + p_.corridor_height), tree.getResolution())) {
+  const double res = tree.getResolution();
+  // Columns beside the corridor can carry its columns (terrain rule): the walk covers them too.
+  const bool terrain_rule = map != nullptr && p_.terrain_slope > 0.0 &&
+                            std::fabs(map->resolution() - res) <= 1e-9 * res;
+  const double margin = terrain_rule ? kSupportCells * res : 0.0;
+  const double z_lo = p_IE_I.z() - 0.5;
+  const double z_hi = p_IE_I.z() + p_.corridor_height;
+  if (!in_key_range(Eigen::Vector3d(x0 - margin, y0 - margin, z_lo), res) ||
+      !in_key_range(Eigen::Vector3d(x1 + margin, y1 + margin, z_hi), res)) {
     return r;  // an edge position outside the map's range: nothing known there
   }
-  const octomap::point3d lo(static_cast<float>(x0), static_cast<float>(y0),
-                            static_cast<float>(p_IE_I.z() - 0.5));
-  const octomap::point3d hi(static_cast<float>(x1), static_cast<float>(y1),
-                            static_cast<float>(p_IE_I.z() + p_.corridor_height));
   r.distance = d_L;
   r.ahead_distance = d_L;
+  auto& hits = impl_->hits;
+  hits.clear();
+  const octomap::point3d lo(static_cast<float>(x0 - margin), static_cast<float>(y0 - margin),
+                            static_cast<float>(z_lo));
+  const octomap::point3d hi(static_cast<float>(x1 + margin), static_cast<float>(y1 + margin),
+                            static_cast<float>(z_hi));
   for (auto it = tree.begin_leafs_bbx(lo, hi), end = tree.end_leafs_bbx(); it != end; ++it) {
     if (!tree.isNodeOccupied(*it)) continue;
     const Eigen::Vector2d q(it.getX(), it.getY());
     const double along = (q - e).dot(dir);
     const double across = (q - e).dot(nrm);
-    if (along < 0.0 || along > d_L || std::fabs(across) > w) continue;
+    const bool in_corridor = along >= 0.0 && along <= d_L && std::fabs(across) <= w;
+    if (!in_corridor && !terrain_rule) continue;
+    hits.push_back(Impl::Hit{along, in_corridor, std::floor(q.x() / res), std::floor(q.y() / res),
+                             it.getZ()});
+  }
+  if (terrain_rule) mark_terrain(*map);
+  for (const Impl::Hit& h : hits) {
+    if (!h.in_corridor) continue;
+    if (h.terrain) {
+      ++r.terrain_voxels;
+      continue;
+    }
     ++r.occupied_voxels;
     r.in_path = true;
-    r.distance = std::min(r.distance, along);
-    if (along >= p_.corridor_start) {
+    r.distance = std::min(r.distance, h.along);
+    if (h.along >= p_.corridor_start) {
       r.ahead = true;
-      r.ahead_distance = std::min(r.ahead_distance, along);
+      r.ahead_distance = std::min(r.ahead_distance, h.along);
     }
   }
   return r;
+}
+
+// The terrain rule over the hits' columns (the map's cells): a column's top voxel that rises from
+// a neighbour's surface by at most terrain_slope · distance + terrain_step is terrain, and that
+// column's surface becomes its top. Surfaces start from the map's observed cells, so a column is
+// taken only through a chain of such steps from the observed ground (the least fixed point:
+// columns that only carry each other, like the top of a box, are never taken).
+void ObstacleMap::mark_terrain(const ElevationMap& map) const {
+  auto& hits = impl_->hits;
+  if (hits.empty()) return;
+  double fx0 = 1e300, fx1 = -1e300, fy0 = 1e300, fy1 = -1e300;
+  for (const Impl::Hit& h : hits) {
+    fx0 = std::min(fx0, h.cx);
+    fx1 = std::max(fx1, h.cx);
+    fy0 = std::min(fy0, h.cy);
+    fy1 = std::max(fy1, h.cy);
+  }
+  // One ring of the map's cells around the hits' columns: their neighbours.
+  const auto ix0 = static_cast<std::int64_t>(fx0) - 1, iy0 = static_cast<std::int64_t>(fy0) - 1;
+  const auto nx = static_cast<std::int64_t>(fx1) + 1 - ix0 + 1;
+  const auto ny = static_cast<std::int64_t>(fy1) + 1 - iy0 + 1;
+  const auto n = static_cast<std::size_t>(nx * ny);
+  constexpr double kNone = -std::numeric_limits<double>::infinity();
+  auto& top = impl_->top;
+  auto& surface = impl_->surface;
+  auto& taken = impl_->taken;
+  top.assign(n, kNone);
+  surface.assign(n, kNone);
+  taken.assign(n, 0);
+  auto at = [&](std::int64_t ix, std::int64_t iy) {
+    return static_cast<std::size_t>((iy - iy0) * nx + (ix - ix0));
+  };
+  for (const Impl::Hit& h : hits) {
+    double& t = top[at(static_cast<std::int64_t>(h.cx), static_cast<std::int64_t>(h.cy))];
+    t = std::max(t, h.z);
+  }
+  for (std::int64_t iy = iy0; iy < iy0 + ny; ++iy) {
+    for (std::int64_t ix = ix0; ix < ix0 + nx; ++ix) {
+      const Cell* cell = map.find_cell(CellIndex{static_cast<std::int32_t>(ix), static_cast<std::int32_t>(iy)});
+      if (cell != nullptr && cell->observed()) surface[at(ix, iy)] = cell->z;
+    }
+  }
+  const double res = map.resolution();
+  const double rise_side = p_.terrain_slope * res + p_.terrain_step;
+  const double rise_diagonal = p_.terrain_slope * std::sqrt(2.0) * res + p_.terrain_step;
+  // Sweeps until nothing more is taken; each sweep takes at least one column, so it ends.
+  for (bool more = true; more;) {
+    more = false;
+    for (std::int64_t iy = iy0 + 1; iy < iy0 + ny - 1; ++iy) {
+      for (std::int64_t ix = ix0 + 1; ix < ix0 + nx - 1; ++ix) {
+        const std::size_t k = at(ix, iy);
+        if (taken[k] != 0 || top[k] == kNone) continue;
+        bool carried = false;
+        for (int dy = -1; dy <= 1 && !carried; ++dy) {
+          for (int dx = -1; dx <= 1 && !carried; ++dx) {
+            if (dx == 0 && dy == 0) continue;
+            const double rise = (dx != 0 && dy != 0) ? rise_diagonal : rise_side;
+            carried = top[k] - surface[at(ix + dx, iy + dy)] <= rise;
+          }
+        }
+        if (!carried) continue;
+        taken[k] = 1;
+        surface[k] = std::max(surface[k], top[k]);
+        more = true;
+      }
+    }
+  }
+  for (Impl::Hit& h : hits) {
+    h.terrain = taken[at(static_cast<std::int64_t>(h.cx), static_cast<std::int64_t>(h.cy))] != 0;
+  }
 }
 
 std::size_t ObstacleMap::occupied_leaves() const {

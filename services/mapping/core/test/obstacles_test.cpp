@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <filesystem>
+#include <functional>
+#include <memory>
 #include <random>
 #include <string>
 #include <vector>
@@ -189,6 +191,155 @@ TEST(ObstacleMap, TheSignalToControlStartsAtCorridorStart) {
   EXPECT_TRUE(r.ahead);
   EXPECT_NEAR(r.ahead_distance, 4.0, 0.2);
   EXPECT_LT(r.distance, 0.5) << "the confidence's corridor still starts at e";
+}
+
+
+// ---- Soil the machine moved is terrain (ObstacleParams::terrain_slope) ----
+// The scene of the rule, as the integrator leaves it: the ground z = 0 observed everywhere in
+// the map; where the true surface rises less than height_above_ground (0.6 m) above a cell its
+// returns were fused (the cell follows the surface), where it rises more the cell stays at the
+// old ground and the returns go to the obstacle layer as above-ground points.
+constexpr double kRes = 0.2;
+constexpr double kHeight = 0.6;  // ObstacleParams::height_above_ground
+
+// A heap across the lane: rises at `slope` from x = 6 m to its crest, 1.26 m high at slope 0.7
+// (tan 35°, inside the 30–40° of loose soil), and falls beyond it; |y| ≤ 1.6 m (a blade's width).
+double heap_z(double x, double y, double slope = 0.7) {
+  if (std::fabs(y) > 1.6) return 0.0;
+  const double crest = 6.0 + 1.26 / slope;
+  return std::max(0.0, 1.26 - slope * std::fabs(x - crest));
+}
+
+ElevationMap ground_map(const std::function<double(double, double)>& surface) {
+  GridParams g;
+  g.resolution = kRes;
+  ElevationMap map(g, ForgetParams{});
+  map.set_time_origin(0.0);
+  for (int iy = -20; iy < 20; ++iy) {
+    for (int ix = -5; ix < 60; ++ix) {
+      const CellIndex c{ix, iy};
+      Cell& cell = map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))];
+      const Position p = center_of(c, kRes);
+      const double z = surface(p.x(), p.y());
+      cell.z = z <= kHeight ? static_cast<float>(z) : 0.0F;  // fused, or left at the old ground
+      cell.variance = 1e-4F;
+      cell.count = 20;
+    }
+  }
+  return map;
+}
+
+// The returns of a surface over [xa, xb] × [ya, yb] that stand more than kHeight above the map:
+// the obstacle layer's above-ground points (a 5 cm lattice).
+void add_points(const ElevationMap& map, const std::function<double(double, double)>& surface,
+                double xa, double xb, double ya, double yb, std::vector<ObstaclePoint>& out) {
+  for (double x = xa; x <= xb + 1e-9; x += 0.05) {
+    for (double y = ya; y <= yb + 1e-9; y += 0.05) {
+      const double z = surface(x, y);
+      const Cell* c = map.find_cell(index_of(Position(x, y), kRes));
+      if (c != nullptr && z - static_cast<double>(c->z) > kHeight) {
+        out.push_back({Eigen::Vector3f(static_cast<float>(x), static_cast<float>(y), static_cast<float>(z)), true});
+      }
+    }
+  }
+}
+
+// A person-sized box (0.5 × 0.5 × 1.8 m, the simulator's obstacle.yaml) standing at x0 on the
+// ground g: its front face toward the sensor (x = x0) and its top.
+void add_box(double x0, double g, std::vector<ObstaclePoint>& out) {
+  for (double y = -0.25; y <= 0.25 + 1e-9; y += 0.05) {
+    for (double z = g + 0.05; z <= g + 1.8 + 1e-9; z += 0.05) {
+      out.push_back({Eigen::Vector3f(static_cast<float>(x0), static_cast<float>(y), static_cast<float>(z)), true});
+    }
+    for (double x = x0; x <= x0 + 0.5 + 1e-9; x += 0.05) {
+      out.push_back({Eigen::Vector3f(static_cast<float>(x), static_cast<float>(y), static_cast<float>(g + 1.8)), true});
+    }
+  }
+}
+
+// The shipped layer after four frames of the points from a sensor 3 m up at the origin (three
+// hits occupy a voxel).
+std::unique_ptr<ObstacleMap> layer_of(const std::vector<ObstaclePoint>& pts) {
+  auto om = std::make_unique<ObstacleMap>(ObstacleParams{}, kRes);
+  for (int i = 0; i < 4; ++i) om->insert(Eigen::Vector3d(0.0, 0.0, 3.0), pts);
+  return om;
+}
+
+TEST(ObstacleTerrain, AHeapRisingAtTheAngleOfReposeIsTerrain) {
+  const auto heap = [](double x, double y) { return heap_z(x, y); };
+  const ElevationMap map = ground_map(heap);
+  std::vector<ObstaclePoint> pts;
+  add_points(map, heap, 6.0, 7.8, -1.6, 1.6, pts);  // up to the crest: the lee is hidden
+  ASSERT_GT(pts.size(), 100U);
+  const auto om = layer_of(pts);
+  const Eigen::Vector3d e(3.0, 0.0, 0.0);
+  // Without the rule every occupied voxel of the heap is an obstacle (what stopped the passes).
+  const ObstacleReport bare = om->query(e, 0.0, 8.0);
+  ASSERT_TRUE(bare.ahead);
+  EXPECT_NEAR(bare.ahead_distance, 4.0, 0.3);  // the heap's face at x ≈ 6.9 m
+  // With the map: the heap's voxels climb from the fused foot at ≤ 0.7 per metre.
+  const ObstacleReport r = om->query(e, 0.0, 8.0, &map);
+  EXPECT_FALSE(r.in_path);
+  EXPECT_FALSE(r.ahead);
+  EXPECT_EQ(r.occupied_voxels, 0U);
+  EXPECT_EQ(r.terrain_voxels, bare.occupied_voxels);
+}
+
+TEST(ObstacleTerrain, ASteeperThanReposeFaceIsAnObstacle) {
+  // The same heap with a 1.5 (56°) face: no soil stands so; something else does (a wall, a
+  // machine's side). Its first voxel column stands 0.3 m above its foot over one cell.
+  const auto wall = [](double x, double y) { return heap_z(x, y, 3.0); };
+  const ElevationMap map = ground_map(wall);
+  std::vector<ObstaclePoint> pts;
+  add_points(map, wall, 6.0, 7.0, -1.6, 1.6, pts);
+  ASSERT_GT(pts.size(), 50U);
+  const ObstacleReport r = layer_of(pts)->query(Eigen::Vector3d(3.0, 0.0, 0.0), 0.0, 8.0, &map);
+  EXPECT_TRUE(r.ahead);
+  EXPECT_NEAR(r.ahead_distance, 3.2, 0.3);
+}
+
+TEST(ObstacleTerrain, ABoxOnFlatGroundIsAnObstacle) {
+  const auto flat = [](double, double) { return 0.0; };
+  ElevationMap map = ground_map(flat);
+  // The box's low face returns (< 0.6 m) were fused into the face's own cells and pulled them
+  // up (docs/reliability.md): the worst case measured, 0.5 m.
+  for (int iy = -2; iy <= 1; ++iy) {
+    const CellIndex c = index_of(Position(7.05, iy * kRes + 0.1), kRes);
+    map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))].z = 0.5F;
+  }
+  std::vector<ObstaclePoint> pts;
+  add_box(7.02, 0.0, pts);
+  const auto om = layer_of(pts);
+  const ObstacleReport r = om->query(Eigen::Vector3d(3.0, 0.0, 0.0), 0.0, 8.0, &map);
+  EXPECT_TRUE(r.ahead);
+  EXPECT_NEAR(r.ahead_distance, 4.0, 0.2);
+  EXPECT_EQ(r.terrain_voxels, 0U);
+  EXPECT_EQ(r.occupied_voxels, om->query(Eigen::Vector3d(3.0, 0.0, 0.0), 0.0, 8.0).occupied_voxels);
+}
+
+TEST(ObstacleTerrain, ABoxStandingOnAHeapIsAnObstacleAndTheHeapAroundItTerrain) {
+  const auto heap = [](double x, double y) { return heap_z(x, y); };
+  const ElevationMap map = ground_map(heap);
+  std::vector<ObstaclePoint> pts;
+  add_points(map, heap, 6.0, 7.8, -1.6, 1.6, pts);  // up to the crest: the lee is hidden
+  add_box(7.5, heap_z(7.5, 0.0), pts);  // on the heap's slope, 1.05 m up
+  const auto om = layer_of(pts);
+  const ObstacleReport r = om->query(Eigen::Vector3d(3.0, 0.0, 0.0), 0.0, 8.0, &map);
+  EXPECT_TRUE(r.ahead);
+  EXPECT_NEAR(r.ahead_distance, 4.5, 0.2);  // the box's face, not the heap's foot at 3.9 m
+  EXPECT_GT(r.terrain_voxels, 0U);          // the heap beside the box is still terrain
+}
+
+TEST(ObstacleTerrain, SlopeZeroSwitchesTheRuleOff) {
+  const auto heap = [](double x, double y) { return heap_z(x, y); };
+  const ElevationMap map = ground_map(heap);
+  std::vector<ObstaclePoint> pts;
+  add_points(map, heap, 6.0, 7.8, -1.6, 1.6, pts);  // up to the crest: the lee is hidden
+  ObstacleParams p;
+  p.terrain_slope = 0.0;
+  ObstacleMap om(p, kRes);
+  for (int i = 0; i < 4; ++i) om.insert(Eigen::Vector3d(0.0, 0.0, 3.0), pts);
+  EXPECT_TRUE(om.query(Eigen::Vector3d(3.0, 0.0, 0.0), 0.0, 8.0, &map).ahead);
 }
 
 }  // namespace

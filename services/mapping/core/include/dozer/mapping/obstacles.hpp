@@ -10,6 +10,7 @@
 #include <span>
 #include <string>
 
+#include "dozer/mapping/elevation_map.hpp"
 #include "dozer/mapping/integrator.hpp"
 #include "dozer/mapping/params.hpp"
 
@@ -23,6 +24,9 @@ struct ObstacleReport {
   // than that are the blade's own end plates and masts at the self filter's fringe).
   bool ahead = false;
   double ahead_distance = 0.0;  // [m] along the heading from e (d_L when !ahead)
+  // Occupied voxels in the corridor left out as terrain (ObstacleParams::terrain_slope): soil
+  // the machine moved (its pile, the heap of a pass) rising from the observed ground.
+  std::size_t terrain_voxels = 0;
 };
 
 class ObstacleMap {
@@ -36,8 +40,12 @@ class ObstacleMap {
   void insert(const Eigen::Vector3d& p_IS_I, std::span<const ObstaclePoint> points);
 
   // Occupied voxels in the box ahead of e: 0..d_L along the heading, ±corridor_half_width
-  // across, from e's height − 0.5 m to + corridor_height.
-  ObstacleReport query(const Eigen::Vector3d& p_IE_I, double heading, double d_L) const;
+  // across, from e's height − 0.5 m to + corridor_height. With `map` (the elevation map the
+  // points were classified against, same resolution) and terrain_slope > 0, columns of voxels
+  // that rise from the observed ground no steeper than soil can stand are terrain, not
+  // obstacles (ObstacleParams::terrain_slope; the columns are the map's cells).
+  ObstacleReport query(const Eigen::Vector3d& p_IE_I, double heading, double d_L,
+                       const ElevationMap* map = nullptr) const;
 
   std::size_t occupied_leaves() const;
   // Memory the layer holds [bytes]: the octree's nodes and the set of voxels known free.
@@ -50,6 +58,8 @@ class ObstacleMap {
   bool save(const std::string& path) const;
 
  private:
+  static constexpr int kSupportCells = 2;  // columns beside the corridor that may carry it
+  void mark_terrain(const ElevationMap& map) const;
   struct Impl;
   ObstacleParams p_;
   std::unique_ptr<Impl> impl_;

@@ -91,6 +91,14 @@ struct ObstacleParams {
   // own end plates and masts (points just outside the self filter's boxes_E); within 2 m ahead
   // and ±1.9 m the self filter hides everything anyway
   double corridor_start = 0.5;
+  // Terrain, not obstacle (docs/mapping.md "Soil the machine moved"): a column of occupied voxels
+  // whose top rises from a neighbouring column's surface (the map's cell, or a column already
+  // taken as terrain) by at most terrain_slope · (the columns' distance) + terrain_step is a
+  // surface soil can form, and is left out of the corridor report; columns are taken from the
+  // observed ground outwards. A person or a machine (near-vertical faces ≥ height_above_ground
+  // high) never qualifies. terrain_slope 0: off (every occupied voxel is an obstacle).
+  double terrain_slope = 0.8;  // [m/m] ≥ tan(angle of repose) of loose soil (30–40°: 0.58–0.84)
+  double terrain_step = 0.25;  // [m] one voxel (its centre vs the surface) plus the map's noise
 };
 
 // Nominal path (paper §III.C, eq. 5–6).
