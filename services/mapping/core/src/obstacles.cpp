@@ -223,7 +223,7 @@ struct ObstacleMap::Impl {
     bool terrain = false;
   };
   std::vector<Hit> hits;
-  std::vector<double> top, surface;
+  std::vector<double> top, surface, ground;
   std::vector<std::uint8_t> taken;
 };
 
@@ -408,7 +408,8 @@ ObstacleReport ObstacleMap::query(const Eigen::Vector3d& p_IE_I, double heading,
 // a neighbour's surface by at most terrain_slope · distance + terrain_step is terrain, and that
 // column's surface becomes its top. Surfaces start from the map's observed cells, so a column is
 // taken only through a chain of such steps from the observed ground (the least fixed point:
-// columns that only carry each other, like the top of a box, are never taken).
+// columns that only carry each other, like the top of a box, are never taken). A map cell that
+// is a step above all its observed neighbours is no ground to start from.
 void ObstacleMap::mark_terrain(const ElevationMap& map) const {
   auto& hits = impl_->hits;
   if (hits.empty()) return;
@@ -419,10 +420,11 @@ void ObstacleMap::mark_terrain(const ElevationMap& map) const {
     fy0 = std::min(fy0, h.cy);
     fy1 = std::max(fy1, h.cy);
   }
-  // One ring of the map's cells around the hits' columns: their neighbours.
-  const auto ix0 = static_cast<std::int64_t>(fx0) - 1, iy0 = static_cast<std::int64_t>(fy0) - 1;
-  const auto nx = static_cast<std::int64_t>(fx1) + 1 - ix0 + 1;
-  const auto ny = static_cast<std::int64_t>(fy1) + 1 - iy0 + 1;
+  // Three rings of the map's cells around the hits' columns: their neighbours, and the cells
+  // that tell whether those are ground (below).
+  const auto ix0 = static_cast<std::int64_t>(fx0) - 3, iy0 = static_cast<std::int64_t>(fy0) - 3;
+  const auto nx = static_cast<std::int64_t>(fx1) + 3 - ix0 + 1;
+  const auto ny = static_cast<std::int64_t>(fy1) + 3 - iy0 + 1;
   const auto n = static_cast<std::size_t>(nx * ny);
   constexpr double kNone = -std::numeric_limits<double>::infinity();
   auto& top = impl_->top;
@@ -438,31 +440,64 @@ void ObstacleMap::mark_terrain(const ElevationMap& map) const {
     double& t = top[at(static_cast<std::int64_t>(h.cx), static_cast<std::int64_t>(h.cy))];
     t = std::max(t, h.z);
   }
+  auto& ground = impl_->ground;
+  ground.assign(n, kNone);
   for (std::int64_t iy = iy0; iy < iy0 + ny; ++iy) {
     for (std::int64_t ix = ix0; ix < ix0 + nx; ++ix) {
       const Cell* cell = map.find_cell(CellIndex{static_cast<std::int32_t>(ix), static_cast<std::int32_t>(iy)});
-      if (cell != nullptr && cell->observed()) surface[at(ix, iy)] = cell->z;
+      if (cell != nullptr && cell->observed()) ground[at(ix, iy)] = cell->z;
     }
   }
   const double res = map.resolution();
   const double rise_side = p_.terrain_slope * res + p_.terrain_step;
   const double rise_diagonal = p_.terrain_slope * std::sqrt(2.0) * res + p_.terrain_step;
-  // Sweeps until nothing more is taken; each sweep takes at least one column, so it ends.
+  auto rise_to = [&](int dx, int dy) { return (dx != 0 && dy != 0) ? rise_diagonal : rise_side; };
+  // The ground to start from: map cells that are no step above any observed neighbour. Cells a
+  // step up from a neighbour are ground only through a chain of such steps from there (below):
+  // the cells of a person's face climb it (their low returns are fused, docs/reliability.md) and
+  // carry each other, but nothing carries them from the ground in front.
+  // The outer ring (two cells from any voxel) is taken as ground: it carries only the next ring's
+  // map cells, so a chain from the foot of a slope reaches the voxels.
+  for (std::int64_t iy = iy0; iy < iy0 + ny; ++iy) {
+    for (std::int64_t ix = ix0; ix < ix0 + nx; ++ix) {
+      const double z = ground[at(ix, iy)];
+      if (z == kNone) continue;
+      if (ix == ix0 || iy == iy0 || ix == ix0 + nx - 1 || iy == iy0 + ny - 1) {
+        surface[at(ix, iy)] = z;
+        continue;
+      }
+      bool step = false;
+      for (int dy = -1; dy <= 1 && !step; ++dy) {
+        for (int dx = -1; dx <= 1 && !step; ++dx) {
+          const double zn = ground[at(ix + dx, iy + dy)];
+          step = zn != kNone && z - zn > rise_to(dx, dy);
+        }
+      }
+      if (!step) surface[at(ix, iy)] = z;
+    }
+  }
+  // True when h rises from some neighbour's surface by at most the step to it.
+  auto carried = [&](std::int64_t ix, std::int64_t iy, double h) {
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dx = -1; dx <= 1; ++dx) {
+        if (dx == 0 && dy == 0) continue;
+        if (h - surface[at(ix + dx, iy + dy)] <= rise_to(dx, dy)) return true;
+      }
+    }
+    return false;
+  };
+  // Sweeps until nothing more is taken: a map cell a step up, then a column's top voxel. Each
+  // sweep takes at least one, so it ends.
   for (bool more = true; more;) {
     more = false;
     for (std::int64_t iy = iy0 + 1; iy < iy0 + ny - 1; ++iy) {
       for (std::int64_t ix = ix0 + 1; ix < ix0 + nx - 1; ++ix) {
         const std::size_t k = at(ix, iy);
-        if (taken[k] != 0 || top[k] == kNone) continue;
-        bool carried = false;
-        for (int dy = -1; dy <= 1 && !carried; ++dy) {
-          for (int dx = -1; dx <= 1 && !carried; ++dx) {
-            if (dx == 0 && dy == 0) continue;
-            const double rise = (dx != 0 && dy != 0) ? rise_diagonal : rise_side;
-            carried = top[k] - surface[at(ix + dx, iy + dy)] <= rise;
-          }
+        if (surface[k] == kNone && ground[k] != kNone && carried(ix, iy, ground[k])) {
+          surface[k] = ground[k];
+          more = true;
         }
-        if (!carried) continue;
+        if (taken[k] != 0 || top[k] == kNone || !carried(ix, iy, top[k])) continue;
         taken[k] = 1;
         surface[k] = std::max(surface[k], top[k]);
         more = true;

@@ -317,6 +317,25 @@ TEST(ObstacleTerrain, ABoxOnFlatGroundIsAnObstacle) {
   EXPECT_EQ(r.occupied_voxels, om->query(Eigen::Vector3d(3.0, 0.0, 0.0), 0.0, 8.0).occupied_voxels);
 }
 
+TEST(ObstacleTerrain, ABoxWhoseFaceCellsClimbedItIsStillAnObstacle) {
+  // The face's cells fused their way up to 1.6 m: the box's top (1.8 m) is then less than a
+  // step above them, but they are no ground (a step above the ground in front of them), so
+  // they carry nothing.
+  const auto flat = [](double, double) { return 0.0; };
+  ElevationMap map = ground_map(flat);
+  for (int iy = -2; iy <= 1; ++iy) {
+    const CellIndex c = index_of(Position(7.05, iy * kRes + 0.1), kRes);
+    map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))].z = 1.6F;
+  }
+  std::vector<ObstaclePoint> pts;
+  add_box(7.02, 0.0, pts);
+  const auto om = layer_of(pts);
+  const ObstacleReport r = om->query(Eigen::Vector3d(3.0, 0.0, 0.0), 0.0, 8.0, &map);
+  EXPECT_TRUE(r.ahead);
+  EXPECT_NEAR(r.ahead_distance, 4.0, 0.2);
+  EXPECT_EQ(r.terrain_voxels, 0U);
+}
+
 TEST(ObstacleTerrain, ABoxStandingOnAHeapIsAnObstacleAndTheHeapAroundItTerrain) {
   const auto heap = [](double x, double y) { return heap_z(x, y); };
   const ElevationMap map = ground_map(heap);
