@@ -86,11 +86,12 @@ class Bus : public sim::SimSink {
   }
 };
 
-void write_path_row(std::ofstream& f, const mapping::NominalPath& p, double t, double d_L) {
+void write_path_row(std::ofstream& f, const mapping::NominalPath& p, double t, double d_L,
+                    bool obstacle, double obstacle_s) {
   f << t << ',' << p.seq << ',' << (p.valid ? 1 : 0) << ',' << p.start_I.x() << ',' << p.start_I.y()
     << ',' << p.start_I.z() << ',' << p.heading << ',' << p.confidence << ','
     << (p.valid ? "" : p.invalid_reason) << ',' << p.coverage << ',' << p.interpolated << ','
-    << p.held << ',' << p.s_data_end;
+    << p.held << ',' << p.s_data_end << ',' << (obstacle ? 1 : 0) << ',' << obstacle_s;
   for (double s = 0.0; s <= d_L + 1e-9; s += 0.5) {
     f << ',';
     if (p.valid && !p.curve.empty()) f << p.curve.evaluate(s).z;
@@ -142,12 +143,13 @@ class RunFiles {
     });
     control_ << '\n';
     paths_ << "t,seq,valid,start_x,start_y,start_z,heading,confidence,invalid_reason,coverage,"
-              "interpolated,held,s_data_end";
+              "interpolated,held,s_data_end,obstacle,obstacle_s";
     for (double s = 0.0; s <= d_L + 1e-9; s += 0.5) paths_ << ",z_" << s;
     paths_ << '\n';
   }
-  void path(const mapping::NominalPath& p, double t) {
-    if (paths_.is_open()) write_path_row(paths_, p, t, d_L_);
+  // obstacle, obstacle_s: the message's obstacle signal to control (docs/mapping.md).
+  void path(const mapping::NominalPath& p, double t, bool obstacle, double obstacle_s) {
+    if (paths_.is_open()) write_path_row(paths_, p, t, d_L_, obstacle, obstacle_s);
   }
   void record(const ControlRecord& r) {
     if (!control_.is_open()) return;
@@ -735,7 +737,7 @@ class InProcessLoop {
     const mapping::NominalPath& p = *fitted_;
     fitted_ = nullptr;  // taken once
     ++res_.paths;
-    files_.path(p, p.t - static_cast<double>(epoch_ns_) * 1e-9);
+    files_.path(p, p.t - static_cast<double>(epoch_ns_) * 1e-9, path_msg_.obstacle(), path_msg_.obstacle_s());
     path_new_ = path_usable_;
     path_frame_t0_ = loop_time(path_msg_.newest_lidar_stamp());
     taken_frame_stamp_ = std::max(taken_frame_stamp_, to_seconds(path_msg_.newest_lidar_stamp()));

@@ -13,7 +13,8 @@
 // Run folder (options.out, created): the runner's truth.csv, profile_before/after.csv,
 // scenario.yaml, meta.json; control.csv (one row per 20 ms, columns of ControlRecord);
 // paths.csv (one row per fitted path: t, seq, valid, start x/y/z, heading, confidence, invalid
-// reason, coverage, interpolated and held points, s_data_end [m], then z_G every 0.5 m);
+// reason, coverage, interpolated and held points, s_data_end [m], obstacle (0/1) and obstacle_s
+// [m]: the obstacle signal the path carries to control, then z_G every 0.5 m);
 // summary.json (summary.hpp, docs/results.md); overrides.yaml when options set any (below). Frames and units: DESIGN §4 (I worksite ENU, SI).
 #pragma once
 
