@@ -280,7 +280,8 @@ bool Plant::operator_lever(double beta_target) {
 
 // The pile stays where it is when the machine backs away: its triangular prism (section area
 // V/w, sloping to zero pile_length ahead of the edge) becomes loose soil on the nodes ahead of
-// the edge, scaled so that exactly V is deposited.
+// the edge, scaled so that exactly V is deposited, and then slumps to the angle of repose where
+// the blade held it up (Terrain::slump_loose: the heap's back and ends).
 void Plant::release_pile() {
   const double V = state_.pile_volume;
   if (!(V > 0.0)) return;
@@ -319,7 +320,18 @@ void Plant::release_pile() {
       if (w > 0.0) terrain_.deposit_loose({ix, iy}, V * w / (sum * A));
     }
   }
-  grow_changed(n0, n1);
+  // Without the blade's face behind it (and its end plates beside it) the prism's back and side
+  // faces are vertical: loose soil cannot stand so, it runs down to its angle of repose. The
+  // slumped heap spreads by at most its height / tan(repose) on each side; the deposit's peak
+  // thickness (weight 1) bounds the height.
+  const double tan_repose = std::tan(scenario_.soil.repose_angle);
+  const double peak = V / (sum * A);
+  const int grow = tan_repose > 0.0 ? static_cast<int>(std::ceil(peak / (tan_repose * h))) + 1 : 0;
+  const NodeIndex s0{n0.ix - grow, n0.iy - grow};
+  const NodeIndex s1{n1.ix + grow, n1.iy + grow};
+  terrain_.slump_loose(s0, s1, tan_repose);
+  grow_changed({std::max(0, s0.ix), std::max(0, s0.iy)},
+               {std::min(terrain_.nx() - 1, s1.ix), std::min(terrain_.ny() - 1, s1.iy)});
   state_.released_loose_volume += V;
   state_.pile_volume = 0.0;
   state_.pile_height = state_.pile_length = 0.0;

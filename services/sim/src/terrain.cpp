@@ -240,6 +240,52 @@ void Terrain::deposit_loose(NodeIndex n, double dh) {
   raise_bounds(n, surface_[i]);
 }
 
+int Terrain::slump_loose(NodeIndex lo, NodeIndex hi, double tan_repose, int max_sweeps) {
+  const int x0 = std::max(0, lo.ix), x1 = std::min(nx_ - 1, hi.ix);
+  const int y0 = std::max(0, lo.iy), y1 = std::min(ny_ - 1, hi.iy);
+  if (x0 > x1 || y0 > y1 || !(tan_repose > 0.0)) return 0;
+  const double step_max = tan_repose * cell_;
+  constexpr double kTolerance = 1e-3;  // [m] above repose that is left
+  // Moves loose soil from node i down to node j while the step i → j exceeds repose.
+  auto relax = [&](std::size_t i, std::size_t j) {
+    const double excess = surface_[i] - surface_[j] - step_max;
+    if (excess <= kTolerance) return 0.0;
+    const double move = std::min(0.5 * excess, loose_[i]);
+    if (move <= 0.0) return 0.0;
+    surface_[i] -= move;
+    loose_[i] -= move;
+    surface_[j] += move;
+    loose_[j] += move;
+    return excess;
+  };
+  int sweep = 0;
+  for (; sweep < max_sweeps; ++sweep) {
+    double worst = 0.0;
+    // Alternate the sweep direction: a front travels one node per sweep against the direction.
+    const bool forward = (sweep % 2) == 0;
+    for (int ky = 0; ky <= y1 - y0; ++ky) {
+      const int iy = forward ? y0 + ky : y1 - ky;
+      for (int kx = 0; kx <= x1 - x0; ++kx) {
+        const int ix = forward ? x0 + kx : x1 - kx;
+        const std::size_t i = flat({ix, iy});
+        if (ix > x0) worst = std::max(worst, relax(i, flat({ix - 1, iy})));
+        if (ix < x1) worst = std::max(worst, relax(i, flat({ix + 1, iy})));
+        if (iy > y0) worst = std::max(worst, relax(i, flat({ix, iy - 1})));
+        if (iy < y1) worst = std::max(worst, relax(i, flat({ix, iy + 1})));
+      }
+    }
+    if (worst <= kTolerance) break;
+  }
+  // The ray caster's bounds: raised nodes widen them now, lowered blocks are refreshed lazily.
+  for (int iy = y0; iy <= y1; ++iy) {
+    for (int ix = x0; ix <= x1; ++ix) {
+      raise_bounds({ix, iy}, surface_[flat({ix, iy})]);
+      mark_lowered({ix, iy});
+    }
+  }
+  return sweep;
+}
+
 double Terrain::soil_bank_volume(double swell) const {
   double v = 0.0;
   for (std::size_t i = 0; i < surface_.size(); ++i) {

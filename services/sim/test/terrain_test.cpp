@@ -55,6 +55,41 @@ TEST(Terrain, BankVolumeBookkeeping) {
   EXPECT_NEAR(t.soil_bank_volume(swell), v0, 1e-12);
 }
 
+// A released pile: a vertical 1.2 m step of loose soil (the blade's face is gone). It runs down
+// to the angle of repose, no step steeper than tan(0.65) · 0.05 m, and no loose m³ is lost.
+TEST(Terrain, LooseSoilSteeperThanReposeSlumpsAndKeepsItsVolume) {
+  Terrain t({0.0, 0.0}, 0.05, 121, 41, 0.5);  // x in [0, 6], y in [0, 2], level z = 0
+  for (int iy = 10; iy <= 30; ++iy) {
+    for (int ix = 60; ix <= 80; ++ix) t.deposit_loose({ix, iy}, 1.2);
+  }
+  const double v0 = t.soil_bank_volume(1.0);
+  const double tan_repose = std::tan(0.65);
+  const int sweeps = t.slump_loose({0, 0}, {120, 40}, tan_repose);
+  EXPECT_GT(sweeps, 1);
+  EXPECT_LT(sweeps, 2000);
+  EXPECT_NEAR(t.soil_bank_volume(1.0), v0, 1e-9);
+  double steepest = 0.0, top = 0.0;
+  for (int iy = 0; iy < 41; ++iy) {
+    for (int ix = 0; ix < 121; ++ix) {
+      top = std::max(top, t.surface_at({ix, iy}));
+      if (ix > 0) steepest = std::max(steepest, std::fabs(t.surface_at({ix, iy}) - t.surface_at({ix - 1, iy})));
+      if (iy > 0) steepest = std::max(steepest, std::fabs(t.surface_at({ix, iy}) - t.surface_at({ix, iy - 1})));
+      EXPECT_GE(t.loose_at({ix, iy}), -1e-12);
+    }
+  }
+  EXPECT_LE(steepest, tan_repose * 0.05 + 1.1e-3);
+  EXPECT_LT(top, 1.2);  // the block's top came down
+  EXPECT_GT(top, 0.5);  // but a heap stands
+  // Bank soil does not flow: a cut's wall stays.
+  Terrain b({0.0, 0.0}, 0.05, 41, 11, 0.5);
+  for (int iy = 0; iy < 11; ++iy) {
+    for (int ix = 0; ix < 20; ++ix) b.cut_to({ix, iy}, -0.3, 1.25);
+  }
+  b.slump_loose({0, 0}, {40, 10}, tan_repose);
+  EXPECT_NEAR(b.surface_at({19, 5}), -0.3, 1e-12);
+  EXPECT_NEAR(b.surface_at({20, 5}), 0.0, 1e-12);
+}
+
 TEST(Terrain, RayHitsTheSurface) {
   Terrain t({-5.0, -5.0}, 0.05, 401, 201, 0.5);  // x in [-5, 15], y in [-5, 5], level z = 0
   // From 2 m up, 45° down along +x: hits z = 0 at x = 2.

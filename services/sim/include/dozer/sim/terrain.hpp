@@ -66,6 +66,13 @@ class Terrain {
   double cut_to(NodeIndex n, double z_cut, double swell);
   // Adds loose soil of thickness dh [m] (loose m³ = dh · cell_area()).
   void deposit_loose(NodeIndex n, double dh);
+  // Loose soil steeper than its angle of repose runs down: over the nodes lo..hi (clamped to the
+  // grid), wherever the surface of a node stands more than tan_repose · cell_size() above a
+  // 4-neighbour, loose soil of the higher node moves to the lower one until the pair is at repose
+  // (at most the higher node's loose thickness; bank and frozen soil do not flow). Sweeps until
+  // no step exceeds repose by more than 1 mm or max_sweeps. Loose volume is conserved exactly.
+  // Returns the number of sweeps run.
+  int slump_loose(NodeIndex lo, NodeIndex hi, double tan_repose, int max_sweeps = 2000);
 
   // Bank m³ of soil above the frozen layer over the whole grid (O(nx·ny)).
   double soil_bank_volume(double swell) const;
