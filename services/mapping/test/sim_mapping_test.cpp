@@ -122,26 +122,17 @@ TEST(SimMapping, BladeMastAndArmPointsNeverEnterTheMapAndDustIsRejected) {
   const auto cells = cells_ahead(map.map(), s, s.pile_length + 0.5, 15.0, 3.0, [&](double x, double y) {
     return rig.plant.terrain().surface_height(x, y);
   });
-  // Cells seen more than once: within 10 cm. A cell seen once may hold a lone dust return: with
-  // the simulator's counter-based lidar noise (2026-12-24) one dust return, 1.13 m up, is the
-  // only return of a cell beside the blade's end (cell (25, −11), 0–1 m ahead of the edge, 2.1 m
-  // to the right), where the beams around it hit the machine and the outlier test has no ground
-  // neighbour to compare with. Known leak (docs/mapping.md "Dust"): at most one such cell here.
+  // Every cell, also one seen once: a dust return beside the blade's end, whose scan neighbours
+  // are blade returns, has no neighbour to vouch for it (the self-filtered ones do not:
+  // Integrator.SelfFilteredNeighboursDoNotVouchForADustReturn); until 2026-12-24 one such
+  // return, 1.13 m up, was the only return of a cell here.
   double worst = 0.0;
-  int lone_outliers = 0;
-  for (const auto& c : cells) {
-    if (c.count >= 2) {
-      worst = std::max(worst, std::abs(c.error));
-    } else if (std::abs(c.error) >= 0.10) {
-      ++lone_outliers;
-    }
-  }
+  for (const auto& c : cells) worst = std::max(worst, std::abs(c.error));
   EXPECT_GT(cells.size(), 500U);
   EXPECT_LT(worst, 0.10);
-  EXPECT_LE(lone_outliers, 1);
-  std::printf("%d frames: %llu machine points (none kept), %llu dust returns, %llu outliers; worst cell error %.3f m over %zu cells (cells seen twice or more), %d lone outlier cells\n",
+  std::printf("%d frames: %llu machine points (none kept), %llu dust returns, %llu outliers; worst cell error %.3f m over %zu cells\n",
               frames, static_cast<unsigned long long>(machine), static_cast<unsigned long long>(dust),
-              static_cast<unsigned long long>(map.counters().points.outlier), worst, cells.size(), lone_outliers);
+              static_cast<unsigned long long>(map.counters().points.outlier), worst, cells.size());
 }
 
 TEST(SimMapping, TerrainLoweredBy10cmIsFollowedWithin2cmIn2s) {

@@ -315,17 +315,15 @@ SelfFilter self_filter(const FilterParams& fp,
 }
 
 // Adjacent-point outlier test in scan order (paper §III.B): isolated in range from its
-// neighbours. A neighbour without a return (NaN, or beyond the frame's ends) is left out of the
-// test; a return with no neighbour at all is isolated by definition (dust against the sky).
+// neighbours. A neighbour without a return (NaN, or beyond the frame's ends) or one the self
+// filter took (the blade, the masts: the machine cannot vouch for a return beside it) is left
+// out of the test; a return with no neighbour at all is isolated by definition (dust against
+// the sky, dust beside the blade's end). ra, rb: the neighbours' ranges [m], NaN when left out.
 struct OutlierTest {
   float jump;      // [m]
   float jump_rel;  // [1]
 
-  [[gnu::always_inline]] bool isolated(const float* range, std::size_t i, std::size_t n) const {
-    const float nan = std::numeric_limits<float>::quiet_NaN();
-    const float r = range[i];
-    const float ra = i > 0 ? range[i - 1] : nan;
-    const float rb = i + 1 < n ? range[i + 1] : nan;
+  [[gnu::always_inline]] bool isolated(float r, float ra, float rb) const {
     const bool has_a = ra == ra;
     const bool has_b = rb == rb;
     const float thr = std::max(jump, jump_rel * r);
@@ -697,6 +695,18 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
   const float t_stamp = map.map_time(cloud.stamp);
   const ElevationMap::ForgetF fg(map.forget());
   TileCursor tiles;
+  // Whether the verdict of point j is `self` (the filters below, in their order): such a
+  // neighbour does not vouch for a point in the outlier test.
+  auto self_filtered = [&](std::size_t j) {
+    const float r = range[j];
+    const float tp = T != nullptr ? (*T)[j] : 0.0F;
+    if (!(r == r) || !std::isfinite(tp)) return false;
+    if (PF != nullptr) return PF[j] == Prefilter::kSelf;
+    const float r2 = r * r;
+    if (r2 < r2_min || r2 > r2_max) return false;
+    return self_test && self.contains(X[j], Y[j], Z[j]);
+  };
+  const float nan = std::numeric_limits<float>::quiet_NaN();
 
   for (std::size_t i = 0; i < n; ++i) {
     // Filters, in the order the counters report them.
@@ -727,7 +737,9 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
       ++c.self;
       continue;
     }
-    if (outlier.isolated(range, i, n)) {
+    const float ra = i > 0 && !self_filtered(i - 1) ? range[i - 1] : nan;
+    const float rb = i + 1 < n && !self_filtered(i + 1) ? range[i + 1] : nan;
+    if (outlier.isolated(r, ra, rb)) {
       ++c.outlier;
       continue;
     }
@@ -816,10 +828,32 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
   std::array<Pending, kBlock> pending;
   // The 4-wide path needs the core's own filters (no prefilter) and per-point times (or none).
   const bool vector_ok = PF == nullptr;
+  // The ranges of points i0 − 1 .. i1 as the outlier test sees them: NaN for a point without a
+  // return, beyond the frame's ends, or whose verdict is `self` (fuse_points' self_filtered);
+  // for a point with a return in the range gate, NaN here is its own self verdict.
+  std::array<float, kBlock + 2> vouch;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
 
   for (std::size_t i0 = 0; i0 < n; i0 += kBlock) {
     const std::size_t i1 = std::min(n, i0 + kBlock);
     std::size_t np = 0;
+    auto vr = [&](std::size_t j) -> float& { return vouch[j + 1 - i0]; };  // j in i0 − 1 .. i1
+    for (std::size_t j = i0 == 0 ? 0 : i0 - 1; j <= i1 && j < n; ++j) {
+      const float r = range[j];
+      vr(j) = r;
+      const float tp = T != nullptr ? (*T)[j] : 0.0F;
+      if (!(r == r) || !std::isfinite(tp)) continue;
+      bool self_hit;
+      if (PF != nullptr) {
+        self_hit = PF[j] == Prefilter::kSelf;
+      } else {
+        const float r2 = r * r;
+        self_hit = self_test && r2 >= r2_min && r2 <= r2_max && self.contains_prefiltered(X[j], Y[j], Z[j]);
+      }
+      if (self_hit) vr(j) = nan;
+    }
+    if (i0 == 0) vouch[0] = nan;
+    if (i1 == n) vouch[i1 - i0 + 1] = nan;
     // Phase A: filters, pose, variance, cell (in the order the counters report them).
     // One point at a time (fuse_points' steps):
     auto one = [&](std::size_t i) {
@@ -844,11 +878,11 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
         return;
       }
       const float px = X[i], py = Y[i], pz = Z[i];
-      if (self_test && self.contains_prefiltered(px, py, pz)) {
+      if (!(vr(i) == vr(i))) {  // r is finite: the self filter took it
         ++c.self;
         return;
       }
-      if (outlier.isolated(range, i, n)) {
+      if (outlier.isolated(r, vr(i - 1), vr(i + 1))) {
         ++c.outlier;
         return;
       }
@@ -910,12 +944,10 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       const V4 px{X[i], X[i + 1], X[i + 2], X[i + 3]};
       const V4 py{Y[i], Y[i + 1], Y[i + 2], Y[i + 3]};
       const V4 pz{Z[i], Z[i + 1], Z[i + 2], Z[i + 3]};
-      const BoxF& bs = self.bound_s;
-      const V4i near_machine = (px >= bs.lo[0]) & (px <= bs.hi[0]) & (py >= bs.lo[1]) & (py <= bs.hi[1]) &
-                               (pz >= bs.lo[2]) & (pz <= bs.hi[2]);
-      // OutlierTest::isolated
-      const V4 ra = load4(range + i - 1);
-      const V4 rb = load4(range + i + 1);
+      // OutlierTest::isolated, on the neighbours as it sees them (vouch)
+      const V4 ra = load4(&vr(i - 1));
+      const V4 rv = load4(&vr(i));
+      const V4 rb = load4(&vr(i + 1));
       const V4i no_a = ~(ra == ra);
       const V4i no_b = ~(rb == rb);
       const V4 jr = outlier.jump_rel * r;
@@ -948,16 +980,8 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       const V4i fx = tx + (sx < __builtin_convertvector(tx, V4));  // true lanes are −1
       const V4i fy = ty + (sy < __builtin_convertvector(ty, V4));
       // Each lane's verdict, the first filter that rejects it (the counters' order).
-      V4i self_hit = V4i{0, 0, 0, 0};
       const V4i live = finite & in_range;
-      if (self_test) {
-        const V4i ask = live & near_machine;
-        if ((ask[0] | ask[1] | ask[2] | ask[3]) != 0) {
-          for (std::size_t k = 0; k < 4; ++k) {
-            if (ask[k] != 0 && self.contains(px[k], py[k], pz[k])) self_hit[k] = -1;
-          }
-        }
-      }
+      const V4i self_hit = ~(rv == rv);  // for live lanes: the self filter took it
       const V4i after_self = live & ~self_hit;
       const V4i after_outlier = after_self & ~isolated;
       const V4i keep = after_outlier & var_ok;

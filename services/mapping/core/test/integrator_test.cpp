@@ -168,6 +168,56 @@ TEST(Integrator, SelfFilterBoxesInVAndInEKeepMachinePointsOut) {
   EXPECT_EQ(integ.integrate(g.view(1.0), lifted, map).counters.self, 3U);
 }
 
+// A dust return beside the blade's end whose scan neighbours are all blade returns (the
+// self filter takes them): they do not vouch for it in the outlier test, so it has no neighbour
+// and is isolated by definition (the leak SimMapping.BladeMastAndArmPointsNeverEnterTheMapAnd-
+// DustIsRejected found: one such return 1.13 m up was the only return of its cell). Both loops,
+// the core's own self filter and the PCL adapter's verdicts, the dust in each of the four lanes.
+TEST(Integrator, SelfFilteredNeighboursDoNotVouchForADustReturn) {
+  MappingParams p = params();
+  p.filter.boxes_E.push_back(Box{Eigen::Vector3d(-0.5, -2, -0.2), Eigen::Vector3d(0.5, 2, 2.5)});
+  const auto hist = history_still(Eigen::Vector3d(0, 0, 0.8));  // e at V + (3, 0, −1.2)
+  const Eigen::Isometry3d X_SV = CloudIntegrator(p).X_VS().inverse();
+  for (const auto loop : {CloudIntegrator::Loop::kFast, CloudIntegrator::Loop::kReference}) {
+    for (const bool prefilter : {false, true}) {
+      for (int shift = 0; shift < 4; ++shift) {
+        SCOPED_TRACE(testing::Message() << (loop == CloudIntegrator::Loop::kFast ? "fast" : "reference")
+                                        << (prefilter ? " prefilter" : " own filter") << " shift " << shift);
+        // One scan line, all at one time: 8 ground points 7.5–8.9 m from s (agreeing with
+        // each other), 8 + shift blade points at 3.2–2.9 m (inside the e box, 1.2 m above e),
+        // the dust just past the blade's end (y 2.1 m, outside the box, 0.8 m above the
+        // ground) at 3.31 m, 8 more blade points from 3.18 m, 8 more ground points. The dust is
+        // within the jump (0.3 m) of its blade neighbours; its cell holds no other return.
+        Frame f;
+        std::vector<Prefilter> pf;
+        auto add = [&](const Eigen::Vector3d& p_V, Prefilter v) {
+          f.push(X_SV * p_V, 0.0F);
+          pf.push_back(v);
+        };
+        for (int k = 0; k < 8; ++k) add(Eigen::Vector3d(8.0 + 0.2 * k, 0.0, -0.8), Prefilter::kKeep);
+        for (int k = 0; k < 8 + shift; ++k) add(Eigen::Vector3d(3.0, 1.9 - 0.05 * k, 0.0), Prefilter::kSelf);
+        const std::size_t dust = f.x.size();
+        add(Eigen::Vector3d(3.0, 2.1, 0.0), Prefilter::kKeep);
+        for (int k = 0; k < 8; ++k) add(Eigen::Vector3d(3.0, 1.9 - 0.05 * k, 0.0), Prefilter::kSelf);
+        for (int k = 0; k < 8; ++k) add(Eigen::Vector3d(9.6 + 0.2 * k, 0.0, -0.8), Prefilter::kKeep);
+        ASSERT_EQ(dust % 4, static_cast<std::size_t>(shift));
+        ElevationMap map(p.grid, p.forget);
+        CloudIntegrator integ(p);
+        integ.set_loop(loop);
+        CloudView view = f.view(1.0);
+        if (prefilter) view.prefilter = pf;
+        const FrameResult r = integ.integrate(view, hist, map);
+        EXPECT_EQ(r.counters.self, 16U + static_cast<unsigned>(shift));
+        EXPECT_EQ(r.counters.outlier, 1U) << "the dust return";
+        EXPECT_EQ(r.counters.fused, 16U) << "the ground points";
+        EXPECT_EQ(sum(r.counters), r.counters.in);
+        const Cell* c = map.find_cell(index_of(Eigen::Vector2d(3.0, 2.1), p.grid.resolution));
+        EXPECT_TRUE(c == nullptr || !c->observed()) << "dust fused at z = " << (c != nullptr ? c->z : 0.0F);
+      }
+    }
+  }
+}
+
 TEST(Integrator, PoseIsTakenAtEachPointsOwnTime) {
   // The vehicle rises at 1 m/s (an exaggerated motion): with the stamp's pose the flat ground
   // would smear over 5 cm within the 50 ms frame; with per-point poses it stays at z = 0.

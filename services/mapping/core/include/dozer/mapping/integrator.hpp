@@ -1,6 +1,7 @@
 // Per-frame lidar integration into the elevation map (DESIGN §6, paper §III.B):
 //   NaN/Inf → range gate → self filter (boxes in V and in e) → adjacent-point outlier test in
-//   scan order → pose at the point's own time → p_I = X_IS(t)·p_s with X_IS = X_IV(t)·X_VS →
+//   scan order (neighbours the self filter took do not vouch for a point) → pose at the
+//   point's own time → p_I = X_IS(t)·p_s with X_IS = X_IV(t)·X_VS →
 //   elevation variance σ² (range/angle noise, calibration, pose covariance; docs/mapping.md) →
 //   drop σ² > variance_max → points standing above an observed cell go to the obstacle list →
 //   forgetfulness + Kalman fusion into the cell.
