@@ -21,15 +21,15 @@
 namespace dozer::closedloop {
 namespace {
 
-// Bounds; measured 2026-12-24 with config/control.yaml (clearance_target 0.01 m), docs/design.md
-// "Design scenarios": pad 71.5 % graded, 99.1 % of it within ±3 cm, lowest node −0.9 cm; slope
-// 78.8 %, 97.1 %, −0.2 cm. Where a graded node misses ±3 cm it is above (the 1 cm clearance
-// target plus the tracking error), never below: graded_dz_min −0.9 / −0.2 cm.
+// Bounds; measured 2026-12-24 with config/control.yaml (clearance_target 0.01 m) and the shipped
+// mapping config (obstacle layer on), docs/design.md "Design scenarios": pad 69.8 % graded,
+// 99.9 % of it within ±3 cm, lowest node −1.1 cm; slope 75.2 %, 100 %, −1.6 cm. Where a graded
+// node misses ±3 cm it is above (the 1 cm clearance target plus the tracking error).
 constexpr double kMinGradedFraction = 0.6;  // of the worked nodes, a pass reached grade
 constexpr double kWithin3cm = 0.95;         // of those, within ±3 cm
 // Volumes: issue 16's goal is 5 % of truth; the survey's total cut (mapping's as-built code,
-// being improved by another change) measured +11.9 % (pad) and +11.1 % (slope) over these three
-// same-lane passes. The bound is what holds today so that a regression fails; tighten it to 5 %
+// being improved by another change) measured +10.3 % (pad) and +14.1 % (slope) over these three
+// same-lane passes (the heap slumped by the simulator; before: +11.9 %, +11.1 %). The bound is what holds today so that a regression fails; tighten it to 5 %
 // when the survey reaches it.
 constexpr double kVolumeBound = 0.15;
 
@@ -37,11 +37,9 @@ const RunResult& run(const std::string& scenario) {
   static std::map<std::string, RunResult> cache;
   auto it = cache.find(scenario);
   if (it != cache.end()) return it->second;
-  ClosedLoopOptions o = shipped_options(scenario, scenario);
-  // The obstacle layer takes the heap the previous pass left at the lane's end (≈ 1.3 m high)
-  // for an obstacle and stops AUTO ≈ 3 m short of it, while the scripted operator drives on with
-  // the blade in neutral (docs/design.md "Design scenarios": a known limit of same-lane passes).
-  o.mapping_set = {"mapping.obstacle.enabled=false"};
+  // The shipped mapping config, obstacle layer on: the heap each pass leaves at the lane's end is
+  // terrain for it (docs/mapping.md "Soil the machine moved"), so the next pass is not stopped.
+  const ClosedLoopOptions o = shipped_options(scenario, scenario);
   RunResult r = run_closed_loop(o);
   std::printf("== %s: %.1f s simulated\n%s", scenario.c_str(), r.sim_time, to_json(r.summary).c_str());
   for (const PassVolumeRow& v : r.volumes) {
@@ -61,9 +59,37 @@ int engages(const RunResult& r) {
   return n;
 }
 
+// How often AUTO (modes 2, 3) was entered.
+int autos(const RunResult& r) {
+  int n = 0;
+  bool was_auto = false;
+  for (const ControlRecord& c : r.series.rows) {
+    const bool in_auto = c.mode == 2 || c.mode == 3;
+    if (in_auto && !was_auto) ++n;
+    was_auto = in_auto;
+  }
+  return n;
+}
+
+// How often AUTO was left with FAULT_OBSTACLE (1024) raised.
+int obstacle_stops(const RunResult& r) {
+  int n = 0;
+  bool was_auto = false;
+  for (const ControlRecord& c : r.series.rows) {
+    const bool in_auto = c.mode == 2 || c.mode == 3;
+    if (was_auto && !in_auto && (c.faults & 1024U) != 0) ++n;
+    was_auto = in_auto;
+  }
+  return n;
+}
+
 void expect_on_grade(const std::string& scenario) {
   const RunResult& r = run(scenario);
   EXPECT_EQ(engages(r), 3) << "three passes, each engaged";
+  // With the obstacle layer on, neither the pile ahead of the blade nor the heap of the pass
+  // before stops a pass.
+  EXPECT_EQ(autos(r), 3) << "each engage reached AUTO (an obstacle in range refuses it)";
+  EXPECT_EQ(obstacle_stops(r), 0) << "AUTO left for FAULT_OBSTACLE";
   ASSERT_TRUE(r.design.has_value()) << "the scenario's design reached the run";
   const DesignFigures& d = *r.design;
   ASSERT_TRUE(d.any_auto);
