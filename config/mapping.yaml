@@ -114,3 +114,4 @@ survey:                       # as-built surface and volumes per pass (docs/mapp
     start_speed: 0.1          # [m/s] forward speed that starts a pass
     reverse_speed: 0.1        # [m/s] backward speed that counts as backing up
     speed_tau: 0.3            # [s] time constant of the speed estimate
+    repose_angle: 0.65        # [rad] the loose soil's angle of repose: the heap's hidden lee side is completed at it (the *_est volumes)

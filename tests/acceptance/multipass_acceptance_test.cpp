@@ -38,10 +38,11 @@ const RunResult& run(const std::string& scenario) {
   RunResult r = run_closed_loop(o);
   std::printf("== %s: %.1f s simulated\n%s", scenario.c_str(), r.sim_time, to_json(r.summary).c_str());
   for (const PassVolumeRow& v : r.volumes) {
-    std::printf("pass %d [%.1f, %.1f] s: cut %.3f (truth %.3f) bank m3, placed %.3f (truth %.3f) loose m3, "
-                "carried %.3f (truth %.3f), %g cells\n",
+    std::printf("pass %d [%.1f, %.1f] s: cut %.3f (truth %.3f) bank m3, placed %.3f est %.3f (truth %.3f) loose m3, "
+                "carried %.3f est %.3f (truth %.3f), %g cells\n",
                 v.pass, v.t_start, v.t_end, v.cut_bank_m3, v.truth_cut_bank_m3, v.placed_loose_m3,
-                v.truth_placed_loose_m3, v.carried_loose_m3, v.truth_carried_loose_m3, v.cells);
+                v.placed_est_loose_m3, v.truth_placed_loose_m3, v.carried_loose_m3, v.carried_est_loose_m3,
+                v.truth_carried_loose_m3, v.cells);
   }
   return cache.emplace(scenario, std::move(r)).first->second;
 }
@@ -66,6 +67,12 @@ TEST(MultiPassAcceptance, BothPassesAreEngagedAndTheirCutIsWithin10PercentOfTrut
     // never more than there is.
     EXPECT_GE(v.placed_loose_m3, kPlacedFloor * v.truth_placed_loose_m3) << "pass " << v.pass;
     EXPECT_LE(v.placed_loose_m3, (1.0 + kGoal) * v.truth_placed_loose_m3) << "pass " << v.pass;
+    // The heap's hidden side completed at the angle of repose: more than the map shows, and,
+    // being the least soil the visible heap implies, not more than there is.
+    EXPECT_GE(v.carried_est_loose_m3, v.carried_loose_m3) << "pass " << v.pass;
+    EXPECT_GE(v.placed_est_loose_m3, v.placed_loose_m3) << "pass " << v.pass;
+    EXPECT_LE(v.carried_est_loose_m3, (1.0 + kGoal) * v.truth_carried_loose_m3) << "pass " << v.pass;
+    EXPECT_LE(v.placed_est_loose_m3, (1.0 + kGoal) * v.truth_placed_loose_m3) << "pass " << v.pass;
   }
   EXPECT_LE(r.summary.volumes.volume_error_ratio, kTwoPassCut);
 }

@@ -300,6 +300,11 @@ class InProcessLoop {
     const sim::Scenario& sc = runner_.plant().scenario();
     worksite_on_ = store_ != nullptr || sc.route.passes > 0 || sc.terrain.window > 0.0;
     setup_design(sc);
+    // Per-cell diagnostics of the volumes (volume_cells.csv) on the small scenarios only.
+    if (!worksite_on_ && !o_.out.empty()) {
+      truth_volumes_.keep_surfaces(true);
+      survey_.record_cells(true);
+    }
     wall0_ = std::chrono::steady_clock::now();
   }
 
@@ -907,6 +912,8 @@ class InProcessLoop {
       r.placed_bank_m3 = m.placed_bank_m3;
       r.carried_loose_m3 = m.carried_loose_m3;
       r.cells = static_cast<double>(m.cells);
+      r.placed_est_loose_m3 = m.placed_est_loose_m3;
+      r.carried_est_loose_m3 = m.carried_est_loose_m3;
       if (i < truth.size()) {
         r.truth_cut_bank_m3 = truth[i].cut_m3;
         r.truth_placed_loose_m3 = truth[i].placed_m3;
@@ -918,7 +925,31 @@ class InProcessLoop {
     if (!o_.out.empty()) {
       write_volumes_csv(o_.out / "volumes.csv", rows);
       write_as_built_csv(o_.out / "as_built.csv");
+      write_volume_cells_csv(o_.out / "volume_cells.csv");
     }
+  }
+
+  // volume_cells.csv: per pass, every cell the survey compared: x, y (centre), before and after
+  // (the survey's reference and as-built heights), interpolated (1: the reference is the mean
+  // of valid neighbours), true_before and true_after (the plant's surface at the truth pass's
+  // start and end, mean over the cell).
+  void write_volume_cells_csv(const std::filesystem::path& file) const {
+    const auto& rec = survey_.cell_records();
+    if (rec.empty() || truth_volumes_.snapshots() < 2) return;
+    std::ofstream f(file);
+    if (!f) throw std::runtime_error("cannot write " + file.string());
+    f << "pass,x,y,before,after,after_est,interpolated,true_before,true_after\n";
+    const sim::Terrain& terrain = runner_.plant().terrain();
+    const double res = mapper_.map().resolution();
+    for (std::size_t k = 0; k < rec.size() && k + 1 < truth_volumes_.snapshots(); ++k) {
+      for (const auto& r : rec[k]) {
+        const mapping::Position p = mapping::center_of(r.c, res);
+        f << k << ',' << p.x() << ',' << p.y() << ',' << r.before << ',' << r.after << ',' << r.after_est << ','
+          << (r.interpolated ? 1 : 0) << ',' << truth_volumes_.snapshot_mean(terrain, k, p.x(), p.y(), res) << ','
+          << truth_volumes_.snapshot_mean(terrain, k + 1, p.x(), p.y(), res) << '\n';
+      }
+    }
+    if (!f) throw std::runtime_error("cannot write " + file.string());
   }
 
   // as_built.csv: x, y (cell centres), z (the as-built surface: map + blade, dust left out),

@@ -23,6 +23,8 @@ void for_each_volume_column(Row& r, F&& f) {
   f("placed_bank_m3", r.placed_bank_m3);
   f("carried_loose_m3", r.carried_loose_m3);
   f("cells", r.cells);
+  f("placed_est_loose_m3", r.placed_est_loose_m3);
+  f("carried_est_loose_m3", r.carried_est_loose_m3);
   f("truth_cut_bank_m3", r.truth_cut_bank_m3);
   f("truth_placed_loose_m3", r.truth_placed_loose_m3);
   f("truth_carried_loose_m3", r.truth_carried_loose_m3);
@@ -144,6 +146,20 @@ double TruthVolumes::initial_surface(const sim::Terrain& t, double x, double y) 
   return initial_[static_cast<std::size_t>(n.iy) * static_cast<std::size_t>(t.nx()) + static_cast<std::size_t>(n.ix)];
 }
 
+double TruthVolumes::snapshot_mean(const sim::Terrain& t, std::size_t k, double x, double y, double side) const {
+  const double h = t.cell_size();
+  double sum = 0.0;
+  int n = 0;
+  for (double yy = y - 0.5 * side + 0.5 * h; yy < y + 0.5 * side; yy += h) {
+    for (double xx = x - 0.5 * side + 0.5 * h; xx < x + 0.5 * side; xx += h) {
+      const sim::NodeIndex nd = t.nearest(xx, yy);
+      sum += surfaces_[k][static_cast<std::size_t>(nd.iy) * static_cast<std::size_t>(t.nx()) + static_cast<std::size_t>(nd.ix)];
+      ++n;
+    }
+  }
+  return n > 0 ? sum / n : 0.0;
+}
+
 void TruthVolumes::close(const sim::Plant& plant) {
   const sim::Terrain& t = plant.terrain();
   Pass p;
@@ -159,6 +175,7 @@ void TruthVolumes::close(const sim::Plant& plant) {
       before_[i] = z;
     }
   }
+  if (keep_) surfaces_.push_back(before_);
   p.cut_m3 *= t.cell_area();
   p.placed_m3 *= t.cell_area();
   p.carried_loose_m3 = plant.state().released_loose_volume - released0_;

@@ -47,6 +47,7 @@ void read(const config::Node& n, VolumeParams& c) {
   n.get("start_speed", c.start_speed, config::Range{0.01, 2.0});
   n.get("reverse_speed", c.reverse_speed, config::Range{0.01, 2.0});
   n.get("speed_tau", c.speed_tau, config::Range{0.01, 10.0});
+  n.get("repose_angle", c.repose_angle, config::Range{0.1, 1.2});
 }
 
 void read(const config::Node& n, SurveyParams& c) {

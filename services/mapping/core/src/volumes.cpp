@@ -20,6 +20,7 @@ std::string validate(const VolumeParams& p) {
   if (!(p.start_speed > 0.0)) return bad("start_speed", p.start_speed, "> 0 m/s");
   if (!(p.reverse_speed > 0.0)) return bad("reverse_speed", p.reverse_speed, "> 0 m/s");
   if (!(p.speed_tau > 0.0)) return bad("speed_tau", p.speed_tau, "> 0 s");
+  if (!(p.repose_angle > 0.1 && p.repose_angle < 1.2)) return bad("repose_angle", p.repose_angle, "in (0.1, 1.2) rad");
   return {};
 }
 
@@ -141,12 +142,17 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
     iy0 = std::min(iy0, iy);
     iy1 = std::max(iy1, iy);
   }
-  std::vector<std::pair<CellIndex, float>> cells;
+  struct Compared {
+    CellIndex c;
+    float ref;
+    bool interpolated;
+  };
+  std::vector<Compared> cells;
   for (std::int32_t iy = iy0; iy <= iy1 && ix0 <= ix1; ++iy) {
     for (std::int32_t ix = ix0; ix <= ix1; ++ix) {
       const CellIndex c{ix, iy};
       if (auto r = valid_ref(c)) {
-        cells.emplace_back(c, *r);
+        cells.push_back({c, *r, false});
         continue;
       }
       double sum = 0.0;
@@ -159,24 +165,67 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
           }
         }
       }
-      if (n >= 3) cells.emplace_back(c, static_cast<float>(sum / n));
+      if (n >= 3) cells.push_back({c, static_cast<float>(sum / n), true});
     }
   }
-  for (const auto& [c, ref_z] : cells) {
+  // The as-built height of every compared cell, and whether it lies where the pass left its
+  // pile: ahead of the edge's farthest position, inside the swath.
+  struct After {
+    CellIndex c;
+    float ref;
+    float z;
+    float z_est;
+    bool interpolated;
+    bool heap;
+    double ahead;    // [m] along the stop heading from the stop edge
+    double across;   // [m] to its left
+  };
+  std::vector<After> after;
+  after.reserve(cells.size());
+  for (const auto& [c, ref_z, interpolated] : cells) {
     const std::optional<float> z = layer.height(map, c);
     if (!z) continue;
+    const Eigen::Vector2d d = center_of(c, res_) - stop_e;
+    const double ahead = d.dot(stop_fwd);
+    const double across = d.dot(stop_left);
+    const bool heap = front_ && ahead > 0.0 && std::abs(across) < p_.swath_half_width;
+    after.push_back({c, ref_z, *z, *z, interpolated, heap, ahead, across});
+  }
+  // The heap's lee side faces away from the machine, which stood behind it: the lidar sees its
+  // face and crest, not the slope beyond. Every heap cell that rose (a visible part of the pile)
+  // bounds the ground ahead of it in its strip along the pass from below: loose soil stands no
+  // steeper than its angle of repose. The completed height is the highest such bound where it is
+  // above the as-built (the least soil the visible heap implies).
+  const double slope = std::tan(p_.repose_angle);
+  std::vector<std::size_t> seeds;
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    if (after[i].heap && after[i].z - after[i].ref >= static_cast<float>(p_.min_change)) seeds.push_back(i);
+  }
+  for (After& a : after) {
+    if (!a.heap) continue;
+    for (const std::size_t i : seeds) {
+      const After& s = after[i];
+      if (s.ahead >= a.ahead || std::abs(s.across - a.across) > 0.5 * res_) continue;
+      a.z_est = std::max(a.z_est, static_cast<float>(static_cast<double>(s.z) - slope * (a.ahead - s.ahead)));
+    }
+  }
+  if (record_) records_.emplace_back();
+  for (const After& a : after) {
     ++v.cells;
-    const double dz = static_cast<double>(*z) - static_cast<double>(ref_z);
+    if (record_) records_.back().push_back({a.c, a.ref, a.z, a.z_est, a.interpolated});
+    const double dz_est = static_cast<double>(a.z_est) - static_cast<double>(a.ref);
+    if (dz_est >= p_.min_change) {
+      v.placed_est_loose_m3 += dz_est * area;
+      if (a.heap) v.carried_est_loose_m3 += dz_est * area;
+    }
+    const double dz = static_cast<double>(a.z) - static_cast<double>(a.ref);
     if (std::abs(dz) < p_.min_change) continue;
     ++v.cells_changed;
     if (dz < 0.0) {
       v.cut_bank_m3 += -dz * area;
     } else {
       v.placed_loose_m3 += dz * area;
-      const Eigen::Vector2d d = center_of(c, res_) - stop_e;
-      if (front_ && d.dot(stop_fwd) > 0.0 && std::abs(d.dot(stop_left)) < p_.swath_half_width) {
-        v.carried_loose_m3 += dz * area;
-      }
+      if (a.heap) v.carried_loose_m3 += dz * area;
     }
   }
   v.placed_bank_m3 = v.placed_loose_m3 / p_.swell;

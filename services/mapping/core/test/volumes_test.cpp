@@ -96,8 +96,66 @@ TEST(VolumeSurvey, ACutAndAHeapAheadOfTheStopAreMeasuredFromTheMapBeforeAndAfter
   EXPECT_NEAR(v->placed_loose_m3, 0.96, 1e-4);
   EXPECT_NEAR(v->carried_loose_m3, 0.96, 1e-4);
   EXPECT_NEAR(v->placed_bank_m3, 0.768, 1e-4);
+  // The estimate completes the heap's far side from its last raised cell (ix 70, 0.3 m) at the
+  // angle of repose: ix 71 at 0.3 − tan(0.65)·0.2 = 0.14796 m, ix 72 below min_change.
+  EXPECT_NEAR(v->placed_est_loose_m3, 0.96 + 16 * 0.04 * 0.147959, 1e-4);
+  EXPECT_NEAR(v->carried_est_loose_m3, v->placed_est_loose_m3, 1e-9);
   EXPECT_EQ(v->pass, 0);
   EXPECT_TRUE(survey.in_pass());  // the next pass has begun
+}
+
+// The pile left at the pass's end is a wedge: its face against the blade, its far side sloping
+// away from the machine at the angle of repose, out of the lidar's sight behind the crest. The
+// map has only the crest's cells; the estimate completes the slope from them and the measured
+// figures stay what the map shows.
+TEST(VolumeSurvey, TheHeapsHiddenSideIsCompletedFromItsVisibleCrestAtTheAngleOfRepose) {
+  GridParams g;
+  g.resolution = kRes;
+  ElevationMap map(g, ForgetParams{});
+  map.set_time_origin(0.0);
+  for (int iy = -30; iy < 30; ++iy)
+    for (int ix = -60; ix < 150; ++ix) {
+      Cell& c = cell_at(map, {ix, iy});
+      c.z = 0.0F;
+      c.variance = 1e-4F;
+      c.count = 10;
+    }
+  AsBuiltParams ap;
+  ap.blade = false;
+  AsBuiltLayer layer(kRes, ap);
+  VolumeParams vp;
+  vp.repose_angle = 0.65;  // tan = 0.760204
+  VolumeSurvey survey(kRes, vp);
+  double t = 0.0;
+  double x = 0.0;
+  auto step = [&](double v) {
+    x += v * 0.02;
+    t += 0.02;
+    auto closed = survey.on_state(map, layer, state(x, t));
+    if (static_cast<long>(t / 0.02) % 25 == 0) survey.update(map, layer);
+    return closed;
+  };
+  for (int k = 0; k < 50; ++k) step(0.0);
+  for (int k = 0; k < 1112; ++k) step(0.45);  // the edge stops at x = 13.008 m
+  // The crest: cells ix 65 (centre 13.1 m) at 0.6 m in the strips iy ∈ [−8, 6]; strip 7 shows no
+  // heap. A hidden cell seen higher than the slope keeps what was seen (ix 67, iy 0: 0.5 m).
+  for (int iy = -8; iy < 7; ++iy) cell_at(map, {65, iy}).z = 0.6F;
+  cell_at(map, {67, 0}).z = 0.5F;
+  for (int k = 0; k < 500; ++k) step(-0.8);
+  std::optional<PassVolume> v;
+  for (int k = 0; k < 100 && !v; ++k) v = step(0.45);
+  ASSERT_TRUE(v.has_value());
+  // Measured: 15 × 0.6 m + 0.5 m over 0.04 m².
+  EXPECT_NEAR(v->placed_loose_m3, (15 * 0.6 + 0.5) * 0.04, 1e-4);
+  EXPECT_NEAR(v->carried_loose_m3, v->placed_loose_m3, 1e-9);
+  // Completed: per strip 0.6 + 0.447959 + 0.295918 + 0.143878 m (ix 65..68; ix 69 below 0), in
+  // strip 0 ix 67 at its seen 0.5 m and ix 68..70 sloping from it (0.347959, 0.195918,
+  // 0.043878 m).
+  const double strip = 0.6 + 0.447959 + 0.295918 + 0.143878;
+  const double strip0 = 0.6 + 0.447959 + 0.5 + 0.347959 + 0.195918 + 0.043878;
+  EXPECT_NEAR(v->carried_est_loose_m3, (14 * strip + strip0) * 0.04, 1e-4);
+  EXPECT_NEAR(v->placed_est_loose_m3, v->carried_est_loose_m3, 1e-9);
+  EXPECT_NEAR(v->cut_bank_m3, 0.0, 1e-9);
 }
 
 }  // namespace

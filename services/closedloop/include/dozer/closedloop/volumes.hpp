@@ -30,6 +30,8 @@ struct PassVolumeRow {
   double placed_bank_m3 = 0.0;        // map: placed / swell [bank m³]
   double carried_loose_m3 = 0.0;      // map: placed ahead of where the blade stopped [loose m³]
   double cells = 0.0;                 // map: cells compared
+  double placed_est_loose_m3 = 0.0;   // map + the heap's hidden lee side at the angle of repose [loose m³]
+  double carried_est_loose_m3 = 0.0;  // the same, ahead of where the blade stopped [loose m³]
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   double truth_cut_bank_m3 = kNaN;       // plant surface lowered [m³] (NaN: no truth)
   double truth_placed_loose_m3 = kNaN;   // plant surface raised [m³]
@@ -68,6 +70,12 @@ class TruthVolumes {
   // The plant's surface at the start of the run [m] at the node nearest (x, y) (the truth the
   // as-built's "before" is checked against: as_built.csv z_true_before).
   double initial_surface(const sim::Terrain& t, double x, double y) const;
+  // Diagnostics (volume_cells.csv): keep the plant's surface of every node at each pass
+  // boundary; snapshot k is the surface at the start of pass k (k = passes: the end of the run).
+  void keep_surfaces(bool on) { keep_ = on; if (on && surfaces_.empty()) surfaces_.push_back(initial_); }
+  // Mean of snapshot k over the nodes inside the square of side `side` centred on (x, y) [m].
+  double snapshot_mean(const sim::Terrain& t, std::size_t k, double x, double y, double side) const;
+  std::size_t snapshots() const { return surfaces_.size(); }
 
  private:
   void close(const sim::Plant& plant);
@@ -78,6 +86,8 @@ class TruthVolumes {
   double released0_ = 0.0;
   bool finished_ = false;
   std::vector<Pass> passes_;
+  bool keep_ = false;
+  std::vector<std::vector<double>> surfaces_;
 };
 
 }  // namespace dozer::closedloop

@@ -38,6 +38,10 @@ struct VolumeParams {
   double start_speed = 0.1;        // [m/s] forward speed that starts a pass
   double reverse_speed = 0.1;      // [m/s] backward speed that counts as backing up
   double speed_tau = 0.3;          // [s] time constant of the speed estimate from positions
+  // The heap's hidden lee side (the estimate): loose soil stands no steeper than its angle of
+  // repose, so ahead of a visible heap cell, along the pass, the ground is at least that
+  // cell's height less tan(repose_angle) per metre.
+  double repose_angle = 0.65;      // [rad] of the loose soil
 };
 
 std::string validate(const VolumeParams& p);
@@ -56,6 +60,10 @@ struct PassVolume {
   double placed_loose_m3 = 0.0; // ground raised [loose m³]
   double placed_bank_m3 = 0.0;  // placed_loose / swell [bank m³]
   double carried_loose_m3 = 0.0;  // of the placed soil: ahead of the edge where the pass stopped
+  // The same with the heap's hidden lee side completed from its visible cells at the angle of
+  // repose (an estimate: the least soil the visible heap implies; ≥ the measured figures).
+  double placed_est_loose_m3 = 0.0;   // [loose m³]
+  double carried_est_loose_m3 = 0.0;  // [loose m³]
   std::size_t cells = 0;        // cells with a reference and an after height
   std::size_t cells_changed = 0;
 };
@@ -101,6 +109,18 @@ class VolumeSurvey {
   }
   bool in_pass() const { return active_; }
 
+  // Per closed pass, every cell compared (kept only after record_cells(true); diagnostics:
+  // the run folder's volume_cells.csv).
+  struct CellRecord {
+    CellIndex c;
+    float before = 0.0F;  // [m] reference
+    float after = 0.0F;   // [m] as-built at the pass's end
+    float after_est = 0.0F;  // [m] with the heap's hidden side completed (≥ after)
+    bool interpolated = false;  // the reference is the mean of valid neighbours
+  };
+  void record_cells(bool on) { record_ = on; }
+  const std::vector<std::vector<CellRecord>>& cell_records() const { return records_; }
+
  private:
   struct Ref {
     float z = 0.0F;
@@ -127,6 +147,8 @@ class VolumeSurvey {
   std::unordered_map<std::uint64_t, Ref> ref_;
   std::vector<PassVolume> done_;
   std::unordered_map<std::uint64_t, float> initial_;
+  bool record_ = false;
+  std::vector<std::vector<CellRecord>> records_;
 };
 
 }  // namespace dozer::mapping
