@@ -104,6 +104,7 @@ survey:                       # as-built surface and volumes per pass (docs/mapp
     heap_reach: 2.5           # [m] the pile reaches this far ahead of the edge
     heap_side: 0.4            # [m] and this far beside the blade ends
     heap_blade_down: 0.15     # [m] the pile is pushed while the edge is at most this far above the ground
+    heap_min_points: 1        # [1] a frame's above-ground points in a heap cell are soil only from this many on (dust: single points)
   volumes:
     enabled: true
     swell: 1.25               # loose / bank volume of the soil (bank m³ = loose m³ / swell)
@@ -115,3 +116,4 @@ survey:                       # as-built surface and volumes per pass (docs/mapp
     reverse_speed: 0.1        # [m/s] backward speed that counts as backing up
     speed_tau: 0.3            # [s] time constant of the speed estimate
     repose_angle: 0.65        # [rad] the loose soil's angle of repose: the heap's hidden lee side is completed at it (the *_est volumes)
+    spike: 0.3                # [m] a reference this far above all its known 8 neighbours is dust, not ground (unseen)

@@ -35,6 +35,7 @@ void read(const config::Node& n, AsBuiltParams& c) {
   n.get("heap_reach", c.heap_reach, config::Range{0.0, 10.0});
   n.get("heap_side", c.heap_side, config::Range{0.0, 5.0});
   n.get("heap_blade_down", c.heap_blade_down, config::Range{0.01, 2.0});
+  n.get("heap_min_points", c.heap_min_points, config::Range{1, 1000});
 }
 
 void read(const config::Node& n, VolumeParams& c) {
@@ -48,6 +49,7 @@ void read(const config::Node& n, VolumeParams& c) {
   n.get("reverse_speed", c.reverse_speed, config::Range{0.01, 2.0});
   n.get("speed_tau", c.speed_tau, config::Range{0.01, 10.0});
   n.get("repose_angle", c.repose_angle, config::Range{0.1, 1.2});
+  n.get("spike", c.spike, config::Range{0.01, 5.0});
 }
 
 void read(const config::Node& n, SurveyParams& c) {

@@ -20,6 +20,7 @@ std::string validate(const AsBuiltParams& p) {
   if (!(p.heap_reach >= 0.0 && p.heap_reach <= 10.0)) return bad("heap_reach", p.heap_reach, "in [0, 10] m");
   if (!(p.heap_side >= 0.0 && p.heap_side <= 5.0)) return bad("heap_side", p.heap_side, "in [0, 5] m");
   if (!(p.heap_blade_down > 0.0)) return bad("heap_blade_down", p.heap_blade_down, "> 0 m");
+  if (p.heap_min_points < 1) return bad("heap_min_points", p.heap_min_points, ">= 1");
   return {};
 }
 
@@ -168,8 +169,10 @@ void AsBuiltLayer::on_points(const ElevationMap& map, const std::vector<Obstacle
   const float t = map.map_time(s.t);
   for (const std::uint64_t k : touched_) {
     Heap& h = heap_[k];
-    h.z = static_cast<float>(h.sum / h.n);
-    h.t = t;
+    if (h.n >= static_cast<std::uint32_t>(p_.heap_min_points)) {
+      h.z = static_cast<float>(h.sum / h.n);
+      h.t = t;
+    }
     h.sum = 0.0;
     h.n = 0;
   }

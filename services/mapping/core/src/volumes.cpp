@@ -21,6 +21,7 @@ std::string validate(const VolumeParams& p) {
   if (!(p.reverse_speed > 0.0)) return bad("reverse_speed", p.reverse_speed, "> 0 m/s");
   if (!(p.speed_tau > 0.0)) return bad("speed_tau", p.speed_tau, "> 0 s");
   if (!(p.repose_angle > 0.1 && p.repose_angle < 1.2)) return bad("repose_angle", p.repose_angle, "in (0.1, 1.2) rad");
+  if (!(p.spike > 0.0)) return bad("spike", p.spike, "> 0 m");
   return {};
 }
 
@@ -128,10 +129,47 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
   // cells between their returns at 5–10 m; the pile shadows a strip ahead of it) take the mean
   // of the valid references within two cells (at least 3 of them): the ground before the pass
   // is smooth at that scale.
-  auto valid_ref = [&](const CellIndex& c) -> std::optional<float> {
+  auto is_spike = [&](const CellIndex& c, float z, const auto& height_of) {
+    float top = -1e30F;
+    int n = 0;
+    for (int dy = -2; dy <= 2; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) {
+        if (dx == 0 && dy == 0) continue;
+        if (auto h = height_of(CellIndex{c.ix + dx, c.iy + dy})) {
+          top = std::max(top, *h);
+          ++n;
+        }
+      }
+    }
+    return n >= 3 && z - top > static_cast<float>(p_.spike);
+  };
+  // Any height the lidar gave a cell during the pass, also one first seen near the edge.
+  auto any_ref = [&](const CellIndex& c) -> std::optional<float> {
+    const auto it = ref_.find(key(c));
+    if (it == ref_.end()) return std::nullopt;
+    return it->second.z;
+  };
+  auto raw_ref = [&](const CellIndex& c) -> std::optional<float> {
     const auto it = ref_.find(key(c));
     if (it == ref_.end() || !it->second.valid) return std::nullopt;
     return it->second.z;
+  };
+  // A height more than `spike` above every known one (at least 3) within two cells is not
+  // ground: loose soil stands no steeper than its angle of repose, and a pushed pile's vertical
+  // face has its crest cells beside each other. Such single cells are airborne dust the lidar
+  // hit a few times where it saw nothing else (the simulator's dust box in front of the blade:
+  // references of 0.8–2.9 m over ground at 0 in design_pad_gentle's later passes); they count as
+  // not seen.
+  std::unordered_map<std::uint64_t, bool> spikes;
+  for (const auto& [k, r] : ref_) {
+    if (!r.valid) continue;
+    const CellIndex c{static_cast<std::int32_t>(static_cast<std::uint32_t>(k >> 32)),
+                      static_cast<std::int32_t>(static_cast<std::uint32_t>(k & 0xffffffffU))};
+    if (is_spike(c, r.z, any_ref)) spikes.emplace(k, true);
+  }
+  auto valid_ref = [&](const CellIndex& c) -> std::optional<float> {
+    if (spikes.count(key(c)) != 0U) return std::nullopt;
+    return raw_ref(c);
   };
   std::int32_t ix0 = INT32_MAX, ix1 = INT32_MIN, iy0 = INT32_MAX, iy1 = INT32_MIN;
   for (const auto& [k, r] : ref_) {

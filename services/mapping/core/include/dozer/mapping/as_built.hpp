@@ -40,6 +40,10 @@ struct AsBuiltParams {
   double heap_reach = 2.5;      // [m] the pile reaches this far ahead of the edge (3.5 m³ at 35°: 1.8 m)
   double heap_side = 0.4;       // [m] and this far beside the blade ends (the windrows)
   double heap_blade_down = 0.15;  // [m] the pile is pushed while the edge is at most this far above the ground
+  // A frame's above-ground points in a heap cell count as soil only when at least this many
+  // fell in it: the airborne dust in front of the blade returns single points scattered through
+  // the same region (a few per frame over ~400 cells), the pile's face and crest many per cell.
+  int heap_min_points = 1;
 };
 
 // Empty when valid, else "<key> = <value>: <what>".

@@ -42,6 +42,8 @@ struct VolumeParams {
   // repose, so ahead of a visible heap cell, along the pass, the ground is at least that
   // cell's height less tan(repose_angle) per metre.
   double repose_angle = 0.65;      // [rad] of the loose soil
+  // A cell's reference this far above all its known 8 neighbours' is not ground (dust): unseen.
+  double spike = 0.3;              // [m]
 };
 
 std::string validate(const VolumeParams& p);
