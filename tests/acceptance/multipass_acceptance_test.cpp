@@ -28,7 +28,13 @@ constexpr double kGoal = 0.05;
 // realization +4.5 %, a third one +1.9 %), and seed 1 gives +33 % on pass 0 with any of them —
 // the booking of the first pass has an open error (docs/mapping.md "As-built surface and volumes").
 constexpr double kTwoPassCut = 0.10;
-constexpr double kPlacedFloor = 0.55;  // placed ≥ this share of the truth (measured 0.62–0.64)
+constexpr double kPlacedFloor = 0.55;  // placed ≥ this share of the truth (measured 0.62–0.72)
+// The heap's hidden side completed at the angle of repose (*_est): measured 2026-12-24 on this
+// run (seed 2) carried_est 1.26 / 1.32 × truth, placed_est 1.17 / 1.35 × truth; seeds 1 and 3
+// 1.10–1.33 and 1.13–1.35 (docs/results.md "Volumes per pass"). Not the goal's 5 %: the
+// completion overshoots (seeds from windrow and dust cells in the heap region, the crest seen
+// above the pile's true top); the bound is what holds, so that a regression fails.
+constexpr double kEstCeiling = 1.5;
 
 const RunResult& run(const std::string& scenario) {
   static std::map<std::string, RunResult> cache;
@@ -68,9 +74,12 @@ TEST(MultiPassAcceptance, BothPassesAreEngagedAndTheirCutIsWithin10PercentOfTrut
     EXPECT_GE(v.placed_loose_m3, kPlacedFloor * v.truth_placed_loose_m3) << "pass " << v.pass;
     EXPECT_LE(v.placed_loose_m3, (1.0 + kGoal) * v.truth_placed_loose_m3) << "pass " << v.pass;
     // The heap's hidden side completed at the angle of repose (the *_est figures): never less
-    // than the map shows. Its bound against the truth is set once measured (docs/mapping.md).
+    // than the map shows, at least the truth's pile and not more than kEstCeiling × the truth.
     EXPECT_GE(v.carried_est_loose_m3, v.carried_loose_m3) << "pass " << v.pass;
     EXPECT_GE(v.placed_est_loose_m3, v.placed_loose_m3) << "pass " << v.pass;
+    EXPECT_GE(v.carried_est_loose_m3, (1.0 - kGoal) * v.truth_carried_loose_m3) << "pass " << v.pass;
+    EXPECT_LE(v.carried_est_loose_m3, kEstCeiling * v.truth_carried_loose_m3) << "pass " << v.pass;
+    EXPECT_LE(v.placed_est_loose_m3, kEstCeiling * v.truth_placed_loose_m3) << "pass " << v.pass;
   }
   EXPECT_LE(r.summary.volumes.volume_error_ratio, kTwoPassCut);
 }
