@@ -23,18 +23,20 @@ namespace {
 // volumes"). The placed and carried soil are not there yet (the heap's lee side is hidden from
 // the lidar behind its crest): the bounds below are what holds today, so that a regression fails.
 constexpr double kGoal = 0.05;
-// The two-pass run holds 10 %, not the goal: with the simulator's counter-based lidar noise
-// (issue 17 item 1, a new noise realization) pass 0 books +8.4 % (5.72 of 5.28 m³; the old
-// realization +4.5 %, a third one +1.9 %), and seed 1 gives +33 % on pass 0 with any of them —
-// the booking of the first pass has an open error (docs/mapping.md "As-built surface and volumes").
+// The two-pass run holds 10 %, not the goal: on the slumping simulator pass 0 books −2.0 % and
+// pass 1 −8.9 % (4.13 of 4.54 m³); seed 1 gives +30.7 % on pass 0 (its as-built 3 cm under the
+// plant's surface over the last 7 m of the pass and the blade ends after the back-up: the lidar
+// map's bias there, docs/results.md "Volumes per pass against the plant's truth").
 constexpr double kTwoPassCut = 0.10;
-constexpr double kPlacedFloor = 0.55;  // placed ≥ this share of the truth (measured 0.62–0.72)
-// The heap's hidden side completed at the angle of repose (*_est): measured 2026-12-24 on this
-// run (seed 2) carried_est 1.26 / 1.32 × truth, placed_est 1.17 / 1.35 × truth; seeds 1 and 3
-// 1.10–1.33 and 1.13–1.35 (docs/results.md "Volumes per pass"). Not the goal's 5 %: the
-// completion overshoots (seeds from windrow and dust cells in the heap region, the crest seen
-// above the pile's true top); the bound is what holds, so that a regression fails.
-constexpr double kEstCeiling = 1.5;
+constexpr double kPlacedFloor = 0.55;  // placed ≥ this share of the truth (measured 0.79 / 0.91)
+// The heap's hidden side completed at the angle of repose (*_est), on the simulator whose
+// released pile slumps to the angle of repose (h-heap's Terrain::slump_loose): measured
+// 2026-12-24 on this run (seed 2) carried_est −9.9 % / −17.5 % and placed_est +4.5 % / +14.2 %
+// of the truth; seeds 1 and 3 −35 to +46 % and −17 to +48 % (docs/results.md "Volumes per pass
+// against the plant's truth"). Not the goal's 5 %: the bounds are what holds on this run, so
+// that a regression fails.
+constexpr double kCarriedEst = 0.25;
+constexpr double kPlacedEst = 0.20;
 
 const RunResult& run(const std::string& scenario) {
   static std::map<std::string, RunResult> cache;
@@ -74,12 +76,13 @@ TEST(MultiPassAcceptance, BothPassesAreEngagedAndTheirCutIsWithin10PercentOfTrut
     EXPECT_GE(v.placed_loose_m3, kPlacedFloor * v.truth_placed_loose_m3) << "pass " << v.pass;
     EXPECT_LE(v.placed_loose_m3, (1.0 + kGoal) * v.truth_placed_loose_m3) << "pass " << v.pass;
     // The heap's hidden side completed at the angle of repose (the *_est figures): never less
-    // than the map shows, at least the truth's pile and not more than kEstCeiling × the truth.
+    // than the map shows, and within kCarriedEst / kPlacedEst of the truth.
     EXPECT_GE(v.carried_est_loose_m3, v.carried_loose_m3) << "pass " << v.pass;
     EXPECT_GE(v.placed_est_loose_m3, v.placed_loose_m3) << "pass " << v.pass;
-    EXPECT_GE(v.carried_est_loose_m3, (1.0 - kGoal) * v.truth_carried_loose_m3) << "pass " << v.pass;
-    EXPECT_LE(v.carried_est_loose_m3, kEstCeiling * v.truth_carried_loose_m3) << "pass " << v.pass;
-    EXPECT_LE(v.placed_est_loose_m3, kEstCeiling * v.truth_placed_loose_m3) << "pass " << v.pass;
+    EXPECT_NEAR(v.carried_est_loose_m3, v.truth_carried_loose_m3, kCarriedEst * v.truth_carried_loose_m3)
+        << "pass " << v.pass;
+    EXPECT_NEAR(v.placed_est_loose_m3, v.truth_placed_loose_m3, kPlacedEst * v.truth_placed_loose_m3)
+        << "pass " << v.pass;
   }
   EXPECT_LE(r.summary.volumes.volume_error_ratio, kTwoPassCut);
 }
