@@ -129,5 +129,20 @@ TEST(AsBuilt, TheHeapAheadOfALoweredBladeIsSoilAndAnObstacleBesideItIsNot) {
   EXPECT_NEAR(*layer.height(map, {13, 0}), -0.05F, 1e-6F);
 }
 
+// heap_min_points: a frame's single above-ground point in a heap cell (a dust return) is not
+// soil; two in the same cell are.
+TEST(AsBuilt, AHeapCellTakesAFramesPointsOnlyFromHeapMinPointsOn) {
+  ElevationMap map = flat_map(0.0F, 20);
+  AsBuiltParams p;
+  p.blade_width = 3.2;
+  p.heap_min_points = 2;
+  AsBuiltLayer layer(kRes, p);
+  const VehicleSample s = edge_at(2.0, 0.0, 110.0);
+  layer.on_points(map, points_at({{2.65F, 0.05F, 2.0F}}), s);
+  EXPECT_FLOAT_EQ(*layer.height(map, {13, 0}), 0.0F) << "one point: dust";
+  layer.on_points(map, points_at({{2.65F, 0.05F, 0.9F}, {2.7F, 0.1F, 1.1F}}), edge_at(2.0, 0.0, 110.1));
+  EXPECT_NEAR(*layer.height(map, {13, 0}), 1.0F, 1e-6F);
+}
+
 }  // namespace
 }  // namespace dozer::mapping

@@ -158,5 +158,62 @@ TEST(VolumeSurvey, TheHeapsHiddenSideIsCompletedFromItsVisibleCrestAtTheAngleOfR
   EXPECT_NEAR(v->cut_bank_m3, 0.0, 1e-9);
 }
 
+// Airborne dust the lidar hit where it saw nothing else leaves single cells far above the ground
+// in the references; once the edge comes near they stay, and the ground seen afterwards would
+// book them as cut. A reference more than `spike` above every height known within two cells is
+// dust and counts as unseen; a ridge across the pass (the crest of a pile's face, cells beside
+// each other at the same height) is ground and its removal is cut.
+double cut_with_dust_and_a_ridge(double spike) {
+  GridParams g;
+  g.resolution = kRes;
+  ElevationMap map(g, ForgetParams{});
+  map.set_time_origin(0.0);
+  for (int iy = -30; iy < 30; ++iy)
+    for (int ix = -60; ix < 150; ++ix) {
+      Cell& c = cell_at(map, {ix, iy});
+      c.z = 0.0F;
+      c.variance = 1e-4F;
+      c.count = 10;
+    }
+  cell_at(map, {40, 0}).z = 2.0F;  // dust
+  cell_at(map, {45, 3}).z = 1.0F;  // dust
+  for (int iy = -8; iy < 8; ++iy) cell_at(map, {50, iy}).z = 0.8F;  // a ridge across the lane
+  AsBuiltParams ap;
+  ap.blade = false;
+  AsBuiltLayer layer(kRes, ap);
+  VolumeParams vp;
+  vp.spike = spike;
+  VolumeSurvey survey(kRes, vp);
+  double t = 0.0;
+  double x = 0.0;
+  auto step = [&](double v) {
+    x += v * 0.02;
+    t += 0.02;
+    auto closed = survey.on_state(map, layer, state(x, t));
+    if (static_cast<long>(t / 0.02) % 25 == 0) survey.update(map, layer);
+    return closed;
+  };
+  for (int k = 0; k < 50; ++k) step(0.0);
+  for (int k = 0; k < 1112; ++k) {  // the edge to x = 13.008 m, past all three
+    step(0.45);
+    if (x + 3.0 > 12.0) {           // the ground seen behind the edge: dust gone, ridge pushed off
+      cell_at(map, {40, 0}).z = 0.0F;
+      cell_at(map, {45, 3}).z = 0.0F;
+      for (int iy = -8; iy < 8; ++iy) cell_at(map, {50, iy}).z = 0.0F;
+    }
+  }
+  for (int k = 0; k < 500; ++k) step(-0.8);
+  std::optional<PassVolume> v;
+  for (int k = 0; k < 100 && !v; ++k) v = step(0.45);
+  return v ? v->cut_bank_m3 : -1.0;
+}
+
+TEST(VolumeSurvey, ASingleCellFarAboveItsNeighboursIsDustAndARidgeIsGround) {
+  // The ridge: 16 cells × 0.04 m² × 0.8 m; the two dust cells: nothing.
+  EXPECT_NEAR(cut_with_dust_and_a_ridge(0.3), 16 * 0.04 * 0.8, 1e-4);
+  // Without the rule (a spike threshold above both) the dust is booked: (2.0 + 1.0) × 0.04 m³.
+  EXPECT_NEAR(cut_with_dust_and_a_ridge(3.0), 16 * 0.04 * 0.8 + 3.0 * 0.04, 1e-4);
+}
+
 }  // namespace
 }  // namespace dozer::mapping
