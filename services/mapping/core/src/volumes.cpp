@@ -96,7 +96,7 @@ void VolumeSurvey::update(const ElevationMap& map, const AsBuiltLayer& layer) {
       if (it != ref_.end() && it->second.frozen) continue;
       const Eigen::Vector2d d = center_of(c, res_) - e;
       const bool near = d.dot(heading_) < p_.approach && std::abs(d.dot(left)) < p_.swath_half_width;
-      const std::optional<float> z = layer.height(map, c);
+      const std::optional<float> z = height(map, layer, c);
       if (!z) continue;  // not seen yet: no reference yet
       if (it == ref_.end()) {
         // First seen with the edge (and its pile) already near: what it was before is unknown,
@@ -221,7 +221,7 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
   std::vector<After> after;
   after.reserve(cells.size());
   for (const auto& [c, ref_z, interpolated] : cells) {
-    const std::optional<float> z = layer.height(map, c);
+    const std::optional<float> z = height(map, layer, c);
     if (!z) continue;
     const Eigen::Vector2d d = center_of(c, res_) - stop_e;
     const double ahead = d.dot(stop_fwd);
@@ -245,6 +245,16 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
       const After& s = after[i];
       if (s.ahead >= a.ahead || std::abs(s.across - a.across) > 0.5 * res_) continue;
       a.z_est = std::max(a.z_est, static_cast<float>(static_cast<double>(s.z) - slope * (a.ahead - s.ahead)));
+    }
+  }
+  // The completed heap stays the surface there for the passes after this one while the lidar
+  // sees nothing new in its cells (height()).
+  for (const After& a : after) {
+    const std::optional<float> seen = layer.height(map, a.c);
+    if (seen && a.z_est > *seen + static_cast<float>(p_.min_change)) {
+      carry_[key(a.c)] = Carried{a.z_est, *seen};
+    } else {
+      carry_.erase(key(a.c));
     }
   }
   if (record_) records_.emplace_back();
@@ -274,6 +284,14 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
   done_.push_back(v);
   ref_.clear();
   return v;
+}
+
+std::optional<float> VolumeSurvey::height(const ElevationMap& map, const AsBuiltLayer& layer, const CellIndex& c) const {
+  const std::optional<float> z = layer.height(map, c);
+  if (!z) return z;
+  const auto it = carry_.find(key(c));
+  if (it == carry_.end() || std::abs(*z - it->second.seen) >= static_cast<float>(p_.min_change)) return z;
+  return it->second.z;
 }
 
 std::optional<PassVolume> VolumeSurvey::finish(const ElevationMap& map, const AsBuiltLayer& layer, double t) {

@@ -215,5 +215,63 @@ TEST(VolumeSurvey, ASingleCellFarAboveItsNeighboursIsDustAndARidgeIsGround) {
   EXPECT_NEAR(cut_with_dust_and_a_ridge(3.0), 16 * 0.04 * 0.8 + 3.0 * 0.04, 1e-4);
 }
 
+// The completed heap stays the surface for the next pass while the lidar sees nothing new there:
+// a second pass along the same lane that stops short of the heap books nothing, and its "before"
+// and "after" in the hidden cells are the completed heights, not the old ground the map keeps.
+TEST(VolumeSurvey, TheCompletedHeapIsTheNextPassesSurfaceUntilTheLidarSeesItChange) {
+  GridParams g;
+  g.resolution = kRes;
+  ElevationMap map(g, ForgetParams{});
+  map.set_time_origin(0.0);
+  for (int iy = -30; iy < 30; ++iy)
+    for (int ix = -60; ix < 150; ++ix) {
+      Cell& c = cell_at(map, {ix, iy});
+      c.z = 0.0F;
+      c.variance = 1e-4F;
+      c.count = 10;
+    }
+  AsBuiltParams ap;
+  ap.blade = false;
+  AsBuiltLayer layer(kRes, ap);
+  VolumeParams vp;
+  VolumeSurvey survey(kRes, vp);
+  survey.record_cells(true);
+  double t = 0.0;
+  double x = 0.0;
+  auto step = [&](double v) {
+    x += v * 0.02;
+    t += 0.02;
+    auto closed = survey.on_state(map, layer, state(x, t));
+    if (static_cast<long>(t / 0.02) % 25 == 0) survey.update(map, layer);
+    return closed;
+  };
+  for (int k = 0; k < 50; ++k) step(0.0);
+  for (int k = 0; k < 1112; ++k) step(0.45);  // the edge stops at x = 13.008 m
+  for (int iy = -8; iy < 7; ++iy) cell_at(map, {65, iy}).z = 0.6F;  // the crest, seen
+  for (int k = 0; k < 1100; ++k) step(-0.45);  // back to the start
+  std::optional<PassVolume> v0;
+  for (int k = 0; k < 100 && !v0; ++k) v0 = step(0.45);
+  ASSERT_TRUE(v0.has_value());
+  EXPECT_GT(v0->carried_est_loose_m3, v0->carried_loose_m3 + 0.5);
+  for (int k = 0; k < 1000; ++k) step(0.45);  // pass 1: the same lane, nothing changes
+  for (int k = 0; k < 500; ++k) step(-0.8);
+  std::optional<PassVolume> v1;
+  for (int k = 0; k < 100 && !v1; ++k) v1 = step(0.45);
+  ASSERT_TRUE(v1.has_value());
+  EXPECT_NEAR(v1->cut_bank_m3, 0.0, 1e-9);
+  EXPECT_NEAR(v1->placed_est_loose_m3, 0.0, 1e-9);
+  // In pass 1 the hidden cell behind the crest (ix 66, iy 0) has pass 0's completed height
+  // before and after: 0.6 − tan(0.65)·0.2 = 0.447959 m.
+  ASSERT_EQ(survey.cell_records().size(), 2U);
+  bool found = false;
+  for (const auto& r : survey.cell_records()[1]) {
+    if (r.c.ix != 66 || r.c.iy != 0) continue;
+    found = true;
+    EXPECT_NEAR(r.before, 0.447959F, 1e-4F);
+    EXPECT_NEAR(r.after, 0.447959F, 1e-4F);
+  }
+  EXPECT_TRUE(found);
+}
+
 }  // namespace
 }  // namespace dozer::mapping

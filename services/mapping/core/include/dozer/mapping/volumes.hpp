@@ -134,6 +134,9 @@ class VolumeSurvey {
            static_cast<std::uint32_t>(c.iy);
   }
   PassVolume close(const ElevationMap& map, const AsBuiltLayer& layer, double t);
+  // The as-built height of a cell, or where an earlier pass completed the heap's hidden side
+  // and the as-built has not changed there since (by min_change), that completed height.
+  std::optional<float> height(const ElevationMap& map, const AsBuiltLayer& layer, const CellIndex& c) const;
 
   double res_;
   VolumeParams p_;
@@ -151,6 +154,11 @@ class VolumeSurvey {
   std::unordered_map<std::uint64_t, float> initial_;
   bool record_ = false;
   std::vector<std::vector<CellRecord>> records_;
+  struct Carried {
+    float z = 0.0F;     // [m] completed height at the close of the pass that completed it
+    float seen = 0.0F;  // [m] the as-built height then
+  };
+  std::unordered_map<std::uint64_t, Carried> carry_;
 };
 
 }  // namespace dozer::mapping
