@@ -118,4 +118,5 @@ survey:                       # as-built surface and volumes per pass (docs/mapp
     reverse_speed: 0.1        # [m/s] backward speed that counts as backing up
     speed_tau: 0.3            # [s] time constant of the speed estimate
     repose_angle: 0.65        # [rad] the loose soil's angle of repose: the heap's hidden lee side is completed at it (the *_est volumes)
-    spike: 0.3                # [m] a reference this far above all its known 8 neighbours is dust, not ground (unseen)
+    spike: 0.3                # [m] a reference this far above every height known within two cells is dust, not ground (unseen)
+    heap_back: 1.0            # [m] the carried pile is counted from this far behind the edge's farthest position (its face slumps back)

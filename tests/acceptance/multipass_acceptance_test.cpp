@@ -31,12 +31,12 @@ constexpr double kTwoPassCut = 0.10;
 constexpr double kPlacedFloor = 0.55;  // placed ≥ this share of the truth (measured 0.79 / 0.91)
 // The heap's hidden side completed at the angle of repose (*_est), on the simulator whose
 // released pile slumps to the angle of repose (h-heap's Terrain::slump_loose): measured
-// 2026-12-24 on this run (seed 2) carried_est −9.9 % / −18.9 % and placed_est +4.5 % / +11.7 %
-// of the truth; seeds 1 and 3 −35 to +43 % and −17 to +46 % (docs/results.md "Volumes per pass
+// 2026-12-24 on this run (seed 2) carried_est +11.0 % / −0.3 % and placed_est +4.5 % / +11.7 %
+// of the truth; seeds 1 and 3 −16 to +61 % and −17 to +46 % (docs/results.md "Volumes per pass
 // against the plant's truth"). Not the goal's 5 %: the bounds are what holds on this run, so
 // that a regression fails.
-constexpr double kCarriedEst = 0.25;
-constexpr double kPlacedEst = 0.20;
+constexpr double kCarriedEst = 0.15;
+constexpr double kPlacedEst = 0.15;
 
 const RunResult& run(const std::string& scenario) {
   static std::map<std::string, RunResult> cache;

@@ -50,6 +50,7 @@ void read(const config::Node& n, VolumeParams& c) {
   n.get("speed_tau", c.speed_tau, config::Range{0.01, 10.0});
   n.get("repose_angle", c.repose_angle, config::Range{0.1, 1.2});
   n.get("spike", c.spike, config::Range{0.01, 5.0});
+  n.get("heap_back", c.heap_back, config::Range{0.0, 5.0});
 }
 
 void read(const config::Node& n, SurveyParams& c) {

@@ -22,6 +22,7 @@ std::string validate(const VolumeParams& p) {
   if (!(p.speed_tau > 0.0)) return bad("speed_tau", p.speed_tau, "> 0 s");
   if (!(p.repose_angle > 0.1 && p.repose_angle < 1.2)) return bad("repose_angle", p.repose_angle, "in (0.1, 1.2) rad");
   if (!(p.spike > 0.0)) return bad("spike", p.spike, "> 0 m");
+  if (!(p.heap_back >= 0.0 && p.heap_back <= 5.0)) return bad("heap_back", p.heap_back, "in [0, 5] m");
   return {};
 }
 
@@ -207,7 +208,8 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
     }
   }
   // The as-built height of every compared cell, and whether it lies where the pass left its
-  // pile: ahead of the edge's farthest position, inside the swath.
+  // pile: ahead of the edge's farthest position less heap_back (the pile's face, vertical
+  // against the blade, slumps back into the space the blade left), inside the swath.
   struct After {
     CellIndex c;
     float ref;
@@ -226,7 +228,7 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
     const Eigen::Vector2d d = center_of(c, res_) - stop_e;
     const double ahead = d.dot(stop_fwd);
     const double across = d.dot(stop_left);
-    const bool heap = front_ && ahead > 0.0 && std::abs(across) < p_.swath_half_width;
+    const bool heap = front_ && ahead > -p_.heap_back && std::abs(across) < p_.swath_half_width;
     after.push_back({c, ref_z, *z, *z, interpolated, heap, ahead, across});
   }
   // The heap's lee side faces away from the machine, which stood behind it: the lidar sees its

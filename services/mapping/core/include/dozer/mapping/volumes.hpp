@@ -44,6 +44,10 @@ struct VolumeParams {
   double repose_angle = 0.65;      // [rad] of the loose soil
   // A cell's reference this far above all its known 8 neighbours' is not ground (dust): unseen.
   double spike = 0.3;              // [m]
+  // The carried soil (the pile left at the pass's end) is counted from this far behind the
+  // edge's farthest position on: the pile's face, vertical against the blade, slumps back into
+  // the space the blade left when it backs off (a 1.3 m face at 37°: ~0.9 m).
+  double heap_back = 1.0;          // [m]
 };
 
 std::string validate(const VolumeParams& p);
@@ -61,7 +65,7 @@ struct PassVolume {
   double cut_bank_m3 = 0.0;     // ground lowered [bank m³]
   double placed_loose_m3 = 0.0; // ground raised [loose m³]
   double placed_bank_m3 = 0.0;  // placed_loose / swell [bank m³]
-  double carried_loose_m3 = 0.0;  // of the placed soil: ahead of the edge where the pass stopped
+  double carried_loose_m3 = 0.0;  // of the placed soil: ahead of the edge where the pass stopped (less heap_back)
   // The same with the heap's hidden lee side completed from its visible cells at the angle of
   // repose (an estimate: the least soil the visible heap implies; ≥ the measured figures).
   double placed_est_loose_m3 = 0.0;   // [loose m³]
