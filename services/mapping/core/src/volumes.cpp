@@ -20,6 +20,9 @@ std::string validate(const VolumeParams& p) {
   if (!(p.start_speed > 0.0)) return bad("start_speed", p.start_speed, "> 0 m/s");
   if (!(p.reverse_speed > 0.0)) return bad("reverse_speed", p.reverse_speed, "> 0 m/s");
   if (!(p.speed_tau > 0.0)) return bad("speed_tau", p.speed_tau, "> 0 s");
+  if (!(p.repose_angle > 0.1 && p.repose_angle < 1.2)) return bad("repose_angle", p.repose_angle, "in (0.1, 1.2) rad");
+  if (!(p.spike > 0.0)) return bad("spike", p.spike, "> 0 m");
+  if (!(p.heap_back >= 0.0 && p.heap_back <= 5.0)) return bad("heap_back", p.heap_back, "in [0, 5] m");
   return {};
 }
 
@@ -94,7 +97,7 @@ void VolumeSurvey::update(const ElevationMap& map, const AsBuiltLayer& layer) {
       if (it != ref_.end() && it->second.frozen) continue;
       const Eigen::Vector2d d = center_of(c, res_) - e;
       const bool near = d.dot(heading_) < p_.approach && std::abs(d.dot(left)) < p_.swath_half_width;
-      const std::optional<float> z = layer.height(map, c);
+      const std::optional<float> z = height(map, layer, c);
       if (!z) continue;  // not seen yet: no reference yet
       if (it == ref_.end()) {
         // First seen with the edge (and its pile) already near: what it was before is unknown,
@@ -127,10 +130,47 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
   // cells between their returns at 5–10 m; the pile shadows a strip ahead of it) take the mean
   // of the valid references within two cells (at least 3 of them): the ground before the pass
   // is smooth at that scale.
-  auto valid_ref = [&](const CellIndex& c) -> std::optional<float> {
+  auto is_spike = [&](const CellIndex& c, float z, const auto& height_of) {
+    float top = -1e30F;
+    int n = 0;
+    for (int dy = -2; dy <= 2; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) {
+        if (dx == 0 && dy == 0) continue;
+        if (auto h = height_of(CellIndex{c.ix + dx, c.iy + dy})) {
+          top = std::max(top, *h);
+          ++n;
+        }
+      }
+    }
+    return n >= 3 && z - top > static_cast<float>(p_.spike);
+  };
+  // Any height the lidar gave a cell during the pass, also one first seen near the edge.
+  auto any_ref = [&](const CellIndex& c) -> std::optional<float> {
+    const auto it = ref_.find(key(c));
+    if (it == ref_.end()) return std::nullopt;
+    return it->second.z;
+  };
+  auto raw_ref = [&](const CellIndex& c) -> std::optional<float> {
     const auto it = ref_.find(key(c));
     if (it == ref_.end() || !it->second.valid) return std::nullopt;
     return it->second.z;
+  };
+  // A height more than `spike` above every known one (at least 3) within two cells is not
+  // ground: loose soil stands no steeper than its angle of repose, and a pushed pile's vertical
+  // face has its crest cells beside each other. Such single cells are airborne dust the lidar
+  // hit a few times where it saw nothing else (the simulator's dust box in front of the blade:
+  // references of 0.8–2.9 m over ground at 0 in design_pad_gentle's later passes); they count as
+  // not seen.
+  std::unordered_map<std::uint64_t, bool> spikes;
+  for (const auto& [k, r] : ref_) {
+    if (!r.valid) continue;
+    const CellIndex c{static_cast<std::int32_t>(static_cast<std::uint32_t>(k >> 32)),
+                      static_cast<std::int32_t>(static_cast<std::uint32_t>(k & 0xffffffffU))};
+    if (is_spike(c, r.z, any_ref)) spikes.emplace(k, true);
+  }
+  auto valid_ref = [&](const CellIndex& c) -> std::optional<float> {
+    if (spikes.count(key(c)) != 0U) return std::nullopt;
+    return raw_ref(c);
   };
   std::int32_t ix0 = INT32_MAX, ix1 = INT32_MIN, iy0 = INT32_MAX, iy1 = INT32_MIN;
   for (const auto& [k, r] : ref_) {
@@ -141,12 +181,17 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
     iy0 = std::min(iy0, iy);
     iy1 = std::max(iy1, iy);
   }
-  std::vector<std::pair<CellIndex, float>> cells;
+  struct Compared {
+    CellIndex c;
+    float ref;
+    bool interpolated;
+  };
+  std::vector<Compared> cells;
   for (std::int32_t iy = iy0; iy <= iy1 && ix0 <= ix1; ++iy) {
     for (std::int32_t ix = ix0; ix <= ix1; ++ix) {
       const CellIndex c{ix, iy};
       if (auto r = valid_ref(c)) {
-        cells.emplace_back(c, *r);
+        cells.push_back({c, *r, false});
         continue;
       }
       double sum = 0.0;
@@ -159,24 +204,78 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
           }
         }
       }
-      if (n >= 3) cells.emplace_back(c, static_cast<float>(sum / n));
+      if (n >= 3) cells.push_back({c, static_cast<float>(sum / n), true});
     }
   }
-  for (const auto& [c, ref_z] : cells) {
-    const std::optional<float> z = layer.height(map, c);
+  // The as-built height of every compared cell, and whether it lies where the pass left its
+  // pile: ahead of the edge's farthest position less heap_back (the pile's face, vertical
+  // against the blade, slumps back into the space the blade left), inside the swath.
+  struct After {
+    CellIndex c;
+    float ref;
+    float z;
+    float z_est;
+    bool interpolated;
+    bool heap;
+    double ahead;    // [m] along the stop heading from the stop edge
+    double across;   // [m] to its left
+  };
+  std::vector<After> after;
+  after.reserve(cells.size());
+  for (const auto& [c, ref_z, interpolated] : cells) {
+    const std::optional<float> z = height(map, layer, c);
     if (!z) continue;
+    const Eigen::Vector2d d = center_of(c, res_) - stop_e;
+    const double ahead = d.dot(stop_fwd);
+    const double across = d.dot(stop_left);
+    const bool heap = front_ && ahead > -p_.heap_back && std::abs(across) < p_.swath_half_width;
+    after.push_back({c, ref_z, *z, *z, interpolated, heap, ahead, across});
+  }
+  // The heap's lee side faces away from the machine, which stood behind it: the lidar sees its
+  // face and crest, not the slope beyond. Every heap cell that rose (a visible part of the pile)
+  // bounds the ground ahead of it in its strip along the pass from below: loose soil stands no
+  // steeper than its angle of repose. The completed height is the highest such bound where it is
+  // above the as-built (the least soil the visible heap implies).
+  const double slope = std::tan(p_.repose_angle);
+  std::vector<std::size_t> seeds;
+  for (std::size_t i = 0; i < after.size(); ++i) {
+    if (after[i].heap && after[i].z - after[i].ref >= static_cast<float>(p_.min_change)) seeds.push_back(i);
+  }
+  for (After& a : after) {
+    if (!a.heap) continue;
+    for (const std::size_t i : seeds) {
+      const After& s = after[i];
+      if (s.ahead >= a.ahead || std::abs(s.across - a.across) > 0.5 * res_) continue;
+      a.z_est = std::max(a.z_est, static_cast<float>(static_cast<double>(s.z) - slope * (a.ahead - s.ahead)));
+    }
+  }
+  // The completed heap stays the surface there for the passes after this one while the lidar
+  // sees nothing new in its cells (height()).
+  for (const After& a : after) {
+    const std::optional<float> seen = layer.height(map, a.c);
+    if (seen && a.z_est > *seen + static_cast<float>(p_.min_change)) {
+      carry_[key(a.c)] = Carried{a.z_est, *seen};
+    } else {
+      carry_.erase(key(a.c));
+    }
+  }
+  if (record_) records_.emplace_back();
+  for (const After& a : after) {
     ++v.cells;
-    const double dz = static_cast<double>(*z) - static_cast<double>(ref_z);
+    if (record_) records_.back().push_back({a.c, a.ref, a.z, a.z_est, a.interpolated});
+    const double dz_est = static_cast<double>(a.z_est) - static_cast<double>(a.ref);
+    if (dz_est >= p_.min_change) {
+      v.placed_est_loose_m3 += dz_est * area;
+      if (a.heap) v.carried_est_loose_m3 += dz_est * area;
+    }
+    const double dz = static_cast<double>(a.z) - static_cast<double>(a.ref);
     if (std::abs(dz) < p_.min_change) continue;
     ++v.cells_changed;
     if (dz < 0.0) {
       v.cut_bank_m3 += -dz * area;
     } else {
       v.placed_loose_m3 += dz * area;
-      const Eigen::Vector2d d = center_of(c, res_) - stop_e;
-      if (front_ && d.dot(stop_fwd) > 0.0 && std::abs(d.dot(stop_left)) < p_.swath_half_width) {
-        v.carried_loose_m3 += dz * area;
-      }
+      if (a.heap) v.carried_loose_m3 += dz * area;
     }
   }
   v.placed_bank_m3 = v.placed_loose_m3 / p_.swell;
@@ -187,6 +286,14 @@ PassVolume VolumeSurvey::close(const ElevationMap& map, const AsBuiltLayer& laye
   done_.push_back(v);
   ref_.clear();
   return v;
+}
+
+std::optional<float> VolumeSurvey::height(const ElevationMap& map, const AsBuiltLayer& layer, const CellIndex& c) const {
+  const std::optional<float> z = layer.height(map, c);
+  if (!z) return z;
+  const auto it = carry_.find(key(c));
+  if (it == carry_.end() || std::abs(*z - it->second.seen) >= static_cast<float>(p_.min_change)) return z;
+  return it->second.z;
 }
 
 std::optional<PassVolume> VolumeSurvey::finish(const ElevationMap& map, const AsBuiltLayer& layer, double t) {
