@@ -36,13 +36,14 @@ if(TARGET dozer-control AND TARGET dozer-spy)
   add_dependencies(security_attack_test security_probe dozer-control dozer-spy)
 endif()
 if(TARGET dozer-sim AND TARGET dozer-control AND TARGET dozer-mapping AND TARGET dozer-spy)
-  # The real-time closed loop twice (unsecured, secure) on a 15 m pass (≈ 100 s): RUN_SERIAL, as
-  # the distributed acceptance test, so the CPU figures are not another test's.
+  # The real-time closed loop twice (unsecured, secure) on a 15 m pass (≈ 100 s; a second pair
+  # when the first disagrees, ≈ 200 s): RUN_SERIAL, as the distributed acceptance test, so the
+  # CPU figures are not another test's.
   dozer_add_test(NAME security_closed_loop_test
     SOURCES closed_loop_test.cpp
     DEPS dozer::closedloop dozer_security_test_env
     LABELS security
-    TIMEOUT 240
+    TIMEOUT 420
     RUN_SERIAL)
   add_dependencies(security_closed_loop_test dozer-mapping dozer-control dozer-sim dozer-spy)
 endif()
