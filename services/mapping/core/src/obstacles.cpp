@@ -445,7 +445,7 @@ void ObstacleMap::mark_terrain(const ElevationMap& map) const {
   for (std::int64_t iy = iy0; iy < iy0 + ny; ++iy) {
     for (std::int64_t ix = ix0; ix < ix0 + nx; ++ix) {
       const Cell* cell = map.find_cell(CellIndex{static_cast<std::int32_t>(ix), static_cast<std::int32_t>(iy)});
-      if (cell != nullptr && cell->observed()) ground[at(ix, iy)] = cell->z;
+      if (cell != nullptr && cell->observed()) ground[at(ix, iy)] = static_cast<double>(cell->z);
     }
   }
   const double res = map.resolution();
