@@ -11,6 +11,20 @@ Cell& cell_at(ElevationMap& map, const CellIndex& c) {
   return map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))];
 }
 
+// Level ground at z = 0 observed well (variance 1e-4 m², 10 points) over x in [−12, 30) m,
+// y in [−6, 6) m: the map before a pass.
+void observe_level_ground(ElevationMap& map) {
+  map.set_time_origin(0.0);
+  for (int iy = -30; iy < 30; ++iy) {
+    for (int ix = -60; ix < 150; ++ix) {
+      Cell& c = cell_at(map, {ix, iy});
+      c.z = 0.0F;
+      c.variance = 1e-4F;
+      c.count = 10;
+    }
+  }
+}
+
 // V moving along I x at speed v [m/s]; the edge 3 m ahead of V at height z_edge.
 VehicleSample state(double x_V, double t, double z_edge = 0.5) {
   VehicleSample s;
@@ -50,14 +64,7 @@ TEST(VolumeSurvey, ACutAndAHeapAheadOfTheStopAreMeasuredFromTheMapBeforeAndAfter
   GridParams g;
   g.resolution = kRes;
   ElevationMap map(g, ForgetParams{});
-  map.set_time_origin(0.0);
-  for (int iy = -30; iy < 30; ++iy)
-    for (int ix = -60; ix < 150; ++ix) {
-      Cell& c = cell_at(map, {ix, iy});
-      c.z = 0.0F;
-      c.variance = 1e-4F;
-      c.count = 10;
-    }
+  observe_level_ground(map);
   AsBuiltParams ap;
   ap.blade = false;  // the lidar map only
   AsBuiltLayer layer(kRes, ap);
@@ -112,14 +119,7 @@ TEST(VolumeSurvey, TheHeapsHiddenSideIsCompletedFromItsVisibleCrestAtTheAngleOfR
   GridParams g;
   g.resolution = kRes;
   ElevationMap map(g, ForgetParams{});
-  map.set_time_origin(0.0);
-  for (int iy = -30; iy < 30; ++iy)
-    for (int ix = -60; ix < 150; ++ix) {
-      Cell& c = cell_at(map, {ix, iy});
-      c.z = 0.0F;
-      c.variance = 1e-4F;
-      c.count = 10;
-    }
+  observe_level_ground(map);
   AsBuiltParams ap;
   ap.blade = false;
   AsBuiltLayer layer(kRes, ap);
@@ -167,14 +167,7 @@ double cut_with_dust_and_a_ridge(double spike) {
   GridParams g;
   g.resolution = kRes;
   ElevationMap map(g, ForgetParams{});
-  map.set_time_origin(0.0);
-  for (int iy = -30; iy < 30; ++iy)
-    for (int ix = -60; ix < 150; ++ix) {
-      Cell& c = cell_at(map, {ix, iy});
-      c.z = 0.0F;
-      c.variance = 1e-4F;
-      c.count = 10;
-    }
+  observe_level_ground(map);
   cell_at(map, {40, 0}).z = 2.0F;  // dust
   cell_at(map, {45, 3}).z = 1.0F;  // dust
   for (int iy = -8; iy < 8; ++iy) cell_at(map, {50, iy}).z = 0.8F;  // a ridge across the lane
@@ -222,14 +215,7 @@ TEST(VolumeSurvey, TheCompletedHeapIsTheNextPassesSurfaceUntilTheLidarSeesItChan
   GridParams g;
   g.resolution = kRes;
   ElevationMap map(g, ForgetParams{});
-  map.set_time_origin(0.0);
-  for (int iy = -30; iy < 30; ++iy)
-    for (int ix = -60; ix < 150; ++ix) {
-      Cell& c = cell_at(map, {ix, iy});
-      c.z = 0.0F;
-      c.variance = 1e-4F;
-      c.count = 10;
-    }
+  observe_level_ground(map);
   AsBuiltParams ap;
   ap.blade = false;
   AsBuiltLayer layer(kRes, ap);
