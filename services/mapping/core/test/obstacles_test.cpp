@@ -298,15 +298,21 @@ TEST(ObstacleTerrain, ASteeperThanReposeFaceIsAnObstacle) {
   EXPECT_NEAR(r.ahead_distance, 3.2, 0.3);
 }
 
+// The cells of the box's face (x = 7.05 m, the box's width) at height z [m]: its low returns
+// fused into them pulled them up.
+void raise_face_cells(ElevationMap& map, float z) {
+  for (int iy = -2; iy <= 1; ++iy) {
+    const CellIndex c = index_of(Position(7.05, iy * kRes + 0.1), kRes);
+    map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))].z = z;
+  }
+}
+
 TEST(ObstacleTerrain, ABoxOnFlatGroundIsAnObstacle) {
   const auto flat = [](double, double) { return 0.0; };
   ElevationMap map = ground_map(flat);
   // The box's low face returns (< 0.6 m) were fused into the face's own cells and pulled them
   // up (docs/reliability.md): the worst case measured, 0.5 m.
-  for (int iy = -2; iy <= 1; ++iy) {
-    const CellIndex c = index_of(Position(7.05, iy * kRes + 0.1), kRes);
-    map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))].z = 0.5F;
-  }
+  raise_face_cells(map, 0.5F);
   std::vector<ObstaclePoint> pts;
   add_box(7.02, 0.0, pts);
   const auto om = layer_of(pts);
@@ -323,10 +329,7 @@ TEST(ObstacleTerrain, ABoxWhoseFaceCellsClimbedItIsStillAnObstacle) {
   // they carry nothing.
   const auto flat = [](double, double) { return 0.0; };
   ElevationMap map = ground_map(flat);
-  for (int iy = -2; iy <= 1; ++iy) {
-    const CellIndex c = index_of(Position(7.05, iy * kRes + 0.1), kRes);
-    map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))].z = 1.6F;
-  }
+  raise_face_cells(map, 1.6F);
   std::vector<ObstaclePoint> pts;
   add_box(7.02, 0.0, pts);
   const auto om = layer_of(pts);

@@ -34,6 +34,23 @@ VehicleSample state(double x_V, double t, double z_edge = 0.5) {
   return s;
 }
 
+// The machine driven along I x at 50 Hz: each step() travels v · 0.02 m [m/s], gives the survey
+// the state and runs its update every 25th step (2 Hz); returns what on_state() closed.
+struct Drive {
+  VolumeSurvey& survey;
+  ElevationMap& map;
+  AsBuiltLayer& layer;
+  double t = 0.0;  // [s]
+  double x = 0.0;  // [m] V along I x
+  auto step(double v) {
+    x += v * 0.02;
+    t += 0.02;
+    auto closed = survey.on_state(map, layer, state(x, t));
+    if (static_cast<long>(t / 0.02) % 25 == 0) survey.update(map, layer);
+    return closed;
+  }
+};
+
 TEST(PassDetector, APassStartsAtTheFirstForwardMotionAndAgainAfterBackingUp) {
   VolumeParams p;
   PassDetector d(p);
@@ -126,24 +143,16 @@ TEST(VolumeSurvey, TheHeapsHiddenSideIsCompletedFromItsVisibleCrestAtTheAngleOfR
   VolumeParams vp;
   vp.repose_angle = 0.65;  // tan = 0.760204
   VolumeSurvey survey(kRes, vp);
-  double t = 0.0;
-  double x = 0.0;
-  auto step = [&](double v) {
-    x += v * 0.02;
-    t += 0.02;
-    auto closed = survey.on_state(map, layer, state(x, t));
-    if (static_cast<long>(t / 0.02) % 25 == 0) survey.update(map, layer);
-    return closed;
-  };
-  for (int k = 0; k < 50; ++k) step(0.0);
-  for (int k = 0; k < 1112; ++k) step(0.45);  // the edge stops at x = 13.008 m
+  Drive drive{survey, map, layer};
+  for (int k = 0; k < 50; ++k) drive.step(0.0);
+  for (int k = 0; k < 1112; ++k) drive.step(0.45);  // the edge stops at x = 13.008 m
   // The crest: cells ix 65 (centre 13.1 m) at 0.6 m in the strips iy ∈ [−8, 6]; strip 7 shows no
   // heap. A hidden cell seen higher than the slope keeps what was seen (ix 67, iy 0: 0.5 m).
   for (int iy = -8; iy < 7; ++iy) cell_at(map, {65, iy}).z = 0.6F;
   cell_at(map, {67, 0}).z = 0.5F;
-  for (int k = 0; k < 500; ++k) step(-0.8);
+  for (int k = 0; k < 500; ++k) drive.step(-0.8);
   std::optional<PassVolume> v;
-  for (int k = 0; k < 100 && !v; ++k) v = step(0.45);
+  for (int k = 0; k < 100 && !v; ++k) v = drive.step(0.45);
   ASSERT_TRUE(v.has_value());
   // Measured: 15 × 0.6 m + 0.5 m over 0.04 m².
   EXPECT_NEAR(v->placed_loose_m3, (15 * 0.6 + 0.5) * 0.04, 1e-4);
@@ -177,27 +186,19 @@ double cut_with_dust_and_a_ridge(double spike) {
   VolumeParams vp;
   vp.spike = spike;
   VolumeSurvey survey(kRes, vp);
-  double t = 0.0;
-  double x = 0.0;
-  auto step = [&](double v) {
-    x += v * 0.02;
-    t += 0.02;
-    auto closed = survey.on_state(map, layer, state(x, t));
-    if (static_cast<long>(t / 0.02) % 25 == 0) survey.update(map, layer);
-    return closed;
-  };
-  for (int k = 0; k < 50; ++k) step(0.0);
+  Drive drive{survey, map, layer};
+  for (int k = 0; k < 50; ++k) drive.step(0.0);
   for (int k = 0; k < 1112; ++k) {  // the edge to x = 13.008 m, past all three
-    step(0.45);
-    if (x + 3.0 > 12.0) {           // the ground seen behind the edge: dust gone, ridge pushed off
+    drive.step(0.45);
+    if (drive.x + 3.0 > 12.0) {     // the ground seen behind the edge: dust gone, ridge pushed off
       cell_at(map, {40, 0}).z = 0.0F;
       cell_at(map, {45, 3}).z = 0.0F;
       for (int iy = -8; iy < 8; ++iy) cell_at(map, {50, iy}).z = 0.0F;
     }
   }
-  for (int k = 0; k < 500; ++k) step(-0.8);
+  for (int k = 0; k < 500; ++k) drive.step(-0.8);
   std::optional<PassVolume> v;
-  for (int k = 0; k < 100 && !v; ++k) v = step(0.45);
+  for (int k = 0; k < 100 && !v; ++k) v = drive.step(0.45);
   return v ? v->cut_bank_m3 : -1.0;
 }
 
@@ -222,27 +223,19 @@ TEST(VolumeSurvey, TheCompletedHeapIsTheNextPassesSurfaceUntilTheLidarSeesItChan
   VolumeParams vp;
   VolumeSurvey survey(kRes, vp);
   survey.record_cells(true);
-  double t = 0.0;
-  double x = 0.0;
-  auto step = [&](double v) {
-    x += v * 0.02;
-    t += 0.02;
-    auto closed = survey.on_state(map, layer, state(x, t));
-    if (static_cast<long>(t / 0.02) % 25 == 0) survey.update(map, layer);
-    return closed;
-  };
-  for (int k = 0; k < 50; ++k) step(0.0);
-  for (int k = 0; k < 1112; ++k) step(0.45);  // the edge stops at x = 13.008 m
+  Drive drive{survey, map, layer};
+  for (int k = 0; k < 50; ++k) drive.step(0.0);
+  for (int k = 0; k < 1112; ++k) drive.step(0.45);  // the edge stops at x = 13.008 m
   for (int iy = -8; iy < 7; ++iy) cell_at(map, {65, iy}).z = 0.6F;  // the crest, seen
-  for (int k = 0; k < 1100; ++k) step(-0.45);  // back to the start
+  for (int k = 0; k < 1100; ++k) drive.step(-0.45);  // back to the start
   std::optional<PassVolume> v0;
-  for (int k = 0; k < 100 && !v0; ++k) v0 = step(0.45);
+  for (int k = 0; k < 100 && !v0; ++k) v0 = drive.step(0.45);
   ASSERT_TRUE(v0.has_value());
   EXPECT_GT(v0->carried_est_loose_m3, v0->carried_loose_m3 + 0.5);
-  for (int k = 0; k < 1000; ++k) step(0.45);  // pass 1: the same lane, nothing changes
-  for (int k = 0; k < 500; ++k) step(-0.8);
+  for (int k = 0; k < 1000; ++k) drive.step(0.45);  // pass 1: the same lane, nothing changes
+  for (int k = 0; k < 500; ++k) drive.step(-0.8);
   std::optional<PassVolume> v1;
-  for (int k = 0; k < 100 && !v1; ++k) v1 = step(0.45);
+  for (int k = 0; k < 100 && !v1; ++k) v1 = drive.step(0.45);
   ASSERT_TRUE(v1.has_value());
   EXPECT_NEAR(v1->cut_bank_m3, 0.0, 1e-9);
   EXPECT_NEAR(v1->placed_est_loose_m3, 0.0, 1e-9);
