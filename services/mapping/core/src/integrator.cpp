@@ -577,10 +577,6 @@ Layout layout_of(const CloudView& c) {
 }
 
 
-// scan_cloud, four points at a time (Loop::kFast): the same range per point (x² + y² + z² in
-// that order, the correctly rounded square root) and the same span. A minimum over a set does
-// not depend on the order it is taken in, but for the sign of a zero: scan_cloud keeps the
-// first of equal values, so a span end that is zero is taken from the first such time.
 [[gnu::always_inline]] inline V4 sqrt4(const V4& v) {
 #if defined(__SSE2__)
   return _mm_sqrt_ps(v);
@@ -590,51 +586,38 @@ Layout layout_of(const CloudView& c) {
   return V4{std::sqrt(v[0]), std::sqrt(v[1]), std::sqrt(v[2]), std::sqrt(v[3])};
 #endif
 }
-FrameSpan scan_cloud_fast(const CloudView& cloud, std::vector<float>& range) {
-  const std::size_t n = cloud.size();
-  range.resize(n);
-  const FieldView& X = cloud.x;
-  const FieldView& Y = cloud.y;
-  const FieldView& Z = cloud.z;
+
+// The span of the points' times (scan_cloud's, Loop::kFast), four points at a time, reading the
+// time field alone: the ranges are taken block by block in the fast loop itself, so this is the
+// only other read of the frame. A minimum over a set does not depend on the order it is taken
+// in, but for the sign of a zero: scan_cloud keeps the first of equal values, so a span end that
+// is zero is taken from the first such time.
+FrameSpan time_span_fast(const CloudView& cloud) {
+  FrameSpan fs;
   const FieldView& T = cloud.t;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
+  if (T.empty()) return fs;
+  const std::size_t n = cloud.size();
   const float inf = std::numeric_limits<float>::infinity();
-  const bool timed = !T.empty();
   V4 lo4{inf, inf, inf, inf};
   V4 hi4{-inf, -inf, -inf, -inf};
-  const V4 nan4{nan, nan, nan, nan};
-  float* out = range.data();
-  const Layout layout = layout_of(cloud);
   std::size_t i = 0;
   for (; i + 4 <= n; i += 4) {
-    const auto [x, y, z] = load_xyz4(cloud, layout, i);
-    const V4 r2 = x * x + y * y + z * z;
-    const V4i finite = r2 < inf;  // r2 ≥ 0: false for NaN and +inf, as !isfinite
-    const V4 r = finite ? sqrt4(r2) : nan4;
-    std::memcpy(out + i, &r, sizeof r);
-    if (timed) {
-      const V4 t{T[i], T[i + 1], T[i + 2], T[i + 3]};
-      const V4i tf = (t - t) == 0.0F;  // finite
-      lo4 = (tf & (t < lo4)) ? t : lo4;
-      hi4 = (tf & (t > hi4)) ? t : hi4;
-    }
+    const V4 t{T[i], T[i + 1], T[i + 2], T[i + 3]};
+    const V4i tf = (t - t) == 0.0F;  // finite
+    lo4 = (tf & (t < lo4)) ? t : lo4;
+    hi4 = (tf & (t > hi4)) ? t : hi4;
   }
   float lo = std::min(std::min(lo4[0], lo4[1]), std::min(lo4[2], lo4[3]));
   float hi = std::max(std::max(hi4[0], hi4[1]), std::max(hi4[2], hi4[3]));
   for (; i < n; ++i) {
-    const float x = X[i], y = Y[i], z = Z[i];
-    const float r2 = x * x + y * y + z * z;
-    range[i] = std::isfinite(r2) ? std::sqrt(r2) : nan;
-    if (timed) {
-      const float t = T[i];
-      if (std::isfinite(t)) {
-        lo = std::min(lo, t);
-        hi = std::max(hi, t);
-      }
+    const float t = T[i];
+    if (std::isfinite(t)) {
+      lo = std::min(lo, t);
+      hi = std::max(hi, t);
     }
   }
   // A zero end: the first finite time equal to it, as the one-by-one scan keeps.
-  if (timed && (lo == 0.0F || hi == 0.0F)) {
+  if (lo == 0.0F || hi == 0.0F) {
     bool lo_done = lo != 0.0F, hi_done = hi != 0.0F;
     for (std::size_t k = 0; k < n && !(lo_done && hi_done); ++k) {
       const float t = T[k];
@@ -645,12 +628,37 @@ FrameSpan scan_cloud_fast(const CloudView& cloud, std::vector<float>& range) {
       }
     }
   }
-  FrameSpan fs;
   if (lo <= hi) {
     fs.t_lo = lo;
     fs.t_hi = hi;
   }
   return fs;
+}
+
+// SelfFilter::contains on four points at once (the fast loop's window pass): the same float
+// operations per lane, the boxes' tests combined without short-circuit (they have no side
+// effects), so each lane's answer is contains()'s. Lanes of 0 or −1.
+[[gnu::always_inline]] inline V4i box_contains4(const BoxF& b, const V4& x, const V4& y, const V4& z) {
+  return (x >= b.lo[0]) & (x <= b.hi[0]) & (y >= b.lo[1]) & (y <= b.hi[1]) & (z >= b.lo[2]) & (z <= b.hi[2]);
+}
+[[gnu::always_inline]] inline bool none4(const V4i& m) { return (m[0] | m[1] | m[2] | m[3]) == 0; }
+[[gnu::always_inline]] inline V4i self_contains4(const SelfFilter& s, const V4& px, const V4& py, const V4& pz) {
+  const float* R = s.RVS;
+  const V4 vx = R[0] * px + R[1] * py + R[2] * pz + s.pVS[0];
+  const V4 vy = R[3] * px + R[4] * py + R[5] * pz + s.pVS[1];
+  const V4 vz = R[6] * px + R[7] * py + R[8] * pz + s.pVS[2];
+  const V4i in_bound = box_contains4(s.bound, vx, vy, vz);
+  if (none4(in_bound)) return in_bound;
+  V4i inside = in_bound & 0;
+  for (std::size_t b = 0; b < s.nbV; ++b) inside |= box_contains4(s.boxes_V[b], vx, vy, vz);
+  if (s.nbE > 0) {
+    const float* Q = s.REV;
+    const V4 ex = Q[0] * vx + Q[1] * vy + Q[2] * vz + s.pEV[0];
+    const V4 ey = Q[3] * vx + Q[4] * vy + Q[5] * vz + s.pEV[1];
+    const V4 ez = Q[6] * vx + Q[7] * vy + Q[8] * vz + s.pEV[2];
+    for (std::size_t b = 0; b < s.nbE; ++b) inside |= box_contains4(s.boxes_E[b], ex, ey, ez);
+  }
+  return in_bound & inside;
 }
 }  // namespace
 
@@ -685,7 +693,7 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud,
     totals_ += c;
     return res;
   }
-  const FrameSpan fs = loop_ == Loop::kFast ? scan_cloud_fast(cloud, range_) : scan_cloud(cloud, range_);
+  const FrameSpan fs = loop_ == Loop::kFast ? time_span_fast(cloud) : scan_cloud(cloud, range_);
   res.t_first = cloud.stamp + static_cast<double>(fs.t_lo);
   res.t_last = cloud.stamp + static_cast<double>(fs.t_hi);
   map.set_time_origin(cloud.stamp);
@@ -821,8 +829,13 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
 }
 
 
-// The fast loop (Loop::kFast): fuse_points' per-point steps, in blocks of kBlock points.
-// Phase A takes each point of the block through the filters, the pose, the variance and the
+// The fast loop (Loop::kFast): fuse_points' per-point steps, in blocks of kBlock points, in one
+// pass over the frame's points (the time span aside, time_span_fast). For each block, first the
+// window pass: x, y, z, t, the range and the outlier test's view of each point (its range, or
+// NaN: no return, or the self filter took it) into a small window, four points at a time — for
+// the block's points and kAhead points beyond, because a point's outlier test reads its next
+// neighbour's; the window's tail is carried into the next block, whose first points it holds.
+// Then phase A takes each point of the block through the filters, the pose, the variance and the
 // tile lookup — none of which reads a cell — and prefetches its cell; phase B then runs, in
 // scan order, what reads and writes the cells: the obstacle test, the obstacle routing, the
 // gated fusion and the dirty marking. Every point meets the same arithmetic as in fuse_points,
@@ -851,7 +864,6 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
   const FieldView& Y = cloud.y;
   const FieldView& Z = cloud.z;
   const FieldView* T = cloud.t.empty() ? nullptr : &cloud.t;
-  const float* range = range_.data();
   BlendedPose pose;
   const float inv_res = static_cast<float>(map.inv_resolution());
   const float t_stamp = map.map_time(cloud.stamp);
@@ -871,37 +883,106 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
   // The 4-wide path needs the core's own filters (no prefilter) and per-point times (or none).
   const bool vector_ok = PF == nullptr;
   const Layout layout = layout_of(cloud);
-  // The ranges of points i0 − 1 .. i1 as the outlier test sees them: NaN for a point without a
-  // return, beyond the frame's ends, or whose verdict is `self` (fuse_points' self_filtered);
-  // for a point with a return in the range gate, NaN here is its own self verdict.
-  std::array<float, kBlock + 2> vouch;
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  const V4 nan4{nan, nan, nan, nan};
+
+  // The window of the block i0 .. i1: points i0 − kAhead .. i0 + kBlock + kAhead at w(j) =
+  // j + kAhead − i0. Per point: x, y, z in s, its time offset (0 without times), its range
+  // (scan_cloud's: NaN when x² + y² + z² is not finite) and `vouch`, the range as the outlier
+  // test sees it: NaN for a point without a return, beyond the frame's ends, or whose verdict is
+  // `self` (fuse_points' self_filtered); for a point with a return in the range gate and a
+  // finite time, NaN here is its own self verdict. Block starts and the look-ahead are
+  // multiples of four, so each block's points lie four-aligned in the window.
+  constexpr std::size_t kAhead = 4;
+  constexpr std::size_t kWin = kBlock + 2 * kAhead;
+  static_assert(kBlock % 4 == 0 && kAhead % 4 == 0 && kAhead >= 1);
+  struct alignas(16) Window {
+    float x[kWin], y[kWin], z[kWin], t[kWin], r[kWin], v[kWin];
+  };
+  Window W;
+  std::size_t filled = 0;  // points 0 .. filled − 1 have been through the window pass
+  auto store4 = [](float* dst, const V4& v) { std::memcpy(dst, &v, sizeof v); };
+  auto win4 = [](const float* src) { return load4(src); };
 
   for (std::size_t i0 = 0; i0 < n; i0 += kBlock) {
     const std::size_t i1 = std::min(n, i0 + kBlock);
-    std::size_t np = 0;
-    auto vr = [&](std::size_t j) -> float& { return vouch[j + 1 - i0]; };  // j in i0 − 1 .. i1
-    for (std::size_t j = i0 == 0 ? 0 : i0 - 1; j <= i1 && j < n; ++j) {
-      const float r = range[j];
-      vr(j) = r;
+    const std::size_t base = i0 - kAhead;  // w(j) = j − base (unsigned wrap-around for i0 = 0)
+    auto w = [&](std::size_t j) { return j - base; };
+    if (i0 > 0) {
+      // Carry the tail: points i0 − kAhead .. i0 + kAhead, at the end of the previous window.
+      for (float* a : {W.x, W.y, W.z, W.t, W.r, W.v}) {
+        std::memcpy(a, a + kBlock, 2 * kAhead * sizeof(float));
+      }
+    } else {
+      W.v[kAhead - 1] = nan;  // point −1: beyond the frame's start
+    }
+    // The window pass over points filled .. min(n, i1 + kAhead).
+    const std::size_t fill_to = std::min(n, i1 + kAhead);
+    std::size_t j = filled;
+    for (; j + 4 <= fill_to; j += 4) {
+      const std::size_t q = w(j);
+      const auto [x, y, z] = load_xyz4(cloud, layout, j);
+      const V4 t = T != nullptr ? V4{(*T)[j], (*T)[j + 1], (*T)[j + 2], (*T)[j + 3]} : V4{0, 0, 0, 0};
+      const V4 rr = x * x + y * y + z * z;
+      const V4i finite = rr < inf;  // rr ≥ 0: false for NaN and +inf, as !isfinite
+      const V4 r = finite ? sqrt4(rr) : nan4;
+      store4(W.x + q, x);
+      store4(W.y + q, y);
+      store4(W.z + q, z);
+      store4(W.t + q, t);
+      store4(W.r + q, r);
+      V4 v = r;
+      if (!none4(finite)) {
+        const V4i tf = (t - t) == 0.0F;  // finite time
+        if (PF != nullptr) {
+          for (std::size_t k = 0; k < 4; ++k) {
+            if ((finite[k] & tf[k]) != 0 && PF[j + k] == Prefilter::kSelf) v[k] = nan;
+          }
+        } else if (self_test) {
+          const V4 r2 = r * r;
+          V4i cand = finite & tf & (r2 >= r2_min) & (r2 <= r2_max);
+          if (!none4(cand)) cand &= box_contains4(self.bound_s, x, y, z);  // contains_prefiltered
+          if (!none4(cand)) {
+            cand &= self_contains4(self, x, y, z);
+            v = cand ? nan4 : r;
+          }
+        }
+      }
+      store4(W.v + q, v);
+    }
+    for (; j < fill_to; ++j) {  // the frame's last points, one at a time
+      const std::size_t q = w(j);
+      const float x = X[j], y = Y[j], z = Z[j];
       const float tp = T != nullptr ? (*T)[j] : 0.0F;
+      const float rr = x * x + y * y + z * z;
+      const float r = std::isfinite(rr) ? std::sqrt(rr) : nan;
+      W.x[q] = x;
+      W.y[q] = y;
+      W.z[q] = z;
+      W.t[q] = tp;
+      W.r[q] = r;
+      W.v[q] = r;
       if (!(r == r) || !std::isfinite(tp)) continue;
       bool self_hit;
       if (PF != nullptr) {
         self_hit = PF[j] == Prefilter::kSelf;
       } else {
         const float r2 = r * r;
-        self_hit = self_test && r2 >= r2_min && r2 <= r2_max && self.contains_prefiltered(X[j], Y[j], Z[j]);
+        self_hit = self_test && r2 >= r2_min && r2 <= r2_max && self.contains_prefiltered(x, y, z);
       }
-      if (self_hit) vr(j) = nan;
+      if (self_hit) W.v[q] = nan;
     }
-    if (i0 == 0) vouch[0] = nan;
-    if (i1 == n) vouch[i1 - i0 + 1] = nan;
+    filled = fill_to;
+    if (i1 == n) W.v[w(n)] = nan;  // point n: beyond the frame's end
+    std::size_t np = 0;
+    auto vr = [&](std::size_t k) -> float { return W.v[w(k)]; };  // k in i0 − 1 .. i1
     // Phase A: filters, pose, variance, cell (in the order the counters report them).
     // One point at a time (fuse_points' steps):
     auto one = [&](std::size_t i) {
-      const float r = range[i];
-      const float tp = T != nullptr ? (*T)[i] : 0.0F;
+      const std::size_t q = w(i);
+      const float r = W.r[q];
+      const float tp = W.t[q];
       if (!(r == r) || !std::isfinite(tp)) {
         ++c.not_finite;
         return;
@@ -920,7 +1001,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
         ++c.range;
         return;
       }
-      const float px = X[i], py = Y[i], pz = Z[i];
+      const float px = W.x[q], py = W.y[q], pz = W.z[q];
       if (!(vr(i) == vr(i))) {  // r is finite: the self filter took it
         ++c.self;
         return;
@@ -930,13 +1011,13 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
         return;
       }
       if (!(tp == pose.tp)) poses.blend(tp, pose);
-      const PointI q = pose.to_world(px, py, pz);
-      const float var = variance(q, r2);
+      const PointI pi = pose.to_world(px, py, pz);
+      const float var = variance(pi, r2);
       if (!(var <= variance.var_max)) {
         ++c.variance;
         return;
       }
-      const CellIndex ci{fast_floor(q.x * inv_res), fast_floor(q.y * inv_res)};
+      const CellIndex ci{fast_floor(pi.x * inv_res), fast_floor(pi.y * inv_res)};
       Tile* tile = tiles.at(map, tile_of(ci));
       if (tile == nullptr) {
         ++c.no_tile;
@@ -944,7 +1025,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       }
       Cell* cell = &tile->cells[static_cast<std::size_t>(offset_in_tile(ci))];
       __builtin_prefetch(cell, 1);
-      pending[np++] = Pending{cell, tile, q.x, q.y, q.h, var, t_stamp + tp, r2};
+      pending[np++] = Pending{cell, tile, pi.x, pi.y, pi.h, var, t_stamp + tp, r2};
     };
     std::size_t i = i0;
     // Four points at a time where fuse_points would take all four through the same pose (their
@@ -953,12 +1034,13 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
     // lane as one() (IEEE arithmetic is exact per lane); then each lane's verdict in the
     // counters' order, and the survivors' cells one by one.
     for (; vector_ok && i + 4 <= i1; i += 4) {
-      const V4 r = load4(range + i);
+      const std::size_t q = w(i);
+      const V4 r = win4(W.r + q);
       if (all_nan(r)) {  // sky: no return in any of the four
         c.not_finite += 4;
         continue;
       }
-      const V4 tp = T != nullptr ? V4{(*T)[i], (*T)[i + 1], (*T)[i + 2], (*T)[i + 3]} : V4{0, 0, 0, 0};
+      const V4 tp = win4(W.t + q);
       // The pose: fuse_points' own (the four times equal its time), or blended here for their
       // common time when that is neither zero nor follows a zero. fuse_points would blend it at
       // the first of the four that passes the filters; blending it before changes nothing
@@ -984,11 +1066,13 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
           continue;
         }
       }
-      const auto [px, py, pz] = load_xyz4(cloud, layout, i);
+      const V4 px = win4(W.x + q);
+      const V4 py = win4(W.y + q);
+      const V4 pz = win4(W.z + q);
       // OutlierTest::isolated, on the neighbours as it sees them (vouch)
-      const V4 ra = load4(&vr(i - 1));
-      const V4 rv = load4(&vr(i));
-      const V4 rb = load4(&vr(i + 1));
+      const V4 ra = load4(W.v + q - 1);
+      const V4 rv = win4(W.v + q);
+      const V4 rb = load4(W.v + q + 1);
       const V4i no_a = ~(ra == ra);
       const V4i no_b = ~(rb == rb);
       const V4 jr = outlier.jump_rel * r;
