@@ -472,14 +472,28 @@ using V4i = std::int32_t __attribute__((vector_size(16)));
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-[[gnu::always_inline]] inline bool all_nan(const V4& v) {
-  const V4i m = v == v;
+// Masks (lanes of 0 or −1): whether no lane or every lane is set, in one instruction or two
+// (SSE's movemask, NEON's across-lane max/min) instead of four lane extractions.
+[[gnu::always_inline]] inline bool none4(const V4i& m) {
+#if defined(__SSE2__)
+  return _mm_movemask_ps(reinterpret_cast<__m128>(m)) == 0;
+#elif defined(__aarch64__)
+  return vmaxvq_u32(vreinterpretq_u32_s32(m)) == 0;
+#else
   return (m[0] | m[1] | m[2] | m[3]) == 0;
+#endif
 }
-[[gnu::always_inline]] inline bool all_equal(const V4& v, float s) {
-  const V4i m = v == s;
+[[gnu::always_inline]] inline bool all4(const V4i& m) {
+#if defined(__SSE2__)
+  return _mm_movemask_ps(reinterpret_cast<__m128>(m)) == 0xF;
+#elif defined(__aarch64__)
+  return vminvq_u32(vreinterpretq_u32_s32(m)) != 0;
+#else
   return (m[0] & m[1] & m[2] & m[3]) != 0;
+#endif
 }
+[[gnu::always_inline]] inline bool all_nan(const V4& v) { return none4(v == v); }
+[[gnu::always_inline]] inline bool all_equal(const V4& v, float s) { return all4(v == s); }
 
 // x, y, z of points i .. i + 3 as three vectors, read in one of three ways with the same values:
 // a PointCloud2's usual layout (x, y, z adjacent in points of 16 bytes or more: four 16-byte
@@ -598,17 +612,50 @@ FrameSpan time_span_fast(const CloudView& cloud) {
   if (T.empty()) return fs;
   const std::size_t n = cloud.size();
   const float inf = std::numeric_limits<float>::infinity();
-  V4 lo4{inf, inf, inf, inf};
-  V4 hi4{-inf, -inf, -inf, -inf};
+  float lo = inf;
+  float hi = -inf;
   std::size_t i = 0;
-  for (; i + 4 <= n; i += 4) {
-    const V4 t{T[i], T[i + 1], T[i + 2], T[i + 3]};
-    const V4i tf = (t - t) == 0.0F;  // finite
-    lo4 = (tf & (t < lo4)) ? t : lo4;
-    hi4 = (tf & (t > hi4)) ? t : hi4;
+#if defined(__SSE2__) || defined(__aarch64__)
+  // minps/maxps (NEON: fminnm/fmaxnm) take the other operand where a lane of t is NaN, so NaN
+  // times drop out on their own; ±inf ones would not, so a frame with an infinite time is
+  // scanned again below with the test per point. Two accumulators each, eight points a
+  // step: the running minimum is a chain of min instructions, not of compares and selects.
+  {
+    const V4 pinf{inf, inf, inf, inf};
+    V4 lo_a = pinf, lo_b = pinf, hi_a = -pinf, hi_b = -pinf;
+    auto mn = [](const V4& a, const V4& b) -> V4 {
+#if defined(__SSE2__)
+      return _mm_min_ps(a, b);
+#else
+      return vminnmq_f32(a, b);
+#endif
+    };
+    auto mx = [](const V4& a, const V4& b) -> V4 {
+#if defined(__SSE2__)
+      return _mm_max_ps(a, b);
+#else
+      return vmaxnmq_f32(a, b);
+#endif
+    };
+    for (; i + 8 <= n; i += 8) {
+      const V4 a{T[i], T[i + 1], T[i + 2], T[i + 3]};
+      const V4 b{T[i + 4], T[i + 5], T[i + 6], T[i + 7]};
+      lo_a = mn(a, lo_a);  // SSE: a lane NaN in a gives lo_a's
+      hi_a = mx(a, hi_a);
+      lo_b = mn(b, lo_b);
+      hi_b = mx(b, hi_b);
+    }
+    const V4 lo4 = mn(lo_a, lo_b);
+    const V4 hi4 = mx(hi_a, hi_b);
+    lo = std::min(std::min(lo4[0], lo4[1]), std::min(lo4[2], lo4[3]));
+    hi = std::max(std::max(hi4[0], hi4[1]), std::max(hi4[2], hi4[3]));
+    if (lo == -inf || hi == inf) {  // an infinite time: the per-point test over the frame
+      lo = inf;
+      hi = -inf;
+      i = 0;
+    }
   }
-  float lo = std::min(std::min(lo4[0], lo4[1]), std::min(lo4[2], lo4[3]));
-  float hi = std::max(std::max(hi4[0], hi4[1]), std::max(hi4[2], hi4[3]));
+#endif
   for (; i < n; ++i) {
     const float t = T[i];
     if (std::isfinite(t)) {
@@ -641,7 +688,6 @@ FrameSpan time_span_fast(const CloudView& cloud) {
 [[gnu::always_inline]] inline V4i box_contains4(const BoxF& b, const V4& x, const V4& y, const V4& z) {
   return (x >= b.lo[0]) & (x <= b.hi[0]) & (y >= b.lo[1]) & (y <= b.hi[1]) & (z >= b.lo[2]) & (z <= b.hi[2]);
 }
-[[gnu::always_inline]] inline bool none4(const V4i& m) { return (m[0] | m[1] | m[2] | m[3]) == 0; }
 [[gnu::always_inline]] inline V4i self_contains4(const SelfFilter& s, const V4& px, const V4& py, const V4& pz) {
   const float* R = s.RVS;
   const V4 vx = R[0] * px + R[1] * py + R[2] * pz + s.pVS[0];
@@ -905,6 +951,10 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
   auto store4 = [](float* dst, const V4& v) { std::memcpy(dst, &v, sizeof v); };
   auto win4 = [](const float* src) { return load4(src); };
 
+  // The 4-wide path's verdicts, counted per lane (lanes are 0 or −1: minus their sum counts
+  // them), added to the counters after the frame: int32 lanes hold any frame.
+  V4i n_nf{0, 0, 0, 0}, n_rg{0, 0, 0, 0}, n_self{0, 0, 0, 0}, n_out{0, 0, 0, 0}, n_var{0, 0, 0, 0};
+
   for (std::size_t i0 = 0; i0 < n; i0 += kBlock) {
     const std::size_t i1 = std::min(n, i0 + kBlock);
     const std::size_t base = i0 - kAhead;  // w(j) = j − base (unsigned wrap-around for i0 = 0)
@@ -1057,12 +1107,9 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       const V4 r2 = r * r;
       const V4i in_range = (r2 >= r2_min) & (r2 <= r2_max);  // !(r2 < min || r2 > max) for finite r
       {
-        const V4i any = finite & in_range;
-        if ((any[0] | any[1] | any[2] | any[3]) == 0) {  // none passes the range gate
-          const V4i nf = ~finite;
-          const V4i rg = finite & ~in_range;
-          c.not_finite += static_cast<std::uint64_t>(-(nf[0] + nf[1] + nf[2] + nf[3]));
-          c.range += static_cast<std::uint64_t>(-(rg[0] + rg[1] + rg[2] + rg[3]));
+        if (none4(finite & in_range)) {  // none passes the range gate
+          n_nf += ~finite;
+          n_rg += finite & ~in_range;
           continue;
         }
       }
@@ -1110,15 +1157,11 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       const V4i after_self = live & ~self_hit;
       const V4i after_outlier = after_self & ~isolated;
       const V4i keep = after_outlier & var_ok;
-      // Lanes are 0 or −1: minus their sum counts them.
-      auto count = [](const V4i& m) {
-        return static_cast<std::uint64_t>(-(m[0] + m[1] + m[2] + m[3]));
-      };
-      c.not_finite += count(~finite);
-      c.range += count(finite & ~in_range);
-      c.self += count(self_hit & live);
-      c.outlier += count(after_self & isolated);
-      c.variance += count(after_outlier & ~var_ok);
+      n_nf += ~finite;
+      n_rg += finite & ~in_range;
+      n_self += self_hit & live;
+      n_out += after_self & isolated;
+      n_var += after_outlier & ~var_ok;
       for (std::size_t k = 0; k < 4; ++k) {
         if (keep[k] == 0) continue;
         const CellIndex ci{fx[k], fy[k]};
@@ -1166,6 +1209,14 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
     }
     if (run_tile != nullptr) run_tile->newest_t = run_newest;
   }
+  auto count = [](const V4i& m) {
+    return static_cast<std::uint64_t>(-(static_cast<std::int64_t>(m[0]) + m[1] + m[2] + m[3]));
+  };
+  c.not_finite += count(n_nf);
+  c.range += count(n_rg);
+  c.self += count(n_self);
+  c.outlier += count(n_out);
+  c.variance += count(n_var);
 }
 
 }  // namespace dozer::mapping
