@@ -682,14 +682,74 @@ FrameSpan time_span_fast(const CloudView& cloud) {
   return fs;
 }
 
+// The fast loop's constants as vectors, each float in all four lanes, made once per frame (the
+// pose: once per firing time). The loop's arithmetic takes them as memory operands instead of
+// broadcasting a float into a register for every use; each lane holds the same float, so the
+// results are those of the scalar operands.
+[[gnu::always_inline]] inline V4 splat(float v) { return V4{v, v, v, v}; }
+struct Box4 {
+  V4 lo[3], hi[3];
+};
+Box4 splat(const BoxF& b) {
+  Box4 o;
+  for (int k = 0; k < 3; ++k) {
+    o.lo[k] = splat(b.lo[k]);
+    o.hi[k] = splat(b.hi[k]);
+  }
+  return o;
+}
+struct SelfFilter4 {
+  V4 RVS[9], pVS[3], REV[9], pEV[3];
+  Box4 bound, bound_s;
+  std::array<Box4, 8> boxes_V, boxes_E;
+  std::size_t nbV = 0, nbE = 0;
+};
+SelfFilter4 splat(const SelfFilter& s) {
+  SelfFilter4 o;
+  for (int k = 0; k < 9; ++k) {
+    o.RVS[k] = splat(s.RVS[k]);
+    o.REV[k] = splat(s.REV[k]);
+  }
+  for (int k = 0; k < 3; ++k) {
+    o.pVS[k] = splat(s.pVS[k]);
+    o.pEV[k] = splat(s.pEV[k]);
+  }
+  o.bound = splat(s.bound);
+  o.bound_s = splat(s.bound_s);
+  o.nbV = s.nbV;
+  o.nbE = s.nbE;
+  for (std::size_t b = 0; b < s.nbV; ++b) o.boxes_V[b] = splat(s.boxes_V[b]);
+  for (std::size_t b = 0; b < s.nbE; ++b) o.boxes_E[b] = splat(s.boxes_E[b]);
+  return o;
+}
+struct Pose4 {  // BlendedPose
+  V4 R[9], p[3], fdp[3], v[2];
+};
+void splat(const BlendedPose& b, Pose4& o) {
+  for (int k = 0; k < 9; ++k) o.R[k] = splat(b.R[k]);
+  for (int k = 0; k < 3; ++k) {
+    o.p[k] = splat(b.p[k]);
+    o.fdp[k] = splat(b.fdp[k]);
+  }
+  o.v[0] = splat(b.v[0]);
+  o.v[1] = splat(b.v[1]);
+}
+struct Variance4 {  // VarianceModel
+  V4 A, c_y, c_x, c_yy, c_xy, c_xx, sr2, sa2, var_max;
+};
+Variance4 splat(const VarianceModel& m) {
+  return {splat(m.A),    splat(m.c_y), splat(m.c_x), splat(m.c_yy),   splat(m.c_xy),
+          splat(m.c_xx), splat(m.sr2), splat(m.sa2), splat(m.var_max)};
+}
+
 // SelfFilter::contains on four points at once (the fast loop's window pass): the same float
 // operations per lane, the boxes' tests combined without short-circuit (they have no side
 // effects), so each lane's answer is contains()'s. Lanes of 0 or −1.
-[[gnu::always_inline]] inline V4i box_contains4(const BoxF& b, const V4& x, const V4& y, const V4& z) {
+[[gnu::always_inline]] inline V4i box_contains4(const Box4& b, const V4& x, const V4& y, const V4& z) {
   return (x >= b.lo[0]) & (x <= b.hi[0]) & (y >= b.lo[1]) & (y <= b.hi[1]) & (z >= b.lo[2]) & (z <= b.hi[2]);
 }
-[[gnu::always_inline]] inline V4i self_contains4(const SelfFilter& s, const V4& px, const V4& py, const V4& pz) {
-  const float* R = s.RVS;
+[[gnu::always_inline]] inline V4i self_contains4(const SelfFilter4& s, const V4& px, const V4& py, const V4& pz) {
+  const V4* R = s.RVS;
   const V4 vx = R[0] * px + R[1] * py + R[2] * pz + s.pVS[0];
   const V4 vy = R[3] * px + R[4] * py + R[5] * pz + s.pVS[1];
   const V4 vz = R[6] * px + R[7] * py + R[8] * pz + s.pVS[2];
@@ -698,7 +758,7 @@ FrameSpan time_span_fast(const CloudView& cloud) {
   V4i inside = in_bound & 0;
   for (std::size_t b = 0; b < s.nbV; ++b) inside |= box_contains4(s.boxes_V[b], vx, vy, vz);
   if (s.nbE > 0) {
-    const float* Q = s.REV;
+    const V4* Q = s.REV;
     const V4 ex = Q[0] * vx + Q[1] * vy + Q[2] * vz + s.pEV[0];
     const V4 ey = Q[3] * vx + Q[4] * vy + Q[5] * vz + s.pEV[1];
     const V4 ez = Q[6] * vx + Q[7] * vy + Q[8] * vz + s.pEV[2];
@@ -932,6 +992,14 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
   const V4 nan4{nan, nan, nan, nan};
+  const SelfFilter4 self4 = splat(self);
+  const Variance4 var4 = splat(variance);
+  struct {
+    V4 r2_min, r2_max, jump, jump_rel, inv_res, t_stamp;
+  } const k4{splat(r2_min), splat(r2_max), splat(outlier.jump), splat(outlier.jump_rel), splat(inv_res), splat(t_stamp)};
+  Pose4 pose4{};                 // `pose` in vectors, as of blend number pose4_blend
+  std::uint64_t blends = 0;      // poses blended so far
+  std::uint64_t pose4_blend = ~std::uint64_t{0};
 
   // The window of the block i0 .. i1: points i0 − kAhead .. i0 + kBlock + kAhead at w(j) =
   // j + kAhead − i0. Per point: x, y, z in s, its time offset (0 without times), its range
@@ -991,10 +1059,10 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
           }
         } else if (self_test) {
           const V4 r2 = r * r;
-          V4i cand = finite & tf & (r2 >= r2_min) & (r2 <= r2_max);
-          if (!none4(cand)) cand &= box_contains4(self.bound_s, x, y, z);  // contains_prefiltered
+          V4i cand = finite & tf & (r2 >= k4.r2_min) & (r2 <= k4.r2_max);
+          if (!none4(cand)) cand &= box_contains4(self4.bound_s, x, y, z);  // contains_prefiltered
           if (!none4(cand)) {
-            cand &= self_contains4(self, x, y, z);
+            cand &= self_contains4(self4, x, y, z);
             v = cand ? nan4 : r;
           }
         }
@@ -1060,7 +1128,10 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
         ++c.outlier;
         return;
       }
-      if (!(tp == pose.tp)) poses.blend(tp, pose);
+      if (!(tp == pose.tp)) {
+        poses.blend(tp, pose);
+        ++blends;
+      }
       const PointI pi = pose.to_world(px, py, pz);
       const float var = variance(pi, r2);
       if (!(var <= variance.var_max)) {
@@ -1102,10 +1173,17 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
         for (std::size_t k = 0; k < 4; ++k) one(i + k);
         continue;
       }
-      if (!(t0 == pose.tp)) poses.blend(t0, pose);
+      if (!(t0 == pose.tp)) {
+        poses.blend(t0, pose);
+        ++blends;
+      }
+      if (pose4_blend != blends) {  // the pose was blended since it was splatted
+        splat(pose, pose4);
+        pose4_blend = blends;
+      }
       const V4i finite = r == r;
       const V4 r2 = r * r;
-      const V4i in_range = (r2 >= r2_min) & (r2 <= r2_max);  // !(r2 < min || r2 > max) for finite r
+      const V4i in_range = (r2 >= k4.r2_min) & (r2 <= k4.r2_max);  // !(r2 < min || r2 > max) for finite r
       {
         if (none4(finite & in_range)) {  // none passes the range gate
           n_nf += ~finite;
@@ -1122,31 +1200,30 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       const V4 rb = load4(W.v + q + 1);
       const V4i no_a = ~(ra == ra);
       const V4i no_b = ~(rb == rb);
-      const V4 jr = outlier.jump_rel * r;
-      const V4 jump = V4{outlier.jump, outlier.jump, outlier.jump, outlier.jump};
-      const V4 thr = jump < jr ? jr : jump;  // std::max(jump, jump_rel·r)
+      const V4 jr = k4.jump_rel * r;
+      const V4 thr = k4.jump < jr ? jr : k4.jump;  // std::max(jump, jump_rel·r)
       const V4 da = r - ra;
       const V4 db = r - rb;
       const V4i nearer = (no_a | (da < -thr)) & (no_b | (db < -thr));
       const V4i farther = (no_a | (da > thr)) & (no_b | (db > thr));
       const V4i isolated = nearer | farther;
       // BlendedPose::to_world
-      const float* R = pose.R;
-      const V4 qx = R[0] * px + R[1] * py + R[2] * pz + pose.p[0] + pose.fdp[0];
-      const V4 qy = R[3] * px + R[4] * py + R[5] * pz + pose.p[1] + pose.fdp[1];
-      const V4 qh = R[6] * px + R[7] * py + R[8] * pz + pose.p[2] + pose.fdp[2];
+      const V4* R = pose4.R;
+      const V4 qx = R[0] * px + R[1] * py + R[2] * pz + pose4.p[0] + pose4.fdp[0];
+      const V4 qy = R[3] * px + R[4] * py + R[5] * pz + pose4.p[1] + pose4.fdp[1];
+      const V4 qh = R[6] * px + R[7] * py + R[8] * pz + pose4.p[2] + pose4.fdp[2];
       const V4 qnp = R[6] * px + R[7] * py + R[8] * pz;
-      const V4 lx = qx - pose.v[0];
-      const V4 ly = qy - pose.v[1];
+      const V4 lx = qx - pose4.v[0];
+      const V4 ly = qy - pose4.v[1];
       // VarianceModel::operator()
-      const VarianceModel& vm = variance;
+      const Variance4& vm = var4;
       const V4 np2 = qnp * qnp;
       const V4 var = vm.A + vm.sr2 * np2 / r2 + vm.sa2 * (r2 - np2) + vm.c_y * ly + vm.c_x * lx +
                      vm.c_yy * ly * ly + vm.c_xy * lx * ly + vm.c_xx * lx * lx;
       const V4i var_ok = var <= vm.var_max;
       // fast_floor, per lane: truncation, minus one where that rounded up.
-      const V4 sx = qx * inv_res;
-      const V4 sy = qy * inv_res;
+      const V4 sx = qx * k4.inv_res;
+      const V4 sy = qy * k4.inv_res;
       const V4i tx = __builtin_convertvector(sx, V4i);
       const V4i ty = __builtin_convertvector(sy, V4i);
       const V4i fx = tx + (sx < __builtin_convertvector(tx, V4));  // true lanes are −1
@@ -1157,6 +1234,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       const V4i after_self = live & ~self_hit;
       const V4i after_outlier = after_self & ~isolated;
       const V4i keep = after_outlier & var_ok;
+      const V4 tm = k4.t_stamp + tp;  // map time
       n_nf += ~finite;
       n_rg += finite & ~in_range;
       n_self += self_hit & live;
@@ -1172,7 +1250,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
         }
         Cell* cell = &tile->cells[static_cast<std::size_t>(offset_in_tile(ci))];
         __builtin_prefetch(cell, 1);
-        pending[np++] = Pending{cell, tile, qx[k], qy[k], qh[k], var[k], t_stamp + tp[k], r2[k]};
+        pending[np++] = Pending{cell, tile, qx[k], qy[k], qh[k], var[k], tm[k], r2[k]};
       }
     }
     for (; i < i1; ++i) one(i);
