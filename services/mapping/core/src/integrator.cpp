@@ -413,6 +413,8 @@ class TileCursor {
     }
     return tile_;
   }
+  const TileKey& key() const { return key_; }
+  Tile* tile() const { return tile_; }
 
  private:
   TileKey key_{std::numeric_limits<std::int32_t>::min(), 0};
@@ -976,16 +978,33 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
   const ElevationMap::ForgetF fg(map.forget());
   TileCursor tiles;
 
-  // A point past phase A: its cell and what phase B needs of it.
-  struct Pending {
-    Cell* cell;
-    Tile* tile;
-    float x, y, h;  // [m] p_I
-    float var;      // [m²]
-    float tm;       // [s] map time
-    float r2;       // [m²]
+  // The points past phase A, in scan order: their cells and what phase B needs of them (x, y
+  // and r2 only for the obstacle list), one array per field; 3 spare entries for the 4-wide
+  // path's stores of lanes that do not count.
+  struct alignas(16) Pending {
+    Cell* cell[kBlock + 3];
+    Tile* tile[kBlock + 3];
+    float h[kBlock + 3];    // [m] p_I's elevation
+    float var[kBlock + 3];  // [m²]
+    float tm[kBlock + 3];   // [s] map time
+    float x[kBlock + 3];    // [m] p_I
+    float y[kBlock + 3];
+    float r2[kBlock + 3];   // [m²]
   };
-  std::array<Pending, kBlock> pending;
+  Pending pending;
+  const bool collect = routing.out != nullptr;
+  auto add_pending = [&](std::size_t k, Cell* cell, Tile* tile, float x, float y, float h, float var, float tm, float r2) {
+    pending.cell[k] = cell;
+    pending.tile[k] = tile;
+    pending.h[k] = h;
+    pending.var[k] = var;
+    pending.tm[k] = tm;
+    if (collect) {
+      pending.x[k] = x;
+      pending.y[k] = y;
+      pending.r2[k] = r2;
+    }
+  };
   // The 4-wide path needs the core's own filters (no prefilter) and per-point times (or none).
   const bool vector_ok = PF == nullptr;
   const Layout layout = layout_of(cloud);
@@ -1146,7 +1165,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       }
       Cell* cell = &tile->cells[static_cast<std::size_t>(offset_in_tile(ci))];
       __builtin_prefetch(cell, 1);
-      pending[np++] = Pending{cell, tile, pi.x, pi.y, pi.h, var, t_stamp + tp, r2};
+      add_pending(np++, cell, tile, pi.x, pi.y, pi.h, var, t_stamp + tp, r2);
     };
     std::size_t i = i0;
     // Four points at a time where fuse_points would take all four through the same pose (their
@@ -1240,6 +1259,45 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       n_self += self_hit & live;
       n_out += after_self & isolated;
       n_var += after_outlier & ~var_ok;
+      if (none4(keep)) continue;
+      // The cells: tile_of and offset_in_tile per lane, as vectors. Where every kept lane lies
+      // in the tile in use (the cursor's: no lookup, as TileCursor::at would do none), the
+      // lanes go to `pending` without a branch each: all four stored, the count advanced by
+      // the kept ones; otherwise lane by lane through the cursor.
+      const V4i ktx = fx >> kTileShift;
+      const V4i kty = fy >> kTileShift;
+      const V4i off = ((fy & kTileMask) << kTileShift) | (fx & kTileMask);
+      const TileKey& cur = tiles.key();
+      Tile* const cur_tile = tiles.tile();
+      const V4i in_cur = (ktx == cur.tx) & (kty == cur.ty);
+      if (cur_tile != nullptr && none4(keep & ~in_cur)) {
+        Cell* const cells = cur_tile->cells.data();
+        if (all4(keep)) {
+          std::memcpy(pending.h + np, &qh, sizeof qh);
+          std::memcpy(pending.var + np, &var, sizeof var);
+          std::memcpy(pending.tm + np, &tm, sizeof tm);
+          if (collect) {
+            std::memcpy(pending.x + np, &qx, sizeof qx);
+            std::memcpy(pending.y + np, &qy, sizeof qy);
+            std::memcpy(pending.r2 + np, &r2, sizeof r2);
+          }
+          for (std::size_t k = 0; k < 4; ++k) {
+            Cell* cell = cells + off[k];
+            __builtin_prefetch(cell, 1);
+            pending.cell[np + k] = cell;
+            pending.tile[np + k] = cur_tile;
+          }
+          np += 4;
+        } else {
+          for (std::size_t k = 0; k < 4; ++k) {
+            Cell* cell = cells + off[k];  // in the tile for any lane: off is masked
+            __builtin_prefetch(cell, 1);
+            add_pending(np, cell, cur_tile, qx[k], qy[k], qh[k], var[k], tm[k], r2[k]);
+            np += static_cast<std::size_t>(keep[k] & 1);
+          }
+        }
+        continue;
+      }
       for (std::size_t k = 0; k < 4; ++k) {
         if (keep[k] == 0) continue;
         const CellIndex ci{fx[k], fy[k]};
@@ -1250,7 +1308,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
         }
         Cell* cell = &tile->cells[static_cast<std::size_t>(offset_in_tile(ci))];
         __builtin_prefetch(cell, 1);
-        pending[np++] = Pending{cell, tile, qx[k], qy[k], qh[k], var[k], tm[k], r2[k]};
+        add_pending(np++, cell, tile, qx[k], qy[k], qh[k], var[k], tm[k], r2[k]);
       }
     }
     for (; i < i1; ++i) one(i);
@@ -1261,26 +1319,24 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
     Tile* run_tile = nullptr;
     float run_newest = 0.0F;
     for (std::size_t k = 0; k < np; ++k) {
-      const Pending& e = pending[k];
-      Cell& cell = *e.cell;
-      PointI q{};
-      q.x = e.x;
-      q.y = e.y;
-      q.h = e.h;
-      if (routing.is_obstacle(cell, e.h)) {
+      Cell& cell = *pending.cell[k];
+      const float h = pending.h[k];
+      const float tm = pending.tm[k];
+      Tile* const tile = pending.tile[k];
+      if (routing.is_obstacle(cell, h)) {
         ++c.obstacle;
-        routing.obstacle(q, e.r2);
+        if (collect) routing.obstacle(PointI{pending.x[k], pending.y[k], h, 0, 0, 0}, pending.r2[k]);
         continue;
       }
-      routing.ground(q, e.r2);
-      const bool fused = fuse_gated_fast(cell, e.h, e.var, e.tm, fg);
-      if (e.tile != run_tile) [[unlikely]] {
+      if (collect) routing.ground(PointI{pending.x[k], pending.y[k], h, 0, 0, 0}, pending.r2[k]);
+      const bool fused = fuse_gated_fast(cell, h, pending.var[k], tm, fg);
+      if (tile != run_tile) [[unlikely]] {
         if (run_tile != nullptr) run_tile->newest_t = run_newest;
-        run_tile = e.tile;
-        mark_dirty_fast(*run_tile, e.tm);
+        run_tile = tile;
+        mark_dirty_fast(*run_tile, tm);
         run_newest = run_tile->newest_t;
       } else {
-        run_newest = select(e.tm > run_newest, e.tm, run_newest);
+        run_newest = select(tm > run_newest, tm, run_newest);
       }
       c.fused += fused;
       c.gated += !fused;
