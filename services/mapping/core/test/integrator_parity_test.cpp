@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
 #include <random>
 #include <vector>
 
@@ -201,6 +202,128 @@ INSTANTIATE_TEST_SUITE_P(Frames, IntegratorParity,
                                            Case{true, 0.0, true, 5}, Case{false, 0.4, true, 6},
                                            Case{true, 0.2, false, 7}, Case{true, 0.0, false, 8, true},
                                            Case{false, 0.4, false, 9, true}, Case{true, 0.0, true, 10, true}));
+
+// The fast loop's window pass takes each block's ranges with a look-ahead and carries its tail
+// into the next block, so a point's outlier test may read neighbours across a block boundary:
+// dust, machine (self filter) returns and points without a return placed on both sides of block
+// boundaries and of the frame's ends, in frames whose sizes end just before, on and after a
+// block and a quad; times per point and per column, with infinite, NaN and negative-zero times
+// (the span's 4-wide scan and its per-point fall-back).
+TEST(IntegratorParity, BlockBoundariesInsideOutlierWindows) {
+  const Case c{true, 0.4, false, 11};
+  const MappingParams p = make_params(c);
+  const PoseHistory hist = make_history();
+  ElevationMap map_ref(p.grid, p.forget), map_fast(p.grid, p.forget);
+  CloudIntegrator ref(p), fast(p);
+  ref.set_loop(CloudIntegrator::Loop::kReference);
+  std::vector<ObstaclePoint> obst_ref, obst_fast;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  constexpr std::size_t B = CloudIntegrator::kBlock;
+  const std::size_t sizes[] = {1, 2, 3, 5, B - 1, B, B + 1, B + 2, B + 3, B + 4, B + 5, 2 * B, 2 * B + 1,
+                               2 * B + 4, 1000, 4099, 3 * B, 3 * B + 2};
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  PointCounters total;
+  int k = 0;
+  for (const std::size_t n : sizes) {
+    for (int variant = 0; variant < 4; ++variant, ++k) {
+      test::Frame f;
+      const bool per_point = variant % 2 == 1;
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::size_t col = i / 64;  // columns of 64: block boundaries fall inside columns
+        const auto tp = static_cast<float>(per_point ? 0.1 * static_cast<double>(i) / static_cast<double>(n)
+                                                     : 0.002 * static_cast<double>(col));
+        const double az = 0.05 * static_cast<double>(col);
+        const double el = -0.1 - 0.5 * static_cast<double>(i % 64) / 64.0;
+        const double range = 2.1 / std::max(0.05, -std::sin(el - 0.4)) + 0.01 * (u(rng) - 0.5);
+        f.push(range * Eigen::Vector3d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el)),
+               tp);
+      }
+      // Around every block boundary and both ends of the frame: one of five patterns.
+      auto set_range = [&](std::size_t i, double scale) {
+        f.x[i] = static_cast<float>(static_cast<double>(f.x[i]) * scale);
+        f.y[i] = static_cast<float>(static_cast<double>(f.y[i]) * scale);
+        f.z[i] = static_cast<float>(static_cast<double>(f.z[i]) * scale);
+      };
+      auto no_return = [&](std::size_t i) { f.x[i] = f.y[i] = f.z[i] = nan; };
+      auto machine = [&](std::size_t i) {  // 1.2 m along its beam: inside the body box
+        const Eigen::Vector3d p_s(static_cast<double>(f.x[i]), static_cast<double>(f.y[i]), static_cast<double>(f.z[i]));
+        const double r = p_s.norm();
+        set_range(i, 1.2 / r);
+      };
+      std::vector<std::size_t> spots{0, n - 1};
+      for (std::size_t b = B; b < n; b += B) spots.push_back(b);
+      int pattern = variant;
+      for (const std::size_t b : spots) {
+        const auto at = [&](std::ptrdiff_t d) -> std::optional<std::size_t> {
+          const auto j = static_cast<std::ptrdiff_t>(b) + d;
+          if (j < 0 || j >= static_cast<std::ptrdiff_t>(n)) return std::nullopt;
+          return static_cast<std::size_t>(j);
+        };
+        switch (pattern++ % 5) {
+          case 0:  // dust at the boundary's first point
+            if (auto j = at(0)) set_range(*j, 0.5);
+            break;
+          case 1:  // dust at the previous block's last point, its other neighbour the machine
+            if (auto j = at(-1)) set_range(*j, 0.5);
+            if (auto j = at(-2)) machine(*j);
+            break;
+          case 2:  // dust with no return before it, across the boundary
+            if (auto j = at(-1)) no_return(*j);
+            if (auto j = at(0)) set_range(*j, 0.6);
+            break;
+          case 3:  // the machine at the boundary, dust on both sides of it
+            if (auto j = at(0)) machine(*j);
+            if (auto j = at(-1)) set_range(*j, 0.5);
+            if (auto j = at(1)) set_range(*j, 0.55);
+            break;
+          default:  // two dust returns side by side across the boundary (they vouch for each other)
+            if (auto j = at(-1)) set_range(*j, 0.5);
+            if (auto j = at(0)) set_range(*j, 0.5);
+            break;
+        }
+      }
+      // Times the span scan must handle: ±inf, NaN, −0 (the first column's time is 0 otherwise).
+      if (n > 8) {
+        if (k % 7 == 2) f.t[n / 2] = inf;
+        if (k % 7 == 4) f.t[n / 3] = -inf;
+        if (k % 7 == 5) f.t[spots.back() - 1] = nan;
+        if (k % 5 == 3) {
+          for (std::size_t i = 0; i < std::min<std::size_t>(n, 64); ++i) {
+            if (f.t[i] == 0.0F) f.t[i] = -0.0F;
+          }
+        }
+      }
+      const CloudView view = f.view(0.5 + 0.05 * k);
+      const FrameResult a = ref.integrate(view, hist, map_ref, &obst_ref);
+      const FrameResult r = fast.integrate(view, hist, map_fast, &obst_fast);
+      expect_same_counters(a.counters, r.counters, k);
+      EXPECT_EQ(std::memcmp(&a.t_first, &r.t_first, sizeof(double)), 0) << k;
+      EXPECT_EQ(std::memcmp(&a.t_last, &r.t_last, sizeof(double)), 0) << k;
+      EXPECT_EQ(a.pose_ok, r.pose_ok) << k;
+      total += a.counters;
+      ASSERT_EQ(obst_ref.size(), obst_fast.size()) << k;
+      for (std::size_t i = 0; i < obst_ref.size(); ++i) {
+        ASSERT_EQ(std::memcmp(obst_ref[i].p_I.data(), obst_fast[i].p_I.data(), 3 * sizeof(float)), 0) << k << " " << i;
+        ASSERT_EQ(obst_ref[i].above_ground, obst_fast[i].above_ground) << k << " " << i;
+      }
+      ASSERT_EQ(map_ref.resident_tiles(), map_fast.resident_tiles()) << k;
+      map_ref.for_each_tile([&](const Tile& t) {
+        const Tile* v = map_fast.find_tile(t.key);
+        ASSERT_NE(v, nullptr);
+        EXPECT_EQ(std::memcmp(t.cells.data(), v->cells.data(), sizeof(t.cells)), 0) << k;
+        EXPECT_EQ(t.revision, v->revision) << k;
+        EXPECT_EQ(std::memcmp(&t.newest_t, &v->newest_t, sizeof(float)), 0) << k;
+      });
+    }
+  }
+  // The patterns reached the tests they are for.
+  EXPECT_GT(total.outlier, 50U);
+  EXPECT_GT(total.self, 20U);
+  EXPECT_GT(total.fused, 5000U);
+  EXPECT_GT(total.not_finite, 20U);
+}
 
 }  // namespace
 }  // namespace dozer::mapping
