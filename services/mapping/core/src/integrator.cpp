@@ -1232,6 +1232,16 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       const V4i nearer = (no_a | (da < -thr)) & (no_b | (db < -thr));
       const V4i farther = (no_a | (da > thr)) & (no_b | (db > thr));
       const V4i isolated = nearer | farther;
+      // Each lane's verdict, the first filter that rejects it (the counters' order).
+      const V4i live = finite & in_range;
+      const V4i self_hit = ~(rv == rv);  // for live lanes: the self filter took it
+      const V4i after_self = live & ~self_hit;
+      const V4i after_outlier = after_self & ~isolated;
+      n_nf += ~finite;
+      n_rg += finite & ~in_range;
+      n_self += self_hit & live;
+      n_out += after_self & isolated;
+      if (none4(after_outlier)) continue;  // none left for the pose (the machine, dust)
       // BlendedPose::to_world
       const V4* R = pose4.R;
       const V4 qx = R[0] * px + R[1] * py + R[2] * pz + pose4.p[0] + pose4.fdp[0];
@@ -1253,17 +1263,8 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       const V4i ty = __builtin_convertvector(sy, V4i);
       const V4i fx = tx + (sx < __builtin_convertvector(tx, V4));  // true lanes are −1
       const V4i fy = ty + (sy < __builtin_convertvector(ty, V4));
-      // Each lane's verdict, the first filter that rejects it (the counters' order).
-      const V4i live = finite & in_range;
-      const V4i self_hit = ~(rv == rv);  // for live lanes: the self filter took it
-      const V4i after_self = live & ~self_hit;
-      const V4i after_outlier = after_self & ~isolated;
       const V4i keep = after_outlier & var_ok;
       const V4 tm = k4.t_stamp + tp;  // map time
-      n_nf += ~finite;
-      n_rg += finite & ~in_range;
-      n_self += self_hit & live;
-      n_out += after_self & isolated;
       n_var += after_outlier & ~var_ok;
       if (none4(keep)) continue;
       // The cells: tile_of and offset_in_tile per lane, as vectors. Where every kept lane lies
@@ -1324,13 +1325,14 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
     // store chain through memory per point.
     Tile* run_tile = nullptr;
     float run_newest = 0.0F;
+    std::size_t n_obstacle = 0, n_fused = 0;  // of this block's survivors
     for (std::size_t k = 0; k < np; ++k) {
       Cell& cell = *pending.cell[k];
       const float h = pending.h[k];
       const float tm = pending.tm[k];
       Tile* const tile = pending.tile[k];
       if (routing.is_obstacle(cell, h)) {
-        ++c.obstacle;
+        ++n_obstacle;
         if (collect) routing.obstacle(PointI{pending.x[k], pending.y[k], h, 0, 0, 0}, pending.r2[k]);
         continue;
       }
@@ -1344,10 +1346,12 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       } else {
         run_newest = select(tm > run_newest, tm, run_newest);
       }
-      c.fused += fused;
-      c.gated += !fused;
+      n_fused += fused;
     }
     if (run_tile != nullptr) run_tile->newest_t = run_newest;
+    c.obstacle += n_obstacle;
+    c.fused += n_fused;
+    c.gated += np - n_obstacle - n_fused;  // every survivor is an obstacle, fused or gated
   }
   auto count = [](const V4i& m) {
     return static_cast<std::uint64_t>(-(static_cast<std::int64_t>(m[0]) + m[1] + m[2] + m[3]));
