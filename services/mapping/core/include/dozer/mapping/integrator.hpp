@@ -160,7 +160,7 @@ class CloudIntegrator {
 
   MappingParams p_;
   Eigen::Isometry3d X_VS_;
-  std::vector<float> range_;  // scratch: range per point, NaN when not finite
+  std::vector<float> range_;  // scratch of Loop::kReference: range per point, NaN when not finite (kFast takes ranges block by block)
   std::vector<std::uint64_t> clear_columns_;  // scratch: ObstacleParams::clear_cell columns of a frame
   std::uint64_t clear_tag_ = 0;               // frame tag in clear_columns_
   PointCounters totals_;
