@@ -413,6 +413,8 @@ class TileCursor {
     }
     return tile_;
   }
+  const TileKey& key() const { return key_; }
+  Tile* tile() const { return tile_; }
 
  private:
   TileKey key_{std::numeric_limits<std::int32_t>::min(), 0};
@@ -472,14 +474,28 @@ using V4i = std::int32_t __attribute__((vector_size(16)));
   std::memcpy(&v, p, sizeof v);
   return v;
 }
-[[gnu::always_inline]] inline bool all_nan(const V4& v) {
-  const V4i m = v == v;
+// Masks (lanes of 0 or −1): whether no lane or every lane is set, in one instruction or two
+// (SSE's movemask, NEON's across-lane max/min) instead of four lane extractions.
+[[gnu::always_inline]] inline bool none4(const V4i& m) {
+#if defined(__SSE2__)
+  return _mm_movemask_ps(reinterpret_cast<__m128>(m)) == 0;
+#elif defined(__aarch64__)
+  return vmaxvq_u32(vreinterpretq_u32_s32(m)) == 0;
+#else
   return (m[0] | m[1] | m[2] | m[3]) == 0;
+#endif
 }
-[[gnu::always_inline]] inline bool all_equal(const V4& v, float s) {
-  const V4i m = v == s;
+[[gnu::always_inline]] inline bool all4(const V4i& m) {
+#if defined(__SSE2__)
+  return _mm_movemask_ps(reinterpret_cast<__m128>(m)) == 0xF;
+#elif defined(__aarch64__)
+  return vminvq_u32(vreinterpretq_u32_s32(m)) != 0;
+#else
   return (m[0] & m[1] & m[2] & m[3]) != 0;
+#endif
 }
+[[gnu::always_inline]] inline bool all_nan(const V4& v) { return none4(v == v); }
+[[gnu::always_inline]] inline bool all_equal(const V4& v, float s) { return all4(v == s); }
 
 // x, y, z of points i .. i + 3 as three vectors, read in one of three ways with the same values:
 // a PointCloud2's usual layout (x, y, z adjacent in points of 16 bytes or more: four 16-byte
@@ -577,10 +593,6 @@ Layout layout_of(const CloudView& c) {
 }
 
 
-// scan_cloud, four points at a time (Loop::kFast): the same range per point (x² + y² + z² in
-// that order, the correctly rounded square root) and the same span. A minimum over a set does
-// not depend on the order it is taken in, but for the sign of a zero: scan_cloud keeps the
-// first of equal values, so a span end that is zero is taken from the first such time.
 [[gnu::always_inline]] inline V4 sqrt4(const V4& v) {
 #if defined(__SSE2__)
   return _mm_sqrt_ps(v);
@@ -590,51 +602,71 @@ Layout layout_of(const CloudView& c) {
   return V4{std::sqrt(v[0]), std::sqrt(v[1]), std::sqrt(v[2]), std::sqrt(v[3])};
 #endif
 }
-FrameSpan scan_cloud_fast(const CloudView& cloud, std::vector<float>& range) {
-  const std::size_t n = cloud.size();
-  range.resize(n);
-  const FieldView& X = cloud.x;
-  const FieldView& Y = cloud.y;
-  const FieldView& Z = cloud.z;
+
+// The span of the points' times (scan_cloud's, Loop::kFast), four points at a time, reading the
+// time field alone: the ranges are taken block by block in the fast loop itself, so this is the
+// only other read of the frame. A minimum over a set does not depend on the order it is taken
+// in, but for the sign of a zero: scan_cloud keeps the first of equal values, so a span end that
+// is zero is taken from the first such time.
+FrameSpan time_span_fast(const CloudView& cloud) {
+  FrameSpan fs;
   const FieldView& T = cloud.t;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
+  if (T.empty()) return fs;
+  const std::size_t n = cloud.size();
   const float inf = std::numeric_limits<float>::infinity();
-  const bool timed = !T.empty();
-  V4 lo4{inf, inf, inf, inf};
-  V4 hi4{-inf, -inf, -inf, -inf};
-  const V4 nan4{nan, nan, nan, nan};
-  float* out = range.data();
-  const Layout layout = layout_of(cloud);
+  float lo = inf;
+  float hi = -inf;
   std::size_t i = 0;
-  for (; i + 4 <= n; i += 4) {
-    const auto [x, y, z] = load_xyz4(cloud, layout, i);
-    const V4 r2 = x * x + y * y + z * z;
-    const V4i finite = r2 < inf;  // r2 ≥ 0: false for NaN and +inf, as !isfinite
-    const V4 r = finite ? sqrt4(r2) : nan4;
-    std::memcpy(out + i, &r, sizeof r);
-    if (timed) {
-      const V4 t{T[i], T[i + 1], T[i + 2], T[i + 3]};
-      const V4i tf = (t - t) == 0.0F;  // finite
-      lo4 = (tf & (t < lo4)) ? t : lo4;
-      hi4 = (tf & (t > hi4)) ? t : hi4;
+#if defined(__SSE2__) || defined(__aarch64__)
+  // minps/maxps (NEON: fminnm/fmaxnm) take the other operand where a lane of t is NaN, so NaN
+  // times drop out on their own; ±inf ones would not, so a frame with an infinite time is
+  // scanned again below with the test per point. Two accumulators each, eight points a
+  // step: the running minimum is a chain of min instructions, not of compares and selects.
+  {
+    const V4 pinf{inf, inf, inf, inf};
+    V4 lo_a = pinf, lo_b = pinf, hi_a = -pinf, hi_b = -pinf;
+    auto mn = [](const V4& a, const V4& b) -> V4 {
+#if defined(__SSE2__)
+      return _mm_min_ps(a, b);
+#else
+      return vminnmq_f32(a, b);
+#endif
+    };
+    auto mx = [](const V4& a, const V4& b) -> V4 {
+#if defined(__SSE2__)
+      return _mm_max_ps(a, b);
+#else
+      return vmaxnmq_f32(a, b);
+#endif
+    };
+    for (; i + 8 <= n; i += 8) {
+      const V4 a{T[i], T[i + 1], T[i + 2], T[i + 3]};
+      const V4 b{T[i + 4], T[i + 5], T[i + 6], T[i + 7]};
+      lo_a = mn(a, lo_a);  // SSE: a lane NaN in a gives lo_a's
+      hi_a = mx(a, hi_a);
+      lo_b = mn(b, lo_b);
+      hi_b = mx(b, hi_b);
+    }
+    const V4 lo4 = mn(lo_a, lo_b);
+    const V4 hi4 = mx(hi_a, hi_b);
+    lo = std::min(std::min(lo4[0], lo4[1]), std::min(lo4[2], lo4[3]));
+    hi = std::max(std::max(hi4[0], hi4[1]), std::max(hi4[2], hi4[3]));
+    if (lo == -inf || hi == inf) {  // an infinite time: the per-point test over the frame
+      lo = inf;
+      hi = -inf;
+      i = 0;
     }
   }
-  float lo = std::min(std::min(lo4[0], lo4[1]), std::min(lo4[2], lo4[3]));
-  float hi = std::max(std::max(hi4[0], hi4[1]), std::max(hi4[2], hi4[3]));
+#endif
   for (; i < n; ++i) {
-    const float x = X[i], y = Y[i], z = Z[i];
-    const float r2 = x * x + y * y + z * z;
-    range[i] = std::isfinite(r2) ? std::sqrt(r2) : nan;
-    if (timed) {
-      const float t = T[i];
-      if (std::isfinite(t)) {
-        lo = std::min(lo, t);
-        hi = std::max(hi, t);
-      }
+    const float t = T[i];
+    if (std::isfinite(t)) {
+      lo = std::min(lo, t);
+      hi = std::max(hi, t);
     }
   }
   // A zero end: the first finite time equal to it, as the one-by-one scan keeps.
-  if (timed && (lo == 0.0F || hi == 0.0F)) {
+  if (lo == 0.0F || hi == 0.0F) {
     bool lo_done = lo != 0.0F, hi_done = hi != 0.0F;
     for (std::size_t k = 0; k < n && !(lo_done && hi_done); ++k) {
       const float t = T[k];
@@ -645,12 +677,96 @@ FrameSpan scan_cloud_fast(const CloudView& cloud, std::vector<float>& range) {
       }
     }
   }
-  FrameSpan fs;
   if (lo <= hi) {
     fs.t_lo = lo;
     fs.t_hi = hi;
   }
   return fs;
+}
+
+// The fast loop's constants as vectors, each float in all four lanes, made once per frame (the
+// pose: once per firing time). The loop's arithmetic takes them as memory operands instead of
+// broadcasting a float into a register for every use; each lane holds the same float, so the
+// results are those of the scalar operands.
+[[gnu::always_inline]] inline V4 splat(float v) { return V4{v, v, v, v}; }
+struct Box4 {
+  V4 lo[3], hi[3];
+};
+Box4 splat(const BoxF& b) {
+  Box4 o;
+  for (int k = 0; k < 3; ++k) {
+    o.lo[k] = splat(b.lo[k]);
+    o.hi[k] = splat(b.hi[k]);
+  }
+  return o;
+}
+struct SelfFilter4 {
+  V4 RVS[9], pVS[3], REV[9], pEV[3];
+  Box4 bound, bound_s;
+  std::array<Box4, 8> boxes_V, boxes_E;
+  std::size_t nbV = 0, nbE = 0;
+};
+SelfFilter4 splat(const SelfFilter& s) {
+  SelfFilter4 o;
+  for (int k = 0; k < 9; ++k) {
+    o.RVS[k] = splat(s.RVS[k]);
+    o.REV[k] = splat(s.REV[k]);
+  }
+  for (int k = 0; k < 3; ++k) {
+    o.pVS[k] = splat(s.pVS[k]);
+    o.pEV[k] = splat(s.pEV[k]);
+  }
+  o.bound = splat(s.bound);
+  o.bound_s = splat(s.bound_s);
+  o.nbV = s.nbV;
+  o.nbE = s.nbE;
+  for (std::size_t b = 0; b < s.nbV; ++b) o.boxes_V[b] = splat(s.boxes_V[b]);
+  for (std::size_t b = 0; b < s.nbE; ++b) o.boxes_E[b] = splat(s.boxes_E[b]);
+  return o;
+}
+struct Pose4 {  // BlendedPose
+  V4 R[9], p[3], fdp[3], v[2];
+};
+void splat(const BlendedPose& b, Pose4& o) {
+  for (int k = 0; k < 9; ++k) o.R[k] = splat(b.R[k]);
+  for (int k = 0; k < 3; ++k) {
+    o.p[k] = splat(b.p[k]);
+    o.fdp[k] = splat(b.fdp[k]);
+  }
+  o.v[0] = splat(b.v[0]);
+  o.v[1] = splat(b.v[1]);
+}
+struct Variance4 {  // VarianceModel
+  V4 A, c_y, c_x, c_yy, c_xy, c_xx, sr2, sa2, var_max;
+};
+Variance4 splat(const VarianceModel& m) {
+  return {splat(m.A),    splat(m.c_y), splat(m.c_x), splat(m.c_yy),   splat(m.c_xy),
+          splat(m.c_xx), splat(m.sr2), splat(m.sa2), splat(m.var_max)};
+}
+
+// SelfFilter::contains on four points at once (the fast loop's window pass): the same float
+// operations per lane, the boxes' tests combined without short-circuit (they have no side
+// effects), so each lane's answer is contains()'s. Lanes of 0 or −1.
+[[gnu::always_inline]] inline V4i box_contains4(const Box4& b, const V4& x, const V4& y, const V4& z) {
+  return (x >= b.lo[0]) & (x <= b.hi[0]) & (y >= b.lo[1]) & (y <= b.hi[1]) & (z >= b.lo[2]) & (z <= b.hi[2]);
+}
+[[gnu::always_inline]] inline V4i self_contains4(const SelfFilter4& s, const V4& px, const V4& py, const V4& pz) {
+  const V4* R = s.RVS;
+  const V4 vx = R[0] * px + R[1] * py + R[2] * pz + s.pVS[0];
+  const V4 vy = R[3] * px + R[4] * py + R[5] * pz + s.pVS[1];
+  const V4 vz = R[6] * px + R[7] * py + R[8] * pz + s.pVS[2];
+  const V4i in_bound = box_contains4(s.bound, vx, vy, vz);
+  if (none4(in_bound)) return in_bound;
+  V4i inside = in_bound & 0;
+  for (std::size_t b = 0; b < s.nbV; ++b) inside |= box_contains4(s.boxes_V[b], vx, vy, vz);
+  if (s.nbE > 0) {
+    const V4* Q = s.REV;
+    const V4 ex = Q[0] * vx + Q[1] * vy + Q[2] * vz + s.pEV[0];
+    const V4 ey = Q[3] * vx + Q[4] * vy + Q[5] * vz + s.pEV[1];
+    const V4 ez = Q[6] * vx + Q[7] * vy + Q[8] * vz + s.pEV[2];
+    for (std::size_t b = 0; b < s.nbE; ++b) inside |= box_contains4(s.boxes_E[b], ex, ey, ez);
+  }
+  return in_bound & inside;
 }
 }  // namespace
 
@@ -685,7 +801,7 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud,
     totals_ += c;
     return res;
   }
-  const FrameSpan fs = loop_ == Loop::kFast ? scan_cloud_fast(cloud, range_) : scan_cloud(cloud, range_);
+  const FrameSpan fs = loop_ == Loop::kFast ? time_span_fast(cloud) : scan_cloud(cloud, range_);
   res.t_first = cloud.stamp + static_cast<double>(fs.t_lo);
   res.t_last = cloud.stamp + static_cast<double>(fs.t_hi);
   map.set_time_origin(cloud.stamp);
@@ -821,8 +937,13 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
 }
 
 
-// The fast loop (Loop::kFast): fuse_points' per-point steps, in blocks of kBlock points.
-// Phase A takes each point of the block through the filters, the pose, the variance and the
+// The fast loop (Loop::kFast): fuse_points' per-point steps, in blocks of kBlock points, in one
+// pass over the frame's points (the time span aside, time_span_fast). For each block, first the
+// window pass: x, y, z, t, the range and the outlier test's view of each point (its range, or
+// NaN: no return, or the self filter took it) into a small window, four points at a time — for
+// the block's points and kAhead points beyond, because a point's outlier test reads its next
+// neighbour's; the window's tail is carried into the next block, whose first points it holds.
+// Then phase A takes each point of the block through the filters, the pose, the variance and the
 // tile lookup — none of which reads a cell — and prefetches its cell; phase B then runs, in
 // scan order, what reads and writes the cells: the obstacle test, the obstacle routing, the
 // gated fusion and the dirty marking. Every point meets the same arithmetic as in fuse_points,
@@ -851,57 +972,160 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
   const FieldView& Y = cloud.y;
   const FieldView& Z = cloud.z;
   const FieldView* T = cloud.t.empty() ? nullptr : &cloud.t;
-  const float* range = range_.data();
   BlendedPose pose;
   const float inv_res = static_cast<float>(map.inv_resolution());
   const float t_stamp = map.map_time(cloud.stamp);
   const ElevationMap::ForgetF fg(map.forget());
   TileCursor tiles;
 
-  // A point past phase A: its cell and what phase B needs of it.
-  struct Pending {
-    Cell* cell;
-    Tile* tile;
-    float x, y, h;  // [m] p_I
-    float var;      // [m²]
-    float tm;       // [s] map time
-    float r2;       // [m²]
+  // The points past phase A, in scan order: their cells and what phase B needs of them (x, y
+  // and r2 only for the obstacle list), one array per field; 3 spare entries for the 4-wide
+  // path's stores of lanes that do not count.
+  struct alignas(16) Pending {
+    Cell* cell[kBlock + 3];
+    Tile* tile[kBlock + 3];
+    float h[kBlock + 3];    // [m] p_I's elevation
+    float var[kBlock + 3];  // [m²]
+    float tm[kBlock + 3];   // [s] map time
+    float x[kBlock + 3];    // [m] p_I
+    float y[kBlock + 3];
+    float r2[kBlock + 3];   // [m²]
   };
-  std::array<Pending, kBlock> pending;
+  Pending pending;
+  const bool collect = routing.out != nullptr;
+  auto add_pending = [&](std::size_t k, Cell* cell, Tile* tile, float x, float y, float h, float var, float tm, float r2) {
+    pending.cell[k] = cell;
+    pending.tile[k] = tile;
+    pending.h[k] = h;
+    pending.var[k] = var;
+    pending.tm[k] = tm;
+    if (collect) {
+      pending.x[k] = x;
+      pending.y[k] = y;
+      pending.r2[k] = r2;
+    }
+  };
   // The 4-wide path needs the core's own filters (no prefilter) and per-point times (or none).
   const bool vector_ok = PF == nullptr;
   const Layout layout = layout_of(cloud);
-  // The ranges of points i0 − 1 .. i1 as the outlier test sees them: NaN for a point without a
-  // return, beyond the frame's ends, or whose verdict is `self` (fuse_points' self_filtered);
-  // for a point with a return in the range gate, NaN here is its own self verdict.
-  std::array<float, kBlock + 2> vouch;
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  const float inf = std::numeric_limits<float>::infinity();
+  const V4 nan4{nan, nan, nan, nan};
+  const SelfFilter4 self4 = splat(self);
+  const Variance4 var4 = splat(variance);
+  struct {
+    V4 r2_min, r2_max, jump, jump_rel, inv_res, t_stamp;
+  } const k4{splat(r2_min), splat(r2_max), splat(outlier.jump), splat(outlier.jump_rel), splat(inv_res), splat(t_stamp)};
+  Pose4 pose4{};                 // `pose` in vectors, as of blend number pose4_blend
+  std::uint64_t blends = 0;      // poses blended so far
+  std::uint64_t pose4_blend = ~std::uint64_t{0};
+
+  // The window of the block i0 .. i1: points i0 − kAhead .. i0 + kBlock + kAhead at w(j) =
+  // j + kAhead − i0. Per point: x, y, z in s, its time offset (0 without times), its range
+  // (scan_cloud's: NaN when x² + y² + z² is not finite) and `vouch`, the range as the outlier
+  // test sees it: NaN for a point without a return, beyond the frame's ends, or whose verdict is
+  // `self` (fuse_points' self_filtered); for a point with a return in the range gate and a
+  // finite time, NaN here is its own self verdict. Block starts and the look-ahead are
+  // multiples of four, so each block's points lie four-aligned in the window.
+  constexpr std::size_t kAhead = 4;
+  constexpr std::size_t kWin = kBlock + 2 * kAhead;
+  static_assert(kBlock % 4 == 0 && kAhead % 4 == 0 && kAhead >= 1);
+  struct alignas(16) Window {
+    float x[kWin], y[kWin], z[kWin], t[kWin], r[kWin], v[kWin];
+  };
+  Window W;
+  // A PointCloud2's points are read ahead of the window pass, two blocks ahead (the hardware
+  // prefetcher alone left the pass waiting on the frame's reads: ≈ 1-2 % of the update).
+  constexpr std::size_t kPrefetchAhead = 2 * kBlock;
+  const bool prefetch_frame = layout == Layout::kPacked;
+  std::size_t filled = 0;  // points 0 .. filled − 1 have been through the window pass
+  auto store4 = [](float* dst, const V4& v) { std::memcpy(dst, &v, sizeof v); };
+  auto win4 = [](const float* src) { return load4(src); };
+
+  // The 4-wide path's verdicts, counted per lane (lanes are 0 or −1: minus their sum counts
+  // them), added to the counters after the frame: int32 lanes hold any frame.
+  V4i n_nf{0, 0, 0, 0}, n_rg{0, 0, 0, 0}, n_self{0, 0, 0, 0}, n_out{0, 0, 0, 0}, n_var{0, 0, 0, 0};
 
   for (std::size_t i0 = 0; i0 < n; i0 += kBlock) {
     const std::size_t i1 = std::min(n, i0 + kBlock);
-    std::size_t np = 0;
-    auto vr = [&](std::size_t j) -> float& { return vouch[j + 1 - i0]; };  // j in i0 − 1 .. i1
-    for (std::size_t j = i0 == 0 ? 0 : i0 - 1; j <= i1 && j < n; ++j) {
-      const float r = range[j];
-      vr(j) = r;
+    const std::size_t base = i0 - kAhead;  // w(j) = j − base (unsigned wrap-around for i0 = 0)
+    auto w = [&](std::size_t j) { return j - base; };
+    if (i0 > 0) {
+      // Carry the tail: points i0 − kAhead .. i0 + kAhead, at the end of the previous window.
+      for (float* a : {W.x, W.y, W.z, W.t, W.r, W.v}) {
+        std::memcpy(a, a + kBlock, 2 * kAhead * sizeof(float));
+      }
+    } else {
+      W.v[kAhead - 1] = nan;  // point −1: beyond the frame's start
+    }
+    // The window pass over points filled .. min(n, i1 + kAhead).
+    const std::size_t fill_to = std::min(n, i1 + kAhead);
+    std::size_t j = filled;
+    for (; j + 4 <= fill_to; j += 4) {
+      const std::size_t q = w(j);
+      if (prefetch_frame && j + kPrefetchAhead < n) __builtin_prefetch(X.data() + (j + kPrefetchAhead) * X.stride());
+      const auto [x, y, z] = load_xyz4(cloud, layout, j);
+      const V4 t = T != nullptr ? V4{(*T)[j], (*T)[j + 1], (*T)[j + 2], (*T)[j + 3]} : V4{0, 0, 0, 0};
+      const V4 rr = x * x + y * y + z * z;
+      const V4i finite = rr < inf;  // rr ≥ 0: false for NaN and +inf, as !isfinite
+      const bool any_finite = !none4(finite);
+      const V4 r = any_finite ? (finite ? sqrt4(rr) : nan4) : nan4;  // sky: no square root
+      store4(W.x + q, x);
+      store4(W.y + q, y);
+      store4(W.z + q, z);
+      store4(W.t + q, t);
+      store4(W.r + q, r);
+      V4 v = r;
+      if (any_finite) {
+        const V4i tf = (t - t) == 0.0F;  // finite time
+        if (PF != nullptr) {
+          for (std::size_t k = 0; k < 4; ++k) {
+            if ((finite[k] & tf[k]) != 0 && PF[j + k] == Prefilter::kSelf) v[k] = nan;
+          }
+        } else if (self_test) {
+          const V4 r2 = r * r;
+          V4i cand = finite & tf & (r2 >= k4.r2_min) & (r2 <= k4.r2_max);
+          if (!none4(cand)) cand &= box_contains4(self4.bound_s, x, y, z);  // contains_prefiltered
+          if (!none4(cand)) {
+            cand &= self_contains4(self4, x, y, z);
+            v = cand ? nan4 : r;
+          }
+        }
+      }
+      store4(W.v + q, v);
+    }
+    for (; j < fill_to; ++j) {  // the frame's last points, one at a time
+      const std::size_t q = w(j);
+      const float x = X[j], y = Y[j], z = Z[j];
       const float tp = T != nullptr ? (*T)[j] : 0.0F;
+      const float rr = x * x + y * y + z * z;
+      const float r = std::isfinite(rr) ? std::sqrt(rr) : nan;
+      W.x[q] = x;
+      W.y[q] = y;
+      W.z[q] = z;
+      W.t[q] = tp;
+      W.r[q] = r;
+      W.v[q] = r;
       if (!(r == r) || !std::isfinite(tp)) continue;
       bool self_hit;
       if (PF != nullptr) {
         self_hit = PF[j] == Prefilter::kSelf;
       } else {
         const float r2 = r * r;
-        self_hit = self_test && r2 >= r2_min && r2 <= r2_max && self.contains_prefiltered(X[j], Y[j], Z[j]);
+        self_hit = self_test && r2 >= r2_min && r2 <= r2_max && self.contains_prefiltered(x, y, z);
       }
-      if (self_hit) vr(j) = nan;
+      if (self_hit) W.v[q] = nan;
     }
-    if (i0 == 0) vouch[0] = nan;
-    if (i1 == n) vouch[i1 - i0 + 1] = nan;
+    filled = fill_to;
+    if (i1 == n) W.v[w(n)] = nan;  // point n: beyond the frame's end
+    std::size_t np = 0;
+    auto vr = [&](std::size_t k) -> float { return W.v[w(k)]; };  // k in i0 − 1 .. i1
     // Phase A: filters, pose, variance, cell (in the order the counters report them).
     // One point at a time (fuse_points' steps):
     auto one = [&](std::size_t i) {
-      const float r = range[i];
-      const float tp = T != nullptr ? (*T)[i] : 0.0F;
+      const std::size_t q = w(i);
+      const float r = W.r[q];
+      const float tp = W.t[q];
       if (!(r == r) || !std::isfinite(tp)) {
         ++c.not_finite;
         return;
@@ -920,7 +1144,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
         ++c.range;
         return;
       }
-      const float px = X[i], py = Y[i], pz = Z[i];
+      const float px = W.x[q], py = W.y[q], pz = W.z[q];
       if (!(vr(i) == vr(i))) {  // r is finite: the self filter took it
         ++c.self;
         return;
@@ -929,14 +1153,17 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
         ++c.outlier;
         return;
       }
-      if (!(tp == pose.tp)) poses.blend(tp, pose);
-      const PointI q = pose.to_world(px, py, pz);
-      const float var = variance(q, r2);
+      if (!(tp == pose.tp)) {
+        poses.blend(tp, pose);
+        ++blends;
+      }
+      const PointI pi = pose.to_world(px, py, pz);
+      const float var = variance(pi, r2);
       if (!(var <= variance.var_max)) {
         ++c.variance;
         return;
       }
-      const CellIndex ci{fast_floor(q.x * inv_res), fast_floor(q.y * inv_res)};
+      const CellIndex ci{fast_floor(pi.x * inv_res), fast_floor(pi.y * inv_res)};
       Tile* tile = tiles.at(map, tile_of(ci));
       if (tile == nullptr) {
         ++c.no_tile;
@@ -944,7 +1171,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       }
       Cell* cell = &tile->cells[static_cast<std::size_t>(offset_in_tile(ci))];
       __builtin_prefetch(cell, 1);
-      pending[np++] = Pending{cell, tile, q.x, q.y, q.h, var, t_stamp + tp, r2};
+      add_pending(np++, cell, tile, pi.x, pi.y, pi.h, var, t_stamp + tp, r2);
     };
     std::size_t i = i0;
     // Four points at a time where fuse_points would take all four through the same pose (their
@@ -953,12 +1180,13 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
     // lane as one() (IEEE arithmetic is exact per lane); then each lane's verdict in the
     // counters' order, and the survivors' cells one by one.
     for (; vector_ok && i + 4 <= i1; i += 4) {
-      const V4 r = load4(range + i);
+      const std::size_t q = w(i);
+      const V4 r = win4(W.r + q);
       if (all_nan(r)) {  // sky: no return in any of the four
         c.not_finite += 4;
         continue;
       }
-      const V4 tp = T != nullptr ? V4{(*T)[i], (*T)[i + 1], (*T)[i + 2], (*T)[i + 3]} : V4{0, 0, 0, 0};
+      const V4 tp = win4(W.t + q);
       // The pose: fuse_points' own (the four times equal its time), or blended here for their
       // common time when that is neither zero nor follows a zero. fuse_points would blend it at
       // the first of the four that passes the filters; blending it before changes nothing
@@ -970,71 +1198,113 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
         for (std::size_t k = 0; k < 4; ++k) one(i + k);
         continue;
       }
-      if (!(t0 == pose.tp)) poses.blend(t0, pose);
+      if (!(t0 == pose.tp)) {
+        poses.blend(t0, pose);
+        ++blends;
+      }
+      if (pose4_blend != blends) {  // the pose was blended since it was splatted
+        splat(pose, pose4);
+        pose4_blend = blends;
+      }
       const V4i finite = r == r;
       const V4 r2 = r * r;
-      const V4i in_range = (r2 >= r2_min) & (r2 <= r2_max);  // !(r2 < min || r2 > max) for finite r
+      const V4i in_range = (r2 >= k4.r2_min) & (r2 <= k4.r2_max);  // !(r2 < min || r2 > max) for finite r
       {
-        const V4i any = finite & in_range;
-        if ((any[0] | any[1] | any[2] | any[3]) == 0) {  // none passes the range gate
-          const V4i nf = ~finite;
-          const V4i rg = finite & ~in_range;
-          c.not_finite += static_cast<std::uint64_t>(-(nf[0] + nf[1] + nf[2] + nf[3]));
-          c.range += static_cast<std::uint64_t>(-(rg[0] + rg[1] + rg[2] + rg[3]));
+        if (none4(finite & in_range)) {  // none passes the range gate
+          n_nf += ~finite;
+          n_rg += finite & ~in_range;
           continue;
         }
       }
-      const auto [px, py, pz] = load_xyz4(cloud, layout, i);
+      const V4 px = win4(W.x + q);
+      const V4 py = win4(W.y + q);
+      const V4 pz = win4(W.z + q);
       // OutlierTest::isolated, on the neighbours as it sees them (vouch)
-      const V4 ra = load4(&vr(i - 1));
-      const V4 rv = load4(&vr(i));
-      const V4 rb = load4(&vr(i + 1));
+      const V4 ra = load4(W.v + q - 1);
+      const V4 rv = win4(W.v + q);
+      const V4 rb = load4(W.v + q + 1);
       const V4i no_a = ~(ra == ra);
       const V4i no_b = ~(rb == rb);
-      const V4 jr = outlier.jump_rel * r;
-      const V4 jump = V4{outlier.jump, outlier.jump, outlier.jump, outlier.jump};
-      const V4 thr = jump < jr ? jr : jump;  // std::max(jump, jump_rel·r)
+      const V4 jr = k4.jump_rel * r;
+      const V4 thr = k4.jump < jr ? jr : k4.jump;  // std::max(jump, jump_rel·r)
       const V4 da = r - ra;
       const V4 db = r - rb;
       const V4i nearer = (no_a | (da < -thr)) & (no_b | (db < -thr));
       const V4i farther = (no_a | (da > thr)) & (no_b | (db > thr));
       const V4i isolated = nearer | farther;
-      // BlendedPose::to_world
-      const float* R = pose.R;
-      const V4 qx = R[0] * px + R[1] * py + R[2] * pz + pose.p[0] + pose.fdp[0];
-      const V4 qy = R[3] * px + R[4] * py + R[5] * pz + pose.p[1] + pose.fdp[1];
-      const V4 qh = R[6] * px + R[7] * py + R[8] * pz + pose.p[2] + pose.fdp[2];
-      const V4 qnp = R[6] * px + R[7] * py + R[8] * pz;
-      const V4 lx = qx - pose.v[0];
-      const V4 ly = qy - pose.v[1];
-      // VarianceModel::operator()
-      const VarianceModel& vm = variance;
-      const V4 np2 = qnp * qnp;
-      const V4 var = vm.A + vm.sr2 * np2 / r2 + vm.sa2 * (r2 - np2) + vm.c_y * ly + vm.c_x * lx +
-                     vm.c_yy * ly * ly + vm.c_xy * lx * ly + vm.c_xx * lx * lx;
-      const V4i var_ok = var <= vm.var_max;
-      // fast_floor, per lane: truncation, minus one where that rounded up.
-      const V4 sx = qx * inv_res;
-      const V4 sy = qy * inv_res;
-      const V4i tx = __builtin_convertvector(sx, V4i);
-      const V4i ty = __builtin_convertvector(sy, V4i);
-      const V4i fx = tx + (sx < __builtin_convertvector(tx, V4));  // true lanes are −1
-      const V4i fy = ty + (sy < __builtin_convertvector(ty, V4));
       // Each lane's verdict, the first filter that rejects it (the counters' order).
       const V4i live = finite & in_range;
       const V4i self_hit = ~(rv == rv);  // for live lanes: the self filter took it
       const V4i after_self = live & ~self_hit;
       const V4i after_outlier = after_self & ~isolated;
+      n_nf += ~finite;
+      n_rg += finite & ~in_range;
+      n_self += self_hit & live;
+      n_out += after_self & isolated;
+      if (none4(after_outlier)) continue;  // none left for the pose (the machine, dust)
+      // BlendedPose::to_world
+      const V4* R = pose4.R;
+      const V4 qx = R[0] * px + R[1] * py + R[2] * pz + pose4.p[0] + pose4.fdp[0];
+      const V4 qy = R[3] * px + R[4] * py + R[5] * pz + pose4.p[1] + pose4.fdp[1];
+      const V4 qh = R[6] * px + R[7] * py + R[8] * pz + pose4.p[2] + pose4.fdp[2];
+      const V4 qnp = R[6] * px + R[7] * py + R[8] * pz;
+      const V4 lx = qx - pose4.v[0];
+      const V4 ly = qy - pose4.v[1];
+      // VarianceModel::operator()
+      const Variance4& vm = var4;
+      const V4 np2 = qnp * qnp;
+      const V4 var = vm.A + vm.sr2 * np2 / r2 + vm.sa2 * (r2 - np2) + vm.c_y * ly + vm.c_x * lx +
+                     vm.c_yy * ly * ly + vm.c_xy * lx * ly + vm.c_xx * lx * lx;
+      const V4i var_ok = var <= vm.var_max;
+      // fast_floor, per lane: truncation, minus one where that rounded up.
+      const V4 sx = qx * k4.inv_res;
+      const V4 sy = qy * k4.inv_res;
+      const V4i tx = __builtin_convertvector(sx, V4i);
+      const V4i ty = __builtin_convertvector(sy, V4i);
+      const V4i fx = tx + (sx < __builtin_convertvector(tx, V4));  // true lanes are −1
+      const V4i fy = ty + (sy < __builtin_convertvector(ty, V4));
       const V4i keep = after_outlier & var_ok;
-      // Lanes are 0 or −1: minus their sum counts them.
-      auto count = [](const V4i& m) {
-        return static_cast<std::uint64_t>(-(m[0] + m[1] + m[2] + m[3]));
-      };
-      c.not_finite += count(~finite);
-      c.range += count(finite & ~in_range);
-      c.self += count(self_hit & live);
-      c.outlier += count(after_self & isolated);
-      c.variance += count(after_outlier & ~var_ok);
+      const V4 tm = k4.t_stamp + tp;  // map time
+      n_var += after_outlier & ~var_ok;
+      if (none4(keep)) continue;
+      // The cells: tile_of and offset_in_tile per lane, as vectors. Where every kept lane lies
+      // in the tile in use (the cursor's: no lookup, as TileCursor::at would do none), the
+      // lanes go to `pending` without a branch each: all four stored, the count advanced by
+      // the kept ones; otherwise lane by lane through the cursor.
+      const V4i ktx = fx >> kTileShift;
+      const V4i kty = fy >> kTileShift;
+      const V4i off = ((fy & kTileMask) << kTileShift) | (fx & kTileMask);
+      const TileKey& cur = tiles.key();
+      Tile* const cur_tile = tiles.tile();
+      const V4i in_cur = (ktx == cur.tx) & (kty == cur.ty);
+      if (cur_tile != nullptr && none4(keep & ~in_cur)) {
+        Cell* const cells = cur_tile->cells.data();
+        if (all4(keep)) {
+          std::memcpy(pending.h + np, &qh, sizeof qh);
+          std::memcpy(pending.var + np, &var, sizeof var);
+          std::memcpy(pending.tm + np, &tm, sizeof tm);
+          if (collect) {
+            std::memcpy(pending.x + np, &qx, sizeof qx);
+            std::memcpy(pending.y + np, &qy, sizeof qy);
+            std::memcpy(pending.r2 + np, &r2, sizeof r2);
+          }
+          for (std::size_t k = 0; k < 4; ++k) {
+            Cell* cell = cells + off[k];
+            __builtin_prefetch(cell, 1);
+            pending.cell[np + k] = cell;
+            pending.tile[np + k] = cur_tile;
+          }
+          np += 4;
+        } else {
+          for (std::size_t k = 0; k < 4; ++k) {
+            Cell* cell = cells + off[k];  // in the tile for any lane: off is masked
+            __builtin_prefetch(cell, 1);
+            add_pending(np, cell, cur_tile, qx[k], qy[k], qh[k], var[k], tm[k], r2[k]);
+            np += static_cast<std::size_t>(keep[k] & 1);
+          }
+        }
+        continue;
+      }
       for (std::size_t k = 0; k < 4; ++k) {
         if (keep[k] == 0) continue;
         const CellIndex ci{fx[k], fy[k]};
@@ -1045,7 +1315,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
         }
         Cell* cell = &tile->cells[static_cast<std::size_t>(offset_in_tile(ci))];
         __builtin_prefetch(cell, 1);
-        pending[np++] = Pending{cell, tile, qx[k], qy[k], qh[k], var[k], t_stamp + tp[k], r2[k]};
+        add_pending(np++, cell, tile, qx[k], qy[k], qh[k], var[k], tm[k], r2[k]);
       }
     }
     for (; i < i1; ++i) one(i);
@@ -1055,33 +1325,42 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
     // store chain through memory per point.
     Tile* run_tile = nullptr;
     float run_newest = 0.0F;
+    std::size_t n_obstacle = 0, n_fused = 0;  // of this block's survivors
     for (std::size_t k = 0; k < np; ++k) {
-      const Pending& e = pending[k];
-      Cell& cell = *e.cell;
-      PointI q{};
-      q.x = e.x;
-      q.y = e.y;
-      q.h = e.h;
-      if (routing.is_obstacle(cell, e.h)) {
-        ++c.obstacle;
-        routing.obstacle(q, e.r2);
+      Cell& cell = *pending.cell[k];
+      const float h = pending.h[k];
+      const float tm = pending.tm[k];
+      Tile* const tile = pending.tile[k];
+      if (routing.is_obstacle(cell, h)) {
+        ++n_obstacle;
+        if (collect) routing.obstacle(PointI{pending.x[k], pending.y[k], h, 0, 0, 0}, pending.r2[k]);
         continue;
       }
-      routing.ground(q, e.r2);
-      const bool fused = fuse_gated_fast(cell, e.h, e.var, e.tm, fg);
-      if (e.tile != run_tile) [[unlikely]] {
+      if (collect) routing.ground(PointI{pending.x[k], pending.y[k], h, 0, 0, 0}, pending.r2[k]);
+      const bool fused = fuse_gated_fast(cell, h, pending.var[k], tm, fg);
+      if (tile != run_tile) [[unlikely]] {
         if (run_tile != nullptr) run_tile->newest_t = run_newest;
-        run_tile = e.tile;
-        mark_dirty_fast(*run_tile, e.tm);
+        run_tile = tile;
+        mark_dirty_fast(*run_tile, tm);
         run_newest = run_tile->newest_t;
       } else {
-        run_newest = select(e.tm > run_newest, e.tm, run_newest);
+        run_newest = select(tm > run_newest, tm, run_newest);
       }
-      c.fused += fused;
-      c.gated += !fused;
+      n_fused += fused;
     }
     if (run_tile != nullptr) run_tile->newest_t = run_newest;
+    c.obstacle += n_obstacle;
+    c.fused += n_fused;
+    c.gated += np - n_obstacle - n_fused;  // every survivor is an obstacle, fused or gated
   }
+  auto count = [](const V4i& m) {
+    return static_cast<std::uint64_t>(-(static_cast<std::int64_t>(m[0]) + m[1] + m[2] + m[3]));
+  };
+  c.not_finite += count(n_nf);
+  c.range += count(n_rg);
+  c.self += count(n_self);
+  c.outlier += count(n_out);
+  c.variance += count(n_var);
 }
 
 }  // namespace dozer::mapping
