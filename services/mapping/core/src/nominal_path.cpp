@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <numbers>
 
 #include "dozer/spline/fit.hpp"
@@ -267,6 +268,7 @@ void NominalPathFitter::sample_rows(const ElevationMap& map,
   const double res = map.resolution();
   const int lateral = static_cast<int>(std::floor(p_.lateral_half_width / res + 1e-9));
   const Eigen::Vector2d across(-dir.y(), dir.x());
+  row_pitch_ = res;
   const int m0 = -half;
   const int m1 = cells_per_step * pr.points + half;
   row_cells_.clear();
@@ -291,7 +293,9 @@ void NominalPathFitter::sample_rows(const ElevationMap& map,
       const auto b = row_cells_.begin() + static_cast<std::ptrdiff_t>(row_begin_[r]);
       const auto e = row_cells_.begin() + static_cast<std::ptrdiff_t>(row_begin_[r + 1]);
       along += e > b ? 1 : 0;
+      const std::size_t first = window_.size();
       window_.insert(window_.end(), b, e);
+      for (std::size_t i = first; i < window_.size(); ++i) window_[i].row = j;
     }
     const WindowMean w = window_stats(along);
     pr.outlier_cells += w.outliers;
@@ -316,6 +320,7 @@ NominalPathFitter::WindowMean NominalPathFitter::window_mean(const ElevationMap&
   const double res = map.resolution();
   const int lateral = static_cast<int>(std::floor(p_.lateral_half_width / res + 1e-9));
   const Eigen::Vector2d across(-dir.y(), dir.x());
+  row_pitch_ = res;
   window_.clear();
   int along = 0;  // offsets along the motion with at least one observed cell across
   for (int j = -half; j <= half; ++j) {
@@ -325,7 +330,8 @@ NominalPathFitter::WindowMean NominalPathFitter::window_mean(const ElevationMap&
       const Cell* c = map.find_cell(index_of(q, res));
       if (c != nullptr && c->observed()) {
         window_.push_back({static_cast<double>(c->z),
-                           static_cast<double>(ElevationMap::variance_at(*c, tm, map.forget()))});
+                           static_cast<double>(ElevationMap::variance_at(*c, tm, map.forget())),
+                           j});
         any = true;
       }
     }
@@ -348,6 +354,12 @@ NominalPathFitter::WindowMean NominalPathFitter::window_stats(int along) {
                      [](const WindowCell& a, const WindowCell& b) { return a.z < b.z; });
     median = mid->z;
   }
+  const int half = (p_.neighbours - 1) / 2;
+  const bool curved = p_.curvature_t > 0.0;
+  if (curved) {
+    row_sum_.assign(static_cast<std::size_t>(2 * half + 1), 0.0);
+    row_count_.assign(static_cast<std::size_t>(2 * half + 1), 0);
+  }
   for (const WindowCell& w : window_) {
     if (robust && std::fabs(w.z - median) > p_.outlier_tolerance) {
       ++mean.outliers;
@@ -356,13 +368,80 @@ NominalPathFitter::WindowMean NominalPathFitter::window_stats(int along) {
     zsum += w.z;
     vsum += w.variance;
     ++m;
+    if (curved) {
+      row_sum_[static_cast<std::size_t>(w.row + half)] += w.z;
+      ++row_count_[static_cast<std::size_t>(w.row + half)];
+    }
   }
   mean.enough = along >= need;
   if (mean.enough) {
     mean.z = zsum / m;
     mean.variance = vsum / m;
+    if (curved) mean.z = curvature_corrected(mean.z, mean.variance, m);
   }
   return mean;
+}
+
+// The window's local quadratic (least squares through its rows' means, the rows at u = j·res
+// along the motion, j = −half..half): z(u) = a + b·u + c·u². Over a window as long as a wave the
+// mean flattens the wave (13 cells of 0.2 m keep 15 % of a 3 m wave's amplitude) while the
+// quadratic's centre value a keeps most of it (86 %, docs/mapping.md "Curved ground"); on flat
+// ground a carries 1.5× the mean's noise. So a replaces the mean only as far as the curvature is
+// beyond the noise: w = clamp((|t| − t0)/t0, 0, 1) with t = c / σ_c, σ_c from the rows' residual
+// scatter (real roughness counts as noise) but at least the cells' own variance, t0 =
+// curvature_t; z = (1 − w)·mean + w·a, a clamped to the rows' range (no crest beyond the data).
+// Needs five rows with two on each side of the point (else the mean stays).
+double NominalPathFitter::curvature_corrected(double mean_z, double mean_variance, int cells) const {
+  const int half = (p_.neighbours - 1) / 2;
+  double s[5] = {0, 0, 0, 0, 0};  // Σ u^k over the rows, k = 0..4
+  double t[3] = {0, 0, 0};        // Σ y u^k, k = 0..2
+  int rows = 0, below = 0, above = 0;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (int j = -half; j <= half; ++j) {
+    const int n = row_count_[static_cast<std::size_t>(j + half)];
+    if (n == 0) continue;
+    const double y = row_sum_[static_cast<std::size_t>(j + half)] / n;
+    const double u = j * row_pitch_;
+    double uk = 1.0;
+    for (int k = 0; k < 5; ++k) {
+      s[k] += uk;
+      if (k < 3) t[k] += y * uk;
+      uk *= u;
+    }
+    ++rows;
+    below += j < 0 ? 1 : 0;
+    above += j > 0 ? 1 : 0;
+    lo = std::min(lo, y);
+    hi = std::max(hi, y);
+  }
+  if (rows < 5 || below < 2 || above < 2) return mean_z;
+  // Normal equations [s0 s1 s2; s1 s2 s3; s2 s3 s4] (a b c)ᵀ = (t0 t1 t2)ᵀ, by the adjugate.
+  const double m00 = s[2] * s[4] - s[3] * s[3];
+  const double m01 = s[2] * s[3] - s[1] * s[4];
+  const double m02 = s[1] * s[3] - s[2] * s[2];
+  const double m11 = s[0] * s[4] - s[2] * s[2];
+  const double m12 = s[1] * s[2] - s[0] * s[3];
+  const double m22 = s[0] * s[2] - s[1] * s[1];
+  const double det = s[0] * m00 + s[1] * m01 + s[2] * m02;
+  if (!(det > 1e-12 * s[0] * s[2] * s[4])) return mean_z;
+  const double a = (m00 * t[0] + m01 * t[1] + m02 * t[2]) / det;
+  const double b = (m01 * t[0] + m11 * t[1] + m12 * t[2]) / det;
+  const double c = (m02 * t[0] + m12 * t[1] + m22 * t[2]) / det;
+  double rss = 0.0;
+  for (int j = -half; j <= half; ++j) {
+    const int n = row_count_[static_cast<std::size_t>(j + half)];
+    if (n == 0) continue;
+    const double u = j * row_pitch_;
+    const double r = row_sum_[static_cast<std::size_t>(j + half)] / n - (a + u * (b + u * c));
+    rss += r * r;
+  }
+  // Residual variance of a row mean, at least the cells' variance over the cells per row.
+  const double var_row = std::max(rss / (rows - 3), mean_variance * rows / cells);
+  const double var_c = var_row * m22 / det;
+  const double tc = var_c > 0.0 ? std::fabs(c) / std::sqrt(var_c) : (c != 0.0 ? 1e300 : 0.0);
+  const double w = std::clamp((tc - p_.curvature_t) / p_.curvature_t, 0.0, 1.0);
+  if (w <= 0.0) return mean_z;
+  return (1.0 - w) * mean_z + w * std::clamp(a, lo, hi);
 }
 
 // The clamp holds only while the previous path agrees with the map at the new start (the first

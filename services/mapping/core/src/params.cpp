@@ -40,6 +40,9 @@ std::string validate(const MappingParams& p) {
     return bad("filter.boxes", p.filter.boxes_V.size() + p.filter.boxes_E.size(), "at most 8 per frame");
   }
   if (p.path.neighbours < 1) return bad("path.neighbours", p.path.neighbours, "must be >= 1");
+  if (!(p.path.curvature_t >= 0.0 && p.path.curvature_t <= 100.0)) {
+    return bad("path.curvature_t", p.path.curvature_t, "must be in [0, 100]");
+  }
   if (!(p.path.step > 0.0) || !(p.path.d_L >= 3.0 * p.path.step)) {
     return bad("path.d_L", p.path.d_L, "must be >= 3 steps");
   }

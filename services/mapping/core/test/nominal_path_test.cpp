@@ -458,22 +458,27 @@ void paint_scanned(ElevationMap& map, unsigned seed) {
 TEST(NominalPath, SharedRowsGiveTheWindowsMeansExactly) {
   // kRows (the default) reads each line of cells across once for the N windows holding it;
   // kWindows reads every window afresh. Same cells, same order: the same paths, bit for bit,
-  // over 40 successive fits (clamped, held, outliers), at a heading off the grid's axes too.
+  // over 40 successive fits (clamped, held, outliers), at a heading off the grid's axes too,
+  // with the window mean and with the curvature fit.
   ElevationMap map(GridParams{}, ForgetParams{});
   map.set_time_origin(0.0);
   paint_scanned(map, 7U);
-  for (const double heading : {0.0, 0.37}) {
-    NominalPathFitter rows(PathParams{}, WindowSampling::kRows);
-    NominalPathFitter windows(PathParams{}, WindowSampling::kWindows);
-    const Eigen::Vector2d dir(std::cos(heading), std::sin(heading));
+  // Also with the curvature fit on (curvature_t 2): its rows come from the same cells.
+  for (const auto& [psi, curvature_t] : {std::pair{0.0, 0.0}, std::pair{0.37, 0.0},
+                                        std::pair{0.0, 2.0}, std::pair{0.37, 2.0}}) {
+    PathParams pp;
+    pp.curvature_t = curvature_t;
+    NominalPathFitter rows(pp, WindowSampling::kRows);
+    NominalPathFitter windows(pp, WindowSampling::kWindows);
+    const Eigen::Vector2d dir(std::cos(psi), std::sin(psi));
     int valid = 0, outliers = 0;
     for (int k = 0; k < 40; ++k) {
       // Off the cell boundaries: a point exactly on one may round to either side, and the two
       // sum s + j·res differently there (one row is one position in kRows).
       const Eigen::Vector2d p = Eigen::Vector2d(-1.0313, -0.4127) + (0.04507 * k) * dir;
       const Eigen::Vector3d e(p.x(), p.y(), 0.0);
-      const NominalPath& a = rows.fit(map, 0.1 * k, e, heading);
-      const NominalPath& b = windows.fit(map, 0.1 * k, e, heading);
+      const NominalPath& a = rows.fit(map, 0.1 * k, e, psi);
+      const NominalPath& b = windows.fit(map, 0.1 * k, e, psi);
       ASSERT_EQ(a.valid, b.valid) << k;
       ASSERT_EQ(a.clamped, b.clamped) << k;
       EXPECT_EQ(a.outlier_cells, b.outlier_cells) << k;
@@ -487,7 +492,7 @@ TEST(NominalPath, SharedRowsGiveTheWindowsMeansExactly) {
       valid += a.valid ? 1 : 0;
       outliers += a.outlier_cells;
     }
-    EXPECT_EQ(valid, 40) << heading;
+    EXPECT_EQ(valid, 40) << psi << " " << curvature_t;
     EXPECT_GT(outliers, 0) << "the dust cells were in the windows";
   }
 }
@@ -732,6 +737,136 @@ TEST(NominalPath, AnIncrementalRefitChangesNothingTheBladesSecantSeesAtAHandover
 }
 
 // Frames every 50 ms with ±2 ms of stamp jitter: which of them make a fit due.
+// Curved ground (docs/mapping.md "Curved ground"): a map of z = f(x) + noise in [−0.5, 0.5)·noise
+// (σ = noise/√12), a fifth of the cells never observed, fixed seed.
+void paint_noisy(ElevationMap& map, double (*f)(double), double noise, unsigned seed) {
+  const double res = map.resolution();
+  std::uint32_t r = seed;
+  const auto next = [&] {  // xorshift, as paint_scanned
+    r ^= r << 13;
+    r ^= r >> 17;
+    r ^= r << 5;
+    return static_cast<double>(r) / 4294967296.0;
+  };
+  for (double x = -4.0 + 0.5 * res; x < 16.0; x += res) {
+    for (double y = -3.0 + 0.5 * res; y < 3.0; y += res) {
+      const double u = next(), n = next() - 0.5;
+      if (u < 0.2) continue;
+      const CellIndex c = index_of(Position(x, y), res);
+      Cell& cell = map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))];
+      cell = Cell{};
+      const double z = f(center_of(c, res).x()) + noise * n;
+      // The cell's variance is the noise's (uniform over `noise`: noise²/12), floored at 1e-6.
+      const auto v = static_cast<float>(std::max(noise * noise / 12.0, 1e-6));
+      ElevationMap::fuse(cell, static_cast<float>(z), v, 0.0F, map.forget());
+    }
+  }
+}
+
+double wave_3m(double x) { return 0.12 * std::cos(2.0 * std::numbers::pi * x / 3.0); }
+double level(double /*x*/) { return 0.0; }
+
+// Half the range of z_G over s in [1, 7] m.
+double half_range(const NominalPath& p) {
+  double lo = 1e9, hi = -1e9;
+  for (double s = 1.0; s <= 7.0; s += 0.02) {
+    lo = std::min(lo, p.curve.evaluate(s).z);
+    hi = std::max(hi, p.curve.evaluate(s).z);
+  }
+  return 0.5 * (hi - lo);
+}
+
+// RMS over s in [1, 7] m of z_G and of control's 2 m secant (z_G(s+1) − z_G(s−1))/2, the slope
+// the blade law feeds forward (docs/control.md "Blade law").
+std::pair<double, double> rms_z_and_secant(const NominalPath& p) {
+  double z2 = 0.0, g2 = 0.0;
+  int n = 0;
+  for (double s = 1.0; s <= 7.0; s += 0.05, ++n) {
+    const double z = p.curve.evaluate(s).z;
+    const double g = 0.5 * (p.curve.evaluate(s + 1.0).z - p.curve.evaluate(s - 1.0).z);
+    z2 += z * z;
+    g2 += g * g;
+  }
+  return {std::sqrt(z2 / n), std::sqrt(g2 / n)};
+}
+
+TEST(NominalPath, TheCurvatureFitKeepsMostOfAThreeMetreWave) {
+  // periodic_3m's waves (0.12 m, λ 3 m) with 1 cm of cell noise: the mean of 13 cells (2.6 m,
+  // nearly a wavelength) flattens them; the window's local quadratic keeps most of the amplitude
+  // and stays within the data (no crest above the wave's).
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint_noisy(map, wave_3m, 0.035, 3U);
+  const Eigen::Vector3d e(0.05, 0.03, 0.0);
+  NominalPathFitter mean_fitter(PathParams{});
+  const NominalPath& mean = mean_fitter.fit(map, 0.0, e, 0.0);
+  ASSERT_TRUE(mean.valid) << mean.invalid_reason;
+  PathParams curved;
+  curved.curvature_t = 2.0;
+  NominalPathFitter fitter(curved);
+  const NominalPath& p = fitter.fit(map, 0.0, e, 0.0);
+  ASSERT_TRUE(p.valid) << p.invalid_reason;
+  std::printf("3 m wave of 0.12 m: half range mean %.4f, curvature fit %.4f\n", half_range(mean),
+              half_range(p));
+  EXPECT_LT(half_range(mean), 0.7 * 0.12);
+  EXPECT_GT(half_range(p), 0.85 * 0.12);
+  EXPECT_LT(half_range(p), 0.12 + 0.01);
+  const auto rms_error = [&](const NominalPath& q) {
+    double err2 = 0.0;
+    int n = 0;
+    for (double s = 1.0; s <= 7.0; s += 0.05, ++n) {
+      const double d = q.curve.evaluate(s).z - wave_3m(e.x() + s);
+      err2 += d * d;
+    }
+    return std::sqrt(err2 / n);
+  };
+  std::printf("  RMS error against the wave: mean %.4f m, curvature fit %.4f m\n",
+              rms_error(mean), rms_error(p));
+  EXPECT_GT(rms_error(mean), 0.03);
+  EXPECT_LT(rms_error(p), 0.02);
+}
+
+TEST(NominalPath, OnNoisyFlatGroundTheCurvatureFitIsAsSmoothAsTheMean) {
+  // Level ground with 2 cm of cell noise (σ 5.8 mm) over five seeds: the curvature is within its
+  // noise almost everywhere, so the path is the mean's: z_G and the blade's 2 m secant as smooth
+  // as with the mean (within 10 %).
+  // Against it, the bare local quadratic (a vanishing threshold: always the quadratic's centre)
+  // is rougher by its 1.5× noise gain: the threshold is what keeps flat ground smooth.
+  PathParams curved;
+  curved.curvature_t = 2.0;
+  PathParams always;
+  always.curvature_t = 1e-9;
+  double mean_z = 0.0, mean_g = 0.0, fit_z = 0.0, fit_g = 0.0, quad_z = 0.0, quad_g = 0.0;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    ElevationMap map(GridParams{}, ForgetParams{});
+    map.set_time_origin(0.0);
+    paint_noisy(map, level, 0.02, seed);
+    const Eigen::Vector3d e(0.05, 0.03, 0.0);
+    NominalPathFitter a(PathParams{});
+    NominalPathFitter b(curved);
+    NominalPathFitter c(always);
+    const NominalPath& pa = a.fit(map, 0.0, e, 0.0);
+    const NominalPath& pb = b.fit(map, 0.0, e, 0.0);
+    const NominalPath& pc = c.fit(map, 0.0, e, 0.0);
+    ASSERT_TRUE(pa.valid && pb.valid && pc.valid) << seed;
+    const auto [za, ga] = rms_z_and_secant(pa);
+    const auto [zb, gb] = rms_z_and_secant(pb);
+    const auto [zc, gc] = rms_z_and_secant(pc);
+    mean_z += za;
+    mean_g += ga;
+    fit_z += zb;
+    fit_g += gb;
+    quad_z += zc;
+    quad_g += gc;
+  }
+  std::printf("noisy flat: RMS z %.5f (mean) %.5f (curvature fit) %.5f (quadratic), secant %.5f "
+              "%.5f %.5f\n", mean_z / 5, fit_z / 5, quad_z / 5, mean_g / 5, fit_g / 5, quad_g / 5);
+  EXPECT_LT(fit_z, 1.1 * mean_z);
+  EXPECT_LT(fit_g, 1.1 * mean_g);
+  EXPECT_GT(quad_z, 1.2 * mean_z);
+  EXPECT_GT(quad_g, 1.2 * mean_g);
+}
+
 std::vector<int> fitted_frames(double period, int frames) {
   PathSchedule sched(period);
   std::vector<int> out;

@@ -101,6 +101,7 @@ class NominalPathFitter {
   struct WindowCell {
     double z;         // [m]
     double variance;  // [m²] with forgetfulness at the fit's time
+    int row = 0;      // offset along the motion from the point, in cells (−half..half)
   };
   // Where a point's elevation comes from.
   enum class Source : std::uint8_t { kNone, kObserved, kInterpolated, kHeld };
@@ -156,6 +157,9 @@ class NominalPathFitter {
   // The mean of window_ (its cells, in window order) without its outliers; `along` offsets
   // along the motion held an observed cell.
   WindowMean window_stats(int along);
+  // curvature_t > 0: the mean moved towards the centre value of the window's local quadratic as
+  // far as the window's curvature is beyond its noise (from the rows' sums in row_sum_/row_count_).
+  double curvature_corrected(double mean_z, double mean_variance, int cells) const;
   void fill_gaps(Profile& pr, double t, const Eigen::Vector2d& p0, double heading) const;
   bool agrees_with_map(const Profile& pr, double start_z) const;
   // The blend's end [m, s from p0] for a start clamped to the previous path: the previous
@@ -179,6 +183,11 @@ class NominalPathFitter {
   WindowSampling sampling_;
   // Scratch for one point's window (grows to the window's size on the first fits, then reused).
   std::vector<WindowCell> window_;
+  // curvature_t > 0 scratch: per row of the window (offset j along, index j + half) the sum and
+  // count of its cells in the mean; rows are row_pitch_ [m] (the map's resolution) apart.
+  std::vector<double> row_sum_;
+  std::vector<int> row_count_;
+  double row_pitch_ = 0.2;
   // kRows scratch: the observed cells of every row ahead, row r's in [row_begin_[r], row_begin_[r+1]).
   std::vector<WindowCell> row_cells_;
   std::vector<std::size_t> row_begin_;

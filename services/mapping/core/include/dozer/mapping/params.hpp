@@ -118,6 +118,13 @@ struct PathParams {
   // again) would otherwise lift the whole point, e.g. one cell at +1.9 m among 15 lifts it by
   // 12 cm and the feedforward cuts a hump into the load. 0: plain mean.
   double outlier_tolerance = 0.1;
+  // [1] curved ground (docs/mapping.md "Curved ground"): > 0, a point moves from its window's
+  // mean towards the centre value of the window's local quadratic (least squares through the
+  // rows along the motion) as the quadratic's curvature rises from curvature_t to 2·curvature_t
+  // standard errors (from the rows' residual scatter, at least the cells' variance): the mean of
+  // N = 13 cells keeps 15 % of a 3 m wave's amplitude, the quadratic 86 %, while on flat ground
+  // the mean stays. 0: the window mean (the paper's averaging).
+  double curvature_t = 0.0;
   // Occlusion (docs/mapping.md "Occlusion"): of the points the path passes through within
   // min_length of e, at least this fraction must be observed (not interpolated or held); below:
   // invalid.
