@@ -62,6 +62,24 @@ TEST(MappingConfig, ThePoseGatesBoundsAreFiniteAndInRangeOrAnErrorNamingFileKeyA
   EXPECT_NE(validate(p).find("pose.max_future"), std::string::npos);
 }
 
+TEST(MappingConfig, TheCurvatureKeyIsReadAndBoundedOrAnErrorNamingFileKeyAndValue) {
+  EXPECT_EQ(MappingParams{}.path.curvature_t, 0.0);  // off: the paper's window mean
+  const auto f = config::load_string<File>("mapping:\n  path: {curvature_t: 2.5}\n", "t.yaml");
+  EXPECT_DOUBLE_EQ(f.mapping.path.curvature_t, 2.5);
+  EXPECT_EQ(validate(f.mapping), "");
+  try {
+    config::load_string<File>("mapping:\n  path: {curvature_t: -1}\n", "t.yaml");
+    ADD_FAILURE() << "curvature_t -1 accepted";
+  } catch (const config::Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("t.yaml"), std::string::npos) << what;
+    EXPECT_NE(what.find("curvature_t"), std::string::npos) << what;
+  }
+  MappingParams p;
+  p.path.curvature_t = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(validate(p).find("path.curvature_t"), std::string::npos);
+}
+
 TEST(MappingConfig, TheOcclusionKeysAreReadAndBoundedOrAnErrorNamingFileKeyAndValue) {
   const auto f = config::load_string<File>(
       "mapping:\n  path: {min_length: 2.5, interpolated_weight: 0.25, held_weight: 0.75, max_gap: 1.5}\n", "t.yaml");
