@@ -5,6 +5,8 @@
 // observed cells of the window centred on it (without cells beyond outlier_tolerance of the
 // window median): N along the direction of motion, ±
 // lateral_half_width across it (needs ⌈N/2⌉ of the N offsets along to hold an observed cell).
+// With curvature_t > 0 a point moves from that mean towards the centre value of the window's local
+// quadratic where the window's curvature is beyond its noise (docs/mapping.md "Curved ground").
 // Points the lidar did not see (behind a crest, under the pile, beyond its reach) are handled
 // explicitly (docs/mapping.md "Occlusion"): a run of at most max_gap between two known points is
 // filled by a monotone cubic between them (never a crest or trough the data do not show); a
