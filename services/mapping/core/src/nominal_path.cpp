@@ -1,6 +1,7 @@
 #include "dozer/mapping/nominal_path.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -383,7 +384,8 @@ NominalPathFitter::WindowMean NominalPathFitter::window_stats(int along) {
 }
 
 // The window's local quadratic (least squares through its rows' means, the rows at u = j·res
-// along the motion, j = −half..half): z(u) = a + b·u + c·u². Over a window as long as a wave the
+// along the motion, j = −half..half): z(u) = a + b·u + c·u². The paper averages each point of
+// eq. 5 over N neighbours along the motion (§III.C); over a window as long as a wave the
 // mean flattens the wave (13 cells of 0.2 m keep 15 % of a 3 m wave's amplitude) while the
 // quadratic's centre value a keeps most of it (86 %, docs/mapping.md "Curved ground"); on flat
 // ground a carries 1.5× the mean's noise. So a replaces the mean only as far as the curvature is
@@ -393,8 +395,8 @@ NominalPathFitter::WindowMean NominalPathFitter::window_stats(int along) {
 // Needs five rows with two on each side of the point (else the mean stays).
 double NominalPathFitter::curvature_corrected(double mean_z, double mean_variance, int cells) const {
   const int half = (p_.neighbours - 1) / 2;
-  double s[5] = {0, 0, 0, 0, 0};  // Σ u^k over the rows, k = 0..4
-  double t[3] = {0, 0, 0};        // Σ y u^k, k = 0..2
+  std::array<double, 5> s{};  // Σ u^k over the rows, k = 0..4
+  std::array<double, 3> t{};  // Σ y u^k, k = 0..2
   int rows = 0, below = 0, above = 0;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (int j = -half; j <= half; ++j) {
@@ -403,9 +405,9 @@ double NominalPathFitter::curvature_corrected(double mean_z, double mean_varianc
     const double y = row_sum_[static_cast<std::size_t>(j + half)] / n;
     const double u = j * row_pitch_;
     double uk = 1.0;
-    for (int k = 0; k < 5; ++k) {
+    for (std::size_t k = 0; k < s.size(); ++k) {
       s[k] += uk;
-      if (k < 3) t[k] += y * uk;
+      if (k < t.size()) t[k] += y * uk;
       uk *= u;
     }
     ++rows;
