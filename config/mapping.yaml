@@ -28,6 +28,18 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     gate_sigma: 3.0           # a point above its cell by more than this many σ is not fused (dust); 0: off
     gate_min_count: 3         # the gate applies to cells observed at least this often
     reject_inflation: 0.1     # a gated point grows the cell's variance by this · (h − z)²
+  registration:               # frame-to-map fit of the pose's height, roll and pitch before fusion (docs/mapping.md "Registration")
+    enabled: true
+    min_count: 5              # a reference cell was fused at least this often
+    max_cell_variance: 4.0e-4 # [m²] its stored variance is at most this
+    min_age: 2.0              # [s] and it was last updated at least this long before the frame (0: chains the frames' errors: drifted ±4 mrad over a pass)
+    max_residual: 0.10        # [m] a point this far from its cell is not used
+    min_points: 40            # fewer usable points: the frame is not corrected
+    stride: 1                 # every n-th point is tried
+    max_sigma: 3.0            # a correction beyond this many pose σ is not applied
+    worked_half_width: 2.6    # [m] cells within this across the edge line, ...
+    worked_behind: 1.0        # [m] from this far behind the edge ...
+    worked_ahead: 5.0         # [m] to this far ahead (the pile's foot) are worked ground: never a reference
   noise:                      # elevation variance of a point (Kolu et al. 2015)
     sigma_range: 0.015        # [m] lidar range noise
     sigma_angle: 0.0005       # [rad] lidar beam direction noise

@@ -20,6 +20,19 @@ void read(const config::Node& n, ForgetParams& c) {
   n.get("gate_min_count", c.gate_min_count, Range{1, 1000});
   n.get("reject_inflation", c.reject_inflation, non_negative());
 }
+void read(const config::Node& n, RegistrationParams& c) {
+  n.get("enabled", c.enabled);
+  n.get("min_count", c.min_count, Range{1, 100000});
+  n.get("max_cell_variance", c.max_cell_variance, positive());
+  n.get("min_age", c.min_age, non_negative());
+  n.get("max_residual", c.max_residual, positive());
+  n.get("min_points", c.min_points, Range{3, 1000000});
+  n.get("stride", c.stride, Range{1, 1000});
+  n.get("max_sigma", c.max_sigma, positive());
+  n.get("worked_half_width", c.worked_half_width, non_negative());
+  n.get("worked_behind", c.worked_behind, non_negative());
+  n.get("worked_ahead", c.worked_ahead, non_negative());
+}
 void read(const config::Node& n, NoiseParams& c) {
   n.get("sigma_range", c.sigma_range, non_negative());
   n.get("sigma_angle", c.sigma_angle, non_negative());
@@ -88,6 +101,7 @@ void read(const config::Node& n, MappingParams& c) {
   n.get("pose", c.pose);
   n.get("grid", c.grid);
   n.get("forget", c.forget);
+  n.get("registration", c.registration);
   n.get("noise", c.noise);
   n.get("filter", c.filter);
   n.get("obstacle", c.obstacle);

@@ -107,6 +107,7 @@ struct CloudIntegrator::FramePoses {
   float inv_dt = 0.0F;  // [1/s] knots per second of point time (0 for a frame without a span)
   Matrix6d pose_covariance = Matrix6d::Zero();  // at the middle knot
   Eigen::Isometry3d X_VE = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_IE = Eigen::Isometry3d::Identity();  // the blade edge at the frame middle
   Eigen::Vector3d p_IS_I = Eigen::Vector3d::Zero();
   Eigen::Vector3d p_IV_I = Eigen::Vector3d::Zero();
 
@@ -154,6 +155,7 @@ std::optional<CloudIntegrator::FramePoses> CloudIntegrator::sample_poses(
     if (k == kKnots / 2) {
       fp.pose_covariance = s->pose_covariance;
       fp.X_VE = s->X_IV().inverse() * s->X_IE();
+      fp.X_IE = s->X_IE();
       fp.p_IS_I = X_IS.translation();
       fp.p_IV_I = s->p_IV_I;
     }
@@ -672,6 +674,176 @@ FrameSpan frame_span(const CloudView& cloud) {
   return fs;
 }
 
+namespace {
+std::uint64_t cell_key(std::int32_t ix, std::int32_t iy) {
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(ix)) << 32) | static_cast<std::uint32_t>(iy);
+}
+}  // namespace
+
+void CloudIntegrator::mark_worked(const FramePoses& poses, double resolution) {
+  const RegistrationParams& rp = p_.registration;
+  const Eigen::Vector3d e = poses.X_IE.translation();
+  Eigen::Vector2d y_E = (poses.X_IE.linear() * Eigen::Vector3d::UnitY()).head<2>();
+  if (!(y_E.norm() > 1e-6)) return;
+  y_E.normalize();
+  const Eigen::Vector2d x_E(y_E.y(), -y_E.x());  // ahead of the edge, level
+  const double reach = std::max({rp.worked_half_width, rp.worked_behind, rp.worked_ahead});
+  const auto lo = index_of(Position(e.x() - reach, e.y() - reach), resolution);
+  const auto hi = index_of(Position(e.x() + reach, e.y() + reach), resolution);
+  for (std::int32_t iy = lo.iy; iy <= hi.iy; ++iy) {
+    for (std::int32_t ix = lo.ix; ix <= hi.ix; ++ix) {
+      const Eigen::Vector2d d = center_of({ix, iy}, resolution) - e.head<2>();
+      const double ahead = d.dot(x_E);
+      if (ahead < -rp.worked_behind || ahead > rp.worked_ahead || std::abs(d.dot(y_E)) > rp.worked_half_width) continue;
+      worked_.insert(cell_key(ix, iy));
+    }
+  }
+}
+
+// The registration's fit (RegistrationParams): the frame's points through the range gate and the
+// self filter, into I with the frame's poses, against the cells the map knows well and the blade
+// has not worked. Unknowns c = (δz, δrx, δry): a point at lever arm l = p_I − p_IV_I (in I) moves
+// by δz + δrx·l_y − δry·l_x in height; d = z_cell − h. Robust: the differences farther than
+// 3·1.4826·MAD (at least 1 cm) from their median are left out (ground the lidar sees changed:
+// soil the blade spilled, the pile's foot). Normal equations Σ w·J·Jᵀ + P⁻¹ with the pose
+// covariance's (z, rx, ry) block as the prior P, w = 1/(P_cell + σ_range²).
+void CloudIntegrator::register_frame(const CloudView& cloud, FramePoses& poses, const ElevationMap& map,
+                                     FrameResult& res) {
+  const RegistrationParams& rp = p_.registration;
+  const FilterParams& fp = p_.filter;
+  const std::size_t n = cloud.size();
+  const auto r2_min = static_cast<float>(fp.range_min * fp.range_min);
+  const auto r2_max = static_cast<float>(fp.range_max * fp.range_max);
+  const Prefilter* PF = cloud.prefilter.empty() ? nullptr : cloud.prefilter.data();
+  const SelfFilter self = self_filter(fp, X_VS_, poses.X_VE);
+  const bool self_test = PF == nullptr && self.any();
+  const FieldView* T = cloud.t.empty() ? nullptr : &cloud.t;
+  const float inv_res = static_cast<float>(map.inv_resolution());
+  const auto noise2 = static_cast<float>(p_.noise.sigma_range * p_.noise.sigma_range);
+  // A reference cell was last updated at least min_age before the frame: ground the map knew
+  // before this run of frames, never what the frames just before this one put there (against
+  // those, a small systematic difference between near and far returns would be handed on from
+  // frame to frame and grow: 4 mrad and 2 cm over one 25 m pass on multipass seed 1).
+  const float t_ref = map.map_time(cloud.stamp) - static_cast<float>(rp.min_age);
+  reg_.clear();
+  BlendedPose pose;
+  for (std::size_t i = 0; i < n; i += static_cast<std::size_t>(rp.stride)) {
+    const float r = range_[i];
+    const float tp = T != nullptr ? (*T)[i] : 0.0F;
+    if (!(r == r) || !std::isfinite(tp)) continue;
+    if (PF != nullptr) {
+      if (PF[i] != Prefilter::kKeep) continue;
+    } else if (r * r < r2_min || r * r > r2_max) {
+      continue;
+    }
+    const float px = cloud.x[i], py = cloud.y[i], pz = cloud.z[i];
+    if (self_test && self.contains(px, py, pz)) continue;
+    if (!(tp == pose.tp)) poses.blend(tp, pose);
+    const PointI q = pose.to_world(px, py, pz);
+    const CellIndex ci{fast_floor(q.x * inv_res), fast_floor(q.y * inv_res)};
+    const Cell* cell = map.find_cell(ci);
+    if (cell == nullptr || cell->count < static_cast<std::uint32_t>(rp.min_count) ||
+        !(cell->variance <= static_cast<float>(rp.max_cell_variance)) || !(cell->t <= t_ref)) {
+      continue;
+    }
+    const float d = cell->z - q.h;
+    if (!(std::abs(d) <= static_cast<float>(rp.max_residual))) continue;
+    if (worked_.count(cell_key(ci.ix, ci.iy)) != 0) continue;
+    reg_.push_back(RegSample{d, q.lx, q.ly, 1.0F / (cell->variance + noise2)});
+  }
+  if (reg_.size() < static_cast<std::size_t>(rp.min_points)) return;
+  // Prior: the pose covariance over (z, rx, ry), floored (a pose without a covariance is not
+  // taken as exact).
+  Eigen::Matrix3d P;
+  for (int r = 0; r < 3; ++r) {
+    for (int q = 0; q < 3; ++q) P(r, q) = poses.pose_covariance(2 + r, 2 + q);
+  }
+  P(0, 0) += 1e-6;  // (1 mm)²
+  P(1, 1) += 1e-8;  // (0.1 mrad)²
+  P(2, 2) += 1e-8;
+  const Eigen::Matrix3d Pinv = P.inverse();
+  if (!Pinv.allFinite()) return;
+  // Fit, then the points whose residual after the fit is farther than 3·1.4826·MAD (at least
+  // 1 cm) from the median residual are left out and the fit is repeated (ground the lidar sees
+  // changed: soil the blade spilled, the pile's foot). Trimming before a fit would cut the
+  // far points, whose differences the tilt makes large, and bias the tilt small.
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  std::vector<float>& tmp = reg_tmp_;
+  int used = 0;
+  float med = 0.0F;
+  float keep = std::numeric_limits<float>::infinity();
+  for (int pass = 0; pass < 3; ++pass) {
+    Eigen::Matrix3d A = Pinv;
+    Eigen::Vector3d b = Eigen::Vector3d::Zero();
+    used = 0;
+    for (const RegSample& g : reg_) {
+      const auto e = static_cast<float>(static_cast<double>(g.d) - (c[0] + c[1] * static_cast<double>(g.ly) -
+                                                                     c[2] * static_cast<double>(g.lx)));
+      if (!(std::abs(e - med) <= keep)) continue;
+      const Eigen::Vector3d J(1.0, static_cast<double>(g.ly), -static_cast<double>(g.lx));
+      A.noalias() += static_cast<double>(g.w) * J * J.transpose();
+      b.noalias() += static_cast<double>(g.w) * static_cast<double>(g.d) * J;
+      ++used;
+    }
+    if (used < rp.min_points) return;
+    c = A.ldlt().solve(b);
+    if (!c.allFinite()) return;
+    if (pass == 2) break;
+    // The residuals after this fit: their median and MAD set the next pass's band.
+    tmp.resize(reg_.size());
+    for (std::size_t k = 0; k < reg_.size(); ++k) {
+      const RegSample& g = reg_[k];
+      tmp[k] = static_cast<float>(static_cast<double>(g.d) -
+                                  (c[0] + c[1] * static_cast<double>(g.ly) - c[2] * static_cast<double>(g.lx)));
+    }
+    const auto mid = tmp.begin() + static_cast<std::ptrdiff_t>(tmp.size() / 2);
+    std::nth_element(tmp.begin(), mid, tmp.end());
+    med = *mid;
+    for (float& v : tmp) v = std::abs(v - med);
+    std::nth_element(tmp.begin(), mid, tmp.end());
+    keep = std::max(3.0F * 1.4826F * *mid, 0.01F);
+  }
+  for (int k = 0; k < 3; ++k) {
+    if (std::abs(c[k]) > rp.max_sigma * std::sqrt(P(k, k))) return;
+  }
+  // Apply: X_IS ← (rotation by (δrx, δry, 0) about p_IV_I, then up by δz) · X_IS, at every knot.
+  const Eigen::Matrix3f dR =
+      Eigen::AngleAxisd(std::hypot(c[1], c[2]), std::hypot(c[1], c[2]) > 0.0 ? Eigen::Vector3d(c[1], c[2], 0.0).normalized()
+                                                                           : Eigen::Vector3d::UnitX())
+          .toRotationMatrix()
+          .cast<float>();
+  // One pivot (V at the frame middle) for every knot, so the blend's steps rotate with them:
+  // R' = D·R, dR' = D·dR, p' = D·(p − v) + v + δz, dp' = D·dp.
+  const Eigen::Vector3f v0 = poses.p_IV_I.cast<float>();
+  const Eigen::Vector3f up(0.0F, 0.0F, static_cast<float>(c[0]));
+  for (Knot& kn : poses.knots) {
+    Eigen::Matrix3f R, S;
+    for (int r = 0; r < 3; ++r) {
+      for (int q = 0; q < 3; ++q) {
+        R(r, q) = kn.R[3 * r + q];
+        S(r, q) = kn.dR[3 * r + q];
+      }
+    }
+    const Eigen::Vector3f p = dR * (Eigen::Vector3f(kn.p[0], kn.p[1], kn.p[2]) - v0) + v0 + up;
+    const Eigen::Vector3f dp = dR * Eigen::Vector3f(kn.dp[0], kn.dp[1], kn.dp[2]);
+    R = dR * R;
+    S = dR * S;
+    for (int r = 0; r < 3; ++r) {
+      for (int q = 0; q < 3; ++q) {
+        kn.R[3 * r + q] = R(r, q);
+        kn.dR[3 * r + q] = S(r, q);
+      }
+      kn.p[r] = p[r];
+      kn.dp[r] = dp[r];
+      kn.n[r] = R(2, r);
+    }
+  }
+  poses.p_IS_I = dR.cast<double>() * (poses.p_IS_I - poses.p_IV_I) + poses.p_IV_I + Eigen::Vector3d(0.0, 0.0, c[0]);
+  res.registered = true;
+  res.registration_points = used;
+  res.correction = c;
+}
+
 FrameResult CloudIntegrator::integrate(const CloudView& cloud,
                                        const PoseHistory& history,
                                        ElevationMap& map,
@@ -690,11 +862,15 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud,
   res.t_last = cloud.stamp + static_cast<double>(fs.t_hi);
   map.set_time_origin(cloud.stamp);
 
-  const std::optional<FramePoses> poses = sample_poses(cloud.stamp, fs, history);
+  std::optional<FramePoses> poses = sample_poses(cloud.stamp, fs, history);
   if (!poses) {
     c.no_pose = n;
     totals_ += c;
     return res;
+  }
+  if (p_.registration.enabled) {
+    mark_worked(*poses, map.resolution());
+    register_frame(cloud, *poses, map, res);
   }
   res.p_IS_I = poses->p_IS_I;
   res.p_IV_I = poses->p_IV_I;

@@ -239,6 +239,103 @@ TEST(Integrator, PoseIsTakenAtEachPointsOwnTime) {
   EXPECT_LT(worst, 1e-3);
 }
 
+// Registration (RegistrationParams, docs/mapping.md "Registration"): the localization's pitch is
+// 4 mrad nose-down wrong (within 2σ of its reported 2.3 mrad; multipass seed 1's back-up had
+// +3 to +4 mrad for 20 s) while the machine backs up looking at ground the map knows from 18 s
+// before. Without the correction the frames put the ground 3–13 m ahead 2.6 cm low on average
+// (the forgetting has grown the old estimate's variance, so the new frames win) and the ground
+// only they see 10 cm low; with it each frame is first fitted to the cells last updated at least
+// min_age before it (the ground entering the view), which halves the first and takes three
+// quarters of the second out. Not all of it: the frames' own cells, newer than min_age, are not
+// references, so later frames have only the ground newly in view to fit to.
+struct TiltCase {
+  double mean_far = 0.0;   // [m] mean error of the cells 6–13 m ahead of V (x 12–19 m) after the tilted frames
+  double worst_far = 0.0;  // [m] largest |error| there
+  double mean_new = 0.0;   // [m] mean error of the cells only the tilted frames saw (x 32–40 m)
+  int registered = 0;
+  int cells_far = 0;
+  int cells_new = 0;
+};
+
+TiltCase run_tilt(bool registration) {
+  MappingParams p = params();
+  p.registration.enabled = registration;
+  p.mount.rpy_VS = Eigen::Vector3d(0.0, 0.06, 0.0);  // 3.4° down: the fan's top lines reach 30 m
+  ElevationMap map(p.grid, p.forget);
+  CloudIntegrator integ(p);
+  const auto ground = [](double x, double y) { return 0.03 * std::sin(0.4 * x) + 0.02 * std::cos(0.3 * y); };
+  Matrix6d cov = Matrix6d::Zero();
+  cov.diagonal() << 1e-4, 1e-4, 1e-4, 2.3e-3 * 2.3e-3, 2.3e-3 * 2.3e-3, 3e-3 * 3e-3;
+  auto state = [&](double t, double x, double pitch_error) {
+    VehicleSample s = test::still(t, Eigen::Vector3d(x, 0.0, 0.8 + ground(x, 0.0)));
+    s.q_IV = s.q_IV * Eigen::Quaterniond(Eigen::AngleAxisd(pitch_error, Eigen::Vector3d::UnitY()));
+    s.pose_covariance = cov;
+    return s;
+  };
+  // Phase 1: the ground seen with the true pose while driving from x = −4 to 10 (7 m/s: the scan
+  // lines sweep it in 40 frames), up to 20 m (the ground beyond x ≈ 31 m stays new).
+  const auto x1 = [](double t) { return -4.0 + 7.0 * (t - 1.0); };
+  PoseHistory h1;
+  for (double t = 0.9; t <= 3.2 + 1e-9; t += 0.01) h1.push(state(t, x1(t), 0.0));
+  for (int k = 0; k < 40; ++k) {
+    const double t0 = 1.0 + 0.05 * k;
+    const Frame f = test::scan(ground, [&](double t) { return state(t, x1(t), 0.0); }, integ.X_VS(), t0, 37, 70, 0.0,
+                               nullptr, 20.0);
+    integ.integrate(f.view(t0), h1, map);
+  }
+  // Phase 2, 18 s later, backing up from x = 9 to 6: the lidar sees the true ground, the states
+  // say 4 mrad nose down.
+  const auto x2 = [](double t) { return 9.0 - 3.0 * (t - 21.0); };
+  PoseHistory h2;
+  for (double t = 20.9; t <= 22.2 + 1e-9; t += 0.01) h2.push(state(t, x2(t), 0.004));
+  TiltCase out;
+  for (int k = 0; k < 20; ++k) {
+    const double t0 = 21.0 + 0.05 * k;
+    const Frame f = test::scan(ground, [&](double t) { return state(t, x2(t), 0.0); }, integ.X_VS(), t0);
+    const FrameResult r = integ.integrate(f.view(t0), h2, map);
+    out.registered += r.registered ? 1 : 0;
+  }
+  map.for_each_tile([&](const Tile& t) {
+    for (int j = 0; j < kTileCells * kTileCells; ++j) {
+      const Cell& c = t.cells[static_cast<std::size_t>(j)];
+      if (!c.observed()) continue;
+      const CellIndex c0 = first_cell(t.key);
+      const Position pc = center_of({c0.ix + j % kTileCells, c0.iy + j / kTileCells}, p.grid.resolution);
+      if (std::abs(pc.y()) > 4.0) continue;
+      const double e = static_cast<double>(c.z) - ground(pc.x(), pc.y());
+      if (pc.x() > 12.0 && pc.x() < 19.0) {
+        out.mean_far += e;
+        out.worst_far = std::max(out.worst_far, std::abs(e));
+        ++out.cells_far;
+      } else if (pc.x() > 32.0 && pc.x() < 40.0) {
+        out.mean_new += e;
+        ++out.cells_new;
+      }
+    }
+  });
+  if (out.cells_far > 0) out.mean_far /= out.cells_far;
+  if (out.cells_new > 0) out.mean_new /= out.cells_new;
+  return out;
+}
+
+TEST(Integrator, TiltedPoseLeavesTheFarGroundLowWithoutRegistration) {
+  const TiltCase r = run_tilt(false);
+  ASSERT_GT(r.cells_far, 200);
+  ASSERT_GT(r.cells_new, 10);
+  EXPECT_EQ(r.registered, 0);
+  EXPECT_LT(r.mean_far, -0.020);  // the bias the registration is for (−2.6 cm on this build)
+  EXPECT_LT(r.mean_new, -0.07);   // (−9.7 cm)
+}
+
+TEST(Integrator, RegistrationTakesOutAPitchErrorWithinThePoseCovariance) {
+  const TiltCase r = run_tilt(true);
+  ASSERT_GT(r.cells_far, 200);
+  ASSERT_GT(r.cells_new, 10);
+  EXPECT_GE(r.registered, 12);             // of 20 (16 on this build)
+  EXPECT_LT(std::abs(r.mean_far), 0.016);  // without: −2.6 cm (−1.2 cm on this build)
+  EXPECT_LT(std::abs(r.mean_new), 0.040);  // without: −9.7 cm (−2.7 cm)
+}
+
 TEST(Integrator, FramesOutsideTheStateHistoryAreDropped) {
   const MappingParams p = params();
   ElevationMap map(p.grid, p.forget);

@@ -12,6 +12,7 @@ namespace dozer::mapping {
 void read(const config::Node& n, PoseParams& c);
 void read(const config::Node& n, GridParams& c);
 void read(const config::Node& n, ForgetParams& c);
+void read(const config::Node& n, RegistrationParams& c);
 void read(const config::Node& n, NoiseParams& c);
 void read(const config::Node& n, FilterParams& c);
 void read(const config::Node& n, ObstacleParams& c);

@@ -21,6 +21,7 @@
 #include <cstring>
 #include <optional>
 #include <span>
+#include <unordered_set>
 #include <vector>
 
 #include "dozer/mapping/elevation_map.hpp"
@@ -111,6 +112,11 @@ struct FrameResult {
   double t_first = 0.0;                              // [s] earliest point time
   double t_last = 0.0;                               // [s] latest point time
   bool pose_ok = false;
+  // Registration (RegistrationParams): whether the frame's poses were corrected, with how many
+  // points, and the correction (δz [m], δrx, δry [rad] about V, in I).
+  bool registered = false;
+  int registration_points = 0;
+  Eigen::Vector3d correction = Eigen::Vector3d::Zero();
 };
 
 class CloudIntegrator {
@@ -158,8 +164,19 @@ class CloudIntegrator {
                         std::vector<ObstaclePoint>* obstacles,
                         PointCounters& c);
 
+  // Fits the registration's correction against the map and applies it to `poses` (the knots).
+  void register_frame(const CloudView& cloud, FramePoses& poses, const ElevationMap& map, FrameResult& res);
+  // Marks the cells the blade works at this frame (worked_*): never a registration reference.
+  void mark_worked(const FramePoses& poses, double resolution);
+
   MappingParams p_;
   Eigen::Isometry3d X_VS_;
+  std::unordered_set<std::uint64_t> worked_;  // cells the blade and its pile have been over
+  struct RegSample {
+    float d, lx, ly, w;  // cell height − point height [m], lever arm from V in I [m], weight
+  };
+  std::vector<RegSample> reg_;  // scratch
+  std::vector<float> reg_tmp_;  // scratch
   std::vector<float> range_;  // scratch: range per point, NaN when not finite
   std::vector<std::uint64_t> clear_columns_;  // scratch: ObstacleParams::clear_cell columns of a frame
   std::uint64_t clear_tag_ = 0;               // frame tag in clear_columns_

@@ -34,6 +34,34 @@ struct ForgetParams {
   double reject_inflation = 0.1;
 };
 
+// Frame-to-map registration of the pose's height and tilt (docs/mapping.md "Registration").
+// The localization's roll and pitch are uncertain by ~2 mrad (1σ; a horizontal accelerometer
+// bias cannot be told from a tilt while driving straight), and the error is the same for every
+// point of a frame and wanders over tens of seconds: ×range, it puts a whole frame's far ground
+// centimetres low or high, and the forgetting lets such a frame override the cell it sees. Before
+// the points are fused, a small correction (δz, δroll, δpitch about V, in I) is fitted by weighted
+// least squares to the differences between the frame's points and the map's well-known cells
+// (observed at least min_count times, stored variance ≤ max_cell_variance, last updated at least
+// min_age before the frame, |difference| ≤
+// max_residual, outside the strip the blade has worked), with the pose covariance as its prior,
+// and applied to the frame's poses.
+struct RegistrationParams {
+  bool enabled = true;
+  int min_count = 5;                  // a reference cell was fused at least this often
+  double max_cell_variance = 4e-4;    // [m²] and its stored variance is at most this ((2 cm)²)
+  double min_age = 2.0;               // [s] and it was last updated at least this long before the frame
+                                      // (0: the frames fit to the cells the frames before them made, and a
+                                      // small systematic difference is handed on and grows: ±4 mrad and
+                                      // 2 cm within one multipass pass)
+  double max_residual = 0.10;         // [m] a point this far from its cell's height is not used
+  int min_points = 40;                // fewer usable points: the frame is not corrected
+  int stride = 1;                     // every n-th point is tried
+  double max_sigma = 3.0;             // a correction beyond this many pose σ (any axis) is not applied
+  double worked_half_width = 2.6;     // [m] cells within this of the edge line (across), ...
+  double worked_behind = 1.0;         // [m] from this far behind the edge ...
+  double worked_ahead = 5.0;          // [m] to this far ahead (the pile) are worked ground: never a reference
+};
+
 // Noise model of a point (Kolu et al. 2015, docs/mapping.md §Measurement variance).
 struct NoiseParams {
   double sigma_range = 0.015;       // [m] lidar range noise
@@ -196,6 +224,7 @@ struct MappingParams {
   PoseParams pose;
   GridParams grid;
   ForgetParams forget;
+  RegistrationParams registration;
   NoiseParams noise;
   FilterParams filter;
   MountParams mount;
