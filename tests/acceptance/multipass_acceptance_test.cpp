@@ -23,16 +23,17 @@ namespace {
 // volumes"). The placed and carried soil are not there yet (the heap's lee side is hidden from
 // the lidar behind its crest): the bounds below are what holds today, so that a regression fails.
 constexpr double kGoal = 0.05;
-// The two-pass run holds 10 %, not the goal: on the slumping simulator pass 0 books −2.0 % and
-// pass 1 −8.9 % (4.13 of 4.54 m³); seed 1 gives +30.7 % on pass 0 (its as-built 3 cm under the
-// plant's surface over the last 7 m of the pass and the blade ends after the back-up: the lidar
-// map's bias there, docs/results.md "Volumes per pass against the plant's truth").
-constexpr double kTwoPassCut = 0.10;
+// The two-pass run holds the goal since the frame registration (docs/mapping.md "Registration"):
+// pass 0 −2.2 %, pass 1 −3.0 % (4.38 of 4.52 m³; 10 % and −8.9 % before). Seed 1 pass 0, +30.7 %
+// before (the EKF's pitch +3 to +4 mrad while backing up: the map 3 cm under the plant), +4.2 %;
+// seed 1 pass 1 −10.9 % is open (docs/results.md "Volumes per pass against the plant's truth").
+constexpr double kTwoPassCut = 0.05;
 constexpr double kPlacedFloor = 0.55;  // placed ≥ this share of the truth (measured 0.79 / 0.91)
 // The heap's hidden side completed at the angle of repose (*_est), on the simulator whose
 // released pile slumps to the angle of repose (h-heap's Terrain::slump_loose): measured
-// 2026-12-24 on this run (seed 2) carried_est +11.0 % / −0.3 % and placed_est +4.5 % / +11.7 %
-// of the truth; seeds 1 and 3 −16 to +61 % and −17 to +46 % (docs/results.md "Volumes per pass
+// 2026-12-24 on this run (seed 2) carried_est +14.1 % / −3.4 % and placed_est +6.9 % / −0.1 %
+// of the truth (with the frame registration; +11.0 / −0.3 and +4.5 / +11.7 % before); seeds 1
+// and 3 −10 to +22 % and −7 to +19 % (docs/results.md "Volumes per pass
 // against the plant's truth"). Not the goal's 5 %: the bounds are what holds on this run, so
 // that a regression fails.
 constexpr double kCarriedEst = 0.15;
