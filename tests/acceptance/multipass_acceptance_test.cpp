@@ -56,7 +56,7 @@ const RunResult& run(const std::string& scenario) {
   return cache.emplace(scenario, std::move(r)).first->second;
 }
 
-TEST(MultiPassAcceptance, BothPassesAreEngagedAndTheirCutIsWithin10PercentOfTruth) {
+TEST(MultiPassAcceptance, BothPassesAreEngagedAndTheirCutIsWithin5PercentOfTruth) {
   const RunResult& r = run("multipass");
   // The operator engaged twice: two rising edges of `engaged`, AUTO in each.
   int engages = 0;
