@@ -28,12 +28,12 @@ namespace {
 constexpr double kMinGradedFraction = 0.6;  // of the worked nodes, a pass reached grade
 constexpr double kWithin3cm = 0.95;         // of those, within ±3 cm
 // Volumes: issue 16's goal is 5 % of truth; the survey's total cut over these three same-lane
-// passes measured +11.9 % (pad) and +11.1 % (slope) before, and +0.3 % and +1.6 % in this test
-// (dozer-sim --in-process on the scenario: +3.7 % and +5.1 %; 2026-12-24,
-// the slumping simulator, the survey's dust spikes and the completed heap carried across passes:
-// docs/results.md "Volumes per pass against the plant's truth"). The bound is what holds with a
-// margin, so that a regression fails; tighten it to 5 % when the survey reaches it.
-constexpr double kVolumeBound = 0.10;
+// passes measured +11.9 % (pad) and +11.1 % (slope) before the slump/dust/heap work, then (dozer-sim
+// --in-process on the scenario) +3.7 % and +5.1 %; with the frame registration (2026-12-24,
+// docs/mapping.md "Registration") +4.8 % (5.41 of 5.16 m³) and +3.7 % (4.66 of 4.49 m³), here and
+// on dozer-sim alike (docs/results.md "Volumes per pass against the plant's truth"). The bound is
+// what holds with a margin, so that a regression fails; tighten it to 5 % when the survey reaches it.
+constexpr double kVolumeBound = 0.07;
 
 const RunResult& run(const std::string& scenario) {
   static std::map<std::string, RunResult> cache;
