@@ -1,6 +1,7 @@
 #include "dozer/control/blade_law.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace dozer::control {
@@ -99,6 +100,7 @@ double BladeLaw::path_slope(const spline::PiecewiseCubic& curve, double s) const
   const double h = 0.5 * w;
   auto secant = [&](double c) { return (curve.evaluate(c + h).z - curve.evaluate(c - h).z) / w; };
   const double centred = secant(s);
+  if (p_.slope_step_grade > 0.0) return centred + step_correction(curve, s);
   const double lag = std::min(p_.slope_lag_down, w);
   if (!(lag > 0.0)) return centred;
   // The envelope max(A(s), A(s − lag)) of the window average A (header): its slope is the
@@ -112,6 +114,43 @@ double BladeLaw::path_slope(const spline::PiecewiseCubic& curve, double s) const
     return sum / kSteps;
   };
   return average(s - lag) > average(s) ? secant(s - lag) : centred;
+}
+
+double BladeLaw::step_correction(const spline::PiecewiseCubic& curve, double s) const {
+  // z_G = z_R + z_S with z_S(s) = ∫ min(0, ∂z_G/∂s + g) ds, the fall beyond the grade g (header
+  // of the params). Eq. 7's slope is the centred secant of z_R plus the secant of z_S lag behind:
+  //   (ΔG(s) − ΔS(s) + ΔS(s − lag)) / w,  Δ· the rise over the window centred there,
+  // so this returns (ΔS(s − lag) − ΔS(s)) / w: 0 wherever the ground nowhere in the two windows
+  // falls faster than g. z_S is summed over kStepCell cells of a grid fixed in s and linear
+  // within a cell, so the correction is continuous in s.
+  const double w = p_.slope_window;
+  const double h = 0.5 * w;
+  const double lag = std::clamp(p_.slope_step_lag, 0.0, w);
+  const double g = p_.slope_step_grade;
+  const double lo = s - h - lag;  // the lagged window's rear end
+  const double hi = s + h;        // the centred window's front end
+  if (!std::isfinite(lo) || !std::isfinite(hi)) return 0.0;
+  const double k_lo = std::floor(lo / kStepCell);
+  const int n = std::min(kStepCells, static_cast<int>(std::ceil(hi / kStepCell) - k_lo));
+  if (n < 1) return 0.0;
+  // zs[j]: z_S at the grid point (k_lo + j) δ relative to the first; cell[j] its rise over cell j.
+  std::array<double, kStepCells + 1> zs{};
+  std::array<double, kStepCells> cell{};
+  double z_prev = curve.evaluate(k_lo * kStepCell).z;
+  for (int j = 0; j < n; ++j) {
+    const double z = curve.evaluate((k_lo + j + 1) * kStepCell).z;
+    cell[j] = std::min(0.0, z - z_prev + g * kStepCell);
+    zs[j + 1] = zs[j] + cell[j];
+    z_prev = z;
+  }
+  auto z_step = [&](double x) {
+    const double u = x / kStepCell - k_lo;
+    const int j = std::clamp(static_cast<int>(std::floor(u)), 0, n - 1);
+    return zs[j] + (u - j) * cell[j];
+  };
+  const double rise_lagged = z_step(hi - lag) - z_step(lo);
+  const double rise_centred = z_step(hi) - z_step(s - h);
+  return (rise_lagged - rise_centred) / w;
 }
 
 const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {

@@ -79,6 +79,14 @@ void read(const config::Node& n, BladeLawParams& p) {
   n.get("slope_window", p.slope_window, Range{0.0, 5.0});
   n.get("slope_lag_down", p.slope_lag_down, Range{0.0, 5.0});
   n.expect(p.slope_lag_down <= p.slope_window, "slope_lag_down", "must be <= slope_window");
+  n.get("slope_step_grade", p.slope_step_grade, Range{0.0, 5.0});
+  n.get("slope_step_lag", p.slope_step_lag, Range{0.0, 5.0});
+  n.expect(p.slope_step_grade == 0.0 || p.slope_step_lag <= p.slope_window, "slope_step_lag",
+           "must be <= slope_window");
+  n.expect(p.slope_step_grade == 0.0 || p.slope_lag_down == 0.0, "slope_step_grade",
+           "must be 0 while slope_lag_down > 0 (alternatives)");
+  n.expect(p.slope_step_grade == 0.0 || p.slope_window > 0.0, "slope_step_grade",
+           "needs slope_window > 0 (it lags the window's step part)");
   n.get("slope_handover_length", p.slope_handover_length, Range{0.0, 10.0});
   n.get("slope_handover_max_up", p.slope_handover_max_up, Range{0.0, 1.0});
   n.get("slope_handover_max_down", p.slope_handover_max_down, Range{0.0, 1.0});

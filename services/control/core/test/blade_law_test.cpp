@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <numbers>
 
 namespace dozer::control {
 namespace {
@@ -340,6 +343,115 @@ TEST(BladeLawSlope, LagDownTakesADropWhenTheLaggedWindowReachesItAndARiseAsBefor
   EXPECT_NEAR(z_centred, -0.25, 2e-3);
   EXPECT_NEAR(z_lagged, -0.25, 2e-3);
   EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_lag_down, 0.0) << "the shipped default";
+}
+
+// Step lag (slope_step_grade): a 0.25 m drop (sign −1) or rise (+1) over a 0.2 m face at
+// s = 5.0–5.2 (face slope 1.25, aligned with the 0.1 m cells), level on both sides.
+spline::PiecewiseCubic face_path(double sign) {
+  const double h = 0.25 * sign;
+  const spline::Segment seg[3] = {
+      {0.0, 0.0, 0.0, 0.0, 0.0}, {5.0, 0.0, h / 0.2, 0.0, 0.0}, {5.2, h, 0.0, 0.0, 0.0}};
+  spline::PiecewiseCubic c;
+  EXPECT_TRUE(c.assign(seg, 3, 30.0));
+  return c;
+}
+
+// z(s) on [0, 30] as Hermite cubics between knots 0.15 m apart (200 segments).
+template <class Z, class Dz>
+spline::PiecewiseCubic hermite_path(Z z, Dz dz) {
+  constexpr int kN = 200;
+  constexpr double kH = 0.15;
+  std::array<spline::Segment, kN> seg{};
+  for (int k = 0; k < kN; ++k) {
+    const double s0 = k * kH, s1 = s0 + kH;
+    const double z0 = z(s0), z1 = z(s1), d0 = dz(s0), d1 = dz(s1);
+    const double m = (z1 - z0) / kH;
+    seg[k] = {s0, z0, d0, (3.0 * m - 2.0 * d0 - d1) / kH, (d0 + d1 - 2.0 * m) / (kH * kH)};
+  }
+  spline::PiecewiseCubic c;
+  EXPECT_TRUE(c.assign(seg.data(), kN, kN * kH));
+  return c;
+}
+
+BladeLawParams step_lag_params() {
+  BladeLawParams p;
+  p.slope_step_grade = 0.4;  // ground falling faster than 40 % is a step
+  p.slope_step_lag = 1.0;    // w/2: the step part's secant ends at the edge
+  return p;
+}
+
+TEST(BladeLawSlope, StepLagDetectsALedgeAndFollowsItFromTheLip) {
+  const BladeLawParams centred, stepped = step_lag_params();
+  const spline::PiecewiseCubic down = face_path(-1.0);
+  // The face falls 0.125 per 0.1 m cell; beyond 0.4 · 0.1 = 0.04 of it, 0.085 per cell, is the
+  // step part: 0.17 of the 0.25 m, the other 0.08 is ground at the 40 % a smooth window explains.
+  // Edge 0.5 m before the lip: the centred window [3.5, 5.5] holds the whole face, −0.25 / 2;
+  // the lagged window [2.5, 4.5] none of the step: only the smooth part, (−0.25 + 0.17) / 2.
+  EXPECT_NEAR(slope_at(centred, down, 4.5), -0.125, 1e-12);
+  EXPECT_NEAR(slope_at(stepped, down, 4.5), -0.04, 1e-12);
+  // Edge 0.1 m past the lip: the lagged window [3.1, 5.1] holds half the step part.
+  EXPECT_NEAR(slope_at(stepped, down, 5.1), (-0.25 + 0.17 - 0.085) / 2.0, 1e-12);
+  // 1.5 m past it the centred window [5.7, 7.7] is level, the lagged [4.7, 6.7] holds the step.
+  EXPECT_NEAR(slope_at(centred, down, 6.7), 0.0, 1e-12);
+  EXPECT_NEAR(slope_at(stepped, down, 6.7), -0.085, 1e-12);
+  EXPECT_NEAR(slope_at(stepped, down, 7.5), 0.0, 1e-12) << "both windows past the face";
+  // Integrated along the pass (eq. 7 with ż_i = 0): the same 0.25 m in the end, but at the lip
+  // the centred reference is already 0.11 m down (the edge cuts that much deeper there), the
+  // step-lagged one only by the smooth part's share, 0.04 · 0.8 m.
+  double z_centred = 0.0, z_stepped = 0.0, z_centred_lip = 0.0, z_stepped_lip = 0.0;
+  const double ds = 0.01;
+  for (int k = 0; k < 700; ++k) {
+    const double s = 2.0 + (k + 0.5) * ds;
+    z_centred += slope_at(centred, down, s) * ds;
+    z_stepped += slope_at(stepped, down, s) * ds;
+    if (s < 5.0) {
+      z_centred_lip = z_centred;
+      z_stepped_lip = z_stepped;
+    }
+  }
+  EXPECT_NEAR(z_centred, -0.25, 1e-3);
+  EXPECT_NEAR(z_stepped, -0.25, 1e-3);
+  EXPECT_NEAR(z_centred_lip, -0.1125, 2e-3);  // −0.0625 · 0.2 / 2 + −0.125 · 0.8
+  EXPECT_NEAR(z_stepped_lip, -0.036, 2e-3);   // −0.04 · 0.2 / 2 + −0.04 · 0.8
+  // A rise keeps the centred secant: it is anticipated as before.
+  const spline::PiecewiseCubic up = face_path(1.0);
+  for (double s : {3.5, 4.5, 5.1, 6.0, 6.7})
+    EXPECT_NEAR(slope_at(stepped, up, s), slope_at(centred, up, s), 1e-12) << "s " << s;
+  EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_step_grade, 0.0) << "the shipped default";
+}
+
+TEST(BladeLawSlope, StepLagKeepsTheCentredSecantOnA3mWaveOf012m) {
+  // periodic_3m: z = 0.12 sin(2π s / 3), slopes up to 0.12 · 2π/3 = 0.25 < 0.4: never a step,
+  // although the wave falls 0.24 crest to trough, as much as a ledge (the lag's kinks on waves,
+  // docs/control.md "Drop lag", must not come back).
+  const double k = 2.0 * std::numbers::pi / 3.0;
+  const spline::PiecewiseCubic wave = hermite_path([&](double s) { return 0.12 * std::sin(k * s); },
+                                                   [&](double s) { return 0.12 * k * std::cos(k * s); });
+  const BladeLawParams centred, stepped = step_lag_params();
+  double largest = 0.0;
+  for (double s = 4.0; s < 26.0; s += 0.037) {
+    const double c = slope_at(centred, wave, s);
+    EXPECT_NEAR(slope_at(stepped, wave, s), c, 1e-12) << "s " << s;
+    largest = std::max(largest, std::abs(c));
+  }
+  // The centred secant over 2 m of the wave: 0.12 · 2 sin(k) / 2 = 0.104 at most.
+  EXPECT_NEAR(largest, 0.12 * std::sin(k), 2e-3) << "the test sees the wave";
+}
+
+TEST(BladeLawSlope, StepLagKeepsTheCentredSecantOnGrades) {
+  const BladeLawParams centred, stepped = step_lag_params();
+  for (double grade : {-0.08, -0.3, 0.08}) {
+    const spline::PiecewiseCubic ramp =
+        hermite_path([&](double s) { return grade * s; }, [&](double) { return grade; });
+    for (double s : {3.0, 8.3, 15.0, 22.7})
+      EXPECT_NEAR(slope_at(stepped, ramp, s), grade, 1e-12) << "grade " << grade << " s " << s;
+    EXPECT_NEAR(slope_at(centred, ramp, 8.3), grade, 1e-12);
+  }
+  // Steeper than the bound, a long fall is a step throughout: past the first window it is
+  // followed with the lag, at the same slope (uniform ground: timing only, no drift).
+  const spline::PiecewiseCubic steep =
+      hermite_path([](double s) { return -0.5 * s; }, [](double) { return -0.5; });
+  EXPECT_NEAR(slope_at(stepped, steep, 15.0), -0.5, 1e-12);
 }
 
 }  // namespace

@@ -62,6 +62,16 @@ struct BladeLawParams {
   // while the pile is full). Both averages agree on uniform ground, so the envelope ends a
   // feature at the same height as the centred one: no drift, only timing. At most slope_window.
   double slope_lag_down = 0.0;
+  // Step lag (ours; docs/control.md "Step lag"): [1] ground falling faster than this grade is a
+  // step, not terrain a smooth window describes (0: off, the centred secant). The path is split
+  // into a step part, the fall beyond this grade, z_S(s) = ∫ min(0, ∂z_G/∂s + g) ds, and the
+  // rest, which falls nowhere faster than g; eq. 7's slope is the centred secant of the rest plus
+  // the secant of the step part slope_step_lag [m] behind the edge. A wave or a grade never falls
+  // faster than g (periodic_3m's 3 m, 0.12 m waves at most 0.25), so it keeps the centred secant
+  // exactly; a ledge's face does, and with the lag w/2 its drop starts when the edge is at the
+  // lip instead of w/2 before it. Rising steps keep the centred secant (anticipated as before).
+  double slope_step_grade = 0.0;
+  double slope_step_lag = 1.0;
   // [m] when a new path arrives, the step between its slope and the last one at the edge fades
   // linearly over this distance of travel (successive paths differ at the window's ends; without
   // it every 1 s handover is a step in ∂z_G/∂s of up to 0.01). 0: the step at once.
@@ -149,6 +159,11 @@ class BladeLaw {
   // the newest kSurfaceSamples of them (kSurfaceSamples · kSurfaceStep metres behind the edge).
   static constexpr double kSurfaceStep = 0.1;  // [m]
   static constexpr int kSurfaceSamples = 80;   // 8 m: the edge-to-track-rear distance and margin
+  // Step lag: z_S is summed over cells of this length on a grid fixed in s (so the slope moves
+  // continuously with the edge), at most kStepCells of them (slope_window + slope_step_lag, each
+  // at most 5 m).
+  static constexpr double kStepCell = 0.1;  // [m]
+  static constexpr int kStepCells = 104;
 
  private:
   void record_surface(double z);
@@ -157,8 +172,13 @@ class BladeLaw {
   // Grade over the track's length centred at travel d; false outside the record.
   bool grade_at(double d, double length, double& g) const;
   void predict_grade(const BladeLawInput& in);
-  // ∂z_G/∂s at s of eq. 7 from the window (slope_window, slope_lag_down; header of the params).
+  // ∂z_G/∂s at s of eq. 7 from the window (slope_window, slope_lag_down, slope_step_grade;
+  // header of the params).
   double path_slope(const spline::PiecewiseCubic& curve, double s) const;
+  // The step part's secant correction of slope_step_grade: (ΔS(s − lag) − ΔS(s)) / w, ΔS the
+  // rise of z_S over the window centred there.
+  double step_correction(const spline::PiecewiseCubic& curve, double s) const;
+
 
   BladeLawParams p_;
   BladeLawOutput out_;
