@@ -46,6 +46,32 @@ TEST(ControlParams, SlopeLagDownWithinTheWindow) {
   }
 }
 
+// slope_step_grade / slope_step_lag (docs/control.md "Step lag"): the lag within the window
+// while the step lag is on (off, the lag is not read against it), and not together with
+// slope_lag_down (two answers to one question).
+TEST(ControlParams, SlopeStepLagKeys) {
+  const ControlParams on = config::load_string<ControlParams>(
+      "blade:\n  slope_step_grade: 0.4\n  slope_step_lag: 0.8\n");
+  EXPECT_DOUBLE_EQ(on.blade.slope_step_grade, 0.4);
+  EXPECT_DOUBLE_EQ(on.blade.slope_step_lag, 0.8);
+  EXPECT_NO_THROW(config::load_string<ControlParams>("blade:\n  slope_window: 0.5\n"))
+      << "the default lag 1.0 exceeds a 0.5 m window, but the step lag is off";
+  auto rejected = [](const char* yaml, const char* key) {
+    try {
+      config::load_string<ControlParams>(yaml, "control");
+      ADD_FAILURE() << yaml << " must be rejected";
+    } catch (const config::Error& e) {
+      EXPECT_NE(std::string(e.what()).find(key), std::string::npos) << e.what();
+    }
+  };
+  rejected("blade:\n  slope_step_grade: -0.1\n", "slope_step_grade");
+  rejected("blade:\n  slope_step_grade: 0.4\n  slope_window: 1.0\n  slope_step_lag: 1.5\n",
+           "slope_step_lag");
+  rejected("blade:\n  slope_step_grade: 0.4\n  slope_lag_down: 0.7\n", "slope_step_grade");
+  rejected("blade:\n  slope_step_grade: 0.4\n  slope_window: 0\n  slope_step_lag: 0\n",
+           "slope_step_grade");
+}
+
 // The operator's liveness limits must be finite and > 0: ".inf" would switch the check off.
 TEST(ControlParams, OperatorTimeoutsFiniteAndPositive) {
   for (const char* bad : {"modes:\n  operator_timeout: .inf\n", "modes:\n  operator_timeout: 0\n",
