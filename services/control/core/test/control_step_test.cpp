@@ -285,6 +285,7 @@ TEST(ControlStep, TenThousandCyclesAfterStartUpAllocateNothing) {
   Rig rig(23);
   ControlParams params;
   params.blade.grade_gain = 1.0;  // the grade prediction's surface record runs too
+  params.blade.slope_step_grade = 0.15;  // and the step lag's cells of eq. 7's slope
   ControlStep step(params);
   for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));  // start-up: EKF converges
   rig.engage = true;
