@@ -3,8 +3,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 
 namespace dozer::control {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
 
 double eq9_alpha(double distance, double c_L_hat, double c_L0, double c_L1, double ramp_distance) {
   const double a_dp = ramp_distance > 0.0 ? std::min(1.0, distance / ramp_distance) : 1.0;  // 9b
@@ -44,7 +49,7 @@ void BladeLaw::disengage() {
 
 void BladeLaw::hold_reference(double z) { out_.z_d = z; }
 
-void BladeLaw::record_surface(double z) {
+void BladeLaw::record_surface(double z, double z_path) {
   // Every sample point passed since the last cycle gets this cycle's surface (at 0.45 m/s and
   // 5 ms the edge moves 2 mm per cycle, so this is one sample at most but after a gap; a gap
   // longer than the record restarts it there).
@@ -53,20 +58,22 @@ void BladeLaw::record_surface(double z) {
   if (due - surface_next_ > kSurfaceSamples) surface_next_ = due - kSurfaceSamples;
   while (surface_next_ * kSurfaceStep <= out_.travel) {
     surface_[static_cast<std::size_t>(surface_next_ % kSurfaceSamples)] = z;
+    nominal_[static_cast<std::size_t>(surface_next_ % kSurfaceSamples)] = z_path;
     ++surface_next_;
   }
 }
 
-bool BladeLaw::surface_at(double d, double& z) const {
+bool BladeLaw::record_at(const std::array<double, kSurfaceSamples>& ring, double d,
+                         double& z) const {
   const long newest = surface_next_ - 1;
   const long oldest = std::max(0L, surface_next_ - kSurfaceSamples);
   if (newest < 1 || !(d >= oldest * kSurfaceStep) || d > newest * kSurfaceStep) return false;
   const long k = std::min(newest - 1, static_cast<long>(std::floor(d / kSurfaceStep)));
   const double f = d / kSurfaceStep - static_cast<double>(k);
-  const double z0 = surface_[static_cast<std::size_t>(k % kSurfaceSamples)];
-  const double z1 = surface_[static_cast<std::size_t>((k + 1) % kSurfaceSamples)];
+  const double z0 = ring[static_cast<std::size_t>(k % kSurfaceSamples)];
+  const double z1 = ring[static_cast<std::size_t>((k + 1) % kSurfaceSamples)];
   z = z0 + f * (z1 - z0);
-  return true;
+  return std::isfinite(z);
 }
 
 bool BladeLaw::grade_at(double d, double length, double& g) const {
@@ -116,6 +123,12 @@ double BladeLaw::path_slope(const spline::PiecewiseCubic& curve, double s) const
   return average(s - lag) > average(s) ? secant(s - lag) : centred;
 }
 
+double BladeLaw::step_lag_z(const spline::PiecewiseCubic& curve, double s_edge, double x) const {
+  double z = 0.0;
+  if (x < s_edge && record_at(nominal_, out_.travel - (s_edge - x), z)) return z;
+  return curve.evaluate(x).z;
+}
+
 double BladeLaw::step_correction(const spline::PiecewiseCubic& curve, double s) const {
   // z_G = z_R + z_S with z_S(s) = ∫ min(0, ∂z_G/∂s + g) ds, the fall beyond the grade g (header
   // of the params). Eq. 7's slope is the centred secant of z_R plus the secant of z_S lag behind:
@@ -136,9 +149,11 @@ double BladeLaw::step_correction(const spline::PiecewiseCubic& curve, double s) 
   // zs[j]: z_S at the grid point (k_lo + j) δ relative to the first; cell[j] its rise over cell j.
   std::array<double, kStepCells + 1> zs{};
   std::array<double, kStepCells> cell{};
-  double z_prev = curve.evaluate(k_lo * kStepCell).z;
+  // Behind the edge the lagged window needs the ground the edge has passed: the path starts at
+  // the edge, and its linear extension would lose a ledge as soon as the lip is behind it.
+  double z_prev = step_lag_z(curve, s, k_lo * kStepCell);
   for (int j = 0; j < n; ++j) {
-    const double z = curve.evaluate((k_lo + j + 1) * kStepCell).z;
+    const double z = step_lag_z(curve, s, (k_lo + j + 1) * kStepCell);
     cell[j] = std::min(0.0, z - z_prev + g * kStepCell);
     zs[j + 1] = zs[j] + cell[j];
     z_prev = z;
@@ -210,7 +225,8 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
   // (the terrain ahead), the terrain stays.
   double z_surface = in.p_IE_I.z();
   if (has_path && in.path.usable && std::isfinite(out_.z_G)) z_surface = std::min(z_surface, out_.z_G);
-  if (std::isfinite(z_surface)) record_surface(z_surface);
+  if (std::isfinite(z_surface))
+    record_surface(z_surface, has_path && in.path.usable ? out_.z_G : kNaN);
   predict_grade(in);
   const double slip_max = std::max(in.slip_left, in.slip_right);
   const double slip_rate_max = std::max(in.slip_rate_left, in.slip_rate_right);

@@ -166,9 +166,15 @@ class BladeLaw {
   static constexpr int kStepCells = 104;
 
  private:
-  void record_surface(double z);
+  // z: the surface the edge leaves; z_path: the nominal path at the edge (NaN: none usable).
+  void record_surface(double z, double z_path);
   // The recorded surface at travel d [m]; false outside the record.
-  bool surface_at(double d, double& z) const;
+  bool surface_at(double d, double& z) const { return record_at(surface_, d, z); }
+  // Either ring at travel d [m]; false outside the record (a NaN sample reads as one).
+  bool record_at(const std::array<double, kSurfaceSamples>& ring, double d, double& z) const;
+  // z_G at s for the step lag: the path ahead of the edge, and behind it (where the path has no
+  // data: it starts at the edge) what the paths said at the edge when it passed there.
+  double step_lag_z(const spline::PiecewiseCubic& curve, double s_edge, double x) const;
   // Grade over the track's length centred at travel d; false outside the record.
   bool grade_at(double d, double length, double& g) const;
   void predict_grade(const BladeLawInput& in);
@@ -190,6 +196,7 @@ class BladeLaw {
   double handover_offset_ = 0.0;  // old − new slope at the handover
   double handover_d_ = 0.0;       // [m] travelled since the handover
   std::array<double, kSurfaceSamples> surface_{};  // ring: sample k at surface_[k % N]
+  std::array<double, kSurfaceSamples> nominal_{};  // z_G at the edge, same samples (step lag)
   long surface_next_ = 0;         // index of the next sample to take (travel kSurfaceStep · k)
 };
 
