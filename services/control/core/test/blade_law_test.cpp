@@ -438,6 +438,39 @@ TEST(BladeLawSlope, StepLagKeepsTheCentredSecantOnA3mWaveOf012m) {
   EXPECT_NEAR(largest, 0.12 * std::sin(k), 2e-3) << "the test sees the wave";
 }
 
+TEST(BladeLawSlope, StepLagBelowTheWavesSlopeMovesTheirSteepestFallWithoutAKink) {
+  // With the bound below the wave's 0.25 (0.15, as swept), the part of each falling flank beyond
+  // it, 0.058 m of the 0.24 m, is taken 1 m later. Unlike the drop lag's envelope (a slope jump
+  // of 2 B k sin(k L / 2), 0.14 at L = 0.7, twice per wave) the slope stays continuous: min() of
+  // the path's slope is continuous and the windows integrate it. Over a whole wave it ends
+  // where the centred reference does (timing, no drift).
+  const double k = 2.0 * std::numbers::pi / 3.0;
+  const spline::PiecewiseCubic wave = hermite_path([&](double s) { return 0.12 * std::sin(k * s); },
+                                                   [&](double s) { return 0.12 * k * std::cos(k * s); });
+  BladeLawParams stepped = step_lag_params(), lag_down;
+  stepped.slope_step_grade = 0.15;
+  lag_down.slope_lag_down = 0.7;
+  double jump_stepped = 0.0, jump_lag = 0.0, moved = 0.0, z_stepped = 0.0, z_centred = 0.0;
+  const double ds = 0.01;
+  double prev_stepped = slope_at(stepped, wave, 6.0), prev_lag = slope_at(lag_down, wave, 6.0);
+  for (int i = 1; i <= 300; ++i) {  // one wavelength, 6–9 m
+    const double s = 6.0 + i * ds;
+    const double a = slope_at(stepped, wave, s), b = slope_at(lag_down, wave, s);
+    const double c = slope_at(BladeLawParams{}, wave, s);
+    jump_stepped = std::max(jump_stepped, std::abs(a - prev_stepped));
+    jump_lag = std::max(jump_lag, std::abs(b - prev_lag));
+    moved = std::max(moved, std::abs(a - c));
+    z_stepped += a * ds;
+    z_centred += c * ds;
+    prev_stepped = a;
+    prev_lag = b;
+  }
+  EXPECT_GT(moved, 0.01) << "the flank's steepest part is lagged";
+  EXPECT_LT(jump_stepped, 0.005) << "per cm of travel: no kink";
+  EXPECT_GT(jump_lag, 0.05) << "the drop lag's kink, for comparison";
+  EXPECT_NEAR(z_stepped, z_centred, 1e-3);
+}
+
 TEST(BladeLawSlope, StepLagKeepsTheCentredSecantOnGrades) {
   const BladeLawParams centred, stepped = step_lag_params();
   for (double grade : {-0.08, -0.3, 0.08}) {
