@@ -138,7 +138,7 @@ double BladeLaw::step_correction(const spline::PiecewiseCubic& curve, double s) 
   // within a cell, so the correction is continuous in s.
   const double w = p_.slope_window;
   const double h = 0.5 * w;
-  const double lag = std::clamp(p_.slope_step_lag, 0.0, w);
+  const double lag = p_.slope_step_follow ? std::clamp(p_.slope_step_lag, 0.0, w) : 0.0;
   const double g = p_.slope_step_grade;
   const double lo = s - h - lag;  // the lagged window's rear end
   const double hi = s + h;        // the centred window's front end
@@ -163,7 +163,7 @@ double BladeLaw::step_correction(const spline::PiecewiseCubic& curve, double s) 
     const int j = std::clamp(static_cast<int>(std::floor(u)), 0, n - 1);
     return zs[j] + (u - j) * cell[j];
   };
-  const double rise_lagged = z_step(hi - lag) - z_step(lo);
+  const double rise_lagged = p_.slope_step_follow ? z_step(hi - lag) - z_step(lo) : 0.0;
   const double rise_centred = z_step(hi) - z_step(s - h);
   return (rise_lagged - rise_centred) / w;
 }

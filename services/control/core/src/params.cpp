@@ -81,6 +81,7 @@ void read(const config::Node& n, BladeLawParams& p) {
   n.expect(p.slope_lag_down <= p.slope_window, "slope_lag_down", "must be <= slope_window");
   n.get("slope_step_grade", p.slope_step_grade, Range{0.0, 5.0});
   n.get("slope_step_lag", p.slope_step_lag, Range{0.0, 5.0});
+  n.get("slope_step_follow", p.slope_step_follow);
   n.expect(p.slope_step_grade == 0.0 || p.slope_step_lag <= p.slope_window, "slope_step_lag",
            "must be <= slope_window");
   n.expect(p.slope_step_grade == 0.0 || p.slope_lag_down == 0.0, "slope_step_grade",

@@ -420,6 +420,19 @@ TEST(BladeLawSlope, StepLagDetectsALedgeAndFollowsItFromTheLip) {
   EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_step_grade, 0.0) << "the shipped default";
 }
 
+TEST(BladeLawSlope, StepNotFollowedFeedsForwardOnlyTheSmoothPartOfALedge) {
+  BladeLawParams unfollowed = step_lag_params();
+  unfollowed.slope_step_follow = false;
+  const spline::PiecewiseCubic down = face_path(-1.0);
+  EXPECT_NEAR(slope_at(unfollowed, down, 4.5), -0.04, 1e-12) << "as the step lag before the lip";
+  EXPECT_NEAR(slope_at(unfollowed, down, 5.1), -0.04, 1e-12);
+  EXPECT_NEAR(slope_at(unfollowed, down, 6.7), 0.0, 1e-12) << "the step part never comes";
+  double z = 0.0;
+  const double ds = 0.01;
+  for (int k = 0; k < 700; ++k) z += slope_at(unfollowed, down, 2.0 + (k + 0.5) * ds) * ds;
+  EXPECT_NEAR(z, -0.08, 1e-3) << "the smooth part's 0.08 m; eq. 10 finds the remaining 0.17 m";
+}
+
 TEST(BladeLawSlope, StepLagKeepsTheCentredSecantOnA3mWaveOf012m) {
   // periodic_3m: z = 0.12 sin(2π s / 3), slopes up to 0.12 · 2π/3 = 0.25 < 0.4: never a step,
   // although the wave falls 0.24 crest to trough, as much as a ledge (the lag's kinks on waves,

@@ -70,8 +70,14 @@ struct BladeLawParams {
   // faster than g (periodic_3m's 3 m, 0.12 m waves at most 0.25), so it keeps the centred secant
   // exactly; a ledge's face does, and with the lag w/2 its drop starts when the edge is at the
   // lip instead of w/2 before it. Rising steps keep the centred secant (anticipated as before).
+  // slope_step_follow false: the step part is not fed forward at all (the lagged secant is left
+  // out): eq. 10's load term finds the lower level, as in the reactive-only law, while the
+  // smooth part of the path is followed as before. A fall beyond g that is no ledge (the
+  // steepest part of a wave's flank) then leaves the reference that much higher per flank, to
+  // be taken back by eq. 10.
   double slope_step_grade = 0.0;
   double slope_step_lag = 1.0;
+  bool slope_step_follow = true;
   // [m] when a new path arrives, the step between its slope and the last one at the edge fades
   // linearly over this distance of travel (successive paths differ at the window's ends; without
   // it every 1 s handover is a step in ∂z_G/∂s of up to 0.01). 0: the step at once.
