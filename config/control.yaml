@@ -31,6 +31,9 @@ control:                      # the control cores (docs/control.md: every parame
     grade_lookahead: 1.5      # [m] of travel it looks ahead
     slope_handover_max_up: 0.01    # largest ∂z_G/∂s step a path handover fades (rising / falling); beyond it, at once
     slope_handover_max_down: 0.01
+    slope_step_grade: 0.0     # step lag: ground falling faster than this is a step, taken late in eq. 7 (0: off, shipped; docs/control.md "Step lag")
+    slope_step_lag: 1.0       # [m] how far behind the edge the step part is taken (at most slope_window)
+    slope_step_follow: true   # false: the step part is not fed forward at all (eq. 10 finds the lower level)
   load_filter:
     alpha0: 0.02              # eq. 13 nominal EWMA weight per 5 ms cycle
   modes:                      # docs/control.md "Operator contract"

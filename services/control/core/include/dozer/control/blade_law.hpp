@@ -66,10 +66,13 @@ struct BladeLawParams {
   // step, not terrain a smooth window describes (0: off, the centred secant). The path is split
   // into a step part, the fall beyond this grade, z_S(s) = ∫ min(0, ∂z_G/∂s + g) ds, and the
   // rest, which falls nowhere faster than g; eq. 7's slope is the centred secant of the rest plus
-  // the secant of the step part slope_step_lag [m] behind the edge. A wave or a grade never falls
-  // faster than g (periodic_3m's 3 m, 0.12 m waves at most 0.25), so it keeps the centred secant
-  // exactly; a ledge's face does, and with the lag w/2 its drop starts when the edge is at the
-  // lip instead of w/2 before it. Rising steps keep the centred secant (anticipated as before).
+  // the secant of the step part slope_step_lag [m] behind the edge. Ground that falls nowhere
+  // faster than g (a grade, a wave: periodic_3m's 3 m, 0.12 m waves fall at most 0.25) keeps
+  // the centred secant exactly; with g below that, the steepest part of each flank is lagged,
+  // continuously (no kink). A ledge's face falls faster, and with the lag w/2 its drop starts
+  // when the edge is at the lip instead of w/2 before it. Rising steps keep the centred secant (anticipated as before).
+  // Behind the edge, where the path has no data (it starts at the edge), z_G is what the paths
+  // said at the edge when it passed there (a record like the surface record below).
   // slope_step_follow false: the step part is not fed forward at all (the lagged secant is left
   // out): eq. 10's load term finds the lower level, as in the reactive-only law, while the
   // smooth part of the path is followed as before. A fall beyond g that is no ledge (the
