@@ -106,8 +106,13 @@ double BladeLaw::path_slope(const spline::PiecewiseCubic& curve, double s) const
   const double w = p_.slope_window;
   const double h = 0.5 * w;
   auto secant = [&](double c) { return (curve.evaluate(c + h).z - curve.evaluate(c - h).z) / w; };
+  if (p_.slope_step_grade > 0.0) {
+    // The step lag's windows read the ground behind the edge from the record (step_lag_z), the
+    // centred secant too, or the two would disagree once the lip is behind the edge.
+    const double centred = (curve.evaluate(s + h).z - step_lag_z(curve, s, s - h)) / w;
+    return centred + step_correction(curve, s);
+  }
   const double centred = secant(s);
-  if (p_.slope_step_grade > 0.0) return centred + step_correction(curve, s);
   const double lag = std::min(p_.slope_lag_down, w);
   if (!(lag > 0.0)) return centred;
   // The envelope max(A(s), A(s − lag)) of the window average A (header): its slope is the
@@ -143,23 +148,26 @@ double BladeLaw::step_correction(const spline::PiecewiseCubic& curve, double s) 
   const double lo = s - h - lag;  // the lagged window's rear end
   const double hi = s + h;        // the centred window's front end
   if (!std::isfinite(lo) || !std::isfinite(hi)) return 0.0;
-  const double k_lo = std::floor(lo / kStepCell);
-  const int n = std::min(kStepCells, static_cast<int>(std::ceil(hi / kStepCell) - k_lo));
+  // The grid is fixed on the ground (along the heading in I), not in the path's s: each path
+  // starts at the edge, and a grid moving with it would cut a ledge's face differently each time.
+  const double o = step_grid_origin_;
+  const double k_lo = std::floor((lo + o) / kStepCell);
+  const int n = std::min(kStepCells, static_cast<int>(std::ceil((hi + o) / kStepCell) - k_lo));
   if (n < 1) return 0.0;
   // zs[j]: z_S at the grid point (k_lo + j) δ relative to the first; cell[j] its rise over cell j.
   std::array<double, kStepCells + 1> zs{};
   std::array<double, kStepCells> cell{};
   // Behind the edge the lagged window needs the ground the edge has passed: the path starts at
   // the edge, and its linear extension would lose a ledge as soon as the lip is behind it.
-  double z_prev = step_lag_z(curve, s, k_lo * kStepCell);
+  double z_prev = step_lag_z(curve, s, k_lo * kStepCell - o);
   for (int j = 0; j < n; ++j) {
-    const double z = step_lag_z(curve, s, (k_lo + j + 1) * kStepCell);
+    const double z = step_lag_z(curve, s, (k_lo + j + 1) * kStepCell - o);
     cell[j] = std::min(0.0, z - z_prev + g * kStepCell);
     zs[j + 1] = zs[j] + cell[j];
     z_prev = z;
   }
   auto z_step = [&](double x) {
-    const double u = x / kStepCell - k_lo;
+    const double u = (x + o) / kStepCell - k_lo;
     const int j = std::clamp(static_cast<int>(std::floor(u)), 0, n - 1);
     return zs[j] + (u - j) * cell[j];
   };
@@ -177,6 +185,7 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
   out_.v_e = in.v_IE_I.head<2>().dot(dir);
   if (has_path) {
     out_.s = (in.p_IE_I.head<2>() - in.path.start_I).dot(dir);
+    step_grid_origin_ = in.path.start_I.dot(dir);
     const spline::Sample g = in.path.curve->evaluate(out_.s);
     out_.z_G = g.z;
     out_.feedforward_active = in.feedforward && in.path.usable;

@@ -6,6 +6,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 namespace dozer::control {
 namespace {
@@ -431,6 +432,58 @@ TEST(BladeLawSlope, StepNotFollowedFeedsForwardOnlyTheSmoothPartOfALedge) {
   const double ds = 0.01;
   for (int k = 0; k < 700; ++k) z += slope_at(unfollowed, down, 2.0 + (k + 0.5) * ds) * ds;
   EXPECT_NEAR(z, -0.08, 1e-3) << "the smooth part's 0.08 m; eq. 10 finds the remaining 0.17 m";
+}
+
+// z_d over face_path(−1)'s ledge as the closed loop sees it: every cycle a new path that starts
+// at the edge (no data behind it), the edge driven at 0.5 m/s, only eq. 7's feedforward
+// (v_t = 0). Returns z_d at the lip (x = 5) and at x = 9.
+std::pair<double, double> drive_over_ledge(const BladeLawParams& p) {
+  BladeLawParams q = p;
+  q.slope_handover_length = 0.0;  // each cycle's path is exact: nothing to fade
+  BladeLaw law(q);
+  law.engage(Eigen::Vector3d::Zero());
+  BladeLawInput in;
+  in.v_IE_I = Eigen::Vector3d(0.5, 0.0, 0.0);
+  in.path.usable = true;
+  spline::PiecewiseCubic curve;
+  double z_lip = 0.0;
+  const double dt = 0.01;
+  for (int k = 0; k < 1800; ++k) {
+    const double x = k * 0.5 * dt;
+    // Ground x < 5: 0; 5–5.2: the face; beyond: −0.25; as a path from the edge on.
+    std::array<spline::Segment, 3> seg{};
+    std::size_t n = 0;
+    if (x < 5.0) seg[n++] = {0.0, 0.0, 0.0, 0.0, 0.0};
+    if (x < 5.2) seg[n++] = {std::max(0.0, 5.0 - x), -1.25 * std::max(0.0, x - 5.0), -1.25, 0.0, 0.0};
+    seg[n++] = {std::max(0.0, 5.2 - x), -0.25, 0.0, 0.0, 0.0};
+    EXPECT_TRUE(curve.assign(seg.data(), n, 10.0));
+    in.p_IE_I = Eigen::Vector3d(x, 0.0, law.output().z_d);
+    in.path.curve = &curve;
+    in.path.start_I = Eigen::Vector2d(x, 0.0);
+    in.path.t_fit = k * dt;
+    const BladeLawOutput& o = law.step(in, dt);
+    if (x < 5.0) z_lip = o.z_d;
+  }
+  return {z_lip, law.output().z_d};
+}
+
+TEST(BladeLawSlope, StepLagBehindTheEdgeReadsTheRecordedPath) {
+  // The path starts at the edge: once the lip is behind it, only the record still has the drop.
+  const BladeLawParams centred, stepped = step_lag_params();
+  BladeLawParams unfollowed = step_lag_params();
+  unfollowed.slope_step_follow = false;
+  const double lip_c = drive_over_ledge(centred).first;
+  const auto [lip_s, end_s] = drive_over_ledge(stepped);
+  const auto [lip_u, end_u] = drive_over_ledge(unfollowed);
+  // Centred: 0.11 m down at the lip, as in the unengaged test (behind the lip it reads the
+  // path's extension from the edge: not asserted here).
+  EXPECT_NEAR(lip_c, -0.1125, 5e-3);
+  // Step lag: the smooth part ahead of the lip, and the whole ledge in the end.
+  EXPECT_NEAR(lip_s, -0.036, 5e-3);
+  EXPECT_NEAR(end_s, -0.25, 5e-3);
+  // Not followed: the smooth part only, 0.08 m (eq. 10 would find the rest).
+  EXPECT_NEAR(lip_u, -0.036, 5e-3);
+  EXPECT_NEAR(end_u, -0.08, 5e-3);
 }
 
 TEST(BladeLawSlope, StepLagKeepsTheCentredSecantOnA3mWaveOf012m) {

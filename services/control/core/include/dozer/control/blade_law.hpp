@@ -206,6 +206,7 @@ class BladeLaw {
   double handover_d_ = 0.0;       // [m] travelled since the handover
   std::array<double, kSurfaceSamples> surface_{};  // ring: sample k at surface_[k % N]
   std::array<double, kSurfaceSamples> nominal_{};  // z_G at the edge, same samples (step lag)
+  double step_grid_origin_ = 0.0;  // [m] the path start along its heading in I (step lag grid)
   long surface_next_ = 0;         // index of the next sample to take (travel kSurfaceStep · k)
 };
 
