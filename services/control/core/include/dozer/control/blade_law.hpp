@@ -71,8 +71,10 @@ struct BladeLawParams {
   // the centred secant exactly; with g below that, the steepest part of each flank is lagged,
   // continuously (no kink). A ledge's face falls faster, and with the lag w/2 its drop starts
   // when the edge is at the lip instead of w/2 before it. Rising steps keep the centred secant (anticipated as before).
-  // Behind the edge, where the path has no data (it starts at the edge), z_G is what the paths
-  // said at the edge when it passed there (a record like the surface record below).
+  // Behind the edge, where the path has no data (it starts at the edge), every window of it
+  // (the centred one too) reads z_G as the paths said at the edge when it passed there (a record
+  // like the surface record below), not the path's linear extension the option-off secant reads:
+  // so with the option on the slope differs on any ground behind the edge (docs: sweep 3).
   // slope_step_follow false: the step part is not fed forward at all (the lagged secant is left
   // out): eq. 10's load term finds the lower level, as in the reactive-only law, while the
   // smooth part of the path is followed as before. A fall beyond g that is no ledge (the
