@@ -1,9 +1,15 @@
 #include "dozer/control/blade_law.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 
 namespace dozer::control {
+
+namespace {
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+}  // namespace
 
 double eq9_alpha(double distance, double c_L_hat, double c_L0, double c_L1, double ramp_distance) {
   const double a_dp = ramp_distance > 0.0 ? std::min(1.0, distance / ramp_distance) : 1.0;  // 9b
@@ -43,7 +49,7 @@ void BladeLaw::disengage() {
 
 void BladeLaw::hold_reference(double z) { out_.z_d = z; }
 
-void BladeLaw::record_surface(double z) {
+void BladeLaw::record_surface(double z, double z_path) {
   // Every sample point passed since the last cycle gets this cycle's surface (at 0.45 m/s and
   // 5 ms the edge moves 2 mm per cycle, so this is one sample at most but after a gap; a gap
   // longer than the record restarts it there).
@@ -52,20 +58,22 @@ void BladeLaw::record_surface(double z) {
   if (due - surface_next_ > kSurfaceSamples) surface_next_ = due - kSurfaceSamples;
   while (surface_next_ * kSurfaceStep <= out_.travel) {
     surface_[static_cast<std::size_t>(surface_next_ % kSurfaceSamples)] = z;
+    nominal_[static_cast<std::size_t>(surface_next_ % kSurfaceSamples)] = z_path;
     ++surface_next_;
   }
 }
 
-bool BladeLaw::surface_at(double d, double& z) const {
+bool BladeLaw::record_at(const std::array<double, kSurfaceSamples>& ring, double d,
+                         double& z) const {
   const long newest = surface_next_ - 1;
   const long oldest = std::max(0L, surface_next_ - kSurfaceSamples);
   if (newest < 1 || !(d >= oldest * kSurfaceStep) || d > newest * kSurfaceStep) return false;
   const long k = std::min(newest - 1, static_cast<long>(std::floor(d / kSurfaceStep)));
   const double f = d / kSurfaceStep - static_cast<double>(k);
-  const double z0 = surface_[static_cast<std::size_t>(k % kSurfaceSamples)];
-  const double z1 = surface_[static_cast<std::size_t>((k + 1) % kSurfaceSamples)];
+  const double z0 = ring[static_cast<std::size_t>(k % kSurfaceSamples)];
+  const double z1 = ring[static_cast<std::size_t>((k + 1) % kSurfaceSamples)];
   z = z0 + f * (z1 - z0);
-  return true;
+  return std::isfinite(z);
 }
 
 bool BladeLaw::grade_at(double d, double length, double& g) const {
@@ -98,6 +106,12 @@ double BladeLaw::path_slope(const spline::PiecewiseCubic& curve, double s) const
   const double w = p_.slope_window;
   const double h = 0.5 * w;
   auto secant = [&](double c) { return (curve.evaluate(c + h).z - curve.evaluate(c - h).z) / w; };
+  if (p_.slope_step_grade > 0.0) {
+    // The step lag's windows read the ground behind the edge from the record (step_lag_z), the
+    // centred secant too, or the two would disagree once the lip is behind the edge.
+    const double centred = (curve.evaluate(s + h).z - step_lag_z(curve, s, s - h)) / w;
+    return centred + step_correction(curve, s);
+  }
   const double centred = secant(s);
   const double lag = std::min(p_.slope_lag_down, w);
   if (!(lag > 0.0)) return centred;
@@ -114,6 +128,54 @@ double BladeLaw::path_slope(const spline::PiecewiseCubic& curve, double s) const
   return average(s - lag) > average(s) ? secant(s - lag) : centred;
 }
 
+double BladeLaw::step_lag_z(const spline::PiecewiseCubic& curve, double s_edge, double x) const {
+  double z = 0.0;
+  if (x < s_edge && record_at(nominal_, out_.travel - (s_edge - x), z)) return z;
+  return curve.evaluate(x).z;
+}
+
+double BladeLaw::step_correction(const spline::PiecewiseCubic& curve, double s) const {
+  // z_G = z_R + z_S with z_S(s) = ∫ min(0, ∂z_G/∂s + g) ds, the fall beyond the grade g (header
+  // of the params). Eq. 7's slope is the centred secant of z_R plus the secant of z_S lag behind:
+  //   (ΔG(s) − ΔS(s) + ΔS(s − lag)) / w,  Δ· the rise over the window centred there,
+  // so this returns (ΔS(s − lag) − ΔS(s)) / w: 0 wherever the ground nowhere in the two windows
+  // falls faster than g. z_S is summed over kStepCell cells of a grid fixed in s and linear
+  // within a cell, so the correction is continuous in s.
+  const double w = p_.slope_window;
+  const double h = 0.5 * w;
+  const double lag = p_.slope_step_follow ? std::clamp(p_.slope_step_lag, 0.0, w) : 0.0;
+  const double g = p_.slope_step_grade;
+  const double lo = s - h - lag;  // the lagged window's rear end
+  const double hi = s + h;        // the centred window's front end
+  if (!std::isfinite(lo) || !std::isfinite(hi)) return 0.0;
+  // The grid is fixed on the ground (along the heading in I), not in the path's s: each path
+  // starts at the edge, and a grid moving with it would cut a ledge's face differently each time.
+  const double o = step_grid_origin_;
+  const double k_lo = std::floor((lo + o) / kStepCell);
+  const int n = std::min(kStepCells, static_cast<int>(std::ceil((hi + o) / kStepCell) - k_lo));
+  if (n < 1) return 0.0;
+  // zs[j]: z_S at the grid point (k_lo + j) δ relative to the first; cell[j] its rise over cell j.
+  std::array<double, kStepCells + 1> zs{};
+  std::array<double, kStepCells> cell{};
+  // Behind the edge the lagged window needs the ground the edge has passed: the path starts at
+  // the edge, and its linear extension would lose a ledge as soon as the lip is behind it.
+  double z_prev = step_lag_z(curve, s, k_lo * kStepCell - o);
+  for (int j = 0; j < n; ++j) {
+    const double z = step_lag_z(curve, s, (k_lo + j + 1) * kStepCell - o);
+    cell[j] = std::min(0.0, z - z_prev + g * kStepCell);
+    zs[j + 1] = zs[j] + cell[j];
+    z_prev = z;
+  }
+  auto z_step = [&](double x) {
+    const double u = (x + o) / kStepCell - k_lo;
+    const int j = std::clamp(static_cast<int>(std::floor(u)), 0, n - 1);
+    return zs[j] + (u - j) * cell[j];
+  };
+  const double rise_lagged = p_.slope_step_follow ? z_step(hi - lag) - z_step(lo) : 0.0;
+  const double rise_centred = z_step(hi) - z_step(s - h);
+  return (rise_lagged - rise_centred) / w;
+}
+
 const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
   out_.transitioned = false;
   // Nominal path at the edge: s along the path heading (the paper's distance from the start,
@@ -123,6 +185,7 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
   out_.v_e = in.v_IE_I.head<2>().dot(dir);
   if (has_path) {
     out_.s = (in.p_IE_I.head<2>() - in.path.start_I).dot(dir);
+    step_grid_origin_ = in.path.start_I.dot(dir);
     const spline::Sample g = in.path.curve->evaluate(out_.s);
     out_.z_G = g.z;
     out_.feedforward_active = in.feedforward && in.path.usable;
@@ -171,7 +234,8 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
   // (the terrain ahead), the terrain stays.
   double z_surface = in.p_IE_I.z();
   if (has_path && in.path.usable && std::isfinite(out_.z_G)) z_surface = std::min(z_surface, out_.z_G);
-  if (std::isfinite(z_surface)) record_surface(z_surface);
+  if (std::isfinite(z_surface))
+    record_surface(z_surface, has_path && in.path.usable ? out_.z_G : kNaN);
   predict_grade(in);
   const double slip_max = std::max(in.slip_left, in.slip_right);
   const double slip_rate_max = std::max(in.slip_rate_left, in.slip_rate_right);

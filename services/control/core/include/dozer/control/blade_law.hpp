@@ -62,6 +62,27 @@ struct BladeLawParams {
   // while the pile is full). Both averages agree on uniform ground, so the envelope ends a
   // feature at the same height as the centred one: no drift, only timing. At most slope_window.
   double slope_lag_down = 0.0;
+  // Step lag (ours; docs/control.md "Step lag"): [1] ground falling faster than this grade is a
+  // step, not terrain a smooth window describes (0: off, the centred secant). The path is split
+  // into a step part, the fall beyond this grade, z_S(s) = ∫ min(0, ∂z_G/∂s + g) ds, and the
+  // rest, which falls nowhere faster than g; eq. 7's slope is the centred secant of the rest plus
+  // the secant of the step part slope_step_lag [m] behind the edge. Ground that falls nowhere
+  // faster than g (a grade, a wave: periodic_3m's 3 m, 0.12 m waves fall at most 0.25) keeps
+  // the centred secant exactly; with g below that, the steepest part of each flank is lagged,
+  // continuously (no kink). A ledge's face falls faster, and with the lag w/2 its drop starts
+  // when the edge is at the lip instead of w/2 before it. Rising steps keep the centred secant (anticipated as before).
+  // Behind the edge, where the path has no data (it starts at the edge), every window of it
+  // (the centred one too) reads z_G as the paths said at the edge when it passed there (a record
+  // like the surface record below), not the path's linear extension the option-off secant reads:
+  // so with the option on the slope differs on any ground behind the edge (docs: sweep 3).
+  // slope_step_follow false: the step part is not fed forward at all (the lagged secant is left
+  // out): eq. 10's load term finds the lower level, as in the reactive-only law, while the
+  // smooth part of the path is followed as before. A fall beyond g that is no ledge (the
+  // steepest part of a wave's flank) then leaves the reference that much higher per flank, to
+  // be taken back by eq. 10.
+  double slope_step_grade = 0.0;
+  double slope_step_lag = 1.0;
+  bool slope_step_follow = true;
   // [m] when a new path arrives, the step between its slope and the last one at the edge fades
   // linearly over this distance of travel (successive paths differ at the window's ends; without
   // it every 1 s handover is a step in ∂z_G/∂s of up to 0.01). 0: the step at once.
@@ -149,16 +170,32 @@ class BladeLaw {
   // the newest kSurfaceSamples of them (kSurfaceSamples · kSurfaceStep metres behind the edge).
   static constexpr double kSurfaceStep = 0.1;  // [m]
   static constexpr int kSurfaceSamples = 80;   // 8 m: the edge-to-track-rear distance and margin
+  // Step lag: z_S is summed over cells of this length on a grid fixed in s (so the slope moves
+  // continuously with the edge), at most kStepCells of them (slope_window + slope_step_lag, each
+  // at most 5 m).
+  static constexpr double kStepCell = 0.1;  // [m]
+  static constexpr int kStepCells = 104;
 
  private:
-  void record_surface(double z);
+  // z: the surface the edge leaves; z_path: the nominal path at the edge (NaN: none usable).
+  void record_surface(double z, double z_path);
   // The recorded surface at travel d [m]; false outside the record.
-  bool surface_at(double d, double& z) const;
+  bool surface_at(double d, double& z) const { return record_at(surface_, d, z); }
+  // Either ring at travel d [m]; false outside the record (a NaN sample reads as one).
+  bool record_at(const std::array<double, kSurfaceSamples>& ring, double d, double& z) const;
+  // z_G at s for the step lag: the path ahead of the edge, and behind it (where the path has no
+  // data: it starts at the edge) what the paths said at the edge when it passed there.
+  double step_lag_z(const spline::PiecewiseCubic& curve, double s_edge, double x) const;
   // Grade over the track's length centred at travel d; false outside the record.
   bool grade_at(double d, double length, double& g) const;
   void predict_grade(const BladeLawInput& in);
-  // ∂z_G/∂s at s of eq. 7 from the window (slope_window, slope_lag_down; header of the params).
+  // ∂z_G/∂s at s of eq. 7 from the window (slope_window, slope_lag_down, slope_step_grade;
+  // header of the params).
   double path_slope(const spline::PiecewiseCubic& curve, double s) const;
+  // The step part's secant correction of slope_step_grade: (ΔS(s − lag) − ΔS(s)) / w, ΔS the
+  // rise of z_S over the window centred there.
+  double step_correction(const spline::PiecewiseCubic& curve, double s) const;
+
 
   BladeLawParams p_;
   BladeLawOutput out_;
@@ -170,6 +207,8 @@ class BladeLaw {
   double handover_offset_ = 0.0;  // old − new slope at the handover
   double handover_d_ = 0.0;       // [m] travelled since the handover
   std::array<double, kSurfaceSamples> surface_{};  // ring: sample k at surface_[k % N]
+  std::array<double, kSurfaceSamples> nominal_{};  // z_G at the edge, same samples (step lag)
+  double step_grid_origin_ = 0.0;  // [m] the path start along its heading in I (step lag grid)
   long surface_next_ = 0;         // index of the next sample to take (travel kSurfaceStep · k)
 };
 
