@@ -7,7 +7,7 @@ BUILD ?= build
 PRESET ?= default
 SCENARIO ?= gentle
 
-.PHONY: all deps configure build demo test acceptance results sweep reliability test-asan test-fuzz fuzz clean format package
+.PHONY: all deps configure build demo test acceptance results sweep reliability test-asan test-fuzz test-arm64 fuzz clean format package
 
 all: build
 
@@ -82,6 +82,11 @@ reliability: build
 # Every test in the Debug + ASan + UBSan build (preset asan, build-asan/; docs/testing.md,
 # "Sanitizers"): the asan test preset's ASAN_OPTIONS/UBSAN_OPTIONS, timeouts scaled by
 # DOZER_TEST_TIMEOUT_SCALE. Any sanitizer report fails the test that produced it.
+# The map update's NEON branches (the Jetson) against the reference loop, cross-compiled for
+# aarch64 and run under qemu-user (installs g++-aarch64-linux-gnu and qemu-user when missing).
+test-arm64:
+	./tests/arm64/parity.sh build-arm64
+
 test-asan:
 	$(MAKE) build BUILD=build-asan PRESET=asan
 	ctest --preset asan -j $(JOBS) --timeout 3600
