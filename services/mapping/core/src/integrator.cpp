@@ -141,6 +141,10 @@ std::optional<CloudIntegrator::FramePoses> CloudIntegrator::sample_poses(
   const float span = fs.t_hi - fs.t_lo;
   fp.t_lo = fs.t_lo;
   fp.inv_dt = span > 0.0F ? static_cast<float>(kKnots) / span : 0.0F;
+  // A span too short for float (a denormal: kKnots / span overflows) is no span: every point
+  // then takes the first knot, instead of a point at t_lo blending at 0 · ∞ = NaN (found by
+  // fuzz_mapping_intake under UBSan once the registration blended poses before the fusion).
+  if (!std::isfinite(fp.inv_dt)) fp.inv_dt = 0.0F;
   for (int k = 0; k <= kKnots; ++k) {
     const double tk = stamp + static_cast<double>(fs.t_lo) + static_cast<double>(span) * k / kKnots;
     const auto s = history.at(tk);
@@ -800,6 +804,11 @@ std::uint64_t cell_key(std::int32_t ix, std::int32_t iy) {
 void CloudIntegrator::mark_worked(const FramePoses& poses, double resolution) {
   const RegistrationParams& rp = p_.registration;
   const Eigen::Vector3d e = poses.X_IE.translation();
+  // The state's edge is a field of its own (VehicleState.p_IE_I), finite but not otherwise bounded
+  // by the pose gate: an edge farther from V than any blade can be (a forged or corrupt state;
+  // the fuzzer's 1.4e174 m) marks nothing, instead of overflowing the cell index.
+  constexpr double kMaxEdgeLever = 50.0;  // [m]
+  if (!e.allFinite() || !((e - poses.p_IV_I).norm() <= kMaxEdgeLever)) return;
   // Bounded memory over a working day: past max_worked_cells, the cells farther than
   // worked_keep from the edge are forgotten (about 130 cells per metre of pass at 0.2 m cells:
   // the default 1 M is several kilometres of passes). A forgotten cell can be a reference again

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 #include <utility>
@@ -334,6 +335,46 @@ TEST(Integrator, RegistrationTakesOutAPitchErrorWithinThePoseCovariance) {
   EXPECT_GE(r.registered, 12);             // of 20 (16 on this build)
   EXPECT_LT(std::abs(r.mean_far), 0.016);  // without: −2.6 cm (−1.2 cm on this build)
   EXPECT_LT(std::abs(r.mean_new), 0.040);  // without: −9.7 cm (−2.7 cm)
+}
+
+// Found by fuzz_mapping_intake (UBSan: 1.4e174 outside the range of int in index_of, from
+// mark_worked): a state whose edge is finite but absurdly far from V. The frame is fused as any
+// other, and nothing overflows (the sanitizer stage runs this test under UBSan).
+TEST(Integrator, AStateWithItsEdgeFarFromTheVehicleIsFusedWithoutMarkingWorkedCells) {
+  const MappingParams p = params();
+  ASSERT_TRUE(p.registration.enabled);
+  ElevationMap map(p.grid, p.forget);
+  CloudIntegrator integ(p);
+  PoseHistory hist;
+  for (double t = 0.0; t <= 2.0 + 1e-9; t += 0.01) {
+    VehicleSample s = test::still(t, Eigen::Vector3d(0, 0, 0.8));
+    s.p_IE_I = Eigen::Vector3d(1.36549e174, -3.0e200, 0.0);
+    hist.push(s);
+  }
+  const Frame f = test::scan([](double, double) { return 0.0; },
+                             [&](double t) { return *hist.at(t); }, integ.X_VS(), 1.0);
+  const FrameResult r = integ.integrate(f.view(1.0), hist, map);
+  ASSERT_TRUE(r.pose_ok);
+  EXPECT_EQ(sum(r.counters), r.counters.in);
+  EXPECT_GT(r.counters.fused, 1500U);
+}
+
+// Found by fuzz_mapping_intake (UBSan: NaN converted to int in FramePoses::blend): a frame whose
+// point times span a denormal (kKnots / span overflows to ∞, and a point at t_lo blended at
+// 0 · ∞). The frame is taken as one without a span.
+TEST(Integrator, AFrameWhoseTimesSpanADenormalIsFusedAtOnePose) {
+  const MappingParams p = params();
+  ElevationMap map(p.grid, p.forget);
+  CloudIntegrator integ(p);
+  const auto hist = history_still(Eigen::Vector3d(0, 0, 0.8));
+  Frame f = test::scan([](double, double) { return 0.0; },
+                       [&](double t) { return *hist.at(t); }, integ.X_VS(), 1.0);
+  const float tiny = std::numeric_limits<float>::denorm_min();
+  for (std::size_t i = 0; i < f.t.size(); ++i) f.t[i] = i % 2 == 0 ? 0.0F : tiny;
+  const FrameResult r = integ.integrate(f.view(1.0), hist, map);
+  ASSERT_TRUE(r.pose_ok);
+  EXPECT_EQ(sum(r.counters), r.counters.in);
+  EXPECT_GT(r.counters.fused, 100U);
 }
 
 TEST(Integrator, FramesOutsideTheStateHistoryAreDropped) {
