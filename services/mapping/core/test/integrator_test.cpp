@@ -337,23 +337,30 @@ TEST(Integrator, RegistrationTakesOutAPitchErrorWithinThePoseCovariance) {
   EXPECT_LT(std::abs(r.mean_new), 0.040);  // without: −9.7 cm (−2.7 cm)
 }
 
+// A scan of flat ground from the poses of `hist`, its point times changed by `retime` when given,
+// integrated into a fresh map with the default params (registration on).
+FrameResult integrate_flat(const PoseHistory& hist, void (*retime)(Frame&) = nullptr) {
+  const MappingParams p = params();
+  EXPECT_TRUE(p.registration.enabled);
+  ElevationMap map(p.grid, p.forget);
+  CloudIntegrator integ(p);
+  Frame f = test::scan([](double, double) { return 0.0; },
+                       [&](double t) { return *hist.at(t); }, integ.X_VS(), 1.0);
+  if (retime != nullptr) retime(f);
+  return integ.integrate(f.view(1.0), hist, map);
+}
+
 // Found by fuzz_mapping_intake (UBSan: 1.4e174 outside the range of int in index_of, from
 // mark_worked): a state whose edge is finite but absurdly far from V. The frame is fused as any
 // other, and nothing overflows (the sanitizer stage runs this test under UBSan).
 TEST(Integrator, AStateWithItsEdgeFarFromTheVehicleIsFusedWithoutMarkingWorkedCells) {
-  const MappingParams p = params();
-  ASSERT_TRUE(p.registration.enabled);
-  ElevationMap map(p.grid, p.forget);
-  CloudIntegrator integ(p);
   PoseHistory hist;
   for (double t = 0.0; t <= 2.0 + 1e-9; t += 0.01) {
     VehicleSample s = test::still(t, Eigen::Vector3d(0, 0, 0.8));
     s.p_IE_I = Eigen::Vector3d(1.36549e174, -3.0e200, 0.0);
     hist.push(s);
   }
-  const Frame f = test::scan([](double, double) { return 0.0; },
-                             [&](double t) { return *hist.at(t); }, integ.X_VS(), 1.0);
-  const FrameResult r = integ.integrate(f.view(1.0), hist, map);
+  const FrameResult r = integrate_flat(hist);
   ASSERT_TRUE(r.pose_ok);
   EXPECT_EQ(sum(r.counters), r.counters.in);
   EXPECT_GT(r.counters.fused, 1500U);
@@ -363,15 +370,10 @@ TEST(Integrator, AStateWithItsEdgeFarFromTheVehicleIsFusedWithoutMarkingWorkedCe
 // point times span a denormal (kKnots / span overflows to ∞, and a point at t_lo blended at
 // 0 · ∞). The frame is taken as one without a span.
 TEST(Integrator, AFrameWhoseTimesSpanADenormalIsFusedAtOnePose) {
-  const MappingParams p = params();
-  ElevationMap map(p.grid, p.forget);
-  CloudIntegrator integ(p);
-  const auto hist = history_still(Eigen::Vector3d(0, 0, 0.8));
-  Frame f = test::scan([](double, double) { return 0.0; },
-                       [&](double t) { return *hist.at(t); }, integ.X_VS(), 1.0);
-  const float tiny = std::numeric_limits<float>::denorm_min();
-  for (std::size_t i = 0; i < f.t.size(); ++i) f.t[i] = i % 2 == 0 ? 0.0F : tiny;
-  const FrameResult r = integ.integrate(f.view(1.0), hist, map);
+  const FrameResult r = integrate_flat(history_still(Eigen::Vector3d(0, 0, 0.8)), [](Frame& f) {
+    const float tiny = std::numeric_limits<float>::denorm_min();
+    for (std::size_t i = 0; i < f.t.size(); ++i) f.t[i] = i % 2 == 0 ? 0.0F : tiny;
+  });
   ASSERT_TRUE(r.pose_ok);
   EXPECT_EQ(sum(r.counters), r.counters.in);
   EXPECT_GT(r.counters.fused, 100U);
