@@ -4,7 +4,7 @@ if(TARGET dozer::mapping_service)
   dozer_add_test(NAME tile_eviction_test SOURCES tile_eviction_test.cpp DEPS dozer::mapping_service
     TIMEOUT 60)
   # The cut/fill twin of each map tile with a design (issue 16 item 3): TilePublisher with real
-  # Fast DDS participants on the loopback profile, on a DDS domain of its own (217).
+  # Fast DDS participants on the loopback profile, on a DDS domain each test process holds alone.
   dozer_add_test(NAME cut_fill_test SOURCES cut_fill_test.cpp DEPS dozer::mapping_service TIMEOUT 60)
 endif()
 

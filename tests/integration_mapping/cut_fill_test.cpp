@@ -2,7 +2,7 @@
 // design loaded, every map tile the service's TilePublisher writes on rt/dozer/map/tiles goes out
 // as its cut/fill twin (z = map − design) on rt/dozer/map/cutfill, the same MapTile type, key and
 // revision. Real Fast DDS participants on the loopback profile in this process, on a DDS domain
-// of this test's own (kDomain: no other test uses it), so the real topic names can be used.
+// this process holds alone (dds::testing::test_domain), so the real topic names can be used.
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -29,14 +29,11 @@ using TileReader = dds::Reader<dozer_msgs::msg::MapTilePubSubType>;
 using dds::testing::wait_until;
 
 const std::string kLoopback = std::string(DOZER_SOURCE_DIR) + "/deploy/fastdds/loopback.xml";
-constexpr int kDomain = 217;  // this test's alone (others: 1–12, 42, 100–199, 200, 300, 500)
 constexpr double kRes = 0.2;  // [m/cell]
 constexpr double kTile = kTileCells * kRes;  // [m] 12.8
 
 dds::ParticipantOptions options(const std::string& name) {
-  dds::ParticipantOptions o = dds::testing::loopback_options(name, kLoopback);
-  o.domain = kDomain;
-  return o;
+  return dds::testing::loopback_options(name, kLoopback);
 }
 
 // A 2 % slope along x over x, y in [0, 10] m: z = 1.0 + 0.02·x. It covers part of tile (0, 0)

@@ -306,6 +306,39 @@ TEST(WaitLoop, ClearDropsTheHandlersAndWhatTheyCaptured) {
   }  // the condition dies after clear(): the loop's destructor must not touch it
 }
 
+// Two test processes running at once must not share a DDS domain (a CutFill test on a fixed
+// domain read the writes of its sibling, which ctest ran beside it). A domain this process holds
+// is not handed out again, to this process or to another one, until its holder ends.
+TEST(TestDomain, AHeldDomainIsNotClaimedAgainHereOrInAnotherProcess) {
+  const int mine = test_domain();
+  EXPECT_GE(mine, 100);
+  EXPECT_LE(mine, 199);
+  EXPECT_EQ(test_domain(), mine) << "the same on every call";
+  const int second = dozer::dds::testing::claim_test_domain();
+  EXPECT_NE(second, mine);
+  int pipe_fd[2];
+  ASSERT_EQ(pipe(pipe_fd), 0);
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    const int theirs = dozer::dds::testing::claim_test_domain();
+    const ssize_t n = write(pipe_fd[1], &theirs, sizeof theirs);
+    _exit(n == static_cast<ssize_t>(sizeof theirs) ? 0 : 1);
+  }
+  int theirs = 0;
+  ASSERT_EQ(read(pipe_fd[0], &theirs, sizeof theirs), static_cast<ssize_t>(sizeof theirs));
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  close(pipe_fd[0]);
+  close(pipe_fd[1]);
+  EXPECT_NE(theirs, mine);
+  EXPECT_NE(theirs, second);
+  // The child has ended, so its domain is free again: claiming it from here succeeds.
+  EXPECT_EQ(dozer::dds::testing::claim_test_domain(theirs), theirs)
+      << "domain " << theirs << " stayed held after its process ended";
+  EXPECT_NE(dozer::dds::testing::claim_test_domain(mine), mine) << "still held by this process";
+}
+
 TEST(Time, ConvertsBothWays) {
   const int64_t ns = 1'765'000'000'123'456'789LL;
   EXPECT_EQ(dozer::dds::to_ns(dozer::dds::to_msg(ns)), ns);

@@ -20,6 +20,7 @@
 #include <sstream>
 #include <thread>
 
+#include "dozer/dds/test_support.hpp"
 #include "dozer/spy/commands.hpp"
 #include "dozer/spy/session.hpp"
 #include "samples.hpp"
@@ -97,10 +98,14 @@ std::pair<int, std::string> run(const std::string& command) {
 class SpyEcho : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    publisher_ = new Child({SPY_TEST_PUBLISHER, "120"});
+    // A domain this process holds alone: ctest runs each of these tests as its own process, each
+    // with its own publisher, and on one shared domain the rate test counted two 10 Hz writers.
+    publisher_ = new Child({SPY_TEST_PUBLISHER, "120", std::to_string(dozer::dds::testing::test_domain())});
     ASSERT_GT(publisher_->pid(), 0);
     ASSERT_TRUE(publisher_->wait_for_line("ready", 20000));
-    session_ = new Session(SessionOptions{});
+    SessionOptions options;
+    options.domain = dozer::dds::testing::test_domain();
+    session_ = new Session(options);
   }
   static void TearDownTestSuite() {
     delete session_;
@@ -174,7 +179,9 @@ TEST_F(SpyEcho, RateOfThe10HzPublisher) {
 }
 
 TEST_F(SpyEcho, CliEchoTwoHealthSamples) {
-  const auto [code, out] = run(std::string(DOZER_SPY_EXE) + " echo rt/dozer/health --count 2");
+  const auto [code, out] = run(std::string(DOZER_SPY_EXE) + " --domain " +
+                               std::to_string(dozer::dds::testing::test_domain()) +
+                               " echo rt/dozer/health --count 2");
   EXPECT_EQ(code, 0);
   EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 2);
   EXPECT_THAT(out, HasSubstr("\"service\":\"dozer-control\""));
@@ -185,7 +192,7 @@ TEST_F(SpyEcho, CliEchoTwoHealthSamples) {
 // process (Fast DDS sends no key hash with samples between processes unless the reader asks for
 // inline QoS; in one process the instance would come along) on a domain of its own.
 TEST(SpyEchoKeyed, LateEchoOfMapTilesKeepsReceivingChangedTilesAtThePublishRate) {
-  const int domain = 200 + static_cast<int>(getpid() % 30);
+  const int domain = dozer::dds::testing::test_domain();
   Child publisher({SPY_TEST_PUBLISHER, "60", std::to_string(domain), "tiles"});
   ASSERT_GT(publisher.pid(), 0);
   ASSERT_TRUE(publisher.wait_for_line("ready", 20000));
