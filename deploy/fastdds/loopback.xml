@@ -111,7 +111,10 @@
                 <durability><kind>TRANSIENT_LOCAL</kind></durability>
             </qos>
         </data_reader>
-        <!-- rt/dozer/reference/nominal_path: reliable, transient-local, depth 1, deadline 1.5 s -->
+        <!-- rt/dozer/reference/nominal_path: reliable, transient-local, depth 1, deadline 1.5 s;
+             heartbeats every 0.1 s (default 3 s): the path is also control's obstacle signal
+             (blind after modes.obstacle_max_blind, 5 s), so a path whose packets were lost is
+             repaired within a fraction of its 1 s period instead of at a 3 s heartbeat -->
         <data_writer profile_name="nominal_path">
             <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
             <qos>
@@ -119,6 +122,7 @@
                 <durability><kind>TRANSIENT_LOCAL</kind></durability>
                 <deadline><period><sec>1</sec><nanosec>500000000</nanosec></period></deadline>
             </qos>
+            <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
         </data_writer>
         <data_reader profile_name="nominal_path">
             <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>

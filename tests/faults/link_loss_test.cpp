@@ -294,6 +294,11 @@ TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
     c.hang = w.longest_gap_s > 0.5;
     faults::record(c);
     EXPECT_TRUE(w.all_auto) << "control left AUTO on a lossy link to the perception computer";
+    // A path whose packets were lost is repaired at the writer's next heartbeat. At Fast DDS's
+    // default 3 s the feedforward was active 37-80 % of this window and, rarely, no path
+    // arrived for the 5 s obstacle_max_blind, so control left AUTO (seen once under ctest -j2);
+    // at the profile's 0.1 s, 100 % (0.25 s: 99-100 %).
+    EXPECT_GE(w.feedforward_share, 0.9) << "paths lost on the link wait too long for their repair";
     EXPECT_GT(w.rate_hz, 40.0);
     ASSERT_TRUE(back2) << "the feedforward did not come back within 8 s of a clean link";
     if (std::isfinite(mapping_frames_before) && std::isfinite(mapping_frames_after)) {
