@@ -494,15 +494,24 @@ void Plant::update_body(double dt, bool initialise) {
   } else {
     const double wn = 2.0 * 3.141592653589793 * tp.suspension_frequency;
     const double zeta = tp.suspension_damping;
-    auto settle = [&](double& q, double& qd, double target) {
-      const double qdd = wn * wn * (target - q) - 2.0 * zeta * wn * qd;
+    auto settle = [&](double& q, double& qd, double target, double qdd_min, double qdd_max) {
+      const double qdd = std::clamp(wn * wn * (target - q) - 2.0 * zeta * wn * qd, qdd_min, qdd_max);
       qd += qdd * dt;
       q += qd * dt;
       return qdd;
     };
-    pitch_acc_ = settle(pitch_, pitch_rate_, pitch_t);
-    settle(roll_, roll_rate_, roll_t);
-    settle(zc_, zc_rate_, zc_t);
+    // The attitude the tracks rest in can flip within millimetres of travel (the weight passing
+    // a ledge's lip or the crest of a ridge of spoil under the tracks), and the spring would
+    // pull the body over at tens of rad/s². What turns it then is gravity about that edge: a
+    // body of radius of gyration k (L/√12 for contact length L) tipping about an edge with its
+    // weight d beyond it gains g·d/(k² + d²), at most g/(2k) = g·√3/L (6.8 rad/s² for
+    // L = 2.5 m; roll the same with the gauge B). Nor does the body fall faster than g.
+    const double pitch_acc_max = kG * std::sqrt(3.0) / tp.length_on_ground;
+    const double roll_acc_max = kG * std::sqrt(3.0) / tp.gauge;
+    const double inf = std::numeric_limits<double>::infinity();
+    pitch_acc_ = settle(pitch_, pitch_rate_, pitch_t, -pitch_acc_max, pitch_acc_max);
+    settle(roll_, roll_rate_, roll_t, -roll_acc_max, roll_acc_max);
+    settle(zc_, zc_rate_, zc_t, -kG, inf);
   }
   const Eigen::Matrix3d R_IV = geometry::R_from_rpy(roll_, pitch_, yaw_);
   // The body turns about the contact centre C, which is at (x_c, 0, z_g) in V.

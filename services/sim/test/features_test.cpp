@@ -255,6 +255,40 @@ TEST(PlantOnALedge, UpClimbsNoseUpWithoutSinkingIntoTheFace) {
   EXPECT_GT(p.state().distance, 19.9) << "drives onto the upper level";
 }
 
+// Tipping over a lip is driven by gravity: a body of contact length L tipping about an edge
+// gains at most g·√3 / L of angular acceleration (6.8 rad/s² for L = 2.5 m), which puts the
+// cabin IMU's specific force within about 2 g. The suspension's 2.5 Hz spring alone, pulled
+// to the tipped attitude in one step, gave 35 rad/s² and 63 m/s² forward at the IMU (the
+// ledge_up class, seed 13: control read it as an implausible accelerometer, FAULT).
+TEST(PlantOnALedge, TippingOverTheLipIsNoFasterThanGravityCanTipTheBody) {
+  const MachineParams m;
+  const double alpha_max = 9.81 * std::sqrt(3.0) / m.track.length_on_ground;
+  // Ledges up and down, and a ridge 0.2 m high and 0.2 m long (far shorter than the tracks:
+  // the body see-saws over it, the attitude the tracks rest in flipping from nose up to nose
+  // down within a few millimetres of travel as the weight passes its crest, as over the ridge
+  // of spoil the blade left in ledge_up seed 13).
+  for (double height : {0.25, -0.25, 0.3, -0.3, 0.0}) {
+    SCOPED_TRACE(height);
+    Scenario sc = ledge_scenario(height);
+    if (height == 0.0) sc.terrain.ledges = {{10.0, 0.2, 0.1}, {10.1, -0.2, 0.1}};
+    Plant p(m, sc, 1);
+    double f_max = 0.0, w_prev = 0.0, alpha = 0.0, pitch_rate_max = 0.0;
+    constexpr double dt = 0.005;
+    while (!p.finished()) {
+      p.step(dt);
+      const PlantState& s = p.state();
+      f_max = std::max(f_max, s.f_IV_V.cwiseAbs().maxCoeff());
+      alpha = std::max(alpha, std::abs(s.w_IV_V.y() - w_prev) / dt);
+      pitch_rate_max = std::max(pitch_rate_max, std::abs(s.w_IV_V.y()));
+      w_prev = s.w_IV_V.y();
+    }
+    EXPECT_LT(alpha, alpha_max * 1.05) << "pitch acceleration [rad/s²]";
+    EXPECT_LT(f_max, 25.0) << "largest specific force component at the IMU [m/s²]";
+    EXPECT_GT(pitch_rate_max, 0.2) << "the body still tips (rate in rad/s)";
+    EXPECT_NEAR(p.state().pitch, 0.0, 1e-3) << "and ends level";
+  }
+}
+
 TEST(PlantOnALedge, AFixedDigCutsThroughTheFaceAndFillsTheDropConservingSoil) {
   // A fixed dig 6 cm below the higher of the initial surface at the edge and 0.5 m ahead of it
   // (DigDriver's law with a look-ahead for a step up: held at the ground under the edge it would
