@@ -321,6 +321,60 @@ SelfFilter self_filter(const FilterParams& fp,
   return sf;
 }
 
+// The filters a point meets before its pose, in the order the counters report them
+// (docs/mapping.md "Filters"): no return or a non-finite time; the adapter's prefilter or, when
+// there is none, the range gate; the self filter. One verdict for the reference loop, the fast
+// loop's one-point steps and the registration, so that they cannot drift apart (the fast loop's
+// 4-wide path repeats it lane-wise and is held to it by IntegratorParity).
+enum class Verdict : std::uint8_t { kNotFinite, kRange, kSelf, kPass };
+
+struct PointFilter {
+  float r2_min;           // [m²] range gate
+  float r2_max;           // [m²]
+  const Prefilter* PF;    // the adapter's verdicts, one per point, or null
+  SelfFilter self;        // the machine's boxes (not used when the adapter prefiltered)
+  bool self_test;         // PF == null and there are boxes
+
+  // Point i's verdict before the self filter: r2 [m²] its squared range (NaN: no return), tp
+  // [s] its time offset.
+  [[gnu::always_inline]] Verdict gate(std::size_t i, float r2, float tp) const {
+    if (!(r2 == r2) || !std::isfinite(tp)) return Verdict::kNotFinite;
+    if (PF != nullptr) {
+      if (PF[i] == Prefilter::kKeep) return Verdict::kPass;
+      // The adapter's NaN test already agreed with ours; a finite point it calls not-finite
+      // cannot occur, so anything but self counts as range (the counters still sum up).
+      return PF[i] == Prefilter::kSelf ? Verdict::kSelf : Verdict::kRange;
+    }
+    if (r2 < r2_min || r2 > r2_max) return Verdict::kRange;
+    return Verdict::kPass;
+  }
+
+  // Point i's full verdict; x, y, z [m] the point in the sensor frame s.
+  [[gnu::always_inline]] Verdict operator()(std::size_t i, float r2, float tp, float x, float y, float z) const {
+    const Verdict v = gate(i, r2, tp);
+    if (v == Verdict::kPass && self_test && self.contains(x, y, z)) return Verdict::kSelf;
+    return v;
+  }
+};
+
+// Counts a point the filters took (v: not kPass) in its counter.
+[[gnu::always_inline]] inline void count(PointCounters& c, Verdict v) {
+  switch (v) {
+    case Verdict::kNotFinite: ++c.not_finite; break;
+    case Verdict::kRange: ++c.range; break;
+    case Verdict::kSelf: ++c.self; break;
+    case Verdict::kPass: break;
+  }
+}
+
+PointFilter point_filter(const FilterParams& fp, const CloudView& cloud, const Eigen::Isometry3d& X_VS,
+                         const Eigen::Isometry3d& X_VE) {
+  PointFilter f{static_cast<float>(fp.range_min * fp.range_min), static_cast<float>(fp.range_max * fp.range_max),
+                cloud.prefilter.empty() ? nullptr : cloud.prefilter.data(), self_filter(fp, X_VS, X_VE), false};
+  f.self_test = f.PF == nullptr && f.self.any();
+  return f;
+}
+
 // Adjacent-point outlier test in scan order (paper §III.B): isolated in range from its
 // neighbours. A neighbour without a return (NaN, or beyond the frame's ends) or one the self
 // filter took (the blade, the masts: the machine cannot vouch for a return beside it) is left
@@ -852,11 +906,7 @@ void CloudIntegrator::register_frame(const CloudView& cloud, FramePoses& poses, 
   const RegistrationParams& rp = p_.registration;
   const FilterParams& fp = p_.filter;
   const std::size_t n = cloud.size();
-  const auto r2_min = static_cast<float>(fp.range_min * fp.range_min);
-  const auto r2_max = static_cast<float>(fp.range_max * fp.range_max);
-  const Prefilter* PF = cloud.prefilter.empty() ? nullptr : cloud.prefilter.data();
-  const SelfFilter self = self_filter(fp, X_VS_, poses.X_VE);
-  const bool self_test = PF == nullptr && self.any();
+  const PointFilter filter = point_filter(fp, cloud, X_VS_, poses.X_VE);
   const FieldView* T = cloud.t.empty() ? nullptr : &cloud.t;
   const float inv_res = static_cast<float>(map.inv_resolution());
   const auto noise2 = static_cast<float>(p_.noise.sigma_range * p_.noise.sigma_range);
@@ -875,16 +925,10 @@ void CloudIntegrator::register_frame(const CloudView& cloud, FramePoses& poses, 
       std::max(static_cast<std::size_t>(rp.stride), cap > 0 ? (n + cap - 1) / cap : std::size_t{1});
   for (std::size_t i = 0; i < n; i += stride) {
     // The range is taken here: the fast loop takes its ranges block by block, after this fit.
+    // (An infinite coordinate gives r2 = ∞: out of the range gate, as in the fusion loops.)
     const float px = cloud.x[i], py = cloud.y[i], pz = cloud.z[i];
     const float tp = T != nullptr ? (*T)[i] : 0.0F;
-    if (!std::isfinite(px) || !std::isfinite(py) || !std::isfinite(pz) || !std::isfinite(tp)) continue;
-    const float r2 = px * px + py * py + pz * pz;
-    if (PF != nullptr) {
-      if (PF[i] != Prefilter::kKeep) continue;
-    } else if (r2 < r2_min || r2 > r2_max) {
-      continue;
-    }
-    if (self_test && self.contains(px, py, pz)) continue;
+    if (filter(i, px * px + py * py + pz * pz, tp, px, py, pz) != Verdict::kPass) continue;
     if (!(tp == pose.tp)) poses.blend(tp, pose);
     const PointI q = pose.to_world(px, py, pz);
     const CellIndex ci{fast_floor(q.x * inv_res), fast_floor(q.y * inv_res)};
@@ -1039,11 +1083,7 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
                                   PointCounters& c) {
   const std::size_t n = cloud.size();
   const FilterParams& fp = p_.filter;
-  const auto r2_min = static_cast<float>(fp.range_min * fp.range_min);
-  const auto r2_max = static_cast<float>(fp.range_max * fp.range_max);
-  const Prefilter* PF = cloud.prefilter.empty() ? nullptr : cloud.prefilter.data();
-  const SelfFilter self = self_filter(fp, X_VS_, poses.X_VE);
-  const bool self_test = PF == nullptr && self.any();
+  const PointFilter filter = point_filter(fp, cloud, X_VS_, poses.X_VE);
   const OutlierTest outlier{static_cast<float>(fp.outlier_jump),
                             static_cast<float>(fp.outlier_jump_rel)};
   const VarianceModel variance =
@@ -1060,48 +1100,25 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
   const float t_stamp = map.map_time(cloud.stamp);
   const ElevationMap::ForgetF fg(map.forget());
   TileCursor tiles;
-  // Whether the verdict of point j is `self` (the filters below, in their order): such a
-  // neighbour does not vouch for a point in the outlier test.
-  auto self_filtered = [&](std::size_t j) {
+  auto verdict = [&](std::size_t j) {
     const float r = range[j];
-    const float tp = T != nullptr ? (*T)[j] : 0.0F;
-    if (!(r == r) || !std::isfinite(tp)) return false;
-    if (PF != nullptr) return PF[j] == Prefilter::kSelf;
-    const float r2 = r * r;
-    if (r2 < r2_min || r2 > r2_max) return false;
-    return self_test && self.contains(X[j], Y[j], Z[j]);
+    return filter(j, r * r, T != nullptr ? (*T)[j] : 0.0F, X[j], Y[j], Z[j]);
   };
+  // A neighbour the self filter took does not vouch for a point in the outlier test.
+  auto self_filtered = [&](std::size_t j) { return verdict(j) == Verdict::kSelf; };
   const float nan = std::numeric_limits<float>::quiet_NaN();
 
   for (std::size_t i = 0; i < n; ++i) {
     // Filters, in the order the counters report them.
+    const Verdict v = verdict(i);
+    if (v != Verdict::kPass) {
+      count(c, v);
+      continue;
+    }
     const float r = range[i];
-    const float tp = T != nullptr ? (*T)[i] : 0.0F;
-    if (!(r == r) || !std::isfinite(tp)) {
-      ++c.not_finite;
-      continue;
-    }
     const float r2 = r * r;
-    if (PF != nullptr) {
-      if (PF[i] != Prefilter::kKeep) {
-        // The adapter's NaN test already agreed with ours above; a finite point it calls
-        // not-finite cannot occur, count it as range to keep the sum.
-        if (PF[i] == Prefilter::kSelf) {
-          ++c.self;
-        } else {
-          ++c.range;
-        }
-        continue;
-      }
-    } else if (r2 < r2_min || r2 > r2_max) {
-      ++c.range;
-      continue;
-    }
+    const float tp = T != nullptr ? (*T)[i] : 0.0F;
     const float px = X[i], py = Y[i], pz = Z[i];
-    if (self_test && self.contains(px, py, pz)) {
-      ++c.self;
-      continue;
-    }
     const float ra = i > 0 && !self_filtered(i - 1) ? range[i - 1] : nan;
     const float rb = i + 1 < n && !self_filtered(i + 1) ? range[i + 1] : nan;
     if (outlier.isolated(r, ra, rb)) {
@@ -1164,11 +1181,12 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
                                        PointCounters& c) {
   const std::size_t n = cloud.size();
   const FilterParams& fp = p_.filter;
-  const auto r2_min = static_cast<float>(fp.range_min * fp.range_min);
-  const auto r2_max = static_cast<float>(fp.range_max * fp.range_max);
-  const Prefilter* PF = cloud.prefilter.empty() ? nullptr : cloud.prefilter.data();
-  const SelfFilter self = self_filter(fp, X_VS_, poses.X_VE);
-  const bool self_test = PF == nullptr && self.any();
+  const PointFilter filter = point_filter(fp, cloud, X_VS_, poses.X_VE);
+  const auto r2_min = filter.r2_min;  // for the 4-wide path's lane-wise filters
+  const auto r2_max = filter.r2_max;
+  const Prefilter* PF = filter.PF;
+  const SelfFilter& self = filter.self;
+  const bool self_test = filter.self_test;
   const OutlierTest outlier{static_cast<float>(fp.outlier_jump),
                             static_cast<float>(fp.outlier_jump_rel)};
   const VarianceModel variance =
@@ -1313,15 +1331,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       W.t[q] = tp;
       W.r[q] = r;
       W.v[q] = r;
-      if (!(r == r) || !std::isfinite(tp)) continue;
-      bool self_hit;
-      if (PF != nullptr) {
-        self_hit = PF[j] == Prefilter::kSelf;
-      } else {
-        const float r2 = r * r;
-        self_hit = self_test && r2 >= r2_min && r2 <= r2_max && self.contains_prefiltered(x, y, z);
-      }
-      if (self_hit) W.v[q] = nan;
+      if (filter(j, r * r, tp, x, y, z) == Verdict::kSelf) W.v[q] = nan;
     }
     filled = fill_to;
     if (i1 == n) W.v[w(n)] = nan;  // point n: beyond the frame's end
@@ -1333,26 +1343,14 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       const std::size_t q = w(i);
       const float r = W.r[q];
       const float tp = W.t[q];
-      if (!(r == r) || !std::isfinite(tp)) {
-        ++c.not_finite;
-        return;
-      }
       const float r2 = r * r;
-      if (PF != nullptr) {
-        if (PF[i] != Prefilter::kKeep) {
-          if (PF[i] == Prefilter::kSelf) {
-            ++c.self;
-          } else {
-            ++c.range;
-          }
-          return;
-        }
-      } else if (r2 < r2_min || r2 > r2_max) {
-        ++c.range;
+      const Verdict v = filter.gate(i, r2, tp);
+      if (v != Verdict::kPass) {
+        count(c, v);
         return;
       }
       const float px = W.x[q], py = W.y[q], pz = W.z[q];
-      if (!(vr(i) == vr(i))) {  // r is finite: the self filter took it
+      if (!(vr(i) == vr(i))) {  // r is finite: the self filter took it (the window pass)
         ++c.self;
         return;
       }
