@@ -44,12 +44,10 @@ goals:
     figures:
       edge_rmse_m: {median_max: 0.03}
       reached: {median_min: 1}
-  # No FAULT and every pass driven to its end, on every seed: where that holds over the 20 seeds
-  # of the full sweep (not on undulating seed 17, ledge_up seeds 4, 9, 15, speed_slow seed 15:
-  # docs/results.md).
-  - scenarios: [gentle, uphill, flat, frozen_rising, gnss_float, grade_down_8pct, grade_up_8pct,
-                ledge_down, periodic_3m, periodic_8m, soil_hardening, speed_fast, steering_heavy]
-    feedforward: [on]
+  # No FAULT and every pass driven to its end, on every seed of every scenario: holds over the
+  # 20 seeds of the full sweep since the simulator's tipping bound (b22000e; ledge_up seed 13
+  # faulted before: docs/results.md).
+  - feedforward: [on]
     figures:
       faults: {worst_max: 0}
       distance_m: {worst_min: 34}
