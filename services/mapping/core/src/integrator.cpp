@@ -106,6 +106,10 @@ struct CloudIntegrator::FramePoses {
   std::array<Knot, kKnots + 1> knots{};
   float t_lo = 0.0F;    // [s] offset of the first knot from the stamp
   float inv_dt = 0.0F;  // [1/s] knots per second of point time (0 for a frame without a span)
+  // [s] the point times a pose is given for: the span and one span more on each side (the
+  // first or last knot interval extrapolated); a point outside has no usable time (PointFilter).
+  float t_ok_lo = 0.0F;
+  float t_ok_hi = 0.0F;
   Matrix6d pose_covariance = Matrix6d::Zero();  // at the middle knot
   Eigen::Isometry3d X_VE = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_IE = Eigen::Isometry3d::Identity();  // the blade edge at the frame middle
@@ -114,13 +118,17 @@ struct CloudIntegrator::FramePoses {
 
   const Knot& middle() const { return knots[kKnots / 2]; }
 
-  // X_IS at point time offset tp [s], blended between the two knots around it. Kept apart from
-  // its use (BlendedPose::to_world), so the points of one firing time — a spinning lidar's
-  // column, 128 points — blend it once; the arithmetic per point is the same either way.
+  // X_IS at point time offset tp [s], blended between the two knots around it, or beyond the
+  // span (a frame whose ends are not its earliest and latest points) the first or last interval
+  // extrapolated, by at most one span (t_ok_lo .. t_ok_hi; the clamp only guards callers that
+  // did not filter). Kept apart from its use (BlendedPose::to_world), so the points of one
+  // firing time — a spinning lidar's column, 128 points — blend it once; the arithmetic per
+  // point is the same either way.
   [[gnu::always_inline]] void blend(float tp, BlendedPose& b) const {
+    constexpr auto kK = static_cast<float>(kKnots);
     float u = (tp - t_lo) * inv_dt;
-    u = u < 0.0F ? 0.0F : (u > static_cast<float>(kKnots) ? static_cast<float>(kKnots) : u);
-    int j = static_cast<int>(u);
+    u = u < -kK ? -kK : (u > 2.0F * kK ? 2.0F * kK : u);
+    int j = u < 0.0F ? 0 : static_cast<int>(u);
     if (j >= kKnots) j = kKnots - 1;
     const float f = u - static_cast<float>(j);
     const Knot& K = knots[static_cast<std::size_t>(j)];
@@ -145,6 +153,8 @@ std::optional<CloudIntegrator::FramePoses> CloudIntegrator::sample_poses(
   // then takes the first knot, instead of a point at t_lo blending at 0 · ∞ = NaN (found by
   // fuzz_mapping_intake under UBSan once the registration blended poses before the fusion).
   if (!std::isfinite(fp.inv_dt)) fp.inv_dt = 0.0F;
+  fp.t_ok_lo = fs.ok_lo();
+  fp.t_ok_hi = fs.ok_hi();
   for (int k = 0; k <= kKnots; ++k) {
     const double tk = stamp + static_cast<double>(fs.t_lo) + static_cast<double>(span) * k / kKnots;
     const auto s = history.at(tk);
@@ -331,14 +341,16 @@ enum class Verdict : std::uint8_t { kNotFinite, kRange, kSelf, kPass };
 struct PointFilter {
   float r2_min;           // [m²] range gate
   float r2_max;           // [m²]
+  float t_lo;             // [s] point times the frame's poses cover (FramePoses::t_ok_lo/hi);
+  float t_hi;             //     NaN and ±∞ are outside
   const Prefilter* PF;    // the adapter's verdicts, one per point, or null
   SelfFilter self;        // the machine's boxes (not used when the adapter prefiltered)
   bool self_test;         // PF == null and there are boxes
 
   // Point i's verdict before the self filter: r2 [m²] its squared range (NaN: no return), tp
-  // [s] its time offset.
+  // [s] its time offset (outside t_lo .. t_hi: no usable time, counted as not finite).
   [[gnu::always_inline]] Verdict gate(std::size_t i, float r2, float tp) const {
-    if (!(r2 == r2) || !std::isfinite(tp)) return Verdict::kNotFinite;
+    if (!(r2 == r2) || !(tp >= t_lo && tp <= t_hi)) return Verdict::kNotFinite;
     if (PF != nullptr) {
       if (PF[i] == Prefilter::kKeep) return Verdict::kPass;
       // The adapter's NaN test already agreed with ours; a finite point it calls not-finite
@@ -368,9 +380,10 @@ struct PointFilter {
 }
 
 PointFilter point_filter(const FilterParams& fp, const CloudView& cloud, const Eigen::Isometry3d& X_VS,
-                         const Eigen::Isometry3d& X_VE) {
+                         const Eigen::Isometry3d& X_VE, float t_lo, float t_hi) {
   PointFilter f{static_cast<float>(fp.range_min * fp.range_min), static_cast<float>(fp.range_max * fp.range_max),
-                cloud.prefilter.empty() ? nullptr : cloud.prefilter.data(), self_filter(fp, X_VS, X_VE), false};
+                t_lo, t_hi, cloud.prefilter.empty() ? nullptr : cloud.prefilter.data(), self_filter(fp, X_VS, X_VE),
+                false};
   f.self_test = f.PF == nullptr && f.self.any();
   return f;
 }
@@ -492,37 +505,19 @@ bool well_formed(const CloudView& cloud) {
   return cloud.prefilter.empty() || cloud.prefilter.size() == n;
 }
 
-// One pass over the cloud: the range of every point [m], NaN where the point is not finite (the
-// outlier test needs both neighbours' ranges before the point's turn), and the span of the
-// points' times (frame_span's result).
-FrameSpan scan_cloud(const CloudView& cloud, std::vector<float>& range) {
+// The ranges of the frame's points (Loop::kReference; NaN: no return), one per point.
+void fill_ranges(const CloudView& cloud, std::vector<float>& range) {
   const std::size_t n = cloud.size();
   range.resize(n);
   const FieldView& X = cloud.x;
   const FieldView& Y = cloud.y;
   const FieldView& Z = cloud.z;
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  const bool timed = !cloud.t.empty();
-  float lo = std::numeric_limits<float>::infinity();
-  float hi = -lo;
   for (std::size_t i = 0; i < n; ++i) {
     const float x = X[i], y = Y[i], z = Z[i];
     const float r2 = x * x + y * y + z * z;
     range[i] = std::isfinite(r2) ? std::sqrt(r2) : nan;
-    if (timed) {
-      const float t = cloud.t[i];
-      if (std::isfinite(t)) {
-        lo = std::min(lo, t);
-        hi = std::max(hi, t);
-      }
-    }
   }
-  FrameSpan fs;
-  if (lo <= hi) {
-    fs.t_lo = lo;
-    fs.t_hi = hi;
-  }
-  return fs;
 }
 
 
@@ -664,87 +659,6 @@ Layout layout_of(const CloudView& c) {
 #endif
 }
 
-// The span of the points' times (scan_cloud's, Loop::kFast), four points at a time, reading the
-// time field alone: the ranges are taken block by block in the fast loop itself, so this is the
-// only other read of the frame. A minimum over a set does not depend on the order it is taken
-// in, but for the sign of a zero: scan_cloud keeps the first of equal values, so a span end that
-// is zero is taken from the first such time.
-FrameSpan time_span_fast(const CloudView& cloud) {
-  FrameSpan fs;
-  const FieldView& T = cloud.t;
-  if (T.empty()) return fs;
-  const std::size_t n = cloud.size();
-  const float inf = std::numeric_limits<float>::infinity();
-  float lo = inf;
-  float hi = -inf;
-  std::size_t i = 0;
-#if defined(__SSE2__) || defined(__aarch64__)
-  // minps/maxps (NEON: fminnm/fmaxnm) take the other operand where a lane of t is NaN, so NaN
-  // times drop out on their own; ±inf ones would not, so a frame with an infinite time is
-  // scanned again below with the test per point. Two accumulators each, eight points a
-  // step: the running minimum is a chain of min instructions, not of compares and selects.
-  {
-    const V4 pinf{inf, inf, inf, inf};
-    V4 lo_a = pinf, lo_b = pinf, hi_a = -pinf, hi_b = -pinf;
-    auto mn = [](const V4& a, const V4& b) -> V4 {
-#if defined(__SSE2__)
-      return _mm_min_ps(a, b);
-#else
-      return vminnmq_f32(a, b);
-#endif
-    };
-    auto mx = [](const V4& a, const V4& b) -> V4 {
-#if defined(__SSE2__)
-      return _mm_max_ps(a, b);
-#else
-      return vmaxnmq_f32(a, b);
-#endif
-    };
-    for (; i + 8 <= n; i += 8) {
-      const V4 a{T[i], T[i + 1], T[i + 2], T[i + 3]};
-      const V4 b{T[i + 4], T[i + 5], T[i + 6], T[i + 7]};
-      lo_a = mn(a, lo_a);  // SSE: a lane NaN in a gives lo_a's
-      hi_a = mx(a, hi_a);
-      lo_b = mn(b, lo_b);
-      hi_b = mx(b, hi_b);
-    }
-    const V4 lo4 = mn(lo_a, lo_b);
-    const V4 hi4 = mx(hi_a, hi_b);
-    lo = std::min(std::min(lo4[0], lo4[1]), std::min(lo4[2], lo4[3]));
-    hi = std::max(std::max(hi4[0], hi4[1]), std::max(hi4[2], hi4[3]));
-    if (lo == -inf || hi == inf) {  // an infinite time: the per-point test over the frame
-      lo = inf;
-      hi = -inf;
-      i = 0;
-    }
-  }
-#endif
-  for (; i < n; ++i) {
-    const float t = T[i];
-    if (std::isfinite(t)) {
-      lo = std::min(lo, t);
-      hi = std::max(hi, t);
-    }
-  }
-  // A zero end: the first finite time equal to it, as the one-by-one scan keeps.
-  if (lo == 0.0F || hi == 0.0F) {
-    bool lo_done = lo != 0.0F, hi_done = hi != 0.0F;
-    for (std::size_t k = 0; k < n && !(lo_done && hi_done); ++k) {
-      const float t = T[k];
-      if (t == 0.0F) {
-        if (!lo_done) lo = t;
-        if (!hi_done) hi = t;
-        lo_done = hi_done = true;
-      }
-    }
-  }
-  if (lo <= hi) {
-    fs.t_lo = lo;
-    fs.t_hi = hi;
-  }
-  return fs;
-}
-
 // The fast loop's constants as vectors, each float in all four lanes, made once per frame (the
 // pose: once per firing time). The loop's arithmetic takes them as memory operands instead of
 // broadcasting a float into a register for every use; each lane holds the same float, so the
@@ -831,13 +745,15 @@ Variance4 splat(const VarianceModel& m) {
 }
 }  // namespace
 
-FrameSpan frame_span(const CloudView& cloud) {
+namespace {
+// The span of every finite time (a pass over the time field): frame_span's answer for a frame
+// whose ends do not bound its times.
+FrameSpan exact_span(const FieldView& T) {
   FrameSpan fs;
-  if (cloud.t.empty()) return fs;
   float lo = std::numeric_limits<float>::infinity();
   float hi = -lo;
-  for (std::size_t i = 0; i < cloud.t.size(); ++i) {
-    if (const float t = cloud.t[i]; std::isfinite(t)) {
+  for (std::size_t i = 0; i < T.size(); ++i) {
+    if (const float t = T[i]; std::isfinite(t)) {
       lo = std::min(lo, t);
       hi = std::max(hi, t);
     }
@@ -845,6 +761,35 @@ FrameSpan frame_span(const CloudView& cloud) {
   if (lo <= hi) {
     fs.t_lo = lo;
     fs.t_hi = hi;
+  }
+  return fs;
+}
+}  // namespace
+
+FrameSpan frame_span(const CloudView& cloud) {
+  FrameSpan fs;
+  const FieldView& T = cloud.t;
+  const std::size_t n = T.size();
+  std::size_t i = 0;
+  while (i < n && !std::isfinite(T[i])) ++i;
+  if (i == n) return fs;
+  std::size_t j = n - 1;
+  while (!std::isfinite(T[j])) --j;  // stops at i at the latest
+  const float a = T[i];
+  const float b = T[j];
+  fs.t_lo = b < a ? b : a;
+  fs.t_hi = b < a ? a : b;
+  // Whether the ends bound the frame: at most kSpanProbes times, evenly spread, must lie in the
+  // window the poses cover (the span and one more on each side). If one does not (points stored
+  // out of time order: sorted by azimuth across the rotation's start, shuffled), the span is
+  // every time's, as it was before the ends were used.
+  constexpr std::size_t kSpanProbes = 2048;
+  const std::size_t stride = std::max<std::size_t>(1, n / kSpanProbes);
+  const float ok_lo = fs.ok_lo();
+  const float ok_hi = fs.ok_hi();
+  for (std::size_t k = 0; k < n; k += stride) {
+    const float t = T[k];
+    if (std::isfinite(t) && !(t >= ok_lo && t <= ok_hi)) return exact_span(T);
   }
   return fs;
 }
@@ -906,7 +851,7 @@ void CloudIntegrator::register_frame(const CloudView& cloud, FramePoses& poses, 
   const RegistrationParams& rp = p_.registration;
   const FilterParams& fp = p_.filter;
   const std::size_t n = cloud.size();
-  const PointFilter filter = point_filter(fp, cloud, X_VS_, poses.X_VE);
+  const PointFilter filter = point_filter(fp, cloud, X_VS_, poses.X_VE, poses.t_ok_lo, poses.t_ok_hi);
   const FieldView* T = cloud.t.empty() ? nullptr : &cloud.t;
   const float inv_res = static_cast<float>(map.inv_resolution());
   const auto noise2 = static_cast<float>(p_.noise.sigma_range * p_.noise.sigma_range);
@@ -1048,7 +993,9 @@ FrameResult CloudIntegrator::integrate(const CloudView& cloud,
     totals_ += c;
     return res;
   }
-  const FrameSpan fs = loop_ == Loop::kFast ? time_span_fast(cloud) : scan_cloud(cloud, range_);
+  // The poses' span from the frame's ends: two reads, not a pass over every time.
+  const FrameSpan fs = frame_span(cloud);
+  if (loop_ == Loop::kReference) fill_ranges(cloud, range_);
   res.t_first = cloud.stamp + static_cast<double>(fs.t_lo);
   res.t_last = cloud.stamp + static_cast<double>(fs.t_hi);
   map.set_time_origin(cloud.stamp);
@@ -1083,7 +1030,7 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
                                   PointCounters& c) {
   const std::size_t n = cloud.size();
   const FilterParams& fp = p_.filter;
-  const PointFilter filter = point_filter(fp, cloud, X_VS_, poses.X_VE);
+  const PointFilter filter = point_filter(fp, cloud, X_VS_, poses.X_VE, poses.t_ok_lo, poses.t_ok_hi);
   const OutlierTest outlier{static_cast<float>(fp.outlier_jump),
                             static_cast<float>(fp.outlier_jump_rel)};
   const VarianceModel variance =
@@ -1162,7 +1109,7 @@ void CloudIntegrator::fuse_points(const CloudView& cloud,
 
 
 // The fast loop (Loop::kFast): fuse_points' per-point steps, in blocks of kBlock points, in one
-// pass over the frame's points (the time span aside, time_span_fast). For each block, first the
+// pass over the frame's points (the time span is the frame's ends: frame_span). For each block, first the
 // window pass: x, y, z, t, the range and the outlier test's view of each point (its range, or
 // NaN: no return, or the self filter took it) into a small window, four points at a time — for
 // the block's points and kAhead points beyond, because a point's outlier test reads its next
@@ -1181,7 +1128,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
                                        PointCounters& c) {
   const std::size_t n = cloud.size();
   const FilterParams& fp = p_.filter;
-  const PointFilter filter = point_filter(fp, cloud, X_VS_, poses.X_VE);
+  const PointFilter filter = point_filter(fp, cloud, X_VS_, poses.X_VE, poses.t_ok_lo, poses.t_ok_hi);
   const auto r2_min = filter.r2_min;  // for the 4-wide path's lane-wise filters
   const auto r2_max = filter.r2_max;
   const Prefilter* PF = filter.PF;
@@ -1239,15 +1186,16 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
   const SelfFilter4 self4 = splat(self);
   const Variance4 var4 = splat(variance);
   struct {
-    V4 r2_min, r2_max, jump, jump_rel, inv_res, t_stamp;
-  } const k4{splat(r2_min), splat(r2_max), splat(outlier.jump), splat(outlier.jump_rel), splat(inv_res), splat(t_stamp)};
+    V4 r2_min, r2_max, jump, jump_rel, inv_res, t_stamp, t_lo, t_hi;
+  } const k4{splat(r2_min),     splat(r2_max),  splat(outlier.jump), splat(outlier.jump_rel),
+             splat(inv_res),    splat(t_stamp), splat(filter.t_lo),  splat(filter.t_hi)};
   Pose4 pose4{};                 // `pose` in vectors, as of blend number pose4_blend
   std::uint64_t blends = 0;      // poses blended so far
   std::uint64_t pose4_blend = ~std::uint64_t{0};
 
   // The window of the block i0 .. i1: points i0 − kAhead .. i0 + kBlock + kAhead at w(j) =
   // j + kAhead − i0. Per point: x, y, z in s, its time offset (0 without times), its range
-  // (scan_cloud's: NaN when x² + y² + z² is not finite) and `vouch`, the range as the outlier
+  // (fill_ranges': NaN when x² + y² + z² is not finite) and `vouch`, the range as the outlier
   // test sees it: NaN for a point without a return, beyond the frame's ends, or whose verdict is
   // `self` (fuse_points' self_filtered); for a point with a return in the range gate and a
   // finite time, NaN here is its own self verdict. Block starts and the look-ahead are
@@ -1302,7 +1250,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       store4(W.r + q, r);
       V4 v = r;
       if (any_finite) {
-        const V4i tf = (t - t) == 0.0F;  // finite time
+        const V4i tf = (t >= k4.t_lo) & (t <= k4.t_hi);  // a time the poses cover (PointFilter::gate)
         if (PF != nullptr) {
           for (std::size_t k = 0; k < 4; ++k) {
             if ((finite[k] & tf[k]) != 0 && PF[j + k] == Prefilter::kSelf) v[k] = nan;
@@ -1398,7 +1346,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
       // because the blend is a function of the time alone, and equal non-zero floats are one
       // and the same float: only the sign of a zero time could tell whose time the pose holds.
       const float t0 = tp[0];
-      if (i == 0 || i + 4 >= n || !all_equal(tp, t0) || !std::isfinite(t0) ||
+      if (i == 0 || i + 4 >= n || !all_equal(tp, t0) || !(t0 >= filter.t_lo && t0 <= filter.t_hi) ||
           (!(t0 == pose.tp) && (t0 == 0.0F || pose.tp == 0.0F))) {
         for (std::size_t k = 0; k < 4; ++k) one(i + k);
         continue;

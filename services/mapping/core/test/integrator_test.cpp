@@ -379,6 +379,117 @@ TEST(Integrator, AFrameWhoseTimesSpanADenormalIsFusedAtOnePose) {
   EXPECT_GT(r.counters.fused, 100U);
 }
 
+// The frame's time span comes from its ends (frame_span): its first and last point's times,
+// checked against a sample of at most 2048 times. The vehicle rises at 1 m/s as in
+// PoseIsTakenAtEachPointsOwnTime; z of every observed cell, worst |z|, and the fused count.
+struct RisingScan {
+  MappingParams p = params();
+  PoseHistory hist;
+  RisingScan() {
+    for (double t = 0.0; t <= 2.0; t += 0.01) hist.push(test::still(t, Eigen::Vector3d(0.5 * t, 0, 0.8 + t)));
+  }
+  Frame scan(int lines = 37) const {
+    CloudIntegrator integ(p);
+    return test::scan([](double, double) { return 0.0; }, [&](double t) { return *hist.at(t); }, integ.X_VS(), 1.0,
+                      lines);
+  }
+  std::pair<FrameResult, double> integrate(const Frame& f, CloudIntegrator::Loop loop = CloudIntegrator::Loop::kFast) const {
+    ElevationMap map(p.grid, p.forget);
+    CloudIntegrator integ(p);
+    integ.set_loop(loop);
+    const FrameResult r = integ.integrate(f.view(1.0), hist, map);
+    double worst = 0.0;
+    map.for_each_tile([&](const Tile& t) {
+      for (const Cell& c : t.cells) {
+        if (c.observed()) worst = std::max(worst, std::fabs(static_cast<double>(c.z)));
+      }
+    });
+    return {r, worst};
+  }
+};
+
+TEST(Integrator, PointsBeyondTheFramesEndsArePosedByExtrapolatingTheEndIntervals) {
+  // The ends moved inside the frame (0.0125 and 0.0375 s of its 0.05 s; the two points made
+  // returns-less): every other point lies within one span of them, so it is kept and posed on
+  // the first or last knot interval extended, exactly for this constant-velocity motion.
+  const RisingScan rs;
+  Frame f = rs.scan();
+  const auto [r0, worst0] = rs.integrate(f);
+  const std::uint64_t ends_were_returns = (std::isnan(f.x.front()) ? 0U : 1U) + (std::isnan(f.x.back()) ? 0U : 1U);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  f.x.front() = f.y.front() = f.z.front() = nan;
+  f.x.back() = f.y.back() = f.z.back() = nan;
+  f.t.front() = 0.0125F;
+  f.t.back() = 0.0375F;
+  const FrameSpan fs = frame_span(f.view(1.0));
+  EXPECT_EQ(fs.t_lo, 0.0125F);
+  EXPECT_EQ(fs.t_hi, 0.0375F);
+  for (const auto loop : {CloudIntegrator::Loop::kFast, CloudIntegrator::Loop::kReference}) {
+    const auto [r, worst] = rs.integrate(f, loop);
+    ASSERT_TRUE(r.pose_ok);
+    EXPECT_EQ(r.counters.not_finite, r0.counters.not_finite + ends_were_returns) << "only the returns-less points";
+    EXPECT_GT(r.counters.fused, 1500U);
+    EXPECT_LT(worst, 1e-3) << "the extrapolated poses hold the ground at z = 0";
+  }
+}
+
+TEST(Integrator, FramesStoredOutOfTimeOrderTakeTheSpanOfEveryTime) {
+  // Sorted by azimuth from the middle of the sweep: the frame starts at 0.025 s, runs to its
+  // end, then wraps to 0 and ends just before 0.025 s. The ends give a span of 14 µs; the sample
+  // finds times outside it, so every time's span is taken and nothing is lost.
+  const RisingScan rs;
+  const Frame f = rs.scan();
+  Frame w;
+  const std::size_t n = f.t.size();
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = (k + n / 2) % n;
+    w.x.push_back(f.x[i]);
+    w.y.push_back(f.y[i]);
+    w.z.push_back(f.z[i]);
+    w.t.push_back(f.t[i]);
+  }
+  const FrameSpan fs = frame_span(w.view(1.0));
+  EXPECT_EQ(fs.t_lo, 0.0F);
+  EXPECT_EQ(fs.t_hi, f.t.back());
+  const auto [r0, worst0] = rs.integrate(f);
+  const auto [r, worst] = rs.integrate(w);
+  ASSERT_TRUE(r.pose_ok);
+  EXPECT_EQ(r.counters.not_finite, r0.counters.not_finite);
+  EXPECT_NEAR(static_cast<double>(r.counters.fused), static_cast<double>(r0.counters.fused), 4.0)
+      << "the same points but for the outlier test's neighbours at the seam";
+  EXPECT_LT(worst, 1e-3);
+}
+
+TEST(Integrator, AnUnsampledTimeFarOutsideTheFramesSpanIsNotFinite) {
+  // 74 lines of 70: 5180 points, the span's sample reads every second time. A time of 0.5 s
+  // (ten spans beyond the frame's end) on a point the sample skips is no usable time: that point
+  // is counted not finite and the rest is fused. On a point the sample reads, the span becomes
+  // every time's (0 .. 0.5 s) and that point is posed at its own time like the others.
+  const RisingScan rs;
+  const Frame f = rs.scan(74);
+  ASSERT_EQ(f.t.size(), 5180U);
+  const std::size_t odd = 1001, even = 1000;  // two returns in the middle of the frame
+  ASSERT_FALSE(std::isnan(f.x[odd]));
+  ASSERT_FALSE(std::isnan(f.x[even]));
+  const auto [r0, worst0] = rs.integrate(f);
+  Frame skipped = f;
+  skipped.t[odd] = 0.5F;
+  // Points past the filters and the outlier test (fused, gated, obstacle or too uncertain).
+  auto posed = [](const PointCounters& c) { return c.in - c.not_finite - c.range - c.self - c.outlier; };
+  const auto [r1, worst1] = rs.integrate(skipped);
+  ASSERT_TRUE(r1.pose_ok);
+  EXPECT_EQ(r1.counters.not_finite, r0.counters.not_finite + 1);
+  EXPECT_EQ(posed(r1.counters) + 1, posed(r0.counters));
+  EXPECT_LT(worst1, 1e-3);
+  Frame sampled = f;
+  sampled.t[even] = 0.5F;
+  EXPECT_EQ(frame_span(sampled.view(1.0)).t_hi, 0.5F);
+  const auto [r2, worst2] = rs.integrate(sampled);
+  ASSERT_TRUE(r2.pose_ok);
+  EXPECT_EQ(r2.counters.not_finite, r0.counters.not_finite);
+  EXPECT_EQ(posed(r2.counters), posed(r0.counters)) << "the point is posed at its own time, 0.5 s";
+}
+
 TEST(Integrator, FramesOutsideTheStateHistoryAreDropped) {
   const MappingParams p = params();
   ElevationMap map(p.grid, p.forget);

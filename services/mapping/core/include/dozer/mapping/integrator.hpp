@@ -74,11 +74,20 @@ struct CloudView {
   std::size_t size() const { return x.size(); }
 };
 
-// Time span of the points' offsets [s] (finite ones; {0, 0} without per-point times) and the
-// frame middle stamp + (lo + hi)/2, where the integrator takes X_VE for the blade boxes.
+// Time span of the frame's point offsets [s] ({0, 0} without per-point times). From the frame's
+// ends: the offsets of its first and last point with a finite time in storage order, the
+// smaller as t_lo — for a spinning lidar, and any lidar whose points come in time order, the
+// span of all its points, found with two reads and a sample of at most 2048 times instead of a
+// pass over every time. If a sampled time lies outside ok_lo() .. ok_hi() (the span and one
+// more on each side), the span of every finite time instead. The integrator poses points up to
+// one span beyond the span by extrapolation and counts a point outside ok_lo .. ok_hi as not
+// finite (docs/mapping.md "Per-point pipeline", step 5). middle(): stamp + (lo + hi)/2, where
+// the integrator takes X_VE for the blade boxes.
 struct FrameSpan {
   float t_lo = 0.0F;
   float t_hi = 0.0F;
+  float ok_lo() const { return t_lo - (t_hi - t_lo); }
+  float ok_hi() const { return t_hi + (t_hi - t_lo); }
   double middle(double stamp) const { return stamp + static_cast<double>(t_lo) + 0.5 * static_cast<double>(t_hi - t_lo); }
 };
 FrameSpan frame_span(const CloudView& cloud);
@@ -109,8 +118,8 @@ struct FrameResult {
   PointCounters counters;
   Eigen::Vector3d p_IS_I = Eigen::Vector3d::Zero();  // [m] sensor origin at the frame middle
   Eigen::Vector3d p_IV_I = Eigen::Vector3d::Zero();  // [m] vehicle at the frame middle
-  double t_first = 0.0;                              // [s] earliest point time
-  double t_last = 0.0;                               // [s] latest point time
+  double t_first = 0.0;                              // [s] stamp + FrameSpan::t_lo (frame_span)
+  double t_last = 0.0;                               // [s] stamp + FrameSpan::t_hi
   bool pose_ok = false;
   // Registration (RegistrationParams): whether the frame's poses were corrected, with how many
   // points, and the correction (δz [m], δrx, δry [rad] about V, in I).
