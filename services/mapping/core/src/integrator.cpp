@@ -332,8 +332,8 @@ SelfFilter self_filter(const FilterParams& fp,
 }
 
 // The filters a point meets before its pose, in the order the counters report them
-// (docs/mapping.md "Filters"): no return or a non-finite time; the adapter's prefilter or, when
-// there is none, the range gate; the self filter. One verdict for the reference loop, the fast
+// (docs/mapping.md "Per-point pipeline"): no return, or a time the frame's poses do not cover;
+// the adapter's prefilter or, when there is none, the range gate; the self filter. One verdict for the reference loop, the fast
 // loop's one-point steps and the registration, so that they cannot drift apart (the fast loop's
 // 4-wide path repeats it lane-wise and is held to it by IntegratorParity).
 enum class Verdict : std::uint8_t { kNotFinite, kRange, kSelf, kPass };
