@@ -300,15 +300,19 @@ TEST(GradePrediction, AGapInTravelLongerThanTheRecordRestartsIt) {
   EXPECT_DOUBLE_EQ(o.grade_change, 0.0);
 }
 
-// A 0.25 m step over 0.15 m at s = 5 (down for sign −1, up for +1), level on both sides.
-spline::PiecewiseCubic step_path(double sign) {
+// A 0.25 m drop (sign −1) or rise (+1) over a straight face `face` [m] wide from s = 5, level
+// on both sides, on s in [0, 30].
+spline::PiecewiseCubic ledge_path(double sign, double face) {
   const double h = 0.25 * sign;
   const spline::Segment seg[3] = {
-      {0.0, 0.0, 0.0, 0.0, 0.0}, {5.0, 0.0, h / 0.15, 0.0, 0.0}, {5.15, h, 0.0, 0.0, 0.0}};
+      {0.0, 0.0, 0.0, 0.0, 0.0}, {5.0, 0.0, h / face, 0.0, 0.0}, {5.0 + face, h, 0.0, 0.0, 0.0}};
   spline::PiecewiseCubic c;
   EXPECT_TRUE(c.assign(seg, 3, 30.0));
   return c;
 }
+
+// A 0.25 m step over 0.15 m at s = 5.
+spline::PiecewiseCubic step_path(double sign) { return ledge_path(sign, 0.15); }
 
 double slope_at(const BladeLawParams& p, const spline::PiecewiseCubic& curve, double s) {
   BladeLaw law(p);  // not engaged: step() still computes the path slope of eq. 7
@@ -346,16 +350,9 @@ TEST(BladeLawSlope, LagDownTakesADropWhenTheLaggedWindowReachesItAndARiseAsBefor
   EXPECT_DOUBLE_EQ(BladeLawParams{}.slope_lag_down, 0.0) << "the shipped default";
 }
 
-// Step lag (slope_step_grade): a 0.25 m drop (sign −1) or rise (+1) over a 0.2 m face at
-// s = 5.0–5.2 (face slope 1.25, aligned with the 0.1 m cells), level on both sides.
-spline::PiecewiseCubic face_path(double sign) {
-  const double h = 0.25 * sign;
-  const spline::Segment seg[3] = {
-      {0.0, 0.0, 0.0, 0.0, 0.0}, {5.0, 0.0, h / 0.2, 0.0, 0.0}, {5.2, h, 0.0, 0.0, 0.0}};
-  spline::PiecewiseCubic c;
-  EXPECT_TRUE(c.assign(seg, 3, 30.0));
-  return c;
-}
+// Step lag (slope_step_grade): the ledge over a 0.2 m face at s = 5.0–5.2 (face slope 1.25,
+// aligned with the 0.1 m cells).
+spline::PiecewiseCubic face_path(double sign) { return ledge_path(sign, 0.2); }
 
 // z(s) on [0, 30] as Hermite cubics between knots 0.15 m apart (200 segments).
 template <class Z, class Dz>

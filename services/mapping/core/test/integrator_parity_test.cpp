@@ -6,6 +6,7 @@
 // points as SoA vectors and as a PointCloud2 lays them out.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -119,6 +120,38 @@ void expect_same_counters(const PointCounters& a, const PointCounters& b, int fr
   EXPECT_EQ(a.no_tile, b.no_tile) << frame;
 }
 
+// Frame `frame` through both loops: the same FrameResult, obstacle list and map, bit for bit
+// (cells, revision, dirty flag, newest time of every tile). Returns the tiles compared.
+std::size_t expect_same_frame(const FrameResult& a, const FrameResult& b, const std::vector<ObstaclePoint>& obst_a,
+                              const std::vector<ObstaclePoint>& obst_b, const ElevationMap& map_a,
+                              const ElevationMap& map_b, int frame) {
+  expect_same_counters(a.counters, b.counters, frame);
+  EXPECT_EQ(std::memcmp(&a.t_first, &b.t_first, sizeof(double)), 0) << frame;
+  EXPECT_EQ(std::memcmp(&a.t_last, &b.t_last, sizeof(double)), 0) << frame;
+  EXPECT_EQ(a.pose_ok, b.pose_ok) << frame;
+  EXPECT_EQ(obst_a.size(), obst_b.size()) << frame;
+  for (std::size_t i = 0; i < std::min(obst_a.size(), obst_b.size()); ++i) {
+    EXPECT_EQ(std::memcmp(obst_a[i].p_I.data(), obst_b[i].p_I.data(), 3 * sizeof(float)), 0) << frame << " " << i;
+    EXPECT_EQ(obst_a[i].above_ground, obst_b[i].above_ground) << frame << " " << i;
+  }
+  EXPECT_EQ(map_a.resident_tiles(), map_b.resident_tiles()) << frame;
+  std::size_t tiles = 0;
+  map_a.for_each_tile([&](const Tile& t) {
+    const Tile* u = map_b.find_tile(t.key);
+    if (u == nullptr) {
+      ADD_FAILURE() << "frame " << frame << ": tile " << t.key.tx << ", " << t.key.ty << " only in one map";
+      return;
+    }
+    EXPECT_EQ(std::memcmp(t.cells.data(), u->cells.data(), sizeof(t.cells)), 0)
+        << "frame " << frame << " tile " << t.key.tx << ", " << t.key.ty;
+    EXPECT_EQ(t.revision, u->revision) << frame;
+    EXPECT_EQ(t.dirty, u->dirty) << frame;
+    EXPECT_EQ(std::memcmp(&t.newest_t, &u->newest_t, sizeof(float)), 0) << frame;
+    ++tiles;
+  });
+  return tiles;
+}
+
 class IntegratorParity : public ::testing::TestWithParam<Case> {};
 
 TEST_P(IntegratorParity, FastLoopEqualsReferenceBitForBit) {
@@ -154,32 +187,12 @@ TEST_P(IntegratorParity, FastLoopEqualsReferenceBitForBit) {
     if (c.prefilter) view.prefilter = fr.pf;
     const FrameResult a = ref.integrate(view, hist, map_ref, &obst_ref);
     const FrameResult b = fast.integrate(view, hist, map_fast, &obst_fast);
-    expect_same_counters(a.counters, b.counters, k);
-    EXPECT_EQ(std::memcmp(&a.t_first, &b.t_first, sizeof(double)), 0) << k;
-    EXPECT_EQ(std::memcmp(&a.t_last, &b.t_last, sizeof(double)), 0) << k;
-    EXPECT_EQ(a.pose_ok, b.pose_ok) << k;
+    EXPECT_GT(expect_same_frame(a, b, obst_ref, obst_fast, map_ref, map_fast, k), 0U);
     fused += a.counters.fused;
     obstacles += a.counters.obstacle;
     self += a.counters.self;
     outliers += a.counters.outlier;
     gated += a.counters.gated;
-    ASSERT_EQ(obst_ref.size(), obst_fast.size()) << k;
-    for (std::size_t i = 0; i < obst_ref.size(); ++i) {
-      ASSERT_EQ(std::memcmp(obst_ref[i].p_I.data(), obst_fast[i].p_I.data(), 3 * sizeof(float)), 0) << k << " " << i;
-      ASSERT_EQ(obst_ref[i].above_ground, obst_fast[i].above_ground) << k << " " << i;
-    }
-    ASSERT_EQ(map_ref.resident_tiles(), map_fast.resident_tiles()) << k;
-    std::size_t tiles = 0;
-    map_ref.for_each_tile([&](const Tile& t) {
-      const Tile* u = map_fast.find_tile(t.key);
-      ASSERT_NE(u, nullptr);
-      EXPECT_EQ(std::memcmp(t.cells.data(), u->cells.data(), sizeof(t.cells)), 0) << "tile " << t.key.tx << ", " << t.key.ty;
-      EXPECT_EQ(t.revision, u->revision);
-      EXPECT_EQ(t.dirty, u->dirty);
-      EXPECT_EQ(std::memcmp(&t.newest_t, &u->newest_t, sizeof(float)), 0);
-      ++tiles;
-    });
-    EXPECT_GT(tiles, 0U);
     if (k % 4 == 3) {  // as the pipeline does between frames
       EXPECT_EQ(map_ref.take_dirty(), map_fast.take_dirty());
     }
@@ -298,24 +311,8 @@ TEST(IntegratorParity, BlockBoundariesInsideOutlierWindows) {
       const CloudView view = f.view(0.5 + 0.05 * k);
       const FrameResult a = ref.integrate(view, hist, map_ref, &obst_ref);
       const FrameResult r = fast.integrate(view, hist, map_fast, &obst_fast);
-      expect_same_counters(a.counters, r.counters, k);
-      EXPECT_EQ(std::memcmp(&a.t_first, &r.t_first, sizeof(double)), 0) << k;
-      EXPECT_EQ(std::memcmp(&a.t_last, &r.t_last, sizeof(double)), 0) << k;
-      EXPECT_EQ(a.pose_ok, r.pose_ok) << k;
+      expect_same_frame(a, r, obst_ref, obst_fast, map_ref, map_fast, k);
       total += a.counters;
-      ASSERT_EQ(obst_ref.size(), obst_fast.size()) << k;
-      for (std::size_t i = 0; i < obst_ref.size(); ++i) {
-        ASSERT_EQ(std::memcmp(obst_ref[i].p_I.data(), obst_fast[i].p_I.data(), 3 * sizeof(float)), 0) << k << " " << i;
-        ASSERT_EQ(obst_ref[i].above_ground, obst_fast[i].above_ground) << k << " " << i;
-      }
-      ASSERT_EQ(map_ref.resident_tiles(), map_fast.resident_tiles()) << k;
-      map_ref.for_each_tile([&](const Tile& t) {
-        const Tile* v = map_fast.find_tile(t.key);
-        ASSERT_NE(v, nullptr);
-        EXPECT_EQ(std::memcmp(t.cells.data(), v->cells.data(), sizeof(t.cells)), 0) << k;
-        EXPECT_EQ(t.revision, v->revision) << k;
-        EXPECT_EQ(std::memcmp(&t.newest_t, &v->newest_t, sizeof(float)), 0) << k;
-      });
     }
   }
   // The patterns reached the tests they are for.
