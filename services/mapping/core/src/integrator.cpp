@@ -1129,11 +1129,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
   const std::size_t n = cloud.size();
   const FilterParams& fp = p_.filter;
   const PointFilter filter = point_filter(fp, cloud, X_VS_, poses.X_VE, poses.t_ok_lo, poses.t_ok_hi);
-  const auto r2_min = filter.r2_min;  // for the 4-wide path's lane-wise filters
-  const auto r2_max = filter.r2_max;
-  const Prefilter* PF = filter.PF;
-  const SelfFilter& self = filter.self;
-  const bool self_test = filter.self_test;
+  const Prefilter* PF = filter.PF;  // the 4-wide path's lane-wise filters read filter's fields
   const OutlierTest outlier{static_cast<float>(fp.outlier_jump),
                             static_cast<float>(fp.outlier_jump_rel)};
   const VarianceModel variance =
@@ -1183,11 +1179,11 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
   const V4 nan4{nan, nan, nan, nan};
-  const SelfFilter4 self4 = splat(self);
+  const SelfFilter4 self4 = splat(filter.self);
   const Variance4 var4 = splat(variance);
   struct {
     V4 r2_min, r2_max, jump, jump_rel, inv_res, t_stamp, t_lo, t_hi;
-  } const k4{splat(r2_min),     splat(r2_max),  splat(outlier.jump), splat(outlier.jump_rel),
+  } const k4{splat(filter.r2_min), splat(filter.r2_max),  splat(outlier.jump), splat(outlier.jump_rel),
              splat(inv_res),    splat(t_stamp), splat(filter.t_lo),  splat(filter.t_hi)};
   Pose4 pose4{};                 // `pose` in vectors, as of blend number pose4_blend
   std::uint64_t blends = 0;      // poses blended so far
@@ -1255,7 +1251,7 @@ void CloudIntegrator::fuse_points_fast(const CloudView& cloud,
           for (std::size_t k = 0; k < 4; ++k) {
             if ((finite[k] & tf[k]) != 0 && PF[j + k] == Prefilter::kSelf) v[k] = nan;
           }
-        } else if (self_test) {
+        } else if (filter.self_test) {
           const V4 r2 = r * r;
           V4i cand = finite & tf & (r2 >= k4.r2_min) & (r2 <= k4.r2_max);
           if (!none4(cand)) cand &= box_contains4(self4.bound_s, x, y, z);  // contains_prefiltered
