@@ -21,6 +21,8 @@ std::string validate(const AsBuiltParams& p) {
   if (!(p.heap_side >= 0.0 && p.heap_side <= 5.0)) return bad("heap_side", p.heap_side, "in [0, 5] m");
   if (!(p.heap_blade_down > 0.0)) return bad("heap_blade_down", p.heap_blade_down, "> 0 m");
   if (p.heap_min_points < 1) return bad("heap_min_points", p.heap_min_points, ">= 1");
+  if (!(p.heap_confirm >= 0.0 && p.heap_confirm < 5.0)) return bad("heap_confirm", p.heap_confirm, "in [0, 5) m");
+  if (!(p.heap_confirm_time > 0.0)) return bad("heap_confirm_time", p.heap_confirm_time, "> 0 s");
   return {};
 }
 
@@ -170,8 +172,19 @@ void AsBuiltLayer::on_points(const ElevationMap& map, const std::vector<Obstacle
   for (const std::uint64_t k : touched_) {
     Heap& h = heap_[k];
     if (h.n >= static_cast<std::uint32_t>(p_.heap_min_points)) {
-      h.z = static_cast<float>(h.sum / h.n);
-      h.t = t;
+      const auto z = static_cast<float>(h.sum / h.n);
+      const auto tol = static_cast<float>(p_.heap_confirm);
+      const bool confirmed = tol <= 0.0F || (h.t > -1e29F && std::abs(z - h.z) <= tol) ||
+                             (t - h.t_pending <= static_cast<float>(p_.heap_confirm_time) &&
+                              std::abs(z - h.z_pending) <= tol);
+      if (confirmed) {
+        h.z = z;
+        h.t = t;
+        h.t_pending = -1e30F;
+      } else {
+        h.z_pending = z;
+        h.t_pending = t;
+      }
     }
     h.sum = 0.0;
     h.n = 0;

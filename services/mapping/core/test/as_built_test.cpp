@@ -113,15 +113,19 @@ TEST(AsBuilt, TheHeapAheadOfALoweredBladeIsSoilAndAnObstacleBesideItIsNot) {
   // The edge at x = 2 m on the ground (blade down): the pile 0.5–1.2 m ahead, 1 m high (two
   // points in cell (13, 0) at 0.9 and 1.1 m: mean 1.0). A person 3 m to the side of the blade
   // (y = 4.5 m) and one 4 m ahead (x = 6 m, beyond heap_reach) are not the heap's.
-  const VehicleSample s = edge_at(2.0, 0.0, 110.0);
-  layer.on_points(map, points_at({{2.65F, 0.05F, 0.9F}, {2.7F, 0.1F, 1.1F}, {2.0F, 4.5F, 1.5F}, {6.1F, 0.1F, 1.7F}}), s);
+  // Two frames (soil is seen again: heap_confirm).
+  const auto frame = points_at({{2.65F, 0.05F, 0.9F}, {2.7F, 0.1F, 1.1F}, {2.0F, 4.5F, 1.5F}, {6.1F, 0.1F, 1.7F}});
+  layer.on_points(map, frame, edge_at(2.0, 0.0, 110.0));
+  layer.on_points(map, frame, edge_at(2.0, 0.0, 110.05));
   EXPECT_NEAR(*layer.height(map, {13, 0}), 1.0F, 1e-6F);
   EXPECT_FLOAT_EQ(*layer.height(map, {10, 22}), 0.0F);
   EXPECT_FLOAT_EQ(*layer.height(map, {30, 0}), 0.0F);
   // Left at the pass's end, the blade lifted and backing up: the heap's cells keep taking its
   // points (the newest frame's), new cells ahead are not marked.
-  const VehicleSample up = edge_at(0.5, 0.4, 115.0);
-  layer.on_points(map, points_at({{2.7F, 0.1F, 0.8F}, {0.7F, 0.1F, 1.0F}}), up);
+  // (0.8 m: within heap_confirm of its 1.0 m only after its 0.9 m; each seen in two frames.)
+  for (const float z : {0.9F, 0.8F}) {
+    for (const double t : {115.0, 115.05}) layer.on_points(map, points_at({{2.7F, 0.1F, z}, {0.7F, 0.1F, 1.0F}}), edge_at(0.5, 0.4, t));
+  }
   EXPECT_NEAR(*layer.height(map, {13, 0}), 0.8F, 1e-6F);
   EXPECT_FLOAT_EQ(*layer.height(map, {3, 0}), 0.0F) << "ahead of a lifted blade: not the heap";
   // The blade cutting through the heap's cells later: its edge is the newer measurement.
@@ -136,12 +140,47 @@ TEST(AsBuilt, AHeapCellTakesAFramesPointsOnlyFromHeapMinPointsOn) {
   AsBuiltParams p;
   p.blade_width = 3.2;
   p.heap_min_points = 2;
+  p.heap_confirm = 0.0;  // every frame counts: heap_min_points alone
   AsBuiltLayer layer(kRes, p);
   const VehicleSample s = edge_at(2.0, 0.0, 110.0);
   layer.on_points(map, points_at({{2.65F, 0.05F, 2.0F}}), s);
   EXPECT_FLOAT_EQ(*layer.height(map, {13, 0}), 0.0F) << "one point: dust";
   layer.on_points(map, points_at({{2.65F, 0.05F, 0.9F}, {2.7F, 0.1F, 1.1F}}), edge_at(2.0, 0.0, 110.1));
   EXPECT_NEAR(*layer.height(map, {13, 0}), 1.0F, 1e-6F);
+}
+
+// heap_confirm: the airborne dust in front of the blade returns single points at random heights
+// (in design_pad_gentle seed 1 they left heap cells 2.2–2.6 m above ground 0.08 m, and the lee
+// side completed from them booked 2.8 m³ of placed soil where the truth has none). A frame's
+// height is taken only when the same surface is seen again.
+TEST(AsBuilt, AHeapCellTakesAHeightOnlyWhenASecondFrameConfirmsIt) {
+  ElevationMap map = flat_map(0.0F, 20);
+  AsBuiltParams p;
+  p.blade_width = 3.2;
+  AsBuiltLayer layer(kRes, p);
+  const auto at = [&](float z, double t) { layer.on_points(map, points_at({{2.65F, 0.05F, z}}), edge_at(2.0, 0.0, t)); };
+  // A dust point alone in a cell the pile never reached: the map's ground stays.
+  at(2.4F, 110.0);
+  EXPECT_FLOAT_EQ(*layer.height(map, {13, 0}), 0.0F) << "one frame's point: not yet soil";
+  // Another dust point 1 m away in height in the next frame: still not confirmed.
+  at(1.4F, 110.05);
+  EXPECT_FLOAT_EQ(*layer.height(map, {13, 0}), 0.0F);
+  // The pile's crest, seen in two frames within heap_confirm of each other: soil.
+  at(0.95F, 110.1);
+  at(1.0F, 110.15);
+  EXPECT_NEAR(*layer.height(map, {13, 0}), 1.0F, 1e-6F);
+  // A dust point over the crest does not replace it; the crest seen again still updates it.
+  at(2.2F, 110.2);
+  EXPECT_NEAR(*layer.height(map, {13, 0}), 1.0F, 1e-6F);
+  at(1.05F, 110.25);
+  EXPECT_NEAR(*layer.height(map, {13, 0}), 1.05F, 1e-6F);
+  // A new surface (more soil pushed on) is taken once seen twice, but not from a frame older
+  // than heap_confirm_time.
+  at(1.4F, 111.0);
+  at(1.42F, 111.0 + p.heap_confirm_time + 0.05);
+  EXPECT_NEAR(*layer.height(map, {13, 0}), 1.05F, 1e-6F) << "the first of the two is too old";
+  at(1.41F, 111.0 + p.heap_confirm_time + 0.1);
+  EXPECT_NEAR(*layer.height(map, {13, 0}), 1.41F, 1e-6F);
 }
 
 }  // namespace

@@ -44,6 +44,13 @@ struct AsBuiltParams {
   // fell in it: the airborne dust in front of the blade returns single points scattered through
   // the same region (a few per frame over ~400 cells), the pile's face and crest many per cell.
   int heap_min_points = 1;
+  // A frame's height of a heap cell is taken only when it is within heap_confirm of the cell's
+  // height (the same surface seen again) or of the frame height before it, no older than
+  // heap_confirm_time (a new surface seen twice); otherwise it waits for that confirmation.
+  // Soil stays where it lies and is seen again frame after frame; the airborne dust's points are
+  // scattered at random heights up to 2.5 m and seldom repeat in one cell (0: take every frame).
+  double heap_confirm = 0.1;       // [m]
+  double heap_confirm_time = 0.5;  // [s]
 };
 
 // Empty when valid, else "<key> = <value>: <what>".
@@ -63,7 +70,8 @@ class AsBuiltLayer {
   // vehicle state: first the cells ahead of the edge within heap_reach, across the blade plus
   // heap_side, are marked as the heap's while the blade is down (edge within heap_blade_down of
   // the ground under it); then the above-ground points in marked cells give each such cell the
-  // mean height of this frame's points in it (the heap as the lidar sees it now).
+  // mean height of this frame's points in it (the heap as the lidar sees it now), once that
+  // height is confirmed (heap_confirm).
   void on_points(const ElevationMap& map, const std::vector<ObstaclePoint>& points, const VehicleSample& s);
 
   // As-built elevation of a cell [m]: the newest of the lidar map's cell, the edge's
@@ -98,8 +106,10 @@ class AsBuiltLayer {
   std::uint64_t stamp_ = 0;  // on_state calls (dedups a cell hit twice by one state)
   std::unordered_map<std::uint64_t, std::uint64_t> seen_;  // cell → last on_state that hit it
   struct Heap {
-    float z = 0.0F;         // [m] mean height of the newest frame's points in the cell
+    float z = 0.0F;         // [m] mean height of the newest confirmed frame's points in the cell
     float t = -1e30F;       // [s] map time of that frame (none yet: never)
+    float z_pending = 0.0F;     // [m] a frame's height not yet confirmed (heap_confirm)
+    float t_pending = -1e30F;   // [s] its map time (none: never)
     double sum = 0.0;       // this frame's points
     std::uint32_t n = 0;
   };
