@@ -124,6 +124,7 @@ survey:                       # as-built surface and volumes per pass (docs/mapp
     heap_reach: 2.5           # [m] the pile reaches this far ahead of the edge
     heap_side: 0.4            # [m] and this far beside the blade ends
     heap_blade_down: 0.15     # [m] the pile is pushed while the edge is at most this far above the ground
+    heap_over: 0.3            # [m] a heap point more than this above the blade's top (edge + machine blade.height) is not its soil
     heap_min_points: 1        # [1] a frame's above-ground points in a heap cell are soil only from this many on (dust: single points)
     heap_confirm: 0.1         # [m] a heap cell takes a frame's height only within this of its height or of the last frame's (dust does not repeat); 0: every frame
     heap_confirm_time: 0.5    # [s] that last frame at most this old

@@ -384,7 +384,9 @@ class InProcessLoop {
   static mapping::AsBuiltParams as_built_params(const mapping::ServiceConfig& c,
                                                 const machine::MachineDescription& m) {
     mapping::AsBuiltParams p = c.survey.as_built;
-    p.blade_width = machine::with_override(m, c.machine_override).blade.width;
+    const auto blade = machine::with_override(m, c.machine_override).blade;
+    p.blade_width = blade.width;
+    p.blade_height = blade.height;
     return p;
   }
   static sim::RunnerOptions runner_options(const ClosedLoopOptions& o,

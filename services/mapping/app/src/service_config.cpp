@@ -35,6 +35,7 @@ void read(const config::Node& n, AsBuiltParams& c) {
   n.get("heap_reach", c.heap_reach, config::Range{0.0, 10.0});
   n.get("heap_side", c.heap_side, config::Range{0.0, 5.0});
   n.get("heap_blade_down", c.heap_blade_down, config::Range{0.01, 2.0});
+  n.get("heap_over", c.heap_over, config::Range{0.0, 5.0});
   n.get("heap_min_points", c.heap_min_points, config::Range{1, 1000});
   n.get("heap_confirm", c.heap_confirm, config::Range{0.0, 4.9});
   n.get("heap_confirm_time", c.heap_confirm_time, config::Range{0.01, 60.0});

@@ -20,6 +20,8 @@ std::string validate(const AsBuiltParams& p) {
   if (!(p.heap_reach >= 0.0 && p.heap_reach <= 10.0)) return bad("heap_reach", p.heap_reach, "in [0, 10] m");
   if (!(p.heap_side >= 0.0 && p.heap_side <= 5.0)) return bad("heap_side", p.heap_side, "in [0, 5] m");
   if (!(p.heap_blade_down > 0.0)) return bad("heap_blade_down", p.heap_blade_down, "> 0 m");
+  if (!(p.blade_height > 0.0 && p.blade_height < 10.0)) return bad("blade_height", p.blade_height, "in (0, 10) m");
+  if (!(p.heap_over >= 0.0 && p.heap_over < 10.0)) return bad("heap_over", p.heap_over, "in [0, 10) m");
   if (p.heap_min_points < 1) return bad("heap_min_points", p.heap_min_points, ">= 1");
   if (!(p.heap_confirm >= 0.0 && p.heap_confirm < 5.0)) return bad("heap_confirm", p.heap_confirm, "in [0, 5) m");
   if (!(p.heap_confirm_time > 0.0)) return bad("heap_confirm_time", p.heap_confirm_time, "> 0 s");
@@ -146,6 +148,7 @@ void AsBuiltLayer::on_points(const ElevationMap& map, const std::vector<Obstacle
   const std::optional<float> ground = height_before(map, index_of(Position(e.x(), e.y()), res_));
   if (ground && s.p_IE_I.z() < static_cast<double>(*ground) + p_.heap_blade_down) {
     const double half = 0.5 * p_.blade_width + p_.heap_side;
+    const auto top = static_cast<float>(s.p_IE_I.z() + p_.blade_height + p_.heap_over);
     const CellIndex a = index_of(Position(e - Eigen::Vector2d::Constant(p_.heap_reach + half)), res_);
     const CellIndex b = index_of(Position(e + Eigen::Vector2d::Constant(p_.heap_reach + half)), res_);
     for (std::int32_t iy = a.iy; iy <= b.iy; ++iy) {
@@ -153,7 +156,8 @@ void AsBuiltLayer::on_points(const ElevationMap& map, const std::vector<Obstacle
         const Eigen::Vector2d d = center_of({ix, iy}, res_) - e;
         const double ahead = d.dot(x_E);
         if (ahead < 0.0 || ahead > p_.heap_reach || std::abs(d.dot(y_E)) > half) continue;
-        heap_.try_emplace(key({ix, iy}));
+        float& cap = heap_[key({ix, iy})].z_cap;
+        cap = std::max(cap, top);
       }
     }
   }
@@ -163,7 +167,7 @@ void AsBuiltLayer::on_points(const ElevationMap& map, const std::vector<Obstacle
     if (!q.above_ground) continue;
     const auto k = key(index_of(Position(q.p_I.x(), q.p_I.y()), res_));
     const auto it = heap_.find(k);
-    if (it == heap_.end()) continue;
+    if (it == heap_.end() || q.p_I.z() > it->second.z_cap) continue;  // above the blade's top: not its soil
     if (it->second.n == 0) touched_.push_back(k);
     it->second.sum += static_cast<double>(q.p_I.z());
     ++it->second.n;

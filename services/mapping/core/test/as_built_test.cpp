@@ -176,11 +176,40 @@ TEST(AsBuilt, AHeapCellTakesAHeightOnlyWhenASecondFrameConfirmsIt) {
   EXPECT_NEAR(*layer.height(map, {13, 0}), 1.05F, 1e-6F);
   // A new surface (more soil pushed on) is taken once seen twice, but not from a frame older
   // than heap_confirm_time.
-  at(1.4F, 111.0);
-  at(1.42F, 111.0 + p.heap_confirm_time + 0.05);
+  at(1.3F, 111.0);
+  at(1.32F, 111.0 + p.heap_confirm_time + 0.05);
   EXPECT_NEAR(*layer.height(map, {13, 0}), 1.05F, 1e-6F) << "the first of the two is too old";
-  at(1.41F, 111.0 + p.heap_confirm_time + 0.1);
-  EXPECT_NEAR(*layer.height(map, {13, 0}), 1.41F, 1e-6F);
+  at(1.31F, 111.0 + p.heap_confirm_time + 0.1);
+  EXPECT_NEAR(*layer.height(map, {13, 0}), 1.31F, 1e-6F);
+}
+
+// heap_over: the blade heaps soil no higher than its top. Repeated points above it (the dust box's
+// top, where grazing beams return at one height frame after frame while the machine stands: in
+// design_pad_gentle seed 1, cells at 2.8–3.0 m over ground at 0 confirmed each other) are not its
+// soil; a heap of the blade's height is.
+TEST(AsBuilt, AHeapPointAboveTheBladesTopIsNotSoil) {
+  ElevationMap map = flat_map(0.0F, 20);
+  AsBuiltParams p;
+  p.blade_width = 3.2;
+  p.blade_height = 1.1;
+  p.heap_over = 0.3;
+  AsBuiltLayer layer(kRes, p);
+  for (const double t : {110.0, 110.05, 110.1}) {
+    layer.on_points(map, points_at({{2.65F, 0.05F, 2.9F}, {2.65F, 0.45F, 1.35F}}), edge_at(2.0, 0.0, t));
+  }
+  EXPECT_FLOAT_EQ(*layer.height(map, {13, 0}), 0.0F) << "2.9 m: over the 1.1 m blade's top + 0.3 m";
+  EXPECT_NEAR(*layer.height(map, {13, 2}), 1.35F, 1e-6F) << "1.35 m: within it";
+  // The cap follows the blade: marked again with the edge 0.5 m higher (pushing onto a heap), the
+  // cell takes heights up to 1.9 m.
+  for (const double t : {111.0, 111.05}) {
+    layer.on_points(map, points_at({{2.65F, 0.05F, 1.8F}}), edge_at(2.0, 0.5, t));
+  }
+  EXPECT_FLOAT_EQ(*layer.height(map, {13, 0}), 0.0F) << "the blade is not down there (0.5 m over the ground)";
+  ElevationMap raised = flat_map(0.45F, 20);
+  for (const double t : {112.0, 112.05}) {
+    layer.on_points(raised, points_at({{2.65F, 0.05F, 1.8F}}), edge_at(2.0, 0.5, t));
+  }
+  EXPECT_NEAR(*layer.height(raised, {13, 0}), 1.8F, 1e-6F);
 }
 
 }  // namespace

@@ -40,6 +40,11 @@ struct AsBuiltParams {
   double heap_reach = 2.5;      // [m] the pile reaches this far ahead of the edge (3.5 m³ at 35°: 1.8 m)
   double heap_side = 0.4;       // [m] and this far beside the blade ends (the windrows)
   double heap_blade_down = 0.15;  // [m] the pile is pushed while the edge is at most this far above the ground
+  // The blade heaps soil no higher than its top: a point in a heap cell more than heap_over above
+  // the highest blade top (edge + blade_height) that marked the cell is not soil (the dust box
+  // reaches 2.5 m above the edge; the heaps of the simulated passes stand ≤ 1.06 m above it).
+  double blade_height = 1.1;    // [m] the blade's height above its cutting edge (machine file blade.height)
+  double heap_over = 0.3;       // [m]
   // A frame's above-ground points in a heap cell count as soil only when at least this many
   // fell in it: the airborne dust in front of the blade returns single points scattered through
   // the same region (a few per frame over ~400 cells), the pile's face and crest many per cell.
@@ -108,6 +113,7 @@ class AsBuiltLayer {
   struct Heap {
     float z = 0.0F;         // [m] mean height of the newest confirmed frame's points in the cell
     float t = -1e30F;       // [s] map time of that frame (none yet: never)
+    float z_cap = -1e30F;       // [m] highest blade top that marked the cell + heap_over
     float z_pending = 0.0F;     // [m] a frame's height not yet confirmed (heap_confirm)
     float t_pending = -1e30F;   // [s] its map time (none: never)
     double sum = 0.0;       // this frame's points
