@@ -958,7 +958,8 @@ class InProcessLoop {
   }
 
   // as_built.csv: x, y (cell centres), z (the as-built surface: map + blade, dust left out),
-  // z_ref (the first pass's "before" surface; empty where it had none), source (map | blade),
+  // z_ref (the first pass's "before" surface; empty where it had none), source (map | edge |
+  // heap: AsBuiltLayer::Source),
   // z_true (the plant's surface at the end, mean over the cell), z_true_before (the plant's
   // surface at the start of the run, mean over the cell) —
   // the cells around the edge's track as in map.csv.
@@ -975,11 +976,10 @@ class InProcessLoop {
     for (std::int32_t iy = a.iy; iy <= b.iy; ++iy) {
       for (std::int32_t ix = a.ix; ix <= b.ix; ++ix) {
         const mapping::CellIndex c{ix, iy};
-        const std::optional<float> z = as_built_.height(map, c);
+        mapping::AsBuiltLayer::Source source{};
+        const std::optional<float> z = as_built_.height(map, c, &source);
         if (!z) continue;
         const mapping::Position p = mapping::center_of(c, res);
-        const mapping::Cell* cell = map.find_cell(c);
-        const bool from_map = cell != nullptr && cell->observed() && *z == cell->z;
         f << p.x() << ',' << p.y() << ',' << *z << ',';
         if (const auto r = survey_.initial_height(c)) f << *r;
         // The plant's surface averaged over the cell's nodes (the simulation's truth).
@@ -993,7 +993,10 @@ class InProcessLoop {
             ++n;
           }
         }
-        f << ',' << (from_map ? "map" : "blade") << ',' << (n > 0 ? sum / n : 0.0) << ','
+        const char* from = source == mapping::AsBuiltLayer::Source::kEdge   ? "edge"
+                           : source == mapping::AsBuiltLayer::Source::kHeap ? "heap"
+                                                                            : "map";
+        f << ',' << from << ',' << (n > 0 ? sum / n : 0.0) << ','
           << (n > 0 ? sum0 / n : 0.0) << '\n';
       }
     }

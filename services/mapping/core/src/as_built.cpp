@@ -49,7 +49,9 @@ bool AsBuiltLayer::is_dust(const ElevationMap& map, const CellIndex& c) const {
   return cell->z - z[n / 2] > static_cast<float>(p_.dust_height);
 }
 
-std::optional<float> AsBuiltLayer::height(const ElevationMap& map, const CellIndex& c) const {
+std::optional<float> AsBuiltLayer::height(const ElevationMap& map, const CellIndex& c, Source* source) const {
+  Source unused{};
+  Source& src = source != nullptr ? *source : unused;
   const Cell* cell = map.find_cell(c);
   const bool have_map = cell != nullptr && cell->observed() && !is_dust(map, c);
   const auto it = cells_.find(key(c));
@@ -57,6 +59,7 @@ std::optional<float> AsBuiltLayer::height(const ElevationMap& map, const CellInd
   if (const auto h = heap_.find(key(c)); h != heap_.end() && h->second.t > -1e29F &&
                                          (!have_map || h->second.t >= cell->t) &&
                                          (it == cells_.end() || it->second.n == 0 || h->second.t > it->second.t)) {
+    src = Source::kHeap;
     return h->second.z;
   }
   // The edge's measurement stands until the lidar sees something else there: a newer map value
@@ -64,8 +67,12 @@ std::optional<float> AsBuiltLayer::height(const ElevationMap& map, const CellInd
   if (it != cells_.end() && it->second.n > 0) {
     const Measure& m = it->second;
     const float z = m.cover * m.z + (1.0F - m.cover) * m.z_ref;  // the cell's mean ground
-    if (!have_map || m.t >= cell->t || std::abs(cell->z - z) <= static_cast<float>(p_.blade_override)) return z;
+    if (!have_map || m.t >= cell->t || std::abs(cell->z - z) <= static_cast<float>(p_.blade_override)) {
+      src = Source::kEdge;
+      return z;
+    }
   }
+  src = Source::kMap;
   if (have_map) return cell->z;
   return std::nullopt;
 }

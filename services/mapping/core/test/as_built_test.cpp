@@ -129,8 +129,14 @@ TEST(AsBuilt, TheHeapAheadOfALoweredBladeIsSoilAndAnObstacleBesideItIsNot) {
   EXPECT_NEAR(*layer.height(map, {13, 0}), 0.8F, 1e-6F);
   EXPECT_FLOAT_EQ(*layer.height(map, {3, 0}), 0.0F) << "ahead of a lifted blade: not the heap";
   // The blade cutting through the heap's cells later: its edge is the newer measurement.
+  AsBuiltLayer::Source source{};
+  ASSERT_TRUE(layer.height(map, {13, 0}, &source));
+  EXPECT_EQ(source, AsBuiltLayer::Source::kHeap);
+  ASSERT_TRUE(layer.height(map, {3, 0}, &source));
+  EXPECT_EQ(source, AsBuiltLayer::Source::kMap);
   for (int k = 0; k < 4; ++k) layer.on_state(map, edge_at(2.62 + 0.05 * k, -0.05, 120.0 + 0.02 * k));
-  EXPECT_NEAR(*layer.height(map, {13, 0}), -0.05F, 1e-6F);
+  EXPECT_NEAR(*layer.height(map, {13, 0}, &source), -0.05F, 1e-6F);
+  EXPECT_EQ(source, AsBuiltLayer::Source::kEdge);
 }
 
 // heap_min_points: a frame's single above-ground point in a heap cell (a dust return) is not

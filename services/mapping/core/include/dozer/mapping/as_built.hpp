@@ -82,7 +82,9 @@ class AsBuiltLayer {
   // As-built elevation of a cell [m]: the newest of the lidar map's cell, the edge's
   // measurement and the heap's points; nullopt when none is known or the map cell is dust (see
   // dust_height).
-  std::optional<float> height(const ElevationMap& map, const CellIndex& c) const;
+  // source, when given, tells which of the three it is.
+  enum class Source : std::uint8_t { kMap, kEdge, kHeap };
+  std::optional<float> height(const ElevationMap& map, const CellIndex& c, Source* source = nullptr) const;
   // The lidar map's cell is dust: observed at most dust_max_count times and more than
   // dust_height above the median of its observed 8 neighbours (at least 3 of them).
   bool is_dust(const ElevationMap& map, const CellIndex& c) const;
