@@ -55,6 +55,7 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   out_.design_clearance = dz.clearance;
   out_.design_lift = dz.lift;
   if (dz.stale) out_.fault_flags |= fault::kDesignStale;
+  if (!tr.slip_observed) out_.fault_flags |= fault::kSlipUnobserved;
   write_vehicle_state(body, edge);
   return out_;
 }
@@ -137,6 +138,7 @@ TractionInput ControlStep::traction_input(const CanValues& can, const Body& b) c
   ti.v_V = b.v_IV_V;
   ti.w_V = b.w_IV_V;
   ti.a_ext = loc_.a_ext();
+  ti.speed_sigma = std::sqrt(loc_.forward_speed_variance());
   return ti;
 }
 
@@ -319,6 +321,7 @@ void ControlStep::write_status(const ControlInputs& in,
   out_.alpha = tr.alpha;
   out_.c_Ld = c_Ld;
   out_.slip_left = tr.slip_left;
+  out_.slip_observed = tr.slip_observed;
   out_.slip_right = tr.slip_right;
   out_.distance = bo.distance;
   out_.z_d = blade_.output().z_d;

@@ -482,6 +482,11 @@ double Localization::height_variance(const Vec3& r_VP_V) const {
   return std::max(0.0, v);
 }
 
+double Localization::forward_speed_variance() const {
+  const Vec3 x_V = x_.q_IV * Vec3::UnitX();
+  return std::max(0.0, x_V.dot(P_.block<3, 3>(kV, kV) * x_V));
+}
+
 LocStatus Localization::status() const {
   if (!initialized_) return LocStatus::kUninitialized;
   if (!healthy_ || dead_reckoning_ > p_.dead_reckoning_limit) return LocStatus::kFailed;

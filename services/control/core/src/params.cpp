@@ -60,6 +60,7 @@ void read(const config::Node& n, LoadFilterParams& p) {
 void read(const config::Node& n, SlipParams& p) {
   n.get("tau", p.tau, positive());
   n.get("min_wheel_speed", p.min_wheel_speed, non_negative());
+  n.get("max_speed_sigma", p.max_speed_sigma, positive());
 }
 
 void read(const config::Node& n, BladeLawParams& p) {

@@ -67,8 +67,10 @@ const TractionOutput& TractionEstimator::step(const TractionInput& in, double dt
     if (std::abs(v) < slip_.min_wheel_speed && drive_.wheel_radius * std::abs(w) < slip_.min_wheel_speed) return 0.0;
     return eq15_slip(v, w, drive_.wheel_radius);
   };
-  const double s_L = slip(v_L, in.omega_left);
-  const double s_R = slip(v_R, in.omega_right);
+  // A speed nothing observes (dead reckoning) measures no slip: the low-passed slips decay to 0.
+  out_.slip_observed = in.speed_sigma <= slip_.max_speed_sigma;  // NaN: not observed
+  const double s_L = out_.slip_observed ? slip(v_L, in.omega_left) : 0.0;
+  const double s_R = out_.slip_observed ? slip(v_R, in.omega_right) : 0.0;
   const double prev_L = out_.slip_left, prev_R = out_.slip_right;
   if (first_ || dt <= 0.0) {
     out_.slip_left = s_L;

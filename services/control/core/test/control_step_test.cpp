@@ -281,6 +281,44 @@ TEST(ControlStep, UnderRtkFloatTheDefaultRidesThroughTenSeconds) {
   EXPECT_GT(step.output().edge_sigma_z, 2.0 * sigma_fixed) << "σ_e grows and is reported";
 }
 
+// Eq. 15's ground speed is the EKF's, and under RTK float (not fused) nothing observes the
+// forward speed: the accelerometer's bias error integrates into it. In the closed loop
+// (gnss_float seed 17, float 38–48 s) the estimated slip climbed 0.04 → 0.78 over the 10 s while
+// the true slip was 0.02–0.05, and eq. 10's slip term lifted the blade 0.4 m out of the cut. The
+// sprockets here turn 5 % faster than the ground (slip 0.048): what is reported under float may
+// not read more than that falsely, and a speed nothing observes is said to be so.
+TEST(ControlStep, UnderRtkFloatAnUnobservedGroundSpeedDoesNotMakeSlip) {
+  Rig rig(25);
+  ControlStep step;
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));
+  rig.engage = true;
+  for (int k = 0; k < 600; ++k) rig.apply(step.step(rig.next(0.3)));
+  ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
+  EXPECT_TRUE(step.output().slip_observed) << "RTK fixed: the ground speed is observed";
+  EXPECT_NEAR(step.output().slip_left, 0.048, 0.03);
+  rig.rtk_float = true;
+  double slip_max = 0.0;
+  bool unobserved = false;
+  for (int k = 1; k <= 2000; ++k) {  // 10 s
+    const ControlOutputs& o = step.step(rig.next(0.3));
+    rig.apply(o);
+    slip_max = std::max({slip_max, o.slip_left, o.slip_right});
+    unobserved = unobserved || !o.slip_observed;
+    if (!o.slip_observed) {
+      EXPECT_NE(o.fault_flags & fault::kSlipUnobserved, 0u) << "and said so";
+    }
+    ASSERT_TRUE(o.mode == Mode::kAutoLoading || o.mode == Mode::kAutoCarrying) << "not a FAULT";
+  }
+  RecordProperty("float_slip_max", std::to_string(slip_max));
+  EXPECT_LT(slip_max, BladeLawParams{}.s0) << "no false slip above s_0 from the drifting speed";
+  EXPECT_TRUE(unobserved) << "the dead-reckoned speed is reported as not observed";
+  // Fixed again: the slip is measured again within a few seconds.
+  rig.rtk_float = false;
+  for (int k = 0; k < 800; ++k) rig.apply(step.step(rig.next(0.3)));
+  EXPECT_TRUE(step.output().slip_observed);
+  EXPECT_NEAR(step.output().slip_left, 0.048, 0.03);
+}
+
 TEST(ControlStep, TenThousandCyclesAfterStartUpAllocateNothing) {
   Rig rig(23);
   ControlParams params;

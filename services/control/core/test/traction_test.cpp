@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 namespace dozer::control {
 namespace {
 
@@ -85,6 +87,37 @@ TEST(Eq15, PerTrackSpeedsFromYawRateAndLowPass) {
   const double expected = 1.0 + (0.234848 - 1.0) * std::exp(-1.0);
   EXPECT_NEAR(est.output().slip_left, expected, 1e-4);
   EXPECT_GT(est.output().slip_rate_left, 0.0);
+}
+
+// A ground speed whose 1σ is above max_speed_sigma (dead reckoning) measures no slip: the
+// low-passed slips decay to 0 from where they were, and it is reported; observed again, eq. 15
+// is evaluated again.
+TEST(Eq15, AnUnobservedGroundSpeedMeasuresNoSlip) {
+  SlipParams sp;
+  sp.tau = 0.2;
+  sp.max_speed_sigma = 0.05;
+  TractionEstimator est({}, {}, sp);
+  TractionInput in;
+  in.omega_left = in.omega_right = 2.0;  // 0.66 m/s at the sprockets
+  in.v_V = Eigen::Vector3d(0.594, 0.0, 0.0);  // slip 0.1
+  in.speed_sigma = 0.02;
+  est.step(in, 0.005);
+  EXPECT_TRUE(est.output().slip_observed);
+  EXPECT_NEAR(est.output().slip_left, 0.1, 1e-9);
+  // The dead-reckoned speed drifts to a third of the true one: it would read slip 0.7.
+  in.v_V.x() = 0.2;
+  in.speed_sigma = 0.06;
+  for (int i = 0; i < 40; ++i) est.step(in, 0.005);  // 0.2 s = τ
+  EXPECT_FALSE(est.output().slip_observed);
+  EXPECT_NEAR(est.output().slip_left, 0.1 * std::exp(-1.0), 1e-4) << "decays to 0, not to 0.7";
+  EXPECT_LT(est.output().slip_rate_left, 0.0);
+  in.speed_sigma = std::numeric_limits<double>::quiet_NaN();  // no figure at all: not observed
+  est.step(in, 0.005);
+  EXPECT_FALSE(est.output().slip_observed);
+  in.speed_sigma = 0.04;
+  est.step(in, 0.005);
+  EXPECT_TRUE(est.output().slip_observed);
+  EXPECT_GT(est.output().slip_left, 0.1 * std::exp(-1.0)) << "eq. 15 again: towards 0.7";
 }
 
 }  // namespace

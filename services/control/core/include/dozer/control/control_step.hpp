@@ -97,6 +97,10 @@ struct ControlOutputs {
   std::uint32_t fault_flags = 0;
   double c_L_raw = 0.0, c_L_filtered = 0.0, alpha = 0.0, c_Ld = 0.0;
   double slip_left = 0.0, slip_right = 0.0;
+  // The slip's ground speed is observed: the EKF's forward-speed 1σ is at most
+  // slip.max_speed_sigma (false while it dead-reckons the speed: then the slip is not measured
+  // and the law takes none; the low-passed slips decay to 0). TractionOutput::slip_observed.
+  bool slip_observed = true;
   double distance = 0.0, z_d = 0.0, zdot_d = 0.0, z_G = 0.0, dzG_ds = 0.0, z_edge = 0.0;
   // [m] 1σ of the edge height in I from the filter's covariance (what modes.max_edge_error bounds)
   double edge_sigma_z = 0.0;

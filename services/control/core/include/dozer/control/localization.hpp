@@ -172,6 +172,10 @@ class Localization {
   // cutting edge), from P: J P Jᵀ with J = ∂z/∂δx = e_zᵀ [−R [r_VP_V]× on δθ, I on δp]; the
   // position-attitude correlation is kept. Allocation-free.
   double height_variance(const Eigen::Vector3d& r_VP_V) const;
+  // [m²/s²] variance of the forward speed (v_IV_I along x_V) from P's velocity block (the
+  // attitude's share, |v| δθ, is left out: under a metre per second it is below 1 mm/s).
+  // Eq. 15's slip divides by the track speed, so its 1σ is this 1σ / |v_t|. Allocation-free.
+  double forward_speed_variance() const;
   LocStatus status() const;
   const Counters& counters() const { return counters_; }
   double a_ext() const { return a_ext_; }            // eq. 4 [m/s²]

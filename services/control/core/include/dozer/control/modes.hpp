@@ -62,6 +62,9 @@ constexpr std::uint32_t kStaleJoystick = 2048;  // OPERATOR_JOYSTICK not accepte
 constexpr std::uint32_t kDesignStale = 4096;    // design not confirmed within design.max_age (still followed; not a FAULT)
 // edge_sigmas × the edge height's 1σ above max_edge_error: AUTO left for STANDBY (not a FAULT)
 constexpr std::uint32_t kEdgeUncertain = 8192;
+// Information, not a FAULT: the EKF's forward speed is not observed (dead reckoning: its 1σ above
+// slip.max_speed_sigma), so eq. 15's slip is not measured and eq. 10 takes no slip term.
+constexpr std::uint32_t kSlipUnobserved = 16384;
 }  // namespace fault
 
 struct ModeParams {

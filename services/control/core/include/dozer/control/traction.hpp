@@ -47,6 +47,13 @@ struct SlipParams {
   // in slip at 0.45 m/s: 0.6 s halves it; a full-slip episode builds over seconds.
   double tau = 0.6;
   double min_wheel_speed = 0.05;  // below r_w |ω_w| [m/s] and |v| the slip is 0 (standing still)
+  // [m/s] the ground speed is observed while the EKF's forward-speed 1σ is at most this. Beyond
+  // it (dead reckoning: RTK float or no fix, nothing measures the speed and the accelerometer's
+  // bias error integrates into it) eq. 15 is not evaluated: the slip is not measured, the
+  // low-passed slips decay to 0 and eq. 10 takes no slip term. Under RTK fixed the filter's 1σ is
+  // 0.01–0.03 m/s; under float it passes 0.05 within about a second (0.05 m/s is 0.11 in slip
+  // at 0.45 m/s) and reaches 0.5 m/s in 10 s.
+  double max_speed_sigma = 0.05;
 };
 
 // Eq. 12: F_L = i_G ε_m V_g,m / (d_t π) Δp_m η_m,hm, per motor [N]; the machine's is the sum.
@@ -64,6 +71,7 @@ struct TractionInput {
   Eigen::Vector3d v_V = Eigen::Vector3d::Zero();  // [m/s] velocity of V in V (from the EKF)
   Eigen::Vector3d w_V = Eigen::Vector3d::Zero();  // [rad/s] bias-corrected rate in V
   double a_ext = 0.0;         // [m/s²] eq. 4
+  double speed_sigma = 0.0;   // [m/s] 1σ of v_V's forward component (SlipParams::max_speed_sigma)
 };
 
 struct TractionOutput {
@@ -73,6 +81,7 @@ struct TractionOutput {
   double alpha = 0.0;       // eq. 13 weight used this cycle [-]
   double slip_left = 0.0;   // eq. 15, low-passed [-]
   double slip_right = 0.0;
+  bool slip_observed = true;     // the ground speed was observed this cycle (max_speed_sigma)
   double slip_rate_left = 0.0;   // [1/s] rate of the low-passed slip
   double slip_rate_right = 0.0;
   double v_track = 0.0;     // v_t = r_w (ω_L + ω_R) / 2 [m/s] (eq. 7)
