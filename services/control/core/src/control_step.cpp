@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace dozer::control {
 
@@ -23,6 +24,7 @@ const ControlOutputs& ControlStep::step(const ControlInputs& in) {
   const Body body = body_state();
   const Edge edge = edge_kinematics(in.can, body);                              // 2.
   const TractionOutput& tr = traction_.step(traction_input(in.can, body), dt);  // 3.
+  if (tr.slip_observed) slip_held_ = std::clamp(0.5 * (tr.slip_left + tr.slip_right), 0.0, 0.5);
   ModeInputs mi = mode_inputs(in, n_imu, edge);
   hold_obstacle(mi, in, edge);
   const ModeOutputs* mo = &modes_.step(mi, dt);                                  // 4.
@@ -89,6 +91,19 @@ void ControlStep::localize(const ControlInputs& in, int n_imu) {
     if (in.gnss_new) loc_.update_gnss(in.gnss);
     if (in.heading_new) loc_.update_heading(in.heading);
   }
+  // 1b. Dead reckoning (RTK float not fused, no fix): nothing else observes the forward speed,
+  // so the sprockets' speed with the slip held from before stands in for it (and the slip is
+  // then not measured: traction_input). docs/control.md "Slip under dead reckoning".
+  const LocalizationParams& lp = p_.localization;
+  track_aided_ = lp.track_aiding && loc_.initialized() && loc_.status() == LocStatus::kDeadReckoning;
+  const bool rpm_fresh = age(in.t, in.can.t_rpm) <= p_.modes.max_age_can;
+  if (track_aided_ && rpm_fresh && in.t - last_track_aid_t_ >= lp.track_speed_period) {
+    const double v_t = 0.5 * p_.drive.wheel_radius * (in.can.omega_left + in.can.omega_right);
+    if (std::isfinite(v_t)) {
+      loc_.update_track_speed(v_t * (1.0 - slip_held_), lp.track_speed_sigma_slip * std::abs(v_t) + lp.track_speed_sigma);
+      last_track_aid_t_ = in.t;
+    }
+  }
 }
 
 ControlStep::Body ControlStep::body_state() const {
@@ -138,7 +153,8 @@ TractionInput ControlStep::traction_input(const CanValues& can, const Body& b) c
   ti.v_V = b.v_IV_V;
   ti.w_V = b.w_IV_V;
   ti.a_ext = loc_.a_ext();
-  ti.speed_sigma = std::sqrt(loc_.forward_speed_variance());
+  // A speed the tracks stand in for is no measure of their slip.
+  ti.speed_sigma = track_aided_ ? std::numeric_limits<double>::infinity() : std::sqrt(loc_.forward_speed_variance());
   return ti;
 }
 

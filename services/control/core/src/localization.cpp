@@ -385,6 +385,36 @@ Eigen::Vector2d Localization::nhc_model(const State& x, const Vec3& w_meas_V, co
   return v_N.tail<2>();
 }
 
+double Localization::track_speed_model(const State& x, const Vec3& w_meas_V, const Vec3& r_VN_V,
+                                       Eigen::Matrix<double, 1, kN>* H) {
+  const Mat3 R = x.q_IV.toRotationMatrix();
+  const Vec3 v_V = R.transpose() * x.v_IV_I;
+  const Vec3 w = w_meas_V - x.b_g;
+  if (H != nullptr) {
+    Eigen::Matrix<double, 3, kN> J = Eigen::Matrix<double, 3, kN>::Zero();
+    J.block<3, 3>(0, kTheta) = skew(v_V);
+    J.block<3, 3>(0, kBg) = skew(r_VN_V);
+    J.block<3, 3>(0, kV) = R.transpose();
+    *H = J.row(0);
+  }
+  return (v_V + w.cross(r_VN_V)).x();
+}
+
+UpdateResult Localization::update_track_speed(double v, double sigma) {
+  if (!initialized_ || !std::isfinite(v) || !(sigma > 0.0) || yaw_sigma() > p_.nhc_max_yaw_sigma)
+    return UpdateResult::kSkipped;
+  Eigen::Matrix<double, 1, kN> H;
+  const double h = track_speed_model(x_, w_meas_, p_.r_VN_V, &H);
+  const Eigen::Matrix<double, 1, 1> y(v - h);
+  const Eigen::Matrix<double, 1, 1> R(sigma * sigma);
+  if (!apply<1, block_bit(kTheta) | block_bit(kBg) | block_bit(kV)>(y, H, R, p_.gate_track_speed)) {
+    ++counters_.track_speed_gated;
+    return UpdateResult::kGated;
+  }
+  ++counters_.track_speed_accepted;
+  return UpdateResult::kAccepted;
+}
+
 UpdateResult Localization::update_gnss(const GnssFix& fix) {
   last_quality_ = fix.quality;
   double floor = 0.0;

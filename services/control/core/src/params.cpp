@@ -30,6 +30,11 @@ void read(const config::Node& n, LocalizationParams& p) {
   n.get("sigma_floor_single", p.sigma_floor_single, positive());
   n.get("use_single", p.use_single);
   n.get("use_float", p.use_float);
+  n.get("track_aiding", p.track_aiding);
+  n.get("track_speed_sigma_slip", p.track_speed_sigma_slip, positive());
+  n.get("track_speed_sigma", p.track_speed_sigma, positive());
+  n.get("track_speed_period", p.track_speed_period, positive());
+  n.get("gate_track_speed", p.gate_track_speed, positive());
   n.get("gate_gnss", p.gate_gnss, positive());
   n.get("gate_heading", p.gate_heading, positive());
   n.get("gate_max_rejects", p.gate_max_rejects, Range{1, 1000});

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "dozer/rt/alloc_hook.hpp"
 #include "synthetic.hpp"
@@ -70,6 +71,7 @@ class Rig {
     return in;
   }
   void apply(const ControlOutputs& o) { valve_ = o.send_valve ? o.valve : 0.0; }
+  const test::Synthetic& sim() const { return sim_; }
   // The path the next inputs carry (z_G(s) [m] over 200 m).
   void set_path(const spline::Segment& s) { curve_.assign(&s, 1, 200.0); }
 
@@ -317,6 +319,50 @@ TEST(ControlStep, UnderRtkFloatAnUnobservedGroundSpeedDoesNotMakeSlip) {
   for (int k = 0; k < 800; ++k) rig.apply(step.step(rig.next(0.3)));
   EXPECT_TRUE(step.output().slip_observed);
   EXPECT_NEAR(step.output().slip_left, 0.048, 0.03);
+}
+
+// Track-speed aiding: under RTK float the sprockets' speed (5 % faster than the ground here, the
+// slip measured before float held) stands in for the forward speed nothing else observes. The
+// synthetic body pitches by 0.02 rad ± its oscillation, so the height follows the speed's error.
+// With the aiding the speed and the height stay near the truth over 10 s of float; without it
+// (track_aiding false, as before) the speed's error grows.
+TEST(ControlStep, UnderRtkFloatTheTracksHoldTheForwardSpeedAndTheHeight) {
+  struct Errors {
+    double speed = 0.0, height = 0.0, sigma_v = 0.0;
+  };
+  auto run = [](bool aiding) {
+    Rig rig(26);
+    ControlParams params;
+    params.localization.track_aiding = aiding;
+    ControlStep step(params);
+    for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));
+    rig.engage = true;
+    for (int k = 0; k < 600; ++k) rig.apply(step.step(rig.next(0.3)));
+    rig.rtk_float = true;
+    Errors e;
+    for (int k = 1; k <= 2000; ++k) {  // 10 s
+      rig.apply(step.step(rig.next(0.3)));
+      const auto& x = step.localization().state();
+      const auto& t = rig.sim().truth();
+      const Eigen::Vector3d x_V = t.q_IV * Eigen::Vector3d::UnitX();
+      e.speed = std::max(e.speed, std::abs((x.v_IV_I - t.v_IV_I).dot(x_V)));
+      e.height = std::max(e.height, std::abs(x.p_IV_I.z() - t.p_IV_I.z()));
+    }
+    e.sigma_v = std::sqrt(step.localization().forward_speed_variance());
+    return e;
+  };
+  const Errors aided = run(true), free = run(false);
+  RecordProperty("aided_speed_error", std::to_string(aided.speed));
+  RecordProperty("free_speed_error", std::to_string(free.speed));
+  RecordProperty("aided_height_error", std::to_string(aided.height));
+  RecordProperty("free_height_error", std::to_string(free.height));
+  std::printf("10 s of float: speed error max %.3f (aided) / %.3f m/s, height error max %.3f / %.3f m, sigma_v %.3f / %.3f m/s\n",
+              aided.speed, free.speed, aided.height, free.height, aided.sigma_v, free.sigma_v);
+  EXPECT_LT(aided.speed, 0.075) << "the sprockets' speed less the held slip: within the 5 % slip and the noise";
+  EXPECT_LT(aided.sigma_v, 0.1) << "and the filter knows it";
+  EXPECT_GT(free.speed, 2.0 * aided.speed) << "without the tracks the speed drifts";
+  EXPECT_GT(free.sigma_v, 3.0 * aided.sigma_v);
+  EXPECT_LT(aided.height, 0.05);
 }
 
 TEST(ControlStep, TenThousandCyclesAfterStartUpAllocateNothing) {

@@ -94,6 +94,17 @@ struct LocalizationParams {
   // dead-reckons on the IMU and the nonholonomic constraint, which keeps the height within a
   // few centimetres for about 10 s; the mode logic bounds how long (ModeParams).
   bool use_float = false;
+  // Track-speed aiding under dead reckoning (ControlStep, docs/control.md "Slip under dead
+  // reckoning"): without a fused fix nothing observes the forward speed and its error grows
+  // without bound (σ 0.5 m/s after 10 s of float), and on a grade the height follows it. The
+  // sprockets' speed r_w (ω_L + ω_R)/2 with the slip held from before is then a measurement of
+  // the contact centre's forward speed, 1σ track_speed_sigma_slip · |v_t| + track_speed_sigma,
+  // at most every track_speed_period, gated at gate_track_speed (a stall is not a speed).
+  bool track_aiding = true;
+  double track_speed_sigma_slip = 0.1;  // [1] the slip's uncertainty while it is not measured
+  double track_speed_sigma = 0.02;      // [m/s] plus this
+  double track_speed_period = 0.1;      // [s]
+  double gate_track_speed = 16.0;       // 1 dof (4σ)
   // Gating (chi-square thresholds) and recovery.
   double gate_gnss = 16.27;     // 3 dof, 99.9 %
   double gate_heading = 10.83;  // 1 dof, 99.9 %
@@ -143,6 +154,8 @@ class Localization {
     std::uint64_t heading_accepted = 0;
     std::uint64_t heading_gated = 0;
     std::uint64_t nhc_updates = 0;
+    std::uint64_t track_speed_accepted = 0;
+    std::uint64_t track_speed_gated = 0;
   };
 
   explicit Localization(const LocalizationParams& params = {});
@@ -163,6 +176,9 @@ class Localization {
   UpdateResult update_heading(const HeadingFix& fix);
   // Lateral and vertical velocity of the contact centre are zero (uses the last gyro sample).
   UpdateResult update_nonholonomic();
+  // The contact centre's forward speed in V is v [m/s] ± sigma (track-speed aiding; uses the
+  // last gyro sample), gated at gate_track_speed.
+  UpdateResult update_track_speed(double v, double sigma);
 
   const State& state() const { return x_; }
   const Covariance& covariance() const { return P_; }
@@ -203,6 +219,9 @@ class Localization {
                               Eigen::Matrix<double, 1, kN>* H);
   static Eigen::Vector2d nhc_model(const State& x, const Eigen::Vector3d& w_meas_V,
                                    const Eigen::Vector3d& r_VN_V, Eigen::Matrix<double, 2, kN>* H);
+  // The contact centre's forward velocity in V (the row nhc_model leaves out).
+  static double track_speed_model(const State& x, const Eigen::Vector3d& w_meas_V,
+                                  const Eigen::Vector3d& r_VN_V, Eigen::Matrix<double, 1, kN>* H);
   // Eq. 3 for a given â_ext.
   static double adaptation(double a_ext, double k_adapt, double a0);
 
