@@ -88,6 +88,13 @@ class Rig {
   std::uint64_t edges_ = 0;
 };
 
+// Start-up (400 cycles: the EKF converges), then engage and 3 s in AUTO at c_L 0.3.
+void start_engaged(Rig& rig, ControlStep& step) {
+  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));
+  rig.engage = true;
+  for (int k = 0; k < 600; ++k) rig.apply(step.step(rig.next(0.3)));
+}
+
 TEST(ControlStep, StartsUpEngagesAndOverrideNeutralizesAtOnce) {
   Rig rig(21);
   ControlStep step;
@@ -217,9 +224,7 @@ TEST(ControlStep, UnderRtkFloatTheEdgeSigmaGrowsAutoIsLeftWithTheReasonAndAFixRe
   ControlParams params;
   params.modes.edge_sigmas = 2.0;
   ControlStep step(params);
-  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));
-  rig.engage = true;
-  for (int k = 0; k < 600; ++k) rig.apply(step.step(rig.next(0.3)));
+  start_engaged(rig, step);
   ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
   const double sigma_fixed = step.output().edge_sigma_z;
   EXPECT_GT(sigma_fixed, 0.0);
@@ -267,9 +272,7 @@ TEST(ControlStep, UnderRtkFloatTheEdgeSigmaGrowsAutoIsLeftWithTheReasonAndAFixRe
 TEST(ControlStep, UnderRtkFloatTheDefaultRidesThroughTenSeconds) {
   Rig rig(25);
   ControlStep step;
-  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));
-  rig.engage = true;
-  for (int k = 0; k < 600; ++k) rig.apply(step.step(rig.next(0.3)));
+  start_engaged(rig, step);
   ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
   const double sigma_fixed = step.output().edge_sigma_z;
   rig.rtk_float = true;
@@ -292,9 +295,7 @@ TEST(ControlStep, UnderRtkFloatTheDefaultRidesThroughTenSeconds) {
 TEST(ControlStep, UnderRtkFloatAnUnobservedGroundSpeedDoesNotMakeSlip) {
   Rig rig(25);
   ControlStep step;
-  for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));
-  rig.engage = true;
-  for (int k = 0; k < 600; ++k) rig.apply(step.step(rig.next(0.3)));
+  start_engaged(rig, step);
   ASSERT_EQ(step.output().mode, Mode::kAutoLoading);
   EXPECT_TRUE(step.output().slip_observed) << "RTK fixed: the ground speed is observed";
   EXPECT_NEAR(step.output().slip_left, 0.048, 0.03);
@@ -335,9 +336,7 @@ TEST(ControlStep, UnderRtkFloatTheTracksHoldTheForwardSpeedAndTheHeight) {
     ControlParams params;
     params.localization.track_aiding = aiding;
     ControlStep step(params);
-    for (int k = 0; k < 400; ++k) rig.apply(step.step(rig.next(0.3)));
-    rig.engage = true;
-    for (int k = 0; k < 600; ++k) rig.apply(step.step(rig.next(0.3)));
+    start_engaged(rig, step);
     rig.rtk_float = true;
     Errors e;
     for (int k = 1; k <= 2000; ++k) {  // 10 s
