@@ -17,6 +17,7 @@ scenarios:
   # issue 15's scenario classes (config/scenarios/classes/, docs/simulator.md)
   - config/scenarios/classes/frozen_rising.yaml
   - config/scenarios/classes/gnss_float.yaml
+  - config/scenarios/classes/gnss_float_grade.yaml
   - config/scenarios/classes/grade_down_8pct.yaml
   - config/scenarios/classes/grade_up_8pct.yaml
   - config/scenarios/classes/ledge_down.yaml

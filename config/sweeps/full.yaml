@@ -1,5 +1,5 @@
 # The full sweep (make sweep → out/sweep): the shipped scenarios and issue 15's classes over 20
-# seeds, feedforward on and off (640 runs, about 18 min on 2 free cores); its table.md is the
+# seeds, feedforward on and off (680 runs, about 22 min on 2 free cores); its table.md is the
 # distribution table of docs/results.md.
 # Format: docs/results.md "Sweeps" (services/tools/sweep/include/dozer/sweep/spec.hpp).
 scenarios:
@@ -10,6 +10,7 @@ scenarios:
   # issue 15's scenario classes (config/scenarios/classes/, docs/simulator.md)
   - config/scenarios/classes/frozen_rising.yaml
   - config/scenarios/classes/gnss_float.yaml
+  - config/scenarios/classes/gnss_float_grade.yaml
   - config/scenarios/classes/grade_down_8pct.yaml
   - config/scenarios/classes/grade_up_8pct.yaml
   - config/scenarios/classes/ledge_down.yaml

@@ -95,9 +95,9 @@ void ControlStep::localize(const ControlInputs& in, int n_imu) {
   // so the sprockets' speed with the slip held from before stands in for it (and the slip is
   // then not measured: traction_input). docs/control.md "Slip under dead reckoning".
   const LocalizationParams& lp = p_.localization;
-  track_aided_ = lp.track_aiding && loc_.initialized() && loc_.status() == LocStatus::kDeadReckoning;
+  speed_unobserved_ = loc_.initialized() && loc_.status() == LocStatus::kDeadReckoning && loc_.gnss_absent();
   const bool rpm_fresh = age(in.t, in.can.t_rpm) <= p_.modes.max_age_can;
-  if (track_aided_ && rpm_fresh && in.t - last_track_aid_t_ >= lp.track_speed_period) {
+  if (lp.track_aiding && speed_unobserved_ && rpm_fresh && in.t - last_track_aid_t_ >= lp.track_speed_period) {
     const double v_t = 0.5 * p_.drive.wheel_radius * (in.can.omega_left + in.can.omega_right);
     if (std::isfinite(v_t)) {
       loc_.update_track_speed(v_t * (1.0 - slip_held_), lp.track_speed_sigma_slip * std::abs(v_t) + lp.track_speed_sigma);
@@ -153,8 +153,8 @@ TractionInput ControlStep::traction_input(const CanValues& can, const Body& b) c
   ti.v_V = b.v_IV_V;
   ti.w_V = b.w_IV_V;
   ti.a_ext = loc_.a_ext();
-  // A speed the tracks stand in for is no measure of their slip.
-  ti.speed_sigma = track_aided_ ? std::numeric_limits<double>::infinity() : std::sqrt(loc_.forward_speed_variance());
+  // A speed nothing measures (or that the tracks stand in for) is no measure of their slip.
+  ti.speed_sigma = speed_unobserved_ ? std::numeric_limits<double>::infinity() : std::sqrt(loc_.forward_speed_variance());
   return ti;
 }
 

@@ -290,6 +290,7 @@ void Localization::predict(const ImuInput& imu, double dt) {
   }
   ++counters_.predictions;
   since_gnss_ += dt;
+  since_gated_ += dt;
   if (since_gnss_ > p_.gnss_timeout) {
     dead_reckoning_ += dt;
   } else {
@@ -446,6 +447,7 @@ UpdateResult Localization::update_gnss(const GnssFix& fix) {
     return UpdateResult::kAccepted;
   }
   ++counters_.gnss_gated;
+  since_gated_ = 0.0;
   if (++consecutive_rejects_ < p_.gate_max_rejects) return UpdateResult::kGated;
   // The receiver has disagreed for too long: the filter, not the receiver, is off. Re-anchor:
   // widen the position uncertainty to the innovation and accept.

@@ -156,7 +156,7 @@ class ControlStep {
   };
 
   // The steps of step(), in order; each touches only the members it names.
-  void localize(const ControlInputs& in, int n_imu);  // loc_, f_lp_, last_imu_t_, track_aided_
+  void localize(const ControlInputs& in, int n_imu);  // loc_, f_lp_, last_imu_t_, speed_unobserved_
   Body body_state() const;
   Edge edge_kinematics(const CanValues& can, const Body& b);  // beta_hat_
   TractionInput traction_input(const CanValues& can, const Body& b) const;
@@ -202,9 +202,11 @@ class ControlStep {
   std::optional<double> last_t_;      // [s] previous cycle
   Eigen::Vector3d f_lp_ = Eigen::Vector3d(0.0, 0.0, 9.81);
   std::uint64_t imu_samples_ = 0;
-  // Track-speed aiding (LocalizationParams::track_aiding): on while the filter dead-reckons; the
-  // slip it assumes is the mean of the two last measured (held while the slip is not measured).
-  bool track_aided_ = false;
+  // The forward speed is not observed: the filter dead-reckons with no fix fused or offered
+  // (Localization::gnss_absent). Then the slip is not measured, and with
+  // LocalizationParams::track_aiding the tracks stand in for the speed; the slip they assume is
+  // the mean of the two last measured (held while the slip is not measured).
+  bool speed_unobserved_ = false;
   double slip_held_ = 0.0;           // [-] in [0, 0.5]
   double last_track_aid_t_ = kNever;  // [s]
   double beta_hat_ = 0.0;     // [rad] filtered lift joint angle (position.beta_filter_gain)

@@ -202,6 +202,11 @@ class Localization {
   // Acceleration of V (gravity removed) in V [m/s²].
   Eigen::Vector3d a_IV_V() const;
   double time_since_gnss() const { return since_gnss_; }
+  // No fix fused and none offered for longer than gnss_timeout: the receiver gives only fixes
+  // that are not used (RTK float without use_float, no fix) or nothing. Not while fixes arrive
+  // and are gated: then the fixes still measure the motion and the filter re-anchors to them
+  // after gate_max_rejects (track-speed aiding and the slip's "not observed" wait for this).
+  bool gnss_absent() const { return since_gnss_ > p_.gnss_timeout && since_gated_ > p_.gnss_timeout; }
   double yaw_sigma() const;  // [rad] 1σ of the yaw about z_I
   FixQuality last_quality() const { return last_quality_; }
   const LocalizationParams& params() const { return p_; }
@@ -251,6 +256,7 @@ class Localization {
   double a_ext_ = 0.0;
   double adapt_ = 1.0;
   double since_gnss_ = std::numeric_limits<double>::infinity();  // [s] since the last GNSS update (+∞: none yet)
+  double since_gated_ = std::numeric_limits<double>::infinity();  // [s] since the last gated GNSS epoch
   double dead_reckoning_ = 0.0;
   int consecutive_rejects_ = 0;
   FixQuality last_quality_ = FixQuality::kNone;

@@ -47,13 +47,16 @@ struct SlipParams {
   // in slip at 0.45 m/s: 0.6 s halves it; a full-slip episode builds over seconds.
   double tau = 0.6;
   double min_wheel_speed = 0.05;  // below r_w |ω_w| [m/s] and |v| the slip is 0 (standing still)
-  // [m/s] the ground speed is observed while the EKF's forward-speed 1σ is at most this. Beyond
-  // it (dead reckoning: RTK float or no fix, nothing measures the speed and the accelerometer's
-  // bias error integrates into it) eq. 15 is not evaluated: the slip is not measured, the
-  // low-passed slips decay to 0 and eq. 10 takes no slip term. Under RTK fixed the filter's 1σ is
-  // 0.01–0.03 m/s; under float it passes 0.05 within about a second (0.05 m/s is 0.11 in slip
-  // at 0.45 m/s) and reaches 0.5 m/s in 10 s.
-  double max_speed_sigma = 0.05;
+  // [m/s] the ground speed is observed while its 1σ (TractionInput::speed_sigma) is at most
+  // this. ControlStep gives +∞ while the filter dead-reckons (RTK float not fused, no fix: nothing
+  // measures the speed, the accelerometer's bias error integrates into it and the track-speed
+  // aiding stands in for it), else the EKF's own 1σ; then eq. 15 is not evaluated: the slip is
+  // not measured, the low-passed slips decay to 0 and eq. 10 takes no slip term. With fixes the
+  // EKF's 1σ is only a sanity bound: eq. 3–4's adaptation inflates the accelerometer noise while
+  // the blade pushes hard, so the filter's 1σ can pass 0.05 m/s in full slip while the GNSS still
+  // observes the speed (a 0.05 bound set the slip aside on uphill, ledge_up and periodic_3m and
+  // doubled ledge_up's reactive-only FAULTs, 6 → 11 of 20).
+  double max_speed_sigma = 0.25;
 };
 
 // Eq. 12: F_L = i_G ε_m V_g,m / (d_t π) Δp_m η_m,hm, per motor [N]; the machine's is the sum.
