@@ -1,7 +1,7 @@
 # The CI sweep (ctest sweep_ci, labels sweep and acceptance): the shipped scenarios and issue
 # 15's scenario classes over three seeds, feedforward on and off, every goal below asserted by
 #   dozer-sweep config/sweeps/ci.yaml --check
-# 96 in-process runs, 1.8-5 s of CPU each: 2 min 38 s of wall time on 2 free cores.
+# 102 in-process runs, 1.8-5 s of CPU each: about 3 min of wall time on 2 free cores.
 # Format: docs/results.md "Sweeps" (services/tools/sweep/include/dozer/sweep/spec.hpp). A new
 # scenario is one more line under scenarios:, a goal for it alone a rule with scenarios: [name].
 #
@@ -59,8 +59,10 @@ goals:
       load_rms_error: {median_max: 0.05, worst_max: 0.05}
       slip_max: {median_max: 0.15, worst_max: 0.2}
   # Issue 15: load_rms_error <= 0.05 and slip_max < 0.2 (medians) where they hold over the 20
-  # seeds (gnss_float holds them over 20 seeds, 0.041 and 0.160, but not over seeds 1-3).
-  - scenarios: [gentle, flat, uphill, grade_up_8pct, grade_down_8pct, speed_slow, speed_fast, steering_heavy]
+  # seeds (gnss_float and gnss_float_grade since the slip under dead reckoning is not measured
+  # and the tracks stand in for the speed: docs/control.md "Slip under dead reckoning").
+  - scenarios: [gentle, flat, uphill, grade_up_8pct, grade_down_8pct, speed_slow, speed_fast, steering_heavy,
+                gnss_float, gnss_float_grade]
     feedforward: [on]
     figures:
       load_rms_error: {median_max: 0.05}
@@ -71,8 +73,10 @@ goals:
     feedforward: [on]
     figures:
       slip_recovery_max_m: {worst_max: 3.0}
-  # RTK float for 10 s mid-pass: the controller's edge within 5 cm of the true edge, in AUTO.
-  - scenarios: [gnss_float]
+  # RTK float for 10 s mid-pass, on the gentle ground and on the -8 % grade: the controller's
+  # edge within 5 cm of the true edge, in AUTO (over 20 seeds: worst 0.052 m on gnss_float seed
+  # 10, 0.036 m on gnss_float_grade; seeds 1-3: 0.023-0.032 m).
+  - scenarios: [gnss_float, gnss_float_grade]
     feedforward: [on]
     figures:
       edge_estimate_error_max_m: {worst_max: 0.05}
@@ -80,7 +84,7 @@ goals:
 ratio_goals:
   # Feedforward never worse than reactive-only (ratio of medians), where it holds today.
   - scenarios: [gentle, undulating, uphill, grade_up_8pct, grade_down_8pct, speed_slow, speed_fast,
-                steering_heavy, periodic_8m, ledge_up]
+                steering_heavy, periodic_8m, ledge_up, gnss_float, gnss_float_grade]
     figures:
       load_rms_error: {median_max: 1.0}
   # grade_down's z_d roughness ratio is 0.96 over 20 seeds but 1.03 over seeds 1-3: not asserted.

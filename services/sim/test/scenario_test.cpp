@@ -99,6 +99,13 @@ TEST(SimConfig, ClassScenariosExpressTheirClass) {
   ASSERT_EQ(episodes.size(), 3u);
   EXPECT_EQ(episodes[1]["quality"].as<std::string>(), "float");
   EXPECT_DOUBLE_EQ(episodes[2]["t_begin"].as<double>() - episodes[1]["t_begin"].as<double>(), 10.0);
+  // RTK float on the −8 % grade: grade_down_8pct's ground, 10 s of float mid-pass.
+  const ScenarioFile gg = load_scenario(dir + "gnss_float_grade.yaml");
+  EXPECT_NEAR(profile_height(gg.scenario.terrain, 30.0) - profile_height(gg.scenario.terrain, 20.0), -0.8, 1e-9);
+  const YAML::Node gg_episodes = gg.sensors.node["gnss"]["episodes"];
+  ASSERT_EQ(gg_episodes.size(), 3u);
+  EXPECT_EQ(gg_episodes[1]["quality"].as<std::string>(), "float");
+  EXPECT_DOUBLE_EQ(gg_episodes[2]["t_begin"].as<double>() - gg_episodes[1]["t_begin"].as<double>(), 10.0);
 }
 
 TEST(Scenarios, EveryClassPassStaysOnTheTerrain) {

@@ -20,7 +20,7 @@ if(TARGET dozer-sim)
 
   # The CI sweep (config/sweeps/ci.yaml): the shipped scenarios and the classes over 3 seeds,
   # feedforward on and off, every goal of the spec asserted (--check). Two dozer-sim at a time.
-  set(sweep_timeout 900)  # 96 runs: 2 min 38 s on 2 free cores
+  set(sweep_timeout 900)  # 102 runs: about 3 min 25 s on 2 free cores
   if(DOZER_TEST_TIMEOUT_SCALE AND NOT DOZER_TEST_TIMEOUT_SCALE EQUAL 1)
     math(EXPR sweep_timeout "${sweep_timeout} * ${DOZER_TEST_TIMEOUT_SCALE}")
   endif()

@@ -6,7 +6,8 @@ Usage: services/tools/sweep/results_tables.py OUT   (OUT: dozer-sweep --out, e.g
 Reads OUT/table.csv, OUT/ratios.csv and OUT/runs.csv (the first parameter set of each scenario)
 and prints, as Markdown: the figures per scenario and feedforward mode (median / p90 / worst),
 the feedforward on/off ratios of medians, issue 15's goals by class and the gentle push goals.
-The frozen-layer rule is judged on frozen_rising, the RTK float rule on gnss_float.
+The frozen-layer rule is judged on frozen_rising, the RTK float rule on gnss_float and
+gnss_float_grade (every scenario whose name starts with gnss_float).
 """
 import csv
 import sys
@@ -79,7 +80,7 @@ def main(out):
         rz = float(ratios[(sc, "zd_roughness")]["ratio_of_medians"]) if (sc, "zd_roughness") in ratios else float("nan")
         est = float(t["edge_estimate_error_max_m"]["max"])
         frozen = yes(rec <= 3.0) if sc == "frozen_rising" else "–"
-        gnss = yes(est <= 0.05) if sc == "gnss_float" else "–"
+        gnss = yes(est <= 0.05) if sc.startswith("gnss_float") else "–"
         print(f"| {sc} | {yes(faults == 0)} ({faults} of {n} runs) | {yes(sm < 0.2)} ({sm:.3f}; {sw:.3f}) | "
               f"{frozen} ({rec:.2f} m) | {yes(lm <= 0.05)} ({lm:.3f}; {lw:.3f}) | {yes(em < 0.03)} ({em:.4f}; {ew:.3f}) | "
               f"{yes(rl <= 1.0)} ({rl:.2f}) | {yes(rz <= 1.0)} ({rz:.2f}) | {gnss} ({est:.3f} m) |")
