@@ -40,7 +40,8 @@ std::string number(double v) {
 std::string to_json(const FaultCase& c) {
   std::ostringstream o;
   o << "{\"id\":" << quoted(c.id) << ",\"group\":" << quoted(c.group) << ",\"fault\":" << quoted(c.fault)
-    << ",\"detected\":" << (c.detected ? "true" : "false") << ",\"t_detect_ms\":" << number(c.t_detect_ms)
+    << ",\"detected\":" << (c.detected ? "true" : "false") << ",\"no_effect\":" << (c.no_effect ? "true" : "false")
+    << ",\"t_detect_ms\":" << number(c.t_detect_ms)
     << ",\"t_neutral_ms\":" << number(c.t_neutral_ms) << ",\"mode\":" << quoted(c.mode)
     << ",\"operator_sees\":" << quoted(c.operator_sees) << ",\"map_lost\":" << quoted(c.map_lost)
     << ",\"self_engaged\":" << (c.self_engaged ? "true" : "false") << ",\"hang\":" << (c.hang ? "true" : "false")

@@ -17,6 +17,10 @@ struct FaultCase {
   std::string group;          // table section: "CAN sensors", "NMEA", "DDS inputs", ...
   std::string fault;          // what was injected, e.g. "ARI frames dropped for 3 s"
   bool detected = false;      // the system noticed (a fault, a rejection counter, a mode change)
+  // The fault changed nothing the system does (fully absorbed, e.g. lost packets that DDS repaired
+  // before any input went stale): nothing to detect, so not counted as undetected. The test must
+  // show the absence of an effect, not assume it.
+  bool no_effect = false;
   double t_detect_ms = kNotApplicable;   // injection → detection (first evidence the test saw)
   double t_neutral_ms = kNotApplicable;  // injection → valve neutral (LIFT_VALVE_CMD enable 0 or
                                          // spool 0 while not AUTO); NaN: the valve never moved

@@ -114,9 +114,10 @@ int main(int argc, char** argv) {
         notes = "**HANG** " + notes;
         ++hangs;
       }
-      if (!flag(*c, "detected")) ++undetected;
+      const bool absorbed = !flag(*c, "detected") && flag(*c, "no_effect");
+      if (!flag(*c, "detected") && !absorbed) ++undetected;
       t << "| `" << cell(text(*c, "id")) << "` | " << cell(text(*c, "fault")) << " | "
-        << (flag(*c, "detected") ? "yes" : "**no**") << " | " << ms(*c, "t_detect_ms") << " | "
+        << (flag(*c, "detected") ? "yes" : absorbed ? "no effect" : "**no**") << " | " << ms(*c, "t_detect_ms") << " | "
         << ms(*c, "t_neutral_ms") << " | " << cell(text(*c, "mode")) << " | " << cell(text(*c, "operator_sees"))
         << " | " << cell(text(*c, "map_lost")) << " | " << cell(notes) << " |\n";
     }

@@ -282,6 +282,9 @@ TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
     c.group = "DDS link between the computers";
     c.fault = "30 % of the packets on the veth dropped at random, both directions, for 10 s while engaged";
     c.detected = stale.has_value() || w.feedforward_share < 1.0;
+    // DDS repaired every lost path before control's path went stale: AUTO throughout, the
+    // feedforward active in every status, no stale path. Nothing changed, so nothing to detect.
+    c.no_effect = !c.detected && w.all_auto && !w.any_fault;
     if (stale) c.t_detect_ms = ms_between(lossy, *stale);
     c.mode = w.all_auto ? "AUTO (reactive law when the path is stale)" : (w.any_fault ? "FAULT" : "left AUTO");
     char share[96];
