@@ -98,7 +98,7 @@ void ControlStep::localize(const ControlInputs& in, int n_imu) {
   speed_unobserved_ = loc_.initialized() && loc_.status() == LocStatus::kDeadReckoning && loc_.gnss_absent();
   const bool rpm_fresh = age(in.t, in.can.t_rpm) <= p_.modes.max_age_can;
   if (lp.track_aiding && speed_unobserved_ && rpm_fresh && in.t - last_track_aid_t_ >= lp.track_speed_period) {
-    const double v_t = 0.5 * p_.drive.wheel_radius * (in.can.omega_left + in.can.omega_right);
+    const double v_t = track_speed(in.can.omega_left, in.can.omega_right, p_.drive.wheel_radius);
     if (std::isfinite(v_t)) {
       loc_.update_track_speed(v_t * (1.0 - slip_held_), lp.track_speed_sigma_slip * std::abs(v_t) + lp.track_speed_sigma);
       last_track_aid_t_ = in.t;

@@ -83,7 +83,7 @@ const TractionOutput& TractionEstimator::step(const TractionInput& in, double dt
     out_.slip_rate_left = (out_.slip_left - prev_L) / dt;
     out_.slip_rate_right = (out_.slip_right - prev_R) / dt;
   }
-  out_.v_track = drive_.wheel_radius * 0.5 * (in.omega_left + in.omega_right);
+  out_.v_track = track_speed(in.omega_left, in.omega_right, drive_.wheel_radius);
   first_ = false;
   return out_;
 }

@@ -65,6 +65,11 @@ double eq12_force(double dp_m, const DriveParams& p);
 double eq14_kappa(double u, double u_thr);
 // Eq. 15 for one track: ground speed v [m/s], wheel speed ω_w [rad/s].
 double eq15_slip(double v, double omega_w, double wheel_radius);
+// Track speed v_t = r_w (ω_L + ω_R) / 2 [m/s] of the sprockets [rad/s] (eq. 7; the contact
+// centre's speed without slip).
+inline double track_speed(double omega_left, double omega_right, double wheel_radius) {
+  return wheel_radius * 0.5 * (omega_left + omega_right);
+}
 
 struct TractionInput {
   double dp_left = 0.0;       // [Pa] pressure across the left travel motor (+ drives forward)
