@@ -51,6 +51,10 @@ struct Outcome {
   bool same_frame = false;
   std::uint32_t flags = 0;
   std::string mode = "AUTO";
+  // dozer-control left AUTO before the fault was injected (e.g. a loop overrun on a loaded
+  // machine): the case measured nothing and is run again (see check()).
+  bool void_run = false;
+  std::uint32_t void_flags = 0;
 };
 
 std::string slurp(const fs::path& p) {
@@ -114,6 +118,20 @@ Outcome run_case(const Spec& c) {
   for (const auto& l : proxy.lines()) {
     ++from;
     if (l.text == start->text) break;
+    if (std::regex_search(l.text, std::regex("^valve t=.* mode=4"))) o.void_run = true;
+  }
+  if (o.void_run) {
+    if (const auto m = control.wait_for_line(std::regex("mode FAULT \\(faults 0x[0-9a-f]+"), milliseconds(500))) {
+      std::smatch s;
+      if (std::regex_search(m->text, s, std::regex("faults 0x([0-9a-f]+)"))) {
+        o.void_flags = static_cast<std::uint32_t>(std::stoul(s[1].str(), nullptr, 16));
+      }
+    }
+    sim.stop();
+    control.stop();
+    proxy.stop();
+    fs::remove_all(dir);
+    return o;
   }
   const auto fault = proxy.wait_for_line(std::regex("^valve t=.* mode=4"), milliseconds(3500), Stream::kAny, from);
   if (fault) {
@@ -153,9 +171,21 @@ std::string flag_words(std::uint32_t f) {
   return s.empty() ? "none" : s;
 }
 
+// A case whose dozer-control went to FAULT before the injection (nothing was measured) runs
+// again, at most kAttempts times in all; each void run is printed with its flags, and a case
+// that never gets a clean AUTO fails.
+constexpr int kAttempts = 3;
+
 void check(const Spec& c) {
   SCOPED_TRACE(c.id);
-  const Outcome o = run_case(c);
+  Outcome o = run_case(c);
+  for (int attempt = 1; o.void_run && attempt < kAttempts; ++attempt) {
+    std::cout << c.id << ": dozer-control was in FAULT (flags 0x" << std::hex << o.void_flags << std::dec
+              << ") before the fault was injected; run again (" << attempt + 1 << " of " << kAttempts << ")\n";
+    o = run_case(c);
+  }
+  ASSERT_FALSE(o.void_run) << c.id << ": dozer-control left AUTO before the injection in all " << kAttempts
+                           << " runs (last flags 0x" << std::hex << o.void_flags << ")";
   faults::FaultCase r;
   r.id = c.id;
   r.group = c.group;
