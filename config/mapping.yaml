@@ -76,6 +76,7 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     neighbours: 13            # N cells averaged along the motion (2.6 m ≈ the track on the ground)
     lateral_half_width: 0.6   # [m] and across it, ±this (a strip of the blade; 0: one line)
     outlier_tolerance: 0.1    # [m] window cells farther than this from the window median are left out (dust)
+    step_fraction: 0.0        # a window with this share of cells beyond outlier_tolerance spans a step: compared with the nearest row's median (0: off; docs/mapping.md "Steps in the window")
     curvature_t: 0.0          # [1] > 0: a window whose local quadratic's curvature is beyond this many standard errors moves towards the quadratic's centre (curved ground keeps its shape; docs/mapping.md "Curved ground"); 0: the mean
     min_coverage: 0.6         # of the path's points within min_length, this fraction must be observed (docs/mapping.md "Occlusion")
     max_gap: 1.0              # [m] unobserved runs up to this long are interpolated (monotone cubic); longer: held or the path ends
@@ -91,6 +92,9 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     keep_ahead: 0.0           # [m] incremental refit: keep the path in use up to this far ahead of e, fit only beyond, C1 at the join (0: refit the whole path; docs/mapping.md "Nominal path")
     keep_behind: 1.5          # [m] and from this far behind e (≥ half control's slope window)
     max_data_age: 1.0         # [s] newest lidar frame older than this at the fit: path invalid (0: unchecked)
+    confirm_tolerance: 0.0    # [m] a fit within this of the path in use up to confirm_ahead re-sends that path as confirmed (0: off; docs/mapping.md "Confirmed paths")
+    confirm_ahead: 3.0        # [m] how far ahead of the blade the fit is compared
+    confirm_max_age: 1.0      # [s] a path in use older than this is replaced by the fit, agreeing or not
 store:                        # map persistence (docs/mapping.md §Service)
   directory: ""               # tile files; "": $STATE_DIRECTORY/map under systemd, else off; "off": off
   period: 1.0                 # [s] changed tiles written this often and on shutdown (a crash loses at most this much)

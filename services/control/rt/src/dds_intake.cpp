@@ -1,6 +1,21 @@
 #include "dozer/control_rt/dds_intake.hpp"
 
+#include "dozer/dds/time.hpp"
+
 namespace dozer::control_rt {
+namespace {
+
+bool same_curve(const spline::PiecewiseCubic& a, const spline::PiecewiseCubic& b) {
+  if (a.size() != b.size() || a.s_end() != b.s_end()) return false;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    const spline::Segment& x = a.segment(k);
+    const spline::Segment& y = b.segment(k);
+    if (x.s0 != y.s0 || x.g0 != y.g0 || x.g1 != y.g1 || x.g2 != y.g2 || x.g3 != y.g3) return false;
+  }
+  return true;
+}
+
+}  // namespace
 
 void DdsIntake::count(TileReject r) {
   DdsIntakeCounters& c = counters_;
@@ -101,6 +116,12 @@ PathResult DdsIntake::on_path(const dozer_msgs::msg::NominalPath& msg,
   if (r.verdict) {
     control_intake::to_buffer(msg, path_);
     path_.t_fit = t_fit;
+    const std::int64_t stamp_ns = dds::to_ns(msg.header().stamp());
+    if (have_last_ && path_.valid && stamp_ns == last_stamp_ns_ && path_.start_x == last_start_x_ &&
+        path_.start_y == last_start_y_ && path_.heading == last_heading_ && same_curve(path_.curve, last_curve_)) {
+      path_.t_fit = last_t_fit_;
+      ++counters_.paths_repeated;
+    }
     r.check = mirror_.check(path_);
     path_.rejected = !r.check.accepted;
     if (path_.rejected) {
@@ -119,7 +140,18 @@ PathResult DdsIntake::on_path(const dozer_msgs::msg::NominalPath& msg,
   count(r.verdict.reason);
   // A map-rejected path of the mapping peer goes to the loop marked rejected (it drops the
   // feedforward and shows FAULT_PATH_REJECTED); anything else refused never reaches it.
-  if (r.verdict || (r.verdict.reason == PathReject::kMap && from_mapping)) r.path = &path_;
+  if (r.verdict || (r.verdict.reason == PathReject::kMap && from_mapping)) {
+    r.path = &path_;
+    if (path_.valid) {
+      last_curve_ = path_.curve;
+      last_stamp_ns_ = dds::to_ns(msg.header().stamp());
+      last_start_x_ = path_.start_x;
+      last_start_y_ = path_.start_y;
+      last_heading_ = path_.heading;
+      last_t_fit_ = path_.t_fit;
+      have_last_ = true;
+    }
+  }
   return r;
 }
 

@@ -183,6 +183,39 @@ TEST_F(DdsIntakeTest, BoundsRejectionsAreCountedByReasonAndNeverReachTheLoop) {
   EXPECT_EQ(intake.counters().tiles_rejected_geometry, 1u);
 }
 
+// The mapping's confirmation of the path in use (docs/mapping.md "Confirmed paths"): the same
+// path again, with a newer lidar stamp and seq. Live, t_fit comes from the header stamp and the
+// monotonic clock at arrival, so it differs by the transport's jitter; the repeat keeps the first
+// arrival's t_fit, and the blade law sees no handover. A path that differs in any coefficient
+// (or in its stamp) takes its own t_fit.
+TEST_F(DdsIntakeTest, ARepeatOfThePathInUseKeepsItsFitTime) {
+  ASSERT_TRUE(intake.on_tile(flat_tile(0), kNow, kMappingTiles));
+  const auto first = flat_path(0.0);
+  const PathResult a = intake.on_path(first, 10.0, kNow, kMappingPaths);
+  ASSERT_NE(a.path, nullptr) << a.verdict.detail;
+  EXPECT_EQ(a.path->t_fit, 10.0);
+  auto repeat = first;
+  repeat.seq(8);
+  repeat.newest_lidar_stamp().sec(first.header().stamp().sec() + 1);
+  const PathResult b = intake.on_path(repeat, 10.0007, kNow + 50'000'000, kMappingPaths);
+  ASSERT_NE(b.path, nullptr) << b.verdict.detail;
+  EXPECT_EQ(b.path->t_fit, 10.0) << "the same path: the first arrival's fit time";
+  EXPECT_EQ(b.path->seq, 8u);
+  EXPECT_EQ(b.path->lidar_stamp_ns, static_cast<std::int64_t>(repeat.newest_lidar_stamp().sec()) * 1'000'000'000);
+  EXPECT_EQ(intake.counters().paths_repeated, 1u);
+  auto changed = repeat;
+  changed.seq(9);
+  changed.segments()[0].g0(0.001);
+  const PathResult c = intake.on_path(changed, 10.0011, kNow + 100'000'000, kMappingPaths);
+  ASSERT_NE(c.path, nullptr) << c.verdict.detail;
+  EXPECT_EQ(c.path->t_fit, 10.0011) << "a new shape with the same stamp is a new path";
+  auto restamped = changed;
+  restamped.seq(10);
+  restamped.header().stamp().nanosec(restamped.header().stamp().nanosec() + 1);
+  EXPECT_EQ(intake.on_path(restamped, 10.0012, kNow + 150'000'000, kMappingPaths).path->t_fit, 10.0012);
+  EXPECT_EQ(intake.counters().paths_repeated, 1u);
+}
+
 // The design surface's source rule (design_intake.hpp rule 1) is the paths': anyone until a tile
 // writer is pinned, then its participant only, and anyone again once it is gone.
 TEST(DdsIntake, DesignsComeFromTheMappingParticipant) {

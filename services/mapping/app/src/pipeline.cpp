@@ -291,6 +291,7 @@ const NominalPath* MappingPipeline::fit_path() {
   const NominalPath& path = fitter_.fit(map_, *newest, s->p_IE_I, heading, obstacle, data_t);
   ++counters_.paths;
   if (!path.valid) ++counters_.paths_invalid;
+  if (path.confirmed) ++counters_.paths_confirmed;
   return &path;
 }
 

@@ -245,6 +245,7 @@ struct MappingService::Impl {
       health.set_counter("designs_write_failed", static_cast<std::int64_t>(design->write_failed()));
     }
     health.set_counter("paths_invalid", static_cast<std::int64_t>(s.pipeline.paths_invalid));
+    health.set_counter("paths_confirmed", static_cast<std::int64_t>(s.pipeline.paths_confirmed));
     health.set_counter("store_written", static_cast<std::int64_t>(s.store.written));
     health.set_counter("store_loaded", static_cast<std::int64_t>(s.store.loaded));
     health.set_counter("store_rejected", static_cast<std::int64_t>(s.store.rejected));

@@ -73,6 +73,7 @@ void read(const config::Node& n, PathParams& c) {
   n.get("neighbours", c.neighbours, Range{1, 51});
   n.get("lateral_half_width", c.lateral_half_width, Range{0.0, 5.0});
   n.get("outlier_tolerance", c.outlier_tolerance, non_negative());
+  n.get("step_fraction", c.step_fraction, Range{0.0, 1.0});
   n.get("curvature_t", c.curvature_t, Range{0.0, 100.0});
   n.get("min_coverage", c.min_coverage, Range{0.0, 1.0});
   n.get("max_gap", c.max_gap, non_negative());
@@ -88,6 +89,9 @@ void read(const config::Node& n, PathParams& c) {
   n.get("keep_behind", c.keep_behind, Range{0.0, 5.0});
   n.get("clamp_tolerance", c.clamp_tolerance, positive());
   n.get("max_data_age", c.max_data_age, non_negative());
+  n.get("confirm_tolerance", c.confirm_tolerance, Range{0.0, 1.0});
+  n.get("confirm_ahead", c.confirm_ahead, Range{0.0, 20.0});
+  n.get("confirm_max_age", c.confirm_max_age, Range{0.0, 10.0});
   n.expect(c.d_L >= 3.0 * c.step && c.d_L / c.step <= 256.0, "d_L", "must span 3..256 steps");
   n.expect(c.min_length <= c.d_L, "min_length", "must be <= d_L");
   n.expect(c.keep_ahead == 0.0 || c.keep_ahead + c.step <= c.d_L, "keep_ahead",

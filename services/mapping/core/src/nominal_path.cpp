@@ -79,12 +79,44 @@ const NominalPath& NominalPathFitter::fit(const ElevationMap& map,
   out.confidence = out.valid && !obstacle_in_path
                        ? static_cast<float>(known * vr / (vr + out.mean_variance))
                        : 0.0F;
+  if (confirms(out, t)) {
+    // The path in use stays; it goes out again, confirmed by the frames this fit read.
+    const std::uint64_t seq = out.seq;
+    path_ = previous_;
+    path_.seq = seq;
+    path_.confirmed = true;
+    ++confirmed_;
+    return path_;
+  }
   path_ = std::move(out);
   if (path_.valid) {
     previous_ = path_;
     has_previous_ = true;
   }
   return path_;
+}
+
+bool NominalPathFitter::confirms(const NominalPath& fit, double t) const {
+  if (!(p_.confirm_tolerance > 0.0 && has_previous_ && fit.valid && previous_.valid &&
+        fit.obstacle == previous_.obstacle && t - previous_.t < p_.confirm_max_age &&
+        std::fabs(wrap(fit.heading - previous_.heading)) <= p_.clamp_max_heading)) {
+    return false;
+  }
+  const Eigen::Vector2d dir(std::cos(fit.heading), std::sin(fit.heading));
+  const Eigen::Vector2d dprev(std::cos(previous_.heading), std::sin(previous_.heading));
+  const Eigen::Vector2d p0 = fit.start_I.head<2>();
+  const Eigen::Vector2d q0 = previous_.start_I.head<2>();
+  const double prev_end = std::min(previous_.curve.s_end(), previous_.s_data_end);
+  const double fit_end = std::min(fit.curve.s_end(), fit.s_data_end);
+  const int n = static_cast<int>(std::ceil(p_.confirm_ahead / p_.step - 1e-9));
+  for (int k = 0; k <= n; ++k) {
+    const double s = std::min(k * p_.step, p_.confirm_ahead);
+    const double s_prev = (p0 + s * dir - q0).dot(dprev);
+    if (s > fit_end || s_prev < previous_.curve.s_begin() || s_prev > prev_end) return false;
+    const double dz = fit.curve.evaluate(s).z - previous_.curve.evaluate(s_prev).z;
+    if (!(std::fabs(dz) <= p_.confirm_tolerance)) return false;
+  }
+  return true;
 }
 
 // The previous path's z and dz/ds at the new start p0 when the start may be clamped to it:
@@ -354,6 +386,7 @@ NominalPathFitter::WindowMean NominalPathFitter::window_stats(int along) {
     std::nth_element(window_.begin(), mid, window_.end(),
                      [](const WindowCell& a, const WindowCell& b) { return a.z < b.z; });
     median = mid->z;
+    if (p_.step_fraction > 0.0) median = step_reference(median);
   }
   const int half = (p_.neighbours - 1) / 2;
   const bool curved = p_.curvature_t > 0.0;
@@ -381,6 +414,33 @@ NominalPathFitter::WindowMean NominalPathFitter::window_stats(int along) {
     if (curved) mean.z = curvature_corrected(mean.z, mean.variance, m);
   }
   return mean;
+}
+
+// A window across a step (a ledge's face, the edge of a cut): its median is the level that holds
+// more of the window's observed cells, which need not be the level at the point. Next to a
+// ledge the rows between the blade and the face are hidden by the pile, so the rows on the ledge
+// outnumber those before it and the median jumps to the top up to half a window (1.3 m) before
+// the face: the path put ledge_up's 0.25 m face behind the edge, and the blade, fed no rise,
+// stalled against it (docs/mapping.md "Steps in the window"). When at least step_fraction of the
+// cells lie beyond outlier_tolerance of the median, the reference is the median of the observed
+// row nearest the point (both rows when two are equally near) instead.
+double NominalPathFitter::step_reference(double median) const {
+  std::size_t out = 0;
+  int nearest = std::numeric_limits<int>::max();
+  for (const WindowCell& w : window_) {
+    if (std::fabs(w.z - median) > p_.outlier_tolerance) ++out;
+    nearest = std::min(nearest, std::abs(w.row));
+  }
+  if (static_cast<double>(out) < p_.step_fraction * static_cast<double>(window_.size())) return median;
+  std::array<double, 64> z{};
+  std::size_t n = 0;
+  for (const WindowCell& w : window_) {
+    if (std::abs(w.row) == nearest && n < z.size()) z[n++] = w.z;
+  }
+  if (n == 0) return median;
+  const auto mid = z.begin() + static_cast<std::ptrdiff_t>(n / 2);
+  std::nth_element(z.begin(), mid, z.begin() + static_cast<std::ptrdiff_t>(n));
+  return *mid;
 }
 
 // The window's local quadratic (least squares through its rows' means, the rows at u = j·res

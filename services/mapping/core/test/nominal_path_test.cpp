@@ -694,6 +694,142 @@ TEST(NominalPath, ATerrainChangeAtTheJoinRefitsTheWholePath) {
   EXPECT_GT(p.curve.evaluate(2.0).z, terrain(3.2) + 0.05) << "the step is in the path";
 }
 
+// A ledge's face 0.3 m ahead of e with the ground between hidden (the pile's shadow) and the
+// lower level behind seen by every second scanner column only: the window at e holds more cells
+// of the top than of the level e stands on, and its median is the top.
+void paint_ledge_behind_shadow(ElevationMap& map) {
+  const double res = map.resolution();
+  for (double x = -3.0 + 0.5 * res; x < 14.0; x += res) {
+    if (x > 1.8 && x < 2.0) continue;  // the shadow
+    int col = 0;
+    for (double y = -3.0 + 0.5 * res; y < 3.0; y += res, ++col) {
+      const bool top = x > 2.0;
+      if (!top && col % 2 == 1) continue;
+      const CellIndex c = index_of(Position(x, y), res);
+      Cell& cell = map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))];
+      cell = Cell{};
+      ElevationMap::fuse(cell, top ? 0.25F : 0.0F, 1e-4F, 0.0F, map.forget());
+    }
+  }
+}
+
+TEST(NominalPath, AWindowAcrossALedgeTakesTheLevelAtThePointNotTheMajorityLevel) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint_ledge_behind_shadow(map);
+  const Eigen::Vector3d e(1.7, 0.1, 0.0);
+  PathParams median_only;
+  NominalPathFitter plain(median_only);
+  const NominalPath& a = plain.fit(map, 0.0, e, 0.0);
+  ASSERT_TRUE(a.valid) << a.invalid_reason;
+  EXPECT_GT(a.curve.evaluate(0.0).z, 0.2) << "the majority's level: the face already behind e";
+  PathParams stepped;
+  stepped.step_fraction = 0.2;
+  NominalPathFitter fitter(stepped);
+  const NominalPath& b = fitter.fit(map, 0.0, e, 0.0);
+  ASSERT_TRUE(b.valid) << b.invalid_reason;
+  EXPECT_NEAR(b.curve.evaluate(0.0).z, 0.0, 0.03) << "e stands on the lower level";
+  EXPECT_NEAR(b.curve.evaluate(0.6).z, 0.25, 0.03) << "beyond the face: the top";
+  EXPECT_GT(b.curve.evaluate(0.4).z - b.curve.evaluate(0.0).z, 0.15) << "the rise is ahead of e";
+  // Ground without a step is unchanged by the rule (no window has a fifth of its cells off).
+  ElevationMap smooth(GridParams{}, ForgetParams{});
+  smooth.set_time_origin(0.0);
+  paint(smooth, -3.0, 14.0);
+  NominalPathFitter p0(median_only), p1(stepped);
+  const NominalPath& c0 = p0.fit(smooth, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  const NominalPath& c1 = p1.fit(smooth, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  for (double s = 0.0; s <= 8.0; s += 0.1) EXPECT_EQ(c0.curve.evaluate(s).z, c1.curve.evaluate(s).z) << s;
+}
+
+PathParams confirming() {
+  PathParams pp;
+  pp.period = 0.05;
+  pp.confirm_tolerance = 0.02;
+  return pp;
+}
+
+TEST(NominalPath, AFitThatAgreesWithThePathInUseConfirmsItUnchanged) {
+  // Unchanged ground, e 2.25 cm further per fit at 20 Hz: each fit agrees with the path in use,
+  // so that path goes out again (same fit time, start and curve; a new seq) until it is
+  // confirm_max_age old, when the fit replaces it.
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, -3.0, 20.0);
+  NominalPathFitter fitter(confirming());
+  const NominalPath first = fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(first.valid) << first.invalid_reason;
+  EXPECT_FALSE(first.confirmed);
+  std::uint64_t seq = first.seq;
+  int k = 1;
+  for (; k < 19; ++k) {
+    const NominalPath& p = fitter.fit(map, 0.05 * k, Eigen::Vector3d(1.1 + 0.0225 * k, 0.1, 0.0), 0.0);
+    ASSERT_TRUE(p.valid) << k;
+    EXPECT_TRUE(p.confirmed) << k;
+    EXPECT_GT(p.seq, seq) << "every path has its own seq";
+    seq = p.seq;
+    EXPECT_EQ(p.t, first.t) << k;
+    EXPECT_EQ(p.start_I, first.start_I) << k;
+    ASSERT_EQ(p.curve.size(), first.curve.size()) << k;
+    for (std::size_t j = 0; j < p.curve.size(); ++j) EXPECT_EQ(p.curve.segment(j).g0, first.curve.segment(j).g0);
+  }
+  EXPECT_EQ(fitter.confirmed(), 18U);
+  // 1.0 s after the path in use was fitted: replaced, and the next fits confirm the new one.
+  const NominalPath& fresh = fitter.fit(map, 1.0, Eigen::Vector3d(1.1 + 0.0225 * 20, 0.1, 0.0), 0.0);
+  ASSERT_TRUE(fresh.valid);
+  EXPECT_FALSE(fresh.confirmed);
+  EXPECT_EQ(fresh.t, 1.0);
+  const NominalPath& next = fitter.fit(map, 1.05, Eigen::Vector3d(1.1 + 0.0225 * 21, 0.1, 0.0), 0.0);
+  EXPECT_TRUE(next.confirmed);
+  EXPECT_EQ(next.t, 1.0);
+}
+
+TEST(NominalPath, AChangeAheadBeyondTheToleranceReplacesThePathInUseAtTheNextFit) {
+  // 6 cm dug out of the ground over 1.4 m between two fits. 1.6 m ahead of e (within
+  // confirm_ahead; the points' 2.6 m windows average it to ~3 cm, beyond confirm_tolerance) the
+  // next fit is sent, not the path in use; 5 m ahead (every point it moves lies beyond
+  // confirm_ahead) the path in use stays confirmed.
+  for (const double ahead : {1.6, 5.0}) {
+    ElevationMap map(GridParams{}, ForgetParams{});
+    map.set_time_origin(0.0);
+    paint(map, -3.0, 20.0);
+    NominalPathFitter fitter(confirming());
+    ASSERT_TRUE(fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0).valid);
+    ASSERT_TRUE(fitter.fit(map, 0.05, Eigen::Vector3d(1.12, 0.1, 0.0), 0.0).confirmed);
+    const double x0 = 1.1 + ahead;
+    for (double x = x0 + 0.1; x < x0 + 1.4; x += 0.2) {
+      paint_flat(map, x - 0.1, x + 0.1, static_cast<float>(terrain(x) - 0.06));
+    }
+    const NominalPath& p = fitter.fit(map, 0.1, Eigen::Vector3d(1.14, 0.1, 0.0), 0.0);
+    ASSERT_TRUE(p.valid) << p.invalid_reason;
+    if (ahead < 3.0) {
+      EXPECT_FALSE(p.confirmed);
+      EXPECT_EQ(p.t, 0.1);
+      EXPECT_LT(p.curve.evaluate(x0 + 0.7 - 1.14).z, terrain(x0 + 0.7) - 0.02) << "the dip is in the path";
+    } else {
+      EXPECT_TRUE(p.confirmed);
+      EXPECT_EQ(p.t, 0.0);
+    }
+  }
+}
+
+TEST(NominalPath, AnObstacleVerdictThatChangesIsNeverAConfirmation) {
+  ElevationMap map(GridParams{}, ForgetParams{});
+  map.set_time_origin(0.0);
+  paint(map, -3.0, 20.0);
+  NominalPathFitter fitter(confirming());
+  ASSERT_TRUE(fitter.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0).valid);
+  const NominalPath& p = fitter.fit(map, 0.05, Eigen::Vector3d(1.12, 0.1, 0.0), 0.0, true);
+  EXPECT_FALSE(p.confirmed);
+  EXPECT_TRUE(p.obstacle);
+  EXPECT_EQ(p.confidence, 0.0F);
+  PathParams off = confirming();
+  off.confirm_tolerance = 0.0;
+  NominalPathFitter plain(off);
+  ASSERT_TRUE(plain.fit(map, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0).valid);
+  EXPECT_FALSE(plain.fit(map, 0.05, Eigen::Vector3d(1.12, 0.1, 0.0), 0.0).confirmed) << "0: off";
+  EXPECT_EQ(plain.confirmed(), 0U);
+}
+
 // The feedforward model of feedforward_slope_area, without control's fade: the largest step of
 // the 2 m secant at e across a handover, with a path every `every` steps of 2.25 cm over the ramp.
 double largest_secant_step(const PathParams& pp, int every, double* area) {

@@ -52,6 +52,7 @@ struct DdsIntakeCounters {
   std::uint64_t paths_rejected_stamp = 0, paths_rejected_shape = 0, paths_rejected_values = 0,
                 paths_rejected_far = 0, paths_rejected_writer = 0;
   std::uint64_t paths_rejected_by_map = 0;  // failed the map check
+  std::uint64_t paths_repeated = 0;         // repeats of the last path taken (t_fit kept)
 };
 
 // What on_path decided: the buffer for the loop (nullptr: nothing — the loop keeps its last
@@ -79,7 +80,10 @@ class DdsIntake {
   // loop's clock, checked against the mirror. A path that fails the bounds or comes from
   // another participant gives no buffer; one the map check rejects gives a buffer marked
   // rejected when it comes from the mapping peer (the loop drops the feedforward, and says so),
-  // none otherwise. The buffer is valid until the next call.
+  // none otherwise. The buffer is valid until the next call. A path that repeats the last one
+  // taken (the same header stamp, start, heading and segments: the mapping's confirmation of
+  // the path in use, docs/mapping.md "Confirmed paths") keeps that path's t_fit, so the blade
+  // law sees the same path (no handover) while its lidar stamp moves on.
   PathResult on_path(const dozer_msgs::msg::NominalPath& msg,
                      double t_fit,
                      std::int64_t now_ns,
@@ -103,6 +107,11 @@ class DdsIntake {
 
   MapMirror mirror_;
   PathBuffer path_;
+  // The last path given to the loop (a repeat of it keeps its t_fit).
+  spline::PiecewiseCubic last_curve_;
+  std::int64_t last_stamp_ns_ = 0;
+  double last_start_x_ = 0.0, last_start_y_ = 0.0, last_heading_ = 0.0, last_t_fit_ = 0.0;
+  bool have_last_ = false;
   DdsIntakeCounters counters_;
   std::function<bool(const WriterId&)> alive_;
   bool pinned_ = false;

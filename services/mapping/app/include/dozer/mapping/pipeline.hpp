@@ -56,6 +56,7 @@ struct PipelineCounters {
   std::uint64_t tiles_failed = 0; // encoder refused a tile
   std::uint64_t paths = 0;        // nominal paths fitted
   std::uint64_t paths_invalid = 0;
+  std::uint64_t paths_confirmed = 0;  // paths that re-sent the path in use (path.confirm_tolerance)
   std::array<std::uint64_t, kPoseVerdicts> states{};  // vehicle states offered, per PoseVerdict
   std::uint64_t history_resets = 0;  // pose history cleared: its newest state lay in the future (clock step)
   double newest_lidar_stamp = 0.0;  // [s] newest frame integrated (0: none)

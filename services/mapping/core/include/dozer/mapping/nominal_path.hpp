@@ -24,6 +24,10 @@
 // nothing around the blade while each fit brings the map's newest frames in beyond the join.
 // Falls back to the clamped start at e when the path in use does not reach the join, disagrees
 // with the map there (clamp_tolerance), or too little data lies beyond it.
+// Confirmation (confirm_tolerance > 0): a valid fit that agrees with the path in use within
+// confirm_tolerance from e to confirm_ahead (same obstacle verdict, that path younger than
+// confirm_max_age) returns the path in use unchanged, marked confirmed, with a new seq; the path
+// in use stays the previous path. docs/mapping.md "Confirmed paths".
 // Confidence = (observed + interpolated_weight·interpolated + held_weight·held) / points ·
 // v_ref / (v_ref + mean cell variance), 0 with an obstacle in the blade's corridor. valid = false,
 // with a reason, only when the path honestly has nothing: no known point within max_gap of e, a
@@ -70,6 +74,9 @@ struct NominalPath {
   int outlier_cells = 0;  // window cells left out (beyond PathParams::outlier_tolerance of the median)
   float confidence = 0.0F;                           // [0, 1]
   bool obstacle = false;                             // something stands in the corridor
+  // PathParams::confirm_tolerance > 0: this is the path in use sent again (its t, start and curve;
+  // a new seq) because the fit at this call agreed with it (NominalPathFitter::fit).
+  bool confirmed = false;
   bool valid = false;
   std::string invalid_reason;
 };
@@ -89,12 +96,15 @@ class NominalPathFitter {
   // Fits a path at time t [s] (PoseHistory clock) from e at p_IE_I heading `heading`.
   // `obstacle_in_path` comes from the obstacle layer; `newest_data_t` [s, same clock] is the
   // stamp of the newest lidar frame in the map (invalid when older than max_data_age; −∞: no
-  // frame yet, invalid; the default +∞: not checked). Keeps the result as the previous path (when valid) for the next clamp.
+  // frame yet, invalid; the default +∞: not checked). Keeps the result as the previous path (when valid) for the next clamp,
+  // unless it is a confirmation of the previous path (then that path is returned, `confirmed`).
   const NominalPath& fit(const ElevationMap& map, double t, const Eigen::Vector3d& p_IE_I,
                          double heading, bool obstacle_in_path = false,
                          double newest_data_t = std::numeric_limits<double>::infinity());
 
   const NominalPath& last() const { return path_; }
+  // Fits that confirmed the path in use instead of replacing it (confirm_tolerance > 0).
+  std::uint64_t confirmed() const { return confirmed_; }
   void reset() { has_previous_ = false; }
 
  private:
@@ -159,6 +169,9 @@ class NominalPathFitter {
   // The mean of window_ (its cells, in window order) without its outliers; `along` offsets
   // along the motion held an observed cell.
   WindowMean window_stats(int along);
+  // step_fraction > 0: the reference the window's cells are compared with when the window spans
+  // a step (the median of the observed row nearest the point), else `median`.
+  double step_reference(double median) const;
   // curvature_t > 0: the mean moved towards the centre value of the window's local quadratic as
   // far as the window's curvature is beyond its noise (from the rows' sums in row_sum_/row_count_).
   double curvature_corrected(double mean_z, double mean_variance, int cells) const;
@@ -176,6 +189,10 @@ class NominalPathFitter {
   // kept_'s z and dz/ds at the join (eq. 5–6, C1 there).
   void fit_kept(const Profile& pr, spline::PiecewiseCubic& curve, char (&why)[kReasonSize]) const;
   void check(const Profile& pr, double data_age, char (&why)[kReasonSize]) const;
+  // Whether `fit` (valid, at time t) agrees with the previous path so that it is kept (the
+  // confirmation rule above): |z_fit − z_previous| ≤ confirm_tolerance at every step from e to
+  // confirm_ahead, both curves holding data there.
+  bool confirms(const NominalPath& fit, double t) const;
   void fit_curve(const Profile& pr,
                  const std::optional<spline::Sample>& start,
                  spline::PiecewiseCubic& curve,
@@ -206,6 +223,7 @@ class NominalPathFitter {
   NominalPath previous_;
   bool has_previous_ = false;
   std::uint64_t seq_ = 0;
+  std::uint64_t confirmed_ = 0;
 };
 
 }  // namespace dozer::mapping

@@ -149,6 +149,10 @@ struct PathParams {
   // again) would otherwise lift the whole point, e.g. one cell at +1.9 m among 15 lifts it by
   // 12 cm and the feedforward cuts a hump into the load. 0: plain mean.
   double outlier_tolerance = 0.1;
+  // [0, 1] a window with at least this share of its cells beyond outlier_tolerance of its median
+  // spans a step: the cells are then compared with the median of the observed row nearest the
+  // point instead (docs/mapping.md "Steps in the window"). 0: off (the window median).
+  double step_fraction = 0.0;
   // [1] curved ground (docs/mapping.md "Curved ground"): > 0, a point moves from its window's
   // mean towards the centre value of the window's local quadratic (least squares through the
   // rows along the motion) as the quadratic's curvature rises from curvature_t to 2·curvature_t
@@ -206,6 +210,17 @@ struct PathParams {
   // from the first observed point within clamp_blend by more than this; a held run is dropped
   // when the previous path differs by more than this from the observed point next to it
   double clamp_tolerance = 0.03;
+  // Confirmation (docs/mapping.md "Confirmed paths", docs/performance.md "Path latency"): with
+  // confirm_tolerance > 0, a valid fit whose z stays within confirm_tolerance of the path in use
+  // everywhere from e to confirm_ahead ahead of it, with the same obstacle verdict, does not
+  // replace the path in use while that path is younger than confirm_max_age: the path in use is
+  // sent again unchanged (same fit time, start and curve, a new seq) as confirmed by the frames
+  // the fit read. So at path.period 0.05 every frame is checked against the path in use within a
+  // frame period, while the blade's path changes only when the map says it must (or once a
+  // confirm_max_age), and control sees no handover for a confirmation. 0: off (every fit is sent).
+  double confirm_tolerance = 0.0;  // [m]
+  double confirm_ahead = 3.0;      // [m] from e along the heading
+  double confirm_max_age = 1.0;    // [s] a path in use older than this is replaced by the fit
   // [s] the path is invalid when the newest lidar frame integrated is older than this at the fit
   // (a dead lidar leaves a map that no longer shows what the blade has moved). 0: not checked.
   double max_data_age = 1.0;
