@@ -31,6 +31,8 @@ control:                      # the control cores (docs/control.md: every parame
     grade_lookahead: 1.5      # [m] of travel it looks ahead
     slope_handover_max_up: 0.01    # largest ∂z_G/∂s step a path handover fades (rising / falling); beyond it, at once
     slope_handover_max_down: 0.01
+    slope_handover_rise_length: 0.0  # [m] a new path's rise of the ground at the edge over the last path's is fed over this travel (0: off; docs/control.md "Handover rise")
+    slope_handover_rise_min: 0.03    # [m] smaller rises are not fed
     slope_step_grade: 0.0     # step lag: ground falling faster than this is a step, taken late in eq. 7 (0: off, shipped; docs/control.md "Step lag")
     slope_step_lag: 1.0       # [m] how far behind the edge the step part is taken (at most slope_window)
     slope_step_follow: true   # false: the step part is not fed forward at all (eq. 10 finds the lower level)

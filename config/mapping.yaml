@@ -76,7 +76,6 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     neighbours: 13            # N cells averaged along the motion (2.6 m ≈ the track on the ground)
     lateral_half_width: 0.6   # [m] and across it, ±this (a strip of the blade; 0: one line)
     outlier_tolerance: 0.1    # [m] window cells farther than this from the window median are left out (dust)
-    step_fraction: 0.0        # a window with this share of cells beyond outlier_tolerance spans a step: compared with the nearest row's median (0: off; docs/mapping.md "Steps in the window")
     curvature_t: 0.0          # [1] > 0: a window whose local quadratic's curvature is beyond this many standard errors moves towards the quadratic's centre (curved ground keeps its shape; docs/mapping.md "Curved ground"); 0: the mean
     min_coverage: 0.6         # of the path's points within min_length, this fraction must be observed (docs/mapping.md "Occlusion")
     max_gap: 1.0              # [m] unobserved runs up to this long are interpolated (monotone cubic); longer: held or the path ends

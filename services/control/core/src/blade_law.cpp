@@ -187,6 +187,7 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
     out_.s = (in.p_IE_I.head<2>() - in.path.start_I).dot(dir);
     step_grid_origin_ = in.path.start_I.dot(dir);
     const spline::Sample g = in.path.curve->evaluate(out_.s);
+    const double z_G_before = out_.z_G;  // the last cycle's, on the path then in use
     out_.z_G = g.z;
     out_.feedforward_active = in.feedforward && in.path.usable;
     double slope = p_.slope_window > 0.0 ? path_slope(*in.path.curve, out_.s) : g.dzds;
@@ -203,20 +204,34 @@ const BladeLawOutput& BladeLaw::step(const BladeLawInput& in, double dt) {
         handover_offset_ = std::max(handover_offset_, -p_.slope_handover_max_up);
       if (p_.slope_handover_max_down > 0.0)
         handover_offset_ = std::min(handover_offset_, p_.slope_handover_max_down);
+      // Handover rise: a new path that puts the ground at the edge higher than the last one did
+      // (a natural start on a ledge's top, docs/control.md "Handover rise") is a rise the slope
+      // never showed; what is left of an earlier one carries on.
+      const double L = p_.slope_handover_rise_length;
+      if (L > 0.0) {
+        const double left = rise_ * std::max(0.0, 1.0 - rise_d_ / L);
+        const double old_here = z_G_before + slope_out_ * std::abs(out_.v_e) * dt;
+        const double dz = have_slope_ && std::isfinite(g.z) && std::isfinite(old_here) ? g.z - old_here : 0.0;
+        rise_ = left + (dz > p_.slope_handover_rise_min ? dz : 0.0);
+        rise_d_ = 0.0;
+      }
       handover_d_ = 0.0;
       last_t_fit_ = in.path.t_fit;
     } else {
       handover_d_ += std::abs(out_.v_e) * dt;
+      rise_d_ += std::abs(out_.v_e) * dt;
     }
     const double w = p_.slope_handover_length > 0.0
                          ? std::max(0.0, 1.0 - handover_d_ / p_.slope_handover_length)
                          : 0.0;
     slope_out_ = slope + handover_offset_ * w;
     have_slope_ = true;
-    slope = slope_out_;
+    const double L = p_.slope_handover_rise_length;
+    slope = slope_out_ + (L > 0.0 && rise_ > 0.0 && rise_d_ < L ? rise_ / L : 0.0);
     out_.dzG_ds = out_.feedforward_active ? slope : 0.0;
   } else {
     have_slope_ = false;
+    rise_ = 0.0;
     out_.s = 0.0;
     out_.z_G = 0.0;
     out_.feedforward_active = false;

@@ -97,6 +97,8 @@ void read(const config::Node& n, BladeLawParams& p) {
   n.get("slope_handover_length", p.slope_handover_length, Range{0.0, 10.0});
   n.get("slope_handover_max_up", p.slope_handover_max_up, Range{0.0, 1.0});
   n.get("slope_handover_max_down", p.slope_handover_max_down, Range{0.0, 1.0});
+  n.get("slope_handover_rise_length", p.slope_handover_rise_length, Range{0.0, 10.0});
+  n.get("slope_handover_rise_min", p.slope_handover_rise_min, Range{0.0, 1.0});
   n.get("grade_gain", p.grade_gain, Range{0.0, 3.0});
   n.get("grade_lookahead", p.grade_lookahead, Range{0.0, 5.0});
 }

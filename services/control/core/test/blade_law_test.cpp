@@ -163,6 +163,58 @@ TEST(BladeLawSlope, WindowTakesTheSecantOverTheEdgeInsteadOfThePointSlope) {
 
 // A new path every second: the step between the new path's slope and the last one fades
 // linearly over slope_handover_length of travel; then the new path's own slope, without lag.
+// Handover rise: a level path at z = 0, then one whose level at the edge is z1 (a natural start
+// on a ledge's top); ∂z_G/∂s after `after` metres on the second (edge at 0.5 m/s, 10 ms steps).
+double slope_after_level_handover(double z1, double after, double rise_length) {
+  spline::PiecewiseCubic first, second;
+  const spline::Segment a{0.0, 0.0, 0.0, 0.0, 0.0};
+  const spline::Segment b{0.0, z1, 0.0, 0.0, 0.0};
+  EXPECT_TRUE(first.assign(&a, 1, 100.0));
+  EXPECT_TRUE(second.assign(&b, 1, 100.0));
+  BladeLawParams p;
+  p.slope_handover_rise_length = rise_length;
+  BladeLaw law(p);
+  law.engage(Eigen::Vector3d::Zero());
+  BladeLawInput in;
+  in.v_IE_I = Eigen::Vector3d(0.5, 0.0, 0.0);
+  in.v_track = 0.5;
+  in.c_Ld = 0.5;
+  in.path.usable = true;
+  in.path.curve = &first;
+  const double dt = 0.01;
+  double x = 0.0;
+  for (int k = 0; k < 100; ++k, x += 0.5 * dt) {
+    in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
+    law.step(in, dt);
+  }
+  in.path.curve = &second;
+  in.path.start_I = Eigen::Vector2d(x, 0.0);
+  in.path.t_fit = 1.0;
+  in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
+  double slope = law.step(in, dt).dzG_ds;
+  const int steps = static_cast<int>(std::lround(after / (0.5 * dt)));
+  for (int k = 0; k < steps; ++k) {
+    x += 0.5 * dt;
+    in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
+    slope = law.step(in, dt).dzG_ds;
+  }
+  return slope;
+}
+
+TEST(BladeLawSlope, AHandoverThatRaisesTheGroundAtTheEdgeFeedsTheRiseOverTheRiseLength) {
+  // 0.18 m higher at the edge, fed over 0.3 m of travel: 0.6 while it lasts, then the path's 0.
+  EXPECT_NEAR(slope_after_level_handover(0.18, 0.0, 0.3), 0.6, 1e-9);
+  EXPECT_NEAR(slope_after_level_handover(0.18, 0.2, 0.3), 0.6, 1e-9);
+  EXPECT_NEAR(slope_after_level_handover(0.18, 0.35, 0.3), 0.0, 1e-9);
+  // Integrated over the travel: the edge's reference climbs the whole 0.18 m.
+  double z = 0.0;
+  for (int k = 0; k < 80; ++k) z += slope_after_level_handover(0.18, k * 0.005, 0.3) * 0.005;
+  EXPECT_NEAR(z, 0.18, 0.01);
+  EXPECT_NEAR(slope_after_level_handover(-0.18, 0.0, 0.3), 0.0, 1e-9) << "a fall is not fed";
+  EXPECT_NEAR(slope_after_level_handover(0.02, 0.0, 0.3), 0.0, 1e-9) << "below slope_handover_rise_min";
+  EXPECT_NEAR(slope_after_level_handover(0.18, 0.0, 0.0), 0.0, 1e-9) << "0: off, the level step is lost";
+}
+
 TEST(BladeLawSlope, APathHandoverStepFadesOverTheHandoverLength) {
   spline::PiecewiseCubic first, second;
   const spline::Segment a{0.0, 0.0, 0.10, 0.0, 0.0};

@@ -73,7 +73,6 @@ void read(const config::Node& n, PathParams& c) {
   n.get("neighbours", c.neighbours, Range{1, 51});
   n.get("lateral_half_width", c.lateral_half_width, Range{0.0, 5.0});
   n.get("outlier_tolerance", c.outlier_tolerance, non_negative());
-  n.get("step_fraction", c.step_fraction, Range{0.0, 1.0});
   n.get("curvature_t", c.curvature_t, Range{0.0, 100.0});
   n.get("min_coverage", c.min_coverage, Range{0.0, 1.0});
   n.get("max_gap", c.max_gap, non_negative());

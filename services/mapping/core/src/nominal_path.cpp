@@ -386,7 +386,6 @@ NominalPathFitter::WindowMean NominalPathFitter::window_stats(int along) {
     std::nth_element(window_.begin(), mid, window_.end(),
                      [](const WindowCell& a, const WindowCell& b) { return a.z < b.z; });
     median = mid->z;
-    if (p_.step_fraction > 0.0) median = step_reference(median);
   }
   const int half = (p_.neighbours - 1) / 2;
   const bool curved = p_.curvature_t > 0.0;
@@ -414,33 +413,6 @@ NominalPathFitter::WindowMean NominalPathFitter::window_stats(int along) {
     if (curved) mean.z = curvature_corrected(mean.z, mean.variance, m);
   }
   return mean;
-}
-
-// A window across a step (a ledge's face, the edge of a cut): its median is the level that holds
-// more of the window's observed cells, which need not be the level at the point. Next to a
-// ledge the rows between the blade and the face are hidden by the pile, so the rows on the ledge
-// outnumber those before it and the median jumps to the top up to half a window (1.3 m) before
-// the face: the path put ledge_up's 0.25 m face behind the edge, and the blade, fed no rise,
-// stalled against it (docs/mapping.md "Steps in the window"). When at least step_fraction of the
-// cells lie beyond outlier_tolerance of the median, the reference is the median of the observed
-// row nearest the point (both rows when two are equally near) instead.
-double NominalPathFitter::step_reference(double median) const {
-  std::size_t out = 0;
-  int nearest = std::numeric_limits<int>::max();
-  for (const WindowCell& w : window_) {
-    if (std::fabs(w.z - median) > p_.outlier_tolerance) ++out;
-    nearest = std::min(nearest, std::abs(w.row));
-  }
-  if (static_cast<double>(out) < p_.step_fraction * static_cast<double>(window_.size())) return median;
-  std::array<double, 64> z{};
-  std::size_t n = 0;
-  for (const WindowCell& w : window_) {
-    if (std::abs(w.row) == nearest && n < z.size()) z[n++] = w.z;
-  }
-  if (n == 0) return median;
-  const auto mid = z.begin() + static_cast<std::ptrdiff_t>(n / 2);
-  std::nth_element(z.begin(), mid, z.begin() + static_cast<std::ptrdiff_t>(n));
-  return *mid;
 }
 
 // The window's local quadratic (least squares through its rows' means, the rows at u = j·res

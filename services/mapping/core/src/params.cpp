@@ -63,9 +63,6 @@ std::string validate(const MappingParams& p) {
   if (!(p.path.keep_behind >= 0.0 && p.path.keep_behind <= 5.0)) {
     return bad("path.keep_behind", p.path.keep_behind, "must be in [0, 5]");
   }
-  if (!(p.path.step_fraction >= 0.0 && p.path.step_fraction <= 1.0)) {
-    return bad("path.step_fraction", p.path.step_fraction, "must be in [0, 1]");
-  }
   if (!(p.path.confirm_tolerance >= 0.0 && p.path.confirm_tolerance <= 1.0)) {
     return bad("path.confirm_tolerance", p.path.confirm_tolerance, "must be in [0, 1]");
   }

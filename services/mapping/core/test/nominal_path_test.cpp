@@ -694,53 +694,6 @@ TEST(NominalPath, ATerrainChangeAtTheJoinRefitsTheWholePath) {
   EXPECT_GT(p.curve.evaluate(2.0).z, terrain(3.2) + 0.05) << "the step is in the path";
 }
 
-// A ledge's face 0.3 m ahead of e with the ground between hidden (the pile's shadow) and the
-// lower level behind seen by every second scanner column only: the window at e holds more cells
-// of the top than of the level e stands on, and its median is the top.
-void paint_ledge_behind_shadow(ElevationMap& map) {
-  const double res = map.resolution();
-  for (double x = -3.0 + 0.5 * res; x < 14.0; x += res) {
-    if (x > 1.8 && x < 2.0) continue;  // the shadow
-    int col = 0;
-    for (double y = -3.0 + 0.5 * res; y < 3.0; y += res, ++col) {
-      const bool top = x > 2.0;
-      if (!top && col % 2 == 1) continue;
-      const CellIndex c = index_of(Position(x, y), res);
-      Cell& cell = map.tile_for_update(tile_of(c))->cells[static_cast<std::size_t>(offset_in_tile(c))];
-      cell = Cell{};
-      ElevationMap::fuse(cell, top ? 0.25F : 0.0F, 1e-4F, 0.0F, map.forget());
-    }
-  }
-}
-
-TEST(NominalPath, AWindowAcrossALedgeTakesTheLevelAtThePointNotTheMajorityLevel) {
-  ElevationMap map(GridParams{}, ForgetParams{});
-  map.set_time_origin(0.0);
-  paint_ledge_behind_shadow(map);
-  const Eigen::Vector3d e(1.7, 0.1, 0.0);
-  PathParams median_only;
-  NominalPathFitter plain(median_only);
-  const NominalPath& a = plain.fit(map, 0.0, e, 0.0);
-  ASSERT_TRUE(a.valid) << a.invalid_reason;
-  EXPECT_GT(a.curve.evaluate(0.0).z, 0.2) << "the majority's level: the face already behind e";
-  PathParams stepped;
-  stepped.step_fraction = 0.2;
-  NominalPathFitter fitter(stepped);
-  const NominalPath& b = fitter.fit(map, 0.0, e, 0.0);
-  ASSERT_TRUE(b.valid) << b.invalid_reason;
-  EXPECT_NEAR(b.curve.evaluate(0.0).z, 0.0, 0.03) << "e stands on the lower level";
-  EXPECT_NEAR(b.curve.evaluate(0.6).z, 0.25, 0.03) << "beyond the face: the top";
-  EXPECT_GT(b.curve.evaluate(0.4).z - b.curve.evaluate(0.0).z, 0.15) << "the rise is ahead of e";
-  // Ground without a step is unchanged by the rule (no window has a fifth of its cells off).
-  ElevationMap smooth(GridParams{}, ForgetParams{});
-  smooth.set_time_origin(0.0);
-  paint(smooth, -3.0, 14.0);
-  NominalPathFitter p0(median_only), p1(stepped);
-  const NominalPath& c0 = p0.fit(smooth, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
-  const NominalPath& c1 = p1.fit(smooth, 0.0, Eigen::Vector3d(1.1, 0.1, 0.0), 0.0);
-  for (double s = 0.0; s <= 8.0; s += 0.1) EXPECT_EQ(c0.curve.evaluate(s).z, c1.curve.evaluate(s).z) << s;
-}
-
 PathParams confirming() {
   PathParams pp;
   pp.period = 0.05;

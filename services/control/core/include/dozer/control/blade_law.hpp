@@ -95,6 +95,15 @@ struct BladeLawParams {
   // blade against the face). 0: no limit.
   double slope_handover_max_up = 0.01;
   double slope_handover_max_down = 0.01;
+  // Handover rise (ours; docs/control.md "Handover rise"): [m] when a new path puts the ground at
+  // the edge more than slope_handover_rise_min [m] higher than the path in use did, that rise is
+  // fed forward as an extra slope rise / length over this much travel (0: off). The slope is
+  // eq. 7's only input from the path, so a level step between two paths at the edge (a natural
+  // start on a ledge's top: the map's window median put the face behind the edge) is otherwise
+  // lost, and the edge meets the face that much too low. Falls are not fed (the load term finds
+  // a lower level without digging into it early).
+  double slope_handover_rise_length = 0.0;
+  double slope_handover_rise_min = 0.03;
   // Grade prediction (header comment): gain k_g on the predicted change of the tracks' grade
   // [-] (0: off, the paper's law) and how far ahead [m] of travel it looks (at most the distance
   // from the edge back to the track's front end, where the record ends).
@@ -206,6 +215,8 @@ class BladeLaw {
   double last_t_fit_ = kNever;    // [s] fit time of the path in use
   double handover_offset_ = 0.0;  // old − new slope at the handover
   double handover_d_ = 0.0;       // [m] travelled since the handover
+  double rise_ = 0.0;             // [m] handover rise being fed (slope_handover_rise_length)
+  double rise_d_ = 0.0;           // [m] travelled since it started
   std::array<double, kSurfaceSamples> surface_{};  // ring: sample k at surface_[k % N]
   std::array<double, kSurfaceSamples> nominal_{};  // z_G at the edge, same samples (step lag)
   double step_grid_origin_ = 0.0;  // [m] the path start along its heading in I (step lag grid)

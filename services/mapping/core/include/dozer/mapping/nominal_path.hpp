@@ -169,9 +169,6 @@ class NominalPathFitter {
   // The mean of window_ (its cells, in window order) without its outliers; `along` offsets
   // along the motion held an observed cell.
   WindowMean window_stats(int along);
-  // step_fraction > 0: the reference the window's cells are compared with when the window spans
-  // a step (the median of the observed row nearest the point), else `median`.
-  double step_reference(double median) const;
   // curvature_t > 0: the mean moved towards the centre value of the window's local quadratic as
   // far as the window's curvature is beyond its noise (from the rows' sums in row_sum_/row_count_).
   double curvature_corrected(double mean_z, double mean_variance, int cells) const;

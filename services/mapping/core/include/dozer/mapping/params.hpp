@@ -149,10 +149,6 @@ struct PathParams {
   // again) would otherwise lift the whole point, e.g. one cell at +1.9 m among 15 lifts it by
   // 12 cm and the feedforward cuts a hump into the load. 0: plain mean.
   double outlier_tolerance = 0.1;
-  // [0, 1] a window with at least this share of its cells beyond outlier_tolerance of its median
-  // spans a step: the cells are then compared with the median of the observed row nearest the
-  // point instead (docs/mapping.md "Steps in the window"). 0: off (the window median).
-  double step_fraction = 0.0;
   // [1] curved ground (docs/mapping.md "Curved ground"): > 0, a point moves from its window's
   // mean towards the centre value of the window's local quadratic (least squares through the
   // rows along the motion) as the quadratic's curvature rises from curvature_t to 2·curvature_t
