@@ -54,6 +54,32 @@ void feedforward_beats_reactive(const std::string& scenario) {
 
 TEST(Acceptance, GentleFeedforwardBeatsReactiveOnly) { feedforward_beats_reactive("gentle"); }
 
+// Issue 17 item 3 with confirmed paths (docs/mapping.md "Confirmed paths", off by default): a fit
+// after every frame, the path in use re-sent unless the map disagrees with it. Every frame is in
+// (checked against) the path in use within 100 ms of its stamp, in the loop's simulated time, and
+// gentle's figures stay those of the shipped 1 Hz path (docs/performance.md: within 3 % over 10
+// seeds; 10 % asserted on this one).
+TEST(Acceptance, ConfirmedPathsCheckEveryFrameWithin100msAndKeepGentlesFigures) {
+  ClosedLoopOptions o = shipped_options("gentle", "gentle-confirmed");
+  o.mapping_set = {"mapping.path.period=0.05", "mapping.path.confirm_tolerance=0.01"};
+  const RunResult r = run_closed_loop(o);
+  const Summary& m = r.summary;
+  const Summary& shipped = run("gentle", true).summary;
+  std::printf("gentle confirmed: %llu paths, %llu confirmed; frame to path p50 %.1f p99 %.1f ms; load %.4f (shipped "
+              "%.4f), zd_roughness %.4f (%.4f), slip_max %.3f (%.3f)\n",
+              static_cast<unsigned long long>(r.paths), static_cast<unsigned long long>(r.paths_confirmed),
+              m.frame_latency_p50_ms, m.frame_latency_p99_ms, m.load_rms_error, shipped.load_rms_error,
+              m.zd_roughness, shipped.zd_roughness, m.slip_max, shipped.slip_max);
+  EXPECT_EQ(m.faults, 0u);
+  ASSERT_TRUE(m.has_frame_latency);
+  EXPECT_LE(m.frame_latency_p99_ms, 100.0);
+  EXPECT_GT(r.paths_confirmed, r.paths / 2) << "most fits confirm the path in use on gentle";
+  EXPECT_LT(r.paths_confirmed, r.paths) << "and some replace it";
+  EXPECT_LE(m.load_rms_error, 1.1 * shipped.load_rms_error);
+  EXPECT_LE(m.zd_roughness, 1.1 * shipped.zd_roughness);
+  EXPECT_LT(m.slip_max, 0.15);
+}
+
 TEST(Acceptance, UndulatingRecoversFromFullSlipWithin5m) {
   const RunResult& r = run("undulating", true);
   const auto& rows = r.series.rows;

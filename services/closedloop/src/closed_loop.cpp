@@ -861,9 +861,10 @@ class InProcessLoop {
       res_.has_worksite = true;
       res_.worksite = ws_;
     }
+    res_.paths_confirmed = mapper_.counters().paths_confirmed;
     runner_.finish({{"control_loop_overruns", static_cast<double>(res_.summary.loop_overruns)},
                     {"paths", static_cast<double>(res_.paths)},
-                    {"paths_confirmed", static_cast<double>(mapper_.counters().paths_confirmed)}});
+                    {"paths_confirmed", static_cast<double>(res_.paths_confirmed)}});
     if (!o_.out.empty()) {
       std::ofstream j(o_.out / "summary.json");
       j << to_json(res_.summary);

@@ -90,6 +90,7 @@ struct RunResult {
   RunSeries series;
   std::uint64_t lidar_frames = 0;
   std::uint64_t paths = 0, valid_paths = 0;
+  std::uint64_t paths_confirmed = 0;  // of the fits, re-sends of the path in use (path.confirm_tolerance)
   double sim_time = 0.0;  // [s]
   std::vector<PassVolumeRow> volumes;  // per pass: the map's survey and the plant's truth
   // Worksite figures (worksite.hpp): filled when the scenario has a route or a terrain window, or
