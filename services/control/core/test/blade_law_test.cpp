@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <utility>
 
@@ -163,16 +164,11 @@ TEST(BladeLawSlope, WindowTakesTheSecantOverTheEdgeInsteadOfThePointSlope) {
 
 // A new path every second: the step between the new path's slope and the last one fades
 // linearly over slope_handover_length of travel; then the new path's own slope, without lag.
-// Handover rise: a level path at z = 0, then one whose level at the edge is z1 (a natural start
-// on a ledge's top); ∂z_G/∂s after `after` metres on the second (edge at 0.5 m/s, 10 ms steps).
-double slope_after_level_handover(double z1, double after, double rise_length) {
-  spline::PiecewiseCubic first, second;
-  const spline::Segment a{0.0, 0.0, 0.0, 0.0, 0.0};
-  const spline::Segment b{0.0, z1, 0.0, 0.0, 0.0};
-  EXPECT_TRUE(first.assign(&a, 1, 100.0));
-  EXPECT_TRUE(second.assign(&b, 1, 100.0));
-  BladeLawParams p;
-  p.slope_handover_rise_length = rise_length;
+// ∂z_G/∂s after `after` metres on `second`, handed over (a new fit time) after 0.5 m on `first`
+// (edge at 0.5 m/s, 10 ms steps); `first_slope`, when finite, is checked on the first path.
+double slope_after_handover(const BladeLawParams& p, const spline::PiecewiseCubic& first,
+                            const spline::PiecewiseCubic& second, double after,
+                            double first_slope = std::numeric_limits<double>::quiet_NaN()) {
   BladeLaw law(p);
   law.engage(Eigen::Vector3d::Zero());
   BladeLawInput in;
@@ -183,15 +179,18 @@ double slope_after_level_handover(double z1, double after, double rise_length) {
   in.path.curve = &first;
   const double dt = 0.01;
   double x = 0.0;
-  for (int k = 0; k < 100; ++k, x += 0.5 * dt) {
+  for (int k = 0; k < 100; ++k, x += 0.5 * dt) {  // 0.5 m on the first path
     in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
-    law.step(in, dt);
+    const double slope = law.step(in, dt).dzG_ds;
+    if (std::isfinite(first_slope)) {
+      EXPECT_NEAR(slope, first_slope, 1e-9);
+    }
   }
   in.path.curve = &second;
   in.path.start_I = Eigen::Vector2d(x, 0.0);
-  in.path.t_fit = 1.0;
+  in.path.t_fit = 1.0;  // a new fit
   in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
-  double slope = law.step(in, dt).dzG_ds;
+  double slope = law.step(in, dt).dzG_ds;  // the handover step itself
   const int steps = static_cast<int>(std::lround(after / (0.5 * dt)));
   for (int k = 0; k < steps; ++k) {
     x += 0.5 * dt;
@@ -199,6 +198,19 @@ double slope_after_level_handover(double z1, double after, double rise_length) {
     slope = law.step(in, dt).dzG_ds;
   }
   return slope;
+}
+
+// Handover rise: a level path at z = 0, then one whose level at the edge is z1 (a natural start
+// on a ledge's top).
+double slope_after_level_handover(double z1, double after, double rise_length) {
+  spline::PiecewiseCubic first, second;
+  const spline::Segment a{0.0, 0.0, 0.0, 0.0, 0.0};
+  const spline::Segment b{0.0, z1, 0.0, 0.0, 0.0};
+  EXPECT_TRUE(first.assign(&a, 1, 100.0));
+  EXPECT_TRUE(second.assign(&b, 1, 100.0));
+  BladeLawParams p;
+  p.slope_handover_rise_length = rise_length;
+  return slope_after_handover(p, first, second, after);
 }
 
 TEST(BladeLawSlope, AHandoverThatRaisesTheGroundAtTheEdgeFeedsTheRiseOverTheRiseLength) {
@@ -221,38 +233,12 @@ TEST(BladeLawSlope, APathHandoverStepFadesOverTheHandoverLength) {
   const spline::Segment b{0.0, 0.0, 0.20, 0.0, 0.0};
   ASSERT_TRUE(first.assign(&a, 1, 100.0));
   ASSERT_TRUE(second.assign(&b, 1, 100.0));
-  // Returns ∂z_G/∂s after `after` metres on the second path (edge at 0.5 m/s, 10 ms steps).
   auto run = [&](double length, double after, double max_up = 0.0, double max_down = 0.0) {  // 0: no limit
     BladeLawParams p;
     p.slope_handover_length = length;
     p.slope_handover_max_up = max_up;
     p.slope_handover_max_down = max_down;
-    BladeLaw law(p);
-    law.engage(Eigen::Vector3d::Zero());
-    BladeLawInput in;
-    in.v_IE_I = Eigen::Vector3d(0.5, 0.0, 0.0);
-    in.v_track = 0.5;
-    in.c_Ld = 0.5;
-    in.path.usable = true;
-    in.path.curve = &first;
-    const double dt = 0.01;
-    double x = 0.0;
-    for (int k = 0; k < 100; ++k, x += 0.5 * dt) {  // 0.5 m on the first path
-      in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
-      EXPECT_NEAR(law.step(in, dt).dzG_ds, 0.10, 1e-9);
-    }
-    in.path.curve = &second;
-    in.path.start_I = Eigen::Vector2d(x, 0.0);
-    in.path.t_fit = 1.0;  // a new fit
-    in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
-    double slope = law.step(in, dt).dzG_ds;  // the handover step itself
-    const int steps = static_cast<int>(std::lround(after / (0.5 * dt)));
-    for (int k = 0; k < steps; ++k) {
-      x += 0.5 * dt;
-      in.p_IE_I = Eigen::Vector3d(x, 0.0, 0.0);
-      slope = law.step(in, dt).dzG_ds;
-    }
-    return slope;
+    return slope_after_handover(p, first, second, after, 0.10);
   };
   EXPECT_NEAR(run(0.0, 0.0), 0.20, 1e-9) << "no handover: the step at once";
   EXPECT_NEAR(run(2.0, 0.0), 0.10, 1e-9) << "continuous at the handover";
