@@ -131,6 +131,7 @@ survey:                       # as-built surface and volumes per pass (docs/mapp
     heap_min_points: 1        # [1] a frame's above-ground points in a heap cell are soil only from this many on (dust: single points)
     heap_confirm: 0.1         # [m] a heap cell takes a frame's height only within this of its height or of the last frame's (dust does not repeat); 0: every frame
     heap_confirm_time: 0.5    # [s] that last frame at most this old
+    heap_mean_frames: 10      # a confirmed heap cell is the mean of its last this many confirmed frames (1: the newest)
   volumes:
     enabled: true
     swell: 1.25               # loose / bank volume of the soil (bank m³ = loose m³ / swell)

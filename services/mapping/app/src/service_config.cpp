@@ -39,6 +39,7 @@ void read(const config::Node& n, AsBuiltParams& c) {
   n.get("heap_min_points", c.heap_min_points, config::Range{1, 1000});
   n.get("heap_confirm", c.heap_confirm, config::Range{0.0, 4.9});
   n.get("heap_confirm_time", c.heap_confirm_time, config::Range{0.01, 60.0});
+  n.get("heap_mean_frames", c.heap_mean_frames, config::Range{1, 1000});
 }
 
 void read(const config::Node& n, VolumeParams& c) {

@@ -25,6 +25,7 @@ std::string validate(const AsBuiltParams& p) {
   if (p.heap_min_points < 1) return bad("heap_min_points", p.heap_min_points, ">= 1");
   if (!(p.heap_confirm >= 0.0 && p.heap_confirm < 5.0)) return bad("heap_confirm", p.heap_confirm, "in [0, 5) m");
   if (!(p.heap_confirm_time > 0.0)) return bad("heap_confirm_time", p.heap_confirm_time, "> 0 s");
+  if (p.heap_mean_frames < 1) return bad("heap_mean_frames", p.heap_mean_frames, ">= 1");
   return {};
 }
 
@@ -185,11 +186,20 @@ void AsBuiltLayer::on_points(const ElevationMap& map, const std::vector<Obstacle
     if (h.n >= static_cast<std::uint32_t>(p_.heap_min_points)) {
       const auto z = static_cast<float>(h.sum / h.n);
       const auto tol = static_cast<float>(p_.heap_confirm);
-      const bool confirmed = tol <= 0.0F || (h.t > -1e29F && std::abs(z - h.z) <= tol) ||
-                             (t - h.t_pending <= static_cast<float>(p_.heap_confirm_time) &&
-                              std::abs(z - h.z_pending) <= tol);
-      if (confirmed) {
-        h.z = z;
+      const bool same = h.t > -1e29F && std::abs(z - h.z) <= tol;
+      const bool fresh = t - h.t_pending <= static_cast<float>(p_.heap_confirm_time) &&
+                         std::abs(z - h.z_pending) <= tol;
+      if (tol <= 0.0F || same) {
+        // The surface seen again: into the mean of its confirmed frames.
+        const auto m = static_cast<float>(std::min<std::uint32_t>(h.frames + 1, static_cast<std::uint32_t>(std::max(1, p_.heap_mean_frames))));
+        h.z = h.frames == 0 || tol <= 0.0F ? z : h.z + (z - h.z) / m;
+        h.frames = tol <= 0.0F ? 1 : h.frames + 1;
+        h.t = t;
+        h.t_pending = -1e30F;
+      } else if (fresh) {
+        // A new surface seen twice: its mean starts from the two frames.
+        h.z = p_.heap_mean_frames > 1 ? 0.5F * (h.z_pending + z) : z;
+        h.frames = p_.heap_mean_frames > 1 ? 2 : 1;
         h.t = t;
         h.t_pending = -1e30F;
       } else {

@@ -121,12 +121,13 @@ TEST(AsBuilt, TheHeapAheadOfALoweredBladeIsSoilAndAnObstacleBesideItIsNot) {
   EXPECT_FLOAT_EQ(*layer.height(map, {10, 22}), 0.0F);
   EXPECT_FLOAT_EQ(*layer.height(map, {30, 0}), 0.0F);
   // Left at the pass's end, the blade lifted and backing up: the heap's cells keep taking its
-  // points (the newest frame's), new cells ahead are not marked.
-  // (0.8 m: within heap_confirm of its 1.0 m only after its 0.9 m; each seen in two frames.)
+  // points, new cells ahead are not marked. (0.9 m is just beyond heap_confirm of 1.0 m in
+  // float: a new surface once seen twice; 0.8 m then is the same surface, and the cell is the
+  // mean of its four frames since: 0.85 m, heap_mean_frames.)
   for (const float z : {0.9F, 0.8F}) {
     for (const double t : {115.0, 115.05}) layer.on_points(map, points_at({{2.7F, 0.1F, z}, {0.7F, 0.1F, 1.0F}}), edge_at(0.5, 0.4, t));
   }
-  EXPECT_NEAR(*layer.height(map, {13, 0}), 0.8F, 1e-6F);
+  EXPECT_NEAR(*layer.height(map, {13, 0}), 0.85F, 1e-6F);
   EXPECT_FLOAT_EQ(*layer.height(map, {3, 0}), 0.0F) << "ahead of a lifted blade: not the heap";
   // The blade cutting through the heap's cells later: its edge is the newer measurement.
   AsBuiltLayer::Source source{};
@@ -163,6 +164,7 @@ TEST(AsBuilt, AHeapCellTakesAHeightOnlyWhenASecondFrameConfirmsIt) {
   ElevationMap map = flat_map(0.0F, 20);
   AsBuiltParams p;
   p.blade_width = 3.2;
+  p.heap_mean_frames = 1;  // the newest confirmed frame (the mean: the next test)
   AsBuiltLayer layer(kRes, p);
   const auto at = [&](float z, double t) { layer.on_points(map, points_at({{2.65F, 0.05F, z}}), edge_at(2.0, 0.0, t)); };
   // A dust point alone in a cell the pile never reached: the map's ground stays.
@@ -187,6 +189,38 @@ TEST(AsBuilt, AHeapCellTakesAHeightOnlyWhenASecondFrameConfirmsIt) {
   EXPECT_NEAR(*layer.height(map, {13, 0}), 1.05F, 1e-6F) << "the first of the two is too old";
   at(1.31F, 111.0 + p.heap_confirm_time + 0.1);
   EXPECT_NEAR(*layer.height(map, {13, 0}), 1.31F, 1e-6F);
+}
+
+// heap_mean_frames: on a pile's face the frames' footprints slide across a cell as the machine
+// backs away, from its high side to its low side (multipass: a cell whose true mean is 0.855 m
+// was hit by 10 frames from 0.90 down to 0.74 m). The newest frame reads the cell's low edge;
+// the mean of the confirmed frames reads its middle, and a new surface restarts it.
+TEST(AsBuilt, AHeapCellOnAFaceIsTheMeanOfItsConfirmedFrames) {
+  ElevationMap map = flat_map(0.0F, 20);
+  AsBuiltParams p;
+  p.blade_width = 3.2;
+  AsBuiltLayer layer(kRes, p);
+  const auto at = [&](float z, double t) { layer.on_points(map, points_at({{2.65F, 0.05F, z}}), edge_at(2.0, 0.0, t)); };
+  double t = 110.0;
+  double sum = 0.0;
+  for (int k = 0; k < 10; ++k, t += 0.05) {
+    const float z = 0.90F - 0.016F * static_cast<float>(k);
+    at(z, t);
+    sum += static_cast<double>(z);
+  }
+  EXPECT_NEAR(*layer.height(map, {13, 0}), sum / 10.0, 1e-5) << "the ten frames' mean, not the last 0.756";
+  AsBuiltParams newest = p;
+  newest.heap_mean_frames = 1;
+  AsBuiltLayer last(kRes, newest);
+  t = 110.0;
+  for (int k = 0; k < 10; ++k, t += 0.05) {
+    last.on_points(map, points_at({{2.65F, 0.05F, 0.90F - 0.016F * static_cast<float>(k)}}), edge_at(2.0, 0.0, t));
+  }
+  EXPECT_NEAR(*last.height(map, {13, 0}), 0.756, 1e-5) << "heap_mean_frames 1: the newest frame";
+  // More soil pushed on (0.3 m higher, seen twice): the mean restarts from the new surface.
+  at(1.2F, t);
+  at(1.22F, t + 0.05);
+  EXPECT_NEAR(*layer.height(map, {13, 0}), 1.21, 1e-5);
 }
 
 // heap_over: the blade heaps soil no higher than its top. Repeated points above it (the dust box's

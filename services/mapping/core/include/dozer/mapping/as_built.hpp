@@ -56,6 +56,13 @@ struct AsBuiltParams {
   // scattered at random heights up to 2.5 m and seldom repeat in one cell (0: take every frame).
   double heap_confirm = 0.1;       // [m]
   double heap_confirm_time = 0.5;  // [s]
+  // A confirmed heap cell's height is the mean of its confirmed frames' heights, over the last
+  // heap_mean_frames of them (an exponential mean with weight 1/min(frames, heap_mean_frames));
+  // a new surface (a pending height confirmed) restarts it. On a face the frames' footprints
+  // slide across the 0.2 m cell as the machine moves (its height spans ±7.6 cm on a 37° face),
+  // so the newest frame alone reads the cell's near edge: 9.5 cm low on multipass's pile faces
+  // after backing away (docs/mapping.md "As-built surface"). 1: the newest frame.
+  int heap_mean_frames = 10;
 };
 
 // Empty when valid, else "<key> = <value>: <what>".
@@ -113,7 +120,8 @@ class AsBuiltLayer {
   std::uint64_t stamp_ = 0;  // on_state calls (dedups a cell hit twice by one state)
   std::unordered_map<std::uint64_t, std::uint64_t> seen_;  // cell → last on_state that hit it
   struct Heap {
-    float z = 0.0F;         // [m] mean height of the newest confirmed frame's points in the cell
+    float z = 0.0F;         // [m] the confirmed frames' mean height (heap_mean_frames)
+    std::uint32_t frames = 0;  // confirmed frames in that mean (since the surface was new)
     float t = -1e30F;       // [s] map time of that frame (none yet: never)
     float z_cap = -1e30F;       // [m] highest blade top that marked the cell + heap_over
     float z_pending = 0.0F;     // [m] a frame's height not yet confirmed (heap_confirm)
