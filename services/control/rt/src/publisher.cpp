@@ -234,6 +234,7 @@ void fill_health(const HealthView& view,
   set("paths_rejected_far", d.paths_rejected_far);
   set("paths_rejected_writer", d.paths_rejected_writer);
   set("paths_rejected_by_map", d.paths_rejected_by_map);
+  set("paths_repeated", d.paths_repeated);  // the mapping's confirmations of the path in use
   h.set_counter("queue_full", static_cast<std::int64_t>(queue_full));
   h.set_counter("snapshots_dropped", static_cast<std::int64_t>(rx.snapshots_dropped));
 }
