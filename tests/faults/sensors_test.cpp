@@ -106,6 +106,13 @@ Outcome run_case(const Spec& c) {
                "sim.realtime.lock_memory=true"},
               in_namespace(ns));
 
+  const auto finish = [&] {
+    sim.stop();
+    control.stop();
+    proxy.stop();
+    fs::remove_all(dir);
+    return o;
+  };
   const auto autom = proxy.wait_for_line(std::regex("^auto t="), milliseconds(25000));
   EXPECT_TRUE(autom) << c.id << ": dozer-control never reached AUTO through the proxy";
   if (!autom) return o;
@@ -127,11 +134,7 @@ Outcome run_case(const Spec& c) {
         o.void_flags = static_cast<std::uint32_t>(std::stoul(s[1].str(), nullptr, 16));
       }
     }
-    sim.stop();
-    control.stop();
-    proxy.stop();
-    fs::remove_all(dir);
-    return o;
+    return finish();
   }
   const auto fault = proxy.wait_for_line(std::regex("^valve t=.* mode=4"), milliseconds(3500), Stream::kAny, from);
   if (fault) {
@@ -152,11 +155,7 @@ Outcome run_case(const Spec& c) {
       o.flags = static_cast<std::uint32_t>(std::stoul(s[1].str(), nullptr, 16));
     }
   }
-  sim.stop();
-  control.stop();
-  proxy.stop();
-  fs::remove_all(dir);
-  return o;
+  return finish();
 }
 
 std::string flag_words(std::uint32_t f) {

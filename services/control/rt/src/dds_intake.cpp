@@ -116,10 +116,10 @@ PathResult DdsIntake::on_path(const dozer_msgs::msg::NominalPath& msg,
   if (r.verdict) {
     control_intake::to_buffer(msg, path_);
     path_.t_fit = t_fit;
-    const std::int64_t stamp_ns = dds::to_ns(msg.header().stamp());
-    if (have_last_ && path_.valid && stamp_ns == last_stamp_ns_ && path_.start_x == last_start_x_ &&
-        path_.start_y == last_start_y_ && path_.heading == last_heading_ && same_curve(path_.curve, last_curve_)) {
-      path_.t_fit = last_t_fit_;
+    if (last_.valid && path_.valid && dds::to_ns(msg.header().stamp()) == last_stamp_ns_ &&
+        path_.start_x == last_.start_x && path_.start_y == last_.start_y && path_.heading == last_.heading &&
+        same_curve(path_.curve, last_.curve)) {
+      path_.t_fit = last_.t_fit;
       ++counters_.paths_repeated;
     }
     r.check = mirror_.check(path_);
@@ -143,13 +143,8 @@ PathResult DdsIntake::on_path(const dozer_msgs::msg::NominalPath& msg,
   if (r.verdict || (r.verdict.reason == PathReject::kMap && from_mapping)) {
     r.path = &path_;
     if (path_.valid) {
-      last_curve_ = path_.curve;
+      last_ = path_;
       last_stamp_ns_ = dds::to_ns(msg.header().stamp());
-      last_start_x_ = path_.start_x;
-      last_start_y_ = path_.start_y;
-      last_heading_ = path_.heading;
-      last_t_fit_ = path_.t_fit;
-      have_last_ = true;
     }
   }
   return r;

@@ -107,11 +107,10 @@ class DdsIntake {
 
   MapMirror mirror_;
   PathBuffer path_;
-  // The last path given to the loop (a repeat of it keeps its t_fit).
-  spline::PiecewiseCubic last_curve_;
+  // The last valid path given to the loop and its header stamp [ns, Unix] (a repeat of it keeps
+  // its t_fit).
+  PathBuffer last_;
   std::int64_t last_stamp_ns_ = 0;
-  double last_start_x_ = 0.0, last_start_y_ = 0.0, last_heading_ = 0.0, last_t_fit_ = 0.0;
-  bool have_last_ = false;
   DdsIntakeCounters counters_;
   std::function<bool(const WriterId&)> alive_;
   bool pinned_ = false;
