@@ -136,9 +136,12 @@
             </qos>
         </data_reader>
         <!-- rt/dozer/reference/nominal_path: reliable, transient-local, depth 1, deadline 1.5 s;
-             heartbeats every 0.1 s (default 3 s): the path is also control's obstacle signal
+             heartbeats every 0.05 s (default 3 s): the path is also control's obstacle signal
              (blind after modes.obstacle_max_blind, 5 s), so a path whose packets were lost is
-             repaired within a fraction of its 1 s period instead of at a 3 s heartbeat -->
+             repaired before it is stale: a 1 Hz path has about 0.44 s between its send and
+             max_age_path (1.5 s). At 30 % loss each repair round (heartbeat, ACKNACK, data)
+             succeeds 34 % of the time: 0.1 s left the feedforward off 0-11 % of a lossy
+             window, 0.05 s 0 % (docs/reliability.md) -->
         <data_writer profile_name="nominal_path">
             <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
             <qos>
@@ -146,7 +149,7 @@
                 <durability><kind>TRANSIENT_LOCAL</kind></durability>
                 <deadline><period><sec>1</sec><nanosec>500000000</nanosec></period></deadline>
             </qos>
-            <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
+            <times><heartbeatPeriod><sec>0</sec><nanosec>50000000</nanosec></heartbeatPeriod></times>
         </data_writer>
         <data_reader profile_name="nominal_path">
             <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>

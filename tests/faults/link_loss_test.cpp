@@ -51,7 +51,16 @@ struct Status {
   int mode = -1;
   std::uint32_t flags = 0;
   bool feedforward = false;
+  double path_lidar_s = 0.0;  // [s] the in-use path's newest lidar stamp (0: none yet)
+  double stamp_s = 0.0;       // [s] the status's own cycle stamp
 };
+
+// A builtin_interfaces Time member as seconds (0 when absent).
+double time_s(const JsonValue& d, std::string_view key) {
+  const JsonValue* t = d.find(key);
+  if (t == nullptr) return 0.0;
+  return number(*t, "sec") + 1e-9 * number(*t, "nanosec");
+}
 
 // ControlStatus samples the spy printed so far, with the time each line arrived.
 std::vector<Status> statuses(const Process& spy) {
@@ -62,8 +71,10 @@ std::vector<Status> statuses(const Process& spy) {
     if (!v) continue;
     const JsonValue& d = sample_data(*v);
     const JsonValue* ff = d.find("feedforward_active");
+    const JsonValue* header = d.find("header");
     out.push_back({line.arrived, static_cast<int>(number(d, "mode")), static_cast<std::uint32_t>(number(d, "fault_flags")),
-                   ff != nullptr && ff->boolean});
+                   ff != nullptr && ff->boolean, time_s(d, "path_lidar_stamp"),
+                   header != nullptr ? time_s(*header, "stamp") : 0.0});
   }
   return out;
 }
@@ -167,6 +178,39 @@ Window window(const std::vector<Status>& all, Clock::time_point from, Clock::tim
   w.rate_hz = span > 0.0 ? static_cast<double>(w.samples) / span : 0.0;
   w.feedforward_share = w.samples > 0 ? static_cast<double>(ff) / static_cast<double>(w.samples) : 0.0;
   return w;
+}
+
+// The spans in [from, to) where the feedforward was off, one line each: when (ms after `from`),
+// how long, the fault flags seen and the in-use path's age (cycle stamp - its newest lidar
+// frame) when it went off. Printed with the lossy case, so a share below the goal says why.
+std::string feedforward_gaps(const std::vector<Status>& all, Clock::time_point from, Clock::time_point to) {
+  std::string out;
+  std::optional<std::size_t> start;
+  std::uint32_t flags = 0;
+  auto close = [&](std::size_t first, Clock::time_point end) {
+    char line[160];
+    const Status& s = all[first];
+    std::snprintf(line, sizeof line, "  feedforward off at +%.0f ms for %.0f ms, flags 0x%x, path age %.2f s\n",
+                  ms_between(from, s.arrived), ms_between(s.arrived, end), flags,
+                  s.path_lidar_s > 0.0 ? s.stamp_s - s.path_lidar_s : -1.0);
+    out += line;
+  };
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    const Status& s = all[i];
+    if (s.arrived < from || s.arrived >= to) continue;
+    if (!s.feedforward) {
+      if (!start) {
+        start = i;
+        flags = 0;
+      }
+      flags |= s.flags;
+    } else if (start) {
+      close(*start, s.arrived);
+      start.reset();
+    }
+  }
+  if (start) close(*start, to);
+  return out.empty() ? "  feedforward on throughout\n" : out;
 }
 
 TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
@@ -276,7 +320,7 @@ TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
     }
     std::cout << "30 % loss: " << w.samples << " ControlStatus, feedforward active " << 100.0 * w.feedforward_share
               << " % of them, mapping frames_in " << mapping_frames_before << " -> " << mapping_frames_after << "\n"
-              << rules << "\n";
+              << feedforward_gaps(all, lossy, clean) << rules << "\n";
     FaultCase c;
     c.id = "link.loss_30pct_10s";
     c.group = "DDS link between the computers";
@@ -300,7 +344,9 @@ TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
     // A path whose packets were lost is repaired at the writer's next heartbeat. At Fast DDS's
     // default 3 s the feedforward was active 37-80 % of this window and, rarely, no path
     // arrived for the 5 s obstacle_max_blind, so control left AUTO (seen once under ctest -j2);
-    // at the profile's 0.1 s, 100 % (0.25 s: 99-100 %).
+    // at 0.1 s, 89-100 % (and it failed this goal in CI once, at 85.5 %: three paths each
+    // repaired after they were stale); at the profile's 0.05 s, 100 % in six runs out of six
+    // (50 % loss: 80-100 %).
     EXPECT_GE(w.feedforward_share, 0.9) << "paths lost on the link wait too long for their repair";
     EXPECT_GT(w.rate_hz, 40.0);
     ASSERT_TRUE(back2) << "the feedforward did not come back within 8 s of a clean link";
