@@ -17,6 +17,10 @@
 //     link returns nothing re-engages by itself;
 //   - mapping keeps its map: lidar frames lost on the link are frames never received (best
 //     effort by design), counted in mapping's Health (frames_in), not map data lost.
+// A run that fails while control raised a fault only the real-time box can cause (its own loop
+// stalled: a vCPU of this VM that takes no interrupt for ~100 ms, docs/reliability.md) measured
+// the machine, not the link: it is printed and run again, at most 3 runs in all.
+#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -42,6 +46,9 @@ using faults::FaultCase;
 
 constexpr std::uint32_t kStalePath = 8;  // ControlStatus_Constants FAULT_STALE_PATH
 constexpr std::uint32_t kObstacle = 1024;  // FAULT_OBSTACLE (also: the obstacle signal lost)
+// FAULT_STALE_LOCALIZATION | STALE_CAN | LOOP_OVERRUN | VALVE_FEEDBACK: raised by the real-time
+// box alone (its NMEA, CAN and loop are local, nothing of them crosses the link).
+constexpr std::uint32_t kLocalFaults = 1 | 2 | 64 | 128;
 constexpr double kPathDeadline = 1.5;    // [s] config/control.yaml modes.max_age_path
 constexpr double kFitPeriod = 1.0;       // [s] config/mapping.yaml path period
 constexpr double kObstacleBlind = 5.0;   // [s] config/control.yaml modes.obstacle_max_blind
@@ -53,6 +60,7 @@ struct Status {
   bool feedforward = false;
   double path_lidar_s = 0.0;  // [s] the in-use path's newest lidar stamp (0: none yet)
   double stamp_s = 0.0;       // [s] the status's own cycle stamp
+  double overruns = 0.0;      // loop_overruns [count] since start
 };
 
 // A builtin_interfaces Time member as seconds (0 when absent).
@@ -74,7 +82,7 @@ std::vector<Status> statuses(const Process& spy) {
     const JsonValue* header = d.find("header");
     out.push_back({line.arrived, static_cast<int>(number(d, "mode")), static_cast<std::uint32_t>(number(d, "fault_flags")),
                    ff != nullptr && ff->boolean, time_s(d, "path_lidar_stamp"),
-                   header != nullptr ? time_s(*header, "stamp") : 0.0});
+                   header != nullptr ? time_s(*header, "stamp") : 0.0, number(d, "loop_overruns")});
   }
   return out;
 }
@@ -213,7 +221,39 @@ std::string feedforward_gaps(const std::vector<Status>& all, Clock::time_point f
   return out.empty() ? "  feedforward on throughout\n" : out;
 }
 
-TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
+// Whether the real-time box itself stalled while engaged: it raised a flag the link cannot cause
+// (kLocalFaults); its loop overruns are counted for the message. Seen on this 2-core VM under a loaded ctest: a vCPU that
+// takes no interrupt for about 100 ms (a sched trace shows no event at all on that CPU, then every
+// pending wake-up at once), so the 5 ms loop wakes 95-100 ms late and control goes to FAULT
+// (VALVE_FEEDBACK, LOOP_OVERRUN) in the middle of a link case. Such a run measured the machine,
+// not the link.
+struct LocalStall {
+  bool seen = false;
+  std::uint32_t flags = 0;
+  double overruns = 0.0;
+};
+
+LocalStall local_stall(const std::vector<Status>& all) {
+  LocalStall st;
+  std::optional<double> first;
+  bool engaged = false;
+  for (const Status& s : all) {
+    engaged = engaged || is_auto(s.mode);
+    if (!engaged) continue;  // before the first AUTO the sensors are still coming up
+    if (!first && std::isfinite(s.overruns)) first = s.overruns;
+    if (first && std::isfinite(s.overruns)) st.overruns = std::max(st.overruns, s.overruns - *first);
+    st.flags |= s.flags & kLocalFaults;
+  }
+  // An overrun alone is not a stall that matters (a 6-7 ms wake-up counts as one and changes
+  // nothing); one that made control raise a local fault is.
+  st.seen = st.flags != 0U;
+  return st;
+}
+
+// The three link cases on one fresh pair of namespaces and services; `stall` says afterwards
+// (also after an ASSERT returned early) whether the real-time box stalled by itself. `failures`
+// are this run's, as the TEST captures them.
+void link_cases(LocalStall& stall, const testing::TestPartResultArray& failures) {
   NetNamespace perception("perception");
   NetNamespace rtbox("rtbox");
   VethLink link(perception, "perc0", rtbox, "rt0");
@@ -245,6 +285,25 @@ TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
                source_path("config/scenarios/gentle.yaml"), "--duration", "60", "--out", run.string(), "--set",
                "sim.realtime.fifo_priority=70", "--set", "sim.realtime.lock_memory=true"},
               in_namespace(rtbox, env_b));
+  // Declared after the sim, so destroyed before it: on every way out of this function it reads
+  // the statuses while the sim still runs (up to `until`, set before the services are stopped).
+  // A run with failures prints the services' transcripts here: their own print on failure sees
+  // none while the TEST captures this run's failures.
+  struct StallCheck {
+    const Process& spy;
+    LocalStall& out;
+    const testing::TestPartResultArray& failures;
+    std::vector<const Process*> services;
+    Clock::time_point until = Clock::time_point::max();
+    ~StallCheck() {
+      std::vector<Status> all = statuses(spy);
+      std::erase_if(all, [this](const Status& s) { return s.arrived >= until; });
+      out = local_stall(all);
+      if (failures.size() > 0) {
+        for (const Process* p : services) std::cerr << p->transcript() << "\n";
+      }
+    }
+  } stall_check{status_spy, stall, failures, {&mapping, &control, &sim}};
   ASSERT_TRUE(control.wait_for_line(std::regex("mode AUTO_(LOADING|CARRYING)"), milliseconds(40000)))
       << "no AUTO on the gentle pass";
   const auto ff_on = wait_status(status_spy, Clock::now(), milliseconds(15000),
@@ -401,6 +460,7 @@ TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
     (void)restored3;
   }
 
+  stall_check.until = Clock::now();
   // No hang on either side: both services stop on SIGTERM.
   sim.stop(milliseconds(3000));
   status_spy.stop(milliseconds(2000));
@@ -410,6 +470,35 @@ TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
   const auto st_m = mapping.stop(milliseconds(3000));
   EXPECT_TRUE(st_m.exited && st_m.exit_code == 0) << st_m.describe();
   fs::remove_all(run);
+}
+
+// A run that failed while the real-time box stalled by itself (LocalStall) is printed and run
+// again, at most kAttempts times in all; its failures are dropped with it. The last run's failures are
+// reported as they are, and a box that stalled in every run fails the test.
+constexpr int kAttempts = 3;
+
+TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
+  for (int attempt = 1; attempt <= kAttempts; ++attempt) {
+    testing::TestPartResultArray failures;
+    LocalStall stall;
+    {
+      testing::ScopedFakeTestPartResultReporter capture(
+          testing::ScopedFakeTestPartResultReporter::INTERCEPT_ONLY_CURRENT_THREAD, &failures);
+      link_cases(stall, failures);
+    }
+    if (!stall.seen || failures.size() == 0 || attempt == kAttempts) {
+      for (int i = 0; i < failures.size(); ++i) {
+        const testing::TestPartResult& r = failures.GetTestPartResult(i);
+        ADD_FAILURE_AT(r.file_name() != nullptr ? r.file_name() : __FILE__, r.line_number()) << r.message();
+      }
+      EXPECT_TRUE(!stall.seen || failures.size() == 0) << "dozer-control stalled by itself in all " << kAttempts << " runs (loop overruns "
+                               << stall.overruns << ", flags 0x" << std::hex << stall.flags << ")";
+      return;
+    }
+    std::cout << "run " << attempt << " of " << kAttempts << " void: dozer-control stalled by itself (loop overruns "
+              << stall.overruns << ", flags 0x" << std::hex << stall.flags << std::dec << ", " << failures.size()
+              << " failures dropped); run again\n";
+  }
 }
 
 }  // namespace
