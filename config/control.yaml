@@ -58,6 +58,7 @@ control:                      # the control cores (docs/control.md: every parame
     a0: 0.1                   # eq. 3 threshold [m/s²]
     adapt_window: 40          # eq. 4 L [samples]
     track_aiding: true        # dead reckoning (RTK float, no fix): the sprockets' speed with the held slip measures the forward speed (docs/control.md "Slip under dead reckoning")
+    gnss_latency: 0.0         # [s] the receiver's output latency: each fix is compared with where the filter had the antenna that long ago; 0: as current (docs/control.md "GNSS latency")
 rt:                           # the real-time shell (docs/control.md "Service")
   can: "udp:29511:29510"      # udp:BIND:PEER (UDP tunnel on 127.0.0.1; dozer-sim binds 29510) | socketcan:can0
   nmea: "udp:29520:29519"     # udp:PORT:FROM_PORT (127.0.0.1:PORT, datagrams from 127.0.0.1:FROM_PORT only: dozer-sim's sim.nmea.bind_port) | tcp:HOST:PORT (client, reconnects) | serial:DEV:BAUD (raw 8N1)

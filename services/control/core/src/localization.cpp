@@ -73,6 +73,8 @@ Localization::Localization(const LocalizationParams& params) : p_(params) {
 }
 
 void Localization::initialize(const State& x, bool yaw_known) {
+  motion_count_ = 0;  // motion before a (re)start is not this filter's
+  motion_head_ = 0;
   x_ = x;
   x_.q_IV.normalize();
   P_.setZero();
@@ -272,7 +274,9 @@ void Localization::predict(const ImuInput& imu, double dt) {
   if (!initialized_ || !(dt > 0.0)) return;
   const Eigen::Quaterniond dq = exp_q((imu.w_V - x_.b_g) * dt);
   const Transition t = transition_blocks(x_, imu, dt, dq);
+  const Vec3 antenna_before = x_.p_IV_I + x_.q_IV * p_.r_VA_V;
   x_ = propagate_with(x_, imu, dt, p_.gravity, dq);
+  record_motion(x_.p_IV_I + x_.q_IV * p_.r_VA_V - antenna_before, dt);
   // Discrete process noise from the densities; accelerometer entries scaled by eq. 2–3.
   const double qg = p_.gyro_noise * p_.gyro_noise * dt;
   const double qa = p_.accel_noise * p_.accel_noise * adapt_;
@@ -416,6 +420,36 @@ UpdateResult Localization::update_track_speed(double v, double sigma) {
   return UpdateResult::kAccepted;
 }
 
+void Localization::record_motion(const Eigen::Vector3d& d, double dt) {
+  motion_sum_ += d;
+  filter_t_ += dt;
+  motion_sum_ring_[static_cast<std::size_t>(motion_head_)] = motion_sum_;
+  motion_t_ring_[static_cast<std::size_t>(motion_head_)] = filter_t_;
+  motion_head_ = (motion_head_ + 1) % kMotionHistory;
+  motion_count_ = std::min(motion_count_ + 1, kMotionHistory);
+}
+
+Eigen::Vector3d Localization::antenna_motion_since(double age) const {
+  if (motion_count_ == 0 || !(age > 0.0)) return Vec3::Zero();
+  const double target = filter_t_ - age;
+  // Walk back from the newest entry to the first at or before `target`.
+  auto at = [this](int back) {  // back = 0: newest
+    return static_cast<std::size_t>((motion_head_ - 1 - back + 2 * kMotionHistory) % kMotionHistory);
+  };
+  for (int back = 0; back < motion_count_; ++back) {
+    const std::size_t i = at(back);
+    if (motion_t_ring_[i] > target) continue;
+    if (back == 0) return Vec3::Zero();  // (only for age <= 0, returned above)
+    const std::size_t j = at(back - 1);  // the entry after i, newer than target
+    const double span = motion_t_ring_[j] - motion_t_ring_[i];
+    const double w = span > 0.0 ? (target - motion_t_ring_[i]) / span : 1.0;
+    const Vec3 then = motion_sum_ring_[i] + w * (motion_sum_ring_[j] - motion_sum_ring_[i]);
+    return motion_sum_ - then;
+  }
+  // Older than the history (or than the filter): the oldest entry kept.
+  return motion_sum_ - motion_sum_ring_[at(motion_count_ - 1)];
+}
+
 UpdateResult Localization::update_gnss(const GnssFix& fix) {
   last_quality_ = fix.quality;
   double floor = 0.0;
@@ -432,7 +466,10 @@ UpdateResult Localization::update_gnss(const GnssFix& fix) {
   }
   Eigen::Matrix<double, 3, kN> H;
   const Vec3 h = gnss_model(x_, p_.r_VA_V, &H);
-  const Vec3 y = fix.p_IA_I - h;
+  // The fix is the antenna `gnss_latency` ago: h then was h now minus the motion since. H is
+  // taken now (the error state hardly changes within the latency).
+  Vec3 y = fix.p_IA_I - h;
+  if (p_.gnss_latency > 0.0) y += antenna_motion_since(p_.gnss_latency);
   Eigen::Matrix3d R = Eigen::Matrix3d::Zero();
   for (int i = 0; i < 3; ++i) {
     const double s = std::max(floor, fix.sigma_enu[i]);

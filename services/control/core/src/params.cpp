@@ -47,6 +47,7 @@ void read(const config::Node& n, LocalizationParams& p) {
   n.get("ok_sigma_position", p.ok_sigma_position, positive());
   n.get("ok_sigma_yaw", p.ok_sigma_yaw, positive());
   n.get("gnss_timeout", p.gnss_timeout, positive());
+  n.get("gnss_latency", p.gnss_latency, Range{0.0, 0.5});
   n.get("dead_reckoning_limit", p.dead_reckoning_limit, positive());
 }
 

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <iostream>
 #include <numbers>
 #include <random>
 
@@ -353,6 +355,85 @@ TEST(LocalizationOutage, TenSecondGnssOutageStaysWithinBound) {
   // The covariance grew honestly: 3σ covers the error.
   EXPECT_LT((loc.state().p_IV_I - sim.truth().p_IV_I).norm(),
             3.0 * std::sqrt(loc.covariance().block<3, 3>(6, 6).trace()));
+}
+
+// Fixes that arrive `latency` after their epoch (the receiver's output latency, 50 ms in
+// dozer-sim): as current they pull the estimate behind the machine by about speed × latency;
+// with gnss_latency set, each is compared with where the filter had the antenna then.
+double lag_rms(double latency_param, int delay_steps, std::uint64_t* gated) {
+  test::SyntheticParams sp;
+  sp.speed = 0.8;  // [m/s] a carrying pass
+  sp.speed_wave = 0.0;
+  test::Synthetic sim(sp, 21);
+  LocalizationParams lp;
+  lp.gnss_latency = latency_param;
+  Localization loc(lp);
+  loc.initialize(sim.truth(), true);
+  constexpr double kDt = 0.005;
+  constexpr int kMaxDelay = 10;  // steps: 50 ms
+  const int delay = std::min(delay_steps, kMaxDelay);
+  std::array<GnssFix, kMaxDelay + 1> pending{};  // the fix of each of the last kMaxDelay + 1 steps
+  double sum = 0.0;
+  int n = 0;
+  for (int k = 1; k <= 8000; ++k) {  // 40 s
+    loc.predict(sim.step(kDt), kDt);
+    if (k % 10 == 0) loc.update_nonholonomic();
+    pending[static_cast<std::size_t>(k % (kMaxDelay + 1))] = sim.gnss(lp.r_VA_V, 0.01);
+    if (k % 20 == 0 && k > delay) {  // 10 Hz epochs, each delivered `delay` steps late
+      loc.update_gnss(pending[static_cast<std::size_t>((k - delay) % (kMaxDelay + 1))]);
+      loc.update_heading(sim.heading(0.003));
+    }
+    if (k > 4000) {  // the last 20 s
+      const Eigen::Vector3d e = loc.state().p_IV_I - sim.truth().p_IV_I;
+      sum += e.squaredNorm();
+      ++n;
+    }
+  }
+  *gated = loc.counters().gnss_gated;
+  return std::sqrt(sum / n);
+}
+
+TEST(LocalizationLatency, AFixComparedWhereTheAntennaWasTakesOutTheLagOfALateFix) {
+  std::uint64_t gated_current = 0, gated_compensated = 0, gated_on_time = 0;
+  const double as_current = lag_rms(0.0, 10, &gated_current);
+  const double compensated = lag_rms(0.05, 10, &gated_compensated);
+  const double on_time = lag_rms(0.0, 0, &gated_on_time);  // a receiver without latency
+  RecordProperty("lag_rms_as_current_m", std::to_string(as_current));
+  RecordProperty("lag_rms_compensated_m", std::to_string(compensated));
+  std::cout << "position RMS error, fixes 50 ms late at 0.8 m/s: as current " << as_current
+            << " m, compensated " << compensated << " m; fixes on time " << on_time << " m\n";
+  EXPECT_GT(as_current, 0.02);  // the lag is there: most of 0.8 m/s × 50 ms = 4 cm
+  EXPECT_LT(compensated, 0.25 * as_current);
+  EXPECT_LT(compensated, on_time + 0.003);  // close to a receiver without latency
+  EXPECT_LE(gated_compensated, gated_current);
+}
+
+TEST(LocalizationLatency, TheAntennaMotionIsThePropagationsNotTheCorrections) {
+  test::SyntheticParams sp;
+  sp.speed = 1.0;
+  sp.speed_wave = 0.0;
+  sp.roll_rate = sp.pitch_rate = sp.yaw_rate = 0.0;
+  test::Synthetic sim(sp, 3);
+  LocalizationParams lp;
+  Localization loc(lp);
+  EXPECT_EQ(loc.antenna_motion_since(0.05), Eigen::Vector3d::Zero());  // no prediction yet
+  loc.initialize(sim.truth(), true);
+  for (int k = 0; k < 200; ++k) loc.predict(sim.step(0.005, true), 0.005);
+  const Eigen::Vector3d forward = sim.truth().q_IV * Eigen::Vector3d::UnitX();
+  // 1 m/s straight: 5 cm in 50 ms, and half a step interpolates.
+  EXPECT_NEAR(loc.antenna_motion_since(0.05).dot(forward), 0.05, 1e-6);
+  EXPECT_NEAR(loc.antenna_motion_since(0.0525).dot(forward), 0.0525, 1e-6);
+  // A fix 30 cm off moves the estimate, not the motion history.
+  GnssFix f = sim.gnss(lp.r_VA_V, 0.0);
+  f.p_IA_I += Eigen::Vector3d(0.3, 0.0, 0.0);
+  f.sigma_enu.setConstant(0.3);
+  ASSERT_EQ(loc.update_gnss(f), UpdateResult::kAccepted);
+  EXPECT_NEAR(loc.antenna_motion_since(0.05).dot(forward), 0.05, 1e-6);
+  // Older than the history: back to the oldest step kept (128 entries: 127 steps, 0.635 s).
+  EXPECT_NEAR(loc.antenna_motion_since(5.0).dot(forward), 0.635, 1e-6);
+  // A restart forgets it.
+  loc.initialize(sim.truth(), true);
+  EXPECT_EQ(loc.antenna_motion_since(0.05), Eigen::Vector3d::Zero());
 }
 
 // The blade's cutting edge in V, roughly where dh13k's linkage puts it (ahead of and below the IMU).

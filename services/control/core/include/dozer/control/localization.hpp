@@ -124,6 +124,12 @@ struct LocalizationParams {
   double ok_sigma_position = 0.10;  // [m] horizontal 1σ below which the filter is OK
   double ok_sigma_yaw = 0.02;       // [rad] yaw 1σ below which the filter is OK
   double gnss_timeout = 0.5;        // [s] no accepted GNSS → dead reckoning
+  // [s] how old a GNSS position is when update_gnss gets it: the receiver's output latency
+  // (measurement epoch → sentence → this loop). The fix is compared with where the filter had
+  // the antenna that long ago: the innovation adds the antenna's propagated motion over the
+  // latency (antenna_motion_since). 0: a fix counts as current. At most kMotionHistory
+  // prediction steps back (0.64 s at 5 ms); docs/control.md "GNSS latency".
+  double gnss_latency = 0.0;
   double dead_reckoning_limit = 30.0;  // [s] dead reckoning longer than this → failed
 };
 
@@ -202,6 +208,12 @@ class Localization {
   // Acceleration of V (gravity removed) in V [m/s²].
   Eigen::Vector3d a_IV_V() const;
   double time_since_gnss() const { return since_gnss_; }
+  // [m] the main antenna's displacement in I over the last `age` seconds of prediction, from the
+  // IMU propagation alone (updates' corrections are not motion): the running sum at now minus
+  // the sum `age` ago, linearly interpolated between prediction steps; clamped to the oldest
+  // step kept. Zero before the first prediction. Allocation-free.
+  Eigen::Vector3d antenna_motion_since(double age) const;
+  static constexpr int kMotionHistory = 128;  // prediction steps kept for it
   // No fix fused and none offered for longer than gnss_timeout: the receiver gives only fixes
   // that are not used (RTK float without use_float, no fix) or nothing. Not while fixes arrive
   // and are gated: then the fixes still measure the motion and the filter re-anchors to them
@@ -238,6 +250,7 @@ class Localization {
              const Eigen::Matrix<double, M, M>& R, double gate);
   void inject(const ErrorVector& dx);
   void update_adaptation(const Eigen::Vector3d& f_V);
+  void record_motion(const Eigen::Vector3d& d, double dt);  // antenna_motion_since's history
 
   LocalizationParams p_;
   State x_;
@@ -258,6 +271,14 @@ class Localization {
   double since_gnss_ = std::numeric_limits<double>::infinity();  // [s] since the last GNSS update (+∞: none yet)
   double since_gated_ = std::numeric_limits<double>::infinity();  // [s] since the last gated GNSS epoch
   double dead_reckoning_ = 0.0;
+  // antenna_motion_since's history: the running sum of the antenna's propagated displacement
+  // [m, in I] after each prediction step, and the filter time [s] of that step.
+  std::array<Eigen::Vector3d, kMotionHistory> motion_sum_ring_{};
+  std::array<double, kMotionHistory> motion_t_ring_{};
+  int motion_head_ = 0;   // next slot to write
+  int motion_count_ = 0;  // valid entries
+  Eigen::Vector3d motion_sum_ = Eigen::Vector3d::Zero();
+  double filter_t_ = 0.0;  // [s] sum of the prediction steps' dt
   int consecutive_rejects_ = 0;
   FixQuality last_quality_ = FixQuality::kNone;
 };
