@@ -498,6 +498,11 @@ TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
     std::cout << "run " << attempt << " of " << kAttempts << " void: dozer-control stalled by itself (loop overruns "
               << stall.overruns << ", flags 0x" << std::hex << stall.flags << std::dec << ", " << failures.size()
               << " failures dropped); run again\n";
+    for (int i = 0; i < failures.size(); ++i) {
+      const testing::TestPartResult& r = failures.GetTestPartResult(i);
+      const std::string m = r.message();
+      std::cout << "  dropped: line " << r.line_number() << ": " << m.substr(0, m.find('\n')) << "\n";
+    }
   }
 }
 
