@@ -3,6 +3,8 @@
 # Usage: tests/demo/run-demo.sh BUILD_DIR SCENARIO      (DEMO_DURATION=S limits the pass, seconds;
 #        DEMO_MAP_STORE=off runs dozer-mapping without its tile store; DEMO_MAPPING_SET="k=v ..."
 #        overrides dozer-mapping config keys, e.g. DEMO_MAPPING_SET=mapping.path.period=1.0;
+#        DEMO_CONTROL_SET="k=v ..." does the same for dozer-control's, e.g.
+#        DEMO_CONTROL_SET=control.localization.gnss_latency=0.05;
 #        DEMO_DOMAIN=N runs every process on DDS domain N instead of the configs' 42)
 #
 # Starts dozer-sim (plant, sensors, CAN tunnel, NMEA, lidar over DDS), dozer-mapping and
@@ -89,7 +91,13 @@ d = (yaml.safe_load(open(sys.argv[1])) or {}).get('design') or {}
 print(json.dumps(d, separators=(',', ':')) if d.get('file') else '')
 PY
 )
-cp config/control.yaml "$run_dir/control.yaml"
+control_sets=()
+for kv in ${DEMO_CONTROL_SET:-}; do control_sets+=(--set "$kv"); done
+if [ ${#control_sets[@]} -gt 0 ]; then  # the effective config, overrides included
+  "$bin/dozer-control" --config config/control.yaml "${control_sets[@]}" --print-config > "$run_dir/control.yaml"
+else
+  cp config/control.yaml "$run_dir/control.yaml"
+fi
 
 echo "demo: scenario $scenario (about $expected_s s), run folder $run_dir"
 # The map store goes into the run folder (the map figure decodes its tiles); DEMO_MAP_STORE=off
@@ -101,7 +109,8 @@ for kv in ${DEMO_MAPPING_SET:-}; do mapping_sets+=(--set "$kv"); done
 [ -n "$scenario_design" ] && mapping_sets+=(--set "design=$scenario_design")
 start dozer-mapping "$run_dir/dozer-mapping.log" "$bin/dozer-mapping" --config config/mapping.yaml \
   --set "store.directory=$store_dir" "${mapping_sets[@]}" "${domain_args[@]}"
-start dozer-control "$run_dir/dozer-control.log" "$bin/dozer-control" --config config/control.yaml "${domain_args[@]}"
+start dozer-control "$run_dir/dozer-control.log" "$bin/dozer-control" --config config/control.yaml \
+  "${control_sets[@]}" "${domain_args[@]}"
 wait_for_line "$run_dir/dozer-mapping.log" "peer seen: dozer-control" 15
 wait_for_line "$run_dir/dozer-control.log" "peer seen: dozer-mapping" 15
 
