@@ -224,8 +224,8 @@ std::string feedforward_gaps(const std::vector<Status>& all, Clock::time_point f
 }
 
 // Whether the real-time box itself stalled while engaged: it raised a flag the link cannot cause
-// (kLocalFaults); its loop overruns are counted for the message. Seen on this 2-core VM under a loaded ctest: a vCPU that
-// takes no interrupt for about 100 ms (a sched trace shows no event at all on that CPU, then every
+// (kLocalFaults); its loop overruns are counted for the message. Seen on this 2-core VM under a
+// loaded ctest: a vCPU that takes no interrupt for about 100 ms (a sched trace shows no event at all on that CPU, then every
 // pending wake-up at once), so the 5 ms loop wakes 95-100 ms late and control goes to FAULT
 // (VALVE_FEEDBACK, LOOP_OVERRUN) in the middle of a link case. Such a run measured the machine,
 // not the link.
@@ -489,33 +489,34 @@ TEST(LinkLoss, ShortCutsAndRandomLossDropOnlyTheFeedforwardALongCutLeavesAuto) {
           testing::ScopedFakeTestPartResultReporter::INTERCEPT_ONLY_CURRENT_THREAD, &failures);
       link_cases(stall, failures);
     }
-    // The lossy window's share is a random figure: every run that misses only that goal is
-    // printed and run again too (a broken repair misses it in every run: at Fast DDS's 3 s
-    // heartbeat it was 37-80 % each time; at the profile's 0.05 s 77-100 %, below 90 % in
-    // about one CI run of three).
+    // The lossy window's share is a random figure: a run that misses only that goal is void
+    // too (a broken repair misses it in every run: at Fast DDS's 3 s heartbeat it was 37-80 %
+    // each time; at the profile's 0.05 s 77-100 %, below 90 % in about one CI run of three).
     int share_misses = 0;
     for (int i = 0; i < failures.size(); ++i) {
-      const std::string m = failures.GetTestPartResult(i).message();
-      if (m.find(kShareGoal) != std::string::npos) ++share_misses;
+      if (std::string(failures.GetTestPartResult(i).message()).find(kShareGoal) != std::string::npos) ++share_misses;
     }
     const bool share_only = failures.size() > 0 && share_misses == failures.size();
-    if (share_only && attempt < kAttempts) {
-      std::cout << "run " << attempt << " of " << kAttempts << ": only the lossy window's feedforward share missed "
-                << "its goal; run again\n";
-      continue;
-    }
-    if (!stall.seen || failures.size() == 0 || attempt == kAttempts) {
+    const bool void_run = failures.size() > 0 && (stall.seen || share_only);
+    if (!void_run || attempt == kAttempts) {
       for (int i = 0; i < failures.size(); ++i) {
         const testing::TestPartResult& r = failures.GetTestPartResult(i);
         ADD_FAILURE_AT(r.file_name() != nullptr ? r.file_name() : __FILE__, r.line_number()) << r.message();
       }
-      EXPECT_TRUE(!stall.seen || failures.size() == 0) << "dozer-control stalled by itself in all " << kAttempts << " runs (loop overruns "
-                               << stall.overruns << ", flags 0x" << std::hex << stall.flags << ")";
+      if (void_run && stall.seen) {
+        ADD_FAILURE() << "every run was void; dozer-control stalled by itself in the last (loop overruns "
+                      << stall.overruns << ", flags 0x" << std::hex << stall.flags << ")";
+      }
       return;
     }
-    std::cout << "run " << attempt << " of " << kAttempts << " void: dozer-control stalled by itself (loop overruns "
-              << stall.overruns << ", flags 0x" << std::hex << stall.flags << std::dec << ", " << failures.size()
-              << " failures dropped); run again\n";
+    std::cout << "run " << attempt << " of " << kAttempts << " void: ";
+    if (stall.seen) {
+      std::cout << "dozer-control stalled by itself (loop overruns " << stall.overruns << ", flags 0x" << std::hex
+                << stall.flags << std::dec << ")";
+    } else {
+      std::cout << "only the lossy window's feedforward share missed its goal";
+    }
+    std::cout << ", " << failures.size() << " failures dropped; run again\n";
     for (int i = 0; i < failures.size(); ++i) {
       const testing::TestPartResult& r = failures.GetTestPartResult(i);
       const std::string m = r.message();

@@ -276,7 +276,7 @@ void Localization::predict(const ImuInput& imu, double dt) {
   const Transition t = transition_blocks(x_, imu, dt, dq);
   const Vec3 antenna_before = x_.p_IV_I + x_.q_IV * p_.r_VA_V;
   x_ = propagate_with(x_, imu, dt, p_.gravity, dq);
-  record_motion(x_.p_IV_I + x_.q_IV * p_.r_VA_V - antenna_before, dt);
+  if (p_.gnss_latency > 0.0) record_motion(x_.p_IV_I + x_.q_IV * p_.r_VA_V - antenna_before, dt);
   // Discrete process noise from the densities; accelerometer entries scaled by eq. 2–3.
   const double qg = p_.gyro_noise * p_.gyro_noise * dt;
   const double qa = p_.accel_noise * p_.accel_noise * adapt_;
@@ -432,14 +432,14 @@ void Localization::record_motion(const Eigen::Vector3d& d, double dt) {
 Eigen::Vector3d Localization::antenna_motion_since(double age) const {
   if (motion_count_ == 0 || !(age > 0.0)) return Vec3::Zero();
   const double target = filter_t_ - age;
-  // Walk back from the newest entry to the first at or before `target`.
-  auto at = [this](int back) {  // back = 0: newest
+  // Walk back to the first entry at or before `target`; the newest (back = 0) is at filter_t_,
+  // after target for any age > 0.
+  auto at = [this](int back) {
     return static_cast<std::size_t>((motion_head_ - 1 - back + 2 * kMotionHistory) % kMotionHistory);
   };
-  for (int back = 0; back < motion_count_; ++back) {
+  for (int back = 1; back < motion_count_; ++back) {
     const std::size_t i = at(back);
     if (motion_t_ring_[i] > target) continue;
-    if (back == 0) return Vec3::Zero();  // (only for age <= 0, returned above)
     const std::size_t j = at(back - 1);  // the entry after i, newer than target
     const double span = motion_t_ring_[j] - motion_t_ring_[i];
     const double w = span > 0.0 ? (target - motion_t_ring_[i]) / span : 1.0;

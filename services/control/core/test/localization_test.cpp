@@ -415,6 +415,7 @@ TEST(LocalizationLatency, TheAntennaMotionIsThePropagationsNotTheCorrections) {
   sp.roll_rate = sp.pitch_rate = sp.yaw_rate = 0.0;
   test::Synthetic sim(sp, 3);
   LocalizationParams lp;
+  lp.gnss_latency = 0.05;  // the history is kept only when the compensation is on
   Localization loc(lp);
   EXPECT_EQ(loc.antenna_motion_since(0.05), Eigen::Vector3d::Zero());  // no prediction yet
   loc.initialize(sim.truth(), true);

@@ -211,7 +211,8 @@ class Localization {
   // [m] the main antenna's displacement in I over the last `age` seconds of prediction, from the
   // IMU propagation alone (updates' corrections are not motion): the running sum at now minus
   // the sum `age` ago, linearly interpolated between prediction steps; clamped to the oldest
-  // step kept. Zero before the first prediction. Allocation-free.
+  // step kept. Zero before the first prediction, and always with gnss_latency 0 (the history is
+  // kept only when it is used). Allocation-free.
   Eigen::Vector3d antenna_motion_since(double age) const;
   static constexpr int kMotionHistory = 128;  // prediction steps kept for it
   // No fix fused and none offered for longer than gnss_timeout: the receiver gives only fixes
