@@ -382,6 +382,41 @@ TEST(PoseGate, NothingBuiltBeforeLocalizationConvergedIsPersisted) {
   fs::remove_all(dir);
 }
 
+// A finite pose far off any worksite (a forged or corrupt state: the fuzzer's was 1e32 m) was
+// taken, and its frames placed points whose cell index overflowed int (undefined behaviour in
+// the integrator's floor). The gate refuses it as invalid: no frame fuses, no tile is made;
+// the blade edge is bounded alike. A pose 15 km out is still a worksite's.
+TEST(PoseGate, AStateFarOffTheWorksiteIsRefusedAndPlacesNoPoint) {
+  const MappingParams params = test::shipped_params();
+  EXPECT_DOUBLE_EQ(params.pose.max_position, 20000.0);
+  test::SimRig rig(2);
+  MappingPipeline p(params, FilterBackend::kFast);
+  CloudBuffer cloud;
+  std::uint64_t offered = 0;
+  while (rig.plant.state().t < 3.0) {
+    const bool frame = rig.step([&](const sim::PlantState& s) {
+      auto m = genuine(s);
+      auto far = m;
+      far.pose_IV().position().x(m.pose_IV().position().x() + 2.5e32);
+      EXPECT_EQ(p.offer_state(far, s.t), PoseVerdict::kInvalid);
+      auto edge = m;
+      edge.pose_IE().position().y(-3e4);
+      EXPECT_EQ(p.offer_state(edge, s.t), PoseVerdict::kInvalid);
+      ++offered;
+    });
+    if (!frame) continue;
+    test::to_buffer(rig.frame, cloud);
+    p.integrate(cloud);
+  }
+  ASSERT_GT(offered, 100U);
+  EXPECT_EQ(p.counters().states[static_cast<std::size_t>(PoseVerdict::kInvalid)], 2 * offered);
+  EXPECT_EQ(p.counters().frames, 0U);
+  EXPECT_EQ(p.map().counters().tiles_created, 0U);
+  sim::PlantState ps;
+  ps.p_IV_I = {15000.0, -15000.0, 300.0};
+  EXPECT_EQ(gate_pose(genuine(ps), params.pose, ps.t), PoseVerdict::kOk);
+}
+
 TEST(MappingServiceConfig, ShippedFileAndStoreFolder) {
   const auto c = config::load_file<ServiceConfig>(test::repo("config/mapping.yaml"));
   EXPECT_EQ(validate(c.mapping), "");

@@ -82,6 +82,11 @@ PoseVerdict gate_pose(const dozer_msgs::msg::VehicleState& m, const PoseParams& 
       !std::isfinite(e.orientation().z()) || !std::isfinite(e.orientation().w())) {
     return PoseVerdict::kInvalid;
   }
+  // Off any worksite: its points would leave float precision and the int32 cell index.
+  const auto on_site = [&](const auto& q) {
+    return std::abs(q.x()) <= p.max_position && std::abs(q.y()) <= p.max_position && std::abs(q.z()) <= p.max_position;
+  };
+  if (!on_site(x) || !on_site(e.position())) return PoseVerdict::kInvalid;
   for (const double c : m.pose_covariance()) {
     if (!std::isfinite(c)) return PoseVerdict::kInvalid;
   }

@@ -103,6 +103,7 @@ void read(const config::Node& n, PoseParams& c) {
   n.get("max_attitude_sigma", c.max_attitude_sigma, Range{1e-6, 1.0});
   n.get("max_future", c.max_future, Range{0.0, 10.0});
   n.get("max_gap", c.max_gap, Range{1e-3, 5.0});
+  n.get("max_position", c.max_position, Range{1.0, 1e5});
 }
 void read(const config::Node& n, MappingParams& c) {
   n.get("pose", c.pose);

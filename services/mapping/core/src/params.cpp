@@ -28,6 +28,9 @@ std::string validate(const MappingParams& p) {
     return bad("pose.max_future", p.pose.max_future, "must be in [0, 10] s");
   }
   if (!(p.pose.max_gap > 0.0 && p.pose.max_gap <= 5.0)) return bad("pose.max_gap", p.pose.max_gap, "must be in (0, 5] s");
+  if (!(p.pose.max_position >= 1.0 && p.pose.max_position <= 1e5)) {
+    return bad("pose.max_position", p.pose.max_position, "must be in [1, 1e5] m");
+  }
   if (!(p.grid.resolution > 0.0)) return bad("grid.resolution", p.grid.resolution, "must be > 0");
   if (p.grid.max_tiles < 1) return bad("grid.max_tiles", p.grid.max_tiles, "must be >= 1");
   if (!(p.forget.rate >= 0.0)) return bad("forget.rate", p.forget.rate, "must be >= 0");

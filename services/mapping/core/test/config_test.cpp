@@ -40,14 +40,18 @@ mapping:
 
 TEST(MappingConfig, ThePoseGatesBoundsAreFiniteAndInRangeOrAnErrorNamingFileKeyAndValue) {
   const auto f = config::load_string<File>(
-      "mapping:\n  pose: {max_position_sigma: 0.2, max_attitude_sigma: 0.03, max_future: 0.3, max_gap: 0.1}\n", "t.yaml");
+      "mapping:\n  pose: {max_position_sigma: 0.2, max_attitude_sigma: 0.03, max_future: 0.3, max_gap: 0.1, "
+      "max_position: 5000}\n",
+      "t.yaml");
   EXPECT_DOUBLE_EQ(f.mapping.pose.max_position_sigma, 0.2);
+  EXPECT_DOUBLE_EQ(f.mapping.pose.max_position, 5000.0);
   EXPECT_DOUBLE_EQ(f.mapping.pose.max_attitude_sigma, 0.03);
   EXPECT_DOUBLE_EQ(f.mapping.pose.max_future, 0.3);
   EXPECT_DOUBLE_EQ(f.mapping.pose.max_gap, 0.1);
   EXPECT_EQ(validate(f.mapping), "");
   for (const std::string bad : {"max_position_sigma: .inf", "max_position_sigma: 0", "max_attitude_sigma: .nan",
-                                "max_future: -1", "max_future: .inf", "max_gap: 0", "max_gap: 60"}) {
+                                "max_future: -1", "max_future: .inf", "max_gap: 0", "max_gap: 60",
+                                "max_position: 0", "max_position: 1e7", "max_position: .inf"}) {
     try {
       config::load_string<File>("mapping:\n  pose: {" + bad + "}\n", "t.yaml");
       ADD_FAILURE() << bad << " accepted";
@@ -60,6 +64,9 @@ TEST(MappingConfig, ThePoseGatesBoundsAreFiniteAndInRangeOrAnErrorNamingFileKeyA
   MappingParams p;
   p.pose.max_future = std::numeric_limits<double>::infinity();
   EXPECT_NE(validate(p).find("pose.max_future"), std::string::npos);
+  p = MappingParams{};
+  p.pose.max_position = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_NE(validate(p).find("pose.max_position"), std::string::npos);
 }
 
 TEST(MappingConfig, TheCurvatureKeyIsReadAndBoundedOrAnErrorNamingFileKeyAndValue) {

@@ -224,7 +224,7 @@ struct PathParams {
 
 // The pose gate (docs/mapping.md "Pose gate"): which vehicle states may place lidar points.
 // Only a state with localization LOC_OK (or LOC_DEAD_RECKONING, when dead_reckoning), a finite
-// pose, a finite covariance whose diagonal is within the bounds below and a stamp not ahead of
+// pose within max_position of the worksite origin, a finite covariance whose diagonal is within the bounds below and a stamp not ahead of
 // the receiver's clock by more than max_future enters the pose history; the history never
 // interpolates across a gap longer than max_gap (a stretch of refused states between two good
 // ones places no point). Frame I: x, y horizontal, z up.
@@ -239,6 +239,10 @@ struct PoseParams {
   double max_attitude_sigma = 0.05;  // [rad] largest 1σ of rx, ry, rz
   double max_future = 0.5;           // [s] a stamp this far ahead of the receiver's clock is refused
   double max_gap = 0.25;             // [s] poses farther apart are not interpolated between
+  // [m] largest |x|, |y|, |z| of the vehicle's and the blade edge's position in I. The map places
+  // points in float (1 mm steps out to 16 km, 2 mm to 32 km) and indexes cells in int32: a pose
+  // beyond any worksite (a forged or corrupt state) is refused, not fused.
+  double max_position = 20000.0;
 };
 
 struct MappingParams {
