@@ -66,6 +66,7 @@ rt:                           # the real-time shell (docs/control.md "Service")
   fifo_priority: 80           # SCHED_FIFO priority of the loop thread; 0: normal scheduling (warns)
   cpu: -1                     # pin the loop thread to this CPU; -1: no pinning
   geoid_separation: 18.0      # [m] when a GGA leaves it empty (altitude MSL + this = ellipsoidal h)
+  max_fix_distance: 20000.0   # [m] a GGA position farther than this from the worksite origin (any axis) is refused: a wrong receiver or origin
   joystick_timeout: 0.08      # [s] OPERATOR_JOYSTICK safety-frame timeout (20 ms frames); stale: FAULT_STALE_JOYSTICK
   timeouts:                   # [s] a signal whose last accepted sample is older is a FAULT (finite, > 0; docs/control.md)
     ari: 0.05                 # ARI (5 ms) → FAULT_STALE_LOCALIZATION

@@ -84,6 +84,10 @@ void validate(const IntakeConfig& c) {
     if (s != Signal::kJoystick) check(std::string("timeouts.") + name(s), c.timeouts.of(s, 1.0));
   }
   check("timeouts.valve_counter_window", c.timeouts.valve_counter_window);
+  if (!(std::isfinite(c.max_fix_distance) && c.max_fix_distance > 0.0)) {
+    throw std::invalid_argument("max_fix_distance = " + std::to_string(c.max_fix_distance) +
+                                ": must be finite and > 0 [m]");
+  }
 }
 
 namespace {
@@ -98,6 +102,7 @@ const IntakeConfig& validated(const IntakeConfig& c) {
 ControlIntake::ControlIntake(const IntakeConfig& c)
     : frame_(validated(c).origin),
       geoid_separation_(c.geoid_separation),
+      max_fix_distance_(c.max_fix_distance),
       joystick_timeout_(c.joystick_timeout),
       timeouts_(c.timeouts),
       joystick_(can::SafetyRxConfig{can::spec::kOperatorJoystick.id,
@@ -381,15 +386,30 @@ void ControlIntake::on_sentence(std::string_view line) {
       reject(Signal::kGga);
       return;
     }
+    const bool position = gga->has_position && gga->altitude_msl_m.has_value();
+    Eigen::Vector3d p_IA_I = Eigen::Vector3d::Zero();
+    if (position) {
+      const double h = *gga->altitude_msl_m + gga->geoid_separation_m.value_or(geoid_separation_);
+      p_IA_I = frame_.to_I(gga->lat_deg, gga->lon_deg, h);
+      // Off the worksite: refused like a corrupt sentence (the signal goes stale, a FAULT if it
+      // lasts), never fused — the filter would re-anchor to it after gate_max_rejects epochs.
+      const double off = p_IA_I.cwiseAbs().maxCoeff();
+      if (!(off <= max_fix_distance_)) {
+        ++counters_.nmea_rejected;
+        ++counters_.gga_off_site;
+        counters_.gga_off_site_last_m = off;
+        reject(Signal::kGga);
+        return;
+      }
+    }
     ++counters_.nmea_accepted;
     ++counters_.gga;
     accept(Signal::kGga, t);
     in_.gnss_new = true;
     in_.gnss.quality = gga->has_position ? quality_of(gga->quality) : control::FixQuality::kNone;
-    gga_position_ = gga->has_position && gga->altitude_msl_m.has_value();
+    gga_position_ = position;
     if (gga_position_) {
-      const double h = *gga->altitude_msl_m + gga->geoid_separation_m.value_or(geoid_separation_);
-      in_.gnss.p_IA_I = frame_.to_I(gga->lat_deg, gga->lon_deg, h);
+      in_.gnss.p_IA_I = p_IA_I;
     } else {
       in_.gnss.quality = control::FixQuality::kNone;
     }

@@ -417,6 +417,50 @@ TEST_F(FreshnessTest, FrozenOrBackwardsTimeOfFixIsRefused) {
   EXPECT_EQ(intake.counters().gst, 1u);
 }
 
+// A fix kilometres off the worksite (a receiver gone wrong, or a machine file whose origin is
+// a typo) is refused and counted, its signal goes stale like any refused one, and no fix of it
+// reaches the filter (which would re-anchor to it after gate_max_rejects epochs). One within
+// max_fix_distance is taken.
+TEST_F(FreshnessTest, AFixOffTheWorksiteIsRefusedCountedAndTurnsTheGgaStale) {
+  const IntakeConfig cfg;
+  EXPECT_DOUBLE_EQ(cfg.max_fix_distance, 20000.0);
+  nmea::Gga g;
+  g.has_position = true;
+  g.quality = nmea::FixQuality::kRtkFixed;
+  g.lat_deg = cfg.origin.lat_deg + 1.0;  // 111 km north
+  g.lon_deg = cfg.origin.lon_deg;
+  g.altitude_msl_m = cfg.origin.h - 18.0;
+  g.geoid_separation_m = 18.0;
+  double t = 1.0;
+  EXPECT_EQ(cycle(t), 0u);
+  for (int k = 0; k < 60; ++k) {  // 0.3 s of cycles, a fix every 20 ms
+    t += 0.005;
+    begin(t);
+    all_but(t - 0.001, Signal::kGga);
+    if (k % 4 == 0) {
+      g.time_of_day_s = tod;
+      intake.on_nmea(write(g), true);
+    }
+    intake.end_cycle();
+    EXPECT_FALSE(intake.inputs().gnss_new && intake.inputs().gnss.p_IA_I.y() > 1e4) << k;
+  }
+  EXPECT_EQ(intake.counters().gga_off_site, 15u);
+  EXPECT_NEAR(intake.counters().gga_off_site_last_m, 111.3e3, 1e3);
+  EXPECT_EQ(intake.counters().rejected[static_cast<std::size_t>(Signal::kGga)], 15u);
+  EXPECT_EQ(intake.inputs().sensor_faults, control::fault::kStaleLocalization);
+  // 5 km north is a (large) worksite: taken.
+  g.lat_deg = cfg.origin.lat_deg + 0.045;
+  g.time_of_day_s = tod + 0.05;
+  begin(t + 0.005);
+  intake.on_nmea(write(g), true);
+  ASSERT_TRUE(intake.inputs().gnss_new);
+  EXPECT_NEAR(intake.inputs().gnss.p_IA_I.y(), 5.0e3, 0.1e3);
+  EXPECT_EQ(intake.counters().gga_off_site, 15u);
+  IntakeConfig bad;
+  bad.max_fix_distance = std::nan("");
+  EXPECT_THROW(ControlIntake{bad}, std::invalid_argument);
+}
+
 TEST_F(FreshnessTest, WithoutAPositionTheReceiverSendsNoGstAndThatIsNoFault) {
   position = false;  // GGA quality 0 without a position, HDT empty: no GST from the receiver
   for (int k = 0; k < 100; ++k) EXPECT_EQ(cycle(1.0 + 0.005 * k, Signal::kGst), 0u) << k;

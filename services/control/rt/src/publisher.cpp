@@ -31,6 +31,8 @@ void StatusPublisher::run(const std::atomic<bool>& stop) {
   std::int64_t win_jitter = 0, win_compute = 0;
   std::uint8_t last_mode = 255;
   std::uint64_t nmea_connects = 0, nmea_disconnects = 0;
+  std::uint64_t gga_off_site = 0;
+  auto off_site_warned = std::chrono::steady_clock::time_point{};
   auto next_health = std::chrono::steady_clock::now();
   while (!stop) {
     while (loop_.snapshot_queue().try_pop(s)) {
@@ -51,6 +53,15 @@ void StatusPublisher::run(const std::atomic<bool>& stop) {
         nmea_connects = s.rx.nmea_connects;
         nmea_disconnects = s.rx.nmea_disconnects;
       }
+      // A receiver (or an origin) that puts the machine off the worksite: said once every 10 s.
+      if (s.rx.intake.gga_off_site != gga_off_site &&
+          std::chrono::steady_clock::now() - off_site_warned >= std::chrono::seconds(10)) {
+        spdlog::warn("GGA position refused: {:.1f} km from the worksite origin, beyond rt.max_fix_distance "
+                     "(check the receiver and the machine file's origin) [{} refused so far]",
+                     s.rx.intake.gga_off_site_last_m * 1e-3, s.rx.intake.gga_off_site);
+        off_site_warned = std::chrono::steady_clock::now();
+      }
+      gga_off_site = s.rx.intake.gga_off_site;
       if (s.cycle % 2 == 0) {
         to_msg(s, ++seq, vs);
         vehicle_.write(vs);
@@ -203,6 +214,7 @@ void fill_health(const HealthView& view,
   h.set_counter("can_future_stamps", static_cast<std::int64_t>(rx.intake.future));
   h.set_counter("nmea_time_repeated", static_cast<std::int64_t>(rx.intake.nmea_time_repeated));
   h.set_counter("nmea_time_back", static_cast<std::int64_t>(rx.intake.nmea_time_back));
+  h.set_counter("gga_off_site", static_cast<std::int64_t>(rx.intake.gga_off_site));
   h.set_counter("valve_status_frames", static_cast<std::int64_t>(rx.intake.valve_status));
   h.set_counter("valve_status_bad_state", static_cast<std::int64_t>(rx.intake.valve_bad_state));
   h.set_counter("valve_status_counter_lag", static_cast<std::int64_t>(rx.intake.valve_counter_lag));

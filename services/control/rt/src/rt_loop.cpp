@@ -57,6 +57,7 @@ void read(const config::Node& n, RtConfig& c) {
   n.get("fifo_priority", c.fifo_priority, config::Range{0, 99});
   n.get("cpu", c.cpu, config::Range{-1, 1023});
   n.get("geoid_separation", c.geoid_separation, config::Range{-200.0, 200.0});
+  n.get("max_fix_distance", c.max_fix_distance, config::Range{1.0, 1e6});
   n.get("joystick_timeout", c.joystick_timeout, timeout());
   n.get("timeouts", c.timeouts);
   try {

@@ -90,6 +90,11 @@ struct IntakeConfig {
   double geoid_separation = 18.0;  // [m] used when a GGA leaves it empty
   double joystick_timeout = 0.08;  // [s] SafetyRxChecker timeout of OPERATOR_JOYSTICK (20 ms frames)
   SensorTimeouts timeouts;
+  // [m] a GGA position farther than this from the origin of I on any axis (east, north, up) is
+  // refused as off the worksite: a receiver or a geodetic origin that is wrong (a typo in the
+  // machine file's origin puts every fix kilometres away), not a place the machine can be.
+  // dozer-mapping refuses such states too (mapping.pose.max_position).
+  double max_fix_distance = 20000.0;
 };
 // Throws std::invalid_argument naming the key and value of the first timeout that is not
 // finite and > 0.
@@ -110,6 +115,8 @@ struct IntakeCounters {
   std::uint64_t nmea_accepted = 0, nmea_rejected = 0;
   std::uint64_t gga = 0, gst = 0, hdt = 0;
   std::uint64_t nmea_time_repeated = 0, nmea_time_back = 0;  // GGA/GST time of fix frozen / back
+  std::uint64_t gga_off_site = 0;  // GGA positions beyond IntakeConfig::max_fix_distance (refused)
+  double gga_off_site_last_m = 0.0;  // [m] the last one's largest |east|, |north|, |up| in I
   std::uint64_t valve_status = 0, valve_bad_state = 0, valve_counter_lag = 0;
   std::array<std::uint64_t, kSignalCount> stale{};  // per signal: cycles it was stale (checked)
 };
@@ -157,6 +164,7 @@ class ControlIntake {
 
   geometry::WorksiteFrame frame_;
   double geoid_separation_;
+  double max_fix_distance_;
   double joystick_timeout_;
   SensorTimeouts timeouts_;
   can::SafetyRxChecker joystick_;

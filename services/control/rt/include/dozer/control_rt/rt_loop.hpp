@@ -51,10 +51,11 @@ struct RtConfig {
   int cpu = -1;                // pin the loop thread to this CPU, -1: no pinning
   geometry::GeodeticOrigin origin;  // WGS84 origin of I: the machine description's (not a key)
   double geoid_separation = 18.0;  // [m] used when a GGA leaves it empty
+  double max_fix_distance = 20000.0;  // [m] a GGA farther from the origin of I is refused (IntakeConfig)
   double joystick_timeout = 0.08;  // [s] SafetyRxChecker timeout of OPERATOR_JOYSTICK (20 ms frames)
   control_intake::SensorTimeouts timeouts;  // [s] per signal: older is a fault (docs/control.md)
   control_intake::IntakeConfig intake() const {
-    return {origin, geoid_separation, joystick_timeout, timeouts};
+    return {origin, geoid_separation, joystick_timeout, timeouts, max_fix_distance};
   }
 };
 void read(const config::Node& n, RtConfig& c);
