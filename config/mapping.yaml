@@ -19,6 +19,7 @@ mapping:                      # the mapping core (docs/mapping.md explains each 
     max_future: 0.5           # [s] a state stamped further ahead of the receiver's clock is refused
     max_gap: 0.25             # [s] poses farther apart are not interpolated between
     max_position: 20000.0     # [m] a vehicle or blade position beyond this |x|, |y| or |z| in I is refused
+    max_edge_distance: 10.0   # [m] a blade edge farther than this from the vehicle's origin is refused
   grid:
     resolution: 0.2           # [m/cell] (paper §III.B)
     max_tiles: 256            # tiles of 64×64 cells resident in memory (64 KiB each)

@@ -414,7 +414,16 @@ TEST(PoseGate, AStateFarOffTheWorksiteIsRefusedAndPlacesNoPoint) {
   EXPECT_EQ(p.map().counters().tiles_created, 0U);
   sim::PlantState ps;
   ps.p_IV_I = {15000.0, -15000.0, 300.0};
+  ps.p_IE_I = ps.p_IV_I + Eigen::Vector3d(3.4, 0.0, -1.6);
   EXPECT_EQ(gate_pose(genuine(ps), params.pose, ps.t), PoseVerdict::kOk);
+  // A blade 50 m from the machine, or one without a rotation, is no machine's.
+  EXPECT_DOUBLE_EQ(params.pose.max_edge_distance, 10.0);
+  auto m = genuine(ps);
+  m.pose_IE().position().x(ps.p_IV_I.x() + 50.0);
+  EXPECT_EQ(gate_pose(m, params.pose, ps.t), PoseVerdict::kInvalid);
+  m = genuine(ps);
+  m.pose_IE().orientation().w(3.0);
+  EXPECT_EQ(gate_pose(m, params.pose, ps.t), PoseVerdict::kInvalid);
 }
 
 TEST(MappingServiceConfig, ShippedFileAndStoreFolder) {

@@ -87,6 +87,13 @@ PoseVerdict gate_pose(const dozer_msgs::msg::VehicleState& m, const PoseParams& 
     return std::abs(q.x()) <= p.max_position && std::abs(q.y()) <= p.max_position && std::abs(q.z()) <= p.max_position;
   };
   if (!on_site(x) || !on_site(e.position())) return PoseVerdict::kInvalid;
+  // The blade edge is part of the machine: within its reach of the vehicle, with a rotation.
+  const auto& eo = e.orientation();
+  const double qe = std::sqrt(eo.x() * eo.x() + eo.y() * eo.y() + eo.z() * eo.z() + eo.w() * eo.w());
+  const double dx = e.position().x() - x.x(), dy = e.position().y() - x.y(), dz = e.position().z() - x.z();
+  if (std::abs(qe - 1.0) > 0.01 || !(std::sqrt(dx * dx + dy * dy + dz * dz) <= p.max_edge_distance)) {
+    return PoseVerdict::kInvalid;
+  }
   for (const double c : m.pose_covariance()) {
     if (!std::isfinite(c)) return PoseVerdict::kInvalid;
   }

@@ -104,6 +104,7 @@ void read(const config::Node& n, PoseParams& c) {
   n.get("max_future", c.max_future, Range{0.0, 10.0});
   n.get("max_gap", c.max_gap, Range{1e-3, 5.0});
   n.get("max_position", c.max_position, Range{1.0, 1e5});
+  n.get("max_edge_distance", c.max_edge_distance, Range{1.0, 100.0});
 }
 void read(const config::Node& n, MappingParams& c) {
   n.get("pose", c.pose);

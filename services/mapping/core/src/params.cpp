@@ -31,6 +31,9 @@ std::string validate(const MappingParams& p) {
   if (!(p.pose.max_position >= 1.0 && p.pose.max_position <= 1e5)) {
     return bad("pose.max_position", p.pose.max_position, "must be in [1, 1e5] m");
   }
+  if (!(p.pose.max_edge_distance >= 1.0 && p.pose.max_edge_distance <= 100.0)) {
+    return bad("pose.max_edge_distance", p.pose.max_edge_distance, "must be in [1, 100] m");
+  }
   if (!(p.grid.resolution > 0.0)) return bad("grid.resolution", p.grid.resolution, "must be > 0");
   if (p.grid.max_tiles < 1) return bad("grid.max_tiles", p.grid.max_tiles, "must be >= 1");
   if (!(p.forget.rate >= 0.0)) return bad("forget.rate", p.forget.rate, "must be >= 0");

@@ -39,8 +39,9 @@ enum class FilterBackend { kPcl, kFast };
 enum class PoseVerdict : std::uint8_t {
   kOk,            // into the pose history
   kNotLocalized,  // not LOC_OK (uninitialized, converging, failed; dead reckoning unless PoseParams::dead_reckoning)
-  kInvalid,       // a non-finite position, attitude or covariance entry, no unit quaternion, or a
-                  // vehicle or blade position beyond mapping.pose.max_position
+  kInvalid,       // a non-finite position, attitude or covariance entry, no unit quaternion (vehicle
+                  // or blade), a vehicle or blade position beyond mapping.pose.max_position, or the
+                  // blade farther than mapping.pose.max_edge_distance from the vehicle
   kCovariance,    // a negative variance, or a 1σ beyond mapping.pose.max_position/attitude_sigma
   kFuture,        // stamped more than mapping.pose.max_future ahead of the receiver's clock
   kOutOfOrder,    // passed the gate but not newer than the newest state in the history

@@ -243,6 +243,9 @@ struct PoseParams {
   // points in float (1 mm steps out to 16 km, 2 mm to 32 km) and indexes cells in int32: a pose
   // beyond any worksite (a forged or corrupt state) is refused, not fused.
   double max_position = 20000.0;
+  // [m] largest distance of the blade edge from the vehicle's origin V (a dozer's blade is a few
+  // metres ahead of V: 3.4 m on the DH13K): a state whose edge lies farther is refused.
+  double max_edge_distance = 10.0;
 };
 
 struct MappingParams {
