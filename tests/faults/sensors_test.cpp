@@ -113,7 +113,26 @@ Outcome run_case(const Spec& c) {
     fs::remove_all(dir);
     return o;
   };
+  // A void run (dozer-control in FAULT before the injection): its flags, from control's log.
+  const auto void_out = [&] {
+    if (const auto m = control.wait_for_line(std::regex("mode FAULT \\(faults 0x[0-9a-f]+"), milliseconds(500))) {
+      std::smatch s;
+      if (std::regex_search(m->text, s, std::regex("faults 0x([0-9a-f]+)"))) {
+        o.void_flags = static_cast<std::uint32_t>(std::stoul(s[1].str(), nullptr, 16));
+      }
+    }
+    return finish();
+  };
   const auto autom = proxy.wait_for_line(std::regex("^auto t="), milliseconds(25000));
+  if (!autom) {
+    // No AUTO because dozer-control went to FAULT by itself before the operator's engage (the
+    // proxy injects nothing before AUTO): the box stalled and nothing of the case was measured
+    // (CI 2026-12-25: both loops 11 ms late, STALE_LOCALIZATION 0.5 s before the engage).
+    for (const auto& l : proxy.lines()) {
+      if (std::regex_search(l.text, std::regex("^valve t=.* mode=4"))) o.void_run = true;
+    }
+    if (o.void_run) return void_out();
+  }
   EXPECT_TRUE(autom) << c.id << ": dozer-control never reached AUTO through the proxy";
   if (!autom) return o;
   const auto start = proxy.wait_for_line(std::regex("^fault start"), milliseconds(5000));
@@ -127,15 +146,7 @@ Outcome run_case(const Spec& c) {
     if (l.text == start->text) break;
     if (std::regex_search(l.text, std::regex("^valve t=.* mode=4"))) o.void_run = true;
   }
-  if (o.void_run) {
-    if (const auto m = control.wait_for_line(std::regex("mode FAULT \\(faults 0x[0-9a-f]+"), milliseconds(500))) {
-      std::smatch s;
-      if (std::regex_search(m->text, s, std::regex("faults 0x([0-9a-f]+)"))) {
-        o.void_flags = static_cast<std::uint32_t>(std::stoul(s[1].str(), nullptr, 16));
-      }
-    }
-    return finish();
-  }
+  if (o.void_run) return void_out();
   const auto fault = proxy.wait_for_line(std::regex("^valve t=.* mode=4"), milliseconds(3500), Stream::kAny, from);
   if (fault) {
     o.detected = true;
