@@ -275,8 +275,12 @@ void Localization::predict(const ImuInput& imu, double dt) {
   const Eigen::Quaterniond dq = exp_q((imu.w_V - x_.b_g) * dt);
   const Transition t = transition_blocks(x_, imu, dt, dq);
   const Vec3 antenna_before = x_.p_IV_I + x_.q_IV * p_.r_VA_V;
+  const double heading_before = p_.gnss_latency > 0.0 ? heading_model(x_, p_.baseline_V, nullptr) : 0.0;
   x_ = propagate_with(x_, imu, dt, p_.gravity, dq);
-  if (p_.gnss_latency > 0.0) record_motion(x_.p_IV_I + x_.q_IV * p_.r_VA_V - antenna_before, dt);
+  if (p_.gnss_latency > 0.0) {
+    record_motion(x_.p_IV_I + x_.q_IV * p_.r_VA_V - antenna_before,
+                  wrap_pi(heading_model(x_, p_.baseline_V, nullptr) - heading_before), dt);
+  }
   // Discrete process noise from the densities; accelerometer entries scaled by eq. 2–3.
   const double qg = p_.gyro_noise * p_.gyro_noise * dt;
   const double qa = p_.accel_noise * p_.accel_noise * adapt_;
@@ -420,8 +424,9 @@ UpdateResult Localization::update_track_speed(double v, double sigma) {
   return UpdateResult::kAccepted;
 }
 
-void Localization::record_motion(const Eigen::Vector3d& d, double dt) {
-  motion_sum_ += d;
+void Localization::record_motion(const Eigen::Vector3d& d, double d_heading, double dt) {
+  motion_sum_.head<3>() += d;
+  motion_sum_[3] += d_heading;
   filter_t_ += dt;
   motion_sum_ring_[static_cast<std::size_t>(motion_head_)] = motion_sum_;
   motion_t_ring_[static_cast<std::size_t>(motion_head_)] = filter_t_;
@@ -429,8 +434,8 @@ void Localization::record_motion(const Eigen::Vector3d& d, double dt) {
   motion_count_ = std::min(motion_count_ + 1, kMotionHistory);
 }
 
-Eigen::Vector3d Localization::antenna_motion_since(double age) const {
-  if (motion_count_ == 0 || !(age > 0.0)) return Vec3::Zero();
+Eigen::Vector4d Localization::motion_since(double age) const {
+  if (motion_count_ == 0 || !(age > 0.0)) return Eigen::Vector4d::Zero();
   const double target = filter_t_ - age;
   // Walk back to the first entry at or before `target`; the newest (back = 0) is at filter_t_,
   // after target for any age > 0.
@@ -443,12 +448,16 @@ Eigen::Vector3d Localization::antenna_motion_since(double age) const {
     const std::size_t j = at(back - 1);  // the entry after i, newer than target
     const double span = motion_t_ring_[j] - motion_t_ring_[i];
     const double w = span > 0.0 ? (target - motion_t_ring_[i]) / span : 1.0;
-    const Vec3 then = motion_sum_ring_[i] + w * (motion_sum_ring_[j] - motion_sum_ring_[i]);
+    const Eigen::Vector4d then = motion_sum_ring_[i] + w * (motion_sum_ring_[j] - motion_sum_ring_[i]);
     return motion_sum_ - then;
   }
   // Older than the history (or than the filter): the oldest entry kept.
   return motion_sum_ - motion_sum_ring_[at(motion_count_ - 1)];
 }
+
+Eigen::Vector3d Localization::antenna_motion_since(double age) const { return motion_since(age).head<3>(); }
+
+double Localization::heading_change_since(double age) const { return motion_since(age)[3]; }
 
 UpdateResult Localization::update_gnss(const GnssFix& fix) {
   last_quality_ = fix.quality;
@@ -501,7 +510,8 @@ UpdateResult Localization::update_heading(const HeadingFix& fix) {
   Eigen::Matrix<double, 1, kN> H;
   const double h = heading_model(x_, p_.baseline_V, &H);
   Eigen::Matrix<double, 1, 1> y;
-  y(0) = wrap_pi(fix.yaw_I - h);
+  // The heading is the baseline's `gnss_latency` ago, as the GNSS position (update_gnss).
+  y(0) = wrap_pi(fix.yaw_I - h + (p_.gnss_latency > 0.0 ? heading_change_since(p_.gnss_latency) : 0.0));
   const double s = fix.sigma > 0.0 ? fix.sigma : p_.heading_sigma;
   Eigen::Matrix<double, 1, 1> R;
   R(0) = s * s;

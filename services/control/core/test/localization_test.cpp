@@ -360,10 +360,19 @@ TEST(LocalizationOutage, TenSecondGnssOutageStaysWithinBound) {
 // Fixes that arrive `latency` after their epoch (the receiver's output latency, 50 ms in
 // dozer-sim): as current they pull the estimate behind the machine by about speed × latency;
 // with gnss_latency set, each is compared with where the filter had the antenna then.
-double lag_rms(double latency_param, int delay_steps, std::uint64_t* gated) {
+struct LagRms {
+  double position = 0.0;  // [m] RMS of |p_IV − truth| over the last 20 s
+  double yaw = 0.0;       // [rad] RMS of the yaw error over the last 20 s
+  std::uint64_t gated = 0;
+};
+
+// 40 s of driving; each 10 Hz epoch (GGA position and HDT heading, as a receiver delivers them)
+// reaches the filter `delay_steps` 5 ms steps after it was measured.
+LagRms lag_rms(double latency_param, int delay_steps, double yaw_rate = 0.05) {
   test::SyntheticParams sp;
   sp.speed = 0.8;  // [m/s] a carrying pass
   sp.speed_wave = 0.0;
+  sp.yaw_rate = yaw_rate;
   test::Synthetic sim(sp, 21);
   LocalizationParams lp;
   lp.gnss_latency = latency_param;
@@ -373,39 +382,60 @@ double lag_rms(double latency_param, int delay_steps, std::uint64_t* gated) {
   constexpr int kMaxDelay = 10;  // steps: 50 ms
   const int delay = std::min(delay_steps, kMaxDelay);
   std::array<GnssFix, kMaxDelay + 1> pending{};  // the fix of each of the last kMaxDelay + 1 steps
-  double sum = 0.0;
+  std::array<HeadingFix, kMaxDelay + 1> pending_heading{};
+  double sum = 0.0, sum_yaw = 0.0;
   int n = 0;
   for (int k = 1; k <= 8000; ++k) {  // 40 s
     loc.predict(sim.step(kDt), kDt);
     if (k % 10 == 0) loc.update_nonholonomic();
-    pending[static_cast<std::size_t>(k % (kMaxDelay + 1))] = sim.gnss(lp.r_VA_V, 0.01);
+    const auto slot = static_cast<std::size_t>(k % (kMaxDelay + 1));
+    pending[slot] = sim.gnss(lp.r_VA_V, 0.01);
+    pending_heading[slot] = sim.heading(0.003);
     if (k % 20 == 0 && k > delay) {  // 10 Hz epochs, each delivered `delay` steps late
-      loc.update_gnss(pending[static_cast<std::size_t>((k - delay) % (kMaxDelay + 1))]);
-      loc.update_heading(sim.heading(0.003));
+      const auto late = static_cast<std::size_t>((k - delay) % (kMaxDelay + 1));
+      loc.update_gnss(pending[late]);
+      loc.update_heading(pending_heading[late]);
     }
     if (k > 4000) {  // the last 20 s
       const Eigen::Vector3d e = loc.state().p_IV_I - sim.truth().p_IV_I;
       sum += e.squaredNorm();
+      const double ey = std::remainder(yaw_of(loc.state()) - yaw_of(sim.truth()), 2.0 * std::numbers::pi);
+      sum_yaw += ey * ey;
       ++n;
     }
   }
-  *gated = loc.counters().gnss_gated;
-  return std::sqrt(sum / n);
+  return {std::sqrt(sum / n), std::sqrt(sum_yaw / n), loc.counters().gnss_gated};
 }
 
 TEST(LocalizationLatency, AFixComparedWhereTheAntennaWasTakesOutTheLagOfALateFix) {
-  std::uint64_t gated_current = 0, gated_compensated = 0, gated_on_time = 0;
-  const double as_current = lag_rms(0.0, 10, &gated_current);
-  const double compensated = lag_rms(0.05, 10, &gated_compensated);
-  const double on_time = lag_rms(0.0, 0, &gated_on_time);  // a receiver without latency
-  RecordProperty("lag_rms_as_current_m", std::to_string(as_current));
-  RecordProperty("lag_rms_compensated_m", std::to_string(compensated));
-  std::cout << "position RMS error, fixes 50 ms late at 0.8 m/s: as current " << as_current
-            << " m, compensated " << compensated << " m; fixes on time " << on_time << " m\n";
-  EXPECT_GT(as_current, 0.02);  // the lag is there: most of 0.8 m/s × 50 ms = 4 cm
-  EXPECT_LT(compensated, 0.25 * as_current);
-  EXPECT_LT(compensated, on_time + 0.003);  // close to a receiver without latency
-  EXPECT_LE(gated_compensated, gated_current);
+  const LagRms as_current = lag_rms(0.0, 10);
+  const LagRms compensated = lag_rms(0.05, 10);
+  const LagRms on_time = lag_rms(0.0, 0);  // a receiver without latency
+  RecordProperty("lag_rms_as_current_m", std::to_string(as_current.position));
+  RecordProperty("lag_rms_compensated_m", std::to_string(compensated.position));
+  std::cout << "position RMS error, fixes 50 ms late at 0.8 m/s: as current " << as_current.position
+            << " m, compensated " << compensated.position << " m; fixes on time " << on_time.position << " m\n";
+  EXPECT_GT(as_current.position, 0.02);  // the lag is there: most of 0.8 m/s × 50 ms = 4 cm
+  EXPECT_LT(compensated.position, 0.25 * as_current.position);
+  EXPECT_LT(compensated.position, on_time.position + 0.003);  // close to a receiver without latency
+  EXPECT_LE(compensated.gated, as_current.gated);
+}
+
+// The HDT of a late epoch is as late as its GGA: turning at up to 0.3 rad/s (a steering-heavy
+// pass), a heading 50 ms old is up to 15 mrad behind; compared with the heading that long ago
+// it is nearly as good as one on time.
+TEST(LocalizationLatency, AHeadingComparedWhereTheBaselineWasTakesOutTheLagOfALateHdt) {
+  const LagRms as_current = lag_rms(0.0, 10, 0.3);
+  const LagRms compensated = lag_rms(0.05, 10, 0.3);
+  const LagRms on_time = lag_rms(0.0, 0, 0.3);
+  RecordProperty("yaw_rms_as_current_rad", std::to_string(as_current.yaw));
+  RecordProperty("yaw_rms_compensated_rad", std::to_string(compensated.yaw));
+  std::cout << "yaw RMS error, HDT 50 ms late, turning at up to 0.3 rad/s: as current " << as_current.yaw
+            << " rad, compensated " << compensated.yaw << " rad; on time " << on_time.yaw << " rad\n";
+  EXPECT_GT(as_current.yaw, 1.5 * on_time.yaw);  // the lag is there
+  EXPECT_LT(compensated.yaw, 0.1 * as_current.yaw);  // measured: 0.54 against 11.3 mrad
+  // A late heading carries older information than one on time (0.42 mrad), so somewhat more.
+  EXPECT_LT(compensated.yaw, 1.5 * on_time.yaw);
 }
 
 TEST(LocalizationLatency, TheAntennaMotionIsThePropagationsNotTheCorrections) {

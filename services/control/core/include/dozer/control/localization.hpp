@@ -127,8 +127,9 @@ struct LocalizationParams {
   // [s] how old a GNSS position is when update_gnss gets it: the receiver's output latency
   // (measurement epoch → sentence → this loop). The fix is compared with where the filter had
   // the antenna that long ago: the innovation adds the antenna's propagated motion over the
-  // latency (antenna_motion_since). 0: a fix counts as current. At most kMotionHistory
-  // prediction steps back (0.64 s at 5 ms); docs/control.md "GNSS latency".
+  // latency (antenna_motion_since), and an HDT heading with the heading that long ago
+  // (heading_change_since). 0: a fix counts as current. At most kMotionHistory prediction steps
+  // back (0.64 s at 5 ms); docs/control.md "GNSS latency".
   double gnss_latency = 0.0;
   double dead_reckoning_limit = 30.0;  // [s] dead reckoning longer than this → failed
 };
@@ -214,6 +215,10 @@ class Localization {
   // step kept. Zero before the first prediction, and always with gnss_latency 0 (the history is
   // kept only when it is used). Allocation-free.
   Eigen::Vector3d antenna_motion_since(double age) const;
+  // [rad] the change of the heading (heading_model: the GNSS baseline's yaw in I) over the last
+  // `age` seconds of prediction, from the same history: an HDT sentence of the epoch is as late
+  // as its GGA, so update_heading compares it with the heading that long ago.
+  double heading_change_since(double age) const;
   static constexpr int kMotionHistory = 128;  // prediction steps kept for it
   // No fix fused and none offered for longer than gnss_timeout: the receiver gives only fixes
   // that are not used (RTK float without use_float, no fix) or nothing. Not while fixes arrive
@@ -251,7 +256,10 @@ class Localization {
              const Eigen::Matrix<double, M, M>& R, double gate);
   void inject(const ErrorVector& dx);
   void update_adaptation(const Eigen::Vector3d& f_V);
-  void record_motion(const Eigen::Vector3d& d, double dt);  // antenna_motion_since's history
+  // antenna_motion_since's and heading_change_since's history: one prediction step's antenna
+  // displacement [m, in I] and heading change [rad].
+  void record_motion(const Eigen::Vector3d& d, double d_heading, double dt);
+  Eigen::Vector4d motion_since(double age) const;  // (displacement, heading change) over `age`
 
   LocalizationParams p_;
   State x_;
@@ -272,13 +280,14 @@ class Localization {
   double since_gnss_ = std::numeric_limits<double>::infinity();  // [s] since the last GNSS update (+∞: none yet)
   double since_gated_ = std::numeric_limits<double>::infinity();  // [s] since the last gated GNSS epoch
   double dead_reckoning_ = 0.0;
-  // antenna_motion_since's history: the running sum of the antenna's propagated displacement
-  // [m, in I] after each prediction step, and the filter time [s] of that step.
-  std::array<Eigen::Vector3d, kMotionHistory> motion_sum_ring_{};
+  // motion_since's history: the running sum of the antenna's propagated displacement [m, in I]
+  // and of the baseline's heading change [rad] after each prediction step, and the filter time
+  // [s] of that step.
+  std::array<Eigen::Vector4d, kMotionHistory> motion_sum_ring_{};  // (x, y, z [m], heading [rad])
   std::array<double, kMotionHistory> motion_t_ring_{};
   int motion_head_ = 0;   // next slot to write
   int motion_count_ = 0;  // valid entries
-  Eigen::Vector3d motion_sum_ = Eigen::Vector3d::Zero();
+  Eigen::Vector4d motion_sum_ = Eigen::Vector4d::Zero();
   double filter_t_ = 0.0;  // [s] sum of the prediction steps' dt
   int consecutive_rejects_ = 0;
   FixQuality last_quality_ = FixQuality::kNone;
