@@ -69,11 +69,12 @@ PoseVerdict gate_pose(const dozer_msgs::msg::VehicleState& m, const PoseParams& 
   const std::uint8_t loc = m.localization_status();
   if (!(loc == C::LOC_OK || (p.dead_reckoning && loc == C::LOC_DEAD_RECKONING)))
     return PoseVerdict::kNotLocalized;
-  const auto& o = m.pose_IV().orientation();
+  // A unit quaternion within 1 % (false for a non-finite one).
+  const auto unit = [](const auto& q) {
+    return std::abs(std::sqrt(q.x() * q.x() + q.y() * q.y() + q.z() * q.z() + q.w() * q.w()) - 1.0) <= 0.01;
+  };
   const auto& x = m.pose_IV().position();
-  const double qn = std::sqrt(o.x() * o.x() + o.y() * o.y() + o.z() * o.z() + o.w() * o.w());
-  if (!std::isfinite(x.x()) || !std::isfinite(x.y()) || !std::isfinite(x.z()) || !std::isfinite(qn) ||
-      std::abs(qn - 1.0) > 0.01) {
+  if (!std::isfinite(x.x()) || !std::isfinite(x.y()) || !std::isfinite(x.z()) || !unit(m.pose_IV().orientation())) {
     return PoseVerdict::kInvalid;
   }
   const auto& e = m.pose_IE();
@@ -88,10 +89,8 @@ PoseVerdict gate_pose(const dozer_msgs::msg::VehicleState& m, const PoseParams& 
   };
   if (!on_site(x) || !on_site(e.position())) return PoseVerdict::kInvalid;
   // The blade edge is part of the machine: within its reach of the vehicle, with a rotation.
-  const auto& eo = e.orientation();
-  const double qe = std::sqrt(eo.x() * eo.x() + eo.y() * eo.y() + eo.z() * eo.z() + eo.w() * eo.w());
   const double dx = e.position().x() - x.x(), dy = e.position().y() - x.y(), dz = e.position().z() - x.z();
-  if (std::abs(qe - 1.0) > 0.01 || !(std::sqrt(dx * dx + dy * dy + dz * dz) <= p.max_edge_distance)) {
+  if (!unit(e.orientation()) || !(std::sqrt(dx * dx + dy * dy + dz * dz) <= p.max_edge_distance)) {
     return PoseVerdict::kInvalid;
   }
   for (const double c : m.pose_covariance()) {
