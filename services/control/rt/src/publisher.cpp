@@ -11,6 +11,8 @@
 #include <thread>
 #include <vector>
 
+#include "dozer/log/rate_limit.hpp"
+
 #include "dozer/control/modes.hpp"
 #include "dozer/control_rt/status_msg.hpp"
 #include "dozer/rt/realtime.hpp"
@@ -32,7 +34,7 @@ void StatusPublisher::run(const std::atomic<bool>& stop) {
   std::uint8_t last_mode = 255;
   std::uint64_t nmea_connects = 0, nmea_disconnects = 0;
   std::uint64_t gga_off_site = 0;
-  auto off_site_warned = std::chrono::steady_clock::time_point{};
+  log::RateLimit off_site_warn(std::chrono::seconds(10));
   auto next_health = std::chrono::steady_clock::now();
   while (!stop) {
     while (loop_.snapshot_queue().try_pop(s)) {
@@ -54,14 +56,12 @@ void StatusPublisher::run(const std::atomic<bool>& stop) {
         nmea_disconnects = s.rx.nmea_disconnects;
       }
       // A receiver (or an origin) that puts the machine off the worksite: said once every 10 s.
-      if (s.rx.intake.gga_off_site != gga_off_site &&
-          std::chrono::steady_clock::now() - off_site_warned >= std::chrono::seconds(10)) {
-        spdlog::warn("GGA position refused: {:.1f} km from the worksite origin, beyond rt.max_fix_distance "
-                     "(check the receiver and the machine file's origin) [{} refused so far]",
-                     s.rx.intake.gga_off_site_last_m * 1e-3, s.rx.intake.gga_off_site);
-        off_site_warned = std::chrono::steady_clock::now();
+      if (s.rx.intake.gga_off_site != gga_off_site) {
+        off_site_warn.warn("GGA position refused: {:.1f} km from the worksite origin, beyond rt.max_fix_distance "
+                           "(check the receiver and the machine file's origin) [{} refused so far]",
+                           s.rx.intake.gga_off_site_last_m * 1e-3, s.rx.intake.gga_off_site);
+        gga_off_site = s.rx.intake.gga_off_site;
       }
-      gga_off_site = s.rx.intake.gga_off_site;
       if (s.cycle % 2 == 0) {
         to_msg(s, ++seq, vs);
         vehicle_.write(vs);
